@@ -1,0 +1,1 @@
+//! Irradiance-vector grids baked by a path tracer (being written).

@@ -1,0 +1,39 @@
+//! ivg's scene model and loaders.
+//!
+//! A [`Scene`] is a list of [`Object`]s (one world-space [`Mesh`] each, with the
+//! grid, detail structures and simplification it asks for), the
+//! [`Material`]s and [`Texture`]s they index, punctual [`Light`]s with
+//! `KHR_lights_punctual` semantics, [`Camera`]s and bake settings. [`load`]
+//! reads glTF 2.0 (`.gltf`, `.glb`), OBJ/MTL, PLY (`.ply`, `.ply.gz`; ASCII and
+//! binary) and TOML scene files that place several of them in a room;
+//! [`default_scene`] builds the scene ivg opens with no arguments.
+//!
+//! ```no_run
+//! let scene = ivg_scene::load(std::path::Path::new("assets/scenes/example.toml"))?;
+//! for object in &scene.objects {
+//!     println!("{}: {} triangles", object.name, object.mesh.triangle_count());
+//! }
+//! # Ok::<(), ivg_scene::SceneError>(())
+//! ```
+
+pub mod camera;
+pub mod default_scene;
+pub mod error;
+pub mod light;
+pub mod load;
+pub mod material;
+pub mod mesh;
+pub mod scene;
+pub mod scene_file;
+pub mod simplify;
+pub mod summary;
+
+pub use camera::Camera;
+pub use error::{Result, SceneError};
+pub use light::{Light, LightKind};
+pub use load::{FileFormat, load, load_asset};
+pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, TextureId};
+pub use mesh::{Aabb, Mesh, MeshGroup};
+pub use scene::{
+    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget,
+};

@@ -1,0 +1,451 @@
+//! The scene: objects (a world-space mesh each, with what it asks to be
+//! baked and built), the materials and textures they index, punctual lights,
+//! cameras and bake settings.
+//!
+//! Loaders produce an [`Asset`] (a file's meshes with node transforms already
+//! flattened, its materials, textures, lights and cameras); a scene is built
+//! from one or more assets, renumbering their material and texture ids into
+//! the scene's lists. An object is one asset's meshes merged, their parts kept
+//! as [`crate::MeshGroup`]s, so that "the dragon" is one thing to bake a grid
+//! around however many primitives its file had.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec3, Vec4};
+
+use crate::camera::Camera;
+use crate::error::{Result, SceneError};
+use crate::light::Light;
+use crate::material::{Material, Texture};
+use crate::mesh::{Aabb, Mesh};
+
+/// What one file holds, world transforms applied.
+#[derive(Clone, Debug, Default)]
+pub struct Asset {
+    /// Meshes in world space; their `material_ids` index `materials`.
+    pub meshes: Vec<Mesh>,
+    /// Materials (at least one when there are meshes).
+    pub materials: Vec<Material>,
+    /// Textures referenced by `materials`.
+    pub textures: Vec<Texture>,
+    /// Punctual lights.
+    pub lights: Vec<Light>,
+    /// Cameras.
+    pub cameras: Vec<Camera>,
+    /// Repairs and oddities worth telling the user, each naming the file.
+    pub warnings: Vec<String>,
+}
+
+impl Asset {
+    /// Total triangle count.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(Mesh::triangle_count).sum()
+    }
+}
+
+/// Where a 2D grid's plane faces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+pub enum PlaneFacing {
+    /// The area-weighted mean normal of the object's triangles.
+    #[serde(rename = "auto")]
+    Auto,
+    /// +X.
+    #[serde(rename = "+x")]
+    PosX,
+    /// −X.
+    #[serde(rename = "-x")]
+    NegX,
+    /// +Y.
+    #[serde(rename = "+y")]
+    PosY,
+    /// −Y.
+    #[serde(rename = "-y")]
+    NegY,
+    /// +Z.
+    #[serde(rename = "+z")]
+    PosZ,
+    /// −Z.
+    #[serde(rename = "-z")]
+    NegZ,
+}
+
+impl PlaneFacing {
+    /// The unit normal this facing names, or `None` for `Auto`.
+    pub fn axis(self) -> Option<Vec3> {
+        Some(match self {
+            PlaneFacing::Auto => return None,
+            PlaneFacing::PosX => Vec3::X,
+            PlaneFacing::NegX => Vec3::NEG_X,
+            PlaneFacing::PosY => Vec3::Y,
+            PlaneFacing::NegY => Vec3::NEG_Y,
+            PlaneFacing::PosZ => Vec3::Z,
+            PlaneFacing::NegZ => Vec3::NEG_Z,
+        })
+    }
+}
+
+/// The irradiance grid an object asks for (DESIGN.md, "The light model").
+#[derive(Clone, Debug, PartialEq)]
+pub enum GridSpec {
+    /// A 3D grid on the object's bounds grown by `margin` on every side.
+    Volume {
+        /// Vertices per axis (≥ 2 each).
+        resolution: [u32; 3],
+        /// Scene units added to the bounds on each side.
+        margin: f32,
+    },
+    /// A 2D grid over a planar object, vertices displaced along its normal.
+    Planar {
+        /// Vertices along the plane's two axes (≥ 2 each).
+        resolution: [u32; 2],
+        /// Which way the plane faces.
+        facing: PlaneFacing,
+        /// Displacement along the normal in scene units; `None` lets the baker
+        /// choose a fraction of the cell size.
+        offset: Option<f32>,
+    },
+}
+
+/// The largest grid resolution per axis ivg accepts (wgpu's 3D texture limit).
+pub const MAX_GRID_RESOLUTION: u32 = 2048;
+
+impl GridSpec {
+    /// Checks resolutions (2..=2048 per axis) and offsets, naming `what`.
+    pub fn validate(&self, path: &Path, what: &str) -> Result<()> {
+        let check = |r: &[u32]| {
+            if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
+                Err(SceneError::parse(
+                    path,
+                    what,
+                    format!("grid resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        match self {
+            GridSpec::Volume { resolution, margin } => {
+                check(resolution)?;
+                if !(margin.is_finite() && *margin >= 0.0) {
+                    return Err(SceneError::parse(
+                        path,
+                        what,
+                        format!("margin {margin} must be finite and ≥ 0"),
+                    ));
+                }
+            }
+            GridSpec::Planar {
+                resolution, offset, ..
+            } => {
+                check(resolution)?;
+                if let Some(o) = offset {
+                    if !o.is_finite() {
+                        return Err(SceneError::parse(
+                            path,
+                            what,
+                            format!("offset {o} must be finite"),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Detail structures an object asks for, built from its full mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DetailSpec {
+    /// An APO octree normal texture.
+    pub apo: bool,
+    /// A triangle-packed normal atlas.
+    pub atlas: bool,
+}
+
+/// How far to simplify an object for baking and rendering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SimplifyTarget {
+    /// About this many triangles.
+    Triangles(u32),
+    /// This fraction of the original triangle count, in (0, 1].
+    Ratio(f32),
+}
+
+impl SimplifyTarget {
+    /// The triangle count this target asks of a mesh with `triangles` triangles.
+    pub fn target_count(self, triangles: usize) -> usize {
+        match self {
+            SimplifyTarget::Triangles(n) => (n as usize).min(triangles),
+            SimplifyTarget::Ratio(r) => ((triangles as f64) * f64::from(r)).round() as usize,
+        }
+    }
+}
+
+/// Named bake quality presets; the bake crate maps them to settings.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BakePreset {
+    /// Fast, noisy: for interactive previews.
+    #[default]
+    Preview,
+    /// Converged: for figures and measurements.
+    Production,
+}
+
+/// A scene's bake settings; fields left `None` take the preset's value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BakeConfig {
+    /// The preset the other fields override.
+    pub preset: BakePreset,
+    /// Sphere sample paths per grid vertex.
+    pub samples_per_vertex: Option<u32>,
+    /// Maximum path length in bounces.
+    pub max_bounces: Option<u32>,
+    /// Random seed.
+    pub seed: Option<u64>,
+    /// Uniform environment radiance (linear RGB), zero by default.
+    pub environment: Option<Vec3>,
+}
+
+/// One thing in the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Unique name.
+    pub name: String,
+    /// The file it came from (`None` for generated geometry).
+    pub source: Option<PathBuf>,
+    /// World-space geometry; `material_ids` index [`Scene::materials`].
+    pub mesh: Mesh,
+    /// The grid it gets, if any.
+    pub grid: Option<GridSpec>,
+    /// Detail structures it gets.
+    pub detail: DetailSpec,
+    /// Simplification target for baking and rendering, if any.
+    pub simplify: Option<SimplifyTarget>,
+}
+
+/// A complete scene.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Display name.
+    pub name: String,
+    /// The file it was loaded from (`None` for the built-in scene).
+    pub source: Option<PathBuf>,
+    /// Objects.
+    pub objects: Vec<Object>,
+    /// All materials.
+    pub materials: Vec<Material>,
+    /// All textures.
+    pub textures: Vec<Texture>,
+    /// Punctual lights.
+    pub lights: Vec<Light>,
+    /// Cameras; the first is the default view.
+    pub cameras: Vec<Camera>,
+    /// Bake settings.
+    pub bake: BakeConfig,
+    /// Warnings from loading, each naming its file.
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// A scene of one file, all its meshes merged into one object.
+    pub fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
+        let name = file_stem(path);
+        let mut scene = Scene {
+            name: name.clone(),
+            source: Some(path.to_path_buf()),
+            ..Scene::default()
+        };
+        scene.add_asset(path, &name, asset, None)?;
+        Ok(scene)
+    }
+
+    /// Adds an asset: its materials and textures appended (ids renumbered),
+    /// its meshes merged into one object named `name` (none if it has no
+    /// meshes), with `material_override` replacing all its materials when
+    /// given. Lights, cameras and warnings are appended. Returns the index of
+    /// the new object, if one was made.
+    pub fn add_asset(
+        &mut self,
+        path: &Path,
+        name: &str,
+        asset: Asset,
+        material_override: Option<Material>,
+    ) -> Result<Option<usize>> {
+        let Asset {
+            mut meshes,
+            materials,
+            mut textures,
+            lights,
+            cameras,
+            warnings,
+        } = asset;
+        self.warnings.extend(warnings);
+        self.lights.extend(lights);
+        self.cameras.extend(cameras);
+        if meshes.is_empty() {
+            return Ok(None);
+        }
+        if meshes.iter().all(|m| m.triangles.is_empty()) {
+            return Err(SceneError::invalid(path, "the file holds no triangles"));
+        }
+        let material_base = self.materials.len() as u32;
+        match material_override {
+            Some(m) => {
+                self.materials.push(m);
+                for mesh in &mut meshes {
+                    mesh.material_ids.fill(0);
+                }
+            }
+            None => {
+                let texture_base = self.textures.len();
+                let renumber = |t: &mut Option<usize>| {
+                    if let Some(i) = t {
+                        *i += texture_base;
+                    }
+                };
+                let count = materials.len().max(1);
+                if materials.is_empty() {
+                    self.materials.push(Material::default());
+                }
+                for mut m in materials {
+                    renumber(&mut m.base_color_texture);
+                    renumber(&mut m.emission_texture);
+                    if let Some(n) = &mut m.normal_map {
+                        n.texture += texture_base;
+                    }
+                    self.materials.push(m);
+                }
+                self.textures.append(&mut textures);
+                for mesh in &meshes {
+                    if let Some(&bad) = mesh.material_ids.iter().find(|&&id| id as usize >= count) {
+                        return Err(SceneError::parse(
+                            path,
+                            format!("mesh `{}`", mesh.name),
+                            format!("material {bad} does not exist (the file has {count})"),
+                        ));
+                    }
+                }
+            }
+        }
+        for mesh in &mut meshes {
+            for id in &mut mesh.material_ids {
+                *id += material_base;
+            }
+        }
+        let mesh = if meshes.len() == 1 {
+            let mut m = meshes.remove(0);
+            m.name = name.to_string();
+            m
+        } else {
+            Mesh::merge(name, meshes)
+        };
+        self.objects.push(Object {
+            name: name.to_string(),
+            source: Some(path.to_path_buf()),
+            mesh,
+            grid: None,
+            detail: DetailSpec::default(),
+            simplify: None,
+        });
+        Ok(Some(self.objects.len() - 1))
+    }
+
+    /// Total triangles over all objects.
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+
+    /// World bounds of all objects (each mesh's origin applied).
+    pub fn bounds(&self) -> Aabb {
+        self.objects.iter().fold(Aabb::EMPTY, |b, o| {
+            let m = o.mesh.bounds();
+            let shift = o.mesh.origin.as_vec3();
+            b.union(Aabb {
+                min: m.min + shift,
+                max: m.max + shift,
+            })
+        })
+    }
+
+    /// Whether any material emits light.
+    pub fn has_emissive_triangles(&self) -> bool {
+        self.objects.iter().any(|o| {
+            o.mesh.material_ids.iter().any(|&id| {
+                self.materials
+                    .get(id as usize)
+                    .is_some_and(Material::is_emissive)
+            })
+        })
+    }
+
+    /// Fills in tangents where normal maps need them and the file had none:
+    /// per-triangle UV derivatives accumulated per vertex, Gram–Schmidt
+    /// orthogonalised, handedness in `w` (the usual MikkTSpace-compatible
+    /// approximation for smooth meshes).
+    pub fn generate_missing_tangents(&mut self) {
+        for o in &mut self.objects {
+            let needs = o.mesh.tangents.is_none()
+                && o.mesh.uvs.is_some()
+                && o.mesh.material_ids.iter().any(|&id| {
+                    self.materials
+                        .get(id as usize)
+                        .is_some_and(|m| m.normal_map.is_some())
+                });
+            if needs {
+                o.mesh.tangents = Some(tangents_from_uvs(&o.mesh));
+            }
+        }
+    }
+}
+
+/// Per-vertex tangents from UV derivatives (see [`Scene::generate_missing_tangents`]).
+pub fn tangents_from_uvs(mesh: &Mesh) -> Vec<Vec4> {
+    let n = mesh.positions.len();
+    let Some(uvs) = &mesh.uvs else {
+        return vec![Vec4::new(1.0, 0.0, 0.0, 1.0); n];
+    };
+    let mut tan = vec![Vec3::ZERO; n];
+    let mut bit = vec![Vec3::ZERO; n];
+    for tri in &mesh.triangles {
+        let [a, b, c] = tri.map(|i| i as usize);
+        let (e1, e2) = (
+            mesh.positions[b] - mesh.positions[a],
+            mesh.positions[c] - mesh.positions[a],
+        );
+        let (d1, d2) = (uvs[b] - uvs[a], uvs[c] - uvs[a]);
+        let det = d1.x * d2.y - d2.x * d1.y;
+        if det.abs() < 1e-20 {
+            continue;
+        }
+        let r = 1.0 / det;
+        let t = (e1 * d2.y - e2 * d1.y) * r;
+        let bt = (e2 * d1.x - e1 * d2.x) * r;
+        for i in [a, b, c] {
+            tan[i] += t;
+            bit[i] += bt;
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let nrm = mesh.normals.get(i).copied().unwrap_or(Vec3::Z);
+            let t = (tan[i] - nrm * nrm.dot(tan[i]))
+                .try_normalize()
+                .unwrap_or_else(|| nrm.any_orthonormal_vector());
+            let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            t.extend(w)
+        })
+        .collect()
+}
+
+/// The file name without its extensions (`dragon_vrip.ply.gz` → `dragon_vrip`).
+pub fn file_stem(path: &Path) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    name.split('.').next().unwrap_or_default().to_string()
+}
