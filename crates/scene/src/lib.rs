@@ -25,10 +25,12 @@ pub mod material;
 pub mod mesh;
 pub mod scene;
 pub mod scene_file;
+pub mod shapes;
 pub mod simplify;
 pub mod summary;
 
 pub use camera::Camera;
+pub use default_scene::default_scene;
 pub use error::{Result, SceneError};
 pub use light::{Light, LightKind};
 pub use load::{FileFormat, load, load_asset};
