@@ -272,8 +272,10 @@ impl Mesh {
             }
         }
 
-        let mut repairs = Repairs::default();
-        repairs.zero_area_triangles = self.drop_zero_area_triangles();
+        let mut repairs = Repairs {
+            zero_area_triangles: self.drop_zero_area_triangles(),
+            ..Repairs::default()
+        };
         if self.normals.is_empty() {
             self.normals = self.face_weighted_normals();
             repairs.computed_normals = true;

@@ -138,14 +138,12 @@ impl GridSpec {
                 resolution, offset, ..
             } => {
                 check(resolution)?;
-                if let Some(o) = offset {
-                    if !o.is_finite() {
-                        return Err(SceneError::parse(
-                            path,
-                            what,
-                            format!("offset {o} must be finite"),
-                        ));
-                    }
+                if let Some(o) = offset.filter(|o| !o.is_finite()) {
+                    return Err(SceneError::parse(
+                        path,
+                        what,
+                        format!("offset {o} must be finite"),
+                    ));
                 }
             }
         }

@@ -1,7 +1,704 @@
-//! scene_file (being written).
-pub fn load(path: &std::path::Path) -> crate::Result<crate::Scene> {
-    Err(crate::SceneError::invalid(
-        path,
-        "scene files are not built yet",
-    ))
+//! TOML scene files: several meshes placed in a room with lights, a camera,
+//! and per object the grid, detail structures and simplification it gets.
+//!
+//! The format, key by key, is documented in `assets/scenes/example.toml`
+//! (which a test loads). In short:
+//!
+//! ```toml
+//! name = "Lucy room"
+//! [camera]   # position, target, up, fov_deg, near, far
+//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment
+//! [[object]] # path = "scan.ply" (relative to this file) or shape = { kind = "quad" | "statue", ... }
+//!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
+//!            # simplify = { triangles | ratio }, grid = { kind = "volume" | "planar", ... },
+//!            # detail = ["apo", "atlas"]
+//! [[light]]  # kind = "point" | "spot" | "directional", position, direction or target,
+//!            # color, intensity (cd or lux), range, inner_cone_deg, outer_cone_deg
+//! ```
+//!
+//! Object placement: `M = T · F · R · S` — scale, then rotate, then (with
+//! `fit_height`) scale uniformly to that height and move the base centre to the
+//! origin, then translate. A placed object is in the room's frame: a scan's
+//! survey offset (see [`crate::Mesh::origin`]) is dropped, with a note.
+//! Unknown keys and bad values are errors naming the file, the line and the key.
+
+use std::path::{Path, PathBuf};
+
+use glam::{EulerRot, Mat4, Quat, Vec3};
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::camera::Camera;
+use crate::error::{Result, SceneError};
+use crate::light::{Light, LightKind};
+use crate::load::load_asset;
+use crate::load::texture::read_image;
+use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
+use crate::mesh::Aabb;
+use crate::scene::{
+    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, PlaneFacing, Scene, SimplifyTarget,
+    file_stem,
+};
+use crate::shapes::{StatueParams, quad, statue};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneToml {
+    name: Option<String>,
+    camera: Option<Spanned<CameraToml>>,
+    bake: Option<BakeToml>,
+    #[serde(default)]
+    object: Vec<Spanned<ObjectToml>>,
+    #[serde(default)]
+    light: Vec<Spanned<LightToml>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraToml {
+    position: [f32; 3],
+    target: [f32; 3],
+    up: Option<[f32; 3]>,
+    fov_deg: Option<f32>,
+    near: Option<f32>,
+    far: Option<f32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BakeToml {
+    preset: Option<BakePreset>,
+    samples_per_vertex: Option<u32>,
+    max_bounces: Option<u32>,
+    seed: Option<u64>,
+    environment: Option<[f32; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectToml {
+    name: Option<String>,
+    path: Option<PathBuf>,
+    shape: Option<ShapeToml>,
+    translate: Option<[f32; 3]>,
+    rotate_deg: Option<[f32; 3]>,
+    scale: Option<ScaleToml>,
+    fit_height: Option<f32>,
+    material: Option<MaterialToml>,
+    simplify: Option<SimplifyToml>,
+    grid: Option<GridToml>,
+    #[serde(default)]
+    detail: Vec<DetailKind>,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum ShapeToml {
+    Quad {
+        size: [f32; 2],
+    },
+    Statue {
+        triangles: Option<u32>,
+        height: Option<f32>,
+        seed: Option<u32>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ScaleToml {
+    Uniform(f32),
+    PerAxis([f32; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialToml {
+    name: Option<String>,
+    base_color: Option<[f32; 3]>,
+    base_color_texture: Option<PathBuf>,
+    emission: Option<[f32; 3]>,
+    normal_texture: Option<PathBuf>,
+    normal_scale: Option<f32>,
+    bump_texture: Option<PathBuf>,
+    bump_scale: Option<f32>,
+    double_sided: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SimplifyToml {
+    triangles: Option<u32>,
+    ratio: Option<f32>,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum GridToml {
+    Volume {
+        resolution: [u32; 3],
+        margin: Option<f32>,
+    },
+    Planar {
+        resolution: [u32; 2],
+        facing: Option<PlaneFacing>,
+        offset: Option<f32>,
+    },
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum DetailKind {
+    Apo,
+    Atlas,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightToml {
+    name: Option<String>,
+    kind: LightKindToml,
+    position: Option<[f32; 3]>,
+    direction: Option<[f32; 3]>,
+    target: Option<[f32; 3]>,
+    color: Option<[f32; 3]>,
+    intensity: f32,
+    range: Option<f32>,
+    inner_cone_deg: Option<f32>,
+    outer_cone_deg: Option<f32>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum LightKindToml {
+    Point,
+    Spot,
+    Directional,
+}
+
+/// Default margin around a 3D grid, as a fraction of the object's largest extent.
+const DEFAULT_MARGIN_FRACTION: f32 = 0.05;
+
+/// Loads a TOML scene file and everything it references.
+pub fn load(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
+    parse(path, &text)
+}
+
+/// Parses scene-file text; `path` names the file in errors and anchors relative paths.
+pub fn parse(path: &Path, text: &str) -> Result<Scene> {
+    let file: SceneToml = toml::from_str(text).map_err(|e| {
+        let element = e
+            .span()
+            .map_or_else(|| "TOML".to_string(), |s| line_col(text, s.start));
+        SceneError::parse(path, element, e.message().trim())
+    })?;
+    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let ctx = Ctx { path, text, dir };
+
+    let mut scene = Scene {
+        name: file.name.unwrap_or_else(|| file_stem(path)),
+        source: Some(path.to_path_buf()),
+        ..Scene::default()
+    };
+    if let Some(b) = file.bake {
+        scene.bake = BakeConfig {
+            preset: b.preset.unwrap_or_default(),
+            samples_per_vertex: b.samples_per_vertex,
+            max_bounces: b.max_bounces,
+            seed: b.seed,
+            environment: b.environment.map(Vec3::from),
+        };
+        if b.samples_per_vertex == Some(0) {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.samples_per_vertex`",
+                "must be at least 1",
+            ));
+        }
+        if scene
+            .bake
+            .environment
+            .is_some_and(|e| !e.is_finite() || e.min_element() < 0.0)
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.environment`",
+                "must be finite and ≥ 0",
+            ));
+        }
+    }
+    let mut file_cameras = Vec::new();
+    if let Some(c) = &file.camera {
+        file_cameras.push(ctx.camera(c)?);
+    }
+    for (i, o) in file.object.iter().enumerate() {
+        ctx.object(&mut scene, i, o)?;
+    }
+    for (i, l) in file.light.iter().enumerate() {
+        scene.lights.push(ctx.light(i, l)?);
+    }
+    // The scene file's camera comes first: it is the default view.
+    file_cameras.append(&mut scene.cameras);
+    scene.cameras = file_cameras;
+    scene.generate_missing_tangents();
+    Ok(scene)
+}
+
+struct Ctx<'a> {
+    path: &'a Path,
+    text: &'a str,
+    dir: PathBuf,
+}
+
+impl Ctx<'_> {
+    fn err<T>(
+        &self,
+        span: &std::ops::Range<usize>,
+        what: &str,
+        message: impl Into<String>,
+    ) -> Result<T> {
+        Err(SceneError::parse(
+            self.path,
+            format!("{}, {what}", line_col(self.text, span.start)),
+            message,
+        ))
+    }
+
+    fn camera(&self, c: &Spanned<CameraToml>) -> Result<Camera> {
+        let span = c.span();
+        let c = c.get_ref();
+        let fov = c.fov_deg.unwrap_or(50.0);
+        if !(fov > 0.0 && fov < 180.0) {
+            return self.err(
+                &span,
+                "key `camera.fov_deg`",
+                format!("{fov} is not in (0, 180)"),
+            );
+        }
+        let (eye, target) = (Vec3::from(c.position), Vec3::from(c.target));
+        if !eye.is_finite() || !target.is_finite() || eye == target {
+            return self.err(
+                &span,
+                "key `camera`",
+                "position and target must be finite and distinct",
+            );
+        }
+        let mut cam = Camera::look_at(
+            "scene camera",
+            eye,
+            target,
+            c.up.map_or(Vec3::Y, Vec3::from),
+            fov.to_radians(),
+        );
+        if let Some(n) = c.near {
+            if !(n > 0.0 && n.is_finite()) {
+                return self.err(&span, "key `camera.near`", format!("{n} must be > 0"));
+            }
+            cam.znear = n;
+        }
+        if let Some(f) = c.far {
+            if !(f > cam.znear && f.is_finite()) {
+                return self.err(
+                    &span,
+                    "key `camera.far`",
+                    format!("{f} must be finite and beyond `near`"),
+                );
+            }
+            cam.zfar = Some(f);
+        }
+        Ok(cam)
+    }
+
+    fn object(&self, scene: &mut Scene, index: usize, o: &Spanned<ObjectToml>) -> Result<()> {
+        let span = o.span();
+        let o = o.get_ref();
+        let key = format!("object[{index}]");
+        let (name, mut asset) = match (&o.path, &o.shape) {
+            (Some(_), Some(_)) | (None, None) => {
+                return self.err(&span, &key, "give exactly one of `path` or `shape`");
+            }
+            (Some(rel), None) => {
+                let full = self.dir.join(rel);
+                let asset = load_asset(&full).map_err(|e| {
+                    SceneError::parse(
+                        self.path,
+                        format!("{}, {key}", line_col(self.text, span.start)),
+                        e.to_string(),
+                    )
+                })?;
+                (o.name.clone().unwrap_or_else(|| file_stem(rel)), asset)
+            }
+            (None, Some(shape)) => {
+                let mesh = match *shape {
+                    ShapeToml::Quad { size } => {
+                        if !(size[0] > 0.0
+                            && size[1] > 0.0
+                            && size[0].is_finite()
+                            && size[1].is_finite())
+                        {
+                            return self.err(
+                                &span,
+                                &format!("{key}.shape.size"),
+                                "must be two positive numbers",
+                            );
+                        }
+                        quad("quad", size[0], size[1])
+                    }
+                    ShapeToml::Statue {
+                        triangles,
+                        height,
+                        seed,
+                    } => {
+                        let d = StatueParams::default();
+                        let triangles = triangles.map_or(d.triangles, |t| t as usize);
+                        if !(64..=20_000_000).contains(&triangles) {
+                            return self.err(
+                                &span,
+                                &format!("{key}.shape.triangles"),
+                                "must be 64..=20000000",
+                            );
+                        }
+                        let height = height.unwrap_or(d.height);
+                        if !(height > 0.0 && height.is_finite()) {
+                            return self.err(
+                                &span,
+                                &format!("{key}.shape.height"),
+                                "must be positive",
+                            );
+                        }
+                        statue(
+                            "statue",
+                            StatueParams {
+                                triangles,
+                                height,
+                                seed: seed.unwrap_or(d.seed),
+                            },
+                        )
+                    }
+                };
+                let shape_name = match shape {
+                    ShapeToml::Quad { .. } => "quad",
+                    ShapeToml::Statue { .. } => "statue",
+                };
+                let asset = Asset {
+                    meshes: vec![mesh],
+                    materials: vec![Material::default()],
+                    ..Asset::default()
+                };
+                (
+                    o.name
+                        .clone()
+                        .unwrap_or_else(|| format!("{shape_name} {index}")),
+                    asset,
+                )
+            }
+        };
+        if scene.objects.iter().any(|x| x.name == name) {
+            return self.err(
+                &span,
+                &key,
+                format!("another object is already named `{name}`"),
+            );
+        }
+        self.place(&span, &key, &name, o, &mut asset, &mut scene.warnings)?;
+        let material = match &o.material {
+            Some(m) => Some(self.material(scene, &span, &key, &name, m)?),
+            None => None,
+        };
+        let source = o.path.as_ref().map(|rel| self.dir.join(rel));
+        let Some(id) = scene.add_asset(
+            source.as_deref().unwrap_or(self.path),
+            &name,
+            asset,
+            material,
+        )?
+        else {
+            return self.err(&span, &key, "the file holds no meshes");
+        };
+        let object = &mut scene.objects[id];
+        object.source = source;
+        object.detail = DetailSpec {
+            apo: o.detail.contains(&DetailKind::Apo),
+            atlas: o.detail.contains(&DetailKind::Atlas),
+        };
+        if let Some(s) = &o.simplify {
+            object.simplify = Some(match (s.triangles, s.ratio) {
+                (Some(t), None) if t >= 1 => SimplifyTarget::Triangles(t),
+                (None, Some(r)) if r > 0.0 && r <= 1.0 => SimplifyTarget::Ratio(r),
+                _ => {
+                    return self.err(
+                        &span,
+                        &format!("{key}.simplify"),
+                        "give either `triangles` (≥ 1) or `ratio` in (0, 1]",
+                    );
+                }
+            });
+        }
+        if let Some(g) = &o.grid {
+            let extent = object.mesh.bounds().size().max_element();
+            let grid = match *g {
+                GridToml::Volume { resolution, margin } => GridSpec::Volume {
+                    resolution,
+                    margin: margin.unwrap_or(DEFAULT_MARGIN_FRACTION * extent),
+                },
+                GridToml::Planar {
+                    resolution,
+                    facing,
+                    offset,
+                } => GridSpec::Planar {
+                    resolution,
+                    facing: facing.unwrap_or(PlaneFacing::Auto),
+                    offset,
+                },
+            };
+            let what = format!("{}, {key}.grid", line_col(self.text, span.start));
+            grid.validate(self.path, &what)?;
+            object.grid = Some(grid);
+        }
+        Ok(())
+    }
+
+    /// Applies the placement transform to the asset's meshes, lights and cameras.
+    fn place(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        name: &str,
+        o: &ObjectToml,
+        asset: &mut Asset,
+        warnings: &mut Vec<String>,
+    ) -> Result<()> {
+        let placed = o.translate.is_some()
+            || o.rotate_deg.is_some()
+            || o.scale.is_some()
+            || o.fit_height.is_some();
+        if !placed {
+            return Ok(());
+        }
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        let scale = match o.scale {
+            None => Vec3::ONE,
+            Some(ScaleToml::Uniform(s)) => Vec3::splat(s),
+            Some(ScaleToml::PerAxis(s)) => Vec3::from(s),
+        };
+        if !finite(&scale.to_array()) || scale.cmpeq(Vec3::ZERO).any() {
+            return self.err(span, &format!("{key}.scale"), "must be finite and non-zero");
+        }
+        let r = o.rotate_deg.unwrap_or([0.0; 3]);
+        let t = o.translate.unwrap_or([0.0; 3]);
+        if !finite(&r) || !finite(&t) {
+            return self.err(span, key, "`translate` and `rotate_deg` must be finite");
+        }
+        let rotation = Quat::from_euler(
+            EulerRot::ZYX,
+            r[2].to_radians(),
+            r[1].to_radians(),
+            r[0].to_radians(),
+        );
+        let mut m = Mat4::from_quat(rotation) * Mat4::from_scale(scale);
+        if let Some(h) = o.fit_height {
+            if !(h > 0.0 && h.is_finite()) {
+                return self.err(span, &format!("{key}.fit_height"), "must be positive");
+            }
+            let b = asset.meshes.iter().fold(Aabb::EMPTY, |b, mesh| {
+                b.union(Aabb::from_points(
+                    &mesh
+                        .positions
+                        .iter()
+                        .map(|&p| m.transform_point3(p))
+                        .collect::<Vec<_>>(),
+                ))
+            });
+            let height = b.size().y;
+            if height <= 0.0 {
+                return self.err(
+                    span,
+                    &format!("{key}.fit_height"),
+                    "the object is flat in Y; it has no height to fit",
+                );
+            }
+            let s = h / height;
+            let base = Vec3::new(b.center().x, b.min.y, b.center().z);
+            m = Mat4::from_scale(Vec3::splat(s)) * Mat4::from_translation(-base) * m;
+        }
+        m = Mat4::from_translation(Vec3::from(t)) * m;
+        for mesh in &mut asset.meshes {
+            if mesh.origin != glam::DVec3::ZERO {
+                warnings.push(format!(
+                    "{}: object `{name}`: survey offset {} dropped; placed by the scene file's transform",
+                    self.path.display(),
+                    mesh.origin
+                ));
+                mesh.origin = glam::DVec3::ZERO;
+            }
+            mesh.transform(m);
+        }
+        let linear = glam::Mat3::from_mat4(m);
+        for l in &mut asset.lights {
+            l.position = m.transform_point3(l.position);
+            l.direction = (linear * l.direction)
+                .try_normalize()
+                .unwrap_or(l.direction);
+        }
+        for c in &mut asset.cameras {
+            c.position = m.transform_point3(c.position);
+            c.rotation = (rotation * c.rotation).normalize();
+        }
+        Ok(())
+    }
+
+    fn material(
+        &self,
+        scene: &mut Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        object: &str,
+        m: &MaterialToml,
+    ) -> Result<Material> {
+        let colour = |c: Option<[f32; 3]>, what: &str, default: Vec3| -> Result<Vec3> {
+            let v = c.map_or(default, Vec3::from);
+            if !v.is_finite() || v.min_element() < 0.0 {
+                return self.err(
+                    span,
+                    &format!("{key}.material.{what}"),
+                    "must be three finite numbers ≥ 0",
+                );
+            }
+            Ok(v)
+        };
+        let base_color = colour(m.base_color, "base_color", Material::default().base_color)?;
+        if base_color.max_element() > 1.0 {
+            return self.err(
+                span,
+                &format!("{key}.material.base_color"),
+                "an albedo above 1 creates energy",
+            );
+        }
+        let mut texture = |rel: &Path, space: ColorSpace| -> Result<usize> {
+            let t = read_image(&self.dir.join(rel), space, self.path)?;
+            scene.textures.push(t);
+            Ok(scene.textures.len() - 1)
+        };
+        let base_color_texture = m
+            .base_color_texture
+            .as_deref()
+            .map(|p| texture(p, ColorSpace::Srgb))
+            .transpose()?;
+        let normal_map = match (&m.normal_texture, &m.bump_texture) {
+            (Some(_), Some(_)) => {
+                return self.err(
+                    span,
+                    &format!("{key}.material"),
+                    "give `normal_texture` or `bump_texture`, not both",
+                );
+            }
+            (Some(p), None) => Some(NormalMap {
+                texture: texture(p, ColorSpace::Linear)?,
+                kind: NormalMapKind::TangentSpace,
+                scale: m.normal_scale.unwrap_or(1.0),
+            }),
+            (None, Some(p)) => Some(NormalMap {
+                texture: texture(p, ColorSpace::Linear)?,
+                kind: NormalMapKind::Bump,
+                scale: m.bump_scale.unwrap_or(0.01),
+            }),
+            (None, None) => None,
+        };
+        Ok(Material {
+            name: m.name.clone().unwrap_or_else(|| object.to_string()),
+            base_color,
+            base_color_texture,
+            emission: colour(m.emission, "emission", Vec3::ZERO)?,
+            emission_texture: None,
+            normal_map,
+            double_sided: m.double_sided.unwrap_or(false),
+        })
+    }
+
+    fn light(&self, index: usize, l: &Spanned<LightToml>) -> Result<Light> {
+        let span = l.span();
+        let l = l.get_ref();
+        let key = format!("light[{index}]");
+        if !(l.intensity.is_finite() && l.intensity >= 0.0) {
+            return self.err(&span, &format!("{key}.intensity"), "must be finite and ≥ 0");
+        }
+        let color = Vec3::from(l.color.unwrap_or([1.0; 3]));
+        if !color.is_finite() || color.min_element() < 0.0 {
+            return self.err(
+                &span,
+                &format!("{key}.color"),
+                "must be three finite numbers ≥ 0",
+            );
+        }
+        let position = l.position.map(Vec3::from);
+        let positional = !matches!(l.kind, LightKindToml::Directional);
+        if positional && position.is_none_or(|p| !p.is_finite()) {
+            return self.err(
+                &span,
+                &format!("{key}.position"),
+                "point and spot lights need a finite position",
+            );
+        }
+        let direction = match (l.direction, l.target) {
+            (Some(_), Some(_)) => {
+                return self.err(&span, &key, "give `direction` or `target`, not both");
+            }
+            (Some(d), None) => Vec3::from(d).try_normalize(),
+            (None, Some(t)) => (Vec3::from(t) - position.unwrap_or(Vec3::ZERO)).try_normalize(),
+            (None, None) => {
+                if matches!(l.kind, LightKindToml::Point) {
+                    Some(Vec3::NEG_Y)
+                } else {
+                    None
+                }
+            }
+        };
+        let Some(direction) = direction else {
+            return self.err(
+                &span,
+                &key,
+                "spot and directional lights need a non-zero `direction` or a `target`",
+            );
+        };
+        if l.range.is_some_and(|r| !(r > 0.0 && r.is_finite())) {
+            return self.err(&span, &format!("{key}.range"), "must be positive");
+        }
+        let kind = match l.kind {
+            LightKindToml::Point => LightKind::Point,
+            LightKindToml::Directional => LightKind::Directional,
+            LightKindToml::Spot => {
+                let inner = l.inner_cone_deg.unwrap_or(0.0);
+                let outer = l.outer_cone_deg.unwrap_or(45.0);
+                if !(0.0 <= inner && inner < outer && outer <= 90.0) {
+                    return self.err(
+                        &span,
+                        &key,
+                        format!("cone angles must satisfy 0 ≤ inner_cone_deg < outer_cone_deg ≤ 90 (got {inner}, {outer})"),
+                    );
+                }
+                LightKind::Spot {
+                    inner_cone_angle: inner.to_radians(),
+                    outer_cone_angle: outer.to_radians(),
+                }
+            }
+        };
+        Ok(Light {
+            name: l.name.clone().unwrap_or_else(|| format!("light {index}")),
+            kind,
+            color,
+            intensity: l.intensity,
+            range: l.range,
+            position: position.unwrap_or(Vec3::ZERO),
+            direction,
+        })
+    }
+}
+
+/// "line L, column C" (1-based) of a byte offset.
+fn line_col(text: &str, offset: usize) -> String {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!("line {line}, column {column}")
 }

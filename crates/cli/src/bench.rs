@@ -1,0 +1,114 @@
+//! `ivg bench`: measurements printed, never asserted. Each names the CPU
+//! and thread count it ran on, since timings on shared machines are noisy.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use ivg_scene::SimplifyTarget;
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Time to load a file and the process's peak resident memory.
+    Load {
+        /// The file to load.
+        file: PathBuf,
+        /// Repetitions (the fastest and the median are reported).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+    },
+    /// Time and geometric error of simplifying every object of a file.
+    Simplify {
+        /// The file to load.
+        file: PathBuf,
+        /// Target triangle count per object.
+        #[arg(short, long, default_value_t = 100_000)]
+        triangles: u32,
+    },
+}
+
+pub fn run(what: BenchCommand) -> Result<()> {
+    println!("cpu: {}, {} thread(s)", cpu_name(), rayon_threads());
+    match what {
+        BenchCommand::Load { file, runs } => {
+            if runs == 0 {
+                bail!("--runs must be at least 1");
+            }
+            let mut times = Vec::with_capacity(runs);
+            let mut triangles = 0;
+            for _ in 0..runs {
+                let start = Instant::now();
+                let scene = ivg_scene::load(&file)?;
+                times.push(start.elapsed().as_secs_f64());
+                triangles = scene.triangle_count();
+            }
+            times.sort_by(f64::total_cmp);
+            println!(
+                "{}: {} triangles; load {:.3} s fastest, {:.3} s median of {runs}; {:.1} Mtri/s",
+                file.display(),
+                triangles,
+                times[0],
+                times[times.len() / 2],
+                triangles as f64 / times[0] / 1e6
+            );
+            print_peak_memory();
+        }
+        BenchCommand::Simplify { file, triangles } => {
+            let scene = ivg_scene::load(&file)?;
+            for o in &scene.objects {
+                let start = Instant::now();
+                let s =
+                    ivg_scene::simplify::simplify(&o.mesh, SimplifyTarget::Triangles(triangles));
+                let t = start.elapsed().as_secs_f64();
+                let size = o.mesh.bounds().size().max_element();
+                println!(
+                    "{}: {} → {} triangles (target {}) in {:.2} s; error {:.5} scene units ({:.4}% of the largest extent)",
+                    o.name,
+                    s.source_triangles,
+                    s.mesh.triangle_count(),
+                    s.target_triangles,
+                    t,
+                    s.error,
+                    100.0 * s.error / size.max(f32::MIN_POSITIVE)
+                );
+            }
+            print_peak_memory();
+        }
+    }
+    Ok(())
+}
+
+fn print_peak_memory() {
+    match peak_rss_bytes() {
+        Some(b) => println!(
+            "peak resident memory: {:.1} MiB",
+            b as f64 / (1 << 20) as f64
+        ),
+        None => println!("peak resident memory: not available on this system"),
+    }
+}
+
+/// Peak resident set size (Linux `VmHWM`).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}

@@ -1,0 +1,163 @@
+//! Scene files: the annotated example loads as documented, and every kind of
+//! mistake is an error naming the file, the line and the key.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use ivg_scene::{GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file};
+
+fn example_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/example.toml")
+}
+
+#[test]
+fn annotated_example_loads_as_documented() {
+    let scene = ivg_scene::load(&example_path()).unwrap();
+    assert_eq!(scene.name, "Example gallery");
+    assert_eq!(scene.objects.len(), 4);
+    let statue = &scene.objects[0];
+    assert_eq!(statue.name, "statue");
+    assert!(statue.detail.apo && statue.detail.atlas);
+    assert_eq!(statue.simplify, Some(SimplifyTarget::Triangles(20_000)));
+    assert_eq!(
+        statue.grid,
+        Some(GridSpec::Volume {
+            resolution: [8, 16, 8],
+            margin: 0.1
+        })
+    );
+    assert!((statue.mesh.triangle_count() as i64 - 200_000).abs() < 2_000);
+    let floor = &scene.objects[1];
+    assert!(
+        matches!(floor.grid, Some(GridSpec::Planar { resolution: [32, 32], facing: PlaneFacing::PosY, offset: Some(o) }) if o == 0.02)
+    );
+    // The back wall was rotated to face +Z and moved to z = -2.
+    let wall = &scene.objects[2];
+    assert!(wall.mesh.normals.iter().all(|n| (n.z - 1.0).abs() < 1e-5));
+    assert!(wall.mesh.positions.iter().all(|p| (p.z + 2.0).abs() < 1e-5));
+    // Material overrides land in the scene's list.
+    let skylight = &scene.objects[3];
+    let m = &scene.materials[skylight.mesh.material_ids[0] as usize];
+    assert_eq!(m.name, "diffuser");
+    assert!(m.is_emissive());
+    assert!(scene.has_emissive_triangles());
+    assert_eq!(scene.lights.len(), 2);
+    assert!(
+        matches!(scene.lights[0].kind, LightKind::Spot { outer_cone_angle, .. } if (outer_cone_angle - 25f32.to_radians()).abs() < 1e-6)
+    );
+    assert_eq!(scene.cameras.len(), 1);
+    assert_eq!(scene.bake.samples_per_vertex, Some(2048));
+}
+
+fn parse_err(text: &str) -> String {
+    scene_file::parse(Path::new("/rooms/bad.toml"), text)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn unknown_keys_name_line_and_key() {
+    let e = parse_err(
+        "name = \"x\"\n\n[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ncolour = [1, 0, 0]\n",
+    );
+    assert!(e.starts_with("/rooms/bad.toml: line 5"), "{e}");
+    assert!(e.contains("colour"), "{e}");
+    let e = parse_err("[camera]\nposition = [0, 0, 1]\ntarget = [0, 0, 0]\nfov = 40\n");
+    assert!(e.contains("line 4") && e.contains("fov"), "{e}");
+    let e = parse_err("[[light]]\nkind = \"area\"\nintensity = 1\n");
+    assert!(e.contains("line 2") && e.contains("area"), "{e}");
+}
+
+#[test]
+fn bad_values_name_line_and_key() {
+    let cases = [
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"volume\", resolution = [0, 8, 8] }\n",
+            "object[0].grid",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"planar\", resolution = [100000, 8] }\n",
+            "object[0].grid",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [-1, 1] }\n",
+            "object[0].shape.size",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\nsimplify = { ratio = 1.5 }\n",
+            "object[0].simplify",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\nmaterial = { base_color = [2, 0, 0] }\n",
+            "base_color",
+        ),
+        (
+            "[[object]]\nname = \"a\"\nshape = { kind = \"quad\", size = [1, 1] }\n[[object]]\nname = \"a\"\nshape = { kind = \"quad\", size = [1, 1] }\n",
+            "already named",
+        ),
+        (
+            "[[object]]\nname = \"a\"\n",
+            "exactly one of `path` or `shape`",
+        ),
+        (
+            "[[light]]\nkind = \"spot\"\nposition = [0, 1, 0]\ndirection = [0, -1, 0]\nintensity = 1\ninner_cone_deg = 40\nouter_cone_deg = 30\n",
+            "cone",
+        ),
+        (
+            "[[light]]\nkind = \"point\"\nintensity = 1\n",
+            "light[0].position",
+        ),
+        (
+            "[[light]]\nkind = \"directional\"\nintensity = 1\ndirection = [0, 0, 0]\n",
+            "direction",
+        ),
+        (
+            "[camera]\nposition = [0, 0, 0]\ntarget = [0, 0, 0]\n",
+            "camera",
+        ),
+        ("[bake]\nsamples_per_vertex = 0\n", "samples_per_vertex"),
+    ];
+    for (text, expected) in cases {
+        let e = parse_err(text);
+        assert!(e.starts_with("/rooms/bad.toml: "), "{e}");
+        assert!(e.contains(expected), "expected `{expected}` in: {e}");
+    }
+    // Errors after parsing still carry a line number.
+    let e = parse_err(
+        "name = \"x\"\n[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"volume\", resolution = [1, 8, 8] }\n",
+    );
+    assert!(e.contains("line 2"), "{e}");
+}
+
+#[test]
+fn missing_referenced_file_names_both_files() {
+    let dir = std::env::temp_dir().join(format!("ivg-scene-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("room.toml");
+    std::fs::write(&scene, "[[object]]\npath = \"scans/missing.ply\"\n").unwrap();
+    let e = ivg_scene::load(&scene).unwrap_err().to_string();
+    assert!(
+        e.contains("room.toml") && e.contains("line 1") && e.contains("missing.ply"),
+        "{e}"
+    );
+    std::fs::write(&scene, "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\nmaterial = { normal_texture = \"nope.png\" }\n").unwrap();
+    let e = ivg_scene::load(&scene).unwrap_err().to_string();
+    assert!(e.contains("room.toml") && e.contains("nope.png"), "{e}");
+    std::fs::write(&scene, "[[object]]\npath = \"other.toml\"\n").unwrap();
+    std::fs::write(dir.join("other.toml"), "").unwrap();
+    let e = ivg_scene::load(&scene).unwrap_err().to_string();
+    assert!(e.contains("scene file cannot be placed"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn fit_height_scales_and_grounds() {
+    let text = "[[object]]\nshape = { kind = \"statue\", triangles = 2000, height = 10.0 }\nfit_height = 2.0\ntranslate = [1, 0, 0]\n";
+    let scene = scene_file::parse(Path::new("fit.toml"), text).unwrap();
+    let b = scene.objects[0].mesh.bounds();
+    assert!(
+        (b.size().y - 2.0).abs() < 1e-4 && b.min.y.abs() < 1e-5,
+        "{b:?}"
+    );
+    assert!((b.center().x - 1.0).abs() < 0.05, "{b:?}");
+}
