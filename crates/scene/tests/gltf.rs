@@ -738,6 +738,32 @@ fn malformed_accessors_are_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("expected Vec3"), "{e}");
+    // POSITION without the required min/max: loaded, with a warning.
+    let doc = document(&g, r#""nodes": [{"mesh": 0}]"#)
+        .replacen(r#""min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]"#, "", 1)
+        .replacen(
+            r#""VEC3",
+              }"#,
+            r#""VEC3"}"#,
+            1,
+        );
+    let a = load(&write("acc", "nominmax.gltf", doc.as_bytes()))
+        .unwrap_or_else(|e| panic!("{e}\n{doc}"));
+    assert_eq!(a.triangle_count(), 1);
+    assert!(
+        a.warnings.iter().any(|w| w.contains("min/max")),
+        "{:?}",
+        a.warnings
+    );
+    // A node light without the root's light list: an error, not a panic.
+    let doc = document(
+        &g,
+        r#""nodes": [{"mesh": 0, "extensions": {"KHR_lights_punctual": {"light": 0}}}]"#,
+    );
+    let e = load(&write("acc", "nolight.gltf", doc.as_bytes()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nolight.gltf") && e.contains("light"), "{e}");
     // Bad JSON.
     let e = load(&write("acc", "bad.gltf", b"{\"asset\": "))
         .unwrap_err()

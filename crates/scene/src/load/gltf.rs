@@ -19,6 +19,9 @@
 //!   (sRGB for base colour and emission, linear for normal maps), in order of
 //!   first use; images no material reads (occlusion, metal/roughness) are
 //!   never decoded.
+//! - TEXCOORD_0 as is (v down), TANGENT with its handedness, COLOR_0 as
+//!   linear RGB; other texture coordinate sets are not read (a material
+//!   using one gets a warning and TEXCOORD_0).
 //! - lights at their node's world translation, shining along the node's world
 //!   rotation applied to −Z; perspective cameras at their node's world
 //!   position and rotation (scale ignored).
@@ -54,8 +57,7 @@ use crate::scene::Asset;
 pub fn load(path: &Path) -> Result<Asset> {
     let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
     check_glb_header(path, &bytes)?;
-    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| SceneError::parse(path, "glTF document", e.to_string()))?;
+    let (::gltf::Gltf { document, blob }, lenient) = parse(path, &bytes)?;
     drop(bytes);
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     let buffers = read_buffers(path, base, &document, blob)?;
@@ -69,6 +71,11 @@ pub fn load(path: &Path) -> Result<Asset> {
         repairs: Repairs::default(),
         warned: HashSet::new(),
     };
+    if lenient {
+        loader.warn(
+            "POSITION accessors lack the min/max the specification requires; loaded anyway".into(),
+        );
+    }
     loader.materials()?;
     loader.walk()?;
     let Loader {
@@ -76,6 +83,28 @@ pub fn load(path: &Path) -> Result<Asset> {
     } = loader;
     asset.warnings.extend(repairs.warnings(path));
     Ok(asset)
+}
+
+/// Parses and validates the document. Validation must pass (the `gltf`
+/// crate's accessors unwrap the indices it checks), except for the one rule
+/// exporters commonly break and ivg does not rely on: POSITION accessors
+/// without `min`/`max`. Returns whether that rule was waived.
+fn parse(path: &Path, bytes: &[u8]) -> Result<(::gltf::Gltf, bool)> {
+    let err = |e: ::gltf::Error| SceneError::parse(path, "glTF document", e.to_string());
+    match ::gltf::Gltf::from_slice(bytes) {
+        Ok(g) => Ok((g, false)),
+        Err(::gltf::Error::Validation(errors))
+            if errors.iter().all(|(p, e)| {
+                matches!(e, ::gltf::json::validation::Error::Missing)
+                    && (p.as_str().ends_with(".min") || p.as_str().ends_with(".max"))
+            }) =>
+        {
+            ::gltf::Gltf::from_slice_without_validation(bytes)
+                .map(|g| (g, true))
+                .map_err(err)
+        }
+        Err(e) => Err(err(e)),
+    }
 }
 
 /// `Glb::from_slice` subtracts the header size from the declared length
@@ -928,6 +957,24 @@ impl Loader<'_> {
             ),
             None => None,
         };
+        let colors = match p.get(&Semantic::Colors(0)) {
+            Some(a) => {
+                let dims = a.dimensions();
+                let flat = if dims == Dimensions::Vec4 {
+                    self.floats(&a, Dimensions::Vec4, &ctx("COLOR_0"))?
+                } else {
+                    self.floats(&a, Dimensions::Vec3, &ctx("COLOR_0"))?
+                };
+                let k = dims.multiplicity();
+                // Linear RGB already (glTF §3.7.2.1); alpha is not used.
+                Some(
+                    flat.chunks_exact(k)
+                        .map(|c| Vec3::new(c[0], c[1], c[2]).clamp(Vec3::ZERO, Vec3::ONE))
+                        .collect::<Vec<_>>(),
+                )
+            }
+            None => None,
+        };
         let indices = match p.indices() {
             Some(a) => self.indices(&a, &ctx("indices"))?,
             None => (0..n as u32).collect(),
@@ -947,6 +994,7 @@ impl Loader<'_> {
             normals,
             uvs,
             tangents,
+            colors,
             material_ids: vec![material; triangles.len()],
             triangles,
             ..Mesh::default()
