@@ -863,9 +863,11 @@ fn strips_points_and_directional_lights() {
     );
     let doc = document(
         &g,
-        r#""nodes": [{"mesh": 0}, {"mesh": 1}, {"rotation": [-0.5, 0.5, 0.5, 0.5], "extensions": {"KHR_lights_punctual": {"light": 0}}}],
+        r#""nodes": [{"mesh": 0}, {"mesh": 1}, {"rotation": [-0.5, 0.5, 0.5, 0.5], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 1}}}],
         "extensionsUsed": ["KHR_lights_punctual"],
-        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 3, "color": [1, 0.9, 0.8]}]}}"#,
+        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 3, "color": [1, 0.9, 0.8]},
+            {"type": "spot", "spot": {}}]}}"#,
     )
     .replace(
         r#""indices": 2}]}]"#,
@@ -886,11 +888,65 @@ fn strips_points_and_directional_lights() {
         "{:?}",
         a.warnings
     );
-    assert_eq!(a.lights.len(), 1);
+    assert_eq!(a.lights.len(), 2);
     let l = &a.lights[0];
     assert_eq!(l.kind, LightKind::Directional);
     assert_eq!(l.intensity, 3.0);
     // q = (−½, ½, ½, ½): a rotation by 120° about (−1,1,1)/√3, which maps
     // x → −z, y → −x, z → y; so −Z → −Y.
     assert!(close(l.direction, Vec3::NEG_Y, 1e-6), "{}", l.direction);
+    // A spot without angles gets the specification's defaults, 0 and π/4,
+    // and the defaults for colour and intensity (white, 1 cd).
+    let spot = &a.lights[1];
+    assert_eq!(
+        spot.kind,
+        LightKind::Spot {
+            inner_cone_angle: 0.0,
+            outer_cone_angle: std::f32::consts::FRAC_PI_4
+        }
+    );
+    assert_eq!((spot.color, spot.intensity), (Vec3::ONE, 1.0));
+    assert_eq!(spot.position, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(spot.direction, Vec3::NEG_Z);
+}
+
+#[test]
+fn embedded_image_decoded_once_per_colour_space() {
+    // A 1×1 RGBA PNG as a data: URI, used by two materials' base colour and
+    // emission (sRGB: one texture) and as a normal map (linear: a second).
+    const PNG: &str = "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==";
+    let g = triangle();
+    let doc = document(
+        &g,
+        &format!(
+            r#""nodes": [{{"mesh": 0}}],
+            "materials": [
+                {{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}, "emissiveTexture": {{"index": 1, "texCoord": 1}}}},
+                {{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 1}}}}, "normalTexture": {{"index": 0, "scale": 0.5}}}}
+            ],
+            "textures": [{{"source": 0}}, {{"source": 0}}],
+            "images": [{{"uri": "data:image/png;base64,{PNG}"}}]"#
+        ),
+    );
+    let a = load(&write("embedded", "e.gltf", doc.as_bytes())).unwrap();
+    assert_eq!(a.textures.len(), 2);
+    let [m0, m1] = [&a.materials[0], &a.materials[1]];
+    let srgb = m0.base_color_texture.unwrap();
+    assert_eq!(m0.emission_texture, Some(srgb));
+    assert_eq!(m1.base_color_texture, Some(srgb));
+    let nm = m1.normal_map.unwrap();
+    assert_ne!(nm.texture, srgb);
+    assert_eq!(nm.scale, 0.5);
+    assert_eq!(a.textures[srgb].color_space, ColorSpace::Srgb);
+    assert_eq!(a.textures[nm.texture].color_space, ColorSpace::Linear);
+    assert_eq!((a.textures[srgb].width, a.textures[srgb].height), (1, 1));
+    assert!(a.textures[srgb].source.as_os_str().is_empty());
+    assert!(
+        a.warnings.iter().any(|w| w.contains("TEXCOORD_1")),
+        "{:?}",
+        a.warnings
+    );
+    // The mesh has no material: it gets the default, appended after the two.
+    assert_eq!(a.materials.len(), 3);
+    assert_eq!(a.meshes[0].material_ids, vec![2]);
 }
