@@ -67,8 +67,9 @@ fn normal_tangent_test_has_normal_map() {
 }
 
 /// README: "if each colored arrow points directly at a target of the same
-/// color, the test passes". The arrows' meshes point along local +Y from
-/// y = −1 to the tip plane y = 3; the node rotations below are copied from
+/// color, the test passes". The X and Z arrows' meshes point along local +Y
+/// (from −1 to the tip plane at 3), the Y arrows' along local −Z (Y1) and +Z
+/// (Y2), over the same span; the node rotations below are copied from
 /// OrientationTest.gltf (quaternions x,y,z,w for set 1, column-major
 /// matrices for set 2), and the world axis of each is worked out by hand.
 #[test]
