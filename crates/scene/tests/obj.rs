@@ -260,6 +260,23 @@ fn uvs_are_flipped_to_v_down_and_normals_read() {
     }
     // The file's normal, normalised.
     assert!(mesh.normals.iter().all(|n| *n == Vec3::Z));
+
+    // `vt u` alone: v defaults to 0, so 1 after the flip.
+    let dir = write_files(
+        "uvs-one",
+        &[(
+            "t.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nf 1/1 2/1 3/1\n",
+        )],
+    );
+    let mesh = &obj::load(&dir.join("t.obj")).unwrap().meshes[0];
+    assert!(
+        mesh.uvs
+            .as_ref()
+            .unwrap()
+            .iter()
+            .all(|uv| *uv == Vec2::new(0.5, 1.0))
+    );
 }
 
 #[test]
@@ -440,6 +457,7 @@ fn empty_file_is_an_error() {
         ("empty", ""),
         ("comments", "# nothing\n\n"),
         ("points", "v 0 0 0\nv 1 0 0\np 1 2\nl 1 2\n"),
+        ("degenerate", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"),
     ] {
         let dir = write_files(name, &[("a.obj", text)]);
         match obj::load(&dir.join("a.obj")) {
@@ -459,6 +477,7 @@ fn malformed_lines_name_the_line() {
         ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "line 4", "`x`"),
         ("v 0 0 0\nvn 1 a 0\n", "line 2", "vn"),
         ("v 0 0 0\nv 1 0 0 1 1 1\n", "line 2", "colour"),
+        ("v 0 0 0 1 1 1\nv 1 0 0 a b c\n", "line 2", "colour `a b c`"),
         ("v 0 0 0\n\0\0\0garbage", "line 2", "binary"),
     ] {
         let dir = write_files("malformed", &[("a.obj", text)]);
@@ -577,4 +596,20 @@ fn sponza_style_case_and_backslash_mtllib() {
     assert_eq!(asset.materials.len(), 1);
     assert_eq!(asset.materials[0].base_color, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(asset.meshes[0].material_ids, [0]);
+}
+
+#[test]
+fn vertex_colours_are_decoded_from_srgb() {
+    let dir = write_files(
+        "colours",
+        &[(
+            "a.obj",
+            "v 0 0 0 1 0.5 0\nv 1 0 0 1 0.5 0\nv 0 1 0 1 0.5 0\nf 1 2 3\n",
+        )],
+    );
+    let mesh = &obj::load(&dir.join("a.obj")).unwrap().meshes[0];
+    let want = Vec3::new(1.0, ivg_scene::material::srgb_to_linear(0.5), 0.0);
+    for c in mesh.colors.as_ref().unwrap() {
+        assert!((*c - want).length() < 1e-6, "{c}");
+    }
 }

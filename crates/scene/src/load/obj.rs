@@ -107,8 +107,9 @@ pub fn load(path: &Path) -> Result<Asset> {
     let library = shared.materials.take();
     let mut asset = Asset::default();
     let mut geometry = Geometry::default();
-    for model in &models {
-        geometry.add(path, model, &mut warnings)?;
+    // By value, so that each model's arrays are freed once copied.
+    for model in models {
+        geometry.add(path, &model, &mut warnings)?;
     }
     if geometry.triangles.is_empty() {
         return Err(SceneError::invalid(
@@ -162,6 +163,15 @@ pub fn load(path: &Path) -> Result<Asset> {
         groups: geometry.groups,
     };
     let (mesh, repairs) = mesh.finish(path)?;
+    if mesh.triangles.is_empty() {
+        return Err(SceneError::invalid(
+            path,
+            format!(
+                "the file holds no triangles: all {} have zero area",
+                repairs.zero_area_triangles
+            ),
+        ));
+    }
     warnings.extend(repairs.warnings(path));
     asset.meshes.push(mesh);
     asset.warnings = warnings;
@@ -411,6 +421,19 @@ impl<'s, 'a, R: BufRead> ObjLines<'s, 'a, R> {
                     }
                 }
                 let colored = rest.len() >= 3;
+                // tobj skips a colour it cannot parse, which would shift the
+                // colours of all later vertices.
+                if colored
+                    && !rest[..3]
+                        .iter()
+                        .all(|w| w.parse::<f64>().is_ok_and(f64::is_finite))
+                {
+                    return Err(SceneError::parse(
+                        obj,
+                        format!("line {number}: vertex {}", c.v),
+                        format!("colour `{}` is not three numbers", rest[..3].join(" ")),
+                    ));
+                }
                 match c.colored {
                     None => c.colored = Some(colored),
                     Some(first) if first != colored => {
@@ -429,6 +452,13 @@ impl<'s, 'a, R: BufRead> ObjLines<'s, 'a, R> {
             }
             "vt" => {
                 c.vt += 1;
+                // `vt u` is legal (v defaults to 0) but tobj needs two numbers.
+                let mut probe = trimmed.split_whitespace().skip(1);
+                if let (Some(u), None) = (probe.next(), probe.next())
+                    && u.parse::<f64>().is_ok_and(f64::is_finite)
+                {
+                    return Ok(Some(format!("vt {u} 0\n")));
+                }
                 if let Some(uv) = parse_floats::<2>(&mut words)
                     && !uv.iter().all(|x| x.is_finite())
                 {
