@@ -596,6 +596,11 @@ fn sponza_style_case_and_backslash_mtllib() {
     assert_eq!(asset.materials.len(), 1);
     assert_eq!(asset.materials[0].base_color, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(asset.meshes[0].material_ids, [0]);
+    assert!(
+        asset.warnings.iter().any(|w| w.contains("Sub\\A.MTL")),
+        "{:?}",
+        asset.warnings
+    );
 }
 
 #[test]

@@ -203,7 +203,11 @@ impl<'a> Shared<'a> {
     fn new(obj: &'a Path) -> Self {
         Shared {
             obj,
-            dir: obj.parent().map(Path::to_path_buf).unwrap_or_default(),
+            // `a.obj` has the parent "", which `read_dir` does not accept.
+            dir: match obj.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            },
             line: Cell::new(0),
             error: RefCell::new(None),
             mtllib: RefCell::new(String::new()),
@@ -264,12 +268,12 @@ impl<'a> Shared<'a> {
                 "names no material library",
             ));
         }
-        let files: Vec<PathBuf> = match resolve(&self.dir, &written) {
-            Some((file, _)) => vec![file],
+        let files: Vec<(PathBuf, bool)> = match resolve(&self.dir, &written) {
+            Some(found) => vec![found],
             None => {
                 let mut files = Vec::new();
                 for name in written.split_whitespace() {
-                    let Some((file, _)) = resolve(&self.dir, name) else {
+                    let Some(found) = resolve(&self.dir, name) else {
                         return Err(SceneError::parse(
                             self.obj,
                             element,
@@ -279,13 +283,20 @@ impl<'a> Shared<'a> {
                             ),
                         ));
                     };
-                    files.push(file);
+                    files.push(found);
                 }
                 files
             }
         };
         let mut out = Vec::new();
-        for file in files {
+        for (file, inexact) in files {
+            if inexact {
+                self.warnings.borrow_mut().push(format!(
+                    "{}: {element}: `{written}` found as {} (the name differs in case or folder)",
+                    self.obj.display(),
+                    file.display()
+                ));
+            }
             let bytes = std::fs::read(&file).map_err(|e| {
                 SceneError::parse(
                     self.obj,
