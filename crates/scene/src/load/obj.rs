@@ -412,9 +412,19 @@ impl<'s, 'a, R: BufRead> ObjLines<'s, 'a, R> {
             "v" => {
                 c.v += 1;
                 let xyz = parse_floats::<3>(&mut words);
-                let rest: Vec<&str> = words.collect();
+                // Up to four more words (w, or r g b), without allocating:
+                // this runs once per vertex of a scan.
+                let mut more = [""; 4];
+                let mut n_more = 0;
+                for w in words {
+                    if let Some(slot) = more.get_mut(n_more) {
+                        *slot = w;
+                    }
+                    n_more += 1;
+                }
+                let rest = &more[..n_more.min(4)];
                 if let Some(mut p) = xyz {
-                    if let [w] = rest[..]
+                    if let [w] = *rest
                         && let Ok(w) = w.parse::<f64>()
                         && w != 0.0
                     {
