@@ -94,7 +94,22 @@ fn every_cornell_box_loads() {
         if path.extension().is_some_and(|e| e == "obj") {
             let asset = obj::load(&path).unwrap_or_else(|e| panic!("{e}"));
             let mesh = &asset.meshes[0];
-            assert!(mesh.triangle_count() >= 12, "{}", path.display());
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            let (triangles, emissive) = match name.as_str() {
+                "CornellBox-Empty-RG.obj" => (12, true),
+                "CornellBox-Original.obj" => (36, true),
+                "CornellBox-Sphere.obj" => (2188, true),
+                // tinyobjloader's box marks its light with `Ka 20 20 20`, not
+                // `Ke`: nothing emits there.
+                "cornell_box.obj" => (36, false),
+                other => panic!("unexpected file {other}"),
+            };
+            assert_eq!(mesh.triangle_count(), triangles, "{name}");
+            assert_eq!(
+                asset.materials.iter().any(|m| m.is_emissive()),
+                emissive,
+                "{name}"
+            );
             assert!(
                 mesh.material_ids
                     .iter()
