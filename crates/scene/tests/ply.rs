@@ -2,7 +2,7 @@
 //! (skipped with a message otherwise), and synthetic files written to the
 //! temporary directory for every format variant and malformed case.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -566,7 +566,7 @@ fn truncated_ascii() {
     );
     let m = fails(
         "cut_vertices.ply",
-        QUADS[..QUADS.find("2.5 2 0").unwrap()].as_bytes(),
+        &QUADS.as_bytes()[..QUADS.find("2.5 2 0").unwrap()],
         "",
     );
     assert!(m.contains("vertex") && m.contains("9 vertices"), "{m}");

@@ -262,9 +262,8 @@ impl Source {
         Ok(true)
     }
 
-    /// The next line without its `\n` (or `\r\n`) and the bytes it took,
-    /// `None` at end of input, `Err` when longer than [`MAX_HEADER_LINE`].
-    fn header_line(&mut self) -> io::Result<Option<Result<(&[u8], u64), ()>>> {
+    /// The next header line.
+    fn header_line(&mut self) -> io::Result<HeaderLine<'_>> {
         let mut searched = 0;
         loop {
             let unread = &self.buf[self.pos + searched..self.end];
@@ -273,23 +272,33 @@ impl Source {
                 let stop = self.pos + searched + i;
                 self.pos = stop + 1;
                 let taken = (stop + 1 - start) as u64;
-                return Ok(Some(Ok((trim_cr(&self.buf[start..stop]), taken))));
+                return Ok(HeaderLine::Line(trim_cr(&self.buf[start..stop]), taken));
             }
             searched = self.available();
             if searched > MAX_HEADER_LINE {
-                return Ok(Some(Err(())));
+                return Ok(HeaderLine::TooLong);
             }
             if !self.refill()? {
                 if self.available() == 0 {
-                    return Ok(None);
+                    return Ok(HeaderLine::End);
                 }
                 let start = self.pos;
                 self.pos = self.end;
                 let taken = (self.end - start) as u64;
-                return Ok(Some(Ok((trim_cr(&self.buf[start..self.end]), taken))));
+                return Ok(HeaderLine::Line(trim_cr(&self.buf[start..self.end]), taken));
             }
         }
     }
+}
+
+/// What [`Source::header_line`] found.
+enum HeaderLine<'a> {
+    /// A line without its `\n` (or `\r\n`), and the bytes it took.
+    Line(&'a [u8], u64),
+    /// No `\n` within [`MAX_HEADER_LINE`] bytes.
+    TooLong,
+    /// The end of input.
+    End,
 }
 
 fn trim_cr(line: &[u8]) -> &[u8] {
@@ -331,7 +340,7 @@ pub fn load(path: &Path) -> Result<Asset> {
 
     let plan = Plan::new(&header, path)?;
     let body = match header.format {
-        Format::Ascii => read_body(&mut Ascii { src: &mut src }, &header, &plan, path)?,
+        Format::Ascii => read_body(&mut Ascii::new(&mut src), &header, &plan, path)?,
         Format::BinaryLe => {
             read_body(&mut Binary::<false> { src: &mut src }, &header, &plan, path)?
         }
@@ -412,21 +421,21 @@ fn read_header(src: &mut Source, path: &Path) -> Result<Header> {
     loop {
         line_no += 1;
         let line = match src.header_line().map_err(io_err)? {
-            None => {
+            HeaderLine::End => {
                 return Err(SceneError::parse(
                     path,
                     at(line_no),
                     "the file ends before `end_header`",
                 ));
             }
-            Some(Err(())) => {
+            HeaderLine::TooLong => {
                 return Err(SceneError::parse(
                     path,
                     at(line_no),
                     format!("longer than {MAX_HEADER_LINE} bytes (missing `end_header`?)"),
                 ));
             }
-            Some(Ok((line, taken))) => {
+            HeaderLine::Line(line, taken) => {
                 bytes += taken;
                 line
             }
@@ -689,17 +698,17 @@ impl Plan {
                         ),
                     ));
                 };
-                if let Kind::List { item, .. } = e.properties[i].kind {
-                    if !item.is_integer() {
-                        return Err(SceneError::parse(
-                            path,
-                            format!("header line {}", e.line),
-                            format!(
-                                "`{}` of element `{}`: the index type must be an integer type",
-                                e.properties[i].name, e.name
-                            ),
-                        ));
-                    }
+                if let Kind::List { item, .. } = e.properties[i].kind
+                    && !item.is_integer()
+                {
+                    return Err(SceneError::parse(
+                        path,
+                        format!("header line {}", e.line),
+                        format!(
+                            "`{}` of element `{}`: the index type must be an integer type",
+                            e.properties[i].name, e.name
+                        ),
+                    ));
                 }
             }
         }
@@ -820,17 +829,26 @@ fn is_space(b: u8) -> bool {
     is_blank(b) || b == b'\n'
 }
 
+/// The ASCII format, one line at a time: [`Decode::begin`] makes the whole
+/// line of an element available in the buffer (so values never straddle a
+/// refill), and values are scanned within it.
 struct Ascii<'a> {
     src: &'a mut Source,
+    /// End of the current line in `src.buf` (its `\n`, or the end of input).
+    line_end: usize,
 }
 
-impl Ascii<'_> {
-    /// Skips blanks (and newlines too when `lines` is set); false at end of input.
-    fn skip_blanks(&mut self, newlines: bool) -> io::Result<bool> {
+impl<'a> Ascii<'a> {
+    fn new(src: &'a mut Source) -> Ascii<'a> {
+        Ascii { src, line_end: 0 }
+    }
+
+    /// Skips whitespace, newlines included; false at end of input.
+    fn skip_space(&mut self) -> io::Result<bool> {
         loop {
             let buf = &self.src.buf[..self.src.end];
             let mut p = self.src.pos;
-            while p < buf.len() && (is_blank(buf[p]) || (newlines && buf[p] == b'\n')) {
+            while p < buf.len() && is_space(buf[p]) {
                 p += 1;
             }
             self.src.pos = p;
@@ -843,37 +861,38 @@ impl Ascii<'_> {
         }
     }
 
+    /// Skips blanks on the current line.
+    #[inline]
+    fn skip_blanks(&mut self) {
+        let line = &self.src.buf[..self.line_end];
+        let mut p = self.src.pos;
+        while p < line.len() && is_blank(line[p]) {
+            p += 1;
+        }
+        self.src.pos = p;
+    }
+
     /// The next value on the current line, as a range of the buffer.
+    #[inline]
     fn token(&mut self) -> Read1<(usize, usize)> {
-        if !self.skip_blanks(false)? {
-            return Err(Fail::Eof);
+        self.skip_blanks();
+        let start = self.src.pos;
+        if start >= self.line_end {
+            return Err(if self.line_end == self.src.end && self.src.eof {
+                Fail::Eof
+            } else {
+                Fail::EndOfLine
+            });
         }
-        if self.src.buf[self.src.pos] == b'\n' {
-            return Err(Fail::EndOfLine);
-        }
-        let mut start = self.src.pos;
+        let line = &self.src.buf[..self.line_end];
         let mut p = start;
-        loop {
-            let buf = &self.src.buf[..self.src.end];
-            while p < buf.len() && !is_space(buf[p]) {
-                p += 1;
-            }
-            if p - start > MAX_TOKEN_BYTES {
-                return Err(Fail::Bad(format!(
-                    "a value longer than {MAX_TOKEN_BYTES} bytes"
-                )));
-            }
-            if p < self.src.end || self.src.eof {
-                break;
-            }
-            let len = p - start;
-            self.src.pos = start;
-            let more = self.src.refill()?;
-            start = self.src.pos;
-            p = start + len;
-            if !more {
-                break;
-            }
+        while p < line.len() && !is_blank(line[p]) {
+            p += 1;
+        }
+        if p - start > MAX_TOKEN_BYTES {
+            return Err(Fail::Bad(format!(
+                "a value longer than {MAX_TOKEN_BYTES} bytes"
+            )));
         }
         self.src.pos = p;
         Ok((start, p))
@@ -905,32 +924,107 @@ fn parse_int(t: &[u8]) -> Option<i64> {
     Some(if neg { -v } else { v })
 }
 
+/// Where `\n` is in `bytes`.
+#[inline]
+fn find_newline(bytes: &[u8]) -> Option<usize> {
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'\n' {
+            return Some(i);
+        }
+        i += 1;
+    }
+    None
+}
+
+/// Parses a decimal number. Plain decimals of up to 19 significant digits
+/// whose value is an exact f64 times a power of ten up to 10²² — what scanners
+/// write — take Clinger's fast path (one correctly rounded multiply or divide
+/// of exact operands); everything else goes to the standard library.
+#[inline]
 fn parse_float(t: &[u8]) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let (neg, mut i) = match t.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
+    };
+    let mut mantissa: u64 = 0;
+    let mut digits = 0;
+    let mut scale = 0usize;
+    let mut seen_dot = false;
+    while i < t.len() {
+        let b = t[i];
+        if b.is_ascii_digit() {
+            if digits == 19 {
+                return parse_float_slow(t);
+            }
+            mantissa = mantissa * 10 + u64::from(b - b'0');
+            if mantissa != 0 {
+                digits += 1;
+            }
+            if seen_dot {
+                scale += 1;
+            }
+        } else if b == b'.' && !seen_dot {
+            seen_dot = true;
+        } else {
+            return parse_float_slow(t);
+        }
+        i += 1;
+    }
+    let has_digit = t.len() > usize::from(neg || t.first() == Some(&b'+')) + usize::from(seen_dot);
+    if !has_digit || mantissa >= 1 << 53 || scale > 22 {
+        return parse_float_slow(t);
+    }
+    let v = mantissa as f64 / POW10[scale];
+    Some(if neg { -v } else { v })
+}
+
+fn parse_float_slow(t: &[u8]) -> Option<f64> {
     std::str::from_utf8(t).ok()?.parse::<f64>().ok()
 }
 
 impl Decode for Ascii<'_> {
     fn begin(&mut self) -> Read1<()> {
-        if self.skip_blanks(true)? {
-            Ok(())
-        } else {
-            Err(Fail::Eof)
+        if !self.skip_space()? {
+            return Err(Fail::Eof);
+        }
+        let mut searched = 0;
+        loop {
+            let from = self.src.pos + searched;
+            if let Some(i) = find_newline(&self.src.buf[from..self.src.end]) {
+                self.line_end = from + i;
+                return Ok(());
+            }
+            searched = self.src.available();
+            if !self.src.refill()? {
+                if self.src.available() == self.src.buf.len() {
+                    return Err(Fail::Bad(format!(
+                        "a line longer than {BUFFER_BYTES} bytes"
+                    )));
+                }
+                self.line_end = self.src.end;
+                return Ok(());
+            }
         }
     }
 
     fn end(&mut self) -> Read1<()> {
-        if !self.skip_blanks(false)? {
-            return Ok(());
+        self.skip_blanks();
+        if self.src.pos < self.line_end {
+            let (s, e) = self.token()?;
+            return Err(Fail::Bad(format!(
+                "more values on the line than the header declares (`{}` after the last property)",
+                show(&self.src.buf[s..e])
+            )));
         }
-        if self.src.buf[self.src.pos] == b'\n' {
-            self.src.pos += 1;
-            return Ok(());
-        }
-        let (s, e) = self.token()?;
-        Err(Fail::Bad(format!(
-            "more values on the line than the header declares (`{}` after the last property)",
-            show(&self.src.buf[s..e])
-        )))
+        // Past the `\n` (or at the end of input).
+        self.src.pos = (self.line_end + 1).min(self.src.end);
+        Ok(())
     }
 
     fn float(&mut self, _: Scalar) -> Read1<f64> {
@@ -960,7 +1054,7 @@ impl Decode for Ascii<'_> {
     }
 
     fn trailing(&mut self) -> Read1<bool> {
-        Ok(self.skip_blanks(true)?)
+        Ok(self.skip_space()?)
     }
 }
 
@@ -1104,9 +1198,10 @@ fn read_body<D: Decode>(d: &mut D, header: &Header, plan: &Plan, path: &Path) ->
                     } else if polygon.len() < 3 {
                         body.short_faces += 1;
                     } else {
-                        let v0 = polygon[0];
-                        body.triangles
-                            .extend(polygon.windows(2).skip(1).map(|w| [v0, w[0], w[1]]));
+                        for k in 2..polygon.len() {
+                            body.triangles
+                                .push([polygon[0], polygon[k - 1], polygon[k]]);
+                        }
                     }
                 }
             }
