@@ -525,6 +525,113 @@ fn tristrips_are_read() {
     );
 }
 
+/// A grid of `n`×`n` quads, big enough that values straddle the loader's
+/// buffer refills, written in every format: all must load the same mesh.
+#[test]
+fn large_grid_agrees_across_formats() {
+    let n = 200usize;
+    let verts: Vec<[f64; 3]> = (0..=n)
+        .flat_map(|j| {
+            (0..=n).map(move |i| [i as f64 * 0.013, j as f64 * -0.0071, (i * j) as f64 * 1e-5])
+        })
+        .collect();
+    let quads: Vec<[u32; 4]> = (0..n)
+        .flat_map(|j| {
+            (0..n).map(move |i| {
+                let a = (j * (n + 1) + i) as u32;
+                let r = (n + 1) as u32;
+                [a, a + 1, a + 1 + r, a + r]
+            })
+        })
+        .collect();
+    let header = |format: &str| {
+        format!(
+            "ply\nformat {format} 1.0\ncomment grid\nelement vertex {}\nproperty double x\n\
+             property double y\nproperty double z\nproperty ushort red\nproperty ushort green\n\
+             property ushort blue\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+            verts.len(),
+            quads.len()
+        )
+    };
+    let mut ascii = header("ascii");
+    for v in &verts {
+        ascii += &format!("{} {} {} 65535 0 32768\n", v[0], v[1], v[2]);
+    }
+    for q in &quads {
+        ascii += &format!("4 {} {} {} {}\n", q[0], q[1], q[2], q[3]);
+    }
+    let mut files = vec![
+        ("grid.ply", ascii.clone().into_bytes()),
+        ("grid.ply.gz", gzip(ascii.as_bytes())),
+    ];
+    for big in [false, true] {
+        let mut b = header(if big {
+            "binary_big_endian"
+        } else {
+            "binary_little_endian"
+        })
+        .into_bytes();
+        for v in &verts {
+            for &c in v {
+                enc(&mut b, "double", c, big);
+            }
+            for c in [65535.0, 0.0, 32768.0] {
+                enc(&mut b, "ushort", c, big);
+            }
+        }
+        for q in &quads {
+            b.push(4);
+            for &i in q {
+                enc(&mut b, "uint", f64::from(i), big);
+            }
+        }
+        files.push((if big { "grid_be.ply" } else { "grid_le.ply" }, b.clone()));
+        files.push((
+            if big {
+                "grid_be.ply.gz"
+            } else {
+                "grid_le.ply.gz"
+            },
+            gzip(&b),
+        ));
+    }
+    assert!(files[0].1.len() > 1 << 20);
+    let meshes: Vec<_> = files
+        .iter()
+        .map(|(name, bytes)| {
+            let a = load(name, bytes).unwrap_or_else(|e| panic!("{e}"));
+            assert!(a.warnings.is_empty(), "{name}: {:?}", a.warnings);
+            a.meshes.into_iter().next().unwrap()
+        })
+        .collect();
+    assert_eq!(meshes[0].triangle_count(), 2 * n * n);
+    assert_eq!(meshes[0].positions[n + 2], Vec3::new(0.013, -0.0071, 1e-5));
+    let c = meshes[0].colors.as_ref().unwrap()[0];
+    assert!(
+        (c - Vec3::new(1.0, 0.0, srgb_to_linear(32768.0 / 65535.0))).length() < 1e-6,
+        "{c}"
+    );
+    for (m, (name, _)) in meshes.iter().zip(&files) {
+        assert_eq!(m.positions, meshes[0].positions, "{name}");
+        assert_eq!(m.triangles, meshes[0].triangles, "{name}");
+        assert_eq!(m.colors, meshes[0].colors, "{name}");
+    }
+}
+
+#[test]
+fn data_after_the_last_element_is_a_warning() {
+    let a = load(
+        "trailing.ply",
+        (QUADS.to_owned() + "\n\n9 9 9\n").as_bytes(),
+    )
+    .unwrap();
+    assert_eq!(a.meshes[0].triangle_count(), 8);
+    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    assert!(
+        a.warnings[0].contains("trailing.ply") && a.warnings[0].contains("after the last element")
+    );
+}
+
 // ---------------------------------------------------------------- malformed
 
 #[test]
@@ -729,8 +836,8 @@ fn garbage_bytes() {
     // Gzip noise.
     let mut gz = vec![0x1f, 0x8b];
     gz.extend_from_slice(&garbage);
-    let e = load("garbage.ply.gz", &gz).unwrap_err().to_string();
-    assert!(e.contains("garbage.ply.gz"), "{e}");
+    let m = fails("garbage.ply.gz", &gz, "header");
+    assert!(m.contains("corrupt compressed data"), "{m}");
 }
 
 #[test]

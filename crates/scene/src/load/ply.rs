@@ -393,7 +393,12 @@ pub fn load(path: &Path) -> Result<Asset> {
 }
 
 fn read_header(src: &mut Source, path: &Path) -> Result<Header> {
-    let io_err = |e| SceneError::io(path, e);
+    let io_err = |e: io::Error| match e.kind() {
+        io::ErrorKind::InvalidData | io::ErrorKind::InvalidInput | io::ErrorKind::UnexpectedEof => {
+            SceneError::parse(path, "header", format!("corrupt compressed data: {e}"))
+        }
+        _ => SceneError::io(path, e),
+    };
     let at = |line: usize| format!("header line {line}");
     if !src.ensure(4).map_err(io_err)? && src.available() == 0 {
         return Err(SceneError::parse(
@@ -1002,7 +1007,7 @@ impl Decode for Ascii<'_> {
             }
             searched = self.src.available();
             if !self.src.refill()? {
-                if self.src.available() == self.src.buf.len() {
+                if !self.src.eof {
                     return Err(Fail::Bad(format!(
                         "a line longer than {BUFFER_BYTES} bytes"
                     )));
