@@ -873,3 +873,61 @@ fn header_errors_name_their_line() {
     );
     assert!(m.contains("count type"), "{m}");
 }
+
+/// Mutated and truncated copies of valid files (a fixed-seed LCG picks the
+/// damage) must load or fail with an error naming the file — never panic.
+#[test]
+fn damaged_files_never_panic() {
+    let originals = [
+        ("damaged.ply", QUADS.as_bytes().to_vec()),
+        (
+            "damaged_be.ply",
+            square_binary(true, "double", "ushort", "uint"),
+        ),
+        (
+            "damaged_le.ply",
+            square_binary(false, "float", "int16", "int8"),
+        ),
+        ("damaged.ply.gz", gzip(QUADS.as_bytes())),
+    ];
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 33) as usize
+    };
+    let mut failures = 0;
+    for round in 0..600 {
+        for (name, original) in &originals {
+            let mut bytes = original.clone();
+            match round % 3 {
+                0 => bytes.truncate(next() % (bytes.len() + 1)),
+                1 => {
+                    for _ in 0..1 + next() % 4 {
+                        let i = next() % bytes.len();
+                        bytes[i] = next() as u8;
+                    }
+                }
+                _ => {
+                    let i = next() % bytes.len();
+                    let digit = b"0123456789-. \n"[next() % 14];
+                    bytes.insert(i, digit);
+                }
+            }
+            let result = std::panic::catch_unwind(|| load(name, &bytes));
+            match result {
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => {
+                    failures += 1;
+                    assert!(e.to_string().contains(name), "{e}");
+                }
+                Err(_) => panic!("{name}, round {round}: the loader panicked on {bytes:?}"),
+            }
+        }
+    }
+    assert!(
+        failures > 600,
+        "only {failures} of the damaged files failed"
+    );
+}
