@@ -619,6 +619,18 @@ fn large_grid_agrees_across_formats() {
 }
 
 #[test]
+fn point_clouds_load_without_triangles_and_scenes_refuse_them() {
+    let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n\
+                property float z\nend_header\n0 0 0\n1 2 3\n";
+    let a = load("cloud.ply", text.as_bytes()).unwrap();
+    assert_eq!(a.meshes[0].vertex_count(), 2);
+    assert_eq!(a.triangle_count(), 0);
+    let t = temp("cloud.ply", text.as_bytes());
+    let e = ivg_scene::load(&t.0).unwrap_err().to_string();
+    assert!(e.contains("cloud.ply") && e.contains("no triangles"), "{e}");
+}
+
+#[test]
 fn data_after_the_last_element_is_a_warning() {
     let a = load(
         "trailing.ply",

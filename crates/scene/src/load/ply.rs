@@ -36,17 +36,26 @@
 //! `vertex_index`), any count and index integer types, polygons triangulated
 //! as fans around their first vertex. A `tristrips` element (old Stanford
 //! range scans) is read as triangle strips with `-1` restarts. Every other
-//! element and property, lists included, is skipped.
+//! element and property, lists included, is skipped. A file without faces (a
+//! point cloud) loads as a mesh without triangles, which a scene refuses.
 //!
 //! # Repairs and errors
 //!
-//! Faces with fewer than three vertices are skipped and counted in a
-//! warning (scanners write them; they carry no area). Indices are checked
-//! against the declared vertex count as they are read, so a negative or huge
-//! index is an error naming its face. Then [`Mesh::finish`] drops zero-area
-//! triangles and computes normals if the file had none; its repairs become
-//! the asset's warnings. Errors are [`SceneError::Parse`] whose element is
-//! `header line N`, `vertex N`, `face N` (or `<element name> N`).
+//! Faces with fewer than three vertices (list counts 0, 1, 2) are skipped
+//! and counted in a warning rather than failing the file: scanners write
+//! them and they carry no area. Indices are checked against the declared
+//! vertex count as they are read, so a negative or huge index is an error
+//! naming its face (the file's face number, not the triangle's). Data after
+//! the last element is ignored with a warning. Then [`Mesh::finish`] drops
+//! zero-area triangles and computes normals if the file had none; its
+//! repairs become the asset's warnings.
+//!
+//! Errors are [`SceneError::Parse`] whose element is `header line N`,
+//! `vertex N`, `face N` (or `<element name> N`), zero-based for elements and
+//! one-based for header lines. A body that ends early reads
+//! `vertex 1234: file ends early (header declares 437645 vertices)`; for an
+//! uncompressed binary file whose size is known, a body too short for the
+//! declared vertices is already refused at their `element` header line.
 //!
 //! # Why it is written this way
 //!
@@ -57,7 +66,8 @@
 //! the minimum size of the declared elements is compared with the bytes after
 //! the header (for gzip, with the most that the compressed size can expand
 //! to, 1032:1 for deflate), and vectors start at a capped capacity and grow
-//! only as elements actually arrive.
+//! only as elements actually arrive. An ASCII line must fit the 256 KiB
+//! buffer; a header line, 4 KiB; the whole header, 1 MiB.
 
 use std::fs::File;
 use std::io::{self, Read, Seek, SeekFrom};
@@ -70,7 +80,7 @@ use crate::material::{Material, srgb_to_linear};
 use crate::mesh::{Mesh, recentre};
 use crate::scene::{Asset, file_stem};
 
-/// The read buffer (also the longest header line and value are far below it).
+/// The read buffer, and so the longest ASCII line.
 const BUFFER_BYTES: usize = 1 << 18;
 /// Longest header line accepted.
 const MAX_HEADER_LINE: usize = 4096;
