@@ -24,12 +24,15 @@ fn assets() -> Option<PathBuf> {
     }
 }
 
-/// A temporary file that removes itself.
+/// A temporary file in a directory of its own; both removed on drop.
 struct Temp(PathBuf);
 
 impl Drop for Temp {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.0);
+        if let Some(dir) = self.0.parent() {
+            let _ = std::fs::remove_dir(dir);
+        }
     }
 }
 
