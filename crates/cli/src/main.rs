@@ -10,6 +10,7 @@ mod bench;
 mod info;
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -37,10 +38,18 @@ enum Command {
     },
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
         Command::Info { file } => info::run(file.as_deref()),
         Command::Bench { what } => bench::run(what),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // The error names the file and the element; a backtrace would only bury it.
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
     }
 }

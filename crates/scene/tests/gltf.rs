@@ -2,7 +2,7 @@
 //! scenes from `../shared/assets/gltf` (skipped with a message where that is
 //! absent), and small synthetic files written to a temporary directory.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -162,16 +162,22 @@ fn orientation_test_arrows_hit_their_targets() {
 }
 
 /// Loads a light test scene. The shared copies of `LightsSpot.bin` and
-/// `LightsPoint.bin` are Git LFS pointer stubs: the loader must say so, and
-/// the lights (which live in the JSON) are then tested with the `.gltf`
-/// copied beside a stand-in for the 108-byte buffer it describes (the plane
-/// from its POSITION min/max: 4 positions, 4 normals, 6 u16 indices).
+/// `LightsPoint.bin` are Git LFS pointer stubs: the loader skips the plane
+/// that needs them with a warning saying so, and the lights (which live in the
+/// JSON) are then tested with the `.gltf` copied beside a stand-in for the
+/// 108-byte buffer it describes (the plane from its POSITION min/max: 4
+/// positions, 4 normals, 6 u16 indices).
 fn light_scene(rel: &str) -> Option<Asset> {
     let p = asset(rel)?;
     match load(&p) {
-        Ok(a) => Some(a),
-        Err(e) if e.to_string().contains("Git LFS pointer") => {
-            println!("note: {e}; testing the JSON with a stand-in buffer");
+        Ok(a) if a.meshes.is_empty() => {
+            let w = a.warnings.iter().find(|w| w.contains("Git LFS pointer"));
+            let w = w.expect("a glTF without geometry must say why");
+            assert!(
+                !a.lights.is_empty(),
+                "the lights live in the JSON and must load"
+            );
+            println!("note: {w}; testing the JSON with a stand-in buffer");
             let json = std::fs::read_to_string(&p).unwrap();
             let dir = temp_dir(&rel.replace('/', "-"));
             let bin_name = p.with_extension("bin");
@@ -197,26 +203,45 @@ fn light_scene(rel: &str) -> Option<Asset> {
             std::fs::write(&copy, json).unwrap();
             Some(load(&copy).unwrap())
         }
+        Ok(a) => Some(a),
         Err(e) => panic!("{e}"),
     }
 }
 
 #[test]
-fn lfs_pointer_buffer_is_a_clear_error() {
+fn lfs_pointer_buffer_skips_its_geometry_with_a_warning() {
     let p = write(
         "lfs",
         "stub.bin",
         b"version https://git-lfs.github.com/spec/v1\noid sha256:00\nsize 108\n",
     );
-    let doc =
-        r#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 36, "uri": "stub.bin"}]}"#;
+    let doc = r#"{"asset": {"version": "2.0"},
+        "buffers": [{"byteLength": 36, "uri": "stub.bin"}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [0, 0, 0], "max": [1, 1, 0]}],
+        "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}, {"name": "lamp", "translation": [0, 2, 0],
+                   "extensions": {"KHR_lights_punctual": {"light": 0}}}],
+        "scenes": [{"nodes": [0, 1]}],
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}}"#;
     let g = p.with_file_name("stub.gltf");
     std::fs::write(&g, doc).unwrap();
-    let e = load(&g).unwrap_err().to_string();
+    let a = load(&g).unwrap();
+    assert!(a.meshes.is_empty());
+    assert_eq!(a.lights.len(), 1);
+    let w = a.warnings.join("\n");
     assert!(
-        e.contains("stub.gltf") && e.contains("`stub.bin`") && e.contains("Git LFS pointer"),
-        "{e}"
+        w.contains("stub.gltf")
+            && w.contains("`stub.bin`")
+            && w.contains("Git LFS pointer")
+            && w.contains("mesh `tri`"),
+        "{w}"
     );
+    // As a scene: no objects, the light kept, the warning shown.
+    let scene = ivg_scene::load(&g).unwrap();
+    assert!(scene.objects.is_empty() && scene.lights.len() == 1);
 }
 
 #[test]
@@ -234,7 +259,7 @@ fn spot_lights_have_their_cones() {
             panic!("{} is not a spot light", l.name);
         };
         assert!((inner_cone_angle - 0.314_159_27).abs() < 1e-6);
-        assert!((outer_cone_angle - 0.523_598_8).abs() < 1e-6);
+        assert!((outer_cone_angle - std::f32::consts::FRAC_PI_6).abs() < 1e-6);
         assert_eq!(l.intensity, 450.0);
     }
     let red = a.lights.iter().find(|l| l.name == "SpotRed").unwrap();
@@ -622,7 +647,7 @@ fn missing_image_names_file_and_uri() {
 
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let total = 12 + 8 + j.len() + 8 + bin.len();

@@ -60,12 +60,13 @@ pub fn load(path: &Path) -> Result<Asset> {
     let (::gltf::Gltf { document, blob }, lenient) = parse(path, &bytes)?;
     drop(bytes);
     let base = path.parent().unwrap_or_else(|| Path::new("."));
-    let buffers = read_buffers(path, base, &document, blob)?;
+    let (buffers, unavailable) = read_buffers(path, base, &document, blob)?;
     let mut loader = Loader {
         path,
         base,
         doc: &document,
         buffers: &buffers,
+        unavailable: &unavailable,
         asset: Asset::default(),
         default_material: None,
         repairs: Repairs::default(),
@@ -131,14 +132,19 @@ fn check_glb_header(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Reads every buffer: the GLB BIN chunk, a `data:` URI, or a file beside
-/// the glTF. Errors name the buffer and its URI.
+/// the glTF. Errors name the buffer and its URI. A buffer file that is a Git
+/// LFS pointer (a repository cloned without its LFS objects) is not an error:
+/// it is returned empty with the reason in the second list, and the
+/// primitives that need it are skipped with a warning, so that the lights,
+/// cameras and materials of the JSON still load.
 fn read_buffers(
     path: &Path,
     base: &Path,
     doc: &::gltf::Document,
     mut blob: Option<Vec<u8>>,
-) -> Result<Vec<Vec<u8>>> {
+) -> Result<(Vec<Vec<u8>>, Vec<Option<String>>)> {
     let mut out = Vec::new();
+    let mut unavailable = Vec::new();
     for buffer in doc.buffers() {
         let i = buffer.index();
         let (data, element) = match buffer.source() {
@@ -151,12 +157,20 @@ fn read_buffers(
             }
             ::gltf::buffer::Source::Uri(uri) => {
                 let element = format!("buffer {i} (`{}`)", short_uri(uri));
-                let data = read_uri(base, uri)
-                    .map_err(|m| SceneError::parse(path, &element, m))?
-                    .0;
+                let (data, file) =
+                    read_uri(base, uri).map_err(|m| SceneError::parse(path, &element, m))?;
+                if is_lfs_pointer(&data) {
+                    let file = file.map_or_else(|| uri.to_string(), |f| f.display().to_string());
+                    unavailable.push(Some(format!(
+                        "{element}: {file} is a Git LFS pointer file, not the data (fetch it with `git lfs pull`)"
+                    )));
+                    out.push(Vec::new());
+                    continue;
+                }
                 (data, element)
             }
         };
+        unavailable.push(None);
         if data.len() < buffer.length() {
             return Err(SceneError::parse(
                 path,
@@ -170,7 +184,13 @@ fn read_buffers(
         }
         out.push(data);
     }
-    Ok(out)
+    Ok((out, unavailable))
+}
+
+/// A repository cloned without its LFS objects leaves ~130-byte stubs that
+/// would otherwise parse as garbage.
+fn is_lfs_pointer(bytes: &[u8]) -> bool {
+    bytes.starts_with(b"version https://git-lfs.github.com/spec/")
 }
 
 /// A URI for messages: `data:` URIs are cut short.
@@ -214,14 +234,6 @@ fn read_uri(base: &Path, uri: &str) -> std::result::Result<(Vec<u8>, Option<Path
         base.join(percent_decode(uri)?)
     };
     let bytes = std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
-    // A repository cloned without its LFS objects leaves ~130-byte stubs
-    // that would otherwise parse as garbage geometry.
-    if bytes.starts_with(b"version https://git-lfs.github.com/spec/") {
-        return Err(format!(
-            "{} is a Git LFS pointer file, not the data (fetch it with `git lfs pull`)",
-            file.display()
-        ));
-    }
     Ok((bytes, Some(file)))
 }
 
@@ -278,6 +290,8 @@ struct Loader<'a> {
     base: &'a Path,
     doc: &'a ::gltf::Document,
     buffers: &'a [Vec<u8>],
+    /// Per buffer, why its data is absent (Git LFS pointer), if it is.
+    unavailable: &'a [Option<String>],
     asset: Asset,
     default_material: Option<u32>,
     repairs: Repairs,
@@ -443,6 +457,14 @@ impl Loader<'_> {
             return Err(err("has neither a uri nor a bufferView".into()));
         };
         let (bytes, source) = read_uri(self.base, uri).map_err(err)?;
+        if is_lfs_pointer(&bytes) {
+            return Err(err(format!(
+                "{} is a Git LFS pointer file, not the image (fetch it with `git lfs pull`)",
+                source
+                    .as_ref()
+                    .map_or_else(|| uri.clone(), |s| s.display().to_string())
+            )));
+        }
         let name = img.name.clone().unwrap_or_else(|| {
             source.as_ref().and_then(|s| s.file_name()).map_or_else(
                 || format!("image {index}"),
@@ -895,11 +917,23 @@ impl Loader<'_> {
             } else {
                 mesh_name.clone()
             };
+            if let Some(reason) = self.missing_buffer(&p) {
+                self.warn(format!("{prim}: skipped: {reason}"));
+                continue;
+            }
             if let Some(m) = self.primitive(&p, &prim, name, world)? {
                 self.asset.meshes.push(m);
             }
         }
         Ok(())
+    }
+
+    /// Why a buffer that the primitive's accessors read is unavailable, if one is.
+    fn missing_buffer(&self, p: &::gltf::Primitive<'_>) -> Option<String> {
+        let accessors = p.attributes().map(|(_, a)| a).chain(p.indices());
+        accessors
+            .filter_map(|a| a.view())
+            .find_map(|v| self.unavailable.get(v.buffer().index()).cloned().flatten())
     }
 
     fn primitive(
@@ -1119,6 +1153,7 @@ mod tests {
                 .unwrap()
                 .document,
             buffers: &[],
+            unavailable: &[],
             asset: Asset::default(),
             default_material: None,
             repairs: Repairs::default(),
