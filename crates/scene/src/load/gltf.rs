@@ -131,6 +131,9 @@ fn check_glb_header(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// Buffer bytes, and per buffer why its data is absent (if it is).
+type Buffers = (Vec<Vec<u8>>, Vec<Option<String>>);
+
 /// Reads every buffer: the GLB BIN chunk, a `data:` URI, or a file beside
 /// the glTF. Errors name the buffer and its URI. A buffer file that is a Git
 /// LFS pointer (a repository cloned without its LFS objects) is not an error:
@@ -142,7 +145,7 @@ fn read_buffers(
     base: &Path,
     doc: &::gltf::Document,
     mut blob: Option<Vec<u8>>,
-) -> Result<(Vec<Vec<u8>>, Vec<Option<String>>)> {
+) -> Result<Buffers> {
     let mut out = Vec::new();
     let mut unavailable = Vec::new();
     for buffer in doc.buffers() {
