@@ -2,6 +2,8 @@
 //! described; bad input exits non-zero with a message naming the file, never
 //! a panic.
 
+#![allow(clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
