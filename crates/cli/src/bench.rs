@@ -20,8 +20,8 @@ pub enum BenchCommand {
     },
     /// Time and geometric error of simplifying every object of a file.
     Simplify {
-        /// The file to load.
-        file: PathBuf,
+        /// The file to load (default: the built-in scene).
+        file: Option<PathBuf>,
         /// Target triangle count per object.
         #[arg(short, long, default_value_t = 100_000)]
         triangles: u32,
@@ -55,8 +55,11 @@ pub fn run(what: BenchCommand) -> Result<()> {
             print_peak_memory();
         }
         BenchCommand::Simplify { file, triangles } => {
-            let scene = ivg_scene::load(&file)?;
-            for o in &scene.objects {
+            let scene = match &file {
+                Some(f) => ivg_scene::load(f)?,
+                None => ivg_scene::default_scene(),
+            };
+            for o in scene.objects.iter().filter(|o| o.mesh.triangle_count() > triangles as usize) {
                 let start = Instant::now();
                 let s =
                     ivg_scene::simplify::simplify(&o.mesh, SimplifyTarget::Triangles(triangles));
