@@ -59,7 +59,11 @@ pub fn run(what: BenchCommand) -> Result<()> {
                 Some(f) => ivg_scene::load(f)?,
                 None => ivg_scene::default_scene(),
             };
-            for o in scene.objects.iter().filter(|o| o.mesh.triangle_count() > triangles as usize) {
+            for o in scene
+                .objects
+                .iter()
+                .filter(|o| o.mesh.triangle_count() > triangles as usize)
+            {
                 let start = Instant::now();
                 let s =
                     ivg_scene::simplify::simplify(&o.mesh, SimplifyTarget::Triangles(triangles));

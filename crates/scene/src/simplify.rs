@@ -17,7 +17,7 @@
 use meshopt::{SimplifyOptions, VertexDataAdapter};
 
 use crate::mesh::{Mesh, MeshGroup};
-use crate::scene::SimplifyTarget;
+use crate::scene::{Scene, SimplifyTarget};
 
 /// A simplified mesh and what simplification cost.
 #[derive(Clone, Debug)]
@@ -104,6 +104,54 @@ pub fn simplify(mesh: &Mesh, target: SimplifyTarget) -> Simplified {
         target_triangles,
         error: max_error * scale,
     }
+}
+
+/// What simplifying one object of a scene did.
+#[derive(Clone, Debug)]
+pub struct ObjectSimplification {
+    /// The object's name.
+    pub object: String,
+    /// Triangles before.
+    pub source_triangles: usize,
+    /// Triangles after.
+    pub triangles: usize,
+    /// Estimated deviation in scene units.
+    pub error: f32,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// The scene as the bake and the renderer use it: every object that asks for
+/// simplification replaced by its simplified mesh (in parallel), the others
+/// unchanged. Returns the new scene and one entry per simplified object.
+pub fn simplify_scene(scene: &Scene) -> (Scene, Vec<ObjectSimplification>) {
+    use rayon::prelude::*;
+    let results: Vec<Option<(Mesh, ObjectSimplification)>> = scene
+        .objects
+        .par_iter()
+        .map(|o| {
+            let target = o.simplify?;
+            let start = std::time::Instant::now();
+            let s = simplify(&o.mesh, target);
+            let info = ObjectSimplification {
+                object: o.name.clone(),
+                source_triangles: s.source_triangles,
+                triangles: s.mesh.triangle_count(),
+                error: s.error,
+                seconds: start.elapsed().as_secs_f64(),
+            };
+            Some((s.mesh, info))
+        })
+        .collect();
+    let mut out = scene.clone();
+    let mut infos = Vec::new();
+    for (object, result) in out.objects.iter_mut().zip(results) {
+        if let Some((mesh, info)) = result {
+            object.mesh = mesh;
+            infos.push(info);
+        }
+    }
+    (out, infos)
 }
 
 /// The triangles of one group that share one material.
@@ -254,6 +302,26 @@ mod tests {
         );
         let again = simplify(&m, SimplifyTarget::Ratio(0.1));
         assert_eq!(again.mesh, s.mesh);
+    }
+
+    #[test]
+    fn scene_objects_that_ask_are_simplified() {
+        let scene = crate::default_scene::build(crate::default_scene::DefaultSceneOptions {
+            statue_triangles: 20_000,
+            simplified_triangles: 2_000,
+        });
+        let (simple, infos) = simplify_scene(&scene);
+        assert_eq!(infos.len(), 1);
+        assert_eq!(infos[0].object, "statue");
+        let statue = simple.objects.iter().find(|o| o.name == "statue").unwrap();
+        assert_eq!(statue.mesh.triangle_count(), infos[0].triangles);
+        assert!(
+            infos[0].triangles <= 2_200 && infos[0].source_triangles > 19_000,
+            "{:?}",
+            infos[0]
+        );
+        // Walls asked for nothing and are untouched.
+        assert_eq!(simple.objects[0].mesh, scene.objects[0].mesh);
     }
 
     #[test]
