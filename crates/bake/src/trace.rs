@@ -1,0 +1,551 @@
+//! Ray tracing core: an obvhs CWBVH over every triangle of the scene,
+//! closest-hit and occlusion queries with a watertight ray/triangle test,
+//! and robust ray-origin offsets.
+//!
+//! Data layout: the scene's triangles get one *global id* each, object by
+//! object in scene order (`prims[g] = (object, triangle)`). The BVH is built
+//! over one padded AABB per global id; obvhs reorders them and its
+//! `primitive_indices[k]` is the global id of BVH slot `k`. The vertex data the
+//! traversal reads (`slots[k]`) is stored in BVH-slot order so the hot loop
+//! makes no indirect lookup; the global id is kept beside it to map a hit back
+//! to object, triangle and material. Positions are world space in `f32`
+//! (`mesh.origin + position`, summed in `f64`).
+//!
+//! Why this design, and the obvhs 0.4 pitfalls it avoids:
+//! - obvhs's Möller–Trumbore test leaks through shared edges and its
+//!   `Triangle::compute_barycentric` is wrong, so the traversal closure runs
+//!   Woop, Benthin & Wald's watertight test ("Watertight Ray/Triangle
+//!   Intersection", JCGT 2013), which also yields exact barycentrics. Its edge
+//!   functions are computed in the same order for an edge shared by two
+//!   triangles, so the two results are exact negatives and no ray slips
+//!   between them from either side; a zero edge function is recomputed in
+//!   `f64`.
+//! - The CWBVH node test is a plain `f32` slab test and can round a ray out of
+//!   a flat box (an axis-aligned wall) at the box's edge. Every primitive AABB is
+//!   padded by `2⁻¹⁶ ×` the scene's scale, far above that rounding, so the node
+//!   test is conservative. Pre-splitting is not used (it may list a primitive
+//!   more than once; the closest-hit logic would tolerate it anyway).
+//! - obvhs treats a `-0.0` direction component as positive in its octant
+//!   selection but gives it a negative inverse; directions are canonicalised
+//!   to `+0.0`.
+//! - The traversal stack is fixed at 32 entries: the BVH's depth is checked
+//!   after the build and a deeper tree is an error rather than silently
+//!   missed geometry.
+//! - The node test never reports boxes that end within `1e-4` of the ray
+//!   origin (obvhs's internal epsilon): geometry closer than that to a query
+//!   point can be missed. Scene units are metres, so this is 0.1 mm.
+//!
+//! Self-intersection: secondary rays start at [`offset_ray_origin`], Wächter &
+//! Binder's integer-ULP offset along the geometric normal ("A Fast and Robust
+//! Method for Avoiding Self-Intersection", Ray Tracing Gems, ch. 6), with the
+//! hit point reconstructed from barycentrics rather than `o + t·d`.
+
+use std::time::Duration;
+
+use glam::{DVec3, Vec2, Vec3, Vec3A};
+use ivg_scene::Scene;
+use obvhs::{BvhBuildParams, aabb::Aabb as BvhAabb, cwbvh::CwBvh, ray::Ray};
+
+use crate::error::{BakeError, Result};
+
+/// obvhs's traversal stack size (`cwbvh::TRAVERSAL_STACK_SIZE`, private).
+const TRAVERSAL_STACK_SIZE: usize = 32;
+
+/// Which object and triangle a global triangle id stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PrimRef {
+    /// Index into [`Scene::objects`].
+    pub object: u32,
+    /// Triangle index in that object's mesh.
+    pub triangle: u32,
+}
+
+/// One BVH slot: a triangle's world-space corners and its global id.
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    v: [Vec3; 3],
+    global: u32,
+}
+
+/// A ray/triangle intersection.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Distance along the (unit) ray direction.
+    pub t: f32,
+    /// Global triangle id (index into [`Tracer::prims`]).
+    pub global: u32,
+    /// Barycentric weights of corners 1 and 2 (corner 0 gets `1 − b.x − b.y`).
+    pub bary: Vec2,
+    /// Hit position from the barycentrics (more accurate than `o + t·d`).
+    pub point: Vec3,
+    /// Unit geometric normal by the right-hand rule (the front side).
+    pub normal: Vec3,
+    /// Whether the ray arrived on the front side (`d · normal < 0`).
+    pub front: bool,
+}
+
+/// The scene's triangles in a CWBVH, ready for queries from many threads.
+pub struct Tracer {
+    bvh: Option<CwBvh>,
+    slots: Vec<Slot>,
+    prims: Vec<PrimRef>,
+    /// World-space corners per global id (for light sampling and tests).
+    corners: Vec<[Vec3; 3]>,
+    scale: f32,
+}
+
+impl Tracer {
+    /// Builds the BVH over every triangle of every object of `scene`.
+    pub fn new(scene: &Scene) -> Result<Tracer> {
+        let mut prims = Vec::new();
+        let mut corners = Vec::new();
+        for (o, object) in scene.objects.iter().enumerate() {
+            let mesh = &object.mesh;
+            let world: Vec<Vec3> = mesh
+                .positions
+                .iter()
+                .map(|p| (mesh.origin + DVec3::from(p.as_dvec3())).as_vec3())
+                .collect();
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                let mut v = [Vec3::ZERO; 3];
+                for (k, &i) in tri.iter().enumerate() {
+                    v[k] = *world.get(i as usize).ok_or_else(|| {
+                        BakeError::Geometry(format!(
+                            "object `{}`: triangle {t} uses vertex {i}, but the mesh has {} vertices",
+                            object.name,
+                            world.len()
+                        ))
+                    })?;
+                }
+                if !v.iter().all(|p| p.is_finite()) {
+                    return Err(BakeError::Geometry(format!(
+                        "object `{}`: triangle {t} has a non-finite corner",
+                        object.name
+                    )));
+                }
+                prims.push(PrimRef {
+                    object: o as u32,
+                    triangle: t as u32,
+                });
+                corners.push(v);
+            }
+        }
+        Self::from_triangles(corners, prims)
+    }
+
+    /// Builds the BVH over explicit world-space triangles (`prims[g]` names
+    /// the object and triangle of `corners[g]`).
+    pub fn from_triangles(corners: Vec<[Vec3; 3]>, prims: Vec<PrimRef>) -> Result<Tracer> {
+        if corners.len() != prims.len() {
+            return Err(BakeError::Geometry(format!(
+                "{} triangles but {} primitive references",
+                corners.len(),
+                prims.len()
+            )));
+        }
+        if corners.len() >= u32::MAX as usize {
+            return Err(BakeError::Geometry(format!(
+                "{} triangles: at most {} can be traced",
+                corners.len(),
+                u32::MAX - 1
+            )));
+        }
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for v in corners.iter().flatten() {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+        let scale = if corners.is_empty() {
+            1.0
+        } else {
+            (hi - lo)
+                .max_element()
+                .max(lo.abs().max(hi.abs()).max_element())
+                .max(1e-6)
+        };
+        if corners.is_empty() {
+            return Ok(Tracer {
+                bvh: None,
+                slots: Vec::new(),
+                prims,
+                corners,
+                scale,
+            });
+        }
+        let pad = Vec3A::splat(scale * (1.0 / 65536.0));
+        let aabbs: Vec<BvhAabb> = corners
+            .iter()
+            .map(|v| {
+                let lo = Vec3A::from(v[0].min(v[1]).min(v[2]));
+                let hi = Vec3A::from(v[0].max(v[1]).max(v[2]));
+                BvhAabb::new(lo - pad, hi + pad)
+            })
+            .collect();
+        let bvh = obvhs::cwbvh::builder::build_cwbvh(
+            &aabbs,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let depth = cwbvh_depth(&bvh);
+        if depth >= TRAVERSAL_STACK_SIZE {
+            return Err(BakeError::Geometry(format!(
+                "the BVH is {depth} levels deep, more than obvhs's traversal stack of \
+                 {TRAVERSAL_STACK_SIZE} (degenerate geometry?)"
+            )));
+        }
+        let mut slots = Vec::with_capacity(bvh.primitive_indices.len());
+        for &g in &bvh.primitive_indices {
+            let v = *corners.get(g as usize).ok_or_else(|| {
+                BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
+            })?;
+            slots.push(Slot { v, global: g });
+        }
+        Ok(Tracer {
+            bvh: Some(bvh),
+            slots,
+            prims,
+            corners,
+            scale,
+        })
+    }
+
+    /// Object and triangle of each global id.
+    pub fn prims(&self) -> &[PrimRef] {
+        &self.prims
+    }
+
+    /// World-space corners of global triangle `g`.
+    pub fn corners(&self, g: u32) -> [Vec3; 3] {
+        self.corners[g as usize]
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.prims.len()
+    }
+
+    /// The scene's coordinate scale (largest extent or coordinate magnitude).
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
+    /// Bytes held by the BVH and the triangle copies.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let bvh = self.bvh.as_ref().map_or(0, |b| {
+            b.nodes.len() * size_of::<obvhs::cwbvh::node::CwBvhNode>()
+                + b.primitive_indices.len() * size_of::<u32>()
+        });
+        bvh + self.slots.len() * size_of::<Slot>()
+            + self.prims.len() * size_of::<PrimRef>()
+            + self.corners.len() * size_of::<[Vec3; 3]>()
+    }
+
+    /// The closest hit along the unit direction `dir` from `origin` within
+    /// `(0, tmax]`, or `None`.
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let dir = canonical(dir);
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let wt = WatertightRay::new(origin, dir);
+        let mut best: Option<(usize, f32, Vec2)> = None;
+        let mut hit = obvhs::ray::RayHit::none();
+        bvh.ray_traverse(ray, &mut hit, |r, k| {
+            let s = &self.slots[k];
+            match wt.intersect(&s.v, r.tmax) {
+                Some((t, b)) => {
+                    if t < r.tmax {
+                        best = Some((k, t, b));
+                    }
+                    t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        let (k, t, bary) = best?;
+        let s = &self.slots[k];
+        let [a, b, c] = s.v;
+        let point = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
+        let n = (b - a).cross(c - a);
+        let normal = n.try_normalize().unwrap_or(Vec3::Y);
+        Some(Hit {
+            t,
+            global: s.global,
+            bary,
+            point,
+            normal,
+            front: dir.dot(n) < 0.0,
+        })
+    }
+
+    /// Whether anything lies along the unit direction `dir` from `origin`
+    /// within `(0, tmax)`.
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+        let Some(bvh) = self.bvh.as_ref() else {
+            return false;
+        };
+        let dir = canonical(dir);
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let wt = WatertightRay::new(origin, dir);
+        !bvh.ray_traverse_miss(ray, |r, k| match wt.intersect(&self.slots[k].v, r.tmax) {
+            Some((t, _)) if t < r.tmax => t,
+            _ => f32::INFINITY,
+        })
+    }
+
+    /// Raw obvhs traversal with obvhs's own triangle test, for benchmarks
+    /// only (it leaks at shared edges; see the module doc).
+    #[doc(hidden)]
+    pub fn raw_obvhs_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<f32> {
+        let bvh = self.bvh.as_ref()?;
+        let dir = canonical(dir);
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let mut hit = obvhs::ray::RayHit::none();
+        bvh.ray_traverse(ray, &mut hit, |r, k| {
+            let v = self.slots[k].v;
+            obvhs::triangle::Triangle {
+                v0: v[0].into(),
+                v1: v[1].into(),
+                v2: v[2].into(),
+            }
+            .intersect(r)
+        })
+        .then_some(hit.t)
+    }
+}
+
+/// `-0.0` components become `+0.0` (see the module doc).
+fn canonical(d: Vec3) -> Vec3 {
+    d + Vec3::ZERO
+}
+
+/// Depth of a CWBVH in levels (1 for a root-only tree).
+fn cwbvh_depth(bvh: &CwBvh) -> usize {
+    if bvh.nodes.is_empty() {
+        return 0;
+    }
+    let mut max_depth = 0;
+    let mut stack = vec![(0usize, 1usize)];
+    while let Some((i, depth)) = stack.pop() {
+        max_depth = max_depth.max(depth);
+        let Some(node) = bvh.nodes.get(i) else {
+            continue;
+        };
+        let internal = node.imask.count_ones() as usize;
+        for c in 0..internal {
+            stack.push((node.child_base_idx as usize + c, depth + 1));
+        }
+    }
+    max_depth
+}
+
+/// Per-ray constants of the watertight test: the axis permutation that makes
+/// the largest direction component `z` and the shear that maps the ray onto
+/// the `+z` axis.
+struct WatertightRay {
+    org: Vec3,
+    k: [usize; 3],
+    shear: Vec3,
+}
+
+impl WatertightRay {
+    fn new(org: Vec3, dir: Vec3) -> WatertightRay {
+        let a = dir.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z { 0 } else { 2 }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        WatertightRay {
+            org,
+            k: [kx, ky, kz],
+            shear: Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]),
+        }
+    }
+
+    /// Distance in `(0, tmax]` and barycentrics of corners 1 and 2, if hit.
+    #[inline]
+    fn intersect(&self, v: &[Vec3; 3], tmax: f32) -> Option<(f32, Vec2)> {
+        let [kx, ky, kz] = self.k;
+        let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
+        let a = v[0] - self.org;
+        let b = v[1] - self.org;
+        let c = v[2] - self.org;
+        let ax = a[kx] - sx * a[kz];
+        let ay = a[ky] - sy * a[kz];
+        let bx = b[kx] - sx * b[kz];
+        let by = b[ky] - sy * b[kz];
+        let cx = c[kx] - sx * c[kz];
+        let cy = c[ky] - sy * c[kz];
+        let mut u = cx * by - cy * bx;
+        let mut vv = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        if u == 0.0 || vv == 0.0 || w == 0.0 {
+            let d = |p: f32, q: f32, r: f32, s: f32| {
+                (f64::from(p) * f64::from(q) - f64::from(r) * f64::from(s)) as f32
+            };
+            u = d(cx, by, cy, bx);
+            vv = d(ax, cy, ay, cx);
+            w = d(bx, ay, by, ax);
+        }
+        if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + vv + w;
+        if det == 0.0 {
+            return None;
+        }
+        let az = sz * a[kz];
+        let bz = sz * b[kz];
+        let cz = sz * c[kz];
+        let t_scaled = u * az + vv * bz + w * cz;
+        let inside = if det > 0.0 {
+            t_scaled > 0.0 && t_scaled <= tmax * det
+        } else {
+            t_scaled < 0.0 && t_scaled >= tmax * det
+        };
+        if !inside {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let t = t_scaled * inv;
+        if !(t > 0.0) {
+            return None;
+        }
+        Some((t, Vec2::new(vv * inv, w * inv)))
+    }
+}
+
+/// Wächter & Binder's robust offset of a surface point `p` along its unit
+/// geometric normal `n` (pointing to the side the new ray leaves from).
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    let mut out = p;
+    for i in 0..3 {
+        let of_i = (INT_SCALE * n[i]) as i32;
+        let bits = p[i].to_bits() as i32;
+        let moved = if p[i] < 0.0 {
+            bits.wrapping_sub(of_i)
+        } else {
+            bits.wrapping_add(of_i)
+        };
+        let p_i = f32::from_bits(moved as u32);
+        out[i] = if p[i].abs() < ORIGIN {
+            p[i] + FLOAT_SCALE * n[i]
+        } else {
+            p_i
+        };
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn quad_pair() -> Vec<[Vec3; 3]> {
+        let (a, b, c, d) = (
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, 0.0),
+        );
+        vec![[a, b, c], [a, c, d]]
+    }
+
+    fn tracer(corners: Vec<[Vec3; 3]>) -> Tracer {
+        let prims = (0..corners.len() as u32)
+            .map(|t| PrimRef {
+                object: 0,
+                triangle: t,
+            })
+            .collect();
+        Tracer::from_triangles(corners, prims).unwrap()
+    }
+
+    #[test]
+    fn barycentrics_reconstruct_the_hit_point() {
+        let tr = tracer(quad_pair());
+        let o = Vec3::new(0.3, -0.5, 2.0);
+        let d = Vec3::NEG_Z;
+        let h = tr.closest_hit(o, d, f32::INFINITY).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-6);
+        assert!((h.point - Vec3::new(0.3, -0.5, 0.0)).length() < 1e-6);
+        assert!(h.front && h.global == 0);
+        // Triangle 0 = (-1,-1), (1,-1), (1,1): p = a + b1 (b - a) + b2 (c - a).
+        assert!(
+            (h.bary - Vec2::new(0.4, 0.25)).length() < 1e-6,
+            "{:?}",
+            h.bary
+        );
+        let back = tr
+            .closest_hit(Vec3::new(0.3, -0.5, -2.0), Vec3::Z, 10.0)
+            .unwrap();
+        assert!(!back.front);
+        assert!(tr.closest_hit(o, d, 1.5).is_none());
+        assert!(tr.occluded(o, d, 3.0) && !tr.occluded(o, d, 1.5));
+    }
+
+    #[test]
+    fn diagonal_of_a_quad_never_leaks_from_either_side() {
+        let tr = tracer(quad_pair());
+        let mut misses = 0;
+        for i in 0..2000 {
+            let s = i as f32 / 2000.0 * 1.9 - 0.95;
+            let target = Vec3::new(s, s, 0.0);
+            for o in [Vec3::new(0.37, -0.21, 1.3), Vec3::new(-0.11, 0.43, -0.7)] {
+                let d = (target - o).normalize();
+                if tr.closest_hit(o, d, f32::INFINITY).is_none() {
+                    misses += 1;
+                }
+            }
+        }
+        assert_eq!(misses, 0);
+    }
+
+    #[test]
+    fn offset_origin_escapes_its_own_triangle() {
+        let tri = [
+            Vec3::new(10.0, 0.1, 3.0),
+            Vec3::new(11.5, 0.7, 3.2),
+            Vec3::new(10.2, 1.9, 2.1),
+        ];
+        let tr = tracer(vec![tri]);
+        let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+        let mut rng = crate::sampling::Rng::new(7);
+        let mut self_hits = 0;
+        for _ in 0..5000 {
+            let (u, v) = (rng.next_f32(), rng.next_f32());
+            let (u, v) = if u + v > 1.0 {
+                (1.0 - u, 1.0 - v)
+            } else {
+                (u, v)
+            };
+            let p = tri[0] + (tri[1] - tri[0]) * u + (tri[2] - tri[0]) * v;
+            let o = offset_ray_origin(p, n);
+            let d = crate::sampling::cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
+            if tr.occluded(o, d, f32::INFINITY) {
+                self_hits += 1;
+            }
+        }
+        assert_eq!(self_hits, 0);
+    }
+
+    #[test]
+    fn empty_scene_misses_everything() {
+        let tr = tracer(Vec::new());
+        assert!(tr.closest_hit(Vec3::ZERO, Vec3::X, 1.0).is_none());
+        assert!(!tr.occluded(Vec3::ZERO, Vec3::X, 1.0));
+    }
+}
