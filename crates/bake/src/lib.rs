@@ -1,7 +1,13 @@
 //! Irradiance-vector grids baked by a path tracer (being written).
 
+pub mod bake;
 pub mod error;
+pub mod fill;
+pub mod grid;
+pub mod path;
 pub mod sampling;
 pub mod trace;
 
+pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
 pub use error::{BakeError, Result};
+pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};

@@ -1,0 +1,458 @@
+//! Baking: every grid vertex's six hemisphere irradiance vectors, estimated
+//! from one set of sphere samples, in parallel and deterministically.
+//!
+//! Estimator: vertex `p` draws `N` directions `ω_i` uniform on the sphere
+//! (pdf `1/4π`, a digitally shifted Sobol set, [`crate::sampling`]) and traces
+//! one path each ([`crate::path`]), giving `L_i`. Each sample feeds the three
+//! hemispheres it lies in (`δ = sign(ω_x)x, sign(ω_y)y, sign(ω_z)z`):
+//!
+//! ```text
+//! I_δ,c ≈ (4π / N) Σ_i L_c,i ω_i [ω_i · δ > 0]
+//! ```
+//!
+//! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
+//! of `X_i = 4π L_c,i (ω_i · δ)⁺`, `sqrt((E[X²] − E[X]²)/(N − 1))`, averaged
+//! over the colours. It treats the samples as independent, which overstates
+//! the error of the stratified set: a safe bound.
+//!
+//! Punctual lights' direct light at the vertex is not baked (the renderer
+//! draws it with shadow maps); emission and environment seen by the vertex
+//! are. A sample whose estimate is NaN or infinite is dropped (it counts as
+//! zero) and counted in the report.
+//!
+//! Determinism: vertex `v` of grid `g` uses `Rng::for_item(seed, g, v)` and is
+//! computed by one thread start to finish; results are collected and reduced
+//! in index order, so the grids are bit-identical for any thread count.
+//! Parallelism comes from the caller's rayon pool (the global one by default;
+//! use `ThreadPool::install` to choose).
+
+use std::f64::consts::PI;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+use glam::Vec3;
+use ivg_scene::{BakeConfig, BakePreset, Scene};
+use rayon::prelude::*;
+
+use crate::error::{BakeError, Result};
+use crate::fill::fill_invalid;
+use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout, irradiance_index};
+use crate::path::{FirstHit, PathParams, PathTracer, TraceStats, effects_summary};
+use crate::sampling::{Rng, SphereSequence};
+
+/// Bake parameters. Units: scene units (metres) and the scene's radiance units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeSettings {
+    /// Sphere sample paths per grid vertex (≥ 2; powers of two stratify best).
+    pub samples_per_vertex: u32,
+    /// Maximum scattering events per path.
+    pub max_bounces: u32,
+    /// First bounce at which Russian roulette may end a path.
+    pub rr_start_bounce: u32,
+    /// Random seed.
+    pub seed: u64,
+    /// Uniform environment radiance (linear RGB).
+    pub environment: Vec3,
+    /// A vertex is invalid when more than this fraction of its rays first
+    /// hit a back face (of a single-sided material). In [0, 1].
+    pub backface_threshold: f32,
+    /// Default 2D grid offset as a fraction of the smaller cell edge.
+    pub planar_offset_fraction: f32,
+    /// Largest grid (in vertices) accepted.
+    pub max_grid_vertices: u64,
+}
+
+impl BakeSettings {
+    /// Fast and noisy: 256 samples, 4 bounces.
+    pub const fn preview() -> BakeSettings {
+        BakeSettings {
+            samples_per_vertex: 256,
+            max_bounces: 4,
+            rr_start_bounce: 2,
+            seed: 0,
+            environment: Vec3::ZERO,
+            backface_threshold: 0.25,
+            planar_offset_fraction: 0.25,
+            max_grid_vertices: 1 << 22,
+        }
+    }
+
+    /// Converged: 4096 samples, 16 bounces (Russian roulette ends most paths sooner).
+    pub const fn production() -> BakeSettings {
+        BakeSettings {
+            samples_per_vertex: 4096,
+            max_bounces: 16,
+            rr_start_bounce: 3,
+            seed: 0,
+            environment: Vec3::ZERO,
+            backface_threshold: 0.25,
+            planar_offset_fraction: 0.25,
+            max_grid_vertices: 1 << 22,
+        }
+    }
+
+    /// The settings a scene's bake section asks for: its preset with the
+    /// fields it sets overridden.
+    pub fn from_config(config: &BakeConfig) -> BakeSettings {
+        let mut s = match config.preset {
+            BakePreset::Preview => BakeSettings::preview(),
+            BakePreset::Production => BakeSettings::production(),
+        };
+        if let Some(n) = config.samples_per_vertex {
+            s.samples_per_vertex = n;
+        }
+        if let Some(b) = config.max_bounces {
+            s.max_bounces = b;
+        }
+        if let Some(seed) = config.seed {
+            s.seed = seed;
+        }
+        if let Some(e) = config.environment {
+            s.environment = e;
+        }
+        s
+    }
+
+    /// Checks ranges, naming the setting.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |setting, message: String| Err(BakeError::InvalidSetting { setting, message });
+        if !(2..=1 << 24).contains(&self.samples_per_vertex) {
+            return bad(
+                "samples_per_vertex",
+                format!("{} must be in 2..=16777216", self.samples_per_vertex),
+            );
+        }
+        if !(self.environment.is_finite() && self.environment.min_element() >= 0.0) {
+            return bad(
+                "environment",
+                format!("{} must be finite and ≥ 0", self.environment),
+            );
+        }
+        if !(0.0..=1.0).contains(&self.backface_threshold) {
+            return bad(
+                "backface_threshold",
+                format!("{} must be in [0, 1]", self.backface_threshold),
+            );
+        }
+        if !(self.planar_offset_fraction.is_finite() && self.planar_offset_fraction >= 0.0) {
+            return bad(
+                "planar_offset_fraction",
+                format!("{} must be finite and ≥ 0", self.planar_offset_fraction),
+            );
+        }
+        Ok(())
+    }
+
+    fn path_params(&self) -> PathParams {
+        PathParams {
+            max_bounces: self.max_bounces,
+            rr_start_bounce: self.rr_start_bounce,
+            environment: self.environment,
+        }
+    }
+}
+
+/// One vertex's estimate before invalid vertices are filled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VertexSample {
+    /// The 54 floats (see [`crate::grid`]).
+    pub irradiance: [f32; FLOATS_PER_VERTEX],
+    /// Standard error of `I_δ · δ` per direction, mean over RGB.
+    pub std_error: [f32; 6],
+    /// Fraction of rays whose first hit was a back face.
+    pub backface_ratio: f32,
+    /// Samples dropped because they were NaN or infinite.
+    pub nan_samples: u64,
+    /// Rays traced.
+    pub stats: TraceStats,
+}
+
+/// Per-grid figures of a bake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridReport {
+    /// The object's name.
+    pub object: String,
+    /// Vertices.
+    pub vertices: usize,
+    /// Mean over valid vertices and directions of the standard error.
+    pub mean_std_error: f64,
+    /// Vertices tagged invalid (filled + unassigned).
+    pub invalid: usize,
+    /// Invalid vertices filled from neighbours.
+    pub filled: usize,
+    /// Invalid vertices no valid neighbour reaches.
+    pub unassigned: usize,
+}
+
+/// What a bake did and cost.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeReport {
+    /// Wall-clock seconds, BVH build included.
+    pub seconds: f64,
+    /// Seconds spent building the BVH and light tables.
+    pub setup_seconds: f64,
+    /// Paths traced (one per vertex sample).
+    pub paths: u64,
+    /// Rays traced (closest-hit + shadow).
+    pub rays: u64,
+    /// Rays per second of the tracing phase.
+    pub rays_per_second: f64,
+    /// Per grid.
+    pub grids: Vec<GridReport>,
+    /// Samples dropped because they were NaN or infinite.
+    pub nan_samples: u64,
+    /// Bytes of the BVH, light tables and baked grids.
+    pub memory_bytes: usize,
+    /// Which light transport was simulated, e.g.
+    /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
+    pub effects: String,
+    /// Things worth telling the user (no light in the scene, ...).
+    pub warnings: Vec<String>,
+}
+
+/// A finished bake.
+#[derive(Clone, Debug)]
+pub struct Bake {
+    /// One grid per object that asks for one, in scene order.
+    pub grids: Vec<BakedGrid>,
+    /// Figures.
+    pub report: BakeReport,
+}
+
+/// A scene prepared for baking (BVH built once), for callers that bake
+/// arbitrary points as well as grids.
+pub struct Baker<'a> {
+    tracer: PathTracer<'a>,
+    settings: BakeSettings,
+    setup_seconds: f64,
+}
+
+impl<'a> Baker<'a> {
+    /// Validates `settings` and builds the BVH (and light tables if needed).
+    pub fn new(scene: &'a Scene, settings: BakeSettings) -> Result<Baker<'a>> {
+        settings.validate()?;
+        let start = Instant::now();
+        let tracer = PathTracer::new(scene)?;
+        Ok(Baker {
+            tracer,
+            settings,
+            setup_seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The path tracer.
+    pub fn path_tracer(&self) -> &PathTracer<'a> {
+        &self.tracer
+    }
+
+    /// Estimates one point, as vertex `index` of grid `group` (the RNG stream).
+    pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
+        let s = &self.settings;
+        let params = s.path_params();
+        let mut rng = Rng::for_item(s.seed, group, index);
+        let seq = SphereSequence::new(&mut rng);
+        let n = s.samples_per_vertex;
+        let mut sum = [0.0f64; FLOATS_PER_VERTEX];
+        let mut sum_sq = [0.0f64; 18];
+        let mut back = 0u32;
+        let mut nan = 0u64;
+        let mut stats = TraceStats::default();
+        for i in 0..n {
+            let w = seq.direction(i);
+            let (l, first) = self
+                .tracer
+                .incoming(point, w, &params, &mut rng, &mut stats);
+            if first == FirstHit::Back {
+                back += 1;
+            }
+            if !l.is_finite() {
+                nan += 1;
+                continue;
+            }
+            let x = l.as_dvec3() * (4.0 * PI);
+            let wd = w.as_dvec3();
+            for axis in 0..3 {
+                let d = 2 * axis + usize::from(w[axis] < 0.0);
+                let along = wd[axis].abs();
+                for c in 0..3 {
+                    for e in 0..3 {
+                        sum[irradiance_index(d, c, e)] += x[c] * wd[e];
+                    }
+                    let y = x[c] * along;
+                    sum_sq[d * 3 + c] += y * y;
+                }
+            }
+        }
+        let nf = f64::from(n);
+        let mut irradiance = [0.0f32; FLOATS_PER_VERTEX];
+        for (o, s) in irradiance.iter_mut().zip(&sum) {
+            *o = (s / nf) as f32;
+        }
+        let mut std_error = [0.0f32; 6];
+        for (d, se) in std_error.iter_mut().enumerate() {
+            let axis = d / 2;
+            let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
+            let mut acc = 0.0;
+            for c in 0..3 {
+                let mean = sign * sum[irradiance_index(d, c, axis)] / nf;
+                let var = (sum_sq[d * 3 + c] / nf - mean * mean).max(0.0) * nf / (nf - 1.0);
+                acc += (var / nf).sqrt();
+            }
+            *se = (acc / 3.0) as f32;
+        }
+        VertexSample {
+            irradiance,
+            std_error,
+            backface_ratio: back as f32 / n as f32,
+            nan_samples: nan,
+            stats,
+        }
+    }
+
+    /// Estimates many points in parallel (results in input order).
+    pub fn bake_points(&self, points: &[Vec3], group: u64) -> Vec<VertexSample> {
+        points
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| self.bake_point(p, group, i as u64))
+            .collect()
+    }
+}
+
+/// Bakes every grid the scene's objects ask for. `progress(done, total)` is
+/// called with vertex counts (from worker threads, in no fixed order of
+/// calls, `done` increasing); setting `cancel` stops the bake soon after with
+/// [`BakeError::Cancelled`].
+///
+/// A scene with no light at all (no punctual light, no emission, no
+/// environment) bakes to zero grids and says so in the report's warnings.
+pub fn bake(
+    scene: &Scene,
+    settings: &BakeSettings,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Bake> {
+    let start = Instant::now();
+    settings.validate()?;
+    let mut layouts = Vec::new();
+    for object in &scene.objects {
+        if let Some(spec) = &object.grid {
+            layouts.push(GridLayout::for_object(
+                object,
+                spec,
+                settings.planar_offset_fraction,
+                settings.max_grid_vertices,
+            )?);
+        }
+    }
+    let baker = Baker::new(scene, *settings)?;
+    let total: u64 = layouts.iter().map(|l| l.vertex_count() as u64).sum();
+    let done = AtomicU64::new(0);
+    progress(0, total);
+    let trace_start = Instant::now();
+    let mut grids = Vec::new();
+    let mut reports = Vec::new();
+    let mut stats = TraceStats::default();
+    let mut nan_samples = 0;
+    for (g, layout) in layouts.into_iter().enumerate() {
+        let points = layout.positions();
+        let samples: Vec<Option<VertexSample>> = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                if cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let s = baker.bake_point(p, g as u64, i as u64);
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if d % 64 == 0 || d == total {
+                    progress(d, total);
+                }
+                Some(s)
+            })
+            .collect();
+        if cancel.load(Ordering::Relaxed) {
+            return Err(BakeError::Cancelled);
+        }
+        let samples: Vec<VertexSample> = samples.into_iter().flatten().collect();
+        let mut irradiance = Vec::with_capacity(samples.len());
+        let mut std_error = Vec::with_capacity(samples.len());
+        let mut backface_ratio = Vec::with_capacity(samples.len());
+        let mut valid = Vec::with_capacity(samples.len());
+        let (mut se_sum, mut se_n) = (0.0f64, 0usize);
+        for s in &samples {
+            stats = stats.add(s.stats);
+            nan_samples += s.nan_samples;
+            let ok = s.backface_ratio <= settings.backface_threshold;
+            if ok {
+                se_sum += s.std_error.iter().map(|&e| f64::from(e)).sum::<f64>();
+                se_n += 6;
+            }
+            irradiance.push(s.irradiance);
+            std_error.push(s.std_error);
+            backface_ratio.push(s.backface_ratio);
+            valid.push(ok);
+        }
+        let (state, _) = fill_invalid(layout.resolution, &valid, &mut std_error);
+        let (state2, counts) = fill_invalid(layout.resolution, &valid, &mut irradiance);
+        debug_assert_eq!(state, state2);
+        reports.push(GridReport {
+            object: layout.object.clone(),
+            vertices: samples.len(),
+            mean_std_error: if se_n > 0 { se_sum / se_n as f64 } else { 0.0 },
+            invalid: counts.filled + counts.unassigned,
+            filled: counts.filled,
+            unassigned: counts.unassigned,
+        });
+        grids.push(BakedGrid {
+            layout,
+            samples_per_vertex: settings.samples_per_vertex,
+            irradiance,
+            std_error,
+            backface_ratio,
+            state,
+        });
+    }
+    let trace_seconds = trace_start.elapsed().as_secs_f64();
+    let mut warnings = Vec::new();
+    let emissive = baker.path_tracer().emissive_triangle_count();
+    if scene.lights.is_empty() && emissive == 0 && settings.environment.max_element() <= 0.0 {
+        warnings.push(
+            "the scene has no light (no punctual light, no emissive triangle, no environment): \
+             every grid is zero"
+                .to_string(),
+        );
+    }
+    if grids.is_empty() {
+        warnings.push("no object asks for a grid: nothing was baked".to_string());
+    }
+    if nan_samples > 0 {
+        warnings.push(format!(
+            "{nan_samples} NaN or infinite sample(s) were dropped"
+        ));
+    }
+    let grid_bytes: usize = grids
+        .iter()
+        .map(|g| g.irradiance.len() * (FLOATS_PER_VERTEX * 4 + 6 * 4 + 4 + 1))
+        .sum();
+    let rays = stats.rays();
+    Ok(Bake {
+        grids,
+        report: BakeReport {
+            seconds: start.elapsed().as_secs_f64(),
+            setup_seconds: baker.setup_seconds,
+            paths: total * u64::from(settings.samples_per_vertex),
+            rays,
+            rays_per_second: if trace_seconds > 0.0 {
+                rays as f64 / trace_seconds
+            } else {
+                0.0
+            },
+            grids: reports,
+            nan_samples,
+            memory_bytes: baker.path_tracer().memory_bytes() + grid_bytes,
+            effects: effects_summary(&scene.lights, emissive, settings.environment),
+            warnings,
+        },
+    })
+}

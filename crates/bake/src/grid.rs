@@ -1,0 +1,368 @@
+//! Grid layouts: where the vertices of an object's 3D or 2D grid lie, and
+//! the per-vertex data a bake produces.
+//!
+//! Layout (both kinds): a grid has `resolution = [nx, ny, nz]` vertices
+//! (`nz = 1` for a 2D grid), an `origin` (world position of vertex 0), an
+//! orthonormal `basis = [u, v, n]`, `extent = [eu, ev, en]` (edge lengths
+//! along the basis, `en = 0` for 2D) and a normal `offset`. Vertex `(i, j, k)`
+//! has linear index `i + nx·(j + ny·k)` and lies at
+//!
+//! ```text
+//! p(i,j,k) = origin + u·eu·i/(nx−1) + v·ev·j/(ny−1) + n·en·k/(nz−1) + n·offset
+//! ```
+//!
+//! (a term is zero when its axis has one vertex).
+//! - [`GridSpec::Volume`]: `basis` = world axes, `origin` = the object's world
+//!   bounds' min corner − margin, `extent` = bounds size + 2·margin, offset 0.
+//! - [`GridSpec::Planar`]: `n` = the facing axis (or the area-weighted mean
+//!   face normal for `auto`), `u` = the world axis (Y, or Z when `n` is
+//!   nearly ±Y) made orthogonal to `n`, `v = n × u`; the rectangle spans the
+//!   object's vertices projected on `u` and `v`, at the object's front-most
+//!   `n` level; vertices are displaced along `n` by `offset` (default
+//!   `offset_fraction × min(cell edge)`) so they sit in front of the surface
+//!   rather than on it.
+//!
+//! Per vertex, a bake stores the six hemisphere irradiance vectors
+//! `I_δ,c = ∫_{ω·δ>0} L_c(p, ω) ω dω` (DESIGN.md) as 54 floats, index
+//! `(d·3 + c)·3 + e` with direction `d` in `[+x, −x, +y, −y, +z, −z]`, colour
+//! `c` in `[R, G, B]` and vector component `e` in `[x, y, z]`.
+
+use glam::Vec3;
+use ivg_scene::scene::MAX_GRID_RESOLUTION;
+use ivg_scene::{GridSpec, Object};
+
+use crate::error::{BakeError, Result};
+
+/// The six hemisphere directions, in storage order.
+pub const DIRECTIONS: [Vec3; 6] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+];
+
+/// Names of the six directions, in storage order.
+pub const DIRECTION_NAMES: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz"];
+
+/// Floats per vertex: 6 directions × 3 colours × 3 components.
+pub const FLOATS_PER_VERTEX: usize = 54;
+
+/// Index of `(direction, colour, component)` in a vertex's 54 floats.
+pub const fn irradiance_index(direction: usize, colour: usize, component: usize) -> usize {
+    (direction * 3 + colour) * 3 + component
+}
+
+/// Which kind of grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridKind {
+    /// A 3D grid (trilinear lookup).
+    Volume,
+    /// A 2D grid over a plane (bilinear lookup).
+    Planar,
+}
+
+/// Where a grid's vertices lie (see the module doc for the formula).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridLayout {
+    /// The object the grid belongs to.
+    pub object: String,
+    /// 3D or 2D.
+    pub kind: GridKind,
+    /// Vertices per axis (`[nu, nv, 1]` for 2D).
+    pub resolution: [u32; 3],
+    /// World position of vertex 0 before the offset.
+    pub origin: Vec3,
+    /// Orthonormal axes `[u, v, n]`.
+    pub basis: [Vec3; 3],
+    /// Edge lengths along the axes.
+    pub extent: Vec3,
+    /// Displacement along `n` (2D grids).
+    pub offset: f32,
+}
+
+/// State of a baked vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VertexState {
+    /// Baked: its back-face ratio is at or below the threshold.
+    Valid,
+    /// Invalid (mostly back faces), given the average of its neighbours.
+    Filled,
+    /// Invalid and no valid vertex reaches it: all zeros.
+    Unassigned,
+}
+
+impl VertexState {
+    /// The value stored in grid files: valid 1, filled 2, unassigned 0.
+    pub fn code(self) -> u32 {
+        match self {
+            VertexState::Unassigned => 0,
+            VertexState::Valid => 1,
+            VertexState::Filled => 2,
+        }
+    }
+
+    /// The inverse of [`VertexState::code`].
+    pub fn from_code(c: u32) -> Option<VertexState> {
+        match c {
+            0 => Some(VertexState::Unassigned),
+            1 => Some(VertexState::Valid),
+            2 => Some(VertexState::Filled),
+            _ => None,
+        }
+    }
+}
+
+/// A baked grid: layout and per-vertex data, indexed as in the module doc.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakedGrid {
+    /// Where the vertices lie.
+    pub layout: GridLayout,
+    /// Sphere samples per vertex.
+    pub samples_per_vertex: u32,
+    /// 54 floats per vertex (W·m⁻² in the scene's radiance units × sr).
+    pub irradiance: Vec<[f32; FLOATS_PER_VERTEX]>,
+    /// Per vertex and direction δ: the standard error of `I_δ · δ`, mean over RGB.
+    pub std_error: Vec<[f32; 6]>,
+    /// Per vertex: fraction of its rays whose first hit was a back face.
+    pub backface_ratio: Vec<f32>,
+    /// Per vertex: valid, filled or unassigned.
+    pub state: Vec<VertexState>,
+}
+
+impl GridLayout {
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.resolution.iter().map(|&r| r as usize).product()
+    }
+
+    /// World position of vertex `(i, j, k)`.
+    pub fn position(&self, i: u32, j: u32, k: u32) -> Vec3 {
+        let frac = |x: u32, n: u32| {
+            if n > 1 {
+                x as f32 / (n - 1) as f32
+            } else {
+                0.0
+            }
+        };
+        let [nx, ny, nz] = self.resolution;
+        self.origin
+            + self.basis[0] * (self.extent.x * frac(i, nx))
+            + self.basis[1] * (self.extent.y * frac(j, ny))
+            + self.basis[2] * (self.extent.z * frac(k, nz) + self.offset)
+    }
+
+    /// World positions of all vertices in index order.
+    pub fn positions(&self) -> Vec<Vec3> {
+        let [nx, ny, nz] = self.resolution;
+        let mut out = Vec::with_capacity(self.vertex_count());
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    out.push(self.position(i, j, k));
+                }
+            }
+        }
+        out
+    }
+
+    /// The layout an object's grid spec asks for; `offset_fraction` sets the
+    /// default 2D offset, `max_vertices` bounds the grid's size.
+    pub fn for_object(
+        object: &Object,
+        spec: &GridSpec,
+        offset_fraction: f32,
+        max_vertices: u64,
+    ) -> Result<GridLayout> {
+        let bad = |message: String| BakeError::InvalidGrid {
+            object: object.name.clone(),
+            message,
+        };
+        let check_res = |r: &[u32]| -> Result<()> {
+            if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
+                return Err(bad(format!(
+                    "resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"
+                )));
+            }
+            let total: u64 = r.iter().map(|&n| u64::from(n)).product();
+            if total > max_vertices {
+                return Err(bad(format!(
+                    "resolution {r:?} has {total} vertices, more than the limit of {max_vertices}"
+                )));
+            }
+            Ok(())
+        };
+        let mesh = &object.mesh;
+        if mesh.triangles.is_empty() || mesh.positions.is_empty() {
+            return Err(BakeError::EmptyMesh {
+                object: object.name.clone(),
+            });
+        }
+        let shift = mesh.origin.as_vec3();
+        match spec {
+            GridSpec::Volume { resolution, margin } => {
+                check_res(resolution)?;
+                if !(margin.is_finite() && *margin >= 0.0) {
+                    return Err(bad(format!("margin {margin} must be finite and ≥ 0")));
+                }
+                let b = mesh.bounds();
+                let lo = b.min + shift - Vec3::splat(*margin);
+                let hi = b.max + shift + Vec3::splat(*margin);
+                let extent = hi - lo;
+                if !(lo.is_finite() && extent.is_finite()) {
+                    return Err(bad("bounds are not finite".into()));
+                }
+                Ok(GridLayout {
+                    object: object.name.clone(),
+                    kind: GridKind::Volume,
+                    resolution: *resolution,
+                    origin: lo,
+                    basis: [Vec3::X, Vec3::Y, Vec3::Z],
+                    extent,
+                    offset: 0.0,
+                })
+            }
+            GridSpec::Planar {
+                resolution,
+                facing,
+                offset,
+            } => {
+                check_res(resolution)?;
+                let n = match facing.axis() {
+                    Some(n) => n,
+                    None => {
+                        let mut sum = Vec3::ZERO;
+                        for t in 0..mesh.triangles.len() {
+                            let [a, b, c] = mesh.triangle_positions(t);
+                            sum += (b - a).cross(c - a);
+                        }
+                        sum.try_normalize().ok_or_else(|| {
+                            bad("`auto` facing: the mean face normal is zero (not a plane?)".into())
+                        })?
+                    }
+                };
+                let reference = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
+                let u = (reference - n * n.dot(reference)).normalize();
+                let v = n.cross(u);
+                let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+                for &p in &mesh.positions {
+                    let w = p + shift;
+                    let q = Vec3::new(w.dot(u), w.dot(v), w.dot(n));
+                    lo = lo.min(q);
+                    hi = hi.max(q);
+                }
+                let extent = Vec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
+                if !(extent.x > 0.0 && extent.y > 0.0) || !extent.is_finite() {
+                    return Err(bad(format!(
+                        "the object spans {} × {} along the plane's axes; a 2D grid needs both > 0",
+                        extent.x, extent.y
+                    )));
+                }
+                let cell = (extent.x / (resolution[0] - 1) as f32)
+                    .min(extent.y / (resolution[1] - 1) as f32);
+                let offset = match offset {
+                    Some(o) if o.is_finite() => *o,
+                    Some(o) => return Err(bad(format!("offset {o} must be finite"))),
+                    None => offset_fraction * cell,
+                };
+                Ok(GridLayout {
+                    object: object.name.clone(),
+                    kind: GridKind::Planar,
+                    resolution: [resolution[0], resolution[1], 1],
+                    origin: u * lo.x + v * lo.y + n * hi.z,
+                    basis: [u, v, n],
+                    extent,
+                    offset,
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use ivg_scene::{DetailSpec, Mesh, PlaneFacing};
+
+    fn floor() -> Object {
+        Object {
+            name: "floor".into(),
+            source: None,
+            mesh: Mesh {
+                name: "floor".into(),
+                positions: vec![
+                    Vec3::new(0.0, 1.0, 0.0),
+                    Vec3::new(4.0, 1.0, 0.0),
+                    Vec3::new(4.0, 1.0, 2.0),
+                    Vec3::new(0.0, 1.0, 2.0),
+                ],
+                triangles: vec![[0, 2, 1], [0, 3, 2]],
+                material_ids: vec![0, 0],
+                ..Mesh::default()
+            },
+            grid: None,
+            detail: DetailSpec::default(),
+            simplify: None,
+        }
+    }
+
+    #[test]
+    fn planar_grid_spans_the_plane_and_is_offset_along_its_normal() {
+        let spec = GridSpec::Planar {
+            resolution: [3, 5],
+            facing: PlaneFacing::Auto,
+            offset: None,
+        };
+        let g = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap();
+        assert!((g.basis[2] - Vec3::Y).length() < 1e-6);
+        // u = Z (2 long, 3 vertices), v = X (4 long, 5 vertices): 1 × 1 cells, offset 0.25.
+        assert!((g.offset - 0.25).abs() < 1e-6);
+        let p = g.positions();
+        assert_eq!(p.len(), 15);
+        assert!(p.iter().all(|q| (q.y - 1.25).abs() < 1e-6));
+        let (lo, hi) = p
+            .iter()
+            .fold((Vec3::splat(9.0), Vec3::splat(-9.0)), |(a, b), &q| {
+                (a.min(q), b.max(q))
+            });
+        assert!((lo - Vec3::new(0.0, 1.25, 0.0)).length() < 1e-5, "{lo}");
+        assert!((hi - Vec3::new(4.0, 1.25, 2.0)).length() < 1e-5, "{hi}");
+    }
+
+    #[test]
+    fn volume_grid_is_bounds_plus_margin_and_sizes_are_checked() {
+        let spec = GridSpec::Volume {
+            resolution: [2, 3, 4],
+            margin: 0.5,
+        };
+        let g = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap();
+        assert_eq!(g.position(0, 0, 0), Vec3::new(-0.5, 0.5, -0.5));
+        assert_eq!(g.position(1, 2, 3), Vec3::new(4.5, 1.5, 2.5));
+        assert_eq!(g.vertex_count(), 24);
+        for r in [[0, 2, 2], [1, 2, 2], [4096, 2, 2]] {
+            let spec = GridSpec::Volume {
+                resolution: r,
+                margin: 0.0,
+            };
+            let e = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap_err();
+            assert!(
+                e.to_string().contains("floor") && e.to_string().contains("resolution"),
+                "{e}"
+            );
+        }
+        let huge = GridSpec::Volume {
+            resolution: [2048, 2048, 2048],
+            margin: 0.0,
+        };
+        let e = GridLayout::for_object(&floor(), &huge, 0.25, 1 << 22).unwrap_err();
+        assert!(e.to_string().contains("limit"), "{e}");
+        let mut empty = floor();
+        empty.mesh.triangles.clear();
+        assert!(matches!(
+            GridLayout::for_object(&empty, &spec, 0.25, 1 << 20),
+            Err(BakeError::EmptyMesh { .. })
+        ));
+    }
+}

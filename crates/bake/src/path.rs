@@ -1,0 +1,431 @@
+//! The path tracer: Lambertian surfaces, next-event estimation for punctual
+//! lights and emissive triangles, MIS, Russian roulette and a uniform
+//! environment.
+//!
+//! [`PathTracer::incoming`] estimates the radiance arriving at a point from
+//! one direction — a grid vertex's sphere sample or a camera ray. The query
+//! point is not a surface, so nothing is light-sampled there: for a grid
+//! vertex this is exactly the bake's rule that punctual lights' direct light
+//! *at the vertex* is left to the renderer, while emission and environment
+//! seen directly are counted in full. At every surface the path reaches,
+//! punctual lights are sampled (light that reaches the vertex after ≥ 1
+//! bounce), emissive triangles are sampled by power and combined with the
+//! cosine-weighted BSDF sample by the power heuristic (β = 2, Veach 1997), and
+//! the environment is found by BSDF sampling only (it is uniform).
+//!
+//! Conventions:
+//! - Shading uses the geometric normal, facing the incoming ray: simplified
+//!   meshes' vertex normals would break energy conservation and the analytic
+//!   tests, and the renderer adds normal detail itself.
+//! - A back face of a material that is not double-sided is black (absorbs and
+//!   does not emit): it is the inside of a closed object.
+//! - Emissive surfaces emit from their front side (both sides if
+//!   double-sided), radiance = `emission × emission texture`.
+//! - Punctual irradiance comes from [`ivg_scene::Light::incident`] only, so the
+//!   glTF `KHR_lights_punctual` units, spot falloff and range window are the
+//!   renderer's. A shading point exactly at a point light gets zero from it
+//!   (the limit is infinite; see that function).
+//! - `max_bounces` counts scattering events: with 0 the estimate is only what
+//!   the query point sees directly (emission, environment); light from a
+//!   punctual light needs 1.
+//! - Russian roulette from bounce `rr_start_bounce` on, survival probability
+//!   `min(max(β), 0.95)`, so throughput stays bounded and the estimator
+//!   unbiased.
+
+use std::f32::consts::FRAC_1_PI;
+
+use glam::{Vec2, Vec3};
+use ivg_scene::{Light, LightKind, Material, Scene};
+
+use crate::error::{BakeError, Result};
+use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
+use crate::trace::{Hit, Tracer, offset_ray_origin};
+
+/// What a path's first segment found (for the back-face ratio).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FirstHit {
+    /// Nothing: the environment.
+    Miss,
+    /// A front face, or either face of a double-sided material.
+    Front,
+    /// A back face of a single-sided material.
+    Back,
+}
+
+/// Parameters of one path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathParams {
+    /// Maximum scattering events.
+    pub max_bounces: u32,
+    /// First bounce at which Russian roulette may end the path.
+    pub rr_start_bounce: u32,
+    /// Uniform environment radiance (linear RGB).
+    pub environment: Vec3,
+}
+
+/// Counters a thread accumulates while tracing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TraceStats {
+    /// Closest-hit rays.
+    pub closest_rays: u64,
+    /// Shadow rays.
+    pub shadow_rays: u64,
+}
+
+impl TraceStats {
+    /// Sum of two counters.
+    pub fn add(self, o: TraceStats) -> TraceStats {
+        TraceStats {
+            closest_rays: self.closest_rays + o.closest_rays,
+            shadow_rays: self.shadow_rays + o.shadow_rays,
+        }
+    }
+
+    /// All rays.
+    pub fn rays(&self) -> u64 {
+        self.closest_rays + self.shadow_rays
+    }
+}
+
+/// Emissive triangles, sampled by power. Built only when the scene has any.
+struct Emitters {
+    dist: Distribution,
+    /// Global ids in distribution order.
+    ids: Vec<u32>,
+    /// Area-measure pdf of each global id when sampled (0 for non-emitters).
+    area_pdf: Vec<f32>,
+}
+
+/// Per-triangle shading data, indexed by global triangle id.
+#[derive(Clone, Copy, Debug)]
+struct TriShade {
+    material: u32,
+    /// Object index and the triangle's vertex indices, for UVs.
+    object: u32,
+    vertices: [u32; 3],
+}
+
+/// A scene prepared for path tracing.
+pub struct PathTracer<'a> {
+    scene: &'a Scene,
+    tracer: Tracer,
+    shade: Vec<TriShade>,
+    emitters: Option<Emitters>,
+}
+
+impl<'a> PathTracer<'a> {
+    /// Builds the BVH and, only if the scene has emissive triangles, the
+    /// light-sampling distribution.
+    pub fn new(scene: &'a Scene) -> Result<PathTracer<'a>> {
+        let tracer = Tracer::new(scene)?;
+        let mut shade = Vec::with_capacity(tracer.triangle_count());
+        for p in tracer.prims() {
+            let object = &scene.objects[p.object as usize];
+            let mesh = &object.mesh;
+            let material = mesh
+                .material_ids
+                .get(p.triangle as usize)
+                .copied()
+                .unwrap_or(0);
+            if material as usize >= scene.materials.len() {
+                return Err(BakeError::Geometry(format!(
+                    "object `{}`: triangle {} uses material {material}, but the scene has {}",
+                    object.name,
+                    p.triangle,
+                    scene.materials.len()
+                )));
+            }
+            shade.push(TriShade {
+                material,
+                object: p.object,
+                vertices: mesh.triangles[p.triangle as usize],
+            });
+        }
+        let emitters = if scene.has_emissive_triangles() {
+            let mut ids = Vec::new();
+            let mut weights = Vec::new();
+            for (g, s) in shade.iter().enumerate() {
+                let m = &scene.materials[s.material as usize];
+                if m.is_emissive() {
+                    let [a, b, c] = tracer.corners(g as u32);
+                    let area = 0.5 * f64::from((b - a).cross(c - a).length());
+                    let sides = if m.double_sided { 2.0 } else { 1.0 };
+                    let power = f64::from(m.emission.element_sum()) * area * sides;
+                    if power > 0.0 && power.is_finite() {
+                        ids.push(g as u32);
+                        weights.push(power);
+                    }
+                }
+            }
+            Distribution::new(&weights).map(|dist| {
+                let mut area_pdf = vec![0.0f32; shade.len()];
+                for (k, &g) in ids.iter().enumerate() {
+                    let [a, b, c] = tracer.corners(g);
+                    let area = 0.5 * (b - a).cross(c - a).length();
+                    area_pdf[g as usize] = (dist.pmf(k) / f64::from(area)) as f32;
+                }
+                Emitters {
+                    dist,
+                    ids,
+                    area_pdf,
+                }
+            })
+        } else {
+            None
+        };
+        Ok(PathTracer {
+            scene,
+            tracer,
+            shade,
+            emitters,
+        })
+    }
+
+    /// The ray tracer.
+    pub fn tracer(&self) -> &Tracer {
+        &self.tracer
+    }
+
+    /// Number of emissive triangles sampled (0 when none: no setup was made).
+    pub fn emissive_triangle_count(&self) -> usize {
+        self.emitters.as_ref().map_or(0, |e| e.ids.len())
+    }
+
+    /// Bytes held by the BVH and the light-sampling tables.
+    pub fn memory_bytes(&self) -> usize {
+        self.tracer.memory_bytes()
+            + self.shade.len() * std::mem::size_of::<TriShade>()
+            + self.emitters.as_ref().map_or(0, |e| {
+                e.dist.memory_bytes() + e.ids.len() * 4 + e.area_pdf.len() * 4
+            })
+    }
+
+    fn material(&self, g: u32) -> &Material {
+        &self.scene.materials[self.shade[g as usize].material as usize]
+    }
+
+    fn uv(&self, g: u32, bary: Vec2) -> Option<Vec2> {
+        let s = &self.shade[g as usize];
+        let uvs = self.scene.objects[s.object as usize].mesh.uvs.as_ref()?;
+        let [a, b, c] = s
+            .vertices
+            .map(|i| uvs.get(i as usize).copied().unwrap_or(Vec2::ZERO));
+        Some(a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y)
+    }
+
+    fn textured(&self, factor: Vec3, texture: Option<usize>, g: u32, bary: Vec2) -> Vec3 {
+        match (
+            texture.and_then(|t| self.scene.textures.get(t)),
+            self.uv(g, bary),
+        ) {
+            (Some(tex), Some(uv)) if tex.width > 0 && tex.height > 0 => {
+                factor * tex.sample(uv).truncate()
+            }
+            _ => factor,
+        }
+    }
+
+    fn albedo(&self, hit: &Hit) -> Vec3 {
+        let m = self.material(hit.global);
+        self.textured(m.base_color, m.base_color_texture, hit.global, hit.bary)
+    }
+
+    fn emission(&self, g: u32, bary: Vec2) -> Vec3 {
+        let m = self.material(g);
+        self.textured(m.emission, m.emission_texture, g, bary)
+    }
+
+    /// Radiance arriving at `origin` from the unit direction `dir` (i.e. `L(origin, dir)`
+    /// for light travelling along `−dir`), and what the first segment hit.
+    pub fn incoming(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        params: &PathParams,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> (Vec3, FirstHit) {
+        let mut radiance = Vec3::ZERO;
+        let mut beta = Vec3::ONE;
+        let mut o = origin;
+        let mut d = dir;
+        // Solid-angle pdf of the BSDF sample that chose `d` (None: not a BSDF sample).
+        let mut bsdf_pdf: Option<f32> = None;
+        let mut first = FirstHit::Miss;
+        let mut depth = 0u32;
+        loop {
+            stats.closest_rays += 1;
+            let Some(hit) = self.tracer.closest_hit(o, d, f32::INFINITY) else {
+                radiance += beta * params.environment;
+                break;
+            };
+            let m = self.material(hit.global);
+            let lit_side = hit.front || m.double_sided;
+            if depth == 0 {
+                first = if lit_side {
+                    FirstHit::Front
+                } else {
+                    FirstHit::Back
+                };
+            }
+            if !lit_side {
+                break;
+            }
+            let n = if hit.front { hit.normal } else { -hit.normal };
+            if let Some(em) = &self.emitters {
+                if m.is_emissive() {
+                    let le = self.emission(hit.global, hit.bary);
+                    let weight = match bsdf_pdf {
+                        None => 1.0,
+                        Some(pb) => {
+                            let cos_l = n.dot(-d).abs().max(1e-12);
+                            let pl = em.area_pdf[hit.global as usize] * hit.t * hit.t / cos_l;
+                            power_heuristic(pb, pl)
+                        }
+                    };
+                    radiance += beta * le * weight;
+                }
+            }
+            if depth >= params.max_bounces {
+                break;
+            }
+            let albedo = self.albedo(&hit);
+            if albedo.max_element() <= 0.0 {
+                break;
+            }
+            let p = offset_ray_origin(hit.point, n);
+            let brdf = albedo * FRAC_1_PI;
+            for light in &self.scene.lights {
+                let (e, wl, _) = light.incident(hit.point);
+                let cos = n.dot(wl);
+                if cos <= 0.0 || e.max_element() <= 0.0 {
+                    continue;
+                }
+                stats.shadow_rays += 1;
+                let tmax = if matches!(light.kind, LightKind::Directional) {
+                    f32::INFINITY
+                } else {
+                    (light.position - p).length()
+                };
+                if !self.tracer.occluded(p, wl, tmax) {
+                    radiance += beta * brdf * e * cos;
+                }
+            }
+            if let Some(em) = &self.emitters {
+                radiance += beta * brdf * self.sample_emitter(em, p, n, rng, stats);
+            }
+            let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
+            let cos = nd.dot(n);
+            if cos <= 0.0 {
+                break;
+            }
+            bsdf_pdf = Some(cos * FRAC_1_PI);
+            beta *= albedo;
+            depth += 1;
+            if depth >= params.rr_start_bounce {
+                let q = beta.max_element().min(0.95);
+                if !(q > 0.0) || rng.next_f32() >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            o = p;
+            d = nd;
+        }
+        (radiance, first)
+    }
+
+    /// One MIS-weighted light sample of the emissive triangles at shading
+    /// point `p` (already offset) with normal `n`: returns `Le · cos · w / pdf`
+    /// (the BRDF is applied by the caller).
+    fn sample_emitter(
+        &self,
+        em: &Emitters,
+        p: Vec3,
+        n: Vec3,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
+        let k = em.dist.sample(rng.next_f32());
+        let g = em.ids[k];
+        let [a, b, c] = self.tracer.corners(g);
+        let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
+        let q = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
+        let ng = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
+        let to = q - p;
+        let dist2 = to.length_squared();
+        if !(dist2 > 0.0) {
+            return Vec3::ZERO;
+        }
+        let dist = dist2.sqrt();
+        let wi = to / dist;
+        let cos_s = n.dot(wi);
+        let mut cos_l = -ng.dot(wi);
+        let m = self.material(g);
+        if m.double_sided {
+            cos_l = cos_l.abs();
+        }
+        if cos_s <= 0.0 || cos_l <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let pl = em.area_pdf[g as usize] * dist2 / cos_l;
+        if !(pl > 0.0) || !pl.is_finite() {
+            return Vec3::ZERO;
+        }
+        let facing = if ng.dot(wi) < 0.0 { ng } else { -ng };
+        let target = offset_ray_origin(q, facing);
+        let to_t = target - p;
+        let t_len = to_t.length();
+        stats.shadow_rays += 1;
+        if self.tracer.occluded(p, to_t / t_len, t_len) {
+            return Vec3::ZERO;
+        }
+        let le = self.emission(g, bary);
+        let w = power_heuristic(pl, cos_s * FRAC_1_PI);
+        le * (cos_s * w / pl)
+    }
+}
+
+/// Veach's power heuristic (β = 2) for the strategy with pdf `a` against `b`.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
+/// A short summary of the lights a scene's bake simulates, e.g.
+/// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
+pub fn effects_summary(lights: &[Light], emissive_triangles: usize, environment: Vec3) -> String {
+    let (mut point, mut spot, mut dir) = (0, 0, 0);
+    for l in lights {
+        match l.kind {
+            LightKind::Point => point += 1,
+            LightKind::Spot { .. } => spot += 1,
+            LightKind::Directional => dir += 1,
+        }
+    }
+    let mut parts = Vec::new();
+    for (n, what) in [(point, "point"), (spot, "spot"), (dir, "directional")] {
+        if n > 0 {
+            parts.push(format!("{n} {what}"));
+        }
+    }
+    let punctual = if parts.is_empty() {
+        "none".to_string()
+    } else {
+        parts.join(", ")
+    };
+    let emissive = if emissive_triangles == 0 {
+        "none".to_string()
+    } else {
+        format!("{emissive_triangles} (power-sampled, MIS)")
+    };
+    let env = if environment.max_element() > 0.0 {
+        format!(
+            "uniform {:.4} {:.4} {:.4}",
+            environment.x, environment.y, environment.z
+        )
+    } else {
+        "off".to_string()
+    };
+    format!("punctual NEE: {punctual}; emissive triangles: {emissive}; environment: {env}")
+}

@@ -1,0 +1,212 @@
+//! Bakes with known answers. Tolerances are k·σ/√N from the sample count:
+//! σ is derived analytically where the integrand is simple, and taken from
+//! the baker's own standard-error estimate where it is not (that estimate
+//! treats the stratified samples as independent, so it overstates the error).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::f32::consts::PI;
+use std::sync::atomic::AtomicBool;
+
+use common::*;
+use glam::Vec3;
+use ivg_bake::grid::DIRECTIONS;
+use ivg_bake::{BakeSettings, Baker, VertexState, bake};
+use ivg_scene::GridSpec;
+
+fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
+    BakeSettings {
+        samples_per_vertex: samples,
+        max_bounces: bounces,
+        environment,
+        seed: 1234,
+        ..BakeSettings::preview()
+    }
+}
+
+#[test]
+fn meshes_face_the_way_they_claim() {
+    for (mesh, inward) in [
+        (box_mesh(Vec3::ZERO, Vec3::ONE, 3, false), false),
+        (box_mesh(Vec3::ZERO, Vec3::ONE, 3, true), true),
+        (icosphere(Vec3::splat(0.5), 1.0, 2, false), false),
+        (icosphere(Vec3::splat(0.5), 1.0, 2, true), true),
+    ] {
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = mesh.triangle_positions(t);
+            let outward = (b - a)
+                .cross(c - a)
+                .dot((a + b + c) / 3.0 - Vec3::splat(0.5))
+                > 0.0;
+            assert_eq!(outward, !inward);
+        }
+    }
+}
+
+#[test]
+fn uniform_environment_gives_pi_l_delta() {
+    // No geometry: L(ω) = L. X = 4πL (ω·δ)⁺ has mean πL and variance
+    // (16π²/6 − π²) L² per δ component; off-axis components X = 4πL ω_e [ω·δ>0]
+    // have mean 0 and variance 16π²L²/6.
+    let l = Vec3::new(1.0, 0.5, 2.0);
+    let n = 4096;
+    let scene = scene(Vec::new(), Vec::new(), Vec::new());
+    let baker = Baker::new(&scene, settings(n, 4, l)).unwrap();
+    let points = [Vec3::ZERO, Vec3::new(3.0, -1.0, 7.0)];
+    for s in baker.bake_points(&points, 0) {
+        for (d, delta) in DIRECTIONS.iter().enumerate() {
+            for c in 0..3 {
+                let lc = l[c];
+                let sigma_on = PI * lc * (16.0f32 / 6.0 - 1.0).sqrt();
+                let sigma_off = PI * lc * (16.0f32 / 6.0).sqrt();
+                for e in 0..3 {
+                    let expect = PI * lc * delta[e];
+                    let sigma = if delta[e] != 0.0 { sigma_on } else { sigma_off };
+                    let got = comp(&s.irradiance, d, c, e);
+                    assert!(
+                        (got - expect).abs() < 4.0 * sigma / (n as f32).sqrt(),
+                        "δ {d} c {c} e {e}: {got} vs {expect}"
+                    );
+                }
+            }
+            // The stored standard error is the iid estimate σ/√N (mean over RGB).
+            let expect_se =
+                (16.0f32 / 6.0 - 1.0).sqrt() * PI * l.element_sum() / 3.0 / (n as f32).sqrt();
+            assert!(
+                (s.std_error[d] / expect_se - 1.0).abs() < 0.1,
+                "{:?}",
+                s.std_error
+            );
+        }
+        assert_eq!(s.backface_ratio, 0.0);
+        assert_eq!(s.nan_samples, 0);
+    }
+}
+
+#[test]
+fn closed_emissive_enclosure_gives_le_over_one_minus_rho() {
+    // Every wall has albedo ρ and emission Le: L = Le/(1−ρ) everywhere, so
+    // I_δ = π Le/(1−ρ) δ at interior vertices, whatever the geometry.
+    // Grey albedo: every channel follows the same random walk, so a channel's
+    // standard error is the stored (RGB-mean) one scaled by its emission.
+    let rho = Vec3::splat(0.5);
+    let le = Vec3::new(1.0, 0.5, 0.25);
+    let room = box_mesh(Vec3::splat(-1.0), Vec3::new(1.0, 2.0, 1.5), 4, true);
+    let grid = GridSpec::Volume {
+        resolution: [4, 4, 4],
+        margin: 0.0,
+    };
+    let scene = scene(
+        vec![object("room", room, 0, Some(grid))],
+        vec![emissive(rho, le)],
+        Vec::new(),
+    );
+    let s = settings(1024, 1000, Vec3::ZERO);
+    let out = bake(&scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert!(
+        out.report.effects.contains("emissive triangles: 192"),
+        "{}",
+        out.report.effects
+    );
+    let g = &out.grids[0];
+    let mut checked = 0;
+    for k in 1..3 {
+        for j in 1..3 {
+            for i in 1..3 {
+                let v = i + 4 * (j + 4 * k);
+                assert_eq!(g.state[v], VertexState::Valid);
+                for (d, delta) in DIRECTIONS.iter().enumerate() {
+                    for c in 0..3 {
+                        let expect = PI * le[c] / (1.0 - rho[c]);
+                        let iv = &g.irradiance[v];
+                        let got =
+                            Vec3::new(comp(iv, d, c, 0), comp(iv, d, c, 1), comp(iv, d, c, 2));
+                        let se = g.std_error[v][d] * 3.0 * le[c] / le.element_sum();
+                        let tol = 5.0 * se;
+                        assert!(
+                            (got.dot(*delta) - expect).abs() < tol,
+                            "v {v} δ {d} c {c}: {got} vs {expect} ± {tol}"
+                        );
+                        // Off-axis components: mean 0, σ at most ~1.3× the on-axis one.
+                        let off = got - *delta * got.dot(*delta);
+                        assert!(off.abs().max_element() < 6.5 * se, "{off} ± {se}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 8);
+    assert_eq!(out.report.nan_samples, 0);
+}
+
+#[test]
+fn point_light_in_a_sphere_bakes_only_the_indirect_light() {
+    // Irradiance on the sphere from the light: I/R². Radiance after the first
+    // bounce ρI/(πR²), after all bounces ρI/(πR²(1−ρ)); a uniform field of
+    // radiance L gives |I_δ| = πL, so I_δ = ρI/(R²(1−ρ)) δ. The direct I/d²
+    // term at the vertex is not in the grid. The inscribed icosphere (3
+    // subdivisions, facets within 2.6° of the sphere) is at most ~0.5% closer
+    // than R: a bias allowance of 1.5% on top of 5 standard errors.
+    let (r, rho, intensity) = (1.5f32, 0.5f32, 10.0f32);
+    let sphere = icosphere(Vec3::ZERO, r, 3, true);
+    let light_at = Vec3::ZERO;
+    let scene = scene(
+        vec![object("sphere", sphere, 0, None)],
+        vec![diffuse(Vec3::splat(rho))],
+        vec![point_light(light_at, intensity)],
+    );
+    let expect = rho * intensity / (r * r * (1.0 - rho));
+    let baker = Baker::new(&scene, settings(2048, 1000, Vec3::ZERO)).unwrap();
+    // Off the light, and one vertex exactly on it (the direct term is not
+    // baked, so nothing diverges there).
+    let points = [
+        Vec3::new(0.5, 0.4, -0.3),
+        light_at,
+        Vec3::new(-0.6, 0.0, 0.2),
+    ];
+    for s in baker.bake_points(&points, 0) {
+        for (d, delta) in DIRECTIONS.iter().enumerate() {
+            let got = comp(&s.irradiance, d, 0, 0) * delta.x
+                + comp(&s.irradiance, d, 0, 1) * delta.y
+                + comp(&s.irradiance, d, 0, 2) * delta.z;
+            assert!(got.is_finite());
+            let tol = 5.0 * s.std_error[d] + 0.015 * expect;
+            assert!(
+                (got - expect).abs() < tol,
+                "δ {d}: {got} vs {expect} ± {tol}"
+            );
+        }
+    }
+}
+
+#[test]
+fn emissive_sphere_above_a_vertex() {
+    // A sphere of radius r and radiance L whose centre is D above the vertex
+    // subtends a cap of sin²α = (r/D)²: I_{+y} = πL (r/D)² ŷ exactly, I_{−y} = 0.
+    // A sample hits the cap with probability p = (1 − cos α)/2, and
+    // X = 4πL ω_y 1[hit] has E[X²] = 16π²L² E[ω_y² 1[hit]] ≤ 16π²L² p.
+    let (r, dist, l) = (1.0f32, 2.0f32, 3.0f32);
+    let sphere = icosphere(Vec3::new(0.0, dist, 0.0), r, 4, false);
+    let scene = scene(
+        vec![object("lamp", sphere, 0, None)],
+        vec![emissive(Vec3::ZERO, Vec3::splat(l))],
+        Vec::new(),
+    );
+    let n = 16384;
+    let baker = Baker::new(&scene, settings(n, 2, Vec3::ZERO)).unwrap();
+    let s = &baker.bake_points(&[Vec3::ZERO], 0)[0];
+    let expect = PI * l * (r / dist).powi(2);
+    let cos_a = (1.0 - (r / dist).powi(2)).sqrt();
+    let p = (1.0 - cos_a) / 2.0;
+    let sigma = 4.0 * PI * l * p.sqrt();
+    let tol = 4.0 * sigma / (n as f32).sqrt() + 0.005 * expect;
+    for c in 0..3 {
+        let y = comp(&s.irradiance, 2, c, 1);
+        assert!((y - expect).abs() < tol, "{y} vs {expect} ± {tol}");
+        assert!(comp(&s.irradiance, 2, c, 0).abs() < tol);
+        assert!(comp(&s.irradiance, 2, c, 2).abs() < tol);
+        assert_eq!(comp(&s.irradiance, 3, c, 1), 0.0);
+    }
+}
