@@ -2,6 +2,7 @@
 
 pub mod bake;
 pub mod error;
+pub mod exr_file;
 pub mod fill;
 pub mod grid;
 pub mod path;

@@ -1,0 +1,714 @@
+//! Grid files: one OpenEXR file per baked grid, and EXR images for the
+//! reference renderer.
+//!
+//! Layout of a grid file (format version [`FORMAT_VERSION`]): one scan-line
+//! layer, ZIP-compressed (lossless), `width = nx`, `height = ny·nz`; the pixel
+//! at column `x`, row `y` is grid vertex
+//!
+//! ```text
+//! (i, j, k) = (x, y mod ny, y div ny),   linear index  x + nx·y = i + nx·(j + ny·k)
+//! ```
+//!
+//! (2D grids: `nz = 1`, one row per `v` step). Channels, by name:
+//!
+//! - `I.<d>.<c>.<e>`: the irradiance vector component `e ∈ {x, y, z}` of colour
+//!   `c ∈ {R, G, B}` for hemisphere `d ∈ {px, nx, py, ny, pz, nz}` (+x, −x, …):
+//!   54 channels, f16 or f32 ([`Precision`]). It is float `(d·3 + c)·3 + e` of
+//!   [`crate::grid`]'s per-vertex layout.
+//! - `stderr.<d>`: standard error of `I_d · d` (mean over RGB), f32.
+//! - `backface`: fraction of the vertex's rays whose first hit was a back face, f32.
+//! - `state`: u32, 1 valid, 2 invalid and filled from neighbours, 0 unassigned.
+//!
+//! Header attributes (layer attributes, all required by the loader):
+//! `ivgFormatVersion` (i32), `ivgKind` (`volume` | `planar`), `ivgObject`
+//! (UTF-8 bytes), `ivgResolution` (i32 × 3: nx, ny, nz), `ivgOrigin`,
+//! `ivgBasisU`, `ivgBasisV`, `ivgBasisN`, `ivgExtent` (f32 × 3, see
+//! [`crate::grid`] for the vertex-position formula), `ivgOffset` (f32),
+//! `ivgBoundsMin`, `ivgBoundsMax` (f32 × 3: world AABB of the vertices),
+//! `ivgSamples` (i32, sphere samples per vertex), `ivgPrecision` (`f16` |
+//! `f32`) and `ivgUnits` (text).
+//!
+//! Why EXR: named float channels, lossless compression, f16 support that the
+//! GPU upload can use directly, and every image tool can inspect the files.
+//! Files are written to a temporary name in the target directory and renamed,
+//! so a reader never sees half a file. No NaN or infinity is ever written:
+//! such a value, or one beyond f16's range when writing f16, is an error.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use exr::prelude::traits::*;
+use exr::prelude::{
+    AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
+    SmallVec, Text, f16,
+};
+use glam::Vec3;
+
+use crate::error::{BakeError, Result};
+use crate::grid::{
+    BakedGrid, DIRECTION_NAMES, FLOATS_PER_VERTEX, GridKind, GridLayout, VertexState,
+    irradiance_index,
+};
+
+/// The grid file format version this crate writes and reads.
+pub const FORMAT_VERSION: i32 = 1;
+
+/// The units written in `ivgUnits`.
+pub const UNITS: &str = "irradiance vectors in scene radiance units x sr (W/m2 for W/(m2 sr) radiance); positions in scene units (m)";
+
+/// Sample type of the irradiance channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// Half floats: 108 bytes per vertex, what the renderer uploads.
+    F16,
+    /// Full floats: exact.
+    F32,
+}
+
+const COLOURS: [&str; 3] = ["R", "G", "B"];
+const COMPONENTS: [&str; 3] = ["x", "y", "z"];
+
+fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
+    BakeError::File {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// The name of irradiance channel `(d, c, e)`.
+pub fn channel_name(d: usize, c: usize, e: usize) -> String {
+    format!("I.{}.{}.{}", DIRECTION_NAMES[d], COLOURS[c], COMPONENTS[e])
+}
+
+fn text(s: &str) -> Text {
+    // Store UTF-8 bytes one per EXR text byte (EXR text is bytes).
+    let latin: String = s.bytes().map(char::from).collect();
+    Text::new_or_none(latin).unwrap_or_default()
+}
+
+fn untext(t: &Text) -> String {
+    String::from_utf8_lossy(t.bytes()).into_owned()
+}
+
+fn v3(v: Vec3) -> AttributeValue {
+    AttributeValue::FloatVec3((v.x, v.y, v.z))
+}
+
+/// Writes `grid` to `path` atomically (temporary file, then rename).
+pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result<()> {
+    let l = &grid.layout;
+    let [nx, ny, nz] = l.resolution.map(|r| r as usize);
+    let n = nx * ny * nz;
+    if grid.irradiance.len() != n
+        || grid.std_error.len() != n
+        || grid.backface_ratio.len() != n
+        || grid.state.len() != n
+    {
+        return Err(file_err(path, "grid data does not match its resolution"));
+    }
+    let mut channels = Vec::with_capacity(FLOATS_PER_VERTEX + 8);
+    for d in 0..6 {
+        for c in 0..3 {
+            for e in 0..3 {
+                let f = irradiance_index(d, c, e);
+                let values: Vec<f32> = grid.irradiance.iter().map(|v| v[f]).collect();
+                if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
+                    return Err(file_err(
+                        path,
+                        format!(
+                            "vertex {bad}: channel {} is not finite",
+                            channel_name(d, c, e)
+                        ),
+                    ));
+                }
+                let samples = match precision {
+                    Precision::F32 => FlatSamples::F32(values),
+                    Precision::F16 => {
+                        if let Some(bad) = values.iter().position(|x| x.abs() > f32::from(f16::MAX))
+                        {
+                            return Err(file_err(
+                                path,
+                                format!(
+                                    "vertex {bad}: {} = {} exceeds the f16 range; write f32",
+                                    channel_name(d, c, e),
+                                    values[bad]
+                                ),
+                            ));
+                        }
+                        FlatSamples::F16(values.into_iter().map(f16::from_f32).collect())
+                    }
+                };
+                channels.push(AnyChannel::new(channel_name(d, c, e).as_str(), samples));
+            }
+        }
+        let se: Vec<f32> = grid.std_error.iter().map(|v| v[d]).collect();
+        if se.iter().any(|x| !x.is_finite()) {
+            return Err(file_err(path, "a standard error is not finite"));
+        }
+        channels.push(AnyChannel::new(
+            format!("stderr.{}", DIRECTION_NAMES[d]).as_str(),
+            FlatSamples::F32(se),
+        ));
+    }
+    if grid.backface_ratio.iter().any(|x| !x.is_finite()) {
+        return Err(file_err(path, "a back-face ratio is not finite"));
+    }
+    channels.push(AnyChannel::new(
+        "backface",
+        FlatSamples::F32(grid.backface_ratio.clone()),
+    ));
+    channels.push(AnyChannel::new(
+        "state",
+        FlatSamples::U32(grid.state.iter().map(|s| s.code()).collect()),
+    ));
+
+    let (lo, hi) = bounds(l);
+    let mut attrs = LayerAttributes::named("ivg-grid");
+    let mut put = |k: &str, v: AttributeValue| {
+        attrs.other.insert(Text::from(k), v);
+    };
+    put("ivgFormatVersion", AttributeValue::I32(FORMAT_VERSION));
+    put(
+        "ivgKind",
+        AttributeValue::Text(text(match l.kind {
+            GridKind::Volume => "volume",
+            GridKind::Planar => "planar",
+        })),
+    );
+    put("ivgObject", AttributeValue::Text(text(&l.object)));
+    let res = l.resolution.map(|r| r as i32);
+    put(
+        "ivgResolution",
+        AttributeValue::IntVec3((res[0], res[1], res[2])),
+    );
+    put("ivgOrigin", v3(l.origin));
+    put("ivgBasisU", v3(l.basis[0]));
+    put("ivgBasisV", v3(l.basis[1]));
+    put("ivgBasisN", v3(l.basis[2]));
+    put("ivgExtent", v3(l.extent));
+    put("ivgOffset", AttributeValue::F32(l.offset));
+    put("ivgBoundsMin", v3(lo));
+    put("ivgBoundsMax", v3(hi));
+    put(
+        "ivgSamples",
+        AttributeValue::I32(i32::try_from(grid.samples_per_vertex).unwrap_or(i32::MAX)),
+    );
+    put(
+        "ivgPrecision",
+        AttributeValue::Text(text(match precision {
+            Precision::F16 => "f16",
+            Precision::F32 => "f32",
+        })),
+    );
+    put("ivgUnits", AttributeValue::Text(text(UNITS)));
+
+    let layer = Layer::new(
+        (nx, ny * nz),
+        attrs,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
+    write_atomically(path, |tmp| Image::from_layer(layer).write().to_file(tmp))
+}
+
+/// World AABB of a layout's vertices (its eight corner vertices suffice).
+fn bounds(l: &GridLayout) -> (Vec3, Vec3) {
+    let [nx, ny, nz] = l.resolution.map(|r| r.saturating_sub(1));
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for k in [0, nz] {
+        for j in [0, ny] {
+            for i in [0, nx] {
+                let p = l.position(i, j, k);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+    }
+    (lo, hi)
+}
+
+/// Runs `write` on a temporary path beside `path`, then renames it into place.
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<(), exr::error::Error>,
+) -> Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| file_err(path, "not a file name"))?
+        .to_string_lossy()
+        .into_owned();
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    match write(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| {
+            let _ = std::fs::remove_file(&tmp);
+            BakeError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(match e {
+                exr::error::Error::Io(source) => BakeError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+                other => file_err(path, format!("cannot write EXR: {other}")),
+            })
+        }
+    }
+}
+
+type FlatLayer = Layer<AnyChannels<FlatSamples>>;
+
+fn read_layer(path: &Path) -> Result<FlatLayer> {
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| match e {
+            exr::error::Error::Io(source) => BakeError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+            other => file_err(path, format!("not a readable EXR file: {other}")),
+        })?;
+    Ok(image.layer_data)
+}
+
+/// Reads a grid file, checking its version, attributes, channels and values.
+pub fn read_grid(path: &Path) -> Result<BakedGrid> {
+    let layer = read_layer(path)?;
+    let attrs = &layer.attributes.other;
+    let get = |k: &str| -> Result<&AttributeValue> {
+        attrs.get(&Text::from(k)).ok_or_else(|| {
+            file_err(
+                path,
+                format!("missing attribute `{k}` (not an ivg grid file?)"),
+            )
+        })
+    };
+    let wrong = |k: &str, what: &str| file_err(path, format!("attribute `{k}`: expected {what}"));
+    let get_i32 = |k: &str| match get(k)? {
+        AttributeValue::I32(v) => Ok(*v),
+        _ => Err(wrong(k, "an i32")),
+    };
+    let get_f32 = |k: &str| match get(k)? {
+        AttributeValue::F32(v) if v.is_finite() => Ok(*v),
+        _ => Err(wrong(k, "a finite f32")),
+    };
+    let get_v3 = |k: &str| match get(k)? {
+        AttributeValue::FloatVec3((x, y, z)) => {
+            let v = Vec3::new(*x, *y, *z);
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(wrong(k, "finite values"))
+            }
+        }
+        _ => Err(wrong(k, "three f32")),
+    };
+    let get_text = |k: &str| match get(k)? {
+        AttributeValue::Text(t) => Ok(untext(t)),
+        _ => Err(wrong(k, "text")),
+    };
+    let version = get_i32("ivgFormatVersion")?;
+    if version != FORMAT_VERSION {
+        return Err(file_err(
+            path,
+            format!("grid format version {version}; this build reads version {FORMAT_VERSION}"),
+        ));
+    }
+    let kind = match get_text("ivgKind")?.as_str() {
+        "volume" => GridKind::Volume,
+        "planar" => GridKind::Planar,
+        other => {
+            return Err(file_err(
+                path,
+                format!("ivgKind `{other}`: expected volume or planar"),
+            ));
+        }
+    };
+    let resolution = match get("ivgResolution")? {
+        AttributeValue::IntVec3((x, y, z)) if *x >= 1 && *y >= 1 && *z >= 1 => {
+            [*x as u32, *y as u32, *z as u32]
+        }
+        _ => return Err(wrong("ivgResolution", "three positive i32")),
+    };
+    if kind == GridKind::Planar && resolution[2] != 1 {
+        return Err(file_err(path, "a planar grid must have nz = 1"));
+    }
+    let [nx, ny, nz] = resolution.map(|r| r as usize);
+    let n = nx
+        .checked_mul(ny)
+        .and_then(|v| v.checked_mul(nz))
+        .ok_or_else(|| wrong("ivgResolution", "a grid size that fits in memory"))?;
+    if layer.size.0 != nx || layer.size.1 != ny * nz {
+        return Err(file_err(
+            path,
+            format!(
+                "image is {}×{} but ivgResolution {resolution:?} needs {nx}×{}",
+                layer.size.0,
+                layer.size.1,
+                ny * nz
+            ),
+        ));
+    }
+    let layout = GridLayout {
+        object: get_text("ivgObject")?,
+        kind,
+        resolution,
+        origin: get_v3("ivgOrigin")?,
+        basis: [
+            get_v3("ivgBasisU")?,
+            get_v3("ivgBasisV")?,
+            get_v3("ivgBasisN")?,
+        ],
+        extent: get_v3("ivgExtent")?,
+        offset: get_f32("ivgOffset")?,
+    };
+    for (i, b) in layout.basis.iter().enumerate() {
+        if (b.length() - 1.0).abs() > 1e-4 {
+            return Err(file_err(
+                path,
+                format!("basis vector {i} is not unit length ({b})"),
+            ));
+        }
+    }
+    let (lo, hi) = bounds(&layout);
+    let tol = 1e-5 * (lo.abs().max(hi.abs()).max_element() + layout.extent.max_element() + 1.0);
+    for (k, have) in [("ivgBoundsMin", lo), ("ivgBoundsMax", hi)] {
+        let stored = get_v3(k)?;
+        if (stored - have).abs().max_element() > tol {
+            return Err(file_err(
+                path,
+                format!("{k} {stored} disagrees with the vertices the layout places ({have})"),
+            ));
+        }
+    }
+    let samples = get_i32("ivgSamples")?;
+    if samples < 1 {
+        return Err(wrong("ivgSamples", "a positive sample count"));
+    }
+    let precision = get_text("ivgPrecision")?;
+    if precision != "f16" && precision != "f32" {
+        return Err(wrong("ivgPrecision", "f16 or f32"));
+    }
+    get_text("ivgUnits")?;
+
+    let by_name: HashMap<String, &FlatSamples> = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), &c.sample_data))
+        .collect();
+    let channel = |name: &str| -> Result<&FlatSamples> {
+        let s = by_name
+            .get(name)
+            .ok_or_else(|| file_err(path, format!("missing channel `{name}`")))?;
+        if s.len() != n {
+            return Err(file_err(
+                path,
+                format!("channel `{name}` has {} samples, expected {n}", s.len()),
+            ));
+        }
+        Ok(s)
+    };
+    let floats = |name: &str| -> Result<Vec<f32>> {
+        let values: Vec<f32> = match channel(name)? {
+            FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
+            FlatSamples::F32(v) => v.clone(),
+            FlatSamples::U32(_) => {
+                return Err(file_err(path, format!("channel `{name}`: expected floats")));
+            }
+        };
+        if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
+            return Err(file_err(
+                path,
+                format!("channel `{name}`: vertex {bad} is not finite"),
+            ));
+        }
+        Ok(values)
+    };
+    let mut irradiance = vec![[0.0f32; FLOATS_PER_VERTEX]; n];
+    let mut std_error = vec![[0.0f32; 6]; n];
+    for d in 0..6 {
+        for c in 0..3 {
+            for e in 0..3 {
+                let f = irradiance_index(d, c, e);
+                for (v, x) in floats(&channel_name(d, c, e))?.into_iter().enumerate() {
+                    irradiance[v][f] = x;
+                }
+            }
+        }
+        for (v, x) in floats(&format!("stderr.{}", DIRECTION_NAMES[d]))?
+            .into_iter()
+            .enumerate()
+        {
+            std_error[v][d] = x;
+        }
+    }
+    let backface_ratio = floats("backface")?;
+    let state = match channel("state")? {
+        FlatSamples::U32(v) => v
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                VertexState::from_code(c).ok_or_else(|| {
+                    file_err(
+                        path,
+                        format!("channel `state`: vertex {i} has code {c}, expected 0, 1 or 2"),
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>>>()?,
+        _ => return Err(file_err(path, "channel `state`: expected u32")),
+    };
+    let extra: Vec<&String> = by_name
+        .keys()
+        .filter(|k| {
+            !(k.starts_with("I.") || k.starts_with("stderr.") || *k == "backface" || *k == "state")
+        })
+        .collect();
+    if let Some(k) = extra.first() {
+        return Err(file_err(path, format!("unexpected channel `{k}`")));
+    }
+    if by_name.len() != FLOATS_PER_VERTEX + 8 {
+        return Err(file_err(
+            path,
+            format!(
+                "{} channels, expected {}",
+                by_name.len(),
+                FLOATS_PER_VERTEX + 8
+            ),
+        ));
+    }
+    Ok(BakedGrid {
+        layout,
+        samples_per_vertex: samples as u32,
+        irradiance,
+        std_error,
+        backface_ratio,
+        state,
+    })
+}
+
+/// A linear RGB image, row-major, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width × height` linear RGB pixels.
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// Writes an image as an RGB f32 EXR, atomically.
+pub fn write_image(path: &Path, image: &RgbImage) -> Result<()> {
+    let (w, h) = (image.width as usize, image.height as usize);
+    if image.pixels.len() != w * h {
+        return Err(file_err(path, "pixel count does not match the image size"));
+    }
+    if image.pixels.iter().flatten().any(|x| !x.is_finite()) {
+        return Err(file_err(path, "a pixel is not finite"));
+    }
+    let channel = |c: usize, name: &str| {
+        AnyChannel::new(
+            name,
+            FlatSamples::F32(image.pixels.iter().map(|p| p[c]).collect()),
+        )
+    };
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes::named("reference"),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(vec![
+            channel(0, "R"),
+            channel(1, "G"),
+            channel(2, "B"),
+        ])),
+    );
+    write_atomically(path, |tmp| Image::from_layer(layer).write().to_file(tmp))
+}
+
+/// Reads an RGB EXR image (as written by [`write_image`]).
+pub fn read_image(path: &Path) -> Result<RgbImage> {
+    let layer = read_layer(path)?;
+    let (w, h) = (layer.size.0, layer.size.1);
+    let get = |name: &str| -> Result<Vec<f32>> {
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .map(|c| c.sample_data.values_as_f32().collect())
+            .ok_or_else(|| file_err(path, format!("missing channel `{name}`")))
+    };
+    let (r, g, b) = (get("R")?, get("G")?, get("B")?);
+    Ok(RgbImage {
+        width: w as u32,
+        height: h as u32,
+        pixels: (0..w * h).map(|i| [r[i], g[i], b[i]]).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::sampling::Rng;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("ivg-bake-exr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn grid() -> BakedGrid {
+        let layout = GridLayout {
+            object: "statue · Λ".into(),
+            kind: GridKind::Volume,
+            resolution: [3, 2, 4],
+            origin: Vec3::new(-1.0, 0.5, 2.0),
+            basis: [Vec3::X, Vec3::Y, Vec3::Z],
+            extent: Vec3::new(2.0, 1.0, 3.0),
+            offset: 0.0,
+        };
+        let n = layout.vertex_count();
+        let mut rng = Rng::new(1);
+        let mut r = || (rng.next_f32() - 0.3) * 100.0;
+        BakedGrid {
+            layout,
+            samples_per_vertex: 256,
+            irradiance: (0..n).map(|_| std::array::from_fn(|_| r())).collect(),
+            std_error: (0..n).map(|_| std::array::from_fn(|_| r().abs())).collect(),
+            backface_ratio: (0..n).map(|v| v as f32 / n as f32).collect(),
+            state: (0..n)
+                .map(|v| VertexState::from_code(v as u32 % 3).unwrap())
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn round_trip_is_exact_in_f32_and_f16() {
+        let g = grid();
+        let p = temp("exact.exr");
+        write_grid(&p, &g, Precision::F32).unwrap();
+        assert_eq!(read_grid(&p).unwrap(), g);
+        // f16: exactly the f16-rounded values; everything else unchanged.
+        write_grid(&p, &g, Precision::F16).unwrap();
+        let back = read_grid(&p).unwrap();
+        let mut expect = g.clone();
+        for v in &mut expect.irradiance {
+            for x in v.iter_mut() {
+                *x = f16::from_f32(*x).to_f32();
+            }
+        }
+        assert_eq!(back, expect);
+        // No temporary file is left behind.
+        let leftovers = std::fs::read_dir(p.parent().unwrap())
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".tmp")
+            })
+            .count();
+        assert_eq!(leftovers, 0);
+    }
+
+    #[test]
+    fn bad_values_are_refused_before_writing() {
+        let mut g = grid();
+        g.irradiance[3][7] = f32::NAN;
+        let p = temp("nan.exr");
+        let e = write_grid(&p, &g, Precision::F32).unwrap_err().to_string();
+        assert!(e.contains("vertex 3") && e.contains("not finite"), "{e}");
+        assert!(!p.exists());
+        let mut g = grid();
+        g.irradiance[1][0] = 1e6;
+        let e = write_grid(&p, &g, Precision::F16).unwrap_err().to_string();
+        assert!(e.contains("f16"), "{e}");
+        write_grid(&p, &g, Precision::F32).unwrap();
+    }
+
+    #[test]
+    fn corrupted_or_mismatched_files_give_clear_errors() {
+        let g = grid();
+        let p = temp("corrupt.exr");
+        write_grid(&p, &g, Precision::F32).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+        let e = read_grid(&p).unwrap_err().to_string();
+        assert!(e.contains("corrupt.exr"), "{e}");
+        std::fs::write(&p, b"not an exr at all").unwrap();
+        let e = read_grid(&p).unwrap_err().to_string();
+        assert!(e.contains("corrupt.exr") && e.contains("EXR"), "{e}");
+
+        // An EXR that is not a grid.
+        let img = temp("image.exr");
+        write_image(
+            &img,
+            &RgbImage {
+                width: 2,
+                height: 1,
+                pixels: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            },
+        )
+        .unwrap();
+        assert_eq!(read_image(&img).unwrap().pixels[1], [4.0, 5.0, 6.0]);
+        let e = read_grid(&img).unwrap_err().to_string();
+        assert!(e.contains("missing attribute `ivgFormatVersion`"), "{e}");
+
+        // A grid whose header disagrees with its data or version.
+        let edit = |f: &dyn Fn(&mut FlatLayer)| {
+            let p = temp("edited.exr");
+            write_grid(&p, &g, Precision::F32).unwrap();
+            let mut layer = read_layer(&p).unwrap();
+            f(&mut layer);
+            Image::from_layer(layer).write().to_file(&p).unwrap();
+            read_grid(&p).unwrap_err().to_string()
+        };
+        let e = edit(&|l| {
+            l.attributes
+                .other
+                .insert(Text::from("ivgFormatVersion"), AttributeValue::I32(99));
+        });
+        assert!(e.contains("version 99"), "{e}");
+        let e = edit(&|l| {
+            l.attributes.other.insert(
+                Text::from("ivgResolution"),
+                AttributeValue::IntVec3((3, 2, 3)),
+            );
+        });
+        assert!(e.contains("needs 3×6"), "{e}");
+        let e = edit(&|l| {
+            l.attributes.other.insert(
+                Text::from("ivgOrigin"),
+                AttributeValue::FloatVec3((0.0, 0.0, 0.0)),
+            );
+        });
+        assert!(e.contains("ivgBoundsMin"), "{e}");
+        let e = edit(&|l| {
+            l.channel_data
+                .list
+                .retain(|c| c.name.to_string() != "I.pz.G.y");
+        });
+        assert!(e.contains("missing channel `I.pz.G.y`"), "{e}");
+        let e = edit(&|l| {
+            for c in &mut l.channel_data.list {
+                if c.name.to_string() == "state" {
+                    c.sample_data = FlatSamples::U32(vec![7; 24]);
+                }
+            }
+        });
+        assert!(e.contains("code 7"), "{e}");
+    }
+}
