@@ -6,6 +6,7 @@ pub mod exr_file;
 pub mod fill;
 pub mod grid;
 pub mod path;
+pub mod reference;
 pub mod sampling;
 pub mod trace;
 

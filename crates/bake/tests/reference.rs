@@ -1,0 +1,78 @@
+//! Reference renderer: known answers with punctual lights included.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::f32::consts::PI;
+
+use common::*;
+use glam::Vec3;
+use ivg_bake::exr_file::{read_image, write_image};
+use ivg_bake::reference::{reference_image, render_reference};
+use ivg_scene::Camera;
+
+#[test]
+fn point_light_on_a_facing_plane_gives_rho_i_over_pi_d2() {
+    // Camera and light at distance d from a plane facing them, a narrow view:
+    // every pixel sees L = ρ/π · I cos θ/r² with θ < 0.3 mrad, and nothing else
+    // (the continuation escapes into a black sky), so no noise at all.
+    let (rho, intensity, d) = (0.5f32, 20.0f32, 2.0f32);
+    let plane = box_mesh(
+        Vec3::new(-5.0, -5.0, -0.1),
+        Vec3::new(5.0, 5.0, 0.0),
+        2,
+        false,
+    );
+    let mut s = scene(
+        vec![object("wall", plane, 0, None)],
+        vec![diffuse(Vec3::splat(rho))],
+        vec![point_light(Vec3::new(0.0, 0.0, d), intensity)],
+    );
+    s.bake.max_bounces = Some(3);
+    let cam = Camera::look_at("c", Vec3::new(0.0, 0.0, d), Vec3::ZERO, Vec3::Y, 0.001);
+    let r = render_reference(&s, &cam, 4, 3, 4, 7).unwrap();
+    let expect = rho / PI * intensity / (d * d);
+    for p in &r.image.pixels {
+        for &c in p {
+            assert!((c - expect).abs() < 1e-4 * expect, "{c} vs {expect}");
+        }
+    }
+    assert_eq!(r.nan_samples, 0);
+    let path = std::env::temp_dir().join(format!("ivg-ref-{}.exr", std::process::id()));
+    write_image(&path, &r.image).unwrap();
+    assert_eq!(read_image(&path).unwrap(), r.image);
+}
+
+#[test]
+fn furnace_enclosure_renders_le_over_one_minus_rho() {
+    let room = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 3, true);
+    let mut s = scene(
+        vec![object("room", room, 0, None)],
+        vec![emissive(Vec3::splat(0.5), Vec3::splat(1.0))],
+        Vec::new(),
+    );
+    s.bake.max_bounces = Some(1000);
+    let cam = Camera::look_at(
+        "c",
+        Vec3::new(0.2, 0.1, 0.5),
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::Y,
+        1.2,
+    );
+    let (w, h, spp) = (8u32, 6u32, 64u32);
+    let img = reference_image(&s, &cam, w, h, spp, 3).unwrap();
+    let n = img.pixels.len() as f64;
+    let values: Vec<f64> = img.pixels.iter().map(|p| f64::from(p[0])).collect();
+    let mean = values.iter().sum::<f64>() / n;
+    let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    // Pixel means scatter by σ/√spp; their grand mean by sd/√n.
+    assert!(
+        (mean - 2.0).abs() < 5.0 * sd / n.sqrt() + 1e-3,
+        "{mean} ± {sd}"
+    );
+    assert!(values.iter().all(|v| (v - 2.0).abs() < 6.0 * sd + 1e-3));
+    // Same seed, same image; bad sizes are errors.
+    assert_eq!(reference_image(&s, &cam, w, h, spp, 3).unwrap(), img);
+    assert!(reference_image(&s, &cam, 0, h, spp, 3).is_err());
+    assert!(reference_image(&s, &cam, w, h, 0, 3).is_err());
+}
