@@ -1,4 +1,70 @@
-//! Irradiance-vector grids baked by a path tracer (being written).
+//! Irradiance-vector grids baked by a CPU path tracer (Pacanowski et al.,
+//! VAST 2008), their OpenEXR files, and path-traced reference images.
+//!
+//! For each grid vertex `p` and each axis direction `δ ∈ {±x, ±y, ±z}` the
+//! bake estimates the hemisphere irradiance vector per colour channel
+//!
+//! ```text
+//! I_δ,c(p) = ∫_{ω·δ > 0} L_c(p, ω) ω dω        (54 floats per vertex)
+//! ```
+//!
+//! from one set of uniform sphere samples (DESIGN.md, "The light model").
+//! Only what the renderer does not draw itself is baked: punctual lights'
+//! direct light at the vertex is left out (it reaches the grid after one or
+//! more bounces), emissive surfaces and the environment are baked in full.
+//! Vertices that see mostly back faces (inside objects, behind walls) are
+//! tagged invalid and filled from their valid neighbours.
+//!
+//! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
+//! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
+//! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
+//! [`bake`] (settings, parallel deterministic baking, report),
+//! [`exr_file`] (grid and image files) and [`reference`] (reference images).
+//!
+//! ```
+//! use std::sync::atomic::AtomicBool;
+//! use glam::Vec3;
+//! use ivg_bake::{BakeSettings, bake, exr_file};
+//! use ivg_scene::{DetailSpec, GridSpec, Material, Mesh, Object, Scene};
+//!
+//! // A floor under a uniform sky, with a small 3D grid above it.
+//! let floor = Mesh {
+//!     name: "floor".into(),
+//!     positions: vec![
+//!         Vec3::new(-1.0, 0.0, 1.0),
+//!         Vec3::new(1.0, 0.0, 1.0),
+//!         Vec3::new(1.0, 0.0, -1.0),
+//!         Vec3::new(-1.0, 0.0, -1.0),
+//!     ],
+//!     triangles: vec![[0, 1, 2], [0, 2, 3]],
+//!     material_ids: vec![0, 0],
+//!     ..Mesh::default()
+//! };
+//! let scene = Scene {
+//!     objects: vec![Object {
+//!         name: "floor".into(),
+//!         source: None,
+//!         mesh: floor,
+//!         grid: Some(GridSpec::Volume { resolution: [3, 2, 3], margin: 0.5 }),
+//!         detail: DetailSpec::default(),
+//!         simplify: None,
+//!     }],
+//!     materials: vec![Material::default()],
+//!     ..Scene::default()
+//! };
+//! let settings = BakeSettings {
+//!     samples_per_vertex: 64,
+//!     environment: Vec3::ONE,
+//!     ..BakeSettings::preview()
+//! };
+//! let baked = bake(&scene, &settings, &|done, total| assert!(done <= total), &AtomicBool::new(false))?;
+//! println!("{}: {:.0} rays/s", baked.report.effects, baked.report.rays_per_second);
+//!
+//! let path = std::env::temp_dir().join("ivg-doc-floor.exr");
+//! exr_file::write_grid(&path, &baked.grids[0], exr_file::Precision::F32)?;
+//! assert_eq!(exr_file::read_grid(&path)?, baked.grids[0]);
+//! # Ok::<(), ivg_bake::BakeError>(())
+//! ```
 
 pub mod bake;
 pub mod error;
@@ -12,4 +78,6 @@ pub mod trace;
 
 pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
 pub use error::{BakeError, Result};
+pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
+pub use reference::{Reference, reference_image, render_reference};
