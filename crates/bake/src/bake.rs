@@ -365,7 +365,7 @@ pub fn bake(
                 }
                 let s = baker.bake_point(p, g as u64, i as u64);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if d % 64 == 0 || d == total {
+                if d.is_multiple_of(64) || d == total {
                     progress(d, total);
                 }
                 Some(s)
@@ -381,7 +381,7 @@ pub fn bake(
         let mut valid = Vec::with_capacity(samples.len());
         let (mut se_sum, mut se_n) = (0.0f64, 0usize);
         for s in &samples {
-            stats = stats.add(s.stats);
+            stats = stats + s.stats;
             nan_samples += s.nan_samples;
             let ok = s.backface_ratio <= settings.backface_threshold;
             if ok {

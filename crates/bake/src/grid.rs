@@ -253,7 +253,7 @@ impl GridLayout {
                     hi = hi.max(q);
                 }
                 let extent = Vec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
-                if !(extent.x > 0.0 && extent.y > 0.0) || !extent.is_finite() {
+                if !(extent.x > 0.0 && extent.y > 0.0 && extent.is_finite()) {
                     return Err(bad(format!(
                         "the object spans {} × {} along the plane's axes; a 2D grid needs both > 0",
                         extent.x, extent.y

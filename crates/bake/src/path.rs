@@ -72,15 +72,18 @@ pub struct TraceStats {
     pub shadow_rays: u64,
 }
 
-impl TraceStats {
-    /// Sum of two counters.
-    pub fn add(self, o: TraceStats) -> TraceStats {
+impl std::ops::Add for TraceStats {
+    type Output = TraceStats;
+
+    fn add(self, o: TraceStats) -> TraceStats {
         TraceStats {
             closest_rays: self.closest_rays + o.closest_rays,
             shadow_rays: self.shadow_rays + o.shadow_rays,
         }
     }
+}
 
+impl TraceStats {
     /// All rays.
     pub fn rays(&self) -> u64 {
         self.closest_rays + self.shadow_rays
@@ -272,19 +275,17 @@ impl<'a> PathTracer<'a> {
                 break;
             }
             let n = if hit.front { hit.normal } else { -hit.normal };
-            if let Some(em) = &self.emitters {
-                if m.is_emissive() {
-                    let le = self.emission(hit.global, hit.bary);
-                    let weight = match bsdf_pdf {
-                        None => 1.0,
-                        Some(pb) => {
-                            let cos_l = n.dot(-d).abs().max(1e-12);
-                            let pl = em.area_pdf[hit.global as usize] * hit.t * hit.t / cos_l;
-                            power_heuristic(pb, pl)
-                        }
-                    };
-                    radiance += beta * le * weight;
-                }
+            if let Some(em) = self.emitters.as_ref().filter(|_| m.is_emissive()) {
+                let le = self.emission(hit.global, hit.bary);
+                let weight = match bsdf_pdf {
+                    None => 1.0,
+                    Some(pb) => {
+                        let cos_l = n.dot(-d).abs().max(1e-12);
+                        let pl = em.area_pdf[hit.global as usize] * hit.t * hit.t / cos_l;
+                        power_heuristic(pb, pl)
+                    }
+                };
+                radiance += beta * le * weight;
             }
             if depth >= params.max_bounces {
                 break;
@@ -324,7 +325,7 @@ impl<'a> PathTracer<'a> {
             depth += 1;
             if depth >= params.rr_start_bounce {
                 let q = beta.max_element().min(0.95);
-                if !(q > 0.0) || rng.next_f32() >= q {
+                if q.is_nan() || q <= 0.0 || rng.next_f32() >= q {
                     break;
                 }
                 beta /= q;
@@ -354,7 +355,7 @@ impl<'a> PathTracer<'a> {
         let ng = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
         let to = q - p;
         let dist2 = to.length_squared();
-        if !(dist2 > 0.0) {
+        if dist2.is_nan() || dist2 <= 0.0 {
             return Vec3::ZERO;
         }
         let dist = dist2.sqrt();
@@ -369,7 +370,7 @@ impl<'a> PathTracer<'a> {
             return Vec3::ZERO;
         }
         let pl = em.area_pdf[g as usize] * dist2 / cos_l;
-        if !(pl > 0.0) || !pl.is_finite() {
+        if pl.is_nan() || pl <= 0.0 || !pl.is_finite() {
             return Vec3::ZERO;
         }
         let facing = if ng.dot(wi) < 0.0 { ng } else { -ng };

@@ -42,7 +42,7 @@
 
 use std::time::Duration;
 
-use glam::{DVec3, Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A};
 use ivg_scene::Scene;
 use obvhs::{BvhBuildParams, aabb::Aabb as BvhAabb, cwbvh::CwBvh, ray::Ray};
 
@@ -104,7 +104,7 @@ impl Tracer {
             let world: Vec<Vec3> = mesh
                 .positions
                 .iter()
-                .map(|p| (mesh.origin + DVec3::from(p.as_dvec3())).as_vec3())
+                .map(|p| (mesh.origin + p.as_dvec3()).as_vec3())
                 .collect();
             for (t, tri) in mesh.triangles.iter().enumerate() {
                 let mut v = [Vec3::ZERO; 3];
@@ -417,7 +417,7 @@ impl WatertightRay {
         }
         let inv = 1.0 / det;
         let t = t_scaled * inv;
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return None;
         }
         Some((t, Vec2::new(vv * inv, w * inv)))
