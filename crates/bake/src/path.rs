@@ -255,10 +255,12 @@ impl<'a> PathTracer<'a> {
         // Solid-angle pdf of the BSDF sample that chose `d` (None: not a BSDF sample).
         let mut bsdf_pdf: Option<f32> = None;
         let mut first = FirstHit::Miss;
+        // The triangle the ray leaves (never hit again: see `Tracer::closest_hit_from`).
+        let mut from: Option<u32> = None;
         let mut depth = 0u32;
         loop {
             stats.closest_rays += 1;
-            let Some(hit) = self.tracer.closest_hit(o, d, f32::INFINITY) else {
+            let Some(hit) = self.tracer.closest_hit_from(o, d, f32::INFINITY, from) else {
                 radiance += beta * params.environment;
                 break;
             };
@@ -308,12 +310,12 @@ impl<'a> PathTracer<'a> {
                 } else {
                     (light.position - p).length()
                 };
-                if !self.tracer.occluded(p, wl, tmax) {
+                if !self.tracer.occluded_from(p, wl, tmax, Some(hit.global)) {
                     radiance += beta * brdf * e * cos;
                 }
             }
             if let Some(em) = &self.emitters {
-                radiance += beta * brdf * self.sample_emitter(em, p, n, rng, stats);
+                radiance += beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
             }
             let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
             let cos = nd.dot(n);
@@ -332,6 +334,7 @@ impl<'a> PathTracer<'a> {
             }
             o = p;
             d = nd;
+            from = Some(hit.global);
         }
         (radiance, first)
     }
@@ -344,6 +347,7 @@ impl<'a> PathTracer<'a> {
         em: &Emitters,
         p: Vec3,
         n: Vec3,
+        from: u32,
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Vec3 {
@@ -378,7 +382,10 @@ impl<'a> PathTracer<'a> {
         let to_t = target - p;
         let t_len = to_t.length();
         stats.shadow_rays += 1;
-        if self.tracer.occluded(p, to_t / t_len, t_len) {
+        if self
+            .tracer
+            .occluded_from(p, to_t / t_len, t_len, Some(from))
+        {
             return Vec3::ZERO;
         }
         let le = self.emission(g, bary);

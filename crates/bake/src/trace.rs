@@ -38,7 +38,13 @@
 //! Self-intersection: secondary rays start at [`offset_ray_origin`], Wächter &
 //! Binder's integer-ULP offset along the geometric normal ("A Fast and Robust
 //! Method for Avoiding Self-Intersection", Ray Tracing Gems, ch. 6), with the
-//! hit point reconstructed from barycentrics rather than `o + t·d`.
+//! hit point reconstructed from barycentrics rather than `o + t·d`. That
+//! offset is scaled to the hit point's coordinates, not to the triangle's: a
+//! ray leaving a huge triangle (a 2 km ground plane) near the origin would
+//! still find it again, because the f32 distance to it carries errors of a few
+//! ulps of its far corners. So secondary rays also name the triangle they
+//! leave, which is skipped ([`Tracer::closest_hit_from`]), and a hit much
+//! nearer than its triangle is large has its distance recomputed in f64.
 
 use std::time::Duration;
 
@@ -245,7 +251,22 @@ impl Tracer {
     /// The closest hit along the unit direction `dir` from `origin` within
     /// `(0, tmax]`, or `None`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        self.closest_hit_from(origin, dir, tmax, None)
+    }
+
+    /// [`Tracer::closest_hit`] for a ray leaving the surface of global
+    /// triangle `from`, which is never reported (a ray leaving a plane cannot
+    /// meet it again; this is what keeps huge triangles, whose intersection
+    /// distances carry errors beyond any offset, from shadowing themselves).
+    pub fn closest_hit_from(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        tmax: f32,
+        from: Option<u32>,
+    ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
+        let skip = from.unwrap_or(u32::MAX);
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let wt = WatertightRay::new(origin, dir);
@@ -253,6 +274,9 @@ impl Tracer {
         let mut hit = obvhs::ray::RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, k| {
             let s = &self.slots[k];
+            if s.global == skip {
+                return f32::INFINITY;
+            }
             match wt.intersect(&s.v, r.tmax) {
                 Some((t, b)) => {
                     if t < r.tmax {
@@ -282,15 +306,28 @@ impl Tracer {
     /// Whether anything lies along the unit direction `dir` from `origin`
     /// within `(0, tmax)`.
     pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+        self.occluded_from(origin, dir, tmax, None)
+    }
+
+    /// [`Tracer::occluded`] for a ray leaving global triangle `from` (see
+    /// [`Tracer::closest_hit_from`]).
+    pub fn occluded_from(&self, origin: Vec3, dir: Vec3, tmax: f32, from: Option<u32>) -> bool {
+        let skip = from.unwrap_or(u32::MAX);
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let wt = WatertightRay::new(origin, dir);
-        !bvh.ray_traverse_miss(ray, |r, k| match wt.intersect(&self.slots[k].v, r.tmax) {
-            Some((t, _)) if t < r.tmax => t,
-            _ => f32::INFINITY,
+        !bvh.ray_traverse_miss(ray, |r, k| {
+            let s = &self.slots[k];
+            if s.global == skip {
+                return f32::INFINITY;
+            }
+            match wt.intersect(&s.v, r.tmax) {
+                Some((t, _)) if t < r.tmax => t,
+                _ => f32::INFINITY,
+            }
         })
     }
 
@@ -345,6 +382,7 @@ fn cwbvh_depth(bvh: &CwBvh) -> usize {
 /// the `+z` axis.
 struct WatertightRay {
     org: Vec3,
+    dir: Vec3,
     k: [usize; 3],
     shear: Vec3,
 }
@@ -366,6 +404,7 @@ impl WatertightRay {
         }
         WatertightRay {
             org,
+            dir,
             k: [kx, ky, kz],
             shear: Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]),
         }
@@ -416,7 +455,26 @@ impl WatertightRay {
             return None;
         }
         let inv = 1.0 / det;
-        let t = t_scaled * inv;
+        let mut t = t_scaled * inv;
+        // The f32 distance carries an error of a few ulps of the corners'
+        // offsets from the origin: for a hit much nearer than the triangle is
+        // large (leaving a huge floor), recompute it in f64 from the plane
+        // equation. Only the distance changes; the watertight inside/outside
+        // decision above stands.
+        let reach = a.abs().max(b.abs()).max(c.abs()).max_element();
+        if t < 1e-3 * reach {
+            let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+            let n = (b - a).cross(c - a);
+            let dn = n.dot(self.dir.as_dvec3());
+            if dn == 0.0 {
+                return None;
+            }
+            let t64 = n.dot(a) / dn;
+            if t64.is_nan() || t64 <= 0.0 || t64 > f64::from(tmax) {
+                return None;
+            }
+            t = t64 as f32;
+        }
         if t.is_nan() || t <= 0.0 {
             return None;
         }
@@ -540,6 +598,43 @@ mod tests {
             }
         }
         assert_eq!(self_hits, 0);
+    }
+
+    #[test]
+    fn rays_leaving_a_huge_triangle_do_not_find_it_again() {
+        // A 2 km ground: f32 distances to it err by ~1e-4, more than the
+        // offset near the origin. Both defences must hold on their own.
+        let g = 1000.0;
+        let tr = tracer(vec![
+            [
+                Vec3::new(-g, 0.0, g),
+                Vec3::new(g, 0.0, g),
+                Vec3::new(g, 0.0, -g),
+            ],
+            [
+                Vec3::new(-g, 0.0, g),
+                Vec3::new(g, 0.0, -g),
+                Vec3::new(-g, 0.0, -g),
+            ],
+        ]);
+        let mut rng = crate::sampling::Rng::new(3);
+        let (mut plain, mut skipping) = (0, 0);
+        for _ in 0..5000 {
+            let o = Vec3::new(0.0, 0.25, 0.0);
+            let d = crate::sampling::uniform_sphere(rng.next_f32(), rng.next_f32());
+            let d = Vec3::new(d.x, -d.y.abs(), d.z);
+            let Some(h) = tr.closest_hit(o, d, f32::INFINITY) else {
+                continue;
+            };
+            let p = offset_ray_origin(h.point, h.normal);
+            let up = crate::sampling::cosine_hemisphere(h.normal, rng.next_f32(), rng.next_f32());
+            plain += usize::from(tr.closest_hit(p, up, f32::INFINITY).is_some());
+            skipping += usize::from(
+                tr.closest_hit_from(p, up, f32::INFINITY, Some(h.global))
+                    .is_some(),
+            );
+        }
+        assert_eq!((plain, skipping), (0, 0));
     }
 
     #[test]

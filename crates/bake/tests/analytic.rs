@@ -210,3 +210,77 @@ fn emissive_sphere_above_a_vertex() {
         assert_eq!(comp(&s.irradiance, 3, c, 1), 0.0);
     }
 }
+
+#[test]
+fn planar_grid_over_a_textured_floor_under_a_uniform_sky() {
+    // A floor of albedo ρ (factor × a constant linear texture) under a sky of
+    // radiance L: it reflects ρL. Its 2D grid's vertices, offset above it, see
+    // I_{+y} = πL ŷ (the sky) and I_{−y} = −πρL ŷ (the floor, one bounce; a
+    // second, huge coplanar ground hides the floor's edges). Both estimators
+    // are X = 4π L' |ω_y| over a hemisphere: σ = πL'·sqrt(16/6 − 1).
+    use ivg_scene::{ColorSpace, GridSpec, PlaneFacing, Texture};
+    let sky = Vec3::new(1.0, 2.0, 0.5);
+    let texture = Texture {
+        name: "grey".into(),
+        source: Default::default(),
+        width: 1,
+        height: 1,
+        rgba8: vec![128, 64, 255, 255],
+        color_space: ColorSpace::Linear,
+    };
+    let rho = Vec3::new(1.0, 1.0, 0.5) * Vec3::new(128.0, 64.0, 255.0) / 255.0;
+    let mut material = diffuse(Vec3::new(1.0, 1.0, 0.5));
+    material.base_color_texture = Some(0);
+    let quad = |half: f32| {
+        let mut m = box_mesh(
+            Vec3::new(-half, -1.0, -half),
+            Vec3::new(half, 0.0, half),
+            1,
+            false,
+        );
+        m.uvs = Some(vec![glam::Vec2::new(0.3, 0.7); m.positions.len()]);
+        m
+    };
+    let grid = GridSpec::Planar {
+        resolution: [3, 3],
+        facing: PlaneFacing::PosY,
+        offset: None,
+    };
+    let mut s = scene(
+        vec![
+            object("floor", quad(1.0), 0, Some(grid)),
+            object("ground", quad(1000.0), 0, None),
+        ],
+        vec![material],
+        Vec::new(),
+    );
+    s.textures.push(texture);
+    let n = 2048;
+    let out = bake(
+        &s,
+        &settings(n, 3, sky),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let g = &out.grids[0];
+    // The floor's box is 1 deep, so its top face is the plane; cells are 1 × 1.
+    assert!((g.layout.offset - 0.25).abs() < 1e-6);
+    let k = (16.0f32 / 6.0 - 1.0).sqrt() * PI / (n as f32).sqrt();
+    for (v, iv) in g.irradiance.iter().enumerate() {
+        assert_eq!(g.state[v], VertexState::Valid);
+        for c in 0..3 {
+            let up = comp(iv, 2, c, 1);
+            let down = comp(iv, 3, c, 1);
+            assert!(
+                (up - PI * sky[c]).abs() < 4.0 * k * sky[c],
+                "v {v} c {c}: up {up}"
+            );
+            let expect = -PI * rho[c] * sky[c];
+            assert!(
+                (down - expect).abs() < 4.0 * k * rho[c] * sky[c],
+                "v {v} c {c}: down {down} vs {expect}"
+            );
+        }
+    }
+}
