@@ -76,3 +76,47 @@ fn furnace_enclosure_renders_le_over_one_minus_rho() {
     assert!(reference_image(&s, &cam, 0, h, spp, 3).is_err());
     assert!(reference_image(&s, &cam, w, h, 0, 3).is_err());
 }
+
+#[test]
+fn spot_and_directional_lights_follow_khr_lights_punctual_units() {
+    // Spot (candela) on its axis, inside the inner cone: E = I/d². A sun
+    // (lux) at 60° from the normal: E = I cos 60°. L = ρ/π · E, noise-free.
+    let rho = 0.8f32;
+    let plane = box_mesh(
+        Vec3::new(-50.0, -50.0, -0.1),
+        Vec3::new(50.0, 50.0, 0.0),
+        2,
+        false,
+    );
+    let cam = Camera::look_at("c", Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, Vec3::Y, 0.001);
+    let mut spot = point_light(Vec3::new(0.0, 0.0, 2.5), 30.0);
+    spot.kind = ivg_scene::LightKind::Spot {
+        inner_cone_angle: 0.2,
+        outer_cone_angle: 0.4,
+    };
+    spot.direction = Vec3::NEG_Z;
+    let mut sun = point_light(Vec3::ZERO, 5.0);
+    sun.kind = ivg_scene::LightKind::Directional;
+    sun.direction = Vec3::new(
+        0.0,
+        (60.0f32).to_radians().sin(),
+        -(60.0f32).to_radians().cos(),
+    );
+    for (light, e) in [(spot, 30.0 / (2.5 * 2.5)), (sun, 5.0 * 0.5)] {
+        let mut s = scene(
+            vec![object("wall", plane.clone(), 0, None)],
+            vec![diffuse(Vec3::splat(rho))],
+            vec![light],
+        );
+        s.bake.max_bounces = Some(2);
+        let img = reference_image(&s, &cam, 3, 3, 2, 1).unwrap();
+        let expect = rho / PI * e;
+        for p in &img.pixels {
+            assert!(
+                (p[0] - expect).abs() < 1e-3 * expect,
+                "{} vs {expect}",
+                p[0]
+            );
+        }
+    }
+}

@@ -447,3 +447,46 @@ fn bad_input_gives_clear_errors_or_documented_results() {
         .and_then(|_| bake(&none, &s, &|_, _| {}, &no_cancel()).map(|b| b.grids.len()));
     assert_eq!(out.unwrap(), 0);
 }
+
+#[test]
+fn nan_samples_are_counted_and_never_reach_a_grid_or_file() {
+    // A NaN albedo (a broken material) poisons every path that meets it.
+    let floor = box_mesh(
+        Vec3::new(-1.0, -0.1, -1.0),
+        Vec3::new(1.0, 0.0, 1.0),
+        1,
+        false,
+    );
+    let grid = GridSpec::Volume {
+        resolution: [2, 2, 2],
+        margin: 0.3,
+    };
+    let s = scene(
+        vec![object("floor", floor, 0, Some(grid))],
+        vec![diffuse(Vec3::new(f32::NAN, 0.5, 0.5))],
+        Vec::new(),
+    );
+    let out = bake(&s, &settings(64, 2, Vec3::ONE), &|_, _| {}, &no_cancel()).unwrap();
+    assert!(out.report.nan_samples > 0);
+    assert!(out.report.warnings.iter().any(|w| w.contains("NaN")));
+    assert!(
+        out.grids[0]
+            .irradiance
+            .iter()
+            .flatten()
+            .all(|x| x.is_finite())
+    );
+    assert!(
+        out.grids[0]
+            .std_error
+            .iter()
+            .flatten()
+            .all(|x| x.is_finite())
+    );
+    let path = std::env::temp_dir().join(format!("ivg-nan-{}.exr", std::process::id()));
+    ivg_bake::write_grid(&path, &out.grids[0], ivg_bake::Precision::F16).unwrap();
+    assert_eq!(
+        ivg_bake::read_grid(&path).unwrap().state,
+        out.grids[0].state
+    );
+}
