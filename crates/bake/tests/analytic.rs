@@ -284,3 +284,53 @@ fn planar_grid_over_a_textured_floor_under_a_uniform_sky() {
         }
     }
 }
+
+#[test]
+fn double_sided_surfaces_are_lit_and_seen_from_both_sides() {
+    // A single huge quad (no thickness) under a uniform sky L, seen from
+    // below: double-sided, its underside reflects ρL (I_{+y} = πρL ŷ) and is
+    // no back face; single-sided, it is a black back face over the upper
+    // hemisphere (ratio ≈ 1/2, I_{+y} ≈ 0).
+    let (rho, sky, n) = (0.6f32, 2.0f32, 2048u32);
+    let g = 1000.0;
+    let quad = ivg_scene::Mesh {
+        name: "sheet".into(),
+        positions: vec![
+            Vec3::new(-g, 0.0, g),
+            Vec3::new(g, 0.0, g),
+            Vec3::new(g, 0.0, -g),
+            Vec3::new(-g, 0.0, -g),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        material_ids: vec![0, 0],
+        ..ivg_scene::Mesh::default()
+    };
+    let k = 4.0 * (16.0f32 / 6.0 - 1.0).sqrt() * PI / (n as f32).sqrt();
+    for double_sided in [true, false] {
+        let mut m = diffuse(Vec3::splat(rho));
+        m.double_sided = double_sided;
+        let s = scene(
+            vec![object("sheet", quad.clone(), 0, None)],
+            vec![m],
+            Vec::new(),
+        );
+        let baker = Baker::new(&s, settings(n, 3, Vec3::splat(sky))).unwrap();
+        let v = &baker.bake_points(&[Vec3::new(0.3, -0.5, 0.2)], 0)[0];
+        let up = comp(&v.irradiance, 2, 0, 1);
+        let down = comp(&v.irradiance, 3, 0, 1);
+        assert!((down + PI * sky).abs() < k * sky, "{down}");
+        if double_sided {
+            assert_eq!(v.backface_ratio, 0.0);
+            assert!((up - PI * rho * sky).abs() < k * rho * sky, "{up}");
+        } else {
+            assert!(
+                (v.backface_ratio - 0.5).abs() < 0.05,
+                "{}",
+                v.backface_ratio
+            );
+            // Only rays grazing past the sheet's far edges (0.5 m below, 1 km
+            // away) reach the sky above.
+            assert!(up.abs() < 1e-3 * PI * sky, "{up}");
+        }
+    }
+}
