@@ -210,6 +210,35 @@ pub struct BakeReport {
     pub warnings: Vec<String>,
 }
 
+impl std::fmt::Display for BakeReport {
+    /// A few lines for a terminal or a log.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "baked in {:.2} s (setup {:.3} s): {} paths, {} rays, {:.2} Mrays/s, {} NaN sample(s), {:.1} MiB",
+            self.seconds,
+            self.setup_seconds,
+            self.paths,
+            self.rays,
+            self.rays_per_second / 1e6,
+            self.nan_samples,
+            self.memory_bytes as f64 / (1024.0 * 1024.0)
+        )?;
+        writeln!(f, "effects: {}", self.effects)?;
+        for g in &self.grids {
+            writeln!(
+                f,
+                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {})",
+                g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
+            )?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "warning: {w}")?;
+        }
+        Ok(())
+    }
+}
+
 /// A finished bake.
 #[derive(Clone, Debug)]
 pub struct Bake {

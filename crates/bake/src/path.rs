@@ -120,6 +120,26 @@ impl<'a> PathTracer<'a> {
     /// Builds the BVH and, only if the scene has emissive triangles, the
     /// light-sampling distribution.
     pub fn new(scene: &'a Scene) -> Result<PathTracer<'a>> {
+        for m in &scene.materials {
+            for (what, t) in [
+                ("base colour", m.base_color_texture),
+                ("emission", m.emission_texture),
+            ] {
+                let Some(t) = t else { continue };
+                let ok = scene.textures.get(t).is_some_and(|tex| {
+                    tex.width > 0
+                        && tex.height > 0
+                        && tex.rgba8.len() as u64
+                            >= 4 * u64::from(tex.width) * u64::from(tex.height)
+                });
+                if !ok {
+                    return Err(BakeError::Geometry(format!(
+                        "material `{}`: {what} texture {t} does not exist or its texels do not match its size",
+                        m.name
+                    )));
+                }
+            }
+        }
         let tracer = Tracer::new(scene)?;
         let mut shade = Vec::with_capacity(tracer.triangle_count());
         for p in tracer.prims() {
@@ -221,9 +241,7 @@ impl<'a> PathTracer<'a> {
             texture.and_then(|t| self.scene.textures.get(t)),
             self.uv(g, bary),
         ) {
-            (Some(tex), Some(uv)) if tex.width > 0 && tex.height > 0 => {
-                factor * tex.sample(uv).truncate()
-            }
+            (Some(tex), Some(uv)) => factor * tex.sample(uv).truncate(),
             _ => factor,
         }
     }

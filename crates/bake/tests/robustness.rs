@@ -436,6 +436,16 @@ fn bad_input_gives_clear_errors_or_documented_results() {
             .all(|v| v.iter().all(|x| x.is_finite()))
     );
     assert!(out.grids[0].irradiance[13].iter().any(|&x| x != 0.0));
+    // A material naming a texture that does not exist.
+    let mut broken = with_grid(GridSpec::Volume {
+        resolution: [2, 2, 2],
+        margin: 0.1,
+    });
+    broken.materials[0].base_color_texture = Some(3);
+    let e = bake(&broken, &s, &|_, _| {}, &no_cancel())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("texture 3"), "{e}");
     // No object asks for a grid: nothing to bake, said in the report.
     let none = scene(
         vec![object("statue", cube(), 0, None)],
