@@ -8,10 +8,7 @@ use anyhow::Result;
 /// Loads `file` (the built-in scene when `None`) and prints its description.
 pub fn run(file: Option<&Path>) -> Result<()> {
     let start = Instant::now();
-    let scene = match file {
-        Some(path) => ivg_scene::load(path)?,
-        None => ivg_scene::default_scene(),
-    };
+    let scene = crate::load_scene(file)?;
     let elapsed = start.elapsed();
     print!("{}", ivg_scene::summary::describe(&scene));
     println!("loaded in {:.2} s", elapsed.as_secs_f64());

@@ -2,12 +2,16 @@
 //!
 //! ```text
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
+//! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
+//! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ```
 
+mod bake;
 mod bench;
 mod info;
+mod reference;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +35,10 @@ enum Command {
         /// (default: the built-in scene).
         file: Option<PathBuf>,
     },
+    /// Bake the irradiance grids a scene asks for and write them as OpenEXR.
+    Bake(bake::BakeArgs),
+    /// Path-trace a reference image (full global illumination) to OpenEXR.
+    Reference(reference::ReferenceArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -42,6 +50,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { file } => info::run(file.as_deref()),
+        Command::Bake(args) => bake::run(args),
+        Command::Reference(args) => reference::run(args),
         Command::Bench { what } => bench::run(what),
     };
     match result {
@@ -51,5 +61,38 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Loads a scene file or model, or builds the default scene for `None`.
+fn load_scene(file: Option<&std::path::Path>) -> anyhow::Result<ivg_scene::Scene> {
+    Ok(match file {
+        Some(path) => ivg_scene::load(path)?,
+        None => ivg_scene::default_scene(),
+    })
+}
+
+/// Sizes the global rayon pool (once, before any parallel work).
+fn set_threads(n: usize) -> anyhow::Result<()> {
+    if n == 0 {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot size the thread pool: {e}"))
+}
+
+/// Parses `WIDTHxHEIGHT`.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X', '×'])
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT, e.g. 800x800"))?;
+    let parse = |v: &str| v.trim().parse::<u32>().ok().filter(|&n| n > 0);
+    match (parse(w), parse(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => Err(format!(
+            "`{s}`: width and height must be positive whole numbers"
+        )),
     }
 }

@@ -51,6 +51,24 @@ impl Camera {
         }
     }
 
+    /// A camera that sees all of `bounds` from the front (+Z side), slightly
+    /// above, with a 50° vertical field of view: the view used when a file
+    /// brings no camera.
+    pub fn framing(bounds: &crate::mesh::Aabb) -> Camera {
+        let (centre, radius) = if bounds.is_empty() {
+            (Vec3::ZERO, 1.0)
+        } else {
+            (bounds.center(), (0.5 * bounds.size().length()).max(1e-3))
+        };
+        let yfov = 50f32.to_radians();
+        let distance = radius / (0.5 * yfov).sin();
+        let dir = Vec3::new(0.0, 0.35, 1.0).normalize();
+        let mut c = Camera::look_at("framing", centre + dir * distance, centre, Vec3::Y, yfov);
+        c.znear = (distance - radius).max(distance * 1e-3);
+        c.zfar = Some(distance + 2.0 * radius);
+        c
+    }
+
     /// Unit viewing direction in world space.
     pub fn forward(&self) -> Vec3 {
         self.rotation * Vec3::NEG_Z
@@ -78,6 +96,15 @@ mod tests {
         assert!((c.forward() - Vec3::NEG_Z).length() < 1e-6);
         let p = c.view_matrix().transform_point3(Vec3::new(0.0, 1.0, 0.0));
         assert!((p - Vec3::new(0.0, 0.0, -5.0)).length() < 1e-5);
+        let b = crate::mesh::Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        };
+        let f = Camera::framing(&b);
+        // The bounding sphere fits the vertical field of view.
+        let to_centre = -f.position;
+        assert!((to_centre.normalize() - f.forward()).length() < 1e-5);
+        assert!((3f32.sqrt() / to_centre.length() - (0.5 * f.yfov).sin()).abs() < 1e-5);
         let straight_down = Camera::look_at("d", Vec3::Y, Vec3::ZERO, Vec3::Y, 1.0);
         assert!((straight_down.forward() - Vec3::NEG_Y).length() < 1e-6);
     }
