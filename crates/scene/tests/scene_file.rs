@@ -161,3 +161,90 @@ fn fit_height_scales_and_grounds() {
     );
     assert!((b.center().x - 1.0).abs() < 0.05, "{b:?}");
 }
+
+#[test]
+fn heritage_scenes_load_with_their_grids() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
+    if !Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets")
+        .is_dir()
+    {
+        println!("skipping: ../shared/assets not found");
+        // Without the scans the scene files must say which file is missing.
+        let e = ivg_scene::load(&scenes.join("lucy-room.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lucy-room.toml") && e.contains("dragon_vrip.ply.gz"),
+            "{e}"
+        );
+        return;
+    }
+    let count = |scene: &ivg_scene::Scene| {
+        let volume = scene
+            .objects
+            .iter()
+            .filter(|o| matches!(o.grid, Some(GridSpec::Volume { .. })))
+            .count();
+        let planar = scene
+            .objects
+            .iter()
+            .filter(|o| {
+                matches!(
+                    o.grid,
+                    Some(GridSpec::Planar {
+                        resolution: [32, 32],
+                        ..
+                    })
+                )
+            })
+            .count();
+        (volume, planar)
+    };
+    let lucy = ivg_scene::load(&scenes.join("lucy-room.toml")).unwrap();
+    assert_eq!(count(&lucy), (1, 6));
+    let dragon = &lucy.objects[0];
+    assert_eq!(
+        dragon.grid,
+        Some(GridSpec::Volume {
+            resolution: [8, 16, 8],
+            margin: 0.1
+        })
+    );
+    assert!(dragon.mesh.triangle_count() > 870_000);
+    assert!((dragon.mesh.bounds().size().y - 0.9).abs() < 1e-3);
+    let floor = lucy.objects.iter().find(|o| o.name == "floor").unwrap();
+    let floor_material = &lucy.materials[floor.mesh.material_ids[0] as usize];
+    assert!(
+        floor_material.normal_map.is_some(),
+        "the Lucy room's floor is normal-mapped"
+    );
+    assert!(
+        floor.mesh.tangents.is_some(),
+        "tangents are generated for normal-mapped meshes"
+    );
+    assert!(matches!(lucy.lights[0].kind, LightKind::Spot { .. }));
+
+    let med = ivg_scene::load(&scenes.join("mediterranean-room.toml")).unwrap();
+    assert_eq!(count(&med), (3, 6));
+    assert!(
+        med.objects
+            .iter()
+            .filter(|o| matches!(
+                o.grid,
+                Some(GridSpec::Volume {
+                    resolution: [16, 16, 16],
+                    ..
+                })
+            ))
+            .count()
+            == 3
+    );
+    // The camera is inside the room (a camera outside sees only back faces).
+    let b = med.bounds();
+    let eye = med.cameras[0].position;
+    assert!(
+        eye.cmpgt(b.min).all() && eye.cmplt(b.max).all(),
+        "{eye} outside {b:?}"
+    );
+}
