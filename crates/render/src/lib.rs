@@ -1,4 +1,62 @@
 //! The wgpu renderer shared by the viewer, headless renders, image tests and
-//! benchmarks: direct light per frame with shadow maps, indirect light from
-//! the baked grids, normal detail from APO or atlas. Not built yet: this crate
-//! has no API until the render issue lands.
+//! benchmarks.
+//!
+//! Built so far: direct light per frame from point, spot and directional
+//! lights (glTF `KHR_lights_punctual` units and falloff, the formulas of
+//! [`ivg_scene::light`] mirrored in `shaders/direct.wgsl`), shadow maps with
+//! PCF ([`shadow`]), base colour and emission textures and tangent-space
+//! normal maps ([`material`]), and one display transform — exposure, tone
+//! map, sRGB — for every target ([`tonemap`]). Indirect light from the baked
+//! grids and normal detail from APO/atlas come with their crates.
+//!
+//! A frame is: the shadow pass (only when a light casts a shadow and the
+//! lights changed), the direct pass into an `Rgba16Float` HDR target, and the
+//! tone-map pass into the caller's view. Pipelines are variants of the WGSL
+//! files created on first use (override constants), and
+//! [`Renderer::report`] lists the passes and variants a scene used.
+//!
+//! ```
+//! use ivg_render::{GpuContext, RenderError, RenderOptions, Renderer, RendererSettings};
+//! use ivg_scene::{Camera, Light, LightKind, Object, Scene, shapes::quad};
+//! use glam::Vec3;
+//!
+//! let gpu = match GpuContext::headless() {
+//!     Ok(gpu) => gpu,
+//!     Err(RenderError::NoAdapter(_)) => return Ok(()), // no GPU and no lavapipe here
+//!     Err(e) => return Err(e.into()),
+//! };
+//! let mut scene = Scene::default();
+//! scene.materials.push(Default::default());
+//! scene.objects.push(Object {
+//!     name: "floor".into(), source: None, mesh: quad("floor", 2.0, 2.0),
+//!     grid: None, detail: Default::default(), simplify: None,
+//! });
+//! scene.lights.push(Light {
+//!     name: "bulb".into(), kind: LightKind::Point, color: Vec3::ONE, intensity: 2.0,
+//!     range: None, position: Vec3::new(0.0, 1.0, 0.0), direction: Vec3::NEG_Y,
+//! });
+//! let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.01), Vec3::ZERO, Vec3::Y, 1.0);
+//! let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
+//! let image = renderer.capture_srgb(&camera, &RenderOptions::default(), 32, 32)?;
+//! assert!(image.get_pixel(16, 16)[0] > 0);
+//! println!("{:?}", renderer.report().passes);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod capture;
+pub mod direct;
+pub mod error;
+pub mod gpu;
+pub mod material;
+pub mod mesh;
+pub mod renderer;
+pub mod shaders;
+pub mod shadow;
+pub mod tonemap;
+
+pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
+pub use error::{RenderError, Result};
+pub use gpu::GpuContext;
+pub use renderer::{RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings};
+pub use shadow::ShadowSettings;
+pub use tonemap::ToneMap;

@@ -1,0 +1,171 @@
+//! Headless captures: a frame rendered into an offscreen texture of any size
+//! and read back, as 8-bit sRGB (tone mapped, as the viewer shows it) or as
+//! linear 32-bit float (exposure and tone map applied as asked; with
+//! [`RenderOptions::linear`] the raw HDR radiance), saved as PNG or OpenEXR.
+
+use std::path::Path;
+
+use ivg_scene::Camera;
+
+use crate::error::{RenderError, Result};
+use crate::gpu::{checked, read_texture};
+use crate::renderer::{RenderOptions, RenderTarget, Renderer};
+use crate::tonemap::ToneMap;
+
+/// The default capture size (the paper's 800×800).
+pub const DEFAULT_CAPTURE_SIZE: (u32, u32) = (800, 800);
+
+/// A linear RGBA image, rows top first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major RGBA.
+    pub pixels: Vec<[f32; 4]>,
+}
+
+impl LinearImage {
+    /// The pixel at column `x`, row `y` (top row 0).
+    pub fn get(&self, x: u32, y: u32) -> Option<[f32; 4]> {
+        (x < self.width && y < self.height).then(|| self.pixels[(y * self.width + x) as usize])
+    }
+
+    /// Writes RGBA 32-bit float OpenEXR.
+    pub fn save_exr(&self, path: &Path) -> Result<()> {
+        let w = self.width as usize;
+        exr::prelude::write_rgba_file(path, w, self.height as usize, |x, y| {
+            let p = self.pixels[y * w + x];
+            (p[0], p[1], p[2], p[3])
+        })
+        .map_err(|e| RenderError::WriteImage {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+}
+
+impl Renderer {
+    /// Renders `width × height` into an `Rgba8UnormSrgb` texture and reads it back.
+    pub fn capture_srgb(
+        &mut self,
+        camera: &Camera,
+        options: &RenderOptions,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbaImage> {
+        let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+        let bytes = self.capture_bytes(camera, options, width, height, format, 4)?;
+        image::RgbaImage::from_raw(width, height, bytes).ok_or_else(|| RenderError::Readback {
+            what: "sRGB capture".into(),
+            message: "wrong byte count".into(),
+        })
+    }
+
+    /// Renders `width × height` into an `Rgba32Float` texture and reads it back.
+    pub fn capture_linear(
+        &mut self,
+        camera: &Camera,
+        options: &RenderOptions,
+        width: u32,
+        height: u32,
+    ) -> Result<LinearImage> {
+        let format = wgpu::TextureFormat::Rgba32Float;
+        let bytes = self.capture_bytes(camera, options, width, height, format, 16)?;
+        let floats: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes);
+        let pixels = floats
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect();
+        Ok(LinearImage {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Renders and saves by extension: `.png` as 8-bit sRGB (tone mapped),
+    /// `.exr` as linear float (exposure applied, no tone map).
+    pub fn capture_to_file(
+        &mut self,
+        path: &Path,
+        camera: &Camera,
+        options: &RenderOptions,
+        width: u32,
+        height: u32,
+    ) -> Result<()> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        match ext.as_str() {
+            "png" => self
+                .capture_srgb(camera, options, width, height)?
+                .save_with_format(path, image::ImageFormat::Png)
+                .map_err(|e| RenderError::WriteImage {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                }),
+            "exr" => {
+                let linear = RenderOptions {
+                    tone_map: ToneMap::None,
+                    ..*options
+                };
+                self.capture_linear(camera, &linear, width, height)?
+                    .save_exr(path)
+            }
+            _ => Err(RenderError::WriteImage {
+                path: path.to_path_buf(),
+                message: "expected a .png or .exr file name".into(),
+            }),
+        }
+    }
+
+    fn capture_bytes(
+        &mut self,
+        camera: &Camera,
+        options: &RenderOptions,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+        bytes_per_texel: u32,
+    ) -> Result<Vec<u8>> {
+        let device = self.device().clone();
+        let queue = self.queue().clone();
+        checked(&device, "capturing a frame", || {
+            let max = device.limits().max_texture_dimension_2d;
+            if width == 0 || height == 0 || width > max || height > max {
+                return Err(RenderError::Unsupported(format!(
+                    "capture size {width}×{height}: expected 1..={max} pixels per side"
+                )));
+            }
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("ivg capture"),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            self.render(
+                &RenderTarget {
+                    view: &view,
+                    format,
+                    width,
+                    height,
+                },
+                camera,
+                options,
+            )?;
+            read_texture(&device, &queue, &texture, bytes_per_texel)
+        })
+    }
+}

@@ -1,0 +1,290 @@
+//! The direct-light pass: every object drawn once into a linear HDR target,
+//! lit by the scene's punctual lights with the formulas of
+//! [`ivg_scene::light`] (mirrored in `direct.wgsl`) and their shadow maps.
+//!
+//! Pipelines are variants of `direct.wgsl` chosen by [`VariantKey`] and
+//! created on first use, so a scene pays only for what it has: shadow lookups
+//! only when a light casts a shadow (`HAS_SHADOWS`), the tangent input and
+//! normal-map lookup only for normal-mapped materials (`HAS_NORMAL_MAP`,
+//! entry point `vs_normal_mapped`), no back-face culling only for
+//! double-sided materials.
+//!
+//! Bind groups: 0 = frame ([`GpuFrame`], [`GpuLight`] array, shadow
+//! matrices, shadow array, comparison sampler), 1 = material, 2 = object.
+
+use std::collections::BTreeMap;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat4;
+// wgpu's NDC: y up, depth in [0, 1] (glam's Direct3D convention).
+use glam::camera::rh::proj::directx as proj;
+use ivg_scene::{Light, LightKind};
+
+use crate::mesh;
+use crate::shadow::LightShadow;
+
+/// Format of the HDR target the direct pass writes.
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Depth format of the direct pass.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Per-frame uniform, GPU layout v1 (96 bytes; `Frame` in `direct.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuFrame {
+    /// World to clip.
+    pub view_proj: [[f32; 4]; 4],
+    /// Eye position (xyz), w unused.
+    pub camera_position: [f32; 4],
+    /// Number of valid entries in the light array.
+    pub light_count: u32,
+    /// Shadow-map texels per side.
+    pub shadow_map_size: f32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 2],
+}
+
+/// One punctual light, GPU layout v1 (64 bytes; `Light` in `direct.wgsl`).
+/// Fields are the scene's [`Light`] fields unchanged, plus the cone cosines
+/// and the shadow placement.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    /// World position (point, spot).
+    pub position: [f32; 3],
+    /// 0 point, 1 spot, 2 directional.
+    pub kind: u32,
+    /// Unit direction the light travels (spot, directional).
+    pub direction: [f32; 3],
+    /// Range in scene units, 0 for none.
+    pub range: f32,
+    /// Linear RGB colour.
+    pub color: [f32; 3],
+    /// Candela (point, spot) or lux (directional).
+    pub intensity: f32,
+    /// cos(inner cone angle) (spot).
+    pub cos_inner: f32,
+    /// cos(outer cone angle) (spot).
+    pub cos_outer: f32,
+    /// First shadow layer, −1 for none.
+    pub shadow_layer: i32,
+    /// Shadow texel footprint, see [`LightShadow::texel`].
+    pub shadow_texel: f32,
+}
+
+impl GpuLight {
+    /// The GPU form of `light` with its shadow placement.
+    pub fn new(light: &Light, shadow: Option<LightShadow>) -> GpuLight {
+        let (kind, cos_inner, cos_outer) = match light.kind {
+            LightKind::Point => (0, 1.0, 0.0),
+            LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => (1, inner_cone_angle.cos(), outer_cone_angle.cos()),
+            LightKind::Directional => (2, 1.0, 0.0),
+        };
+        GpuLight {
+            position: light.position.to_array(),
+            kind,
+            direction: light.direction.to_array(),
+            range: light.range.filter(|&r| r > 0.0).unwrap_or(0.0),
+            color: light.color.to_array(),
+            intensity: light.intensity,
+            cos_inner,
+            cos_outer,
+            shadow_layer: shadow.map_or(-1, |s| s.first_layer as i32),
+            shadow_texel: shadow.map_or(0.0, |s| s.texel),
+        }
+    }
+}
+
+/// Which `direct.wgsl` variant a draw needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct VariantKey {
+    /// `HAS_SHADOWS`.
+    pub shadows: bool,
+    /// `HAS_NORMAL_MAP` (and the tangent vertex buffer).
+    pub normal_map: bool,
+    /// No back-face culling.
+    pub double_sided: bool,
+}
+
+impl VariantKey {
+    /// A readable name, e.g. `direct[shadows, cull back]`.
+    pub fn name(&self) -> String {
+        let mut parts = Vec::new();
+        if self.shadows {
+            parts.push("shadows");
+        }
+        if self.normal_map {
+            parts.push("normal map");
+        }
+        parts.push(if self.double_sided {
+            "double-sided"
+        } else {
+            "cull back"
+        });
+        format!("direct[{}]", parts.join(", "))
+    }
+}
+
+/// The frame bind group layout (group 0).
+pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let storage = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg frame"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuFrame>() as u64),
+                },
+                count: None,
+            },
+            storage(1),
+            storage(2),
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// The `direct.wgsl` module and the pipelines created from it so far.
+#[derive(Debug)]
+pub struct DirectPipelines {
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    pipelines: BTreeMap<VariantKey, wgpu::RenderPipeline>,
+}
+
+impl DirectPipelines {
+    /// Compiles `direct.wgsl`; pipelines follow on demand.
+    pub fn new(device: &wgpu::Device, layouts: [&wgpu::BindGroupLayout; 3]) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("direct.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::DIRECT.into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ivg direct"),
+            bind_group_layouts: &[Some(layouts[0]), Some(layouts[1]), Some(layouts[2])],
+            immediate_size: 0,
+        });
+        DirectPipelines {
+            module,
+            layout,
+            pipelines: BTreeMap::new(),
+        }
+    }
+
+    /// The variants created so far.
+    pub fn variants(&self) -> impl Iterator<Item = &VariantKey> {
+        self.pipelines.keys()
+    }
+
+    /// The pipeline of `key`, if [`DirectPipelines::prepare`] created it.
+    pub fn get(&self, key: VariantKey) -> Option<&wgpu::RenderPipeline> {
+        self.pipelines.get(&key)
+    }
+
+    /// Creates the pipeline of `key` unless it exists.
+    pub fn prepare(&mut self, device: &wgpu::Device, key: VariantKey) {
+        let (module, layout) = (&self.module, &self.layout);
+        self.pipelines.entry(key).or_insert_with(|| {
+            let constants = [
+                ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
+                ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
+            ];
+            let options = wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            };
+            let main = mesh::vertex_layout(&mesh::VERTEX_ATTRIBUTES);
+            let with_tangents = [Some(main.clone()), Some(mesh::tangent_layout())];
+            let plain = [Some(main)];
+            let label = key.name();
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some(if key.normal_map {
+                        "vs_normal_mapped"
+                    } else {
+                        "vs_main"
+                    }),
+                    compilation_options: options.clone(),
+                    buffers: if key.normal_map {
+                        &with_tangents
+                    } else {
+                        &plain
+                    },
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: if key.double_sided {
+                        None
+                    } else {
+                        Some(wgpu::Face::Back)
+                    },
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: options,
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: HDR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+    }
+}
+
+/// Camera view-projection for a target of `aspect` (width / height):
+/// right-handed, depth in [0, 1], infinite far plane when the camera has none.
+pub fn camera_view_proj(camera: &ivg_scene::Camera, aspect: f32) -> Mat4 {
+    let near = camera.znear.max(1e-5);
+    let projection = match camera.zfar {
+        Some(far) if far > near => proj::perspective(camera.yfov, aspect, near, far),
+        _ => proj::perspective_infinite(camera.yfov, aspect, near),
+    };
+    projection * camera.view_matrix()
+}

@@ -1,0 +1,258 @@
+//! Mesh upload: each scene object becomes a vertex buffer, an optional
+//! tangent buffer (only when one of its materials has a normal map), an index
+//! buffer sorted by material, and a small per-object uniform.
+//!
+//! Layout (v1): buffer 0 holds [`GpuVertex`] (position, normal, uv: 32 bytes
+//! per vertex, locations 0–2); buffer 1 holds glTF tangents `[x, y, z, w]`
+//! (16 bytes, location 3). Positions stay relative to [`ivg_scene::Mesh::origin`];
+//! the origin travels in [`GpuObject`] and is added in the vertex shaders.
+
+use std::ops::Range;
+
+use bytemuck::{Pod, Zeroable};
+use ivg_scene::{Object, Scene};
+use wgpu::util::DeviceExt;
+
+use crate::error::{RenderError, Result};
+
+/// One vertex, GPU layout v1 (32 bytes; `direct.wgsl` `VertexIn`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertex {
+    /// Position relative to the mesh origin.
+    pub position: [f32; 3],
+    /// Unit normal.
+    pub normal: [f32; 3],
+    /// Texture coordinate (glTF convention, v down); zero without UVs.
+    pub uv: [f32; 2],
+}
+
+/// Per-object uniform, GPU layout v1 (16 bytes; `Object` in the shaders).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuObject {
+    /// World position of the mesh origin (xyz), w unused.
+    pub origin: [f32; 4],
+}
+
+/// Vertex buffer layouts: [`GpuVertex`] at slot 0 (locations 0–2).
+pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+/// Tangents at slot 1 (location 3), for normal-mapped draws.
+pub const TANGENT_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Float32x4];
+/// Position only at slot 0 (location 0), for the shadow pass.
+pub const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
+    wgpu::vertex_attr_array![0 => Float32x3];
+
+/// The layout of buffer 0 with the given attributes.
+pub fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBufferLayout<'_> {
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<GpuVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes,
+    }
+}
+
+/// The layout of the tangent buffer.
+pub fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
+    wgpu::VertexBufferLayout {
+        array_stride: 16,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &TANGENT_ATTRIBUTES,
+    }
+}
+
+/// The bind group layout of [`GpuObject`] (group 2 of the direct pass, 1 of the shadow pass).
+pub fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg object"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuObject>() as u64),
+            },
+            count: None,
+        }],
+    })
+}
+
+/// A run of triangles sharing one material.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Draw {
+    /// Index into the scene's materials.
+    pub material: usize,
+    /// Index range (three per triangle) in the object's index buffer.
+    pub indices: Range<u32>,
+}
+
+/// An object's buffers on the GPU.
+#[derive(Debug)]
+pub struct GpuMesh {
+    /// The object's name.
+    pub name: String,
+    /// [`GpuVertex`] per vertex.
+    pub vertices: wgpu::Buffer,
+    /// Tangents per vertex, when a material of this object has a normal map.
+    pub tangents: Option<wgpu::Buffer>,
+    /// `u32` indices, sorted by material.
+    pub indices: wgpu::Buffer,
+    /// One draw per material used.
+    pub draws: Vec<Draw>,
+    /// The [`GpuObject`] bind group.
+    pub bind_group: wgpu::BindGroup,
+    /// Bytes of GPU memory in the buffers above.
+    pub bytes: u64,
+}
+
+/// Uploads one object. `needs_tangents[m]` says whether material `m` is
+/// drawn with a normal map; tangents come from the mesh or, when it has none,
+/// from [`ivg_scene::scene::tangents_from_uvs`]. Returns `None` for an object
+/// without triangles.
+pub fn upload(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    scene: &Scene,
+    object: &Object,
+    needs_tangents: &[bool],
+) -> Result<Option<GpuMesh>> {
+    let mesh = &object.mesh;
+    if mesh.triangles.is_empty() {
+        return Ok(None);
+    }
+    let invalid = |message: String| RenderError::InvalidScene {
+        element: format!("object `{}`", object.name),
+        message,
+    };
+    if mesh.normals.len() != mesh.positions.len() {
+        return Err(invalid(format!(
+            "{} normals for {} vertices (meshes must go through Mesh::finish)",
+            mesh.normals.len(),
+            mesh.positions.len()
+        )));
+    }
+    if mesh.material_ids.len() != mesh.triangles.len() {
+        return Err(invalid(format!(
+            "{} material ids for {} triangles",
+            mesh.material_ids.len(),
+            mesh.triangles.len()
+        )));
+    }
+    let vertex_count = mesh.positions.len();
+    if let Some(bad) = mesh
+        .triangles
+        .iter()
+        .flatten()
+        .find(|&&i| i as usize >= vertex_count)
+    {
+        return Err(invalid(format!(
+            "vertex index {bad} out of range ({vertex_count} vertices)"
+        )));
+    }
+    let materials = scene.materials.len();
+    if let Some(bad) = mesh.material_ids.iter().find(|&&m| m as usize >= materials) {
+        return Err(invalid(format!(
+            "material {bad} does not exist (the scene has {materials})"
+        )));
+    }
+
+    let vertices: Vec<GpuVertex> = (0..vertex_count)
+        .map(|i| GpuVertex {
+            position: mesh.positions[i].to_array(),
+            normal: mesh.normals[i].to_array(),
+            uv: mesh
+                .uvs
+                .as_ref()
+                .and_then(|uv| uv.get(i))
+                .map_or([0.0; 2], |uv| uv.to_array()),
+        })
+        .collect();
+
+    // Counting sort of triangles by material: one draw per material.
+    let mut counts = vec![0u32; materials];
+    for &m in &mesh.material_ids {
+        counts[m as usize] += 1;
+    }
+    let mut starts = vec![0u32; materials];
+    let mut total = 0;
+    for (s, &c) in starts.iter_mut().zip(&counts) {
+        *s = total;
+        total += c;
+    }
+    let mut cursor = starts.clone();
+    let mut indices = vec![0u32; 3 * mesh.triangles.len()];
+    for (tri, &m) in mesh.triangles.iter().zip(&mesh.material_ids) {
+        let at = 3 * cursor[m as usize] as usize;
+        indices[at..at + 3].copy_from_slice(tri);
+        cursor[m as usize] += 1;
+    }
+    let draws: Vec<Draw> = (0..materials)
+        .filter(|&m| counts[m] > 0)
+        .map(|m| Draw {
+            material: m,
+            indices: 3 * starts[m]..3 * (starts[m] + counts[m]),
+        })
+        .collect();
+
+    let wants_tangents = draws
+        .iter()
+        .any(|d| needs_tangents.get(d.material).copied().unwrap_or(false));
+    let tangents = wants_tangents.then(|| {
+        let generated;
+        let source = match &mesh.tangents {
+            Some(t) if t.len() == vertex_count => t,
+            _ => {
+                generated = ivg_scene::scene::tangents_from_uvs(mesh);
+                &generated
+            }
+        };
+        let data: Vec<[f32; 4]> = source.iter().map(|t| t.to_array()).collect();
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{} tangents", object.name)),
+            contents: bytemuck::cast_slice(&data),
+            usage: wgpu::BufferUsages::VERTEX,
+        })
+    });
+
+    let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(&format!("{} vertices", object.name)),
+        contents: bytemuck::cast_slice(&vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(&format!("{} indices", object.name)),
+        contents: bytemuck::cast_slice(&indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    let origin = mesh.origin.as_vec3();
+    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(&format!("{} object", object.name)),
+        contents: bytemuck::bytes_of(&GpuObject {
+            origin: [origin.x, origin.y, origin.z, 0.0],
+        }),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&format!("{} object", object.name)),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    });
+    let bytes = vertex_buffer.size()
+        + index_buffer.size()
+        + tangents.as_ref().map_or(0, wgpu::Buffer::size)
+        + uniform.size();
+    Ok(Some(GpuMesh {
+        name: object.name.clone(),
+        vertices: vertex_buffer,
+        tangents,
+        indices: index_buffer,
+        draws,
+        bind_group,
+        bytes,
+    }))
+}

@@ -1,0 +1,549 @@
+//! [`Renderer`]: a scene uploaded to a device, drawn into any texture view.
+
+use glam::Vec3;
+use ivg_scene::{Aabb, Camera, Light, Scene};
+
+use crate::direct::{self, DirectPipelines, GpuFrame, GpuLight, VariantKey};
+use crate::error::{RenderError, Result};
+use crate::material::{self, GpuMaterials};
+use crate::mesh::{self, GpuMesh};
+use crate::shadow::{self, ShadowMaps, ShadowPipeline, ShadowSettings};
+use crate::tonemap::{GpuTonemap, ToneMap, Tonemap};
+
+/// What a renderer is built with (fixed for its lifetime).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RendererSettings {
+    /// Shadow maps.
+    pub shadows: ShadowSettings,
+}
+
+/// Per-frame choices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Linear multiplier on the HDR radiance before tone mapping (1 = none).
+    pub exposure: f32,
+    /// Tone-mapping operator.
+    pub tone_map: ToneMap,
+    /// Radiance where no geometry is drawn (linear RGB).
+    pub background: Vec3,
+}
+
+impl Default for RenderOptions {
+    /// Exposure 1, ACES fit, black background.
+    fn default() -> Self {
+        RenderOptions {
+            exposure: 1.0,
+            tone_map: ToneMap::AcesFitted,
+            background: Vec3::ZERO,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// Identity display transform: exposure 1, no tone map. On a float
+    /// target this reads back the linear HDR radiance.
+    pub const fn linear() -> Self {
+        RenderOptions {
+            exposure: 1.0,
+            tone_map: ToneMap::None,
+            background: Vec3::ZERO,
+        }
+    }
+}
+
+/// Where a frame goes: any 2D colour view of one of the formats
+/// [`crate::tonemap::encoding`] accepts.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderTarget<'a> {
+    /// The view drawn into.
+    pub view: &'a wgpu::TextureView,
+    /// Its format.
+    pub format: wgpu::TextureFormat,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+/// What the renderer created and ran.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RenderReport {
+    /// Passes of the last frame, in order, e.g. `shadow (6 layers of 1024²)`.
+    pub passes: Vec<String>,
+    /// Pipeline variants created so far, e.g. `direct[shadows, cull back]`.
+    pub variants: Vec<String>,
+    /// Bytes of GPU memory in meshes, textures and shadow maps.
+    pub gpu_bytes: u64,
+    /// Things in the scene the renderer skipped.
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug)]
+struct Targets {
+    width: u32,
+    height: u32,
+    hdr_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    tonemap_bind_group: wgpu::BindGroup,
+}
+
+/// A scene on the GPU, ready to draw from any camera.
+#[derive(Debug)]
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    settings: RendererSettings,
+    object_layout: wgpu::BindGroupLayout,
+    frame_layout: wgpu::BindGroupLayout,
+    meshes: Vec<GpuMesh>,
+    materials: GpuMaterials,
+    lights: Vec<Light>,
+    bounds: Aabb,
+    shadow_pipeline: Option<ShadowPipeline>,
+    shadow_maps: ShadowMaps,
+    shadows_dirty: bool,
+    light_warnings: Vec<String>,
+    direct: DirectPipelines,
+    frame_buffer: wgpu::Buffer,
+    light_buffer: wgpu::Buffer,
+    shadow_sampler: wgpu::Sampler,
+    frame_bind_group: wgpu::BindGroup,
+    tonemap: Tonemap,
+    tonemap_buffer: wgpu::Buffer,
+    targets: Option<Targets>,
+    last_passes: Vec<String>,
+}
+
+impl Renderer {
+    /// Uploads `scene` (meshes, materials, textures, lights) to `device`.
+    /// Shadow and normal-map resources are created only if the scene needs
+    /// them. wgpu validation errors come back as [`RenderError::Wgpu`].
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        settings: RendererSettings,
+    ) -> Result<Renderer> {
+        crate::gpu::checked(device, "uploading the scene", || {
+            Self::build(device, queue, scene, settings)
+        })
+    }
+
+    fn build(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        settings: RendererSettings,
+    ) -> Result<Renderer> {
+        let object_layout = mesh::object_layout(device);
+        let material_layout = material::material_layout(device);
+        let frame_layout = direct::frame_layout(device);
+        let materials = material::upload(device, queue, &material_layout, scene)?;
+        let needs_tangents: Vec<bool> = materials
+            .materials
+            .iter()
+            .map(|m| m.normal_mapped)
+            .collect();
+        let mut meshes = Vec::with_capacity(scene.objects.len());
+        for object in &scene.objects {
+            if let Some(m) = mesh::upload(device, &object_layout, scene, object, &needs_tangents)? {
+                meshes.push(m);
+            }
+        }
+        let direct =
+            DirectPipelines::new(device, [&frame_layout, &material_layout, &object_layout]);
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ivg frame"),
+            size: std::mem::size_of::<GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let tonemap_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ivg tonemap"),
+            size: std::mem::size_of::<GpuTonemap>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("ivg shadow sampler"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        // Placeholders until set_lights runs below.
+        let shadow_maps = ShadowMaps::new(device, None, &[], 1);
+        let light_buffer = light_buffer(device, &[]);
+        let frame_bind_group = frame_bind_group(
+            device,
+            &frame_layout,
+            &frame_buffer,
+            &light_buffer,
+            &shadow_maps,
+            &shadow_sampler,
+        );
+        let mut renderer = Renderer {
+            device: device.clone(),
+            queue: queue.clone(),
+            settings,
+            object_layout,
+            frame_layout,
+            meshes,
+            materials,
+            lights: Vec::new(),
+            bounds: scene.bounds(),
+            shadow_pipeline: None,
+            shadow_maps,
+            shadows_dirty: false,
+            light_warnings: Vec::new(),
+            direct,
+            frame_buffer,
+            light_buffer,
+            shadow_sampler,
+            frame_bind_group,
+            tonemap: Tonemap::new(device),
+            tonemap_buffer,
+            targets: None,
+            last_passes: Vec::new(),
+        };
+        renderer.set_lights(&scene.lights);
+        Ok(renderer)
+    }
+
+    /// Replaces the lights (the viewer's light editor); shadow maps are
+    /// re-rendered on the next frame, and only then.
+    pub fn set_lights(&mut self, lights: &[Light]) {
+        let max_layers = self.device.limits().max_texture_array_layers;
+        let (shadows, matrices, warnings) =
+            shadow::plan(lights, self.bounds, &self.settings.shadows, max_layers);
+        if !matrices.is_empty() && self.shadow_pipeline.is_none() {
+            self.shadow_pipeline = Some(ShadowPipeline::new(
+                &self.device,
+                &self.object_layout,
+                &self.settings.shadows,
+            ));
+        }
+        self.shadow_maps = ShadowMaps::new(
+            &self.device,
+            self.shadow_pipeline.as_ref(),
+            &matrices,
+            self.settings.shadows.map_size,
+        );
+        let gpu: Vec<GpuLight> = lights
+            .iter()
+            .zip(&shadows)
+            .map(|(l, s)| GpuLight::new(l, *s))
+            .collect();
+        self.light_buffer = light_buffer(&self.device, &gpu);
+        self.frame_bind_group = frame_bind_group(
+            &self.device,
+            &self.frame_layout,
+            &self.frame_buffer,
+            &self.light_buffer,
+            &self.shadow_maps,
+            &self.shadow_sampler,
+        );
+        self.lights = lights.to_vec();
+        self.light_warnings = warnings;
+        self.shadows_dirty = !self.shadow_maps.placeholder;
+    }
+
+    /// The lights being drawn.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// The device this renderer draws with.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// Its queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// Draws one frame from `camera` into `target` and submits it: the shadow
+    /// pass (when lights changed and one casts a shadow), the direct pass
+    /// into the HDR target, and the tone-map pass into `target`. The
+    /// projection's aspect ratio is the target's.
+    pub fn render(
+        &mut self,
+        target: &RenderTarget<'_>,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> Result<()> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if target.width == 0 || target.height == 0 || target.width > max || target.height > max {
+            return Err(RenderError::Unsupported(format!(
+                "target size {}×{}: expected 1..={max} pixels per side",
+                target.width, target.height
+            )));
+        }
+        crate::tonemap::encoding(target.format)?;
+        self.ensure_targets(target.width, target.height);
+        let Some(targets) = &self.targets else {
+            return Err(RenderError::Unsupported("render targets missing".into()));
+        };
+
+        let aspect = target.width as f32 / target.height as f32;
+        let frame = GpuFrame {
+            view_proj: direct::camera_view_proj(camera, aspect).to_cols_array_2d(),
+            camera_position: camera.position.extend(1.0).to_array(),
+            light_count: self.lights.len() as u32,
+            shadow_map_size: self.shadow_maps.size as f32,
+            _pad: [0; 2],
+        };
+        self.queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.queue.write_buffer(
+            &self.tonemap_buffer,
+            0,
+            bytemuck::bytes_of(&GpuTonemap::new(options.exposure, options.tone_map)),
+        );
+
+        let shadows = !self.shadow_maps.placeholder;
+        let mut keys = Vec::new();
+        for mesh in &self.meshes {
+            for draw in &mesh.draws {
+                let m = &self.materials.materials[draw.material];
+                let key = VariantKey {
+                    shadows,
+                    normal_map: m.normal_mapped && mesh.tangents.is_some(),
+                    double_sided: m.double_sided,
+                };
+                keys.push(key);
+                self.direct.prepare(&self.device, key);
+            }
+        }
+        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
+
+        let mut passes = Vec::new();
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ivg frame"),
+            });
+        if self.shadows_dirty
+            && let Some(pipeline) = &self.shadow_pipeline
+        {
+            self.shadow_maps
+                .encode(&mut encoder, pipeline, &self.meshes);
+            passes.push(format!(
+                "shadow ({} layers of {}²)",
+                self.shadow_maps.layers, self.shadow_maps.size
+            ));
+        }
+        {
+            let bg = options.background;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ivg direct"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.hdr_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: f64::from(bg.x),
+                            g: f64::from(bg.y),
+                            b: f64::from(bg.z),
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            let mut keys = keys.iter();
+            let mut draws = 0;
+            for mesh in &self.meshes {
+                pass.set_bind_group(2, &mesh.bind_group, &[]);
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                if let Some(t) = &mesh.tangents {
+                    pass.set_vertex_buffer(1, t.slice(..));
+                }
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                for draw in &mesh.draws {
+                    let Some(pipeline) = keys.next().and_then(|k| self.direct.get(*k)) else {
+                        continue;
+                    };
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(
+                        1,
+                        &self.materials.materials[draw.material].bind_group,
+                        &[],
+                    );
+                    pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+                    draws += 1;
+                }
+            }
+            passes.push(format!(
+                "direct ({draws} draws, {} lights)",
+                self.lights.len()
+            ));
+        }
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ivg tonemap"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            pass.set_pipeline(tonemap_pipeline);
+            pass.set_bind_group(0, &targets.tonemap_bind_group, &[]);
+            pass.draw(0..3, 0..1);
+            passes.push(format!(
+                "tonemap ({:?}, {:?})",
+                options.tone_map, target.format
+            ));
+        }
+        self.queue.submit([encoder.finish()]);
+        self.shadows_dirty = false;
+        self.last_passes = passes;
+        Ok(())
+    }
+
+    /// Passes of the last frame, variants created, memory and warnings.
+    pub fn report(&self) -> RenderReport {
+        let mut variants: Vec<String> = Vec::new();
+        if self.shadow_pipeline.is_some() {
+            variants.push("shadow[depth only]".into());
+        }
+        variants.extend(self.direct.variants().map(VariantKey::name));
+        variants.extend(self.tonemap.variants().cloned());
+        let mut warnings = self.materials.warnings.clone();
+        warnings.extend(self.light_warnings.iter().cloned());
+        RenderReport {
+            passes: self.last_passes.clone(),
+            variants,
+            gpu_bytes: self.meshes.iter().map(|m| m.bytes).sum::<u64>()
+                + self.materials.texture_bytes
+                + if self.shadow_maps.placeholder {
+                    0
+                } else {
+                    self.shadow_maps.bytes()
+                },
+            warnings,
+        }
+    }
+
+    fn ensure_targets(&mut self, width: u32, height: u32) {
+        if self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width == width && t.height == height)
+        {
+            return;
+        }
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+        };
+        let hdr_view = texture("ivg hdr", direct::HDR_FORMAT).create_view(&Default::default());
+        let depth_view =
+            texture("ivg depth", direct::DEPTH_FORMAT).create_view(&Default::default());
+        let tonemap_bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ivg tonemap"),
+            layout: &self.tonemap.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&hdr_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.tonemap_buffer.as_entire_binding(),
+                },
+            ],
+        });
+        self.targets = Some(Targets {
+            width,
+            height,
+            hdr_view,
+            depth_view,
+            tonemap_bind_group,
+        });
+    }
+}
+
+fn light_buffer(device: &wgpu::Device, lights: &[GpuLight]) -> wgpu::Buffer {
+    use wgpu::util::DeviceExt;
+    // A storage binding cannot be empty: one zero light when there are none.
+    let placeholder = [GpuLight::default()];
+    let data = if lights.is_empty() {
+        &placeholder[..]
+    } else {
+        lights
+    };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("ivg lights"),
+        contents: bytemuck::cast_slice(data),
+        usage: wgpu::BufferUsages::STORAGE,
+    })
+}
+
+fn frame_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    frame: &wgpu::Buffer,
+    lights: &wgpu::Buffer,
+    shadows: &ShadowMaps,
+    sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ivg frame"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: lights.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: shadows.matrices.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(&shadows.array_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    })
+}

@@ -1,0 +1,477 @@
+//! Shadow maps for punctual lights.
+//!
+//! All shadow maps of a frame live in one `Depth32Float` 2D array texture,
+//! `map_size²` texels per layer:
+//!
+//! - a point light takes six layers, one 90° perspective view per cube face in
+//!   the order +x, −x, +y, −y, +z, −z; `direct.wgsl` picks the face from the
+//!   major axis of the light-to-receiver vector;
+//! - a spot light takes one perspective layer covering its outer cone
+//!   (field of view `2·outer + 2°`, at most 170°; receivers outside are lit);
+//! - a directional light takes one orthographic layer fitted to the scene's
+//!   bounds in light space.
+//!
+//! Biases: the depth pass uses a slope-scaled rasteriser bias
+//! ([`ShadowSettings::depth_bias`], [`ShadowSettings::slope_bias`]), and the
+//! receiver is pushed along its geometric normal by 1.5 shadow texels of its
+//! own footprint (`NORMAL_OFFSET_TEXELS` in `direct.wgsl`) before the lookup,
+//! so acne is gone on flat floors and walls at grazing angles while shadows
+//! still touch the objects that cast them (peter-panning under 2 texels; see
+//! the GPU tests). Filtering is 3×3 PCF over hardware 2×2 comparisons.
+//!
+//! Only lights with non-zero intensity cast shadows; with none, no shadow
+//! texture beyond a 1×1 placeholder is created and no shadow pass runs.
+
+use bytemuck::{Pod, Zeroable};
+use glam::camera::rh::proj::directx as proj;
+use glam::camera::rh::view;
+use glam::{Mat4, Vec3};
+use ivg_scene::{Aabb, Light, LightKind};
+
+use crate::mesh::{self, GpuMesh};
+
+/// Shadow-map parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// Cast shadows at all.
+    pub enabled: bool,
+    /// Texels per side of each shadow-map layer.
+    pub map_size: u32,
+    /// Constant rasteriser depth bias (in units of the depth format's resolution).
+    pub depth_bias: i32,
+    /// Slope-scaled rasteriser depth bias.
+    pub slope_bias: f32,
+}
+
+impl ShadowSettings {
+    /// 2048² maps: for figures and the viewer.
+    pub const fn high() -> Self {
+        ShadowSettings {
+            enabled: true,
+            map_size: 2048,
+            depth_bias: 2,
+            slope_bias: 2.0,
+        }
+    }
+
+    /// 512² maps: for tests on software rasterisers.
+    pub const fn preview() -> Self {
+        ShadowSettings {
+            enabled: true,
+            map_size: 512,
+            depth_bias: 2,
+            slope_bias: 2.0,
+        }
+    }
+}
+
+impl Default for ShadowSettings {
+    /// 1024² maps.
+    fn default() -> Self {
+        ShadowSettings {
+            map_size: 1024,
+            ..ShadowSettings::high()
+        }
+    }
+}
+
+/// One shadow view's uniform, GPU layout v1 (`ShadowView` in `shadow.wgsl`),
+/// padded to wgpu's 256-byte dynamic-offset alignment.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuShadowView {
+    /// World to light clip space, depth in [0, 1].
+    pub view_proj: [[f32; 4]; 4],
+    /// Padding to 256 bytes.
+    pub _pad: [[f32; 4]; 12],
+}
+
+/// Where a light's shadow lives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightShadow {
+    /// First layer in the shadow array.
+    pub first_layer: u32,
+    /// World size of one texel per unit of depth (perspective) or absolute (directional).
+    pub texel: f32,
+}
+
+/// Shadow layers for `lights` over a scene with world `bounds`: one entry per
+/// light (`None` when it casts none) and the view-projection matrix of every
+/// layer. Lights beyond `max_layers` get no shadow (returned in the warnings).
+pub fn plan(
+    lights: &[Light],
+    bounds: Aabb,
+    settings: &ShadowSettings,
+    max_layers: u32,
+) -> (Vec<Option<LightShadow>>, Vec<Mat4>, Vec<String>) {
+    let mut shadows = Vec::with_capacity(lights.len());
+    let mut matrices = Vec::new();
+    let mut warnings = Vec::new();
+    let res = settings.map_size.max(1) as f32;
+    let bounds = if bounds.is_empty() {
+        Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        }
+    } else {
+        bounds
+    };
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 {
+                    bounds.min.x
+                } else {
+                    bounds.max.x
+                },
+                if i & 2 == 0 {
+                    bounds.min.y
+                } else {
+                    bounds.max.y
+                },
+                if i & 4 == 0 {
+                    bounds.min.z
+                } else {
+                    bounds.max.z
+                },
+            )
+        })
+        .collect();
+    let diagonal = bounds.size().length().max(1e-3);
+    for light in lights {
+        if !settings.enabled || light.intensity <= 0.0 || light.color.max_element() <= 0.0 {
+            shadows.push(None);
+            continue;
+        }
+        let layers = if matches!(light.kind, LightKind::Point) {
+            6
+        } else {
+            1
+        };
+        if matrices.len() as u32 + layers > max_layers {
+            warnings.push(format!(
+                "light `{}`: no shadow, the {max_layers} shadow-map layers are in use",
+                light.name
+            ));
+            shadows.push(None);
+            continue;
+        }
+        let first_layer = matrices.len() as u32;
+        let far_of = |from: Vec3| {
+            corners
+                .iter()
+                .map(|c| c.distance(from))
+                .fold(0.0f32, f32::max)
+                * 1.01
+                + 1e-3
+        };
+        let near = (diagonal * 2e-3).max(1e-3);
+        match light.kind {
+            LightKind::Point => {
+                let far = far_of(light.position).max(2.0 * near);
+                let proj = proj::perspective(std::f32::consts::FRAC_PI_2, 1.0, near, far);
+                for (dir, up) in cube_face_views() {
+                    matrices.push(proj * view::look_to_mat4(light.position, dir, up));
+                }
+                shadows.push(Some(LightShadow {
+                    first_layer,
+                    texel: 2.0 / res,
+                }));
+            }
+            LightKind::Spot {
+                outer_cone_angle, ..
+            } => {
+                let fov = (2.0 * outer_cone_angle + 2f32.to_radians()).min(170f32.to_radians());
+                let far = far_of(light.position).max(2.0 * near);
+                let proj = proj::perspective(fov, 1.0, near, far);
+                matrices.push(
+                    proj * view::look_to_mat4(
+                        light.position,
+                        light.direction,
+                        any_up(light.direction),
+                    ),
+                );
+                shadows.push(Some(LightShadow {
+                    first_layer,
+                    texel: 2.0 * (0.5 * fov).tan() / res,
+                }));
+            }
+            LightKind::Directional => {
+                let dir = light.direction.try_normalize().unwrap_or(Vec3::NEG_Y);
+                let centre = bounds.center();
+                let view = view::look_to_mat4(centre - dir * diagonal, dir, any_up(dir));
+                let local = Aabb::from_points(
+                    &corners
+                        .iter()
+                        .map(|&c| view.transform_point3(c))
+                        .collect::<Vec<_>>(),
+                );
+                let margin = diagonal * 1e-3;
+                let proj = proj::orthographic(
+                    local.min.x - margin,
+                    local.max.x + margin,
+                    local.min.y - margin,
+                    local.max.y + margin,
+                    (-local.max.z - margin).max(0.0),
+                    -local.min.z + margin,
+                );
+                matrices.push(proj * view);
+                let extent =
+                    (local.max.x - local.min.x).max(local.max.y - local.min.y) + 2.0 * margin;
+                shadows.push(Some(LightShadow {
+                    first_layer,
+                    texel: extent / res,
+                }));
+            }
+        }
+    }
+    (shadows, matrices, warnings)
+}
+
+/// Cube-face view directions and up vectors, in the layer order `direct.wgsl` expects.
+pub fn cube_face_views() -> [(Vec3, Vec3); 6] {
+    [
+        (Vec3::X, Vec3::NEG_Y),
+        (Vec3::NEG_X, Vec3::NEG_Y),
+        (Vec3::Y, Vec3::Z),
+        (Vec3::NEG_Y, Vec3::NEG_Z),
+        (Vec3::Z, Vec3::NEG_Y),
+        (Vec3::NEG_Z, Vec3::NEG_Y),
+    ]
+}
+
+fn any_up(dir: Vec3) -> Vec3 {
+    if dir.y.abs() < 0.99 { Vec3::Y } else { Vec3::Z }
+}
+
+/// The shadow-map texture, its views, and the depth-only pipeline.
+#[derive(Debug)]
+pub struct ShadowMaps {
+    /// Layers in the array (1 for the placeholder).
+    pub layers: u32,
+    /// Texels per side.
+    pub size: u32,
+    /// Whether this is the 1×1 placeholder bound when nothing casts shadows.
+    pub placeholder: bool,
+    /// The array view sampled by `direct.wgsl`.
+    pub array_view: wgpu::TextureView,
+    layer_views: Vec<wgpu::TextureView>,
+    views_bind_group: Option<wgpu::BindGroup>,
+    /// The layer matrices, also bound to the direct pass.
+    pub matrices: wgpu::Buffer,
+}
+
+/// The pipeline and layouts of the shadow pass (created only when needed).
+#[derive(Debug)]
+pub struct ShadowPipeline {
+    pipeline: wgpu::RenderPipeline,
+    view_layout: wgpu::BindGroupLayout,
+}
+
+impl ShadowPipeline {
+    /// Builds the depth-only pipeline from `shadow.wgsl`.
+    pub fn new(
+        device: &wgpu::Device,
+        object_layout: &wgpu::BindGroupLayout,
+        settings: &ShadowSettings,
+    ) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadow.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::SHADOW.into()),
+        });
+        let view_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ivg shadow view"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(64),
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ivg shadow"),
+            bind_group_layouts: &[Some(&view_layout), Some(object_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("ivg shadow"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(mesh::vertex_layout(&mesh::POSITION_ATTRIBUTES))],
+            },
+            primitive: wgpu::PrimitiveState {
+                // Both faces cast: single-sided walls must still block light.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: wgpu::DepthBiasState {
+                    constant: settings.depth_bias,
+                    slope_scale: settings.slope_bias,
+                    clamp: 0.0,
+                },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
+        ShadowPipeline {
+            pipeline,
+            view_layout,
+        }
+    }
+}
+
+impl ShadowMaps {
+    /// Allocates `matrices.len()` layers (a 1×1 placeholder when empty) and uploads the matrices.
+    pub fn new(
+        device: &wgpu::Device,
+        pipeline: Option<&ShadowPipeline>,
+        matrices: &[Mat4],
+        size: u32,
+    ) -> Self {
+        let placeholder = matrices.is_empty() || pipeline.is_none();
+        let (layers, size) = if placeholder {
+            (1, 1)
+        } else {
+            (matrices.len() as u32, size)
+        };
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("ivg shadow maps"),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: layers,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("ivg shadow array"),
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let layer_views = if placeholder {
+            Vec::new()
+        } else {
+            (0..layers)
+                .map(|layer| {
+                    texture.create_view(&wgpu::TextureViewDescriptor {
+                        label: Some("ivg shadow layer"),
+                        dimension: Some(wgpu::TextureViewDimension::D2),
+                        base_array_layer: layer,
+                        array_layer_count: Some(1),
+                        ..Default::default()
+                    })
+                })
+                .collect()
+        };
+        let mut gpu_views: Vec<GpuShadowView> = matrices
+            .iter()
+            .map(|m| GpuShadowView {
+                view_proj: m.to_cols_array_2d(),
+                _pad: [[0.0; 4]; 12],
+            })
+            .collect();
+        if gpu_views.is_empty() {
+            gpu_views.push(GpuShadowView::zeroed());
+        }
+        use wgpu::util::DeviceExt;
+        let views = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ivg shadow views"),
+            contents: bytemuck::cast_slice(&gpu_views),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let mut plain: Vec<[[f32; 4]; 4]> = matrices.iter().map(Mat4::to_cols_array_2d).collect();
+        if plain.is_empty() {
+            plain.push(Mat4::IDENTITY.to_cols_array_2d());
+        }
+        let matrices_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ivg shadow matrices"),
+            contents: bytemuck::cast_slice(&plain),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let views_bind_group = pipeline.filter(|_| !placeholder).map(|p| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("ivg shadow view"),
+                layout: &p.view_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &views,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(64),
+                    }),
+                }],
+            })
+        });
+        ShadowMaps {
+            layers,
+            size,
+            placeholder,
+            array_view,
+            layer_views,
+            views_bind_group,
+            matrices: matrices_buffer,
+        }
+    }
+
+    /// Bytes of the depth array.
+    pub fn bytes(&self) -> u64 {
+        4 * u64::from(self.size) * u64::from(self.size) * u64::from(self.layers)
+    }
+
+    /// Records one depth pass per layer drawing every mesh.
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &ShadowPipeline,
+        meshes: &[GpuMesh],
+    ) {
+        let Some(views_bind_group) = &self.views_bind_group else {
+            return;
+        };
+        for (layer, view) in self.layer_views.iter().enumerate() {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ivg shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&pipeline.pipeline);
+            let offset = (layer * std::mem::size_of::<GpuShadowView>()) as u32;
+            pass.set_bind_group(0, views_bind_group, &[offset]);
+            for mesh in meshes {
+                pass.set_bind_group(1, &mesh.bind_group, &[]);
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                if let (Some(first), Some(last)) = (mesh.draws.first(), mesh.draws.last()) {
+                    pass.draw_indexed(first.indices.start..last.indices.end, 0, 0..1);
+                }
+            }
+        }
+    }
+}

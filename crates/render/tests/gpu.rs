@@ -1,0 +1,552 @@
+//! GPU tests on whatever adapter wgpu finds (lavapipe here and in CI); each
+//! skips with a printed message when the machine has no adapter at all.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use ivg_render::{RenderOptions, Renderer, RendererSettings, ShadowSettings, ToneMap};
+use ivg_scene::{Camera, Light, Material, NormalMap, NormalMapKind};
+
+const PI: f32 = std::f32::consts::PI;
+
+fn settings(map_size: u32) -> RendererSettings {
+    RendererSettings {
+        shadows: ShadowSettings {
+            map_size,
+            ..ShadowSettings::preview()
+        },
+    }
+}
+
+/// Expected linear radiance of a Lambertian floor point lit by `lights`
+/// (no occluders): Σ Light::incident × max(n·l, 0) × albedo/π.
+fn expected_floor(lights: &[Light], p: Vec3, albedo: f32) -> Vec3 {
+    lights
+        .iter()
+        .map(|l| {
+            let (e, to_light, _) = l.incident(p);
+            e * to_light.dot(Vec3::Y).max(0.0)
+        })
+        .sum::<Vec3>()
+        * (albedo / PI)
+}
+
+/// A floor lit by a point light, a spot with a range and a directional
+/// light, all casting shadows, read back linear: every floor pixel must equal
+/// the CPU's Light::incident × albedo/π (this also catches shadow acne, since
+/// nothing occludes the floor).
+#[test]
+fn floor_radiance_matches_light_incident_on_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    let lights = vec![
+        point(Vec3::new(0.3, 1.5, -0.2), 4.0),
+        spot(
+            Vec3::new(-0.4, 2.0, 0.3),
+            Vec3::new(-0.6, 0.0, 0.5),
+            15.0,
+            35.0,
+            10.0,
+            Some(2.6),
+        ),
+        directional(Vec3::new(0.3, -1.0, 0.2), 0.4),
+    ];
+    let albedo = 0.5;
+    let scene = scene(
+        vec![floor(4.0)],
+        vec![grey("floor", albedo)],
+        vec![],
+        lights.clone(),
+    );
+    let camera = Camera::look_at("top", Vec3::new(0.0, 3.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    let (w, h) = (96, 96);
+    let image = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(512)).unwrap();
+        r.capture_linear(&camera, &RenderOptions::linear(), w, h)
+            .unwrap()
+    });
+    let mut checked = 0;
+    let mut worst = 0.0f32;
+    for py in 0..h {
+        for px in 0..w {
+            let d = pixel_ray(&camera, px, py, w, h);
+            let t = -camera.position.y / d.y;
+            let p = camera.position + d * t;
+            if p.x.abs() > 1.95 || p.z.abs() > 1.95 {
+                continue;
+            }
+            let want = expected_floor(&lights, p, albedo);
+            let got = image.get(px, py).unwrap();
+            let got = Vec3::new(got[0], got[1], got[2]);
+            let err = (got - want).abs().max_element() / want.max_element().max(1e-3);
+            worst = worst.max(err);
+            assert!(
+                err < 0.01,
+                "pixel ({px}, {py}) at {p}: GPU {got}, CPU {want} (relative error {err})"
+            );
+            checked += 1;
+        }
+    }
+    eprintln!("{checked} floor pixels within {worst:.5} relative error of the CPU");
+    assert!(checked > 4000, "{checked}");
+}
+
+/// A box on the floor under a point, a spot and a directional light: the
+/// floor 3 cm behind the box's base is in shadow (no peter-panning), 5 cm in
+/// front of its lit face it is fully lit (no acne or over-darkening).
+#[test]
+fn shadows_touch_their_casters_without_acne() {
+    let Some(gpu) = gpu() else { return };
+    let light_at = Vec3::new(1.0, 1.5, 0.0);
+    let cases = [
+        point(light_at, 5.0),
+        spot(light_at, Vec3::ZERO, 40.0, 60.0, 5.0, None),
+        directional(-light_at, 2.0),
+    ];
+    // Nearly orthographic view from high above, so the floor next to the box is visible.
+    let camera = Camera::look_at("high", Vec3::new(0.0, 20.0, 0.0), Vec3::ZERO, Vec3::Y, 0.12);
+    let (w, h) = (160, 160);
+    for light in cases {
+        let scene = scene(
+            vec![floor(4.0), box_on_floor("box", 0.0, 0.0, 0.2, 1)],
+            vec![grey("floor", 0.5), grey("box", 0.5)],
+            vec![],
+            vec![light.clone()],
+        );
+        let image = no_wgpu_errors(&gpu, || {
+            let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(1024)).unwrap();
+            r.capture_linear(&camera, &RenderOptions::linear(), w, h)
+                .unwrap()
+        });
+        let view_proj = ivg_render::direct::camera_view_proj(&camera, 1.0);
+        let sample = |p: Vec3| {
+            let ndc = view_proj.project_point3(p);
+            let px = ((ndc.x * 0.5 + 0.5) * w as f32) as u32;
+            let py = ((0.5 - ndc.y * 0.5) * h as f32) as u32;
+            let v = image.get(px, py).unwrap();
+            // The world point at that pixel's centre, for the CPU value.
+            let d = pixel_ray(&camera, px, py, w, h);
+            let q = camera.position + d * (-camera.position.y / d.y);
+            (
+                Vec3::new(v[0], v[1], v[2]),
+                expected_floor(std::slice::from_ref(&light), q, 0.5),
+            )
+        };
+        let kind = format!("{:?}", light.kind);
+        for z in [-0.1, 0.0, 0.1] {
+            let (got, lit) = sample(Vec3::new(-0.23, 0.0, z));
+            assert!(
+                got.max_element() < 0.1 * lit.max_element(),
+                "{kind}: floor 3 cm behind the box at z={z} is not in shadow: {got} (lit {lit})"
+            );
+            let (got, want) = sample(Vec3::new(0.25, 0.0, z));
+            let err = (got - want).abs().max_element() / want.max_element();
+            assert!(
+                err < 0.02,
+                "{kind}: floor 5 cm in front of the box at z={z}: {got}, want {want}"
+            );
+        }
+        // Far from the box the floor is lit everywhere the CPU says so.
+        for p in [
+            Vec3::new(0.9, 0.0, 0.7),
+            Vec3::new(-0.8, 0.0, -0.9),
+            Vec3::new(0.6, 0.0, -0.8),
+        ] {
+            let (got, want) = sample(p);
+            let err = (got - want).abs().max_element() / want.max_element().max(1e-4);
+            assert!(err < 0.02, "{kind}: open floor at {p}: {got}, want {want}");
+        }
+    }
+}
+
+/// A normal-mapped floor with one constant tilted normal under a
+/// directional light: the radiance follows the tilted normal through the
+/// tangent frame (tangents generated from UVs, B = cross(N, T)·w as glTF says).
+#[test]
+fn constant_normal_map_tilts_the_shading_normal() {
+    let Some(gpu) = gpu() else { return };
+    let tilt = Vec3::new(0.5, 0.3, 0.812).normalize();
+    let enc = tilt * 0.5 + Vec3::splat(0.5);
+    let texel = [
+        (enc.x * 255.0).round() as u8,
+        (enc.y * 255.0).round() as u8,
+        (enc.z * 255.0).round() as u8,
+        255,
+    ];
+    let map = ivg_scene::Texture {
+        name: "tilt".into(),
+        source: Default::default(),
+        width: 4,
+        height: 4,
+        rgba8: texel.repeat(16),
+        color_space: ivg_scene::ColorSpace::Linear,
+    };
+    let decoded =
+        Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+    let material = Material {
+        normal_map: Some(NormalMap {
+            texture: 0,
+            kind: NormalMapKind::TangentSpace,
+            scale: 1.0,
+        }),
+        ..grey("tilted", 0.6)
+    };
+    let light = directional(Vec3::new(-0.2, -1.0, 0.4), 1.0);
+    let mut scene = scene(
+        vec![floor(2.0)],
+        vec![material],
+        vec![map],
+        vec![light.clone()],
+    );
+    scene.generate_missing_tangents();
+    let tangent = scene.objects[0].mesh.tangents.as_ref().unwrap()[0];
+    let t = tangent.truncate();
+    let b = Vec3::Y.cross(t) * tangent.w;
+    let n = (t * decoded.x + b * decoded.y + Vec3::Y * decoded.z).normalize();
+    let (e, l, _) = light.incident(Vec3::ZERO);
+    let want = e * n.dot(l).max(0.0) * (0.6 / PI);
+    let flat = e * Vec3::Y.dot(l) * (0.6 / PI);
+    assert!(
+        (want - flat).length() > 0.05 * flat.length(),
+        "the tilt must change the answer"
+    );
+
+    let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Y, 0.8);
+    let (image, report) = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+        let image = r
+            .capture_linear(&camera, &RenderOptions::linear(), 32, 32)
+            .unwrap();
+        (image, r.report())
+    });
+    assert!(
+        report.variants.iter().any(|v| v.contains("normal map")),
+        "{:?}",
+        report.variants
+    );
+    for (px, py) in [(8, 8), (16, 16), (24, 10)] {
+        let v = image.get(px, py).unwrap();
+        let got = Vec3::new(v[0], v[1], v[2]);
+        let err = (got - want).abs().max_element() / want.max_element();
+        assert!(
+            err < 0.01,
+            "pixel ({px}, {py}): {got}, want {want} (flat would be {flat})"
+        );
+    }
+}
+
+/// The same frame on an sRGB target (hardware encoding) and a UNORM target
+/// (shader encoding) gives the same bytes within one step, and both match
+/// ACES(exposure × linear) encoded on the CPU.
+#[test]
+fn display_transform_is_the_same_for_every_target() {
+    let Some(gpu) = gpu() else { return };
+    let scene = scene(
+        vec![floor(4.0)],
+        vec![grey("floor", 0.7)],
+        vec![],
+        vec![point(Vec3::new(0.0, 1.0, 0.0), 3.0)],
+    );
+    let camera = Camera::look_at("top", Vec3::new(0.0, 3.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    let options = RenderOptions {
+        exposure: 2.0,
+        tone_map: ToneMap::AcesFitted,
+        ..RenderOptions::default()
+    };
+    let (w, h) = (48, 48);
+    let (srgb, linear, unorm) = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+        let srgb = r.capture_srgb(&camera, &options, w, h).unwrap();
+        let linear = r
+            .capture_linear(&camera, &RenderOptions::linear(), w, h)
+            .unwrap();
+        // A plain UNORM target, as a viewer surface might be.
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        r.render(
+            &ivg_render::RenderTarget {
+                view: &view,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                width: w,
+                height: h,
+            },
+            &camera,
+            &options,
+        )
+        .unwrap();
+        let unorm = ivg_render::gpu::read_texture(&gpu.device, &gpu.queue, &texture, 4).unwrap();
+        (srgb, linear, unorm)
+    });
+    let aces = |x: f32| ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0);
+    let mut max_diff = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let a = srgb.get_pixel(x, y);
+            let i = (4 * (y * w + x)) as usize;
+            let lin = linear.get(x, y).unwrap();
+            for c in 0..3 {
+                let d = (i32::from(a[c]) - i32::from(unorm[i + c])).abs();
+                max_diff = max_diff.max(d);
+                let want = (ivg_render::material::linear_to_srgb(aces(2.0 * lin[c])) * 255.0)
+                    .round() as i32;
+                assert!(
+                    (i32::from(a[c]) - want).abs() <= 2,
+                    "({x}, {y}) channel {c}: {} vs CPU {want}",
+                    a[c]
+                );
+            }
+        }
+    }
+    assert!(max_diff <= 1, "sRGB and UNORM targets differ by {max_diff}");
+    assert!(srgb.get_pixel(24, 24)[0] > 100, "the centre is lit");
+}
+
+/// Only what a scene needs runs: no lights → no shadow pass and no shadow
+/// variant; lights → one shadow pass, and none on the next frame until the
+/// lights change.
+#[test]
+fn passes_and_variants_follow_the_scene() {
+    let Some(gpu) = gpu() else { return };
+    let camera = Camera::look_at("top", Vec3::new(0.0, 3.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    let dark = scene(vec![floor(4.0)], vec![grey("floor", 0.5)], vec![], vec![]);
+    no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &dark, settings(128)).unwrap();
+        let image = r
+            .capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        assert!(
+            image
+                .pixels
+                .iter()
+                .all(|p| p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0)
+        );
+        let report = r.report();
+        assert!(
+            !report.passes.iter().any(|p| p.starts_with("shadow")),
+            "{:?}",
+            report.passes
+        );
+        assert_eq!(
+            report.variants,
+            ["direct[cull back]", "tonemap[Rgba32Float, linear]"]
+        );
+
+        r.set_lights(&[point(Vec3::new(0.0, 1.0, 0.0), 1.0)]);
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        let report = r.report();
+        assert_eq!(report.passes.len(), 3, "{:?}", report.passes);
+        assert!(
+            report.passes[0].starts_with("shadow (6 layers"),
+            "{:?}",
+            report.passes
+        );
+        assert!(report.variants.contains(&"shadow[depth only]".to_string()));
+        assert!(
+            report
+                .variants
+                .contains(&"direct[shadows, cull back]".to_string())
+        );
+        assert!(!report.variants.iter().any(|v| v.contains("normal map")));
+
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        assert_eq!(
+            r.report().passes.len(),
+            2,
+            "static lights: no second shadow pass"
+        );
+
+        let mut spot_only = vec![spot(
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::ZERO,
+            20.0,
+            30.0,
+            1.0,
+            None,
+        )];
+        r.set_lights(&spot_only);
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        assert!(
+            r.report().passes[0].starts_with("shadow (1 layers"),
+            "{:?}",
+            r.report().passes
+        );
+        spot_only[0].intensity = 0.0;
+        r.set_lights(&spot_only);
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        assert_eq!(r.report().passes.len(), 2, "a dark light casts no shadow");
+    });
+}
+
+/// Textures, a normal map, a box, a double-sided card and three lights,
+/// against a reference image.
+#[test]
+fn materials_scene_matches_reference() {
+    let Some(gpu) = gpu() else { return };
+    let mut wall = ivg_scene::shapes::quad("wall", 2.0, 1.2);
+    wall.transform(
+        glam::Mat4::from_translation(Vec3::new(0.0, 0.6, -1.0))
+            * glam::Mat4::from_rotation_x(PI / 2.0),
+    );
+    wall.material_ids.fill(1);
+    let mut card = ivg_scene::shapes::quad("card", 0.5, 0.5);
+    card.transform(
+        glam::Mat4::from_translation(Vec3::new(0.6, 0.45, 0.1)) * glam::Mat4::from_rotation_z(1.2),
+    );
+    card.material_ids.fill(3);
+    let checker_material = Material {
+        base_color_texture: Some(0),
+        ..grey("checker", 1.0)
+    };
+    let bumpy = Material {
+        normal_map: Some(NormalMap {
+            texture: 1,
+            kind: NormalMapKind::TangentSpace,
+            scale: 1.0,
+        }),
+        ..grey("bumpy", 0.7)
+    };
+    let card_material = Material {
+        double_sided: true,
+        base_color: Vec3::new(0.2, 0.6, 0.3),
+        ..Material::default()
+    };
+    let lights = vec![
+        point(Vec3::new(-0.5, 1.2, 0.6), 1.5),
+        spot(
+            Vec3::new(0.8, 1.6, 1.0),
+            Vec3::new(0.0, 0.3, -0.9),
+            15.0,
+            25.0,
+            6.0,
+            None,
+        ),
+        directional(Vec3::new(0.5, -1.0, -0.3), 0.6),
+    ];
+    let scene = scene(
+        vec![
+            floor(2.0),
+            object("wall", wall),
+            box_on_floor("box", -0.3, -0.2, 0.18, 2),
+            object("card", card),
+        ],
+        vec![checker_material, bumpy, grey("box", 0.8), card_material],
+        vec![checker(64, 8, [230, 220, 200], [60, 70, 90]), bumps(128, 4)],
+        lights,
+    );
+    let camera = Camera::look_at(
+        "view",
+        Vec3::new(0.2, 1.3, 2.0),
+        Vec3::new(0.0, 0.3, -0.2),
+        Vec3::Y,
+        0.9,
+    );
+    let (image, report) = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(512)).unwrap();
+        let image = r
+            .capture_srgb(&camera, &RenderOptions::default(), 160, 120)
+            .unwrap();
+        (image, r.report())
+    });
+    eprintln!("{report:#?}");
+    assert!(
+        report
+            .variants
+            .contains(&"direct[shadows, normal map, cull back]".to_string())
+    );
+    assert!(
+        report
+            .variants
+            .contains(&"direct[shadows, double-sided]".to_string())
+    );
+    compare_with_reference("materials", &image, 0.02);
+}
+
+/// The built-in room (small statue), its spot on the back-right corner plus
+/// a point light in front of the statue so its shadow shows; direct light only.
+#[test]
+fn default_scene_matches_reference() {
+    let Some(gpu) = gpu() else { return };
+    let mut scene = ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+        statue_triangles: 20_000,
+        simplified_triangles: 2_000,
+    });
+    scene.lights.push(Light {
+        intensity: 40.0,
+        color: Vec3::ONE,
+        ..point(Vec3::new(-1.2, 2.6, 1.4), 1.0)
+    });
+    let camera = scene.cameras[0].clone();
+    let options = RenderOptions {
+        exposure: 0.1,
+        ..RenderOptions::default()
+    };
+    let (image, report) = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(512)).unwrap();
+        let image = r.capture_srgb(&camera, &options, 160, 160).unwrap();
+        (image, r.report())
+    });
+    assert_eq!(report.passes[0], "shadow (7 layers of 512²)");
+    compare_with_reference("default-scene", &image, 0.02);
+}
+
+/// PNG and EXR captures hold what the renderer read back.
+#[test]
+fn captures_write_png_and_exr() {
+    let Some(gpu) = gpu() else { return };
+    let scene = scene(
+        vec![floor(4.0)],
+        vec![grey("floor", 0.5)],
+        vec![],
+        vec![point(Vec3::new(0.0, 1.0, 0.0), 2.0)],
+    );
+    let camera = Camera::look_at("top", Vec3::new(0.0, 3.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    let dir = std::env::temp_dir().join(format!("ivg-render-capture-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, exr) = (dir.join("frame.png"), dir.join("frame.exr"));
+    let options = RenderOptions::default();
+    let (srgb, linear) = no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(128)).unwrap();
+        r.capture_to_file(&png, &camera, &options, 40, 30).unwrap();
+        r.capture_to_file(&exr, &camera, &options, 40, 30).unwrap();
+        assert!(
+            r.capture_to_file(&dir.join("frame.bmp"), &camera, &options, 4, 4)
+                .is_err()
+        );
+        assert!(r.capture_srgb(&camera, &options, 0, 4).is_err());
+        (
+            r.capture_srgb(&camera, &options, 40, 30).unwrap(),
+            r.capture_linear(&camera, &RenderOptions::linear(), 40, 30)
+                .unwrap(),
+        )
+    });
+    assert_eq!(image::open(&png).unwrap().to_rgba8(), srgb);
+    let read = exr::prelude::read_first_rgba_layer_from_file(
+        &exr,
+        |size, _| vec![[0.0f32; 4]; size.width() * size.height()],
+        |pixels, pos, (r, g, b, a): (f32, f32, f32, f32)| {
+            pixels[pos.y() * 40 + pos.x()] = [r, g, b, a]
+        },
+    )
+    .unwrap();
+    assert_eq!(read.layer_data.size.width(), 40);
+    assert_eq!(read.layer_data.channel_data.pixels, linear.pixels);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,234 @@
+// Direct light from punctual lights (point, spot, directional) with shadow
+// maps, base colour and emission textures and optional tangent-space normal
+// maps. Writes linear HDR radiance; tonemap.wgsl turns it into display values.
+//
+// The light formulas mirror ivg_scene::light (Light::incident, spot_falloff,
+// range_window) step for step: change both or neither.
+//
+// Variants (pipeline-overridable constants, chosen by crates/render/src/direct.rs):
+//   HAS_SHADOWS     shadow-map lookups (false when no light casts shadows)
+//   HAS_NORMAL_MAP  tangent-space normal map (entry point vs_normal_mapped feeds tangents)
+
+override HAS_SHADOWS: bool = true;
+override HAS_NORMAL_MAP: bool = false;
+
+const PI: f32 = 3.14159265358979;
+const LIGHT_POINT: u32 = 0u;
+const LIGHT_SPOT: u32 = 1u;
+const LIGHT_DIRECTIONAL: u32 = 2u;
+// Receiver offset along the normal, in shadow-map texels at the receiver.
+const NORMAL_OFFSET_TEXELS: f32 = 1.5;
+
+// GpuFrame v1 (crates/render/src/direct.rs).
+struct Frame {
+    view_proj: mat4x4<f32>,
+    camera_position: vec4<f32>,
+    light_count: u32,
+    shadow_map_size: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// GpuLight v1 (crates/render/src/direct.rs).
+struct Light {
+    position: vec3<f32>,
+    kind: u32,
+    direction: vec3<f32>,
+    // 0 = no range.
+    range: f32,
+    color: vec3<f32>,
+    intensity: f32,
+    cos_inner: f32,
+    cos_outer: f32,
+    // First shadow-map layer (six for a point light), -1 = no shadow.
+    shadow_layer: i32,
+    // World size of one shadow texel: per unit of depth (perspective) or absolute (directional).
+    shadow_texel: f32,
+}
+
+// GpuMaterial v1 (crates/render/src/material.rs).
+struct Material {
+    base_color: vec4<f32>,
+    emission: vec4<f32>,
+    normal_scale: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// GpuObject v1 (crates/render/src/mesh.rs).
+struct Object {
+    origin: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> lights: array<Light>;
+@group(0) @binding(2) var<storage, read> shadow_matrices: array<mat4x4<f32>>;
+@group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(4) var shadow_sampler: sampler_comparison;
+
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_color_texture: texture_2d<f32>;
+@group(1) @binding(2) var emission_texture: texture_2d<f32>;
+@group(1) @binding(3) var normal_texture: texture_2d<f32>;
+@group(1) @binding(4) var material_sampler: sampler;
+
+@group(2) @binding(0) var<uniform> object: Object;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+}
+
+fn transform(v: VertexIn, tangent: vec4<f32>) -> VertexOut {
+    var out: VertexOut;
+    let world = v.position + object.origin.xyz;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.normal = v.normal;
+    out.uv = v.uv;
+    out.tangent = tangent;
+    return out;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    return transform(v, vec4<f32>(0.0));
+}
+
+@vertex
+fn vs_normal_mapped(v: VertexIn, @location(3) tangent: vec4<f32>) -> VertexOut {
+    return transform(v, tangent);
+}
+
+// Light::spot_falloff.
+fn spot_falloff(light: Light, from_light: vec3<f32>) -> f32 {
+    if light.kind != LIGHT_SPOT {
+        return 1.0;
+    }
+    let scale = 1.0 / max(light.cos_inner - light.cos_outer, 0.001);
+    let offset = -light.cos_outer * scale;
+    let t = clamp(dot(light.direction, from_light) * scale + offset, 0.0, 1.0);
+    return t * t;
+}
+
+// Light::range_window.
+fn range_window(light: Light, distance: f32) -> f32 {
+    if light.range > 0.0 {
+        let x = distance / light.range;
+        let w = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+        return w * w;
+    }
+    return 1.0;
+}
+
+struct Incident {
+    irradiance: vec3<f32>,
+    to_light: vec3<f32>,
+    distance: f32,
+}
+
+// Light::incident: irradiance per unit cosine, direction to the light, distance.
+fn incident(light: Light, p: vec3<f32>) -> Incident {
+    if light.kind == LIGHT_DIRECTIONAL {
+        return Incident(light.color * light.intensity, -light.direction, 3.4e38);
+    }
+    let to_light = light.position - p;
+    let d2 = dot(to_light, to_light);
+    if d2 == 0.0 {
+        return Incident(vec3<f32>(0.0), vec3<f32>(0.0, 1.0, 0.0), 0.0);
+    }
+    let d = sqrt(d2);
+    let l = to_light / d;
+    let scale = light.intensity * spot_falloff(light, -l) * range_window(light, d) / d2;
+    return Incident(light.color * scale, l, d);
+}
+
+// Fraction of the light reaching p (1 = lit), 3×3 PCF over 2×2 hardware
+// comparisons. Receivers outside the light's shadow frustum are lit.
+fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    if light.shadow_layer < 0 {
+        return 1.0;
+    }
+    var layer = u32(light.shadow_layer);
+    var depth = 1.0;
+    if light.kind == LIGHT_POINT {
+        // Face order +x, -x, +y, -y, +z, -z (shadow.rs::cube_face_views).
+        let v = p - light.position;
+        let a = abs(v);
+        if a.x >= a.y && a.x >= a.z {
+            layer += select(1u, 0u, v.x > 0.0);
+            depth = a.x;
+        } else if a.y >= a.z {
+            layer += select(3u, 2u, v.y > 0.0);
+            depth = a.y;
+        } else {
+            layer += select(5u, 4u, v.z > 0.0);
+            depth = a.z;
+        }
+    } else if light.kind == LIGHT_SPOT {
+        depth = max(dot(p - light.position, light.direction), 0.0);
+    }
+    let texel = light.shadow_texel * depth;
+    let receiver = p + n * (texel * NORMAL_OFFSET_TEXELS);
+    let clip = shadow_matrices[layer] * vec4<f32>(receiver, 1.0);
+    if clip.w <= 0.0 {
+        return 1.0;
+    }
+    let ndc = clip.xyz / clip.w;
+    if abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z > 1.0 || ndc.z < 0.0 {
+        return 1.0;
+    }
+    let uv = ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
+    let step = 1.0 / frame.shadow_map_size;
+    var sum = 0.0;
+    for (var y = -1; y <= 1; y++) {
+        for (var x = -1; x <= 1; x++) {
+            let offset = vec2<f32>(f32(x), f32(y)) * step;
+            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, uv + offset, layer, ndc.z);
+        }
+    }
+    return sum / 9.0;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let base = textureSample(base_color_texture, material_sampler, in.uv);
+    let emitted = textureSample(emission_texture, material_sampler, in.uv);
+    let albedo = material.base_color.rgb * base.rgb;
+    // Back faces are only drawn for double-sided materials: light them as fronts.
+    let facing = select(-1.0, 1.0, front_facing);
+    let geometric = normalize(in.normal) * facing;
+    var n = geometric;
+    if HAS_NORMAL_MAP {
+        let texel = textureSample(normal_texture, material_sampler, in.uv).xyz * 2.0 - vec3<f32>(1.0);
+        let scaled = vec3<f32>(texel.xy * material.normal_scale, texel.z);
+        let t = normalize(in.tangent.xyz - geometric * dot(geometric, in.tangent.xyz)) * facing;
+        let b = cross(geometric, t) * in.tangent.w;
+        n = normalize(t * scaled.x + b * scaled.y + geometric * scaled.z);
+    }
+    var radiance = material.emission.rgb * emitted.rgb;
+    for (var i = 0u; i < frame.light_count; i++) {
+        let light = lights[i];
+        let e = incident(light, in.world);
+        let cosine = max(dot(n, e.to_light), 0.0);
+        if cosine <= 0.0 || all(e.irradiance == vec3<f32>(0.0)) {
+            continue;
+        }
+        var visibility = 1.0;
+        if HAS_SHADOWS {
+            visibility = shadow_visibility(light, in.world, geometric);
+        }
+        radiance += albedo / PI * e.irradiance * (cosine * visibility);
+    }
+    return vec4<f32>(radiance, 1.0);
+}

@@ -1,0 +1,61 @@
+// Display transform: linear HDR radiance → exposure → tone map → output
+// encoding. The same pass serves the viewer and headless captures.
+//
+// Variant (pipeline-overridable constant, chosen by crates/render/src/tonemap.rs):
+//   ENCODE_SRGB  apply the sRGB transfer function in the shader, for UNORM
+//                targets that are not *Srgb formats. *Srgb targets are encoded
+//                by the hardware; float targets receive linear values.
+
+override ENCODE_SRGB: bool = false;
+
+const TONE_MAP_NONE: u32 = 0u;
+const TONE_MAP_REINHARD: u32 = 1u;
+const TONE_MAP_ACES: u32 = 2u;
+
+// GpuTonemap v1 (crates/render/src/tonemap.rs).
+struct Params {
+    exposure: f32,
+    tone_map: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(0) var hdr: texture_2d<f32>;
+@group(0) @binding(1) var<uniform> params: Params;
+
+@vertex
+fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
+    // One triangle covering the screen.
+    let uv = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
+    return vec4<f32>(uv * 2.0 - vec2<f32>(1.0), 0.0, 1.0);
+}
+
+// Narkowicz 2015, "ACES Filmic Tone Mapping Curve".
+fn aces(x: vec3<f32>) -> vec3<f32> {
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
+    let low = c * 12.92;
+    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - vec3<f32>(0.055);
+    return select(high, low, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let radiance = textureLoad(hdr, vec2<i32>(position.xy), 0).rgb * params.exposure;
+    var mapped = radiance;
+    switch params.tone_map {
+        case TONE_MAP_REINHARD: {
+            mapped = radiance / (vec3<f32>(1.0) + radiance);
+        }
+        case TONE_MAP_ACES: {
+            mapped = aces(radiance);
+        }
+        default: {}
+    }
+    if ENCODE_SRGB {
+        mapped = linear_to_srgb(clamp(mapped, vec3<f32>(0.0), vec3<f32>(1.0)));
+    }
+    return vec4<f32>(mapped, 1.0);
+}
