@@ -75,6 +75,107 @@ mod tests {
         assert_eq!(entries, ["vs_main", "vs_normal_mapped", "fs_main"]);
     }
 
+    /// Size and member offsets of the WGSL struct `name` as naga lays it out.
+    fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"))
+            .1;
+        match &ty.inner {
+            naga::TypeInner::Struct { members, span } => (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            ),
+            other => panic!("{name} is {other:?}"),
+        }
+    }
+
+    /// Every `#[repr(C)]` GPU struct matches its WGSL twin: same size, same
+    /// offset for every member the two share by name.
+    #[test]
+    fn gpu_structs_match_their_wgsl_layout() {
+        use std::mem::{offset_of, size_of};
+
+        use crate::direct::{GpuFrame, GpuLight};
+        use crate::material::GpuMaterial;
+        use crate::mesh::GpuObject;
+        use crate::shadow::GpuShadowView;
+        use crate::tonemap::GpuTonemap;
+
+        let direct = validate("direct.wgsl", DIRECT);
+        let shadow = validate("shadow.wgsl", SHADOW);
+        let tonemap = validate("tonemap.wgsl", TONEMAP);
+        let check = |module: &naga::Module, wgsl: &str, size: usize, offsets: &[(&str, usize)]| {
+            let (span, members) = wgsl_layout(module, wgsl);
+            assert_eq!(span as usize, size, "{wgsl}: WGSL size {span}, Rust {size}");
+            for (name, offset) in offsets {
+                let found = members.iter().find(|(n, _)| n == name);
+                let (_, wgsl_offset) =
+                    found.unwrap_or_else(|| panic!("{wgsl}.{name} missing in WGSL"));
+                assert_eq!(*wgsl_offset as usize, *offset, "{wgsl}.{name}");
+            }
+        };
+        check(
+            &direct,
+            "Frame",
+            size_of::<GpuFrame>(),
+            &[
+                ("view_proj", offset_of!(GpuFrame, view_proj)),
+                ("camera_position", offset_of!(GpuFrame, camera_position)),
+                ("light_count", offset_of!(GpuFrame, light_count)),
+                ("shadow_map_size", offset_of!(GpuFrame, shadow_map_size)),
+            ],
+        );
+        check(
+            &direct,
+            "Light",
+            size_of::<GpuLight>(),
+            &[
+                ("position", offset_of!(GpuLight, position)),
+                ("kind", offset_of!(GpuLight, kind)),
+                ("direction", offset_of!(GpuLight, direction)),
+                ("range", offset_of!(GpuLight, range)),
+                ("color", offset_of!(GpuLight, color)),
+                ("intensity", offset_of!(GpuLight, intensity)),
+                ("cos_inner", offset_of!(GpuLight, cos_inner)),
+                ("cos_outer", offset_of!(GpuLight, cos_outer)),
+                ("shadow_layer", offset_of!(GpuLight, shadow_layer)),
+                ("shadow_texel", offset_of!(GpuLight, shadow_texel)),
+            ],
+        );
+        check(
+            &direct,
+            "Material",
+            size_of::<GpuMaterial>(),
+            &[
+                ("base_color", offset_of!(GpuMaterial, base_color)),
+                ("emission", offset_of!(GpuMaterial, emission)),
+                ("normal_scale", offset_of!(GpuMaterial, normal_scale)),
+            ],
+        );
+        for module in [&direct, &shadow] {
+            check(module, "Object", size_of::<GpuObject>(), &[("origin", 0)]);
+        }
+        check(
+            &tonemap,
+            "Params",
+            size_of::<GpuTonemap>(),
+            &[
+                ("exposure", offset_of!(GpuTonemap, exposure)),
+                ("tone_map", offset_of!(GpuTonemap, tone_map)),
+            ],
+        );
+        // The shadow view is padded to the 256-byte dynamic-offset alignment.
+        let (span, _) = wgsl_layout(&shadow, "ShadowView");
+        assert_eq!(span, 64);
+        assert_eq!(size_of::<GpuShadowView>(), 256);
+    }
+
     #[test]
     fn naga_rejects_a_broken_shader() {
         // The validation above must be able to fail: a type error is caught.

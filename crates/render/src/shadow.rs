@@ -475,3 +475,155 @@ impl ShadowMaps {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn light(kind: LightKind, position: Vec3, direction: Vec3) -> Light {
+        Light {
+            name: "l".into(),
+            kind,
+            color: Vec3::ONE,
+            intensity: 1.0,
+            range: None,
+            position,
+            direction,
+        }
+    }
+
+    fn room() -> Aabb {
+        Aabb {
+            min: Vec3::new(-3.0, 0.0, -3.0),
+            max: Vec3::new(3.0, 3.0, 3.0),
+        }
+    }
+
+    fn inside(m: Mat4, p: Vec3) -> bool {
+        let clip = m * p.extend(1.0);
+        let ndc = clip.truncate() / clip.w;
+        clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z)
+    }
+
+    /// The face direct.wgsl picks for `v` (major axis), as a layer offset.
+    fn face(v: Vec3) -> usize {
+        let a = v.abs();
+        if a.x >= a.y && a.x >= a.z {
+            if v.x > 0.0 { 0 } else { 1 }
+        } else if a.y >= a.z {
+            if v.y > 0.0 { 2 } else { 3 }
+        } else if v.z > 0.0 {
+            4
+        } else {
+            5
+        }
+    }
+
+    #[test]
+    fn point_light_faces_cover_the_room_in_the_shader_order() {
+        let pos = Vec3::new(0.5, 2.0, -1.0);
+        let (shadows, matrices, warnings) = plan(
+            &[light(LightKind::Point, pos, Vec3::NEG_Y)],
+            room(),
+            &ShadowSettings::default(),
+            256,
+        );
+        assert!(warnings.is_empty());
+        assert_eq!(matrices.len(), 6);
+        assert_eq!(shadows[0].map(|s| s.first_layer), Some(0));
+        // Every room point lands inside the face the shader picks for it.
+        let mut n = 0;
+        for i in 0..11 {
+            for j in 0..11 {
+                for k in 0..11 {
+                    let p =
+                        room().min + room().size() * Vec3::new(i as f32, j as f32, k as f32) / 10.0;
+                    if p.distance(pos) < 0.05 {
+                        continue;
+                    }
+                    assert!(
+                        inside(matrices[face(p - pos)], p),
+                        "{p} outside face {}",
+                        face(p - pos)
+                    );
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 1000);
+    }
+
+    #[test]
+    fn spot_and_directional_maps_cover_what_they_light() {
+        let spot = light(
+            LightKind::Spot {
+                inner_cone_angle: 0.3,
+                outer_cone_angle: 0.5,
+            },
+            Vec3::new(0.0, 2.9, 0.0),
+            Vec3::NEG_Y,
+        );
+        let sun = light(
+            LightKind::Directional,
+            Vec3::ZERO,
+            Vec3::new(0.3, -1.0, 0.2).normalize(),
+        );
+        let (shadows, matrices, _) = plan(
+            &[spot.clone(), sun],
+            room(),
+            &ShadowSettings::default(),
+            256,
+        );
+        assert_eq!(matrices.len(), 2);
+        assert_eq!(shadows[1].map(|s| s.first_layer), Some(1));
+        for i in 0..21 {
+            for k in 0..21 {
+                let p = Vec3::new(-3.0 + 0.3 * i as f32, 0.0, -3.0 + 0.3 * k as f32);
+                if spot.incident(p).0.max_element() > 0.0 {
+                    assert!(
+                        inside(matrices[0], p),
+                        "lit floor point {p} outside the spot map"
+                    );
+                }
+                // The fitted directional map holds every point of the bounds.
+                assert!(inside(matrices[1], p), "{p} outside the directional map");
+                assert!(
+                    inside(matrices[1], p + Vec3::Y * 3.0),
+                    "{p} + 3y outside the directional map"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dark_lights_and_full_arrays_cast_no_shadow() {
+        let mut dark = light(LightKind::Point, Vec3::ONE, Vec3::NEG_Y);
+        dark.intensity = 0.0;
+        let bright = light(LightKind::Point, Vec3::ONE, Vec3::NEG_Y);
+        let (shadows, matrices, warnings) = plan(
+            &[dark, bright.clone(), bright],
+            room(),
+            &ShadowSettings::default(),
+            8,
+        );
+        assert_eq!(shadows[0], None);
+        assert!(shadows[1].is_some());
+        assert_eq!(
+            shadows[2], None,
+            "only 8 layers: the second point light gets none"
+        );
+        assert_eq!(matrices.len(), 6);
+        assert_eq!(warnings.len(), 1);
+        let off = ShadowSettings {
+            enabled: false,
+            ..ShadowSettings::default()
+        };
+        let (shadows, matrices, _) = plan(
+            &[light(LightKind::Point, Vec3::ONE, Vec3::Y)],
+            room(),
+            &off,
+            256,
+        );
+        assert_eq!((shadows, matrices.len()), (vec![None], 0));
+    }
+}

@@ -484,10 +484,11 @@ fn materials_scene_matches_reference() {
 #[test]
 fn default_scene_matches_reference() {
     let Some(gpu) = gpu() else { return };
-    let mut scene = ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
-        statue_triangles: 20_000,
-        simplified_triangles: 2_000,
-    });
+    let mut scene =
+        ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+            statue_triangles: 20_000,
+            simplified_triangles: 2_000,
+        });
     scene.lights.push(Light {
         intensity: 40.0,
         color: Vec3::ONE,
