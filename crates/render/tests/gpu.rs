@@ -551,3 +551,123 @@ fn captures_write_png_and_exr() {
     assert_eq!(read.layer_data.channel_data.pixels, linear.pixels);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Emission is added as it is; a double-sided floor seen and lit from below
+/// shades its back face with the flipped normal; a single-sided one is culled.
+#[test]
+fn emission_and_double_sided_back_faces() {
+    let Some(gpu) = gpu() else { return };
+    let light = point(Vec3::new(0.2, -1.5, 0.1), 4.0);
+    let below = Camera::look_at("below", Vec3::new(0.0, -3.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    let glowing = Material {
+        emission: Vec3::new(0.25, 0.5, 1.0),
+        double_sided: true,
+        ..grey("glow", 0.5)
+    };
+    let (w, h) = (32, 32);
+    for (material, seen) in [(glowing, true), (grey("single", 0.5), false)] {
+        let double_sided = material.double_sided;
+        let emission = material.emission;
+        let scene = scene(
+            vec![floor(4.0)],
+            vec![material],
+            vec![],
+            vec![light.clone()],
+        );
+        let image = no_wgpu_errors(&gpu, || {
+            let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+            r.capture_linear(&below, &RenderOptions::linear(), w, h)
+                .unwrap()
+        });
+        for (px, py) in [(16, 16), (6, 9), (25, 20)] {
+            let d = pixel_ray(&below, px, py, w, h);
+            let p = below.position + d * (-below.position.y / d.y);
+            let (e, l, _) = light.incident(p);
+            let want = if seen {
+                emission + e * l.dot(Vec3::NEG_Y).max(0.0) * (0.5 / PI)
+            } else {
+                Vec3::ZERO
+            };
+            let v = image.get(px, py).unwrap();
+            let got = Vec3::new(v[0], v[1], v[2]);
+            let err = (got - want).abs().max_element() / want.max_element().max(1e-3);
+            assert!(
+                err < 0.01,
+                "double-sided {double_sided}, pixel ({px}, {py}): {got}, want {want}"
+            );
+        }
+    }
+}
+
+/// What a user's scene or call can get wrong comes back as an error, not a panic.
+#[test]
+fn bad_scenes_and_targets_are_errors() {
+    let Some(gpu) = gpu() else { return };
+    let mut bad_material = scene(vec![floor(1.0)], vec![grey("only", 0.5)], vec![], vec![]);
+    bad_material.objects[0].mesh.material_ids[1] = 3;
+    let err = Renderer::new(&gpu.device, &gpu.queue, &bad_material, settings(64)).unwrap_err();
+    assert!(
+        err.to_string().contains("object `floor`") && err.to_string().contains("material 3"),
+        "{err}"
+    );
+
+    let missing_texture = Material {
+        base_color_texture: Some(5),
+        ..grey("textured", 0.5)
+    };
+    let bad_texture = scene(vec![floor(1.0)], vec![missing_texture], vec![], vec![]);
+    let err = Renderer::new(&gpu.device, &gpu.queue, &bad_texture, settings(64)).unwrap_err();
+    assert!(
+        err.to_string().contains("material `textured`") && err.to_string().contains("texture 5"),
+        "{err}"
+    );
+
+    let mut short = checker(4, 2, [0; 3], [255; 3]);
+    short.rgba8.truncate(10);
+    let with_short = scene(
+        vec![floor(1.0)],
+        vec![Material {
+            base_color_texture: Some(0),
+            ..grey("short", 0.5)
+        }],
+        vec![short],
+        vec![],
+    );
+    let err = Renderer::new(&gpu.device, &gpu.queue, &with_short, settings(64)).unwrap_err();
+    assert!(err.to_string().contains("texture `checker`"), "{err}");
+
+    let ok = scene(vec![floor(1.0)], vec![grey("ok", 0.5)], vec![], vec![]);
+    let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
+    no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &ok, settings(64)).unwrap();
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: 8,
+                height: 8,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let target = ivg_render::RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::R8Unorm,
+            width: 8,
+            height: 8,
+        };
+        let err = r
+            .render(&target, &camera, &RenderOptions::default())
+            .unwrap_err();
+        assert!(err.to_string().contains("R8Unorm"), "{err}");
+        let huge = r
+            .capture_srgb(&camera, &RenderOptions::default(), 100_000, 8)
+            .unwrap_err();
+        assert!(huge.to_string().contains("100000"), "{huge}");
+    });
+}
