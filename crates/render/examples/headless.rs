@@ -11,7 +11,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::Vec3;
-use ivg_render::{DEFAULT_CAPTURE_SIZE, GpuContext, RenderOptions, Renderer, RendererSettings};
+use ivg_render::{
+    DEFAULT_CAPTURE_SIZE, GpuContext, RenderOptions, RenderTarget, Renderer, RendererSettings,
+};
 use ivg_scene::default_scene::{DefaultSceneOptions, build};
 use ivg_scene::{Light, LightKind};
 
@@ -63,11 +65,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = Instant::now();
     renderer.capture_to_file(&out, &camera, &options, size, size)?;
     println!("first frame + capture: {:.2?}", t.elapsed());
+    let report = renderer.report();
+    println!("first frame's passes: {:?}", report.passes);
     let t = Instant::now();
     renderer.capture_srgb(&camera, &options, size, size)?;
     println!("second frame + readback: {:.2?}", t.elapsed());
-    let report = renderer.report();
-    println!("passes: {:?}", report.passes);
+    println!("second frame's passes: {:?}", renderer.report().passes);
+
+    // Frame time without readback: render into one texture, wait for the GPU.
+    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("frames"),
+        size: wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    let target = RenderTarget {
+        view: &view,
+        format,
+        width: size,
+        height: size,
+    };
+    let frames = 10;
+    let t = Instant::now();
+    for _ in 0..frames {
+        renderer.render(&target, &camera, &options)?;
+    }
+    gpu.device.poll(wgpu::PollType::wait_indefinitely())?;
+    println!(
+        "{frames} frames at {size}×{size}: {:.1} ms per frame",
+        t.elapsed().as_secs_f64() * 1e3 / f64::from(frames)
+    );
     println!("variants: {:?}", report.variants);
     println!(
         "GPU memory: {:.1} MiB",
