@@ -262,7 +262,7 @@ pub fn checker(n: u32, cells: u32, a: [u8; 3], b: [u8; 3]) -> Texture {
     }
 }
 
-/// A tangent-space normal map of round bumps (`cells` per side), RGB = n·0.5 + 0.5.
+/// A glTF tangent-space normal map of round domes (`cells` per side), RGB = n·0.5 + 0.5.
 pub fn bumps(n: u32, cells: u32) -> Texture {
     let mut rgba8 = Vec::with_capacity((4 * n * n) as usize);
     let cell = n as f32 / cells as f32;
@@ -273,7 +273,8 @@ pub fn bumps(n: u32, cells: u32) -> Texture {
             let r = p.length();
             let nrm = if r < 0.4 {
                 let s = p / 0.4;
-                Vec3::new(s.x, s.y, 0.8).normalize()
+                // glTF: +Y points up the image, rows run down it.
+                Vec3::new(s.x, -s.y, 0.8).normalize()
             } else {
                 Vec3::Z
             };
