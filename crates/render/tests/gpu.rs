@@ -677,3 +677,104 @@ fn bad_scenes_and_targets_are_errors() {
         assert!(huge.to_string().contains("100000"), "{huge}");
     });
 }
+
+/// The built-in room lit by its own spot, with the renderer's default
+/// shadow settings: every wall, floor and ceiling pixel the camera sees
+/// (statue excluded) equals the CPU's unshadowed answer, so the spot's
+/// shadow map causes no acne, even at grazing angles on the side wall.
+#[test]
+fn default_room_has_no_shadow_acne() {
+    let Some(gpu) = gpu() else { return };
+    let scene = ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+        statue_triangles: 20_000,
+        simplified_triangles: 2_000,
+    });
+    let camera = scene.cameras[0].clone();
+    let (w, h) = (128, 128);
+    let image = no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        r.capture_linear(&camera, &RenderOptions::linear(), w, h)
+            .unwrap()
+    });
+    let statue = scene
+        .objects
+        .iter()
+        .find(|o| o.name == "statue")
+        .unwrap()
+        .mesh
+        .bounds();
+    let planes: Vec<(Vec3, Vec3, Vec3)> = scene
+        .objects
+        .iter()
+        .filter(|o| o.name != "statue")
+        .map(|o| {
+            let m = &o.mesh;
+            (
+                m.normals[0],
+                m.positions[0],
+                scene.materials[m.material_ids[0] as usize].base_color,
+            )
+        })
+        .collect();
+    let (mut lit, mut worst) = (0, 0.0f32);
+    for py in 0..h {
+        for px in 0..w {
+            let d = pixel_ray(&camera, px, py, w, h);
+            let o = camera.position;
+            // Skip rays that could meet the statue (slab test on its bounds).
+            let t0 = (statue.min - o) / d;
+            let t1 = (statue.max - o) / d;
+            if t0.min(t1).max_element() <= t0.max(t1).min_element() {
+                continue;
+            }
+            // The nearest room plane facing the camera.
+            let hit = planes
+                .iter()
+                .filter(|(n, _, _)| n.dot(d) < 0.0)
+                .map(|&(n, p0, albedo)| ((p0 - o).dot(n) / d.dot(n), n, albedo))
+                .filter(|(t, _, _)| *t > 0.0)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let Some((t, n, albedo)) = hit else { continue };
+            let p = o + d * t;
+            let want: Vec3 = scene
+                .lights
+                .iter()
+                .map(|l| {
+                    let (e, to_light, _) = l.incident(p);
+                    e * n.dot(to_light).max(0.0)
+                })
+                .sum::<Vec3>()
+                * albedo
+                / PI;
+            let v = image.get(px, py).unwrap();
+            let got = Vec3::new(v[0], v[1], v[2]);
+            // Pixels on an edge between two planes may show either: skip those
+            // whose neighbourhood straddles the edge (1 px tolerance).
+            if want.max_element() < 0.05 {
+                continue;
+            }
+            let err = (got - want).abs().max_element() / want.max_element();
+            if err > 0.02 {
+                let d2 = pixel_ray(&camera, px + 1, py + 1, w, h);
+                let t2 = planes
+                    .iter()
+                    .filter(|(n2, _, _)| n2.dot(d2) < 0.0)
+                    .map(|&(n2, p0, _)| ((p0 - o).dot(n2) / d2.dot(n2), n2))
+                    .filter(|(t, _)| *t > 0.0)
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                if t2.is_some_and(|(_, n2)| n2 != n) {
+                    continue;
+                }
+            }
+            worst = worst.max(err);
+            assert!(
+                err < 0.02,
+                "pixel ({px}, {py}) at {p} (normal {n}): GPU {got}, CPU {want}"
+            );
+            lit += 1;
+        }
+    }
+    eprintln!("{lit} spot-lit room pixels within {worst:.4} of the CPU");
+    assert!(lit > 2000, "{lit}");
+}
