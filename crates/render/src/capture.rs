@@ -29,12 +29,26 @@ pub struct LinearImage {
 impl LinearImage {
     /// The pixel at column `x`, row `y` (top row 0).
     pub fn get(&self, x: u32, y: u32) -> Option<[f32; 4]> {
-        (x < self.width && y < self.height).then(|| self.pixels[(y * self.width + x) as usize])
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        self.pixels.get((y * self.width + x) as usize).copied()
     }
 
     /// Writes RGBA 32-bit float OpenEXR.
     pub fn save_exr(&self, path: &Path) -> Result<()> {
         let w = self.width as usize;
+        if self.pixels.len() != w * self.height as usize {
+            return Err(RenderError::WriteImage {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{} pixels for a {}×{} image",
+                    self.pixels.len(),
+                    self.width,
+                    self.height
+                ),
+            });
+        }
         exr::prelude::write_rgba_file(path, w, self.height as usize, |x, y| {
             let p = self.pixels[y * w + x];
             (p[0], p[1], p[2], p[3])
@@ -167,5 +181,29 @@ impl Renderer {
             )?;
             read_texture(&device, &queue, &texture, bytes_per_texel)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_images_check_their_size() {
+        let short = LinearImage {
+            width: 2,
+            height: 2,
+            pixels: vec![[1.0; 4]; 3],
+        };
+        assert_eq!(short.get(1, 0), Some([1.0; 4]));
+        assert_eq!(short.get(1, 1), None);
+        assert_eq!(short.get(2, 0), None);
+        let path = std::env::temp_dir().join("ivg-render-short.exr");
+        let err = short.save_exr(&path).unwrap_err();
+        assert!(
+            err.to_string().contains("3 pixels for a 2×2 image"),
+            "{err}"
+        );
+        assert!(!path.exists());
     }
 }
