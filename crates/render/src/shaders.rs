@@ -1,0 +1,195 @@
+//! The WGSL sources, one file per feature in the workspace's `shaders/`.
+
+/// `shaders/direct.wgsl`: direct light, shadows lookups, materials.
+pub const DIRECT: &str = include_str!("../../../shaders/direct.wgsl");
+/// `shaders/shadow.wgsl`: the depth-only shadow pass.
+pub const SHADOW: &str = include_str!("../../../shaders/shadow.wgsl");
+/// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
+pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
+
+/// Every shader with its file name.
+pub const ALL: [(&str, &str); 3] = [
+    ("direct.wgsl", DIRECT),
+    ("shadow.wgsl", SHADOW),
+    ("tonemap.wgsl", TONEMAP),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn validate(name: &str, source: &str) -> naga::Module {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        module
+    }
+
+    #[test]
+    fn shaders_validate_with_naga() {
+        for (name, source) in ALL {
+            validate(name, source);
+        }
+    }
+
+    #[test]
+    fn every_shader_file_is_listed_and_current() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+        let mut found = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "wgsl") {
+                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                let on_disk = std::fs::read_to_string(&path).unwrap();
+                validate(&name, &on_disk);
+                let listed = ALL.iter().find(|(n, _)| *n == name);
+                assert!(
+                    listed.is_some(),
+                    "{name} is in shaders/ but not in shaders::ALL"
+                );
+                found += 1;
+            }
+        }
+        assert_eq!(found, ALL.len());
+    }
+
+    #[test]
+    fn direct_shader_declares_its_variants() {
+        let module = validate("direct.wgsl", DIRECT);
+        let names: Vec<_> = module
+            .overrides
+            .iter()
+            .filter_map(|(_, o)| o.name.clone())
+            .collect();
+        assert_eq!(names, ["HAS_SHADOWS", "HAS_NORMAL_MAP"]);
+        let entries: Vec<_> = module
+            .entry_points
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
+        assert_eq!(entries, ["vs_main", "vs_normal_mapped", "fs_main"]);
+    }
+
+    /// Size and member offsets of the WGSL struct `name` as naga lays it out.
+    fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"))
+            .1;
+        match &ty.inner {
+            naga::TypeInner::Struct { members, span } => (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            ),
+            other => panic!("{name} is {other:?}"),
+        }
+    }
+
+    /// Every `#[repr(C)]` GPU struct matches its WGSL twin: same size, same
+    /// offset for every member the two share by name.
+    #[test]
+    fn gpu_structs_match_their_wgsl_layout() {
+        use std::mem::{offset_of, size_of};
+
+        use crate::direct::{GpuFrame, GpuLight};
+        use crate::material::GpuMaterial;
+        use crate::mesh::GpuObject;
+        use crate::shadow::GpuShadowView;
+        use crate::tonemap::GpuTonemap;
+
+        let direct = validate("direct.wgsl", DIRECT);
+        let shadow = validate("shadow.wgsl", SHADOW);
+        let tonemap = validate("tonemap.wgsl", TONEMAP);
+        let check = |module: &naga::Module, wgsl: &str, size: usize, offsets: &[(&str, usize)]| {
+            let (span, members) = wgsl_layout(module, wgsl);
+            assert_eq!(span as usize, size, "{wgsl}: WGSL size {span}, Rust {size}");
+            for (name, offset) in offsets {
+                let found = members.iter().find(|(n, _)| n == name);
+                let (_, wgsl_offset) =
+                    found.unwrap_or_else(|| panic!("{wgsl}.{name} missing in WGSL"));
+                assert_eq!(*wgsl_offset as usize, *offset, "{wgsl}.{name}");
+            }
+        };
+        check(
+            &direct,
+            "Frame",
+            size_of::<GpuFrame>(),
+            &[
+                ("view_proj", offset_of!(GpuFrame, view_proj)),
+                ("camera_position", offset_of!(GpuFrame, camera_position)),
+                ("light_count", offset_of!(GpuFrame, light_count)),
+                ("shadow_map_size", offset_of!(GpuFrame, shadow_map_size)),
+            ],
+        );
+        check(
+            &direct,
+            "Light",
+            size_of::<GpuLight>(),
+            &[
+                ("position", offset_of!(GpuLight, position)),
+                ("kind", offset_of!(GpuLight, kind)),
+                ("direction", offset_of!(GpuLight, direction)),
+                ("range", offset_of!(GpuLight, range)),
+                ("color", offset_of!(GpuLight, color)),
+                ("intensity", offset_of!(GpuLight, intensity)),
+                ("cos_inner", offset_of!(GpuLight, cos_inner)),
+                ("cos_outer", offset_of!(GpuLight, cos_outer)),
+                ("shadow_layer", offset_of!(GpuLight, shadow_layer)),
+                ("shadow_texel", offset_of!(GpuLight, shadow_texel)),
+            ],
+        );
+        check(
+            &direct,
+            "Material",
+            size_of::<GpuMaterial>(),
+            &[
+                ("base_color", offset_of!(GpuMaterial, base_color)),
+                ("emission", offset_of!(GpuMaterial, emission)),
+                ("normal_scale", offset_of!(GpuMaterial, normal_scale)),
+            ],
+        );
+        for module in [&direct, &shadow] {
+            check(module, "Object", size_of::<GpuObject>(), &[("origin", 0)]);
+        }
+        check(
+            &tonemap,
+            "Params",
+            size_of::<GpuTonemap>(),
+            &[
+                ("exposure", offset_of!(GpuTonemap, exposure)),
+                ("tone_map", offset_of!(GpuTonemap, tone_map)),
+            ],
+        );
+        // The shadow view is padded to the 256-byte dynamic-offset alignment.
+        let (span, _) = wgsl_layout(&shadow, "ShadowView");
+        assert_eq!(span, 64);
+        assert_eq!(size_of::<GpuShadowView>(), 256);
+    }
+
+    #[test]
+    fn naga_rejects_a_broken_shader() {
+        // The validation above must be able to fail: a type error is caught.
+        let broken = DIRECT.replace("return t * t;", "return vec2<f32>(t);");
+        let module = naga::front::wgsl::parse_str(&broken);
+        let rejected = match module {
+            Err(_) => true,
+            Ok(m) => naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::default(),
+            )
+            .validate(&m)
+            .is_err(),
+        };
+        assert!(rejected);
+    }
+}
