@@ -107,24 +107,9 @@ pub struct GpuMesh {
     pub bytes: u64,
 }
 
-/// Per-vertex tangents for a mesh without them, with glTF's handedness.
-///
-/// [`ivg_scene::scene::tangents_from_uvs`] gives the tangent along +u and a
-/// handedness `w` that makes `cross(N, T)·w` point along +v. glTF's v runs
-/// down the image while the normal texture's +Y points up it, so glTF's
-/// bitangent points along −v: the sign of `w` is flipped here. Checked on the
-/// Khronos NormalTangentMirrorTest model, whose file tangents this
-/// reproduces (see the tests), and visually on NormalTangentTest.
-pub fn gltf_tangents(mesh: &ivg_scene::Mesh) -> Vec<glam::Vec4> {
-    ivg_scene::scene::tangents_from_uvs(mesh)
-        .into_iter()
-        .map(|t| t.truncate().extend(-t.w))
-        .collect()
-}
-
 /// Uploads one object. `needs_tangents[m]` says whether material `m` is
 /// drawn with a normal map; tangents come from the mesh or, when it has none,
-/// from [`gltf_tangents`]. Returns `None` for an object
+/// from [`ivg_scene::scene::tangents_from_uvs`]. Returns `None` for an object
 /// without triangles.
 pub fn upload(
     device: &wgpu::Device,
@@ -219,7 +204,7 @@ pub fn upload(
         let source = match &mesh.tangents {
             Some(t) if t.len() == vertex_count => t,
             _ => {
-                generated = gltf_tangents(mesh);
+                generated = ivg_scene::scene::tangents_from_uvs(mesh);
                 &generated
             }
         };
@@ -270,36 +255,4 @@ pub fn upload(
         bind_group,
         bytes,
     }))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Generated tangents agree with the tangents a glTF file supplies
-    /// (Khronos NormalTangentMirrorTest, from the shared assets; skipped
-    /// without them): same direction and the same handedness.
-    #[test]
-    fn generated_tangents_have_the_handedness_of_gltf_files() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(
-            "../../../shared/assets/gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.gltf",
-        );
-        if !path.exists() {
-            eprintln!("SKIPPED: {} not found", path.display());
-            return;
-        }
-        let scene = ivg_scene::load(&path).unwrap();
-        let mesh = &scene.objects[0].mesh;
-        let file = mesh.tangents.as_ref().expect("the file has tangents");
-        let ours = gltf_tangents(mesh);
-        let (mut same_w, mut aligned, mut n) = (0, 0, 0);
-        for (a, b) in file.iter().zip(&ours) {
-            n += 1;
-            same_w += usize::from(a.w == b.w);
-            aligned += usize::from(a.truncate().dot(b.truncate()) > 0.9);
-        }
-        eprintln!("{n} vertices: handedness agrees at {same_w}, direction at {aligned}");
-        assert!(same_w as f64 > 0.98 * n as f64, "{same_w} of {n}");
-        assert!(aligned as f64 > 0.95 * n as f64, "{aligned} of {n}");
-    }
 }

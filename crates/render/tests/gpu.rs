@@ -194,7 +194,7 @@ fn constant_normal_map_tilts_the_shading_normal() {
         ..grey("tilted", 0.6)
     };
     let light = directional(Vec3::new(0.5, -1.0, 0.3), 1.0);
-    // No tangents in the mesh: the renderer generates them (mesh::gltf_tangents).
+    // No tangents in the mesh: the renderer generates them (ivg_scene::scene::tangents_from_uvs).
     let scene = scene(
         vec![floor(2.0)],
         vec![material],
@@ -205,7 +205,7 @@ fn constant_normal_map_tilts_the_shading_normal() {
     // glTF: tangent-space +X points along +u, +Y up the image (along −v).
     // The floor quad has u along +X and v along +Z, so the tilt maps to:
     let n = Vec3::new(decoded.x, decoded.z, -decoded.y).normalize();
-    let tangent = ivg_render::mesh::gltf_tangents(&scene.objects[0].mesh)[0];
+    let tangent = ivg_scene::scene::tangents_from_uvs(&scene.objects[0].mesh)[0];
     let t = tangent.truncate();
     let b = Vec3::Y.cross(t) * tangent.w;
     let from_frame = (t * decoded.x + b * decoded.y + Vec3::Y * decoded.z).normalize();

@@ -397,7 +397,10 @@ impl Scene {
     }
 }
 
-/// Per-vertex tangents from UV derivatives (see [`Scene::generate_missing_tangents`]).
+/// Per-vertex tangents from UV derivatives (see [`Scene::generate_missing_tangents`]),
+/// with glTF's handedness: the tangent runs along +u and `cross(N, T)·w`
+/// along −v (up the image). Checked against the file tangents of Khronos's
+/// NormalTangentMirrorTest in the glTF loader's tests.
 pub fn tangents_from_uvs(mesh: &Mesh) -> Vec<Vec4> {
     let n = mesh.positions.len();
     let Some(uvs) = &mesh.uvs else {
@@ -430,10 +433,12 @@ pub fn tangents_from_uvs(mesh: &Mesh) -> Vec<Vec4> {
             let t = (tan[i] - nrm * nrm.dot(tan[i]))
                 .try_normalize()
                 .unwrap_or_else(|| nrm.any_orthonormal_vector());
+            // glTF's v runs down the image while a normal map's +Y points up
+            // it, so glTF's bitangent cross(N, T)·w points along −v.
             let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
-                -1.0
-            } else {
                 1.0
+            } else {
+                -1.0
             };
             t.extend(w)
         })

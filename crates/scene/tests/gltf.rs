@@ -976,3 +976,30 @@ fn embedded_image_decoded_once_per_colour_space() {
     assert_eq!(a.materials.len(), 3);
     assert_eq!(a.meshes[0].material_ids, vec![2]);
 }
+
+/// Generated tangents agree with the tangents a glTF file supplies
+/// (Khronos NormalTangentMirrorTest, from the shared assets; skipped
+/// without them): same direction and the same handedness.
+#[test]
+fn generated_tangents_have_the_handedness_of_gltf_files() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(
+        "../../../shared/assets/gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.gltf",
+    );
+    if !path.exists() {
+        eprintln!("SKIPPED: {} not found", path.display());
+        return;
+    }
+    let scene = ivg_scene::load(&path).unwrap();
+    let mesh = &scene.objects[0].mesh;
+    let file = mesh.tangents.as_ref().expect("the file has tangents");
+    let ours = ivg_scene::scene::tangents_from_uvs(mesh);
+    let (mut same_w, mut aligned, mut n) = (0, 0, 0);
+    for (a, b) in file.iter().zip(&ours) {
+        n += 1;
+        same_w += usize::from(a.w == b.w);
+        aligned += usize::from(a.truncate().dot(b.truncate()) > 0.9);
+    }
+    eprintln!("{n} vertices: handedness agrees at {same_w}, direction at {aligned}");
+    assert!(same_w as f64 > 0.98 * n as f64, "{same_w} of {n}");
+    assert!(aligned as f64 > 0.95 * n as f64, "{aligned} of {n}");
+}
