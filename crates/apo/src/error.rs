@@ -121,6 +121,20 @@ pub enum ApoError {
 pub type Result<T> = std::result::Result<T, ApoError>;
 
 impl ApoError {
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> ApoError {
+        ApoError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub(crate) fn bad_file(path: &std::path::Path, reason: impl Into<String>) -> ApoError {
+        ApoError::BadFile {
+            path: path.to_path_buf(),
+            reason: reason.into(),
+        }
+    }
+
     pub(crate) fn param(
         name: &'static str,
         value: impl ToString,

@@ -1,18 +1,51 @@
 //! Detail structures built from a full scan over its simplified mesh
-//! (Pacanowski et al. 2008, §4). This first part holds what both structures
-//! stand on: the normal transfer from the full mesh ([`transfer`]) over a
-//! BVH of its triangles ([`index`]), the checked simplified surface and its
-//! samples ([`surface`]), octahedral normal encoding ([`octahedral`]) and
-//! angular-error statistics ([`measure`]).
+//! (Pacanowski et al. 2008, §4): the simplified mesh is rendered with the
+//! full scan's normals, stored either in an appearance-preserving octree
+//! ([`octree`], APO: volumetric, no parameterisation) or in a
+//! triangle-packed atlas ([`atlas`]: each triangle laid flat without shear).
+//!
+//! Both are filled by [`transfer`]: the full mesh's normal at a simplified
+//! point, found by a ray along the interpolated normal within the
+//! simplification's error bound (or the closest point), over a BVH of the
+//! full mesh ([`index`]). Both have CPU lookups written to map one-to-one to
+//! the shaders that come with the renderer, files ([`file`]) and error
+//! measurements ([`measure`]).
+//!
+//! ```
+//! use ivg_apo::{ApoParams, AtlasParams, NormalSource, Transfer, TransferParams};
+//! use ivg_scene::shapes::{StatueParams, statue};
+//! use ivg_scene::{SimplifyTarget, simplify::simplify};
+//!
+//! let full = statue("s", StatueParams { triangles: 4_000, ..Default::default() });
+//! let simple = simplify(&full, SimplifyTarget::Triangles(400));
+//! let extent = full.bounds().size().max_element();
+//! let transfer = Transfer::new(&full, TransferParams::from_error(simple.error, extent))?;
+//! let (apo, stats) = ivg_apo::build_apo(&transfer, &simple.mesh, &ApoParams { max_depth: 6, ..Default::default() })?;
+//! println!("APO: {} nodes, {} leaves, {} bytes", stats.nodes, stats.leaves, stats.bytes);
+//! let atlas_params = AtlasParams { budget_bytes: 1 << 20, page_size: 256, ..Default::default() };
+//! let (atlas, _) = ivg_apo::build_atlas(NormalSource::Full(&transfer), &simple.mesh, &atlas_params)?;
+//! let n = atlas.lookup(0, glam::Vec3::splat(1.0 / 3.0));
+//! assert!(n.is_some());
+//! # let _ = apo;
+//! # Ok::<(), ivg_apo::ApoError>(())
+//! ```
 
+pub mod atlas;
+pub mod atlas_bake;
 pub mod error;
+pub mod file;
 pub mod index;
 pub mod measure;
 pub mod octahedral;
+pub mod octree;
 pub mod surface;
 pub mod transfer;
 
+pub use atlas::{Atlas, AtlasParams};
+pub use atlas_bake::{AtlasStats, NormalSource, build_atlas};
 pub use error::{ApoError, Result};
+pub use file::{read_apo, read_atlas, write_apo, write_atlas};
 pub use measure::{AngularError, angle_deg};
+pub use octree::{Apo, ApoParams, ApoStats, build_apo};
 pub use surface::{Rng, Surface};
 pub use transfer::{Transfer, TransferMethod, TransferParams};
