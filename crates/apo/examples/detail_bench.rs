@@ -213,13 +213,14 @@ fn main() -> Result<()> {
     };
     let (atlas, a) = build_atlas(NormalSource::Full(&transfer), &simple.mesh, &atlas_params)?;
     println!(
-        "atlas: {} page(s) of {}², {:.1} texels per unit ({:.1} texels per triangle), {:.2} MiB, occupancy {:.1}%, {} misses; built in {:.2} s (+ {index_s:.2} s index), of which packing {:.2} s",
+        "atlas: {} page(s) of {}², {:.1} texels per unit ({:.1} texels per triangle), {:.2} MiB, occupancy {:.1}% (triangles {:.1}%), {} misses; built in {:.2} s (+ {index_s:.2} s index), of which packing {:.2} s",
         a.layers,
         a.page_size,
         a.texel_density,
         a.baked_texels as f64 / simple.mesh.triangle_count() as f64,
         mib(a.bytes),
         100.0 * a.occupancy,
+        100.0 * a.triangle_coverage,
         a.misses,
         a.build_seconds,
         a.pack_seconds

@@ -52,8 +52,11 @@ pub struct AtlasStats {
     pub bytes: usize,
     /// Texels baked (all chart texels, gutters included).
     pub baked_texels: usize,
-    /// Fraction of page texels inside charts.
+    /// Fraction of page texels inside chart rectangles (gutters included).
     pub occupancy: f64,
+    /// Fraction of page texels inside the triangles themselves: what the
+    /// rectangles, the gutters and the last page's free space leave.
+    pub triangle_coverage: f64,
     /// Baked texels whose transfer found nothing (interpolated normal stored).
     pub misses: usize,
     /// Wall-clock seconds for layout and packing.
@@ -155,6 +158,17 @@ pub fn build_atlas(
         }
     }
     stats.occupancy = stats.baked_texels as f64 / texels.len() as f64;
+    let area: f64 = charts
+        .iter()
+        .map(|c| {
+            0.5 * f64::from(
+                (c.corners[1] - c.corners[0])
+                    .perp_dot(c.corners[2] - c.corners[0])
+                    .abs(),
+            )
+        })
+        .sum();
+    stats.triangle_coverage = area / texels.len() as f64;
     stats.bytes = texels.len() * 4;
     let p = params.page_size as f32;
     let atlas = Atlas {

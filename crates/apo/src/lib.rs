@@ -46,6 +46,6 @@ pub use atlas_bake::{AtlasStats, NormalSource, build_atlas};
 pub use error::{ApoError, Result};
 pub use file::{read_apo, read_atlas, write_apo, write_atlas};
 pub use measure::{AngularError, angle_deg};
-pub use octree::{Apo, ApoParams, ApoStats, build_apo};
+pub use octree::{Apo, ApoParams, ApoStats, ApoUniform, build_apo};
 pub use surface::{Rng, Surface};
 pub use transfer::{Transfer, TransferMethod, TransferParams};

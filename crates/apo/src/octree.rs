@@ -85,7 +85,7 @@ impl Default for ApoParams {
     fn default() -> Self {
         ApoParams {
             max_depth: 10,
-            split_angle_deg: 6.0,
+            split_angle_deg: 3.0,
             min_coverage: 0.5,
             reject_non_manifold: false,
         }
@@ -319,7 +319,27 @@ fn flatten(root: BuildNode, stats: &mut ApoStats) -> Result<Vec<u32>> {
     Ok(nodes)
 }
 
+/// The uniform block a shader needs beside the node array: eight words,
+/// `[origin.x, origin.y, origin.z, size]` as f32 bits, then `max_depth`,
+/// the node count and two zero pads (32 bytes, 16-byte aligned as WGSL's
+/// uniform layout rules want).
+pub type ApoUniform = [u32; 8];
+
 impl Apo {
+    /// The shader's uniform block (see [`ApoUniform`]).
+    pub fn gpu_uniform(&self) -> ApoUniform {
+        [
+            self.origin.x.to_bits(),
+            self.origin.y.to_bits(),
+            self.origin.z.to_bits(),
+            self.size.to_bits(),
+            self.max_depth,
+            self.nodes.len() as u32,
+            0,
+            0,
+        ]
+    }
+
     /// Bytes of the node array.
     pub fn bytes(&self) -> usize {
         self.nodes.len() * 4

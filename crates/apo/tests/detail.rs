@@ -83,9 +83,9 @@ fn stats(errors: impl Iterator<Item = f32>) -> AngularError {
 /// The reference is the transfer's ray hit at the exact point; the
 /// simplified mesh's own normals miss all detail finer than its ~3 cm
 /// triangles, about 7° on average on this statue (17° p95). The APO's
-/// leaves are 6.25 mm (depth 8) and split until every sample is within 6°
-/// of the leaf mean, so its p95 should sit near 6° and its mean near half
-/// that; the atlas at 4 MiB has ~5 texels per leaf side and should do
+/// leaves are 6.25 mm (depth 8) and split until every sample is within 3°
+/// of the leaf mean, except at depth 8, where the box filter over 6 mm
+/// leaves what the full mesh varies within a leaf (a few degrees); the atlas at 4 MiB has ~5 texels per leaf side and should do
 /// better still. Asking for at most half the baseline's mean, p95 and p99
 /// leaves margin for the box filter at the deepest level while failing
 /// loudly if the transfer, the lookup or the packing lose detail.
@@ -126,9 +126,11 @@ fn apo_and_atlas_beat_the_simplified_normals() {
     // The atlas samples the transfer at ~1.3 mm texels; only the 8-bit
     // quantisation (≤ 0.45°) and bilinear blur remain.
     assert!(atlas.mean < 1.0 && atlas.p95 < 2.5, "atlas: {atlas}");
-    // Baked from the APO, the atlas can only be as good as the APO (up to the
-    // texel blur, which averages a little of the APO's blockiness away).
-    assert!(via_apo.mean > 0.8 * apo.mean, "{via_apo} vs {apo}");
+    // Baked from the APO, the atlas carries the APO's leaf error (the texel
+    // blur smooths a little of its blockiness): it must be clearly worse
+    // than the atlas baked from the full mesh, or the source was ignored.
+    assert!(via_apo.mean > 2.0 * atlas.mean, "{via_apo} vs {atlas}");
+    assert!(via_apo.mean > 0.6 * apo.mean, "{via_apo} vs {apo}");
 }
 
 /// Bilinear taps within a texel of an edge read gutter texels; filled from
