@@ -62,6 +62,9 @@ pub const NORMAL_BITS: u32 = 15;
 pub const MAX_NODES: usize = (1 << 23) - 1;
 /// Deepest supported level.
 pub const MAX_DEPTH: u32 = 16;
+/// Most surface samples a build takes (≈ 16 bytes each while building):
+/// a depth too fine for the mesh's size is an error, not an allocation.
+pub const MAX_SAMPLES: f64 = 4e8;
 
 /// APO build parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,14 +84,31 @@ pub struct ApoParams {
     pub reject_non_manifold: bool,
 }
 
-impl Default for ApoParams {
-    fn default() -> Self {
+impl ApoParams {
+    /// Quick look: leaves down to size/256, split above 6°.
+    pub const fn preview() -> ApoParams {
+        ApoParams {
+            max_depth: 8,
+            split_angle_deg: 6.0,
+            min_coverage: 0.5,
+            reject_non_manifold: false,
+        }
+    }
+
+    /// The default: leaves down to size/1024 (1.6 mm on a 1.6 m statue), split above 3°.
+    pub const fn standard() -> ApoParams {
         ApoParams {
             max_depth: 10,
             split_angle_deg: 3.0,
             min_coverage: 0.5,
             reject_non_manifold: false,
         }
+    }
+}
+
+impl Default for ApoParams {
+    fn default() -> Self {
+        ApoParams::standard()
     }
 }
 
@@ -168,6 +188,22 @@ pub fn build_apo(
     let depth = params.max_depth;
     let cells = 1u32 << depth;
     let spacing = size / cells as f32 * 0.5;
+    let estimate: f64 = (0..surface.triangles.len())
+        .map(|t| {
+            let [a, b, c] = surface.corners(t);
+            let s = f64::from(spacing);
+            let area = 0.5 * f64::from((b - a).cross(c - a).length());
+            let perimeter = f64::from((b - a).length() + (c - b).length() + (a - c).length());
+            area / (s * s) + perimeter / s
+        })
+        .sum();
+    if estimate > MAX_SAMPLES {
+        return Err(ApoError::param(
+            "max_depth",
+            params.max_depth,
+            "a depth whose surface samples (4 per leaf area) stay under 4e8 for this mesh",
+        ));
+    }
 
     let per_triangle: Vec<(usize, Vec<Sample>)> = (0..surface.triangles.len())
         .into_par_iter()
