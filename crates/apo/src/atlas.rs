@@ -57,8 +57,8 @@ pub struct AtlasParams {
     /// an edge on four triangles), and neither structure needs manifold
     /// input — the atlas charts triangles one by one, the APO samples them.
     pub reject_non_manifold: bool,
-    /// With [`crate::NormalSource::Full`], the build fails when fewer than
-    /// this fraction of texels find the full surface.
+    /// The build fails when fewer than this fraction of texels find the
+    /// full surface (or an APO leaf).
     pub min_coverage: f32,
 }
 

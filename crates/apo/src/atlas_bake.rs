@@ -146,16 +146,23 @@ pub fn build_atlas(
         stats.baked_texels += block.len();
         stats.misses += misses;
     }
-    if let NormalSource::Full(tr) = source {
-        let found = stats.baked_texels - stats.misses;
-        if (found as f64) < f64::from(params.min_coverage) * stats.baked_texels as f64 {
-            return Err(ApoError::NoTransfer {
+    let found = stats.baked_texels - stats.misses;
+    let needed = 100.0 * params.min_coverage;
+    if (found as f64) < f64::from(params.min_coverage) * stats.baked_texels as f64 {
+        let total = stats.baked_texels;
+        return Err(match source {
+            NormalSource::Full(tr) => ApoError::NoTransfer {
                 found,
-                total: stats.baked_texels,
+                total,
                 max_distance: tr.params.max_distance,
-                needed: 100.0 * params.min_coverage,
-            });
-        }
+                needed,
+            },
+            NormalSource::Apo(_) => ApoError::ApoDoesNotCover {
+                found,
+                total,
+                needed,
+            },
+        });
     }
     stats.occupancy = stats.baked_texels as f64 / texels.len() as f64;
     let area: f64 = charts

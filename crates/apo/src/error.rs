@@ -73,6 +73,19 @@ pub enum ApoError {
         /// Required percentage.
         needed: f32,
     },
+    /// An APO used as the atlas's normal source does not cover the mesh
+    /// (it was built over another one).
+    #[error(
+        "the APO has leaves for only {found} of {total} atlas texels (need {needed:.0}%): was it built over this simplified mesh?"
+    )]
+    ApoDoesNotCover {
+        /// Texels that found a leaf.
+        found: usize,
+        /// Texels baked.
+        total: usize,
+        /// Required percentage.
+        needed: f32,
+    },
     /// A parameter outside its valid range.
     #[error("parameter `{name}` = {value}: expected {expected}")]
     InvalidParameter {

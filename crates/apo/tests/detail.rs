@@ -477,6 +477,33 @@ fn files_round_trip_and_reject_damage() {
 }
 
 #[test]
+fn structures_fit_wgpu_default_limits_and_their_mesh() {
+    let f = fixture();
+    assert!(f.apo.bytes() <= 128 << 20 && f.apo.nodes.len() <= ivg_apo::octree::MAX_NODES);
+    assert!(f.atlas.page_size <= 8192 && f.atlas.layers <= 2048);
+    assert!(
+        f.atlas.bytes() <= 4 << 20,
+        "over its budget: {}",
+        f.atlas.bytes()
+    );
+    // An APO baked into the atlas of another (far away) mesh covers nothing.
+    let mut far = f.simple.clone();
+    for p in &mut far.positions {
+        *p += Vec3::new(10.0, 0.0, 0.0);
+    }
+    let ap = AtlasParams {
+        budget_bytes: 1 << 20,
+        page_size: 256,
+        ..AtlasParams::default()
+    };
+    let e = build_atlas(NormalSource::Apo(&f.apo), &far, &ap).unwrap_err();
+    assert!(
+        matches!(e, ApoError::ApoDoesNotCover { found: 0, .. }),
+        "{e}"
+    );
+}
+
+#[test]
 fn builds_are_deterministic() {
     let f = fixture();
     let params = ApoParams {
