@@ -227,8 +227,8 @@ fn main() -> Result<()> {
     );
     let (atlas_apo, b) = build_atlas(NormalSource::Apo(&apo), &simple.mesh, &atlas_params)?;
     println!(
-        "atlas baked from the APO: built in {:.2} s",
-        b.build_seconds
+        "atlas baked from the APO: built in {:.2} s, {} texels without an APO leaf",
+        b.build_seconds, b.misses
     );
 
     // The reference is always the ray cast (then closest point), whatever
