@@ -8,8 +8,24 @@
 //! point, found by a ray along the interpolated normal within the
 //! simplification's error bound (or the closest point), over a BVH of the
 //! full mesh ([`index`]). Both have CPU lookups written to map one-to-one to
-//! the shaders that come with the renderer, files ([`file`]) and error
+//! the shaders that come with the renderer, files ([`mod@file`]) and error
 //! measurements ([`measure`]).
+//!
+//! Measured with `cargo run --release -p ivg-apo --example detail_bench`
+//! (procedural statue, 872K triangles → 100K, 2 threads of an AMD EPYC;
+//! errors at 200K random points against the ray-cast full normal):
+//!
+//! | structure                      | bytes    | build   | mean  | p95   | p99   |
+//! |--------------------------------|----------|---------|-------|-------|-------|
+//! | simplified mesh's own normals  | —        | —       | 2.91° | 7.85° | 11.3° |
+//! | APO, depth 10, split 3°        | 4.9 MiB  | 17 s    | 1.06° | 2.58° | 4.27° |
+//! | atlas, one 4096² page          | 64 MiB   | 24 s    | 0.16° | 0.32° | 0.56° |
+//! | atlas, one 1024² page          | 4 MiB    | 3 s     | 3.12° | 8.63° | 12.8° |
+//!
+//! (plus 0.8 s for the full mesh's BVH, shared). At equal memory the APO
+//! wins: at 10 texels per triangle the atlas's gutters take most of the page.
+//! The paper, on 2008 hardware and Lucy (15M triangles): APO 21 MB in
+//! 4–7 min, atlas 45 MB in 5–10 min.
 //!
 //! ```
 //! use ivg_apo::{ApoParams, AtlasParams, NormalSource, Transfer, TransferParams};
