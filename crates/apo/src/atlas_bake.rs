@@ -83,6 +83,10 @@ pub fn build_atlas(
     let (charts, rho, layers) = layout(&surface, params)?;
     let pack_seconds = start.elapsed().as_secs_f64();
     let page = params.page_size as usize;
+    let shift = match source {
+        NormalSource::Full(tr) => tr.offset_from(simplified),
+        NormalSource::Apo(_) => Vec3::ZERO,
+    };
 
     let baked: Vec<(Vec<u32>, usize)> = charts
         .par_iter()
@@ -109,7 +113,7 @@ pub fn build_atlas(
                         let p = surface.point(t, bary);
                         let ni = surface.extrapolated_normal(t, bary);
                         n = match source {
-                            NormalSource::Full(tr) => tr.normal_at(p, ni),
+                            NormalSource::Full(tr) => tr.normal_at(p + shift, ni),
                             NormalSource::Apo(apo) => {
                                 apo.lookup_leaf(p).filter(|l| l.dot(ni) >= 0.0)
                             }

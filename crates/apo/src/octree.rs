@@ -136,7 +136,8 @@ pub struct ApoStats {
 /// The APO (module doc).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Apo {
-    /// Lowest corner of the root cube (mesh-local coordinates).
+    /// Lowest corner of the root cube, relative to the simplified mesh's
+    /// origin (lookups take points in the same frame).
     pub origin: Vec3,
     /// Side of the root cube.
     pub size: f32,
@@ -205,6 +206,7 @@ pub fn build_apo(
         ));
     }
 
+    let shift = transfer.offset_from(simplified);
     let per_triangle: Vec<(usize, Vec<Sample>)> = (0..surface.triangles.len())
         .into_par_iter()
         .map(|t| {
@@ -214,7 +216,7 @@ pub fn build_apo(
                 .into_iter()
                 .filter_map(|b| {
                     let p = surface.point(t, b);
-                    let n = transfer.normal_at(p, surface.normal(t, b))?;
+                    let n = transfer.normal_at(p + shift, surface.normal(t, b))?;
                     Some(Sample {
                         q: cell_coords(p, origin, size, depth),
                         n,

@@ -14,7 +14,7 @@
 //! mesh's vertex normals interpolated at the hit, as its renderer would
 //! shade it. Queries run over [`crate::index::TriangleBvh`].
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use ivg_scene::Mesh;
 
 use crate::error::{ApoError, Result};
@@ -59,6 +59,8 @@ pub struct Transfer {
     bvh: TriangleBvh,
     triangles: Vec<[u32; 3]>,
     normals: Vec<Vec3>,
+    /// The full mesh's origin: query points are relative to it.
+    pub origin: DVec3,
     /// The parameters queries use.
     pub params: TransferParams,
 }
@@ -90,6 +92,7 @@ impl Transfer {
             bvh: TriangleBvh::build(tris),
             triangles: full.triangles.clone(),
             normals,
+            origin: full.origin,
             params,
         })
     }
@@ -100,7 +103,8 @@ impl Transfer {
         (a * sp.bary.x + b * sp.bary.y + c * sp.bary.z).normalize_or(a)
     }
 
-    /// The full surface point for simplified point `p` with unit normal `n`
+    /// The full surface point for point `p` (relative to the full mesh's
+    /// origin, see [`Transfer::offset_from`]) with unit normal `n`
     /// (module doc), or `None` when nothing facing `n` lies within the distance.
     pub fn find(&self, p: Vec3, n: Vec3) -> Option<SurfacePoint> {
         let d = self.params.max_distance;
@@ -117,6 +121,13 @@ impl Transfer {
     /// The full mesh's normal for simplified point `p` with unit normal `n`.
     pub fn normal_at(&self, p: Vec3, n: Vec3) -> Option<Vec3> {
         self.find(p, n).map(|sp| self.full_normal(&sp))
+    }
+
+    /// The offset that takes positions relative to `mesh`'s origin to
+    /// positions relative to the full mesh's (zero when they share one, as
+    /// a mesh and its simplification do).
+    pub fn offset_from(&self, mesh: &Mesh) -> Vec3 {
+        (mesh.origin - self.origin).as_vec3()
     }
 
     /// Bytes held by the index.

@@ -503,6 +503,43 @@ fn structures_fit_wgpu_default_limits_and_their_mesh() {
     );
 }
 
+/// A simplified mesh recentred on another origin describes the same
+/// surface: the build must give the same octree, shifted.
+#[test]
+fn origins_are_respected() {
+    let full = statue(
+        "full",
+        StatueParams {
+            triangles: 5_000,
+            ..StatueParams::default()
+        },
+    );
+    let s = simplify(&full, SimplifyTarget::Triangles(500)).mesh;
+    let transfer = Transfer::new(&full, TransferParams::from_error(0.01, 1.6)).unwrap();
+    let params = ApoParams {
+        max_depth: 6,
+        ..ApoParams::default()
+    };
+    let (apo, _) = build_apo(&transfer, &s, &params).unwrap();
+    let mut moved = s.clone();
+    moved.origin += glam::DVec3::new(1.0, 2.0, 0.5);
+    for p in &mut moved.positions {
+        *p -= Vec3::new(1.0, 2.0, 0.5);
+    }
+    let (apo2, _) = build_apo(&transfer, &moved, &params).unwrap();
+    assert!((apo2.origin + Vec3::new(1.0, 2.0, 0.5) - apo.origin).length() < 1e-5);
+    let same = apo
+        .nodes
+        .iter()
+        .zip(&apo2.nodes)
+        .filter(|(a, b)| a == b)
+        .count();
+    assert!(
+        apo.nodes.len() == apo2.nodes.len() && same * 100 > apo.nodes.len() * 99,
+        "{same}"
+    );
+}
+
 #[test]
 fn builds_are_deterministic() {
     let f = fixture();
