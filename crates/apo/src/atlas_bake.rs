@@ -27,6 +27,7 @@ use crate::atlas::{Atlas, AtlasParams, encode_texel, layout};
 use crate::error::{ApoError, Result};
 use crate::index::closest_point_on_triangle;
 use crate::octree::Apo;
+use crate::progress::{Counter, Progress};
 use crate::surface::Surface;
 use crate::transfer::Transfer;
 
@@ -71,6 +72,16 @@ pub fn build_atlas(
     simplified: &Mesh,
     params: &AtlasParams,
 ) -> Result<(Atlas, AtlasStats)> {
+    build_atlas_with_progress(source, simplified, params, &crate::progress::silent)
+}
+
+/// [`build_atlas`], reporting the bake's progress to `progress`.
+pub fn build_atlas_with_progress(
+    source: NormalSource<'_>,
+    simplified: &Mesh,
+    params: &AtlasParams,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Atlas, AtlasStats)> {
     let start = Instant::now();
     if !(0.0..=1.0).contains(&params.min_coverage) {
         return Err(ApoError::param(
@@ -88,6 +99,7 @@ pub fn build_atlas(
         NormalSource::Apo(_) => Vec3::ZERO,
     };
 
+    let counter = Counter::new("atlas bake", charts.len(), progress);
     let baked: Vec<(Vec<u32>, usize)> = charts
         .par_iter()
         .enumerate()
@@ -129,6 +141,7 @@ pub fn build_atlas(
                     out.push(encode_texel(n));
                 }
             }
+            counter.tick();
             (out, misses)
         })
         .collect();

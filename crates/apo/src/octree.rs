@@ -51,6 +51,7 @@ use rayon::prelude::*;
 
 use crate::error::{ApoError, Result};
 use crate::octahedral;
+use crate::progress::{Counter, Progress};
 use crate::surface::Surface;
 use crate::transfer::Transfer;
 
@@ -164,6 +165,16 @@ pub fn build_apo(
     simplified: &Mesh,
     params: &ApoParams,
 ) -> Result<(Apo, ApoStats)> {
+    build_apo_with_progress(transfer, simplified, params, &crate::progress::silent)
+}
+
+/// [`build_apo`], reporting the transfer's progress (most of the time) to `progress`.
+pub fn build_apo_with_progress(
+    transfer: &Transfer,
+    simplified: &Mesh,
+    params: &ApoParams,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Apo, ApoStats)> {
     let start = Instant::now();
     if !(1..=MAX_DEPTH).contains(&params.max_depth) {
         return Err(ApoError::param("max_depth", params.max_depth, "1..=16"));
@@ -207,6 +218,7 @@ pub fn build_apo(
     }
 
     let shift = transfer.offset_from(simplified);
+    let counter = Counter::new("apo transfer", surface.triangles.len(), progress);
     let per_triangle: Vec<(usize, Vec<Sample>)> = (0..surface.triangles.len())
         .into_par_iter()
         .map(|t| {
@@ -223,6 +235,7 @@ pub fn build_apo(
                     })
                 })
                 .collect();
+            counter.tick();
             (total, found)
         })
         .collect();

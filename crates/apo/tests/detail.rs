@@ -541,6 +541,47 @@ fn origins_are_respected() {
 }
 
 #[test]
+fn builds_report_progress() {
+    let full = statue(
+        "full",
+        StatueParams {
+            triangles: 5_000,
+            ..StatueParams::default()
+        },
+    );
+    let s = simplify(&full, SimplifyTarget::Triangles(500)).mesh;
+    let transfer = Transfer::new(&full, TransferParams::from_error(0.01, 1.6)).unwrap();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let record = |p: ivg_apo::Progress| seen.lock().unwrap().push(p);
+    let params = ApoParams {
+        max_depth: 6,
+        ..ApoParams::default()
+    };
+    ivg_apo::build_apo_with_progress(&transfer, &s, &params, &record).unwrap();
+    let ap = AtlasParams {
+        budget_bytes: 1 << 20,
+        page_size: 256,
+        ..AtlasParams::default()
+    };
+    ivg_apo::build_atlas_with_progress(NormalSource::Full(&transfer), &s, &ap, &record).unwrap();
+    let seen = seen.into_inner().unwrap();
+    for stage in ["apo transfer", "atlas bake"] {
+        let f: Vec<f32> = seen
+            .iter()
+            .filter(|p| p.stage == stage)
+            .map(|p| p.fraction)
+            .collect();
+        assert!(f.len() >= 50, "{stage}: {} reports", f.len());
+        assert!(f.iter().all(|&x| x > 0.0 && x <= 1.0), "{stage}: {f:?}");
+        assert_eq!(
+            f.iter().cloned().fold(0.0, f32::max),
+            1.0,
+            "{stage} never finished"
+        );
+    }
+}
+
+#[test]
 fn builds_are_deterministic() {
     let f = fixture();
     let params = ApoParams {
