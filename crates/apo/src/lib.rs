@@ -12,8 +12,17 @@
 //! measurements ([`measure`]).
 //!
 //! Measured with `cargo run --release -p ivg-apo --example detail_bench`
-//! (procedural statue, 872K triangles → 100K, 2 threads of an AMD EPYC;
-//! errors at 200K random points against the ray-cast full normal):
+//! (2 threads of an AMD EPYC; errors at 200K random points of the simplified
+//! surface against the ray-cast full normal). Stanford dragon, 871K → 100K
+//! triangles (measured with the PLY loader of `main`):
+//!
+//! | structure                      | bytes    | build   | mean  | p95   | p99   |
+//! |--------------------------------|----------|---------|-------|-------|-------|
+//! | simplified mesh's own normals  | —        | —       | 2.98° | 7.59° | 11.9° |
+//! | APO, depth 10, split 3°        | 5.5 MiB  | 11 s    | 1.16° | 3.00° | 6.27° |
+//! | atlas, one 4096² page          | 64 MiB   | 16 s    | 0.22° | 0.59° | 1.80° |
+//!
+//! Procedural statue, 872K → 100K:
 //!
 //! | structure                      | bytes    | build   | mean  | p95   | p99   |
 //! |--------------------------------|----------|---------|-------|-------|-------|
@@ -22,10 +31,12 @@
 //! | atlas, one 4096² page          | 64 MiB   | 24 s    | 0.16° | 0.32° | 0.56° |
 //! | atlas, one 1024² page          | 4 MiB    | 3 s     | 3.12° | 8.63° | 12.8° |
 //!
-//! (plus 0.8 s for the full mesh's BVH, shared). At equal memory the APO
-//! wins: at 10 texels per triangle the atlas's gutters take most of the page.
-//! The paper, on 2008 hardware and Lucy (15M triangles): APO 21 MB in
-//! 4–7 min, atlas 45 MB in 5–10 min.
+//! (plus under a second for the full mesh's BVH, shared). At equal memory
+//! the APO wins: at 10 texels per triangle the atlas's gutters take most of
+//! the page. Maxima (not shown) stay high for all, set by a few points where
+//! the reference itself jumps (thin claws, deep folds). The paper, on 2008
+//! hardware and Lucy (15M triangles): APO 21 MB in 4–7 min, atlas 45 MB in
+//! 5–10 min.
 //!
 //! ```
 //! use ivg_apo::{ApoParams, AtlasParams, NormalSource, Transfer, TransferParams};
