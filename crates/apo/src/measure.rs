@@ -18,6 +18,8 @@ pub struct AngularError {
     pub p99: f32,
     /// Largest.
     pub max: f32,
+    /// Samples more than 90° off: normals facing away from the truth (flipped).
+    pub over_90: usize,
 }
 
 /// Angle between two unit vectors in degrees (robust near 0° and 180°).
@@ -41,6 +43,7 @@ impl AngularError {
             p95: at(0.95),
             p99: at(0.99),
             max: errors[n - 1],
+            over_90: n - errors.partition_point(|&e| e <= 90.0),
         }
     }
 }
@@ -49,8 +52,26 @@ impl std::fmt::Display for AngularError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "mean {:6.2}°  p50 {:6.2}°  p95 {:6.2}°  p99 {:6.2}°  max {:6.2}°  (n = {})",
-            self.mean, self.p50, self.p95, self.p99, self.max, self.count
+            "mean {:6.2}°  p50 {:6.2}°  p95 {:6.2}°  p99 {:6.2}°  max {:6.2}°  >90° {}  (n = {})",
+            self.mean, self.p50, self.p95, self.p99, self.max, self.over_90, self.count
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_and_flips() {
+        let e = AngularError::from_degrees((0..100).map(|i| i as f32 * 1.5).collect());
+        assert_eq!(
+            (e.count, e.p50, e.p95, e.p99, e.max),
+            (100, 75.0, 142.5, 148.5, 148.5)
+        );
+        assert_eq!(e.over_90, 39);
+        assert!((e.mean - 74.25).abs() < 1e-4);
+        assert!((angle_deg(Vec3::X, Vec3::Y) - 90.0).abs() < 1e-5);
+        assert_eq!(angle_deg(Vec3::X, Vec3::X), 0.0);
     }
 }
