@@ -31,10 +31,14 @@
 //! | atlas, one 4096² page          | 64 MiB   | 24 s    | 0.16° | 0.32° | 0.56° |
 //! | atlas, one 1024² page          | 4 MiB    | 3 s     | 3.12° | 8.63° | 12.8° |
 //!
-//! (plus under a second for the full mesh's BVH, shared). At equal memory
+//! Build times are on a machine shared with other builds; idle, the dragon's
+//! APO took 5.7 s and its atlas 10.2 s (plus under a second for the full
+//! mesh's BVH, shared by both). At equal memory
 //! the APO wins: at 10 texels per triangle the atlas's gutters take most of
 //! the page. Maxima (not shown) stay high for all, set by a few points where
-//! the reference itself jumps (thin claws, deep folds). The paper, on 2008
+//! the reference itself jumps (thin claws, deep folds): on the dragon 1 APO
+//! and 2 atlas samples in 200K are more than 90° off, none of the
+//! simplified mesh's. The paper, on 2008
 //! hardware and Lucy (15M triangles): APO 21 MB in 4–7 min, atlas 45 MB in
 //! 5–10 min.
 //!
