@@ -9,24 +9,31 @@
 //! everywhere: texel density ρ (texels per scene unit) is uniform over the
 //! mesh, chosen as the largest ρ whose packing fits the memory budget.
 //!
-//! Charts: at density ρ, the triangle's 2D bounding box `w × h` (scene
-//! units) becomes a rectangle of `(⌈wρ⌉ + 2g) × (⌈hρ⌉ + 2g)` texels, the
-//! triangle placed `g` texels in from its lower-left corner (g = gutter ≥ 1).
-//! A bilinear tap at texel coordinate u reads the texels whose centres lie
-//! within one texel of u, so with g ≥ 1 every tap of a point inside the
-//! triangle stays inside its own rectangle; the bake fills every texel of
-//! the rectangle, those outside the triangle with the normal at the closest
-//! point of the triangle (edge clamping), so a neighbour's texels never
-//! bleed in and no seam shows (the paper's Figure 1 shows what does).
+//! Gutters: a bilinear tap at a point q reads the texels whose centres lie
+//! within one texel of q on each axis, so a triangle needs every texel whose
+//! centre is within Chebyshev distance g of it (g = gutter ≥ 1): the texels
+//! it *owns* ([`texel_owned`]). Triangles are placed at Chebyshev distance
+//! ≥ 2g + 0.05 texels from each other, so owned sets never overlap; the
+//! bake fills every owned texel, those outside the triangle from the
+//! triangle's own normal field extended (see [`crate::atlas_bake`]), so a
+//! neighbour's texels never bleed in and no seam shows (the paper's
+//! Figure 1 shows what does).
 //!
-//! Packing: rectangles sorted by height (then width, then index) are placed
-//! in shelves, left to right, bottom to top, page after page. Pages are
-//! `page_size²` texels (≤ 8192, default 4096), at most 2048 layers (wgpu's
-//! default `max_texture_dimension_2d` and `max_texture_array_layers`).
+//! Packing: triangles, sorted by height (then width, then index), go into
+//! shelves left to right, bottom to top, page after page, alternately
+//! upright (longest edge on the shelf's floor, apex mirrored into the left
+//! half — a reflection is as rigid as a rotation) and rotated by 180°
+//! (longest edge on the shelf's ceiling), each slid left until it is 2g +
+//! 0.05 texels from its last three predecessors (the exact shift of two
+//! convex polygons) and clear of the bounding boxes of the
+//! older ones. Interlocked, two triangles fill about the rectangle one
+//! would take alone in box packing. Pages are `page_size²` texels (≤ 8192,
+//! default 4096), at most 2048 layers (wgpu's default
+//! `max_texture_dimension_2d` and `max_texture_array_layers`).
 //!
 //! Texels: `texels[(layer · P + y) · P + x]` (P = page size), one `u32` per
 //! texel in `Rgba8Snorm` byte order: x, y, z of the unit normal as
-//! `round(127 · c)`, alpha 127 for baked texels and 0 for unused ones.
+//! `round(127 · c)`, alpha 127 for owned (baked) texels and 0 for unused ones.
 //! Per triangle: `triangle_layers[t]` and `corner_uvs[t][i]`, the corner's
 //! texel coordinate divided by P (normalised, the sampler's convention:
 //! texel (x, y) has its centre at ((x + ½)/P, (y + ½)/P)).
@@ -98,13 +105,13 @@ pub struct Atlas {
 pub struct Chart {
     /// Page.
     pub layer: u32,
-    /// Lower-left texel of the rectangle.
+    /// Lower-left texel of the bounding box of the owned texels.
     pub x: u32,
-    /// Lower-left texel of the rectangle.
+    /// Lower-left texel of the bounding box of the owned texels.
     pub y: u32,
-    /// Width in texels.
+    /// Width of the box in texels.
     pub w: u32,
-    /// Height in texels.
+    /// Height of the box in texels.
     pub h: u32,
     /// Corner positions in page texel coordinates.
     pub corners: [Vec2; 3],
@@ -139,78 +146,230 @@ fn extent(flat: &[Vec2; 3]) -> Vec2 {
     flat[0].max(flat[1]).max(flat[2])
 }
 
-/// Shelf-packs the charts at density `rho`; `None` if a chart exceeds a page
-/// or more than [`MAX_LAYERS`] pages are needed.
+/// Chebyshev separation that keeps two triangles' gutter texels apart:
+/// texel centres within `g` of one triangle are at least ε farther than `g`
+/// from every other.
+fn separation(gutter: u32) -> f32 {
+    2.0 * gutter as f32 + 0.05
+}
+
+/// x range of triangle `t` at height `y` (`None` when the line misses it).
+fn span_at(t: &[Vec2; 3], y: f32) -> Option<(f32, f32)> {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for k in 0..3 {
+        let (p, q) = (t[k], t[(k + 1) % 3]);
+        if (p.y - y) * (q.y - y) > 0.0 {
+            continue;
+        }
+        if p.y == q.y {
+            lo = lo.min(p.x.min(q.x));
+            hi = hi.max(p.x.max(q.x));
+        } else {
+            let x = p.x + (y - p.y) / (q.y - p.y) * (q.x - p.x);
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+fn y_range(t: &[Vec2; 3]) -> (f32, f32) {
+    (
+        t[0].y.min(t[1].y).min(t[2].y),
+        t[0].y.max(t[1].y).max(t[2].y),
+    )
+}
+
+/// The smallest x shift of `b` that puts it at Chebyshev distance ≥ `d`
+/// to the right of `a` (−∞ when their heights never come within `d`).
+/// The right edge of `a ⊕ square(d)` is concave in y and the left edge of
+/// `b` convex, so their difference is concave and piecewise linear: its
+/// maximum lies at a vertex height of either (±d for `a`) or at an end of
+/// the common range.
+fn min_shift(a: &[Vec2; 3], b: &[Vec2; 3], d: f32) -> f32 {
+    let (a0, a1) = y_range(a);
+    let (b0, b1) = y_range(b);
+    let (lo, hi) = ((a0 - d).max(b0), (a1 + d).min(b1));
+    if lo > hi {
+        return f32::NEG_INFINITY;
+    }
+    // Right edge of a ⊕ square(d) at y: d + the largest x of `a` within y ± d.
+    let right = |y: f32| {
+        let (y0, y1) = ((y - d).max(a0), (y + d).min(a1));
+        let mut best = f32::NEG_INFINITY;
+        let mut probe = |yy: f32| {
+            if let Some((_, x)) = span_at(a, yy) {
+                best = best.max(x);
+            }
+        };
+        probe(y0);
+        probe(y1);
+        for v in a {
+            if v.y >= y0 && v.y <= y1 {
+                probe(v.y);
+            }
+        }
+        best + d
+    };
+    let ys = [
+        lo,
+        hi,
+        a[0].y - d,
+        a[0].y + d,
+        a[1].y - d,
+        a[1].y + d,
+        a[2].y - d,
+        a[2].y + d,
+        b[0].y,
+        b[1].y,
+        b[2].y,
+    ];
+    ys.into_iter()
+        .filter(|&y| y >= lo && y <= hi)
+        .filter_map(|y| Some(right(y) - span_at(b, y)?.0))
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
+/// True when texel (x, y) — centre (x + ½, y + ½) — lies within Chebyshev
+/// distance `g` (+ half the separation slack) of triangle `c`: the texels a
+/// bilinear tap inside the triangle can read, which its bake fills. A
+/// separating-axis test of the square around the centre against the triangle.
+pub fn texel_owned(c: &[Vec2; 3], x: u32, y: u32, gutter: u32) -> bool {
+    let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+    let r = gutter as f32 + 0.02;
+    let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+    if q.x + r <= lo.x || q.x - r >= hi.x || q.y + r <= lo.y || q.y - r >= hi.y {
+        return false;
+    }
+    for k in 0..3 {
+        let e = c[(k + 1) % 3] - c[k];
+        let n = Vec2::new(-e.y, e.x);
+        let tri = [c[0].dot(n), c[1].dot(n), c[2].dot(n)];
+        let (t0, t1) = (
+            tri[0].min(tri[1]).min(tri[2]),
+            tri[0].max(tri[1]).max(tri[2]),
+        );
+        let (qc, qr) = (q.dot(n), r * (n.x.abs() + n.y.abs()));
+        if qc + qr <= t0 || qc - qr >= t1 {
+            return false;
+        }
+    }
+    true
+}
+
+/// Packs the triangles at density `rho` (module doc); `None` if one exceeds
+/// a page or more than [`MAX_LAYERS`] pages are needed.
 pub(crate) fn pack(
     flat: &[[Vec2; 3]],
     rho: f32,
     page: u32,
     gutter: u32,
 ) -> Option<(Vec<Chart>, u32)> {
-    let sizes: Vec<(u32, u32)> = flat
+    let g = gutter as f32;
+    let d = separation(gutter);
+    let pf = page as f32;
+    // Upright shapes in texels, apex mirrored into the left half.
+    let shapes: Vec<[Vec2; 3]> = flat
         .iter()
         .map(|f| {
-            let e = extent(f) * rho;
-            (
-                e.x.ceil() as u32 + 2 * gutter,
-                e.y.ceil() as u32 + 2 * gutter,
-            )
+            let s = f.map(|v| v * rho);
+            let e = extent(&s);
+            let apex = s.iter().map(|v| v.y).fold(0.0, f32::max);
+            let apex_x = s.iter().find(|v| v.y == apex).map_or(0.0, |v| v.x);
+            if apex_x > 0.5 * e.x {
+                s.map(|v| Vec2::new(e.x - v.x, v.y))
+            } else {
+                s
+            }
         })
         .collect();
-    if sizes.iter().any(|&(w, h)| w > page || h > page) {
+    if shapes.iter().any(|s| {
+        let e = extent(s);
+        e.x + 2.0 * g > pf || e.y + 2.0 * g > pf
+    }) {
         return None;
     }
     let mut order: Vec<usize> = (0..flat.len()).collect();
-    order.sort_unstable_by_key(|&i| {
-        (
-            std::cmp::Reverse(sizes[i].1),
-            std::cmp::Reverse(sizes[i].0),
-            i,
-        )
+    order.sort_unstable_by(|&a, &b| {
+        let (ea, eb) = (extent(&shapes[a]), extent(&shapes[b]));
+        eb.y.total_cmp(&ea.y)
+            .then(eb.x.total_cmp(&ea.x))
+            .then(a.cmp(&b))
     });
-    let mut charts = vec![
-        Chart {
-            layer: 0,
-            x: 0,
-            y: 0,
-            w: 0,
-            h: 0,
-            corners: [Vec2::ZERO; 3]
-        };
-        flat.len()
-    ];
-    let (mut layer, mut x, mut y, mut row_h) = (0u32, 0u32, 0u32, 0u32);
+    let empty = Chart {
+        layer: 0,
+        x: 0,
+        y: 0,
+        w: 0,
+        h: 0,
+        corners: [Vec2::ZERO; 3],
+    };
+    let mut charts = vec![empty; flat.len()];
+    let (mut layer, mut y0, mut shelf_h) = (0u32, 0.0f32, -1.0f32);
+    let mut members: Vec<[Vec2; 3]> = Vec::new();
+    let mut older_right = g;
     for i in order {
-        let (w, h) = sizes[i];
-        if x + w > page {
-            x = 0;
-            y += row_h;
-            row_h = 0;
-        }
-        if y + h > page {
-            layer += 1;
-            if layer >= MAX_LAYERS {
-                return None;
+        let shape = shapes[i];
+        let e = extent(&shape);
+        let mut placed = None;
+        for _attempt in 0..3 {
+            if shelf_h < 0.0 {
+                shelf_h = e.y;
+                if y0 + shelf_h + 2.0 * g > pf {
+                    layer += 1;
+                    if layer >= MAX_LAYERS {
+                        return None;
+                    }
+                    y0 = 0.0;
+                }
+                members.clear();
+                older_right = g;
             }
-            (x, y, row_h) = (0, 0, 0);
+            let inverted = members.len() % 2 == 1;
+            let poly = if inverted {
+                shape.map(|v| Vec2::new(e.x - v.x, y0 + g + shelf_h - v.y))
+            } else {
+                shape.map(|v| Vec2::new(v.x, y0 + g + v.y))
+            };
+            let n = members.len();
+            let mut s = older_right;
+            for m in &members[n.saturating_sub(3)..] {
+                s = s.max(min_shift(m, &poly, d));
+            }
+            if s + e.x + g <= pf {
+                placed = Some(poly.map(|v| v + Vec2::new(s, 0.0)));
+                break;
+            }
+            // Next shelf, `d` above this one's tallest triangle.
+            y0 += shelf_h + d;
+            shelf_h = -1.0;
         }
-        let origin = Vec2::new((x + gutter) as f32, (y + gutter) as f32);
+        let corners = placed?;
+        if members.len() >= 3 {
+            let old = members[members.len() - 3];
+            older_right = older_right.max(extent(&old).x + d);
+        }
+        members.push(corners);
+        let (lo, hi) = (corners[0].min(corners[1]).min(corners[2]), extent(&corners));
+        let x0 = (lo.x - g).floor().max(0.0) as u32;
+        let y0b = (lo.y - g).floor().max(0.0) as u32;
+        let x1 = ((hi.x + g).ceil() as u32).min(page);
+        let y1 = ((hi.y + g).ceil() as u32).min(page);
         charts[i] = Chart {
             layer,
-            x,
-            y,
-            w,
-            h,
-            corners: flat[i].map(|c| origin + c * rho),
+            x: x0,
+            y: y0b,
+            w: x1 - x0,
+            h: y1 - y0b,
+            corners,
         };
-        x += w;
-        row_h = row_h.max(h);
     }
     Some((charts, layer + 1))
 }
 
 /// The largest density whose packing fits `params` (bisection: packing is
-/// monotone enough in ρ for 40 halvings to land within 1e-6 of the edge).
+/// monotone enough in ρ; halving stops within 1e-4 of the largest density,
+/// a 0.02% loss of texels, about 14 packings).
 pub(crate) fn layout(surface: &Surface, params: &AtlasParams) -> Result<(Vec<Chart>, f32, u32)> {
     if !(16..=MAX_PAGE_SIZE).contains(&params.page_size) {
         return Err(ApoError::param(
@@ -237,9 +396,10 @@ pub(crate) fn layout(surface: &Surface, params: &AtlasParams) -> Result<(Vec<Cha
         });
     }
     let flat = embed(surface);
+    // Triangle (not bounding-box) area: interlocking can beat box packing.
     let area: f64 = flat
         .iter()
-        .map(|f| f64::from(extent(f).x * extent(f).y))
+        .map(|f| 0.5 * f64::from(extent(f).x * extent(f).y))
         .sum();
     let longest = flat
         .iter()
@@ -255,6 +415,9 @@ pub(crate) fn layout(surface: &Surface, params: &AtlasParams) -> Result<(Vec<Cha
     let (mut lo, mut hi) = (0.0f32, hi0);
     let mut best = None;
     for _ in 0..40 {
+        if hi - lo <= 1e-4 * hi {
+            break;
+        }
         let mid = 0.5 * (lo + hi);
         match fits(mid) {
             Some(p) => {
@@ -462,21 +625,30 @@ mod tests {
         }
         let (charts, layers) = pack(&flat, 10.0, 64, 1).unwrap();
         assert!(layers >= 1);
-        for (i, a) in charts.iter().enumerate() {
-            assert!(a.x + a.w <= 64 && a.y + a.h <= 64);
-            for b in &charts[i + 1..] {
-                let apart = a.layer != b.layer
-                    || a.x + a.w <= b.x
-                    || b.x + b.w <= a.x
-                    || a.y + a.h <= b.y
-                    || b.y + b.h <= a.y;
-                assert!(apart, "{a:?} overlaps {b:?}");
+        let mut owner = vec![usize::MAX; layers as usize * 64 * 64];
+        for (t, a) in charts.iter().enumerate() {
+            // Rigid: the placed corners keep the flat (scaled) edge lengths.
+            for k in 0..3 {
+                let d = (a.corners[(k + 1) % 3] - a.corners[k]).length();
+                let f = (flat[t][(k + 1) % 3] - flat[t][k]).length() * 10.0;
+                assert!((d - f).abs() < 1e-3, "triangle {t}: {d} vs {f}");
             }
             for c in a.corners {
-                // The triangle keeps the gutter's distance from its rectangle's border.
-                assert!(c.x >= (a.x + 1) as f32 - 1e-4 && c.x <= (a.x + a.w - 1) as f32 + 1e-4);
-                assert!(c.y >= (a.y + 1) as f32 - 1e-4 && c.y <= (a.y + a.h - 1) as f32 + 1e-4);
+                assert!(c.min_element() >= 1.0 - 1e-4 && c.max_element() <= 63.0 + 1e-4);
             }
+            let mut owned = 0;
+            for y in 0..64 {
+                for x in 0..64 {
+                    if texel_owned(&a.corners, x, y, 1) {
+                        assert!(x >= a.x && x < a.x + a.w && y >= a.y && y < a.y + a.h);
+                        let o = &mut owner[(a.layer as usize * 64 + y as usize) * 64 + x as usize];
+                        assert_eq!(*o, usize::MAX, "texel ({x}, {y}) owned by {} and {t}", *o);
+                        *o = t;
+                        owned += 1;
+                    }
+                }
+            }
+            assert!(owned > 0);
         }
         assert!(pack(&flat, 1000.0, 64, 1).is_none());
     }

@@ -23,7 +23,7 @@ use glam::{Vec2, Vec3};
 use ivg_scene::Mesh;
 use rayon::prelude::*;
 
-use crate::atlas::{Atlas, AtlasParams, encode_texel, layout};
+use crate::atlas::{Atlas, AtlasParams, encode_texel, layout, texel_owned};
 use crate::error::{ApoError, Result};
 use crate::index::closest_point_on_triangle;
 use crate::octree::Apo;
@@ -51,12 +51,12 @@ pub struct AtlasStats {
     pub texel_density: f32,
     /// Bytes of the pages.
     pub bytes: usize,
-    /// Texels baked (all chart texels, gutters included).
+    /// Texels baked (owned texels: triangles and their gutters).
     pub baked_texels: usize,
-    /// Fraction of page texels inside chart rectangles (gutters included).
+    /// Fraction of page texels baked (triangles and gutters).
     pub occupancy: f64,
     /// Fraction of page texels inside the triangles themselves: what the
-    /// rectangles, the gutters and the last page's free space leave.
+    /// gutters, the gaps between triangles and the last page's free space leave.
     pub triangle_coverage: f64,
     /// Baked texels whose transfer found nothing (interpolated normal stored).
     pub misses: usize,
@@ -109,6 +109,11 @@ pub fn build_atlas_with_progress(
             let mut misses = 0;
             for y in chart.y..chart.y + chart.h {
                 for x in chart.x..chart.x + chart.w {
+                    if !texel_owned(&chart.corners, x, y, params.gutter) {
+                        // A neighbour's texel (or nobody's): left alone.
+                        out.push(0);
+                        continue;
+                    }
                     let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5).extend(0.0);
                     let (_, clamped) = closest_point_on_triangle(c, flat);
                     // Gutter texels first try the triangle's plane extended
@@ -158,9 +163,13 @@ pub fn build_atlas_with_progress(
         let base = chart.layer as usize * page * page;
         for (row, line) in block.chunks_exact(chart.w as usize).enumerate() {
             let at = base + (chart.y as usize + row) * page + chart.x as usize;
-            texels[at..at + line.len()].copy_from_slice(line);
+            for (dst, &src) in texels[at..at + line.len()].iter_mut().zip(line) {
+                if src != 0 {
+                    *dst = src;
+                    stats.baked_texels += 1;
+                }
+            }
         }
-        stats.baked_texels += block.len();
         stats.misses += misses;
     }
     let found = stats.baked_texels - stats.misses;

@@ -178,8 +178,8 @@ fn atlas_has_no_seams() {
                 let cross = |a: Vec2, b: Vec2| (b - a).perp_dot(q - a);
                 let s = [cross(c[0], c[1]), cross(c[1], c[2]), cross(c[2], c[0])];
                 let inside = s.iter().all(|&v| v >= 0.0) || s.iter().all(|&v| v <= 0.0);
-                if !inside {
-                    // Only this triangle's own rectangle: x, y lie within it.
+                if !inside && ivg_apo::atlas::texel_owned(&c, x as u32, y as u32, bare.gutter) {
+                    // Only this triangle's own gutter texels.
                     bare.texels[(base + y as usize) * bare.page_size as usize + x as usize] =
                         ivg_apo::atlas::encode_texel(Vec3::X);
                 }
