@@ -12,35 +12,35 @@
 //! measurements ([`measure`]).
 //!
 //! Measured with `cargo run --release -p ivg-apo --example detail_bench`
-//! (2 threads of an AMD EPYC; errors at 200K random points of the simplified
-//! surface against the ray-cast full normal). Stanford dragon, 871K → 100K
-//! triangles (measured with the PLY loader of `main`):
+//! (2 threads of an AMD EPYC shared with other builds; errors at 200K
+//! random points of the simplified surface against the ray-cast full
+//! normal). Stanford dragon, 871K → 100K triangles (measured with the PLY
+//! loader of `main`):
 //!
-//! | structure                      | bytes    | build   | mean  | p95   | p99   |
-//! |--------------------------------|----------|---------|-------|-------|-------|
-//! | simplified mesh's own normals  | —        | —       | 2.98° | 7.59° | 11.9° |
-//! | APO, depth 10, split 3°        | 5.5 MiB  | 11 s    | 1.16° | 3.00° | 6.27° |
-//! | atlas, one 4096² page          | 64 MiB   | 16 s    | 0.22° | 0.59° | 1.80° |
+//! | structure                      | bytes    | build   | mean  | p95   | p99   | >90° |
+//! |--------------------------------|----------|---------|-------|-------|-------|------|
+//! | simplified mesh's own normals  | —        | —       | 2.98° | 7.59° | 11.9° | 0    |
+//! | APO, depth 10, split 3°        | 5.5 MiB  | 11 s    | 1.16° | 3.00° | 6.27° | 1    |
+//! | atlas, one 4096² page          | 64 MiB   | 15 s    | 0.19° | 0.43° | 1.39° | 3    |
+//! | atlas, one 1024² page          | 4 MiB    | 5 s     | 1.90° | 6.04° | 11.1° | 4    |
 //!
 //! Procedural statue, 872K → 100K:
 //!
-//! | structure                      | bytes    | build   | mean  | p95   | p99   |
-//! |--------------------------------|----------|---------|-------|-------|-------|
-//! | simplified mesh's own normals  | —        | —       | 2.91° | 7.85° | 11.3° |
-//! | APO, depth 10, split 3°        | 4.9 MiB  | 17 s    | 1.06° | 2.58° | 4.27° |
-//! | atlas, one 4096² page          | 64 MiB   | 24 s    | 0.16° | 0.32° | 0.56° |
-//! | atlas, one 1024² page          | 4 MiB    | 3 s     | 3.12° | 8.63° | 12.8° |
+//! | structure                      | bytes    | build   | mean  | p95   | p99   | >90° |
+//! |--------------------------------|----------|---------|-------|-------|-------|------|
+//! | simplified mesh's own normals  | —        | —       | 2.91° | 7.85° | 11.3° | 0    |
+//! | APO, depth 10, split 3°        | 4.9 MiB  | 11 s    | 1.06° | 2.58° | 4.27° | 0    |
+//! | atlas, one 4096² page          | 64 MiB   | 15 s    | 0.14° | 0.27° | 0.44° | 0    |
+//! | atlas, one 1024² page          | 4 MiB    | 5 s     | 2.09° | 6.33° | 9.82° | 0    |
 //!
-//! Build times are on a machine shared with other builds; idle, the dragon's
-//! APO took 5.7 s and its atlas 10.2 s (plus under a second for the full
-//! mesh's BVH, shared by both). At equal memory
-//! the APO wins: at 10 texels per triangle the atlas's gutters take most of
-//! the page. Maxima (not shown) stay high for all, set by a few points where
-//! the reference itself jumps (thin claws, deep folds): on the dragon 1 APO
-//! and 2 atlas samples in 200K are more than 90° off, none of the
-//! simplified mesh's. The paper, on 2008
-//! hardware and Lucy (15M triangles): APO 21 MB in 4–7 min, atlas 45 MB in
-//! 5–10 min.
+//! Plus 0.6 s for the full mesh's BVH, shared by both; about 3 s of each
+//! atlas build is the density search (14 packings). At equal memory the APO
+//! wins: at 10 texels per triangle the atlas's gutters take most of the
+//! page (the triangles cover 6% of it; 49% at 64 MiB). Maxima (not shown)
+//! stay high for all, set by a few points where the reference itself jumps
+//! (thin claws, deep folds); the >90° column counts flipped normals. The
+//! paper, on 2008 hardware and Lucy (15M triangles): APO 21 MB in 4–7 min,
+//! atlas 45 MB in 5–10 min.
 //!
 //! ```
 //! use ivg_apo::{ApoParams, AtlasParams, NormalSource, Transfer, TransferParams};
