@@ -982,9 +982,8 @@ fn embedded_image_decoded_once_per_colour_space() {
 /// without them): same direction and the same handedness.
 #[test]
 fn generated_tangents_have_the_handedness_of_gltf_files() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(
-        "../../../shared/assets/gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.gltf",
-    );
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.gltf");
     if !path.exists() {
         eprintln!("SKIPPED: {} not found", path.display());
         return;
