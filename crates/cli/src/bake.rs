@@ -1,7 +1,7 @@
 //! `ivg bake`: simplify, bake every grid a scene asks for, write one OpenEXR
 //! file per grid, and print the report.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
@@ -102,7 +102,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
     };
     let mut written = std::collections::HashSet::new();
     for grid in &baked.grids {
-        let path = grid_path(&args.output, &grid.layout.object);
+        let path = crate::detail::file_for(&args.output, &grid.layout.object, "exr");
         if !written.insert(path.clone()) {
             bail!(
                 "two objects map to the grid file {}: rename one",
@@ -118,19 +118,4 @@ pub fn run(args: BakeArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// `<dir>/<object>.exr`, the object name made file-name safe.
-fn grid_path(dir: &Path, object: &str) -> PathBuf {
-    let safe: String = object
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    dir.join(format!("{safe}.exr"))
 }

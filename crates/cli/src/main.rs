@@ -4,12 +4,14 @@
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
 //! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
+//! ivg detail [SCENE] -o DIR       APO and atlas normal-detail files
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ```
 
 mod bake;
 mod bench;
+mod detail;
 mod info;
 mod reference;
 
@@ -37,6 +39,8 @@ enum Command {
     },
     /// Bake the irradiance grids a scene asks for and write them as OpenEXR.
     Bake(bake::BakeArgs),
+    /// Build the APO and atlas normal-detail structures objects ask for.
+    Detail(detail::DetailArgs),
     /// Path-trace a reference image (full global illumination) to OpenEXR.
     Reference(reference::ReferenceArgs),
     /// Benchmarks (measurements, not tests).
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
         Command::Info { file } => info::run(file.as_deref()),
         Command::Bake(args) => bake::run(args),
         Command::Reference(args) => reference::run(args),
+        Command::Detail(args) => detail::run(args),
         Command::Bench { what } => bench::run(what),
     };
     match result {

@@ -5,15 +5,10 @@
 #![allow(clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn ivg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ivg"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the ivg binary runs")
-}
+mod common;
+
+use common::ivg;
 
 fn shared_assets() -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
