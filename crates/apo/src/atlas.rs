@@ -28,7 +28,7 @@
 //! convex polygons) and clear of the bounding boxes of the
 //! older ones. Interlocked, two triangles fill about the rectangle one
 //! would take alone in box packing. Pages are `page_size²` texels (≤ 8192,
-//! default 4096), at most 2048 layers (wgpu's default
+//! default 4096), at most 256 layers (wgpu's default
 //! `max_texture_dimension_2d` and `max_texture_array_layers`).
 //!
 //! Texels: `texels[(layer · P + y) · P + x]` (P = page size), one `u32` per
@@ -45,8 +45,9 @@ use crate::surface::Surface;
 
 /// Largest page side (wgpu's default `max_texture_dimension_2d`).
 pub const MAX_PAGE_SIZE: u32 = 8192;
-/// Most layers (wgpu's default `max_texture_array_layers`).
-pub const MAX_LAYERS: u32 = 2048;
+/// Most layers (wgpu 30's default `max_texture_array_layers`, 256: an atlas
+/// must upload on any device without asking for higher limits).
+pub const MAX_LAYERS: u32 = 256;
 /// Bytes per texel (`Rgba8Snorm`).
 pub const BYTES_PER_TEXEL: u64 = 4;
 

@@ -480,7 +480,7 @@ fn files_round_trip_and_reject_damage() {
 fn structures_fit_wgpu_default_limits_and_their_mesh() {
     let f = fixture();
     assert!(f.apo.bytes() <= 128 << 20 && f.apo.nodes.len() <= ivg_apo::octree::MAX_NODES);
-    assert!(f.atlas.page_size <= 8192 && f.atlas.layers <= 2048);
+    assert!(f.atlas.page_size <= 8192 && f.atlas.layers <= ivg_apo::atlas::MAX_LAYERS);
     assert!(
         f.atlas.bytes() <= 4 << 20,
         "over its budget: {}",
