@@ -7,8 +7,15 @@ pub const SHADOW: &str = include_str!("../../../shaders/shadow.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
 pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
 
+/// `shaders/apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
+pub const APO: &str = include_str!("../../../shaders/apo.wgsl");
+/// `shaders/atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.
+pub const ATLAS: &str = include_str!("../../../shaders/atlas.wgsl");
+
 /// Every shader with its file name.
-pub const ALL: [(&str, &str); 3] = [
+pub const ALL: [(&str, &str); 5] = [
+    ("apo.wgsl", APO),
+    ("atlas.wgsl", ATLAS),
     ("direct.wgsl", DIRECT),
     ("shadow.wgsl", SHADOW),
     ("tonemap.wgsl", TONEMAP),
