@@ -44,6 +44,7 @@
 //! ```
 
 pub mod capture;
+pub mod detail;
 pub mod direct;
 pub mod error;
 pub mod gpu;

@@ -1,0 +1,805 @@
+//! Normal detail on the GPU: uploads of an [`Apo`] and an [`Atlas`] (built
+//! by `ivg_apo`) and a compute evaluator of their lookups, which the tests
+//! use to check the shaders against the CPU twins.
+//!
+//! The shaders are `shaders/apo.wgsl` ([`crate::shaders::APO`]) and
+//! `shaders/atlas.wgsl` ([`crate::shaders::ATLAS`]). Each declares its
+//! bindings in bind group 3, the *detail group* (groups 0..2 are the direct
+//! pass's frame, material and object), and is included by concatenation:
+//! a shader using detail is built from `APO + ATLAS + its own source` (or
+//! either one) and its pipeline layout has [`detail_bind_group_layout`] at
+//! index 3. Declaring the bindings in the included files keeps each file
+//! valid on its own (naga validates it in a unit test) and the binding
+//! numbers in one place.
+//!
+//! GPU layout (group 3):
+//!
+//! ```text
+//! binding 0  uniform  ApoUniform   = Apo::gpu_uniform(): origin.xyz, size (f32),
+//!                                    max_depth, node count, 0, 0       (32 bytes)
+//! binding 1  storage  array<u32>   = Apo::nodes as is                  (4 · nodes bytes)
+//! binding 2  texture  2D array, Rgba8Snorm, P × P × layers;
+//!                     texel (x, y, l) = Atlas::texels[(l · P + y) · P + x]
+//! binding 3  sampler  clamp-to-edge, linear min/mag, nearest mip (level 0 only)
+//! binding 4  storage  array<AtlasChart>: [uv0, uv1, uv2: vec2<f32>, layer, pad: u32]
+//!                     = Atlas::corner_uvs[t], Atlas::triangle_layers[t]  (32 bytes each)
+//! ```
+//!
+//! Why: the APO's node array is already the shader's format (23-bit child
+//! pointers, integer traversal), so it uploads without conversion; the atlas
+//! texels are already `Rgba8Snorm` bytes in little-endian `u32`s, so a page
+//! uploads with one `write_texture`. An object with only one structure
+//! binds a 4-byte dummy for the other's buffers and a 1×1 page (see
+//! [`DetailBindings`]).
+//!
+//! Limits are checked before anything is allocated ([`check_apo_limits`],
+//! [`check_atlas_limits`], pure functions of [`wgpu::Limits`]): the node
+//! array and the chart array against `max_storage_buffer_binding_size`
+//! and `max_buffer_size`, the page side against `max_texture_dimension_2d`,
+//! the page count against `max_texture_array_layers`. wgpu's defaults
+//! (128 MiB bindings, 8192² pages, 256 layers) hold any APO `ivg_apo`
+//! builds (≤ 32 MiB) and a 4096² page atlas of up to 256 pages (4 GiB).
+//!
+//! The evaluator ([`evaluate_apo`], [`evaluate_atlas`]) runs one compute
+//! invocation per query over the same included functions a fragment shader
+//! calls, and reads the results back.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use ivg_apo::{Apo, Atlas};
+use wgpu::util::DeviceExt;
+
+use crate::error::{RenderError, Result};
+use crate::gpu::checked;
+use crate::shaders;
+
+/// The bind group index of the detail group in every shader that includes
+/// `apo.wgsl` or `atlas.wgsl`.
+pub const DETAIL_GROUP: u32 = 3;
+
+/// One atlas triangle as `shaders/atlas.wgsl`'s `AtlasChart` (32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuAtlasChart {
+    /// Normalised texel coordinates of the three corners.
+    pub uv: [[f32; 2]; 3],
+    /// Page (array layer).
+    pub layer: u32,
+    /// Pad to the struct's 8-byte alignment.
+    pub pad: u32,
+}
+
+/// One APO query: an object-space position and the interpolated unit normal
+/// there (`shaders` layout: two `vec4<f32>`, w unused).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ApoQuery {
+    /// Position, in the APO's frame (the simplified mesh's).
+    pub position: [f32; 3],
+    /// Unused.
+    pub pad0: f32,
+    /// Interpolated unit normal.
+    pub normal: [f32; 3],
+    /// Unused.
+    pub pad1: f32,
+}
+
+impl ApoQuery {
+    /// A query at `position` with interpolated normal `normal`.
+    pub fn new(position: Vec3, normal: Vec3) -> ApoQuery {
+        ApoQuery {
+            position: position.to_array(),
+            normal: normal.to_array(),
+            ..ApoQuery::default()
+        }
+    }
+}
+
+/// What the GPU's APO lookup returned for one query.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ApoResult {
+    /// `apo_lookup`: the detail normal (or the interpolated one).
+    pub normal: [f32; 3],
+    /// `apo_lookup_word`: the leaf word, 0 on a miss.
+    pub word: u32,
+}
+
+/// One atlas query: a triangle of the simplified mesh and barycentric
+/// coordinates in it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct AtlasQuery {
+    /// Barycentric coordinates (sum 1).
+    pub bary: [f32; 3],
+    /// Triangle index.
+    pub triangle: u32,
+}
+
+impl AtlasQuery {
+    /// A query at barycentric `bary` of `triangle`.
+    pub fn new(triangle: u32, bary: Vec3) -> AtlasQuery {
+        AtlasQuery {
+            bary: bary.to_array(),
+            triangle,
+        }
+    }
+}
+
+fn too_big(what: &str, size: u64, limit_name: &str, limit: u64) -> RenderError {
+    RenderError::Unsupported(format!(
+        "{what} is {size}, more than this device's {limit_name} of {limit}"
+    ))
+}
+
+/// Checks that an APO of `nodes` nodes fits `limits` (one storage binding).
+pub fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
+    let bytes = nodes as u64 * 4;
+    if nodes == 0 {
+        return Err(RenderError::Unsupported("the APO has no nodes".into()));
+    }
+    let limit = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    if bytes > limit {
+        return Err(too_big(
+            &format!("the APO node array ({nodes} nodes) in bytes"),
+            bytes,
+            "max_storage_buffer_binding_size (or max_buffer_size)",
+            limit,
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that an atlas of `layers` pages of `page_size`² texels and
+/// `triangles` charts fits `limits`.
+pub fn check_atlas_limits(
+    page_size: u32,
+    layers: u32,
+    triangles: usize,
+    limits: &wgpu::Limits,
+) -> Result<()> {
+    if page_size == 0 || layers == 0 || triangles == 0 {
+        return Err(RenderError::Unsupported(format!(
+            "the atlas is empty ({page_size}² texels, {layers} pages, {triangles} triangles)"
+        )));
+    }
+    if page_size > limits.max_texture_dimension_2d {
+        return Err(too_big(
+            "the atlas page side in texels",
+            u64::from(page_size),
+            "max_texture_dimension_2d",
+            u64::from(limits.max_texture_dimension_2d),
+        ));
+    }
+    if layers > limits.max_texture_array_layers {
+        return Err(too_big(
+            "the atlas page count",
+            u64::from(layers),
+            "max_texture_array_layers",
+            u64::from(limits.max_texture_array_layers),
+        ));
+    }
+    let bytes = triangles as u64 * size_of::<GpuAtlasChart>() as u64;
+    let limit = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    if bytes > limit {
+        return Err(too_big(
+            &format!("the atlas chart array ({triangles} triangles) in bytes"),
+            bytes,
+            "max_storage_buffer_binding_size (or max_buffer_size)",
+            limit,
+        ));
+    }
+    Ok(())
+}
+
+/// An [`Apo`] on the GPU: bindings 0 and 1 of the detail group.
+#[derive(Debug)]
+pub struct GpuApo {
+    /// `Apo::gpu_uniform()`, 32 bytes.
+    pub uniform: wgpu::Buffer,
+    /// `Apo::nodes`.
+    pub nodes: wgpu::Buffer,
+    /// Node count.
+    pub node_count: usize,
+}
+
+impl GpuApo {
+    /// Checks `apo` (structure and device limits) and uploads it.
+    pub fn upload(device: &wgpu::Device, apo: &Apo) -> Result<GpuApo> {
+        apo.validate()
+            .map_err(|message| RenderError::InvalidScene {
+                element: "APO".into(),
+                message,
+            })?;
+        check_apo_limits(apo.nodes.len(), &device.limits())?;
+        checked(device, "uploading the APO", || {
+            let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ivg apo uniform"),
+                contents: bytemuck::cast_slice(&apo.gpu_uniform()),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let nodes = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ivg apo nodes"),
+                contents: bytemuck::cast_slice(&apo.nodes),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            Ok(GpuApo {
+                uniform,
+                nodes,
+                node_count: apo.nodes.len(),
+            })
+        })
+    }
+}
+
+/// An [`Atlas`] on the GPU: bindings 2..4 of the detail group.
+#[derive(Debug)]
+pub struct GpuAtlas {
+    /// The pages, `Rgba8Snorm`, one array layer each.
+    pub texture: wgpu::Texture,
+    /// A `D2Array` view of all pages.
+    pub view: wgpu::TextureView,
+    /// Clamp-to-edge, linear (what `Atlas::sample` assumes).
+    pub sampler: wgpu::Sampler,
+    /// One [`GpuAtlasChart`] per triangle.
+    pub charts: wgpu::Buffer,
+    /// Triangle count.
+    pub triangles: usize,
+}
+
+impl GpuAtlas {
+    /// Checks `atlas` (structure and device limits) and uploads it.
+    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, atlas: &Atlas) -> Result<GpuAtlas> {
+        atlas
+            .validate()
+            .map_err(|message| RenderError::InvalidScene {
+                element: "atlas".into(),
+                message,
+            })?;
+        check_atlas_limits(
+            atlas.page_size,
+            atlas.layers,
+            atlas.corner_uvs.len(),
+            &device.limits(),
+        )?;
+        let charts: Vec<GpuAtlasChart> = atlas
+            .corner_uvs
+            .iter()
+            .zip(&atlas.triangle_layers)
+            .map(|(&uv, &layer)| GpuAtlasChart { uv, layer, pad: 0 })
+            .collect();
+        let p = atlas.page_size;
+        checked(device, "uploading the atlas", || {
+            let size = wgpu::Extent3d {
+                width: p,
+                height: p,
+                depth_or_array_layers: atlas.layers,
+            };
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("ivg atlas pages"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Snorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            // Texels are Rgba8Snorm bytes in little-endian u32s: x in the low byte.
+            // queue.write_texture has no 256-byte row pitch requirement.
+            queue.write_texture(
+                texture.as_image_copy(),
+                bytemuck::cast_slice(&atlas.texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(4 * p),
+                    rows_per_image: Some(p),
+                },
+                size,
+            );
+            let view = texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("ivg atlas pages"),
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            });
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("ivg atlas sampler"),
+                address_mode_u: wgpu::AddressMode::ClampToEdge,
+                address_mode_v: wgpu::AddressMode::ClampToEdge,
+                address_mode_w: wgpu::AddressMode::ClampToEdge,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+                ..Default::default()
+            });
+            let charts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("ivg atlas charts"),
+                contents: bytemuck::cast_slice(&charts),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            Ok(GpuAtlas {
+                texture,
+                view,
+                sampler,
+                charts,
+                triangles: atlas.corner_uvs.len(),
+            })
+        })
+    }
+}
+
+/// The detail group's layout (group [`DETAIL_GROUP`]): APO bindings 0..1
+/// and atlas bindings 2..4, visible to `visibility`.
+pub fn detail_bind_group_layout(
+    device: &wgpu::Device,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayout {
+    let storage = |binding, min: u64| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(min),
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg detail"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(32),
+                },
+                count: None,
+            },
+            storage(1, 4),
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            storage(4, size_of::<GpuAtlasChart>() as u64),
+        ],
+    })
+}
+
+/// A detail bind group for an object with an APO, an atlas, or both; what is
+/// absent is bound to small dummies (the shader never reads them unless the
+/// including shader calls that lookup).
+#[derive(Debug)]
+pub struct DetailBindings {
+    /// The bind group, for group [`DETAIL_GROUP`].
+    pub bind_group: wgpu::BindGroup,
+    /// Dummy resources kept alive with the group.
+    _dummies: Vec<wgpu::Buffer>,
+    _dummy_texture: Option<wgpu::Texture>,
+}
+
+impl DetailBindings {
+    /// Binds `apo` and/or `atlas` against `layout` ([`detail_bind_group_layout`]).
+    pub fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        apo: Option<&GpuApo>,
+        atlas: Option<&GpuAtlas>,
+    ) -> Result<DetailBindings> {
+        checked(device, "binding the detail group", || {
+            let dummy = |label, size| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                })
+            };
+            let mut dummies = Vec::new();
+            let mut dummy_texture = None;
+            let (uniform, nodes) = match apo {
+                Some(a) => (a.uniform.clone(), a.nodes.clone()),
+                None => {
+                    let u = dummy("ivg apo dummy uniform", 32);
+                    let n = dummy("ivg apo dummy nodes", 4);
+                    dummies.extend([u.clone(), n.clone()]);
+                    (u, n)
+                }
+            };
+            let (view, sampler, charts) = match atlas {
+                Some(a) => (a.view.clone(), a.sampler.clone(), a.charts.clone()),
+                None => {
+                    let texture = device.create_texture(&wgpu::TextureDescriptor {
+                        label: Some("ivg atlas dummy page"),
+                        size: wgpu::Extent3d {
+                            width: 1,
+                            height: 1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::Rgba8Snorm,
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    });
+                    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+                        dimension: Some(wgpu::TextureViewDimension::D2Array),
+                        ..Default::default()
+                    });
+                    dummy_texture = Some(texture);
+                    let sampler = device.create_sampler(&wgpu::SamplerDescriptor::default());
+                    let c = dummy("ivg atlas dummy charts", size_of::<GpuAtlasChart>() as u64);
+                    dummies.push(c.clone());
+                    (view, sampler, c)
+                }
+            };
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("ivg detail"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: nodes.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::Sampler(&sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: charts.as_entire_binding(),
+                    },
+                ],
+            });
+            Ok(DetailBindings {
+                bind_group,
+                _dummies: dummies,
+                _dummy_texture: dummy_texture,
+            })
+        })
+    }
+}
+
+/// The evaluator's compute entry points, appended to `APO + ATLAS`.
+/// Group 0: the queries (read-only storage) and the results.
+pub const EVALUATOR_SOURCE: &str = r#"
+struct EvalApoQuery { position: vec3<f32>, pad0: f32, normal: vec3<f32>, pad1: f32 }
+struct EvalApoResult { normal: vec3<f32>, word: u32 }
+struct EvalAtlasQuery { bary: vec3<f32>, triangle: u32 }
+
+@group(0) @binding(0) var<storage, read> apo_queries: array<EvalApoQuery>;
+@group(0) @binding(1) var<storage, read_write> apo_results: array<EvalApoResult>;
+@group(1) @binding(0) var<storage, read> atlas_queries: array<EvalAtlasQuery>;
+@group(1) @binding(1) var<storage, read_write> atlas_results: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn eval_apo(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&apo_queries) {
+        return;
+    }
+    let q = apo_queries[i];
+    apo_results[i] = EvalApoResult(apo_lookup(q.position, q.normal), apo_lookup_word(q.position));
+}
+
+@compute @workgroup_size(64)
+fn eval_atlas(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&atlas_queries) {
+        return;
+    }
+    let q = atlas_queries[i];
+    atlas_results[i] = vec4<f32>(atlas_lookup(q.triangle, q.bary), 0.0);
+}
+"#;
+
+/// The full evaluator shader: `APO + ATLAS + EVALUATOR_SOURCE`.
+pub fn evaluator_shader() -> String {
+    format!("{}\n{}\n{}", shaders::APO, shaders::ATLAS, EVALUATOR_SOURCE)
+}
+
+const WORKGROUP: u32 = 64;
+
+fn io_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entry = |binding, read_only| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            // Queries are 16 or 32 bytes; the entry points check arrayLength.
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg detail evaluator io"),
+        entries: &[entry(0, true), entry(1, false)],
+    })
+}
+
+/// Runs `entry` over `queries`, one `R` each, with the detail group bound,
+/// and reads the results back.
+fn evaluate<Q: Pod, R: Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    apo: Option<&GpuApo>,
+    atlas: Option<&GpuAtlas>,
+    entry: &str,
+    queries: &[Q],
+) -> Result<Vec<R>> {
+    if queries.is_empty() {
+        return Ok(Vec::new());
+    }
+    let groups = (queries.len() as u64).div_ceil(u64::from(WORKGROUP));
+    let limits = device.limits();
+    if groups > u64::from(limits.max_compute_workgroups_per_dimension) {
+        return Err(too_big(
+            "the query count in workgroups of 64",
+            groups,
+            "max_compute_workgroups_per_dimension",
+            u64::from(limits.max_compute_workgroups_per_dimension),
+        ));
+    }
+    let in_bytes = std::mem::size_of_val(queries) as u64;
+    let out_bytes = (queries.len() * size_of::<R>()) as u64;
+    let max = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    if in_bytes.max(out_bytes) > max {
+        return Err(too_big(
+            "the query buffer in bytes",
+            in_bytes.max(out_bytes),
+            "max_storage_buffer_binding_size (or max_buffer_size)",
+            max,
+        ));
+    }
+    let readback = checked(device, "evaluating detail lookups", || {
+        let source = evaluator_shader();
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("ivg detail evaluator"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let detail_layout = detail_bind_group_layout(device, wgpu::ShaderStages::COMPUTE);
+        let io = io_layout(device);
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ivg detail evaluator"),
+            bind_group_layouts: &[Some(&io), Some(&io), None, Some(&detail_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("ivg detail evaluator"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let detail = DetailBindings::new(device, &detail_layout, apo, atlas)?;
+        let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ivg detail queries"),
+            contents: bytemuck::cast_slice(queries),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let output = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ivg detail results"),
+            size: out_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ivg detail readback"),
+            size: out_bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ivg detail evaluator io"),
+            layout: &io,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: input.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: output.as_entire_binding(),
+                },
+            ],
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("ivg detail evaluator"),
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("ivg detail evaluator"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipeline);
+            // Both io groups get the same buffers; the entry point uses one.
+            pass.set_bind_group(0, &io_group, &[]);
+            pass.set_bind_group(1, &io_group, &[]);
+            pass.set_bind_group(DETAIL_GROUP, &detail.bind_group, &[]);
+            pass.dispatch_workgroups(groups as u32, 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, out_bytes);
+        queue.submit([encoder.finish()]);
+        Ok(readback)
+    })?;
+    let failed = |message: String| RenderError::Readback {
+        what: format!("{} detail lookups ({entry})", queries.len()),
+        message,
+    };
+    let (sender, receiver) = std::sync::mpsc::channel();
+    readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        // The receiver outlives the poll below; a failed send only means it gave up.
+        let _ = sender.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| failed(e.to_string()))?;
+    receiver
+        .recv()
+        .map_err(|e| failed(e.to_string()))?
+        .map_err(|e| failed(e.to_string()))?;
+    let mapped = readback
+        .get_mapped_range(..)
+        .map_err(|e| failed(e.to_string()))?;
+    let out = bytemuck::pod_collect_to_vec(&mapped);
+    drop(mapped);
+    readback.unmap();
+    Ok(out)
+}
+
+/// Evaluates `apo_lookup` and `apo_lookup_word` on the GPU, one result per query.
+pub fn evaluate_apo(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    apo: &GpuApo,
+    queries: &[ApoQuery],
+) -> Result<Vec<ApoResult>> {
+    evaluate(device, queue, Some(apo), None, "eval_apo", queries)
+}
+
+/// Evaluates `atlas_lookup` on the GPU, one normal per query.
+pub fn evaluate_atlas(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    atlas: &GpuAtlas,
+    queries: &[AtlasQuery],
+) -> Result<Vec<Vec3>> {
+    let out: Vec<[f32; 4]> = evaluate(device, queue, None, Some(atlas), "eval_atlas", queries)?;
+    Ok(out
+        .into_iter()
+        .map(|v| Vec3::new(v[0], v[1], v[2]))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+    use super::*;
+
+    fn validate(source: &str) -> naga::Module {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
+        module
+    }
+
+    #[test]
+    fn evaluator_validates_and_structs_match_wgsl() {
+        let module = validate(&evaluator_shader());
+        let layout = |name: &str| {
+            let ty = module
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("no struct {name}"))
+                .1;
+            match &ty.inner {
+                naga::TypeInner::Struct { members, span } => (
+                    *span as usize,
+                    members
+                        .iter()
+                        .map(|m| m.offset as usize)
+                        .collect::<Vec<_>>(),
+                ),
+                other => panic!("{name} is {other:?}"),
+            }
+        };
+        assert_eq!(layout("ApoUniform"), (32, vec![0, 12, 16, 20, 24, 28]));
+        assert_eq!(size_of::<ivg_apo::ApoUniform>(), 32);
+        assert_eq!(
+            layout("AtlasChart"),
+            (size_of::<GpuAtlasChart>(), vec![0, 8, 16, 24, 28])
+        );
+        assert_eq!(
+            layout("EvalApoQuery"),
+            (size_of::<ApoQuery>(), vec![0, 12, 16, 28])
+        );
+        assert_eq!(
+            layout("EvalApoResult"),
+            (size_of::<ApoResult>(), vec![0, 12])
+        );
+        assert_eq!(
+            layout("EvalAtlasQuery"),
+            (size_of::<AtlasQuery>(), vec![0, 12])
+        );
+    }
+
+    #[test]
+    fn oversized_detail_is_a_clear_error() {
+        let limits = wgpu::Limits::default();
+        // 128 MiB bindings: 33,554,432 nodes fit, one more does not.
+        let max_nodes = (limits.max_storage_buffer_binding_size / 4) as usize;
+        check_apo_limits(max_nodes, &limits).unwrap();
+        let e = check_apo_limits(max_nodes + 1, &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("APO node array") && e.contains("max_storage_buffer_binding_size"),
+            "{e}"
+        );
+        assert!(check_apo_limits(0, &limits).is_err());
+
+        check_atlas_limits(8192, 256, 1000, &limits).unwrap();
+        let e = check_atlas_limits(16384, 1, 1000, &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("page side")
+                && e.contains("max_texture_dimension_2d")
+                && e.contains("16384"),
+            "{e}"
+        );
+        let e = check_atlas_limits(1024, 257, 1000, &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("page count") && e.contains("max_texture_array_layers"),
+            "{e}"
+        );
+        let small = wgpu::Limits {
+            max_storage_buffer_binding_size: 32 * 100,
+            ..limits
+        };
+        check_atlas_limits(1024, 1, 100, &small).unwrap();
+        let e = check_atlas_limits(1024, 1, 101, &small)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("chart array") && e.contains("3232"), "{e}");
+        assert!(check_atlas_limits(1024, 1, 0, &limits).is_err());
+    }
+}
