@@ -29,7 +29,7 @@
 //! pointers, integer traversal), so it uploads without conversion; the atlas
 //! texels are already `Rgba8Snorm` bytes in little-endian `u32`s, so a page
 //! uploads with one `write_texture`. An object with only one structure
-//! binds a 4-byte dummy for the other's buffers and a 1×1 page (see
+//! binds small dummy buffers and a 1×1 page for the other's bindings (see
 //! [`DetailBindings`]).
 //!
 //! Limits are checked before anything is allocated ([`check_apo_limits`],
