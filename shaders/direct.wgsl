@@ -8,9 +8,11 @@
 // Variants (pipeline-overridable constants, chosen by crates/render/src/direct.rs):
 //   HAS_SHADOWS     shadow-map lookups (false when no light casts shadows)
 //   HAS_NORMAL_MAP  tangent-space normal map (entry point vs_normal_mapped feeds tangents)
+//   HAS_GRIDS       indirect light from the object's grid (grid.wgsl, prepended to this file)
 
 override HAS_SHADOWS: bool = true;
 override HAS_NORMAL_MAP: bool = false;
+override HAS_GRIDS: bool = false;
 
 const PI: f32 = 3.14159265358979;
 const LIGHT_POINT: u32 = 0u;
@@ -18,6 +20,9 @@ const LIGHT_SPOT: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 2u;
 // Receiver offset along the normal, in shadow-map texels at the receiver.
 const NORMAL_OFFSET_TEXELS: f32 = 1.5;
+// Frame.light_mode bits (RenderOptions::light).
+const MODE_DIRECT: u32 = 1u;
+const MODE_INDIRECT: u32 = 2u;
 
 // GpuFrame v1 (crates/render/src/direct.rs).
 struct Frame {
@@ -25,7 +30,8 @@ struct Frame {
     camera_position: vec4<f32>,
     light_count: u32,
     shadow_map_size: f32,
-    _pad0: u32,
+    // MODE_DIRECT (emission and punctual lights) | MODE_INDIRECT (grids).
+    light_mode: u32,
     _pad1: u32,
 }
 
@@ -216,7 +222,14 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         let b = cross(geometric, t) * in.tangent.w;
         n = normalize(t * scaled.x + b * scaled.y + geometric * scaled.z);
     }
-    var radiance = material.emission.rgb * emitted.rgb;
+    var radiance = vec3<f32>(0.0);
+    if HAS_GRIDS && (frame.light_mode & MODE_INDIRECT) != 0u {
+        radiance += albedo / PI * grid_irradiance(in.world, n);
+    }
+    if (frame.light_mode & MODE_DIRECT) == 0u {
+        return vec4<f32>(radiance, 1.0);
+    }
+    radiance += material.emission.rgb * emitted.rgb;
     for (var i = 0u; i < frame.light_count; i++) {
         let light = lights[i];
         let e = incident(light, in.world);

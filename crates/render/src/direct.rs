@@ -7,10 +7,12 @@
 //! only when a light casts a shadow (`HAS_SHADOWS`), the tangent input and
 //! normal-map lookup only for normal-mapped materials (`HAS_NORMAL_MAP`,
 //! entry point `vs_normal_mapped`), no back-face culling only for
-//! double-sided materials.
+//! double-sided materials, grid lookups only for objects with a grid
+//! attached (`HAS_GRIDS`, [`crate::grid`]).
 //!
 //! Bind groups: 0 = frame ([`GpuFrame`], [`GpuLight`] array, shadow
-//! matrices, shadow array, comparison sampler), 1 = material, 2 = object.
+//! matrices, shadow array, comparison sampler), 1 = material, 2 = object,
+//! 3 = grid (a placeholder for objects without one).
 
 use std::collections::BTreeMap;
 
@@ -40,8 +42,10 @@ pub struct GpuFrame {
     pub light_count: u32,
     /// Shadow-map texels per side.
     pub shadow_map_size: f32,
+    /// Bit 0: direct light (emission, punctual lights); bit 1: indirect (grids).
+    pub light_mode: u32,
     /// Padding to 16 bytes.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 /// One punctual light, GPU layout v1 (64 bytes; `Light` in `direct.wgsl`).
@@ -107,6 +111,8 @@ pub struct VariantKey {
     pub normal_map: bool,
     /// No back-face culling.
     pub double_sided: bool,
+    /// `HAS_GRIDS`: the object has a grid attached.
+    pub grid: bool,
 }
 
 impl VariantKey {
@@ -118,6 +124,9 @@ impl VariantKey {
         }
         if self.normal_map {
             parts.push("normal map");
+        }
+        if self.grid {
+            parts.push("grid");
         }
         parts.push(if self.double_sided {
             "double-sided"
@@ -185,14 +194,19 @@ pub struct DirectPipelines {
 
 impl DirectPipelines {
     /// Compiles `direct.wgsl`; pipelines follow on demand.
-    pub fn new(device: &wgpu::Device, layouts: [&wgpu::BindGroupLayout; 3]) -> Self {
+    pub fn new(device: &wgpu::Device, layouts: [&wgpu::BindGroupLayout; 4]) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("direct.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::shaders::DIRECT.into()),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ivg direct"),
-            bind_group_layouts: &[Some(layouts[0]), Some(layouts[1]), Some(layouts[2])],
+            bind_group_layouts: &[
+                Some(layouts[0]),
+                Some(layouts[1]),
+                Some(layouts[2]),
+                Some(layouts[3]),
+            ],
             immediate_size: 0,
         });
         DirectPipelines {
@@ -219,6 +233,7 @@ impl DirectPipelines {
             let constants = [
                 ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
                 ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
+                ("HAS_GRIDS", f64::from(u8::from(key.grid))),
             ];
             let options = wgpu::PipelineCompilationOptions {
                 constants: &constants,

@@ -41,6 +41,22 @@ pub enum RenderError {
         /// What was expected.
         message: String,
     },
+    /// A baked grid that does not fit the scene or the device.
+    #[error("grid of object `{object}`: {message}")]
+    Grid {
+        /// The object the grid names.
+        object: String,
+        /// What was expected.
+        message: String,
+    },
+    /// A grid file or folder that cannot be read.
+    #[error("grid file {path}: {message}")]
+    GridFile {
+        /// The file or folder.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
     /// A size, format or option outside what the renderer supports.
     #[error("{0}")]
     Unsupported(String),

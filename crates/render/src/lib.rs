@@ -6,8 +6,10 @@
 //! [`ivg_scene::light`] mirrored in `shaders/direct.wgsl`), shadow maps with
 //! PCF ([`shadow`]), base colour and emission textures and tangent-space
 //! normal maps ([`material`]), and one display transform — exposure, tone
-//! map, sRGB — for every target ([`tonemap`]). Indirect light from the baked
-//! grids and normal detail from APO/atlas come with their crates.
+//! map, sRGB — for every target ([`tonemap`]), and indirect light from the
+//! baked irradiance-vector grids ([`grid`], attached with
+//! [`Renderer::set_grids`] or [`Renderer::load_grids`]). Normal detail from
+//! APO/atlas comes with its crate.
 //!
 //! A frame is: the shadow pass (only when a light casts a shadow and the
 //! lights changed), the direct pass into an `Rgba16Float` HDR target, and the
@@ -47,6 +49,7 @@ pub mod capture;
 pub mod direct;
 pub mod error;
 pub mod gpu;
+pub mod grid;
 pub mod material;
 pub mod mesh;
 pub mod renderer;
@@ -57,6 +60,8 @@ pub mod tonemap;
 pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
 pub use error::{RenderError, Result};
 pub use gpu::GpuContext;
-pub use renderer::{RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings};
+pub use renderer::{
+    LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings,
+};
 pub use shadow::ShadowSettings;
 pub use tonemap::ToneMap;

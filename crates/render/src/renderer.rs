@@ -1,10 +1,14 @@
 //! [`Renderer`]: a scene uploaded to a device, drawn into any texture view.
 
+use std::path::Path;
+
 use glam::Vec3;
-use ivg_scene::{Aabb, Camera, Light, Scene};
+use ivg_bake::{BakedGrid, GridKind};
+use ivg_scene::{Aabb, Camera, GridSpec, Light, Scene};
 
 use crate::direct::{self, DirectPipelines, GpuFrame, GpuLight, VariantKey};
 use crate::error::{RenderError, Result};
+use crate::grid::{self, CpuGrid, GridTexture};
 use crate::material::{self, GpuMaterials};
 use crate::mesh::{self, GpuMesh};
 use crate::shadow::{self, ShadowMaps, ShadowPipeline, ShadowSettings};
@@ -17,6 +21,29 @@ pub struct RendererSettings {
     pub shadows: ShadowSettings,
 }
 
+/// Which light a frame draws.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightMode {
+    /// Emission and punctual lights only.
+    Direct,
+    /// Indirect light from the grids only (black where an object has no grid).
+    Indirect,
+    /// Both (the default).
+    #[default]
+    Both,
+}
+
+impl LightMode {
+    /// `Frame.light_mode` bits of `direct.wgsl`.
+    fn bits(self) -> u32 {
+        match self {
+            LightMode::Direct => 1,
+            LightMode::Indirect => 2,
+            LightMode::Both => 3,
+        }
+    }
+}
+
 /// Per-frame choices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
@@ -26,15 +53,18 @@ pub struct RenderOptions {
     pub tone_map: ToneMap,
     /// Radiance where no geometry is drawn (linear RGB).
     pub background: Vec3,
+    /// Direct, indirect (grids) or both.
+    pub light: LightMode,
 }
 
 impl Default for RenderOptions {
-    /// Exposure 1, ACES fit, black background.
+    /// Exposure 1, ACES fit, black background, direct and indirect light.
     fn default() -> Self {
         RenderOptions {
             exposure: 1.0,
             tone_map: ToneMap::AcesFitted,
             background: Vec3::ZERO,
+            light: LightMode::Both,
         }
     }
 }
@@ -47,6 +77,7 @@ impl RenderOptions {
             exposure: 1.0,
             tone_map: ToneMap::None,
             background: Vec3::ZERO,
+            light: LightMode::Both,
         }
     }
 }
@@ -112,6 +143,14 @@ pub struct Renderer {
     tonemap_buffer: wgpu::Buffer,
     targets: Option<Targets>,
     last_passes: Vec<String>,
+    grid_layout: wgpu::BindGroupLayout,
+    grid_sampler: wgpu::Sampler,
+    /// Bound for objects without a grid (never sampled: `HAS_GRIDS = false`).
+    no_grid: wgpu::BindGroup,
+    /// Per mesh: the grid kind its scene object asks for.
+    grid_specs: Vec<Option<GridKind>>,
+    /// Per mesh: its attached grid.
+    grids: Vec<Option<(GridTexture, wgpu::BindGroup)>>,
 }
 
 impl Renderer {
@@ -145,13 +184,43 @@ impl Renderer {
             .map(|m| m.normal_mapped)
             .collect();
         let mut meshes = Vec::with_capacity(scene.objects.len());
+        let mut grid_specs = Vec::with_capacity(scene.objects.len());
         for object in &scene.objects {
             if let Some(m) = mesh::upload(device, &object_layout, scene, object, &needs_tangents)? {
                 meshes.push(m);
+                grid_specs.push(object.grid.as_ref().map(|g| match g {
+                    GridSpec::Volume { .. } => GridKind::Volume,
+                    GridSpec::Planar { .. } => GridKind::Planar,
+                }));
             }
         }
-        let direct =
-            DirectPipelines::new(device, [&frame_layout, &material_layout, &object_layout]);
+        let grid_layout = grid::grid_layout(device);
+        let grid_sampler = grid::grid_sampler(device);
+        let placeholder = CpuGrid {
+            object: "(no grid)".into(),
+            kind: GridKind::Volume,
+            params: grid::GpuGrid {
+                resolution: [1.0, 1.0, 1.0, grid::SLABS as f32],
+                ..Default::default()
+            },
+            resolution: [1, 1, 1],
+            texels: vec![0; grid::SLABS as usize * 4],
+        };
+        let no_grid = GridTexture::upload(device, queue, &placeholder)?.bind_group(
+            device,
+            &grid_layout,
+            &grid_sampler,
+            &[],
+        );
+        let direct = DirectPipelines::new(
+            device,
+            [
+                &frame_layout,
+                &material_layout,
+                &object_layout,
+                &grid_layout,
+            ],
+        );
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ivg frame"),
             size: std::mem::size_of::<GpuFrame>() as u64,
@@ -205,6 +274,11 @@ impl Renderer {
             tonemap_buffer,
             targets: None,
             last_passes: Vec::new(),
+            grid_layout,
+            grid_sampler,
+            no_grid,
+            grids: (0..grid_specs.len()).map(|_| None).collect(),
+            grid_specs,
         };
         renderer.set_lights(&scene.lights);
         Ok(renderer)
@@ -246,6 +320,89 @@ impl Renderer {
         self.lights = lights.to_vec();
         self.light_warnings = warnings;
         self.shadows_dirty = !self.shadow_maps.placeholder;
+    }
+
+    /// Attaches baked grids, matched to objects by name, replacing any
+    /// attached before. Every object whose scene entry asks for a grid must
+    /// get exactly one of the kind it asks for; a grid naming no object, an
+    /// object without a grid spec, a second grid for one object, the wrong
+    /// kind, a missing grid or data that does not fit is a
+    /// [`RenderError::Grid`] and leaves the attached grids unchanged.
+    pub fn set_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
+        let device = self.device.clone();
+        crate::gpu::checked(&device, "uploading grids", || self.attach_grids(grids))
+    }
+
+    fn attach_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
+        let mut attached: Vec<Option<(GridTexture, wgpu::BindGroup)>> =
+            (0..self.meshes.len()).map(|_| None).collect();
+        for g in grids {
+            let name = &g.layout.object;
+            let bad = |message: String| RenderError::Grid {
+                object: name.clone(),
+                message,
+            };
+            let Some(m) = self.meshes.iter().position(|m| &m.name == name) else {
+                let names: Vec<&str> = self.meshes.iter().map(|m| m.name.as_str()).collect();
+                return Err(bad(format!(
+                    "no object of that name in the scene (objects: {})",
+                    names.join(", ")
+                )));
+            };
+            let kind_name = |k: GridKind| match k {
+                GridKind::Volume => "3D",
+                GridKind::Planar => "2D",
+            };
+            match self.grid_specs[m] {
+                None => {
+                    return Err(bad(
+                        "the scene gives this object no grid; set one in the scene file".into(),
+                    ));
+                }
+                Some(k) if k != g.layout.kind => {
+                    return Err(bad(format!(
+                        "the scene asks for a {} grid, the file holds a {} grid",
+                        kind_name(k),
+                        kind_name(g.layout.kind)
+                    )));
+                }
+                Some(_) => {}
+            }
+            if attached[m].is_some() {
+                return Err(bad("more than one grid for this object".into()));
+            }
+            let texture = GridTexture::upload(&self.device, &self.queue, &CpuGrid::new(g)?)?;
+            let bind_group =
+                texture.bind_group(&self.device, &self.grid_layout, &self.grid_sampler, &[]);
+            attached[m] = Some((texture, bind_group));
+        }
+        if let Some(m) =
+            (0..self.meshes.len()).find(|&m| self.grid_specs[m].is_some() && attached[m].is_none())
+        {
+            return Err(RenderError::Grid {
+                object: self.meshes[m].name.clone(),
+                message: "the scene asks for a grid and none was given (bake it first?)".into(),
+            });
+        }
+        self.grids = attached;
+        Ok(())
+    }
+
+    /// Reads every `*.exr` grid file in `dir` ([`grid::read_grid_dir`]) and
+    /// attaches them with [`Renderer::set_grids`].
+    pub fn load_grids(&mut self, dir: &Path) -> Result<()> {
+        let grids = grid::read_grid_dir(dir)?;
+        self.set_grids(&grids)
+    }
+
+    /// Names of the objects with a grid attached.
+    pub fn grid_objects(&self) -> Vec<&str> {
+        self.meshes
+            .iter()
+            .zip(&self.grids)
+            .filter(|(_, g)| g.is_some())
+            .map(|(m, _)| m.name.as_str())
+            .collect()
     }
 
     /// The lights being drawn.
@@ -292,7 +449,8 @@ impl Renderer {
             camera_position: camera.position.extend(1.0).to_array(),
             light_count: self.lights.len() as u32,
             shadow_map_size: self.shadow_maps.size as f32,
-            _pad: [0; 2],
+            light_mode: options.light.bits(),
+            _pad: 0,
         };
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
@@ -304,13 +462,14 @@ impl Renderer {
 
         let shadows = !self.shadow_maps.placeholder;
         let mut keys = Vec::new();
-        for mesh in &self.meshes {
+        for (mesh, grid) in self.meshes.iter().zip(&self.grids) {
             for draw in &mesh.draws {
                 let m = &self.materials.materials[draw.material];
                 let key = VariantKey {
                     shadows,
                     normal_map: m.normal_mapped && mesh.tangents.is_some(),
                     double_sided: m.double_sided,
+                    grid: grid.is_some(),
                 };
                 keys.push(key);
                 self.direct.prepare(&self.device, key);
@@ -365,8 +524,10 @@ impl Renderer {
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             let mut keys = keys.iter();
             let mut draws = 0;
-            for mesh in &self.meshes {
+            let mut grid_draws = 0;
+            for (mesh, grid) in self.meshes.iter().zip(&self.grids) {
                 pass.set_bind_group(2, &mesh.bind_group, &[]);
+                pass.set_bind_group(3, grid.as_ref().map_or(&self.no_grid, |g| &g.1), &[]);
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 if let Some(t) = &mesh.tangents {
                     pass.set_vertex_buffer(1, t.slice(..));
@@ -384,12 +545,18 @@ impl Renderer {
                     );
                     pass.draw_indexed(draw.indices.clone(), 0, 0..1);
                     draws += 1;
+                    grid_draws += usize::from(grid.is_some());
                 }
             }
-            passes.push(format!(
-                "direct ({draws} draws, {} lights)",
-                self.lights.len()
-            ));
+            passes.push(if grid_draws > 0 {
+                format!(
+                    "direct ({draws} draws, {} lights, grid indirect on {grid_draws} draws, {:?})",
+                    self.lights.len(),
+                    options.light
+                )
+            } else {
+                format!("direct ({draws} draws, {} lights)", self.lights.len())
+            });
         }
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -438,7 +605,8 @@ impl Renderer {
                     0
                 } else {
                     self.shadow_maps.bytes()
-                },
+                }
+                + self.grids.iter().flatten().map(|g| g.0.bytes).sum::<u64>(),
             warnings,
         }
     }

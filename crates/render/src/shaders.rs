@@ -1,15 +1,26 @@
 //! The WGSL sources, one file per feature in the workspace's `shaders/`.
 
-/// `shaders/direct.wgsl`: direct light, shadows lookups, materials.
-pub const DIRECT: &str = include_str!("../../../shaders/direct.wgsl");
+/// `shaders/grid.wgsl`: grid reconstruction (and its compute twin for tests).
+pub const GRID: &str = include_str!("../../../shaders/grid.wgsl");
+/// The direct-pass module: `shaders/grid.wgsl` followed by
+/// `shaders/direct.wgsl` (direct light, shadow lookups, materials, and the
+/// grid lookup under `HAS_GRIDS`). WGSL has no includes; see [`PRELUDES`].
+pub const DIRECT: &str = concat!(
+    include_str!("../../../shaders/grid.wgsl"),
+    include_str!("../../../shaders/direct.wgsl")
+);
 /// `shaders/shadow.wgsl`: the depth-only shadow pass.
 pub const SHADOW: &str = include_str!("../../../shaders/shadow.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
 pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
 
-/// Every shader with its file name.
-pub const ALL: [(&str, &str); 3] = [
+/// Files prepended to a shader file to form its module.
+pub const PRELUDES: [(&str, &[&str]); 1] = [("direct.wgsl", &["grid.wgsl"])];
+
+/// Every shader module with its file name.
+pub const ALL: [(&str, &str); 4] = [
     ("direct.wgsl", DIRECT),
+    ("grid.wgsl", GRID),
     ("shadow.wgsl", SHADOW),
     ("tonemap.wgsl", TONEMAP),
 ];
@@ -45,12 +56,20 @@ mod tests {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "wgsl") {
                 let name = path.file_name().unwrap().to_string_lossy().into_owned();
-                let on_disk = std::fs::read_to_string(&path).unwrap();
+                let mut on_disk = String::new();
+                for (file, preludes) in PRELUDES {
+                    if file == name {
+                        for p in preludes {
+                            on_disk += &std::fs::read_to_string(dir.join(p)).unwrap();
+                        }
+                    }
+                }
+                on_disk += &std::fs::read_to_string(&path).unwrap();
                 validate(&name, &on_disk);
                 let listed = ALL.iter().find(|(n, _)| *n == name);
                 assert!(
-                    listed.is_some(),
-                    "{name} is in shaders/ but not in shaders::ALL"
+                    listed.is_some_and(|(_, s)| *s == on_disk),
+                    "{name} is in shaders/ but not in shaders::ALL, or differs from it"
                 );
                 found += 1;
             }
@@ -66,13 +85,21 @@ mod tests {
             .iter()
             .filter_map(|(_, o)| o.name.clone())
             .collect();
-        assert_eq!(names, ["HAS_SHADOWS", "HAS_NORMAL_MAP"]);
+        assert_eq!(names, ["HAS_SHADOWS", "HAS_NORMAL_MAP", "HAS_GRIDS"]);
         let entries: Vec<_> = module
             .entry_points
             .iter()
             .map(|e| e.name.as_str())
             .collect();
-        assert_eq!(entries, ["vs_main", "vs_normal_mapped", "fs_main"]);
+        assert_eq!(
+            entries,
+            [
+                "cs_grid_reconstruct",
+                "vs_main",
+                "vs_normal_mapped",
+                "fs_main"
+            ]
+        );
     }
 
     /// Size and member offsets of the WGSL struct `name` as naga lays it out.
@@ -102,6 +129,7 @@ mod tests {
         use std::mem::{offset_of, size_of};
 
         use crate::direct::{GpuFrame, GpuLight};
+        use crate::grid::GpuGrid;
         use crate::material::GpuMaterial;
         use crate::mesh::GpuObject;
         use crate::shadow::GpuShadowView;
@@ -128,6 +156,7 @@ mod tests {
                 ("view_proj", offset_of!(GpuFrame, view_proj)),
                 ("camera_position", offset_of!(GpuFrame, camera_position)),
                 ("light_count", offset_of!(GpuFrame, light_count)),
+                ("light_mode", offset_of!(GpuFrame, light_mode)),
                 ("shadow_map_size", offset_of!(GpuFrame, shadow_map_size)),
             ],
         );
@@ -158,6 +187,21 @@ mod tests {
                 ("normal_scale", offset_of!(GpuMaterial, normal_scale)),
             ],
         );
+        let grid = validate("grid.wgsl", GRID);
+        for module in [&direct, &grid] {
+            check(
+                module,
+                "Grid",
+                size_of::<GpuGrid>(),
+                &[
+                    ("origin", offset_of!(GpuGrid, origin)),
+                    ("axis_u", offset_of!(GpuGrid, axis_u)),
+                    ("axis_v", offset_of!(GpuGrid, axis_v)),
+                    ("axis_n", offset_of!(GpuGrid, axis_n)),
+                    ("resolution", offset_of!(GpuGrid, resolution)),
+                ],
+            );
+        }
         for module in [&direct, &shadow] {
             check(module, "Object", size_of::<GpuObject>(), &[("origin", 0)]);
         }

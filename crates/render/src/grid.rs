@@ -1,0 +1,543 @@
+//! Indirect light from baked irradiance-vector grids (DESIGN.md, "The light
+//! model"): each object's grid is uploaded as one `Rgba16Float` 3D texture,
+//! filtered by the texture hardware (trilinear for 3D grids, bilinear for 2D
+//! ones, whose texture is one vertex deep per slab) and reconstructed per
+//! fragment with the paper's formula in `shaders/grid.wgsl`. [`CpuGrid`] is
+//! the same reconstruction in Rust, texel for texel, used to test the shader.
+//!
+//! # GPU layout (v1)
+//!
+//! A grid of `nx × ny × nz` vertices (`nz = 1` for 2D) with the 54 floats
+//! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) becomes a 3D texture
+//! of `nx × ny × (S·nz)` texels, `S = 14` slabs of four floats:
+//!
+//! ```text
+//! texel (i, j, s·nz + k) = (f[4s], f[4s+1], f[4s+2], f[4s+3])   of vertex (i, j, k)
+//!                          (f[54], f[55] = 0), stored as f16
+//! ```
+//!
+//! A point `p` has vertex coordinates `t_a = (p − o) · b_a · (n_a − 1)/extent_a`
+//! (`o = origin + n·offset`, the vertex positions of [`ivg_bake::GridLayout`];
+//! `t_a = 0` on an axis with one vertex), clamped to `[0, n_a − 1]`. Slab `s`
+//! is sampled with linear filtering at the normalised coordinates
+//!
+//! ```text
+//! ((t_u + ½)/nx, (t_v + ½)/ny, (s·nz + t_n + ½)/(S·nz))
+//! ```
+//!
+//! so filtering runs between texel centres of one slab and never mixes two
+//! (the clamp keeps `t_n + ½` inside the slab's `nz` texels). For a unit
+//! normal `n` with signs `s_a`, direction `d_a` ∈ {±x, ±y, ±z} and colour `c`:
+//!
+//! ```text
+//! E_c = max(0, Σ_a n_a² · (I_{d_a,c} · n))      I_{d,c} = (f[9d+3c], f[9d+3c+1], f[9d+3c+2])
+//! ```
+//!
+//! the nine floats of `d` lying in slabs `⌊9d/4⌋ … ⌊9d/4⌋+2`, three samples
+//! per axis, nine per fragment. The direct pass adds `albedo/π · E`.
+//!
+//! # Why this design
+//!
+//! One texture per grid keeps the per-stage texture count at one whatever the
+//! scene (wgpu's default limit is 16 sampled textures per stage), 2D and 3D
+//! grids share one code path, and f16 storage halves the memory (112 bytes
+//! per vertex, the paper's 108 plus two pad floats) while staying filterable.
+//! The limit is `14·nz ≤ max_texture_dimension_3d` (2048 by default: nz ≤ 146).
+//!
+//! # Outside the grid, objects without grids
+//!
+//! Each object reads only its own grid. A point outside it reads the value at
+//! the nearest point of the grid's box (clamp to the boundary vertices); an
+//! object with no grid gets no indirect light (its pipeline variant has
+//! `HAS_GRIDS = false` and samples nothing). Unassigned vertices
+//! ([`ivg_bake::VertexState::Unassigned`]) hold zeros, as in the bake.
+
+use std::path::Path;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use half::f16;
+use ivg_bake::grid::FLOATS_PER_VERTEX;
+use ivg_bake::{BakedGrid, GridKind};
+use wgpu::util::DeviceExt;
+
+use crate::error::{RenderError, Result};
+
+/// Slabs of four floats per vertex (54 floats + 2 zeros).
+pub const SLABS: u32 = 14;
+/// Format of the grid textures.
+pub const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// The per-grid uniform, GPU layout v1 (80 bytes; `Grid` in `grid.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuGrid {
+    /// World position of vertex (0, 0, 0), w unused.
+    pub origin: [f32; 4],
+    /// `basis_u · (nx − 1)/extent_u` (zero with one vertex), w unused.
+    pub axis_u: [f32; 4],
+    /// Same for v.
+    pub axis_v: [f32; 4],
+    /// Same for n.
+    pub axis_n: [f32; 4],
+    /// `(nx, ny, nz, SLABS)`.
+    pub resolution: [f32; 4],
+}
+
+/// A grid packed as the GPU stores it: the uniform and the f16 texels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpuGrid {
+    /// The object it belongs to.
+    pub object: String,
+    /// 3D or 2D.
+    pub kind: GridKind,
+    /// The uniform.
+    pub params: GpuGrid,
+    /// `[nx, ny, nz]`.
+    pub resolution: [u32; 3],
+    /// f16 bits, RGBA, texel `(i, j, z)` at `((z·ny + j)·nx + i)·4`.
+    pub texels: Vec<u16>,
+}
+
+fn grid_error(object: &str, message: String) -> RenderError {
+    RenderError::Grid {
+        object: object.to_string(),
+        message,
+    }
+}
+
+impl CpuGrid {
+    /// Packs `grid` (see the module doc); errors name the object and what is wrong.
+    pub fn new(grid: &BakedGrid) -> Result<CpuGrid> {
+        let l = &grid.layout;
+        let bad = |m: String| grid_error(&l.object, m);
+        let [nx, ny, nz] = l.resolution;
+        if nx == 0 || ny == 0 || nz == 0 {
+            return Err(bad(format!(
+                "resolution {:?} has an empty axis",
+                l.resolution
+            )));
+        }
+        if l.kind == GridKind::Planar && nz != 1 {
+            return Err(bad(format!(
+                "a 2D grid has one vertex along its normal, not {nz}"
+            )));
+        }
+        let count = l.vertex_count();
+        if grid.irradiance.len() != count {
+            return Err(bad(format!(
+                "{} vertex values for a {nx}×{ny}×{nz} grid ({count} vertices)",
+                grid.irradiance.len()
+            )));
+        }
+        if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
+            || l.basis.iter().any(|b| !b.is_finite())
+        {
+            return Err(bad(
+                "layout (origin, basis, extent, offset) is not finite".into()
+            ));
+        }
+        let axis = |a: usize, n: u32| {
+            let e = l.extent[a];
+            if n > 1 && e > 0.0 {
+                (l.basis[a] * ((n - 1) as f32 / e)).extend(0.0).to_array()
+            } else {
+                [0.0; 4]
+            }
+        };
+        let params = GpuGrid {
+            origin: (l.origin + l.basis[2] * l.offset).extend(0.0).to_array(),
+            axis_u: axis(0, nx),
+            axis_v: axis(1, ny),
+            axis_n: axis(2, nz),
+            resolution: [nx as f32, ny as f32, nz as f32, SLABS as f32],
+        };
+        let max = f32::from(f16::MAX);
+        let mut texels = vec![0u16; count * SLABS as usize * 4];
+        let per_slab = count * 4;
+        for (v, values) in grid.irradiance.iter().enumerate() {
+            let [i, j, k] = [
+                v % nx as usize,
+                (v / nx as usize) % ny as usize,
+                v / (nx as usize * ny as usize),
+            ];
+            for (f, &value) in values.iter().enumerate() {
+                if !value.is_finite() || value.abs() > max {
+                    return Err(bad(format!(
+                        "vertex ({i}, {j}, {k}) float {f} is {value}: expected a finite value \
+                         within f16 range (±{max})"
+                    )));
+                }
+                let s = f / 4;
+                let at = s * per_slab + v * 4 + f % 4;
+                texels[at] = f16::from_f32(value).to_bits();
+            }
+        }
+        debug_assert_eq!(FLOATS_PER_VERTEX, 54);
+        Ok(CpuGrid {
+            object: l.object.clone(),
+            kind: l.kind,
+            params,
+            resolution: l.resolution,
+            texels,
+        })
+    }
+
+    /// Texture size: `nx × ny × (SLABS·nz)`.
+    pub fn extent(&self) -> wgpu::Extent3d {
+        let [nx, ny, nz] = self.resolution;
+        wgpu::Extent3d {
+            width: nx,
+            height: ny,
+            depth_or_array_layers: nz * SLABS,
+        }
+    }
+
+    /// Bytes of the texture.
+    pub fn bytes(&self) -> u64 {
+        self.texels.len() as u64 * 2
+    }
+
+    fn texel(&self, i: usize, j: usize, z: usize) -> [f32; 4] {
+        let [nx, ny, _] = self.resolution.map(|r| r as usize);
+        let at = ((z * ny + j) * nx + i) * 4;
+        let t = &self.texels[at..at + 4];
+        [0, 1, 2, 3].map(|c| f16::from_bits(t[c]).to_f32())
+    }
+
+    /// `grid_vertex_coords` of `grid.wgsl`.
+    pub fn vertex_coords(&self, p: Vec3) -> Vec3 {
+        let g = &self.params;
+        let d = p - Vec3::from_slice(&g.origin[..3]);
+        let t = Vec3::new(
+            d.dot(Vec3::from_slice(&g.axis_u[..3])),
+            d.dot(Vec3::from_slice(&g.axis_v[..3])),
+            d.dot(Vec3::from_slice(&g.axis_n[..3])),
+        );
+        t.clamp(Vec3::ZERO, Vec3::from_slice(&g.resolution[..3]) - Vec3::ONE)
+    }
+
+    /// `grid_slab`: slab `s` filtered (trilinear between texel centres) at `t`.
+    pub fn slab(&self, t: Vec3, slab: u32) -> [f32; 4] {
+        let res = self.resolution;
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        let mut w = [0f32; 3];
+        for a in 0..3 {
+            let f = t[a].floor();
+            lo[a] = (f as usize).min(res[a] as usize - 1);
+            hi[a] = (lo[a] + 1).min(res[a] as usize - 1);
+            w[a] = t[a] - f;
+        }
+        let z0 = slab as usize * res[2] as usize;
+        let mut out = [0f32; 4];
+        for (dz, wz) in [(lo[2], 1.0 - w[2]), (hi[2], w[2])] {
+            for (dy, wy) in [(lo[1], 1.0 - w[1]), (hi[1], w[1])] {
+                for (dx, wx) in [(lo[0], 1.0 - w[0]), (hi[0], w[0])] {
+                    let weight = wx * wy * wz;
+                    if weight == 0.0 {
+                        continue;
+                    }
+                    let v = self.texel(dx, dy, z0 + dz);
+                    for c in 0..4 {
+                        out[c] += weight * v[c];
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// `grid_hemisphere`: `I_d,c · n` for the three colours.
+    fn hemisphere(&self, t: Vec3, d: u32, n: Vec3) -> Vec3 {
+        let s0 = 9 * d / 4;
+        let mut f = [0f32; 12];
+        for s in 0..3 {
+            f[s * 4..s * 4 + 4].copy_from_slice(&self.slab(t, s0 + s as u32));
+        }
+        let o = (9 * d - 4 * s0) as usize;
+        let dot = |at: usize| Vec3::new(f[at], f[at + 1], f[at + 2]).dot(n);
+        Vec3::new(dot(o), dot(o + 3), dot(o + 6))
+    }
+
+    /// `grid_irradiance`: the paper's reconstruction at `p` for the unit
+    /// normal `n` (irradiance per colour; radiance is `albedo/π` times this).
+    pub fn reconstruct(&self, p: Vec3, n: Vec3) -> Vec3 {
+        let t = self.vertex_coords(p);
+        let w = n * n;
+        let dx = if n.x >= 0.0 { 0 } else { 1 };
+        let dy = if n.y >= 0.0 { 2 } else { 3 };
+        let dz = if n.z >= 0.0 { 4 } else { 5 };
+        let e = self.hemisphere(t, dx, n) * w.x
+            + self.hemisphere(t, dy, n) * w.y
+            + self.hemisphere(t, dz, n) * w.z;
+        e.max(Vec3::ZERO)
+    }
+}
+
+/// The CPU twin of the shader's reconstruction for one point and normal
+/// (packs the grid first; keep a [`CpuGrid`] for many lookups).
+pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Vec3> {
+    Ok(CpuGrid::new(grid)?.reconstruct(point, normal))
+}
+
+/// Reads every `*.exr` grid file in `dir` (sorted by file name).
+pub fn read_grid_dir(dir: &Path) -> Result<Vec<BakedGrid>> {
+    let file_error = |path: &Path, message: String| RenderError::GridFile {
+        path: path.to_path_buf(),
+        message,
+    };
+    let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e.to_string()))?;
+    let mut paths = Vec::new();
+    for entry in entries {
+        let path = entry.map_err(|e| file_error(dir, e.to_string()))?.path();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+        {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    if paths.is_empty() {
+        return Err(file_error(dir, "no .exr grid files in this folder".into()));
+    }
+    paths
+        .iter()
+        .map(|p| ivg_bake::read_grid(p).map_err(|e| file_error(p, e.to_string())))
+        .collect()
+}
+
+/// The bind group layout of a grid (group 3 of the direct pass).
+pub fn grid_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg grid"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuGrid>() as u64),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D3,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// The grid sampler: linear, clamped, no mipmaps.
+pub fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("ivg grid sampler"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    })
+}
+
+/// A grid's texture and uniform on the GPU.
+#[derive(Debug)]
+pub struct GridTexture {
+    /// The object it belongs to.
+    pub object: String,
+    /// 3D or 2D.
+    pub kind: GridKind,
+    /// The texels.
+    pub view: wgpu::TextureView,
+    /// The [`GpuGrid`] uniform.
+    pub uniform: wgpu::Buffer,
+    /// Bytes of GPU memory.
+    pub bytes: u64,
+}
+
+impl GridTexture {
+    /// Uploads `grid`, checking the device's 3D texture limit.
+    pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, grid: &CpuGrid) -> Result<Self> {
+        let size = grid.extent();
+        let max = device.limits().max_texture_dimension_3d;
+        if size.width > max || size.height > max || size.depth_or_array_layers > max {
+            return Err(grid_error(
+                &grid.object,
+                format!(
+                    "{:?} vertices need a {}×{}×{} texture; this device allows {max} per side \
+                     ({SLABS}·nz ≤ {max})",
+                    grid.resolution, size.width, size.height, size.depth_or_array_layers
+                ),
+            ));
+        }
+        let texture = device.create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some(&format!("{} grid", grid.object)),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: TEXEL_FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&grid.texels),
+        );
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{} grid", grid.object)),
+            contents: bytemuck::bytes_of(&grid.params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        Ok(GridTexture {
+            object: grid.object.clone(),
+            kind: grid.kind,
+            view: texture.create_view(&Default::default()),
+            bytes: grid.bytes() + uniform.size(),
+            uniform,
+        })
+    }
+
+    /// Its bind group (bindings 0–2 of `layout`, plus `extra` entries).
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        sampler: &wgpu::Sampler,
+        extra: &[wgpu::BindGroupEntry<'_>],
+    ) -> wgpu::BindGroup {
+        let mut entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: self.uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&self.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ];
+        entries.extend_from_slice(extra);
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&format!("{} grid", self.object)),
+            layout,
+            entries: &entries,
+        })
+    }
+}
+
+/// The compute twin: `grid.wgsl`'s reconstruction on the GPU for each
+/// `(point, normal)` query, through the same upload as the renderer (the
+/// GPU tests compare it with [`CpuGrid::reconstruct`]).
+pub fn reconstruct_gpu(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    grid: &CpuGrid,
+    queries: &[(Vec3, Vec3)],
+) -> Result<Vec<Vec3>> {
+    if queries.is_empty() {
+        return Ok(Vec::new());
+    }
+    crate::gpu::checked(device, "reconstructing a grid on the GPU", || {
+        let texture = GridTexture::upload(device, queue, grid)?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("grid.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::GRID.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("grid reconstruct"),
+            layout: None,
+            module: &module,
+            entry_point: Some("cs_grid_reconstruct"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let data: Vec<[f32; 8]> = queries
+            .iter()
+            .map(|(p, n)| [p.x, p.y, p.z, 0.0, n.x, n.y, n.z, 0.0])
+            .collect();
+        let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("grid queries"),
+            contents: bytemuck::cast_slice(&data),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let size = queries.len() as u64 * 16;
+        let output = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("grid results"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("grid readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let sampler = grid_sampler(device);
+        let bind_group = texture.bind_group(
+            device,
+            &pipeline.get_bind_group_layout(3),
+            &sampler,
+            &[
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: input.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: output.as_entire_binding(),
+                },
+            ],
+        );
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(3, &bind_group, &[]);
+            pass.dispatch_workgroups((queries.len() as u32).div_ceil(64), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
+        queue.submit([encoder.finish()]);
+        let slice = readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        let fail = |message: String| RenderError::Readback {
+            what: "grid results".into(),
+            message,
+        };
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| fail(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| fail(e.to_string()))?
+            .map_err(|e| fail(e.to_string()))?;
+        let mapped = readback
+            .get_mapped_range(..)
+            .map_err(|e| fail(e.to_string()))?;
+        let values: &[[f32; 4]] = bytemuck::cast_slice(&mapped);
+        let out = values.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect();
+        drop(mapped);
+        readback.unmap();
+        Ok(out)
+    })
+}

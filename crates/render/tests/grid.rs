@@ -1,0 +1,375 @@
+//! GPU tests of the grid lookups: the shader's reconstruction against its
+//! CPU twin, the Cornell box against the path-traced reference, and the
+//! errors for grids that do not fit the scene. Each skips with a printed
+//! message when the machine has no adapter.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+mod common;
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use common::*;
+use glam::Vec3;
+use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
+use ivg_bake::{BakeSettings, BakedGrid, GridKind, GridLayout, VertexState};
+use ivg_render::grid::{CpuGrid, reconstruct_gpu};
+use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
+use ivg_scene::{Camera, GridSpec};
+
+/// Small deterministic generator (SplitMix64).
+struct Rand(u64);
+impl Rand {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.next(), self.next(), self.next()) * 2.0 - Vec3::ONE;
+            let l = v.length();
+            if l > 0.1 && l <= 1.0 {
+                return v / l;
+            }
+        }
+    }
+}
+
+/// A grid with irradiance vectors roughly along their hemisphere's axis,
+/// random per vertex, direction and colour.
+fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
+    let n = layout.vertex_count();
+    let irradiance = (0..n)
+        .map(|_| {
+            let mut v = [0.0; FLOATS_PER_VERTEX];
+            for (d, axis) in DIRECTIONS.iter().enumerate() {
+                for c in 0..3 {
+                    let i = *axis * (0.5 + 3.0 * rand.next()) + rand.unit() * 0.4;
+                    for e in 0..3 {
+                        v[irradiance_index(d, c, e)] = i[e];
+                    }
+                }
+            }
+            v
+        })
+        .collect();
+    BakedGrid {
+        layout,
+        samples_per_vertex: 1,
+        irradiance,
+        std_error: vec![[0.0; 6]; n],
+        backface_ratio: vec![0.0; n],
+        state: vec![VertexState::Valid; n],
+    }
+}
+
+fn volume_layout(object: &str) -> GridLayout {
+    GridLayout {
+        object: object.into(),
+        kind: GridKind::Volume,
+        resolution: [5, 4, 3],
+        origin: Vec3::new(-1.0, 0.0, -0.5),
+        basis: [Vec3::X, Vec3::Y, Vec3::Z],
+        extent: Vec3::new(2.0, 1.5, 1.0),
+        offset: 0.0,
+    }
+}
+
+fn planar_layout(object: &str) -> GridLayout {
+    let n = Vec3::new(0.3, 1.0, -0.2).normalize();
+    let u = (Vec3::Z - n * n.z).normalize();
+    GridLayout {
+        object: object.into(),
+        kind: GridKind::Planar,
+        resolution: [6, 5, 1],
+        origin: Vec3::new(-1.0, 0.2, -1.0),
+        basis: [u, n.cross(u), n],
+        extent: Vec3::new(2.0, 1.6, 0.0),
+        offset: 0.05,
+    }
+}
+
+/// The shader's reconstruction equals the CPU twin to f16 precision over
+/// many random points (inside the grid and outside it, where both clamp)
+/// and normals, for a 3D and a tilted 2D grid.
+#[test]
+fn shader_reconstruction_matches_the_cpu_twin() {
+    let Some(gpu) = gpu() else { return };
+    let mut rand = Rand(7);
+    for layout in [volume_layout("box"), planar_layout("wall")] {
+        let baked = random_grid(layout.clone(), &mut rand);
+        let cpu = CpuGrid::new(&baked).unwrap();
+        let (lo, hi) = layout
+            .positions()
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(a, b), &p| (a.min(p), b.max(p)));
+        let margin = Vec3::splat(0.3);
+        let queries: Vec<(Vec3, Vec3)> = (0..2000)
+            .map(|_| {
+                let t = Vec3::new(rand.next(), rand.next(), rand.next());
+                let p = (lo - margin) + (hi - lo + 2.0 * margin) * t;
+                (p, rand.unit())
+            })
+            .collect();
+        let got = no_wgpu_errors(&gpu, || {
+            reconstruct_gpu(&gpu.device, &gpu.queue, &cpu, &queries).unwrap()
+        });
+        let mut worst = 0.0f32;
+        let mut nonzero = 0;
+        for ((p, n), g) in queries.iter().zip(&got) {
+            let want = cpu.reconstruct(*p, *n);
+            // Both read the same f16 texels, so they differ only by the
+            // filter's arithmetic: bound it by f16 precision (2⁻¹¹ relative)
+            // of the result. Measured on lavapipe: ~5e-6 absolute.
+            let err = (want - *g).abs().max_element();
+            worst = worst.max(err);
+            assert!(
+                err <= 2f32.powi(-11) * want.max_element().max(1.0),
+                "{:?} grid at {p} normal {n}: GPU {g}, CPU {want}",
+                layout.kind
+            );
+            nonzero += usize::from(want.max_element() > 0.1);
+        }
+        eprintln!(
+            "{:?} grid: {} queries, worst |GPU − CPU| {worst:.2e}",
+            layout.kind,
+            queries.len()
+        );
+        assert!(nonzero > queries.len() / 2, "the test grid is mostly dark");
+    }
+}
+
+/// The Cornell box, every object with a 12³ 3D grid, baked and rendered
+/// (direct + indirect: the light's emission is drawn, the grids hold
+/// everything else) against the path-traced reference of the same view.
+/// Run with `cargo test -p ivg-render --test grid cornell -- --nocapture`
+/// to see the figures.
+#[test]
+fn cornell_box_matches_the_reference() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/cornell/CornellBox-Original.obj");
+    if !path.exists() {
+        eprintln!("SKIPPED: {} is absent", path.display());
+        return;
+    }
+    let Some(gpu) = gpu() else { return };
+    let mut scene = ivg_scene::load(&path).unwrap();
+    for o in &mut scene.objects {
+        o.grid = Some(GridSpec::Volume {
+            resolution: [12, 12, 12],
+            margin: 0.05,
+        });
+    }
+    let settings = BakeSettings {
+        samples_per_vertex: 256,
+        ..BakeSettings::preview()
+    };
+    let baked = ivg_bake::bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let camera = Camera::look_at(
+        "front",
+        Vec3::new(0.0, 1.0, 3.4),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::Y,
+        0.8,
+    );
+    let (w, h) = (64, 64);
+    let reference = ivg_bake::reference_image(&scene, &camera, w, h, 256, 3).unwrap();
+    let (image, report) = no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        r.set_grids(&baked.grids).unwrap();
+        let image = r
+            .capture_linear(&camera, &RenderOptions::linear(), w, h)
+            .unwrap();
+        (image, r.report())
+    });
+    assert!(report.variants.iter().any(|v| v.contains("grid")));
+    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let (mut sum_abs, mut sum_ref, mut sum_got, mut sum_rel, mut n) = (0.0, 0.0, 0.0, 0.0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let r = luminance(reference.pixels[(y * w + x) as usize]);
+            let g = image.get(x, y).unwrap();
+            let g = luminance([g[0], g[1], g[2]]);
+            // Skip the background and the light itself (emission, drawn
+            // exactly by both): what remains is the grids' indirect light.
+            if !(0.01..5.0).contains(&r) {
+                continue;
+            }
+            sum_abs += (g - r).abs();
+            sum_ref += r;
+            sum_got += g;
+            sum_rel += (g - r).abs() / r;
+            n += 1;
+        }
+    }
+    let mean_rel = sum_rel / n as f32;
+    let normalised = sum_abs / sum_ref;
+    let bias = sum_got / sum_ref - 1.0;
+    eprintln!(
+        "Cornell {w}×{h}, {n} lit pixels: mean relative error {mean_rel:.3}, \
+         Σ|render − reference| / Σ reference {normalised:.3}, bias {bias:+.3}"
+    );
+    assert!(n > (w * h / 2) as usize, "only {n} lit pixels");
+    // Measured on lavapipe (12³ grids, 256 samples per vertex, reference
+    // 256 spp): mean relative error 0.337, normalised 0.331, bias −0.046
+    // (at 4³ grids: 0.60 and −0.45; at 8³: 0.46 and −0.17). The error is
+    // the grids' resolution, not the formula: 12 vertices over the 2 m box
+    // cannot hold the boxes' contact shadows or the light's falloff near the
+    // ceiling, and each wall's vertices behind it are filled from their
+    // neighbours and blend into the wall's lookups; the Cornell surfaces are
+    // axis-aligned (where the paper's formula is exact) except the boxes'
+    // ±17° rotations, where its n³ weights lose under 10%. What remains is
+    // noise (the reference contributes ~0.02). Bounds: the measurement plus
+    // ~35%, so another seed or adapter passes while a lost, misplaced or
+    // mis-packed grid (bias −1 for black, errors ≫ 0.5) fails.
+    assert!(mean_rel < 0.45, "mean relative error {mean_rel}");
+    assert!(normalised < 0.45, "normalised error {normalised}");
+    assert!(bias.abs() < 0.15, "bias {bias}");
+}
+
+fn two_object_scene() -> ivg_scene::Scene {
+    let mut boxed = box_on_floor("box", 0.0, 0.0, 0.5, 0);
+    boxed.grid = Some(GridSpec::Volume {
+        resolution: [5, 4, 3],
+        margin: 0.1,
+    });
+    let mut ground = floor(2.0);
+    ground.grid = Some(GridSpec::Planar {
+        resolution: [6, 5],
+        facing: ivg_scene::PlaneFacing::PosY,
+        offset: None,
+    });
+    scene(vec![ground, boxed], vec![grey("grey", 0.5)], vec![], vec![])
+}
+
+fn grid_for(object: &str, kind: GridKind, rand: &mut Rand) -> BakedGrid {
+    let mut layout = match kind {
+        GridKind::Volume => volume_layout(object),
+        GridKind::Planar => planar_layout(object),
+    };
+    layout.object = object.into();
+    random_grid(layout, rand)
+}
+
+/// Grids that do not fit the scene are clear errors naming the object, and
+/// leave the renderer drawing; the grid variant appears only with grids.
+#[test]
+fn mismatched_grids_are_clear_errors() {
+    let Some(gpu) = gpu() else { return };
+    let scene = two_object_scene();
+    let floor_name = scene.objects[0].name.clone();
+    let mut rand = Rand(3);
+    no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        let camera = Camera::look_at("c", Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, Vec3::Y, 1.0);
+        r.capture_linear(&camera, &RenderOptions::linear(), 32, 32)
+            .unwrap();
+        assert!(!r.report().variants.iter().any(|v| v.contains("grid")));
+
+        let good = vec![
+            grid_for(&floor_name, GridKind::Planar, &mut rand),
+            grid_for("box", GridKind::Volume, &mut rand),
+        ];
+        let mut expect = |grids: &[BakedGrid], object: &str, words: &str| {
+            let message = match r_set(&mut r, grids) {
+                Err(e @ RenderError::Grid { .. }) => e.to_string(),
+                other => panic!("expected a grid error, got {other:?}"),
+            };
+            assert!(
+                message.contains(object) && message.contains(words),
+                "{message}"
+            );
+        };
+        fn r_set(r: &mut Renderer, grids: &[BakedGrid]) -> Result<(), RenderError> {
+            r.set_grids(grids)
+        }
+        let mut unknown = good.clone();
+        unknown.push(grid_for("statue", GridKind::Volume, &mut rand));
+        expect(&unknown, "statue", "no object");
+        let wrong = vec![
+            grid_for(&floor_name, GridKind::Volume, &mut rand),
+            good[1].clone(),
+        ];
+        expect(&wrong, &floor_name, "asks for a 2D grid");
+        expect(&good[1..], &floor_name, "none was given");
+        let twice = vec![good[0].clone(), good[1].clone(), good[1].clone()];
+        expect(&twice, "box", "more than one");
+        let mut short = good.clone();
+        short[1].irradiance.pop();
+        expect(&short, "box", "vertex values");
+        let mut huge = good.clone();
+        huge[1].irradiance[0][0] = 1e6;
+        expect(&huge, "box", "f16 range");
+        assert!(
+            r.grid_objects().is_empty(),
+            "a failed set_grids attached grids"
+        );
+
+        r.set_grids(&good).unwrap();
+        assert_eq!(r.grid_objects().len(), 2);
+        let both = r
+            .capture_linear(&camera, &RenderOptions::linear(), 32, 32)
+            .unwrap();
+        let report = r.report();
+        assert!(report.variants.iter().any(|v| v.contains("grid")));
+        assert!(report.passes.iter().any(|p| p.contains("grid indirect")));
+        let indirect = r
+            .capture_linear(
+                &camera,
+                &RenderOptions {
+                    light: LightMode::Indirect,
+                    ..RenderOptions::linear()
+                },
+                32,
+                32,
+            )
+            .unwrap();
+        // No lights and no emission: the indirect-only frame is the whole
+        // frame, and not black.
+        assert_eq!(both.pixels, indirect.pixels);
+        assert!(indirect.pixels.iter().any(|p| p[1] > 0.01));
+        let direct = r
+            .capture_linear(
+                &camera,
+                &RenderOptions {
+                    light: LightMode::Direct,
+                    ..RenderOptions::linear()
+                },
+                32,
+                32,
+            )
+            .unwrap();
+        assert!(direct.pixels.iter().all(|p| p[0] == 0.0));
+    });
+
+    // Grid folders: a folder without grid files, a file that is not a grid.
+    let dir = std::env::temp_dir().join(format!("ivg-grid-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut r =
+        Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+    match r.load_grids(&dir) {
+        Err(e @ RenderError::GridFile { .. }) => assert!(e.to_string().contains("no .exr")),
+        other => panic!("expected a grid file error, got {other:?}"),
+    }
+    std::fs::write(dir.join("box.exr"), b"not an exr").unwrap();
+    match r.load_grids(&dir) {
+        Err(e @ RenderError::GridFile { .. }) => assert!(e.to_string().contains("box.exr"), "{e}"),
+        other => panic!("expected a grid file error, got {other:?}"),
+    }
+    let good = [
+        grid_for(&floor_name, GridKind::Planar, &mut rand),
+        grid_for("box", GridKind::Volume, &mut rand),
+    ];
+    for g in &good {
+        let path = dir.join(format!("{}.exr", g.layout.object));
+        ivg_bake::write_grid(&path, g, ivg_bake::Precision::F16).unwrap();
+    }
+    r.load_grids(&dir).unwrap();
+    assert_eq!(r.grid_objects().len(), 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

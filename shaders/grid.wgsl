@@ -1,0 +1,92 @@
+// Indirect light from a baked irradiance-vector grid (Pacanowski et al. 2008):
+// the paper's reconstruction, read from one Rgba16Float 3D texture per grid
+// filtered by the texture hardware. The layout and the formulas are in
+// crates/render/src/grid.rs (module doc); its CPU twin, grid::CpuGrid,
+// mirrors these functions step for step: change both or neither.
+//
+// This file is prepended to direct.wgsl (fs_main calls grid_irradiance when
+// HAS_GRIDS) and also stands alone for the compute twin cs_grid_reconstruct
+// used by the GPU tests.
+
+// GpuGrid v1 (crates/render/src/grid.rs).
+struct Grid {
+    // World position of vertex (0, 0, 0) (origin + n·offset).
+    origin: vec4<f32>,
+    // basis_i · (res_i − 1) / extent_i (zero for an axis with one vertex):
+    // dot(p − origin, axis_i) is p's coordinate in vertex units.
+    axis_u: vec4<f32>,
+    axis_v: vec4<f32>,
+    axis_n: vec4<f32>,
+    // (nx, ny, nz, slabs) as floats.
+    resolution: vec4<f32>,
+}
+
+@group(3) @binding(0) var<uniform> grid: Grid;
+@group(3) @binding(1) var grid_texels: texture_3d<f32>;
+@group(3) @binding(2) var grid_sampler: sampler;
+
+// p in vertex units, clamped to the grid: a point outside reads the nearest
+// boundary value (and the clamp keeps filtering inside one slab).
+fn grid_vertex_coords(p: vec3<f32>) -> vec3<f32> {
+    let d = p - grid.origin.xyz;
+    let t = vec3<f32>(dot(d, grid.axis_u.xyz), dot(d, grid.axis_v.xyz), dot(d, grid.axis_n.xyz));
+    return clamp(t, vec3<f32>(0.0), grid.resolution.xyz - vec3<f32>(1.0));
+}
+
+// Slab s of the texture (floats 4s .. 4s+3 of every vertex), filtered at t.
+fn grid_slab(t: vec3<f32>, slab: u32) -> vec4<f32> {
+    let r = grid.resolution;
+    let uvw = vec3<f32>(
+        (t.x + 0.5) / r.x,
+        (t.y + 0.5) / r.y,
+        (f32(slab) * r.z + t.z + 0.5) / (r.z * r.w),
+    );
+    return textureSampleLevel(grid_texels, grid_sampler, uvw, 0.0);
+}
+
+// I_d,c · n for c = R, G, B: the 9 floats of direction d start at 9d and
+// span three slabs.
+fn grid_hemisphere(t: vec3<f32>, d: u32, n: vec3<f32>) -> vec3<f32> {
+    let s0 = (9u * d) / 4u;
+    let a = grid_slab(t, s0);
+    let b = grid_slab(t, s0 + 1u);
+    let c = grid_slab(t, s0 + 2u);
+    var f = array<f32, 12>(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, c.x, c.y, c.z, c.w);
+    let o = 9u * d - 4u * s0;
+    return vec3<f32>(
+        dot(vec3<f32>(f[o], f[o + 1u], f[o + 2u]), n),
+        dot(vec3<f32>(f[o + 3u], f[o + 4u], f[o + 5u]), n),
+        dot(vec3<f32>(f[o + 6u], f[o + 7u], f[o + 8u]), n),
+    );
+}
+
+// Irradiance (per colour) at p for the unit normal n, the paper's formula
+// E = (I_{sx·x} nx² + I_{sy·y} ny² + I_{sz·z} nz²) · n, clamped at 0.
+fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let t = grid_vertex_coords(p);
+    let w = n * n;
+    let dx = select(1u, 0u, n.x >= 0.0);
+    let dy = select(3u, 2u, n.y >= 0.0);
+    let dz = select(5u, 4u, n.z >= 0.0);
+    let e = grid_hemisphere(t, dx, n) * w.x + grid_hemisphere(t, dy, n) * w.y + grid_hemisphere(t, dz, n) * w.z;
+    return max(e, vec3<f32>(0.0));
+}
+
+// The compute twin for tests: one query (point, normal) per invocation.
+struct GridQuery {
+    point: vec4<f32>,
+    normal: vec4<f32>,
+}
+
+@group(3) @binding(3) var<storage, read> grid_queries: array<GridQuery>;
+@group(3) @binding(4) var<storage, read_write> grid_results: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn cs_grid_reconstruct(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&grid_results) {
+        return;
+    }
+    let q = grid_queries[i];
+    grid_results[i] = vec4<f32>(grid_irradiance(q.point.xyz, q.normal.xyz), 1.0);
+}
