@@ -541,3 +541,96 @@ pub fn reconstruct_gpu(
         Ok(out)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use ivg_bake::grid::{DIRECTIONS, irradiance_index};
+    use ivg_bake::{GridLayout, VertexState};
+
+    /// A 3×2×2 grid over [0,2]×[0,1]×[0,1]; vertex v's irradiance vectors
+    /// are `value(v) · π·δ` (uniform radiance `value(v)`).
+    fn uniform_grid(value: impl Fn(usize) -> f32) -> BakedGrid {
+        let layout = GridLayout {
+            object: "box".into(),
+            kind: GridKind::Volume,
+            resolution: [3, 2, 2],
+            origin: Vec3::ZERO,
+            basis: [Vec3::X, Vec3::Y, Vec3::Z],
+            extent: Vec3::new(2.0, 1.0, 1.0),
+            offset: 0.0,
+        };
+        let n = layout.vertex_count();
+        let irradiance = (0..n)
+            .map(|v| {
+                let mut f = [0.0; FLOATS_PER_VERTEX];
+                for (d, axis) in DIRECTIONS.iter().enumerate() {
+                    for c in 0..3 {
+                        let i = *axis * std::f32::consts::PI * value(v) * (c + 1) as f32;
+                        for e in 0..3 {
+                            f[irradiance_index(d, c, e)] = i[e];
+                        }
+                    }
+                }
+                f
+            })
+            .collect();
+        BakedGrid {
+            layout,
+            samples_per_vertex: 1,
+            irradiance,
+            std_error: vec![[0.0; 6]; n],
+            backface_ratio: vec![0.0; n],
+            state: vec![VertexState::Valid; n],
+        }
+    }
+
+    /// Uniform radiance L: the paper's formula gives πL·Σ|n_a|³ — exact on
+    /// the axes, 1/√3 (42% low) at the diagonals (DESIGN.md).
+    #[test]
+    fn uniform_light_gives_the_papers_cubic_weights() {
+        let grid = CpuGrid::new(&uniform_grid(|_| 1.0)).unwrap();
+        let pi = std::f32::consts::PI;
+        let p = Vec3::new(0.7, 0.4, 0.6);
+        for n in [Vec3::X, Vec3::NEG_Y, Vec3::Z] {
+            let e = grid.reconstruct(p, n);
+            assert!((e - Vec3::new(pi, 2.0 * pi, 3.0 * pi)).abs().max_element() < 4e-3);
+        }
+        let diagonal = Vec3::new(1.0, -1.0, 1.0).normalize();
+        let e = grid.reconstruct(p, diagonal);
+        assert!((e.x / pi - 1.0 / 3f32.sqrt()).abs() < 1e-3, "{e}");
+    }
+
+    /// At a vertex the lookup is that vertex's value; between two it is
+    /// linear; outside the grid it is the nearest boundary value.
+    #[test]
+    fn trilinear_between_vertices_and_clamped_outside() {
+        // value = i + 1 (x index), so E_R along +x is π·(i + 1).
+        let grid = CpuGrid::new(&uniform_grid(|v| (v % 3) as f32 + 1.0)).unwrap();
+        let pi = std::f32::consts::PI;
+        let at = |x: f32| grid.reconstruct(Vec3::new(x, 0.5, 0.5), Vec3::X).x / pi;
+        assert!((at(0.0) - 1.0).abs() < 1e-3);
+        assert!((at(1.0) - 2.0).abs() < 1e-3);
+        assert!((at(1.5) - 2.5).abs() < 2e-3);
+        assert!((at(-5.0) - 1.0).abs() < 1e-3);
+        assert!((at(9.0) - 3.0).abs() < 2e-3);
+    }
+
+    #[test]
+    fn packing_follows_the_documented_layout() {
+        let mut baked = uniform_grid(|_| 0.0);
+        baked.irradiance[4][53] = 1.5; // vertex (1, 1, 0), float 53: slab 13, channel 1
+        let grid = CpuGrid::new(&baked).unwrap();
+        let [nx, ny, nz] = grid.resolution.map(|r| r as usize);
+        let (i, j, k, s) = (1, 1, 0, 13);
+        let at = (((s * nz + k) * ny + j) * nx + i) * 4 + 1;
+        assert_eq!(f16::from_bits(grid.texels[at]).to_f32(), 1.5);
+        let nonzero = grid
+            .texels
+            .iter()
+            .filter(|&&t| f16::from_bits(t).to_f32() != 0.0);
+        assert_eq!(nonzero.count(), 1);
+        assert_eq!(grid.extent().depth_or_array_layers, SLABS * 2);
+    }
+}
