@@ -4,6 +4,7 @@
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
 //! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
+//! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ```
@@ -12,6 +13,7 @@ mod bake;
 mod bench;
 mod info;
 mod reference;
+mod render;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,6 +41,8 @@ enum Command {
     Bake(bake::BakeArgs),
     /// Path-trace a reference image (full global illumination) to OpenEXR.
     Reference(reference::ReferenceArgs),
+    /// Render one frame headless (direct light, and indirect from --grids).
+    Render(render::RenderArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
         Command::Info { file } => info::run(file.as_deref()),
         Command::Bake(args) => bake::run(args),
         Command::Reference(args) => reference::run(args),
+        Command::Render(args) => render::run(args),
         Command::Bench { what } => bench::run(what),
     };
     match result {

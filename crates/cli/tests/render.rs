@@ -1,0 +1,90 @@
+//! `ivg render` end to end: bake a tiny scene, render it with and without
+//! its grids, and clear errors for a grid folder that does not fit.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use std::process::{Command, Output};
+
+fn ivg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ivg"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("the ivg binary runs")
+}
+
+const SCENE: &str = r#"
+name = "tiny"
+[bake]
+samples_per_vertex = 16
+max_bounces = 2
+[camera]
+position = [0, 1, 3]
+target = [0, 0.5, 0]
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [3, 3] }
+grid = { kind = "planar", resolution = [4, 4] }
+[[light]]
+kind = "point"
+position = [0, 2, 1]
+intensity = 10
+"#;
+
+#[test]
+fn render_with_grids_and_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("ivg-cli-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("tiny.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let scene = scene.to_string_lossy().into_owned();
+    let grids = dir.join("grids").to_string_lossy().into_owned();
+    let r = ivg(&["bake", &scene, "-o", &grids, "--threads", "1"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+
+    // An empty grid folder: a clear error naming it.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let frame = dir.join("frame.png").to_string_lossy().into_owned();
+    let r = ivg(&[
+        "render",
+        &scene,
+        "-o",
+        &frame,
+        "--size",
+        "32x32",
+        "--grids",
+        &empty.to_string_lossy(),
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    if stderr.contains("no graphics adapter") {
+        eprintln!("SKIPPED: no graphics adapter: {stderr}");
+        return;
+    }
+    assert!(!r.status.success());
+    assert!(stderr.contains("no .exr grid files"), "{stderr}");
+
+    let r = ivg(&[
+        "render", &scene, "-o", &frame, "--size", "32x24", "--grids", &grids,
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(stdout.contains("grid indirect"), "{stdout}");
+    let image = image_size(&frame);
+    assert_eq!(image, (32, 24));
+
+    let r = ivg(&[
+        "render", &scene, "-o", &frame, "--size", "32x32", "--mode", "indirect",
+    ]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--grids"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Width and height of a PNG from its IHDR chunk.
+fn image_size(path: &str) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (be(16), be(20))
+}
