@@ -5,6 +5,7 @@
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
 //! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
 //! ivg detail [SCENE] -o DIR       APO and atlas normal-detail files
+//! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ```
@@ -14,6 +15,7 @@ mod bench;
 mod detail;
 mod info;
 mod reference;
+mod render;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,6 +45,8 @@ enum Command {
     Detail(detail::DetailArgs),
     /// Path-trace a reference image (full global illumination) to OpenEXR.
     Reference(reference::ReferenceArgs),
+    /// Render one frame headless (direct light, and indirect from --grids).
+    Render(render::RenderArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake::run(args),
         Command::Reference(args) => reference::run(args),
         Command::Detail(args) => detail::run(args),
+        Command::Render(args) => render::run(args),
         Command::Bench { what } => bench::run(what),
     };
     match result {
