@@ -106,3 +106,16 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         )),
     }
 }
+
+/// The scene's camera `index`; for index 0 in a scene without cameras, one
+/// that frames the scene's bounds.
+fn pick_camera(scene: &ivg_scene::Scene, index: usize) -> anyhow::Result<ivg_scene::Camera> {
+    match scene.cameras.get(index) {
+        Some(c) => Ok(c.clone()),
+        None if index == 0 => Ok(ivg_scene::Camera::framing(&scene.bounds())),
+        None => anyhow::bail!(
+            "camera {index} does not exist (the scene has {})",
+            scene.cameras.len()
+        ),
+    }
+}

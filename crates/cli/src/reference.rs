@@ -6,7 +6,6 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use ivg_scene::Camera;
 
 #[derive(Args)]
 pub struct ReferenceArgs {
@@ -50,15 +49,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
     if args.simplified {
         scene = ivg_scene::simplify::simplify_scene(&scene).0;
     }
-    let camera = match scene.cameras.get(args.camera) {
-        Some(c) => c.clone(),
-        None if args.camera == 0 => Camera::framing(&scene.bounds()),
-        None => bail!(
-            "camera {} does not exist (the scene has {})",
-            args.camera,
-            scene.cameras.len()
-        ),
-    };
+    let camera = crate::pick_camera(&scene, args.camera)?;
     let (w, h) = args.size;
     println!(
         "path tracing `{}` at {w}×{h}, {} spp, {} thread(s)…",

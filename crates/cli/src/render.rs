@@ -8,7 +8,6 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
-use ivg_scene::Camera;
 
 /// Which light to draw.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -54,15 +53,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let scene = crate::load_scene(args.scene.as_deref())?;
     let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
-    let camera = match scene.cameras.get(args.camera) {
-        Some(c) => c.clone(),
-        None if args.camera == 0 => Camera::framing(&scene.bounds()),
-        None => bail!(
-            "camera {} does not exist (the scene has {})",
-            args.camera,
-            scene.cameras.len()
-        ),
-    };
+    let camera = crate::pick_camera(&scene, args.camera)?;
     let gpu = GpuContext::headless()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
     if let Some(dir) = &args.grids {

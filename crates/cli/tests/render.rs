@@ -3,15 +3,9 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use std::process::{Command, Output};
+mod common;
 
-fn ivg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ivg"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the ivg binary runs")
-}
+use common::ivg;
 
 const SCENE: &str = r#"
 name = "tiny"
