@@ -26,6 +26,20 @@ pub enum BenchCommand {
         #[arg(short, long, default_value_t = 100_000)]
         triangles: u32,
     },
+    /// Milliseconds per frame of the renderer in each light mode.
+    Render {
+        /// Scene file or model (default: the built-in scene).
+        scene: Option<PathBuf>,
+        /// Folder of grid files from `ivg bake` (adds the indirect and both modes).
+        #[arg(long)]
+        grids: Option<PathBuf>,
+        /// Frame size, WIDTHxHEIGHT (the paper measured 800×800).
+        #[arg(long, default_value = "800x800", value_parser = crate::parse_size)]
+        size: (u32, u32),
+        /// Timed frames per mode (after 2 warm-up frames).
+        #[arg(long, default_value_t = 20)]
+        frames: u32,
+    },
 }
 
 pub fn run(what: BenchCommand) -> Result<()> {
@@ -82,6 +96,60 @@ pub fn run(what: BenchCommand) -> Result<()> {
             }
             print_peak_memory();
         }
+        BenchCommand::Render {
+            scene,
+            grids,
+            size,
+            frames,
+        } => render(scene, grids, size, frames)?,
+    }
+    Ok(())
+}
+
+/// Times each light mode side by side in one run on one adapter.
+fn render(
+    scene: Option<PathBuf>,
+    grids: Option<PathBuf>,
+    size: (u32, u32),
+    frames: u32,
+) -> Result<()> {
+    use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let scene = crate::load_scene(scene.as_deref())?;
+    let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
+    let camera = crate::pick_camera(&scene, 0)?;
+    let gpu = GpuContext::headless()?;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
+    let mut modes = vec![("direct", LightMode::Direct)];
+    if let Some(dir) = &grids {
+        renderer.load_grids(dir)?;
+        modes.push(("indirect", LightMode::Indirect));
+        modes.push(("both", LightMode::Both));
+    }
+    println!(
+        "adapter: {}; `{}`, {} triangles drawn (simplified), {}×{}, {frames} frames per mode",
+        gpu.adapter_name(),
+        scene.name,
+        scene.triangle_count(),
+        size.0,
+        size.1
+    );
+    for (name, light) in modes {
+        let options = RenderOptions {
+            light,
+            ..RenderOptions::default()
+        };
+        let ms = ivg_render::timing::frame_milliseconds(
+            &mut renderer,
+            &camera,
+            &options,
+            size,
+            2,
+            frames,
+        )?;
+        println!("{name:>9}: {ms:8.2} ms/frame ({:.1} fps)", 1e3 / ms);
     }
     Ok(())
 }

@@ -8,6 +8,7 @@
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
+//! ivg bench render [SCENE]        milliseconds per frame of each light mode
 //! ```
 
 mod bake;

@@ -1,5 +1,6 @@
-//! `ivg render` end to end: bake a tiny scene, render it with and without
-//! its grids, and clear errors for a grid folder that does not fit.
+//! `ivg render` and `ivg bench render` end to end: bake a tiny scene, render
+//! it with and without its grids, and clear errors for a grid folder that
+//! does not fit.
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
@@ -66,6 +67,19 @@ fn render_with_grids_and_clear_errors() {
     assert!(stdout.contains("grid indirect"), "{stdout}");
     let image = image_size(&frame);
     assert_eq!(image, (32, 24));
+
+    // The benchmark command runs every mode on the same adapter and names it.
+    let r = ivg(&[
+        "bench", "render", &scene, "--grids", &grids, "--size", "16x16", "--frames", "1",
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for needle in ["adapter: ", "direct:", "indirect:", "both:", "ms/frame"] {
+        assert!(stdout.contains(needle), "missing `{needle}` in {stdout}");
+    }
+    let r = ivg(&["bench", "render", &scene, "--frames", "0"]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--frames"));
 
     let r = ivg(&[
         "render", &scene, "-o", &frame, "--size", "32x32", "--mode", "indirect",

@@ -56,6 +56,7 @@ pub mod mesh;
 pub mod renderer;
 pub mod shaders;
 pub mod shadow;
+pub mod timing;
 pub mod tonemap;
 
 pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
