@@ -11,9 +11,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::Vec3;
-use ivg_render::{
-    DEFAULT_CAPTURE_SIZE, GpuContext, RenderOptions, RenderTarget, Renderer, RendererSettings,
-};
+use ivg_render::{DEFAULT_CAPTURE_SIZE, GpuContext, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::default_scene::{DefaultSceneOptions, build};
 use ivg_scene::{Light, LightKind};
 
@@ -72,39 +70,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("second frame + readback: {:.2?}", t.elapsed());
     println!("second frame's passes: {:?}", renderer.report().passes);
 
-    // Frame time without readback: render into one texture, wait for the GPU.
-    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("frames"),
-        size: wgpu::Extent3d {
-            width: size,
-            height: size,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&Default::default());
-    let target = RenderTarget {
-        view: &view,
-        format,
-        width: size,
-        height: size,
-    };
+    // Frame time without readback (the same measurement as `ivg bench render`).
     let frames = 10;
-    let t = Instant::now();
-    for _ in 0..frames {
-        renderer.render(&target, &camera, &options)?;
-    }
-    gpu.device.poll(wgpu::PollType::wait_indefinitely())?;
-    println!(
-        "{frames} frames at {size}×{size}: {:.1} ms per frame",
-        t.elapsed().as_secs_f64() * 1e3 / f64::from(frames)
-    );
+    let ms = ivg_render::timing::frame_milliseconds(
+        &mut renderer,
+        &camera,
+        &options,
+        (size, size),
+        0,
+        frames,
+    )?;
+    println!("{frames} frames at {size}×{size}: {ms:.1} ms per frame");
     println!("variants: {:?}", report.variants);
     println!(
         "GPU memory: {:.1} MiB",
