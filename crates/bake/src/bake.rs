@@ -143,7 +143,7 @@ impl BakeSettings {
         Ok(())
     }
 
-    fn path_params(&self) -> PathParams {
+    pub(crate) fn path_params(&self) -> PathParams {
         PathParams {
             max_bounces: self.max_bounces,
             rr_start_bounce: self.rr_start_bounce,

@@ -19,7 +19,9 @@
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
-//! [`exr_file`] (grid and image files) and [`reference`] (reference images).
+//! [`exr_file`] (grid and image files), [`reference`] (reference images)
+//! and [`accuracy`] (probe points, two-half references and the noise-free
+//! error estimator).
 //!
 //! ```
 //! use std::sync::atomic::AtomicBool;
@@ -66,6 +68,7 @@
 //! # Ok::<(), ivg_bake::BakeError>(())
 //! ```
 
+pub mod accuracy;
 pub mod bake;
 pub mod error;
 pub mod exr_file;

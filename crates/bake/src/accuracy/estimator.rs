@@ -1,0 +1,393 @@
+//! Error estimates that see below the reference's noise.
+//!
+//! Let `t_i` be the truth at probe (or pixel) `i`, `r1_i`, `r2_i` two
+//! independent unbiased estimates of it (the reference's two halves) and
+//! `a_i` an estimate under test, independent of both. Then
+//!
+//! ```text
+//! E[(a − r1)(a − r2)] = E[(a − t)²]            (the halves' errors are independent, zero-mean)
+//! E[r1 · r2]          = t²
+//! ```
+//!
+//! so the relative mean squared error
+//!
+//! ```text
+//! e² = Σ_i Σ_c (a − r1)(a − r2) / Σ_i Σ_c r1 · r2        (c over R, G, B)
+//! ```
+//!
+//! has no noise floor: however noisy the halves, it estimates
+//! `Σ (a − t)² / Σ t²` without bias (up to the ratio's O(1/N) term). The
+//! naive `Σ (a − r̄)² / Σ r̄²` instead adds the reference's own variance
+//! and can never show an error smaller than it. (`Σ r̄²` in the denominator
+//! would also carry that variance; `Σ r1·r2` does not.)
+//!
+//! Splitting a bake's error: with two bakes `a`, `b` of different seeds
+//! (independent Monte Carlo noise, the same bias),
+//!
+//! ```text
+//! noise²  = Σ (a − b)² / 2 / Σ r1·r2            E[(a − b)²] = 2 Var(a)
+//! bias²   = Σ ½[(a − r1)(b − r2) + (a − r2)(b − r1)] / Σ r1·r2      E[(a − t)(b − t)] = bias²
+//! total²  = e²(a)  ≈  noise² + bias²
+//! ```
+//!
+//! Confidence interval: probes are drawn independently, so the per-probe
+//! terms `d_i` (numerator) and `q_i` (denominator) are i.i.d. pairs and the
+//! ratio `R = Σd/Σq` has the delta-method standard error
+//! `s = sqrt(Σ (d_i − R q_i)² · n/(n − 1)) / Σ q_i`; the interval is
+//! `R ± 1.96 s` (95%). The relative RMS error is `√max(R, 0)` with the
+//! interval `[√max(lo, 0), √max(hi, 0)]`: never a negative square root; when
+//! `lo ≤ 0` the error is within noise of zero and only its upper bound is
+//! meaningful. Pixels of an image are not independent draws, so for images
+//! the interval is indicative.
+
+use glam::{DVec3, Vec3};
+
+use crate::error::{BakeError, Result};
+
+/// The 95% two-sided normal quantile.
+const Z95: f64 = 1.959_963_984_540_054;
+
+/// A relative mean squared error with its 95% confidence interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelativeError {
+    /// The ratio estimate of the relative MSE (may be slightly negative when
+    /// the true error is near zero).
+    pub mse: f64,
+    /// Its 95% confidence interval `[lo, hi]`.
+    pub mse_ci: [f64; 2],
+    /// How many probes (or pixels) it was measured on.
+    pub count: usize,
+}
+
+impl RelativeError {
+    /// Relative RMS error `√max(mse, 0)` (0.1 = 10%).
+    pub fn rms(&self) -> f64 {
+        self.mse.max(0.0).sqrt()
+    }
+
+    /// The 95% interval of [`RelativeError::rms`].
+    pub fn rms_ci(&self) -> [f64; 2] {
+        self.mse_ci.map(|m| m.max(0.0).sqrt())
+    }
+
+    /// Whether zero error lies inside the interval.
+    pub fn within_noise(&self) -> bool {
+        self.mse_ci[0] <= 0.0
+    }
+
+    /// Whether this error is larger than `other` beyond both intervals
+    /// (`Some(true)`), smaller beyond them (`Some(false)`), or the two
+    /// overlap (`None`: "within noise").
+    pub fn exceeds(&self, other: &RelativeError) -> Option<bool> {
+        if self.mse_ci[0] > other.mse_ci[1] {
+            Some(true)
+        } else if self.mse_ci[1] < other.mse_ci[0] {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+impl std::fmt::Display for RelativeError {
+    /// `12.3% [11.8, 12.9]`, or `≤ 1.2% (within noise)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [lo, hi] = self.rms_ci();
+        if self.within_noise() {
+            write!(f, "≤ {:.2}% (within noise)", 100.0 * hi)
+        } else {
+            write!(
+                f,
+                "{:.2}% [{:.2}, {:.2}]",
+                100.0 * self.rms(),
+                100.0 * lo,
+                100.0 * hi
+            )
+        }
+    }
+}
+
+/// A bake's error split into its Monte Carlo noise and its bias.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorSplit {
+    /// Error of the first bake against the truth.
+    pub total: RelativeError,
+    /// Monte Carlo part (one bake's standard deviation, relative).
+    pub noise: RelativeError,
+    /// Bias part (what more paths cannot remove).
+    pub bias: RelativeError,
+}
+
+/// The two independent halves of a reference, per probe or pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceHalves {
+    /// First half.
+    pub first: Vec<Vec3>,
+    /// Second half (another seed).
+    pub second: Vec<Vec3>,
+}
+
+impl ReferenceHalves {
+    /// Checks that both halves and `estimates` have the same, non-zero length.
+    fn check(&self, estimates: &[&[Vec3]]) -> Result<usize> {
+        let n = self.first.len();
+        let lengths_match = self.second.len() == n && estimates.iter().all(|e| e.len() == n);
+        if !lengths_match {
+            return Err(BakeError::InvalidSetting {
+                setting: "estimates",
+                message: format!(
+                    "{} and {} reference values, estimates of lengths {:?}: all must be equal",
+                    n,
+                    self.second.len(),
+                    estimates.iter().map(|e| e.len()).collect::<Vec<_>>()
+                ),
+            });
+        }
+        if n == 0 {
+            return Err(BakeError::InvalidSetting {
+                setting: "probes",
+                message: "no probe or pixel to measure on".into(),
+            });
+        }
+        Ok(n)
+    }
+
+    /// The mean of the two halves (the reference with all its paths).
+    pub fn mean(&self) -> Vec<Vec3> {
+        self.first
+            .iter()
+            .zip(&self.second)
+            .map(|(a, b)| 0.5 * (*a + *b))
+            .collect()
+    }
+
+    /// Noise-corrected relative error of `estimate` (module doc, `e²`).
+    pub fn error(&self, estimate: &[Vec3]) -> Result<RelativeError> {
+        self.error_where(estimate, |_| true)
+    }
+
+    /// [`ReferenceHalves::error`] over the probes `keep` accepts.
+    pub fn error_where(
+        &self,
+        estimate: &[Vec3],
+        keep: impl Fn(usize) -> bool,
+    ) -> Result<RelativeError> {
+        self.check(&[estimate])?;
+        ratio(self.terms(keep, |i, r1, r2| {
+            let a = estimate[i].as_dvec3();
+            (a - r1).dot(a - r2)
+        }))
+    }
+
+    /// The naive error `Σ (a − r̄)² / Σ r̄²` against the mean of the halves,
+    /// which carries the reference's noise (for comparison only).
+    pub fn naive_error(&self, estimate: &[Vec3]) -> Result<RelativeError> {
+        self.check(&[estimate])?;
+        let terms = (0..estimate.len()).map(|i| {
+            let m = 0.5 * (self.first[i] + self.second[i]).as_dvec3();
+            let a = estimate[i].as_dvec3();
+            ((a - m).length_squared(), m.length_squared())
+        });
+        ratio(terms)
+    }
+
+    /// The reference's own relative noise: one half against the other,
+    /// `Σ (r1 − r2)² / 2 / Σ r1·r2` (the variance of one half).
+    pub fn self_noise(&self) -> Result<RelativeError> {
+        self.check(&[])?;
+        ratio(self.terms(|_| true, |_, r1, r2| 0.5 * (r1 - r2).length_squared()))
+    }
+
+    /// Total, noise and bias of bake `a`, given a second bake `b` of the same
+    /// settings and another seed (module doc).
+    pub fn split(&self, a: &[Vec3], b: &[Vec3]) -> Result<ErrorSplit> {
+        self.check(&[a, b])?;
+        let noise = ratio(self.terms(
+            |_| true,
+            |i, _, _| 0.5 * (a[i] - b[i]).as_dvec3().length_squared(),
+        ))?;
+        let bias = ratio(self.terms(
+            |_| true,
+            |i, r1, r2| {
+                let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
+                0.5 * ((ai - r1).dot(bi - r2) + (ai - r2).dot(bi - r1))
+            },
+        ))?;
+        Ok(ErrorSplit {
+            total: self.error(a)?,
+            noise,
+            bias,
+        })
+    }
+
+    /// `(d_i, r1_i · r2_i)` for the kept indices, `d_i = numerator(i, r1, r2)`.
+    fn terms<'s>(
+        &'s self,
+        keep: impl Fn(usize) -> bool + 's,
+        numerator: impl Fn(usize, DVec3, DVec3) -> f64 + 's,
+    ) -> impl Iterator<Item = (f64, f64)> + 's {
+        (0..self.first.len())
+            .filter(move |&i| keep(i))
+            .map(move |i| {
+                let (r1, r2) = (self.first[i].as_dvec3(), self.second[i].as_dvec3());
+                (numerator(i, r1, r2), r1.dot(r2))
+            })
+    }
+}
+
+/// The ratio `Σd / Σq` of i.i.d. pairs with its delta-method 95% interval.
+fn ratio(terms: impl Iterator<Item = (f64, f64)>) -> Result<RelativeError> {
+    let terms: Vec<(f64, f64)> = terms.collect();
+    let n = terms.len();
+    let (sd, sq) = terms
+        .iter()
+        .fold((0.0, 0.0), |(sd, sq), (d, q)| (sd + d, sq + q));
+    if n == 0 || sq.is_nan() || sq <= 0.0 || !sd.is_finite() {
+        return Err(BakeError::InvalidSetting {
+            setting: "reference",
+            message: format!(
+                "the reference is zero or not finite on the {n} probe(s) measured \
+                 (Σ r1·r2 = {sq}): no relative error can be formed"
+            ),
+        });
+    }
+    let r = sd / sq;
+    let spread: f64 = terms.iter().map(|(d, q)| (d - r * q).powi(2)).sum();
+    let bessel = if n > 1 {
+        n as f64 / (n as f64 - 1.0)
+    } else {
+        1.0
+    };
+    let s = (spread * bessel).sqrt() / sq;
+    Ok(RelativeError {
+        mse: r,
+        mse_ci: [r - Z95 * s, r + Z95 * s],
+        count: n,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::sampling::Rng;
+
+    fn gaussian(rng: &mut Rng) -> f32 {
+        // Box–Muller from two uniforms in (0, 1].
+        let u = 1.0 - rng.next_f32();
+        let v = rng.next_f32();
+        (-2.0 * u.ln()).sqrt() * (std::f32::consts::TAU * v).cos()
+    }
+
+    fn noisy(truth: &[Vec3], sigma: f32, seed: u64) -> Vec<Vec3> {
+        let mut rng = Rng::new(seed);
+        truth
+            .iter()
+            .map(|t| {
+                *t + Vec3::splat(sigma)
+                    * Vec3::new(gaussian(&mut rng), gaussian(&mut rng), gaussian(&mut rng))
+            })
+            .collect()
+    }
+
+    fn truth(n: usize) -> Vec<Vec3> {
+        let mut rng = Rng::new(7);
+        (0..n)
+            .map(|_| {
+                Vec3::new(
+                    1.0 + rng.next_f32(),
+                    0.5 + rng.next_f32(),
+                    2.0 * rng.next_f32(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_scaled_estimate_measures_its_scale_through_heavy_noise() {
+        let t = truth(20_000);
+        // Each half's noise (σ = 0.5 on values of ~1) is far above the 5% error.
+        let halves = ReferenceHalves {
+            first: noisy(&t, 0.5, 1),
+            second: noisy(&t, 0.5, 2),
+        };
+        let scaled: Vec<Vec3> = t.iter().map(|v| *v * 1.05).collect();
+        let e = halves.error(&scaled).unwrap();
+        let [lo, hi] = e.rms_ci();
+        assert!(lo <= 0.05 && 0.05 <= hi, "{e}");
+        assert!((e.rms() - 0.05).abs() < 0.01, "{e}");
+        let naive = halves.naive_error(&scaled).unwrap();
+        assert!(naive.rms() > 4.0 * e.rms(), "naive {naive} vs {e}");
+        let exact = halves.error(&t).unwrap();
+        assert!(exact.within_noise(), "{exact}");
+    }
+
+    #[test]
+    fn split_separates_noise_from_bias() {
+        let t = truth(20_000);
+        let halves = ReferenceHalves {
+            first: noisy(&t, 0.3, 11),
+            second: noisy(&t, 0.3, 12),
+        };
+        // Two "bakes": 10% low (bias) plus independent noise σ = 0.1.
+        let biased: Vec<Vec3> = t.iter().map(|v| *v * 0.9).collect();
+        let (a, b) = (noisy(&biased, 0.1, 21), noisy(&biased, 0.1, 22));
+        let s = halves.split(&a, &b).unwrap();
+        let mean_sq = t.iter().map(|v| v.length_squared() as f64).sum::<f64>() / t.len() as f64;
+        let expect_noise = (3.0 * 0.01 / mean_sq).sqrt();
+        for (what, e, expect) in [("bias", s.bias, 0.1), ("noise", s.noise, expect_noise)] {
+            let [lo, hi] = e.rms_ci();
+            assert!(
+                lo <= expect && expect <= hi,
+                "{what}: {e}, expected {expect}"
+            );
+        }
+        let sum = s.noise.mse + s.bias.mse;
+        assert!(
+            (s.total.mse - sum).abs() < 3.0 * (s.total.mse_ci[1] - s.total.mse),
+            "{s:?}"
+        );
+    }
+
+    #[test]
+    fn self_noise_measures_the_halves_variance() {
+        let t = vec![Vec3::ONE; 10_000];
+        let halves = ReferenceHalves {
+            first: noisy(&t, 0.2, 3),
+            second: noisy(&t, 0.2, 4),
+        };
+        let e = halves.self_noise().unwrap();
+        let [lo, hi] = e.rms_ci();
+        assert!(lo <= 0.2 && 0.2 <= hi, "{e}");
+    }
+
+    #[test]
+    fn mismatched_or_empty_input_is_an_error() {
+        let halves = ReferenceHalves {
+            first: vec![Vec3::ONE; 3],
+            second: vec![Vec3::ONE; 3],
+        };
+        assert!(halves.error(&[Vec3::ONE; 2]).is_err());
+        let empty = ReferenceHalves {
+            first: vec![],
+            second: vec![],
+        };
+        assert!(empty.error(&[]).is_err());
+        let zero = ReferenceHalves {
+            first: vec![Vec3::ZERO; 3],
+            second: vec![Vec3::ZERO; 3],
+        };
+        assert!(zero.error(&[Vec3::ONE; 3]).is_err());
+    }
+
+    #[test]
+    fn display_never_shows_a_negative_root() {
+        let e = RelativeError {
+            mse: -0.0001,
+            mse_ci: [-0.0004, 0.0002],
+            count: 10,
+        };
+        assert_eq!(e.rms(), 0.0);
+        assert!(e.to_string().starts_with('≤'), "{e}");
+    }
+}

@@ -1,0 +1,319 @@
+//! Probe points on the surfaces the grids light, and the reference
+//! irradiance at each, path-traced in two independent halves.
+//!
+//! Probes: `N` points drawn by area over the triangles of every object that
+//! has a grid (the surfaces whose indirect light comes from a grid; an object
+//! without one reads none). Probe `i` uses its own RNG stream
+//! `Rng::for_item(seed, PROBE_GROUP, i)`: pick a triangle with probability
+//! ∝ area, a uniform point on it, and its shading normal (the mesh's vertex
+//! normals interpolated, turned to the side of the geometric normal it is
+//! nearest; the geometric normal where a mesh has none). With a camera,
+//! only points that camera sees are kept (front-facing and unoccluded;
+//! rejection sampling with at most 1024 tries per probe).
+//!
+//! Reference at a probe `(p, n)` with geometric normal `g`: the irradiance the
+//! grid lookup is meant to reproduce there, with the bake's light split
+//! (punctual lights' direct light at `p` excluded, emission and environment
+//! seen from `p` included, light after ≥ 1 bounce included):
+//!
+//! ```text
+//! E(p, n) = ∫_{ω·n > 0} L_in(p, ω) (ω · n) dω  ≈  (π / M) Σ_j L_in(p, ω_j),   ω_j ~ cos θ / π
+//! ```
+//!
+//! with `M` paths per half from [`PathTracer::incoming`] at `p` offset along
+//! `g` ([`offset_ray_origin`]); directions below the surface (`ω·g ≤ 0`,
+//! possible where `n ≠ g`) see the surface itself and count as zero. The
+//! directions are a digitally shifted Sobol set warped to the cosine
+//! hemisphere (stratified, unbiased); the two halves draw their shifts and
+//! path continuations from different streams (`REFERENCE_GROUP + h`), so
+//! they are independent as the estimator requires.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use ivg_scene::{Camera, Scene};
+use rayon::prelude::*;
+
+use super::estimator::ReferenceHalves;
+use crate::bake::BakeSettings;
+use crate::error::{BakeError, Result};
+use crate::path::{PathParams, PathTracer, TraceStats};
+use crate::sampling::{Distribution, Rng, SphereSequence, cosine_hemisphere, uniform_triangle};
+use crate::trace::offset_ray_origin;
+
+/// RNG group of probe placement (grids use their index, pixels `u64::MAX`).
+const PROBE_GROUP: u64 = u64::MAX - 1;
+/// RNG groups of the reference halves: `REFERENCE_GROUP + h`, h ∈ {0, 1}.
+const REFERENCE_GROUP: u64 = u64::MAX - 3;
+/// Rejection tries per probe when only camera-visible points are kept.
+const VISIBILITY_TRIES: u32 = 1024;
+
+/// Where probes go and how well their reference is traced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeSettings {
+    /// Number of probes (≥ 1).
+    pub count: usize,
+    /// Seed of probe placement and of the reference halves.
+    pub seed: u64,
+    /// Reference paths per probe in each half (≥ 1).
+    pub paths_per_half: u32,
+    /// Keep only points this camera sees.
+    pub visible_from: Option<Camera>,
+}
+
+impl ProbeSettings {
+    /// 4096 probes, 256 paths per half, on all gridded surfaces.
+    pub const fn standard() -> ProbeSettings {
+        ProbeSettings {
+            count: 4096,
+            seed: 0x1D6_ACC,
+            paths_per_half: 256,
+            visible_from: None,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.count == 0 || self.count > 1 << 24 {
+            return Err(BakeError::InvalidSetting {
+                setting: "probes",
+                message: format!("{} must be in 1..=16777216", self.count),
+            });
+        }
+        if self.paths_per_half == 0 {
+            return Err(BakeError::InvalidSetting {
+                setting: "paths_per_half",
+                message: "must be at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A point on a gridded surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// World position on the surface.
+    pub point: Vec3,
+    /// Unit shading normal (what the renderer shades with).
+    pub normal: Vec3,
+    /// Unit geometric normal of the triangle, on the lit side.
+    pub geometric_normal: Vec3,
+    /// Index of the object in `scene.objects`.
+    pub object: usize,
+}
+
+/// Probes and their two-half reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeSet {
+    /// The probes.
+    pub probes: Vec<Probe>,
+    /// Reference irradiance (RGB) per probe, two independent halves.
+    pub reference: ReferenceHalves,
+    /// Rays traced for the reference.
+    pub rays: u64,
+    /// Wall-clock seconds of placement and reference.
+    pub seconds: f64,
+}
+
+/// Probe placement and reference tracing on one scene (BVH built once).
+pub struct Instrument<'a> {
+    scene: &'a Scene,
+    tracer: PathTracer<'a>,
+    params: PathParams,
+}
+
+impl<'a> Instrument<'a> {
+    /// Prepares `scene` (its full geometry: the truth) with the bake's path
+    /// settings (bounces, Russian roulette, environment).
+    pub fn new(scene: &'a Scene, bake: &BakeSettings) -> Result<Instrument<'a>> {
+        bake.validate()?;
+        Ok(Instrument {
+            scene,
+            tracer: PathTracer::new(scene)?,
+            params: bake.path_params(),
+        })
+    }
+
+    /// Places probes and traces their reference (module doc).
+    pub fn probe_set(&self, settings: &ProbeSettings) -> Result<ProbeSet> {
+        settings.validate()?;
+        let start = Instant::now();
+        let probes = self.place(settings)?;
+        let (first, r1) = self.reference(&probes, settings, 0);
+        let (second, r2) = self.reference(&probes, settings, 1);
+        Ok(ProbeSet {
+            probes,
+            reference: ReferenceHalves { first, second },
+            rays: r1 + r2,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Global triangle ids of gridded objects and their area distribution.
+    fn gridded_triangles(&self) -> Result<(Vec<u32>, Distribution)> {
+        let tracer = self.tracer.tracer();
+        let mut ids = Vec::new();
+        let mut areas = Vec::new();
+        for (g, prim) in tracer.prims().iter().enumerate() {
+            if self.scene.objects[prim.object as usize].grid.is_none() {
+                continue;
+            }
+            let [a, b, c] = tracer.corners(g as u32);
+            let area = 0.5 * f64::from((b - a).cross(c - a).length());
+            if area > 0.0 && area.is_finite() {
+                ids.push(g as u32);
+                areas.push(area);
+            }
+        }
+        match Distribution::new(&areas) {
+            Some(d) => Ok((ids, d)),
+            None => Err(BakeError::InvalidSetting {
+                setting: "probes",
+                message: "no object with a grid has a triangle of non-zero area to place probes on"
+                    .into(),
+            }),
+        }
+    }
+
+    fn place(&self, settings: &ProbeSettings) -> Result<Vec<Probe>> {
+        let (ids, dist) = self.gridded_triangles()?;
+        let placed: Vec<Option<Probe>> = (0..settings.count as u64)
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = Rng::for_item(settings.seed, PROBE_GROUP, i);
+                let tries = if settings.visible_from.is_some() {
+                    VISIBILITY_TRIES
+                } else {
+                    1
+                };
+                (0..tries).find_map(|_| {
+                    let g = ids[dist.sample(rng.next_f32())];
+                    let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
+                    let probe = self.probe_on(g, bary);
+                    match &settings.visible_from {
+                        Some(camera) if !self.sees(camera, &probe, g) => None,
+                        _ => Some(probe),
+                    }
+                })
+            })
+            .collect();
+        let probes: Vec<Probe> = placed.into_iter().flatten().collect();
+        if probes.len() < settings.count {
+            return Err(BakeError::InvalidSetting {
+                setting: "probes",
+                message: format!(
+                    "only {} of {} probes found a gridded surface the camera sees \
+                     ({VISIBILITY_TRIES} tries each): the camera sees too little of the gridded objects",
+                    probes.len(),
+                    settings.count
+                ),
+            });
+        }
+        Ok(probes)
+    }
+
+    /// The probe at barycentrics `bary` of global triangle `g`.
+    fn probe_on(&self, g: u32, bary: Vec2) -> Probe {
+        let tracer = self.tracer.tracer();
+        let prim = tracer.prims()[g as usize];
+        let [a, b, c] = tracer.corners(g);
+        let w = Vec3::new(1.0 - bary.x - bary.y, bary.x, bary.y);
+        let point = a * w.x + b * w.y + c * w.z;
+        let geometric = (b - a).cross(c - a).normalize_or(Vec3::Y);
+        let mesh = &self.scene.objects[prim.object as usize].mesh;
+        let tri = mesh.triangles[prim.triangle as usize];
+        let shading = tri
+            .iter()
+            .zip([w.x, w.y, w.z])
+            .try_fold(Vec3::ZERO, |acc, (&v, wv)| {
+                mesh.normals.get(v as usize).map(|n| acc + *n * wv)
+            })
+            .and_then(|n| n.try_normalize())
+            .filter(|n| n.is_finite())
+            .unwrap_or(geometric);
+        // The lit side is the one the shading normal points to.
+        let geometric = if shading.dot(geometric) < 0.0 {
+            -geometric
+        } else {
+            geometric
+        };
+        Probe {
+            point,
+            normal: shading,
+            geometric_normal: geometric,
+            object: prim.object as usize,
+        }
+    }
+
+    /// Whether `camera` sees `probe` (front-facing, first hit is triangle `g`
+    /// or at the probe's distance).
+    fn sees(&self, camera: &Camera, probe: &Probe, g: u32) -> bool {
+        let to = probe.point - camera.position;
+        let dist = to.length();
+        let Some(dir) = to.try_normalize() else {
+            return false;
+        };
+        if probe.geometric_normal.dot(dir) >= 0.0 || !camera_frustum_contains(camera, dir) {
+            return false;
+        }
+        match self
+            .tracer
+            .tracer()
+            .closest_hit(camera.position, dir, dist * 1.001)
+        {
+            Some(hit) => hit.global == g || hit.t >= dist * 0.999,
+            None => true,
+        }
+    }
+
+    /// Half `h` of the reference at every probe, and its ray count.
+    fn reference(&self, probes: &[Probe], settings: &ProbeSettings, h: u64) -> (Vec<Vec3>, u64) {
+        let results: Vec<(Vec3, u64)> = probes
+            .par_iter()
+            .enumerate()
+            .map(|(i, probe)| {
+                let mut rng = Rng::for_item(settings.seed, REFERENCE_GROUP + h, i as u64);
+                self.irradiance(probe, settings.paths_per_half, &mut rng)
+            })
+            .collect();
+        let rays = results.iter().map(|r| r.1).sum();
+        (results.into_iter().map(|r| r.0).collect(), rays)
+    }
+
+    /// `E(p, n)` from `m` cosine-distributed paths (module doc), and rays.
+    fn irradiance(&self, probe: &Probe, m: u32, rng: &mut Rng) -> (Vec3, u64) {
+        let seq = SphereSequence::new(rng);
+        let origin = offset_ray_origin(probe.point, probe.geometric_normal);
+        let mut stats = TraceStats::default();
+        let mut sum = glam::DVec3::ZERO;
+        for j in 0..m {
+            let u = seq.point(j);
+            let dir = cosine_hemisphere(probe.normal, u.x, u.y);
+            if dir.dot(probe.geometric_normal) <= 0.0 {
+                continue;
+            }
+            let (l, _) = self
+                .tracer
+                .incoming(origin, dir, &self.params, rng, &mut stats);
+            if l.is_finite() {
+                sum += l.as_dvec3();
+            }
+        }
+        ((sum * f64::from(PI) / f64::from(m)).as_vec3(), stats.rays())
+    }
+}
+
+/// Whether the unit world direction `dir` lies inside `camera`'s vertical
+/// field of view and a square horizontal one of the same angle or wider
+/// (its aspect ratio, 1 when the file fixes none).
+fn camera_frustum_contains(camera: &Camera, dir: Vec3) -> bool {
+    let local = camera.rotation.normalize().inverse() * dir;
+    if local.z >= 0.0 {
+        return false;
+    }
+    let tan = (camera.yfov * 0.5).tan();
+    let aspect = camera.aspect_ratio.unwrap_or(1.0).max(1e-3);
+    let (x, y) = (local.x / -local.z, local.y / -local.z);
+    y.abs() <= tan && x.abs() <= tan * aspect
+}

@@ -1,0 +1,157 @@
+//! The accuracy instrument on scenes with known answers: its error estimate
+//! is unbiased whatever the reference's noise, and it places probes where it
+//! says it does.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::f32::consts::PI;
+
+use common::*;
+use glam::Vec3;
+use ivg_bake::BakeSettings;
+use ivg_bake::accuracy::{Instrument, ProbeSettings};
+use ivg_scene::{Camera, GridSpec, Scene};
+
+/// A closed unit box, walls of albedo ½ emitting 1 inwards, with a 3D grid:
+/// radiance is `Le/(1 − ρ) = 2` everywhere inside, so every inward-facing
+/// probe has irradiance `2π` exactly.
+fn furnace() -> Scene {
+    let mut walls = object(
+        "furnace",
+        box_mesh(Vec3::ZERO, Vec3::ONE, 2, true),
+        0,
+        Some(GridSpec::Volume {
+            resolution: [3, 3, 3],
+            margin: 0.0,
+        }),
+    );
+    // Flat walls: without vertex normals a probe's shading normal is the
+    // geometric one (box_mesh shares corner vertices, whose normals are smoothed).
+    walls.mesh.normals.clear();
+    scene(
+        vec![walls],
+        vec![emissive(Vec3::splat(0.5), Vec3::ONE)],
+        Vec::new(),
+    )
+}
+
+fn settings() -> BakeSettings {
+    BakeSettings {
+        max_bounces: 32,
+        seed: 3,
+        ..BakeSettings::production()
+    }
+}
+
+#[test]
+fn furnace_error_is_measured_through_a_noisy_reference() {
+    let scene = furnace();
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let probes = ProbeSettings {
+        count: 4096,
+        paths_per_half: 4,
+        ..ProbeSettings::standard()
+    };
+    let set = instrument.probe_set(&probes).unwrap();
+    let exact = vec![Vec3::splat(2.0 * PI); set.probes.len()];
+    let high: Vec<Vec3> = exact.iter().map(|e| *e * 1.05).collect();
+
+    // The reference halves really are noisy: each half alone is far off.
+    let own = set.reference.self_noise().unwrap();
+    assert!(own.rms() > 0.1, "reference noise {own}");
+
+    let e = set.reference.error(&high).unwrap();
+    let [lo, hi] = e.rms_ci();
+    assert!(lo <= 0.05 && 0.05 <= hi, "1.05× truth measured {e}");
+    assert!(hi - lo < 0.03, "interval too wide to mean anything: {e}");
+    let zero = set.reference.error(&exact).unwrap();
+    assert!(zero.within_noise(), "the truth measured {zero}");
+    let naive = set.reference.naive_error(&high).unwrap();
+    println!("reference noise {own}; 1.05×: {e}; exact: {zero}; naive for 1.05×: {naive}");
+    assert!(
+        naive.rms() > 3.0 * e.rms(),
+        "naive {naive} should drown the 5% in the reference's noise"
+    );
+}
+
+#[test]
+fn probes_lie_on_gridded_surfaces_with_their_normals() {
+    // The furnace has a grid; a second box without one must get no probe.
+    let mut scene = furnace();
+    let mut other = object(
+        "no grid",
+        box_mesh(Vec3::splat(3.0), Vec3::splat(4.0), 1, false),
+        0,
+        None,
+    );
+    other.grid = None;
+    scene.objects.push(other);
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let probes = ProbeSettings {
+        count: 512,
+        paths_per_half: 1,
+        ..ProbeSettings::standard()
+    };
+    let set = instrument.probe_set(&probes).unwrap();
+    assert_eq!(set.probes.len(), 512);
+    for p in &set.probes {
+        assert_eq!(p.object, 0);
+        // On a wall of the unit box, normal pointing inwards.
+        let inside = p.point + p.normal * 0.01;
+        assert!(
+            inside.min_element() > 0.0 && inside.max_element() < 1.0,
+            "{p:?}"
+        );
+        assert!((p.normal.length() - 1.0).abs() < 1e-4);
+    }
+    // Same seed, same probes and reference.
+    let again = instrument.probe_set(&probes).unwrap();
+    assert_eq!((again.probes, again.reference), (set.probes, set.reference));
+}
+
+#[test]
+fn camera_visibility_keeps_only_what_the_camera_sees() {
+    let scene = furnace();
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    // Inside the box looking down −Z at the back wall (z = 0).
+    let mut camera = Camera::look_at(
+        "cam",
+        Vec3::new(0.5, 0.5, 0.9),
+        Vec3::new(0.5, 0.5, 0.0),
+        Vec3::Y,
+        0.5,
+    );
+    camera.aspect_ratio = Some(1.0);
+    let probes = ProbeSettings {
+        count: 256,
+        paths_per_half: 1,
+        visible_from: Some(camera),
+        ..ProbeSettings::standard()
+    };
+    let set = instrument.probe_set(&probes).unwrap();
+    for p in &set.probes {
+        // A narrow view straight at the back wall sees only it.
+        assert!(p.point.z < 1e-4, "{p:?}");
+    }
+}
+
+#[test]
+fn bad_probe_settings_are_clear_errors() {
+    let scene = furnace();
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let zero = ProbeSettings {
+        count: 0,
+        ..ProbeSettings::standard()
+    };
+    let err = instrument.probe_set(&zero).unwrap_err().to_string();
+    assert!(err.contains("probes"), "{err}");
+    let mut no_grid = furnace();
+    no_grid.objects[0].grid = None;
+    let instrument = Instrument::new(&no_grid, &settings()).unwrap();
+    let err = instrument
+        .probe_set(&ProbeSettings::standard())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no object with a grid"), "{err}");
+}
