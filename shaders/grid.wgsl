@@ -6,7 +6,11 @@
 //
 // This file is prepended to direct.wgsl (fs_main calls grid_irradiance when
 // HAS_GRIDS) and also stands alone for the compute twin cs_grid_reconstruct
-// used by the GPU tests.
+// used by the GPU tests; basis.wgsl is prepended to it.
+
+// Which reconstruction basis the grid's texels hold (the BASIS_* codes of
+// basis.wgsl): one per pipeline variant, so only that basis runs.
+override GRID_BASIS: u32 = 0u;
 
 // GpuGrid v1 (crates/render/src/grid.rs).
 struct Grid {
@@ -60,16 +64,52 @@ fn grid_hemisphere(t: vec3<f32>, d: u32, n: vec3<f32>) -> vec3<f32> {
     );
 }
 
-// Irradiance (per colour) at p for the unit normal n, the paper's formula
+// The paper's formula at vertex coordinates t for the unit normal n:
 // E = (I_{sx·x} nx² + I_{sy·y} ny² + I_{sz·z} nz²) · n, clamped at 0.
-fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let t = grid_vertex_coords(p);
+fn grid_irradiance_paper(t: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let w = n * n;
     let dx = select(1u, 0u, n.x >= 0.0);
     let dy = select(3u, 2u, n.y >= 0.0);
     let dz = select(5u, 4u, n.z >= 0.0);
     let e = grid_hemisphere(t, dx, n) * w.x + grid_hemisphere(t, dy, n) * w.y + grid_hemisphere(t, dz, n) * w.z;
     return max(e, vec3<f32>(0.0));
+}
+
+// The coefficients of every slab (at most 7: 28 floats) filtered at t, for
+// the bases other than the paper's.
+fn grid_coefficients(t: vec3<f32>) -> array<f32, 28> {
+    var f: array<f32, 28>;
+    let slabs = min(u32(grid.resolution.w), 7u);
+    for (var s = 0u; s < slabs; s = s + 1u) {
+        let v = grid_slab(t, s);
+        f[4u * s] = v.x;
+        f[4u * s + 1u] = v.y;
+        f[4u * s + 2u] = v.z;
+        f[4u * s + 3u] = v.w;
+    }
+    return f;
+}
+
+// Irradiance (per colour) at p for the unit normal n, in the grid's basis.
+fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let t = grid_vertex_coords(p);
+    switch GRID_BASIS {
+        case 1u: {
+            return basis_ambient_cube(grid_coefficients(t), n);
+        }
+        case 2u: {
+            return basis_sh(grid_coefficients(t), 4u, 1.0, 1.0, n);
+        }
+        case 3u: {
+            return basis_sh(grid_coefficients(t), 9u, 1.0, 1.0, n);
+        }
+        case 4u: {
+            return basis_sh(grid_coefficients(t), 9u, SH_WINDOW_L1, SH_WINDOW_L2, n);
+        }
+        default: {
+            return grid_irradiance_paper(t, n);
+        }
+    }
 }
 
 // The compute twin for tests: one query (point, normal) per invocation.

@@ -10,6 +10,10 @@
 //! I_δ,c ≈ (4π / N) Σ_i L_c,i ω_i [ω_i · δ > 0]
 //! ```
 //!
+//! The same samples also give the SH L2 projection of the radiance,
+//! `c_k,c ≈ (4π / N) Σ_i L_c,i Y_k(ω_i)`, for the other reconstruction
+//! bases ([`crate::basis`]).
+//!
 //! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
 //! of `X_i = 4π L_c,i (ω_i · δ)⁺`, `sqrt((E[X²] − E[X]²)/(N − 1))`, averaged
 //! over the colours. It treats the samples as independent, which overstates
@@ -34,6 +38,7 @@ use glam::Vec3;
 use ivg_scene::{BakeConfig, BakePreset, Scene};
 use rayon::prelude::*;
 
+use crate::basis::{SH_FLOATS, accumulate_sh};
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout, irradiance_index};
@@ -157,6 +162,9 @@ impl BakeSettings {
 pub struct VertexSample {
     /// The 54 floats (see [`crate::grid`]).
     pub irradiance: [f32; FLOATS_PER_VERTEX],
+    /// The SH L2 projection of the incident radiance, from the same samples
+    /// (27 floats, see [`crate::basis`]).
+    pub sh: [f32; SH_FLOATS],
     /// Standard error of `I_δ · δ` per direction, mean over RGB.
     pub std_error: [f32; 6],
     /// Fraction of rays whose first hit was a back face.
@@ -232,6 +240,9 @@ impl std::fmt::Display for BakeReport {
                 g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
             )?;
         }
+        if !self.grids.is_empty() {
+            write!(f, "{}", crate::basis::describe_bases(&crate::Basis::ALL))?;
+        }
         for w in &self.warnings {
             writeln!(f, "warning: {w}")?;
         }
@@ -283,6 +294,7 @@ impl<'a> Baker<'a> {
         let n = s.samples_per_vertex;
         let mut sum = [0.0f64; FLOATS_PER_VERTEX];
         let mut sum_sq = [0.0f64; 18];
+        let mut sh_sum = [0.0f64; SH_FLOATS];
         let mut back = 0u32;
         let mut nan = 0u64;
         let mut stats = TraceStats::default();
@@ -300,6 +312,7 @@ impl<'a> Baker<'a> {
             }
             let x = l.as_dvec3() * (4.0 * PI);
             let wd = w.as_dvec3();
+            accumulate_sh(&mut sh_sum, x, wd);
             for axis in 0..3 {
                 let d = 2 * axis + usize::from(w[axis] < 0.0);
                 let along = wd[axis].abs();
@@ -331,6 +344,7 @@ impl<'a> Baker<'a> {
         }
         VertexSample {
             irradiance,
+            sh: sh_sum.map(|s| (s / nf) as f32),
             std_error,
             backface_ratio: back as f32 / n as f32,
             nan_samples: nan,
@@ -405,6 +419,7 @@ pub fn bake(
         }
         let samples: Vec<VertexSample> = samples.into_iter().flatten().collect();
         let mut irradiance = Vec::with_capacity(samples.len());
+        let mut sh = Vec::with_capacity(samples.len());
         let mut std_error = Vec::with_capacity(samples.len());
         let mut backface_ratio = Vec::with_capacity(samples.len());
         let mut valid = Vec::with_capacity(samples.len());
@@ -418,6 +433,7 @@ pub fn bake(
                 se_n += 6;
             }
             irradiance.push(s.irradiance);
+            sh.push(s.sh);
             std_error.push(s.std_error);
             backface_ratio.push(s.backface_ratio);
             valid.push(ok);
@@ -425,6 +441,8 @@ pub fn bake(
         let (state, _) = fill_invalid(layout.resolution, &valid, &mut std_error);
         let (state2, counts) = fill_invalid(layout.resolution, &valid, &mut irradiance);
         debug_assert_eq!(state, state2);
+        let (state3, _) = fill_invalid(layout.resolution, &valid, &mut sh);
+        debug_assert_eq!(state, state3);
         reports.push(GridReport {
             object: layout.object.clone(),
             vertices: samples.len(),
@@ -437,6 +455,7 @@ pub fn bake(
             layout,
             samples_per_vertex: settings.samples_per_vertex,
             irradiance,
+            sh,
             std_error,
             backface_ratio,
             state,
@@ -462,7 +481,7 @@ pub fn bake(
     }
     let grid_bytes: usize = grids
         .iter()
-        .map(|g| g.irradiance.len() * (FLOATS_PER_VERTEX * 4 + 6 * 4 + 4 + 1))
+        .map(|g| g.irradiance.len() * ((FLOATS_PER_VERTEX + SH_FLOATS) * 4 + 6 * 4 + 4 + 1))
         .sum();
     let rays = stats.rays();
     Ok(Bake {

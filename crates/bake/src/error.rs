@@ -33,6 +33,19 @@ pub enum BakeError {
     /// The scene's geometry cannot be traced.
     #[error("scene geometry: {0}")]
     Geometry(String),
+    /// A grid lacks the data a reconstruction basis needs.
+    #[error(
+        "grid of object `{object}`: basis `{basis}` needs the SH data of a grid baked with \
+         format version 2 or later; this grid has {available} (re-bake it for `{basis}`)"
+    )]
+    BasisUnavailable {
+        /// The grid's object.
+        object: String,
+        /// The basis asked for.
+        basis: &'static str,
+        /// The bases it can use, comma-separated.
+        available: String,
+    },
     /// The bake was cancelled through its cancel flag.
     #[error("the bake was cancelled")]
     Cancelled,

@@ -18,6 +18,9 @@
 //! - `stderr.<d>`: standard error of `I_d · d` (mean over RGB), f32.
 //! - `backface`: fraction of the vertex's rays whose first hit was a back face, f32.
 //! - `state`: u32, 1 valid, 2 invalid and filled from neighbours, 0 unassigned.
+//! - `SH.<k>.<c>` (version 2, when the grid has SH data): coefficient
+//!   `k ∈ 0..9` of colour `c` of the SH L2 projection of the incident
+//!   radiance ([`crate::basis`], float `k·3 + c`), same precision as `I.*`.
 //!
 //! Header attributes (layer attributes, all required by the loader):
 //! `ivgFormatVersion` (i32), `ivgKind` (`volume` | `planar`), `ivgObject`
@@ -26,7 +29,13 @@
 //! [`crate::grid`] for the vertex-position formula), `ivgOffset` (f32),
 //! `ivgBoundsMin`, `ivgBoundsMax` (f32 × 3: world AABB of the vertices),
 //! `ivgSamples` (i32, sphere samples per vertex), `ivgPrecision` (`f16` |
-//! `f32`) and `ivgUnits` (text).
+//! `f32`), `ivgUnits` (text) and, from version 2, `ivgBases` (text: the
+//! comma-separated [`Basis`] names the file's data can reconstruct; the SH
+//! channels are present exactly when it lists a basis that needs them).
+//!
+//! Version 1 files (no SH channels, no `ivgBases`) still read: their grids
+//! hold the paper's 54 values only (bases `paper`, `ambient-cube` and
+//! `paper-fit`, which derive from them).
 //!
 //! Why EXR: named float channels, lossless compression, f16 support that the
 //! GPU upload can use directly, and every image tool can inspect the files.
@@ -44,6 +53,7 @@ use exr::prelude::{
 };
 use glam::Vec3;
 
+use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
 use crate::error::{BakeError, Result};
 use crate::grid::{
     BakedGrid, DIRECTION_NAMES, FLOATS_PER_VERTEX, GridKind, GridLayout, VertexState,
@@ -51,7 +61,10 @@ use crate::grid::{
 };
 
 /// The grid file format version this crate writes and reads.
-pub const FORMAT_VERSION: i32 = 1;
+pub const FORMAT_VERSION: i32 = 2;
+
+/// The oldest grid format version this crate reads.
+pub const OLDEST_VERSION: i32 = 1;
 
 /// The units written in `ivgUnits`.
 pub const UNITS: &str = "irradiance vectors in scene radiance units x sr (W/m2 for W/(m2 sr) radiance); positions in scene units (m)";
@@ -94,6 +107,43 @@ fn v3(v: Vec3) -> AttributeValue {
     AttributeValue::FloatVec3((v.x, v.y, v.z))
 }
 
+/// The name of SH channel `(k, c)`.
+pub fn sh_channel_name(k: usize, c: usize) -> String {
+    format!("SH.{k}.{}", COLOURS[c])
+}
+
+/// One float channel at `precision`, refusing non-finite values and values
+/// beyond f16's range when writing f16.
+fn float_channel(
+    path: &Path,
+    name: &str,
+    values: Vec<f32>,
+    precision: Precision,
+) -> Result<AnyChannel<FlatSamples>> {
+    if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
+        return Err(file_err(
+            path,
+            format!("vertex {bad}: channel {name} is not finite"),
+        ));
+    }
+    let samples = match precision {
+        Precision::F32 => FlatSamples::F32(values),
+        Precision::F16 => {
+            if let Some(bad) = values.iter().position(|x| x.abs() > f32::from(f16::MAX)) {
+                return Err(file_err(
+                    path,
+                    format!(
+                        "vertex {bad}: {name} = {} exceeds the f16 range; write f32",
+                        values[bad]
+                    ),
+                ));
+            }
+            FlatSamples::F16(values.into_iter().map(f16::from_f32).collect())
+        }
+    };
+    Ok(AnyChannel::new(name, samples))
+}
+
 /// Writes `grid` to `path` atomically (temporary file, then rename).
 pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result<()> {
     let l = &grid.layout;
@@ -103,6 +153,7 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
         || grid.std_error.len() != n
         || grid.backface_ratio.len() != n
         || grid.state.len() != n
+        || !(grid.sh.is_empty() || grid.sh.len() == n)
     {
         return Err(file_err(path, "grid data does not match its resolution"));
     }
@@ -112,33 +163,12 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
             for e in 0..3 {
                 let f = irradiance_index(d, c, e);
                 let values: Vec<f32> = grid.irradiance.iter().map(|v| v[f]).collect();
-                if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
-                    return Err(file_err(
-                        path,
-                        format!(
-                            "vertex {bad}: channel {} is not finite",
-                            channel_name(d, c, e)
-                        ),
-                    ));
-                }
-                let samples = match precision {
-                    Precision::F32 => FlatSamples::F32(values),
-                    Precision::F16 => {
-                        if let Some(bad) = values.iter().position(|x| x.abs() > f32::from(f16::MAX))
-                        {
-                            return Err(file_err(
-                                path,
-                                format!(
-                                    "vertex {bad}: {} = {} exceeds the f16 range; write f32",
-                                    channel_name(d, c, e),
-                                    values[bad]
-                                ),
-                            ));
-                        }
-                        FlatSamples::F16(values.into_iter().map(f16::from_f32).collect())
-                    }
-                };
-                channels.push(AnyChannel::new(channel_name(d, c, e).as_str(), samples));
+                channels.push(float_channel(
+                    path,
+                    &channel_name(d, c, e),
+                    values,
+                    precision,
+                )?);
             }
         }
         let se: Vec<f32> = grid.std_error.iter().map(|v| v[d]).collect();
@@ -149,6 +179,19 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
             format!("stderr.{}", DIRECTION_NAMES[d]).as_str(),
             FlatSamples::F32(se),
         ));
+    }
+    for k in 0..SH_COEFFICIENTS {
+        for c in 0..3 {
+            if !grid.sh.is_empty() {
+                let values: Vec<f32> = grid.sh.iter().map(|v| v[k * 3 + c]).collect();
+                channels.push(float_channel(
+                    path,
+                    &sh_channel_name(k, c),
+                    values,
+                    precision,
+                )?);
+            }
+        }
     }
     if grid.backface_ratio.iter().any(|x| !x.is_finite()) {
         return Err(file_err(path, "a back-face ratio is not finite"));
@@ -201,6 +244,8 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
         })),
     );
     put("ivgUnits", AttributeValue::Text(text(UNITS)));
+    let bases: Vec<&str> = grid.bases().iter().map(|b| b.name()).collect();
+    put("ivgBases", AttributeValue::Text(text(&bases.join(","))));
 
     let layer = Layer::new(
         (nx, ny * nz),
@@ -317,12 +362,28 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
         _ => Err(wrong(k, "text")),
     };
     let version = get_i32("ivgFormatVersion")?;
-    if version != FORMAT_VERSION {
+    if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&version) {
         return Err(file_err(
             path,
-            format!("grid format version {version}; this build reads version {FORMAT_VERSION}"),
+            format!(
+                "grid format version {version}; this build reads versions \
+                 {OLDEST_VERSION} to {FORMAT_VERSION}"
+            ),
         ));
     }
+    let bases: Vec<Basis> = if version == 1 {
+        vec![Basis::Paper]
+    } else {
+        get_text("ivgBases")?
+            .split(',')
+            .map(|name| {
+                name.trim()
+                    .parse::<Basis>()
+                    .map_err(|e| file_err(path, format!("attribute `ivgBases`: {e}")))
+            })
+            .collect::<Result<_>>()?
+    };
+    let has_sh = bases.iter().any(|b| b.needs_sh());
     let kind = match get_text("ivgKind")?.as_str() {
         "volume" => GridKind::Volume,
         "planar" => GridKind::Planar,
@@ -452,6 +513,17 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
             std_error[v][d] = x;
         }
     }
+    let mut sh = Vec::new();
+    if has_sh {
+        sh = vec![[0.0f32; SH_FLOATS]; n];
+        for k in 0..SH_COEFFICIENTS {
+            for c in 0..3 {
+                for (v, x) in floats(&sh_channel_name(k, c))?.into_iter().enumerate() {
+                    sh[v][k * 3 + c] = x;
+                }
+            }
+        }
+    }
     let backface_ratio = floats("backface")?;
     let state = match channel("state")? {
         FlatSamples::U32(v) => v
@@ -471,26 +543,28 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
     let extra: Vec<&String> = by_name
         .keys()
         .filter(|k| {
-            !(k.starts_with("I.") || k.starts_with("stderr.") || *k == "backface" || *k == "state")
+            !(k.starts_with("I.")
+                || k.starts_with("stderr.")
+                || (has_sh && k.starts_with("SH."))
+                || *k == "backface"
+                || *k == "state")
         })
         .collect();
     if let Some(k) = extra.first() {
         return Err(file_err(path, format!("unexpected channel `{k}`")));
     }
-    if by_name.len() != FLOATS_PER_VERTEX + 8 {
+    let expected = FLOATS_PER_VERTEX + 8 + if has_sh { SH_FLOATS } else { 0 };
+    if by_name.len() != expected {
         return Err(file_err(
             path,
-            format!(
-                "{} channels, expected {}",
-                by_name.len(),
-                FLOATS_PER_VERTEX + 8
-            ),
+            format!("{} channels, expected {expected}", by_name.len()),
         ));
     }
     Ok(BakedGrid {
         layout,
         samples_per_vertex: samples as u32,
         irradiance,
+        sh,
         std_error,
         backface_ratio,
         state,
@@ -586,6 +660,7 @@ mod tests {
             layout,
             samples_per_vertex: 256,
             irradiance: (0..n).map(|_| std::array::from_fn(|_| r())).collect(),
+            sh: (0..n).map(|_| std::array::from_fn(|_| r())).collect(),
             std_error: (0..n).map(|_| std::array::from_fn(|_| r().abs())).collect(),
             backface_ratio: (0..n).map(|v| v as f32 / n as f32).collect(),
             state: (0..n)
@@ -604,13 +679,21 @@ mod tests {
         write_grid(&p, &g, Precision::F16).unwrap();
         let back = read_grid(&p).unwrap();
         let mut expect = g.clone();
-        for v in &mut expect.irradiance {
-            for x in v.iter_mut() {
-                *x = f16::from_f32(*x).to_f32();
-            }
-        }
+        let round = |x: &mut f32| *x = f16::from_f32(*x).to_f32();
+        expect.irradiance.iter_mut().flatten().for_each(round);
+        expect.sh.iter_mut().flatten().for_each(round);
         assert_eq!(back, expect);
-        // No temporary file is left behind.
+        // A grid without SH data (read from an old file) writes and reads as such.
+        let mut old = g.clone();
+        old.sh.clear();
+        write_grid(&p, &old, Precision::F32).unwrap();
+        let back = read_grid(&p).unwrap();
+        assert_eq!(back, old);
+        assert_eq!(
+            back.bases(),
+            [Basis::Paper, Basis::AmbientCube, Basis::PaperFit]
+        );
+        // No temporary file is left behind (other tests write beside it).
         let leftovers = std::fs::read_dir(p.parent().unwrap())
             .unwrap()
             .filter(|e| {
@@ -618,7 +701,7 @@ mod tests {
                     .unwrap()
                     .file_name()
                     .to_string_lossy()
-                    .ends_with(".tmp")
+                    .starts_with(".exact.exr.")
             })
             .count();
         assert_eq!(leftovers, 0);
@@ -710,5 +793,53 @@ mod tests {
             }
         });
         assert!(e.contains("code 7"), "{e}");
+        let e = edit(&|l| {
+            l.attributes.other.insert(
+                Text::from("ivgBases"),
+                AttributeValue::Text(text("paper,sh-l9")),
+            );
+        });
+        assert!(
+            e.contains("edited.exr") && e.contains("ivgBases") && e.contains("`sh-l9`"),
+            "{e}"
+        );
+        let e = edit(&|l| {
+            l.channel_data
+                .list
+                .retain(|c| c.name.to_string() != "SH.4.B");
+        });
+        assert!(e.contains("missing channel `SH.4.B`"), "{e}");
+    }
+
+    /// A version-1 file (the paper's 54 values, no SH channels, no
+    /// `ivgBases`) still reads, as a grid of the paper-derived bases.
+    #[test]
+    fn version_1_files_read_as_paper() {
+        let g = grid();
+        let p = temp("v1.exr");
+        write_grid(&p, &g, Precision::F32).unwrap();
+        let mut layer = read_layer(&p).unwrap();
+        layer
+            .channel_data
+            .list
+            .retain(|c| !c.name.to_string().starts_with("SH."));
+        layer.attributes.other.remove(&Text::from("ivgBases"));
+        layer
+            .attributes
+            .other
+            .insert(Text::from("ivgFormatVersion"), AttributeValue::I32(1));
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let back = read_grid(&p).unwrap();
+        let mut expect = g.clone();
+        expect.sh.clear();
+        assert_eq!(back, expect);
+        assert!(!back.bases().contains(&Basis::ShL2));
+        let e = back
+            .irradiance_at(Vec3::ZERO, Vec3::Y, Basis::ShL2)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("statue") && e.contains("sh-l2"), "{e}");
+        back.irradiance_at(Vec3::ZERO, Vec3::Y, Basis::Paper)
+            .unwrap();
     }
 }

@@ -123,6 +123,9 @@ pub struct BakedGrid {
     pub samples_per_vertex: u32,
     /// 54 floats per vertex (W·m⁻² in the scene's radiance units × sr).
     pub irradiance: Vec<[f32; FLOATS_PER_VERTEX]>,
+    /// Per vertex, the SH L2 projection of the incident radiance (27 floats,
+    /// [`crate::basis`]); empty for grids read from version-1 files.
+    pub sh: Vec<[f32; crate::basis::SH_FLOATS]>,
     /// Per vertex and direction δ: the standard error of `I_δ · δ`, mean over RGB.
     pub std_error: Vec<[f32; 6]>,
     /// Per vertex: fraction of its rays whose first hit was a back face.

@@ -17,7 +17,7 @@
 //!
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
-//! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
+//! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`exr_file`] (grid and image files) and [`reference`] (reference images).
 //!
@@ -67,6 +67,7 @@
 //! ```
 
 pub mod bake;
+pub mod basis;
 pub mod error;
 pub mod exr_file;
 pub mod fill;
@@ -77,6 +78,7 @@ pub mod sampling;
 pub mod trace;
 
 pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
+pub use basis::Basis;
 pub use error::{BakeError, Result};
 pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
