@@ -7,10 +7,33 @@ use anyhow::Result;
 
 /// Loads `file` (the built-in scene when `None`) and prints its description.
 pub fn run(file: Option<&Path>) -> Result<()> {
+    if let Some(path) =
+        file.filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")))
+    {
+        return grid(path);
+    }
     let start = Instant::now();
     let scene = crate::load_scene(file)?;
     let elapsed = start.elapsed();
     print!("{}", ivg_scene::summary::describe(&scene));
     println!("loaded in {:.2} s", elapsed.as_secs_f64());
+    Ok(())
+}
+
+/// Describes a grid file: layout, samples and the bases its data holds.
+fn grid(path: &Path) -> Result<()> {
+    let g = ivg_bake::read_grid(path)?;
+    let l = &g.layout;
+    println!(
+        "grid file {}: object `{}`, {:?} grid, {}×{}×{} vertices, {} samples per vertex",
+        path.display(),
+        l.object,
+        l.kind,
+        l.resolution[0],
+        l.resolution[1],
+        l.resolution[2],
+        g.samples_per_vertex
+    );
+    print!("{}", ivg_bake::basis::describe_bases(&g.bases()));
     Ok(())
 }

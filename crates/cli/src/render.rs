@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
+use ivg_bake::Basis;
 use ivg_render::{DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::Scene;
 
@@ -52,7 +53,8 @@ impl Detail {
 /// A renderer of `scene` for `detail`: of the full scene for `full`, else of
 /// the simplified one with the files of `detail_dir` attached (required for
 /// `apo` and `atlas`, and at least one object must have that structure).
-/// Grids from `grids` load into either, matched by object name.
+/// Grids from `grids` load into either, matched by object name, drawn in
+/// `basis`.
 pub fn detail_renderer(
     gpu: &GpuContext,
     scene: &Scene,
@@ -60,6 +62,7 @@ pub fn detail_renderer(
     detail: Detail,
     grids: Option<&Path>,
     detail_dir: Option<&Path>,
+    basis: Basis,
 ) -> Result<Renderer> {
     let drawn = if detail == Detail::Full {
         scene
@@ -67,6 +70,7 @@ pub fn detail_renderer(
         simplified
     };
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, drawn, RendererSettings::default())?;
+    renderer.set_grid_basis(basis);
     if let Some(dir) = grids {
         renderer.load_grids(dir)?;
     }
@@ -131,6 +135,10 @@ pub struct RenderArgs {
     /// Folder of .apo/.atlas files written by `ivg detail` (for --detail apo|atlas).
     #[arg(long)]
     pub detail_dir: Option<PathBuf>,
+    /// Reconstruction basis of the grids: paper, ambient-cube, sh-l1, sh-l2,
+    /// sh-l2-windowed or paper-fit (the sh-* bases need grids baked with SH).
+    #[arg(long, default_value_t = Basis::DEFAULT)]
+    pub basis: Basis,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -151,6 +159,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         args.detail,
         args.grids.as_deref(),
         args.detail_dir.as_deref(),
+        args.basis,
     )?;
     let options = RenderOptions {
         detail: args.detail.mode(),

@@ -24,6 +24,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 // wgpu's NDC: y up, depth in [0, 1] (glam's Direct3D convention).
 use glam::camera::rh::proj::directx as proj;
+use ivg_bake::Basis;
 use ivg_scene::{Light, LightKind};
 
 use crate::detail_pass::DetailMode;
@@ -118,6 +119,8 @@ pub struct VariantKey {
     pub double_sided: bool,
     /// `HAS_GRIDS`: the object has a grid attached.
     pub grid: bool,
+    /// `GRID_BASIS`: the basis of its grid (`paper` when it has none).
+    pub basis: Basis,
     /// `HAS_APO` / `HAS_ATLAS` (entry point `vs_atlas`); never with `normal_map`.
     pub detail: DetailMode,
     /// `HAS_VERTEX_COLORS`: the mesh has vertex colours (they multiply the albedo).
@@ -134,8 +137,9 @@ impl VariantKey {
         if self.normal_map {
             parts.push("normal map");
         }
+        let grid = format!("grid {}", self.basis);
         if self.grid {
-            parts.push("grid");
+            parts.push(&grid);
         }
         if self.detail != DetailMode::Simplified {
             parts.push(self.detail.label());
@@ -249,6 +253,7 @@ impl DirectPipelines {
                 ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
                 ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
                 ("HAS_GRIDS", f64::from(u8::from(key.grid))),
+                ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
                 (
                     "HAS_APO",
                     f64::from(u8::from(key.detail == DetailMode::Apo)),

@@ -5,7 +5,20 @@
 //! fragment with the paper's formula in `shaders/grid.wgsl`. [`CpuGrid`] is
 //! the same reconstruction in Rust, texel for texel, used to test the shader.
 //!
-//! # GPU layout (v1)
+//! # Bases
+//!
+//! A grid is packed for one reconstruction [`Basis`] ([`CpuGrid::with_basis`]):
+//! the texels hold that basis's `K` coefficients per vertex
+//! ([`Basis::coefficients`]: 54 for `paper`, 18 for `ambient-cube`, 12 for
+//! `sh-l1`, 27 for `sh-l2`, `sh-l2-windowed` and `paper-fit`) in
+//! `S = ⌈K/4⌉` slabs laid out as below (float `f` in slab `⌊f/4⌋`, channel
+//! `f mod 4`, the rest zero), and the pipeline variant's override
+//! `GRID_BASIS` ([`basis_code`]) selects the shader function of
+//! `shaders/basis.wgsl` that reconstructs it (`paper` keeps the paper's
+//! slab-wise formula below). `paper-fit` is packed as its fitted SH L2
+//! coefficients and drawn by the `sh-l2` function.
+//!
+//! # GPU layout (v1, the `paper` basis)
 //!
 //! A grid of `nx × ny × nz` vertices (`nz = 1` for 2D) with the 54 floats
 //! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) becomes a 3D texture
@@ -58,13 +71,30 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
 use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::{BakedGrid, GridKind};
+use ivg_bake::{BakedGrid, Basis, GridKind};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
 
-/// Slabs of four floats per vertex (54 floats + 2 zeros).
+/// Slabs of four floats per vertex of the `paper` basis (54 floats + 2 zeros).
 pub const SLABS: u32 = 14;
+
+/// The `GRID_BASIS` code of `grid.wgsl` (the `BASIS_*` constants of
+/// `basis.wgsl`) that reconstructs `basis`.
+pub const fn basis_code(basis: Basis) -> u32 {
+    match basis {
+        Basis::Paper => 0,
+        Basis::AmbientCube => 1,
+        Basis::ShL1 => 2,
+        Basis::ShL2 | Basis::PaperFit => 3,
+        Basis::ShL2Windowed => 4,
+    }
+}
+
+/// Slabs of four floats a vertex of `basis` needs on the GPU.
+pub const fn slabs(basis: Basis) -> u32 {
+    basis.coefficients_per_vertex().div_ceil(4) as u32
+}
 /// Format of the grid textures.
 pub const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
@@ -80,7 +110,7 @@ pub struct GpuGrid {
     pub axis_v: [f32; 4],
     /// Same for n.
     pub axis_n: [f32; 4],
-    /// `(nx, ny, nz, SLABS)`.
+    /// `(nx, ny, nz, slabs)`.
     pub resolution: [f32; 4],
 }
 
@@ -91,6 +121,8 @@ pub struct CpuGrid {
     pub object: String,
     /// 3D or 2D.
     pub kind: GridKind,
+    /// The basis its texels hold.
+    pub basis: Basis,
     /// The uniform.
     pub params: GpuGrid,
     /// `[nx, ny, nz]`.
@@ -107,8 +139,14 @@ fn grid_error(object: &str, message: String) -> RenderError {
 }
 
 impl CpuGrid {
-    /// Packs `grid` (see the module doc); errors name the object and what is wrong.
+    /// Packs `grid` for the `paper` basis (see the module doc); errors name
+    /// the object and what is wrong.
     pub fn new(grid: &BakedGrid) -> Result<CpuGrid> {
+        CpuGrid::with_basis(grid, Basis::Paper)
+    }
+
+    /// Packs `grid` for `basis`; an error when the grid lacks its data.
+    pub fn with_basis(grid: &BakedGrid, basis: Basis) -> Result<CpuGrid> {
         let l = &grid.layout;
         let bad = |m: String| grid_error(&l.object, m);
         let [nx, ny, nz] = l.resolution;
@@ -130,6 +168,9 @@ impl CpuGrid {
                 grid.irradiance.len()
             )));
         }
+        if basis.needs_sh() && !grid.has_sh() {
+            return Err(bad(grid.unavailable(basis).to_string()));
+        }
         if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
             || l.basis.iter().any(|b| !b.is_finite())
         {
@@ -150,17 +191,20 @@ impl CpuGrid {
             axis_u: axis(0, nx),
             axis_v: axis(1, ny),
             axis_n: axis(2, nz),
-            resolution: [nx as f32, ny as f32, nz as f32, SLABS as f32],
+            resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
         };
         let max = f32::from(f16::MAX);
-        let mut texels = vec![0u16; count * SLABS as usize * 4];
+        let mut texels = vec![0u16; count * slabs(basis) as usize * 4];
         let per_slab = count * 4;
-        for (v, values) in grid.irradiance.iter().enumerate() {
+        for (v, paper) in grid.irradiance.iter().enumerate() {
             let [i, j, k] = [
                 v % nx as usize,
                 (v / nx as usize) % ny as usize,
                 v / (nx as usize * ny as usize),
             ];
+            let values = basis
+                .coefficients(paper, grid.sh.get(v))
+                .ok_or_else(|| bad(grid.unavailable(basis).to_string()))?;
             for (f, &value) in values.iter().enumerate() {
                 if !value.is_finite() || value.abs() > max {
                     return Err(bad(format!(
@@ -177,19 +221,25 @@ impl CpuGrid {
         Ok(CpuGrid {
             object: l.object.clone(),
             kind: l.kind,
+            basis,
             params,
             resolution: l.resolution,
             texels,
         })
     }
 
-    /// Texture size: `nx × ny × (SLABS·nz)`.
+    /// Slabs per vertex.
+    pub fn slabs(&self) -> u32 {
+        self.params.resolution[3] as u32
+    }
+
+    /// Texture size: `nx × ny × (slabs·nz)`.
     pub fn extent(&self) -> wgpu::Extent3d {
         let [nx, ny, nz] = self.resolution;
         wgpu::Extent3d {
             width: nx,
             height: ny,
-            depth_or_array_layers: nz * SLABS,
+            depth_or_array_layers: nz * self.slabs(),
         }
     }
 
@@ -260,10 +310,25 @@ impl CpuGrid {
         Vec3::new(dot(o), dot(o + 3), dot(o + 6))
     }
 
-    /// `grid_irradiance`: the paper's reconstruction at `p` for the unit
-    /// normal `n` (irradiance per colour; radiance is `albedo/π` times this).
+    /// `grid_irradiance`: the reconstruction in the grid's basis at `p` for
+    /// the unit normal `n` (irradiance per colour; radiance is `albedo/π`
+    /// times this).
     pub fn reconstruct(&self, p: Vec3, n: Vec3) -> Vec3 {
         let t = self.vertex_coords(p);
+        if self.basis == Basis::Paper {
+            return self.reconstruct_paper(t, n);
+        }
+        // `grid_coefficients`, then the basis.wgsl function of the basis.
+        let mut f = Vec::with_capacity(self.slabs() as usize * 4);
+        for s in 0..self.slabs() {
+            f.extend_from_slice(&self.slab(t, s));
+        }
+        f.truncate(self.basis.coefficients_per_vertex());
+        self.basis.irradiance(&f, n)
+    }
+
+    /// `grid_irradiance_paper`: the paper's formula at vertex coordinates `t`.
+    fn reconstruct_paper(&self, t: Vec3, n: Vec3) -> Vec3 {
         let w = n * n;
         let dx = if n.x >= 0.0 { 0 } else { 1 };
         let dy = if n.y >= 0.0 { 2 } else { 3 };
@@ -358,6 +423,8 @@ pub struct GridTexture {
     pub object: String,
     /// 3D or 2D.
     pub kind: GridKind,
+    /// The basis its texels hold (the pipeline variant's `GRID_BASIS`).
+    pub basis: Basis,
     /// The texels.
     pub view: wgpu::TextureView,
     /// The [`GpuGrid`] uniform.
@@ -376,8 +443,13 @@ impl GridTexture {
                 &grid.object,
                 format!(
                     "{:?} vertices need a {}×{}×{} texture; this device allows {max} per side \
-                     ({SLABS}·nz ≤ {max})",
-                    grid.resolution, size.width, size.height, size.depth_or_array_layers
+                     ({}·nz ≤ {max} for basis {})",
+                    grid.resolution,
+                    size.width,
+                    size.height,
+                    size.depth_or_array_layers,
+                    grid.slabs(),
+                    grid.basis
                 ),
             ));
         }
@@ -404,6 +476,7 @@ impl GridTexture {
         Ok(GridTexture {
             object: grid.object.clone(),
             kind: grid.kind,
+            basis: grid.basis,
             view: texture.create_view(&Default::default()),
             bytes: grid.bytes() + uniform.size(),
             uniform,
@@ -469,7 +542,10 @@ pub fn reconstruct_gpu(
             layout: None,
             module: &module,
             entry_point: Some("cs_grid_reconstruct"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &[("GRID_BASIS", f64::from(basis_code(grid.basis)))],
+                ..Default::default()
+            },
             cache: None,
         });
         let data: Vec<[f32; 8]> = queries
@@ -583,6 +659,7 @@ mod tests {
             layout,
             samples_per_vertex: 1,
             irradiance,
+            sh: Vec::new(),
             std_error: vec![[0.0; 6]; n],
             backface_ratio: vec![0.0; n],
             state: vec![VertexState::Valid; n],

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use glam::Vec3;
-use ivg_bake::{BakedGrid, GridKind};
+use ivg_bake::{BakedGrid, Basis, GridKind};
 use ivg_scene::{Aabb, Camera, GridSpec, Light, Scene};
 
 use crate::detail_pass::{self, DetailMode, Dummies, ObjectDetail};
@@ -160,6 +160,8 @@ pub struct Renderer {
     grid_specs: Vec<Option<GridKind>>,
     /// Per mesh: its attached grid.
     grids: Vec<Option<GridTexture>>,
+    /// The basis grids are uploaded in ([`Renderer::set_grid_basis`]).
+    basis: Basis,
     /// Per mesh: its APO and atlas.
     details: Vec<ObjectDetail>,
     /// Per mesh: its group-3 bind group (grid + detail).
@@ -216,6 +218,7 @@ impl Renderer {
         let placeholder = CpuGrid {
             object: "(no grid)".into(),
             kind: GridKind::Volume,
+            basis: Basis::Paper,
             params: grid::GpuGrid {
                 resolution: [1.0, 1.0, 1.0, grid::SLABS as f32],
                 ..Default::default()
@@ -307,6 +310,7 @@ impl Renderer {
             no_grid,
             dummies,
             grids: (0..grid_specs.len()).map(|_| None).collect(),
+            basis: Basis::DEFAULT,
             grid_specs,
             details,
             inputs,
@@ -361,9 +365,22 @@ impl Renderer {
     /// object without a grid spec, a second grid for one object, the wrong
     /// kind, a missing grid or data that does not fit is a
     /// [`RenderError::Grid`] and leaves the attached grids unchanged.
+    /// Grids are drawn in the basis [`Renderer::grid_basis`] names.
     pub fn set_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
         let device = self.device.clone();
         crate::gpu::checked(&device, "uploading grids", || self.attach_grids(grids))
+    }
+
+    /// Sets the reconstruction basis of the grids attached from now on
+    /// ([`Basis::DEFAULT`] until called); attach the grids again
+    /// ([`Renderer::set_grids`]) to redraw those already attached.
+    pub fn set_grid_basis(&mut self, basis: Basis) {
+        self.basis = basis;
+    }
+
+    /// The basis grids are attached in.
+    pub fn grid_basis(&self) -> Basis {
+        self.basis
     }
 
     fn attach_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
@@ -406,7 +423,7 @@ impl Renderer {
             attached[m] = Some(GridTexture::upload(
                 &self.device,
                 &self.queue,
-                &CpuGrid::new(g)?,
+                &CpuGrid::with_basis(g, self.basis)?,
             )?);
         }
         if let Some(m) =
@@ -626,6 +643,7 @@ impl Renderer {
                         && detail == DetailMode::Simplified,
                     double_sided: m.double_sided,
                     grid: grid.is_some(),
+                    basis: grid.as_ref().map_or(Basis::Paper, |g| g.basis),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
                 };

@@ -1,13 +1,20 @@
 //! The WGSL sources, one file per feature in the workspace's `shaders/`.
 
-/// `shaders/grid.wgsl`: grid reconstruction (and its compute twin for tests).
-pub const GRID: &str = include_str!("../../../shaders/grid.wgsl");
-/// The direct-pass module: `shaders/grid.wgsl`, `shaders/apo.wgsl` and
+/// `shaders/basis.wgsl` and `shaders/grid.wgsl`: grid lookup and the
+/// reconstruction bases (and the compute twin for tests).
+pub const GRID: &str = concat!(
+    include_str!("../../../shaders/basis.wgsl"),
+    include_str!("../../../shaders/grid.wgsl")
+);
+/// `shaders/basis.wgsl`: the reconstruction bases, prepended to `grid.wgsl`.
+pub const BASIS: &str = include_str!("../../../shaders/basis.wgsl");
+/// The direct-pass module: `shaders/basis.wgsl`, `shaders/grid.wgsl`, `shaders/apo.wgsl` and
 /// `shaders/atlas.wgsl` followed by `shaders/direct.wgsl` (direct light,
 /// shadow lookups, materials, the grid lookup under `HAS_GRIDS` and the
 /// detail lookups under `HAS_APO` / `HAS_ATLAS`). WGSL has no includes; see
 /// [`PRELUDES`].
 pub const DIRECT: &str = concat!(
+    include_str!("../../../shaders/basis.wgsl"),
     include_str!("../../../shaders/grid.wgsl"),
     include_str!("../../../shaders/apo.wgsl"),
     include_str!("../../../shaders/atlas.wgsl"),
@@ -24,13 +31,19 @@ pub const APO: &str = include_str!("../../../shaders/apo.wgsl");
 pub const ATLAS: &str = include_str!("../../../shaders/atlas.wgsl");
 
 /// Files prepended to a shader file to form its module.
-pub const PRELUDES: [(&str, &[&str]); 1] =
-    [("direct.wgsl", &["grid.wgsl", "apo.wgsl", "atlas.wgsl"])];
+pub const PRELUDES: [(&str, &[&str]); 2] = [
+    (
+        "direct.wgsl",
+        &["basis.wgsl", "grid.wgsl", "apo.wgsl", "atlas.wgsl"],
+    ),
+    ("grid.wgsl", &["basis.wgsl"]),
+];
 
 /// Every shader module with its file name.
-pub const ALL: [(&str, &str); 6] = [
+pub const ALL: [(&str, &str); 7] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
+    ("basis.wgsl", BASIS),
     ("direct.wgsl", DIRECT),
     ("grid.wgsl", GRID),
     ("shadow.wgsl", SHADOW),
@@ -100,6 +113,7 @@ mod tests {
         assert_eq!(
             names,
             [
+                "GRID_BASIS",
                 "HAS_SHADOWS",
                 "HAS_NORMAL_MAP",
                 "HAS_GRIDS",

@@ -11,8 +11,9 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
+use ivg_bake::basis::SH_FLOATS;
 use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
-use ivg_bake::{BakeSettings, BakedGrid, GridKind, GridLayout, VertexState};
+use ivg_bake::{BakeSettings, BakedGrid, Basis, GridKind, GridLayout, VertexState};
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, GridSpec};
@@ -39,7 +40,8 @@ impl Rand {
 }
 
 /// A grid with irradiance vectors roughly along their hemisphere's axis,
-/// random per vertex, direction and colour.
+/// random per vertex, direction and colour, and random SH coefficients
+/// around a positive constant term.
 fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
     let n = layout.vertex_count();
     let irradiance = (0..n)
@@ -56,10 +58,24 @@ fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
             v
         })
         .collect();
+    let sh = (0..n)
+        .map(|_| {
+            let mut v = [0.0; SH_FLOATS];
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = if i < 3 {
+                    2.0 + 3.0 * rand.next()
+                } else {
+                    rand.next() - 0.5
+                };
+            }
+            v
+        })
+        .collect();
     BakedGrid {
         layout,
         samples_per_vertex: 1,
         irradiance,
+        sh,
         std_error: vec![[0.0; 6]; n],
         backface_ratio: vec![0.0; n],
         state: vec![VertexState::Valid; n],
@@ -94,14 +110,17 @@ fn planar_layout(object: &str) -> GridLayout {
 
 /// The shader's reconstruction equals the CPU twin to f16 precision over
 /// many random points (inside the grid and outside it, where both clamp)
-/// and normals, for a 3D and a tilted 2D grid.
+/// and normals, for a 3D and a tilted 2D grid, in every basis.
 #[test]
 fn shader_reconstruction_matches_the_cpu_twin() {
     let Some(gpu) = gpu() else { return };
     let mut rand = Rand(7);
-    for layout in [volume_layout("box"), planar_layout("wall")] {
+    for (layout, basis) in [volume_layout("box"), planar_layout("wall")]
+        .into_iter()
+        .flat_map(|l| Basis::ALL.map(|b| (l.clone(), b)))
+    {
         let baked = random_grid(layout.clone(), &mut rand);
-        let cpu = CpuGrid::new(&baked).unwrap();
+        let cpu = CpuGrid::with_basis(&baked, basis).unwrap();
         let (lo, hi) = layout
             .positions()
             .iter()
@@ -128,13 +147,13 @@ fn shader_reconstruction_matches_the_cpu_twin() {
             worst = worst.max(err);
             assert!(
                 err <= 2f32.powi(-11) * want.max_element().max(1.0),
-                "{:?} grid at {p} normal {n}: GPU {g}, CPU {want}",
+                "{:?} grid, {basis}, at {p} normal {n}: GPU {g}, CPU {want}",
                 layout.kind
             );
             nonzero += usize::from(want.max_element() > 0.1);
         }
         eprintln!(
-            "{:?} grid: {} queries, worst |GPU − CPU| {worst:.2e}",
+            "{:?} grid, {basis}: {} queries, worst |GPU − CPU| {worst:.2e}",
             layout.kind,
             queries.len()
         );
