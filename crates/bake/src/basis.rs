@@ -303,7 +303,7 @@ fn sh_irradiance(f: &[f32], count: usize, window: [f32; 2], n: Vec3) -> Vec3 {
 
 /// `Γ(h/2)` for a positive integer `h`.
 fn gamma_half(h: u32) -> f64 {
-    let (mut g, mut x) = if h % 2 == 0 {
+    let (mut g, mut x) = if h.is_multiple_of(2) {
         (1.0, 1.0)
     } else {
         (PI64.sqrt(), 0.5)
