@@ -17,7 +17,7 @@
 //!
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
-//! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
+//! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`exr_file`] (grid and image files), [`reference`] (reference images)
 //! and [`accuracy`] (probe points, two-half references and the noise-free
@@ -70,6 +70,7 @@
 
 pub mod accuracy;
 pub mod bake;
+pub mod basis;
 pub mod error;
 pub mod exr_file;
 pub mod fill;
@@ -80,6 +81,7 @@ pub mod sampling;
 pub mod trace;
 
 pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
+pub use basis::Basis;
 pub use error::{BakeError, Result};
 pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
