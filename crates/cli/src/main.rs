@@ -8,6 +8,7 @@
 //! ivg detail [SCENE] -o DIR       APO and atlas normal-detail files
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg report [SCENES] -o DIR      the paper's tables and figures, measured, as Markdown
+//! ivg study [SCENE] -o DIR        what accuracy costs: one knob at a time, error with its interval
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ivg bench render [SCENE]        milliseconds per frame of each light mode
@@ -21,6 +22,7 @@ mod machine;
 mod reference;
 mod render;
 mod report;
+mod study;
 mod view;
 
 use std::path::PathBuf;
@@ -61,6 +63,10 @@ enum Command {
     /// Run the whole pipeline and write a Markdown report with images and
     /// plots, each result beside the paper's (default: the two heritage scenes).
     Report(report::ReportArgs),
+    /// Turn one setting at a time (paths, grid resolution, simplification,
+    /// precision, bounces) and measure bake time, bytes, frame time and the
+    /// noise-corrected error of the indirect light, as Markdown with plots.
+    Study(study::StudyArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -79,6 +85,7 @@ fn main() -> ExitCode {
         Some(Command::Detail(args)) => detail::run(args),
         Some(Command::Render(args)) => render::run(args),
         Some(Command::Report(args)) => report::run(args),
+        Some(Command::Study(args)) => study::run(args),
         Some(Command::Bench { what }) => bench::run(what),
     };
     match result {

@@ -9,6 +9,8 @@
 //!   a bake's error into Monte Carlo noise and bias (two bakes of different
 //!   seeds), and the same estimator for linear HDR images (pixels in place of
 //!   probes).
+//! - [`estimate`]: a grid set's estimate at the probes, in any
+//!   reconstruction basis and storage precision.
 //!
 //! ```
 //! use glam::Vec3;
@@ -29,8 +31,10 @@
 //! hundred paths per probe ranks estimates whose errors are far below its
 //! own noise (the study and report use exactly this).
 
+pub mod estimate;
 pub mod estimator;
 pub mod probe;
 
+pub use estimate::{NormalClass, grid_estimates};
 pub use estimator::{ErrorSplit, ReferenceHalves, RelativeError};
 pub use probe::{Instrument, Probe, ProbeSet, ProbeSettings};

@@ -19,7 +19,7 @@
 mod compare;
 mod markdown;
 mod paper;
-mod plot;
+pub(crate) mod plot;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -10,6 +10,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::{Context, Result, anyhow};
+use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
 const SIZE: (u32, u32) = (900, 480);
@@ -37,11 +38,15 @@ pub struct BarChart<'a> {
     pub log: bool,
 }
 
-const COLOURS: [RGBColor; 4] = [
+const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
+    RGBColor(214, 39, 40),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
 ];
 
 fn register_font() {
@@ -219,6 +224,181 @@ pub fn scatter(
                 + Text::new(p.label.clone(), (9, -7), (FONT, 16))
         }))
         .map_err(|x| e(&x))?;
+        Ok(())
+    })
+}
+
+/// One point of a curve, with its 95% interval.
+pub struct CurvePoint {
+    /// x value (> 0: the axis is logarithmic).
+    pub x: f64,
+    /// y value.
+    pub y: f64,
+    /// Lower end of its interval.
+    pub lo: f64,
+    /// Upper end of its interval.
+    pub hi: f64,
+}
+
+/// One named curve.
+pub struct Curve {
+    /// Legend text.
+    pub name: String,
+    /// Its points, drawn in order.
+    pub points: Vec<CurvePoint>,
+}
+
+/// Writes curves with error bars on a logarithmic x axis to `path` (PNG);
+/// each curve's points are joined in order of x.
+pub fn curves(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[Curve],
+) -> Result<()> {
+    let all = || curves.iter().flat_map(|c| c.points.iter());
+    let xs = all().map(|p| p.x).filter(|x| x.is_finite() && *x > 0.0);
+    let x_min = xs.clone().fold(f64::INFINITY, f64::min);
+    let x_max = xs.fold(0.0, f64::max);
+    let (x_min, x_max) = if x_max > 0.0 {
+        (x_min / 1.5, x_max * 1.5)
+    } else {
+        (0.1, 10.0)
+    };
+    let y_max = all()
+        .map(|p| p.hi.max(p.y))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-9)
+        * 1.1;
+    save(path, |root| {
+        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
+        let mut ctx = ChartBuilder::on(&root)
+            .caption(title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d((x_min..x_max).log_scale(), 0f64..y_max)
+            .map_err(|x| e(&x))?;
+        ctx.configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FONT, 15))
+            .draw()
+            .map_err(|x| e(&x))?;
+        for (i, c) in curves.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let mut line: Vec<(f64, f64)> = c.points.iter().map(|p| (p.x, p.y)).collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            ctx.draw_series(LineSeries::new(line, colour.stroke_width(2)))
+                .map_err(|x| e(&x))?
+                .label(c.name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                });
+            ctx.draw_series(
+                c.points
+                    .iter()
+                    .map(|p| ErrorBar::new_vertical(p.x, p.lo, p.y, p.hi, colour.filled(), 8)),
+            )
+            .map_err(|x| e(&x))?;
+        }
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|x| e(&x))?;
+        Ok(())
+    })
+}
+
+/// Writes bars of stacked series (one bar per group, series on top of each
+/// other in order) to `path` (PNG); group labels are drawn slanted.
+pub fn stacked_bars(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    groups: Vec<String>,
+    series: Vec<Series>,
+) -> Result<()> {
+    let n = groups.len().max(1);
+    let totals: Vec<f64> = (0..n)
+        .map(|g| {
+            series
+                .iter()
+                .filter_map(|s| s.values.get(g).copied().flatten())
+                .sum()
+        })
+        .collect();
+    let y_max = totals
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-9)
+        * 1.15;
+    save(path, |root| {
+        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
+        let labels = groups.clone();
+        let x_labels = move |x: &f64| {
+            let i = x.floor() as usize;
+            if (x - x.floor() - 0.5).abs() < 1e-6 {
+                labels.get(i).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        };
+        let mut ctx = ChartBuilder::on(&root)
+            .caption(title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(90)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..n as f64, 0f64..y_max)
+            .map_err(|x| e(&x))?;
+        ctx.configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n * 2 + 1)
+            .x_label_formatter(&x_labels)
+            .x_label_style(TextStyle::from((FONT, 12)).transform(FontTransform::Rotate90))
+            .y_desc(y_label)
+            .label_style((FONT, 15))
+            .draw()
+            .map_err(|x| e(&x))?;
+        let mut base = vec![0.0; n];
+        for (s, part) in series.iter().enumerate() {
+            let colour = COLOURS[s % COLOURS.len()];
+            let mut bars = Vec::new();
+            for (g, b) in base.iter_mut().enumerate() {
+                let v = part
+                    .values
+                    .get(g)
+                    .copied()
+                    .flatten()
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(0.0);
+                bars.push(Rectangle::new(
+                    [(g as f64 + 0.15, *b), (g as f64 + 0.85, *b + v)],
+                    colour.filled(),
+                ));
+                *b += v;
+            }
+            ctx.draw_series(bars)
+                .map_err(|x| e(&x))?
+                .label(part.name.as_str())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
+                });
+        }
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|x| e(&x))?;
         Ok(())
     })
 }

@@ -1,0 +1,180 @@
+//! `ivg study` end to end on a tiny scene: the trends the instrument must
+//! show (noise falls like 1/√N with paths; f16 and f32 storage differ by less
+//! than f16's rounding), its files, and its errors on bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use common::ivg;
+
+/// A statue on a floor under a point light, 256 paths per vertex.
+fn scene(tag: &str) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("ivg-study-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("small.toml");
+    std::fs::write(
+        &scene,
+        r#"
+name = "small"
+[bake]
+samples_per_vertex = 1024
+max_bounces = 3
+[camera]
+position = [0, 1, 3]
+target = [0, 0.5, 0]
+[[object]]
+name = "statue"
+shape = { kind = "statue", triangles = 2000, height = 1.0 }
+grid = { kind = "volume", resolution = [3, 4, 3], margin = 0.1 }
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [3, 3] }
+grid = { kind = "planar", resolution = [4, 4] }
+[[object]]
+name = "wall"
+shape = { kind = "quad", size = [3, 2] }
+rotate_deg = [90, 0, 0]
+translate = [0, 1, -1.5]
+grid = { kind = "planar", resolution = [4, 3] }
+[[light]]
+kind = "point"
+position = [0, 2, 1]
+intensity = 10
+"#,
+    )
+    .unwrap();
+    (dir, scene)
+}
+
+/// study.csv as one map per row (column name → text).
+fn rows(csv: &Path) -> Vec<HashMap<String, String>> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn num(row: &HashMap<String, String>, key: &str) -> f64 {
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
+}
+
+#[test]
+fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
+    let (dir, scene) = scene("trends");
+    let out = dir.join("out");
+    let o = ivg(&[
+        "study",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--knobs",
+        "paths,precision,basis",
+        "--probes",
+        "1024",
+        "--probe-paths",
+        "16",
+        "--knob-paths",
+        "256",
+        "--size",
+        "64x64",
+        "--frames",
+        "1",
+        "--image-size",
+        "32x32",
+        "--image-spp",
+        "4",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let rows = rows(&out.join("study.csv"));
+    let paths = |n: &str| {
+        rows.iter()
+            .find(|r| r["knob"] == "paths" && r["paths"] == n)
+            .unwrap()
+    };
+    // 64 → 1024 paths: 16× the paths, noise ÷ 4 (stratification may do better, never worse than ÷ 2).
+    let (n64, n1024) = (paths("64"), paths("1024"));
+    let ratio = num(n64, "noise") / num(n1024, "noise");
+    let widest = num(n64, "noise_hi") / num(n1024, "noise_lo").max(1e-12);
+    assert!(
+        ratio > 2.0 && widest >= 4.0 * 0.8,
+        "noise ratio {ratio} (at most {widest})"
+    );
+    // The bias does not depend on paths: the two intervals overlap.
+    assert!(
+        num(n64, "bias_lo") <= num(n1024, "bias_hi")
+            && num(n1024, "bias_lo") <= num(n64, "bias_hi")
+    );
+    // f16 and f32 storage of the same bakes: f16 rounds to 2⁻¹¹ relative.
+    let p = |s: &str| {
+        rows.iter()
+            .find(|r| r["knob"] == "precision" && r["setting"] == s)
+            .unwrap()
+    };
+    let d = (num(p("f16"), "error") - num(p("f32"), "error")).abs();
+    assert!(d < 2f64.powi(-11), "f16 vs f32 error differ by {d}");
+    assert_eq!(
+        num(p("f32"), "file_bytes"),
+        2.0 * num(p("f16"), "file_bytes")
+    );
+    let md = std::fs::read_to_string(out.join("study.md")).unwrap();
+    assert!(
+        md.contains("Cheapest measured settings") && md.contains("## Knob `paths`"),
+        "{md}"
+    );
+    for png in ["error-vs-time.png", "error-vs-bytes.png", "noise-bias.png"] {
+        assert!(out.join(png).is_file(), "{png}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_is_a_clear_error_and_writes_nothing() {
+    let (dir, scene) = scene("bad");
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "study",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = ivg(&args);
+        assert!(!o.status.success());
+        assert!(!out.exists(), "{extra:?} wrote {}", out.display());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    assert!(run(&["--probes", "0"]).contains("--probes 0"));
+    assert!(run(&["--knobs", "paths,colour"]).contains("unknown knob `colour`"));
+    let gridless = dir.join("gridless.toml");
+    std::fs::write(
+        &gridless,
+        "name = \"bare\"\n[[object]]\nname = \"floor\"\nshape = { kind = \"quad\", size = [1, 1] }\n",
+    )
+    .unwrap();
+    let o = ivg(&[
+        "study",
+        gridless.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("has no grids"), "{err}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
