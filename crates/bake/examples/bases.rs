@@ -13,6 +13,8 @@
 //! - *surface probes*: `PROBES` points sampled by area on the objects with
 //!   grids, with their face normal, looked up in their object's grid
 //!   (reconstruction and interpolation error together);
+//! - *off-axis surface probes*: the same, keeping only normals that are not
+//!   axis-aligned (statues rather than walls);
 //! - *vertex probes*: `PROBES` valid 3D grid vertices with uniformly random
 //!   normals (the reconstruction alone: no interpolation at a vertex).
 //!
@@ -80,7 +82,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         baked.grids.len(),
         start.elapsed().as_secs_f64()
     );
-    let surface = surface_probes(&scene, &baked.grids, probes);
+    let surface = surface_probes(&scene, &baked.grids, probes, false);
+    let off_axis = surface_probes(&scene, &baked.grids, probes, true);
     let vertex = vertex_probes(&baked.grids, probes);
     let baker = Baker::new(&scene, settings)?;
     let params = PathParams {
@@ -88,7 +91,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rr_start_bounce: settings.rr_start_bounce,
         environment: settings.environment,
     };
-    for (name, set) in [("surface probes", &surface), ("vertex probes", &vertex)] {
+    for (name, set) in [
+        ("surface probes", &surface),
+        ("off-axis surface probes", &off_axis),
+        ("vertex probes", &vertex),
+    ] {
         let halves: Vec<[Vec3; 2]> = set
             .par_iter()
             .enumerate()
@@ -153,7 +160,14 @@ fn irradiance(baker: &Baker<'_>, params: &PathParams, p: &Probe, r: u32, h: u64,
     sum * (std::f32::consts::PI / r as f32)
 }
 
-fn surface_probes(scene: &ivg_scene::Scene, grids: &[BakedGrid], count: usize) -> Vec<Probe> {
+/// `count` probes by area (with `off_axis`, only those whose normal is not
+/// axis-aligned, from at most 50·count draws).
+fn surface_probes(
+    scene: &ivg_scene::Scene,
+    grids: &[BakedGrid],
+    count: usize,
+    off_axis: bool,
+) -> Vec<Probe> {
     let mut tris = Vec::new();
     let mut weights = Vec::new();
     for o in &scene.objects {
@@ -174,7 +188,7 @@ fn surface_probes(scene: &ivg_scene::Scene, grids: &[BakedGrid], count: usize) -
         return Vec::new();
     };
     let mut rng = Rng::new(5);
-    (0..count)
+    (0..count * 50)
         .map(|_| {
             let ([a, b, c], n, grid) = tris[dist.sample(rng.next_f32())];
             let uv = uniform_triangle(rng.next_f32(), rng.next_f32());
@@ -185,6 +199,8 @@ fn surface_probes(scene: &ivg_scene::Scene, grids: &[BakedGrid], count: usize) -
                 grid,
             }
         })
+        .filter(|p| !off_axis || !classes(p.normal)[1])
+        .take(count)
         .collect()
 }
 

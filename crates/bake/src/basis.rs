@@ -155,8 +155,22 @@ impl Basis {
         Basis::PaperFit,
     ];
 
-    /// The basis the renderer uses unless told otherwise.
-    pub const DEFAULT: Basis = Basis::Paper;
+    /// The basis the renderer uses unless told otherwise, for grids that
+    /// hold SH data (chosen by measurement: against path-traced irradiance
+    /// its error is a fifth of the paper formula's at half the bytes; the
+    /// crate's `bases` example prints the figures).
+    pub const DEFAULT: Basis = Basis::ShL2;
+
+    /// The default basis for `grid`: [`Basis::DEFAULT`] when the grid has
+    /// the data, else `paper` (grids read from version-1 files render as
+    /// they always did; `paper-fit` is the better choice for them, on request).
+    pub fn default_for(grid: &BakedGrid) -> Basis {
+        if !Basis::DEFAULT.needs_sh() || grid.has_sh() {
+            Basis::DEFAULT
+        } else {
+            Basis::Paper
+        }
+    }
 
     /// The name used in files, on the command line and in reports.
     pub const fn name(self) -> &'static str {

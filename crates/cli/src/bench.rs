@@ -249,7 +249,7 @@ pub(crate) fn detail_modes(bench: &DetailBench<'_>) -> Result<Vec<ModeTiming>> {
             detail,
             bench.grids,
             Some(bench.detail_dir),
-            ivg_bake::Basis::DEFAULT,
+            None,
         )?;
         let options = RenderOptions {
             light: if bench.grids.is_some() {

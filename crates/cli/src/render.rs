@@ -62,7 +62,7 @@ pub fn detail_renderer(
     detail: Detail,
     grids: Option<&Path>,
     detail_dir: Option<&Path>,
-    basis: Basis,
+    basis: Option<Basis>,
 ) -> Result<Renderer> {
     let drawn = if detail == Detail::Full {
         scene
@@ -136,9 +136,10 @@ pub struct RenderArgs {
     #[arg(long)]
     pub detail_dir: Option<PathBuf>,
     /// Reconstruction basis of the grids: paper, ambient-cube, sh-l1, sh-l2,
-    /// sh-l2-windowed or paper-fit (the sh-* bases need grids baked with SH).
-    #[arg(long, default_value_t = Basis::DEFAULT)]
-    pub basis: Basis,
+    /// sh-l2-windowed or paper-fit (the sh-* bases need grids baked with SH;
+    /// default: sh-l2 where a grid has SH data, else paper).
+    #[arg(long)]
+    pub basis: Option<Basis>,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -185,6 +186,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         gpu.adapter_name(),
         report.passes.join(", ")
     );
+    let bases: Vec<String> = renderer
+        .grid_bases()
+        .iter()
+        .map(|(object, basis)| format!("{object} {basis}"))
+        .collect();
+    if !bases.is_empty() {
+        println!("grid bases: {}", bases.join(", "));
+    }
     for w in &report.warnings {
         println!("warning: {w}");
     }

@@ -160,8 +160,9 @@ pub struct Renderer {
     grid_specs: Vec<Option<GridKind>>,
     /// Per mesh: its attached grid.
     grids: Vec<Option<GridTexture>>,
-    /// The basis grids are uploaded in ([`Renderer::set_grid_basis`]).
-    basis: Basis,
+    /// The basis grids are uploaded in ([`Renderer::set_grid_basis`]);
+    /// `None`: [`Basis::default_for`] each grid.
+    basis: Option<Basis>,
     /// Per mesh: its APO and atlas.
     details: Vec<ObjectDetail>,
     /// Per mesh: its group-3 bind group (grid + detail).
@@ -310,7 +311,7 @@ impl Renderer {
             no_grid,
             dummies,
             grids: (0..grid_specs.len()).map(|_| None).collect(),
-            basis: Basis::DEFAULT,
+            basis: None,
             grid_specs,
             details,
             inputs,
@@ -372,15 +373,26 @@ impl Renderer {
     }
 
     /// Sets the reconstruction basis of the grids attached from now on
-    /// ([`Basis::DEFAULT`] until called); attach the grids again
-    /// ([`Renderer::set_grids`]) to redraw those already attached.
-    pub fn set_grid_basis(&mut self, basis: Basis) {
+    /// (`None`, the start: [`Basis::default_for`] each grid — `sh-l2` where
+    /// the grid has SH data, `paper` for grids of version-1 files); attach
+    /// the grids again ([`Renderer::set_grids`]) to redraw those already
+    /// attached. A basis a grid has no data for makes `set_grids` an error.
+    pub fn set_grid_basis(&mut self, basis: Option<Basis>) {
         self.basis = basis;
     }
 
-    /// The basis grids are attached in.
-    pub fn grid_basis(&self) -> Basis {
+    /// The basis asked for, if any.
+    pub fn grid_basis(&self) -> Option<Basis> {
         self.basis
+    }
+
+    /// The bases of the attached grids, by object name.
+    pub fn grid_bases(&self) -> Vec<(&str, Basis)> {
+        self.meshes
+            .iter()
+            .zip(&self.grids)
+            .filter_map(|(m, g)| g.as_ref().map(|g| (m.name.as_str(), g.basis)))
+            .collect()
     }
 
     fn attach_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
@@ -423,7 +435,7 @@ impl Renderer {
             attached[m] = Some(GridTexture::upload(
                 &self.device,
                 &self.queue,
-                &CpuGrid::with_basis(g, self.basis)?,
+                &CpuGrid::with_basis(g, self.basis.unwrap_or_else(|| Basis::default_for(g)))?,
             )?);
         }
         if let Some(m) =

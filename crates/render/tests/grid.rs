@@ -322,7 +322,7 @@ fn mismatched_grids_are_clear_errors() {
         short[1].irradiance.pop();
         expect(&short, "box", "vertex values");
         let mut huge = good.clone();
-        huge[1].irradiance[0][0] = 1e6;
+        huge[1].sh[0][0] = 1e6; // drawn in sh-l2 (the default for grids with SH)
         expect(&huge, "box", "f16 range");
         assert!(
             r.grid_objects().is_empty(),
@@ -391,4 +391,57 @@ fn mismatched_grids_are_clear_errors() {
     r.load_grids(&dir).unwrap();
     assert_eq!(r.grid_objects().len(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Grids draw in `sh-l2` where they hold SH data and in `paper` where they
+/// do not (version-1 files); a basis asked for that a grid has no data for
+/// is a clear error; the pipeline variant names the basis it compiled.
+#[test]
+fn grids_draw_in_the_default_or_the_requested_basis() {
+    let Some(gpu) = gpu() else { return };
+    let scene = two_object_scene();
+    let floor_name = scene.objects[0].name.clone();
+    let mut rand = Rand(11);
+    let good = vec![
+        grid_for(&floor_name, GridKind::Planar, &mut rand),
+        grid_for("box", GridKind::Volume, &mut rand),
+    ];
+    let mut old = good.clone();
+    old[1].sh.clear();
+    no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        let camera = Camera::look_at("c", Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, Vec3::Y, 1.0);
+        r.set_grids(&old).unwrap();
+        assert_eq!(
+            r.grid_bases(),
+            [(floor_name.as_str(), Basis::ShL2), ("box", Basis::Paper)]
+        );
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        let variants = r.report().variants;
+        assert!(
+            variants.iter().any(|v| v.contains("grid sh-l2")),
+            "{variants:?}"
+        );
+        assert!(
+            variants.iter().any(|v| v.contains("grid paper")),
+            "{variants:?}"
+        );
+
+        r.set_grid_basis(Some(Basis::ShL1));
+        let e = r.set_grids(&old).unwrap_err().to_string();
+        assert!(e.contains("box") && e.contains("sh-l1"), "{e}");
+        for basis in Basis::ALL {
+            r.set_grid_basis(Some(basis));
+            r.set_grids(&good).unwrap();
+            r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+                .unwrap();
+            let want = format!("grid {basis}");
+            assert!(
+                r.report().variants.iter().any(|v| v.contains(&want)),
+                "{basis}"
+            );
+        }
+    });
 }
