@@ -91,6 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rr_start_bounce: settings.rr_start_bounce,
         environment: settings.environment,
     };
+    instrument(&scene, &settings, &baked.grids, probes, reference)?;
     for (name, set) in [
         ("surface probes", &surface),
         ("off-axis surface probes", &off_axis),
@@ -139,6 +140,53 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             });
             println!("{:15} {}", basis.name(), cells.join(""));
         }
+    }
+    Ok(())
+}
+
+/// The accuracy instrument's probes (`ivg_bake::accuracy`: shading normals,
+/// robust offsets, stratified two-half reference): every basis's error per
+/// normal class, with its confidence interval.
+fn instrument(
+    scene: &ivg_scene::Scene,
+    settings: &BakeSettings,
+    grids: &[BakedGrid],
+    count: usize,
+    reference: u32,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use ivg_bake::accuracy::{Instrument, ProbeSettings};
+    let set = Instrument::new(scene, settings)?.probe_set(&ProbeSettings {
+        count,
+        paths_per_half: reference / 2,
+        ..ProbeSettings::standard()
+    })?;
+    let grid_of: Vec<Option<usize>> = scene
+        .objects
+        .iter()
+        .map(|o| grids.iter().position(|g| g.layout.object == o.name))
+        .collect();
+    println!(
+        "\ninstrument probes ({}, {} paths per half, {:.1} s):",
+        set.probes.len(),
+        reference / 2,
+        set.seconds
+    );
+    for basis in Basis::ALL {
+        let mut estimate = Vec::with_capacity(set.probes.len());
+        for p in &set.probes {
+            let g = grid_of[p.object].ok_or("a probe on an object without a grid")?;
+            estimate.push(grids[g].irradiance_at(p.point, p.normal, basis)?);
+        }
+        let mut cells = Vec::new();
+        for (c, name) in CLASSES.iter().enumerate() {
+            let keep = |i: usize| classes(set.probes[i].normal)[c];
+            let n = (0..set.probes.len()).filter(|&i| keep(i)).count();
+            cells.push(match set.reference.error_where(&estimate, keep) {
+                Ok(e) if n > 1 => format!("{name} {e} (n {n})"),
+                _ => format!("{name} - (n {n})"),
+            });
+        }
+        println!("{:15} {}", basis.name(), cells.join("; "));
     }
     Ok(())
 }
