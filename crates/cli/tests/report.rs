@@ -97,6 +97,10 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "### Table 2: milliseconds per frame at 64×64",
         "### Figure 4: indirect light baked on simplified vs full geometry",
         "### Renders against the path-traced reference",
+        "### Indirect light at probe points, per reconstruction basis",
+        "| relative difference at 4096 probes, noise removed |",
+        "| paper | 108 |",
+        "| sh-l2 | 54 |",
         "- **Machine**: ",
         "- **Adapter**: ",
     ] {

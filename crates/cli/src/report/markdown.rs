@@ -15,6 +15,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
+use ivg_bake::accuracy::RelativeError;
 
 use super::paper::{Figure, METHOD};
 use super::plot::{self, BarChart, Point, Series};
@@ -430,13 +431,16 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     );
     let _ = writeln!(
         md,
-        "| | ivg | paper |\n|---|---|---|\n| mean ΔE | {:.2} | {} |\n| 95th percentile ΔE | {:.2} | — |\n| max ΔE | {:.1} | {} |\n| FLIP, mean | {:.4} | — |\n",
+        "| | ivg | paper |\n|---|---|---|\n| mean ΔE | {:.2} | {} |\n| 95th percentile ΔE | {:.2} | — |\n| max ΔE | {:.1} | {} |\n| FLIP, mean | {:.4} | — |\n| relative difference at {} probes, noise removed | {} | — |\n| relative difference per pixel, noise removed | {} | — |\n",
         f4.delta_e.mean,
         METHOD.simplified_vs_full_mean_delta_e,
         f4.delta_e.p95,
         f4.delta_e.max,
         METHOD.simplified_vs_full_max_delta_e,
-        f4.flip_mean
+        f4.flip_mean,
+        r.probes.count,
+        r.figure4_noise_free.0,
+        r.figure4_noise_free.1
     );
     let _ = writeln!(
         md,
@@ -459,9 +463,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     let _ = writeln!(
         md,
         "Full-geometry bake: {} ({:.2} Mrays/s) against {} on the simplified geometry. \
-         Both {}-path bakes use the same seed, so each vertex starts from the same \
-         directions; paths part where the geometry differs, and from there on part of \
-         the difference is Monte Carlo noise, not geometry.\n",
+         Each geometry is baked twice with {} paths per vertex and four different seeds; \
+         ΔE and FLIP compare one bake of each and so include Monte Carlo noise, while the \
+         two *noise removed* rows treat the two full-geometry bakes as independent halves \
+         and keep only the systematic difference that simplification makes (the bias \
+         part of the simplified pair against them).\n",
         seconds(r.bake_full.seconds),
         r.bake_full.rays_per_second / 1e6,
         seconds(r.bake.seconds),
@@ -488,22 +494,37 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     );
     let _ = writeln!(
         md,
-        "| mode | FLIP mean | ΔE mean | ΔE p95 | ΔE max | ms/frame |\n|---|---|---|---|---|---|"
+        "| mode | relative error, noise removed (95%) | against `simplified` | FLIP mean | ΔE mean | ΔE p95 | ΔE max | ms/frame |\n|---|---|---|---|---|---|---|---|"
     );
     let n = &r.noise_floor;
     let _ = writeln!(
         md,
-        "| reference half vs half (noise) | {:.4} | {:.2} | {:.2} | {:.1} | — |",
-        n.flip_mean, n.delta_e.mean, n.delta_e.p95, n.delta_e.max
+        "| reference half vs half (noise) | {} (one half's noise) | — | {:.4} | {:.2} | {:.2} | {:.1} | — |",
+        r.noise_floor_relative, n.flip_mean, n.delta_e.mean, n.delta_e.p95, n.delta_e.max
     );
+    let simplified = r.modes.iter().find(|m| m.name == "simplified");
     for m in &r.modes {
         let c = &m.comparison;
         let _ = writeln!(
             md,
-            "| {} | {:.4} | {:.2} | {:.2} | {:.1} | {:.1} |",
-            m.name, c.flip_mean, c.delta_e.mean, c.delta_e.p95, c.delta_e.max, m.ms_per_frame
+            "| {} | {} | {} | {:.4} | {:.2} | {:.2} | {:.1} | {:.1} |",
+            m.name,
+            m.relative,
+            simplified.map_or("—".into(), |s| accuracy_verdict(&m.relative, &s.relative)),
+            c.flip_mean,
+            c.delta_e.mean,
+            c.delta_e.p95,
+            c.delta_e.max,
+            m.ms_per_frame
         );
     }
+    let _ = writeln!(
+        md,
+        "\nThe relative error is `√(Σ(a−r1)(a−r2)/Σ r1·r2)` over the linear pixels with the \
+         reference's two halves r1, r2: the halves' noise cancels, so it sees errors far below \
+         the noise floor in the first row. A mode is called more or less accurate than \
+         `simplified` only where the two 95% intervals do not overlap.\n"
+    );
     let _ = writeln!(md, "\n| mode | render | FLIP | ΔE |\n|---|---|---|---|");
     let _ = writeln!(md, "| reference | ![]({dir}/reference.png) | | |");
     for m in &r.modes {
@@ -515,6 +536,8 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         );
     }
     let _ = writeln!(md);
+
+    bases_section(md, r);
 
     // Bake statistics and warnings.
     let _ = writeln!(
@@ -529,6 +552,65 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         }
         let _ = writeln!(md);
     }
+}
+
+/// `a` against `b` (lower is better), or "within noise" where their
+/// intervals overlap.
+fn accuracy_verdict(a: &RelativeError, b: &RelativeError) -> String {
+    match a.exceeds(b) {
+        _ if std::ptr::eq(a, b) => "—".into(),
+        Some(true) => "**less accurate**".into(),
+        Some(false) => "more accurate".into(),
+        None => "within noise".into(),
+    }
+}
+
+/// The grid accuracy section: each basis's error at the probes.
+fn bases_section(md: &mut String, r: &SceneResults) {
+    let p = &r.probes;
+    let _ = writeln!(
+        md,
+        "### Indirect light at probe points, per reconstruction basis\n\n\
+         {} probes drawn by area on the gridded surfaces of the full geometry, each with its \
+         shading normal; reference irradiance (the bake's light split: no punctual direct \
+         light) path-traced in two halves of {} paths ({}; one half against the other: {}). \
+         Error of the simplified bake's grid lookup, noise removed, split into Monte Carlo \
+         noise (two seeds) and bias; `paper` is the paper's formula (2).\n",
+        p.count,
+        p.paths_per_half,
+        seconds(p.seconds),
+        p.self_noise
+    );
+    let Some(first) = r.bases.first() else {
+        return;
+    };
+    md.push_str("| basis | bytes/vertex (f16) | error | noise | bias |");
+    for (c, _) in &first.by_class {
+        let _ = write!(md, " {} |", c.name());
+    }
+    md.push_str("\n|---|---:|---|---|---|");
+    md.push_str(&"---|".repeat(first.by_class.len()));
+    md.push('\n');
+    for b in &r.bases {
+        let _ = write!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            b.basis,
+            2 * b.basis.coefficients_per_vertex(),
+            b.split.total,
+            b.split.noise,
+            b.split.bias
+        );
+        for (_, e) in &b.by_class {
+            let _ = write!(
+                md,
+                " {} |",
+                e.as_ref().map_or("no probe".into(), |e| e.to_string())
+            );
+        }
+        md.push('\n');
+    }
+    md.push('\n');
 }
 
 /// The paper's frame time for a mode name, if it gives one.
@@ -607,14 +689,14 @@ pub(super) fn plots(r: &SceneResults, dir: &Path) -> Result<()> {
         .map(|m| Point {
             label: m.name.to_string(),
             x: m.ms_per_frame,
-            y: m.comparison.flip_mean,
+            y: 100.0 * m.relative.rms(),
         })
         .collect();
     plot::scatter(
         &dir.join("accuracy-vs-time.png"),
         "What accuracy costs: error against the reference vs frame time",
         "ms per frame",
-        "mean FLIP error",
+        "relative RMS error, noise removed, %",
         &points,
     )?;
     Ok(())

@@ -5,17 +5,22 @@
 //! Per scene, in order (each step timed here, never taken from elsewhere):
 //! 1. load the full scene; simplify the objects that ask for it;
 //! 2. build the APO and atlas objects ask for ([`crate::detail`]);
-//! 3. bake the grids on the simplified geometry (what ivg renders with) and,
-//!    for Figure 4, again on the full geometry;
+//! 3. place probe points on the full geometry and trace their reference in
+//!    two halves; bake the grids twice (two seeds) on the simplified geometry
+//!    (what ivg renders with) and twice on the full geometry (Figure 4), so
+//!    every error below can be stated with the Monte Carlo noise removed
+//!    ([`accuracy`]);
 //! 4. path-trace a reference image of the scene's first camera on the full
 //!    geometry ([`ivg_bake::render_reference`]);
 //! 5. on the GPU at hand: render each mode with the same lights and grids,
-//!    time it (Table 2), and compare it with the reference (FLIP, ΔE);
-//!    render indirect light with both grid sets (Figure 4).
+//!    time it (Table 2), and compare it with the reference (FLIP, ΔE and the
+//!    noise-corrected relative error); render indirect light with the four
+//!    grid sets (Figure 4).
 //!
 //! Output: `<out>/report.md`, and per scene `<out>/<scene>/` with the images
 //! and plots the report links. See [`write`] for the report's layout.
 
+mod accuracy;
 mod compare;
 mod markdown;
 mod paper;
@@ -27,6 +32,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use ivg_apo::{ApoParams, AtlasParams};
+use ivg_bake::accuracy::{Instrument, ProbeSettings, ReferenceHalves, RelativeError};
 use ivg_bake::{BakeReport, BakeSettings, GridKind};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
@@ -107,8 +113,16 @@ struct SceneResults {
     bake_full: BakeReport,
     reference: ReferenceRun,
     figure4: Comparison,
+    /// Figure 4's noise-free relative difference at the probes and per pixel.
+    figure4_noise_free: (RelativeError, RelativeError),
     /// One half of the reference against the other.
     noise_floor: Comparison,
+    /// The same as a relative RMS difference (one half's noise).
+    noise_floor_relative: RelativeError,
+    /// Probe points and their reference.
+    probes: ProbeSummary,
+    /// Each basis's error at the probes.
+    bases: Vec<accuracy::BasisRow>,
     modes: Vec<ModeRow>,
     adapter: String,
     warnings: Vec<String>,
@@ -158,6 +172,15 @@ struct GridSizes {
     planar_bytes: u64,
 }
 
+/// The probe set the grid errors are measured on.
+struct ProbeSummary {
+    count: usize,
+    paths_per_half: u32,
+    seconds: f64,
+    /// One half against the other.
+    self_noise: RelativeError,
+}
+
 struct ReferenceRun {
     spp: u32,
     seconds: f64,
@@ -176,6 +199,8 @@ struct ModeRow {
     /// How frames were timed.
     method: &'static str,
     comparison: Comparison,
+    /// Noise-corrected relative RMS error of the linear image.
+    relative: RelativeError,
     image: String,
 }
 
@@ -373,18 +398,21 @@ fn run_scene(
         ));
     }
 
-    // 3. Bakes, simplified and full geometry, same settings and seed.
+    // 3. Probes and their reference; bakes, two seeds on each geometry.
     let mut bake_settings = BakeSettings::from_config(&full.bake);
     if let Some(n) = settings.paths {
         bake_settings.samples_per_vertex = n;
     }
+    let probe_settings = ProbeSettings::standard();
     println!(
-        "baking on the simplified geometry ({} paths per vertex)",
-        bake_settings.samples_per_vertex
+        "placing {} probes and tracing their reference (2 × {} paths)",
+        probe_settings.count, probe_settings.paths_per_half
     );
-    let bake = crate::bake::bake_with_progress_bar(&simplified, &bake_settings)?;
-    println!("baking on the full geometry (Figure 4)");
-    let bake_full = crate::bake::bake_with_progress_bar(&full, &bake_settings)?;
+    let probes = Instrument::new(&full, &bake_settings)?.probe_set(&probe_settings)?;
+    let bakes = accuracy::Bakes::run(&simplified, &full, &bake_settings)?;
+    let bases = accuracy::basis_rows(&simplified, &bakes, &probes)?;
+    let figure4_probes = accuracy::figure4_at_probes(&simplified, &full, &bakes, &probes)?;
+    let (bake, bake_full) = (&bakes.simplified[0], &bakes.full[0]);
     let grids = grid_sizes(&bake.grids)?;
 
     // 4. Reference, as two independent halves: their mean is the reference,
@@ -402,6 +430,11 @@ fn run_scene(
         nan_samples: a.nan_samples + b.nan_samples,
     };
     let display = |image: &Linear| image.display(ToneMap::AcesFitted, settings.exposure);
+    let halves = ReferenceHalves {
+        first: accuracy::pixels(&a.image),
+        second: accuracy::pixels(&b.image),
+    };
+    let noise_floor_relative = halves.self_noise()?;
     let (half_a, half_b) = (Linear::from(a.image), Linear::from(b.image));
     let reference_png = display(&half_a.mean(&half_b));
     let noise_floor = compare::compare(&display(&half_a), &display(&half_b))?;
@@ -419,10 +452,32 @@ fn run_scene(
         light: LightMode::Indirect,
         ..RenderOptions::linear()
     };
-    renderer.set_grids(&bake_full.grids)?;
-    let on_full = display(&renderer.capture_linear(&camera, &indirect, w, h)?.into());
-    renderer.set_grids(&bake.grids)?;
-    let on_simplified = display(&renderer.capture_linear(&camera, &indirect, w, h)?.into());
+    let mut indirect_of = |grids: &[ivg_bake::BakedGrid]| -> Result<ivg_render::LinearImage> {
+        renderer.set_grids(grids)?;
+        Ok(renderer.capture_linear(&camera, &indirect, w, h)?)
+    };
+    let full_images = [
+        indirect_of(&bakes.full[0].grids)?,
+        indirect_of(&bakes.full[1].grids)?,
+    ];
+    let simple_images = [
+        indirect_of(&bakes.simplified[1].grids)?,
+        indirect_of(&bakes.simplified[0].grids)?,
+    ];
+    let full_halves = ReferenceHalves {
+        first: accuracy::render_pixels(&full_images[0]),
+        second: accuracy::render_pixels(&full_images[1]),
+    };
+    let figure4_image = full_halves
+        .split(
+            &accuracy::render_pixels(&simple_images[1]),
+            &accuracy::render_pixels(&simple_images[0]),
+        )?
+        .bias;
+    let [full_image, _] = full_images;
+    let [_, simple_image] = simple_images;
+    let on_full = display(&full_image.into());
+    let on_simplified = display(&simple_image.into());
     let figure4 = compare::compare(&on_full, &on_simplified)?;
     save_png(&dir.join("fig4-full.png"), &on_full)?;
     save_png(&dir.join("fig4-simplified.png"), &on_simplified)?;
@@ -445,7 +500,9 @@ fn run_scene(
                 detail,
                 ..RenderOptions::linear()
             };
-            let shown = display(&renderer.capture_linear(&camera, &linear, w, h)?.into());
+            let captured = renderer.capture_linear(&camera, &linear, w, h)?;
+            let relative = halves.error(&accuracy::render_pixels(&captured))?;
+            let shown = display(&captured.into());
             let shaded = RenderOptions {
                 detail,
                 ..RenderOptions::default()
@@ -474,6 +531,7 @@ fn run_scene(
                 spread_ms: (times.quantile(0.0), times.quantile(1.0)),
                 method: times.method.label(),
                 comparison,
+                relative,
                 image,
             });
             Ok(())
@@ -501,11 +559,20 @@ fn run_scene(
         details,
         grids,
         samples_per_vertex: bake_settings.samples_per_vertex,
-        bake: bake.report,
-        bake_full: bake_full.report,
+        bake: bake.report.clone(),
+        bake_full: bake_full.report.clone(),
         reference: reference_run,
         figure4,
+        figure4_noise_free: (figure4_probes, figure4_image),
         noise_floor,
+        noise_floor_relative,
+        probes: ProbeSummary {
+            count: probes.probes.len(),
+            paths_per_half: probe_settings.paths_per_half,
+            seconds: probes.seconds,
+            self_noise: probes.reference.self_noise()?,
+        },
+        bases,
         modes,
         adapter: gpu.adapter_name(),
         warnings,

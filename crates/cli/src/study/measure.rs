@@ -213,7 +213,7 @@ fn renderer(
     basis: Basis,
 ) -> Result<Renderer> {
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, scene, RendererSettings::default())?;
-    renderer.set_grid_basis(basis);
+    renderer.set_grid_basis(Some(basis));
     renderer.set_grids(grids)?;
     Ok(renderer)
 }

@@ -1,0 +1,148 @@
+//! The report's noise-free error figures ([`ivg_bake::accuracy`]).
+//!
+//! - Grid accuracy: probes on the full geometry with a two-half reference;
+//!   the scene's grids are baked twice on the simplified geometry (seeds `s`
+//!   and `s + 1`), so each basis's error splits into noise and bias.
+//! - Figure 4: the grids are also baked twice on the full geometry (seeds
+//!   `s + 2`, `s + 3`). Treating those two as the "halves" of what a
+//!   full-geometry bake converges to, the bias part of the simplified pair
+//!   against them, `Σ ½[(a−f1)(b−f2) + (a−f2)(b−f1)] / Σ f1·f2`, is the
+//!   relative squared difference that simplification makes, with the Monte
+//!   Carlo noise of all four bakes removed; the same at every pixel of the
+//!   indirect-light renders.
+//! - Renders: each mode's linear image against the reference's two halves,
+//!   per pixel.
+
+use anyhow::Result;
+use glam::Vec3;
+use ivg_bake::accuracy::{
+    ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError, grid_estimates,
+};
+use ivg_bake::basis::Basis;
+use ivg_bake::{Bake, BakeSettings, Precision, RgbImage};
+use ivg_scene::Scene;
+
+/// The four bakes of a report scene.
+pub struct Bakes {
+    /// On the simplified geometry, seeds `s` and `s + 1` (the first is the
+    /// one the renders use).
+    pub simplified: [Bake; 2],
+    /// On the full geometry, seeds `s + 2` and `s + 3`.
+    pub full: [Bake; 2],
+}
+
+impl Bakes {
+    /// Bakes both geometries twice with a progress bar each.
+    pub fn run(simplified: &Scene, full: &Scene, settings: &BakeSettings) -> Result<Bakes> {
+        let seeded = |k: u64| BakeSettings {
+            seed: settings.seed.wrapping_add(k),
+            ..*settings
+        };
+        let bake = |scene: &Scene, what: &str, k: u64| {
+            println!(
+                "baking on the {what} geometry, seed {} ({} paths per vertex)",
+                seeded(k).seed,
+                settings.samples_per_vertex
+            );
+            crate::bake::bake_with_progress_bar(scene, &seeded(k))
+        };
+        Ok(Bakes {
+            simplified: [
+                bake(simplified, "simplified", 0)?,
+                bake(simplified, "simplified", 1)?,
+            ],
+            full: [bake(full, "full", 2)?, bake(full, "full", 3)?],
+        })
+    }
+}
+
+/// One basis's error at the probes.
+pub struct BasisRow {
+    /// The basis.
+    pub basis: Basis,
+    /// Total, noise and bias of the simplified bake.
+    pub split: ErrorSplit,
+    /// Error of the first bake per normal class (None: no probe there).
+    pub by_class: Vec<(NormalClass, Option<RelativeError>)>,
+}
+
+/// Each basis the bakes hold, measured at the probes (f16 storage, as the
+/// renderer uploads it).
+pub fn basis_rows(simplified: &Scene, bakes: &Bakes, probes: &ProbeSet) -> Result<Vec<BasisRow>> {
+    let [a, b] = &bakes.simplified;
+    let bases = a.grids.first().map_or(vec![Basis::Paper], |g| g.bases());
+    bases
+        .into_iter()
+        .map(|basis| {
+            let est = |bake: &Bake| {
+                grid_estimates(
+                    simplified,
+                    &bake.grids,
+                    &probes.probes,
+                    basis,
+                    Precision::F16,
+                )
+            };
+            let (ea, eb) = (est(a)?, est(b)?);
+            let r = &probes.reference;
+            let by_class = NormalClass::ALL
+                .iter()
+                .map(|&c| {
+                    let keep = |i: usize| c.contains(probes.probes[i].normal);
+                    (c, r.error_where(&ea, keep).ok())
+                })
+                .collect();
+            Ok(BasisRow {
+                basis,
+                split: r.split(&ea, &eb)?,
+                by_class,
+            })
+        })
+        .collect()
+}
+
+/// Figure 4 at the probes: the noise-free relative difference between the
+/// simplified and the full-geometry bakes, in the default basis.
+pub fn figure4_at_probes(
+    simplified: &Scene,
+    full: &Scene,
+    bakes: &Bakes,
+    probes: &ProbeSet,
+) -> Result<RelativeError> {
+    let est = |scene: &Scene, bake: &Bake| -> Result<Vec<Vec3>> {
+        let basis = bake
+            .grids
+            .first()
+            .map_or(Basis::Paper, Basis::default_for);
+        Ok(grid_estimates(
+            scene,
+            &bake.grids,
+            &probes.probes,
+            basis,
+            Precision::F16,
+        )?)
+    };
+    let halves = ReferenceHalves {
+        first: est(full, &bakes.full[0])?,
+        second: est(full, &bakes.full[1])?,
+    };
+    let (a, b) = (
+        est(simplified, &bakes.simplified[0])?,
+        est(simplified, &bakes.simplified[1])?,
+    );
+    Ok(halves.split(&a, &b)?.bias)
+}
+
+/// The pixels of a linear image as RGB vectors.
+pub fn pixels(image: &RgbImage) -> Vec<Vec3> {
+    image.pixels.iter().map(|p| Vec3::from_array(*p)).collect()
+}
+
+/// The pixels of a linear render as RGB vectors.
+pub fn render_pixels(image: &ivg_render::LinearImage) -> Vec<Vec3> {
+    image
+        .pixels
+        .iter()
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect()
+}
