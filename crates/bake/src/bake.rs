@@ -374,6 +374,7 @@ pub fn bake(
             )?);
         }
     }
+    crate::budget::check_grids(&layouts)?;
     let baker = Baker::new(scene, *settings)?;
     let total: u64 = layouts.iter().map(|l| l.vertex_count() as u64).sum();
     let done = AtomicU64::new(0);

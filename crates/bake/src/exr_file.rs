@@ -263,6 +263,7 @@ fn write_atomically(
 type FlatLayer = Layer<AnyChannels<FlatSamples>>;
 
 fn read_layer(path: &Path) -> Result<FlatLayer> {
+    crate::budget::check_exr(path)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

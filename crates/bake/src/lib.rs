@@ -67,6 +67,7 @@
 //! ```
 
 pub mod bake;
+pub mod budget;
 pub mod error;
 pub mod exr_file;
 pub mod fill;

@@ -37,6 +37,17 @@ struct Cli {
     /// Without a subcommand: open the viewer.
     #[command(flatten)]
     view: view::ViewArgs,
+    /// Memory budget for what input files declare (e.g. 4G, 512M; default:
+    /// half of physical memory): larger meshes, images, grids and EXR files
+    /// are refused before they are allocated.
+    #[arg(long, global = true, value_parser = parse_memory_limit)]
+    memory_limit: Option<u64>,
+}
+
+/// Parses `--memory-limit`.
+fn parse_memory_limit(s: &str) -> Result<u64, String> {
+    ivg_scene::budget::parse_size(s)
+        .ok_or_else(|| format!("`{s}` is not a size (expected e.g. 4G, 512M or bytes)"))
 }
 
 #[derive(Subcommand)]
@@ -70,6 +81,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    ivg_scene::budget::set_memory_limit(cli.memory_limit);
     let result = match cli.command {
         None => view::run(cli.view),
         Some(Command::View(args)) => view::run(args),

@@ -16,6 +16,7 @@
 //! # Ok::<(), ivg_scene::SceneError>(())
 //! ```
 
+pub mod budget;
 pub mod camera;
 pub mod default_scene;
 pub mod error;

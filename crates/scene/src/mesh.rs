@@ -204,15 +204,7 @@ impl Mesh {
     /// `groups` means one group named after the mesh.
     pub fn finish(mut self, path: &Path) -> Result<(Mesh, Repairs)> {
         let n = self.positions.len();
-        for (i, p) in self.positions.iter().enumerate() {
-            if !p.is_finite() {
-                return Err(SceneError::parse(
-                    path,
-                    format!("vertex {i}"),
-                    format!("coordinate is not finite ({p})"),
-                ));
-            }
-        }
+        self.check_coordinates(path, "")?;
         let check_len = |what: &str, len: usize| {
             if len != n {
                 Err(SceneError::parse(
@@ -398,6 +390,45 @@ impl Mesh {
         out
     }
 
+    /// Checks every position and the origin against [`MAX_COORDINATE`]
+    /// (NaN and infinity included): loaders call it through
+    /// [`Mesh::finish`], and whoever transforms a mesh calls it again after,
+    /// since a `scale` or `fit_height` can overflow what was finite before.
+    /// `context` (e.g. "after placement by `object[2]`") ends the message.
+    pub fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
+        let bad = |v: f64| !(v.abs() <= f64::from(MAX_COORDINATE));
+        let suffix = if context.is_empty() {
+            String::new()
+        } else {
+            format!(" {context}")
+        };
+        if let Some(i) = self
+            .positions
+            .iter()
+            .position(|p| p.to_array().into_iter().any(|v| bad(f64::from(v))))
+        {
+            return Err(SceneError::parse(
+                path,
+                format!("vertex {i}"),
+                format!(
+                    "coordinate {} is not finite or beyond ±{MAX_COORDINATE:e}{suffix}",
+                    self.positions[i]
+                ),
+            ));
+        }
+        if self.origin.to_array().into_iter().any(bad) {
+            return Err(SceneError::parse(
+                path,
+                format!("mesh `{}`", self.name),
+                format!(
+                    "origin {} is not finite or beyond ±{MAX_COORDINATE:e}{suffix}",
+                    self.origin
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Applies an affine transform (positions, normals by the inverse
     /// transpose, tangents by the linear part). A mirroring transform flips
     /// the winding so that front faces stay front faces.
@@ -423,6 +454,13 @@ impl Mesh {
         }
     }
 }
+
+/// The largest coordinate magnitude accepted, in scene units, for positions
+/// and mesh origins alike. Beyond it, squared distances and bounding-box
+/// arithmetic in f32 (`(1e18)² · 3 < 3.4e38`) could overflow to infinity and
+/// the BVH build would see infinite or NaN bounds. Survey coordinates
+/// (~10⁷ m) are eleven orders of magnitude below it.
+pub const MAX_COORDINATE: f32 = 1.0e18;
 
 /// Converts f64 positions (as read from a PLY or OBJ) to f32 relative to an
 /// origin. The origin is the bounds' centre when the mesh lies far from the

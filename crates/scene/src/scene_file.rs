@@ -181,8 +181,17 @@ const DEFAULT_MARGIN_FRACTION: f32 = 0.05;
 
 /// Loads a TOML scene file and everything it references.
 pub fn load(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
+    let text = crate::budget::read_regular_text(path)?;
     parse(path, &text)
+}
+
+/// Bytes the meshes of `scene`'s objects occupy.
+fn scene_mesh_bytes(scene: &Scene) -> u64 {
+    scene
+        .objects
+        .iter()
+        .map(|o| o.mesh.memory_bytes() as u64)
+        .sum()
 }
 
 /// Parses scene-file text; `path` names the file in errors and anchors relative paths.
@@ -234,6 +243,13 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
     }
     for (i, o) in file.object.iter().enumerate() {
         ctx.object(&mut scene, i, o)?;
+        let placed = scene_mesh_bytes(&scene);
+        crate::budget::check(
+            path,
+            &format!("{}, object[{i}]", line_col(text, o.span().start)),
+            &format!("the scene's {} objects so far", scene.objects.len()),
+            placed,
+        )?;
     }
     for (i, l) in file.light.iter().enumerate() {
         scene.lights.push(ctx.light(i, l)?);
@@ -263,6 +279,16 @@ impl Ctx<'_> {
             format!("{}, {what}", line_col(self.text, span.start)),
             message,
         ))
+    }
+
+    /// An error found in an object's mesh after the file placed it, reported
+    /// at the object's line (the mesh file itself was fine).
+    fn overflow(&self, span: &std::ops::Range<usize>, key: &str, e: SceneError) -> SceneError {
+        SceneError::parse(
+            self.path,
+            format!("{}, {key}", line_col(self.text, span.start)),
+            e.to_string(),
+        )
     }
 
     fn camera(&self, c: &Spanned<CameraToml>) -> Result<Camera> {
@@ -359,6 +385,16 @@ impl Ctx<'_> {
                                 "must be 64..=20000000",
                             );
                         }
+                        // Vertices ≈ triangles / 2, each 12 + 12 bytes; a
+                        // triangle 12 + 4: ~28 bytes per triangle, over all
+                        // the scene's meshes so far.
+                        let need = scene_mesh_bytes(scene) + triangles as u64 * 28;
+                        crate::budget::check(
+                            self.path,
+                            &format!("{}, {key}.shape.triangles", line_col(self.text, span.start)),
+                            "the scene's meshes with this statue",
+                            need,
+                        )?;
                         let height = height.unwrap_or(d.height);
                         if !(height > 0.0 && height.is_finite()) {
                             return self.err(
@@ -511,11 +547,11 @@ impl Ctx<'_> {
                 ))
             });
             let height = b.size().y;
-            if height <= 0.0 {
+            if !(height > 0.0 && height.is_finite() && (h / height).is_finite()) {
                 return self.err(
                     span,
                     &format!("{key}.fit_height"),
-                    "the object is flat in Y; it has no height to fit",
+                    "the object is flat in Y (or its height overflows); it has no height to fit",
                 );
             }
             let s = h / height;
@@ -533,16 +569,31 @@ impl Ctx<'_> {
                 mesh.origin = glam::DVec3::ZERO;
             }
             mesh.transform(m);
+            mesh.check_coordinates(self.path, &format!("after placement by `{key}`"))
+                .map_err(|e| self.overflow(span, key, e))?;
         }
         let linear = glam::Mat3::from_mat4(m);
+        if !m.is_finite() {
+            return self.err(
+                span,
+                key,
+                "the placement transform is not finite (scale or fit_height overflows)",
+            );
+        }
         for l in &mut asset.lights {
             l.position = m.transform_point3(l.position);
+            if !(l.position.abs().max_element() <= crate::mesh::MAX_COORDINATE) {
+                return self.err(span, key, "a light's position overflows after placement");
+            }
             l.direction = (linear * l.direction)
                 .try_normalize()
                 .unwrap_or(l.direction);
         }
         for c in &mut asset.cameras {
             c.position = m.transform_point3(c.position);
+            if !(c.position.abs().max_element() <= crate::mesh::MAX_COORDINATE) {
+                return self.err(span, key, "a camera's position overflows after placement");
+            }
             c.rotation = (rotation * c.rotation).normalize();
         }
         Ok(())

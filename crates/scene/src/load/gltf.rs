@@ -55,7 +55,7 @@ use crate::scene::Asset;
 /// space, its materials, the textures they use, punctual lights and
 /// perspective cameras.
 pub fn load(path: &Path) -> Result<Asset> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
+    let bytes = crate::budget::read_regular(path)?;
     check_glb_header(path, &bytes)?;
     let (::gltf::Gltf { document, blob }, lenient) = parse(path, &bytes)?;
     drop(bytes);
@@ -71,6 +71,7 @@ pub fn load(path: &Path) -> Result<Asset> {
         default_material: None,
         repairs: Repairs::default(),
         warned: HashSet::new(),
+        declared_bytes: 0,
     };
     if lenient {
         loader.warn(
@@ -236,7 +237,7 @@ fn read_uri(base: &Path, uri: &str) -> std::result::Result<(Vec<u8>, Option<Path
         }
         base.join(percent_decode(uri)?)
     };
-    let bytes = std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    let bytes = crate::budget::read_regular(&file).map_err(|e| e.to_string())?;
     Ok((bytes, Some(file)))
 }
 
@@ -300,6 +301,8 @@ struct Loader<'a> {
     repairs: Repairs,
     /// Warnings already given, so an instanced mesh warns once.
     warned: HashSet<String>,
+    /// Memory the primitives placed so far declare (every instance counted).
+    declared_bytes: u64,
 }
 
 /// Which accessor, for messages: "mesh `Box` primitive 0 NORMAL accessor 3".
@@ -924,11 +927,37 @@ impl Loader<'_> {
                 self.warn(format!("{prim}: skipped: {reason}"));
                 continue;
             }
+            self.reserve(&p, &prim)?;
             if let Some(m) = self.primitive(&p, &prim, name, world)? {
                 self.asset.meshes.push(m);
             }
         }
         Ok(())
+    }
+
+    /// Adds what one placement of primitive `p` will occupy, from its
+    /// accessors' declared counts, to the running total of the file and
+    /// refuses it over the memory budget, before any of it is read. Each
+    /// node instancing a mesh copies it, so a small mesh placed by 20 000
+    /// nodes is counted 20 000 times.
+    fn reserve(&mut self, p: &::gltf::Primitive<'_>, prim: &str) -> Result<()> {
+        /// f64 world position, f32 copy, normal, UV, colour, tangent.
+        const VERTEX_BYTES: u64 = 24 + 12 + 12 + 8 + 12 + 16;
+        /// Indices as read, the triangle, its material id.
+        const INDEX_BYTES: u64 = 4 + 4 + 4;
+        let vertices = p.get(&Semantic::Positions).map_or(0, |a| a.count() as u64);
+        let indices = p.indices().map_or(vertices, |a| a.count() as u64);
+        let bytes = vertices
+            .saturating_mul(VERTEX_BYTES)
+            .saturating_add(indices.saturating_mul(INDEX_BYTES));
+        self.declared_bytes = self.declared_bytes.saturating_add(bytes);
+        let placed = self.asset.meshes.len() + 1;
+        crate::budget::check(
+            self.path,
+            prim,
+            &format!("the {placed} primitive placements so far (instances counted each time)"),
+            self.declared_bytes,
+        )
     }
 
     /// Why a buffer that the primitive's accessors read is unavailable, if one is.
@@ -1161,6 +1190,7 @@ mod tests {
             default_material: None,
             repairs: Repairs::default(),
             warned: HashSet::new(),
+            declared_bytes: 0,
         };
         let strip = l.assemble(&[0, 1, 2, 3, 4], Mode::TriangleStrip, "p");
         assert_eq!(strip, vec![[0, 1, 2], [1, 3, 2], [2, 3, 4]]);

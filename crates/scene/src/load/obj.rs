@@ -43,7 +43,6 @@
 
 use std::cell::{Cell, RefCell};
 use std::collections::{HashMap, HashSet};
-use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::{Component, Path, PathBuf};
 
@@ -57,7 +56,10 @@ use crate::scene::{Asset, file_stem};
 
 /// Loads an OBJ file, its MTL material libraries and their textures.
 pub fn load(path: &Path) -> Result<Asset> {
-    let file = File::open(path).map_err(|e| SceneError::io(path, e))?;
+    let (file, len) = crate::budget::open_regular(path)?;
+    // An OBJ declares no counts: its text bounds what it holds. A vertex or
+    // face line of at least 8 bytes becomes at most ~64 bytes of mesh data.
+    crate::budget::check(path, "file", "an OBJ of this size", len.saturating_mul(8))?;
     let shared = Shared::new(path);
     let mut lines = ObjLines::new(BufReader::with_capacity(1 << 16, file), &shared);
     // `..Default::default()` covers fields that tobj's optional features add.
@@ -297,11 +299,11 @@ impl<'a> Shared<'a> {
                     file.display()
                 ));
             }
-            let bytes = std::fs::read(&file).map_err(|e| {
+            let bytes = crate::budget::read_regular(&file).map_err(|e| {
                 SceneError::parse(
                     self.obj,
                     element.clone(),
-                    format!("cannot read material library {}: {e}", file.display()),
+                    format!("cannot read material library: {e}"),
                 )
             })?;
             let text = String::from_utf8_lossy(&bytes);
@@ -1122,7 +1124,9 @@ fn resolve(dir: &Path, written: &str) -> Option<(PathBuf, bool)> {
     let normalized = written.replace('\\', "/");
     let relative = Path::new(&normalized);
     let exact = dir.join(relative);
-    if exact.is_file() {
+    // Anything but a folder named exactly is returned, so that a device or
+    // pipe is refused by the reader as "not a regular file", not "not found".
+    if exact.exists() && !exact.is_dir() {
         return Some((exact, false));
     }
     if relative.is_relative()

@@ -69,12 +69,12 @@
 //! only as elements actually arrive. An ASCII line must fit the 256 KiB
 //! buffer; a header line, 4 KiB; the whole header, 1 MiB.
 
-use std::fs::File;
 use std::io::{self, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use glam::{DVec3, Vec2, Vec3};
 
+use crate::budget;
 use crate::error::{Result, SceneError};
 use crate::material::{Material, srgb_to_linear};
 use crate::mesh::{Mesh, recentre};
@@ -318,8 +318,7 @@ fn trim_cr(line: &[u8]) -> &[u8] {
 /// Loads a PLY or gzip-compressed PLY file as one mesh with the default material.
 pub fn load(path: &Path) -> Result<Asset> {
     let io_err = |e| SceneError::io(path, e);
-    let mut file = File::open(path).map_err(io_err)?;
-    let file_len = file.metadata().map_err(io_err)?.len();
+    let (mut file, file_len) = budget::open_regular(path)?;
     let mut magic = [0u8; 2];
     let mut got = 0;
     while got < 2 {
@@ -349,6 +348,7 @@ pub fn load(path: &Path) -> Result<Asset> {
     check_sizes(&header, path, body_limit, gzipped)?;
 
     let plan = Plan::new(&header, path)?;
+    check_budget(&header, &plan, path)?;
     let body = match header.format {
         Format::Ascii => read_body(&mut Ascii::new(&mut src), &header, &plan, path)?,
         Format::BinaryLe => {
@@ -356,6 +356,9 @@ pub fn load(path: &Path) -> Result<Asset> {
         }
         Format::BinaryBe => read_body(&mut Binary::<true> { src: &mut src }, &header, &plan, path)?,
     };
+    if gzipped {
+        verify_gzip_trailer(&mut src, path)?;
+    }
 
     let mut warnings = Vec::new();
     if body.trailing_data {
@@ -624,6 +627,62 @@ fn check_sizes(header: &Header, path: &Path, body_limit: u64, gzipped: bool) -> 
         }
     }
     Ok(())
+}
+
+/// Bytes that one declared vertex occupies while loading: the f64 position
+/// as read, its f32 copy relative to the origin, and the attributes kept.
+fn vertex_bytes(plan: &Plan) -> u64 {
+    let mut b = 24 + 12;
+    if plan.has_normals {
+        b += 12;
+    }
+    if plan.has_colors {
+        b += 12;
+    }
+    if plan.has_uvs {
+        b += 8;
+    }
+    b
+}
+
+/// Refuses a header whose declared elements would need more memory than the
+/// budget, before any allocation: vertices by [`vertex_bytes`], each face or
+/// strip at least one triangle (12 bytes) plus its material id (4).
+fn check_budget(header: &Header, plan: &Plan, path: &Path) -> Result<()> {
+    let mut need: u128 = 0;
+    for e in &header.elements {
+        let per = match e.name.as_str() {
+            "vertex" => vertex_bytes(plan),
+            "face" | "tristrips" => 16,
+            _ => 0,
+        };
+        need += u128::from(per) * u128::from(e.count);
+        let need = u64::try_from(need).unwrap_or(u64::MAX);
+        let what = format!("{} as declared", e.declared());
+        budget::check(path, &format!("header line {}", e.line), &what, need)?;
+    }
+    Ok(())
+}
+
+/// Reads a gzip stream to its end, so that flate2 checks the CRC-32 and the
+/// length in the trailer: a flipped bit or a cut-off file is an error, not
+/// silently wrong geometry. Data after the last element is skipped through
+/// the one buffer (bounded memory).
+fn verify_gzip_trailer(src: &mut Source, path: &Path) -> Result<()> {
+    loop {
+        src.pos = src.end;
+        match src.refill() {
+            Ok(true) => {}
+            Ok(false) => return Ok(()),
+            Err(e) => {
+                return Err(SceneError::parse(
+                    path,
+                    "gzip stream",
+                    format!("corrupt or truncated compressed data: {e}"),
+                ));
+            }
+        }
+    }
 }
 
 /// Where a vertex property's value goes.
@@ -1227,7 +1286,17 @@ fn read_body<D: Decode>(d: &mut D, header: &Header, plan: &Plan, path: &Path) ->
             }
         }
     }
-    body.trailing_data = d.trailing().unwrap_or(false);
+    body.trailing_data = match d.trailing() {
+        Ok(t) => t,
+        Err(Fail::Io(e)) => {
+            return Err(SceneError::parse(
+                path,
+                "after the last element",
+                format!("corrupt data: {e}"),
+            ));
+        }
+        Err(_) => true,
+    };
     Ok(body)
 }
 
