@@ -396,7 +396,7 @@ impl Mesh {
     /// since a `scale` or `fit_height` can overflow what was finite before.
     /// `context` (e.g. "after placement by `object[2]`") ends the message.
     pub fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
-        let bad = |v: f64| !(v.abs() <= f64::from(MAX_COORDINATE));
+        let bad = |v: f64| !in_range(v);
         let suffix = if context.is_empty() {
             String::new()
         } else {
@@ -461,6 +461,11 @@ impl Mesh {
 /// the BVH build would see infinite or NaN bounds. Survey coordinates
 /// (~10⁷ m) are eleven orders of magnitude below it.
 pub const MAX_COORDINATE: f32 = 1.0e18;
+
+/// Whether `|v| ≤` [`MAX_COORDINATE`] (false for NaN).
+pub fn in_range(v: f64) -> bool {
+    v.abs() <= f64::from(MAX_COORDINATE)
+}
 
 /// Converts f64 positions (as read from a PLY or OBJ) to f32 relative to an
 /// origin. The origin is the bounds' centre when the mesh lies far from the

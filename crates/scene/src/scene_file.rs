@@ -582,7 +582,7 @@ impl Ctx<'_> {
         }
         for l in &mut asset.lights {
             l.position = m.transform_point3(l.position);
-            if !(l.position.abs().max_element() <= crate::mesh::MAX_COORDINATE) {
+            if !crate::mesh::in_range(f64::from(l.position.abs().max_element())) {
                 return self.err(span, key, "a light's position overflows after placement");
             }
             l.direction = (linear * l.direction)
@@ -591,7 +591,7 @@ impl Ctx<'_> {
         }
         for c in &mut asset.cameras {
             c.position = m.transform_point3(c.position);
-            if !(c.position.abs().max_element() <= crate::mesh::MAX_COORDINATE) {
+            if !crate::mesh::in_range(f64::from(c.position.abs().max_element())) {
                 return self.err(span, key, "a camera's position overflows after placement");
             }
             c.rotation = (rotation * c.rotation).normalize();
