@@ -32,8 +32,23 @@
 //!   after the build and a deeper tree is an error rather than silently
 //!   missed geometry.
 //! - The node test never reports boxes that end within `1e-4` of the ray
-//!   origin (obvhs's internal epsilon): geometry closer than that to a query
-//!   point can be missed. Scene units are metres, so this is 0.1 mm.
+//!   origin (obvhs's internal epsilon); the padding below keeps every box
+//!   that holds geometry near the origin longer than that.
+//!
+//! Ties and touching (decided rules, tested in `tests/hard_cases.rs`):
+//! - Two hits within the tie width `w = 2⁻¹⁶ · max(t, |origin|∞, 2⁻¹⁰)` of
+//!   each other (coincident coplanar triangles facing opposite ways, as in
+//!   scans with a second skin or rooms exported double-walled): **the face
+//!   that faces the ray wins**; among equal facings the nearer.
+//! - A query from a free point (a grid vertex, not a ray leaving a surface)
+//!   that lies on a triangle's plane within `w` belongs to the front side:
+//!   a ray into the front face hits it at `t = 0`, a ray leaving through
+//!   the back face passes. So a margin-0 grid vertex on a wall sees the
+//!   wall instead of leaking half its rays through it.
+//! - Triangles with non-finite corners, or bounds that overflow f32, are an
+//!   error before the BVH is built (obvhs would panic on them).
+//! - Primitive boxes are padded by at least `2·10⁻⁴`, so a triangle through
+//!   a ray's origin always extends past obvhs's `10⁻⁴` node epsilon.
 //!
 //! Self-intersection: secondary rays start at [`offset_ray_origin`], Wächter &
 //! Binder's integer-ULP offset along the geometric normal ("A Fast and Robust
@@ -179,7 +194,14 @@ impl Tracer {
                 scale,
             });
         }
-        let pad = Vec3A::splat(scale * (1.0 / 65536.0));
+        if !(lo.is_finite() && hi.is_finite() && scale.is_finite()) {
+            return Err(BakeError::Geometry(format!(
+                "triangle corners are not finite or their bounds overflow f32 ({lo} to {hi})"
+            )));
+        }
+        // At least 2·10⁻⁴ so that a triangle through the ray origin always
+        // extends past obvhs's 10⁻⁴ node epsilon (a grid vertex on a wall).
+        let pad = Vec3A::splat((scale * (1.0 / 65536.0)).max(2.0e-4));
         let aabbs: Vec<BvhAabb> = corners
             .iter()
             .map(|v| {
@@ -269,25 +291,38 @@ impl Tracer {
         let skip = from.unwrap_or(u32::MAX);
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
-        let wt = WatertightRay::new(origin, dir);
-        let mut best: Option<(usize, f32, Vec2)> = None;
+        let mut wt = WatertightRay::new(origin, dir);
+        // A query from a free point (not leaving a surface) accepts a front
+        // face through the origin itself, at t = 0: see `touch`.
+        wt.touch = from.is_none();
+        let reach = origin.abs().max_element();
+        let mut best: Option<(usize, f32, Vec2, bool)> = None;
         let mut hit = obvhs::ray::RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, k| {
             let s = &self.slots[k];
             if s.global == skip {
                 return f32::INFINITY;
             }
-            match wt.intersect(&s.v, r.tmax) {
-                Some((t, b)) => {
-                    if t < r.tmax {
-                        best = Some((k, t, b));
-                    }
-                    t
+            let Some((t, b)) = wt.intersect(&s.v, r.tmax) else {
+                return f32::INFINITY;
+            };
+            let front = faces(&s.v, dir);
+            let wins = match best {
+                None => t <= tmax,
+                Some((_, bt, _, bfront)) => {
+                    let w = tie_width(bt, reach);
+                    t < bt - w || (t <= bt + w && (front, -t) > (bfront, -bt))
                 }
-                None => f32::INFINITY,
+            };
+            if !wins {
+                return f32::INFINITY;
             }
+            best = Some((k, t, b, front));
+            // Keep testing primitives a tie's width beyond the best hit, so a
+            // coplanar front face just behind it in f32 can still win.
+            (t + tie_width(t, reach)).min(tmax)
         });
-        let (k, t, bary) = best?;
+        let (k, t, bary, _) = best?;
         let s = &self.slots[k];
         let [a, b, c] = s.v;
         let point = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
@@ -385,6 +420,12 @@ struct WatertightRay {
     dir: Vec3,
     k: [usize; 3],
     shear: Vec3,
+    /// Whether a hit at exactly `t = 0` counts. A grid vertex lying exactly
+    /// on a surface (a margin-0 grid's vertex on a wall) belongs to the
+    /// surface's front side: rays into the surface see its front face at
+    /// `t = 0`, rays leaving it pass its back face, which the caller drops.
+    /// Without this the rays into the wall would leak through it unseen.
+    touch: bool,
 }
 
 impl WatertightRay {
@@ -407,6 +448,7 @@ impl WatertightRay {
             dir,
             k: [kx, ky, kz],
             shear: Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]),
+            touch: false,
         }
     }
 
@@ -446,6 +488,11 @@ impl WatertightRay {
         let bz = sz * b[kz];
         let cz = sz * c[kz];
         let t_scaled = u * az + vv * bz + w * cz;
+        if self.touch
+            && let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax)
+        {
+            return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
+        }
         let inside = if det > 0.0 {
             t_scaled > 0.0 && t_scaled <= tmax * det
         } else {
@@ -480,6 +527,74 @@ impl WatertightRay {
         }
         Some((t, Vec2::new(vv * inv, w * inv)))
     }
+
+    /// For a query from a free point ([`WatertightRay::touch`]) whose ray
+    /// passes inside the triangle's edges: decides the case of an origin
+    /// lying on the triangle's plane, within the tie width `w`
+    /// ([`tie_width`] at `t = 0`), from the plane distance `t64` in f64,
+    /// where f32 rounding alone would decide at random:
+    ///
+    /// - `|t64| ≤ w`, front face: hit at `max(t64, 0)`;
+    /// - `0 < t64 ≤ w`, back face: hit at `t64` (a vertex just behind a
+    ///   surface sees its back, and is flagged);
+    /// - `t64 ≤ 0`, back face, or `t64 < −w`: no hit.
+    ///
+    /// `None` leaves `t64 > w` to the usual test. `t_approx` is the f32
+    /// distance, to skip the f64 work for clear hits.
+    #[inline]
+    fn touching(
+        &self,
+        a: &Vec3,
+        b: &Vec3,
+        c: &Vec3,
+        t_approx: f32,
+        tmax: f32,
+    ) -> Option<Option<f32>> {
+        let band = tie_width(0.0, self.org.abs().max_element());
+        if t_approx.is_nan() || t_approx.abs() > 4.0 * band {
+            return None;
+        }
+        let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+        let n = (b - a).cross(c - a);
+        let dn = n.dot(self.dir.as_dvec3());
+        if dn == 0.0 {
+            return Some(None);
+        }
+        let t64 = n.dot(a) / dn;
+        let band = f64::from(band);
+        if t64.is_nan() || t64 > band {
+            return None;
+        }
+        let front = dn < 0.0;
+        let hit = (t64 >= -band && (front || t64 > 0.0)).then_some(t64.max(0.0) as f32);
+        Some(hit.filter(|&t| t <= tmax))
+    }
+}
+
+/// The width of a distance tie in [`Tracer::closest_hit_from`]: two hits
+/// whose distances differ by at most `w = 2⁻¹⁶ · max(t, |origin|∞, 2⁻¹⁰)`
+/// (scene units) are the same surface as far as f32 can tell. That is the case of
+/// coincident, coplanar, opposite-facing triangles (a scan's second skin
+/// lying in a ceiling, a room exported with both sides of each wall): their
+/// f32 distances differ only by rounding, a few ulps of the corners'
+/// coordinates relative to the origin. Tie rule: **the face that faces the
+/// ray wins**, so light arriving from the front is never blocked by the
+/// back side of its own twin, whichever of the two the BVH happens to visit
+/// first; between two faces of the same facing the nearer wins.
+///
+/// `2⁻¹⁶` relative is 128 ulps of f32: above the rounding of the two
+/// distances (a few ulps of `t` and of the origin's coordinates), and half
+/// of Wächter–Binder's 256-ulp ray offset, so the band is no wider than the
+/// offset that already treats nearer surfaces as the one a ray leaves.
+fn tie_width(t: f32, reach: f32) -> f32 {
+    const TIE: f32 = 1.0 / 65536.0;
+    TIE * t.max(reach).max(1.0 / 1024.0)
+}
+
+/// Whether a ray along `dir` arrives on the front side of triangle `v`.
+#[inline]
+fn faces(v: &[Vec3; 3], dir: Vec3) -> bool {
+    dir.dot((v[1] - v[0]).cross(v[2] - v[0])) < 0.0
 }
 
 /// Wächter & Binder's robust offset of a surface point `p` along its unit

@@ -1,0 +1,456 @@
+//! Hard cases of the light transport and the grid files, one test per case,
+//! each stating its invariant. Scenes are small scene-file texts; hostile
+//! files are generated in a temporary folder.
+//!
+//! Memory cases run in a child process (this test binary again, one
+//! `#[ignore]`d test selected by name) under `IVG_MEMORY_LIMIT = 128 MiB` and
+//! report the child's peak resident memory (`VmHWM`).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+
+use glam::Vec3;
+use ivg_bake::grid::irradiance_index;
+use ivg_bake::trace::{PrimRef, Tracer};
+use ivg_bake::{BakeSettings, Baker, Precision, RgbImage, VertexSample};
+use ivg_scene::Scene;
+
+const CHILD_LIMIT: u64 = 128 << 20;
+const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
+
+/// Hemisphere indices of [`ivg_bake::grid`]: +x, −x, +y, −y, +z, −z.
+const PY: usize = 2;
+const NY: usize = 3;
+
+fn temp_dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ivg-bake-hard-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn scene(text: &str) -> Scene {
+    ivg_scene::scene_file::parse(Path::new("hard.toml"), text).unwrap()
+}
+
+fn settings(samples: u32, bounces: u32) -> BakeSettings {
+    BakeSettings {
+        samples_per_vertex: samples,
+        max_bounces: bounces,
+        seed: 7,
+        ..BakeSettings::preview()
+    }
+}
+
+/// The irradiance component along axis `y` of hemisphere `d`, red channel:
+/// `I_d · ŷ` (negative for the −y hemisphere).
+fn iy(s: &VertexSample, d: usize) -> f32 {
+    s.irradiance[irradiance_index(d, 0, 1)]
+}
+
+const CEILING: &str = r#"
+[[object]]
+name = "ceiling"
+shape = { kind = "quad", size = [4.0, 4.0] }
+rotate_deg = [180.0, 0.0, 0.0]
+translate = [0.0, 1.0, 0.0]
+material = { base_color = [0.0, 0.0, 0.0], emission = [1.0, 1.0, 1.0] }
+"#;
+
+const TWIN: &str = r#"
+[[object]]
+name = "twin"
+shape = { kind = "quad", size = [4.0, 4.0] }
+translate = [0.0, 1.0, 0.0]
+material = { base_color = [0.5, 0.5, 0.5] }
+"#;
+
+// ------------------------------------------------------------- ties
+
+/// Coincident, coplanar, opposite-facing triangles (an emissive ceiling and
+/// a second skin lying in its plane, facing up): the face that faces the ray
+/// wins the tie, whichever object comes first, so the irradiance below is
+/// the ceiling's alone (not ~9% lower) and no ray counts as a back face.
+#[test]
+fn coplanar_opposite_faces_tie_goes_to_the_front_face() {
+    let alone = scene(CEILING);
+    let p = Vec3::new(0.1, 0.5, -0.2);
+    let s = settings(1024, 1);
+    let reference = Baker::new(&alone, s).unwrap().bake_point(p, 0, 0);
+    assert!(iy(&reference, PY) > 0.5, "{}", iy(&reference, PY));
+    for text in [format!("{CEILING}{TWIN}"), format!("{TWIN}{CEILING}")] {
+        let both = scene(&text);
+        let got = Baker::new(&both, s).unwrap().bake_point(p, 0, 0);
+        let (a, b) = (iy(&reference, PY), iy(&got, PY));
+        assert!(
+            (a - b).abs() <= 1e-4 * a,
+            "ceiling alone {a}, with its twin {b}"
+        );
+        assert_eq!(got.backface_ratio, 0.0);
+    }
+}
+
+// ------------------------------------------------------------- margin 0
+
+/// A floor under a uniform sky of radiance 1 (set in the settings).
+const FLOOR: &str = r#"
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [4.0, 4.0] }
+material = { base_color = [0.5, 0.5, 0.5] }
+"#;
+
+/// A grid vertex exactly on a surface (what a margin-0 grid puts on a wall)
+/// belongs to the surface's front side: its rays into the surface see the
+/// surface (they do not leak through it to the sky), so it bakes the value
+/// of a vertex just in front, within the noise, and is not a back-face vertex.
+#[test]
+fn grid_vertex_on_a_wall_belongs_to_its_front_side() {
+    let floor = scene(FLOOR);
+    let s = BakeSettings {
+        environment: Vec3::ONE,
+        ..settings(4096, 2)
+    };
+    let baker = Baker::new(&floor, s).unwrap();
+    let on = baker.bake_point(Vec3::new(0.25, 0.0, -0.5), 0, 0);
+    let above = baker.bake_point(Vec3::new(0.25, 1e-3, -0.5), 0, 1);
+    let (a, b) = (-iy(&on, NY), -iy(&above, NY));
+    let sigma = (on.std_error[NY].powi(2) + above.std_error[NY].powi(2)).sqrt();
+    assert!(
+        (a - b).abs() <= 5.0 * sigma,
+        "on the floor {a}, 1 mm above {b} (σ {sigma})"
+    );
+    // Leaking rays would see the sky below (π·1); the floor gives ~0.5·π.
+    assert!(
+        a > 0.25 * std::f32::consts::PI && a < 0.75 * std::f32::consts::PI,
+        "{a}"
+    );
+    assert_eq!(on.backface_ratio, 0.0);
+    assert_eq!(on.nan_samples, 0);
+}
+
+// ------------------------------------------------------------- singular lights
+
+/// A grid vertex next to a point light (1 mm above a light that is itself
+/// 1 mm above a floor) bakes a finite value with no dropped samples, equal
+/// within 5σ to the analytic one-bounce irradiance from the floor. ivg needs
+/// no clamp or exclusion radius there: the bake never evaluates the light's
+/// `I/d²` at the vertex (punctual light is drawn per frame), only at surface
+/// points, where `d` is bounded by the light's height above the surface.
+#[test]
+fn grid_vertex_next_to_a_point_light_is_finite_and_right() {
+    let h = 1e-3f64;
+    let z = 2.0 * h;
+    let (rho, intensity) = (0.8f64, 5.0f64);
+    let text = format!(
+        r#"
+[[object]]
+name = "floor"
+shape = {{ kind = "quad", size = [40.0, 40.0] }}
+material = {{ base_color = [{rho}, {rho}, {rho}] }}
+[[light]]
+kind = "point"
+position = [0.0, {h}, 0.0]
+intensity = {intensity}
+"#
+    );
+    let s = scene(&text);
+    let baker = Baker::new(&s, settings(8192, 1)).unwrap();
+    let got = baker.bake_point(Vec3::new(0.0, z as f32, 0.0), 0, 0);
+    assert_eq!(got.nan_samples, 0);
+    assert!(got.irradiance.iter().all(|v| v.is_finite()));
+    // E = ∫ L(r) cosθ dω over the floor, L = ρ/π · I h / (r² + h²)^{3/2},
+    // cosθ = z/√(r²+z²), dω = cosθ dA / (r²+z²): a 1D integral over r
+    // (substituted r = z·tan φ for an even grid over the hemisphere).
+    let n = 200_000;
+    let mut e = 0.0;
+    for i in 0..n {
+        let phi = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
+        let r = z * phi.tan();
+        let dr = z / phi.cos().powi(2) * std::f64::consts::FRAC_PI_2 / n as f64;
+        let l = rho / std::f64::consts::PI * intensity * h / (r * r + h * h).powf(1.5);
+        let cos2 = z * z / (r * r + z * z);
+        e += 2.0 * std::f64::consts::PI * r * dr * l * cos2 / (r * r + z * z);
+    }
+    let baked = -f64::from(iy(&got, NY));
+    let sigma = f64::from(got.std_error[NY]);
+    assert!(
+        (baked - e).abs() <= 5.0 * sigma + 1e-3 * e,
+        "baked {baked}, analytic {e}, σ {sigma}"
+    );
+}
+
+/// A point light lying exactly on a surface, and a grid vertex exactly at a
+/// light, give finite values with no dropped samples (a zero distance to a
+/// light contributes nothing instead of dividing by zero).
+#[test]
+fn light_on_a_surface_and_vertex_at_a_light_are_finite() {
+    let text = r#"
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [4.0, 4.0] }
+[[light]]
+kind = "point"
+position = [0.0, 0.0, 0.0]
+intensity = 1000000.0
+[[light]]
+kind = "spot"
+position = [0.5, 0.25, 0.0]
+direction = [1.0, 0.0, 0.0]
+intensity = 1000000.0
+"#;
+    let s = scene(text);
+    let baker = Baker::new(&s, settings(1024, 3)).unwrap();
+    for p in [
+        Vec3::new(0.0, 0.25, 0.0),
+        Vec3::new(0.5, 0.25, 0.0),
+        Vec3::ZERO,
+    ] {
+        let got = baker.bake_point(p, 0, 0);
+        assert_eq!(got.nan_samples, 0, "{p}");
+        assert!(got.irradiance.iter().all(|v| v.is_finite()), "{p}");
+        assert!(got.std_error.iter().all(|v| v.is_finite()), "{p}");
+    }
+}
+
+// ------------------------------------------------------------- extremes
+
+fn box_scene(albedo: f32, emission: f32) -> Scene {
+    scene(&format!(
+        r#"
+[[object]]
+name = "floor"
+shape = {{ kind = "quad", size = [2.0, 2.0] }}
+material = {{ base_color = [{albedo}, {albedo}, {albedo}] }}
+[[object]]
+name = "ceiling"
+shape = {{ kind = "quad", size = [2.0, 2.0] }}
+rotate_deg = [180.0, 0.0, 0.0]
+translate = [0.0, 1.0, 0.0]
+material = {{ base_color = [{albedo}, {albedo}, {albedo}], emission = [{emission}, {emission}, {emission}] }}
+"#
+    ))
+}
+
+/// Emission up to 10⁶ with albedo 1 (light bouncing between two white
+/// planes until the bounce limit) stays finite, and the bake is linear in
+/// emission: 10⁶ times the emission gives 10⁶ times the irradiance.
+#[test]
+fn emission_up_to_a_million_is_finite_and_linear() {
+    let p = Vec3::new(0.0, 0.5, 0.0);
+    let s = settings(512, 16);
+    let one = Baker::new(&box_scene(1.0, 1.0), s)
+        .unwrap()
+        .bake_point(p, 0, 0);
+    let big = Baker::new(&box_scene(1.0, 1e6), s)
+        .unwrap()
+        .bake_point(p, 0, 0);
+    assert_eq!(big.nan_samples, 0);
+    assert!(iy(&one, PY) > 0.5, "{}", iy(&one, PY));
+    // Components that cancel (x, z) are compared at the scale of the largest.
+    let scale = big.irradiance.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    for (a, b) in one.irradiance.iter().zip(&big.irradiance) {
+        assert!(b.is_finite());
+        assert!((b - a * 1e6).abs() <= 1e-5 * scale, "{a} → {b}");
+    }
+}
+
+/// Albedo 0: nothing is reflected, so a vertex below an emissive ceiling
+/// over a black floor sees exactly zero from below and the ceiling from above.
+#[test]
+fn albedo_zero_reflects_nothing() {
+    let p = Vec3::new(0.0, 0.5, 0.0);
+    let got = Baker::new(&box_scene(0.0, 1.0), settings(512, 8))
+        .unwrap()
+        .bake_point(p, 0, 0);
+    assert_eq!(iy(&got, NY), 0.0);
+    assert!(iy(&got, PY) > 0.0);
+}
+
+/// Triangles whose corners are infinite, or so large that their bounds
+/// overflow f32, are an error from the tracer, never a panic inside obvhs.
+#[test]
+fn non_finite_geometry_is_an_error_not_a_panic() {
+    let prim = PrimRef {
+        object: 0,
+        triangle: 0,
+    };
+    for corners in [
+        [Vec3::ZERO, Vec3::X, Vec3::splat(f32::INFINITY)],
+        [Vec3::splat(-3e38), Vec3::X, Vec3::splat(3e38)],
+        [Vec3::ZERO, Vec3::X, Vec3::new(f32::NAN, 0.0, 0.0)],
+    ] {
+        let e = Tracer::from_triangles(vec![corners], vec![prim]);
+        assert!(e.is_err(), "{corners:?} was accepted");
+    }
+}
+
+// ------------------------------------------------------------- grid files
+
+/// Values beyond f16's range (65504) cannot go into an f16 grid file: the
+/// write is an error naming the file, the vertex and the channel and saying
+/// to write f32 (no `inf` is ever stored for the GPU to read); f32 keeps them.
+#[test]
+fn f16_overflow_is_a_clear_error_and_f32_keeps_it() {
+    let text = format!(
+        "{}\n[[object]]\nname = \"floor\"\nshape = {{ kind = \"quad\", size = [2.0, 2.0] }}\n\
+translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}\n",
+        CEILING.replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
+    );
+    let s = scene(&text);
+    let baked = ivg_bake::bake(&s, &settings(64, 1), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let grid = &baked.grids[0];
+    let dir = temp_dir("f16");
+    let path = dir.join("floor.exr");
+    let e = ivg_bake::write_grid(&path, grid, Precision::F16)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("floor.exr") && e.contains("f16") && e.contains("vertex") && e.contains("f32"),
+        "{e}"
+    );
+    assert!(!path.exists());
+    ivg_bake::write_grid(&path, grid, Precision::F32).unwrap();
+    assert_eq!(&ivg_bake::read_grid(&path).unwrap(), grid);
+}
+
+// ------------------------------------------------------------- memory (child processes)
+
+fn run_child(name: &str) -> String {
+    let exe = std::env::current_exe().unwrap();
+    let out = Command::new(exe)
+        .args([
+            name,
+            "--exact",
+            "--ignored",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(CHILD_ENV, "1")
+        .env(ivg_scene::budget::LIMIT_ENV, CHILD_LIMIT.to_string())
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "child {name} failed:\n{text}");
+    assert!(
+        text.contains("1 passed"),
+        "child {name} did not run:\n{text}"
+    );
+    text
+}
+
+fn is_child() -> bool {
+    std::env::var_os(CHILD_ENV).is_some()
+}
+
+fn report(error: &str) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap();
+    let kib = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next())
+        .unwrap();
+    println!("error={error}");
+    println!("peak_kib={kib}");
+}
+
+fn assert_refused_under_budget(child: &str, names: &[&str]) {
+    let text = run_child(child);
+    let peak: u64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("peak_kib="))
+        .unwrap_or_else(|| panic!("no peak line in:\n{text}"))
+        .trim()
+        .parse::<u64>()
+        .unwrap()
+        * 1024;
+    for name in names {
+        assert!(
+            text.contains(name),
+            "{child}: error should name {name}:\n{text}"
+        );
+    }
+    assert!(text.contains("memory limit"), "{child}:\n{text}");
+    assert!(
+        peak < CHILD_LIMIT,
+        "{child}: peak {peak} over {CHILD_LIMIT}"
+    );
+    println!("{child}: refused, peak {:.1} MiB", peak as f64 / 1048576.0);
+}
+
+/// A 1 KB EXR whose data window claims 10⁹ pixels is refused from its
+/// header, as an image and as a grid file, with the file named, before any
+/// pixel is allocated.
+#[test]
+fn exr_data_window_bomb_is_refused_under_budget() {
+    assert_refused_under_budget("child_exr_bomb", &["bomb.exr", "100000x10000"]);
+}
+
+#[test]
+#[ignore = "run by exr_data_window_bomb_is_refused_under_budget in a child process"]
+fn child_exr_bomb() {
+    if !is_child() {
+        return;
+    }
+    let path = temp_dir("exr-bomb").join("bomb.exr");
+    let image = RgbImage {
+        width: 1,
+        height: 1,
+        pixels: vec![[1.0, 2.0, 3.0]],
+    };
+    ivg_bake::write_image(&path, &image).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("a dataWindow attribute")
+        + key.len()
+        + 4;
+    // xMin, yMin, xMax, yMax: 100 000 × 10 000 pixels.
+    for (k, v) in [0i32, 0, 99_999, 9_999].into_iter().enumerate() {
+        bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(&path, &bytes).unwrap();
+    let e = ivg_bake::read_image(&path).unwrap_err().to_string();
+    let g = ivg_bake::read_grid(&path).unwrap_err().to_string();
+    assert!(g.contains("memory limit"), "{g}");
+    report(&e);
+}
+
+/// Grids that fit the budget one by one but not together (three planar
+/// grids of 300×300 vertices under 128 MiB) are refused before the bake
+/// starts, naming the grid that crosses the limit.
+#[test]
+fn grid_vertices_summed_over_the_scene_are_bounded() {
+    assert_refused_under_budget("child_grid_sum", &["object `c`", "3 grids"]);
+}
+
+#[test]
+#[ignore = "run by grid_vertices_summed_over_the_scene_are_bounded in a child process"]
+fn child_grid_sum() {
+    if !is_child() {
+        return;
+    }
+    let mut text = String::from(CEILING);
+    for (i, name) in ["a", "b", "c"].iter().enumerate() {
+        text.push_str(&format!(
+            "[[object]]\nname = \"{name}\"\nshape = {{ kind = \"quad\", size = [1.0, 1.0] }}\n\
+translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300] }}\n",
+            i as f32 * 1.5 - 1.5
+        ));
+    }
+    let s = scene(&text);
+    let e = match ivg_bake::bake(&s, &settings(16, 1), &|_, _| {}, &AtomicBool::new(false)) {
+        Ok(_) => panic!("the bake ran"),
+        Err(e) => e.to_string(),
+    };
+    report(&e);
+}
