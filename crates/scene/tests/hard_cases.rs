@@ -471,3 +471,22 @@ fn zero_and_nan_normals_are_repaired_with_a_warning() {
         scene.warnings
     );
 }
+
+// ------------------------------------------------------------- fuzz finds
+
+/// Found by `tests/fuzz.rs`: a glTF primitive whose POSITION names an
+/// accessor that does not exist made the gltf crate's validation panic; it
+/// is an error naming the file.
+#[test]
+fn gltf_dangling_position_accessor_is_an_error() {
+    let dir = temp_dir("dangling-accessor");
+    let json =
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#;
+    let path = dir.join("dangling.gltf");
+    std::fs::write(&path, json).unwrap();
+    let e = load_err(&path);
+    assert!(
+        e.contains("dangling.gltf") && e.contains("glTF document"),
+        "{e}"
+    );
+}

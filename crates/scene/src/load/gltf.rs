@@ -92,6 +92,19 @@ pub fn load(path: &Path) -> Result<Asset> {
 /// exporters commonly break and ivg does not rely on: POSITION accessors
 /// without `min`/`max`. Returns whether that rule was waived.
 fn parse(path: &Path, bytes: &[u8]) -> Result<(::gltf::Gltf, bool)> {
+    // gltf-json 1.4's validation indexes `accessors` with a primitive's
+    // POSITION index before checking it (a panic on a dangling index, found
+    // by fuzzing): a panic while parsing is a malformed document.
+    std::panic::catch_unwind(|| parse_checked(path, bytes)).unwrap_or_else(|_| {
+        Err(SceneError::parse(
+            path,
+            "glTF document",
+            "malformed document (an index points outside its array)",
+        ))
+    })
+}
+
+fn parse_checked(path: &Path, bytes: &[u8]) -> Result<(::gltf::Gltf, bool)> {
     let err = |e: ::gltf::Error| SceneError::parse(path, "glTF document", e.to_string());
     match ::gltf::Gltf::from_slice(bytes) {
         Ok(g) => Ok((g, false)),
