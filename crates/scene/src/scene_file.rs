@@ -284,10 +284,16 @@ impl Ctx<'_> {
     /// An error found in an object's mesh after the file placed it, reported
     /// at the object's line (the mesh file itself was fine).
     fn overflow(&self, span: &std::ops::Range<usize>, key: &str, e: SceneError) -> SceneError {
+        let message = match e {
+            SceneError::Parse {
+                element, message, ..
+            } => format!("{element}: {message}"),
+            other => other.to_string(),
+        };
         SceneError::parse(
             self.path,
             format!("{}, {key}", line_col(self.text, span.start)),
-            e.to_string(),
+            message,
         )
     }
 
