@@ -3,7 +3,8 @@
 //! Every loader is bounded in memory by what the file really holds: counts
 //! in headers are checked against the bytes present before anything is
 //! allocated from them, so a header claiming billions of vertices is an error,
-//! not an allocation.
+//! not an allocation. Declared sizes are also checked against the memory
+//! budget of [`crate::budget`], and only regular files are read.
 
 use std::path::Path;
 

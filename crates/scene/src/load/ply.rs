@@ -67,7 +67,11 @@
 //! the header (for gzip, with the most that the compressed size can expand
 //! to, 1032:1 for deflate), and vectors start at a capped capacity and grow
 //! only as elements actually arrive. An ASCII line must fit the 256 KiB
-//! buffer; a header line, 4 KiB; the whole header, 1 MiB.
+//! buffer; a header line, 4 KiB; the whole header, 1 MiB. The declared
+//! counts are also checked against the memory budget (`crate::budget`:
+//! `vertices · bytes kept per vertex + faces · 16`) before the body is read,
+//! and a gzip stream is always read to its end so that its CRC-32 and
+//! length trailers are verified.
 
 use std::io::{self, Read, Seek, SeekFrom};
 use std::path::Path;
