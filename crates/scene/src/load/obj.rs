@@ -57,9 +57,11 @@ use crate::scene::{Asset, file_stem};
 /// Loads an OBJ file, its MTL material libraries and their textures.
 pub fn load(path: &Path) -> Result<Asset> {
     let (file, len) = crate::budget::open_regular(path)?;
-    // An OBJ declares no counts: its text bounds what it holds. A vertex or
-    // face line of at least 8 bytes becomes at most ~64 bytes of mesh data.
-    crate::budget::check(path, "file", "an OBJ of this size", len.saturating_mul(8))?;
+    // An OBJ declares no counts: its text bounds what it holds. A typical
+    // vertex line (~30 bytes) becomes ~60 bytes of parsed and final mesh
+    // data, a face line about as much: 4× the file is the estimate checked
+    // (an underestimate for the tersest files, so real scans are not refused).
+    crate::budget::check(path, "file", "an OBJ of this size", len.saturating_mul(4))?;
     let shared = Shared::new(path);
     let mut lines = ObjLines::new(BufReader::with_capacity(1 << 16, file), &shared);
     // `..Default::default()` covers fields that tobj's optional features add.
