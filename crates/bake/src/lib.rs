@@ -71,6 +71,7 @@
 pub mod accuracy;
 pub mod bake;
 pub mod basis;
+pub mod budget;
 pub mod error;
 pub mod exr_file;
 pub mod fill;
