@@ -1,6 +1,7 @@
 //! `ivg study` end to end on a tiny scene: the trends the instrument must
-//! show (noise falls like 1/√N with paths; f16 and f32 storage differ by less
-//! than f16's rounding), its files, and its errors on bad input.
+//! show (noise falls like 1/√N with paths; bias grows when a grid is
+//! coarsened; f16 and f32 storage differ by less than f16's rounding), its
+//! files, and its errors on bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -82,7 +83,7 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
         "-o",
         out.to_str().unwrap(),
         "--knobs",
-        "paths,precision,basis",
+        "paths,precision,basis,grid-2d",
         "--probes",
         "1024",
         "--probe-paths",
@@ -118,6 +119,14 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
     assert!(
         num(n64, "bias_lo") <= num(n1024, "bias_hi")
             && num(n1024, "bias_lo") <= num(n64, "bias_hi")
+    );
+    // A coarser 2D grid is more biased, beyond both intervals.
+    let g = |s: &str| rows.iter().find(|r| r["knob"] == "grid-2d" && r["setting"] == s).unwrap();
+    assert!(
+        num(g("½×"), "bias_lo") > num(g("2×"), "bias_hi"),
+        "bias ½× {} vs 2× {}",
+        num(g("½×"), "bias"),
+        num(g("2×"), "bias")
     );
     // f16 and f32 storage of the same bakes: f16 rounds to 2⁻¹¹ relative.
     let p = |s: &str| {
