@@ -155,17 +155,24 @@ impl Basis {
         Basis::PaperFit,
     ];
 
-    /// The basis the renderer uses unless told otherwise, for grids that
-    /// hold SH data (chosen by measurement: against path-traced irradiance
-    /// its error is a fifth of the paper formula's at half the bytes; the
-    /// crate's `bases` example prints the figures).
-    pub const DEFAULT: Basis = Basis::ShL2;
+    /// The basis the renderer uses unless told otherwise, for grids baked
+    /// with format version 2. Chosen by measurement (the crate's `bases`
+    /// example, against path-traced irradiance with the reference's noise
+    /// removed): at random normals it has a third of the paper formula's
+    /// error (Cornell box 7.0% vs 21.6%, Lucy room 5.0% vs 26.0%), on
+    /// axis-aligned walls the same, on the Lucy room's statue 16.9% vs 29.4%;
+    /// `sh-l2` is as good at random normals but worse on near-axis faces
+    /// next to a small bright light (Cornell box: 39% vs the paper's 25% on
+    /// the rotated boxes' sides, where `paper-fit` gives 30%). 27
+    /// coefficients on the GPU: 54 bytes per vertex at f16, half the paper's.
+    pub const DEFAULT: Basis = Basis::PaperFit;
 
-    /// The default basis for `grid`: [`Basis::DEFAULT`] when the grid has
-    /// the data, else `paper` (grids read from version-1 files render as
-    /// they always did; `paper-fit` is the better choice for them, on request).
+    /// The default basis for `grid`: [`Basis::DEFAULT`] for grids baked with
+    /// format version 2 (they hold SH data), `paper` for grids read from
+    /// version-1 files, which render as they always did (`paper-fit` works
+    /// for them too, on request).
     pub fn default_for(grid: &BakedGrid) -> Basis {
-        if !Basis::DEFAULT.needs_sh() || grid.has_sh() {
+        if grid.has_sh() {
             Basis::DEFAULT
         } else {
             Basis::Paper

@@ -137,7 +137,7 @@ pub struct RenderArgs {
     pub detail_dir: Option<PathBuf>,
     /// Reconstruction basis of the grids: paper, ambient-cube, sh-l1, sh-l2,
     /// sh-l2-windowed or paper-fit (the sh-* bases need grids baked with SH;
-    /// default: sh-l2 where a grid has SH data, else paper).
+    /// default: paper-fit for grids baked as version 2, paper for version-1 files).
     #[arg(long)]
     pub basis: Option<Basis>,
 }

@@ -373,8 +373,8 @@ impl Renderer {
     }
 
     /// Sets the reconstruction basis of the grids attached from now on
-    /// (`None`, the start: [`Basis::default_for`] each grid — `sh-l2` where
-    /// the grid has SH data, `paper` for grids of version-1 files); attach
+    /// (`None`, the start: [`Basis::default_for`] each grid — `paper-fit` for
+    /// grids baked as version 2, `paper` for grids of version-1 files); attach
     /// the grids again ([`Renderer::set_grids`]) to redraw those already
     /// attached. A basis a grid has no data for makes `set_grids` an error.
     pub fn set_grid_basis(&mut self, basis: Option<Basis>) {

@@ -322,7 +322,7 @@ fn mismatched_grids_are_clear_errors() {
         short[1].irradiance.pop();
         expect(&short, "box", "vertex values");
         let mut huge = good.clone();
-        huge[1].sh[0][0] = 1e6; // drawn in sh-l2 (the default for grids with SH)
+        huge[1].irradiance[0][0] = 1e6;
         expect(&huge, "box", "f16 range");
         assert!(
             r.grid_objects().is_empty(),
@@ -393,8 +393,8 @@ fn mismatched_grids_are_clear_errors() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Grids draw in `sh-l2` where they hold SH data and in `paper` where they
-/// do not (version-1 files); a basis asked for that a grid has no data for
+/// Grids draw in `paper-fit` where they hold SH data (version 2) and in `paper`
+/// where they do not (version-1 files); a basis asked for that a grid has no data for
 /// is a clear error; the pipeline variant names the basis it compiled.
 #[test]
 fn grids_draw_in_the_default_or_the_requested_basis() {
@@ -415,13 +415,16 @@ fn grids_draw_in_the_default_or_the_requested_basis() {
         r.set_grids(&old).unwrap();
         assert_eq!(
             r.grid_bases(),
-            [(floor_name.as_str(), Basis::ShL2), ("box", Basis::Paper)]
+            [
+                (floor_name.as_str(), Basis::PaperFit),
+                ("box", Basis::Paper)
+            ]
         );
         r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
             .unwrap();
         let variants = r.report().variants;
         assert!(
-            variants.iter().any(|v| v.contains("grid sh-l2")),
+            variants.iter().any(|v| v.contains("grid paper-fit")),
             "{variants:?}"
         );
         assert!(
