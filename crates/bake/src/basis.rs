@@ -160,7 +160,9 @@ impl Basis {
     /// example, against path-traced irradiance with the reference's noise
     /// removed): at random normals it has a third of the paper formula's
     /// error (Cornell box 7.0% vs 21.6%, Lucy room 5.0% vs 26.0%), on
-    /// axis-aligned walls the same, on the Lucy room's statue 16.9% vs 29.4%;
+    /// axis-aligned walls the same, on off-axis surfaces a half or less
+    /// (Lucy room statue 16.9% vs 29.4%, Mediterranean room statues 13.7% vs
+    /// 26.8%; at the instrument's body-diagonal probes there 12.8% vs 35.6%);
     /// `sh-l2` is as good at random normals but worse on near-axis faces
     /// next to a small bright light (Cornell box: 39% vs the paper's 25% on
     /// the rotated boxes' sides, where `paper-fit` gives 30%). 27
