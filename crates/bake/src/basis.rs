@@ -2,7 +2,7 @@
 //! irradiance `E(n) = ∫ L(ω) max(0, n·ω) dω` at a shading normal `n`.
 //!
 //! One bake pass estimates two data sets per vertex from the same sphere
-//! samples `(ω_i, L_i)`, `i < N`, uniform on the sphere ([`crate::bake`]):
+//! samples `(ω_i, L_i)`, `i < N`, uniform on the sphere ([`mod@crate::bake`]):
 //!
 //! ```text
 //! paper  I_δ,c  ≈ (4π/N) Σ_i L_c,i ω_i [ω_i·δ > 0]      54 floats, index (d·3 + c)·3 + e
