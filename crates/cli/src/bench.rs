@@ -181,6 +181,47 @@ fn render(
             times.wall_median()
         );
     }
+    if let Some(dir) = &grids {
+        bases(&mut renderer, dir, &camera, size, frames)?;
+    }
+    Ok(())
+}
+
+/// Times indirect light in every basis all the grids hold, side by side
+/// (the same renderer and adapter; the grids are uploaded again per basis).
+fn bases(
+    renderer: &mut ivg_render::Renderer,
+    dir: &Path,
+    camera: &ivg_scene::Camera,
+    size: (u32, u32),
+    frames: u32,
+) -> Result<()> {
+    use ivg_render::{LightMode, RenderOptions};
+    let grids = ivg_render::grid::read_grid_dir(dir)?;
+    let options = RenderOptions {
+        light: LightMode::Indirect,
+        ..RenderOptions::default()
+    };
+    for basis in ivg_bake::Basis::ALL {
+        if grids.iter().any(|g| !g.bases().contains(&basis)) {
+            println!(
+                "{:>24}: not in every grid file",
+                format!("indirect, {basis}")
+            );
+            continue;
+        }
+        renderer.set_grid_basis(Some(basis));
+        renderer.set_grids(&grids)?;
+        let times = ivg_render::timing::frame_times(renderer, camera, &options, size, 2, frames)?;
+        println!(
+            "{:>24}: {:8.2} ms/frame median ({}; {} B per vertex at f16)",
+            format!("indirect, {basis}"),
+            times.median(),
+            times.method.label(),
+            2 * basis.coefficients_per_vertex()
+        );
+    }
+    renderer.set_grid_basis(None);
     Ok(())
 }
 
