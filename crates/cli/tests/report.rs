@@ -108,11 +108,12 @@ fn reduced_pipeline_writes_every_section_and_image() {
     }
     // The dragon's decimation as the loader counts it, simplified.
     assert!(md.contains("| ↳ `dragon` | 11,102 → "), "{md}");
-    const MODES: [&str; 4] = [
+    const MODES: [&str; 5] = [
         "full geometry",
         "simplified",
         "simplified + APO",
         "simplified + atlas",
+        "simplified, default basis",
     ];
     for mode in MODES {
         assert!(

@@ -121,7 +121,11 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
             && num(n1024, "bias_lo") <= num(n64, "bias_hi")
     );
     // A coarser 2D grid is more biased, beyond both intervals.
-    let g = |s: &str| rows.iter().find(|r| r["knob"] == "grid-2d" && r["setting"] == s).unwrap();
+    let g = |s: &str| {
+        rows.iter()
+            .find(|r| r["knob"] == "grid-2d" && r["setting"] == s)
+            .unwrap()
+    };
     assert!(
         num(g("½×"), "bias_lo") > num(g("2×"), "bias_hi"),
         "bias ½× {} vs 2× {}",

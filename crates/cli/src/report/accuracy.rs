@@ -102,7 +102,8 @@ pub fn basis_rows(simplified: &Scene, bakes: &Bakes, probes: &ProbeSet) -> Resul
 }
 
 /// Figure 4 at the probes: the noise-free relative difference between the
-/// simplified and the full-geometry bakes, in the default basis.
+/// simplified and the full-geometry bakes, in the paper's basis (as the
+/// figure's renders).
 pub fn figure4_at_probes(
     simplified: &Scene,
     full: &Scene,
@@ -110,7 +111,7 @@ pub fn figure4_at_probes(
     probes: &ProbeSet,
 ) -> Result<RelativeError> {
     let est = |scene: &Scene, bake: &Bake| -> Result<Vec<Vec3>> {
-        let basis = bake.grids.first().map_or(Basis::Paper, Basis::default_for);
+        let basis = Basis::Paper;
         Ok(grid_estimates(
             scene,
             &bake.grids,

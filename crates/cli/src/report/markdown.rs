@@ -523,7 +523,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         "\nThe relative error is `√(Σ(a−r1)(a−r2)/Σ r1·r2)` over the linear pixels with the \
          reference's two halves r1, r2: the halves' noise cancels, so it sees errors far below \
          the noise floor in the first row. A mode is called more or less accurate than \
-         `simplified` only where the two 95% intervals do not overlap.\n"
+         `simplified` only where the two 95% intervals do not overlap. The paper's modes \
+         reconstruct indirect light with the paper's formula (2); the row `{}` draws the \
+         simplified geometry with ivg's default basis (`{}`) instead.\n",
+        super::DEFAULT_BASIS_MODE,
+        ivg_bake::basis::Basis::DEFAULT
     );
     let _ = writeln!(md, "\n| mode | render | FLIP | ΔE |\n|---|---|---|---|");
     let _ = writeln!(md, "| reference | ![]({dir}/reference.png) | | |");

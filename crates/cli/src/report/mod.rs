@@ -33,6 +33,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use ivg_apo::{ApoParams, AtlasParams};
 use ivg_bake::accuracy::{Instrument, ProbeSettings, ReferenceHalves, RelativeError};
+use ivg_bake::basis::Basis;
 use ivg_bake::{BakeReport, BakeSettings, GridKind};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
@@ -203,6 +204,10 @@ struct ModeRow {
     relative: RelativeError,
     image: String,
 }
+
+/// The mode row of the simplified geometry drawn in the default basis (the
+/// paper's modes use the paper's formula).
+pub(crate) const DEFAULT_BASIS_MODE: &str = "simplified, default basis";
 
 const DEFAULT_SCENES: [&str; 2] = ["lucy-room.toml", "mediterranean-room.toml"];
 
@@ -448,6 +453,9 @@ fn run_scene(
         &simplified,
         RendererSettings::default(),
     )?;
+    // The paper's figures are reproduced with the paper's reconstruction;
+    // the default basis gets its own row below.
+    renderer.set_grid_basis(Some(Basis::Paper));
     let indirect = RenderOptions {
         light: LightMode::Indirect,
         ..RenderOptions::linear()
@@ -491,6 +499,7 @@ fn run_scene(
     }
     let mut full_renderer =
         Renderer::new(&gpu.device, &gpu.queue, &full, RendererSettings::default())?;
+    full_renderer.set_grid_basis(Some(Basis::Paper));
     full_renderer.set_grids(&bake.grids)?;
     let mut modes = Vec::new();
     let mut measure =
@@ -545,6 +554,9 @@ fn run_scene(
     if !renderer.detail_objects(DetailMode::Atlas).is_empty() {
         measure("simplified + atlas", &mut renderer, DetailMode::Atlas)?;
     }
+    renderer.set_grid_basis(None);
+    renderer.set_grids(&bake.grids)?;
+    measure(DEFAULT_BASIS_MODE, &mut renderer, DetailMode::Simplified)?;
     warnings.extend(renderer.report().warnings);
     drop(renderer);
 
