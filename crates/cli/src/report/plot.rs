@@ -10,6 +10,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::{Context, Result, anyhow};
+use plotters::coord::CoordTranslate;
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
@@ -60,6 +61,20 @@ fn register_font() {
             epaint_default_fonts::UBUNTU_LIGHT,
         );
     });
+}
+
+/// The legend box of every plot, at `position`.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    ctx: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    ctx.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 15))
+        .position(position)
+        .draw()
+        .map_err(|x| anyhow!("drawing a legend: {x}"))
 }
 
 /// Draws into an RGB buffer and writes it as PNG.
@@ -146,13 +161,7 @@ pub fn bar_chart(path: &Path, chart: &BarChart<'_>) -> Result<()> {
                             Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
                         });
                 }
-                ctx.configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font((FONT, 15))
-                    .position(SeriesLabelPosition::UpperLeft)
-                    .draw()
-                    .map_err(|x| e(&x))?;
+                legend(&mut ctx, SeriesLabelPosition::UpperLeft)?;
             }};
         }
         if chart.log {
@@ -304,13 +313,7 @@ pub fn curves(
             )
             .map_err(|x| e(&x))?;
         }
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut ctx, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
@@ -392,13 +395,7 @@ pub fn stacked_bars(
                     Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
                 });
         }
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut ctx, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
