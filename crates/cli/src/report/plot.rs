@@ -465,6 +465,62 @@ mod tests {
         .unwrap();
         let image = image::open(&path).unwrap().to_rgb8();
         assert!(image.pixels().filter(|p| p.0 == [31, 119, 180]).count() > 50);
+        let point = |x: f64, y: f64| CurvePoint {
+            x,
+            y,
+            lo: y - 1.0,
+            hi: y + 1.0,
+        };
+        let path = dir.join("curves.png");
+        curves(
+            &path,
+            "error against time",
+            "s",
+            "%",
+            &[
+                Curve {
+                    name: "paths".into(),
+                    points: vec![point(10.0, 40.0), point(1.0, 80.0), point(100.0, 20.0)],
+                },
+                Curve {
+                    name: "grid".into(),
+                    points: vec![point(2.0, 60.0), point(20.0, 30.0)],
+                },
+            ],
+        )
+        .unwrap();
+        let image = image::open(&path).unwrap().to_rgb8();
+        let count = |c: RGBColor| image.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
+        assert!(
+            count(COLOURS[0]) > 200 && count(COLOURS[1]) > 100,
+            "both curves drawn"
+        );
+        let path = dir.join("stacked.png");
+        stacked_bars(
+            &path,
+            "noise and bias",
+            "%²",
+            vec!["a".into(), "b".into()],
+            vec![
+                Series {
+                    name: "bias²".into(),
+                    values: vec![Some(3.0), Some(1.0)],
+                },
+                Series {
+                    name: "noise²".into(),
+                    values: vec![Some(1.0), None],
+                },
+            ],
+        )
+        .unwrap();
+        let image = image::open(&path).unwrap().to_rgb8();
+        let count = |c: RGBColor| image.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
+        // Bias below, noise on top of the first bar only: bias covers 4× noise's area.
+        let (bias, noise) = (count(COLOURS[0]), count(COLOURS[1]));
+        assert!(
+            noise > 1000 && bias > 3 * noise,
+            "bias {bias} noise {noise}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
