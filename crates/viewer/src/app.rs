@@ -281,6 +281,8 @@ pub struct Viewer {
     /// so that the panel can say so first).
     pub building_full: bool,
     lights_dirty: bool,
+    /// The basis choice changed: attach the grids again in it.
+    basis_dirty: bool,
 }
 
 impl Viewer {
@@ -315,6 +317,7 @@ impl Viewer {
             counting_since: None,
             building_full: false,
             lights_dirty: false,
+            basis_dirty: false,
             args,
         };
         v.open(v.args.scene.clone());
@@ -399,6 +402,10 @@ impl Viewer {
                 });
             }
         }
+        if self.basis_dirty {
+            self.basis_dirty = false;
+            self.apply_basis(rs);
+        }
         let stats = with_gpu(rs, |gpu| {
             crate::panels::GpuStats::of(gpu, self.settings.detail)
         });
@@ -479,7 +486,10 @@ impl Viewer {
             &scene.simplified,
             RendererSettings::default(),
         ) {
-            Ok(r) => r,
+            Ok(mut r) => {
+                r.set_grid_basis(self.settings.grid_basis());
+                r
+            }
             Err(e) => {
                 self.errors
                     .push(format!("cannot draw {}: {e}", scene.label));
@@ -605,6 +615,7 @@ impl Viewer {
         ) {
             Ok(mut r) => {
                 r.set_lights(&c.lights);
+                r.set_grid_basis(self.settings.grid_basis());
                 if let Some(grids) = &c.grids
                     && let Err(e) = r.set_grids(grids)
                 {
@@ -620,9 +631,27 @@ impl Viewer {
         }
     }
 
+    /// Draws the grids in the chosen basis in every renderer.
+    fn apply_basis(&mut self, rs: &RenderState) {
+        let basis = self.settings.grid_basis();
+        let grids = self.current.as_ref().and_then(|c| c.grids.clone());
+        let result = with_gpu(rs, |gpu| {
+            gpu.renderers_mut().try_for_each(|r| {
+                r.set_grid_basis(basis);
+                grids.as_ref().map_or(Ok(()), |g| r.set_grids(g))
+            })
+        });
+        if let Some(Err(e)) = result {
+            self.errors.push(format!("grids in the chosen basis: {e}"));
+        }
+    }
+
     fn apply(&mut self, actions: crate::panels::Actions) {
         if actions.lights_changed {
             self.lights_dirty = true;
+        }
+        if actions.basis_changed {
+            self.basis_dirty = true;
         }
         if actions.detail_changed && self.settings.detail == Detail::Full {
             self.building_full = true;

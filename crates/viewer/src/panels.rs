@@ -8,6 +8,7 @@ use std::time::Duration;
 use crate::app::Viewer;
 use crate::paint::ViewportGpu;
 use crate::settings::{Detail, Light};
+use ivg_bake::basis::Basis;
 
 /// Requests from the panel, carried out by the app after the frame's UI.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -18,6 +19,8 @@ pub struct Actions {
     pub lights_changed: bool,
     /// The detail mode was changed.
     pub detail_changed: bool,
+    /// The reconstruction basis was changed.
+    pub basis_changed: bool,
     /// Stop the running bake.
     pub cancel_bake: bool,
     /// Stop the running detail build.
@@ -197,6 +200,25 @@ fn camera_section(ui: &mut egui::Ui, v: &mut Viewer, a: &mut Actions) {
         });
 }
 
+/// The indirect light's reconstruction basis: the grids' default or one
+/// they hold; whether it changed.
+fn basis_choice(ui: &mut egui::Ui, chosen: &mut Option<String>, bases: &[Basis]) -> bool {
+    let before = chosen.clone();
+    let label = chosen
+        .clone()
+        .unwrap_or_else(|| format!("default ({})", Basis::DEFAULT));
+    egui::ComboBox::from_label("indirect basis")
+        .selected_text(label)
+        .show_ui(ui, |ui| {
+            ui.selectable_value(chosen, None, format!("default ({})", Basis::DEFAULT));
+            for b in bases {
+                let text = format!("{b} ({} B/vertex)", 2 * b.coefficients_per_vertex());
+                ui.selectable_value(chosen, Some(b.to_string()), text);
+            }
+        });
+    *chosen != before
+}
+
 fn lighting_section(ui: &mut egui::Ui, v: &mut Viewer, a: &mut Actions) {
     egui::CollapsingHeader::new("Lighting")
         .default_open(true)
@@ -227,6 +249,10 @@ fn lighting_section(ui: &mut egui::Ui, v: &mut Viewer, a: &mut Actions) {
                 }
                 if c.lights.is_empty() {
                     ui.label("the scene has no punctual light");
+                }
+                let bases = c.grids.as_ref().and_then(|g| g.first()).map(|g| g.bases());
+                if let Some(bases) = bases {
+                    a.basis_changed |= basis_choice(ui, &mut v.settings.basis, &bases);
                 }
             }
         });

@@ -132,6 +132,9 @@ pub struct Settings {
     pub overlay: crate::overlay::OverlayOptions,
     /// The last scene's camera.
     pub camera: Option<SavedCamera>,
+    /// Reconstruction basis of the indirect light by name
+    /// ([`ivg_bake::basis::Basis`]); `None`: each grid's default.
+    pub basis: Option<String>,
 }
 
 impl Default for Settings {
@@ -146,11 +149,18 @@ impl Default for Settings {
             show_panel: true,
             overlay: Default::default(),
             camera: None,
+            basis: None,
         }
     }
 }
 
 impl Settings {
+    /// The chosen basis; `None` for the default or a name no basis has
+    /// (a settings file from another version).
+    pub fn grid_basis(&self) -> Option<ivg_bake::basis::Basis> {
+        self.basis.as_deref().and_then(|b| b.parse().ok())
+    }
+
     /// The default settings file: `$XDG_CONFIG_HOME/ivg/viewer.toml`, else
     /// `$HOME/.config/ivg/viewer.toml`; `None` when neither is set.
     pub fn default_path() -> Option<PathBuf> {
@@ -239,7 +249,18 @@ mod tests {
                     yfov: 0.9,
                 },
             }),
+            basis: Some("sh-l2".into()),
         }
+    }
+
+    #[test]
+    fn a_basis_name_parses_and_an_unknown_one_means_the_default() {
+        let mut s = sample();
+        assert_eq!(s.grid_basis(), Some(ivg_bake::basis::Basis::ShL2));
+        s.basis = Some("sh-l9".into());
+        assert_eq!(s.grid_basis(), None);
+        s.basis = None;
+        assert_eq!(s.grid_basis(), None);
     }
 
     #[test]
