@@ -404,15 +404,18 @@ fn measure_points(
             }
             _ => None,
         };
-        bar.println(format!(
-            "{:>9} = {:<10} total {}  noise {}  bias {}  bake {:.1} s",
-            point.knob.name(),
-            point.label,
-            measured.split.total,
-            measured.split.noise,
-            measured.split.bias,
-            measured.bake_seconds
-        ));
+        // suspend, not println: a hidden bar (output not a terminal) drops println's lines.
+        bar.suspend(|| {
+            println!(
+                "{:>9} = {:<10} total {}  noise {}  bias {}  bake {:.1} s",
+                point.knob.name(),
+                point.label,
+                measured.split.total,
+                measured.split.noise,
+                measured.split.bias,
+                measured.bake_seconds
+            )
+        });
         rows.push(Row {
             measured,
             frame,
