@@ -33,6 +33,11 @@
 //! comma-separated [`Basis`] names the file's data can reconstruct; the SH
 //! channels are present exactly when it lists a basis that needs them).
 //!
+//! Optional: `ivgSceneOriginX`, `ivgSceneOriginY`, `ivgSceneOriginZ` (f64
+//! each), the world position of the scene origin that the f32 layout is
+//! relative to ([`ivg_scene::Scene::origin`]: survey coordinates); a file
+//! without them (older, or a scene near zero) has origin 0.
+//!
 //! Version 1 files (no SH channels, no `ivgBases`) still read: their grids
 //! hold the paper's 54 values only (bases `paper`, `ambient-cube` and
 //! `paper-fit`, which derive from them).
@@ -51,7 +56,7 @@ use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
     SmallVec, Text, f16,
 };
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
 use crate::error::{BakeError, Result};
@@ -144,8 +149,26 @@ fn float_channel(
     Ok(AnyChannel::new(name, samples))
 }
 
-/// Writes `grid` to `path` atomically (temporary file, then rename).
+/// Names of the optional f64 scene-origin attributes (see the module doc).
+const SCENE_ORIGIN: [&str; 3] = ["ivgSceneOriginX", "ivgSceneOriginY", "ivgSceneOriginZ"];
+
+/// Writes `grid` to `path` atomically (temporary file, then rename), for a
+/// scene whose origin is zero.
 pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result<()> {
+    write_grid_with_origin(path, grid, precision, DVec3::ZERO)
+}
+
+/// [`write_grid`] recording `scene_origin`, the world position (f64) the
+/// grid's layout is relative to.
+pub fn write_grid_with_origin(
+    path: &Path,
+    grid: &BakedGrid,
+    precision: Precision,
+    scene_origin: DVec3,
+) -> Result<()> {
+    if !scene_origin.is_finite() {
+        return Err(file_err(path, "the scene origin is not finite"));
+    }
     let l = &grid.layout;
     let [nx, ny, nz] = l.resolution.map(|r| r as usize);
     let n = nx * ny * nz;
@@ -246,6 +269,9 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
     put("ivgUnits", AttributeValue::Text(text(UNITS)));
     let bases: Vec<&str> = grid.bases().iter().map(|b| b.name()).collect();
     put("ivgBases", AttributeValue::Text(text(&bases.join(","))));
+    for (k, v) in SCENE_ORIGIN.into_iter().zip(scene_origin.to_array()) {
+        put(k, AttributeValue::F64(v));
+    }
 
     let layer = Layer::new(
         (nx, ny * nz),
@@ -328,6 +354,11 @@ fn read_layer(path: &Path) -> Result<FlatLayer> {
 
 /// Reads a grid file, checking its version, attributes, channels and values.
 pub fn read_grid(path: &Path) -> Result<BakedGrid> {
+    read_grid_with_origin(path).map(|(grid, _)| grid)
+}
+
+/// [`read_grid`] and the scene origin the file records (zero when absent).
+pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
     let layer = read_layer(path)?;
     let attrs = &layer.attributes.other;
     let get = |k: &str| -> Result<&AttributeValue> {
@@ -461,6 +492,14 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
         return Err(wrong("ivgPrecision", "f16 or f32"));
     }
     get_text("ivgUnits")?;
+    let mut scene_origin = DVec3::ZERO;
+    for (i, k) in SCENE_ORIGIN.into_iter().enumerate() {
+        match attrs.get(&Text::from(k)) {
+            None => {}
+            Some(AttributeValue::F64(v)) if v.is_finite() => scene_origin[i] = *v,
+            Some(_) => return Err(wrong(k, "a finite f64")),
+        }
+    }
 
     let by_name: HashMap<String, &FlatSamples> = layer
         .channel_data
@@ -561,7 +600,7 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
             format!("{} channels, expected {expected}", by_name.len()),
         ));
     }
-    Ok(BakedGrid {
+    let grid = BakedGrid {
         layout,
         samples_per_vertex: samples as u32,
         irradiance,
@@ -569,7 +608,8 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
         std_error,
         backface_ratio,
         state,
-    })
+    };
+    Ok((grid, scene_origin))
 }
 
 /// A linear RGB image, row-major, top row first.
@@ -810,6 +850,23 @@ mod tests {
                 .retain(|c| c.name.to_string() != "SH.4.B");
         });
         assert!(e.contains("missing channel `SH.4.B`"), "{e}");
+    }
+
+    /// The scene origin survives in f64 (survey coordinates keep their
+    /// millimetres), and a file without it (older) reads with origin 0.
+    #[test]
+    fn scene_origin_round_trips_and_defaults_to_zero() {
+        let g = grid();
+        let p = temp("origin.exr");
+        let origin = DVec3::new(512_345.678, 250.0, 4_123_456.789);
+        write_grid_with_origin(&p, &g, Precision::F32, origin).unwrap();
+        assert_eq!(read_grid_with_origin(&p).unwrap(), (g.clone(), origin));
+        let mut layer = read_layer(&p).unwrap();
+        for k in SCENE_ORIGIN {
+            layer.attributes.other.remove(&Text::from(k));
+        }
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        assert_eq!(read_grid_with_origin(&p).unwrap(), (g, DVec3::ZERO));
     }
 
     /// A version-1 file (the paper's 54 values, no SH channels, no

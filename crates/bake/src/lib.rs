@@ -84,6 +84,9 @@ pub mod trace;
 pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
 pub use basis::Basis;
 pub use error::{BakeError, Result};
-pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
+pub use exr_file::{
+    Precision, RgbImage, read_grid, read_grid_with_origin, read_image, write_grid,
+    write_grid_with_origin, write_image,
+};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
 pub use reference::{Reference, reference_image, render_reference};

@@ -8,8 +8,9 @@
 //! `primitive_indices[k]` is the global id of BVH slot `k`. The vertex data the
 //! traversal reads (`slots[k]`) is stored in BVH-slot order so the hot loop
 //! makes no indirect lookup; the global id is kept beside it to map a hit back
-//! to object, triangle and material. Positions are world space in `f32`
-//! (`mesh.origin + position`, summed in `f64`).
+//! to object, triangle and material. Positions are `f32` relative to the
+//! scene's origin (`mesh.origin + position`, summed in `f64`; the scene keeps
+//! survey coordinates in its f64 [`ivg_scene::Scene::origin`]).
 //!
 //! Why this design, and the obvhs 0.4 pitfalls it avoids:
 //! - obvhs's Möller–Trumbore test leaks through shared edges and its

@@ -96,7 +96,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
                 path.display()
             );
         }
-        ivg_bake::write_grid(&path, grid, precision)?;
+        ivg_bake::write_grid_with_origin(&path, grid, precision, scene.origin)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         println!(
             "wrote {} ({:.1} KiB)",

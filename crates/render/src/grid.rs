@@ -346,8 +346,17 @@ pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Ve
     Ok(CpuGrid::new(grid)?.reconstruct(point, normal))
 }
 
-/// Reads every `*.exr` grid file in `dir` (sorted by file name).
+/// Reads every `*.exr` grid file in `dir` (sorted by file name), for a
+/// scene whose origin is zero ([`read_grid_dir_in`]).
 pub fn read_grid_dir(dir: &Path) -> Result<Vec<BakedGrid>> {
+    read_grid_dir_in(dir, glam::DVec3::ZERO)
+}
+
+/// Reads every `*.exr` grid file in `dir` (sorted by file name) into the
+/// frame of a scene whose origin is `scene_origin`: each layout moves by the
+/// file's recorded scene origin minus this one, in f64 (zero when the grids
+/// were baked for this scene; older files record origin 0).
+pub fn read_grid_dir_in(dir: &Path, scene_origin: glam::DVec3) -> Result<Vec<BakedGrid>> {
     let file_error = |path: &Path, message: String| RenderError::GridFile {
         path: path.to_path_buf(),
         message,
@@ -369,7 +378,13 @@ pub fn read_grid_dir(dir: &Path) -> Result<Vec<BakedGrid>> {
     }
     paths
         .iter()
-        .map(|p| ivg_bake::read_grid(p).map_err(|e| file_error(p, e.to_string())))
+        .map(|p| {
+            let (mut grid, origin) =
+                ivg_bake::read_grid_with_origin(p).map_err(|e| file_error(p, e.to_string()))?;
+            let l = &mut grid.layout;
+            l.origin = (l.origin.as_dvec3() + (origin - scene_origin)).as_vec3();
+            Ok(grid)
+        })
         .collect()
 }
 

@@ -39,7 +39,7 @@ pub struct GpuVertex {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuObject {
-    /// World position of the mesh origin (xyz), w unused.
+    /// Position of the mesh origin relative to the scene origin (xyz), w unused.
     pub origin: [f32; 4],
 }
 

@@ -136,6 +136,8 @@ pub struct Renderer {
     materials: GpuMaterials,
     lights: Vec<Light>,
     bounds: Aabb,
+    /// The scene's world origin: grid files are moved into its frame.
+    scene_origin: glam::DVec3,
     shadow_pipeline: Option<ShadowPipeline>,
     shadow_maps: ShadowMaps,
     shadows_dirty: bool,
@@ -293,6 +295,7 @@ impl Renderer {
             materials,
             lights: Vec::new(),
             bounds: scene.bounds(),
+            scene_origin: scene.origin,
             shadow_pipeline: None,
             shadow_maps,
             shadows_dirty: false,
@@ -562,10 +565,10 @@ impl Renderer {
         self.meshes.iter().map(|m| m.triangle_order.len()).sum()
     }
 
-    /// Reads every `*.exr` grid file in `dir` ([`grid::read_grid_dir`]) and
-    /// attaches them with [`Renderer::set_grids`].
+    /// Reads every `*.exr` grid file in `dir` into the scene's frame
+    /// ([`grid::read_grid_dir_in`]) and attaches them with [`Renderer::set_grids`].
     pub fn load_grids(&mut self, dir: &Path) -> Result<()> {
-        let grids = grid::read_grid_dir(dir)?;
+        let grids = grid::read_grid_dir_in(dir, self.scene_origin)?;
         self.set_grids(&grids)
     }
 

@@ -172,6 +172,7 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
     Scene {
         name: "default room".into(),
         source: None,
+        origin: glam::DVec3::ZERO,
         objects,
         materials,
         textures: Vec::new(),

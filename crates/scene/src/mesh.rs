@@ -5,7 +5,9 @@
 //! triangle (`material_ids[t]` indexes [`crate::Scene::materials`]). Positions
 //! are `f32` relative to [`Mesh::origin`] (`f64`): scans in survey coordinates
 //! are recentred on load, because f32 spacing at 1e5 is ~0.008 and BVHs and
-//! grids need millimetres. World position = `origin + position`.
+//! grids need millimetres. World position = `origin + position` for a loaded
+//! file; inside a [`crate::Scene`] `origin` is relative to the scene's own
+//! origin (world = `scene.origin + origin + position`).
 //!
 //! Every loader ends with [`Mesh::finish`], the one place that checks indices
 //! and coordinates, drops zero-area triangles (a documented repair, reported as
@@ -89,7 +91,8 @@ pub struct MeshGroup {
 pub struct Mesh {
     /// Name from the file or scene file.
     pub name: String,
-    /// World position of the local origin (non-zero after recentring).
+    /// Position of the local origin (non-zero after recentring): world for a
+    /// loaded file, relative to [`crate::Scene::origin`] inside a scene.
     pub origin: DVec3,
     /// Vertex positions relative to `origin`.
     pub positions: Vec<Vec3>,
@@ -429,6 +432,23 @@ impl Mesh {
         Ok(())
     }
 
+    /// Applies an affine transform given in f64 to the mesh's own frame
+    /// (world = `origin + position`): the origin moves by the whole
+    /// transform, the f32 positions by its linear part only (computed in
+    /// f64), so a translation to survey coordinates loses nothing. Normals,
+    /// tangents and winding as in [`Mesh::transform`].
+    pub fn transform_f64(&mut self, m: glam::DMat4) {
+        self.origin = m.transform_point3(self.origin);
+        let linear = glam::DMat3::from_mat4(m);
+        let positions: Vec<Vec3> = self
+            .positions
+            .iter()
+            .map(|p| (linear * p.as_dvec3()).as_vec3())
+            .collect();
+        self.transform(glam::Mat4::from_mat3(linear.as_mat3()));
+        self.positions = positions;
+    }
+
     /// Applies an affine transform (positions, normals by the inverse
     /// transpose, tangents by the linear part). A mirroring transform flips
     /// the winding so that front faces stay front faces.
@@ -480,18 +500,26 @@ pub fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
     let origin = if points.is_empty() || !lo.is_finite() || !hi.is_finite() {
         DVec3::ZERO
     } else {
-        let centre = (lo + hi) * 0.5;
-        let diagonal = (hi - lo).length().max(1e-9);
-        // f32 keeps ~7 digits: beyond 1000 diagonals from the origin, a scan
-        // loses detail finer than 1e-4 of its size. Round so the offset is exact.
-        if centre.abs().max_element() > 1000.0 * diagonal {
-            centre.round()
-        } else {
-            DVec3::ZERO
-        }
+        far_origin(lo, hi)
     };
     let local = points.iter().map(|&p| (p - origin).as_vec3()).collect();
     (local, origin)
+}
+
+/// The origin to make f64 bounds `lo..hi` relative to: their centre,
+/// rounded to whole units so the offset is exact, when the box lies more than
+/// 1000 diagonals from zero (f32 keeps ~7 digits: beyond that a scan loses
+/// detail finer than 1e-4 of its size); else zero, so ordinary models keep
+/// their authored coordinates. Meshes ([`recentre`]) and scenes
+/// ([`crate::Scene::choose_origin`]) use the same rule.
+pub fn far_origin(lo: DVec3, hi: DVec3) -> DVec3 {
+    let centre = (lo + hi) * 0.5;
+    let diagonal = (hi - lo).length().max(1e-9);
+    if centre.abs().max_element() > 1000.0 * diagonal {
+        centre.round()
+    } else {
+        DVec3::ZERO
+    }
 }
 
 #[cfg(test)]

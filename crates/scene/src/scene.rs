@@ -8,10 +8,20 @@
 //! the scene's lists. An object is one asset's meshes merged, their parts kept
 //! as [`crate::MeshGroup`]s, so that "the dragon" is one thing to bake a grid
 //! around however many primitives its file had.
+//!
+//! Coordinates: a scene has one world origin [`Scene::origin`] in `f64`, and
+//! every `f32` position it holds is relative to it — vertex `v` of an object
+//! lies at `scene.origin + mesh.origin + mesh.positions[v]` (the sum in
+//! `f64`), a light at `scene.origin + light.position`, a camera likewise.
+//! Loaders choose the origin once ([`Scene::choose_origin`]): zero for
+//! ordinary models, the centre of the scene's `f64` bounds for scenes in
+//! survey coordinates, where f32 spacing (0.03 m at 5·10⁵, 0.5 m at 4·10⁶)
+//! would move geometry. The tracer, grids and renderer then work in the
+//! relative frame only (see [`crate::mesh::far_origin`]).
 
 use std::path::{Path, PathBuf};
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
 
 use crate::camera::Camera;
 use crate::error::{Result, SceneError};
@@ -229,6 +239,9 @@ pub struct Scene {
     pub name: String,
     /// The file it was loaded from (`None` for the built-in scene).
     pub source: Option<PathBuf>,
+    /// World position (f64) that every f32 position of the scene is relative
+    /// to (see the module doc); zero unless the scene is in survey coordinates.
+    pub origin: DVec3,
     /// Objects.
     pub objects: Vec<Object>,
     /// All materials.
@@ -255,7 +268,55 @@ impl Scene {
             ..Scene::default()
         };
         scene.add_asset(path, &name, asset, None)?;
+        scene.set_origin(scene.choose_origin());
         Ok(scene)
+    }
+
+    /// World bounds (f64) of all objects' vertices, `None` without vertices.
+    pub fn world_bounds(&self) -> Option<(DVec3, DVec3)> {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for o in &self.objects {
+            let b = o.mesh.bounds();
+            if b.is_empty() {
+                continue;
+            }
+            let base = self.origin + o.mesh.origin;
+            lo = lo.min(base + b.min.as_dvec3());
+            hi = hi.max(base + b.max.as_dvec3());
+        }
+        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    }
+
+    /// The origin [`crate::Scene::set_origin`] should get: [`crate::mesh::far_origin`]
+    /// of the world bounds (zero when the scene lies near zero or is empty).
+    pub fn choose_origin(&self) -> DVec3 {
+        self.world_bounds()
+            .map_or(DVec3::ZERO, |(lo, hi)| crate::mesh::far_origin(lo, hi))
+    }
+
+    /// Re-expresses everything relative to a new world origin, in f64: mesh
+    /// origins, light and camera positions move by `old − new`, so no world
+    /// position changes beyond one f32 rounding of the new relative value.
+    pub fn set_origin(&mut self, origin: DVec3) {
+        let delta = self.origin - origin;
+        if delta == DVec3::ZERO {
+            return;
+        }
+        for o in &mut self.objects {
+            o.mesh.origin += delta;
+        }
+        for l in &mut self.lights {
+            l.position = (l.position.as_dvec3() + delta).as_vec3();
+        }
+        for c in &mut self.cameras {
+            c.position = (c.position.as_dvec3() + delta).as_vec3();
+        }
+        self.origin = origin;
+    }
+
+    /// The f64 world position of a point given relative to the scene origin.
+    pub fn to_world(&self, relative: Vec3) -> DVec3 {
+        self.origin + relative.as_dvec3()
     }
 
     /// Adds an asset: its materials and textures appended (ids renumbered),
@@ -354,15 +415,12 @@ impl Scene {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
     }
 
-    /// World bounds of all objects (each mesh's origin applied).
+    /// Bounds of all objects relative to [`Scene::origin`] (each mesh's
+    /// origin applied in f64, then rounded once to f32).
     pub fn bounds(&self) -> Aabb {
-        self.objects.iter().fold(Aabb::EMPTY, |b, o| {
-            let m = o.mesh.bounds();
-            let shift = o.mesh.origin.as_vec3();
-            b.union(Aabb {
-                min: m.min + shift,
-                max: m.max + shift,
-            })
+        self.world_bounds().map_or(Aabb::EMPTY, |(lo, hi)| Aabb {
+            min: (lo - self.origin).as_vec3(),
+            max: (hi - self.origin).as_vec3(),
         })
     }
 

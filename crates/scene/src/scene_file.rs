@@ -18,13 +18,19 @@
 //!
 //! Object placement: `M = T · F · R · S` — scale, then rotate, then (with
 //! `fit_height`) scale uniformly to that height and move the base centre to the
-//! origin, then translate. A placed object is in the room's frame: a scan's
-//! survey offset (see [`crate::Mesh::origin`]) is dropped, with a note.
+//! origin, then translate. `M` acts on the file's own frame, the survey frame
+//! for georeferenced scans: a scan recentred on load (see
+//! [`crate::Mesh::origin`]) keeps its survey offset, so scans of one survey
+//! keep their relative placement and a `translate` of a wall or a light's
+//! `position` may be given in the same survey coordinates. Positions, targets
+//! and translations are read and composed in `f64`; once every object is
+//! placed the scene's origin is chosen ([`crate::Scene::choose_origin`]) and
+//! everything is made relative to it.
 //! Unknown keys and bad values are errors naming the file, the line and the key.
 
 use std::path::{Path, PathBuf};
 
-use glam::{EulerRot, Mat4, Quat, Vec3};
+use glam::{DMat4, DVec3, EulerRot, Quat, Vec3};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -34,7 +40,6 @@ use crate::light::{Light, LightKind};
 use crate::load::load_asset;
 use crate::load::texture::read_image;
 use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
-use crate::mesh::Aabb;
 use crate::scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, PlaneFacing, Scene, SimplifyTarget,
     file_stem,
@@ -56,8 +61,8 @@ struct SceneToml {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CameraToml {
-    position: [f32; 3],
-    target: [f32; 3],
+    position: [f64; 3],
+    target: [f64; 3],
     up: Option<[f32; 3]>,
     fov_deg: Option<f32>,
     near: Option<f32>,
@@ -80,7 +85,7 @@ struct ObjectToml {
     name: Option<String>,
     path: Option<PathBuf>,
     shape: Option<ShapeToml>,
-    translate: Option<[f32; 3]>,
+    translate: Option<[f64; 3]>,
     rotate_deg: Option<[f32; 3]>,
     scale: Option<ScaleToml>,
     fit_height: Option<f32>,
@@ -158,9 +163,9 @@ enum DetailKind {
 struct LightToml {
     name: Option<String>,
     kind: LightKindToml,
-    position: Option<[f32; 3]>,
+    position: Option<[f64; 3]>,
     direction: Option<[f32; 3]>,
-    target: Option<[f32; 3]>,
+    target: Option<[f64; 3]>,
     color: Option<[f32; 3]>,
     intensity: f32,
     range: Option<f32>,
@@ -237,12 +242,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             ));
         }
     }
-    let mut file_cameras = Vec::new();
-    if let Some(c) = &file.camera {
-        file_cameras.push(ctx.camera(c)?);
-    }
+    let mut pending = Pending::default();
     for (i, o) in file.object.iter().enumerate() {
-        ctx.object(&mut scene, i, o)?;
+        ctx.object(&mut scene, &mut pending, i, o)?;
         let placed = scene_mesh_bytes(&scene);
         crate::budget::check(
             path,
@@ -251,14 +253,36 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             placed,
         )?;
     }
+    // Every object is placed (in f64): choose the one origin, then make the
+    // lights and cameras (f64 so far) relative to it.
+    scene.set_origin(scene.choose_origin());
+    let origin = scene.origin;
+    let relative = |w: DVec3| (w - origin).as_vec3();
+    for (mut l, world) in pending.lights {
+        l.position = relative(world);
+        scene.lights.push(l);
+    }
     for (i, l) in file.light.iter().enumerate() {
-        scene.lights.push(ctx.light(i, l)?);
+        scene.lights.push(ctx.light(i, l, origin)?);
     }
     // The scene file's camera comes first: it is the default view.
-    file_cameras.append(&mut scene.cameras);
-    scene.cameras = file_cameras;
+    if let Some(c) = &file.camera {
+        scene.cameras.push(ctx.camera(c, origin)?);
+    }
+    for (mut c, world) in pending.cameras {
+        c.position = relative(world);
+        scene.cameras.push(c);
+    }
     scene.generate_missing_tangents();
     Ok(scene)
+}
+
+/// Lights and cameras of placed assets, with their world positions in f64,
+/// until the scene's origin is known.
+#[derive(Default)]
+struct Pending {
+    lights: Vec<(Light, DVec3)>,
+    cameras: Vec<(Camera, DVec3)>,
 }
 
 struct Ctx<'a> {
@@ -297,7 +321,7 @@ impl Ctx<'_> {
         )
     }
 
-    fn camera(&self, c: &Spanned<CameraToml>) -> Result<Camera> {
+    fn camera(&self, c: &Spanned<CameraToml>, origin: DVec3) -> Result<Camera> {
         let span = c.span();
         let c = c.get_ref();
         let fov = c.fov_deg.unwrap_or(50.0);
@@ -308,14 +332,16 @@ impl Ctx<'_> {
                 format!("{fov} is not in (0, 180)"),
             );
         }
-        let (eye, target) = (Vec3::from(c.position), Vec3::from(c.target));
-        if !eye.is_finite() || !target.is_finite() || eye == target {
+        let (eye, target) = (DVec3::from(c.position), DVec3::from(c.target));
+        let in_range = |v: DVec3| v.to_array().into_iter().all(crate::mesh::in_range);
+        if !in_range(eye) || !in_range(target) || eye == target {
             return self.err(
                 &span,
                 "key `camera`",
                 "position and target must be finite and distinct",
             );
         }
+        let (eye, target) = ((eye - origin).as_vec3(), (target - origin).as_vec3());
         let mut cam = Camera::look_at(
             "scene camera",
             eye,
@@ -342,7 +368,13 @@ impl Ctx<'_> {
         Ok(cam)
     }
 
-    fn object(&self, scene: &mut Scene, index: usize, o: &Spanned<ObjectToml>) -> Result<()> {
+    fn object(
+        &self,
+        scene: &mut Scene,
+        pending: &mut Pending,
+        index: usize,
+        o: &Spanned<ObjectToml>,
+    ) -> Result<()> {
         let span = o.span();
         let o = o.get_ref();
         let key = format!("object[{index}]");
@@ -443,7 +475,13 @@ impl Ctx<'_> {
                 format!("another object is already named `{name}`"),
             );
         }
-        self.place(&span, &key, &name, o, &mut asset, &mut scene.warnings)?;
+        let (lights, cameras) = self.place(&span, &key, o, &mut asset)?;
+        pending
+            .lights
+            .extend(std::mem::take(&mut asset.lights).into_iter().zip(lights));
+        pending
+            .cameras
+            .extend(std::mem::take(&mut asset.cameras).into_iter().zip(cameras));
         let material = match &o.material {
             Some(m) => Some(self.material(scene, &span, &key, &name, m)?),
             None => None,
@@ -501,23 +539,58 @@ impl Ctx<'_> {
         Ok(())
     }
 
-    /// Applies the placement transform to the asset's meshes, lights and cameras.
+    /// Applies the placement transform (in f64, to the file's own frame) to
+    /// the asset's meshes and to its lights' and cameras' orientations;
+    /// returns the lights' and cameras' world positions (f64), which are made
+    /// relative once the scene's origin is chosen.
     fn place(
         &self,
         span: &std::ops::Range<usize>,
         key: &str,
-        name: &str,
         o: &ObjectToml,
         asset: &mut Asset,
-        warnings: &mut Vec<String>,
-    ) -> Result<()> {
-        let placed = o.translate.is_some()
-            || o.rotate_deg.is_some()
-            || o.scale.is_some()
-            || o.fit_height.is_some();
-        if !placed {
-            return Ok(());
+    ) -> Result<(Vec<DVec3>, Vec<DVec3>)> {
+        let (m, rotation) = self.placement(span, key, o, asset)?;
+        for mesh in &mut asset.meshes {
+            mesh.transform_f64(m);
+            mesh.check_coordinates(self.path, &format!("after placement by `{key}`"))
+                .map_err(|e| self.overflow(span, key, e))?;
         }
+        let in_range = |v: DVec3| v.to_array().into_iter().all(crate::mesh::in_range);
+        let linear = glam::DMat3::from_mat4(m);
+        let mut lights = Vec::new();
+        for l in &mut asset.lights {
+            let p = m.transform_point3(l.position.as_dvec3());
+            if !in_range(p) {
+                return self.err(span, key, "a light's position overflows after placement");
+            }
+            lights.push(p);
+            l.direction = (linear * l.direction.as_dvec3())
+                .as_vec3()
+                .try_normalize()
+                .unwrap_or(l.direction);
+        }
+        let mut cameras = Vec::new();
+        for c in &mut asset.cameras {
+            let p = m.transform_point3(c.position.as_dvec3());
+            if !in_range(p) {
+                return self.err(span, key, "a camera's position overflows after placement");
+            }
+            cameras.push(p);
+            c.rotation = (rotation * c.rotation).normalize();
+        }
+        Ok((lights, cameras))
+    }
+
+    /// The placement transform `T · F · R · S` in f64 (identity when the
+    /// object has no placement keys) and its rotation `R`.
+    fn placement(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        o: &ObjectToml,
+        asset: &Asset,
+    ) -> Result<(DMat4, Quat)> {
         let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
         let scale = match o.scale {
             None => Vec3::ONE,
@@ -528,8 +601,8 @@ impl Ctx<'_> {
             return self.err(span, &format!("{key}.scale"), "must be finite and non-zero");
         }
         let r = o.rotate_deg.unwrap_or([0.0; 3]);
-        let t = o.translate.unwrap_or([0.0; 3]);
-        if !finite(&r) || !finite(&t) {
+        let t = DVec3::from(o.translate.unwrap_or([0.0; 3]));
+        if !finite(&r) || !t.is_finite() {
             return self.err(span, key, "`translate` and `rotate_deg` must be finite");
         }
         let rotation = Quat::from_euler(
@@ -538,47 +611,33 @@ impl Ctx<'_> {
             r[1].to_radians(),
             r[0].to_radians(),
         );
-        let mut m = Mat4::from_quat(rotation) * Mat4::from_scale(scale);
+        let mut m = DMat4::from_quat(rotation.as_dquat()) * DMat4::from_scale(scale.as_dvec3());
         if let Some(h) = o.fit_height {
             if !(h > 0.0 && h.is_finite()) {
                 return self.err(span, &format!("{key}.fit_height"), "must be positive");
             }
-            let b = asset.meshes.iter().fold(Aabb::EMPTY, |b, mesh| {
-                b.union(Aabb::from_points(
-                    &mesh
-                        .positions
-                        .iter()
-                        .map(|&p| m.transform_point3(p))
-                        .collect::<Vec<_>>(),
-                ))
-            });
-            let height = b.size().y;
-            if !(height > 0.0 && height.is_finite() && (h / height).is_finite()) {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for mesh in &asset.meshes {
+                for p in &mesh.positions {
+                    let q = m.transform_point3(mesh.origin + p.as_dvec3());
+                    lo = lo.min(q);
+                    hi = hi.max(q);
+                }
+            }
+            let height = hi.y - lo.y;
+            let s = f64::from(h) / height;
+            if !(height > 0.0 && height.is_finite() && s.is_finite() && s < f64::from(f32::MAX)) {
                 return self.err(
                     span,
                     &format!("{key}.fit_height"),
                     "the object is flat in Y (or its height overflows); it has no height to fit",
                 );
             }
-            let s = h / height;
-            let base = Vec3::new(b.center().x, b.min.y, b.center().z);
-            m = Mat4::from_scale(Vec3::splat(s)) * Mat4::from_translation(-base) * m;
+            let centre = (lo + hi) * 0.5;
+            let base = DVec3::new(centre.x, lo.y, centre.z);
+            m = DMat4::from_scale(DVec3::splat(s)) * DMat4::from_translation(-base) * m;
         }
-        m = Mat4::from_translation(Vec3::from(t)) * m;
-        for mesh in &mut asset.meshes {
-            if mesh.origin != glam::DVec3::ZERO {
-                warnings.push(format!(
-                    "{}: object `{name}`: survey offset {} dropped; placed by the scene file's transform",
-                    self.path.display(),
-                    mesh.origin
-                ));
-                mesh.origin = glam::DVec3::ZERO;
-            }
-            mesh.transform(m);
-            mesh.check_coordinates(self.path, &format!("after placement by `{key}`"))
-                .map_err(|e| self.overflow(span, key, e))?;
-        }
-        let linear = glam::Mat3::from_mat4(m);
+        m = DMat4::from_translation(t) * m;
         if !m.is_finite() {
             return self.err(
                 span,
@@ -586,23 +645,7 @@ impl Ctx<'_> {
                 "the placement transform is not finite (scale or fit_height overflows)",
             );
         }
-        for l in &mut asset.lights {
-            l.position = m.transform_point3(l.position);
-            if !crate::mesh::in_range(f64::from(l.position.abs().max_element())) {
-                return self.err(span, key, "a light's position overflows after placement");
-            }
-            l.direction = (linear * l.direction)
-                .try_normalize()
-                .unwrap_or(l.direction);
-        }
-        for c in &mut asset.cameras {
-            c.position = m.transform_point3(c.position);
-            if !crate::mesh::in_range(f64::from(c.position.abs().max_element())) {
-                return self.err(span, key, "a camera's position overflows after placement");
-            }
-            c.rotation = (rotation * c.rotation).normalize();
-        }
-        Ok(())
+        Ok((m, rotation))
     }
 
     fn material(
@@ -673,7 +716,7 @@ impl Ctx<'_> {
         })
     }
 
-    fn light(&self, index: usize, l: &Spanned<LightToml>) -> Result<Light> {
+    fn light(&self, index: usize, l: &Spanned<LightToml>, origin: DVec3) -> Result<Light> {
         let span = l.span();
         let l = l.get_ref();
         let key = format!("light[{index}]");
@@ -688,9 +731,13 @@ impl Ctx<'_> {
                 "must be three finite numbers ≥ 0",
             );
         }
-        let position = l.position.map(Vec3::from);
+        let position = l.position.map(DVec3::from);
         let positional = !matches!(l.kind, LightKindToml::Directional);
-        if positional && position.is_none_or(|p| !p.is_finite()) {
+        let in_range = |v: DVec3| v.to_array().into_iter().all(crate::mesh::in_range);
+        if l.target.is_some_and(|t| !in_range(DVec3::from(t))) {
+            return self.err(&span, &format!("{key}.target"), "must be finite");
+        }
+        if positional && position.is_none_or(|p| !in_range(p)) {
             return self.err(
                 &span,
                 &format!("{key}.position"),
@@ -702,7 +749,9 @@ impl Ctx<'_> {
                 return self.err(&span, &key, "give `direction` or `target`, not both");
             }
             (Some(d), None) => Vec3::from(d).try_normalize(),
-            (None, Some(t)) => (Vec3::from(t) - position.unwrap_or(Vec3::ZERO)).try_normalize(),
+            (None, Some(t)) => (DVec3::from(t) - position.unwrap_or(DVec3::ZERO))
+                .try_normalize()
+                .map(|d| d.as_vec3()),
             (None, None) => {
                 if matches!(l.kind, LightKindToml::Point) {
                     Some(Vec3::NEG_Y)
@@ -746,7 +795,7 @@ impl Ctx<'_> {
             color,
             intensity: l.intensity,
             range: l.range,
-            position: position.unwrap_or(Vec3::ZERO),
+            position: position.map_or(Vec3::ZERO, |p| (p - origin).as_vec3()),
             direction,
         })
     }

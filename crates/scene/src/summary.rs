@@ -3,9 +3,13 @@
 //! It lists what was actually loaded (not what the file claimed): per object
 //! its triangles, vertices, bounds, attributes, materials and what it asks
 //! for; then materials, textures, lights, cameras, bake settings and every
-//! warning a loader raised.
+//! warning a loader raised. Positions (bounds, lights, cameras) are printed
+//! in the file's own coordinates, `scene.origin + relative` summed in f64, so
+//! survey coordinates read back as the file gave them.
 
 use std::fmt::Write;
+
+use glam::{DVec3, Vec3};
 
 use crate::light::LightKind;
 use crate::scene::{GridSpec, Scene, SimplifyTarget};
@@ -24,16 +28,24 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
         .as_ref()
         .map_or_else(|| "built in".to_string(), |p| p.display().to_string());
     writeln!(s, "scene `{}` ({src})", scene.name)?;
-    let b = scene.bounds();
+    if scene.origin != DVec3::ZERO {
+        writeln!(
+            s,
+            "  scene origin {} (f64; the engine works relative to it, positions below are world = origin + relative)",
+            fmt_d(scene.origin)
+        )?;
+    }
+    let (lo, hi) = scene.world_bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
     writeln!(
         s,
         "  {} object(s), {} triangles, bounds {} .. {} (size {})",
         scene.objects.len(),
         scene.triangle_count(),
-        fmt_v(b.min.to_array()),
-        fmt_v(b.max.to_array()),
-        fmt_v(b.size().to_array())
+        fmt_d(lo),
+        fmt_d(hi),
+        fmt_d(hi - lo)
     )?;
+    let world = |p: Vec3| fmt_d(scene.to_world(p));
     writeln!(s, "objects:")?;
     for o in &scene.objects {
         let m = &o.mesh;
@@ -49,18 +61,19 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
         if let Some(p) = &o.source {
             writeln!(s, "    from {}", p.display())?;
         }
+        let local = scene.origin + m.origin;
         writeln!(
             s,
             "    bounds {} .. {} (size {})",
-            fmt_v(ob.min.to_array()),
-            fmt_v(ob.max.to_array()),
+            fmt_d(local + ob.min.as_dvec3()),
+            fmt_d(local + ob.max.as_dvec3()),
             fmt_v(ob.size().to_array())
         )?;
-        if m.origin != glam::DVec3::ZERO {
+        if local != DVec3::ZERO {
             writeln!(
                 s,
                 "    recentred: local origin at {:.3} {:.3} {:.3} (survey coordinates)",
-                m.origin.x, m.origin.y, m.origin.z
+                local.x, local.y, local.z
             )?;
         }
         let mut attrs = vec!["normals"];
@@ -172,17 +185,13 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
     writeln!(s, "lights: {}", scene.lights.len())?;
     for l in &scene.lights {
         let what = match l.kind {
-            LightKind::Point => format!(
-                "point at {}, {} cd",
-                fmt_v(l.position.to_array()),
-                l.intensity
-            ),
+            LightKind::Point => format!("point at {}, {} cd", world(l.position), l.intensity),
             LightKind::Spot {
                 inner_cone_angle,
                 outer_cone_angle,
             } => format!(
                 "spot at {} towards {}, {} cd, cone {:.1}°..{:.1}°",
-                fmt_v(l.position.to_array()),
+                world(l.position),
                 fmt_v(l.direction.to_array()),
                 l.intensity,
                 inner_cone_angle.to_degrees(),
@@ -208,7 +217,7 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
             s,
             "  {}: at {} looking {}, vertical fov {:.1}°",
             c.name,
-            fmt_v(c.position.to_array()),
+            world(c.position),
             fmt_v(c.forward().to_array()),
             c.yfov.to_degrees()
         )?;
@@ -235,6 +244,11 @@ fn texture_name(scene: &Scene, id: usize) -> String {
         || format!("#{id} (missing)"),
         |t| format!("{} ({}×{})", t.name, t.width, t.height),
     )
+}
+
+/// An f64 position, millimetres shown (what survey files give).
+fn fmt_d(v: DVec3) -> String {
+    format!("({:.3}, {:.3}, {:.3})", v.x, v.y, v.z)
 }
 
 fn fmt_v(v: [f32; 3]) -> String {
