@@ -454,3 +454,204 @@ translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300]
     };
     report(&e);
 }
+
+// ------------------------------------------------------------- survey coordinates
+
+/// Where the translated copy of the scene goes: x ≈ 5·10⁵, z ≈ 4·10⁶ (f32
+/// spacing 0.03 m and 0.5 m there).
+const SURVEY: glam::DVec3 = glam::DVec3::new(512_345.678, 250.0, 4_123_456.789);
+
+/// The 11K-triangle dragon of ../shared, or `None` (with a "skipping" line).
+fn shared_dragon() -> Option<ivg_scene::Mesh> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/scans/dragon_vrip_res4.ply.gz");
+    if !p.exists() {
+        println!("skipping: {} not found", p.display());
+        return None;
+    }
+    let mut asset = ivg_scene::load_asset(&p).unwrap();
+    Some(asset.meshes.remove(0))
+}
+
+/// `mesh` moved by `shift`, written as a binary PLY with `double` coordinates
+/// summed in f64 (how a georeferenced scan comes).
+fn write_double_ply(path: &Path, mesh: &ivg_scene::Mesh, shift: glam::DVec3) {
+    let mut out = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\n\
+property double y\nproperty double z\nelement face {}\n\
+property list uchar int vertex_indices\nend_header\n",
+        mesh.positions.len(),
+        mesh.triangles.len()
+    )
+    .into_bytes();
+    for p in &mesh.positions {
+        for x in (mesh.origin + p.as_dvec3() + shift).to_array() {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        out.push(3);
+        for &i in t {
+            out.extend_from_slice(&(i as i32).to_le_bytes());
+        }
+    }
+    std::fs::write(path, out).unwrap();
+}
+
+/// The dragon on a floor before a wall, lit by one spot, every position
+/// written in the frame moved by `shift` (f64 in the file text); a 3D grid
+/// on the dragon and a 2D grid on the floor.
+fn dragon_room(dir: &Path, dragon: &ivg_scene::Mesh, shift: glam::DVec3) -> Scene {
+    write_double_ply(&dir.join("dragon.ply"), dragon, shift);
+    let b = dragon.bounds();
+    let at = |x: f32, y: f32, z: f32| {
+        let p = shift + glam::Vec3::new(x, y, z).as_dvec3();
+        format!("[{}, {}, {}]", p.x, p.y, p.z)
+    };
+    let c = b.center();
+    let text = format!(
+        r#"
+[camera]
+position = {eye}
+target = {centre}
+[[object]]
+name = "dragon"
+path = "dragon.ply"
+grid = {{ kind = "volume", resolution = [6, 5, 4] }}
+[[object]]
+name = "floor"
+shape = {{ kind = "quad", size = [0.6, 0.4] }}
+translate = {floor}
+material = {{ base_color = [0.6, 0.6, 0.6] }}
+grid = {{ kind = "planar", resolution = [8, 6] }}
+[[object]]
+name = "wall"
+shape = {{ kind = "quad", size = [0.6, 0.3] }}
+rotate_deg = [90.0, 0.0, 0.0]
+translate = {wall}
+material = {{ base_color = [0.8, 0.4, 0.2] }}
+[[light]]
+kind = "spot"
+position = {spot}
+target = {centre}
+intensity = 2.0
+outer_cone_deg = 40.0
+"#,
+        eye = at(c.x + 0.3, c.y + 0.2, c.z + 0.4),
+        centre = at(c.x, c.y, c.z),
+        floor = at(c.x, b.min.y, c.z),
+        wall = at(c.x, b.min.y + 0.15, b.min.z - 0.1),
+        spot = at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
+    );
+    let path = dir.join("room.toml");
+    std::fs::write(&path, text).unwrap();
+    ivg_scene::load(&path).unwrap()
+}
+
+/// Translation invariance: the same scene (a real 11K-triangle scan, a floor
+/// and a wall placed by `translate`, one spot) at the origin and at
+/// (512345.678, 250, 4123456.789), same seed, gives grids whose layouts
+/// agree in f64 world coordinates to 0.1 mm and whose values agree to f32
+/// rounding of the relative geometry (the same valid/invalid states; each
+/// valid vertex equal to 10⁻⁴ of the largest value or, where a path grazing
+/// an edge of the rounded geometry went the other way, within the noise of
+/// two estimates, 4·σ·√2), the
+/// same ray count to 10⁻³, a bake time within 1.5×
+/// of the origin's (best of three each, interleaved), and grid files that
+/// record the survey origin in f64.
+#[test]
+fn translation_to_survey_coordinates_changes_nothing() {
+    let Some(dragon) = shared_dragon() else {
+        return;
+    };
+    let (da, db) = (temp_dir("survey-origin"), temp_dir("survey-far"));
+    let at_origin = dragon_room(&da, &dragon, glam::DVec3::ZERO);
+    let far = dragon_room(&db, &dragon, SURVEY);
+    assert_eq!(at_origin.origin, glam::DVec3::ZERO);
+    assert!((far.origin - SURVEY).length() < 1.0, "{}", far.origin);
+    let s = settings(384, 2);
+    let run =
+        |scene: &Scene| ivg_bake::bake(scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let (mut best_a, mut best_b) = (f64::INFINITY, f64::INFINITY);
+    let (mut a, mut b) = (None, None);
+    for _ in 0..3 {
+        let x = run(&at_origin);
+        let y = run(&far);
+        best_a = best_a.min(x.report.seconds);
+        best_b = best_b.min(y.report.seconds);
+        (a, b) = (Some(x), Some(y));
+    }
+    let (a, b) = (a.unwrap(), b.unwrap());
+    println!("bake at the origin {best_a:.3} s, at survey coordinates {best_b:.3} s");
+    assert!(
+        best_b <= 1.5 * best_a,
+        "{best_b} s vs {best_a} s at the origin"
+    );
+    // f32 rounding of the relative geometry differs (the shift is not a
+    // whole number of f32 steps, ~3·10⁻⁸ m here), so a ray passing that close
+    // to an edge of the scan's 1–2 mm triangles may end its path differently:
+    // measured 1.5·10⁻⁴ of the rays, bounded at 10⁻³ — not the 17% an f32
+    // world frame lost.
+    let (ra, rb) = (a.report.rays as f64, b.report.rays as f64);
+    println!("rays: {ra} at the origin, {rb} at survey coordinates");
+    assert!((ra - rb).abs() <= 1e-3 * ra, "rays {ra} vs {rb}");
+    assert_eq!(a.grids.len(), 2);
+    for (ga, gb) in a.grids.iter().zip(&b.grids) {
+        let (la, lb) = (&ga.layout, &gb.layout);
+        let world_a = la.origin.as_dvec3() + SURVEY;
+        let world_b = far.origin + lb.origin.as_dvec3();
+        assert!(
+            (world_a - world_b).length() < 1e-4,
+            "{}: {}",
+            la.object,
+            world_a - world_b
+        );
+        assert!((la.extent - lb.extent).abs().max_element() < 1e-5 * la.extent.max_element());
+        assert_eq!(ga.state, gb.state, "{}", la.object);
+        let peak = ga
+            .irradiance
+            .iter()
+            .flatten()
+            .fold(0f32, |m, v| m.max(v.abs()));
+        assert!(peak > 0.0, "{}", la.object);
+        let (mut differing, mut worst_in_sigma) = (0, 0f32);
+        for (v, (x, y)) in ga.irradiance.iter().zip(&gb.irradiance).enumerate() {
+            let worst = x.iter().zip(y).fold(0f32, |m, (p, q)| m.max((p - q).abs()));
+            // Filled vertices are averages of valid ones, checked themselves.
+            if worst <= 1e-4 * peak || ga.state[v] != ivg_bake::VertexState::Valid {
+                continue;
+            }
+            // One of its paths went the other way at a grazing edge; the
+            // vertex's random stream (one per vertex) is then consumed
+            // differently, so the rest of its samples are a fresh estimate:
+            // the two agree within 4σ of a difference of two, σ·√2.
+            differing += 1;
+            let sigma = ga.std_error[v].iter().fold(0f32, |m, &e| m.max(e));
+            worst_in_sigma = worst_in_sigma.max(worst / sigma);
+            assert!(
+                worst <= 4.0 * std::f32::consts::SQRT_2 * sigma,
+                "{} vertex {v}: {worst} (σ {sigma})",
+                la.object
+            );
+        }
+        let total: f32 = ga.irradiance.iter().flatten().map(|v| v.abs()).sum();
+        let moved: f32 = ga
+            .irradiance
+            .iter()
+            .flatten()
+            .zip(gb.irradiance.iter().flatten())
+            .map(|(p, q)| (p - q).abs())
+            .sum();
+        println!(
+            "grid `{}`: {differing} of {} vertices differ by more than 1e-4 of the peak, \
+             by at most {worst_in_sigma:.2}σ; summed difference {:.1e} of the summed values",
+            la.object,
+            ga.irradiance.len(),
+            moved / total
+        );
+    }
+    let path = db.join("dragon.exr");
+    ivg_bake::write_grid_with_origin(&path, &b.grids[0], Precision::F32, far.origin).unwrap();
+    let (back, origin) = ivg_bake::read_grid_with_origin(&path).unwrap();
+    assert_eq!((back, origin), (b.grids[0].clone(), far.origin));
+}

@@ -7,7 +7,8 @@
 //! are recentred on load, because f32 spacing at 1e5 is ~0.008 and BVHs and
 //! grids need millimetres. World position = `origin + position` for a loaded
 //! file; inside a [`crate::Scene`] `origin` is relative to the scene's own
-//! origin (world = `scene.origin + origin + position`).
+//! origin (world = `scene.origin + origin + position`), and zero once the
+//! scene is loaded ([`crate::Scene::set_origin`] folds it into the positions).
 //!
 //! Every loader ends with [`Mesh::finish`], the one place that checks indices
 //! and coordinates, drops zero-area triangles (a documented repair, reported as

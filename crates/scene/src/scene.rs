@@ -12,7 +12,8 @@
 //! Coordinates: a scene has one world origin [`Scene::origin`] in `f64`, and
 //! every `f32` position it holds is relative to it — vertex `v` of an object
 //! lies at `scene.origin + mesh.origin + mesh.positions[v]` (the sum in
-//! `f64`), a light at `scene.origin + light.position`, a camera likewise.
+//! `f64`; loaders leave `mesh.origin` zero, see [`Scene::set_origin`]), a
+//! light at `scene.origin + light.position`, a camera likewise.
 //! Loaders choose the origin once ([`Scene::choose_origin`]): zero for
 //! ordinary models, the centre of the scene's `f64` bounds for scenes in
 //! survey coordinates, where f32 spacing (0.03 m at 5·10⁵, 0.5 m at 4·10⁶)
@@ -294,16 +295,26 @@ impl Scene {
             .map_or(DVec3::ZERO, |(lo, hi)| crate::mesh::far_origin(lo, hi))
     }
 
-    /// Re-expresses everything relative to a new world origin, in f64: mesh
-    /// origins, light and camera positions move by `old − new`, so no world
-    /// position changes beyond one f32 rounding of the new relative value.
+    /// Re-expresses everything relative to a new world origin, in f64: each
+    /// mesh's vertices become `mesh.origin + position` relative to it (the
+    /// sum in f64, rounded once to f32, and `mesh.origin` then zero, so code
+    /// that reads positions alone sees the same frame as the tracer); light
+    /// and camera positions move by `old − new`. Choose an origin near the
+    /// geometry ([`Scene::choose_origin`]): relative values are f32.
     pub fn set_origin(&mut self, origin: DVec3) {
         let delta = self.origin - origin;
+        for o in &mut self.objects {
+            let m = &mut o.mesh;
+            let base = m.origin + delta;
+            if base != DVec3::ZERO {
+                for p in &mut m.positions {
+                    *p = (base + p.as_dvec3()).as_vec3();
+                }
+            }
+            m.origin = DVec3::ZERO;
+        }
         if delta == DVec3::ZERO {
             return;
-        }
-        for o in &mut self.objects {
-            o.mesh.origin += delta;
         }
         for l in &mut self.lights {
             l.position = (l.position.as_dvec3() + delta).as_vec3();

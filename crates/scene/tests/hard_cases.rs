@@ -490,3 +490,155 @@ fn gltf_dangling_position_accessor_is_an_error() {
         "{e}"
     );
 }
+
+// ------------------------------------------------------------- survey coordinates
+
+/// A survey position (UTM-like metres) where f32 spacing is 0.03 m in x and
+/// 0.5 m in z: anything summed or stored there in f32 moves visibly.
+const SURVEY: [f64; 3] = [512_345.678, 250.0, 4_123_456.789];
+
+/// A binary PLY with `double` coordinates (how georeferenced scans come).
+fn double_ply(points: &[glam::DVec3], faces: &[[u32; 3]]) -> Vec<u8> {
+    let mut out = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\n\
+property double x\nproperty double y\nproperty double z\n\
+element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        points.len(),
+        faces.len()
+    )
+    .into_bytes();
+    for p in points {
+        for x in p.to_array() {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    for f in faces {
+        out.push(3);
+        for &i in f {
+            out.extend_from_slice(&(i as i32).to_le_bytes());
+        }
+    }
+    out
+}
+
+/// A 2 m × 1.5 m quad (facing +y) with its first corner at `corner`.
+fn survey_quad(corner: glam::DVec3) -> Vec<u8> {
+    let d = |x, z| corner + glam::DVec3::new(x, 0.0, z);
+    double_ply(
+        &[d(0.0, 0.0), d(2.0, 0.0), d(2.0, 1.5), d(0.0, 1.5)],
+        &[[0, 3, 2], [0, 2, 1]],
+    )
+}
+
+/// The f64 world position of vertex `v` of object `o`.
+fn world_vertex(scene: &ivg_scene::Scene, o: usize, v: usize) -> glam::DVec3 {
+    let m = &scene.objects[o].mesh;
+    scene.origin + m.origin + m.positions[v].as_dvec3()
+}
+
+/// Positions a scene file gives in survey coordinates come back as given:
+/// the spot's world position (scene origin + f32 relative, summed in f64)
+/// is the file's to 10⁻⁶ m, its direction points at its target, `ivg info`
+/// prints x = 512344.478 as 512344.478 (f32 would show 512344.469), and every
+/// f32 position the engine works with is small (relative to the origin).
+#[test]
+fn survey_positions_come_back_as_the_file_gave_them() {
+    let [x, y, z] = SURVEY;
+    let text = format!(
+        r#"
+[camera]
+position = [{cx}, {cy}, {cz}]
+target = [{x}, {y}, {z}]
+[[object]]
+name = "floor"
+shape = {{ kind = "quad", size = [4.0, 4.0] }}
+translate = [{x}, {y}, {z}]
+[[light]]
+name = "spot"
+kind = "spot"
+position = [512344.478, {ly}, 4123456.0]
+target = [{x}, {y}, {z}]
+intensity = 10.0
+"#,
+        cx = x + 3.0,
+        cy = y + 2.0,
+        cz = z + 3.0,
+        ly = y + 1.5,
+    );
+    let scene = ivg_scene::scene_file::parse(Path::new("survey.toml"), &text).unwrap();
+    assert_eq!(
+        scene.origin,
+        glam::DVec3::new(512_346.0, 250.0, 4_123_457.0)
+    );
+    let spot = &scene.lights[0];
+    let given = glam::DVec3::new(512_344.478, y + 1.5, 4_123_456.0);
+    let world = scene.to_world(spot.position);
+    assert!((world - given).abs().max_element() < 1e-6, "{world}");
+    let aim = (glam::DVec3::from(SURVEY) - given).normalize().as_vec3();
+    assert!(spot.direction.dot(aim) > 1.0 - 1e-6, "{}", spot.direction);
+    let eye = scene.to_world(scene.cameras[0].position);
+    assert!((eye - glam::DVec3::new(x + 3.0, y + 2.0, z + 3.0)).length() < 1e-6);
+    let floor_corner = world_vertex(&scene, 0, 0);
+    assert!((floor_corner - glam::DVec3::new(x - 2.0, y, z - 2.0)).length() < 1e-6);
+    assert!(scene.bounds().max.abs().max_element() < 10.0);
+    assert!(spot.position.abs().max_element() < 10.0);
+    let info = ivg_scene::summary::describe(&scene);
+    assert!(
+        info.contains("spot at (512344.478, 251.500, 4123456.000)"),
+        "{info}"
+    );
+    assert!(
+        info.contains("scene origin (512346.000, 250.000, 4123457.000)")
+            && info.contains("bounds (512343.678, 250.000, 4123454.789)"),
+        "{info}"
+    );
+}
+
+/// Two scans of one survey (double-precision PLYs 7.9 m apart at survey
+/// coordinates) keep their relative placement to 10⁻⁶ m, whether the scene
+/// file leaves them where they are or moves both by the same `translate`
+/// (the transform applies to the survey frame; no offset is dropped), and
+/// the scene's f64 bounds are the files' to 10⁻⁶ m.
+#[test]
+fn scans_of_one_survey_keep_their_relative_placement() {
+    let dir = temp_dir("survey-scans");
+    let a = glam::DVec3::new(512_000.25, 100.0, 4_123_000.5);
+    let offset = glam::DVec3::new(3.125, 0.5, -7.25);
+    std::fs::write(dir.join("a.ply"), survey_quad(a)).unwrap();
+    std::fs::write(dir.join("b.ply"), survey_quad(a + offset)).unwrap();
+    for (placement, shift) in [
+        ("", glam::DVec3::ZERO),
+        (
+            "translate = [10.0, 0.0, -5.0]",
+            glam::DVec3::new(10.0, 0.0, -5.0),
+        ),
+    ] {
+        let text = format!(
+            "[[object]]\npath = \"a.ply\"\n{placement}\n[[object]]\npath = \"b.ply\"\n{placement}\n"
+        );
+        let path = dir.join("scans.toml");
+        std::fs::write(&path, text).unwrap();
+        let scene = ivg_scene::load(&path).unwrap();
+        assert!(
+            !scene.warnings.iter().any(|w| w.contains("dropped")),
+            "{:?}",
+            scene.warnings
+        );
+        assert!(scene.origin.length() > 1e6, "{}", scene.origin);
+        let (wa, wb) = (world_vertex(&scene, 0, 0), world_vertex(&scene, 1, 0));
+        assert!((wa - (a + shift)).length() < 1e-6, "{placement}: {wa}");
+        assert!(
+            (wb - wa - offset).length() < 1e-6,
+            "{placement}: {}",
+            wb - wa
+        );
+        let (lo, hi) = scene.world_bounds().unwrap();
+        let want_hi = a + offset.max(glam::DVec3::ZERO) + glam::DVec3::new(2.0, 0.0, 1.5) + shift;
+        let want_lo = a + offset.min(glam::DVec3::ZERO) + shift;
+        assert!((lo - want_lo).length() < 1e-6 && (hi - want_hi).length() < 1e-6);
+    }
+    // One scan alone: the scene's origin is the scan's own recentring origin.
+    let scene = ivg_scene::load(&dir.join("a.ply")).unwrap();
+    assert_eq!(scene.objects[0].mesh.origin, glam::DVec3::ZERO);
+    assert!((world_vertex(&scene, 0, 0) - a).length() < 1e-6);
+}
