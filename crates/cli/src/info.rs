@@ -22,7 +22,7 @@ pub fn run(file: Option<&Path>) -> Result<()> {
 
 /// Describes a grid file: layout, samples and the bases its data holds.
 fn grid(path: &Path) -> Result<()> {
-    let g = ivg_bake::read_grid(path)?;
+    let (g, origin) = ivg_bake::read_grid_with_origin(path)?;
     let l = &g.layout;
     println!(
         "grid file {}: object `{}`, {:?} grid, {}×{}×{} vertices, {} samples per vertex",
@@ -34,6 +34,13 @@ fn grid(path: &Path) -> Result<()> {
         l.resolution[2],
         g.samples_per_vertex
     );
+    if origin != glam::DVec3::ZERO {
+        let o = l.origin.as_dvec3() + origin;
+        println!(
+            "scene origin ({:.3}, {:.3}, {:.3}); grid vertex 0 at ({:.3}, {:.3}, {:.3})",
+            origin.x, origin.y, origin.z, o.x, o.y, o.z
+        );
+    }
     print!("{}", ivg_bake::basis::describe_bases(&g.bases()));
     Ok(())
 }

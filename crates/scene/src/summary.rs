@@ -69,7 +69,7 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
             fmt_d(local + ob.max.as_dvec3()),
             fmt_v(ob.size().to_array())
         )?;
-        if local != DVec3::ZERO {
+        if m.origin != DVec3::ZERO {
             writeln!(
                 s,
                 "    recentred: local origin at {:.3} {:.3} {:.3} (survey coordinates)",
