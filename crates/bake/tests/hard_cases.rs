@@ -607,51 +607,147 @@ fn translation_to_survey_coordinates_changes_nothing() {
             world_a - world_b
         );
         assert!((la.extent - lb.extent).abs().max_element() < 1e-5 * la.extent.max_element());
-        assert_eq!(ga.state, gb.state, "{}", la.object);
-        let peak = ga
-            .irradiance
-            .iter()
-            .flatten()
-            .fold(0f32, |m, v| m.max(v.abs()));
-        assert!(peak > 0.0, "{}", la.object);
-        let (mut differing, mut worst_in_sigma) = (0, 0f32);
-        for (v, (x, y)) in ga.irradiance.iter().zip(&gb.irradiance).enumerate() {
-            let worst = x.iter().zip(y).fold(0f32, |m, (p, q)| m.max((p - q).abs()));
-            // Filled vertices are averages of valid ones, checked themselves.
-            if worst <= 1e-4 * peak || ga.state[v] != ivg_bake::VertexState::Valid {
-                continue;
-            }
-            // One of its paths went the other way at a grazing edge; the
-            // vertex's random stream (one per vertex) is then consumed
-            // differently, so the rest of its samples are a fresh estimate:
-            // the two agree within 4σ of a difference of two, σ·√2.
-            differing += 1;
-            let sigma = ga.std_error[v].iter().fold(0f32, |m, &e| m.max(e));
-            worst_in_sigma = worst_in_sigma.max(worst / sigma);
-            assert!(
-                worst <= 4.0 * std::f32::consts::SQRT_2 * sigma,
-                "{} vertex {v}: {worst} (σ {sigma})",
-                la.object
-            );
-        }
-        let total: f32 = ga.irradiance.iter().flatten().map(|v| v.abs()).sum();
-        let moved: f32 = ga
-            .irradiance
-            .iter()
-            .flatten()
-            .zip(gb.irradiance.iter().flatten())
-            .map(|(p, q)| (p - q).abs())
-            .sum();
-        println!(
-            "grid `{}`: {differing} of {} vertices differ by more than 1e-4 of the peak, \
-             by at most {worst_in_sigma:.2}σ; summed difference {:.1e} of the summed values",
-            la.object,
-            ga.irradiance.len(),
-            moved / total
-        );
+        assert_same_values(ga, gb);
     }
     let path = db.join("dragon.exr");
     ivg_bake::write_grid_with_origin(&path, &b.grids[0], Precision::F32, far.origin).unwrap();
     let (back, origin) = ivg_bake::read_grid_with_origin(&path).unwrap();
     assert_eq!((back, origin), (b.grids[0].clone(), far.origin));
+}
+
+/// Two bakes of one scene whose geometry differs only by f32 rounding (moved,
+/// or scaled with its lights): the same vertex states, and each valid vertex
+/// equal to 10⁻⁴ of the grid's largest value or, where a path grazing an
+/// edge of the rounded geometry went the other way, within the noise of two
+/// estimates. Prints how many vertices differed and by how much.
+fn assert_same_values(ga: &ivg_bake::BakedGrid, gb: &ivg_bake::BakedGrid) {
+    let la = &ga.layout;
+    assert_eq!(ga.state, gb.state, "{}", la.object);
+    let peak = ga
+        .irradiance
+        .iter()
+        .flatten()
+        .fold(0f32, |m, v| m.max(v.abs()));
+    assert!(peak > 0.0, "{}", la.object);
+    let (mut differing, mut worst_in_sigma) = (0, 0f32);
+    for (v, (x, y)) in ga.irradiance.iter().zip(&gb.irradiance).enumerate() {
+        let worst = x.iter().zip(y).fold(0f32, |m, (p, q)| m.max((p - q).abs()));
+        // Filled vertices are averages of valid ones, checked themselves.
+        if worst <= 1e-4 * peak || ga.state[v] != ivg_bake::VertexState::Valid {
+            continue;
+        }
+        // One of its paths went the other way at a grazing edge; the
+        // vertex's random stream (one per vertex) is then consumed
+        // differently, so the rest of its samples are a fresh estimate:
+        // the two agree within 4σ of a difference of two, σ·√2.
+        differing += 1;
+        let sigma = ga.std_error[v].iter().fold(0f32, |m, &e| m.max(e));
+        worst_in_sigma = worst_in_sigma.max(worst / sigma);
+        assert!(
+            worst <= 4.0 * std::f32::consts::SQRT_2 * sigma,
+            "{} vertex {v}: {worst} (σ {sigma})",
+            la.object
+        );
+    }
+    let total: f32 = ga.irradiance.iter().flatten().map(|v| v.abs()).sum();
+    let moved: f32 = ga
+        .irradiance
+        .iter()
+        .flatten()
+        .zip(gb.irradiance.iter().flatten())
+        .map(|(p, q)| (p - q).abs())
+        .sum();
+    println!(
+        "grid `{}`: {differing} of {} vertices differ by more than 1e-4 of the peak, \
+         by at most {worst_in_sigma:.2}σ; summed difference {:.1e} of the summed values",
+        la.object,
+        ga.irradiance.len(),
+        moved / total
+    );
+}
+
+/// A small room (floor, back wall, an emissive panel, a procedural statue,
+/// one point light) in metres times `k`: every length scaled by `k` (the
+/// `scale` and `translate` keys), the point light's intensity by `k²` so its
+/// irradiance I/d² is unchanged; emission is radiance and does not scale.
+fn scaled_room(k: f64) -> Scene {
+    let v = |x: f64, y: f64, z: f64| format!("[{}, {}, {}]", x * k, y * k, z * k);
+    let text = format!(
+        r#"
+[[object]]
+name = "floor"
+shape = {{ kind = "quad", size = [3.0, 3.0] }}
+scale = {k}
+material = {{ base_color = [0.6, 0.6, 0.6] }}
+grid = {{ kind = "planar", resolution = [6, 6] }}
+[[object]]
+name = "wall"
+shape = {{ kind = "quad", size = [3.0, 2.0] }}
+scale = {k}
+rotate_deg = [90.0, 0.0, 0.0]
+translate = {wall}
+material = {{ base_color = [0.7, 0.5, 0.3] }}
+[[object]]
+name = "panel"
+shape = {{ kind = "quad", size = [0.8, 0.8] }}
+scale = {k}
+rotate_deg = [180.0, 0.0, 0.0]
+translate = {panel}
+material = {{ base_color = [0.0, 0.0, 0.0], emission = [2.0, 2.0, 2.0] }}
+[[object]]
+name = "statue"
+shape = {{ kind = "statue", triangles = 2000, height = 1.0, seed = 3 }}
+scale = {k}
+translate = {statue}
+grid = {{ kind = "volume", resolution = [4, 5, 4] }}
+[[light]]
+kind = "point"
+position = {light}
+intensity = {intensity}
+"#,
+        wall = v(0.0, 1.0, -1.5),
+        panel = v(0.0, 2.0, 0.0),
+        statue = v(0.3, 0.0, -0.2),
+        light = v(-0.8, 1.5, 0.6),
+        intensity = 5.0 * k * k,
+    );
+    scene(&text)
+}
+
+/// Scale invariance: the same room in metres and in millimetres (lengths ×
+/// 1000, the point light × 10⁶) bakes grids whose layouts are the metre
+/// grids × 1000 (to f32 rounding) and whose values are the same — irradiance
+/// does not depend on the unit — with the same vertex states and the same
+/// ray count to 10⁻³ (rays grazing edges of the rounded geometry).
+#[test]
+fn a_room_in_millimetres_bakes_the_grids_of_the_room_in_metres() {
+    let (m, mm) = (scaled_room(1.0), scaled_room(1000.0));
+    let s = settings(256, 3);
+    let run =
+        |scene: &Scene| ivg_bake::bake(scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let (a, b) = (run(&m), run(&mm));
+    let (ra, rb) = (a.report.rays as f64, b.report.rays as f64);
+    println!("rays: {ra} in metres, {rb} in millimetres");
+    assert!((ra - rb).abs() <= 1e-3 * ra, "rays {ra} vs {rb}");
+    assert_eq!(a.grids.len(), 2);
+    for (ga, gb) in a.grids.iter().zip(&b.grids) {
+        let (la, lb) = (&ga.layout, &gb.layout);
+        let size = la.extent.max_element();
+        assert!(
+            (la.origin * 1000.0 - lb.origin).abs().max_element() < 1e-2 * size,
+            "{}",
+            la.object
+        );
+        assert!(
+            (la.extent * 1000.0 - lb.extent).abs().max_element() < 1e-2 * size,
+            "{}",
+            la.object
+        );
+        assert!(
+            (la.offset * 1000.0 - lb.offset).abs() < 1e-2 * size,
+            "{}",
+            la.object
+        );
+        assert_same_values(ga, gb);
+    }
 }
