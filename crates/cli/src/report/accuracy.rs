@@ -110,7 +110,10 @@ pub fn figure4_at_probes(
     probes: &ProbeSet,
 ) -> Result<RelativeError> {
     let est = |scene: &Scene, bake: &Bake| -> Result<Vec<Vec3>> {
-        let basis = bake.grids.first().map_or(Basis::Paper, Basis::default_for);
+        let basis = bake
+            .grids
+            .first()
+            .map_or(Basis::Paper, Basis::default_for);
         Ok(grid_estimates(
             scene,
             &bake.grids,
