@@ -355,6 +355,10 @@ impl<'a> Baker<'a> {
 ///
 /// A scene with no light at all (no punctual light, no emission, no
 /// environment) bakes to zero grids and says so in the report's warnings.
+///
+/// The three steps are public so that a bake can be split (sharded bakes,
+/// checkpoints): [`grid_layouts`], [`bake_vertices`] on any subset of the
+/// vertices, [`assemble_grids`] once every vertex has its sample.
 pub fn bake(
     scene: &Scene,
     settings: &BakeSettings,
@@ -363,6 +367,38 @@ pub fn bake(
 ) -> Result<Bake> {
     let start = Instant::now();
     settings.validate()?;
+    let layouts = grid_layouts(scene, settings)?;
+    let baker = Baker::new(scene, *settings)?;
+    let total = VertexNumbering::new(&layouts).total();
+    let done = AtomicU64::new(0);
+    progress(0, total);
+    let trace_start = Instant::now();
+    let all: Vec<u64> = (0..total).collect();
+    let on_vertex = |_: u64, _: &VertexSample| {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if d.is_multiple_of(64) || d == total {
+            progress(d, total);
+        }
+    };
+    let samples = bake_vertices(&baker, &layouts, &all, &on_vertex, &|| {
+        cancel.load(Ordering::Relaxed)
+    })?;
+    let trace_seconds = trace_start.elapsed().as_secs_f64();
+    let traced_rays = samples.iter().map(|s| s.stats.rays()).sum();
+    let assembly = assemble_grids(layouts, samples, settings)?;
+    Ok(finish_bake(
+        scene,
+        &baker,
+        assembly,
+        start.elapsed().as_secs_f64(),
+        trace_seconds,
+        traced_rays,
+    ))
+}
+
+/// Step 1 of a bake: the layout of every grid the scene's objects ask for,
+/// in scene order.
+pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLayout>> {
     let mut layouts = Vec::new();
     for object in &scene.objects {
         if let Some(spec) = &object.grid {
@@ -374,44 +410,133 @@ pub fn bake(
             )?);
         }
     }
-    let baker = Baker::new(scene, *settings)?;
-    let total: u64 = layouts.iter().map(|l| l.vertex_count() as u64).sum();
-    let done = AtomicU64::new(0);
-    progress(0, total);
-    let trace_start = Instant::now();
-    let mut grids = Vec::new();
-    let mut reports = Vec::new();
-    let mut stats = TraceStats::default();
-    let mut nan_samples = 0;
-    for (g, layout) in layouts.into_iter().enumerate() {
-        let points = layout.positions();
-        let samples: Vec<Option<VertexSample>> = points
-            .par_iter()
-            .enumerate()
-            .map(|(i, &p)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let s = baker.bake_point(p, g as u64, i as u64);
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if d.is_multiple_of(64) || d == total {
-                    progress(d, total);
-                }
-                Some(s)
-            })
-            .collect();
-        if cancel.load(Ordering::Relaxed) {
-            return Err(BakeError::Cancelled);
+    Ok(layouts)
+}
+
+/// One number per vertex of all grids: grid `g`'s vertex `v` is
+/// `t = starts[g] + v`, with `starts[g]` the vertex count of grids `0..g`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VertexNumbering {
+    starts: Vec<u64>,
+}
+
+impl VertexNumbering {
+    /// The numbering of `layouts`' vertices.
+    pub fn new(layouts: &[GridLayout]) -> VertexNumbering {
+        let mut starts = vec![0u64];
+        for l in layouts {
+            let last = starts.last().copied().unwrap_or(0);
+            starts.push(last + l.vertex_count() as u64);
         }
-        let samples: Vec<VertexSample> = samples.into_iter().flatten().collect();
+        VertexNumbering { starts }
+    }
+
+    /// Vertices of all grids.
+    pub fn total(&self) -> u64 {
+        self.starts.last().copied().unwrap_or(0)
+    }
+
+    /// `(grid, vertex)` of number `t`, or `None` past the last vertex.
+    pub fn locate(&self, t: u64) -> Option<(usize, usize)> {
+        if t >= self.total() {
+            return None;
+        }
+        let g = self.starts.partition_point(|&s| s <= t) - 1;
+        Some((g, (t - self.starts[g]) as usize))
+    }
+}
+
+/// Step 2 of a bake: the samples of the vertices numbered `indices`
+/// ([`VertexNumbering`] of `layouts`), in the order of `indices`. Each
+/// vertex is computed exactly as in a whole bake (its own RNG stream), so
+/// any split of the vertices gives the same samples. `on_vertex(t, sample)`
+/// is called from worker threads as each vertex finishes; when `stop()`
+/// turns true the bake ends soon after with [`BakeError::Cancelled`].
+pub fn bake_vertices(
+    baker: &Baker<'_>,
+    layouts: &[GridLayout],
+    indices: &[u64],
+    on_vertex: &(dyn Fn(u64, &VertexSample) + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<VertexSample>> {
+    let numbering = VertexNumbering::new(layouts);
+    if let Some(&bad) = indices.iter().find(|&&t| t >= numbering.total()) {
+        return Err(BakeError::InvalidSetting {
+            setting: "vertex index",
+            message: format!("{bad} is past the last vertex ({})", numbering.total()),
+        });
+    }
+    let samples: Vec<Option<VertexSample>> = indices
+        .par_iter()
+        .map(|&t| {
+            if stop() {
+                return None;
+            }
+            let (g, v) = numbering.locate(t)?;
+            let l = &layouts[g];
+            let [nx, ny, _] = l.resolution.map(|r| r as usize);
+            let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+            let p = l.position(i as u32, j as u32, k as u32);
+            let s = baker.bake_point(p, g as u64, v as u64);
+            on_vertex(t, &s);
+            Some(s)
+        })
+        .collect();
+    if stop() {
+        return Err(BakeError::Cancelled);
+    }
+    samples
+        .into_iter()
+        .collect::<Option<Vec<_>>>()
+        .ok_or(BakeError::Cancelled)
+}
+
+/// Grids assembled from their vertices' samples, before the report.
+#[derive(Clone, Debug)]
+pub struct Assembly {
+    /// One grid per layout, invalid vertices filled.
+    pub grids: Vec<BakedGrid>,
+    /// Per grid.
+    pub reports: Vec<GridReport>,
+    /// Rays of all samples.
+    pub stats: TraceStats,
+    /// NaN or infinite samples dropped, over all vertices.
+    pub nan_samples: u64,
+}
+
+/// Step 3 of a bake: every vertex's sample (`samples[t]` for vertex number
+/// `t` of [`VertexNumbering`]) assembled into grids: invalid vertices
+/// tagged by `settings.backface_threshold` and filled from their valid
+/// neighbours, per-grid figures summed in index order.
+pub fn assemble_grids(
+    layouts: Vec<GridLayout>,
+    samples: Vec<VertexSample>,
+    settings: &BakeSettings,
+) -> Result<Assembly> {
+    let total = VertexNumbering::new(&layouts).total();
+    if samples.len() as u64 != total {
+        return Err(BakeError::InvalidSetting {
+            setting: "vertex samples",
+            message: format!("{} samples for {total} grid vertices", samples.len()),
+        });
+    }
+    let mut rest = samples.into_iter();
+    let mut assembly = Assembly {
+        grids: Vec::new(),
+        reports: Vec::new(),
+        stats: TraceStats::default(),
+        nan_samples: 0,
+    };
+    for layout in layouts {
+        let samples: Vec<VertexSample> = rest.by_ref().take(layout.vertex_count()).collect();
         let mut irradiance = Vec::with_capacity(samples.len());
         let mut std_error = Vec::with_capacity(samples.len());
         let mut backface_ratio = Vec::with_capacity(samples.len());
         let mut valid = Vec::with_capacity(samples.len());
         let (mut se_sum, mut se_n) = (0.0f64, 0usize);
         for s in &samples {
-            stats = stats + s.stats;
-            nan_samples += s.nan_samples;
+            assembly.stats = assembly.stats + s.stats;
+            assembly.nan_samples += s.nan_samples;
             let ok = s.backface_ratio <= settings.backface_threshold;
             if ok {
                 se_sum += s.std_error.iter().map(|&e| f64::from(e)).sum::<f64>();
@@ -425,7 +550,7 @@ pub fn bake(
         let (state, _) = fill_invalid(layout.resolution, &valid, &mut std_error);
         let (state2, counts) = fill_invalid(layout.resolution, &valid, &mut irradiance);
         debug_assert_eq!(state, state2);
-        reports.push(GridReport {
+        assembly.reports.push(GridReport {
             object: layout.object.clone(),
             vertices: samples.len(),
             mean_std_error: if se_n > 0 { se_sum / se_n as f64 } else { 0.0 },
@@ -433,7 +558,7 @@ pub fn bake(
             filled: counts.filled,
             unassigned: counts.unassigned,
         });
-        grids.push(BakedGrid {
+        assembly.grids.push(BakedGrid {
             layout,
             samples_per_vertex: settings.samples_per_vertex,
             irradiance,
@@ -442,7 +567,28 @@ pub fn bake(
             state,
         });
     }
-    let trace_seconds = trace_start.elapsed().as_secs_f64();
+    Ok(assembly)
+}
+
+/// The bake of `scene` from its [`Assembly`] and figures: `seconds` of
+/// wall clock, `trace_seconds` of tracing, in which `traced_rays` were traced
+/// (less than the assembly's rays when part of it was resumed).
+pub fn finish_bake(
+    scene: &Scene,
+    baker: &Baker<'_>,
+    assembly: Assembly,
+    seconds: f64,
+    trace_seconds: f64,
+    traced_rays: u64,
+) -> Bake {
+    let settings = &baker.settings;
+    let Assembly {
+        grids,
+        reports,
+        stats,
+        nan_samples,
+    } = assembly;
+    let total: u64 = grids.iter().map(|g| g.irradiance.len() as u64).sum();
     let mut warnings = Vec::new();
     let emissive = baker.path_tracer().emissive_triangle_count();
     if scene.lights.is_empty() && emissive == 0 && settings.environment.max_element() <= 0.0 {
@@ -465,15 +611,15 @@ pub fn bake(
         .map(|g| g.irradiance.len() * (FLOATS_PER_VERTEX * 4 + 6 * 4 + 4 + 1))
         .sum();
     let rays = stats.rays();
-    Ok(Bake {
+    Bake {
         grids,
         report: BakeReport {
-            seconds: start.elapsed().as_secs_f64(),
+            seconds,
             setup_seconds: baker.setup_seconds,
             paths: total * u64::from(settings.samples_per_vertex),
             rays,
             rays_per_second: if trace_seconds > 0.0 {
-                rays as f64 / trace_seconds
+                traced_rays as f64 / trace_seconds
             } else {
                 0.0
             },
@@ -483,5 +629,5 @@ pub fn bake(
             effects: effects_summary(&scene.lights, emissive, settings.environment),
             warnings,
         },
-    })
+    }
 }

@@ -52,6 +52,9 @@ pub enum BakeError {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// Shard files that do not make one whole bake (a shard is missing).
+    #[error("merge: {0}")]
+    Merge(String),
 }
 
 /// The crate's result type.

@@ -35,6 +35,7 @@
 //! such a value, or one beyond f16's range when writing f16, is an error.
 
 use std::collections::HashMap;
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use exr::prelude::traits::*;
@@ -208,7 +209,9 @@ pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(SmallVec::from_vec(channels)),
     );
-    write_atomically(path, |tmp| Image::from_layer(layer).write().to_file(tmp))
+    write_atomically(path, |buf| {
+        Image::from_layer(layer).write().to_buffered(buf)
+    })
 }
 
 /// World AABB of a layout's vertices (its eight corner vertices suffice).
@@ -228,36 +231,43 @@ fn bounds(l: &GridLayout) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-/// Runs `write` on a temporary path beside `path`, then renames it into place.
+/// Runs `write` into memory, puts the header's custom attributes in a fixed
+/// order ([`crate::exr_canonical`], so equal grids give equal bytes), writes
+/// the bytes to a temporary path beside `path`, then renames it into place.
 fn write_atomically(
     path: &Path,
-    write: impl FnOnce(&Path) -> std::result::Result<(), exr::error::Error>,
+    write: impl FnOnce(&mut Cursor<Vec<u8>>) -> std::result::Result<(), exr::error::Error>,
 ) -> Result<()> {
     let name = path
         .file_name()
         .ok_or_else(|| file_err(path, "not a file name"))?
         .to_string_lossy()
         .into_owned();
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    match write(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| {
-            let _ = std::fs::remove_file(&tmp);
-            BakeError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(match e {
-                exr::error::Error::Io(source) => BakeError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                },
-                other => file_err(path, format!("cannot write EXR: {other}")),
-            })
-        }
+    let mut buf = Cursor::new(Vec::new());
+    write(&mut buf).map_err(|e| match e {
+        exr::error::Error::Io(source) => BakeError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => file_err(path, format!("cannot write EXR: {other}")),
+    })?;
+    let mut bytes = buf.into_inner();
+    if !crate::exr_canonical::sort_custom_attributes(&mut bytes) {
+        return Err(file_err(
+            path,
+            "the EXR writer produced an unexpected header",
+        ));
     }
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let io = |source| BakeError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Err(e) = std::fs::write(&tmp, &bytes).and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    Ok(())
 }
 
 type FlatLayer = Layer<AnyChannels<FlatSamples>>;
@@ -533,7 +543,9 @@ pub fn write_image(path: &Path, image: &RgbImage) -> Result<()> {
             channel(2, "B"),
         ])),
     );
-    write_atomically(path, |tmp| Image::from_layer(layer).write().to_file(tmp))
+    write_atomically(path, |buf| {
+        Image::from_layer(layer).write().to_buffered(buf)
+    })
 }
 
 /// Reads an RGB EXR image (as written by [`write_image`]).

@@ -19,6 +19,8 @@
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
+//! [`shard`] (bakes split over machines: shard files and their merge),
+//! [`checkpoint`] (resumable bakes),
 //! [`exr_file`] (grid and image files) and [`reference`] (reference images).
 //!
 //! ```
@@ -67,16 +69,22 @@
 //! ```
 
 pub mod bake;
+pub mod checkpoint;
 pub mod error;
+mod exr_canonical;
 pub mod exr_file;
 pub mod fill;
 pub mod grid;
 pub mod path;
 pub mod reference;
 pub mod sampling;
+pub mod shard;
 pub mod trace;
 
-pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
+pub use bake::{
+    Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
+    assemble_grids, bake, bake_vertices, finish_bake, grid_layouts,
+};
 pub use error::{BakeError, Result};
 pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};

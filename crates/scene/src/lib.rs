@@ -17,6 +17,7 @@
 //! ```
 
 pub mod camera;
+pub mod content_hash;
 pub mod default_scene;
 pub mod error;
 pub mod light;

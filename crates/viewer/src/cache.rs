@@ -29,95 +29,23 @@ use std::path::{Path, PathBuf};
 
 use ivg_apo::{Apo, ApoParams, Atlas, AtlasParams};
 use ivg_bake::{BakeSettings, BakedGrid, Precision};
-use ivg_scene::{Mesh, Scene};
+use ivg_scene::Scene;
 
 /// Bumped when the bake's output for the same inputs changes meaning.
 pub const CACHE_VERSION: &str = "ivg-grid-cache-1";
 /// Bumped when the detail builders' output for the same inputs changes meaning.
 pub const DETAIL_CACHE_VERSION: &str = "ivg-detail-cache-1";
 
-/// 64-bit FNV-1a, the hash of [`scene_key`].
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv64(u64);
-
-impl Default for Fnv64 {
-    fn default() -> Self {
-        Fnv64(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv64 {
-    /// Adds bytes.
-    pub fn bytes(&mut self, bytes: &[u8]) -> &mut Self {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        self
-    }
-
-    /// Adds a length-prefixed string (so "ab","c" and "a","bc" differ).
-    pub fn text(&mut self, s: &str) -> &mut Self {
-        self.bytes(&(s.len() as u64).to_le_bytes())
-            .bytes(s.as_bytes())
-    }
-
-    /// Adds a length-prefixed run of floats by their bits.
-    pub fn floats(&mut self, values: &[f32]) -> &mut Self {
-        self.bytes(&(values.len() as u64).to_le_bytes());
-        for v in values {
-            self.bytes(&v.to_bits().to_le_bytes());
-        }
-        self
-    }
-
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+/// 64-bit FNV-1a, the hash of [`scene_key`] (shared with sharded bakes).
+pub use ivg_scene::content_hash::Fnv64;
+use ivg_scene::content_hash::{hash_mesh, hash_scene};
 
 /// The key of `scene` baked with `settings`: equal keys mean equal bakes.
 pub fn scene_key(scene: &Scene, settings: &BakeSettings) -> u64 {
     let mut h = Fnv64::default();
     h.text(CACHE_VERSION).text(&format!("{settings:?}"));
-    h.text(&format!("{:?}", scene.bake));
-    for object in &scene.objects {
-        h.text(&object.name).text(&format!("{:?}", object.grid));
-        hash_mesh(&mut h, &object.mesh);
-    }
-    for material in &scene.materials {
-        h.text(&format!("{material:?}"));
-    }
-    for texture in &scene.textures {
-        h.bytes(&texture.width.to_le_bytes())
-            .bytes(&texture.height.to_le_bytes())
-            .bytes(&texture.rgba8);
-    }
-    for light in &scene.lights {
-        h.text(&format!("{light:?}"));
-    }
+    hash_scene(&mut h, scene);
     h.finish()
-}
-
-/// Adds everything of `m` that a bake or a detail build reads.
-fn hash_mesh(h: &mut Fnv64, m: &Mesh) {
-    h.text(&format!("{:?}", m.origin));
-    let flat3 = |v: &[glam::Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
-    h.floats(&flat3(&m.positions)).floats(&flat3(&m.normals));
-    match &m.uvs {
-        Some(uvs) => h.floats(&uvs.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>()),
-        None => h.text("no uvs"),
-    };
-    h.bytes(&(m.triangles.len() as u64).to_le_bytes());
-    for t in &m.triangles {
-        for i in t {
-            h.bytes(&i.to_le_bytes());
-        }
-    }
-    for id in &m.material_ids {
-        h.bytes(&id.to_le_bytes());
-    }
 }
 
 /// The key of the detail structures of `full` over `simplified` (the same
