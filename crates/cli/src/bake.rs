@@ -1,14 +1,26 @@
 //! `ivg bake`: simplify, bake every grid a scene asks for, write one OpenEXR
 //! file per grid, and print the report.
+//!
+//! With `--shard K/N` it bakes only shard K's vertices and writes
+//! `DIR/shard-K-of-N.ivgshard` for `ivg merge` ([`ivg_bake::shard`]). Either
+//! way it checkpoints beside its output (`DIR/bake.checkpoint` or
+//! `DIR/shard-K-of-N.checkpoint`, [`ivg_bake::checkpoint`]) and `--resume`
+//! continues from there; the checkpoint is removed once the output is written.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use ivg_bake::{BakeSettings, Precision};
+use ivg_bake::checkpoint::{CheckpointPolicy, PartOutcome, bake_part};
+use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, read_part, write_part};
+use ivg_bake::{BakeSettings, BakedGrid, Baker, Precision};
 use ivg_scene::BakePreset;
+
+/// The checkpoint of a bake that is not sharded, in its output folder.
+pub const BAKE_CHECKPOINT: &str = "bake.checkpoint";
 
 #[derive(Args)]
 pub struct BakeArgs {
@@ -35,12 +47,114 @@ pub struct BakeArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Bake only shard K of N (1-based) into DIR/shard-K-of-N.ivgshard, for
+    /// `ivg merge`; `auto/N` takes K from SLURM_ARRAY_TASK_ID (less
+    /// SLURM_ARRAY_TASK_MIN, plus 1) or JOB_COMPLETION_INDEX (plus 1).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Continue from the checkpoint in the output folder if there is one
+    /// (and, for a shard, do nothing if its shard file is already there).
+    #[arg(long)]
+    pub resume: bool,
+    /// Seconds between checkpoints (0: none by time).
+    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
+    pub checkpoint_every: f64,
+    /// Also checkpoint every M finished vertices (0: off).
+    #[arg(long, default_value_t = 0, value_name = "M")]
+    pub checkpoint_vertices: u64,
 }
 
 pub fn run(args: BakeArgs) -> Result<()> {
     if let Some(n) = args.threads {
         crate::set_threads(n)?;
     }
+    if !(args.checkpoint_every.is_finite() && args.checkpoint_every >= 0.0) {
+        bail!("--checkpoint-every must be a number of seconds ≥ 0");
+    }
+    let shard = match &args.shard {
+        Some(text) => Some(
+            ShardSpec::parse(text, &|name| std::env::var(name).ok())
+                .map_err(|e| anyhow::anyhow!("--shard {e}"))?,
+        ),
+        None => None,
+    };
+    let (scene, settings) = prepare(&args)?;
+    println!(
+        "baking `{}`{}: {} samples/vertex, ≤ {} bounces, seed {}, {} thread(s)",
+        scene.name,
+        shard.map_or_else(String::new, |s| format!(" shard {s}")),
+        settings.samples_per_vertex,
+        settings.max_bounces,
+        settings.seed,
+        rayon::current_num_threads()
+    );
+    let precision = if args.f16 {
+        Precision::F16
+    } else {
+        Precision::F32
+    };
+    let start = Instant::now();
+    let layouts = ivg_bake::grid_layouts(&scene, &settings)?;
+    let baker = Baker::new(&scene, settings)?;
+    let header = PartHeader::new(
+        PartKind::Shard,
+        &scene,
+        &settings,
+        precision,
+        shard.unwrap_or(ShardSpec::WHOLE),
+        layouts,
+    );
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    let ckpt = args.output.join(match shard {
+        Some(s) => s.checkpoint_name(),
+        None => BAKE_CHECKPOINT.to_string(),
+    });
+    let shard_file = shard.map(|s| args.output.join(s.file_name()));
+    if let Some(file) = &shard_file
+        && args.resume
+        && shard_already_done(file, &header)?
+    {
+        println!("shard {} is already done: {}", header.shard, file.display());
+        return Ok(());
+    }
+    if !args.resume && ckpt.exists() {
+        println!(
+            "note: starting over; {} exists (pass --resume to continue from it)",
+            ckpt.display()
+        );
+    }
+    let policy = CheckpointPolicy {
+        path: ckpt.clone(),
+        interval: (args.checkpoint_every > 0.0)
+            .then(|| Duration::from_secs_f64(args.checkpoint_every)),
+        every_vertices: (args.checkpoint_vertices > 0).then_some(args.checkpoint_vertices),
+        resume: args.resume,
+    };
+    let outcome = with_progress_bar(|progress| {
+        bake_part(&baker, &header, &policy, progress, &AtomicBool::new(false))
+    })?;
+    if outcome.resumed > 0 {
+        println!(
+            "resumed {} of {} vertices from {}",
+            outcome.resumed,
+            outcome.records.len(),
+            ckpt.display()
+        );
+    }
+    match &shard_file {
+        Some(file) => write_shard(file, &header, &outcome, start)?,
+        None => finish_whole(&args.output, &scene, &baker, header, outcome, start)?,
+    }
+    match std::fs::remove_file(&ckpt) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("cannot remove {}", ckpt.display())),
+    }
+}
+
+/// The simplified scene and the settings the arguments and scene ask for.
+fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
     let mut scene = crate::load_scene(args.scene.as_deref())?;
     if let Some(p) = &args.preset {
         scene.bake.preset = if p == "production" {
@@ -66,30 +180,82 @@ pub fn run(args: BakeArgs) -> Result<()> {
     if let Some(s) = args.seed {
         settings.seed = s;
     }
+    Ok((scene, settings))
+}
+
+/// Whether `file` is this shard, finished; a shard file of another bake is an error.
+fn shard_already_done(file: &Path, header: &PartHeader) -> Result<bool> {
+    if !file.exists() {
+        return Ok(false);
+    }
+    let part = read_part(file)?;
+    if let Some(m) = part.header.mismatch(header) {
+        bail!(
+            "{}: a shard of another bake ({m}, file vs this bake); delete it to bake again",
+            file.display()
+        );
+    }
+    Ok(part.header.shard == header.shard)
+}
+
+/// Writes the finished shard and says what it cost.
+fn write_shard(
+    file: &Path,
+    header: &PartHeader,
+    outcome: &PartOutcome,
+    start: Instant,
+) -> Result<()> {
+    write_part(file, header, outcome.records.iter().map(|(t, s)| (*t, s)))?;
+    let bytes = std::fs::metadata(file).map(|m| m.len()).unwrap_or(0);
     println!(
-        "baking `{}`: {} samples/vertex, ≤ {} bounces, seed {}, {} thread(s)",
-        scene.name,
-        settings.samples_per_vertex,
-        settings.max_bounces,
-        settings.seed,
-        rayon::current_num_threads()
+        "shard {}: {} of {} vertices ({} resumed) in {:.2} s, {:.2} Mrays/s; wrote {} ({:.1} KiB)",
+        header.shard,
+        outcome.records.len(),
+        header.total_vertices(),
+        outcome.resumed,
+        start.elapsed().as_secs_f64(),
+        outcome.traced_rays as f64 / outcome.trace_seconds.max(1e-9) / 1e6,
+        file.display(),
+        bytes as f64 / 1024.0
     );
-    let baked = bake_with_progress_bar(&scene, &settings)?;
+    Ok(())
+}
+
+/// Assembles the grids of a whole bake, prints the report and writes them.
+fn finish_whole(
+    output: &Path,
+    scene: &ivg_scene::Scene,
+    baker: &Baker<'_>,
+    header: PartHeader,
+    outcome: PartOutcome,
+    start: Instant,
+) -> Result<()> {
+    let samples = outcome.records.into_iter().map(|(_, s)| s).collect();
+    let assembly = ivg_bake::assemble_grids(header.layouts, samples, &header.settings)?;
+    let baked = ivg_bake::finish_bake(
+        scene,
+        baker,
+        assembly,
+        start.elapsed().as_secs_f64(),
+        outcome.trace_seconds,
+        outcome.traced_rays,
+    );
     print!("{}", baked.report);
-    if baked.grids.is_empty() {
+    write_grids(output, &baked.grids, header.precision)
+}
+
+/// Writes one OpenEXR file per grid into `output` (created if missing), the
+/// one naming of `ivg bake` and `ivg merge`.
+pub fn write_grids(output: &Path, grids: &[BakedGrid], precision: Precision) -> Result<()> {
+    if grids.is_empty() {
         println!("no object asks for a grid: nothing written");
         return Ok(());
     }
-    std::fs::create_dir_all(&args.output)
-        .with_context(|| format!("cannot create {}", args.output.display()))?;
-    let precision = if args.f16 {
-        Precision::F16
-    } else {
-        Precision::F32
-    };
+    std::fs::create_dir_all(output)
+        .with_context(|| format!("cannot create {}", output.display()))?;
     let mut written = std::collections::HashSet::new();
-    for grid in &baked.grids {
-        let path = crate::detail::file_for(&args.output, &grid.layout.object, "exr");
+    for grid in grids {
+        let path = crate::detail::file_for(output, &grid.layout.object, "exr");
         if !written.insert(path.clone()) {
             bail!(
                 "two objects map to the grid file {}: rename one",
@@ -107,12 +273,11 @@ pub fn run(args: BakeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Bakes `scene` with an indicatif bar (vertices done, elapsed, ETA); the one
-/// progress display of `ivg bake` and `ivg report`.
-pub fn bake_with_progress_bar(
-    scene: &ivg_scene::Scene,
-    settings: &BakeSettings,
-) -> Result<ivg_bake::Bake> {
+/// Runs `work` with an indicatif bar (vertices done, elapsed, ETA) that it
+/// drives through the progress callback it is given.
+fn with_progress_bar<T>(
+    work: impl FnOnce(&(dyn Fn(u64, u64) + Sync)) -> ivg_bake::Result<T>,
+) -> Result<T> {
     let bar = ProgressBar::new(1);
     bar.set_style(
         ProgressStyle::with_template(
@@ -124,7 +289,16 @@ pub fn bake_with_progress_bar(
         bar.set_length(total);
         bar.set_position(done);
     };
-    let result = ivg_bake::bake(scene, settings, &progress, &AtomicBool::new(false));
+    let result = work(&progress);
     bar.finish_and_clear();
     Ok(result?)
+}
+
+/// Bakes `scene` with an indicatif bar (vertices done, elapsed, ETA); the one
+/// progress display of `ivg bake` and `ivg report`.
+pub fn bake_with_progress_bar(
+    scene: &ivg_scene::Scene,
+    settings: &BakeSettings,
+) -> Result<ivg_bake::Bake> {
+    with_progress_bar(|progress| ivg_bake::bake(scene, settings, progress, &AtomicBool::new(false)))
 }

@@ -4,6 +4,8 @@
 //! ivg [SCENE]                     the viewer (also `ivg view [SCENE]`; --screenshot F.png --frames N)
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
+//!   --shard K/N | auto/N          ... or one shard of them, for `ivg merge`; --resume continues
+//! ivg merge DIR... -o DIR         shard files to the grid files of one bake (--status: progress)
 //! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
 //! ivg detail [SCENE] -o DIR       APO and atlas normal-detail files
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
@@ -18,6 +20,7 @@ mod bench;
 mod detail;
 mod info;
 mod machine;
+mod merge;
 mod reference;
 mod render;
 mod report;
@@ -52,6 +55,8 @@ enum Command {
     },
     /// Bake the irradiance grids a scene asks for and write them as OpenEXR.
     Bake(bake::BakeArgs),
+    /// Merge the shard files of `ivg bake --shard K/N` into grid files.
+    Merge(merge::MergeArgs),
     /// Build the APO and atlas normal-detail structures objects ask for.
     Detail(detail::DetailArgs),
     /// Path-trace a reference image (full global illumination) to OpenEXR.
@@ -75,6 +80,7 @@ fn main() -> ExitCode {
         Some(Command::View(args)) => view::run(args),
         Some(Command::Info { file }) => info::run(file.as_deref()),
         Some(Command::Bake(args)) => bake::run(args),
+        Some(Command::Merge(args)) => merge::run(args),
         Some(Command::Reference(args)) => reference::run(args),
         Some(Command::Detail(args)) => detail::run(args),
         Some(Command::Render(args)) => render::run(args),

@@ -1,0 +1,55 @@
+//! `ivg merge`: the shard files of a sharded bake (`ivg bake --shard K/N`)
+//! assembled into the grid files one `ivg bake` writes, byte for byte;
+//! `--status` says which shards are done, running and missing.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+
+#[derive(Args)]
+pub struct MergeArgs {
+    /// Folders holding shard files (shard-K-of-N.ivgshard), or the files.
+    #[arg(required = true, value_name = "DIR")]
+    pub inputs: Vec<PathBuf>,
+    /// Folder for the grid files (created if missing).
+    #[arg(short, long, default_value = "out/grids")]
+    pub output: PathBuf,
+    /// Only report which shards are done, running (from their checkpoints)
+    /// and missing, with the total progress; write nothing.
+    #[arg(long)]
+    pub status: bool,
+}
+
+pub fn run(args: MergeArgs) -> Result<()> {
+    if args.status {
+        print!("{}", ivg_bake::shard::status(&args.inputs)?);
+        return Ok(());
+    }
+    let start = Instant::now();
+    let merged = ivg_bake::shard::merge(&args.inputs)?;
+    let read_seconds = start.elapsed().as_secs_f64();
+    let h = &merged.header;
+    println!(
+        "merged {} shard(s) of scene {:016x}: {} vertices, {} samples/vertex, seed {}",
+        merged.files.len(),
+        h.scene_hash,
+        h.total_vertices(),
+        h.settings.samples_per_vertex,
+        h.settings.seed
+    );
+    for g in &merged.assembly.reports {
+        println!(
+            "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {})",
+            g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
+        );
+    }
+    crate::bake::write_grids(&args.output, &merged.assembly.grids, h.precision)?;
+    println!(
+        "merge took {:.3} s ({:.3} s reading and filling)",
+        start.elapsed().as_secs_f64(),
+        read_seconds
+    );
+    Ok(())
+}
