@@ -601,6 +601,11 @@ pub struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
+    /// A reader at the start of `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Reader<'a> {
+        Reader { bytes, at: 0 }
+    }
+
     /// The next `n` bytes.
     pub fn take(&mut self, n: usize) -> std::result::Result<&'a [u8], String> {
         let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
@@ -865,34 +870,47 @@ impl Status {
     }
 }
 
+/// Where the shards of one bake stand ([`BakeStatus::progress`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress<'a> {
+    /// Finished shards, by index.
+    pub done: Vec<&'a PartStatus>,
+    /// Shards with a checkpoint and no shard file.
+    pub running: Vec<&'a PartStatus>,
+    /// Indices with neither.
+    pub missing: Vec<u32>,
+    /// Vertices in finished shards and checkpoints.
+    pub vertices_done: u64,
+    /// Vertices of the whole bake.
+    pub vertices: u64,
+}
+
 impl BakeStatus {
-    /// Shard indices finished, running (checkpoint, no shard file) and
-    /// missing; and vertices done of all.
-    pub fn summary(&self) -> (Vec<&PartStatus>, Vec<&PartStatus>, Vec<u32>, u64, u64) {
-        let n = self.header.shard.count;
+    /// Which shards are finished, running and missing, and the vertices done.
+    pub fn progress(&self) -> Progress<'_> {
         let finished = |k: u32| {
             self.parts
                 .iter()
                 .find(|p| p.shard.index == k && p.kind == PartKind::Shard)
         };
-        let (mut done, mut running, mut missing) = (Vec::new(), Vec::new(), Vec::new());
-        for k in 1..=n {
-            if let Some(p) = finished(k) {
-                done.push(p);
-            } else if let Some(p) = self.parts.iter().find(|p| p.shard.index == k) {
-                running.push(p);
+        let mut p = Progress {
+            done: Vec::new(),
+            running: Vec::new(),
+            missing: Vec::new(),
+            vertices_done: 0,
+            vertices: self.header.total_vertices(),
+        };
+        for k in 1..=self.header.shard.count {
+            if let Some(part) = finished(k) {
+                p.done.push(part);
+            } else if let Some(part) = self.parts.iter().find(|x| x.shard.index == k) {
+                p.running.push(part);
             } else {
-                missing.push(k);
+                p.missing.push(k);
             }
         }
-        let vertices = done.iter().chain(&running).map(|p| p.done).sum();
-        (
-            done,
-            running,
-            missing,
-            vertices,
-            self.header.total_vertices(),
-        )
+        p.vertices_done = p.done.iter().chain(&p.running).map(|x| x.done).sum();
+        p
     }
 }
 
@@ -913,12 +931,20 @@ impl fmt::Display for Status {
 
 fn write_bake_status(f: &mut fmt::Formatter<'_>, b: &BakeStatus) -> fmt::Result {
     let h = &b.header;
-    let (done, running, missing, vertices, total) = b.summary();
+    let Progress {
+        done,
+        running,
+        missing,
+        vertices_done: vertices,
+        vertices: total,
+    } = b.progress();
     let list = |ps: &[&PartStatus]| {
-        ps.iter()
-            .map(|p| p.shard.index.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        let l: Vec<String> = ps.iter().map(|p| p.shard.index.to_string()).collect();
+        if l.is_empty() {
+            "none".into()
+        } else {
+            l.join(", ")
+        }
     };
     writeln!(
         f,
@@ -931,13 +957,21 @@ fn write_bake_status(f: &mut fmt::Formatter<'_>, b: &BakeStatus) -> fmt::Result 
     )?;
     writeln!(f, "  done ({}): {}", done.len(), list(&done))?;
     write!(f, "  running ({}):", running.len())?;
+    if running.is_empty() {
+        write!(f, " none")?;
+    }
     for p in &running {
         let pct = 100.0 * p.done as f64 / p.vertices.max(1) as f64;
         write!(f, " {} ({pct:.1}%, {})", p.shard.index, p.path.display())?;
     }
     writeln!(f)?;
     let missing: Vec<String> = missing.iter().map(u32::to_string).collect();
-    writeln!(f, "  missing ({}): {}", missing.len(), missing.join(", "))?;
+    let missing_list = if missing.is_empty() {
+        "none".into()
+    } else {
+        missing.join(", ")
+    };
+    writeln!(f, "  missing ({}): {missing_list}", missing.len())?;
     let pct = 100.0 * vertices as f64 / total.max(1) as f64;
     writeln!(f, "  progress: {pct:.1}% ({vertices} of {total} vertices)")
 }
