@@ -11,7 +11,10 @@
 # (default: `ivg` on PATH; e.g. IVG="apptainer exec ivg.sif ivg"), and
 # SBATCH_ARGS for site options (partition, account, time), e.g.
 #   SBATCH_ARGS="--partition=cpu --time=02:00:00" deploy/slurm/submit.sh room.toml 16 /scratch/room
-# Progress: `ivg merge --status OUT/shards`.
+# Progress: `ivg merge --status OUT/shards`. A task that failed for good
+# leaves the merge job pending (DependencyNeverSatisfied): cancel it, rerun
+# that index (sbatch --array=K deploy/slurm/bake-shard.sbatch SCENE N OUT/shards)
+# and then the merge (sbatch deploy/slurm/merge.sbatch OUT/shards OUT/grids).
 set -euo pipefail
 
 if [[ $# -lt 3 ]]; then
