@@ -25,6 +25,12 @@
 //! in index order, so the grids are bit-identical for any thread count.
 //! Parallelism comes from the caller's rayon pool (the global one by default;
 //! use `ThreadPool::install` to choose).
+//!
+//! Since no vertex depends on another until the fill, [`bake`] is three
+//! public steps — [`grid_layouts`], [`bake_vertices`] on any subset of the
+//! vertices, [`assemble_grids`] on all of them — so that a bake can be split
+//! over machines ([`crate::shard`]) and resumed ([`crate::checkpoint`]) with
+//! bit-identical grids.
 
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
