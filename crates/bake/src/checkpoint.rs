@@ -18,8 +18,8 @@
 //! its own RNG stream, the samples of a resumed bake equal those of an
 //! uninterrupted one bit for bit, and so do the grids assembled from them.
 //!
-//! Cost: each write is `O(finished vertices)` (about 276 bytes a vertex:
-//! 3.4 MB for three 16³ grids), made off the tracing threads.
+//! Cost: each write is `O(finished vertices)` (384 bytes a vertex: 4.7 MB
+//! for three 16³ grids), made off the tracing threads.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -17,11 +17,13 @@
 //!
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
-//! [`grid`] (layouts and vertex data), [`fill`] (invalid vertices),
+//! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
-//! [`exr_file`] (grid and image files) and [`reference`] (reference images).
+//! [`exr_file`] (grid and image files), [`reference`] (reference images)
+//! and [`accuracy`] (probe points, two-half references and the noise-free
+//! error estimator).
 //!
 //! ```
 //! use std::sync::atomic::AtomicBool;
@@ -68,7 +70,10 @@
 //! # Ok::<(), ivg_bake::BakeError>(())
 //! ```
 
+pub mod accuracy;
 pub mod bake;
+pub mod basis;
+pub mod budget;
 pub mod checkpoint;
 pub mod error;
 mod exr_canonical;
@@ -85,6 +90,7 @@ pub use bake::{
     Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
     assemble_grids, bake, bake_vertices, finish_bake, grid_layouts,
 };
+pub use basis::Basis;
 pub use error::{BakeError, Result};
 pub use exr_file::{Precision, RgbImage, read_grid, read_image, write_grid, write_image};
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};

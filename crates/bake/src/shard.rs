@@ -41,9 +41,9 @@
 //!
 //! A `VertexSample` is written by [`write_sample`] and read by
 //! [`read_sample`] — the one place to extend when the sample grows a field
-//! (then bump [`FORMAT_VERSION`]): irradiance f32×54, std_error f32×6,
-//! backface_ratio f32, nan_samples u64, closest_rays u64, shadow_rays u64
-//! (268 bytes). The layouts travel in the file so that the merge needs no
+//! (then bump [`FORMAT_VERSION`]): irradiance f32×54, sh f32×27 (SH L2,
+//! [`crate::basis`]), std_error f32×6, backface_ratio f32, nan_samples u64,
+//! closest_rays u64, shadow_rays u64 (376 bytes). The layouts travel in the file so that the merge needs no
 //! scene; the settings so that the merge fills and tags exactly as the bake
 //! would; the hash, settings and `N` so that parts of different bakes are
 //! never mixed.
@@ -55,6 +55,7 @@ use glam::Vec3;
 use ivg_scene::Scene;
 
 use crate::bake::{Assembly, BakeSettings, VertexNumbering, VertexSample, assemble_grids};
+use crate::basis::SH_FLOATS;
 use crate::error::{BakeError, Result};
 use crate::exr_file::Precision;
 use crate::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
@@ -490,6 +491,7 @@ fn read_records(
 /// Appends one vertex sample (the one writer; see the module doc).
 pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
     put_f32s(out, &s.irradiance);
+    put_f32s(out, &s.sh);
     put_f32s(out, &s.std_error);
     put_f32s(out, &[s.backface_ratio]);
     put_u64(out, s.nan_samples);
@@ -501,6 +503,7 @@ pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
 pub fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, String> {
     Ok(VertexSample {
         irradiance: r.f32s::<FLOATS_PER_VERTEX>()?,
+        sh: r.f32s::<SH_FLOATS>()?,
         std_error: r.f32s::<6>()?,
         backface_ratio: r.f32()?,
         nan_samples: r.u64()?,
@@ -1051,6 +1054,7 @@ mod tests {
         let x = t as f32;
         VertexSample {
             irradiance: std::array::from_fn(|i| x + i as f32 * 0.5),
+            sh: std::array::from_fn(|i| x - i as f32 * 0.25),
             std_error: std::array::from_fn(|i| x * 0.01 + i as f32),
             backface_ratio: 0.125,
             nan_samples: t,

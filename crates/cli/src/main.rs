@@ -10,6 +10,7 @@
 //! ivg detail [SCENE] -o DIR       APO and atlas normal-detail files
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg report [SCENES] -o DIR      the paper's tables and figures, measured, as Markdown
+//! ivg study [SCENE] -o DIR        what accuracy costs: one knob at a time, error with its interval
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ivg bench render [SCENE]        milliseconds per frame of each light mode
@@ -24,6 +25,7 @@ mod merge;
 mod reference;
 mod render;
 mod report;
+mod study;
 mod view;
 
 use std::path::PathBuf;
@@ -40,6 +42,17 @@ struct Cli {
     /// Without a subcommand: open the viewer.
     #[command(flatten)]
     view: view::ViewArgs,
+    /// Memory budget for what input files declare (e.g. 4G, 512M; default:
+    /// half of physical memory): larger meshes, images, grids and EXR files
+    /// are refused before they are allocated.
+    #[arg(long, global = true, value_parser = parse_memory_limit)]
+    memory_limit: Option<u64>,
+}
+
+/// Parses `--memory-limit`.
+fn parse_memory_limit(s: &str) -> Result<u64, String> {
+    ivg_scene::budget::parse_size(s)
+        .ok_or_else(|| format!("`{s}` is not a size (expected e.g. 4G, 512M or bytes)"))
 }
 
 #[derive(Subcommand)]
@@ -66,6 +79,10 @@ enum Command {
     /// Run the whole pipeline and write a Markdown report with images and
     /// plots, each result beside the paper's (default: the two heritage scenes).
     Report(report::ReportArgs),
+    /// Turn one setting at a time (paths, grid resolution, simplification,
+    /// precision, bounces) and measure bake time, bytes, frame time and the
+    /// noise-corrected error of the indirect light, as Markdown with plots.
+    Study(study::StudyArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -75,6 +92,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    ivg_scene::budget::set_memory_limit(cli.memory_limit);
     let result = match cli.command {
         None => view::run(cli.view),
         Some(Command::View(args)) => view::run(args),
@@ -85,6 +103,7 @@ fn main() -> ExitCode {
         Some(Command::Detail(args)) => detail::run(args),
         Some(Command::Render(args)) => render::run(args),
         Some(Command::Report(args)) => report::run(args),
+        Some(Command::Study(args)) => study::run(args),
         Some(Command::Bench { what }) => bench::run(what),
     };
     match result {

@@ -11,8 +11,9 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
+use ivg_bake::basis::SH_FLOATS;
 use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
-use ivg_bake::{BakeSettings, BakedGrid, GridKind, GridLayout, VertexState};
+use ivg_bake::{BakeSettings, BakedGrid, Basis, GridKind, GridLayout, VertexState};
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, GridSpec};
@@ -39,7 +40,8 @@ impl Rand {
 }
 
 /// A grid with irradiance vectors roughly along their hemisphere's axis,
-/// random per vertex, direction and colour.
+/// random per vertex, direction and colour, and random SH coefficients
+/// around a positive constant term.
 fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
     let n = layout.vertex_count();
     let irradiance = (0..n)
@@ -56,10 +58,24 @@ fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
             v
         })
         .collect();
+    let sh = (0..n)
+        .map(|_| {
+            let mut v = [0.0; SH_FLOATS];
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = if i < 3 {
+                    2.0 + 3.0 * rand.next()
+                } else {
+                    rand.next() - 0.5
+                };
+            }
+            v
+        })
+        .collect();
     BakedGrid {
         layout,
         samples_per_vertex: 1,
         irradiance,
+        sh,
         std_error: vec![[0.0; 6]; n],
         backface_ratio: vec![0.0; n],
         state: vec![VertexState::Valid; n],
@@ -94,14 +110,17 @@ fn planar_layout(object: &str) -> GridLayout {
 
 /// The shader's reconstruction equals the CPU twin to f16 precision over
 /// many random points (inside the grid and outside it, where both clamp)
-/// and normals, for a 3D and a tilted 2D grid.
+/// and normals, for a 3D and a tilted 2D grid, in every basis.
 #[test]
 fn shader_reconstruction_matches_the_cpu_twin() {
     let Some(gpu) = gpu() else { return };
     let mut rand = Rand(7);
-    for layout in [volume_layout("box"), planar_layout("wall")] {
+    for (layout, basis) in [volume_layout("box"), planar_layout("wall")]
+        .into_iter()
+        .flat_map(|l| Basis::ALL.map(|b| (l.clone(), b)))
+    {
         let baked = random_grid(layout.clone(), &mut rand);
-        let cpu = CpuGrid::new(&baked).unwrap();
+        let cpu = CpuGrid::with_basis(&baked, basis).unwrap();
         let (lo, hi) = layout
             .positions()
             .iter()
@@ -128,13 +147,13 @@ fn shader_reconstruction_matches_the_cpu_twin() {
             worst = worst.max(err);
             assert!(
                 err <= 2f32.powi(-11) * want.max_element().max(1.0),
-                "{:?} grid at {p} normal {n}: GPU {g}, CPU {want}",
+                "{:?} grid, {basis}, at {p} normal {n}: GPU {g}, CPU {want}",
                 layout.kind
             );
             nonzero += usize::from(want.max_element() > 0.1);
         }
         eprintln!(
-            "{:?} grid: {} queries, worst |GPU − CPU| {worst:.2e}",
+            "{:?} grid, {basis}: {} queries, worst |GPU − CPU| {worst:.2e}",
             layout.kind,
             queries.len()
         );
@@ -303,7 +322,7 @@ fn mismatched_grids_are_clear_errors() {
         short[1].irradiance.pop();
         expect(&short, "box", "vertex values");
         let mut huge = good.clone();
-        huge[1].irradiance[0][0] = 1e6;
+        huge[1].sh[0][0] = 1e6; // drawn in sh-l2 (the default for grids with SH)
         expect(&huge, "box", "f16 range");
         assert!(
             r.grid_objects().is_empty(),
@@ -372,4 +391,57 @@ fn mismatched_grids_are_clear_errors() {
     r.load_grids(&dir).unwrap();
     assert_eq!(r.grid_objects().len(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Grids draw in `sh-l2` where they hold SH data and in `paper` where they
+/// do not (version-1 files); a basis asked for that a grid has no data for
+/// is a clear error; the pipeline variant names the basis it compiled.
+#[test]
+fn grids_draw_in_the_default_or_the_requested_basis() {
+    let Some(gpu) = gpu() else { return };
+    let scene = two_object_scene();
+    let floor_name = scene.objects[0].name.clone();
+    let mut rand = Rand(11);
+    let good = vec![
+        grid_for(&floor_name, GridKind::Planar, &mut rand),
+        grid_for("box", GridKind::Volume, &mut rand),
+    ];
+    let mut old = good.clone();
+    old[1].sh.clear();
+    no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        let camera = Camera::look_at("c", Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, Vec3::Y, 1.0);
+        r.set_grids(&old).unwrap();
+        assert_eq!(
+            r.grid_bases(),
+            [(floor_name.as_str(), Basis::ShL2), ("box", Basis::Paper)]
+        );
+        r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+            .unwrap();
+        let variants = r.report().variants;
+        assert!(
+            variants.iter().any(|v| v.contains("grid sh-l2")),
+            "{variants:?}"
+        );
+        assert!(
+            variants.iter().any(|v| v.contains("grid paper")),
+            "{variants:?}"
+        );
+
+        r.set_grid_basis(Some(Basis::ShL1));
+        let e = r.set_grids(&old).unwrap_err().to_string();
+        assert!(e.contains("box") && e.contains("sh-l1"), "{e}");
+        for basis in Basis::ALL {
+            r.set_grid_basis(Some(basis));
+            r.set_grids(&good).unwrap();
+            r.capture_linear(&camera, &RenderOptions::linear(), 16, 16)
+                .unwrap();
+            let want = format!("grid {basis}");
+            assert!(
+                r.report().variants.iter().any(|v| v.contains(&want)),
+                "{basis}"
+            );
+        }
+    });
 }
