@@ -19,6 +19,8 @@
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
+//! [`shard`] (bakes split over machines: shard files and their merge),
+//! [`checkpoint`] (resumable bakes),
 //! [`exr_file`] (grid and image files), [`reference`] (reference images)
 //! and [`accuracy`] (probe points, two-half references and the noise-free
 //! error estimator).
@@ -72,16 +74,22 @@ pub mod accuracy;
 pub mod bake;
 pub mod basis;
 pub mod budget;
+pub mod checkpoint;
 pub mod error;
+mod exr_canonical;
 pub mod exr_file;
 pub mod fill;
 pub mod grid;
 pub mod path;
 pub mod reference;
 pub mod sampling;
+pub mod shard;
 pub mod trace;
 
-pub use bake::{Bake, BakeReport, BakeSettings, Baker, GridReport, VertexSample, bake};
+pub use bake::{
+    Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
+    assemble_grids, bake, bake_vertices, finish_bake, grid_layouts,
+};
 pub use basis::Basis;
 pub use error::{BakeError, Result};
 pub use exr_file::{

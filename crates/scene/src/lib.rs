@@ -18,6 +18,7 @@
 
 pub mod budget;
 pub mod camera;
+pub mod content_hash;
 pub mod default_scene;
 pub mod error;
 pub mod light;
