@@ -75,6 +75,8 @@ print(f"kubernetes: ok (Indexed Job of {n} shards on {c['image']}, merge of {sha
 PY
 else
     echo "python3 with PyYAML not available: skipping the Kubernetes manifest check"
+    # CI installs PyYAML: a check it skips there would pass without checking.
+    if [ -n "${CI:-}" ]; then status=1; fi
 fi
 
 grep -q 'cargo build --release --locked -p ivg-cli' Containerfile || { echo "Containerfile: does not build ivg"; status=1; }

@@ -28,6 +28,7 @@
 //! kind         u8        0 checkpoint (some of the shard's vertices), 1 shard (all of them)
 //! precision    u8        grid files to write: 0 f32, 1 f16
 //! scene hash   u64       ivg_scene::content_hash::scene_content_hash of the simplified scene
+//! scene origin f64 × 3   the scene's world origin (survey frame), recorded in the grid files
 //! settings               samples u32, max_bounces u32, rr_start_bounce u32, seed u64,
 //!                        environment f32×3, backface_threshold f32,
 //!                        planar_offset_fraction f32, max_grid_vertices u64
@@ -51,7 +52,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use ivg_scene::Scene;
 
 use crate::bake::{Assembly, BakeSettings, VertexNumbering, VertexSample, assemble_grids};
@@ -207,6 +208,9 @@ pub struct PartHeader {
     pub precision: Precision,
     /// [`ivg_scene::content_hash::scene_content_hash`] of the (simplified) scene baked.
     pub scene_hash: u64,
+    /// The scene's world origin ([`ivg_scene::Scene::origin`]), which the
+    /// grid files record.
+    pub scene_origin: DVec3,
     /// The bake settings.
     pub settings: BakeSettings,
     /// Which shard.
@@ -230,6 +234,7 @@ impl PartHeader {
             kind,
             precision,
             scene_hash: ivg_scene::content_hash::scene_content_hash(scene),
+            scene_origin: scene.origin,
             settings: *settings,
             shard,
             layouts,
@@ -274,6 +279,12 @@ impl PartHeader {
             return Some(format!(
                 "scene content hash: {:016x} vs {:016x} (another scene, or the scene changed)",
                 self.scene_hash, other.scene_hash
+            ));
+        }
+        if self.scene_origin != other.scene_origin {
+            return Some(format!(
+                "scene origin: {} vs {}",
+                self.scene_origin, other.scene_origin
             ));
         }
         if self.precision != other.precision {
@@ -379,6 +390,9 @@ fn encode<'a>(
         Precision::F16 => 1,
     });
     put_u64(&mut out, header.scene_hash);
+    for c in header.scene_origin.to_array() {
+        put_u64(&mut out, c.to_bits());
+    }
     write_settings(&mut out, &header.settings);
     put_u32(&mut out, header.shard.index);
     put_u32(&mut out, header.shard.count);
@@ -437,6 +451,11 @@ fn read_header(r: &mut Reader<'_>) -> std::result::Result<PartHeader, String> {
         p => return Err(format!("unknown precision {p}")),
     };
     let scene_hash = r.u64()?;
+    let origin = [r.u64()?, r.u64()?, r.u64()?].map(f64::from_bits);
+    if !origin.iter().all(|c| c.is_finite()) {
+        return Err(format!("scene origin {origin:?} is not finite"));
+    }
+    let scene_origin = DVec3::from_array(origin);
     let settings = read_settings(r)?;
     let (index, count) = (r.u32()?, r.u32()?);
     let shard = ShardSpec::new(index, count)?;
@@ -449,6 +468,7 @@ fn read_header(r: &mut Reader<'_>) -> std::result::Result<PartHeader, String> {
         kind,
         precision,
         scene_hash,
+        scene_origin,
         settings,
         shard,
         layouts,
@@ -1070,6 +1090,7 @@ mod tests {
             kind,
             precision: Precision::F16,
             scene_hash: 0x0123_4567_89ab_cdef,
+            scene_origin: DVec3::new(512_345.678, 250.0, 4_123_456.789),
             settings: BakeSettings::preview(),
             shard,
             layouts: vec![GridLayout {

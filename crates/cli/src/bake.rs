@@ -241,12 +241,17 @@ fn finish_whole(
         outcome.traced_rays,
     );
     print!("{}", baked.report);
-    write_grids(output, &baked.grids, header.precision)
+    write_grids(output, &baked.grids, header.precision, header.scene_origin)
 }
 
 /// Writes one OpenEXR file per grid into `output` (created if missing), the
 /// one naming of `ivg bake` and `ivg merge`.
-pub fn write_grids(output: &Path, grids: &[BakedGrid], precision: Precision) -> Result<()> {
+pub fn write_grids(
+    output: &Path,
+    grids: &[BakedGrid],
+    precision: Precision,
+    scene_origin: glam::DVec3,
+) -> Result<()> {
     if grids.is_empty() {
         println!("no object asks for a grid: nothing written");
         return Ok(());
@@ -262,7 +267,7 @@ pub fn write_grids(output: &Path, grids: &[BakedGrid], precision: Precision) -> 
                 path.display()
             );
         }
-        ivg_bake::write_grid_with_origin(&path, grid, precision, scene.origin)?;
+        ivg_bake::write_grid_with_origin(&path, grid, precision, scene_origin)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         println!(
             "wrote {} ({:.1} KiB)",

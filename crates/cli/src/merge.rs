@@ -45,7 +45,12 @@ pub fn run(args: MergeArgs) -> Result<()> {
             g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
         );
     }
-    crate::bake::write_grids(&args.output, &merged.assembly.grids, h.precision)?;
+    crate::bake::write_grids(
+        &args.output,
+        &merged.assembly.grids,
+        h.precision,
+        h.scene_origin,
+    )?;
     println!(
         "merge took {:.3} s ({:.3} s reading and filling)",
         start.elapsed().as_secs_f64(),
