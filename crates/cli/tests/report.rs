@@ -134,8 +134,8 @@ fn reduced_pipeline_writes_every_section_and_image() {
         assert!(distinct > 0, "{} is one flat colour", path.display());
         images += 1;
     }
-    // Plots (3), Figure 4 (3), the reference, and per mode a render, FLIP and ΔE.
-    assert_eq!(images, 7 + 3 * MODES.len(), "images linked");
+    // Plots (4), Figure 4 (3), the reference, and per mode a render, FLIP and ΔE.
+    assert_eq!(images, 8 + 3 * MODES.len(), "images linked");
     // Measured figures: the ΔE of two independent bakes is not zero, and a
     // render differs from a 2-spp reference.
     let mean_delta_e = md

@@ -541,7 +541,7 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     }
     let _ = writeln!(md);
 
-    bases_section(md, r);
+    bases_section(md, r, dir);
 
     // Bake statistics and warnings.
     let _ = writeln!(
@@ -570,7 +570,7 @@ fn accuracy_verdict(a: &RelativeError, b: &RelativeError) -> String {
 }
 
 /// The grid accuracy section: each basis's error at the probes.
-fn bases_section(md: &mut String, r: &SceneResults) {
+fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
     let p = &r.probes;
     let _ = writeln!(
         md,
@@ -588,6 +588,7 @@ fn bases_section(md: &mut String, r: &SceneResults) {
     let Some(first) = r.bases.first() else {
         return;
     };
+    let _ = writeln!(md, "![error against bytes]({dir}/error-vs-bytes.png)\n");
     md.push_str("| basis | bytes/vertex (f16) | error | noise | bias |");
     for (c, _) in &first.by_class {
         let _ = write!(md, " {} |", c.name());
@@ -700,6 +701,22 @@ pub(super) fn plots(r: &SceneResults, dir: &Path) -> Result<()> {
         &dir.join("accuracy-vs-time.png"),
         "What accuracy costs: error against the reference vs frame time",
         "ms per frame",
+        "relative RMS error, noise removed, %",
+        &points,
+    )?;
+    let points: Vec<Point> = r
+        .bases
+        .iter()
+        .map(|b| Point {
+            label: b.basis.to_string(),
+            x: 2.0 * b.basis.coefficients_per_vertex() as f64,
+            y: 100.0 * b.split.total.rms(),
+        })
+        .collect();
+    plot::scatter(
+        &dir.join("error-vs-bytes.png"),
+        "Indirect-light error at probes against bytes per grid vertex, per basis",
+        "bytes per vertex (f16, as uploaded)",
         "relative RMS error, noise removed, %",
         &points,
     )?;
