@@ -216,6 +216,49 @@ intensity = 1000000.0
     }
 }
 
+/// A spot aimed along a floor from 1 cm above it: its cone grazes the floor,
+/// which it reaches at angles down to 0° (irradiance `I cos θ / d²` → 0
+/// there, never a division by a vanishing cosine). Invariant: finite, no
+/// dropped samples, and two seeds agree within their standard errors
+/// (bounded variance: no rare enormous samples).
+#[test]
+fn grazing_spot_is_finite_with_bounded_variance() {
+    let text = r#"
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [10.0, 10.0] }
+[[light]]
+kind = "spot"
+position = [0.0, 0.01, 0.0]
+direction = [1.0, 0.0, 0.0]
+intensity = 100.0
+outer_cone_deg = 40
+"#;
+    let s = scene(text);
+    let p = Vec3::new(2.0, 0.3, 0.0);
+    let seeded = |seed| {
+        let baker = Baker::new(
+            &s,
+            BakeSettings {
+                seed,
+                ..settings(4096, 2)
+            },
+        )
+        .unwrap();
+        baker.bake_point(p, 0, 0)
+    };
+    let (a, b) = (seeded(7), seeded(8));
+    for got in [&a, &b] {
+        assert_eq!(got.nan_samples, 0);
+        assert!(got.irradiance.iter().all(|v| v.is_finite()));
+    }
+    // The floor below is lit: light arrives through the −y hemisphere.
+    let (ea, eb) = (-iy(&a, NY), -iy(&b, NY));
+    let sigma = f32::hypot(a.std_error[NY], b.std_error[NY]);
+    assert!(ea > 0.0 && eb > 0.0, "{ea} {eb}");
+    assert!((ea - eb).abs() <= 5.0 * sigma, "{ea} vs {eb}, σ {sigma}");
+}
+
 // ------------------------------------------------------------- extremes
 
 fn box_scene(albedo: f32, emission: f32) -> Scene {
