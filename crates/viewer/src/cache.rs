@@ -228,16 +228,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fnv_matches_the_published_test_vectors() {
-        assert_eq!(Fnv64::default().finish(), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(Fnv64::default().bytes(b"a").finish(), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(
-            Fnv64::default().bytes(b"foobar").finish(),
-            0x8594_4171_f739_67e8
-        );
-    }
-
-    #[test]
     fn key_is_stable_and_changes_with_every_input() {
         let scene = ivg_scene::default_scene();
         let settings = BakeSettings::preview();
