@@ -23,7 +23,7 @@
 //!   rather than on it.
 //!
 //! Per vertex, a bake stores the six hemisphere irradiance vectors
-//! `I_δ,c = ∫_{ω·δ>0} L_c(p, ω) ω dω` (DESIGN.md) as 54 floats, index
+//! `I_δ,c = ∫_{ω·δ>0} L_c(p, ω) ω dω` (docs/architecture.md) as 54 floats, index
 //! `(d·3 + c)·3 + e` with direction `d` in `[+x, −x, +y, −y, +z, −z]`, colour
 //! `c` in `[R, G, B]` and vector component `e` in `[x, y, z]`.
 

@@ -8,7 +8,7 @@
 //! I_δ,c(p) = ∫_{ω·δ > 0} L_c(p, ω) ω dω        (54 floats per vertex)
 //! ```
 //!
-//! from one set of uniform sphere samples (DESIGN.md, "The light model").
+//! from one set of uniform sphere samples (docs/architecture.md, "The light model").
 //! Only what the renderer does not draw itself is baked: punctual lights'
 //! direct light at the vertex is left out (it reaches the grid after one or
 //! more bounces), emissive surfaces and the environment are baked in full.

@@ -506,12 +506,7 @@ const SURVEY: glam::DVec3 = glam::DVec3::new(512_345.678, 250.0, 4_123_456.789);
 
 /// The 11K-triangle dragon of ../shared, or `None` (with a "skipping" line).
 fn shared_dragon() -> Option<ivg_scene::Mesh> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/scans/dragon_vrip_res4.ply.gz");
-    if !p.exists() {
-        println!("skipping: {} not found", p.display());
-        return None;
-    }
+    let p = ivg_testdata::asset("scans/dragon_vrip_res4.ply.gz")?;
     let mut asset = ivg_scene::load_asset(&p).unwrap();
     Some(asset.meshes.remove(0))
 }

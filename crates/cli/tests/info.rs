@@ -11,13 +11,7 @@ mod common;
 use common::ivg;
 
 fn shared_assets() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("skipping: ../shared/assets not found");
-        None
-    }
+    ivg_testdata::assets_dir()
 }
 
 fn model_files(dir: &Path, out: &mut Vec<PathBuf>) {

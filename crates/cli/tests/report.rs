@@ -55,12 +55,9 @@ outer_cone_deg = 30
 
 #[test]
 fn reduced_pipeline_writes_every_section_and_image() {
-    let dragon = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/scans/dragon_vrip_res4.ply.gz");
-    if !dragon.is_file() {
-        println!("SKIPPED: ../shared/assets/scans/dragon_vrip_res4.ply.gz not found");
+    let Some(dragon) = ivg_testdata::asset("scans/dragon_vrip_res4.ply.gz") else {
         return;
-    }
+    };
     let dir = std::env::temp_dir().join(format!("ivg-cli-report-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("reduced-room.toml");

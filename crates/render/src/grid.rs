@@ -1,4 +1,4 @@
-//! Indirect light from baked irradiance-vector grids (DESIGN.md, "The light
+//! Indirect light from baked irradiance-vector grids (docs/architecture.md, "The light
 //! model"): each object's grid is uploaded as one `Rgba16Float` 3D texture,
 //! filtered by the texture hardware (trilinear for 3D grids, bilinear for 2D
 //! ones, whose texture is one vertex deep per slab) and reconstructed per
@@ -682,7 +682,7 @@ mod tests {
     }
 
     /// Uniform radiance L: the paper's formula gives πL·Σ|n_a|³ — exact on
-    /// the axes, 1/√3 (42% low) at the diagonals (DESIGN.md).
+    /// the axes, 1/√3 (42% low) at the diagonals (docs/architecture.md).
     #[test]
     fn uniform_light_gives_the_papers_cubic_weights() {
         let grid = CpuGrid::new(&uniform_grid(|_| 1.0)).unwrap();

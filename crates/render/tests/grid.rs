@@ -6,7 +6,6 @@
 
 mod common;
 
-use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use common::*;
@@ -168,12 +167,9 @@ fn shader_reconstruction_matches_the_cpu_twin() {
 /// to see the figures.
 #[test]
 fn cornell_box_matches_the_reference() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/cornell/CornellBox-Original.obj");
-    if !path.exists() {
-        eprintln!("SKIPPED: {} is absent", path.display());
+    let Some(path) = ivg_testdata::asset("cornell/CornellBox-Original.obj") else {
         return;
-    }
+    };
     let Some(gpu) = gpu() else { return };
     let mut scene = ivg_scene::load(&path).unwrap();
     for o in &mut scene.objects {

@@ -27,12 +27,7 @@ fn temp_dir(test: &str) -> PathBuf {
 }
 
 fn shared_dragon() -> Option<Mesh> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/scans/dragon_vrip_res4.ply.gz");
-    if !p.exists() {
-        println!("skipping: {} not found", p.display());
-        return None;
-    }
+    let p = ivg_testdata::asset("scans/dragon_vrip_res4.ply.gz")?;
     Some(ivg_scene::load_asset(&p).unwrap().meshes.remove(0))
 }
 

@@ -1,6 +1,6 @@
 //! Diffuse materials and the textures they reference.
 //!
-//! ivg's light model is Lambertian (DESIGN.md): a material is an albedo
+//! ivg's light model is Lambertian (docs/architecture.md): a material is an albedo
 //! (factor × optional texture), an emitted radiance (factor × optional
 //! texture) and an optional normal map. Colours are linear RGB; textures keep
 //! their 8-bit texels and say whether they are sRGB-encoded, so the CPU path

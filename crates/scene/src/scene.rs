@@ -95,7 +95,7 @@ impl PlaneFacing {
     }
 }
 
-/// The irradiance grid an object asks for (DESIGN.md, "The light model").
+/// The irradiance grid an object asks for (docs/architecture.md, "The light model").
 #[derive(Clone, Debug, PartialEq)]
 pub enum GridSpec {
     /// A 3D grid on the object's bounds grown by `margin` on every side.

@@ -6,9 +6,11 @@
 //!
 //! ```toml
 //! name = "Lucy room"
+//! missing_file_hint = "…"  # added to every "file does not exist" error
 //! [camera]   # position, target, up, fov_deg, near, far
 //! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment
-//! [[object]] # path = "scan.ply" (relative to this file) or shape = { kind = "quad" | "statue", ... }
+//! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
+//!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
 //!            # simplify = { triangles | ratio }, grid = { kind = "volume" | "planar", ... },
 //!            # detail = ["apo", "atlas"]
@@ -50,6 +52,8 @@ use crate::shapes::{StatueParams, quad, statue};
 #[serde(deny_unknown_fields)]
 struct SceneToml {
     name: Option<String>,
+    /// Said with every "file does not exist" error, e.g. how to fetch the scans.
+    missing_file_hint: Option<String>,
     camera: Option<Spanned<CameraToml>>,
     bake: Option<BakeToml>,
     #[serde(default)]
@@ -84,6 +88,8 @@ struct BakeToml {
 struct ObjectToml {
     name: Option<String>,
     path: Option<PathBuf>,
+    /// Where the file at `path` comes from (named when it is missing).
+    source: Option<String>,
     shape: Option<ShapeToml>,
     translate: Option<[f64; 3]>,
     rotate_deg: Option<[f32; 3]>,
@@ -208,7 +214,12 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
         SceneError::parse(path, element, e.message().trim())
     })?;
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let ctx = Ctx { path, text, dir };
+    let ctx = Ctx {
+        path,
+        text,
+        dir,
+        missing_file_hint: file.missing_file_hint.as_deref(),
+    };
 
     let mut scene = Scene {
         name: file.name.unwrap_or_else(|| file_stem(path)),
@@ -289,9 +300,37 @@ struct Ctx<'a> {
     path: &'a Path,
     text: &'a str,
     dir: PathBuf,
+    missing_file_hint: Option<&'a str>,
 }
 
 impl Ctx<'_> {
+    /// `self.dir/rel`, or an error naming the file, where it comes from
+    /// (`source`) and the scene's hint when it does not exist.
+    fn existing(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        rel: &Path,
+        source: Option<&str>,
+    ) -> Result<PathBuf> {
+        let full = self.dir.join(rel);
+        if full.exists() {
+            return Ok(full);
+        }
+        let mut message = format!("`{}` does not exist", full.display());
+        for extra in [
+            source.map(|s| format!("it is {s}")),
+            self.missing_file_hint.map(str::to_string),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            message.push_str("; ");
+            message.push_str(&extra);
+        }
+        self.err(span, key, message)
+    }
+
     fn err<T>(
         &self,
         span: &std::ops::Range<usize>,
@@ -383,7 +422,8 @@ impl Ctx<'_> {
                 return self.err(&span, &key, "give exactly one of `path` or `shape`");
             }
             (Some(rel), None) => {
-                let full = self.dir.join(rel);
+                let full =
+                    self.existing(&span, &format!("{key}.path"), rel, o.source.as_deref())?;
                 let asset = load_asset(&full).map_err(|e| {
                     SceneError::parse(
                         self.path,
@@ -676,7 +716,8 @@ impl Ctx<'_> {
             );
         }
         let mut texture = |rel: &Path, space: ColorSpace| -> Result<usize> {
-            let t = read_image(&self.dir.join(rel), space, self.path)?;
+            let full = self.existing(span, &format!("{key}.material"), rel, None)?;
+            let t = read_image(&full, space, self.path)?;
             scene.textures.push(t);
             Ok(scene.textures.len() - 1)
         };

@@ -4,24 +4,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::{Quat, Vec3};
 use ivg_scene::load::gltf::load;
 use ivg_scene::{Asset, ColorSpace, LightKind, Mesh, NormalMapKind};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets/gltf");
-
-/// The path of a shared asset, or `None` (with the skip message) when the
-/// shared assets are not on this machine.
+/// The path of a shared glTF asset, or `None` (with the skip message) when
+/// it is not on this machine.
 fn asset(rel: &str) -> Option<PathBuf> {
-    let dir = Path::new(ASSETS);
-    if !dir.is_dir() {
-        println!("skipping: ../shared/assets not found");
-        return None;
-    }
-    Some(dir.join(rel))
+    ivg_testdata::asset(&format!("gltf/{rel}"))
 }
 
 fn mesh<'a>(a: &'a Asset, name: &str) -> &'a Mesh {
@@ -982,12 +975,9 @@ fn embedded_image_decoded_once_per_colour_space() {
 /// without them): same direction and the same handedness.
 #[test]
 fn generated_tangents_have_the_handedness_of_gltf_files() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.gltf");
-    if !path.exists() {
-        eprintln!("SKIPPED: {} not found", path.display());
+    let Some(path) = asset("NormalTangentMirrorTest/NormalTangentMirrorTest.gltf") else {
         return;
-    }
+    };
     let scene = ivg_scene::load(&path).unwrap();
     let mesh = &scene.objects[0].mesh;
     let file = mesh.tangents.as_ref().expect("the file has tangents");

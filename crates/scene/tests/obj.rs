@@ -10,17 +10,9 @@ use glam::{Vec2, Vec3};
 use ivg_scene::load::obj;
 use ivg_scene::{Asset, ColorSpace, NormalMapKind, SceneError};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets");
-
 /// The shared assets folder, or `None` (with a message) where it is absent.
 fn assets() -> Option<PathBuf> {
-    let dir = PathBuf::from(ASSETS);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipping: ../shared/assets not found");
-        None
-    }
+    ivg_testdata::assets_dir()
 }
 
 /// A fresh temporary folder for one test.

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -13,16 +13,6 @@ use glam::{DVec3, Vec2, Vec3};
 use ivg_scene::load::ply;
 use ivg_scene::material::srgb_to_linear;
 use ivg_scene::{Asset, SceneError};
-
-fn assets() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipping: ../shared/assets not found");
-        None
-    }
-}
 
 /// A temporary file in a directory of its own; both removed on drop.
 struct Temp(PathBuf);
@@ -106,12 +96,9 @@ const ALL_TYPES: [&str; 16] = [
 /// have collinear corners (exactly, in the file's own decimals) and are
 /// dropped by [`ivg_scene::Mesh::finish`] with a warning.
 fn real(name: &str, faces: usize, zero_area: usize) {
-    let Some(dir) = assets() else { return };
-    let path = dir.join("scans").join(name);
-    if !path.exists() {
-        println!("skipping: {} not found", path.display());
+    let Some(path) = ivg_testdata::asset(&format!("scans/{name}")) else {
         return;
-    }
+    };
     let start = Instant::now();
     let asset = ply::load(&path).unwrap();
     let secs = start.elapsed().as_secs_f64();

@@ -165,19 +165,7 @@ fn fit_height_scales_and_grounds() {
 #[test]
 fn heritage_scenes_load_with_their_grids() {
     let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
-    if !Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets")
-        .is_dir()
-    {
-        println!("skipping: ../shared/assets not found");
-        // Without the scans the scene files must say which file is missing.
-        let e = ivg_scene::load(&scenes.join("lucy-room.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("lucy-room.toml") && e.contains("dragon_vrip.ply.gz"),
-            "{e}"
-        );
+    if ivg_testdata::assets_dir().is_none() {
         return;
     }
     let count = |scene: &ivg_scene::Scene| {
@@ -262,4 +250,28 @@ fn heritage_scenes_load_with_their_grids() {
         eye.cmpgt(b.min).all() && eye.cmplt(b.max).all(),
         "{eye} outside {b:?}"
     );
+}
+
+/// Without the scans, a heritage scene's error names the scene file, the
+/// missing scan, where the scan comes from and the script that fetches it.
+/// Runs everywhere: the scene file is copied where its relative paths lead
+/// nowhere.
+#[test]
+fn a_missing_scan_names_its_source_and_the_fetch_script() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
+    let dir = std::env::temp_dir().join(format!("ivg-missing-scan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("lucy-room.toml");
+    std::fs::copy(scenes.join("lucy-room.toml"), &copy).unwrap();
+    let e = ivg_scene::load(&copy).unwrap_err().to_string();
+    std::fs::remove_dir_all(&dir).unwrap();
+    for part in [
+        "lucy-room.toml",
+        "dragon_vrip.ply.gz",
+        "does not exist",
+        "Stanford",
+        "fetch-assets",
+    ] {
+        assert!(e.contains(part), "`{part}` missing from: {e}");
+    }
 }

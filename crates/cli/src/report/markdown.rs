@@ -57,15 +57,17 @@ fn count(n: impl Into<u64>) -> String {
     out
 }
 
-/// Where `ours` stands against `paper`, when lower is better.
+/// Where `ours` stands against `paper`, when lower is better. A time or a
+/// size that is zero, negative or not a number was not measured (a step that
+/// did not run, a timer without a reading): that is no verdict, not "ahead".
 fn verdict(ours: f64, paper: Figure) -> String {
     let (best, worst) = if paper.low == paper.high {
         ("the paper's figure", "the paper's figure")
     } else {
         ("the paper's best", "the paper's worst")
     };
-    if ours <= 0.0 {
-        "ahead".into()
+    if !(ours.is_finite() && ours > 0.0) {
+        "not measured".into()
     } else if ours < paper.low {
         format!("ahead: {best} is {:.1}× this", paper.low / ours)
     } else if ours > paper.high {
@@ -749,6 +751,9 @@ mod tests {
         assert_eq!(seconds(0.0123), "12.3 ms");
         assert!(verdict(40.0, f).contains("behind"));
         assert_eq!(verdict(15.0, f), "within the paper's range");
+        for unmeasured in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(verdict(unmeasured, f), "not measured", "{unmeasured}");
+        }
         let d = utc_now();
         assert!(
             d.len() == 20 && d.ends_with("UTC") && d.starts_with("20"),

@@ -1,0 +1,82 @@
+//! Where ivg's tests find the real data that lives beside the repository.
+//!
+//! The Stanford scans, Cornell boxes, Sponza and Khronos glTF models are not
+//! ivg's to redistribute, so they live in `../shared/assets` relative to the
+//! workspace root (`scripts/fetch-assets` downloads them there and checks
+//! each file's SHA-256). The heritage scene files in `assets/scenes/` point
+//! at the same folder.
+//!
+//! A test that needs one of those files asks [`asset`] (or [`assets_dir`]):
+//! - present → the path;
+//! - absent → a `skipping: …` line on stdout and `None`, so the test passes
+//!   on a machine without the data;
+//! - absent while `IVG_REQUIRE_ASSETS=1` (CI sets it) → the test fails,
+//!   naming the file and the script, so a missing folder cannot silently
+//!   thin the test suite.
+//!
+//! One home for that rule: no test builds `../shared` paths itself.
+
+#![allow(clippy::panic)]
+
+use std::path::{Path, PathBuf};
+
+/// The environment variable that turns a missing asset into a test failure.
+pub const REQUIRE_VAR: &str = "IVG_REQUIRE_ASSETS";
+
+/// `<workspace>/../shared/assets`, whether or not it exists.
+pub fn assets_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
+}
+
+/// The shared asset folder, or `None` (after a "skipping" line) when absent.
+///
+/// # Panics
+/// When the folder is absent and [`REQUIRE_VAR`] is `1`.
+pub fn assets_dir() -> Option<PathBuf> {
+    found(assets_root())
+}
+
+/// `../shared/assets/<relative>`, or `None` (after a "skipping" line) when
+/// the file is absent.
+///
+/// # Panics
+/// When the file is absent and [`REQUIRE_VAR`] is `1`.
+pub fn asset(relative: &str) -> Option<PathBuf> {
+    found(assets_root().join(relative))
+}
+
+/// Whether a missing asset must fail the test.
+pub fn required() -> bool {
+    std::env::var(REQUIRE_VAR).is_ok_and(|v| v == "1")
+}
+
+fn found(path: PathBuf) -> Option<PathBuf> {
+    if path.exists() {
+        return Some(path);
+    }
+    let message = format!(
+        "{} not found (run scripts/fetch-assets to download and verify the shared test data)",
+        path.display()
+    );
+    if required() {
+        panic!("{REQUIRE_VAR}=1 but {message}");
+    }
+    println!("skipping: {message}");
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_file_is_none_unless_required() {
+        let missing = "no-such-folder/no-such-file.ply";
+        if required() {
+            let r = std::panic::catch_unwind(|| asset(missing));
+            assert!(r.is_err(), "a required missing asset must fail the test");
+        } else {
+            assert_eq!(asset(missing), None);
+        }
+    }
+}
