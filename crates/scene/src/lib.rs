@@ -35,9 +35,19 @@ pub use camera::Camera;
 pub use default_scene::default_scene;
 pub use error::{Result, SceneError};
 pub use light::{Light, LightKind};
-pub use load::{FileFormat, load, load_asset};
+pub use load::{FileFormat, load_asset};
 pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, TextureId};
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget,
 };
+
+/// Loads any supported file as a scene: a scene file as written, any other
+/// file as a scene of one object. Here rather than in [`mod@load`] because
+/// scene files themselves load geometry through [`load_asset`].
+pub fn load(path: &std::path::Path) -> Result<Scene> {
+    match FileFormat::of(path)? {
+        FileFormat::SceneFile => scene_file::load(path),
+        _ => Scene::from_asset(path, load_asset(path)?),
+    }
+}

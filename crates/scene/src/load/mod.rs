@@ -1,4 +1,6 @@
-//! File loading: format detection and dispatch to one module per format.
+//! Geometry files: format detection and dispatch to one module per format.
+//! (Scene files, which place these, are [`crate::scene_file`]; [`crate::load()`]
+//! opens either.)
 //!
 //! Every loader is bounded in memory by what the file really holds: counts
 //! in headers are checked against the bytes present before anything is
@@ -9,7 +11,7 @@
 use std::path::Path;
 
 use crate::error::{Result, SceneError};
-use crate::scene::{Asset, Scene};
+use crate::scene::Asset;
 
 pub mod gltf;
 pub mod obj;
@@ -53,15 +55,6 @@ impl FileFormat {
     }
 }
 
-/// Loads any supported file as a scene: a scene file as written, any other
-/// file as a scene of one object.
-pub fn load(path: &Path) -> Result<Scene> {
-    match FileFormat::of(path)? {
-        FileFormat::SceneFile => crate::scene_file::load(path),
-        _ => Scene::from_asset(path, load_asset(path)?),
-    }
-}
-
 /// Loads a geometry file (not a scene file) as an [`Asset`].
 pub fn load_asset(path: &Path) -> Result<Asset> {
     std::fs::metadata(path).map_err(|e| SceneError::io(path, e))?;
@@ -98,7 +91,7 @@ mod tests {
 
     #[test]
     fn missing_file_names_the_path() {
-        let e = load(Path::new("/nonexistent/statue.ply"))
+        let e = load_asset(Path::new("/nonexistent/statue.ply"))
             .unwrap_err()
             .to_string();
         assert!(

@@ -416,192 +416,230 @@ fn read_header(src: &mut Source, path: &Path) -> Result<Header> {
         }
         _ => SceneError::io(path, e),
     };
-    let at = |line: usize| format!("header line {line}");
+    check_magic(src, path, io_err)?;
+    let mut parser = HeaderParser {
+        path,
+        line_no: 0,
+        bytes: 0,
+        format: None,
+        elements: Vec::new(),
+    };
+    loop {
+        parser.line_no += 1;
+        let line = parser.next_line(src, io_err)?;
+        let words: Vec<&str> = line.split_ascii_whitespace().collect();
+        if let Some(header) = parser.line(&words, &line)? {
+            return Ok(header);
+        }
+    }
+}
+
+/// The first line must be `ply` (an empty file says so).
+fn check_magic(
+    src: &mut Source,
+    path: &Path,
+    io_err: impl Fn(io::Error) -> SceneError,
+) -> Result<()> {
     if !src.ensure(4).map_err(io_err)? && src.available() == 0 {
         return Err(SceneError::parse(
             path,
-            at(1),
+            "header line 1",
             "the file is empty (expected a PLY header starting with `ply`)",
         ));
     }
     let head = &src.buf[src.pos..src.end.min(src.pos + 4)];
-    if !(head.starts_with(b"ply") && matches!(head.get(3), None | Some(b'\n' | b'\r'))) {
-        return Err(SceneError::parse(
-            path,
-            at(1),
-            format!(
-                "not a PLY file (expected `ply`, found `{}`)",
-                head.escape_ascii()
-            ),
-        ));
+    if head.starts_with(b"ply") && matches!(head.get(3), None | Some(b'\n' | b'\r')) {
+        return Ok(());
+    }
+    Err(SceneError::parse(
+        path,
+        "header line 1",
+        format!(
+            "not a PLY file (expected `ply`, found `{}`)",
+            head.escape_ascii()
+        ),
+    ))
+}
+
+/// The header read so far, one line at a time.
+struct HeaderParser<'a> {
+    path: &'a Path,
+    line_no: usize,
+    bytes: u64,
+    format: Option<Format>,
+    elements: Vec<Element>,
+}
+
+impl HeaderParser<'_> {
+    fn error<T>(&self, message: impl Into<String>) -> Result<T> {
+        Err(SceneError::parse(
+            self.path,
+            format!("header line {}", self.line_no),
+            message,
+        ))
     }
 
-    let mut format = None;
-    let mut elements: Vec<Element> = Vec::new();
-    let mut bytes: u64 = 0;
-    let mut line_no = 0;
-    loop {
-        line_no += 1;
+    /// The next header line as text, within the header's size limits.
+    fn next_line(
+        &mut self,
+        src: &mut Source,
+        io_err: impl Fn(io::Error) -> SceneError,
+    ) -> Result<String> {
         let line = match src.header_line().map_err(io_err)? {
-            HeaderLine::End => {
-                return Err(SceneError::parse(
-                    path,
-                    at(line_no),
-                    "the file ends before `end_header`",
-                ));
-            }
+            HeaderLine::End => return self.error("the file ends before `end_header`"),
             HeaderLine::TooLong => {
-                return Err(SceneError::parse(
-                    path,
-                    at(line_no),
-                    format!("longer than {MAX_HEADER_LINE} bytes (missing `end_header`?)"),
+                return self.error(format!(
+                    "longer than {MAX_HEADER_LINE} bytes (missing `end_header`?)"
                 ));
             }
             HeaderLine::Line(line, taken) => {
-                bytes += taken;
+                self.bytes += taken;
                 line
             }
         };
         let Ok(line) = std::str::from_utf8(line) else {
-            return Err(SceneError::parse(
-                path,
-                at(line_no),
-                "not text (missing `end_header`?)",
-            ));
+            return self.error("not text (missing `end_header`?)");
         };
         let line = line.to_owned();
-        if bytes > MAX_HEADER_BYTES {
-            return Err(SceneError::parse(
-                path,
-                at(line_no),
-                format!(
-                    "the header is longer than {MAX_HEADER_BYTES} bytes (missing `end_header`?)"
-                ),
+        if self.bytes > MAX_HEADER_BYTES {
+            return self.error(format!(
+                "the header is longer than {MAX_HEADER_BYTES} bytes (missing `end_header`?)"
             ));
         }
-        let words: Vec<&str> = line.split_ascii_whitespace().collect();
-        let bad = |m: String| Err(SceneError::parse(path, at(line_no), m));
-        match words.as_slice() {
-            [] => {}
-            ["ply"] if line_no == 1 => {}
-            ["comment" | "obj_info", ..] => {}
-            ["format", kind, version] => {
-                if format.is_some() {
-                    return bad("a second `format` line".into());
-                }
-                format = Some(match *kind {
-                    "ascii" => Format::Ascii,
-                    "binary_little_endian" => Format::BinaryLe,
-                    "binary_big_endian" => Format::BinaryBe,
-                    other => {
-                        return bad(format!(
-                            "unknown format `{other}` (expected ascii, binary_little_endian or binary_big_endian)"
-                        ));
-                    }
-                });
-                if !matches!(*version, "1.0" | "1") {
-                    return bad(format!(
-                        "unsupported PLY version `{version}` (expected 1.0)"
-                    ));
-                }
-            }
+        Ok(line)
+    }
+
+    /// Takes one line; the finished header after `end_header`.
+    fn line(&mut self, words: &[&str], line: &str) -> Result<Option<Header>> {
+        match words {
+            [] | ["comment" | "obj_info", ..] => {}
+            ["ply"] if self.line_no == 1 => {}
+            ["format", kind, version] => self.format_line(kind, version)?,
             ["format", ..] => {
-                return bad(format!(
+                return self.error(format!(
                     "expected `format <ascii|binary_little_endian|binary_big_endian> 1.0`, found `{line}`"
                 ));
             }
-            ["element", name, count] => {
-                if format.is_none() {
-                    return bad("`element` before the `format` line".into());
-                }
-                let Ok(count) = count.parse::<u64>() else {
-                    return bad(format!(
-                        "element `{name}`: count `{count}` is not a non-negative integer"
-                    ));
-                };
-                if elements.iter().any(|e| e.name == *name) {
-                    return bad(format!("element `{name}` declared twice"));
-                }
-                if *name == "vertex" && count > u64::from(u32::MAX) {
-                    return bad(format!(
-                        "{count} vertices is more than 32-bit indices can address"
-                    ));
-                }
-                elements.push(Element {
-                    name: (*name).to_owned(),
-                    count,
-                    properties: Vec::new(),
-                    line: line_no,
-                });
-            }
+            ["element", name, count] => self.element_line(name, count)?,
             ["element", ..] => {
-                return bad(format!("expected `element <name> <count>`, found `{line}`"));
+                return self.error(format!("expected `element <name> <count>`, found `{line}`"));
             }
-            ["property", rest @ ..] => {
-                let Some(element) = elements.last_mut() else {
-                    return bad("`property` before any `element`".into());
-                };
-                let scalar = |t: &str| {
-                    Scalar::parse(t).ok_or_else(|| {
-                        SceneError::parse(
-                            path,
-                            at(line_no),
-                            format!(
-                                "unknown property type `{t}` (expected char, uchar, short, ushort, int, uint, float, double or int8 … float64)"
-                            ),
-                        )
-                    })
-                };
-                let (name, kind) = match rest {
-                    ["list", count, item, name] => {
-                        let count = scalar(count)?;
-                        if !count.is_integer() {
-                            return bad(format!(
-                                "list `{name}`: the count type must be an integer type"
-                            ));
-                        }
-                        (
-                            *name,
-                            Kind::List {
-                                count,
-                                item: scalar(item)?,
-                            },
-                        )
-                    }
-                    [ty, name] if *ty != "list" => (*name, Kind::Scalar(scalar(ty)?)),
-                    _ => {
-                        return bad(format!(
-                            "expected `property <type> <name>` or `property list <count type> <item type> <name>`, found `{line}`"
-                        ));
-                    }
-                };
-                if element.property(name).is_some() {
-                    return bad(format!(
-                        "property `{name}` declared twice in element `{}`",
-                        element.name
-                    ));
-                }
-                element.properties.push(Property {
-                    name: name.to_owned(),
-                    kind,
-                });
-            }
+            ["property", rest @ ..] => self.property_line(rest, line)?,
             ["end_header"] => {
-                let Some(format) = format else {
-                    return bad("`end_header` without a `format` line".into());
+                let Some(format) = self.format else {
+                    return self.error("`end_header` without a `format` line");
                 };
-                return Ok(Header {
+                return Ok(Some(Header {
                     format,
-                    elements,
-                    bytes,
-                });
+                    elements: std::mem::take(&mut self.elements),
+                    bytes: self.bytes,
+                }));
             }
             [word, ..] => {
-                return bad(format!(
+                return self.error(format!(
                     "unknown header keyword `{word}` (expected format, comment, obj_info, element, property or end_header)"
                 ));
             }
         }
+        Ok(None)
+    }
+
+    fn format_line(&mut self, kind: &str, version: &str) -> Result<()> {
+        if self.format.is_some() {
+            return self.error("a second `format` line");
+        }
+        self.format = Some(match kind {
+            "ascii" => Format::Ascii,
+            "binary_little_endian" => Format::BinaryLe,
+            "binary_big_endian" => Format::BinaryBe,
+            other => {
+                return self.error(format!(
+                    "unknown format `{other}` (expected ascii, binary_little_endian or binary_big_endian)"
+                ));
+            }
+        });
+        if !matches!(version, "1.0" | "1") {
+            return self.error(format!(
+                "unsupported PLY version `{version}` (expected 1.0)"
+            ));
+        }
+        Ok(())
+    }
+
+    fn element_line(&mut self, name: &str, count: &str) -> Result<()> {
+        if self.format.is_none() {
+            return self.error("`element` before the `format` line");
+        }
+        let Ok(count) = count.parse::<u64>() else {
+            return self.error(format!(
+                "element `{name}`: count `{count}` is not a non-negative integer"
+            ));
+        };
+        if self.elements.iter().any(|e| e.name == name) {
+            return self.error(format!("element `{name}` declared twice"));
+        }
+        if name == "vertex" && count > u64::from(u32::MAX) {
+            return self.error(format!(
+                "{count} vertices is more than 32-bit indices can address"
+            ));
+        }
+        self.elements.push(Element {
+            name: name.to_owned(),
+            count,
+            properties: Vec::new(),
+            line: self.line_no,
+        });
+        Ok(())
+    }
+
+    fn scalar(&self, t: &str) -> Result<Scalar> {
+        match Scalar::parse(t) {
+            Some(s) => Ok(s),
+            None => self.error(format!(
+                "unknown property type `{t}` (expected char, uchar, short, ushort, int, uint, float, double or int8 … float64)"
+            )),
+        }
+    }
+
+    fn property_line(&mut self, rest: &[&str], line: &str) -> Result<()> {
+        if self.elements.is_empty() {
+            return self.error("`property` before any `element`");
+        }
+        let (name, kind) = match rest {
+            ["list", count, item, name] => {
+                let count = self.scalar(count)?;
+                if !count.is_integer() {
+                    return self.error(format!(
+                        "list `{name}`: the count type must be an integer type"
+                    ));
+                }
+                let item = self.scalar(item)?;
+                (*name, Kind::List { count, item })
+            }
+            [ty, name] if *ty != "list" => (*name, Kind::Scalar(self.scalar(ty)?)),
+            _ => {
+                return self.error(format!(
+                    "expected `property <type> <name>` or `property list <count type> <item type> <name>`, found `{line}`"
+                ));
+            }
+        };
+        let element = self.elements.last().map_or("", |e| e.name.as_str());
+        if self
+            .elements
+            .last()
+            .is_some_and(|e| e.property(name).is_some())
+        {
+            return self.error(format!(
+                "property `{name}` declared twice in element `{element}`"
+            ));
+        }
+        if let Some(e) = self.elements.last_mut() {
+            e.properties.push(Property {
+                name: name.to_owned(),
+                kind,
+            });
+        }
+        Ok(())
     }
 }
 
