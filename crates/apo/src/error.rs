@@ -128,6 +128,19 @@ pub enum ApoError {
         /// What was wrong.
         reason: String,
     },
+    /// A build step of one object failed (`step`: "full-mesh BVH", "APO", "atlas").
+    #[error("object `{object}`: {step}: {source}")]
+    Object {
+        /// The object's name.
+        object: String,
+        /// The step that failed.
+        step: &'static str,
+        /// Why.
+        source: Box<ApoError>,
+    },
+    /// The build was cancelled through its cancel flag.
+    #[error("the detail build was cancelled")]
+    Cancelled,
 }
 
 /// Shorthand for results of this crate.

@@ -63,20 +63,10 @@ pub const VERSION: u32 = 1;
 const APO_HEADER: usize = 48;
 const ATLAS_HEADER: usize = 40;
 
-/// `<dir>/<object>.<ext>`, the object name made file-name safe (every
-/// character other than ASCII letters, digits, `-` and `_` becomes `_`).
+/// `<dir>/<object>.<ext>`, the object name made file-name safe
+/// ([`ivg_scene::file_safe_name`]).
 pub fn detail_file(dir: &Path, object: &str, ext: &str) -> std::path::PathBuf {
-    let safe: String = object
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    dir.join(format!("{safe}.{ext}"))
+    dir.join(format!("{}.{ext}", ivg_scene::file_safe_name(object)))
 }
 
 fn fnv1a(bytes: &[u8]) -> u32 {

@@ -9,7 +9,7 @@
 //! simplification's error bound (or the closest point), over a BVH of the
 //! full mesh ([`index`]). Both have CPU lookups written to map one-to-one to
 //! the shaders that come with the renderer, files ([`mod@file`]) and error
-//! measurements ([`measure`]).
+//! measurements ([`measure`]); [`object_detail`] is the whole build of one object and its folder.
 //!
 //! Measured with `cargo run --release -p ivg-apo --example detail_bench`
 //! (2 threads of an AMD EPYC shared with other builds; errors at 200K
@@ -67,6 +67,7 @@ pub mod error;
 pub mod file;
 pub mod index;
 pub mod measure;
+pub mod object_detail;
 pub mod octahedral;
 pub mod octree;
 pub mod progress;
@@ -78,6 +79,9 @@ pub use atlas_bake::{AtlasStats, NormalSource, build_atlas, build_atlas_with_pro
 pub use error::{ApoError, Result};
 pub use file::{detail_file, read_apo, read_atlas, write_apo, write_atlas};
 pub use measure::{AngularError, angle_deg};
+pub use object_detail::{
+    DetailStructures, ObjectDetail, build_object_detail, read_detail_folder, write_detail_folder,
+};
 pub use octree::{Apo, ApoParams, ApoStats, ApoUniform, build_apo, build_apo_with_progress};
 pub use progress::Progress;
 pub use surface::{Rng, Surface};

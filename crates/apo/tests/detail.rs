@@ -591,3 +591,96 @@ fn builds_are_deterministic() {
     let (again, _) = build_apo(&f.transfer, &f.simple, &params).unwrap();
     assert_eq!(again, f.apo);
 }
+
+/// The one build sequence gives what the stage-by-stage builds give (bit for
+/// bit), reports both structures, stops on cancel, and its folder round-trips
+/// with objects that have only one structure or none.
+#[test]
+fn object_detail_builds_as_the_stages_do_and_its_folder_round_trips() {
+    use std::sync::atomic::AtomicBool;
+    let full = statue(
+        "relief / 1",
+        StatueParams {
+            triangles: 20_000,
+            ..StatueParams::default()
+        },
+    );
+    let s = simplify(&full, SimplifyTarget::Triangles(1_000));
+    let object = ivg_scene::Object {
+        name: full.name.clone(),
+        source: None,
+        mesh: full.clone(),
+        grid: None,
+        detail: ivg_scene::DetailSpec {
+            apo: true,
+            atlas: true,
+        },
+        simplify: Some(SimplifyTarget::Triangles(1_000)),
+    };
+    let apo_params = ApoParams {
+        max_depth: 6,
+        ..ApoParams::default()
+    };
+    let atlas_params = AtlasParams {
+        budget_bytes: 1 << 20,
+        page_size: 512,
+        ..AtlasParams::default()
+    };
+    let heard = std::sync::Mutex::new(std::collections::BTreeSet::new());
+    let progress = |structure: &str, _: ivg_apo::Progress| {
+        heard.lock().unwrap().insert(structure.to_string());
+    };
+    let params = (&apo_params, &atlas_params);
+    let built = ivg_apo::build_object_detail(
+        &object,
+        &s.mesh,
+        s.error,
+        params,
+        &progress,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let extent = full.bounds().size().max_element();
+    let transfer = Transfer::new(&full, TransferParams::from_error(s.error, extent)).unwrap();
+    let (apo, _) = build_apo(&transfer, &s.mesh, &apo_params).unwrap();
+    let (atlas, _) = build_atlas(NormalSource::Full(&transfer), &s.mesh, &atlas_params).unwrap();
+    assert_eq!(built.apo.as_ref().map(|(a, _)| a), Some(&apo));
+    assert_eq!(built.atlas.as_ref().map(|(a, ..)| a), Some(&atlas));
+    assert_eq!(
+        heard.into_inner().unwrap().into_iter().collect::<Vec<_>>(),
+        ["APO", "atlas"]
+    );
+
+    let cancelled = ivg_apo::build_object_detail(
+        &object,
+        &s.mesh,
+        s.error,
+        params,
+        &|_, _| {},
+        &AtomicBool::new(true),
+    );
+    assert!(matches!(cancelled, Err(ApoError::Cancelled)));
+
+    let dir = temp_dir("folder");
+    let only_atlas = ivg_apo::DetailStructures {
+        object: "wall".into(),
+        apo: None,
+        atlas: Some(atlas),
+    };
+    let objects = [built.into_structures(&object.name), only_atlas];
+    let written = ivg_apo::write_detail_folder(&dir, &objects).unwrap();
+    assert_eq!(written.len(), 3, "{written:?}");
+    assert!(written.iter().all(|(p, bytes)| p.is_file() && *bytes > 40));
+    let names = ["relief / 1", "wall", "floor"];
+    let back = ivg_apo::read_detail_folder(&dir, names).unwrap();
+    assert_eq!(back[..2], objects);
+    assert_eq!(
+        (back[2].apo.is_none(), back[2].atlas.is_none()),
+        (true, true)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = ivg_apo::read_detail_folder(&dir, names)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no such folder"), "{e}");
+}

@@ -17,7 +17,7 @@
 //!
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
-//! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
+//! [`grid`] (layouts and vertex data), [`grid_folder`] (a bake's folder of grid files), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
@@ -80,6 +80,7 @@ mod exr_canonical;
 pub mod exr_file;
 pub mod fill;
 pub mod grid;
+pub mod grid_folder;
 pub mod path;
 pub mod reference;
 pub mod sampling;
@@ -97,4 +98,5 @@ pub use exr_file::{
     write_grid_with_origin, write_image,
 };
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
+pub use grid_folder::{grid_file, read_grid_folder, write_grid_folder};
 pub use reference::{Reference, reference_image, render_reference};

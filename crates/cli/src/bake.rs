@@ -244,8 +244,8 @@ fn finish_whole(
     write_grids(output, &baked.grids, header.precision, header.scene_origin)
 }
 
-/// Writes one OpenEXR file per grid into `output` (created if missing), the
-/// one naming of `ivg bake` and `ivg merge`.
+/// Writes the grid folder of `ivg bake` and `ivg merge`
+/// ([`ivg_bake::write_grid_folder`]: one OpenEXR file per grid) and lists it.
 pub fn write_grids(
     output: &Path,
     grids: &[BakedGrid],
@@ -256,19 +256,7 @@ pub fn write_grids(
         println!("no object asks for a grid: nothing written");
         return Ok(());
     }
-    std::fs::create_dir_all(output)
-        .with_context(|| format!("cannot create {}", output.display()))?;
-    let mut written = std::collections::HashSet::new();
-    for grid in grids {
-        let path = crate::detail::file_for(output, &grid.layout.object, "exr");
-        if !written.insert(path.clone()) {
-            bail!(
-                "two objects map to the grid file {}: rename one",
-                path.display()
-            );
-        }
-        ivg_bake::write_grid_with_origin(&path, grid, precision, scene_origin)?;
-        let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    for (path, bytes) in ivg_bake::write_grid_folder(output, grids, precision, scene_origin)? {
         println!(
             "wrote {} ({:.1} KiB)",
             path.display(),

@@ -3,19 +3,17 @@
 //! from each full mesh over its simplified copy, and write them as `.apo` and
 //! `.atlas` files (formats: `crates/apo/src/file.rs`).
 //!
-//! [`build_object_detail`] is the one place that builds them; `ivg report`
-//! calls it too, so the figures it prints are those of this command.
+//! The build itself is [`ivg_apo::build_object_detail`], which `ivg report`
+//! and the viewer call too, so the figures they print are this command's.
 
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use ivg_apo::{
-    Apo, ApoParams, ApoStats, Atlas, AtlasParams, AtlasStats, NormalSource, Transfer,
-    TransferParams,
-};
+use ivg_apo::{ApoParams, AtlasParams, ObjectDetail};
 use ivg_scene::{Mesh, Object};
 
 #[derive(Args)]
@@ -39,19 +37,9 @@ pub struct DetailArgs {
     pub threads: Option<usize>,
 }
 
-/// The detail structures of one object and what they cost.
-pub struct ObjectDetail {
-    /// Seconds to build the full mesh's BVH for the normal transfer.
-    pub transfer_setup_seconds: f64,
-    /// The APO and its statistics, if the object asks for one.
-    pub apo: Option<(Apo, ApoStats)>,
-    /// The atlas, its statistics and its wall-clock seconds, if asked for.
-    pub atlas: Option<(Atlas, AtlasStats, f64)>,
-}
-
 /// Builds what `object.detail` asks for over `simplified` (the object's
-/// simplified mesh, `error` its simplification error in scene units), with a
-/// progress bar per stage.
+/// simplified mesh, `error` its simplification error in scene units) with
+/// [`ivg_apo::build_object_detail`], drawing a progress bar per stage.
 pub fn build_object_detail(
     object: &Object,
     simplified: &Mesh,
@@ -59,45 +47,21 @@ pub fn build_object_detail(
     apo_params: &ApoParams,
     atlas_params: &AtlasParams,
 ) -> Result<ObjectDetail> {
-    let extent = object.mesh.bounds().size().max_element();
-    let start = Instant::now();
-    let transfer = Transfer::new(&object.mesh, TransferParams::from_error(error, extent))
-        .with_context(|| format!("object `{}`", object.name))?;
-    let transfer_setup_seconds = start.elapsed().as_secs_f64();
-    let apo = if object.detail.apo {
-        let bar = stage_bar();
-        let result = ivg_apo::build_apo_with_progress(&transfer, simplified, apo_params, &|p| {
-            bar.set_message(p.stage);
-            bar.set_position((p.fraction * 1000.0) as u64);
-        });
-        bar.finish_and_clear();
-        Some(result.with_context(|| format!("object `{}`: APO", object.name))?)
-    } else {
-        None
+    let bar = stage_bar();
+    let progress = |structure: &str, p: ivg_apo::Progress| {
+        bar.set_message(format!("{structure}: {}", p.stage));
+        bar.set_position((p.fraction * 1000.0) as u64);
     };
-    let atlas = if object.detail.atlas {
-        let bar = stage_bar();
-        let start = Instant::now();
-        let result = ivg_apo::build_atlas_with_progress(
-            NormalSource::Full(&transfer),
-            simplified,
-            atlas_params,
-            &|p| {
-                bar.set_message(p.stage);
-                bar.set_position((p.fraction * 1000.0) as u64);
-            },
-        );
-        bar.finish_and_clear();
-        let (atlas, stats) = result.with_context(|| format!("object `{}`: atlas", object.name))?;
-        Some((atlas, stats, start.elapsed().as_secs_f64()))
-    } else {
-        None
-    };
-    Ok(ObjectDetail {
-        transfer_setup_seconds,
-        apo,
-        atlas,
-    })
+    let built = ivg_apo::build_object_detail(
+        object,
+        simplified,
+        error,
+        (apo_params, atlas_params),
+        &progress,
+        &AtomicBool::new(false),
+    );
+    bar.finish_and_clear();
+    Ok(built?)
 }
 
 /// The simplification target of an object that asks for detail structures,
@@ -161,31 +125,13 @@ pub fn run(args: DetailArgs) -> Result<()> {
             &atlas_params,
         )?;
         println!("  full-mesh BVH in {:.2} s", detail.transfer_setup_seconds);
-        if let Some((apo, stats)) = &detail.apo {
-            let path = file_for(&args.output, &object.name, "apo");
-            ivg_apo::write_apo(&path, apo)?;
+        print_detail_stats(&detail);
+        let structures = detail.into_structures(&object.name);
+        for (path, bytes) in ivg_apo::write_detail_folder(&args.output, &[structures])? {
             println!(
-                "  APO: {} nodes, {} leaves, {:.1} MiB, transfer {:.2} s + build {:.2} s → {}",
-                stats.nodes,
-                stats.leaves,
-                stats.bytes as f64 / (1 << 20) as f64,
-                stats.transfer_seconds,
-                stats.build_seconds,
-                path.display()
-            );
-        }
-        if let Some((atlas, stats, seconds)) = &detail.atlas {
-            let path = file_for(&args.output, &object.name, "atlas");
-            ivg_apo::write_atlas(&path, atlas)?;
-            println!(
-                "  atlas: {} page(s) of {}², {:.0} texels per unit, {:.1} MiB, {:.0}% of texels used, {:.2} s → {}",
-                stats.layers,
-                stats.page_size,
-                stats.texel_density,
-                stats.bytes as f64 / (1 << 20) as f64,
-                100.0 * stats.occupancy,
-                seconds,
-                path.display()
+                "  wrote {} ({:.1} MiB)",
+                path.display(),
+                bytes as f64 / (1 << 20) as f64
             );
         }
     }
@@ -200,8 +146,27 @@ fn stage_bar() -> ProgressBar {
     bar
 }
 
-/// `<dir>/<object>.<ext>`, the object name made file-name safe (the one
-/// naming rule of grid and detail files, [`ivg_apo::detail_file`]).
-pub fn file_for(dir: &std::path::Path, object: &str, ext: &str) -> PathBuf {
-    ivg_apo::detail_file(dir, object, ext)
+/// What the APO and atlas of one object cost.
+fn print_detail_stats(detail: &ObjectDetail) {
+    if let Some((_, stats)) = &detail.apo {
+        println!(
+            "  APO: {} nodes, {} leaves, {:.1} MiB, transfer {:.2} s + build {:.2} s",
+            stats.nodes,
+            stats.leaves,
+            stats.bytes as f64 / (1 << 20) as f64,
+            stats.transfer_seconds,
+            stats.build_seconds,
+        );
+    }
+    if let Some((_, stats, seconds)) = &detail.atlas {
+        println!(
+            "  atlas: {} page(s) of {}², {:.0} texels per unit, {:.1} MiB, {:.0}% of texels used, {:.2} s",
+            stats.layers,
+            stats.page_size,
+            stats.texel_density,
+            stats.bytes as f64 / (1 << 20) as f64,
+            100.0 * stats.occupancy,
+            seconds,
+        );
+    }
 }

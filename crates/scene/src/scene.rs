@@ -514,6 +514,22 @@ pub fn tangents_from_uvs(mesh: &Mesh) -> Vec<Vec4> {
         .collect()
 }
 
+/// `object` as a file name: every character other than ASCII letters,
+/// digits, `-` and `_` becomes `_`. The one naming rule of the files that
+/// carry an object's name (grid files, APO and atlas files).
+pub fn file_safe_name(object: &str) -> String {
+    object
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// The file name without its extensions (`dragon_vrip.ply.gz` → `dragon_vrip`).
 pub fn file_stem(path: &Path) -> String {
     let name = path

@@ -12,7 +12,7 @@ use std::fmt::Write;
 use glam::{DVec3, Vec3};
 
 use crate::light::LightKind;
-use crate::scene::{GridSpec, Scene, SimplifyTarget};
+use crate::scene::{GridSpec, Object, Scene, SimplifyTarget};
 
 /// The multi-line description of `scene`.
 pub fn describe(scene: &Scene) -> String {
@@ -45,101 +45,146 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
         fmt_d(hi),
         fmt_d(hi - lo)
     )?;
-    let world = |p: Vec3| fmt_d(scene.to_world(p));
     writeln!(s, "objects:")?;
     for o in &scene.objects {
-        let m = &o.mesh;
-        let ob = m.bounds();
-        writeln!(
-            s,
-            "  {}: {} triangles, {} vertices, {} group(s)",
-            o.name,
-            m.triangle_count(),
-            m.vertex_count(),
-            m.groups.len()
-        )?;
-        if let Some(p) = &o.source {
-            writeln!(s, "    from {}", p.display())?;
-        }
-        let local = scene.origin + m.origin;
-        writeln!(
-            s,
-            "    bounds {} .. {} (size {})",
-            fmt_d(local + ob.min.as_dvec3()),
-            fmt_d(local + ob.max.as_dvec3()),
-            fmt_v(ob.size().to_array())
-        )?;
-        if m.origin != DVec3::ZERO {
-            writeln!(
-                s,
-                "    recentred: local origin at {:.3} {:.3} {:.3} (survey coordinates)",
-                local.x, local.y, local.z
-            )?;
-        }
-        let mut attrs = vec!["normals"];
-        if m.uvs.is_some() {
-            attrs.push("uvs");
-        }
-        if m.tangents.is_some() {
-            attrs.push("tangents");
-        }
-        if m.colors.is_some() {
-            attrs.push("colours");
-        }
-        let mut used: Vec<u32> = m.material_ids.clone();
-        used.sort_unstable();
-        used.dedup();
-        writeln!(
-            s,
-            "    attributes: {}; {} material(s); {:.1} MiB",
-            attrs.join(", "),
-            used.len(),
-            m.memory_bytes() as f64 / (1 << 20) as f64
-        )?;
-        match &o.grid {
-            Some(GridSpec::Volume { resolution, margin }) => writeln!(
-                s,
-                "    3D grid {}×{}×{}, margin {margin}",
-                resolution[0], resolution[1], resolution[2]
-            )?,
-            Some(GridSpec::Planar {
-                resolution,
-                facing,
-                offset,
-            }) => writeln!(
-                s,
-                "    2D grid {}×{}, facing {facing:?}, offset {}",
-                resolution[0],
-                resolution[1],
-                offset.map_or_else(|| "auto".to_string(), |o| o.to_string())
-            )?,
-            None => {}
-        }
-        match o.simplify {
-            Some(SimplifyTarget::Triangles(t)) => writeln!(s, "    simplify to {t} triangles")?,
-            Some(SimplifyTarget::Ratio(r)) => {
-                writeln!(s, "    simplify to {:.1}% of its triangles", 100.0 * r)?
-            }
-            None => {}
-        }
-        let detail: Vec<&str> = [(o.detail.apo, "APO"), (o.detail.atlas, "atlas")]
-            .into_iter()
-            .filter_map(|(on, n)| on.then_some(n))
-            .collect();
-        if !detail.is_empty() {
-            writeln!(s, "    detail: {}", detail.join(" + "))?;
-        }
-        if m.groups.len() > 1 {
-            let shown = m.groups.len().min(8);
-            let names: Vec<&str> = m.groups[..shown].iter().map(|g| g.name.as_str()).collect();
-            let more = if m.groups.len() > shown {
-                format!(", … {} more", m.groups.len() - shown)
-            } else {
-                String::new()
-            };
-            writeln!(s, "    groups: {}{more}", names.join(", "))?;
-        }
+        write_object_geometry(s, scene, o)?;
+        write_object_plan(s, o)?;
     }
+    write_materials(s, scene)?;
+    write_textures_and_lights(s, scene)?;
+    let world = |p: Vec3| fmt_d(scene.to_world(p));
+    writeln!(s, "cameras: {}", scene.cameras.len())?;
+    for c in &scene.cameras {
+        writeln!(
+            s,
+            "  {}: at {} looking {}, vertical fov {:.1}°",
+            c.name,
+            world(c.position),
+            fmt_v(c.forward().to_array()),
+            c.yfov.to_degrees()
+        )?;
+    }
+    let bake = &scene.bake;
+    let opt = |v: Option<String>| v.unwrap_or_else(|| "preset".into());
+    writeln!(
+        s,
+        "bake: preset {:?}, samples/vertex {}, max bounces {}, seed {}",
+        bake.preset,
+        opt(bake.samples_per_vertex.map(|v| v.to_string())),
+        opt(bake.max_bounces.map(|v| v.to_string())),
+        opt(bake.seed.map(|v| v.to_string()))
+    )?;
+    writeln!(s, "warnings: {}", scene.warnings.len())?;
+    for w in &scene.warnings {
+        writeln!(s, "  {w}")?;
+    }
+    Ok(())
+}
+
+/// An object's mesh: counts, source, bounds (world), attributes and size.
+fn write_object_geometry(s: &mut String, scene: &Scene, o: &Object) -> std::fmt::Result {
+    let m = &o.mesh;
+    let ob = m.bounds();
+    writeln!(
+        s,
+        "  {}: {} triangles, {} vertices, {} group(s)",
+        o.name,
+        m.triangle_count(),
+        m.vertex_count(),
+        m.groups.len()
+    )?;
+    if let Some(p) = &o.source {
+        writeln!(s, "    from {}", p.display())?;
+    }
+    let local = scene.origin + m.origin;
+    writeln!(
+        s,
+        "    bounds {} .. {} (size {})",
+        fmt_d(local + ob.min.as_dvec3()),
+        fmt_d(local + ob.max.as_dvec3()),
+        fmt_v(ob.size().to_array())
+    )?;
+    if m.origin != DVec3::ZERO {
+        writeln!(
+            s,
+            "    recentred: local origin at {:.3} {:.3} {:.3} (survey coordinates)",
+            local.x, local.y, local.z
+        )?;
+    }
+    let mut attrs = vec!["normals"];
+    if m.uvs.is_some() {
+        attrs.push("uvs");
+    }
+    if m.tangents.is_some() {
+        attrs.push("tangents");
+    }
+    if m.colors.is_some() {
+        attrs.push("colours");
+    }
+    let mut used: Vec<u32> = m.material_ids.clone();
+    used.sort_unstable();
+    used.dedup();
+    writeln!(
+        s,
+        "    attributes: {}; {} material(s); {:.1} MiB",
+        attrs.join(", "),
+        used.len(),
+        m.memory_bytes() as f64 / (1 << 20) as f64
+    )?;
+    Ok(())
+}
+
+/// What is asked of an object: its grid, simplification, detail, groups.
+fn write_object_plan(s: &mut String, o: &Object) -> std::fmt::Result {
+    let m = &o.mesh;
+    match &o.grid {
+        Some(GridSpec::Volume { resolution, margin }) => writeln!(
+            s,
+            "    3D grid {}×{}×{}, margin {margin}",
+            resolution[0], resolution[1], resolution[2]
+        )?,
+        Some(GridSpec::Planar {
+            resolution,
+            facing,
+            offset,
+        }) => writeln!(
+            s,
+            "    2D grid {}×{}, facing {facing:?}, offset {}",
+            resolution[0],
+            resolution[1],
+            offset.map_or_else(|| "auto".to_string(), |o| o.to_string())
+        )?,
+        None => {}
+    }
+    match o.simplify {
+        Some(SimplifyTarget::Triangles(t)) => writeln!(s, "    simplify to {t} triangles")?,
+        Some(SimplifyTarget::Ratio(r)) => {
+            writeln!(s, "    simplify to {:.1}% of its triangles", 100.0 * r)?
+        }
+        None => {}
+    }
+    let detail: Vec<&str> = [(o.detail.apo, "APO"), (o.detail.atlas, "atlas")]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect();
+    if !detail.is_empty() {
+        writeln!(s, "    detail: {}", detail.join(" + "))?;
+    }
+    if m.groups.len() > 1 {
+        let shown = m.groups.len().min(8);
+        let names: Vec<&str> = m.groups[..shown].iter().map(|g| g.name.as_str()).collect();
+        let more = if m.groups.len() > shown {
+            format!(", … {} more", m.groups.len() - shown)
+        } else {
+            String::new()
+        };
+        writeln!(s, "    groups: {}{more}", names.join(", "))?;
+    }
+    Ok(())
+}
+
+/// The materials with their textures, emission and normal maps.
+fn write_materials(s: &mut String, scene: &Scene) -> std::fmt::Result {
     writeln!(s, "materials: {}", scene.materials.len())?;
     for (i, m) in scene.materials.iter().enumerate() {
         let mut extra = Vec::new();
@@ -175,6 +220,12 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
             fmt_v(m.base_color.to_array())
         )?;
     }
+    Ok(())
+}
+
+/// Texture memory and the lights, positions in world coordinates.
+fn write_textures_and_lights(s: &mut String, scene: &Scene) -> std::fmt::Result {
+    let world = |p: Vec3| fmt_d(scene.to_world(p));
     let texels: usize = scene.textures.iter().map(|t| t.memory_bytes()).sum();
     writeln!(
         s,
@@ -210,31 +261,6 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
             l.name,
             fmt_v(l.color.to_array())
         )?;
-    }
-    writeln!(s, "cameras: {}", scene.cameras.len())?;
-    for c in &scene.cameras {
-        writeln!(
-            s,
-            "  {}: at {} looking {}, vertical fov {:.1}°",
-            c.name,
-            world(c.position),
-            fmt_v(c.forward().to_array()),
-            c.yfov.to_degrees()
-        )?;
-    }
-    let bake = &scene.bake;
-    let opt = |v: Option<String>| v.unwrap_or_else(|| "preset".into());
-    writeln!(
-        s,
-        "bake: preset {:?}, samples/vertex {}, max bounces {}, seed {}",
-        bake.preset,
-        opt(bake.samples_per_vertex.map(|v| v.to_string())),
-        opt(bake.max_bounces.map(|v| v.to_string())),
-        opt(bake.seed.map(|v| v.to_string()))
-    )?;
-    writeln!(s, "warnings: {}", scene.warnings.len())?;
-    for w in &scene.warnings {
-        writeln!(s, "  {w}")?;
     }
     Ok(())
 }

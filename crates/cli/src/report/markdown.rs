@@ -173,8 +173,9 @@ pub(super) fn write(
     md
 }
 
+/// One scene's section: the paper's tables and figures in its order, then
+/// the accuracy rows, the bases and the bake's own statistics.
 fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
-    let dir = &r.slug;
     let _ = writeln!(
         md,
         "## {} (`{}`){}\n",
@@ -183,7 +184,17 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         r.paper
             .map_or(String::new(), |p| format!(", after the paper's {}", p.name))
     );
-    // Table 1.
+    table1_sizes(md, r);
+    figure2_detail_times(md, r);
+    table2_frame_times(md, r, settings);
+    figure4_simplified_vs_full(md, r);
+    renders_against_reference(md, r, settings);
+    bases_section(md, r, &r.slug);
+    bake_statistics(md, r);
+}
+
+/// Table 1: sizes and lighting precomputation, measured beside the paper's.
+fn table1_sizes(md: &mut String, r: &SceneResults) {
     let _ = writeln!(md, "### Table 1: sizes and lighting precomputation\n");
     let _ = writeln!(md, "| | ivg, measured | paper | ivg against the paper |");
     let _ = writeln!(md, "|---|---|---|---|");
@@ -213,6 +224,13 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
             s.error
         );
     }
+    detail_size_rows(md, r);
+    grid_and_bake_rows(md, r);
+    table1_notes(md, r);
+}
+
+/// Table 1's APO and atlas rows (bytes summed over the objects).
+fn detail_size_rows(md: &mut String, r: &SceneResults) {
     let size_row = |md: &mut String, what: &str, ours: Option<f64>, paper: Option<Figure>| {
         let judged = match (ours, paper) {
             (Some(o), Some(f)) => verdict(
@@ -253,6 +271,10 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         sum(&atlas_bytes),
         r.paper.and_then(|p| p.atlas_bytes),
     );
+}
+
+/// Table 1's grid rows and the lighting precomputation.
+fn grid_and_bake_rows(md: &mut String, r: &SceneResults) {
     let gs = &r.grids;
     let _ = writeln!(
         md,
@@ -288,6 +310,10 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         r.paper
             .map_or(String::new(), |p| verdict(r.bake.seconds, p.bake_seconds))
     );
+}
+
+/// What Table 1's figures mean, and the bake time at the paper's path count.
+fn table1_notes(md: &mut String, r: &SceneResults) {
     let _ = writeln!(
         md,
         "\nGrid bytes are what the GPU holds: f16, 112 bytes per vertex (the paper's 54 \
@@ -316,8 +342,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         }
     }
     let _ = writeln!(md);
+}
 
-    // Figure 2.
+/// Figure 2: detail preprocessing times per object.
+fn figure2_detail_times(md: &mut String, r: &SceneResults) {
+    let dir = &r.slug;
     let _ = writeln!(md, "### Figure 2: detail preprocessing times\n");
     if r.details.is_empty() {
         let _ = writeln!(md, "No object of this scene asks for detail structures.\n");
@@ -366,8 +395,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
             METHOD.atlas_build_seconds.show(1.0 / 60.0, 0)
         );
     }
+}
 
-    // Table 2.
+/// Table 2: milliseconds per frame in each mode.
+fn table2_frame_times(md: &mut String, r: &SceneResults, settings: &Settings) {
+    let dir = &r.slug;
     let (w, h) = settings.size;
     let method = r.modes.first().map_or("", |m| m.method);
     let _ = writeln!(
@@ -416,8 +448,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         );
     }
     let _ = writeln!(md);
+}
 
-    // Figure 4.
+/// Figure 4: indirect light baked on simplified against full geometry.
+fn figure4_simplified_vs_full(md: &mut String, r: &SceneResults) {
+    let dir = &r.slug;
     let f4 = &r.figure4;
     let _ = writeln!(
         md,
@@ -475,8 +510,11 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         seconds(r.bake.seconds),
         r.samples_per_vertex
     );
+}
 
-    // Renders vs reference.
+/// Every mode's render against the path-traced reference: the error table.
+fn renders_against_reference(md: &mut String, r: &SceneResults, settings: &Settings) {
+    let dir = &r.slug;
     let _ = writeln!(
         md,
         "### Renders against the path-traced reference\n\nReference: full geometry, full \
@@ -531,6 +569,12 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         super::DEFAULT_BASIS_MODE,
         ivg_bake::basis::Basis::DEFAULT
     );
+    render_images(md, r);
+}
+
+/// The renders, FLIP and ΔE images of every mode beside the reference.
+fn render_images(md: &mut String, r: &SceneResults) {
+    let dir = &r.slug;
     let _ = writeln!(md, "\n| mode | render | FLIP | ΔE |\n|---|---|---|---|");
     let _ = writeln!(md, "| reference | ![]({dir}/reference.png) | | |");
     for m in &r.modes {
@@ -542,10 +586,10 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
         );
     }
     let _ = writeln!(md);
+}
 
-    bases_section(md, r, dir);
-
-    // Bake statistics and warnings.
+/// The simplified bake's own report and the scene's warnings.
+fn bake_statistics(md: &mut String, r: &SceneResults) {
     let _ = writeln!(
         md,
         "### Bake statistics (simplified geometry)\n\n```text\n{}```\n",

@@ -325,9 +325,100 @@ fn run_scene(
     let dir = out.join(&slug);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let paper = paper::scene_for(&slug);
-    let mut warnings = Vec::new();
 
-    // 1. Geometry.
+    let loaded = load_geometry(file)?;
+    let full = &loaded.full;
+    let (details, structures) = build_details(&loaded, settings)?;
+
+    // Probes and their reference; bakes, two seeds on each geometry.
+    let mut bake_settings = BakeSettings::from_config(&full.bake);
+    if let Some(n) = settings.paths {
+        bake_settings.samples_per_vertex = n;
+    }
+    let probe_settings = ProbeSettings::standard();
+    println!(
+        "placing {} probes and tracing their reference (2 × {} paths)",
+        probe_settings.count, probe_settings.paths_per_half
+    );
+    let probes = Instrument::new(full, &bake_settings)?.probe_set(&probe_settings)?;
+    let bakes = accuracy::Bakes::run(&loaded.simplified, full, &bake_settings)?;
+    let bases = accuracy::basis_rows(&loaded.simplified, &bakes, &probes)?;
+    let figure4_probes = accuracy::figure4_at_probes(&loaded.simplified, full, &bakes, &probes)?;
+    let (bake, bake_full) = (&bakes.simplified[0], &bakes.full[0]);
+    let grids = grid_sizes(&bake.grids)?;
+
+    let camera = crate::pick_camera(full, 0)?;
+    let reference = reference_halves(full, &camera, settings, &dir)?;
+
+    println!("rendering on {}", gpu.adapter_name());
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        &loaded.simplified,
+        RendererSettings::default(),
+    )?;
+    // The paper's figures are reproduced with the paper's reconstruction;
+    // the default basis gets its own row.
+    renderer.set_grid_basis(Some(Basis::Paper));
+    let (figure4, figure4_image) = figure4_images(&mut renderer, &bakes, &camera, settings, &dir)?;
+    for (object, apo, atlas) in &structures {
+        renderer.set_detail(object, apo.as_ref(), atlas.as_ref())?;
+    }
+    let mut frames = FrameContext {
+        camera: &camera,
+        settings,
+        reference: &reference,
+        dir: &dir,
+        modes: Vec::new(),
+    };
+    let warnings = frames.render_modes(gpu, full, renderer, &bake.grids)?;
+    let modes = frames.modes;
+
+    let results = SceneResults {
+        name: full.name.clone(),
+        slug,
+        file: file.to_path_buf(),
+        paper,
+        load_seconds: loaded.seconds,
+        geometry: loaded.geometry,
+        simplified: loaded.simplifications,
+        details,
+        grids,
+        samples_per_vertex: bake_settings.samples_per_vertex,
+        bake: bake.report.clone(),
+        bake_full: bake_full.report.clone(),
+        reference: reference.run,
+        figure4,
+        figure4_noise_free: (figure4_probes, figure4_image),
+        noise_floor: reference.noise_floor,
+        noise_floor_relative: reference.noise_floor_relative,
+        probes: ProbeSummary {
+            count: probes.probes.len(),
+            paths_per_half: probe_settings.paths_per_half,
+            seconds: probes.seconds,
+            self_noise: probes.reference.self_noise()?,
+        },
+        bases,
+        modes,
+        adapter: gpu.adapter_name(),
+        warnings,
+    };
+    markdown::plots(&results, &dir)?;
+    Ok(results)
+}
+
+/// A scene as loaded and as simplified for the bake.
+struct Loaded {
+    full: ivg_scene::Scene,
+    simplified: ivg_scene::Scene,
+    simplifications: Vec<ObjectSimplification>,
+    geometry: Geometry,
+    /// Seconds to load the file.
+    seconds: f64,
+}
+
+/// Step 1: load the scene and simplify the objects that ask for it.
+fn load_geometry(file: &Path) -> Result<Loaded> {
     let start = Instant::now();
     let full = ivg_scene::load(file)?;
     let load_seconds = start.elapsed().as_secs_f64();
@@ -350,8 +441,25 @@ fn run_scene(
         "loaded `{}` in {load_seconds:.2} s: {} → {} triangles",
         full.name, geometry.full_triangles, geometry.simplified_triangles
     );
+    Ok(Loaded {
+        full,
+        simplified,
+        simplifications,
+        geometry,
+        seconds: load_seconds,
+    })
+}
 
-    // 2. Detail structures (every object checked before the first is built).
+/// An object's detail structures, kept for the render modes.
+type Structures = (String, Option<ivg_apo::Apo>, Option<ivg_apo::Atlas>);
+
+/// Step 2: the detail structures (every object checked before the first is built).
+fn build_details(
+    loaded: &Loaded,
+    settings: &Settings,
+) -> Result<(Vec<DetailRow>, Vec<Structures>)> {
+    let (full, simplified, simplifications) =
+        (&loaded.full, &loaded.simplified, &loaded.simplifications);
     for object in full
         .objects
         .iter()
@@ -402,67 +510,78 @@ fn run_scene(
             built.atlas.map(|(a, ..)| a),
         ));
     }
+    Ok((details, structures))
+}
 
-    // 3. Probes and their reference; bakes, two seeds on each geometry.
-    let mut bake_settings = BakeSettings::from_config(&full.bake);
-    if let Some(n) = settings.paths {
-        bake_settings.samples_per_vertex = n;
-    }
-    let probe_settings = ProbeSettings::standard();
-    println!(
-        "placing {} probes and tracing their reference (2 × {} paths)",
-        probe_settings.count, probe_settings.paths_per_half
-    );
-    let probes = Instrument::new(&full, &bake_settings)?.probe_set(&probe_settings)?;
-    let bakes = accuracy::Bakes::run(&simplified, &full, &bake_settings)?;
-    let bases = accuracy::basis_rows(&simplified, &bakes, &probes)?;
-    let figure4_probes = accuracy::figure4_at_probes(&simplified, &full, &bakes, &probes)?;
-    let (bake, bake_full) = (&bakes.simplified[0], &bakes.full[0]);
-    let grids = grid_sizes(&bake.grids)?;
+/// The path-traced reference as two independent halves: their mean is the
+/// reference, their difference the noise floor that no render can beat.
+struct Reference {
+    run: ReferenceRun,
+    halves: ReferenceHalves,
+    noise_floor_relative: RelativeError,
+    /// The halves' mean through the display transform.
+    png: image::RgbImage,
+    noise_floor: Comparison,
+}
 
-    // 4. Reference, as two independent halves: their mean is the reference,
-    //    their difference the noise floor that no render can beat.
-    let camera = crate::pick_camera(&full, 0)?;
+/// A linear image through the report's display transform.
+fn display(image: &Linear, settings: &Settings) -> image::RgbImage {
+    image.display(ToneMap::AcesFitted, settings.exposure)
+}
+
+/// Step 3: trace the reference's two halves and save their mean.
+fn reference_halves(
+    full: &ivg_scene::Scene,
+    camera: &ivg_scene::Camera,
+    settings: &Settings,
+    dir: &Path,
+) -> Result<Reference> {
     let (w, h) = settings.size;
     let half_spp = settings.spp.div_ceil(2);
     println!("path tracing the reference ({w}×{h}, 2 × {half_spp} spp)");
-    let a = ivg_bake::render_reference(&full, &camera, w, h, half_spp, 1)?;
-    let b = ivg_bake::render_reference(&full, &camera, w, h, half_spp, 2)?;
+    let a = ivg_bake::render_reference(full, camera, w, h, half_spp, 1)?;
+    let b = ivg_bake::render_reference(full, camera, w, h, half_spp, 2)?;
     let reference_run = ReferenceRun {
         spp: 2 * half_spp,
         seconds: a.seconds + b.seconds,
         rays: a.rays + b.rays,
         nan_samples: a.nan_samples + b.nan_samples,
     };
-    let display = |image: &Linear| image.display(ToneMap::AcesFitted, settings.exposure);
     let halves = ReferenceHalves {
         first: accuracy::pixels(&a.image),
         second: accuracy::pixels(&b.image),
     };
     let noise_floor_relative = halves.self_noise()?;
     let (half_a, half_b) = (Linear::from(a.image), Linear::from(b.image));
-    let reference_png = display(&half_a.mean(&half_b));
-    let noise_floor = compare::compare(&display(&half_a), &display(&half_b))?;
+    let reference_png = display(&half_a.mean(&half_b), settings);
+    let noise_floor = compare::compare(&display(&half_a, settings), &display(&half_b, settings))?;
     save_png(&dir.join("reference.png"), &reference_png)?;
+    Ok(Reference {
+        run: reference_run,
+        halves,
+        noise_floor_relative,
+        png: reference_png,
+        noise_floor,
+    })
+}
 
-    // 5. GPU: Figure 4 and the render modes.
-    println!("rendering on {}", gpu.adapter_name());
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        &simplified,
-        RendererSettings::default(),
-    )?;
-    // The paper's figures are reproduced with the paper's reconstruction;
-    // the default basis gets its own row below.
-    renderer.set_grid_basis(Some(Basis::Paper));
+/// Step 4: Figure 4, indirect light only from grids baked on the full and
+/// on the simplified geometry (the bias part, with the full bakes as halves).
+fn figure4_images(
+    renderer: &mut Renderer,
+    bakes: &accuracy::Bakes,
+    camera: &ivg_scene::Camera,
+    settings: &Settings,
+    dir: &Path,
+) -> Result<(Comparison, RelativeError)> {
+    let (w, h) = settings.size;
     let indirect = RenderOptions {
         light: LightMode::Indirect,
         ..RenderOptions::linear()
     };
     let mut indirect_of = |grids: &[ivg_bake::BakedGrid]| -> Result<ivg_render::LinearImage> {
         renderer.set_grids(grids)?;
-        Ok(renderer.capture_linear(&camera, &indirect, w, h)?)
+        Ok(renderer.capture_linear(camera, &indirect, w, h)?)
     };
     let full_images = [
         indirect_of(&bakes.full[0].grids)?,
@@ -476,7 +595,7 @@ fn run_scene(
         first: accuracy::render_pixels(&full_images[0]),
         second: accuracy::render_pixels(&full_images[1]),
     };
-    let figure4_image = full_halves
+    let noise_free = full_halves
         .split(
             &accuracy::render_pixels(&simple_images[1]),
             &accuracy::render_pixels(&simple_images[0]),
@@ -484,113 +603,113 @@ fn run_scene(
         .bias;
     let [full_image, _] = full_images;
     let [_, simple_image] = simple_images;
-    let on_full = display(&full_image.into());
-    let on_simplified = display(&simple_image.into());
+    let on_full = display(&full_image.into(), settings);
+    let on_simplified = display(&simple_image.into(), settings);
     let figure4 = compare::compare(&on_full, &on_simplified)?;
     save_png(&dir.join("fig4-full.png"), &on_full)?;
     save_png(&dir.join("fig4-simplified.png"), &on_simplified)?;
     save_png(&dir.join("fig4-delta-e.png"), &figure4.delta_e_heat)?;
+    Ok((figure4, noise_free))
+}
 
-    // The paper's Table 2 modes: the full meshes, then the simplified ones
-    // with interpolated, APO and atlas normals (the last two where some
-    // object has the structure). Same lights, grids and camera in all.
-    for (object, apo, atlas) in &structures {
-        renderer.set_detail(object, apo.as_ref(), atlas.as_ref())?;
+/// What every render mode is measured against, and the rows measured so far.
+struct FrameContext<'a> {
+    camera: &'a ivg_scene::Camera,
+    settings: &'a Settings,
+    reference: &'a Reference,
+    dir: &'a Path,
+    modes: Vec<ModeRow>,
+}
+
+impl FrameContext<'_> {
+    /// Step 5: the paper's Table 2 modes — the full meshes, then the
+    /// simplified ones with interpolated, APO and atlas normals (the last two
+    /// where some object has the structure) — and the simplified geometry in
+    /// the default basis. Same lights, grids and camera in all. Returns the
+    /// renderer's warnings.
+    fn render_modes(
+        &mut self,
+        gpu: &GpuContext,
+        full: &ivg_scene::Scene,
+        mut renderer: Renderer,
+        grids: &[ivg_bake::BakedGrid],
+    ) -> Result<Vec<String>> {
+        let mut full_renderer =
+            Renderer::new(&gpu.device, &gpu.queue, full, RendererSettings::default())?;
+        full_renderer.set_grid_basis(Some(Basis::Paper));
+        full_renderer.set_grids(grids)?;
+        self.measure("full geometry", &mut full_renderer, DetailMode::Simplified)?;
+        drop(full_renderer);
+        renderer.set_grids(grids)?;
+        self.measure("simplified", &mut renderer, DetailMode::Simplified)?;
+        if !renderer.detail_objects(DetailMode::Apo).is_empty() {
+            self.measure("simplified + APO", &mut renderer, DetailMode::Apo)?;
+        }
+        if !renderer.detail_objects(DetailMode::Atlas).is_empty() {
+            self.measure("simplified + atlas", &mut renderer, DetailMode::Atlas)?;
+        }
+        renderer.set_grid_basis(None);
+        renderer.set_grids(grids)?;
+        self.measure(DEFAULT_BASIS_MODE, &mut renderer, DetailMode::Simplified)?;
+        Ok(renderer.report().warnings)
     }
-    let mut full_renderer =
-        Renderer::new(&gpu.device, &gpu.queue, &full, RendererSettings::default())?;
-    full_renderer.set_grid_basis(Some(Basis::Paper));
-    full_renderer.set_grids(&bake.grids)?;
-    let mut modes = Vec::new();
-    let mut measure =
-        |name: &'static str, renderer: &mut Renderer, detail: DetailMode| -> Result<()> {
-            println!("  mode `{name}`");
-            let linear = RenderOptions {
-                detail,
-                ..RenderOptions::linear()
-            };
-            let captured = renderer.capture_linear(&camera, &linear, w, h)?;
-            let relative = halves.error(&accuracy::render_pixels(&captured))?;
-            let shown = display(&captured.into());
-            let shaded = RenderOptions {
-                detail,
-                ..RenderOptions::default()
-            };
-            let times = ivg_render::timing::frame_times(
-                renderer,
-                &camera,
-                &shaded,
-                settings.size,
-                3,
-                settings.frames,
-            )?;
-            let comparison = compare::compare(&reference_png, &shown)?;
-            let file = name.replace([' ', '+'], "-").replace("---", "-");
-            let image = format!("render-{file}.png");
-            save_png(&dir.join(&image), &shown)?;
-            save_png(&dir.join(format!("flip-{file}.png")), &comparison.flip_heat)?;
-            save_png(
-                &dir.join(format!("delta-e-{file}.png")),
-                &comparison.delta_e_heat,
-            )?;
-            modes.push(ModeRow {
-                name,
-                triangles: renderer.triangle_count(),
-                ms_per_frame: times.median(),
-                spread_ms: (times.quantile(0.0), times.quantile(1.0)),
-                method: times.method.label(),
-                comparison,
-                relative,
-                image,
-            });
-            Ok(())
+
+    /// One mode: its linear image's error against the reference, its frame
+    /// times, and its display image with FLIP and ΔE heat maps.
+    fn measure(
+        &mut self,
+        name: &'static str,
+        renderer: &mut Renderer,
+        detail: DetailMode,
+    ) -> Result<()> {
+        println!("  mode `{name}`");
+        let (w, h) = self.settings.size;
+        let linear = RenderOptions {
+            detail,
+            ..RenderOptions::linear()
         };
-    measure("full geometry", &mut full_renderer, DetailMode::Simplified)?;
-    drop(full_renderer);
-    measure("simplified", &mut renderer, DetailMode::Simplified)?;
-    if !renderer.detail_objects(DetailMode::Apo).is_empty() {
-        measure("simplified + APO", &mut renderer, DetailMode::Apo)?;
+        let captured = renderer.capture_linear(self.camera, &linear, w, h)?;
+        let relative = self
+            .reference
+            .halves
+            .error(&accuracy::render_pixels(&captured))?;
+        let shown = display(&captured.into(), self.settings);
+        let shaded = RenderOptions {
+            detail,
+            ..RenderOptions::default()
+        };
+        let times = ivg_render::timing::frame_times(
+            renderer,
+            self.camera,
+            &shaded,
+            self.settings.size,
+            3,
+            self.settings.frames,
+        )?;
+        let comparison = compare::compare(&self.reference.png, &shown)?;
+        let file = name.replace([' ', '+'], "-").replace("---", "-");
+        let image = format!("render-{file}.png");
+        save_png(&self.dir.join(&image), &shown)?;
+        save_png(
+            &self.dir.join(format!("flip-{file}.png")),
+            &comparison.flip_heat,
+        )?;
+        save_png(
+            &self.dir.join(format!("delta-e-{file}.png")),
+            &comparison.delta_e_heat,
+        )?;
+        self.modes.push(ModeRow {
+            name,
+            triangles: renderer.triangle_count(),
+            ms_per_frame: times.median(),
+            spread_ms: (times.quantile(0.0), times.quantile(1.0)),
+            method: times.method.label(),
+            comparison,
+            relative,
+            image,
+        });
+        Ok(())
     }
-    if !renderer.detail_objects(DetailMode::Atlas).is_empty() {
-        measure("simplified + atlas", &mut renderer, DetailMode::Atlas)?;
-    }
-    renderer.set_grid_basis(None);
-    renderer.set_grids(&bake.grids)?;
-    measure(DEFAULT_BASIS_MODE, &mut renderer, DetailMode::Simplified)?;
-    warnings.extend(renderer.report().warnings);
-    drop(renderer);
-
-    let results = SceneResults {
-        name: full.name.clone(),
-        slug,
-        file: file.to_path_buf(),
-        paper,
-        load_seconds,
-        geometry,
-        simplified: simplifications,
-        details,
-        grids,
-        samples_per_vertex: bake_settings.samples_per_vertex,
-        bake: bake.report.clone(),
-        bake_full: bake_full.report.clone(),
-        reference: reference_run,
-        figure4,
-        figure4_noise_free: (figure4_probes, figure4_image),
-        noise_floor,
-        noise_floor_relative,
-        probes: ProbeSummary {
-            count: probes.probes.len(),
-            paths_per_half: probe_settings.paths_per_half,
-            seconds: probes.seconds,
-            self_noise: probes.reference.self_noise()?,
-        },
-        bases,
-        modes,
-        adapter: gpu.adapter_name(),
-        warnings,
-    };
-    markdown::plots(&results, &dir)?;
-    Ok(results)
 }
 
 /// Counts and GPU bytes of 3D and 2D grids.

@@ -1,0 +1,174 @@
+//! Grid folders: the grids of one bake as one folder, one grid file per
+//! object, `<dir>/<object>.exr` (the object's name made file-safe by
+//! [`ivg_scene::file_safe_name`]; the file layout is [`crate::exr_file`]'s).
+//!
+//! The one home of that rule: `ivg bake` and `ivg merge` write folders with
+//! [`write_grid_folder`], and `ivg render`, the viewer's cache and the
+//! benchmarks read them with [`read_grid_folder`]. The grids of a folder are
+//! matched to objects by the name in each file (`ivgObject`), not by the
+//! file name, so a folder may be renamed or copied freely.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::error::{BakeError, Result};
+use crate::exr_file::{Precision, read_grid_with_origin, write_grid_with_origin};
+use crate::grid::BakedGrid;
+
+/// The grid file of `object` in `dir`.
+pub fn grid_file(dir: &Path, object: &str) -> PathBuf {
+    dir.join(format!("{}.exr", ivg_scene::file_safe_name(object)))
+}
+
+/// Writes one grid file per grid into `dir` (created if missing), their
+/// layouts relative to `scene_origin` (the scene's world origin, recorded in
+/// each file). Returns each file written with its size in bytes. Two
+/// objects whose names map to the same file are an error before anything is
+/// written.
+pub fn write_grid_folder(
+    dir: &Path,
+    grids: &[BakedGrid],
+    precision: Precision,
+    scene_origin: DVec3,
+) -> Result<Vec<(PathBuf, u64)>> {
+    let mut paths = HashSet::new();
+    for grid in grids {
+        let path = grid_file(dir, &grid.layout.object);
+        if !paths.insert(path.clone()) {
+            return Err(BakeError::File {
+                path,
+                message: format!(
+                    "two objects map to this grid file (`{}` is one): rename one",
+                    grid.layout.object
+                ),
+            });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|source| BakeError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    grids
+        .iter()
+        .map(|grid| {
+            let path = grid_file(dir, &grid.layout.object);
+            write_grid_with_origin(&path, grid, precision, scene_origin)?;
+            let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+            Ok((path, bytes))
+        })
+        .collect()
+}
+
+/// Reads every `*.exr` grid file in `dir` (in file-name order) into the
+/// frame of a scene whose origin is `scene_origin`: each layout moves by the
+/// file's recorded scene origin minus this one, in f64 (zero when the grids
+/// were baked for this scene; files without a recorded origin have origin
+/// 0). A folder without grid files is an error.
+pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid>> {
+    let io = |source| BakeError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let mut paths = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+        {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    if paths.is_empty() {
+        return Err(BakeError::File {
+            path: dir.to_path_buf(),
+            message: "no .exr grid files in this folder (write them with `ivg bake`)".into(),
+        });
+    }
+    paths
+        .iter()
+        .map(|p| {
+            let (mut grid, origin) = read_grid_with_origin(p)?;
+            let l = &mut grid.layout;
+            l.origin = (l.origin.as_dvec3() + (origin - scene_origin)).as_vec3();
+            Ok(grid)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use glam::Vec3;
+    use ivg_scene::{DetailSpec, GridSpec, Material, Object, Scene, shapes::quad};
+
+    use super::*;
+    use crate::{BakeSettings, bake};
+
+    fn floor(name: &str) -> Object {
+        Object {
+            name: name.into(),
+            source: None,
+            mesh: quad(name, 2.0, 2.0),
+            grid: Some(GridSpec::Volume {
+                resolution: [2, 2, 2],
+                margin: 0.5,
+            }),
+            detail: DetailSpec::default(),
+            simplify: None,
+        }
+    }
+
+    fn grids(names: &[&str]) -> Vec<BakedGrid> {
+        let scene = Scene {
+            objects: names.iter().map(|n| floor(n)).collect(),
+            materials: vec![Material::default()],
+            ..Scene::default()
+        };
+        let settings = BakeSettings {
+            samples_per_vertex: 16,
+            environment: Vec3::ONE,
+            ..BakeSettings::preview()
+        };
+        bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false))
+            .unwrap()
+            .grids
+    }
+
+    #[test]
+    fn a_folder_round_trips_and_refuses_colliding_names_and_emptiness() {
+        let dir = std::env::temp_dir().join(format!("ivg-grid-folder-{}", std::process::id()));
+        let baked = grids(&["wall / north", "statue"]);
+        let origin = DVec3::new(5e5, 0.0, 4e6);
+        let written = write_grid_folder(&dir, &baked, Precision::F32, origin).unwrap();
+        let names: Vec<_> = written
+            .iter()
+            .map(|(p, _)| p.file_name().unwrap())
+            .collect();
+        assert_eq!(names, ["wall___north.exr", "statue.exr"]);
+        // Read in file-name order, in the frame of the same origin: unchanged.
+        let back = read_grid_folder(&dir, origin).unwrap();
+        assert_eq!(back, [baked[1].clone(), baked[0].clone()]);
+        // In a frame 1 m further along x, every layout moves by −1 m.
+        let moved = read_grid_folder(&dir, origin + DVec3::X).unwrap();
+        let shift = moved[0].layout.origin - back[0].layout.origin;
+        assert!((shift - Vec3::NEG_X).length() < 1e-6, "{shift}");
+
+        let clash = grids(&["a b", "a/b"]);
+        let e = write_grid_folder(&dir, &clash, Precision::F32, origin)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a_b.exr") && e.contains("rename one"), "{e}");
+        assert!(!dir.join("a_b.exr").exists(), "nothing written on a clash");
+
+        std::fs::remove_dir_all(&dir).unwrap();
+        std::fs::create_dir_all(&dir).unwrap();
+        let e = read_grid_folder(&dir, origin).unwrap_err().to_string();
+        assert!(e.contains("no .exr grid files"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
