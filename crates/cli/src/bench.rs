@@ -265,7 +265,8 @@ pub(crate) struct ModeTiming {
 /// both structures for some object). One renderer per mode, each dropped
 /// before the next is built.
 pub(crate) fn detail_modes(bench: &DetailBench<'_>) -> Result<Vec<ModeTiming>> {
-    use crate::render::{Detail, detail_renderer};
+    use crate::render::detail_renderer;
+    use ivg_render::GeometryMode;
     use ivg_render::{GpuContext, LightMode, RenderOptions};
     if bench.frames == 0 {
         bail!("--frames must be at least 1");
@@ -282,7 +283,7 @@ pub(crate) fn detail_modes(bench: &DetailBench<'_>) -> Result<Vec<ModeTiming>> {
     let gpu = GpuContext::headless()?;
     let adapter = gpu.adapter_name();
     let mut rows = Vec::new();
-    for detail in Detail::ALL {
+    for detail in GeometryMode::ALL {
         let mut renderer = detail_renderer(
             &gpu,
             &scene,
@@ -298,7 +299,7 @@ pub(crate) fn detail_modes(bench: &DetailBench<'_>) -> Result<Vec<ModeTiming>> {
             } else {
                 LightMode::Direct
             },
-            detail: detail.mode(),
+            detail: detail.detail_mode(),
             ..RenderOptions::default()
         };
         let times = ivg_render::timing::frame_times(

@@ -27,10 +27,10 @@ pub struct DetailArgs {
     #[arg(long, default_value_t = ApoParams::standard().max_depth)]
     pub apo_depth: u32,
     /// Atlas memory budget in MiB (the texel density is the largest that fits).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = (AtlasParams::default().budget_bytes >> 20) as u32)]
     pub atlas_mib: u32,
     /// Atlas page side in texels.
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = AtlasParams::default().page_size)]
     pub page: u32,
     /// Worker threads (default: all cores).
     #[arg(long)]

@@ -10,45 +10,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use ivg_bake::Basis;
-use ivg_render::{DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
+use ivg_render::{GeometryMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::Scene;
-
-/// The four geometry/normal modes of the paper's Table 2.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Detail {
-    /// The simplified mesh with interpolated normals.
-    Simplified,
-    /// The simplified mesh with normals from its APO (octree texture).
-    Apo,
-    /// The simplified mesh with normals from its normal atlas.
-    Atlas,
-    /// The full, unsimplified mesh.
-    Full,
-}
-
-impl Detail {
-    /// All four, in table order.
-    pub const ALL: [Detail; 4] = [Detail::Full, Detail::Simplified, Detail::Apo, Detail::Atlas];
-
-    /// The name in tables and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Detail::Simplified => "simplified",
-            Detail::Apo => "apo",
-            Detail::Atlas => "atlas",
-            Detail::Full => "full",
-        }
-    }
-
-    /// The renderer's per-frame mode (full geometry draws interpolated normals).
-    pub fn mode(self) -> DetailMode {
-        match self {
-            Detail::Apo => DetailMode::Apo,
-            Detail::Atlas => DetailMode::Atlas,
-            Detail::Simplified | Detail::Full => DetailMode::Simplified,
-        }
-    }
-}
 
 /// A renderer of `scene` for `detail`: of the full scene for `full`, else of
 /// the simplified one with the files of `detail_dir` attached (required for
@@ -59,12 +22,12 @@ pub fn detail_renderer(
     gpu: &GpuContext,
     scene: &Scene,
     simplified: &Scene,
-    detail: Detail,
+    detail: GeometryMode,
     grids: Option<&Path>,
     detail_dir: Option<&Path>,
     basis: Option<Basis>,
 ) -> Result<Renderer> {
-    let drawn = if detail == Detail::Full {
+    let drawn = if detail == GeometryMode::Full {
         scene
     } else {
         simplified
@@ -74,7 +37,7 @@ pub fn detail_renderer(
     if let Some(dir) = grids {
         renderer.load_grids(dir)?;
     }
-    if matches!(detail, Detail::Apo | Detail::Atlas) {
+    if detail.needs_structures() {
         let Some(dir) = detail_dir else {
             bail!(
                 "--detail {} needs --detail-dir DIR (the folder `ivg detail` wrote)",
@@ -82,7 +45,7 @@ pub fn detail_renderer(
             );
         };
         renderer.load_detail(dir)?;
-        if renderer.detail_objects(detail.mode()).is_empty() {
+        if renderer.detail_objects(detail.detail_mode()).is_empty() {
             bail!(
                 "{}: no object of `{}` has a .{} file there (run `ivg detail` on a scene whose objects ask for `{}`)",
                 dir.display(),
@@ -130,8 +93,8 @@ pub struct RenderArgs {
     pub exposure: f32,
     /// Geometry and normals: simplified mesh with interpolated, APO or atlas
     /// normals, or the full mesh.
-    #[arg(long, value_enum, default_value_t = Detail::Simplified)]
-    pub detail: Detail,
+    #[arg(long, default_value = "simplified")]
+    pub detail: GeometryMode,
     /// Folder of .apo/.atlas files written by `ivg detail` (for --detail apo|atlas).
     #[arg(long)]
     pub detail_dir: Option<PathBuf>,
@@ -163,7 +126,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         args.basis,
     )?;
     let options = RenderOptions {
-        detail: args.detail.mode(),
+        detail: args.detail.detail_mode(),
         exposure: args.exposure,
         light: match args.mode {
             Mode::Direct => LightMode::Direct,

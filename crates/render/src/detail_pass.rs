@@ -74,6 +74,82 @@ impl DetailMode {
     }
 }
 
+/// Which geometry and normals a frame draws: the four modes of the paper's
+/// Table 2, as `ivg render --detail`, `ivg bench render` and the viewer's
+/// detail panel offer them. [`GeometryMode::Full`] draws the unsimplified
+/// scene (a renderer of its own); the others draw the simplified one with
+/// the normal source [`GeometryMode::detail_mode`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GeometryMode {
+    /// The simplified meshes the grids were baked on, interpolated normals.
+    #[default]
+    Simplified,
+    /// The simplified meshes with normals from each object's APO.
+    Apo,
+    /// The simplified meshes with normals from each object's normal atlas.
+    Atlas,
+    /// The full, unsimplified meshes.
+    Full,
+}
+
+impl GeometryMode {
+    /// All four, in the paper's table order.
+    pub const ALL: [GeometryMode; 4] = [
+        GeometryMode::Full,
+        GeometryMode::Simplified,
+        GeometryMode::Apo,
+        GeometryMode::Atlas,
+    ];
+
+    /// The short name, on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            GeometryMode::Simplified => "simplified",
+            GeometryMode::Apo => "apo",
+            GeometryMode::Atlas => "atlas",
+            GeometryMode::Full => "full",
+        }
+    }
+
+    /// The long label, in the viewer's panel.
+    pub fn label(self) -> &'static str {
+        match self {
+            GeometryMode::Simplified => "simplified geometry",
+            GeometryMode::Apo => "simplified + APO normals",
+            GeometryMode::Atlas => "simplified + atlas normals",
+            GeometryMode::Full => "full geometry",
+        }
+    }
+
+    /// The per-frame normal source (full geometry draws its own normals).
+    pub fn detail_mode(self) -> DetailMode {
+        match self {
+            GeometryMode::Apo => DetailMode::Apo,
+            GeometryMode::Atlas => DetailMode::Atlas,
+            GeometryMode::Simplified | GeometryMode::Full => DetailMode::Simplified,
+        }
+    }
+
+    /// Whether it needs detail structures built from the full scans.
+    pub fn needs_structures(self) -> bool {
+        matches!(self, GeometryMode::Apo | GeometryMode::Atlas)
+    }
+}
+
+impl std::str::FromStr for GeometryMode {
+    type Err = String;
+
+    /// A [`GeometryMode::name`].
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        GeometryMode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!("unknown detail mode `{s}` (expected full, simplified, apo or atlas)")
+            })
+    }
+}
+
 /// First binding of the vertex-pulling buffers (13..15) and the vertex colours (16).
 pub const FIRST_DRAW_BINDING: u32 = 13;
 

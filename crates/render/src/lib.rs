@@ -64,7 +64,7 @@ pub mod timing;
 pub mod tonemap;
 
 pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
-pub use detail_pass::DetailMode;
+pub use detail_pass::{DetailMode, GeometryMode};
 pub use error::{RenderError, Result};
 pub use gpu::GpuContext;
 pub use renderer::{
