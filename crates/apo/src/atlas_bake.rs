@@ -23,7 +23,7 @@ use glam::{Vec2, Vec3};
 use ivg_scene::Mesh;
 use rayon::prelude::*;
 
-use crate::atlas::{Atlas, AtlasParams, encode_texel, layout, texel_owned};
+use crate::atlas::{Atlas, AtlasParams, Chart, encode_texel, layout, texel_owned};
 use crate::error::{ApoError, Result};
 use crate::index::closest_point_on_triangle;
 use crate::octree::Apo;
@@ -93,65 +93,26 @@ pub fn build_atlas_with_progress(
     let surface = Surface::new(simplified, params.reject_non_manifold)?;
     let (charts, rho, layers) = layout(&surface, params)?;
     let pack_seconds = start.elapsed().as_secs_f64();
-    let page = params.page_size as usize;
-    let shift = match source {
-        NormalSource::Full(tr) => tr.offset_from(simplified),
-        NormalSource::Apo(_) => Vec3::ZERO,
+    let baker = ChartBaker {
+        surface: &surface,
+        source,
+        shift: match source {
+            NormalSource::Full(tr) => tr.offset_from(simplified),
+            NormalSource::Apo(_) => Vec3::ZERO,
+        },
+        gutter: params.gutter,
     };
-
     let counter = Counter::new("atlas bake", charts.len(), progress);
     let baked: Vec<(Vec<u32>, usize)> = charts
         .par_iter()
         .enumerate()
         .map(|(t, chart)| {
-            let flat = chart.corners.map(|c| c.extend(0.0));
-            let mut out = Vec::with_capacity((chart.w * chart.h) as usize);
-            let mut misses = 0;
-            for y in chart.y..chart.y + chart.h {
-                for x in chart.x..chart.x + chart.w {
-                    if !texel_owned(&chart.corners, x, y, params.gutter) {
-                        // A neighbour's texel (or nobody's): left alone.
-                        out.push(0);
-                        continue;
-                    }
-                    let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5).extend(0.0);
-                    let (_, clamped) = closest_point_on_triangle(c, flat);
-                    // Gutter texels first try the triangle's plane extended
-                    // (barycentrics below zero), then the nearest edge point.
-                    let mut tries = [
-                        Some(planar_bary(&chart.corners, c.truncate())),
-                        Some(clamped),
-                    ];
-                    if tries[0].is_some_and(|b| b.min_element() >= 0.0) {
-                        tries[0] = None;
-                    }
-                    let mut n = None;
-                    for bary in tries.into_iter().flatten() {
-                        let p = surface.point(t, bary);
-                        let ni = surface.extrapolated_normal(t, bary);
-                        n = match source {
-                            NormalSource::Full(tr) => tr.normal_at(p + shift, ni),
-                            NormalSource::Apo(apo) => {
-                                apo.lookup_leaf(p).filter(|l| l.dot(ni) >= 0.0)
-                            }
-                        };
-                        if n.is_some() {
-                            break;
-                        }
-                    }
-                    let n = n.unwrap_or_else(|| {
-                        misses += 1;
-                        surface.normal(t, clamped)
-                    });
-                    out.push(encode_texel(n));
-                }
-            }
+            let block = baker.bake(t, chart);
             counter.tick();
-            (out, misses)
+            block
         })
         .collect();
 
-    let mut texels = vec![0u32; layers as usize * page * page];
     let mut stats = AtlasStats {
         layers,
         page_size: params.page_size,
@@ -159,50 +120,9 @@ pub fn build_atlas_with_progress(
         pack_seconds,
         ..AtlasStats::default()
     };
-    for (chart, (block, misses)) in charts.iter().zip(baked) {
-        let base = chart.layer as usize * page * page;
-        for (row, line) in block.chunks_exact(chart.w as usize).enumerate() {
-            let at = base + (chart.y as usize + row) * page + chart.x as usize;
-            for (dst, &src) in texels[at..at + line.len()].iter_mut().zip(line) {
-                if src != 0 {
-                    *dst = src;
-                    stats.baked_texels += 1;
-                }
-            }
-        }
-        stats.misses += misses;
-    }
-    let found = stats.baked_texels - stats.misses;
-    let needed = 100.0 * params.min_coverage;
-    if (found as f64) < f64::from(params.min_coverage) * stats.baked_texels as f64 {
-        let total = stats.baked_texels;
-        return Err(match source {
-            NormalSource::Full(tr) => ApoError::NoTransfer {
-                found,
-                total,
-                max_distance: tr.params.max_distance,
-                needed,
-            },
-            NormalSource::Apo(_) => ApoError::ApoDoesNotCover {
-                found,
-                total,
-                needed,
-            },
-        });
-    }
-    stats.occupancy = stats.baked_texels as f64 / texels.len() as f64;
-    let area: f64 = charts
-        .iter()
-        .map(|c| {
-            0.5 * f64::from(
-                (c.corners[1] - c.corners[0])
-                    .perp_dot(c.corners[2] - c.corners[0])
-                    .abs(),
-            )
-        })
-        .sum();
-    stats.triangle_coverage = area / texels.len() as f64;
-    stats.bytes = texels.len() * 4;
+    let texels = place_blocks(&charts, baked, layers, params.page_size, &mut stats);
+    check_coverage(source, params, &stats)?;
+    finish_stats(&mut stats, &charts, texels.len());
     let p = params.page_size as f32;
     let atlas = Atlas {
         page_size: params.page_size,
@@ -218,6 +138,132 @@ pub fn build_atlas_with_progress(
     };
     stats.build_seconds = start.elapsed().as_secs_f64();
     Ok((atlas, stats))
+}
+
+/// What baking one chart's texels needs.
+struct ChartBaker<'a> {
+    surface: &'a Surface,
+    source: NormalSource<'a>,
+    /// Added to simplified-mesh points to reach the full mesh's frame.
+    shift: Vec3,
+    gutter: u32,
+}
+
+impl ChartBaker<'_> {
+    /// The texels of triangle `t`'s chart, row by row (0 where a texel
+    /// belongs to a neighbour), and how many found no detail normal.
+    fn bake(&self, t: usize, chart: &Chart) -> (Vec<u32>, usize) {
+        let flat = chart.corners.map(|c| c.extend(0.0));
+        let mut out = Vec::with_capacity((chart.w * chart.h) as usize);
+        let mut misses = 0;
+        for y in chart.y..chart.y + chart.h {
+            for x in chart.x..chart.x + chart.w {
+                if !texel_owned(&chart.corners, x, y, self.gutter) {
+                    // A neighbour's texel (or nobody's): left alone.
+                    out.push(0);
+                    continue;
+                }
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5).extend(0.0);
+                let (_, clamped) = closest_point_on_triangle(c, flat);
+                let n = self.texel_normal(t, chart, c.truncate(), clamped);
+                let n = n.unwrap_or_else(|| {
+                    misses += 1;
+                    self.surface.normal(t, clamped)
+                });
+                out.push(encode_texel(n));
+            }
+        }
+        (out, misses)
+    }
+
+    /// The detail normal at texel centre `c` of triangle `t`. Gutter texels
+    /// first try the triangle's plane extended (barycentrics below zero),
+    /// then the nearest edge point `clamped`.
+    fn texel_normal(&self, t: usize, chart: &Chart, c: Vec2, clamped: Vec3) -> Option<Vec3> {
+        let mut tries = [Some(planar_bary(&chart.corners, c)), Some(clamped)];
+        if tries[0].is_some_and(|b| b.min_element() >= 0.0) {
+            tries[0] = None;
+        }
+        tries.into_iter().flatten().find_map(|bary| {
+            let p = self.surface.point(t, bary);
+            let ni = self.surface.extrapolated_normal(t, bary);
+            match self.source {
+                NormalSource::Full(tr) => tr.normal_at(p + self.shift, ni),
+                NormalSource::Apo(apo) => apo.lookup_leaf(p).filter(|l| l.dot(ni) >= 0.0),
+            }
+        })
+    }
+}
+
+/// Copies each chart's block into its page; counts baked texels and misses.
+fn place_blocks(
+    charts: &[Chart],
+    baked: Vec<(Vec<u32>, usize)>,
+    layers: u32,
+    page_size: u32,
+    stats: &mut AtlasStats,
+) -> Vec<u32> {
+    let page = page_size as usize;
+    let mut texels = vec![0u32; layers as usize * page * page];
+    for (chart, (block, misses)) in charts.iter().zip(baked) {
+        let base = chart.layer as usize * page * page;
+        for (row, line) in block.chunks_exact(chart.w as usize).enumerate() {
+            let at = base + (chart.y as usize + row) * page + chart.x as usize;
+            for (dst, &src) in texels[at..at + line.len()].iter_mut().zip(line) {
+                if src != 0 {
+                    *dst = src;
+                    stats.baked_texels += 1;
+                }
+            }
+        }
+        stats.misses += misses;
+    }
+    texels
+}
+
+/// An error when fewer than `min_coverage` of the baked texels found a
+/// detail normal.
+fn check_coverage(
+    source: NormalSource<'_>,
+    params: &AtlasParams,
+    stats: &AtlasStats,
+) -> Result<()> {
+    let found = stats.baked_texels - stats.misses;
+    let needed = 100.0 * params.min_coverage;
+    if (found as f64) >= f64::from(params.min_coverage) * stats.baked_texels as f64 {
+        return Ok(());
+    }
+    let total = stats.baked_texels;
+    Err(match source {
+        NormalSource::Full(tr) => ApoError::NoTransfer {
+            found,
+            total,
+            max_distance: tr.params.max_distance,
+            needed,
+        },
+        NormalSource::Apo(_) => ApoError::ApoDoesNotCover {
+            found,
+            total,
+            needed,
+        },
+    })
+}
+
+/// Occupancy, triangle coverage and bytes of `texel_count` texels.
+fn finish_stats(stats: &mut AtlasStats, charts: &[Chart], texel_count: usize) {
+    stats.occupancy = stats.baked_texels as f64 / texel_count as f64;
+    let area: f64 = charts
+        .iter()
+        .map(|c| {
+            0.5 * f64::from(
+                (c.corners[1] - c.corners[0])
+                    .perp_dot(c.corners[2] - c.corners[0])
+                    .abs(),
+            )
+        })
+        .sum();
+    stats.triangle_coverage = area / texel_count as f64;
+    stats.bytes = texel_count * 4;
 }
 
 /// Barycentric coordinates of `q` with respect to the flat triangle `c`

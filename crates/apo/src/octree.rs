@@ -176,23 +176,7 @@ pub fn build_apo_with_progress(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Apo, ApoStats)> {
     let start = Instant::now();
-    if !(1..=MAX_DEPTH).contains(&params.max_depth) {
-        return Err(ApoError::param("max_depth", params.max_depth, "1..=16"));
-    }
-    if !(params.split_angle_deg > 0.0 && params.split_angle_deg < 90.0) {
-        return Err(ApoError::param(
-            "split_angle_deg",
-            params.split_angle_deg,
-            "an angle in (0, 90) degrees",
-        ));
-    }
-    if !(0.0..=1.0).contains(&params.min_coverage) {
-        return Err(ApoError::param(
-            "min_coverage",
-            params.min_coverage,
-            "a fraction in [0, 1]",
-        ));
-    }
+    check_params(params)?;
     let surface = Surface::new(simplified, params.reject_non_manifold)?;
     let (lo, hi) = surface.bounds();
     let size = (hi - lo).max_element().max(1e-6) * 1.001;
@@ -200,47 +184,15 @@ pub fn build_apo_with_progress(
     let depth = params.max_depth;
     let cells = 1u32 << depth;
     let spacing = size / cells as f32 * 0.5;
-    let estimate: f64 = (0..surface.triangles.len())
-        .map(|t| {
-            let [a, b, c] = surface.corners(t);
-            let s = f64::from(spacing);
-            let area = 0.5 * f64::from((b - a).cross(c - a).length());
-            let perimeter = f64::from((b - a).length() + (c - b).length() + (a - c).length());
-            area / (s * s) + perimeter / s
-        })
-        .sum();
-    if estimate > MAX_SAMPLES {
-        return Err(ApoError::param(
-            "max_depth",
-            params.max_depth,
-            "a depth whose surface samples (4 per leaf area) stay under 4e8 for this mesh",
-        ));
-    }
+    check_sample_count(&surface, spacing, params)?;
 
-    let shift = transfer.offset_from(simplified);
-    let counter = Counter::new("apo transfer", surface.triangles.len(), progress);
-    let per_triangle: Vec<(usize, Vec<Sample>)> = (0..surface.triangles.len())
-        .into_par_iter()
-        .map(|t| {
-            let bary = surface.samples(t, spacing);
-            let total = bary.len();
-            let found = bary
-                .into_iter()
-                .filter_map(|b| {
-                    let p = surface.point(t, b);
-                    let n = transfer.normal_at(p + shift, surface.normal(t, b))?;
-                    Some(Sample {
-                        q: cell_coords(p, origin, size, depth),
-                        n,
-                    })
-                })
-                .collect();
-            counter.tick();
-            (total, found)
-        })
-        .collect();
-    let total: usize = per_triangle.iter().map(|(n, _)| n).sum();
-    let mut samples: Vec<Sample> = per_triangle.into_iter().flat_map(|(_, s)| s).collect();
+    let grid = Cells {
+        origin,
+        size,
+        depth,
+    };
+    let (total, mut samples) =
+        transfer_samples(transfer, simplified, &surface, spacing, grid, progress);
     let transfer_seconds = start.elapsed().as_secs_f64();
     let found = samples.len();
     if (found as f64) < f64::from(params.min_coverage) * total as f64 || found == 0 {
@@ -274,6 +226,96 @@ pub fn build_apo_with_progress(
         },
         stats,
     ))
+}
+
+/// The octree's cube: min corner, edge length and depth.
+#[derive(Clone, Copy)]
+struct Cells {
+    origin: Vec3,
+    size: f32,
+    depth: u32,
+}
+
+fn check_params(params: &ApoParams) -> Result<()> {
+    if !(1..=MAX_DEPTH).contains(&params.max_depth) {
+        return Err(ApoError::param("max_depth", params.max_depth, "1..=16"));
+    }
+    if !(params.split_angle_deg > 0.0 && params.split_angle_deg < 90.0) {
+        return Err(ApoError::param(
+            "split_angle_deg",
+            params.split_angle_deg,
+            "an angle in (0, 90) degrees",
+        ));
+    }
+    if !(0.0..=1.0).contains(&params.min_coverage) {
+        return Err(ApoError::param(
+            "min_coverage",
+            params.min_coverage,
+            "a fraction in [0, 1]",
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a depth whose surface samples (area and perimeter at `spacing`)
+/// would exceed [`MAX_SAMPLES`], before any is drawn.
+fn check_sample_count(surface: &Surface, spacing: f32, params: &ApoParams) -> Result<()> {
+    let estimate: f64 = (0..surface.triangles.len())
+        .map(|t| {
+            let [a, b, c] = surface.corners(t);
+            let s = f64::from(spacing);
+            let area = 0.5 * f64::from((b - a).cross(c - a).length());
+            let perimeter = f64::from((b - a).length() + (c - b).length() + (a - c).length());
+            area / (s * s) + perimeter / s
+        })
+        .sum();
+    if estimate > MAX_SAMPLES {
+        return Err(ApoError::param(
+            "max_depth",
+            params.max_depth,
+            "a depth whose surface samples (4 per leaf area) stay under 4e8 for this mesh",
+        ));
+    }
+    Ok(())
+}
+
+/// Samples every triangle at `spacing` and transfers the full mesh's normal
+/// to each sample: (samples drawn, samples with a normal found).
+fn transfer_samples(
+    transfer: &Transfer,
+    simplified: &Mesh,
+    surface: &Surface,
+    spacing: f32,
+    grid: Cells,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> (usize, Vec<Sample>) {
+    let shift = transfer.offset_from(simplified);
+    let counter = Counter::new("apo transfer", surface.triangles.len(), progress);
+    let per_triangle: Vec<(usize, Vec<Sample>)> = (0..surface.triangles.len())
+        .into_par_iter()
+        .map(|t| {
+            let bary = surface.samples(t, spacing);
+            let total = bary.len();
+            let found = bary
+                .into_iter()
+                .filter_map(|b| {
+                    let p = surface.point(t, b);
+                    let n = transfer.normal_at(p + shift, surface.normal(t, b))?;
+                    Some(Sample {
+                        q: cell_coords(p, grid.origin, grid.size, grid.depth),
+                        n,
+                    })
+                })
+                .collect();
+            counter.tick();
+            (total, found)
+        })
+        .collect();
+    let total = per_triangle.iter().map(|(n, _)| n).sum();
+    (
+        total,
+        per_triangle.into_iter().flat_map(|(_, s)| s).collect(),
+    )
 }
 
 fn cell_coords(p: Vec3, origin: Vec3, size: f32, depth: u32) -> [u32; 3] {
