@@ -85,7 +85,32 @@ pub fn load(path: &Path) -> Result<Asset> {
             describe_tobj_error(e),
         )
     })?;
+    let mut warnings = parse_warnings(path, &shared, &counts);
+    let library = shared.materials.take();
+    let mut geometry = Geometry::default();
+    // By value, so that each model's arrays are freed once copied.
+    for model in models {
+        geometry.add(path, &model, &mut warnings)?;
+    }
+    if geometry.triangles.is_empty() {
+        return Err(SceneError::invalid(
+            path,
+            format!(
+                "the file holds no triangles ({} vertices, {} faces): ivg reads OBJ surfaces only",
+                counts.v, counts.f
+            ),
+        ));
+    }
+    let mut asset = Asset::default();
+    let material_ids = materials(&library, &geometry, &mut asset, &mut warnings)?;
+    let mesh = finished_mesh(path, geometry, material_ids, &mut warnings)?;
+    asset.meshes.push(mesh);
+    asset.warnings = warnings;
+    Ok(asset)
+}
 
+/// The warnings of the parse: skipped statements, unknown material names.
+fn parse_warnings(path: &Path, shared: &Shared<'_>, counts: &Counts) -> Vec<String> {
     let mut warnings = shared.warnings.take();
     if counts.polylines > 0 || counts.points > 0 {
         warnings.push(format!(
@@ -107,23 +132,18 @@ pub fn load(path: &Path) -> Result<Asset> {
             list.join(", ")
         ));
     }
+    warnings
+}
 
-    let library = shared.materials.take();
-    let mut asset = Asset::default();
-    let mut geometry = Geometry::default();
-    // By value, so that each model's arrays are freed once copied.
-    for model in models {
-        geometry.add(path, &model, &mut warnings)?;
-    }
-    if geometry.triangles.is_empty() {
-        return Err(SceneError::invalid(
-            path,
-            format!(
-                "the file holds no triangles ({} vertices, {} faces): ivg reads OBJ surfaces only",
-                counts.v, counts.f
-            ),
-        ));
-    }
+/// Converts the libraries' materials into `asset` (with a default material
+/// last when some face has none or names none) and returns each triangle's
+/// material index.
+fn materials(
+    library: &[MtlMaterial],
+    geometry: &Geometry,
+    asset: &mut Asset,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<u32>> {
     let needs_default = geometry.material_ids.iter().any(Option::is_none)
         || geometry
             .material_ids
@@ -140,7 +160,7 @@ pub fn load(path: &Path) -> Result<Asset> {
         .collect();
 
     let mut textures = TextureCache::default();
-    for m in &library {
+    for m in library {
         asset.materials.push(m.to_material(&mut textures)?);
     }
     if needs_default {
@@ -148,7 +168,17 @@ pub fn load(path: &Path) -> Result<Asset> {
     }
     warnings.extend(textures.inexact_warnings());
     asset.textures = textures.textures;
+    Ok(material_ids)
+}
 
+/// The mesh of `geometry`, recentred and repaired; an error when no
+/// triangle has area.
+fn finished_mesh(
+    path: &Path,
+    geometry: Geometry,
+    material_ids: Vec<u32>,
+    warnings: &mut Vec<String>,
+) -> Result<Mesh> {
     let (positions, origin) = recentre(&geometry.positions);
     let mesh = Mesh {
         name: file_stem(path),
@@ -177,9 +207,7 @@ pub fn load(path: &Path) -> Result<Asset> {
         ));
     }
     warnings.extend(repairs.warnings(path));
-    asset.meshes.push(mesh);
-    asset.warnings = warnings;
-    Ok(asset)
+    Ok(mesh)
 }
 
 /// What the OBJ reader, the MTL loader it calls back and the caller share.
