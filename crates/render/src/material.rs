@@ -109,90 +109,133 @@ pub fn upload(
     layout: &wgpu::BindGroupLayout,
     scene: &Scene,
 ) -> Result<GpuMaterials> {
-    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("ivg material sampler"),
-        address_mode_u: wgpu::AddressMode::Repeat,
-        address_mode_v: wgpu::AddressMode::Repeat,
-        address_mode_w: wgpu::AddressMode::Repeat,
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        mipmap_filter: wgpu::MipmapFilterMode::Linear,
-        anisotropy_clamp: 8,
-        ..Default::default()
-    });
-    let white = solid(device, queue, [255; 4], "ivg white");
-    let flat_normal = solid(device, queue, [128, 128, 255, 255], "ivg flat normal");
-    let mut cache: HashMap<(usize, bool), wgpu::TextureView> = HashMap::new();
-    let mut texture_bytes = 0;
-    let mut warnings = Vec::new();
-    let mut bump_bytes = 0;
-    let max_size = device.limits().max_texture_dimension_2d;
-    let mut view_of = |id: usize, srgb: bool, who: &Material| -> Result<wgpu::TextureView> {
-        if let Some(v) = cache.get(&(id, srgb)) {
-            return Ok(v.clone());
+    let mut uploader = Uploader::new(device, queue, scene);
+    let mut materials = Vec::with_capacity(scene.materials.len());
+    for (index, m) in scene.materials.iter().enumerate() {
+        let base = uploader.colour_view(m.base_color_texture, m)?;
+        let emission = uploader.colour_view(m.emission_texture, m)?;
+        let (normal, normal_mapped) = uploader.normal_view(index, m)?;
+        let bind_group = uploader.bind_group(layout, m, [&base, &emission, &normal]);
+        materials.push(GpuMaterialBinding {
+            normal_mapped,
+            double_sided: m.double_sided,
+            bind_group,
+        });
+    }
+    Ok(GpuMaterials {
+        materials,
+        texture_bytes: uploader.texture_bytes,
+        warnings: uploader.warnings,
+    })
+}
+
+/// Uploads the textures materials use, each (texture, colour space) once.
+struct Uploader<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    scene: &'a Scene,
+    sampler: wgpu::Sampler,
+    white: wgpu::TextureView,
+    flat_normal: wgpu::TextureView,
+    cache: HashMap<(usize, bool), wgpu::TextureView>,
+    /// Bytes of every texture uploaded, bump maps' derived normal maps included.
+    texture_bytes: u64,
+    warnings: Vec<String>,
+}
+
+impl<'a> Uploader<'a> {
+    fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue, scene: &'a Scene) -> Self {
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("ivg material sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 8,
+            ..Default::default()
+        });
+        Uploader {
+            device,
+            queue,
+            scene,
+            sampler,
+            white: solid(device, queue, [255; 4], "ivg white"),
+            flat_normal: solid(device, queue, [128, 128, 255, 255], "ivg flat normal"),
+            cache: HashMap::new(),
+            texture_bytes: 0,
+            warnings: Vec::new(),
         }
-        let texture = scene
+    }
+
+    /// Texture `id` of the scene, or an error naming `who` and the kind of map.
+    fn texture(&self, id: usize, what: &str, who: &Material) -> Result<&'a Texture> {
+        self.scene
             .textures
             .get(id)
             .ok_or_else(|| RenderError::InvalidScene {
                 element: format!("material `{}`", who.name),
                 message: format!(
-                    "texture {id} does not exist (the scene has {})",
-                    scene.textures.len()
+                    "{what}{id} does not exist (the scene has {})",
+                    self.scene.textures.len()
                 ),
-            })?;
-        let (view, bytes) = upload_texture(device, queue, texture, srgb, max_size)?;
-        texture_bytes += bytes;
-        cache.insert((id, srgb), view.clone());
+            })
+    }
+
+    fn view(&mut self, id: usize, srgb: bool, who: &Material) -> Result<wgpu::TextureView> {
+        if let Some(v) = self.cache.get(&(id, srgb)) {
+            return Ok(v.clone());
+        }
+        let texture = self.texture(id, "texture ", who)?;
+        let max_size = self.device.limits().max_texture_dimension_2d;
+        let (view, bytes) = upload_texture(self.device, self.queue, texture, srgb, max_size)?;
+        self.texture_bytes += bytes;
+        self.cache.insert((id, srgb), view.clone());
         Ok(view)
-    };
-    let mut materials = Vec::with_capacity(scene.materials.len());
-    for m in &scene.materials {
-        let base = match m.base_color_texture {
-            Some(id) => view_of(id, true, m)?,
-            None => white.clone(),
+    }
+
+    /// An sRGB colour map, or white without one.
+    fn colour_view(&mut self, id: Option<usize>, who: &Material) -> Result<wgpu::TextureView> {
+        match id {
+            Some(id) => self.view(id, true, who),
+            None => Ok(self.white.clone()),
+        }
+    }
+
+    /// Material `index`'s tangent-space normal map (a bump map converted to
+    /// one) and whether it is normal-mapped; flat without one.
+    fn normal_view(&mut self, index: usize, m: &Material) -> Result<(wgpu::TextureView, bool)> {
+        let normal_mapped = uses_normal_map(m);
+        let Some(n) = m.normal_map else {
+            return Ok((self.flat_normal.clone(), normal_mapped));
         };
-        let emission = match m.emission_texture {
-            Some(id) => view_of(id, true, m)?,
-            None => white.clone(),
+        if n.kind == NormalMapKind::TangentSpace {
+            return Ok((self.view(n.texture, false, m)?, normal_mapped));
+        }
+        let heights = self.texture(n.texture, "bump texture ", m)?;
+        let Some(units) = crate::bump::units_per_uv(self.scene, index) else {
+            self.warnings.push(format!(
+                "material `{}`: bump map `{}` needs texture coordinates on the \
+                 triangles that use it; drawn without",
+                m.name, heights.name
+            ));
+            return Ok((self.flat_normal.clone(), false));
         };
-        let mut normal_mapped = uses_normal_map(m);
-        let normal = match m.normal_map {
-            Some(n) if n.kind == NormalMapKind::TangentSpace => view_of(n.texture, false, m)?,
-            Some(n) => {
-                let index = materials.len();
-                let heights =
-                    scene
-                        .textures
-                        .get(n.texture)
-                        .ok_or_else(|| RenderError::InvalidScene {
-                            element: format!("material `{}`", m.name),
-                            message: format!(
-                                "bump texture {} does not exist (the scene has {})",
-                                n.texture,
-                                scene.textures.len()
-                            ),
-                        })?;
-                match crate::bump::units_per_uv(scene, index) {
-                    Some(units) => {
-                        let map = crate::bump::normal_map_from_heights(heights, n.scale, units);
-                        let (view, bytes) = upload_texture(device, queue, &map, false, max_size)?;
-                        bump_bytes += bytes;
-                        view
-                    }
-                    None => {
-                        warnings.push(format!(
-                            "material `{}`: bump map `{}` needs texture coordinates on the \
-                             triangles that use it; drawn without",
-                            m.name, heights.name
-                        ));
-                        normal_mapped = false;
-                        flat_normal.clone()
-                    }
-                }
-            }
-            None => flat_normal.clone(),
-        };
+        let map = crate::bump::normal_map_from_heights(heights, n.scale, units);
+        let max_size = self.device.limits().max_texture_dimension_2d;
+        let (view, bytes) = upload_texture(self.device, self.queue, &map, false, max_size)?;
+        self.texture_bytes += bytes;
+        Ok((view, normal_mapped))
+    }
+
+    /// The material's uniform and its `[base, emission, normal]` maps.
+    fn bind_group(
+        &self,
+        layout: &wgpu::BindGroupLayout,
+        m: &Material,
+        [base, emission, normal]: [&wgpu::TextureView; 3],
+    ) -> wgpu::BindGroup {
         let uniform = GpuMaterial {
             base_color: m.base_color.extend(1.0).to_array(),
             emission: m.emission.extend(0.0).to_array(),
@@ -203,12 +246,15 @@ pub fn upload(
                 .map_or(1.0, |n| n.scale),
             _pad: [0; 3],
         };
-        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(&format!("material {}", m.name)),
-            contents: bytemuck::bytes_of(&uniform),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("material {}", m.name)),
+                contents: bytemuck::bytes_of(&uniform),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let view = wgpu::BindingResource::TextureView;
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&format!("material {}", m.name)),
             layout,
             entries: &[
@@ -218,33 +264,23 @@ pub fn upload(
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&base),
+                    resource: view(base),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&emission),
+                    resource: view(emission),
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&normal),
+                    resource: view(normal),
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,
-                    resource: wgpu::BindingResource::Sampler(&sampler),
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
                 },
             ],
-        });
-        materials.push(GpuMaterialBinding {
-            normal_mapped,
-            double_sided: m.double_sided,
-            bind_group,
-        });
+        })
     }
-    Ok(GpuMaterials {
-        materials,
-        texture_bytes: texture_bytes + bump_bytes,
-        warnings,
-    })
 }
 
 fn solid(

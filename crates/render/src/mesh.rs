@@ -141,81 +141,19 @@ pub fn upload(
         element: format!("object `{}`", object.name),
         message,
     };
-    if mesh.normals.len() != mesh.positions.len() {
-        return Err(invalid(format!(
-            "{} normals for {} vertices (meshes must go through Mesh::finish)",
-            mesh.normals.len(),
-            mesh.positions.len()
-        )));
-    }
-    if mesh.material_ids.len() != mesh.triangles.len() {
-        return Err(invalid(format!(
-            "{} material ids for {} triangles",
-            mesh.material_ids.len(),
-            mesh.triangles.len()
-        )));
-    }
+    validate(mesh, scene.materials.len()).map_err(invalid)?;
     let vertex_count = mesh.positions.len();
-    if let Some(bad) = mesh
-        .triangles
-        .iter()
-        .flatten()
-        .find(|&&i| i as usize >= vertex_count)
-    {
-        return Err(invalid(format!(
-            "vertex index {bad} out of range ({vertex_count} vertices)"
-        )));
-    }
-    let materials = scene.materials.len();
-    if let Some(bad) = mesh.material_ids.iter().find(|&&m| m as usize >= materials) {
-        return Err(invalid(format!(
-            "material {bad} does not exist (the scene has {materials})"
-        )));
-    }
-
-    let vertices: Vec<GpuVertex> = (0..vertex_count)
-        .map(|i| GpuVertex {
-            position: mesh.positions[i].to_array(),
-            normal: mesh.normals[i].to_array(),
-            uv: mesh
-                .uvs
-                .as_ref()
-                .and_then(|uv| uv.get(i))
-                .map_or([0.0; 2], |uv| uv.to_array()),
-        })
-        .collect();
-
-    // Counting sort of triangles by material: one draw per material.
-    let mut counts = vec![0u32; materials];
-    for &m in &mesh.material_ids {
-        counts[m as usize] += 1;
-    }
-    let mut starts = vec![0u32; materials];
-    let mut total = 0;
-    for (s, &c) in starts.iter_mut().zip(&counts) {
-        *s = total;
-        total += c;
-    }
-    let mut cursor = starts.clone();
-    let mut indices = vec![0u32; 3 * mesh.triangles.len()];
-    let mut triangle_order = vec![0u32; mesh.triangles.len()];
-    for (t, (tri, &m)) in mesh.triangles.iter().zip(&mesh.material_ids).enumerate() {
-        let slot = cursor[m as usize] as usize;
-        indices[3 * slot..3 * slot + 3].copy_from_slice(tri);
-        triangle_order[slot] = t as u32;
-        cursor[m as usize] += 1;
-    }
-    let draws: Vec<Draw> = (0..materials)
-        .filter(|&m| counts[m] > 0)
-        .map(|m| Draw {
-            material: m,
-            indices: 3 * starts[m]..3 * (starts[m] + counts[m]),
-        })
-        .collect();
-
+    let (indices, triangle_order, draws) = sorted_by_material(mesh, scene.materials.len());
     let wants_tangents = draws
         .iter()
         .any(|d| needs_tangents.get(d.material).copied().unwrap_or(false));
+    let buffer = |what: &str, contents: &[u8], usage| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{} {what}", object.name)),
+            contents,
+            usage,
+        })
+    };
     let tangents = wants_tangents.then(|| {
         let generated;
         let source = match &mesh.tangents {
@@ -226,23 +164,17 @@ pub fn upload(
             }
         };
         let data: Vec<[f32; 4]> = source.iter().map(|t| t.to_array()).collect();
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(&format!("{} tangents", object.name)),
-            contents: bytemuck::cast_slice(&data),
-            usage: wgpu::BufferUsages::VERTEX,
-        })
+        buffer(
+            "tangents",
+            bytemuck::cast_slice(&data),
+            wgpu::BufferUsages::VERTEX,
+        )
     });
-
     let colors = match &mesh.colors {
         Some(c) if c.len() == vertex_count => {
             let data: Vec<[f32; 3]> = c.iter().map(|c| c.to_array()).collect();
-            Some(
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(&format!("{} vertex colours", object.name)),
-                    contents: bytemuck::cast_slice(&data),
-                    usage: wgpu::BufferUsages::STORAGE,
-                }),
-            )
+            let usage = wgpu::BufferUsages::STORAGE;
+            Some(buffer("vertex colours", bytemuck::cast_slice(&data), usage))
         }
         Some(c) => {
             return Err(invalid(format!(
@@ -252,24 +184,23 @@ pub fn upload(
         }
         None => None,
     };
-    let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(&format!("{} vertices", object.name)),
-        contents: bytemuck::cast_slice(&vertices),
-        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
-    });
-    let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(&format!("{} indices", object.name)),
-        contents: bytemuck::cast_slice(&indices),
-        usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE,
-    });
+    let vertex_usage = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
+    let vertex_buffer = buffer(
+        "vertices",
+        bytemuck::cast_slice(&gpu_vertices(mesh)),
+        vertex_usage,
+    );
+    let index_usage = wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE;
+    let index_buffer = buffer("indices", bytemuck::cast_slice(&indices), index_usage);
     let origin = mesh.origin.as_vec3();
-    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(&format!("{} object", object.name)),
-        contents: bytemuck::bytes_of(&GpuObject {
-            origin: [origin.x, origin.y, origin.z, 0.0],
-        }),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
+    let object_data = GpuObject {
+        origin: [origin.x, origin.y, origin.z, 0.0],
+    };
+    let uniform = buffer(
+        "object",
+        bytemuck::bytes_of(&object_data),
+        wgpu::BufferUsages::UNIFORM,
+    );
     let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(&format!("{} object", object.name)),
         layout,
@@ -292,18 +223,104 @@ pub fn upload(
         draws,
         bind_group,
         triangle_order,
-        local_bounds: mesh.triangles.iter().flatten().fold(
-            (
-                glam::Vec3::splat(f32::INFINITY),
-                glam::Vec3::splat(f32::NEG_INFINITY),
-            ),
-            |(lo, hi), &i| {
-                (
-                    lo.min(mesh.positions[i as usize]),
-                    hi.max(mesh.positions[i as usize]),
-                )
-            },
-        ),
+        local_bounds: local_bounds(mesh),
         bytes,
     }))
+}
+
+/// Why `mesh` cannot be drawn with `materials` materials, if it cannot.
+fn validate(mesh: &ivg_scene::Mesh, materials: usize) -> std::result::Result<(), String> {
+    if mesh.normals.len() != mesh.positions.len() {
+        return Err(format!(
+            "{} normals for {} vertices (meshes must go through Mesh::finish)",
+            mesh.normals.len(),
+            mesh.positions.len()
+        ));
+    }
+    if mesh.material_ids.len() != mesh.triangles.len() {
+        return Err(format!(
+            "{} material ids for {} triangles",
+            mesh.material_ids.len(),
+            mesh.triangles.len()
+        ));
+    }
+    let vertex_count = mesh.positions.len();
+    if let Some(bad) = mesh
+        .triangles
+        .iter()
+        .flatten()
+        .find(|&&i| i as usize >= vertex_count)
+    {
+        return Err(format!(
+            "vertex index {bad} out of range ({vertex_count} vertices)"
+        ));
+    }
+    if let Some(bad) = mesh.material_ids.iter().find(|&&m| m as usize >= materials) {
+        return Err(format!(
+            "material {bad} does not exist (the scene has {materials})"
+        ));
+    }
+    Ok(())
+}
+
+fn gpu_vertices(mesh: &ivg_scene::Mesh) -> Vec<GpuVertex> {
+    (0..mesh.positions.len())
+        .map(|i| GpuVertex {
+            position: mesh.positions[i].to_array(),
+            normal: mesh.normals[i].to_array(),
+            uv: mesh
+                .uvs
+                .as_ref()
+                .and_then(|uv| uv.get(i))
+                .map_or([0.0; 2], |uv| uv.to_array()),
+        })
+        .collect()
+}
+
+/// Counting sort of triangles by material, one draw per material: the
+/// index buffer, each sorted slot's original triangle, and the draws.
+fn sorted_by_material(mesh: &ivg_scene::Mesh, materials: usize) -> (Vec<u32>, Vec<u32>, Vec<Draw>) {
+    let mut counts = vec![0u32; materials];
+    for &m in &mesh.material_ids {
+        counts[m as usize] += 1;
+    }
+    let mut starts = vec![0u32; materials];
+    let mut total = 0;
+    for (s, &c) in starts.iter_mut().zip(&counts) {
+        *s = total;
+        total += c;
+    }
+    let mut cursor = starts.clone();
+    let mut indices = vec![0u32; 3 * mesh.triangles.len()];
+    let mut triangle_order = vec![0u32; mesh.triangles.len()];
+    for (t, (tri, &m)) in mesh.triangles.iter().zip(&mesh.material_ids).enumerate() {
+        let slot = cursor[m as usize] as usize;
+        indices[3 * slot..3 * slot + 3].copy_from_slice(tri);
+        triangle_order[slot] = t as u32;
+        cursor[m as usize] += 1;
+    }
+    let draws = (0..materials)
+        .filter(|&m| counts[m] > 0)
+        .map(|m| Draw {
+            material: m,
+            indices: 3 * starts[m]..3 * (starts[m] + counts[m]),
+        })
+        .collect();
+    (indices, triangle_order, draws)
+}
+
+/// The bounds of the vertices the triangles use, in the mesh's frame.
+fn local_bounds(mesh: &ivg_scene::Mesh) -> (glam::Vec3, glam::Vec3) {
+    mesh.triangles.iter().flatten().fold(
+        (
+            glam::Vec3::splat(f32::INFINITY),
+            glam::Vec3::splat(f32::NEG_INFINITY),
+        ),
+        |(lo, hi), &i| {
+            (
+                lo.min(mesh.positions[i as usize]),
+                hi.max(mesh.positions[i as usize]),
+            )
+        },
+    )
 }
