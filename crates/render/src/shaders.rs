@@ -1,34 +1,35 @@
-//! The WGSL sources, one file per feature in the workspace's `shaders/`.
+//! The WGSL sources, one file per feature in the crate's `shaders/` folder
+//! (inside the crate, so that `cargo package -p ivg-render` carries them).
 
 /// `shaders/basis.wgsl` and `shaders/grid.wgsl`: grid lookup and the
 /// reconstruction bases (and the compute twin for tests).
 pub const GRID: &str = concat!(
-    include_str!("../../../shaders/basis.wgsl"),
-    include_str!("../../../shaders/grid.wgsl")
+    include_str!("../shaders/basis.wgsl"),
+    include_str!("../shaders/grid.wgsl")
 );
 /// `shaders/basis.wgsl`: the reconstruction bases, prepended to `grid.wgsl`.
-pub const BASIS: &str = include_str!("../../../shaders/basis.wgsl");
+pub const BASIS: &str = include_str!("../shaders/basis.wgsl");
 /// The direct-pass module: `shaders/basis.wgsl`, `shaders/grid.wgsl`, `shaders/apo.wgsl` and
 /// `shaders/atlas.wgsl` followed by `shaders/direct.wgsl` (direct light,
 /// shadow lookups, materials, the grid lookup under `HAS_GRIDS` and the
 /// detail lookups under `HAS_APO` / `HAS_ATLAS`). WGSL has no includes; see
 /// [`PRELUDES`].
 pub const DIRECT: &str = concat!(
-    include_str!("../../../shaders/basis.wgsl"),
-    include_str!("../../../shaders/grid.wgsl"),
-    include_str!("../../../shaders/apo.wgsl"),
-    include_str!("../../../shaders/atlas.wgsl"),
-    include_str!("../../../shaders/direct.wgsl")
+    include_str!("../shaders/basis.wgsl"),
+    include_str!("../shaders/grid.wgsl"),
+    include_str!("../shaders/apo.wgsl"),
+    include_str!("../shaders/atlas.wgsl"),
+    include_str!("../shaders/direct.wgsl")
 );
 /// `shaders/shadow.wgsl`: the depth-only shadow pass.
-pub const SHADOW: &str = include_str!("../../../shaders/shadow.wgsl");
+pub const SHADOW: &str = include_str!("../shaders/shadow.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
-pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
+pub const TONEMAP: &str = include_str!("../shaders/tonemap.wgsl");
 
 /// `shaders/apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
-pub const APO: &str = include_str!("../../../shaders/apo.wgsl");
+pub const APO: &str = include_str!("../shaders/apo.wgsl");
 /// `shaders/atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.
-pub const ATLAS: &str = include_str!("../../../shaders/atlas.wgsl");
+pub const ATLAS: &str = include_str!("../shaders/atlas.wgsl");
 
 /// Files prepended to a shader file to form its module.
 pub const PRELUDES: [(&str, &[&str]); 2] = [
@@ -75,7 +76,7 @@ mod tests {
 
     #[test]
     fn every_shader_file_is_listed_and_current() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
         let mut found = 0;
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
