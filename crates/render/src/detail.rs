@@ -752,15 +752,7 @@ mod tests {
     use super::*;
 
     fn validate(source: &str) -> naga::Module {
-        let module = naga::front::wgsl::parse_str(source)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
-        module
+        crate::shaders::check_wgsl(source).unwrap_or_else(|e| panic!("{e}"))
     }
 
     #[test]

@@ -51,20 +51,26 @@ pub const ALL: [(&str, &str); 7] = [
     ("tonemap.wgsl", TONEMAP),
 ];
 
+/// Parses and validates WGSL with naga (all validation flags, default
+/// capabilities: what wgpu's defaults accept), or the diagnostic as text.
+/// The one validator of ivg's shader tests, and a check for edited shaders.
+pub fn check_wgsl(source: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(source))?;
+    Ok(module)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn validate(name: &str, source: &str) -> naga::Module {
-        let module = naga::front::wgsl::parse_str(source)
-            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        module
+        check_wgsl(source).unwrap_or_else(|e| panic!("{name}: {e}"))
     }
 
     #[test]
@@ -262,16 +268,6 @@ mod tests {
     fn naga_rejects_a_broken_shader() {
         // The validation above must be able to fail: a type error is caught.
         let broken = DIRECT.replace("return t * t;", "return vec2<f32>(t);");
-        let module = naga::front::wgsl::parse_str(&broken);
-        let rejected = match module {
-            Err(_) => true,
-            Ok(m) => naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::default(),
-            )
-            .validate(&m)
-            .is_err(),
-        };
-        assert!(rejected);
+        assert!(check_wgsl(&broken).is_err());
     }
 }

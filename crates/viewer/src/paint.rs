@@ -349,13 +349,7 @@ mod tests {
 
     #[test]
     fn blit_shader_validates_with_naga() {
-        let module = naga::front::wgsl::parse_str(BLIT_WGSL).unwrap();
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        )
-        .validate(&module)
-        .unwrap();
+        let module = ivg_render::shaders::check_wgsl(BLIT_WGSL).unwrap();
         let entries: Vec<_> = module
             .entry_points
             .iter()
