@@ -26,7 +26,7 @@ use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use ivg_apo::{ApoParams, AtlasParams, NormalSource, Transfer, TransferParams};
+use ivg_apo::{ApoParams, AtlasParams};
 use ivg_bake::{BakeReport, BakeSettings, BakedGrid};
 use ivg_scene::Scene;
 use ivg_scene::simplify::ObjectSimplification;
@@ -360,7 +360,7 @@ impl DetailParams {
 #[derive(Debug)]
 pub struct DetailOutcome {
     /// One entry per object that got structures.
-    pub objects: Vec<crate::cache::ObjectStructures>,
+    pub objects: Vec<ivg_apo::DetailStructures>,
     /// Objects that ask for detail and could not get it, and why.
     pub skipped: Vec<String>,
     /// Wall-clock seconds of the job.
@@ -418,60 +418,21 @@ pub fn build_detail(
             Err(e) => cache_error = Some(e),
         }
     }
-    let check = || {
-        if cancel.load(Ordering::Relaxed) {
-            Err("detail build cancelled".to_string())
-        } else {
-            Ok(())
-        }
-    };
     let mut objects = Vec::new();
     for (f, s, error) in wanted {
-        check()?;
         progress.stage(&format!("{}: full-mesh BVH", f.name));
-        let extent = f.mesh.bounds().size().max_element();
-        let transfer = Transfer::new(&f.mesh, TransferParams::from_error(error, extent))
-            .map_err(|e| format!("object `{}`: {e}", f.name))?;
-        let report = |what: &str| {
-            let name = f.name.clone();
-            let what = what.to_string();
-            move |p: ivg_apo::Progress| {
-                let stage = format!("{name}: {what} {}", p.stage);
-                if progress.stage_name() != stage {
-                    progress.stage(&stage);
-                }
-                progress.set((p.fraction.clamp(0.0, 1.0) * 1000.0) as u64, 1000);
+        let report = |structure: &str, p: ivg_apo::Progress| {
+            let stage = format!("{}: {structure} {}", f.name, p.stage);
+            if progress.stage_name() != stage {
+                progress.stage(&stage);
             }
+            progress.set((p.fraction.clamp(0.0, 1.0) * 1000.0) as u64, 1000);
         };
-        let apo = if f.detail.apo {
-            check()?;
-            let (apo, _) =
-                ivg_apo::build_apo_with_progress(&transfer, &s.mesh, &params.apo, &report("APO"))
-                    .map_err(|e| format!("object `{}`: APO: {e}", f.name))?;
-            Some(apo)
-        } else {
-            None
-        };
-        let atlas = if f.detail.atlas {
-            check()?;
-            let (atlas, _) = ivg_apo::build_atlas_with_progress(
-                NormalSource::Full(&transfer),
-                &s.mesh,
-                &params.atlas,
-                &report("atlas"),
-            )
-            .map_err(|e| format!("object `{}`: atlas: {e}", f.name))?;
-            Some(atlas)
-        } else {
-            None
-        };
-        objects.push(crate::cache::ObjectStructures {
-            object: f.name.clone(),
-            apo,
-            atlas,
-        });
+        let params = (&params.apo, &params.atlas);
+        let built = ivg_apo::build_object_detail(f, &s.mesh, error, params, &report, cancel)
+            .map_err(|e| e.to_string())?;
+        objects.push(built.into_structures(&f.name));
     }
-    check()?;
     progress.stage("writing the cache");
     let cached = match &cache_root {
         Some(root) => {
@@ -664,7 +625,7 @@ mod tests {
             .set_detail(&statue.object, statue.apo.as_ref(), statue.atlas.as_ref())
             .unwrap();
         for mode in [crate::settings::Detail::Apo, crate::settings::Detail::Atlas] {
-            assert_eq!(renderer.detail_objects(mode.render_mode()), ["statue"]);
+            assert_eq!(renderer.detail_objects(mode.detail_mode()), ["statue"]);
             let mut view = crate::paint::ViewportGpu::new(
                 &gpu.device,
                 wgpu::TextureFormat::Rgba8Unorm,

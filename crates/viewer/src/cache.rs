@@ -2,9 +2,9 @@
 //! scene opened a second time shows its indirect light at once.
 //!
 //! Layout: `$XDG_CACHE_HOME/ivg/grids/<key>/` (else `~/.cache/ivg/...`),
-//! where `<key>` is 16 hex digits of [`scene_key`], holding one OpenEXR grid
-//! file per object ([`ivg_bake::write_grid`], f32) named
-//! `<index>-<object>.exr`. A folder is written under a temporary name and
+//! where `<key>` is 16 hex digits of [`scene_key`], holding the grid folder
+//! of the bake as `ivg bake` writes one ([`ivg_bake::write_grid_folder`],
+//! f32, `<object>.exr`). A folder is written under a temporary name and
 //! renamed when complete, so a killed viewer never leaves a half cache that
 //! a later start would trust.
 //!
@@ -19,15 +19,14 @@
 //! Detail structures (APO, atlas) sit beside the grids in
 //! `.../ivg/grids/detail-<key>/`, keyed by [`detail_key`] (the full and the
 //! simplified mesh of every object that asks for detail, and the APO and
-//! atlas parameters), one `<object>.apo` / `<object>.atlas` per object in the
-//! formats `ivg detail` writes ([`ivg_apo::write_apo`],
-//! [`ivg_apo::write_atlas`], named by [`ivg_apo::detail_file`]), so a folder
-//! from the cache can also be given to `ivg render --detail`. They are
+//! atlas parameters), the detail folder `ivg detail` writes
+//! ([`ivg_apo::write_detail_folder`]), so a folder from the cache can also be
+//! given to `ivg render --detail`. They are
 //! written and renamed the same way as grid entries.
 
 use std::path::{Path, PathBuf};
 
-use ivg_apo::{Apo, ApoParams, Atlas, AtlasParams};
+use ivg_apo::{ApoParams, AtlasParams, DetailStructures};
 use ivg_bake::{BakeSettings, BakedGrid, Precision};
 use ivg_scene::Scene;
 
@@ -90,7 +89,7 @@ pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>, String> {
     if !dir.is_dir() {
         return Ok(None);
     }
-    ivg_render::grid::read_grid_dir(&dir)
+    ivg_bake::read_grid_folder(&dir, glam::DVec3::ZERO)
         .map(Some)
         .map_err(|e| e.to_string())
 }
@@ -99,11 +98,9 @@ pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>, String> {
 /// viewer finished the same entry first, its copy is kept.
 pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf, String> {
     write_entry(root, &entry_dir(root, key), |tmp| {
-        for (i, grid) in grids.iter().enumerate() {
-            let path = tmp.join(format!("{i:03}-{}.exr", file_safe(&grid.layout.object)));
-            ivg_bake::write_grid(&path, grid, Precision::F32).map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        ivg_bake::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)
+            .map(drop)
+            .map_err(|e| e.to_string())
     })
 }
 
@@ -134,17 +131,6 @@ fn write_entry(
     result
 }
 
-/// One object's detail structures.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ObjectStructures {
-    /// The object's name.
-    pub object: String,
-    /// Its APO, if it asks for one.
-    pub apo: Option<Apo>,
-    /// Its atlas, if it asks for one.
-    pub atlas: Option<Atlas>,
-}
-
 /// The folder of the detail entry `key` under `root`.
 pub fn detail_dir(root: &Path, key: u64) -> PathBuf {
     root.join(format!("detail-{key:016x}"))
@@ -154,20 +140,12 @@ pub fn detail_dir(root: &Path, key: u64) -> PathBuf {
 pub fn write_detail(
     root: &Path,
     key: u64,
-    objects: &[ObjectStructures],
+    objects: &[DetailStructures],
 ) -> Result<PathBuf, String> {
     write_entry(root, &detail_dir(root, key), |tmp| {
-        for o in objects {
-            if let Some(apo) = &o.apo {
-                ivg_apo::write_apo(&ivg_apo::detail_file(tmp, &o.object, "apo"), apo)
-                    .map_err(|e| e.to_string())?;
-            }
-            if let Some(atlas) = &o.atlas {
-                ivg_apo::write_atlas(&ivg_apo::detail_file(tmp, &o.object, "atlas"), atlas)
-                    .map_err(|e| e.to_string())?;
-            }
-        }
-        Ok(())
+        ivg_apo::write_detail_folder(tmp, objects)
+            .map(drop)
+            .map_err(|e| e.to_string())
     })
 }
 
@@ -178,49 +156,14 @@ pub fn read_detail(
     root: &Path,
     key: u64,
     objects: &[&str],
-) -> Result<Option<Vec<ObjectStructures>>, String> {
+) -> Result<Option<Vec<DetailStructures>>, String> {
     let dir = detail_dir(root, key);
     if !dir.is_dir() {
         return Ok(None);
     }
-    let read = |object: &str, ext: &str| {
-        let path = ivg_apo::detail_file(&dir, object, ext);
-        path.is_file().then_some(path)
-    };
-    objects
-        .iter()
-        .map(|&object| {
-            let apo = read(object, "apo")
-                .map(|p| ivg_apo::read_apo(&p))
-                .transpose()
-                .map_err(|e| e.to_string())?;
-            let atlas = read(object, "atlas")
-                .map(|p| ivg_apo::read_atlas(&p))
-                .transpose()
-                .map_err(|e| e.to_string())?;
-            Ok(ObjectStructures {
-                object: object.to_string(),
-                apo,
-                atlas,
-            })
-        })
-        .collect::<Result<Vec<_>, String>>()
+    ivg_apo::read_detail_folder(&dir, objects.iter().copied())
         .map(Some)
-}
-
-/// `name` with anything but ASCII letters, digits, `-` and `_` replaced,
-/// at most 64 characters.
-fn file_safe(name: &str) -> String {
-    name.chars()
-        .take(64)
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -314,12 +257,12 @@ mod tests {
             ivg_apo::build_atlas(ivg_apo::NormalSource::Full(&transfer), mesh, &atlas_params)
                 .unwrap();
         let objects = vec![
-            ObjectStructures {
+            DetailStructures {
                 object: "statue / 1".into(),
                 apo: Some(apo),
                 atlas: Some(atlas),
             },
-            ObjectStructures {
+            DetailStructures {
                 object: "no structures".into(),
                 apo: None,
                 atlas: None,
@@ -361,9 +304,16 @@ mod tests {
         assert_eq!(dir, entry_dir(&root, 7));
         let back = read(&root, 7).unwrap().unwrap();
         assert_eq!(back.len(), baked.grids.len());
-        for (a, b) in back.iter().zip(&baked.grids) {
-            assert_eq!(a.layout.object, b.layout.object);
-            assert_eq!(a.irradiance, b.irradiance);
+        // A grid folder is read in file-name order; grids are matched to
+        // objects by name.
+        for b in &baked.grids {
+            let a = back.iter().find(|a| a.layout.object == b.layout.object);
+            assert_eq!(
+                a.map(|a| &a.irradiance),
+                Some(&b.irradiance),
+                "{}",
+                b.layout.object
+            );
         }
         // No temporary folder is left beside the entry.
         let names: Vec<_> = std::fs::read_dir(&root)

@@ -187,7 +187,7 @@ impl ViewportGpu {
             height,
         };
         let options = RenderOptions {
-            detail: detail.render_mode(),
+            detail: detail.detail_mode(),
             ..*options
         };
         let start = Instant::now();

@@ -72,7 +72,7 @@ impl GpuStats {
             error: gpu.error.clone(),
             grid_objects: r.grid_objects().into_iter().map(str::to_string).collect(),
             detail_objects: r
-                .detail_objects(detail.render_mode())
+                .detail_objects(detail.detail_mode())
                 .into_iter()
                 .map(str::to_string)
                 .collect(),
@@ -262,7 +262,7 @@ fn detail_section(ui: &mut egui::Ui, v: &mut Viewer, stats: Option<&GpuStats>, a
     egui::CollapsingHeader::new("Detail")
         .default_open(true)
         .show(ui, |ui| {
-            for d in Detail::ALL {
+            for d in crate::settings::PANEL_ORDER {
                 let asked = v.current.as_ref().is_none_or(|c| c.scene.wants_detail(d));
                 let enabled = !d.needs_structures() || asked;
                 let response = ui

@@ -53,51 +53,24 @@ impl Light {
     }
 }
 
-/// Which geometry and normals the viewport draws. New detail modes are new
-/// variants here; `match`es on it say what else each needs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Detail {
-    /// The simplified meshes the grids were baked on (fast).
-    #[default]
-    Simplified,
-    /// The full, unsimplified scans (slow, the reference look).
-    Full,
-    /// The simplified meshes with the full scans' normals from each object's
-    /// APO (octree normal texture), built in the background when missing.
-    Apo,
-    /// The simplified meshes with the full scans' normals from each object's
-    /// triangle-packed normal atlas, built in the background when missing.
-    Atlas,
-}
+/// Which geometry and normals the viewport draws: the renderer's four modes.
+pub use ivg_render::GeometryMode as Detail;
 
-impl Detail {
-    /// All choices, in panel order.
-    pub const ALL: [Detail; 4] = [Detail::Simplified, Detail::Apo, Detail::Atlas, Detail::Full];
+/// The detail modes in the panel's order (fast to slow).
+pub const PANEL_ORDER: [Detail; 4] = [Detail::Simplified, Detail::Apo, Detail::Atlas, Detail::Full];
 
-    /// Label in the detail panel.
-    pub fn label(self) -> &'static str {
-        match self {
-            Detail::Simplified => "simplified geometry",
-            Detail::Full => "full geometry",
-            Detail::Apo => "simplified + APO normals",
-            Detail::Atlas => "simplified + atlas normals",
-        }
+/// A [`Detail`] in the settings file as its name (`simplified`, `apo`,
+/// `atlas`, `full`).
+mod detail_by_name {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(d: &super::Detail, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(d.name())
     }
 
-    /// The renderer's normal source (the full renderer draws its own
-    /// normals: [`ivg_render::DetailMode::Simplified`]).
-    pub fn render_mode(self) -> ivg_render::DetailMode {
-        match self {
-            Detail::Simplified | Detail::Full => ivg_render::DetailMode::Simplified,
-            Detail::Apo => ivg_render::DetailMode::Apo,
-            Detail::Atlas => ivg_render::DetailMode::Atlas,
-        }
-    }
-
-    /// Whether this mode needs detail structures built from the full scans.
-    pub fn needs_structures(self) -> bool {
-        matches!(self, Detail::Apo | Detail::Atlas)
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<super::Detail, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -119,6 +92,7 @@ pub struct Settings {
     /// Linear exposure multiplier (> 0).
     pub exposure: f32,
     /// Geometry drawn.
+    #[serde(with = "detail_by_name")]
     pub detail: Detail,
     /// Fly mode (WASD + mouse look) instead of orbiting.
     pub fly: bool,
@@ -282,7 +256,7 @@ mod tests {
 
     #[test]
     fn every_detail_mode_round_trips_by_its_file_name() {
-        for (d, name) in Detail::ALL
+        for (d, name) in PANEL_ORDER
             .into_iter()
             .zip(["simplified", "apo", "atlas", "full"])
         {
