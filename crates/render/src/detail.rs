@@ -531,42 +531,10 @@ impl DetailBindings {
     }
 }
 
-/// The evaluator's compute entry points, appended to `APO + ATLAS`.
-/// Group 0: the queries (read-only storage) and the results.
-pub const EVALUATOR_SOURCE: &str = r#"
-struct EvalApoQuery { position: vec3<f32>, pad0: f32, normal: vec3<f32>, pad1: f32 }
-struct EvalApoResult { normal: vec3<f32>, word: u32 }
-struct EvalAtlasQuery { bary: vec3<f32>, triangle: u32 }
-
-@group(0) @binding(0) var<storage, read> apo_queries: array<EvalApoQuery>;
-@group(0) @binding(1) var<storage, read_write> apo_results: array<EvalApoResult>;
-@group(1) @binding(0) var<storage, read> atlas_queries: array<EvalAtlasQuery>;
-@group(1) @binding(1) var<storage, read_write> atlas_results: array<vec4<f32>>;
-
-@compute @workgroup_size(64)
-fn eval_apo(@builtin(global_invocation_id) id: vec3<u32>) {
-    let i = id.x;
-    if i >= arrayLength(&apo_queries) {
-        return;
-    }
-    let q = apo_queries[i];
-    apo_results[i] = EvalApoResult(apo_lookup(q.position, q.normal), apo_lookup_word(q.position));
-}
-
-@compute @workgroup_size(64)
-fn eval_atlas(@builtin(global_invocation_id) id: vec3<u32>) {
-    let i = id.x;
-    if i >= arrayLength(&atlas_queries) {
-        return;
-    }
-    let q = atlas_queries[i];
-    atlas_results[i] = vec4<f32>(atlas_lookup(q.triangle, q.bary), 0.0);
-}
-"#;
-
-/// The full evaluator shader: `APO + ATLAS + EVALUATOR_SOURCE`.
+/// The full evaluator shader (`shaders/detail_eval.wgsl` after the APO and
+/// atlas lookups).
 pub fn evaluator_shader() -> String {
-    format!("{}\n{}\n{}", shaders::APO, shaders::ATLAS, EVALUATOR_SOURCE)
+    shaders::DETAIL_EVAL.to_string()
 }
 
 const WORKGROUP: u32 = 64;

@@ -31,20 +31,30 @@ pub const APO: &str = include_str!("../shaders/apo.wgsl");
 /// `shaders/atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.
 pub const ATLAS: &str = include_str!("../shaders/atlas.wgsl");
 
+/// `shaders/detail_eval.wgsl` after the APO and atlas lookups: the GPU side
+/// of [`crate::detail::evaluate_apo`] and [`crate::detail::evaluate_atlas`].
+pub const DETAIL_EVAL: &str = concat!(
+    include_str!("../shaders/apo.wgsl"),
+    include_str!("../shaders/atlas.wgsl"),
+    include_str!("../shaders/detail_eval.wgsl")
+);
+
 /// Files prepended to a shader file to form its module.
-pub const PRELUDES: [(&str, &[&str]); 2] = [
+pub const PRELUDES: [(&str, &[&str]); 3] = [
     (
         "direct.wgsl",
         &["basis.wgsl", "grid.wgsl", "apo.wgsl", "atlas.wgsl"],
     ),
     ("grid.wgsl", &["basis.wgsl"]),
+    ("detail_eval.wgsl", &["apo.wgsl", "atlas.wgsl"]),
 ];
 
 /// Every shader module with its file name.
-pub const ALL: [(&str, &str); 7] = [
+pub const ALL: [(&str, &str); 8] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
     ("basis.wgsl", BASIS),
+    ("detail_eval.wgsl", DETAIL_EVAL),
     ("direct.wgsl", DIRECT),
     ("grid.wgsl", GRID),
     ("shadow.wgsl", SHADOW),
