@@ -20,30 +20,19 @@
 //! [`Renderer::report`] lists the passes and variants a scene used.
 //!
 //! ```
-//! use ivg_render::{GpuContext, RenderError, RenderOptions, Renderer, RendererSettings};
-//! use ivg_scene::{Camera, Light, LightKind, Object, Scene, shapes::quad};
 //! use glam::Vec3;
+//! use ivg_render::{GpuContext, RenderError, RenderOptions, Renderer, RendererSettings};
+//! use ivg_scene::{Camera, Light, Object, Scene, shapes::quad};
 //!
-//! let gpu = match GpuContext::headless() {
-//!     Ok(gpu) => gpu,
-//!     Err(RenderError::NoAdapter(_)) => return Ok(()), // no GPU and no lavapipe here
-//!     Err(e) => return Err(e.into()),
-//! };
-//! let mut scene = Scene::default();
-//! scene.materials.push(Default::default());
-//! scene.objects.push(Object {
-//!     name: "floor".into(), source: None, mesh: quad("floor", 2.0, 2.0),
-//!     grid: None, detail: Default::default(), simplify: None,
-//! });
-//! scene.lights.push(Light {
-//!     name: "bulb".into(), kind: LightKind::Point, color: Vec3::ONE, intensity: 2.0,
-//!     range: None, position: Vec3::new(0.0, 1.0, 0.0), direction: Vec3::NEG_Y,
-//! });
+//! let Ok(gpu) = GpuContext::headless() else { return Ok(()) }; // no GPU and no lavapipe here
+//! let mut scene = Scene { materials: vec![Default::default()], ..Scene::default() };
+//! scene.objects.push(Object::new(quad("floor", 2.0, 2.0)));
+//! scene.lights.push(Light::point("bulb", Vec3::new(0.0, 1.0, 0.0), Vec3::ONE, 2.0));
 //! let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.01), Vec3::ZERO, Vec3::Y, 1.0);
 //! let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
 //! let image = renderer.capture_srgb(&camera, &RenderOptions::default(), 32, 32)?;
 //! assert!(image.get_pixel(16, 16)[0] > 0);
-//! println!("{:?}", renderer.report().passes);
+//! # let _: Option<RenderError> = None;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

@@ -46,6 +46,20 @@ pub struct Light {
 }
 
 impl Light {
+    /// A point light at `position` of `intensity` candela and linear `color`,
+    /// without a range.
+    pub fn point(name: &str, position: Vec3, color: Vec3, intensity: f32) -> Light {
+        Light {
+            name: name.to_string(),
+            kind: LightKind::Point,
+            color,
+            intensity,
+            range: None,
+            position,
+            direction: Vec3::NEG_Y,
+        }
+    }
+
     /// Whether this light casts light from a position (point or spot).
     pub fn is_positional(&self) -> bool {
         !matches!(self.kind, LightKind::Directional)

@@ -233,6 +233,29 @@ pub struct Object {
     pub simplify: Option<SimplifyTarget>,
 }
 
+impl Object {
+    /// An object of `mesh`, named as the mesh, with no grid, no detail and
+    /// no simplification (set those fields, or use [`Object::with_grid`]).
+    pub fn new(mesh: Mesh) -> Object {
+        Object {
+            name: mesh.name.clone(),
+            source: None,
+            mesh,
+            grid: None,
+            detail: DetailSpec::default(),
+            simplify: None,
+        }
+    }
+
+    /// The same object with `grid`.
+    pub fn with_grid(self, grid: GridSpec) -> Object {
+        Object {
+            grid: Some(grid),
+            ..self
+        }
+    }
+}
+
 /// A complete scene.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
