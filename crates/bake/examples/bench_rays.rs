@@ -1,37 +1,33 @@
-//! Benchmark (not a test): rays per second of the whole baker against raw
-//! obvhs traversal of comparable rays, measured side by side in one run.
+//! Benchmark (not a test): the whole baker against raw obvhs traversal on
+//! the bake's own first-segment rays, measured side by side in one run
+//! ([`ivg_bake::bench`]; `ivg bench bake SCENE` does the same for a scene
+//! file).
 //!
 //! ```text
-//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS]
+//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS] [VERTICES]
 //! ```
 //!
 //! Scene: a tessellated room (walls facing inward), an icosphere statue with
-//! a 3D grid, a ceiling lamp (emissive), a spot light and a dim sky. Rays of
-//! the raw runs are the bake's own first segments (grid vertices × uniform
-//! sphere directions), traced (1) by obvhs's `ray_traverse` with its own
-//! Möller–Trumbore test, (2) by [`Tracer::closest_hit`] (same traversal,
-//! watertight test, barycentrics) and (3) as occlusion queries.
+//! a 12³ grid, a ceiling lamp (emissive), a spot light and a dim sky; no
+//! asset files, so it also serves for callgrind runs on a reduced scene
+//! (`valgrind --tool=callgrind ... bench_rays 64 3 64`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
-
 use common::*;
 use glam::Vec3;
-use ivg_bake::sampling::{Rng, SphereSequence};
-use ivg_bake::trace::Tracer;
-use ivg_bake::{BakeSettings, bake};
+use ivg_bake::BakeSettings;
+use ivg_bake::bench::BenchOptions;
 use ivg_scene::{GridSpec, LightKind};
-use rayon::prelude::*;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let samples: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(256);
     let subdivisions: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(5);
+    let vertices: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(1728);
 
     let room = box_mesh(
         Vec3::new(-3.0, 0.0, -3.0),
@@ -81,62 +77,10 @@ fn main() {
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    println!(
-        "CPU: {cpu}; {} rayon threads; {} triangles; {} samples/vertex",
-        rayon::current_num_threads(),
-        s.triangle_count(),
-        samples
-    );
-
-    let out = bake(&s, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
-    let r = &out.report;
-    println!(
-        "baker:        {:>8.2} Mrays/s  ({} rays, {} paths, {:.2} s, {:.1} rays/path)",
-        r.rays_per_second / 1e6,
-        r.rays,
-        r.paths,
-        r.seconds,
-        r.rays as f64 / r.paths as f64
-    );
-
-    let tracer = Tracer::new(&s).unwrap();
-    let points = out.grids[0].layout.positions();
-    let rays: Vec<(Vec3, Vec3)> = points
-        .iter()
-        .enumerate()
-        .flat_map(|(v, &p)| {
-            let mut rng = Rng::for_item(7, 0, v as u64);
-            let seq = SphereSequence::new(&mut rng);
-            (0..samples)
-                .map(move |i| (p, seq.direction(i)))
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    let time = |f: &(dyn Fn(&(Vec3, Vec3)) -> bool + Sync)| {
-        let t = Instant::now();
-        let hits = rays.par_iter().filter(|r| f(r)).count();
-        (rays.len() as f64 / t.elapsed().as_secs_f64(), hits)
+    println!("CPU: {cpu}; {} rayon threads", rayon::current_num_threads());
+    let options = BenchOptions {
+        vertices,
+        ..BenchOptions::default()
     };
-    let (raw, raw_hits) = time(&|&(o, d)| tracer.raw_obvhs_hit(o, d, f32::INFINITY).is_some());
-    let (ours, our_hits) = time(&|&(o, d)| tracer.closest_hit(o, d, f32::INFINITY).is_some());
-    let (occ, occ_hits) = time(&|&(o, d)| tracer.occluded(o, d, f32::INFINITY));
-    println!(
-        "raw obvhs:    {:>8.2} Mrays/s  (closest hit, obvhs Möller–Trumbore, {} of {} hit)",
-        raw / 1e6,
-        raw_hits,
-        rays.len()
-    );
-    println!(
-        "Tracer hit:   {:>8.2} Mrays/s  (closest hit, watertight + barycentrics, {our_hits} hit)",
-        ours / 1e6
-    );
-    println!(
-        "Tracer occl.: {:>8.2} Mrays/s  (any hit, {occ_hits} hit)",
-        occ / 1e6
-    );
-    println!(
-        "ratios: baker / raw obvhs = {:.2}, watertight / raw obvhs = {:.2}",
-        r.rays_per_second / raw,
-        ours / raw
-    );
+    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
 }

@@ -50,6 +50,7 @@ use crate::fill::fill_invalid;
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout, irradiance_index};
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats, effects_summary};
 use crate::sampling::{Rng, SphereSequence};
+use crate::stages::{self, Stage};
 
 /// Bake parameters. Units: scene units (metres) and the scene's radiance units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -291,8 +292,19 @@ impl<'a> Baker<'a> {
         &self.tracer
     }
 
+    /// The settings it bakes with.
+    pub fn settings(&self) -> &BakeSettings {
+        &self.settings
+    }
+
+    /// Seconds it took to build the BVH and light tables.
+    pub fn setup_seconds(&self) -> f64 {
+        self.setup_seconds
+    }
+
     /// Estimates one point, as vertex `index` of grid `group` (the RNG stream).
     pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
+        let _stage = stages::enter(Stage::Accumulation);
         let s = &self.settings;
         let params = s.path_params();
         let mut rng = Rng::for_item(s.seed, group, index);
@@ -305,10 +317,15 @@ impl<'a> Baker<'a> {
         let mut nan = 0u64;
         let mut stats = TraceStats::default();
         for i in 0..n {
-            let w = seq.direction(i);
-            let (l, first) = self
-                .tracer
-                .incoming(point, w, &params, &mut rng, &mut stats);
+            let w = {
+                let _s = stages::enter(Stage::Sampling);
+                seq.direction(i)
+            };
+            let (l, first) = {
+                let _s = stages::enter(Stage::Shading);
+                self.tracer
+                    .incoming(point, w, &params, &mut rng, &mut stats)
+            };
             if first == FirstHit::Back {
                 back += 1;
             }

@@ -21,7 +21,8 @@
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
-//! [`exr_file`] (grid and image files), [`reference`] (reference images)
+//! [`exr_file`] (grid and image files), [`reference`] (reference images),
+//! [`bench`] and [`stages`] (the baker against its BVH, where its time goes)
 //! and [`accuracy`] (probe points, two-half references and the noise-free
 //! error estimator).
 //!
@@ -73,6 +74,7 @@
 pub mod accuracy;
 pub mod bake;
 pub mod basis;
+pub mod bench;
 pub mod budget;
 pub mod checkpoint;
 pub mod error;
@@ -84,6 +86,7 @@ pub mod path;
 pub mod reference;
 pub mod sampling;
 pub mod shard;
+pub mod stages;
 pub mod trace;
 
 pub use bake::{

@@ -39,6 +39,7 @@ use ivg_scene::{Light, LightKind, Material, Scene};
 
 use crate::error::{BakeError, Result};
 use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
+use crate::stages::{self, Stage};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
 
 /// What a path's first segment found (for the back-face ratio).
@@ -316,6 +317,7 @@ impl<'a> PathTracer<'a> {
             }
             let p = offset_ray_origin(hit.point, n);
             let brdf = albedo * FRAC_1_PI;
+            let nee = stages::enter(Stage::Nee);
             for light in &self.scene.lights {
                 let (e, wl, _) = light.incident(hit.point);
                 let cos = n.dot(wl);
@@ -335,6 +337,8 @@ impl<'a> PathTracer<'a> {
             if let Some(em) = &self.emitters {
                 radiance += beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
             }
+            drop(nee);
+            let _sampling = stages::enter(Stage::Sampling);
             let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
             let cos = nd.dot(n);
             if cos <= 0.0 {

@@ -69,6 +69,7 @@ use ivg_scene::Scene;
 use obvhs::{BvhBuildParams, aabb::Aabb as BvhAabb, cwbvh::CwBvh, ray::Ray};
 
 use crate::error::{BakeError, Result};
+use crate::stages::{self, Stage};
 
 /// obvhs's traversal stack size (`cwbvh::TRAVERSAL_STACK_SIZE`, private).
 const TRAVERSAL_STACK_SIZE: usize = 32;
@@ -288,6 +289,7 @@ impl Tracer {
         tmax: f32,
         from: Option<u32>,
     ) -> Option<Hit> {
+        let _stage = stages::enter(Stage::Traversal);
         let bvh = self.bvh.as_ref()?;
         let skip = from.unwrap_or(u32::MAX);
         let dir = canonical(dir);
@@ -348,6 +350,7 @@ impl Tracer {
     /// [`Tracer::occluded`] for a ray leaving global triangle `from` (see
     /// [`Tracer::closest_hit_from`]).
     pub fn occluded_from(&self, origin: Vec3, dir: Vec3, tmax: f32, from: Option<u32>) -> bool {
+        let _stage = stages::enter(Stage::Traversal);
         let skip = from.unwrap_or(u32::MAX);
         let Some(bvh) = self.bvh.as_ref() else {
             return false;

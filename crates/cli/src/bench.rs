@@ -26,6 +26,22 @@ pub enum BenchCommand {
         #[arg(short, long, default_value_t = 100_000)]
         triangles: u32,
     },
+    /// The baker against raw obvhs traversal on the bake's own first-segment
+    /// rays, thread scaling and where the baker's time goes, in one run.
+    Bake {
+        /// Scene file or model (default: the built-in scene), simplified as
+        /// `ivg bake` simplifies it.
+        scene: Option<PathBuf>,
+        /// Paths per vertex (default: the scene's bake settings).
+        #[arg(long)]
+        samples: Option<u32>,
+        /// Grid vertices sampled, evenly spread over all grids.
+        #[arg(long, default_value_t = 64)]
+        vertices: usize,
+        /// Runs per figure (the best is kept).
+        #[arg(long, default_value_t = 2)]
+        repeats: usize,
+    },
     /// Milliseconds per frame of the renderer in each light mode or, with
     /// --detail-dir, in each geometry mode (full, simplified, APO, atlas).
     Render {
@@ -105,6 +121,12 @@ pub fn run(what: BenchCommand) -> Result<()> {
             }
             print_peak_memory();
         }
+        BenchCommand::Bake {
+            scene,
+            samples,
+            vertices,
+            repeats,
+        } => bake(scene.as_deref(), samples, vertices, repeats)?,
         BenchCommand::Render {
             scene,
             grids,
@@ -129,6 +151,30 @@ pub fn run(what: BenchCommand) -> Result<()> {
             frames,
         } => render(scene, grids, size, frames)?,
     }
+    Ok(())
+}
+
+/// `ivg bench bake`: [`ivg_bake::bench::run`] on the scene `ivg bake` would bake.
+fn bake(scene: Option<&Path>, samples: Option<u32>, vertices: usize, repeats: usize) -> Result<()> {
+    if vertices == 0 || repeats == 0 {
+        bail!("--vertices and --repeats must be at least 1");
+    }
+    let scene = crate::load_scene(scene)?;
+    let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
+    let mut settings = ivg_bake::BakeSettings::from_config(&scene.bake);
+    if let Some(n) = samples {
+        settings.samples_per_vertex = n;
+    }
+    println!(
+        "`{}`: {} samples/vertex, ≤ {} bounces, seed {}",
+        scene.name, settings.samples_per_vertex, settings.max_bounces, settings.seed
+    );
+    let options = ivg_bake::bench::BenchOptions {
+        vertices,
+        repeats,
+        ..ivg_bake::bench::BenchOptions::default()
+    };
+    print!("{}", ivg_bake::bench::run(&scene, &settings, &options)?);
     Ok(())
 }
 

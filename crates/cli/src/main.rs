@@ -14,6 +14,7 @@
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ivg bench render [SCENE]        milliseconds per frame of each light mode
+//! ivg bench bake [SCENE]          the baker against raw BVH traversal, thread scaling, stages
 //! ```
 
 mod bake;

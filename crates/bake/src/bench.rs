@@ -1,0 +1,420 @@
+//! The baker against its own BVH, in one run: `ivg bench bake` and the
+//! `bench_rays` example print what [`run`] measures.
+//!
+//! Rays: the bake's own first segments. For an evenly spaced subset of the
+//! grid vertices (numbers `t_k = ⌊k·T/K⌋`, `k < K`, of the `T` vertices of
+//! [`VertexNumbering`]), each vertex's `N` sphere directions exactly as
+//! [`Baker::bake_point`] draws them (`Rng::for_item(seed, grid, vertex)`,
+//! then its [`SphereSequence`]): `K·N` rays `(p_t, ω_i)`, traced
+//!
+//! 1. by obvhs's `ray_traverse` with its own Möller–Trumbore test (the
+//!    speed of the BVH itself),
+//! 2. by [`Tracer::closest_hit`] (same traversal, watertight test, ties,
+//!    barycentrics),
+//! 3. as occlusion queries ([`Tracer::occluded`]),
+//!
+//! and the whole baker on the same vertices (every path from those rays on:
+//! shadow rays, bounces, accumulation). Rates are rays per second over all
+//! threads; the baker's counts its closest-hit and shadow rays alike, as its
+//! report does. Each figure is the best of `repeats` runs, so a burst of
+//! load on a shared machine costs one repeat, not the comparison.
+//!
+//! Then the baker again on pools of 1, 2 and all threads (efficiency
+//! `rate(n) / (n · rate(1))`), and once more with the stage clocks of
+//! [`crate::stages`] on, for the per-stage breakdown.
+
+use std::time::Instant;
+
+use glam::Vec3;
+use ivg_scene::Scene;
+use rayon::prelude::*;
+
+use crate::bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
+use crate::error::{BakeError, Result};
+use crate::grid::GridLayout;
+use crate::sampling::{Rng, SphereSequence};
+use crate::stages::{Profile, StageTimes};
+use crate::trace::Tracer;
+
+/// What [`run`] measures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchOptions {
+    /// Grid vertices sampled (all of them if the scene has fewer).
+    pub vertices: usize,
+    /// Runs per figure; the best is kept (≥ 1).
+    pub repeats: usize,
+    /// Thread counts of the scaling runs (0 stands for all threads).
+    pub threads: Vec<usize>,
+}
+
+impl Default for BenchOptions {
+    fn default() -> BenchOptions {
+        BenchOptions {
+            vertices: 64,
+            repeats: 2,
+            threads: vec![1, 2, 0],
+        }
+    }
+}
+
+/// Rays traced in some seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rate {
+    /// Rays traced.
+    pub rays: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Rays that hit something (queries only; 0 for the baker).
+    pub hits: u64,
+}
+
+impl Rate {
+    /// Rays per second.
+    pub fn per_second(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.rays as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
+
+    fn best(self, other: Rate) -> Rate {
+        if other.per_second() > self.per_second() {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// The three queries on the first-segment rays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QueryRates {
+    /// obvhs traversal with obvhs's Möller–Trumbore test.
+    pub raw: Rate,
+    /// [`Tracer::closest_hit`].
+    pub closest: Rate,
+    /// [`Tracer::occluded`].
+    pub occluded: Rate,
+}
+
+/// One run of the baker over the sampled vertices.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BakerRun {
+    /// Threads of the pool it ran on.
+    pub threads: usize,
+    /// Paths traced.
+    pub paths: u64,
+    /// Closest-hit rays.
+    pub closest_rays: u64,
+    /// Shadow rays.
+    pub shadow_rays: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+impl BakerRun {
+    /// All rays, in a [`Rate`].
+    pub fn rate(&self) -> Rate {
+        Rate {
+            rays: self.closest_rays + self.shadow_rays,
+            seconds: self.seconds,
+            hits: 0,
+        }
+    }
+
+    /// Rays per path.
+    pub fn rays_per_path(&self) -> f64 {
+        (self.closest_rays + self.shadow_rays) as f64 / self.paths.max(1) as f64
+    }
+}
+
+/// Everything [`run`] measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeBench {
+    /// Triangles in the BVH.
+    pub triangles: usize,
+    /// Seconds to build the BVH and light tables.
+    pub setup_seconds: f64,
+    /// Grid vertices sampled, of `total_vertices`.
+    pub vertices: usize,
+    /// Grid vertices of the whole bake.
+    pub total_vertices: u64,
+    /// Paths per vertex.
+    pub samples_per_vertex: u32,
+    /// Threads of the caller's pool ("all").
+    pub threads: usize,
+    /// The queries on the first-segment rays, all threads.
+    pub queries: QueryRates,
+    /// The baker on the same vertices, all threads.
+    pub baker: BakerRun,
+    /// The baker on pools of each thread count asked for.
+    pub scaling: Vec<BakerRun>,
+    /// The baker with the stage clocks on, all threads.
+    pub profiled: BakerRun,
+    /// Its stage times.
+    pub stages: StageTimes,
+}
+
+impl BakeBench {
+    /// Baker rays/s over raw obvhs closest-hit rays/s (the target ≥ 0.8).
+    pub fn baker_over_raw(&self) -> f64 {
+        self.baker.rate().per_second() / self.queries.raw.per_second().max(f64::MIN_POSITIVE)
+    }
+
+    /// Thread-scaling efficiency of `run`: `rate / (threads · rate(1 thread))`,
+    /// or `None` without a 1-thread run.
+    pub fn efficiency(&self, run: &BakerRun) -> Option<f64> {
+        let one = self.scaling.iter().find(|r| r.threads == 1)?;
+        let base = one.rate().per_second() * run.threads as f64;
+        (base > 0.0).then(|| run.rate().per_second() / base)
+    }
+}
+
+/// `count` vertex numbers spread evenly over `0..total` (all if fewer).
+pub fn sample_vertices(total: u64, count: usize) -> Vec<u64> {
+    let count = (count as u64).min(total);
+    (0..count).map(|k| k * total / count).collect()
+}
+
+/// The position of vertex number `t`, as [`bake_vertices`] places it.
+fn vertex_point(layouts: &[GridLayout], numbering: &VertexNumbering, t: u64) -> Option<Vec3> {
+    let (g, v) = numbering.locate(t)?;
+    let l = &layouts[g];
+    let [nx, ny, _] = l.resolution.map(|r| r as usize);
+    let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+    Some(l.position(i as u32, j as u32, k as u32))
+}
+
+/// The first segments of the paths of vertices `numbers`: origin and unit
+/// direction, in vertex then sample order.
+pub fn first_segment_rays(
+    layouts: &[GridLayout],
+    settings: &BakeSettings,
+    numbers: &[u64],
+) -> Result<Vec<(Vec3, Vec3)>> {
+    let numbering = VertexNumbering::new(layouts);
+    let mut rays = Vec::with_capacity(numbers.len() * settings.samples_per_vertex as usize);
+    for &t in numbers {
+        let (Some((g, v)), Some(p)) = (numbering.locate(t), vertex_point(layouts, &numbering, t))
+        else {
+            return Err(BakeError::InvalidSetting {
+                setting: "vertex index",
+                message: format!("{t} is past the last vertex ({})", numbering.total()),
+            });
+        };
+        let mut rng = Rng::for_item(settings.seed, g as u64, v as u64);
+        let seq = SphereSequence::new(&mut rng);
+        rays.extend((0..settings.samples_per_vertex).map(|i| (p, seq.direction(i))));
+    }
+    Ok(rays)
+}
+
+/// Times one query over `rays` on the current rayon pool.
+fn time_query(rays: &[(Vec3, Vec3)], query: &(dyn Fn(Vec3, Vec3) -> bool + Sync)) -> Rate {
+    let start = Instant::now();
+    let hits = rays.par_iter().filter(|&&(o, d)| query(o, d)).count();
+    Rate {
+        rays: rays.len() as u64,
+        seconds: start.elapsed().as_secs_f64(),
+        hits: hits as u64,
+    }
+}
+
+/// The three queries of the module doc over `rays`, on the current pool.
+pub fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
+    let inf = f32::INFINITY;
+    QueryRates {
+        raw: time_query(rays, &|o, d| tracer.raw_obvhs_hit(o, d, inf).is_some()),
+        closest: time_query(rays, &|o, d| tracer.closest_hit(o, d, inf).is_some()),
+        occluded: time_query(rays, &|o, d| tracer.occluded(o, d, inf)),
+    }
+}
+
+/// Bakes vertices `numbers` on the current pool and times it.
+pub fn time_baker(baker: &Baker<'_>, layouts: &[GridLayout], numbers: &[u64]) -> Result<BakerRun> {
+    let start = Instant::now();
+    let samples = bake_vertices(baker, layouts, numbers, &|_, _| {}, &|| false)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut run = BakerRun {
+        threads: rayon::current_num_threads(),
+        paths: numbers.len() as u64 * u64::from(baker.settings().samples_per_vertex),
+        seconds,
+        ..BakerRun::default()
+    };
+    for s in &samples {
+        run.closest_rays += s.stats.closest_rays;
+        run.shadow_rays += s.stats.shadow_rays;
+    }
+    Ok(run)
+}
+
+/// Runs `work` on a pool of `threads` threads (0: the caller's pool).
+fn on_pool<T: Send>(threads: usize, work: impl FnOnce() -> T + Send) -> Result<T> {
+    if threads == 0 || threads == rayon::current_num_threads() {
+        return Ok(work());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BakeError::InvalidSetting {
+            setting: "threads",
+            message: format!("cannot build a pool of {threads} threads: {e}"),
+        })?;
+    Ok(pool.install(work))
+}
+
+/// Everything of the module doc, on the caller's rayon pool ("all threads").
+pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Result<BakeBench> {
+    let repeats = options.repeats.max(1);
+    let layouts = grid_layouts(scene, settings)?;
+    let baker = Baker::new(scene, *settings)?;
+    let total = VertexNumbering::new(&layouts).total();
+    let numbers = sample_vertices(total, options.vertices);
+    let rays = first_segment_rays(&layouts, settings, &numbers)?;
+    let tracer = baker.path_tracer().tracer();
+    let mut queries = QueryRates::default();
+    let mut best_baker: Option<BakerRun> = None;
+    // Interleaved, so that load changes hit both sides of each ratio.
+    for _ in 0..repeats {
+        let q = time_queries(tracer, &rays);
+        queries.raw = queries.raw.best(q.raw);
+        queries.closest = queries.closest.best(q.closest);
+        queries.occluded = queries.occluded.best(q.occluded);
+        let b = time_baker(&baker, &layouts, &numbers)?;
+        best_baker = Some(match best_baker {
+            Some(prev) if prev.rate().per_second() >= b.rate().per_second() => prev,
+            _ => b,
+        });
+    }
+    let mut scaling = Vec::new();
+    let mut counts: Vec<usize> = Vec::new();
+    for &n in &options.threads {
+        let n = if n == 0 {
+            rayon::current_num_threads()
+        } else {
+            n
+        };
+        if counts.contains(&n) {
+            continue;
+        }
+        counts.push(n);
+        let mut best: Option<BakerRun> = None;
+        for _ in 0..repeats {
+            let r = on_pool(n, || time_baker(&baker, &layouts, &numbers))??;
+            best = Some(match best {
+                Some(prev) if prev.seconds <= r.seconds => prev,
+                _ => r,
+            });
+        }
+        scaling.extend(best);
+    }
+    let profile = Profile::start();
+    let profiled = time_baker(&baker, &layouts, &numbers)?;
+    let stages = profile.finish();
+    Ok(BakeBench {
+        triangles: tracer.triangle_count(),
+        setup_seconds: baker.setup_seconds(),
+        vertices: numbers.len(),
+        total_vertices: total,
+        samples_per_vertex: settings.samples_per_vertex,
+        threads: rayon::current_num_threads(),
+        queries,
+        baker: best_baker.unwrap_or_default(),
+        scaling,
+        profiled,
+        stages,
+    })
+}
+
+impl std::fmt::Display for BakeBench {
+    /// The table `ivg bench bake` prints.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mrays = |r: &Rate| r.per_second() / 1e6;
+        let raw = self.queries.raw.per_second().max(f64::MIN_POSITIVE);
+        writeln!(
+            f,
+            "{} triangles (BVH + light tables {:.3} s); {} of {} grid vertices × {} paths; {} thread(s)",
+            self.triangles,
+            self.setup_seconds,
+            self.vertices,
+            self.total_vertices,
+            self.samples_per_vertex,
+            self.threads
+        )?;
+        writeln!(
+            f,
+            "first-segment rays: {} (best of the runs, Mrays/s and ratio to raw obvhs)",
+            self.queries.raw.rays
+        )?;
+        let q = &self.queries;
+        for (name, r, what) in [
+            ("raw obvhs", &q.raw, "closest hit, obvhs Möller–Trumbore"),
+            (
+                "closest hit",
+                &q.closest,
+                "Tracer: watertight, ties, barycentrics",
+            ),
+            ("occlusion", &q.occluded, "Tracer: any hit"),
+        ] {
+            writeln!(
+                f,
+                "  {name:<12} {:>8.2} Mrays/s  {:>5.2}×  ({what}; {} hit)",
+                mrays(r),
+                r.per_second() / raw,
+                r.hits
+            )?;
+        }
+        let b = &self.baker;
+        writeln!(
+            f,
+            "  {:<12} {:>8.2} Mrays/s  {:>5.2}×  (whole baker: {} paths, {:.2} rays/path = {:.2} closest + {:.2} shadow, {:.3} s)",
+            "baker",
+            mrays(&b.rate()),
+            self.baker_over_raw(),
+            b.paths,
+            b.rays_per_path(),
+            b.closest_rays as f64 / b.paths.max(1) as f64,
+            b.shadow_rays as f64 / b.paths.max(1) as f64,
+            b.seconds
+        )?;
+        writeln!(f, "thread scaling (baker):")?;
+        for r in &self.scaling {
+            let eff = self
+                .efficiency(r)
+                .map_or_else(|| "-".to_string(), |e| format!("{e:.2}"));
+            writeln!(
+                f,
+                "  {:>3} thread(s): {:>8.2} Mrays/s, {:.3} s, efficiency {eff}",
+                r.threads,
+                mrays(&r.rate()),
+                r.seconds
+            )?;
+        }
+        let st = &self.stages;
+        let sum = st.total().max(f64::MIN_POSITIVE);
+        let busy = self.profiled.seconds * self.profiled.threads as f64;
+        writeln!(
+            f,
+            "stages (stage clocks on: {:.2} s, {:.2}× the plain run; {:.1} M regions timed):",
+            self.profiled.seconds,
+            self.profiled.seconds / b.seconds.max(f64::MIN_POSITIVE),
+            st.total_entries() as f64 / 1e6
+        )?;
+        for s in crate::stages::Stage::ALL {
+            writeln!(
+                f,
+                "  {:<12} {:>8.3} thread-s  {:>5.1}%",
+                s.name(),
+                st.of(s),
+                100.0 * st.of(s) / sum
+            )?;
+        }
+        writeln!(
+            f,
+            "  sum          {:>8.3} thread-s  = {:.1}% of threads × wall ({busy:.3} thread-s)",
+            st.total(),
+            100.0 * st.total() / busy.max(f64::MIN_POSITIVE)
+        )
+    }
+}

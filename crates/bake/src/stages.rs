@@ -1,0 +1,214 @@
+//! Stage clocks: where a bake's time goes (sampling, traversal, shading,
+//! next-event estimation, accumulation), for `ivg bench bake`.
+//!
+//! The baker marks its stages with [`enter`], which returns a guard; while
+//! profiling is off (always, outside a benchmark) that is one relaxed atomic
+//! load and nothing else, so bakes pay nothing measurable and their results
+//! never depend on it.
+//!
+//! While a [`Profile`] is running, each thread keeps a stack of stages in
+//! thread-local cells: entering a stage charges the time since the last
+//! switch to the stage that was current, and the guard's drop charges the
+//! time since to the stage it entered and makes the outer stage current
+//! again. So nested stages are exclusive (a shadow ray's traversal inside
+//! NEE is traversal, not NEE) and, per thread, the stages partition the time
+//! from the outermost `enter` to its guard's drop:
+//!
+//! ```text
+//! Σ_stages ns[s] = Σ_outermost guards (drop time − enter time)
+//! ```
+//!
+//! When the outermost guard drops the thread adds its totals to the global
+//! counters (5 atomic adds per grid vertex, not per sample). Timer cost
+//! (two `Instant::now()` per guarded region) is charged to the stages
+//! around it: compare a profiled run's wall time with a plain one's.
+//!
+//! One profile at a time per process: [`Profile::start`] zeroes the global
+//! counters, [`Profile::finish`] reads them and turns profiling off.
+
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+/// A stage of the baker's work.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Sphere directions, BSDF directions, Russian roulette.
+    Sampling = 0,
+    /// BVH traversal and triangle tests (closest-hit and shadow rays).
+    Traversal = 1,
+    /// Materials, textures, emission and MIS at hits; the path loop itself.
+    Shading = 2,
+    /// Light sampling: punctual lights and emissive triangles (not their
+    /// shadow rays, which are traversal).
+    Nee = 3,
+    /// Summing samples into irradiance vectors, SH and error estimates.
+    Accumulation = 4,
+}
+
+impl Stage {
+    /// Every stage, in report order.
+    pub const ALL: [Stage; 5] = [
+        Stage::Sampling,
+        Stage::Traversal,
+        Stage::Shading,
+        Stage::Nee,
+        Stage::Accumulation,
+    ];
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Sampling => "sampling",
+            Stage::Traversal => "traversal",
+            Stage::Shading => "shading",
+            Stage::Nee => "NEE",
+            Stage::Accumulation => "accumulation",
+        }
+    }
+}
+
+const STAGES: usize = Stage::ALL.len();
+
+static ENABLED: AtomicBool = AtomicBool::new(false);
+static TOTAL_NS: [AtomicU64; STAGES] = [const { AtomicU64::new(0) }; STAGES];
+static ENTRIES: [AtomicU64; STAGES] = [const { AtomicU64::new(0) }; STAGES];
+
+/// A thread's clock: the current stage (`None`: outside any stage), when it
+/// became current, and the totals not yet added to the global counters.
+struct ThreadClock {
+    current: Cell<Option<Stage>>,
+    since: Cell<Option<Instant>>,
+    ns: [Cell<u64>; STAGES],
+    entries: [Cell<u64>; STAGES],
+}
+
+thread_local! {
+    static CLOCK: ThreadClock = const {
+        ThreadClock {
+            current: Cell::new(None),
+            since: Cell::new(None),
+            ns: [const { Cell::new(0) }; STAGES],
+            entries: [const { Cell::new(0) }; STAGES],
+        }
+    };
+}
+
+impl ThreadClock {
+    /// Charges the time since the last switch to the current stage and
+    /// makes `next` current.
+    fn switch(&self, next: Option<Stage>) {
+        let now = Instant::now();
+        if let (Some(stage), Some(since)) = (self.current.get(), self.since.get()) {
+            let cell = &self.ns[stage as usize];
+            cell.set(cell.get() + now.duration_since(since).as_nanos() as u64);
+        }
+        self.since.set(Some(now));
+        self.current.set(next);
+    }
+
+    /// Adds this thread's totals to the global counters and clears them.
+    fn flush(&self) {
+        for s in 0..STAGES {
+            TOTAL_NS[s].fetch_add(self.ns[s].replace(0), Ordering::Relaxed);
+            ENTRIES[s].fetch_add(self.entries[s].replace(0), Ordering::Relaxed);
+        }
+    }
+}
+
+/// Restores the stage that was current before [`enter`] when dropped.
+#[must_use = "the stage lasts as long as its guard"]
+pub struct StageGuard {
+    /// `None` when profiling was off at `enter` (the drop does nothing).
+    outer: Option<Option<Stage>>,
+}
+
+/// Makes `stage` the current stage of this thread until the guard drops.
+#[inline]
+pub fn enter(stage: Stage) -> StageGuard {
+    if !ENABLED.load(Ordering::Relaxed) {
+        return StageGuard { outer: None };
+    }
+    let outer = CLOCK.with(|c| {
+        let outer = c.current.get();
+        c.switch(Some(stage));
+        let n = &c.entries[stage as usize];
+        n.set(n.get() + 1);
+        outer
+    });
+    StageGuard { outer: Some(outer) }
+}
+
+impl Drop for StageGuard {
+    #[inline]
+    fn drop(&mut self) {
+        let Some(outer) = self.outer else { return };
+        CLOCK.with(|c| {
+            c.switch(outer);
+            if outer.is_none() {
+                c.flush();
+            }
+        });
+    }
+}
+
+/// Seconds (summed over threads) and guarded regions entered, per stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Thread-seconds per stage, indexed by `Stage as usize`.
+    pub seconds: [f64; STAGES],
+    /// Regions entered per stage.
+    pub entries: [u64; STAGES],
+}
+
+impl StageTimes {
+    /// Thread-seconds of `stage`.
+    pub fn of(&self, stage: Stage) -> f64 {
+        self.seconds[stage as usize]
+    }
+
+    /// Thread-seconds of all stages.
+    pub fn total(&self) -> f64 {
+        self.seconds.iter().sum()
+    }
+
+    /// Guarded regions entered, all stages.
+    pub fn total_entries(&self) -> u64 {
+        self.entries.iter().sum()
+    }
+}
+
+/// A running profile (see the module doc: one at a time per process).
+pub struct Profile {
+    _private: (),
+}
+
+impl Profile {
+    /// Zeroes the counters and turns the stage clocks on.
+    pub fn start() -> Profile {
+        for s in 0..STAGES {
+            TOTAL_NS[s].store(0, Ordering::Relaxed);
+            ENTRIES[s].store(0, Ordering::Relaxed);
+        }
+        ENABLED.store(true, Ordering::SeqCst);
+        Profile { _private: () }
+    }
+
+    /// Turns the clocks off and returns what they counted. Work still inside
+    /// a stage on another thread is not counted.
+    pub fn finish(self) -> StageTimes {
+        ENABLED.store(false, Ordering::SeqCst);
+        let mut t = StageTimes::default();
+        for s in 0..STAGES {
+            t.seconds[s] = TOTAL_NS[s].load(Ordering::Relaxed) as f64 * 1e-9;
+            t.entries[s] = ENTRIES[s].load(Ordering::Relaxed);
+        }
+        t
+    }
+}
+
+impl Drop for Profile {
+    fn drop(&mut self) {
+        ENABLED.store(false, Ordering::SeqCst);
+    }
+}
