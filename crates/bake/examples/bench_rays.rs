@@ -4,8 +4,12 @@
 //! file).
 //!
 //! ```text
-//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS] [VERTICES]
+//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS] [VERTICES] [--full]
+//! cargo run --release -p ivg-bake --example bench_rays -- SCENE.toml [VERTICES] [SAMPLES] [--full]
 //! ```
+//!
+//! With `--full` it times the whole bake instead (every vertex, as
+//! `ivg bake` does, without writing files).
 //!
 //! Scene: a tessellated room (walls facing inward), an icosphere statue with
 //! a 12³ grid, a ceiling lamp (emissive), a spot light and a dim sky; no
@@ -24,7 +28,55 @@ use ivg_bake::bench::BenchOptions;
 use ivg_scene::{GridSpec, LightKind};
 
 fn main() {
-    let mut args = std::env::args().skip(1);
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let full = all.iter().any(|a| a == "--full");
+    let args: Vec<String> = all.into_iter().filter(|a| a != "--full").collect();
+    let (s, settings, vertices) = match args.first() {
+        Some(file) if std::path::Path::new(file).is_file() => scene_file(&args),
+        _ => synthetic(&args),
+    };
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    println!(
+        "CPU: {cpu}; {} rayon threads; {} samples/vertex",
+        rayon::current_num_threads(),
+        settings.samples_per_vertex
+    );
+    if full {
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let baked = ivg_bake::bake(&s, &settings, &|_, _| {}, &cancel).unwrap();
+        print!("{}", baked.report);
+        return;
+    }
+    let options = BenchOptions {
+        vertices,
+        ..BenchOptions::default()
+    };
+    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
+}
+
+/// A scene file, simplified as `ivg bake` simplifies it, with its own bake
+/// settings: FILE [VERTICES] [SAMPLES].
+fn scene_file(args: &[String]) -> (ivg_scene::Scene, BakeSettings, usize) {
+    let scene = ivg_scene::load(std::path::Path::new(&args[0])).unwrap();
+    let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
+    let mut settings = BakeSettings::from_config(&scene.bake);
+    let vertices = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(64);
+    if let Some(n) = args.get(2).and_then(|s| s.parse().ok()) {
+        settings.samples_per_vertex = n;
+    }
+    (scene, settings, vertices)
+}
+
+/// The synthetic room of the module doc: [SAMPLES] [SUBDIVISIONS] [VERTICES].
+fn synthetic(args: &[String]) -> (ivg_scene::Scene, BakeSettings, usize) {
+    let mut args = args.iter();
     let samples: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(256);
     let subdivisions: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(5);
     let vertices: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(1728);
@@ -69,18 +121,5 @@ fn main() {
         environment: Vec3::splat(0.05),
         ..BakeSettings::preview()
     };
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|c| {
-            c.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    println!("CPU: {cpu}; {} rayon threads", rayon::current_num_threads());
-    let options = BenchOptions {
-        vertices,
-        ..BenchOptions::default()
-    };
-    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
+    (s, settings, vertices)
 }

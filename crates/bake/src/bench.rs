@@ -20,8 +20,10 @@
 //! load on a shared machine costs one repeat, not the comparison.
 //!
 //! Then the baker again on pools of 1, 2 and all threads (efficiency
-//! `rate(n) / (n · rate(1))`), and once more with the stage clocks of
-//! [`crate::stages`] on, for the per-stage breakdown.
+//! `rate(n) / (n · rate(1))`), once more with the stage clocks of
+//! [`crate::stages`] on, for the per-stage breakdown, and the BVH built at
+//! each [`BvhQuality`]: build seconds against closest-hit rays/s on the same
+//! rays.
 
 use std::time::Instant;
 
@@ -34,7 +36,7 @@ use crate::error::{BakeError, Result};
 use crate::grid::GridLayout;
 use crate::sampling::{Rng, SphereSequence};
 use crate::stages::{Profile, StageTimes};
-use crate::trace::Tracer;
+use crate::trace::{BvhQuality, Tracer};
 
 /// What [`run`] measures.
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +47,8 @@ pub struct BenchOptions {
     pub repeats: usize,
     /// Thread counts of the scaling runs (0 stands for all threads).
     pub threads: Vec<usize>,
+    /// Whether to time the BVH build qualities.
+    pub bvh_qualities: bool,
 }
 
 impl Default for BenchOptions {
@@ -53,6 +57,7 @@ impl Default for BenchOptions {
             vertices: 64,
             repeats: 2,
             threads: vec![1, 2, 0],
+            bvh_qualities: true,
         }
     }
 }
@@ -129,6 +134,17 @@ impl BakerRun {
     }
 }
 
+/// One BVH build quality: what it costs to build and to trace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BvhTrade {
+    /// The quality.
+    pub quality: BvhQuality,
+    /// Seconds to build the tracer (all threads).
+    pub build_seconds: f64,
+    /// Closest-hit queries on the first-segment rays (best of the repeats).
+    pub closest: Rate,
+}
+
 /// Everything [`run`] measured.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BakeBench {
@@ -154,6 +170,8 @@ pub struct BakeBench {
     pub profiled: BakerRun,
     /// Its stage times.
     pub stages: StageTimes,
+    /// The BVH qualities (empty unless asked for).
+    pub bvh: Vec<BvhTrade>,
 }
 
 impl BakeBench {
@@ -224,8 +242,11 @@ fn time_query(rays: &[(Vec3, Vec3)], query: &(dyn Fn(Vec3, Vec3) -> bool + Sync)
 /// The three queries of the module doc over `rays`, on the current pool.
 pub fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
     let inf = f32::INFINITY;
+    let raw = tracer.raw_obvhs();
     QueryRates {
-        raw: time_query(rays, &|o, d| tracer.raw_obvhs_hit(o, d, inf).is_some()),
+        raw: raw.map_or_else(Rate::default, |raw| {
+            time_query(rays, &|o, d| raw.hit(o, d, inf).is_some())
+        }),
         closest: time_query(rays, &|o, d| tracer.closest_hit(o, d, inf).is_some()),
         occluded: time_query(rays, &|o, d| tracer.occluded(o, d, inf)),
     }
@@ -312,6 +333,22 @@ pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Re
     let profile = Profile::start();
     let profiled = time_baker(&baker, &layouts, &numbers)?;
     let stages = profile.finish();
+    let mut bvh = Vec::new();
+    if options.bvh_qualities {
+        for quality in BvhQuality::ALL {
+            let start = Instant::now();
+            let t = Tracer::with_quality(scene, quality)?;
+            let build_seconds = start.elapsed().as_secs_f64();
+            let closest = (0..repeats)
+                .map(|_| time_query(&rays, &|o, d| t.closest_hit(o, d, f32::INFINITY).is_some()))
+                .fold(Rate::default(), Rate::best);
+            bvh.push(BvhTrade {
+                quality,
+                build_seconds,
+                closest,
+            });
+        }
+    }
     Ok(BakeBench {
         triangles: tracer.triangle_count(),
         setup_seconds: baker.setup_seconds(),
@@ -324,6 +361,7 @@ pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Re
         scaling,
         profiled,
         stages,
+        bvh,
     })
 }
 
@@ -415,6 +453,19 @@ impl std::fmt::Display for BakeBench {
             "  sum          {:>8.3} thread-s  = {:.1}% of threads × wall ({busy:.3} thread-s)",
             st.total(),
             100.0 * st.total() / busy.max(f64::MIN_POSITIVE)
-        )
+        )?;
+        if !self.bvh.is_empty() {
+            writeln!(f, "BVH build quality (closest hit on the same rays):")?;
+        }
+        for b in &self.bvh {
+            writeln!(
+                f,
+                "  {:<7} build {:>7.3} s  {:>8.2} Mrays/s",
+                b.quality.name(),
+                b.build_seconds,
+                mrays(&b.closest)
+            )?;
+        }
+        Ok(())
     }
 }

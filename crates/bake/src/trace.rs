@@ -7,8 +7,12 @@
 //! over one padded AABB per global id; obvhs reorders them and its
 //! `primitive_indices[k]` is the global id of BVH slot `k`. The vertex data the
 //! traversal reads (`slots[k]`) is stored in BVH-slot order so the hot loop
-//! makes no indirect lookup; the global id is kept beside it to map a hit back
-//! to object, triangle and material. Positions are `f32` relative to the
+//! makes no indirect lookup, one 16-byte row per coordinate,
+//! `slots[k].rows[i] = (v0[i], v1[i], v2[i], 0)` (48 bytes), so the watertight
+//! test runs on all three corners at once in SIMD lanes; `slot_global[k]` maps
+//! a hit back to object, triangle and material and `global_slot[g]` is its
+//! inverse (the triangle a secondary ray leaves is skipped by slot, without
+//! loading its global id in the hot loop). Positions are `f32` relative to the
 //! scene's origin (`mesh.origin + position`, summed in `f64`; the scene keeps
 //! survey coordinates in its f64 [`ivg_scene::Scene::origin`]).
 //!
@@ -64,7 +68,7 @@
 
 use std::time::Duration;
 
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A, Vec3Swizzles};
 use ivg_scene::Scene;
 use obvhs::{BvhBuildParams, aabb::Aabb as BvhAabb, cwbvh::CwBvh, ray::Ray};
 
@@ -83,11 +87,40 @@ pub struct PrimRef {
     pub triangle: u32,
 }
 
-/// One BVH slot: a triangle's world-space corners and its global id.
+/// One BVH slot: a triangle's world-space corners by coordinate,
+/// `rows[i] = (v0[i], v1[i], v2[i])`.
 #[derive(Clone, Copy, Debug)]
 struct Slot {
-    v: [Vec3; 3],
-    global: u32,
+    rows: [Vec3A; 3],
+}
+
+impl Slot {
+    fn new(v: [Vec3; 3]) -> Slot {
+        Slot {
+            rows: [0, 1, 2].map(|i| Vec3A::new(v[0][i], v[1][i], v[2][i])),
+        }
+    }
+
+    /// The corners `[v0, v1, v2]`.
+    #[inline]
+    fn corners(&self) -> [Vec3; 3] {
+        let [x, y, z] = self.rows;
+        [
+            Vec3::new(x.x, y.x, z.x),
+            Vec3::new(x.y, y.y, z.y),
+            Vec3::new(x.z, y.z, z.z),
+        ]
+    }
+
+    /// Whether a ray along `dir` arrives on the front side: the sign of
+    /// `dir · ((v1 − v0) × (v2 − v0))`.
+    #[inline]
+    fn faces(&self, dir: Vec3) -> bool {
+        let [x, y, z] = self.rows;
+        let e1 = Vec3::new(x.y - x.x, y.y - y.x, z.y - z.x);
+        let e2 = Vec3::new(x.z - x.x, y.z - y.x, z.z - z.x);
+        dir.dot(e1.cross(e2)) < 0.0
+    }
 }
 
 /// A ray/triangle intersection.
@@ -107,10 +140,51 @@ pub struct Hit {
     pub front: bool,
 }
 
+/// How hard obvhs works on the BVH: build time against trace time
+/// (`ivg bench bake` measures the trade). Never with pre-splitting (see the
+/// module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BvhQuality {
+    /// obvhs's `fast_build`.
+    Fast,
+    /// obvhs's `medium_build` (the baker's default).
+    #[default]
+    Medium,
+    /// obvhs's `slow_build` without pre-splitting.
+    Slow,
+}
+
+impl BvhQuality {
+    /// Every quality, fastest build first.
+    pub const ALL: [BvhQuality; 3] = [BvhQuality::Fast, BvhQuality::Medium, BvhQuality::Slow];
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BvhQuality::Fast => "fast",
+            BvhQuality::Medium => "medium",
+            BvhQuality::Slow => "slow",
+        }
+    }
+
+    fn params(self) -> BvhBuildParams {
+        match self {
+            BvhQuality::Fast => BvhBuildParams::fast_build(),
+            BvhQuality::Medium => BvhBuildParams::medium_build(),
+            BvhQuality::Slow => BvhBuildParams {
+                pre_split: false,
+                ..BvhBuildParams::slow_build()
+            },
+        }
+    }
+}
+
 /// The scene's triangles in a CWBVH, ready for queries from many threads.
 pub struct Tracer {
     bvh: Option<CwBvh>,
     slots: Vec<Slot>,
+    slot_global: Vec<u32>,
+    global_slot: Vec<u32>,
     prims: Vec<PrimRef>,
     /// World-space corners per global id (for light sampling and tests).
     corners: Vec<[Vec3; 3]>,
@@ -120,45 +194,28 @@ pub struct Tracer {
 impl Tracer {
     /// Builds the BVH over every triangle of every object of `scene`.
     pub fn new(scene: &Scene) -> Result<Tracer> {
-        let mut prims = Vec::new();
-        let mut corners = Vec::new();
-        for (o, object) in scene.objects.iter().enumerate() {
-            let mesh = &object.mesh;
-            let world: Vec<Vec3> = mesh
-                .positions
-                .iter()
-                .map(|p| (mesh.origin + p.as_dvec3()).as_vec3())
-                .collect();
-            for (t, tri) in mesh.triangles.iter().enumerate() {
-                let mut v = [Vec3::ZERO; 3];
-                for (k, &i) in tri.iter().enumerate() {
-                    v[k] = *world.get(i as usize).ok_or_else(|| {
-                        BakeError::Geometry(format!(
-                            "object `{}`: triangle {t} uses vertex {i}, but the mesh has {} vertices",
-                            object.name,
-                            world.len()
-                        ))
-                    })?;
-                }
-                if !v.iter().all(|p| p.is_finite()) {
-                    return Err(BakeError::Geometry(format!(
-                        "object `{}`: triangle {t} has a non-finite corner",
-                        object.name
-                    )));
-                }
-                prims.push(PrimRef {
-                    object: o as u32,
-                    triangle: t as u32,
-                });
-                corners.push(v);
-            }
-        }
+        let (corners, prims) = scene_triangles(scene)?;
         Self::from_triangles(corners, prims)
+    }
+
+    /// [`Tracer::new`] with a BVH of the given quality.
+    pub fn with_quality(scene: &Scene, quality: BvhQuality) -> Result<Tracer> {
+        let (corners, prims) = scene_triangles(scene)?;
+        Self::from_triangles_with(corners, prims, quality)
     }
 
     /// Builds the BVH over explicit world-space triangles (`prims[g]` names
     /// the object and triangle of `corners[g]`).
     pub fn from_triangles(corners: Vec<[Vec3; 3]>, prims: Vec<PrimRef>) -> Result<Tracer> {
+        Self::from_triangles_with(corners, prims, BvhQuality::default())
+    }
+
+    /// [`Tracer::from_triangles`] with a BVH of the given quality.
+    pub fn from_triangles_with(
+        corners: Vec<[Vec3; 3]>,
+        prims: Vec<PrimRef>,
+        quality: BvhQuality,
+    ) -> Result<Tracer> {
         if corners.len() != prims.len() {
             return Err(BakeError::Geometry(format!(
                 "{} triangles but {} primitive references",
@@ -191,6 +248,8 @@ impl Tracer {
             return Ok(Tracer {
                 bvh: None,
                 slots: Vec::new(),
+                slot_global: Vec::new(),
+                global_slot: Vec::new(),
                 prims,
                 corners,
                 scale,
@@ -212,11 +271,8 @@ impl Tracer {
                 BvhAabb::new(lo - pad, hi + pad)
             })
             .collect();
-        let bvh = obvhs::cwbvh::builder::build_cwbvh(
-            &aabbs,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
+        let bvh =
+            obvhs::cwbvh::builder::build_cwbvh(&aabbs, quality.params(), &mut Duration::default());
         let depth = cwbvh_depth(&bvh);
         if depth >= TRAVERSAL_STACK_SIZE {
             return Err(BakeError::Geometry(format!(
@@ -225,13 +281,17 @@ impl Tracer {
             )));
         }
         let mut slots = Vec::with_capacity(bvh.primitive_indices.len());
-        for &g in &bvh.primitive_indices {
+        let mut global_slot = vec![u32::MAX; corners.len()];
+        for (k, &g) in bvh.primitive_indices.iter().enumerate() {
             let v = *corners.get(g as usize).ok_or_else(|| {
                 BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
             })?;
-            slots.push(Slot { v, global: g });
+            slots.push(Slot::new(v));
+            global_slot[g as usize] = k as u32;
         }
         Ok(Tracer {
+            slot_global: bvh.primitive_indices.clone(),
+            global_slot,
             bvh: Some(bvh),
             slots,
             prims,
@@ -268,6 +328,7 @@ impl Tracer {
                 + b.primitive_indices.len() * size_of::<u32>()
         });
         bvh + self.slots.len() * size_of::<Slot>()
+            + (self.slot_global.len() + self.global_slot.len()) * size_of::<u32>()
             + self.prims.len() * size_of::<PrimRef>()
             + self.corners.len() * size_of::<[Vec3; 3]>()
     }
@@ -291,7 +352,7 @@ impl Tracer {
     ) -> Option<Hit> {
         let _stage = stages::enter(Stage::Traversal);
         let bvh = self.bvh.as_ref()?;
-        let skip = from.unwrap_or(u32::MAX);
+        let skip = self.skipped_slot(from);
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let mut wt = WatertightRay::new(origin, dir);
@@ -302,14 +363,14 @@ impl Tracer {
         let mut best: Option<(usize, f32, Vec2, bool)> = None;
         let mut hit = obvhs::ray::RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, k| {
-            let s = &self.slots[k];
-            if s.global == skip {
+            if k == skip {
                 return f32::INFINITY;
             }
-            let Some((t, b)) = wt.intersect(&s.v, r.tmax) else {
+            let s = &self.slots[k];
+            let Some((t, b)) = wt.intersect(s, r.tmax) else {
                 return f32::INFINITY;
             };
-            let front = faces(&s.v, dir);
+            let front = s.faces(dir);
             let wins = match best {
                 None => t <= tmax,
                 Some((_, bt, _, bfront)) => {
@@ -326,14 +387,13 @@ impl Tracer {
             (t + tie_width(t, reach)).min(tmax)
         });
         let (k, t, bary, _) = best?;
-        let s = &self.slots[k];
-        let [a, b, c] = s.v;
+        let [a, b, c] = self.slots[k].corners();
         let point = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
         let n = (b - a).cross(c - a);
         let normal = n.try_normalize().unwrap_or(Vec3::Y);
         Some(Hit {
             t,
-            global: s.global,
+            global: self.slot_global[k],
             bary,
             point,
             normal,
@@ -351,7 +411,7 @@ impl Tracer {
     /// [`Tracer::closest_hit_from`]).
     pub fn occluded_from(&self, origin: Vec3, dir: Vec3, tmax: f32, from: Option<u32>) -> bool {
         let _stage = stages::enter(Stage::Traversal);
-        let skip = from.unwrap_or(u32::MAX);
+        let skip = self.skipped_slot(from);
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
@@ -359,36 +419,97 @@ impl Tracer {
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let wt = WatertightRay::new(origin, dir);
         !bvh.ray_traverse_miss(ray, |r, k| {
-            let s = &self.slots[k];
-            if s.global == skip {
+            if k == skip {
                 return f32::INFINITY;
             }
-            match wt.intersect(&s.v, r.tmax) {
+            match wt.intersect(&self.slots[k], r.tmax) {
                 Some((t, _)) if t < r.tmax => t,
                 _ => f32::INFINITY,
             }
         })
     }
 
-    /// Raw obvhs traversal with obvhs's own triangle test, for benchmarks
-    /// only (it leaks at shared edges; see the module doc).
+    /// The BVH slot of global triangle `from` (`usize::MAX`: none).
+    #[inline]
+    fn skipped_slot(&self, from: Option<u32>) -> usize {
+        from.and_then(|g| self.global_slot.get(g as usize))
+            .map_or(usize::MAX, |&k| k as usize)
+    }
+
+    /// The same BVH with obvhs's own triangles and Möller–Trumbore test, for
+    /// benchmarks only (it leaks at shared edges; see the module doc).
     #[doc(hidden)]
-    pub fn raw_obvhs_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<f32> {
+    pub fn raw_obvhs(&self) -> Option<RawObvhs<'_>> {
         let bvh = self.bvh.as_ref()?;
+        let tris = self
+            .slots
+            .iter()
+            .map(|s| {
+                let [v0, v1, v2] = s.corners().map(Vec3A::from);
+                obvhs::triangle::Triangle { v0, v1, v2 }
+            })
+            .collect();
+        Some(RawObvhs { bvh, tris })
+    }
+}
+
+/// A tracer's BVH with obvhs's triangles in BVH-slot order, as an obvhs user
+/// would trace it: the speed of the traversal itself (benchmarks only).
+#[doc(hidden)]
+pub struct RawObvhs<'a> {
+    bvh: &'a CwBvh,
+    tris: Vec<obvhs::triangle::Triangle>,
+}
+
+impl RawObvhs<'_> {
+    /// Closest-hit distance by obvhs's `ray_traverse` and Möller–Trumbore.
+    pub fn hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<f32> {
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let mut hit = obvhs::ray::RayHit::none();
-        bvh.ray_traverse(ray, &mut hit, |r, k| {
-            let v = self.slots[k].v;
-            obvhs::triangle::Triangle {
-                v0: v[0].into(),
-                v1: v[1].into(),
-                v2: v[2].into(),
-            }
-            .intersect(r)
-        })
-        .then_some(hit.t)
+        self.bvh
+            .ray_traverse(ray, &mut hit, |r, k| self.tris[k].intersect(r))
+            .then_some(hit.t)
     }
+}
+
+/// Every triangle of every object of `scene` in world space, with the
+/// object and triangle each global id stands for.
+fn scene_triangles(scene: &Scene) -> Result<(Vec<[Vec3; 3]>, Vec<PrimRef>)> {
+    let mut prims = Vec::new();
+    let mut corners = Vec::new();
+    for (o, object) in scene.objects.iter().enumerate() {
+        let mesh = &object.mesh;
+        let world: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|p| (mesh.origin + p.as_dvec3()).as_vec3())
+            .collect();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let mut v = [Vec3::ZERO; 3];
+            for (k, &i) in tri.iter().enumerate() {
+                v[k] = *world.get(i as usize).ok_or_else(|| {
+                    BakeError::Geometry(format!(
+                        "object `{}`: triangle {t} uses vertex {i}, but the mesh has {} vertices",
+                        object.name,
+                        world.len()
+                    ))
+                })?;
+            }
+            if !v.iter().all(|p| p.is_finite()) {
+                return Err(BakeError::Geometry(format!(
+                    "object `{}`: triangle {t} has a non-finite corner",
+                    object.name
+                )));
+            }
+            prims.push(PrimRef {
+                object: o as u32,
+                triangle: t as u32,
+            });
+            corners.push(v);
+        }
+    }
+    Ok((corners, prims))
 }
 
 /// `-0.0` components become `+0.0` (see the module doc).
@@ -419,11 +540,18 @@ fn cwbvh_depth(bvh: &CwBvh) -> usize {
 /// Per-ray constants of the watertight test: the axis permutation that makes
 /// the largest direction component `z` and the shear that maps the ray onto
 /// the `+z` axis.
+///
+/// The test runs on a [`Slot`]'s coordinate rows, one corner per SIMD lane:
+/// every lane operation is the scalar operation of the paper's test on that
+/// corner, in the same order, so results are bit-identical to the scalar
+/// form.
 struct WatertightRay {
     org: Vec3,
     dir: Vec3,
     k: [usize; 3],
     shear: Vec3,
+    /// `org[i]` in every lane, per coordinate.
+    org_rows: [Vec3A; 3],
     /// Whether a hit at exactly `t = 0` counts. A grid vertex lying exactly
     /// on a surface (a margin-0 grid's vertex on a wall) belongs to the
     /// surface's front side: rays into the surface see its front face at
@@ -452,50 +580,56 @@ impl WatertightRay {
             dir,
             k: [kx, ky, kz],
             shear: Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]),
+            org_rows: [0, 1, 2].map(|i| Vec3A::splat(org[i])),
             touch: false,
         }
     }
 
+    /// Corner `c` of `slot` relative to the origin (rare paths only).
+    fn relative_corner(&self, slot: &Slot, c: usize) -> Vec3 {
+        let r = |i: usize| (slot.rows[i] - self.org_rows[i])[c];
+        Vec3::new(r(0), r(1), r(2))
+    }
+
     /// Distance in `(0, tmax]` and barycentrics of corners 1 and 2, if hit.
+    ///
+    /// Lanes: `x = (ax, bx, cx)` and `y = (ay, by, cy)` are the sheared
+    /// corners, `e = x.zxy·y.yzx − y.zxy·x.yzx = (u, v, w)` the edge
+    /// functions, `z = (az, bz, cz)` the scaled depths.
     #[inline]
-    fn intersect(&self, v: &[Vec3; 3], tmax: f32) -> Option<(f32, Vec2)> {
+    fn intersect(&self, slot: &Slot, tmax: f32) -> Option<(f32, Vec2)> {
         let [kx, ky, kz] = self.k;
-        let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
-        let a = v[0] - self.org;
-        let b = v[1] - self.org;
-        let c = v[2] - self.org;
-        let ax = a[kx] - sx * a[kz];
-        let ay = a[ky] - sy * a[kz];
-        let bx = b[kx] - sx * b[kz];
-        let by = b[ky] - sy * b[kz];
-        let cx = c[kx] - sx * c[kz];
-        let cy = c[ky] - sy * c[kz];
-        let mut u = cx * by - cy * bx;
-        let mut vv = ax * cy - ay * cx;
-        let mut w = bx * ay - by * ax;
-        if u == 0.0 || vv == 0.0 || w == 0.0 {
+        let rx = slot.rows[kx] - self.org_rows[kx];
+        let ry = slot.rows[ky] - self.org_rows[ky];
+        let rz = slot.rows[kz] - self.org_rows[kz];
+        let x = rx - rz * self.shear.x;
+        let y = ry - rz * self.shear.y;
+        let mut e = x.zxy() * y.yzx() - y.zxy() * x.yzx();
+        if e.cmpeq(Vec3A::ZERO).any() {
             let d = |p: f32, q: f32, r: f32, s: f32| {
                 (f64::from(p) * f64::from(q) - f64::from(r) * f64::from(s)) as f32
             };
-            u = d(cx, by, cy, bx);
-            vv = d(ax, cy, ay, cx);
-            w = d(bx, ay, by, ax);
+            e = Vec3A::new(
+                d(x.z, y.y, y.z, x.y),
+                d(x.x, y.z, y.x, x.z),
+                d(x.y, y.x, y.y, x.x),
+            );
         }
-        if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+        if e.cmplt(Vec3A::ZERO).any() && e.cmpgt(Vec3A::ZERO).any() {
             return None;
         }
+        let (u, vv, w) = (e.x, e.y, e.z);
         let det = u + vv + w;
         if det == 0.0 {
             return None;
         }
-        let az = sz * a[kz];
-        let bz = sz * b[kz];
-        let cz = sz * c[kz];
-        let t_scaled = u * az + vv * bz + w * cz;
-        if self.touch
-            && let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax)
-        {
-            return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
+        let p = e * (rz * self.shear.z);
+        let t_scaled = p.x + p.y + p.z;
+        if self.touch {
+            let [a, b, c] = [0, 1, 2].map(|c| self.relative_corner(slot, c));
+            if let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax) {
+                return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
+            }
         }
         let inside = if det > 0.0 {
             t_scaled > 0.0 && t_scaled <= tmax * det
@@ -512,9 +646,9 @@ impl WatertightRay {
         // large (leaving a huge floor), recompute it in f64 from the plane
         // equation. Only the distance changes; the watertight inside/outside
         // decision above stands.
-        let reach = a.abs().max(b.abs()).max(c.abs()).max_element();
+        let reach = rx.abs().max(ry.abs()).max(rz.abs()).max_element();
         if t < 1e-3 * reach {
-            let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+            let [a, b, c] = [0, 1, 2].map(|c| self.relative_corner(slot, c).as_dvec3());
             let n = (b - a).cross(c - a);
             let dn = n.dot(self.dir.as_dvec3());
             if dn == 0.0 {
@@ -593,12 +727,6 @@ impl WatertightRay {
 fn tie_width(t: f32, reach: f32) -> f32 {
     const TIE: f32 = 1.0 / 65536.0;
     TIE * t.max(reach).max(1.0 / 1024.0)
-}
-
-/// Whether a ray along `dir` arrives on the front side of triangle `v`.
-#[inline]
-fn faces(v: &[Vec3; 3], dir: Vec3) -> bool {
-    dir.dot((v[1] - v[0]).cross(v[2] - v[0])) < 0.0
 }
 
 /// Wächter & Binder's robust offset of a surface point `p` along its unit
@@ -754,6 +882,141 @@ mod tests {
             );
         }
         assert_eq!((plain, skipping), (0, 0));
+    }
+
+    impl WatertightRay {
+        /// The scalar test the SIMD one must match bit for bit (the form of
+        /// the paper, one corner at a time).
+        fn intersect_scalar(&self, v: &[Vec3; 3], tmax: f32) -> Option<(f32, Vec2)> {
+            let [kx, ky, kz] = self.k;
+            let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
+            let a = v[0] - self.org;
+            let b = v[1] - self.org;
+            let c = v[2] - self.org;
+            let ax = a[kx] - sx * a[kz];
+            let ay = a[ky] - sy * a[kz];
+            let bx = b[kx] - sx * b[kz];
+            let by = b[ky] - sy * b[kz];
+            let cx = c[kx] - sx * c[kz];
+            let cy = c[ky] - sy * c[kz];
+            let mut u = cx * by - cy * bx;
+            let mut vv = ax * cy - ay * cx;
+            let mut w = bx * ay - by * ax;
+            if u == 0.0 || vv == 0.0 || w == 0.0 {
+                let d = |p: f32, q: f32, r: f32, s: f32| {
+                    (f64::from(p) * f64::from(q) - f64::from(r) * f64::from(s)) as f32
+                };
+                u = d(cx, by, cy, bx);
+                vv = d(ax, cy, ay, cx);
+                w = d(bx, ay, by, ax);
+            }
+            if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+                return None;
+            }
+            let det = u + vv + w;
+            if det == 0.0 {
+                return None;
+            }
+            let az = sz * a[kz];
+            let bz = sz * b[kz];
+            let cz = sz * c[kz];
+            let t_scaled = u * az + vv * bz + w * cz;
+            if self.touch
+                && let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax)
+            {
+                return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
+            }
+            let inside = if det > 0.0 {
+                t_scaled > 0.0 && t_scaled <= tmax * det
+            } else {
+                t_scaled < 0.0 && t_scaled >= tmax * det
+            };
+            if !inside {
+                return None;
+            }
+            let inv = 1.0 / det;
+            let mut t = t_scaled * inv;
+            // The f32 distance carries an error of a few ulps of the corners'
+            // offsets from the origin: for a hit much nearer than the triangle is
+            // large (leaving a huge floor), recompute it in f64 from the plane
+            // equation. Only the distance changes; the watertight inside/outside
+            // decision above stands.
+            let reach = a.abs().max(b.abs()).max(c.abs()).max_element();
+            if t < 1e-3 * reach {
+                let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+                let n = (b - a).cross(c - a);
+                let dn = n.dot(self.dir.as_dvec3());
+                if dn == 0.0 {
+                    return None;
+                }
+                let t64 = n.dot(a) / dn;
+                if t64.is_nan() || t64 <= 0.0 || t64 > f64::from(tmax) {
+                    return None;
+                }
+                t = t64 as f32;
+            }
+            if t.is_nan() || t <= 0.0 {
+                return None;
+            }
+            Some((t, Vec2::new(vv * inv, w * inv)))
+        }
+    }
+
+    /// Bit-equality of two results (`-0.0` and `+0.0` are told apart).
+    fn same(a: Option<(f32, Vec2)>, b: Option<(f32, Vec2)>) -> bool {
+        match (a, b) {
+            (None, None) => true,
+            (Some((t, p)), Some((u, q))) => {
+                t.to_bits() == u.to_bits()
+                    && p.x.to_bits() == q.x.to_bits()
+                    && p.y.to_bits() == q.y.to_bits()
+            }
+            _ => false,
+        }
+    }
+
+    #[test]
+    fn simd_test_matches_the_scalar_form_bit_for_bit() {
+        // Random triangles and rays, grid-snapped so that shared edges,
+        // corners on the ray and origins on the plane (the f64 and touching
+        // paths) all occur, from free points and from surfaces.
+        let mut rng = crate::sampling::Rng::new(21);
+        let mut snap = |scale: f32| (rng.next_f32() * 8.0).floor() * scale - 2.0 * scale;
+        let (mut hits, mut misses) = (0, 0);
+        for i in 0..200_000 {
+            let scale = [0.25, 1.0, 1000.0][i % 3];
+            let v: [Vec3; 3] =
+                std::array::from_fn(|_| Vec3::new(snap(scale), snap(scale), snap(scale)));
+            let o = Vec3::new(snap(scale), snap(scale), snap(scale)) * 0.5;
+            let target = v[0] * 0.25
+                + v[1] * 0.25
+                + v[2] * 0.5
+                + Vec3::new(snap(1.0), snap(1.0), snap(1.0)) * 0.01;
+            let Some(d) = (target - o).try_normalize() else {
+                continue;
+            };
+            let mut wt = WatertightRay::new(o, canonical(d));
+            wt.touch = i % 2 == 0;
+            for tmax in [f32::INFINITY, 0.5 * scale] {
+                let simd = wt.intersect(&Slot::new(v), tmax);
+                let scalar = wt.intersect_scalar(&v, tmax);
+                assert!(same(simd, scalar), "{v:?} {o} {d}: {simd:?} vs {scalar:?}");
+                if simd.is_some() {
+                    hits += 1;
+                } else {
+                    misses += 1;
+                }
+            }
+            assert_eq!(
+                Slot::new(v).faces(d),
+                d.dot((v[1] - v[0]).cross(v[2] - v[0])) < 0.0
+            );
+            assert_eq!(Slot::new(v).corners(), v);
+        }
+        assert!(
+            hits > 10_000 && misses > 10_000,
+            "{hits} hits, {misses} misses"
+        );
     }
 
     #[test]
