@@ -439,15 +439,33 @@ impl std::fmt::Display for BakeBench {
             self.profiled.seconds / b.seconds.max(f64::MIN_POSITIVE),
             st.total_entries() as f64 / 1e6
         )?;
+        let corrected_sum = (sum - st.overhead()).max(f64::MIN_POSITIVE);
+        writeln!(
+            f,
+            "  {:<12} {:>8}           {:>8}  (less timer work, {:.0} ns per region)",
+            "",
+            "as timed",
+            "corrected",
+            st.region_seconds * 1e9
+        )?;
         for s in crate::stages::Stage::ALL {
             writeln!(
                 f,
-                "  {:<12} {:>8.3} thread-s  {:>5.1}%",
+                "  {:<12} {:>8.3} thread-s  {:>5.1}%   {:>8.3} thread-s  {:>5.1}%",
                 s.name(),
                 st.of(s),
-                100.0 * st.of(s) / sum
+                100.0 * st.of(s) / sum,
+                st.corrected(s),
+                100.0 * st.corrected(s) / corrected_sum
             )?;
         }
+        writeln!(
+            f,
+            "  {:<12} {:>8.3} thread-s  {:>5.1}%",
+            "timer work",
+            st.overhead(),
+            100.0 * st.overhead() / sum
+        )?;
         writeln!(
             f,
             "  sum          {:>8.3} thread-s  = {:.1}% of threads × wall ({busy:.3} thread-s)",

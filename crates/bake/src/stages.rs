@@ -19,9 +19,16 @@
 //! ```
 //!
 //! When the outermost guard drops the thread adds its totals to the global
-//! counters (5 atomic adds per grid vertex, not per sample). Timer cost
-//! (two `Instant::now()` per guarded region) is charged to the stages
-//! around it: compare a profiled run's wall time with a plain one's.
+//! counters (5 atomic adds per grid vertex, not per sample).
+//!
+//! Timer cost: a guarded region costs two switches, `c` seconds in all
+//! ([`Profile::start`] measures it on the calling thread), and each switch
+//! charges about half of its cost to the stage before it and half to the
+//! stage after. So a stage `s` entered `n_s` times, with `m_s` regions of
+//! other stages entered inside it, carries about `(n_s + m_s)·c/2` of
+//! overhead; [`StageTimes::corrected`] takes that off. Bakes with tiny
+//! stages (a few hundred nanoseconds) spend a good part of a profiled run
+//! in the clocks: compare its wall time with a plain run's.
 //!
 //! One profile at a time per process: [`Profile::start`] zeroes the global
 //! counters, [`Profile::finish`] reads them and turns profiling off.
@@ -73,6 +80,7 @@ const STAGES: usize = Stage::ALL.len();
 static ENABLED: AtomicBool = AtomicBool::new(false);
 static TOTAL_NS: [AtomicU64; STAGES] = [const { AtomicU64::new(0) }; STAGES];
 static ENTRIES: [AtomicU64; STAGES] = [const { AtomicU64::new(0) }; STAGES];
+static INNER: [AtomicU64; STAGES] = [const { AtomicU64::new(0) }; STAGES];
 
 /// A thread's clock: the current stage (`None`: outside any stage), when it
 /// became current, and the totals not yet added to the global counters.
@@ -81,6 +89,8 @@ struct ThreadClock {
     since: Cell<Option<Instant>>,
     ns: [Cell<u64>; STAGES],
     entries: [Cell<u64>; STAGES],
+    /// Regions entered while each stage was current.
+    inner: [Cell<u64>; STAGES],
 }
 
 thread_local! {
@@ -90,6 +100,7 @@ thread_local! {
             since: Cell::new(None),
             ns: [const { Cell::new(0) }; STAGES],
             entries: [const { Cell::new(0) }; STAGES],
+            inner: [const { Cell::new(0) }; STAGES],
         }
     };
 }
@@ -112,6 +123,7 @@ impl ThreadClock {
         for s in 0..STAGES {
             TOTAL_NS[s].fetch_add(self.ns[s].replace(0), Ordering::Relaxed);
             ENTRIES[s].fetch_add(self.entries[s].replace(0), Ordering::Relaxed);
+            INNER[s].fetch_add(self.inner[s].replace(0), Ordering::Relaxed);
         }
     }
 }
@@ -134,6 +146,10 @@ pub fn enter(stage: Stage) -> StageGuard {
         c.switch(Some(stage));
         let n = &c.entries[stage as usize];
         n.set(n.get() + 1);
+        if let Some(o) = outer {
+            let m = &c.inner[o as usize];
+            m.set(m.get() + 1);
+        }
         outer
     });
     StageGuard { outer: Some(outer) }
@@ -159,6 +175,10 @@ pub struct StageTimes {
     pub seconds: [f64; STAGES],
     /// Regions entered per stage.
     pub entries: [u64; STAGES],
+    /// Regions of other stages entered while each stage was current.
+    pub inner: [u64; STAGES],
+    /// Seconds one guarded region costs in timer work (module doc).
+    pub region_seconds: f64,
 }
 
 impl StageTimes {
@@ -176,6 +196,38 @@ impl StageTimes {
     pub fn total_entries(&self) -> u64 {
         self.entries.iter().sum()
     }
+
+    /// Thread-seconds of `stage` less its estimated timer overhead
+    /// `(n_s + m_s)·c/2` (module doc), at least 0.
+    pub fn corrected(&self, stage: Stage) -> f64 {
+        let s = stage as usize;
+        let overhead = (self.entries[s] + self.inner[s]) as f64 * self.region_seconds * 0.5;
+        (self.seconds[s] - overhead).max(0.0)
+    }
+
+    /// Estimated thread-seconds of timer work in all stages.
+    pub fn overhead(&self) -> f64 {
+        self.total() - Stage::ALL.iter().map(|&s| self.corrected(s)).sum::<f64>()
+    }
+}
+
+/// Picoseconds per guarded region, measured by the last [`Profile::start`].
+static REGION_PS: AtomicU64 = AtomicU64::new(0);
+
+/// Seconds per empty guarded region on this thread, clocks on: the fastest
+/// of a few batches, so a preemption does not inflate it.
+fn region_cost() -> f64 {
+    const BATCH: u32 = 4096;
+    let mut best = f64::INFINITY;
+    let _outer = enter(Stage::Shading);
+    for _ in 0..8 {
+        let start = Instant::now();
+        for _ in 0..BATCH {
+            drop(std::hint::black_box(enter(Stage::Sampling)));
+        }
+        best = best.min(start.elapsed().as_secs_f64() / f64::from(BATCH));
+    }
+    best
 }
 
 /// A running profile (see the module doc: one at a time per process).
@@ -184,13 +236,17 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// Zeroes the counters and turns the stage clocks on.
+    /// Turns the stage clocks on, measures what a region costs, and zeroes
+    /// the counters.
     pub fn start() -> Profile {
+        ENABLED.store(true, Ordering::SeqCst);
+        let region_seconds = region_cost();
+        REGION_PS.store((region_seconds * 1e12) as u64, Ordering::Relaxed);
         for s in 0..STAGES {
             TOTAL_NS[s].store(0, Ordering::Relaxed);
             ENTRIES[s].store(0, Ordering::Relaxed);
+            INNER[s].store(0, Ordering::Relaxed);
         }
-        ENABLED.store(true, Ordering::SeqCst);
         Profile { _private: () }
     }
 
@@ -202,7 +258,9 @@ impl Profile {
         for s in 0..STAGES {
             t.seconds[s] = TOTAL_NS[s].load(Ordering::Relaxed) as f64 * 1e-9;
             t.entries[s] = ENTRIES[s].load(Ordering::Relaxed);
+            t.inner[s] = INNER[s].load(Ordering::Relaxed);
         }
+        t.region_seconds = REGION_PS.load(Ordering::Relaxed) as f64 * 1e-12;
         t
     }
 }

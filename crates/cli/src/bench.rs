@@ -226,11 +226,31 @@ fn render(
             times.method.label(),
             times.wall_median()
         );
+        print_passes(&times, size);
     }
     if let Some(dir) = &grids {
         bases(&mut renderer, dir, &camera, size, frames)?;
     }
     Ok(())
+}
+
+/// The per-pass split and overdraw of a light mode's frames, where the
+/// device measured them.
+fn print_passes(times: &ivg_render::timing::FrameTimes, size: (u32, u32)) {
+    let mut parts = Vec::new();
+    if let Some((direct, tonemap)) = times.pass_medians() {
+        parts.push(format!(
+            "direct pass {direct:.2} ms, tone-map pass {tonemap:.2} ms (GPU medians)"
+        ));
+    }
+    if let Some(f) = times.fragments_per_pixel(size) {
+        parts.push(format!(
+            "{f:.2} fragments shaded per pixel in the direct pass"
+        ));
+    }
+    if !parts.is_empty() {
+        println!("{:>11}{}", "", parts.join("; "));
+    }
 }
 
 /// Times indirect light in every basis all the grids hold, side by side

@@ -23,8 +23,9 @@ pub struct GpuContext {
 impl GpuContext {
     /// A device on the adapter wgpu picks (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`
     /// and `WGPU_POWER_PREF` are honoured), with wgpu's default limits and,
-    /// where the adapter offers it, `TIMESTAMP_QUERY` (for benchmarks,
-    /// [`crate::timing`]; nothing else depends on it).
+    /// where the adapter offers them, `TIMESTAMP_QUERY` and
+    /// `PIPELINE_STATISTICS_QUERY` (for benchmarks, [`crate::timing`];
+    /// nothing else depends on them).
     /// [`RenderError::NoAdapter`] when the machine has none at all.
     pub fn headless() -> Result<GpuContext> {
         pollster::block_on(Self::headless_async())
@@ -40,7 +41,8 @@ impl GpuContext {
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("ivg headless device"),
-                required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+                required_features: adapter.features()
+                    & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_STATISTICS_QUERY),
                 required_limits: wgpu::Limits::default(),
                 ..Default::default()
             })

@@ -560,6 +560,16 @@ impl Renderer {
             .map(|t| t.read_milliseconds(&self.device, &self.queue))
     }
 
+    /// GPU milliseconds of the last frame and of each pass, and the direct
+    /// pass's fragment count where the device has statistics queries
+    /// ([`crate::timing::GpuTimer::read`]); `None` without
+    /// [`Renderer::enable_gpu_timer`].
+    pub fn gpu_frame(&self) -> Option<Result<crate::timing::GpuFrame>> {
+        self.timer
+            .as_ref()
+            .map(|t| t.read(&self.device, &self.queue))
+    }
+
     /// Triangles drawn per frame.
     pub fn triangle_count(&self) -> usize {
         self.meshes.iter().map(|m| m.triangle_order.len()).sum()
@@ -713,13 +723,13 @@ impl Renderer {
                 timestamp_writes: self
                     .timer
                     .as_ref()
-                    .map(|t| wgpu::RenderPassTimestampWrites {
-                        query_set: &t.query_set,
-                        beginning_of_pass_write_index: Some(0),
-                        end_of_pass_write_index: None,
-                    }),
+                    .map(|t| t.pass_writes(crate::timing::DIRECT_QUERIES)),
                 ..Default::default()
             });
+            let statistics = self.timer.as_ref().and_then(|t| t.statistics());
+            if let Some(set) = statistics {
+                pass.begin_pipeline_statistics_query(set, 0);
+            }
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             let mut keys = keys.iter();
             let mut draws = 0;
@@ -755,6 +765,9 @@ impl Renderer {
                     detail_draws += usize::from(key.detail != DetailMode::Simplified);
                 }
             }
+            if statistics.is_some() {
+                pass.end_pipeline_statistics_query();
+            }
             let mut line = format!("direct ({draws} draws, {} lights", self.lights.len());
             if grid_draws > 0 {
                 line += &format!(", grid indirect on {grid_draws} draws, {:?}", options.light);
@@ -786,11 +799,7 @@ impl Renderer {
                 timestamp_writes: self
                     .timer
                     .as_ref()
-                    .map(|t| wgpu::RenderPassTimestampWrites {
-                        query_set: &t.query_set,
-                        beginning_of_pass_write_index: None,
-                        end_of_pass_write_index: Some(1),
-                    }),
+                    .map(|t| t.pass_writes(crate::timing::TONEMAP_QUERIES)),
                 ..Default::default()
             });
             pass.set_pipeline(tonemap_pipeline);

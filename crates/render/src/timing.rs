@@ -8,12 +8,20 @@
 //! adapter offers it) and by the wall clock otherwise; [`FrameTimes::method`]
 //! says which.
 //!
-//! GPU timestamps ([`GpuTimer`]): query 0 is written at the beginning of the
-//! direct pass, query 1 at the end of the tone-map pass, so a figure is the
-//! GPU time of one steady frame (the shadow pass runs only when lights
-//! change, in the warm-up). Both are resolved into a 16-byte buffer
-//! (two u64 ticks) and copied to a mappable one in the frame's encoder;
-//! ticks × `Queue::get_timestamp_period()` are nanoseconds.
+//! GPU timestamps ([`GpuTimer`]): each timed pass writes one query at its
+//! beginning and one at its end, `[direct begin, direct end, tone-map begin,
+//! tone-map end]` ([`DIRECT_QUERIES`], [`TONEMAP_QUERIES`]), so a frame's
+//! figure is `t₃ − t₀`, the GPU time of one steady frame (the shadow pass
+//! runs only when lights change, in the warm-up), and each pass's is its
+//! pair's difference. All four are resolved into a 32-byte buffer (four u64
+//! ticks) and copied to a mappable one in the frame's encoder; ticks ×
+//! `Queue::get_timestamp_period()` are nanoseconds.
+//!
+//! Overdraw: where the device has `PIPELINE_STATISTICS_QUERY`, a pipeline
+//! statistics query counts the direct pass's fragment-shader invocations
+//! (one u64, resolved the same way); invocations / (width × height) is the
+//! number of times each pixel was shaded, 1 at best for a frame the scene
+//! covers.
 
 use std::time::Instant;
 
@@ -70,82 +78,192 @@ impl TimingMethod {
     }
 }
 
-/// Two timestamp queries around a frame (module doc), owned by the renderer.
+/// Timestamp queries written at the beginning and end of the direct pass.
+pub const DIRECT_QUERIES: (u32, u32) = (0, 1);
+/// Timestamp queries written at the beginning and end of the tone-map pass.
+pub const TONEMAP_QUERIES: (u32, u32) = (2, 3);
+const TIMESTAMPS: u32 = 4;
+
+/// A query set resolved into a buffer and copied to a mappable one.
 #[derive(Debug)]
-pub struct GpuTimer {
-    /// Two timestamps.
-    pub query_set: wgpu::QuerySet,
+struct Resolved {
+    set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
+    count: u32,
+}
+
+impl Resolved {
+    fn new(device: &wgpu::Device, label: &str, ty: wgpu::QueryType, count: u32) -> Resolved {
+        let buffer = |usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 8 * u64::from(count),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Resolved {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some(label),
+                ty,
+                count,
+            }),
+            resolve: buffer(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+            readback: buffer(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            count,
+        }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.set, 0..self.count, &self.resolve, 0);
+        let bytes = 8 * u64::from(self.count);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, bytes);
+    }
+
+    /// Starts mapping the readback buffer; the result arrives on the channel.
+    fn map(&self) -> std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>> {
+        let (sender, receiver) = std::sync::mpsc::channel();
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                // The receiver outlives the poll; a failed send only means it gave up.
+                let _ = sender.send(r);
+            });
+        receiver
+    }
+
+    /// The mapped values (after [`Resolved::map`] and a poll), unmapped again.
+    fn values(&self) -> std::result::Result<Vec<u64>, String> {
+        let mapped = self
+            .readback
+            .get_mapped_range(..)
+            .map_err(|e| e.to_string())?;
+        let values = mapped
+            .chunks_exact(8)
+            .map(bytemuck::pod_read_unaligned::<u64>)
+            .collect();
+        drop(mapped);
+        self.readback.unmap();
+        Ok(values)
+    }
+}
+
+/// GPU figures of one frame ([`GpuTimer::read`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpuFrame {
+    /// Beginning of the direct pass to the end of the tone-map pass.
+    pub total_ms: f64,
+    /// The direct pass.
+    pub direct_ms: f64,
+    /// The tone-map pass.
+    pub tonemap_ms: f64,
+    /// Fragment-shader invocations of the direct pass, where the device
+    /// counts them.
+    pub fragments: Option<u64>,
+}
+
+/// Timestamp queries around each pass of a frame, and the direct pass's
+/// fragment count where the device has statistics queries (module doc);
+/// owned by the renderer.
+#[derive(Debug)]
+pub struct GpuTimer {
+    timestamps: Resolved,
+    statistics: Option<Resolved>,
 }
 
 impl GpuTimer {
     /// A timer, or `None` when `device` lacks `TIMESTAMP_QUERY`.
     pub fn new(device: &wgpu::Device) -> Option<GpuTimer> {
-        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        let features = device.features();
+        if !features.contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let buffer = |label, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let statistics = features
+            .contains(wgpu::Features::PIPELINE_STATISTICS_QUERY)
+            .then(|| {
+                Resolved::new(
+                    device,
+                    "ivg fragment statistics",
+                    wgpu::QueryType::PipelineStatistics(
+                        wgpu::PipelineStatisticsTypes::FRAGMENT_SHADER_INVOCATIONS,
+                    ),
+                    1,
+                )
+            });
         Some(GpuTimer {
-            query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("ivg frame timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            }),
-            resolve: buffer(
-                "ivg timestamp resolve",
-                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            timestamps: Resolved::new(
+                device,
+                "ivg frame timestamps",
+                wgpu::QueryType::Timestamp,
+                TIMESTAMPS,
             ),
-            readback: buffer(
-                "ivg timestamp readback",
-                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            ),
+            statistics,
         })
     }
 
-    /// Resolves both queries into the readback buffer (end of a frame's encoder).
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.query_set, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+    /// The timestamp writes of a pass whose queries are `(begin, end)`.
+    pub fn pass_writes(&self, (begin, end): (u32, u32)) -> wgpu::RenderPassTimestampWrites<'_> {
+        wgpu::RenderPassTimestampWrites {
+            query_set: &self.timestamps.set,
+            beginning_of_pass_write_index: Some(begin),
+            end_of_pass_write_index: Some(end),
+        }
     }
 
-    /// Milliseconds between the two timestamps of the last submitted frame
-    /// (waits for the GPU).
+    /// The fragment-statistics query set (one query), if the device has one.
+    pub fn statistics(&self) -> Option<&wgpu::QuerySet> {
+        self.statistics.as_ref().map(|s| &s.set)
+    }
+
+    /// Resolves every query into the readback buffers (end of a frame's encoder).
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.timestamps.resolve(encoder);
+        if let Some(s) = &self.statistics {
+            s.resolve(encoder);
+        }
+    }
+
+    /// Milliseconds between the first and last timestamp of the last
+    /// submitted frame (waits for the GPU).
     pub fn read_milliseconds(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<f64> {
+        Ok(self.read(device, queue)?.total_ms)
+    }
+
+    /// The figures of the last submitted frame (waits for the GPU).
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<GpuFrame> {
         let failed = |message: String| RenderError::Readback {
             what: "frame timestamps".into(),
             message,
         };
-        let (sender, receiver) = std::sync::mpsc::channel();
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                // The receiver outlives the poll below; a failed send only means it gave up.
-                let _ = sender.send(r);
-            });
+        let receivers: Vec<_> = std::iter::once(&self.timestamps)
+            .chain(&self.statistics)
+            .map(Resolved::map)
+            .collect();
         device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| failed(e.to_string()))?;
-        receiver
-            .recv()
-            .map_err(|e| failed(e.to_string()))?
-            .map_err(|e| failed(e.to_string()))?;
-        let mapped = self
-            .readback
-            .get_mapped_range(..)
-            .map_err(|e| failed(e.to_string()))?;
-        let ticks: [u64; 2] = bytemuck::pod_read_unaligned(&mapped[..16]);
-        drop(mapped);
-        self.readback.unmap();
-        let ns = ticks[1].wrapping_sub(ticks[0]) as f64 * f64::from(queue.get_timestamp_period());
-        Ok(ns * 1e-6)
+        for r in receivers {
+            r.recv()
+                .map_err(|e| failed(e.to_string()))?
+                .map_err(|e| failed(e.to_string()))?;
+        }
+        let t = self.timestamps.values().map_err(failed)?;
+        let fragments = match &self.statistics {
+            Some(s) => s.values().map_err(failed)?.first().copied(),
+            None => None,
+        };
+        let period = f64::from(queue.get_timestamp_period());
+        let ms = |(a, b): (u32, u32)| {
+            let (a, b) = (t[a as usize], t[b as usize]);
+            b.wrapping_sub(a) as f64 * period * 1e-6
+        };
+        Ok(GpuFrame {
+            total_ms: ms((DIRECT_QUERIES.0, TONEMAP_QUERIES.1)),
+            direct_ms: ms(DIRECT_QUERIES),
+            tonemap_ms: ms(TONEMAP_QUERIES),
+            fragments,
+        })
     }
 }
 
@@ -161,6 +279,12 @@ pub struct FrameTimes {
     pub wall_milliseconds: Vec<f64>,
     /// How they were measured.
     pub method: TimingMethod,
+    /// Per timed frame, GPU milliseconds of the direct and the tone-map
+    /// pass (empty when timed by the wall clock).
+    pub pass_milliseconds: Vec<(f64, f64)>,
+    /// Fragment-shader invocations of the last frame's direct pass, where
+    /// the device counts them.
+    pub fragments: Option<u64>,
 }
 
 impl FrameTimes {
@@ -178,6 +302,23 @@ impl FrameTimes {
     /// The median of `wall_milliseconds`.
     pub fn wall_median(&self) -> f64 {
         quantile(&self.wall_milliseconds, 0.5)
+    }
+
+    /// Median GPU milliseconds of the direct and the tone-map pass, if timed
+    /// by timestamps.
+    pub fn pass_medians(&self) -> Option<(f64, f64)> {
+        if self.pass_milliseconds.is_empty() {
+            return None;
+        }
+        let (d, t): (Vec<f64>, Vec<f64>) = self.pass_milliseconds.iter().copied().unzip();
+        Some((quantile(&d, 0.5), quantile(&t, 0.5)))
+    }
+
+    /// Fragments shaded per pixel of a `width × height` frame (overdraw,
+    /// with the uncovered pixels counted as 0), if the device counts them.
+    pub fn fragments_per_pixel(&self, (width, height): (u32, u32)) -> Option<f64> {
+        self.fragments
+            .map(|f| f as f64 / (f64::from(width) * f64::from(height)))
     }
 }
 
@@ -216,13 +357,20 @@ pub fn frame_times(
     let gpu = renderer.enable_gpu_timer();
     let mut milliseconds = Vec::with_capacity(frames as usize);
     let mut wall_milliseconds = Vec::with_capacity(frames as usize);
+    let mut pass_milliseconds = Vec::new();
+    let mut fragments = None;
     for _ in 0..frames {
         let start = Instant::now();
         renderer.render(&target, camera, options)?;
         wait(renderer)?;
         let wall = start.elapsed().as_secs_f64() * 1e3;
-        milliseconds.push(match renderer.gpu_frame_milliseconds() {
-            Some(ms) => ms?,
+        milliseconds.push(match renderer.gpu_frame() {
+            Some(frame) => {
+                let frame = frame?;
+                pass_milliseconds.push((frame.direct_ms, frame.tonemap_ms));
+                fragments = frame.fragments;
+                frame.total_ms
+            }
             None => wall,
         });
         wall_milliseconds.push(wall);
@@ -230,6 +378,8 @@ pub fn frame_times(
     Ok(FrameTimes {
         milliseconds,
         wall_milliseconds,
+        pass_milliseconds,
+        fragments,
         method: if gpu {
             TimingMethod::GpuTimestamps
         } else {
