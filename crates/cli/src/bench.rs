@@ -60,6 +60,9 @@ pub enum BenchCommand {
         /// Timed frames per mode (after 2 warm-up frames).
         #[arg(long, default_value_t = 20)]
         frames: u32,
+        /// Also time each light mode with a depth pre-pass, side by side.
+        #[arg(long)]
+        prepass: bool,
     },
 }
 
@@ -133,6 +136,7 @@ pub fn run(what: BenchCommand) -> Result<()> {
             detail_dir: Some(detail_dir),
             size,
             frames,
+            prepass: _,
         } => {
             let rows = detail_modes(&DetailBench {
                 scene: scene.as_deref(),
@@ -149,7 +153,8 @@ pub fn run(what: BenchCommand) -> Result<()> {
             detail_dir: None,
             size,
             frames,
-        } => render(scene, grids, size, frames)?,
+            prepass,
+        } => render(scene, grids, size, frames, prepass)?,
     }
     Ok(())
 }
@@ -186,6 +191,7 @@ fn render(
     grids: Option<PathBuf>,
     size: (u32, u32),
     frames: u32,
+    prepass: bool,
 ) -> Result<()> {
     use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
     if frames == 0 {
@@ -227,6 +233,20 @@ fn render(
             times.wall_median()
         );
         print_passes(&times, size);
+        if prepass {
+            renderer.set_depth_prepass(true);
+            let with =
+                ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
+            renderer.set_depth_prepass(false);
+            println!(
+                "{:>9}: {:8.2} ms/frame median with a depth pre-pass ({:.2}× without; wall clock {:.2})",
+                "",
+                with.median(),
+                with.median() / ms,
+                with.wall_median()
+            );
+            print_passes(&with, size);
+        }
     }
     if let Some(dir) = &grids {
         bases(&mut renderer, dir, &camera, size, frames)?;
@@ -238,6 +258,9 @@ fn render(
 /// device measured them.
 fn print_passes(times: &ivg_render::timing::FrameTimes, size: (u32, u32)) {
     let mut parts = Vec::new();
+    if let Some(p) = times.prepass_median() {
+        parts.push(format!("depth pre-pass {p:.2} ms"));
+    }
     if let Some((direct, tonemap)) = times.pass_medians() {
         parts.push(format!(
             "direct pass {direct:.2} ms, tone-map pass {tonemap:.2} ms (GPU medians)"

@@ -203,12 +203,30 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     })
 }
 
+/// How a direct pipeline uses the depth buffer. A frame either draws once
+/// with [`DepthUse::Shade`], or first lays down depth with
+/// [`DepthUse::Prepass`] (no fragment stage) and then shades with
+/// [`DepthUse::AfterPrepass`], so that each pixel is shaded once: the same
+/// vertex entry point computes the same positions in both passes, and the
+/// `LessEqual` test keeps exactly the nearest surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum DepthUse {
+    /// `Less`, depth written: a frame without a pre-pass.
+    Shade,
+    /// Depth only, `Less`, depth written.
+    Prepass,
+    /// `LessEqual` against the pre-pass's depth, not written.
+    AfterPrepass,
+}
+
 /// The `direct.wgsl` module and the pipelines created from it so far.
 #[derive(Debug)]
 pub struct DirectPipelines {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     pipelines: BTreeMap<VariantKey, wgpu::RenderPipeline>,
+    /// Pre-pass and after-pre-pass pipelines, created when a frame asks.
+    prepass: BTreeMap<(VariantKey, DepthUse), wgpu::RenderPipeline>,
 }
 
 impl DirectPipelines {
@@ -232,6 +250,7 @@ impl DirectPipelines {
             module,
             layout,
             pipelines: BTreeMap::new(),
+            prepass: BTreeMap::new(),
         }
     }
 
@@ -245,81 +264,119 @@ impl DirectPipelines {
         self.pipelines.get(&key)
     }
 
+    /// The pipeline of `key` for a depth use, if prepared.
+    pub fn get_for(&self, key: VariantKey, depth: DepthUse) -> Option<&wgpu::RenderPipeline> {
+        match depth {
+            DepthUse::Shade => self.get(key),
+            _ => self.prepass.get(&(key, depth)),
+        }
+    }
+
     /// Creates the pipeline of `key` unless it exists.
     pub fn prepare(&mut self, device: &wgpu::Device, key: VariantKey) {
         let (module, layout) = (&self.module, &self.layout);
-        self.pipelines.entry(key).or_insert_with(|| {
-            let constants = [
-                ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
-                ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
-                ("HAS_GRIDS", f64::from(u8::from(key.grid))),
-                ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
-                (
-                    "HAS_APO",
-                    f64::from(u8::from(key.detail == DetailMode::Apo)),
-                ),
-                (
-                    "HAS_ATLAS",
-                    f64::from(u8::from(key.detail == DetailMode::Atlas)),
-                ),
-                ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
-            ];
-            let options = wgpu::PipelineCompilationOptions {
-                constants: &constants,
-                ..Default::default()
-            };
-            let main = mesh::vertex_layout(&mesh::VERTEX_ATTRIBUTES);
-            let with_tangents = [Some(main.clone()), Some(mesh::tangent_layout())];
-            let plain = [Some(main)];
-            let (entry_point, buffers): (_, &[Option<wgpu::VertexBufferLayout<'_>>]) =
-                if key.detail == DetailMode::Atlas {
-                    ("vs_atlas", &[])
-                } else if key.normal_map {
-                    ("vs_normal_mapped", &with_tangents)
-                } else {
-                    ("vs_main", &plain)
-                };
-            let label = key.name();
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some(entry_point),
-                    compilation_options: options.clone(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: if key.double_sided {
-                        None
-                    } else {
-                        Some(wgpu::Face::Back)
-                    },
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: options,
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: HDR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        });
+        self.pipelines
+            .entry(key)
+            .or_insert_with(|| create_pipeline(device, module, layout, key, DepthUse::Shade));
     }
+
+    /// Creates the pre-pass and after-pre-pass pipelines of `key` unless they exist.
+    pub fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
+        let (module, layout) = (&self.module, &self.layout);
+        for depth in [DepthUse::Prepass, DepthUse::AfterPrepass] {
+            self.prepass
+                .entry((key, depth))
+                .or_insert_with(|| create_pipeline(device, module, layout, key, depth));
+        }
+    }
+}
+
+/// The pipeline of variant `key` drawing with `depth`.
+fn create_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    key: VariantKey,
+    depth: DepthUse,
+) -> wgpu::RenderPipeline {
+    let constants = [
+        ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
+        ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
+        ("HAS_GRIDS", f64::from(u8::from(key.grid))),
+        ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
+        (
+            "HAS_APO",
+            f64::from(u8::from(key.detail == DetailMode::Apo)),
+        ),
+        (
+            "HAS_ATLAS",
+            f64::from(u8::from(key.detail == DetailMode::Atlas)),
+        ),
+        ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
+    ];
+    let options = wgpu::PipelineCompilationOptions {
+        constants: &constants,
+        ..Default::default()
+    };
+    let main = mesh::vertex_layout(&mesh::VERTEX_ATTRIBUTES);
+    let with_tangents = [Some(main.clone()), Some(mesh::tangent_layout())];
+    let plain = [Some(main)];
+    let (entry_point, buffers): (_, &[Option<wgpu::VertexBufferLayout<'_>>]) =
+        if key.detail == DetailMode::Atlas {
+            ("vs_atlas", &[])
+        } else if key.normal_map {
+            ("vs_normal_mapped", &with_tangents)
+        } else {
+            ("vs_main", &plain)
+        };
+    let label = match depth {
+        DepthUse::Shade => key.name(),
+        DepthUse::Prepass => format!("{} depth pre-pass", key.name()),
+        DepthUse::AfterPrepass => format!("{} after pre-pass", key.name()),
+    };
+    let (depth_write, compare) = match depth {
+        DepthUse::Shade | DepthUse::Prepass => (true, wgpu::CompareFunction::Less),
+        DepthUse::AfterPrepass => (false, wgpu::CompareFunction::LessEqual),
+    };
+    let targets = [Some(wgpu::ColorTargetState {
+        format: HDR_FORMAT,
+        blend: None,
+        write_mask: wgpu::ColorWrites::ALL,
+    })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(entry_point),
+            compilation_options: options.clone(),
+            buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: if key.double_sided {
+                None
+            } else {
+                Some(wgpu::Face::Back)
+            },
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(depth_write),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: (depth != DepthUse::Prepass).then_some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: options,
+            targets: &targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// Camera view-projection for a target of `aspect` (width / height):

@@ -7,7 +7,7 @@ use ivg_bake::{BakedGrid, Basis, GridKind};
 use ivg_scene::{Aabb, Camera, GridSpec, Light, Scene};
 
 use crate::detail_pass::{self, DetailMode, Dummies, ObjectDetail};
-use crate::direct::{self, DirectPipelines, GpuFrame, GpuLight, VariantKey};
+use crate::direct::{self, DepthUse, DirectPipelines, GpuFrame, GpuLight, VariantKey};
 use crate::error::{RenderError, Result};
 use crate::grid::{self, CpuGrid, GridTexture};
 use crate::material::{self, GpuMaterials};
@@ -173,6 +173,10 @@ pub struct Renderer {
     detail_fallbacks: Vec<String>,
     /// Timestamps around each frame, once [`Renderer::enable_gpu_timer`] ran.
     timer: Option<crate::timing::GpuTimer>,
+    /// Whether frames lay down depth first ([`Renderer::set_depth_prepass`]).
+    depth_prepass: bool,
+    /// Whether the last frame had a pre-pass (for its timestamps).
+    last_prepass: bool,
 }
 
 impl Renderer {
@@ -320,6 +324,8 @@ impl Renderer {
             inputs,
             detail_fallbacks: Vec::new(),
             timer: None,
+            depth_prepass: false,
+            last_prepass: false,
         };
         renderer.set_lights(&scene.lights);
         Ok(renderer)
@@ -557,7 +563,16 @@ impl Renderer {
     pub fn gpu_frame_milliseconds(&self) -> Option<Result<f64>> {
         self.timer
             .as_ref()
-            .map(|t| t.read_milliseconds(&self.device, &self.queue))
+            .map(|t| t.read_milliseconds(&self.device, &self.queue, self.last_prepass))
+    }
+
+    /// Makes every following frame draw a depth-only pre-pass of all objects
+    /// before the direct pass, which then shades only the nearest surface
+    /// of each pixel ([`DepthUse`]): fewer fragments shaded, every vertex
+    /// processed twice. Off by default; `ivg bench render --prepass`
+    /// measures whether it pays.
+    pub fn set_depth_prepass(&mut self, on: bool) {
+        self.depth_prepass = on;
     }
 
     /// GPU milliseconds of the last frame and of each pass, and the direct
@@ -567,7 +582,7 @@ impl Renderer {
     pub fn gpu_frame(&self) -> Option<Result<crate::timing::GpuFrame>> {
         self.timer
             .as_ref()
-            .map(|t| t.read(&self.device, &self.queue))
+            .map(|t| t.read(&self.device, &self.queue, self.last_prepass))
     }
 
     /// Triangles drawn per frame.
@@ -674,9 +689,12 @@ impl Renderer {
                 };
                 keys.push(key);
                 self.direct.prepare(&self.device, key);
+                if self.depth_prepass {
+                    self.direct.prepare_prepass(&self.device, key);
+                }
             }
         }
-        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
+        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?.clone();
 
         let mut passes = Vec::new();
         let mut encoder = self
@@ -693,6 +711,27 @@ impl Renderer {
                 "shadow ({} layers of {}²)",
                 self.shadow_maps.layers, self.shadow_maps.size
             ));
+        }
+        if self.depth_prepass {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ivg depth pre-pass"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: self
+                    .timer
+                    .as_ref()
+                    .map(|t| t.pass_writes(crate::timing::PREPASS_QUERIES)),
+                ..Default::default()
+            });
+            let (draws, _, _) = self.encode_draws(&mut pass, &keys, DepthUse::Prepass);
+            passes.push(format!("depth pre-pass ({draws} draws)"));
         }
         {
             let bg = options.background;
@@ -715,7 +754,11 @@ impl Renderer {
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &targets.depth_view,
                     depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
+                        load: if self.depth_prepass {
+                            wgpu::LoadOp::Load
+                        } else {
+                            wgpu::LoadOp::Clear(1.0)
+                        },
                         store: wgpu::StoreOp::Discard,
                     }),
                     stencil_ops: None,
@@ -730,41 +773,12 @@ impl Renderer {
             if let Some(set) = statistics {
                 pass.begin_pipeline_statistics_query(set, 0);
             }
-            pass.set_bind_group(0, &self.frame_bind_group, &[]);
-            let mut keys = keys.iter();
-            let mut draws = 0;
-            let mut grid_draws = 0;
-            let mut detail_draws = 0;
-            for ((mesh, grid), inputs) in self.meshes.iter().zip(&self.grids).zip(&self.inputs) {
-                pass.set_bind_group(2, &mesh.bind_group, &[]);
-                pass.set_bind_group(3, inputs, &[]);
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                if let Some(t) = &mesh.tangents {
-                    pass.set_vertex_buffer(1, t.slice(..));
-                }
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for draw in &mesh.draws {
-                    let Some(key) = keys.next() else { continue };
-                    let Some(pipeline) = self.direct.get(*key) else {
-                        continue;
-                    };
-                    pass.set_pipeline(pipeline);
-                    pass.set_bind_group(
-                        1,
-                        &self.materials.materials[draw.material].bind_group,
-                        &[],
-                    );
-                    if key.detail == DetailMode::Atlas {
-                        // vs_atlas pulls vertices through the index buffer itself.
-                        pass.draw(draw.indices.clone(), 0..1);
-                    } else {
-                        pass.draw_indexed(draw.indices.clone(), 0, 0..1);
-                    }
-                    draws += 1;
-                    grid_draws += usize::from(grid.is_some());
-                    detail_draws += usize::from(key.detail != DetailMode::Simplified);
-                }
-            }
+            let depth = if self.depth_prepass {
+                DepthUse::AfterPrepass
+            } else {
+                DepthUse::Shade
+            };
+            let (draws, grid_draws, detail_draws) = self.encode_draws(&mut pass, &keys, depth);
             if statistics.is_some() {
                 pass.end_pipeline_statistics_query();
             }
@@ -802,7 +816,7 @@ impl Renderer {
                     .map(|t| t.pass_writes(crate::timing::TONEMAP_QUERIES)),
                 ..Default::default()
             });
-            pass.set_pipeline(tonemap_pipeline);
+            pass.set_pipeline(&tonemap_pipeline);
             pass.set_bind_group(0, &targets.tonemap_bind_group, &[]);
             pass.draw(0..3, 0..1);
             passes.push(format!(
@@ -815,6 +829,7 @@ impl Renderer {
         }
         self.queue.submit([encoder.finish()]);
         self.shadows_dirty = false;
+        self.last_prepass = self.depth_prepass;
         self.last_passes = passes;
         self.detail_fallbacks = if fallbacks.is_empty() {
             Vec::new()
@@ -827,6 +842,49 @@ impl Renderer {
             )]
         };
         Ok(())
+    }
+
+    /// Draws every object into `pass` with the pipelines of `keys` (one per
+    /// draw, in order) for `depth`; returns the draws, those with a grid and
+    /// those with detail.
+    fn encode_draws(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        keys: &[VariantKey],
+        depth: DepthUse,
+    ) -> (usize, usize, usize) {
+        pass.set_bind_group(0, &self.frame_bind_group, &[]);
+        let mut keys = keys.iter();
+        let mut draws = 0;
+        let mut grid_draws = 0;
+        let mut detail_draws = 0;
+        for ((mesh, grid), inputs) in self.meshes.iter().zip(&self.grids).zip(&self.inputs) {
+            pass.set_bind_group(2, &mesh.bind_group, &[]);
+            pass.set_bind_group(3, inputs, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            if let Some(t) = &mesh.tangents {
+                pass.set_vertex_buffer(1, t.slice(..));
+            }
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            for draw in &mesh.draws {
+                let Some(key) = keys.next() else { continue };
+                let Some(pipeline) = self.direct.get_for(*key, depth) else {
+                    continue;
+                };
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(1, &self.materials.materials[draw.material].bind_group, &[]);
+                if key.detail == DetailMode::Atlas {
+                    // vs_atlas pulls vertices through the index buffer itself.
+                    pass.draw(draw.indices.clone(), 0..1);
+                } else {
+                    pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+                }
+                draws += 1;
+                grid_draws += usize::from(grid.is_some());
+                detail_draws += usize::from(key.detail != DetailMode::Simplified);
+            }
+        }
+        (draws, grid_draws, detail_draws)
     }
 
     /// Passes of the last frame, variants created, memory and warnings.

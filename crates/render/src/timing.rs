@@ -10,12 +10,13 @@
 //!
 //! GPU timestamps ([`GpuTimer`]): each timed pass writes one query at its
 //! beginning and one at its end, `[direct begin, direct end, tone-map begin,
-//! tone-map end]` ([`DIRECT_QUERIES`], [`TONEMAP_QUERIES`]), so a frame's
-//! figure is `t₃ − t₀`, the GPU time of one steady frame (the shadow pass
-//! runs only when lights change, in the warm-up), and each pass's is its
-//! pair's difference. All four are resolved into a 32-byte buffer (four u64
-//! ticks) and copied to a mappable one in the frame's encoder; ticks ×
-//! `Queue::get_timestamp_period()` are nanoseconds.
+//! tone-map end, pre-pass begin, pre-pass end]` ([`DIRECT_QUERIES`],
+//! [`TONEMAP_QUERIES`], [`PREPASS_QUERIES`]), so a frame's figure is
+//! `t₃ − t₀` (`t₃ − t₄` with a depth pre-pass), the GPU time of one steady
+//! frame (the shadow pass runs only when lights change, in the warm-up),
+//! and each pass's is its pair's difference. All six are resolved into a
+//! 48-byte buffer (u64 ticks) and copied to a mappable one in the frame's
+//! encoder; ticks × `Queue::get_timestamp_period()` are nanoseconds.
 //!
 //! Overdraw: where the device has `PIPELINE_STATISTICS_QUERY`, a pipeline
 //! statistics query counts the direct pass's fragment-shader invocations
@@ -82,7 +83,9 @@ impl TimingMethod {
 pub const DIRECT_QUERIES: (u32, u32) = (0, 1);
 /// Timestamp queries written at the beginning and end of the tone-map pass.
 pub const TONEMAP_QUERIES: (u32, u32) = (2, 3);
-const TIMESTAMPS: u32 = 4;
+/// Timestamp queries written at the beginning and end of the depth pre-pass.
+pub const PREPASS_QUERIES: (u32, u32) = (4, 5);
+const TIMESTAMPS: u32 = 6;
 
 /// A query set resolved into a buffer and copied to a mappable one.
 #[derive(Debug)]
@@ -152,8 +155,11 @@ impl Resolved {
 /// GPU figures of one frame ([`GpuTimer::read`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuFrame {
-    /// Beginning of the direct pass to the end of the tone-map pass.
+    /// Beginning of the first pass (pre-pass or direct) to the end of the
+    /// tone-map pass.
     pub total_ms: f64,
+    /// The depth pre-pass, if the frame had one.
+    pub prepass_ms: Option<f64>,
     /// The direct pass.
     pub direct_ms: f64,
     /// The tone-map pass.
@@ -226,12 +232,23 @@ impl GpuTimer {
 
     /// Milliseconds between the first and last timestamp of the last
     /// submitted frame (waits for the GPU).
-    pub fn read_milliseconds(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<f64> {
-        Ok(self.read(device, queue)?.total_ms)
+    pub fn read_milliseconds(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        prepass: bool,
+    ) -> Result<f64> {
+        Ok(self.read(device, queue, prepass)?.total_ms)
     }
 
-    /// The figures of the last submitted frame (waits for the GPU).
-    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<GpuFrame> {
+    /// The figures of the last submitted frame, which had a depth pre-pass
+    /// or not (waits for the GPU).
+    pub fn read(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        prepass: bool,
+    ) -> Result<GpuFrame> {
         let failed = |message: String| RenderError::Readback {
             what: "frame timestamps".into(),
             message,
@@ -258,8 +275,14 @@ impl GpuTimer {
             let (a, b) = (t[a as usize], t[b as usize]);
             b.wrapping_sub(a) as f64 * period * 1e-6
         };
+        let first = if prepass {
+            PREPASS_QUERIES.0
+        } else {
+            DIRECT_QUERIES.0
+        };
         Ok(GpuFrame {
-            total_ms: ms((DIRECT_QUERIES.0, TONEMAP_QUERIES.1)),
+            total_ms: ms((first, TONEMAP_QUERIES.1)),
+            prepass_ms: prepass.then(|| ms(PREPASS_QUERIES)),
             direct_ms: ms(DIRECT_QUERIES),
             tonemap_ms: ms(TONEMAP_QUERIES),
             fragments,
@@ -282,6 +305,9 @@ pub struct FrameTimes {
     /// Per timed frame, GPU milliseconds of the direct and the tone-map
     /// pass (empty when timed by the wall clock).
     pub pass_milliseconds: Vec<(f64, f64)>,
+    /// Per timed frame, GPU milliseconds of the depth pre-pass (empty
+    /// without one or without timestamps).
+    pub prepass_milliseconds: Vec<f64>,
     /// Fragment-shader invocations of the last frame's direct pass, where
     /// the device counts them.
     pub fragments: Option<u64>,
@@ -312,6 +338,11 @@ impl FrameTimes {
         }
         let (d, t): (Vec<f64>, Vec<f64>) = self.pass_milliseconds.iter().copied().unzip();
         Some((quantile(&d, 0.5), quantile(&t, 0.5)))
+    }
+
+    /// Median GPU milliseconds of the depth pre-pass, if frames had one.
+    pub fn prepass_median(&self) -> Option<f64> {
+        (!self.prepass_milliseconds.is_empty()).then(|| quantile(&self.prepass_milliseconds, 0.5))
     }
 
     /// Fragments shaded per pixel of a `width × height` frame (overdraw,
@@ -358,6 +389,7 @@ pub fn frame_times(
     let mut milliseconds = Vec::with_capacity(frames as usize);
     let mut wall_milliseconds = Vec::with_capacity(frames as usize);
     let mut pass_milliseconds = Vec::new();
+    let mut prepass_milliseconds = Vec::new();
     let mut fragments = None;
     for _ in 0..frames {
         let start = Instant::now();
@@ -368,6 +400,7 @@ pub fn frame_times(
             Some(frame) => {
                 let frame = frame?;
                 pass_milliseconds.push((frame.direct_ms, frame.tonemap_ms));
+                prepass_milliseconds.extend(frame.prepass_ms);
                 fragments = frame.fragments;
                 frame.total_ms
             }
@@ -379,6 +412,7 @@ pub fn frame_times(
         milliseconds,
         wall_milliseconds,
         pass_milliseconds,
+        prepass_milliseconds,
         fragments,
         method: if gpu {
             TimingMethod::GpuTimestamps

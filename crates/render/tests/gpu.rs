@@ -1024,3 +1024,41 @@ fn bump_map_without_uvs_warns() {
         report.variants
     );
 }
+
+/// A depth pre-pass changes no pixel: the built-in room (statue in front of
+/// the walls, so depth decides) is bit-identical with and without one, and
+/// the pre-pass is named among the passes and timed where timestamps are.
+#[test]
+fn depth_prepass_changes_no_pixel() {
+    let Some(gpu) = gpu() else { return };
+    let scene = ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+        statue_triangles: 20_000,
+        simplified_triangles: 2_000,
+    });
+    let camera = scene.cameras[0].clone();
+    let options = RenderOptions::linear();
+    no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+        let plain = r.capture_linear(&camera, &options, 96, 96).unwrap();
+        r.set_depth_prepass(true);
+        let prepassed = r.capture_linear(&camera, &options, 96, 96).unwrap();
+        let passes = r.report().passes;
+        assert!(
+            passes.iter().any(|p| p.starts_with("depth pre-pass")),
+            "{passes:?}"
+        );
+        assert!(plain == prepassed, "the pre-pass changed pixels");
+        let times =
+            ivg_render::timing::frame_times(&mut r, &camera, &options, (64, 64), 1, 3).unwrap();
+        if times.method == ivg_render::timing::TimingMethod::GpuTimestamps {
+            assert_eq!(times.prepass_milliseconds.len(), 3);
+            assert!(times.prepass_median().is_some_and(|ms| ms >= 0.0));
+            let (direct, tonemap) = times.pass_medians().unwrap();
+            assert!(direct > 0.0 && tonemap >= 0.0 && direct <= times.median());
+        }
+        if let Some(f) = times.fragments_per_pixel((64, 64)) {
+            // The camera sees the room everywhere: every pixel is shaded at least once.
+            assert!(f >= 1.0, "{f} fragments per pixel");
+        }
+    });
+}
