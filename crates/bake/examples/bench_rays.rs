@@ -1,37 +1,85 @@
-//! Benchmark (not a test): rays per second of the whole baker against raw
-//! obvhs traversal of comparable rays, measured side by side in one run.
+//! Benchmark (not a test): the whole baker against raw obvhs traversal on
+//! the bake's own first-segment rays, measured side by side in one run
+//! ([`ivg_bake::bench`]; `ivg bench bake SCENE` does the same for a scene
+//! file).
 //!
 //! ```text
-//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS]
+//! cargo run --release -p ivg-bake --example bench_rays -- [SAMPLES] [SUBDIVISIONS] [VERTICES] [--full]
+//! cargo run --release -p ivg-bake --example bench_rays -- SCENE.toml [VERTICES] [SAMPLES] [--full]
 //! ```
 //!
+//! With `--full` it times the whole bake instead (every vertex, as
+//! `ivg bake` does, without writing files).
+//!
 //! Scene: a tessellated room (walls facing inward), an icosphere statue with
-//! a 3D grid, a ceiling lamp (emissive), a spot light and a dim sky. Rays of
-//! the raw runs are the bake's own first segments (grid vertices × uniform
-//! sphere directions), traced (1) by obvhs's `ray_traverse` with its own
-//! Möller–Trumbore test, (2) by [`Tracer::closest_hit`] (same traversal,
-//! watertight test, barycentrics) and (3) as occlusion queries.
+//! a 12³ grid, a ceiling lamp (emissive), a spot light and a dim sky; no
+//! asset files, so it also serves for callgrind runs on a reduced scene
+//! (`valgrind --tool=callgrind ... bench_rays 64 3 64`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
-
 use common::*;
 use glam::Vec3;
-use ivg_bake::sampling::{Rng, SphereSequence};
-use ivg_bake::trace::Tracer;
-use ivg_bake::{BakeSettings, bake};
+use ivg_bake::BakeSettings;
+use ivg_bake::bench::BenchOptions;
 use ivg_scene::{GridSpec, LightKind};
-use rayon::prelude::*;
 
 fn main() {
-    let mut args = std::env::args().skip(1);
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let full = all.iter().any(|a| a == "--full");
+    let args: Vec<String> = all.into_iter().filter(|a| a != "--full").collect();
+    let (s, settings, vertices) = match args.first() {
+        Some(file) if std::path::Path::new(file).is_file() => scene_file(&args),
+        _ => synthetic(&args),
+    };
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    println!(
+        "CPU: {cpu}; {} rayon threads; {} samples/vertex",
+        rayon::current_num_threads(),
+        settings.samples_per_vertex
+    );
+    if full {
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let baked = ivg_bake::bake(&s, &settings, &|_, _| {}, &cancel).unwrap();
+        print!("{}", baked.report);
+        return;
+    }
+    let options = BenchOptions {
+        vertices,
+        ..BenchOptions::default()
+    };
+    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
+}
+
+/// A scene file, simplified as `ivg bake` simplifies it, with its own bake
+/// settings: FILE [VERTICES] [SAMPLES].
+fn scene_file(args: &[String]) -> (ivg_scene::Scene, BakeSettings, usize) {
+    let scene = ivg_scene::load(std::path::Path::new(&args[0])).unwrap();
+    let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
+    let mut settings = BakeSettings::from_config(&scene.bake);
+    let vertices = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(64);
+    if let Some(n) = args.get(2).and_then(|s| s.parse().ok()) {
+        settings.samples_per_vertex = n;
+    }
+    (scene, settings, vertices)
+}
+
+/// The synthetic room of the module doc: [SAMPLES] [SUBDIVISIONS] [VERTICES].
+fn synthetic(args: &[String]) -> (ivg_scene::Scene, BakeSettings, usize) {
+    let mut args = args.iter();
     let samples: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(256);
     let subdivisions: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(5);
+    let vertices: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(1728);
 
     let room = box_mesh(
         Vec3::new(-3.0, 0.0, -3.0),
@@ -73,70 +121,5 @@ fn main() {
         environment: Vec3::splat(0.05),
         ..BakeSettings::preview()
     };
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|c| {
-            c.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    println!(
-        "CPU: {cpu}; {} rayon threads; {} triangles; {} samples/vertex",
-        rayon::current_num_threads(),
-        s.triangle_count(),
-        samples
-    );
-
-    let out = bake(&s, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
-    let r = &out.report;
-    println!(
-        "baker:        {:>8.2} Mrays/s  ({} rays, {} paths, {:.2} s, {:.1} rays/path)",
-        r.rays_per_second / 1e6,
-        r.rays,
-        r.paths,
-        r.seconds,
-        r.rays as f64 / r.paths as f64
-    );
-
-    let tracer = Tracer::new(&s).unwrap();
-    let points = out.grids[0].layout.positions();
-    let rays: Vec<(Vec3, Vec3)> = points
-        .iter()
-        .enumerate()
-        .flat_map(|(v, &p)| {
-            let mut rng = Rng::for_item(7, 0, v as u64);
-            let seq = SphereSequence::new(&mut rng);
-            (0..samples)
-                .map(move |i| (p, seq.direction(i)))
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    let time = |f: &(dyn Fn(&(Vec3, Vec3)) -> bool + Sync)| {
-        let t = Instant::now();
-        let hits = rays.par_iter().filter(|r| f(r)).count();
-        (rays.len() as f64 / t.elapsed().as_secs_f64(), hits)
-    };
-    let (raw, raw_hits) = time(&|&(o, d)| tracer.raw_obvhs_hit(o, d, f32::INFINITY).is_some());
-    let (ours, our_hits) = time(&|&(o, d)| tracer.closest_hit(o, d, f32::INFINITY).is_some());
-    let (occ, occ_hits) = time(&|&(o, d)| tracer.occluded(o, d, f32::INFINITY));
-    println!(
-        "raw obvhs:    {:>8.2} Mrays/s  (closest hit, obvhs Möller–Trumbore, {} of {} hit)",
-        raw / 1e6,
-        raw_hits,
-        rays.len()
-    );
-    println!(
-        "Tracer hit:   {:>8.2} Mrays/s  (closest hit, watertight + barycentrics, {our_hits} hit)",
-        ours / 1e6
-    );
-    println!(
-        "Tracer occl.: {:>8.2} Mrays/s  (any hit, {occ_hits} hit)",
-        occ / 1e6
-    );
-    println!(
-        "ratios: baker / raw obvhs = {:.2}, watertight / raw obvhs = {:.2}",
-        r.rays_per_second / raw,
-        ours / raw
-    );
+    (s, settings, vertices)
 }

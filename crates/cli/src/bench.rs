@@ -26,6 +26,22 @@ pub enum BenchCommand {
         #[arg(short, long, default_value_t = 100_000)]
         triangles: u32,
     },
+    /// The baker against raw obvhs traversal on the bake's own first-segment
+    /// rays, thread scaling and where the baker's time goes, in one run.
+    Bake {
+        /// Scene file or model (default: the built-in scene), simplified as
+        /// `ivg bake` simplifies it.
+        scene: Option<PathBuf>,
+        /// Paths per vertex (default: the scene's bake settings).
+        #[arg(long)]
+        samples: Option<u32>,
+        /// Grid vertices sampled, evenly spread over all grids.
+        #[arg(long, default_value_t = 64)]
+        vertices: usize,
+        /// Runs per figure (the best is kept).
+        #[arg(long, default_value_t = 2)]
+        repeats: usize,
+    },
     /// Milliseconds per frame of the renderer in each light mode or, with
     /// --detail-dir, in each geometry mode (full, simplified, APO, atlas).
     Render {
@@ -44,6 +60,9 @@ pub enum BenchCommand {
         /// Timed frames per mode (after 2 warm-up frames).
         #[arg(long, default_value_t = 20)]
         frames: u32,
+        /// Also time each light mode with a depth pre-pass, side by side.
+        #[arg(long)]
+        prepass: bool,
     },
 }
 
@@ -105,12 +124,19 @@ pub fn run(what: BenchCommand) -> Result<()> {
             }
             print_peak_memory();
         }
+        BenchCommand::Bake {
+            scene,
+            samples,
+            vertices,
+            repeats,
+        } => bake(scene.as_deref(), samples, vertices, repeats)?,
         BenchCommand::Render {
             scene,
             grids,
             detail_dir: Some(detail_dir),
             size,
             frames,
+            prepass: _,
         } => {
             let rows = detail_modes(&DetailBench {
                 scene: scene.as_deref(),
@@ -127,8 +153,33 @@ pub fn run(what: BenchCommand) -> Result<()> {
             detail_dir: None,
             size,
             frames,
-        } => render(scene, grids, size, frames)?,
+            prepass,
+        } => render(scene, grids, size, frames, prepass)?,
     }
+    Ok(())
+}
+
+/// `ivg bench bake`: [`ivg_bake::bench::run`] on the scene `ivg bake` would bake.
+fn bake(scene: Option<&Path>, samples: Option<u32>, vertices: usize, repeats: usize) -> Result<()> {
+    if vertices == 0 || repeats == 0 {
+        bail!("--vertices and --repeats must be at least 1");
+    }
+    let scene = crate::load_scene(scene)?;
+    let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
+    let mut settings = ivg_bake::BakeSettings::from_config(&scene.bake);
+    if let Some(n) = samples {
+        settings.samples_per_vertex = n;
+    }
+    println!(
+        "`{}`: {} samples/vertex, ≤ {} bounces, seed {}",
+        scene.name, settings.samples_per_vertex, settings.max_bounces, settings.seed
+    );
+    let options = ivg_bake::bench::BenchOptions {
+        vertices,
+        repeats,
+        ..ivg_bake::bench::BenchOptions::default()
+    };
+    print!("{}", ivg_bake::bench::run(&scene, &settings, &options)?);
     Ok(())
 }
 
@@ -140,6 +191,7 @@ fn render(
     grids: Option<PathBuf>,
     size: (u32, u32),
     frames: u32,
+    prepass: bool,
 ) -> Result<()> {
     use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
     if frames == 0 {
@@ -180,11 +232,48 @@ fn render(
             times.method.label(),
             times.wall_median()
         );
+        print_passes(&times, size);
+        if prepass {
+            renderer.set_depth_prepass(true);
+            let with =
+                ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
+            renderer.set_depth_prepass(false);
+            println!(
+                "{:>9}: {:8.2} ms/frame median with a depth pre-pass ({:.2}× without; wall clock {:.2})",
+                "",
+                with.median(),
+                with.median() / ms,
+                with.wall_median()
+            );
+            print_passes(&with, size);
+        }
     }
     if let Some(dir) = &grids {
         bases(&mut renderer, dir, &camera, size, frames)?;
     }
     Ok(())
+}
+
+/// The per-pass split and overdraw of a light mode's frames, where the
+/// device measured them.
+fn print_passes(times: &ivg_render::timing::FrameTimes, size: (u32, u32)) {
+    let mut parts = Vec::new();
+    if let Some(p) = times.prepass_median() {
+        parts.push(format!("depth pre-pass {p:.2} ms"));
+    }
+    if let Some((direct, tonemap)) = times.pass_medians() {
+        parts.push(format!(
+            "direct pass {direct:.2} ms, tone-map pass {tonemap:.2} ms (GPU medians)"
+        ));
+    }
+    if let Some(f) = times.fragments_per_pixel(size) {
+        parts.push(format!(
+            "{f:.2} fragments shaded per pixel in the direct pass"
+        ));
+    }
+    if !parts.is_empty() {
+        println!("{:>11}{}", "", parts.join("; "));
+    }
 }
 
 /// Times indirect light in every basis all the grids hold, side by side
