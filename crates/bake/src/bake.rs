@@ -15,9 +15,11 @@
 //! bases ([`crate::basis`]).
 //!
 //! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
-//! of `X_i = 4π L_c,i (ω_i · δ)⁺`, `sqrt((E[X²] − E[X]²)/(N − 1))`, averaged
-//! over the colours. It treats the samples as independent, which overstates
-//! the error of the stratified set: a safe bound.
+//! of `X_i = 4π L_c,i (ω_i · δ)⁺`, averaged over the colours. The `N` paths
+//! are [`crate::replica::FIXED_REPLICAS`] independent randomised replicas,
+//! each its own shifted Sobol set, and the error comes from the spread of
+//! the replica means ([`crate::replica`]): valid under stratification, where
+//! the i.i.d. formula overstated it several times.
 //!
 //! Punctual lights' direct light at the vertex is not baked (the renderer
 //! draws it with shadow maps); emission and environment seen by the vertex
@@ -36,7 +38,7 @@
 //! over machines ([`crate::shard`]) and resumed ([`crate::checkpoint`]) with
 //! bit-identical grids.
 
-use std::f64::consts::PI;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -44,12 +46,13 @@ use glam::Vec3;
 use ivg_scene::{BakeConfig, BakePreset, Scene};
 use rayon::prelude::*;
 
-use crate::basis::{SH_FLOATS, accumulate_sh};
+use crate::basis::SH_FLOATS;
+use crate::effects::{EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount};
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
-use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout, irradiance_index};
-use crate::path::{FirstHit, PathParams, PathTracer, TraceStats, effects_summary};
-use crate::sampling::{Rng, SphereSequence};
+use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
+use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
+use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 
 /// Bake parameters. Units: scene units (metres) and the scene's radiance units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,6 +225,13 @@ pub struct BakeReport {
     pub effects: String,
     /// Things worth telling the user (no light in the scene, ...).
     pub warnings: Vec<String>,
+    /// What the scene calls for and what was simulated ([`crate::effects`]).
+    pub plan: EffectPlan,
+    /// Measured share of energy and time per effect (none when no vertex
+    /// was traced here, e.g. a bake resumed in full).
+    pub effect_table: Option<EffectTable>,
+    /// Paths per vertex of an adaptive bake ([`crate::adaptive`]).
+    pub adaptive: Option<crate::adaptive::AdaptiveReport>,
 }
 
 impl std::fmt::Display for BakeReport {
@@ -239,6 +249,13 @@ impl std::fmt::Display for BakeReport {
             self.memory_bytes as f64 / (1024.0 * 1024.0)
         )?;
         writeln!(f, "effects: {}", self.effects)?;
+        write!(f, "{}", self.plan)?;
+        if let Some(t) = &self.effect_table {
+            write!(f, "{t}")?;
+        }
+        if let Some(a) = &self.adaptive {
+            write!(f, "{a}")?;
+        }
         for g in &self.grids {
             writeln!(
                 f,
@@ -271,6 +288,8 @@ pub struct Baker<'a> {
     tracer: PathTracer<'a>,
     settings: BakeSettings,
     setup_seconds: f64,
+    /// Per grid (RNG group), what the timed replicas measured.
+    accounts: Mutex<Vec<EffectAccount>>,
 }
 
 impl<'a> Baker<'a> {
@@ -283,7 +302,71 @@ impl<'a> Baker<'a> {
             tracer,
             settings,
             setup_seconds: start.elapsed().as_secs_f64(),
+            accounts: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &BakeSettings {
+        &self.settings
+    }
+
+    /// Changes the depth and environment of later paths (a target error's
+    /// depth cutoff or negligible environment, [`crate::adaptive`]).
+    pub fn set_path_settings(&mut self, max_bounces: u32, environment: Vec3) {
+        self.settings.max_bounces = max_bounces;
+        self.settings.environment = environment;
+    }
+
+    /// The path tracer, to leave negligible sources out.
+    pub fn path_tracer_mut(&mut self) -> &mut PathTracer<'a> {
+        &mut self.tracer
+    }
+
+    /// What the timed replicas measured so far, per grid (index = RNG group).
+    pub fn accounts(&self) -> Vec<EffectAccount> {
+        self.accounts.lock().map(|a| a.clone()).unwrap_or_default()
+    }
+
+    /// Forgets what was measured (before a new bake with the same baker).
+    pub fn clear_accounts(&self) {
+        if let Ok(mut a) = self.accounts.lock() {
+            a.clear();
+        }
+    }
+
+    /// Adds `account` to grid `group`'s.
+    pub(crate) fn record(&self, group: u64, account: &EffectAccount) {
+        if let Ok(mut a) = self.accounts.lock() {
+            let g = group as usize;
+            if a.len() <= g {
+                a.resize(g + 1, EffectAccount::default());
+            }
+            a[g].merge(account);
+        }
+    }
+
+    /// Adds the next replica of `m` paths to `estimate`, timing it (and
+    /// recording what it measured) when it is the vertex's first.
+    pub fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
+        let params = self.settings.path_params();
+        if estimate.replicas() == 0 {
+            let mut acc = TimedAccount::default();
+            estimate.add_replica(&self.tracer, &params, at, m, &mut acc);
+            self.record(at.group, &acc.account);
+        } else {
+            estimate.add_replica(&self.tracer, &params, at, m, &mut NoAccount);
+        }
+    }
+
+    /// The streams of vertex `index` of grid `group` at `point`.
+    pub fn stream(&self, point: Vec3, group: u64, index: u64) -> VertexStream {
+        VertexStream {
+            point,
+            seed: self.settings.seed,
+            group,
+            index,
+        }
     }
 
     /// The path tracer.
@@ -291,71 +374,15 @@ impl<'a> Baker<'a> {
         &self.tracer
     }
 
-    /// Estimates one point, as vertex `index` of grid `group` (the RNG stream).
+    /// Estimates one point, as vertex `index` of grid `group` (the RNG
+    /// streams): `samples_per_vertex` paths in [`fixed_replica_sizes`].
     pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
-        let s = &self.settings;
-        let params = s.path_params();
-        let mut rng = Rng::for_item(s.seed, group, index);
-        let seq = SphereSequence::new(&mut rng);
-        let n = s.samples_per_vertex;
-        let mut sum = [0.0f64; FLOATS_PER_VERTEX];
-        let mut sum_sq = [0.0f64; 18];
-        let mut sh_sum = [0.0f64; SH_FLOATS];
-        let mut back = 0u32;
-        let mut nan = 0u64;
-        let mut stats = TraceStats::default();
-        for i in 0..n {
-            let w = seq.direction(i);
-            let (l, first) = self
-                .tracer
-                .incoming(point, w, &params, &mut rng, &mut stats);
-            if first == FirstHit::Back {
-                back += 1;
-            }
-            if !l.is_finite() {
-                nan += 1;
-                continue;
-            }
-            let x = l.as_dvec3() * (4.0 * PI);
-            let wd = w.as_dvec3();
-            accumulate_sh(&mut sh_sum, x, wd);
-            for axis in 0..3 {
-                let d = 2 * axis + usize::from(w[axis] < 0.0);
-                let along = wd[axis].abs();
-                for c in 0..3 {
-                    for e in 0..3 {
-                        sum[irradiance_index(d, c, e)] += x[c] * wd[e];
-                    }
-                    let y = x[c] * along;
-                    sum_sq[d * 3 + c] += y * y;
-                }
-            }
+        let at = self.stream(point, group, index);
+        let mut estimate = VertexEstimate::default();
+        for m in fixed_replica_sizes(self.settings.samples_per_vertex) {
+            self.add_replica(&mut estimate, &at, m);
         }
-        let nf = f64::from(n);
-        let mut irradiance = [0.0f32; FLOATS_PER_VERTEX];
-        for (o, s) in irradiance.iter_mut().zip(&sum) {
-            *o = (s / nf) as f32;
-        }
-        let mut std_error = [0.0f32; 6];
-        for (d, se) in std_error.iter_mut().enumerate() {
-            let axis = d / 2;
-            let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
-            let mut acc = 0.0;
-            for c in 0..3 {
-                let mean = sign * sum[irradiance_index(d, c, axis)] / nf;
-                let var = (sum_sq[d * 3 + c] / nf - mean * mean).max(0.0) * nf / (nf - 1.0);
-                acc += (var / nf).sqrt();
-            }
-            *se = (acc / 3.0) as f32;
-        }
-        VertexSample {
-            irradiance,
-            sh: sh_sum.map(|s| (s / nf) as f32),
-            std_error,
-            backface_ratio: back as f32 / n as f32,
-            nan_samples: nan,
-            stats,
-        }
+        estimate.sample()
     }
 
     /// Estimates many points in parallel (results in input order).
@@ -637,6 +664,12 @@ pub fn finish_bake(
         .map(|g| g.irradiance.len() * ((FLOATS_PER_VERTEX + SH_FLOATS) * 4 + 6 * 4 + 4 + 1))
         .sum();
     let rays = stats.rays();
+    let plan = EffectPlan::new(scene, settings.environment, settings.max_bounces);
+    let mut measured = EffectAccount::default();
+    for a in baker.accounts() {
+        measured.merge(&a);
+    }
+    let effect_table = (measured.paths > 0).then(|| EffectTable::new(&plan, &measured));
     Bake {
         grids,
         report: BakeReport {
@@ -654,6 +687,9 @@ pub fn finish_bake(
             memory_bytes: baker.path_tracer().memory_bytes() + grid_bytes,
             effects: effects_summary(&scene.lights, emissive, settings.environment),
             warnings,
+            plan,
+            effect_table,
+            adaptive: None,
         },
     }
 }

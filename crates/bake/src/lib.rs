@@ -71,10 +71,12 @@
 //! ```
 
 pub mod accuracy;
+pub mod adaptive;
 pub mod bake;
 pub mod basis;
 pub mod budget;
 pub mod checkpoint;
+pub mod effects;
 pub mod error;
 mod exr_canonical;
 pub mod exr_file;
@@ -82,6 +84,7 @@ pub mod fill;
 pub mod grid;
 pub mod path;
 pub mod reference;
+pub mod replica;
 pub mod sampling;
 pub mod shard;
 pub mod trace;

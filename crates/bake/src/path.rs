@@ -37,6 +37,7 @@ use std::f32::consts::FRAC_1_PI;
 use glam::{Vec2, Vec3};
 use ivg_scene::{Light, LightKind, Material, Scene};
 
+use crate::effects::{NoAccount, PathAccount, Source, Work};
 use crate::error::{BakeError, Result};
 use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
@@ -114,6 +115,17 @@ pub struct PathTracer<'a> {
     tracer: Tracer,
     shade: Vec<TriShade>,
     emitters: Option<Emitters>,
+    /// Light sources left out as negligible ([`PathTracer::skip_sources`]).
+    skipped: Skipped,
+}
+
+/// Light sources a path tracer leaves out.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Skipped {
+    /// Punctual lights by index in `Scene::lights`.
+    pub punctual: Vec<bool>,
+    /// The emissive triangles (emission hits and their light sampling).
+    pub emissive: bool,
 }
 
 impl<'a> PathTracer<'a> {
@@ -201,7 +213,20 @@ impl<'a> PathTracer<'a> {
             tracer,
             shade,
             emitters,
+            skipped: Skipped::default(),
         })
+    }
+
+    /// Leaves out the light sources `skipped` names (a negligible source
+    /// under a target error, [`crate::adaptive`]); the environment is left
+    /// out by zeroing [`PathParams::environment`].
+    pub fn skip_sources(&mut self, skipped: Skipped) {
+        self.skipped = skipped;
+    }
+
+    /// The emitters, unless they are skipped.
+    fn active_emitters(&self) -> Option<&Emitters> {
+        self.emitters.as_ref().filter(|_| !self.skipped.emissive)
     }
 
     /// The ray tracer.
@@ -266,6 +291,21 @@ impl<'a> PathTracer<'a> {
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> (Vec3, FirstHit) {
+        self.incoming_accounted(origin, dir, params, rng, stats, &mut NoAccount)
+    }
+
+    /// [`PathTracer::incoming`], telling `acc` which source and bounce each
+    /// contribution comes from and where the time goes ([`crate::effects`]).
+    /// Same random numbers, same result.
+    pub fn incoming_accounted<A: PathAccount>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        params: &PathParams,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+        acc: &mut A,
+    ) -> (Vec3, FirstHit) {
         let mut radiance = Vec3::ZERO;
         let mut beta = Vec3::ONE;
         let mut o = origin;
@@ -278,8 +318,12 @@ impl<'a> PathTracer<'a> {
         let mut depth = 0u32;
         loop {
             stats.closest_rays += 1;
-            let Some(hit) = self.tracer.closest_hit_from(o, d, f32::INFINITY, from) else {
+            acc.start();
+            let found = self.tracer.closest_hit_from(o, d, f32::INFINITY, from);
+            acc.stop(Work::Continuation { bounce: depth + 1 });
+            let Some(hit) = found else {
                 radiance += beta * params.environment;
+                acc.light(Source::Environment, depth, beta * params.environment);
                 break;
             };
             let m = self.material(hit.global);
@@ -295,7 +339,7 @@ impl<'a> PathTracer<'a> {
                 break;
             }
             let n = if hit.front { hit.normal } else { -hit.normal };
-            if let Some(em) = self.emitters.as_ref().filter(|_| m.is_emissive()) {
+            if let Some(em) = self.active_emitters().filter(|_| m.is_emissive()) {
                 let le = self.emission(hit.global, hit.bary);
                 let weight = match bsdf_pdf {
                     None => 1.0,
@@ -306,6 +350,7 @@ impl<'a> PathTracer<'a> {
                     }
                 };
                 radiance += beta * le * weight;
+                acc.light(Source::Emissive, depth, beta * le * weight);
             }
             if depth >= params.max_bounces {
                 break;
@@ -316,10 +361,15 @@ impl<'a> PathTracer<'a> {
             }
             let p = offset_ray_origin(hit.point, n);
             let brdf = albedo * FRAC_1_PI;
-            for light in &self.scene.lights {
+            for (li, light) in self.scene.lights.iter().enumerate() {
+                if self.skipped.punctual.get(li).copied().unwrap_or(false) {
+                    continue;
+                }
+                acc.start();
                 let (e, wl, _) = light.incident(hit.point);
                 let cos = n.dot(wl);
                 if cos <= 0.0 || e.max_element() <= 0.0 {
+                    acc.stop(Work::Punctual { light: li });
                     continue;
                 }
                 stats.shadow_rays += 1;
@@ -330,10 +380,16 @@ impl<'a> PathTracer<'a> {
                 };
                 if !self.tracer.occluded_from(p, wl, tmax, Some(hit.global)) {
                     radiance += beta * brdf * e * cos;
+                    acc.light(Source::Punctual(li), depth + 1, beta * brdf * e * cos);
                 }
+                acc.stop(Work::Punctual { light: li });
             }
-            if let Some(em) = &self.emitters {
-                radiance += beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
+            if let Some(em) = self.active_emitters() {
+                acc.start();
+                let l = beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
+                acc.stop(Work::Emissive);
+                radiance += l;
+                acc.light(Source::Emissive, depth + 1, l);
             }
             let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
             let cos = nd.dot(n);

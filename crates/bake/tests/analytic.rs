@@ -1,7 +1,7 @@
 //! Bakes with known answers. Tolerances are k·σ/√N from the sample count:
 //! σ is derived analytically where the integrand is simple, and taken from
-//! the baker's own standard-error estimate where it is not (that estimate
-//! treats the stratified samples as independent, so it overstates the error).
+//! the baker's own standard-error estimate where it is not (from randomised
+//! replicas, valid under the stratified sampling).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -70,13 +70,27 @@ fn uniform_environment_gives_pi_l_delta() {
                     );
                 }
             }
-            // The stored standard error is the iid estimate σ/√N (mean over RGB).
-            let expect_se =
+            // The stored standard error comes from randomised replicas: for
+            // this smooth integrand stratification puts it far below the iid
+            // σ/√N (mean over RGB), yet it still covers the actual error.
+            let iid_se =
                 (16.0f32 / 6.0 - 1.0).sqrt() * PI * l.element_sum() / 3.0 / (n as f32).sqrt();
             assert!(
-                (s.std_error[d] / expect_se - 1.0).abs() < 0.1,
-                "{:?}",
+                s.std_error[d] > 0.0 && s.std_error[d] < 0.5 * iid_se,
+                "{:?} vs iid {iid_se}",
                 s.std_error
+            );
+            let got: f32 = (0..3)
+                .map(|c| {
+                    Vec3::from(std::array::from_fn(|e| comp(&s.irradiance, d, c, e))).dot(*delta)
+                })
+                .sum::<f32>()
+                / 3.0;
+            let expect = PI * l.element_sum() / 3.0;
+            assert!(
+                (got - expect).abs() < 6.0 * s.std_error[d],
+                "δ {d}: {got} vs {expect} ± {}",
+                s.std_error[d]
             );
         }
         assert_eq!(s.backface_ratio, 0.0);

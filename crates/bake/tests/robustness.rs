@@ -295,8 +295,7 @@ fn same_seed_is_bit_identical_with_one_and_two_threads() {
 
 #[test]
 fn standard_error_shrinks_as_one_over_sqrt_n() {
-    // A diffuse cube under a uniform sky: a bounded integrand, so the sample
-    // estimate of σ is itself accurate to a few percent at 64 samples.
+    // A diffuse cube under a uniform sky: a bounded integrand.
     let cube = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 2, false);
     let grid = GridSpec::Volume {
         resolution: [3, 3, 3],
@@ -312,10 +311,13 @@ fn standard_error_shrinks_as_one_over_sqrt_n() {
         out.report.grids[0].mean_std_error
     };
     let (a, b) = (mean_se(64), mean_se(1024));
-    // 16× the samples: a quarter of the error.
+    // 16× the samples: at most a quarter of the error (plain Monte Carlo);
+    // the replicas' stratified first segments integrate this smooth sky
+    // faster than that (`tests/adaptive.rs` checks the estimate itself
+    // against independent bakes).
     let ratio = b / a;
     assert!(
-        (ratio - 0.25).abs() < 0.25 * 0.15,
+        ratio > 0.0 && ratio < 0.25 * 1.15,
         "{a} → {b}: ratio {ratio}"
     );
 }

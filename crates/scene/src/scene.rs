@@ -214,6 +214,9 @@ pub struct BakeConfig {
     pub seed: Option<u64>,
     /// Uniform environment radiance (linear RGB), zero by default.
     pub environment: Option<Vec3>,
+    /// Relative standard error per grid vertex to sample adaptively to
+    /// (`samples_per_vertex` becomes the cap); fixed counts when `None`.
+    pub target_error: Option<f32>,
 }
 
 /// One thing in the scene.

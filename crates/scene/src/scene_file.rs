@@ -7,7 +7,7 @@
 //! ```toml
 //! name = "Lucy room"
 //! [camera]   # position, target, up, fov_deg, near, far
-//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment
+//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error
 //! [[object]] # path = "scan.ply" (relative to this file) or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
 //!            # simplify = { triangles | ratio }, grid = { kind = "volume" | "planar", ... },
@@ -77,6 +77,7 @@ struct BakeToml {
     max_bounces: Option<u32>,
     seed: Option<u64>,
     environment: Option<[f32; 3]>,
+    target_error: Option<f32>,
 }
 
 #[derive(Deserialize)]
@@ -222,7 +223,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             max_bounces: b.max_bounces,
             seed: b.seed,
             environment: b.environment.map(Vec3::from),
+            target_error: b.target_error,
         };
+        if b.target_error
+            .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.target_error`",
+                "must be a relative error in (0, 1]",
+            ));
+        }
         if b.samples_per_vertex == Some(0) {
             return Err(SceneError::parse(
                 path,
