@@ -12,9 +12,11 @@
 //!
 //! **Rounds.** A vertex's paths come in replicas of `M` paths
 //! ([`AdaptiveSettings::replica_paths`]). Round 0 gives every vertex
-//! `min_replicas`; each later round doubles the replicas of every vertex
-//! with `r_v > E` that is valid (back-face ratio within the threshold) and
-//! below the cap `samples_per_vertex / M`. Replica `k` of a vertex always
+//! `min_replicas`; each later round gives every vertex with `r_v > E` that
+//! is valid (back-face ratio within the threshold) and below the cap
+//! `samples_per_vertex / M` the replicas its error predicts,
+//! `K' = ⌈1.1 K (r_v/E)²⌉`, at least `K + 1` and at most `4K` (the error
+//! falls as `1/sqrt(K)`; its estimate from few replicas is noisy). Replica `k` of a vertex always
 //! uses the same streams, and each decision reads only that vertex's sums
 //! and its grid's mean from the previous round (summed in index order), so
 //! the result is bit-identical for a seed whatever the thread count. Each
@@ -57,6 +59,14 @@ use crate::replica::{VertexEstimate, VertexStream};
 
 /// Every this many vertices of a grid is traced in the pilot.
 pub const PILOT_STRIDE: usize = 4;
+
+/// A round asks for `(r/E)²` times the replicas (the error falls as
+/// `1/sqrt(paths)`), times this margin against stopping just short.
+const GROWTH_MARGIN: f64 = 1.1;
+
+/// At most this factor more replicas per round: the estimate `r` of a few
+/// replicas is itself noisy.
+const MAX_GROWTH: u32 = 4;
 
 /// Seed salt of the pilot's streams (never those of the bake).
 const PILOT_SALT: u64 = 0x5049_4C4F_5421_0001;
@@ -220,10 +230,19 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         if e.replicas() == 0 {
             return self.adaptive.min_replicas;
         }
-        if !self.valid(e) || self.relative_error(t) <= self.adaptive.target_error {
+        let r = self.relative_error(t);
+        let target = self.adaptive.target_error;
+        if !self.valid(e) || r <= target {
             return e.replicas();
         }
-        (e.replicas() * 2).min(self.max_replicas())
+        let k = e.replicas();
+        let predicted = (f64::from(k) * GROWTH_MARGIN * (r / target).powi(2)).ceil();
+        let grown = if predicted.is_finite() {
+            predicted.min(f64::from(k * MAX_GROWTH)) as u32
+        } else {
+            k * MAX_GROWTH
+        };
+        grown.max(k + 1).min(self.max_replicas())
     }
 
     /// Whether no vertex would get more paths in another round.

@@ -10,12 +10,12 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::adaptive::{AdaptiveSettings, bake_adaptive};
+use ivg_bake::adaptive::{AdaptiveBake, AdaptiveSettings, bake_adaptive};
 use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::replica::FIXED_REPLICAS;
-use ivg_bake::{BakeSettings, Baker, VertexState, bake};
-use ivg_scene::{GridSpec, Light, LightKind, Mesh, Scene};
+use ivg_bake::{Bake, BakeSettings, Baker, bake, grid_layouts};
+use ivg_scene::{DetailSpec, GridSpec, LightKind, Mesh, PlaneFacing, Scene};
 
 /// A quad at height `y` over `[x0, x1] × [z0, z1]`, facing down.
 fn ceiling_quad(x0: f32, x1: f32, z0: f32, z1: f32, y: f32) -> Mesh {
@@ -33,6 +33,14 @@ fn ceiling_quad(x0: f32, x1: f32, z0: f32, z1: f32, y: f32) -> Mesh {
     }
 }
 
+/// A 2 cm box of material `material` at `c` carrying a 3D grid `margin`
+/// around it: grids inside rooms without vertices on the walls.
+fn probe(c: Vec3, margin: f32, resolution: [u32; 3], material: u32) -> ivg_scene::Object {
+    let grid = GridSpec::Volume { resolution, margin };
+    let mesh = box_mesh(c - 0.01, c + 0.01, 1, false);
+    object("probe", mesh, material, Some(grid))
+}
+
 /// A closed grey box (2 × 2 × 2) lit by a small area light under its
 /// ceiling, or by a point light at the same place.
 fn cornell(area: bool) -> Scene {
@@ -42,11 +50,10 @@ fn cornell(area: bool) -> Scene {
         2,
         true,
     );
-    let grid = GridSpec::Volume {
-        resolution: [3, 3, 3],
-        margin: -0.3,
-    };
-    let mut objects = vec![object("room", room, 0, Some(grid))];
+    let mut objects = vec![
+        object("room", room, 0, None),
+        probe(Vec3::new(0.0, 1.0, 0.0), 0.6, [4, 4, 4], 0),
+    ];
     let mut materials = vec![diffuse(Vec3::splat(0.6))];
     let mut lights = Vec::new();
     if area {
@@ -138,4 +145,353 @@ fn replica_error_matches_seed_to_seed_spread_with_a_point_light() {
         (ratio - 1.0).abs() < tol,
         "stored/spread {ratio:.3} ± {tol:.3}"
     );
+}
+
+fn no_cancel() -> AtomicBool {
+    AtomicBool::new(false)
+}
+
+fn adaptive_bake(scene: &Scene, s: &BakeSettings, a: &AdaptiveSettings) -> Bake {
+    bake_adaptive(scene, s, a, &|_, _| {}, &no_cancel()).unwrap()
+}
+
+/// The closed emissive enclosure: `L = Le/(1−ρ)` everywhere.
+fn furnace(rho: f32) -> Scene {
+    let room = box_mesh(Vec3::splat(-1.0), Vec3::new(1.0, 2.0, 1.5), 2, true);
+    scene(
+        vec![
+            object("room", room, 0, None),
+            probe(Vec3::new(0.0, 0.5, 0.25), 0.7, [4, 4, 4], 0),
+        ],
+        vec![emissive(Vec3::splat(rho), Vec3::splat(1.0))],
+        Vec::new(),
+    )
+}
+
+/// Relative error of every vertex of `bake`'s grid against `I_δ·δ = truth`.
+fn actual_errors(bake: &Bake, truth: f64) -> Vec<f64> {
+    let g = &bake.grids[0];
+    (0..g.irradiance.len())
+        .map(|v| {
+            let s = ivg_bake::VertexSample {
+                irradiance: g.irradiance[v],
+                sh: g.sh[v],
+                std_error: g.std_error[v],
+                backface_ratio: 0.0,
+                nan_samples: 0,
+                stats: Default::default(),
+            };
+            let e2: f64 = (0..6)
+                .map(|d| ((0..3).map(|c| along(&s, d, c)).sum::<f64>() / 3.0 - truth).powi(2))
+                .sum();
+            e2.sqrt() / (6.0 * truth * truth).sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn adaptive_sampling_reaches_the_target_in_a_furnace() {
+    let (rho, target) = (0.5f32, 0.01);
+    let s = BakeSettings {
+        samples_per_vertex: 16384,
+        max_bounces: 1000,
+        seed: 7,
+        ..BakeSettings::preview()
+    };
+    let a = AdaptiveSettings {
+        depth_cutoff: false,
+        ..AdaptiveSettings::new(target, s.samples_per_vertex)
+    };
+    let out = adaptive_bake(&furnace(rho), &s, &a);
+    let report = out.report.adaptive.as_ref().unwrap();
+    assert_eq!(report.at_cap, 0, "{report}");
+    assert!(report.median_paths < 16384, "{report}");
+    let truth = f64::from(PI / (1.0 - rho));
+    let errors = actual_errors(&out, truth);
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    // Each vertex stops once its estimate is ≤ E; the estimate's own noise
+    // (8+ replicas) lets the true error sit a little above it.
+    assert!(
+        rms < 1.5 * target && rms > 0.0,
+        "rms {rms} vs target {target}\n{report}"
+    );
+}
+
+#[test]
+fn adaptive_bakes_are_bit_identical_for_one_and_two_threads() {
+    let s = settings(4096, 3);
+    let a = AdaptiveSettings::new(0.12, s.samples_per_vertex);
+    let scene = cornell(true);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| adaptive_bake(&scene, &s, &a))
+    };
+    let (one, two) = (run(1), run(2));
+    let (r1, r2) = (one.report.adaptive.unwrap(), two.report.adaptive.unwrap());
+    assert!(r1.rounds.len() >= 2, "{r1}");
+    assert_eq!(r1.histogram, r2.histogram);
+    assert!(r1.histogram.len() >= 2, "not adaptive: {r1}");
+    assert_eq!(one.grids[0].irradiance, two.grids[0].irradiance);
+    assert_eq!(one.grids[0].std_error, two.grids[0].std_error);
+    assert_eq!(one.grids[0].sh, two.grids[0].sh);
+}
+
+#[test]
+fn depth_cutoff_bias_stays_within_its_estimated_tail() {
+    // Bounce k carries ρ^k(1−ρ) of the energy: the tail past D is ρ^(D+1).
+    let (rho, target) = (0.5f32, 0.02);
+    let s = BakeSettings {
+        samples_per_vertex: 8192,
+        max_bounces: 1000,
+        seed: 11,
+        ..BakeSettings::preview()
+    };
+    let out = adaptive_bake(
+        &furnace(rho),
+        &s,
+        &AdaptiveSettings::new(target, s.samples_per_vertex),
+    );
+    let report = out.report.adaptive.as_ref().unwrap();
+    let (d, tail) = report.decisions.depth_cutoff.expect("a cutoff");
+    assert!((4..=7).contains(&d), "cutoff {d}");
+    assert!(tail <= target);
+    let exact_tail = f64::from(rho).powi(d as i32 + 1);
+    assert!(exact_tail <= 1.5 * target, "{d}: {exact_tail}");
+    // The bake converges to the truncated sum: ∞-bounce truth × (1 − ρ^(D+1)).
+    let truth = f64::from(PI / (1.0 - rho)) * (1.0 - exact_tail);
+    let errors = actual_errors(&out, truth);
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(
+        mean < 1.5 * target,
+        "mean error {mean} against the truncated truth"
+    );
+    assert_eq!(
+        out.report.plan.entry(Effect::DeepBounces).unwrap().status,
+        Status::Negligible
+    );
+}
+
+#[test]
+fn a_negligible_light_is_skipped_and_a_significant_one_never() {
+    let target = 0.02;
+    let mut scene = cornell(false);
+    let mut dim = point_light(Vec3::new(0.5, 0.3, 0.5), 4e-4);
+    dim.name = "dim".into();
+    scene.lights.push(dim);
+    let mut side = point_light(Vec3::new(-0.6, 1.0, 0.0), 1.0);
+    side.name = "side".into();
+    scene.lights.push(side);
+    let s = settings(2048, 5);
+    let a = AdaptiveSettings {
+        depth_cutoff: false,
+        ..AdaptiveSettings::new(target, s.samples_per_vertex)
+    };
+    let skipped = adaptive_bake(&scene, &s, &a);
+    let status = |b: &Bake, i| b.report.plan.entry(Effect::Light(i)).unwrap().status;
+    assert_eq!(status(&skipped, 0), Status::Simulated);
+    assert_eq!(status(&skipped, 1), Status::Negligible);
+    assert_eq!(status(&skipped, 2), Status::Simulated);
+    assert!(
+        skipped
+            .report
+            .warnings
+            .iter()
+            .any(|w| w.contains("`dim` left out")),
+        "{:?}",
+        skipped.report.warnings
+    );
+    let kept = adaptive_bake(
+        &scene,
+        &s,
+        &AdaptiveSettings {
+            skip_negligible: false,
+            ..a
+        },
+    );
+    assert_eq!(status(&kept, 1), Status::Simulated);
+    let mean = |b: &Bake| -> f64 {
+        let g = &b.grids[0];
+        g.irradiance
+            .iter()
+            .flatten()
+            .map(|&x| f64::from(x).abs())
+            .sum::<f64>()
+    };
+    let moved = (mean(&skipped) / mean(&kept) - 1.0).abs();
+    assert!(moved < target, "moved by {moved}");
+}
+
+#[test]
+fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
+    // A floor and a wall under a uniform sky: far from both, a vertex sees
+    // mostly sky (smooth, stratification integrates it); in the corner it
+    // sees mostly bounced light (noisy).
+    let floor = Mesh {
+        name: "floor".into(),
+        positions: vec![
+            Vec3::new(0.0, 0.0, 2.0),
+            Vec3::new(4.0, 0.0, 2.0),
+            Vec3::new(4.0, 0.0, -2.0),
+            Vec3::new(0.0, 0.0, -2.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        material_ids: vec![0, 0],
+        ..Mesh::default()
+    };
+    let wall = Mesh {
+        name: "wall".into(),
+        positions: vec![
+            Vec3::new(0.0, 0.0, 2.0),
+            Vec3::new(0.0, 0.0, -2.0),
+            Vec3::new(0.0, 4.0, -2.0),
+            Vec3::new(0.0, 4.0, 2.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        material_ids: vec![0, 0],
+        ..Mesh::default()
+    };
+    let scene = scene(
+        vec![
+            object("floor", floor, 0, None),
+            object("wall", wall, 0, None),
+            probe(Vec3::new(1.0, 1.0, 0.0), 0.9, [5, 5, 2], 0),
+        ],
+        vec![diffuse(Vec3::splat(0.7))],
+        Vec::new(),
+    );
+    let s = BakeSettings {
+        samples_per_vertex: 8192,
+        environment: Vec3::ONE,
+        ..settings(8192, 9)
+    };
+    let layouts = grid_layouts(&scene, &s).unwrap();
+    let positions = layouts[0].positions();
+    let baker = Baker::new(&scene, s).unwrap();
+    let mut ab = AdaptiveBake::new(&baker, layouts, AdaptiveSettings::new(0.008, 8192)).unwrap();
+    while !ab.finished() {
+        ab.round(&|| {}, &|| false).unwrap();
+    }
+    let paths = ab.paths_per_vertex();
+    let median = |mut v: Vec<u64>| {
+        v.sort_unstable();
+        v[v.len() / 2]
+    };
+    let corner: Vec<u64> = (0..paths.len())
+        .filter(|&t| positions[t].x < 0.5 && positions[t].y < 0.5)
+        .map(|t| paths[t])
+        .collect();
+    let open: Vec<u64> = (0..paths.len())
+        .filter(|&t| positions[t].x > 1.4 && positions[t].y > 1.4)
+        .map(|t| paths[t])
+        .collect();
+    assert!(!corner.is_empty() && !open.is_empty());
+    let (c, o) = (median(corner), median(open));
+    eprintln!("median paths: corner {c}, open {o}");
+    assert!(c > o, "corner {c} paths vs open {o}: {paths:?}");
+}
+
+/// Statuses of the light and pass entries of a plan.
+fn status(plan: &EffectPlan, e: Effect) -> Status {
+    plan.entry(e).expect("the plan lists every effect").status
+}
+
+#[test]
+fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
+    // A spot, no emission, no environment, one 3D grid, no detail.
+    let mut spot_scene = cornell(false);
+    spot_scene.lights[0].kind = LightKind::Spot {
+        inner_cone_angle: 0.5,
+        outer_cone_angle: 1.2,
+    };
+    let s = settings(64, 1);
+    let plan = EffectPlan::new(&spot_scene, s.environment, s.max_bounces);
+    assert_eq!(status(&plan, Effect::Light(0)), Status::Simulated);
+    assert!(plan.entry(Effect::Light(1)).is_none());
+    assert_eq!(status(&plan, Effect::MissingKind("point")), Status::Absent);
+    assert_eq!(
+        status(&plan, Effect::MissingKind("directional")),
+        Status::Absent
+    );
+    assert!(plan.entry(Effect::MissingKind("spot")).is_none());
+    assert_eq!(status(&plan, Effect::Emissive), Status::Absent);
+    assert_eq!(status(&plan, Effect::Environment), Status::Off);
+    assert_eq!(status(&plan, Effect::VolumeGrids), Status::Simulated);
+    assert_eq!(status(&plan, Effect::PlanarGrids), Status::Absent);
+    assert_eq!(status(&plan, Effect::ShadowPass), Status::Simulated);
+    assert_eq!(status(&plan, Effect::ApoDetail), Status::Absent);
+    assert_eq!(status(&plan, Effect::AtlasDetail), Status::Absent);
+    let out = bake(&spot_scene, &s, &|_, _| {}, &no_cancel()).unwrap();
+    assert_eq!(out.report.plan, plan);
+    let baker = Baker::new(&spot_scene, s).unwrap();
+    assert_eq!(baker.path_tracer().emissive_triangle_count(), 0);
+    baker.bake_points(&[Vec3::new(0.3, 1.2, 0.2)], 0);
+    let acc = &baker.accounts()[0];
+    assert!(acc.punctual_samples[0] > 0);
+    assert_eq!(acc.emissive_samples, 0);
+    assert_eq!(acc.emissive_energy, 0.0);
+    assert_eq!(acc.environment_energy, 0.0);
+    assert!(acc.punctual_energy[0] > 0.0);
+
+    // Emission and environment, a planar grid and detail; no punctual light.
+    let mut area = cornell(true);
+    area.objects[2].grid = Some(GridSpec::Planar {
+        resolution: [2, 2],
+        facing: PlaneFacing::NegY,
+        offset: Some(0.1),
+    });
+    area.objects[0].detail = DetailSpec {
+        apo: true,
+        atlas: false,
+    };
+    let env = Vec3::splat(0.1);
+    let plan = EffectPlan::new(&area, env, 4);
+    for kind in ["point", "spot", "directional"] {
+        assert_eq!(status(&plan, Effect::MissingKind(kind)), Status::Absent);
+    }
+    assert_eq!(status(&plan, Effect::Emissive), Status::Simulated);
+    assert_eq!(status(&plan, Effect::PlanarGrids), Status::Simulated);
+    assert_eq!(status(&plan, Effect::ShadowPass), Status::Absent);
+    assert_eq!(status(&plan, Effect::ApoDetail), Status::Simulated);
+    // The environment reaches nothing inside the closed box, but is simulated.
+    assert_eq!(status(&plan, Effect::Environment), Status::Simulated);
+    let baker = Baker::new(
+        &area,
+        BakeSettings {
+            environment: env,
+            ..settings(64, 1)
+        },
+    )
+    .unwrap();
+    baker.bake_points(&[Vec3::new(0.3, 1.2, 0.2)], 0);
+    let acc = &baker.accounts()[0];
+    assert!(acc.punctual_samples.is_empty() && acc.punctual_energy.is_empty());
+    assert!(acc.emissive_samples > 0 && acc.emissive_energy > 0.0);
+}
+
+#[test]
+fn measured_shares_add_up_and_point_at_the_light() {
+    let mut scene = cornell(false);
+    let mut second = point_light(Vec3::new(0.5, 1.0, 0.5), 1.0);
+    second.name = "second".into();
+    scene.lights.push(second);
+    let out = bake(&scene, &settings(256, 2), &|_, _| {}, &no_cancel()).unwrap();
+    let table = out.report.effect_table.as_ref().unwrap();
+    let (sources, bounces): (Vec<_>, Vec<_>) = table
+        .rows
+        .iter()
+        .partition(|r| !r.label.starts_with("bounce"));
+    let energy =
+        |rows: &[&ivg_bake::effects::EffectRow]| rows.iter().map(|r| r.energy_share).sum::<f64>();
+    assert!((energy(&sources) - 1.0).abs() < 1e-9, "{table}");
+    assert!((energy(&bounces) - 1.0).abs() < 1e-9, "{table}");
+    let time: f64 = bounces.iter().chain(&sources).map(|r| r.time_share).sum();
+    assert!(time > 0.0 && time < 1.0 + 1e-9, "{table}");
+    // Light reaches the vertex after ≥ 1 bounce (punctual direct is the renderer's).
+    assert_eq!(bounces[0].energy_share, 0.0, "{table}");
+    // The 4 cd light at the ceiling outshines the 1 cd one.
+    assert!(sources[0].energy_share > sources[1].energy_share, "{table}");
+    assert!(out.report.to_string().contains("bounce 1"));
 }
