@@ -403,14 +403,15 @@ fn quantile_u64(sorted: &[u64], q: f64) -> u64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
-/// `(paths, vertices)` for each distinct path count, ascending (counts are
-/// `M` times a power of two, so there are few).
+/// `(lo, vertices)` per power-of-two bin `[lo, 2·lo)` of path counts,
+/// ascending, empty bins left out.
 fn histogram(sorted: &[u64]) -> Vec<(u64, usize)> {
     let mut h: Vec<(u64, usize)> = Vec::new();
     for &p in sorted {
+        let lo = if p == 0 { 0 } else { 1u64 << p.ilog2() };
         match h.last_mut() {
-            Some((q, n)) if *q == p => *n += 1,
-            _ => h.push((p, 1)),
+            Some((q, n)) if *q == lo => *n += 1,
+            _ => h.push((lo, 1)),
         }
     }
     h
@@ -446,7 +447,7 @@ pub struct AdaptiveReport {
     pub max_paths: u64,
     /// Paths of all vertices (the pilot's not included).
     pub total_paths: u64,
-    /// `(paths, vertices)`, ascending.
+    /// `(lo, vertices)` with `lo ≤ paths < 2·lo`, ascending.
     pub histogram: Vec<(u64, usize)>,
     /// Valid vertices that reached the cap above the target.
     pub at_cap: usize,
@@ -484,9 +485,10 @@ impl std::fmt::Display for AdaptiveReport {
             self.decisions.pilot_seconds
         )?;
         let most = self.histogram.iter().map(|h| h.1).max().unwrap_or(1).max(1);
-        for (paths, n) in &self.histogram {
+        for (lo, n) in &self.histogram {
             let bar = "#".repeat((40 * n).div_ceil(most));
-            writeln!(f, "  {paths:>8} paths: {n:>7} vertices {bar}")?;
+            let range = format!("{lo}–{}", (2 * lo).saturating_sub(1));
+            writeln!(f, "  {range:>13} paths: {n:>7} vertices {bar}")?;
         }
         for r in &self.rounds {
             writeln!(

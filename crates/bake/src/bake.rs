@@ -249,7 +249,11 @@ impl std::fmt::Display for BakeReport {
             self.memory_bytes as f64 / (1024.0 * 1024.0)
         )?;
         writeln!(f, "effects: {}", self.effects)?;
-        write!(f, "{}", self.plan)?;
+        for e in &self.plan.entries {
+            if e.status == crate::effects::Status::Negligible {
+                writeln!(f, "left out: {} ({})", e.label, e.why)?;
+            }
+        }
         if let Some(t) = &self.effect_table {
             write!(f, "{t}")?;
         }

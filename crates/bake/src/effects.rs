@@ -652,8 +652,13 @@ impl std::fmt::Display for EffectTable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "measured on {} paths: {:<26} {:>8} {:>8}  status",
-            self.paths, "effect", "energy", "time"
+            "measured contribution and cost ({} timed paths):",
+            self.paths
+        )?;
+        writeln!(
+            f,
+            "  {:<26} {:>8} {:>8}  status",
+            "effect", "energy", "time"
         )?;
         for r in &self.rows {
             writeln!(

@@ -406,11 +406,23 @@ impl<'a> PathTracer<'a> {
                 }
                 beta /= q;
             }
+            if depth >= params.max_bounces && !self.found_without_scattering(params) {
+                // The next segment could only add what a ray finds without
+                // scattering, and there is none: skip its ray.
+                break;
+            }
             o = p;
             d = nd;
             from = Some(hit.global);
         }
         (radiance, first)
+    }
+
+    /// Whether a ray can find light without scattering (emission, the
+    /// environment): if not, the segment after the last bounce is not traced.
+    /// A new light source found by hitting or missing must be added here.
+    fn found_without_scattering(&self, params: &PathParams) -> bool {
+        self.active_emitters().is_some() || params.environment.max_element() > 0.0
     }
 
     /// One MIS-weighted light sample of the emissive triangles at shading

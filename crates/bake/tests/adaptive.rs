@@ -434,6 +434,17 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     assert_eq!(acc.emissive_energy, 0.0);
     assert_eq!(acc.environment_energy, 0.0);
     assert!(acc.punctual_energy[0] > 0.0);
+    // Nothing is found without scattering: no ray past the last bounce.
+    let one = Baker::new(
+        &spot_scene,
+        BakeSettings {
+            max_bounces: 1,
+            ..s
+        },
+    )
+    .unwrap();
+    let sample = one.bake_point(Vec3::new(0.3, 1.2, 0.2), 0, 0);
+    assert_eq!(sample.stats.closest_rays, u64::from(s.samples_per_vertex));
 
     // Emission and environment, a planar grid and detail; no punctual light.
     let mut area = cornell(true);

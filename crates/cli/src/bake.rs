@@ -62,6 +62,12 @@ pub struct BakeArgs {
     /// Also checkpoint every M finished vertices (0: off).
     #[arg(long, default_value_t = 0, value_name = "M")]
     pub checkpoint_vertices: u64,
+    /// Sample each vertex adaptively until its relative standard error is
+    /// at most E (the samples become the cap; overrides the scene file's
+    /// `[bake] target_error`); also stops paths and leaves out light sources
+    /// whose measured share is below E.
+    #[arg(long, value_name = "E")]
+    pub target_error: Option<f64>,
 }
 
 pub fn run(args: BakeArgs) -> Result<()> {
@@ -79,6 +85,19 @@ pub fn run(args: BakeArgs) -> Result<()> {
         None => None,
     };
     let (scene, settings) = prepare(&args)?;
+    print!(
+        "{}",
+        ivg_bake::effects::EffectPlan::new(&scene, settings.environment, settings.max_bounces)
+    );
+    let target = args.target_error.or(scene.bake.target_error.map(f64::from));
+    if let Some(e) = target {
+        if shard.is_some() || args.resume {
+            bail!(
+                "a bake to a target error runs in rounds over all vertices: it cannot be sharded or resumed"
+            );
+        }
+        return bake_to_target(&args, &scene, &settings, e);
+    }
     println!(
         "baking `{}`{}: {} samples/vertex, ≤ {} bounces, seed {}, {} thread(s)",
         scene.name,
@@ -151,6 +170,42 @@ pub fn run(args: BakeArgs) -> Result<()> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(e).with_context(|| format!("cannot remove {}", ckpt.display())),
     }
+}
+
+/// Bakes every vertex adaptively to the relative error `target`
+/// ([`ivg_bake::adaptive`]), prints the report and writes the grids.
+fn bake_to_target(
+    args: &BakeArgs,
+    scene: &ivg_scene::Scene,
+    settings: &BakeSettings,
+    target: f64,
+) -> Result<()> {
+    let adaptive = ivg_bake::adaptive::AdaptiveSettings::new(target, settings.samples_per_vertex);
+    println!(
+        "baking `{}` to relative error {target}: ≤ {} samples/vertex in replicas of {}, ≤ {} bounces, seed {}, {} thread(s)",
+        scene.name,
+        settings.samples_per_vertex,
+        adaptive.replica_paths,
+        settings.max_bounces,
+        settings.seed,
+        rayon::current_num_threads()
+    );
+    let baked = with_progress_bar(|progress| {
+        ivg_bake::adaptive::bake_adaptive(
+            scene,
+            settings,
+            &adaptive,
+            progress,
+            &AtomicBool::new(false),
+        )
+    })?;
+    print!("{}", baked.report);
+    let precision = if args.f16 {
+        Precision::F16
+    } else {
+        Precision::F32
+    };
+    write_grids(&args.output, &baked.grids, precision, scene.origin)
 }
 
 /// The simplified scene and the settings the arguments and scene ask for.

@@ -16,6 +16,11 @@ pub fn run(file: Option<&Path>) -> Result<()> {
     let scene = crate::load_scene(file)?;
     let elapsed = start.elapsed();
     print!("{}", ivg_scene::summary::describe(&scene));
+    let settings = ivg_bake::BakeSettings::from_config(&scene.bake);
+    print!(
+        "{}",
+        ivg_bake::effects::EffectPlan::new(&scene, settings.environment, settings.max_bounces)
+    );
     println!("loaded in {:.2} s", elapsed.as_secs_f64());
     Ok(())
 }

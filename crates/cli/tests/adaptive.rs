@@ -1,0 +1,101 @@
+//! `ivg bake --target-error` and the effect plan end to end on a small
+//! scene file: the plan is printed before the bake, the report shows the
+//! measured shares and paths per vertex, grids are written, and arguments
+//! that cannot go together are clear errors.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::{ivg, small_scene};
+
+#[test]
+fn bake_to_a_target_error_prints_plan_shares_and_paths() {
+    let (dir, scene) = small_scene("target");
+    let out = dir.join("grids");
+    let s = scene.to_string_lossy();
+    let o = out.to_string_lossy();
+    let r = ivg(&[
+        "bake",
+        &s,
+        "-o",
+        &o,
+        "--samples",
+        "256",
+        "--target-error",
+        "0.2",
+        "--threads",
+        "2",
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let plan = stdout.find("effect plan:").expect("plan printed");
+    let baking = stdout
+        .find("baking `small` to relative error 0.2")
+        .expect("{stdout}");
+    assert!(plan < baking, "the plan comes before any ray:\n{stdout}");
+    for needle in [
+        "point `",
+        "emissive triangles",
+        "measured contribution and cost",
+        "bounce 1",
+        "adaptive: target relative error 0.2000",
+        "paths per vertex: min",
+        "round 0:",
+    ] {
+        assert!(stdout.contains(needle), "{needle}:\n{stdout}");
+    }
+    for name in ["statue", "floor"] {
+        let grid = ivg_bake::read_grid(&out.join(format!("{name}.exr"))).unwrap();
+        assert!(grid.irradiance.iter().flatten().all(|v| v.is_finite()));
+    }
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["bake", &s, "-o", &o, "--target-error", "0"],
+            "target_error",
+        ),
+        (
+            vec![
+                "bake",
+                &s,
+                "-o",
+                &o,
+                "--target-error",
+                "0.1",
+                "--shard",
+                "1/2",
+            ],
+            "cannot be sharded",
+        ),
+        (
+            vec![
+                "bake",
+                &s,
+                "-o",
+                &o,
+                "--target-error",
+                "0.1",
+                "--samples",
+                "16",
+            ],
+            "below the first round",
+        ),
+    ];
+    for (args, expect) in cases {
+        let r = ivg(&args);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "{args:?} should fail");
+        assert!(
+            stderr.contains(expect) && !stderr.contains("panicked"),
+            "{args:?}: {stderr}"
+        );
+    }
+    let r = ivg(&["info", &s]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success());
+    assert!(
+        stdout.contains("effect plan:") && stdout.contains("2D grids (1)"),
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
