@@ -630,18 +630,27 @@ fn pilot(baker: &Baker<'_>, layouts: &[GridLayout], m: u32) -> Vec<EffectAccount
     out
 }
 
-/// Bakes `scene` to `adaptive`'s target (module doc): pilot, decisions,
-/// rounds until [`AdaptiveBake::finished`], grids and report (with the plan
-/// updated by the decisions). `progress(done, total)` counts vertex
-/// updates over all rounds, `total` growing as rounds are planned.
-pub fn bake_adaptive(
-    scene: &Scene,
+/// A scene prepared for baking to a target error: the baker with the
+/// pilot's decisions applied, the plan they updated, and the decisions.
+pub struct Prepared<'a> {
+    /// The baker (negligible sources left out, depth cut).
+    pub baker: Baker<'a>,
+    /// The grids to bake.
+    pub layouts: Vec<GridLayout>,
+    /// The effect plan with the decisions marked.
+    pub plan: EffectPlan,
+    /// What the pilot decided.
+    pub decisions: Decisions,
+}
+
+/// Builds the baker, runs the pilot and applies its decisions (module doc):
+/// the first step of [`bake_adaptive`], and of a progressive bake that
+/// drives [`AdaptiveBake::round`] itself.
+pub fn prepare<'a>(
+    scene: &'a Scene,
     settings: &BakeSettings,
     adaptive: &AdaptiveSettings,
-    progress: &(dyn Fn(u64, u64) + Sync),
-    cancel: &AtomicBool,
-) -> Result<Bake> {
-    let start = Instant::now();
+) -> Result<Prepared<'a>> {
     settings.validate()?;
     adaptive.validate(settings.samples_per_vertex)?;
     let layouts = grid_layouts(scene, settings)?;
@@ -694,6 +703,32 @@ pub fn bake_adaptive(
         );
     }
     baker.set_path_settings(effective.max_bounces, effective.environment);
+    Ok(Prepared {
+        baker,
+        layouts,
+        plan,
+        decisions,
+    })
+}
+
+/// Bakes `scene` to `adaptive`'s target (module doc): [`prepare`], rounds
+/// until [`AdaptiveBake::finished`], grids and report (with the plan
+/// updated by the decisions). `progress(done, total)` counts vertex
+/// updates over all rounds, `total` growing as rounds are planned.
+pub fn bake_adaptive(
+    scene: &Scene,
+    settings: &BakeSettings,
+    adaptive: &AdaptiveSettings,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Bake> {
+    let start = Instant::now();
+    let Prepared {
+        baker,
+        layouts,
+        plan,
+        decisions,
+    } = prepare(scene, settings, adaptive)?;
     let mut bake = AdaptiveBake::new(&baker, layouts, *adaptive)?;
     let done = AtomicU64::new(0);
     let total = AtomicU64::new(0);

@@ -462,6 +462,18 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     for kind in ["point", "spot", "directional"] {
         assert_eq!(status(&plan, Effect::MissingKind(kind)), Status::Absent);
     }
+    let mut sun = area.clone();
+    let mut light = point_light(Vec3::ZERO, 0.0);
+    light.kind = LightKind::Directional;
+    sun.lights.push(light);
+    let sun_plan = EffectPlan::new(&sun, env, 4);
+    assert!(sun_plan.entry(Effect::MissingKind("directional")).is_none());
+    assert_eq!(
+        status(&sun_plan, Effect::Light(0)),
+        Status::Off,
+        "zero intensity"
+    );
+    assert_eq!(status(&sun_plan, Effect::ShadowPass), Status::Simulated);
     assert_eq!(status(&plan, Effect::Emissive), Status::Simulated);
     assert_eq!(status(&plan, Effect::PlanarGrids), Status::Simulated);
     assert_eq!(status(&plan, Effect::ShadowPass), Status::Absent);
