@@ -5,12 +5,21 @@
 //!
 //! ```text
 //! cargo run --release -p ivg-bake --example adaptive_bench -- SCENE [--samples N]
-//!     [--target E] [--cap-factor C] [--probes P] [--reference-paths R] [--no-split]
+//!     [--targets E1,E2,..] [--multipliers K1,K2,..] [--cap-factor C] [--probes P]
+//!     [--reference-paths R] [--floor F] [--bias B] [--no-split] [--no-controls]
 //! ```
 //!
-//! The target defaults to the fixed bake's own relative noise, measured
-//! from its replica errors over all valid vertices and weighted as the
-//! instrument weights (`sqrt(Σ se² / Σ |I|²)`); the adaptive cap is `C × N`
+//! `--floor` and `--bias` set [`AdaptiveSettings::floor`] and
+//! [`AdaptiveSettings::bias_fraction`]. After each adaptive bake comes a
+//! control: a fixed-count bake with the same paths in all (its mean per
+//! vertex), to tell the adaptive allocation apart from merely fewer paths.
+//!
+//! The targets default to multiples `K` (default 1, 2, 4) of the fixed
+//! bake's own relative noise, measured from its replica errors over all
+//! valid vertices and weighted as the instrument weights
+//! (`sqrt(Σ se² / Σ |I|²)`): `K = 1` asks for the same noise, larger `K`
+//! for more noise where the instrument's total error (mostly the basis's
+//! bias) may still not tell the bakes apart. The adaptive cap is `C × N`
 //! paths per vertex (default 4), so vertices noisier than the target may
 //! get more than the fixed count and quieter ones fewer.
 
@@ -27,11 +36,15 @@ use ivg_scene::Scene;
 struct Args {
     scene: PathBuf,
     samples: Option<u32>,
-    target: Option<f64>,
+    targets: Vec<f64>,
+    multipliers: Vec<f64>,
     cap_factor: u32,
     probes: usize,
     reference_paths: u32,
     split: bool,
+    controls: bool,
+    floor: Option<f64>,
+    bias: Option<f64>,
 }
 
 fn parse() -> Result<Args, Box<dyn std::error::Error>> {
@@ -39,29 +52,44 @@ fn parse() -> Result<Args, Box<dyn std::error::Error>> {
     let mut a = Args {
         scene: PathBuf::new(),
         samples: None,
-        target: None,
+        targets: Vec::new(),
+        multipliers: vec![1.0, 2.0, 4.0],
         cap_factor: 4,
         probes: 4096,
         reference_paths: 256,
         split: true,
+        controls: true,
+        floor: None,
+        bias: None,
     };
     while let Some(arg) = it.next() {
         let mut value = || it.next().ok_or(format!("{arg} needs a value"));
         match arg.as_str() {
             "--samples" => a.samples = Some(value()?.parse()?),
-            "--target" => a.target = Some(value()?.parse()?),
+            "--targets" => a.targets = list(&value()?)?,
+            "--multipliers" => a.multipliers = list(&value()?)?,
             "--cap-factor" => a.cap_factor = value()?.parse()?,
             "--probes" => a.probes = value()?.parse()?,
             "--reference-paths" => a.reference_paths = value()?.parse()?,
             "--no-split" => a.split = false,
+            "--no-controls" => a.controls = false,
+            "--floor" => a.floor = Some(value()?.parse()?),
+            "--bias" => a.bias = Some(value()?.parse()?),
             _ if a.scene.as_os_str().is_empty() => a.scene = PathBuf::from(&arg),
             _ => return Err(format!("unexpected argument {arg}").into()),
         }
     }
     if a.scene.as_os_str().is_empty() {
-        return Err("usage: adaptive_bench SCENE [--samples N] [--target E] [--cap-factor C] [--probes P] [--reference-paths R] [--no-split]".into());
+        return Err("usage: adaptive_bench SCENE [--samples N] [--targets E,..] [--multipliers K,..] [--cap-factor C] [--probes P] [--reference-paths R] [--no-split]".into());
     }
     Ok(a)
+}
+
+fn list(text: &str) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    Ok(text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()?)
 }
 
 /// `sqrt(Σ se² / Σ |I|²)` over valid vertices and directions, and the median
@@ -102,7 +130,37 @@ fn replica_noise(grids: &[BakedGrid]) -> (f64, f64) {
 
 struct Row {
     name: String,
-    bakes: Vec<(Bake, f64)>,
+    /// Each seed's bake, wall seconds and CPU seconds.
+    bakes: Vec<(Bake, f64, f64)>,
+}
+
+/// The CPU model, from `/proc/cpuinfo` where there is one.
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// CPU seconds (user + system) of this process so far, from
+/// `/proc/self/stat` (0 where there is none): on a shared machine a fairer
+/// clock than the wall.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the parenthesised name: state is field 3, utime 14, stime 15.
+    let Some(rest) = stat.rsplit(')').next() else {
+        return 0.0;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
 }
 
 fn estimates(
@@ -121,10 +179,10 @@ fn estimates(
 
 fn timed(
     f: impl FnOnce() -> ivg_bake::Result<Bake>,
-) -> Result<(Bake, f64), Box<dyn std::error::Error>> {
-    let start = Instant::now();
+) -> Result<(Bake, f64, f64), Box<dyn std::error::Error>> {
+    let (start, cpu) = (Instant::now(), cpu_seconds());
     let b = f()?;
-    Ok((b, start.elapsed().as_secs_f64()))
+    Ok((b, start.elapsed().as_secs_f64(), cpu_seconds() - cpu))
 }
 
 fn print_row(
@@ -132,7 +190,7 @@ fn print_row(
     scene: &Scene,
     probes: &ProbeSet,
 ) -> Result<f64, Box<dyn std::error::Error>> {
-    let (first, seconds) = &row.bakes[0];
+    let (first, seconds, cpu) = &row.bakes[0];
     let a = estimates(scene, probes, first)?;
     let (noise, median) = replica_noise(&first.grids);
     let paths = first.report.paths;
@@ -145,16 +203,18 @@ fn print_row(
         }
     };
     println!(
-        "{:<22} {:>12} {:>20} {:>9.2} {:>9.4} {:>9.4}  {}",
+        "{:<22} {:>12} {:>12} {:>20} {:>8.2} {:>8.2} {:>8.4} {:>8.4}  {}",
         row.name,
         paths,
+        first.report.rays,
         spread,
         seconds,
+        cpu,
         noise,
         median,
         probes.reference.error(&a)?
     );
-    if let Some((second, _)) = row.bakes.get(1) {
+    if let Some((second, _, _)) = row.bakes.get(1) {
         let b = estimates(scene, probes, second)?;
         let split = probes.reference.split(&a, &b)?;
         println!(
@@ -162,7 +222,7 @@ fn print_row(
             "", split.total, split.noise, split.bias
         );
     }
-    Ok(*seconds)
+    Ok(*cpu)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -175,8 +235,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let n = settings.samples_per_vertex;
     println!(
-        "{}: {} thread(s), {} samples/vertex fixed, ≤ {} bounces",
+        "{}: {}, {} thread(s), {} samples/vertex fixed, ≤ {} bounces",
         args.scene.display(),
+        cpu_name(),
         rayon::current_num_threads(),
         n,
         settings.max_bounces
@@ -210,37 +271,81 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .push(timed(|| bake(&scene, &st, &|_, _| {}, &no_cancel))?);
     }
     let (fixed_noise, _) = replica_noise(&fixed.bakes[0].0.grids);
-    let target = args.target.unwrap_or(fixed_noise);
+    let targets: Vec<f64> = if args.targets.is_empty() {
+        args.multipliers.iter().map(|k| k * fixed_noise).collect()
+    } else {
+        args.targets.clone()
+    };
     let capped = BakeSettings {
         samples_per_vertex: n.saturating_mul(args.cap_factor.max(1)),
         ..settings
     };
-    let adaptive = AdaptiveSettings::new(target, n);
-    let mut adapt = Row {
-        name: format!("target {target:.4}"),
-        bakes: Vec::new(),
-    };
-    for s in 0..seeds {
-        let st = BakeSettings {
-            seed: capped.seed + s,
-            ..capped
+    let mut rows = Vec::new();
+    for &target in &targets {
+        let mut adaptive = AdaptiveSettings::new(target, n);
+        adaptive.floor = args.floor.unwrap_or(adaptive.floor);
+        adaptive.bias_fraction = args.bias.unwrap_or(adaptive.bias_fraction);
+        let mut row = Row {
+            name: format!("target {target:.4}"),
+            bakes: Vec::new(),
         };
-        adapt.bakes.push(timed(|| {
-            bake_adaptive(&scene, &st, &adaptive, &|_, _| {}, &no_cancel)
-        })?);
+        for s in 0..seeds {
+            let st = BakeSettings {
+                seed: capped.seed + s,
+                ..capped
+            };
+            row.bakes.push(timed(|| {
+                bake_adaptive(&scene, &st, &adaptive, &|_, _| {}, &no_cancel)
+            })?);
+        }
+        let vertices: u64 = row.bakes[0]
+            .0
+            .grids
+            .iter()
+            .map(|g| g.irradiance.len() as u64)
+            .sum();
+        let same = (row.bakes[0].0.report.paths / vertices.max(1)).max(2) as u32;
+        rows.push(row);
+        if args.controls {
+            let mut control = Row {
+                name: format!("fixed {same} (control)"),
+                bakes: Vec::new(),
+            };
+            for s in 0..seeds {
+                let st = BakeSettings {
+                    samples_per_vertex: same,
+                    seed: settings.seed + s,
+                    ..settings
+                };
+                control
+                    .bakes
+                    .push(timed(|| bake(&scene, &st, &|_, _| {}, &no_cancel))?);
+            }
+            rows.push(control);
+        }
     }
     println!(
-        "\n{:<22} {:>12} {:>20} {:>9} {:>9} {:>9}  error at the probes (instrument, 95%)",
-        "bake", "paths", "paths/vertex min/med/max", "seconds", "noise", "median"
+        "\n{:<22} {:>12} {:>12} {:>20} {:>8} {:>8} {:>8} {:>8}  error at the probes (instrument, 95%)",
+        "bake", "paths", "rays", "paths/vertex min/med/max", "wall s", "cpu s", "noise", "median"
     );
     let tf = print_row(&fixed, &scene, &probes)?;
-    let ta = print_row(&adapt, &scene, &probes)?;
+    for row in &rows {
+        let ta = print_row(row, &scene, &probes)?;
+        println!(
+            "{:<22} cpu time / fixed {:.3}, paths / fixed {:.3}",
+            "",
+            ta / tf,
+            row.bakes[0].0.report.paths as f64 / fixed.bakes[0].0.report.paths as f64
+        );
+    }
     println!(
-        "\ntime adaptive / fixed: {:.3}; paths adaptive / fixed: {:.3}",
-        ta / tf,
-        adapt.bakes[0].0.report.paths as f64 / fixed.bakes[0].0.report.paths as f64
+        "(noise: replica estimate over valid vertices, weighted by |I|²; median: per vertex; the fixed bake's noise is {fixed_noise:.4})"
     );
-    println!("(noise: replica estimate over valid vertices, weighted by |I|²; median: per vertex)");
-    print!("\nadaptive bake report:\n{}", adapt.bakes[0].0.report);
+    for row in rows
+        .iter()
+        .filter(|r| r.bakes[0].0.report.adaptive.is_some())
+    {
+        print!("\n{} bake report:\n{}", row.name, row.bakes[0].0.report);
+    }
     Ok(())
 }

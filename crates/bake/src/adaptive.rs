@@ -28,8 +28,12 @@
 //! share of energy of every light source and bounce per grid
 //! ([`crate::effects::EffectAccount`]).
 //!
+//! Both decisions spend a bias budget `b·E` ([`AdaptiveSettings::bias_fraction`],
+//! default `b = 1/4`: bias adds to noise in quadrature, so the total error
+//! grows by at most 3%).
+//!
 //! - *Negligible sources*: a punctual light, the emissive triangles or the
-//!   environment whose share is below `E` in every grid is left out, and the
+//!   environment whose share is below `b·E` in every grid is left out, and the
 //!   report says so. The renderer still draws punctual lights' direct light.
 //! - *Depth cutoff*: with `s_k` the measured share of bounce `k` in a grid
 //!   and `ρ` the largest albedo of the scene (1 for textured materials), the
@@ -37,8 +41,8 @@
 //!   `t(D) = max(Σ_{k>D} s_k, s_D · ρ/(1−ρ))` — the measured tail, or the
 //!   geometric bound from bounce `D` when that is larger (each scattering
 //!   keeps at most `ρ` of the energy). Paths stop at the smallest `D ≥ 1`
-//!   with `t(D) ≤ E` in every grid (at most `max_bounces`): a bias of about
-//!   `E` of the energy, downwards, stated in the plan.
+//!   with `t(D) ≤ b·E` in every grid (at most `max_bounces`): a bias of
+//!   about `b·E` of the energy, downwards, stated in the plan.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -84,8 +88,13 @@ pub struct AdaptiveSettings {
     pub floor: f64,
     /// Stop paths at the depth cutoff (module doc).
     pub depth_cutoff: bool,
-    /// Leave out light sources below `E` in every grid.
+    /// Leave out light sources below `b·E` in every grid.
     pub skip_negligible: bool,
+    /// Bias budget `b` as a fraction of `E`: the depth cutoff and the
+    /// negligible sources may each leave out at most `b·E` of the energy.
+    /// Bias adds to the noise in quadrature, so `b = 1/4` costs at most 3%
+    /// more total error; `b = 1` is the literal "below the target".
+    pub bias_fraction: f64,
 }
 
 impl AdaptiveSettings {
@@ -99,6 +108,7 @@ impl AdaptiveSettings {
             floor: 0.1,
             depth_cutoff: true,
             skip_negligible: true,
+            bias_fraction: 0.25,
         }
     }
 
@@ -127,6 +137,12 @@ impl AdaptiveSettings {
                     "cap {max_paths} is below the first round ({} × {} paths)",
                     self.min_replicas, self.replica_paths
                 ),
+            );
+        }
+        if !(self.bias_fraction.is_finite() && (0.0..=1.0).contains(&self.bias_fraction)) {
+            return bad(
+                "bias_fraction",
+                format!("{} must be in [0, 1]", self.bias_fraction),
             );
         }
         if !(self.floor.is_finite() && self.floor >= 0.0) {
@@ -664,7 +680,7 @@ pub fn prepare<'a>(
         ..Decisions::default()
     };
     let mut effective = *settings;
-    let target = adaptive.target_error;
+    let target = adaptive.target_error * adaptive.bias_fraction;
     if adaptive.skip_negligible {
         let (skipped, no_environment, list) = negligible_sources(scene, &plan, &accounts, target);
         for (effect, label, share) in list {
@@ -673,7 +689,7 @@ pub fn prepare<'a>(
                 &label,
                 Status::Negligible,
                 format!(
-                    "measured ≤ {:.3}% of every grid's energy, below the target {:.3}%",
+                    "measured ≤ {:.3}% of every grid's energy, below the bias budget {:.3}%",
                     100.0 * share,
                     100.0 * target
                 ),
@@ -696,7 +712,7 @@ pub fn prepare<'a>(
             &format!("bounces {}–{}", d + 1, settings.max_bounces),
             Status::Negligible,
             format!(
-                "estimated tail {:.3}% ≤ target {:.3}%: paths stop at {d} (bias ≤ about the target, downwards)",
+                "estimated tail {:.3}% ≤ bias budget {:.3}%: paths stop at {d} (a downward bias of about that)",
                 100.0 * tail,
                 100.0 * target
             ),
@@ -768,7 +784,7 @@ pub fn bake_adaptive(
     baked.report.plan = plan;
     for (label, share) in &decisions.skipped {
         baked.report.warnings.push(format!(
-            "{label} left out: at most {:.3}% of any grid's energy, below the target error",
+            "{label} left out: at most {:.3}% of any grid's energy, below the bias budget",
             100.0 * share
         ));
     }

@@ -256,10 +256,12 @@ fn depth_cutoff_bias_stays_within_its_estimated_tail() {
     );
     let report = out.report.adaptive.as_ref().unwrap();
     let (d, tail) = report.decisions.depth_cutoff.expect("a cutoff");
-    assert!((4..=7).contains(&d), "cutoff {d}");
-    assert!(tail <= target);
+    // Budget b·E = 0.005: ρ^(D+1) ≤ 0.005 at D = 7, give or take the pilot's noise.
+    let budget = target * AdaptiveSettings::new(target, 8192).bias_fraction;
+    assert!((6..=9).contains(&d), "cutoff {d}");
+    assert!(tail <= budget);
     let exact_tail = f64::from(rho).powi(d as i32 + 1);
-    assert!(exact_tail <= 1.5 * target, "{d}: {exact_tail}");
+    assert!(exact_tail <= 2.0 * budget, "{d}: {exact_tail}");
     // The bake converges to the truncated sum: ∞-bounce truth × (1 − ρ^(D+1)).
     let truth = f64::from(PI / (1.0 - rho)) * (1.0 - exact_tail);
     let errors = actual_errors(&out, truth);
