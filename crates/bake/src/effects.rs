@@ -29,9 +29,9 @@
 //! seconds[w]  = Σ time between start and stop of work w
 //! ```
 //!
-//! The bake times the first replica of every vertex (a fixed share of its
-//! paths, so the timers cost about 1%); shares are ratios, so the subset is
-//! enough. **Table** ([`EffectTable`]): effect · share of energy · share of
+//! The bake times only the first replica of every vertex (1/8 of a
+//! fixed-count bake's paths; in an adaptive bake, the first replica of
+//! round 0); shares are ratios, so the subset is enough. **Table** ([`EffectTable`]): effect · share of energy · share of
 //! time · status, sources and bounces as two groups each summing to ≤ 100%
 //! (the time left over is shading and sampling).
 
