@@ -43,6 +43,15 @@
 //!   keeps at most `ρ` of the energy). Paths stop at the smallest `D ≥ 1`
 //!   with `t(D) ≤ b·E` in every grid (at most `max_bounces`): a bias of
 //!   about `b·E` of the energy, downwards, stated in the plan.
+//!
+//! **Limits (measured).** A per-vertex relative target equalises the error
+//! vertex by vertex (dark corners get the paths; the median per-vertex
+//! error falls well below a fixed bake's of the same energy-weighted noise),
+//! but the accuracy instrument weights error by energy, and there the Lucy
+//! room's adaptive bakes lose to a fixed count with the same paths
+//! (`examples/adaptive_bench.rs` prints both side by side with a control).
+//! Likely causes: replicas of `M` paths are smaller Sobol nets than a fixed
+//! bake's (less stratification), and vertices stop on noisy error estimates.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
