@@ -72,11 +72,13 @@
 //! ```
 
 pub mod accuracy;
+pub mod adaptive;
 pub mod bake;
 pub mod basis;
 pub mod bench;
 pub mod budget;
 pub mod checkpoint;
+pub mod effects;
 pub mod error;
 mod exr_canonical;
 pub mod exr_file;
@@ -85,6 +87,7 @@ pub mod grid;
 pub mod grid_folder;
 pub mod path;
 pub mod reference;
+pub mod replica;
 pub mod sampling;
 pub mod shard;
 pub mod stages;

@@ -8,7 +8,7 @@
 //! name = "Lucy room"
 //! missing_file_hint = "…"  # added to every "file does not exist" error
 //! [camera]   # position, target, up, fov_deg, near, far
-//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment
+//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error
 //! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
 //!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
@@ -81,6 +81,7 @@ struct BakeToml {
     max_bounces: Option<u32>,
     seed: Option<u64>,
     environment: Option<[f32; 3]>,
+    target_error: Option<f32>,
 }
 
 #[derive(Deserialize)]
@@ -233,7 +234,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             max_bounces: b.max_bounces,
             seed: b.seed,
             environment: b.environment.map(Vec3::from),
+            target_error: b.target_error,
         };
+        if b.target_error
+            .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.target_error`",
+                "must be a relative error in (0, 1]",
+            ));
+        }
         if b.samples_per_vertex == Some(0) {
             return Err(SceneError::parse(
                 path,
