@@ -12,16 +12,18 @@
 // basis.wgsl): one per pipeline variant, so only that basis runs.
 override GRID_BASIS: u32 = 0u;
 
-// GpuGrid v1 (crates/render/src/grid.rs).
+// GpuGrid v2 (crates/render/src/grid.rs).
 struct Grid {
-    // World position of vertex (0, 0, 0) (origin + n·offset).
+    // World position of vertex (0, 0, 0) (origin + n·offset); w: 1 for
+    // geometry-aware lookups, 0 for plain trilinear.
     origin: vec4<f32>,
     // basis_i · (res_i − 1) / extent_i (zero for an axis with one vertex):
     // dot(p − origin, axis_i) is p's coordinate in vertex units.
+    // axis_u.w: normal offset h of the lookup point; axis_v.w: side ramp ε.
     axis_u: vec4<f32>,
     axis_v: vec4<f32>,
     axis_n: vec4<f32>,
-    // (nx, ny, nz, slabs) as floats.
+    // (nx, ny, nz, coefficient slabs) as floats; the meta slab follows them.
     resolution: vec4<f32>,
 }
 
@@ -37,13 +39,97 @@ fn grid_vertex_coords(p: vec3<f32>) -> vec3<f32> {
     return clamp(t, vec3<f32>(0.0), grid.resolution.xyz - vec3<f32>(1.0));
 }
 
-// Slab s of the texture (floats 4s .. 4s+3 of every vertex), filtered at t.
+// The lookup in progress (grid_begin): geometry-aware or filtered, and the
+// aware lookup's cell corners and weights (corner c: bit 0 x, 1 y, 2 z).
+var<private> grid_aware: bool;
+var<private> grid_lo: vec3<u32>;
+var<private> grid_hi: vec3<u32>;
+var<private> grid_weight: array<f32, 8>;
+
+// Texel of vertex v in slab s (no filtering).
+fn grid_texel(v: vec3<u32>, slab: u32) -> vec4<f32> {
+    let z = slab * u32(grid.resolution.z) + v.z;
+    return textureLoad(grid_texels, vec3<i32>(i32(v.x), i32(v.y), i32(z)), 0);
+}
+
+fn grid_corner(c: u32) -> vec3<u32> {
+    let up = vec3<bool>((c & 1u) != 0u, (c & 2u) != 0u, (c & 4u) != 0u);
+    return select(grid_lo, grid_hi, up);
+}
+
+// World step of one vertex along an axis: axis / |axis|² (0 for a zero axis).
+fn grid_step(axis: vec3<f32>) -> vec3<f32> {
+    let l2 = dot(axis, axis);
+    return select(vec3<f32>(0.0), axis / max(l2, 1e-30), l2 > 0.0);
+}
+
+// Starts a lookup at p with unit normal n and returns the vertex coordinates
+// to filter at (plain) or sets the corner weights (geometry-aware): the
+// weights of crates/bake/src/interpolation.rs, fallbacks included.
+fn grid_begin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    grid_aware = grid.origin.w > 0.5;
+    if !grid_aware {
+        return grid_vertex_coords(p);
+    }
+    let t = grid_vertex_coords(p + n * grid.axis_u.w);
+    let top = vec3<u32>(grid.resolution.xyz) - vec3<u32>(1u);
+    let fl = floor(t);
+    grid_lo = min(vec3<u32>(fl), top);
+    grid_hi = min(grid_lo + vec3<u32>(1u), top);
+    let f = t - fl;
+    let meta_slab = u32(grid.resolution.w);
+    let su = grid_step(grid.axis_u.xyz);
+    let sv = grid_step(grid.axis_v.xyz);
+    let sn = grid_step(grid.axis_n.xyz);
+    let eps = grid.axis_v.w;
+    var tri: array<f32, 8>;
+    var valid: array<f32, 8>;
+    var aware: array<f32, 8>;
+    var sum_aware = 0.0;
+    var sum_valid = 0.0;
+    for (var c = 0u; c < 8u; c = c + 1u) {
+        let up = vec3<bool>((c & 1u) != 0u, (c & 2u) != 0u, (c & 4u) != 0u);
+        let v = grid_corner(c);
+        let wv = select(vec3<f32>(1.0) - f, f, up);
+        let info = grid_texel(v, meta_slab);
+        let x = grid.origin.xyz + su * f32(v.x) + sv * f32(v.y) + sn * f32(v.z) + info.yzw;
+        let side = clamp(dot(x - p, n) / eps + 1.0, 0.0, 1.0);
+        let ok = select(0.0, 1.0, info.x > 0.5);
+        tri[c] = wv.x * wv.y * wv.z;
+        valid[c] = tri[c] * ok;
+        aware[c] = valid[c] * side;
+        sum_aware = sum_aware + aware[c];
+        sum_valid = sum_valid + valid[c];
+    }
+    for (var c = 0u; c < 8u; c = c + 1u) {
+        if sum_aware > 1e-4 {
+            grid_weight[c] = aware[c] / sum_aware;
+        } else if sum_valid > 1e-4 {
+            grid_weight[c] = valid[c] / sum_valid;
+        } else {
+            grid_weight[c] = tri[c];
+        }
+    }
+    return t;
+}
+
+// Slab s of the texture (floats 4s .. 4s+3 of every vertex) at the lookup
+// grid_begin started: filtered at t, or the weighted corners.
 fn grid_slab(t: vec3<f32>, slab: u32) -> vec4<f32> {
+    if grid_aware {
+        var out = vec4<f32>(0.0);
+        for (var c = 0u; c < 8u; c = c + 1u) {
+            if grid_weight[c] != 0.0 {
+                out = out + grid_weight[c] * grid_texel(grid_corner(c), slab);
+            }
+        }
+        return out;
+    }
     let r = grid.resolution;
     let uvw = vec3<f32>(
         (t.x + 0.5) / r.x,
         (t.y + 0.5) / r.y,
-        (f32(slab) * r.z + t.z + 0.5) / (r.z * r.w),
+        (f32(slab) * r.z + t.z + 0.5) / (r.z * (r.w + 1.0)),
     );
     return textureSampleLevel(grid_texels, grid_sampler, uvw, 0.0);
 }
@@ -92,7 +178,7 @@ fn grid_coefficients(t: vec3<f32>) -> array<f32, 28> {
 
 // Irradiance (per colour) at p for the unit normal n, in the grid's basis.
 fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let t = grid_vertex_coords(p);
+    let t = grid_begin(p, n);
     switch GRID_BASIS {
         case 1u: {
             return basis_ambient_cube(grid_coefficients(t), n);

@@ -48,7 +48,9 @@ use crate::basis::{SH_FLOATS, accumulate_sh};
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout, irradiance_index};
+use crate::interpolation::Interpolation;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats, effects_summary};
+use crate::relocation::{Relocation, relocate};
 use crate::sampling::{Rng, SphereSequence};
 
 /// Bake parameters. Units: scene units (metres) and the scene's radiance units.
@@ -71,6 +73,10 @@ pub struct BakeSettings {
     pub planar_offset_fraction: f32,
     /// Largest grid (in vertices) accepted.
     pub max_grid_vertices: u64,
+    /// How the renderer interpolates the grids (written in each grid file).
+    pub interpolation: Interpolation,
+    /// Where vertices inside or too close to geometry are baked from.
+    pub relocation: Relocation,
 }
 
 impl BakeSettings {
@@ -85,6 +91,8 @@ impl BakeSettings {
             backface_threshold: 0.25,
             planar_offset_fraction: 0.25,
             max_grid_vertices: 1 << 22,
+            interpolation: Interpolation::DEFAULT,
+            relocation: Relocation::DEFAULT,
         }
     }
 
@@ -99,6 +107,8 @@ impl BakeSettings {
             backface_threshold: 0.25,
             planar_offset_fraction: 0.25,
             max_grid_vertices: 1 << 22,
+            interpolation: Interpolation::DEFAULT,
+            relocation: Relocation::DEFAULT,
         }
     }
 
@@ -151,6 +161,12 @@ impl BakeSettings {
                 format!("{} must be finite and ≥ 0", self.planar_offset_fraction),
             );
         }
+        if let Err(m) = self.interpolation.validate() {
+            return bad("interpolation", m);
+        }
+        if let Err(m) = self.relocation.validate() {
+            return bad("relocation", m);
+        }
         Ok(())
     }
 
@@ -179,6 +195,9 @@ pub struct VertexSample {
     pub nan_samples: u64,
     /// Rays traced.
     pub stats: TraceStats,
+    /// Where the vertex was baked minus its lattice position
+    /// ([`crate::relocation`]; zero for points baked where asked).
+    pub offset: Vec3,
 }
 
 /// Per-grid figures of a bake.
@@ -196,6 +215,8 @@ pub struct GridReport {
     pub filled: usize,
     /// Invalid vertices no valid neighbour reaches.
     pub unassigned: usize,
+    /// Vertices baked from a relocated position ([`crate::relocation`]).
+    pub relocated: usize,
 }
 
 /// What a bake did and cost.
@@ -220,6 +241,10 @@ pub struct BakeReport {
     /// Which light transport was simulated, e.g.
     /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
     pub effects: String,
+    /// The grid lookup and relocation settings, e.g. `"geometry-aware
+    /// (normal offset 0.1 cell, side tolerance 0.1 cell); relocation on
+    /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
+    pub grid_lookup: String,
     /// Things worth telling the user (no light in the scene, ...).
     pub warnings: Vec<String>,
 }
@@ -239,11 +264,18 @@ impl std::fmt::Display for BakeReport {
             self.memory_bytes as f64 / (1024.0 * 1024.0)
         )?;
         writeln!(f, "effects: {}", self.effects)?;
+        writeln!(f, "grid lookup: {}", self.grid_lookup)?;
         for g in &self.grids {
             writeln!(
                 f,
-                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {})",
-                g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
+                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {}), relocated {}",
+                g.object,
+                g.vertices,
+                g.mean_std_error,
+                g.invalid,
+                g.filled,
+                g.unassigned,
+                g.relocated
             )?;
         }
         if !self.grids.is_empty() {
@@ -355,6 +387,7 @@ impl<'a> Baker<'a> {
             backface_ratio: back as f32 / n as f32,
             nan_samples: nan,
             stats,
+            offset: Vec3::ZERO,
         }
     }
 
@@ -497,8 +530,16 @@ pub fn bake_vertices(
             let l = &layouts[g];
             let [nx, ny, _] = l.resolution.map(|r| r as usize);
             let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
-            let p = l.position(i as u32, j as u32, k as u32);
-            let s = baker.bake_point(p, g as u64, v as u64);
+            let lattice = l.position(i as u32, j as u32, k as u32);
+            let p = relocate(
+                baker.path_tracer(),
+                lattice,
+                l.min_cell(),
+                &baker.settings.relocation,
+                baker.settings.backface_threshold,
+            );
+            let mut s = baker.bake_point(p, g as u64, v as u64);
+            s.offset = p - lattice;
             on_vertex(t, &s);
             Some(s)
         })
@@ -555,6 +596,7 @@ pub fn assemble_grids(
         let mut std_error = Vec::with_capacity(samples.len());
         let mut backface_ratio = Vec::with_capacity(samples.len());
         let mut valid = Vec::with_capacity(samples.len());
+        let mut relocation = Vec::with_capacity(samples.len());
         let (mut se_sum, mut se_n) = (0.0f64, 0usize);
         for s in &samples {
             assembly.stats = assembly.stats + s.stats;
@@ -569,6 +611,11 @@ pub fn assemble_grids(
             std_error.push(s.std_error);
             backface_ratio.push(s.backface_ratio);
             valid.push(ok);
+            relocation.push(s.offset);
+        }
+        let moved = relocation.iter().filter(|o| **o != Vec3::ZERO).count();
+        if moved == 0 {
+            relocation.clear();
         }
         let (state, _) = fill_invalid(layout.resolution, &valid, &mut std_error);
         let (state2, counts) = fill_invalid(layout.resolution, &valid, &mut irradiance);
@@ -582,6 +629,7 @@ pub fn assemble_grids(
             invalid: counts.filled + counts.unassigned,
             filled: counts.filled,
             unassigned: counts.unassigned,
+            relocated: moved,
         });
         assembly.grids.push(BakedGrid {
             layout,
@@ -591,6 +639,8 @@ pub fn assemble_grids(
             std_error,
             backface_ratio,
             state,
+            relocation,
+            interpolation: settings.interpolation,
         });
     }
     Ok(assembly)
@@ -653,6 +703,11 @@ pub fn finish_bake(
             nan_samples,
             memory_bytes: baker.path_tracer().memory_bytes() + grid_bytes,
             effects: effects_summary(&scene.lights, emissive, settings.environment),
+            grid_lookup: format!(
+                "{}; relocation {}",
+                settings.interpolation.describe(),
+                settings.relocation.describe()
+            ),
             warnings,
         },
     }

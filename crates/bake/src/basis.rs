@@ -60,7 +60,8 @@ use std::sync::OnceLock;
 use glam::{DVec3, Vec3};
 
 use crate::error::{BakeError, Result};
-use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, irradiance_index};
+use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, VertexState, irradiance_index};
+use crate::interpolation::{Corner, Filter, Interpolation, cell_corners, corner_weights};
 
 /// SH coefficients per colour (bands 0, 1, 2).
 pub const SH_COEFFICIENTS: usize = 9;
@@ -483,40 +484,35 @@ impl BakedGrid {
     }
 
     /// Irradiance per colour at `point` for the unit `normal`, reconstructed
-    /// with `basis` from the grid's data interpolated trilinearly (3D) or
-    /// bilinearly (2D) in f32, as the renderer does (points outside read
-    /// the nearest boundary value). An error when the grid lacks the data
-    /// the basis needs.
+    /// with `basis` from the grid's data interpolated as the renderer does,
+    /// in f32, with the grid's own [`BakedGrid::interpolation`] (points
+    /// outside read the nearest boundary values). An error when the grid
+    /// lacks the data the basis needs.
     pub fn irradiance_at(&self, point: Vec3, normal: Vec3, basis: Basis) -> Result<Vec3> {
-        let t = self.vertex_coords(point);
-        let res = self.layout.resolution.map(|r| r as usize);
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        let mut w = [0f32; 3];
-        for a in 0..3 {
-            let f = t[a].floor();
-            lo[a] = (f as usize).min(res[a] - 1);
-            hi[a] = (lo[a] + 1).min(res[a] - 1);
-            w[a] = t[a] - f;
-        }
+        self.irradiance_with(point, normal, basis, &self.interpolation)
+    }
+
+    /// [`BakedGrid::irradiance_at`] with `interpolation` instead of the
+    /// grid's own (for comparisons).
+    pub fn irradiance_with(
+        &self,
+        point: Vec3,
+        normal: Vec3,
+        basis: Basis,
+        interpolation: &Interpolation,
+    ) -> Result<Vec3> {
         let mut paper = [0.0f32; FLOATS_PER_VERTEX];
         let mut sh = [0.0f32; SH_FLOATS];
-        for (k, wz) in [(lo[2], 1.0 - w[2]), (hi[2], w[2])] {
-            for (j, wy) in [(lo[1], 1.0 - w[1]), (hi[1], w[1])] {
-                for (i, wx) in [(lo[0], 1.0 - w[0]), (hi[0], w[0])] {
-                    let weight = wx * wy * wz;
-                    if weight == 0.0 {
-                        continue;
-                    }
-                    let v = i + res[0] * (j + res[1] * k);
-                    for (o, x) in paper.iter_mut().zip(&self.irradiance[v]) {
-                        *o += weight * x;
-                    }
-                    if let Some(s) = self.sh.get(v) {
-                        for (o, x) in sh.iter_mut().zip(s) {
-                            *o += weight * x;
-                        }
-                    }
+        for (v, weight) in self.corner_weights(point, normal, interpolation) {
+            if weight == 0.0 {
+                continue;
+            }
+            for (o, x) in paper.iter_mut().zip(&self.irradiance[v]) {
+                *o += weight * x;
+            }
+            if let Some(s) = self.sh.get(v) {
+                for (o, x) in sh.iter_mut().zip(s) {
+                    *o += weight * x;
                 }
             }
         }
@@ -524,6 +520,53 @@ impl BakedGrid {
             .coefficients(&paper, self.has_sh().then_some(&sh))
             .ok_or_else(|| self.unavailable(basis))?;
         Ok(basis.irradiance(&coefficients, normal))
+    }
+
+    /// Where vertex `v` was baked: its lattice position plus its virtual
+    /// offset ([`BakedGrid::relocation`]).
+    pub fn baked_position(&self, v: usize) -> Vec3 {
+        let [nx, ny, _] = self.layout.resolution.map(|r| r as usize);
+        let p = self.layout.position(
+            (v % nx) as u32,
+            ((v / nx) % ny) as u32,
+            (v / (nx * ny)) as u32,
+        );
+        p + self.relocation.get(v).copied().unwrap_or(Vec3::ZERO)
+    }
+
+    /// The eight `(vertex index, weight)` pairs of the lookup at `point` with
+    /// unit `normal` ([`crate::interpolation`]; trilinear weights for
+    /// [`Filter::Trilinear`]).
+    pub fn corner_weights(
+        &self,
+        point: Vec3,
+        normal: Vec3,
+        interpolation: &Interpolation,
+    ) -> [(usize, f32); 8] {
+        let aware = interpolation.filter == Filter::GeometryAware;
+        let cell = self.layout.min_cell();
+        let lookup = if aware {
+            point + normal * (interpolation.normal_offset * cell)
+        } else {
+            point
+        };
+        let res = self.layout.resolution;
+        let (idx, trilinear) = cell_corners(self.vertex_coords(lookup), res);
+        let index = |c: usize| {
+            let [i, j, k] = idx[c];
+            i + res[0] as usize * (j + res[1] as usize * k)
+        };
+        if !aware {
+            return std::array::from_fn(|c| (index(c), trilinear[c]));
+        }
+        let corners: [Corner; 8] = std::array::from_fn(|c| Corner {
+            trilinear: trilinear[c],
+            position: self.baked_position(index(c)),
+            valid: self.state.get(index(c)) == Some(&VertexState::Valid),
+        });
+        let epsilon = (interpolation.side_tolerance * cell).max(f32::MIN_POSITIVE);
+        let w = corner_weights(&corners, point, normal, epsilon);
+        std::array::from_fn(|c| (index(c), w[c]))
     }
 
     /// The error for a basis this grid cannot reconstruct.

@@ -38,6 +38,17 @@
 //! relative to ([`ivg_scene::Scene::origin`]: survey coordinates); a file
 //! without them (older, or a scene near zero) has origin 0.
 //!
+//! Optional, geometry-aware lookups ([`crate::interpolation`],
+//! [`crate::relocation`]): attributes `ivgFilter` (text: `trilinear` |
+//! `geometry-aware`), `ivgNormalOffset` and `ivgSideTolerance` (f32, in
+//! cells), always written; a file without them gets
+//! [`Interpolation::DEFAULT`]. Informational, written by bakes that
+//! relocate: `ivgRelocation` (text, the settings). Channels `offset.x`,
+//! `offset.y`, `offset.z` (f32): the vertex's virtual offset (where it was
+//! baked minus its lattice position, world units), written only when some
+//! vertex moved, so a bake without relocation writes a file that readers
+//! of format 2 without this feature still read.
+//!
 //! Version 1 files (no SH channels, no `ivgBases`) still read: their grids
 //! hold the paper's 54 values only (bases `paper`, `ambient-cube` and
 //! `paper-fit`, which derive from them).
@@ -65,6 +76,7 @@ use crate::grid::{
     BakedGrid, DIRECTION_NAMES, FLOATS_PER_VERTEX, GridKind, GridLayout, VertexState,
     irradiance_index,
 };
+use crate::interpolation::{Filter, Interpolation};
 
 /// The grid file format version this crate writes and reads.
 pub const FORMAT_VERSION: i32 = 2;
@@ -150,6 +162,9 @@ fn float_channel(
     Ok(AnyChannel::new(name, samples))
 }
 
+/// Names of the optional virtual-offset channels (see the module doc).
+const OFFSET_CHANNELS: [&str; 3] = ["offset.x", "offset.y", "offset.z"];
+
 /// Names of the optional f64 scene-origin attributes (see the module doc).
 const SCENE_ORIGIN: [&str; 3] = ["ivgSceneOriginX", "ivgSceneOriginY", "ivgSceneOriginZ"];
 
@@ -228,6 +243,18 @@ pub fn write_grid_with_origin(
         "state",
         FlatSamples::U32(grid.state.iter().map(|s| s.code()).collect()),
     ));
+    if !grid.relocation.is_empty() {
+        if grid.relocation.len() != n || grid.relocation.iter().any(|o| !o.is_finite()) {
+            return Err(file_err(
+                path,
+                "virtual offsets do not match the resolution or are not finite",
+            ));
+        }
+        for (a, name) in OFFSET_CHANNELS.into_iter().enumerate() {
+            let values = grid.relocation.iter().map(|o| o[a]).collect();
+            channels.push(AnyChannel::new(name, FlatSamples::F32(values)));
+        }
+    }
 
     let (lo, hi) = bounds(l);
     let mut attrs = LayerAttributes::named("ivg-grid");
@@ -273,6 +300,10 @@ pub fn write_grid_with_origin(
     for (k, v) in SCENE_ORIGIN.into_iter().zip(scene_origin.to_array()) {
         put(k, AttributeValue::F64(v));
     }
+    let i = &grid.interpolation;
+    put("ivgFilter", AttributeValue::Text(text(i.filter.name())));
+    put("ivgNormalOffset", AttributeValue::F32(i.normal_offset));
+    put("ivgSideTolerance", AttributeValue::F32(i.side_tolerance));
 
     let layer = Layer::new(
         (nx, ny * nz),
@@ -590,12 +621,24 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
             .collect::<Result<Vec<_>>>()?,
         _ => return Err(file_err(path, "channel `state`: expected u32")),
     };
+    let has_offsets = OFFSET_CHANNELS.iter().any(|c| by_name.contains_key(*c));
+    let mut relocation = Vec::new();
+    if has_offsets {
+        relocation = vec![Vec3::ZERO; n];
+        for (a, name) in OFFSET_CHANNELS.into_iter().enumerate() {
+            for (v, x) in floats(name)?.into_iter().enumerate() {
+                relocation[v][a] = x;
+            }
+        }
+    }
+    let interpolation = read_interpolation(path, attrs)?;
     let extra: Vec<&String> = by_name
         .keys()
         .filter(|k| {
             !(k.starts_with("I.")
                 || k.starts_with("stderr.")
                 || (has_sh && k.starts_with("SH."))
+                || (has_offsets && k.starts_with("offset."))
                 || *k == "backface"
                 || *k == "state")
         })
@@ -603,7 +646,10 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
     if let Some(k) = extra.first() {
         return Err(file_err(path, format!("unexpected channel `{k}`")));
     }
-    let expected = FLOATS_PER_VERTEX + 8 + if has_sh { SH_FLOATS } else { 0 };
+    let expected = FLOATS_PER_VERTEX
+        + 8
+        + if has_sh { SH_FLOATS } else { 0 }
+        + if has_offsets { 3 } else { 0 };
     if by_name.len() != expected {
         return Err(file_err(
             path,
@@ -618,8 +664,39 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
         std_error,
         backface_ratio,
         state,
+        relocation,
+        interpolation,
     };
     Ok((grid, scene_origin))
+}
+
+/// The optional interpolation attributes (module doc); absent ones take
+/// [`Interpolation::DEFAULT`]'s values.
+fn read_interpolation(path: &Path, attrs: &HashMap<Text, AttributeValue>) -> Result<Interpolation> {
+    let wrong = |k: &str, what: &str| file_err(path, format!("attribute `{k}`: expected {what}"));
+    let mut out = Interpolation::DEFAULT;
+    match attrs.get(&Text::from("ivgFilter")) {
+        None => {}
+        Some(AttributeValue::Text(t)) => {
+            out.filter = untext(t)
+                .parse::<Filter>()
+                .map_err(|e| file_err(path, format!("attribute `ivgFilter`: {e}")))?;
+        }
+        Some(_) => return Err(wrong("ivgFilter", "text")),
+    }
+    for (k, field) in [
+        ("ivgNormalOffset", &mut out.normal_offset),
+        ("ivgSideTolerance", &mut out.side_tolerance),
+    ] {
+        match attrs.get(&Text::from(k)) {
+            None => {}
+            Some(AttributeValue::F32(v)) => *field = *v,
+            Some(_) => return Err(wrong(k, "an f32")),
+        }
+    }
+    out.validate()
+        .map_err(|m| file_err(path, format!("interpolation attributes: {m}")))?;
+    Ok(out)
 }
 
 /// A linear RGB image, row-major, top row first.
@@ -719,6 +796,13 @@ mod tests {
             state: (0..n)
                 .map(|v| VertexState::from_code(v as u32 % 3).unwrap())
                 .collect(),
+            relocation: (0..n)
+                .map(|v| Vec3::new(v as f32 * 0.01, -0.02, 0.0))
+                .collect(),
+            interpolation: Interpolation {
+                normal_offset: 0.3,
+                ..Interpolation::DEFAULT
+            },
         }
     }
 

@@ -32,6 +32,7 @@ use ivg_scene::scene::MAX_GRID_RESOLUTION;
 use ivg_scene::{GridSpec, Object};
 
 use crate::error::{BakeError, Result};
+use crate::interpolation::Interpolation;
 
 /// The six hemisphere directions, in storage order.
 pub const DIRECTIONS: [Vec3; 6] = [
@@ -132,6 +133,12 @@ pub struct BakedGrid {
     pub backface_ratio: Vec<f32>,
     /// Per vertex: valid, filled or unassigned.
     pub state: Vec<VertexState>,
+    /// Per vertex: where it was baked minus its lattice position (world
+    /// units; [`crate::relocation`]); empty when no vertex moved (and for
+    /// files written before relocation).
+    pub relocation: Vec<Vec3>,
+    /// How the renderer interpolates this grid ([`crate::interpolation`]).
+    pub interpolation: Interpolation,
 }
 
 impl GridLayout {
@@ -154,6 +161,15 @@ impl GridLayout {
             + self.basis[0] * (self.extent.x * frac(i, nx))
             + self.basis[1] * (self.extent.y * frac(j, ny))
             + self.basis[2] * (self.extent.z * frac(k, nz) + self.offset)
+    }
+
+    /// The smallest cell edge (over axes with more than one vertex; 0 when none).
+    pub fn min_cell(&self) -> f32 {
+        let cell = (0..3)
+            .filter(|&a| self.resolution[a] > 1 && self.extent[a] > 0.0)
+            .map(|a| self.extent[a] / (self.resolution[a] - 1) as f32)
+            .fold(f32::INFINITY, f32::min);
+        if cell.is_finite() { cell } else { 0.0 }
     }
 
     /// World positions of all vertices in index order.
@@ -281,6 +297,35 @@ impl GridLayout {
             }
         }
     }
+}
+
+/// The grid an object without a grid of its own reads: among the 3D grids
+/// whose box contains the centre of the object's world `bounds`, one that
+/// contains the whole object if any, the smallest by volume; `None` when
+/// no 3D grid contains the centre (the object then gets no indirect light).
+pub fn enclosing_grid(bounds: (Vec3, Vec3), grids: &[&BakedGrid]) -> Option<usize> {
+    let centre = (bounds.0 + bounds.1) * 0.5;
+    let boxes = grids.iter().map(|g| {
+        let l = &g.layout;
+        let (lo, hi) = (l.origin, l.origin + l.extent);
+        let slack = Vec3::splat(1e-4) * (hi - lo).max_element();
+        (g.layout.kind, lo - slack, hi + slack)
+    });
+    boxes
+        .enumerate()
+        .filter(|(_, (kind, lo, hi))| {
+            *kind == GridKind::Volume && centre.cmpge(*lo).all() && centre.cmple(*hi).all()
+        })
+        .map(|(i, (_, lo, hi))| {
+            let whole = bounds.0.cmpge(lo).all() && bounds.1.cmple(hi).all();
+            (i, !whole, (hi - lo).element_product())
+        })
+        .min_by(|a, b| {
+            (a.1, a.2)
+                .partial_cmp(&(b.1, b.2))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .map(|(i, _, _)| i)
 }
 
 #[cfg(test)]

@@ -18,6 +18,7 @@
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
+//! [`interpolation`] (geometry-aware lookups), [`relocation`] (virtual offsets),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
@@ -80,8 +81,10 @@ mod exr_canonical;
 pub mod exr_file;
 pub mod fill;
 pub mod grid;
+pub mod interpolation;
 pub mod path;
 pub mod reference;
+pub mod relocation;
 pub mod sampling;
 pub mod shard;
 pub mod trace;
@@ -97,4 +100,5 @@ pub use exr_file::{
     write_grid_with_origin, write_image,
 };
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
+pub use interpolation::{Filter, Interpolation};
 pub use reference::{Reference, reference_image, render_reference};

@@ -223,6 +223,12 @@ impl<'a> PathTracer<'a> {
             })
     }
 
+    /// Whether `hit` is on a lit side: a front face, or either face of a
+    /// double-sided material ([`FirstHit`]).
+    pub fn lit_side(&self, hit: &Hit) -> bool {
+        hit.front || self.material(hit.global).double_sided
+    }
+
     fn material(&self, g: u32) -> &Material {
         &self.scene.materials[self.shade[g as usize].material as usize]
     }

@@ -31,7 +31,10 @@
 //! scene origin f64 × 3   the scene's world origin (survey frame), recorded in the grid files
 //! settings               samples u32, max_bounces u32, rr_start_bounce u32, seed u64,
 //!                        environment f32×3, backface_threshold f32,
-//!                        planar_offset_fraction f32, max_grid_vertices u64
+//!                        planar_offset_fraction f32, max_grid_vertices u64,
+//!                        interpolation: geometry-aware u32 (0/1), normal_offset f32,
+//!                        side_tolerance f32; relocation: enabled u32 (0/1),
+//!                        search_radius f32, clearance f32
 //! shard        u32 × 2   K (1-based), N
 //! grids        u32       G, then G layouts: object (u32 byte length + UTF-8), kind u8
 //!                        (0 volume, 1 planar), resolution u32×3, origin f32×3,
@@ -44,7 +47,7 @@
 //! [`read_sample`] — the one place to extend when the sample grows a field
 //! (then bump [`FORMAT_VERSION`]): irradiance f32×54, sh f32×27 (SH L2,
 //! [`crate::basis`]), std_error f32×6, backface_ratio f32, nan_samples u64,
-//! closest_rays u64, shadow_rays u64 (376 bytes). The layouts travel in the file so that the merge needs no
+//! closest_rays u64, shadow_rays u64, offset f32×3 (388 bytes). The layouts travel in the file so that the merge needs no
 //! scene; the settings so that the merge fills and tags exactly as the bake
 //! would; the hash, settings and `N` so that parts of different bakes are
 //! never mixed.
@@ -60,12 +63,14 @@ use crate::basis::SH_FLOATS;
 use crate::error::{BakeError, Result};
 use crate::exr_file::Precision;
 use crate::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
+use crate::interpolation::{Filter, Interpolation};
 use crate::path::TraceStats;
+use crate::relocation::Relocation;
 
 /// The first bytes of every shard file and checkpoint.
 pub const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// File name extension of a finished shard.
 pub const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
@@ -517,6 +522,7 @@ pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
     put_u64(out, s.nan_samples);
     put_u64(out, s.stats.closest_rays);
     put_u64(out, s.stats.shadow_rays);
+    put_f32s(out, &s.offset.to_array());
 }
 
 /// Reads one vertex sample written by [`write_sample`].
@@ -531,6 +537,7 @@ pub fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, Stri
             closest_rays: r.u64()?,
             shadow_rays: r.u64()?,
         },
+        offset: Vec3::from_array(r.f32s::<3>()?),
     })
 }
 
@@ -542,6 +549,12 @@ fn write_settings(out: &mut Vec<u8>, s: &BakeSettings) {
     put_f32s(out, &s.environment.to_array());
     put_f32s(out, &[s.backface_threshold, s.planar_offset_fraction]);
     put_u64(out, s.max_grid_vertices);
+    let i = &s.interpolation;
+    put_u32(out, u32::from(i.filter == Filter::GeometryAware));
+    put_f32s(out, &[i.normal_offset, i.side_tolerance]);
+    let m = &s.relocation;
+    put_u32(out, u32::from(m.enabled));
+    put_f32s(out, &[m.search_radius, m.clearance]);
 }
 
 fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String> {
@@ -554,6 +567,20 @@ fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String
         backface_threshold: r.f32()?,
         planar_offset_fraction: r.f32()?,
         max_grid_vertices: r.u64()?,
+        interpolation: Interpolation {
+            filter: if r.u32()? == 1 {
+                Filter::GeometryAware
+            } else {
+                Filter::Trilinear
+            },
+            normal_offset: r.f32()?,
+            side_tolerance: r.f32()?,
+        },
+        relocation: Relocation {
+            enabled: r.u32()? == 1,
+            search_radius: r.f32()?,
+            clearance: r.f32()?,
+        },
     })
 }
 
@@ -1082,6 +1109,7 @@ mod tests {
                 closest_rays: 100 + t,
                 shadow_rays: 7,
             },
+            offset: Vec3::new(x * 0.001, 0.0, -0.5),
         }
     }
 

@@ -270,6 +270,8 @@ fn irradiance_at_interpolates_like_the_renderer() {
             std_error: vec![[0.0; 6]; n],
             backface_ratio: vec![0.0; n],
             state: vec![VertexState::Valid; n],
+            relocation: Vec::new(),
+            interpolation: ivg_bake::Interpolation::TRILINEAR,
         }
     };
     let volume = grid(GridKind::Volume, [3, 2, 2], Vec3::new(2.0, 1.0, 1.0));

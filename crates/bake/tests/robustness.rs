@@ -152,11 +152,30 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
         vec![diffuse(Vec3::splat(0.5))],
         Vec::new(),
     );
-    let s = settings(64, 2, Vec3::ONE);
+    // The fill itself, with every vertex baked where it lies.
+    let s = BakeSettings {
+        relocation: ivg_bake::relocation::Relocation::OFF,
+        ..settings(64, 2, Vec3::ONE)
+    };
     let out = bake(&solid, &s, &|_, _| {}, &no_cancel()).unwrap();
     let g = &out.grids[0];
     let r = &out.report.grids[0];
     assert_eq!((r.invalid, r.filled, r.unassigned), (27, 27, 0));
+    // With relocation (the default) the inside vertices within half a cell
+    // of a face are baked just outside it: fewer stay invalid.
+    let moved = bake(
+        &solid,
+        &settings(64, 2, Vec3::ONE),
+        &|_, _| {},
+        &no_cancel(),
+    )
+    .unwrap();
+    let m = &moved.report.grids[0];
+    assert!(
+        m.relocated > 0 && m.invalid < 27 && m.unassigned == 0,
+        "{}",
+        moved.report
+    );
     let idx = |i: usize, j: usize, k: usize| i + 7 * (j + 7 * k);
     for k in 0..7 {
         for j in 0..7 {

@@ -49,6 +49,24 @@
 //! the nine floats of `d` lying in slabs `⌊9d/4⌋ … ⌊9d/4⌋+2`, three samples
 //! per axis, nine per fragment. The direct pass adds `albedo/π · E`.
 //!
+//! # Geometry-aware lookups (layout v2)
+//!
+//! After the `S` coefficient slabs comes one meta slab (the texture is
+//! `nx × ny × ((S + 1)·nz)` texels, `resolution.w` stays `S`):
+//!
+//! ```text
+//! texel (i, j, S·nz + k) = (valid, dx, dy, dz)   valid 1 for VertexState::Valid else 0,
+//!                                                 (dx, dy, dz) the virtual offset (world units)
+//! ```
+//!
+//! With `origin.w = 1` the shader does not use the texture filter: it
+//! loads the cell's eight corners (`textureLoad`) and weights them as
+//! [`ivg_bake::interpolation`] defines (normal offset `h = axis_u.w`, ramp
+//! width `ε = axis_v.w`), corner `c` at `origin + Σ_a idx_a · axis_a/|axis_a|²
+//! + offset_c`. With `origin.w = 0` it is the plain filtered lookup below.
+//! Cost: `8·(slabs read + 1)` loads per fragment instead of `slabs read`
+//! filtered samples, and 8 bytes per vertex.
+//!
 //! # Why this design
 //!
 //! One texture per grid keeps the per-stage texture count at one whatever the
@@ -59,7 +77,8 @@
 //!
 //! # Outside the grid, objects without grids
 //!
-//! Each object reads only its own grid. A point outside it reads the value at
+//! An object reads its own grid, or, without one, the grid the renderer
+//! lends it (`Renderer::set_grids`: the smallest 3D grid containing it). A point outside it reads the value at
 //! the nearest point of the grid's box (clamp to the boundary vertices); an
 //! object with no grid gets no indirect light (its pipeline variant has
 //! `HAS_GRIDS = false` and samples nothing). Unassigned vertices
@@ -71,7 +90,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
 use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::{BakedGrid, Basis, GridKind};
+use ivg_bake::interpolation::{Corner, Filter, cell_corners, corner_weights};
+use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
@@ -98,15 +118,16 @@ pub const fn slabs(basis: Basis) -> u32 {
 /// Format of the grid textures.
 pub const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-/// The per-grid uniform, GPU layout v1 (80 bytes; `Grid` in `grid.wgsl`).
+/// The per-grid uniform, GPU layout v2 (80 bytes; `Grid` in `grid.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuGrid {
-    /// World position of vertex (0, 0, 0), w unused.
+    /// World position of vertex (0, 0, 0); w: 1 for geometry-aware lookups, 0 for trilinear.
     pub origin: [f32; 4],
-    /// `basis_u · (nx − 1)/extent_u` (zero with one vertex), w unused.
+    /// `basis_u · (nx − 1)/extent_u` (zero with one vertex); w: the normal
+    /// offset `h` of the lookup point (world units, 0 for trilinear).
     pub axis_u: [f32; 4],
-    /// Same for v.
+    /// Same for v; w: the side ramp width `ε` (world units, > 0).
     pub axis_v: [f32; 4],
     /// Same for n.
     pub axis_n: [f32; 4],
@@ -186,15 +207,26 @@ impl CpuGrid {
                 [0.0; 4]
             }
         };
+        let i = &grid.interpolation;
+        i.validate()
+            .map_err(|m| bad(format!("interpolation: {m}")))?;
+        let aware = i.filter == Filter::GeometryAware;
+        let cell = l.min_cell();
+        let mut axis_u = axis(0, nx);
+        let mut axis_v = axis(1, ny);
+        axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
+        axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
         let params = GpuGrid {
-            origin: (l.origin + l.basis[2] * l.offset).extend(0.0).to_array(),
-            axis_u: axis(0, nx),
-            axis_v: axis(1, ny),
+            origin: (l.origin + l.basis[2] * l.offset)
+                .extend(if aware { 1.0 } else { 0.0 })
+                .to_array(),
+            axis_u,
+            axis_v,
             axis_n: axis(2, nz),
             resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
         };
         let max = f32::from(f16::MAX);
-        let mut texels = vec![0u16; count * slabs(basis) as usize * 4];
+        let mut texels = vec![0u16; count * (slabs(basis) as usize + 1) * 4];
         let per_slab = count * 4;
         for (v, paper) in grid.irradiance.iter().enumerate() {
             let [i, j, k] = [
@@ -216,6 +248,18 @@ impl CpuGrid {
                 let at = s * per_slab + v * 4 + f % 4;
                 texels[at] = f16::from_f32(value).to_bits();
             }
+            let offset = grid.relocation.get(v).copied().unwrap_or(Vec3::ZERO);
+            if !offset.is_finite() || offset.abs().max_element() > max {
+                return Err(bad(format!(
+                    "vertex ({i}, {j}, {k}) virtual offset {offset} is not finite or beyond f16"
+                )));
+            }
+            let valid = grid.state.get(v) == Some(&VertexState::Valid);
+            let meta = [f32::from(u8::from(valid)), offset.x, offset.y, offset.z];
+            let at = slabs(basis) as usize * per_slab + v * 4;
+            for (c, x) in meta.into_iter().enumerate() {
+                texels[at + c] = f16::from_f32(x).to_bits();
+            }
         }
         debug_assert_eq!(FLOATS_PER_VERTEX, 54);
         Ok(CpuGrid {
@@ -233,14 +277,35 @@ impl CpuGrid {
         self.params.resolution[3] as u32
     }
 
-    /// Texture size: `nx × ny × (slabs·nz)`.
+    /// Texture size: `nx × ny × ((slabs + 1)·nz)` (the coefficient slabs and the meta slab).
     pub fn extent(&self) -> wgpu::Extent3d {
         let [nx, ny, nz] = self.resolution;
         wgpu::Extent3d {
             width: nx,
             height: ny,
-            depth_or_array_layers: nz * self.slabs(),
+            depth_or_array_layers: nz * (self.slabs() + 1),
         }
+    }
+
+    /// The grid bound for objects that read none (never sampled: their
+    /// pipeline variant has `HAS_GRIDS = false`): one zero vertex.
+    pub fn placeholder() -> CpuGrid {
+        CpuGrid {
+            object: "(no grid)".into(),
+            kind: GridKind::Volume,
+            basis: Basis::Paper,
+            params: GpuGrid {
+                resolution: [1.0, 1.0, 1.0, SLABS as f32],
+                ..Default::default()
+            },
+            resolution: [1, 1, 1],
+            texels: vec![0; (SLABS as usize + 1) * 4],
+        }
+    }
+
+    /// Whether lookups are geometry-aware (`origin.w`).
+    pub fn geometry_aware(&self) -> bool {
+        self.params.origin[3] > 0.5
     }
 
     /// Bytes of the texture.
@@ -265,6 +330,57 @@ impl CpuGrid {
             d.dot(Vec3::from_slice(&g.axis_n[..3])),
         );
         t.clamp(Vec3::ZERO, Vec3::from_slice(&g.resolution[..3]) - Vec3::ONE)
+    }
+
+    /// `grid_corner_weights`: the geometry-aware weights of the cell around
+    /// the point `p` with unit normal `n` ([`ivg_bake::interpolation`]),
+    /// from the meta slab's f16 validity and offsets.
+    pub fn corner_weights(&self, p: Vec3, n: Vec3) -> ([[usize; 3]; 8], [f32; 8]) {
+        let g = &self.params;
+        let t = self.vertex_coords(p + n * g.axis_u[3]);
+        let (idx, trilinear) = cell_corners(t, self.resolution);
+        let step = |a: &[f32; 4]| {
+            let v = Vec3::from_slice(&a[..3]);
+            let l2 = v.length_squared();
+            if l2 > 0.0 { v / l2 } else { Vec3::ZERO }
+        };
+        let steps = [step(&g.axis_u), step(&g.axis_v), step(&g.axis_n)];
+        let meta_z = self.slabs() as usize * self.resolution[2] as usize;
+        let corners: [Corner; 8] = std::array::from_fn(|c| {
+            let [i, j, k] = idx[c];
+            let m = self.texel(i, j, meta_z + k);
+            let lattice = Vec3::from_slice(&g.origin[..3])
+                + steps[0] * i as f32
+                + steps[1] * j as f32
+                + steps[2] * k as f32;
+            Corner {
+                trilinear: trilinear[c],
+                position: lattice + Vec3::new(m[1], m[2], m[3]),
+                valid: m[0] > 0.5,
+            }
+        });
+        (idx, corner_weights(&corners, p, n, g.axis_v[3]))
+    }
+
+    /// Slab `s` at the given taps: filtered at `t`, or the weighted corners.
+    fn read_slab(&self, taps: &Taps, slab: u32) -> [f32; 4] {
+        let (idx, w) = match taps {
+            Taps::Filtered(t) => return self.slab(*t, slab),
+            Taps::Weighted(idx, w) => (idx, w),
+        };
+        let z0 = slab as usize * self.resolution[2] as usize;
+        let mut out = [0f32; 4];
+        for c in 0..8 {
+            if w[c] == 0.0 {
+                continue;
+            }
+            let [i, j, k] = idx[c];
+            let v = self.texel(i, j, z0 + k);
+            for (o, x) in out.iter_mut().zip(v) {
+                *o += w[c] * x;
+            }
+        }
+        out
     }
 
     /// `grid_slab`: slab `s` filtered (trilinear between texel centres) at `t`.
@@ -299,11 +415,11 @@ impl CpuGrid {
     }
 
     /// `grid_hemisphere`: `I_d,c · n` for the three colours.
-    fn hemisphere(&self, t: Vec3, d: u32, n: Vec3) -> Vec3 {
+    fn hemisphere(&self, taps: &Taps, d: u32, n: Vec3) -> Vec3 {
         let s0 = 9 * d / 4;
         let mut f = [0f32; 12];
         for s in 0..3 {
-            f[s * 4..s * 4 + 4].copy_from_slice(&self.slab(t, s0 + s as u32));
+            f[s * 4..s * 4 + 4].copy_from_slice(&self.read_slab(taps, s0 + s as u32));
         }
         let o = (9 * d - 4 * s0) as usize;
         let dot = |at: usize| Vec3::new(f[at], f[at + 1], f[at + 2]).dot(n);
@@ -314,30 +430,42 @@ impl CpuGrid {
     /// the unit normal `n` (irradiance per colour; radiance is `albedo/π`
     /// times this).
     pub fn reconstruct(&self, p: Vec3, n: Vec3) -> Vec3 {
-        let t = self.vertex_coords(p);
+        let taps = if self.geometry_aware() {
+            let (idx, w) = self.corner_weights(p, n);
+            Taps::Weighted(idx, w)
+        } else {
+            Taps::Filtered(self.vertex_coords(p))
+        };
         if self.basis == Basis::Paper {
-            return self.reconstruct_paper(t, n);
+            return self.reconstruct_paper(&taps, n);
         }
         // `grid_coefficients`, then the basis.wgsl function of the basis.
         let mut f = Vec::with_capacity(self.slabs() as usize * 4);
         for s in 0..self.slabs() {
-            f.extend_from_slice(&self.slab(t, s));
+            f.extend_from_slice(&self.read_slab(&taps, s));
         }
         f.truncate(self.basis.coefficients_per_vertex());
         self.basis.irradiance(&f, n)
     }
 
-    /// `grid_irradiance_paper`: the paper's formula at vertex coordinates `t`.
-    fn reconstruct_paper(&self, t: Vec3, n: Vec3) -> Vec3 {
+    /// `grid_irradiance_paper`: the paper's formula at the taps.
+    fn reconstruct_paper(&self, taps: &Taps, n: Vec3) -> Vec3 {
         let w = n * n;
         let dx = if n.x >= 0.0 { 0 } else { 1 };
         let dy = if n.y >= 0.0 { 2 } else { 3 };
         let dz = if n.z >= 0.0 { 4 } else { 5 };
-        let e = self.hemisphere(t, dx, n) * w.x
-            + self.hemisphere(t, dy, n) * w.y
-            + self.hemisphere(t, dz, n) * w.z;
+        let e = self.hemisphere(taps, dx, n) * w.x
+            + self.hemisphere(taps, dy, n) * w.y
+            + self.hemisphere(taps, dz, n) * w.z;
         e.max(Vec3::ZERO)
     }
+}
+
+/// Where a lookup reads: hardware-filtered at vertex coordinates, or the
+/// cell's eight corners with geometry-aware weights.
+enum Taps {
+    Filtered(Vec3),
+    Weighted([[usize; 3]; 8], [f32; 8]),
 }
 
 /// The CPU twin of the shader's reconstruction for one point and normal
@@ -431,8 +559,11 @@ pub fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// A grid's texture and uniform on the GPU.
-#[derive(Debug)]
+pub use ivg_bake::grid::enclosing_grid;
+
+/// A grid's texture and uniform on the GPU (cloning shares them: an object
+/// without a grid reads a clone of the grid it borrows, [`enclosing_grid`]).
+#[derive(Clone, Debug)]
 pub struct GridTexture {
     /// The object it belongs to.
     pub object: String,
@@ -678,6 +809,8 @@ mod tests {
             std_error: vec![[0.0; 6]; n],
             backface_ratio: vec![0.0; n],
             state: vec![VertexState::Valid; n],
+            relocation: Vec::new(),
+            interpolation: ivg_bake::Interpolation::TRILINEAR,
         }
     }
 
@@ -712,6 +845,56 @@ mod tests {
         assert!((at(9.0) - 3.0).abs() < 2e-3);
     }
 
+    /// The geometry-aware CPU twin equals the bake's own lookup
+    /// (`BakedGrid::irradiance_at`) to f16 precision, validity and virtual
+    /// offsets included.
+    #[test]
+    fn geometry_aware_twin_matches_the_bake_lookup() {
+        let mut baked = uniform_grid(|v| 1.0 + (v % 5) as f32 * 0.25);
+        baked.interpolation = ivg_bake::Interpolation::DEFAULT;
+        baked.state[1] = VertexState::Filled;
+        baked.state[7] = VertexState::Unassigned;
+        baked.relocation = (0..12)
+            .map(|v| Vec3::new(0.03 * (v % 3) as f32, -0.02, 0.01 * v as f32))
+            .collect();
+        let grid = CpuGrid::new(&baked).unwrap();
+        assert!(grid.geometry_aware());
+        for (p, n) in [
+            (Vec3::new(0.7, 0.4, 0.6), Vec3::X),
+            (
+                Vec3::new(1.2, 0.1, 0.9),
+                Vec3::new(-1.0, 1.0, 0.5).normalize(),
+            ),
+            (Vec3::new(1.0, 0.5, 0.5), Vec3::NEG_Z),
+            (Vec3::new(2.5, -1.0, 0.5), Vec3::Y),
+        ] {
+            let gpu_twin = grid.reconstruct(p, n);
+            let bake = baked.irradiance_at(p, n, Basis::Paper).unwrap();
+            let err = (gpu_twin - bake).abs().max_element();
+            assert!(
+                err <= 2e-3 * bake.max_element().max(1.0),
+                "{p} {n}: {gpu_twin} vs {bake}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_object_borrows_the_smallest_enclosing_volume_grid() {
+        let room = uniform_grid(|_| 1.0); // [0,2]×[0,1]×[0,1]
+        let mut small = uniform_grid(|_| 1.0);
+        small.layout.extent = Vec3::new(1.0, 1.0, 1.0);
+        let mut wall = uniform_grid(|_| 1.0);
+        wall.layout.kind = GridKind::Planar;
+        let grids = [&wall, &room, &small];
+        let prop = (Vec3::splat(0.4), Vec3::splat(0.6));
+        assert_eq!(enclosing_grid(prop, &grids), Some(2));
+        // Sticking out of the small grid: the room contains it whole.
+        let long = (Vec3::new(0.4, 0.4, 0.4), Vec3::new(1.6, 0.6, 0.6));
+        assert_eq!(enclosing_grid(long, &grids), Some(1));
+        let outside = (Vec3::splat(5.0), Vec3::splat(6.0));
+        assert_eq!(enclosing_grid(outside, &grids), None);
+    }
+
     #[test]
     fn packing_follows_the_documented_layout() {
         let mut baked = uniform_grid(|_| 0.0);
@@ -721,11 +904,13 @@ mod tests {
         let (i, j, k, s) = (1, 1, 0, 13);
         let at = (((s * nz + k) * ny + j) * nx + i) * 4 + 1;
         assert_eq!(f16::from_bits(grid.texels[at]).to_f32(), 1.5);
-        let nonzero = grid
-            .texels
+        let nonzero = grid.texels[..SLABS as usize * nx * ny * nz * 4]
             .iter()
             .filter(|&&t| f16::from_bits(t).to_f32() != 0.0);
         assert_eq!(nonzero.count(), 1);
-        assert_eq!(grid.extent().depth_or_array_layers, SLABS * 2);
+        assert_eq!(grid.extent().depth_or_array_layers, (SLABS + 1) * 2);
+        // The meta slab: every vertex valid, no offset.
+        let meta = (SLABS as usize * nz) * ny * nx * 4;
+        assert_eq!(f16::from_bits(grid.texels[meta]).to_f32(), 1.0);
     }
 }

@@ -160,6 +160,8 @@ pub struct Renderer {
     dummies: Dummies,
     /// Per mesh: the grid kind its scene object asks for.
     grid_specs: Vec<Option<GridKind>>,
+    /// Per mesh: world bounds, to find the grid an object without one reads.
+    object_bounds: Vec<(glam::Vec3, glam::Vec3)>,
     /// Per mesh: its attached grid.
     grids: Vec<Option<GridTexture>>,
     /// The basis grids are uploaded in ([`Renderer::set_grid_basis`]);
@@ -207,6 +209,7 @@ impl Renderer {
             .collect();
         let mut meshes = Vec::with_capacity(scene.objects.len());
         let mut grid_specs = Vec::with_capacity(scene.objects.len());
+        let mut object_bounds = Vec::with_capacity(scene.objects.len());
         for object in &scene.objects {
             if let Some(m) = mesh::upload(device, &object_layout, scene, object, &needs_tangents)? {
                 meshes.push(m);
@@ -214,21 +217,13 @@ impl Renderer {
                     GridSpec::Volume { .. } => GridKind::Volume,
                     GridSpec::Planar { .. } => GridKind::Planar,
                 }));
+                let (b, shift) = (object.mesh.bounds(), object.mesh.origin.as_vec3());
+                object_bounds.push((b.min + shift, b.max + shift));
             }
         }
         let inputs_layout = detail_pass::inputs_layout(device);
         let grid_sampler = grid::grid_sampler(device);
-        let placeholder = CpuGrid {
-            object: "(no grid)".into(),
-            kind: GridKind::Volume,
-            basis: Basis::Paper,
-            params: grid::GpuGrid {
-                resolution: [1.0, 1.0, 1.0, grid::SLABS as f32],
-                ..Default::default()
-            },
-            resolution: [1, 1, 1],
-            texels: vec![0; grid::SLABS as usize * 4],
-        };
+        let placeholder = CpuGrid::placeholder();
         let no_grid = GridTexture::upload(device, queue, &placeholder)?;
         let dummies = Dummies::new(device);
         let details: Vec<ObjectDetail> = meshes.iter().map(|_| ObjectDetail::default()).collect();
@@ -316,6 +311,7 @@ impl Renderer {
             grids: (0..grid_specs.len()).map(|_| None).collect(),
             basis: None,
             grid_specs,
+            object_bounds,
             details,
             inputs,
             detail_fallbacks: Vec::new(),
@@ -369,7 +365,10 @@ impl Renderer {
     /// object without a grid spec, a second grid for one object, the wrong
     /// kind, a missing grid or data that does not fit is a
     /// [`RenderError::Grid`] and leaves the attached grids unchanged.
-    /// Grids are drawn in the basis [`Renderer::grid_basis`] names.
+    /// Grids are drawn in the basis [`Renderer::grid_basis`] names. An object
+    /// whose scene entry asks for no grid reads the smallest 3D grid that
+    /// encloses it ([`grid::enclosing_grid`]), if any, instead of no indirect
+    /// light; give it a grid in the scene file for one of its own.
     pub fn set_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
         let device = self.device.clone();
         crate::gpu::checked(&device, "uploading grids", || self.attach_grids(grids))
@@ -449,11 +448,38 @@ impl Renderer {
                 message: "the scene asks for a grid and none was given (bake it first?)".into(),
             });
         }
+        self.lend_grids(grids, &mut attached);
         self.grids = attached;
         for m in 0..self.meshes.len() {
             self.rebuild_inputs(m);
         }
         Ok(())
+    }
+
+    /// Objects without a grid of their own read the 3D grid that encloses
+    /// them ([`grid::enclosing_grid`]), sharing its texture.
+    fn lend_grids(&self, grids: &[BakedGrid], attached: &mut [Option<GridTexture>]) {
+        let owned: Vec<(usize, &BakedGrid)> = grids
+            .iter()
+            .filter_map(|g| {
+                Some((
+                    self.meshes.iter().position(|m| m.name == g.layout.object)?,
+                    g,
+                ))
+            })
+            .collect();
+        let candidates: Vec<&BakedGrid> = owned.iter().map(|(_, g)| *g).collect();
+        for m in 0..self.meshes.len() {
+            if self.grid_specs[m].is_some() {
+                continue;
+            }
+            if let Some(i) = grid::enclosing_grid(self.object_bounds[m], &candidates) {
+                attached[m] = attached[owned[i].0].clone().map(|mut t| {
+                    t.bytes = 0;
+                    t
+                });
+            }
+        }
     }
 
     fn rebuild_inputs(&mut self, m: usize) {

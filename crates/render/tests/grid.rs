@@ -13,7 +13,9 @@ use common::*;
 use glam::Vec3;
 use ivg_bake::basis::SH_FLOATS;
 use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
-use ivg_bake::{BakeSettings, BakedGrid, Basis, GridKind, GridLayout, VertexState};
+use ivg_bake::{
+    BakeSettings, BakedGrid, Basis, Filter, GridKind, GridLayout, Interpolation, VertexState,
+};
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, GridSpec};
@@ -79,6 +81,8 @@ fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
         std_error: vec![[0.0; 6]; n],
         backface_ratio: vec![0.0; n],
         state: vec![VertexState::Valid; n],
+        relocation: Vec::new(),
+        interpolation: Interpolation::TRILINEAR,
     }
 }
 
@@ -115,11 +119,26 @@ fn planar_layout(object: &str) -> GridLayout {
 fn shader_reconstruction_matches_the_cpu_twin() {
     let Some(gpu) = gpu() else { return };
     let mut rand = Rand(7);
-    for (layout, basis) in [volume_layout("box"), planar_layout("wall")]
+    for ((layout, basis), interpolation) in [volume_layout("box"), planar_layout("wall")]
         .into_iter()
         .flat_map(|l| Basis::ALL.map(|b| (l.clone(), b)))
+        .flat_map(|lb| [Interpolation::TRILINEAR, Interpolation::DEFAULT].map(|i| (lb.clone(), i)))
     {
-        let baked = random_grid(layout.clone(), &mut rand);
+        let mut baked = random_grid(layout.clone(), &mut rand);
+        if interpolation.filter == Filter::GeometryAware {
+            // A fifth of the vertices invalid, every vertex moved up to a
+            // tenth of a cell: the weights see validity and offsets.
+            let cell = layout.min_cell();
+            baked.interpolation = interpolation;
+            for s in &mut baked.state {
+                if rand.next() < 0.2 {
+                    *s = VertexState::Filled;
+                }
+            }
+            baked.relocation = (0..layout.vertex_count())
+                .map(|_| rand.unit() * (0.1 * cell * rand.next()))
+                .collect();
+        }
         let cpu = CpuGrid::with_basis(&baked, basis).unwrap();
         let (lo, hi) = layout
             .positions()
@@ -147,14 +166,16 @@ fn shader_reconstruction_matches_the_cpu_twin() {
             worst = worst.max(err);
             assert!(
                 err <= 2f32.powi(-11) * want.max_element().max(1.0),
-                "{:?} grid, {basis}, at {p} normal {n}: GPU {g}, CPU {want}",
-                layout.kind
+                "{:?} grid, {basis}, {}, at {p} normal {n}: GPU {g}, CPU {want}",
+                layout.kind,
+                interpolation.filter
             );
             nonzero += usize::from(want.max_element() > 0.1);
         }
         eprintln!(
-            "{:?} grid, {basis}: {} queries, worst |GPU − CPU| {worst:.2e}",
+            "{:?} grid, {basis}, {}: {} queries, worst |GPU − CPU| {worst:.2e}",
             layout.kind,
+            interpolation.filter,
             queries.len()
         );
         assert!(nonzero > queries.len() / 2, "the test grid is mostly dark");

@@ -4,8 +4,9 @@
 //! Probe `i` on object `o` reads the grid whose `layout.object` names `o`
 //! (matched by name, as the renderer matches them), through
 //! [`BakedGrid::irradiance_at`] in the chosen basis; a probe whose object
-//! has no grid in the set gets zero, as the renderer gives it no indirect
-//! light. Storage precision: at [`Precision::F16`] every stored value (the
+//! has no grid in the set reads the grid the renderer lends it
+//! ([`crate::grid::enclosing_grid`]) or, without one, gets zero, as the
+//! renderer gives it no indirect light. Storage precision: at [`Precision::F16`] every stored value (the
 //! paper's 54 and the SH 27) is first rounded to f16 as a grid file of that
 //! precision stores it; [`Precision::F32`] uses them as baked.
 
@@ -17,7 +18,7 @@ use super::probe::Probe;
 use crate::basis::Basis;
 use crate::error::Result;
 use crate::exr_file::Precision;
-use crate::grid::BakedGrid;
+use crate::grid::{BakedGrid, enclosing_grid};
 
 /// The irradiance (RGB) each probe gets from `grids` (module doc).
 pub fn grid_estimates(
@@ -31,10 +32,20 @@ pub fn grid_estimates(
         Precision::F32 => grids.to_vec(),
         Precision::F16 => grids.iter().map(rounded_to_f16).collect(),
     };
+    let all: Vec<&BakedGrid> = stored.iter().collect();
     let by_object: Vec<Option<&BakedGrid>> = scene
         .objects
         .iter()
-        .map(|o| stored.iter().find(|g| g.layout.object == o.name))
+        .map(|o| {
+            stored
+                .iter()
+                .find(|g| g.layout.object == o.name)
+                .or_else(|| {
+                    let b = o.mesh.bounds();
+                    let shift = o.mesh.origin.as_vec3();
+                    enclosing_grid((b.min + shift, b.max + shift), &all).map(|i| all[i])
+                })
+        })
         .collect();
     probes
         .iter()

@@ -1,0 +1,147 @@
+//! Measures geometry-aware interpolation and vertex relocation against the
+//! paper's plain trilinear lookup with the accuracy instrument
+//! (noise-corrected relative RMS error at surface probes, 95% interval).
+//!
+//! ```text
+//! cargo run --release -p ivg-bake --example leaks -- SCENE [PATHS] [PROBES] [REF] [RES]
+//! ```
+//!
+//! Bakes `SCENE` twice with `PATHS` paths per vertex — relocation off
+//! (the old bake) and on (the default) — places `PROBES` probes on the
+//! gridded surfaces with `REF` reference paths per half, and prints the error
+//! of each bake read plainly and geometry-aware, then a sweep of the
+//! interpolation settings on the relocated bake (how the defaults were
+//! chosen). A scene without any grid gets a `RES³` 3D grid (margin 0.05) per
+//! object. Errors are in the basis the renderer draws by default.
+
+use std::sync::atomic::AtomicBool;
+
+use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
+use ivg_bake::relocation::Relocation;
+use ivg_bake::{BakeSettings, BakedGrid, Basis, Filter, Interpolation, Precision, bake};
+use ivg_scene::GridSpec;
+
+fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
+    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+fn show(e: &RelativeError) -> String {
+    let [lo, hi] = e.rms_ci();
+    format!(
+        "{:6.2}% [{:6.2}, {:6.2}]",
+        100.0 * e.rms(),
+        100.0 * lo,
+        100.0 * hi
+    )
+}
+
+fn with(grids: &[BakedGrid], i: Interpolation) -> Vec<BakedGrid> {
+    grids
+        .iter()
+        .cloned()
+        .map(|mut g| {
+            g.interpolation = i;
+            g
+        })
+        .collect()
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args
+        .get(1)
+        .ok_or("usage: leaks SCENE [PATHS] [PROBES] [REF] [RES]")?;
+    let paths: u32 = arg(&args, 2, 1024);
+    let probes: usize = arg(&args, 3, 2048);
+    let reference: u32 = arg(&args, 4, 256);
+    let res: u32 = arg(&args, 5, 8);
+    let mut scene = ivg_scene::load(std::path::Path::new(path))?;
+    if scene.objects.iter().all(|o| o.grid.is_none()) {
+        for o in &mut scene.objects {
+            o.grid = Some(GridSpec::Volume {
+                resolution: [res; 3],
+                margin: 0.05,
+            });
+        }
+    }
+    let new_settings = BakeSettings {
+        samples_per_vertex: paths,
+        seed: 1,
+        ..BakeSettings::from_config(&scene.bake)
+    };
+    let old_settings = BakeSettings {
+        relocation: Relocation::OFF,
+        ..new_settings
+    };
+    let start = std::time::Instant::now();
+    let old = bake(&scene, &old_settings, &|_, _| {}, &AtomicBool::new(false))?;
+    let new = bake(&scene, &new_settings, &|_, _| {}, &AtomicBool::new(false))?;
+    let relocated: usize = new.report.grids.iter().map(|g| g.relocated).sum();
+    let vertices: usize = new.report.grids.iter().map(|g| g.vertices).sum();
+    let invalid = |b: &ivg_bake::Bake| b.report.grids.iter().map(|g| g.invalid).sum::<usize>();
+    println!(
+        "{path}: {} grids, {vertices} vertices, {paths} paths per vertex, two bakes in {:.1} s; \
+         relocated {relocated}; invalid {} without relocation, {} with",
+        new.grids.len(),
+        start.elapsed().as_secs_f64(),
+        invalid(&old),
+        invalid(&new)
+    );
+    let instrument = Instrument::new(&scene, &new_settings)?;
+    let set = instrument.probe_set(&ProbeSettings {
+        count: probes,
+        paths_per_half: reference,
+        ..ProbeSettings::standard()
+    })?;
+    println!(
+        "{} probes, {reference} reference paths per half, {:.1} s; reference self-noise {}",
+        set.probes.len(),
+        set.seconds,
+        show(&set.reference.self_noise()?)
+    );
+    let basis = new.grids.first().map_or(Basis::Paper, Basis::default_for);
+    let error = |grids: &[BakedGrid]| -> Result<RelativeError, Box<dyn std::error::Error>> {
+        let e = grid_estimates(&scene, grids, &set.probes, basis, Precision::F16)?;
+        Ok(set.reference.error(&e)?)
+    };
+    println!("basis {basis}; relative RMS error, 95% interval:");
+    for (name, bake, i) in [
+        (
+            "plain trilinear, no relocation (old)",
+            &old,
+            Interpolation::TRILINEAR,
+        ),
+        (
+            "geometry-aware, no relocation",
+            &old,
+            Interpolation::DEFAULT,
+        ),
+        (
+            "plain trilinear, relocation",
+            &new,
+            Interpolation::TRILINEAR,
+        ),
+        (
+            "geometry-aware + relocation (new default)",
+            &new,
+            Interpolation::DEFAULT,
+        ),
+    ] {
+        println!("  {name:44} {}", show(&error(&with(&bake.grids, i))?));
+    }
+    println!("sweep on the relocated bake (normal offset, side tolerance in cells):");
+    for normal_offset in [0.0, 0.1, 0.25, 0.5] {
+        for side_tolerance in [0.05, 0.1, 0.25, 0.5] {
+            let i = Interpolation {
+                filter: Filter::GeometryAware,
+                normal_offset,
+                side_tolerance,
+            };
+            println!(
+                "  h {normal_offset:4} ε {side_tolerance:4}  {}",
+                show(&error(&with(&new.grids, i))?)
+            );
+        }
+    }
+    Ok(())
+}
