@@ -46,6 +46,14 @@ fn with(grids: &[BakedGrid], i: Interpolation) -> Vec<BakedGrid> {
         .collect()
 }
 
+/// Geometry-aware weights with the side test switched off (a ramp far
+/// wider than any scene): validity alone.
+const VALIDITY_ONLY: Interpolation = Interpolation {
+    filter: Filter::GeometryAware,
+    normal_offset: 0.0,
+    side_tolerance: 1e6,
+};
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let path = args
@@ -104,8 +112,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let e = grid_estimates(&scene, grids, &set.probes, basis, Precision::F16)?;
         Ok(set.reference.error(&e)?)
     };
-    println!("basis {basis}; relative RMS error, 95% interval:");
-    for (name, bake, i) in [
+    // Probe classes by shading normal: floors (up), ceilings (down), walls
+    // (horizontal, axis-aligned) and the rest (slanted faces, curved scans).
+    let class = |n: glam::Vec3| -> usize {
+        if n.y > 0.95 {
+            0
+        } else if n.y < -0.95 {
+            1
+        } else if n.y.abs() < 0.05 && n.abs().max_element() > 0.95 {
+            2
+        } else {
+            3
+        }
+    };
+    let counts: Vec<usize> = (0..4)
+        .map(|c| set.probes.iter().filter(|p| class(p.normal) == c).count())
+        .collect();
+    println!(
+        "basis {basis}; relative RMS error, 95% interval, mean estimate / reference; \
+         then by class: up ({}), down ({}), walls ({}), other ({}) probes",
+        counts[0], counts[1], counts[2], counts[3]
+    );
+    let configurations = [
         (
             "plain trilinear, no relocation (old)",
             &old,
@@ -126,8 +154,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &new,
             Interpolation::DEFAULT,
         ),
-    ] {
-        println!("  {name:44} {}", show(&error(&with(&bake.grids, i))?));
+        ("validity only, no relocation", &old, VALIDITY_ONLY),
+        ("validity only, relocation", &new, VALIDITY_ONLY),
+    ];
+    for (name, bake, i) in configurations {
+        let grids = with(&bake.grids, i);
+        let e = grid_estimates(&scene, &grids, &set.probes, basis, Precision::F16)?;
+        let mean = set.reference.mean();
+        let ratio = e.iter().map(|a| a.element_sum()).sum::<f32>()
+            / mean.iter().map(|r| r.element_sum()).sum::<f32>();
+        let mut line = format!(
+            "  {name:44} {} ×{ratio:.3}",
+            show(&set.reference.error(&e)?)
+        );
+        for (c, &count) in counts.iter().enumerate() {
+            if count > 1 {
+                let part = set
+                    .reference
+                    .error_where(&e, |k| class(set.probes[k].normal) == c)?;
+                line += &format!(" | {:5.1}%", 100.0 * part.rms());
+            }
+        }
+        println!("{line}");
     }
     println!("sweep on the relocated bake (normal offset, side tolerance in cells):");
     for normal_offset in [0.0, 0.1, 0.25, 0.5] {

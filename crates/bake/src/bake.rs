@@ -242,7 +242,7 @@ pub struct BakeReport {
     /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
     pub effects: String,
     /// The grid lookup and relocation settings, e.g. `"geometry-aware
-    /// (normal offset 0.1 cell, side tolerance 0.1 cell); relocation on
+    /// (normal offset 0 cell, side tolerance 0.25 cell); relocation on
     /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
     pub grid_lookup: String,
     /// Things worth telling the user (no light in the scene, ...).

@@ -108,12 +108,17 @@ impl Default for Interpolation {
 }
 
 impl Interpolation {
-    /// Geometry-aware, `h` = 0.1 cell, `ε` = 0.1 cell: chosen on the
-    /// accuracy instrument (crates/bake/examples/leaks.rs).
+    /// Geometry-aware, `h` = 0, `ε` = 0.25 cell: the best of a sweep of
+    /// `h` ∈ {0, 0.1, 0.25, 0.5} × `ε` ∈ {0.05, 0.1, 0.25, 0.5} cell on the
+    /// Cornell box with one 8³ grid (relative RMS error 23.1% [21.1, 24.9]
+    /// against 26.8% [24.9, 28.7] at `h` = `ε` = 0.1); the Lucy and
+    /// Mediterranean rooms do not tell the settings apart (all within
+    /// 11.4–11.5% and 15.3–15.4%). Command: `cargo run -p ivg-bake --example
+    /// leaks -- SCENE 512 2048 256` (crates/bake/examples/leaks.rs).
     pub const DEFAULT: Interpolation = Interpolation {
         filter: Filter::GeometryAware,
-        normal_offset: 0.1,
-        side_tolerance: 0.1,
+        normal_offset: 0.0,
+        side_tolerance: 0.25,
     };
 
     /// The paper's plain trilinear lookup.
@@ -140,7 +145,7 @@ impl Interpolation {
         Ok(())
     }
 
-    /// One line for reports: `geometry-aware (normal offset 0.1 cell, side tolerance 0.1 cell)`.
+    /// One line for reports: `geometry-aware (normal offset 0 cell, side tolerance 0.25 cell)`.
     pub fn describe(&self) -> String {
         match self.filter {
             Filter::Trilinear => "trilinear".to_string(),

@@ -53,7 +53,11 @@ impl Default for Relocation {
 }
 
 impl Relocation {
-    /// On, search radius 0.5 cell, clearance 0.1 cell (measured: crates/bake/examples/leaks.rs).
+    /// On, search radius 0.5 cell, clearance 0.1 cell. On against off is
+    /// measured (crates/bake/examples/leaks.rs: the Cornell box with one 8³
+    /// grid, plain trilinear, 32.5% [30.2, 34.6] → 24.0% [22.1, 25.8]
+    /// relative RMS error; invalid vertices 204 → 12 of 512); the radius
+    /// and clearance themselves were not swept.
     pub const DEFAULT: Relocation = Relocation {
         enabled: true,
         search_radius: 0.5,

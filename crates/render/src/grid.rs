@@ -18,11 +18,12 @@
 //! slab-wise formula below). `paper-fit` is packed as its fitted SH L2
 //! coefficients and drawn by the `sh-l2` function.
 //!
-//! # GPU layout (v1, the `paper` basis)
+//! # GPU layout (the `paper` basis)
 //!
 //! A grid of `nx × ny × nz` vertices (`nz = 1` for 2D) with the 54 floats
 //! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) becomes a 3D texture
-//! of `nx × ny × (S·nz)` texels, `S = 14` slabs of four floats:
+//! of `nx × ny × ((S + 1)·nz)` texels, `S = 14` slabs of four floats and
+//! the meta slab (below):
 //!
 //! ```text
 //! texel (i, j, s·nz + k) = (f[4s], f[4s+1], f[4s+2], f[4s+3])   of vertex (i, j, k)
@@ -62,8 +63,9 @@
 //! With `origin.w = 1` the shader does not use the texture filter: it
 //! loads the cell's eight corners (`textureLoad`) and weights them as
 //! [`ivg_bake::interpolation`] defines (normal offset `h = axis_u.w`, ramp
-//! width `ε = axis_v.w`), corner `c` at `origin + Σ_a idx_a · axis_a/|axis_a|²
-//! + offset_c`. With `origin.w = 0` it is the plain filtered lookup below.
+//! width `ε = axis_v.w`), corner `c` lying at
+//! `origin + Σ_a idx_a · axis_a/|axis_a|² + offset_c`. With `origin.w = 0`
+//! it is the plain filtered lookup below.
 //! Cost: `8·(slabs read + 1)` loads per fragment instead of `slabs read`
 //! filtered samples, and 8 bytes per vertex.
 //!
@@ -73,7 +75,8 @@
 //! scene (wgpu's default limit is 16 sampled textures per stage), 2D and 3D
 //! grids share one code path, and f16 storage halves the memory (112 bytes
 //! per vertex, the paper's 108 plus two pad floats) while staying filterable.
-//! The limit is `14·nz ≤ max_texture_dimension_3d` (2048 by default: nz ≤ 146).
+//! The meta slab adds 8 bytes per vertex (120 for `paper`). The limit is
+//! `15·nz ≤ max_texture_dimension_3d` (2048 by default: nz ≤ 136).
 //!
 //! # Outside the grid, objects without grids
 //!
@@ -462,7 +465,9 @@ impl CpuGrid {
 }
 
 /// Where a lookup reads: hardware-filtered at vertex coordinates, or the
-/// cell's eight corners with geometry-aware weights.
+/// cell's eight corners with geometry-aware weights (one per lookup, on
+/// the stack: the size difference does not matter).
+#[allow(clippy::large_enum_variant)]
 enum Taps {
     Filtered(Vec3),
     Weighted([[usize; 3]; 8], [f32; 8]),

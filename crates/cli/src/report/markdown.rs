@@ -288,8 +288,9 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     );
     let _ = writeln!(
         md,
-        "\nGrid bytes are what the GPU holds: f16, 112 bytes per vertex (the paper's 54 \
-         values = 108 bytes, plus two pad values)."
+        "\nGrid bytes are what the GPU holds: f16, 120 bytes per vertex in the paper's basis (its 54 \
+         values = 108 bytes, two pad values, and validity and virtual offset for the \
+         geometry-aware lookup)."
     );
     if let Some(p) = r.paper {
         let _ = writeln!(
