@@ -207,7 +207,12 @@ fn cornell_box_matches_the_reference() {
         samples_per_vertex: 256,
         ..BakeSettings::preview()
     };
-    let baked = ivg_bake::bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    // The paper's lookup for comparison: no relocation, plain trilinear.
+    let old_settings = BakeSettings {
+        relocation: ivg_bake::relocation::Relocation::OFF,
+        interpolation: Interpolation::TRILINEAR,
+        ..settings
+    };
     let camera = Camera::look_at(
         "front",
         Vec3::new(0.0, 1.0, 3.4),
@@ -217,45 +222,56 @@ fn cornell_box_matches_the_reference() {
     );
     let (w, h) = (64, 64);
     let reference = ivg_bake::reference_image(&scene, &camera, w, h, 256, 3).unwrap();
-    let (image, report) = no_wgpu_errors(&gpu, || {
-        let mut r =
-            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
-        r.set_grids(&baked.grids).unwrap();
-        let image = r
-            .capture_linear(&camera, &RenderOptions::linear(), w, h)
-            .unwrap();
-        (image, r.report())
-    });
-    assert!(report.variants.iter().any(|v| v.contains("grid")));
-    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-    let (mut sum_abs, mut sum_ref, mut sum_got, mut sum_rel, mut n) = (0.0, 0.0, 0.0, 0.0, 0);
-    for y in 0..h {
-        for x in 0..w {
-            let r = luminance(reference.pixels[(y * w + x) as usize]);
-            let g = image.get(x, y).unwrap();
-            let g = luminance([g[0], g[1], g[2]]);
-            // Skip the background and the light itself (emission, drawn
-            // exactly by both): what remains is the grids' indirect light.
-            if !(0.01..5.0).contains(&r) {
-                continue;
+    let measure = |settings: &BakeSettings| {
+        let baked = ivg_bake::bake(&scene, settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let (image, report) = no_wgpu_errors(&gpu, || {
+            let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())
+                .unwrap();
+            r.set_grids(&baked.grids).unwrap();
+            let image = r
+                .capture_linear(&camera, &RenderOptions::linear(), w, h)
+                .unwrap();
+            (image, r.report())
+        });
+        assert!(report.variants.iter().any(|v| v.contains("grid")));
+        let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        let (mut sum_abs, mut sum_ref, mut sum_got, mut sum_rel, mut n) = (0.0, 0.0, 0.0, 0.0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let r = luminance(reference.pixels[(y * w + x) as usize]);
+                let g = image.get(x, y).unwrap();
+                let g = luminance([g[0], g[1], g[2]]);
+                // Skip the background and the light itself (emission, drawn
+                // exactly by both): what remains is the grids' indirect light.
+                if !(0.01..5.0).contains(&r) {
+                    continue;
+                }
+                sum_abs += (g - r).abs();
+                sum_ref += r;
+                sum_got += g;
+                sum_rel += (g - r).abs() / r;
+                n += 1;
             }
-            sum_abs += (g - r).abs();
-            sum_ref += r;
-            sum_got += g;
-            sum_rel += (g - r).abs() / r;
-            n += 1;
         }
-    }
-    let mean_rel = sum_rel / n as f32;
-    let normalised = sum_abs / sum_ref;
-    let bias = sum_got / sum_ref - 1.0;
+        (
+            sum_rel / n as f32,
+            sum_abs / sum_ref,
+            sum_got / sum_ref - 1.0,
+            n,
+        )
+    };
+    let (old_rel, old_normalised, old_bias, _) = measure(&old_settings);
+    let (mean_rel, normalised, bias, n) = measure(&settings);
     eprintln!(
         "Cornell {w}×{h}, {n} lit pixels: mean relative error {mean_rel:.3}, \
-         Σ|render − reference| / Σ reference {normalised:.3}, bias {bias:+.3}"
+         Σ|render − reference| / Σ reference {normalised:.3}, bias {bias:+.3}; \
+         the paper's lookup (no relocation, trilinear): {old_rel:.3}, {old_normalised:.3}, \
+         {old_bias:+.3}"
     );
     assert!(n > (w * h / 2) as usize, "only {n} lit pixels");
-    // Measured on lavapipe (12³ grids, 256 samples per vertex, reference
-    // 256 spp): mean relative error 0.337, normalised 0.331, bias −0.046
+    // Measured on lavapipe with the paper's lookup (12³ grids, 256 samples
+    // per vertex, reference 256 spp): mean relative error 0.337, normalised
+    // 0.331, bias −0.046
     // (at 4³ grids: 0.60 and −0.45; at 8³: 0.46 and −0.17). The error is
     // the grids' resolution, not the formula: 12 vertices over the 2 m box
     // cannot hold the boxes' contact shadows or the light's falloff near the
@@ -265,7 +281,10 @@ fn cornell_box_matches_the_reference() {
     // ±17° rotations, where its n³ weights lose under 10%. What remains is
     // noise (the reference contributes ~0.02). Bounds: the measurement plus
     // ~35%, so another seed or adapter passes while a lost, misplaced or
-    // mis-packed grid (bias −1 for black, errors ≫ 0.5) fails.
+    // mis-packed grid (bias −1 for black, errors ≫ 0.5) fails. With
+    // relocation and the geometry-aware lookup (the defaults, asserted
+    // below): 0.290, 0.291, bias +0.076 (the paper's lookup 0.331, 0.326,
+    // −0.035 in the same run; no interval, so no ranking is claimed).
     assert!(mean_rel < 0.45, "mean relative error {mean_rel}");
     assert!(normalised < 0.45, "normalised error {normalised}");
     assert!(bias.abs() < 0.15, "bias {bias}");
@@ -467,5 +486,47 @@ fn grids_draw_in_the_default_or_the_requested_basis() {
                 "{basis}"
             );
         }
+    });
+}
+
+/// An object without a grid of its own reads the 3D grid that encloses it
+/// (instead of rendering black); one outside every grid stays unlit.
+#[test]
+fn an_object_without_a_grid_reads_the_enclosing_one() {
+    let Some(gpu) = gpu() else { return };
+    let mut scene = two_object_scene();
+    scene.objects.push(box_on_floor("prop", 0.6, 0.2, 0.1, 0));
+    scene
+        .objects
+        .push(box_on_floor("far prop", 6.0, 0.0, 0.1, 0));
+    let floor_name = scene.objects[0].name.clone();
+    let mut rand = Rand(5);
+    let grids = vec![
+        grid_for(&floor_name, GridKind::Planar, &mut rand),
+        grid_for("box", GridKind::Volume, &mut rand),
+    ];
+    let options = RenderOptions {
+        light: LightMode::Indirect,
+        ..RenderOptions::linear()
+    };
+    let centre = |r: &mut Renderer, at: Vec3| {
+        let camera = Camera::look_at("c", at + Vec3::new(0.0, 0.05, 0.6), at, Vec3::Y, 0.3);
+        let image = r.capture_linear(&camera, &options, 16, 16).unwrap();
+        let p = image.pixels[8 * 16 + 8];
+        p[0] + p[1] + p[2]
+    };
+    no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        r.set_grids(&grids).unwrap();
+        let lit = r.grid_objects();
+        assert!(
+            lit.contains(&"prop") && !lit.contains(&"far prop"),
+            "{lit:?}"
+        );
+        let prop = centre(&mut r, Vec3::new(0.6, 0.1, 0.2));
+        let far = centre(&mut r, Vec3::new(6.0, 0.1, 0.0));
+        assert!(prop > 0.1, "the prop reads the box's grid: {prop}");
+        assert_eq!(far, 0.0, "the far prop has no grid to read");
     });
 }
