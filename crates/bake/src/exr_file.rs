@@ -996,4 +996,44 @@ mod tests {
         back.irradiance_at(Vec3::ZERO, Vec3::Y, Basis::Paper)
             .unwrap();
     }
+
+    /// Files written before geometry-aware lookups (no filter attributes, no
+    /// offset channels) read with the default lookup and no offsets; a bake
+    /// that moved no vertex writes no offset channel.
+    #[test]
+    fn files_without_lookup_data_read_with_the_defaults() {
+        let mut g = grid();
+        g.relocation.clear();
+        let p = temp("plain.exr");
+        write_grid(&p, &g, Precision::F32).unwrap();
+        let mut layer = read_layer(&p).unwrap();
+        let names: Vec<String> = layer
+            .channel_data
+            .list
+            .iter()
+            .map(|c| c.name.to_string())
+            .collect();
+        assert!(!names.iter().any(|n| n.starts_with("offset.")), "{names:?}");
+        for k in ["ivgFilter", "ivgNormalOffset", "ivgSideTolerance"] {
+            assert!(
+                layer.attributes.other.remove(&Text::from(k)).is_some(),
+                "{k}"
+            );
+        }
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let back = read_grid(&p).unwrap();
+        assert_eq!(back.interpolation, Interpolation::DEFAULT);
+        assert!(back.relocation.is_empty());
+        assert_eq!(back.irradiance, g.irradiance);
+
+        // A bad filter name is a clear error.
+        let mut layer = read_layer(&p).unwrap();
+        layer.attributes.other.insert(
+            Text::from("ivgFilter"),
+            AttributeValue::Text(Text::from("nearest")),
+        );
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let e = read_grid(&p).unwrap_err().to_string();
+        assert!(e.contains("ivgFilter") && e.contains("nearest"), "{e}");
+    }
 }
