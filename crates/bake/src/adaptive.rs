@@ -192,6 +192,8 @@ pub struct AdaptiveBake<'b, 'a> {
     adaptive: AdaptiveSettings,
     streams: Vec<VertexStream>,
     grid_of: Vec<usize>,
+    /// Each vertex's relocation offset (baked position − lattice position).
+    offsets: Vec<Vec3>,
     estimates: Vec<VertexEstimate>,
     /// Per grid, the floor of the error's denominator.
     floors: Vec<f64>,
@@ -210,11 +212,14 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         let numbering = VertexNumbering::new(&layouts);
         let mut streams = Vec::new();
         let mut grid_of = Vec::new();
+        let mut offsets = Vec::new();
         for t in 0..numbering.total() {
             let Some((g, v)) = numbering.locate(t) else {
                 break;
             };
-            streams.push(baker.stream(vertex_position(&layouts[g], v), g as u64, v as u64));
+            let (point, lattice) = crate::bake::baked_position(baker, &layouts[g], v);
+            streams.push(baker.stream(point, g as u64, v as u64));
+            offsets.push(point - lattice);
             grid_of.push(g);
         }
         let n = streams.len();
@@ -225,6 +230,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
             adaptive,
             streams,
             grid_of,
+            offsets,
             estimates: vec![VertexEstimate::default(); n],
             rounds: Vec::new(),
         })
@@ -368,7 +374,14 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
 
     /// Every vertex's sample so far.
     pub fn samples(&self) -> Vec<VertexSample> {
-        self.estimates.iter().map(VertexEstimate::sample).collect()
+        self.estimates
+            .iter()
+            .zip(&self.offsets)
+            .map(|(e, &offset)| VertexSample {
+                offset,
+                ..e.sample()
+            })
+            .collect()
     }
 
     /// The grids of the rounds so far (invalid vertices filled).

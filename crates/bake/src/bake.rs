@@ -51,7 +51,9 @@ use crate::effects::{EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAcc
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
+use crate::interpolation::Interpolation;
 use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
+use crate::relocation::{Relocation, relocate};
 use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 use crate::stages::{self, Stage};
 
@@ -75,6 +77,10 @@ pub struct BakeSettings {
     pub planar_offset_fraction: f32,
     /// Largest grid (in vertices) accepted.
     pub max_grid_vertices: u64,
+    /// How the renderer interpolates the grids (written in each grid file).
+    pub interpolation: Interpolation,
+    /// Where vertices inside or too close to geometry are baked from.
+    pub relocation: Relocation,
 }
 
 impl BakeSettings {
@@ -89,6 +95,8 @@ impl BakeSettings {
             backface_threshold: 0.25,
             planar_offset_fraction: 0.25,
             max_grid_vertices: 1 << 22,
+            interpolation: Interpolation::DEFAULT,
+            relocation: Relocation::DEFAULT,
         }
     }
 
@@ -103,6 +111,8 @@ impl BakeSettings {
             backface_threshold: 0.25,
             planar_offset_fraction: 0.25,
             max_grid_vertices: 1 << 22,
+            interpolation: Interpolation::DEFAULT,
+            relocation: Relocation::DEFAULT,
         }
     }
 
@@ -155,6 +165,12 @@ impl BakeSettings {
                 format!("{} must be finite and ≥ 0", self.planar_offset_fraction),
             );
         }
+        if let Err(m) = self.interpolation.validate() {
+            return bad("interpolation", m);
+        }
+        if let Err(m) = self.relocation.validate() {
+            return bad("relocation", m);
+        }
         Ok(())
     }
 
@@ -183,6 +199,9 @@ pub struct VertexSample {
     pub nan_samples: u64,
     /// Rays traced.
     pub stats: TraceStats,
+    /// Where the vertex was baked minus its lattice position
+    /// ([`crate::relocation`]; zero for points baked where asked).
+    pub offset: Vec3,
 }
 
 /// Per-grid figures of a bake.
@@ -200,6 +219,8 @@ pub struct GridReport {
     pub filled: usize,
     /// Invalid vertices no valid neighbour reaches.
     pub unassigned: usize,
+    /// Vertices baked from a relocated position ([`crate::relocation`]).
+    pub relocated: usize,
 }
 
 /// What a bake did and cost.
@@ -224,6 +245,10 @@ pub struct BakeReport {
     /// Which light transport was simulated, e.g.
     /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
     pub effects: String,
+    /// The grid lookup and relocation settings, e.g. `"geometry-aware
+    /// (normal offset 0 cell, side tolerance 0.25 cell); relocation on
+    /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
+    pub grid_lookup: String,
     /// Things worth telling the user (no light in the scene, ...).
     pub warnings: Vec<String>,
     /// What the scene calls for and what was simulated ([`crate::effects`]).
@@ -261,11 +286,18 @@ impl std::fmt::Display for BakeReport {
         if let Some(a) = &self.adaptive {
             write!(f, "{a}")?;
         }
+        writeln!(f, "grid lookup: {}", self.grid_lookup)?;
         for g in &self.grids {
             writeln!(
                 f,
-                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {})",
-                g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
+                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {}), relocated {}",
+                g.object,
+                g.vertices,
+                g.mean_std_error,
+                g.invalid,
+                g.filled,
+                g.unassigned,
+                g.relocated
             )?;
         }
         if !self.grids.is_empty() {
@@ -454,6 +486,23 @@ pub fn bake(
     ))
 }
 
+/// Where vertex `v` of `layout` is baked from, and its lattice position:
+/// the lattice position moved off nearby geometry by [`relocate`] (the
+/// difference is the vertex's offset in the grid file).
+pub fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3, Vec3) {
+    let [nx, ny, _] = layout.resolution.map(|r| r as usize);
+    let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+    let lattice = layout.position(i as u32, j as u32, k as u32);
+    let p = relocate(
+        baker.path_tracer(),
+        lattice,
+        layout.min_cell(),
+        &baker.settings.relocation,
+        baker.settings.backface_threshold,
+    );
+    (p, lattice)
+}
+
 /// Step 1 of a bake: the layout of every grid the scene's objects ask for,
 /// in scene order.
 pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLayout>> {
@@ -532,11 +581,9 @@ pub fn bake_vertices(
                 return None;
             }
             let (g, v) = numbering.locate(t)?;
-            let l = &layouts[g];
-            let [nx, ny, _] = l.resolution.map(|r| r as usize);
-            let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
-            let p = l.position(i as u32, j as u32, k as u32);
-            let s = baker.bake_point(p, g as u64, v as u64);
+            let (p, lattice) = baked_position(baker, &layouts[g], v);
+            let mut s = baker.bake_point(p, g as u64, v as u64);
+            s.offset = p - lattice;
             on_vertex(t, &s);
             Some(s)
         })
@@ -593,6 +640,7 @@ pub fn assemble_grids(
         let mut std_error = Vec::with_capacity(samples.len());
         let mut backface_ratio = Vec::with_capacity(samples.len());
         let mut valid = Vec::with_capacity(samples.len());
+        let mut relocation = Vec::with_capacity(samples.len());
         let (mut se_sum, mut se_n) = (0.0f64, 0usize);
         for s in &samples {
             assembly.stats = assembly.stats + s.stats;
@@ -607,6 +655,11 @@ pub fn assemble_grids(
             std_error.push(s.std_error);
             backface_ratio.push(s.backface_ratio);
             valid.push(ok);
+            relocation.push(s.offset);
+        }
+        let moved = relocation.iter().filter(|o| **o != Vec3::ZERO).count();
+        if moved == 0 {
+            relocation.clear();
         }
         let (state, _) = fill_invalid(layout.resolution, &valid, &mut std_error);
         let (state2, counts) = fill_invalid(layout.resolution, &valid, &mut irradiance);
@@ -620,6 +673,7 @@ pub fn assemble_grids(
             invalid: counts.filled + counts.unassigned,
             filled: counts.filled,
             unassigned: counts.unassigned,
+            relocated: moved,
         });
         assembly.grids.push(BakedGrid {
             layout,
@@ -629,6 +683,8 @@ pub fn assemble_grids(
             std_error,
             backface_ratio,
             state,
+            relocation,
+            interpolation: settings.interpolation,
         });
     }
     Ok(assembly)
@@ -697,6 +753,11 @@ pub fn finish_bake(
             nan_samples,
             memory_bytes: baker.path_tracer().memory_bytes() + grid_bytes,
             effects: effects_summary(&scene.lights, emissive, settings.environment),
+            grid_lookup: format!(
+                "{}; relocation {}",
+                settings.interpolation.describe(),
+                settings.relocation.describe()
+            ),
             warnings,
             plan,
             effect_table,

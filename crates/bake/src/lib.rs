@@ -18,6 +18,7 @@
 //! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`grid_folder`] (a bake's folder of grid files), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
+//! [`interpolation`] (geometry-aware lookups), [`relocation`] (virtual offsets),
 //! [`bake`] (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
@@ -85,8 +86,10 @@ pub mod exr_file;
 pub mod fill;
 pub mod grid;
 pub mod grid_folder;
+pub mod interpolation;
 pub mod path;
 pub mod reference;
+pub mod relocation;
 pub mod replica;
 pub mod sampling;
 pub mod shard;
@@ -105,4 +108,5 @@ pub use exr_file::{
 };
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
 pub use grid_folder::{grid_file, read_grid_folder, write_grid_folder};
+pub use interpolation::{Filter, Interpolation};
 pub use reference::{Reference, reference_image, render_reference};

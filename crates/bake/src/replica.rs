@@ -242,6 +242,7 @@ impl VertexEstimate {
             backface_ratio: self.backface_ratio(),
             nan_samples: self.nan,
             stats: self.stats,
+            offset: Vec3::ZERO,
         }
     }
 }

@@ -180,6 +180,7 @@ fn actual_errors(bake: &Bake, truth: f64) -> Vec<f64> {
                 backface_ratio: 0.0,
                 nan_samples: 0,
                 stats: Default::default(),
+                offset: Default::default(),
             };
             let e2: f64 = (0..6)
                 .map(|d| ((0..3).map(|c| along(&s, d, c)).sum::<f64>() / 3.0 - truth).powi(2))
