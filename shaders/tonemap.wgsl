@@ -1,5 +1,5 @@
-// Display transform: linear HDR radiance → exposure → tone map → output
-// encoding. The same pass serves the viewer and headless captures.
+// Display transform: linear HDR radiance → exposure (manual, or measured by
+// exposure.wgsl) → tone map → output encoding. The same pass serves the viewer and headless captures.
 //
 // Variant (pipeline-overridable constant, chosen by crates/render/src/tonemap.rs):
 //   ENCODE_SRGB  apply the sRGB transfer function in the shader, for UNORM
@@ -12,16 +12,27 @@ const TONE_MAP_NONE: u32 = 0u;
 const TONE_MAP_REINHARD: u32 = 1u;
 const TONE_MAP_ACES: u32 = 2u;
 
-// GpuTonemap v1 (crates/render/src/tonemap.rs).
+// GpuTonemap v2 (crates/render/src/tonemap.rs).
 struct Params {
+    // Manual: the exposure. Automatic: a multiplier on the measured one.
     exposure: f32,
     tone_map: u32,
-    _pad0: u32,
+    // 1: multiply by the exposure exposure.wgsl measured.
+    auto_exposure: u32,
     _pad1: u32,
+}
+
+// ExposureState v1, written by exposure.wgsl.
+struct ExposureState {
+    exposure: f32,
+    log_average: f32,
+    samples: f32,
+    highlight: f32,
 }
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;
 @group(0) @binding(1) var<uniform> params: Params;
+@group(0) @binding(2) var<storage, read> measured: ExposureState;
 
 @vertex
 fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
@@ -43,7 +54,11 @@ fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let radiance = textureLoad(hdr, vec2<i32>(position.xy), 0).rgb * params.exposure;
+    var exposure = params.exposure;
+    if params.auto_exposure == 1u {
+        exposure *= measured.exposure;
+    }
+    let radiance = textureLoad(hdr, vec2<i32>(position.xy), 0).rgb * exposure;
     var mapped = radiance;
     switch params.tone_map {
         case TONE_MAP_REINHARD: {

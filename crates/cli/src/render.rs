@@ -125,9 +125,13 @@ pub struct RenderArgs {
     /// Light to draw (indirect needs --grids).
     #[arg(long, value_enum, default_value_t = Mode::Both)]
     pub mode: Mode,
-    /// Linear exposure multiplier.
+    /// Linear exposure multiplier (with --auto-exposure, on the measured one).
     #[arg(long, default_value_t = 1.0)]
     pub exposure: f32,
+    /// Measure the exposure from this frame (log-average luminance to
+    /// middle grey); the same frame always gets the same exposure.
+    #[arg(long)]
+    pub auto_exposure: bool,
     /// Geometry and normals: simplified mesh with interpolated, APO or atlas
     /// normals, or the full mesh.
     #[arg(long, value_enum, default_value_t = Detail::Simplified)]
@@ -165,6 +169,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let options = RenderOptions {
         detail: args.detail.mode(),
         exposure: args.exposure,
+        auto_exposure: args
+            .auto_exposure
+            .then(ivg_render::tonemap::AutoExposure::snap),
         light: match args.mode {
             Mode::Direct => LightMode::Direct,
             Mode::Indirect => LightMode::Indirect,
@@ -186,6 +193,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
         gpu.adapter_name(),
         report.passes.join(", ")
     );
+    if args.auto_exposure {
+        let m = renderer.measured_exposure()?;
+        println!(
+            "auto exposure: {:.4} (log2 average luminance {:.2}, 95th percentile {:.3}, over {} lit samples)",
+            m.exposure, m.log_average, m.highlight, m.samples
+        );
+    }
     let bases: Vec<String> = renderer
         .grid_bases()
         .iter()

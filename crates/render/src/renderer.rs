@@ -13,7 +13,7 @@ use crate::grid::{self, CpuGrid, GridTexture};
 use crate::material::{self, GpuMaterials};
 use crate::mesh::{self, GpuMesh};
 use crate::shadow::{self, ShadowMaps, ShadowPipeline, ShadowSettings};
-use crate::tonemap::{GpuTonemap, ToneMap, Tonemap};
+use crate::tonemap::{AutoExposure, GpuTonemap, ToneMap, Tonemap, TonemapBindGroups};
 
 /// What a renderer is built with (fixed for its lifetime).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -48,8 +48,12 @@ impl LightMode {
 /// Per-frame choices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
-    /// Linear multiplier on the HDR radiance before tone mapping (1 = none).
+    /// Linear multiplier on the HDR radiance before tone mapping (1 = none);
+    /// with `auto_exposure`, a multiplier on the measured exposure.
     pub exposure: f32,
+    /// Measure the exposure from the frame ([`crate::tonemap`]); `None`:
+    /// `exposure` alone.
+    pub auto_exposure: Option<AutoExposure>,
     /// Tone-mapping operator.
     pub tone_map: ToneMap,
     /// Radiance where no geometry is drawn (linear RGB).
@@ -66,6 +70,7 @@ impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
             exposure: 1.0,
+            auto_exposure: None,
             tone_map: ToneMap::AcesFitted,
             background: Vec3::ZERO,
             light: LightMode::Both,
@@ -80,6 +85,7 @@ impl RenderOptions {
     pub const fn linear() -> Self {
         RenderOptions {
             exposure: 1.0,
+            auto_exposure: None,
             tone_map: ToneMap::None,
             background: Vec3::ZERO,
             light: LightMode::Both,
@@ -121,7 +127,7 @@ struct Targets {
     height: u32,
     hdr_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    tonemap_bind_group: wgpu::BindGroup,
+    tonemap_bind_groups: TonemapBindGroups,
 }
 
 /// A scene on the GPU, ready to draw from any camera.
@@ -634,7 +640,10 @@ impl Renderer {
         self.queue.write_buffer(
             &self.tonemap_buffer,
             0,
-            bytemuck::bytes_of(&GpuTonemap::new(options.exposure, options.tone_map)),
+            bytemuck::bytes_of(&GpuTonemap {
+                auto_exposure: u32::from(options.auto_exposure.is_some()),
+                ..GpuTonemap::new(options.exposure, options.tone_map)
+            }),
         );
 
         let shadows = !self.shadow_maps.placeholder;
@@ -666,7 +675,7 @@ impl Renderer {
                 self.direct.prepare(&self.device, key);
             }
         }
-        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
+        self.tonemap.get(&self.device, target.format)?;
 
         let mut passes = Vec::new();
         let mut encoder = self
@@ -771,6 +780,18 @@ impl Renderer {
             line.push(')');
             passes.push(line);
         }
+        if let Some(auto) = options.auto_exposure {
+            let groups = &targets.tonemap_bind_groups;
+            self.tonemap.encode_auto_exposure(
+                &self.device,
+                &self.queue,
+                &mut encoder,
+                groups,
+                auto,
+            );
+            passes.push(format!("exposure (log-average, key {})", auto.key));
+        }
+        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("ivg tonemap"),
@@ -794,7 +815,7 @@ impl Renderer {
                 ..Default::default()
             });
             pass.set_pipeline(tonemap_pipeline);
-            pass.set_bind_group(0, &targets.tonemap_bind_group, &[]);
+            pass.set_bind_group(0, &targets.tonemap_bind_groups.tonemap, &[]);
             pass.draw(0..3, 0..1);
             passes.push(format!(
                 "tonemap ({:?}, {:?})",
@@ -818,6 +839,12 @@ impl Renderer {
             )]
         };
         Ok(())
+    }
+
+    /// The exposure automatic exposure last measured (waits for the GPU);
+    /// `exposure` is 0 before any frame with automatic exposure.
+    pub fn measured_exposure(&self) -> Result<crate::tonemap::ExposureState> {
+        self.tonemap.read_exposure(&self.device, &self.queue)
     }
 
     /// Passes of the last frame, variants created, memory and warnings.
@@ -876,26 +903,15 @@ impl Renderer {
         let hdr_view = texture("ivg hdr", direct::HDR_FORMAT).create_view(&Default::default());
         let depth_view =
             texture("ivg depth", direct::DEPTH_FORMAT).create_view(&Default::default());
-        let tonemap_bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("ivg tonemap"),
-            layout: &self.tonemap.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&hdr_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: self.tonemap_buffer.as_entire_binding(),
-                },
-            ],
-        });
+        let tonemap_bind_groups =
+            self.tonemap
+                .bind_groups(&self.device, &hdr_view, &self.tonemap_buffer);
         self.targets = Some(Targets {
             width,
             height,
             hdr_view,
             depth_view,
-            tonemap_bind_group,
+            tonemap_bind_groups,
         });
     }
 }

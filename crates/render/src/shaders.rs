@@ -24,6 +24,8 @@ pub const DIRECT: &str = concat!(
 pub const SHADOW: &str = include_str!("../../../shaders/shadow.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
 pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
+/// `shaders/exposure.wgsl`: automatic exposure (log-average luminance).
+pub const EXPOSURE: &str = include_str!("../../../shaders/exposure.wgsl");
 
 /// `shaders/apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
 pub const APO: &str = include_str!("../../../shaders/apo.wgsl");
@@ -40,11 +42,12 @@ pub const PRELUDES: [(&str, &[&str]); 2] = [
 ];
 
 /// Every shader module with its file name.
-pub const ALL: [(&str, &str); 7] = [
+pub const ALL: [(&str, &str); 8] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
     ("basis.wgsl", BASIS),
     ("direct.wgsl", DIRECT),
+    ("exposure.wgsl", EXPOSURE),
     ("grid.wgsl", GRID),
     ("shadow.wgsl", SHADOW),
     ("tonemap.wgsl", TONEMAP),
@@ -249,8 +252,35 @@ mod tests {
             &[
                 ("exposure", offset_of!(GpuTonemap, exposure)),
                 ("tone_map", offset_of!(GpuTonemap, tone_map)),
+                ("auto_exposure", offset_of!(GpuTonemap, auto_exposure)),
             ],
         );
+        let exposure = validate("exposure.wgsl", EXPOSURE);
+        use crate::tonemap::{ExposureState, GpuAutoExposure};
+        check(
+            &exposure,
+            "Params",
+            size_of::<GpuAutoExposure>(),
+            &[
+                ("key", offset_of!(GpuAutoExposure, key)),
+                ("blend", offset_of!(GpuAutoExposure, blend)),
+                ("percentile", offset_of!(GpuAutoExposure, percentile)),
+                ("headroom", offset_of!(GpuAutoExposure, headroom)),
+            ],
+        );
+        for (module, name) in [(&exposure, "State"), (&tonemap, "ExposureState")] {
+            check(
+                module,
+                name,
+                size_of::<ExposureState>(),
+                &[
+                    ("exposure", offset_of!(ExposureState, exposure)),
+                    ("log_average", offset_of!(ExposureState, log_average)),
+                    ("samples", offset_of!(ExposureState, samples)),
+                    ("highlight", offset_of!(ExposureState, highlight)),
+                ],
+            );
+        }
         // The shadow view is padded to the 256-byte dynamic-offset alignment.
         let (span, _) = wgsl_layout(&shadow, "ShadowView");
         assert_eq!(span, 64);
