@@ -19,6 +19,10 @@ pub struct ViewArgs {
     /// Frames to draw before --screenshot saves.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: u32,
+    /// With --screenshot: wait until this many refinement rounds after the
+    /// preview bake are swapped in (each is printed with its estimated error).
+    #[arg(long, default_value_t = 0)]
+    pub rounds: u32,
 }
 
 /// Runs the viewer until its window is closed.
@@ -27,5 +31,6 @@ pub fn run(args: ViewArgs) -> Result<()> {
         scene: args.scene,
         screenshot: args.screenshot,
         frames: args.frames,
+        rounds: args.rounds,
     })
 }

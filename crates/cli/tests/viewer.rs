@@ -238,6 +238,74 @@ fn viewer_draws_the_scene_bakes_and_caches_grids_and_reports_bad_files() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Progressive refinement and automatic exposure in the real window: a
+/// scene asking for 1024 paths per vertex shows the 256-path preview, then
+/// refines in rounds of 512 and 256 paths; `--rounds 2` waits for both to be
+/// swapped in, each printed with a lower estimated error. The image is
+/// automatically exposed: under 5% of its pixels within 5 codes of white.
+/// A second run starts from the cached final round and bakes nothing.
+#[test]
+fn viewer_refines_in_rounds_with_falling_error_and_resumes_from_the_cache() {
+    let Some(x) = start_xvfb() else {
+        return;
+    };
+    let (dir, scene) = common::small_scene("viewer-refine");
+    let file = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(
+        &scene,
+        file.replace("samples_per_vertex = 16", "samples_per_vertex = 1024"),
+    )
+    .unwrap();
+    let shot = dir.join("refined.png");
+    let args = [
+        scene.to_string_lossy().into_owned(),
+        "--screenshot".into(),
+        shot.to_string_lossy().into_owned(),
+        "--frames".into(),
+        "3".into(),
+        "--rounds".into(),
+        "2".into(),
+    ];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let first = run_viewer(&x, &dir, &args);
+    assert!(first.status.success(), "{}", text(&first));
+    let stdout = String::from_utf8_lossy(&first.stdout).into_owned();
+    let errors: Vec<f64> = stdout
+        .lines()
+        .filter(|l| l.starts_with("refined round"))
+        .map(|l| {
+            let e = l.split("estimated error ").nth(1).unwrap();
+            e.split('%').next().unwrap().parse().unwrap()
+        })
+        .collect();
+    assert_eq!(errors.len(), 2, "{}", text(&first));
+    assert!(errors[1] < errors[0], "{errors:?}\n{}", text(&first));
+    assert!(
+        stdout.contains("round 3 of 3: 1024 paths/vertex"),
+        "{}",
+        text(&first)
+    );
+
+    let image = image::open(&shot).unwrap().to_rgb8();
+    let near_white = image
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c >= 250))
+        .count();
+    let share = near_white as f64 / f64::from(image.width() * image.height());
+    assert!(share < 0.05, "{:.1}% of pixels near white", share * 100.0);
+
+    let again = run_viewer(&x, &dir, &args);
+    assert!(again.status.success(), "{}", text(&again));
+    let stdout = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        stdout.contains("from the cache: 3 of 3 rounds (1024 paths/vertex)")
+            && !stdout.contains("refined round"),
+        "{}",
+        text(&again)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Without a subcommand the arguments are the viewer's; subcommands still
 /// win over a scene path, and bad viewer arguments fail before any window.
 #[test]

@@ -37,6 +37,10 @@ use crate::settings::{Detail, SavedCamera, Settings};
 const FRAME_WINDOW: usize = 60;
 /// How often the settings file is refreshed while the window is open.
 const SAVE_EVERY: Duration = Duration::from_secs(5);
+/// Time constant of automatic exposure (seconds to move 63% of the way).
+const EXPOSURE_ADAPTATION: f32 = 0.4;
+/// How often the measured exposure is read back for the panel.
+const EXPOSURE_READ_EVERY: Duration = Duration::from_millis(400);
 /// Longest wait for background work in a `--screenshot` run.
 const SCREENSHOT_WAIT: Duration = Duration::from_secs(600);
 
@@ -227,6 +231,14 @@ pub struct Current {
     pub grid_note: String,
     /// The running bake.
     pub bake: Option<Job<Result<BakeOutcome, String>>>,
+    /// The running refinement (rounds after the preview bake).
+    pub refine: Option<crate::progressive::RefineJob>,
+    /// Rounds combined in the grids shown (0: none yet).
+    pub rounds_done: usize,
+    /// What the grids panel says about the refinement.
+    pub refine_note: String,
+    /// Refinement rounds swapped in since the scene was opened.
+    pub rounds_swapped: u32,
     /// The running detail build (APO, atlas).
     pub detail_job: Option<Job<Result<DetailOutcome, String>>>,
     /// Bytes of the APOs and atlases attached, once they are.
@@ -268,6 +280,12 @@ pub struct Viewer {
     pub frame_times: VecDeque<f32>,
     last_frame: Option<Instant>,
     last_save: Instant,
+    /// When the measured exposure was last read back.
+    last_exposure_read: Instant,
+    /// Seconds since the previous frame (for exposure adaptation).
+    frame_dt: f32,
+    /// Frames are drawn until then so that the exposure settles.
+    adapting_until: Instant,
     /// What the settings file holds now.
     saved: Option<Settings>,
     /// Path typed in the "open" field.
@@ -309,6 +327,9 @@ impl Viewer {
             frame_times: VecDeque::new(),
             last_frame: None,
             last_save: Instant::now(),
+            last_exposure_read: Instant::now(),
+            frame_dt: 0.0,
+            adapting_until: Instant::now(),
             saved: None,
             open_path: String::new(),
             title: None,
@@ -374,6 +395,9 @@ impl Viewer {
         // for input between them.
         let now = Instant::now();
         let measuring = self.settings.continuous || self.is_automated();
+        self.frame_dt = self
+            .last_frame
+            .map_or(0.0, |last| (now - last).as_secs_f32());
         match self.last_frame.replace(now) {
             Some(last) if measuring => {
                 self.frame_times.push_back((now - last).as_secs_f32());
@@ -406,6 +430,19 @@ impl Viewer {
             self.basis_dirty = false;
             self.apply_basis(rs);
         }
+        if self.settings.auto_exposure
+            && now.duration_since(self.last_exposure_read) > EXPOSURE_READ_EVERY
+        {
+            self.last_exposure_read = now;
+            let detail = self.settings.detail;
+            let measured = with_gpu(rs, |gpu| gpu.renderer_mut(detail).measured_exposure());
+            if let Some(Ok(m)) = measured
+                && m.exposure > 0.0
+                && m.exposure.is_finite()
+            {
+                self.settings.exposure = m.exposure;
+            }
+        }
         let stats = with_gpu(rs, |gpu| {
             crate::panels::GpuStats::of(gpu, self.settings.detail)
         });
@@ -416,10 +453,17 @@ impl Viewer {
             || self
                 .current
                 .as_ref()
-                .is_some_and(|c| c.bake.is_some() || c.detail_job.is_some())
+                .is_some_and(|c| c.bake.is_some() || c.refine.is_some() || c.detail_job.is_some())
             || self.building_full;
+        // Automatic exposure adapts over frames: keep drawing for a while
+        // after anything changed (input, background work).
+        if busy || ui.input(|i| !i.events.is_empty() || i.pointer.is_moving()) {
+            self.adapting_until = now + Duration::from_secs_f32(5.0 * EXPOSURE_ADAPTATION);
+        }
         if self.settings.continuous || self.args.screenshot.is_some() {
             ui.ctx().request_repaint();
+        } else if self.settings.auto_exposure && now < self.adapting_until {
+            ui.ctx().request_repaint_after(Duration::from_millis(30));
         } else if busy {
             ui.ctx().request_repaint_after(Duration::from_millis(200));
         } else if self.settings_changed() {
@@ -452,6 +496,9 @@ impl Viewer {
                 }
             }
         }
+        if let Err(e) = collect_rounds(rs, current, self.args.screenshot.is_some()) {
+            self.errors.push(e);
+        }
         let Some(result) = current.bake.as_mut().and_then(Job::poll) else {
             return;
         };
@@ -466,8 +513,17 @@ impl Viewer {
                     "baked in {:.1} s ({} samples/vertex); {cached}",
                     outcome.report.seconds, current.scene.bake_settings.samples_per_vertex
                 );
-                if let Err(e) = attach_grids(rs, current, outcome.grids) {
-                    self.errors.push(e);
+                let paths = outcome.report.paths.max(1) as f64;
+                match attach_grids(rs, current, outcome.grids) {
+                    Ok(()) => {
+                        current.rounds_done = 1;
+                        let rate = outcome.report.seconds / paths;
+                        let root = self.cache_root.clone();
+                        if let Err(e) = start_refine(current, root, Some(rate)) {
+                            self.errors.push(e);
+                        }
+                    }
+                    Err(e) => self.errors.push(e),
                 }
             }
             Err(e) => {
@@ -520,6 +576,10 @@ impl Viewer {
             overlay: None,
             grid_note: scene.cache_note.clone(),
             bake: None,
+            refine: None,
+            rounds_done: 0,
+            refine_note: String::new(),
+            rounds_swapped: 0,
             detail_job: None,
             detail_bytes: None,
             detail_note: String::new(),
@@ -532,6 +592,9 @@ impl Viewer {
                     "cached grids do not fit the scene, baking again: {e}"
                 ));
                 self.start_bake(&mut current);
+            } else {
+                current.rounds_done = current.scene.cached_rounds;
+                self.start_refine(&mut current, None);
             }
         } else if current.scene.wants_grids() {
             self.start_bake(&mut current);
@@ -579,6 +642,14 @@ impl Viewer {
                 current.detail_job = Some(job);
             }
             Err(e) => self.errors.push(e),
+        }
+    }
+
+    /// Starts refining the current scene's grids from the rounds done, if
+    /// rounds are left (`seconds_per_path` seeds the ETA).
+    pub fn start_refine(&mut self, current: &mut Current, seconds_per_path: Option<f64>) {
+        if let Err(e) = start_refine(current, self.cache_root.clone(), seconds_per_path) {
+            self.errors.push(e);
         }
     }
 
@@ -661,6 +732,19 @@ impl Viewer {
         {
             job.cancel();
         }
+        if actions.cancel_refine
+            && let Some(r) = self.current.as_ref().and_then(|c| c.refine.as_ref())
+        {
+            r.job.cancel();
+        }
+        if actions.refine
+            && let Some(mut c) = self.current.take()
+        {
+            if c.refine.is_none() && c.bake.is_none() {
+                self.start_refine(&mut c, None);
+            }
+            self.current = Some(c);
+        }
         if actions.cancel_detail
             && let Some(job) = self.current.as_ref().and_then(|c| c.detail_job.as_ref())
         {
@@ -736,8 +820,25 @@ impl Viewer {
                     ((rect.width() * ppp).round() as u32).max(1),
                     ((rect.height() * ppp).round() as u32).max(1),
                 ];
+                // Automated runs take each frame's own exposure (reproducible
+                // images); interactive ones adapt smoothly.
+                let auto_exposure = self.settings.auto_exposure.then(|| {
+                    if self.is_automated() {
+                        ivg_render::tonemap::AutoExposure::snap()
+                    } else {
+                        ivg_render::tonemap::AutoExposure::smoothed(
+                            self.frame_dt,
+                            EXPOSURE_ADAPTATION,
+                        )
+                    }
+                });
                 let options = RenderOptions {
-                    exposure: self.settings.exposure,
+                    exposure: if auto_exposure.is_some() {
+                        1.0
+                    } else {
+                        self.settings.exposure
+                    },
+                    auto_exposure,
                     light: self.settings.light.mode(),
                     ..RenderOptions::default()
                 };
@@ -835,6 +936,9 @@ impl Viewer {
         if current.bake.is_some() || current.detail_job.is_some() || self.building_full {
             return Step::Continue;
         }
+        if current.refine.is_some() && current.rounds_swapped < self.args.rounds {
+            return Step::Continue;
+        }
         let Some(frames) = with_gpu(rs, |gpu| gpu.frames) else {
             return Step::Continue;
         };
@@ -865,6 +969,9 @@ impl Viewer {
                     path.display(),
                 );
                 println!("grids: {}", current.grid_note);
+                if !current.refine_note.is_empty() {
+                    println!("refinement: {}", current.refine_note);
+                }
                 if !current.detail_note.is_empty() {
                     println!("detail: {}", current.detail_note);
                 }
@@ -885,6 +992,91 @@ fn with_gpu<R>(rs: &RenderState, f: impl FnOnce(&mut ViewportGpu) -> R) -> Optio
         .callback_resources
         .get_mut::<ViewportGpu>()
         .map(f)
+}
+
+/// Starts the refinement of `current`'s grids after its `rounds_done`
+/// rounds, when rounds are left and grids are attached.
+fn start_refine(
+    current: &mut Current,
+    cache_root: Option<PathBuf>,
+    seconds_per_path: Option<f64>,
+) -> Result<(), String> {
+    let scene = &current.scene;
+    let Some(grids) = current.grids.clone() else {
+        return Ok(());
+    };
+    if current.refine.is_some()
+        || current.rounds_done == 0
+        || current.rounds_done >= scene.rounds.len()
+    {
+        return Ok(());
+    }
+    let plan = crate::progressive::Refinement {
+        settings: scene.bake_settings,
+        rounds: scene.rounds.clone(),
+        key: scene.key,
+        cache_root,
+    };
+    let job = crate::progressive::RefineJob::start(
+        scene.simplified.clone(),
+        plan,
+        &grids,
+        current.rounds_done,
+        seconds_per_path,
+        Arc::new(crate::progressive::FixedCount),
+    )?;
+    current.refine = Some(job);
+    Ok(())
+}
+
+/// Swaps in the refinement rounds finished since the last frame and notes
+/// how the refinement ended; `print` (automated runs) writes each round to
+/// stdout.
+fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Result<(), String> {
+    let Some(refine) = current.refine.as_mut() else {
+        return Ok(());
+    };
+    let updates = refine.take_rounds();
+    let ended = refine.job.poll();
+    let of = refine.rounds.len();
+    for u in updates {
+        let kind = if u.error.from_spread {
+            "from the spread of rounds"
+        } else {
+            "i.i.d. estimate"
+        };
+        let note = format!(
+            "round {} of {of}: {} paths/vertex, estimated error {:.2}% ({kind}), round {:.1} s",
+            u.rounds,
+            u.samples_per_vertex,
+            u.error.relative * 100.0,
+            u.seconds
+        );
+        if print {
+            println!("refined {note}");
+        }
+        if let Err(e) = &u.cached {
+            log::warn!("refined grids not cached: {e}");
+        }
+        attach_grids(rs, current, u.grids)?;
+        current.rounds_done = u.rounds;
+        current.rounds_swapped += 1;
+        current.refine_note = note;
+    }
+    if let Some(result) = ended {
+        current.refine = None;
+        match result.and_then(|r| r) {
+            Ok(_) => current.refine_note += " — target reached",
+            Err(e) if e.to_lowercase().contains("cancel") => {
+                current.refine_note = format!(
+                    "refinement stopped after round {} of {of}",
+                    current.rounds_done
+                );
+            }
+            Err(e) => return Err(format!("refinement failed: {e}")),
+        }
+    }
+    Ok(())
 }
 
 /// Attaches `grids` to every renderer and records them for later ones.

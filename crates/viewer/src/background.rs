@@ -41,7 +41,7 @@ pub struct Progress {
 }
 
 impl Progress {
-    fn new(stage: &str) -> Progress {
+    pub(crate) fn new(stage: &str) -> Progress {
         Progress {
             done: AtomicU64::new(0),
             total: AtomicU64::new(0),
@@ -208,6 +208,11 @@ pub struct LoadedScene {
     pub key: u64,
     /// Grids read from the cache, when there were some.
     pub cached: Option<Vec<BakedGrid>>,
+    /// Refinement rounds the cached grids combine (1: the preview only).
+    pub cached_rounds: usize,
+    /// Per-round paths per vertex, the preview first
+    /// ([`crate::progressive::schedule`]).
+    pub rounds: Vec<u32>,
     /// What happened with the cache, for the grids panel.
     pub cache_note: String,
 }
@@ -263,13 +268,35 @@ pub fn load(
     progress.stage("looking for cached grids");
     let key = crate::cache::scene_key(&simplified, &bake_settings);
     let wants = simplified.objects.iter().any(|o| o.grid.is_some());
-    let (cached, cache_note) = match (&cache_root, wants) {
-        (_, false) => (None, "the scene asks for no grid".to_string()),
-        (None, true) => (
+    let rounds = crate::progressive::schedule(
+        bake_settings.samples_per_vertex,
+        crate::progressive::refinement_target(&simplified),
+    );
+    let refined = match (&cache_root, wants) {
+        (Some(root), true) => crate::progressive::best_refined(root, key, &rounds),
+        _ => None,
+    };
+    let mut cached_rounds = 1;
+    let (cached, cache_note) = match (&cache_root, wants, refined) {
+        (Some(root), true, Some((done, grids))) => {
+            cached_rounds = done;
+            let n = crate::progressive::cumulative(&rounds)[done - 1];
+            let dir = crate::cache::entry_dir(root, crate::progressive::round_key(key, n));
+            (
+                Some(grids),
+                format!(
+                    "from the cache: {done} of {} rounds ({n} paths/vertex), {}",
+                    rounds.len(),
+                    dir.display()
+                ),
+            )
+        }
+        (_, false, _) => (None, "the scene asks for no grid".to_string()),
+        (None, true, _) => (
             None,
             "no cache folder (neither XDG_CACHE_HOME nor HOME is set)".to_string(),
         ),
-        (Some(root), true) => match crate::cache::read(root, key) {
+        (Some(root), true, None) => match crate::cache::read(root, key) {
             Ok(Some(grids)) => (
                 Some(grids),
                 format!(
@@ -297,6 +324,8 @@ pub fn load(
         bake_settings,
         key,
         cached,
+        cached_rounds,
+        rounds,
         cache_note,
     })
 }
@@ -692,6 +721,8 @@ mod tests {
             bake_settings: BakeSettings::preview(),
             key: 0,
             cached: None,
+            cached_rounds: 0,
+            rounds: vec![256],
             cache_note: String::new(),
         };
         assert!(loaded.wants_detail(Detail::Apo) && loaded.wants_detail(Detail::Atlas));

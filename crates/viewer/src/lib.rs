@@ -18,11 +18,17 @@
 //!   overlay of probe spheres, invalid vertices and cell wireframe,
 //!   [`overlay`]) and statistics (frame time, triangles, GPU memory, APO
 //!   and atlas bytes);
+//! - after the preview bake, refinement in the background in rounds of
+//!   doubling size up to the scene's target, each swapped in live, with the
+//!   estimated error and ETA in the grids panel ([`progressive`]);
+//! - automatic exposure (log-average luminance, highlights protected,
+//!   smoothed over frames), the manual slider as an override;
 //! - camera and panel choices remembered between runs ([`settings`]).
 //!
 //! `--screenshot out.png --frames N` draws N frames in a real window (after
 //! the scene and its grids are ready), saves the scene image and exits, for
-//! automation and the smoke test.
+//! automation and the smoke test; `--rounds R` waits for R refinement
+//! rounds to be swapped in first (each printed with its estimated error).
 //!
 //! Module map: [`app`] (window, event loop, per-frame logic), [`camera`]
 //! (orbit/fly maths), [`overlay`] (grids drawn over the scene), [`panels`] (the side panel), [`paint`] (the egui_wgpu
@@ -34,6 +40,7 @@
 //!     scene: None, // the built-in scene
 //!     screenshot: Some("frame.png".into()),
 //!     frames: 10,
+//!     rounds: 0,
 //! })?;
 //! # Ok::<(), anyhow::Error>(())
 //! ```
@@ -45,6 +52,7 @@ pub mod camera;
 pub mod overlay;
 pub mod paint;
 pub mod panels;
+pub mod progressive;
 pub mod settings;
 
 use std::path::PathBuf;
@@ -58,6 +66,9 @@ pub struct ViewerArgs {
     pub screenshot: Option<PathBuf>,
     /// Frames to draw before the screenshot (at least 1).
     pub frames: u32,
+    /// With `screenshot`: refinement rounds to wait for before counting
+    /// frames (0: none; fewer if the schedule has fewer).
+    pub rounds: u32,
 }
 
 /// Opens the window and runs until it is closed (or the screenshot is

@@ -96,7 +96,8 @@ impl ViewportGpu {
         }
     }
 
-    fn renderer_mut(&mut self, detail: Detail) -> &mut Renderer {
+    /// The renderer drawing `detail`, mutably.
+    pub fn renderer_mut(&mut self, detail: Detail) -> &mut Renderer {
         match detail {
             Detail::Simplified | Detail::Apo | Detail::Atlas => &mut self.simplified,
             Detail::Full => self.full.as_mut().unwrap_or(&mut self.simplified),

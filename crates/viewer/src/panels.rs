@@ -29,6 +29,10 @@ pub struct Actions {
     pub build_detail: bool,
     /// Bake again (after a cancel or failure).
     pub rebake: bool,
+    /// Stop the refinement.
+    pub cancel_refine: bool,
+    /// Continue the refinement (after a cancel).
+    pub refine: bool,
     /// Frame the scene.
     pub frame: bool,
     /// Back to the scene's own camera.
@@ -228,11 +232,23 @@ fn lighting_section(ui: &mut egui::Ui, v: &mut Viewer, a: &mut Actions) {
                     ui.selectable_value(&mut v.settings.light, l, l.label());
                 }
             });
-            ui.add(
-                egui::Slider::new(&mut v.settings.exposure, 0.01..=100.0)
-                    .logarithmic(true)
-                    .text("exposure"),
+            ui.checkbox(
+                &mut v.settings.auto_exposure,
+                "automatic exposure (log-average, highlights kept)",
             );
+            let label = if v.settings.auto_exposure {
+                "exposure (measured; drag to override)"
+            } else {
+                "exposure"
+            };
+            let slider = ui.add(
+                egui::Slider::new(&mut v.settings.exposure, 0.001..=100.0)
+                    .logarithmic(true)
+                    .text(label),
+            );
+            if slider.changed() {
+                v.settings.auto_exposure = false;
+            }
             if let Some(c) = v.current.as_mut() {
                 for (light, original) in c.lights.iter_mut().zip(&c.scene.simplified.lights) {
                     let max = (original.intensity * 10.0).max(1.0);
@@ -357,6 +373,43 @@ fn job_progress<T: Send + 'static>(
     }
 }
 
+/// The refinement: the last round's error, the running round's progress
+/// and ETAs, cancel; a button to go on after a cancel.
+fn refine_progress(ui: &mut egui::Ui, c: &crate::app::Current, a: &mut Actions) {
+    if !c.refine_note.is_empty() {
+        ui.label(&c.refine_note);
+    }
+    let Some(r) = &c.refine else {
+        let left = c.scene.rounds.len().saturating_sub(c.rounds_done);
+        if c.grids.is_some() && c.bake.is_none() && c.rounds_done > 0 && left > 0 {
+            a.refine |= ui.button(format!("refine ({left} rounds left)")).clicked();
+        }
+        return;
+    };
+    let p = r.job.progress();
+    let fraction = p.fraction().unwrap_or(0.0);
+    let eta = r.eta().map_or_else(
+        || "ETA …".to_string(),
+        |(round, all)| {
+            format!(
+                "ETA {:.0} s, all rounds {:.0} s",
+                round.as_secs_f32(),
+                all.as_secs_f32()
+            )
+        },
+    );
+    ui.add(egui::ProgressBar::new(fraction).text(format!(
+        "{} {:.0}%  {eta}",
+        p.stage_name(),
+        fraction * 100.0
+    )));
+    if r.job.is_cancelled() {
+        ui.label("stopping after the running round's vertices…");
+    } else {
+        a.cancel_refine |= ui.button("stop refining").clicked();
+    }
+}
+
 fn grids_section(ui: &mut egui::Ui, v: &mut Viewer, stats: Option<&GpuStats>, a: &mut Actions) {
     egui::CollapsingHeader::new("Grids")
         .default_open(true)
@@ -407,6 +460,7 @@ fn grids_section(ui: &mut egui::Ui, v: &mut Viewer, stats: Option<&GpuStats>, a:
             } else if !wanted.is_empty() && c.grids.is_none() {
                 a.rebake |= ui.button("bake").clicked();
             }
+            refine_progress(ui, c, a);
         });
 }
 

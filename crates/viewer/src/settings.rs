@@ -116,8 +116,12 @@ pub struct SavedCamera {
 pub struct Settings {
     /// Light drawn.
     pub light: Light,
-    /// Linear exposure multiplier (> 0).
+    /// Linear exposure multiplier (> 0); with `auto_exposure`, the last
+    /// measured one (what an override starts from).
     pub exposure: f32,
+    /// Measure the exposure from each frame ([`ivg_render::tonemap`]);
+    /// moving the exposure slider turns it off.
+    pub auto_exposure: bool,
     /// Geometry drawn.
     pub detail: Detail,
     /// Fly mode (WASD + mouse look) instead of orbiting.
@@ -142,6 +146,7 @@ impl Default for Settings {
         Settings {
             light: Light::Both,
             exposure: 1.0,
+            auto_exposure: true,
             detail: Detail::Simplified,
             fly: false,
             fly_speed: 0.5,
@@ -229,6 +234,7 @@ mod tests {
         Settings {
             light: Light::Indirect,
             exposure: 2.5,
+            auto_exposure: false,
             detail: Detail::Apo,
             fly: true,
             fly_speed: 0.25,

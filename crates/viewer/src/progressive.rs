@@ -1,0 +1,900 @@
+//! Progressive refinement of the viewer's grids: after the preview bake the
+//! grids keep improving in the background, in rounds, up to the scene's
+//! target, each round swapped in live.
+//!
+//! Round `r` (0 = the preview bake) traces `n_r = n_0 · 2^r` paths per
+//! vertex (the last round only what is left to reach the target
+//! [`refinement_target`], see [`schedule`]) with its own seed
+//! ([`round_seed`]), so rounds are independent estimates of the same
+//! integrals. They are combined per vertex as a sample-weighted mean,
+//!
+//! ```text
+//! N = Σ n_r,   x̄ = Σ n_r x_r / N,   M2 = Σ n_r (x_r − x̄)²   (Welford, per round)
+//! ```
+//!
+//! for every one of the 54 irradiance floats and 27 SH floats and the
+//! back-face ratio; invalid vertices are then tagged and filled as in any
+//! bake ([`ivg_bake::assemble_grids`]). The error of the mean comes from the
+//! rounds' spread: with `Var x_r = c / n_r`, `E[M2] = (k − 1) c`, so
+//! `σ̂²(x̄) = M2 / ((k − 1) N)` — valid under the stratified first segment,
+//! where the per-sample i.i.d. formula of a single bake overstates the
+//! error (issue 14). It is tracked for the projections `y_δ,c = I_δ,c · δ`
+//! and stored as each vertex's `std_error` (mean over RGB, the field's
+//! meaning); with one round only, the i.i.d. estimate is all there is and
+//! [`ErrorEstimate::from_spread`] says so.
+//!
+//! The per-round bake is a [`RoundBaker`]: [`FixedCount`] traces the same
+//! count at every vertex; an adaptive baker (a per-vertex error target) can
+//! spend a different count per vertex, which the combination takes as it
+//! is (`n_r` per vertex).
+//!
+//! Cache: each finished round's combined grids are an entry of the grid
+//! cache under [`round_key`] (the preview round keeps the plain scene key);
+//! a newer entry replaces the older refined one. Opening the scene again
+//! starts from the best finished round ([`best_refined`]) and resumes there.
+//! A resumed state is rebuilt from the grid files ([`Accumulator::from_grids`]):
+//! means and back-face ratios as stored, `M2` from the stored error; the
+//! invalid vertices hold their filled values, which the fill replaces again
+//! unless a later round makes such a vertex valid (a vertex at the
+//! back-face threshold).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use ivg_bake::basis::SH_FLOATS;
+use ivg_bake::grid::FLOATS_PER_VERTEX;
+use ivg_bake::{BakeSettings, BakedGrid, GridLayout, VertexSample};
+use ivg_scene::Scene;
+
+use crate::background::Progress;
+
+/// Per-round sample counts from `first` (the preview) doubling up to
+/// `target` in all; the last round is cut to what is left (at least 2, the
+/// bake's minimum). Just `[first]` when `target ≤ first`.
+pub fn schedule(first: u32, target: u32) -> Vec<u32> {
+    let first = first.max(2);
+    let mut rounds = vec![first];
+    let mut total = u64::from(first);
+    let mut next = u64::from(first) * 2;
+    while total < u64::from(target) {
+        let n = next.min(u64::from(target) - total).max(2);
+        rounds.push(n as u32);
+        total += n;
+        next *= 2;
+    }
+    rounds
+}
+
+/// Samples per vertex after each round of `rounds` (running sums).
+pub fn cumulative(rounds: &[u32]) -> Vec<u32> {
+    rounds
+        .iter()
+        .scan(0u32, |s, &n| {
+            *s = s.saturating_add(n);
+            Some(*s)
+        })
+        .collect()
+}
+
+/// The seed of round `round`: the scene's seed for the preview (so that
+/// it is the same bake as before refinement existed), a SplitMix64 mix of
+/// it for later rounds (independent RNG streams).
+pub fn round_seed(seed: u64, round: usize) -> u64 {
+    if round == 0 {
+        return seed;
+    }
+    let mut z = seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Paths per vertex the viewer refines to: the count the scene's bake
+/// section asks for, or the production preset's when it names only the
+/// preview preset (a scene that did not ask for a count wants converged
+/// grids; the preview is what the viewer shows first anyway).
+pub fn refinement_target(scene: &Scene) -> u32 {
+    let config = &scene.bake;
+    match (config.samples_per_vertex, config.preset) {
+        (Some(n), _) => n,
+        (None, ivg_scene::BakePreset::Preview) => BakeSettings::production().samples_per_vertex,
+        (None, _) => BakeSettings::from_config(config).samples_per_vertex,
+    }
+}
+
+/// The cache key of the grids after the rounds that reach `samples` per
+/// vertex, for the scene key `key` of the preview bake.
+pub fn round_key(key: u64, samples: u32) -> u64 {
+    let mut h = crate::cache::Fnv64::default();
+    h.text("ivg-progressive-1")
+        .text(&format!("{key:016x} {samples}"));
+    h.finish()
+}
+
+/// The best refined round in the cache: `(rounds done, grids)`, searching
+/// from the last round of `rounds` down to the second (the preview's entry,
+/// `key` itself, is the grid cache's plain entry). An unreadable entry is
+/// skipped: a lower round may still be good.
+pub fn best_refined(root: &Path, key: u64, rounds: &[u32]) -> Option<(usize, Vec<BakedGrid>)> {
+    let totals = cumulative(rounds);
+    (1..totals.len()).rev().find_map(|r| {
+        match crate::cache::read(root, round_key(key, totals[r])) {
+            Ok(Some(grids)) => Some((r + 1, grids)),
+            Ok(None) => None,
+            Err(e) => {
+                log::warn!("refined grids in the cache unreadable, skipped: {e}");
+                None
+            }
+        }
+    })
+}
+
+/// One round's output: every vertex's sample (in [`ivg_bake::VertexNumbering`]
+/// order) and the paths it took.
+#[derive(Clone, Debug)]
+pub struct RoundSamples {
+    /// Per vertex.
+    pub samples: Vec<VertexSample>,
+    /// Paths traced per vertex (0: the vertex took no part in the round).
+    pub paths: Vec<u32>,
+}
+
+/// What computes one round. `settings` are the round's: its count in
+/// `samples_per_vertex` (the budget) and its seed.
+pub trait RoundBaker: Send + Sync {
+    /// The round's samples of every vertex of `layouts`.
+    fn bake_round(
+        &self,
+        scene: &Scene,
+        settings: &BakeSettings,
+        layouts: &[GridLayout],
+        progress: &Progress,
+        cancel: &AtomicBool,
+    ) -> Result<RoundSamples, String>;
+}
+
+/// The same count at every vertex (`settings.samples_per_vertex`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FixedCount;
+
+impl RoundBaker for FixedCount {
+    fn bake_round(
+        &self,
+        scene: &Scene,
+        settings: &BakeSettings,
+        layouts: &[GridLayout],
+        progress: &Progress,
+        cancel: &AtomicBool,
+    ) -> Result<RoundSamples, String> {
+        let baker = ivg_bake::Baker::new(scene, *settings).map_err(|e| e.to_string())?;
+        let total = ivg_bake::VertexNumbering::new(layouts).total();
+        let all: Vec<u64> = (0..total).collect();
+        let done = std::sync::atomic::AtomicU64::new(0);
+        progress.set(0, total);
+        let on_vertex = |_: u64, _: &VertexSample| {
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d.is_multiple_of(64) || d == total {
+                progress.set(d, total);
+            }
+        };
+        let samples = ivg_bake::bake_vertices(&baker, layouts, &all, &on_vertex, &|| {
+            cancel.load(Ordering::Relaxed)
+        })
+        .map_err(|e| e.to_string())?;
+        let paths = vec![settings.samples_per_vertex; samples.len()];
+        Ok(RoundSamples { samples, paths })
+    }
+}
+
+/// Index of `y_δ,c = I_δ,c · δ` in the 54 floats and its sign.
+fn projection(d: usize, c: usize) -> (usize, f64) {
+    let sign = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
+    (ivg_bake::grid::irradiance_index(d, c, d / 2), sign)
+}
+
+/// One vertex's running combination.
+#[derive(Clone, Debug)]
+struct VertexSum {
+    paths: f64,
+    irradiance: [f64; FLOATS_PER_VERTEX],
+    sh: [f64; SH_FLOATS],
+    backface: f64,
+    /// Σ n_r (y_r − ȳ)² per projection `d·3 + c`.
+    m2: [f64; 18],
+    /// i.i.d. variance of the mean per direction (one round only).
+    iid_var: [f64; 6],
+}
+
+impl VertexSum {
+    fn empty() -> Self {
+        VertexSum {
+            paths: 0.0,
+            irradiance: [0.0; FLOATS_PER_VERTEX],
+            sh: [0.0; SH_FLOATS],
+            backface: 0.0,
+            m2: [0.0; 18],
+            iid_var: [0.0; 6],
+        }
+    }
+
+    /// Adds an estimate from `n` paths (Welford's weighted update).
+    fn add(&mut self, n: f64, s: &VertexSample) {
+        if n <= 0.0 {
+            return;
+        }
+        let total = self.paths + n;
+        let w = n / total;
+        for d in 0..6 {
+            for c in 0..3 {
+                let (i, sign) = projection(d, c);
+                let delta = sign * (f64::from(s.irradiance[i]) - self.irradiance[i]);
+                self.m2[d * 3 + c] += n * self.paths / total * delta * delta;
+            }
+            let e = f64::from(s.std_error[d]);
+            self.iid_var[d] = self.iid_var[d] * (1.0 - w).powi(2) + (w * e).powi(2);
+        }
+        for (m, &x) in self.irradiance.iter_mut().zip(&s.irradiance) {
+            *m += (f64::from(x) - *m) * w;
+        }
+        for (m, &x) in self.sh.iter_mut().zip(&s.sh) {
+            *m += (f64::from(x) - *m) * w;
+        }
+        self.backface += (f64::from(s.backface_ratio) - self.backface) * w;
+        self.paths = total;
+    }
+
+    /// Standard error of the mean of `y_δ` per direction (mean over RGB):
+    /// from the spread when `rounds ≥ 2`, the i.i.d. one otherwise.
+    fn std_error(&self, rounds: u32) -> [f32; 6] {
+        std::array::from_fn(|d| {
+            if rounds >= 2 && self.paths > 0.0 {
+                let k = f64::from(rounds - 1) * self.paths;
+                ((0..3).map(|c| (self.m2[d * 3 + c] / k).sqrt()).sum::<f64>() / 3.0) as f32
+            } else {
+                self.iid_var[d].sqrt() as f32
+            }
+        })
+    }
+
+    fn sample(&self, rounds: u32) -> VertexSample {
+        VertexSample {
+            irradiance: self.irradiance.map(|x| x as f32),
+            sh: self.sh.map(|x| x as f32),
+            std_error: self.std_error(rounds),
+            backface_ratio: self.backface as f32,
+            nan_samples: 0,
+            stats: Default::default(),
+        }
+    }
+}
+
+/// The estimated error of the combined grids.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorEstimate {
+    /// `sqrt(Σ σ̂²_δ) / sqrt(Σ ȳ²_δ)` over the valid vertices of all
+    /// grids and the six directions: a relative RMS standard error.
+    pub relative: f64,
+    /// Whether it comes from the spread of rounds (else: the i.i.d.
+    /// estimate of one bake, which overstates it under stratification).
+    pub from_spread: bool,
+}
+
+/// Every vertex's combination of the rounds so far.
+#[derive(Clone, Debug)]
+pub struct Accumulator {
+    layouts: Vec<GridLayout>,
+    vertices: Vec<VertexSum>,
+    rounds: u32,
+}
+
+impl Accumulator {
+    /// Nothing yet, for `layouts`.
+    pub fn new(layouts: Vec<GridLayout>) -> Self {
+        let n = ivg_bake::VertexNumbering::new(&layouts).total() as usize;
+        Accumulator {
+            layouts,
+            vertices: vec![VertexSum::empty(); n],
+            rounds: 0,
+        }
+    }
+
+    /// The state after `rounds` rounds, from their combined grids (a cache
+    /// entry or a finished preview bake; see the module doc).
+    pub fn from_grids(grids: &[BakedGrid], rounds: u32) -> Self {
+        let mut acc = Accumulator::new(grids.iter().map(|g| g.layout.clone()).collect());
+        let mut t = 0;
+        for g in grids {
+            let n = f64::from(g.samples_per_vertex);
+            for v in 0..g.irradiance.len() {
+                let s = &mut acc.vertices[t];
+                s.paths = n;
+                s.irradiance = g.irradiance[v].map(f64::from);
+                if let Some(sh) = g.sh.get(v) {
+                    s.sh = sh.map(f64::from);
+                }
+                s.backface = g.backface_ratio.get(v).copied().map_or(0.0, f64::from);
+                let e = g.std_error.get(v).copied().unwrap_or_default();
+                for (d, e) in e.iter().enumerate() {
+                    let var = f64::from(*e).powi(2);
+                    s.iid_var[d] = var;
+                    for c in 0..3 {
+                        s.m2[d * 3 + c] = var * n * f64::from(rounds.saturating_sub(1));
+                    }
+                }
+                t += 1;
+            }
+        }
+        acc.rounds = rounds;
+        acc
+    }
+
+    /// Rounds combined.
+    pub fn rounds(&self) -> u32 {
+        self.rounds
+    }
+
+    /// The grids' layouts.
+    pub fn layouts(&self) -> &[GridLayout] {
+        &self.layouts
+    }
+
+    /// Fewest paths any vertex has.
+    pub fn min_paths(&self) -> u64 {
+        self.vertices
+            .iter()
+            .map(|v| v.paths as u64)
+            .min()
+            .unwrap_or(0)
+    }
+
+    /// Adds one round.
+    pub fn add(&mut self, round: &RoundSamples) -> Result<(), String> {
+        let n = self.vertices.len();
+        if round.samples.len() != n || round.paths.len() != n {
+            return Err(format!(
+                "a round returned {} samples and {} path counts for {n} vertices",
+                round.samples.len(),
+                round.paths.len()
+            ));
+        }
+        for ((v, s), &p) in self
+            .vertices
+            .iter_mut()
+            .zip(&round.samples)
+            .zip(&round.paths)
+        {
+            v.add(f64::from(p), s);
+        }
+        self.rounds += 1;
+        Ok(())
+    }
+
+    /// The combined grids (invalid vertices tagged by
+    /// `settings.backface_threshold` and filled), `samples_per_vertex` the
+    /// fewest paths of any vertex.
+    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>, String> {
+        let samples = self
+            .vertices
+            .iter()
+            .map(|v| v.sample(self.rounds))
+            .collect();
+        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)
+            .map_err(|e| e.to_string())?;
+        let paths = self.min_paths().min(u64::from(u32::MAX)) as u32;
+        Ok(assembly
+            .grids
+            .into_iter()
+            .map(|g| BakedGrid {
+                samples_per_vertex: paths,
+                ..g
+            })
+            .collect())
+    }
+
+    /// The relative error of the combination (see [`ErrorEstimate`]),
+    /// over the vertices whose back-face ratio is at most `threshold`.
+    pub fn error(&self, threshold: f32) -> ErrorEstimate {
+        let (mut var, mut signal) = (0.0f64, 0.0f64);
+        for v in &self.vertices {
+            if v.backface > f64::from(threshold) || v.paths <= 0.0 {
+                continue;
+            }
+            let e = v.std_error(self.rounds);
+            for (d, e) in e.iter().enumerate() {
+                var += f64::from(*e).powi(2);
+                let y = (0..3)
+                    .map(|c| {
+                        let (i, sign) = projection(d, c);
+                        sign * v.irradiance[i]
+                    })
+                    .sum::<f64>()
+                    / 3.0;
+                signal += y * y;
+            }
+        }
+        ErrorEstimate {
+            relative: if signal > 0.0 {
+                (var / signal).sqrt()
+            } else {
+                0.0
+            },
+            from_spread: self.rounds >= 2,
+        }
+    }
+}
+
+/// A round swapped in.
+#[derive(Debug)]
+pub struct RoundUpdate {
+    /// Rounds combined so far (the preview is round 1).
+    pub rounds: usize,
+    /// Rounds in the schedule.
+    pub of: usize,
+    /// Paths per vertex so far.
+    pub samples_per_vertex: u32,
+    /// The combined grids.
+    pub grids: Vec<BakedGrid>,
+    /// Their estimated error.
+    pub error: ErrorEstimate,
+    /// Seconds the round took.
+    pub seconds: f64,
+    /// Where they were cached, or why not.
+    pub cached: Result<PathBuf, String>,
+}
+
+/// What [`refine`] needs besides the scene.
+#[derive(Clone, Debug)]
+pub struct Refinement {
+    /// The preview's settings (round 0's count and the scene's seed).
+    pub settings: BakeSettings,
+    /// Per-round counts ([`schedule`]).
+    pub rounds: Vec<u32>,
+    /// The preview's cache key.
+    pub key: u64,
+    /// The cache, if any.
+    pub cache_root: Option<PathBuf>,
+}
+
+/// Remaining time of the refinement at the rate of the last round:
+/// `seconds_per_path × paths left` (the running round's share done
+/// subtracted).
+pub fn refinement_eta(
+    seconds_per_path: f64,
+    vertices: u64,
+    rounds_left: &[u32],
+    current_done: f32,
+) -> Option<Duration> {
+    let first = f64::from(*rounds_left.first()?) * f64::from(1.0 - current_done.clamp(0.0, 1.0));
+    let rest: f64 = rounds_left.iter().skip(1).map(|&n| f64::from(n)).sum();
+    let seconds = seconds_per_path * vertices as f64 * (first + rest);
+    (seconds.is_finite() && seconds >= 0.0).then(|| Duration::from_secs_f64(seconds))
+}
+
+/// Runs the rounds after `acc.rounds()` of `plan.rounds`, calling `on_round`
+/// after each with the combined grids (cached as they come). Stops with an
+/// error naming the round on failure or cancel; the rounds already sent
+/// stay valid.
+pub fn refine(
+    scene: &Scene,
+    plan: &Refinement,
+    mut acc: Accumulator,
+    baker: &dyn RoundBaker,
+    progress: &Progress,
+    cancel: &AtomicBool,
+    on_round: &dyn Fn(RoundUpdate),
+) -> Result<Accumulator, String> {
+    let totals = cumulative(&plan.rounds);
+    let threshold = plan.settings.backface_threshold;
+    // The refined entry this run supersedes (the preview's is kept).
+    let mut previous_entry =
+        (acc.rounds() >= 2).then(|| round_key(plan.key, totals[acc.rounds() as usize - 1]));
+    for (r, (&budget, &total)) in plan.rounds.iter().zip(&totals).enumerate() {
+        if r < acc.rounds() as usize {
+            continue;
+        }
+        let settings = BakeSettings {
+            samples_per_vertex: budget,
+            seed: round_seed(plan.settings.seed, r),
+            ..plan.settings
+        };
+        progress.stage(&format!(
+            "refining: round {} of {} ({} → {} paths/vertex)",
+            r + 1,
+            plan.rounds.len(),
+            total - budget,
+            total
+        ));
+        let start = Instant::now();
+        let round = baker
+            .bake_round(scene, &settings, acc.layouts(), progress, cancel)
+            .map_err(|e| format!("refinement round {}: {e}", r + 1))?;
+        acc.add(&round)?;
+        let grids = acc.grids(&plan.settings)?;
+        let key = if r == 0 {
+            plan.key
+        } else {
+            round_key(plan.key, total)
+        };
+        let cached = match &plan.cache_root {
+            Some(root) => {
+                let written = crate::cache::write(root, key, &grids);
+                if written.is_ok()
+                    && r > 0
+                    && let Some(old) = previous_entry.replace(key)
+                {
+                    // Best effort: the older refined entry is superseded.
+                    let _ = std::fs::remove_dir_all(crate::cache::entry_dir(root, old));
+                }
+                written
+            }
+            None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+        };
+        if r > 0 && previous_entry.is_none() {
+            previous_entry = Some(key);
+        }
+        on_round(RoundUpdate {
+            rounds: r + 1,
+            of: plan.rounds.len(),
+            samples_per_vertex: total,
+            grids,
+            error: acc.error(threshold),
+            seconds: start.elapsed().as_secs_f64(),
+            cached,
+        });
+    }
+    Ok(acc)
+}
+
+/// Whether `grids` have the layouts the refinement state `acc` expects.
+pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
+    acc.layouts().len() == grids.len()
+        && acc
+            .layouts()
+            .iter()
+            .zip(grids)
+            .all(|(l, g)| *l == g.layout && g.irradiance.len() == l.vertex_count())
+}
+
+/// The refinement thread as the UI sees it: rounds arrive on a channel as
+/// they finish; the job's own result says how it ended.
+#[derive(Debug)]
+pub struct RefineJob {
+    /// The thread (its result: how the refinement ended).
+    pub job: crate::background::Job<Result<u32, String>>,
+    updates: std::sync::mpsc::Receiver<RoundUpdate>,
+    /// Per-round paths per vertex, the preview first.
+    pub rounds: Vec<u32>,
+    /// Rounds combined in the grids shown.
+    pub rounds_done: usize,
+    /// Grid vertices.
+    pub vertices: u64,
+    /// Seconds per path of the last round (preview or refined), if known.
+    pub seconds_per_path: Option<f64>,
+    /// When the running round started.
+    round_started: Instant,
+}
+
+impl RefineJob {
+    /// Starts refining `scene` from `grids` (the combination of `rounds_done`
+    /// rounds of `plan`) with `baker`; `seconds_per_path` seeds the ETA.
+    pub fn start(
+        scene: std::sync::Arc<Scene>,
+        plan: Refinement,
+        grids: &[BakedGrid],
+        rounds_done: usize,
+        seconds_per_path: Option<f64>,
+        baker: std::sync::Arc<dyn RoundBaker>,
+    ) -> Result<RefineJob, String> {
+        let acc = Accumulator::from_grids(grids, rounds_done as u32);
+        let vertices = acc.vertices.len() as u64;
+        let rounds = plan.rounds.clone();
+        let (sender, updates) = std::sync::mpsc::channel();
+        let job = crate::background::Job::spawn("refine", move |progress, cancel| {
+            let send = |u: RoundUpdate| {
+                // The UI may have closed the scene: nobody to tell.
+                let _ = sender.send(u);
+            };
+            let acc = refine(&scene, &plan, acc, baker.as_ref(), progress, cancel, &send)?;
+            Ok(acc.rounds())
+        })?;
+        Ok(RefineJob {
+            job,
+            updates,
+            rounds,
+            rounds_done,
+            vertices,
+            seconds_per_path,
+            round_started: Instant::now(),
+        })
+    }
+
+    /// The rounds finished since the last call, in order.
+    pub fn take_rounds(&mut self) -> Vec<RoundUpdate> {
+        let updates: Vec<RoundUpdate> = self.updates.try_iter().collect();
+        if let Some(last) = updates.last() {
+            let paths = f64::from(self.rounds.get(last.rounds - 1).copied().unwrap_or(1));
+            self.seconds_per_path = Some(last.seconds / (paths * self.vertices.max(1) as f64));
+            self.rounds_done = last.rounds;
+            self.round_started = Instant::now();
+        }
+        updates
+    }
+
+    /// Remaining time of the running round and of all rounds left.
+    pub fn eta(&self) -> Option<(Duration, Duration)> {
+        let left = self.rounds.get(self.rounds_done..)?;
+        let done = self.job.progress().fraction().unwrap_or(0.0);
+        let elapsed = self.round_started.elapsed().as_secs_f64();
+        let paths = f64::from(*left.first()?) * self.vertices as f64;
+        // The running round's own rate once it has some work done, else the last round's.
+        let rate = if done > 0.05 {
+            elapsed / (f64::from(done) * paths)
+        } else {
+            self.seconds_per_path?
+        };
+        let total = refinement_eta(rate, self.vertices, left, done)?;
+        let round = refinement_eta(rate, self.vertices, &left[..1], done)?;
+        Some((round, total))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    #[test]
+    fn rounds_double_up_to_the_target_and_seeds_differ() {
+        assert_eq!(schedule(256, 4096), [256, 512, 1024, 2048, 256]);
+        assert_eq!(cumulative(&schedule(256, 4096)).last(), Some(&4096));
+        assert_eq!(schedule(16, 16), [16]);
+        assert_eq!(schedule(256, 100), [256]);
+        assert_eq!(schedule(256, 257), [256, 2]);
+        assert_eq!(cumulative(&[4, 8, 16]), [4, 12, 28]);
+        assert_eq!(round_seed(7, 0), 7);
+        let seeds: std::collections::HashSet<u64> = (0..32).map(|r| round_seed(7, r)).collect();
+        assert_eq!(seeds.len(), 32);
+        let mut scene = Scene::default();
+        assert_eq!(
+            refinement_target(&scene),
+            BakeSettings::production().samples_per_vertex
+        );
+        scene.bake.samples_per_vertex = Some(1024);
+        assert_eq!(refinement_target(&scene), 1024);
+    }
+
+    /// A few dozen vertices: a statue in a volume grid over a floor with a
+    /// planar grid, one point light, two bounces.
+    fn small_scene() -> Scene {
+        let text = r#"
+name = "small"
+[bake]
+samples_per_vertex = 112
+max_bounces = 2
+[[object]]
+name = "statue"
+shape = { kind = "statue", triangles = 500, height = 1.0 }
+grid = { kind = "volume", resolution = [3, 4, 3], margin = 0.1 }
+[[object]]
+name = "floor"
+shape = { kind = "quad", size = [3, 3] }
+grid = { kind = "planar", resolution = [4, 4] }
+[[light]]
+kind = "point"
+position = [0, 2, 1]
+intensity = 10
+"#;
+        ivg_scene::scene_file::parse(Path::new("small.toml"), text).unwrap()
+    }
+
+    fn preview(scene: &Scene) -> (BakeSettings, Vec<BakedGrid>) {
+        let settings = BakeSettings {
+            samples_per_vertex: 16,
+            ..BakeSettings::from_config(&scene.bake)
+        };
+        let cancel = AtomicBool::new(false);
+        let baked = ivg_bake::bake(scene, &settings, &|_, _| {}, &cancel).unwrap();
+        (settings, baked.grids)
+    }
+
+    /// Records the budget and seed of every round it bakes (the hook an
+    /// adaptive baker plugs into).
+    struct Recording(Mutex<Vec<(u32, u64)>>);
+
+    impl RoundBaker for Recording {
+        fn bake_round(
+            &self,
+            scene: &Scene,
+            settings: &BakeSettings,
+            layouts: &[GridLayout],
+            progress: &Progress,
+            cancel: &AtomicBool,
+        ) -> Result<RoundSamples, String> {
+            if let Ok(mut calls) = self.0.lock() {
+                calls.push((settings.samples_per_vertex, settings.seed));
+            }
+            FixedCount.bake_round(scene, settings, layouts, progress, cancel)
+        }
+    }
+
+    /// Rounds of 16, 32, 64 paths combine to their sample-weighted mean; the
+    /// error estimated from their spread is within a factor 2 of the error
+    /// measured against a 4096-path bake; each round is cached and the
+    /// older refined entry removed; a second start resumes from the best
+    /// entry and runs only the rounds left.
+    #[test]
+    fn rounds_combine_estimate_their_error_cache_and_resume() {
+        let scene = small_scene();
+        let (settings, grids) = preview(&scene);
+        let root = std::env::temp_dir().join(format!("ivg-refine-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let plan = Refinement {
+            settings,
+            rounds: vec![16, 32, 64],
+            key: 42,
+            cache_root: Some(root.clone()),
+        };
+        let recording = Recording(Mutex::new(Vec::new()));
+        let updates = Mutex::new(Vec::new());
+        let cancel = AtomicBool::new(false);
+        let acc = refine(
+            &scene,
+            &plan,
+            Accumulator::from_grids(&grids, 1),
+            &recording,
+            &Progress::new("t"),
+            &cancel,
+            &|u| updates.lock().unwrap().push(u),
+        )
+        .unwrap();
+        let updates = updates.into_inner().unwrap();
+        assert_eq!(
+            *recording.0.lock().unwrap(),
+            [(32, round_seed(0, 1)), (64, round_seed(0, 2))]
+        );
+        assert_eq!(updates.iter().map(|u| u.rounds).collect::<Vec<_>>(), [2, 3]);
+        assert_eq!(updates[1].samples_per_vertex, 112);
+        assert!(updates.iter().all(|u| u.error.from_spread));
+        assert!(
+            updates[1].error.relative < updates[0].error.relative,
+            "{updates:?}"
+        );
+
+        // The mean is the sample-weighted mean of the three rounds.
+        let layouts = acc.layouts().to_vec();
+        let round = |r: usize, n: u32| {
+            let s = BakeSettings {
+                samples_per_vertex: n,
+                seed: round_seed(0, r),
+                ..settings
+            };
+            FixedCount
+                .bake_round(&scene, &s, &layouts, &Progress::new("t"), &cancel)
+                .unwrap()
+        };
+        let rounds = [round(1, 32), round(2, 64)];
+        let combined = &updates[1].grids;
+        let raw0 = Accumulator::from_grids(&grids, 1);
+        for (t, v) in acc.vertices.iter().enumerate() {
+            for i in [0, 13, 53] {
+                let want = (16.0 * raw0.vertices[t].irradiance[i]
+                    + 32.0 * f64::from(rounds[0].samples[t].irradiance[i])
+                    + 64.0 * f64::from(rounds[1].samples[t].irradiance[i]))
+                    / 112.0;
+                assert!(
+                    (v.irradiance[i] - want).abs() <= 1e-5 * want.abs().max(1e-3),
+                    "{t} {i}"
+                );
+            }
+        }
+        assert_eq!(combined[0].samples_per_vertex, 112);
+
+        // Against a converged bake with its own seed.
+        let reference = {
+            let s = BakeSettings {
+                samples_per_vertex: 4096,
+                seed: 99,
+                ..settings
+            };
+            ivg_bake::bake(&scene, &s, &|_, _| {}, &cancel)
+                .unwrap()
+                .grids
+        };
+        let (mut err, mut signal) = (0.0f64, 0.0f64);
+        for (g, r) in combined.iter().zip(&reference) {
+            for v in 0..g.irradiance.len() {
+                if g.state[v] != ivg_bake::VertexState::Valid {
+                    continue;
+                }
+                for d in 0..6 {
+                    let y = |x: &[f32; FLOATS_PER_VERTEX]| {
+                        (0..3)
+                            .map(|c| {
+                                let (i, sign) = projection(d, c);
+                                sign * f64::from(x[i])
+                            })
+                            .sum::<f64>()
+                            / 3.0
+                    };
+                    let (a, b) = (y(&g.irradiance[v]), y(&r.irradiance[v]));
+                    err += (a - b).powi(2);
+                    signal += a * a;
+                }
+            }
+        }
+        let measured = (err / signal).sqrt();
+        let estimated = updates[1].error.relative;
+        eprintln!(
+            "relative error after 3 rounds: estimated {estimated:.4}, measured {measured:.4}"
+        );
+        assert!(
+            estimated > measured / 2.0 && estimated < measured * 2.0,
+            "estimated {estimated}, measured {measured}"
+        );
+
+        // The cache holds the best refined round only (and no preview entry
+        // here: the preview was baked outside the refinement).
+        let entries: Vec<_> = std::fs::read_dir(&root).unwrap().flatten().collect();
+        assert_eq!(entries.len(), 1, "{entries:?}");
+        let (done, cached) = best_refined(&root, 42, &plan.rounds).unwrap();
+        assert_eq!(done, 3);
+        assert_eq!(cached.len(), combined.len());
+        let resumed = Accumulator::from_grids(&cached, 3);
+        assert!(
+            (resumed.error(settings.backface_threshold).relative / estimated - 1.0).abs() < 0.02
+        );
+
+        // Resuming with one more round runs only that round.
+        let longer = Refinement {
+            rounds: vec![16, 32, 64, 128],
+            ..plan.clone()
+        };
+        let (done, cached) = best_refined(&root, 42, &longer.rounds).unwrap();
+        assert_eq!(done, 3);
+        let recording = Recording(Mutex::new(Vec::new()));
+        let acc = refine(
+            &scene,
+            &longer,
+            Accumulator::from_grids(&cached, done as u32),
+            &recording,
+            &Progress::new("t"),
+            &cancel,
+            &|_| {},
+        )
+        .unwrap();
+        assert_eq!(*recording.0.lock().unwrap(), [(128, round_seed(0, 3))]);
+        assert_eq!(acc.min_paths(), 240);
+        assert_eq!(
+            best_refined(&root, 42, &longer.rounds).map(|b| b.0),
+            Some(4)
+        );
+        let entries = std::fs::read_dir(&root).unwrap().count();
+        assert_eq!(entries, 1, "the round-3 entry was superseded");
+
+        // A cancelled refinement stops with an error naming the round.
+        let stop = AtomicBool::new(true);
+        let r = refine(
+            &scene,
+            &longer,
+            Accumulator::from_grids(&grids, 1),
+            &FixedCount,
+            &Progress::new("t"),
+            &stop,
+            &|_| {},
+        );
+        let e = r.err().unwrap_or_default();
+        assert!(
+            e.contains("round 2") && e.to_lowercase().contains("cancel"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn eta_counts_the_paths_left() {
+        let eta = refinement_eta(1e-3, 10, &[100, 200], 0.5).unwrap();
+        assert!((eta.as_secs_f64() - 1e-3 * 10.0 * 250.0).abs() < 1e-9);
+        assert_eq!(refinement_eta(1e-3, 10, &[], 0.0), None);
+    }
+}
