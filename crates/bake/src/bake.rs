@@ -617,7 +617,12 @@ pub fn finish_bake(
     let total: u64 = grids.iter().map(|g| g.irradiance.len() as u64).sum();
     let mut warnings = Vec::new();
     let emissive = baker.path_tracer().emissive_triangle_count();
-    if scene.lights.is_empty() && emissive == 0 && settings.environment.max_element() <= 0.0 {
+    let environment_map = baker.path_tracer().environment_map();
+    if scene.lights.is_empty()
+        && emissive == 0
+        && settings.environment.max_element() <= 0.0
+        && environment_map.is_none()
+    {
         warnings.push(
             "the scene has no light (no punctual light, no emissive triangle, no environment): \
              every grid is zero"
@@ -652,7 +657,10 @@ pub fn finish_bake(
             grids: reports,
             nan_samples,
             memory_bytes: baker.path_tracer().memory_bytes() + grid_bytes,
-            effects: effects_summary(&scene.lights, emissive, settings.environment),
+            effects: effects_summary(&scene.lights, emissive, settings.environment)
+                + &environment_map.map_or_else(String::new, |e| {
+                    format!("; environment map: {}", e.summary())
+                }),
             warnings,
         },
     }

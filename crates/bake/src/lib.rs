@@ -75,6 +75,7 @@ pub mod bake;
 pub mod basis;
 pub mod budget;
 pub mod checkpoint;
+pub mod environment;
 pub mod error;
 mod exr_canonical;
 pub mod exr_file;

@@ -11,7 +11,11 @@
 //! punctual lights are sampled (light that reaches the vertex after ≥ 1
 //! bounce), emissive triangles are sampled by power and combined with the
 //! cosine-weighted BSDF sample by the power heuristic (β = 2, Veach 1997), and
-//! the environment is found by BSDF sampling only (it is uniform).
+//! the uniform environment is found by BSDF sampling only. An environment
+//! map ([`crate::environment`]) is also sampled at every surface, by
+//! luminance, and combined with the BSDF sample by the same heuristic: its
+//! two hooks are at the miss and after the emitter sample; a scene without
+//! one builds no table and draws no extra random number.
 //!
 //! Conventions:
 //! - Shading uses the geometric normal, facing the incoming ray: simplified
@@ -37,6 +41,7 @@ use std::f32::consts::FRAC_1_PI;
 use glam::{Vec2, Vec3};
 use ivg_scene::{Light, LightKind, Material, Scene};
 
+use crate::environment::EnvironmentSampler;
 use crate::error::{BakeError, Result};
 use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
@@ -114,6 +119,7 @@ pub struct PathTracer<'a> {
     tracer: Tracer,
     shade: Vec<TriShade>,
     emitters: Option<Emitters>,
+    environment: Option<EnvironmentSampler>,
 }
 
 impl<'a> PathTracer<'a> {
@@ -201,7 +207,25 @@ impl<'a> PathTracer<'a> {
             tracer,
             shade,
             emitters,
+            environment: scene
+                .bake
+                .environment_map
+                .clone()
+                .and_then(EnvironmentSampler::new),
         })
+    }
+
+    /// The environment map's sampler, when the scene has a map that is not black.
+    pub fn environment_map(&self) -> Option<&EnvironmentSampler> {
+        self.environment.as_ref()
+    }
+
+    /// Turns the environment map's light sampling on or off (off: found by
+    /// BSDF sampling only, for measuring what importance sampling gains).
+    pub fn set_environment_importance(&mut self, on: bool) {
+        if let Some(e) = &mut self.environment {
+            e.importance = on;
+        }
     }
 
     /// The ray tracer.
@@ -221,6 +245,10 @@ impl<'a> PathTracer<'a> {
             + self.emitters.as_ref().map_or(0, |e| {
                 e.dist.memory_bytes() + e.ids.len() * 4 + e.area_pdf.len() * 4
             })
+            + self
+                .environment
+                .as_ref()
+                .map_or(0, |e| e.memory_bytes() + e.map().memory_bytes())
     }
 
     fn material(&self, g: u32) -> &Material {
@@ -280,6 +308,9 @@ impl<'a> PathTracer<'a> {
             stats.closest_rays += 1;
             let Some(hit) = self.tracer.closest_hit_from(o, d, f32::INFINITY, from) else {
                 radiance += beta * params.environment;
+                if let Some(env) = &self.environment {
+                    radiance += beta * env.radiance(d) * environment_weight(env, bsdf_pdf, d);
+                }
                 break;
             };
             let m = self.material(hit.global);
@@ -334,6 +365,10 @@ impl<'a> PathTracer<'a> {
             }
             if let Some(em) = &self.emitters {
                 radiance += beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
+            }
+            if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
+                radiance +=
+                    beta * brdf * self.sample_environment(env, p, n, hit.global, rng, stats);
             }
             let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
             let cos = nd.dot(n);
@@ -409,6 +444,47 @@ impl<'a> PathTracer<'a> {
         let le = self.emission(g, bary);
         let w = power_heuristic(pl, cos_s * FRAC_1_PI);
         le * (cos_s * w / pl)
+    }
+}
+
+impl PathTracer<'_> {
+    /// One MIS-weighted sample of the environment map at shading point `p`
+    /// (offset) with normal `n`: `Le · cos · w / pdf` (BRDF by the caller).
+    fn sample_environment(
+        &self,
+        env: &EnvironmentSampler,
+        p: Vec3,
+        n: Vec3,
+        from: u32,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
+        let Some(s) = env.sample(rng) else {
+            return Vec3::ZERO;
+        };
+        let cos = n.dot(s.direction);
+        if cos <= 0.0 {
+            return Vec3::ZERO;
+        }
+        stats.shadow_rays += 1;
+        if self
+            .tracer
+            .occluded_from(p, s.direction, f32::INFINITY, Some(from))
+        {
+            return Vec3::ZERO;
+        }
+        s.radiance * (cos * power_heuristic(s.pdf, cos * FRAC_1_PI) / s.pdf)
+    }
+}
+
+/// The MIS weight of the environment map found by a ray in direction `d`:
+/// 1 for the query's own direction (not a BSDF sample) or when the map is
+/// not light-sampled, else the power heuristic of the BSDF pdf against the
+/// map's.
+fn environment_weight(env: &EnvironmentSampler, bsdf_pdf: Option<f32>, d: Vec3) -> f32 {
+    match bsdf_pdf {
+        Some(pb) if env.importance => power_heuristic(pb, env.pdf(d)),
+        _ => 1.0,
     }
 }
 

@@ -35,6 +35,7 @@ pub use camera::Camera;
 pub use default_scene::default_scene;
 pub use error::{Result, SceneError};
 pub use light::{Light, LightKind};
+pub use load::environment::EnvironmentMap;
 pub use load::{FileFormat, load, load_asset};
 pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, TextureId};
 pub use mesh::{Aabb, Mesh, MeshGroup};

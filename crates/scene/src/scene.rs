@@ -214,6 +214,10 @@ pub struct BakeConfig {
     pub seed: Option<u64>,
     /// Uniform environment radiance (linear RGB), zero by default.
     pub environment: Option<Vec3>,
+    /// An equirectangular HDR environment map, added to the uniform
+    /// environment (importance-sampled by the bake). Shared: scenes are
+    /// cloned (simplified copies) and maps are large.
+    pub environment_map: Option<std::sync::Arc<crate::EnvironmentMap>>,
 }
 
 /// One thing in the scene.

@@ -77,6 +77,24 @@ struct BakeToml {
     max_bounces: Option<u32>,
     seed: Option<u64>,
     environment: Option<[f32; 3]>,
+    environment_map: Option<Spanned<EnvironmentMapToml>>,
+}
+
+/// `environment_map = "sky.exr"` or `{ file = "sky.hdr", rotation = 90.0,
+/// intensity = 2.0 }` (rotation in degrees about +Y).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum EnvironmentMapToml {
+    File(PathBuf),
+    Table(EnvironmentMapTable),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentMapTable {
+    file: PathBuf,
+    rotation: Option<f32>,
+    intensity: Option<f32>,
 }
 
 #[derive(Deserialize)]
@@ -222,7 +240,30 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             max_bounces: b.max_bounces,
             seed: b.seed,
             environment: b.environment.map(Vec3::from),
+            environment_map: None,
         };
+        if let Some(m) = &b.environment_map {
+            let (file, rotation, intensity) = match m.get_ref() {
+                EnvironmentMapToml::File(f) => (f.clone(), 0.0, 1.0),
+                EnvironmentMapToml::Table(t) => (
+                    t.file.clone(),
+                    t.rotation.unwrap_or(0.0),
+                    t.intensity.unwrap_or(1.0),
+                ),
+            };
+            let file = ctx.dir.join(file);
+            let map = crate::EnvironmentMap::read(&file, rotation, intensity).map_err(|e| {
+                SceneError::parse(
+                    path,
+                    format!(
+                        "{}, key `bake.environment_map`",
+                        line_col(text, m.span().start)
+                    ),
+                    e.to_string(),
+                )
+            })?;
+            scene.bake.environment_map = Some(std::sync::Arc::new(map));
+        }
         if b.samples_per_vertex == Some(0) {
             return Err(SceneError::parse(
                 path,

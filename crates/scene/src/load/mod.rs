@@ -11,9 +11,12 @@ use std::path::Path;
 use crate::error::{Result, SceneError};
 use crate::scene::{Asset, Scene};
 
+pub mod environment;
 pub mod gltf;
 pub mod obj;
+pub mod openexr;
 pub mod ply;
+pub mod radiance;
 pub mod texture;
 
 /// The file formats ivg reads.

@@ -1,0 +1,136 @@
+//! OpenEXR images as linear RGB, for environment maps: the first valid
+//! layer at its largest resolution level, channels `R`, `G`, `B` (any
+//! sample type; a missing `G`/`B` is an error, `A` and others are ignored).
+//! The data windows the headers declare are checked against the memory
+//! budget ([`crate::budget`]) before any pixel is decoded.
+
+use std::path::Path;
+
+use exr::prelude::*;
+
+use crate::error::{Result, SceneError};
+
+/// Reads `path`: `(width, height, linear RGB texels, top row first)`.
+pub fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+    check_budget(path)?;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| match e {
+            exr::error::Error::Io(source) => SceneError::io(path, source),
+            other => SceneError::invalid(path, format!("not a readable EXR file: {other}")),
+        })?;
+    let layer = image.layer_data;
+    let (w, h) = (layer.size.0, layer.size.1);
+    let channel = |name: &str| -> Result<Vec<f32>> {
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .map(|c| c.sample_data.values_as_f32().collect())
+            .ok_or_else(|| SceneError::parse(path, format!("channel `{name}`"), "missing"))
+    };
+    let (r, g, b) = (channel("R")?, channel("G")?, channel("B")?);
+    let (width, height) = (
+        u32::try_from(w).map_err(|_| SceneError::invalid(path, "wider than 2³² pixels"))?,
+        u32::try_from(h).map_err(|_| SceneError::invalid(path, "taller than 2³² pixels"))?,
+    );
+    Ok((
+        width,
+        height,
+        (0..w * h).map(|i| [r[i], g[i], b[i]]).collect(),
+    ))
+}
+
+fn check_budget(path: &Path) -> Result<()> {
+    let (_, _) = crate::budget::open_regular(path)?;
+    let headers = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| SceneError::invalid(path, format!("not a readable EXR file: {e}")))?
+        .headers;
+    for (i, h) in headers.iter().enumerate() {
+        let (w, ht) = (h.layer_size.0 as u64, h.layer_size.1 as u64);
+        let per_pixel: u64 = h
+            .channels
+            .list
+            .iter()
+            .map(|c| c.sample_type.bytes_per_sample() as u64)
+            .sum::<u64>()
+            + 12;
+        crate::budget::check(
+            path,
+            &format!("layer {i}"),
+            &format!("a data window of {w}×{ht} pixels"),
+            w.saturating_mul(ht).saturating_mul(per_pixel),
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::EnvironmentMap;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("ivg-scene-exr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn write(path: &Path, w: usize, h: usize, f: impl Fn(usize, usize) -> (f32, f32, f32) + Sync) {
+        exr::prelude::write_rgb_file(path, w, h, f).unwrap();
+    }
+
+    #[test]
+    fn maps_read_back_and_hostile_files_are_clear_errors() {
+        let good = temp("sky.exr");
+        write(&good, 8, 4, |x, y| (x as f32, y as f32, 0.25));
+        let m = EnvironmentMap::read(&good, 0.0, 1.0).unwrap();
+        assert_eq!((m.width, m.height), (8, 4));
+        assert_eq!(m.texels[8 * 2 + 3], [3.0, 2.0, 0.25]);
+
+        let nan = temp("nan.exr");
+        write(&nan, 8, 4, |x, y| {
+            if (x, y) == (5, 1) {
+                (f32::NAN, 0.0, 0.0)
+            } else {
+                (1.0, 1.0, 1.0)
+            }
+        });
+        let e = EnvironmentMap::read(&nan, 0.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nan.exr") && e.contains("texel (5, 1)"), "{e}");
+
+        let bytes = std::fs::read(&good).unwrap();
+        let truncated = temp("truncated.exr");
+        std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+        let e = EnvironmentMap::read(&truncated, 0.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("truncated.exr"), "{e}");
+
+        // A header claiming a 1e6 × 1e6 data window, refused before decoding.
+        let tag = b"dataWindow\0box2i\0";
+        let at = bytes.windows(tag.len()).position(|w| w == tag).unwrap() + tag.len() + 4;
+        let mut huge = bytes.clone();
+        huge[at + 8..at + 12].copy_from_slice(&999_999i32.to_le_bytes());
+        huge[at + 12..at + 16].copy_from_slice(&999_999i32.to_le_bytes());
+        let huge_path = temp("huge.exr");
+        std::fs::write(&huge_path, &huge).unwrap();
+        let e = EnvironmentMap::read(&huge_path, 0.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("huge.exr") && e.contains("1000000×1000000") && e.contains("memory limit"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(good.parent().unwrap()).ok();
+    }
+}
