@@ -304,11 +304,18 @@ impl<'a> Baker<'a> {
         let mut back = 0u32;
         let mut nan = 0u64;
         let mut stats = TraceStats::default();
+        // An importance-sampled environment map is also sampled here, MIS
+        // against the sphere's uniform density (see `PathTracer::incoming_with`).
+        let env = self
+            .tracer
+            .environment_map()
+            .is_some_and(|e| e.importance)
+            .then_some((4.0 * std::f32::consts::PI).recip());
         for i in 0..n {
             let w = seq.direction(i);
             let (l, first) = self
                 .tracer
-                .incoming(point, w, &params, &mut rng, &mut stats);
+                .incoming_with(point, w, env, &params, &mut rng, &mut stats);
             if first == FirstHit::Back {
                 back += 1;
             }
@@ -316,19 +323,31 @@ impl<'a> Baker<'a> {
                 nan += 1;
                 continue;
             }
-            let x = l.as_dvec3() * (4.0 * PI);
-            let wd = w.as_dvec3();
-            accumulate_sh(&mut sh_sum, x, wd);
-            for axis in 0..3 {
-                let d = 2 * axis + usize::from(w[axis] < 0.0);
-                let along = wd[axis].abs();
-                for c in 0..3 {
-                    for e in 0..3 {
-                        sum[irradiance_index(d, c, e)] += x[c] * wd[e];
+            // Per-sample values of `I_δ,c · δ`, for the standard error.
+            let mut y = [0.0f64; 18];
+            let mut add = |x: glam::DVec3, wd: glam::DVec3| {
+                accumulate_sh(&mut sh_sum, x, wd);
+                for axis in 0..3 {
+                    let d = 2 * axis + usize::from(wd[axis] < 0.0);
+                    for c in 0..3 {
+                        for e in 0..3 {
+                            sum[irradiance_index(d, c, e)] += x[c] * wd[e];
+                        }
+                        y[d * 3 + c] += x[c] * wd[axis].abs();
                     }
-                    let y = x[c] * along;
-                    sum_sq[d * 3 + c] += y * y;
                 }
+            };
+            add(l.as_dvec3() * (4.0 * PI), w.as_dvec3());
+            if let Some(pdf) = env
+                && let Some((we, le)) = self
+                    .tracer
+                    .sample_environment_at(point, pdf, &mut rng, &mut stats)
+                && le.is_finite()
+            {
+                add(le.as_dvec3(), we.as_dvec3());
+            }
+            for (s, y) in sum_sq.iter_mut().zip(&y) {
+                *s += y * y;
             }
         }
         let nf = f64::from(n);

@@ -294,6 +294,22 @@ impl<'a> PathTracer<'a> {
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> (Vec3, FirstHit) {
+        self.incoming_with(origin, dir, None, params, rng, stats)
+    }
+
+    /// [`PathTracer::incoming`] for a query direction drawn with
+    /// solid-angle density `query_pdf` while the environment map is also
+    /// sampled at the query point ([`PathTracer::sample_environment_at`]):
+    /// the map seen directly is then MIS-weighted against that sample.
+    pub fn incoming_with(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        query_pdf: Option<f32>,
+        params: &PathParams,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> (Vec3, FirstHit) {
         let mut radiance = Vec3::ZERO;
         let mut beta = Vec3::ONE;
         let mut o = origin;
@@ -309,7 +325,8 @@ impl<'a> PathTracer<'a> {
             let Some(hit) = self.tracer.closest_hit_from(o, d, f32::INFINITY, from) else {
                 radiance += beta * params.environment;
                 if let Some(env) = &self.environment {
-                    radiance += beta * env.radiance(d) * environment_weight(env, bsdf_pdf, d);
+                    let pdf = if depth == 0 { query_pdf } else { bsdf_pdf };
+                    radiance += beta * env.radiance(d) * environment_weight(env, pdf, d);
                 }
                 break;
             };
@@ -448,6 +465,33 @@ impl<'a> PathTracer<'a> {
 }
 
 impl PathTracer<'_> {
+    /// At a query point that is not a surface (a grid vertex) whose own
+    /// directions are drawn with density `query_pdf`: one sample of the
+    /// environment map, visible from `origin`, as `(direction, L·w/p)` with
+    /// the power-heuristic weight `w` against the query's density; `None`
+    /// without an importance-sampled map or when the sample is blocked.
+    pub fn sample_environment_at(
+        &self,
+        origin: Vec3,
+        query_pdf: f32,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> Option<(Vec3, Vec3)> {
+        let env = self.environment.as_ref().filter(|e| e.importance)?;
+        let s = env.sample(rng)?;
+        stats.shadow_rays += 1;
+        if self
+            .tracer
+            .occluded_from(origin, s.direction, f32::INFINITY, None)
+        {
+            return None;
+        }
+        Some((
+            s.direction,
+            s.radiance * (power_heuristic(s.pdf, query_pdf) / s.pdf),
+        ))
+    }
+
     /// One MIS-weighted sample of the environment map at shading point `p`
     /// (offset) with normal `n`: `Le · cos · w / pdf` (BRDF by the caller).
     fn sample_environment(

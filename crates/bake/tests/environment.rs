@@ -207,3 +207,38 @@ fn a_scene_without_a_map_builds_nothing_for_it() {
         b.bake_point(Vec3::new(0.0, 0.5, 0.0), 0, 3)
     );
 }
+
+/// A grid vertex in the open sees the sun directly: the map is sampled at
+/// the vertex too (MIS against the uniform sphere samples), so 256 samples
+/// give the sun's irradiance `E` on the upward hemisphere and `ρE` (light
+/// reflected by the floor) on the downward one, each within 4 standard
+/// errors, with relative standard errors under 2% and 10% — sphere samples
+/// alone hit the 0.03 sr sun about once in 400.
+#[test]
+fn a_grid_vertex_in_the_open_gets_the_sun_by_importance_sampling() {
+    let (map, e) = sun_map();
+    let rho = 0.5;
+    let scene = with_map(floor_scene(rho), map);
+    let s = BakeSettings {
+        max_bounces: 1,
+        ..settings(256, Vec3::ZERO)
+    };
+    let baker = Baker::new(&scene, s).unwrap();
+    let v = baker.bake_point(Vec3::new(0.0, 0.05, 0.0), 0, 0);
+    let up = f64::from(comp(&v.irradiance, 2, 0, 1));
+    let down = -f64::from(comp(&v.irradiance, 3, 0, 1));
+    let (se_up, se_down) = (f64::from(v.std_error[2]), f64::from(v.std_error[3]));
+    eprintln!(
+        "vertex: up {up:.2} ± {se_up:.2} (E = {e:.2}), down {down:.2} ± {se_down:.2} (ρE = {:.2})",
+        0.5 * e
+    );
+    assert!((up - e).abs() < 4.0 * se_up + 1e-3 * e, "{up} vs {e}");
+    assert!(
+        (down - f64::from(rho) * e).abs() < 4.0 * se_down + 1e-3 * e,
+        "{down}"
+    );
+    assert!(
+        se_up < 0.02 * e && se_down < 0.1 * f64::from(rho) * e,
+        "σ {se_up}, {se_down} of {e}"
+    );
+}
