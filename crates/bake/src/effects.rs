@@ -66,6 +66,8 @@ pub enum Work {
     },
     /// One light sample of the emissive triangles (with its shadow ray).
     Emissive,
+    /// One light sample of the environment map (with its shadow ray).
+    Environment,
 }
 
 /// Receives a path's contributions and time (module doc).
@@ -117,6 +119,8 @@ pub struct EffectAccount {
     pub punctual_seconds: Vec<f64>,
     /// Seconds of emissive light sampling.
     pub emissive_seconds: f64,
+    /// Seconds of environment-map light sampling.
+    pub environment_seconds: f64,
     /// Seconds of continuation rays per bounce (index = bounce).
     pub bounce_seconds: Vec<f64>,
     /// Seconds of whole paths.
@@ -150,6 +154,7 @@ impl EffectAccount {
             add_at(&mut self.punctual_seconds, i, x);
         }
         self.emissive_seconds += o.emissive_seconds;
+        self.environment_seconds += o.environment_seconds;
         for (i, &x) in o.bounce_seconds.iter().enumerate() {
             add_at(&mut self.bounce_seconds, i, x);
         }
@@ -246,6 +251,7 @@ impl PathAccount for TimedAccount {
                 a.emissive_seconds += s;
                 a.emissive_samples += 1;
             }
+            Work::Environment => a.environment_seconds += s,
         }
     }
 }
@@ -421,16 +427,27 @@ impl EffectPlan {
             status,
             why,
         );
-        let (status, why) = if environment.max_element() > 0.0 {
-            (
-                Status::Simulated,
-                format!(
-                    "uniform {:.4} {:.4} {:.4}",
-                    environment.x, environment.y, environment.z
-                ),
+        let map = scene.bake.environment_map.as_ref().map(|m| {
+            format!(
+                "map {} ({}×{}, rotation {}°, intensity {}), importance-sampled",
+                m.source.display(),
+                m.width,
+                m.height,
+                m.rotation_deg,
+                m.intensity
             )
+        });
+        let uniform = (environment.max_element() > 0.0).then(|| {
+            format!(
+                "uniform {:.4} {:.4} {:.4}",
+                environment.x, environment.y, environment.z
+            )
+        });
+        let parts: Vec<String> = [uniform, map].into_iter().flatten().collect();
+        let (status, why) = if parts.is_empty() {
+            (Status::Off, "environment radiance 0 and no map".into())
         } else {
-            (Status::Off, "environment radiance 0".into())
+            (Status::Simulated, parts.join(" + "))
         };
         push(
             Effect::Environment,
@@ -617,7 +634,7 @@ impl EffectTable {
                     account.punctual_seconds.get(i).copied().unwrap_or(0.0),
                 ),
                 Effect::Emissive => (Source::Emissive, account.emissive_seconds),
-                Effect::Environment => (Source::Environment, 0.0),
+                Effect::Environment => (Source::Environment, account.environment_seconds),
                 _ => continue,
             };
             rows.push(EffectRow {

@@ -80,6 +80,7 @@ pub mod bench;
 pub mod budget;
 pub mod checkpoint;
 pub mod effects;
+pub mod environment;
 pub mod error;
 mod exr_canonical;
 pub mod exr_file;

@@ -11,7 +11,11 @@
 //! punctual lights are sampled (light that reaches the vertex after ≥ 1
 //! bounce), emissive triangles are sampled by power and combined with the
 //! cosine-weighted BSDF sample by the power heuristic (β = 2, Veach 1997), and
-//! the environment is found by BSDF sampling only (it is uniform).
+//! the uniform environment is found by BSDF sampling only. An environment
+//! map ([`crate::environment`]) is also sampled at every surface, by
+//! luminance, and combined with the BSDF sample by the same heuristic: its
+//! two hooks are at the miss and after the emitter sample; a scene without
+//! one builds no table and draws no extra random number.
 //!
 //! Conventions:
 //! - Shading uses the geometric normal, facing the incoming ray: simplified
@@ -38,6 +42,7 @@ use glam::{Vec2, Vec3};
 use ivg_scene::{Light, LightKind, Material, Scene};
 
 use crate::effects::{NoAccount, PathAccount, Source, Work};
+use crate::environment::EnvironmentSampler;
 use crate::error::{BakeError, Result};
 use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
 use crate::stages::{self, Stage};
@@ -118,6 +123,8 @@ pub struct PathTracer<'a> {
     emitters: Option<Emitters>,
     /// Light sources left out as negligible ([`PathTracer::skip_sources`]).
     skipped: Skipped,
+    /// The scene's environment map, importance-sampled (None without one).
+    environment: Option<EnvironmentSampler>,
 }
 
 /// Light sources a path tracer leaves out.
@@ -215,6 +222,11 @@ impl<'a> PathTracer<'a> {
             shade,
             emitters,
             skipped: Skipped::default(),
+            environment: scene
+                .bake
+                .environment_map
+                .clone()
+                .and_then(EnvironmentSampler::new),
         })
     }
 
@@ -228,6 +240,19 @@ impl<'a> PathTracer<'a> {
     /// The emitters, unless they are skipped.
     fn active_emitters(&self) -> Option<&Emitters> {
         self.emitters.as_ref().filter(|_| !self.skipped.emissive)
+    }
+
+    /// The environment map's sampler, when the scene has a map that is not black.
+    pub fn environment_map(&self) -> Option<&EnvironmentSampler> {
+        self.environment.as_ref()
+    }
+
+    /// Turns the environment map's light sampling on or off (off: found by
+    /// BSDF sampling only, for measuring what importance sampling gains).
+    pub fn set_environment_importance(&mut self, on: bool) {
+        if let Some(e) = &mut self.environment {
+            e.importance = on;
+        }
     }
 
     /// The ray tracer.
@@ -247,6 +272,10 @@ impl<'a> PathTracer<'a> {
             + self.emitters.as_ref().map_or(0, |e| {
                 e.dist.memory_bytes() + e.ids.len() * 4 + e.area_pdf.len() * 4
             })
+            + self
+                .environment
+                .as_ref()
+                .map_or(0, |e| e.memory_bytes() + e.map().memory_bytes())
     }
 
     /// Whether `hit` is on a lit side: a front face, or either face of a
@@ -298,16 +327,34 @@ impl<'a> PathTracer<'a> {
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> (Vec3, FirstHit) {
-        self.incoming_accounted(origin, dir, params, rng, stats, &mut NoAccount)
+        self.incoming_accounted(origin, dir, None, params, rng, stats, &mut NoAccount)
     }
 
-    /// [`PathTracer::incoming`], telling `acc` which source and bounce each
-    /// contribution comes from and where the time goes ([`crate::effects`]).
-    /// Same random numbers, same result.
+    /// [`PathTracer::incoming`] for a query direction drawn with
+    /// solid-angle density `query_pdf` while the environment map is also
+    /// sampled at the query point ([`PathTracer::sample_environment_at`]):
+    /// the map seen directly is then MIS-weighted against that sample.
+    pub fn incoming_with(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        query_pdf: Option<f32>,
+        params: &PathParams,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> (Vec3, FirstHit) {
+        self.incoming_accounted(origin, dir, query_pdf, params, rng, stats, &mut NoAccount)
+    }
+
+    /// [`PathTracer::incoming_with`], telling `acc` which source and bounce
+    /// each contribution comes from and where the time goes
+    /// ([`crate::effects`]). Same random numbers, same result.
+    #[allow(clippy::too_many_arguments)]
     pub fn incoming_accounted<A: PathAccount>(
         &self,
         origin: Vec3,
         dir: Vec3,
+        query_pdf: Option<f32>,
         params: &PathParams,
         rng: &mut Rng,
         stats: &mut TraceStats,
@@ -331,6 +378,12 @@ impl<'a> PathTracer<'a> {
             let Some(hit) = found else {
                 radiance += beta * params.environment;
                 acc.light(Source::Environment, depth, beta * params.environment);
+                if let Some(env) = &self.environment {
+                    let pdf = if depth == 0 { query_pdf } else { bsdf_pdf };
+                    let l = beta * env.radiance(d) * environment_weight(env, pdf, d);
+                    radiance += l;
+                    acc.light(Source::Environment, depth, l);
+                }
                 break;
             };
             let m = self.material(hit.global);
@@ -399,6 +452,13 @@ impl<'a> PathTracer<'a> {
                 radiance += l;
                 acc.light(Source::Emissive, depth + 1, l);
             }
+            if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
+                acc.start();
+                let l = beta * brdf * self.sample_environment(env, p, n, hit.global, rng, stats);
+                acc.stop(Work::Environment);
+                radiance += l;
+                acc.light(Source::Environment, depth + 1, l);
+            }
             drop(nee);
             let _sampling = stages::enter(Stage::Sampling);
             let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
@@ -432,7 +492,9 @@ impl<'a> PathTracer<'a> {
     /// environment): if not, the segment after the last bounce is not traced.
     /// A new light source found by hitting or missing must be added here.
     fn found_without_scattering(&self, params: &PathParams) -> bool {
-        self.active_emitters().is_some() || params.environment.max_element() > 0.0
+        self.active_emitters().is_some()
+            || params.environment.max_element() > 0.0
+            || self.environment.is_some()
     }
 
     /// One MIS-weighted light sample of the emissive triangles at shading
@@ -487,6 +549,74 @@ impl<'a> PathTracer<'a> {
         let le = self.emission(g, bary);
         let w = power_heuristic(pl, cos_s * FRAC_1_PI);
         le * (cos_s * w / pl)
+    }
+}
+
+impl PathTracer<'_> {
+    /// At a query point that is not a surface (a grid vertex) whose own
+    /// directions are drawn with density `query_pdf`: one sample of the
+    /// environment map, visible from `origin`, as `(direction, L·w/p)` with
+    /// the power-heuristic weight `w` against the query's density; `None`
+    /// without an importance-sampled map or when the sample is blocked.
+    pub fn sample_environment_at(
+        &self,
+        origin: Vec3,
+        query_pdf: f32,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> Option<(Vec3, Vec3)> {
+        let env = self.environment.as_ref().filter(|e| e.importance)?;
+        let s = env.sample(rng)?;
+        stats.shadow_rays += 1;
+        if self
+            .tracer
+            .occluded_from(origin, s.direction, f32::INFINITY, None)
+        {
+            return None;
+        }
+        Some((
+            s.direction,
+            s.radiance * (power_heuristic(s.pdf, query_pdf) / s.pdf),
+        ))
+    }
+
+    /// One MIS-weighted sample of the environment map at shading point `p`
+    /// (offset) with normal `n`: `Le · cos · w / pdf` (BRDF by the caller).
+    fn sample_environment(
+        &self,
+        env: &EnvironmentSampler,
+        p: Vec3,
+        n: Vec3,
+        from: u32,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
+        let Some(s) = env.sample(rng) else {
+            return Vec3::ZERO;
+        };
+        let cos = n.dot(s.direction);
+        if cos <= 0.0 {
+            return Vec3::ZERO;
+        }
+        stats.shadow_rays += 1;
+        if self
+            .tracer
+            .occluded_from(p, s.direction, f32::INFINITY, Some(from))
+        {
+            return Vec3::ZERO;
+        }
+        s.radiance * (cos * power_heuristic(s.pdf, cos * FRAC_1_PI) / s.pdf)
+    }
+}
+
+/// The MIS weight of the environment map found by a ray in direction `d`:
+/// 1 for the query's own direction (not a BSDF sample) or when the map is
+/// not light-sampled, else the power heuristic of the BSDF pdf against the
+/// map's.
+fn environment_weight(env: &EnvironmentSampler, bsdf_pdf: Option<f32>, d: Vec3) -> f32 {
+    match bsdf_pdf {
+        Some(pb) if env.importance => power_heuristic(pb, env.pdf(d)),
+        _ => 1.0,
     }
 }
 

@@ -115,6 +115,22 @@ impl VertexEstimate {
     }
 
     /// Traces replica number `self.replicas()` of `m` paths and adds it;
+    /// Adds one weighted sample `x` (radiance × 1/pdf) from direction `wd`
+    /// to the sums, and `x·|wd_axis|` to this replica's `along` sums.
+    fn add_sample(&mut self, along: &mut [f64; 18], x: glam::DVec3, wd: glam::DVec3) {
+        accumulate_sh(&mut self.sh_sum, x, wd);
+        for axis in 0..3 {
+            let d = 2 * axis + usize::from(wd[axis] < 0.0);
+            let a = wd[axis].abs();
+            for c in 0..3 {
+                for e in 0..3 {
+                    self.sum[irradiance_index(d, c, e)] += x[c] * wd[e];
+                }
+                along[d * 3 + c] += x[c] * a;
+            }
+        }
+    }
+
     /// `account` sees every path of it.
     pub fn add_replica<A: PathAccount>(
         &mut self,
@@ -127,6 +143,13 @@ impl VertexEstimate {
         let mut rng = replica_rng(at.seed, at.group, at.index, self.replicas);
         let seq = SphereSequence::new(&mut rng);
         let mut along = [0.0f64; 18];
+        // An importance-sampled environment map is also sampled at the
+        // vertex, MIS against the sphere's uniform density
+        // ([`PathTracer::incoming_with`]).
+        let env = tracer
+            .environment_map()
+            .is_some_and(|e| e.importance)
+            .then_some((4.0 * std::f32::consts::PI).recip());
         for i in 0..m {
             let w = {
                 let _s = stages::enter(Stage::Sampling);
@@ -135,7 +158,15 @@ impl VertexEstimate {
             account.begin_path();
             let (l, first) = {
                 let _s = stages::enter(Stage::Shading);
-                tracer.incoming_accounted(at.point, w, params, &mut rng, &mut self.stats, account)
+                tracer.incoming_accounted(
+                    at.point,
+                    w,
+                    env,
+                    params,
+                    &mut rng,
+                    &mut self.stats,
+                    account,
+                )
             };
             account.end_path();
             if first == FirstHit::Back {
@@ -145,18 +176,13 @@ impl VertexEstimate {
                 self.nan += 1;
                 continue;
             }
-            let x = l.as_dvec3() * (4.0 * PI);
-            let wd = w.as_dvec3();
-            accumulate_sh(&mut self.sh_sum, x, wd);
-            for axis in 0..3 {
-                let d = 2 * axis + usize::from(w[axis] < 0.0);
-                let a = wd[axis].abs();
-                for c in 0..3 {
-                    for e in 0..3 {
-                        self.sum[irradiance_index(d, c, e)] += x[c] * wd[e];
-                    }
-                    along[d * 3 + c] += x[c] * a;
-                }
+            self.add_sample(&mut along, l.as_dvec3() * (4.0 * PI), w.as_dvec3());
+            if let Some(pdf) = env
+                && let Some((we, le)) =
+                    tracer.sample_environment_at(at.point, pdf, &mut rng, &mut self.stats)
+                && le.is_finite()
+            {
+                self.add_sample(&mut along, le.as_dvec3(), we.as_dvec3());
             }
         }
         let mf = f64::from(m.max(1));

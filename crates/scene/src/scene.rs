@@ -217,6 +217,10 @@ pub struct BakeConfig {
     /// Relative standard error per grid vertex to sample adaptively to
     /// (`samples_per_vertex` becomes the cap); fixed counts when `None`.
     pub target_error: Option<f32>,
+    /// An equirectangular HDR environment map, added to the uniform
+    /// environment (importance-sampled by the bake). Shared: scenes are
+    /// cloned (simplified copies) and maps are large.
+    pub environment_map: Option<std::sync::Arc<crate::EnvironmentMap>>,
 }
 
 /// One thing in the scene.
