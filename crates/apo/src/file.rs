@@ -41,8 +41,8 @@
 //! see half a file.
 //!
 //! Naming: `ivg detail` writes an object's files as [`detail_file`]
-//! `(dir, object, "apo")` and `(dir, object, "atlas")`; the renderer's
-//! `load_detail` finds them by the same function.
+//! `(dir, object, "apo")` and `(dir, object, "atlas")`; the detail-folder
+//! reader ([`crate::read_detail_folder`]) finds them by the same function.
 
 use std::io::Write;
 use std::path::Path;

@@ -30,7 +30,7 @@ use std::time::Instant;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSet, ProbeSettings, grid_estimates};
 use ivg_bake::adaptive::{AdaptiveSettings, bake_adaptive};
-use ivg_bake::{Bake, BakeSettings, BakedGrid, Basis, Precision, VertexState, bake};
+use ivg_bake::{Bake, BakeSettings, BakedGrid, Basis, Precision, VertexState};
 use ivg_scene::Scene;
 
 struct Args {
@@ -266,9 +266,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             seed: settings.seed + s,
             ..settings
         };
-        fixed
-            .bakes
-            .push(timed(|| bake(&scene, &st, &|_, _| {}, &no_cancel))?);
+        fixed.bakes.push(timed(|| {
+            ivg_bake::bake_with_progress(&scene, &st, &|_, _| {}, &no_cancel)
+        })?);
     }
     let (fixed_noise, _) = replica_noise(&fixed.bakes[0].0.grids);
     let targets: Vec<f64> = if args.targets.is_empty() {
@@ -317,9 +317,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     seed: settings.seed + s,
                     ..settings
                 };
-                control
-                    .bakes
-                    .push(timed(|| bake(&scene, &st, &|_, _| {}, &no_cancel))?);
+                control.bakes.push(timed(|| {
+                    ivg_bake::bake_with_progress(&scene, &st, &|_, _| {}, &no_cancel)
+                })?);
             }
             rows.push(control);
         }

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use ivg_bake::exr_file::{Precision, read_grid, write_grid, write_image};
-use ivg_bake::{BakeSettings, bake, reference::render_reference};
+use ivg_bake::{BakeSettings, reference::render_reference};
 use ivg_scene::{Camera, GridSpec};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -56,7 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             println!("  {}%", pct * 10);
         }
     };
-    let result = bake(&scene, &settings, &progress, &AtomicBool::new(false))?;
+    let result =
+        ivg_bake::bake_with_progress(&scene, &settings, &progress, &AtomicBool::new(false))?;
     let r = &result.report;
     println!(
         "baked in {:.2} s (setup {:.3} s): {} paths, {} rays, {:.2} Mrays/s, {} NaN samples, {:.1} MiB",

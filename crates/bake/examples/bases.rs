@@ -24,8 +24,6 @@
 //! class: axis (`max|n_a| ≥ 0.99`), face diagonal, body diagonal
 //! (`min|n_a| ≥ 0.3`) and, overlapping them, downward (`n_y < −0.3`).
 
-use std::sync::atomic::AtomicBool;
-
 use glam::Vec3;
 use ivg_bake::path::PathParams;
 use ivg_bake::sampling::{Distribution, Rng, cosine_hemisphere, uniform_sphere, uniform_triangle};
@@ -76,7 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..BakeSettings::from_config(&scene.bake)
     };
     let start = std::time::Instant::now();
-    let baked = bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false))?;
+    let baked = bake(&scene, &settings)?;
     println!(
         "{path}: {} grids baked with {paths} paths per vertex in {:.1} s; reference {reference} paths per probe",
         baked.grids.len(),

@@ -50,7 +50,7 @@ fn main() {
     );
     if full {
         let cancel = std::sync::atomic::AtomicBool::new(false);
-        let baked = ivg_bake::bake(&s, &settings, &|_, _| {}, &cancel).unwrap();
+        let baked = ivg_bake::bake_with_progress(&s, &settings, &|_, _| {}, &cancel).unwrap();
         print!("{}", baked.report);
         return;
     }

@@ -14,8 +14,6 @@
 //! chosen). A scene without any grid gets a `RES³` 3D grid (margin 0.05) per
 //! object. Errors are in the basis the renderer draws by default.
 
-use std::sync::atomic::AtomicBool;
-
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
 use ivg_bake::relocation::Relocation;
 use ivg_bake::{BakeSettings, BakedGrid, Basis, Filter, Interpolation, Precision, bake};
@@ -82,8 +80,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..new_settings
     };
     let start = std::time::Instant::now();
-    let old = bake(&scene, &old_settings, &|_, _| {}, &AtomicBool::new(false))?;
-    let new = bake(&scene, &new_settings, &|_, _| {}, &AtomicBool::new(false))?;
+    let old = bake(&scene, &old_settings)?;
+    let new = bake(&scene, &new_settings)?;
     let relocated: usize = new.report.grids.iter().map(|g| g.relocated).sum();
     let vertices: usize = new.report.grids.iter().map(|g| g.vertices).sum();
     let invalid = |b: &ivg_bake::Bake| b.report.grids.iter().map(|g| g.invalid).sum::<usize>();

@@ -438,18 +438,23 @@ impl<'a> Baker<'a> {
     }
 }
 
-/// Bakes every grid the scene's objects ask for. `progress(done, total)` is
-/// called with vertex counts (from worker threads, in no fixed order of
-/// calls, `done` increasing); setting `cancel` stops the bake soon after with
-/// [`BakeError::Cancelled`].
+/// Bakes every grid the scene's objects ask for: the common case, without
+/// progress reports or cancellation ([`bake_with_progress`] has both).
 ///
 /// A scene with no light at all (no punctual light, no emission, no
 /// environment) bakes to zero grids and says so in the report's warnings.
+pub fn bake(scene: &Scene, settings: &BakeSettings) -> Result<Bake> {
+    bake_with_progress(scene, settings, &|_, _| {}, &AtomicBool::new(false))
+}
+
+/// [`bake`], calling `progress(done, total)` with vertex counts (from worker
+/// threads, in no fixed order of calls, `done` increasing); setting `cancel`
+/// stops the bake soon after with [`BakeError::Cancelled`].
 ///
 /// The three steps are public so that a bake can be split (sharded bakes,
 /// checkpoints): [`grid_layouts`], [`bake_vertices`] on any subset of the
 /// vertices, [`assemble_grids`] once every vertex has its sample.
-pub fn bake(
+pub fn bake_with_progress(
     scene: &Scene,
     settings: &BakeSettings,
     progress: &(dyn Fn(u64, u64) + Sync),

@@ -101,7 +101,6 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
 
 #[cfg(test)]
 mod tests {
-    use std::sync::atomic::AtomicBool;
 
     use glam::Vec3;
     use ivg_scene::{DetailSpec, GridSpec, Material, Object, Scene, shapes::quad};
@@ -134,9 +133,7 @@ mod tests {
             environment: Vec3::ONE,
             ..BakeSettings::preview()
         };
-        bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false))
-            .unwrap()
-            .grids
+        bake(&scene, &settings).unwrap().grids
     }
 
     #[test]

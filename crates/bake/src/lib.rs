@@ -28,47 +28,20 @@
 //! error estimator).
 //!
 //! ```
-//! use std::sync::atomic::AtomicBool;
 //! use glam::Vec3;
-//! use ivg_bake::{BakeSettings, bake, exr_file};
-//! use ivg_scene::{DetailSpec, GridSpec, Material, Mesh, Object, Scene};
+//! use ivg_bake::{BakeSettings, Precision, bake, read_grid_folder, write_grid_folder};
+//! use ivg_scene::{GridSpec, Object, Scene, shapes::quad};
 //!
 //! // A floor under a uniform sky, with a small 3D grid above it.
-//! let floor = Mesh {
-//!     name: "floor".into(),
-//!     positions: vec![
-//!         Vec3::new(-1.0, 0.0, 1.0),
-//!         Vec3::new(1.0, 0.0, 1.0),
-//!         Vec3::new(1.0, 0.0, -1.0),
-//!         Vec3::new(-1.0, 0.0, -1.0),
-//!     ],
-//!     triangles: vec![[0, 1, 2], [0, 2, 3]],
-//!     material_ids: vec![0, 0],
-//!     ..Mesh::default()
-//! };
-//! let scene = Scene {
-//!     objects: vec![Object {
-//!         name: "floor".into(),
-//!         source: None,
-//!         mesh: floor,
-//!         grid: Some(GridSpec::Volume { resolution: [3, 2, 3], margin: 0.5 }),
-//!         detail: DetailSpec::default(),
-//!         simplify: None,
-//!     }],
-//!     materials: vec![Material::default()],
-//!     ..Scene::default()
-//! };
-//! let settings = BakeSettings {
-//!     samples_per_vertex: 64,
-//!     environment: Vec3::ONE,
-//!     ..BakeSettings::preview()
-//! };
-//! let baked = bake(&scene, &settings, &|done, total| assert!(done <= total), &AtomicBool::new(false))?;
+//! let floor = Object::new(quad("floor", 2.0, 2.0))
+//!     .with_grid(GridSpec::Volume { resolution: [3, 2, 3], margin: 0.5 });
+//! let scene = Scene { objects: vec![floor], materials: vec![Default::default()], ..Scene::default() };
+//! let settings = BakeSettings { samples_per_vertex: 64, environment: Vec3::ONE, ..BakeSettings::preview() };
+//! let baked = bake(&scene, &settings)?;
 //! println!("{}: {:.0} rays/s", baked.report.effects, baked.report.rays_per_second);
-//!
-//! let path = std::env::temp_dir().join("ivg-doc-floor.exr");
-//! exr_file::write_grid(&path, &baked.grids[0], exr_file::Precision::F32)?;
-//! assert_eq!(exr_file::read_grid(&path)?, baked.grids[0]);
+//! let dir = std::env::temp_dir().join("ivg-doc-floor");
+//! write_grid_folder(&dir, &baked.grids, Precision::F32, scene.origin)?;
+//! assert_eq!(read_grid_folder(&dir, scene.origin)?, baked.grids);
 //! # Ok::<(), ivg_bake::BakeError>(())
 //! ```
 
@@ -99,7 +72,7 @@ pub mod trace;
 
 pub use bake::{
     Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
-    assemble_grids, bake, bake_vertices, finish_bake, grid_layouts,
+    assemble_grids, bake, bake_vertices, bake_with_progress, finish_bake, grid_layouts,
 };
 pub use basis::Basis;
 pub use error::{BakeError, Result};

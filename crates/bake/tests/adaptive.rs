@@ -426,7 +426,7 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     assert_eq!(status(&plan, Effect::ShadowPass), Status::Simulated);
     assert_eq!(status(&plan, Effect::ApoDetail), Status::Absent);
     assert_eq!(status(&plan, Effect::AtlasDetail), Status::Absent);
-    let out = bake(&spot_scene, &s, &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&spot_scene, &s).unwrap();
     assert_eq!(out.report.plan, plan);
     let baker = Baker::new(&spot_scene, s).unwrap();
     assert_eq!(baker.path_tracer().emissive_triangle_count(), 0);
@@ -503,7 +503,7 @@ fn measured_shares_add_up_and_point_at_the_light() {
     let mut second = point_light(Vec3::new(0.5, 1.0, 0.5), 1.0);
     second.name = "second".into();
     scene.lights.push(second);
-    let out = bake(&scene, &settings(256, 2), &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&scene, &settings(256, 2)).unwrap();
     let table = out.report.effect_table.as_ref().unwrap();
     let (sources, bounces): (Vec<_>, Vec<_>) = table
         .rows

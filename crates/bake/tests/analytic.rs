@@ -7,7 +7,6 @@
 mod common;
 
 use std::f32::consts::PI;
-use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
@@ -117,7 +116,7 @@ fn closed_emissive_enclosure_gives_le_over_one_minus_rho() {
         Vec::new(),
     );
     let s = settings(1024, 1000, Vec3::ZERO);
-    let out = bake(&scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let out = bake(&scene, &s).unwrap();
     assert!(
         out.report.effects.contains("emissive triangles: 192"),
         "{}",
@@ -270,13 +269,7 @@ fn planar_grid_over_a_textured_floor_under_a_uniform_sky() {
     );
     s.textures.push(texture);
     let n = 2048;
-    let out = bake(
-        &s,
-        &settings(n, 3, sky),
-        &|_, _| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let out = bake(&s, &settings(n, 3, sky)).unwrap();
     let g = &out.grids[0];
     // The floor's box is 1 deep, so its top face is the plane; cells are 1 × 1.
     assert!((g.layout.offset - 0.25).abs() < 1e-6);

@@ -12,7 +12,6 @@
 mod mutate;
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use ivg_bake::{BakeSettings, Precision};
 
@@ -35,7 +34,7 @@ grid = { kind = "planar", resolution = [3, 2] }
         samples_per_vertex: 16,
         ..BakeSettings::preview()
     };
-    let bake = ivg_bake::bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let bake = ivg_bake::bake(&scene, &settings).unwrap();
     [Precision::F16, Precision::F32]
         .into_iter()
         .map(|p| {

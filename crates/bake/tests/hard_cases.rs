@@ -10,7 +10,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
 use ivg_bake::grid::irradiance_index;
@@ -344,7 +343,7 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
         CEILING.replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
     );
     let s = scene(&text);
-    let baked = ivg_bake::bake(&s, &settings(64, 1), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let baked = ivg_bake::bake(&s, &settings(64, 1)).unwrap();
     let grid = &baked.grids[0];
     let dir = temp_dir("f16");
     let path = dir.join("floor.exr");
@@ -491,7 +490,7 @@ translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300]
         ));
     }
     let s = scene(&text);
-    let e = match ivg_bake::bake(&s, &settings(16, 1), &|_, _| {}, &AtomicBool::new(false)) {
+    let e = match ivg_bake::bake(&s, &settings(16, 1)) {
         Ok(_) => panic!("the bake ran"),
         Err(e) => e.to_string(),
     };
@@ -608,8 +607,7 @@ fn translation_to_survey_coordinates_changes_nothing() {
     assert_eq!(at_origin.origin, glam::DVec3::ZERO);
     assert!((far.origin - SURVEY).length() < 1.0, "{}", far.origin);
     let s = settings(384, 2);
-    let run =
-        |scene: &Scene| ivg_bake::bake(scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let run = |scene: &Scene| ivg_bake::bake(scene, &s).unwrap();
     let (mut best_a, mut best_b) = (f64::INFINITY, f64::INFINITY);
     let (mut a, mut b) = (None, None);
     for _ in 0..3 {
@@ -761,8 +759,7 @@ intensity = {intensity}
 fn a_room_in_millimetres_bakes_the_grids_of_the_room_in_metres() {
     let (m, mm) = (scaled_room(1.0), scaled_room(1000.0));
     let s = settings(256, 3);
-    let run =
-        |scene: &Scene| ivg_bake::bake(scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let run = |scene: &Scene| ivg_bake::bake(scene, &s).unwrap();
     let (a, b) = (run(&m), run(&mm));
     let (ra, rb) = (a.report.rays as f64, b.report.rays as f64);
     println!("rays: {ra} in metres, {rb} in millimetres");

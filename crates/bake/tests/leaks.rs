@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-
 use common::*;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
@@ -183,13 +181,13 @@ fn box_side_faces_match_the_reference_with_relocation_and_geometry_aware_weights
         seed: 5,
         ..BakeSettings::preview()
     };
-    let new = bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let new = bake(&scene, &settings).unwrap();
     let old_settings = BakeSettings {
         relocation: ivg_bake::relocation::Relocation::OFF,
         interpolation: Interpolation::TRILINEAR,
         ..settings
     };
-    let old = bake(&scene, &old_settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let old = bake(&scene, &old_settings).unwrap();
     assert!(new.report.grids[0].relocated > 0, "{}", new.report);
     // Every vertex on the box's surface was baked just outside it (27 less
     // the centre, inside, and the 9 on the floor, which must not move up
@@ -243,10 +241,7 @@ fn an_all_invalid_neighbourhood_reads_the_stored_values_as_documented() {
         environment: Vec3::ONE,
         ..BakeSettings::preview()
     };
-    let mut g = bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false))
-        .unwrap()
-        .grids
-        .remove(0);
+    let mut g = bake(&scene, &settings).unwrap().grids.remove(0);
     g.state.fill(VertexState::Unassigned);
     let p = Vec3::new(0.25, 0.2, 0.0);
     let aware = g

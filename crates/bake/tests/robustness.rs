@@ -119,13 +119,7 @@ fn closed_room_lit_from_outside_bakes_exactly_zero() {
         vec![diffuse(Vec3::splat(0.8))],
         vec![point_light(Vec3::new(3.0, 3.5, 2.5), 500.0), sun],
     );
-    let out = bake(
-        &scene,
-        &settings(512, 8, Vec3::splat(5.0)),
-        &|_, _| {},
-        &no_cancel(),
-    )
-    .unwrap();
+    let out = bake(&scene, &settings(512, 8, Vec3::splat(5.0))).unwrap();
     let g = &out.grids[0];
     assert_eq!(g.irradiance.len(), 125);
     for (v, values) in g.irradiance.iter().enumerate() {
@@ -157,19 +151,13 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
         relocation: ivg_bake::relocation::Relocation::OFF,
         ..settings(64, 2, Vec3::ONE)
     };
-    let out = bake(&solid, &s, &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&solid, &s).unwrap();
     let g = &out.grids[0];
     let r = &out.report.grids[0];
     assert_eq!((r.invalid, r.filled, r.unassigned), (27, 27, 0));
     // With relocation (the default) the inside vertices within half a cell
     // of a face are baked just outside it: fewer stay invalid.
-    let moved = bake(
-        &solid,
-        &settings(64, 2, Vec3::ONE),
-        &|_, _| {},
-        &no_cancel(),
-    )
-    .unwrap();
+    let moved = bake(&solid, &settings(64, 2, Vec3::ONE)).unwrap();
     let m = &moved.report.grids[0];
     assert!(
         m.relocated > 0 && m.invalid < 27 && m.unassigned == 0,
@@ -227,7 +215,7 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
         vec![diffuse(Vec3::splat(0.5))],
         Vec::new(),
     );
-    let out = bake(&enclosed, &s, &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&enclosed, &s).unwrap();
     assert_eq!(out.report.grids[0].unassigned, 27);
     assert!(
         out.grids[0]
@@ -291,7 +279,7 @@ fn same_seed_is_bit_identical_with_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| bake(&scene, &s, &|_, _| {}, &no_cancel()).unwrap())
+        pool.install(|| bake(&scene, &s).unwrap())
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.grids, b.grids);
@@ -302,13 +290,7 @@ fn same_seed_is_bit_identical_with_one_and_two_threads() {
         "{}",
         a.report.effects
     );
-    let c = bake(
-        &scene,
-        &BakeSettings { seed: 100, ..s },
-        &|_, _| {},
-        &no_cancel(),
-    )
-    .unwrap();
+    let c = bake(&scene, &BakeSettings { seed: 100, ..s }).unwrap();
     assert_ne!(a.grids[0].irradiance, c.grids[0].irradiance);
 }
 
@@ -326,7 +308,7 @@ fn standard_error_shrinks_as_one_over_sqrt_n() {
         Vec::new(),
     );
     let mean_se = |n| {
-        let out = bake(&scene, &settings(n, 4, Vec3::ONE), &|_, _| {}, &no_cancel()).unwrap();
+        let out = bake(&scene, &settings(n, 4, Vec3::ONE)).unwrap();
         out.report.grids[0].mean_std_error
     };
     let (a, b) = (mean_se(64), mean_se(1024));
@@ -347,7 +329,7 @@ fn progress_reaches_the_total_and_cancel_stops() {
     let s = settings(16, 2, Vec3::ZERO);
     let last = AtomicU64::new(0);
     let total = AtomicU64::new(0);
-    bake(
+    ivg_bake::bake_with_progress(
         &scene,
         &s,
         &|d, t| {
@@ -361,7 +343,7 @@ fn progress_reaches_the_total_and_cancel_stops() {
     assert_eq!(last.load(Ordering::Relaxed), 48);
     let cancel = AtomicBool::new(true);
     assert!(matches!(
-        bake(&scene, &s, &|_, _| {}, &cancel),
+        ivg_bake::bake_with_progress(&scene, &s, &|_, _| {}, &cancel),
         Err(BakeError::Cancelled)
     ));
 }
@@ -384,8 +366,6 @@ fn bad_input_gives_clear_errors_or_documented_results() {
                 margin: 0.1,
             }),
             &s,
-            &|_, _| {},
-            &no_cancel(),
         )
         .unwrap_err()
         .to_string();
@@ -397,7 +377,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     });
     empty.objects[0].mesh.triangles.clear();
     empty.objects[0].mesh.material_ids.clear();
-    let e = bake(&empty, &s, &|_, _| {}, &no_cancel()).unwrap_err();
+    let e = bake(&empty, &s).unwrap_err();
     assert!(matches!(e, BakeError::EmptyMesh { .. }), "{e}");
     assert!(e.to_string().contains("statue"));
 
@@ -410,8 +390,6 @@ fn bad_input_gives_clear_errors_or_documented_results() {
             samples_per_vertex: 1,
             ..s
         },
-        &|_, _| {},
-        &no_cancel(),
     )
     .unwrap_err();
     assert!(e.to_string().contains("samples_per_vertex"), "{e}");
@@ -423,8 +401,6 @@ fn bad_input_gives_clear_errors_or_documented_results() {
             margin: 0.5,
         }),
         &settings(8, 2, Vec3::ZERO),
-        &|_, _| {},
-        &no_cancel(),
     )
     .unwrap();
     assert!(
@@ -448,7 +424,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     lit.objects[0].mesh = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 1, true);
     lit.lights.push(point_light(Vec3::ZERO, 10.0));
     lit.lights.push(point_light(Vec3::new(1.0, 1.0, 1.0), 10.0)); // on a corner of the walls
-    let out = bake(&lit, &settings(64, 3, Vec3::ZERO), &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&lit, &settings(64, 3, Vec3::ZERO)).unwrap();
     assert_eq!(out.report.nan_samples, 0);
     assert!(
         out.grids[0]
@@ -463,9 +439,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
         margin: 0.1,
     });
     broken.materials[0].base_color_texture = Some(3);
-    let e = bake(&broken, &s, &|_, _| {}, &no_cancel())
-        .unwrap_err()
-        .to_string();
+    let e = bake(&broken, &s).unwrap_err().to_string();
     assert!(e.contains("texture 3"), "{e}");
     // No object asks for a grid: nothing to bake, said in the report.
     let none = scene(
@@ -475,7 +449,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     );
     let out = Baker::new(&none, s)
         .map(|_| ())
-        .and_then(|_| bake(&none, &s, &|_, _| {}, &no_cancel()).map(|b| b.grids.len()));
+        .and_then(|_| bake(&none, &s).map(|b| b.grids.len()));
     assert_eq!(out.unwrap(), 0);
 }
 
@@ -497,7 +471,7 @@ fn nan_samples_are_counted_and_never_reach_a_grid_or_file() {
         vec![diffuse(Vec3::new(f32::NAN, 0.5, 0.5))],
         Vec::new(),
     );
-    let out = bake(&s, &settings(64, 2, Vec3::ONE), &|_, _| {}, &no_cancel()).unwrap();
+    let out = bake(&s, &settings(64, 2, Vec3::ONE)).unwrap();
     assert!(out.report.nan_samples > 0);
     assert!(out.report.warnings.iter().any(|w| w.contains("NaN")));
     assert!(

@@ -93,7 +93,7 @@ fn exr_bytes(grid: &ivg_bake::BakedGrid, dir: &Path, name: &str) -> Vec<u8> {
 #[test]
 fn three_merged_shards_equal_one_bake_byte_for_byte() {
     let (scene, s) = (room(), settings());
-    let whole = bake(&scene, &s, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let whole = bake(&scene, &s).unwrap();
     assert!(
         whole.report.grids[0].filled > 0,
         "the fill must matter here"

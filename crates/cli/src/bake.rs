@@ -348,5 +348,7 @@ pub fn bake_with_progress_bar(
     scene: &ivg_scene::Scene,
     settings: &BakeSettings,
 ) -> Result<ivg_bake::Bake> {
-    with_progress_bar(|progress| ivg_bake::bake(scene, settings, progress, &AtomicBool::new(false)))
+    with_progress_bar(|progress| {
+        ivg_bake::bake_with_progress(scene, settings, progress, &AtomicBool::new(false))
+    })
 }

@@ -204,7 +204,7 @@ fn render(
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
     let mut modes = vec![("direct", LightMode::Direct)];
     if let Some(dir) = &grids {
-        renderer.load_grids(dir)?;
+        crate::render::attach_grid_folder(&mut renderer, dir)?;
         modes.push(("indirect", LightMode::Indirect));
         modes.push(("both", LightMode::Both));
     }
@@ -286,7 +286,7 @@ fn bases(
     frames: u32,
 ) -> Result<()> {
     use ivg_render::{LightMode, RenderOptions};
-    let grids = ivg_render::grid::read_grid_dir(dir)?;
+    let grids = ivg_bake::read_grid_folder(dir, renderer.scene_origin())?;
     let options = RenderOptions {
         light: LightMode::Indirect,
         ..RenderOptions::default()

@@ -35,7 +35,7 @@ pub fn detail_renderer(
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, drawn, RendererSettings::default())?;
     renderer.set_grid_basis(basis);
     if let Some(dir) = grids {
-        renderer.load_grids(dir)?;
+        attach_grid_folder(&mut renderer, dir)?;
     }
     if detail.needs_structures() {
         let Some(dir) = detail_dir else {
@@ -44,7 +44,7 @@ pub fn detail_renderer(
                 detail.name()
             );
         };
-        renderer.load_detail(dir)?;
+        attach_detail_folder(&mut renderer, dir)?;
         if renderer.detail_objects(detail.detail_mode()).is_empty() {
             bail!(
                 "{}: no object of `{}` has a .{} file there (run `ivg detail` on a scene whose objects ask for `{}`)",
@@ -56,6 +56,42 @@ pub fn detail_renderer(
         }
     }
     Ok(renderer)
+}
+
+/// Reads the grid folder `dir` ([`ivg_bake::read_grid_folder`]) into the
+/// frame of the renderer's scene and attaches its grids.
+pub fn attach_grid_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
+    let grids = ivg_bake::read_grid_folder(dir, renderer.scene_origin())?;
+    renderer.set_grids(&grids)?;
+    Ok(())
+}
+
+/// Reads the renderer's objects' structures from the detail folder `dir`
+/// ([`ivg_apo::read_detail_folder`]) and attaches them; a folder with none
+/// for any object is an error naming the objects.
+pub fn attach_detail_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
+    let names: Vec<String> = renderer
+        .object_names()
+        .into_iter()
+        .map(String::from)
+        .collect();
+    let found = ivg_apo::read_detail_folder(dir, names.iter().map(String::as_str))?;
+    let mut attached = 0;
+    for f in found
+        .iter()
+        .filter(|f| f.apo.is_some() || f.atlas.is_some())
+    {
+        renderer.set_detail(&f.object, f.apo.as_ref(), f.atlas.as_ref())?;
+        attached += 1;
+    }
+    if attached == 0 {
+        bail!(
+            "{}: no .apo or .atlas file for any object of the scene (objects: {})",
+            dir.display(),
+            names.join(", ")
+        );
+    }
+    Ok(())
 }
 
 /// Which light to draw.

@@ -10,8 +10,6 @@
 //! of indirect light only and of direct + indirect, alternating the two
 //! filters twice (ABAB) so drift on a shared machine shows.
 
-use std::sync::atomic::AtomicBool;
-
 use ivg_bake::{BakeSettings, BakedGrid, Interpolation, bake};
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::GridSpec;
@@ -53,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         samples_per_vertex: paths,
         ..BakeSettings::from_config(&scene.bake)
     };
-    let baked = bake(&scene, &settings, &|_, _| {}, &AtomicBool::new(false))?;
+    let baked = bake(&scene, &settings)?;
     // The scene's first camera, else the Cornell box's front view.
     let camera = scene.cameras.first().cloned().unwrap_or_else(|| {
         ivg_scene::Camera::look_at(

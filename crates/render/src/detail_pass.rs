@@ -42,8 +42,6 @@
 //! creates it. Normal maps are not combined with detail: the detail normal
 //! replaces the interpolated one.
 
-use std::path::Path;
-
 use ivg_apo::{Apo, Atlas};
 use wgpu::util::DeviceExt;
 
@@ -338,67 +336,4 @@ pub fn inputs_bind_group(
         layout,
         entries: &entries,
     })
-}
-
-/// The detail files of one object, as read by [`read_detail_dir`].
-#[derive(Clone, Debug)]
-pub struct DetailFiles {
-    /// The object's name.
-    pub object: String,
-    /// Its `.apo` file.
-    pub apo: Option<Apo>,
-    /// Its `.atlas` file.
-    pub atlas: Option<Atlas>,
-}
-
-/// Reads `<dir>/<object>.apo` and `<dir>/<object>.atlas`
-/// ([`ivg_apo::detail_file`]) for each of `objects`, where present. A
-/// missing folder, a folder with none of these files, or a file that does
-/// not read ([`RenderError::DetailRead`], naming the file) is an error.
-pub fn read_detail_dir<'a>(
-    dir: &Path,
-    objects: impl Iterator<Item = &'a str>,
-) -> Result<Vec<DetailFiles>> {
-    let file_error = |path: &Path, message: String| RenderError::DetailFile {
-        path: path.to_path_buf(),
-        message,
-    };
-    if !dir.is_dir() {
-        return Err(file_error(
-            dir,
-            "no such folder (write one with `ivg detail SCENE -o DIR`)".into(),
-        ));
-    }
-    let mut out = Vec::new();
-    let mut names = Vec::new();
-    for object in objects {
-        names.push(object.to_string());
-        let apo_path = ivg_apo::detail_file(dir, object, "apo");
-        let atlas_path = ivg_apo::detail_file(dir, object, "atlas");
-        let apo = apo_path
-            .is_file()
-            .then(|| ivg_apo::read_apo(&apo_path))
-            .transpose()?;
-        let atlas = atlas_path
-            .is_file()
-            .then(|| ivg_apo::read_atlas(&atlas_path))
-            .transpose()?;
-        if apo.is_some() || atlas.is_some() {
-            out.push(DetailFiles {
-                object: object.to_string(),
-                apo,
-                atlas,
-            });
-        }
-    }
-    if out.is_empty() {
-        return Err(file_error(
-            dir,
-            format!(
-                "no .apo or .atlas file for any object of the scene (objects: {})",
-                names.join(", ")
-            ),
-        ));
-    }
-    Ok(out)
 }

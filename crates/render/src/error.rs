@@ -49,28 +49,12 @@ pub enum RenderError {
         /// What was expected.
         message: String,
     },
-    /// A grid file or folder that cannot be read.
-    #[error("grid file {path}: {message}")]
-    GridFile {
-        /// The file or folder.
-        path: PathBuf,
-        /// Why.
-        message: String,
-    },
     /// An APO or atlas that does not fit the object it is given to.
     #[error("detail of object `{object}`: {message}")]
     Detail {
         /// The object.
         object: String,
         /// What was expected.
-        message: String,
-    },
-    /// A detail folder that cannot be used.
-    #[error("detail folder {path}: {message}")]
-    DetailFile {
-        /// The folder.
-        path: PathBuf,
-        /// Why.
         message: String,
     },
     /// An `.apo` or `.atlas` file that does not read (the message names it).

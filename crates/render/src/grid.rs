@@ -87,8 +87,6 @@
 //! `HAS_GRIDS = false` and samples nothing). Unassigned vertices
 //! ([`ivg_bake::VertexState::Unassigned`]) hold zeros, as in the bake.
 
-use std::path::Path;
-
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
@@ -477,48 +475,6 @@ enum Taps {
 /// (packs the grid first; keep a [`CpuGrid`] for many lookups).
 pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Vec3> {
     Ok(CpuGrid::new(grid)?.reconstruct(point, normal))
-}
-
-/// Reads every `*.exr` grid file in `dir` (sorted by file name), for a
-/// scene whose origin is zero ([`read_grid_dir_in`]).
-pub fn read_grid_dir(dir: &Path) -> Result<Vec<BakedGrid>> {
-    read_grid_dir_in(dir, glam::DVec3::ZERO)
-}
-
-/// Reads every `*.exr` grid file in `dir` (sorted by file name) into the
-/// frame of a scene whose origin is `scene_origin`: each layout moves by the
-/// file's recorded scene origin minus this one, in f64 (zero when the grids
-/// were baked for this scene; older files record origin 0).
-pub fn read_grid_dir_in(dir: &Path, scene_origin: glam::DVec3) -> Result<Vec<BakedGrid>> {
-    let file_error = |path: &Path, message: String| RenderError::GridFile {
-        path: path.to_path_buf(),
-        message,
-    };
-    let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e.to_string()))?;
-    let mut paths = Vec::new();
-    for entry in entries {
-        let path = entry.map_err(|e| file_error(dir, e.to_string()))?.path();
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-        {
-            paths.push(path);
-        }
-    }
-    paths.sort();
-    if paths.is_empty() {
-        return Err(file_error(dir, "no .exr grid files in this folder".into()));
-    }
-    paths
-        .iter()
-        .map(|p| {
-            let (mut grid, origin) =
-                ivg_bake::read_grid_with_origin(p).map_err(|e| file_error(p, e.to_string()))?;
-            let l = &mut grid.layout;
-            l.origin = (l.origin.as_dvec3() + (origin - scene_origin)).as_vec3();
-            Ok(grid)
-        })
-        .collect()
 }
 
 /// The grid's bindings 0..2 (group 3 of the direct pass, shared with

@@ -8,10 +8,11 @@
 //! normal maps ([`material`]), and one display transform — exposure, tone
 //! map, sRGB — for every target ([`tonemap`]), and indirect light from the
 //! baked irradiance-vector grids ([`grid`], attached with
-//! [`Renderer::set_grids`] or [`Renderer::load_grids`]), and normal detail
-//! from each object's APO or atlas ([`detail_pass`], attached with
-//! [`Renderer::set_detail`] or [`Renderer::load_detail`], drawn when
-//! [`RenderOptions::detail`] asks for it).
+//! [`Renderer::set_grids`]), and normal detail from each object's APO or
+//! atlas ([`detail_pass`], attached with [`Renderer::set_detail`], drawn
+//! when [`RenderOptions::detail`] asks for it). The renderer takes
+//! structures, not files: grid and detail folders are read by their
+//! owners, [`ivg_bake::read_grid_folder`] and [`ivg_apo::read_detail_folder`].
 //!
 //! A frame is: the shadow pass (only when a light casts a shadow and the
 //! lights changed), the direct pass into an `Rgba16Float` HDR target, and the

@@ -1,7 +1,5 @@
 //! [`Renderer`]: a scene uploaded to a device, drawn into any texture view.
 
-use std::path::Path;
-
 use glam::Vec3;
 use ivg_bake::{BakedGrid, Basis, GridKind};
 use ivg_scene::{Aabb, Camera, GridSpec, Light, Scene};
@@ -549,26 +547,6 @@ impl Renderer {
         Ok((m, detail))
     }
 
-    /// Reads the `.apo` and `.atlas` files `ivg detail` wrote into `dir`
-    /// (`<object>.apo`, `<object>.atlas`, [`ivg_apo::detail_file`]) for the
-    /// objects of this renderer and attaches them with
-    /// [`Renderer::set_detail`]. A missing folder, one with no file for any
-    /// object, an unreadable file or one that does not match its object is
-    /// an error that leaves the attached detail unchanged; objects with no
-    /// file keep theirs.
-    pub fn load_detail(&mut self, dir: &Path) -> Result<()> {
-        let found = detail_pass::read_detail_dir(dir, self.meshes.iter().map(|m| m.name.as_str()))?;
-        let uploaded = found
-            .iter()
-            .map(|f| self.upload_detail(&f.object, f.apo.as_ref(), f.atlas.as_ref()))
-            .collect::<Result<Vec<_>>>()?;
-        for (m, detail) in uploaded {
-            self.details[m] = detail;
-            self.rebuild_inputs(m);
-        }
-        Ok(())
-    }
-
     /// Names of the objects that have the structure `mode` draws with.
     pub fn detail_objects(&self, mode: DetailMode) -> Vec<&str> {
         self.meshes
@@ -622,11 +600,15 @@ impl Renderer {
         self.meshes.iter().map(|m| m.triangle_order.len()).sum()
     }
 
-    /// Reads every `*.exr` grid file in `dir` into the scene's frame
-    /// ([`grid::read_grid_dir_in`]) and attaches them with [`Renderer::set_grids`].
-    pub fn load_grids(&mut self, dir: &Path) -> Result<()> {
-        let grids = grid::read_grid_dir_in(dir, self.scene_origin)?;
-        self.set_grids(&grids)
+    /// The world origin of the scene this renderer draws (survey frame):
+    /// what grid folders are read into ([`ivg_bake::read_grid_folder`]).
+    pub fn scene_origin(&self) -> glam::DVec3 {
+        self.scene_origin
+    }
+
+    /// The names of the objects drawn, in scene order.
+    pub fn object_names(&self) -> Vec<&str> {
+        self.meshes.iter().map(|m| m.name.as_str()).collect()
     }
 
     /// Names of the objects with a grid attached.

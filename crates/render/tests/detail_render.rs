@@ -403,22 +403,30 @@ fn mismatched_detail_is_a_clear_error() {
     // Files: a missing folder, a folder without files for these objects,
     // then the files `ivg detail` would write, read back and attached.
     let dir = std::env::temp_dir().join(format!("ivg-detail-render-{}", std::process::id()));
-    let e = r.load_detail(&dir).unwrap_err().to_string();
+    let names: Vec<String> = r.object_names().into_iter().map(String::from).collect();
+    let read =
+        |dir: &std::path::Path| ivg_apo::read_detail_folder(dir, names.iter().map(String::as_str));
+    let attach = |r: &mut Renderer, found: &[ivg_apo::DetailStructures]| {
+        found
+            .iter()
+            .filter(|f| f.apo.is_some() || f.atlas.is_some())
+            .try_for_each(|f| r.set_detail(&f.object, f.apo.as_ref(), f.atlas.as_ref()))
+    };
+    let e = read(&dir).unwrap_err().to_string();
     assert!(e.contains("no such folder"), "{e}");
     std::fs::create_dir_all(&dir).unwrap();
-    let e = r.load_detail(&dir).unwrap_err().to_string();
-    assert!(
-        e.contains("no .apo or .atlas file") && e.contains("sheet"),
-        "{e}"
-    );
+    let found = read(&dir).unwrap();
+    assert!(found.iter().all(|f| f.apo.is_none() && f.atlas.is_none()));
     ivg_apo::write_apo(&ivg_apo::detail_file(&dir, "sheet", "apo"), &f.apo).unwrap();
     ivg_apo::write_atlas(&ivg_apo::detail_file(&dir, "sheet", "atlas"), &f.atlas).unwrap();
-    r.load_detail(&dir).unwrap();
+    attach(&mut r, &read(&dir).unwrap()).unwrap();
     assert_eq!(r.detail_objects(DetailMode::Apo), vec!["sheet"]);
     assert_eq!(r.detail_objects(DetailMode::Atlas), vec!["sheet"]);
     // An atlas file for the wall built over another mesh.
     ivg_apo::write_atlas(&ivg_apo::detail_file(&dir, "wall", "atlas"), &f.atlas).unwrap();
-    let e = r.load_detail(&dir).unwrap_err().to_string();
+    let e = attach(&mut r, &read(&dir).unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("wall") && e.contains("triangles"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -32,7 +32,7 @@ fn built_in_room(gpu: &ivg_render::GpuContext) -> (Renderer, ivg_scene::Camera) 
         ..ivg_bake::BakeSettings::preview()
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);
-    let baked = ivg_bake::bake(&scene, &settings, &|_, _| {}, &cancel).unwrap();
+    let baked = ivg_bake::bake_with_progress(&scene, &settings, &|_, _| {}, &cancel).unwrap();
     let mut r =
         Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
     r.set_grids(&baked.grids).unwrap();

@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-
 use common::*;
 use glam::Vec3;
 use ivg_bake::basis::SH_FLOATS;
@@ -219,7 +217,7 @@ fn cornell_box_matches_the_reference() {
     let (w, h) = (64, 64);
     let reference = ivg_bake::reference_image(&scene, &camera, w, h, 256, 3).unwrap();
     let measure = |settings: &BakeSettings| {
-        let baked = ivg_bake::bake(&scene, settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let baked = ivg_bake::bake(&scene, settings).unwrap();
         let (image, report) = no_wgpu_errors(&gpu, || {
             let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())
                 .unwrap();
@@ -407,15 +405,12 @@ fn mismatched_grids_are_clear_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut r =
         Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
-    match r.load_grids(&dir) {
-        Err(e @ RenderError::GridFile { .. }) => assert!(e.to_string().contains("no .exr")),
-        other => panic!("expected a grid file error, got {other:?}"),
-    }
+    let read = |dir: &std::path::Path| ivg_bake::read_grid_folder(dir, glam::DVec3::ZERO);
+    let e = read(&dir).unwrap_err().to_string();
+    assert!(e.contains("no .exr"), "{e}");
     std::fs::write(dir.join("box.exr"), b"not an exr").unwrap();
-    match r.load_grids(&dir) {
-        Err(e @ RenderError::GridFile { .. }) => assert!(e.to_string().contains("box.exr"), "{e}"),
-        other => panic!("expected a grid file error, got {other:?}"),
-    }
+    let e = read(&dir).unwrap_err().to_string();
+    assert!(e.contains("box.exr"), "{e}");
     let good = [
         grid_for(&floor_name, GridKind::Planar, &mut rand),
         grid_for("box", GridKind::Volume, &mut rand),
@@ -424,7 +419,7 @@ fn mismatched_grids_are_clear_errors() {
         let path = dir.join(format!("{}.exr", g.layout.object));
         ivg_bake::write_grid(&path, g, ivg_bake::Precision::F16).unwrap();
     }
-    r.load_grids(&dir).unwrap();
+    r.set_grids(&read(&dir).unwrap()).unwrap();
     assert_eq!(r.grid_objects().len(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -10,7 +10,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use common::gpu;
 use glam::{DVec3, Vec3};
@@ -106,7 +105,7 @@ fn draw(gpu: &ivg_render::GpuContext, scene: &Scene, dir: &Path) -> image::RgbaI
         seed: 3,
         ..ivg_bake::BakeSettings::preview()
     };
-    let baked = ivg_bake::bake(scene, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let baked = ivg_bake::bake(scene, &settings).unwrap();
     let grids = dir.join("grids");
     std::fs::create_dir_all(&grids).unwrap();
     for g in &baked.grids {
@@ -114,7 +113,8 @@ fn draw(gpu: &ivg_render::GpuContext, scene: &Scene, dir: &Path) -> image::RgbaI
         ivg_bake::write_grid_with_origin(&path, g, ivg_bake::Precision::F32, scene.origin).unwrap();
     }
     let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, RendererSettings::default()).unwrap();
-    r.load_grids(&grids).unwrap();
+    let baked = ivg_bake::read_grid_folder(&grids, r.scene_origin()).unwrap();
+    r.set_grids(&baked).unwrap();
     r.capture_srgb(&scene.cameras[0], &RenderOptions::default(), 160, 120)
         .unwrap()
 }

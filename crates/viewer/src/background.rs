@@ -352,8 +352,8 @@ pub fn bake(
 ) -> Result<BakeOutcome, String> {
     progress.stage("baking");
     let report_progress = |done: u64, total: u64| progress.set(done, total);
-    let baked =
-        ivg_bake::bake(scene, settings, &report_progress, cancel).map_err(|e| e.to_string())?;
+    let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)
+        .map_err(|e| e.to_string())?;
     progress.stage("writing the cache");
     let cached = match cache_root {
         Some(root) => crate::cache::write(&root, key, &baked.grids),

@@ -297,7 +297,7 @@ mod tests {
         settings.max_bounces = 1;
         scene.bake.samples_per_vertex = Some(8);
         let cancel = std::sync::atomic::AtomicBool::new(false);
-        let baked = ivg_bake::bake(&scene, &settings, &|_, _| {}, &cancel).unwrap();
+        let baked = ivg_bake::bake_with_progress(&scene, &settings, &|_, _| {}, &cancel).unwrap();
         assert!(!baked.grids.is_empty(), "the default scene asks for grids");
 
         let dir = write(&root, 7, &baked.grids).unwrap();

@@ -271,7 +271,7 @@ mod tests {
         settings.samples_per_vertex = 8;
         settings.max_bounces = 1;
         let cancel = std::sync::atomic::AtomicBool::new(false);
-        let mut grids = ivg_bake::bake(&scene, &settings, &|_, _| {}, &cancel)
+        let mut grids = ivg_bake::bake_with_progress(&scene, &settings, &|_, _| {}, &cancel)
             .unwrap()
             .grids;
         assert_eq!(grids.len(), 1);

@@ -701,7 +701,7 @@ intensity = 10
             ..BakeSettings::from_config(&scene.bake)
         };
         let cancel = AtomicBool::new(false);
-        let baked = ivg_bake::bake(scene, &settings, &|_, _| {}, &cancel).unwrap();
+        let baked = ivg_bake::bake_with_progress(scene, &settings, &|_, _| {}, &cancel).unwrap();
         (settings, baked.grids)
     }
 
@@ -804,7 +804,7 @@ intensity = 10
                 seed: 99,
                 ..settings
             };
-            ivg_bake::bake(&scene, &s, &|_, _| {}, &cancel)
+            ivg_bake::bake_with_progress(&scene, &s, &|_, _| {}, &cancel)
                 .unwrap()
                 .grids
         };

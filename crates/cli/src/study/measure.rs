@@ -104,7 +104,8 @@ impl<'a> BakeCache<'a> {
                 progress((r * total + done) * paths, total * replicas * paths);
             };
             let start = Instant::now();
-            let bake = ivg_bake::bake(&out.scene, &settings, &each, &Default::default())?;
+            let bake =
+                ivg_bake::bake_with_progress(&out.scene, &settings, &each, &Default::default())?;
             out.seconds.push(start.elapsed().as_secs_f64());
             out.rays.push(bake.report.rays);
             out.grids.push(bake.grids);
