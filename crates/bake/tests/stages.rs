@@ -58,10 +58,13 @@ fn lit_room() -> Scene {
     )
 }
 
+/// Vertex relocation is off: its probe rays are traversals outside any
+/// path, which the ray counts below do not include.
 fn settings() -> BakeSettings {
     BakeSettings {
         samples_per_vertex: 128,
         environment: Vec3::splat(0.05),
+        relocation: ivg_bake::relocation::Relocation::OFF,
         ..BakeSettings::preview()
     }
 }
