@@ -5,8 +5,8 @@
 // mirrors these functions step for step: change both or neither.
 //
 // This file is prepended to direct.wgsl (fs_main calls grid_irradiance when
-// HAS_GRIDS) and also stands alone for the compute twin cs_grid_reconstruct
-// used by the GPU tests; basis.wgsl is prepended to it.
+// HAS_GRIDS) and to grid_eval.wgsl (the compute twin that compares it with
+// the CPU); basis.wgsl is prepended to it.
 
 // Which reconstruction basis the grid's texels hold (the BASIS_* codes of
 // basis.wgsl): one per pipeline variant, so only that basis runs.
@@ -196,23 +196,4 @@ fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
             return grid_irradiance_paper(t, n);
         }
     }
-}
-
-// The compute twin for tests: one query (point, normal) per invocation.
-struct GridQuery {
-    point: vec4<f32>,
-    normal: vec4<f32>,
-}
-
-@group(3) @binding(3) var<storage, read> grid_queries: array<GridQuery>;
-@group(3) @binding(4) var<storage, read_write> grid_results: array<vec4<f32>>;
-
-@compute @workgroup_size(64)
-fn cs_grid_reconstruct(@builtin(global_invocation_id) id: vec3<u32>) {
-    let i = id.x;
-    if i >= arrayLength(&grid_results) {
-        return;
-    }
-    let q = grid_queries[i];
-    grid_results[i] = vec4<f32>(grid_irradiance(q.point.xyz, q.normal.xyz), 1.0);
 }

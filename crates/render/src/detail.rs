@@ -665,29 +665,9 @@ fn evaluate<Q: Pod, R: Pod>(
         queue.submit([encoder.finish()]);
         Ok(readback)
     })?;
-    let failed = |message: String| RenderError::Readback {
-        what: format!("{} detail lookups ({entry})", queries.len()),
-        message,
-    };
-    let (sender, receiver) = std::sync::mpsc::channel();
-    readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        // The receiver outlives the poll below; a failed send only means it gave up.
-        let _ = sender.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| failed(e.to_string()))?;
-    receiver
-        .recv()
-        .map_err(|e| failed(e.to_string()))?
-        .map_err(|e| failed(e.to_string()))?;
-    let mapped = readback
-        .get_mapped_range(..)
-        .map_err(|e| failed(e.to_string()))?;
-    let out = bytemuck::pod_collect_to_vec(&mapped);
-    drop(mapped);
-    readback.unmap();
-    Ok(out)
+    let what = format!("{} detail lookups ({entry})", queries.len());
+    let bytes = crate::gpu::read_mapped(device, &readback, &what)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
 }
 
 /// Evaluates `apo_lookup` and `apo_lookup_word` on the GPU, one result per query.

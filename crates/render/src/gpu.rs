@@ -122,15 +122,29 @@ pub fn read_texture(
         texture.size(),
     );
     queue.submit([encoder.finish()]);
+    let what = format!("{width}×{height} {:?} texture", texture.format());
+    let mapped = read_mapped(device, &buffer, &what)?;
+    let mut out = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&mapped[start..start + row as usize]);
+    }
+    Ok(out)
+}
+
+/// The bytes of `buffer` (`MAP_READ`, with the copy into it already
+/// submitted): maps it, waits for the GPU and unmaps it again. `what` names
+/// the data in errors. The one readback of the crate's GPU-to-CPU copies.
+pub fn read_mapped(device: &wgpu::Device, buffer: &wgpu::Buffer, what: &str) -> Result<Vec<u8>> {
+    let failed = |message: String| RenderError::Readback {
+        what: what.to_string(),
+        message,
+    };
     let (sender, receiver) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         // The receiver outlives the poll below; a failed send only means it gave up.
         let _ = sender.send(r);
     });
-    let failed = |message: String| RenderError::Readback {
-        what: format!("{width}×{height} {:?} texture", texture.format()),
-        message,
-    };
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| failed(e.to_string()))?;
@@ -141,12 +155,8 @@ pub fn read_texture(
     let mapped = buffer
         .get_mapped_range(..)
         .map_err(|e| failed(e.to_string()))?;
-    let mut out = Vec::with_capacity((row * height) as usize);
-    for y in 0..height as usize {
-        let start = y * padded as usize;
-        out.extend_from_slice(&mapped[start..start + row as usize]);
-    }
+    let bytes = mapped.to_vec();
     drop(mapped);
     buffer.unmap();
-    Ok(out)
+    Ok(bytes)
 }

@@ -642,7 +642,7 @@ pub fn reconstruct_gpu(
         let texture = GridTexture::upload(device, queue, grid)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("grid.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::GRID.into()),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::GRID_EVAL.into()),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("grid reconstruct"),
@@ -702,29 +702,9 @@ pub fn reconstruct_gpu(
         }
         encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
         queue.submit([encoder.finish()]);
-        let slice = readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        let fail = |message: String| RenderError::Readback {
-            what: "grid results".into(),
-            message,
-        };
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| fail(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| fail(e.to_string()))?
-            .map_err(|e| fail(e.to_string()))?;
-        let mapped = readback
-            .get_mapped_range(..)
-            .map_err(|e| fail(e.to_string()))?;
-        let values: &[[f32; 4]] = bytemuck::cast_slice(&mapped);
-        let out = values.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect();
-        drop(mapped);
-        readback.unmap();
-        Ok(out)
+        let bytes = crate::gpu::read_mapped(device, &readback, "grid results")?;
+        let values: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+        Ok(values.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect())
     })
 }
 

@@ -2,10 +2,17 @@
 //! (inside the crate, so that `cargo package -p ivg-render` carries them).
 
 /// `shaders/basis.wgsl` and `shaders/grid.wgsl`: grid lookup and the
-/// reconstruction bases (and the compute twin for tests).
+/// reconstruction bases.
 pub const GRID: &str = concat!(
     include_str!("../shaders/basis.wgsl"),
     include_str!("../shaders/grid.wgsl")
+);
+/// `shaders/grid_eval.wgsl` after [`GRID`]: the lookup's compute twin
+/// ([`crate::grid::reconstruct_gpu`]).
+pub const GRID_EVAL: &str = concat!(
+    include_str!("../shaders/basis.wgsl"),
+    include_str!("../shaders/grid.wgsl"),
+    include_str!("../shaders/grid_eval.wgsl")
 );
 /// `shaders/basis.wgsl`: the reconstruction bases, prepended to `grid.wgsl`.
 pub const BASIS: &str = include_str!("../shaders/basis.wgsl");
@@ -42,17 +49,18 @@ pub const DETAIL_EVAL: &str = concat!(
 );
 
 /// Files prepended to a shader file to form its module.
-pub const PRELUDES: [(&str, &[&str]); 3] = [
+pub const PRELUDES: [(&str, &[&str]); 4] = [
     (
         "direct.wgsl",
         &["basis.wgsl", "grid.wgsl", "apo.wgsl", "atlas.wgsl"],
     ),
     ("grid.wgsl", &["basis.wgsl"]),
+    ("grid_eval.wgsl", &["basis.wgsl", "grid.wgsl"]),
     ("detail_eval.wgsl", &["apo.wgsl", "atlas.wgsl"]),
 ];
 
 /// Every shader module with its file name.
-pub const ALL: [(&str, &str); 9] = [
+pub const ALL: [(&str, &str); 10] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
     ("basis.wgsl", BASIS),
@@ -60,6 +68,7 @@ pub const ALL: [(&str, &str); 9] = [
     ("direct.wgsl", DIRECT),
     ("exposure.wgsl", EXPOSURE),
     ("grid.wgsl", GRID),
+    ("grid_eval.wgsl", GRID_EVAL),
     ("shadow.wgsl", SHADOW),
     ("tonemap.wgsl", TONEMAP),
 ];
@@ -150,7 +159,6 @@ mod tests {
         assert_eq!(
             entries,
             [
-                "cs_grid_reconstruct",
                 "vs_main",
                 "vs_normal_mapped",
                 "vs_atlas",

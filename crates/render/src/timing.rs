@@ -41,6 +41,26 @@ pub fn frame_milliseconds(
     warmup: u32,
     frames: u32,
 ) -> Result<f64> {
+    let timed = warmed_up(renderer, camera, options, (width, height), warmup, frames)?;
+    let target = timed.target();
+    let start = Instant::now();
+    for _ in 0..frames {
+        renderer.render(&target, camera, options)?;
+    }
+    wait(renderer)?;
+    Ok(start.elapsed().as_secs_f64() * 1e3 / f64::from(frames))
+}
+
+/// A `width × height` target after `warmup` frames of `options` with the
+/// GPU idle again: where both timers start (zero `frames` is an error).
+fn warmed_up(
+    renderer: &mut Renderer,
+    camera: &Camera,
+    options: &RenderOptions,
+    (width, height): (u32, u32),
+    warmup: u32,
+    frames: u32,
+) -> Result<TimedTarget> {
     if frames == 0 {
         return Err(RenderError::Unsupported(
             "timing needs at least one frame".into(),
@@ -52,12 +72,7 @@ pub fn frame_milliseconds(
         renderer.render(&target, camera, options)?;
     }
     wait(renderer)?;
-    let start = Instant::now();
-    for _ in 0..frames {
-        renderer.render(&target, camera, options)?;
-    }
-    wait(renderer)?;
-    Ok(start.elapsed().as_secs_f64() * 1e3 / f64::from(frames))
+    Ok(timed)
 }
 
 /// How [`FrameTimes`] were measured.
@@ -374,17 +389,8 @@ pub fn frame_times(
     warmup: u32,
     frames: u32,
 ) -> Result<FrameTimes> {
-    if frames == 0 {
-        return Err(RenderError::Unsupported(
-            "timing needs at least one frame".into(),
-        ));
-    }
-    let timed = TimedTarget::new(renderer, width, height);
+    let timed = warmed_up(renderer, camera, options, (width, height), warmup, frames)?;
     let target = timed.target();
-    for _ in 0..warmup {
-        renderer.render(&target, camera, options)?;
-    }
-    wait(renderer)?;
     let gpu = renderer.enable_gpu_timer();
     let mut milliseconds = Vec::with_capacity(frames as usize);
     let mut wall_milliseconds = Vec::with_capacity(frames as usize);

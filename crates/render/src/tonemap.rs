@@ -500,25 +500,8 @@ impl Tonemap {
         });
         encoder.copy_buffer_to_buffer(&self.exposure.state, 0, &staging, 0, 16);
         queue.submit([encoder.finish()]);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            // A failed send only means the receiver gave up.
-            let _ = sender.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| failed(e.to_string()))?;
-        receiver
-            .recv()
-            .map_err(|e| failed(e.to_string()))?
-            .map_err(|e| failed(e.to_string()))?;
-        let mapped = staging
-            .get_mapped_range(..)
-            .map_err(|e| failed(e.to_string()))?;
-        let state = bytemuck::try_pod_read_unaligned(&mapped).map_err(|e| failed(e.to_string()));
-        drop(mapped);
-        staging.unmap();
-        state
+        let bytes = crate::gpu::read_mapped(device, &staging, "exposure state")?;
+        bytemuck::try_pod_read_unaligned(&bytes).map_err(|e| failed(e.to_string()))
     }
 
     /// Names of the variants created so far, e.g. `tonemap[Rgba8UnormSrgb, hardware sRGB]`.
