@@ -158,12 +158,7 @@ mod tests {
             .collect();
         assert_eq!(
             entries,
-            [
-                "vs_main",
-                "vs_normal_mapped",
-                "vs_atlas",
-                "fs_main"
-            ]
+            ["vs_main", "vs_normal_mapped", "vs_atlas", "fs_main"]
         );
     }
 
