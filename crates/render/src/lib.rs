@@ -44,6 +44,7 @@ pub mod detail_pass;
 pub mod direct;
 pub mod error;
 pub mod gpu;
+pub mod gpu_timer;
 pub mod grid;
 pub mod material;
 pub mod mesh;

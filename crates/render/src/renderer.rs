@@ -178,7 +178,7 @@ pub struct Renderer {
     /// Objects the last frame drew without the detail it asked for.
     detail_fallbacks: Vec<String>,
     /// Timestamps around each frame, once [`Renderer::enable_gpu_timer`] ran.
-    timer: Option<crate::timing::GpuTimer>,
+    timer: Option<crate::gpu_timer::GpuTimer>,
     /// Whether frames lay down depth first ([`Renderer::set_depth_prepass`]).
     depth_prepass: bool,
     /// Whether the last frame had a pre-pass (for its timestamps).
@@ -562,7 +562,7 @@ impl Renderer {
     /// when the device lacks `TIMESTAMP_QUERY`.
     pub fn enable_gpu_timer(&mut self) -> bool {
         if self.timer.is_none() {
-            self.timer = crate::timing::GpuTimer::new(&self.device);
+            self.timer = crate::gpu_timer::GpuTimer::new(&self.device);
         }
         self.timer.is_some()
     }
@@ -587,9 +587,9 @@ impl Renderer {
 
     /// GPU milliseconds of the last frame and of each pass, and the direct
     /// pass's fragment count where the device has statistics queries
-    /// ([`crate::timing::GpuTimer::read`]); `None` without
+    /// ([`crate::gpu_timer::GpuTimer::read`]); `None` without
     /// [`Renderer::enable_gpu_timer`].
-    pub fn gpu_frame(&self) -> Option<Result<crate::timing::GpuFrame>> {
+    pub fn gpu_frame(&self) -> Option<Result<crate::gpu_timer::GpuFrame>> {
         self.timer
             .as_ref()
             .map(|t| t.read(&self.device, &self.queue, self.last_prepass))
@@ -744,7 +744,7 @@ impl Renderer {
                 timestamp_writes: self
                     .timer
                     .as_ref()
-                    .map(|t| t.pass_writes(crate::timing::PREPASS_QUERIES)),
+                    .map(|t| t.pass_writes(crate::gpu_timer::PREPASS_QUERIES)),
                 ..Default::default()
             });
             let (draws, _, _) = self.encode_draws(&mut pass, &keys, DepthUse::Prepass);
@@ -783,7 +783,7 @@ impl Renderer {
                 timestamp_writes: self
                     .timer
                     .as_ref()
-                    .map(|t| t.pass_writes(crate::timing::DIRECT_QUERIES)),
+                    .map(|t| t.pass_writes(crate::gpu_timer::DIRECT_QUERIES)),
                 ..Default::default()
             });
             let statistics = self.timer.as_ref().and_then(|t| t.statistics());
@@ -842,7 +842,7 @@ impl Renderer {
                 timestamp_writes: self
                     .timer
                     .as_ref()
-                    .map(|t| t.pass_writes(crate::timing::TONEMAP_QUERIES)),
+                    .map(|t| t.pass_writes(crate::gpu_timer::TONEMAP_QUERIES)),
                 ..Default::default()
             });
             pass.set_pipeline(tonemap_pipeline);
