@@ -28,7 +28,6 @@ use glam::Vec3;
 use ivg_bake::path::PathParams;
 use ivg_bake::sampling::{Distribution, Rng, cosine_hemisphere, uniform_sphere, uniform_triangle};
 use ivg_bake::{BakeSettings, BakedGrid, Baker, Basis, GridKind, VertexState, bake};
-use ivg_scene::GridSpec;
 use rayon::prelude::*;
 
 struct Probe {
@@ -60,14 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let probes: usize = arg(&args, 4, 1000);
     let reference: u32 = arg(&args, 5, 1024);
     let mut scene = ivg_scene::load(std::path::Path::new(path))?;
-    if scene.objects.iter().all(|o| o.grid.is_none()) {
-        for o in &mut scene.objects {
-            o.grid = Some(GridSpec::Volume {
-                resolution: [res; 3],
-                margin: 0.05,
-            });
-        }
-    }
+    scene.give_grids_if_none(res, 0.05);
     let settings = BakeSettings {
         samples_per_vertex: paths,
         seed: 1,

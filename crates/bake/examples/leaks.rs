@@ -17,7 +17,6 @@
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
 use ivg_bake::relocation::Relocation;
 use ivg_bake::{BakeSettings, BakedGrid, Basis, Filter, Interpolation, Precision, bake};
-use ivg_scene::GridSpec;
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
     args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
@@ -62,14 +61,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let reference: u32 = arg(&args, 4, 256);
     let res: u32 = arg(&args, 5, 8);
     let mut scene = ivg_scene::load(std::path::Path::new(path))?;
-    if scene.objects.iter().all(|o| o.grid.is_none()) {
-        for o in &mut scene.objects {
-            o.grid = Some(GridSpec::Volume {
-                resolution: [res; 3],
-                margin: 0.05,
-            });
-        }
-    }
+    scene.give_grids_if_none(res, 0.05);
     let new_settings = BakeSettings {
         samples_per_vertex: paths,
         seed: 1,

@@ -12,7 +12,6 @@
 
 use ivg_bake::{BakeSettings, BakedGrid, Interpolation, bake};
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
-use ivg_scene::GridSpec;
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
     args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
@@ -39,14 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let frames: u32 = arg(&args, 4, 10);
     let res: u32 = arg(&args, 5, 8);
     let mut scene = ivg_scene::load(std::path::Path::new(path))?;
-    if scene.objects.iter().all(|o| o.grid.is_none()) {
-        for o in &mut scene.objects {
-            o.grid = Some(GridSpec::Volume {
-                resolution: [res; 3],
-                margin: 0.05,
-            });
-        }
-    }
+    scene.give_grids_if_none(res, 0.05);
     let settings = BakeSettings {
         samples_per_vertex: paths,
         ..BakeSettings::from_config(&scene.bake)

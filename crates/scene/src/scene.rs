@@ -290,6 +290,22 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Gives every object an `n³` 3D grid (margin `margin` scene units)
+    /// when no object asks for a grid, as a plain model file does not;
+    /// returns whether it did. Scenes that place their own grids are kept.
+    pub fn give_grids_if_none(&mut self, n: u32, margin: f32) -> bool {
+        if self.objects.iter().any(|o| o.grid.is_some()) {
+            return false;
+        }
+        for o in &mut self.objects {
+            o.grid = Some(GridSpec::Volume {
+                resolution: [n; 3],
+                margin,
+            });
+        }
+        true
+    }
+
     /// A scene of one file, all its meshes merged into one object.
     pub fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
         let name = file_stem(path);
@@ -566,4 +582,34 @@ pub fn file_stem(path: &Path) -> String {
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     name.split('.').next().unwrap_or_default().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::quad;
+
+    #[test]
+    fn grids_are_given_only_to_a_scene_without_any() {
+        let mut scene = Scene {
+            objects: vec![
+                Object::new(quad("a", 1.0, 1.0)),
+                Object::new(quad("b", 1.0, 1.0)),
+            ],
+            ..Scene::default()
+        };
+        assert!(scene.give_grids_if_none(4, 0.05));
+        let cube = Some(GridSpec::Volume {
+            resolution: [4; 3],
+            margin: 0.05,
+        });
+        assert!(scene.objects.iter().all(|o| o.grid == cube));
+        // A scene that places one grid keeps its choice for every object.
+        scene.objects[1].grid = None;
+        assert!(!scene.give_grids_if_none(8, 0.1));
+        assert_eq!(
+            (&scene.objects[0].grid, &scene.objects[1].grid),
+            (&cube, &None)
+        );
+    }
 }
