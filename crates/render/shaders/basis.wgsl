@@ -18,17 +18,30 @@ const BASIS_PI: f32 = 3.14159265358979;
 const SH_WINDOW_L1: f32 = 0.858;
 const SH_WINDOW_L2: f32 = 0.908;
 
-// Ambient cube: E = Σ_a n_a² E(s_a·a), E(d) the RGB triple at 3d
+// The nine RGB triples of a vertex's coefficients (triple k at floats 3k,
+// 3k+1, 3k+2 of the slabs), picked out with constant indices only.
+fn basis_triples(c: array<vec4<f32>, 7>) -> array<vec3<f32>, 9> {
+    return array<vec3<f32>, 9>(
+        c[0].xyz,
+        vec3<f32>(c[0].w, c[1].xy),
+        vec3<f32>(c[1].zw, c[2].x),
+        c[2].yzw,
+        c[3].xyz,
+        vec3<f32>(c[3].w, c[4].xy),
+        vec3<f32>(c[4].zw, c[5].x),
+        c[5].yzw,
+        c[6].xyz,
+    );
+}
+
+// Ambient cube: E = Σ_a n_a² E(s_a·a), E(d) the RGB triple d
 // (d in +x, −x, +y, −y, +z, −z).
-fn basis_ambient_cube(coefficients: array<f32, 28>, n: vec3<f32>) -> vec3<f32> {
-    var f = coefficients;
+fn basis_ambient_cube(coefficients: array<vec4<f32>, 7>, n: vec3<f32>) -> vec3<f32> {
+    let e = basis_triples(coefficients);
     let w = n * n;
-    let dx = select(1u, 0u, n.x >= 0.0);
-    let dy = select(3u, 2u, n.y >= 0.0);
-    let dz = select(5u, 4u, n.z >= 0.0);
-    let ex = vec3<f32>(f[3u * dx], f[3u * dx + 1u], f[3u * dx + 2u]);
-    let ey = vec3<f32>(f[3u * dy], f[3u * dy + 1u], f[3u * dy + 2u]);
-    let ez = vec3<f32>(f[3u * dz], f[3u * dz + 1u], f[3u * dz + 2u]);
+    let ex = select(e[1], e[0], n.x >= 0.0);
+    let ey = select(e[3], e[2], n.y >= 0.0);
+    let ez = select(e[5], e[4], n.z >= 0.0);
     return max(ex * w.x + ey * w.y + ez * w.z, vec3<f32>(0.0));
 }
 
@@ -47,16 +60,25 @@ fn basis_sh9(n: vec3<f32>) -> array<f32, 9> {
     );
 }
 
-// SH irradiance: E = max(0, Σ_{k<count} Â_l w_l c_k Y_k(n)), c_k the RGB
-// triple at 3k, Â = (π, 2π/3, π/4), window w = (1, w1, w2).
-fn basis_sh(coefficients: array<f32, 28>, count: u32, w1: f32, w2: f32, n: vec3<f32>) -> vec3<f32> {
-    var f = coefficients;
-    var y = basis_sh9(n);
-    var scale = array<f32, 3>(BASIS_PI, 2.0 * BASIS_PI / 3.0 * w1, BASIS_PI / 4.0 * w2);
-    var e = vec3<f32>(0.0);
-    for (var k = 0u; k < count; k = k + 1u) {
-        let l = select(select(2u, 1u, k < 4u), 0u, k == 0u);
-        e = e + vec3<f32>(f[3u * k], f[3u * k + 1u], f[3u * k + 2u]) * (scale[l] * y[k]);
+// SH irradiance: E = max(0, Σ_k Â_l w_l c_k Y_k(n)) over bands 0 and 1, and
+// band 2 when l2 is set; c_k the RGB triple k, Â = (π, 2π/3, π/4), window
+// w = (1, w1, w2). Summed in the order k = 0, 1, … like the CPU twin.
+fn basis_sh(coefficients: array<vec4<f32>, 7>, l2: bool, w1: f32, w2: f32, n: vec3<f32>) -> vec3<f32> {
+    let c = basis_triples(coefficients);
+    let y = basis_sh9(n);
+    let a0 = BASIS_PI;
+    let a1 = 2.0 * BASIS_PI / 3.0 * w1;
+    let a2 = BASIS_PI / 4.0 * w2;
+    var e = c[0] * (a0 * y[0]);
+    e += c[1] * (a1 * y[1]);
+    e += c[2] * (a1 * y[2]);
+    e += c[3] * (a1 * y[3]);
+    if l2 {
+        e += c[4] * (a2 * y[4]);
+        e += c[5] * (a2 * y[5]);
+        e += c[6] * (a2 * y[6]);
+        e += c[7] * (a2 * y[7]);
+        e += c[8] * (a2 * y[8]);
     }
     return max(e, vec3<f32>(0.0));
 }

@@ -40,11 +40,16 @@ fn grid_vertex_coords(p: vec3<f32>) -> vec3<f32> {
 }
 
 // The lookup in progress (grid_begin): geometry-aware or filtered, and the
-// aware lookup's cell corners and weights (corner c: bit 0 x, 1 y, 2 z).
+// aware lookup's cell corners and weights. Corner c has bit 0 for x, 1 for
+// y, 2 for z; grid_w_lo holds corners 0..3 (z low), grid_w_hi corners 4..7.
+// Vectors rather than arrays, and every loop over corners written out: a
+// shader compiler keeps those in registers, while a dynamically indexed
+// array goes to memory (on lavapipe that tripled the cost of a frame).
 var<private> grid_aware: bool;
 var<private> grid_lo: vec3<u32>;
 var<private> grid_hi: vec3<u32>;
-var<private> grid_weight: array<f32, 8>;
+var<private> grid_w_lo: vec4<f32>;
+var<private> grid_w_hi: vec4<f32>;
 
 // Texel of vertex v in slab s (no filtering).
 fn grid_texel(v: vec3<u32>, slab: u32) -> vec4<f32> {
@@ -52,15 +57,29 @@ fn grid_texel(v: vec3<u32>, slab: u32) -> vec4<f32> {
     return textureLoad(grid_texels, vec3<i32>(i32(v.x), i32(v.y), i32(z)), 0);
 }
 
-fn grid_corner(c: u32) -> vec3<u32> {
-    let up = vec3<bool>((c & 1u) != 0u, (c & 2u) != 0u, (c & 4u) != 0u);
-    return select(grid_lo, grid_hi, up);
+// The vertex of corner (x, y, z) of the cell, each 0 (lo) or 1 (hi).
+fn grid_corner(x: u32, y: u32, z: u32) -> vec3<u32> {
+    return select(grid_lo, grid_hi, vec3<bool>(x == 1u, y == 1u, z == 1u));
 }
 
 // World step of one vertex along an axis: axis / |axis|² (0 for a zero axis).
 fn grid_step(axis: vec3<f32>) -> vec3<f32> {
     let l2 = dot(axis, axis);
     return select(vec3<f32>(0.0), axis / max(l2, 1e-30), l2 > 0.0);
+}
+
+// (valid, valid · side) of vertex v for the shading point p with normal n:
+// side ramps from 0 to 1 as the vertex's baked position (vertex plus its
+// virtual offset) comes within eps of p's side of the tangent plane.
+fn grid_accept(v: vec3<u32>, p: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
+    let info = grid_texel(v, u32(grid.resolution.w));
+    let su = grid_step(grid.axis_u.xyz);
+    let sv = grid_step(grid.axis_v.xyz);
+    let sn = grid_step(grid.axis_n.xyz);
+    let x = grid.origin.xyz + su * f32(v.x) + sv * f32(v.y) + sn * f32(v.z) + info.yzw;
+    let side = clamp(dot(x - p, n) / grid.axis_v.w + 1.0, 0.0, 1.0);
+    let ok = select(0.0, 1.0, info.x > 0.5);
+    return vec2<f32>(ok, ok * side);
 }
 
 // Starts a lookup at p with unit normal n and returns the vertex coordinates
@@ -77,52 +96,55 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     grid_lo = min(vec3<u32>(fl), top);
     grid_hi = min(grid_lo + vec3<u32>(1u), top);
     let f = t - fl;
-    let meta_slab = u32(grid.resolution.w);
-    let su = grid_step(grid.axis_u.xyz);
-    let sv = grid_step(grid.axis_v.xyz);
-    let sn = grid_step(grid.axis_n.xyz);
-    let eps = grid.axis_v.w;
-    var tri: array<f32, 8>;
-    var valid: array<f32, 8>;
-    var aware: array<f32, 8>;
-    var sum_aware = 0.0;
-    var sum_valid = 0.0;
-    for (var c = 0u; c < 8u; c = c + 1u) {
-        let up = vec3<bool>((c & 1u) != 0u, (c & 2u) != 0u, (c & 4u) != 0u);
-        let v = grid_corner(c);
-        let wv = select(vec3<f32>(1.0) - f, f, up);
-        let info = grid_texel(v, meta_slab);
-        let x = grid.origin.xyz + su * f32(v.x) + sv * f32(v.y) + sn * f32(v.z) + info.yzw;
-        let side = clamp(dot(x - p, n) / eps + 1.0, 0.0, 1.0);
-        let ok = select(0.0, 1.0, info.x > 0.5);
-        tri[c] = wv.x * wv.y * wv.z;
-        valid[c] = tri[c] * ok;
-        aware[c] = valid[c] * side;
-        sum_aware = sum_aware + aware[c];
-        sum_valid = sum_valid + valid[c];
-    }
-    for (var c = 0u; c < 8u; c = c + 1u) {
-        if sum_aware > 1e-4 {
-            grid_weight[c] = aware[c] / sum_aware;
-        } else if sum_valid > 1e-4 {
-            grid_weight[c] = valid[c] / sum_valid;
-        } else {
-            grid_weight[c] = tri[c];
-        }
+    let g = vec3<f32>(1.0) - f;
+    // Trilinear weights wx·wy·wz, corners in the order of grid_w_lo/hi.
+    let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
+    let tri_lo = xy * g.z;
+    let tri_hi = xy * f.z;
+    let a0 = grid_accept(grid_corner(0u, 0u, 0u), p, n);
+    let a1 = grid_accept(grid_corner(1u, 0u, 0u), p, n);
+    let a2 = grid_accept(grid_corner(0u, 1u, 0u), p, n);
+    let a3 = grid_accept(grid_corner(1u, 1u, 0u), p, n);
+    let a4 = grid_accept(grid_corner(0u, 0u, 1u), p, n);
+    let a5 = grid_accept(grid_corner(1u, 0u, 1u), p, n);
+    let a6 = grid_accept(grid_corner(0u, 1u, 1u), p, n);
+    let a7 = grid_accept(grid_corner(1u, 1u, 1u), p, n);
+    let valid_lo = tri_lo * vec4<f32>(a0.x, a1.x, a2.x, a3.x);
+    let valid_hi = tri_hi * vec4<f32>(a4.x, a5.x, a6.x, a7.x);
+    let aware_lo = tri_lo * vec4<f32>(a0.y, a1.y, a2.y, a3.y);
+    let aware_hi = tri_hi * vec4<f32>(a4.y, a5.y, a6.y, a7.y);
+    let sum_aware = grid_sum(aware_lo, aware_hi);
+    let sum_valid = grid_sum(valid_lo, valid_hi);
+    if sum_aware > 1e-4 {
+        grid_w_lo = aware_lo / sum_aware;
+        grid_w_hi = aware_hi / sum_aware;
+    } else if sum_valid > 1e-4 {
+        grid_w_lo = valid_lo / sum_valid;
+        grid_w_hi = valid_hi / sum_valid;
+    } else {
+        grid_w_lo = tri_lo;
+        grid_w_hi = tri_hi;
     }
     return t;
+}
+
+// The sum of eight corner values, corner 0 first (the CPU twin's order).
+fn grid_sum(lo: vec4<f32>, hi: vec4<f32>) -> f32 {
+    return lo.x + lo.y + lo.z + lo.w + hi.x + hi.y + hi.z + hi.w;
 }
 
 // Slab s of the texture (floats 4s .. 4s+3 of every vertex) at the lookup
 // grid_begin started: filtered at t, or the weighted corners.
 fn grid_slab(t: vec3<f32>, slab: u32) -> vec4<f32> {
     if grid_aware {
-        var out = vec4<f32>(0.0);
-        for (var c = 0u; c < 8u; c = c + 1u) {
-            if grid_weight[c] != 0.0 {
-                out = out + grid_weight[c] * grid_texel(grid_corner(c), slab);
-            }
-        }
+        var out = grid_w_lo.x * grid_texel(grid_corner(0u, 0u, 0u), slab);
+        out += grid_w_lo.y * grid_texel(grid_corner(1u, 0u, 0u), slab);
+        out += grid_w_lo.z * grid_texel(grid_corner(0u, 1u, 0u), slab);
+        out += grid_w_lo.w * grid_texel(grid_corner(1u, 1u, 0u), slab);
+        out += grid_w_hi.x * grid_texel(grid_corner(0u, 0u, 1u), slab);
+        out += grid_w_hi.y * grid_texel(grid_corner(1u, 0u, 1u), slab);
+        out += grid_w_hi.z * grid_texel(grid_corner(0u, 1u, 1u), slab);
+        out += grid_w_hi.w * grid_texel(grid_corner(1u, 1u, 1u), slab);
         return out;
     }
     let r = grid.resolution;
@@ -134,19 +156,30 @@ fn grid_slab(t: vec3<f32>, slab: u32) -> vec4<f32> {
     return textureSampleLevel(grid_texels, grid_sampler, uvw, 0.0);
 }
 
+// The four floats starting at float o (0..3) of the eight in x then y.
+fn grid_shift(x: vec4<f32>, y: vec4<f32>, o: u32) -> vec4<f32> {
+    var r = x;
+    r = select(r, vec4<f32>(x.yzw, y.x), o == 1u);
+    r = select(r, vec4<f32>(x.zw, y.xy), o == 2u);
+    r = select(r, vec4<f32>(x.w, y.xyz), o == 3u);
+    return r;
+}
+
 // I_d,c · n for c = R, G, B: the 9 floats of direction d start at 9d and
-// span three slabs.
+// span three slabs (from float o = 9d − 4·⌊9d/4⌋ of the first).
 fn grid_hemisphere(t: vec3<f32>, d: u32, n: vec3<f32>) -> vec3<f32> {
     let s0 = (9u * d) / 4u;
     let a = grid_slab(t, s0);
     let b = grid_slab(t, s0 + 1u);
     let c = grid_slab(t, s0 + 2u);
-    var f = array<f32, 12>(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, c.x, c.y, c.z, c.w);
     let o = 9u * d - 4u * s0;
+    let f0 = grid_shift(a, b, o);
+    let f1 = grid_shift(b, c, o);
+    let f8 = grid_shift(c, vec4<f32>(0.0), o).x;
     return vec3<f32>(
-        dot(vec3<f32>(f[o], f[o + 1u], f[o + 2u]), n),
-        dot(vec3<f32>(f[o + 3u], f[o + 4u], f[o + 5u]), n),
-        dot(vec3<f32>(f[o + 6u], f[o + 7u], f[o + 8u]), n),
+        dot(f0.xyz, n),
+        dot(vec3<f32>(f0.w, f1.xy), n),
+        dot(vec3<f32>(f1.zw, f8), n),
     );
 }
 
@@ -161,19 +194,24 @@ fn grid_irradiance_paper(t: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return max(e, vec3<f32>(0.0));
 }
 
-// The coefficients of every slab (at most 7: 28 floats) filtered at t, for
-// the bases other than the paper's.
-fn grid_coefficients(t: vec3<f32>) -> array<f32, 28> {
-    var f: array<f32, 28>;
-    let slabs = min(u32(grid.resolution.w), 7u);
-    for (var s = 0u; s < slabs; s = s + 1u) {
-        let v = grid_slab(t, s);
-        f[4u * s] = v.x;
-        f[4u * s + 1u] = v.y;
-        f[4u * s + 2u] = v.z;
-        f[4u * s + 3u] = v.w;
+// The first `slabs` coefficient slabs (at most 7: 28 floats) at t, for the
+// bases other than the paper's; the rest stay zero. `slabs` is a constant of
+// the pipeline variant, so each read below is kept or dropped when the
+// shader is compiled, and the array is only ever indexed by constants.
+fn grid_coefficients(t: vec3<f32>, slabs: u32) -> array<vec4<f32>, 7> {
+    var c: array<vec4<f32>, 7>;
+    c[0] = grid_slab(t, 0u);
+    c[1] = grid_slab(t, 1u);
+    c[2] = grid_slab(t, 2u);
+    if slabs > 3u {
+        c[3] = grid_slab(t, 3u);
+        c[4] = grid_slab(t, 4u);
     }
-    return f;
+    if slabs > 5u {
+        c[5] = grid_slab(t, 5u);
+        c[6] = grid_slab(t, 6u);
+    }
+    return c;
 }
 
 // Irradiance (per colour) at p for the unit normal n, in the grid's basis.
@@ -181,16 +219,16 @@ fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let t = grid_begin(p, n);
     switch GRID_BASIS {
         case 1u: {
-            return basis_ambient_cube(grid_coefficients(t), n);
+            return basis_ambient_cube(grid_coefficients(t, 5u), n);
         }
         case 2u: {
-            return basis_sh(grid_coefficients(t), 4u, 1.0, 1.0, n);
+            return basis_sh(grid_coefficients(t, 3u), false, 1.0, 1.0, n);
         }
         case 3u: {
-            return basis_sh(grid_coefficients(t), 9u, 1.0, 1.0, n);
+            return basis_sh(grid_coefficients(t, 7u), true, 1.0, 1.0, n);
         }
         case 4u: {
-            return basis_sh(grid_coefficients(t), 9u, SH_WINDOW_L1, SH_WINDOW_L2, n);
+            return basis_sh(grid_coefficients(t, 7u), true, SH_WINDOW_L1, SH_WINDOW_L2, n);
         }
         default: {
             return grid_irradiance_paper(t, n);
