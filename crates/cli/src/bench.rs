@@ -60,7 +60,8 @@ pub enum BenchCommand {
         /// Timed frames per mode (after 2 warm-up frames).
         #[arg(long, default_value_t = 20)]
         frames: u32,
-        /// Also time each light mode with a depth pre-pass, side by side.
+        /// Also time each light mode without the depth pre-pass (on by
+        /// default), side by side.
         #[arg(long)]
         prepass: bool,
     },
@@ -234,18 +235,18 @@ fn render(
         );
         print_passes(&times, size);
         if prepass {
-            renderer.set_depth_prepass(true);
-            let with =
-                ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
             renderer.set_depth_prepass(false);
+            let without =
+                ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
+            renderer.set_depth_prepass(true);
             println!(
-                "{:>9}: {:8.2} ms/frame median with a depth pre-pass ({:.2}× without; wall clock {:.2})",
+                "{:>9}: {:8.2} ms/frame median without the depth pre-pass ({:.2}× with; wall clock {:.2})",
                 "",
-                with.median(),
-                with.median() / ms,
-                with.wall_median()
+                without.median(),
+                without.median() / ms,
+                without.wall_median()
             );
-            print_passes(&with, size);
+            print_passes(&without, size);
         }
     }
     if let Some(dir) = &grids {

@@ -330,6 +330,8 @@ fn passes_and_variants_follow_the_scene() {
     let dark = scene(vec![floor(4.0)], vec![grey("floor", 0.5)], vec![], vec![]);
     no_wgpu_errors(&gpu, || {
         let mut r = Renderer::new(&gpu.device, &gpu.queue, &dark, settings(128)).unwrap();
+        // The lights decide the passes here; the depth pre-pass has its own test.
+        r.set_depth_prepass(false);
         let image = r
             .capture_linear(&camera, &RenderOptions::linear(), 16, 16)
             .unwrap();
@@ -1039,6 +1041,8 @@ fn depth_prepass_changes_no_pixel() {
     let options = RenderOptions::linear();
     no_wgpu_errors(&gpu, || {
         let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+        assert!(r.depth_prepass(), "the pre-pass is on by default");
+        r.set_depth_prepass(false);
         let plain = r.capture_linear(&camera, &options, 96, 96).unwrap();
         r.set_depth_prepass(true);
         let prepassed = r.capture_linear(&camera, &options, 96, 96).unwrap();
