@@ -30,6 +30,7 @@ use winit::window::{Window, WindowId};
 use crate::ViewerArgs;
 use crate::background::{BakeOutcome, DetailOutcome, DetailParams, Job, LoadedScene};
 use crate::camera::{OrbitCamera, sphere};
+use crate::error::{Result, ViewerError};
 use crate::paint::{SceneCallback, ViewportGpu};
 use crate::settings::{Detail, SavedCamera, Settings};
 
@@ -230,7 +231,7 @@ pub struct Current {
     /// What the grids panel says about them.
     pub grid_note: String,
     /// The running bake.
-    pub bake: Option<Job<Result<BakeOutcome, String>>>,
+    pub bake: Option<Job<Result<BakeOutcome>>>,
     /// The running refinement (rounds after the preview bake).
     pub refine: Option<crate::progressive::RefineJob>,
     /// Rounds combined in the grids shown (0: none yet).
@@ -240,7 +241,7 @@ pub struct Current {
     /// Refinement rounds swapped in since the scene was opened.
     pub rounds_swapped: u32,
     /// The running detail build (APO, atlas).
-    pub detail_job: Option<Job<Result<DetailOutcome, String>>>,
+    pub detail_job: Option<Job<Result<DetailOutcome>>>,
     /// Bytes of the APOs and atlases attached, once they are.
     pub detail_bytes: Option<DetailBytes>,
     /// What the detail panel says about the structures.
@@ -269,7 +270,7 @@ pub struct Viewer {
     settings_path: Option<PathBuf>,
     cache_root: Option<PathBuf>,
     /// The scene being loaded.
-    pub loading: Option<Job<Result<LoadedScene, String>>>,
+    pub loading: Option<Job<Result<LoadedScene>>>,
     /// The scene shown.
     pub current: Option<Current>,
     /// The camera.
@@ -352,7 +353,7 @@ impl Viewer {
             crate::background::load(path, root, progress)
         }) {
             Ok(job) => self.loading = Some(job),
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -490,14 +491,14 @@ impl Viewer {
                 Err(e) => {
                     current.detail_stopped = true;
                     current.detail_note = format!("detail build stopped: {e}");
-                    if !e.to_lowercase().contains("cancel") {
+                    if !e.is_cancelled() {
                         self.errors.push(format!("detail build failed: {e}"));
                     }
                 }
             }
         }
         if let Err(e) = collect_rounds(rs, current, self.args.screenshot.is_some()) {
-            self.errors.push(e);
+            self.errors.push(e.to_string());
         }
         let Some(result) = current.bake.as_mut().and_then(Job::poll) else {
             return;
@@ -520,15 +521,15 @@ impl Viewer {
                         let rate = outcome.report.seconds / paths;
                         let root = self.cache_root.clone();
                         if let Err(e) = start_refine(current, root, Some(rate)) {
-                            self.errors.push(e);
+                            self.errors.push(e.to_string());
                         }
                     }
-                    Err(e) => self.errors.push(e),
+                    Err(e) => self.errors.push(e.to_string()),
                 }
             }
             Err(e) => {
                 current.grid_note = format!("bake stopped: {e}");
-                if !e.to_lowercase().contains("cancel") {
+                if !e.is_cancelled() {
                     self.errors.push(format!("bake failed: {e}"));
                 }
             }
@@ -641,7 +642,7 @@ impl Viewer {
                 current.detail_stopped = false;
                 current.detail_job = Some(job);
             }
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -649,7 +650,7 @@ impl Viewer {
     /// rounds are left (`seconds_per_path` seeds the ETA).
     pub fn start_refine(&mut self, current: &mut Current, seconds_per_path: Option<f64>) {
         if let Err(e) = start_refine(current, self.cache_root.clone(), seconds_per_path) {
-            self.errors.push(e);
+            self.errors.push(e.to_string());
         }
     }
 
@@ -666,7 +667,7 @@ impl Viewer {
                 current.grid_note = "baking at preview quality…".into();
                 current.bake = Some(job);
             }
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -951,8 +952,8 @@ impl Viewer {
             return Step::Continue;
         }
         let image = with_gpu(rs, |gpu| gpu.read_image(&rs.device, &rs.queue))
-            .unwrap_or_else(|| Err("no GPU state".into()));
-        let saved = image.map_err(|e| anyhow!(e)).and_then(|img| {
+            .unwrap_or(Err(ViewerError::NoGpuState));
+        let saved = image.map_err(anyhow::Error::from).and_then(|img| {
             img.save(&path)
                 .with_context(|| format!("cannot write {}", path.display()))
         });
@@ -1000,7 +1001,7 @@ fn start_refine(
     current: &mut Current,
     cache_root: Option<PathBuf>,
     seconds_per_path: Option<f64>,
-) -> Result<(), String> {
+) -> Result<()> {
     let scene = &current.scene;
     let Some(grids) = current.grids.clone() else {
         return Ok(());
@@ -1032,7 +1033,7 @@ fn start_refine(
 /// Swaps in the refinement rounds finished since the last frame and notes
 /// how the refinement ended; `print` (automated runs) writes each round to
 /// stdout.
-fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Result<(), String> {
+fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Result<()> {
     let Some(refine) = current.refine.as_mut() else {
         return Ok(());
     };
@@ -1067,31 +1068,27 @@ fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Resul
         current.refine = None;
         match result.and_then(|r| r) {
             Ok(_) => current.refine_note += " — target reached",
-            Err(e) if e.to_lowercase().contains("cancel") => {
+            Err(e) if e.is_cancelled() => {
                 current.refine_note = format!(
                     "refinement stopped after round {} of {of}",
                     current.rounds_done
                 );
             }
-            Err(e) => return Err(format!("refinement failed: {e}")),
+            Err(e) => return Err(ViewerError::Refinement(Box::new(e))),
         }
     }
     Ok(())
 }
 
 /// Attaches `grids` to every renderer and records them for later ones.
-fn attach_grids(
-    rs: &RenderState,
-    current: &mut Current,
-    grids: Vec<BakedGrid>,
-) -> Result<(), String> {
+fn attach_grids(rs: &RenderState, current: &mut Current, grids: Vec<BakedGrid>) -> Result<()> {
     let grids = Arc::new(grids);
     let result = with_gpu(rs, |gpu| {
         gpu.renderers_mut()
             .try_for_each(|r| r.set_grids(&grids))
-            .map_err(|e| e.to_string())
+            .map_err(ViewerError::from)
     })
-    .unwrap_or_else(|| Err("no GPU state".into()));
+    .unwrap_or(Err(ViewerError::NoGpuState));
     if result.is_ok() {
         current.overlay = Some(crate::overlay::GridOverlay::new(grids.clone()));
         current.grids = Some(grids);

@@ -31,6 +31,8 @@ use ivg_bake::{BakeReport, BakeSettings, BakedGrid};
 use ivg_scene::Scene;
 use ivg_scene::simplify::ObjectSimplification;
 
+use crate::error::{Result, ViewerError};
+
 /// Progress shared between a job and the UI.
 #[derive(Debug)]
 pub struct Progress {
@@ -109,7 +111,7 @@ impl<T: Send + 'static> Job<T> {
     pub fn spawn(
         name: &str,
         work: impl FnOnce(&Progress, &AtomicBool) -> T + Send + 'static,
-    ) -> Result<Job<T>, String> {
+    ) -> Result<Job<T>> {
         let (sender, receiver) = std::sync::mpsc::channel();
         let progress = Arc::new(Progress::new(name));
         let cancel = Arc::new(AtomicBool::new(false));
@@ -120,7 +122,10 @@ impl<T: Send + 'static> Job<T> {
                 // The UI may have dropped the job (a new scene was opened): nothing to tell.
                 let _ = sender.send(work(&p, &c));
             })
-            .map_err(|e| format!("cannot start the {name} thread: {e}"))?;
+            .map_err(|source| ViewerError::ThreadStart {
+                name: name.to_string(),
+                source,
+            })?;
         Ok(Job {
             receiver,
             progress,
@@ -130,7 +135,7 @@ impl<T: Send + 'static> Job<T> {
     }
 
     /// The result once the job is done (once), `Some(Err)` if its thread died.
-    pub fn poll(&mut self) -> Option<Result<T, String>> {
+    pub fn poll(&mut self) -> Option<Result<T>> {
         if self.finished {
             return None;
         }
@@ -142,28 +147,30 @@ impl<T: Send + 'static> Job<T> {
             Err(TryRecvError::Empty) => None,
             Err(TryRecvError::Disconnected) => {
                 self.finished = true;
-                Some(Err(format!(
-                    "the {} thread stopped without a result (see the log)",
-                    self.progress.stage_name()
-                )))
+                Some(Err(self.died()))
             }
         }
     }
 
     /// Waits for the result (for `--screenshot` runs and tests).
-    pub fn wait(&mut self, timeout: Duration) -> Option<Result<T, String>> {
+    pub fn wait(&mut self, timeout: Duration) -> Option<Result<T>> {
         if self.finished {
             return None;
         }
         let r = match self.receiver.recv_timeout(timeout) {
             Ok(t) => Some(Ok(t)),
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => return None,
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Some(Err(
-                "the background thread stopped without a result".to_string(),
-            )),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Some(Err(self.died())),
         };
         self.finished = true;
         r
+    }
+
+    /// The error of a thread that ended without sending its result.
+    fn died(&self) -> ViewerError {
+        ViewerError::ThreadDied {
+            stage: self.progress.stage_name(),
+        }
     }
 
     /// Asks the work to stop; its result (an error) still arrives.
@@ -256,10 +263,10 @@ pub fn load(
     path: Option<PathBuf>,
     cache_root: Option<PathBuf>,
     progress: &Progress,
-) -> Result<LoadedScene, String> {
+) -> Result<LoadedScene> {
     progress.stage("loading");
     let full = match &path {
-        Some(p) => ivg_scene::load(p).map_err(|e| e.to_string())?,
+        Some(p) => ivg_scene::load(p)?,
         None => ivg_scene::default_scene(),
     };
     progress.stage("simplifying");
@@ -338,7 +345,7 @@ pub struct BakeOutcome {
     /// The bake's figures.
     pub report: BakeReport,
     /// Where the grids were cached, or why they were not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// Bakes `scene` and caches the grids under `cache_root`.
@@ -349,15 +356,14 @@ pub fn bake(
     cache_root: Option<PathBuf>,
     progress: &Progress,
     cancel: &AtomicBool,
-) -> Result<BakeOutcome, String> {
+) -> Result<BakeOutcome> {
     progress.stage("baking");
     let report_progress = |done: u64, total: u64| progress.set(done, total);
-    let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)
-        .map_err(|e| e.to_string())?;
+    let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)?;
     progress.stage("writing the cache");
     let cached = match cache_root {
         Some(root) => crate::cache::write(&root, key, &baked.grids),
-        None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+        None => Err(ViewerError::NoCacheFolder),
     };
     Ok(BakeOutcome {
         grids: baked.grids,
@@ -397,7 +403,7 @@ pub struct DetailOutcome {
     /// Whether the structures came from the cache.
     pub from_cache: bool,
     /// Where they are cached, or why they are not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// Reads or builds the detail structures of the objects of `full` that ask
@@ -411,7 +417,7 @@ pub fn build_detail(
     cache_root: Option<PathBuf>,
     progress: &Progress,
     cancel: &AtomicBool,
-) -> Result<DetailOutcome, String> {
+) -> Result<DetailOutcome> {
     let start = Instant::now();
     progress.stage("looking for cached detail");
     let key = crate::cache::detail_key(full, simplified, &params.apo, &params.atlas);
@@ -458,8 +464,7 @@ pub fn build_detail(
             progress.set((p.fraction.clamp(0.0, 1.0) * 1000.0) as u64, 1000);
         };
         let params = (&params.apo, &params.atlas);
-        let built = ivg_apo::build_object_detail(f, &s.mesh, error, params, &report, cancel)
-            .map_err(|e| e.to_string())?;
+        let built = ivg_apo::build_object_detail(f, &s.mesh, error, params, &report, cancel)?;
         objects.push(built.into_structures(&f.name));
     }
     progress.stage("writing the cache");
@@ -472,7 +477,7 @@ pub fn build_detail(
             }
             crate::cache::write_detail(root, key, &objects)
         }
-        None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+        None => Err(ViewerError::NoCacheFolder),
     };
     Ok(DetailOutcome {
         objects,
@@ -515,12 +520,15 @@ mod tests {
             2 + 2
         })
         .unwrap();
-        assert_eq!(job.wait(Duration::from_secs(10)), Some(Ok(4)));
-        assert_eq!(job.poll(), None);
+        assert!(matches!(job.wait(Duration::from_secs(10)), Some(Ok(4))));
+        assert!(job.poll().is_none());
 
         let mut dead: Job<u32> = Job::spawn("doomed", |_, _| panic!("boom")).unwrap();
         let r = dead.wait(Duration::from_secs(10));
-        assert!(matches!(r, Some(Err(_))), "{r:?}");
+        assert!(
+            matches!(&r, Some(Err(ViewerError::ThreadDied { stage })) if stage == "doomed"),
+            "{r:?}"
+        );
     }
 
     #[test]
@@ -563,8 +571,7 @@ mod tests {
         let settings = viewer_bake_settings(&scene);
         let cancel = AtomicBool::new(true);
         let r = bake(&scene, &settings, 1, None, &Progress::new("t"), &cancel);
-        let e = r.err().unwrap_or_default();
-        assert!(e.to_lowercase().contains("cancel"), "{e}");
+        assert!(r.as_ref().is_err_and(ViewerError::is_cancelled), "{r:?}");
     }
 
     /// A small default scene (a 20K-triangle statue simplified to 2K, the
@@ -619,10 +626,10 @@ mod tests {
         let statue = &built.objects[0];
         assert_eq!(statue.object, "statue");
         assert!(statue.apo.is_some() && statue.atlas.is_some());
-        let dir = built.cached.clone().unwrap();
+        let dir = built.cached.as_ref().unwrap().clone();
         let again = run();
         assert!(again.from_cache);
-        assert_eq!(again.cached, Ok(dir));
+        assert_eq!(again.cached.ok(), Some(dir));
         assert_eq!(again.objects, built.objects);
 
         // A cancelled job stops with an error before building anything.
@@ -636,7 +643,7 @@ mod tests {
             &p,
             &stop,
         );
-        assert!(r.err().unwrap_or_default().contains("cancel"));
+        assert!(r.as_ref().is_err_and(ViewerError::is_cancelled), "{r:?}");
         std::fs::remove_dir_all(&root).unwrap();
 
         let gpu = match ivg_render::GpuContext::headless() {
@@ -702,7 +709,7 @@ mod tests {
         std::fs::write(&path, "this is not an obj file\nf 1 2 99\n").unwrap();
         let r = load(Some(path.clone()), None, &Progress::new("t"));
         std::fs::remove_file(&path).unwrap();
-        let e = r.err().unwrap_or_default();
+        let e = r.err().map(|e| e.to_string()).unwrap_or_default();
         assert!(
             e.contains(&*path.file_name().unwrap().to_string_lossy()),
             "{e}"

@@ -30,6 +30,8 @@ use ivg_apo::{ApoParams, AtlasParams, DetailStructures};
 use ivg_bake::{BakeSettings, BakedGrid, Precision};
 use ivg_scene::Scene;
 
+use crate::error::{Result, ViewerError};
+
 /// Bumped when the bake's output for the same inputs changes meaning.
 pub const CACHE_VERSION: &str = "ivg-grid-cache-1";
 /// Bumped when the detail builders' output for the same inputs changes meaning.
@@ -84,44 +86,43 @@ pub fn entry_dir(root: &Path, key: u64) -> PathBuf {
 
 /// The cached grids of `key`, or `None` when there is no complete entry.
 /// An entry that exists but cannot be read is an error (naming the file).
-pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>, String> {
+pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>> {
     let dir = entry_dir(root, key);
     if !dir.is_dir() {
         return Ok(None);
     }
-    ivg_bake::read_grid_folder(&dir, glam::DVec3::ZERO)
-        .map(Some)
-        .map_err(|e| e.to_string())
+    Ok(Some(ivg_bake::read_grid_folder(&dir, glam::DVec3::ZERO)?))
 }
 
 /// Writes `grids` as the entry of `key`, replacing nothing: if another
 /// viewer finished the same entry first, its copy is kept.
-pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf, String> {
+pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf> {
     write_entry(root, &entry_dir(root, key), |tmp| {
-        ivg_bake::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)
-            .map(drop)
-            .map_err(|e| e.to_string())
+        ivg_bake::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)?;
+        Ok(())
     })
 }
 
 /// Fills a temporary folder with `fill` and renames it to `dir`; an entry
 /// that another viewer completed first is kept.
-fn write_entry(
-    root: &Path,
-    dir: &Path,
-    fill: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<PathBuf, String> {
+fn write_entry(root: &Path, dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<PathBuf> {
     let name = dir
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let tmp = root.join(format!("{name}.tmp.{}", std::process::id()));
     let result = (|| {
-        std::fs::create_dir_all(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        std::fs::create_dir_all(&tmp).map_err(|source| ViewerError::Io {
+            path: tmp.clone(),
+            source,
+        })?;
         fill(&tmp)?;
         match std::fs::rename(&tmp, dir) {
             Ok(()) => Ok(dir.to_path_buf()),
             Err(_) if dir.is_dir() => Ok(dir.to_path_buf()),
-            Err(e) => Err(format!("{}: {e}", dir.display())),
+            Err(source) => Err(ViewerError::Io {
+                path: dir.to_path_buf(),
+                source,
+            }),
         }
     })();
     if tmp.exists() {
@@ -137,15 +138,10 @@ pub fn detail_dir(root: &Path, key: u64) -> PathBuf {
 }
 
 /// Writes the detail entry of `key` (see the module doc).
-pub fn write_detail(
-    root: &Path,
-    key: u64,
-    objects: &[DetailStructures],
-) -> Result<PathBuf, String> {
+pub fn write_detail(root: &Path, key: u64, objects: &[DetailStructures]) -> Result<PathBuf> {
     write_entry(root, &detail_dir(root, key), |tmp| {
-        ivg_apo::write_detail_folder(tmp, objects)
-            .map(drop)
-            .map_err(|e| e.to_string())
+        ivg_apo::write_detail_folder(tmp, objects)?;
+        Ok(())
     })
 }
 
@@ -156,14 +152,15 @@ pub fn read_detail(
     root: &Path,
     key: u64,
     objects: &[&str],
-) -> Result<Option<Vec<DetailStructures>>, String> {
+) -> Result<Option<Vec<DetailStructures>>> {
     let dir = detail_dir(root, key);
     if !dir.is_dir() {
         return Ok(None);
     }
-    ivg_apo::read_detail_folder(&dir, objects.iter().copied())
-        .map(Some)
-        .map_err(|e| e.to_string())
+    Ok(Some(ivg_apo::read_detail_folder(
+        &dir,
+        objects.iter().copied(),
+    )?))
 }
 
 #[cfg(test)]
@@ -271,14 +268,17 @@ mod tests {
         let root = std::env::temp_dir().join(format!("ivg-detail-cache-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         let names = ["statue / 1", "no structures"];
-        assert_eq!(read_detail(&root, 9, &names), Ok(None));
+        assert!(matches!(read_detail(&root, 9, &names), Ok(None)));
         let dir = write_detail(&root, 9, &objects).unwrap();
         assert_eq!(dir, detail_dir(&root, 9));
-        assert_eq!(read_detail(&root, 9, &names), Ok(Some(objects.clone())));
+        assert_eq!(
+            read_detail(&root, 9, &names).ok(),
+            Some(Some(objects.clone()))
+        );
         // A corrupt file is an error naming it, not a silent fallback.
         let apo_file = ivg_apo::detail_file(&dir, "statue / 1", "apo");
         std::fs::write(&apo_file, b"not an apo").unwrap();
-        let e = read_detail(&root, 9, &names).unwrap_err();
+        let e = read_detail(&root, 9, &names).unwrap_err().to_string();
         let file_name = apo_file.file_name().unwrap().to_string_lossy().into_owned();
         assert!(e.contains(&file_name), "{e}");
         std::fs::remove_dir_all(&root).unwrap();

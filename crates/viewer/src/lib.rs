@@ -33,7 +33,8 @@
 //! Module map: [`app`] (window, event loop, per-frame logic), [`camera`]
 //! (orbit/fly maths), [`overlay`] (grids drawn over the scene), [`panels`] (the side panel), [`paint`] (the egui_wgpu
 //! paint callback), [`background`] (load, bake and detail threads), [`cache`]
-//! (grids and detail structures on disk), [`settings`] (persistence).
+//! (grids and detail structures on disk), [`settings`] (persistence),
+//! [`error`] (what the jobs, the cache and the app fail with).
 //!
 //! ```no_run
 //! ivg_viewer::run(ivg_viewer::ViewerArgs {
@@ -49,6 +50,7 @@ pub mod app;
 pub mod background;
 pub mod cache;
 pub mod camera;
+pub mod error;
 pub mod overlay;
 pub mod paint;
 pub mod panels;
@@ -56,6 +58,8 @@ pub mod progressive;
 pub mod settings;
 
 use std::path::PathBuf;
+
+pub use error::ViewerError;
 
 /// What the viewer is started with.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -31,6 +31,7 @@ use egui_wgpu::{CallbackResources, CallbackTrait, ScreenDescriptor};
 use ivg_render::{RenderOptions, RenderTarget, Renderer};
 use ivg_scene::Camera;
 
+use crate::error::{Result, ViewerError};
 use crate::settings::Detail;
 
 /// The blit shader.
@@ -214,16 +215,15 @@ impl ViewportGpu {
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-    ) -> Result<image::RgbaImage, String> {
+    ) -> Result<image::RgbaImage> {
         let o = self
             .offscreen
             .as_ref()
             .filter(|o| o.drawn)
-            .ok_or("no scene image has been drawn yet")?;
-        let bytes = ivg_render::gpu::read_texture(device, queue, &o.texture, 4)
-            .map_err(|e| e.to_string())?;
+            .ok_or(ViewerError::NoImage)?;
+        let bytes = ivg_render::gpu::read_texture(device, queue, &o.texture, 4)?;
         image::RgbaImage::from_raw(o.texture.width(), o.texture.height(), bytes)
-            .ok_or_else(|| "read back fewer bytes than the image holds".to_string())
+            .ok_or(ViewerError::ShortImage)
     }
 }
 

@@ -48,6 +48,7 @@ use ivg_bake::{BakeSettings, BakedGrid, GridLayout, VertexSample};
 use ivg_scene::Scene;
 
 use crate::background::Progress;
+use crate::error::{Result, ViewerError};
 
 /// Per-round sample counts from `first` (the preview) doubling up to
 /// `target` in all; the last round is cut to what is left (at least 2, the
@@ -151,7 +152,7 @@ pub trait RoundBaker: Send + Sync {
         layouts: &[GridLayout],
         progress: &Progress,
         cancel: &AtomicBool,
-    ) -> Result<RoundSamples, String>;
+    ) -> Result<RoundSamples>;
 }
 
 /// The same count at every vertex (`settings.samples_per_vertex`).
@@ -166,8 +167,8 @@ impl RoundBaker for FixedCount {
         layouts: &[GridLayout],
         progress: &Progress,
         cancel: &AtomicBool,
-    ) -> Result<RoundSamples, String> {
-        let baker = ivg_bake::Baker::new(scene, *settings).map_err(|e| e.to_string())?;
+    ) -> Result<RoundSamples> {
+        let baker = ivg_bake::Baker::new(scene, *settings)?;
         let total = ivg_bake::VertexNumbering::new(layouts).total();
         let all: Vec<u64> = (0..total).collect();
         let done = std::sync::atomic::AtomicU64::new(0);
@@ -180,8 +181,7 @@ impl RoundBaker for FixedCount {
         };
         let samples = ivg_bake::bake_vertices(&baker, layouts, &all, &on_vertex, &|| {
             cancel.load(Ordering::Relaxed)
-        })
-        .map_err(|e| e.to_string())?;
+        })?;
         let paths = vec![settings.samples_per_vertex; samples.len()];
         Ok(RoundSamples { samples, paths })
     }
@@ -356,14 +356,14 @@ impl Accumulator {
     }
 
     /// Adds one round.
-    pub fn add(&mut self, round: &RoundSamples) -> Result<(), String> {
+    pub fn add(&mut self, round: &RoundSamples) -> Result<()> {
         let n = self.vertices.len();
         if round.samples.len() != n || round.paths.len() != n {
-            return Err(format!(
-                "a round returned {} samples and {} path counts for {n} vertices",
-                round.samples.len(),
-                round.paths.len()
-            ));
+            return Err(ViewerError::RoundSize {
+                samples: round.samples.len(),
+                paths: round.paths.len(),
+                vertices: n,
+            });
         }
         for ((v, s), &p) in self
             .vertices
@@ -380,14 +380,13 @@ impl Accumulator {
     /// The combined grids (invalid vertices tagged by
     /// `settings.backface_threshold` and filled), `samples_per_vertex` the
     /// fewest paths of any vertex.
-    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>, String> {
+    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>> {
         let samples = self
             .vertices
             .iter()
             .map(|v| v.sample(self.rounds))
             .collect();
-        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)
-            .map_err(|e| e.to_string())?;
+        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)?;
         let paths = self.min_paths().min(u64::from(u32::MAX)) as u32;
         Ok(assembly
             .grids
@@ -447,7 +446,7 @@ pub struct RoundUpdate {
     /// Seconds the round took.
     pub seconds: f64,
     /// Where they were cached, or why not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// What [`refine`] needs besides the scene.
@@ -490,7 +489,7 @@ pub fn refine(
     progress: &Progress,
     cancel: &AtomicBool,
     on_round: &dyn Fn(RoundUpdate),
-) -> Result<Accumulator, String> {
+) -> Result<Accumulator> {
     let totals = cumulative(&plan.rounds);
     let threshold = plan.settings.backface_threshold;
     // The refined entry this run supersedes (the preview's is kept).
@@ -515,7 +514,10 @@ pub fn refine(
         let start = Instant::now();
         let round = baker
             .bake_round(scene, &settings, acc.layouts(), progress, cancel)
-            .map_err(|e| format!("refinement round {}: {e}", r + 1))?;
+            .map_err(|e| ViewerError::Round {
+                round: r + 1,
+                source: Box::new(e),
+            })?;
         acc.add(&round)?;
         let grids = acc.grids(&plan.settings)?;
         let key = if r == 0 {
@@ -535,7 +537,7 @@ pub fn refine(
                 }
                 written
             }
-            None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+            None => Err(ViewerError::NoCacheFolder),
         };
         if r > 0 && previous_entry.is_none() {
             previous_entry = Some(key);
@@ -568,7 +570,7 @@ pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
 #[derive(Debug)]
 pub struct RefineJob {
     /// The thread (its result: how the refinement ended).
-    pub job: crate::background::Job<Result<u32, String>>,
+    pub job: crate::background::Job<Result<u32>>,
     updates: std::sync::mpsc::Receiver<RoundUpdate>,
     /// Per-round paths per vertex, the preview first.
     pub rounds: Vec<u32>,
@@ -592,7 +594,7 @@ impl RefineJob {
         rounds_done: usize,
         seconds_per_path: Option<f64>,
         baker: std::sync::Arc<dyn RoundBaker>,
-    ) -> Result<RefineJob, String> {
+    ) -> Result<RefineJob> {
         let acc = Accumulator::from_grids(grids, rounds_done as u32);
         let vertices = acc.vertices.len() as u64;
         let rounds = plan.rounds.clone();
@@ -717,7 +719,7 @@ intensity = 10
             layouts: &[GridLayout],
             progress: &Progress,
             cancel: &AtomicBool,
-        ) -> Result<RoundSamples, String> {
+        ) -> Result<RoundSamples> {
             if let Ok(mut calls) = self.0.lock() {
                 calls.push((settings.samples_per_vertex, settings.seed));
             }
@@ -890,10 +892,9 @@ intensity = 10
             &stop,
             &|_| {},
         );
-        let e = r.err().unwrap_or_default();
         assert!(
-            e.contains("round 2") && e.to_lowercase().contains("cancel"),
-            "{e}"
+            matches!(&r, Err(e @ ViewerError::Round { round: 2, .. }) if e.is_cancelled()),
+            "{r:?}"
         );
         std::fs::remove_dir_all(&root).unwrap();
     }
