@@ -21,18 +21,18 @@ use egui::ViewportId;
 use egui_wgpu::RenderState;
 use ivg_bake::BakedGrid;
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
-use ivg_scene::Light;
 use winit::application::ApplicationHandler;
 use winit::event::{StartCause, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::ViewerArgs;
-use crate::background::{BakeOutcome, DetailOutcome, DetailParams, Job, LoadedScene};
+use crate::background::{DetailOutcome, DetailParams, Job, LoadedScene};
 use crate::camera::{OrbitCamera, sphere};
 use crate::error::{Result, ViewerError};
 use crate::paint::{SceneCallback, ViewportGpu};
 use crate::settings::{Detail, SavedCamera, Settings};
+use crate::state::{Current, DetailBytes, Viewer};
 
 /// Frames kept for the frame-time average.
 const FRAME_WINDOW: usize = 60;
@@ -218,92 +218,6 @@ enum Step {
     Failed(anyhow::Error),
 }
 
-/// The scene on screen and what goes with it.
-pub struct Current {
-    /// The loaded scene.
-    pub scene: LoadedScene,
-    /// The lights as edited in the lighting panel.
-    pub lights: Vec<Light>,
-    /// Grids attached (cached or baked), shared with renderers built later.
-    pub grids: Option<Arc<Vec<BakedGrid>>>,
-    /// The grids prepared for the overlay.
-    pub overlay: Option<crate::overlay::GridOverlay>,
-    /// What the grids panel says about them.
-    pub grid_note: String,
-    /// The running bake.
-    pub bake: Option<Job<Result<BakeOutcome>>>,
-    /// The running refinement (rounds after the preview bake).
-    pub refine: Option<crate::progressive::RefineJob>,
-    /// Rounds combined in the grids shown (0: none yet).
-    pub rounds_done: usize,
-    /// What the grids panel says about the refinement.
-    pub refine_note: String,
-    /// Refinement rounds swapped in since the scene was opened.
-    pub rounds_swapped: u32,
-    /// The running detail build (APO, atlas).
-    pub detail_job: Option<Job<Result<DetailOutcome>>>,
-    /// Bytes of the APOs and atlases attached, once they are.
-    pub detail_bytes: Option<DetailBytes>,
-    /// What the detail panel says about the structures.
-    pub detail_note: String,
-    /// The last detail build was cancelled or failed: it starts again only
-    /// when asked (the panel's button), not on every mode change.
-    pub detail_stopped: bool,
-}
-
-/// Memory of the detail structures attached: APO node arrays and atlas
-/// pages, which the renderer uploads as they are (its report's GPU total
-/// adds the small chart and uniform buffers).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DetailBytes {
-    /// All APOs.
-    pub apo: u64,
-    /// All atlases.
-    pub atlas: u64,
-}
-
-/// The app state behind the window.
-pub struct Viewer {
-    args: ViewerArgs,
-    /// Persisted choices.
-    pub settings: Settings,
-    settings_path: Option<PathBuf>,
-    cache_root: Option<PathBuf>,
-    /// The scene being loaded.
-    pub loading: Option<Job<Result<LoadedScene>>>,
-    /// The scene shown.
-    pub current: Option<Current>,
-    /// The camera.
-    pub camera: OrbitCamera,
-    /// Errors to show until dismissed.
-    pub errors: Vec<String>,
-    /// Recent frame intervals (seconds).
-    pub frame_times: VecDeque<f32>,
-    last_frame: Option<Instant>,
-    last_save: Instant,
-    /// When the measured exposure was last read back.
-    last_exposure_read: Instant,
-    /// Seconds since the previous frame (for exposure adaptation).
-    frame_dt: f32,
-    /// Frames are drawn until then so that the exposure settles.
-    adapting_until: Instant,
-    /// What the settings file holds now.
-    saved: Option<Settings>,
-    /// Path typed in the "open" field.
-    pub open_path: String,
-    title: Option<String>,
-    screenshot_frames: u32,
-    screenshot_started: Instant,
-    /// When the first frame of the ready scene was drawn (`--screenshot`).
-    counting_since: Option<Instant>,
-    /// Full-geometry renderer requested but not built yet (built next frame
-    /// so that the panel can say so first).
-    pub building_full: bool,
-    lights_dirty: bool,
-    /// The basis choice changed: attach the grids again in it.
-    basis_dirty: bool,
-}
-
 impl Viewer {
     fn new(args: ViewerArgs) -> Viewer {
         // Automation runs neither read nor write the user's settings: the
@@ -379,11 +293,6 @@ impl Viewer {
                 Err(e) => log::warn!("cannot save viewer settings to {}: {e}", path.display()),
             }
         }
-    }
-
-    /// A `--screenshot` run (fixed layout, no settings file).
-    pub fn is_automated(&self) -> bool {
-        self.args.screenshot.is_some()
     }
 
     fn title_change(&mut self) -> Option<String> {

@@ -30,7 +30,8 @@
 //! automation and the smoke test; `--rounds R` waits for R refinement
 //! rounds to be swapped in first (each printed with its estimated error).
 //!
-//! Module map: [`app`] (window, event loop, per-frame logic), [`camera`]
+//! Module map: [`app`] (window, event loop, per-frame logic), [`state`]
+//! (what the app and the panels share), [`camera`]
 //! (orbit/fly maths), [`overlay`] (grids drawn over the scene), [`panels`] (the side panel), [`paint`] (the egui_wgpu
 //! paint callback), [`background`] (load, bake and detail threads), [`cache`]
 //! (grids and detail structures on disk), [`settings`] (persistence),
@@ -56,6 +57,7 @@ pub mod paint;
 pub mod panels;
 pub mod progressive;
 pub mod settings;
+pub mod state;
 
 use std::path::PathBuf;
 

@@ -1,13 +1,13 @@
 //! The side panel: scene, camera, lighting, detail, grids, statistics and
-//! errors. Panels only edit [`Viewer`] state and return [`Actions`] for
-//! what needs the GPU or a thread; [`crate::app`] carries those out, so
-//! drawing the UI never blocks.
+//! errors. Panels only edit [`Viewer`] state ([`crate::state`]) and return
+//! [`Actions`] for what needs the GPU or a thread; the app carries those
+//! out, so drawing the UI never blocks.
 
 use std::time::Duration;
 
-use crate::app::Viewer;
 use crate::paint::ViewportGpu;
 use crate::settings::{Detail, Light};
+use crate::state::{Current, Viewer};
 use ivg_bake::basis::Basis;
 
 /// Requests from the panel, carried out by the app after the frame's UI.
@@ -375,7 +375,7 @@ fn job_progress<T: Send + 'static>(
 
 /// The refinement: the last round's error, the running round's progress
 /// and ETAs, cancel; a button to go on after a cancel.
-fn refine_progress(ui: &mut egui::Ui, c: &crate::app::Current, a: &mut Actions) {
+fn refine_progress(ui: &mut egui::Ui, c: &Current, a: &mut Actions) {
     if !c.refine_note.is_empty() {
         ui.label(&c.refine_note);
     }
