@@ -27,9 +27,10 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::ViewerArgs;
-use crate::background::{DetailOutcome, DetailParams, Job, LoadedScene};
+use crate::background::{DetailOutcome, DetailParams, LoadedScene};
 use crate::camera::{OrbitCamera, sphere};
 use crate::error::{Result, ViewerError};
+use crate::job::Job;
 use crate::paint::{SceneCallback, ViewportGpu};
 use crate::settings::{Detail, SavedCamera, Settings};
 use crate::state::{Current, DetailBytes, Viewer};

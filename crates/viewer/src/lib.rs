@@ -33,7 +33,8 @@
 //! Module map: [`app`] (window, event loop, per-frame logic), [`state`]
 //! (what the app and the panels share), [`camera`]
 //! (orbit/fly maths), [`overlay`] (grids drawn over the scene), [`panels`] (the side panel), [`paint`] (the egui_wgpu
-//! paint callback), [`background`] (load, bake and detail threads), [`cache`]
+//! paint callback), [`background`] (load, bake and detail threads), [`job`]
+//! (a thread with progress and cancel), [`progressive`] (refinement rounds), [`cache`]
 //! (grids and detail structures on disk), [`settings`] (persistence),
 //! [`error`] (what the jobs, the cache and the app fail with).
 //!
@@ -52,6 +53,7 @@ pub mod background;
 pub mod cache;
 pub mod camera;
 pub mod error;
+pub mod job;
 pub mod overlay;
 pub mod paint;
 pub mod panels;

@@ -351,7 +351,7 @@ fn detail_section(ui: &mut egui::Ui, v: &mut Viewer, stats: Option<&GpuStats>, a
 /// true when the button was clicked.
 fn job_progress<T: Send + 'static>(
     ui: &mut egui::Ui,
-    job: &crate::background::Job<T>,
+    job: &crate::job::Job<T>,
     cancel: &str,
 ) -> bool {
     let p = job.progress();

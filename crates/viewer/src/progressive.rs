@@ -47,8 +47,8 @@ use ivg_bake::grid::FLOATS_PER_VERTEX;
 use ivg_bake::{BakeSettings, BakedGrid, GridLayout, VertexSample};
 use ivg_scene::Scene;
 
-use crate::background::Progress;
 use crate::error::{Result, ViewerError};
+use crate::job::{Job, Progress};
 
 /// Per-round sample counts from `first` (the preview) doubling up to
 /// `target` in all; the last round is cut to what is left (at least 2, the
@@ -570,7 +570,7 @@ pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
 #[derive(Debug)]
 pub struct RefineJob {
     /// The thread (its result: how the refinement ended).
-    pub job: crate::background::Job<Result<u32>>,
+    pub job: Job<Result<u32>>,
     updates: std::sync::mpsc::Receiver<RoundUpdate>,
     /// Per-round paths per vertex, the preview first.
     pub rounds: Vec<u32>,
@@ -599,7 +599,7 @@ impl RefineJob {
         let vertices = acc.vertices.len() as u64;
         let rounds = plan.rounds.clone();
         let (sender, updates) = std::sync::mpsc::channel();
-        let job = crate::background::Job::spawn("refine", move |progress, cancel| {
+        let job = Job::spawn("refine", move |progress, cancel| {
             let send = |u: RoundUpdate| {
                 // The UI may have closed the scene: nobody to tell.
                 let _ = sender.send(u);

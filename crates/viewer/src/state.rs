@@ -12,9 +12,10 @@ use ivg_bake::BakedGrid;
 use ivg_scene::Light;
 
 use crate::ViewerArgs;
-use crate::background::{BakeOutcome, DetailOutcome, Job, LoadedScene};
+use crate::background::{BakeOutcome, DetailOutcome, LoadedScene};
 use crate::camera::OrbitCamera;
 use crate::error::Result;
+use crate::job::Job;
 use crate::settings::Settings;
 
 /// The scene on screen and what goes with it.
