@@ -6,32 +6,17 @@
 
 mod common;
 
-use common::ivg;
-
-const SCENE: &str = r#"
-name = "tiny"
-[bake]
-samples_per_vertex = 16
-max_bounces = 2
-[camera]
-position = [0, 1, 3]
-target = [0, 0.5, 0]
-[[object]]
-name = "floor"
-shape = { kind = "quad", size = [3, 3] }
-grid = { kind = "planar", resolution = [4, 4] }
-[[light]]
-kind = "point"
-position = [0, 2, 1]
-intensity = 10
-"#;
+use common::{Room, ivg, write_scene};
 
 #[test]
 fn render_with_grids_and_clear_errors() {
-    let dir = std::env::temp_dir().join(format!("ivg-cli-render-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("tiny.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    // A floor with a planar grid under a point light.
+    let room = Room {
+        name: "tiny",
+        statue: None,
+        ..Room::default()
+    };
+    let (dir, scene) = write_scene("ivg-cli", "render", "tiny.toml", &room.toml());
     let scene = scene.to_string_lossy().into_owned();
     let grids = dir.join("grids").to_string_lossy().into_owned();
     let r = ivg(&["bake", &scene, "-o", &grids, "--threads", "1"]);

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{ivg, small_scene};
+use common::{Room, Statue, ivg, small_scene};
 
 /// Runs `ivg` with extra environment variables.
 fn ivg_env(args: &[&str], env: &[(&str, &str)]) -> Output {
@@ -258,28 +258,18 @@ fn merge_refuses_shards_of_other_bakes_missing_duplicate_and_truncated_ones() {
 /// thread, long enough to be killed well before the end.
 fn bigger_scene(dir: &Path) -> PathBuf {
     let scene = dir.join("bigger.toml");
-    std::fs::write(
-        &scene,
-        r#"
-name = "bigger"
-[bake]
-samples_per_vertex = 8192
-max_bounces = 2
-[[object]]
-name = "statue"
-shape = { kind = "statue", triangles = 2000, height = 1.0 }
-grid = { kind = "volume", resolution = [8, 8, 8], margin = 0.1 }
-[[object]]
-name = "floor"
-shape = { kind = "quad", size = [3, 3] }
-grid = { kind = "planar", resolution = [10, 10] }
-[[light]]
-kind = "point"
-position = [0, 2, 1]
-intensity = 10
-"#,
-    )
-    .unwrap();
+    let room = Room {
+        name: "bigger",
+        samples_per_vertex: 8192,
+        camera: false,
+        statue: Some(Statue {
+            grid: [8, 8, 8],
+            ..Statue::default()
+        }),
+        floor: [10, 10],
+        ..Room::default()
+    };
+    std::fs::write(&scene, room.toml()).unwrap();
     scene
 }
 

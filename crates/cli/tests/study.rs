@@ -9,46 +9,20 @@ mod common;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use common::ivg;
+use common::{Room, ivg, write_scene};
 
-/// A statue on a floor under a point light, 256 paths per vertex.
+/// A statue on a floor and a wall under a point light, 1024 paths per
+/// vertex.
 fn scene(tag: &str) -> (PathBuf, PathBuf) {
     let dir = std::env::temp_dir().join(format!("ivg-study-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("small.toml");
-    std::fs::write(
-        &scene,
-        r#"
-name = "small"
-[bake]
-samples_per_vertex = 1024
-max_bounces = 3
-[camera]
-position = [0, 1, 3]
-target = [0, 0.5, 0]
-[[object]]
-name = "statue"
-shape = { kind = "statue", triangles = 2000, height = 1.0 }
-grid = { kind = "volume", resolution = [3, 4, 3], margin = 0.1 }
-[[object]]
-name = "floor"
-shape = { kind = "quad", size = [3, 3] }
-grid = { kind = "planar", resolution = [4, 4] }
-[[object]]
-name = "wall"
-shape = { kind = "quad", size = [3, 2] }
-rotate_deg = [90, 0, 0]
-translate = [0, 1, -1.5]
-grid = { kind = "planar", resolution = [4, 3] }
-[[light]]
-kind = "point"
-position = [0, 2, 1]
-intensity = 10
-"#,
-    )
-    .unwrap();
-    (dir, scene)
+    let room = Room {
+        samples_per_vertex: 1024,
+        max_bounces: 3,
+        wall: Some([4, 3]),
+        ..Room::default()
+    };
+    write_scene("ivg-study", tag, "small.toml", &room.toml())
 }
 
 /// study.csv as one map per row (column name → text).

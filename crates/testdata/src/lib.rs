@@ -18,6 +18,8 @@
 
 #![allow(clippy::panic)]
 
+pub mod rooms;
+
 use std::path::{Path, PathBuf};
 
 /// The environment variable that turns a missing asset into a test failure.
