@@ -77,13 +77,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
     if !(args.checkpoint_every.is_finite() && args.checkpoint_every >= 0.0) {
         bail!("--checkpoint-every must be a number of seconds ≥ 0");
     }
-    let shard = match &args.shard {
-        Some(text) => Some(
-            ShardSpec::parse(text, &|name| std::env::var(name).ok())
-                .map_err(|e| anyhow::anyhow!("--shard {e}"))?,
-        ),
-        None => None,
-    };
+    let shard = parse_shard(&args)?;
     let (scene, settings) = prepare(&args)?;
     print!(
         "{}",
@@ -107,17 +101,40 @@ pub fn run(args: BakeArgs) -> Result<()> {
         settings.seed,
         rayon::current_num_threads()
     );
+    bake_in_parts(&args, &scene, settings, shard)
+}
+
+/// `--shard`, with the environment variables it may name read.
+fn parse_shard(args: &BakeArgs) -> Result<Option<ShardSpec>> {
+    match &args.shard {
+        Some(text) => Ok(Some(
+            ShardSpec::parse(text, &|name| std::env::var(name).ok())
+                .map_err(|e| anyhow::anyhow!("--shard {e}"))?,
+        )),
+        None => Ok(None),
+    }
+}
+
+/// Bakes the whole scene or one shard of it with checkpoints (resuming
+/// from one with `--resume`), writes the grids or the shard file, and
+/// removes the checkpoint.
+fn bake_in_parts(
+    args: &BakeArgs,
+    scene: &ivg_scene::Scene,
+    settings: BakeSettings,
+    shard: Option<ShardSpec>,
+) -> Result<()> {
     let precision = if args.f16 {
         Precision::F16
     } else {
         Precision::F32
     };
     let start = Instant::now();
-    let layouts = ivg_bake::grid_layouts(&scene, &settings)?;
-    let baker = Baker::new(&scene, settings)?;
+    let layouts = ivg_bake::grid_layouts(scene, &settings)?;
+    let baker = Baker::new(scene, settings)?;
     let header = PartHeader::new(
         PartKind::Shard,
-        &scene,
+        scene,
         &settings,
         precision,
         shard.unwrap_or(ShardSpec::WHOLE),
@@ -143,13 +160,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
             ckpt.display()
         );
     }
-    let policy = CheckpointPolicy {
-        path: ckpt.clone(),
-        interval: (args.checkpoint_every > 0.0)
-            .then(|| Duration::from_secs_f64(args.checkpoint_every)),
-        every_vertices: (args.checkpoint_vertices > 0).then_some(args.checkpoint_vertices),
-        resume: args.resume,
-    };
+    let policy = checkpoint_policy(args, &ckpt);
     let outcome = with_progress_bar(|progress| {
         bake_part(&baker, &header, &policy, progress, &AtomicBool::new(false))
     })?;
@@ -163,12 +174,24 @@ pub fn run(args: BakeArgs) -> Result<()> {
     }
     match &shard_file {
         Some(file) => write_shard(file, &header, &outcome, start)?,
-        None => finish_whole(&args.output, &scene, &baker, header, outcome, start)?,
+        None => finish_whole(&args.output, scene, &baker, header, outcome, start)?,
     }
     match std::fs::remove_file(&ckpt) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(e).with_context(|| format!("cannot remove {}", ckpt.display())),
+    }
+}
+
+/// When and where the bake writes its checkpoints (`--checkpoint-every`,
+/// `--checkpoint-vertices`, `--resume`).
+fn checkpoint_policy(args: &BakeArgs, ckpt: &std::path::Path) -> CheckpointPolicy {
+    CheckpointPolicy {
+        path: ckpt.to_path_buf(),
+        interval: (args.checkpoint_every > 0.0)
+            .then(|| Duration::from_secs_f64(args.checkpoint_every)),
+        every_vertices: (args.checkpoint_vertices > 0).then_some(args.checkpoint_vertices),
+        resume: args.resume,
     }
 }
 

@@ -73,57 +73,8 @@ pub fn run(what: BenchCommand) -> Result<()> {
         rayon_threads()
     );
     match what {
-        BenchCommand::Load { file, runs } => {
-            if runs == 0 {
-                bail!("--runs must be at least 1");
-            }
-            let mut times = Vec::with_capacity(runs);
-            let mut triangles = 0;
-            for _ in 0..runs {
-                let start = Instant::now();
-                let scene = ivg_scene::load(&file)?;
-                times.push(start.elapsed().as_secs_f64());
-                triangles = scene.triangle_count();
-            }
-            times.sort_by(f64::total_cmp);
-            println!(
-                "{}: {} triangles; load {:.3} s fastest, {:.3} s median of {runs}; {:.1} Mtri/s",
-                file.display(),
-                triangles,
-                times[0],
-                times[times.len() / 2],
-                triangles as f64 / times[0] / 1e6
-            );
-            print_peak_memory();
-        }
-        BenchCommand::Simplify { file, triangles } => {
-            let scene = match &file {
-                Some(f) => ivg_scene::load(f)?,
-                None => ivg_scene::default_scene(),
-            };
-            for o in scene
-                .objects
-                .iter()
-                .filter(|o| o.mesh.triangle_count() > triangles as usize)
-            {
-                let start = Instant::now();
-                let s =
-                    ivg_scene::simplify::simplify(&o.mesh, SimplifyTarget::Triangles(triangles));
-                let t = start.elapsed().as_secs_f64();
-                let size = o.mesh.bounds().size().max_element();
-                println!(
-                    "{}: {} → {} triangles (target {}) in {:.2} s; error {:.5} scene units ({:.4}% of the largest extent)",
-                    o.name,
-                    s.source_triangles,
-                    s.mesh.triangle_count(),
-                    s.target_triangles,
-                    t,
-                    s.error,
-                    100.0 * s.error / size.max(f32::MIN_POSITIVE)
-                );
-            }
-            print_peak_memory();
-        }
+        BenchCommand::Load { file, runs } => load(&file, runs)?,
+        BenchCommand::Simplify { file, triangles } => simplify(file.as_deref(), triangles)?,
         BenchCommand::Bake {
             scene,
             samples,
@@ -156,6 +107,63 @@ pub fn run(what: BenchCommand) -> Result<()> {
             prepass,
         } => render(scene, grids, size, frames, prepass)?,
     }
+    Ok(())
+}
+
+/// `ivg bench load`: the fastest and median load time of `runs` loads.
+fn load(file: &Path, runs: usize) -> Result<()> {
+    if runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let mut times = Vec::with_capacity(runs);
+    let mut triangles = 0;
+    for _ in 0..runs {
+        let start = Instant::now();
+        let scene = ivg_scene::load(file)?;
+        times.push(start.elapsed().as_secs_f64());
+        triangles = scene.triangle_count();
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{}: {} triangles; load {:.3} s fastest, {:.3} s median of {runs}; {:.1} Mtri/s",
+        file.display(),
+        triangles,
+        times[0],
+        times[times.len() / 2],
+        triangles as f64 / times[0] / 1e6
+    );
+    print_peak_memory();
+    Ok(())
+}
+
+/// `ivg bench simplify`: time and error of simplifying each object of
+/// more than `triangles` triangles.
+fn simplify(file: Option<&Path>, triangles: u32) -> Result<()> {
+    let scene = match file {
+        Some(f) => ivg_scene::load(f)?,
+        None => ivg_scene::default_scene(),
+    };
+    for o in scene
+        .objects
+        .iter()
+        .filter(|o| o.mesh.triangle_count() > triangles as usize)
+    {
+        let start = Instant::now();
+        let s = ivg_scene::simplify::simplify(&o.mesh, SimplifyTarget::Triangles(triangles));
+        let t = start.elapsed().as_secs_f64();
+        let size = o.mesh.bounds().size().max_element();
+        println!(
+            "{}: {} → {} triangles (target {}) in {:.2} s; error {:.5} scene units ({:.4}% of the largest extent)",
+            o.name,
+            s.source_triangles,
+            s.mesh.triangle_count(),
+            s.target_triangles,
+            t,
+            s.error,
+            100.0 * s.error / size.max(f32::MIN_POSITIVE)
+        );
+    }
+    print_peak_memory();
     Ok(())
 }
 

@@ -302,9 +302,30 @@ impl Viewer {
 
     /// One frame: jobs, panels, viewport.
     fn frame(&mut self, ui: &mut egui::Ui, rs: &RenderState) {
+        let now = Instant::now();
+        self.time_frame(now);
+        if now.duration_since(self.last_save) > SAVE_EVERY {
+            // Also saved on exit; this keeps a killed session's camera.
+            self.last_save = now;
+            self.save_settings();
+        }
+        self.collect_jobs(rs);
+        self.apply_pending(rs);
+        self.read_exposure(rs, now);
+        let stats = with_gpu(rs, |gpu| {
+            crate::panels::GpuStats::of(gpu, self.settings.detail)
+        });
+        let actions = crate::panels::side_panel(ui, self, stats.as_ref());
+        self.apply(actions);
+        self.viewport(ui);
+        self.schedule_repaint(ui, now);
+    }
+
+    /// Records the interval since the last frame (for exposure adaptation,
+    /// and for the frame-time average while measuring).
+    fn time_frame(&mut self, now: Instant) {
         // Intervals between frames mean frame time only when nothing waits
         // for input between them.
-        let now = Instant::now();
         let measuring = self.settings.continuous || self.is_automated();
         self.frame_dt = self
             .last_frame
@@ -319,12 +340,11 @@ impl Viewer {
             _ if !measuring => self.frame_times.clear(),
             _ => {}
         }
-        if now.duration_since(self.last_save) > SAVE_EVERY {
-            // Also saved on exit; this keeps a killed session's camera.
-            self.last_save = now;
-            self.save_settings();
-        }
-        self.collect_jobs(rs);
+    }
+
+    /// Carries out what the last frame's panel left for the GPU: the full
+    /// renderer, edited lights, another basis.
+    fn apply_pending(&mut self, rs: &RenderState) {
         if self.building_full {
             self.build_full(rs);
         }
@@ -341,25 +361,31 @@ impl Viewer {
             self.basis_dirty = false;
             self.apply_basis(rs);
         }
-        if self.settings.auto_exposure
-            && now.duration_since(self.last_exposure_read) > EXPOSURE_READ_EVERY
+    }
+
+    /// Every [`EXPOSURE_READ_EVERY`], the measured exposure into the
+    /// settings (the slider shows it).
+    fn read_exposure(&mut self, rs: &RenderState, now: Instant) {
+        if !(self.settings.auto_exposure
+            && now.duration_since(self.last_exposure_read) > EXPOSURE_READ_EVERY)
         {
-            self.last_exposure_read = now;
-            let detail = self.settings.detail;
-            let measured = with_gpu(rs, |gpu| gpu.renderer_mut(detail).measured_exposure());
-            if let Some(Ok(m)) = measured
-                && m.exposure > 0.0
-                && m.exposure.is_finite()
-            {
-                self.settings.exposure = m.exposure;
-            }
+            return;
         }
-        let stats = with_gpu(rs, |gpu| {
-            crate::panels::GpuStats::of(gpu, self.settings.detail)
-        });
-        let actions = crate::panels::side_panel(ui, self, stats.as_ref());
-        self.apply(actions);
-        self.viewport(ui);
+        self.last_exposure_read = now;
+        let detail = self.settings.detail;
+        let measured = with_gpu(rs, |gpu| gpu.renderer_mut(detail).measured_exposure());
+        if let Some(Ok(m)) = measured
+            && m.exposure > 0.0
+            && m.exposure.is_finite()
+        {
+            self.settings.exposure = m.exposure;
+        }
+    }
+
+    /// When the next frame comes: at once (continuous, `--screenshot`),
+    /// soon (exposure adapting, work running), or when the settings are due
+    /// for saving; otherwise on input only.
+    fn schedule_repaint(&mut self, ui: &egui::Ui, now: Instant) {
         let busy = self.loading.is_some()
             || self
                 .current

@@ -102,104 +102,158 @@ impl GridOverlay {
         exposure: f32,
         options: OverlayOptions,
     ) {
-        let view_proj = ivg_render::direct::camera_view_proj(camera, rect.aspect_ratio());
-        let to_screen = |p: Vec3| project(view_proj, rect, p);
-        let focal = 0.5 * rect.height() / (0.5 * camera.yfov).tan();
-        let eye = camera.position;
-        let line = egui::Stroke::new(
-            1.0,
-            egui::Color32::from_rgba_unmultiplied(120, 200, 255, 110),
-        );
+        let view = View::new(camera, rect);
         let mut probes = Vec::new();
-        for Prepared {
-            set,
-            index,
-            cpu,
-            positions,
-        } in &self.grids
-        {
-            let grid = &set[*index];
-            let [nx, ny, nz] = grid.layout.resolution;
+        for prepared in &self.grids {
             if options.wireframe {
-                let at = |i: u32, j: u32, k: u32| positions[(i + nx * (j + ny * k)) as usize];
-                for k in 0..nz {
-                    for j in 0..ny {
-                        for i in 0..nx {
-                            let p = at(i, j, k);
-                            let next = [
-                                (i + 1 < nx).then(|| at(i + 1, j, k)),
-                                (j + 1 < ny).then(|| at(i, j + 1, k)),
-                                (k + 1 < nz).then(|| at(i, j, k + 1)),
-                            ];
-                            for q in next.into_iter().flatten() {
-                                if let (Some((a, _)), Some((b, _))) = (to_screen(p), to_screen(q)) {
-                                    painter.line_segment([a, b], line);
-                                }
-                            }
-                        }
-                    }
-                }
+                wireframe(painter, &view, prepared);
             }
-            if !(options.probes || options.invalid) {
-                continue;
-            }
-            let cell = grid
-                .layout
-                .extent
-                .to_array()
-                .iter()
-                .zip(grid.layout.resolution)
-                .filter(|(_, n)| *n > 1)
-                .map(|(e, n)| e / (n - 1) as f32)
-                .fold(f32::INFINITY, f32::min);
-            let world_radius = if cell.is_finite() { 0.12 * cell } else { 0.02 };
-            for (v, &p) in positions.iter().enumerate() {
-                let Some((centre, depth)) = to_screen(p) else {
-                    continue;
-                };
-                let state = grid.state.get(v).copied().unwrap_or(VertexState::Valid);
-                if !options.probes && state == VertexState::Valid {
-                    continue;
-                }
-                let to_eye = (eye - p).normalize_or_zero();
-                let mut colours = [egui::Color32::BLACK; RING + 1];
-                if options.probes {
-                    colours[0] = shade(cpu, p, to_eye, exposure);
-                    let (right, up) = to_eye.any_orthonormal_pair();
-                    for (r, c) in colours[1..].iter_mut().enumerate() {
-                        let a = r as f32 * std::f32::consts::TAU / RING as f32;
-                        let n = to_eye * 0.5 + (right * a.cos() + up * a.sin()) * 0.866;
-                        *c = shade(cpu, p, n, exposure);
-                    }
-                }
-                probes.push(Probe {
-                    depth,
-                    centre,
-                    radius: (world_radius * focal / depth.max(1e-6)).clamp(1.5, 40.0),
-                    colours,
-                    state,
-                });
+            if options.probes || options.invalid {
+                probes.extend(prepared.probes(&view, exposure, options));
             }
         }
         // Far to near, so nearer probes cover farther ones.
         probes.sort_by(|a, b| b.depth.total_cmp(&a.depth));
         for probe in &probes {
-            if options.probes {
-                painter.add(sphere_mesh(probe));
-            }
-            if options.invalid {
-                let colour = match probe.state {
-                    VertexState::Valid => continue,
-                    VertexState::Filled => egui::Color32::from_rgb(255, 160, 40),
-                    VertexState::Unassigned => egui::Color32::from_rgb(255, 40, 40),
-                };
-                painter.circle_stroke(
-                    probe.centre,
-                    probe.radius + 1.5,
-                    egui::Stroke::new(2.0, colour),
-                );
+            paint_probe(painter, probe, options);
+        }
+    }
+}
+
+/// The camera as the overlay projects with it.
+struct View {
+    view_proj: Mat4,
+    rect: egui::Rect,
+    /// Pixels per unit of view-plane size at distance 1.
+    focal: f32,
+    eye: Vec3,
+}
+
+impl View {
+    fn new(camera: &Camera, rect: egui::Rect) -> View {
+        View {
+            view_proj: ivg_render::direct::camera_view_proj(camera, rect.aspect_ratio()),
+            rect,
+            focal: 0.5 * rect.height() / (0.5 * camera.yfov).tan(),
+            eye: camera.position,
+        }
+    }
+
+    /// [`project`] with this view.
+    fn to_screen(&self, p: Vec3) -> Option<(egui::Pos2, f32)> {
+        project(self.view_proj, self.rect, p)
+    }
+}
+
+/// Lines between the neighbouring vertices of one grid.
+fn wireframe(painter: &egui::Painter, view: &View, prepared: &Prepared) {
+    let line = egui::Stroke::new(
+        1.0,
+        egui::Color32::from_rgba_unmultiplied(120, 200, 255, 110),
+    );
+    let positions = &prepared.positions;
+    let [nx, ny, nz] = prepared.grid().layout.resolution;
+    let at = |i: u32, j: u32, k: u32| positions[(i + nx * (j + ny * k)) as usize];
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = at(i, j, k);
+                let next = [
+                    (i + 1 < nx).then(|| at(i + 1, j, k)),
+                    (j + 1 < ny).then(|| at(i, j + 1, k)),
+                    (k + 1 < nz).then(|| at(i, j, k + 1)),
+                ];
+                for q in next.into_iter().flatten() {
+                    if let (Some((a, _)), Some((b, _))) = (view.to_screen(p), view.to_screen(q)) {
+                        painter.line_segment([a, b], line);
+                    }
+                }
             }
         }
+    }
+}
+
+impl Prepared {
+    fn grid(&self) -> &BakedGrid {
+        &self.set[self.index]
+    }
+
+    /// Probe radius in world units: a fraction of the smallest cell side.
+    fn world_radius(&self) -> f32 {
+        let layout = &self.grid().layout;
+        let cell = layout
+            .extent
+            .to_array()
+            .iter()
+            .zip(layout.resolution)
+            .filter(|(_, n)| *n > 1)
+            .map(|(e, n)| e / (n - 1) as f32)
+            .fold(f32::INFINITY, f32::min);
+        if cell.is_finite() { 0.12 * cell } else { 0.02 }
+    }
+
+    /// The probes of this grid in view (only the invalid ones unless
+    /// `options.probes`).
+    fn probes(&self, view: &View, exposure: f32, options: OverlayOptions) -> Vec<Probe> {
+        let grid = self.grid();
+        let world_radius = self.world_radius();
+        let mut probes = Vec::new();
+        for (v, &p) in self.positions.iter().enumerate() {
+            let Some((centre, depth)) = view.to_screen(p) else {
+                continue;
+            };
+            let state = grid.state.get(v).copied().unwrap_or(VertexState::Valid);
+            if !options.probes && state == VertexState::Valid {
+                continue;
+            }
+            let to_eye = (view.eye - p).normalize_or_zero();
+            let colours = if options.probes {
+                probe_colours(&self.cpu, p, to_eye, exposure)
+            } else {
+                [egui::Color32::BLACK; RING + 1]
+            };
+            probes.push(Probe {
+                depth,
+                centre,
+                radius: (world_radius * view.focal / depth.max(1e-6)).clamp(1.5, 40.0),
+                colours,
+                state,
+            });
+        }
+        probes
+    }
+}
+
+/// A probe's centre colour (normal towards the eye) and its ring's
+/// (normals tilted 60° from it, around the view direction).
+fn probe_colours(cpu: &CpuGrid, p: Vec3, to_eye: Vec3, exposure: f32) -> [egui::Color32; RING + 1] {
+    let mut colours = [egui::Color32::BLACK; RING + 1];
+    colours[0] = shade(cpu, p, to_eye, exposure);
+    let (right, up) = to_eye.any_orthonormal_pair();
+    for (r, c) in colours[1..].iter_mut().enumerate() {
+        let a = r as f32 * std::f32::consts::TAU / RING as f32;
+        let n = to_eye * 0.5 + (right * a.cos() + up * a.sin()) * 0.866;
+        *c = shade(cpu, p, n, exposure);
+    }
+    colours
+}
+
+/// One probe: its sphere, and a ring coloured by its state if invalid.
+fn paint_probe(painter: &egui::Painter, probe: &Probe, options: OverlayOptions) {
+    if options.probes {
+        painter.add(sphere_mesh(probe));
+    }
+    if options.invalid {
+        let colour = match probe.state {
+            VertexState::Valid => return,
+            VertexState::Filled => egui::Color32::from_rgb(255, 160, 40),
+            VertexState::Unassigned => egui::Color32::from_rgb(255, 40, 40),
+        };
+        painter.circle_stroke(
+            probe.centre,
+            probe.radius + 1.5,
+            egui::Stroke::new(2.0, colour),
+        );
     }
 }
 

@@ -141,15 +141,24 @@ pub struct RoundSamples {
     pub paths: Vec<u32>,
 }
 
-/// What computes one round. `settings` are the round's: its count in
-/// `samples_per_vertex` (the budget) and its seed.
+/// One round to bake.
+#[derive(Clone, Copy, Debug)]
+pub struct RoundSpec<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The round's settings: its count in `samples_per_vertex` (the
+    /// budget) and its seed.
+    pub settings: &'a BakeSettings,
+    /// The grids whose vertices it bakes.
+    pub layouts: &'a [GridLayout],
+}
+
+/// What computes one round.
 pub trait RoundBaker: Send + Sync {
-    /// The round's samples of every vertex of `layouts`.
+    /// The round's samples of every vertex of `round.layouts`.
     fn bake_round(
         &self,
-        scene: &Scene,
-        settings: &BakeSettings,
-        layouts: &[GridLayout],
+        round: &RoundSpec<'_>,
         progress: &Progress,
         cancel: &AtomicBool,
     ) -> Result<RoundSamples>;
@@ -162,9 +171,11 @@ pub struct FixedCount;
 impl RoundBaker for FixedCount {
     fn bake_round(
         &self,
-        scene: &Scene,
-        settings: &BakeSettings,
-        layouts: &[GridLayout],
+        &RoundSpec {
+            scene,
+            settings,
+            layouts,
+        }: &RoundSpec<'_>,
         progress: &Progress,
         cancel: &AtomicBool,
     ) -> Result<RoundSamples> {
@@ -513,35 +524,22 @@ pub fn refine(
         ));
         let start = Instant::now();
         let round = baker
-            .bake_round(scene, &settings, acc.layouts(), progress, cancel)
+            .bake_round(
+                &RoundSpec {
+                    scene,
+                    settings: &settings,
+                    layouts: acc.layouts(),
+                },
+                progress,
+                cancel,
+            )
             .map_err(|e| ViewerError::Round {
                 round: r + 1,
                 source: Box::new(e),
             })?;
         acc.add(&round)?;
         let grids = acc.grids(&plan.settings)?;
-        let key = if r == 0 {
-            plan.key
-        } else {
-            round_key(plan.key, total)
-        };
-        let cached = match &plan.cache_root {
-            Some(root) => {
-                let written = crate::cache::write(root, key, &grids);
-                if written.is_ok()
-                    && r > 0
-                    && let Some(old) = previous_entry.replace(key)
-                {
-                    // Best effort: the older refined entry is superseded.
-                    let _ = std::fs::remove_dir_all(crate::cache::entry_dir(root, old));
-                }
-                written
-            }
-            None => Err(ViewerError::NoCacheFolder),
-        };
-        if r > 0 && previous_entry.is_none() {
-            previous_entry = Some(key);
-        }
+        let cached = cache_round(plan, r, total, &grids, &mut previous_entry);
         on_round(RoundUpdate {
             rounds: r + 1,
             of: plan.rounds.len(),
@@ -553,6 +551,42 @@ pub fn refine(
         });
     }
     Ok(acc)
+}
+
+/// Caches the grids after round `r` (0-based, `total` paths per vertex so
+/// far): the preview under the plan's key, later rounds under
+/// [`round_key`], each replacing `previous_entry`, the refined entry it
+/// supersedes (which becomes this one).
+fn cache_round(
+    plan: &Refinement,
+    r: usize,
+    total: u32,
+    grids: &[BakedGrid],
+    previous_entry: &mut Option<u64>,
+) -> Result<PathBuf> {
+    let key = if r == 0 {
+        plan.key
+    } else {
+        round_key(plan.key, total)
+    };
+    let cached = match &plan.cache_root {
+        Some(root) => {
+            let written = crate::cache::write(root, key, grids);
+            if written.is_ok()
+                && r > 0
+                && let Some(old) = previous_entry.replace(key)
+            {
+                // Best effort: the older refined entry is superseded.
+                let _ = std::fs::remove_dir_all(crate::cache::entry_dir(root, old));
+            }
+            written
+        }
+        None => Err(ViewerError::NoCacheFolder),
+    };
+    if r > 0 && previous_entry.is_none() {
+        *previous_entry = Some(key);
+    }
+    cached
 }
 
 /// Whether `grids` have the layouts the refinement state `acc` expects.
@@ -676,25 +710,16 @@ mod tests {
     /// A few dozen vertices: a statue in a volume grid over a floor with a
     /// planar grid, one point light, two bounces.
     fn small_scene() -> Scene {
-        let text = r#"
-name = "small"
-[bake]
-samples_per_vertex = 112
-max_bounces = 2
-[[object]]
-name = "statue"
-shape = { kind = "statue", triangles = 500, height = 1.0 }
-grid = { kind = "volume", resolution = [3, 4, 3], margin = 0.1 }
-[[object]]
-name = "floor"
-shape = { kind = "quad", size = [3, 3] }
-grid = { kind = "planar", resolution = [4, 4] }
-[[light]]
-kind = "point"
-position = [0, 2, 1]
-intensity = 10
-"#;
-        ivg_scene::scene_file::parse(Path::new("small.toml"), text).unwrap()
+        let room = ivg_testdata::rooms::Room {
+            samples_per_vertex: 112,
+            camera: false,
+            statue: Some(ivg_testdata::rooms::Statue {
+                triangles: 500,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        ivg_scene::scene_file::parse(Path::new("small.toml"), &room.toml()).unwrap()
     }
 
     fn preview(scene: &Scene) -> (BakeSettings, Vec<BakedGrid>) {
@@ -714,16 +739,14 @@ intensity = 10
     impl RoundBaker for Recording {
         fn bake_round(
             &self,
-            scene: &Scene,
-            settings: &BakeSettings,
-            layouts: &[GridLayout],
+            round: &RoundSpec<'_>,
             progress: &Progress,
             cancel: &AtomicBool,
         ) -> Result<RoundSamples> {
             if let Ok(mut calls) = self.0.lock() {
-                calls.push((settings.samples_per_vertex, settings.seed));
+                calls.push((round.settings.samples_per_vertex, round.settings.seed));
             }
-            FixedCount.bake_round(scene, settings, layouts, progress, cancel)
+            FixedCount.bake_round(round, progress, cancel)
         }
     }
 
@@ -779,7 +802,15 @@ intensity = 10
                 ..settings
             };
             FixedCount
-                .bake_round(&scene, &s, &layouts, &Progress::new("t"), &cancel)
+                .bake_round(
+                    &RoundSpec {
+                        scene: &scene,
+                        settings: &s,
+                        layouts: &layouts,
+                    },
+                    &Progress::new("t"),
+                    &cancel,
+                )
                 .unwrap()
         };
         let rounds = [round(1, 32), round(2, 64)];

@@ -678,40 +678,51 @@ fn paper_ms(mode: &str) -> Option<Figure> {
 /// The scene's PNG plots, into `dir`.
 pub(super) fn plots(r: &SceneResults, dir: &Path) -> Result<()> {
     if !r.details.is_empty() {
-        let mut groups = Vec::new();
-        let (mut ours, mut theirs) = (Vec::new(), Vec::new());
-        for d in &r.details {
-            if let Some(a) = &d.apo {
-                groups.push(format!("APO {}", d.object));
-                ours.push(Some(a.seconds));
-                theirs.push(Some(METHOD.apo_build_seconds.mid()));
-            }
-            if let Some(a) = &d.atlas {
-                groups.push(format!("atlas {}", d.object));
-                ours.push(Some(a.seconds));
-                theirs.push(Some(METHOD.atlas_build_seconds.mid()));
-            }
-        }
-        plot::bar_chart(
-            &dir.join("fig2-detail-times.png"),
-            &BarChart {
-                title: "Detail structure build time (log scale)",
-                y_label: "seconds",
-                groups,
-                series: vec![
-                    Series {
-                        name: "ivg, measured".into(),
-                        values: ours,
-                    },
-                    Series {
-                        name: "paper (2008, middle of range)".into(),
-                        values: theirs,
-                    },
-                ],
-                log: true,
-            },
-        )?;
+        detail_times_plot(r, dir)?;
     }
+    frame_times_plot(r, dir)?;
+    accuracy_plots(r, dir)
+}
+
+/// `fig2-detail-times.png`: each structure's build time against the paper's.
+fn detail_times_plot(r: &SceneResults, dir: &Path) -> Result<()> {
+    let mut groups = Vec::new();
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for d in &r.details {
+        if let Some(a) = &d.apo {
+            groups.push(format!("APO {}", d.object));
+            ours.push(Some(a.seconds));
+            theirs.push(Some(METHOD.apo_build_seconds.mid()));
+        }
+        if let Some(a) = &d.atlas {
+            groups.push(format!("atlas {}", d.object));
+            ours.push(Some(a.seconds));
+            theirs.push(Some(METHOD.atlas_build_seconds.mid()));
+        }
+    }
+    plot::bar_chart(
+        &dir.join("fig2-detail-times.png"),
+        &BarChart {
+            title: "Detail structure build time (log scale)",
+            y_label: "seconds",
+            groups,
+            series: vec![
+                Series {
+                    name: "ivg, measured".into(),
+                    values: ours,
+                },
+                Series {
+                    name: "paper (2008, middle of range)".into(),
+                    values: theirs,
+                },
+            ],
+            log: true,
+        },
+    )
+}
+
+/// `table2-frame-times.png`: each mode's frame time against the paper's.
+fn frame_times_plot(r: &SceneResults, dir: &Path) -> Result<()> {
     plot::bar_chart(
         &dir.join("table2-frame-times.png"),
         &BarChart {
@@ -734,7 +745,12 @@ pub(super) fn plots(r: &SceneResults, dir: &Path) -> Result<()> {
             ],
             log: true,
         },
-    )?;
+    )
+}
+
+/// `accuracy-vs-time.png` (error against frame time per mode) and
+/// `error-vs-bytes.png` (error at the probes against bytes per basis).
+fn accuracy_plots(r: &SceneResults, dir: &Path) -> Result<()> {
     let points: Vec<Point> = r
         .modes
         .iter()

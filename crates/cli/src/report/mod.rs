@@ -330,7 +330,66 @@ fn run_scene(
     let full = &loaded.full;
     let (details, structures) = build_details(&loaded, settings)?;
 
-    // Probes and their reference; bakes, two seeds on each geometry.
+    let measured = measure_accuracy(&loaded, settings)?;
+    let bakes = &measured.bakes;
+    let (bake, bake_full) = (&bakes.simplified[0], &bakes.full[0]);
+    let grids = grid_sizes(&bake.grids)?;
+
+    let camera = crate::pick_camera(full, 0)?;
+    let reference = reference_halves(full, &camera, settings, &dir)?;
+
+    let mut frames = FrameContext {
+        camera: &camera,
+        settings,
+        reference: &reference,
+        dir: &dir,
+        modes: Vec::new(),
+    };
+    let (figure4, figure4_image, warnings) = frames.render_all(gpu, &loaded, bakes, &structures)?;
+    let modes = frames.modes;
+
+    let results = SceneResults {
+        name: full.name.clone(),
+        slug,
+        file: file.to_path_buf(),
+        paper,
+        load_seconds: loaded.seconds,
+        geometry: loaded.geometry,
+        simplified: loaded.simplifications,
+        details,
+        grids,
+        samples_per_vertex: measured.samples_per_vertex,
+        bake: bake.report.clone(),
+        bake_full: bake_full.report.clone(),
+        reference: reference.run,
+        figure4,
+        figure4_noise_free: (measured.figure4_probes, figure4_image),
+        noise_floor: reference.noise_floor,
+        noise_floor_relative: reference.noise_floor_relative,
+        probes: measured.probes,
+        bases: measured.bases,
+        modes,
+        adapter: gpu.adapter_name(),
+        warnings,
+    };
+    markdown::plots(&results, &dir)?;
+    Ok(results)
+}
+
+/// What is measured at the probes (step 3).
+struct Accuracy {
+    /// Paths per vertex of the bakes.
+    samples_per_vertex: u32,
+    probes: ProbeSummary,
+    bakes: accuracy::Bakes,
+    bases: Vec<accuracy::BasisRow>,
+    figure4_probes: RelativeError,
+}
+
+/// Step 3: the probes and their reference; the bakes, two seeds on each
+/// geometry; each basis's and Figure 4's error at the probes.
+fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
+    let full = &loaded.full;
     let mut bake_settings = BakeSettings::from_config(&full.bake);
     if let Some(n) = settings.paths {
         bake_settings.samples_per_vertex = n;
@@ -344,67 +403,18 @@ fn run_scene(
     let bakes = accuracy::Bakes::run(&loaded.simplified, full, &bake_settings)?;
     let bases = accuracy::basis_rows(&loaded.simplified, &bakes, &probes)?;
     let figure4_probes = accuracy::figure4_at_probes(&loaded.simplified, full, &bakes, &probes)?;
-    let (bake, bake_full) = (&bakes.simplified[0], &bakes.full[0]);
-    let grids = grid_sizes(&bake.grids)?;
-
-    let camera = crate::pick_camera(full, 0)?;
-    let reference = reference_halves(full, &camera, settings, &dir)?;
-
-    println!("rendering on {}", gpu.adapter_name());
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        &loaded.simplified,
-        RendererSettings::default(),
-    )?;
-    // The paper's figures are reproduced with the paper's reconstruction;
-    // the default basis gets its own row.
-    renderer.set_grid_basis(Some(Basis::Paper));
-    let (figure4, figure4_image) = figure4_images(&mut renderer, &bakes, &camera, settings, &dir)?;
-    for (object, apo, atlas) in &structures {
-        renderer.set_detail(object, apo.as_ref(), atlas.as_ref())?;
-    }
-    let mut frames = FrameContext {
-        camera: &camera,
-        settings,
-        reference: &reference,
-        dir: &dir,
-        modes: Vec::new(),
-    };
-    let warnings = frames.render_modes(gpu, full, renderer, &bake.grids)?;
-    let modes = frames.modes;
-
-    let results = SceneResults {
-        name: full.name.clone(),
-        slug,
-        file: file.to_path_buf(),
-        paper,
-        load_seconds: loaded.seconds,
-        geometry: loaded.geometry,
-        simplified: loaded.simplifications,
-        details,
-        grids,
+    Ok(Accuracy {
         samples_per_vertex: bake_settings.samples_per_vertex,
-        bake: bake.report.clone(),
-        bake_full: bake_full.report.clone(),
-        reference: reference.run,
-        figure4,
-        figure4_noise_free: (figure4_probes, figure4_image),
-        noise_floor: reference.noise_floor,
-        noise_floor_relative: reference.noise_floor_relative,
         probes: ProbeSummary {
             count: probes.probes.len(),
             paths_per_half: probe_settings.paths_per_half,
             seconds: probes.seconds,
             self_noise: probes.reference.self_noise()?,
         },
+        bakes,
         bases,
-        modes,
-        adapter: gpu.adapter_name(),
-        warnings,
-    };
-    markdown::plots(&results, &dir)?;
-    Ok(results)
+        figure4_probes,
+    })
 }
 
 /// A scene as loaded and as simplified for the bake.
@@ -622,6 +632,37 @@ struct FrameContext<'a> {
 }
 
 impl FrameContext<'_> {
+    /// Steps 4 and 5 on the GPU: Figure 4's renders in the paper's basis,
+    /// then every mode ([`FrameContext::render_modes`]) with the detail
+    /// structures attached. Returns Figure 4's comparison and noise-free
+    /// error, and the renderer's warnings.
+    fn render_all(
+        &mut self,
+        gpu: &GpuContext,
+        loaded: &Loaded,
+        bakes: &accuracy::Bakes,
+        structures: &[Structures],
+    ) -> Result<(Comparison, RelativeError, Vec<String>)> {
+        println!("rendering on {}", gpu.adapter_name());
+        let mut renderer = Renderer::new(
+            &gpu.device,
+            &gpu.queue,
+            &loaded.simplified,
+            RendererSettings::default(),
+        )?;
+        // The paper's figures are reproduced with the paper's reconstruction;
+        // the default basis gets its own row.
+        renderer.set_grid_basis(Some(Basis::Paper));
+        let (figure4, figure4_image) =
+            figure4_images(&mut renderer, bakes, self.camera, self.settings, self.dir)?;
+        for (object, apo, atlas) in structures {
+            renderer.set_detail(object, apo.as_ref(), atlas.as_ref())?;
+        }
+        let warnings =
+            self.render_modes(gpu, &loaded.full, renderer, &bakes.simplified[0].grids)?;
+        Ok((figure4, figure4_image, warnings))
+    }
+
     /// Step 5: the paper's Table 2 modes — the full meshes, then the
     /// simplified ones with interpolated, APO and atlas normals (the last two
     /// where some object has the structure) — and the simplified geometry in

@@ -77,6 +77,54 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .map_err(|x| anyhow!("drawing a legend: {x}"))
 }
 
+/// A chart builder with the plots' caption, margin and label areas
+/// (`x_label_area` pixels below the x axis).
+fn captioned<'a, 'b, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label_area: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(x_label_area)
+        .y_label_area_size(70);
+    builder
+}
+
+/// The mesh and the axis labels of a scatter or curve plot titled `title`.
+fn axes<'a, DB, X, Y>(
+    ctx: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged + plotters::coord::ranged1d::ValueFormatter<X::ValueType>,
+    Y: Ranged + plotters::coord::ranged1d::ValueFormatter<Y::ValueType>,
+{
+    ctx.configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 15))
+        .draw()
+        .map_err(|x| anyhow!("plotting {title}: {x}"))
+}
+
+/// The x-axis labels of grouped bars: group `i`'s label at `i + 0.5`.
+fn group_labels(labels: Vec<String>) -> impl Fn(&f64) -> String {
+    move |x: &f64| {
+        let i = x.floor() as usize;
+        if (x - x.floor() - 0.5).abs() < 1e-6 {
+            labels.get(i).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    }
+}
+
 /// Draws into an RGB buffer and writes it as PNG.
 fn save(
     path: &Path,
@@ -115,21 +163,8 @@ pub fn bar_chart(path: &Path, chart: &BarChart<'_>) -> Result<()> {
     let n = chart.series.len().max(1);
     save(path, |root| {
         let e = |e: &dyn std::fmt::Display| anyhow!("plotting {}: {e}", chart.title);
-        let mut builder = ChartBuilder::on(&root);
-        builder
-            .caption(chart.title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70);
-        let labels = chart.groups.clone();
-        let x_labels = move |x: &f64| {
-            let i = x.floor() as usize;
-            if (x - x.floor() - 0.5).abs() < 1e-6 {
-                labels.get(i).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
+        let mut builder = captioned(&root, chart.title, 40);
+        let x_labels = group_labels(chart.groups.clone());
         // One bar per series within [i + 0.1, i + 0.9].
         let bar = |g: usize, s: usize| {
             let width = 0.8 / n as f64;
@@ -213,19 +248,10 @@ pub fn scatter(
         * 1.25;
     save(path, |root| {
         let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
-        let mut ctx = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(70)
+        let mut ctx = captioned(&root, title, 44)
             .build_cartesian_2d(0f64..x_max, 0f64..y_max)
             .map_err(|x| e(&x))?;
-        ctx.configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .label_style((FONT, 15))
-            .draw()
-            .map_err(|x| e(&x))?;
+        axes(&mut ctx, title, x_label, y_label)?;
         ctx.draw_series(points.iter().enumerate().map(|(i, p)| {
             let colour = COLOURS[i % COLOURS.len()];
             EmptyElement::at((p.x, p.y))
@@ -283,19 +309,10 @@ pub fn curves(
         * 1.1;
     save(path, |root| {
         let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
-        let mut ctx = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(70)
+        let mut ctx = captioned(&root, title, 44)
             .build_cartesian_2d((x_min..x_max).log_scale(), 0f64..y_max)
             .map_err(|x| e(&x))?;
-        ctx.configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .label_style((FONT, 15))
-            .draw()
-            .map_err(|x| e(&x))?;
+        axes(&mut ctx, title, x_label, y_label)?;
         for (i, c) in curves.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let mut line: Vec<(f64, f64)> = c.points.iter().map(|p| (p.x, p.y)).collect();
@@ -345,20 +362,8 @@ pub fn stacked_bars(
         * 1.15;
     save(path, |root| {
         let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
-        let labels = groups.clone();
-        let x_labels = move |x: &f64| {
-            let i = x.floor() as usize;
-            if (x - x.floor() - 0.5).abs() < 1e-6 {
-                labels.get(i).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
-        let mut ctx = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(90)
-            .y_label_area_size(70)
+        let x_labels = group_labels(groups.clone());
+        let mut ctx = captioned(&root, title, 90)
             .build_cartesian_2d(0f64..n as f64, 0f64..y_max)
             .map_err(|x| e(&x))?;
         ctx.configure_mesh()

@@ -205,85 +205,91 @@ impl Baseline {
     /// Every point of `knob`.
     pub fn points(&self, knob: Knob) -> Vec<Point> {
         let base = self.config();
-        let point = |label: String, config: Config, scene: bool| Point {
-            knob,
-            label,
-            config,
-            estimate: Estimate::Pair,
-            precision: Precision::F16,
-            basis: Basis::DEFAULT,
-            is_scene_setting: scene,
-        };
         match knob {
             Knob::Paths => self.path_points(),
-            Knob::Volume | Knob::Planar => {
-                let present = if knob == Knob::Volume {
-                    self.has_volume
-                } else {
-                    self.has_planar
-                };
-                if !present {
-                    return Vec::new();
-                }
-                [2, 4, 8, 16]
-                    .into_iter()
-                    .map(|q| {
-                        let mut c = base;
-                        if knob == Knob::Volume {
-                            c.volume_quarters = q;
-                        } else {
-                            c.planar_quarters = q;
-                        }
-                        let (sv, sp) = c.vertex_scale();
-                        c.paths = self.paths_for(if knob == Knob::Volume { sv } else { sp });
-                        point(scale_label(q), c, q == 4)
-                    })
-                    .collect()
-            }
-            Knob::Simplify => {
-                if !self.simplifies {
-                    return Vec::new();
-                }
-                [
-                    (Some(0), "full"),
-                    (Some(4), "4× scene's"),
-                    (None, "scene's"),
-                ]
-                .into_iter()
-                .map(|(f, label)| {
-                    let mut c = base;
-                    c.simplify_factor = f;
-                    point(label.into(), c, f.is_none())
-                })
-                .collect()
-            }
+            Knob::Volume | Knob::Planar => self.grid_points(knob),
+            Knob::Simplify => self.simplify_points(),
             Knob::Precision => [Precision::F16, Precision::F32]
                 .into_iter()
                 .map(|p| Point {
                     precision: p,
-                    ..point(precision_label(p).into(), base, p == Precision::F16)
+                    ..knob_point(knob, precision_label(p).into(), base, p == Precision::F16)
                 })
                 .collect(),
             Knob::Basis => Basis::ALL
                 .into_iter()
                 .map(|b| Point {
                     basis: b,
-                    ..point(b.name().into(), base, b == Basis::DEFAULT)
+                    ..knob_point(knob, b.name().into(), base, b == Basis::DEFAULT)
                 })
                 .collect(),
-            Knob::Bounces => {
-                let mut caps = vec![1, 2, 3, 4, 8, self.bounces];
-                caps.sort_unstable();
-                caps.dedup();
-                caps.into_iter()
-                    .map(|b| {
-                        let mut c = base;
-                        c.bounces = b;
-                        point(b.to_string(), c, b == self.bounces)
-                    })
-                    .collect()
-            }
+            Knob::Bounces => self.bounce_points(),
         }
+    }
+
+    /// Grid spacings of the volume or the planar grids (`knob`) from half
+    /// to four times the scene's, paths spread over the vertices; none when
+    /// the scene has no grid of that kind.
+    fn grid_points(&self, knob: Knob) -> Vec<Point> {
+        let base = self.config();
+        let present = if knob == Knob::Volume {
+            self.has_volume
+        } else {
+            self.has_planar
+        };
+        if !present {
+            return Vec::new();
+        }
+        [2, 4, 8, 16]
+            .into_iter()
+            .map(|q| {
+                let mut c = base;
+                if knob == Knob::Volume {
+                    c.volume_quarters = q;
+                } else {
+                    c.planar_quarters = q;
+                }
+                let (sv, sp) = c.vertex_scale();
+                c.paths = self.paths_for(if knob == Knob::Volume { sv } else { sp });
+                knob_point(knob, scale_label(q), c, q == 4)
+            })
+            .collect()
+    }
+
+    /// The full meshes, 4× the scene's simplification and the scene's;
+    /// none when the scene simplifies nothing.
+    fn simplify_points(&self) -> Vec<Point> {
+        if !self.simplifies {
+            return Vec::new();
+        }
+        let base = self.config();
+        [
+            (Some(0), "full"),
+            (Some(4), "4× scene's"),
+            (None, "scene's"),
+        ]
+        .into_iter()
+        .map(|(f, label)| {
+            let mut c = base;
+            c.simplify_factor = f;
+            knob_point(Knob::Simplify, label.into(), c, f.is_none())
+        })
+        .collect()
+    }
+
+    /// Bounce caps 1, 2, 3, 4, 8 and the scene's.
+    fn bounce_points(&self) -> Vec<Point> {
+        let base = self.config();
+        let mut caps = vec![1, 2, 3, 4, 8, self.bounces];
+        caps.sort_unstable();
+        caps.dedup();
+        caps.into_iter()
+            .map(|b| {
+                let mut c = base;
+                c.bounces = b;
+                knob_point(Knob::Bounces, b.to_string(), c, b == self.bounces)
+            })
+            .collect()
     }
 
     /// Powers of 4 from `min_paths` to the scene's count, each a pair of
@@ -384,6 +390,20 @@ pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
         );
     }
     Ok(out)
+}
+
+/// A point of `knob` at `config`: a pair of bakes, f16, the default basis
+/// (`scene`: it is the scene's own setting).
+fn knob_point(knob: Knob, label: String, config: Config, scene: bool) -> Point {
+    Point {
+        knob,
+        label,
+        config,
+        estimate: Estimate::Pair,
+        precision: Precision::F16,
+        basis: Basis::DEFAULT,
+        is_scene_setting: scene,
+    }
 }
 
 #[cfg(test)]

@@ -68,7 +68,23 @@ fn command(study: &Study) -> String {
     c
 }
 
+/// `study.md`: the intro, the dominance note, the recommendations, one
+/// table per knob, the error by normal class and the plots.
 fn markdown(study: &Study) -> String {
+    let mut s = intro(study);
+    s.push_str(&dominance(study));
+    s.push_str("\n## Cheapest measured settings by error level\n\n");
+    s.push_str(&recommendations_table(study));
+    for knob in Knob::ALL {
+        s.push_str(&knob_table(study, knob));
+    }
+    s.push_str(&class_table(study));
+    s.push_str("\n## Plots\n\n![error against bake time](error-vs-time.png)\n\n![error against bytes](error-vs-bytes.png)\n\n![noise and bias](noise-bias.png)\n");
+    s
+}
+
+/// The title, the run's command and machine, and what the error means.
+fn intro(study: &Study) -> String {
     let mut s = String::new();
     let p = &study.plan;
     let _ = writeln!(s, "# What accuracy costs: {}\n", study.scene_name);
@@ -106,62 +122,62 @@ fn markdown(study: &Study) -> String {
         p.image.1,
         study.image_reference_seconds
     );
-    s.push_str(&dominance(study));
-    s.push_str("\n## Cheapest measured settings by error level\n\n");
-    s.push_str(&recommendations_table(study));
-    for knob in Knob::ALL {
-        let rows: Vec<&Row> = study
-            .rows
-            .iter()
-            .filter(|r| r.measured.point.knob == knob)
-            .collect();
-        if rows.is_empty() {
-            continue;
-        }
-        let _ = writeln!(s, "\n## Knob `{knob}`\n");
-        s.push_str("| setting | paths | bake s | Mrays/s | triangles | vertices | bytes (file) | bytes (GPU) | frame ms | error | noise | bias | image error |\n");
-        s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---|\n");
-        for r in rows {
-            let m = &r.measured;
-            let _ = writeln!(
-                s,
-                "| {}{} | {} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                m.point.label,
-                if m.point.is_scene_setting {
-                    " (scene's)"
-                } else {
-                    ""
-                },
-                m.point.paths(),
-                m.bake_seconds,
-                m.rays_per_second / 1e6,
-                m.triangles,
-                m.vertices,
-                bytes(m.cpu_bytes),
-                bytes(m.gpu_bytes),
-                r.frame.as_ref().map_or("–".into(), |f| format!(
-                    "{:.1} ({})",
-                    f.median_ms, f.method
-                )),
-                pct(&m.split.total),
-                pct(&m.split.noise),
-                pct(&m.split.bias),
-                r.image_error.as_ref().map_or("–".into(), pct)
-            );
-        }
+    s
+}
+
+/// The rows of one knob, in the order measured.
+fn knob_rows(study: &Study, knob: Knob) -> Vec<&Row> {
+    study
+        .rows
+        .iter()
+        .filter(|r| r.measured.point.knob == knob)
+        .collect()
+}
+
+/// One knob's table (empty when it has no row).
+fn knob_table(study: &Study, knob: Knob) -> String {
+    let mut s = String::new();
+    let rows = knob_rows(study, knob);
+    if rows.is_empty() {
+        return s;
     }
-    s.push_str(&class_table(study));
-    s.push_str("\n## Plots\n\n![error against bake time](error-vs-time.png)\n\n![error against bytes](error-vs-bytes.png)\n\n![noise and bias](noise-bias.png)\n");
+    let _ = writeln!(s, "\n## Knob `{knob}`\n");
+    s.push_str("| setting | paths | bake s | Mrays/s | triangles | vertices | bytes (file) | bytes (GPU) | frame ms | error | noise | bias | image error |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---|\n");
+    for r in rows {
+        let m = &r.measured;
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.point.label,
+            if m.point.is_scene_setting {
+                " (scene's)"
+            } else {
+                ""
+            },
+            m.point.paths(),
+            m.bake_seconds,
+            m.rays_per_second / 1e6,
+            m.triangles,
+            m.vertices,
+            bytes(m.cpu_bytes),
+            bytes(m.gpu_bytes),
+            r.frame.as_ref().map_or("–".into(), |f| format!(
+                "{:.1} ({})",
+                f.median_ms, f.method
+            )),
+            pct(&m.split.total),
+            pct(&m.split.noise),
+            pct(&m.split.bias),
+            r.image_error.as_ref().map_or("–".into(), pct)
+        );
+    }
     s
 }
 
 /// Error of one bake per normal class, for each basis (and the scene's setting).
 fn class_table(study: &Study) -> String {
-    let rows: Vec<&Row> = study
-        .rows
-        .iter()
-        .filter(|r| r.measured.point.knob == Knob::Basis)
-        .collect();
+    let rows = knob_rows(study, Knob::Basis);
     let Some(first) = rows.first() else {
         return String::new();
     };
