@@ -11,13 +11,13 @@
 # (default out/bench-shards, emptied first).
 set -euo pipefail
 
-if [[ $# -lt 2 ]]; then
-    echo "usage: $0 SCENE N [ivg bake arguments...]" >&2
-    exit 2
-fi
+# shellcheck source=args.sh
+. "$(dirname "${BASH_SOURCE[0]}")/args.sh"
+need_args 2 "$0 SCENE N [ivg bake arguments...]" "$@"
 scene=$1
 n=$2
 shift 2
+shard_count "$n"
 read -r -a ivg <<< "${IVG:-target/release/ivg}"
 out=${OUT:-out/bench-shards}
 rm -rf "$out"

@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 status=0
-for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh; do
+for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh; do
     if bash -n "$f"; then
         echo "bash -n $f: ok"
     else
@@ -17,7 +17,7 @@ for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh; do
     fi
 done
 if command -v shellcheck >/dev/null 2>&1; then
-    shellcheck slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh && echo "shellcheck: ok" || status=1
+    shellcheck -x slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh && echo "shellcheck: ok" || status=1
 else
     echo "shellcheck not installed: skipping it (bash -n ran)"
 fi

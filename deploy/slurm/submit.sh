@@ -17,19 +17,15 @@
 # and then the merge (sbatch deploy/slurm/merge.sbatch OUT/shards OUT/grids).
 set -euo pipefail
 
-if [[ $# -lt 3 ]]; then
-    echo "usage: $0 SCENE N OUT [ivg bake arguments...]" >&2
-    exit 2
-fi
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+# shellcheck source=args.sh # (as check.sh runs it, from deploy/)
+. "$here/../args.sh"
+need_args 3 "$0 SCENE N OUT [ivg bake arguments...]" "$@"
 scene=$1
 n=$2
 out=$3
 shift 3
-if ! [[ $n =~ ^[1-9][0-9]*$ ]]; then
-    echo "N must be a positive whole number, not '$n'" >&2
-    exit 2
-fi
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+shard_count "$n"
 mkdir -p "$out/shards" "$out/logs"
 read -r -a site <<< "${SBATCH_ARGS:-}"
 

@@ -49,39 +49,14 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         let grid = ivg_bake::read_grid(&out.join(format!("{name}.exr"))).unwrap();
         assert!(grid.irradiance.iter().flatten().all(|v| v.is_finite()));
     }
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (
-            vec!["bake", &s, "-o", &o, "--target-error", "0"],
-            "target_error",
-        ),
-        (
-            vec![
-                "bake",
-                &s,
-                "-o",
-                &o,
-                "--target-error",
-                "0.1",
-                "--shard",
-                "1/2",
-            ],
-            "cannot be sharded",
-        ),
-        (
-            vec![
-                "bake",
-                &s,
-                "-o",
-                &o,
-                "--target-error",
-                "0.1",
-                "--samples",
-                "16",
-            ],
-            "below the first round",
-        ),
+    // After `ivg bake <scene> -o <out> --target-error`.
+    let cases: [(&[&str], &str); 3] = [
+        (&["0"], "target_error"),
+        (&["0.1", "--shard", "1/2"], "cannot be sharded"),
+        (&["0.1", "--samples", "16"], "below the first round"),
     ];
-    for (args, expect) in cases {
+    for (extra, expect) in cases {
+        let args = [&["bake", &s, "-o", &o, "--target-error"], extra].concat();
         let r = ivg(&args);
         let stderr = String::from_utf8_lossy(&r.stderr);
         assert!(!r.status.success(), "{args:?} should fail");

@@ -8,22 +8,28 @@ mod common;
 
 use common::{ivg, small_scene};
 
-#[test]
-fn detail_writes_apo_and_atlas_files() {
-    let (dir, scene) = small_scene("detail");
-    let out = dir.join("detail");
-    let r = ivg(&[
+/// `ivg detail` with small, quick structures: a 1 MiB atlas of 256² pages,
+/// an APO 6 levels deep.
+fn quick_detail(scene: &str, out: &str) -> std::process::Output {
+    ivg(&[
         "detail",
-        &scene.to_string_lossy(),
+        scene,
         "-o",
-        &out.to_string_lossy(),
+        out,
         "--atlas-mib",
         "1",
         "--page",
         "256",
         "--apo-depth",
         "6",
-    ]);
+    ])
+}
+
+#[test]
+fn detail_writes_apo_and_atlas_files() {
+    let (dir, scene) = small_scene("detail");
+    let out = dir.join("detail");
+    let r = quick_detail(&scene.to_string_lossy(), &out.to_string_lossy());
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(
@@ -73,18 +79,7 @@ fn render_and_bench_the_detail_modes() {
     let (dir, scene) = small_scene("detail-render");
     let scene = scene.to_string_lossy().into_owned();
     let out = dir.join("detail").to_string_lossy().into_owned();
-    let r = ivg(&[
-        "detail",
-        &scene,
-        "-o",
-        &out,
-        "--atlas-mib",
-        "1",
-        "--page",
-        "256",
-        "--apo-depth",
-        "6",
-    ]);
+    let r = quick_detail(&scene, &out);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let frame = dir.join("frame.png").to_string_lossy().into_owned();
     let render = |extra: &[&str]| {
@@ -129,19 +124,7 @@ fn render_and_bench_the_detail_modes() {
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(!r.status.success());
     assert!(stderr.contains(".atlas file"), "{stderr}");
-    let r = ivg(&[
-        "detail",
-        &scene,
-        "-o",
-        &out,
-        "--atlas-mib",
-        "1",
-        "--page",
-        "256",
-        "--apo-depth",
-        "6",
-    ]);
-    assert!(r.status.success());
+    assert!(quick_detail(&scene, &out).status.success());
 
     let r = ivg(&[
         "bench",

@@ -190,8 +190,7 @@ fn class_table(study: &Study) -> String {
     s.push_str("\n|---|---:|");
     s.push_str(&"---|".repeat(first.measured.by_class.len()));
     s.push('\n');
-    for r in rows {
-        let m = &r.measured;
+    for m in rows.iter().map(|r| &r.measured) {
         let _ = write!(
             s,
             "| {} | {} |",
