@@ -36,8 +36,6 @@ use crate::job::Progress;
 pub struct LoadedScene {
     /// What the title bar and panels call it.
     pub label: String,
-    /// The file, `None` for the built-in scene.
-    pub path: Option<PathBuf>,
     /// As loaded (full scans).
     pub full: Arc<Scene>,
     /// What the bake and the fast view use.
@@ -159,7 +157,6 @@ pub fn load(
     };
     Ok(LoadedScene {
         label,
-        path,
         full: Arc::new(full),
         simplified: Arc::new(simplified),
         simplification,
@@ -463,7 +460,6 @@ mod tests {
         let (full, simplified, simplification, _) = tiny_detail_scene();
         let mut loaded = LoadedScene {
             label: "t".into(),
-            path: None,
             full: Arc::new(full),
             simplified: Arc::new(simplified),
             simplification,

@@ -37,9 +37,8 @@ pub const CACHE_VERSION: &str = "ivg-grid-cache-1";
 /// Bumped when the detail builders' output for the same inputs changes meaning.
 pub const DETAIL_CACHE_VERSION: &str = "ivg-detail-cache-1";
 
-/// 64-bit FNV-1a, the hash of [`scene_key`] (shared with sharded bakes).
-pub use ivg_scene::content_hash::Fnv64;
-use ivg_scene::content_hash::{hash_mesh, hash_scene};
+// 64-bit FNV-1a, the hash of the keys (shared with sharded bakes).
+use ivg_scene::content_hash::{Fnv64, hash_mesh, hash_scene};
 
 /// The key of `scene` baked with `settings`: equal keys mean equal bakes.
 pub fn scene_key(scene: &Scene, settings: &BakeSettings) -> u64 {

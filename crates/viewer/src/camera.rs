@@ -158,7 +158,7 @@ impl OrbitCamera {
 
     /// The renderer's camera, with near and far planes that enclose
     /// `bounds` from wherever the eye is.
-    pub fn to_camera(&self, bounds: &Aabb) -> Camera {
+    pub fn to_camera(self, bounds: &Aabb) -> Camera {
         let (centre, radius) = sphere(bounds);
         let eye = self.eye();
         let mut c = Camera::look_at("viewer", eye, self.target, Vec3::Y, self.yfov);

@@ -134,7 +134,8 @@ impl<T: Send + 'static> Job<T> {
         }
     }
 
-    /// Waits for the result (for `--screenshot` runs and tests).
+    /// Waits for the result (for tests).
+    #[cfg(test)]
     pub fn wait(&mut self, timeout: Duration) -> Option<Result<T>> {
         if self.finished {
             return None;

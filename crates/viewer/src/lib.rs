@@ -16,27 +16,29 @@
 //! - panels for light (direct/indirect/both, exposure, each light's
 //!   intensity), detail, grids (with an
 //!   overlay of probe spheres, invalid vertices and cell wireframe,
-//!   [`overlay`]) and statistics (frame time, triangles, GPU memory, APO
+//!   `overlay`) and statistics (frame time, triangles, GPU memory, APO
 //!   and atlas bytes);
 //! - after the preview bake, refinement in the background in rounds of
 //!   doubling size up to the scene's target, each swapped in live, with the
-//!   estimated error and ETA in the grids panel ([`progressive`]);
+//!   estimated error and ETA in the grids panel (`progressive`);
 //! - automatic exposure (log-average luminance, highlights protected,
 //!   smoothed over frames), the manual slider as an override;
-//! - camera and panel choices remembered between runs ([`settings`]).
+//! - camera and panel choices remembered between runs (`settings`).
 //!
 //! `--screenshot out.png --frames N` draws N frames in a real window (after
 //! the scene and its grids are ready), saves the scene image and exits, for
 //! automation and the smoke test; `--rounds R` waits for R refinement
 //! rounds to be swapped in first (each printed with its estimated error).
 //!
-//! Module map: [`app`] (window, event loop, per-frame logic), [`state`]
-//! (what the app and the panels share), [`camera`]
-//! (orbit/fly maths), [`overlay`] (grids drawn over the scene), [`panels`] (the side panel), [`paint`] (the egui_wgpu
-//! paint callback), [`background`] (load, bake and detail threads), [`job`]
-//! (a thread with progress and cancel), [`progressive`] (refinement rounds), [`cache`]
-//! (grids and detail structures on disk), [`settings`] (persistence),
-//! [`error`] (what the jobs, the cache and the app fail with).
+//! Module map (the modules are private: the crate's interface is [`run`]
+//! and [`ViewerArgs`]): `app` (window, event loop, per-frame logic),
+//! `state` (what the app and the panels share), `camera` (orbit/fly
+//! maths), `overlay` (grids drawn over the scene), `panels` (the side
+//! panel), `paint` (the egui_wgpu paint callback), `background` (load, bake
+//! and detail threads), `job` (a thread with progress and cancel),
+//! `progressive` (refinement rounds), `cache` (grids and detail structures
+//! on disk), `settings` (persistence), `error` ([`ViewerError`], what the
+//! jobs, the cache and the app fail with).
 //!
 //! ```no_run
 //! ivg_viewer::run(ivg_viewer::ViewerArgs {
@@ -48,18 +50,18 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
-pub mod app;
-pub mod background;
-pub mod cache;
-pub mod camera;
-pub mod error;
-pub mod job;
-pub mod overlay;
-pub mod paint;
-pub mod panels;
-pub mod progressive;
-pub mod settings;
-pub mod state;
+mod app;
+mod background;
+mod cache;
+mod camera;
+mod error;
+mod job;
+mod overlay;
+mod paint;
+mod panels;
+mod progressive;
+mod settings;
+mod state;
 
 use std::path::PathBuf;
 
@@ -83,6 +85,8 @@ pub struct ViewerArgs {
 /// saved). Errors: no display or GPU, or — with `--screenshot` — a scene
 /// that failed to load or an image that could not be saved. Errors of an
 /// interactive session (bad file, failed bake) are shown in the window.
+/// A failure of the viewer's own work (reading back the image) is a
+/// [`ViewerError`] inside the `anyhow::Error`.
 pub fn run(args: ViewerArgs) -> anyhow::Result<()> {
     app::run(args)
 }

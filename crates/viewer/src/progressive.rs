@@ -107,7 +107,7 @@ pub fn refinement_target(scene: &Scene) -> u32 {
 /// The cache key of the grids after the rounds that reach `samples` per
 /// vertex, for the scene key `key` of the preview bake.
 pub fn round_key(key: u64, samples: u32) -> u64 {
-    let mut h = crate::cache::Fnv64::default();
+    let mut h = ivg_scene::content_hash::Fnv64::default();
     h.text("ivg-progressive-1")
         .text(&format!("{key:016x} {samples}"));
     h.finish()
@@ -446,8 +446,6 @@ impl Accumulator {
 pub struct RoundUpdate {
     /// Rounds combined so far (the preview is round 1).
     pub rounds: usize,
-    /// Rounds in the schedule.
-    pub of: usize,
     /// Paths per vertex so far.
     pub samples_per_vertex: u32,
     /// The combined grids.
@@ -542,7 +540,6 @@ pub fn refine(
         let cached = cache_round(plan, r, total, &grids, &mut previous_entry);
         on_round(RoundUpdate {
             rounds: r + 1,
-            of: plan.rounds.len(),
             samples_per_vertex: total,
             grids,
             error: acc.error(threshold),
@@ -587,16 +584,6 @@ fn cache_round(
         *previous_entry = Some(key);
     }
     cached
-}
-
-/// Whether `grids` have the layouts the refinement state `acc` expects.
-pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
-    acc.layouts().len() == grids.len()
-        && acc
-            .layouts()
-            .iter()
-            .zip(grids)
-            .all(|(l, g)| *l == g.layout && g.irradiance.len() == l.vertex_count())
 }
 
 /// The refinement thread as the UI sees it: rounds arrive on a channel as
