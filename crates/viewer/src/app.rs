@@ -1,11 +1,7 @@
-//! The window and the per-frame logic.
-//!
-//! [`Shell`] is the winit application: one window, `egui_winit` for input,
-//! `egui_wgpu`'s winit painter for the surface, device and queue (which the
-//! scene renderer shares). It is what eframe would provide; eframe itself is
-//! not used (see Cargo.toml). [`Viewer`] is the app: each frame it collects
-//! finished background jobs, applies them to the GPU state, draws the
-//! panels and the viewport, and turns viewport input into camera motion.
+//! The per-frame logic of the app, [`Viewer`]: each frame it collects
+//! finished background jobs, applies them to the GPU state (`attach`),
+//! draws the panels and the viewport, and turns viewport input into camera
+//! motion. The window around it is `shell`.
 //!
 //! Redraws happen on input, while a job runs or the camera flies, and every
 //! frame in continuous mode or `--screenshot` runs; otherwise the window
@@ -13,27 +9,21 @@
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, anyhow};
-use egui::ViewportId;
 use egui_wgpu::RenderState;
-use ivg_bake::BakedGrid;
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
-use winit::application::ApplicationHandler;
-use winit::event::{StartCause, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
-use winit::window::{Window, WindowId};
 
 use crate::ViewerArgs;
-use crate::background::{DetailOutcome, DetailParams, LoadedScene};
+use crate::attach::{attach_detail, attach_grids, collect_rounds, start_refine, with_gpu};
+use crate::background::{DetailParams, LoadedScene};
 use crate::camera::{OrbitCamera, sphere};
-use crate::error::{Result, ViewerError};
+use crate::error::ViewerError;
 use crate::job::Job;
 use crate::paint::{SceneCallback, ViewportGpu};
 use crate::settings::{Detail, SavedCamera, Settings};
-use crate::state::{Current, DetailBytes, Viewer};
+use crate::state::{Current, Viewer};
 
 /// Frames kept for the frame-time average.
 const FRAME_WINDOW: usize = 60;
@@ -45,182 +35,17 @@ const EXPOSURE_ADAPTATION: f32 = 0.4;
 const EXPOSURE_READ_EVERY: Duration = Duration::from_millis(400);
 /// Longest wait for background work in a `--screenshot` run.
 const SCREENSHOT_WAIT: Duration = Duration::from_secs(600);
-
-/// Runs the viewer (see [`crate::run`]).
-pub fn run(args: ViewerArgs) -> anyhow::Result<()> {
-    let event_loop = EventLoop::new().map_err(|e| {
-        anyhow!("cannot open a window: {e} (is an X server running and DISPLAY set?)")
-    })?;
-    let mut shell = Shell::new(args, &event_loop)?;
-    event_loop
-        .run_app(&mut shell)
-        .map_err(|e| anyhow!("the window's event loop failed: {e}"))?;
-    shell.viewer.save_settings();
-    shell.outcome
-}
-
-/// The winit application around [`Viewer`].
-pub struct Shell {
-    ctx: egui::Context,
-    painter: egui_wgpu::winit::Painter,
-    window: Option<Arc<Window>>,
-    input: Option<egui_winit::State>,
-    viewer: Viewer,
-    outcome: anyhow::Result<()>,
-}
-
-impl Shell {
-    fn new(args: ViewerArgs, event_loop: &EventLoop<()>) -> anyhow::Result<Shell> {
-        let ctx = egui::Context::default();
-        let config = egui_wgpu::WgpuConfiguration {
-            wgpu_setup: egui_wgpu::WgpuSetup::from_display_handle(
-                event_loop.owned_display_handle(),
-            ),
-            ..Default::default()
-        };
-        let painter = pollster::block_on(egui_wgpu::winit::Painter::new(
-            ctx.clone(),
-            config,
-            false,
-            egui_wgpu::RendererOptions::default(),
-        ));
-        Ok(Shell {
-            ctx,
-            painter,
-            window: None,
-            input: None,
-            viewer: Viewer::new(args),
-            outcome: Ok(()),
-        })
-    }
-
-    fn fail(&mut self, event_loop: &ActiveEventLoop, error: anyhow::Error) {
-        self.outcome = Err(error);
-        event_loop.exit();
-    }
-
-    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
-        let (Some(window), Some(input)) = (self.window.clone(), self.input.as_mut()) else {
-            return;
-        };
-        let Some(render_state) = self.painter.render_state() else {
-            return;
-        };
-        let raw = input.take_egui_input(&window);
-        let output = self
-            .ctx
-            .run_ui(raw, |ui| self.viewer.frame(ui, &render_state));
-        input.handle_platform_output(&window, output.platform_output);
-        let ppp = output.pixels_per_point;
-        let primitives = self.ctx.tessellate(output.shapes, ppp);
-        let mut textures = output.textures_delta;
-        self.painter.paint_and_update_textures(
-            ViewportId::ROOT,
-            ppp,
-            [0.08, 0.08, 0.09, 1.0],
-            &primitives,
-            &mut textures,
-            Vec::new(),
-            &window,
-        );
-        if let Some(title) = self.viewer.title_change() {
-            window.set_title(&title);
-        }
-        match self.viewer.screenshot_step(&render_state) {
-            Step::Continue => {}
-            Step::Done => event_loop.exit(),
-            Step::Failed(e) => self.fail(event_loop, e),
-        }
-        let delay = output
-            .viewport_output
-            .get(&ViewportId::ROOT)
-            .map_or(Duration::MAX, |v| v.repaint_delay);
-        if delay.is_zero() {
-            window.request_redraw();
-        } else if let Some(at) = Instant::now().checked_add(delay) {
-            event_loop.set_control_flow(ControlFlow::WaitUntil(at));
-        } else {
-            event_loop.set_control_flow(ControlFlow::Wait);
-        }
-    }
-}
-
-impl ApplicationHandler for Shell {
-    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        if self.window.is_some() {
-            return;
-        }
-        let attributes = Window::default_attributes()
-            .with_title("ivg")
-            .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
-        let window = match event_loop.create_window(attributes) {
-            Ok(w) => Arc::new(w),
-            Err(e) => return self.fail(event_loop, anyhow!("cannot create the window: {e}")),
-        };
-        if let Err(e) = pollster::block_on(
-            self.painter
-                .set_window(ViewportId::ROOT, Some(window.clone())),
-        ) {
-            return self.fail(event_loop, anyhow!("no GPU for the window: {e}"));
-        }
-        self.input = Some(egui_winit::State::new(
-            self.ctx.clone(),
-            ViewportId::ROOT,
-            &window,
-            Some(window.scale_factor() as f32),
-            window.theme(),
-            self.painter.max_texture_side(),
-        ));
-        window.request_redraw();
-        self.window = Some(window);
-    }
-
-    fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: StartCause) {
-        if let (StartCause::ResumeTimeReached { .. }, Some(w)) = (cause, &self.window) {
-            w.request_redraw();
-        }
-    }
-
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        let Some(window) = self.window.clone() else {
-            return;
-        };
-        if let Some(input) = self.input.as_mut() {
-            let response = input.on_window_event(&window, &event);
-            if response.repaint {
-                window.request_redraw();
-            }
-        }
-        match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                if let (Some(w), Some(h)) = (
-                    std::num::NonZeroU32::new(size.width),
-                    std::num::NonZeroU32::new(size.height),
-                ) {
-                    self.painter.on_window_resized(ViewportId::ROOT, w, h);
-                }
-                window.request_redraw();
-            }
-            WindowEvent::RedrawRequested => self.redraw(event_loop),
-            _ => {}
-        }
-    }
-
-    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
-        self.painter.destroy();
-    }
-}
-
 /// What a `--screenshot` run does after a frame.
-enum Step {
+pub(crate) enum Step {
+    /// Draw another frame.
     Continue,
+    /// The image is saved: close the window.
     Done,
+    /// The run failed: close the window with this error.
     Failed(anyhow::Error),
 }
-
 impl Viewer {
-    fn new(args: ViewerArgs) -> Viewer {
+    pub(crate) fn new(args: ViewerArgs) -> Viewer {
         // Automation runs neither read nor write the user's settings: the
         // image must not depend on the last interactive session.
         let settings_path = if args.screenshot.is_some() {
@@ -284,7 +109,7 @@ impl Viewer {
         self.settings_path.is_some() && self.saved.as_ref() != Some(&self.settings)
     }
 
-    fn save_settings(&mut self) {
+    pub(crate) fn save_settings(&mut self) {
         if !self.settings_changed() {
             return;
         }
@@ -296,12 +121,12 @@ impl Viewer {
         }
     }
 
-    fn title_change(&mut self) -> Option<String> {
+    pub(crate) fn title_change(&mut self) -> Option<String> {
         self.title.take()
     }
 
     /// One frame: jobs, panels, viewport.
-    fn frame(&mut self, ui: &mut egui::Ui, rs: &RenderState) {
+    pub(crate) fn frame(&mut self, ui: &mut egui::Ui, rs: &RenderState) {
         let now = Instant::now();
         self.time_frame(now);
         if now.duration_since(self.last_save) > SAVE_EVERY {
@@ -854,7 +679,7 @@ impl Viewer {
         }
     }
 
-    fn screenshot_step(&mut self, rs: &RenderState) -> Step {
+    pub(crate) fn screenshot_step(&mut self, rs: &RenderState) -> Step {
         let Some(path) = self.args.screenshot.clone() else {
             return Step::Continue;
         };
@@ -920,156 +745,4 @@ impl Viewer {
             Err(e) => Step::Failed(e),
         }
     }
-}
-
-/// Runs `f` on the GPU state, `None` before a scene is shown.
-fn with_gpu<R>(rs: &RenderState, f: impl FnOnce(&mut ViewportGpu) -> R) -> Option<R> {
-    rs.renderer
-        .write()
-        .callback_resources
-        .get_mut::<ViewportGpu>()
-        .map(f)
-}
-
-/// Starts the refinement of `current`'s grids after its `rounds_done`
-/// rounds, when rounds are left and grids are attached.
-fn start_refine(
-    current: &mut Current,
-    cache_root: Option<PathBuf>,
-    seconds_per_path: Option<f64>,
-) -> Result<()> {
-    let scene = &current.scene;
-    let Some(grids) = current.grids.clone() else {
-        return Ok(());
-    };
-    if current.refine.is_some()
-        || current.rounds_done == 0
-        || current.rounds_done >= scene.rounds.len()
-    {
-        return Ok(());
-    }
-    let plan = crate::progressive::Refinement {
-        settings: scene.bake_settings,
-        rounds: scene.rounds.clone(),
-        key: scene.key,
-        cache_root,
-    };
-    let job = crate::progressive::RefineJob::start(
-        scene.simplified.clone(),
-        plan,
-        &grids,
-        current.rounds_done,
-        seconds_per_path,
-        Arc::new(crate::progressive::FixedCount),
-    )?;
-    current.refine = Some(job);
-    Ok(())
-}
-
-/// Swaps in the refinement rounds finished since the last frame and notes
-/// how the refinement ended; `print` (automated runs) writes each round to
-/// stdout.
-fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Result<()> {
-    let Some(refine) = current.refine.as_mut() else {
-        return Ok(());
-    };
-    let updates = refine.take_rounds();
-    let ended = refine.job.poll();
-    let of = refine.rounds.len();
-    for u in updates {
-        let kind = if u.error.from_spread {
-            "from the spread of rounds"
-        } else {
-            "i.i.d. estimate"
-        };
-        let note = format!(
-            "round {} of {of}: {} paths/vertex, estimated error {:.2}% ({kind}), round {:.1} s",
-            u.rounds,
-            u.samples_per_vertex,
-            u.error.relative * 100.0,
-            u.seconds
-        );
-        if print {
-            println!("refined {note}");
-        }
-        if let Err(e) = &u.cached {
-            log::warn!("refined grids not cached: {e}");
-        }
-        attach_grids(rs, current, u.grids)?;
-        current.rounds_done = u.rounds;
-        current.rounds_swapped += 1;
-        current.refine_note = note;
-    }
-    if let Some(result) = ended {
-        current.refine = None;
-        match result.and_then(|r| r) {
-            Ok(_) => current.refine_note += " — target reached",
-            Err(e) if e.is_cancelled() => {
-                current.refine_note = format!(
-                    "refinement stopped after round {} of {of}",
-                    current.rounds_done
-                );
-            }
-            Err(e) => return Err(ViewerError::Refinement(Box::new(e))),
-        }
-    }
-    Ok(())
-}
-
-/// Attaches `grids` to every renderer and records them for later ones.
-fn attach_grids(rs: &RenderState, current: &mut Current, grids: Vec<BakedGrid>) -> Result<()> {
-    let grids = Arc::new(grids);
-    let result = with_gpu(rs, |gpu| {
-        gpu.renderers_mut()
-            .try_for_each(|r| r.set_grids(&grids))
-            .map_err(ViewerError::from)
-    })
-    .unwrap_or(Err(ViewerError::NoGpuState));
-    if result.is_ok() {
-        current.overlay = Some(crate::overlay::GridOverlay::new(grids.clone()));
-        current.grids = Some(grids);
-    }
-    result
-}
-
-/// Attaches a finished detail job's structures to the simplified renderer
-/// (the one the APO and atlas modes draw), noting what happened; objects
-/// the renderer rejects are reported and drawn without detail.
-fn attach_detail(
-    rs: &RenderState,
-    current: &mut Current,
-    outcome: DetailOutcome,
-    errors: &mut Vec<String>,
-) {
-    let mut bytes = DetailBytes::default();
-    let attached = with_gpu(rs, |gpu| {
-        for o in &outcome.objects {
-            match gpu
-                .simplified
-                .set_detail(&o.object, o.apo.as_ref(), o.atlas.as_ref())
-            {
-                Ok(()) => {
-                    bytes.apo += o.apo.as_ref().map_or(0, |a| a.bytes() as u64);
-                    bytes.atlas += o.atlas.as_ref().map_or(0, |a| a.bytes() as u64);
-                }
-                Err(e) => errors.push(format!("detail of `{}`: {e}", o.object)),
-            }
-        }
-    });
-    if attached.is_none() {
-        errors.push("detail structures arrived with no GPU state".into());
-        return;
-    }
-    errors.extend(outcome.skipped.iter().cloned());
-    let source = if outcome.from_cache {
-        format!("read from the cache in {:.2} s", outcome.seconds)
-    } else {
-        let cached = match &outcome.cached {
-            Ok(dir) => format!("cached in {}", dir.display()),
-            Err(e) => format!("not cached: {e}"),
-        };
-        format!("built in {:.1} s; {cached}", outcome.seconds)
-    };
-    current.detail_note = format!("{} object(s) {source}", outcome.objects.len());
-    current.detail_bytes = Some(bytes);
 }

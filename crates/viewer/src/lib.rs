@@ -31,8 +31,9 @@
 //! rounds to be swapped in first (each printed with its estimated error).
 //!
 //! Module map (the modules are private: the crate's interface is [`run`]
-//! and [`ViewerArgs`]): `app` (window, event loop, per-frame logic),
-//! `state` (what the app and the panels share), `camera` (orbit/fly
+//! and [`ViewerArgs`]): `shell` (window and event loop), `app` (per-frame
+//! logic), `attach` (finished jobs onto the GPU), `state` (what the app
+//! and the panels share), `camera` (orbit/fly
 //! maths), `overlay` (grids drawn over the scene), `panels` (the side
 //! panel), `paint` (the egui_wgpu paint callback), `background` (load, bake
 //! and detail threads), `job` (a thread with progress and cancel),
@@ -51,6 +52,7 @@
 //! ```
 
 mod app;
+mod attach;
 mod background;
 mod cache;
 mod camera;
@@ -61,6 +63,7 @@ mod paint;
 mod panels;
 mod progressive;
 mod settings;
+mod shell;
 mod state;
 
 use std::path::PathBuf;
@@ -88,5 +91,5 @@ pub struct ViewerArgs {
 /// A failure of the viewer's own work (reading back the image) is a
 /// [`ViewerError`] inside the `anyhow::Error`.
 pub fn run(args: ViewerArgs) -> anyhow::Result<()> {
-    app::run(args)
+    shell::run(args)
 }
