@@ -1,11 +1,7 @@
-//! The window and the per-frame logic.
-//!
-//! [`Shell`] is the winit application: one window, `egui_winit` for input,
-//! `egui_wgpu`'s winit painter for the surface, device and queue (which the
-//! scene renderer shares). It is what eframe would provide; eframe itself is
-//! not used (see Cargo.toml). [`Viewer`] is the app: each frame it collects
-//! finished background jobs, applies them to the GPU state, draws the
-//! panels and the viewport, and turns viewport input into camera motion.
+//! The per-frame logic of the app, [`Viewer`]: each frame it collects
+//! finished background jobs, applies them to the GPU state (`attach`),
+//! draws the panels and the viewport, and turns viewport input into camera
+//! motion. The window around it is `shell`.
 //!
 //! Redraws happen on input, while a job runs or the camera flies, and every
 //! frame in continuous mode or `--screenshot` runs; otherwise the window
@@ -13,25 +9,21 @@
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, anyhow};
-use egui::ViewportId;
 use egui_wgpu::RenderState;
-use ivg_bake::BakedGrid;
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
-use ivg_scene::Light;
-use winit::application::ApplicationHandler;
-use winit::event::{StartCause, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
-use winit::window::{Window, WindowId};
 
 use crate::ViewerArgs;
-use crate::background::{BakeOutcome, DetailOutcome, DetailParams, Job, LoadedScene};
+use crate::attach::{attach_detail, attach_grids, collect_rounds, start_refine, with_gpu};
+use crate::background::{DetailParams, LoadedScene};
 use crate::camera::{OrbitCamera, sphere};
+use crate::error::ViewerError;
+use crate::job::Job;
 use crate::paint::{SceneCallback, ViewportGpu};
 use crate::settings::{Detail, SavedCamera, Settings};
+use crate::state::{Current, Viewer};
 
 /// Frames kept for the frame-time average.
 const FRAME_WINDOW: usize = 60;
@@ -43,268 +35,17 @@ const EXPOSURE_ADAPTATION: f32 = 0.4;
 const EXPOSURE_READ_EVERY: Duration = Duration::from_millis(400);
 /// Longest wait for background work in a `--screenshot` run.
 const SCREENSHOT_WAIT: Duration = Duration::from_secs(600);
-
-/// Runs the viewer (see [`crate::run`]).
-pub fn run(args: ViewerArgs) -> anyhow::Result<()> {
-    let event_loop = EventLoop::new().map_err(|e| {
-        anyhow!("cannot open a window: {e} (is an X server running and DISPLAY set?)")
-    })?;
-    let mut shell = Shell::new(args, &event_loop)?;
-    event_loop
-        .run_app(&mut shell)
-        .map_err(|e| anyhow!("the window's event loop failed: {e}"))?;
-    shell.viewer.save_settings();
-    shell.outcome
-}
-
-/// The winit application around [`Viewer`].
-pub struct Shell {
-    ctx: egui::Context,
-    painter: egui_wgpu::winit::Painter,
-    window: Option<Arc<Window>>,
-    input: Option<egui_winit::State>,
-    viewer: Viewer,
-    outcome: anyhow::Result<()>,
-}
-
-impl Shell {
-    fn new(args: ViewerArgs, event_loop: &EventLoop<()>) -> anyhow::Result<Shell> {
-        let ctx = egui::Context::default();
-        let config = egui_wgpu::WgpuConfiguration {
-            wgpu_setup: egui_wgpu::WgpuSetup::from_display_handle(
-                event_loop.owned_display_handle(),
-            ),
-            ..Default::default()
-        };
-        let painter = pollster::block_on(egui_wgpu::winit::Painter::new(
-            ctx.clone(),
-            config,
-            false,
-            egui_wgpu::RendererOptions::default(),
-        ));
-        Ok(Shell {
-            ctx,
-            painter,
-            window: None,
-            input: None,
-            viewer: Viewer::new(args),
-            outcome: Ok(()),
-        })
-    }
-
-    fn fail(&mut self, event_loop: &ActiveEventLoop, error: anyhow::Error) {
-        self.outcome = Err(error);
-        event_loop.exit();
-    }
-
-    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
-        let (Some(window), Some(input)) = (self.window.clone(), self.input.as_mut()) else {
-            return;
-        };
-        let Some(render_state) = self.painter.render_state() else {
-            return;
-        };
-        let raw = input.take_egui_input(&window);
-        let output = self
-            .ctx
-            .run_ui(raw, |ui| self.viewer.frame(ui, &render_state));
-        input.handle_platform_output(&window, output.platform_output);
-        let ppp = output.pixels_per_point;
-        let primitives = self.ctx.tessellate(output.shapes, ppp);
-        let mut textures = output.textures_delta;
-        self.painter.paint_and_update_textures(
-            ViewportId::ROOT,
-            ppp,
-            [0.08, 0.08, 0.09, 1.0],
-            &primitives,
-            &mut textures,
-            Vec::new(),
-            &window,
-        );
-        if let Some(title) = self.viewer.title_change() {
-            window.set_title(&title);
-        }
-        match self.viewer.screenshot_step(&render_state) {
-            Step::Continue => {}
-            Step::Done => event_loop.exit(),
-            Step::Failed(e) => self.fail(event_loop, e),
-        }
-        let delay = output
-            .viewport_output
-            .get(&ViewportId::ROOT)
-            .map_or(Duration::MAX, |v| v.repaint_delay);
-        if delay.is_zero() {
-            window.request_redraw();
-        } else if let Some(at) = Instant::now().checked_add(delay) {
-            event_loop.set_control_flow(ControlFlow::WaitUntil(at));
-        } else {
-            event_loop.set_control_flow(ControlFlow::Wait);
-        }
-    }
-}
-
-impl ApplicationHandler for Shell {
-    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        if self.window.is_some() {
-            return;
-        }
-        let attributes = Window::default_attributes()
-            .with_title("ivg")
-            .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
-        let window = match event_loop.create_window(attributes) {
-            Ok(w) => Arc::new(w),
-            Err(e) => return self.fail(event_loop, anyhow!("cannot create the window: {e}")),
-        };
-        if let Err(e) = pollster::block_on(
-            self.painter
-                .set_window(ViewportId::ROOT, Some(window.clone())),
-        ) {
-            return self.fail(event_loop, anyhow!("no GPU for the window: {e}"));
-        }
-        self.input = Some(egui_winit::State::new(
-            self.ctx.clone(),
-            ViewportId::ROOT,
-            &window,
-            Some(window.scale_factor() as f32),
-            window.theme(),
-            self.painter.max_texture_side(),
-        ));
-        window.request_redraw();
-        self.window = Some(window);
-    }
-
-    fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: StartCause) {
-        if let (StartCause::ResumeTimeReached { .. }, Some(w)) = (cause, &self.window) {
-            w.request_redraw();
-        }
-    }
-
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        let Some(window) = self.window.clone() else {
-            return;
-        };
-        if let Some(input) = self.input.as_mut() {
-            let response = input.on_window_event(&window, &event);
-            if response.repaint {
-                window.request_redraw();
-            }
-        }
-        match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                if let (Some(w), Some(h)) = (
-                    std::num::NonZeroU32::new(size.width),
-                    std::num::NonZeroU32::new(size.height),
-                ) {
-                    self.painter.on_window_resized(ViewportId::ROOT, w, h);
-                }
-                window.request_redraw();
-            }
-            WindowEvent::RedrawRequested => self.redraw(event_loop),
-            _ => {}
-        }
-    }
-
-    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
-        self.painter.destroy();
-    }
-}
-
 /// What a `--screenshot` run does after a frame.
-enum Step {
+pub(crate) enum Step {
+    /// Draw another frame.
     Continue,
+    /// The image is saved: close the window.
     Done,
+    /// The run failed: close the window with this error.
     Failed(anyhow::Error),
 }
-
-/// The scene on screen and what goes with it.
-pub struct Current {
-    /// The loaded scene.
-    pub scene: LoadedScene,
-    /// The lights as edited in the lighting panel.
-    pub lights: Vec<Light>,
-    /// Grids attached (cached or baked), shared with renderers built later.
-    pub grids: Option<Arc<Vec<BakedGrid>>>,
-    /// The grids prepared for the overlay.
-    pub overlay: Option<crate::overlay::GridOverlay>,
-    /// What the grids panel says about them.
-    pub grid_note: String,
-    /// The running bake.
-    pub bake: Option<Job<Result<BakeOutcome, String>>>,
-    /// The running refinement (rounds after the preview bake).
-    pub refine: Option<crate::progressive::RefineJob>,
-    /// Rounds combined in the grids shown (0: none yet).
-    pub rounds_done: usize,
-    /// What the grids panel says about the refinement.
-    pub refine_note: String,
-    /// Refinement rounds swapped in since the scene was opened.
-    pub rounds_swapped: u32,
-    /// The running detail build (APO, atlas).
-    pub detail_job: Option<Job<Result<DetailOutcome, String>>>,
-    /// Bytes of the APOs and atlases attached, once they are.
-    pub detail_bytes: Option<DetailBytes>,
-    /// What the detail panel says about the structures.
-    pub detail_note: String,
-    /// The last detail build was cancelled or failed: it starts again only
-    /// when asked (the panel's button), not on every mode change.
-    pub detail_stopped: bool,
-}
-
-/// Memory of the detail structures attached: APO node arrays and atlas
-/// pages, which the renderer uploads as they are (its report's GPU total
-/// adds the small chart and uniform buffers).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DetailBytes {
-    /// All APOs.
-    pub apo: u64,
-    /// All atlases.
-    pub atlas: u64,
-}
-
-/// The app state behind the window.
-pub struct Viewer {
-    args: ViewerArgs,
-    /// Persisted choices.
-    pub settings: Settings,
-    settings_path: Option<PathBuf>,
-    cache_root: Option<PathBuf>,
-    /// The scene being loaded.
-    pub loading: Option<Job<Result<LoadedScene, String>>>,
-    /// The scene shown.
-    pub current: Option<Current>,
-    /// The camera.
-    pub camera: OrbitCamera,
-    /// Errors to show until dismissed.
-    pub errors: Vec<String>,
-    /// Recent frame intervals (seconds).
-    pub frame_times: VecDeque<f32>,
-    last_frame: Option<Instant>,
-    last_save: Instant,
-    /// When the measured exposure was last read back.
-    last_exposure_read: Instant,
-    /// Seconds since the previous frame (for exposure adaptation).
-    frame_dt: f32,
-    /// Frames are drawn until then so that the exposure settles.
-    adapting_until: Instant,
-    /// What the settings file holds now.
-    saved: Option<Settings>,
-    /// Path typed in the "open" field.
-    pub open_path: String,
-    title: Option<String>,
-    screenshot_frames: u32,
-    screenshot_started: Instant,
-    /// When the first frame of the ready scene was drawn (`--screenshot`).
-    counting_since: Option<Instant>,
-    /// Full-geometry renderer requested but not built yet (built next frame
-    /// so that the panel can say so first).
-    pub building_full: bool,
-    lights_dirty: bool,
-    /// The basis choice changed: attach the grids again in it.
-    basis_dirty: bool,
-}
-
 impl Viewer {
-    fn new(args: ViewerArgs) -> Viewer {
+    pub(crate) fn new(args: ViewerArgs) -> Viewer {
         // Automation runs neither read nor write the user's settings: the
         // image must not depend on the last interactive session.
         let settings_path = if args.screenshot.is_some() {
@@ -352,7 +93,7 @@ impl Viewer {
             crate::background::load(path, root, progress)
         }) {
             Ok(job) => self.loading = Some(job),
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -368,7 +109,7 @@ impl Viewer {
         self.settings_path.is_some() && self.saved.as_ref() != Some(&self.settings)
     }
 
-    fn save_settings(&mut self) {
+    pub(crate) fn save_settings(&mut self) {
         if !self.settings_changed() {
             return;
         }
@@ -380,20 +121,36 @@ impl Viewer {
         }
     }
 
-    /// A `--screenshot` run (fixed layout, no settings file).
-    pub fn is_automated(&self) -> bool {
-        self.args.screenshot.is_some()
-    }
-
-    fn title_change(&mut self) -> Option<String> {
+    pub(crate) fn title_change(&mut self) -> Option<String> {
         self.title.take()
     }
 
     /// One frame: jobs, panels, viewport.
-    fn frame(&mut self, ui: &mut egui::Ui, rs: &RenderState) {
+    pub(crate) fn frame(&mut self, ui: &mut egui::Ui, rs: &RenderState) {
+        let now = Instant::now();
+        self.time_frame(now);
+        if now.duration_since(self.last_save) > SAVE_EVERY {
+            // Also saved on exit; this keeps a killed session's camera.
+            self.last_save = now;
+            self.save_settings();
+        }
+        self.collect_jobs(rs);
+        self.apply_pending(rs);
+        self.read_exposure(rs, now);
+        let stats = with_gpu(rs, |gpu| {
+            crate::panels::GpuStats::of(gpu, self.settings.detail)
+        });
+        let actions = crate::panels::side_panel(ui, self, stats.as_ref());
+        self.apply(actions);
+        self.viewport(ui);
+        self.schedule_repaint(ui, now);
+    }
+
+    /// Records the interval since the last frame (for exposure adaptation,
+    /// and for the frame-time average while measuring).
+    fn time_frame(&mut self, now: Instant) {
         // Intervals between frames mean frame time only when nothing waits
         // for input between them.
-        let now = Instant::now();
         let measuring = self.settings.continuous || self.is_automated();
         self.frame_dt = self
             .last_frame
@@ -408,12 +165,11 @@ impl Viewer {
             _ if !measuring => self.frame_times.clear(),
             _ => {}
         }
-        if now.duration_since(self.last_save) > SAVE_EVERY {
-            // Also saved on exit; this keeps a killed session's camera.
-            self.last_save = now;
-            self.save_settings();
-        }
-        self.collect_jobs(rs);
+    }
+
+    /// Carries out what the last frame's panel left for the GPU: the full
+    /// renderer, edited lights, another basis.
+    fn apply_pending(&mut self, rs: &RenderState) {
         if self.building_full {
             self.build_full(rs);
         }
@@ -430,25 +186,31 @@ impl Viewer {
             self.basis_dirty = false;
             self.apply_basis(rs);
         }
-        if self.settings.auto_exposure
-            && now.duration_since(self.last_exposure_read) > EXPOSURE_READ_EVERY
+    }
+
+    /// Every [`EXPOSURE_READ_EVERY`], the measured exposure into the
+    /// settings (the slider shows it).
+    fn read_exposure(&mut self, rs: &RenderState, now: Instant) {
+        if !(self.settings.auto_exposure
+            && now.duration_since(self.last_exposure_read) > EXPOSURE_READ_EVERY)
         {
-            self.last_exposure_read = now;
-            let detail = self.settings.detail;
-            let measured = with_gpu(rs, |gpu| gpu.renderer_mut(detail).measured_exposure());
-            if let Some(Ok(m)) = measured
-                && m.exposure > 0.0
-                && m.exposure.is_finite()
-            {
-                self.settings.exposure = m.exposure;
-            }
+            return;
         }
-        let stats = with_gpu(rs, |gpu| {
-            crate::panels::GpuStats::of(gpu, self.settings.detail)
-        });
-        let actions = crate::panels::side_panel(ui, self, stats.as_ref());
-        self.apply(actions);
-        self.viewport(ui);
+        self.last_exposure_read = now;
+        let detail = self.settings.detail;
+        let measured = with_gpu(rs, |gpu| gpu.renderer_mut(detail).measured_exposure());
+        if let Some(Ok(m)) = measured
+            && m.exposure > 0.0
+            && m.exposure.is_finite()
+        {
+            self.settings.exposure = m.exposure;
+        }
+    }
+
+    /// When the next frame comes: at once (continuous, `--screenshot`),
+    /// soon (exposure adapting, work running), or when the settings are due
+    /// for saving; otherwise on input only.
+    fn schedule_repaint(&mut self, ui: &egui::Ui, now: Instant) {
         let busy = self.loading.is_some()
             || self
                 .current
@@ -490,14 +252,14 @@ impl Viewer {
                 Err(e) => {
                     current.detail_stopped = true;
                     current.detail_note = format!("detail build stopped: {e}");
-                    if !e.to_lowercase().contains("cancel") {
+                    if !e.is_cancelled() {
                         self.errors.push(format!("detail build failed: {e}"));
                     }
                 }
             }
         }
         if let Err(e) = collect_rounds(rs, current, self.args.screenshot.is_some()) {
-            self.errors.push(e);
+            self.errors.push(e.to_string());
         }
         let Some(result) = current.bake.as_mut().and_then(Job::poll) else {
             return;
@@ -520,15 +282,15 @@ impl Viewer {
                         let rate = outcome.report.seconds / paths;
                         let root = self.cache_root.clone();
                         if let Err(e) = start_refine(current, root, Some(rate)) {
-                            self.errors.push(e);
+                            self.errors.push(e.to_string());
                         }
                     }
-                    Err(e) => self.errors.push(e),
+                    Err(e) => self.errors.push(e.to_string()),
                 }
             }
             Err(e) => {
                 current.grid_note = format!("bake stopped: {e}");
-                if !e.to_lowercase().contains("cancel") {
+                if !e.is_cancelled() {
                     self.errors.push(format!("bake failed: {e}"));
                 }
             }
@@ -641,7 +403,7 @@ impl Viewer {
                 current.detail_stopped = false;
                 current.detail_job = Some(job);
             }
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -649,7 +411,7 @@ impl Viewer {
     /// rounds are left (`seconds_per_path` seeds the ETA).
     pub fn start_refine(&mut self, current: &mut Current, seconds_per_path: Option<f64>) {
         if let Err(e) = start_refine(current, self.cache_root.clone(), seconds_per_path) {
-            self.errors.push(e);
+            self.errors.push(e.to_string());
         }
     }
 
@@ -666,7 +428,7 @@ impl Viewer {
                 current.grid_note = "baking at preview quality…".into();
                 current.bake = Some(job);
             }
-            Err(e) => self.errors.push(e),
+            Err(e) => self.errors.push(e.to_string()),
         }
     }
 
@@ -917,7 +679,7 @@ impl Viewer {
         }
     }
 
-    fn screenshot_step(&mut self, rs: &RenderState) -> Step {
+    pub(crate) fn screenshot_step(&mut self, rs: &RenderState) -> Step {
         let Some(path) = self.args.screenshot.clone() else {
             return Step::Continue;
         };
@@ -951,8 +713,8 @@ impl Viewer {
             return Step::Continue;
         }
         let image = with_gpu(rs, |gpu| gpu.read_image(&rs.device, &rs.queue))
-            .unwrap_or_else(|| Err("no GPU state".into()));
-        let saved = image.map_err(|e| anyhow!(e)).and_then(|img| {
+            .unwrap_or(Err(ViewerError::NoGpuState));
+        let saved = image.map_err(anyhow::Error::from).and_then(|img| {
             img.save(&path)
                 .with_context(|| format!("cannot write {}", path.display()))
         });
@@ -983,160 +745,4 @@ impl Viewer {
             Err(e) => Step::Failed(e),
         }
     }
-}
-
-/// Runs `f` on the GPU state, `None` before a scene is shown.
-fn with_gpu<R>(rs: &RenderState, f: impl FnOnce(&mut ViewportGpu) -> R) -> Option<R> {
-    rs.renderer
-        .write()
-        .callback_resources
-        .get_mut::<ViewportGpu>()
-        .map(f)
-}
-
-/// Starts the refinement of `current`'s grids after its `rounds_done`
-/// rounds, when rounds are left and grids are attached.
-fn start_refine(
-    current: &mut Current,
-    cache_root: Option<PathBuf>,
-    seconds_per_path: Option<f64>,
-) -> Result<(), String> {
-    let scene = &current.scene;
-    let Some(grids) = current.grids.clone() else {
-        return Ok(());
-    };
-    if current.refine.is_some()
-        || current.rounds_done == 0
-        || current.rounds_done >= scene.rounds.len()
-    {
-        return Ok(());
-    }
-    let plan = crate::progressive::Refinement {
-        settings: scene.bake_settings,
-        rounds: scene.rounds.clone(),
-        key: scene.key,
-        cache_root,
-    };
-    let job = crate::progressive::RefineJob::start(
-        scene.simplified.clone(),
-        plan,
-        &grids,
-        current.rounds_done,
-        seconds_per_path,
-        Arc::new(crate::progressive::FixedCount),
-    )?;
-    current.refine = Some(job);
-    Ok(())
-}
-
-/// Swaps in the refinement rounds finished since the last frame and notes
-/// how the refinement ended; `print` (automated runs) writes each round to
-/// stdout.
-fn collect_rounds(rs: &RenderState, current: &mut Current, print: bool) -> Result<(), String> {
-    let Some(refine) = current.refine.as_mut() else {
-        return Ok(());
-    };
-    let updates = refine.take_rounds();
-    let ended = refine.job.poll();
-    let of = refine.rounds.len();
-    for u in updates {
-        let kind = if u.error.from_spread {
-            "from the spread of rounds"
-        } else {
-            "i.i.d. estimate"
-        };
-        let note = format!(
-            "round {} of {of}: {} paths/vertex, estimated error {:.2}% ({kind}), round {:.1} s",
-            u.rounds,
-            u.samples_per_vertex,
-            u.error.relative * 100.0,
-            u.seconds
-        );
-        if print {
-            println!("refined {note}");
-        }
-        if let Err(e) = &u.cached {
-            log::warn!("refined grids not cached: {e}");
-        }
-        attach_grids(rs, current, u.grids)?;
-        current.rounds_done = u.rounds;
-        current.rounds_swapped += 1;
-        current.refine_note = note;
-    }
-    if let Some(result) = ended {
-        current.refine = None;
-        match result.and_then(|r| r) {
-            Ok(_) => current.refine_note += " — target reached",
-            Err(e) if e.to_lowercase().contains("cancel") => {
-                current.refine_note = format!(
-                    "refinement stopped after round {} of {of}",
-                    current.rounds_done
-                );
-            }
-            Err(e) => return Err(format!("refinement failed: {e}")),
-        }
-    }
-    Ok(())
-}
-
-/// Attaches `grids` to every renderer and records them for later ones.
-fn attach_grids(
-    rs: &RenderState,
-    current: &mut Current,
-    grids: Vec<BakedGrid>,
-) -> Result<(), String> {
-    let grids = Arc::new(grids);
-    let result = with_gpu(rs, |gpu| {
-        gpu.renderers_mut()
-            .try_for_each(|r| r.set_grids(&grids))
-            .map_err(|e| e.to_string())
-    })
-    .unwrap_or_else(|| Err("no GPU state".into()));
-    if result.is_ok() {
-        current.overlay = Some(crate::overlay::GridOverlay::new(grids.clone()));
-        current.grids = Some(grids);
-    }
-    result
-}
-
-/// Attaches a finished detail job's structures to the simplified renderer
-/// (the one the APO and atlas modes draw), noting what happened; objects
-/// the renderer rejects are reported and drawn without detail.
-fn attach_detail(
-    rs: &RenderState,
-    current: &mut Current,
-    outcome: DetailOutcome,
-    errors: &mut Vec<String>,
-) {
-    let mut bytes = DetailBytes::default();
-    let attached = with_gpu(rs, |gpu| {
-        for o in &outcome.objects {
-            match gpu
-                .simplified
-                .set_detail(&o.object, o.apo.as_ref(), o.atlas.as_ref())
-            {
-                Ok(()) => {
-                    bytes.apo += o.apo.as_ref().map_or(0, |a| a.bytes() as u64);
-                    bytes.atlas += o.atlas.as_ref().map_or(0, |a| a.bytes() as u64);
-                }
-                Err(e) => errors.push(format!("detail of `{}`: {e}", o.object)),
-            }
-        }
-    });
-    if attached.is_none() {
-        errors.push("detail structures arrived with no GPU state".into());
-        return;
-    }
-    errors.extend(outcome.skipped.iter().cloned());
-    let source = if outcome.from_cache {
-        format!("read from the cache in {:.2} s", outcome.seconds)
-    } else {
-        let cached = match &outcome.cached {
-            Ok(dir) => format!("cached in {}", dir.display()),
-            Err(e) => format!("not cached: {e}"),
-        };
-        format!("built in {:.1} s; {cached}", outcome.seconds)
-    };
-    current.detail_note = format!("{} object(s) {source}", outcome.objects.len());
-    current.detail_bytes = Some(bytes);
 }

@@ -2,12 +2,10 @@
 //! and baking its grids, each on its own thread with progress, an ETA and
 //! cancellation.
 //!
-//! A [`Job`] is a thread plus a channel for its one result, a shared
-//! [`Progress`] the UI reads every frame, and a cancel flag the work polls
-//! (the bake's own `cancel` argument). The UI never blocks on a job: it
-//! polls [`Job::poll`] and repaints a few times a second while one runs. A
-//! job whose thread dies without sending (a panic inside a library) reports
-//! that as an error rather than taking the viewer down.
+//! Each runs as a [`Job`](crate::job::Job) (a thread, its [`Progress`] and
+//! a cancel flag). The UI never blocks on a job: it polls
+//! [`Job::poll`](crate::job::Job::poll) and repaints a few times a second
+//! while one runs.
 //!
 //! The three jobs:
 //! - [`load`]: read the file (or build the default scene), simplify the
@@ -21,181 +19,23 @@
 //!   effect at the next stage (transfer setup, APO, atlas, next object).
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, TryRecvError};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 
 use ivg_apo::{ApoParams, AtlasParams};
 use ivg_bake::{BakeReport, BakeSettings, BakedGrid};
 use ivg_scene::Scene;
 use ivg_scene::simplify::ObjectSimplification;
 
-/// Progress shared between a job and the UI.
-#[derive(Debug)]
-pub struct Progress {
-    done: AtomicU64,
-    total: AtomicU64,
-    stage: Mutex<String>,
-    started: Instant,
-}
-
-impl Progress {
-    pub(crate) fn new(stage: &str) -> Progress {
-        Progress {
-            done: AtomicU64::new(0),
-            total: AtomicU64::new(0),
-            stage: Mutex::new(stage.to_string()),
-            started: Instant::now(),
-        }
-    }
-
-    /// Records `done` of `total` units (`done` only ever grows).
-    pub fn set(&self, done: u64, total: u64) {
-        self.total.store(total, Ordering::Relaxed);
-        self.done.fetch_max(done, Ordering::Relaxed);
-    }
-
-    /// Names the current step and resets the count.
-    pub fn stage(&self, stage: &str) {
-        if let Ok(mut s) = self.stage.lock() {
-            *s = stage.to_string();
-        }
-        self.done.store(0, Ordering::Relaxed);
-        self.total.store(0, Ordering::Relaxed);
-    }
-
-    /// The current step's name.
-    pub fn stage_name(&self) -> String {
-        self.stage.lock().map(|s| s.clone()).unwrap_or_default()
-    }
-
-    /// Fraction done in 0..=1, `None` while the total is unknown.
-    pub fn fraction(&self) -> Option<f32> {
-        let total = self.total.load(Ordering::Relaxed);
-        (total > 0)
-            .then(|| (self.done.load(Ordering::Relaxed) as f64 / total as f64).min(1.0) as f32)
-    }
-
-    /// Time since the job started.
-    pub fn elapsed(&self) -> Duration {
-        self.started.elapsed()
-    }
-
-    /// Remaining time at the rate so far, once some work is done.
-    pub fn eta(&self) -> Option<Duration> {
-        eta(self.elapsed(), self.fraction()?)
-    }
-}
-
-/// Remaining time after `elapsed` for a fraction `done` of the work, at a
-/// constant rate; `None` before any work is done.
-pub fn eta(elapsed: Duration, done: f32) -> Option<Duration> {
-    (done > 0.0 && done.is_finite())
-        .then(|| elapsed.mul_f64(f64::from((1.0 - done.min(1.0)) / done)))
-}
-
-/// A thread computing one `T`.
-#[derive(Debug)]
-pub struct Job<T> {
-    receiver: Receiver<T>,
-    progress: Arc<Progress>,
-    cancel: Arc<AtomicBool>,
-    finished: bool,
-}
-
-impl<T: Send + 'static> Job<T> {
-    /// Starts `work` on a new thread named `name`.
-    pub fn spawn(
-        name: &str,
-        work: impl FnOnce(&Progress, &AtomicBool) -> T + Send + 'static,
-    ) -> Result<Job<T>, String> {
-        let (sender, receiver) = std::sync::mpsc::channel();
-        let progress = Arc::new(Progress::new(name));
-        let cancel = Arc::new(AtomicBool::new(false));
-        let (p, c) = (progress.clone(), cancel.clone());
-        std::thread::Builder::new()
-            .name(format!("ivg {name}"))
-            .spawn(move || {
-                // The UI may have dropped the job (a new scene was opened): nothing to tell.
-                let _ = sender.send(work(&p, &c));
-            })
-            .map_err(|e| format!("cannot start the {name} thread: {e}"))?;
-        Ok(Job {
-            receiver,
-            progress,
-            cancel,
-            finished: false,
-        })
-    }
-
-    /// The result once the job is done (once), `Some(Err)` if its thread died.
-    pub fn poll(&mut self) -> Option<Result<T, String>> {
-        if self.finished {
-            return None;
-        }
-        match self.receiver.try_recv() {
-            Ok(t) => {
-                self.finished = true;
-                Some(Ok(t))
-            }
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => {
-                self.finished = true;
-                Some(Err(format!(
-                    "the {} thread stopped without a result (see the log)",
-                    self.progress.stage_name()
-                )))
-            }
-        }
-    }
-
-    /// Waits for the result (for `--screenshot` runs and tests).
-    pub fn wait(&mut self, timeout: Duration) -> Option<Result<T, String>> {
-        if self.finished {
-            return None;
-        }
-        let r = match self.receiver.recv_timeout(timeout) {
-            Ok(t) => Some(Ok(t)),
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => return None,
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Some(Err(
-                "the background thread stopped without a result".to_string(),
-            )),
-        };
-        self.finished = true;
-        r
-    }
-
-    /// Asks the work to stop; its result (an error) still arrives.
-    pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-    }
-
-    /// Whether [`Job::cancel`] was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
-    }
-
-    /// The job's progress.
-    pub fn progress(&self) -> &Progress {
-        &self.progress
-    }
-}
-
-impl<T> Drop for Job<T> {
-    /// A dropped job (another scene was opened) stops its work.
-    fn drop(&mut self) {
-        self.cancel.store(true, Ordering::Relaxed);
-    }
-}
+use crate::error::{Result, ViewerError};
+use crate::job::Progress;
 
 /// A scene ready for the GPU.
 #[derive(Debug)]
 pub struct LoadedScene {
     /// What the title bar and panels call it.
     pub label: String,
-    /// The file, `None` for the built-in scene.
-    pub path: Option<PathBuf>,
     /// As loaded (full scans).
     pub full: Arc<Scene>,
     /// What the bake and the fast view use.
@@ -256,10 +96,10 @@ pub fn load(
     path: Option<PathBuf>,
     cache_root: Option<PathBuf>,
     progress: &Progress,
-) -> Result<LoadedScene, String> {
+) -> Result<LoadedScene> {
     progress.stage("loading");
     let full = match &path {
-        Some(p) => ivg_scene::load(p).map_err(|e| e.to_string())?,
+        Some(p) => ivg_scene::load(p)?,
         None => ivg_scene::default_scene(),
     };
     progress.stage("simplifying");
@@ -317,7 +157,6 @@ pub fn load(
     };
     Ok(LoadedScene {
         label,
-        path,
         full: Arc::new(full),
         simplified: Arc::new(simplified),
         simplification,
@@ -338,7 +177,7 @@ pub struct BakeOutcome {
     /// The bake's figures.
     pub report: BakeReport,
     /// Where the grids were cached, or why they were not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// Bakes `scene` and caches the grids under `cache_root`.
@@ -349,15 +188,14 @@ pub fn bake(
     cache_root: Option<PathBuf>,
     progress: &Progress,
     cancel: &AtomicBool,
-) -> Result<BakeOutcome, String> {
+) -> Result<BakeOutcome> {
     progress.stage("baking");
     let report_progress = |done: u64, total: u64| progress.set(done, total);
-    let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)
-        .map_err(|e| e.to_string())?;
+    let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)?;
     progress.stage("writing the cache");
     let cached = match cache_root {
         Some(root) => crate::cache::write(&root, key, &baked.grids),
-        None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+        None => Err(ViewerError::NoCacheFolder),
     };
     Ok(BakeOutcome {
         grids: baked.grids,
@@ -397,7 +235,7 @@ pub struct DetailOutcome {
     /// Whether the structures came from the cache.
     pub from_cache: bool,
     /// Where they are cached, or why they are not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// Reads or builds the detail structures of the objects of `full` that ask
@@ -411,7 +249,7 @@ pub fn build_detail(
     cache_root: Option<PathBuf>,
     progress: &Progress,
     cancel: &AtomicBool,
-) -> Result<DetailOutcome, String> {
+) -> Result<DetailOutcome> {
     let start = Instant::now();
     progress.stage("looking for cached detail");
     let key = crate::cache::detail_key(full, simplified, &params.apo, &params.atlas);
@@ -458,8 +296,7 @@ pub fn build_detail(
             progress.set((p.fraction.clamp(0.0, 1.0) * 1000.0) as u64, 1000);
         };
         let params = (&params.apo, &params.atlas);
-        let built = ivg_apo::build_object_detail(f, &s.mesh, error, params, &report, cancel)
-            .map_err(|e| e.to_string())?;
+        let built = ivg_apo::build_object_detail(f, &s.mesh, error, params, &report, cancel)?;
         objects.push(built.into_structures(&f.name));
     }
     progress.stage("writing the cache");
@@ -472,7 +309,7 @@ pub fn build_detail(
             }
             crate::cache::write_detail(root, key, &objects)
         }
-        None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
+        None => Err(ViewerError::NoCacheFolder),
     };
     Ok(DetailOutcome {
         objects,
@@ -486,42 +323,6 @@ pub fn build_detail(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn eta_scales_elapsed_time_by_the_work_left() {
-        let ten = Duration::from_secs(10);
-        assert_eq!(eta(ten, 0.0), None);
-        assert_eq!(eta(ten, 0.5), Some(ten));
-        assert_eq!(eta(ten, 0.25), Some(Duration::from_secs(30)));
-        assert_eq!(eta(ten, 1.0), Some(Duration::ZERO));
-    }
-
-    #[test]
-    fn progress_reports_fractions_and_only_grows_within_a_stage() {
-        let p = Progress::new("x");
-        assert_eq!(p.fraction(), None);
-        p.set(5, 20);
-        p.set(3, 20); // an out-of-order callback from another worker
-        assert_eq!(p.fraction(), Some(0.25));
-        p.stage("next");
-        assert_eq!(p.fraction(), None);
-        assert_eq!(p.stage_name(), "next");
-    }
-
-    #[test]
-    fn job_delivers_its_result_once_and_reports_a_dead_thread() {
-        let mut job = Job::spawn("sum", |p, _| {
-            p.set(1, 1);
-            2 + 2
-        })
-        .unwrap();
-        assert_eq!(job.wait(Duration::from_secs(10)), Some(Ok(4)));
-        assert_eq!(job.poll(), None);
-
-        let mut dead: Job<u32> = Job::spawn("doomed", |_, _| panic!("boom")).unwrap();
-        let r = dead.wait(Duration::from_secs(10));
-        assert!(matches!(r, Some(Err(_))), "{r:?}");
-    }
 
     #[test]
     fn viewer_bakes_at_most_at_preview_quality() {
@@ -542,29 +343,13 @@ mod tests {
     }
 
     #[test]
-    fn dropping_a_job_cancels_its_work() {
-        let (tx, rx) = std::sync::mpsc::channel();
-        let job = Job::spawn("spin", move |_, cancel| {
-            let start = std::time::Instant::now();
-            while !cancel.load(Ordering::Relaxed) && start.elapsed() < Duration::from_secs(30) {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            let _ = tx.send(cancel.load(Ordering::Relaxed));
-        })
-        .unwrap();
-        drop(job);
-        assert_eq!(rx.recv_timeout(Duration::from_secs(10)), Ok(true));
-    }
-
-    #[test]
     fn a_cancelled_bake_stops_with_an_error() {
         let scene = ivg_scene::default_scene();
         let (scene, _) = ivg_scene::simplify::simplify_scene(&scene);
         let settings = viewer_bake_settings(&scene);
         let cancel = AtomicBool::new(true);
         let r = bake(&scene, &settings, 1, None, &Progress::new("t"), &cancel);
-        let e = r.err().unwrap_or_default();
-        assert!(e.to_lowercase().contains("cancel"), "{e}");
+        assert!(r.as_ref().is_err_and(ViewerError::is_cancelled), "{r:?}");
     }
 
     /// A small default scene (a 20K-triangle statue simplified to 2K, the
@@ -619,10 +404,10 @@ mod tests {
         let statue = &built.objects[0];
         assert_eq!(statue.object, "statue");
         assert!(statue.apo.is_some() && statue.atlas.is_some());
-        let dir = built.cached.clone().unwrap();
+        let dir = built.cached.as_ref().unwrap().clone();
         let again = run();
         assert!(again.from_cache);
-        assert_eq!(again.cached, Ok(dir));
+        assert_eq!(again.cached.ok(), Some(dir));
         assert_eq!(again.objects, built.objects);
 
         // A cancelled job stops with an error before building anything.
@@ -636,7 +421,7 @@ mod tests {
             &p,
             &stop,
         );
-        assert!(r.err().unwrap_or_default().contains("cancel"));
+        assert!(r.as_ref().is_err_and(ViewerError::is_cancelled), "{r:?}");
         std::fs::remove_dir_all(&root).unwrap();
 
         let gpu = match ivg_render::GpuContext::headless() {
@@ -675,7 +460,6 @@ mod tests {
         let (full, simplified, simplification, _) = tiny_detail_scene();
         let mut loaded = LoadedScene {
             label: "t".into(),
-            path: None,
             full: Arc::new(full),
             simplified: Arc::new(simplified),
             simplification,
@@ -702,7 +486,7 @@ mod tests {
         std::fs::write(&path, "this is not an obj file\nf 1 2 99\n").unwrap();
         let r = load(Some(path.clone()), None, &Progress::new("t"));
         std::fs::remove_file(&path).unwrap();
-        let e = r.err().unwrap_or_default();
+        let e = r.err().map(|e| e.to_string()).unwrap_or_default();
         assert!(
             e.contains(&*path.file_name().unwrap().to_string_lossy()),
             "{e}"

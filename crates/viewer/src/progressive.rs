@@ -47,7 +47,8 @@ use ivg_bake::grid::FLOATS_PER_VERTEX;
 use ivg_bake::{BakeSettings, BakedGrid, GridLayout, VertexSample};
 use ivg_scene::Scene;
 
-use crate::background::Progress;
+use crate::error::{Result, ViewerError};
+use crate::job::{Job, Progress};
 
 /// Per-round sample counts from `first` (the preview) doubling up to
 /// `target` in all; the last round is cut to what is left (at least 2, the
@@ -106,7 +107,7 @@ pub fn refinement_target(scene: &Scene) -> u32 {
 /// The cache key of the grids after the rounds that reach `samples` per
 /// vertex, for the scene key `key` of the preview bake.
 pub fn round_key(key: u64, samples: u32) -> u64 {
-    let mut h = crate::cache::Fnv64::default();
+    let mut h = ivg_scene::content_hash::Fnv64::default();
     h.text("ivg-progressive-1")
         .text(&format!("{key:016x} {samples}"));
     h.finish()
@@ -140,18 +141,27 @@ pub struct RoundSamples {
     pub paths: Vec<u32>,
 }
 
-/// What computes one round. `settings` are the round's: its count in
-/// `samples_per_vertex` (the budget) and its seed.
+/// One round to bake.
+#[derive(Clone, Copy, Debug)]
+pub struct RoundSpec<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The round's settings: its count in `samples_per_vertex` (the
+    /// budget) and its seed.
+    pub settings: &'a BakeSettings,
+    /// The grids whose vertices it bakes.
+    pub layouts: &'a [GridLayout],
+}
+
+/// What computes one round.
 pub trait RoundBaker: Send + Sync {
-    /// The round's samples of every vertex of `layouts`.
+    /// The round's samples of every vertex of `round.layouts`.
     fn bake_round(
         &self,
-        scene: &Scene,
-        settings: &BakeSettings,
-        layouts: &[GridLayout],
+        round: &RoundSpec<'_>,
         progress: &Progress,
         cancel: &AtomicBool,
-    ) -> Result<RoundSamples, String>;
+    ) -> Result<RoundSamples>;
 }
 
 /// The same count at every vertex (`settings.samples_per_vertex`).
@@ -161,13 +171,15 @@ pub struct FixedCount;
 impl RoundBaker for FixedCount {
     fn bake_round(
         &self,
-        scene: &Scene,
-        settings: &BakeSettings,
-        layouts: &[GridLayout],
+        &RoundSpec {
+            scene,
+            settings,
+            layouts,
+        }: &RoundSpec<'_>,
         progress: &Progress,
         cancel: &AtomicBool,
-    ) -> Result<RoundSamples, String> {
-        let baker = ivg_bake::Baker::new(scene, *settings).map_err(|e| e.to_string())?;
+    ) -> Result<RoundSamples> {
+        let baker = ivg_bake::Baker::new(scene, *settings)?;
         let total = ivg_bake::VertexNumbering::new(layouts).total();
         let all: Vec<u64> = (0..total).collect();
         let done = std::sync::atomic::AtomicU64::new(0);
@@ -180,8 +192,7 @@ impl RoundBaker for FixedCount {
         };
         let samples = ivg_bake::bake_vertices(&baker, layouts, &all, &on_vertex, &|| {
             cancel.load(Ordering::Relaxed)
-        })
-        .map_err(|e| e.to_string())?;
+        })?;
         let paths = vec![settings.samples_per_vertex; samples.len()];
         Ok(RoundSamples { samples, paths })
     }
@@ -356,14 +367,14 @@ impl Accumulator {
     }
 
     /// Adds one round.
-    pub fn add(&mut self, round: &RoundSamples) -> Result<(), String> {
+    pub fn add(&mut self, round: &RoundSamples) -> Result<()> {
         let n = self.vertices.len();
         if round.samples.len() != n || round.paths.len() != n {
-            return Err(format!(
-                "a round returned {} samples and {} path counts for {n} vertices",
-                round.samples.len(),
-                round.paths.len()
-            ));
+            return Err(ViewerError::RoundSize {
+                samples: round.samples.len(),
+                paths: round.paths.len(),
+                vertices: n,
+            });
         }
         for ((v, s), &p) in self
             .vertices
@@ -380,14 +391,13 @@ impl Accumulator {
     /// The combined grids (invalid vertices tagged by
     /// `settings.backface_threshold` and filled), `samples_per_vertex` the
     /// fewest paths of any vertex.
-    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>, String> {
+    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>> {
         let samples = self
             .vertices
             .iter()
             .map(|v| v.sample(self.rounds))
             .collect();
-        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)
-            .map_err(|e| e.to_string())?;
+        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)?;
         let paths = self.min_paths().min(u64::from(u32::MAX)) as u32;
         Ok(assembly
             .grids
@@ -436,8 +446,6 @@ impl Accumulator {
 pub struct RoundUpdate {
     /// Rounds combined so far (the preview is round 1).
     pub rounds: usize,
-    /// Rounds in the schedule.
-    pub of: usize,
     /// Paths per vertex so far.
     pub samples_per_vertex: u32,
     /// The combined grids.
@@ -447,7 +455,7 @@ pub struct RoundUpdate {
     /// Seconds the round took.
     pub seconds: f64,
     /// Where they were cached, or why not.
-    pub cached: Result<PathBuf, String>,
+    pub cached: Result<PathBuf>,
 }
 
 /// What [`refine`] needs besides the scene.
@@ -490,7 +498,7 @@ pub fn refine(
     progress: &Progress,
     cancel: &AtomicBool,
     on_round: &dyn Fn(RoundUpdate),
-) -> Result<Accumulator, String> {
+) -> Result<Accumulator> {
     let totals = cumulative(&plan.rounds);
     let threshold = plan.settings.backface_threshold;
     // The refined entry this run supersedes (the preview's is kept).
@@ -514,35 +522,24 @@ pub fn refine(
         ));
         let start = Instant::now();
         let round = baker
-            .bake_round(scene, &settings, acc.layouts(), progress, cancel)
-            .map_err(|e| format!("refinement round {}: {e}", r + 1))?;
+            .bake_round(
+                &RoundSpec {
+                    scene,
+                    settings: &settings,
+                    layouts: acc.layouts(),
+                },
+                progress,
+                cancel,
+            )
+            .map_err(|e| ViewerError::Round {
+                round: r + 1,
+                source: Box::new(e),
+            })?;
         acc.add(&round)?;
         let grids = acc.grids(&plan.settings)?;
-        let key = if r == 0 {
-            plan.key
-        } else {
-            round_key(plan.key, total)
-        };
-        let cached = match &plan.cache_root {
-            Some(root) => {
-                let written = crate::cache::write(root, key, &grids);
-                if written.is_ok()
-                    && r > 0
-                    && let Some(old) = previous_entry.replace(key)
-                {
-                    // Best effort: the older refined entry is superseded.
-                    let _ = std::fs::remove_dir_all(crate::cache::entry_dir(root, old));
-                }
-                written
-            }
-            None => Err("no cache folder (neither XDG_CACHE_HOME nor HOME is set)".into()),
-        };
-        if r > 0 && previous_entry.is_none() {
-            previous_entry = Some(key);
-        }
+        let cached = cache_round(plan, r, total, &grids, &mut previous_entry);
         on_round(RoundUpdate {
             rounds: r + 1,
-            of: plan.rounds.len(),
             samples_per_vertex: total,
             grids,
             error: acc.error(threshold),
@@ -553,14 +550,40 @@ pub fn refine(
     Ok(acc)
 }
 
-/// Whether `grids` have the layouts the refinement state `acc` expects.
-pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
-    acc.layouts().len() == grids.len()
-        && acc
-            .layouts()
-            .iter()
-            .zip(grids)
-            .all(|(l, g)| *l == g.layout && g.irradiance.len() == l.vertex_count())
+/// Caches the grids after round `r` (0-based, `total` paths per vertex so
+/// far): the preview under the plan's key, later rounds under
+/// [`round_key`], each replacing `previous_entry`, the refined entry it
+/// supersedes (which becomes this one).
+fn cache_round(
+    plan: &Refinement,
+    r: usize,
+    total: u32,
+    grids: &[BakedGrid],
+    previous_entry: &mut Option<u64>,
+) -> Result<PathBuf> {
+    let key = if r == 0 {
+        plan.key
+    } else {
+        round_key(plan.key, total)
+    };
+    let cached = match &plan.cache_root {
+        Some(root) => {
+            let written = crate::cache::write(root, key, grids);
+            if written.is_ok()
+                && r > 0
+                && let Some(old) = previous_entry.replace(key)
+            {
+                // Best effort: the older refined entry is superseded.
+                let _ = std::fs::remove_dir_all(crate::cache::entry_dir(root, old));
+            }
+            written
+        }
+        None => Err(ViewerError::NoCacheFolder),
+    };
+    if r > 0 && previous_entry.is_none() {
+        *previous_entry = Some(key);
+    }
+    cached
 }
 
 /// The refinement thread as the UI sees it: rounds arrive on a channel as
@@ -568,7 +591,7 @@ pub fn fits(acc: &Accumulator, grids: &[BakedGrid]) -> bool {
 #[derive(Debug)]
 pub struct RefineJob {
     /// The thread (its result: how the refinement ended).
-    pub job: crate::background::Job<Result<u32, String>>,
+    pub job: Job<Result<u32>>,
     updates: std::sync::mpsc::Receiver<RoundUpdate>,
     /// Per-round paths per vertex, the preview first.
     pub rounds: Vec<u32>,
@@ -592,12 +615,12 @@ impl RefineJob {
         rounds_done: usize,
         seconds_per_path: Option<f64>,
         baker: std::sync::Arc<dyn RoundBaker>,
-    ) -> Result<RefineJob, String> {
+    ) -> Result<RefineJob> {
         let acc = Accumulator::from_grids(grids, rounds_done as u32);
         let vertices = acc.vertices.len() as u64;
         let rounds = plan.rounds.clone();
         let (sender, updates) = std::sync::mpsc::channel();
-        let job = crate::background::Job::spawn("refine", move |progress, cancel| {
+        let job = Job::spawn("refine", move |progress, cancel| {
             let send = |u: RoundUpdate| {
                 // The UI may have closed the scene: nobody to tell.
                 let _ = sender.send(u);
@@ -674,25 +697,16 @@ mod tests {
     /// A few dozen vertices: a statue in a volume grid over a floor with a
     /// planar grid, one point light, two bounces.
     fn small_scene() -> Scene {
-        let text = r#"
-name = "small"
-[bake]
-samples_per_vertex = 112
-max_bounces = 2
-[[object]]
-name = "statue"
-shape = { kind = "statue", triangles = 500, height = 1.0 }
-grid = { kind = "volume", resolution = [3, 4, 3], margin = 0.1 }
-[[object]]
-name = "floor"
-shape = { kind = "quad", size = [3, 3] }
-grid = { kind = "planar", resolution = [4, 4] }
-[[light]]
-kind = "point"
-position = [0, 2, 1]
-intensity = 10
-"#;
-        ivg_scene::scene_file::parse(Path::new("small.toml"), text).unwrap()
+        let room = ivg_testdata::rooms::Room {
+            samples_per_vertex: 112,
+            camera: false,
+            statue: Some(ivg_testdata::rooms::Statue {
+                triangles: 500,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        ivg_scene::scene_file::parse(Path::new("small.toml"), &room.toml()).unwrap()
     }
 
     fn preview(scene: &Scene) -> (BakeSettings, Vec<BakedGrid>) {
@@ -712,16 +726,14 @@ intensity = 10
     impl RoundBaker for Recording {
         fn bake_round(
             &self,
-            scene: &Scene,
-            settings: &BakeSettings,
-            layouts: &[GridLayout],
+            round: &RoundSpec<'_>,
             progress: &Progress,
             cancel: &AtomicBool,
-        ) -> Result<RoundSamples, String> {
+        ) -> Result<RoundSamples> {
             if let Ok(mut calls) = self.0.lock() {
-                calls.push((settings.samples_per_vertex, settings.seed));
+                calls.push((round.settings.samples_per_vertex, round.settings.seed));
             }
-            FixedCount.bake_round(scene, settings, layouts, progress, cancel)
+            FixedCount.bake_round(round, progress, cancel)
         }
     }
 
@@ -777,7 +789,15 @@ intensity = 10
                 ..settings
             };
             FixedCount
-                .bake_round(&scene, &s, &layouts, &Progress::new("t"), &cancel)
+                .bake_round(
+                    &RoundSpec {
+                        scene: &scene,
+                        settings: &s,
+                        layouts: &layouts,
+                    },
+                    &Progress::new("t"),
+                    &cancel,
+                )
                 .unwrap()
         };
         let rounds = [round(1, 32), round(2, 64)];
@@ -890,10 +910,9 @@ intensity = 10
             &stop,
             &|_| {},
         );
-        let e = r.err().unwrap_or_default();
         assert!(
-            e.contains("round 2") && e.to_lowercase().contains("cancel"),
-            "{e}"
+            matches!(&r, Err(e @ ViewerError::Round { round: 2, .. }) if e.is_cancelled()),
+            "{r:?}"
         );
         std::fs::remove_dir_all(&root).unwrap();
     }
