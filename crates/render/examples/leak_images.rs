@@ -1,0 +1,81 @@
+//! Renders a scene's grids the paper's way (plain trilinear, no vertex
+//! relocation) and the default way (geometry-aware lookup, relocation)
+//! as linear OpenEXR images, for comparison with an independent path
+//! tracer's image of the same camera (scripts/leak-check compares them with
+//! Mitsuba 3 face by face).
+//!
+//! ```text
+//! cargo run --release -p ivg-render --example leak_images -- SCENE OUT_DIR [PATHS] [SIZE]
+//! ```
+//!
+//! Writes `OUT_DIR/plain.exr` and `OUT_DIR/default.exr` (direct + indirect
+//! light, exposure 1, `SIZE`² pixels, the scene's first camera), both from
+//! bakes with `PATHS` paths per vertex and seed 1, and the two halves of the
+//! default: `aware-only.exr` (geometry-aware lookup without relocation)
+//! and `relocation-only.exr` (plain lookup of the relocated bake).
+
+use ivg_bake::relocation::Relocation;
+use ivg_bake::{BakeSettings, BakedGrid, Interpolation, bake};
+use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
+
+fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
+    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let (Some(path), Some(out)) = (args.get(1), args.get(2)) else {
+        return Err("usage: leak_images SCENE OUT_DIR [PATHS] [SIZE]".into());
+    };
+    let paths: u32 = arg(&args, 3, 4096);
+    let size: u32 = arg(&args, 4, 400);
+    let scene = ivg_scene::load(std::path::Path::new(path))?;
+    let camera = scene
+        .cameras
+        .first()
+        .ok_or("the scene has no camera")?
+        .clone();
+    let settings = BakeSettings {
+        samples_per_vertex: paths,
+        seed: 1,
+        ..BakeSettings::from_config(&scene.bake)
+    };
+    let paper = BakeSettings {
+        relocation: Relocation::OFF,
+        ..settings
+    };
+    let gpu = GpuContext::headless()?;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
+    let options = RenderOptions {
+        light: LightMode::Both,
+        ..RenderOptions::linear()
+    };
+    std::fs::create_dir_all(out)?;
+    for (name, bake_settings, lookup) in [
+        ("plain", &paper, Interpolation::TRILINEAR),
+        ("default", &settings, Interpolation::DEFAULT),
+        ("aware-only", &paper, Interpolation::DEFAULT),
+        ("relocation-only", &settings, Interpolation::TRILINEAR),
+    ] {
+        let start = std::time::Instant::now();
+        let grids: Vec<BakedGrid> = bake(&scene, bake_settings)?
+            .grids
+            .into_iter()
+            .map(|mut g| {
+                g.interpolation = lookup;
+                g
+            })
+            .collect();
+        renderer.set_grids(&grids)?;
+        let image = renderer.capture_linear(&camera, &options, size, size)?;
+        let file = std::path::Path::new(out).join(format!("{name}.exr"));
+        image.save_exr(&file)?;
+        println!(
+            "{}: {} grids baked and drawn in {:.1} s",
+            file.display(),
+            grids.len(),
+            start.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
