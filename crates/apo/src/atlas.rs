@@ -41,7 +41,7 @@
 use glam::{Vec2, Vec3};
 
 use crate::error::{ApoError, Result};
-use crate::surface::Surface;
+use crate::surface::{FlatFrame, Surface};
 
 /// Largest page side (wgpu's default `max_texture_dimension_2d`).
 pub const MAX_PAGE_SIZE: u32 = 8192;
@@ -122,16 +122,7 @@ pub struct Chart {
 pub(crate) fn embed(surface: &Surface) -> Vec<[Vec2; 3]> {
     (0..surface.triangles.len())
         .map(|t| {
-            let p = surface.corners(t);
-            let len = |k: usize| (p[(k + 1) % 3] - p[k]).length();
-            let k = (0..3)
-                .max_by(|&a, &b| len(a).total_cmp(&len(b)))
-                .unwrap_or(0);
-            let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-            let l = (b - a).length();
-            let x = (b - a) / l;
-            let cx = (c - a).dot(x);
-            let cy = (c - a).cross(x).length();
+            let FlatFrame { k, l, cx, cy } = FlatFrame::new(surface.corners(t));
             let flat = [Vec2::ZERO, Vec2::new(l, 0.0), Vec2::new(cx, cy)];
             let min_x = cx.min(0.0);
             let mut out = [Vec2::ZERO; 3];
@@ -267,11 +258,34 @@ pub(crate) fn pack(
     gutter: u32,
 ) -> Option<(Vec<Chart>, u32)> {
     let g = gutter as f32;
-    let d = separation(gutter);
     let pf = page as f32;
-    // Upright shapes in texels, apex mirrored into the left half.
-    let shapes: Vec<[Vec2; 3]> = flat
-        .iter()
+    let shapes = upright_shapes(flat, rho);
+    if shapes.iter().any(|s| {
+        let e = extent(s);
+        e.x + 2.0 * g > pf || e.y + 2.0 * g > pf
+    }) {
+        return None;
+    }
+    let empty = Chart {
+        layer: 0,
+        x: 0,
+        y: 0,
+        w: 0,
+        h: 0,
+        corners: [Vec2::ZERO; 3],
+    };
+    let mut charts = vec![empty; flat.len()];
+    let mut shelves = Shelves::new(g, separation(gutter), pf);
+    for i in pack_order(&shapes) {
+        let corners = shelves.place(shapes[i])?;
+        charts[i] = chart_box(shelves.layer, corners, g, page);
+    }
+    Some((charts, shelves.layer + 1))
+}
+
+/// Upright shapes in texels at density `rho`, apex mirrored into the left half.
+fn upright_shapes(flat: &[[Vec2; 3]], rho: f32) -> Vec<[Vec2; 3]> {
+    flat.iter()
         .map(|f| {
             let s = f.map(|v| v * rho);
             let e = extent(&s);
@@ -283,89 +297,126 @@ pub(crate) fn pack(
                 s
             }
         })
-        .collect();
-    if shapes.iter().any(|s| {
-        let e = extent(s);
-        e.x + 2.0 * g > pf || e.y + 2.0 * g > pf
-    }) {
-        return None;
-    }
-    let mut order: Vec<usize> = (0..flat.len()).collect();
+        .collect()
+}
+
+/// Packing order: tallest first, then widest, then by index.
+fn pack_order(shapes: &[[Vec2; 3]]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..shapes.len()).collect();
     order.sort_unstable_by(|&a, &b| {
         let (ea, eb) = (extent(&shapes[a]), extent(&shapes[b]));
         eb.y.total_cmp(&ea.y)
             .then(eb.x.total_cmp(&ea.x))
             .then(a.cmp(&b))
     });
-    let empty = Chart {
-        layer: 0,
-        x: 0,
-        y: 0,
-        w: 0,
-        h: 0,
-        corners: [Vec2::ZERO; 3],
-    };
-    let mut charts = vec![empty; flat.len()];
-    let (mut layer, mut y0, mut shelf_h) = (0u32, 0.0f32, -1.0f32);
-    let mut members: Vec<[Vec2; 3]> = Vec::new();
-    let mut older_right = g;
-    for i in order {
-        let shape = shapes[i];
+    order
+}
+
+/// Shelf packer state: the open shelf (`shelf_h < 0` when none is open) on
+/// page `layer` and the triangles already on it.
+struct Shelves {
+    layer: u32,
+    y0: f32,
+    shelf_h: f32,
+    members: Vec<[Vec2; 3]>,
+    older_right: f32,
+    /// Gutter, separation and page size in texels.
+    g: f32,
+    d: f32,
+    pf: f32,
+}
+
+impl Shelves {
+    /// No shelf open yet on page 0.
+    fn new(g: f32, d: f32, pf: f32) -> Self {
+        Shelves {
+            layer: 0,
+            y0: 0.0,
+            shelf_h: -1.0,
+            members: Vec::new(),
+            older_right: g,
+            g,
+            d,
+            pf,
+        }
+    }
+
+    /// Places `shape` on the open shelf or on one of the next two; `None`
+    /// when it fits on none or more than [`MAX_LAYERS`] pages are needed.
+    fn place(&mut self, shape: [Vec2; 3]) -> Option<[Vec2; 3]> {
+        let (g, d, pf) = (self.g, self.d, self.pf);
         let e = extent(&shape);
-        let mut placed = None;
         for _attempt in 0..3 {
-            if shelf_h < 0.0 {
-                shelf_h = e.y;
-                if y0 + shelf_h + 2.0 * g > pf {
-                    layer += 1;
-                    if layer >= MAX_LAYERS {
-                        return None;
-                    }
-                    y0 = 0.0;
-                }
-                members.clear();
-                older_right = g;
+            if self.shelf_h < 0.0 {
+                self.open_shelf(e.y)?;
             }
-            let inverted = members.len() % 2 == 1;
+            let y0 = self.y0;
+            let inverted = self.members.len() % 2 == 1;
             let poly = if inverted {
-                shape.map(|v| Vec2::new(e.x - v.x, y0 + g + shelf_h - v.y))
+                shape.map(|v| Vec2::new(e.x - v.x, y0 + g + self.shelf_h - v.y))
             } else {
                 shape.map(|v| Vec2::new(v.x, y0 + g + v.y))
             };
-            let n = members.len();
-            let mut s = older_right;
-            for m in &members[n.saturating_sub(3)..] {
+            let n = self.members.len();
+            let mut s = self.older_right;
+            for m in &self.members[n.saturating_sub(3)..] {
                 s = s.max(min_shift(m, &poly, d));
             }
             if s + e.x + g <= pf {
-                placed = Some(poly.map(|v| v + Vec2::new(s, 0.0)));
-                break;
+                let corners = poly.map(|v| v + Vec2::new(s, 0.0));
+                self.push(corners);
+                return Some(corners);
             }
             // Next shelf, `d` above this one's tallest triangle.
-            y0 += shelf_h + d;
-            shelf_h = -1.0;
+            self.y0 += self.shelf_h + d;
+            self.shelf_h = -1.0;
         }
-        let corners = placed?;
-        if members.len() >= 3 {
-            let old = members[members.len() - 3];
-            older_right = older_right.max(extent(&old).x + d);
-        }
-        members.push(corners);
-        let (lo, hi) = (corners[0].min(corners[1]).min(corners[2]), extent(&corners));
-        let x0 = (lo.x - g).floor().max(0.0) as u32;
-        let y0b = (lo.y - g).floor().max(0.0) as u32;
-        let x1 = ((hi.x + g).ceil() as u32).min(page);
-        let y1 = ((hi.y + g).ceil() as u32).min(page);
-        charts[i] = Chart {
-            layer,
-            x: x0,
-            y: y0b,
-            w: x1 - x0,
-            h: y1 - y0b,
-            corners,
-        };
+        None
     }
-    Some((charts, layer + 1))
+
+    /// Opens a shelf of height `h`, on a new page when this one is full;
+    /// `None` past [`MAX_LAYERS`] pages.
+    fn open_shelf(&mut self, h: f32) -> Option<()> {
+        self.shelf_h = h;
+        if self.y0 + self.shelf_h + 2.0 * self.g > self.pf {
+            self.layer += 1;
+            if self.layer >= MAX_LAYERS {
+                return None;
+            }
+            self.y0 = 0.0;
+        }
+        self.members.clear();
+        self.older_right = self.g;
+        Some(())
+    }
+
+    /// Adds placed `corners` to the shelf; a triangle three back can no
+    /// longer touch new ones, so its right edge becomes a floor for shifts.
+    fn push(&mut self, corners: [Vec2; 3]) {
+        if self.members.len() >= 3 {
+            let old = self.members[self.members.len() - 3];
+            self.older_right = self.older_right.max(extent(&old).x + self.d);
+        }
+        self.members.push(corners);
+    }
+}
+
+/// Chart of `corners` on page `layer`: their texel box grown by the gutter,
+/// clamped to the page.
+fn chart_box(layer: u32, corners: [Vec2; 3], g: f32, page: u32) -> Chart {
+    let (lo, hi) = (corners[0].min(corners[1]).min(corners[2]), extent(&corners));
+    let x0 = (lo.x - g).floor().max(0.0) as u32;
+    let y0b = (lo.y - g).floor().max(0.0) as u32;
+    let x1 = ((hi.x + g).ceil() as u32).min(page);
+    let y1 = ((hi.y + g).ceil() as u32).min(page);
+    Chart {
+        layer,
+        x: x0,
+        y: y0b,
+        w: x1 - x0,
+        h: y1 - y0b,
+        corners,
+    }
 }
 
 /// The largest density whose packing fits `params` (bisection: packing is

@@ -300,32 +300,24 @@ pub fn closest_point_on_triangle(q: Vec3, p: [Vec3; 3]) -> (Vec3, Vec3) {
     let [a, b, c] = p;
     let ab = b - a;
     let ac = c - a;
-    let ap = q - a;
-    let d1 = ab.dot(ap);
-    let d2 = ac.dot(ap);
+    let (d1, d2) = edge_dots(q - a, ab, ac);
     if d1 <= 0.0 && d2 <= 0.0 {
         return (a, Vec3::X);
     }
-    let bp = q - b;
-    let d3 = ab.dot(bp);
-    let d4 = ac.dot(bp);
+    let (d3, d4) = edge_dots(q - b, ab, ac);
     if d3 >= 0.0 && d4 <= d3 {
         return (b, Vec3::Y);
     }
     let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
+    if let Some(v) = edge_param(vc, d1, d3) {
         return (a + ab * v, Vec3::new(1.0 - v, v, 0.0));
     }
-    let cp = q - c;
-    let d5 = ab.dot(cp);
-    let d6 = ac.dot(cp);
+    let (d5, d6) = edge_dots(q - c, ab, ac);
     if d6 >= 0.0 && d5 <= d6 {
         return (c, Vec3::Z);
     }
     let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
+    if let Some(w) = edge_param(vb, d2, d6) {
         return (a + ac * w, Vec3::new(1.0 - w, 0.0, w));
     }
     let va = d3 * d6 - d5 * d4;
@@ -337,6 +329,17 @@ pub fn closest_point_on_triangle(q: Vec3, p: [Vec3; 3]) -> (Vec3, Vec3) {
     let v = vb * denom;
     let w = vc * denom;
     (a + ab * v + ac * w, Vec3::new(1.0 - v - w, v, w))
+}
+
+/// Projections `(ab·d, ac·d)` of the offset `d` from a corner to the query.
+fn edge_dots(d: Vec3, ab: Vec3, ac: Vec3) -> (f32, f32) {
+    (ab.dot(d), ac.dot(d))
+}
+
+/// Edge parameter `near / (near - far)` when the query lies in that edge's
+/// Voronoi region (`area ≤ 0`, `near ≥ 0`, `far ≤ 0`).
+fn edge_param(area: f32, near: f32, far: f32) -> Option<f32> {
+    (area <= 0.0 && near >= 0.0 && far <= 0.0).then(|| near / (near - far))
 }
 
 #[cfg(test)]

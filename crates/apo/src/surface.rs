@@ -163,15 +163,7 @@ impl Surface {
 
     /// Barycentric sample points of triangle `t` at `spacing` (module doc).
     pub fn samples(&self, t: usize, spacing: f32) -> Vec<Vec3> {
-        let p = self.corners(t);
-        let len = |k: usize| (p[(k + 1) % 3] - p[k]).length();
-        let k = (0..3)
-            .max_by(|&a, &b| len(a).total_cmp(&len(b)))
-            .unwrap_or(0);
-        let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-        let l = (b - a).length();
-        let x = (b - a) / l;
-        let (cx, cy) = ((c - a).dot(x), (c - a).cross(x).length());
+        let FlatFrame { k, l, cx, cy } = FlatFrame::new(self.corners(t));
         // Weights of (a, b, c) for a flat point, reordered to corners 0, 1, 2.
         let bary = |qx: f32, qy: f32| {
             let wc = qy / cy;
@@ -252,6 +244,34 @@ impl Surface {
                 (t, Vec3::new(1.0 - u - v, u, v))
             })
             .collect()
+    }
+}
+
+/// Triangle laid flat along its longest edge: corner `k` at the origin,
+/// corner `k+1` at `(l, 0)`, corner `k+2` at `(cx, cy)` with `cy ≥ 0`.
+pub(crate) struct FlatFrame {
+    /// Start corner of the longest edge.
+    pub k: usize,
+    /// Length of the longest edge.
+    pub l: f32,
+    /// Third corner along the longest edge.
+    pub cx: f32,
+    /// Third corner's distance from the longest edge.
+    pub cy: f32,
+}
+
+impl FlatFrame {
+    /// Frame of the corners `p` (`x = (b − a)/l`, `cx = (c − a)·x`, `cy = |(c − a)×x|`).
+    pub(crate) fn new(p: [Vec3; 3]) -> Self {
+        let len = |k: usize| (p[(k + 1) % 3] - p[k]).length();
+        let k = (0..3)
+            .max_by(|&a, &b| len(a).total_cmp(&len(b)))
+            .unwrap_or(0);
+        let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+        let l = (b - a).length();
+        let x = (b - a) / l;
+        let (cx, cy) = ((c - a).dot(x), (c - a).cross(x).length());
+        FlatFrame { k, l, cx, cy }
     }
 }
 
