@@ -42,9 +42,10 @@ use crate::light::{Light, LightKind};
 use crate::load::load_asset;
 use crate::load::texture::read_image;
 use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
+use crate::mesh::Mesh;
 use crate::scene::{
-    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, PlaneFacing, Scene, SimplifyTarget,
-    file_stem,
+    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, Object, PlaneFacing, Scene,
+    SimplifyTarget, file_stem,
 };
 use crate::shapes::{StatueParams, quad, statue};
 
@@ -246,64 +247,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
         ..Scene::default()
     };
     if let Some(b) = file.bake {
-        scene.bake = BakeConfig {
-            preset: b.preset.unwrap_or_default(),
-            samples_per_vertex: b.samples_per_vertex,
-            max_bounces: b.max_bounces,
-            seed: b.seed,
-            environment: b.environment.map(Vec3::from),
-            target_error: b.target_error,
-            environment_map: None,
-        };
-        if b.target_error
-            .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))
-        {
-            return Err(SceneError::parse(
-                path,
-                "key `bake.target_error`",
-                "must be a relative error in (0, 1]",
-            ));
-        }
-        if let Some(m) = &b.environment_map {
-            let (file, rotation, intensity) = match m.get_ref() {
-                EnvironmentMapToml::File(f) => (f.clone(), 0.0, 1.0),
-                EnvironmentMapToml::Table(t) => (
-                    t.file.clone(),
-                    t.rotation.unwrap_or(0.0),
-                    t.intensity.unwrap_or(1.0),
-                ),
-            };
-            let file = ctx.dir.join(file);
-            let map = crate::EnvironmentMap::read(&file, rotation, intensity).map_err(|e| {
-                SceneError::parse(
-                    path,
-                    format!(
-                        "{}, key `bake.environment_map`",
-                        line_col(text, m.span().start)
-                    ),
-                    e.to_string(),
-                )
-            })?;
-            scene.bake.environment_map = Some(std::sync::Arc::new(map));
-        }
-        if b.samples_per_vertex == Some(0) {
-            return Err(SceneError::parse(
-                path,
-                "key `bake.samples_per_vertex`",
-                "must be at least 1",
-            ));
-        }
-        if scene
-            .bake
-            .environment
-            .is_some_and(|e| !e.is_finite() || e.min_element() < 0.0)
-        {
-            return Err(SceneError::parse(
-                path,
-                "key `bake.environment`",
-                "must be finite and ≥ 0",
-            ));
-        }
+        scene.bake = ctx.bake(b)?;
     }
     let mut pending = Pending::default();
     for (i, o) in file.object.iter().enumerate() {
@@ -316,26 +260,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             placed,
         )?;
     }
-    // Every object is placed (in f64): choose the one origin, then make the
-    // lights and cameras (f64 so far) relative to it.
-    scene.set_origin(scene.choose_origin());
-    let origin = scene.origin;
-    let relative = |w: DVec3| (w - origin).as_vec3();
-    for (mut l, world) in pending.lights {
-        l.position = relative(world);
-        scene.lights.push(l);
-    }
-    for (i, l) in file.light.iter().enumerate() {
-        scene.lights.push(ctx.light(i, l, origin)?);
-    }
-    // The scene file's camera comes first: it is the default view.
-    if let Some(c) = &file.camera {
-        scene.cameras.push(ctx.camera(c, origin)?);
-    }
-    for (mut c, world) in pending.cameras {
-        c.position = relative(world);
-        scene.cameras.push(c);
-    }
+    ctx.lights_and_cameras(&mut scene, pending, &file.light, file.camera.as_ref())?;
     scene.generate_missing_tangents();
     Ok(scene)
 }
@@ -356,6 +281,103 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// The `[bake]` table, checked key by key (its environment map read).
+    fn bake(&self, b: BakeToml) -> Result<BakeConfig> {
+        let path = self.path;
+        let mut bake = BakeConfig {
+            preset: b.preset.unwrap_or_default(),
+            samples_per_vertex: b.samples_per_vertex,
+            max_bounces: b.max_bounces,
+            seed: b.seed,
+            environment: b.environment.map(Vec3::from),
+            target_error: b.target_error,
+            environment_map: None,
+        };
+        if b.target_error
+            .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.target_error`",
+                "must be a relative error in (0, 1]",
+            ));
+        }
+        if let Some(m) = &b.environment_map {
+            bake.environment_map = Some(std::sync::Arc::new(self.environment_map(m)?));
+        }
+        if b.samples_per_vertex == Some(0) {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.samples_per_vertex`",
+                "must be at least 1",
+            ));
+        }
+        if bake
+            .environment
+            .is_some_and(|e| !e.is_finite() || e.min_element() < 0.0)
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.environment`",
+                "must be finite and ≥ 0",
+            ));
+        }
+        Ok(bake)
+    }
+
+    /// Reads the file `bake.environment_map` names, relative to the scene file.
+    fn environment_map(&self, m: &Spanned<EnvironmentMapToml>) -> Result<crate::EnvironmentMap> {
+        let (file, rotation, intensity) = match m.get_ref() {
+            EnvironmentMapToml::File(f) => (f.clone(), 0.0, 1.0),
+            EnvironmentMapToml::Table(t) => (
+                t.file.clone(),
+                t.rotation.unwrap_or(0.0),
+                t.intensity.unwrap_or(1.0),
+            ),
+        };
+        let file = self.dir.join(file);
+        crate::EnvironmentMap::read(&file, rotation, intensity).map_err(|e| {
+            SceneError::parse(
+                self.path,
+                format!(
+                    "{}, key `bake.environment_map`",
+                    line_col(self.text, m.span().start)
+                ),
+                e.to_string(),
+            )
+        })
+    }
+
+    /// Every object is placed (in f64): chooses the one origin, then adds the
+    /// lights and cameras (f64 so far) relative to it, the file's camera first.
+    fn lights_and_cameras(
+        &self,
+        scene: &mut Scene,
+        pending: Pending,
+        lights: &[Spanned<LightToml>],
+        camera: Option<&Spanned<CameraToml>>,
+    ) -> Result<()> {
+        scene.set_origin(scene.choose_origin());
+        let origin = scene.origin;
+        let relative = |w: DVec3| (w - origin).as_vec3();
+        for (mut l, world) in pending.lights {
+            l.position = relative(world);
+            scene.lights.push(l);
+        }
+        for (i, l) in lights.iter().enumerate() {
+            scene.lights.push(self.light(i, l, origin)?);
+        }
+        // The scene file's camera comes first: it is the default view.
+        if let Some(c) = camera {
+            scene.cameras.push(self.camera(c, origin)?);
+        }
+        for (mut c, world) in pending.cameras {
+            c.position = relative(world);
+            scene.cameras.push(c);
+        }
+        Ok(())
+    }
+
     /// `self.dir/rel`, or an error naming the file, where it comes from
     /// (`source`) and the scene's hint when it does not exist.
     fn existing(
@@ -459,6 +481,8 @@ impl Ctx<'_> {
         Ok(cam)
     }
 
+    /// Adds `[[object]]` number `index` to `scene`: its asset, placement,
+    /// material and per-object settings; its lights and cameras wait in `pending`.
     fn object(
         &self,
         scene: &mut Scene,
@@ -469,97 +493,7 @@ impl Ctx<'_> {
         let span = o.span();
         let o = o.get_ref();
         let key = format!("object[{index}]");
-        let (name, mut asset) = match (&o.path, &o.shape) {
-            (Some(_), Some(_)) | (None, None) => {
-                return self.err(&span, &key, "give exactly one of `path` or `shape`");
-            }
-            (Some(rel), None) => {
-                let full =
-                    self.existing(&span, &format!("{key}.path"), rel, o.source.as_deref())?;
-                let asset = load_asset(&full).map_err(|e| {
-                    SceneError::parse(
-                        self.path,
-                        format!("{}, {key}", line_col(self.text, span.start)),
-                        e.to_string(),
-                    )
-                })?;
-                (o.name.clone().unwrap_or_else(|| file_stem(rel)), asset)
-            }
-            (None, Some(shape)) => {
-                let mesh = match *shape {
-                    ShapeToml::Quad { size } => {
-                        if !(size[0] > 0.0
-                            && size[1] > 0.0
-                            && size[0].is_finite()
-                            && size[1].is_finite())
-                        {
-                            return self.err(
-                                &span,
-                                &format!("{key}.shape.size"),
-                                "must be two positive numbers",
-                            );
-                        }
-                        quad("quad", size[0], size[1])
-                    }
-                    ShapeToml::Statue {
-                        triangles,
-                        height,
-                        seed,
-                    } => {
-                        let d = StatueParams::default();
-                        let triangles = triangles.map_or(d.triangles, |t| t as usize);
-                        if !(64..=20_000_000).contains(&triangles) {
-                            return self.err(
-                                &span,
-                                &format!("{key}.shape.triangles"),
-                                "must be 64..=20000000",
-                            );
-                        }
-                        // Vertices ≈ triangles / 2, each 12 + 12 bytes; a
-                        // triangle 12 + 4: ~28 bytes per triangle, over all
-                        // the scene's meshes so far.
-                        let need = scene_mesh_bytes(scene) + triangles as u64 * 28;
-                        crate::budget::check(
-                            self.path,
-                            &format!("{}, {key}.shape.triangles", line_col(self.text, span.start)),
-                            "the scene's meshes with this statue",
-                            need,
-                        )?;
-                        let height = height.unwrap_or(d.height);
-                        if !(height > 0.0 && height.is_finite()) {
-                            return self.err(
-                                &span,
-                                &format!("{key}.shape.height"),
-                                "must be positive",
-                            );
-                        }
-                        statue(
-                            "statue",
-                            StatueParams {
-                                triangles,
-                                height,
-                                seed: seed.unwrap_or(d.seed),
-                            },
-                        )
-                    }
-                };
-                let shape_name = match shape {
-                    ShapeToml::Quad { .. } => "quad",
-                    ShapeToml::Statue { .. } => "statue",
-                };
-                let asset = Asset {
-                    meshes: vec![mesh],
-                    materials: vec![Material::default()],
-                    ..Asset::default()
-                };
-                (
-                    o.name
-                        .clone()
-                        .unwrap_or_else(|| format!("{shape_name} {index}")),
-                    asset,
-                )
-            }
-        };
+        let (name, mut asset) = self.object_asset(scene, &span, &key, index, o)?;
         if scene.objects.iter().any(|x| x.name == name) {
             return self.err(
                 &span,
@@ -594,13 +528,128 @@ impl Ctx<'_> {
             apo: o.detail.contains(&DetailKind::Apo),
             atlas: o.detail.contains(&DetailKind::Atlas),
         };
+        self.object_settings(object, &span, &key, o)
+    }
+
+    /// The object's name and asset: the file at `path` or the built-in `shape`.
+    fn object_asset(
+        &self,
+        scene: &Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        index: usize,
+        o: &ObjectToml,
+    ) -> Result<(String, Asset)> {
+        match (&o.path, &o.shape) {
+            (Some(_), Some(_)) | (None, None) => {
+                self.err(span, key, "give exactly one of `path` or `shape`")
+            }
+            (Some(rel), None) => {
+                let full = self.existing(span, &format!("{key}.path"), rel, o.source.as_deref())?;
+                let asset = load_asset(&full).map_err(|e| {
+                    SceneError::parse(
+                        self.path,
+                        format!("{}, {key}", line_col(self.text, span.start)),
+                        e.to_string(),
+                    )
+                })?;
+                Ok((o.name.clone().unwrap_or_else(|| file_stem(rel)), asset))
+            }
+            (None, Some(shape)) => {
+                let mesh = self.shape_mesh(scene, span, key, shape)?;
+                let shape_name = match shape {
+                    ShapeToml::Quad { .. } => "quad",
+                    ShapeToml::Statue { .. } => "statue",
+                };
+                let asset = Asset {
+                    meshes: vec![mesh],
+                    materials: vec![Material::default()],
+                    ..Asset::default()
+                };
+                Ok((
+                    o.name
+                        .clone()
+                        .unwrap_or_else(|| format!("{shape_name} {index}")),
+                    asset,
+                ))
+            }
+        }
+    }
+
+    /// The mesh of a built-in `shape`, its parameters checked.
+    fn shape_mesh(
+        &self,
+        scene: &Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        shape: &ShapeToml,
+    ) -> Result<Mesh> {
+        match *shape {
+            ShapeToml::Quad { size } => {
+                if !(size[0] > 0.0 && size[1] > 0.0 && size[0].is_finite() && size[1].is_finite()) {
+                    return self.err(
+                        span,
+                        &format!("{key}.shape.size"),
+                        "must be two positive numbers",
+                    );
+                }
+                Ok(quad("quad", size[0], size[1]))
+            }
+            ShapeToml::Statue {
+                triangles,
+                height,
+                seed,
+            } => {
+                let d = StatueParams::default();
+                let triangles = triangles.map_or(d.triangles, |t| t as usize);
+                if !(64..=20_000_000).contains(&triangles) {
+                    return self.err(
+                        span,
+                        &format!("{key}.shape.triangles"),
+                        "must be 64..=20000000",
+                    );
+                }
+                // Vertices ≈ triangles / 2, each 12 + 12 bytes; a
+                // triangle 12 + 4: ~28 bytes per triangle, over all
+                // the scene's meshes so far.
+                let need = scene_mesh_bytes(scene) + triangles as u64 * 28;
+                crate::budget::check(
+                    self.path,
+                    &format!("{}, {key}.shape.triangles", line_col(self.text, span.start)),
+                    "the scene's meshes with this statue",
+                    need,
+                )?;
+                let height = height.unwrap_or(d.height);
+                if !(height > 0.0 && height.is_finite()) {
+                    return self.err(span, &format!("{key}.shape.height"), "must be positive");
+                }
+                Ok(statue(
+                    "statue",
+                    StatueParams {
+                        triangles,
+                        height,
+                        seed: seed.unwrap_or(d.seed),
+                    },
+                ))
+            }
+        }
+    }
+
+    /// The object's `simplify` target and `grid`, checked.
+    fn object_settings(
+        &self,
+        object: &mut Object,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        o: &ObjectToml,
+    ) -> Result<()> {
         if let Some(s) = &o.simplify {
             object.simplify = Some(match (s.triangles, s.ratio) {
                 (Some(t), None) if t >= 1 => SimplifyTarget::Triangles(t),
                 (None, Some(r)) if r > 0.0 && r <= 1.0 => SimplifyTarget::Ratio(r),
                 _ => {
                     return self.err(
-                        &span,
+                        span,
                         &format!("{key}.simplify"),
                         "give either `triangles` (≥ 1) or `ratio` in (0, 1]",
                     );
@@ -837,9 +886,34 @@ impl Ctx<'_> {
                 "point and spot lights need a finite position",
             );
         }
+        let direction = self.light_direction(&span, &key, l, position)?;
+        if l.range.is_some_and(|r| !(r > 0.0 && r.is_finite())) {
+            return self.err(&span, &format!("{key}.range"), "must be positive");
+        }
+        let kind = self.light_kind(&span, &key, l)?;
+        Ok(Light {
+            name: l.name.clone().unwrap_or_else(|| format!("light {index}")),
+            kind,
+            color,
+            intensity: l.intensity,
+            range: l.range,
+            position: position.map_or(Vec3::ZERO, |p| (p - origin).as_vec3()),
+            direction,
+        })
+    }
+
+    /// The light's unit direction: `direction`, towards `target`, or straight
+    /// down for a point light given neither.
+    fn light_direction(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        l: &LightToml,
+        position: Option<DVec3>,
+    ) -> Result<Vec3> {
         let direction = match (l.direction, l.target) {
             (Some(_), Some(_)) => {
-                return self.err(&span, &key, "give `direction` or `target`, not both");
+                return self.err(span, key, "give `direction` or `target`, not both");
             }
             (Some(d), None) => Vec3::from(d).try_normalize(),
             (None, Some(t)) => (DVec3::from(t) - position.unwrap_or(DVec3::ZERO))
@@ -855,15 +929,22 @@ impl Ctx<'_> {
         };
         let Some(direction) = direction else {
             return self.err(
-                &span,
-                &key,
+                span,
+                key,
                 "spot and directional lights need a non-zero `direction` or a `target`",
             );
         };
-        if l.range.is_some_and(|r| !(r > 0.0 && r.is_finite())) {
-            return self.err(&span, &format!("{key}.range"), "must be positive");
-        }
-        let kind = match l.kind {
+        Ok(direction)
+    }
+
+    /// The light's kind, with a spot light's cone angles checked.
+    fn light_kind(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        l: &LightToml,
+    ) -> Result<LightKind> {
+        Ok(match l.kind {
             LightKindToml::Point => LightKind::Point,
             LightKindToml::Directional => LightKind::Directional,
             LightKindToml::Spot => {
@@ -871,8 +952,8 @@ impl Ctx<'_> {
                 let outer = l.outer_cone_deg.unwrap_or(45.0);
                 if !(0.0 <= inner && inner < outer && outer <= 90.0) {
                     return self.err(
-                        &span,
-                        &key,
+                        span,
+                        key,
                         format!("cone angles must satisfy 0 ≤ inner_cone_deg < outer_cone_deg ≤ 90 (got {inner}, {outer})"),
                     );
                 }
@@ -881,15 +962,6 @@ impl Ctx<'_> {
                     outer_cone_angle: outer.to_radians(),
                 }
             }
-        };
-        Ok(Light {
-            name: l.name.clone().unwrap_or_else(|| format!("light {index}")),
-            kind,
-            color,
-            intensity: l.intensity,
-            range: l.range,
-            position: position.map_or(Vec3::ZERO, |p| (p - origin).as_vec3()),
-            direction,
         })
     }
 }
