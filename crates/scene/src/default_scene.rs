@@ -54,6 +54,24 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
         material("blue wall", Vec3::new(0.15, 0.30, 0.65)),
         material("marble", Vec3::new(0.85, 0.83, 0.78)),
     ];
+    let mut objects = walls();
+    objects.push(statue_object(options));
+    Scene {
+        name: "default room".into(),
+        source: None,
+        origin: glam::DVec3::ZERO,
+        objects,
+        materials,
+        textures: Vec::new(),
+        lights: vec![corner_spot()],
+        cameras: vec![default_camera()],
+        bake: BakeConfig::default(),
+        warnings: Vec::new(),
+    }
+}
+
+/// The six room quads (materials 0–3), each with its 2D grid.
+fn walls() -> Vec<Object> {
     let (w, h, d) = (ROOM_SIZE.x, ROOM_SIZE.y, ROOM_SIZE.z);
     let quarter = std::f32::consts::FRAC_PI_2;
     let walls = [
@@ -104,7 +122,7 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
             [16, 32],
         ),
     ];
-    let mut objects: Vec<Object> = walls
+    walls
         .into_iter()
         .map(|(name, a, b, mat, rotation, translation, resolution)| {
             let mut mesh = quad(name, a, b);
@@ -123,8 +141,11 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
                 simplify: None,
             }
         })
-        .collect();
+        .collect()
+}
 
+/// The statue (material 4) with its 3D grid, detail and simplification.
+fn statue_object(options: DefaultSceneOptions) -> Object {
     let mut statue_mesh: Mesh = statue(
         "statue",
         StatueParams {
@@ -133,7 +154,7 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
         },
     );
     statue_mesh.material_ids.fill(4);
-    objects.push(Object {
+    Object {
         name: "statue".into(),
         source: None,
         mesh: statue_mesh,
@@ -146,11 +167,15 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
             atlas: true,
         },
         simplify: Some(SimplifyTarget::Triangles(options.simplified_triangles)),
-    });
+    }
+}
 
+/// The spot light aimed at the back-right corner, away from the statue.
+fn corner_spot() -> Light {
+    let (w, d) = (ROOM_SIZE.x, ROOM_SIZE.z);
     let spot_position = Vec3::new(2.0, 2.7, 1.5);
     let corner = Vec3::new(0.5 * w - 0.1, 1.2, -0.5 * d + 0.1);
-    let light = Light {
+    Light {
         name: "corner spot".into(),
         kind: LightKind::Spot {
             inner_cone_angle: 20f32.to_radians(),
@@ -161,26 +186,18 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
         range: None,
         position: spot_position,
         direction: (corner - spot_position).normalize(),
-    };
-    let camera = Camera::look_at(
+    }
+}
+
+/// The view from the front wall towards the statue.
+fn default_camera() -> Camera {
+    Camera::look_at(
         "default view",
         Vec3::new(0.0, 1.5, 2.7),
         Vec3::new(0.0, 0.85, 0.0),
         Vec3::Y,
         55f32.to_radians(),
-    );
-    Scene {
-        name: "default room".into(),
-        source: None,
-        origin: glam::DVec3::ZERO,
-        objects,
-        materials,
-        textures: Vec::new(),
-        lights: vec![light],
-        cameras: vec![camera],
-        bake: BakeConfig::default(),
-        warnings: Vec::new(),
-    }
+    )
 }
 
 fn material(name: &str, base_color: Vec3) -> Material {

@@ -207,8 +207,22 @@ impl Mesh {
     /// warning list). Empty `material_ids` means material 0 throughout; empty
     /// `groups` means one group named after the mesh.
     pub fn finish(mut self, path: &Path) -> Result<(Mesh, Repairs)> {
-        let n = self.positions.len();
         self.check_coordinates(path, "")?;
+        self.check_attributes(path)?;
+        self.fill_materials_and_groups(path)?;
+        self.check_indices(path)?;
+        let mut repairs = Repairs {
+            zero_area_triangles: self.drop_zero_area_triangles(),
+            ..Repairs::default()
+        };
+        self.repair_normals(&mut repairs);
+        Ok((self, repairs))
+    }
+
+    /// Every attribute array present has one entry per vertex; texture
+    /// coordinates are finite.
+    fn check_attributes(&self, path: &Path) -> Result<()> {
+        let n = self.positions.len();
         let check_len = |what: &str, len: usize| {
             if len != n {
                 Err(SceneError::parse(
@@ -239,6 +253,12 @@ impl Mesh {
         if let Some(c) = &self.colors {
             check_len("colours", c.len())?;
         }
+        Ok(())
+    }
+
+    /// Material 0 throughout when `material_ids` is empty (else one id per
+    /// triangle), one group named after the mesh when `groups` is empty.
+    fn fill_materials_and_groups(&mut self, path: &Path) -> Result<()> {
         if self.material_ids.is_empty() {
             self.material_ids = vec![0; self.triangles.len()];
         } else if self.material_ids.len() != self.triangles.len() {
@@ -258,6 +278,12 @@ impl Mesh {
                 triangles: 0..self.triangles.len() as u32,
             });
         }
+        Ok(())
+    }
+
+    /// Every vertex index is in range.
+    fn check_indices(&self, path: &Path) -> Result<()> {
+        let n = self.positions.len();
         for (t, tri) in self.triangles.iter().enumerate() {
             if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
                 return Err(SceneError::parse(
@@ -267,11 +293,13 @@ impl Mesh {
                 ));
             }
         }
+        Ok(())
+    }
 
-        let mut repairs = Repairs {
-            zero_area_triangles: self.drop_zero_area_triangles(),
-            ..Repairs::default()
-        };
+    /// Computes missing normals, normalises the given ones and replaces
+    /// broken ones (zero, infinite, NaN) by face-weighted normals.
+    fn repair_normals(&mut self, repairs: &mut Repairs) {
+        let n = self.positions.len();
         if self.normals.is_empty() {
             self.normals = self.face_weighted_normals();
             repairs.computed_normals = true;
@@ -289,7 +317,6 @@ impl Mesh {
                 }
             }
         }
-        Ok((self, repairs))
     }
 
     /// Removes triangles with repeated indices or zero area, keeping

@@ -391,7 +391,7 @@ impl Scene {
         let Asset {
             mut meshes,
             materials,
-            mut textures,
+            textures,
             lights,
             cameras,
             warnings,
@@ -413,36 +413,7 @@ impl Scene {
                     mesh.material_ids.fill(0);
                 }
             }
-            None => {
-                let texture_base = self.textures.len();
-                let renumber = |t: &mut Option<usize>| {
-                    if let Some(i) = t {
-                        *i += texture_base;
-                    }
-                };
-                let count = materials.len().max(1);
-                if materials.is_empty() {
-                    self.materials.push(Material::default());
-                }
-                for mut m in materials {
-                    renumber(&mut m.base_color_texture);
-                    renumber(&mut m.emission_texture);
-                    if let Some(n) = &mut m.normal_map {
-                        n.texture += texture_base;
-                    }
-                    self.materials.push(m);
-                }
-                self.textures.append(&mut textures);
-                for mesh in &meshes {
-                    if let Some(&bad) = mesh.material_ids.iter().find(|&&id| id as usize >= count) {
-                        return Err(SceneError::parse(
-                            path,
-                            format!("mesh `{}`", mesh.name),
-                            format!("material {bad} does not exist (the file has {count})"),
-                        ));
-                    }
-                }
-            }
+            None => self.append_materials(path, materials, textures, &meshes)?,
         }
         for mesh in &mut meshes {
             for id in &mut mesh.material_ids {
@@ -465,6 +436,47 @@ impl Scene {
             simplify: None,
         });
         Ok(Some(self.objects.len() - 1))
+    }
+
+    /// Appends an asset's materials (the default one if it has none) and
+    /// textures, texture ids renumbered; every material id of `meshes` must
+    /// name one of them.
+    fn append_materials(
+        &mut self,
+        path: &Path,
+        materials: Vec<Material>,
+        mut textures: Vec<Texture>,
+        meshes: &[Mesh],
+    ) -> Result<()> {
+        let texture_base = self.textures.len();
+        let renumber = |t: &mut Option<usize>| {
+            if let Some(i) = t {
+                *i += texture_base;
+            }
+        };
+        let count = materials.len().max(1);
+        if materials.is_empty() {
+            self.materials.push(Material::default());
+        }
+        for mut m in materials {
+            renumber(&mut m.base_color_texture);
+            renumber(&mut m.emission_texture);
+            if let Some(n) = &mut m.normal_map {
+                n.texture += texture_base;
+            }
+            self.materials.push(m);
+        }
+        self.textures.append(&mut textures);
+        for mesh in meshes {
+            if let Some(&bad) = mesh.material_ids.iter().find(|&&id| id as usize >= count) {
+                return Err(SceneError::parse(
+                    path,
+                    format!("mesh `{}`", mesh.name),
+                    format!("material {bad} does not exist (the file has {count})"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Total triangles over all objects.

@@ -341,94 +341,86 @@ impl Loader<'_> {
 
     // ---------------------------------------------------------------- materials
 
+    /// Reads every material, then decodes the textures they use.
     fn materials(&mut self) -> Result<()> {
-        // (image index, sRGB?) → texture id; decode jobs in id order.
-        let mut ids: HashMap<(usize, bool), TextureId> = HashMap::new();
-        let mut jobs: Vec<(usize, ColorSpace)> = Vec::new();
-        let mut texture = |loader: &mut Self,
-                           info_tex: ::gltf::texture::Texture<'_>,
-                           tex_coord: u32,
-                           cs: ColorSpace,
-                           what: &str,
-                           mat: &str| {
-            if tex_coord != 0 {
-                loader.warn(format!(
-                    "material `{mat}`: {what} uses TEXCOORD_{tex_coord}; ivg reads TEXCOORD_0 only and uses it instead"
-                ));
-            }
-            let image = info_tex.source().index();
-            *ids.entry((image, cs == ColorSpace::Srgb))
-                .or_insert_with(|| {
-                    jobs.push((image, cs));
-                    jobs.len() - 1
-                })
-        };
+        let mut jobs = TextureJobs::default();
         let materials: Vec<_> = self.doc.materials().collect();
         for m in materials {
-            let name = m.name().map_or_else(
-                || format!("material {}", m.index().unwrap_or(0)),
-                str::to_string,
-            );
-            let pbr = m.pbr_metallic_roughness();
-            let [r, g, b, _] = pbr.base_color_factor();
-            let base_color = sanitize_colour(Vec3::new(r, g, b)).clamp(Vec3::ZERO, Vec3::ONE);
-            let base_color_texture = pbr.base_color_texture().map(|info| {
-                texture(
-                    self,
-                    info.texture(),
-                    info.tex_coord(),
-                    ColorSpace::Srgb,
-                    "baseColorTexture",
-                    &name,
-                )
-            });
-            let strength = m.emissive_strength().unwrap_or(1.0);
-            let emission =
-                sanitize_colour(Vec3::from(m.emissive_factor()) * strength).max(Vec3::ZERO);
-            let emission_texture = m.emissive_texture().map(|info| {
-                texture(
-                    self,
-                    info.texture(),
-                    info.tex_coord(),
-                    ColorSpace::Srgb,
-                    "emissiveTexture",
-                    &name,
-                )
-            });
-            let normal_map = m.normal_texture().map(|n| NormalMap {
-                texture: texture(
-                    self,
-                    n.texture(),
-                    n.tex_coord(),
-                    ColorSpace::Linear,
-                    "normalTexture",
-                    &name,
-                ),
-                kind: NormalMapKind::TangentSpace,
-                scale: if n.scale().is_finite() {
-                    n.scale()
-                } else {
-                    1.0
-                },
-            });
-            self.asset.materials.push(Material {
-                name,
-                base_color,
-                base_color_texture,
-                emission,
-                emission_texture,
-                normal_map,
-                double_sided: m.double_sided(),
-            });
+            let material = self.material(&m, &mut jobs);
+            self.asset.materials.push(material);
         }
-        // Read the encoded bytes in order (file errors are deterministic),
-        // then decode in parallel: a textured scan has a few large JPEGs.
+        self.asset.textures = self.decode_textures(&jobs.jobs)?;
+        Ok(())
+    }
+
+    /// One glTF material; its textures get ids from `jobs`.
+    fn material(&mut self, m: &::gltf::Material<'_>, jobs: &mut TextureJobs) -> Material {
+        let name = m.name().map_or_else(
+            || format!("material {}", m.index().unwrap_or(0)),
+            str::to_string,
+        );
+        let pbr = m.pbr_metallic_roughness();
+        let [r, g, b, _] = pbr.base_color_factor();
+        let base_color = sanitize_colour(Vec3::new(r, g, b)).clamp(Vec3::ZERO, Vec3::ONE);
+        let base_color_texture = pbr.base_color_texture().map(|info| {
+            jobs.id(
+                self,
+                info.texture(),
+                info.tex_coord(),
+                ColorSpace::Srgb,
+                "baseColorTexture",
+                &name,
+            )
+        });
+        let strength = m.emissive_strength().unwrap_or(1.0);
+        let emission = sanitize_colour(Vec3::from(m.emissive_factor()) * strength).max(Vec3::ZERO);
+        let emission_texture = m.emissive_texture().map(|info| {
+            jobs.id(
+                self,
+                info.texture(),
+                info.tex_coord(),
+                ColorSpace::Srgb,
+                "emissiveTexture",
+                &name,
+            )
+        });
+        let normal_map = m.normal_texture().map(|n| NormalMap {
+            texture: jobs.id(
+                self,
+                n.texture(),
+                n.tex_coord(),
+                ColorSpace::Linear,
+                "normalTexture",
+                &name,
+            ),
+            kind: NormalMapKind::TangentSpace,
+            scale: if n.scale().is_finite() {
+                n.scale()
+            } else {
+                1.0
+            },
+        });
+        Material {
+            name,
+            base_color,
+            base_color_texture,
+            emission,
+            emission_texture,
+            normal_map,
+            double_sided: m.double_sided(),
+        }
+    }
+
+    /// Reads the encoded bytes of `jobs` in order (file errors are
+    /// deterministic), then decodes in parallel: a textured scan has a few
+    /// large JPEGs.
+    fn decode_textures(&self, jobs: &[(usize, ColorSpace)]) -> Result<Vec<Texture>> {
         let mut encoded = Vec::with_capacity(jobs.len());
-        for &(image, cs) in &jobs {
+        for &(image, cs) in jobs {
             encoded.push((self.image_bytes(image)?, cs));
         }
         let path = self.path;
-        let textures: Vec<Texture> = encoded
+        encoded
             .into_par_iter()
             .map(|(img, cs)| {
                 let mut t = crate::load::texture::decode_image(&img.bytes, &img.name, cs)
@@ -436,9 +428,7 @@ impl Loader<'_> {
                 t.source = img.source.unwrap_or_default();
                 Ok(t)
             })
-            .collect::<Result<_>>()?;
-        self.asset.textures = textures;
-        Ok(())
+            .collect::<Result<_>>()
     }
 
     /// The encoded bytes of image `index`, read from the raw JSON because
@@ -981,6 +971,8 @@ impl Loader<'_> {
             .find_map(|v| self.unavailable.get(v.buffer().index()).cloned().flatten())
     }
 
+    /// One primitive as a mesh placed by `world` (`None`, with a warning,
+    /// when it holds no triangles ivg can use).
     fn primitive(
         &mut self,
         p: &::gltf::Primitive<'_>,
@@ -1010,6 +1002,44 @@ impl Loader<'_> {
                 format!("{n} vertices exceed the 2³² ivg indexes"),
             ));
         }
+        let VertexAttributes {
+            normals,
+            uvs,
+            tangents,
+            colors,
+        } = self.vertex_attributes(p, prim)?;
+        let indices = match p.indices() {
+            Some(a) => self.indices(&a, &ctx("indices"))?,
+            None => (0..n as u32).collect(),
+        };
+        let triangles = self.assemble(&indices, mode, prim);
+        if triangles.is_empty() {
+            self.warn(format!("{prim}: no triangles; skipped"));
+            return Ok(None);
+        }
+        let material = match p.material().index() {
+            Some(i) => i as u32,
+            None => self.default_material(),
+        };
+
+        let mut mesh = Mesh {
+            name,
+            normals,
+            uvs,
+            tangents,
+            colors,
+            material_ids: vec![material; triangles.len()],
+            triangles,
+            ..Mesh::default()
+        };
+        place(&mut mesh, &positions, world);
+        self.finish_primitive(mesh, prim).map(Some)
+    }
+
+    /// The primitive's optional attributes: normals, first UV set, tangents
+    /// (handedness ±1) and first colour set (clamped to [0, 1]).
+    fn vertex_attributes(&self, p: &::gltf::Primitive<'_>, prim: &str) -> Result<VertexAttributes> {
+        let ctx = |what| Ctx { prim, what };
         let normals = match p.get(&Semantic::Normals) {
             Some(a) => vec3s(&self.floats(&a, Dimensions::Vec3, &ctx("NORMAL"))?),
             None => Vec::new(),
@@ -1054,46 +1084,17 @@ impl Loader<'_> {
             }
             None => None,
         };
-        let indices = match p.indices() {
-            Some(a) => self.indices(&a, &ctx("indices"))?,
-            None => (0..n as u32).collect(),
-        };
-        let triangles = self.assemble(&indices, mode, prim);
-        if triangles.is_empty() {
-            self.warn(format!("{prim}: no triangles; skipped"));
-            return Ok(None);
-        }
-        let material = match p.material().index() {
-            Some(i) => i as u32,
-            None => self.default_material(),
-        };
-
-        let mut mesh = Mesh {
-            name,
+        Ok(VertexAttributes {
             normals,
             uvs,
             tangents,
             colors,
-            material_ids: vec![material; triangles.len()],
-            triangles,
-            ..Mesh::default()
-        };
-        // Normals, tangents and winding through the linear part (positions
-        // are still empty, so it touches nothing else); positions in f64 so
-        // far-away node translations keep their precision through recentring.
-        if world != DMat4::IDENTITY {
-            let mut linear = world;
-            linear.w_axis = glam::DVec4::W;
-            mesh.transform(linear.as_mat4());
-        }
-        let world_positions: Vec<DVec3> = positions
-            .chunks_exact(3)
-            .map(|c| world.transform_point3(DVec3::new(c[0].into(), c[1].into(), c[2].into())))
-            .collect();
-        let (local, origin) = recentre(&world_positions);
-        mesh.positions = local;
-        mesh.origin = origin;
+        })
+    }
 
+    /// [`Mesh::finish`], its errors named after the primitive and its repairs
+    /// added to the file's.
+    fn finish_primitive(&mut self, mesh: Mesh, prim: &str) -> Result<Mesh> {
         let (mesh, repairs) = mesh.finish(self.path).map_err(|e| match e {
             SceneError::Parse {
                 path,
@@ -1113,7 +1114,7 @@ impl Loader<'_> {
         self.repairs.zero_area_triangles += repairs.zero_area_triangles;
         self.repairs.replaced_normals += repairs.replaced_normals;
         self.repairs.computed_normals |= repairs.computed_normals;
-        Ok(Some(mesh))
+        Ok(mesh)
     }
 
     /// Triangle lists from a primitive's indices, per the glTF specification
@@ -1148,6 +1149,70 @@ impl Loader<'_> {
             (self.asset.materials.len() - 1) as u32
         })
     }
+}
+
+/// The textures materials use: (image index, sRGB?) → texture id, and the
+/// decode jobs in id order.
+#[derive(Default)]
+struct TextureJobs {
+    ids: HashMap<(usize, bool), TextureId>,
+    jobs: Vec<(usize, ColorSpace)>,
+}
+
+impl TextureJobs {
+    /// The id of `tex` decoded as `cs` (a new job the first time), warning
+    /// when `what` of material `mat` uses another texture coordinate set.
+    fn id(
+        &mut self,
+        loader: &mut Loader<'_>,
+        tex: ::gltf::texture::Texture<'_>,
+        tex_coord: u32,
+        cs: ColorSpace,
+        what: &str,
+        mat: &str,
+    ) -> TextureId {
+        if tex_coord != 0 {
+            loader.warn(format!(
+                "material `{mat}`: {what} uses TEXCOORD_{tex_coord}; ivg reads TEXCOORD_0 only and uses it instead"
+            ));
+        }
+        let image = tex.source().index();
+        let jobs = &mut self.jobs;
+        *self
+            .ids
+            .entry((image, cs == ColorSpace::Srgb))
+            .or_insert_with(|| {
+                jobs.push((image, cs));
+                jobs.len() - 1
+            })
+    }
+}
+
+/// A primitive's optional per-vertex attributes (empty or `None` when absent).
+struct VertexAttributes {
+    normals: Vec<Vec3>,
+    uvs: Option<Vec<Vec2>>,
+    tangents: Option<Vec<Vec4>>,
+    colors: Option<Vec<Vec3>>,
+}
+
+/// Places `mesh` (normals, tangents and winding set, positions still empty)
+/// by `world`: normals, tangents and winding through the linear part (it
+/// touches nothing else yet), the flat `positions` in f64 so far-away node
+/// translations keep their precision through recentring.
+fn place(mesh: &mut Mesh, positions: &[f32], world: DMat4) {
+    if world != DMat4::IDENTITY {
+        let mut linear = world;
+        linear.w_axis = glam::DVec4::W;
+        mesh.transform(linear.as_mat4());
+    }
+    let world_positions: Vec<DVec3> = positions
+        .chunks_exact(3)
+        .map(|c| world.transform_point3(DVec3::new(c[0].into(), c[1].into(), c[2].into())))
+        .collect();
+    let (local, origin) = recentre(&world_positions);
+    mesh.positions = local;
+    mesh.origin = origin;
 }
 
 /// An image's encoded bytes and how to name it.

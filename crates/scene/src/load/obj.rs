@@ -441,105 +441,15 @@ impl<'s, 'a, R: BufRead> ObjLines<'s, 'a, R> {
         let obj = self.shared.obj;
         let c = &mut self.counts;
         match keyword {
-            "v" => {
-                c.v += 1;
-                let xyz = parse_floats::<3>(&mut words);
-                // Up to four more words (w, or r g b), without allocating:
-                // this runs once per vertex of a scan.
-                let mut more = [""; 4];
-                let mut n_more = 0;
-                for w in words {
-                    if let Some(slot) = more.get_mut(n_more) {
-                        *slot = w;
-                    }
-                    n_more += 1;
-                }
-                let rest = &more[..n_more.min(4)];
-                if let Some(mut p) = xyz {
-                    if let [w] = *rest
-                        && let Ok(w) = w.parse::<f64>()
-                        && w != 0.0
-                    {
-                        p = p.map(|x| x / w);
-                    }
-                    if !p.iter().all(|x| x.is_finite()) {
-                        return Err(SceneError::parse(
-                            obj,
-                            format!("line {number}: vertex {}", c.v),
-                            format!(
-                                "coordinate is not finite ({})",
-                                trimmed[1..].trim_end().trim_start()
-                            ),
-                        ));
-                    }
-                }
-                let colored = rest.len() >= 3;
-                // tobj skips a colour it cannot parse, which would shift the
-                // colours of all later vertices.
-                if colored
-                    && !rest[..3]
-                        .iter()
-                        .all(|w| w.parse::<f64>().is_ok_and(f64::is_finite))
-                {
-                    return Err(SceneError::parse(
-                        obj,
-                        format!("line {number}: vertex {}", c.v),
-                        format!("colour `{}` is not three numbers", rest[..3].join(" ")),
-                    ));
-                }
-                match c.colored {
-                    None => c.colored = Some(colored),
-                    Some(first) if first != colored => {
-                        return Err(SceneError::parse(
-                            obj,
-                            format!("line {number}: vertex {}", c.v),
-                            if first {
-                                "the first vertex has a colour and this one has none: all or none must"
-                            } else {
-                                "the first vertex has no colour and this one has one: all or none must"
-                            },
-                        ));
-                    }
-                    Some(_) => {}
-                }
-            }
+            "v" => check_vertex(obj, c, trimmed, words, number)?,
             "vt" => {
                 c.vt += 1;
-                // `vt u` is legal (v defaults to 0) but tobj needs two numbers.
-                let mut probe = trimmed.split_whitespace().skip(1);
-                if let (Some(u), None) = (probe.next(), probe.next())
-                    && u.parse::<f64>().is_ok_and(f64::is_finite)
-                {
-                    return Ok(Some(format!("vt {u} 0\n")));
-                }
-                if let Some(uv) = parse_floats::<2>(&mut words)
-                    && !uv.iter().all(|x| x.is_finite())
-                {
-                    return Err(SceneError::parse(
-                        obj,
-                        format!("line {number}: texture coordinate {}", c.vt),
-                        "value is not finite",
-                    ));
-                }
+                return check_texcoord(obj, c.vt, trimmed, words, number);
             }
             "vn" => c.vn += 1,
             "f" => {
                 c.f += 1;
-                let counts = *c;
-                let mut corners = 0;
-                for corner in words {
-                    corners += 1;
-                    check_corner(corner, &counts).map_err(|message| {
-                        SceneError::parse(obj, format!("line {number}: face {}", counts.f), message)
-                    })?;
-                }
-                if corners < 3 {
-                    return Err(SceneError::parse(
-                        obj,
-                        format!("line {number}: face {}", counts.f),
-                        format!("{corners} corner(s); a face needs at least 3"),
-                    ));
-                }
+                check_face(obj, c, words, number)?;
             }
             "l" => {
                 c.polylines += 1;
@@ -547,36 +457,175 @@ impl<'s, 'a, R: BufRead> ObjLines<'s, 'a, R> {
             }
             "p" => c.points += 1,
             "mtllib" | "usemtl" | "g" | "o" => {
-                let after = &trimmed[keyword.len()..];
-                let rest = after.trim();
-                if keyword == "mtllib" {
-                    self.shared.mtllib.replace(rest.to_string());
-                }
-                if keyword == "usemtl" && !rest.is_empty() {
-                    let known = self.shared.material_names.borrow().contains(rest);
-                    if !known {
-                        let mut unknown = self.shared.unknown_materials.borrow_mut();
-                        if !unknown.iter().any(|(n, _)| n == rest) {
-                            unknown.push((rest.to_string(), number));
-                        }
-                    }
-                }
-                if keyword == "usemtl" && rest.is_empty() {
-                    return Err(SceneError::parse(
-                        obj,
-                        format!("line {number}: usemtl"),
-                        "names no material",
-                    ));
-                }
-                let canonical = trimmed.len() == text.len() && after.starts_with(' ');
-                if !canonical {
-                    return Ok(Some(format!("{keyword} {rest}\n")));
-                }
+                return self.check_name(keyword, trimmed, text, number);
             }
             _ => {}
         }
         Ok(None)
     }
+
+    /// `mtllib`, `usemtl`, `g` or `o`: records the library and unknown
+    /// materials; returns the line with one space after the keyword (how
+    /// tobj reads it) when it was written otherwise.
+    fn check_name(
+        &mut self,
+        keyword: &str,
+        trimmed: &str,
+        text: &str,
+        number: usize,
+    ) -> Result<Option<String>> {
+        let obj = self.shared.obj;
+        let after = &trimmed[keyword.len()..];
+        let rest = after.trim();
+        if keyword == "mtllib" {
+            self.shared.mtllib.replace(rest.to_string());
+        }
+        if keyword == "usemtl" && !rest.is_empty() {
+            let known = self.shared.material_names.borrow().contains(rest);
+            if !known {
+                let mut unknown = self.shared.unknown_materials.borrow_mut();
+                if !unknown.iter().any(|(n, _)| n == rest) {
+                    unknown.push((rest.to_string(), number));
+                }
+            }
+        }
+        if keyword == "usemtl" && rest.is_empty() {
+            return Err(SceneError::parse(
+                obj,
+                format!("line {number}: usemtl"),
+                "names no material",
+            ));
+        }
+        let canonical = trimmed.len() == text.len() && after.starts_with(' ');
+        if !canonical {
+            return Ok(Some(format!("{keyword} {rest}\n")));
+        }
+        Ok(None)
+    }
+}
+
+/// A `v` line (`words` after the keyword): finite coordinates (divided by a
+/// `w`), a colour of three numbers on all vertices or on none.
+fn check_vertex<'w>(
+    obj: &Path,
+    c: &mut Counts,
+    trimmed: &str,
+    mut words: impl Iterator<Item = &'w str>,
+    number: usize,
+) -> Result<()> {
+    c.v += 1;
+    let xyz = parse_floats::<3>(&mut words);
+    // Up to four more words (w, or r g b), without allocating:
+    // this runs once per vertex of a scan.
+    let mut more = [""; 4];
+    let mut n_more = 0;
+    for w in words {
+        if let Some(slot) = more.get_mut(n_more) {
+            *slot = w;
+        }
+        n_more += 1;
+    }
+    let rest = &more[..n_more.min(4)];
+    if let Some(mut p) = xyz {
+        if let [w] = *rest
+            && let Ok(w) = w.parse::<f64>()
+            && w != 0.0
+        {
+            p = p.map(|x| x / w);
+        }
+        if !p.iter().all(|x| x.is_finite()) {
+            return Err(SceneError::parse(
+                obj,
+                format!("line {number}: vertex {}", c.v),
+                format!(
+                    "coordinate is not finite ({})",
+                    trimmed[1..].trim_end().trim_start()
+                ),
+            ));
+        }
+    }
+    let colored = rest.len() >= 3;
+    // tobj skips a colour it cannot parse, which would shift the
+    // colours of all later vertices.
+    if colored
+        && !rest[..3]
+            .iter()
+            .all(|w| w.parse::<f64>().is_ok_and(f64::is_finite))
+    {
+        return Err(SceneError::parse(
+            obj,
+            format!("line {number}: vertex {}", c.v),
+            format!("colour `{}` is not three numbers", rest[..3].join(" ")),
+        ));
+    }
+    match c.colored {
+        None => c.colored = Some(colored),
+        Some(first) if first != colored => {
+            return Err(SceneError::parse(
+                obj,
+                format!("line {number}: vertex {}", c.v),
+                if first {
+                    "the first vertex has a colour and this one has none: all or none must"
+                } else {
+                    "the first vertex has no colour and this one has one: all or none must"
+                },
+            ));
+        }
+        Some(_) => {}
+    }
+    Ok(())
+}
+
+/// Texture coordinate number `vt`: finite; `vt u` becomes `vt u 0`.
+fn check_texcoord<'w>(
+    obj: &Path,
+    vt: u64,
+    trimmed: &str,
+    mut words: impl Iterator<Item = &'w str>,
+    number: usize,
+) -> Result<Option<String>> {
+    // `vt u` is legal (v defaults to 0) but tobj needs two numbers.
+    let mut probe = trimmed.split_whitespace().skip(1);
+    if let (Some(u), None) = (probe.next(), probe.next())
+        && u.parse::<f64>().is_ok_and(f64::is_finite)
+    {
+        return Ok(Some(format!("vt {u} 0\n")));
+    }
+    if let Some(uv) = parse_floats::<2>(&mut words)
+        && !uv.iter().all(|x| x.is_finite())
+    {
+        return Err(SceneError::parse(
+            obj,
+            format!("line {number}: texture coordinate {vt}"),
+            "value is not finite",
+        ));
+    }
+    Ok(None)
+}
+
+/// Face number `c.f`: at least three corners, each naming elements read so far.
+fn check_face<'w>(
+    obj: &Path,
+    c: &Counts,
+    words: impl Iterator<Item = &'w str>,
+    number: usize,
+) -> Result<()> {
+    let counts = *c;
+    let mut corners = 0;
+    for corner in words {
+        corners += 1;
+        check_corner(corner, &counts).map_err(|message| {
+            SceneError::parse(obj, format!("line {number}: face {}", counts.f), message)
+        })?;
+    }
+    if corners < 3 {
+        return Err(SceneError::parse(
+            obj,
+            format!("line {number}: face {}", counts.f),
+            format!("{corners} corner(s); a face needs at least 3"),
+        ));
+    }
+    Ok(())
 }
 
 impl<R: BufRead> Read for ObjLines<'_, '_, R> {
@@ -714,7 +763,16 @@ impl Geometry {
         let too_many = || SceneError::invalid(path, "more than 2³² vertices or triangles");
         let base32 = u32::try_from(base).map_err(|_| too_many())?;
         u32::try_from(base + n).map_err(|_| too_many())?;
+        self.add_vertices(path, model, warnings);
+        self.add_triangles(path, model, base32)
+    }
 
+    /// Appends the model's vertices (module doc of [`Geometry::add`]: the
+    /// attributes it lacks are filled).
+    fn add_vertices(&mut self, path: &Path, model: &tobj::Model, warnings: &mut Vec<String>) {
+        let m = &model.mesh;
+        let n = m.positions.len() / 3;
+        let base = self.positions.len();
         // Vertices read so far lack the attribute this model is the first to have.
         if !m.normals.is_empty() && !self.any_normals {
             self.any_normals = true;
@@ -781,7 +839,14 @@ impl Geometry {
                 self.colors.extend(std::iter::repeat_n(Vec3::ONE, n));
             }
         }
+    }
 
+    /// Appends the model's triangles (its vertices start at `base32`), their
+    /// materials and its group.
+    fn add_triangles(&mut self, path: &Path, model: &tobj::Model, base32: u32) -> Result<()> {
+        let m = &model.mesh;
+        let n = m.positions.len() / 3;
+        let too_many = || SceneError::invalid(path, "more than 2³² vertices or triangles");
         let first = self.triangles.len();
         for t in m.indices.chunks_exact(3) {
             let tri = [t[0], t[1], t[2]];
@@ -921,46 +986,59 @@ fn parse_mtl(
         let Some(m) = current.as_mut() else {
             continue;
         };
-        let element = || format!("line {number}: `{keyword}` of material `{}`", m.name);
-        match key.as_str() {
-            "kd" | "ke" => {
-                let colour =
-                    parse_colour(rest).map_err(|msg| SceneError::parse(file, element(), msg))?;
-                if key == "kd" {
-                    if colour.max_element() > 1.0 {
-                        warnings.push(format!(
-                            "{}: {}: albedo {colour} is above 1 (the surface reflects more light than it receives)",
-                            file.display(),
-                            element()
-                        ));
-                    }
-                    m.diffuse = Some(colour);
-                } else {
-                    m.emission = Some(colour);
-                }
-            }
-            "map_kd" | "map_ke" | "bump" | "map_bump" | "norm" | "map_kn" => {
-                let r = parse_texture_ref(rest, keyword, number)
-                    .map_err(|msg| SceneError::parse(file, element(), msg))?;
-                for ignored in &r.1 {
+        mtl_statement(file, m, (keyword, &key, rest), number, warnings)?;
+    }
+    out.extend(current);
+    Ok(())
+}
+
+/// Applies one statement (`keyword` as written, `key` lower-cased, `rest`
+/// after it) of line `number` to material `m`: colours and texture maps.
+fn mtl_statement(
+    file: &Path,
+    m: &mut MtlMaterial,
+    (keyword, key, rest): (&str, &str, &str),
+    number: usize,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let element = || format!("line {number}: `{keyword}` of material `{}`", m.name);
+    match key {
+        "kd" | "ke" => {
+            let colour =
+                parse_colour(rest).map_err(|msg| SceneError::parse(file, element(), msg))?;
+            if key == "kd" {
+                if colour.max_element() > 1.0 {
                     warnings.push(format!(
-                        "{}: {}: texture option `{ignored}` is not supported and was ignored",
+                        "{}: {}: albedo {colour} is above 1 (the surface reflects more light than it receives)",
                         file.display(),
                         element()
                     ));
                 }
-                let slot = match key.as_str() {
-                    "map_kd" => &mut m.diffuse_map,
-                    "map_ke" => &mut m.emission_map,
-                    "bump" | "map_bump" => &mut m.bump_map,
-                    _ => &mut m.normal_map,
-                };
-                *slot = Some(r.0);
+                m.diffuse = Some(colour);
+            } else {
+                m.emission = Some(colour);
             }
-            _ => {}
         }
+        "map_kd" | "map_ke" | "bump" | "map_bump" | "norm" | "map_kn" => {
+            let r = parse_texture_ref(rest, keyword, number)
+                .map_err(|msg| SceneError::parse(file, element(), msg))?;
+            for ignored in &r.1 {
+                warnings.push(format!(
+                    "{}: {}: texture option `{ignored}` is not supported and was ignored",
+                    file.display(),
+                    element()
+                ));
+            }
+            let slot = match key {
+                "map_kd" => &mut m.diffuse_map,
+                "map_ke" => &mut m.emission_map,
+                "bump" | "map_bump" => &mut m.bump_map,
+                _ => &mut m.normal_map,
+            };
+            *slot = Some(r.0);
+        }
+        _ => {}
     }
-    out.extend(current);
     Ok(())
 }
 

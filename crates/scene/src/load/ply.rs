@@ -321,27 +321,7 @@ fn trim_cr(line: &[u8]) -> &[u8] {
 
 /// Loads a PLY or gzip-compressed PLY file as one mesh with the default material.
 pub fn load(path: &Path) -> Result<Asset> {
-    let io_err = |e| SceneError::io(path, e);
-    let (mut file, file_len) = budget::open_regular(path)?;
-    let mut magic = [0u8; 2];
-    let mut got = 0;
-    while got < 2 {
-        match file.read(&mut magic[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(io_err(e)),
-        }
-    }
-    file.seek(SeekFrom::Start(0)).map_err(io_err)?;
-    let gzipped = got == 2 && magic == [0x1f, 0x8b];
-    let inner: Box<dyn Read> = if gzipped {
-        Box::new(flate2::read::MultiGzDecoder::new(file))
-    } else {
-        Box::new(file)
-    };
-    let mut src = Source::new(inner);
-
+    let (mut src, gzipped, file_len) = open(path)?;
     let header = read_header(&mut src, path)?;
     let body_limit = if gzipped {
         file_len.saturating_mul(MAX_DEFLATE_RATIO)
@@ -363,7 +343,37 @@ pub fn load(path: &Path) -> Result<Asset> {
     if gzipped {
         verify_gzip_trailer(&mut src, path)?;
     }
+    body_asset(body, path)
+}
 
+/// Opens the file, decompressing when it starts with the gzip magic bytes;
+/// returns the source, whether it is gzipped, and the file's length.
+fn open(path: &Path) -> Result<(Source, bool, u64)> {
+    let io_err = |e| SceneError::io(path, e);
+    let (mut file, file_len) = budget::open_regular(path)?;
+    let mut magic = [0u8; 2];
+    let mut got = 0;
+    while got < 2 {
+        match file.read(&mut magic[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(io_err(e)),
+        }
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io_err)?;
+    let gzipped = got == 2 && magic == [0x1f, 0x8b];
+    let inner: Box<dyn Read> = if gzipped {
+        Box::new(flate2::read::MultiGzDecoder::new(file))
+    } else {
+        Box::new(file)
+    };
+    Ok((Source::new(inner), gzipped, file_len))
+}
+
+/// The body read as one finished mesh with the default material, and the
+/// warnings about what was skipped or repaired.
+fn body_asset(body: Body, path: &Path) -> Result<Asset> {
     let mut warnings = Vec::new();
     if body.trailing_data {
         warnings.push(format!(
@@ -754,25 +764,8 @@ impl Plan {
         };
         let at = format!("header line {}", vertex.line);
         let mut slots = vec![None; vertex.properties.len()];
-        let mut assign = |names: &[&str], first_slot: usize| -> Result<bool> {
-            let found: Vec<Option<usize>> = names.iter().map(|n| vertex.property(n)).collect();
-            if found.iter().any(Option::is_none) {
-                return Ok(false);
-            }
-            for (k, i) in found.into_iter().flatten().enumerate() {
-                if let Kind::List { .. } = vertex.properties[i].kind {
-                    return Err(SceneError::parse(
-                        path,
-                        at.clone(),
-                        format!(
-                            "vertex property `{}` is a list (expected a scalar)",
-                            vertex.properties[i].name
-                        ),
-                    ));
-                }
-                slots[i] = Some(first_slot + k);
-            }
-            Ok(true)
+        let mut assign = |names: &[&str], first_slot: usize| {
+            assign_slots(vertex, &mut slots, names, first_slot, path, &at)
         };
         if !assign(&["x", "y", "z"], X)? {
             return Err(SceneError::parse(
@@ -802,32 +795,7 @@ impl Plan {
                 colour_scale[s - RED] = t.colour_scale();
             }
         }
-        for e in &header.elements {
-            if e.name == "face" || e.name == "tristrips" {
-                let Some(i) = index_list(e) else {
-                    return Err(SceneError::parse(
-                        path,
-                        format!("header line {}", e.line),
-                        format!(
-                            "element `{}` lacks the list property `vertex_indices` (or `vertex_index`)",
-                            e.name
-                        ),
-                    ));
-                };
-                if let Kind::List { item, .. } = e.properties[i].kind
-                    && !item.is_integer()
-                {
-                    return Err(SceneError::parse(
-                        path,
-                        format!("header line {}", e.line),
-                        format!(
-                            "`{}` of element `{}`: the index type must be an integer type",
-                            e.properties[i].name, e.name
-                        ),
-                    ));
-                }
-            }
-        }
+        check_index_lists(header, path)?;
         Ok(Plan {
             vertex_slots: slots,
             has_normals,
@@ -837,6 +805,68 @@ impl Plan {
             vertices: vertex.count,
         })
     }
+}
+
+/// Gives the vertex properties `names` the slots from `first_slot` on, if
+/// the element has all of them (`Ok(false)` if not); a list among them is an
+/// error at `at`.
+fn assign_slots(
+    vertex: &Element,
+    slots: &mut [Option<usize>],
+    names: &[&str],
+    first_slot: usize,
+    path: &Path,
+    at: &str,
+) -> Result<bool> {
+    let found: Vec<Option<usize>> = names.iter().map(|n| vertex.property(n)).collect();
+    if found.iter().any(Option::is_none) {
+        return Ok(false);
+    }
+    for (k, i) in found.into_iter().flatten().enumerate() {
+        if let Kind::List { .. } = vertex.properties[i].kind {
+            return Err(SceneError::parse(
+                path,
+                at,
+                format!(
+                    "vertex property `{}` is a list (expected a scalar)",
+                    vertex.properties[i].name
+                ),
+            ));
+        }
+        slots[i] = Some(first_slot + k);
+    }
+    Ok(true)
+}
+
+/// Every face and strip element has an integer vertex index list.
+fn check_index_lists(header: &Header, path: &Path) -> Result<()> {
+    for e in &header.elements {
+        if e.name == "face" || e.name == "tristrips" {
+            let Some(i) = index_list(e) else {
+                return Err(SceneError::parse(
+                    path,
+                    format!("header line {}", e.line),
+                    format!(
+                        "element `{}` lacks the list property `vertex_indices` (or `vertex_index`)",
+                        e.name
+                    ),
+                ));
+            };
+            if let Kind::List { item, .. } = e.properties[i].kind
+                && !item.is_integer()
+            {
+                return Err(SceneError::parse(
+                    path,
+                    format!("header line {}", e.line),
+                    format!(
+                        "`{}` of element `{}`: the index type must be an integer type",
+                        e.properties[i].name, e.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The vertex index list of a face or strip element.
