@@ -60,6 +60,44 @@ fn fails(name: &str, bytes: &[u8], element: &str) -> String {
     m
 }
 
+/// [`QUADS`] with `from` replaced by `to` must fail naming `element`, with
+/// a message containing `expected`.
+fn edited_fails(name: &str, from: &str, to: &str, element: &str, expected: &str) {
+    let m = fails(name, QUADS.replace(from, to).as_bytes(), element);
+    assert!(m.contains(expected), "{m}");
+}
+
+/// An ASCII PLY of `vertices` float xyz vertices and one index element
+/// (`faces`: "face 3", "tristrips 1", ...) whose `vertex_indices` list has
+/// types `list` ("uchar int"), followed by `body`.
+fn ascii_xyz(vertices: usize, faces: &str, list: &str, body: &str) -> String {
+    format!(
+        "ply\nformat ascii 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\n\
+         property float z\nelement {faces}\nproperty list {list} vertex_indices\nend_header\n{body}"
+    )
+}
+
+/// The triangles and warnings of [`ascii_xyz`] loaded as `name`.
+fn load_xyz(
+    name: &str,
+    vertices: usize,
+    faces: &str,
+    list: &str,
+    body: &str,
+) -> (Vec<[u32; 3]>, Vec<String>) {
+    let a = load(name, ascii_xyz(vertices, faces, list, body).as_bytes()).unwrap();
+    (a.meshes[0].triangles.clone(), a.warnings)
+}
+
+/// The PLY format keyword of binary data, big- or little-endian.
+fn binary_format(big: bool) -> &'static str {
+    if big {
+        "binary_big_endian"
+    } else {
+        "binary_little_endian"
+    }
+}
+
 /// Encodes `v` as PLY type `ty` (little- or big-endian).
 fn enc(out: &mut Vec<u8>, ty: &str, v: f64, big: bool) {
     macro_rules! put {
@@ -295,12 +333,7 @@ fn every_scalar_type_in_every_format() {
         ascii += "3 0 1 2\n";
         let mut files = vec![ascii.into_bytes()];
         for big in [false, true] {
-            let mut b = header(if big {
-                "binary_big_endian"
-            } else {
-                "binary_little_endian"
-            })
-            .into_bytes();
+            let mut b = header(binary_format(big)).into_bytes();
             for v in verts {
                 for c in v {
                     enc(&mut b, ty, c, big);
@@ -474,45 +507,31 @@ fn survey_coordinates_are_recentred_keeping_millimetres() {
 
 #[test]
 fn zero_area_triangles_are_dropped_with_a_warning() {
-    let text = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
-                property float z\nelement face 3\nproperty list uchar int vertex_indices\nend_header\n\
-                0 0 0\n1 0 0\n2 0 0\n0 1 0\n3 0 1 3\n3 0 1 2\n3 1 1 3\n";
-    let a = load("degenerate.ply", text.as_bytes()).unwrap();
-    assert_eq!(a.meshes[0].triangles, vec![[0, 1, 3]]);
-    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    let body = "0 0 0\n1 0 0\n2 0 0\n0 1 0\n3 0 1 3\n3 0 1 2\n3 1 1 3\n";
+    let (triangles, warnings) = load_xyz("degenerate.ply", 4, "face 3", "uchar int", body);
+    assert_eq!(triangles, vec![[0, 1, 3]]);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    let w = &warnings[0];
     assert!(
-        a.warnings[0].contains("degenerate.ply") && a.warnings[0].contains("2 zero-area"),
-        "{:?}",
-        a.warnings
+        w.contains("degenerate.ply") && w.contains("2 zero-area"),
+        "{w}"
     );
 }
 
 #[test]
 fn faces_with_fewer_than_three_vertices_are_skipped_with_a_warning() {
-    let text = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
-                property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n\
-                0 0 0\n1 0 0\n0 1 0\n0\n1 2\n2 0 1\n3 0 1 2\n";
-    let a = load("short.ply", text.as_bytes()).unwrap();
-    assert_eq!(a.meshes[0].triangles, vec![[0, 1, 2]]);
-    assert!(
-        a.warnings
-            .iter()
-            .any(|w| w.contains("short.ply") && w.contains("skipped 3 face(s)")),
-        "{:?}",
-        a.warnings
-    );
+    let body = "0 0 0\n1 0 0\n0 1 0\n0\n1 2\n2 0 1\n3 0 1 2\n";
+    let (triangles, warnings) = load_xyz("short.ply", 3, "face 4", "uchar int", body);
+    assert_eq!(triangles, vec![[0, 1, 2]]);
+    let skipped = |w: &String| w.contains("short.ply") && w.contains("skipped 3 face(s)");
+    assert!(warnings.iter().any(skipped), "{warnings:?}");
 }
 
 #[test]
 fn tristrips_are_read() {
-    let text = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
-                property float z\nelement tristrips 1\nproperty list int int vertex_indices\nend_header\n\
-                0 0 0\n1 0 0\n0 1 0\n1 1 0\n5 5 5\n9 0 1 2 3 -1 0 1 2 4\n";
-    let a = load("strips.ply", text.as_bytes()).unwrap();
-    assert_eq!(
-        a.meshes[0].triangles[..3],
-        [[0, 1, 2], [2, 1, 3], [0, 1, 2]]
-    );
+    let body = "0 0 0\n1 0 0\n0 1 0\n1 1 0\n5 5 5\n9 0 1 2 3 -1 0 1 2 4\n";
+    let (triangles, _) = load_xyz("strips.ply", 5, "tristrips 1", "int int", body);
+    assert_eq!(triangles[..3], [[0, 1, 2], [2, 1, 3], [0, 1, 2]]);
 }
 
 /// A grid of `n`×`n` quads, big enough that values straddle the loader's
@@ -555,12 +574,7 @@ fn large_grid_agrees_across_formats() {
         ("grid.ply.gz", gzip(ascii.as_bytes())),
     ];
     for big in [false, true] {
-        let mut b = header(if big {
-            "binary_big_endian"
-        } else {
-            "binary_little_endian"
-        })
-        .into_bytes();
+        let mut b = header(binary_format(big)).into_bytes();
         for v in &verts {
             for &c in v {
                 enc(&mut b, "double", c, big);
@@ -681,26 +695,20 @@ fn truncated_ascii() {
     assert!(m.contains("vertex") && m.contains("9 vertices"), "{m}");
 }
 
+/// Each edit in `cases/ply_quads_edits.txt` makes [`QUADS`] malformed.
 #[test]
-fn ascii_line_with_missing_or_extra_values() {
-    let m = fails(
-        "missing.ply",
-        QUADS.replace("1 1 0\n", "1 1\n").as_bytes(),
-        "vertex 2",
-    );
-    assert!(m.contains("property `z`"), "{m}");
-    let m = fails(
-        "extra.ply",
-        QUADS.replace("1 1 0\n", "1 1 0 7\n").as_bytes(),
-        "vertex 2",
-    );
-    assert!(m.contains("more values"), "{m}");
-    let m = fails(
-        "word.ply",
-        QUADS.replace("1 1 0\n", "1 one 0\n").as_bytes(),
-        "vertex 2",
-    );
-    assert!(m.contains("`one` is not a number"), "{m}");
+fn malformed_edits_of_quads_fail_naming_the_element() {
+    let table = include_str!("cases/ply_quads_edits.txt");
+    let mut cases = 0;
+    for line in table.lines().filter(|l| !l.starts_with('#')) {
+        let fields: Vec<String> = line.split(" | ").map(|f| f.replace("\\n", "\n")).collect();
+        let [name, from, to, element, expected] = fields.as_slice() else {
+            panic!("not five fields: {line}");
+        };
+        edited_fails(name, from, to, element, expected);
+        cases += 1;
+    }
+    assert_eq!(cases, 13);
 }
 
 #[test]
@@ -746,12 +754,6 @@ fn huge_list_count_ends_with_an_error() {
 
 #[test]
 fn nan_coordinate() {
-    let m = fails(
-        "nan.ply",
-        QUADS.replace("1 1 0\n", "1 nan 0\n").as_bytes(),
-        "vertex 2",
-    );
-    assert!(m.contains("not finite"), "{m}");
     let mut b = square_binary(true, "float", "uchar", "int");
     let header_len = b.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
     let at = header_len + 15 + 4; // vertex 1, y
@@ -762,56 +764,11 @@ fn nan_coordinate() {
 
 #[test]
 fn index_out_of_range() {
-    let m = fails(
-        "range.ply",
-        QUADS.replace("3 4 6 7", "3 4 6 9").as_bytes(),
-        "face 2",
-    );
-    assert!(
-        m.contains("vertex index 9 out of range (the file has 9 vertices)"),
-        "{m}"
-    );
-    let m = fails(
-        "negative.ply",
-        QUADS.replace("3 4 6 7", "3 4 -6 7").as_bytes(),
-        "face 2",
-    );
-    assert!(m.contains("vertex index -6"), "{m}");
     let mut b = square_binary(false, "float", "uchar", "uint");
     let n = b.len();
     b[n - 4..].copy_from_slice(&4_000_000_000u32.to_le_bytes());
     let m = fails("range_bin.ply", &b, "face 0");
     assert!(m.contains("4000000000 out of range"), "{m}");
-}
-
-#[test]
-fn unknown_format_line() {
-    let m = fails(
-        "format.ply",
-        QUADS.replace("ascii", "binary_middle_endian").as_bytes(),
-        "header line 2",
-    );
-    assert!(m.contains("unknown format `binary_middle_endian`"), "{m}");
-    let m = fails(
-        "version.ply",
-        QUADS.replace("ascii 1.0", "ascii 2.0").as_bytes(),
-        "header line 2",
-    );
-    assert!(m.contains("version"), "{m}");
-    let m = fails(
-        "type.ply",
-        QUADS
-            .replace("property float y", "property real y")
-            .as_bytes(),
-        "header line 7",
-    );
-    assert!(m.contains("unknown property type `real`"), "{m}");
-    let m = fails(
-        "keyword.ply",
-        QUADS.replace("obj_info", "objinfo").as_bytes(),
-        "header line 4",
-    );
-    assert!(m.contains("unknown header keyword `objinfo`"), "{m}");
 }
 
 #[test]
@@ -854,26 +811,6 @@ fn empty_file() {
 fn header_errors_name_their_line() {
     let m = fails("novertex.ply", b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n", "header");
     assert!(m.contains("no `vertex` element"), "{m}");
-    let m = fails(
-        "noxyz.ply",
-        QUADS
-            .replace("property float z", "property float w")
-            .as_bytes(),
-        "header line 5",
-    );
-    assert!(m.contains("`z`"), "{m}");
-    let m = fails(
-        "noindices.ply",
-        QUADS.replace("vertex_indices", "corners").as_bytes(),
-        "header line 9",
-    );
-    assert!(m.contains("vertex_indices"), "{m}");
-    let m = fails(
-        "floatcount.ply",
-        QUADS.replace("list uchar int", "list float int").as_bytes(),
-        "header line 10",
-    );
-    assert!(m.contains("count type"), "{m}");
 }
 
 /// Mutated and truncated copies of valid files (a fixed-seed LCG picks the
