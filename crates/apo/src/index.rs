@@ -93,46 +93,36 @@ impl TriangleBvh {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best_d2 = radius * radius;
-        let mut best = None;
-        let mut stack = [0u32; 64];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let index = stack[sp];
-            let node = &self.nodes[index as usize];
-            if box_distance2(node, q) >= best_d2 {
-                continue;
-            }
-            if node.count > 0 {
-                for tri in &self.tris[node.a as usize..(node.a + node.count) as usize] {
-                    let (c, bary) = closest_point_on_triangle(q, tri.p);
-                    let d2 = (c - q).length_squared();
-                    if d2 < best_d2 {
-                        best_d2 = d2;
-                        best = Some(SurfacePoint {
-                            triangle: tri.id,
-                            bary,
-                            t: 0.0,
-                        });
-                    }
+        let mut best = (radius * radius, None);
+        self.walk(
+            &mut best,
+            |&(best_d2, _), node| box_distance2(node, q) >= best_d2,
+            |(best_d2, best), tri| {
+                let (c, bary) = closest_point_on_triangle(q, tri.p);
+                let d2 = (c - q).length_squared();
+                if d2 < *best_d2 {
+                    *best_d2 = d2;
+                    *best = Some(SurfacePoint {
+                        triangle: tri.id,
+                        bary,
+                        t: 0.0,
+                    });
                 }
-            } else if sp + 2 <= stack.len() {
+            },
+            |index, node| {
                 let left = index + 1;
                 let right = node.a;
                 let dl = box_distance2(&self.nodes[left as usize], q);
                 let dr = box_distance2(&self.nodes[right as usize], q);
                 // Push the farther child first so the nearer one is visited first.
-                let (first, second) = if dl <= dr {
-                    (right, left)
+                if dl <= dr {
+                    [right, left]
                 } else {
-                    (left, right)
-                };
-                stack[sp] = first;
-                stack[sp + 1] = second;
-                sp += 2;
-            }
-        }
+                    [left, right]
+                }
+            },
+        );
+        let (best_d2, best) = best;
         best.map(|mut b: SurfacePoint| {
             b.t = best_d2.sqrt();
             b
@@ -154,41 +144,65 @@ impl TriangleBvh {
             return None;
         }
         let inv = dir.recip();
-        let mut best_dt = t_radius;
-        let mut best = None;
+        let mut best = (t_radius, None);
+        self.walk(
+            &mut best,
+            |&(best_dt, _), node| {
+                !slab_overlaps(node, origin, inv, t_center - best_dt, t_center + best_dt)
+            },
+            |(best_dt, best), tri| {
+                if let Some((t, bary)) = intersect(origin, dir, tri.p) {
+                    let dt = (t - t_center).abs();
+                    if dt < *best_dt {
+                        let hit = SurfacePoint {
+                            triangle: tri.id,
+                            bary,
+                            t,
+                        };
+                        if accept(&hit) {
+                            *best_dt = dt;
+                            *best = Some(hit);
+                        }
+                    }
+                }
+            },
+            |index, node| [node.a, index + 1],
+        );
+        best.1
+    }
+
+    /// Depth-first walk from the root (a stack of 64): a popped node for
+    /// which `skip(state, node)` holds is passed over (the test sees the
+    /// latest `state`); a leaf hands each of its triangles to `leaf`; an
+    /// inner node pushes the two nodes `children(index, node)` names, the
+    /// second on top (visited first).
+    fn walk<S>(
+        &self,
+        state: &mut S,
+        skip: impl Fn(&S, &Node) -> bool,
+        mut leaf: impl FnMut(&mut S, &IndexedTriangle),
+        children: impl Fn(u32, &Node) -> [u32; 2],
+    ) {
         let mut stack = [0u32; 64];
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
             let index = stack[sp];
             let node = &self.nodes[index as usize];
-            if !slab_overlaps(node, origin, inv, t_center - best_dt, t_center + best_dt) {
+            if skip(state, node) {
                 continue;
             }
             if node.count > 0 {
                 for tri in &self.tris[node.a as usize..(node.a + node.count) as usize] {
-                    if let Some((t, bary)) = intersect(origin, dir, tri.p) {
-                        let dt = (t - t_center).abs();
-                        if dt < best_dt {
-                            let hit = SurfacePoint {
-                                triangle: tri.id,
-                                bary,
-                                t,
-                            };
-                            if accept(&hit) {
-                                best_dt = dt;
-                                best = Some(hit);
-                            }
-                        }
-                    }
+                    leaf(state, tri);
                 }
             } else if sp + 2 <= stack.len() {
-                stack[sp] = node.a;
-                stack[sp + 1] = index + 1;
+                let [first, second] = children(index, node);
+                stack[sp] = first;
+                stack[sp + 1] = second;
                 sp += 2;
             }
         }
-        best
     }
 }
 
@@ -346,15 +360,19 @@ fn edge_param(area: f32, near: f32, far: f32) -> Option<f32> {
 mod tests {
     use super::*;
 
-    /// A deterministic soup of small triangles in the unit cube.
-    fn soup(n: usize) -> Vec<IndexedTriangle> {
-        let mut s = 12345u64;
-        let mut r = || {
+    /// Uniform numbers in [0, 1) from a 64-bit LCG seeded with `seed`.
+    fn lcg(mut s: u64) -> impl FnMut() -> f32 {
+        move || {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        }
+    }
+
+    /// A deterministic soup of small triangles in the unit cube.
+    fn soup(n: usize) -> Vec<IndexedTriangle> {
+        let mut r = lcg(12345);
         (0..n)
             .map(|i| {
                 let c = Vec3::new(r(), r(), r());
@@ -368,13 +386,7 @@ mod tests {
     fn closest_point_and_ray_match_brute_force() {
         let tris = soup(3000);
         let bvh = TriangleBvh::build(tris.clone());
-        let mut s = 99u64;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut r = lcg(99);
         for _ in 0..300 {
             let q = Vec3::new(r(), r(), r()) * 1.2 - 0.1;
             let brute = tris
