@@ -12,9 +12,8 @@ use ivg_apo::{
     AngularError, Apo, ApoError, ApoParams, Atlas, AtlasParams, NormalSource, Surface, Transfer,
     TransferParams, angle_deg, build_apo, build_atlas,
 };
-use ivg_scene::shapes::{StatueParams, statue};
-use ivg_scene::simplify::simplify;
 use ivg_scene::{Mesh, SimplifyTarget};
+use ivg_testdata::detail::{StatueDetail, apo_params, atlas_params, simplified_statue, transfer};
 
 struct Fixture {
     transfer: Transfer,
@@ -32,27 +31,14 @@ const APO_DEPTH: u32 = 8;
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let full = statue(
-            "statue",
-            StatueParams {
-                triangles: 200_000,
-                ..StatueParams::default()
-            },
-        );
-        let s = simplify(&full, SimplifyTarget::Triangles(5_000));
-        let extent = full.bounds().size().max_element();
-        let transfer = Transfer::new(&full, TransferParams::from_error(s.error, extent)).unwrap();
-        let params = ApoParams {
-            max_depth: APO_DEPTH,
-            ..ApoParams::default()
-        };
-        let (apo, _) = build_apo(&transfer, &s.mesh, &params).unwrap();
-        let ap = AtlasParams {
-            budget_bytes: 4 << 20,
-            page_size: 1024,
-            ..AtlasParams::default()
-        };
-        let (atlas, _) = build_atlas(NormalSource::Full(&transfer), &s.mesh, &ap).unwrap();
+        let StatueDetail {
+            simplified: s,
+            transfer,
+            apo,
+            atlas,
+            ..
+        } = StatueDetail::new(200_000, 5_000, APO_DEPTH, 4 << 20, 1024);
+        let ap = atlas_params(4 << 20, 1024);
         let (atlas_from_apo, _) = build_atlas(NormalSource::Apo(&apo), &s.mesh, &ap).unwrap();
         let surface = Surface::new(&s.mesh, false).unwrap();
         let points = surface
@@ -246,10 +232,7 @@ fn thin_parts_keep_their_side() {
     let full = plate(64);
     let simple = plate(1);
     let transfer = Transfer::new(&full, TransferParams::from_error(0.0005, 0.2)).unwrap();
-    let params = ApoParams {
-        max_depth: 5,
-        ..ApoParams::default()
-    };
+    let params = apo_params(5);
     let (apo, stats) = build_apo(&transfer, &simple, &params).unwrap();
     assert!(
         stats.leaves_per_depth[5] > 500,
@@ -287,20 +270,11 @@ fn err_string(e: ApoError) -> String {
 
 #[test]
 fn degenerate_inputs_give_clear_errors() {
-    let full = statue(
-        "full",
-        StatueParams {
-            triangles: 5_000,
-            ..StatueParams::default()
-        },
-    );
-    let s = simplify(&full, SimplifyTarget::Triangles(500)).mesh;
+    let (full, s) = simplified_statue("full", 5_000, 500);
+    let s = s.mesh;
     let tp = TransferParams::from_error(0.01, 1.6);
     let transfer = Transfer::new(&full, tp).unwrap();
-    let params = ApoParams {
-        max_depth: 5,
-        ..ApoParams::default()
-    };
+    let params = apo_params(5);
 
     let empty = Mesh {
         name: "nothing".into(),
@@ -366,11 +340,7 @@ fn degenerate_inputs_give_clear_errors() {
     let e = build_apo(&transfer, &far, &params).unwrap_err();
     assert!(matches!(e, ApoError::NoTransfer { found: 0, .. }), "{e}");
     assert!(e.to_string().contains("match"), "{e}");
-    let ap = AtlasParams {
-        budget_bytes: 1 << 20,
-        page_size: 256,
-        ..AtlasParams::default()
-    };
+    let ap = atlas_params(1 << 20, 256);
     let e = build_atlas(NormalSource::Full(&transfer), &far, &ap).unwrap_err();
     assert!(matches!(e, ApoError::NoTransfer { .. }), "{e}");
 
@@ -491,11 +461,7 @@ fn structures_fit_wgpu_default_limits_and_their_mesh() {
     for p in &mut far.positions {
         *p += Vec3::new(10.0, 0.0, 0.0);
     }
-    let ap = AtlasParams {
-        budget_bytes: 1 << 20,
-        page_size: 256,
-        ..AtlasParams::default()
-    };
+    let ap = atlas_params(1 << 20, 256);
     let e = build_atlas(NormalSource::Apo(&f.apo), &far, &ap).unwrap_err();
     assert!(
         matches!(e, ApoError::ApoDoesNotCover { found: 0, .. }),
@@ -507,19 +473,10 @@ fn structures_fit_wgpu_default_limits_and_their_mesh() {
 /// surface: the build must give the same octree, shifted.
 #[test]
 fn origins_are_respected() {
-    let full = statue(
-        "full",
-        StatueParams {
-            triangles: 5_000,
-            ..StatueParams::default()
-        },
-    );
-    let s = simplify(&full, SimplifyTarget::Triangles(500)).mesh;
+    let (full, s) = simplified_statue("full", 5_000, 500);
+    let s = s.mesh;
     let transfer = Transfer::new(&full, TransferParams::from_error(0.01, 1.6)).unwrap();
-    let params = ApoParams {
-        max_depth: 6,
-        ..ApoParams::default()
-    };
+    let params = apo_params(6);
     let (apo, _) = build_apo(&transfer, &s, &params).unwrap();
     let mut moved = s.clone();
     moved.origin += glam::DVec3::new(1.0, 2.0, 0.5);
@@ -542,27 +499,14 @@ fn origins_are_respected() {
 
 #[test]
 fn builds_report_progress() {
-    let full = statue(
-        "full",
-        StatueParams {
-            triangles: 5_000,
-            ..StatueParams::default()
-        },
-    );
-    let s = simplify(&full, SimplifyTarget::Triangles(500)).mesh;
+    let (full, s) = simplified_statue("full", 5_000, 500);
+    let s = s.mesh;
     let transfer = Transfer::new(&full, TransferParams::from_error(0.01, 1.6)).unwrap();
     let seen = std::sync::Mutex::new(Vec::new());
     let record = |p: ivg_apo::Progress| seen.lock().unwrap().push(p);
-    let params = ApoParams {
-        max_depth: 6,
-        ..ApoParams::default()
-    };
+    let params = apo_params(6);
     ivg_apo::build_apo_with_progress(&transfer, &s, &params, &record).unwrap();
-    let ap = AtlasParams {
-        budget_bytes: 1 << 20,
-        page_size: 256,
-        ..AtlasParams::default()
-    };
+    let ap = atlas_params(1 << 20, 256);
     ivg_apo::build_atlas_with_progress(NormalSource::Full(&transfer), &s, &ap, &record).unwrap();
     let seen = seen.into_inner().unwrap();
     for stage in ["apo transfer", "atlas bake"] {
@@ -584,10 +528,7 @@ fn builds_report_progress() {
 #[test]
 fn builds_are_deterministic() {
     let f = fixture();
-    let params = ApoParams {
-        max_depth: APO_DEPTH,
-        ..ApoParams::default()
-    };
+    let params = apo_params(APO_DEPTH);
     let (again, _) = build_apo(&f.transfer, &f.simple, &params).unwrap();
     assert_eq!(again, f.apo);
 }
@@ -598,14 +539,7 @@ fn builds_are_deterministic() {
 #[test]
 fn object_detail_builds_as_the_stages_do_and_its_folder_round_trips() {
     use std::sync::atomic::AtomicBool;
-    let full = statue(
-        "relief / 1",
-        StatueParams {
-            triangles: 20_000,
-            ..StatueParams::default()
-        },
-    );
-    let s = simplify(&full, SimplifyTarget::Triangles(1_000));
+    let (full, s) = simplified_statue("relief / 1", 20_000, 1_000);
     let object = ivg_scene::Object {
         name: full.name.clone(),
         source: None,
@@ -617,15 +551,8 @@ fn object_detail_builds_as_the_stages_do_and_its_folder_round_trips() {
         },
         simplify: Some(SimplifyTarget::Triangles(1_000)),
     };
-    let apo_params = ApoParams {
-        max_depth: 6,
-        ..ApoParams::default()
-    };
-    let atlas_params = AtlasParams {
-        budget_bytes: 1 << 20,
-        page_size: 512,
-        ..AtlasParams::default()
-    };
+    let apo_params = apo_params(6);
+    let atlas_params = atlas_params(1 << 20, 512);
     let heard = std::sync::Mutex::new(std::collections::BTreeSet::new());
     let progress = |structure: &str, _: ivg_apo::Progress| {
         heard.lock().unwrap().insert(structure.to_string());
@@ -640,8 +567,7 @@ fn object_detail_builds_as_the_stages_do_and_its_folder_round_trips() {
         &AtomicBool::new(false),
     )
     .unwrap();
-    let extent = full.bounds().size().max_element();
-    let transfer = Transfer::new(&full, TransferParams::from_error(s.error, extent)).unwrap();
+    let transfer = transfer(&full, s.error);
     let (apo, _) = build_apo(&transfer, &s.mesh, &apo_params).unwrap();
     let (atlas, _) = build_atlas(NormalSource::Full(&transfer), &s.mesh, &atlas_params).unwrap();
     assert_eq!(built.apo.as_ref().map(|(a, _)| a), Some(&apo));

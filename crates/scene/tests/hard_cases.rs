@@ -11,12 +11,8 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-/// The budget the memory cases run under.
-const CHILD_LIMIT: u64 = 128 << 20;
-/// Set in a child: the `#[ignore]`d case runs for real.
-const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
+use ivg_testdata::child::{is_child, report};
 
 fn temp_dir(test: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("ivg-hard-{}-{test}", std::process::id()));
@@ -70,75 +66,10 @@ fn load_err(path: &Path) -> String {
     }
 }
 
-/// Runs the `#[ignore]`d test `name` in a child process under
-/// [`CHILD_LIMIT`]; returns its output. The child prints `peak_kib=N` last.
-fn run_child(name: &str) -> String {
-    let exe = std::env::current_exe().unwrap();
-    let out = Command::new(exe)
-        .args([
-            name,
-            "--exact",
-            "--ignored",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(CHILD_ENV, "1")
-        .env(ivg_scene::budget::LIMIT_ENV, CHILD_LIMIT.to_string())
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.status.success(), "child {name} failed:\n{text}");
-    assert!(
-        text.contains("1 passed"),
-        "child {name} did not run:\n{text}"
-    );
-    text
-}
-
-/// The child's peak resident memory, from its `peak_kib=` line.
-fn peak_bytes(text: &str) -> u64 {
-    let line = text
-        .lines()
-        .find_map(|l| l.strip_prefix("peak_kib="))
-        .unwrap_or_else(|| panic!("no peak line in:\n{text}"));
-    line.trim().parse::<u64>().unwrap() * 1024
-}
-
-/// In a child: whether this is the real run (else the test returns at once).
-fn is_child() -> bool {
-    std::env::var_os(CHILD_ENV).is_some()
-}
-
-/// In a child: prints the error and the peak resident memory.
-fn report(error: &str) {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap();
-    let kib = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.split_whitespace().next())
-        .unwrap();
-    println!("error={error}");
-    println!("peak_kib={kib}");
-}
-
-/// Parent side of a memory case: the child's error names `file` and the
-/// memory limit, and its peak stayed under the budget.
+/// Parent side of a memory case ([`ivg_testdata::child`]): the child's error
+/// names `file` and the memory limit, and its peak stayed under the budget.
 fn assert_refused_under_budget(child: &str, file: &str) {
-    let text = run_child(child);
-    let peak = peak_bytes(&text);
-    assert!(
-        text.contains(file) && text.contains("memory limit"),
-        "{child}: expected a memory-limit error naming {file}:\n{text}"
-    );
-    assert!(
-        peak < CHILD_LIMIT,
-        "{child}: peak {peak} bytes over the budget of {CHILD_LIMIT}"
-    );
-    println!("{child}: refused, peak {:.1} MiB", peak as f64 / 1048576.0);
+    ivg_testdata::child::assert_refused_under_budget(child, &[file], ivg_scene::budget::LIMIT_ENV);
 }
 
 // ------------------------------------------------------------- bombs (memory)

@@ -15,10 +15,18 @@
 //!   thin the test suite.
 //!
 //! One home for that rule: no test builds `../shared` paths itself.
+//!
+//! Helpers more than one crate's tests use live here too: [`child`] (memory
+//! cases in a child process) and, with feature `detail`, `detail` (statue
+//! fixtures of the APO and atlas tests).
 
 #![allow(clippy::panic)]
 
 use std::path::{Path, PathBuf};
+
+pub mod child;
+#[cfg(feature = "detail")]
+pub mod detail;
 
 /// The environment variable that turns a missing asset into a test failure.
 pub const REQUIRE_VAR: &str = "IVG_REQUIRE_ASSETS";
