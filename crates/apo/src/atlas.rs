@@ -103,7 +103,7 @@ pub struct Atlas {
 
 /// One triangle's place in the atlas.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Chart {
+pub(crate) struct Chart {
     /// Page.
     pub layer: u32,
     /// Lower-left texel of the bounding box of the owned texels.

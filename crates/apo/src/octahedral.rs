@@ -25,7 +25,7 @@ fn sign_not_zero(v: Vec2) -> Vec2 {
 }
 
 /// Maps a unit vector to the octahedral square [−1, 1]².
-pub fn to_octahedral(n: Vec3) -> Vec2 {
+pub(crate) fn to_octahedral(n: Vec3) -> Vec2 {
     let l1 = n.x.abs() + n.y.abs() + n.z.abs();
     if l1.is_nan() || l1 <= 0.0 {
         return Vec2::new(0.0, 0.0);
@@ -39,7 +39,7 @@ pub fn to_octahedral(n: Vec3) -> Vec2 {
 }
 
 /// Maps a point of the octahedral square back to a unit vector.
-pub fn from_octahedral(e: Vec2) -> Vec3 {
+pub(crate) fn from_octahedral(e: Vec2) -> Vec3 {
     let z = 1.0 - e.x.abs() - e.y.abs();
     let mut xy = e;
     if z < 0.0 {

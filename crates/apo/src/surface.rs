@@ -138,7 +138,7 @@ impl Surface {
 
     /// The corner normals extrapolated to `bary` (weights may be negative,
     /// outside the triangle), or the face normal where they cancel.
-    pub fn extrapolated_normal(&self, t: usize, bary: Vec3) -> Vec3 {
+    pub(crate) fn extrapolated_normal(&self, t: usize, bary: Vec3) -> Vec3 {
         let [a, b, c] = self.triangles[t].map(|v| self.normals[v as usize]);
         let n = a * bary.x + b * bary.y + c * bary.z;
         match n.try_normalize() {
@@ -148,7 +148,7 @@ impl Surface {
     }
 
     /// The unit face normal of triangle `t` (counter-clockwise front).
-    pub fn face_normal(&self, t: usize) -> Vec3 {
+    pub(crate) fn face_normal(&self, t: usize) -> Vec3 {
         let [a, b, c] = self.corners(t);
         (b - a).cross(c - a).normalize_or(Vec3::Y)
     }

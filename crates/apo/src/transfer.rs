@@ -126,7 +126,7 @@ impl Transfer {
     /// The offset that takes positions relative to `mesh`'s origin to
     /// positions relative to the full mesh's (zero when they share one, as
     /// a mesh and its simplification do).
-    pub fn offset_from(&self, mesh: &Mesh) -> Vec3 {
+    pub(crate) fn offset_from(&self, mesh: &Mesh) -> Vec3 {
         (mesh.origin - self.origin).as_vec3()
     }
 

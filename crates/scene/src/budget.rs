@@ -137,7 +137,7 @@ pub fn not_regular(meta: &std::fs::Metadata) -> Option<&'static str> {
 
 /// Opens `path` for reading, refusing anything but a regular file.
 /// Returns the file and its length.
-pub fn open_regular(path: &Path) -> Result<(File, u64)> {
+pub(crate) fn open_regular(path: &Path) -> Result<(File, u64)> {
     let file = File::open(path).map_err(|e| SceneError::io(path, e))?;
     let meta = file.metadata().map_err(|e| SceneError::io(path, e))?;
     if let Some(why) = not_regular(&meta) {
@@ -148,7 +148,7 @@ pub fn open_regular(path: &Path) -> Result<(File, u64)> {
 
 /// Reads a whole regular file whose length fits the budget. Reads at most
 /// the length the file had when opened (plus one byte to notice growth).
-pub fn read_regular(path: &Path) -> Result<Vec<u8>> {
+pub(crate) fn read_regular(path: &Path) -> Result<Vec<u8>> {
     let (file, len) = open_regular(path)?;
     check(path, "file", "reading the file", len)?;
     let mut bytes = Vec::with_capacity(len as usize);
@@ -162,7 +162,7 @@ pub fn read_regular(path: &Path) -> Result<Vec<u8>> {
 }
 
 /// [`read_regular`] as UTF-8 text.
-pub fn read_regular_text(path: &Path) -> Result<String> {
+pub(crate) fn read_regular_text(path: &Path) -> Result<String> {
     let bytes = read_regular(path)?;
     String::from_utf8(bytes).map_err(|e| {
         SceneError::parse(

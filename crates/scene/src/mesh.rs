@@ -426,7 +426,7 @@ impl Mesh {
     /// [`Mesh::finish`], and whoever transforms a mesh calls it again after,
     /// since a `scale` or `fit_height` can overflow what was finite before.
     /// `context` (e.g. "after placement by `object[2]`") ends the message.
-    pub fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
+    pub(crate) fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
         let bad = |v: f64| !in_range(v);
         let suffix = if context.is_empty() {
             String::new()
@@ -465,7 +465,7 @@ impl Mesh {
     /// transform, the f32 positions by its linear part only (computed in
     /// f64), so a translation to survey coordinates loses nothing. Normals,
     /// tangents and winding as in [`Mesh::transform`].
-    pub fn transform_f64(&mut self, m: glam::DMat4) {
+    pub(crate) fn transform_f64(&mut self, m: glam::DMat4) {
         self.origin = m.transform_point3(self.origin);
         let linear = glam::DMat3::from_mat4(m);
         let positions: Vec<Vec3> = self
@@ -511,7 +511,7 @@ impl Mesh {
 pub const MAX_COORDINATE: f32 = 1.0e18;
 
 /// Whether `|v| ≤` [`MAX_COORDINATE`] (false for NaN).
-pub fn in_range(v: f64) -> bool {
+pub(crate) fn in_range(v: f64) -> bool {
     v.abs() <= f64::from(MAX_COORDINATE)
 }
 
@@ -519,7 +519,7 @@ pub fn in_range(v: f64) -> bool {
 /// origin. The origin is the bounds' centre when the mesh lies far from the
 /// world origin relative to its own size (survey coordinates), else zero, so
 /// ordinary models keep their authored coordinates.
-pub fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
+pub(crate) fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for &p in points {
         lo = lo.min(p);
@@ -540,7 +540,7 @@ pub fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
 /// detail finer than 1e-4 of its size); else zero, so ordinary models keep
 /// their authored coordinates. Meshes ([`recentre`]) and scenes
 /// ([`crate::Scene::choose_origin`]) use the same rule.
-pub fn far_origin(lo: DVec3, hi: DVec3) -> DVec3 {
+pub(crate) fn far_origin(lo: DVec3, hi: DVec3) -> DVec3 {
     let centre = (lo + hi) * 0.5;
     let diagonal = (hi - lo).length().max(1e-9);
     if centre.abs().max_element() > 1000.0 * diagonal {

@@ -307,7 +307,7 @@ impl Scene {
     }
 
     /// A scene of one file, all its meshes merged into one object.
-    pub fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
+    pub(crate) fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
         let name = file_stem(path);
         let mut scene = Scene {
             name: name.clone(),
@@ -381,7 +381,7 @@ impl Scene {
     /// meshes), with `material_override` replacing all its materials when
     /// given. Lights, cameras and warnings are appended. Returns the index of
     /// the new object, if one was made.
-    pub fn add_asset(
+    pub(crate) fn add_asset(
         &mut self,
         path: &Path,
         name: &str,
@@ -589,7 +589,7 @@ pub fn file_safe_name(object: &str) -> String {
 }
 
 /// The file name without its extensions (`dragon_vrip.ply.gz` → `dragon_vrip`).
-pub fn file_stem(path: &Path) -> String {
+pub(crate) fn file_stem(path: &Path) -> String {
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

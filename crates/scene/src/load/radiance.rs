@@ -25,7 +25,7 @@ use crate::error::{Result, SceneError};
 const MAX_HEADER: usize = 64 * 1024;
 
 /// Reads `path`: `(width, height, linear RGB texels, top row first)`.
-pub fn read_rgbe(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+pub(crate) fn read_rgbe(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     let bytes = crate::budget::read_regular(path)?;
     decode(path, &bytes)
 }

@@ -28,7 +28,7 @@ pub fn read_image(path: &Path, color_space: ColorSpace, referenced_by: &Path) ->
 }
 
 /// Decodes an in-memory PNG or JPEG (glTF buffer views, data URIs).
-pub fn decode_image(
+pub(crate) fn decode_image(
     bytes: &[u8],
     name: &str,
     color_space: ColorSpace,
