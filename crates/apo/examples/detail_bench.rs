@@ -14,16 +14,16 @@
 //! points of the simplified surface against the full mesh's normal found by
 //! the transfer's ray cast.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow_free::Result;
 use ivg_apo::{
-    AngularError, ApoParams, AtlasParams, NormalSource, Surface, Transfer, TransferMethod,
-    TransferParams, angle_deg, build_apo, build_atlas,
+    AngularError, Apo, ApoParams, Atlas, AtlasParams, NormalSource, Surface, Transfer,
+    TransferMethod, TransferParams, angle_deg, build_apo, build_atlas,
 };
 use ivg_scene::shapes::{StatueParams, statue};
-use ivg_scene::simplify::simplify;
+use ivg_scene::simplify::{Simplified, simplify};
 use ivg_scene::{Mesh, SimplifyTarget};
 use rayon::prelude::*;
 
@@ -96,10 +96,10 @@ fn load(args: &Args) -> Result<Mesh> {
             },
         ));
     }
-    let path = args.mesh.clone().unwrap_or_else(|| {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/assets/scans/dragon_vrip.ply.gz")
-    });
+    let path = args
+        .mesh
+        .clone()
+        .unwrap_or_else(|| ivg_testdata::assets_root().join("scans/dragon_vrip.ply.gz"));
     match ivg_scene::load(&path) {
         Ok(scene) => {
             let meshes: Vec<Mesh> = scene.objects.into_iter().map(|o| o.mesh).collect();
@@ -186,12 +186,25 @@ fn main() -> Result<()> {
         transfer.params.max_distance
     );
 
+    let apo = apo(&args, &transfer, &simple, index_s)?;
+    let [atlas, atlas_apo] = atlases(&args, &transfer, &apo, &simple, index_s)?;
+    errors(&args, &full, &simple, extent, &apo, [&atlas, &atlas_apo])?;
+    files(&apo, &atlas)?;
+    println!("peak resident memory: {:.0} MiB", peak_rss_mib());
+    println!(
+        "paper (Pacanowski et al. 2008, Lucy 15M triangles, 2008 hardware): APO 21 MB built in 4-7 min, atlas 45 MB in 5-10 min"
+    );
+    Ok(())
+}
+
+/// Builds the APO and prints its figures (`index_s`: the transfer index's build time).
+fn apo(args: &Args, transfer: &Transfer, simple: &Simplified, index_s: f64) -> Result<Apo> {
     let apo_params = ApoParams {
         max_depth: args.depth,
         split_angle_deg: args.split_deg,
         ..ApoParams::default()
     };
-    let (apo, s) = build_apo(&transfer, &simple.mesh, &apo_params)?;
+    let (apo, s) = build_apo(transfer, &simple.mesh, &apo_params)?;
     println!(
         "APO: depth {} (leaf {:.5}), {} nodes, {} leaves, {:.2} MiB; {} samples ({:.2}% transferred); built in {:.2} s (+ {index_s:.2} s index), of which transfer {:.2} s",
         apo.max_depth,
@@ -205,13 +218,24 @@ fn main() -> Result<()> {
         s.transfer_seconds
     );
     println!("     leaves per depth: {:?}", s.leaves_per_depth);
+    Ok(apo)
+}
 
+/// Builds the atlas from the full mesh and the one from the APO, and
+/// prints their figures.
+fn atlases(
+    args: &Args,
+    transfer: &Transfer,
+    apo: &Apo,
+    simple: &Simplified,
+    index_s: f64,
+) -> Result<[Atlas; 2]> {
     let atlas_params = AtlasParams {
         budget_bytes: args.budget_mib << 20,
         page_size: args.page,
         ..AtlasParams::default()
     };
-    let (atlas, a) = build_atlas(NormalSource::Full(&transfer), &simple.mesh, &atlas_params)?;
+    let (atlas, a) = build_atlas(NormalSource::Full(transfer), &simple.mesh, &atlas_params)?;
     println!(
         "atlas: {} page(s) of {}², {:.1} texels per unit ({:.1} texels per triangle), {:.2} MiB, occupancy {:.1}% (triangles {:.1}%), {} misses; built in {:.2} s (+ {index_s:.2} s index), of which packing {:.2} s",
         a.layers,
@@ -225,15 +249,27 @@ fn main() -> Result<()> {
         a.build_seconds,
         a.pack_seconds
     );
-    let (atlas_apo, b) = build_atlas(NormalSource::Apo(&apo), &simple.mesh, &atlas_params)?;
+    let (atlas_apo, b) = build_atlas(NormalSource::Apo(apo), &simple.mesh, &atlas_params)?;
     println!(
         "atlas baked from the APO: built in {:.2} s, {} texels without an APO leaf",
         b.build_seconds, b.misses
     );
+    Ok([atlas, atlas_apo])
+}
 
+/// Prints the angular errors of the simplified normals, the APO and the two
+/// atlases at `args.points` random points against the full mesh's normal.
+fn errors(
+    args: &Args,
+    full: &Mesh,
+    simple: &Simplified,
+    extent: f32,
+    apo: &Apo,
+    [atlas, atlas_apo]: [&Atlas; 2],
+) -> Result<()> {
     // The reference is always the ray cast (then closest point), whatever
     // method built the structures.
-    let reference = Transfer::new(&full, TransferParams::from_error(simple.error, extent))?;
+    let reference = Transfer::new(full, TransferParams::from_error(simple.error, extent))?;
     let surface = Surface::new(&simple.mesh, false)?;
     let points = surface.random_points(args.points, 0x5eed);
     let rows: Vec<Option<[f32; 4]>> = points
@@ -261,12 +297,17 @@ fn main() -> Result<()> {
     println!("  APO:                           {}", col(1));
     println!("  atlas (from the full mesh):    {}", col(2));
     println!("  atlas (from the APO):          {}", col(3));
+    Ok(())
+}
 
+/// Writes both structures to a temporary folder, reads them back and prints
+/// the sizes, the times and whether they came back equal.
+fn files(apo: &Apo, atlas: &Atlas) -> Result<()> {
     let dir = std::env::temp_dir().join(format!("ivg-apo-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let t = Instant::now();
-    ivg_apo::write_apo(&dir.join("mesh.apo"), &apo)?;
-    ivg_apo::write_atlas(&dir.join("mesh.atlas"), &atlas)?;
+    ivg_apo::write_apo(&dir.join("mesh.apo"), apo)?;
+    ivg_apo::write_atlas(&dir.join("mesh.atlas"), atlas)?;
     let write_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let back = ivg_apo::read_apo(&dir.join("mesh.apo"))?;
@@ -276,12 +317,8 @@ fn main() -> Result<()> {
         mib(std::fs::metadata(dir.join("mesh.apo"))?.len() as usize),
         mib(std::fs::metadata(dir.join("mesh.atlas"))?.len() as usize),
         t.elapsed().as_secs_f64(),
-        back == apo && back_atlas == atlas
+        back == *apo && back_atlas == *atlas
     );
     std::fs::remove_dir_all(&dir)?;
-    println!("peak resident memory: {:.0} MiB", peak_rss_mib());
-    println!(
-        "paper (Pacanowski et al. 2008, Lucy 15M triangles, 2008 hardware): APO 21 MB built in 4-7 min, atlas 45 MB in 5-10 min"
-    );
     Ok(())
 }
