@@ -1,4 +1,4 @@
-//! Memory cases in a child process, shared by the hard-case tests of
+//! Memory cases in a child process, for the hard-case tests of
 //! ivg-scene and ivg-bake.
 //!
 //! A memory case is an `#[ignore]`d test that the parent test runs again in

@@ -1,4 +1,4 @@
-//! Fixtures of the detail structures' tests, shared by ivg-apo's CPU checks
+//! Fixtures of the detail structures' tests, for ivg-apo's CPU checks
 //! and ivg-render's GPU twins (feature `detail`): the procedural statue
 //! ([`ivg_scene::shapes::statue`]), simplified, with the transfer, APO and
 //! atlas built from it.
