@@ -207,8 +207,22 @@ impl Mesh {
     /// warning list). Empty `material_ids` means material 0 throughout; empty
     /// `groups` means one group named after the mesh.
     pub fn finish(mut self, path: &Path) -> Result<(Mesh, Repairs)> {
-        let n = self.positions.len();
         self.check_coordinates(path, "")?;
+        self.check_attributes(path)?;
+        self.fill_materials_and_groups(path)?;
+        self.check_indices(path)?;
+        let mut repairs = Repairs {
+            zero_area_triangles: self.drop_zero_area_triangles(),
+            ..Repairs::default()
+        };
+        self.repair_normals(&mut repairs);
+        Ok((self, repairs))
+    }
+
+    /// Every attribute array present has one entry per vertex; texture
+    /// coordinates are finite.
+    fn check_attributes(&self, path: &Path) -> Result<()> {
+        let n = self.positions.len();
         let check_len = |what: &str, len: usize| {
             if len != n {
                 Err(SceneError::parse(
@@ -239,6 +253,12 @@ impl Mesh {
         if let Some(c) = &self.colors {
             check_len("colours", c.len())?;
         }
+        Ok(())
+    }
+
+    /// Material 0 throughout when `material_ids` is empty (else one id per
+    /// triangle), one group named after the mesh when `groups` is empty.
+    fn fill_materials_and_groups(&mut self, path: &Path) -> Result<()> {
         if self.material_ids.is_empty() {
             self.material_ids = vec![0; self.triangles.len()];
         } else if self.material_ids.len() != self.triangles.len() {
@@ -258,6 +278,12 @@ impl Mesh {
                 triangles: 0..self.triangles.len() as u32,
             });
         }
+        Ok(())
+    }
+
+    /// Every vertex index is in range.
+    fn check_indices(&self, path: &Path) -> Result<()> {
+        let n = self.positions.len();
         for (t, tri) in self.triangles.iter().enumerate() {
             if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
                 return Err(SceneError::parse(
@@ -267,11 +293,13 @@ impl Mesh {
                 ));
             }
         }
+        Ok(())
+    }
 
-        let mut repairs = Repairs {
-            zero_area_triangles: self.drop_zero_area_triangles(),
-            ..Repairs::default()
-        };
+    /// Computes missing normals, normalises the given ones and replaces
+    /// broken ones (zero, infinite, NaN) by face-weighted normals.
+    fn repair_normals(&mut self, repairs: &mut Repairs) {
+        let n = self.positions.len();
         if self.normals.is_empty() {
             self.normals = self.face_weighted_normals();
             repairs.computed_normals = true;
@@ -289,7 +317,6 @@ impl Mesh {
                 }
             }
         }
-        Ok((self, repairs))
     }
 
     /// Removes triangles with repeated indices or zero area, keeping
@@ -399,7 +426,7 @@ impl Mesh {
     /// [`Mesh::finish`], and whoever transforms a mesh calls it again after,
     /// since a `scale` or `fit_height` can overflow what was finite before.
     /// `context` (e.g. "after placement by `object[2]`") ends the message.
-    pub fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
+    pub(crate) fn check_coordinates(&self, path: &Path, context: &str) -> Result<()> {
         let bad = |v: f64| !in_range(v);
         let suffix = if context.is_empty() {
             String::new()
@@ -438,7 +465,7 @@ impl Mesh {
     /// transform, the f32 positions by its linear part only (computed in
     /// f64), so a translation to survey coordinates loses nothing. Normals,
     /// tangents and winding as in [`Mesh::transform`].
-    pub fn transform_f64(&mut self, m: glam::DMat4) {
+    pub(crate) fn transform_f64(&mut self, m: glam::DMat4) {
         self.origin = m.transform_point3(self.origin);
         let linear = glam::DMat3::from_mat4(m);
         let positions: Vec<Vec3> = self
@@ -484,7 +511,7 @@ impl Mesh {
 pub const MAX_COORDINATE: f32 = 1.0e18;
 
 /// Whether `|v| ≤` [`MAX_COORDINATE`] (false for NaN).
-pub fn in_range(v: f64) -> bool {
+pub(crate) fn in_range(v: f64) -> bool {
     v.abs() <= f64::from(MAX_COORDINATE)
 }
 
@@ -492,7 +519,7 @@ pub fn in_range(v: f64) -> bool {
 /// origin. The origin is the bounds' centre when the mesh lies far from the
 /// world origin relative to its own size (survey coordinates), else zero, so
 /// ordinary models keep their authored coordinates.
-pub fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
+pub(crate) fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for &p in points {
         lo = lo.min(p);
@@ -513,7 +540,7 @@ pub fn recentre(points: &[DVec3]) -> (Vec<Vec3>, DVec3) {
 /// detail finer than 1e-4 of its size); else zero, so ordinary models keep
 /// their authored coordinates. Meshes ([`recentre`]) and scenes
 /// ([`crate::Scene::choose_origin`]) use the same rule.
-pub fn far_origin(lo: DVec3, hi: DVec3) -> DVec3 {
+pub(crate) fn far_origin(lo: DVec3, hi: DVec3) -> DVec3 {
     let centre = (lo + hi) * 0.5;
     let diagonal = (hi - lo).length().max(1e-9);
     if centre.abs().max_element() > 1000.0 * diagonal {
