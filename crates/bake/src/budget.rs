@@ -14,6 +14,7 @@
 use std::path::Path;
 
 use ivg_scene::budget;
+use ivg_scene::load::openexr;
 
 use crate::error::{BakeError, Result};
 use crate::grid::GridLayout;
@@ -63,18 +64,11 @@ pub fn check_exr(path: &Path) -> Result<()> {
     if let Some(why) = budget::not_regular(&meta) {
         return Err(file_err(path, why));
     }
-    let headers = exr::meta::MetaData::read_from_file(path, false)
-        .map_err(|e| file_err(path, format!("not a readable EXR file: {e}")))?
-        .headers;
+    let headers = openexr::read_headers(path, |message| file_err(path, message))?;
     let mut total: u128 = 0;
     for (i, h) in headers.iter().enumerate() {
         let size = h.layer_size;
-        let per_pixel: u128 = h
-            .channels
-            .list
-            .iter()
-            .map(|c| c.sample_type.bytes_per_sample() as u128)
-            .sum();
+        let per_pixel = u128::from(openexr::bytes_per_pixel(h));
         total += size.0 as u128 * size.1 as u128 * per_pixel * 2;
         let bytes = u64::try_from(total).unwrap_or(u64::MAX);
         let what = format!(

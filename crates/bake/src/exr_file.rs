@@ -69,6 +69,7 @@ use exr::prelude::{
     SmallVec, Text, f16,
 };
 use glam::{DVec3, Vec3};
+use ivg_scene::load::openexr::{self, FlatLayer};
 
 use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
 use crate::error::{BakeError, Result};
@@ -185,8 +186,7 @@ pub fn write_grid_with_origin(
     if !scene_origin.is_finite() {
         return Err(file_err(path, "the scene origin is not finite"));
     }
-    let l = &grid.layout;
-    let [nx, ny, nz] = l.resolution.map(|r| r as usize);
+    let [nx, ny, nz] = grid.layout.resolution.map(|r| r as usize);
     let n = nx * ny * nz;
     if grid.irradiance.len() != n
         || grid.std_error.len() != n
@@ -197,6 +197,28 @@ pub fn write_grid_with_origin(
         return Err(file_err(path, "grid data does not match its resolution"));
     }
     let mut channels = Vec::with_capacity(FLOATS_PER_VERTEX + 8);
+    push_irradiance_channels(&mut channels, path, grid, precision)?;
+    push_sh_channels(&mut channels, path, grid, precision)?;
+    push_other_channels(&mut channels, path, grid, n)?;
+    let layer = Layer::new(
+        (nx, ny * nz),
+        grid_attributes(grid, precision, scene_origin),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
+    write_atomically(path, |buf| {
+        Image::from_layer(layer).write().to_buffered(buf)
+    })
+}
+
+/// Appends the `I.*` channels at `precision` and the f32 `stderr.*`
+/// channels, direction by direction.
+fn push_irradiance_channels(
+    channels: &mut Vec<AnyChannel<FlatSamples>>,
+    path: &Path,
+    grid: &BakedGrid,
+    precision: Precision,
+) -> Result<()> {
     for d in 0..6 {
         for c in 0..3 {
             for e in 0..3 {
@@ -219,19 +241,41 @@ pub fn write_grid_with_origin(
             FlatSamples::F32(se),
         ));
     }
+    Ok(())
+}
+
+/// Appends the `SH.*` channels at `precision` when the grid has SH data.
+fn push_sh_channels(
+    channels: &mut Vec<AnyChannel<FlatSamples>>,
+    path: &Path,
+    grid: &BakedGrid,
+    precision: Precision,
+) -> Result<()> {
+    if grid.sh.is_empty() {
+        return Ok(());
+    }
     for k in 0..SH_COEFFICIENTS {
         for c in 0..3 {
-            if !grid.sh.is_empty() {
-                let values: Vec<f32> = grid.sh.iter().map(|v| v[k * 3 + c]).collect();
-                channels.push(float_channel(
-                    path,
-                    &sh_channel_name(k, c),
-                    values,
-                    precision,
-                )?);
-            }
+            let values: Vec<f32> = grid.sh.iter().map(|v| v[k * 3 + c]).collect();
+            channels.push(float_channel(
+                path,
+                &sh_channel_name(k, c),
+                values,
+                precision,
+            )?);
         }
     }
+    Ok(())
+}
+
+/// Appends `backface`, `state` and, when some vertex moved, the
+/// `offset.*` channels of a grid of `n` vertices.
+fn push_other_channels(
+    channels: &mut Vec<AnyChannel<FlatSamples>>,
+    path: &Path,
+    grid: &BakedGrid,
+    n: usize,
+) -> Result<()> {
     if grid.backface_ratio.iter().any(|x| !x.is_finite()) {
         return Err(file_err(path, "a back-face ratio is not finite"));
     }
@@ -255,7 +299,12 @@ pub fn write_grid_with_origin(
             channels.push(AnyChannel::new(name, FlatSamples::F32(values)));
         }
     }
+    Ok(())
+}
 
+/// The header attributes of a grid file (module doc).
+fn grid_attributes(grid: &BakedGrid, precision: Precision, scene_origin: DVec3) -> LayerAttributes {
+    let l = &grid.layout;
     let (lo, hi) = bounds(l);
     let mut attrs = LayerAttributes::named("ivg-grid");
     let mut put = |k: &str, v: AttributeValue| {
@@ -304,16 +353,7 @@ pub fn write_grid_with_origin(
     put("ivgFilter", AttributeValue::Text(text(i.filter.name())));
     put("ivgNormalOffset", AttributeValue::F32(i.normal_offset));
     put("ivgSideTolerance", AttributeValue::F32(i.side_tolerance));
-
-    let layer = Layer::new(
-        (nx, ny * nz),
-        attrs,
-        Encoding::SMALL_LOSSLESS,
-        AnyChannels::sort(SmallVec::from_vec(channels)),
-    );
-    write_atomically(path, |buf| {
-        Image::from_layer(layer).write().to_buffered(buf)
-    })
+    attrs
 }
 
 /// World AABB of a layout's vertices (its eight corner vertices suffice).
@@ -372,25 +412,17 @@ fn write_atomically(
     Ok(())
 }
 
-type FlatLayer = Layer<AnyChannels<FlatSamples>>;
-
+/// Checks `path`'s headers against the budget, then decodes its first layer.
 fn read_layer(path: &Path) -> Result<FlatLayer> {
     crate::budget::check_exr(path)?;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| match e {
-            exr::error::Error::Io(source) => BakeError::Io {
-                path: path.to_path_buf(),
-                source,
-            },
-            other => file_err(path, format!("not a readable EXR file: {other}")),
-        })?;
-    Ok(image.layer_data)
+    openexr::read_first_layer(
+        path,
+        |source| BakeError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        |message| file_err(path, message),
+    )
 }
 
 /// Reads a grid file, checking its version, attributes, channels and values.
@@ -399,65 +431,178 @@ pub fn read_grid(path: &Path) -> Result<BakedGrid> {
 }
 
 /// [`read_grid`] and the scene origin the file records (zero when absent).
+/// The checks run in a fixed order (header, then channels), so a file with
+/// several faults always names the same first one.
 pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
     let layer = read_layer(path)?;
-    let attrs = &layer.attributes.other;
-    let get = |k: &str| -> Result<&AttributeValue> {
-        attrs.get(&Text::from(k)).ok_or_else(|| {
+    let attrs = Attributes {
+        path,
+        attrs: &layer.attributes.other,
+    };
+    let header = read_header(&attrs, layer.size)?;
+    let n = header.layout.vertex_count();
+    let channels = Channels::new(path, &layer, n);
+    let (irradiance, std_error) = channels.irradiance_and_error()?;
+    let has_sh = header.bases.iter().any(|b| b.needs_sh());
+    let sh = if has_sh { channels.sh()? } else { Vec::new() };
+    let backface_ratio = channels.floats("backface")?;
+    let state = channels.state()?;
+    let has_offsets = OFFSET_CHANNELS
+        .iter()
+        .any(|c| channels.by_name.contains_key(*c));
+    let relocation = if has_offsets {
+        channels.offsets()?
+    } else {
+        Vec::new()
+    };
+    let interpolation = read_interpolation(&attrs)?;
+    channels.check_no_others(has_sh, has_offsets)?;
+    let grid = BakedGrid {
+        layout: header.layout,
+        samples_per_vertex: header.samples,
+        irradiance,
+        sh,
+        std_error,
+        backface_ratio,
+        state,
+        relocation,
+        interpolation,
+    };
+    Ok((grid, header.scene_origin))
+}
+
+/// What a grid file's header says, checked.
+struct Header {
+    bases: Vec<Basis>,
+    layout: GridLayout,
+    samples: u32,
+    scene_origin: DVec3,
+}
+
+/// Reads and checks the header attributes (module doc) of a layer of
+/// `size` pixels: version and bases, layout, samples, precision, units and
+/// scene origin, in that order.
+fn read_header(attrs: &Attributes, size: exr::math::Vec2<usize>) -> Result<Header> {
+    let bases = read_bases(attrs)?;
+    let layout = read_layout(attrs, size)?;
+    let samples = attrs.i32("ivgSamples")?;
+    if samples < 1 {
+        return Err(attrs.wrong("ivgSamples", "a positive sample count"));
+    }
+    let precision = attrs.text("ivgPrecision")?;
+    if precision != "f16" && precision != "f32" {
+        return Err(attrs.wrong("ivgPrecision", "f16 or f32"));
+    }
+    attrs.text("ivgUnits")?;
+    let scene_origin = read_scene_origin(attrs)?;
+    Ok(Header {
+        bases,
+        layout,
+        samples: samples as u32,
+        scene_origin,
+    })
+}
+
+/// The layer attributes of a grid file, with the loader's messages for
+/// missing and mistyped ones.
+struct Attributes<'a> {
+    path: &'a Path,
+    attrs: &'a HashMap<Text, AttributeValue>,
+}
+
+impl Attributes<'_> {
+    /// A required attribute.
+    fn get(&self, k: &str) -> Result<&AttributeValue> {
+        self.attrs.get(&Text::from(k)).ok_or_else(|| {
             file_err(
-                path,
+                self.path,
                 format!("missing attribute `{k}` (not an ivg grid file?)"),
             )
         })
-    };
-    let wrong = |k: &str, what: &str| file_err(path, format!("attribute `{k}`: expected {what}"));
-    let get_i32 = |k: &str| match get(k)? {
-        AttributeValue::I32(v) => Ok(*v),
-        _ => Err(wrong(k, "an i32")),
-    };
-    let get_f32 = |k: &str| match get(k)? {
-        AttributeValue::F32(v) if v.is_finite() => Ok(*v),
-        _ => Err(wrong(k, "a finite f32")),
-    };
-    let get_v3 = |k: &str| match get(k)? {
-        AttributeValue::FloatVec3((x, y, z)) => {
-            let v = Vec3::new(*x, *y, *z);
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(wrong(k, "finite values"))
-            }
+    }
+
+    /// An optional attribute.
+    fn optional(&self, k: &str) -> Option<&AttributeValue> {
+        self.attrs.get(&Text::from(k))
+    }
+
+    /// The error for attribute `k` that is not `what`.
+    fn wrong(&self, k: &str, what: &str) -> BakeError {
+        file_err(self.path, format!("attribute `{k}`: expected {what}"))
+    }
+
+    /// A required i32.
+    fn i32(&self, k: &str) -> Result<i32> {
+        match self.get(k)? {
+            AttributeValue::I32(v) => Ok(*v),
+            _ => Err(self.wrong(k, "an i32")),
         }
-        _ => Err(wrong(k, "three f32")),
-    };
-    let get_text = |k: &str| match get(k)? {
-        AttributeValue::Text(t) => Ok(untext(t)),
-        _ => Err(wrong(k, "text")),
-    };
-    let version = get_i32("ivgFormatVersion")?;
+    }
+
+    /// A required finite f32.
+    fn f32(&self, k: &str) -> Result<f32> {
+        match self.get(k)? {
+            AttributeValue::F32(v) if v.is_finite() => Ok(*v),
+            _ => Err(self.wrong(k, "a finite f32")),
+        }
+    }
+
+    /// A required vector of three finite f32.
+    fn v3(&self, k: &str) -> Result<Vec3> {
+        match self.get(k)? {
+            AttributeValue::FloatVec3((x, y, z)) => {
+                let v = Vec3::new(*x, *y, *z);
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(self.wrong(k, "finite values"))
+                }
+            }
+            _ => Err(self.wrong(k, "three f32")),
+        }
+    }
+
+    /// A required text (UTF-8 bytes).
+    fn text(&self, k: &str) -> Result<String> {
+        match self.get(k)? {
+            AttributeValue::Text(t) => Ok(untext(t)),
+            _ => Err(self.wrong(k, "text")),
+        }
+    }
+}
+
+/// The format version (refusing one this build does not read) and the
+/// bases the file's data reconstructs (version 1: the paper's only).
+fn read_bases(attrs: &Attributes) -> Result<Vec<Basis>> {
+    let version = attrs.i32("ivgFormatVersion")?;
     if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&version) {
         return Err(file_err(
-            path,
+            attrs.path,
             format!(
                 "grid format version {version}; this build reads versions \
                  {OLDEST_VERSION} to {FORMAT_VERSION}"
             ),
         ));
     }
-    let bases: Vec<Basis> = if version == 1 {
-        vec![Basis::Paper]
-    } else {
-        get_text("ivgBases")?
-            .split(',')
-            .map(|name| {
-                name.trim()
-                    .parse::<Basis>()
-                    .map_err(|e| file_err(path, format!("attribute `ivgBases`: {e}")))
-            })
-            .collect::<Result<_>>()?
-    };
-    let has_sh = bases.iter().any(|b| b.needs_sh());
-    let kind = match get_text("ivgKind")?.as_str() {
+    if version == 1 {
+        return Ok(vec![Basis::Paper]);
+    }
+    attrs
+        .text("ivgBases")?
+        .split(',')
+        .map(|name| {
+            name.trim()
+                .parse::<Basis>()
+                .map_err(|e| file_err(attrs.path, format!("attribute `ivgBases`: {e}")))
+        })
+        .collect()
+}
+
+/// The grid layout, checked against the image `size`, unit basis vectors
+/// and the stored vertex bounds.
+fn read_layout(attrs: &Attributes, size: exr::math::Vec2<usize>) -> Result<GridLayout> {
+    let path = attrs.path;
+    let kind = match attrs.text("ivgKind")?.as_str() {
         "volume" => GridKind::Volume,
         "planar" => GridKind::Planar,
         other => {
@@ -467,43 +612,19 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
             ));
         }
     };
-    let resolution = match get("ivgResolution")? {
-        AttributeValue::IntVec3((x, y, z)) if *x >= 1 && *y >= 1 && *z >= 1 => {
-            [*x as u32, *y as u32, *z as u32]
-        }
-        _ => return Err(wrong("ivgResolution", "three positive i32")),
-    };
-    if kind == GridKind::Planar && resolution[2] != 1 {
-        return Err(file_err(path, "a planar grid must have nz = 1"));
-    }
-    let [nx, ny, nz] = resolution.map(|r| r as usize);
-    let n = nx
-        .checked_mul(ny)
-        .and_then(|v| v.checked_mul(nz))
-        .ok_or_else(|| wrong("ivgResolution", "a grid size that fits in memory"))?;
-    if layer.size.0 != nx || layer.size.1 != ny * nz {
-        return Err(file_err(
-            path,
-            format!(
-                "image is {}×{} but ivgResolution {resolution:?} needs {nx}×{}",
-                layer.size.0,
-                layer.size.1,
-                ny * nz
-            ),
-        ));
-    }
+    let resolution = read_resolution(attrs, kind, size)?;
     let layout = GridLayout {
-        object: get_text("ivgObject")?,
+        object: attrs.text("ivgObject")?,
         kind,
         resolution,
-        origin: get_v3("ivgOrigin")?,
+        origin: attrs.v3("ivgOrigin")?,
         basis: [
-            get_v3("ivgBasisU")?,
-            get_v3("ivgBasisV")?,
-            get_v3("ivgBasisN")?,
+            attrs.v3("ivgBasisU")?,
+            attrs.v3("ivgBasisV")?,
+            attrs.v3("ivgBasisN")?,
         ],
-        extent: get_v3("ivgExtent")?,
-        offset: get_f32("ivgOffset")?,
+        extent: attrs.v3("ivgExtent")?,
+        offset: attrs.f32("ivgOffset")?,
     };
     for (i, b) in layout.basis.iter().enumerate() {
         if (b.length() - 1.0).abs() > 1e-4 {
@@ -513,185 +634,255 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
             ));
         }
     }
-    let (lo, hi) = bounds(&layout);
+    check_bounds(attrs, &layout)?;
+    Ok(layout)
+}
+
+/// `ivgResolution`, checked against the grid kind and the image `size`
+/// (`nx × ny·nz` pixels, a vertex count that fits in memory).
+fn read_resolution(
+    attrs: &Attributes,
+    kind: GridKind,
+    size: exr::math::Vec2<usize>,
+) -> Result<[u32; 3]> {
+    let resolution = match attrs.get("ivgResolution")? {
+        AttributeValue::IntVec3((x, y, z)) if *x >= 1 && *y >= 1 && *z >= 1 => {
+            [*x as u32, *y as u32, *z as u32]
+        }
+        _ => return Err(attrs.wrong("ivgResolution", "three positive i32")),
+    };
+    if kind == GridKind::Planar && resolution[2] != 1 {
+        return Err(file_err(attrs.path, "a planar grid must have nz = 1"));
+    }
+    let [nx, ny, nz] = resolution.map(|r| r as usize);
+    nx.checked_mul(ny)
+        .and_then(|v| v.checked_mul(nz))
+        .ok_or_else(|| attrs.wrong("ivgResolution", "a grid size that fits in memory"))?;
+    if size.0 != nx || size.1 != ny * nz {
+        return Err(file_err(
+            attrs.path,
+            format!(
+                "image is {}×{} but ivgResolution {resolution:?} needs {nx}×{}",
+                size.0,
+                size.1,
+                ny * nz
+            ),
+        ));
+    }
+    Ok(resolution)
+}
+
+/// Refuses `ivgBoundsMin`/`ivgBoundsMax` that disagree with the vertices
+/// `layout` places (relative tolerance 1e-5).
+fn check_bounds(attrs: &Attributes, layout: &GridLayout) -> Result<()> {
+    let (lo, hi) = bounds(layout);
     let tol = 1e-5 * (lo.abs().max(hi.abs()).max_element() + layout.extent.max_element() + 1.0);
     for (k, have) in [("ivgBoundsMin", lo), ("ivgBoundsMax", hi)] {
-        let stored = get_v3(k)?;
+        let stored = attrs.v3(k)?;
         if (stored - have).abs().max_element() > tol {
             return Err(file_err(
-                path,
+                attrs.path,
                 format!("{k} {stored} disagrees with the vertices the layout places ({have})"),
             ));
         }
     }
-    let samples = get_i32("ivgSamples")?;
-    if samples < 1 {
-        return Err(wrong("ivgSamples", "a positive sample count"));
-    }
-    let precision = get_text("ivgPrecision")?;
-    if precision != "f16" && precision != "f32" {
-        return Err(wrong("ivgPrecision", "f16 or f32"));
-    }
-    get_text("ivgUnits")?;
+    Ok(())
+}
+
+/// The optional f64 scene origin (zero where absent).
+fn read_scene_origin(attrs: &Attributes) -> Result<DVec3> {
     let mut scene_origin = DVec3::ZERO;
     for (i, k) in SCENE_ORIGIN.into_iter().enumerate() {
-        match attrs.get(&Text::from(k)) {
+        match attrs.optional(k) {
             None => {}
             Some(AttributeValue::F64(v)) if v.is_finite() => scene_origin[i] = *v,
-            Some(_) => return Err(wrong(k, "a finite f64")),
+            Some(_) => return Err(attrs.wrong(k, "a finite f64")),
         }
     }
+    Ok(scene_origin)
+}
 
-    let by_name: HashMap<String, &FlatSamples> = layer
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), &c.sample_data))
-        .collect();
-    let channel = |name: &str| -> Result<&FlatSamples> {
-        let s = by_name
+/// A grid file's channels by name, each expected to hold `n` samples.
+struct Channels<'a> {
+    path: &'a Path,
+    by_name: HashMap<String, &'a FlatSamples>,
+    n: usize,
+}
+
+impl<'a> Channels<'a> {
+    fn new(path: &'a Path, layer: &'a FlatLayer, n: usize) -> Self {
+        let by_name = layer
+            .channel_data
+            .list
+            .iter()
+            .map(|c| (c.name.to_string(), &c.sample_data))
+            .collect();
+        Channels { path, by_name, n }
+    }
+
+    /// The samples of a required channel, checking their count.
+    fn channel(&self, name: &str) -> Result<&'a FlatSamples> {
+        let s = self
+            .by_name
             .get(name)
-            .ok_or_else(|| file_err(path, format!("missing channel `{name}`")))?;
-        if s.len() != n {
+            .ok_or_else(|| file_err(self.path, format!("missing channel `{name}`")))?;
+        if s.len() != self.n {
             return Err(file_err(
-                path,
-                format!("channel `{name}` has {} samples, expected {n}", s.len()),
+                self.path,
+                format!(
+                    "channel `{name}` has {} samples, expected {}",
+                    s.len(),
+                    self.n
+                ),
             ));
         }
         Ok(s)
-    };
-    let floats = |name: &str| -> Result<Vec<f32>> {
-        let values: Vec<f32> = match channel(name)? {
+    }
+
+    /// A required float channel (f16 or f32) as finite f32 values.
+    fn floats(&self, name: &str) -> Result<Vec<f32>> {
+        let values: Vec<f32> = match self.channel(name)? {
             FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
             FlatSamples::F32(v) => v.clone(),
             FlatSamples::U32(_) => {
-                return Err(file_err(path, format!("channel `{name}`: expected floats")));
+                return Err(file_err(
+                    self.path,
+                    format!("channel `{name}`: expected floats"),
+                ));
             }
         };
         if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
             return Err(file_err(
-                path,
+                self.path,
                 format!("channel `{name}`: vertex {bad} is not finite"),
             ));
         }
         Ok(values)
-    };
-    let mut irradiance = vec![[0.0f32; FLOATS_PER_VERTEX]; n];
-    let mut std_error = vec![[0.0f32; 6]; n];
-    for d in 0..6 {
-        for c in 0..3 {
-            for e in 0..3 {
-                let f = irradiance_index(d, c, e);
-                for (v, x) in floats(&channel_name(d, c, e))?.into_iter().enumerate() {
-                    irradiance[v][f] = x;
+    }
+
+    /// The `I.*` and `stderr.*` channels as per-vertex arrays, read
+    /// direction by direction.
+    #[allow(clippy::type_complexity)]
+    fn irradiance_and_error(&self) -> Result<(Vec<[f32; FLOATS_PER_VERTEX]>, Vec<[f32; 6]>)> {
+        let mut irradiance = vec![[0.0f32; FLOATS_PER_VERTEX]; self.n];
+        let mut std_error = vec![[0.0f32; 6]; self.n];
+        for d in 0..6 {
+            for c in 0..3 {
+                for e in 0..3 {
+                    let f = irradiance_index(d, c, e);
+                    for (v, x) in self.floats(&channel_name(d, c, e))?.into_iter().enumerate() {
+                        irradiance[v][f] = x;
+                    }
                 }
             }
+            for (v, x) in self
+                .floats(&format!("stderr.{}", DIRECTION_NAMES[d]))?
+                .into_iter()
+                .enumerate()
+            {
+                std_error[v][d] = x;
+            }
         }
-        for (v, x) in floats(&format!("stderr.{}", DIRECTION_NAMES[d]))?
-            .into_iter()
-            .enumerate()
-        {
-            std_error[v][d] = x;
-        }
+        Ok((irradiance, std_error))
     }
-    let mut sh = Vec::new();
-    if has_sh {
-        sh = vec![[0.0f32; SH_FLOATS]; n];
+
+    /// The `SH.*` channels as per-vertex arrays.
+    fn sh(&self) -> Result<Vec<[f32; SH_FLOATS]>> {
+        let mut sh = vec![[0.0f32; SH_FLOATS]; self.n];
         for k in 0..SH_COEFFICIENTS {
             for c in 0..3 {
-                for (v, x) in floats(&sh_channel_name(k, c))?.into_iter().enumerate() {
+                for (v, x) in self.floats(&sh_channel_name(k, c))?.into_iter().enumerate() {
                     sh[v][k * 3 + c] = x;
                 }
             }
         }
+        Ok(sh)
     }
-    let backface_ratio = floats("backface")?;
-    let state = match channel("state")? {
-        FlatSamples::U32(v) => v
-            .iter()
-            .enumerate()
-            .map(|(i, &c)| {
-                VertexState::from_code(c).ok_or_else(|| {
-                    file_err(
-                        path,
-                        format!("channel `state`: vertex {i} has code {c}, expected 0, 1 or 2"),
-                    )
+
+    /// The `state` channel (u32 codes 0, 1, 2).
+    fn state(&self) -> Result<Vec<VertexState>> {
+        match self.channel("state")? {
+            FlatSamples::U32(v) => v
+                .iter()
+                .enumerate()
+                .map(|(i, &c)| {
+                    VertexState::from_code(c).ok_or_else(|| {
+                        file_err(
+                            self.path,
+                            format!("channel `state`: vertex {i} has code {c}, expected 0, 1 or 2"),
+                        )
+                    })
                 })
-            })
-            .collect::<Result<Vec<_>>>()?,
-        _ => return Err(file_err(path, "channel `state`: expected u32")),
-    };
-    let has_offsets = OFFSET_CHANNELS.iter().any(|c| by_name.contains_key(*c));
-    let mut relocation = Vec::new();
-    if has_offsets {
-        relocation = vec![Vec3::ZERO; n];
+                .collect(),
+            _ => Err(file_err(self.path, "channel `state`: expected u32")),
+        }
+    }
+
+    /// The `offset.*` channels as per-vertex virtual offsets.
+    fn offsets(&self) -> Result<Vec<Vec3>> {
+        let mut relocation = vec![Vec3::ZERO; self.n];
         for (a, name) in OFFSET_CHANNELS.into_iter().enumerate() {
-            for (v, x) in floats(name)?.into_iter().enumerate() {
+            for (v, x) in self.floats(name)?.into_iter().enumerate() {
                 relocation[v][a] = x;
             }
         }
+        Ok(relocation)
     }
-    let interpolation = read_interpolation(path, attrs)?;
-    let extra: Vec<&String> = by_name
-        .keys()
-        .filter(|k| {
-            !(k.starts_with("I.")
-                || k.starts_with("stderr.")
-                || (has_sh && k.starts_with("SH."))
-                || (has_offsets && k.starts_with("offset."))
-                || *k == "backface"
-                || *k == "state")
-        })
-        .collect();
-    if let Some(k) = extra.first() {
-        return Err(file_err(path, format!("unexpected channel `{k}`")));
+
+    /// Refuses channels the module doc does not list, and a channel count
+    /// other than the one the optional SH and offset channels make.
+    fn check_no_others(&self, has_sh: bool, has_offsets: bool) -> Result<()> {
+        let extra: Vec<&String> = self
+            .by_name
+            .keys()
+            .filter(|k| {
+                !(k.starts_with("I.")
+                    || k.starts_with("stderr.")
+                    || (has_sh && k.starts_with("SH."))
+                    || (has_offsets && k.starts_with("offset."))
+                    || *k == "backface"
+                    || *k == "state")
+            })
+            .collect();
+        if let Some(k) = extra.first() {
+            return Err(file_err(self.path, format!("unexpected channel `{k}`")));
+        }
+        let expected = FLOATS_PER_VERTEX
+            + 8
+            + if has_sh { SH_FLOATS } else { 0 }
+            + if has_offsets { 3 } else { 0 };
+        if self.by_name.len() != expected {
+            return Err(file_err(
+                self.path,
+                format!("{} channels, expected {expected}", self.by_name.len()),
+            ));
+        }
+        Ok(())
     }
-    let expected = FLOATS_PER_VERTEX
-        + 8
-        + if has_sh { SH_FLOATS } else { 0 }
-        + if has_offsets { 3 } else { 0 };
-    if by_name.len() != expected {
-        return Err(file_err(
-            path,
-            format!("{} channels, expected {expected}", by_name.len()),
-        ));
-    }
-    let grid = BakedGrid {
-        layout,
-        samples_per_vertex: samples as u32,
-        irradiance,
-        sh,
-        std_error,
-        backface_ratio,
-        state,
-        relocation,
-        interpolation,
-    };
-    Ok((grid, scene_origin))
 }
 
 /// The optional interpolation attributes (module doc); absent ones take
 /// [`Interpolation::DEFAULT`]'s values.
-fn read_interpolation(path: &Path, attrs: &HashMap<Text, AttributeValue>) -> Result<Interpolation> {
-    let wrong = |k: &str, what: &str| file_err(path, format!("attribute `{k}`: expected {what}"));
+fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
+    let path = attrs.path;
     let mut out = Interpolation::DEFAULT;
-    match attrs.get(&Text::from("ivgFilter")) {
+    match attrs.optional("ivgFilter") {
         None => {}
         Some(AttributeValue::Text(t)) => {
             out.filter = untext(t)
                 .parse::<Filter>()
                 .map_err(|e| file_err(path, format!("attribute `ivgFilter`: {e}")))?;
         }
-        Some(_) => return Err(wrong("ivgFilter", "text")),
+        Some(_) => return Err(attrs.wrong("ivgFilter", "text")),
     }
     for (k, field) in [
         ("ivgNormalOffset", &mut out.normal_offset),
         ("ivgSideTolerance", &mut out.side_tolerance),
     ] {
-        match attrs.get(&Text::from(k)) {
+        match attrs.optional(k) {
             None => {}
             Some(AttributeValue::F32(v)) => *field = *v,
-            Some(_) => return Err(wrong(k, "an f32")),
+            Some(_) => return Err(attrs.wrong(k, "an f32")),
         }
     }
     out.validate()
@@ -744,20 +935,13 @@ pub fn write_image(path: &Path, image: &RgbImage) -> Result<()> {
 pub fn read_image(path: &Path) -> Result<RgbImage> {
     let layer = read_layer(path)?;
     let (w, h) = (layer.size.0, layer.size.1);
-    let get = |name: &str| -> Result<Vec<f32>> {
-        layer
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name.to_string() == name)
-            .map(|c| c.sample_data.values_as_f32().collect())
-            .ok_or_else(|| file_err(path, format!("missing channel `{name}`")))
-    };
-    let (r, g, b) = (get("R")?, get("G")?, get("B")?);
+    let pixels = openexr::rgb_texels(&layer, |name| {
+        file_err(path, format!("missing channel `{name}`"))
+    })?;
     Ok(RgbImage {
         width: w as u32,
         height: h as u32,
-        pixels: (0..w * h).map(|i| [r[i], g[i], b[i]]).collect(),
+        pixels,
     })
 }
 

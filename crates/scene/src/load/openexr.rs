@@ -3,6 +3,11 @@
 //! sample type; a missing `G`/`B` is an error, `A` and others are ignored).
 //! The data windows the headers declare are checked against the memory
 //! budget ([`crate::budget`]) before any pixel is decoded.
+//!
+//! The one home of ivg's OpenEXR reading: [`read_first_layer`],
+//! [`read_headers`], [`bytes_per_pixel`] and [`rgb_texels`] also serve
+//! `ivg-bake`'s grid files and reference images, each caller keeping its own
+//! error type and budget rule.
 
 use std::path::Path;
 
@@ -13,6 +18,36 @@ use crate::error::{Result, SceneError};
 /// Reads `path`: `(width, height, linear RGB texels, top row first)`.
 pub fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     check_budget(path)?;
+    let layer = read_first_layer(
+        path,
+        |source| SceneError::io(path, source),
+        |message| SceneError::invalid(path, message),
+    )?;
+    let (w, h) = (layer.size.0, layer.size.1);
+    let texels = rgb_texels(&layer, |name| {
+        SceneError::parse(path, format!("channel `{name}`"), "missing")
+    })?;
+    let (width, height) = (
+        u32::try_from(w).map_err(|_| SceneError::invalid(path, "wider than 2³² pixels"))?,
+        u32::try_from(h).map_err(|_| SceneError::invalid(path, "taller than 2³² pixels"))?,
+    );
+    Ok((width, height, texels))
+}
+
+/// One decoded OpenEXR layer: every channel as flat samples, every attribute.
+pub type FlatLayer = Layer<AnyChannels<FlatSamples>>;
+
+/// Decodes the first valid layer of `path` at its largest resolution level,
+/// with all its channels and attributes: the one way ivg reads OpenEXR
+/// (environment maps here, grid files and reference images in `ivg-bake`).
+/// The caller checks the headers against the budget first ([`read_headers`]).
+/// Errors: `io` gets the operating system's reason, `invalid` the message
+/// `not a readable EXR file: …`.
+pub fn read_first_layer<E>(
+    path: &Path,
+    io: impl FnOnce(std::io::Error) -> E,
+    invalid: impl FnOnce(String) -> E,
+) -> std::result::Result<FlatLayer, E> {
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -21,46 +56,59 @@ pub fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
         .all_attributes()
         .from_file(path)
         .map_err(|e| match e {
-            exr::error::Error::Io(source) => SceneError::io(path, source),
-            other => SceneError::invalid(path, format!("not a readable EXR file: {other}")),
+            exr::error::Error::Io(source) => io(source),
+            other => invalid(format!("not a readable EXR file: {other}")),
         })?;
-    let layer = image.layer_data;
-    let (w, h) = (layer.size.0, layer.size.1);
-    let channel = |name: &str| -> Result<Vec<f32>> {
+    Ok(image.layer_data)
+}
+
+/// The layer headers of `path`, read without decoding any pixel (for the
+/// budget checks); `invalid` gets the message `not a readable EXR file: …`.
+pub fn read_headers<E>(
+    path: &Path,
+    invalid: impl FnOnce(String) -> E,
+) -> std::result::Result<exr::meta::Headers, E> {
+    Ok(exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| invalid(format!("not a readable EXR file: {e}")))?
+        .headers)
+}
+
+/// Bytes one pixel of `header`'s channels occupies: `Σ_channels bytes per sample`.
+pub fn bytes_per_pixel(header: &exr::meta::header::Header) -> u64 {
+    header
+        .channels
+        .list
+        .iter()
+        .map(|c| c.sample_type.bytes_per_sample() as u64)
+        .sum()
+}
+
+/// The channels `R`, `G`, `B` of `layer` as interleaved RGB texels, row-major
+/// (any sample type, as f32); `missing` names the first channel absent.
+pub fn rgb_texels<E>(
+    layer: &FlatLayer,
+    missing: impl Fn(&str) -> E,
+) -> std::result::Result<Vec<[f32; 3]>, E> {
+    let channel = |name: &str| {
         layer
             .channel_data
             .list
             .iter()
             .find(|c| c.name.to_string() == name)
-            .map(|c| c.sample_data.values_as_f32().collect())
-            .ok_or_else(|| SceneError::parse(path, format!("channel `{name}`"), "missing"))
+            .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
+            .ok_or_else(|| missing(name))
     };
     let (r, g, b) = (channel("R")?, channel("G")?, channel("B")?);
-    let (width, height) = (
-        u32::try_from(w).map_err(|_| SceneError::invalid(path, "wider than 2³² pixels"))?,
-        u32::try_from(h).map_err(|_| SceneError::invalid(path, "taller than 2³² pixels"))?,
-    );
-    Ok((
-        width,
-        height,
-        (0..w * h).map(|i| [r[i], g[i], b[i]]).collect(),
-    ))
+    let n = layer.size.0 * layer.size.1;
+    Ok((0..n).map(|i| [r[i], g[i], b[i]]).collect())
 }
 
 fn check_budget(path: &Path) -> Result<()> {
     let (_, _) = crate::budget::open_regular(path)?;
-    let headers = exr::meta::MetaData::read_from_file(path, false)
-        .map_err(|e| SceneError::invalid(path, format!("not a readable EXR file: {e}")))?
-        .headers;
+    let headers = read_headers(path, |message| SceneError::invalid(path, message))?;
     for (i, h) in headers.iter().enumerate() {
         let (w, ht) = (h.layer_size.0 as u64, h.layer_size.1 as u64);
-        let per_pixel: u64 = h
-            .channels
-            .list
-            .iter()
-            .map(|c| c.sample_type.bytes_per_sample() as u64)
-            .sum::<u64>()
-            + 12;
+        let per_pixel: u64 = bytes_per_pixel(h) + 12;
         crate::budget::check(
             path,
             &format!("layer {i}"),
