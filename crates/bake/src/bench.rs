@@ -365,10 +365,24 @@ pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Re
     })
 }
 
+/// Mrays per second of a rate.
+fn mrays(r: &Rate) -> f64 {
+    r.per_second() / 1e6
+}
+
 impl std::fmt::Display for BakeBench {
     /// The table `ivg bench bake` prints.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mrays = |r: &Rate| r.per_second() / 1e6;
+        self.fmt_rays(f)?;
+        self.fmt_scaling(f)?;
+        self.fmt_stages(f)?;
+        self.fmt_bvh(f)
+    }
+}
+
+impl BakeBench {
+    /// The table's head: scene, first-segment queries and the whole baker.
+    fn fmt_rays(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let raw = self.queries.raw.per_second().max(f64::MIN_POSITIVE);
         writeln!(
             f,
@@ -416,6 +430,11 @@ impl std::fmt::Display for BakeBench {
             b.shadow_rays as f64 / b.paths.max(1) as f64,
             b.seconds
         )?;
+        Ok(())
+    }
+
+    /// The baker's rate at each thread count.
+    fn fmt_scaling(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "thread scaling (baker):")?;
         for r in &self.scaling {
             let eff = self
@@ -429,6 +448,12 @@ impl std::fmt::Display for BakeBench {
                 r.seconds
             )?;
         }
+        Ok(())
+    }
+
+    /// Thread-seconds per stage, as timed and less the timer's own work.
+    fn fmt_stages(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let b = &self.baker;
         let st = &self.stages;
         let sum = st.total().max(f64::MIN_POSITIVE);
         let busy = self.profiled.seconds * self.profiled.threads as f64;
@@ -472,6 +497,11 @@ impl std::fmt::Display for BakeBench {
             st.total(),
             100.0 * st.total() / busy.max(f64::MIN_POSITIVE)
         )?;
+        Ok(())
+    }
+
+    /// Closest-hit rate of each BVH build quality measured.
+    fn fmt_bvh(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         if !self.bvh.is_empty() {
             writeln!(f, "BVH build quality (closest hit on the same rays):")?;
         }

@@ -367,187 +367,11 @@ impl EffectPlan {
     /// most `max_bounces` scattering events; no ray is traced.
     pub fn new(scene: &Scene, environment: Vec3, max_bounces: u32) -> EffectPlan {
         let mut entries = Vec::new();
-        let mut push = |effect, group, label: String, status, why: String| {
-            entries.push(PlanEntry {
-                effect,
-                group,
-                label,
-                status,
-                why,
-            })
-        };
-        for (i, l) in scene.lights.iter().enumerate() {
-            let on = l.intensity > 0.0 && l.color.max_element() > 0.0;
-            let (status, why) = match (on, max_bounces) {
-                (false, _) => (Status::Off, "zero intensity".to_string()),
-                (true, 0) => (
-                    Status::Off,
-                    "max_bounces = 0: only direct light, drawn by the renderer".to_string(),
-                ),
-                (true, _) => (
-                    Status::Simulated,
-                    "present: next-event estimation at every bounce".to_string(),
-                ),
-            };
-            push(
-                Effect::Light(i),
-                "light",
-                format!("{} `{}`", kind_name(&l.kind), l.name),
-                status,
-                why,
-            );
-        }
-        for kind in ["point", "spot", "directional"] {
-            if !scene.lights.iter().any(|l| kind_name(&l.kind) == kind) {
-                push(
-                    Effect::MissingKind(kind),
-                    "light",
-                    format!("{kind} lights"),
-                    Status::Absent,
-                    "none in the scene".into(),
-                );
-            }
-        }
-        let emissive = emissive_triangle_count(scene);
-        let (status, why) = if emissive > 0 {
-            (
-                Status::Simulated,
-                format!("{emissive} triangles, power-sampled with MIS"),
-            )
-        } else {
-            (
-                Status::Absent,
-                "no emissive material: no area-light sampling".into(),
-            )
-        };
-        push(
-            Effect::Emissive,
-            "light",
-            "emissive triangles".into(),
-            status,
-            why,
-        );
-        let map = scene.bake.environment_map.as_ref().map(|m| {
-            format!(
-                "map {} ({}×{}, rotation {}°, intensity {}), importance-sampled",
-                m.source.display(),
-                m.width,
-                m.height,
-                m.rotation_deg,
-                m.intensity
-            )
-        });
-        let uniform = (environment.max_element() > 0.0).then(|| {
-            format!(
-                "uniform {:.4} {:.4} {:.4}",
-                environment.x, environment.y, environment.z
-            )
-        });
-        let parts: Vec<String> = [uniform, map].into_iter().flatten().collect();
-        let (status, why) = if parts.is_empty() {
-            (Status::Off, "environment radiance 0 and no map".into())
-        } else {
-            (Status::Simulated, parts.join(" + "))
-        };
-        push(
-            Effect::Environment,
-            "light",
-            "environment".into(),
-            status,
-            why,
-        );
-        let (status, why) = if max_bounces > 0 {
-            (
-                Status::Simulated,
-                "Russian roulette ends most paths sooner".to_string(),
-            )
-        } else {
-            (Status::Off, "max_bounces = 0".to_string())
-        };
-        push(
-            Effect::Bounces,
-            "depth",
-            format!("bounces 1–{max_bounces}"),
-            status,
-            why,
-        );
-        let grids = |planar: bool| -> Vec<&str> {
-            scene
-                .objects
-                .iter()
-                .filter(|o| {
-                    matches!(o.grid, Some(GridSpec::Planar { .. })) == planar && o.grid.is_some()
-                })
-                .map(|o| o.name.as_str())
-                .collect()
-        };
-        for (effect, planar, label) in [
-            (Effect::VolumeGrids, false, "3D grids"),
-            (Effect::PlanarGrids, true, "2D grids"),
-        ] {
-            let names = grids(planar);
-            let (status, why) = if names.is_empty() {
-                (Status::Absent, "no object asks for one".to_string())
-            } else {
-                (Status::Simulated, names.join(", "))
-            };
-            push(
-                effect,
-                "grids",
-                format!("{label} ({})", names.len()),
-                status,
-                why,
-            );
-        }
-        let has = |yes: bool, present: &str, absent: &str| {
-            if yes {
-                (Status::Simulated, present.to_string())
-            } else {
-                (Status::Absent, absent.to_string())
-            }
-        };
-        let any_grid = scene.objects.iter().any(|o| o.grid.is_some());
-        let normal_maps = scene.materials.iter().any(|m| m.normal_map.is_some());
-        let apo = scene.objects.iter().any(|o| o.detail.apo);
-        let atlas = scene.objects.iter().any(|o| o.detail.atlas);
-        let passes = [
-            (
-                Effect::ShadowPass,
-                "shadow pass",
-                has(
-                    !scene.lights.is_empty(),
-                    "punctual lights",
-                    "no punctual light",
-                ),
-            ),
-            (
-                Effect::GridLookup,
-                "grid lookup",
-                has(any_grid, "objects with grids", "no grid"),
-            ),
-            (
-                Effect::NormalMaps,
-                "normal-map variant",
-                has(
-                    normal_maps,
-                    "materials with normal or bump maps",
-                    "no normal map",
-                ),
-            ),
-            (
-                Effect::ApoDetail,
-                "APO detail",
-                has(apo, "objects ask for it", "no object asks for it"),
-            ),
-            (
-                Effect::AtlasDetail,
-                "atlas detail",
-                has(atlas, "objects ask for it", "no object asks for it"),
-            ),
-        ];
-        for (effect, label, (status, why)) in passes {
-            push(effect, "render", label.into(), status, why);
-        }
+        light_entries(&mut entries, scene, max_bounces);
+        environment_entry(&mut entries, scene, environment);
+        depth_entry(&mut entries, max_bounces);
+        grid_entries(&mut entries, scene);
+        render_entries(&mut entries, scene);
         EffectPlan { entries }
     }
 
@@ -578,6 +402,223 @@ impl EffectPlan {
     pub fn simulated(&self, effect: Effect) -> bool {
         self.entry(effect).is_some_and(|e| e.status.simulated())
     }
+}
+
+/// The plan's light entries: each punctual light, each absent kind, the
+/// emissive triangles.
+fn light_entries(entries: &mut Vec<PlanEntry>, scene: &Scene, max_bounces: u32) {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let on = l.intensity > 0.0 && l.color.max_element() > 0.0;
+        let (status, why) = match (on, max_bounces) {
+            (false, _) => (Status::Off, "zero intensity".to_string()),
+            (true, 0) => (
+                Status::Off,
+                "max_bounces = 0: only direct light, drawn by the renderer".to_string(),
+            ),
+            (true, _) => (
+                Status::Simulated,
+                "present: next-event estimation at every bounce".to_string(),
+            ),
+        };
+        push(
+            entries,
+            Effect::Light(i),
+            "light",
+            format!("{} `{}`", kind_name(&l.kind), l.name),
+            status,
+            why,
+        );
+    }
+    for kind in ["point", "spot", "directional"] {
+        if !scene.lights.iter().any(|l| kind_name(&l.kind) == kind) {
+            push(
+                entries,
+                Effect::MissingKind(kind),
+                "light",
+                format!("{kind} lights"),
+                Status::Absent,
+                "none in the scene".into(),
+            );
+        }
+    }
+    let emissive = emissive_triangle_count(scene);
+    let (status, why) = if emissive > 0 {
+        (
+            Status::Simulated,
+            format!("{emissive} triangles, power-sampled with MIS"),
+        )
+    } else {
+        (
+            Status::Absent,
+            "no emissive material: no area-light sampling".into(),
+        )
+    };
+    push(
+        entries,
+        Effect::Emissive,
+        "light",
+        "emissive triangles".into(),
+        status,
+        why,
+    );
+}
+
+/// The plan's environment entry: the uniform radiance and the map.
+fn environment_entry(entries: &mut Vec<PlanEntry>, scene: &Scene, environment: Vec3) {
+    let map = scene.bake.environment_map.as_ref().map(|m| {
+        format!(
+            "map {} ({}×{}, rotation {}°, intensity {}), importance-sampled",
+            m.source.display(),
+            m.width,
+            m.height,
+            m.rotation_deg,
+            m.intensity
+        )
+    });
+    let uniform = (environment.max_element() > 0.0).then(|| {
+        format!(
+            "uniform {:.4} {:.4} {:.4}",
+            environment.x, environment.y, environment.z
+        )
+    });
+    let parts: Vec<String> = [uniform, map].into_iter().flatten().collect();
+    let (status, why) = if parts.is_empty() {
+        (Status::Off, "environment radiance 0 and no map".into())
+    } else {
+        (Status::Simulated, parts.join(" + "))
+    };
+    push(
+        entries,
+        Effect::Environment,
+        "light",
+        "environment".into(),
+        status,
+        why,
+    );
+}
+
+/// The plan's depth entry.
+fn depth_entry(entries: &mut Vec<PlanEntry>, max_bounces: u32) {
+    let (status, why) = if max_bounces > 0 {
+        (
+            Status::Simulated,
+            "Russian roulette ends most paths sooner".to_string(),
+        )
+    } else {
+        (Status::Off, "max_bounces = 0".to_string())
+    };
+    push(
+        entries,
+        Effect::Bounces,
+        "depth",
+        format!("bounces 1–{max_bounces}"),
+        status,
+        why,
+    );
+}
+
+/// The plan's grid entries: 3D and 2D grids and the objects asking for them.
+fn grid_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
+    let grids = |planar: bool| -> Vec<&str> {
+        scene
+            .objects
+            .iter()
+            .filter(|o| {
+                matches!(o.grid, Some(GridSpec::Planar { .. })) == planar && o.grid.is_some()
+            })
+            .map(|o| o.name.as_str())
+            .collect()
+    };
+    for (effect, planar, label) in [
+        (Effect::VolumeGrids, false, "3D grids"),
+        (Effect::PlanarGrids, true, "2D grids"),
+    ] {
+        let names = grids(planar);
+        let (status, why) = if names.is_empty() {
+            (Status::Absent, "no object asks for one".to_string())
+        } else {
+            (Status::Simulated, names.join(", "))
+        };
+        push(
+            entries,
+            effect,
+            "grids",
+            format!("{label} ({})", names.len()),
+            status,
+            why,
+        );
+    }
+}
+
+/// The plan's renderer-pass entries.
+fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
+    let has = |yes: bool, present: &str, absent: &str| {
+        if yes {
+            (Status::Simulated, present.to_string())
+        } else {
+            (Status::Absent, absent.to_string())
+        }
+    };
+    let any_grid = scene.objects.iter().any(|o| o.grid.is_some());
+    let normal_maps = scene.materials.iter().any(|m| m.normal_map.is_some());
+    let apo = scene.objects.iter().any(|o| o.detail.apo);
+    let atlas = scene.objects.iter().any(|o| o.detail.atlas);
+    let passes = [
+        (
+            Effect::ShadowPass,
+            "shadow pass",
+            has(
+                !scene.lights.is_empty(),
+                "punctual lights",
+                "no punctual light",
+            ),
+        ),
+        (
+            Effect::GridLookup,
+            "grid lookup",
+            has(any_grid, "objects with grids", "no grid"),
+        ),
+        (
+            Effect::NormalMaps,
+            "normal-map variant",
+            has(
+                normal_maps,
+                "materials with normal or bump maps",
+                "no normal map",
+            ),
+        ),
+        (
+            Effect::ApoDetail,
+            "APO detail",
+            has(apo, "objects ask for it", "no object asks for it"),
+        ),
+        (
+            Effect::AtlasDetail,
+            "atlas detail",
+            has(atlas, "objects ask for it", "no object asks for it"),
+        ),
+    ];
+    for (effect, label, (status, why)) in passes {
+        push(entries, effect, "render", label.into(), status, why);
+    }
+}
+
+/// Appends one plan entry.
+fn push(
+    entries: &mut Vec<PlanEntry>,
+    effect: Effect,
+    group: &'static str,
+    label: String,
+    status: Status,
+    why: String,
+) {
+    entries.push(PlanEntry {
+        effect,
+        group,
+        label,
+        status,
+        why,
+    });
 }
 
 impl std::fmt::Display for EffectPlan {

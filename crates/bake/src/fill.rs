@@ -57,40 +57,7 @@ pub fn fill_invalid<const N: usize>(
     loop {
         let mut updates = Vec::new();
         for &v in &pending {
-            let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
-            let mut sum = [0.0f64; N];
-            let mut n = 0u32;
-            let mut visit = |w: usize| {
-                if state[w] != VertexState::Unassigned {
-                    for (s, x) in sum.iter_mut().zip(&values[w]) {
-                        *s += f64::from(*x);
-                    }
-                    n += 1;
-                }
-            };
-            if i > 0 {
-                visit(v - 1);
-            }
-            if i + 1 < nx {
-                visit(v + 1);
-            }
-            if j > 0 {
-                visit(v - nx);
-            }
-            if j + 1 < ny {
-                visit(v + nx);
-            }
-            if k > 0 {
-                visit(v - nx * ny);
-            }
-            if k + 1 < nz {
-                visit(v + nx * ny);
-            }
-            if n > 0 {
-                let mut out = [0.0f32; N];
-                for (o, s) in out.iter_mut().zip(&sum) {
-                    *o = (*s / f64::from(n)) as f32;
-                }
+            if let Some(out) = neighbour_mean([nx, ny, nz], v, &state, values) {
                 updates.push((v, out));
             }
         }
@@ -107,6 +74,54 @@ pub fn fill_invalid<const N: usize>(
     }
     counts.unassigned = pending.len();
     (state, counts)
+}
+
+/// The mean (in f64, neighbours in the order −i, +i, −j, +j, −k, +k) of the
+/// values of vertex `v`'s axis neighbours that are not unassigned; `None`
+/// when it has none.
+fn neighbour_mean<const N: usize>(
+    [nx, ny, nz]: [usize; 3],
+    v: usize,
+    state: &[VertexState],
+    values: &[[f32; N]],
+) -> Option<[f32; N]> {
+    let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+    let mut sum = [0.0f64; N];
+    let mut n = 0u32;
+    let mut visit = |w: usize| {
+        if state[w] != VertexState::Unassigned {
+            for (s, x) in sum.iter_mut().zip(&values[w]) {
+                *s += f64::from(*x);
+            }
+            n += 1;
+        }
+    };
+    if i > 0 {
+        visit(v - 1);
+    }
+    if i + 1 < nx {
+        visit(v + 1);
+    }
+    if j > 0 {
+        visit(v - nx);
+    }
+    if j + 1 < ny {
+        visit(v + nx);
+    }
+    if k > 0 {
+        visit(v - nx * ny);
+    }
+    if k + 1 < nz {
+        visit(v + nx * ny);
+    }
+    if n == 0 {
+        return None;
+    }
+    let mut out = [0.0f32; N];
+    for (o, s) in out.iter_mut().zip(&sum) {
+        *o = (*s / f64::from(n)) as f32;
+    }
+    Some(out)
 }
 
 #[cfg(test)]

@@ -198,105 +198,136 @@ impl GridLayout {
             object: object.name.clone(),
             message,
         };
-        let check_res = |r: &[u32]| -> Result<()> {
-            if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
-                return Err(bad(format!(
-                    "resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"
-                )));
-            }
-            let total: u64 = r.iter().map(|&n| u64::from(n)).product();
-            if total > max_vertices {
-                return Err(bad(format!(
-                    "resolution {r:?} has {total} vertices, more than the limit of {max_vertices}"
-                )));
-            }
-            Ok(())
-        };
         let mesh = &object.mesh;
         if mesh.triangles.is_empty() || mesh.positions.is_empty() {
             return Err(BakeError::EmptyMesh {
                 object: object.name.clone(),
             });
         }
-        let shift = mesh.origin.as_vec3();
         match spec {
             GridSpec::Volume { resolution, margin } => {
-                check_res(resolution)?;
-                if !(margin.is_finite() && *margin >= 0.0) {
-                    return Err(bad(format!("margin {margin} must be finite and ≥ 0")));
-                }
-                let b = mesh.bounds();
-                let lo = b.min + shift - Vec3::splat(*margin);
-                let hi = b.max + shift + Vec3::splat(*margin);
-                let extent = hi - lo;
-                if !(lo.is_finite() && extent.is_finite()) {
-                    return Err(bad("bounds are not finite".into()));
-                }
-                Ok(GridLayout {
-                    object: object.name.clone(),
-                    kind: GridKind::Volume,
-                    resolution: *resolution,
-                    origin: lo,
-                    basis: [Vec3::X, Vec3::Y, Vec3::Z],
-                    extent,
-                    offset: 0.0,
-                })
+                check_resolution(resolution, max_vertices).map_err(bad)?;
+                volume_layout(object, *resolution, *margin).map_err(bad)
             }
             GridSpec::Planar {
                 resolution,
                 facing,
                 offset,
             } => {
-                check_res(resolution)?;
+                check_resolution(resolution, max_vertices).map_err(bad)?;
                 let n = match facing.axis() {
                     Some(n) => n,
-                    None => {
-                        let mut sum = Vec3::ZERO;
-                        for t in 0..mesh.triangles.len() {
-                            let [a, b, c] = mesh.triangle_positions(t);
-                            sum += (b - a).cross(c - a);
-                        }
-                        sum.try_normalize().ok_or_else(|| {
-                            bad("`auto` facing: the mean face normal is zero (not a plane?)".into())
-                        })?
-                    }
+                    None => mean_face_normal(mesh).ok_or_else(|| {
+                        bad("`auto` facing: the mean face normal is zero (not a plane?)".into())
+                    })?,
                 };
-                let reference = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
-                let u = (reference - n * n.dot(reference)).normalize();
-                let v = n.cross(u);
-                let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-                for &p in &mesh.positions {
-                    let w = p + shift;
-                    let q = Vec3::new(w.dot(u), w.dot(v), w.dot(n));
-                    lo = lo.min(q);
-                    hi = hi.max(q);
-                }
-                let extent = Vec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
-                if !(extent.x > 0.0 && extent.y > 0.0 && extent.is_finite()) {
-                    return Err(bad(format!(
-                        "the object spans {} × {} along the plane's axes; a 2D grid needs both > 0",
-                        extent.x, extent.y
-                    )));
-                }
-                let cell = (extent.x / (resolution[0] - 1) as f32)
-                    .min(extent.y / (resolution[1] - 1) as f32);
-                let offset = match offset {
-                    Some(o) if o.is_finite() => *o,
-                    Some(o) => return Err(bad(format!("offset {o} must be finite"))),
-                    None => offset_fraction * cell,
-                };
-                Ok(GridLayout {
-                    object: object.name.clone(),
-                    kind: GridKind::Planar,
-                    resolution: [resolution[0], resolution[1], 1],
-                    origin: u * lo.x + v * lo.y + n * hi.z,
-                    basis: [u, v, n],
-                    extent,
-                    offset,
-                })
+                planar_layout(object, *resolution, n, *offset, offset_fraction).map_err(bad)
             }
         }
     }
+}
+
+/// Refuses a resolution with an axis outside `2..=MAX_GRID_RESOLUTION` or
+/// more than `max_vertices` vertices (the message, for an invalid-grid error).
+fn check_resolution(r: &[u32], max_vertices: u64) -> std::result::Result<(), String> {
+    if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
+        return Err(format!(
+            "resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"
+        ));
+    }
+    let total: u64 = r.iter().map(|&n| u64::from(n)).product();
+    if total > max_vertices {
+        return Err(format!(
+            "resolution {r:?} has {total} vertices, more than the limit of {max_vertices}"
+        ));
+    }
+    Ok(())
+}
+
+/// A 3D grid over the object's world bounds grown by `margin`.
+fn volume_layout(
+    object: &Object,
+    resolution: [u32; 3],
+    margin: f32,
+) -> std::result::Result<GridLayout, String> {
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(format!("margin {margin} must be finite and ≥ 0"));
+    }
+    let mesh = &object.mesh;
+    let shift = mesh.origin.as_vec3();
+    let b = mesh.bounds();
+    let lo = b.min + shift - Vec3::splat(margin);
+    let hi = b.max + shift + Vec3::splat(margin);
+    let extent = hi - lo;
+    if !(lo.is_finite() && extent.is_finite()) {
+        return Err("bounds are not finite".into());
+    }
+    Ok(GridLayout {
+        object: object.name.clone(),
+        kind: GridKind::Volume,
+        resolution,
+        origin: lo,
+        basis: [Vec3::X, Vec3::Y, Vec3::Z],
+        extent,
+        offset: 0.0,
+    })
+}
+
+/// The normalised sum of the mesh's face normals (area-weighted), `None`
+/// when it is zero.
+fn mean_face_normal(mesh: &ivg_scene::Mesh) -> Option<Vec3> {
+    let mut sum = Vec3::ZERO;
+    for t in 0..mesh.triangles.len() {
+        let [a, b, c] = mesh.triangle_positions(t);
+        sum += (b - a).cross(c - a);
+    }
+    sum.try_normalize()
+}
+
+/// A 2D grid facing `n` over the object's world extent along the plane's
+/// axes, `offset` above its highest point (default: `offset_fraction` of a
+/// cell).
+fn planar_layout(
+    object: &Object,
+    resolution: [u32; 2],
+    n: Vec3,
+    offset: Option<f32>,
+    offset_fraction: f32,
+) -> std::result::Result<GridLayout, String> {
+    let mesh = &object.mesh;
+    let shift = mesh.origin.as_vec3();
+    let reference = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
+    let u = (reference - n * n.dot(reference)).normalize();
+    let v = n.cross(u);
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for &p in &mesh.positions {
+        let w = p + shift;
+        let q = Vec3::new(w.dot(u), w.dot(v), w.dot(n));
+        lo = lo.min(q);
+        hi = hi.max(q);
+    }
+    let extent = Vec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
+    if !(extent.x > 0.0 && extent.y > 0.0 && extent.is_finite()) {
+        return Err(format!(
+            "the object spans {} × {} along the plane's axes; a 2D grid needs both > 0",
+            extent.x, extent.y
+        ));
+    }
+    let cell = (extent.x / (resolution[0] - 1) as f32).min(extent.y / (resolution[1] - 1) as f32);
+    let offset = match offset {
+        Some(o) if o.is_finite() => o,
+        Some(o) => return Err(format!("offset {o} must be finite")),
+        None => offset_fraction * cell,
+    };
+    Ok(GridLayout {
+        object: object.name.clone(),
+        kind: GridKind::Planar,
+        resolution: [resolution[0], resolution[1], 1],
+        origin: u * lo.x + v * lo.y + n * hi.z,
+        basis: [u, v, n],
+        extent,
+        offset,
+    })
 }
 
 /// The grid an object without a grid of its own reads: among the 3D grids

@@ -106,6 +106,96 @@ struct Emitters {
     area_pdf: Vec<f32>,
 }
 
+/// Refuses a material whose texture does not exist or whose texels do not
+/// match its size.
+fn check_textures(scene: &Scene) -> Result<()> {
+    for m in &scene.materials {
+        for (what, t) in [
+            ("base colour", m.base_color_texture),
+            ("emission", m.emission_texture),
+        ] {
+            let Some(t) = t else { continue };
+            let ok = scene.textures.get(t).is_some_and(|tex| {
+                tex.width > 0
+                    && tex.height > 0
+                    && tex.rgba8.len() as u64 >= 4 * u64::from(tex.width) * u64::from(tex.height)
+            });
+            if !ok {
+                return Err(BakeError::Geometry(format!(
+                    "material `{}`: {what} texture {t} does not exist or its texels do not match its size",
+                    m.name
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The shading data of each of the tracer's triangles, refusing a material
+/// index the scene does not have.
+fn shade_table(scene: &Scene, tracer: &Tracer) -> Result<Vec<TriShade>> {
+    let mut shade = Vec::with_capacity(tracer.triangle_count());
+    for p in tracer.prims() {
+        let object = &scene.objects[p.object as usize];
+        let mesh = &object.mesh;
+        let material = mesh
+            .material_ids
+            .get(p.triangle as usize)
+            .copied()
+            .unwrap_or(0);
+        if material as usize >= scene.materials.len() {
+            return Err(BakeError::Geometry(format!(
+                "object `{}`: triangle {} uses material {material}, but the scene has {}",
+                object.name,
+                p.triangle,
+                scene.materials.len()
+            )));
+        }
+        shade.push(TriShade {
+            material,
+            object: p.object,
+            vertices: mesh.triangles[p.triangle as usize],
+        });
+    }
+    Ok(shade)
+}
+
+impl Emitters {
+    /// The power distribution over the emissive triangles (power = emission
+    /// sum × area × sides) and each one's area pdf; `None` when none has
+    /// positive finite power.
+    fn new(scene: &Scene, tracer: &Tracer, shade: &[TriShade]) -> Option<Emitters> {
+        let mut ids = Vec::new();
+        let mut weights = Vec::new();
+        for (g, s) in shade.iter().enumerate() {
+            let m = &scene.materials[s.material as usize];
+            if m.is_emissive() {
+                let [a, b, c] = tracer.corners(g as u32);
+                let area = 0.5 * f64::from((b - a).cross(c - a).length());
+                let sides = if m.double_sided { 2.0 } else { 1.0 };
+                let power = f64::from(m.emission.element_sum()) * area * sides;
+                if power > 0.0 && power.is_finite() {
+                    ids.push(g as u32);
+                    weights.push(power);
+                }
+            }
+        }
+        Distribution::new(&weights).map(|dist| {
+            let mut area_pdf = vec![0.0f32; shade.len()];
+            for (k, &g) in ids.iter().enumerate() {
+                let [a, b, c] = tracer.corners(g);
+                let area = 0.5 * (b - a).cross(c - a).length();
+                area_pdf[g as usize] = (dist.pmf(k) / f64::from(area)) as f32;
+            }
+            Emitters {
+                dist,
+                ids,
+                area_pdf,
+            }
+        })
+    }
+}
+
 /// Per-triangle shading data, indexed by global triangle id.
 #[derive(Clone, Copy, Debug)]
 struct TriShade {
@@ -113,6 +203,19 @@ struct TriShade {
     /// Object index and the triangle's vertex indices, for UVs.
     object: u32,
     vertices: [u32; 3],
+}
+
+/// A shading point of a path: the hit, the normal facing the ray, the
+/// offset origin of rays leaving it, the path throughput, the BRDF and the
+/// bounce.
+#[derive(Clone, Copy)]
+struct Shading<'h> {
+    hit: &'h Hit,
+    n: Vec3,
+    p: Vec3,
+    beta: Vec3,
+    brdf: Vec3,
+    depth: u32,
 }
 
 /// A scene prepared for path tracing.
@@ -140,79 +243,11 @@ impl<'a> PathTracer<'a> {
     /// Builds the BVH and, only if the scene has emissive triangles, the
     /// light-sampling distribution.
     pub fn new(scene: &'a Scene) -> Result<PathTracer<'a>> {
-        for m in &scene.materials {
-            for (what, t) in [
-                ("base colour", m.base_color_texture),
-                ("emission", m.emission_texture),
-            ] {
-                let Some(t) = t else { continue };
-                let ok = scene.textures.get(t).is_some_and(|tex| {
-                    tex.width > 0
-                        && tex.height > 0
-                        && tex.rgba8.len() as u64
-                            >= 4 * u64::from(tex.width) * u64::from(tex.height)
-                });
-                if !ok {
-                    return Err(BakeError::Geometry(format!(
-                        "material `{}`: {what} texture {t} does not exist or its texels do not match its size",
-                        m.name
-                    )));
-                }
-            }
-        }
+        check_textures(scene)?;
         let tracer = Tracer::new(scene)?;
-        let mut shade = Vec::with_capacity(tracer.triangle_count());
-        for p in tracer.prims() {
-            let object = &scene.objects[p.object as usize];
-            let mesh = &object.mesh;
-            let material = mesh
-                .material_ids
-                .get(p.triangle as usize)
-                .copied()
-                .unwrap_or(0);
-            if material as usize >= scene.materials.len() {
-                return Err(BakeError::Geometry(format!(
-                    "object `{}`: triangle {} uses material {material}, but the scene has {}",
-                    object.name,
-                    p.triangle,
-                    scene.materials.len()
-                )));
-            }
-            shade.push(TriShade {
-                material,
-                object: p.object,
-                vertices: mesh.triangles[p.triangle as usize],
-            });
-        }
+        let shade = shade_table(scene, &tracer)?;
         let emitters = if scene.has_emissive_triangles() {
-            let mut ids = Vec::new();
-            let mut weights = Vec::new();
-            for (g, s) in shade.iter().enumerate() {
-                let m = &scene.materials[s.material as usize];
-                if m.is_emissive() {
-                    let [a, b, c] = tracer.corners(g as u32);
-                    let area = 0.5 * f64::from((b - a).cross(c - a).length());
-                    let sides = if m.double_sided { 2.0 } else { 1.0 };
-                    let power = f64::from(m.emission.element_sum()) * area * sides;
-                    if power > 0.0 && power.is_finite() {
-                        ids.push(g as u32);
-                        weights.push(power);
-                    }
-                }
-            }
-            Distribution::new(&weights).map(|dist| {
-                let mut area_pdf = vec![0.0f32; shade.len()];
-                for (k, &g) in ids.iter().enumerate() {
-                    let [a, b, c] = tracer.corners(g);
-                    let area = 0.5 * (b - a).cross(c - a).length();
-                    area_pdf[g as usize] = (dist.pmf(k) / f64::from(area)) as f32;
-                }
-                Emitters {
-                    dist,
-                    ids,
-                    area_pdf,
-                }
-            })
+            Emitters::new(scene, &tracer, &shade)
         } else {
             None
         };
@@ -333,22 +368,10 @@ impl<'a> PathTracer<'a> {
     /// [`PathTracer::incoming`] for a query direction drawn with
     /// solid-angle density `query_pdf` while the environment map is also
     /// sampled at the query point ([`PathTracer::sample_environment_at`]):
-    /// the map seen directly is then MIS-weighted against that sample.
-    pub fn incoming_with(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        query_pdf: Option<f32>,
-        params: &PathParams,
-        rng: &mut Rng,
-        stats: &mut TraceStats,
-    ) -> (Vec3, FirstHit) {
-        self.incoming_accounted(origin, dir, query_pdf, params, rng, stats, &mut NoAccount)
-    }
-
-    /// [`PathTracer::incoming_with`], telling `acc` which source and bounce
-    /// each contribution comes from and where the time goes
-    /// ([`crate::effects`]). Same random numbers, same result.
+    /// the map seen directly is then MIS-weighted against that sample. Tells
+    /// `acc` which source and bounce each contribution comes from and where
+    /// the time goes ([`crate::effects`]); accounting changes neither the
+    /// random numbers nor the result.
     #[allow(clippy::too_many_arguments)]
     pub fn incoming_accounted<A: PathAccount>(
         &self,
@@ -376,14 +399,8 @@ impl<'a> PathTracer<'a> {
             let found = self.tracer.closest_hit_from(o, d, f32::INFINITY, from);
             acc.stop(Work::Continuation { bounce: depth + 1 });
             let Some(hit) = found else {
-                radiance += beta * params.environment;
-                acc.light(Source::Environment, depth, beta * params.environment);
-                if let Some(env) = &self.environment {
-                    let pdf = if depth == 0 { query_pdf } else { bsdf_pdf };
-                    let l = beta * env.radiance(d) * environment_weight(env, pdf, d);
-                    radiance += l;
-                    acc.light(Source::Environment, depth, l);
-                }
+                let pdf = if depth == 0 { query_pdf } else { bsdf_pdf };
+                self.add_miss(d, pdf, beta, depth, params, &mut radiance, acc);
                 break;
             };
             let m = self.material(hit.global);
@@ -399,18 +416,8 @@ impl<'a> PathTracer<'a> {
                 break;
             }
             let n = if hit.front { hit.normal } else { -hit.normal };
-            if let Some(em) = self.active_emitters().filter(|_| m.is_emissive()) {
-                let le = self.emission(hit.global, hit.bary);
-                let weight = match bsdf_pdf {
-                    None => 1.0,
-                    Some(pb) => {
-                        let cos_l = n.dot(-d).abs().max(1e-12);
-                        let pl = em.area_pdf[hit.global as usize] * hit.t * hit.t / cos_l;
-                        power_heuristic(pb, pl)
-                    }
-                };
-                radiance += beta * le * weight;
-                acc.light(Source::Emissive, depth, beta * le * weight);
+            if m.is_emissive() {
+                self.add_emission(&hit, n, d, bsdf_pdf, beta, depth, &mut radiance, acc);
             }
             if depth >= params.max_bounces {
                 break;
@@ -421,71 +428,183 @@ impl<'a> PathTracer<'a> {
             }
             let p = offset_ray_origin(hit.point, n);
             let brdf = albedo * FRAC_1_PI;
-            let nee = stages::enter(Stage::Nee);
-            for (li, light) in self.scene.lights.iter().enumerate() {
-                if self.skipped.punctual.get(li).copied().unwrap_or(false) {
-                    continue;
-                }
-                acc.start();
-                let (e, wl, _) = light.incident(hit.point);
-                let cos = n.dot(wl);
-                if cos <= 0.0 || e.max_element() <= 0.0 {
-                    acc.stop(Work::Punctual { light: li });
-                    continue;
-                }
-                stats.shadow_rays += 1;
-                let tmax = if matches!(light.kind, LightKind::Directional) {
-                    f32::INFINITY
-                } else {
-                    (light.position - p).length()
-                };
-                if !self.tracer.occluded_from(p, wl, tmax, Some(hit.global)) {
-                    radiance += beta * brdf * e * cos;
-                    acc.light(Source::Punctual(li), depth + 1, beta * brdf * e * cos);
-                }
-                acc.stop(Work::Punctual { light: li });
-            }
-            if let Some(em) = self.active_emitters() {
-                acc.start();
-                let l = beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
-                acc.stop(Work::Emissive);
-                radiance += l;
-                acc.light(Source::Emissive, depth + 1, l);
-            }
-            if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
-                acc.start();
-                let l = beta * brdf * self.sample_environment(env, p, n, hit.global, rng, stats);
-                acc.stop(Work::Environment);
-                radiance += l;
-                acc.light(Source::Environment, depth + 1, l);
-            }
-            drop(nee);
-            let _sampling = stages::enter(Stage::Sampling);
-            let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
-            let cos = nd.dot(n);
-            if cos <= 0.0 {
+            let at = Shading {
+                hit: &hit,
+                n,
+                p,
+                beta,
+                brdf,
+                depth,
+            };
+            self.add_light_samples(&at, rng, stats, &mut radiance, acc);
+            let Some((nd, pdf)) = self.scatter(n, albedo, &mut beta, &mut depth, params, rng)
+            else {
                 break;
-            }
-            bsdf_pdf = Some(cos * FRAC_1_PI);
-            beta *= albedo;
-            depth += 1;
-            if depth >= params.rr_start_bounce {
-                let q = beta.max_element().min(0.95);
-                if q.is_nan() || q <= 0.0 || rng.next_f32() >= q {
-                    break;
-                }
-                beta /= q;
-            }
-            if depth >= params.max_bounces && !self.found_without_scattering(params) {
-                // The next segment could only add what a ray finds without
-                // scattering, and there is none: skip its ray.
-                break;
-            }
+            };
+            bsdf_pdf = Some(pdf);
             o = p;
             d = nd;
             from = Some(hit.global);
         }
         (radiance, first)
+    }
+
+    /// What a ray that found nothing adds: the uniform environment, and the
+    /// map MIS-weighted against the density `pdf` that chose `d`.
+    #[allow(clippy::too_many_arguments)]
+    fn add_miss<A: PathAccount>(
+        &self,
+        d: Vec3,
+        pdf: Option<f32>,
+        beta: Vec3,
+        depth: u32,
+        params: &PathParams,
+        radiance: &mut Vec3,
+        acc: &mut A,
+    ) {
+        *radiance += beta * params.environment;
+        acc.light(Source::Environment, depth, beta * params.environment);
+        if let Some(env) = &self.environment {
+            let l = beta * env.radiance(d) * environment_weight(env, pdf, d);
+            *radiance += l;
+            acc.light(Source::Environment, depth, l);
+        }
+    }
+
+    /// The emission of an emissive surface hit along `d`, MIS-weighted
+    /// against the emitter sample when a BSDF sample (`bsdf_pdf`) chose `d`.
+    #[allow(clippy::too_many_arguments)]
+    fn add_emission<A: PathAccount>(
+        &self,
+        hit: &Hit,
+        n: Vec3,
+        d: Vec3,
+        bsdf_pdf: Option<f32>,
+        beta: Vec3,
+        depth: u32,
+        radiance: &mut Vec3,
+        acc: &mut A,
+    ) {
+        let Some(em) = self.active_emitters() else {
+            return;
+        };
+        let le = self.emission(hit.global, hit.bary);
+        let weight = match bsdf_pdf {
+            None => 1.0,
+            Some(pb) => {
+                let cos_l = n.dot(-d).abs().max(1e-12);
+                let pl = em.area_pdf[hit.global as usize] * hit.t * hit.t / cos_l;
+                power_heuristic(pb, pl)
+            }
+        };
+        *radiance += beta * le * weight;
+        acc.light(Source::Emissive, depth, beta * le * weight);
+    }
+
+    /// Next-event estimation at a shading point: every punctual light, then
+    /// one emitter sample and one environment-map sample.
+    fn add_light_samples<A: PathAccount>(
+        &self,
+        at: &Shading,
+        rng: &mut Rng,
+        stats: &mut TraceStats,
+        radiance: &mut Vec3,
+        acc: &mut A,
+    ) {
+        let _nee = stages::enter(Stage::Nee);
+        let Shading {
+            hit,
+            n,
+            p,
+            beta,
+            brdf,
+            depth,
+        } = *at;
+        for (li, light) in self.scene.lights.iter().enumerate() {
+            if self.skipped.punctual.get(li).copied().unwrap_or(false) {
+                continue;
+            }
+            acc.start();
+            if let Some((e, cos)) = self.punctual(light, hit, n, p, stats) {
+                *radiance += beta * brdf * e * cos;
+                acc.light(Source::Punctual(li), depth + 1, beta * brdf * e * cos);
+            }
+            acc.stop(Work::Punctual { light: li });
+        }
+        if let Some(em) = self.active_emitters() {
+            acc.start();
+            let l = beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
+            acc.stop(Work::Emissive);
+            *radiance += l;
+            acc.light(Source::Emissive, depth + 1, l);
+        }
+        if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
+            acc.start();
+            let l = beta * brdf * self.sample_environment(env, p, n, hit.global, rng, stats);
+            acc.stop(Work::Environment);
+            *radiance += l;
+            acc.light(Source::Environment, depth + 1, l);
+        }
+    }
+
+    /// Irradiance `E` and cosine of punctual `light` at a shading point
+    /// (normal `n`, shadow rays from `p`), `None` when it faces away, is
+    /// dark or is occluded.
+    fn punctual(
+        &self,
+        light: &Light,
+        hit: &Hit,
+        n: Vec3,
+        p: Vec3,
+        stats: &mut TraceStats,
+    ) -> Option<(Vec3, f32)> {
+        let (e, wl, _) = light.incident(hit.point);
+        let cos = n.dot(wl);
+        if cos <= 0.0 || e.max_element() <= 0.0 {
+            return None;
+        }
+        stats.shadow_rays += 1;
+        let tmax = if matches!(light.kind, LightKind::Directional) {
+            f32::INFINITY
+        } else {
+            (light.position - p).length()
+        };
+        (!self.tracer.occluded_from(p, wl, tmax, Some(hit.global))).then_some((e, cos))
+    }
+
+    /// The cosine-weighted BSDF sample leaving a surface of normal `n`, then
+    /// Russian roulette: the new direction and its solid-angle pdf (`beta`
+    /// and `depth` updated), or `None` when the path ends there.
+    fn scatter(
+        &self,
+        n: Vec3,
+        albedo: Vec3,
+        beta: &mut Vec3,
+        depth: &mut u32,
+        params: &PathParams,
+        rng: &mut Rng,
+    ) -> Option<(Vec3, f32)> {
+        let _sampling = stages::enter(Stage::Sampling);
+        let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
+        let cos = nd.dot(n);
+        if cos <= 0.0 {
+            return None;
+        }
+        *beta *= albedo;
+        *depth += 1;
+        if *depth >= params.rr_start_bounce {
+            let q = beta.max_element().min(0.95);
+            if q.is_nan() || q <= 0.0 || rng.next_f32() >= q {
+                return None;
+            }
+            *beta /= q;
+        }
+        if *depth >= params.max_bounces && !self.found_without_scattering(params) {
+            // The next segment could only add what a ray finds without
+            // scattering, and there is none: skip its ray.
+            return None;
+        }
+        Some((nd, cos * FRAC_1_PI))
     }
 
     /// Whether a ray can find light without scattering (emission, the

@@ -145,7 +145,7 @@ impl VertexEstimate {
         let mut along = [0.0f64; 18];
         // An importance-sampled environment map is also sampled at the
         // vertex, MIS against the sphere's uniform density
-        // ([`PathTracer::incoming_with`]).
+        // ([`PathTracer::incoming_accounted`]).
         let env = tracer
             .environment_map()
             .is_some_and(|e| e.importance)

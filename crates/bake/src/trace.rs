@@ -230,20 +230,7 @@ impl Tracer {
                 u32::MAX - 1
             )));
         }
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for v in corners.iter().flatten() {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-        let scale = if corners.is_empty() {
-            1.0
-        } else {
-            (hi - lo)
-                .max_element()
-                .max(lo.abs().max(hi.abs()).max_element())
-                .max(1e-6)
-        };
+        let (lo, hi, scale) = corner_bounds(&corners);
         if corners.is_empty() {
             return Ok(Tracer {
                 bvh: None,
@@ -260,35 +247,8 @@ impl Tracer {
                 "triangle corners are not finite or their bounds overflow f32 ({lo} to {hi})"
             )));
         }
-        // At least 2·10⁻⁴ so that a triangle through the ray origin always
-        // extends past obvhs's 10⁻⁴ node epsilon (a grid vertex on a wall).
-        let pad = Vec3A::splat((scale * (1.0 / 65536.0)).max(2.0e-4));
-        let aabbs: Vec<BvhAabb> = corners
-            .iter()
-            .map(|v| {
-                let lo = Vec3A::from(v[0].min(v[1]).min(v[2]));
-                let hi = Vec3A::from(v[0].max(v[1]).max(v[2]));
-                BvhAabb::new(lo - pad, hi + pad)
-            })
-            .collect();
-        let bvh =
-            obvhs::cwbvh::builder::build_cwbvh(&aabbs, quality.params(), &mut Duration::default());
-        let depth = cwbvh_depth(&bvh);
-        if depth >= TRAVERSAL_STACK_SIZE {
-            return Err(BakeError::Geometry(format!(
-                "the BVH is {depth} levels deep, more than obvhs's traversal stack of \
-                 {TRAVERSAL_STACK_SIZE} (degenerate geometry?)"
-            )));
-        }
-        let mut slots = Vec::with_capacity(bvh.primitive_indices.len());
-        let mut global_slot = vec![u32::MAX; corners.len()];
-        for (k, &g) in bvh.primitive_indices.iter().enumerate() {
-            let v = *corners.get(g as usize).ok_or_else(|| {
-                BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
-            })?;
-            slots.push(Slot::new(v));
-            global_slot[g as usize] = k as u32;
-        }
+        let bvh = build_bvh(&corners, scale, quality)?;
+        let (slots, global_slot) = bvh_slots(&bvh, &corners)?;
         Ok(Tracer {
             slot_global: bvh.primitive_indices.clone(),
             global_slot,
@@ -516,6 +476,65 @@ fn scene_triangles(scene: &Scene) -> Result<(Vec<[Vec3; 3]>, Vec<PrimRef>)> {
 fn canonical(d: Vec3) -> Vec3 {
     d + Vec3::ZERO
 }
+/// The corners' bounds and the scene scale: the larger of the bounds'
+/// extent and their distance from zero, at least 10⁻⁶ (1 without corners).
+fn corner_bounds(corners: &[[Vec3; 3]]) -> (Vec3, Vec3, f32) {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for v in corners.iter().flatten() {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let scale = if corners.is_empty() {
+        1.0
+    } else {
+        (hi - lo)
+            .max_element()
+            .max(lo.abs().max(hi.abs()).max_element())
+            .max(1e-6)
+    };
+    (lo, hi, scale)
+}
+
+/// Builds the CWBVH over the triangles' padded boxes, refusing one deeper
+/// than the traversal stack.
+fn build_bvh(corners: &[[Vec3; 3]], scale: f32, quality: BvhQuality) -> Result<CwBvh> {
+    // At least 2·10⁻⁴ so that a triangle through the ray origin always
+    // extends past obvhs's 10⁻⁴ node epsilon (a grid vertex on a wall).
+    let pad = Vec3A::splat((scale * (1.0 / 65536.0)).max(2.0e-4));
+    let aabbs: Vec<BvhAabb> = corners
+        .iter()
+        .map(|v| {
+            let lo = Vec3A::from(v[0].min(v[1]).min(v[2]));
+            let hi = Vec3A::from(v[0].max(v[1]).max(v[2]));
+            BvhAabb::new(lo - pad, hi + pad)
+        })
+        .collect();
+    let bvh =
+        obvhs::cwbvh::builder::build_cwbvh(&aabbs, quality.params(), &mut Duration::default());
+    let depth = cwbvh_depth(&bvh);
+    if depth >= TRAVERSAL_STACK_SIZE {
+        return Err(BakeError::Geometry(format!(
+            "the BVH is {depth} levels deep, more than obvhs's traversal stack of \
+             {TRAVERSAL_STACK_SIZE} (degenerate geometry?)"
+        )));
+    }
+    Ok(bvh)
+}
+
+/// The triangles in BVH order (slots) and each global id's slot.
+fn bvh_slots(bvh: &CwBvh, corners: &[[Vec3; 3]]) -> Result<(Vec<Slot>, Vec<u32>)> {
+    let mut slots = Vec::with_capacity(bvh.primitive_indices.len());
+    let mut global_slot = vec![u32::MAX; corners.len()];
+    for (k, &g) in bvh.primitive_indices.iter().enumerate() {
+        let v = *corners.get(g as usize).ok_or_else(|| {
+            BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
+        })?;
+        slots.push(Slot::new(v));
+        global_slot[g as usize] = k as u32;
+    }
+    Ok((slots, global_slot))
+}
 
 /// Depth of a CWBVH in levels (1 for a root-only tree).
 fn cwbvh_depth(bvh: &CwBvh) -> usize {
@@ -631,6 +650,28 @@ impl WatertightRay {
                 return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
             }
         }
+        self.finish(
+            [det, t_scaled, vv, w],
+            tmax,
+            || rx.abs().max(ry.abs()).max(rz.abs()).max_element(),
+            || [0, 1, 2].map(|c| self.relative_corner(slot, c)),
+        )
+    }
+
+    /// The end of the watertight test, shared by the SIMD form and its
+    /// scalar twin: from the determinant, the scaled distance and the edge
+    /// functions `[det, t_scaled, v, w]`, the sign test against
+    /// `(0, tmax]·det`, then the f64 recomputation of a near hit from the
+    /// plane of `corners()` (relative to the origin; `reach()` their largest
+    /// coordinate magnitude). Both closures run only when needed.
+    #[inline(always)]
+    fn finish(
+        &self,
+        [det, t_scaled, vv, w]: [f32; 4],
+        tmax: f32,
+        reach: impl FnOnce() -> f32,
+        corners: impl FnOnce() -> [Vec3; 3],
+    ) -> Option<(f32, Vec2)> {
         let inside = if det > 0.0 {
             t_scaled > 0.0 && t_scaled <= tmax * det
         } else {
@@ -646,9 +687,8 @@ impl WatertightRay {
         // large (leaving a huge floor), recompute it in f64 from the plane
         // equation. Only the distance changes; the watertight inside/outside
         // decision above stands.
-        let reach = rx.abs().max(ry.abs()).max(rz.abs()).max_element();
-        if t < 1e-3 * reach {
-            let [a, b, c] = [0, 1, 2].map(|c| self.relative_corner(slot, c).as_dvec3());
+        if t < 1e-3 * reach() {
+            let [a, b, c] = corners().map(|c| c.as_dvec3());
             let n = (b - a).cross(c - a);
             let dn = n.dot(self.dir.as_dvec3());
             if dn == 0.0 {
@@ -926,39 +966,12 @@ mod tests {
             {
                 return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
             }
-            let inside = if det > 0.0 {
-                t_scaled > 0.0 && t_scaled <= tmax * det
-            } else {
-                t_scaled < 0.0 && t_scaled >= tmax * det
-            };
-            if !inside {
-                return None;
-            }
-            let inv = 1.0 / det;
-            let mut t = t_scaled * inv;
-            // The f32 distance carries an error of a few ulps of the corners'
-            // offsets from the origin: for a hit much nearer than the triangle is
-            // large (leaving a huge floor), recompute it in f64 from the plane
-            // equation. Only the distance changes; the watertight inside/outside
-            // decision above stands.
-            let reach = a.abs().max(b.abs()).max(c.abs()).max_element();
-            if t < 1e-3 * reach {
-                let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
-                let n = (b - a).cross(c - a);
-                let dn = n.dot(self.dir.as_dvec3());
-                if dn == 0.0 {
-                    return None;
-                }
-                let t64 = n.dot(a) / dn;
-                if t64.is_nan() || t64 <= 0.0 || t64 > f64::from(tmax) {
-                    return None;
-                }
-                t = t64 as f32;
-            }
-            if t.is_nan() || t <= 0.0 {
-                return None;
-            }
-            Some((t, Vec2::new(vv * inv, w * inv)))
+            self.finish(
+                [det, t_scaled, vv, w],
+                tmax,
+                || a.abs().max(b.abs()).max(c.abs()).max_element(),
+                || [a, b, c],
+            )
         }
     }
 
