@@ -24,10 +24,13 @@
 //! class: axis (`max|n_a| ≥ 0.99`), face diagonal, body diagonal
 //! (`min|n_a| ≥ 0.3`) and, overlapping them, downward (`n_y < −0.3`).
 
+mod support;
+
 use glam::Vec3;
 use ivg_bake::path::PathParams;
 use ivg_bake::sampling::{Distribution, Rng, cosine_hemisphere, uniform_sphere, uniform_triangle};
 use ivg_bake::{BakeSettings, BakedGrid, Baker, Basis, GridKind, VertexState, bake};
+use ivg_testdata::example::ExampleArgs;
 use rayon::prelude::*;
 
 struct Probe {
@@ -45,30 +48,19 @@ fn classes(n: Vec3) -> [bool; 5] {
     [true, axis, !axis && !body, body, n.y < -0.3]
 }
 
-fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
-    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let path = args
-        .get(1)
-        .ok_or("usage: bases SCENE [PATHS] [RES] [PROBES] [REF]")?;
-    let paths: u32 = arg(&args, 2, 1024);
-    let res: u32 = arg(&args, 3, 8);
-    let probes: usize = arg(&args, 4, 1000);
-    let reference: u32 = arg(&args, 5, 1024);
-    let mut scene = ivg_scene::load(std::path::Path::new(path))?;
-    scene.give_grids_if_none(res, 0.05);
-    let settings = BakeSettings {
-        samples_per_vertex: paths,
-        seed: 1,
-        ..BakeSettings::from_config(&scene.bake)
-    };
+    let args = ExampleArgs::from_env();
+    let path = args.scene("usage: bases SCENE [PATHS] [RES] [PROBES] [REF]")?;
+    let paths: u32 = args.number(2, 1024);
+    let probes: usize = args.number(4, 1000);
+    let reference: u32 = args.number(5, 1024);
+    let scene = support::scene_with_grids(path, args.number(3, 8))?;
+    let settings = support::study_settings(&scene, paths);
     let start = std::time::Instant::now();
     let baked = bake(&scene, &settings)?;
     println!(
-        "{path}: {} grids baked with {paths} paths per vertex in {:.1} s; reference {reference} paths per probe",
+        "{}: {} grids baked with {paths} paths per vertex in {:.1} s; reference {reference} paths per probe",
+        path.display(),
         baked.grids.len(),
         start.elapsed().as_secs_f64()
     );

@@ -14,13 +14,13 @@
 //! chosen). A scene without any grid gets a `RES³` 3D grid (margin 0.05) per
 //! object. Errors are in the basis the renderer draws by default.
 
+mod support;
+
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
+use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
 use ivg_bake::{BakeSettings, BakedGrid, Basis, Filter, Interpolation, Precision, bake};
-
-fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
-    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
-}
+use ivg_testdata::example::ExampleArgs;
 
 fn show(e: &RelativeError) -> String {
     let [lo, hi] = e.rms_ci();
@@ -32,17 +32,6 @@ fn show(e: &RelativeError) -> String {
     )
 }
 
-fn with(grids: &[BakedGrid], i: Interpolation) -> Vec<BakedGrid> {
-    grids
-        .iter()
-        .cloned()
-        .map(|mut g| {
-            g.interpolation = i;
-            g
-        })
-        .collect()
-}
-
 /// Geometry-aware weights with the side test switched off (a ramp far
 /// wider than any scene): validity alone.
 const VALIDITY_ONLY: Interpolation = Interpolation {
@@ -52,21 +41,13 @@ const VALIDITY_ONLY: Interpolation = Interpolation {
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let path = args
-        .get(1)
-        .ok_or("usage: leaks SCENE [PATHS] [PROBES] [REF] [RES]")?;
-    let paths: u32 = arg(&args, 2, 1024);
-    let probes: usize = arg(&args, 3, 2048);
-    let reference: u32 = arg(&args, 4, 256);
-    let res: u32 = arg(&args, 5, 8);
-    let mut scene = ivg_scene::load(std::path::Path::new(path))?;
-    scene.give_grids_if_none(res, 0.05);
-    let new_settings = BakeSettings {
-        samples_per_vertex: paths,
-        seed: 1,
-        ..BakeSettings::from_config(&scene.bake)
-    };
+    let args = ExampleArgs::from_env();
+    let path = args.scene("usage: leaks SCENE [PATHS] [PROBES] [REF] [RES]")?;
+    let paths: u32 = args.number(2, 1024);
+    let probes: usize = args.number(3, 2048);
+    let reference: u32 = args.number(4, 256);
+    let scene = support::scene_with_grids(path, args.number(5, 8))?;
+    let new_settings = support::study_settings(&scene, paths);
     let old_settings = BakeSettings {
         relocation: Relocation::OFF,
         ..new_settings
@@ -78,8 +59,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let vertices: usize = new.report.grids.iter().map(|g| g.vertices).sum();
     let invalid = |b: &ivg_bake::Bake| b.report.grids.iter().map(|g| g.invalid).sum::<usize>();
     println!(
-        "{path}: {} grids, {vertices} vertices, {paths} paths per vertex, two bakes in {:.1} s; \
+        "{}: {} grids, {vertices} vertices, {paths} paths per vertex, two bakes in {:.1} s; \
          relocated {relocated}; invalid {} without relocation, {} with",
+        path.display(),
         new.grids.len(),
         start.elapsed().as_secs_f64(),
         invalid(&old),
@@ -148,7 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("validity only, relocation", &new, VALIDITY_ONLY),
     ];
     for (name, bake, i) in configurations {
-        let grids = with(&bake.grids, i);
+        let grids = with_interpolation(&bake.grids, i);
         let e = grid_estimates(&scene, &grids, &set.probes, basis, Precision::F16)?;
         let mean = set.reference.mean();
         let ratio = e.iter().map(|a| a.element_sum()).sum::<f32>()
@@ -177,7 +159,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             println!(
                 "  h {normal_offset:4} ε {side_tolerance:4}  {}",
-                show(&error(&with(&new.grids, i))?)
+                show(&error(&with_interpolation(&new.grids, i))?)
             );
         }
     }

@@ -141,6 +141,19 @@ pub struct BakedGrid {
     pub interpolation: Interpolation,
 }
 
+/// Copies of `grids` that the renderer reads with `interpolation`: one bake
+/// looked up several ways (the leak and filter studies).
+pub fn with_interpolation(grids: &[BakedGrid], interpolation: Interpolation) -> Vec<BakedGrid> {
+    grids
+        .iter()
+        .cloned()
+        .map(|mut g| {
+            g.interpolation = interpolation;
+            g
+        })
+        .collect()
+}
+
 impl GridLayout {
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {

@@ -15,13 +15,7 @@ use ivg_bake::{BakeSettings, Baker, VertexState, bake};
 use ivg_scene::GridSpec;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
-    BakeSettings {
-        samples_per_vertex: samples,
-        max_bounces: bounces,
-        environment,
-        seed: 1234,
-        ..BakeSettings::preview()
-    }
+    settings_with_seed(samples, bounces, environment, 1234)
 }
 
 #[test]

@@ -8,28 +8,24 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
 #[path = "../../scene/tests/support/mutate.rs"]
 mod mutate;
 
 use std::path::Path;
 
+use common::emissive_ceiling_toml;
 use ivg_bake::{BakeSettings, Precision};
 
 /// Grid files of a 3×2 planar grid under an emissive ceiling, f16 and f32.
 fn seeds(dir: &Path) -> Vec<Vec<u8>> {
-    let text = r#"
-[[object]]
-name = "ceiling"
-shape = { kind = "quad", size = [2.0, 2.0] }
-rotate_deg = [180.0, 0.0, 0.0]
-translate = [0.0, 1.0, 0.0]
-material = { base_color = [0.0, 0.0, 0.0], emission = [1.0, 1.0, 1.0] }
-[[object]]
+    let text = emissive_ceiling_toml(2.0)
+        + r#"[[object]]
 name = "floor"
 shape = { kind = "quad", size = [2.0, 2.0] }
 grid = { kind = "planar", resolution = [3, 2] }
 "#;
-    let scene = ivg_scene::scene_file::parse(Path::new("seed.toml"), text).unwrap();
+    let scene = ivg_scene::scene_file::parse(Path::new("seed.toml"), &text).unwrap();
     let settings = BakeSettings {
         samples_per_vertex: 16,
         ..BakeSettings::preview()

@@ -8,9 +8,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::{emissive_ceiling_toml, settings_with_seed};
 use glam::Vec3;
 use ivg_bake::grid::irradiance_index;
 use ivg_bake::trace::{PrimRef, Tracer};
@@ -36,12 +38,7 @@ fn scene(text: &str) -> Scene {
 }
 
 fn settings(samples: u32, bounces: u32) -> BakeSettings {
-    BakeSettings {
-        samples_per_vertex: samples,
-        max_bounces: bounces,
-        seed: 7,
-        ..BakeSettings::preview()
-    }
+    settings_with_seed(samples, bounces, Vec3::ZERO, 7)
 }
 
 /// The irradiance component along axis `y` of hemisphere `d`, red channel:
@@ -50,14 +47,10 @@ fn iy(s: &VertexSample, d: usize) -> f32 {
     s.irradiance[irradiance_index(d, 0, 1)]
 }
 
-const CEILING: &str = r#"
-[[object]]
-name = "ceiling"
-shape = { kind = "quad", size = [4.0, 4.0] }
-rotate_deg = [180.0, 0.0, 0.0]
-translate = [0.0, 1.0, 0.0]
-material = { base_color = [0.0, 0.0, 0.0], emission = [1.0, 1.0, 1.0] }
-"#;
+/// The emissive 4 × 4 ceiling most cases light their scene with.
+fn ceiling() -> String {
+    emissive_ceiling_toml(4.0)
+}
 
 const TWIN: &str = r#"
 [[object]]
@@ -75,12 +68,15 @@ material = { base_color = [0.5, 0.5, 0.5] }
 /// the ceiling's alone (not ~9% lower) and no ray counts as a back face.
 #[test]
 fn coplanar_opposite_faces_tie_goes_to_the_front_face() {
-    let alone = scene(CEILING);
+    let alone = scene(&ceiling());
     let p = Vec3::new(0.1, 0.5, -0.2);
     let s = settings(1024, 1);
     let reference = Baker::new(&alone, s).unwrap().bake_point(p, 0, 0);
     assert!(iy(&reference, PY) > 0.5, "{}", iy(&reference, PY));
-    for text in [format!("{CEILING}{TWIN}"), format!("{TWIN}{CEILING}")] {
+    for text in [
+        format!("{}{TWIN}", ceiling()),
+        format!("{TWIN}{}", ceiling()),
+    ] {
         let both = scene(&text);
         let got = Baker::new(&both, s).unwrap().bake_point(p, 0, 0);
         let (a, b) = (iy(&reference, PY), iy(&got, PY));
@@ -340,7 +336,7 @@ fn f16_overflow_is_a_clear_error_and_f32_keeps_it() {
     let text = format!(
         "{}\n[[object]]\nname = \"floor\"\nshape = {{ kind = \"quad\", size = [2.0, 2.0] }}\n\
 translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}\n",
-        CEILING.replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
+        ceiling().replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
     );
     let s = scene(&text);
     let baked = ivg_bake::bake(&s, &settings(64, 1)).unwrap();
@@ -362,30 +358,11 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
 // ------------------------------------------------------------- memory (child processes)
 
 fn run_child(name: &str) -> String {
-    let exe = std::env::current_exe().unwrap();
-    let out = Command::new(exe)
-        .args([
-            name,
-            "--exact",
-            "--ignored",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(CHILD_ENV, "1")
-        .env(ivg_scene::budget::LIMIT_ENV, CHILD_LIMIT.to_string())
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.status.success(), "child {name} failed:\n{text}");
-    assert!(
-        text.contains("1 passed"),
-        "child {name} did not run:\n{text}"
-    );
-    text
+    let limit = CHILD_LIMIT.to_string();
+    ivg_testdata::child::run_ignored_test(
+        name,
+        &[(CHILD_ENV, "1"), (ivg_scene::budget::LIMIT_ENV, &limit)],
+    )
 }
 
 fn is_child() -> bool {
@@ -481,7 +458,7 @@ fn child_grid_sum() {
     if !is_child() {
         return;
     }
-    let mut text = String::from(CEILING);
+    let mut text = ceiling();
     for (i, name) in ["a", "b", "c"].iter().enumerate() {
         text.push_str(&format!(
             "[[object]]\nname = \"{name}\"\nshape = {{ kind = \"quad\", size = [1.0, 1.0] }}\n\

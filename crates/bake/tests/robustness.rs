@@ -13,13 +13,7 @@ use ivg_bake::{BakeError, BakeSettings, Baker, VertexState, bake};
 use ivg_scene::{GridSpec, LightKind, PlaneFacing};
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
-    BakeSettings {
-        samples_per_vertex: samples,
-        max_bounces: bounces,
-        environment,
-        seed: 99,
-        ..BakeSettings::preview()
-    }
+    settings_with_seed(samples, bounces, environment, 99)
 }
 
 fn no_cancel() -> AtomicBool {

@@ -20,6 +20,9 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod child;
+pub mod example;
+
 /// The environment variable that turns a missing asset into a test failure.
 pub const REQUIRE_VAR: &str = "IVG_REQUIRE_ASSETS";
 

@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
+use ivg_bake::BakeSettings;
 use ivg_scene::{DetailSpec, GridSpec, Light, LightKind, Material, Mesh, Object, Scene};
 
 /// An axis-aligned box, each face split into `n × n` quads whose shared
@@ -194,4 +195,36 @@ pub fn scene(objects: Vec<Object>, materials: Vec<Material>, lights: Vec<Light>)
 /// The component `e` of `I_δ` for colour `c` (see `ivg_bake::grid`).
 pub fn comp(v: &[f32; 54], d: usize, c: usize, e: usize) -> f32 {
     v[ivg_bake::grid::irradiance_index(d, c, e)]
+}
+
+/// Preview settings with `samples` paths per vertex, at most `bounces`
+/// bounces, uniform `environment` radiance and `seed`.
+pub fn settings_with_seed(
+    samples: u32,
+    bounces: u32,
+    environment: Vec3,
+    seed: u64,
+) -> BakeSettings {
+    BakeSettings {
+        samples_per_vertex: samples,
+        max_bounces: bounces,
+        environment,
+        seed,
+        ..BakeSettings::preview()
+    }
+}
+
+/// Scene-file text of a black `size × size` quad named `ceiling` at
+/// `y = 1`, facing down, emitting radiance 1.
+pub fn emissive_ceiling_toml(size: f32) -> String {
+    format!(
+        r#"
+[[object]]
+name = "ceiling"
+shape = {{ kind = "quad", size = [{size:?}, {size:?}] }}
+rotate_deg = [180.0, 0.0, 0.0]
+translate = [0.0, 1.0, 0.0]
+material = {{ base_color = [0.0, 0.0, 0.0], emission = [1.0, 1.0, 1.0] }}
+"#
+    )
 }
