@@ -71,7 +71,7 @@ use crate::path::Skipped;
 use crate::replica::{VertexEstimate, VertexStream};
 
 /// Every this many vertices of a grid is traced in the pilot.
-pub const PILOT_STRIDE: usize = 4;
+pub(crate) const PILOT_STRIDE: usize = 4;
 
 /// A round asks for `(r/E)²` times the replicas (the error falls as
 /// `1/sqrt(paths)`), times this margin against stopping just short.
@@ -161,7 +161,7 @@ impl AdaptiveSettings {
     }
 
     /// Replicas a vertex may have at most under a cap of `max_paths`.
-    pub fn max_replicas(&self, max_paths: u32) -> u32 {
+    pub(crate) fn max_replicas(&self, max_paths: u32) -> u32 {
         (max_paths / self.replica_paths).max(self.min_replicas)
     }
 }
@@ -251,7 +251,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
     }
 
     /// Vertex `t`'s relative error (module doc).
-    pub fn relative_error(&self, t: usize) -> f64 {
+    pub(crate) fn relative_error(&self, t: usize) -> f64 {
         self.estimates[t].relative_error(self.floors[self.grid_of[t]])
     }
 
@@ -540,7 +540,7 @@ impl std::fmt::Display for AdaptiveReport {
 }
 
 /// Largest albedo component of any material (1 for a textured one).
-pub fn max_albedo(scene: &Scene) -> f32 {
+pub(crate) fn max_albedo(scene: &Scene) -> f32 {
     scene
         .materials
         .iter()
@@ -588,7 +588,7 @@ pub fn depth_cutoff(
 
 /// Light sources whose share is below `target` in every grid that has
 /// energy: what to skip, with labels and largest shares.
-pub fn negligible_sources(
+pub(crate) fn negligible_sources(
     scene: &Scene,
     plan: &EffectPlan,
     accounts: &[EffectAccount],
@@ -789,14 +789,8 @@ pub fn bake_adaptive(
     let report = bake.report(&decisions);
     let assembly = bake.assemble()?;
     let traced_rays = assembly.stats.rays();
-    let mut baked = finish_bake(
-        scene,
-        &baker,
-        assembly,
-        start.elapsed().as_secs_f64(),
-        trace_seconds,
-        traced_rays,
-    );
+    let seconds = start.elapsed().as_secs_f64();
+    let mut baked = finish_bake(scene, &baker, assembly, seconds, trace_seconds, traced_rays);
     baked.report.paths = report.total_paths;
     let mut measured = EffectAccount::default();
     for a in baker.accounts() {

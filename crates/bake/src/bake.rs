@@ -100,19 +100,14 @@ impl BakeSettings {
         }
     }
 
-    /// Converged: 4096 samples, 16 bounces (Russian roulette ends most paths sooner).
+    /// Converged: 4096 samples, 16 bounces (Russian roulette ends most paths
+    /// sooner); the rest as [`BakeSettings::preview`].
     pub const fn production() -> BakeSettings {
         BakeSettings {
             samples_per_vertex: 4096,
             max_bounces: 16,
             rr_start_bounce: 3,
-            seed: 0,
-            environment: Vec3::ZERO,
-            backface_threshold: 0.25,
-            planar_offset_fraction: 0.25,
-            max_grid_vertices: 1 << 22,
-            interpolation: Interpolation::DEFAULT,
-            relocation: Relocation::DEFAULT,
+            ..BakeSettings::preview()
         }
     }
 
@@ -350,13 +345,13 @@ impl<'a> Baker<'a> {
 
     /// Changes the depth and environment of later paths (a target error's
     /// depth cutoff or negligible environment, [`crate::adaptive`]).
-    pub fn set_path_settings(&mut self, max_bounces: u32, environment: Vec3) {
+    pub(crate) fn set_path_settings(&mut self, max_bounces: u32, environment: Vec3) {
         self.settings.max_bounces = max_bounces;
         self.settings.environment = environment;
     }
 
     /// The path tracer, to leave negligible sources out.
-    pub fn path_tracer_mut(&mut self) -> &mut PathTracer<'a> {
+    pub(crate) fn path_tracer_mut(&mut self) -> &mut PathTracer<'a> {
         &mut self.tracer
     }
 
@@ -385,7 +380,7 @@ impl<'a> Baker<'a> {
 
     /// Adds the next replica of `m` paths to `estimate`, timing it (and
     /// recording what it measured) when it is the vertex's first.
-    pub fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
+    pub(crate) fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
         let params = self.settings.path_params();
         if estimate.replicas() == 0 {
             let mut acc = TimedAccount::default();
@@ -481,11 +476,12 @@ pub fn bake_with_progress(
     let trace_seconds = trace_start.elapsed().as_secs_f64();
     let traced_rays = samples.iter().map(|s| s.stats.rays()).sum();
     let assembly = assemble_grids(layouts, samples, settings)?;
+    let seconds = start.elapsed().as_secs_f64();
     Ok(finish_bake(
         scene,
         &baker,
         assembly,
-        start.elapsed().as_secs_f64(),
+        seconds,
         trace_seconds,
         traced_rays,
     ))

@@ -64,19 +64,19 @@ use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, VertexState, irradiance_index};
 use crate::interpolation::{Corner, Filter, Interpolation, cell_corners, corner_weights};
 
 /// SH coefficients per colour (bands 0, 1, 2).
-pub const SH_COEFFICIENTS: usize = 9;
+pub(crate) const SH_COEFFICIENTS: usize = 9;
 /// SH floats per vertex: 9 coefficients × RGB, index `k·3 + c`.
 pub const SH_FLOATS: usize = SH_COEFFICIENTS * 3;
 /// The most coefficients any basis uses per vertex.
 pub const MAX_COEFFICIENTS: usize = FLOATS_PER_VERTEX;
 
 /// Band-1 window of [`Basis::ShL2Windowed`].
-pub const WINDOW_L1: f32 = 0.858;
+pub(crate) const WINDOW_L1: f32 = 0.858;
 /// Band-2 window of [`Basis::ShL2Windowed`].
-pub const WINDOW_L2: f32 = 0.908;
+pub(crate) const WINDOW_L2: f32 = 0.908;
 
 /// Clamped-cosine convolution factors `Â_l`, l = 0, 1, 2.
-pub const A_HAT: [f32; 3] = [
+pub(crate) const A_HAT: [f32; 3] = [
     std::f32::consts::PI,
     2.0 * std::f32::consts::PI / 3.0,
     std::f32::consts::PI / 4.0,
@@ -98,7 +98,7 @@ const fn band(k: usize) -> usize {
 }
 
 /// The nine real SH basis functions at the unit direction `d`.
-pub fn sh9(d: DVec3) -> [f64; SH_COEFFICIENTS] {
+pub(crate) fn sh9(d: DVec3) -> [f64; SH_COEFFICIENTS] {
     let (x, y, z) = (d.x, d.y, d.z);
     [
         Y0,
@@ -368,7 +368,7 @@ fn sh_monomials(k: usize) -> Vec<(f64, [u32; 3])> {
 
 /// `M_(d·3+e),k = ∫_{ω·δ_d>0} Y_k(ω) ω_e dω`: the paper's functionals of each
 /// SH basis function.
-pub fn paper_of_sh() -> [[f64; SH_COEFFICIENTS]; 18] {
+pub(crate) fn paper_of_sh() -> [[f64; SH_COEFFICIENTS]; 18] {
     let mut m = [[0.0; SH_COEFFICIENTS]; 18];
     for (row, out) in m.iter_mut().enumerate() {
         let (d, e) = (row / 3, row % 3);
@@ -431,7 +431,7 @@ fn fit_matrix() -> &'static [[f64; 18]; SH_COEFFICIENTS] {
 
 /// The SH L2 radiance (index `k·3 + c`) whose paper functionals best match
 /// `paper` in least squares ([`Basis::PaperFit`]).
-pub fn paper_fit(paper: &[f32; FLOATS_PER_VERTEX]) -> [f32; SH_FLOATS] {
+pub(crate) fn paper_fit(paper: &[f32; FLOATS_PER_VERTEX]) -> [f32; SH_FLOATS] {
     let fit = fit_matrix();
     let mut out = [0.0f32; SH_FLOATS];
     for c in 0..3 {

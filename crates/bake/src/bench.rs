@@ -75,7 +75,7 @@ pub struct Rate {
 
 impl Rate {
     /// Rays per second.
-    pub fn per_second(&self) -> f64 {
+    pub(crate) fn per_second(&self) -> f64 {
         if self.seconds > 0.0 {
             self.rays as f64 / self.seconds
         } else {
@@ -129,7 +129,7 @@ impl BakerRun {
     }
 
     /// Rays per path.
-    pub fn rays_per_path(&self) -> f64 {
+    pub(crate) fn rays_per_path(&self) -> f64 {
         (self.closest_rays + self.shadow_rays) as f64 / self.paths.max(1) as f64
     }
 }
@@ -176,13 +176,13 @@ pub struct BakeBench {
 
 impl BakeBench {
     /// Baker rays/s over raw obvhs closest-hit rays/s (the target ≥ 0.8).
-    pub fn baker_over_raw(&self) -> f64 {
+    pub(crate) fn baker_over_raw(&self) -> f64 {
         self.baker.rate().per_second() / self.queries.raw.per_second().max(f64::MIN_POSITIVE)
     }
 
     /// Thread-scaling efficiency of `run`: `rate / (threads · rate(1 thread))`,
     /// or `None` without a 1-thread run.
-    pub fn efficiency(&self, run: &BakerRun) -> Option<f64> {
+    pub(crate) fn efficiency(&self, run: &BakerRun) -> Option<f64> {
         let one = self.scaling.iter().find(|r| r.threads == 1)?;
         let base = one.rate().per_second() * run.threads as f64;
         (base > 0.0).then(|| run.rate().per_second() / base)
@@ -206,7 +206,7 @@ fn vertex_point(layouts: &[GridLayout], numbering: &VertexNumbering, t: u64) -> 
 
 /// The first segments of the paths of vertices `numbers`: origin and unit
 /// direction, in vertex then sample order.
-pub fn first_segment_rays(
+pub(crate) fn first_segment_rays(
     layouts: &[GridLayout],
     settings: &BakeSettings,
     numbers: &[u64],
@@ -240,7 +240,7 @@ fn time_query(rays: &[(Vec3, Vec3)], query: &(dyn Fn(Vec3, Vec3) -> bool + Sync)
 }
 
 /// The three queries of the module doc over `rays`, on the current pool.
-pub fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
+pub(crate) fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
     let inf = f32::INFINITY;
     let raw = tracer.raw_obvhs();
     QueryRates {

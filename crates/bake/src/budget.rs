@@ -23,11 +23,11 @@ use crate::grid::GridLayout;
 /// (`54·4 + 6·4 + 4 + 8 + ray counts` ≈ 300), the baked grid's irradiance,
 /// error, back-face ratio and state (`216 + 24 + 4 + 4`), and slack for
 /// the fill pass and the file writer's per-channel buffer.
-pub const GRID_VERTEX_BYTES: u64 = 640;
+pub(crate) const GRID_VERTEX_BYTES: u64 = 640;
 
 /// Refuses a set of grid layouts whose vertices, summed over the scene,
 /// would need more than the memory budget.
-pub fn check_grids(layouts: &[GridLayout]) -> Result<()> {
+pub(crate) fn check_grids(layouts: &[GridLayout]) -> Result<()> {
     let mut vertices: u64 = 0;
     for (i, l) in layouts.iter().enumerate() {
         vertices = vertices.saturating_add(l.vertex_count() as u64);
@@ -56,7 +56,7 @@ fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
 
 /// Checks that `path` is a regular file and that its EXR headers declare
 /// data windows whose pixels fit the budget. Called before the image is read.
-pub fn check_exr(path: &Path) -> Result<()> {
+pub(crate) fn check_exr(path: &Path) -> Result<()> {
     let meta = std::fs::metadata(path).map_err(|source| BakeError::Io {
         path: path.to_path_buf(),
         source,

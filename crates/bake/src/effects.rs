@@ -166,7 +166,7 @@ impl EffectAccount {
     }
 
     /// All energy (sources; equals the sum over bounces).
-    pub fn total_energy(&self) -> f64 {
+    pub(crate) fn total_energy(&self) -> f64 {
         self.punctual_energy.iter().sum::<f64>() + self.emissive_energy + self.environment_energy
     }
 

@@ -105,7 +105,7 @@ impl EnvironmentSampler {
     }
 
     /// The solid-angle density of [`EnvironmentSampler::sample`] at `dir`.
-    pub fn pdf(&self, dir: Vec3) -> f32 {
+    pub(crate) fn pdf(&self, dir: Vec3) -> f32 {
         let (u, v) = self.map.coordinates(dir);
         let (x, y) = self.map.texel(u, v);
         let t = self.map.texels[y as usize * self.map.width as usize + x as usize];

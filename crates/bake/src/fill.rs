@@ -27,7 +27,7 @@ pub struct FillCounts {
 /// Fills the vertices whose `valid` flag is false. `values[v]` holds vertex
 /// `v`'s `N` floats in the index order `i + nx·(j + ny·k)`. Returns the new
 /// states and counts.
-pub fn fill_invalid<const N: usize>(
+pub(crate) fn fill_invalid<const N: usize>(
     resolution: [u32; 3],
     valid: &[bool],
     values: &mut [[f32; N]],

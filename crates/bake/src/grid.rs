@@ -45,7 +45,7 @@ pub const DIRECTIONS: [Vec3; 6] = [
 ];
 
 /// Names of the six directions, in storage order.
-pub const DIRECTION_NAMES: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz"];
+pub(crate) const DIRECTION_NAMES: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz"];
 
 /// Floats per vertex: 6 directions × 3 colours × 3 components.
 pub const FLOATS_PER_VERTEX: usize = 54;
@@ -105,7 +105,7 @@ impl VertexState {
     }
 
     /// The inverse of [`VertexState::code`].
-    pub fn from_code(c: u32) -> Option<VertexState> {
+    pub(crate) fn from_code(c: u32) -> Option<VertexState> {
         match c {
             0 => Some(VertexState::Unassigned),
             1 => Some(VertexState::Valid),

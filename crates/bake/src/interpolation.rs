@@ -158,7 +158,7 @@ impl Interpolation {
 }
 
 /// Below this total weight a corner set counts as all rejected.
-pub const MIN_WEIGHT: f32 = 1e-4;
+pub(crate) const MIN_WEIGHT: f32 = 1e-4;
 
 /// One cell corner as the weights see it.
 #[derive(Clone, Copy, Debug, PartialEq)]

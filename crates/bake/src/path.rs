@@ -268,7 +268,7 @@ impl<'a> PathTracer<'a> {
     /// Leaves out the light sources `skipped` names (a negligible source
     /// under a target error, [`crate::adaptive`]); the environment is left
     /// out by zeroing [`PathParams::environment`].
-    pub fn skip_sources(&mut self, skipped: Skipped) {
+    pub(crate) fn skip_sources(&mut self, skipped: Skipped) {
         self.skipped = skipped;
     }
 
@@ -315,7 +315,7 @@ impl<'a> PathTracer<'a> {
 
     /// Whether `hit` is on a lit side: a front face, or either face of a
     /// double-sided material ([`FirstHit`]).
-    pub fn lit_side(&self, hit: &Hit) -> bool {
+    pub(crate) fn lit_side(&self, hit: &Hit) -> bool {
         hit.front || self.material(hit.global).double_sided
     }
 
@@ -533,14 +533,14 @@ impl<'a> PathTracer<'a> {
         }
         if let Some(em) = self.active_emitters() {
             acc.start();
-            let l = beta * brdf * self.sample_emitter(em, p, n, hit.global, rng, stats);
+            let l = beta * brdf * self.sample_emitter(em, at, rng, stats);
             acc.stop(Work::Emissive);
             *radiance += l;
             acc.light(Source::Emissive, depth + 1, l);
         }
         if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
             acc.start();
-            let l = beta * brdf * self.sample_environment(env, p, n, hit.global, rng, stats);
+            let l = beta * brdf * self.sample_environment(env, at, rng, stats);
             acc.stop(Work::Environment);
             *radiance += l;
             acc.light(Source::Environment, depth + 1, l);
@@ -617,17 +617,16 @@ impl<'a> PathTracer<'a> {
     }
 
     /// One MIS-weighted light sample of the emissive triangles at shading
-    /// point `p` (already offset) with normal `n`: returns `Le · cos · w / pdf`
+    /// point `at` (rays from its offset origin `p`, normal `n`): returns `Le · cos · w / pdf`
     /// (the BRDF is applied by the caller).
     fn sample_emitter(
         &self,
         em: &Emitters,
-        p: Vec3,
-        n: Vec3,
-        from: u32,
+        at: &Shading,
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Vec3 {
+        let (p, n, from) = (at.p, at.n, at.hit.global);
         let k = em.dist.sample(rng.next_f32());
         let g = em.ids[k];
         let [a, b, c] = self.tracer.corners(g);
@@ -677,7 +676,7 @@ impl PathTracer<'_> {
     /// environment map, visible from `origin`, as `(direction, L·w/p)` with
     /// the power-heuristic weight `w` against the query's density; `None`
     /// without an importance-sampled map or when the sample is blocked.
-    pub fn sample_environment_at(
+    pub(crate) fn sample_environment_at(
         &self,
         origin: Vec3,
         query_pdf: f32,
@@ -699,17 +698,16 @@ impl PathTracer<'_> {
         ))
     }
 
-    /// One MIS-weighted sample of the environment map at shading point `p`
-    /// (offset) with normal `n`: `Le · cos · w / pdf` (BRDF by the caller).
+    /// One MIS-weighted sample of the environment map at shading point `at`
+    /// (rays from `p`, normal `n`): `Le · cos · w / pdf` (BRDF by the caller).
     fn sample_environment(
         &self,
         env: &EnvironmentSampler,
-        p: Vec3,
-        n: Vec3,
-        from: u32,
+        at: &Shading,
         rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Vec3 {
+        let (p, n, from) = (at.p, at.n, at.hit.global);
         let Some(s) = env.sample(rng) else {
             return Vec3::ZERO;
         };
@@ -747,7 +745,11 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
 
 /// A short summary of the lights a scene's bake simulates, e.g.
 /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
-pub fn effects_summary(lights: &[Light], emissive_triangles: usize, environment: Vec3) -> String {
+pub(crate) fn effects_summary(
+    lights: &[Light],
+    emissive_triangles: usize,
+    environment: Vec3,
+) -> String {
     let (mut point, mut spot, mut dir) = (0, 0, 0);
     for l in lights {
         match l.kind {

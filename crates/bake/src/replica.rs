@@ -44,7 +44,7 @@ use crate::stages::{self, Stage};
 pub const FIXED_REPLICAS: u32 = 8;
 
 /// The stream of replica `replica` of vertex `index` of grid `group`.
-pub fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
+pub(crate) fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
     Rng::new(mix64(
         mix64(mix64(seed ^ mix64(group)) ^ index) ^ mix64(u64::from(replica) + 1),
     ))
@@ -52,7 +52,7 @@ pub fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
 
 /// The replica sizes of a fixed count of `paths`: `min(FIXED_REPLICAS, paths)`
 /// replicas within one path of each other.
-pub fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
+pub(crate) fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
     let k = FIXED_REPLICAS.min(paths.max(1));
     (0..k)
         .map(|i| paths / k + u32::from(i < paths % k))
@@ -132,7 +132,7 @@ impl VertexEstimate {
     }
 
     /// `account` sees every path of it.
-    pub fn add_replica<A: PathAccount>(
+    pub(crate) fn add_replica<A: PathAccount>(
         &mut self,
         tracer: &PathTracer<'_>,
         params: &PathParams,
@@ -233,7 +233,7 @@ impl VertexEstimate {
     /// `sqrt(Σ_δ se_δ²) / max(magnitude, floor)`: the relative standard
     /// error adaptive sampling drives down (∞ with fewer than two replicas;
     /// 0 when the vertex saw nothing and the floor is 0).
-    pub fn relative_error(&self, floor: f64) -> f64 {
+    pub(crate) fn relative_error(&self, floor: f64) -> f64 {
         if self.replicas < 2 {
             return f64::INFINITY;
         }

@@ -18,7 +18,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer.
-pub fn mix64(mut z: u64) -> u64 {
+pub(crate) fn mix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -125,7 +125,7 @@ pub fn uniform_sphere(u: f32, v: f32) -> Vec3 {
 }
 
 /// An orthonormal basis `(t, b)` completing the unit `n` (Duff et al. 2017).
-pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
+pub(crate) fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
     let sign = 1.0f32.copysign(n.z);
     let a = -1.0 / (sign + n.z);
     let b = n.x * n.y * a;
@@ -180,7 +180,7 @@ impl Distribution {
     }
 
     /// The probability of index `i`.
-    pub fn pmf(&self, i: usize) -> f64 {
+    pub(crate) fn pmf(&self, i: usize) -> f64 {
         let hi = self.cdf.get(i).copied().unwrap_or(0.0);
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
         (hi - lo) / self.total

@@ -68,13 +68,13 @@ use crate::path::TraceStats;
 use crate::relocation::Relocation;
 
 /// The first bytes of every shard file and checkpoint.
-pub const MAGIC: [u8; 8] = *b"IVGSHARD";
+pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub(crate) const FORMAT_VERSION: u32 = 2;
 /// File name extension of a finished shard.
-pub const SHARD_EXTENSION: &str = "ivgshard";
+pub(crate) const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
-pub const CHECKPOINT_EXTENSION: &str = "checkpoint";
+pub(crate) const CHECKPOINT_EXTENSION: &str = "checkpoint";
 
 /// Which part of the vertices a bake computes: shard `index` of `count`
 /// (1-based), the vertices `t` with `t mod count = index − 1`.
@@ -252,7 +252,7 @@ impl PartHeader {
     }
 
     /// Vertices of this header's shard.
-    pub fn shard_vertices(&self) -> u64 {
+    pub(crate) fn shard_vertices(&self) -> u64 {
         self.shard.vertex_count(self.total_vertices())
     }
 
@@ -514,7 +514,7 @@ fn read_records(
 }
 
 /// Appends one vertex sample (the one writer; see the module doc).
-pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
+pub(crate) fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
     put_f32s(out, &s.irradiance);
     put_f32s(out, &s.sh);
     put_f32s(out, &s.std_error);
@@ -526,7 +526,7 @@ pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
 }
 
 /// Reads one vertex sample written by [`write_sample`].
-pub fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, String> {
+pub(crate) fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, String> {
     Ok(VertexSample {
         irradiance: r.f32s::<FLOATS_PER_VERTEX>()?,
         sh: r.f32s::<SH_FLOATS>()?,
@@ -695,7 +695,7 @@ impl<'a> Reader<'a> {
     }
 
     /// `N` f32s.
-    pub fn f32s<const N: usize>(&mut self) -> std::result::Result<[f32; N], String> {
+    pub(crate) fn f32s<const N: usize>(&mut self) -> std::result::Result<[f32; N], String> {
         let mut out = [0.0f32; N];
         for o in &mut out {
             *o = self.f32()?;
@@ -717,7 +717,7 @@ pub struct Merged {
 
 /// The shard files among `inputs`: each folder gives its `*.ivgshard`
 /// files (sorted by name), each file itself.
-pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+pub(crate) fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for input in inputs {
         if !input.is_dir() {

@@ -206,7 +206,7 @@ impl StageTimes {
     }
 
     /// Estimated thread-seconds of timer work in all stages.
-    pub fn overhead(&self) -> f64 {
+    pub(crate) fn overhead(&self) -> f64 {
         self.total() - Stage::ALL.iter().map(|&s| self.corrected(s)).sum::<f64>()
     }
 }

@@ -199,7 +199,7 @@ impl Tracer {
     }
 
     /// [`Tracer::new`] with a BVH of the given quality.
-    pub fn with_quality(scene: &Scene, quality: BvhQuality) -> Result<Tracer> {
+    pub(crate) fn with_quality(scene: &Scene, quality: BvhQuality) -> Result<Tracer> {
         let (corners, prims) = scene_triangles(scene)?;
         Self::from_triangles_with(corners, prims, quality)
     }
@@ -211,7 +211,7 @@ impl Tracer {
     }
 
     /// [`Tracer::from_triangles`] with a BVH of the given quality.
-    pub fn from_triangles_with(
+    pub(crate) fn from_triangles_with(
         corners: Vec<[Vec3; 3]>,
         prims: Vec<PrimRef>,
         quality: BvhQuality,
@@ -261,7 +261,7 @@ impl Tracer {
     }
 
     /// Object and triangle of each global id.
-    pub fn prims(&self) -> &[PrimRef] {
+    pub(crate) fn prims(&self) -> &[PrimRef] {
         &self.prims
     }
 
@@ -303,7 +303,7 @@ impl Tracer {
     /// triangle `from`, which is never reported (a ray leaving a plane cannot
     /// meet it again; this is what keeps huge triangles, whose intersection
     /// distances carry errors beyond any offset, from shadowing themselves).
-    pub fn closest_hit_from(
+    pub(crate) fn closest_hit_from(
         &self,
         origin: Vec3,
         dir: Vec3,
@@ -363,13 +363,19 @@ impl Tracer {
 
     /// Whether anything lies along the unit direction `dir` from `origin`
     /// within `(0, tmax)`.
-    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+    pub(crate) fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
         self.occluded_from(origin, dir, tmax, None)
     }
 
     /// [`Tracer::occluded`] for a ray leaving global triangle `from` (see
     /// [`Tracer::closest_hit_from`]).
-    pub fn occluded_from(&self, origin: Vec3, dir: Vec3, tmax: f32, from: Option<u32>) -> bool {
+    pub(crate) fn occluded_from(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        tmax: f32,
+        from: Option<u32>,
+    ) -> bool {
         let _stage = stages::enter(Stage::Traversal);
         let skip = self.skipped_slot(from);
         let Some(bvh) = self.bvh.as_ref() else {
@@ -399,7 +405,7 @@ impl Tracer {
     /// The same BVH with obvhs's own triangles and Möller–Trumbore test, for
     /// benchmarks only (it leaks at shared edges; see the module doc).
     #[doc(hidden)]
-    pub fn raw_obvhs(&self) -> Option<RawObvhs<'_>> {
+    pub(crate) fn raw_obvhs(&self) -> Option<RawObvhs<'_>> {
         let bvh = self.bvh.as_ref()?;
         let tris = self
             .slots
@@ -771,7 +777,7 @@ fn tie_width(t: f32, reach: f32) -> f32 {
 
 /// Wächter & Binder's robust offset of a surface point `p` along its unit
 /// geometric normal `n` (pointing to the side the new ray leaves from).
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+pub(crate) fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;

@@ -369,27 +369,9 @@ fn is_child() -> bool {
     std::env::var_os(CHILD_ENV).is_some()
 }
 
-fn report(error: &str) {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap();
-    let kib = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.split_whitespace().next())
-        .unwrap();
-    println!("error={error}");
-    println!("peak_kib={kib}");
-}
-
 fn assert_refused_under_budget(child: &str, names: &[&str]) {
     let text = run_child(child);
-    let peak: u64 = text
-        .lines()
-        .find_map(|l| l.strip_prefix("peak_kib="))
-        .unwrap_or_else(|| panic!("no peak line in:\n{text}"))
-        .trim()
-        .parse::<u64>()
-        .unwrap()
-        * 1024;
+    let peak = ivg_testdata::child::peak_bytes(&text);
     for name in names {
         assert!(
             text.contains(name),
@@ -441,7 +423,7 @@ fn child_exr_bomb() {
     let e = ivg_bake::read_image(&path).unwrap_err().to_string();
     let g = ivg_bake::read_grid(&path).unwrap_err().to_string();
     assert!(g.contains("memory limit"), "{g}");
-    report(&e);
+    ivg_testdata::child::report_error_and_peak(&e);
 }
 
 /// Grids that fit the budget one by one but not together (three planar
@@ -471,7 +453,7 @@ translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300]
         Ok(_) => panic!("the bake ran"),
         Err(e) => e.to_string(),
     };
-    report(&e);
+    ivg_testdata::child::report_error_and_peak(&e);
 }
 
 // ------------------------------------------------------------- survey coordinates
