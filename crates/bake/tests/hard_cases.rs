@@ -18,6 +18,7 @@ use ivg_bake::grid::irradiance_index;
 use ivg_bake::trace::{PrimRef, Tracer};
 use ivg_bake::{BakeSettings, Baker, Precision, RgbImage, VertexSample};
 use ivg_scene::Scene;
+use ivg_testdata::survey;
 
 const CHILD_LIMIT: u64 = 128 << 20;
 const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
@@ -469,76 +470,26 @@ fn shared_dragon() -> Option<ivg_scene::Mesh> {
     Some(asset.meshes.remove(0))
 }
 
-/// `mesh` moved by `shift`, written as a binary PLY with `double` coordinates
-/// summed in f64 (how a georeferenced scan comes).
-fn write_double_ply(path: &Path, mesh: &ivg_scene::Mesh, shift: glam::DVec3) {
-    let mut out = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\n\
-property double y\nproperty double z\nelement face {}\n\
-property list uchar int vertex_indices\nend_header\n",
-        mesh.positions.len(),
-        mesh.triangles.len()
-    )
-    .into_bytes();
-    for p in &mesh.positions {
-        for x in (mesh.origin + p.as_dvec3() + shift).to_array() {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-    }
-    for t in &mesh.triangles {
-        out.push(3);
-        for &i in t {
-            out.extend_from_slice(&(i as i32).to_le_bytes());
-        }
-    }
-    std::fs::write(path, out).unwrap();
-}
-
 /// The dragon on a floor before a wall, lit by one spot, every position
 /// written in the frame moved by `shift` (f64 in the file text); a 3D grid
 /// on the dragon and a 2D grid on the floor.
 fn dragon_room(dir: &Path, dragon: &ivg_scene::Mesh, shift: glam::DVec3) -> Scene {
-    write_double_ply(&dir.join("dragon.ply"), dragon, shift);
+    let positions = dragon
+        .positions
+        .iter()
+        .map(|p| (dragon.origin + p.as_dvec3() + shift).to_array());
+    survey::write_double_ply(&dir.join("dragon.ply"), positions, &dragon.triangles).unwrap();
     let b = dragon.bounds();
-    let at = |x: f32, y: f32, z: f32| {
-        let p = shift + glam::Vec3::new(x, y, z).as_dvec3();
-        format!("[{}, {}, {}]", p.x, p.y, p.z)
-    };
+    let at = |x: f32, y: f32, z: f32| (shift + glam::Vec3::new(x, y, z).as_dvec3()).to_array();
     let c = b.center();
-    let text = format!(
-        r#"
-[camera]
-position = {eye}
-target = {centre}
-[[object]]
-name = "dragon"
-path = "dragon.ply"
-grid = {{ kind = "volume", resolution = [6, 5, 4] }}
-[[object]]
-name = "floor"
-shape = {{ kind = "quad", size = [0.6, 0.4] }}
-translate = {floor}
-material = {{ base_color = [0.6, 0.6, 0.6] }}
-grid = {{ kind = "planar", resolution = [8, 6] }}
-[[object]]
-name = "wall"
-shape = {{ kind = "quad", size = [0.6, 0.3] }}
-rotate_deg = [90.0, 0.0, 0.0]
-translate = {wall}
-material = {{ base_color = [0.8, 0.4, 0.2] }}
-[[light]]
-kind = "spot"
-position = {spot}
-target = {centre}
-intensity = 2.0
-outer_cone_deg = 40.0
-"#,
-        eye = at(c.x + 0.3, c.y + 0.2, c.z + 0.4),
-        centre = at(c.x, c.y, c.z),
-        floor = at(c.x, b.min.y, c.z),
-        wall = at(c.x, b.min.y + 0.15, b.min.z - 0.1),
-        spot = at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
-    );
+    let places = survey::RoomPlaces {
+        eye: at(c.x + 0.3, c.y + 0.2, c.z + 0.4),
+        centre: at(c.x, c.y, c.z),
+        floor: at(c.x, b.min.y, c.z),
+        wall: at(c.x, b.min.y + 0.15, b.min.z - 0.1),
+        spot: at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
+    };
+    let text = survey::room_toml(&places, Some([0.6, 0.6, 0.6]));
     let path = dir.join("room.toml");
     std::fs::write(&path, text).unwrap();
     ivg_scene::load(&path).unwrap()

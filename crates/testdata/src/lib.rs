@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 pub mod child;
 pub mod example;
+pub mod survey;
 
 /// The environment variable that turns a missing asset into a test failure.
 pub const REQUIRE_VAR: &str = "IVG_REQUIRE_ASSETS";
