@@ -444,30 +444,26 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
     let channels = Channels::new(path, &layer, n);
     let (irradiance, std_error) = channels.irradiance_and_error()?;
     let has_sh = header.bases.iter().any(|b| b.needs_sh());
-    let sh = if has_sh { channels.sh()? } else { Vec::new() };
-    let backface_ratio = channels.floats("backface")?;
-    let state = channels.state()?;
     let has_offsets = OFFSET_CHANNELS
         .iter()
         .any(|c| channels.by_name.contains_key(*c));
-    let relocation = if has_offsets {
-        channels.offsets()?
-    } else {
-        Vec::new()
-    };
-    let interpolation = read_interpolation(&attrs)?;
-    channels.check_no_others(has_sh, has_offsets)?;
+    // Fields are evaluated in this order: the channels' checks run as listed.
     let grid = BakedGrid {
         layout: header.layout,
         samples_per_vertex: header.samples,
         irradiance,
-        sh,
         std_error,
-        backface_ratio,
-        state,
-        relocation,
-        interpolation,
+        sh: if has_sh { channels.sh()? } else { Vec::new() },
+        backface_ratio: channels.floats("backface")?,
+        state: channels.state()?,
+        relocation: if has_offsets {
+            channels.offsets()?
+        } else {
+            Vec::new()
+        },
+        interpolation: read_interpolation(&attrs)?,
     };
+    channels.check_no_others(has_sh, has_offsets)?;
     Ok((grid, header.scene_origin))
 }
 
