@@ -71,7 +71,7 @@ use crate::path::Skipped;
 use crate::replica::{VertexEstimate, VertexStream};
 
 /// Every this many vertices of a grid is traced in the pilot.
-pub(crate) const PILOT_STRIDE: usize = 4;
+pub const PILOT_STRIDE: usize = 4;
 
 /// A round asks for `(r/E)²` times the replicas (the error falls as
 /// `1/sqrt(paths)`), times this margin against stopping just short.

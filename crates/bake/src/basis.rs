@@ -71,9 +71,9 @@ pub const SH_FLOATS: usize = SH_COEFFICIENTS * 3;
 pub const MAX_COEFFICIENTS: usize = FLOATS_PER_VERTEX;
 
 /// Band-1 window of [`Basis::ShL2Windowed`].
-pub(crate) const WINDOW_L1: f32 = 0.858;
+pub const WINDOW_L1: f32 = 0.858;
 /// Band-2 window of [`Basis::ShL2Windowed`].
-pub(crate) const WINDOW_L2: f32 = 0.908;
+pub const WINDOW_L2: f32 = 0.908;
 
 /// Clamped-cosine convolution factors `Â_l`, l = 0, 1, 2.
 pub(crate) const A_HAT: [f32; 3] = [

@@ -676,7 +676,7 @@ impl PathTracer<'_> {
     /// environment map, visible from `origin`, as `(direction, L·w/p)` with
     /// the power-heuristic weight `w` against the query's density; `None`
     /// without an importance-sampled map or when the sample is blocked.
-    pub(crate) fn sample_environment_at(
+    pub fn sample_environment_at(
         &self,
         origin: Vec3,
         query_pdf: f32,

@@ -44,7 +44,7 @@ use crate::stages::{self, Stage};
 pub const FIXED_REPLICAS: u32 = 8;
 
 /// The stream of replica `replica` of vertex `index` of grid `group`.
-pub(crate) fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
+pub fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
     Rng::new(mix64(
         mix64(mix64(seed ^ mix64(group)) ^ index) ^ mix64(u64::from(replica) + 1),
     ))
@@ -52,7 +52,7 @@ pub(crate) fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rn
 
 /// The replica sizes of a fixed count of `paths`: `min(FIXED_REPLICAS, paths)`
 /// replicas within one path of each other.
-pub(crate) fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
+pub fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
     let k = FIXED_REPLICAS.min(paths.max(1));
     (0..k)
         .map(|i| paths / k + u32::from(i < paths % k))

@@ -70,7 +70,7 @@ use crate::relocation::Relocation;
 /// The first bytes of every shard file and checkpoint.
 pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
-pub(crate) const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 2;
 /// File name extension of a finished shard.
 pub(crate) const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
@@ -514,7 +514,7 @@ fn read_records(
 }
 
 /// Appends one vertex sample (the one writer; see the module doc).
-pub(crate) fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
+pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
     put_f32s(out, &s.irradiance);
     put_f32s(out, &s.sh);
     put_f32s(out, &s.std_error);
@@ -526,7 +526,7 @@ pub(crate) fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
 }
 
 /// Reads one vertex sample written by [`write_sample`].
-pub(crate) fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, String> {
+pub fn read_sample(r: &mut Reader<'_>) -> std::result::Result<VertexSample, String> {
     Ok(VertexSample {
         irradiance: r.f32s::<FLOATS_PER_VERTEX>()?,
         sh: r.f32s::<SH_FLOATS>()?,
@@ -717,7 +717,7 @@ pub struct Merged {
 
 /// The shard files among `inputs`: each folder gives its `*.ivgshard`
 /// files (sorted by name), each file itself.
-pub(crate) fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for input in inputs {
         if !input.is_dir() {

@@ -261,7 +261,7 @@ impl Tracer {
     }
 
     /// Object and triangle of each global id.
-    pub(crate) fn prims(&self) -> &[PrimRef] {
+    pub fn prims(&self) -> &[PrimRef] {
         &self.prims
     }
 
@@ -303,7 +303,7 @@ impl Tracer {
     /// triangle `from`, which is never reported (a ray leaving a plane cannot
     /// meet it again; this is what keeps huge triangles, whose intersection
     /// distances carry errors beyond any offset, from shadowing themselves).
-    pub(crate) fn closest_hit_from(
+    pub fn closest_hit_from(
         &self,
         origin: Vec3,
         dir: Vec3,
@@ -363,7 +363,7 @@ impl Tracer {
 
     /// Whether anything lies along the unit direction `dir` from `origin`
     /// within `(0, tmax)`.
-    pub(crate) fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
         self.occluded_from(origin, dir, tmax, None)
     }
 
@@ -777,7 +777,7 @@ fn tie_width(t: f32, reach: f32) -> f32 {
 
 /// Wächter & Binder's robust offset of a surface point `p` along its unit
 /// geometric normal `n` (pointing to the side the new ray leaves from).
-pub(crate) fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
