@@ -482,6 +482,7 @@ fn scene_triangles(scene: &Scene) -> Result<(Vec<[Vec3; 3]>, Vec<PrimRef>)> {
 fn canonical(d: Vec3) -> Vec3 {
     d + Vec3::ZERO
 }
+
 /// The corners' bounds and the scene scale: the larger of the bounds'
 /// extent and their distance from zero, at least 10⁻⁶ (1 without corners).
 fn corner_bounds(corners: &[[Vec3; 3]]) -> (Vec3, Vec3, f32) {
