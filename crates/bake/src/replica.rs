@@ -61,7 +61,7 @@ pub fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
 
 /// A vertex's sums over the replicas traced so far (module doc).
 #[derive(Clone, Debug, PartialEq)]
-pub struct VertexEstimate {
+pub(crate) struct VertexEstimate {
     sum: [f64; FLOATS_PER_VERTEX],
     sh_sum: [f64; SH_FLOATS],
     /// Σ_k Y_k and Σ_k Y_k² per `(δ, c)` at `3δ + c`.

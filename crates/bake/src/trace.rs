@@ -422,7 +422,7 @@ impl Tracer {
 /// A tracer's BVH with obvhs's triangles in BVH-slot order, as an obvhs user
 /// would trace it: the speed of the traversal itself (benchmarks only).
 #[doc(hidden)]
-pub struct RawObvhs<'a> {
+pub(crate) struct RawObvhs<'a> {
     bvh: &'a CwBvh,
     tris: Vec<obvhs::triangle::Triangle>,
 }
