@@ -14,6 +14,7 @@
 use std::path::Path;
 
 use ivg_scene::budget;
+use ivg_scene::load::openexr;
 
 use crate::error::{BakeError, Result};
 use crate::grid::GridLayout;
@@ -22,11 +23,11 @@ use crate::grid::GridLayout;
 /// (`54·4 + 6·4 + 4 + 8 + ray counts` ≈ 300), the baked grid's irradiance,
 /// error, back-face ratio and state (`216 + 24 + 4 + 4`), and slack for
 /// the fill pass and the file writer's per-channel buffer.
-pub const GRID_VERTEX_BYTES: u64 = 640;
+pub(crate) const GRID_VERTEX_BYTES: u64 = 640;
 
 /// Refuses a set of grid layouts whose vertices, summed over the scene,
 /// would need more than the memory budget.
-pub fn check_grids(layouts: &[GridLayout]) -> Result<()> {
+pub(crate) fn check_grids(layouts: &[GridLayout]) -> Result<()> {
     let mut vertices: u64 = 0;
     for (i, l) in layouts.iter().enumerate() {
         vertices = vertices.saturating_add(l.vertex_count() as u64);
@@ -55,7 +56,7 @@ fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
 
 /// Checks that `path` is a regular file and that its EXR headers declare
 /// data windows whose pixels fit the budget. Called before the image is read.
-pub fn check_exr(path: &Path) -> Result<()> {
+pub(crate) fn check_exr(path: &Path) -> Result<()> {
     let meta = std::fs::metadata(path).map_err(|source| BakeError::Io {
         path: path.to_path_buf(),
         source,
@@ -63,18 +64,11 @@ pub fn check_exr(path: &Path) -> Result<()> {
     if let Some(why) = budget::not_regular(&meta) {
         return Err(file_err(path, why));
     }
-    let headers = exr::meta::MetaData::read_from_file(path, false)
-        .map_err(|e| file_err(path, format!("not a readable EXR file: {e}")))?
-        .headers;
+    let headers = openexr::read_headers(path, |message| file_err(path, message))?;
     let mut total: u128 = 0;
     for (i, h) in headers.iter().enumerate() {
         let size = h.layer_size;
-        let per_pixel: u128 = h
-            .channels
-            .list
-            .iter()
-            .map(|c| c.sample_type.bytes_per_sample() as u128)
-            .sum();
+        let per_pixel = u128::from(openexr::bytes_per_pixel(h));
         total += size.0 as u128 * size.1 as u128 * per_pixel * 2;
         let bytes = u64::try_from(total).unwrap_or(u64::MAX);
         let what = format!(

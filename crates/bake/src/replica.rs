@@ -61,7 +61,7 @@ pub fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
 
 /// A vertex's sums over the replicas traced so far (module doc).
 #[derive(Clone, Debug, PartialEq)]
-pub struct VertexEstimate {
+pub(crate) struct VertexEstimate {
     sum: [f64; FLOATS_PER_VERTEX],
     sh_sum: [f64; SH_FLOATS],
     /// Σ_k Y_k and Σ_k Y_k² per `(δ, c)` at `3δ + c`.
@@ -132,7 +132,7 @@ impl VertexEstimate {
     }
 
     /// `account` sees every path of it.
-    pub fn add_replica<A: PathAccount>(
+    pub(crate) fn add_replica<A: PathAccount>(
         &mut self,
         tracer: &PathTracer<'_>,
         params: &PathParams,
@@ -145,7 +145,7 @@ impl VertexEstimate {
         let mut along = [0.0f64; 18];
         // An importance-sampled environment map is also sampled at the
         // vertex, MIS against the sphere's uniform density
-        // ([`PathTracer::incoming_with`]).
+        // ([`PathTracer::incoming_accounted`]).
         let env = tracer
             .environment_map()
             .is_some_and(|e| e.importance)
@@ -233,7 +233,7 @@ impl VertexEstimate {
     /// `sqrt(Σ_δ se_δ²) / max(magnitude, floor)`: the relative standard
     /// error adaptive sampling drives down (∞ with fewer than two replicas;
     /// 0 when the vertex saw nothing and the floor is 0).
-    pub fn relative_error(&self, floor: f64) -> f64 {
+    pub(crate) fn relative_error(&self, floor: f64) -> f64 {
         if self.replicas < 2 {
             return f64::INFINITY;
         }

@@ -68,13 +68,13 @@ use crate::path::TraceStats;
 use crate::relocation::Relocation;
 
 /// The first bytes of every shard file and checkpoint.
-pub const MAGIC: [u8; 8] = *b"IVGSHARD";
+pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 2;
 /// File name extension of a finished shard.
-pub const SHARD_EXTENSION: &str = "ivgshard";
+pub(crate) const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
-pub const CHECKPOINT_EXTENSION: &str = "checkpoint";
+pub(crate) const CHECKPOINT_EXTENSION: &str = "checkpoint";
 
 /// Which part of the vertices a bake computes: shard `index` of `count`
 /// (1-based), the vertices `t` with `t mod count = index − 1`.
@@ -252,7 +252,7 @@ impl PartHeader {
     }
 
     /// Vertices of this header's shard.
-    pub fn shard_vertices(&self) -> u64 {
+    pub(crate) fn shard_vertices(&self) -> u64 {
         self.shard.vertex_count(self.total_vertices())
     }
 
@@ -695,7 +695,7 @@ impl<'a> Reader<'a> {
     }
 
     /// `N` f32s.
-    pub fn f32s<const N: usize>(&mut self) -> std::result::Result<[f32; N], String> {
+    pub(crate) fn f32s<const N: usize>(&mut self) -> std::result::Result<[f32; N], String> {
         let mut out = [0.0f32; N];
         for o in &mut out {
             *o = self.f32()?;

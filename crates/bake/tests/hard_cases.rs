@@ -8,14 +8,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::{emissive_ceiling_toml, settings_with_seed};
 use glam::Vec3;
 use ivg_bake::grid::irradiance_index;
 use ivg_bake::trace::{PrimRef, Tracer};
 use ivg_bake::{BakeSettings, Baker, Precision, RgbImage, VertexSample};
 use ivg_scene::Scene;
+use ivg_testdata::survey;
 
 const CHILD_LIMIT: u64 = 128 << 20;
 const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
@@ -36,12 +39,7 @@ fn scene(text: &str) -> Scene {
 }
 
 fn settings(samples: u32, bounces: u32) -> BakeSettings {
-    BakeSettings {
-        samples_per_vertex: samples,
-        max_bounces: bounces,
-        seed: 7,
-        ..BakeSettings::preview()
-    }
+    settings_with_seed(samples, bounces, Vec3::ZERO, 7)
 }
 
 /// The irradiance component along axis `y` of hemisphere `d`, red channel:
@@ -50,14 +48,10 @@ fn iy(s: &VertexSample, d: usize) -> f32 {
     s.irradiance[irradiance_index(d, 0, 1)]
 }
 
-const CEILING: &str = r#"
-[[object]]
-name = "ceiling"
-shape = { kind = "quad", size = [4.0, 4.0] }
-rotate_deg = [180.0, 0.0, 0.0]
-translate = [0.0, 1.0, 0.0]
-material = { base_color = [0.0, 0.0, 0.0], emission = [1.0, 1.0, 1.0] }
-"#;
+/// The emissive 4 × 4 ceiling most cases light their scene with.
+fn ceiling() -> String {
+    emissive_ceiling_toml(4.0)
+}
 
 const TWIN: &str = r#"
 [[object]]
@@ -75,12 +69,15 @@ material = { base_color = [0.5, 0.5, 0.5] }
 /// the ceiling's alone (not ~9% lower) and no ray counts as a back face.
 #[test]
 fn coplanar_opposite_faces_tie_goes_to_the_front_face() {
-    let alone = scene(CEILING);
+    let alone = scene(&ceiling());
     let p = Vec3::new(0.1, 0.5, -0.2);
     let s = settings(1024, 1);
     let reference = Baker::new(&alone, s).unwrap().bake_point(p, 0, 0);
     assert!(iy(&reference, PY) > 0.5, "{}", iy(&reference, PY));
-    for text in [format!("{CEILING}{TWIN}"), format!("{TWIN}{CEILING}")] {
+    for text in [
+        format!("{}{TWIN}", ceiling()),
+        format!("{TWIN}{}", ceiling()),
+    ] {
         let both = scene(&text);
         let got = Baker::new(&both, s).unwrap().bake_point(p, 0, 0);
         let (a, b) = (iy(&reference, PY), iy(&got, PY));
@@ -340,7 +337,7 @@ fn f16_overflow_is_a_clear_error_and_f32_keeps_it() {
     let text = format!(
         "{}\n[[object]]\nname = \"floor\"\nshape = {{ kind = \"quad\", size = [2.0, 2.0] }}\n\
 translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}\n",
-        CEILING.replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
+        ceiling().replace("1.0, 1.0, 1.0]", "1000000.0, 1000000.0, 1000000.0]")
     );
     let s = scene(&text);
     let baked = ivg_bake::bake(&s, &settings(64, 1)).unwrap();
@@ -362,57 +359,20 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
 // ------------------------------------------------------------- memory (child processes)
 
 fn run_child(name: &str) -> String {
-    let exe = std::env::current_exe().unwrap();
-    let out = Command::new(exe)
-        .args([
-            name,
-            "--exact",
-            "--ignored",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(CHILD_ENV, "1")
-        .env(ivg_scene::budget::LIMIT_ENV, CHILD_LIMIT.to_string())
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.status.success(), "child {name} failed:\n{text}");
-    assert!(
-        text.contains("1 passed"),
-        "child {name} did not run:\n{text}"
-    );
-    text
+    let limit = CHILD_LIMIT.to_string();
+    ivg_testdata::child::run_ignored_test(
+        name,
+        &[(CHILD_ENV, "1"), (ivg_scene::budget::LIMIT_ENV, &limit)],
+    )
 }
 
 fn is_child() -> bool {
     std::env::var_os(CHILD_ENV).is_some()
 }
 
-fn report(error: &str) {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap();
-    let kib = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.split_whitespace().next())
-        .unwrap();
-    println!("error={error}");
-    println!("peak_kib={kib}");
-}
-
 fn assert_refused_under_budget(child: &str, names: &[&str]) {
     let text = run_child(child);
-    let peak: u64 = text
-        .lines()
-        .find_map(|l| l.strip_prefix("peak_kib="))
-        .unwrap_or_else(|| panic!("no peak line in:\n{text}"))
-        .trim()
-        .parse::<u64>()
-        .unwrap()
-        * 1024;
+    let peak = ivg_testdata::child::peak_bytes(&text);
     for name in names {
         assert!(
             text.contains(name),
@@ -464,7 +424,7 @@ fn child_exr_bomb() {
     let e = ivg_bake::read_image(&path).unwrap_err().to_string();
     let g = ivg_bake::read_grid(&path).unwrap_err().to_string();
     assert!(g.contains("memory limit"), "{g}");
-    report(&e);
+    ivg_testdata::child::report(&e);
 }
 
 /// Grids that fit the budget one by one but not together (three planar
@@ -481,7 +441,7 @@ fn child_grid_sum() {
     if !is_child() {
         return;
     }
-    let mut text = String::from(CEILING);
+    let mut text = ceiling();
     for (i, name) in ["a", "b", "c"].iter().enumerate() {
         text.push_str(&format!(
             "[[object]]\nname = \"{name}\"\nshape = {{ kind = \"quad\", size = [1.0, 1.0] }}\n\
@@ -494,7 +454,7 @@ translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300]
         Ok(_) => panic!("the bake ran"),
         Err(e) => e.to_string(),
     };
-    report(&e);
+    ivg_testdata::child::report(&e);
 }
 
 // ------------------------------------------------------------- survey coordinates
@@ -510,76 +470,26 @@ fn shared_dragon() -> Option<ivg_scene::Mesh> {
     Some(asset.meshes.remove(0))
 }
 
-/// `mesh` moved by `shift`, written as a binary PLY with `double` coordinates
-/// summed in f64 (how a georeferenced scan comes).
-fn write_double_ply(path: &Path, mesh: &ivg_scene::Mesh, shift: glam::DVec3) {
-    let mut out = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\n\
-property double y\nproperty double z\nelement face {}\n\
-property list uchar int vertex_indices\nend_header\n",
-        mesh.positions.len(),
-        mesh.triangles.len()
-    )
-    .into_bytes();
-    for p in &mesh.positions {
-        for x in (mesh.origin + p.as_dvec3() + shift).to_array() {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-    }
-    for t in &mesh.triangles {
-        out.push(3);
-        for &i in t {
-            out.extend_from_slice(&(i as i32).to_le_bytes());
-        }
-    }
-    std::fs::write(path, out).unwrap();
-}
-
 /// The dragon on a floor before a wall, lit by one spot, every position
 /// written in the frame moved by `shift` (f64 in the file text); a 3D grid
 /// on the dragon and a 2D grid on the floor.
 fn dragon_room(dir: &Path, dragon: &ivg_scene::Mesh, shift: glam::DVec3) -> Scene {
-    write_double_ply(&dir.join("dragon.ply"), dragon, shift);
+    let positions = dragon
+        .positions
+        .iter()
+        .map(|p| (dragon.origin + p.as_dvec3() + shift).to_array());
+    survey::write_double_ply(&dir.join("dragon.ply"), positions, &dragon.triangles).unwrap();
     let b = dragon.bounds();
-    let at = |x: f32, y: f32, z: f32| {
-        let p = shift + glam::Vec3::new(x, y, z).as_dvec3();
-        format!("[{}, {}, {}]", p.x, p.y, p.z)
-    };
+    let at = |x: f32, y: f32, z: f32| (shift + glam::Vec3::new(x, y, z).as_dvec3()).to_array();
     let c = b.center();
-    let text = format!(
-        r#"
-[camera]
-position = {eye}
-target = {centre}
-[[object]]
-name = "dragon"
-path = "dragon.ply"
-grid = {{ kind = "volume", resolution = [6, 5, 4] }}
-[[object]]
-name = "floor"
-shape = {{ kind = "quad", size = [0.6, 0.4] }}
-translate = {floor}
-material = {{ base_color = [0.6, 0.6, 0.6] }}
-grid = {{ kind = "planar", resolution = [8, 6] }}
-[[object]]
-name = "wall"
-shape = {{ kind = "quad", size = [0.6, 0.3] }}
-rotate_deg = [90.0, 0.0, 0.0]
-translate = {wall}
-material = {{ base_color = [0.8, 0.4, 0.2] }}
-[[light]]
-kind = "spot"
-position = {spot}
-target = {centre}
-intensity = 2.0
-outer_cone_deg = 40.0
-"#,
-        eye = at(c.x + 0.3, c.y + 0.2, c.z + 0.4),
-        centre = at(c.x, c.y, c.z),
-        floor = at(c.x, b.min.y, c.z),
-        wall = at(c.x, b.min.y + 0.15, b.min.z - 0.1),
-        spot = at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
-    );
+    let places = survey::RoomPlaces {
+        eye: at(c.x + 0.3, c.y + 0.2, c.z + 0.4),
+        centre: at(c.x, c.y, c.z),
+        floor: at(c.x, b.min.y, c.z),
+        wall: at(c.x, b.min.y + 0.15, b.min.z - 0.1),
+        spot: at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
+    };
+    let text = survey::room_toml(&places, Some([0.6, 0.6, 0.6]));
     let path = dir.join("room.toml");
     std::fs::write(&path, text).unwrap();
     ivg_scene::load(&path).unwrap()

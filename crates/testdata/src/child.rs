@@ -20,6 +20,16 @@ pub const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
 /// # Panics
 /// When the child fails or did not run the test.
 pub fn run_child(name: &str, limit_var: &str) -> String {
+    let limit = CHILD_LIMIT.to_string();
+    run_ignored_test(name, &[(CHILD_ENV, "1"), (limit_var, &limit)])
+}
+
+/// Runs the `#[ignore]`d test `name` of this test binary alone, with the
+/// environment variables `env` set, and returns its stdout and stderr.
+///
+/// # Panics
+/// When the child cannot start, fails, or did not run exactly one test.
+pub fn run_ignored_test(name: &str, env: &[(&str, &str)]) -> String {
     let exe = std::env::current_exe().unwrap_or_else(|e| panic!("test binary: {e}"));
     let out = std::process::Command::new(exe)
         .args([
@@ -29,8 +39,7 @@ pub fn run_child(name: &str, limit_var: &str) -> String {
             "--nocapture",
             "--test-threads=1",
         ])
-        .env(CHILD_ENV, "1")
-        .env(limit_var, CHILD_LIMIT.to_string())
+        .envs(env.iter().copied())
         .output()
         .unwrap_or_else(|e| panic!("child {name}: {e}"));
     let text = format!(

@@ -16,9 +16,11 @@
 //!
 //! One home for that rule: no test builds `../shared` paths itself.
 //!
-//! Helpers more than one crate's tests use live here too: [`child`] (memory
-//! cases in a child process) and, with feature `detail`, `detail` (statue
-//! fixtures of the APO and atlas tests).
+//! Helpers more than one crate's tests or examples use live here too:
+//! [`child`] (memory cases in a child process), [`rooms`] (the statue-on-a-
+//! floor scene file), [`survey`] (survey-coordinate scans and rooms),
+//! [`example`] (example arguments) and, with feature `detail`, `detail`
+//! (statue fixtures of the APO and atlas tests).
 
 #![allow(clippy::panic)]
 
@@ -29,6 +31,8 @@ use std::path::{Path, PathBuf};
 pub mod child;
 #[cfg(feature = "detail")]
 pub mod detail;
+pub mod example;
+pub mod survey;
 
 /// The environment variable that turns a missing asset into a test failure.
 pub const REQUIRE_VAR: &str = "IVG_REQUIRE_ASSETS";
