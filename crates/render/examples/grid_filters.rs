@@ -11,23 +11,10 @@
 //! indirect, interleaved over `ROUNDS` rounds so drift on a shared machine
 //! hits all alike; prints the median of the rounds and its ratio to direct.
 
-use ivg_bake::{BakeSettings, BakedGrid, Interpolation, bake};
+use ivg_bake::grid::with_interpolation;
+use ivg_bake::{BakeSettings, Interpolation, bake};
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
-
-fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
-    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
-}
-
-fn with(grids: &[BakedGrid], i: Interpolation) -> Vec<BakedGrid> {
-    grids
-        .iter()
-        .cloned()
-        .map(|mut g| {
-            g.interpolation = i;
-            g
-        })
-        .collect()
-}
+use ivg_testdata::example::ExampleArgs;
 
 /// The middle value (the upper one of an even count).
 fn median(values: &mut [f64]) -> f64 {
@@ -47,16 +34,14 @@ fn process_cpu_seconds() -> Option<f64> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let path = args
-        .get(1)
-        .ok_or("usage: grid_filters SCENE [PATHS] [SIZE] [FRAMES] [RES] [ROUNDS]")?;
-    let paths: u32 = arg(&args, 2, 64);
-    let size: u32 = arg(&args, 3, 400);
-    let frames: u32 = arg(&args, 4, 10);
-    let res: u32 = arg(&args, 5, 8);
-    let rounds: usize = arg(&args, 6, 3);
-    let mut scene = ivg_scene::load(std::path::Path::new(path))?;
+    let args = ExampleArgs::from_env();
+    let path = args.scene("usage: grid_filters SCENE [PATHS] [SIZE] [FRAMES] [RES] [ROUNDS]")?;
+    let paths: u32 = args.number(2, 64);
+    let size: u32 = args.number(3, 400);
+    let frames: u32 = args.number(4, 10);
+    let res: u32 = args.number(5, 8);
+    let rounds: usize = args.number(6, 3);
+    let mut scene = ivg_scene::load(path)?;
     scene.give_grids_if_none(res, 0.05);
     let settings = BakeSettings {
         samples_per_vertex: paths,
@@ -76,8 +61,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let gpu = GpuContext::headless()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
     println!(
-        "adapter: {}; {path}: {} grids, {size}×{size}, {frames} frames per run",
+        "adapter: {}; {}: {} grids, {size}×{size}, {frames} frames per run",
         gpu.adapter_name(),
+        path.display(),
         baked.grids.len()
     );
     let configs = [
@@ -102,7 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut cpu = vec![Vec::new(); configs.len()];
     for _ in 0..rounds {
         for (k, (_, light, i)) in configs.iter().enumerate() {
-            renderer.set_grids(&with(&baked.grids, *i))?;
+            renderer.set_grids(&with_interpolation(&baked.grids, *i))?;
             let options = RenderOptions {
                 light: *light,
                 ..RenderOptions::default()

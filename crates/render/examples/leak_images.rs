@@ -14,22 +14,20 @@
 //! default: `aware-only.exr` (geometry-aware lookup without relocation)
 //! and `relocation-only.exr` (plain lookup of the relocated bake).
 
+use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
-use ivg_bake::{BakeSettings, BakedGrid, Interpolation, bake};
+use ivg_bake::{BakeSettings, Interpolation, bake};
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
-
-fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> T {
-    args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
-}
+use ivg_testdata::example::ExampleArgs;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let (Some(path), Some(out)) = (args.get(1), args.get(2)) else {
-        return Err("usage: leak_images SCENE OUT_DIR [PATHS] [SIZE]".into());
-    };
-    let paths: u32 = arg(&args, 3, 4096);
-    let size: u32 = arg(&args, 4, 400);
-    let scene = ivg_scene::load(std::path::Path::new(path))?;
+    const USAGE: &str = "usage: leak_images SCENE OUT_DIR [PATHS] [SIZE]";
+    let args = ExampleArgs::from_env();
+    let path = args.scene(USAGE)?;
+    let out = std::env::args().nth(2).ok_or(USAGE)?;
+    let paths: u32 = args.number(3, 4096);
+    let size: u32 = args.number(4, 400);
+    let scene = ivg_scene::load(path)?;
     let camera = scene
         .cameras
         .first()
@@ -50,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         light: LightMode::Both,
         ..RenderOptions::linear()
     };
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(&out)?;
     for (name, bake_settings, lookup) in [
         ("plain", &paper, Interpolation::TRILINEAR),
         ("default", &settings, Interpolation::DEFAULT),
@@ -58,17 +56,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("relocation-only", &settings, Interpolation::TRILINEAR),
     ] {
         let start = std::time::Instant::now();
-        let grids: Vec<BakedGrid> = bake(&scene, bake_settings)?
-            .grids
-            .into_iter()
-            .map(|mut g| {
-                g.interpolation = lookup;
-                g
-            })
-            .collect();
+        let grids = with_interpolation(&bake(&scene, bake_settings)?.grids, lookup);
         renderer.set_grids(&grids)?;
         let image = renderer.capture_linear(&camera, &options, size, size)?;
-        let file = std::path::Path::new(out).join(format!("{name}.exr"));
+        let file = std::path::Path::new(&out).join(format!("{name}.exr"));
         image.save_exr(&file)?;
         println!(
             "{}: {} grids baked and drawn in {:.1} s",
