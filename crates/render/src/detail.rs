@@ -570,7 +570,50 @@ fn evaluate<Q: Pod, R: Pod>(
     if queries.is_empty() {
         return Ok(Vec::new());
     }
-    let groups = (queries.len() as u64).div_ceil(u64::from(WORKGROUP));
+    let out_bytes = (queries.len() * size_of::<R>()) as u64;
+    let groups = check_dispatch(
+        device,
+        queries.len(),
+        size_of_val(queries) as u64,
+        out_bytes,
+    )?;
+    let readback = checked(device, "evaluating detail lookups", || {
+        let evaluator = Evaluator::new(device, entry);
+        let detail = DetailBindings::new(device, &evaluator.detail_layout, apo, atlas)?;
+        let io = EvaluatorIo::new(device, &evaluator.io, queries, out_bytes);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("ivg detail evaluator"),
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("ivg detail evaluator"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&evaluator.pipeline);
+            // Both io groups get the same buffers; the entry point uses one.
+            pass.set_bind_group(0, &io.group, &[]);
+            pass.set_bind_group(1, &io.group, &[]);
+            pass.set_bind_group(DETAIL_GROUP, &detail.bind_group, &[]);
+            pass.dispatch_workgroups(groups as u32, 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&io.output, 0, &io.readback, 0, out_bytes);
+        queue.submit([encoder.finish()]);
+        Ok(io.readback)
+    })?;
+    let what = format!("{} detail lookups ({entry})", queries.len());
+    let bytes = crate::gpu::read_mapped(device, &readback, &what)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
+}
+
+/// The workgroups of a dispatch over `count` queries of `in_bytes` in all
+/// with `out_bytes` of results; an error when the device cannot run it.
+fn check_dispatch(
+    device: &wgpu::Device,
+    count: usize,
+    in_bytes: u64,
+    out_bytes: u64,
+) -> Result<u64> {
+    let groups = (count as u64).div_ceil(u64::from(WORKGROUP));
     let limits = device.limits();
     if groups > u64::from(limits.max_compute_workgroups_per_dimension) {
         return Err(too_big(
@@ -580,8 +623,6 @@ fn evaluate<Q: Pod, R: Pod>(
             u64::from(limits.max_compute_workgroups_per_dimension),
         ));
     }
-    let in_bytes = std::mem::size_of_val(queries) as u64;
-    let out_bytes = (queries.len() * size_of::<R>()) as u64;
     let max = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
@@ -593,7 +634,21 @@ fn evaluate<Q: Pod, R: Pod>(
             max,
         ));
     }
-    let readback = checked(device, "evaluating detail lookups", || {
+    Ok(groups)
+}
+
+/// The evaluator's compute pipeline for one entry point and its layouts.
+struct Evaluator {
+    pipeline: wgpu::ComputePipeline,
+    /// Group [`DETAIL_GROUP`].
+    detail_layout: wgpu::BindGroupLayout,
+    /// Groups 0 and 1: queries in, results out.
+    io: wgpu::BindGroupLayout,
+}
+
+impl Evaluator {
+    /// Builds the evaluator shader and the pipeline of `entry`.
+    fn new(device: &wgpu::Device, entry: &str) -> Evaluator {
         let source = evaluator_shader();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ivg detail evaluator"),
@@ -614,7 +669,33 @@ fn evaluate<Q: Pod, R: Pod>(
             compilation_options: Default::default(),
             cache: None,
         });
-        let detail = DetailBindings::new(device, &detail_layout, apo, atlas)?;
+        Evaluator {
+            pipeline,
+            detail_layout,
+            io,
+        }
+    }
+}
+
+/// The evaluator's buffers: queries in, results out, and the copy of the
+/// results the CPU maps.
+struct EvaluatorIo {
+    /// Kept alive until the dispatch is submitted.
+    _input: wgpu::Buffer,
+    output: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Binds `input` (0) and `output` (1).
+    group: wgpu::BindGroup,
+}
+
+impl EvaluatorIo {
+    /// Uploads `queries` and allocates `out_bytes` of results.
+    fn new<Q: Pod>(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        queries: &[Q],
+        out_bytes: u64,
+    ) -> EvaluatorIo {
         let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ivg detail queries"),
             contents: bytemuck::cast_slice(queries),
@@ -632,9 +713,9 @@ fn evaluate<Q: Pod, R: Pod>(
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ivg detail evaluator io"),
-            layout: &io,
+            layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -646,28 +727,13 @@ fn evaluate<Q: Pod, R: Pod>(
                 },
             ],
         });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("ivg detail evaluator"),
-        });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("ivg detail evaluator"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            // Both io groups get the same buffers; the entry point uses one.
-            pass.set_bind_group(0, &io_group, &[]);
-            pass.set_bind_group(1, &io_group, &[]);
-            pass.set_bind_group(DETAIL_GROUP, &detail.bind_group, &[]);
-            pass.dispatch_workgroups(groups as u32, 1, 1);
+        EvaluatorIo {
+            _input: input,
+            output,
+            readback,
+            group,
         }
-        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, out_bytes);
-        queue.submit([encoder.finish()]);
-        Ok(readback)
-    })?;
-    let what = format!("{} detail lookups ({entry})", queries.len());
-    let bytes = crate::gpu::read_mapped(device, &readback, &what)?;
-    Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
 }
 
 /// Evaluates `apo_lookup` and `apo_lookup_word` on the GPU, one result per query.

@@ -206,88 +206,42 @@ impl Renderer {
         scene: &Scene,
         settings: RendererSettings,
     ) -> Result<Renderer> {
+        // Long because it assembles every field of the renderer; each
+        // resource is made by its own module or helper.
         let object_layout = mesh::object_layout(device);
         let material_layout = material::material_layout(device);
         let frame_layout = direct::frame_layout(device);
         let materials = material::upload(device, queue, &material_layout, scene)?;
-        let needs_tangents: Vec<bool> = materials
-            .materials
-            .iter()
-            .map(|m| m.normal_mapped)
-            .collect();
-        let mut meshes = Vec::with_capacity(scene.objects.len());
-        let mut grid_specs = Vec::with_capacity(scene.objects.len());
-        let mut object_bounds = Vec::with_capacity(scene.objects.len());
-        for object in &scene.objects {
-            if let Some(m) = mesh::upload(device, &object_layout, scene, object, &needs_tangents)? {
-                meshes.push(m);
-                grid_specs.push(object.grid.as_ref().map(|g| match g {
-                    GridSpec::Volume { .. } => GridKind::Volume,
-                    GridSpec::Planar { .. } => GridKind::Planar,
-                }));
-                let (b, shift) = (object.mesh.bounds(), object.mesh.origin.as_vec3());
-                object_bounds.push((b.min + shift, b.max + shift));
-            }
-        }
+        let (meshes, grid_specs, object_bounds) =
+            upload_meshes(device, &object_layout, scene, &materials)?;
         let inputs_layout = detail_pass::inputs_layout(device);
         let grid_sampler = grid::grid_sampler(device);
-        let placeholder = CpuGrid::placeholder();
-        let no_grid = GridTexture::upload(device, queue, &placeholder)?;
+        let no_grid = GridTexture::upload(device, queue, &CpuGrid::placeholder())?;
         let dummies = Dummies::new(device);
         let details: Vec<ObjectDetail> = meshes.iter().map(|_| ObjectDetail::default()).collect();
         let inputs = meshes
             .iter()
             .zip(&details)
             .map(|(m, d)| {
-                detail_pass::inputs_bind_group(
-                    device,
-                    &inputs_layout,
-                    m,
-                    no_grid.entries(&grid_sampler),
-                    d,
-                    &dummies,
-                )
+                let grid = no_grid.entries(&grid_sampler);
+                detail_pass::inputs_bind_group(device, &inputs_layout, m, grid, d, &dummies)
             })
             .collect();
-        let direct = DirectPipelines::new(
-            device,
-            [
-                &frame_layout,
-                &material_layout,
-                &object_layout,
-                &inputs_layout,
-            ],
-        );
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("ivg frame"),
-            size: std::mem::size_of::<GpuFrame>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let tonemap_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("ivg tonemap"),
-            size: std::mem::size_of::<GpuTonemap>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("ivg shadow sampler"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            compare: Some(wgpu::CompareFunction::LessEqual),
-            ..Default::default()
-        });
-        // Placeholders until set_lights runs below.
-        let shadow_maps = ShadowMaps::new(device, None, &[], 1);
-        let light_buffer = light_buffer(device, &[]);
-        let frame_bind_group = frame_bind_group(
-            device,
+        let layouts = [
             &frame_layout,
-            &frame_buffer,
-            &light_buffer,
-            &shadow_maps,
-            &shadow_sampler,
-        );
+            &material_layout,
+            &object_layout,
+            &inputs_layout,
+        ];
+        let direct = DirectPipelines::new(device, layouts);
+        let FrameResources {
+            frame_buffer,
+            tonemap_buffer,
+            shadow_sampler,
+            shadow_maps,
+            light_buffer,
+            frame_bind_group,
+        } = FrameResources::new(device, &frame_layout);
         let mut renderer = Renderer {
             device: device.clone(),
             queue: queue.clone(),
@@ -655,6 +609,62 @@ impl Renderer {
         camera: &Camera,
         options: &RenderOptions,
     ) -> Result<()> {
+        self.check_target(target)?;
+        self.ensure_targets(target.width, target.height);
+        self.targets.as_ref().ok_or_else(missing_targets)?;
+        self.write_frame_uniforms(target, camera, options);
+        let (keys, fallbacks) = self.prepare_variants(options);
+        self.tonemap.get(&self.device, target.format)?;
+
+        let mut passes = Vec::new();
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ivg frame"),
+            });
+        let targets = self.targets.as_ref().ok_or_else(missing_targets)?;
+        self.encode_frame_passes(
+            &mut encoder,
+            targets,
+            &keys,
+            options,
+            &fallbacks,
+            &mut passes,
+        );
+        if let Some(auto) = options.auto_exposure {
+            let groups = &targets.tonemap_bind_groups;
+            self.tonemap.encode_auto_exposure(
+                &self.device,
+                &self.queue,
+                &mut encoder,
+                groups,
+                auto,
+            );
+            passes.push(format!("exposure (log-average, key {})", auto.key));
+        }
+        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
+        encode_tonemap(
+            &mut encoder,
+            tonemap_pipeline,
+            self.timer.as_ref(),
+            target,
+            &targets.tonemap_bind_groups.tonemap,
+        );
+        passes.push(format!(
+            "tonemap ({:?}, {:?})",
+            options.tone_map, target.format
+        ));
+        if let Some(t) = &self.timer {
+            t.resolve(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
+        self.finish_frame(passes, options.detail, &fallbacks);
+        Ok(())
+    }
+
+    /// Errors when `target` is empty, larger than the device allows, or of a
+    /// format the tone-map pass cannot write.
+    fn check_target(&self, target: &RenderTarget<'_>) -> Result<()> {
         let max = self.device.limits().max_texture_dimension_2d;
         if target.width == 0 || target.height == 0 || target.width > max || target.height > max {
             return Err(RenderError::Unsupported(format!(
@@ -663,11 +673,17 @@ impl Renderer {
             )));
         }
         crate::tonemap::encoding(target.format)?;
-        self.ensure_targets(target.width, target.height);
-        let Some(targets) = &self.targets else {
-            return Err(RenderError::Unsupported("render targets missing".into()));
-        };
+        Ok(())
+    }
 
+    /// Writes the frame uniforms (camera, light count, light mode) and the
+    /// tone-map uniforms of this frame.
+    fn write_frame_uniforms(
+        &self,
+        target: &RenderTarget<'_>,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) {
         let aspect = target.width as f32 / target.height as f32;
         let frame = GpuFrame {
             view_proj: direct::camera_view_proj(camera, aspect).to_cols_array_2d(),
@@ -687,7 +703,11 @@ impl Renderer {
                 ..GpuTonemap::new(options.exposure, options.tone_map)
             }),
         );
+    }
 
+    /// The pipeline variant of every draw, in draw order, created where
+    /// missing, and the objects that lack the detail `options` asks for.
+    fn prepare_variants(&mut self, options: &RenderOptions) -> (Vec<VariantKey>, Vec<String>) {
         let shadows = !self.shadow_maps.placeholder;
         let mut keys = Vec::new();
         let mut fallbacks = Vec::new();
@@ -720,152 +740,151 @@ impl Renderer {
                 }
             }
         }
-        self.tonemap.get(&self.device, target.format)?;
+        (keys, fallbacks)
+    }
 
-        let mut passes = Vec::new();
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("ivg frame"),
-            });
+    /// Records the shadow pass (when due), the depth pre-pass (when on) and
+    /// the direct pass into `encoder`, naming each in `passes`.
+    fn encode_frame_passes(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        keys: &[VariantKey],
+        options: &RenderOptions,
+        fallbacks: &[String],
+        passes: &mut Vec<String>,
+    ) {
         if self.shadows_dirty
             && let Some(pipeline) = &self.shadow_pipeline
         {
-            self.shadow_maps
-                .encode(&mut encoder, pipeline, &self.meshes);
+            self.shadow_maps.encode(encoder, pipeline, &self.meshes);
             passes.push(format!(
                 "shadow ({} layers of {}²)",
                 self.shadow_maps.layers, self.shadow_maps.size
             ));
         }
         if self.depth_prepass {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ivg depth pre-pass"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: self
-                    .timer
-                    .as_ref()
-                    .map(|t| t.pass_writes(crate::gpu_timer::PREPASS_QUERIES)),
-                ..Default::default()
-            });
-            let (draws, _, _) = self.encode_draws(&mut pass, &keys, DepthUse::Prepass);
-            passes.push(format!("depth pre-pass ({draws} draws)"));
+            passes.push(self.encode_prepass(encoder, targets, keys));
         }
-        {
-            let bg = options.background;
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ivg direct"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.hdr_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: f64::from(bg.x),
-                            g: f64::from(bg.y),
-                            b: f64::from(bg.z),
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
+        passes.push(self.encode_direct(encoder, targets, keys, options, fallbacks));
+    }
+
+    /// Records the depth pre-pass; returns its line of the report.
+    fn encode_prepass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        keys: &[VariantKey],
+    ) -> String {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ivg depth pre-pass"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: self
+                .timer
+                .as_ref()
+                .map(|t| t.pass_writes(crate::gpu_timer::PREPASS_QUERIES)),
+            ..Default::default()
+        });
+        let (draws, _, _) = self.encode_draws(&mut pass, keys, DepthUse::Prepass);
+        format!("depth pre-pass ({draws} draws)")
+    }
+
+    /// Records the direct pass into the HDR target; returns its line of the
+    /// report.
+    fn encode_direct(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        keys: &[VariantKey],
+        options: &RenderOptions,
+        fallbacks: &[String],
+    ) -> String {
+        let bg = options.background;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ivg direct"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.hdr_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: f64::from(bg.x),
+                        g: f64::from(bg.y),
+                        b: f64::from(bg.z),
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: if self.depth_prepass {
+                        wgpu::LoadOp::Load
+                    } else {
+                        wgpu::LoadOp::Clear(1.0)
                     },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: if self.depth_prepass {
-                            wgpu::LoadOp::Load
-                        } else {
-                            wgpu::LoadOp::Clear(1.0)
-                        },
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: self
-                    .timer
-                    .as_ref()
-                    .map(|t| t.pass_writes(crate::gpu_timer::DIRECT_QUERIES)),
-                ..Default::default()
-            });
-            let statistics = self.timer.as_ref().and_then(|t| t.statistics());
-            if let Some(set) = statistics {
-                pass.begin_pipeline_statistics_query(set, 0);
-            }
-            let depth = if self.depth_prepass {
-                DepthUse::AfterPrepass
-            } else {
-                DepthUse::Shade
-            };
-            let (draws, grid_draws, detail_draws) = self.encode_draws(&mut pass, &keys, depth);
-            if statistics.is_some() {
-                pass.end_pipeline_statistics_query();
-            }
-            let mut line = format!("direct ({draws} draws, {} lights", self.lights.len());
-            if grid_draws > 0 {
-                line += &format!(", grid indirect on {grid_draws} draws, {:?}", options.light);
-            }
-            if options.detail != DetailMode::Simplified {
-                line += &format!(
-                    ", {} detail on {detail_draws} draws",
-                    options.detail.label()
-                );
-                if !fallbacks.is_empty() {
-                    line += &format!(", no detail on {}", fallbacks.join(", "));
-                }
-            }
-            line.push(')');
-            passes.push(line);
+                stencil_ops: None,
+            }),
+            timestamp_writes: self
+                .timer
+                .as_ref()
+                .map(|t| t.pass_writes(crate::gpu_timer::DIRECT_QUERIES)),
+            ..Default::default()
+        });
+        let statistics = self.timer.as_ref().and_then(|t| t.statistics());
+        if let Some(set) = statistics {
+            pass.begin_pipeline_statistics_query(set, 0);
         }
-        if let Some(auto) = options.auto_exposure {
-            let groups = &targets.tonemap_bind_groups;
-            self.tonemap.encode_auto_exposure(
-                &self.device,
-                &self.queue,
-                &mut encoder,
-                groups,
-                auto,
+        let depth = if self.depth_prepass {
+            DepthUse::AfterPrepass
+        } else {
+            DepthUse::Shade
+        };
+        let counts = self.encode_draws(&mut pass, keys, depth);
+        if statistics.is_some() {
+            pass.end_pipeline_statistics_query();
+        }
+        self.direct_line(counts, options, fallbacks)
+    }
+
+    /// The direct pass's line of the report, from the counts of
+    /// [`Renderer::encode_draws`].
+    fn direct_line(
+        &self,
+        (draws, grid_draws, detail_draws): (usize, usize, usize),
+        options: &RenderOptions,
+        fallbacks: &[String],
+    ) -> String {
+        let mut line = format!("direct ({draws} draws, {} lights", self.lights.len());
+        if grid_draws > 0 {
+            line += &format!(", grid indirect on {grid_draws} draws, {:?}", options.light);
+        }
+        if options.detail != DetailMode::Simplified {
+            line += &format!(
+                ", {} detail on {detail_draws} draws",
+                options.detail.label()
             );
-            passes.push(format!("exposure (log-average, key {})", auto.key));
+            if !fallbacks.is_empty() {
+                line += &format!(", no detail on {}", fallbacks.join(", "));
+            }
         }
-        let tonemap_pipeline = self.tonemap.get(&self.device, target.format)?;
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ivg tonemap"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                timestamp_writes: self
-                    .timer
-                    .as_ref()
-                    .map(|t| t.pass_writes(crate::gpu_timer::TONEMAP_QUERIES)),
-                ..Default::default()
-            });
-            pass.set_pipeline(tonemap_pipeline);
-            pass.set_bind_group(0, &targets.tonemap_bind_groups.tonemap, &[]);
-            pass.draw(0..3, 0..1);
-            passes.push(format!(
-                "tonemap ({:?}, {:?})",
-                options.tone_map, target.format
-            ));
-        }
-        if let Some(t) = &self.timer {
-            t.resolve(&mut encoder);
-        }
-        self.queue.submit([encoder.finish()]);
+        line.push(')');
+        line
+    }
+
+    /// Keeps what the report says of the frame just submitted.
+    fn finish_frame(&mut self, passes: Vec<String>, detail: DetailMode, fallbacks: &[String]) {
         self.shadows_dirty = false;
         self.last_prepass = self.depth_prepass;
         self.last_passes = passes;
@@ -874,12 +893,11 @@ impl Renderer {
         } else {
             vec![format!(
                 "{} detail: no {} for {}, drawn without detail (interpolated or normal-mapped normals)",
-                options.detail.label(),
-                options.detail.label(),
+                detail.label(),
+                detail.label(),
                 fallbacks.join(", ")
             )]
         };
-        Ok(())
     }
 
     /// Draws every object into `pass` with the pipelines of `keys` (one per
@@ -998,6 +1016,135 @@ impl Renderer {
             tonemap_bind_groups,
         });
     }
+}
+
+/// The error of a frame without the targets [`Renderer::ensure_targets`]
+/// makes.
+fn missing_targets() -> RenderError {
+    RenderError::Unsupported("render targets missing".into())
+}
+
+/// Records the tone-map pass: `pipeline` reads the HDR target through
+/// `bind_group` and writes `target`.
+fn encode_tonemap(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::RenderPipeline,
+    timer: Option<&crate::gpu_timer::GpuTimer>,
+    target: &RenderTarget<'_>,
+    bind_group: &wgpu::BindGroup,
+) {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("ivg tonemap"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target.view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        timestamp_writes: timer.map(|t| t.pass_writes(crate::gpu_timer::TONEMAP_QUERIES)),
+        ..Default::default()
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind_group, &[]);
+    pass.draw(0..3, 0..1);
+}
+
+/// The uploaded meshes of `scene` (objects without triangles are skipped)
+/// with, per mesh, the grid kind its object asks for and its world bounds.
+#[allow(clippy::type_complexity)]
+fn upload_meshes(
+    device: &wgpu::Device,
+    object_layout: &wgpu::BindGroupLayout,
+    scene: &Scene,
+    materials: &GpuMaterials,
+) -> Result<(Vec<GpuMesh>, Vec<Option<GridKind>>, Vec<(Vec3, Vec3)>)> {
+    let needs_tangents: Vec<bool> = materials
+        .materials
+        .iter()
+        .map(|m| m.normal_mapped)
+        .collect();
+    let mut meshes = Vec::with_capacity(scene.objects.len());
+    let mut grid_specs = Vec::with_capacity(scene.objects.len());
+    let mut object_bounds = Vec::with_capacity(scene.objects.len());
+    for object in &scene.objects {
+        if let Some(m) = mesh::upload(device, object_layout, scene, object, &needs_tangents)? {
+            meshes.push(m);
+            grid_specs.push(object.grid.as_ref().map(|g| match g {
+                GridSpec::Volume { .. } => GridKind::Volume,
+                GridSpec::Planar { .. } => GridKind::Planar,
+            }));
+            let (b, shift) = (object.mesh.bounds(), object.mesh.origin.as_vec3());
+            object_bounds.push((b.min + shift, b.max + shift));
+        }
+    }
+    Ok((meshes, grid_specs, object_bounds))
+}
+
+/// What group 0 of the direct pass binds, and the tone-map uniforms.
+struct FrameResources {
+    frame_buffer: wgpu::Buffer,
+    tonemap_buffer: wgpu::Buffer,
+    shadow_sampler: wgpu::Sampler,
+    shadow_maps: ShadowMaps,
+    light_buffer: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+}
+
+impl FrameResources {
+    /// The uniform buffers, the shadow sampler, and placeholder shadow maps
+    /// and lights (until [`Renderer::set_lights`] runs).
+    fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> FrameResources {
+        let frame_buffer =
+            uniform_buffer(device, "ivg frame", std::mem::size_of::<GpuFrame>() as u64);
+        let tonemap_buffer = uniform_buffer(
+            device,
+            "ivg tonemap",
+            std::mem::size_of::<GpuTonemap>() as u64,
+        );
+        let shadow_sampler = shadow_sampler(device);
+        let shadow_maps = ShadowMaps::new(device, None, &[], 1);
+        let light_buffer = light_buffer(device, &[]);
+        let frame_bind_group = frame_bind_group(
+            device,
+            frame_layout,
+            &frame_buffer,
+            &light_buffer,
+            &shadow_maps,
+            &shadow_sampler,
+        );
+        FrameResources {
+            frame_buffer,
+            tonemap_buffer,
+            shadow_sampler,
+            shadow_maps,
+            light_buffer,
+            frame_bind_group,
+        }
+    }
+}
+
+/// A uniform buffer of `size` bytes, written before each use.
+fn uniform_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The comparison sampler the shadow maps are read with.
+fn shadow_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("ivg shadow sampler"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        compare: Some(wgpu::CompareFunction::LessEqual),
+        ..Default::default()
+    })
 }
 
 fn light_buffer(device: &wgpu::Device, lights: &[GpuLight]) -> wgpu::Buffer {

@@ -107,37 +107,7 @@ pub fn plan(
     let mut shadows = Vec::with_capacity(lights.len());
     let mut matrices = Vec::new();
     let mut warnings = Vec::new();
-    let res = settings.map_size.max(1) as f32;
-    let bounds = if bounds.is_empty() {
-        Aabb {
-            min: Vec3::splat(-1.0),
-            max: Vec3::splat(1.0),
-        }
-    } else {
-        bounds
-    };
-    let corners: Vec<Vec3> = (0..8)
-        .map(|i| {
-            Vec3::new(
-                if i & 1 == 0 {
-                    bounds.min.x
-                } else {
-                    bounds.max.x
-                },
-                if i & 2 == 0 {
-                    bounds.min.y
-                } else {
-                    bounds.max.y
-                },
-                if i & 4 == 0 {
-                    bounds.min.z
-                } else {
-                    bounds.max.z
-                },
-            )
-        })
-        .collect();
-    let diagonal = bounds.size().length().max(1e-3);
+    let fit = SceneFit::new(bounds, settings);
     for light in lights {
         if !settings.enabled || light.intensity <= 0.0 || light.color.max_element() <= 0.0 {
             shadows.push(None);
@@ -156,33 +126,95 @@ pub fn plan(
             shadows.push(None);
             continue;
         }
-        let first_layer = matrices.len() as u32;
-        let far_of = |from: Vec3| {
-            corners
-                .iter()
-                .map(|c| c.distance(from))
-                .fold(0.0f32, f32::max)
-                * 1.01
-                + 1e-3
+        shadows.push(Some(fit.light_layers(light, &mut matrices)));
+    }
+    (shadows, matrices, warnings)
+}
+
+/// The scene box the shadow views are fitted to, and the map resolution.
+struct SceneFit {
+    /// World bounds (a 2 m cube around the origin for an empty scene).
+    bounds: Aabb,
+    /// Its eight corners.
+    corners: Vec<Vec3>,
+    /// Its diagonal, at least 1 mm.
+    diagonal: f32,
+    /// Texels per side of a layer.
+    res: f32,
+}
+
+impl SceneFit {
+    /// The fit of `bounds` for maps of `settings`.
+    fn new(bounds: Aabb, settings: &ShadowSettings) -> SceneFit {
+        let res = settings.map_size.max(1) as f32;
+        let bounds = if bounds.is_empty() {
+            Aabb {
+                min: Vec3::splat(-1.0),
+                max: Vec3::splat(1.0),
+            }
+        } else {
+            bounds
         };
-        let near = (diagonal * 2e-3).max(1e-3);
-        match light.kind {
+        let corners: Vec<Vec3> = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 {
+                        bounds.min.x
+                    } else {
+                        bounds.max.x
+                    },
+                    if i & 2 == 0 {
+                        bounds.min.y
+                    } else {
+                        bounds.max.y
+                    },
+                    if i & 4 == 0 {
+                        bounds.min.z
+                    } else {
+                        bounds.max.z
+                    },
+                )
+            })
+            .collect();
+        let diagonal = bounds.size().length().max(1e-3);
+        SceneFit {
+            bounds,
+            corners,
+            diagonal,
+            res,
+        }
+    }
+
+    /// The far plane of a perspective view from `from`: just beyond the
+    /// farthest corner.
+    fn far_of(&self, from: Vec3) -> f32 {
+        self.corners
+            .iter()
+            .map(|c| c.distance(from))
+            .fold(0.0f32, f32::max)
+            * 1.01
+            + 1e-3
+    }
+
+    /// Appends the view-projection matrices of `light`'s layers to
+    /// `matrices`; returns where its shadow lives.
+    fn light_layers(&self, light: &Light, matrices: &mut Vec<Mat4>) -> LightShadow {
+        let first_layer = matrices.len() as u32;
+        let near = (self.diagonal * 2e-3).max(1e-3);
+        let texel = match light.kind {
             LightKind::Point => {
-                let far = far_of(light.position).max(2.0 * near);
+                let far = self.far_of(light.position).max(2.0 * near);
                 let proj = proj::perspective(std::f32::consts::FRAC_PI_2, 1.0, near, far);
                 for (dir, up) in cube_face_views() {
                     matrices.push(proj * view::look_to_mat4(light.position, dir, up));
                 }
-                shadows.push(Some(LightShadow {
-                    first_layer,
-                    texel: 2.0 / res,
-                }));
+                2.0 / self.res
             }
             LightKind::Spot {
                 outer_cone_angle, ..
             } => {
                 let fov = (2.0 * outer_cone_angle + 2f32.to_radians()).min(170f32.to_radians());
-                let far = far_of(light.position).max(2.0 * near);
+                let far = self.far_of(light.position).max(2.0 * near);
                 let proj = proj::perspective(fov, 1.0, near, far);
                 matrices.push(
                     proj * view::look_to_mat4(
@@ -191,41 +223,43 @@ pub fn plan(
                         any_up(light.direction),
                     ),
                 );
-                shadows.push(Some(LightShadow {
-                    first_layer,
-                    texel: 2.0 * (0.5 * fov).tan() / res,
-                }));
+                2.0 * (0.5 * fov).tan() / self.res
             }
             LightKind::Directional => {
-                let dir = light.direction.try_normalize().unwrap_or(Vec3::NEG_Y);
-                let centre = bounds.center();
-                let view = view::look_to_mat4(centre - dir * diagonal, dir, any_up(dir));
-                let local = Aabb::from_points(
-                    &corners
-                        .iter()
-                        .map(|&c| view.transform_point3(c))
-                        .collect::<Vec<_>>(),
-                );
-                let margin = diagonal * 1e-3;
-                let proj = proj::orthographic(
-                    local.min.x - margin,
-                    local.max.x + margin,
-                    local.min.y - margin,
-                    local.max.y + margin,
-                    (-local.max.z - margin).max(0.0),
-                    -local.min.z + margin,
-                );
-                matrices.push(proj * view);
-                let extent =
-                    (local.max.x - local.min.x).max(local.max.y - local.min.y) + 2.0 * margin;
-                shadows.push(Some(LightShadow {
-                    first_layer,
-                    texel: extent / res,
-                }));
+                let (matrix, extent) = self.directional_view(light);
+                matrices.push(matrix);
+                extent / self.res
             }
-        }
+        };
+        LightShadow { first_layer, texel }
     }
-    (shadows, matrices, warnings)
+
+    /// The orthographic view of a directional light fitted to the scene box
+    /// in light space, and its larger side.
+    fn directional_view(&self, light: &Light) -> (Mat4, f32) {
+        let diagonal = self.diagonal;
+        let dir = light.direction.try_normalize().unwrap_or(Vec3::NEG_Y);
+        let centre = self.bounds.center();
+        let view = view::look_to_mat4(centre - dir * diagonal, dir, any_up(dir));
+        let local = Aabb::from_points(
+            &self
+                .corners
+                .iter()
+                .map(|&c| view.transform_point3(c))
+                .collect::<Vec<_>>(),
+        );
+        let margin = diagonal * 1e-3;
+        let proj = proj::orthographic(
+            local.min.x - margin,
+            local.max.x + margin,
+            local.min.y - margin,
+            local.max.y + margin,
+            (-local.max.z - margin).max(0.0),
+            -local.min.z + margin,
+        );
+        let extent = (local.max.x - local.min.x).max(local.max.y - local.min.y) + 2.0 * margin;
+        (proj * view, extent)
+    }
 }
 
 /// Cube-face view directions and up vectors, in the layer order `direct.wgsl` expects.
@@ -370,57 +404,12 @@ impl ShadowMaps {
         let layer_views = if placeholder {
             Vec::new()
         } else {
-            (0..layers)
-                .map(|layer| {
-                    texture.create_view(&wgpu::TextureViewDescriptor {
-                        label: Some("ivg shadow layer"),
-                        dimension: Some(wgpu::TextureViewDimension::D2),
-                        base_array_layer: layer,
-                        array_layer_count: Some(1),
-                        ..Default::default()
-                    })
-                })
-                .collect()
+            layer_views(&texture, layers)
         };
-        let mut gpu_views: Vec<GpuShadowView> = matrices
-            .iter()
-            .map(|m| GpuShadowView {
-                view_proj: m.to_cols_array_2d(),
-                _pad: [[0.0; 4]; 12],
-            })
-            .collect();
-        if gpu_views.is_empty() {
-            gpu_views.push(GpuShadowView::zeroed());
-        }
-        use wgpu::util::DeviceExt;
-        let views = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("ivg shadow views"),
-            contents: bytemuck::cast_slice(&gpu_views),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let mut plain: Vec<[[f32; 4]; 4]> = matrices.iter().map(Mat4::to_cols_array_2d).collect();
-        if plain.is_empty() {
-            plain.push(Mat4::IDENTITY.to_cols_array_2d());
-        }
-        let matrices_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("ivg shadow matrices"),
-            contents: bytemuck::cast_slice(&plain),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let views_bind_group = pipeline.filter(|_| !placeholder).map(|p| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("ivg shadow view"),
-                layout: &p.view_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &views,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(64),
-                    }),
-                }],
-            })
-        });
+        let (views, matrices_buffer) = matrix_buffers(device, matrices);
+        let views_bind_group = pipeline
+            .filter(|_| !placeholder)
+            .map(|p| views_bind_group(device, p, &views));
         ShadowMaps {
             layers,
             size,
@@ -474,6 +463,73 @@ impl ShadowMaps {
             }
         }
     }
+}
+
+/// One 2D view per layer of the shadow array (the depth pass's targets).
+fn layer_views(texture: &wgpu::Texture, layers: u32) -> Vec<wgpu::TextureView> {
+    (0..layers)
+        .map(|layer| {
+            texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("ivg shadow layer"),
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        })
+        .collect()
+}
+
+/// The per-layer view uniforms ([`GpuShadowView`], read by the depth pass
+/// at dynamic offsets) and the matrices storage buffer the direct pass
+/// reads; one zero or identity entry when there are no layers.
+fn matrix_buffers(device: &wgpu::Device, matrices: &[Mat4]) -> (wgpu::Buffer, wgpu::Buffer) {
+    let mut gpu_views: Vec<GpuShadowView> = matrices
+        .iter()
+        .map(|m| GpuShadowView {
+            view_proj: m.to_cols_array_2d(),
+            _pad: [[0.0; 4]; 12],
+        })
+        .collect();
+    if gpu_views.is_empty() {
+        gpu_views.push(GpuShadowView::zeroed());
+    }
+    use wgpu::util::DeviceExt;
+    let views = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("ivg shadow views"),
+        contents: bytemuck::cast_slice(&gpu_views),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let mut plain: Vec<[[f32; 4]; 4]> = matrices.iter().map(Mat4::to_cols_array_2d).collect();
+    if plain.is_empty() {
+        plain.push(Mat4::IDENTITY.to_cols_array_2d());
+    }
+    let matrices_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("ivg shadow matrices"),
+        contents: bytemuck::cast_slice(&plain),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    (views, matrices_buffer)
+}
+
+/// The depth pass's bind group: 64 bytes of `views` at a dynamic offset.
+fn views_bind_group(
+    device: &wgpu::Device,
+    pipeline: &ShadowPipeline,
+    views: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ivg shadow view"),
+        layout: &pipeline.view_layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: views,
+                offset: 0,
+                size: wgpu::BufferSize::new(64),
+            }),
+        }],
+    })
 }
 
 #[cfg(test)]
