@@ -299,21 +299,7 @@ fn create_pipeline(
     key: VariantKey,
     depth: DepthUse,
 ) -> wgpu::RenderPipeline {
-    let constants = [
-        ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
-        ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
-        ("HAS_GRIDS", f64::from(u8::from(key.grid))),
-        ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
-        (
-            "HAS_APO",
-            f64::from(u8::from(key.detail == DetailMode::Apo)),
-        ),
-        (
-            "HAS_ATLAS",
-            f64::from(u8::from(key.detail == DetailMode::Atlas)),
-        ),
-        ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
-    ];
+    let constants = override_constants(key);
     let options = wgpu::PipelineCompilationOptions {
         constants: &constants,
         ..Default::default()
@@ -329,15 +315,7 @@ fn create_pipeline(
         } else {
             ("vs_main", &plain)
         };
-    let label = match depth {
-        DepthUse::Shade => key.name(),
-        DepthUse::Prepass => format!("{} depth pre-pass", key.name()),
-        DepthUse::AfterPrepass => format!("{} after pre-pass", key.name()),
-    };
-    let (depth_write, compare) = match depth {
-        DepthUse::Shade | DepthUse::Prepass => (true, wgpu::CompareFunction::Less),
-        DepthUse::AfterPrepass => (false, wgpu::CompareFunction::LessEqual),
-    };
+    let label = pipeline_label(key, depth);
     let targets = [Some(wgpu::ColorTargetState {
         format: HDR_FORMAT,
         blend: None,
@@ -360,13 +338,7 @@ fn create_pipeline(
             },
             ..Default::default()
         },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(depth_write),
-            depth_compare: Some(compare),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
+        depth_stencil: Some(depth_state(depth)),
         multisample: Default::default(),
         fragment: (depth != DepthUse::Prepass).then_some(wgpu::FragmentState {
             module,
@@ -377,6 +349,50 @@ fn create_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The override constants of `direct.wgsl` that select variant `key`.
+fn override_constants(key: VariantKey) -> [(&'static str, f64); 7] {
+    [
+        ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
+        ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
+        ("HAS_GRIDS", f64::from(u8::from(key.grid))),
+        ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
+        (
+            "HAS_APO",
+            f64::from(u8::from(key.detail == DetailMode::Apo)),
+        ),
+        (
+            "HAS_ATLAS",
+            f64::from(u8::from(key.detail == DetailMode::Atlas)),
+        ),
+        ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
+    ]
+}
+
+/// The label of the pipeline of `key` drawing with `depth`.
+fn pipeline_label(key: VariantKey, depth: DepthUse) -> String {
+    match depth {
+        DepthUse::Shade => key.name(),
+        DepthUse::Prepass => format!("{} depth pre-pass", key.name()),
+        DepthUse::AfterPrepass => format!("{} after pre-pass", key.name()),
+    }
+}
+
+/// The depth test of `depth`: `Less` and written, or `LessEqual` and
+/// read only after the pre-pass.
+fn depth_state(depth: DepthUse) -> wgpu::DepthStencilState {
+    let (depth_write, compare) = match depth {
+        DepthUse::Shade | DepthUse::Prepass => (true, wgpu::CompareFunction::Less),
+        DepthUse::AfterPrepass => (false, wgpu::CompareFunction::LessEqual),
+    };
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(depth_write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
 }
 
 /// Camera view-projection for a target of `aspect` (width / height):

@@ -153,6 +153,123 @@ pub struct CpuGrid {
     pub texels: Vec<u16>,
 }
 
+/// Errors unless `grid`'s layout is usable: no empty axis, one layer for
+/// a 2D grid, one value per vertex, spherical harmonics where `basis`
+/// needs them, finite placement.
+fn check_layout(grid: &BakedGrid, basis: Basis) -> Result<()> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, nz] = l.resolution;
+    if nx == 0 || ny == 0 || nz == 0 {
+        return Err(bad(format!(
+            "resolution {:?} has an empty axis",
+            l.resolution
+        )));
+    }
+    if l.kind == GridKind::Planar && nz != 1 {
+        return Err(bad(format!(
+            "a 2D grid has one vertex along its normal, not {nz}"
+        )));
+    }
+    let count = l.vertex_count();
+    if grid.irradiance.len() != count {
+        return Err(bad(format!(
+            "{} vertex values for a {nx}×{ny}×{nz} grid ({count} vertices)",
+            grid.irradiance.len()
+        )));
+    }
+    if basis.needs_sh() && !grid.has_sh() {
+        return Err(bad(grid.unavailable(basis).to_string()));
+    }
+    if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
+        || l.basis.iter().any(|b| !b.is_finite())
+    {
+        return Err(bad(
+            "layout (origin, basis, extent, offset) is not finite".into()
+        ));
+    }
+    Ok(())
+}
+
+/// The uniform of `grid` for `basis` (see [`GpuGrid`]).
+fn grid_uniform(grid: &BakedGrid, basis: Basis) -> Result<GpuGrid> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, nz] = l.resolution;
+    let axis = |a: usize, n: u32| {
+        let e = l.extent[a];
+        if n > 1 && e > 0.0 {
+            (l.basis[a] * ((n - 1) as f32 / e)).extend(0.0).to_array()
+        } else {
+            [0.0; 4]
+        }
+    };
+    let i = &grid.interpolation;
+    i.validate()
+        .map_err(|m| bad(format!("interpolation: {m}")))?;
+    let aware = i.filter == Filter::GeometryAware;
+    let cell = l.min_cell();
+    let mut axis_u = axis(0, nx);
+    let mut axis_v = axis(1, ny);
+    axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
+    axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
+    Ok(GpuGrid {
+        origin: (l.origin + l.basis[2] * l.offset)
+            .extend(if aware { 1.0 } else { 0.0 })
+            .to_array(),
+        axis_u,
+        axis_v,
+        axis_n: axis(2, nz),
+        resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
+    })
+}
+
+/// The f16 texels of `grid` for `basis`: its slabs of coefficients, then
+/// the metadata slab (valid flag, virtual offset) of each vertex.
+fn pack_texels(grid: &BakedGrid, basis: Basis) -> Result<Vec<u16>> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, _] = l.resolution;
+    let count = l.vertex_count();
+    let max = f32::from(f16::MAX);
+    let mut texels = vec![0u16; count * (slabs(basis) as usize + 1) * 4];
+    let per_slab = count * 4;
+    for (v, paper) in grid.irradiance.iter().enumerate() {
+        let [i, j, k] = [
+            v % nx as usize,
+            (v / nx as usize) % ny as usize,
+            v / (nx as usize * ny as usize),
+        ];
+        let values = basis
+            .coefficients(paper, grid.sh.get(v))
+            .ok_or_else(|| bad(grid.unavailable(basis).to_string()))?;
+        for (f, &value) in values.iter().enumerate() {
+            if !value.is_finite() || value.abs() > max {
+                return Err(bad(format!(
+                    "vertex ({i}, {j}, {k}) float {f} is {value}: expected a finite value \
+                     within f16 range (±{max})"
+                )));
+            }
+            let s = f / 4;
+            let at = s * per_slab + v * 4 + f % 4;
+            texels[at] = f16::from_f32(value).to_bits();
+        }
+        let offset = grid.relocation.get(v).copied().unwrap_or(Vec3::ZERO);
+        if !offset.is_finite() || offset.abs().max_element() > max {
+            return Err(bad(format!(
+                "vertex ({i}, {j}, {k}) virtual offset {offset} is not finite or beyond f16"
+            )));
+        }
+        let valid = grid.state.get(v) == Some(&VertexState::Valid);
+        let meta = [f32::from(u8::from(valid)), offset.x, offset.y, offset.z];
+        let at = slabs(basis) as usize * per_slab + v * 4;
+        for (c, x) in meta.into_iter().enumerate() {
+            texels[at + c] = f16::from_f32(x).to_bits();
+        }
+    }
+    Ok(texels)
+}
+
 fn grid_error(object: &str, message: String) -> RenderError {
     RenderError::Grid {
         object: object.to_string(),
@@ -170,98 +287,9 @@ impl CpuGrid {
     /// Packs `grid` for `basis`; an error when the grid lacks its data.
     pub fn with_basis(grid: &BakedGrid, basis: Basis) -> Result<CpuGrid> {
         let l = &grid.layout;
-        let bad = |m: String| grid_error(&l.object, m);
-        let [nx, ny, nz] = l.resolution;
-        if nx == 0 || ny == 0 || nz == 0 {
-            return Err(bad(format!(
-                "resolution {:?} has an empty axis",
-                l.resolution
-            )));
-        }
-        if l.kind == GridKind::Planar && nz != 1 {
-            return Err(bad(format!(
-                "a 2D grid has one vertex along its normal, not {nz}"
-            )));
-        }
-        let count = l.vertex_count();
-        if grid.irradiance.len() != count {
-            return Err(bad(format!(
-                "{} vertex values for a {nx}×{ny}×{nz} grid ({count} vertices)",
-                grid.irradiance.len()
-            )));
-        }
-        if basis.needs_sh() && !grid.has_sh() {
-            return Err(bad(grid.unavailable(basis).to_string()));
-        }
-        if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
-            || l.basis.iter().any(|b| !b.is_finite())
-        {
-            return Err(bad(
-                "layout (origin, basis, extent, offset) is not finite".into()
-            ));
-        }
-        let axis = |a: usize, n: u32| {
-            let e = l.extent[a];
-            if n > 1 && e > 0.0 {
-                (l.basis[a] * ((n - 1) as f32 / e)).extend(0.0).to_array()
-            } else {
-                [0.0; 4]
-            }
-        };
-        let i = &grid.interpolation;
-        i.validate()
-            .map_err(|m| bad(format!("interpolation: {m}")))?;
-        let aware = i.filter == Filter::GeometryAware;
-        let cell = l.min_cell();
-        let mut axis_u = axis(0, nx);
-        let mut axis_v = axis(1, ny);
-        axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
-        axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
-        let params = GpuGrid {
-            origin: (l.origin + l.basis[2] * l.offset)
-                .extend(if aware { 1.0 } else { 0.0 })
-                .to_array(),
-            axis_u,
-            axis_v,
-            axis_n: axis(2, nz),
-            resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
-        };
-        let max = f32::from(f16::MAX);
-        let mut texels = vec![0u16; count * (slabs(basis) as usize + 1) * 4];
-        let per_slab = count * 4;
-        for (v, paper) in grid.irradiance.iter().enumerate() {
-            let [i, j, k] = [
-                v % nx as usize,
-                (v / nx as usize) % ny as usize,
-                v / (nx as usize * ny as usize),
-            ];
-            let values = basis
-                .coefficients(paper, grid.sh.get(v))
-                .ok_or_else(|| bad(grid.unavailable(basis).to_string()))?;
-            for (f, &value) in values.iter().enumerate() {
-                if !value.is_finite() || value.abs() > max {
-                    return Err(bad(format!(
-                        "vertex ({i}, {j}, {k}) float {f} is {value}: expected a finite value \
-                         within f16 range (±{max})"
-                    )));
-                }
-                let s = f / 4;
-                let at = s * per_slab + v * 4 + f % 4;
-                texels[at] = f16::from_f32(value).to_bits();
-            }
-            let offset = grid.relocation.get(v).copied().unwrap_or(Vec3::ZERO);
-            if !offset.is_finite() || offset.abs().max_element() > max {
-                return Err(bad(format!(
-                    "vertex ({i}, {j}, {k}) virtual offset {offset} is not finite or beyond f16"
-                )));
-            }
-            let valid = grid.state.get(v) == Some(&VertexState::Valid);
-            let meta = [f32::from(u8::from(valid)), offset.x, offset.y, offset.z];
-            let at = slabs(basis) as usize * per_slab + v * 4;
-            for (c, x) in meta.into_iter().enumerate() {
-                texels[at + c] = f16::from_f32(x).to_bits();
-            }
-        }
+        check_layout(grid, basis)?;
+        let params = grid_uniform(grid, basis)?;
+        let texels = pack_texels(grid, basis)?;
         debug_assert_eq!(FLOATS_PER_VERTEX, 54);
         Ok(CpuGrid {
             object: l.object.clone(),

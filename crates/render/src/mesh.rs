@@ -142,7 +142,6 @@ pub fn upload(
         message,
     };
     validate(mesh, scene.materials.len()).map_err(invalid)?;
-    let vertex_count = mesh.positions.len();
     let (indices, triangle_order, draws) = sorted_by_material(mesh, scene.materials.len());
     let wants_tangents = draws
         .iter()
@@ -155,35 +154,17 @@ pub fn upload(
         })
     };
     let tangents = wants_tangents.then(|| {
-        let generated;
-        let source = match &mesh.tangents {
-            Some(t) if t.len() == vertex_count => t,
-            _ => {
-                generated = ivg_scene::scene::tangents_from_uvs(mesh);
-                &generated
-            }
-        };
-        let data: Vec<[f32; 4]> = source.iter().map(|t| t.to_array()).collect();
+        let data = tangent_data(mesh);
         buffer(
             "tangents",
             bytemuck::cast_slice(&data),
             wgpu::BufferUsages::VERTEX,
         )
     });
-    let colors = match &mesh.colors {
-        Some(c) if c.len() == vertex_count => {
-            let data: Vec<[f32; 3]> = c.iter().map(|c| c.to_array()).collect();
-            let usage = wgpu::BufferUsages::STORAGE;
-            Some(buffer("vertex colours", bytemuck::cast_slice(&data), usage))
-        }
-        Some(c) => {
-            return Err(invalid(format!(
-                "{} vertex colours for {vertex_count} vertices",
-                c.len()
-            )));
-        }
-        None => None,
-    };
+    let colors = vertex_colors(mesh).map_err(invalid)?.map(|data| {
+        let usage = wgpu::BufferUsages::STORAGE;
+        buffer("vertex colours", bytemuck::cast_slice(&data), usage)
+    });
     let vertex_usage = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
     let vertex_buffer = buffer(
         "vertices",
@@ -201,14 +182,7 @@ pub fn upload(
         bytemuck::bytes_of(&object_data),
         wgpu::BufferUsages::UNIFORM,
     );
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(&format!("{} object", object.name)),
-        layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniform.as_entire_binding(),
-        }],
-    });
+    let bind_group = object_bind_group(device, layout, &object.name, &uniform);
     let bytes = vertex_buffer.size()
         + index_buffer.size()
         + tangents.as_ref().map_or(0, wgpu::Buffer::size)
@@ -226,6 +200,51 @@ pub fn upload(
         local_bounds: local_bounds(mesh),
         bytes,
     }))
+}
+
+/// The tangents of `mesh` as vertex data: its own where it has one per
+/// vertex, else [`ivg_scene::scene::tangents_from_uvs`].
+fn tangent_data(mesh: &ivg_scene::Mesh) -> Vec<[f32; 4]> {
+    let generated;
+    let source = match &mesh.tangents {
+        Some(t) if t.len() == mesh.positions.len() => t,
+        _ => {
+            generated = ivg_scene::scene::tangents_from_uvs(mesh);
+            &generated
+        }
+    };
+    source.iter().map(|t| t.to_array()).collect()
+}
+
+/// The vertex colours of `mesh` as storage data (`None` without any);
+/// an error when there are not one per vertex.
+fn vertex_colors(mesh: &ivg_scene::Mesh) -> std::result::Result<Option<Vec<[f32; 3]>>, String> {
+    let vertex_count = mesh.positions.len();
+    match &mesh.colors {
+        Some(c) if c.len() == vertex_count => Ok(Some(c.iter().map(|c| c.to_array()).collect())),
+        Some(c) => Err(format!(
+            "{} vertex colours for {vertex_count} vertices",
+            c.len()
+        )),
+        None => Ok(None),
+    }
+}
+
+/// The object's [`GpuObject`] bind group (group 2 of the direct pass).
+fn object_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    name: &str,
+    uniform: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&format!("{name} object")),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    })
 }
 
 /// Why `mesh` cannot be drawn with `materials` materials, if it cannot.
