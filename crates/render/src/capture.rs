@@ -8,7 +8,7 @@ use std::path::Path;
 use ivg_scene::Camera;
 
 use crate::error::{RenderError, Result};
-use crate::gpu::{checked, read_texture};
+use crate::gpu::{checked, read_texture, texture_2d};
 use crate::renderer::{RenderOptions, RenderTarget, Renderer};
 use crate::tonemap::ToneMap;
 
@@ -154,20 +154,8 @@ impl Renderer {
                     "capture size {width}×{height}: expected 1..={max} pixels per side"
                 )));
             }
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("ivg capture"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+            let texture = texture_2d(&device, "ivg capture", (width, height), format, usage);
             let view = texture.create_view(&Default::default());
             self.render(
                 &RenderTarget {

@@ -53,7 +53,7 @@ use ivg_apo::{Apo, Atlas};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
-use crate::gpu::checked;
+use crate::gpu::{checked, sampler_entry, texture_entry, uniform_entry};
 use crate::shaders;
 
 /// The bind group index of the detail group in every shader that includes
@@ -353,33 +353,10 @@ pub fn detail_layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroup
         count: None,
     };
     [
-        wgpu::BindGroupLayoutEntry {
-            binding: b,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(32),
-            },
-            count: None,
-        },
+        uniform_entry(b, visibility, 32),
         storage(b + 1, 4),
-        wgpu::BindGroupLayoutEntry {
-            binding: b + 2,
-            visibility,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2Array,
-                multisampled: false,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: b + 3,
-            visibility,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        },
+        texture_entry(b + 2, visibility, wgpu::TextureViewDimension::D2Array),
+        sampler_entry(b + 3, visibility),
         storage(b + 4, size_of::<GpuAtlasChart>() as u64),
     ]
 }
@@ -436,20 +413,13 @@ impl DetailResources {
         let (view, sampler, charts) = match atlas {
             Some(a) => (a.view.clone(), a.sampler.clone(), a.charts.clone()),
             None => {
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("ivg atlas dummy page"),
-                    size: wgpu::Extent3d {
-                        width: 1,
-                        height: 1,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8Snorm,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                });
+                let texture = crate::gpu::texture_2d(
+                    device,
+                    "ivg atlas dummy page",
+                    (1, 1),
+                    wgpu::TextureFormat::Rgba8Snorm,
+                    wgpu::TextureUsages::TEXTURE_BINDING,
+                );
                 let view = texture.create_view(&wgpu::TextureViewDescriptor {
                     dimension: Some(wgpu::TextureViewDimension::D2Array),
                     ..Default::default()

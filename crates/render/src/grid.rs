@@ -96,6 +96,7 @@ use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
+use crate::gpu::{sampler_entry, texture_entry, uniform_entry};
 
 /// Slabs of four floats per vertex of the `paper` basis (54 floats + 2 zeros).
 pub const SLABS: u32 = 14;
@@ -508,33 +509,11 @@ pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Ve
 /// The grid's bindings 0..2 (group 3 of the direct pass, shared with
 /// detail: [`crate::detail_pass::inputs_layout`]).
 pub fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+    let fragment = wgpu::ShaderStages::FRAGMENT;
     [
-        wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuGrid>() as u64),
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 1,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D3,
-                multisampled: false,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 2,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        },
+        uniform_entry(0, fragment, std::mem::size_of::<GpuGrid>() as u64),
+        texture_entry(1, fragment, wgpu::TextureViewDimension::D3),
+        sampler_entry(2, fragment),
     ]
 }
 

@@ -18,6 +18,7 @@ use ivg_scene::{Material, NormalMapKind, Scene, Texture};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
+use crate::gpu::{sampler_entry, texture_2d_descriptor, texture_entry, uniform_entry};
 
 /// Per-material uniform, GPU layout v1 (48 bytes; `Material` in `direct.wgsl`).
 #[repr(C)]
@@ -42,40 +43,16 @@ pub fn uses_normal_map(material: &Material) -> bool {
 
 /// The bind group layout of a material (group 1 of the direct pass).
 pub fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
+    let fragment = wgpu::ShaderStages::FRAGMENT;
+    let texture = |binding| texture_entry(binding, fragment, wgpu::TextureViewDimension::D2);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg material"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(
-                        std::mem::size_of::<GpuMaterial>() as u64
-                    ),
-                },
-                count: None,
-            },
+            uniform_entry(0, fragment, std::mem::size_of::<GpuMaterial>() as u64),
             texture(1),
             texture(2),
             texture(3),
-            wgpu::BindGroupLayoutEntry {
-                binding: 4,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            sampler_entry(4, fragment),
         ],
     })
 }
@@ -292,20 +269,12 @@ fn solid(
     device
         .create_texture_with_data(
             queue,
-            &wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            },
+            &texture_2d_descriptor(
+                label,
+                (1, 1),
+                wgpu::TextureFormat::Rgba8Unorm,
+                wgpu::TextureUsages::TEXTURE_BINDING,
+            ),
             wgpu::util::TextureDataOrder::LayerMajor,
             &rgba,
         )

@@ -206,8 +206,6 @@ impl Renderer {
         scene: &Scene,
         settings: RendererSettings,
     ) -> Result<Renderer> {
-        // Long because it assembles every field of the renderer; each
-        // resource is made by its own module or helper.
         let object_layout = mesh::object_layout(device);
         let material_layout = material::material_layout(device);
         let frame_layout = direct::frame_layout(device);
@@ -234,14 +232,7 @@ impl Renderer {
             &inputs_layout,
         ];
         let direct = DirectPipelines::new(device, layouts);
-        let FrameResources {
-            frame_buffer,
-            tonemap_buffer,
-            shadow_sampler,
-            shadow_maps,
-            light_buffer,
-            frame_bind_group,
-        } = FrameResources::new(device, &frame_layout);
+        let frame = FrameResources::new(device, &frame_layout);
         let mut renderer = Renderer {
             device: device.clone(),
             queue: queue.clone(),
@@ -254,16 +245,16 @@ impl Renderer {
             bounds: scene.bounds(),
             scene_origin: scene.origin,
             shadow_pipeline: None,
-            shadow_maps,
+            shadow_maps: frame.shadow_maps,
             shadows_dirty: false,
             light_warnings: Vec::new(),
             direct,
-            frame_buffer,
-            light_buffer,
-            shadow_sampler,
-            frame_bind_group,
+            frame_buffer: frame.frame_buffer,
+            light_buffer: frame.light_buffer,
+            shadow_sampler: frame.shadow_sampler,
+            frame_bind_group: frame.frame_bind_group,
             tonemap: Tonemap::new(device),
-            tonemap_buffer,
+            tonemap_buffer: frame.tonemap_buffer,
             targets: None,
             last_passes: Vec::new(),
             inputs_layout,
@@ -766,7 +757,8 @@ impl Renderer {
         if self.depth_prepass {
             passes.push(self.encode_prepass(encoder, targets, keys));
         }
-        passes.push(self.encode_direct(encoder, targets, keys, options, fallbacks));
+        let counts = self.encode_direct(encoder, targets, keys, options.background);
+        passes.push(self.direct_line(counts, options, fallbacks));
     }
 
     /// Records the depth pre-pass; returns its line of the report.
@@ -787,27 +779,22 @@ impl Renderer {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: self
-                .timer
-                .as_ref()
-                .map(|t| t.pass_writes(crate::gpu_timer::PREPASS_QUERIES)),
+            timestamp_writes: timestamps(self.timer.as_ref(), crate::gpu_timer::PREPASS_QUERIES),
             ..Default::default()
         });
         let (draws, _, _) = self.encode_draws(&mut pass, keys, DepthUse::Prepass);
         format!("depth pre-pass ({draws} draws)")
     }
 
-    /// Records the direct pass into the HDR target; returns its line of the
-    /// report.
+    /// Records the direct pass into the HDR target, cleared to `bg`;
+    /// returns the counts of [`Renderer::encode_draws`].
     fn encode_direct(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &Targets,
         keys: &[VariantKey],
-        options: &RenderOptions,
-        fallbacks: &[String],
-    ) -> String {
-        let bg = options.background;
+        bg: Vec3,
+    ) -> (usize, usize, usize) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ivg direct"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -836,10 +823,7 @@ impl Renderer {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: self
-                .timer
-                .as_ref()
-                .map(|t| t.pass_writes(crate::gpu_timer::DIRECT_QUERIES)),
+            timestamp_writes: timestamps(self.timer.as_ref(), crate::gpu_timer::DIRECT_QUERIES),
             ..Default::default()
         });
         let statistics = self.timer.as_ref().and_then(|t| t.statistics());
@@ -855,7 +839,7 @@ impl Renderer {
         if statistics.is_some() {
             pass.end_pipeline_statistics_query();
         }
-        self.direct_line(counts, options, fallbacks)
+        counts
     }
 
     /// The direct pass's line of the report, from the counts of
@@ -984,23 +968,9 @@ impl Renderer {
         {
             return;
         }
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         let texture = |label, format| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
+            crate::gpu::texture_2d(&self.device, label, (width, height), format, usage)
         };
         let hdr_view = texture("ivg hdr", direct::HDR_FORMAT).create_view(&Default::default());
         let depth_view =
@@ -1024,6 +994,14 @@ fn missing_targets() -> RenderError {
     RenderError::Unsupported("render targets missing".into())
 }
 
+/// The timestamp writes of a pass at `queries` when frames are timed.
+fn timestamps(
+    timer: Option<&crate::gpu_timer::GpuTimer>,
+    queries: (u32, u32),
+) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+    timer.map(|t| t.pass_writes(queries))
+}
+
 /// Records the tone-map pass: `pipeline` reads the HDR target through
 /// `bind_group` and writes `target`.
 fn encode_tonemap(
@@ -1044,7 +1022,7 @@ fn encode_tonemap(
                 store: wgpu::StoreOp::Store,
             },
         })],
-        timestamp_writes: timer.map(|t| t.pass_writes(crate::gpu_timer::TONEMAP_QUERIES)),
+        timestamp_writes: timestamps(timer, crate::gpu_timer::TONEMAP_QUERIES),
         ..Default::default()
     });
     pass.set_pipeline(pipeline);

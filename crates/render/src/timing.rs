@@ -228,20 +228,13 @@ const TIMED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 impl TimedTarget {
     fn new(renderer: &Renderer, width: u32, height: u32) -> TimedTarget {
         let format = TIMED_FORMAT;
-        let texture = renderer.device().create_texture(&wgpu::TextureDescriptor {
-            label: Some("timed frames"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let texture = crate::gpu::texture_2d(
+            renderer.device(),
+            "timed frames",
+            (width, height),
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         TimedTarget {
             view: texture.create_view(&Default::default()),
             width,

@@ -219,10 +219,22 @@ fn constant_normal_map_tilts_the_shading_normal() {
     );
 
     let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Y, 0.8);
-    let (image, report) = no_wgpu_errors(&gpu, || {
-        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+    let (image, _) = normal_mapped_capture(&gpu, &scene, &camera);
+    let pixels = [(8, 8), (16, 16), (24, 10)];
+    assert_radiance_at(&image, &pixels, (want, flat), 0.01, "");
+}
+
+/// A 32×32 linear capture of `scene` from `camera` (256² shadow maps) and
+/// the renderer's report, checked to have drawn with a normal map.
+fn normal_mapped_capture(
+    gpu: &ivg_render::GpuContext,
+    scene: &ivg_scene::Scene,
+    camera: &Camera,
+) -> (ivg_render::LinearImage, ivg_render::RenderReport) {
+    let (image, report) = no_wgpu_errors(gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, settings(256)).unwrap();
         let image = r
-            .capture_linear(&camera, &RenderOptions::linear(), 32, 32)
+            .capture_linear(camera, &RenderOptions::linear(), 32, 32)
             .unwrap();
         (image, r.report())
     });
@@ -231,13 +243,26 @@ fn constant_normal_map_tilts_the_shading_normal() {
         "{:?}",
         report.variants
     );
-    for (px, py) in [(8, 8), (16, 16), (24, 10)] {
+    (image, report)
+}
+
+/// Asserts that the radiance at each of `pixels` is `want` within
+/// `tolerance` of its largest channel; `flat` (the answer without the
+/// normal map) and `what` go into the message.
+fn assert_radiance_at(
+    image: &ivg_render::LinearImage,
+    pixels: &[(u32, u32)],
+    (want, flat): (Vec3, Vec3),
+    tolerance: f32,
+    what: &str,
+) {
+    for &(px, py) in pixels {
         let v = image.get(px, py).unwrap();
         let got = Vec3::new(v[0], v[1], v[2]);
         let err = (got - want).abs().max_element() / want.max_element();
         assert!(
-            err < 0.01,
-            "pixel ({px}, {py}): {got}, want {want} (flat would be {flat})"
+            err < tolerance,
+            "{what}pixel ({px}, {py}): {got}, want {want} (flat would be {flat})"
         );
     }
 }
@@ -268,20 +293,13 @@ fn display_transform_is_the_same_for_every_target() {
             .capture_linear(&camera, &RenderOptions::linear(), w, h)
             .unwrap();
         // A plain UNORM target, as a viewer surface might be.
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = ivg_render::gpu::texture_2d(
+            &gpu.device,
+            "unorm target",
+            (w, h),
+            wgpu::TextureFormat::Rgba8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let view = texture.create_view(&Default::default());
         r.render(
             &ivg_render::RenderTarget {
@@ -647,20 +665,13 @@ fn bad_scenes_and_targets_are_errors() {
     let camera = Camera::look_at("top", Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Y, 1.0);
     no_wgpu_errors(&gpu, || {
         let mut r = Renderer::new(&gpu.device, &gpu.queue, &ok, settings(64)).unwrap();
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: 8,
-                height: 8,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R8Unorm,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+        let texture = ivg_render::gpu::texture_2d(
+            &gpu.device,
+            "r8 target",
+            (8, 8),
+            wgpu::TextureFormat::R8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         let view = texture.create_view(&Default::default());
         let target = ivg_render::RenderTarget {
             view: &view,
@@ -949,28 +960,11 @@ fn bump_maps_lean_the_normal_by_their_slope() {
         let want = e * n.dot(l).max(0.0) * (0.6 / PI);
         let flat = e * Vec3::Y.dot(l) * (0.6 / PI);
         assert!((want - flat).length() > 0.25 * flat.length());
-        let (image, report) = no_wgpu_errors(&gpu, || {
-            let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
-            let image = r
-                .capture_linear(&camera, &RenderOptions::linear(), 32, 32)
-                .unwrap();
-            (image, r.report())
-        });
+        let (image, report) = normal_mapped_capture(&gpu, &scene, &camera);
         assert!(report.warnings.is_empty(), "{:?}", report.warnings);
-        assert!(
-            report.variants.iter().any(|v| v.contains("normal map")),
-            "{:?}",
-            report.variants
-        );
-        for (px, py) in [(16, 16), (12, 20), (20, 12)] {
-            let v = image.get(px, py).unwrap();
-            let got = Vec3::new(v[0], v[1], v[2]);
-            let err = (got - want).abs().max_element() / want.max_element();
-            assert!(
-                err < 0.02,
-                "ramp along rows {along_rows}, pixel ({px}, {py}): {got}, want {want} (flat {flat})"
-            );
-        }
+        let pixels = [(16, 16), (12, 20), (20, 12)];
+        let what = format!("ramp along rows {along_rows}, ");
+        assert_radiance_at(&image, &pixels, (want, flat), 0.02, &what);
     }
 }
 
