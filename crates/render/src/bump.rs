@@ -78,13 +78,7 @@ pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32)
             let dhdu = (height_at(xr, y) - height_at(xl, y)) / (2.0 * du);
             let dhdv = (height_at(x, yd) - height_at(x, yu)) / (2.0 * dv);
             let n = Vec3::new(-dhdu, dhdv, 1.0).normalize();
-            let e = n * 0.5 + Vec3::splat(0.5);
-            rgba8.extend_from_slice(&[
-                (e.x * 255.0).round() as u8,
-                (e.y * 255.0).round() as u8,
-                (e.z * 255.0).round() as u8,
-                255,
-            ]);
+            rgba8.extend_from_slice(&normal_texel(n));
         }
     }
     Texture {
@@ -95,6 +89,18 @@ pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32)
         rgba8,
         color_space: ivg_scene::ColorSpace::Linear,
     }
+}
+
+/// The texel of a glTF tangent-space normal map holding the unit normal
+/// `n`: RGB = round(255 · (n · 0.5 + 0.5)), A = 255.
+pub fn normal_texel(n: Vec3) -> [u8; 4] {
+    let e = n * 0.5 + Vec3::splat(0.5);
+    [
+        (e.x * 255.0).round() as u8,
+        (e.y * 255.0).round() as u8,
+        (e.z * 255.0).round() as u8,
+        255,
+    ]
 }
 
 #[cfg(test)]

@@ -743,22 +743,9 @@ mod tests {
     fn evaluator_validates_and_structs_match_wgsl() {
         let module = validate(&evaluator_shader());
         let layout = |name: &str| {
-            let ty = module
-                .types
-                .iter()
-                .find(|(_, t)| t.name.as_deref() == Some(name))
-                .unwrap_or_else(|| panic!("no struct {name}"))
-                .1;
-            match &ty.inner {
-                naga::TypeInner::Struct { members, span } => (
-                    *span as usize,
-                    members
-                        .iter()
-                        .map(|m| m.offset as usize)
-                        .collect::<Vec<_>>(),
-                ),
-                other => panic!("{name} is {other:?}"),
-            }
+            let (span, members) = crate::shaders::wgsl_layout(&module, name);
+            let offsets = members.iter().map(|(_, offset)| *offset as usize);
+            (span as usize, offsets.collect::<Vec<_>>())
         };
         assert_eq!(layout("ApoUniform"), (32, vec![0, 12, 16, 20, 24, 28]));
         assert_eq!(size_of::<ivg_apo::ApoUniform>(), 32);

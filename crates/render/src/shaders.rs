@@ -87,6 +87,29 @@ pub fn check_wgsl(source: &str) -> Result<naga::Module, String> {
     Ok(module)
 }
 
+/// Size and member offsets of the WGSL struct `name` as naga lays it out
+/// (the unit tests compare them with the `#[repr(C)]` twins).
+#[cfg(test)]
+#[allow(clippy::panic)]
+pub(crate) fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no struct {name}"))
+        .1;
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => (
+            *span,
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
+        ),
+        other => panic!("{name} is {other:?}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,26 +183,6 @@ mod tests {
             entries,
             ["vs_main", "vs_normal_mapped", "vs_atlas", "fs_main"]
         );
-    }
-
-    /// Size and member offsets of the WGSL struct `name` as naga lays it out.
-    fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
-        let ty = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no struct {name}"))
-            .1;
-        match &ty.inner {
-            naga::TypeInner::Struct { members, span } => (
-                *span,
-                members
-                    .iter()
-                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-                    .collect(),
-            ),
-            other => panic!("{name} is {other:?}"),
-        }
     }
 
     /// Every `#[repr(C)]` GPU struct matches its WGSL twin: same size, same

@@ -215,15 +215,15 @@ fn render(renderer: &mut Renderer, mode: DetailMode) -> ivg_render::LinearImage 
         .unwrap()
 }
 
+/// A renderer of [`test_scene`] with no detail attached.
+fn test_renderer(gpu: &ivg_render::GpuContext, with_wall: bool) -> Renderer {
+    let scene = test_scene(with_wall);
+    Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap()
+}
+
 fn renderer_with_detail(gpu: &ivg_render::GpuContext, with_wall: bool) -> Renderer {
     let f = fixture();
-    let mut r = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        &test_scene(with_wall),
-        RendererSettings::default(),
-    )
-    .unwrap();
+    let mut r = test_renderer(gpu, with_wall);
     r.set_detail("sheet", Some(&f.apo), Some(&f.atlas)).unwrap();
     r
 }
@@ -319,13 +319,7 @@ fn detail_variants_exist_only_when_drawn_and_missing_detail_falls_back() {
     let Some(gpu) = gpu() else { return };
     let f = fixture();
     no_wgpu_errors(&gpu, || {
-        let mut r = Renderer::new(
-            &gpu.device,
-            &gpu.queue,
-            &test_scene(true),
-            RendererSettings::default(),
-        )
-        .unwrap();
+        let mut r = test_renderer(&gpu, true);
         r.set_detail("sheet", Some(&f.apo), None).unwrap();
         render(&mut r, DetailMode::Simplified);
         let has = |r: &Renderer, what: &str| r.report().variants.iter().any(|v| v.contains(what));
@@ -371,13 +365,7 @@ fn detail_variants_exist_only_when_drawn_and_missing_detail_falls_back() {
 fn mismatched_detail_is_a_clear_error() {
     let Some(gpu) = gpu() else { return };
     let f = fixture();
-    let mut r = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        &test_scene(true),
-        RendererSettings::default(),
-    )
-    .unwrap();
+    let mut r = test_renderer(&gpu, true);
     // The sheet's atlas on the 2-triangle wall.
     let e = r
         .set_detail("wall", None, Some(&f.atlas))

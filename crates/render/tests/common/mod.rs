@@ -278,13 +278,7 @@ pub fn bumps(n: u32, cells: u32) -> Texture {
             } else {
                 Vec3::Z
             };
-            let enc = nrm * 0.5 + Vec3::splat(0.5);
-            rgba8.extend_from_slice(&[
-                (enc.x * 255.0).round() as u8,
-                (enc.y * 255.0).round() as u8,
-                (enc.z * 255.0).round() as u8,
-                255,
-            ]);
+            rgba8.extend_from_slice(&ivg_render::bump::normal_texel(nrm));
         }
     }
     Texture {
