@@ -31,7 +31,7 @@ use ivg_scene::{Scene, Texture};
 /// Scene units per UV unit of material `material`: `sqrt(Σ world area /
 /// Σ UV area)` over every triangle drawn with it that has UVs; `None`
 /// when no such triangle has a non-zero UV area.
-pub fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
+pub(crate) fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
     let (mut world, mut uv) = (0.0f64, 0.0f64);
     for object in &scene.objects {
         let mesh = &object.mesh;
@@ -61,7 +61,7 @@ pub fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
 /// The tangent-space normal map (linear RGBA8, same size) of height map
 /// `heights` for heights `scale` scene units per unit texel value and
 /// `units_per_uv` scene units per UV unit (module doc).
-pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32) -> Texture {
+pub(crate) fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32) -> Texture {
     let (w, h) = (heights.width as usize, heights.height as usize);
     let height_at = |x: usize, y: usize| -> f32 {
         let i = 4 * (y * w + x);

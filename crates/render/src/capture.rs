@@ -36,7 +36,7 @@ impl LinearImage {
     }
 
     /// Writes RGBA 32-bit float OpenEXR.
-    pub fn save_exr(&self, path: &Path) -> Result<()> {
+    pub(crate) fn save_exr(&self, path: &Path) -> Result<()> {
         let w = self.width as usize;
         if self.pixels.len() != w * self.height as usize {
             return Err(RenderError::WriteImage {

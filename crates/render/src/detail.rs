@@ -58,15 +58,15 @@ use crate::shaders;
 
 /// The bind group index of the detail group in every shader that includes
 /// `apo.wgsl` or `atlas.wgsl`.
-pub const DETAIL_GROUP: u32 = 3;
+pub(crate) const DETAIL_GROUP: u32 = 3;
 /// The first binding of the detail group (`apo.wgsl`'s uniform); the five
 /// detail bindings are `FIRST_DETAIL_BINDING..FIRST_DETAIL_BINDING + 5`.
-pub const FIRST_DETAIL_BINDING: u32 = 8;
+pub(crate) const FIRST_DETAIL_BINDING: u32 = 8;
 
 /// One atlas triangle as `shaders/atlas.wgsl`'s `AtlasChart` (32 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuAtlasChart {
+pub(crate) struct GpuAtlasChart {
     /// Normalised texel coordinates of the three corners.
     pub uv: [[f32; 2]; 3],
     /// Page (array layer).
@@ -139,7 +139,7 @@ fn too_big(what: &str, size: u64, limit_name: &str, limit: u64) -> RenderError {
 }
 
 /// Checks that an APO of `nodes` nodes fits `limits` (one storage binding).
-pub fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
+pub(crate) fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
     let bytes = nodes as u64 * 4;
     if nodes == 0 {
         return Err(RenderError::Unsupported("the APO has no nodes".into()));
@@ -160,7 +160,7 @@ pub fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
 
 /// Checks that an atlas of `layers` pages of `page_size`² texels and
 /// `triangles` charts fits `limits`.
-pub fn check_atlas_limits(
+pub(crate) fn check_atlas_limits(
     page_size: u32,
     layers: u32,
     triangles: usize,
@@ -340,7 +340,9 @@ impl GpuAtlas {
 
 /// The five detail bindings (8..12 of group [`DETAIL_GROUP`]): APO
 /// bindings 8..9 and atlas bindings 10..12, visible to `visibility`.
-pub fn detail_layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 5] {
+pub(crate) fn detail_layout_entries(
+    visibility: wgpu::ShaderStages,
+) -> [wgpu::BindGroupLayoutEntry; 5] {
     let b = FIRST_DETAIL_BINDING;
     let storage = |binding, min: u64| wgpu::BindGroupLayoutEntry {
         binding,
@@ -363,7 +365,7 @@ pub fn detail_layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroup
 
 /// The detail group's layout (group [`DETAIL_GROUP`]) on its own:
 /// [`detail_layout_entries`], for shaders without a grid (the evaluator).
-pub fn detail_bind_group_layout(
+pub(crate) fn detail_bind_group_layout(
     device: &wgpu::Device,
     visibility: wgpu::ShaderStages,
 ) -> wgpu::BindGroupLayout {
@@ -377,7 +379,7 @@ pub fn detail_bind_group_layout(
 /// and atlas, or small dummies for what it lacks (the shader never reads
 /// them unless the including shader calls that lookup).
 #[derive(Clone, Debug)]
-pub struct DetailResources {
+pub(crate) struct DetailResources {
     uniform: wgpu::Buffer,
     nodes: wgpu::Buffer,
     view: wgpu::TextureView,
@@ -471,7 +473,7 @@ impl DetailResources {
 /// A detail bind group for an object with an APO, an atlas, or both; what is
 /// absent is bound to small dummies ([`DetailResources`]).
 #[derive(Debug)]
-pub struct DetailBindings {
+pub(crate) struct DetailBindings {
     /// The bind group, for group [`DETAIL_GROUP`].
     pub bind_group: wgpu::BindGroup,
     /// The resources, kept alive with the group.
@@ -503,7 +505,7 @@ impl DetailBindings {
 
 /// The full evaluator shader (`shaders/detail_eval.wgsl` after the APO and
 /// atlas lookups).
-pub fn evaluator_shader() -> String {
+pub(crate) fn evaluator_shader() -> String {
     shaders::DETAIL_EVAL.to_string()
 }
 

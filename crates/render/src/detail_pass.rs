@@ -149,10 +149,10 @@ impl std::str::FromStr for GeometryMode {
 }
 
 /// First binding of the vertex-pulling buffers (13..15) and the vertex colours (16).
-pub const FIRST_DRAW_BINDING: u32 = 13;
+pub(crate) const FIRST_DRAW_BINDING: u32 = 13;
 
 /// The layout of group 3 of the direct pass (module doc).
-pub fn inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let mut entries = crate::grid::grid_layout_entries().to_vec();
     entries.extend(detail::detail_layout_entries(wgpu::ShaderStages::FRAGMENT));
     entries.extend((0..4).map(|i| wgpu::BindGroupLayoutEntry {
@@ -173,7 +173,7 @@ pub fn inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 
 /// An object's detail structures on the GPU.
 #[derive(Debug, Default)]
-pub struct ObjectDetail {
+pub(crate) struct ObjectDetail {
     /// Its APO.
     pub apo: Option<GpuApo>,
     /// Its atlas and the slot → triangle buffer (binding 15).
@@ -272,7 +272,7 @@ fn check_apo_fits(apo: &Apo, mesh: &GpuMesh) -> std::result::Result<(), String> 
 /// vertex colours (16), and
 /// the detail dummies, shared by all objects of a renderer.
 #[derive(Debug)]
-pub struct Dummies {
+pub(crate) struct Dummies {
     /// Detail bindings 8..12 with nothing in them.
     pub detail: DetailResources,
     /// One word, for bindings 13..15.
@@ -296,7 +296,7 @@ impl Dummies {
 
 /// The group-3 bind group of `mesh`: `grid_entries` (bindings 0..2, the
 /// object's grid or the placeholder), its detail or the dummies.
-pub fn inputs_bind_group(
+pub(crate) fn inputs_bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     mesh: &GpuMesh,

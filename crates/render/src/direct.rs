@@ -32,14 +32,14 @@ use crate::mesh;
 use crate::shadow::LightShadow;
 
 /// Format of the HDR target the direct pass writes.
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub(crate) const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Depth format of the direct pass.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Per-frame uniform, GPU layout v1 (96 bytes; `Frame` in `direct.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuFrame {
+pub(crate) struct GpuFrame {
     /// World to clip.
     pub view_proj: [[f32; 4]; 4],
     /// Eye position (xyz), w unused.
@@ -59,7 +59,7 @@ pub struct GpuFrame {
 /// and the shadow placement.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuLight {
+pub(crate) struct GpuLight {
     /// World position (point, spot).
     pub position: [f32; 3],
     /// 0 point, 1 spot, 2 directional.
@@ -110,7 +110,7 @@ impl GpuLight {
 
 /// Which `direct.wgsl` variant a draw needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct VariantKey {
+pub(crate) struct VariantKey {
     /// `HAS_SHADOWS`.
     pub shadows: bool,
     /// `HAS_NORMAL_MAP` (and the tangent vertex buffer).
@@ -157,7 +157,7 @@ impl VariantKey {
 }
 
 /// The frame bind group layout (group 0).
-pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let storage = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -210,7 +210,7 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// vertex entry point computes the same positions in both passes, and the
 /// `LessEqual` test keeps exactly the nearest surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum DepthUse {
+pub(crate) enum DepthUse {
     /// `Less`, depth written: a frame without a pre-pass.
     Shade,
     /// Depth only, `Less`, depth written.
@@ -221,7 +221,7 @@ pub enum DepthUse {
 
 /// The `direct.wgsl` module and the pipelines created from it so far.
 #[derive(Debug)]
-pub struct DirectPipelines {
+pub(crate) struct DirectPipelines {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     pipelines: BTreeMap<VariantKey, wgpu::RenderPipeline>,
@@ -265,7 +265,11 @@ impl DirectPipelines {
     }
 
     /// The pipeline of `key` for a depth use, if prepared.
-    pub fn get_for(&self, key: VariantKey, depth: DepthUse) -> Option<&wgpu::RenderPipeline> {
+    pub(crate) fn get_for(
+        &self,
+        key: VariantKey,
+        depth: DepthUse,
+    ) -> Option<&wgpu::RenderPipeline> {
         match depth {
             DepthUse::Shade => self.get(key),
             _ => self.prepass.get(&(key, depth)),
@@ -281,7 +285,7 @@ impl DirectPipelines {
     }
 
     /// Creates the pre-pass and after-pre-pass pipelines of `key` unless they exist.
-    pub fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
+    pub(crate) fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
         let (module, layout) = (&self.module, &self.layout);
         for depth in [DepthUse::Prepass, DepthUse::AfterPrepass] {
             self.prepass

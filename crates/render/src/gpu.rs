@@ -68,7 +68,11 @@ impl GpuContext {
 
 /// Runs `f` inside validation and out-of-memory error scopes and returns
 /// [`RenderError::Wgpu`] naming `during` if wgpu reported anything.
-pub fn checked<T>(device: &wgpu::Device, during: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+pub(crate) fn checked<T>(
+    device: &wgpu::Device,
+    during: &str,
+    f: impl FnOnce() -> Result<T>,
+) -> Result<T> {
     let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let value = f();
@@ -122,7 +126,7 @@ pub fn texture_2d(
 
 /// A bind group layout entry for a uniform buffer of at least `size`
 /// bytes at `binding`, visible to `visibility`.
-pub fn uniform_entry(
+pub(crate) fn uniform_entry(
     binding: u32,
     visibility: wgpu::ShaderStages,
     size: u64,
@@ -170,7 +174,7 @@ pub fn sampler_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::Bind
 }
 
 /// Rounds `bytes` up to wgpu's 256-byte row pitch for texture-buffer copies.
-pub const fn padded_row_bytes(bytes: u32) -> u32 {
+pub(crate) const fn padded_row_bytes(bytes: u32) -> u32 {
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     bytes.div_ceil(align) * align
 }
@@ -221,7 +225,11 @@ pub fn read_texture(
 /// The bytes of `buffer` (`MAP_READ`, with the copy into it already
 /// submitted): maps it, waits for the GPU and unmaps it again. `what` names
 /// the data in errors. The one readback of the crate's GPU-to-CPU copies.
-pub fn read_mapped(device: &wgpu::Device, buffer: &wgpu::Buffer, what: &str) -> Result<Vec<u8>> {
+pub(crate) fn read_mapped(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    what: &str,
+) -> Result<Vec<u8>> {
     let failed = |message: String| RenderError::Readback {
         what: what.to_string(),
         message,

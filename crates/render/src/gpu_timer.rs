@@ -22,11 +22,11 @@
 use crate::error::{RenderError, Result};
 
 /// Timestamp queries written at the beginning and end of the direct pass.
-pub const DIRECT_QUERIES: (u32, u32) = (0, 1);
+pub(crate) const DIRECT_QUERIES: (u32, u32) = (0, 1);
 /// Timestamp queries written at the beginning and end of the tone-map pass.
-pub const TONEMAP_QUERIES: (u32, u32) = (2, 3);
+pub(crate) const TONEMAP_QUERIES: (u32, u32) = (2, 3);
 /// Timestamp queries written at the beginning and end of the depth pre-pass.
-pub const PREPASS_QUERIES: (u32, u32) = (4, 5);
+pub(crate) const PREPASS_QUERIES: (u32, u32) = (4, 5);
 const TIMESTAMPS: u32 = 6;
 
 /// A query set resolved into a buffer and copied to a mappable one.
@@ -96,7 +96,7 @@ impl Resolved {
 
 /// GPU figures of one frame ([`GpuTimer::read`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GpuFrame {
+pub(crate) struct GpuFrame {
     /// Beginning of the first pass (pre-pass or direct) to the end of the
     /// tone-map pass.
     pub total_ms: f64,
@@ -115,7 +115,7 @@ pub struct GpuFrame {
 /// fragment count where the device has statistics queries (module doc);
 /// owned by the renderer.
 #[derive(Debug)]
-pub struct GpuTimer {
+pub(crate) struct GpuTimer {
     timestamps: Resolved,
     statistics: Option<Resolved>,
 }
@@ -151,7 +151,10 @@ impl GpuTimer {
     }
 
     /// The timestamp writes of a pass whose queries are `(begin, end)`.
-    pub fn pass_writes(&self, (begin, end): (u32, u32)) -> wgpu::RenderPassTimestampWrites<'_> {
+    pub(crate) fn pass_writes(
+        &self,
+        (begin, end): (u32, u32),
+    ) -> wgpu::RenderPassTimestampWrites<'_> {
         wgpu::RenderPassTimestampWrites {
             query_set: &self.timestamps.set,
             beginning_of_pass_write_index: Some(begin),
@@ -170,17 +173,6 @@ impl GpuTimer {
         if let Some(s) = &self.statistics {
             s.resolve(encoder);
         }
-    }
-
-    /// Milliseconds between the first and last timestamp of the last
-    /// submitted frame (waits for the GPU).
-    pub fn read_milliseconds(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        prepass: bool,
-    ) -> Result<f64> {
-        Ok(self.read(device, queue, prepass)?.total_ms)
     }
 
     /// The figures of the last submitted frame, which had a depth pre-pass

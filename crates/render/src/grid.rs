@@ -99,11 +99,11 @@ use crate::error::{RenderError, Result};
 use crate::gpu::{sampler_entry, texture_entry, uniform_entry};
 
 /// Slabs of four floats per vertex of the `paper` basis (54 floats + 2 zeros).
-pub const SLABS: u32 = 14;
+pub(crate) const SLABS: u32 = 14;
 
 /// The `GRID_BASIS` code of `grid.wgsl` (the `BASIS_*` constants of
 /// `basis.wgsl`) that reconstructs `basis`.
-pub const fn basis_code(basis: Basis) -> u32 {
+pub(crate) const fn basis_code(basis: Basis) -> u32 {
     match basis {
         Basis::Paper => 0,
         Basis::AmbientCube => 1,
@@ -114,16 +114,16 @@ pub const fn basis_code(basis: Basis) -> u32 {
 }
 
 /// Slabs of four floats a vertex of `basis` needs on the GPU.
-pub const fn slabs(basis: Basis) -> u32 {
+pub(crate) const fn slabs(basis: Basis) -> u32 {
     basis.coefficients_per_vertex().div_ceil(4) as u32
 }
 /// Format of the grid textures.
-pub const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub(crate) const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The per-grid uniform, GPU layout v2 (80 bytes; `Grid` in `grid.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuGrid {
+pub(crate) struct GpuGrid {
     /// World position of vertex (0, 0, 0); w: 1 for geometry-aware lookups, 0 for trilinear.
     pub origin: [f32; 4],
     /// `basis_u · (nx − 1)/extent_u` (zero with one vertex); w: the normal
@@ -147,7 +147,7 @@ pub struct CpuGrid {
     /// The basis its texels hold.
     pub basis: Basis,
     /// The uniform.
-    pub params: GpuGrid,
+    pub(crate) params: GpuGrid,
     /// `[nx, ny, nz]`.
     pub resolution: [u32; 3],
     /// f16 bits, RGBA, texel `(i, j, z)` at `((z·ny + j)·nx + i)·4`.
@@ -303,7 +303,7 @@ impl CpuGrid {
     }
 
     /// Slabs per vertex.
-    pub fn slabs(&self) -> u32 {
+    pub(crate) fn slabs(&self) -> u32 {
         self.params.resolution[3] as u32
     }
 
@@ -319,7 +319,7 @@ impl CpuGrid {
 
     /// The grid bound for objects that read none (never sampled: their
     /// pipeline variant has `HAS_GRIDS = false`): one zero vertex.
-    pub fn placeholder() -> CpuGrid {
+    pub(crate) fn placeholder() -> CpuGrid {
         CpuGrid {
             object: "(no grid)".into(),
             kind: GridKind::Volume,
@@ -334,7 +334,7 @@ impl CpuGrid {
     }
 
     /// Whether lookups are geometry-aware (`origin.w`).
-    pub fn geometry_aware(&self) -> bool {
+    pub(crate) fn geometry_aware(&self) -> bool {
         self.params.origin[3] > 0.5
     }
 
@@ -500,15 +500,9 @@ enum Taps {
     Weighted([[usize; 3]; 8], [f32; 8]),
 }
 
-/// The CPU twin of the shader's reconstruction for one point and normal
-/// (packs the grid first; keep a [`CpuGrid`] for many lookups).
-pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Vec3> {
-    Ok(CpuGrid::new(grid)?.reconstruct(point, normal))
-}
-
 /// The grid's bindings 0..2 (group 3 of the direct pass, shared with
 /// detail: [`crate::detail_pass::inputs_layout`]).
-pub fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+pub(crate) fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
     let fragment = wgpu::ShaderStages::FRAGMENT;
     [
         uniform_entry(0, fragment, std::mem::size_of::<GpuGrid>() as u64),
@@ -518,7 +512,7 @@ pub fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
 }
 
 /// The grid sampler: linear, clamped, no mipmaps.
-pub fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+pub(crate) fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("ivg grid sampler"),
         mag_filter: wgpu::FilterMode::Linear,
@@ -532,11 +526,9 @@ pub use ivg_bake::grid::enclosing_grid;
 /// A grid's texture and uniform on the GPU (cloning shares them: an object
 /// without a grid reads a clone of the grid it borrows, [`enclosing_grid`]).
 #[derive(Clone, Debug)]
-pub struct GridTexture {
+pub(crate) struct GridTexture {
     /// The object it belongs to.
     pub object: String,
-    /// 3D or 2D.
-    pub kind: GridKind,
     /// The basis its texels hold (the pipeline variant's `GRID_BASIS`).
     pub basis: Basis,
     /// The texels.
@@ -589,7 +581,6 @@ impl GridTexture {
         });
         Ok(GridTexture {
             object: grid.object.clone(),
-            kind: grid.kind,
             basis: grid.basis,
             view: texture.create_view(&Default::default()),
             bytes: grid.bytes() + uniform.size(),

@@ -23,7 +23,7 @@ use crate::gpu::{sampler_entry, texture_2d_descriptor, texture_entry, uniform_en
 /// Per-material uniform, GPU layout v1 (48 bytes; `Material` in `direct.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuMaterial {
+pub(crate) struct GpuMaterial {
     /// Linear albedo factor (rgb), a unused.
     pub base_color: [f32; 4],
     /// Emitted radiance factor (rgb), a unused.
@@ -37,12 +37,12 @@ pub struct GpuMaterial {
 /// Whether `material` has a tangent-space normal map or a bump map (drawn
 /// as the normal map [`crate::bump`] derives from it, where the material's
 /// triangles have UVs).
-pub fn uses_normal_map(material: &Material) -> bool {
+pub(crate) fn uses_normal_map(material: &Material) -> bool {
     material.normal_map.is_some()
 }
 
 /// The bind group layout of a material (group 1 of the direct pass).
-pub fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let fragment = wgpu::ShaderStages::FRAGMENT;
     let texture = |binding| texture_entry(binding, fragment, wgpu::TextureViewDimension::D2);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -59,7 +59,7 @@ pub fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 
 /// A material on the GPU.
 #[derive(Debug)]
-pub struct GpuMaterialBinding {
+pub(crate) struct GpuMaterialBinding {
     /// Drawn with a normal map (the `HAS_NORMAL_MAP` variant).
     pub normal_mapped: bool,
     /// Drawn without back-face culling, back faces lit as fronts.
@@ -70,7 +70,7 @@ pub struct GpuMaterialBinding {
 
 /// Every material of a scene, and the textures they use.
 #[derive(Debug)]
-pub struct GpuMaterials {
+pub(crate) struct GpuMaterials {
     /// One per scene material, same order.
     pub materials: Vec<GpuMaterialBinding>,
     /// Bytes of texture memory (all mips).
@@ -80,7 +80,7 @@ pub struct GpuMaterials {
 }
 
 /// Uploads all materials of `scene` (textures only where a material uses them).
-pub fn upload(
+pub(crate) fn upload(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     layout: &wgpu::BindGroupLayout,
@@ -358,7 +358,12 @@ fn upload_texture(
 /// Mip levels of an RGBA8 image (level 0 first), each a 2×2 box filter of
 /// the previous one (edge texels repeated for odd sizes), sRGB-decoded
 /// before averaging when `srgb`.
-pub fn mip_chain(rgba8: &[u8], width: u32, height: u32, srgb: bool) -> Vec<(Vec<u8>, u32, u32)> {
+pub(crate) fn mip_chain(
+    rgba8: &[u8],
+    width: u32,
+    height: u32,
+    srgb: bool,
+) -> Vec<(Vec<u8>, u32, u32)> {
     let decode = |v: u8, channel: usize| {
         let f = f32::from(v) / 255.0;
         if srgb && channel < 3 {
@@ -411,7 +416,7 @@ pub fn mip_chain(rgba8: &[u8], width: u32, height: u32, srgb: bool) -> Vec<(Vec<
 }
 
 /// The inverse of [`srgb_to_linear`].
-pub fn linear_to_srgb(v: f32) -> f32 {
+pub(crate) fn linear_to_srgb(v: f32) -> f32 {
     if v <= 0.003_130_8 {
         v * 12.92
     } else {

@@ -26,7 +26,7 @@ use crate::error::{RenderError, Result};
 /// One vertex, GPU layout v1 (32 bytes; `direct.wgsl` `VertexIn`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuVertex {
+pub(crate) struct GpuVertex {
     /// Position relative to the mesh origin.
     pub position: [f32; 3],
     /// Unit normal.
@@ -38,22 +38,23 @@ pub struct GpuVertex {
 /// Per-object uniform, GPU layout v1 (16 bytes; `Object` in the shaders).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuObject {
+pub(crate) struct GpuObject {
     /// Position of the mesh origin relative to the scene origin (xyz), w unused.
     pub origin: [f32; 4],
 }
 
 /// Vertex buffer layouts: [`GpuVertex`] at slot 0 (locations 0–2).
-pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+pub(crate) const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
 /// Tangents at slot 1 (location 3), for normal-mapped draws.
-pub const TANGENT_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Float32x4];
+pub(crate) const TANGENT_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
+    wgpu::vertex_attr_array![3 => Float32x4];
 /// Position only at slot 0 (location 0), for the shadow pass.
-pub const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
+pub(crate) const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
     wgpu::vertex_attr_array![0 => Float32x3];
 
 /// The layout of buffer 0 with the given attributes.
-pub fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBufferLayout<'_> {
+pub(crate) fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBufferLayout<'_> {
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<GpuVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -62,7 +63,7 @@ pub fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBuffer
 }
 
 /// The layout of the tangent buffer.
-pub fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
+pub(crate) fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
     wgpu::VertexBufferLayout {
         array_stride: 16,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -71,7 +72,7 @@ pub fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
 }
 
 /// The bind group layout of [`GpuObject`] (group 2 of the direct pass, 1 of the shadow pass).
-pub fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg object"),
         entries: &[wgpu::BindGroupLayoutEntry {
@@ -89,7 +90,7 @@ pub fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 
 /// A run of triangles sharing one material.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Draw {
+pub(crate) struct Draw {
     /// Index into the scene's materials.
     pub material: usize,
     /// Index range (three per triangle) in the object's index buffer.
@@ -98,7 +99,7 @@ pub struct Draw {
 
 /// An object's buffers on the GPU.
 #[derive(Debug)]
-pub struct GpuMesh {
+pub(crate) struct GpuMesh {
     /// The object's name.
     pub name: String,
     /// [`GpuVertex`] per vertex.
@@ -126,7 +127,7 @@ pub struct GpuMesh {
 /// drawn with a normal map; tangents come from the mesh or, when it has none,
 /// from [`ivg_scene::scene::tangents_from_uvs`]. Returns `None` for an object
 /// without triangles.
-pub fn upload(
+pub(crate) fn upload(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     scene: &Scene,

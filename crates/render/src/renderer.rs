@@ -503,22 +503,13 @@ impl Renderer {
     }
 
     /// Writes GPU timestamps around every following frame (read with
-    /// [`Renderer::gpu_frame_milliseconds`]); false, and nothing changes,
+    /// [`Renderer::gpu_frame`]); false, and nothing changes,
     /// when the device lacks `TIMESTAMP_QUERY`.
-    pub fn enable_gpu_timer(&mut self) -> bool {
+    pub(crate) fn enable_gpu_timer(&mut self) -> bool {
         if self.timer.is_none() {
             self.timer = crate::gpu_timer::GpuTimer::new(&self.device);
         }
         self.timer.is_some()
-    }
-
-    /// GPU milliseconds of the last frame, from the beginning of the direct
-    /// pass to the end of the tone-map pass (waits for the GPU); `None`
-    /// without [`Renderer::enable_gpu_timer`].
-    pub fn gpu_frame_milliseconds(&self) -> Option<Result<f64>> {
-        self.timer
-            .as_ref()
-            .map(|t| t.read_milliseconds(&self.device, &self.queue, self.last_prepass))
     }
 
     /// Whether every following frame draws a depth-only pre-pass of all
@@ -543,7 +534,7 @@ impl Renderer {
     /// pass's fragment count where the device has statistics queries
     /// ([`crate::gpu_timer::GpuTimer::read`]); `None` without
     /// [`Renderer::enable_gpu_timer`].
-    pub fn gpu_frame(&self) -> Option<Result<crate::gpu_timer::GpuFrame>> {
+    pub(crate) fn gpu_frame(&self) -> Option<Result<crate::gpu_timer::GpuFrame>> {
         self.timer
             .as_ref()
             .map(|t| t.read(&self.device, &self.queue, self.last_prepass))

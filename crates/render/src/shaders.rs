@@ -2,26 +2,28 @@
 //! (inside the crate, so that `cargo package -p ivg-render` carries them).
 
 /// `shaders/basis.wgsl` and `shaders/grid.wgsl`: grid lookup and the
-/// reconstruction bases.
-pub const GRID: &str = concat!(
+/// reconstruction bases (validated on their own by the unit tests).
+#[cfg(test)]
+pub(crate) const GRID: &str = concat!(
     include_str!("../shaders/basis.wgsl"),
     include_str!("../shaders/grid.wgsl")
 );
-/// `shaders/grid_eval.wgsl` after [`GRID`]: the lookup's compute twin
+/// `shaders/grid_eval.wgsl` after `GRID`: the lookup's compute twin
 /// ([`crate::grid::reconstruct_gpu`]).
-pub const GRID_EVAL: &str = concat!(
+pub(crate) const GRID_EVAL: &str = concat!(
     include_str!("../shaders/basis.wgsl"),
     include_str!("../shaders/grid.wgsl"),
     include_str!("../shaders/grid_eval.wgsl")
 );
 /// `shaders/basis.wgsl`: the reconstruction bases, prepended to `grid.wgsl`.
-pub const BASIS: &str = include_str!("../shaders/basis.wgsl");
+#[cfg(test)]
+pub(crate) const BASIS: &str = include_str!("../shaders/basis.wgsl");
 /// The direct-pass module: `shaders/basis.wgsl`, `shaders/grid.wgsl`, `shaders/apo.wgsl` and
 /// `shaders/atlas.wgsl` followed by `shaders/direct.wgsl` (direct light,
 /// shadow lookups, materials, the grid lookup under `HAS_GRIDS` and the
 /// detail lookups under `HAS_APO` / `HAS_ATLAS`). WGSL has no includes; see
-/// [`PRELUDES`].
-pub const DIRECT: &str = concat!(
+/// `PRELUDES`.
+pub(crate) const DIRECT: &str = concat!(
     include_str!("../shaders/basis.wgsl"),
     include_str!("../shaders/grid.wgsl"),
     include_str!("../shaders/apo.wgsl"),
@@ -29,27 +31,30 @@ pub const DIRECT: &str = concat!(
     include_str!("../shaders/direct.wgsl")
 );
 /// `shaders/shadow.wgsl`: the depth-only shadow pass.
-pub const SHADOW: &str = include_str!("../shaders/shadow.wgsl");
+pub(crate) const SHADOW: &str = include_str!("../shaders/shadow.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
-pub const TONEMAP: &str = include_str!("../shaders/tonemap.wgsl");
+pub(crate) const TONEMAP: &str = include_str!("../shaders/tonemap.wgsl");
 /// `shaders/exposure.wgsl`: automatic exposure (log-average luminance).
-pub const EXPOSURE: &str = include_str!("../shaders/exposure.wgsl");
+pub(crate) const EXPOSURE: &str = include_str!("../shaders/exposure.wgsl");
 
 /// `shaders/apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
-pub const APO: &str = include_str!("../shaders/apo.wgsl");
+#[cfg(test)]
+pub(crate) const APO: &str = include_str!("../shaders/apo.wgsl");
 /// `shaders/atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.
-pub const ATLAS: &str = include_str!("../shaders/atlas.wgsl");
+#[cfg(test)]
+pub(crate) const ATLAS: &str = include_str!("../shaders/atlas.wgsl");
 
 /// `shaders/detail_eval.wgsl` after the APO and atlas lookups: the GPU side
 /// of [`crate::detail::evaluate_apo`] and [`crate::detail::evaluate_atlas`].
-pub const DETAIL_EVAL: &str = concat!(
+pub(crate) const DETAIL_EVAL: &str = concat!(
     include_str!("../shaders/apo.wgsl"),
     include_str!("../shaders/atlas.wgsl"),
     include_str!("../shaders/detail_eval.wgsl")
 );
 
 /// Files prepended to a shader file to form its module.
-pub const PRELUDES: [(&str, &[&str]); 4] = [
+#[cfg(test)]
+pub(crate) const PRELUDES: [(&str, &[&str]); 4] = [
     (
         "direct.wgsl",
         &["basis.wgsl", "grid.wgsl", "apo.wgsl", "atlas.wgsl"],
@@ -60,7 +65,8 @@ pub const PRELUDES: [(&str, &[&str]); 4] = [
 ];
 
 /// Every shader module with its file name.
-pub const ALL: [(&str, &str); 10] = [
+#[cfg(test)]
+pub(crate) const ALL: [(&str, &str); 10] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
     ("basis.wgsl", BASIS),

@@ -79,7 +79,7 @@ impl Default for ShadowSettings {
 /// padded to wgpu's 256-byte dynamic-offset alignment.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuShadowView {
+pub(crate) struct GpuShadowView {
     /// World to light clip space, depth in [0, 1].
     pub view_proj: [[f32; 4]; 4],
     /// Padding to 256 bytes.
@@ -88,7 +88,7 @@ pub struct GpuShadowView {
 
 /// Where a light's shadow lives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightShadow {
+pub(crate) struct LightShadow {
     /// First layer in the shadow array.
     pub first_layer: u32,
     /// World size of one texel per unit of depth (perspective) or absolute (directional).
@@ -98,7 +98,7 @@ pub struct LightShadow {
 /// Shadow layers for `lights` over a scene with world `bounds`: one entry per
 /// light (`None` when it casts none) and the view-projection matrix of every
 /// layer. Lights beyond `max_layers` get no shadow (returned in the warnings).
-pub fn plan(
+pub(crate) fn plan(
     lights: &[Light],
     bounds: Aabb,
     settings: &ShadowSettings,
@@ -263,7 +263,7 @@ impl SceneFit {
 }
 
 /// Cube-face view directions and up vectors, in the layer order `direct.wgsl` expects.
-pub fn cube_face_views() -> [(Vec3, Vec3); 6] {
+pub(crate) fn cube_face_views() -> [(Vec3, Vec3); 6] {
     [
         (Vec3::X, Vec3::NEG_Y),
         (Vec3::NEG_X, Vec3::NEG_Y),
@@ -280,7 +280,7 @@ fn any_up(dir: Vec3) -> Vec3 {
 
 /// The shadow-map texture, its views, and the depth-only pipeline.
 #[derive(Debug)]
-pub struct ShadowMaps {
+pub(crate) struct ShadowMaps {
     /// Layers in the array (1 for the placeholder).
     pub layers: u32,
     /// Texels per side.
@@ -297,7 +297,7 @@ pub struct ShadowMaps {
 
 /// The pipeline and layouts of the shadow pass (created only when needed).
 #[derive(Debug)]
-pub struct ShadowPipeline {
+pub(crate) struct ShadowPipeline {
     pipeline: wgpu::RenderPipeline,
     view_layout: wgpu::BindGroupLayout,
 }

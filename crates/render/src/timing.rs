@@ -17,8 +17,6 @@ use ivg_scene::Camera;
 use crate::error::{RenderError, Result};
 use crate::renderer::{RenderOptions, RenderTarget, Renderer};
 
-pub use crate::gpu_timer::{DIRECT_QUERIES, GpuFrame, GpuTimer, PREPASS_QUERIES, TONEMAP_QUERIES};
-
 /// Milliseconds per frame over `frames` frames at `width × height`, after
 /// `warmup` uncounted ones.
 pub fn frame_milliseconds(

@@ -74,7 +74,7 @@ impl ToneMap {
 /// Tone-map uniform, GPU layout v2 (16 bytes; `Params` in `tonemap.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuTonemap {
+pub(crate) struct GpuTonemap {
     /// Linear multiplier applied to the radiance (with automatic exposure,
     /// to the measured exposure).
     pub exposure: f32,
@@ -143,7 +143,7 @@ impl AutoExposure {
 /// Automatic-exposure uniform, GPU layout v1 (`Params` in `exposure.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuAutoExposure {
+pub(crate) struct GpuAutoExposure {
     /// [`AutoExposure::key`].
     pub key: f32,
     /// [`AutoExposure::blend`].
@@ -170,9 +170,9 @@ pub struct ExposureState {
 }
 
 /// Side of the sample lattice of automatic exposure (per axis, at most).
-pub const EXPOSURE_SAMPLES: u32 = 128;
+pub(crate) const EXPOSURE_SAMPLES: u32 = 128;
 /// Histogram of automatic exposure: bins per EV, over log2 Y in [-20, 20].
-pub const EXPOSURE_BINS_PER_EV: f32 = 4.0;
+pub(crate) const EXPOSURE_BINS_PER_EV: f32 = 4.0;
 const EXPOSURE_BINS: usize = 160;
 
 /// The CPU twin of `exposure.wgsl` for one frame with `blend = 1`: the
@@ -228,7 +228,7 @@ pub fn auto_exposure_of(
 
 /// How a target format is encoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Encoding {
+pub(crate) enum Encoding {
     /// Linear values written as they are (float formats).
     Linear,
     /// The hardware applies the sRGB curve (`*Srgb` formats).
@@ -239,7 +239,7 @@ pub enum Encoding {
 
 /// The encoding the tone-map pass uses for `format`, or an error for formats
 /// it cannot render to.
-pub fn encoding(format: wgpu::TextureFormat) -> Result<Encoding> {
+pub(crate) fn encoding(format: wgpu::TextureFormat) -> Result<Encoding> {
     use wgpu::TextureFormat as F;
     Ok(match format {
         F::Rgba16Float | F::Rgba32Float | F::Rg11b10Ufloat => Encoding::Linear,
@@ -256,7 +256,7 @@ pub fn encoding(format: wgpu::TextureFormat) -> Result<Encoding> {
 /// The tone-map pipelines (one per target format used) and their layout,
 /// and the automatic-exposure pass with its state.
 #[derive(Debug)]
-pub struct Tonemap {
+pub(crate) struct Tonemap {
     module: wgpu::ShaderModule,
     /// Group 0: HDR texture, [`GpuTonemap`] and [`ExposureState`].
     pub layout: wgpu::BindGroupLayout,
@@ -362,7 +362,7 @@ impl ExposurePass {
 
 /// The bind groups of one HDR target: tone map and exposure measurement.
 #[derive(Debug)]
-pub struct TonemapBindGroups {
+pub(crate) struct TonemapBindGroups {
     /// Group 0 of the tone-map pass.
     pub tonemap: wgpu::BindGroup,
     /// Group 0 of the exposure pass.
@@ -408,7 +408,7 @@ impl Tonemap {
 
     /// The bind groups for the HDR target `hdr` and the tone-map uniform
     /// `uniform` ([`GpuTonemap`]).
-    pub fn bind_groups(
+    pub(crate) fn bind_groups(
         &self,
         device: &wgpu::Device,
         hdr: &wgpu::TextureView,
@@ -454,7 +454,7 @@ impl Tonemap {
 
     /// Records the exposure measurement of the HDR target bound in `groups`
     /// (to run after the frame is drawn and before the tone-map pass).
-    pub fn encode_auto_exposure(
+    pub(crate) fn encode_auto_exposure(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,

@@ -28,6 +28,7 @@
 use std::time::{Duration, Instant};
 
 use egui_wgpu::{CallbackResources, CallbackTrait, ScreenDescriptor};
+use ivg_render::gpu::{sampler_entry, texture_entry};
 use ivg_render::{RenderOptions, RenderTarget, Renderer};
 use ivg_scene::Camera;
 
@@ -127,22 +128,15 @@ impl ViewportGpu {
         {
             return;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("ivg viewer scene image"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: self.image_format(),
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        let texture = ivg_render::gpu::texture_2d(
+            device,
+            "ivg viewer scene image",
+            (width, height),
+            self.image_format(),
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ivg viewer blit"),
@@ -233,25 +227,12 @@ impl Blit {
             label: Some("ivg viewer blit"),
             source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
         });
+        let fragment = wgpu::ShaderStages::FRAGMENT;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg viewer blit"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                texture_entry(0, fragment, wgpu::TextureViewDimension::D2),
+                sampler_entry(1, fragment),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -389,20 +370,13 @@ mod tests {
         assert_eq!(view.error, None);
         let source = view.read_image(&gpu.device, &gpu.queue).unwrap();
 
-        let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let target = ivg_render::gpu::texture_2d(
+            &gpu.device,
+            "blit target",
+            (w, h),
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let target_view = target.create_view(&Default::default());
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         {
