@@ -9,7 +9,7 @@
 //! texel's size on the surface, which the texture alone does not know: it
 //! is `m / width` along u and `m / height` along v, where `m` is the
 //! material's scene units per UV unit, `sqrt(Σ world area / Σ UV area)`
-//! over the triangles drawn with it ([`units_per_uv`]) — exact for a
+//! over the triangles drawn with it (`units_per_uv`) — exact for a
 //! uniformly mapped surface such as a floor quad, an average otherwise.
 //!
 //! With central differences (wrapping, as the sampler repeats) along the

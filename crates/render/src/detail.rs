@@ -2,13 +2,13 @@
 //! by `ivg_apo`) and a compute evaluator of their lookups, which the tests
 //! use to check the shaders against the CPU twins.
 //!
-//! The shaders are `shaders/apo.wgsl` ([`crate::shaders::APO`]) and
-//! `shaders/atlas.wgsl` ([`crate::shaders::ATLAS`]). Each declares its
+//! The shaders are `shaders/apo.wgsl` (`shaders::APO`) and
+//! `shaders/atlas.wgsl` (`shaders::ATLAS`). Each declares its
 //! bindings in bind group 3, the *detail group* (groups 0..2 are the direct
 //! pass's frame, material and object), and is included by concatenation:
 //! a shader using detail is built from `APO + ATLAS + its own source` (or
-//! either one) and its pipeline layout has [`detail_bind_group_layout`] (or
-//! a layout holding [`detail_layout_entries`]) at index 3. Declaring the
+//! either one) and its pipeline layout has `detail_bind_group_layout` (or
+//! a layout holding `detail_layout_entries`) at index 3. Declaring the
 //! bindings in the included files keeps each file valid on its own (naga
 //! validates it in a unit test) and the binding numbers in one place.
 //! wgpu's default `max_bind_groups` is 4, so the direct pass shares group 3
@@ -33,10 +33,10 @@
 //! texels are already `Rgba8Snorm` bytes in little-endian `u32`s, so a page
 //! uploads with one `write_texture`. An object with only one structure
 //! binds small dummy buffers and a 1×1 page for the other's bindings (see
-//! [`DetailBindings`]).
+//! `DetailBindings`).
 //!
-//! Limits are checked before anything is allocated ([`check_apo_limits`],
-//! [`check_atlas_limits`], pure functions of [`wgpu::Limits`]): the node
+//! Limits are checked before anything is allocated (`check_apo_limits`,
+//! `check_atlas_limits`, pure functions of [`wgpu::Limits`]): the node
 //! array and the chart array against `max_storage_buffer_binding_size`
 //! and `max_buffer_size`, the page side against `max_texture_dimension_2d`,
 //! the page count against `max_texture_array_layers`. wgpu's defaults
@@ -251,7 +251,7 @@ pub struct GpuAtlas {
     pub view: wgpu::TextureView,
     /// Clamp-to-edge, linear (what `Atlas::sample` assumes).
     pub sampler: wgpu::Sampler,
-    /// One [`GpuAtlasChart`] per triangle.
+    /// One `GpuAtlasChart` per triangle.
     pub charts: wgpu::Buffer,
     /// Triangle count.
     pub triangles: usize,

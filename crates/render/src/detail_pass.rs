@@ -10,7 +10,7 @@
 //! the structure a frame asks for is drawn with its interpolated normal (the
 //! frame's pass line and [`crate::RenderReport::warnings`] name it).
 //!
-//! Group 3 of the direct pass holds an object's light inputs ([`inputs_layout`]):
+//! Group 3 of the direct pass holds an object's light inputs (`inputs_layout`):
 //!
 //! ```text
 //! binding 0..2    grid (grid.wgsl): uniform, 3D texture, sampler   fragment
@@ -27,7 +27,7 @@
 //! are the frame, material and object, so grid and detail share group 3;
 //! absent parts are bound to small shared dummies (a few bytes per object),
 //! and the pipelines that read them exist only when a frame draws with them
-//! ([`crate::direct::VariantKey::detail`]).
+//! (`direct::VariantKey::detail`).
 //!
 //! The APO is built in the simplified mesh's frame (positions relative to
 //! [`ivg_scene::Mesh::origin`]), which is what the vertex buffer holds, so

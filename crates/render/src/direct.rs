@@ -2,7 +2,7 @@
 //! lit by the scene's punctual lights with the formulas of
 //! [`ivg_scene::light`] (mirrored in `direct.wgsl`) and their shadow maps.
 //!
-//! Pipelines are variants of `direct.wgsl` chosen by [`VariantKey`] and
+//! Pipelines are variants of `direct.wgsl` chosen by `VariantKey` and
 //! created on first use, so a scene pays only for what it has: shadow lookups
 //! only when a light casts a shadow (`HAS_SHADOWS`), the tangent input and
 //! normal-map lookup only for normal-mapped materials (`HAS_NORMAL_MAP`,
@@ -13,10 +13,10 @@
 //! (`HAS_APO`, `HAS_ATLAS` with entry point `vs_atlas`, [`crate::detail_pass`]),
 //! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`).
 //!
-//! Bind groups: 0 = frame ([`GpuFrame`], [`GpuLight`] array, shadow
+//! Bind groups: 0 = frame (`GpuFrame`, `GpuLight` array, shadow
 //! matrices, shadow array, comparison sampler), 1 = material, 2 = object,
 //! 3 = the object's light inputs: grid and detail (placeholders for what an
-//! object lacks, [`crate::detail_pass::inputs_layout`]).
+//! object lacks, `detail_pass::inputs_layout`).
 
 use std::collections::BTreeMap;
 

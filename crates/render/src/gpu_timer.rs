@@ -3,10 +3,10 @@
 //! so that the renderer (which writes the queries) and the frame timers
 //! (which drive the renderer) do not import each other.
 //!
-//! Layout ([`GpuTimer`]): each timed pass writes one query at its
+//! Layout (`GpuTimer`): each timed pass writes one query at its
 //! beginning and one at its end, `[direct begin, direct end, tone-map begin,
-//! tone-map end, pre-pass begin, pre-pass end]` ([`DIRECT_QUERIES`],
-//! [`TONEMAP_QUERIES`], [`PREPASS_QUERIES`]), so a frame's figure is
+//! tone-map end, pre-pass begin, pre-pass end]` (`DIRECT_QUERIES`,
+//! `TONEMAP_QUERIES`, `PREPASS_QUERIES`), so a frame's figure is
 //! `t₃ − t₀` (`t₃ − t₄` with a depth pre-pass), the GPU time of one steady
 //! frame (the shadow pass runs only when lights change, in the warm-up),
 //! and each pass's is its pair's difference. All six are resolved into a

@@ -13,7 +13,7 @@
 //! `sh-l1`, 27 for `sh-l2`, `sh-l2-windowed` and `paper-fit`) in
 //! `S = ⌈K/4⌉` slabs laid out as below (float `f` in slab `⌊f/4⌋`, channel
 //! `f mod 4`, the rest zero), and the pipeline variant's override
-//! `GRID_BASIS` ([`basis_code`]) selects the shader function of
+//! `GRID_BASIS` (`basis_code`) selects the shader function of
 //! `shaders/basis.wgsl` that reconstructs it (`paper` keeps the paper's
 //! slab-wise formula below). `paper-fit` is packed as its fitted SH L2
 //! coefficients and drawn by the `sh-l2` function.

@@ -1,6 +1,6 @@
 //! Material and texture upload.
 //!
-//! Each scene material becomes a [`GpuMaterial`] uniform and a bind group
+//! Each scene material becomes a `GpuMaterial` uniform and a bind group
 //! (group 1 of the direct pass) with its base colour, emission and normal
 //! textures. Missing textures bind a shared 1×1 white (or flat-normal)
 //! texture, so every material uses the same layout. Textures are uploaded

@@ -2,13 +2,13 @@
 //! tangent buffer (only when one of its materials has a normal map), an index
 //! buffer sorted by material, and a small per-object uniform.
 //!
-//! Layout (v1): buffer 0 holds [`GpuVertex`] (position, normal, uv: 32 bytes
+//! Layout (v1): buffer 0 holds `GpuVertex` (position, normal, uv: 32 bytes
 //! per vertex, locations 0–2); buffer 1 holds glTF tangents `[x, y, z, w]`
 //! (16 bytes, location 3). Positions stay relative to [`ivg_scene::Mesh::origin`];
-//! the origin travels in [`GpuObject`] and is added in the vertex shaders.
+//! the origin travels in `GpuObject` and is added in the vertex shaders.
 //! Both buffers also have `STORAGE` usage: the atlas variant of the direct
 //! pass pulls its vertices from them ([`crate::detail_pass`]), with
-//! [`GpuMesh::triangle_order`] mapping a triangle's slot in the index buffer
+//! `GpuMesh::triangle_order` mapping a triangle's slot in the index buffer
 //! back to its index in the mesh (which atlases are keyed by).
 //! Vertex colours (PLY scans often carry them; linear RGB) go in a storage
 //! buffer of 3 floats per vertex, read by every vertex entry point through

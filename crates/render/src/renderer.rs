@@ -93,7 +93,7 @@ impl RenderOptions {
 }
 
 /// Where a frame goes: any 2D colour view of one of the formats
-/// [`crate::tonemap::encoding`] accepts.
+/// `tonemap::encoding` accepts.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderTarget<'a> {
     /// The view drawn into.
@@ -514,7 +514,7 @@ impl Renderer {
 
     /// Whether every following frame draws a depth-only pre-pass of all
     /// objects before the direct pass, which then shades only the nearest
-    /// surface of each pixel ([`DepthUse`]): fewer fragments shaded, every
+    /// surface of each pixel (`DepthUse`): fewer fragments shaded, every
     /// vertex processed twice. On by default: with about two fragments per
     /// pixel in the heritage rooms it saved a median 17% of the frame on
     /// lavapipe (0.62–1.02× over six runs); `ivg bench render --prepass`

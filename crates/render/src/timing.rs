@@ -66,7 +66,7 @@ fn warmed_up(
 pub enum TimingMethod {
     /// CPU wall clock from submit to the GPU going idle, per frame.
     WallClock,
-    /// GPU timestamps around the frame's passes ([`GpuTimer`]).
+    /// GPU timestamps around the frame's passes (`GpuTimer`).
     GpuTimestamps,
 }
 
