@@ -5,7 +5,7 @@
 //! lights (glTF `KHR_lights_punctual` units and falloff, the formulas of
 //! [`ivg_scene::light`] mirrored in `shaders/direct.wgsl`), shadow maps with
 //! PCF ([`shadow`]), base colour and emission textures and tangent-space
-//! normal maps ([`material`]), and one display transform — exposure, tone
+//! normal maps (`material`), and one display transform — exposure, tone
 //! map, sRGB — for every target ([`tonemap`]), and indirect light from the
 //! baked irradiance-vector grids ([`grid`], attached with
 //! [`Renderer::set_grids`]), and normal detail from each object's APO or
@@ -44,10 +44,10 @@ pub mod detail_pass;
 pub mod direct;
 pub mod error;
 pub mod gpu;
-pub mod gpu_timer;
+mod gpu_timer;
 pub mod grid;
-pub mod material;
-pub mod mesh;
+mod material;
+mod mesh;
 pub mod renderer;
 pub mod shaders;
 pub mod shadow;

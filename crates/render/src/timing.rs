@@ -8,7 +8,7 @@
 //! adapter offers it) and by the wall clock otherwise; [`FrameTimes::method`]
 //! says which.
 //!
-//! The GPU's own clocks are [`crate::gpu_timer`]'s.
+//! The GPU's own clocks are `gpu_timer`'s.
 
 use std::time::Instant;
 
