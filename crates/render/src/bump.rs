@@ -9,7 +9,7 @@
 //! texel's size on the surface, which the texture alone does not know: it
 //! is `m / width` along u and `m / height` along v, where `m` is the
 //! material's scene units per UV unit, `sqrt(Σ world area / Σ UV area)`
-//! over the triangles drawn with it ([`units_per_uv`]) — exact for a
+//! over the triangles drawn with it (`units_per_uv`) — exact for a
 //! uniformly mapped surface such as a floor quad, an average otherwise.
 //!
 //! With central differences (wrapping, as the sampler repeats) along the
@@ -31,7 +31,7 @@ use ivg_scene::{Scene, Texture};
 /// Scene units per UV unit of material `material`: `sqrt(Σ world area /
 /// Σ UV area)` over every triangle drawn with it that has UVs; `None`
 /// when no such triangle has a non-zero UV area.
-pub fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
+pub(crate) fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
     let (mut world, mut uv) = (0.0f64, 0.0f64);
     for object in &scene.objects {
         let mesh = &object.mesh;
@@ -61,7 +61,7 @@ pub fn units_per_uv(scene: &Scene, material: usize) -> Option<f32> {
 /// The tangent-space normal map (linear RGBA8, same size) of height map
 /// `heights` for heights `scale` scene units per unit texel value and
 /// `units_per_uv` scene units per UV unit (module doc).
-pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32) -> Texture {
+pub(crate) fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32) -> Texture {
     let (w, h) = (heights.width as usize, heights.height as usize);
     let height_at = |x: usize, y: usize| -> f32 {
         let i = 4 * (y * w + x);
@@ -78,13 +78,7 @@ pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32)
             let dhdu = (height_at(xr, y) - height_at(xl, y)) / (2.0 * du);
             let dhdv = (height_at(x, yd) - height_at(x, yu)) / (2.0 * dv);
             let n = Vec3::new(-dhdu, dhdv, 1.0).normalize();
-            let e = n * 0.5 + Vec3::splat(0.5);
-            rgba8.extend_from_slice(&[
-                (e.x * 255.0).round() as u8,
-                (e.y * 255.0).round() as u8,
-                (e.z * 255.0).round() as u8,
-                255,
-            ]);
+            rgba8.extend_from_slice(&normal_texel(n));
         }
     }
     Texture {
@@ -95,6 +89,18 @@ pub fn normal_map_from_heights(heights: &Texture, scale: f32, units_per_uv: f32)
         rgba8,
         color_space: ivg_scene::ColorSpace::Linear,
     }
+}
+
+/// The texel of a glTF tangent-space normal map holding the unit normal
+/// `n`: RGB = round(255 · (n · 0.5 + 0.5)), A = 255.
+pub fn normal_texel(n: Vec3) -> [u8; 4] {
+    let e = n * 0.5 + Vec3::splat(0.5);
+    [
+        (e.x * 255.0).round() as u8,
+        (e.y * 255.0).round() as u8,
+        (e.z * 255.0).round() as u8,
+        255,
+    ]
 }
 
 #[cfg(test)]

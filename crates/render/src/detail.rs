@@ -2,13 +2,13 @@
 //! by `ivg_apo`) and a compute evaluator of their lookups, which the tests
 //! use to check the shaders against the CPU twins.
 //!
-//! The shaders are `shaders/apo.wgsl` ([`crate::shaders::APO`]) and
-//! `shaders/atlas.wgsl` ([`crate::shaders::ATLAS`]). Each declares its
+//! The shaders are `shaders/apo.wgsl` (`shaders::APO`) and
+//! `shaders/atlas.wgsl` (`shaders::ATLAS`). Each declares its
 //! bindings in bind group 3, the *detail group* (groups 0..2 are the direct
 //! pass's frame, material and object), and is included by concatenation:
 //! a shader using detail is built from `APO + ATLAS + its own source` (or
-//! either one) and its pipeline layout has [`detail_bind_group_layout`] (or
-//! a layout holding [`detail_layout_entries`]) at index 3. Declaring the
+//! either one) and its pipeline layout has `detail_bind_group_layout` (or
+//! a layout holding `detail_layout_entries`) at index 3. Declaring the
 //! bindings in the included files keeps each file valid on its own (naga
 //! validates it in a unit test) and the binding numbers in one place.
 //! wgpu's default `max_bind_groups` is 4, so the direct pass shares group 3
@@ -33,10 +33,10 @@
 //! texels are already `Rgba8Snorm` bytes in little-endian `u32`s, so a page
 //! uploads with one `write_texture`. An object with only one structure
 //! binds small dummy buffers and a 1×1 page for the other's bindings (see
-//! [`DetailBindings`]).
+//! `DetailBindings`).
 //!
-//! Limits are checked before anything is allocated ([`check_apo_limits`],
-//! [`check_atlas_limits`], pure functions of [`wgpu::Limits`]): the node
+//! Limits are checked before anything is allocated (`check_apo_limits`,
+//! `check_atlas_limits`, pure functions of [`wgpu::Limits`]): the node
 //! array and the chart array against `max_storage_buffer_binding_size`
 //! and `max_buffer_size`, the page side against `max_texture_dimension_2d`,
 //! the page count against `max_texture_array_layers`. wgpu's defaults
@@ -53,20 +53,20 @@ use ivg_apo::{Apo, Atlas};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
-use crate::gpu::checked;
+use crate::gpu::{checked, sampler_entry, texture_entry, uniform_entry};
 use crate::shaders;
 
 /// The bind group index of the detail group in every shader that includes
 /// `apo.wgsl` or `atlas.wgsl`.
-pub const DETAIL_GROUP: u32 = 3;
+pub(crate) const DETAIL_GROUP: u32 = 3;
 /// The first binding of the detail group (`apo.wgsl`'s uniform); the five
 /// detail bindings are `FIRST_DETAIL_BINDING..FIRST_DETAIL_BINDING + 5`.
-pub const FIRST_DETAIL_BINDING: u32 = 8;
+pub(crate) const FIRST_DETAIL_BINDING: u32 = 8;
 
 /// One atlas triangle as `shaders/atlas.wgsl`'s `AtlasChart` (32 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuAtlasChart {
+pub(crate) struct GpuAtlasChart {
     /// Normalised texel coordinates of the three corners.
     pub uv: [[f32; 2]; 3],
     /// Page (array layer).
@@ -139,7 +139,7 @@ fn too_big(what: &str, size: u64, limit_name: &str, limit: u64) -> RenderError {
 }
 
 /// Checks that an APO of `nodes` nodes fits `limits` (one storage binding).
-pub fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
+pub(crate) fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
     let bytes = nodes as u64 * 4;
     if nodes == 0 {
         return Err(RenderError::Unsupported("the APO has no nodes".into()));
@@ -160,7 +160,7 @@ pub fn check_apo_limits(nodes: usize, limits: &wgpu::Limits) -> Result<()> {
 
 /// Checks that an atlas of `layers` pages of `page_size`² texels and
 /// `triangles` charts fits `limits`.
-pub fn check_atlas_limits(
+pub(crate) fn check_atlas_limits(
     page_size: u32,
     layers: u32,
     triangles: usize,
@@ -251,7 +251,7 @@ pub struct GpuAtlas {
     pub view: wgpu::TextureView,
     /// Clamp-to-edge, linear (what `Atlas::sample` assumes).
     pub sampler: wgpu::Sampler,
-    /// One [`GpuAtlasChart`] per triangle.
+    /// One `GpuAtlasChart` per triangle.
     pub charts: wgpu::Buffer,
     /// Triangle count.
     pub triangles: usize,
@@ -340,7 +340,9 @@ impl GpuAtlas {
 
 /// The five detail bindings (8..12 of group [`DETAIL_GROUP`]): APO
 /// bindings 8..9 and atlas bindings 10..12, visible to `visibility`.
-pub fn detail_layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 5] {
+pub(crate) fn detail_layout_entries(
+    visibility: wgpu::ShaderStages,
+) -> [wgpu::BindGroupLayoutEntry; 5] {
     let b = FIRST_DETAIL_BINDING;
     let storage = |binding, min: u64| wgpu::BindGroupLayoutEntry {
         binding,
@@ -353,40 +355,17 @@ pub fn detail_layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroup
         count: None,
     };
     [
-        wgpu::BindGroupLayoutEntry {
-            binding: b,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(32),
-            },
-            count: None,
-        },
+        uniform_entry(b, visibility, 32),
         storage(b + 1, 4),
-        wgpu::BindGroupLayoutEntry {
-            binding: b + 2,
-            visibility,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2Array,
-                multisampled: false,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: b + 3,
-            visibility,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        },
+        texture_entry(b + 2, visibility, wgpu::TextureViewDimension::D2Array),
+        sampler_entry(b + 3, visibility),
         storage(b + 4, size_of::<GpuAtlasChart>() as u64),
     ]
 }
 
 /// The detail group's layout (group [`DETAIL_GROUP`]) on its own:
 /// [`detail_layout_entries`], for shaders without a grid (the evaluator).
-pub fn detail_bind_group_layout(
+pub(crate) fn detail_bind_group_layout(
     device: &wgpu::Device,
     visibility: wgpu::ShaderStages,
 ) -> wgpu::BindGroupLayout {
@@ -400,7 +379,7 @@ pub fn detail_bind_group_layout(
 /// and atlas, or small dummies for what it lacks (the shader never reads
 /// them unless the including shader calls that lookup).
 #[derive(Clone, Debug)]
-pub struct DetailResources {
+pub(crate) struct DetailResources {
     uniform: wgpu::Buffer,
     nodes: wgpu::Buffer,
     view: wgpu::TextureView,
@@ -436,20 +415,13 @@ impl DetailResources {
         let (view, sampler, charts) = match atlas {
             Some(a) => (a.view.clone(), a.sampler.clone(), a.charts.clone()),
             None => {
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("ivg atlas dummy page"),
-                    size: wgpu::Extent3d {
-                        width: 1,
-                        height: 1,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8Snorm,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                });
+                let texture = crate::gpu::texture_2d(
+                    device,
+                    "ivg atlas dummy page",
+                    (1, 1),
+                    wgpu::TextureFormat::Rgba8Snorm,
+                    wgpu::TextureUsages::TEXTURE_BINDING,
+                );
                 let view = texture.create_view(&wgpu::TextureViewDescriptor {
                     dimension: Some(wgpu::TextureViewDimension::D2Array),
                     ..Default::default()
@@ -501,7 +473,7 @@ impl DetailResources {
 /// A detail bind group for an object with an APO, an atlas, or both; what is
 /// absent is bound to small dummies ([`DetailResources`]).
 #[derive(Debug)]
-pub struct DetailBindings {
+pub(crate) struct DetailBindings {
     /// The bind group, for group [`DETAIL_GROUP`].
     pub bind_group: wgpu::BindGroup,
     /// The resources, kept alive with the group.
@@ -533,7 +505,7 @@ impl DetailBindings {
 
 /// The full evaluator shader (`shaders/detail_eval.wgsl` after the APO and
 /// atlas lookups).
-pub fn evaluator_shader() -> String {
+pub(crate) fn evaluator_shader() -> String {
     shaders::DETAIL_EVAL.to_string()
 }
 
@@ -570,7 +542,50 @@ fn evaluate<Q: Pod, R: Pod>(
     if queries.is_empty() {
         return Ok(Vec::new());
     }
-    let groups = (queries.len() as u64).div_ceil(u64::from(WORKGROUP));
+    let out_bytes = (queries.len() * size_of::<R>()) as u64;
+    let groups = check_dispatch(
+        device,
+        queries.len(),
+        size_of_val(queries) as u64,
+        out_bytes,
+    )?;
+    let readback = checked(device, "evaluating detail lookups", || {
+        let evaluator = Evaluator::new(device, entry);
+        let detail = DetailBindings::new(device, &evaluator.detail_layout, apo, atlas)?;
+        let io = EvaluatorIo::new(device, &evaluator.io, queries, out_bytes);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("ivg detail evaluator"),
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("ivg detail evaluator"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&evaluator.pipeline);
+            // Both io groups get the same buffers; the entry point uses one.
+            pass.set_bind_group(0, &io.group, &[]);
+            pass.set_bind_group(1, &io.group, &[]);
+            pass.set_bind_group(DETAIL_GROUP, &detail.bind_group, &[]);
+            pass.dispatch_workgroups(groups as u32, 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&io.output, 0, &io.readback, 0, out_bytes);
+        queue.submit([encoder.finish()]);
+        Ok(io.readback)
+    })?;
+    let what = format!("{} detail lookups ({entry})", queries.len());
+    let bytes = crate::gpu::read_mapped(device, &readback, &what)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
+}
+
+/// The workgroups of a dispatch over `count` queries of `in_bytes` in all
+/// with `out_bytes` of results; an error when the device cannot run it.
+fn check_dispatch(
+    device: &wgpu::Device,
+    count: usize,
+    in_bytes: u64,
+    out_bytes: u64,
+) -> Result<u64> {
+    let groups = (count as u64).div_ceil(u64::from(WORKGROUP));
     let limits = device.limits();
     if groups > u64::from(limits.max_compute_workgroups_per_dimension) {
         return Err(too_big(
@@ -580,8 +595,6 @@ fn evaluate<Q: Pod, R: Pod>(
             u64::from(limits.max_compute_workgroups_per_dimension),
         ));
     }
-    let in_bytes = std::mem::size_of_val(queries) as u64;
-    let out_bytes = (queries.len() * size_of::<R>()) as u64;
     let max = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
@@ -593,7 +606,21 @@ fn evaluate<Q: Pod, R: Pod>(
             max,
         ));
     }
-    let readback = checked(device, "evaluating detail lookups", || {
+    Ok(groups)
+}
+
+/// The evaluator's compute pipeline for one entry point and its layouts.
+struct Evaluator {
+    pipeline: wgpu::ComputePipeline,
+    /// Group [`DETAIL_GROUP`].
+    detail_layout: wgpu::BindGroupLayout,
+    /// Groups 0 and 1: queries in, results out.
+    io: wgpu::BindGroupLayout,
+}
+
+impl Evaluator {
+    /// Builds the evaluator shader and the pipeline of `entry`.
+    fn new(device: &wgpu::Device, entry: &str) -> Evaluator {
         let source = evaluator_shader();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ivg detail evaluator"),
@@ -614,7 +641,33 @@ fn evaluate<Q: Pod, R: Pod>(
             compilation_options: Default::default(),
             cache: None,
         });
-        let detail = DetailBindings::new(device, &detail_layout, apo, atlas)?;
+        Evaluator {
+            pipeline,
+            detail_layout,
+            io,
+        }
+    }
+}
+
+/// The evaluator's buffers: queries in, results out, and the copy of the
+/// results the CPU maps.
+struct EvaluatorIo {
+    /// Kept alive until the dispatch is submitted.
+    _input: wgpu::Buffer,
+    output: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Binds `input` (0) and `output` (1).
+    group: wgpu::BindGroup,
+}
+
+impl EvaluatorIo {
+    /// Uploads `queries` and allocates `out_bytes` of results.
+    fn new<Q: Pod>(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        queries: &[Q],
+        out_bytes: u64,
+    ) -> EvaluatorIo {
         let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ivg detail queries"),
             contents: bytemuck::cast_slice(queries),
@@ -632,9 +685,9 @@ fn evaluate<Q: Pod, R: Pod>(
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ivg detail evaluator io"),
-            layout: &io,
+            layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -646,28 +699,13 @@ fn evaluate<Q: Pod, R: Pod>(
                 },
             ],
         });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("ivg detail evaluator"),
-        });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("ivg detail evaluator"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            // Both io groups get the same buffers; the entry point uses one.
-            pass.set_bind_group(0, &io_group, &[]);
-            pass.set_bind_group(1, &io_group, &[]);
-            pass.set_bind_group(DETAIL_GROUP, &detail.bind_group, &[]);
-            pass.dispatch_workgroups(groups as u32, 1, 1);
+        EvaluatorIo {
+            _input: input,
+            output,
+            readback,
+            group,
         }
-        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, out_bytes);
-        queue.submit([encoder.finish()]);
-        Ok(readback)
-    })?;
-    let what = format!("{} detail lookups ({entry})", queries.len());
-    let bytes = crate::gpu::read_mapped(device, &readback, &what)?;
-    Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
 }
 
 /// Evaluates `apo_lookup` and `apo_lookup_word` on the GPU, one result per query.
@@ -707,22 +745,9 @@ mod tests {
     fn evaluator_validates_and_structs_match_wgsl() {
         let module = validate(&evaluator_shader());
         let layout = |name: &str| {
-            let ty = module
-                .types
-                .iter()
-                .find(|(_, t)| t.name.as_deref() == Some(name))
-                .unwrap_or_else(|| panic!("no struct {name}"))
-                .1;
-            match &ty.inner {
-                naga::TypeInner::Struct { members, span } => (
-                    *span as usize,
-                    members
-                        .iter()
-                        .map(|m| m.offset as usize)
-                        .collect::<Vec<_>>(),
-                ),
-                other => panic!("{name} is {other:?}"),
-            }
+            let (span, members) = crate::shaders::wgsl_layout(&module, name);
+            let offsets = members.iter().map(|(_, offset)| *offset as usize);
+            (span as usize, offsets.collect::<Vec<_>>())
         };
         assert_eq!(layout("ApoUniform"), (32, vec![0, 12, 16, 20, 24, 28]));
         assert_eq!(size_of::<ivg_apo::ApoUniform>(), 32);

@@ -2,7 +2,7 @@
 //! lit by the scene's punctual lights with the formulas of
 //! [`ivg_scene::light`] (mirrored in `direct.wgsl`) and their shadow maps.
 //!
-//! Pipelines are variants of `direct.wgsl` chosen by [`VariantKey`] and
+//! Pipelines are variants of `direct.wgsl` chosen by `VariantKey` and
 //! created on first use, so a scene pays only for what it has: shadow lookups
 //! only when a light casts a shadow (`HAS_SHADOWS`), the tangent input and
 //! normal-map lookup only for normal-mapped materials (`HAS_NORMAL_MAP`,
@@ -13,10 +13,10 @@
 //! (`HAS_APO`, `HAS_ATLAS` with entry point `vs_atlas`, [`crate::detail_pass`]),
 //! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`).
 //!
-//! Bind groups: 0 = frame ([`GpuFrame`], [`GpuLight`] array, shadow
+//! Bind groups: 0 = frame (`GpuFrame`, `GpuLight` array, shadow
 //! matrices, shadow array, comparison sampler), 1 = material, 2 = object,
 //! 3 = the object's light inputs: grid and detail (placeholders for what an
-//! object lacks, [`crate::detail_pass::inputs_layout`]).
+//! object lacks, `detail_pass::inputs_layout`).
 
 use std::collections::BTreeMap;
 
@@ -32,14 +32,14 @@ use crate::mesh;
 use crate::shadow::LightShadow;
 
 /// Format of the HDR target the direct pass writes.
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub(crate) const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Depth format of the direct pass.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Per-frame uniform, GPU layout v1 (96 bytes; `Frame` in `direct.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuFrame {
+pub(crate) struct GpuFrame {
     /// World to clip.
     pub view_proj: [[f32; 4]; 4],
     /// Eye position (xyz), w unused.
@@ -59,7 +59,7 @@ pub struct GpuFrame {
 /// and the shadow placement.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuLight {
+pub(crate) struct GpuLight {
     /// World position (point, spot).
     pub position: [f32; 3],
     /// 0 point, 1 spot, 2 directional.
@@ -110,7 +110,7 @@ impl GpuLight {
 
 /// Which `direct.wgsl` variant a draw needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct VariantKey {
+pub(crate) struct VariantKey {
     /// `HAS_SHADOWS`.
     pub shadows: bool,
     /// `HAS_NORMAL_MAP` (and the tangent vertex buffer).
@@ -157,7 +157,7 @@ impl VariantKey {
 }
 
 /// The frame bind group layout (group 0).
-pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let storage = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -210,7 +210,7 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// vertex entry point computes the same positions in both passes, and the
 /// `LessEqual` test keeps exactly the nearest surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum DepthUse {
+pub(crate) enum DepthUse {
     /// `Less`, depth written: a frame without a pre-pass.
     Shade,
     /// Depth only, `Less`, depth written.
@@ -221,7 +221,7 @@ pub enum DepthUse {
 
 /// The `direct.wgsl` module and the pipelines created from it so far.
 #[derive(Debug)]
-pub struct DirectPipelines {
+pub(crate) struct DirectPipelines {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     pipelines: BTreeMap<VariantKey, wgpu::RenderPipeline>,
@@ -265,7 +265,11 @@ impl DirectPipelines {
     }
 
     /// The pipeline of `key` for a depth use, if prepared.
-    pub fn get_for(&self, key: VariantKey, depth: DepthUse) -> Option<&wgpu::RenderPipeline> {
+    pub(crate) fn get_for(
+        &self,
+        key: VariantKey,
+        depth: DepthUse,
+    ) -> Option<&wgpu::RenderPipeline> {
         match depth {
             DepthUse::Shade => self.get(key),
             _ => self.prepass.get(&(key, depth)),
@@ -281,7 +285,7 @@ impl DirectPipelines {
     }
 
     /// Creates the pre-pass and after-pre-pass pipelines of `key` unless they exist.
-    pub fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
+    pub(crate) fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
         let (module, layout) = (&self.module, &self.layout);
         for depth in [DepthUse::Prepass, DepthUse::AfterPrepass] {
             self.prepass
@@ -299,21 +303,7 @@ fn create_pipeline(
     key: VariantKey,
     depth: DepthUse,
 ) -> wgpu::RenderPipeline {
-    let constants = [
-        ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
-        ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
-        ("HAS_GRIDS", f64::from(u8::from(key.grid))),
-        ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
-        (
-            "HAS_APO",
-            f64::from(u8::from(key.detail == DetailMode::Apo)),
-        ),
-        (
-            "HAS_ATLAS",
-            f64::from(u8::from(key.detail == DetailMode::Atlas)),
-        ),
-        ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
-    ];
+    let constants = override_constants(key);
     let options = wgpu::PipelineCompilationOptions {
         constants: &constants,
         ..Default::default()
@@ -329,15 +319,7 @@ fn create_pipeline(
         } else {
             ("vs_main", &plain)
         };
-    let label = match depth {
-        DepthUse::Shade => key.name(),
-        DepthUse::Prepass => format!("{} depth pre-pass", key.name()),
-        DepthUse::AfterPrepass => format!("{} after pre-pass", key.name()),
-    };
-    let (depth_write, compare) = match depth {
-        DepthUse::Shade | DepthUse::Prepass => (true, wgpu::CompareFunction::Less),
-        DepthUse::AfterPrepass => (false, wgpu::CompareFunction::LessEqual),
-    };
+    let label = pipeline_label(key, depth);
     let targets = [Some(wgpu::ColorTargetState {
         format: HDR_FORMAT,
         blend: None,
@@ -360,13 +342,7 @@ fn create_pipeline(
             },
             ..Default::default()
         },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(depth_write),
-            depth_compare: Some(compare),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
+        depth_stencil: Some(depth_state(depth)),
         multisample: Default::default(),
         fragment: (depth != DepthUse::Prepass).then_some(wgpu::FragmentState {
             module,
@@ -377,6 +353,50 @@ fn create_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The override constants of `direct.wgsl` that select variant `key`.
+fn override_constants(key: VariantKey) -> [(&'static str, f64); 7] {
+    [
+        ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
+        ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
+        ("HAS_GRIDS", f64::from(u8::from(key.grid))),
+        ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
+        (
+            "HAS_APO",
+            f64::from(u8::from(key.detail == DetailMode::Apo)),
+        ),
+        (
+            "HAS_ATLAS",
+            f64::from(u8::from(key.detail == DetailMode::Atlas)),
+        ),
+        ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
+    ]
+}
+
+/// The label of the pipeline of `key` drawing with `depth`.
+fn pipeline_label(key: VariantKey, depth: DepthUse) -> String {
+    match depth {
+        DepthUse::Shade => key.name(),
+        DepthUse::Prepass => format!("{} depth pre-pass", key.name()),
+        DepthUse::AfterPrepass => format!("{} after pre-pass", key.name()),
+    }
+}
+
+/// The depth test of `depth`: `Less` and written, or `LessEqual` and
+/// read only after the pre-pass.
+fn depth_state(depth: DepthUse) -> wgpu::DepthStencilState {
+    let (depth_write, compare) = match depth {
+        DepthUse::Shade | DepthUse::Prepass => (true, wgpu::CompareFunction::Less),
+        DepthUse::AfterPrepass => (false, wgpu::CompareFunction::LessEqual),
+    };
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(depth_write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
 }
 
 /// Camera view-projection for a target of `aspect` (width / height):

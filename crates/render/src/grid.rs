@@ -13,7 +13,7 @@
 //! `sh-l1`, 27 for `sh-l2`, `sh-l2-windowed` and `paper-fit`) in
 //! `S = ⌈K/4⌉` slabs laid out as below (float `f` in slab `⌊f/4⌋`, channel
 //! `f mod 4`, the rest zero), and the pipeline variant's override
-//! `GRID_BASIS` ([`basis_code`]) selects the shader function of
+//! `GRID_BASIS` (`basis_code`) selects the shader function of
 //! `shaders/basis.wgsl` that reconstructs it (`paper` keeps the paper's
 //! slab-wise formula below). `paper-fit` is packed as its fitted SH L2
 //! coefficients and drawn by the `sh-l2` function.
@@ -96,13 +96,14 @@ use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
+use crate::gpu::{sampler_entry, texture_entry, uniform_entry};
 
 /// Slabs of four floats per vertex of the `paper` basis (54 floats + 2 zeros).
-pub const SLABS: u32 = 14;
+pub(crate) const SLABS: u32 = 14;
 
 /// The `GRID_BASIS` code of `grid.wgsl` (the `BASIS_*` constants of
 /// `basis.wgsl`) that reconstructs `basis`.
-pub const fn basis_code(basis: Basis) -> u32 {
+pub(crate) const fn basis_code(basis: Basis) -> u32 {
     match basis {
         Basis::Paper => 0,
         Basis::AmbientCube => 1,
@@ -113,16 +114,16 @@ pub const fn basis_code(basis: Basis) -> u32 {
 }
 
 /// Slabs of four floats a vertex of `basis` needs on the GPU.
-pub const fn slabs(basis: Basis) -> u32 {
+pub(crate) const fn slabs(basis: Basis) -> u32 {
     basis.coefficients_per_vertex().div_ceil(4) as u32
 }
 /// Format of the grid textures.
-pub const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub(crate) const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The per-grid uniform, GPU layout v2 (80 bytes; `Grid` in `grid.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuGrid {
+pub(crate) struct GpuGrid {
     /// World position of vertex (0, 0, 0); w: 1 for geometry-aware lookups, 0 for trilinear.
     pub origin: [f32; 4],
     /// `basis_u · (nx − 1)/extent_u` (zero with one vertex); w: the normal
@@ -146,11 +147,128 @@ pub struct CpuGrid {
     /// The basis its texels hold.
     pub basis: Basis,
     /// The uniform.
-    pub params: GpuGrid,
+    pub(crate) params: GpuGrid,
     /// `[nx, ny, nz]`.
     pub resolution: [u32; 3],
     /// f16 bits, RGBA, texel `(i, j, z)` at `((z·ny + j)·nx + i)·4`.
     pub texels: Vec<u16>,
+}
+
+/// Errors unless `grid`'s layout is usable: no empty axis, one layer for
+/// a 2D grid, one value per vertex, spherical harmonics where `basis`
+/// needs them, finite placement.
+fn check_layout(grid: &BakedGrid, basis: Basis) -> Result<()> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, nz] = l.resolution;
+    if nx == 0 || ny == 0 || nz == 0 {
+        return Err(bad(format!(
+            "resolution {:?} has an empty axis",
+            l.resolution
+        )));
+    }
+    if l.kind == GridKind::Planar && nz != 1 {
+        return Err(bad(format!(
+            "a 2D grid has one vertex along its normal, not {nz}"
+        )));
+    }
+    let count = l.vertex_count();
+    if grid.irradiance.len() != count {
+        return Err(bad(format!(
+            "{} vertex values for a {nx}×{ny}×{nz} grid ({count} vertices)",
+            grid.irradiance.len()
+        )));
+    }
+    if basis.needs_sh() && !grid.has_sh() {
+        return Err(bad(grid.unavailable(basis).to_string()));
+    }
+    if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
+        || l.basis.iter().any(|b| !b.is_finite())
+    {
+        return Err(bad(
+            "layout (origin, basis, extent, offset) is not finite".into()
+        ));
+    }
+    Ok(())
+}
+
+/// The uniform of `grid` for `basis` (see [`GpuGrid`]).
+fn grid_uniform(grid: &BakedGrid, basis: Basis) -> Result<GpuGrid> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, nz] = l.resolution;
+    let axis = |a: usize, n: u32| {
+        let e = l.extent[a];
+        if n > 1 && e > 0.0 {
+            (l.basis[a] * ((n - 1) as f32 / e)).extend(0.0).to_array()
+        } else {
+            [0.0; 4]
+        }
+    };
+    let i = &grid.interpolation;
+    i.validate()
+        .map_err(|m| bad(format!("interpolation: {m}")))?;
+    let aware = i.filter == Filter::GeometryAware;
+    let cell = l.min_cell();
+    let mut axis_u = axis(0, nx);
+    let mut axis_v = axis(1, ny);
+    axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
+    axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
+    Ok(GpuGrid {
+        origin: (l.origin + l.basis[2] * l.offset)
+            .extend(if aware { 1.0 } else { 0.0 })
+            .to_array(),
+        axis_u,
+        axis_v,
+        axis_n: axis(2, nz),
+        resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
+    })
+}
+
+/// The f16 texels of `grid` for `basis`: its slabs of coefficients, then
+/// the metadata slab (valid flag, virtual offset) of each vertex.
+fn pack_texels(grid: &BakedGrid, basis: Basis) -> Result<Vec<u16>> {
+    let l = &grid.layout;
+    let bad = |m: String| grid_error(&l.object, m);
+    let [nx, ny, _] = l.resolution;
+    let count = l.vertex_count();
+    let max = f32::from(f16::MAX);
+    let mut texels = vec![0u16; count * (slabs(basis) as usize + 1) * 4];
+    let per_slab = count * 4;
+    for (v, paper) in grid.irradiance.iter().enumerate() {
+        let [i, j, k] = [
+            v % nx as usize,
+            (v / nx as usize) % ny as usize,
+            v / (nx as usize * ny as usize),
+        ];
+        let values = basis
+            .coefficients(paper, grid.sh.get(v))
+            .ok_or_else(|| bad(grid.unavailable(basis).to_string()))?;
+        for (f, &value) in values.iter().enumerate() {
+            if !value.is_finite() || value.abs() > max {
+                return Err(bad(format!(
+                    "vertex ({i}, {j}, {k}) float {f} is {value}: expected a finite value \
+                     within f16 range (±{max})"
+                )));
+            }
+            let s = f / 4;
+            let at = s * per_slab + v * 4 + f % 4;
+            texels[at] = f16::from_f32(value).to_bits();
+        }
+        let offset = grid.relocation.get(v).copied().unwrap_or(Vec3::ZERO);
+        if !offset.is_finite() || offset.abs().max_element() > max {
+            return Err(bad(format!(
+                "vertex ({i}, {j}, {k}) virtual offset {offset} is not finite or beyond f16"
+            )));
+        }
+        let valid = grid.state.get(v) == Some(&VertexState::Valid);
+        let meta = [f32::from(u8::from(valid)), offset.x, offset.y, offset.z];
+        let at = slabs(basis) as usize * per_slab + v * 4;
+        for (c, x) in meta.into_iter().enumerate() {
+            texels[at + c] = f16::from_f32(x).to_bits();
+        }
+    }
+    Ok(texels)
 }
 
 fn grid_error(object: &str, message: String) -> RenderError {
@@ -170,98 +288,9 @@ impl CpuGrid {
     /// Packs `grid` for `basis`; an error when the grid lacks its data.
     pub fn with_basis(grid: &BakedGrid, basis: Basis) -> Result<CpuGrid> {
         let l = &grid.layout;
-        let bad = |m: String| grid_error(&l.object, m);
-        let [nx, ny, nz] = l.resolution;
-        if nx == 0 || ny == 0 || nz == 0 {
-            return Err(bad(format!(
-                "resolution {:?} has an empty axis",
-                l.resolution
-            )));
-        }
-        if l.kind == GridKind::Planar && nz != 1 {
-            return Err(bad(format!(
-                "a 2D grid has one vertex along its normal, not {nz}"
-            )));
-        }
-        let count = l.vertex_count();
-        if grid.irradiance.len() != count {
-            return Err(bad(format!(
-                "{} vertex values for a {nx}×{ny}×{nz} grid ({count} vertices)",
-                grid.irradiance.len()
-            )));
-        }
-        if basis.needs_sh() && !grid.has_sh() {
-            return Err(bad(grid.unavailable(basis).to_string()));
-        }
-        if !(l.origin.is_finite() && l.extent.is_finite() && l.offset.is_finite())
-            || l.basis.iter().any(|b| !b.is_finite())
-        {
-            return Err(bad(
-                "layout (origin, basis, extent, offset) is not finite".into()
-            ));
-        }
-        let axis = |a: usize, n: u32| {
-            let e = l.extent[a];
-            if n > 1 && e > 0.0 {
-                (l.basis[a] * ((n - 1) as f32 / e)).extend(0.0).to_array()
-            } else {
-                [0.0; 4]
-            }
-        };
-        let i = &grid.interpolation;
-        i.validate()
-            .map_err(|m| bad(format!("interpolation: {m}")))?;
-        let aware = i.filter == Filter::GeometryAware;
-        let cell = l.min_cell();
-        let mut axis_u = axis(0, nx);
-        let mut axis_v = axis(1, ny);
-        axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
-        axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
-        let params = GpuGrid {
-            origin: (l.origin + l.basis[2] * l.offset)
-                .extend(if aware { 1.0 } else { 0.0 })
-                .to_array(),
-            axis_u,
-            axis_v,
-            axis_n: axis(2, nz),
-            resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
-        };
-        let max = f32::from(f16::MAX);
-        let mut texels = vec![0u16; count * (slabs(basis) as usize + 1) * 4];
-        let per_slab = count * 4;
-        for (v, paper) in grid.irradiance.iter().enumerate() {
-            let [i, j, k] = [
-                v % nx as usize,
-                (v / nx as usize) % ny as usize,
-                v / (nx as usize * ny as usize),
-            ];
-            let values = basis
-                .coefficients(paper, grid.sh.get(v))
-                .ok_or_else(|| bad(grid.unavailable(basis).to_string()))?;
-            for (f, &value) in values.iter().enumerate() {
-                if !value.is_finite() || value.abs() > max {
-                    return Err(bad(format!(
-                        "vertex ({i}, {j}, {k}) float {f} is {value}: expected a finite value \
-                         within f16 range (±{max})"
-                    )));
-                }
-                let s = f / 4;
-                let at = s * per_slab + v * 4 + f % 4;
-                texels[at] = f16::from_f32(value).to_bits();
-            }
-            let offset = grid.relocation.get(v).copied().unwrap_or(Vec3::ZERO);
-            if !offset.is_finite() || offset.abs().max_element() > max {
-                return Err(bad(format!(
-                    "vertex ({i}, {j}, {k}) virtual offset {offset} is not finite or beyond f16"
-                )));
-            }
-            let valid = grid.state.get(v) == Some(&VertexState::Valid);
-            let meta = [f32::from(u8::from(valid)), offset.x, offset.y, offset.z];
-            let at = slabs(basis) as usize * per_slab + v * 4;
-            for (c, x) in meta.into_iter().enumerate() {
-                texels[at + c] = f16::from_f32(x).to_bits();
-            }
-        }
+        check_layout(grid, basis)?;
+        let params = grid_uniform(grid, basis)?;
+        let texels = pack_texels(grid, basis)?;
         debug_assert_eq!(FLOATS_PER_VERTEX, 54);
         Ok(CpuGrid {
             object: l.object.clone(),
@@ -274,7 +303,7 @@ impl CpuGrid {
     }
 
     /// Slabs per vertex.
-    pub fn slabs(&self) -> u32 {
+    pub(crate) fn slabs(&self) -> u32 {
         self.params.resolution[3] as u32
     }
 
@@ -290,7 +319,7 @@ impl CpuGrid {
 
     /// The grid bound for objects that read none (never sampled: their
     /// pipeline variant has `HAS_GRIDS = false`): one zero vertex.
-    pub fn placeholder() -> CpuGrid {
+    pub(crate) fn placeholder() -> CpuGrid {
         CpuGrid {
             object: "(no grid)".into(),
             kind: GridKind::Volume,
@@ -305,7 +334,7 @@ impl CpuGrid {
     }
 
     /// Whether lookups are geometry-aware (`origin.w`).
-    pub fn geometry_aware(&self) -> bool {
+    pub(crate) fn geometry_aware(&self) -> bool {
         self.params.origin[3] > 0.5
     }
 
@@ -471,47 +500,19 @@ enum Taps {
     Weighted([[usize; 3]; 8], [f32; 8]),
 }
 
-/// The CPU twin of the shader's reconstruction for one point and normal
-/// (packs the grid first; keep a [`CpuGrid`] for many lookups).
-pub fn reconstruct_cpu(grid: &BakedGrid, point: Vec3, normal: Vec3) -> Result<Vec3> {
-    Ok(CpuGrid::new(grid)?.reconstruct(point, normal))
-}
-
 /// The grid's bindings 0..2 (group 3 of the direct pass, shared with
 /// detail: [`crate::detail_pass::inputs_layout`]).
-pub fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+pub(crate) fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+    let fragment = wgpu::ShaderStages::FRAGMENT;
     [
-        wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuGrid>() as u64),
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 1,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D3,
-                multisampled: false,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 2,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        },
+        uniform_entry(0, fragment, std::mem::size_of::<GpuGrid>() as u64),
+        texture_entry(1, fragment, wgpu::TextureViewDimension::D3),
+        sampler_entry(2, fragment),
     ]
 }
 
 /// The grid sampler: linear, clamped, no mipmaps.
-pub fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+pub(crate) fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("ivg grid sampler"),
         mag_filter: wgpu::FilterMode::Linear,
@@ -525,11 +526,9 @@ pub use ivg_bake::grid::enclosing_grid;
 /// A grid's texture and uniform on the GPU (cloning shares them: an object
 /// without a grid reads a clone of the grid it borrows, [`enclosing_grid`]).
 #[derive(Clone, Debug)]
-pub struct GridTexture {
+pub(crate) struct GridTexture {
     /// The object it belongs to.
     pub object: String,
-    /// 3D or 2D.
-    pub kind: GridKind,
     /// The basis its texels hold (the pipeline variant's `GRID_BASIS`).
     pub basis: Basis,
     /// The texels.
@@ -582,7 +581,6 @@ impl GridTexture {
         });
         Ok(GridTexture {
             object: grid.object.clone(),
-            kind: grid.kind,
             basis: grid.basis,
             view: texture.create_view(&Default::default()),
             bytes: grid.bytes() + uniform.size(),

@@ -1,6 +1,6 @@
 //! Material and texture upload.
 //!
-//! Each scene material becomes a [`GpuMaterial`] uniform and a bind group
+//! Each scene material becomes a `GpuMaterial` uniform and a bind group
 //! (group 1 of the direct pass) with its base colour, emission and normal
 //! textures. Missing textures bind a shared 1×1 white (or flat-normal)
 //! texture, so every material uses the same layout. Textures are uploaded
@@ -18,11 +18,12 @@ use ivg_scene::{Material, NormalMapKind, Scene, Texture};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
+use crate::gpu::{sampler_entry, texture_2d_descriptor, texture_entry, uniform_entry};
 
 /// Per-material uniform, GPU layout v1 (48 bytes; `Material` in `direct.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuMaterial {
+pub(crate) struct GpuMaterial {
     /// Linear albedo factor (rgb), a unused.
     pub base_color: [f32; 4],
     /// Emitted radiance factor (rgb), a unused.
@@ -36,53 +37,29 @@ pub struct GpuMaterial {
 /// Whether `material` has a tangent-space normal map or a bump map (drawn
 /// as the normal map [`crate::bump`] derives from it, where the material's
 /// triangles have UVs).
-pub fn uses_normal_map(material: &Material) -> bool {
+pub(crate) fn uses_normal_map(material: &Material) -> bool {
     material.normal_map.is_some()
 }
 
 /// The bind group layout of a material (group 1 of the direct pass).
-pub fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
+pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let fragment = wgpu::ShaderStages::FRAGMENT;
+    let texture = |binding| texture_entry(binding, fragment, wgpu::TextureViewDimension::D2);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg material"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(
-                        std::mem::size_of::<GpuMaterial>() as u64
-                    ),
-                },
-                count: None,
-            },
+            uniform_entry(0, fragment, std::mem::size_of::<GpuMaterial>() as u64),
             texture(1),
             texture(2),
             texture(3),
-            wgpu::BindGroupLayoutEntry {
-                binding: 4,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            sampler_entry(4, fragment),
         ],
     })
 }
 
 /// A material on the GPU.
 #[derive(Debug)]
-pub struct GpuMaterialBinding {
+pub(crate) struct GpuMaterialBinding {
     /// Drawn with a normal map (the `HAS_NORMAL_MAP` variant).
     pub normal_mapped: bool,
     /// Drawn without back-face culling, back faces lit as fronts.
@@ -93,7 +70,7 @@ pub struct GpuMaterialBinding {
 
 /// Every material of a scene, and the textures they use.
 #[derive(Debug)]
-pub struct GpuMaterials {
+pub(crate) struct GpuMaterials {
     /// One per scene material, same order.
     pub materials: Vec<GpuMaterialBinding>,
     /// Bytes of texture memory (all mips).
@@ -103,7 +80,7 @@ pub struct GpuMaterials {
 }
 
 /// Uploads all materials of `scene` (textures only where a material uses them).
-pub fn upload(
+pub(crate) fn upload(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     layout: &wgpu::BindGroupLayout,
@@ -292,20 +269,12 @@ fn solid(
     device
         .create_texture_with_data(
             queue,
-            &wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            },
+            &texture_2d_descriptor(
+                label,
+                (1, 1),
+                wgpu::TextureFormat::Rgba8Unorm,
+                wgpu::TextureUsages::TEXTURE_BINDING,
+            ),
             wgpu::util::TextureDataOrder::LayerMajor,
             &rgba,
         )
@@ -389,7 +358,12 @@ fn upload_texture(
 /// Mip levels of an RGBA8 image (level 0 first), each a 2×2 box filter of
 /// the previous one (edge texels repeated for odd sizes), sRGB-decoded
 /// before averaging when `srgb`.
-pub fn mip_chain(rgba8: &[u8], width: u32, height: u32, srgb: bool) -> Vec<(Vec<u8>, u32, u32)> {
+pub(crate) fn mip_chain(
+    rgba8: &[u8],
+    width: u32,
+    height: u32,
+    srgb: bool,
+) -> Vec<(Vec<u8>, u32, u32)> {
     let decode = |v: u8, channel: usize| {
         let f = f32::from(v) / 255.0;
         if srgb && channel < 3 {
@@ -442,7 +416,7 @@ pub fn mip_chain(rgba8: &[u8], width: u32, height: u32, srgb: bool) -> Vec<(Vec<
 }
 
 /// The inverse of [`srgb_to_linear`].
-pub fn linear_to_srgb(v: f32) -> f32 {
+pub(crate) fn linear_to_srgb(v: f32) -> f32 {
     if v <= 0.003_130_8 {
         v * 12.92
     } else {

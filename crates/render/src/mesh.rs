@@ -2,13 +2,13 @@
 //! tangent buffer (only when one of its materials has a normal map), an index
 //! buffer sorted by material, and a small per-object uniform.
 //!
-//! Layout (v1): buffer 0 holds [`GpuVertex`] (position, normal, uv: 32 bytes
+//! Layout (v1): buffer 0 holds `GpuVertex` (position, normal, uv: 32 bytes
 //! per vertex, locations 0–2); buffer 1 holds glTF tangents `[x, y, z, w]`
 //! (16 bytes, location 3). Positions stay relative to [`ivg_scene::Mesh::origin`];
-//! the origin travels in [`GpuObject`] and is added in the vertex shaders.
+//! the origin travels in `GpuObject` and is added in the vertex shaders.
 //! Both buffers also have `STORAGE` usage: the atlas variant of the direct
 //! pass pulls its vertices from them ([`crate::detail_pass`]), with
-//! [`GpuMesh::triangle_order`] mapping a triangle's slot in the index buffer
+//! `GpuMesh::triangle_order` mapping a triangle's slot in the index buffer
 //! back to its index in the mesh (which atlases are keyed by).
 //! Vertex colours (PLY scans often carry them; linear RGB) go in a storage
 //! buffer of 3 floats per vertex, read by every vertex entry point through
@@ -26,7 +26,7 @@ use crate::error::{RenderError, Result};
 /// One vertex, GPU layout v1 (32 bytes; `direct.wgsl` `VertexIn`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuVertex {
+pub(crate) struct GpuVertex {
     /// Position relative to the mesh origin.
     pub position: [f32; 3],
     /// Unit normal.
@@ -38,22 +38,23 @@ pub struct GpuVertex {
 /// Per-object uniform, GPU layout v1 (16 bytes; `Object` in the shaders).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuObject {
+pub(crate) struct GpuObject {
     /// Position of the mesh origin relative to the scene origin (xyz), w unused.
     pub origin: [f32; 4],
 }
 
 /// Vertex buffer layouts: [`GpuVertex`] at slot 0 (locations 0–2).
-pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+pub(crate) const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
 /// Tangents at slot 1 (location 3), for normal-mapped draws.
-pub const TANGENT_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Float32x4];
+pub(crate) const TANGENT_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
+    wgpu::vertex_attr_array![3 => Float32x4];
 /// Position only at slot 0 (location 0), for the shadow pass.
-pub const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
+pub(crate) const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
     wgpu::vertex_attr_array![0 => Float32x3];
 
 /// The layout of buffer 0 with the given attributes.
-pub fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBufferLayout<'_> {
+pub(crate) fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBufferLayout<'_> {
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<GpuVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -62,7 +63,7 @@ pub fn vertex_layout(attributes: &[wgpu::VertexAttribute]) -> wgpu::VertexBuffer
 }
 
 /// The layout of the tangent buffer.
-pub fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
+pub(crate) fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
     wgpu::VertexBufferLayout {
         array_stride: 16,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -71,7 +72,7 @@ pub fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
 }
 
 /// The bind group layout of [`GpuObject`] (group 2 of the direct pass, 1 of the shadow pass).
-pub fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg object"),
         entries: &[wgpu::BindGroupLayoutEntry {
@@ -89,7 +90,7 @@ pub fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 
 /// A run of triangles sharing one material.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Draw {
+pub(crate) struct Draw {
     /// Index into the scene's materials.
     pub material: usize,
     /// Index range (three per triangle) in the object's index buffer.
@@ -98,7 +99,7 @@ pub struct Draw {
 
 /// An object's buffers on the GPU.
 #[derive(Debug)]
-pub struct GpuMesh {
+pub(crate) struct GpuMesh {
     /// The object's name.
     pub name: String,
     /// [`GpuVertex`] per vertex.
@@ -126,7 +127,7 @@ pub struct GpuMesh {
 /// drawn with a normal map; tangents come from the mesh or, when it has none,
 /// from [`ivg_scene::scene::tangents_from_uvs`]. Returns `None` for an object
 /// without triangles.
-pub fn upload(
+pub(crate) fn upload(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     scene: &Scene,
@@ -142,7 +143,6 @@ pub fn upload(
         message,
     };
     validate(mesh, scene.materials.len()).map_err(invalid)?;
-    let vertex_count = mesh.positions.len();
     let (indices, triangle_order, draws) = sorted_by_material(mesh, scene.materials.len());
     let wants_tangents = draws
         .iter()
@@ -155,35 +155,17 @@ pub fn upload(
         })
     };
     let tangents = wants_tangents.then(|| {
-        let generated;
-        let source = match &mesh.tangents {
-            Some(t) if t.len() == vertex_count => t,
-            _ => {
-                generated = ivg_scene::scene::tangents_from_uvs(mesh);
-                &generated
-            }
-        };
-        let data: Vec<[f32; 4]> = source.iter().map(|t| t.to_array()).collect();
+        let data = tangent_data(mesh);
         buffer(
             "tangents",
             bytemuck::cast_slice(&data),
             wgpu::BufferUsages::VERTEX,
         )
     });
-    let colors = match &mesh.colors {
-        Some(c) if c.len() == vertex_count => {
-            let data: Vec<[f32; 3]> = c.iter().map(|c| c.to_array()).collect();
-            let usage = wgpu::BufferUsages::STORAGE;
-            Some(buffer("vertex colours", bytemuck::cast_slice(&data), usage))
-        }
-        Some(c) => {
-            return Err(invalid(format!(
-                "{} vertex colours for {vertex_count} vertices",
-                c.len()
-            )));
-        }
-        None => None,
-    };
+    let colors = vertex_colors(mesh).map_err(invalid)?.map(|data| {
+        let usage = wgpu::BufferUsages::STORAGE;
+        buffer("vertex colours", bytemuck::cast_slice(&data), usage)
+    });
     let vertex_usage = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
     let vertex_buffer = buffer(
         "vertices",
@@ -201,14 +183,7 @@ pub fn upload(
         bytemuck::bytes_of(&object_data),
         wgpu::BufferUsages::UNIFORM,
     );
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(&format!("{} object", object.name)),
-        layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniform.as_entire_binding(),
-        }],
-    });
+    let bind_group = object_bind_group(device, layout, &object.name, &uniform);
     let bytes = vertex_buffer.size()
         + index_buffer.size()
         + tangents.as_ref().map_or(0, wgpu::Buffer::size)
@@ -226,6 +201,51 @@ pub fn upload(
         local_bounds: local_bounds(mesh),
         bytes,
     }))
+}
+
+/// The tangents of `mesh` as vertex data: its own where it has one per
+/// vertex, else [`ivg_scene::scene::tangents_from_uvs`].
+fn tangent_data(mesh: &ivg_scene::Mesh) -> Vec<[f32; 4]> {
+    let generated;
+    let source = match &mesh.tangents {
+        Some(t) if t.len() == mesh.positions.len() => t,
+        _ => {
+            generated = ivg_scene::scene::tangents_from_uvs(mesh);
+            &generated
+        }
+    };
+    source.iter().map(|t| t.to_array()).collect()
+}
+
+/// The vertex colours of `mesh` as storage data (`None` without any);
+/// an error when there are not one per vertex.
+fn vertex_colors(mesh: &ivg_scene::Mesh) -> std::result::Result<Option<Vec<[f32; 3]>>, String> {
+    let vertex_count = mesh.positions.len();
+    match &mesh.colors {
+        Some(c) if c.len() == vertex_count => Ok(Some(c.iter().map(|c| c.to_array()).collect())),
+        Some(c) => Err(format!(
+            "{} vertex colours for {vertex_count} vertices",
+            c.len()
+        )),
+        None => Ok(None),
+    }
+}
+
+/// The object's [`GpuObject`] bind group (group 2 of the direct pass).
+fn object_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    name: &str,
+    uniform: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&format!("{name} object")),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    })
 }
 
 /// Why `mesh` cannot be drawn with `materials` materials, if it cannot.

@@ -8,7 +8,7 @@
 //! adapter offers it) and by the wall clock otherwise; [`FrameTimes::method`]
 //! says which.
 //!
-//! The GPU's own clocks are [`crate::gpu_timer`]'s.
+//! The GPU's own clocks are `gpu_timer`'s.
 
 use std::time::Instant;
 
@@ -16,8 +16,6 @@ use ivg_scene::Camera;
 
 use crate::error::{RenderError, Result};
 use crate::renderer::{RenderOptions, RenderTarget, Renderer};
-
-pub use crate::gpu_timer::{DIRECT_QUERIES, GpuFrame, GpuTimer, PREPASS_QUERIES, TONEMAP_QUERIES};
 
 /// Milliseconds per frame over `frames` frames at `width × height`, after
 /// `warmup` uncounted ones.
@@ -68,7 +66,7 @@ fn warmed_up(
 pub enum TimingMethod {
     /// CPU wall clock from submit to the GPU going idle, per frame.
     WallClock,
-    /// GPU timestamps around the frame's passes ([`GpuTimer`]).
+    /// GPU timestamps around the frame's passes (`GpuTimer`).
     GpuTimestamps,
 }
 
@@ -228,20 +226,13 @@ const TIMED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 impl TimedTarget {
     fn new(renderer: &Renderer, width: u32, height: u32) -> TimedTarget {
         let format = TIMED_FORMAT;
-        let texture = renderer.device().create_texture(&wgpu::TextureDescriptor {
-            label: Some("timed frames"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let texture = crate::gpu::texture_2d(
+            renderer.device(),
+            "timed frames",
+            (width, height),
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         TimedTarget {
             view: texture.create_view(&Default::default()),
             width,
