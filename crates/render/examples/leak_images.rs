@@ -58,9 +58,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = std::time::Instant::now();
         let grids = with_interpolation(&bake(&scene, bake_settings)?.grids, lookup);
         renderer.set_grids(&grids)?;
-        let image = renderer.capture_linear(&camera, &options, size, size)?;
         let file = std::path::Path::new(&out).join(format!("{name}.exr"));
-        image.save_exr(&file)?;
+        renderer.capture_to_file(&file, &camera, &options, size, size)?;
         println!(
             "{}: {} grids baked and drawn in {:.1} s",
             file.display(),
