@@ -15,6 +15,7 @@ use common::gpu;
 use glam::{DVec3, Vec3};
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Mesh, Scene};
+use ivg_testdata::survey::{RoomPlaces, room_toml, write_double_ply};
 
 const SURVEY: DVec3 = DVec3::new(512_345.678, 250.0, 4_123_456.789);
 
@@ -33,66 +34,22 @@ fn shared_dragon() -> Option<Mesh> {
 /// The scan moved by `shift` as a binary PLY of doubles, and a scene file
 /// placing a floor, a wall, a spot and the camera around it in that frame.
 fn room(dir: &Path, dragon: &Mesh, shift: DVec3) -> Scene {
-    let mut ply = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\n\
-property double y\nproperty double z\nelement face {}\n\
-property list uchar int vertex_indices\nend_header\n",
-        dragon.positions.len(),
-        dragon.triangles.len()
-    )
-    .into_bytes();
-    for p in &dragon.positions {
-        for x in (dragon.origin + p.as_dvec3() + shift).to_array() {
-            ply.extend_from_slice(&x.to_le_bytes());
-        }
-    }
-    for t in &dragon.triangles {
-        ply.push(3);
-        for &i in t {
-            ply.extend_from_slice(&(i as i32).to_le_bytes());
-        }
-    }
-    std::fs::write(dir.join("dragon.ply"), ply).unwrap();
+    let positions = dragon
+        .positions
+        .iter()
+        .map(|p| (dragon.origin + p.as_dvec3() + shift).to_array());
+    write_double_ply(&dir.join("dragon.ply"), positions, &dragon.triangles).unwrap();
     let b = dragon.bounds();
     let c = b.center();
-    let at = |x: f32, y: f32, z: f32| {
-        let p = shift + Vec3::new(x, y, z).as_dvec3();
-        format!("[{}, {}, {}]", p.x, p.y, p.z)
+    let at = |x: f32, y: f32, z: f32| (shift + Vec3::new(x, y, z).as_dvec3()).to_array();
+    let places = RoomPlaces {
+        eye: at(c.x + 0.2, c.y + 0.12, c.z + 0.3),
+        centre: at(c.x, c.y, c.z),
+        floor: at(c.x, b.min.y, c.z),
+        wall: at(c.x, b.min.y + 0.15, b.min.z - 0.1),
+        spot: at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
     };
-    let text = format!(
-        r#"
-[camera]
-position = {eye}
-target = {centre}
-[[object]]
-name = "dragon"
-path = "dragon.ply"
-grid = {{ kind = "volume", resolution = [6, 5, 4] }}
-[[object]]
-name = "floor"
-shape = {{ kind = "quad", size = [0.6, 0.4] }}
-translate = {floor}
-grid = {{ kind = "planar", resolution = [8, 6] }}
-[[object]]
-name = "wall"
-shape = {{ kind = "quad", size = [0.6, 0.3] }}
-rotate_deg = [90.0, 0.0, 0.0]
-translate = {wall}
-material = {{ base_color = [0.8, 0.4, 0.2] }}
-[[light]]
-kind = "spot"
-position = {spot}
-target = {centre}
-intensity = 2.0
-outer_cone_deg = 40.0
-"#,
-        eye = at(c.x + 0.2, c.y + 0.12, c.z + 0.3),
-        centre = at(c.x, c.y, c.z),
-        floor = at(c.x, b.min.y, c.z),
-        wall = at(c.x, b.min.y + 0.15, b.min.z - 0.1),
-        spot = at(c.x + 0.15, b.max.y + 0.25, c.z + 0.2),
-    );
-    std::fs::write(dir.join("room.toml"), text).unwrap();
+    std::fs::write(dir.join("room.toml"), room_toml(&places, None)).unwrap();
     ivg_scene::load(&dir.join("room.toml")).unwrap()
 }
 
