@@ -691,9 +691,14 @@ impl Renderer {
     /// missing, and the objects that lack the detail `options` asks for.
     fn prepare_variants(&mut self, options: &RenderOptions) -> (Vec<VariantKey>, Vec<String>) {
         let shadows = !self.shadow_maps.placeholder;
+        // A frame without indirect light gets variants without the grid
+        // lookup: a shader skips a branch it cannot prove dead only on some
+        // devices (lavapipe ran the lookup masked, +60% on a direct frame).
+        let indirect = options.light != LightMode::Direct;
         let mut keys = Vec::new();
         let mut fallbacks = Vec::new();
         for ((mesh, grid), detail) in self.meshes.iter().zip(&self.grids).zip(&self.details) {
+            let grid = grid.as_ref().filter(|_| indirect);
             let detail = if detail.has(options.detail) {
                 options.detail
             } else {
@@ -711,7 +716,7 @@ impl Renderer {
                         && detail == DetailMode::Simplified,
                     double_sided: m.double_sided,
                     grid: grid.is_some(),
-                    basis: grid.as_ref().map_or(Basis::Paper, |g| g.basis),
+                    basis: grid.map_or(Basis::Paper, |g| g.basis),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
                 };
