@@ -19,7 +19,7 @@
 //! number of times each pixel was shaded, 1 at best for a frame the scene
 //! covers.
 
-use crate::error::{RenderError, Result};
+use crate::error::Result;
 
 /// Timestamp queries written at the beginning and end of the direct pass.
 pub(crate) const DIRECT_QUERIES: (u32, u32) = (0, 1);
@@ -66,31 +66,13 @@ impl Resolved {
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, bytes);
     }
 
-    /// Starts mapping the readback buffer; the result arrives on the channel.
-    fn map(&self) -> std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>> {
-        let (sender, receiver) = std::sync::mpsc::channel();
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                // The receiver outlives the poll; a failed send only means it gave up.
-                let _ = sender.send(r);
-            });
-        receiver
-    }
-
-    /// The mapped values (after [`Resolved::map`] and a poll), unmapped again.
-    fn values(&self) -> std::result::Result<Vec<u64>, String> {
-        let mapped = self
-            .readback
-            .get_mapped_range(..)
-            .map_err(|e| e.to_string())?;
-        let values = mapped
+    /// The resolved values of the last submitted frame (waits for the GPU).
+    fn values(&self, device: &wgpu::Device, what: &str) -> Result<Vec<u64>> {
+        let bytes = crate::gpu::read_mapped(device, &self.readback, what)?;
+        Ok(bytes
             .chunks_exact(8)
             .map(bytemuck::pod_read_unaligned::<u64>)
-            .collect();
-        drop(mapped);
-        self.readback.unmap();
-        Ok(values)
+            .collect())
     }
 }
 
@@ -183,25 +165,9 @@ impl GpuTimer {
         queue: &wgpu::Queue,
         prepass: bool,
     ) -> Result<GpuFrame> {
-        let failed = |message: String| RenderError::Readback {
-            what: "frame timestamps".into(),
-            message,
-        };
-        let receivers: Vec<_> = std::iter::once(&self.timestamps)
-            .chain(&self.statistics)
-            .map(Resolved::map)
-            .collect();
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| failed(e.to_string()))?;
-        for r in receivers {
-            r.recv()
-                .map_err(|e| failed(e.to_string()))?
-                .map_err(|e| failed(e.to_string()))?;
-        }
-        let t = self.timestamps.values().map_err(failed)?;
+        let t = self.timestamps.values(device, "frame timestamps")?;
         let fragments = match &self.statistics {
-            Some(s) => s.values().map_err(failed)?.first().copied(),
+            Some(s) => s.values(device, "pass statistics")?.first().copied(),
             None => None,
         };
         let period = f64::from(queue.get_timestamp_period());
