@@ -30,7 +30,7 @@
 //! for reproducing the paper's tables.
 //!
 //! The same weights are computed by the renderer (`shaders/grid.wgsl`,
-//! `grid_corner_weights`, from the f16 meta slab of the grid texture) and by
+//! `grid_weigh`, from the f16 meta slab of the grid texture) and by
 //! [`crate::BakedGrid::irradiance_at`] here (from the f32 data): change both
 //! or neither.
 //!

@@ -1,6 +1,8 @@
 // Indirect light from a baked irradiance-vector grid (Pacanowski et al. 2008):
-// the paper's reconstruction, read from one Rgba16Float 3D texture per grid
-// filtered by the texture hardware. The layout and the formulas are in
+// the paper's reconstruction, read from one Rgba32Uint 3D texture per grid
+// (two f16 a word, two slabs a texel: every fetch brings eight values, the
+// metadata first) and interpolated from the cell's eight corners, trilinear
+// or geometry-aware. The layout and the formulas are in
 // crates/render/src/grid.rs (module doc); its CPU twin, grid::CpuGrid,
 // mirrors these functions step for step: change both or neither.
 //
@@ -28,8 +30,7 @@ struct Grid {
 }
 
 @group(3) @binding(0) var<uniform> grid: Grid;
-@group(3) @binding(1) var grid_texels: texture_3d<f32>;
-@group(3) @binding(2) var grid_sampler: sampler;
+@group(3) @binding(1) var grid_texels: texture_3d<u32>;
 
 // p in vertex units, clamped to the grid: a point outside reads the nearest
 // boundary value (and the clamp keeps filtering inside one slab).
@@ -39,22 +40,26 @@ fn grid_vertex_coords(p: vec3<f32>) -> vec3<f32> {
     return clamp(t, vec3<f32>(0.0), grid.resolution.xyz - vec3<f32>(1.0));
 }
 
-// The lookup in progress (grid_begin): geometry-aware or filtered, and the
-// aware lookup's cell corners and weights. Corner c has bit 0 for x, 1 for
-// y, 2 for z; grid_w_lo holds corners 0..3 (z low), grid_w_hi corners 4..7.
+// The lookup in progress (grid_begin): the cell's corners and their
+// weights (trilinear, or geometry-aware). Corner c has bit 0 for x, 1 for y,
+// 2 for z; grid_w_lo holds corners 0..3 (z low), grid_w_hi corners 4..7.
 // Vectors rather than arrays, and every loop over corners written out: a
 // shader compiler keeps those in registers, while a dynamically indexed
 // array goes to memory (on lavapipe that tripled the cost of a frame).
-var<private> grid_aware: bool;
 var<private> grid_lo: vec3<u32>;
 var<private> grid_hi: vec3<u32>;
 var<private> grid_w_lo: vec4<f32>;
 var<private> grid_w_hi: vec4<f32>;
 
-// Texel of vertex v in slab s (no filtering).
-fn grid_texel(v: vec3<u32>, slab: u32) -> vec4<f32> {
-    let z = slab * u32(grid.resolution.z) + v.z;
-    return textureLoad(grid_texels, vec3<i32>(i32(v.x), i32(v.y), i32(z)), 0);
+// Texture layer t of vertex v: slabs 2t − 1 and 2t as the two columns
+// (slab −1 is the meta slab), eight f16 values unpacked.
+fn grid_layer(v: vec3<u32>, t: u32) -> mat2x4<f32> {
+    let z = t * u32(grid.resolution.z) + v.z;
+    let w = textureLoad(grid_texels, vec3<i32>(i32(v.x), i32(v.y), i32(z)), 0);
+    return mat2x4<f32>(
+        vec4<f32>(unpack2x16float(w.x), unpack2x16float(w.y)),
+        vec4<f32>(unpack2x16float(w.z), unpack2x16float(w.w)),
+    );
 }
 
 // The vertex of corner (x, y, z) of the cell, each 0 (lo) or 1 (hi).
@@ -72,7 +77,7 @@ fn grid_step(axis: vec3<f32>) -> vec3<f32> {
 // side ramps from 0 to 1 as the vertex's baked position (vertex plus its
 // virtual offset) comes within eps of p's side of the tangent plane.
 fn grid_accept(v: vec3<u32>, p: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
-    let info = grid_texel(v, u32(grid.resolution.w));
+    let info = grid_layer(v, 0u)[0];
     let su = grid_step(grid.axis_u.xyz);
     let sv = grid_step(grid.axis_v.xyz);
     let sn = grid_step(grid.axis_n.xyz);
@@ -82,15 +87,12 @@ fn grid_accept(v: vec3<u32>, p: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(ok, ok * side);
 }
 
-// Starts a lookup at p with unit normal n and returns the vertex coordinates
-// to filter at (plain) or sets the corner weights (geometry-aware): the
+// Starts a lookup at p with unit normal n: the cell around p (plain
+// trilinear) or around p + h·n (geometry-aware) and its corner weights, the
 // weights of crates/bake/src/interpolation.rs, fallbacks included.
-fn grid_begin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    grid_aware = grid.origin.w > 0.5;
-    if !grid_aware {
-        return grid_vertex_coords(p);
-    }
-    let t = grid_vertex_coords(p + n * grid.axis_u.w);
+fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
+    let aware = grid.origin.w > 0.5;
+    let t = grid_vertex_coords(select(p, p + n * grid.axis_u.w, aware));
     let top = vec3<u32>(grid.resolution.xyz) - vec3<u32>(1u);
     let fl = floor(t);
     grid_lo = min(vec3<u32>(fl), top);
@@ -99,8 +101,17 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let g = vec3<f32>(1.0) - f;
     // Trilinear weights wx·wy·wz, corners in the order of grid_w_lo/hi.
     let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
-    let tri_lo = xy * g.z;
-    let tri_hi = xy * f.z;
+    grid_w_lo = xy * g.z;
+    grid_w_hi = xy * f.z;
+    if aware {
+        grid_weigh(p, n);
+    }
+}
+
+// Reweighs the trilinear corner weights by validity and side, renormalised.
+fn grid_weigh(p: vec3<f32>, n: vec3<f32>) {
+    let tri_lo = grid_w_lo;
+    let tri_hi = grid_w_hi;
     let a0 = grid_accept(grid_corner(0u, 0u, 0u), p, n);
     let a1 = grid_accept(grid_corner(1u, 0u, 0u), p, n);
     let a2 = grid_accept(grid_corner(0u, 1u, 0u), p, n);
@@ -121,11 +132,7 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     } else if sum_valid > 1e-4 {
         grid_w_lo = valid_lo / sum_valid;
         grid_w_hi = valid_hi / sum_valid;
-    } else {
-        grid_w_lo = tri_lo;
-        grid_w_hi = tri_hi;
     }
-    return t;
 }
 
 // The sum of eight corner values, corner 0 first (the CPU twin's order).
@@ -133,27 +140,18 @@ fn grid_sum(lo: vec4<f32>, hi: vec4<f32>) -> f32 {
     return lo.x + lo.y + lo.z + lo.w + hi.x + hi.y + hi.z + hi.w;
 }
 
-// Slab s of the texture (floats 4s .. 4s+3 of every vertex) at the lookup
-// grid_begin started: filtered at t, or the weighted corners.
-fn grid_slab(t: vec3<f32>, slab: u32) -> vec4<f32> {
-    if grid_aware {
-        var out = grid_w_lo.x * grid_texel(grid_corner(0u, 0u, 0u), slab);
-        out += grid_w_lo.y * grid_texel(grid_corner(1u, 0u, 0u), slab);
-        out += grid_w_lo.z * grid_texel(grid_corner(0u, 1u, 0u), slab);
-        out += grid_w_lo.w * grid_texel(grid_corner(1u, 1u, 0u), slab);
-        out += grid_w_hi.x * grid_texel(grid_corner(0u, 0u, 1u), slab);
-        out += grid_w_hi.y * grid_texel(grid_corner(1u, 0u, 1u), slab);
-        out += grid_w_hi.z * grid_texel(grid_corner(0u, 1u, 1u), slab);
-        out += grid_w_hi.w * grid_texel(grid_corner(1u, 1u, 1u), slab);
-        return out;
-    }
-    let r = grid.resolution;
-    let uvw = vec3<f32>(
-        (t.x + 0.5) / r.x,
-        (t.y + 0.5) / r.y,
-        (f32(slab) * r.z + t.z + 0.5) / (r.z * (r.w + 1.0)),
-    );
-    return textureSampleLevel(grid_texels, grid_sampler, uvw, 0.0);
+// Layer t of the lookup grid_begin started: the corners' layers weighted,
+// corner 0 first. Column 0 of layer 0 is the (weighted, unused) meta slab.
+fn grid_layer_at(t: u32) -> mat2x4<f32> {
+    var out = grid_w_lo.x * grid_layer(grid_corner(0u, 0u, 0u), t);
+    out += grid_w_lo.y * grid_layer(grid_corner(1u, 0u, 0u), t);
+    out += grid_w_lo.z * grid_layer(grid_corner(0u, 1u, 0u), t);
+    out += grid_w_lo.w * grid_layer(grid_corner(1u, 1u, 0u), t);
+    out += grid_w_hi.x * grid_layer(grid_corner(0u, 0u, 1u), t);
+    out += grid_w_hi.y * grid_layer(grid_corner(1u, 0u, 1u), t);
+    out += grid_w_hi.z * grid_layer(grid_corner(0u, 1u, 1u), t);
+    out += grid_w_hi.w * grid_layer(grid_corner(1u, 1u, 1u), t);
+    return out;
 }
 
 // The four floats starting at float o (0..3) of the eight in x then y.
@@ -165,14 +163,9 @@ fn grid_shift(x: vec4<f32>, y: vec4<f32>, o: u32) -> vec4<f32> {
     return r;
 }
 
-// I_d,c · n for c = R, G, B: the 9 floats of direction d start at 9d and
-// span three slabs (from float o = 9d − 4·⌊9d/4⌋ of the first).
-fn grid_hemisphere(t: vec3<f32>, d: u32, n: vec3<f32>) -> vec3<f32> {
-    let s0 = (9u * d) / 4u;
-    let a = grid_slab(t, s0);
-    let b = grid_slab(t, s0 + 1u);
-    let c = grid_slab(t, s0 + 2u);
-    let o = 9u * d - 4u * s0;
+// I_d,c · n for c = R, G, B from the three slabs a, b, c holding direction
+// d's nine floats from float o = 9d − 4·⌊9d/4⌋ of a.
+fn grid_hemisphere(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, o: u32, n: vec3<f32>) -> vec3<f32> {
     let f0 = grid_shift(a, b, o);
     let f1 = grid_shift(b, c, o);
     let f8 = grid_shift(c, vec4<f32>(0.0), o).x;
@@ -183,55 +176,80 @@ fn grid_hemisphere(t: vec3<f32>, d: u32, n: vec3<f32>) -> vec3<f32> {
     );
 }
 
-// The paper's formula at vertex coordinates t for the unit normal n:
+// The paper's formula for the unit normal n at the lookup in progress:
 // E = (I_{sx·x} nx² + I_{sy·y} ny² + I_{sz·z} nz²) · n, clamped at 0.
-fn grid_irradiance_paper(t: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+// Slab s is column (s + 1) % 2 of layer (s + 1) / 2; direction d's slabs
+// start at ⌊9d/4⌋: 0 or 2 (x), 4 or 6 (y), 9 or 11 (z), picked by the sign.
+fn grid_irradiance_paper(n: vec3<f32>) -> vec3<f32> {
+    let l0 = grid_layer_at(0u);
+    let l1 = grid_layer_at(1u);
+    let l2 = grid_layer_at(2u);
+    let l3 = grid_layer_at(3u);
+    let l4 = grid_layer_at(4u);
+    let l5 = grid_layer_at(5u);
+    let l6 = grid_layer_at(6u);
+    let l7 = grid_layer_at(7u);
+    let hx = select(
+        grid_hemisphere(l1[1], l2[0], l2[1], 1u, n),
+        grid_hemisphere(l0[1], l1[0], l1[1], 0u, n),
+        n.x >= 0.0,
+    );
+    let hy = select(
+        grid_hemisphere(l3[1], l4[0], l4[1], 3u, n),
+        grid_hemisphere(l2[1], l3[0], l3[1], 2u, n),
+        n.y >= 0.0,
+    );
+    let hz = select(
+        grid_hemisphere(l6[0], l6[1], l7[0], 1u, n),
+        grid_hemisphere(l5[0], l5[1], l6[0], 0u, n),
+        n.z >= 0.0,
+    );
     let w = n * n;
-    let dx = select(1u, 0u, n.x >= 0.0);
-    let dy = select(3u, 2u, n.y >= 0.0);
-    let dz = select(5u, 4u, n.z >= 0.0);
-    let e = grid_hemisphere(t, dx, n) * w.x + grid_hemisphere(t, dy, n) * w.y + grid_hemisphere(t, dz, n) * w.z;
-    return max(e, vec3<f32>(0.0));
+    return max(hx * w.x + hy * w.y + hz * w.z, vec3<f32>(0.0));
 }
 
-// The first `slabs` coefficient slabs (at most 7: 28 floats) at t, for the
-// bases other than the paper's; the rest stay zero. `slabs` is a constant of
-// the pipeline variant, so each read below is kept or dropped when the
-// shader is compiled, and the array is only ever indexed by constants.
-fn grid_coefficients(t: vec3<f32>, slabs: u32) -> array<vec4<f32>, 7> {
+// The coefficient slabs (at most 7: 28 floats) at the lookup in progress,
+// for the bases other than the paper's, read from `layers` texture layers
+// (a constant of the pipeline variant: each read below is kept or dropped
+// when the shader is compiled); the rest stay zero.
+fn grid_coefficients(layers: u32) -> array<vec4<f32>, 7> {
     var c: array<vec4<f32>, 7>;
-    c[0] = grid_slab(t, 0u);
-    c[1] = grid_slab(t, 1u);
-    c[2] = grid_slab(t, 2u);
-    if slabs > 3u {
-        c[3] = grid_slab(t, 3u);
-        c[4] = grid_slab(t, 4u);
+    c[0] = grid_layer_at(0u)[1];
+    let l1 = grid_layer_at(1u);
+    c[1] = l1[0];
+    c[2] = l1[1];
+    if layers > 2u {
+        let l2 = grid_layer_at(2u);
+        c[3] = l2[0];
+        c[4] = l2[1];
     }
-    if slabs > 5u {
-        c[5] = grid_slab(t, 5u);
-        c[6] = grid_slab(t, 6u);
+    if layers > 3u {
+        let l3 = grid_layer_at(3u);
+        c[5] = l3[0];
+        c[6] = l3[1];
     }
     return c;
 }
 
 // Irradiance (per colour) at p for the unit normal n, in the grid's basis.
 fn grid_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let t = grid_begin(p, n);
+    grid_begin(p, n);
+    // Layers: ⌈(slabs + 1)/2⌉ with 5, 3 and 7 coefficient slabs.
     switch GRID_BASIS {
         case 1u: {
-            return basis_ambient_cube(grid_coefficients(t, 5u), n);
+            return basis_ambient_cube(grid_coefficients(3u), n);
         }
         case 2u: {
-            return basis_sh(grid_coefficients(t, 3u), false, 1.0, 1.0, n);
+            return basis_sh(grid_coefficients(2u), false, 1.0, 1.0, n);
         }
         case 3u: {
-            return basis_sh(grid_coefficients(t, 7u), true, 1.0, 1.0, n);
+            return basis_sh(grid_coefficients(4u), true, 1.0, 1.0, n);
         }
         case 4u: {
-            return basis_sh(grid_coefficients(t, 7u), true, SH_WINDOW_L1, SH_WINDOW_L2, n);
+            return basis_sh(grid_coefficients(4u), true, SH_WINDOW_L1, SH_WINDOW_L2, n);
         }
         default: {
-            return grid_irradiance_paper(t, n);
+            return grid_irradiance_paper(n);
         }
     }
 }

@@ -13,7 +13,7 @@
 //! Group 3 of the direct pass holds an object's light inputs (`inputs_layout`):
 //!
 //! ```text
-//! binding 0..2    grid (grid.wgsl): uniform, 3D texture, sampler   fragment
+//! binding 0..1    grid (grid.wgsl): uniform, packed 3D texture      fragment
 //! binding 8..12   detail (apo.wgsl, atlas.wgsl, crate::detail)     fragment
 //! binding 13      storage array<f32>: the mesh's GpuVertex array (8 floats each)  vertex
 //! binding 14      storage array<u32>: the mesh's index buffer (sorted by material) vertex
@@ -300,7 +300,7 @@ pub(crate) fn inputs_bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     mesh: &GpuMesh,
-    grid_entries: [wgpu::BindGroupEntry<'_>; 3],
+    grid_entries: [wgpu::BindGroupEntry<'_>; 2],
     detail: &ObjectDetail,
     dummies: &Dummies,
 ) -> wgpu::BindGroup {

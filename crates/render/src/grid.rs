@@ -1,9 +1,10 @@
 //! Indirect light from baked irradiance-vector grids (docs/architecture.md, "The light
-//! model"): each object's grid is uploaded as one `Rgba16Float` 3D texture,
-//! filtered by the texture hardware (trilinear for 3D grids, bilinear for 2D
-//! ones, whose texture is one vertex deep per slab) and reconstructed per
-//! fragment with the paper's formula in `shaders/grid.wgsl`. [`CpuGrid`] is
-//! the same reconstruction in Rust, texel for texel, used to test the shader.
+//! model"): each object's grid is uploaded as one 3D texture of packed f16
+//! values, interpolated from the eight corners of the cell around each
+//! fragment (four for 2D grids, whose texture is one vertex deep per layer)
+//! and reconstructed with the paper's formula or another basis in
+//! `shaders/grid.wgsl`. [`CpuGrid`] is the same reconstruction in Rust,
+//! texel for texel, used to test the shader.
 //!
 //! # Bases
 //!
@@ -11,72 +12,73 @@
 //! the texels hold that basis's `K` coefficients per vertex
 //! ([`Basis::coefficients`]: 54 for `paper`, 18 for `ambient-cube`, 12 for
 //! `sh-l1`, 27 for `sh-l2`, `sh-l2-windowed` and `paper-fit`) in
-//! `S = ⌈K/4⌉` slabs laid out as below (float `f` in slab `⌊f/4⌋`, channel
+//! `S = ⌈K/4⌉` slabs of four floats (float `f` in slab `⌊f/4⌋`, channel
 //! `f mod 4`, the rest zero), and the pipeline variant's override
 //! `GRID_BASIS` (`basis_code`) selects the shader function of
 //! `shaders/basis.wgsl` that reconstructs it (`paper` keeps the paper's
 //! slab-wise formula below). `paper-fit` is packed as its fitted SH L2
 //! coefficients and drawn by the `sh-l2` function.
 //!
-//! # GPU layout (the `paper` basis)
+//! # Slabs ([`CpuGrid`]'s texels)
 //!
 //! A grid of `nx × ny × nz` vertices (`nz = 1` for 2D) with the 54 floats
-//! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) becomes a 3D texture
-//! of `nx × ny × ((S + 1)·nz)` texels, `S = 14` slabs of four floats and
-//! the meta slab (below):
+//! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) is held as
+//! `(S + 1)·nz` layers of `nx × ny` f16 quads, `S = 14` coefficient slabs
+//! and the meta slab:
 //!
 //! ```text
-//! texel (i, j, s·nz + k) = (f[4s], f[4s+1], f[4s+2], f[4s+3])   of vertex (i, j, k)
-//!                          (f[54], f[55] = 0), stored as f16
+//! quad (i, j, s·nz + k) = (f[4s], f[4s+1], f[4s+2], f[4s+3])   of vertex (i, j, k)
+//!                         (f[54], f[55] = 0)
+//! quad (i, j, S·nz + k) = (valid, dx, dy, dz)   valid 1 for VertexState::Valid else 0,
+//!                                                (dx, dy, dz) the virtual offset (world units)
 //! ```
+//!
+//! # GPU layout (v3)
+//!
+//! The texture is `Rgba32Uint`, `nx × ny × (L·nz)` texels with
+//! `L = ⌈(S + 1)/2⌉` layers per vertex: each texel holds two slabs as
+//! eight f16, two per word (the first in the low half), the meta slab first:
+//!
+//! ```text
+//! texel (i, j, t·nz + k) = (slab 2t − 1, slab 2t) of vertex (i, j, k)   slab −1: the meta slab,
+//!                                                                     slabs ≥ S: zero
+//! ```
+//!
+//! so a vertex of `sh-l2` (27 floats and 4 meta) is 4 fetches, `paper` 8.
+//! `resolution.w` of the uniform stays `S`.
+//!
+//! # Lookup
 //!
 //! A point `p` has vertex coordinates `t_a = (p − o) · b_a · (n_a − 1)/extent_a`
 //! (`o = origin + n·offset`, the vertex positions of [`ivg_bake::GridLayout`];
-//! `t_a = 0` on an axis with one vertex), clamped to `[0, n_a − 1]`. Slab `s`
-//! is sampled with linear filtering at the normalised coordinates
-//!
-//! ```text
-//! ((t_u + ½)/nx, (t_v + ½)/ny, (s·nz + t_n + ½)/(S·nz))
-//! ```
-//!
-//! so filtering runs between texel centres of one slab and never mixes two
-//! (the clamp keeps `t_n + ½` inside the slab's `nz` texels). For a unit
-//! normal `n` with signs `s_a`, direction `d_a` ∈ {±x, ±y, ±z} and colour `c`:
+//! `t_a = 0` on an axis with one vertex), clamped to `[0, n_a − 1]`; the cell
+//! corners are `⌊t⌋` and `⌊t⌋ + 1` (clamped) with trilinear weights. With
+//! `origin.w = 1` (geometry-aware) the corners are those of `p + h·n` and
+//! weighted as [`ivg_bake::interpolation`] defines (normal offset
+//! `h = axis_u.w`, ramp width `ε = axis_v.w`), corner `c` lying at
+//! `origin + Σ_a idx_a · axis_a/|axis_a|² + offset_c`. Each layer the basis
+//! needs is loaded at the eight corners and weighted, corner 0 first (the
+//! CPU twin's order). For a unit normal `n` with signs `s_a`, direction
+//! `d_a` ∈ {±x, ±y, ±z} and colour `c` the paper's formula is
 //!
 //! ```text
 //! E_c = max(0, Σ_a n_a² · (I_{d_a,c} · n))      I_{d,c} = (f[9d+3c], f[9d+3c+1], f[9d+3c+2])
 //! ```
 //!
-//! the nine floats of `d` lying in slabs `⌊9d/4⌋ … ⌊9d/4⌋+2`, three samples
-//! per axis, nine per fragment. The direct pass adds `albedo/π · E`.
-//!
-//! # Geometry-aware lookups (layout v2)
-//!
-//! After the `S` coefficient slabs comes one meta slab (the texture is
-//! `nx × ny × ((S + 1)·nz)` texels, `resolution.w` stays `S`):
-//!
-//! ```text
-//! texel (i, j, S·nz + k) = (valid, dx, dy, dz)   valid 1 for VertexState::Valid else 0,
-//!                                                 (dx, dy, dz) the virtual offset (world units)
-//! ```
-//!
-//! With `origin.w = 1` the shader does not use the texture filter: it
-//! loads the cell's eight corners (`textureLoad`) and weights them as
-//! [`ivg_bake::interpolation`] defines (normal offset `h = axis_u.w`, ramp
-//! width `ε = axis_v.w`), corner `c` lying at
-//! `origin + Σ_a idx_a · axis_a/|axis_a|² + offset_c`. With `origin.w = 0`
-//! it is the plain filtered lookup below.
-//! Cost: `8·(slabs read + 1)` loads per fragment instead of `slabs read`
-//! filtered samples, and 8 bytes per vertex.
+//! the nine floats of `d` lying in slabs `⌊9d/4⌋ … ⌊9d/4⌋+2`. The direct
+//! pass adds `albedo/π · E`.
 //!
 //! # Why this design
 //!
 //! One texture per grid keeps the per-stage texture count at one whatever the
 //! scene (wgpu's default limit is 16 sampled textures per stage), 2D and 3D
 //! grids share one code path, and f16 storage halves the memory (112 bytes
-//! per vertex, the paper's 108 plus two pad floats) while staying filterable.
-//! The meta slab adds 8 bytes per vertex (120 for `paper`). The limit is
-//! `15·nz ≤ max_texture_dimension_3d` (2048 by default: nz ≤ 136).
+//! per vertex for `paper`, the paper's 108 plus two pad floats, and 8 for
+//! the meta slab). Packing two slabs a texel halves the fetches: on lavapipe
+//! a frame's indirect light costs about one fetch per slab and corner, and
+//! the hardware filter of an `Rgba16Float` texture, which the layout gave up,
+//! was no cheaper than eight loads. The limit is
+//! `L·nz ≤ max_texture_dimension_3d` (2048 by default: nz ≤ 256 for `paper`).
 //!
 //! # Outside the grid, objects without grids
 //!
@@ -96,7 +98,7 @@ use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
-use crate::gpu::{sampler_entry, texture_entry, uniform_entry};
+use crate::gpu::uniform_entry;
 
 /// Slabs of four floats per vertex of the `paper` basis (54 floats + 2 zeros).
 pub(crate) const SLABS: u32 = 14;
@@ -117,8 +119,9 @@ pub(crate) const fn basis_code(basis: Basis) -> u32 {
 pub(crate) const fn slabs(basis: Basis) -> u32 {
     basis.coefficients_per_vertex().div_ceil(4) as u32
 }
-/// Format of the grid textures.
-pub(crate) const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the grid textures: four words of two f16 each (the GPU layout
+/// in the module doc).
+pub(crate) const TEXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
 /// The per-grid uniform, GPU layout v2 (80 bytes; `Grid` in `grid.wgsl`).
 #[repr(C)]
@@ -307,14 +310,50 @@ impl CpuGrid {
         self.params.resolution[3] as u32
     }
 
-    /// Texture size: `nx × ny × ((slabs + 1)·nz)` (the coefficient slabs and the meta slab).
+    /// Texture layers per vertex on the GPU: the meta slab and the
+    /// coefficient slabs, two slabs a texel (`⌈(S + 1)/2⌉`).
+    pub(crate) fn gpu_layers(&self) -> u32 {
+        (self.slabs() + 1).div_ceil(2)
+    }
+
+    /// Texture size: `nx × ny × (gpu_layers·nz)`.
     pub fn extent(&self) -> wgpu::Extent3d {
         let [nx, ny, nz] = self.resolution;
         wgpu::Extent3d {
             width: nx,
             height: ny,
-            depth_or_array_layers: nz * (self.slabs() + 1),
+            depth_or_array_layers: nz * self.gpu_layers(),
         }
+    }
+
+    /// The GPU texture's words (module doc, "GPU layout"): texel
+    /// `(i, j, t·nz + k)` holds slabs `2t − 1` and `2t` of vertex `(i, j, k)`
+    /// as two f16 per word, slab −1 being the meta slab and slabs past the
+    /// last zero. The same f16 values as the CPU twin reads.
+    pub fn gpu_texels(&self) -> Vec<u32> {
+        let [nx, ny, nz] = self.resolution.map(|r| r as usize);
+        let slabs = self.slabs() as usize;
+        let per_slab = nx * ny * nz * 4;
+        let slab = |s: usize| -> Option<&[u16]> {
+            // Quad 0 is the meta slab (logical slab S), quad q ≥ 1 is slab q − 1.
+            let logical = if s == 0 { slabs } else { s - 1 };
+            (s <= slabs).then(|| &self.texels[logical * per_slab..(logical + 1) * per_slab])
+        };
+        let word = |h: &[u16]| u32::from(h[0]) | (u32::from(h[1]) << 16);
+        let mut out = Vec::with_capacity(self.gpu_layers() as usize * per_slab / 2 * 2);
+        for t in 0..self.gpu_layers() as usize {
+            let (a, b) = (slab(2 * t), slab(2 * t + 1));
+            for v in 0..nx * ny * nz {
+                for quad in [a, b] {
+                    let h = quad.map_or([0; 4], |q| {
+                        [q[4 * v], q[4 * v + 1], q[4 * v + 2], q[4 * v + 3]]
+                    });
+                    out.push(word(&h[0..2]));
+                    out.push(word(&h[2..4]));
+                }
+            }
+        }
+        out
     }
 
     /// The grid bound for objects that read none (never sampled: their
@@ -338,9 +377,15 @@ impl CpuGrid {
         self.params.origin[3] > 0.5
     }
 
-    /// Bytes of the texture.
+    /// Bytes of the GPU texture.
     pub fn bytes(&self) -> u64 {
-        self.texels.len() as u64 * 2
+        u64::from(self.gpu_layers())
+            * self
+                .resolution
+                .iter()
+                .map(|&r| u64::from(r))
+                .product::<u64>()
+            * 16
     }
 
     fn texel(&self, i: usize, j: usize, z: usize) -> [f32; 4] {
@@ -362,7 +407,7 @@ impl CpuGrid {
         t.clamp(Vec3::ZERO, Vec3::from_slice(&g.resolution[..3]) - Vec3::ONE)
     }
 
-    /// `grid_corner_weights`: the geometry-aware weights of the cell around
+    /// `grid_begin` and `grid_weigh`: the geometry-aware weights of the cell around
     /// the point `p` with unit normal `n` ([`ivg_bake::interpolation`]),
     /// from the meta slab's f16 validity and offsets.
     pub fn corner_weights(&self, p: Vec3, n: Vec3) -> ([[usize; 3]; 8], [f32; 8]) {
@@ -413,7 +458,8 @@ impl CpuGrid {
         out
     }
 
-    /// `grid_slab`: slab `s` filtered (trilinear between texel centres) at `t`.
+    /// Slab `s` trilinear at `t` (the shader's `grid_layer_at` after plain
+    /// `grid_begin`).
     pub fn slab(&self, t: Vec3, slab: u32) -> [f32; 4] {
         let res = self.resolution;
         let mut lo = [0usize; 3];
@@ -491,34 +537,32 @@ impl CpuGrid {
     }
 }
 
-/// Where a lookup reads: hardware-filtered at vertex coordinates, or the
-/// cell's eight corners with geometry-aware weights (one per lookup, on
-/// the stack: the size difference does not matter).
+/// Where a lookup reads: the cell at vertex coordinates `t` with trilinear
+/// weights, or the cell's eight corners with geometry-aware weights (one per
+/// lookup, on the stack: the size difference does not matter).
 #[allow(clippy::large_enum_variant)]
 enum Taps {
     Filtered(Vec3),
     Weighted([[usize; 3]; 8], [f32; 8]),
 }
 
-/// The grid's bindings 0..2 (group 3 of the direct pass, shared with
+/// The grid's bindings 0..1 (group 3 of the direct pass, shared with
 /// detail: [`crate::detail_pass::inputs_layout`]).
-pub(crate) fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+pub(crate) fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
     let fragment = wgpu::ShaderStages::FRAGMENT;
     [
         uniform_entry(0, fragment, std::mem::size_of::<GpuGrid>() as u64),
-        texture_entry(1, fragment, wgpu::TextureViewDimension::D3),
-        sampler_entry(2, fragment),
+        wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: fragment,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Uint,
+                view_dimension: wgpu::TextureViewDimension::D3,
+                multisampled: false,
+            },
+            count: None,
+        },
     ]
-}
-
-/// The grid sampler: linear, clamped, no mipmaps.
-pub(crate) fn grid_sampler(device: &wgpu::Device) -> wgpu::Sampler {
-    device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("ivg grid sampler"),
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        ..Default::default()
-    })
 }
 
 pub use ivg_bake::grid::enclosing_grid;
@@ -572,7 +616,7 @@ impl GridTexture {
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            bytemuck::cast_slice(&grid.texels),
+            bytemuck::cast_slice(&grid.gpu_texels()),
         );
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(&format!("{} grid", grid.object)),
@@ -588,15 +632,14 @@ impl GridTexture {
         })
     }
 
-    /// Its bind group (bindings 0–2 of `layout`, plus `extra` entries).
+    /// Its bind group (bindings 0–1 of `layout`, plus `extra` entries).
     pub fn bind_group(
         &self,
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        sampler: &wgpu::Sampler,
         extra: &[wgpu::BindGroupEntry<'_>],
     ) -> wgpu::BindGroup {
-        let mut entries = self.entries(sampler).to_vec();
+        let mut entries = self.entries().to_vec();
         entries.extend_from_slice(extra);
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&format!("{} grid", self.object)),
@@ -605,8 +648,8 @@ impl GridTexture {
         })
     }
 
-    /// Its bindings 0–2.
-    pub fn entries<'a>(&'a self, sampler: &'a wgpu::Sampler) -> [wgpu::BindGroupEntry<'a>; 3] {
+    /// Its bindings 0–1.
+    pub fn entries(&self) -> [wgpu::BindGroupEntry<'_>; 2] {
         [
             wgpu::BindGroupEntry {
                 binding: 0,
@@ -615,10 +658,6 @@ impl GridTexture {
             wgpu::BindGroupEntry {
                 binding: 1,
                 resource: wgpu::BindingResource::TextureView(&self.view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::Sampler(sampler),
             },
         ]
     }
@@ -675,11 +714,9 @@ pub fn reconstruct_gpu(
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let sampler = grid_sampler(device);
         let bind_group = texture.bind_group(
             device,
             &pipeline.get_bind_group_layout(3),
-            &sampler,
             &[
                 wgpu::BindGroupEntry {
                     binding: 3,
@@ -847,9 +884,23 @@ mod tests {
             .iter()
             .filter(|&&t| f16::from_bits(t).to_f32() != 0.0);
         assert_eq!(nonzero.count(), 1);
-        assert_eq!(grid.extent().depth_or_array_layers, (SLABS + 1) * 2);
         // The meta slab: every vertex valid, no offset.
         let meta = (SLABS as usize * nz) * ny * nx * 4;
         assert_eq!(f16::from_bits(grid.texels[meta]).to_f32(), 1.0);
+        // On the GPU: (14 + 1) slabs in 8 layers of two; slab 13 is quad 14,
+        // the first of layer 7, channel 1 the high half of its first word.
+        assert_eq!(grid.extent().depth_or_array_layers, 8 * 2);
+        let words = grid.gpu_texels();
+        let (t, q) = (7, 0);
+        let word = words[((((t * nz + k) * ny + j) * nx + i) * 4) + 2 * q];
+        assert_eq!(f16::from_bits((word >> 16) as u16).to_f32(), 1.5);
+        assert_eq!(f16::from_bits(words[0] as u16).to_f32(), 1.0, "meta first");
+        // Every other value of layers 1.. is zero (of either sign).
+        let halves = |w: u32| [w as u16, (w >> 16) as u16].map(|h| f16::from_bits(h).to_f32());
+        let nonzero = words[4 * nx * ny * nz..]
+            .iter()
+            .flat_map(|&w| halves(w))
+            .filter(|&x| x != 0.0);
+        assert_eq!(nonzero.count(), 1);
     }
 }

@@ -157,7 +157,6 @@ pub struct Renderer {
     last_passes: Vec<String>,
     /// Group 3: grid and detail ([`detail_pass::inputs_layout`]).
     inputs_layout: wgpu::BindGroupLayout,
-    grid_sampler: wgpu::Sampler,
     /// Bound for objects without a grid (never sampled: `HAS_GRIDS = false`).
     no_grid: GridTexture,
     /// Bound for what an object's detail lacks.
@@ -213,7 +212,6 @@ impl Renderer {
         let (meshes, grid_specs, object_bounds) =
             upload_meshes(device, &object_layout, scene, &materials)?;
         let inputs_layout = detail_pass::inputs_layout(device);
-        let grid_sampler = grid::grid_sampler(device);
         let no_grid = GridTexture::upload(device, queue, &CpuGrid::placeholder())?;
         let dummies = Dummies::new(device);
         let details: Vec<ObjectDetail> = meshes.iter().map(|_| ObjectDetail::default()).collect();
@@ -221,7 +219,7 @@ impl Renderer {
             .iter()
             .zip(&details)
             .map(|(m, d)| {
-                let grid = no_grid.entries(&grid_sampler);
+                let grid = no_grid.entries();
                 detail_pass::inputs_bind_group(device, &inputs_layout, m, grid, d, &dummies)
             })
             .collect();
@@ -258,7 +256,6 @@ impl Renderer {
             targets: None,
             last_passes: Vec::new(),
             inputs_layout,
-            grid_sampler,
             no_grid,
             dummies,
             grids: (0..grid_specs.len()).map(|_| None).collect(),
@@ -443,7 +440,7 @@ impl Renderer {
             &self.device,
             &self.inputs_layout,
             &self.meshes[m],
-            grid.entries(&self.grid_sampler),
+            grid.entries(),
             &self.details[m],
             &self.dummies,
         );

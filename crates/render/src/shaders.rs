@@ -80,13 +80,14 @@ pub(crate) const ALL: [(&str, &str); 10] = [
 ];
 
 /// Parses and validates WGSL with naga (all validation flags, default
-/// capabilities: what wgpu's defaults accept), or the diagnostic as text.
+/// capabilities plus `unpack2x16float`, which the grid lookup uses and
+/// every Vulkan, Metal and DX12 adapter has), or the diagnostic as text.
 /// The one validator of ivg's shader tests, and a check for edited shaders.
 pub fn check_wgsl(source: &str) -> Result<naga::Module, String> {
     let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
+        naga::valid::Capabilities::default() | naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32,
     )
     .validate(&module)
     .map_err(|e| e.emit_to_string(source))?;
