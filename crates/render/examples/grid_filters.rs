@@ -13,6 +13,7 @@
 
 use ivg_bake::grid::with_interpolation;
 use ivg_bake::{BakeSettings, Interpolation, bake};
+use ivg_render::timing::frame_times;
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_testdata::example::ExampleArgs;
 
@@ -94,14 +95,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ..RenderOptions::default()
             };
             let cpu_before = process_cpu_seconds();
-            let t = ivg_render::timing::frame_times(
-                &mut renderer,
-                &camera,
-                &options,
-                (size, size),
-                2,
-                frames,
-            )?;
+            let t = frame_times(&mut renderer, &camera, &options, (size, size), 2, frames)?;
             medians[k].push(t.median());
             if let (Some(a), Some(b)) = (cpu_before, process_cpu_seconds()) {
                 cpu[k].push((b - a) * 1e3 / f64::from(frames + 2));
