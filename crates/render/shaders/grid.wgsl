@@ -13,6 +13,9 @@
 // Which reconstruction basis the grid's texels hold (the BASIS_* codes of
 // basis.wgsl): one per pipeline variant, so only that basis runs.
 override GRID_BASIS: u32 = 0u;
+// Whether the grid is one vertex deep (2D): the upper four corners of its
+// cell are the lower four with weight 0, so lookups leave them out.
+override GRID_PLANAR: bool = false;
 
 // GpuGrid v2 (crates/render/src/grid.rs).
 struct Grid {
@@ -50,6 +53,9 @@ var<private> grid_lo: vec3<u32>;
 var<private> grid_hi: vec3<u32>;
 var<private> grid_w_lo: vec4<f32>;
 var<private> grid_w_hi: vec4<f32>;
+// Layer 0 (the meta slab and slab 0) of each corner, read once in
+// grid_begin: the side test and the coefficients both need it.
+var<private> grid_first: array<mat2x4<f32>, 8>;
 
 // Texture layer t of vertex v: slabs 2t − 1 and 2t as the two columns
 // (slab −1 is the meta slab), eight f16 values unpacked.
@@ -73,11 +79,11 @@ fn grid_step(axis: vec3<f32>) -> vec3<f32> {
     return select(vec3<f32>(0.0), axis / max(l2, 1e-30), l2 > 0.0);
 }
 
-// (valid, valid · side) of vertex v for the shading point p with normal n:
+// (valid, valid · side) of vertex v, whose meta slab is info, for the
+// shading point p with normal n:
 // side ramps from 0 to 1 as the vertex's baked position (vertex plus its
 // virtual offset) comes within eps of p's side of the tangent plane.
-fn grid_accept(v: vec3<u32>, p: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
-    let info = grid_layer(v, 0u)[0];
+fn grid_accept(v: vec3<u32>, info: vec4<f32>, p: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     let su = grid_step(grid.axis_u.xyz);
     let sv = grid_step(grid.axis_v.xyz);
     let sn = grid_step(grid.axis_n.xyz);
@@ -103,6 +109,16 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
     let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
     grid_w_lo = xy * g.z;
     grid_w_hi = xy * f.z;
+    grid_first[0] = grid_layer(grid_corner(0u, 0u, 0u), 0u);
+    grid_first[1] = grid_layer(grid_corner(1u, 0u, 0u), 0u);
+    grid_first[2] = grid_layer(grid_corner(0u, 1u, 0u), 0u);
+    grid_first[3] = grid_layer(grid_corner(1u, 1u, 0u), 0u);
+    if !GRID_PLANAR {
+        grid_first[4] = grid_layer(grid_corner(0u, 0u, 1u), 0u);
+        grid_first[5] = grid_layer(grid_corner(1u, 0u, 1u), 0u);
+        grid_first[6] = grid_layer(grid_corner(0u, 1u, 1u), 0u);
+        grid_first[7] = grid_layer(grid_corner(1u, 1u, 1u), 0u);
+    }
     if aware {
         grid_weigh(p, n);
     }
@@ -112,18 +128,25 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
 fn grid_weigh(p: vec3<f32>, n: vec3<f32>) {
     let tri_lo = grid_w_lo;
     let tri_hi = grid_w_hi;
-    let a0 = grid_accept(grid_corner(0u, 0u, 0u), p, n);
-    let a1 = grid_accept(grid_corner(1u, 0u, 0u), p, n);
-    let a2 = grid_accept(grid_corner(0u, 1u, 0u), p, n);
-    let a3 = grid_accept(grid_corner(1u, 1u, 0u), p, n);
-    let a4 = grid_accept(grid_corner(0u, 0u, 1u), p, n);
-    let a5 = grid_accept(grid_corner(1u, 0u, 1u), p, n);
-    let a6 = grid_accept(grid_corner(0u, 1u, 1u), p, n);
-    let a7 = grid_accept(grid_corner(1u, 1u, 1u), p, n);
+    let a0 = grid_accept(grid_corner(0u, 0u, 0u), grid_first[0][0], p, n);
+    let a1 = grid_accept(grid_corner(1u, 0u, 0u), grid_first[1][0], p, n);
+    let a2 = grid_accept(grid_corner(0u, 1u, 0u), grid_first[2][0], p, n);
+    let a3 = grid_accept(grid_corner(1u, 1u, 0u), grid_first[3][0], p, n);
+    // (valid, valid · side) of the upper corners, x: valid, y: side-weighted.
+    var ok_hi = vec4<f32>(0.0);
+    var side_hi = vec4<f32>(0.0);
+    if !GRID_PLANAR {
+        let a4 = grid_accept(grid_corner(0u, 0u, 1u), grid_first[4][0], p, n);
+        let a5 = grid_accept(grid_corner(1u, 0u, 1u), grid_first[5][0], p, n);
+        let a6 = grid_accept(grid_corner(0u, 1u, 1u), grid_first[6][0], p, n);
+        let a7 = grid_accept(grid_corner(1u, 1u, 1u), grid_first[7][0], p, n);
+        ok_hi = vec4<f32>(a4.x, a5.x, a6.x, a7.x);
+        side_hi = vec4<f32>(a4.y, a5.y, a6.y, a7.y);
+    }
     let valid_lo = tri_lo * vec4<f32>(a0.x, a1.x, a2.x, a3.x);
-    let valid_hi = tri_hi * vec4<f32>(a4.x, a5.x, a6.x, a7.x);
+    let valid_hi = tri_hi * ok_hi;
     let aware_lo = tri_lo * vec4<f32>(a0.y, a1.y, a2.y, a3.y);
-    let aware_hi = tri_hi * vec4<f32>(a4.y, a5.y, a6.y, a7.y);
+    let aware_hi = tri_hi * side_hi;
     let sum_aware = grid_sum(aware_lo, aware_hi);
     let sum_valid = grid_sum(valid_lo, valid_hi);
     if sum_aware > 1e-4 {
@@ -140,17 +163,35 @@ fn grid_sum(lo: vec4<f32>, hi: vec4<f32>) -> f32 {
     return lo.x + lo.y + lo.z + lo.w + hi.x + hi.y + hi.z + hi.w;
 }
 
-// Layer t of the lookup grid_begin started: the corners' layers weighted,
-// corner 0 first. Column 0 of layer 0 is the (weighted, unused) meta slab.
+// Layer 0 of the lookup grid_begin started (from grid_first), weighted as
+// grid_layer_at weighs the others. Column 0 is the (unused) meta slab.
+fn grid_first_layer() -> mat2x4<f32> {
+    var out = grid_w_lo.x * grid_first[0];
+    out += grid_w_lo.y * grid_first[1];
+    out += grid_w_lo.z * grid_first[2];
+    out += grid_w_lo.w * grid_first[3];
+    if !GRID_PLANAR {
+        out += grid_w_hi.x * grid_first[4];
+        out += grid_w_hi.y * grid_first[5];
+        out += grid_w_hi.z * grid_first[6];
+        out += grid_w_hi.w * grid_first[7];
+    }
+    return out;
+}
+
+// Layer t ≥ 1 of the lookup grid_begin started: the corners' layers
+// weighted, corner 0 first.
 fn grid_layer_at(t: u32) -> mat2x4<f32> {
     var out = grid_w_lo.x * grid_layer(grid_corner(0u, 0u, 0u), t);
     out += grid_w_lo.y * grid_layer(grid_corner(1u, 0u, 0u), t);
     out += grid_w_lo.z * grid_layer(grid_corner(0u, 1u, 0u), t);
     out += grid_w_lo.w * grid_layer(grid_corner(1u, 1u, 0u), t);
-    out += grid_w_hi.x * grid_layer(grid_corner(0u, 0u, 1u), t);
-    out += grid_w_hi.y * grid_layer(grid_corner(1u, 0u, 1u), t);
-    out += grid_w_hi.z * grid_layer(grid_corner(0u, 1u, 1u), t);
-    out += grid_w_hi.w * grid_layer(grid_corner(1u, 1u, 1u), t);
+    if !GRID_PLANAR {
+        out += grid_w_hi.x * grid_layer(grid_corner(0u, 0u, 1u), t);
+        out += grid_w_hi.y * grid_layer(grid_corner(1u, 0u, 1u), t);
+        out += grid_w_hi.z * grid_layer(grid_corner(0u, 1u, 1u), t);
+        out += grid_w_hi.w * grid_layer(grid_corner(1u, 1u, 1u), t);
+    }
     return out;
 }
 
@@ -181,7 +222,7 @@ fn grid_hemisphere(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, o: u32, n: vec3<f32
 // Slab s is column (s + 1) % 2 of layer (s + 1) / 2; direction d's slabs
 // start at ⌊9d/4⌋: 0 or 2 (x), 4 or 6 (y), 9 or 11 (z), picked by the sign.
 fn grid_irradiance_paper(n: vec3<f32>) -> vec3<f32> {
-    let l0 = grid_layer_at(0u);
+    let l0 = grid_first_layer();
     let l1 = grid_layer_at(1u);
     let l2 = grid_layer_at(2u);
     let l3 = grid_layer_at(3u);
@@ -214,7 +255,7 @@ fn grid_irradiance_paper(n: vec3<f32>) -> vec3<f32> {
 // when the shader is compiled); the rest stay zero.
 fn grid_coefficients(layers: u32) -> array<vec4<f32>, 7> {
     var c: array<vec4<f32>, 7>;
-    c[0] = grid_layer_at(0u)[1];
+    c[0] = grid_first_layer()[1];
     let l1 = grid_layer_at(1u);
     c[1] = l1[0];
     c[2] = l1[1];

@@ -121,6 +121,9 @@ pub(crate) struct VariantKey {
     pub grid: bool,
     /// `GRID_BASIS`: the basis of its grid (`paper` when it has none).
     pub basis: Basis,
+    /// `GRID_PLANAR`: its grid is one vertex deep (2D grids), so a lookup
+    /// reads four corners, not eight.
+    pub planar: bool,
     /// `HAS_APO` / `HAS_ATLAS` (entry point `vs_atlas`); never with `normal_map`.
     pub detail: DetailMode,
     /// `HAS_VERTEX_COLORS`: the mesh has vertex colours (they multiply the albedo).
@@ -137,7 +140,11 @@ impl VariantKey {
         if self.normal_map {
             parts.push("normal map");
         }
-        let grid = format!("grid {}", self.basis);
+        let grid = format!(
+            "grid {}{}",
+            self.basis,
+            if self.planar { " 2D" } else { "" }
+        );
         if self.grid {
             parts.push(&grid);
         }
@@ -356,12 +363,13 @@ fn create_pipeline(
 }
 
 /// The override constants of `direct.wgsl` that select variant `key`.
-fn override_constants(key: VariantKey) -> [(&'static str, f64); 7] {
+fn override_constants(key: VariantKey) -> [(&'static str, f64); 8] {
     [
         ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
         ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
         ("HAS_GRIDS", f64::from(u8::from(key.grid))),
         ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
+        ("GRID_PLANAR", f64::from(u8::from(key.planar))),
         (
             "HAS_APO",
             f64::from(u8::from(key.detail == DetailMode::Apo)),

@@ -310,6 +310,12 @@ impl CpuGrid {
         self.params.resolution[3] as u32
     }
 
+    /// Whether the grid is one vertex deep (2D grids): its lookups weigh
+    /// the upper four corners by zero, so the shader leaves them out.
+    pub(crate) fn planar(&self) -> bool {
+        self.resolution[2] == 1
+    }
+
     /// Texture layers per vertex on the GPU: the meta slab and the
     /// coefficient slabs, two slabs a texel (`⌈(S + 1)/2⌉`).
     pub(crate) fn gpu_layers(&self) -> u32 {
@@ -575,6 +581,8 @@ pub(crate) struct GridTexture {
     pub object: String,
     /// The basis its texels hold (the pipeline variant's `GRID_BASIS`).
     pub basis: Basis,
+    /// One vertex deep (the pipeline variant's `GRID_PLANAR`).
+    pub planar: bool,
     /// The texels.
     pub view: wgpu::TextureView,
     /// The [`GpuGrid`] uniform.
@@ -626,6 +634,7 @@ impl GridTexture {
         Ok(GridTexture {
             object: grid.object.clone(),
             basis: grid.basis,
+            planar: grid.planar(),
             view: texture.create_view(&Default::default()),
             bytes: grid.bytes() + uniform.size(),
             uniform,
@@ -687,7 +696,10 @@ pub fn reconstruct_gpu(
             module: &module,
             entry_point: Some("cs_grid_reconstruct"),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &[("GRID_BASIS", f64::from(basis_code(grid.basis)))],
+                constants: &[
+                    ("GRID_BASIS", f64::from(basis_code(grid.basis))),
+                    ("GRID_PLANAR", f64::from(u8::from(grid.planar()))),
+                ],
                 ..Default::default()
             },
             cache: None,

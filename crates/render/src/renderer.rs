@@ -714,6 +714,7 @@ impl Renderer {
                     double_sided: m.double_sided,
                     grid: grid.is_some(),
                     basis: grid.map_or(Basis::Paper, |g| g.basis),
+                    planar: grid.is_some_and(|g| g.planar),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
                 };

@@ -173,6 +173,7 @@ mod tests {
             names,
             [
                 "GRID_BASIS",
+                "GRID_PLANAR",
                 "HAS_SHADOWS",
                 "HAS_NORMAL_MAP",
                 "HAS_GRIDS",
