@@ -19,7 +19,7 @@ mod support;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
 use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
-use ivg_bake::{BakeSettings, BakedGrid, Basis, Filter, Interpolation, Precision, bake};
+use ivg_bake::{BakeSettings, BakedGrid, Basis, GridFilter, Interpolation, Precision, bake};
 use ivg_testdata::example::ExampleArgs;
 
 fn show(e: &RelativeError) -> String {
@@ -35,7 +35,7 @@ fn show(e: &RelativeError) -> String {
 /// Geometry-aware weights with the side test switched off (a ramp far
 /// wider than any scene): validity alone.
 const VALIDITY_ONLY: Interpolation = Interpolation {
-    filter: Filter::GeometryAware,
+    filter: GridFilter::GeometryAware,
     normal_offset: 0.0,
     side_tolerance: 1e6,
 };
@@ -153,7 +153,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for normal_offset in [0.0, 0.1, 0.25, 0.5] {
         for side_tolerance in [0.05, 0.1, 0.25, 0.5] {
             let i = Interpolation {
-                filter: Filter::GeometryAware,
+                filter: GridFilter::GeometryAware,
                 normal_offset,
                 side_tolerance,
             };

@@ -130,6 +130,12 @@ impl BakeSettings {
         if let Some(e) = config.environment {
             s.environment = e;
         }
+        if let Some(filter) = config.grid_filter {
+            s.interpolation = Interpolation::of(filter);
+        }
+        if let Some(on) = config.relocation {
+            s.relocation.enabled = on;
+        }
         s
     }
 

@@ -61,7 +61,7 @@ use glam::{DVec3, Vec3};
 
 use crate::error::{BakeError, Result};
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, VertexState, irradiance_index};
-use crate::interpolation::{Corner, Filter, Interpolation, cell_corners, corner_weights};
+use crate::interpolation::{Corner, GridFilter, Interpolation, cell_corners, corner_weights};
 
 /// SH coefficients per colour (bands 0, 1, 2).
 pub(crate) const SH_COEFFICIENTS: usize = 9;
@@ -536,14 +536,14 @@ impl BakedGrid {
 
     /// The eight `(vertex index, weight)` pairs of the lookup at `point` with
     /// unit `normal` ([`crate::interpolation`]; trilinear weights for
-    /// [`Filter::Trilinear`]).
+    /// [`GridFilter::Trilinear`]).
     pub fn corner_weights(
         &self,
         point: Vec3,
         normal: Vec3,
         interpolation: &Interpolation,
     ) -> [(usize, f32); 8] {
-        let aware = interpolation.filter == Filter::GeometryAware;
+        let aware = interpolation.filter == GridFilter::GeometryAware;
         let cell = self.layout.min_cell();
         let lookup = if aware {
             point + normal * (interpolation.normal_offset * cell)

@@ -317,6 +317,20 @@ pub enum Effect {
     AtlasDetail,
 }
 
+/// Why the grid lookup pass is there and how it reads the grids, as the
+/// scene's bake section asks (the settings' defaults where it is silent).
+fn grid_lookup_reason(scene: &Scene) -> String {
+    let filter = scene.bake.grid_filter.unwrap_or_default();
+    let relocation = scene
+        .bake
+        .relocation
+        .unwrap_or(crate::relocation::Relocation::DEFAULT.enabled);
+    format!(
+        "objects with grids; {filter} lookup, relocation {}",
+        if relocation { "on" } else { "off" }
+    )
+}
+
 /// One line of the plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanEntry {
@@ -576,7 +590,7 @@ fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
         (
             Effect::GridLookup,
             "grid lookup",
-            has(any_grid, "objects with grids", "no grid"),
+            has(any_grid, &grid_lookup_reason(scene), "no grid"),
         ),
         (
             Effect::NormalMaps,

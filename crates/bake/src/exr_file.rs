@@ -77,7 +77,7 @@ use crate::grid::{
     BakedGrid, DIRECTION_NAMES, FLOATS_PER_VERTEX, GridKind, GridLayout, VertexState,
     irradiance_index,
 };
-use crate::interpolation::{Filter, Interpolation};
+use crate::interpolation::{GridFilter, Interpolation};
 
 /// The grid file format version this crate writes and reads.
 pub const FORMAT_VERSION: i32 = 2;
@@ -866,7 +866,7 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
         None => {}
         Some(AttributeValue::Text(t)) => {
             out.filter = untext(t)
-                .parse::<Filter>()
+                .parse::<GridFilter>()
                 .map_err(|e| file_err(path, format!("attribute `ivgFilter`: {e}")))?;
         }
         Some(_) => return Err(attrs.wrong("ivgFilter", "text")),

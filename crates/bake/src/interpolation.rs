@@ -4,7 +4,7 @@
 //! Plain trilinear interpolation (bilinear on a 2D grid) mixes every vertex
 //! of the cell around a point, including vertices on the far side of a thin
 //! wall and vertices inside objects (invalid, filled from neighbours): light
-//! leaks through walls, box faces darken. [`Filter::GeometryAware`] weights
+//! leaks through walls, box faces darken. [`GridFilter::GeometryAware`] weights
 //! each of the 8 (3D) or 4 (2D) cell corners `c` of a shading point `p` with
 //! unit normal `n` by
 //!
@@ -26,7 +26,7 @@
 //! than a hard `> −ε` test) keeps the lighting continuous where a vertex
 //! crosses a curved surface's tangent plane.
 //!
-//! [`Filter::Trilinear`] is the paper's plain lookup, kept for comparison and
+//! [`GridFilter::Trilinear`] is the paper's plain lookup, kept for comparison and
 //! for reproducing the paper's tables.
 //!
 //! The same weights are computed by the renderer (`shaders/grid.wgsl`,
@@ -39,60 +39,15 @@
 //! validity and a similar normal test; DDGI's Chebyshev visibility needs
 //! per-vertex depth moments, which the measurements have not asked for).
 
-use std::fmt;
-use std::str::FromStr;
-
 use glam::Vec3;
-
-/// Which interpolation a grid lookup uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Filter {
-    /// Plain trilinear (bilinear for 2D): every corner, trilinear weights.
-    Trilinear,
-    /// Weighted by validity and side (module doc).
-    #[default]
-    GeometryAware,
-}
-
-impl Filter {
-    /// Its name in grid files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Filter::Trilinear => "trilinear",
-            Filter::GeometryAware => "geometry-aware",
-        }
-    }
-}
-
-impl fmt::Display for Filter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A filter name that is neither `trilinear` nor `geometry-aware`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown grid filter `{0}`: expected trilinear or geometry-aware")]
-pub struct UnknownFilter(pub String);
-
-impl FromStr for Filter {
-    type Err = UnknownFilter;
-
-    fn from_str(s: &str) -> Result<Filter, UnknownFilter> {
-        match s {
-            "trilinear" => Ok(Filter::Trilinear),
-            "geometry-aware" => Ok(Filter::GeometryAware),
-            other => Err(UnknownFilter(other.to_string())),
-        }
-    }
-}
+pub use ivg_scene::{GridFilter, UnknownGridFilter};
 
 /// How a grid is interpolated at render time (written in the grid file's
 /// header by the bake that made it; see the module doc for the formulas).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interpolation {
     /// Plain or geometry-aware.
-    pub filter: Filter,
+    pub filter: GridFilter,
     /// Normal offset `h` of the lookup point, in units of the grid's
     /// smallest cell edge (≥ 0).
     pub normal_offset: f32,
@@ -116,17 +71,26 @@ impl Interpolation {
     /// 11.4–11.5% and 15.3–15.4%). Command: `cargo run -p ivg-bake --example
     /// leaks -- SCENE 512 2048 256` (crates/bake/examples/leaks.rs).
     pub const DEFAULT: Interpolation = Interpolation {
-        filter: Filter::GeometryAware,
+        filter: GridFilter::GeometryAware,
         normal_offset: 0.0,
         side_tolerance: 0.25,
     };
 
     /// The paper's plain trilinear lookup.
     pub const TRILINEAR: Interpolation = Interpolation {
-        filter: Filter::Trilinear,
+        filter: GridFilter::Trilinear,
         normal_offset: 0.0,
         side_tolerance: 0.1,
     };
+
+    /// The measured settings of `filter`: [`Interpolation::DEFAULT`] or
+    /// [`Interpolation::TRILINEAR`] (what a scene file's `grid_filter` picks).
+    pub const fn of(filter: GridFilter) -> Interpolation {
+        match filter {
+            GridFilter::Trilinear => Interpolation::TRILINEAR,
+            GridFilter::GeometryAware => Interpolation::DEFAULT,
+        }
+    }
 
     /// Checks ranges, naming the setting.
     pub fn validate(&self) -> Result<(), String> {
@@ -148,8 +112,8 @@ impl Interpolation {
     /// One line for reports: `geometry-aware (normal offset 0 cell, side tolerance 0.25 cell)`.
     pub fn describe(&self) -> String {
         match self.filter {
-            Filter::Trilinear => "trilinear".to_string(),
-            Filter::GeometryAware => format!(
+            GridFilter::Trilinear => "trilinear".to_string(),
+            GridFilter::GeometryAware => format!(
                 "geometry-aware (normal offset {} cell, side tolerance {} cell)",
                 self.normal_offset, self.side_tolerance
             ),
@@ -302,12 +266,13 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_settings_are_checked() {
-        for f in [Filter::Trilinear, Filter::GeometryAware] {
-            assert_eq!(f.name().parse::<Filter>().unwrap(), f);
+        for f in [GridFilter::Trilinear, GridFilter::GeometryAware] {
+            assert_eq!(f.name().parse::<GridFilter>().unwrap(), f);
+            assert_eq!(Interpolation::of(f).filter, f);
         }
         assert!(
             "nearest"
-                .parse::<Filter>()
+                .parse::<GridFilter>()
                 .unwrap_err()
                 .to_string()
                 .contains("trilinear")

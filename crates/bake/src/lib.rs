@@ -82,5 +82,5 @@ pub use exr_file::{
 };
 pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
 pub use grid_folder::{grid_file, read_grid_folder, write_grid_folder};
-pub use interpolation::{Filter, Interpolation};
+pub use interpolation::{GridFilter, Interpolation};
 pub use reference::{Reference, reference_image, render_reference};

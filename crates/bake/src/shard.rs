@@ -63,7 +63,7 @@ use crate::basis::SH_FLOATS;
 use crate::error::{BakeError, Result};
 use crate::exr_file::Precision;
 use crate::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
-use crate::interpolation::{Filter, Interpolation};
+use crate::interpolation::{GridFilter, Interpolation};
 use crate::path::TraceStats;
 use crate::relocation::Relocation;
 
@@ -550,7 +550,7 @@ fn write_settings(out: &mut Vec<u8>, s: &BakeSettings) {
     put_f32s(out, &[s.backface_threshold, s.planar_offset_fraction]);
     put_u64(out, s.max_grid_vertices);
     let i = &s.interpolation;
-    put_u32(out, u32::from(i.filter == Filter::GeometryAware));
+    put_u32(out, u32::from(i.filter == GridFilter::GeometryAware));
     put_f32s(out, &[i.normal_offset, i.side_tolerance]);
     let m = &s.relocation;
     put_u32(out, u32::from(m.enabled));
@@ -569,9 +569,9 @@ fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String
         max_grid_vertices: r.u64()?,
         interpolation: Interpolation {
             filter: if r.u32()? == 1 {
-                Filter::GeometryAware
+                GridFilter::GeometryAware
             } else {
-                Filter::Trilinear
+                GridFilter::Trilinear
             },
             normal_offset: r.f32()?,
             side_tolerance: r.f32()?,

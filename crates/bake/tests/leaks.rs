@@ -9,11 +9,12 @@ mod common;
 use common::*;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
+use ivg_bake::effects::Effect;
 use ivg_bake::{
     BakeSettings, BakedGrid, Baker, Basis, GridKind, GridLayout, Interpolation, Precision,
     VertexState, assemble_grids, bake, bake_vertices,
 };
-use ivg_scene::{GridSpec, Mesh, Scene};
+use ivg_scene::{BakeConfig, GridFilter, GridSpec, Mesh, Scene};
 
 /// A rectangle at height `y` over `[x0, x1] × [z0, z1]`, facing down.
 fn ceiling_quad(y: f32, x0: f32, x1: f32, z0: f32, z1: f32) -> Mesh {
@@ -256,4 +257,33 @@ fn an_all_invalid_neighbourhood_reads_the_stored_values_as_documented() {
         (aware - plain).abs().max_element() < 1e-5,
         "{aware} vs {plain}"
     );
+}
+
+#[test]
+fn the_scene_file_switches_pick_the_lookup_and_relocation_the_bake_records() {
+    let default = BakeSettings::from_config(&BakeConfig::default());
+    assert_eq!(default.interpolation, Interpolation::DEFAULT);
+    assert!(default.relocation.enabled);
+    let mut scene = box_on_floor();
+    scene.bake.grid_filter = Some(GridFilter::Trilinear);
+    scene.bake.relocation = Some(false);
+    let settings = BakeSettings {
+        samples_per_vertex: 16,
+        ..BakeSettings::from_config(&scene.bake)
+    };
+    assert_eq!(settings.interpolation, Interpolation::TRILINEAR);
+    assert!(!settings.relocation.enabled);
+    let plain = bake(&scene, &settings).unwrap();
+    assert_eq!(plain.grids[0].interpolation, Interpolation::TRILINEAR);
+    assert_eq!(plain.report.grids[0].relocated, 0, "{}", plain.report);
+    let lookup = plain.report.plan.entry(Effect::GridLookup).unwrap();
+    assert!(
+        lookup.why.contains("trilinear lookup, relocation off"),
+        "{}",
+        lookup.why
+    );
+    // The same scene with the defaults relocates vertices (the test above).
+    scene.bake.relocation = None;
+    let moved = bake(&scene, &BakeSettings::from_config(&scene.bake)).unwrap();
+    assert!(moved.report.grids[0].relocated > 0, "{}", moved.report);
 }

@@ -68,6 +68,15 @@ pub struct BakeArgs {
     /// whose measured share is below E.
     #[arg(long, value_name = "E")]
     pub target_error: Option<f64>,
+    /// How the renderer reads the grids between vertices, written in each
+    /// grid file: geometry-aware (the default) or trilinear (the paper's
+    /// plain lookup); overrides the scene file's `[bake] grid_filter`.
+    #[arg(long, value_name = "FILTER")]
+    pub grid_filter: Option<ivg_scene::GridFilter>,
+    /// Whether vertices inside or against geometry are baked from a nearby
+    /// free position; overrides the scene file's `[bake] relocation`.
+    #[arg(long, value_parser = ["on", "off"])]
+    pub relocation: Option<String>,
 }
 
 pub fn run(args: BakeArgs) -> Result<()> {
@@ -240,6 +249,12 @@ fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
         } else {
             BakePreset::Preview
         };
+    }
+    if let Some(f) = args.grid_filter {
+        scene.bake.grid_filter = Some(f);
+    }
+    if let Some(r) = &args.relocation {
+        scene.bake.relocation = Some(r == "on");
     }
     let (scene, simplified) = ivg_scene::simplify::simplify_scene(&scene);
     for s in &simplified {

@@ -93,7 +93,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
 use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::interpolation::{Corner, Filter, cell_corners, corner_weights};
+use ivg_bake::interpolation::{Corner, GridFilter, cell_corners, corner_weights};
 use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
@@ -211,7 +211,7 @@ fn grid_uniform(grid: &BakedGrid, basis: Basis) -> Result<GpuGrid> {
     let i = &grid.interpolation;
     i.validate()
         .map_err(|m| bad(format!("interpolation: {m}")))?;
-    let aware = i.filter == Filter::GeometryAware;
+    let aware = i.filter == GridFilter::GeometryAware;
     let cell = l.min_cell();
     let mut axis_u = axis(0, nx);
     let mut axis_v = axis(1, ny);

@@ -11,7 +11,7 @@ use glam::Vec3;
 use ivg_bake::basis::SH_FLOATS;
 use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
 use ivg_bake::{
-    BakeSettings, BakedGrid, Basis, Filter, GridKind, GridLayout, Interpolation, VertexState,
+    BakeSettings, BakedGrid, Basis, GridFilter, GridKind, GridLayout, Interpolation, VertexState,
 };
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
@@ -122,7 +122,7 @@ fn shader_reconstruction_matches_the_cpu_twin() {
         .flat_map(|lb| [Interpolation::TRILINEAR, Interpolation::DEFAULT].map(|i| (lb.clone(), i)))
     {
         let mut baked = random_grid(layout.clone(), &mut rand);
-        if interpolation.filter == Filter::GeometryAware {
+        if interpolation.filter == GridFilter::GeometryAware {
             // A fifth of the vertices invalid, every vertex moved up to a
             // tenth of a cell: the weights see validity and offsets.
             let cell = layout.min_cell();

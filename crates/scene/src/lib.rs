@@ -40,8 +40,8 @@ pub use load::{FileFormat, load_asset};
 pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, TextureId};
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
-    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, Object, PlaneFacing, Scene,
-    SimplifyTarget, file_safe_name,
+    Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSpec, Object, PlaneFacing, Scene,
+    SimplifyTarget, UnknownGridFilter, file_safe_name,
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other

@@ -201,6 +201,52 @@ pub enum BakePreset {
     Production,
 }
 
+/// How the renderer interpolates a grid between its vertices (the formulas
+/// are the bake crate's, `ivg_bake::interpolation`; the name lives here so
+/// that scene files can choose it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GridFilter {
+    /// Plain trilinear (bilinear for 2D): every corner, trilinear weights.
+    Trilinear,
+    /// Weighted by validity and side.
+    #[default]
+    GeometryAware,
+}
+
+impl GridFilter {
+    /// Its name in scene files, grid files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            GridFilter::Trilinear => "trilinear",
+            GridFilter::GeometryAware => "geometry-aware",
+        }
+    }
+}
+
+impl std::fmt::Display for GridFilter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A filter name that is neither `trilinear` nor `geometry-aware`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown grid filter `{0}`: expected trilinear or geometry-aware")]
+pub struct UnknownGridFilter(pub String);
+
+impl std::str::FromStr for GridFilter {
+    type Err = UnknownGridFilter;
+
+    fn from_str(s: &str) -> Result<GridFilter, UnknownGridFilter> {
+        match s {
+            "trilinear" => Ok(GridFilter::Trilinear),
+            "geometry-aware" => Ok(GridFilter::GeometryAware),
+            other => Err(UnknownGridFilter(other.to_string())),
+        }
+    }
+}
+
 /// A scene's bake settings; fields left `None` take the preset's value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BakeConfig {
@@ -221,6 +267,11 @@ pub struct BakeConfig {
     /// environment (importance-sampled by the bake). Shared: scenes are
     /// cloned (simplified copies) and maps are large.
     pub environment_map: Option<std::sync::Arc<crate::EnvironmentMap>>,
+    /// How the renderer interpolates the grids (`None`: the bake's default).
+    pub grid_filter: Option<GridFilter>,
+    /// Whether vertices inside or too close to geometry are baked from a
+    /// nearby free position (`None`: the bake's default, on).
+    pub relocation: Option<bool>,
 }
 
 /// One thing in the scene.

@@ -8,7 +8,8 @@
 //! name = "Lucy room"
 //! missing_file_hint = "…"  # added to every "file does not exist" error
 //! [camera]   # position, target, up, fov_deg, near, far
-//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error
+//! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error,
+//!            # environment_map, grid_filter = "geometry-aware" | "trilinear", relocation = true | false
 //! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
 //!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
@@ -44,7 +45,7 @@ use crate::load::texture::read_image;
 use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
 use crate::mesh::Mesh;
 use crate::scene::{
-    Asset, BakeConfig, BakePreset, DetailSpec, GridSpec, Object, PlaneFacing, Scene,
+    Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSpec, Object, PlaneFacing, Scene,
     SimplifyTarget, file_stem,
 };
 use crate::shapes::{StatueParams, quad, statue};
@@ -84,6 +85,8 @@ struct BakeToml {
     environment: Option<[f32; 3]>,
     target_error: Option<f32>,
     environment_map: Option<Spanned<EnvironmentMapToml>>,
+    grid_filter: Option<GridFilter>,
+    relocation: Option<bool>,
 }
 
 /// `environment_map = "sky.exr"` or `{ file = "sky.hdr", rotation = 90.0,
@@ -292,6 +295,8 @@ impl Ctx<'_> {
             environment: b.environment.map(Vec3::from),
             target_error: b.target_error,
             environment_map: None,
+            grid_filter: b.grid_filter,
+            relocation: b.relocation,
         };
         if b.target_error
             .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use ivg_scene::{GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file};
+use ivg_scene::{GridFilter, GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file};
 
 fn example_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/example.toml")
@@ -47,6 +47,32 @@ fn annotated_example_loads_as_documented() {
     );
     assert_eq!(scene.cameras.len(), 1);
     assert_eq!(scene.bake.samples_per_vertex, Some(2048));
+    assert_eq!(scene.bake.grid_filter, Some(GridFilter::GeometryAware));
+    assert_eq!(scene.bake.relocation, Some(true));
+}
+
+#[test]
+fn grid_lookup_switches_are_read_and_checked() {
+    let scene = scene_file::parse(
+        Path::new("/rooms/plain.toml"),
+        "[bake]\ngrid_filter = \"trilinear\"\nrelocation = false\n",
+    )
+    .unwrap();
+    assert_eq!(scene.bake.grid_filter, Some(GridFilter::Trilinear));
+    assert_eq!(scene.bake.relocation, Some(false));
+    let silent = scene_file::parse(Path::new("/rooms/silent.toml"), "[bake]\n").unwrap();
+    assert_eq!(
+        (silent.bake.grid_filter, silent.bake.relocation),
+        (None, None)
+    );
+    let e = parse_err("[bake]\ngrid_filter = \"nearest\"\n");
+    assert!(e.contains("line 2") && e.contains("nearest"), "{e}");
+    assert!(
+        e.contains("geometry-aware") && e.contains("trilinear"),
+        "{e}"
+    );
+    let e = parse_err("[bake]\nrelocation = \"yes\"\n");
+    assert!(e.contains("line 2") && e.contains("boolean"), "{e}");
 }
 
 fn parse_err(text: &str) -> String {
