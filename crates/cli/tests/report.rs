@@ -95,6 +95,8 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "### Figure 4: indirect light baked on simplified vs full geometry",
         "### Renders against the path-traced reference",
         "### Indirect light at probe points, per reconstruction basis",
+        "### Grid lookup: plain trilinear against geometry-aware",
+        "Geometry-aware against plain: probe error ",
         "| relative difference at 4096 probes, noise removed |",
         "| paper | 108 |",
         "| sh-l2 | 54 |",
@@ -105,12 +107,13 @@ fn reduced_pipeline_writes_every_section_and_image() {
     }
     // The dragon's decimation as the loader counts it, simplified.
     assert!(md.contains("| ↳ `dragon` | 11,102 → "), "{md}");
-    const MODES: [&str; 5] = [
+    const MODES: [&str; 6] = [
         "full geometry",
         "simplified",
         "simplified + APO",
         "simplified + atlas",
         "simplified, default basis",
+        "simplified, default basis, trilinear",
     ];
     for mode in MODES {
         assert!(
@@ -142,6 +145,14 @@ fn reduced_pipeline_writes_every_section_and_image() {
         .and_then(|v| v.parse::<f64>().ok())
         .expect("Figure 4's mean ΔE row");
     assert!(mean_delta_e > 0.0 && mean_delta_e < 50.0, "{mean_delta_e}");
+    // Both lookups have a measured row (a probe error with its interval).
+    for lookup in ["| trilinear | ", "| geometry-aware | "] {
+        let row = md.lines().find(|l| l.starts_with(lookup));
+        assert!(
+            row.is_some_and(|l| l.matches('%').count() >= 3),
+            "lookup row `{lookup}`: {row:?}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

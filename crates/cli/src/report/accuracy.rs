@@ -10,6 +10,8 @@
 //!   relative squared difference that simplification makes, with the Monte
 //!   Carlo noise of all four bakes removed; the same at every pixel of the
 //!   indirect-light renders.
+//! - Interpolation: the same bakes read with the paper's plain trilinear
+//!   lookup and with the default geometry-aware one, at the probes.
 //! - Renders: each mode's linear image against the reference's two halves,
 //!   per pixel.
 
@@ -19,7 +21,8 @@ use ivg_bake::accuracy::{
     ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError, grid_estimates,
 };
 use ivg_bake::basis::Basis;
-use ivg_bake::{Bake, BakeSettings, Precision, RgbImage};
+use ivg_bake::grid::with_interpolation;
+use ivg_bake::{Bake, BakeSettings, Interpolation, Precision, RgbImage};
 use ivg_scene::Scene;
 
 /// The four bakes of a report scene.
@@ -67,38 +70,78 @@ pub struct BasisRow {
 }
 
 /// Each basis the bakes hold, measured at the probes (f16 storage, as the
-/// renderer uploads it).
+/// renderer uploads it), read with the bakes' own interpolation.
 pub fn basis_rows(simplified: &Scene, bakes: &Bakes, probes: &ProbeSet) -> Result<Vec<BasisRow>> {
-    let [a, b] = &bakes.simplified;
+    let a = &bakes.simplified[0];
     let bases = a.grids.first().map_or(vec![Basis::Paper], |g| g.bases());
     bases
         .into_iter()
-        .map(|basis| {
-            let est = |bake: &Bake| {
-                grid_estimates(
-                    simplified,
-                    &bake.grids,
-                    &probes.probes,
-                    basis,
-                    Precision::F16,
-                )
-            };
-            let (ea, eb) = (est(a)?, est(b)?);
-            let r = &probes.reference;
-            let by_class = NormalClass::ALL
-                .iter()
-                .map(|&c| {
-                    let keep = |i: usize| c.contains(probes.probes[i].normal);
-                    (c, r.error_where(&ea, keep).ok())
-                })
-                .collect();
-            Ok(BasisRow {
-                basis,
-                split: r.split(&ea, &eb)?,
-                by_class,
+        .map(|basis| measure_lookup(simplified, bakes, probes, basis, None))
+        .collect()
+}
+
+/// One grid lookup's error at the probes, in the default basis.
+pub struct InterpolationRow {
+    /// The lookup.
+    pub interpolation: Interpolation,
+    /// Its error, split and per normal class.
+    pub measured: BasisRow,
+}
+
+/// The paper's plain trilinear lookup and ivg's default geometry-aware one,
+/// both on the same (default: relocated) bakes in the default basis: what
+/// the lookup alone changes.
+pub fn interpolation_rows(
+    simplified: &Scene,
+    bakes: &Bakes,
+    probes: &ProbeSet,
+) -> Result<Vec<InterpolationRow>> {
+    let basis = bakes.simplified[0]
+        .grids
+        .first()
+        .map_or(Basis::Paper, Basis::default_for);
+    [Interpolation::TRILINEAR, Interpolation::DEFAULT]
+        .into_iter()
+        .map(|interpolation| {
+            Ok(InterpolationRow {
+                interpolation,
+                measured: measure_lookup(simplified, bakes, probes, basis, Some(interpolation))?,
             })
         })
         .collect()
+}
+
+/// The simplified bakes' error at the probes in `basis`, read with
+/// `interpolation` (None: each grid's own).
+fn measure_lookup(
+    simplified: &Scene,
+    bakes: &Bakes,
+    probes: &ProbeSet,
+    basis: Basis,
+    interpolation: Option<Interpolation>,
+) -> Result<BasisRow> {
+    let est = |bake: &Bake| {
+        let grids = match interpolation {
+            Some(i) => with_interpolation(&bake.grids, i),
+            None => bake.grids.clone(),
+        };
+        grid_estimates(simplified, &grids, &probes.probes, basis, Precision::F16)
+    };
+    let [a, b] = &bakes.simplified;
+    let (ea, eb) = (est(a)?, est(b)?);
+    let r = &probes.reference;
+    let by_class = NormalClass::ALL
+        .iter()
+        .map(|&c| {
+            let keep = |i: usize| c.contains(probes.probes[i].normal);
+            (c, r.error_where(&ea, keep).ok())
+        })
+        .collect();
+    Ok(BasisRow {
+        basis,
+        split: r.split(&ea, &eb)?,
+        by_class,
+    })
 }
 
 /// Figure 4 at the probes: the noise-free relative difference between the

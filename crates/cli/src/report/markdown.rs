@@ -190,6 +190,7 @@ fn scene_section(md: &mut String, r: &SceneResults, settings: &Settings) {
     figure4_simplified_vs_full(md, r);
     renders_against_reference(md, r, settings);
     bases_section(md, r, &r.slug);
+    interpolation_section(md, r);
     bake_statistics(md, r);
 }
 
@@ -663,6 +664,68 @@ fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
         md.push('\n');
     }
     md.push('\n');
+}
+
+/// Plain trilinear against geometry-aware interpolation: error at the
+/// probes and in the image, and frame time, side by side.
+fn interpolation_section(md: &mut String, r: &SceneResults) {
+    let [plain, aware] = r.interpolations.as_slice() else {
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "### Grid lookup: plain trilinear against geometry-aware\n\n\
+         The same bakes (baked for: {}) read with the paper's plain trilinear lookup and \
+         with ivg's default, `{}`, in the `{}` basis. Probe errors as above (noise \
+         removed, 95% interval); image error and frame time from the modes `{}` and `{}` \
+         of the render table.\n",
+        r.bake.grid_lookup,
+        aware.interpolation.describe(),
+        aware.measured.basis,
+        super::TRILINEAR_MODE,
+        super::DEFAULT_BASIS_MODE,
+    );
+    md.push_str("| lookup | probe error | bias |");
+    for (c, _) in &aware.measured.by_class {
+        let _ = write!(md, " {} |", c.name());
+    }
+    md.push_str(" image error | ms/frame |\n|---|---|---|");
+    md.push_str(&"---|".repeat(aware.measured.by_class.len()));
+    md.push_str("---|---:|\n");
+    let mode = |name: &str| r.modes.iter().find(|m| m.name == name);
+    for (row, name) in [
+        (plain, super::TRILINEAR_MODE),
+        (aware, super::DEFAULT_BASIS_MODE),
+    ] {
+        let m = &row.measured;
+        let _ = write!(
+            md,
+            "| {} | {} | {} |",
+            row.interpolation.filter, m.split.total, m.split.bias
+        );
+        for (_, e) in &m.by_class {
+            let _ = write!(
+                md,
+                " {} |",
+                e.as_ref().map_or("no probe".into(), |e| e.to_string())
+            );
+        }
+        let _ = writeln!(
+            md,
+            " {} | {} |",
+            mode(name).map_or("—".into(), |m| m.relative.to_string()),
+            mode(name).map_or("—".into(), |m| format!("{:.1}", m.ms_per_frame))
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nGeometry-aware against plain: probe error {}; image error {}.\n",
+        accuracy_verdict(&aware.measured.split.total, &plain.measured.split.total),
+        match (mode(super::DEFAULT_BASIS_MODE), mode(super::TRILINEAR_MODE)) {
+            (Some(a), Some(p)) => accuracy_verdict(&a.relative, &p.relative),
+            _ => "not measured".into(),
+        }
+    );
 }
 
 /// The paper's frame time for a mode name, if it gives one.

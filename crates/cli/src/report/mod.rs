@@ -34,7 +34,8 @@ use clap::Args;
 use ivg_apo::{ApoParams, AtlasParams};
 use ivg_bake::accuracy::{Instrument, ProbeSettings, ReferenceHalves, RelativeError};
 use ivg_bake::basis::Basis;
-use ivg_bake::{BakeReport, BakeSettings, GridKind};
+use ivg_bake::grid::with_interpolation;
+use ivg_bake::{BakeReport, BakeSettings, GridKind, Interpolation};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
 };
@@ -124,6 +125,8 @@ struct SceneResults {
     probes: ProbeSummary,
     /// Each basis's error at the probes.
     bases: Vec<accuracy::BasisRow>,
+    /// Plain trilinear and geometry-aware lookups at the probes.
+    interpolations: Vec<accuracy::InterpolationRow>,
     modes: Vec<ModeRow>,
     adapter: String,
     warnings: Vec<String>,
@@ -208,6 +211,10 @@ struct ModeRow {
 /// The mode row of the simplified geometry drawn in the default basis (the
 /// paper's modes use the paper's formula).
 pub(crate) const DEFAULT_BASIS_MODE: &str = "simplified, default basis";
+
+/// The same mode read with the paper's plain trilinear lookup instead of
+/// the default geometry-aware one.
+pub(crate) const TRILINEAR_MODE: &str = "simplified, default basis, trilinear";
 
 const DEFAULT_SCENES: [&str; 2] = ["lucy-room.toml", "mediterranean-room.toml"];
 
@@ -368,6 +375,7 @@ fn run_scene(
         noise_floor_relative: reference.noise_floor_relative,
         probes: measured.probes,
         bases: measured.bases,
+        interpolations: measured.interpolations,
         modes,
         adapter: gpu.adapter_name(),
         warnings,
@@ -383,6 +391,7 @@ struct Accuracy {
     probes: ProbeSummary,
     bakes: accuracy::Bakes,
     bases: Vec<accuracy::BasisRow>,
+    interpolations: Vec<accuracy::InterpolationRow>,
     figure4_probes: RelativeError,
 }
 
@@ -402,6 +411,7 @@ fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
     let probes = Instrument::new(full, &bake_settings)?.probe_set(&probe_settings)?;
     let bakes = accuracy::Bakes::run(&loaded.simplified, full, &bake_settings)?;
     let bases = accuracy::basis_rows(&loaded.simplified, &bakes, &probes)?;
+    let interpolations = accuracy::interpolation_rows(&loaded.simplified, &bakes, &probes)?;
     let figure4_probes = accuracy::figure4_at_probes(&loaded.simplified, full, &bakes, &probes)?;
     Ok(Accuracy {
         samples_per_vertex: bake_settings.samples_per_vertex,
@@ -413,6 +423,7 @@ fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
         },
         bakes,
         bases,
+        interpolations,
         figure4_probes,
     })
 }
@@ -666,7 +677,8 @@ impl FrameContext<'_> {
     /// Step 5: the paper's Table 2 modes — the full meshes, then the
     /// simplified ones with interpolated, APO and atlas normals (the last two
     /// where some object has the structure) — and the simplified geometry in
-    /// the default basis. Same lights, grids and camera in all. Returns the
+    /// the default basis, read geometry-aware (the default) and plain
+    /// trilinear. Same lights, grids and camera in all. Returns the
     /// renderer's warnings.
     fn render_modes(
         &mut self,
@@ -692,6 +704,8 @@ impl FrameContext<'_> {
         renderer.set_grid_basis(None);
         renderer.set_grids(grids)?;
         self.measure(DEFAULT_BASIS_MODE, &mut renderer, DetailMode::Simplified)?;
+        renderer.set_grids(&with_interpolation(grids, Interpolation::TRILINEAR))?;
+        self.measure(TRILINEAR_MODE, &mut renderer, DetailMode::Simplified)?;
         Ok(renderer.report().warnings)
     }
 
