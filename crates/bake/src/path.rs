@@ -218,6 +218,61 @@ struct Shading<'h> {
     depth: u32,
 }
 
+/// Where a punctual light can be non-zero, conservatively: a cheap test
+/// that spares [`Light::incident`] (two cosines for a spot) at the shading
+/// points it would give exactly zero anyway, which for a narrow spot is most
+/// of them. It never excludes a point the light reaches, so results are
+/// unchanged: the cone is widened by `MARGIN` in cosine and the range by
+/// `MARGIN` relative, far above the f32 rounding of either formula.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LightReach {
+    /// A spot's `cos(outer cone) − MARGIN` when positive (narrower than a
+    /// hemisphere), else `None`: no cone test.
+    cos_outer: Option<f32>,
+    /// `(range · (1 + MARGIN))²` of a positional light with a range.
+    range2: Option<f32>,
+}
+
+impl LightReach {
+    const MARGIN: f32 = 1e-4;
+
+    /// The reach of `light`; no test at all unless its colour and intensity
+    /// are finite (`0 · ∞` would not be zero).
+    fn new(light: &Light) -> LightReach {
+        if !(light.is_positional() && light.color.is_finite() && light.intensity.is_finite()) {
+            return LightReach::default();
+        }
+        let cos_outer = match light.kind {
+            LightKind::Spot {
+                outer_cone_angle, ..
+            } => Some(outer_cone_angle.cos() - Self::MARGIN).filter(|&c| c > 0.0),
+            _ => None,
+        };
+        let range2 = light
+            .range
+            .filter(|&r| r > 0.0)
+            .map(|r| (r * (1.0 + Self::MARGIN)).powi(2))
+            .filter(|r2| r2.is_finite());
+        LightReach { cos_outer, range2 }
+    }
+
+    /// Whether `light` certainly gives `point` no light: outside its range
+    /// or its cone (`s < c·d` for `s` the distance along the axis, as
+    /// `s < 0 ∨ s² < c²·d²`, without a square root).
+    #[inline]
+    fn excludes(&self, light: &Light, point: Vec3) -> bool {
+        let v = point - light.position;
+        let d2 = v.length_squared();
+        if self.range2.is_some_and(|r2| d2 > r2) {
+            return true;
+        }
+        self.cos_outer.is_some_and(|c| {
+            let s = light.direction.dot(v);
+            s < 0.0 || s * s < c * c * d2
+        })
+    }
+}
+
 /// A scene prepared for path tracing.
 pub struct PathTracer<'a> {
     scene: &'a Scene,
@@ -228,6 +283,8 @@ pub struct PathTracer<'a> {
     skipped: Skipped,
     /// The scene's environment map, importance-sampled (None without one).
     environment: Option<EnvironmentSampler>,
+    /// Where each punctual light of `Scene::lights` can reach (same order).
+    reach: Vec<LightReach>,
 }
 
 /// Light sources a path tracer leaves out.
@@ -262,6 +319,7 @@ impl<'a> PathTracer<'a> {
                 .environment_map
                 .clone()
                 .and_then(EnvironmentSampler::new),
+            reach: scene.lights.iter().map(LightReach::new).collect(),
         })
     }
 
@@ -520,12 +578,12 @@ impl<'a> PathTracer<'a> {
             brdf,
             depth,
         } = *at;
-        for (li, light) in self.scene.lights.iter().enumerate() {
+        for (li, (light, reach)) in self.scene.lights.iter().zip(&self.reach).enumerate() {
             if self.skipped.punctual.get(li).copied().unwrap_or(false) {
                 continue;
             }
             acc.start();
-            if let Some((e, cos)) = self.punctual(light, hit, n, p, stats) {
+            if let Some((e, cos)) = self.punctual(light, reach, hit, n, p, stats) {
                 *radiance += beta * brdf * e * cos;
                 acc.light(Source::Punctual(li), depth + 1, beta * brdf * e * cos);
             }
@@ -549,15 +607,19 @@ impl<'a> PathTracer<'a> {
 
     /// Irradiance `E` and cosine of punctual `light` at a shading point
     /// (normal `n`, shadow rays from `p`), `None` when it faces away, is
-    /// dark or is occluded.
+    /// dark (outside its `reach` or not) or is occluded.
     fn punctual(
         &self,
         light: &Light,
+        reach: &LightReach,
         hit: &Hit,
         n: Vec3,
         p: Vec3,
         stats: &mut TraceStats,
     ) -> Option<(Vec3, f32)> {
+        if reach.excludes(light, hit.point) {
+            return None;
+        }
         let (e, wl, _) = light.incident(hit.point);
         let cos = n.dot(wl);
         if cos <= 0.0 || e.max_element() <= 0.0 {
