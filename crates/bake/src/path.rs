@@ -390,14 +390,14 @@ impl<'a> PathTracer<'a> {
         Some(a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y)
     }
 
+    /// `factor` times `texture` at the hit's UV; the UV is interpolated
+    /// only for a texture that exists (most surfaces have none).
     fn textured(&self, factor: Vec3, texture: Option<usize>, g: u32, bary: Vec2) -> Vec3 {
-        match (
-            texture.and_then(|t| self.scene.textures.get(t)),
-            self.uv(g, bary),
-        ) {
-            (Some(tex), Some(uv)) => factor * tex.sample(uv).truncate(),
-            _ => factor,
-        }
+        let Some(tex) = texture.and_then(|t| self.scene.textures.get(t)) else {
+            return factor;
+        };
+        self.uv(g, bary)
+            .map_or(factor, |uv| factor * tex.sample(uv).truncate())
     }
 
     fn albedo(&self, hit: &Hit) -> Vec3 {
