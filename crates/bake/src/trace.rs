@@ -651,9 +651,9 @@ impl WatertightRay {
         }
         let p = e * (rz * self.shear.z);
         let t_scaled = p.x + p.y + p.z;
-        if self.touch {
+        if self.touch && self.near_plane(t_scaled / det) {
             let [a, b, c] = [0, 1, 2].map(|c| self.relative_corner(slot, c));
-            if let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax) {
+            if let Some(hit) = self.touching(&a, &b, &c, tmax) {
                 return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
             }
         }
@@ -713,6 +713,20 @@ impl WatertightRay {
         Some((t, Vec2::new(vv * inv, w * inv)))
     }
 
+    /// The tie width at the origin, the band of [`WatertightRay::touching`].
+    #[inline]
+    fn touch_band(&self) -> f32 {
+        tie_width(0.0, self.org.abs().max_element())
+    }
+
+    /// Whether the f32 distance `t_approx` is near enough to zero for
+    /// [`WatertightRay::touching`] to decide (clear hits and misses skip its
+    /// f64 work and the corners it needs).
+    #[inline]
+    fn near_plane(&self, t_approx: f32) -> bool {
+        !(t_approx.is_nan() || t_approx.abs() > 4.0 * self.touch_band())
+    }
+
     /// For a query from a free point ([`WatertightRay::touch`]) whose ray
     /// passes inside the triangle's edges: decides the case of an origin
     /// lying on the triangle's plane, within the tie width `w`
@@ -724,21 +738,11 @@ impl WatertightRay {
     ///   surface sees its back, and is flagged);
     /// - `t64 ≤ 0`, back face, or `t64 < −w`: no hit.
     ///
-    /// `None` leaves `t64 > w` to the usual test. `t_approx` is the f32
-    /// distance, to skip the f64 work for clear hits.
+    /// `None` leaves `t64 > w` to the usual test. Called only where
+    /// [`WatertightRay::near_plane`] holds.
     #[inline]
-    fn touching(
-        &self,
-        a: &Vec3,
-        b: &Vec3,
-        c: &Vec3,
-        t_approx: f32,
-        tmax: f32,
-    ) -> Option<Option<f32>> {
-        let band = tie_width(0.0, self.org.abs().max_element());
-        if t_approx.is_nan() || t_approx.abs() > 4.0 * band {
-            return None;
-        }
+    fn touching(&self, a: &Vec3, b: &Vec3, c: &Vec3, tmax: f32) -> Option<Option<f32>> {
+        let band = self.touch_band();
         let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
         let n = (b - a).cross(c - a);
         let dn = n.dot(self.dir.as_dvec3());
@@ -969,7 +973,8 @@ mod tests {
             let cz = sz * c[kz];
             let t_scaled = u * az + vv * bz + w * cz;
             if self.touch
-                && let Some(hit) = self.touching(&a, &b, &c, t_scaled / det, tmax)
+                && self.near_plane(t_scaled / det)
+                && let Some(hit) = self.touching(&a, &b, &c, tmax)
             {
                 return hit.map(|t| (t, Vec2::new(vv / det, w / det)));
             }
