@@ -588,6 +588,9 @@ struct WatertightRay {
 
 impl WatertightRay {
     fn new(org: Vec3, dir: Vec3) -> WatertightRay {
+        // The two axes after `kz` in cyclic order (a table and array
+        // indexing: this runs once per ray).
+        const NEXT: [[usize; 2]; 3] = [[1, 2], [2, 0], [0, 1]];
         let a = dir.abs();
         let kz = if a.x > a.y {
             if a.x > a.z { 0 } else { 2 }
@@ -596,16 +599,17 @@ impl WatertightRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if dir[kz] < 0.0 {
+        let d = dir.to_array();
+        let dz = d[kz];
+        let [mut kx, mut ky] = NEXT[kz];
+        if dz < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
         WatertightRay {
             org,
             dir,
             k: [kx, ky, kz],
-            shear: Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]),
+            shear: Vec3::new(d[kx] / dz, d[ky] / dz, 1.0 / dz),
             org_rows: [0, 1, 2].map(|i| Vec3A::splat(org[i])),
             touch: false,
         }
@@ -786,8 +790,8 @@ pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
-    let mut out = p;
-    for i in 0..3 {
+    let (p, n) = (p.to_array(), n.to_array());
+    Vec3::from_array(std::array::from_fn(|i| {
         let of_i = (INT_SCALE * n[i]) as i32;
         let bits = p[i].to_bits() as i32;
         let moved = if p[i] < 0.0 {
@@ -795,14 +799,12 @@ pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
         } else {
             bits.wrapping_add(of_i)
         };
-        let p_i = f32::from_bits(moved as u32);
-        out[i] = if p[i].abs() < ORIGIN {
+        if p[i].abs() < ORIGIN {
             p[i] + FLOAT_SCALE * n[i]
         } else {
-            p_i
-        };
-    }
-    out
+            f32::from_bits(moved as u32)
+        }
+    }))
 }
 
 #[cfg(test)]
