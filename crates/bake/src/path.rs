@@ -846,3 +846,58 @@ pub(crate) fn effects_summary(
     };
     format!("punctual NEE: {punctual}; emissive triangles: {emissive}; environment: {env}")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::{Rng, uniform_sphere};
+
+    /// A light's reach excludes only points it gives exactly zero, also
+    /// right at the edge of its cone and range, and most points outside.
+    #[test]
+    fn light_reach_excludes_only_unlit_points() {
+        let mut spot = Light::point("s", Vec3::new(0.5, 3.0, -1.0), Vec3::ONE, 300.0);
+        spot.kind = LightKind::Spot {
+            inner_cone_angle: 0.3,
+            outer_cone_angle: 0.45,
+        };
+        spot.direction = Vec3::new(0.6, -1.0, 0.2).normalize();
+        spot.range = Some(4.0);
+        let reach = LightReach::new(&spot);
+        let mut rng = Rng::new(5);
+        let (mut excluded, mut lit) = (0, 0);
+        for i in 0..200_000 {
+            let d = uniform_sphere(rng.next_f32(), rng.next_f32());
+            // Every other point on the cone's edge or the range's, give or
+            // take a few ulps, where rounding decides.
+            let (d, r) = if i % 2 == 0 {
+                let t = (d - spot.direction * d.dot(spot.direction)).normalize_or(Vec3::X);
+                let a = 0.45 + (rng.next_f32() - 0.5) * 1e-5;
+                (spot.direction * a.cos() + t * a.sin(), 4.0 * rng.next_f32())
+            } else {
+                (d, 4.0 + (rng.next_f32() - 0.5) * 1e-3)
+            };
+            let point = spot.position + d * r;
+            let e = spot.incident(point).0;
+            if reach.excludes(&spot, point) {
+                excluded += 1;
+                assert_eq!(e, Vec3::ZERO, "{point}");
+            } else if e.max_element() > 0.0 {
+                lit += 1;
+            }
+        }
+        assert!(
+            excluded > 50_000 && lit > 10_000,
+            "{excluded} excluded, {lit} lit"
+        );
+        // No cone test for a cone as wide as a hemisphere, none for a point
+        // light without a range.
+        spot.kind = LightKind::Spot {
+            inner_cone_angle: 1.0,
+            outer_cone_angle: std::f32::consts::FRAC_PI_2,
+        };
+        assert_eq!(LightReach::new(&spot).cos_outer, None);
+        let point = Light::point("p", Vec3::ZERO, Vec3::ONE, 1.0);
+        assert_eq!(LightReach::new(&point), LightReach::default());
+    }
+}
