@@ -283,8 +283,9 @@ pub struct PathTracer<'a> {
     skipped: Skipped,
     /// The scene's environment map, importance-sampled (None without one).
     environment: Option<EnvironmentSampler>,
-    /// Where each punctual light of `Scene::lights` can reach (same order).
-    reach: Vec<LightReach>,
+    /// `Scene::lights`, each with where it can reach (one slice to walk at
+    /// every shading point).
+    lights: Vec<(&'a Light, LightReach)>,
 }
 
 /// Light sources a path tracer leaves out.
@@ -319,7 +320,11 @@ impl<'a> PathTracer<'a> {
                 .environment_map
                 .clone()
                 .and_then(EnvironmentSampler::new),
-            reach: scene.lights.iter().map(LightReach::new).collect(),
+            lights: scene
+                .lights
+                .iter()
+                .map(|l| (l, LightReach::new(l)))
+                .collect(),
         })
     }
 
@@ -578,7 +583,7 @@ impl<'a> PathTracer<'a> {
             brdf,
             depth,
         } = *at;
-        for (li, (light, reach)) in self.scene.lights.iter().zip(&self.reach).enumerate() {
+        for (li, &(light, ref reach)) in self.lights.iter().enumerate() {
             if self.skipped.punctual.get(li).copied().unwrap_or(false) {
                 continue;
             }
