@@ -693,7 +693,7 @@ pub fn prepare<'a>(
     adaptive.validate(settings.samples_per_vertex)?;
     let layouts = grid_layouts(scene, settings)?;
     let mut baker = Baker::new(scene, *settings)?;
-    let mut plan = EffectPlan::new(scene, settings.environment, settings.max_bounces);
+    let mut plan = EffectPlan::new(scene, settings);
     let pilot_start = Instant::now();
     let accounts = pilot(&baker, &layouts, adaptive.replica_paths);
     let mut decisions = Decisions {

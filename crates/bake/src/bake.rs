@@ -743,7 +743,7 @@ pub fn finish_bake(
         .map(|g| g.irradiance.len() * ((FLOATS_PER_VERTEX + SH_FLOATS) * 4 + 6 * 4 + 4 + 1))
         .sum();
     let rays = stats.rays();
-    let plan = EffectPlan::new(scene, settings.environment, settings.max_bounces);
+    let plan = EffectPlan::new(scene, settings);
     let mut measured = EffectAccount::default();
     for a in baker.accounts() {
         measured.merge(&a);

@@ -40,6 +40,8 @@ use std::time::Instant;
 use glam::Vec3;
 use ivg_scene::{GridSpec, LightKind, Scene};
 
+use crate::bake::BakeSettings;
+
 /// Where a contribution comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Source {
@@ -317,17 +319,17 @@ pub enum Effect {
     AtlasDetail,
 }
 
-/// Why the grid lookup pass is there and how it reads the grids, as the
-/// scene's bake section asks (the settings' defaults where it is silent).
-fn grid_lookup_reason(scene: &Scene) -> String {
-    let filter = scene.bake.grid_filter.unwrap_or_default();
-    let relocation = scene
-        .bake
-        .relocation
-        .unwrap_or(crate::relocation::Relocation::DEFAULT.enabled);
+/// Why the grid lookup pass is there and how the bake's settings read the
+/// grids.
+fn grid_lookup_reason(settings: &BakeSettings) -> String {
     format!(
-        "objects with grids; {filter} lookup, relocation {}",
-        if relocation { "on" } else { "off" }
+        "objects with grids; {} lookup, relocation {}",
+        settings.interpolation.filter,
+        if settings.relocation.enabled {
+            "on"
+        } else {
+            "off"
+        }
     )
 }
 
@@ -377,15 +379,16 @@ fn kind_name(kind: &LightKind) -> &'static str {
 }
 
 impl EffectPlan {
-    /// The plan of `scene` baked with uniform `environment` radiance and at
-    /// most `max_bounces` scattering events; no ray is traced.
-    pub fn new(scene: &Scene, environment: Vec3, max_bounces: u32) -> EffectPlan {
+    /// The plan of `scene` baked with `settings` (their uniform environment,
+    /// bounce cap, grid lookup and relocation); no ray is traced.
+    pub fn new(scene: &Scene, settings: &BakeSettings) -> EffectPlan {
+        let (environment, max_bounces) = (settings.environment, settings.max_bounces);
         let mut entries = Vec::new();
         light_entries(&mut entries, scene, max_bounces);
         environment_entry(&mut entries, scene, environment);
         depth_entry(&mut entries, max_bounces);
         grid_entries(&mut entries, scene);
-        render_entries(&mut entries, scene);
+        render_entries(&mut entries, scene, settings);
         EffectPlan { entries }
     }
 
@@ -565,7 +568,7 @@ fn grid_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
 }
 
 /// The plan's renderer-pass entries.
-fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
+fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene, settings: &BakeSettings) {
     let has = |yes: bool, present: &str, absent: &str| {
         if yes {
             (Status::Simulated, present.to_string())
@@ -590,7 +593,7 @@ fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
         (
             Effect::GridLookup,
             "grid lookup",
-            has(any_grid, &grid_lookup_reason(scene), "no grid"),
+            has(any_grid, &grid_lookup_reason(settings), "no grid"),
         ),
         (
             Effect::NormalMaps,

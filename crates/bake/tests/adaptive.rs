@@ -410,7 +410,7 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
         outer_cone_angle: 1.2,
     };
     let s = settings(64, 1);
-    let plan = EffectPlan::new(&spot_scene, s.environment, s.max_bounces);
+    let plan = EffectPlan::new(&spot_scene, &s);
     assert_eq!(status(&plan, Effect::Light(0)), Status::Simulated);
     assert!(plan.entry(Effect::Light(1)).is_none());
     assert_eq!(status(&plan, Effect::MissingKind("point")), Status::Absent);
@@ -460,8 +460,12 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
         apo: true,
         atlas: false,
     };
-    let env = Vec3::splat(0.1);
-    let plan = EffectPlan::new(&area, env, 4);
+    let lit = BakeSettings {
+        environment: Vec3::splat(0.1),
+        max_bounces: 4,
+        ..BakeSettings::preview()
+    };
+    let plan = EffectPlan::new(&area, &lit);
     for kind in ["point", "spot", "directional"] {
         assert_eq!(status(&plan, Effect::MissingKind(kind)), Status::Absent);
     }
@@ -469,7 +473,7 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     let mut light = point_light(Vec3::ZERO, 0.0);
     light.kind = LightKind::Directional;
     sun.lights.push(light);
-    let sun_plan = EffectPlan::new(&sun, env, 4);
+    let sun_plan = EffectPlan::new(&sun, &lit);
     assert!(sun_plan.entry(Effect::MissingKind("directional")).is_none());
     assert_eq!(
         status(&sun_plan, Effect::Light(0)),
@@ -486,7 +490,7 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     let baker = Baker::new(
         &area,
         BakeSettings {
-            environment: env,
+            environment: lit.environment,
             ..settings(64, 1)
         },
     )

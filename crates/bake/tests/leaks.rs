@@ -9,7 +9,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
-use ivg_bake::effects::Effect;
+use ivg_bake::effects::{Effect, EffectPlan};
 use ivg_bake::{
     BakeSettings, BakedGrid, Baker, Basis, GridKind, GridLayout, Interpolation, Precision,
     VertexState, assemble_grids, bake, bake_vertices,
@@ -282,6 +282,10 @@ fn the_scene_file_switches_pick_the_lookup_and_relocation_the_bake_records() {
         "{}",
         lookup.why
     );
+    // Settings set in code, not in the scene, are what the plan reports.
+    let coded = EffectPlan::new(&box_on_floor(), &settings);
+    let why = &coded.entry(Effect::GridLookup).unwrap().why;
+    assert!(why.contains("trilinear lookup, relocation off"), "{why}");
     // The same scene with the defaults relocates vertices (the test above).
     scene.bake.relocation = None;
     let moved = bake(&scene, &BakeSettings::from_config(&scene.bake)).unwrap();

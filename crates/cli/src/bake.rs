@@ -88,10 +88,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
     }
     let shard = parse_shard(&args)?;
     let (scene, settings) = prepare(&args)?;
-    print!(
-        "{}",
-        ivg_bake::effects::EffectPlan::new(&scene, settings.environment, settings.max_bounces)
-    );
+    print!("{}", ivg_bake::effects::EffectPlan::new(&scene, &settings));
     let target = args.target_error.or(scene.bake.target_error.map(f64::from));
     if let Some(e) = target {
         if shard.is_some() || args.resume {

@@ -17,10 +17,7 @@ pub fn run(file: Option<&Path>) -> Result<()> {
     let elapsed = start.elapsed();
     print!("{}", ivg_scene::summary::describe(&scene));
     let settings = ivg_bake::BakeSettings::from_config(&scene.bake);
-    print!(
-        "{}",
-        ivg_bake::effects::EffectPlan::new(&scene, settings.environment, settings.max_bounces)
-    );
+    print!("{}", ivg_bake::effects::EffectPlan::new(&scene, &settings));
     println!("loaded in {:.2} s", elapsed.as_secs_f64());
     Ok(())
 }

@@ -65,6 +65,33 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
             "{args:?}: {stderr}"
         );
     }
+    // The lookup flags: a bad value is a clear error, good ones reach the plan.
+    let r = ivg(&["bake", &s, "-o", &o, "--grid-filter", "nearest"]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && stderr.contains("expected trilinear or geometry-aware"),
+        "{stderr}"
+    );
+    let r = ivg(&["bake", &s, "-o", &o, "--relocation", "maybe"]);
+    assert!(!r.status.success(), "--relocation maybe should fail");
+    let r = ivg(&[
+        "bake",
+        &s,
+        "-o",
+        &o,
+        "--samples",
+        "16",
+        "--grid-filter",
+        "trilinear",
+        "--relocation",
+        "off",
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        stdout.contains("trilinear lookup, relocation off"),
+        "{stdout}"
+    );
     let r = ivg(&["info", &s]);
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(r.status.success());
