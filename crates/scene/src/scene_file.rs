@@ -231,9 +231,13 @@ fn scene_mesh_bytes(scene: &Scene) -> u64 {
 /// Parses scene-file text; `path` names the file in errors and anchors relative paths.
 pub fn parse(path: &Path, text: &str) -> Result<Scene> {
     let file: SceneToml = toml::from_str(text).map_err(|e| {
-        let element = e
-            .span()
-            .map_or_else(|| "TOML".to_string(), |s| line_col(text, s.start));
+        let element = e.span().map_or_else(
+            || "TOML".to_string(),
+            |s| match key_at(text, s.start) {
+                Some(key) => format!("{}, {key}", line_col(text, s.start)),
+                None => line_col(text, s.start),
+            },
+        );
         SceneError::parse(path, element, e.message().trim())
     })?;
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -969,6 +973,38 @@ impl Ctx<'_> {
             }
         })
     }
+}
+
+/// The dotted key whose value holds byte `offset`, read from the text around
+/// it (the serde error of a mistyped value names only its position): the
+/// last table header above (`[bake]`, `[[object]]`), the line's first key,
+/// and the key of an inline table's entry the offset falls in, e.g.
+/// `object.grid.resolution`. `None` when the offset's line assigns no key
+/// before it (a continued multi-line array).
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let before = &text[line_start..offset];
+    let first = before.split_once('=')?.0.trim();
+    let last = before.rsplit_once('=')?.0;
+    let inner = last.rsplit(['{', ',']).next().unwrap_or(last).trim();
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(['[', ']']).trim());
+    let mut parts: Vec<&str> = table.into_iter().collect();
+    parts.push(first);
+    if inner != first {
+        parts.push(inner);
+    }
+    let valid = |k: &&str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.' | '"'))
+    };
+    parts.iter().all(valid).then(|| parts.join("."))
 }
 
 /// "line L, column C" (1-based) of a byte offset.

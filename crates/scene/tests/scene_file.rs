@@ -75,6 +75,27 @@ fn grid_lookup_switches_are_read_and_checked() {
     assert!(e.contains("line 2") && e.contains("boolean"), "{e}");
 }
 
+#[test]
+fn mistyped_values_name_their_key() {
+    let e = parse_err("name = \"x\"\n[bake]\nsamples_per_vertex = \"many\"\n");
+    assert!(
+        e.contains("line 3") && e.contains("bake.samples_per_vertex") && e.contains("u32"),
+        "{e}"
+    );
+    let e = parse_err(
+        "[[object]]\nname = \"a\"\npath = \"a.ply\"\ngrid = { kind = \"volume\", resolution = \"8\" }\n",
+    );
+    // The parser places this error at the inline table itself.
+    assert!(e.contains("line 4") && e.contains("object.grid:"), "{e}");
+    let e = parse_err(
+        "[[object]]\nname = \"a\"\npath = \"a.ply\"\ngrid = { resolution = [8, 8, 8], kind = \"cube\" }\n",
+    );
+    assert!(e.contains("object.grid.kind") && e.contains("cube"), "{e}");
+    // A value continued on the next line has no key there: position only.
+    let e = parse_err("[camera]\nposition = [\n  0.0,\n  \"up\",\n  1.0]\n");
+    assert!(e.contains("line 4") && !e.contains("camera."), "{e}");
+}
+
 fn parse_err(text: &str) -> String {
     scene_file::parse(Path::new("/rooms/bad.toml"), text)
         .unwrap_err()
