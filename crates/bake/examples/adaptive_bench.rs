@@ -6,10 +6,14 @@
 //! ```text
 //! cargo run --release -p ivg-bake --example adaptive_bench -- SCENE [--samples N]
 //!     [--targets E1,E2,..] [--multipliers K1,K2,..] [--cap-factor C] [--probes P]
-//!     [--reference-paths R] [--floor F] [--bias B] [--no-split] [--no-controls]
+//!     [--reference-paths R] [--floors F1,F2,..] [--energy-weighted] [--replica-paths M] [--min-replicas K] [--bias B] [--no-split] [--no-controls]
 //! ```
 //!
-//! `--floor` and `--bias` set [`AdaptiveSettings::floor`] and
+//! `--floors` (each target is baked once per floor, per-vertex allocation),
+//! `--energy-weighted` (once more with [`TargetAllocation::EnergyWeighted`]; only
+//! that without `--floors`), `--replica-paths`, `--min-replicas` and `--bias` set
+//! [`AdaptiveSettings::floor`], [`AdaptiveSettings::allocation`],
+//! [`AdaptiveSettings::replica_paths`], [`AdaptiveSettings::min_replicas`] and
 //! [`AdaptiveSettings::bias_fraction`]. After each adaptive bake comes a
 //! control: a fixed-count bake with the same paths in all (its mean per
 //! vertex), to tell the adaptive allocation apart from merely fewer paths.
@@ -29,7 +33,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSet, ProbeSettings, grid_estimates};
-use ivg_bake::adaptive::{AdaptiveSettings, bake_adaptive};
+use ivg_bake::adaptive::{AdaptiveSettings, TargetAllocation, bake_adaptive};
 use ivg_bake::{Bake, BakeSettings, BakedGrid, Basis, Precision, VertexState};
 use ivg_scene::Scene;
 
@@ -43,7 +47,10 @@ struct Args {
     reference_paths: u32,
     split: bool,
     controls: bool,
-    floor: Option<f64>,
+    floors: Vec<f64>,
+    energy_weighted: bool,
+    replica_paths: Option<u32>,
+    min_replicas: Option<u32>,
     bias: Option<f64>,
 }
 
@@ -59,7 +66,10 @@ fn parse() -> Result<Args, Box<dyn std::error::Error>> {
         reference_paths: 256,
         split: true,
         controls: true,
-        floor: None,
+        floors: Vec::new(),
+        energy_weighted: false,
+        replica_paths: None,
+        min_replicas: None,
         bias: None,
     };
     while let Some(arg) = it.next() {
@@ -73,7 +83,10 @@ fn parse() -> Result<Args, Box<dyn std::error::Error>> {
             "--reference-paths" => a.reference_paths = value()?.parse()?,
             "--no-split" => a.split = false,
             "--no-controls" => a.controls = false,
-            "--floor" => a.floor = Some(value()?.parse()?),
+            "--floors" => a.floors = list(&value()?)?,
+            "--energy-weighted" => a.energy_weighted = true,
+            "--replica-paths" => a.replica_paths = Some(value()?.parse()?),
+            "--min-replicas" => a.min_replicas = Some(value()?.parse()?),
             "--bias" => a.bias = Some(value()?.parse()?),
             _ if a.scene.as_os_str().is_empty() => a.scene = PathBuf::from(&arg),
             _ => return Err(format!("unexpected argument {arg}").into()),
@@ -281,12 +294,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..settings
     };
     let mut rows = Vec::new();
-    for &target in &targets {
+    let floors = if args.floors.is_empty() && !args.energy_weighted {
+        vec![AdaptiveSettings::new(1.0, n).floor]
+    } else {
+        args.floors.clone()
+    };
+    let mut variants: Vec<(TargetAllocation, f64)> = floors
+        .iter()
+        .map(|&f| (TargetAllocation::PerVertex, f))
+        .collect();
+    if args.energy_weighted {
+        variants.push((TargetAllocation::EnergyWeighted, 0.0));
+    }
+    let runs = targets
+        .iter()
+        .flat_map(|&t| variants.iter().map(move |&(a, f)| (t, a, f)));
+    for (target, allocation, floor) in runs {
         let mut adaptive = AdaptiveSettings::new(target, n);
-        adaptive.floor = args.floor.unwrap_or(adaptive.floor);
+        adaptive.allocation = allocation;
+        adaptive.floor = floor;
         adaptive.bias_fraction = args.bias.unwrap_or(adaptive.bias_fraction);
+        adaptive.replica_paths = args.replica_paths.unwrap_or(adaptive.replica_paths);
+        adaptive.min_replicas = args.min_replicas.unwrap_or(adaptive.min_replicas);
+        let name = match allocation {
+            TargetAllocation::PerVertex => format!("target {target:.4} floor {floor}"),
+            TargetAllocation::EnergyWeighted => format!("target {target:.4} energy"),
+        };
         let mut row = Row {
-            name: format!("target {target:.4}"),
+            name,
             bakes: Vec::new(),
         };
         for s in 0..seeds {

@@ -10,13 +10,20 @@
 //! see almost nothing (deep in a corner, under an object) from spending the
 //! cap on an error nobody can see.
 //!
+//! **Allocation** ([`TargetAllocation`]). Per vertex, a vertex with `K` replicas
+//! needs `K (r_v/E)²` (the error falls as `1/sqrt(K)`). Energy-weighted, the
+//! target is the bake's `sqrt(Σ se_v² / Σ |I_v|²) ≤ E` (how the accuracy
+//! instrument weighs error) and a vertex needs `s_v Σ_u s_u / (E² Σ_u |I_u|²)`
+//! replicas, `s_v = se_v sqrt(K)` the spread of one replica: the fewest paths
+//! for that total (Neyman allocation; sums over the valid vertices of all
+//! grids).
+//!
 //! **Rounds.** A vertex's paths come in replicas of `M` paths
 //! ([`AdaptiveSettings::replica_paths`]). Round 0 gives every vertex
-//! `min_replicas`; each later round gives every vertex with `r_v > E` that
-//! is valid (back-face ratio within the threshold) and below the cap
-//! `samples_per_vertex / M` the replicas its error predicts,
-//! `K' = ⌈1.1 K (r_v/E)²⌉`, at least `K + 1` and at most `4K` (the error
-//! falls as `1/sqrt(K)`; its estimate from few replicas is noisy). Replica `k` of a vertex always
+//! `min_replicas`; each later round gives every valid vertex (back-face
+//! ratio within the threshold) below the cap `samples_per_vertex / M` that
+//! needs more than it has `K' = ⌈1.1 × needed⌉` replicas, at least `K + 1`
+//! and at most `4K` (the estimate from few replicas is noisy). Replica `k` of a vertex always
 //! uses the same streams, and each decision reads only that vertex's sums
 //! and its grid's mean from the previous round (summed in index order), so
 //! the result is bit-identical for a seed whatever the thread count. Each
@@ -44,20 +51,27 @@
 //!   with `t(D) ≤ b·E` in every grid (at most `max_bounces`): a bias of
 //!   about `b·E` of the energy, downwards, stated in the plan.
 //!
-//! **Limits (measured).** A per-vertex relative target equalises the error
-//! vertex by vertex (dark corners get the paths; the median per-vertex
-//! error falls well below a fixed bake's of the same energy-weighted noise),
-//! but the accuracy instrument weights error by energy, and there the Lucy
-//! room's adaptive bakes lose to a fixed count with the same paths
-//! (`examples/adaptive_bench.rs` prints both side by side with a control).
-//! Likely causes: replicas of `M` paths are smaller Sobol nets than a fixed
-//! bake's (less stratification), and vertices stop on noisy error estimates.
+//! **Measured** (`examples/adaptive_bench.rs`, the Lucy room, fixed 2,048
+//! paths against targets at its replica noise 0.0334, each with a control:
+//! a fixed count with the same paths; noise = the accuracy instrument's
+//! seed-to-seed part, 95% intervals). Fixed 2,048: 14.7 M paths, noise
+//! 2.78% [2.66, 2.89]. Per vertex: 43.8 M paths, 2.58% [2.41, 2.74] (its
+//! control 1.58%): dark vertices get the paths and weigh little. Energy-
+//! weighted (the default): 17.5 M paths, 2.76% [2.64, 2.88] (its control
+//! 2.55% [2.45, 2.65]): the fixed bake's noise at 1.2× its paths, and some
+//! 2.2× fewer paths than per vertex for the same noise. Neither beats a
+//! fixed count there: that room's vertices spread about evenly for their
+//! energy, and 8 replicas estimate a spread to ±27%, so the allocation
+//! follows its own noise. The stop is also slightly optimistic (replica
+//! noise 0.0317 where the instrument sees the fixed bake's 0.0334): a
+//! vertex whose estimate happens to be low stops.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::Vec3;
 use ivg_scene::Scene;
+pub use ivg_scene::TargetAllocation;
 use rayon::prelude::*;
 
 use crate::bake::{
@@ -87,8 +101,11 @@ const PILOT_SALT: u64 = 0x5049_4C4F_5421_0001;
 /// How to bake to a target error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptiveSettings {
-    /// Target relative standard error per vertex `E` (module doc), in (0, 1].
+    /// Target relative standard error `E` (module doc), in (0, 1]: per
+    /// vertex or per grid, as [`AdaptiveSettings::allocation`] says.
     pub target_error: f64,
+    /// How `E` is shared among a grid's vertices.
+    pub allocation: TargetAllocation,
     /// Paths per replica `M`.
     pub replica_paths: u32,
     /// Replicas of round 0 (≥ 2: the error needs two).
@@ -108,10 +125,12 @@ pub struct AdaptiveSettings {
 
 impl AdaptiveSettings {
     /// Settings for `target_error` under a cap of `max_paths` per vertex:
-    /// `M = clamp(max_paths / 64, 16, 256)`, 8 replicas in round 0, floor 0.1.
+    /// energy-weighted, `M = clamp(max_paths / 64, 16, 256)`, 8 replicas in
+    /// round 0, floor 0.1 (for a per-vertex target).
     pub fn new(target_error: f64, max_paths: u32) -> AdaptiveSettings {
         AdaptiveSettings {
             target_error,
+            allocation: TargetAllocation::EnergyWeighted,
             replica_paths: (max_paths / 64).clamp(16, 256),
             min_replicas: 8,
             floor: 0.1,
@@ -166,6 +185,58 @@ impl AdaptiveSettings {
     }
 }
 
+/// A grid's sums over its valid vertices (see [`TargetAllocation`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct GridSums {
+    vertices: usize,
+    /// `Σ |I_v|`.
+    magnitude: f64,
+    /// `Σ |I_v|²`.
+    energy: f64,
+    /// `Σ s_v`.
+    spread: f64,
+    /// `Σ se_v²`.
+    variance: f64,
+}
+
+impl GridSums {
+    fn add(&mut self, e: &VertexEstimate) {
+        let m = e.magnitude();
+        let se = e.standard_error();
+        self.vertices += 1;
+        self.magnitude += m;
+        self.energy += m * m;
+        self.spread += e.replica_spread();
+        self.variance += se * se;
+    }
+
+    fn merge(&mut self, o: &GridSums) {
+        self.vertices += o.vertices;
+        self.magnitude += o.magnitude;
+        self.energy += o.energy;
+        self.spread += o.spread;
+        self.variance += o.variance;
+    }
+
+    /// `Σ s / (E² Σ |I|²)`; 0 for a grid that receives nothing.
+    fn replicas_per_spread(&self, target: f64) -> f64 {
+        let denominator = target * target * self.energy;
+        if denominator > 0.0 {
+            self.spread / denominator
+        } else {
+            0.0
+        }
+    }
+
+    fn noise(&self) -> f64 {
+        if self.energy > 0.0 {
+            (self.variance / self.energy).sqrt()
+        } else {
+            0.0
+        }
+    }
+}
+
 /// What one round did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RoundReport {
@@ -197,6 +268,9 @@ pub struct AdaptiveBake<'b, 'a> {
     estimates: Vec<VertexEstimate>,
     /// Per grid, the floor of the error's denominator.
     floors: Vec<f64>,
+    /// `Σ s_u / (E² Σ |I_u|²)` over all grids: replicas per unit of spread
+    /// ([`TargetAllocation::EnergyWeighted`]).
+    replicas_per_spread: f64,
     rounds: Vec<RoundReport>,
 }
 
@@ -226,6 +300,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         Ok(AdaptiveBake {
             baker,
             floors: vec![0.0; layouts.len()],
+            replicas_per_spread: 0.0,
             layouts,
             adaptive,
             streams,
@@ -255,19 +330,31 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         self.estimates[t].relative_error(self.floors[self.grid_of[t]])
     }
 
+    /// The replicas vertex `t` needs by its current estimate: `K (r_v/E)²`
+    /// per vertex, or its share of the bake's total ([`TargetAllocation`]).
+    fn needed(&self, t: usize) -> f64 {
+        let e = &self.estimates[t];
+        match self.adaptive.allocation {
+            TargetAllocation::PerVertex => {
+                let r = self.relative_error(t);
+                f64::from(e.replicas()) * (r / self.adaptive.target_error).powi(2)
+            }
+            TargetAllocation::EnergyWeighted => e.replica_spread() * self.replicas_per_spread,
+        }
+    }
+
     /// How many replicas vertex `t` should have after the next round.
     fn wanted(&self, t: usize) -> u32 {
         let e = &self.estimates[t];
         if e.replicas() == 0 {
             return self.adaptive.min_replicas;
         }
-        let r = self.relative_error(t);
-        let target = self.adaptive.target_error;
-        if !self.valid(e) || r <= target {
-            return e.replicas();
-        }
         let k = e.replicas();
-        let predicted = (f64::from(k) * GROWTH_MARGIN * (r / target).powi(2)).ceil();
+        let needed = self.needed(t);
+        if !self.valid(e) || needed <= f64::from(k) {
+            return k;
+        }
+        let predicted = (GROWTH_MARGIN * needed).ceil();
         let grown = if predicted.is_finite() {
             predicted.min(f64::from(k * MAX_GROWTH)) as u32
         } else {
@@ -338,23 +425,37 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         Ok(report)
     }
 
-    /// Each grid's floor from its valid vertices' mean magnitude, in index order.
+    /// Each grid's floor from its valid vertices' mean magnitude, and the
+    /// replicas per unit of spread of all grids, summed in index order.
     fn update_floors(&mut self) {
-        let mut sums = vec![(0.0f64, 0usize); self.layouts.len()];
+        let sums = self.grid_sums();
+        let mut all = GridSums::default();
+        for (g, s) in sums.iter().enumerate() {
+            self.floors[g] = self.adaptive.floor * s.magnitude / (s.vertices.max(1) as f64);
+            all.merge(s);
+        }
+        self.replicas_per_spread = all.replicas_per_spread(self.adaptive.target_error);
+    }
+
+    /// Per grid, the sums over its valid vertices, in index order.
+    fn grid_sums(&self) -> Vec<GridSums> {
+        let mut sums = vec![GridSums::default(); self.layouts.len()];
         for (t, e) in self.estimates.iter().enumerate() {
             if e.replicas() > 0 && self.valid(e) {
-                let s = &mut sums[self.grid_of[t]];
-                s.0 += e.magnitude();
-                s.1 += 1;
+                sums[self.grid_of[t]].add(e);
             }
         }
-        for (f, (sum, n)) in self.floors.iter_mut().zip(sums) {
-            *f = if n > 0 {
-                self.adaptive.floor * sum / n as f64
-            } else {
-                0.0
-            };
-        }
+        sums
+    }
+
+    /// The energy-weighted relative noise `sqrt(Σ se² / Σ |I|²)` over the
+    /// valid vertices of each grid and, last, of all grids together
+    /// ([`TargetAllocation::EnergyWeighted`]'s measure).
+    pub fn noise(&self) -> Vec<f64> {
+        let sums = self.grid_sums();
+        let mut all = GridSums::default();
+        sums.iter().for_each(|s| all.merge(s));
+        sums.iter().chain([&all]).map(GridSums::noise).collect()
     }
 
     /// Relative errors of the valid vertices, sorted.
@@ -396,6 +497,8 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         let errors = self.valid_errors();
         AdaptiveReport {
             target_error: self.adaptive.target_error,
+            allocation: self.adaptive.allocation,
+            noise: self.noise().last().copied().unwrap_or(0.0),
             replica_paths: self.adaptive.replica_paths,
             cap: self.baker.settings().samples_per_vertex,
             min_paths: paths.first().copied().unwrap_or(0),
@@ -409,7 +512,8 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
                 .enumerate()
                 .filter(|(t, e)| {
                     e.replicas() >= self.max_replicas()
-                        && self.relative_error(*t) > self.adaptive.target_error
+                        && self.valid(e)
+                        && self.needed(*t) > f64::from(e.replicas())
                 })
                 .count(),
             median_error: quantile(&errors, 0.5),
@@ -473,6 +577,11 @@ pub struct Decisions {
 pub struct AdaptiveReport {
     /// The target relative error.
     pub target_error: f64,
+    /// Whose error the target bounds.
+    pub allocation: TargetAllocation,
+    /// The energy-weighted relative noise of all grids reached
+    /// ([`AdaptiveBake::noise`]).
+    pub noise: f64,
     /// Paths per replica.
     pub replica_paths: u32,
     /// Paths per vertex at most.
@@ -504,8 +613,10 @@ impl std::fmt::Display for AdaptiveReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "adaptive: target relative error {:.4}, replicas of {} paths, cap {}; reached median {:.4}, 95% {:.4}; {} vertices at the cap above target",
+            "adaptive: target relative error {:.4} ({}), replicas of {} paths, cap {}; reached energy-weighted {:.4}, per vertex median {:.4}, 95% {:.4}; {} vertices at the cap above target",
             self.target_error,
+            self.allocation,
+            self.noise,
             self.replica_paths,
             self.cap,
             self.median_error,

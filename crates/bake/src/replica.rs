@@ -230,6 +230,22 @@ impl VertexEstimate {
         self.along().iter().map(|a| a * a).sum::<f64>().sqrt()
     }
 
+    /// `sqrt(Σ_δ se_δ²)`: the standard error of the vertex's estimate.
+    pub fn standard_error(&self) -> f64 {
+        self.std_error()
+            .iter()
+            .map(|&e| f64::from(e).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// `standard_error · sqrt(replicas)`: the spread of one replica, which
+    /// more replicas do not shrink (what [`crate::adaptive::TargetAllocation::EnergyWeighted`]
+    /// allocates by).
+    pub fn replica_spread(&self) -> f64 {
+        self.standard_error() * f64::from(self.replicas).sqrt()
+    }
+
     /// `sqrt(Σ_δ se_δ²) / max(magnitude, floor)`: the relative standard
     /// error adaptive sampling drives down (∞ with fewer than two replicas;
     /// 0 when the vertex saw nothing and the floor is 0).
@@ -237,12 +253,7 @@ impl VertexEstimate {
         if self.replicas < 2 {
             return f64::INFINITY;
         }
-        let se = self
-            .std_error()
-            .iter()
-            .map(|&e| f64::from(e).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let se = self.standard_error();
         let denominator = self.magnitude().max(floor);
         if se == 0.0 {
             0.0

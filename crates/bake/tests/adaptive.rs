@@ -10,7 +10,7 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::adaptive::{AdaptiveBake, AdaptiveSettings, bake_adaptive};
+use ivg_bake::adaptive::{AdaptiveBake, AdaptiveSettings, TargetAllocation, bake_adaptive};
 use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::replica::FIXED_REPLICAS;
@@ -210,8 +210,10 @@ fn adaptive_sampling_reaches_the_target_in_a_furnace() {
     let truth = f64::from(PI / (1.0 - rho));
     let errors = actual_errors(&out, truth);
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
-    // Each vertex stops once its estimate is ≤ E; the estimate's own noise
-    // (8+ replicas) lets the true error sit a little above it.
+    // The bake stops once its estimated (energy-weighted) error is ≤ E; in
+    // a furnace every vertex weighs the same, so that is the RMS over the
+    // vertices. The estimate's own noise (8+ replicas) lets the true error
+    // sit a little above it.
     assert!(
         rms < 1.5 * target && rms > 0.0,
         "rms {rms} vs target {target}\n{report}"
@@ -327,11 +329,24 @@ fn a_negligible_light_is_skipped_and_a_significant_one_never() {
     assert!(moved < target, "moved by {moved}");
 }
 
-#[test]
-fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
-    // A floor and a wall under a uniform sky: far from both, a vertex sees
-    // mostly sky (smooth, stratification integrates it); in the corner it
-    // sees mostly bounced light (noisy).
+/// An adaptive bake of `layouts` run round by round until it is finished.
+fn finished<'b, 'a>(
+    baker: &'b Baker<'a>,
+    layouts: Vec<ivg_bake::GridLayout>,
+    a: AdaptiveSettings,
+) -> AdaptiveBake<'b, 'a> {
+    let mut ab = AdaptiveBake::new(baker, layouts, a).unwrap();
+    while !ab.finished() {
+        ab.round(&|| {}, &|| false).unwrap();
+    }
+    ab
+}
+
+/// A floor and a wall under a uniform sky, with a 5×5×2 grid from the
+/// corner out: far from both, a vertex sees mostly sky (smooth,
+/// stratification integrates it); in the corner it sees mostly bounced
+/// light (noisy).
+fn corner_under_sky() -> Scene {
     let floor = Mesh {
         name: "floor".into(),
         positions: vec![
@@ -356,7 +371,7 @@ fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
         material_ids: vec![0, 0],
         ..Mesh::default()
     };
-    let scene = scene(
+    scene(
         vec![
             object("floor", floor, 0, None),
             object("wall", wall, 0, None),
@@ -364,7 +379,12 @@ fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
         ],
         vec![diffuse(Vec3::splat(0.7))],
         Vec::new(),
-    );
+    )
+}
+
+#[test]
+fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
+    let scene = corner_under_sky();
     let s = BakeSettings {
         samples_per_vertex: 8192,
         environment: Vec3::ONE,
@@ -373,10 +393,7 @@ fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
     let layouts = grid_layouts(&scene, &s).unwrap();
     let positions = layouts[0].positions();
     let baker = Baker::new(&scene, s).unwrap();
-    let mut ab = AdaptiveBake::new(&baker, layouts, AdaptiveSettings::new(0.008, 8192)).unwrap();
-    while !ab.finished() {
-        ab.round(&|| {}, &|| false).unwrap();
-    }
+    let ab = finished(&baker, layouts, AdaptiveSettings::new(0.008, 8192));
     let paths = ab.paths_per_vertex();
     let median = |mut v: Vec<u64>| {
         v.sort_unstable();
@@ -394,6 +411,75 @@ fn adaptive_sampling_spends_fewer_paths_in_the_open_than_in_a_corner() {
     let (c, o) = (median(corner), median(open));
     eprintln!("median paths: corner {c}, open {o}");
     assert!(c > o, "corner {c} paths vs open {o}: {paths:?}");
+}
+
+#[test]
+fn energy_weighted_allocation_reaches_the_grid_target_with_fewer_paths() {
+    // Both allocations to the same E: per vertex, every vertex reaches E, so
+    // the grid's energy-weighted noise ends at or below E; energy-weighted,
+    // the grid reaches E with replicas in proportion to each vertex's spread,
+    // which (Neyman) needs the fewest paths for that total.
+    let scene = corner_under_sky();
+    let s = BakeSettings {
+        environment: Vec3::ONE,
+        ..settings(8192, 9)
+    };
+    let layouts = grid_layouts(&scene, &s).unwrap();
+    let baker = Baker::new(&scene, s).unwrap();
+    let target = 0.008;
+    let per_vertex = finished(
+        &baker,
+        layouts.clone(),
+        AdaptiveSettings {
+            allocation: TargetAllocation::PerVertex,
+            ..AdaptiveSettings::new(target, 8192)
+        },
+    );
+    let energy = finished(&baker, layouts, AdaptiveSettings::new(target, 8192));
+    let total = |ab: &AdaptiveBake| ab.paths_per_vertex().iter().sum::<u64>();
+    let (pv, ew) = (total(&per_vertex), total(&energy));
+    let noise = energy.noise()[0];
+    eprintln!(
+        "paths per vertex-target {pv}, energy-weighted {ew}; noise {:.4} and {noise:.4}",
+        per_vertex.noise()[0]
+    );
+    assert!(per_vertex.noise()[0] <= target, "per vertex");
+    // The stop reads the estimate of the last round; its own noise lets the
+    // total sit a little above the target.
+    assert!(noise <= 1.15 * target && noise > 0.5 * target, "{noise}");
+    assert!(ew < pv, "energy-weighted {ew} paths vs per-vertex {pv}");
+    // More paths where one replica spreads more.
+    let spread_order = {
+        let samples = energy.samples();
+        let se: Vec<f64> = samples
+            .iter()
+            .map(|v| {
+                v.std_error
+                    .iter()
+                    .map(|&e| f64::from(e).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        let paths = energy.paths_per_vertex();
+        let mut order: Vec<usize> = (0..se.len()).collect();
+        order.sort_by(|&a, &b| {
+            let spread = |t: usize| se[t] * (paths[t] as f64).sqrt();
+            spread(a).total_cmp(&spread(b))
+        });
+        order
+    };
+    let paths = energy.paths_per_vertex();
+    let quarter = spread_order.len() / 4;
+    let mean = |ts: &[usize]| ts.iter().map(|&t| paths[t]).sum::<u64>() / ts.len() as u64;
+    let (low, high) = (
+        mean(&spread_order[..quarter]),
+        mean(&spread_order[spread_order.len() - quarter..]),
+    );
+    assert!(
+        high > low,
+        "low-spread quarter {low} paths, high-spread {high}"
+    );
 }
 
 /// Statuses of the light and pass entries of a plan.

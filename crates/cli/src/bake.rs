@@ -62,12 +62,18 @@ pub struct BakeArgs {
     /// Also checkpoint every M finished vertices (0: off).
     #[arg(long, default_value_t = 0, value_name = "M")]
     pub checkpoint_vertices: u64,
-    /// Sample each vertex adaptively until its relative standard error is
-    /// at most E (the samples become the cap; overrides the scene file's
+    /// Sample adaptively until the relative standard error is at most E
+    /// (the samples become each vertex's cap; overrides the scene file's
     /// `[bake] target_error`); also stops paths and leaves out light sources
     /// whose measured share is below E.
     #[arg(long, value_name = "E")]
     pub target_error: Option<f64>,
+    /// Whose error --target-error bounds: energy-weighted (the bake's
+    /// noise weighted by energy, as the accuracy instrument weighs it; the
+    /// default) or per-vertex (every vertex's, dearer); overrides the scene
+    /// file's `[bake] target_allocation`.
+    #[arg(long, value_name = "ALLOCATION")]
+    pub target_allocation: Option<ivg_scene::TargetAllocation>,
     /// How the renderer reads the grids between vertices, written in each
     /// grid file: geometry-aware (the default) or trilinear (the paper's
     /// plain lookup); overrides the scene file's `[bake] grid_filter`.
@@ -209,10 +215,17 @@ fn bake_to_target(
     settings: &BakeSettings,
     target: f64,
 ) -> Result<()> {
-    let adaptive = ivg_bake::adaptive::AdaptiveSettings::new(target, settings.samples_per_vertex);
+    let adaptive = ivg_bake::adaptive::AdaptiveSettings {
+        allocation: args
+            .target_allocation
+            .or(scene.bake.target_allocation)
+            .unwrap_or_default(),
+        ..ivg_bake::adaptive::AdaptiveSettings::new(target, settings.samples_per_vertex)
+    };
     println!(
-        "baking `{}` to relative error {target}: ≤ {} samples/vertex in replicas of {}, ≤ {} bounces, seed {}, {} thread(s)",
+        "baking `{}` to relative error {target} ({}): ≤ {} samples/vertex in replicas of {}, ≤ {} bounces, seed {}, {} thread(s)",
         scene.name,
+        adaptive.allocation,
         settings.samples_per_vertex,
         adaptive.replica_paths,
         settings.max_bounces,

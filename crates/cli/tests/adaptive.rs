@@ -39,7 +39,9 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         "emissive triangles",
         "measured contribution and cost",
         "bounce 1",
-        "adaptive: target relative error 0.2000",
+        "to relative error 0.2 (energy-weighted)",
+        "adaptive: target relative error 0.2000 (energy-weighted)",
+        "reached energy-weighted",
         "paths per vertex: min",
         "round 0:",
     ] {
@@ -65,6 +67,40 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
             "{args:?}: {stderr}"
         );
     }
+    // Per vertex on request; an unknown allocation is a clear error.
+    let r = ivg(&[
+        "bake",
+        &s,
+        "-o",
+        &o,
+        "--samples",
+        "256",
+        "--target-error",
+        "0.2",
+        "--target-allocation",
+        "per-vertex",
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        stdout.contains("target relative error 0.2000 (per-vertex)"),
+        "{stdout}"
+    );
+    let r = ivg(&[
+        "bake",
+        &s,
+        "-o",
+        &o,
+        "--target-error",
+        "0.2",
+        "--target-allocation",
+        "even",
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && stderr.contains("expected energy-weighted or per-vertex"),
+        "{stderr}"
+    );
     // The lookup flags: a bad value is a clear error, good ones reach the plan.
     let r = ivg(&["bake", &s, "-o", &o, "--grid-filter", "nearest"]);
     let stderr = String::from_utf8_lossy(&r.stderr);

@@ -41,7 +41,7 @@ pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, Text
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSpec, Object, PlaneFacing, Scene,
-    SimplifyTarget, UnknownGridFilter, file_safe_name,
+    SimplifyTarget, TargetAllocation, UnknownGridFilter, UnknownTargetAllocation, file_safe_name,
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other

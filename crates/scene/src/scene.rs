@@ -247,6 +247,55 @@ impl std::str::FromStr for GridFilter {
     }
 }
 
+/// How a bake to a target error shares it among the grid vertices (the
+/// rounds are the bake crate's, `ivg_bake::adaptive`; the name lives here so
+/// that scene files can choose it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetAllocation {
+    /// The bake's energy-weighted relative noise reaches the target, with
+    /// paths where one path's spread is largest (the accuracy instrument's
+    /// weighting).
+    #[default]
+    EnergyWeighted,
+    /// Every vertex's relative error reaches the target (even, dark
+    /// vertices included; dearer).
+    PerVertex,
+}
+
+impl TargetAllocation {
+    /// Its name in scene files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TargetAllocation::EnergyWeighted => "energy-weighted",
+            TargetAllocation::PerVertex => "per-vertex",
+        }
+    }
+}
+
+impl std::fmt::Display for TargetAllocation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An allocation name that is neither `energy-weighted` nor `per-vertex`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown target allocation `{0}`: expected energy-weighted or per-vertex")]
+pub struct UnknownTargetAllocation(pub String);
+
+impl std::str::FromStr for TargetAllocation {
+    type Err = UnknownTargetAllocation;
+
+    fn from_str(s: &str) -> Result<TargetAllocation, UnknownTargetAllocation> {
+        match s {
+            "energy-weighted" => Ok(TargetAllocation::EnergyWeighted),
+            "per-vertex" => Ok(TargetAllocation::PerVertex),
+            other => Err(UnknownTargetAllocation(other.to_string())),
+        }
+    }
+}
+
 /// A scene's bake settings; fields left `None` take the preset's value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BakeConfig {
@@ -260,9 +309,12 @@ pub struct BakeConfig {
     pub seed: Option<u64>,
     /// Uniform environment radiance (linear RGB), zero by default.
     pub environment: Option<Vec3>,
-    /// Relative standard error per grid vertex to sample adaptively to
-    /// (`samples_per_vertex` becomes the cap); fixed counts when `None`.
+    /// Relative standard error to sample adaptively to, shared among the
+    /// vertices as `target_allocation` says (`samples_per_vertex` becomes
+    /// the cap); fixed counts when `None`.
     pub target_error: Option<f32>,
+    /// How `target_error` is shared (`None`: the default, energy-weighted).
+    pub target_allocation: Option<TargetAllocation>,
     /// An equirectangular HDR environment map, added to the uniform
     /// environment (importance-sampled by the bake). Shared: scenes are
     /// cloned (simplified copies) and maps are large.

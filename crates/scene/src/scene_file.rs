@@ -9,7 +9,8 @@
 //! missing_file_hint = "…"  # added to every "file does not exist" error
 //! [camera]   # position, target, up, fov_deg, near, far
 //! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error,
-//!            # environment_map, grid_filter = "geometry-aware" | "trilinear", relocation = true | false
+//!            # target_allocation = "energy-weighted" | "per-vertex", environment_map,
+//!            # grid_filter = "geometry-aware" | "trilinear", relocation = true | false
 //! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
 //!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
@@ -46,7 +47,7 @@ use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
 use crate::mesh::Mesh;
 use crate::scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSpec, Object, PlaneFacing, Scene,
-    SimplifyTarget, file_stem,
+    SimplifyTarget, TargetAllocation, file_stem,
 };
 use crate::shapes::{StatueParams, quad, statue};
 
@@ -84,6 +85,7 @@ struct BakeToml {
     seed: Option<u64>,
     environment: Option<[f32; 3]>,
     target_error: Option<f32>,
+    target_allocation: Option<TargetAllocation>,
     environment_map: Option<Spanned<EnvironmentMapToml>>,
     grid_filter: Option<GridFilter>,
     relocation: Option<bool>,
@@ -298,6 +300,7 @@ impl Ctx<'_> {
             seed: b.seed,
             environment: b.environment.map(Vec3::from),
             target_error: b.target_error,
+            target_allocation: b.target_allocation,
             environment_map: None,
             grid_filter: b.grid_filter,
             relocation: b.relocation,

@@ -76,6 +76,24 @@ fn grid_lookup_switches_are_read_and_checked() {
 }
 
 #[test]
+fn the_target_allocation_is_read_and_checked() {
+    let scene = scene_file::parse(
+        Path::new("/rooms/even.toml"),
+        "[bake]\ntarget_error = 0.05\ntarget_allocation = \"per-vertex\"\n",
+    )
+    .unwrap();
+    assert_eq!(
+        scene.bake.target_allocation,
+        Some(ivg_scene::TargetAllocation::PerVertex)
+    );
+    let e = parse_err("[bake]\ntarget_allocation = \"even\"\n");
+    assert!(
+        e.contains("line 2") && e.contains("energy-weighted") && e.contains("per-vertex"),
+        "{e}"
+    );
+}
+
+#[test]
 fn mistyped_values_name_their_key() {
     let e = parse_err("name = \"x\"\n[bake]\nsamples_per_vertex = \"many\"\n");
     assert!(
