@@ -25,7 +25,8 @@
 //! needs more than it has `K' = ⌈1.1 × needed⌉` replicas, at least `K + 1`
 //! and at most `4K` (the estimate from few replicas is noisy). Replica `k` of a vertex always
 //! uses the same streams, and each decision reads only that vertex's sums
-//! and its grid's mean from the previous round (summed in index order), so
+//! and its grid's and the bake's sums from the previous round (summed in
+//! index order), so
 //! the result is bit-identical for a seed whatever the thread count. Each
 //! round is a usable bake ([`AdaptiveBake::assemble`]), which is what a
 //! progressive viewer swaps in.
@@ -101,10 +102,10 @@ const PILOT_SALT: u64 = 0x5049_4C4F_5421_0001;
 /// How to bake to a target error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptiveSettings {
-    /// Target relative standard error `E` (module doc), in (0, 1]: per
-    /// vertex or per grid, as [`AdaptiveSettings::allocation`] says.
+    /// Target relative standard error `E` (module doc), in (0, 1]: of each
+    /// vertex or of the whole bake, as [`AdaptiveSettings::allocation`] says.
     pub target_error: f64,
-    /// How `E` is shared among a grid's vertices.
+    /// How `E` is shared among the vertices.
     pub allocation: TargetAllocation,
     /// Paths per replica `M`.
     pub replica_paths: u32,
@@ -408,7 +409,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
             paths += e.paths() - self.estimates[t].paths();
             self.estimates[t] = e;
         }
-        self.update_floors();
+        self.update_sums();
         let errors = self.valid_errors();
         let report = RoundReport {
             round: self.rounds.len() as u32,
@@ -427,7 +428,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
 
     /// Each grid's floor from its valid vertices' mean magnitude, and the
     /// replicas per unit of spread of all grids, summed in index order.
-    fn update_floors(&mut self) {
+    fn update_sums(&mut self) {
         let sums = self.grid_sums();
         let mut all = GridSums::default();
         for (g, s) in sums.iter().enumerate() {
