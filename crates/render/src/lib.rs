@@ -51,6 +51,7 @@ mod mesh;
 pub mod renderer;
 pub mod shaders;
 pub mod shadow;
+mod sky;
 pub mod timing;
 pub mod tonemap;
 

@@ -54,7 +54,8 @@ pub struct RenderOptions {
     pub auto_exposure: Option<AutoExposure>,
     /// Tone-mapping operator.
     pub tone_map: ToneMap,
-    /// Radiance where no geometry is drawn (linear RGB).
+    /// Radiance where no geometry is drawn (linear RGB), in a scene without
+    /// an environment map (a map is drawn there instead).
     pub background: Vec3,
     /// Direct, indirect (grids) or both.
     pub light: LightMode,
@@ -182,6 +183,8 @@ pub struct Renderer {
     depth_prepass: bool,
     /// Whether the last frame had a pre-pass (for its timestamps).
     last_prepass: bool,
+    /// The environment map drawn where no geometry is, when the scene has one.
+    sky: Option<crate::sky::Sky>,
 }
 
 impl Renderer {
@@ -268,6 +271,11 @@ impl Renderer {
             timer: None,
             depth_prepass: true,
             last_prepass: false,
+            sky: scene
+                .bake
+                .environment_map
+                .as_ref()
+                .map(|map| crate::sky::Sky::new(device, queue, map)),
         };
         renderer.set_lights(&scene.lights);
         Ok(renderer)
@@ -674,6 +682,9 @@ impl Renderer {
         };
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        if let Some(sky) = &self.sky {
+            sky.write(&self.queue, camera, aspect);
+        }
         self.queue.write_buffer(
             &self.tonemap_buffer,
             0,
@@ -820,6 +831,10 @@ impl Renderer {
             timestamp_writes: timestamps(self.timer.as_ref(), crate::gpu_timer::DIRECT_QUERIES),
             ..Default::default()
         });
+        // Before the statistics: the overdraw they measure is the geometry's.
+        if let Some(sky) = &self.sky {
+            sky.draw(&mut pass);
+        }
         let statistics = self.timer.as_ref().and_then(|t| t.statistics());
         if let Some(set) = statistics {
             pass.begin_pipeline_statistics_query(set, 0);

@@ -32,6 +32,8 @@ pub(crate) const DIRECT: &str = concat!(
 );
 /// `shaders/shadow.wgsl`: the depth-only shadow pass.
 pub(crate) const SHADOW: &str = include_str!("../shaders/shadow.wgsl");
+/// `shaders/sky.wgsl`: the environment map where no geometry is.
+pub(crate) const SKY: &str = include_str!("../shaders/sky.wgsl");
 /// `shaders/tonemap.wgsl`: exposure, tone map, output encoding.
 pub(crate) const TONEMAP: &str = include_str!("../shaders/tonemap.wgsl");
 /// `shaders/exposure.wgsl`: automatic exposure (log-average luminance).
@@ -66,7 +68,7 @@ pub(crate) const PRELUDES: [(&str, &[&str]); 4] = [
 
 /// Every shader module with its file name.
 #[cfg(test)]
-pub(crate) const ALL: [(&str, &str); 10] = [
+pub(crate) const ALL: [(&str, &str); 11] = [
     ("apo.wgsl", APO),
     ("atlas.wgsl", ATLAS),
     ("basis.wgsl", BASIS),
@@ -76,6 +78,7 @@ pub(crate) const ALL: [(&str, &str); 10] = [
     ("grid.wgsl", GRID),
     ("grid_eval.wgsl", GRID_EVAL),
     ("shadow.wgsl", SHADOW),
+    ("sky.wgsl", SKY),
     ("tonemap.wgsl", TONEMAP),
 ];
 
