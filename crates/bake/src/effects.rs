@@ -317,6 +317,8 @@ pub enum Effect {
     ApoDetail,
     /// The renderer's atlas detail pass.
     AtlasDetail,
+    /// The renderer's sky: the environment map where no geometry is.
+    SkyBackground,
 }
 
 /// Why the grid lookup pass is there and how the bake's settings read the
@@ -613,6 +615,15 @@ fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene, settings: &BakeSe
             Effect::AtlasDetail,
             "atlas detail",
             has(atlas, "objects ask for it", "no object asks for it"),
+        ),
+        (
+            Effect::SkyBackground,
+            "sky background",
+            has(
+                scene.bake.environment_map.is_some(),
+                "the environment map",
+                "no environment map",
+            ),
         ),
     ];
     for (effect, label, (status, why)) in passes {

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use common::*;
 use glam::Vec3;
+use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::path::{PathParams, PathTracer, TraceStats};
 use ivg_bake::sampling::{Rng, cosine_hemisphere};
@@ -206,6 +207,13 @@ fn a_scene_without_a_map_builds_nothing_for_it() {
         baker.bake_point(Vec3::new(0.0, 0.5, 0.0), 0, 3),
         b.bake_point(Vec3::new(0.0, 0.5, 0.0), 0, 3)
     );
+    // The renderer's sky is planned for the scene with a map only.
+    let sky = |scene: &Scene| {
+        let plan = EffectPlan::new(scene, &settings(64, Vec3::ONE));
+        plan.entry(Effect::SkyBackground).map(|e| e.status)
+    };
+    assert_eq!(sky(&scene), Some(Status::Absent));
+    assert_eq!(sky(&black), Some(Status::Simulated));
 }
 
 /// A grid vertex in the open sees the sun directly: the map is sampled at
