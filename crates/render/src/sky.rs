@@ -3,8 +3,10 @@
 //!
 //! Layout: the map as an `Rgba32Float` texture (RGB, alpha unused), texel
 //! `(x, y)` as in [`ivg_scene::EnvironmentMap`] (row 0 the zenith); a map
-//! larger than the device's 2D texture limit is box-averaged by the
-//! smallest integer factor that fits. Each pixel reads the nearest texel of
+//! wider or taller than [`MAX_SIDE`] texels (or the device's 2D texture
+//! limit) is box-averaged by the smallest integer factor that fits, so the
+//! texture stays within 256 MiB (128 MiB for a 2:1 map; a background needs
+//! no more detail). Each pixel reads the nearest texel of
 //! its view direction, the piecewise-constant radiance the bake samples,
 //! times the map's intensity. Uniform [`GpuSky`]: the camera's scaled
 //! right, up and forward vectors (a direction per pixel without inverting
@@ -19,6 +21,9 @@ use glam::Vec3;
 use ivg_scene::{Camera, EnvironmentMap};
 
 use crate::direct::{DEPTH_FORMAT, HDR_FORMAT};
+
+/// Texels a side of the sky texture at most.
+pub(crate) const MAX_SIDE: u32 = 4096;
 
 /// `struct Sky` of `sky.wgsl`.
 #[repr(C)]
@@ -45,21 +50,15 @@ pub(crate) struct Sky {
 impl Sky {
     /// Uploads `map` and builds the pass.
     pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, map: &EnvironmentMap) -> Sky {
-        let (width, height, texels) = fitted(map, device.limits().max_texture_dimension_2d);
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("ivg sky map"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba32Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let max = device.limits().max_texture_dimension_2d.min(MAX_SIDE);
+        let (width, height, texels) = fitted(map, max);
+        let texture = crate::gpu::texture_2d(
+            device,
+            "ivg sky map",
+            (width, height),
+            wgpu::TextureFormat::Rgba32Float,
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        );
         queue.write_texture(
             texture.as_image_copy(),
             bytemuck::cast_slice(&texels),
