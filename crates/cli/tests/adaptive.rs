@@ -9,13 +9,24 @@ mod common;
 
 use common::{ivg, small_scene};
 
+/// Runs `ivg args`, asserts it succeeded (showing its stderr), returns stdout.
+fn succeeded(args: &[&str]) -> String {
+    let r = ivg(args);
+    assert!(
+        r.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    String::from_utf8_lossy(&r.stdout).into_owned()
+}
+
 #[test]
 fn bake_to_a_target_error_prints_plan_shares_and_paths() {
     let (dir, scene) = small_scene("target");
     let out = dir.join("grids");
     let s = scene.to_string_lossy();
     let o = out.to_string_lossy();
-    let r = ivg(&[
+    let stdout = succeeded(&[
         "bake",
         &s,
         "-o",
@@ -27,8 +38,6 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         "--threads",
         "2",
     ]);
-    let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let plan = stdout.find("effect plan:").expect("plan printed");
     let baking = stdout
         .find("baking `small` to relative error 0.2")
@@ -68,7 +77,7 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         );
     }
     // Per vertex on request; an unknown allocation is a clear error.
-    let r = ivg(&[
+    let stdout = succeeded(&[
         "bake",
         &s,
         "-o",
@@ -80,8 +89,6 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         "--target-allocation",
         "per-vertex",
     ]);
-    let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(
         stdout.contains("target relative error 0.2000 (per-vertex)"),
         "{stdout}"
@@ -110,7 +117,7 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
     );
     let r = ivg(&["bake", &s, "-o", &o, "--relocation", "maybe"]);
     assert!(!r.status.success(), "--relocation maybe should fail");
-    let r = ivg(&[
+    let stdout = succeeded(&[
         "bake",
         &s,
         "-o",
@@ -122,15 +129,11 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         "--relocation",
         "off",
     ]);
-    let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(
         stdout.contains("trilinear lookup, relocation off"),
         "{stdout}"
     );
-    let r = ivg(&["info", &s]);
-    let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(r.status.success());
+    let stdout = succeeded(&["info", &s]);
     assert!(
         stdout.contains("effect plan:") && stdout.contains("2D grids (1)"),
         "{stdout}"
