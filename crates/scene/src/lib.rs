@@ -16,6 +16,7 @@
 //! # Ok::<(), ivg_scene::SceneError>(())
 //! ```
 
+pub mod area_light;
 pub mod budget;
 pub mod camera;
 pub mod content_hash;
@@ -31,6 +32,7 @@ pub mod shapes;
 pub mod simplify;
 pub mod summary;
 
+pub use area_light::{AreaLight, EmissiveDirect, EmitterPlan, UnknownEmissiveDirect};
 pub use camera::Camera;
 pub use default_scene::default_scene;
 pub use error::{Result, SceneError};

@@ -324,6 +324,9 @@ pub struct BakeConfig {
     /// Whether vertices inside or too close to geometry are baked from a
     /// nearby free position (`None`: the bake's default, on).
     pub relocation: Option<bool>,
+    /// Where emissive surfaces' direct light comes from (`None`: the
+    /// default, per frame where the emitters qualify; [`crate::area_light`]).
+    pub emissive_direct: Option<crate::EmissiveDirect>,
 }
 
 /// One thing in the scene.

@@ -10,7 +10,8 @@
 //! [camera]   # position, target, up, fov_deg, near, far
 //! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error,
 //!            # target_allocation = "energy-weighted" | "per-vertex", environment_map,
-//!            # grid_filter = "geometry-aware" | "trilinear", relocation = true | false
+//!            # grid_filter = "geometry-aware" | "trilinear", relocation = true | false,
+//!            # emissive_direct = "per-frame" | "baked"
 //! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
 //!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
@@ -89,6 +90,7 @@ struct BakeToml {
     environment_map: Option<Spanned<EnvironmentMapToml>>,
     grid_filter: Option<GridFilter>,
     relocation: Option<bool>,
+    emissive_direct: Option<crate::EmissiveDirect>,
 }
 
 /// `environment_map = "sky.exr"` or `{ file = "sky.hdr", rotation = 90.0,
@@ -304,6 +306,7 @@ impl Ctx<'_> {
             environment_map: None,
             grid_filter: b.grid_filter,
             relocation: b.relocation,
+            emissive_direct: b.emissive_direct,
         };
         if b.target_error
             .is_some_and(|e| !(e.is_finite() && e > 0.0 && e <= 1.0))

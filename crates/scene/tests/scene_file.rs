@@ -94,6 +94,24 @@ fn the_target_allocation_is_read_and_checked() {
 }
 
 #[test]
+fn the_emissive_direct_setting_is_read_and_checked() {
+    let scene = scene_file::parse(
+        Path::new("/rooms/baked.toml"),
+        "[bake]\nemissive_direct = \"baked\"\n",
+    )
+    .unwrap();
+    assert_eq!(
+        scene.bake.emissive_direct,
+        Some(ivg_scene::EmissiveDirect::Baked)
+    );
+    let e = parse_err("[bake]\nemissive_direct = \"sometimes\"\n");
+    assert!(
+        e.contains("line 2") && e.contains("per-frame") && e.contains("baked"),
+        "{e}"
+    );
+}
+
+#[test]
 fn mistyped_values_name_their_key() {
     let e = parse_err("name = \"x\"\n[bake]\nsamples_per_vertex = \"many\"\n");
     assert!(
