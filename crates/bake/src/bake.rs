@@ -43,7 +43,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::Vec3;
-use ivg_scene::{BakeConfig, BakePreset, Scene};
+use ivg_scene::{BakeConfig, BakePreset, EmissiveDirect, EmitterPlan, Scene};
 use rayon::prelude::*;
 
 use crate::basis::SH_FLOATS;
@@ -81,6 +81,10 @@ pub struct BakeSettings {
     pub interpolation: Interpolation,
     /// Where vertices inside or too close to geometry are baked from.
     pub relocation: Relocation,
+    /// Whether emitters' direct light is left to the renderer (per frame,
+    /// where the scene's emitters qualify: [`ivg_scene::area_light`]) or
+    /// baked in full. Written in each grid file.
+    pub emissive_direct: EmissiveDirect,
 }
 
 impl BakeSettings {
@@ -97,6 +101,7 @@ impl BakeSettings {
             max_grid_vertices: 1 << 22,
             interpolation: Interpolation::DEFAULT,
             relocation: Relocation::DEFAULT,
+            emissive_direct: EmissiveDirect::PerFrame,
         }
     }
 
@@ -136,6 +141,9 @@ impl BakeSettings {
         if let Some(on) = config.relocation {
             s.relocation.enabled = on;
         }
+        if let Some(e) = config.emissive_direct {
+            s.emissive_direct = e;
+        }
         s
     }
 
@@ -173,6 +181,11 @@ impl BakeSettings {
             return bad("relocation", m);
         }
         Ok(())
+    }
+
+    /// What happens to `scene`'s emitters under these settings.
+    pub fn emitter_plan(&self, scene: &Scene) -> EmitterPlan {
+        EmitterPlan::new(scene, self.emissive_direct)
     }
 
     pub(crate) fn path_params(&self) -> PathParams {
@@ -335,7 +348,8 @@ impl<'a> Baker<'a> {
     pub fn new(scene: &'a Scene, settings: BakeSettings) -> Result<Baker<'a>> {
         settings.validate()?;
         let start = Instant::now();
-        let tracer = PathTracer::new(scene)?;
+        let mut tracer = PathTracer::new(scene)?;
+        tracer.leave_to_renderer(&settings.emitter_plan(scene));
         Ok(Baker {
             tracer,
             settings,
@@ -692,6 +706,7 @@ pub fn assemble_grids(
             state,
             relocation,
             interpolation: settings.interpolation,
+            emissive_direct: settings.emissive_direct,
         });
     }
     Ok(assembly)

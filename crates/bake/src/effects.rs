@@ -38,7 +38,7 @@
 use std::time::Instant;
 
 use glam::Vec3;
-use ivg_scene::{GridSpec, LightKind, Scene};
+use ivg_scene::{EmitterPlan, GridSpec, LightKind, Scene};
 
 use crate::bake::BakeSettings;
 
@@ -319,6 +319,8 @@ pub enum Effect {
     AtlasDetail,
     /// The renderer's sky: the environment map where no geometry is.
     SkyBackground,
+    /// The renderer's area lights: emitters' direct light per frame.
+    AreaLights,
 }
 
 /// Why the grid lookup pass is there and how the bake's settings read the
@@ -582,15 +584,36 @@ fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene, settings: &BakeSe
     let normal_maps = scene.materials.iter().any(|m| m.normal_map.is_some());
     let apo = scene.objects.iter().any(|o| o.detail.apo);
     let atlas = scene.objects.iter().any(|o| o.detail.atlas);
+    let emitters = settings.emitter_plan(scene);
+    let shadow_casters = match (scene.lights.is_empty(), emitters.is_per_frame()) {
+        (false, false) => "punctual lights",
+        (false, true) => "punctual and area lights",
+        (true, _) => "area lights",
+    };
     let passes = [
         (
             Effect::ShadowPass,
             "shadow pass",
             has(
-                !scene.lights.is_empty(),
-                "punctual lights",
-                "no punctual light",
+                !scene.lights.is_empty() || emitters.is_per_frame(),
+                shadow_casters,
+                "no punctual or area light",
             ),
+        ),
+        (
+            Effect::AreaLights,
+            "area lights",
+            match &emitters {
+                EmitterPlan::None => (Status::Absent, "no emissive triangles".into()),
+                EmitterPlan::PerFrame(_) => (
+                    Status::Simulated,
+                    format!(
+                        "emitters' direct light {} with cube shadows; the grids keep their light after a bounce",
+                        emitters.describe()
+                    ),
+                ),
+                EmitterPlan::Baked(_) => (Status::Off, emitters.describe()),
+            },
         ),
         (
             Effect::GridLookup,

@@ -49,6 +49,11 @@
 //! vertex moved, so a bake without relocation writes a file that readers
 //! of format 2 without this feature still read.
 //!
+//! Optional, `ivgEmissiveDirect` (text: `per-frame` | `baked`, always
+//! written): whether the grid leaves the emitters' direct light to the
+//! renderer ([`ivg_scene::area_light`]); a file without it was baked with
+//! emission in full (`baked`).
+//!
 //! Version 1 files (no SH channels, no `ivgBases`) still read: their grids
 //! hold the paper's 54 values only (bases `paper`, `ambient-cube` and
 //! `paper-fit`, which derive from them).
@@ -69,6 +74,7 @@ use exr::prelude::{
     SmallVec, Text, f16,
 };
 use glam::{DVec3, Vec3};
+use ivg_scene::EmissiveDirect;
 use ivg_scene::load::openexr::{self, FlatLayer};
 
 use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
@@ -353,6 +359,10 @@ fn grid_attributes(grid: &BakedGrid, precision: Precision, scene_origin: DVec3) 
     put("ivgFilter", AttributeValue::Text(text(i.filter.name())));
     put("ivgNormalOffset", AttributeValue::F32(i.normal_offset));
     put("ivgSideTolerance", AttributeValue::F32(i.side_tolerance));
+    put(
+        "ivgEmissiveDirect",
+        AttributeValue::Text(text(grid.emissive_direct.name())),
+    );
     attrs
 }
 
@@ -462,6 +472,7 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
             Vec::new()
         },
         interpolation: read_interpolation(&attrs)?,
+        emissive_direct: read_emissive_direct(&attrs)?,
     };
     channels.check_no_others(has_sh, has_offsets)?;
     Ok((grid, header.scene_origin))
@@ -886,6 +897,17 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
     Ok(out)
 }
 
+/// The optional `ivgEmissiveDirect` attribute (module doc); absent: `baked`.
+fn read_emissive_direct(attrs: &Attributes) -> Result<EmissiveDirect> {
+    match attrs.optional("ivgEmissiveDirect") {
+        None => Ok(EmissiveDirect::Baked),
+        Some(AttributeValue::Text(t)) => untext(t)
+            .parse::<EmissiveDirect>()
+            .map_err(|e| file_err(attrs.path, format!("attribute `ivgEmissiveDirect`: {e}"))),
+        Some(_) => Err(attrs.wrong("ivgEmissiveDirect", "text")),
+    }
+}
+
 /// A linear RGB image, row-major, top row first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RgbImage {
@@ -983,6 +1005,7 @@ mod tests {
                 normal_offset: 0.3,
                 ..Interpolation::DEFAULT
             },
+            emissive_direct: EmissiveDirect::PerFrame,
         }
     }
 
@@ -1194,7 +1217,12 @@ mod tests {
             .map(|c| c.name.to_string())
             .collect();
         assert!(!names.iter().any(|n| n.starts_with("offset.")), "{names:?}");
-        for k in ["ivgFilter", "ivgNormalOffset", "ivgSideTolerance"] {
+        for k in [
+            "ivgFilter",
+            "ivgNormalOffset",
+            "ivgSideTolerance",
+            "ivgEmissiveDirect",
+        ] {
             assert!(
                 layer.attributes.other.remove(&Text::from(k)).is_some(),
                 "{k}"
@@ -1203,6 +1231,7 @@ mod tests {
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let back = read_grid(&p).unwrap();
         assert_eq!(back.interpolation, Interpolation::DEFAULT);
+        assert_eq!(back.emissive_direct, EmissiveDirect::Baked);
         assert!(back.relocation.is_empty());
         assert_eq!(back.irradiance, g.irradiance);
 

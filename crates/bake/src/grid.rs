@@ -139,6 +139,11 @@ pub struct BakedGrid {
     pub relocation: Vec<Vec3>,
     /// How the renderer interpolates this grid ([`crate::interpolation`]).
     pub interpolation: Interpolation,
+    /// The bake's [`crate::BakeSettings::emissive_direct`]: with `PerFrame`
+    /// the grid holds no direct light of emitters that qualify
+    /// ([`ivg_scene::area_light`]), and the renderer draws it; `Baked` for
+    /// files written before the setting.
+    pub emissive_direct: ivg_scene::EmissiveDirect,
 }
 
 /// Copies of `grids` that the renderer reads with `interpolation`: one bake

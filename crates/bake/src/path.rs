@@ -7,7 +7,9 @@
 //! point is not a surface, so nothing is light-sampled there: for a grid
 //! vertex this is exactly the bake's rule that punctual lights' direct light
 //! *at the vertex* is left to the renderer, while emission and environment
-//! seen directly are counted in full. At every surface the path reaches,
+//! seen directly are counted in full — unless the renderer draws the
+//! emitters per frame ([`PathTracer::leave_to_renderer`]), when emission
+//! seen directly is left out too. At every surface the path reaches,
 //! punctual lights are sampled (light that reaches the vertex after ≥ 1
 //! bounce), emissive triangles are sampled by power and combined with the
 //! cosine-weighted BSDF sample by the power heuristic (β = 2, Veach 1997), and
@@ -39,7 +41,7 @@
 use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec2, Vec3};
-use ivg_scene::{Light, LightKind, Material, Scene};
+use ivg_scene::{EmitterPlan, Light, LightKind, Material, Scene};
 
 use crate::effects::{NoAccount, PathAccount, Source, Work};
 use crate::environment::EnvironmentSampler;
@@ -286,6 +288,9 @@ pub struct PathTracer<'a> {
     /// `Scene::lights`, each with where it can reach (one slice to walk at
     /// every shading point).
     lights: Vec<(&'a Light, LightReach)>,
+    /// Whether emission seen from the query point counts (false when the
+    /// renderer draws the emitters' direct light per frame).
+    emission_at_query: bool,
 }
 
 /// Light sources a path tracer leaves out.
@@ -325,7 +330,15 @@ impl<'a> PathTracer<'a> {
                 .iter()
                 .map(|l| (l, LightReach::new(l)))
                 .collect(),
+            emission_at_query: true,
         })
+    }
+
+    /// Leaves what the query point sees of the emitters directly to the
+    /// renderer when `plan` draws them per frame (as punctual lights'
+    /// direct light always is); light they send after a bounce still counts.
+    pub fn leave_to_renderer(&mut self, plan: &EmitterPlan) {
+        self.emission_at_query = !plan.is_per_frame();
     }
 
     /// Leaves out the light sources `skipped` names (a negligible source
@@ -479,7 +492,7 @@ impl<'a> PathTracer<'a> {
                 break;
             }
             let n = if hit.front { hit.normal } else { -hit.normal };
-            if m.is_emissive() {
+            if m.is_emissive() && (depth > 0 || self.emission_at_query) {
                 self.add_emission(&hit, n, d, bsdf_pdf, beta, depth, &mut radiance, acc);
             }
             if depth >= params.max_bounces {

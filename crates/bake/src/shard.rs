@@ -34,7 +34,8 @@
 //!                        planar_offset_fraction f32, max_grid_vertices u64,
 //!                        interpolation: geometry-aware u32 (0/1), normal_offset f32,
 //!                        side_tolerance f32; relocation: enabled u32 (0/1),
-//!                        search_radius f32, clearance f32
+//!                        search_radius f32, clearance f32; emissive direct
+//!                        light u32 (0 per frame, 1 baked)
 //! shard        u32 × 2   K (1-based), N
 //! grids        u32       G, then G layouts: object (u32 byte length + UTF-8), kind u8
 //!                        (0 volume, 1 planar), resolution u32×3, origin f32×3,
@@ -56,7 +57,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
-use ivg_scene::Scene;
+use ivg_scene::{EmissiveDirect, Scene};
 
 use crate::bake::{Assembly, BakeSettings, VertexNumbering, VertexSample, assemble_grids};
 use crate::basis::SH_FLOATS;
@@ -70,7 +71,7 @@ use crate::relocation::Relocation;
 /// The first bytes of every shard file and checkpoint.
 pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// File name extension of a finished shard.
 pub(crate) const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
@@ -306,7 +307,7 @@ impl PartHeader {
 }
 
 /// Each bake setting's name and value, in file order, for messages.
-fn setting_fields(s: &BakeSettings) -> [(&'static str, String); 8] {
+fn setting_fields(s: &BakeSettings) -> [(&'static str, String); 9] {
     [
         ("samples_per_vertex", s.samples_per_vertex.to_string()),
         ("max_bounces", s.max_bounces.to_string()),
@@ -319,6 +320,7 @@ fn setting_fields(s: &BakeSettings) -> [(&'static str, String); 8] {
             s.planar_offset_fraction.to_string(),
         ),
         ("max_grid_vertices", s.max_grid_vertices.to_string()),
+        ("emissive_direct", s.emissive_direct.to_string()),
     ]
 }
 
@@ -555,6 +557,7 @@ fn write_settings(out: &mut Vec<u8>, s: &BakeSettings) {
     let m = &s.relocation;
     put_u32(out, u32::from(m.enabled));
     put_f32s(out, &[m.search_radius, m.clearance]);
+    put_u32(out, u32::from(s.emissive_direct == EmissiveDirect::Baked));
 }
 
 fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String> {
@@ -580,6 +583,11 @@ fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String
             enabled: r.u32()? == 1,
             search_radius: r.f32()?,
             clearance: r.f32()?,
+        },
+        emissive_direct: match r.u32()? {
+            0 => EmissiveDirect::PerFrame,
+            1 => EmissiveDirect::Baked,
+            other => return Err(format!("emissive direct light {other} is neither 0 nor 1")),
         },
     })
 }

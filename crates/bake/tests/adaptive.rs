@@ -223,7 +223,9 @@ fn adaptive_sampling_reaches_the_target_in_a_furnace() {
 #[test]
 fn adaptive_bakes_are_bit_identical_for_one_and_two_threads() {
     let s = settings(4096, 3);
-    let a = AdaptiveSettings::new(0.12, s.samples_per_vertex);
+    // The lamp's direct light is the renderer's, so the grid holds light
+    // after a bounce only: 0.035 takes a few rounds.
+    let a = AdaptiveSettings::new(0.035, s.samples_per_vertex);
     let scene = cornell(true);
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
@@ -569,7 +571,16 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     assert_eq!(status(&sun_plan, Effect::ShadowPass), Status::Simulated);
     assert_eq!(status(&plan, Effect::Emissive), Status::Simulated);
     assert_eq!(status(&plan, Effect::PlanarGrids), Status::Simulated);
-    assert_eq!(status(&plan, Effect::ShadowPass), Status::Absent);
+    // The lamp is drawn per frame, so it needs the shadow pass.
+    assert_eq!(status(&plan, Effect::AreaLights), Status::Simulated);
+    assert_eq!(status(&plan, Effect::ShadowPass), Status::Simulated);
+    let baked = BakeSettings {
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
+        ..lit
+    };
+    let baked_plan = EffectPlan::new(&area, &baked);
+    assert_eq!(status(&baked_plan, Effect::AreaLights), Status::Off);
+    assert_eq!(status(&baked_plan, Effect::ShadowPass), Status::Absent);
     assert_eq!(status(&plan, Effect::ApoDetail), Status::Simulated);
     // The environment reaches nothing inside the closed box, but is simulated.
     assert_eq!(status(&plan, Effect::Environment), Status::Simulated);

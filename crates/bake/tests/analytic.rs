@@ -219,6 +219,63 @@ fn emissive_sphere_above_a_vertex() {
 }
 
 #[test]
+fn a_lamp_drawn_per_frame_leaves_only_its_bounced_light_in_the_bake() {
+    // A 0.6 m square lamp (radiance L, facing down) 1 m above the vertex and
+    // a grey floor 0.5 m below it. Baked in full, the vertex sees
+    // I_{+y}·ŷ = L·Σ triangle_irradiance (Lambert's polygon formula, the
+    // renderer's); drawn per frame, the lamp seen directly is left out, so
+    // I_{+y} is exactly 0, while the floor's bounce (−y) stays. Bound as
+    // above: σ ≤ 4πL·sqrt(p), p = Ω/4π ≤ 0.36/4π.
+    use ivg_scene::{EmissiveDirect, EmitterPlan};
+    let l = 3.0f32;
+    let mut lamp = ivg_scene::shapes::quad("lamp", 0.6, 0.6);
+    lamp.transform(
+        glam::Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)) * glam::Mat4::from_rotation_x(PI),
+    );
+    let floor = box_mesh(
+        Vec3::new(-1.0, -1.0, -1.0),
+        Vec3::new(1.0, -0.5, 1.0),
+        1,
+        false,
+    );
+    let scene = scene(
+        vec![
+            object("lamp", lamp, 0, None),
+            object("floor", floor, 1, None),
+        ],
+        vec![
+            emissive(Vec3::ZERO, Vec3::splat(l)),
+            diffuse(Vec3::splat(0.5)),
+        ],
+        Vec::new(),
+    );
+    let EmitterPlan::PerFrame(lights) = EmitterPlan::of_scene(&scene) else {
+        panic!("a small flat lamp is drawn per frame");
+    };
+    let expect = lights[0].irradiance(Vec3::ZERO, Vec3::Y).x;
+    let n = 16384;
+    let sigma = 4.0 * PI * l * (0.36 / (4.0 * PI)).sqrt();
+    let tol = 4.0 * sigma / (n as f32).sqrt() + 0.005 * expect;
+    let bake_at = |emissive_direct| {
+        let settings = BakeSettings {
+            emissive_direct,
+            ..settings(n, 2, Vec3::ZERO)
+        };
+        let baker = Baker::new(&scene, settings).unwrap();
+        baker.bake_points(&[Vec3::ZERO], 0).remove(0)
+    };
+    let baked = bake_at(EmissiveDirect::Baked);
+    let per_frame = bake_at(EmissiveDirect::PerFrame);
+    for c in 0..3 {
+        let y = comp(&baked.irradiance, 2, c, 1);
+        assert!((y - expect).abs() < tol, "{y} vs {expect} ± {tol}");
+        assert_eq!(comp(&per_frame.irradiance, 2, c, 1), 0.0);
+        let bounce = comp(&per_frame.irradiance, 3, c, 1);
+        assert!(bounce < 0.0, "the floor's bounce stays: {bounce}");
+    }
+}
+
+#[test]
 fn planar_grid_over_a_textured_floor_under_a_uniform_sky() {
     // A floor of albedo ρ (factor × a constant linear texture) under a sky of
     // radiance L: it reflects ρL. Its 2D grid's vertices, offset above it, see

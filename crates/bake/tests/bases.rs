@@ -272,6 +272,7 @@ fn irradiance_at_interpolates_like_the_renderer() {
             state: vec![VertexState::Valid; n],
             relocation: Vec::new(),
             interpolation: ivg_bake::Interpolation::TRILINEAR,
+            emissive_direct: ivg_scene::EmissiveDirect::Baked,
         }
     };
     let volume = grid(GridKind::Volume, [3, 2, 2], Vec3::new(2.0, 1.0, 1.0));

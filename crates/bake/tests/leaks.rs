@@ -186,6 +186,7 @@ fn box_side_faces_match_the_reference_with_relocation_and_geometry_aware_weights
     let old_settings = BakeSettings {
         relocation: ivg_bake::relocation::Relocation::OFF,
         interpolation: Interpolation::TRILINEAR,
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
         ..settings
     };
     let old = bake(&scene, &old_settings).unwrap();

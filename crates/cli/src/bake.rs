@@ -83,6 +83,13 @@ pub struct BakeArgs {
     /// free position; overrides the scene file's `[bake] relocation`.
     #[arg(long, value_parser = ["on", "off"])]
     pub relocation: Option<String>,
+    /// Where emitters' direct light comes from, written in each grid file:
+    /// per-frame (the default: the renderer draws it where the emitters are
+    /// few, flat and compact, the grids keep their light after a bounce) or
+    /// baked (in full, the paper's model); overrides the scene file's
+    /// `[bake] emissive_direct`.
+    #[arg(long, value_name = "SOURCE")]
+    pub emissive_direct: Option<ivg_scene::EmissiveDirect>,
 }
 
 pub fn run(args: BakeArgs) -> Result<()> {
@@ -265,6 +272,9 @@ fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
     }
     if let Some(r) = &args.relocation {
         scene.bake.relocation = Some(r == "on");
+    }
+    if let Some(e) = args.emissive_direct {
+        scene.bake.emissive_direct = Some(e);
     }
     let (scene, simplified) = ivg_scene::simplify::simplify_scene(&scene);
     for s in &simplified {

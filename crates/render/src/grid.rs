@@ -799,6 +799,7 @@ mod tests {
             state: vec![VertexState::Valid; n],
             relocation: Vec::new(),
             interpolation: ivg_bake::Interpolation::TRILINEAR,
+            emissive_direct: ivg_scene::EmissiveDirect::Baked,
         }
     }
 

@@ -80,6 +80,7 @@ fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
         state: vec![VertexState::Valid; n],
         relocation: Vec::new(),
         interpolation: Interpolation::TRILINEAR,
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
     }
 }
 
@@ -205,6 +206,7 @@ fn cornell_box_matches_the_reference() {
     let old_settings = BakeSettings {
         relocation: ivg_bake::relocation::Relocation::OFF,
         interpolation: Interpolation::TRILINEAR,
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
         ..settings
     };
     let camera = Camera::look_at(

@@ -14,7 +14,8 @@
 //! Reference at a probe `(p, n)` with geometric normal `g`: the irradiance the
 //! grid lookup is meant to reproduce there, with the bake's light split
 //! (punctual lights' direct light at `p` excluded, emission and environment
-//! seen from `p` included, light after ≥ 1 bounce included):
+//! seen from `p` included unless the emitters are drawn per frame, light
+//! after ≥ 1 bounce included):
 //!
 //! ```text
 //! E(p, n) = ∫_{ω·n > 0} L_in(p, ω) (ω · n) dω  ≈  (π / M) Σ_j L_in(p, ω_j),   ω_j ~ cos θ / π
@@ -128,9 +129,11 @@ impl<'a> Instrument<'a> {
     /// settings (bounces, Russian roulette, environment).
     pub fn new(scene: &'a Scene, bake: &BakeSettings) -> Result<Instrument<'a>> {
         bake.validate()?;
+        let mut tracer = PathTracer::new(scene)?;
+        tracer.leave_to_renderer(&bake.emitter_plan(scene));
         Ok(Instrument {
             scene,
-            tracer: PathTracer::new(scene)?,
+            tracer,
             params: bake.path_params(),
         })
     }
