@@ -12,7 +12,9 @@
 //! light, exposure 1, `SIZE`² pixels, the scene's first camera), both from
 //! bakes with `PATHS` paths per vertex and seed 1, and the two halves of the
 //! default: `aware-only.exr` (geometry-aware lookup without relocation)
-//! and `relocation-only.exr` (plain lookup of the relocated bake).
+//! and `relocation-only.exr` (plain lookup of the relocated bake), and
+//! `emission-baked.exr`: the default with the emitters' direct light baked
+//! into the grids instead of drawn per frame.
 
 use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
@@ -42,6 +44,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         relocation: Relocation::OFF,
         ..settings
     };
+    let emission_baked = BakeSettings {
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
+        ..settings
+    };
     let gpu = GpuContext::headless()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default())?;
     let options = RenderOptions {
@@ -54,6 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("default", &settings, Interpolation::DEFAULT),
         ("aware-only", &paper, Interpolation::DEFAULT),
         ("relocation-only", &settings, Interpolation::TRILINEAR),
+        ("emission-baked", &emission_baked, Interpolation::DEFAULT),
     ] {
         let start = std::time::Instant::now();
         let grids = with_interpolation(&bake(&scene, bake_settings)?.grids, lookup);

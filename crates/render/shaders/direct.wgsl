@@ -1,9 +1,11 @@
-// Direct light from punctual lights (point, spot, directional) with shadow
-// maps, base colour and emission textures and optional tangent-space normal
-// maps. Writes linear HDR radiance; tonemap.wgsl turns it into display values.
+// Direct light from punctual lights (point, spot, directional) and area
+// lights (emissive triangles) with shadow maps, base colour and emission
+// textures and optional tangent-space normal maps. Writes linear HDR
+// radiance; tonemap.wgsl turns it into display values.
 //
 // The light formulas mirror ivg_scene::light (Light::incident, spot_falloff,
-// range_window) step for step: change both or neither.
+// range_window) and ivg_scene::area_light (triangle_irradiance) step for
+// step: change both or neither.
 //
 // Variants (pipeline-overridable constants, chosen by crates/render/src/direct.rs):
 //   HAS_SHADOWS     shadow-map lookups (false when no light casts shadows)
@@ -28,6 +30,7 @@ const PI: f32 = 3.14159265358979;
 const LIGHT_POINT: u32 = 0u;
 const LIGHT_SPOT: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 2u;
+const LIGHT_AREA: u32 = 3u;
 // Receiver offset along the normal, in shadow-map texels at the receiver.
 const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 // Frame.light_mode bits (RenderOptions::light).
@@ -45,7 +48,7 @@ struct Frame {
     _pad1: u32,
 }
 
-// GpuLight v1 (crates/render/src/direct.rs).
+// GpuLight v2 (crates/render/src/direct.rs).
 struct Light {
     position: vec3<f32>,
     kind: u32,
@@ -60,6 +63,12 @@ struct Light {
     shadow_layer: i32,
     // World size of one shadow texel: per unit of depth (perspective) or absolute (directional).
     shadow_texel: f32,
+    // Area lights: triangles first_triangle.. of area_triangles (3 corners each).
+    first_triangle: u32,
+    triangle_count: u32,
+    // Area lights: 1 = emits from both faces.
+    two_sided: u32,
+    _pad: u32,
 }
 
 // GpuMaterial v1 (crates/render/src/material.rs).
@@ -82,6 +91,8 @@ struct Object {
 @group(0) @binding(2) var<storage, read> shadow_matrices: array<mat4x4<f32>>;
 @group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(4) var shadow_sampler: sampler_comparison;
+// Corners of the area lights' triangles (xyz, w unused), three per triangle.
+@group(0) @binding(5) var<storage, read> area_triangles: array<vec4<f32>>;
 
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
@@ -220,6 +231,96 @@ fn incident(light: Light, p: vec3<f32>) -> Incident {
     return Incident(light.color * scale, l, d);
 }
 
+// area_light::triangle_irradiance: irradiance at p (unit normal n) from a
+// triangle of unit radiance, clipped to the hemisphere of n (Lambert's
+// polygon formula); zero behind a one-sided emitter. The clipping is
+// unrolled by the number of corners above the tangent plane (no local
+// arrays: software rasterisers spill dynamically indexed ones to memory).
+fn triangle_irradiance(p: vec3<f32>, n: vec3<f32>, t: u32, two_sided: bool) -> f32 {
+    let a = area_triangles[3u * t].xyz - p;
+    let b = area_triangles[3u * t + 1u].xyz - p;
+    let c = area_triangles[3u * t + 2u].xyz - p;
+    let facing = dot(cross(b - a, c - a), -a);
+    if !(facing > 0.0 || (two_sided && facing < 0.0)) {
+        return 0.0;
+    }
+    let da = dot(n, a);
+    let db = dot(n, b);
+    let dc = dot(n, c);
+    let above = u32(da >= 0.0) + u32(db >= 0.0) + u32(dc >= 0.0);
+    if above == 0u {
+        return 0.0;
+    }
+    if above == 3u {
+        return 0.5 * abs(polygon_sum(a, b, c, c, n));
+    }
+    // Rotate (keeping the winding) so that x is the corner alone on its side.
+    let x_is_a = (da >= 0.0) == (above == 1u);
+    let x_is_b = !x_is_a && (db >= 0.0) == (above == 1u);
+    var x = c;
+    var y = a;
+    var z = b;
+    var dx = dc;
+    var dy = da;
+    var dz = db;
+    if x_is_a {
+        x = a;
+        y = b;
+        z = c;
+        dx = da;
+        dy = db;
+        dz = dc;
+    } else if x_is_b {
+        x = b;
+        y = c;
+        z = a;
+        dx = db;
+        dy = dc;
+        dz = da;
+    }
+    let xy = x + (y - x) * (dx / (dx - dy));
+    let zx = z + (x - z) * (dz / (dz - dx));
+    if above == 1u {
+        // x above: the triangle x, xy, zx.
+        return 0.5 * abs(polygon_sum(x, xy, zx, zx, n));
+    }
+    // x below: the quad xy, y, z, zx.
+    return 0.5 * abs(polygon_sum(xy, y, z, zx, n));
+}
+
+// Σ θ_i (n · Γ_i) over the closed polygon q0 q1 q2 q3 (q3 = q2 for a
+// triangle: that edge contributes nothing).
+fn polygon_sum(q0: vec3<f32>, q1: vec3<f32>, q2: vec3<f32>, q3: vec3<f32>, n: vec3<f32>) -> f32 {
+    let u0 = normalize_or_zero(q0);
+    let u1 = normalize_or_zero(q1);
+    let u2 = normalize_or_zero(q2);
+    let u3 = normalize_or_zero(q3);
+    return edge_term(u0, u1, n) + edge_term(u1, u2, n) + edge_term(u2, u3, n) + edge_term(u3, u0, n);
+}
+
+// θ·(n · Γ) for the edge between unit directions u and v: (u × v)·θ/sin θ,
+// with θ/sin θ → 1 as the edge shrinks.
+fn edge_term(u: vec3<f32>, v: vec3<f32>, n: vec3<f32>) -> f32 {
+    let c = cross(u, v);
+    let s = length(c);
+    let theta = atan2(s, dot(u, v));
+    return dot(n, c) * select(1.0, theta / s, s > 1e-7);
+}
+
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    return select(vec3<f32>(0.0), v / l, l > 0.0);
+}
+
+// Irradiance (cosine included) at p with normal n from an area light, unoccluded.
+fn area_irradiance(light: Light, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    var sum = 0.0;
+    for (var t = 0u; t < light.triangle_count; t++) {
+        sum += triangle_irradiance(p, n, light.first_triangle + t, light.two_sided != 0u);
+    }
+    return light.color * (light.intensity * sum);
+}
+
 // Fraction of the light reaching p (1 = lit), 3×3 PCF over 2×2 hardware
 // comparisons. Receivers outside the light's shadow frustum are lit.
 fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
@@ -228,7 +329,7 @@ fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
     }
     var layer = u32(light.shadow_layer);
     var depth = 1.0;
-    if light.kind == LIGHT_POINT {
+    if light.kind == LIGHT_POINT || light.kind == LIGHT_AREA {
         // Face order +x, -x, +y, -y, +z, -z (shadow.rs::cube_face_views).
         let v = p - light.position;
         let a = abs(v);
@@ -298,6 +399,18 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     radiance += material.emission.rgb * emitted.rgb;
     for (var i = 0u; i < frame.light_count; i++) {
         let light = lights[i];
+        if light.kind == LIGHT_AREA {
+            let e = area_irradiance(light, in.world, n);
+            if all(e == vec3<f32>(0.0)) {
+                continue;
+            }
+            var visibility = 1.0;
+            if HAS_SHADOWS {
+                visibility = shadow_visibility(light, in.world, geometric);
+            }
+            radiance += albedo / PI * e * visibility;
+            continue;
+        }
         let e = incident(light, in.world);
         let cosine = max(dot(n, e.to_light), 0.0);
         if cosine <= 0.0 || all(e.irradiance == vec3<f32>(0.0)) {

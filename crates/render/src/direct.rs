@@ -14,7 +14,7 @@
 //! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`).
 //!
 //! Bind groups: 0 = frame (`GpuFrame`, `GpuLight` array, shadow
-//! matrices, shadow array, comparison sampler), 1 = material, 2 = object,
+//! matrices, shadow array, comparison sampler, area-light triangles), 1 = material, 2 = object,
 //! 3 = the object's light inputs: grid and detail (placeholders for what an
 //! object lacks, `detail_pass::inputs_layout`).
 
@@ -25,7 +25,7 @@ use glam::Mat4;
 // wgpu's NDC: y up, depth in [0, 1] (glam's Direct3D convention).
 use glam::camera::rh::proj::directx as proj;
 use ivg_bake::Basis;
-use ivg_scene::{Light, LightKind};
+use ivg_scene::{AreaLight, Light, LightKind};
 
 use crate::detail_pass::DetailMode;
 use crate::mesh;
@@ -54,9 +54,11 @@ pub(crate) struct GpuFrame {
     pub _pad: u32,
 }
 
-/// One punctual light, GPU layout v1 (64 bytes; `Light` in `direct.wgsl`).
-/// Fields are the scene's [`Light`] fields unchanged, plus the cone cosines
-/// and the shadow placement.
+/// One light, GPU layout v2 (80 bytes; `Light` in `direct.wgsl`). For a
+/// punctual light the fields are the scene's [`Light`] fields unchanged,
+/// plus the cone cosines and the shadow placement; an area light
+/// ([`AreaLight`], kind 3) has its shadow viewpoint as `position`, its
+/// radiance as `color` and its triangles in the area-triangle buffer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuLight {
@@ -80,6 +82,14 @@ pub(crate) struct GpuLight {
     pub shadow_layer: i32,
     /// Shadow texel footprint, see [`LightShadow::texel`].
     pub shadow_texel: f32,
+    /// Area light: its first triangle in [`area_triangles`].
+    pub first_triangle: u32,
+    /// Area light: its number of triangles.
+    pub triangle_count: u32,
+    /// Area light: 1 when it emits from both faces.
+    pub two_sided: u32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
 }
 
 impl GpuLight {
@@ -104,8 +114,32 @@ impl GpuLight {
             cos_outer,
             shadow_layer: shadow.map_or(-1, |s| s.first_layer as i32),
             shadow_texel: shadow.map_or(0.0, |s| s.texel),
+            ..GpuLight::default()
         }
     }
+
+    /// The GPU form of `light`, whose triangles start at `first_triangle`
+    /// in [`area_triangles`], with the shadow placement of its proxy.
+    pub fn area(light: &AreaLight, first_triangle: u32, shadow: Option<LightShadow>) -> GpuLight {
+        GpuLight {
+            kind: 3,
+            first_triangle,
+            triangle_count: light.triangles.len() as u32,
+            two_sided: u32::from(light.two_sided),
+            ..GpuLight::new(&light.shadow_proxy(), shadow)
+        }
+    }
+}
+
+/// The corners of `lights`' triangles in order, three `[x, y, z, 0]` each
+/// (binding 5 of group 0).
+pub(crate) fn area_triangles(lights: &[AreaLight]) -> Vec<[f32; 4]> {
+    lights
+        .iter()
+        .flat_map(|l| &l.triangles)
+        .flatten()
+        .map(|c| c.extend(0.0).to_array())
+        .collect()
 }
 
 /// Which `direct.wgsl` variant a draw needs.
@@ -206,6 +240,7 @@ pub(crate) fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
                 ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                 count: None,
             },
+            storage(5),
         ],
     })
 }

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 use ivg_bake::{BakedGrid, Basis, GridKind};
-use ivg_scene::{Aabb, Camera, GridSpec, Light, Scene};
+use ivg_scene::{Aabb, AreaLight, Camera, EmissiveDirect, EmitterPlan, GridSpec, Light, Scene};
 
 use crate::detail_pass::{self, DetailMode, Dummies, ObjectDetail};
 use crate::direct::{self, DepthUse, DirectPipelines, GpuFrame, GpuLight, VariantKey};
@@ -140,6 +140,15 @@ pub struct Renderer {
     meshes: Vec<GpuMesh>,
     materials: GpuMaterials,
     lights: Vec<Light>,
+    /// The scene's emitters as area lights, drawn when the attached grids
+    /// (or, with none, the scene) leave their direct light to the renderer.
+    area_plan: EmitterPlan,
+    /// The scene's `[bake] emissive_direct`, for frames without grids.
+    scene_emissive_direct: EmissiveDirect,
+    /// What the attached grids hold (`None`: no grids attached).
+    grids_emissive_direct: Option<EmissiveDirect>,
+    /// Punctual lights and area lights on the GPU.
+    gpu_light_count: u32,
     bounds: Aabb,
     /// The scene's world origin: grid files are moved into its frame.
     scene_origin: glam::DVec3,
@@ -150,6 +159,7 @@ pub struct Renderer {
     direct: DirectPipelines,
     frame_buffer: wgpu::Buffer,
     light_buffer: wgpu::Buffer,
+    area_triangle_buffer: wgpu::Buffer,
     shadow_sampler: wgpu::Sampler,
     frame_bind_group: wgpu::BindGroup,
     tonemap: Tonemap,
@@ -243,6 +253,10 @@ impl Renderer {
             meshes,
             materials,
             lights: Vec::new(),
+            area_plan: EmitterPlan::new(scene, EmissiveDirect::PerFrame),
+            scene_emissive_direct: scene.bake.emissive_direct.unwrap_or_default(),
+            grids_emissive_direct: None,
+            gpu_light_count: 0,
             bounds: scene.bounds(),
             scene_origin: scene.origin,
             shadow_pipeline: None,
@@ -252,6 +266,7 @@ impl Renderer {
             direct,
             frame_buffer: frame.frame_buffer,
             light_buffer: frame.light_buffer,
+            area_triangle_buffer: frame.area_triangle_buffer,
             shadow_sampler: frame.shadow_sampler,
             frame_bind_group: frame.frame_bind_group,
             tonemap: Tonemap::new(device),
@@ -281,12 +296,19 @@ impl Renderer {
         Ok(renderer)
     }
 
-    /// Replaces the lights (the viewer's light editor); shadow maps are
-    /// re-rendered on the next frame, and only then.
+    /// Replaces the punctual lights (the viewer's light editor); the area
+    /// lights stay. Shadow maps are re-rendered on the next frame, and only
+    /// then.
     pub fn set_lights(&mut self, lights: &[Light]) {
         let max_layers = self.device.limits().max_texture_array_layers;
+        let area = self.area_lights().to_vec();
+        let casters: Vec<Light> = lights
+            .iter()
+            .cloned()
+            .chain(area.iter().map(AreaLight::shadow_proxy))
+            .collect();
         let (shadows, matrices, warnings) =
-            shadow::plan(lights, self.bounds, &self.settings.shadows, max_layers);
+            shadow::plan(&casters, self.bounds, &self.settings.shadows, max_layers);
         if !matrices.is_empty() && self.shadow_pipeline.is_none() {
             self.shadow_pipeline = Some(ShadowPipeline::new(
                 &self.device,
@@ -300,17 +322,28 @@ impl Renderer {
             &matrices,
             self.settings.shadows.map_size,
         );
-        let gpu: Vec<GpuLight> = lights
+        let mut gpu: Vec<GpuLight> = lights
             .iter()
             .zip(&shadows)
             .map(|(l, s)| GpuLight::new(l, *s))
             .collect();
-        self.light_buffer = light_buffer(&self.device, &gpu);
+        let mut first = 0;
+        for (a, s) in area.iter().zip(&shadows[lights.len()..]) {
+            gpu.push(GpuLight::area(a, first, *s));
+            first += a.triangles.len() as u32;
+        }
+        self.gpu_light_count = gpu.len() as u32;
+        self.light_buffer = storage_buffer(&self.device, "ivg lights", &gpu);
+        self.area_triangle_buffer = storage_buffer(
+            &self.device,
+            "ivg area triangles",
+            &direct::area_triangles(&area),
+        );
         self.frame_bind_group = frame_bind_group(
             &self.device,
             &self.frame_layout,
             &self.frame_buffer,
-            &self.light_buffer,
+            [&self.light_buffer, &self.area_triangle_buffer],
             &self.shadow_maps,
             &self.shadow_sampler,
         );
@@ -358,6 +391,7 @@ impl Renderer {
     }
 
     fn attach_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
+        let emissive = grids_emissive_direct(grids)?;
         let mut attached: Vec<Option<GridTexture>> = (0..self.meshes.len()).map(|_| None).collect();
         for g in grids {
             let name = &g.layout.object;
@@ -412,6 +446,10 @@ impl Renderer {
         self.grids = attached;
         for m in 0..self.meshes.len() {
             self.rebuild_inputs(m);
+        }
+        if emissive != self.grids_emissive_direct {
+            self.grids_emissive_direct = emissive;
+            self.set_lights(&self.lights.clone());
         }
         Ok(())
     }
@@ -571,9 +609,23 @@ impl Renderer {
             .collect()
     }
 
-    /// The lights being drawn.
+    /// The punctual lights being drawn.
     pub fn lights(&self) -> &[Light] {
         &self.lights
+    }
+
+    /// The area lights being drawn: the scene's emitters when the attached
+    /// grids (or, with none attached, the scene's `[bake] emissive_direct`)
+    /// leave their direct light to the renderer and they qualify
+    /// ([`ivg_scene::area_light`]); none otherwise.
+    pub fn area_lights(&self) -> &[AreaLight] {
+        match self
+            .grids_emissive_direct
+            .unwrap_or(self.scene_emissive_direct)
+        {
+            EmissiveDirect::PerFrame => self.area_plan.lights(),
+            EmissiveDirect::Baked => &[],
+        }
     }
 
     /// The device this renderer draws with.
@@ -675,7 +727,7 @@ impl Renderer {
         let frame = GpuFrame {
             view_proj: direct::camera_view_proj(camera, aspect).to_cols_array_2d(),
             camera_position: camera.position.extend(1.0).to_array(),
-            light_count: self.lights.len() as u32,
+            light_count: self.gpu_light_count,
             shadow_map_size: self.shadow_maps.size as f32,
             light_mode: options.light.bits(),
             _pad: 0,
@@ -860,6 +912,10 @@ impl Renderer {
         fallbacks: &[String],
     ) -> String {
         let mut line = format!("direct ({draws} draws, {} lights", self.lights.len());
+        let area = self.area_lights().len();
+        if area > 0 {
+            line += &format!(", {area} area lights");
+        }
         if grid_draws > 0 {
             line += &format!(", grid indirect on {grid_draws} draws, {:?}", options.light);
         }
@@ -1077,6 +1133,7 @@ struct FrameResources {
     shadow_sampler: wgpu::Sampler,
     shadow_maps: ShadowMaps,
     light_buffer: wgpu::Buffer,
+    area_triangle_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
 }
 
@@ -1093,12 +1150,13 @@ impl FrameResources {
         );
         let shadow_sampler = shadow_sampler(device);
         let shadow_maps = ShadowMaps::new(device, None, &[], 1);
-        let light_buffer = light_buffer(device, &[]);
+        let light_buffer = storage_buffer::<GpuLight>(device, "ivg lights", &[]);
+        let area_triangle_buffer = storage_buffer::<[f32; 4]>(device, "ivg area triangles", &[]);
         let frame_bind_group = frame_bind_group(
             device,
             frame_layout,
             &frame_buffer,
-            &light_buffer,
+            [&light_buffer, &area_triangle_buffer],
             &shadow_maps,
             &shadow_sampler,
         );
@@ -1108,6 +1166,7 @@ impl FrameResources {
             shadow_sampler,
             shadow_maps,
             light_buffer,
+            area_triangle_buffer,
             frame_bind_group,
         }
     }
@@ -1134,27 +1193,55 @@ fn shadow_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-fn light_buffer(device: &wgpu::Device, lights: &[GpuLight]) -> wgpu::Buffer {
+/// A storage buffer holding `items` (one zeroed item when there are none:
+/// a storage binding cannot be empty).
+fn storage_buffer<T: bytemuck::Pod + Default>(
+    device: &wgpu::Device,
+    label: &str,
+    items: &[T],
+) -> wgpu::Buffer {
     use wgpu::util::DeviceExt;
-    // A storage binding cannot be empty: one zero light when there are none.
-    let placeholder = [GpuLight::default()];
-    let data = if lights.is_empty() {
+    let placeholder = [T::default()];
+    let data = if items.is_empty() {
         &placeholder[..]
     } else {
-        lights
+        items
     };
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("ivg lights"),
+        label: Some(label),
         contents: bytemuck::cast_slice(data),
         usage: wgpu::BufferUsages::STORAGE,
     })
 }
 
+/// What the attached `grids` hold of the emitters' direct light (`None`
+/// for no grids); grids of different bakes that disagree are an error.
+fn grids_emissive_direct(grids: &[BakedGrid]) -> Result<Option<EmissiveDirect>> {
+    let Some(first) = grids.first() else {
+        return Ok(None);
+    };
+    match grids
+        .iter()
+        .find(|g| g.emissive_direct != first.emissive_direct)
+    {
+        None => Ok(Some(first.emissive_direct)),
+        Some(other) => Err(RenderError::Grid {
+            object: other.layout.object.clone(),
+            message: format!(
+                "its emissive direct light is {} but `{}`'s is {}: grids of one bake agree",
+                other.emissive_direct, first.layout.object, first.emissive_direct
+            ),
+        }),
+    }
+}
+
+/// Group 0 of the direct pass; `buffers` are the lights and the area-light
+/// triangles.
 fn frame_bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     frame: &wgpu::Buffer,
-    lights: &wgpu::Buffer,
+    [lights, triangles]: [&wgpu::Buffer; 2],
     shadows: &ShadowMaps,
     sampler: &wgpu::Sampler,
 ) -> wgpu::BindGroup {
@@ -1181,6 +1268,10 @@ fn frame_bind_group(
             wgpu::BindGroupEntry {
                 binding: 4,
                 resource: wgpu::BindingResource::Sampler(sampler),
+            },
+            wgpu::BindGroupEntry {
+                binding: 5,
+                resource: triangles.as_entire_binding(),
             },
         ],
     })

@@ -1,0 +1,222 @@
+//! Emissive triangles drawn per frame as area lights (`ivg_scene::area_light`):
+//! the GPU's irradiance equals the CPU twin's, occluders cast their shadow,
+//! and the grids' header or the scene decides whether they are drawn.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use ivg_render::{GpuContext, RenderOptions, Renderer, RendererSettings, ShadowSettings};
+use ivg_scene::{Camera, EmissiveDirect, EmitterPlan, Material, Scene};
+
+const PI: f32 = std::f32::consts::PI;
+const ALBEDO: f32 = 0.5;
+const SIZE: u32 = 64;
+
+/// A 4 m grey floor, a 0.6 m square emitter at height 1.2 facing down
+/// (one-sided, radiance (4, 3, 2)) and, with `occluder`, a box on the floor
+/// under the emitter's +x edge.
+fn lamp_scene(occluder: bool) -> Scene {
+    let mut lamp = ivg_scene::shapes::quad("lamp", 0.6, 0.6);
+    lamp.transform(Mat4::from_translation(Vec3::new(0.0, 1.2, 0.0)) * Mat4::from_rotation_x(PI));
+    lamp.material_ids.fill(1);
+    let mut objects = vec![floor(4.0), object("lamp", lamp)];
+    if occluder {
+        objects.push(box_on_floor("box", 0.9, 0.0, 0.2, 0));
+    }
+    let glowing = Material {
+        name: "glow".into(),
+        emission: Vec3::new(4.0, 3.0, 2.0),
+        ..grey("glow", 0.0)
+    };
+    scene(
+        objects,
+        vec![grey("floor", ALBEDO), glowing],
+        vec![],
+        vec![],
+    )
+}
+
+fn settings() -> RendererSettings {
+    RendererSettings {
+        shadows: ShadowSettings {
+            map_size: 512,
+            ..ShadowSettings::preview()
+        },
+    }
+}
+
+/// Looking straight down at the floor from above the lamp's side.
+fn camera() -> Camera {
+    Camera::look_at(
+        "above",
+        Vec3::new(0.0, 3.0, 0.001),
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        1.2,
+    )
+}
+
+/// The floor point pixel (px, py) sees (the lamp is one-sided: from above
+/// it is culled), if it is on the floor.
+fn floor_point(px: u32, py: u32) -> Option<Vec3> {
+    let camera = camera();
+    let d = pixel_ray(&camera, px, py, SIZE, SIZE);
+    let p = camera.position + d * (-camera.position.y / d.y);
+    (p.x.abs() < 1.9 && p.z.abs() < 1.9).then_some(p)
+}
+
+fn render(gpu: &GpuContext, scene: &Scene) -> (ivg_render::LinearImage, Vec<String>) {
+    no_wgpu_errors(gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, settings()).unwrap();
+        let image = r
+            .capture_linear(&camera(), &RenderOptions::linear(), SIZE, SIZE)
+            .unwrap();
+        (image, r.report().passes)
+    })
+}
+
+fn pixel(image: &ivg_render::LinearImage, px: u32, py: u32) -> Vec3 {
+    let v = image.get(px, py).unwrap();
+    Vec3::new(v[0], v[1], v[2])
+}
+
+/// `lamp_scene(false)` and a second lamp on a wall: 0.6 m × 0.8 m at
+/// x = −1.5 facing +x, its lower part below the floor, so that floor points
+/// see it clipped by their tangent plane.
+fn two_lamp_scene() -> Scene {
+    let mut scene = lamp_scene(false);
+    let mut lamp = ivg_scene::shapes::quad("wall lamp", 0.8, 0.6);
+    lamp.transform(
+        Mat4::from_translation(Vec3::new(-1.5, 0.1, 0.0)) * Mat4::from_rotation_z(-PI / 2.0),
+    );
+    lamp.material_ids.fill(2);
+    scene.objects.push(object("wall lamp", lamp));
+    scene.materials.push(Material {
+        name: "blue glow".into(),
+        emission: Vec3::new(1.0, 2.0, 3.0),
+        ..grey("blue glow", 0.0)
+    });
+    scene
+}
+
+#[test]
+fn area_lights_light_the_floor_as_the_cpu_twin_says() {
+    let Some(gpu) = gpu() else { return };
+    let scene = two_lamp_scene();
+    let EmitterPlan::PerFrame(lights) = EmitterPlan::of_scene(&scene) else {
+        panic!("the lamps should be drawn per frame");
+    };
+    assert_eq!(lights.len(), 2);
+    let (image, passes) = render(&gpu, &scene);
+    assert!(
+        passes.iter().any(|p| p.contains("2 area lights")),
+        "{passes:?}"
+    );
+    let mut checked = 0;
+    for py in (2..SIZE).step_by(5) {
+        for px in (2..SIZE).step_by(5) {
+            // Leave out the floor behind the wall lamp (hidden from the
+            // camera, and from the ceiling lamp: the CPU twin has no occluders).
+            let Some(p) = floor_point(px, py).filter(|p| p.x > -1.45) else {
+                continue;
+            };
+            let want: Vec3 = lights.iter().map(|l| l.irradiance(p, Vec3::Y)).sum::<Vec3>()
+                * (ALBEDO / PI);
+            let got = pixel(&image, px, py);
+            let err = (got - want).abs().max_element() / want.max_element();
+            assert!(err < 0.01, "pixel ({px}, {py}) at {p}: {got}, want {want}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked}");
+}
+
+#[test]
+fn an_occluder_shadows_the_area_light_and_baked_emitters_are_not_drawn() {
+    let Some(gpu) = gpu() else { return };
+    let (shadowed, _) = render(&gpu, &lamp_scene(true));
+    let (open, _) = render(&gpu, &lamp_scene(false));
+    // Beyond the box (x = 1.4: the camera sees it past the box's top edge,
+    // the lamp's centre does not), the floor is in the box's shadow; on the
+    // −x side the same distance out it is lit.
+    let find = |x: f32| {
+        (0..SIZE)
+            .flat_map(|py| (0..SIZE).map(move |px| (px, py)))
+            .filter_map(|(px, py)| floor_point(px, py).map(|p| (px, py, p)))
+            .min_by(|a, b| {
+                let d = |p: Vec3| (p - Vec3::new(x, 0.0, 0.0)).length();
+                d(a.2).total_cmp(&d(b.2))
+            })
+            .unwrap()
+    };
+    let (bx, by, _) = find(1.4);
+    let (lx, ly, _) = find(-1.4);
+    let lit = pixel(&open, lx, ly).x;
+    assert!(lit > 0.0);
+    assert!(pixel(&shadowed, lx, ly).x > 0.95 * lit);
+    assert!(
+        pixel(&shadowed, bx, by).x < 0.05 * pixel(&open, bx, by).x,
+        "{} vs {}",
+        pixel(&shadowed, bx, by),
+        pixel(&open, bx, by)
+    );
+
+    let mut baked = lamp_scene(false);
+    baked.bake.emissive_direct = Some(EmissiveDirect::Baked);
+    let (image, passes) = render(&gpu, &baked);
+    assert!(
+        !passes.iter().any(|p| p.contains("area light")),
+        "{passes:?}"
+    );
+    assert_eq!(pixel(&image, lx, ly), Vec3::ZERO);
+}
+
+#[test]
+fn the_grids_header_decides_whether_area_lights_are_drawn() {
+    let Some(gpu) = gpu() else { return };
+    let mut scene = lamp_scene(true);
+    for o in &mut scene.objects {
+        if o.name != "lamp" {
+            o.grid = Some(ivg_scene::GridSpec::Volume {
+                resolution: [3, 3, 3],
+                margin: 0.1,
+            });
+        }
+    }
+    let bake_settings = ivg_bake::BakeSettings {
+        samples_per_vertex: 16,
+        max_bounces: 1,
+        ..ivg_bake::BakeSettings::preview()
+    };
+    let grids = ivg_bake::bake(&scene, &bake_settings).unwrap().grids;
+    assert!(
+        grids
+            .iter()
+            .all(|g| g.emissive_direct == EmissiveDirect::PerFrame)
+    );
+    no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings()).unwrap();
+        assert_eq!(r.area_lights().len(), 1, "without grids the scene decides");
+        r.set_grids(&grids).unwrap();
+        assert_eq!(r.area_lights().len(), 1);
+        let old: Vec<_> = grids
+            .iter()
+            .cloned()
+            .map(|mut g| {
+                g.emissive_direct = EmissiveDirect::Baked;
+                g
+            })
+            .collect();
+        r.set_grids(&old).unwrap();
+        assert!(r.area_lights().is_empty());
+        let mixed = vec![grids[0].clone(), old[1].clone()];
+        let e = r.set_grids(&mixed).unwrap_err().to_string();
+        assert!(e.contains("emissive direct light"), "{e}");
+        assert!(
+            r.area_lights().is_empty(),
+            "a failed attach changes nothing"
+        );
+    });
+}
