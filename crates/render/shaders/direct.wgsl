@@ -252,7 +252,7 @@ fn triangle_irradiance(p: vec3<f32>, n: vec3<f32>, t: u32, two_sided: bool) -> f
         return 0.0;
     }
     if above == 3u {
-        return 0.5 * abs(polygon_sum(a, b, c, c, n));
+        return 0.5 * abs(triangle_sum(a, b, c, n));
     }
     // Rotate (keeping the winding) so that x is the corner alone on its side.
     let x_is_a = (da >= 0.0) == (above == 1u);
@@ -282,15 +282,22 @@ fn triangle_irradiance(p: vec3<f32>, n: vec3<f32>, t: u32, two_sided: bool) -> f
     let zx = z + (x - z) * (dz / (dz - dx));
     if above == 1u {
         // x above: the triangle x, xy, zx.
-        return 0.5 * abs(polygon_sum(x, xy, zx, zx, n));
+        return 0.5 * abs(triangle_sum(x, xy, zx, n));
     }
     // x below: the quad xy, y, z, zx.
-    return 0.5 * abs(polygon_sum(xy, y, z, zx, n));
+    return 0.5 * abs(quad_sum(xy, y, z, zx, n));
 }
 
-// Σ θ_i (n · Γ_i) over the closed polygon q0 q1 q2 q3 (q3 = q2 for a
-// triangle: that edge contributes nothing).
-fn polygon_sum(q0: vec3<f32>, q1: vec3<f32>, q2: vec3<f32>, q3: vec3<f32>, n: vec3<f32>) -> f32 {
+// Σ θ_i (n · Γ_i) over the closed triangle q0 q1 q2.
+fn triangle_sum(q0: vec3<f32>, q1: vec3<f32>, q2: vec3<f32>, n: vec3<f32>) -> f32 {
+    let u0 = normalize_or_zero(q0);
+    let u1 = normalize_or_zero(q1);
+    let u2 = normalize_or_zero(q2);
+    return edge_term(u0, u1, n) + edge_term(u1, u2, n) + edge_term(u2, u0, n);
+}
+
+// Σ θ_i (n · Γ_i) over the closed quad q0 q1 q2 q3.
+fn quad_sum(q0: vec3<f32>, q1: vec3<f32>, q2: vec3<f32>, q3: vec3<f32>, n: vec3<f32>) -> f32 {
     let u0 = normalize_or_zero(q0);
     let u1 = normalize_or_zero(q1);
     let u2 = normalize_or_zero(q2);
