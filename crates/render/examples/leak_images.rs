@@ -14,7 +14,8 @@
 //! default: `aware-only.exr` (geometry-aware lookup without relocation)
 //! and `relocation-only.exr` (plain lookup of the relocated bake), and
 //! `emission-baked.exr`: the default with the emitters' direct light baked
-//! into the grids instead of drawn per frame.
+//! into the grids instead of drawn per frame, and `direct.exr`: the
+//! default's direct light alone (emission and the emitters drawn per frame).
 
 use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
@@ -73,6 +74,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             grids.len(),
             start.elapsed().as_secs_f64()
         );
+        if name == "default" {
+            let direct = RenderOptions {
+                light: LightMode::Direct,
+                ..options
+            };
+            let file = std::path::Path::new(&out).join("direct.exr");
+            renderer.capture_to_file(&file, &camera, &direct, size, size)?;
+            println!("{}: its direct light alone", file.display());
+        }
     }
     Ok(())
 }

@@ -23,7 +23,7 @@ pub struct RendererSettings {
 /// Which light a frame draws.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LightMode {
-    /// Emission and punctual lights only.
+    /// Emission, punctual lights and area lights only.
     Direct,
     /// Indirect light from the grids only (black where an object has no grid).
     Indirect,

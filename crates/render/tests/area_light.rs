@@ -122,7 +122,10 @@ fn area_lights_light_the_floor_as_the_cpu_twin_says() {
             let Some(p) = floor_point(px, py).filter(|p| p.x > -1.45) else {
                 continue;
             };
-            let want: Vec3 = lights.iter().map(|l| l.irradiance(p, Vec3::Y)).sum::<Vec3>()
+            let want: Vec3 = lights
+                .iter()
+                .map(|l| l.irradiance(p, Vec3::Y))
+                .sum::<Vec3>()
                 * (ALBEDO / PI);
             let got = pixel(&image, px, py);
             let err = (got - want).abs().max_element() / want.max_element();
