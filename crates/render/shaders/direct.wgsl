@@ -257,27 +257,12 @@ fn triangle_irradiance(p: vec3<f32>, n: vec3<f32>, t: u32, two_sided: bool) -> f
     // Rotate (keeping the winding) so that x is the corner alone on its side.
     let x_is_a = (da >= 0.0) == (above == 1u);
     let x_is_b = !x_is_a && (db >= 0.0) == (above == 1u);
-    var x = c;
-    var y = a;
-    var z = b;
-    var dx = dc;
-    var dy = da;
-    var dz = db;
-    if x_is_a {
-        x = a;
-        y = b;
-        z = c;
-        dx = da;
-        dy = db;
-        dz = dc;
-    } else if x_is_b {
-        x = b;
-        y = c;
-        z = a;
-        dx = db;
-        dy = dc;
-        dz = da;
-    }
+    let x = select(select(c, b, x_is_b), a, x_is_a);
+    let y = select(select(a, c, x_is_b), b, x_is_a);
+    let z = select(select(b, a, x_is_b), c, x_is_a);
+    let dx = select(select(dc, db, x_is_b), da, x_is_a);
+    let dy = select(select(da, dc, x_is_b), db, x_is_a);
+    let dz = select(select(db, da, x_is_b), dc, x_is_a);
     let xy = x + (y - x) * (dx / (dx - dy));
     let zx = z + (x - z) * (dz / (dz - dx));
     if above == 1u {
