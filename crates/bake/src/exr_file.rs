@@ -1244,5 +1244,19 @@ mod tests {
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let e = read_grid(&p).unwrap_err().to_string();
         assert!(e.contains("ivgFilter") && e.contains("nearest"), "{e}");
+
+        // So is a bad emissive direct light.
+        write_grid(&p, &g, Precision::F32).unwrap();
+        let mut layer = read_layer(&p).unwrap();
+        layer.attributes.other.insert(
+            Text::from("ivgEmissiveDirect"),
+            AttributeValue::Text(Text::from("sometimes")),
+        );
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let e = read_grid(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("ivgEmissiveDirect") && e.contains("per-frame or baked"),
+            "{e}"
+        );
     }
 }

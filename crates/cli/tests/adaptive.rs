@@ -133,6 +133,27 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         stdout.contains("trilinear lookup, relocation off"),
         "{stdout}"
     );
+    // Where emitters' direct light goes: a bad value is a clear error.
+    let r = ivg(&["bake", &s, "-o", &o, "--emissive-direct", "sometimes"]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && stderr.contains("expected per-frame or baked"),
+        "{stderr}"
+    );
+    let stdout = succeeded(&[
+        "bake",
+        &s,
+        "-o",
+        &o,
+        "--samples",
+        "16",
+        "--emissive-direct",
+        "baked",
+    ]);
+    assert!(
+        stdout.contains("area lights") && stdout.contains("no emissive triangles"),
+        "{stdout}"
+    );
     let stdout = succeeded(&["info", &s]);
     assert!(
         stdout.contains("effect plan:") && stdout.contains("2D grids (1)"),
