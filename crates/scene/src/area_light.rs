@@ -346,7 +346,80 @@ fn clip_to_hemisphere(tri: [Vec3; 3], n: Vec3) -> ([Vec3; 4], usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Material, Object, shapes::quad};
+    use glam::Mat4;
     use std::f32::consts::PI;
+
+    /// A 4 m floor and a `size` m lamp at height 2 facing down (material 1,
+    /// emitting), split into `2·n²` triangles.
+    fn room(size: f32, n: u32) -> Scene {
+        let mut parts = Vec::new();
+        let step = size / n as f32;
+        for i in 0..n {
+            for j in 0..n {
+                let mut q = quad("lamp", step, step);
+                let x = -0.5 * size + (i as f32 + 0.5) * step;
+                let z = -0.5 * size + (j as f32 + 0.5) * step;
+                q.transform(
+                    Mat4::from_translation(glam::Vec3::new(x, 2.0, z)) * Mat4::from_rotation_x(PI),
+                );
+                parts.push(q);
+            }
+        }
+        let mut lamp = crate::Mesh::merge("lamp", parts);
+        lamp.material_ids.fill(1);
+        let glow = Material {
+            name: "glow".into(),
+            emission: Vec3::ONE,
+            ..Material::default()
+        };
+        Scene {
+            objects: vec![Object::new(quad("floor", 4.0, 4.0)), Object::new(lamp)],
+            materials: vec![Material::default(), glow],
+            ..Scene::default()
+        }
+    }
+
+    fn reason(scene: &Scene) -> String {
+        match EmitterPlan::new(scene, EmissiveDirect::PerFrame) {
+            EmitterPlan::Baked(why) => why,
+            other => panic!("expected baked, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_plan_draws_few_flat_compact_plain_emitters_and_says_why_not_the_others() {
+        let small = room(0.5, 1);
+        let EmitterPlan::PerFrame(lights) = EmitterPlan::of_scene(&small) else {
+            panic!("a small lamp is drawn per frame");
+        };
+        assert_eq!(lights.len(), 1);
+        assert_eq!(lights[0].triangles.len(), 2);
+        assert!(lights[0].position.y < 2.0 && lights[0].position.y > 1.99);
+        assert_eq!(
+            EmitterPlan::of_scene(&small).describe(),
+            "per frame: 2 triangles in 1 area light"
+        );
+        assert!(reason(&room(0.5, 3)).contains("18 emissive triangles"));
+        assert!(reason(&room(3.0, 1)).contains("spans"));
+        let mut bent = room(0.5, 2);
+        let lamp = &mut bent.objects[1].mesh;
+        lamp.positions[0].y += 0.2;
+        assert!(reason(&bent).contains("not flat"));
+        let mut textured = room(0.5, 1);
+        textured.materials[1].emission_texture = Some(0);
+        assert!(reason(&textured).contains("emission texture"));
+        let mut off = room(0.5, 1);
+        off.bake.emissive_direct = Some(EmissiveDirect::Baked);
+        assert!(matches!(EmitterPlan::of_scene(&off), EmitterPlan::Baked(_)));
+        assert!(EmitterPlan::of_scene(&off).lights().is_empty());
+        let mut dark = room(0.5, 1);
+        dark.materials[1].emission = Vec3::ZERO;
+        assert_eq!(EmitterPlan::of_scene(&dark), EmitterPlan::None);
+        let mut nan = room(0.5, 1);
+        nan.objects[1].mesh.positions[0].x = f32::NAN;
+        assert!(!EmitterPlan::of_scene(&nan).is_per_frame());
+    }
 
     /// A unit-radiance square of side `2s` at height `h` above the origin,
     /// facing down (its corners run clockwise seen from above), as two triangles.
