@@ -104,7 +104,7 @@ impl Transfer {
     }
 
     /// The full surface point for point `p` (relative to the full mesh's
-    /// origin, see [`Transfer::offset_from`]) with unit normal `n`
+    /// origin, see `Transfer::offset_from`) with unit normal `n`
     /// (module doc), or `None` when nothing facing `n` lies within the distance.
     pub fn find(&self, p: Vec3, n: Vec3) -> Option<SurfacePoint> {
         let d = self.params.max_distance;

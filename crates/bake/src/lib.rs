@@ -19,11 +19,11 @@
 //! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
 //! [`grid`] (layouts and vertex data), [`grid_folder`] (a bake's folder of grid files), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
 //! [`interpolation`] (geometry-aware lookups), [`relocation`] (virtual offsets),
-//! [`bake`] (settings, parallel deterministic baking, report),
+//! [`bake`](mod@bake) (settings, parallel deterministic baking, report),
 //! [`shard`] (bakes split over machines: shard files and their merge),
 //! [`checkpoint`] (resumable bakes),
-//! [`exr_file`] (grid and image files), [`reference`] (reference images),
-//! [`bench`] and [`stages`] (the baker against its BVH, where its time goes)
+//! [`exr_file`] (grid and image files), [`reference`](mod@reference) (reference images),
+//! [`bench`](mod@bench) and [`stages`] (the baker against its BVH, where its time goes)
 //! and [`accuracy`] (probe points, two-half references and the noise-free
 //! error estimator).
 //!

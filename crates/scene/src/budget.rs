@@ -17,7 +17,7 @@
 //!   allocation site, not a running total of the process, except where a
 //!   reader sums a scene-wide quantity itself (glTF instancing, grid vertices).
 //! - Only regular files are read: `/dev/zero`, a FIFO or a directory given as
-//!   a mesh, buffer, texture or scene is refused up front ([`open_regular`]),
+//!   a mesh, buffer, texture or scene is refused up front (`open_regular`),
 //!   because their size says nothing about how much a read would return.
 
 use std::fs::File;

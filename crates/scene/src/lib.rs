@@ -3,10 +3,10 @@
 //! A [`Scene`] is a list of [`Object`]s (one world-space [`Mesh`] each, with the
 //! grid, detail structures and simplification it asks for), the
 //! [`Material`]s and [`Texture`]s they index, punctual [`Light`]s with
-//! `KHR_lights_punctual` semantics, [`Camera`]s and bake settings. [`load`]
+//! `KHR_lights_punctual` semantics, [`Camera`]s and bake settings. [`load`](fn@load)
 //! reads glTF 2.0 (`.gltf`, `.glb`), OBJ/MTL, PLY (`.ply`, `.ply.gz`; ASCII and
 //! binary) and TOML scene files that place several of them in a room;
-//! [`default_scene`] builds the scene ivg opens with no arguments.
+//! [`default_scene`](fn@default_scene) builds the scene ivg opens with no arguments.
 //!
 //! ```no_run
 //! let scene = ivg_scene::load(std::path::Path::new("assets/scenes/example.toml"))?;

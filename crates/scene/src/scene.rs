@@ -18,7 +18,7 @@
 //! ordinary models, the centre of the scene's `f64` bounds for scenes in
 //! survey coordinates, where f32 spacing (0.03 m at 5·10⁵, 0.5 m at 4·10⁶)
 //! would move geometry. The tracer, grids and renderer then work in the
-//! relative frame only (see [`crate::mesh::far_origin`]).
+//! relative frame only (see `mesh::far_origin`).
 
 use std::path::{Path, PathBuf};
 
@@ -440,7 +440,7 @@ impl Scene {
         (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
     }
 
-    /// The origin [`crate::Scene::set_origin`] should get: [`crate::mesh::far_origin`]
+    /// The origin [`crate::Scene::set_origin`] should get: `mesh::far_origin`
     /// of the world bounds (zero when the scene lies near zero or is empty).
     pub fn choose_origin(&self) -> DVec3 {
         self.world_bounds()

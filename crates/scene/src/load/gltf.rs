@@ -8,7 +8,7 @@
 //!   each node's world matrix `M = M_root · … · M_node` (glTF column vectors,
 //!   `T · R · S` for decomposed nodes) is applied to its mesh, so a mesh
 //!   instanced by three nodes appears three times. World positions are
-//!   computed in f64 and recentred ([`crate::mesh::recentre`]) like every
+//!   computed in f64 and recentred (`mesh::recentre`) like every
 //!   other loader's; normals, tangents and winding (flipped under mirroring
 //!   transforms) go through [`Mesh::transform`]. Triangle strips and fans are
 //!   converted to triangle lists; points and lines are skipped with a warning.

@@ -6,7 +6,7 @@
 //! materials are per triangle anyway). Polygons are fan-triangulated, and
 //! each distinct `v/vt/vn` corner becomes one vertex so that normals and
 //! texture coordinates line up with positions. Positions are read as `f64`
-//! and recentred ([`crate::mesh::recentre`]); texture coordinates are stored
+//! and recentred (`mesh::recentre`); texture coordinates are stored
 //! as `(u, 1 - v)`, because OBJ's `v` points up and ivg's (glTF's) points
 //! down. `v x y z r g b` vertex colours are sRGB-encoded display values in
 //! every exporter we know of (MeshLab, scanner software) and are decoded to

@@ -25,7 +25,7 @@
 //! after it).
 //!
 //! From the `vertex` element: `x y z` (required, read as `f64` and recentred
-//! with [`crate::mesh::recentre`] so survey coordinates keep millimetres),
+//! with `mesh::recentre` so survey coordinates keep millimetres),
 //! `nx ny nz` (optional), `red green blue` or `diffuse_red diffuse_green
 //! diffuse_blue` (optional; integer types are normalised by their maximum —
 //! 255 for `uchar`, 65535 for `ushort`, 255 otherwise — float types are taken
