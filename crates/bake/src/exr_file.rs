@@ -1235,25 +1235,20 @@ mod tests {
         assert!(back.relocation.is_empty());
         assert_eq!(back.irradiance, g.irradiance);
 
-        // A bad filter name is a clear error.
-        let mut layer = read_layer(&p).unwrap();
-        layer.attributes.other.insert(
-            Text::from("ivgFilter"),
-            AttributeValue::Text(Text::from("nearest")),
-        );
-        Image::from_layer(layer).write().to_file(&p).unwrap();
-        let e = read_grid(&p).unwrap_err().to_string();
+        // A bad filter name or emissive direct light is a clear error.
+        let error_with = |key: &str, value: &str| {
+            write_grid(&p, &g, Precision::F32).unwrap();
+            let mut layer = read_layer(&p).unwrap();
+            layer
+                .attributes
+                .other
+                .insert(Text::from(key), AttributeValue::Text(Text::from(value)));
+            Image::from_layer(layer).write().to_file(&p).unwrap();
+            read_grid(&p).unwrap_err().to_string()
+        };
+        let e = error_with("ivgFilter", "nearest");
         assert!(e.contains("ivgFilter") && e.contains("nearest"), "{e}");
-
-        // So is a bad emissive direct light.
-        write_grid(&p, &g, Precision::F32).unwrap();
-        let mut layer = read_layer(&p).unwrap();
-        layer.attributes.other.insert(
-            Text::from("ivgEmissiveDirect"),
-            AttributeValue::Text(Text::from("sometimes")),
-        );
-        Image::from_layer(layer).write().to_file(&p).unwrap();
-        let e = read_grid(&p).unwrap_err().to_string();
+        let e = error_with("ivgEmissiveDirect", "sometimes");
         assert!(
             e.contains("ivgEmissiveDirect") && e.contains("per-frame or baked"),
             "{e}"

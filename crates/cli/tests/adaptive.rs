@@ -108,48 +108,38 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         !r.status.success() && stderr.contains("expected energy-weighted or per-vertex"),
         "{stderr}"
     );
-    // The lookup flags: a bad value is a clear error, good ones reach the plan.
-    let r = ivg(&["bake", &s, "-o", &o, "--grid-filter", "nearest"]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        !r.status.success() && stderr.contains("expected trilinear or geometry-aware"),
-        "{stderr}"
-    );
-    let r = ivg(&["bake", &s, "-o", &o, "--relocation", "maybe"]);
-    assert!(!r.status.success(), "--relocation maybe should fail");
-    let stdout = succeeded(&[
-        "bake",
-        &s,
-        "-o",
-        &o,
-        "--samples",
-        "16",
-        "--grid-filter",
-        "trilinear",
-        "--relocation",
-        "off",
-    ]);
+    // The lookup and emitter flags: a bad value is a clear error.
+    for (flag, value, expect) in [
+        (
+            "--grid-filter",
+            "nearest",
+            "expected trilinear or geometry-aware",
+        ),
+        ("--relocation", "maybe", "maybe"),
+        (
+            "--emissive-direct",
+            "sometimes",
+            "expected per-frame or baked",
+        ),
+    ] {
+        let r = ivg(&["bake", &s, "-o", &o, flag, value]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            !r.status.success() && stderr.contains(expect),
+            "{flag} {value}: {stderr}"
+        );
+    }
+    // Good values reach the plan.
+    let quick_bake = |extra: &[&str]| {
+        let base: [&str; 6] = ["bake", &s, "-o", &o, "--samples", "16"];
+        succeeded(&[&base[..], extra].concat())
+    };
+    let stdout = quick_bake(&["--grid-filter", "trilinear", "--relocation", "off"]);
     assert!(
         stdout.contains("trilinear lookup, relocation off"),
         "{stdout}"
     );
-    // Where emitters' direct light goes: a bad value is a clear error.
-    let r = ivg(&["bake", &s, "-o", &o, "--emissive-direct", "sometimes"]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        !r.status.success() && stderr.contains("expected per-frame or baked"),
-        "{stderr}"
-    );
-    let stdout = succeeded(&[
-        "bake",
-        &s,
-        "-o",
-        &o,
-        "--samples",
-        "16",
-        "--emissive-direct",
-        "baked",
-    ]);
+    let stdout = quick_bake(&["--emissive-direct", "baked"]);
     assert!(
         stdout.contains("area lights") && stdout.contains("no emissive triangles"),
         "{stdout}"
