@@ -101,6 +101,11 @@ impl SphereSequence {
         }
     }
 
+    /// The sequence without a shift (a fixed, deterministic point set).
+    pub(crate) const fn unshifted() -> SphereSequence {
+        SphereSequence { shift: [0, 0] }
+    }
+
     /// The `i`-th point in the unit square.
     pub fn point(&self, i: u32) -> Vec2 {
         Vec2::new(

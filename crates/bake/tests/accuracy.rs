@@ -137,6 +137,39 @@ fn camera_visibility_keeps_only_what_the_camera_sees() {
 }
 
 #[test]
+fn probes_are_never_placed_inside_closed_geometry() {
+    let mut scene = furnace();
+    // A closed block standing on the floor: the floor under it sees only
+    // the block's back faces.
+    let (lo, hi) = (Vec3::new(0.25, -0.01, 0.25), Vec3::new(0.75, 0.5, 0.75));
+    scene
+        .objects
+        .push(object("block", box_mesh(lo, hi, 1, false), 0, None));
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let probes = ProbeSettings {
+        count: 1024,
+        paths_per_half: 1,
+        ..ProbeSettings::standard()
+    };
+    let set = instrument.probe_set(&probes).unwrap();
+    assert_eq!(set.probes.len(), 1024);
+    let under = |p: &Vec3| p.y < 1e-3 && p.x > lo.x && p.x < hi.x && p.z > lo.z && p.z < hi.z;
+    assert!(!set.probes.iter().any(|p| under(&p.point)));
+    // The floor under the block is 1/24 of the walls' area: about 43 draws.
+    assert!(
+        (20..80).contains(&set.buried),
+        "{} buried draws",
+        set.buried
+    );
+    // Probes on the open floor beside the block stay.
+    let floor = set.probes.iter().filter(|p| p.point.y < 1e-3).count();
+    assert!(floor > 100, "{floor} floor probes");
+    let empty = furnace();
+    let open = Instrument::new(&empty, &settings()).unwrap();
+    assert_eq!(open.probe_set(&probes).unwrap().buried, 0);
+}
+
+#[test]
 fn bad_probe_settings_are_clear_errors() {
     let scene = furnace();
     let instrument = Instrument::new(&scene, &settings()).unwrap();

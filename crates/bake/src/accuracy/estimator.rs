@@ -30,6 +30,17 @@
 //! total²  = e²(a)  ≈  noise² + bias²
 //! ```
 //!
+//! Comparing two estimates `a`, `b` on the same probes: their difference
+//!
+//! ```text
+//! Δ = Σ [(a − r1)(a − r2) − (b − r1)(b − r2)] / Σ r1·r2      E: e²(a) − e²(b)
+//! ```
+//!
+//! is one ratio of per-probe terms, so its interval carries only the part
+//! of the probes' spread where the two differ: much narrower than the two
+//! errors' own intervals, which share most of it. "`a` is worse" is said
+//! only where the whole interval of `Δ` is above zero.
+//!
 //! Confidence interval: probes are drawn independently, so the per-probe
 //! terms `d_i` (numerator) and `q_i` (denominator) are i.i.d. pairs and the
 //! ratio `R = Σd/Σq` has the delta-method standard error
@@ -104,6 +115,48 @@ impl std::fmt::Display for RelativeError {
                 100.0 * hi
             )
         }
+    }
+}
+
+/// The paired difference of two estimates' relative MSE on the same probes
+/// (module doc, `Δ`), with its 95% interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorDifference {
+    /// `e²(a) − e²(b)`.
+    pub mse: f64,
+    /// Its 95% interval `[lo, hi]`.
+    pub mse_ci: [f64; 2],
+    /// How many probes it was measured on.
+    pub count: usize,
+}
+
+impl ErrorDifference {
+    /// Whether `a`'s error is larger beyond the interval (`Some(true)`),
+    /// smaller beyond it (`Some(false)`), or the two are within noise (`None`).
+    pub fn a_is_larger(&self) -> Option<bool> {
+        if self.mse_ci[0] > 0.0 {
+            Some(true)
+        } else if self.mse_ci[1] < 0.0 {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorDifference {
+    /// `Δe² +1.23e-3 [+0.98e-3, +1.48e-3]: larger` (or `smaller`, `within noise`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let verdict = match self.a_is_larger() {
+            Some(true) => "larger",
+            Some(false) => "smaller",
+            None => "within noise",
+        };
+        write!(
+            f,
+            "Δe² {:+.2e} [{:+.2e}, {:+.2e}]: {verdict}",
+            self.mse, self.mse_ci[0], self.mse_ci[1]
+        )
     }
 }
 
@@ -196,6 +249,24 @@ impl ReferenceHalves {
     pub fn self_noise(&self) -> Result<RelativeError> {
         self.check(&[])?;
         ratio(self.terms(|_| true, |_, r1, r2| 0.5 * (r1 - r2).length_squared()))
+    }
+
+    /// The paired difference `e²(a) − e²(b)` of two estimates on the same
+    /// probes (module doc, `Δ`).
+    pub fn difference(&self, a: &[Vec3], b: &[Vec3]) -> Result<ErrorDifference> {
+        self.check(&[a, b])?;
+        let e = ratio(self.terms(
+            |_| true,
+            |i, r1, r2| {
+                let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
+                (ai - r1).dot(ai - r2) - (bi - r1).dot(bi - r2)
+            },
+        ))?;
+        Ok(ErrorDifference {
+            mse: e.mse,
+            mse_ci: e.mse_ci,
+            count: e.count,
+        })
     }
 
     /// Total, noise and bias of bake `a`, given a second bake `b` of the same
@@ -320,6 +391,29 @@ mod tests {
         assert!(naive.rms() > 4.0 * e.rms(), "naive {naive} vs {e}");
         let exact = halves.error(&t).unwrap();
         assert!(exact.within_noise(), "{exact}");
+    }
+
+    #[test]
+    fn the_paired_difference_tells_apart_errors_whose_intervals_overlap() {
+        let t = truth(2_000);
+        let halves = ReferenceHalves {
+            first: noisy(&t, 0.5, 21),
+            second: noisy(&t, 0.5, 22),
+        };
+        // Errors of 5% and 4.5%, each with its own 1% noise per probe.
+        let a: Vec<Vec3> = noisy(&t, 0.01, 23).iter().map(|v| *v * 1.05).collect();
+        let b: Vec<Vec3> = noisy(&t, 0.01, 24).iter().map(|v| *v * 1.045).collect();
+        let (ea, eb) = (halves.error(&a).unwrap(), halves.error(&b).unwrap());
+        assert_eq!(ea.exceeds(&eb), None, "{ea} vs {eb}: intervals overlap");
+        let d = halves.difference(&a, &b).unwrap();
+        assert_eq!(d.a_is_larger(), Some(true), "{d}");
+        let truth_difference = ea.mse - eb.mse;
+        assert!((d.mse - truth_difference).abs() < 1e-9, "{d}");
+        assert_eq!(
+            halves.difference(&b, &a).unwrap().a_is_larger(),
+            Some(false)
+        );
+        assert_eq!(halves.difference(&a, &a).unwrap().a_is_larger(), None);
     }
 
     #[test]

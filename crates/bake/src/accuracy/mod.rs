@@ -36,5 +36,5 @@ pub mod estimator;
 pub mod probe;
 
 pub use estimate::{NormalClass, grid_estimates};
-pub use estimator::{ErrorSplit, ReferenceHalves, RelativeError};
+pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError};
 pub use probe::{Instrument, Probe, ProbeSet, ProbeSettings};

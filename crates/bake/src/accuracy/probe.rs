@@ -7,9 +7,15 @@
 //! `Rng::for_item(seed, PROBE_GROUP, i)`: pick a triangle with probability
 //! ∝ area, a uniform point on it, and its shading normal (the mesh's vertex
 //! normals interpolated, turned to the side of the geometric normal it is
-//! nearest; the geometric normal where a mesh has none). With a camera,
-//! only points that camera sees are kept (front-facing and unoccluded;
-//! rejection sampling with at most 1024 tries per probe).
+//! nearest; the geometric normal where a mesh has none). A point inside
+//! closed geometry is drawn again: one where more than the bake's back-face
+//! threshold of [`BURIED_TEST_RAYS`] fixed cosine-distributed directions
+//! first hit a back face (the floor under a box, a ceiling behind a lamp's
+//! back). No camera sees such a point, a grid vertex there would be invalid,
+//! and its error would weigh in the figures like that of a visible wall.
+//! With a camera, only points that camera sees are kept (front-facing and
+//! unoccluded). Both are rejection sampling with at most 1024 tries per
+//! probe; [`ProbeSet::buried`] counts the buried draws.
 //!
 //! Reference at a probe `(p, n)` with geometric normal `g`: the irradiance the
 //! grid lookup is meant to reproduce there, with the bake's light split
@@ -47,8 +53,10 @@ use crate::trace::offset_ray_origin;
 const PROBE_GROUP: u64 = u64::MAX - 1;
 /// RNG groups of the reference halves: `REFERENCE_GROUP + h`, h ∈ {0, 1}.
 const REFERENCE_GROUP: u64 = u64::MAX - 3;
-/// Rejection tries per probe when only camera-visible points are kept.
+/// Rejection tries per probe.
 const VISIBILITY_TRIES: u32 = 1024;
+/// Directions of the test for points inside closed geometry.
+pub const BURIED_TEST_RAYS: u32 = 32;
 
 /// Where probes go and how well their reference is traced.
 #[derive(Clone, Debug, PartialEq)]
@@ -113,6 +121,8 @@ pub struct ProbeSet {
     pub reference: ReferenceHalves,
     /// Rays traced for the reference.
     pub rays: u64,
+    /// Draws rejected because they lay inside closed geometry (module doc).
+    pub buried: u64,
     /// Wall-clock seconds of placement and reference.
     pub seconds: f64,
 }
@@ -122,6 +132,7 @@ pub struct Instrument<'a> {
     scene: &'a Scene,
     tracer: PathTracer<'a>,
     params: PathParams,
+    backface_threshold: f32,
 }
 
 impl<'a> Instrument<'a> {
@@ -135,6 +146,7 @@ impl<'a> Instrument<'a> {
             scene,
             tracer,
             params: bake.path_params(),
+            backface_threshold: bake.backface_threshold,
         })
     }
 
@@ -142,13 +154,14 @@ impl<'a> Instrument<'a> {
     pub fn probe_set(&self, settings: &ProbeSettings) -> Result<ProbeSet> {
         settings.validate()?;
         let start = Instant::now();
-        let probes = self.place(settings)?;
+        let (probes, buried) = self.place(settings)?;
         let (first, r1) = self.reference(&probes, settings, 0);
         let (second, r2) = self.reference(&probes, settings, 1);
         Ok(ProbeSet {
             probes,
             reference: ReferenceHalves { first, second },
             rays: r1 + r2,
+            buried,
             seconds: start.elapsed().as_secs_f64(),
         })
     }
@@ -179,41 +192,68 @@ impl<'a> Instrument<'a> {
         }
     }
 
-    fn place(&self, settings: &ProbeSettings) -> Result<Vec<Probe>> {
+    /// The probes and how many draws were buried.
+    fn place(&self, settings: &ProbeSettings) -> Result<(Vec<Probe>, u64)> {
         let (ids, dist) = self.gridded_triangles()?;
-        let placed: Vec<Option<Probe>> = (0..settings.count as u64)
+        let placed: Vec<(Option<Probe>, u64)> = (0..settings.count as u64)
             .into_par_iter()
             .map(|i| {
                 let mut rng = Rng::for_item(settings.seed, PROBE_GROUP, i);
-                let tries = if settings.visible_from.is_some() {
-                    VISIBILITY_TRIES
-                } else {
-                    1
-                };
-                (0..tries).find_map(|_| {
+                let mut buried = 0;
+                let probe = (0..VISIBILITY_TRIES).find_map(|_| {
                     let g = ids[dist.sample(rng.next_f32())];
                     let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
                     let probe = self.probe_on(g, bary);
+                    if self.buried(&probe) {
+                        buried += 1;
+                        return None;
+                    }
                     match &settings.visible_from {
                         Some(camera) if !self.sees(camera, &probe, g) => None,
                         _ => Some(probe),
                     }
-                })
+                });
+                (probe, buried)
             })
             .collect();
-        let probes: Vec<Probe> = placed.into_iter().flatten().collect();
+        let buried = placed.iter().map(|p| p.1).sum();
+        let probes: Vec<Probe> = placed.into_iter().filter_map(|p| p.0).collect();
         if probes.len() < settings.count {
+            let seen = if settings.visible_from.is_some() {
+                " the camera sees"
+            } else {
+                ""
+            };
             return Err(BakeError::InvalidSetting {
                 setting: "probes",
                 message: format!(
-                    "only {} of {} probes found a gridded surface the camera sees \
-                     ({VISIBILITY_TRIES} tries each): the camera sees too little of the gridded objects",
+                    "only {} of {} probes found a gridded surface{seen} outside closed geometry \
+                     ({VISIBILITY_TRIES} tries each)",
                     probes.len(),
                     settings.count
                 ),
             });
         }
-        Ok(probes)
+        Ok((probes, buried))
+    }
+
+    /// Whether `probe` lies inside closed geometry: more than the back-face
+    /// threshold of [`BURIED_TEST_RAYS`] fixed cosine-distributed directions
+    /// first hit a back face (module doc).
+    fn buried(&self, probe: &Probe) -> bool {
+        let seq = SphereSequence::unshifted();
+        let origin = offset_ray_origin(probe.point, probe.geometric_normal);
+        let back = (0..BURIED_TEST_RAYS)
+            .filter(|&j| {
+                let u = seq.point(j);
+                let dir = cosine_hemisphere(probe.geometric_normal, u.x, u.y);
+                self.tracer
+                    .tracer()
+                    .closest_hit(origin, dir, f32::INFINITY)
+                    .is_some_and(|hit| !self.tracer.lit_side(&hit))
+            })
+            .count();
+        back as f32 > self.backface_threshold * BURIED_TEST_RAYS as f32
     }
 
     /// The probe at barycentrics `bary` of global triangle `g`.
