@@ -11,8 +11,11 @@
 //! gridded surfaces with `REF` reference paths per half, and prints the error
 //! of each bake read plainly and geometry-aware, then a sweep of the
 //! interpolation settings on the relocated bake (how the defaults were
-//! chosen). A scene without any grid gets a `RES³` 3D grid (margin 0.05) per
-//! object. Errors are in the basis the renderer draws by default.
+//! chosen). Each row ends with its paired difference from the default on
+//! the same probes (`Δe²`, 95%): "larger" or "smaller" only where the
+//! interval excludes zero. A scene without any grid gets a `RES³` 3D grid
+//! (margin 0.05) per object. Errors are in the basis the renderer draws by
+//! default.
 
 mod support;
 
@@ -38,6 +41,7 @@ const VALIDITY_ONLY: Interpolation = Interpolation {
     filter: GridFilter::GeometryAware,
     normal_offset: 0.0,
     side_tolerance: 1e6,
+    extrapolation: 0.0,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -74,16 +78,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..ProbeSettings::standard()
     })?;
     println!(
-        "{} probes, {reference} reference paths per half, {:.1} s; reference self-noise {}",
+        "{} probes ({} buried draws redrawn), {reference} reference paths per half, {:.1} s; \
+         reference self-noise {}",
         set.probes.len(),
+        set.buried,
         set.seconds,
         show(&set.reference.self_noise()?)
     );
     let basis = new.grids.first().map_or(Basis::Paper, Basis::default_for);
-    let error = |grids: &[BakedGrid]| -> Result<RelativeError, Box<dyn std::error::Error>> {
-        let e = grid_estimates(&scene, grids, &set.probes, basis, Precision::F16)?;
-        Ok(set.reference.error(&e)?)
-    };
     // Probe classes by shading normal: floors (up), ceilings (down), walls
     // (horizontal, axis-aligned) and the rest (slanted faces, curved scans).
     let class = |n: glam::Vec3| -> usize {
@@ -126,12 +128,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &new,
             Interpolation::DEFAULT,
         ),
+        (
+            "geometry-aware + relocation, no extrapolation",
+            &new,
+            Interpolation::BEFORE_EXTRAPOLATION,
+        ),
         ("validity only, no relocation", &old, VALIDITY_ONLY),
         ("validity only, relocation", &new, VALIDITY_ONLY),
     ];
+    let estimate =
+        |grids: &[BakedGrid]| grid_estimates(&scene, grids, &set.probes, basis, Precision::F16);
+    let default = estimate(&new.grids)?;
+    println!("each row: against the default, the paired difference of relative MSE (Δe², 95%)");
     for (name, bake, i) in configurations {
         let grids = with_interpolation(&bake.grids, i);
-        let e = grid_estimates(&scene, &grids, &set.probes, basis, Precision::F16)?;
+        let e = estimate(&grids)?;
         let mean = set.reference.mean();
         let ratio = e.iter().map(|a| a.element_sum()).sum::<f32>()
             / mean.iter().map(|r| r.element_sum()).sum::<f32>();
@@ -147,21 +158,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 line += &format!(" | {:5.1}%", 100.0 * part.rms());
             }
         }
-        println!("{line}");
+        println!("{line} | {}", set.reference.difference(&e, &default)?);
     }
-    println!("sweep on the relocated bake (normal offset, side tolerance in cells):");
-    for normal_offset in [0.0, 0.1, 0.25, 0.5] {
-        for side_tolerance in [0.05, 0.1, 0.25, 0.5] {
-            let i = Interpolation {
-                filter: GridFilter::GeometryAware,
-                normal_offset,
-                side_tolerance,
-            };
-            println!(
-                "  h {normal_offset:4} ε {side_tolerance:4}  {}",
-                show(&error(&with_interpolation(&new.grids, i))?)
-            );
-        }
+    println!(
+        "sweep on the relocated bake (normal offset h, side tolerance ε in cells, extrapolation α):"
+    );
+    let sweep = [0.0, 0.1, 0.25, 0.5]
+        .into_iter()
+        .flat_map(|h| [0.05, 0.1, 0.25, 0.5].map(|e| (h, e, 0.0)))
+        .chain(
+            [0.25, 0.5, 0.75, 1.0]
+                .into_iter()
+                .flat_map(|a| [0.1, 0.25, 0.5].map(|e| (0.0, e, a))),
+        );
+    for (normal_offset, side_tolerance, extrapolation) in sweep {
+        let i = Interpolation {
+            filter: GridFilter::GeometryAware,
+            normal_offset,
+            side_tolerance,
+            extrapolation,
+        };
+        let e = estimate(&with_interpolation(&new.grids, i))?;
+        println!(
+            "  h {normal_offset:4} ε {side_tolerance:4} α {extrapolation:4}  {}  {}",
+            show(&set.reference.error(&e)?),
+            set.reference.difference(&e, &default)?
+        );
     }
     Ok(())
 }

@@ -61,7 +61,9 @@ use glam::{DVec3, Vec3};
 
 use crate::error::{BakeError, Result};
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, VertexState, irradiance_index};
-use crate::interpolation::{Corner, GridFilter, Interpolation, cell_corners, corner_weights};
+use crate::interpolation::{
+    GridFilter, Interpolation, Lattice, LatticeVertex, MAX_TAPS, cell_corners, lookup_weights,
+};
 
 /// SH coefficients per colour (bands 0, 1, 2).
 pub(crate) const SH_COEFFICIENTS: usize = 9;
@@ -503,7 +505,7 @@ impl BakedGrid {
     ) -> Result<Vec3> {
         let mut paper = [0.0f32; FLOATS_PER_VERTEX];
         let mut sh = [0.0f32; SH_FLOATS];
-        for (v, weight) in self.corner_weights(point, normal, interpolation) {
+        for (v, weight) in self.lookup_taps(point, normal, interpolation) {
             if weight == 0.0 {
                 continue;
             }
@@ -534,39 +536,44 @@ impl BakedGrid {
         p + self.relocation.get(v).copied().unwrap_or(Vec3::ZERO)
     }
 
-    /// The eight `(vertex index, weight)` pairs of the lookup at `point` with
-    /// unit `normal` ([`crate::interpolation`]; trilinear weights for
+    /// The `(vertex index, weight)` taps of the lookup at `point` with unit
+    /// `normal` ([`crate::interpolation`]: the eight cell corners, then the
+    /// vertices an extrapolation reads; trilinear weights for
     /// [`GridFilter::Trilinear`]).
-    pub fn corner_weights(
+    pub fn lookup_taps(
         &self,
         point: Vec3,
         normal: Vec3,
         interpolation: &Interpolation,
-    ) -> [(usize, f32); 8] {
-        let aware = interpolation.filter == GridFilter::GeometryAware;
-        let cell = self.layout.min_cell();
-        let lookup = if aware {
-            point + normal * (interpolation.normal_offset * cell)
-        } else {
-            point
-        };
+    ) -> [(usize, f32); MAX_TAPS] {
         let res = self.layout.resolution;
-        let (idx, trilinear) = cell_corners(self.vertex_coords(lookup), res);
-        let index = |c: usize| {
-            let [i, j, k] = idx[c];
-            i + res[0] as usize * (j + res[1] as usize * k)
-        };
-        if !aware {
-            return std::array::from_fn(|c| (index(c), trilinear[c]));
+        let index = |[i, j, k]: [usize; 3]| i + res[0] as usize * (j + res[1] as usize * k);
+        if interpolation.filter != GridFilter::GeometryAware {
+            let (idx, trilinear) = cell_corners(self.vertex_coords(point), res);
+            let mut taps = [(0, 0.0); MAX_TAPS];
+            for c in 0..8 {
+                taps[c] = (index(idx[c]), trilinear[c]);
+            }
+            return taps;
         }
-        let corners: [Corner; 8] = std::array::from_fn(|c| Corner {
-            trilinear: trilinear[c],
-            position: self.baked_position(index(c)),
-            valid: self.state.get(index(c)) == Some(&VertexState::Valid),
-        });
-        let epsilon = (interpolation.side_tolerance * cell).max(f32::MIN_POSITIVE);
-        let w = corner_weights(&corners, point, normal, epsilon);
-        std::array::from_fn(|c| (index(c), w[c]))
+        let cell = self.layout.min_cell();
+        let lookup = point + normal * (interpolation.normal_offset * cell);
+        let lattice = Lattice {
+            resolution: res,
+            axes: self.layout.basis,
+            vertex: |i: [usize; 3]| LatticeVertex {
+                position: self.baked_position(index(i)),
+                valid: self.state.get(index(i)) == Some(&VertexState::Valid),
+            },
+        };
+        let w = lookup_weights(
+            &lattice,
+            self.vertex_coords(lookup),
+            (point, normal),
+            interpolation,
+            cell,
+        );
+        w.taps.map(|(i, weight)| (index(i), weight))
     }
 
     /// The error for a basis this grid cannot reconstruct.

@@ -41,8 +41,9 @@
 //! Optional, geometry-aware lookups ([`crate::interpolation`],
 //! [`crate::relocation`]): attributes `ivgFilter` (text: `trilinear` |
 //! `geometry-aware`), `ivgNormalOffset` and `ivgSideTolerance` (f32, in
-//! cells), always written; a file without them gets
-//! [`Interpolation::DEFAULT`]. Informational, written by bakes that
+//! cells) and `ivgExtrapolation` (f32, `α`), always written; a file without
+//! them gets [`Interpolation::DEFAULT`]'s values, except `ivgExtrapolation`:
+//! absent (files written before it) it is 0, the lookup they were made for. Informational, written by bakes that
 //! relocate: `ivgRelocation` (text, the settings). Channels `offset.x`,
 //! `offset.y`, `offset.z` (f32): the vertex's virtual offset (where it was
 //! baked minus its lattice position, world units), written only when some
@@ -359,6 +360,7 @@ fn grid_attributes(grid: &BakedGrid, precision: Precision, scene_origin: DVec3) 
     put("ivgFilter", AttributeValue::Text(text(i.filter.name())));
     put("ivgNormalOffset", AttributeValue::F32(i.normal_offset));
     put("ivgSideTolerance", AttributeValue::F32(i.side_tolerance));
+    put("ivgExtrapolation", AttributeValue::F32(i.extrapolation));
     put(
         "ivgEmissiveDirect",
         AttributeValue::Text(text(grid.emissive_direct.name())),
@@ -869,10 +871,13 @@ impl<'a> Channels<'a> {
 }
 
 /// The optional interpolation attributes (module doc); absent ones take
-/// [`Interpolation::DEFAULT`]'s values.
+/// [`Interpolation::DEFAULT`]'s values, an absent extrapolation 0.
 fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
     let path = attrs.path;
-    let mut out = Interpolation::DEFAULT;
+    let mut out = Interpolation {
+        extrapolation: 0.0,
+        ..Interpolation::DEFAULT
+    };
     match attrs.optional("ivgFilter") {
         None => {}
         Some(AttributeValue::Text(t)) => {
@@ -885,6 +890,7 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
     for (k, field) in [
         ("ivgNormalOffset", &mut out.normal_offset),
         ("ivgSideTolerance", &mut out.side_tolerance),
+        ("ivgExtrapolation", &mut out.extrapolation),
     ] {
         match attrs.optional(k) {
             None => {}
@@ -1221,6 +1227,7 @@ mod tests {
             "ivgFilter",
             "ivgNormalOffset",
             "ivgSideTolerance",
+            "ivgExtrapolation",
             "ivgEmissiveDirect",
         ] {
             assert!(
@@ -1230,7 +1237,11 @@ mod tests {
         }
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let back = read_grid(&p).unwrap();
-        assert_eq!(back.interpolation, Interpolation::DEFAULT);
+        let before_extrapolation = Interpolation {
+            extrapolation: 0.0,
+            ..Interpolation::DEFAULT
+        };
+        assert_eq!(back.interpolation, before_extrapolation);
         assert_eq!(back.emissive_direct, EmissiveDirect::Baked);
         assert!(back.relocation.is_empty());
         assert_eq!(back.irradiance, g.irradiance);

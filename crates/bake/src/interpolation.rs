@@ -19,12 +19,34 @@
 //! ```
 //!
 //! with `h = normal_offset · cell` and `ε = side_tolerance · cell`, `cell`
-//! the grid's smallest cell edge. Fallback when `Σ a_c ≤ 10⁻⁴` (every corner
-//! rejected): drop the side test (`a_c = w_c · valid`); if no corner is valid
+//! the grid's smallest cell edge. The ramp (rather than a hard `> −ε` test)
+//! keeps the lighting continuous where a vertex crosses a curved surface's
+//! tangent plane.
+//!
+//! **Extrapolation.** Renormalising onto the accepted corners reads the
+//! light of the layer in front of the surface, up to a cell away, where it
+//! may already have fallen off (a box front lit by the floor before it, a
+//! face turned to a coloured wall). So part `α` of a rejected corner's
+//! weight is extrapolated linearly from the two vertices in front of it
+//! instead: per axis `a` with unit direction `u_a`, the corners `c` on the
+//! cell's back face (the side `n·u_a` points away from), their neighbour
+//! `f` across the cell and the vertex `b` one step beyond the cell:
+//!
+//! ```text
+//! r_c = w_c − a_c                                  the weight the tests took from c
+//! m_c = r_c · (n·u_a)² · accept_f · accept_b       accept = valid · side, as above
+//! f gets + m_c·(1 + α),  b gets − m_c·α,  Σ a_c += m_c
+//! ```
+//!
+//! (`c`'s value is replaced by `v_f + α(v_f − v_b)`), then all weights are
+//! divided by the new sum: they still sum to 1, and `b`'s is negative.
+//! `(n·u_a)²` sums to at most 1 over the axes, so a tilted surface shares a
+//! corner's weight between them; `α = 0` is the lookup without it.
+//!
+//! Fallback when the sum is `≤ 10⁻⁴` (every corner rejected): drop the side
+//! test and the extrapolation (`a_c = w_c · valid`); if no corner is valid
 //! either, plain trilinear `w_c` over the stored (filled or zero) values, so
-//! a point never reads less than the old lookup gave it. The ramp (rather
-//! than a hard `> −ε` test) keeps the lighting continuous where a vertex
-//! crosses a curved surface's tangent plane.
+//! a point never reads less than the old lookup gave it.
 //!
 //! [`GridFilter::Trilinear`] is the paper's plain lookup, kept for comparison and
 //! for reproducing the paper's tables.
@@ -53,6 +75,11 @@ pub struct Interpolation {
     pub normal_offset: f32,
     /// Width `ε` of the side ramp, in units of the smallest cell edge (> 0).
     pub side_tolerance: f32,
+    /// How far a rejected corner's weight is extrapolated from the two
+    /// vertices in front of it (`α` in the module doc): 0 renormalises onto
+    /// the accepted corners (the lookup before extrapolation), 1 is linear
+    /// extrapolation; in `[0, 1]`.
+    pub extrapolation: f32,
 }
 
 impl Default for Interpolation {
@@ -63,17 +90,38 @@ impl Default for Interpolation {
 }
 
 impl Interpolation {
-    /// Geometry-aware, `h` = 0, `ε` = 0.25 cell: the best of a sweep of
-    /// `h` ∈ {0, 0.1, 0.25, 0.5} × `ε` ∈ {0.05, 0.1, 0.25, 0.5} cell on the
-    /// Cornell box with one 8³ grid (relative RMS error 23.1% [21.1, 24.9]
-    /// against 26.8% [24.9, 28.7] at `h` = `ε` = 0.1); the Lucy and
-    /// Mediterranean rooms do not tell the settings apart (all within
-    /// 11.4–11.5% and 15.3–15.4%). Command: `cargo run -p ivg-bake --example
-    /// leaks -- SCENE 512 2048 256` (crates/bake/examples/leaks.rs).
+    /// Geometry-aware, `h` = 0, `ε` = 0.25 cell, `α` = 0.5, chosen on the
+    /// Cornell box with one 8³ grid (4,096 paths) from a sweep of `h` ∈ {0,
+    /// 0.1, 0.25, 0.5} × `ε` ∈ {0.05, 0.1, 0.25, 0.5} without extrapolation
+    /// and `α` ∈ {0.25, 0.5, 0.75, 1} × `ε` ∈ {0.1, 0.25, 0.5}.
+    /// - At 2,048 probes (1,024 reference paths per half) the relative RMS
+    ///   error is 7.00% [6.45, 7.50], against 9.32% [8.66, 9.93] without
+    ///   extrapolation. `ε` = 0.1 with `α` = 0.5 measures 6.67% [6.11, 7.19]:
+    ///   the probes cannot tell the two apart.
+    /// - Against Mitsuba 3's image of the same view, `ε` = 0.25 keeps the
+    ///   tall box's face to the red wall at red/green 1.08×, where `ε` = 0.1
+    ///   makes it 1.13×; both bring the box fronts from 0.88×/0.95× to 0.99×.
+    /// - The Lucy and Mediterranean rooms do not tell the settings apart
+    ///   (4.50–4.67% and 9.01–9.11% at 1,024 paths, intervals about ±0.5%
+    ///   and ±2.7%), but `α` = 1 raises the error on their curved surfaces
+    ///   (the statues: 12.0% → 13.8% and 7.8% → 9.5%), so `α` stops at half.
+    ///
+    /// Commands: `cargo run --release -p ivg-bake --example leaks -- SCENE
+    /// 4096 2048 1024` (crates/bake/examples/leaks.rs) and the image check
+    /// in the README.
     pub const DEFAULT: Interpolation = Interpolation {
         filter: GridFilter::GeometryAware,
         normal_offset: 0.0,
         side_tolerance: 0.25,
+        extrapolation: 0.5,
+    };
+
+    /// The default before extrapolation (`α` = 0), kept for comparisons.
+    pub const BEFORE_EXTRAPOLATION: Interpolation = Interpolation {
+        filter: GridFilter::GeometryAware,
+        normal_offset: 0.0,
+        side_tolerance: 0.25,
+        extrapolation: 0.0,
     };
 
     /// The paper's plain trilinear lookup.
@@ -81,6 +129,7 @@ impl Interpolation {
         filter: GridFilter::Trilinear,
         normal_offset: 0.0,
         side_tolerance: 0.1,
+        extrapolation: 0.0,
     };
 
     /// The measured settings of `filter`: [`Interpolation::DEFAULT`] or
@@ -106,16 +155,23 @@ impl Interpolation {
                 self.side_tolerance
             ));
         }
+        if !(0.0..=1.0).contains(&self.extrapolation) {
+            return Err(format!(
+                "extrapolation {} must be in [0, 1]",
+                self.extrapolation
+            ));
+        }
         Ok(())
     }
 
-    /// One line for reports: `geometry-aware (normal offset 0 cell, side tolerance 0.25 cell)`.
+    /// One line for reports: `geometry-aware (normal offset 0 cell, side
+    /// tolerance 0.25 cell, extrapolation 0.5)`.
     pub fn describe(&self) -> String {
         match self.filter {
             GridFilter::Trilinear => "trilinear".to_string(),
             GridFilter::GeometryAware => format!(
-                "geometry-aware (normal offset {} cell, side tolerance {} cell)",
-                self.normal_offset, self.side_tolerance
+                "geometry-aware (normal offset {} cell, side tolerance {} cell, extrapolation {})",
+                self.normal_offset, self.side_tolerance, self.extrapolation
             ),
         }
     }
@@ -157,6 +213,153 @@ pub fn corner_weights<const N: usize>(
         return w;
     }
     corners.map(|c| c.trilinear)
+}
+
+/// A grid vertex as a lookup sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeVertex {
+    /// Where it was baked (lattice position + virtual offset).
+    pub position: Vec3,
+    /// Whether it is [`crate::VertexState::Valid`].
+    pub valid: bool,
+}
+
+/// The grid a lookup reads: its vertex counts, its unit axes and its
+/// vertices by lattice index.
+pub struct Lattice<F: Fn([usize; 3]) -> LatticeVertex> {
+    /// `[nx, ny, nz]`.
+    pub resolution: [u32; 3],
+    /// Unit direction of each lattice axis.
+    pub axes: [Vec3; 3],
+    /// The vertex at a lattice index.
+    pub vertex: F,
+}
+
+/// Most vertices a lookup reads: the cell's 8 corners and, per axis, the
+/// four vertices one step beyond the cell ([`lookup_weights`]).
+pub const MAX_TAPS: usize = 20;
+
+/// The vertices a lookup reads and their weights, in the renderer's order:
+/// the 8 cell corners (bit 0 = x, 1 = y, 2 = z), then per axis the four
+/// vertices beyond the cell (the back face's corners in corner order).
+/// Unused taps weigh 0; weights sum to 1 and may be negative (extrapolation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LookupWeights {
+    /// Lattice index and weight of each tap.
+    pub taps: [([usize; 3], f32); MAX_TAPS],
+}
+
+/// The weights of the lookup at vertex coordinates `t` (of the lookup
+/// point) for the shading point `p` with unit normal `n`, as the module doc
+/// defines them: geometry-aware, with `settings.extrapolation` of each
+/// rejected corner's weight moved onto the two vertices in front of it, and
+/// the fallbacks. `cell` is the grid's smallest cell edge.
+pub fn lookup_weights<F: Fn([usize; 3]) -> LatticeVertex>(
+    lattice: &Lattice<F>,
+    t: Vec3,
+    (p, n): (Vec3, Vec3),
+    settings: &Interpolation,
+    cell: f32,
+) -> LookupWeights {
+    let (idx, trilinear) = cell_corners(t, lattice.resolution);
+    let epsilon = (settings.side_tolerance * cell).max(f32::MIN_POSITIVE);
+    let accept = |v: LatticeVertex| {
+        let side = ((v.position - p).dot(n) / epsilon + 1.0).clamp(0.0, 1.0);
+        if v.valid { side } else { 0.0 }
+    };
+    let corners = idx.map(|i| (lattice.vertex)(i));
+    let mut taps = [([0usize; 3], 0f32); MAX_TAPS];
+    for c in 0..8 {
+        taps[c] = (idx[c], trilinear[c] * accept(corners[c]));
+    }
+    let accepted: [f32; 8] = std::array::from_fn(|c| taps[c].1);
+    let mut total: f32 = accepted.iter().sum();
+    if settings.extrapolation > 0.0 {
+        let rejected: [f32; 8] = std::array::from_fn(|c| trilinear[c] - accepted[c]);
+        for axis in 0..3 {
+            let corners = (&idx, &rejected);
+            total += extrapolate_axis(
+                lattice,
+                axis,
+                corners,
+                n,
+                settings.extrapolation,
+                &accept,
+                &mut taps,
+            );
+        }
+    }
+    if total > MIN_WEIGHT {
+        for tap in &mut taps {
+            tap.1 /= total;
+        }
+        return LookupWeights { taps };
+    }
+    let fallback: [Corner; 8] = std::array::from_fn(|c| Corner {
+        trilinear: trilinear[c],
+        position: corners[c].position,
+        valid: corners[c].valid,
+    });
+    let w = corner_weights(&fallback, p, n, f32::INFINITY);
+    let mut taps = [([0usize; 3], 0f32); MAX_TAPS];
+    for c in 0..8 {
+        taps[c] = (idx[c], w[c]);
+    }
+    LookupWeights { taps }
+}
+
+/// Moves `α` of each back-face corner's rejected weight along `axis` onto
+/// the vertex in front of it (`1 + α`) and the one beyond the cell (`−α`),
+/// scaled by `n_axis²` and by how far both are accepted; fills the axis's
+/// four taps after the corners and returns the weight it added.
+fn extrapolate_axis<F: Fn([usize; 3]) -> LatticeVertex>(
+    lattice: &Lattice<F>,
+    axis: usize,
+    (idx, rejected): (&[[usize; 3]; 8], &[f32; 8]),
+    n: Vec3,
+    alpha: f32,
+    accept: &impl Fn(LatticeVertex) -> f32,
+    taps: &mut [([usize; 3], f32); MAX_TAPS],
+) -> f32 {
+    let along = n.dot(lattice.axes[axis]);
+    let (lo, hi) = (idx[0][axis], idx[7][axis]);
+    let forward = along > 0.0;
+    let beyond = if forward {
+        Some(hi + 1)
+    } else {
+        lo.checked_sub(1)
+    };
+    let Some(beyond) = beyond.filter(|&b| hi > lo && b < lattice.resolution[axis] as usize) else {
+        return 0.0;
+    };
+    let back_bit = usize::from(!forward);
+    let mut added = 0.0;
+    let mut slot = 8 + 4 * axis;
+    for c in 0..8 {
+        if c >> axis & 1 != back_bit {
+            continue;
+        }
+        let front = c ^ (1 << axis);
+        let mut far = idx[c];
+        far[axis] = beyond;
+        taps[slot].0 = far;
+        let moved = if rejected[c] > 0.0 {
+            rejected[c]
+                * along
+                * along
+                * accept((lattice.vertex)(idx[front]))
+                * accept((lattice.vertex)(far))
+        } else {
+            0.0
+        };
+        if moved > 0.0 {
+            taps[front].1 += moved * (1.0 + alpha);
+            taps[slot].1 -= moved * alpha;
+            added += moved;
+        }
+        slot += 1;
+    }
+    added
 }
 
 fn normalised<const N: usize>(w: [f32; N]) -> Option<[f32; N]> {
@@ -254,6 +457,102 @@ mod tests {
         assert_eq!(w, [0.5, 0.5]);
     }
 
+    /// A unit lattice of 2×2×4 vertices, those at z = `invalid_z` invalid,
+    /// and the lookup of `E = 1 + z` at (0.5, 0.5, 0.5) facing `n`: the
+    /// layer z = 0 lies behind the tangent plane.
+    fn lookup_of_a_ramp(alpha: f32, n: Vec3, invalid_z: Option<usize>) -> (f32, f32) {
+        let lattice = Lattice {
+            resolution: [2, 2, 4],
+            axes: [Vec3::X, Vec3::Y, Vec3::Z],
+            vertex: |[i, j, k]: [usize; 3]| LatticeVertex {
+                position: Vec3::new(i as f32, j as f32, k as f32),
+                valid: invalid_z != Some(k),
+            },
+        };
+        let settings = Interpolation {
+            extrapolation: alpha,
+            ..Interpolation::DEFAULT
+        };
+        let p = Vec3::splat(0.5);
+        let w = lookup_weights(&lattice, p, (p, n), &settings, 1.0);
+        let sum = w.taps.iter().map(|t| t.1).sum();
+        let value = w
+            .taps
+            .iter()
+            .map(|&([_, _, k], x)| x * (1.0 + k as f32))
+            .sum();
+        (sum, value)
+    }
+
+    #[test]
+    fn extrapolation_recovers_a_linear_ramp_behind_the_tangent_plane() {
+        // Renormalised onto the layer in front: E(1) = 2.
+        let (sum, value) = lookup_of_a_ramp(0.0, Vec3::Z, None);
+        assert!(
+            (sum - 1.0).abs() < 1e-6 && (value - 2.0).abs() < 1e-6,
+            "{value}"
+        );
+        // Linear extrapolation from z = 1 and 2: the true E(0.5) = 1.5.
+        let (sum, value) = lookup_of_a_ramp(1.0, Vec3::Z, None);
+        assert!(
+            (sum - 1.0).abs() < 1e-6 && (value - 1.5).abs() < 1e-6,
+            "{value}"
+        );
+        // Half of it: 1.75.
+        let (_, value) = lookup_of_a_ramp(0.5, Vec3::Z, None);
+        assert!((value - 1.75).abs() < 1e-6, "{value}");
+        // An invalid vertex beyond the cell stops the extrapolation there.
+        let (sum, value) = lookup_of_a_ramp(1.0, Vec3::Z, Some(2));
+        assert!(
+            (sum - 1.0).abs() < 1e-6 && (value - 2.0).abs() < 1e-6,
+            "{value}"
+        );
+        // A tilted normal moves only its z share: still weights summing to 1.
+        let (sum, value) = lookup_of_a_ramp(1.0, Vec3::new(0.6, 0.0, 0.8), None);
+        assert!(
+            (sum - 1.0).abs() < 1e-6 && value > 1.5 && value < 2.0,
+            "{value}"
+        );
+    }
+
+    #[test]
+    fn without_extrapolation_the_lookup_is_the_corner_weights() {
+        let lattice = Lattice {
+            resolution: [3, 3, 3],
+            axes: [Vec3::X, Vec3::Y, Vec3::Z],
+            vertex: |[i, j, k]: [usize; 3]| LatticeVertex {
+                position: Vec3::new(i as f32, j as f32, k as f32)
+                    + Vec3::splat(0.05 * (i + k) as f32),
+                valid: (i + 2 * j + k) % 4 != 1,
+            },
+        };
+        let settings = Interpolation {
+            extrapolation: 0.0,
+            ..Interpolation::DEFAULT
+        };
+        for (p, n) in [
+            (Vec3::new(0.3, 1.2, 0.7), Vec3::new(0.0, 0.6, -0.8)),
+            (Vec3::new(1.5, 0.5, 1.9), Vec3::X),
+            (Vec3::new(0.1, 0.1, 0.1), -Vec3::ONE.normalize()),
+        ] {
+            let w = lookup_weights(&lattice, p, (p, n), &settings, 1.0);
+            let (idx, trilinear) = cell_corners(p, lattice.resolution);
+            let corners: [Corner; 8] = std::array::from_fn(|c| {
+                let v = (lattice.vertex)(idx[c]);
+                Corner {
+                    trilinear: trilinear[c],
+                    position: v.position,
+                    valid: v.valid,
+                }
+            });
+            let want = corner_weights(&corners, p, n, settings.side_tolerance);
+            for c in 0..8 {
+                assert_eq!(w.taps[c], (idx[c], want[c]), "{p} {n}");
+            }
+            assert!(w.taps[8..].iter().all(|t| t.1 == 0.0));
+        }
+    }
+
     #[test]
     fn cell_corners_are_trilinear_and_clamped() {
         let (idx, w) = cell_corners(Vec3::new(0.25, 1.0, 0.0), [3, 2, 1]);
@@ -283,5 +582,10 @@ mod tests {
             ..Interpolation::DEFAULT
         };
         assert!(bad.validate().unwrap_err().contains("side_tolerance"));
+        let bad = Interpolation {
+            extrapolation: 1.5,
+            ..Interpolation::DEFAULT
+        };
+        assert!(bad.validate().unwrap_err().contains("extrapolation"));
     }
 }

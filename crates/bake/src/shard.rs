@@ -33,7 +33,7 @@
 //!                        environment f32×3, backface_threshold f32,
 //!                        planar_offset_fraction f32, max_grid_vertices u64,
 //!                        interpolation: geometry-aware u32 (0/1), normal_offset f32,
-//!                        side_tolerance f32; relocation: enabled u32 (0/1),
+//!                        side_tolerance f32, extrapolation f32; relocation: enabled u32 (0/1),
 //!                        search_radius f32, clearance f32; emissive direct
 //!                        light u32 (0 per frame, 1 baked)
 //! shard        u32 × 2   K (1-based), N
@@ -71,7 +71,7 @@ use crate::relocation::Relocation;
 /// The first bytes of every shard file and checkpoint.
 pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
 /// The layout version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// File name extension of a finished shard.
 pub(crate) const SHARD_EXTENSION: &str = "ivgshard";
 /// File name extension of a checkpoint.
@@ -553,7 +553,7 @@ fn write_settings(out: &mut Vec<u8>, s: &BakeSettings) {
     put_u64(out, s.max_grid_vertices);
     let i = &s.interpolation;
     put_u32(out, u32::from(i.filter == GridFilter::GeometryAware));
-    put_f32s(out, &[i.normal_offset, i.side_tolerance]);
+    put_f32s(out, &[i.normal_offset, i.side_tolerance, i.extrapolation]);
     let m = &s.relocation;
     put_u32(out, u32::from(m.enabled));
     put_f32s(out, &[m.search_radius, m.clearance]);
@@ -578,6 +578,7 @@ fn read_settings(r: &mut Reader<'_>) -> std::result::Result<BakeSettings, String
             },
             normal_offset: r.f32()?,
             side_tolerance: r.f32()?,
+            extrapolation: r.f32()?,
         },
         relocation: Relocation {
             enabled: r.u32()? == 1,

@@ -75,6 +75,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Interpolation::TRILINEAR,
         ),
         (
+            "indirect geometry-aware, no extrapolation",
+            LightMode::Indirect,
+            Interpolation::BEFORE_EXTRAPOLATION,
+        ),
+        (
             "indirect geometry-aware",
             LightMode::Indirect,
             Interpolation::DEFAULT,
@@ -117,7 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             )
         };
         println!(
-            "{name:>24}: {ms:8.2} ms ({:.2}× direct; rounds {}{cpu_text})",
+            "{name:>42}: {ms:8.2} ms ({:.2}× direct; rounds {}{cpu_text})",
             ms / direct,
             runs_text.join(" ")
         );

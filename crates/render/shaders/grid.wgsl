@@ -24,7 +24,8 @@ struct Grid {
     origin: vec4<f32>,
     // basis_i · (res_i − 1) / extent_i (zero for an axis with one vertex):
     // dot(p − origin, axis_i) is p's coordinate in vertex units.
-    // axis_u.w: normal offset h of the lookup point; axis_v.w: side ramp ε.
+    // axis_u.w: normal offset h of the lookup point; axis_v.w: side ramp ε;
+    // axis_n.w: extrapolation α (0: none).
     axis_u: vec4<f32>,
     axis_v: vec4<f32>,
     axis_n: vec4<f32>,
@@ -56,6 +57,13 @@ var<private> grid_w_hi: vec4<f32>;
 // Layer 0 (the meta slab and slab 0) of each corner, read once in
 // grid_begin: the side test and the coefficients both need it.
 var<private> grid_first: array<mat2x4<f32>, 8>;
+// Extrapolation (grid_extrapolate): per axis, the index one step beyond the
+// cell on its front side, the weights of the four vertices there (slot k:
+// the other two axes' corner bits are k's bits, lower axis first) and their
+// layer 0.
+var<private> grid_beyond: vec3<u32>;
+var<private> grid_far_w: array<vec4<f32>, 3>;
+var<private> grid_far_first: array<mat2x4<f32>, 12>;
 
 // Texture layer t of vertex v: slabs 2t − 1 and 2t as the two columns
 // (slab −1 is the meta slab), eight f16 values unpacked.
@@ -109,6 +117,7 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
     let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
     grid_w_lo = xy * g.z;
     grid_w_hi = xy * f.z;
+    grid_far_w = array<vec4<f32>, 3>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     grid_first[0] = grid_layer(grid_corner(0u, 0u, 0u), 0u);
     grid_first[1] = grid_layer(grid_corner(1u, 0u, 0u), 0u);
     grid_first[2] = grid_layer(grid_corner(0u, 1u, 0u), 0u);
@@ -147,15 +156,139 @@ fn grid_weigh(p: vec3<f32>, n: vec3<f32>) {
     let valid_hi = tri_hi * ok_hi;
     let aware_lo = tri_lo * vec4<f32>(a0.y, a1.y, a2.y, a3.y);
     let aware_hi = tri_hi * side_hi;
-    let sum_aware = grid_sum(aware_lo, aware_hi);
+    var sum_aware = grid_sum(aware_lo, aware_hi);
     let sum_valid = grid_sum(valid_lo, valid_hi);
-    if sum_aware > 1e-4 {
-        grid_w_lo = aware_lo / sum_aware;
-        grid_w_hi = aware_hi / sum_aware;
-    } else if sum_valid > 1e-4 {
-        grid_w_lo = valid_lo / sum_valid;
-        grid_w_hi = valid_hi / sum_valid;
+    var w_lo = aware_lo;
+    var w_hi = aware_hi;
+    if grid.axis_n.w > 0.0 && sum_aware < grid_sum(tri_lo, tri_hi) {
+        let acc = mat2x4<f32>(vec4<f32>(a0.y, a1.y, a2.y, a3.y), side_hi);
+        let rejected = mat2x4<f32>(tri_lo - aware_lo, tri_hi - aware_hi);
+        for (var a = 0u; a < 3u; a++) {
+            if a == 2u && GRID_PLANAR {
+                break;
+            }
+            let add = grid_extrapolate(a, p, n, acc, rejected);
+            w_lo += add[0];
+            w_hi += add[1];
+            sum_aware += add[2].x;
+        }
     }
+    if sum_aware > 1e-4 {
+        grid_w_lo = w_lo / sum_aware;
+        grid_w_hi = w_hi / sum_aware;
+        grid_far_w[0] /= sum_aware;
+        grid_far_w[1] /= sum_aware;
+        grid_far_w[2] /= sum_aware;
+    } else {
+        grid_far_w = array<vec4<f32>, 3>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+        if sum_valid > 1e-4 {
+            grid_w_lo = valid_lo / sum_valid;
+            grid_w_hi = valid_hi / sum_valid;
+        }
+    }
+}
+
+// Component a (0, 1, 2) of v.
+fn grid_pick(v: vec3<u32>, a: u32) -> u32 {
+    return select(select(v.x, v.y, a == 1u), v.z, a == 2u);
+}
+
+// The four corners whose bit of axis a is b, in slot order, from the
+// corner values (lo: corners 0..3, hi: 4..7).
+fn grid_face(a: u32, b: u32, c: mat2x4<f32>) -> vec4<f32> {
+    let lo = c[0];
+    let hi = c[1];
+    let x = select(vec4<f32>(lo.x, lo.z, hi.x, hi.z), vec4<f32>(lo.y, lo.w, hi.y, hi.w), b == 1u);
+    let y = select(vec4<f32>(lo.xy, hi.xy), vec4<f32>(lo.zw, hi.zw), b == 1u);
+    let z = select(lo, hi, b == 1u);
+    return select(select(x, y, a == 1u), z, a == 2u);
+}
+
+// grid_face's inverse: slot values m placed at the corners whose bit of
+// axis a is b, zero elsewhere, as (lo, hi).
+fn grid_unface(a: u32, b: u32, m: vec4<f32>) -> mat2x4<f32> {
+    let o = vec4<f32>(0.0);
+    let one = b == 1u;
+    let x_lo = select(vec4<f32>(m.x, 0.0, m.y, 0.0), vec4<f32>(0.0, m.x, 0.0, m.y), one);
+    let x_hi = select(vec4<f32>(m.z, 0.0, m.w, 0.0), vec4<f32>(0.0, m.z, 0.0, m.w), one);
+    let y_lo = select(vec4<f32>(m.xy, 0.0, 0.0), vec4<f32>(0.0, 0.0, m.xy), one);
+    let y_hi = select(vec4<f32>(m.zw, 0.0, 0.0), vec4<f32>(0.0, 0.0, m.zw), one);
+    let z_lo = select(m, o, one);
+    let z_hi = select(o, m, one);
+    let lo = select(select(x_lo, y_lo, a == 1u), z_lo, a == 2u);
+    let hi = select(select(x_hi, y_hi, a == 1u), z_hi, a == 2u);
+    return mat2x4<f32>(lo, hi);
+}
+
+// The vertex one step beyond the cell along axis a, in slot k.
+fn grid_far(a: u32, k: u32) -> vec3<u32> {
+    let b0 = k & 1u;
+    let b1 = k >> 1u;
+    let bits = select(select(vec3<u32>(0u, b0, b1), vec3<u32>(b0, 0u, b1), a == 1u), vec3<u32>(b0, b1, 0u), a == 2u);
+    let v = select(grid_lo, grid_hi, bits == vec3<u32>(1u));
+    return select(v, grid_beyond, vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
+}
+
+// Extrapolation along axis a (crates/bake/src/interpolation.rs,
+// extrapolate_axis): α of each back-face corner's rejected weight, times
+// n_a² and how far the corner in front of it and the vertex beyond the cell
+// are accepted, moves to that corner (1 + α) and that vertex (−α). acc: the
+// corners' valid · side, rejected: their trilinear weight not accepted.
+// Returns the corners' added weights (columns 0, 1) and the weight added
+// (column 2, x); sets grid_far_w[a] and reads grid_far_first[4a..4a+3].
+fn grid_extrapolate(a: u32, p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, rejected: mat2x4<f32>) -> mat3x4<f32> {
+    let none = mat3x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    let axis = select(select(grid.axis_u.xyz, grid.axis_v.xyz, a == 1u), grid.axis_n.xyz, a == 2u);
+    let lo = grid_pick(grid_lo, a);
+    let hi = grid_pick(grid_hi, a);
+    if hi <= lo {
+        return none;
+    }
+    let along = dot(n, normalize(axis));
+    let forward = along > 0.0;
+    let top = u32(grid.resolution[a]) - 1u;
+    if (forward && hi + 1u > top) || (!forward && lo == 0u) {
+        return none;
+    }
+    let beyond = select(lo - 1u, hi + 1u, forward);
+    grid_beyond = select(grid_beyond, vec3<u32>(beyond), vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
+    let back = select(1u, 0u, forward);
+    let r = grid_face(a, back, rejected);
+    if all(r <= vec4<f32>(0.0)) {
+        return none;
+    }
+    var far_acc = vec4<f32>(0.0);
+    for (var k = 0u; k < 4u; k++) {
+        let v = grid_far(a, k);
+        let first = grid_layer(v, 0u);
+        grid_far_first[a * 4u + k] = first;
+        far_acc[k] = grid_accept(v, first[0], p, n).y;
+    }
+    let moved = max(r, vec4<f32>(0.0)) * (along * along) * grid_face(a, 1u - back, acc) * far_acc;
+    let alpha = grid.axis_n.w;
+    grid_far_w[a] = -alpha * moved;
+    let add = grid_unface(a, 1u - back, (1.0 + alpha) * moved);
+    let total = moved.x + moved.y + moved.z + moved.w;
+    return mat3x4<f32>(add[0], add[1], vec4<f32>(total, 0.0, 0.0, 0.0));
+}
+
+// The far vertices' layer t, weighted (layer 0 from grid_far_first).
+fn grid_far_layer(t: u32) -> mat2x4<f32> {
+    var out = mat2x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0));
+    for (var a = 0u; a < 3u; a++) {
+        let w = grid_far_w[a];
+        if all(w == vec4<f32>(0.0)) {
+            continue;
+        }
+        for (var k = 0u; k < 4u; k++) {
+            if t == 0u {
+                out += w[k] * grid_far_first[a * 4u + k];
+            } else {
+                out += w[k] * grid_layer(grid_far(a, k), t);
+            }
+        }
+    }
+    return out;
 }
 
 // The sum of eight corner values, corner 0 first (the CPU twin's order).
@@ -176,7 +309,7 @@ fn grid_first_layer() -> mat2x4<f32> {
         out += grid_w_hi.z * grid_first[6];
         out += grid_w_hi.w * grid_first[7];
     }
-    return out;
+    return out + grid_far_layer(0u);
 }
 
 // Layer t ≥ 1 of the lookup grid_begin started: the corners' layers
@@ -192,7 +325,7 @@ fn grid_layer_at(t: u32) -> mat2x4<f32> {
         out += grid_w_hi.z * grid_layer(grid_corner(0u, 1u, 1u), t);
         out += grid_w_hi.w * grid_layer(grid_corner(1u, 1u, 1u), t);
     }
-    return out;
+    return out + grid_far_layer(t);
 }
 
 // The four floats starting at float o (0..3) of the eight in x then y.

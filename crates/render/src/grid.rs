@@ -93,7 +93,9 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
 use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::interpolation::{Corner, GridFilter, cell_corners, corner_weights};
+use ivg_bake::interpolation::{
+    GridFilter, Interpolation, Lattice, LatticeVertex, LookupWeights, lookup_weights,
+};
 use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
@@ -134,7 +136,7 @@ pub(crate) struct GpuGrid {
     pub axis_u: [f32; 4],
     /// Same for v; w: the side ramp width `ε` (world units, > 0).
     pub axis_v: [f32; 4],
-    /// Same for n.
+    /// Same for n; w: the extrapolation `α` (0 for trilinear).
     pub axis_n: [f32; 4],
     /// `(nx, ny, nz, slabs)`.
     pub resolution: [f32; 4],
@@ -217,13 +219,15 @@ fn grid_uniform(grid: &BakedGrid, basis: Basis) -> Result<GpuGrid> {
     let mut axis_v = axis(1, ny);
     axis_u[3] = if aware { i.normal_offset * cell } else { 0.0 };
     axis_v[3] = (i.side_tolerance * cell).max(f32::MIN_POSITIVE);
+    let mut axis_n = axis(2, nz);
+    axis_n[3] = if aware { i.extrapolation } else { 0.0 };
     Ok(GpuGrid {
         origin: (l.origin + l.basis[2] * l.offset)
             .extend(if aware { 1.0 } else { 0.0 })
             .to_array(),
         axis_u,
         axis_v,
-        axis_n: axis(2, nz),
+        axis_n,
         resolution: [nx as f32, ny as f32, nz as f32, slabs(basis) as f32],
     })
 }
@@ -413,52 +417,60 @@ impl CpuGrid {
         t.clamp(Vec3::ZERO, Vec3::from_slice(&g.resolution[..3]) - Vec3::ONE)
     }
 
-    /// `grid_begin` and `grid_weigh`: the geometry-aware weights of the cell around
-    /// the point `p` with unit normal `n` ([`ivg_bake::interpolation`]),
+    /// `grid_begin` and `grid_weigh`: the geometry-aware taps of the lookup
+    /// at the point `p` with unit normal `n` ([`ivg_bake::interpolation`]),
     /// from the meta slab's f16 validity and offsets.
-    pub fn corner_weights(&self, p: Vec3, n: Vec3) -> ([[usize; 3]; 8], [f32; 8]) {
+    pub fn lookup_weights(&self, p: Vec3, n: Vec3) -> LookupWeights {
         let g = &self.params;
         let t = self.vertex_coords(p + n * g.axis_u[3]);
-        let (idx, trilinear) = cell_corners(t, self.resolution);
         let step = |a: &[f32; 4]| {
             let v = Vec3::from_slice(&a[..3]);
             let l2 = v.length_squared();
             if l2 > 0.0 { v / l2 } else { Vec3::ZERO }
         };
-        let steps = [step(&g.axis_u), step(&g.axis_v), step(&g.axis_n)];
+        let axes = [&g.axis_u, &g.axis_v, &g.axis_n];
+        let steps = axes.map(step);
         let meta_z = self.slabs() as usize * self.resolution[2] as usize;
-        let corners: [Corner; 8] = std::array::from_fn(|c| {
-            let [i, j, k] = idx[c];
-            let m = self.texel(i, j, meta_z + k);
-            let lattice = Vec3::from_slice(&g.origin[..3])
-                + steps[0] * i as f32
-                + steps[1] * j as f32
-                + steps[2] * k as f32;
-            Corner {
-                trilinear: trilinear[c],
-                position: lattice + Vec3::new(m[1], m[2], m[3]),
-                valid: m[0] > 0.5,
-            }
-        });
-        (idx, corner_weights(&corners, p, n, g.axis_v[3]))
+        let lattice = Lattice {
+            resolution: self.resolution,
+            axes: axes.map(|a| Vec3::from_slice(&a[..3]).normalize_or_zero()),
+            vertex: |[i, j, k]: [usize; 3]| {
+                let m = self.texel(i, j, meta_z + k);
+                let position = Vec3::from_slice(&g.origin[..3])
+                    + steps[0] * i as f32
+                    + steps[1] * j as f32
+                    + steps[2] * k as f32
+                    + Vec3::new(m[1], m[2], m[3]);
+                LatticeVertex {
+                    position,
+                    valid: m[0] > 0.5,
+                }
+            },
+        };
+        let settings = Interpolation {
+            filter: GridFilter::GeometryAware,
+            normal_offset: 0.0,
+            side_tolerance: 1.0,
+            extrapolation: g.axis_n[3],
+        };
+        lookup_weights(&lattice, t, (p, n), &settings, g.axis_v[3])
     }
 
     /// Slab `s` at the given taps: filtered at `t`, or the weighted corners.
     fn read_slab(&self, taps: &Taps, slab: u32) -> [f32; 4] {
-        let (idx, w) = match taps {
+        let weights = match taps {
             Taps::Filtered(t) => return self.slab(*t, slab),
-            Taps::Weighted(idx, w) => (idx, w),
+            Taps::Weighted(weights) => weights,
         };
         let z0 = slab as usize * self.resolution[2] as usize;
         let mut out = [0f32; 4];
-        for c in 0..8 {
-            if w[c] == 0.0 {
+        for &([i, j, k], w) in &weights.taps {
+            if w == 0.0 {
                 continue;
             }
-            let [i, j, k] = idx[c];
             let v = self.texel(i, j, z0 + k);
             for (o, x) in out.iter_mut().zip(v) {
-                *o += w[c] * x;
+                *o += w * x;
             }
         }
         out
@@ -513,8 +525,7 @@ impl CpuGrid {
     /// times this).
     pub fn reconstruct(&self, p: Vec3, n: Vec3) -> Vec3 {
         let taps = if self.geometry_aware() {
-            let (idx, w) = self.corner_weights(p, n);
-            Taps::Weighted(idx, w)
+            Taps::Weighted(self.lookup_weights(p, n))
         } else {
             Taps::Filtered(self.vertex_coords(p))
         };
@@ -549,7 +560,7 @@ impl CpuGrid {
 #[allow(clippy::large_enum_variant)]
 enum Taps {
     Filtered(Vec3),
-    Weighted([[usize; 3]; 8], [f32; 8]),
+    Weighted(LookupWeights),
 }
 
 /// The grid's bindings 0..1 (group 3 of the direct pass, shared with

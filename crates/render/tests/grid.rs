@@ -120,7 +120,14 @@ fn shader_reconstruction_matches_the_cpu_twin() {
     for ((layout, basis), interpolation) in [volume_layout("box"), planar_layout("wall")]
         .into_iter()
         .flat_map(|l| Basis::ALL.map(|b| (l.clone(), b)))
-        .flat_map(|lb| [Interpolation::TRILINEAR, Interpolation::DEFAULT].map(|i| (lb.clone(), i)))
+        .flat_map(|lb| {
+            [
+                Interpolation::TRILINEAR,
+                Interpolation::BEFORE_EXTRAPOLATION,
+                Interpolation::DEFAULT,
+            ]
+            .map(|i| (lb.clone(), i))
+        })
     {
         let mut baked = random_grid(layout.clone(), &mut rand);
         if interpolation.filter == GridFilter::GeometryAware {
@@ -166,17 +173,31 @@ fn shader_reconstruction_matches_the_cpu_twin() {
                 err <= 2f32.powi(-11) * want.max_element().max(1.0),
                 "{:?} grid, {basis}, {}, at {p} normal {n}: GPU {g}, CPU {want}",
                 layout.kind,
-                interpolation.filter
+                interpolation.describe()
             );
             nonzero += usize::from(want.max_element() > 0.1);
         }
         eprintln!(
             "{:?} grid, {basis}, {}: {} queries, worst |GPU − CPU| {worst:.2e}",
             layout.kind,
-            interpolation.filter,
+            interpolation.describe(),
             queries.len()
         );
         assert!(nonzero > queries.len() / 2, "the test grid is mostly dark");
+        if interpolation.extrapolation > 0.0 {
+            let extrapolated = queries
+                .iter()
+                .filter(|(p, n)| {
+                    cpu.lookup_weights(*p, *n).taps[8..]
+                        .iter()
+                        .any(|t| t.1 != 0.0)
+                })
+                .count();
+            assert!(
+                extrapolated > queries.len() / 20,
+                "only {extrapolated} queries extrapolate"
+            );
+        }
     }
 }
 
