@@ -9,6 +9,8 @@
 //
 // Variants (pipeline-overridable constants, chosen by crates/render/src/direct.rs):
 //   HAS_SHADOWS     shadow-map lookups (false when no light casts shadows)
+//   HAS_AREA_LIGHTS emitters drawn as area lights (false when there are none, or
+//                   no direct light is drawn: lavapipe runs an untaken branch masked)
 //   HAS_NORMAL_MAP  tangent-space normal map (entry point vs_normal_mapped feeds tangents)
 //   HAS_GRIDS       indirect light from the object's grid (grid.wgsl, prepended to this file)
 //   HAS_APO         detail normal from the object's APO at its object-space position
@@ -19,6 +21,7 @@
 // grid lookup; the shadow receiver offset keeps the interpolated one.
 
 override HAS_SHADOWS: bool = true;
+override HAS_AREA_LIGHTS: bool = false;
 override HAS_NORMAL_MAP: bool = false;
 override HAS_GRIDS: bool = false;
 override HAS_APO: bool = false;
@@ -391,7 +394,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     radiance += material.emission.rgb * emitted.rgb;
     for (var i = 0u; i < frame.light_count; i++) {
         let light = lights[i];
-        if light.kind == LIGHT_AREA {
+        if HAS_AREA_LIGHTS && light.kind == LIGHT_AREA {
             let e = area_irradiance(light, in.world, n);
             if all(e == vec3<f32>(0.0)) {
                 continue;

@@ -16,6 +16,10 @@ override GRID_BASIS: u32 = 0u;
 // Whether the grid is one vertex deep (2D): the upper four corners of its
 // cell are the lower four with weight 0, so lookups leave them out.
 override GRID_PLANAR: bool = false;
+// Whether the grid's lookups extrapolate (axis_n.w > 0): the code is left
+// out of grids that do not, since lavapipe runs it masked even where no
+// fragment needs it (it doubled the indirect frame).
+override GRID_EXTRAPOLATE: bool = false;
 
 // GpuGrid v2 (crates/render/src/grid.rs).
 struct Grid {
@@ -58,12 +62,13 @@ var<private> grid_w_hi: vec4<f32>;
 // grid_begin: the side test and the coefficients both need it.
 var<private> grid_first: array<mat2x4<f32>, 8>;
 // Extrapolation (grid_extrapolate): per axis, the index one step beyond the
-// cell on its front side, the weights of the four vertices there (slot k:
-// the other two axes' corner bits are k's bits, lower axis first) and their
-// layer 0.
+// cell on its front side and the weights of the four vertices there (slot
+// k: the other two axes' corner bits are k's bits, lower axis first), one
+// vector per axis and every call written out, as for the corners.
 var<private> grid_beyond: vec3<u32>;
-var<private> grid_far_w: array<vec4<f32>, 3>;
-var<private> grid_far_first: array<mat2x4<f32>, 12>;
+var<private> grid_far_x: vec4<f32>;
+var<private> grid_far_y: vec4<f32>;
+var<private> grid_far_z: vec4<f32>;
 
 // Texture layer t of vertex v: slabs 2t − 1 and 2t as the two columns
 // (slab −1 is the meta slab), eight f16 values unpacked.
@@ -117,7 +122,9 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
     let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
     grid_w_lo = xy * g.z;
     grid_w_hi = xy * f.z;
-    grid_far_w = array<vec4<f32>, 3>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    grid_far_x = vec4<f32>(0.0);
+    grid_far_y = vec4<f32>(0.0);
+    grid_far_z = vec4<f32>(0.0);
     grid_first[0] = grid_layer(grid_corner(0u, 0u, 0u), 0u);
     grid_first[1] = grid_layer(grid_corner(1u, 0u, 0u), 0u);
     grid_first[2] = grid_layer(grid_corner(0u, 1u, 0u), 0u);
@@ -160,27 +167,34 @@ fn grid_weigh(p: vec3<f32>, n: vec3<f32>) {
     let sum_valid = grid_sum(valid_lo, valid_hi);
     var w_lo = aware_lo;
     var w_hi = aware_hi;
-    if grid.axis_n.w > 0.0 && sum_aware < grid_sum(tri_lo, tri_hi) {
+    if GRID_EXTRAPOLATE && sum_aware < grid_sum(tri_lo, tri_hi) {
         let acc = mat2x4<f32>(vec4<f32>(a0.y, a1.y, a2.y, a3.y), side_hi);
         let rejected = mat2x4<f32>(tri_lo - aware_lo, tri_hi - aware_hi);
-        for (var a = 0u; a < 3u; a++) {
-            if a == 2u && GRID_PLANAR {
-                break;
-            }
-            let add = grid_extrapolate(a, p, n, acc, rejected);
-            w_lo += add[0];
-            w_hi += add[1];
-            sum_aware += add[2].x;
+        let x = grid_extrapolate(0u, p, n, acc, rejected);
+        let y = grid_extrapolate(1u, p, n, acc, rejected);
+        w_lo += x[0] + y[0];
+        w_hi += x[1] + y[1];
+        grid_far_x = x[3];
+        grid_far_y = y[3];
+        sum_aware += x[2].x + y[2].x;
+        if !GRID_PLANAR {
+            let z = grid_extrapolate(2u, p, n, acc, rejected);
+            w_lo += z[0];
+            w_hi += z[1];
+            grid_far_z = z[3];
+            sum_aware += z[2].x;
         }
     }
     if sum_aware > 1e-4 {
         grid_w_lo = w_lo / sum_aware;
         grid_w_hi = w_hi / sum_aware;
-        grid_far_w[0] /= sum_aware;
-        grid_far_w[1] /= sum_aware;
-        grid_far_w[2] /= sum_aware;
+        grid_far_x /= sum_aware;
+        grid_far_y /= sum_aware;
+        grid_far_z /= sum_aware;
     } else {
-        grid_far_w = array<vec4<f32>, 3>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+        grid_far_x = vec4<f32>(0.0);
+        grid_far_y = vec4<f32>(0.0);
+        grid_far_z = vec4<f32>(0.0);
         if sum_valid > 1e-4 {
             grid_w_lo = valid_lo / sum_valid;
             grid_w_hi = valid_hi / sum_valid;
@@ -234,10 +248,11 @@ fn grid_far(a: u32, k: u32) -> vec3<u32> {
 // n_a² and how far the corner in front of it and the vertex beyond the cell
 // are accepted, moves to that corner (1 + α) and that vertex (−α). acc: the
 // corners' valid · side, rejected: their trilinear weight not accepted.
-// Returns the corners' added weights (columns 0, 1) and the weight added
-// (column 2, x); sets grid_far_w[a] and reads grid_far_first[4a..4a+3].
-fn grid_extrapolate(a: u32, p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, rejected: mat2x4<f32>) -> mat3x4<f32> {
-    let none = mat3x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+// Returns the corners' added weights (columns 0, 1), the weight added
+// (column 2, x) and the far vertices' weights (column 3).
+fn grid_extrapolate(a: u32, p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, rejected: mat2x4<f32>) -> mat4x4<f32> {
+    let o = vec4<f32>(0.0);
+    let none = mat4x4<f32>(o, o, o, o);
     let axis = select(select(grid.axis_u.xyz, grid.axis_v.xyz, a == 1u), grid.axis_n.xyz, a == 2u);
     let lo = grid_pick(grid_lo, a);
     let hi = grid_pick(grid_hi, a);
@@ -254,39 +269,51 @@ fn grid_extrapolate(a: u32, p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, reject
     grid_beyond = select(grid_beyond, vec3<u32>(beyond), vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
     let back = select(1u, 0u, forward);
     let r = grid_face(a, back, rejected);
-    if all(r <= vec4<f32>(0.0)) {
+    if all(r <= o) {
         return none;
     }
-    var far_acc = vec4<f32>(0.0);
-    for (var k = 0u; k < 4u; k++) {
-        let v = grid_far(a, k);
-        let first = grid_layer(v, 0u);
-        grid_far_first[a * 4u + k] = first;
-        far_acc[k] = grid_accept(v, first[0], p, n).y;
-    }
-    let moved = max(r, vec4<f32>(0.0)) * (along * along) * grid_face(a, 1u - back, acc) * far_acc;
+    let far_acc = vec4<f32>(
+        grid_far_accept(a, 0u, p, n),
+        grid_far_accept(a, 1u, p, n),
+        grid_far_accept(a, 2u, p, n),
+        grid_far_accept(a, 3u, p, n),
+    );
+    let moved = max(r, o) * (along * along) * grid_face(a, 1u - back, acc) * far_acc;
     let alpha = grid.axis_n.w;
-    grid_far_w[a] = -alpha * moved;
     let add = grid_unface(a, 1u - back, (1.0 + alpha) * moved);
     let total = moved.x + moved.y + moved.z + moved.w;
-    return mat3x4<f32>(add[0], add[1], vec4<f32>(total, 0.0, 0.0, 0.0));
+    return mat4x4<f32>(add[0], add[1], vec4<f32>(total, 0.0, 0.0, 0.0), -alpha * moved);
 }
 
-// The far vertices' layer t, weighted (layer 0 from grid_far_first).
+// valid · side of the far vertex in slot k of axis a.
+fn grid_far_accept(a: u32, k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let v = grid_far(a, k);
+    return grid_accept(v, grid_layer(v, 0u)[0], p, n).y;
+}
+
+// Layer t of axis a's far vertices, weighted by w.
+fn grid_far_axis(a: u32, w: vec4<f32>, t: u32) -> mat2x4<f32> {
+    var out = w.x * grid_layer(grid_far(a, 0u), t);
+    out += w.y * grid_layer(grid_far(a, 1u), t);
+    out += w.z * grid_layer(grid_far(a, 2u), t);
+    out += w.w * grid_layer(grid_far(a, 3u), t);
+    return out;
+}
+
+// The far vertices' layer t, weighted (nothing read where no weight).
 fn grid_far_layer(t: u32) -> mat2x4<f32> {
     var out = mat2x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0));
-    for (var a = 0u; a < 3u; a++) {
-        let w = grid_far_w[a];
-        if all(w == vec4<f32>(0.0)) {
-            continue;
-        }
-        for (var k = 0u; k < 4u; k++) {
-            if t == 0u {
-                out += w[k] * grid_far_first[a * 4u + k];
-            } else {
-                out += w[k] * grid_layer(grid_far(a, k), t);
-            }
-        }
+    if !GRID_EXTRAPOLATE {
+        return out;
+    }
+    if any(grid_far_x != vec4<f32>(0.0)) {
+        out += grid_far_axis(0u, grid_far_x, t);
+    }
+    if any(grid_far_y != vec4<f32>(0.0)) {
+        out += grid_far_axis(1u, grid_far_y, t);
+    }
+    if !GRID_PLANAR && any(grid_far_z != vec4<f32>(0.0)) {
+        out += grid_far_axis(2u, grid_far_z, t);
     }
     return out;
 }

@@ -4,7 +4,8 @@
 //!
 //! Pipelines are variants of `direct.wgsl` chosen by `VariantKey` and
 //! created on first use, so a scene pays only for what it has: shadow lookups
-//! only when a light casts a shadow (`HAS_SHADOWS`), the tangent input and
+//! only when a light casts a shadow (`HAS_SHADOWS`), area lights only when
+//! emitters are drawn per frame (`HAS_AREA_LIGHTS`), the tangent input and
 //! normal-map lookup only for normal-mapped materials (`HAS_NORMAL_MAP`,
 //! entry point `vs_normal_mapped`), no back-face culling only for
 //! double-sided materials, grid lookups only for objects with a grid
@@ -147,6 +148,8 @@ pub(crate) fn area_triangles(lights: &[AreaLight]) -> Vec<[f32; 4]> {
 pub(crate) struct VariantKey {
     /// `HAS_SHADOWS`.
     pub shadows: bool,
+    /// `HAS_AREA_LIGHTS`.
+    pub area_lights: bool,
     /// `HAS_NORMAL_MAP` (and the tangent vertex buffer).
     pub normal_map: bool,
     /// No back-face culling.
@@ -158,6 +161,8 @@ pub(crate) struct VariantKey {
     /// `GRID_PLANAR`: its grid is one vertex deep (2D grids), so a lookup
     /// reads four corners, not eight.
     pub planar: bool,
+    /// `GRID_EXTRAPOLATE`: its grid's lookups extrapolate.
+    pub extrapolate: bool,
     /// `HAS_APO` / `HAS_ATLAS` (entry point `vs_atlas`); never with `normal_map`.
     pub detail: DetailMode,
     /// `HAS_VERTEX_COLORS`: the mesh has vertex colours (they multiply the albedo).
@@ -171,13 +176,21 @@ impl VariantKey {
         if self.shadows {
             parts.push("shadows");
         }
+        if self.area_lights {
+            parts.push("area lights");
+        }
         if self.normal_map {
             parts.push("normal map");
         }
         let grid = format!(
-            "grid {}{}",
+            "grid {}{}{}",
             self.basis,
-            if self.planar { " 2D" } else { "" }
+            if self.planar { " 2D" } else { "" },
+            if self.extrapolate {
+                ", extrapolated"
+            } else {
+                ""
+            }
         );
         if self.grid {
             parts.push(&grid);
@@ -398,13 +411,15 @@ fn create_pipeline(
 }
 
 /// The override constants of `direct.wgsl` that select variant `key`.
-fn override_constants(key: VariantKey) -> [(&'static str, f64); 8] {
+fn override_constants(key: VariantKey) -> [(&'static str, f64); 10] {
     [
         ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
+        ("HAS_AREA_LIGHTS", f64::from(u8::from(key.area_lights))),
         ("HAS_NORMAL_MAP", f64::from(u8::from(key.normal_map))),
         ("HAS_GRIDS", f64::from(u8::from(key.grid))),
         ("GRID_BASIS", f64::from(crate::grid::basis_code(key.basis))),
         ("GRID_PLANAR", f64::from(u8::from(key.planar))),
+        ("GRID_EXTRAPOLATE", f64::from(u8::from(key.extrapolate))),
         (
             "HAS_APO",
             f64::from(u8::from(key.detail == DetailMode::Apo)),

@@ -320,6 +320,11 @@ impl CpuGrid {
         self.resolution[2] == 1
     }
 
+    /// Whether its lookups extrapolate (`α > 0`, geometry-aware only).
+    pub(crate) fn extrapolates(&self) -> bool {
+        self.params.axis_n[3] > 0.0
+    }
+
     /// Texture layers per vertex on the GPU: the meta slab and the
     /// coefficient slabs, two slabs a texel (`⌈(S + 1)/2⌉`).
     pub(crate) fn gpu_layers(&self) -> u32 {
@@ -594,6 +599,8 @@ pub(crate) struct GridTexture {
     pub basis: Basis,
     /// One vertex deep (the pipeline variant's `GRID_PLANAR`).
     pub planar: bool,
+    /// Its lookups extrapolate (the pipeline variant's `GRID_EXTRAPOLATE`).
+    pub extrapolates: bool,
     /// The texels.
     pub view: wgpu::TextureView,
     /// The [`GpuGrid`] uniform.
@@ -646,6 +653,7 @@ impl GridTexture {
             object: grid.object.clone(),
             basis: grid.basis,
             planar: grid.planar(),
+            extrapolates: grid.extrapolates(),
             view: texture.create_view(&Default::default()),
             bytes: grid.bytes() + uniform.size(),
             uniform,
@@ -710,6 +718,7 @@ pub fn reconstruct_gpu(
                 constants: &[
                     ("GRID_BASIS", f64::from(basis_code(grid.basis))),
                     ("GRID_PLANAR", f64::from(u8::from(grid.planar()))),
+                    ("GRID_EXTRAPOLATE", f64::from(u8::from(grid.extrapolates()))),
                 ],
                 ..Default::default()
             },

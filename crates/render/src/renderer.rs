@@ -750,11 +750,15 @@ impl Renderer {
     /// The pipeline variant of every draw, in draw order, created where
     /// missing, and the objects that lack the detail `options` asks for.
     fn prepare_variants(&mut self, options: &RenderOptions) -> (Vec<VariantKey>, Vec<String>) {
-        let shadows = !self.shadow_maps.placeholder;
         // A frame without indirect light gets variants without the grid
-        // lookup: a shader skips a branch it cannot prove dead only on some
-        // devices (lavapipe ran the lookup masked, +60% on a direct frame).
+        // lookup, one without direct light variants without shadow and
+        // area-light code: a shader skips a branch it cannot prove dead only
+        // on some devices (lavapipe ran the lookup masked, +60% on a direct
+        // frame; the area-light branch doubled frames without area lights).
         let indirect = options.light != LightMode::Direct;
+        let direct = options.light != LightMode::Indirect;
+        let shadows = direct && !self.shadow_maps.placeholder;
+        let area_lights = direct && !self.area_lights().is_empty();
         let mut keys = Vec::new();
         let mut fallbacks = Vec::new();
         for ((mesh, grid), detail) in self.meshes.iter().zip(&self.grids).zip(&self.details) {
@@ -771,6 +775,7 @@ impl Renderer {
                 let m = &self.materials.materials[draw.material];
                 let key = VariantKey {
                     shadows,
+                    area_lights,
                     normal_map: m.normal_mapped
                         && mesh.tangents.is_some()
                         && detail == DetailMode::Simplified,
@@ -778,6 +783,7 @@ impl Renderer {
                     grid: grid.is_some(),
                     basis: grid.map_or(Basis::Paper, |g| g.basis),
                     planar: grid.is_some_and(|g| g.planar),
+                    extrapolate: grid.is_some_and(|g| g.extrapolates),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
                 };

@@ -177,7 +177,9 @@ mod tests {
             [
                 "GRID_BASIS",
                 "GRID_PLANAR",
+                "GRID_EXTRAPOLATE",
                 "HAS_SHADOWS",
+                "HAS_AREA_LIGHTS",
                 "HAS_NORMAL_MAP",
                 "HAS_GRIDS",
                 "HAS_APO",
