@@ -129,9 +129,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Interpolation::DEFAULT,
         ),
         (
-            "geometry-aware + relocation, no extrapolation",
+            "geometry-aware + relocation, extrapolated",
             &new,
-            Interpolation::BEFORE_EXTRAPOLATION,
+            Interpolation::EXTRAPOLATED,
         ),
         ("validity only, no relocation", &old, VALIDITY_ONLY),
         ("validity only, relocation", &new, VALIDITY_ONLY),

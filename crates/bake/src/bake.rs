@@ -138,6 +138,9 @@ impl BakeSettings {
         if let Some(filter) = config.grid_filter {
             s.interpolation = Interpolation::of(filter);
         }
+        if let Some(alpha) = config.grid_extrapolation {
+            s.interpolation.extrapolation = alpha;
+        }
         if let Some(on) = config.relocation {
             s.relocation.enabled = on;
         }
@@ -260,7 +263,7 @@ pub struct BakeReport {
     /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
     pub effects: String,
     /// The grid lookup and relocation settings, e.g. `"geometry-aware
-    /// (normal offset 0 cell, side tolerance 0.25 cell, extrapolation 0.5); relocation on
+    /// (normal offset 0 cell, side tolerance 0.25 cell, extrapolation 0); relocation on
     /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
     pub grid_lookup: String,
     /// Things worth telling the user (no light in the scene, ...).

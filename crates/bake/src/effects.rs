@@ -326,9 +326,15 @@ pub enum Effect {
 /// Why the grid lookup pass is there and how the bake's settings read the
 /// grids.
 fn grid_lookup_reason(settings: &BakeSettings) -> String {
+    let i = &settings.interpolation;
+    let extrapolated = if i.filter == crate::GridFilter::GeometryAware && i.extrapolation > 0.0 {
+        format!(" (extrapolation {})", i.extrapolation)
+    } else {
+        String::new()
+    };
     format!(
-        "objects with grids; {} lookup, relocation {}",
-        settings.interpolation.filter,
+        "objects with grids; {}{extrapolated} lookup, relocation {}",
+        i.filter,
         if settings.relocation.enabled {
             "on"
         } else {

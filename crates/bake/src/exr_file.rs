@@ -42,8 +42,7 @@
 //! [`crate::relocation`]): attributes `ivgFilter` (text: `trilinear` |
 //! `geometry-aware`), `ivgNormalOffset` and `ivgSideTolerance` (f32, in
 //! cells) and `ivgExtrapolation` (f32, `α`), always written; a file without
-//! them gets [`Interpolation::DEFAULT`]'s values, except `ivgExtrapolation`:
-//! absent (files written before it) it is 0, the lookup they were made for. Informational, written by bakes that
+//! them (older files) gets [`Interpolation::DEFAULT`]'s values. Informational, written by bakes that
 //! relocate: `ivgRelocation` (text, the settings). Channels `offset.x`,
 //! `offset.y`, `offset.z` (f32): the vertex's virtual offset (where it was
 //! baked minus its lattice position, world units), written only when some
@@ -871,13 +870,10 @@ impl<'a> Channels<'a> {
 }
 
 /// The optional interpolation attributes (module doc); absent ones take
-/// [`Interpolation::DEFAULT`]'s values, an absent extrapolation 0.
+/// [`Interpolation::DEFAULT`]'s values.
 fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
     let path = attrs.path;
-    let mut out = Interpolation {
-        extrapolation: 0.0,
-        ..Interpolation::DEFAULT
-    };
+    let mut out = Interpolation::DEFAULT;
     match attrs.optional("ivgFilter") {
         None => {}
         Some(AttributeValue::Text(t)) => {
@@ -1009,6 +1005,7 @@ mod tests {
                 .collect(),
             interpolation: Interpolation {
                 normal_offset: 0.3,
+                extrapolation: 0.25,
                 ..Interpolation::DEFAULT
             },
             emissive_direct: EmissiveDirect::PerFrame,
@@ -1237,11 +1234,7 @@ mod tests {
         }
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let back = read_grid(&p).unwrap();
-        let before_extrapolation = Interpolation {
-            extrapolation: 0.0,
-            ..Interpolation::DEFAULT
-        };
-        assert_eq!(back.interpolation, before_extrapolation);
+        assert_eq!(back.interpolation, Interpolation::DEFAULT);
         assert_eq!(back.emissive_direct, EmissiveDirect::Baked);
         assert!(back.relocation.is_empty());
         assert_eq!(back.irradiance, g.irradiance);

@@ -90,38 +90,45 @@ impl Default for Interpolation {
 }
 
 impl Interpolation {
-    /// Geometry-aware, `h` = 0, `ε` = 0.25 cell, `α` = 0.5, chosen on the
-    /// Cornell box with one 8³ grid (4,096 paths) from a sweep of `h` ∈ {0,
-    /// 0.1, 0.25, 0.5} × `ε` ∈ {0.05, 0.1, 0.25, 0.5} without extrapolation
-    /// and `α` ∈ {0.25, 0.5, 0.75, 1} × `ε` ∈ {0.1, 0.25, 0.5}.
-    /// - At 2,048 probes (1,024 reference paths per half) the relative RMS
-    ///   error is 7.00% [6.45, 7.50], against 9.32% [8.66, 9.93] without
-    ///   extrapolation. `ε` = 0.1 with `α` = 0.5 measures 6.67% [6.11, 7.19]:
-    ///   the probes cannot tell the two apart.
-    /// - Against Mitsuba 3's image of the same view, `ε` = 0.25 keeps the
-    ///   tall box's face to the red wall at red/green 1.08×, where `ε` = 0.1
-    ///   makes it 1.13×; both bring the box fronts from 0.88×/0.95× to 0.99×.
-    /// - The Lucy and Mediterranean rooms do not tell the settings apart
-    ///   (4.50–4.67% and 9.01–9.11% at 1,024 paths, intervals about ±0.5%
-    ///   and ±2.7%), but `α` = 1 raises the error on their curved surfaces
-    ///   (the statues: 12.0% → 13.8% and 7.8% → 9.5%), so `α` stops at half.
+    /// Geometry-aware, `h` = 0, `ε` = 0.25 cell, no extrapolation.
     ///
+    /// `h` and `ε`: the best of a sweep of `h` ∈ {0, 0.1, 0.25, 0.5} × `ε` ∈
+    /// {0.05, 0.1, 0.25, 0.5} on the Cornell box with one 8³ grid; the Lucy
+    /// and Mediterranean rooms do not tell them apart. Against Mitsuba 3's
+    /// image, `ε` = 0.1 turns the tall box's face to the red wall redder
+    /// (red/green 1.13× against 1.08×).
+    ///
+    /// Extrapolation ([`Interpolation::EXTRAPOLATED`]) is off by default
+    /// because of its frame cost, measured side by side:
+    /// - it lowers the Cornell box's probe error from 9.32% [8.66, 9.93] to
+    ///   7.00% [6.45, 7.50] (paired Δe² +3.78e-3 [+3.12e-3, +4.44e-3]) and
+    ///   its image error from 7.9% to 7.3%, lifting the box fronts from
+    ///   0.88×/0.95× to 0.99×/0.99× of Mitsuba's;
+    /// - in the Lucy and Mediterranean rooms it changes nothing measurable
+    ///   (paired Δe² −1.4e-5 [−8.5e-5, +5.8e-5] and −3.1e-5 [−7.6e-5,
+    ///   +1.4e-5]), and `α` = 1 raises the error on their statues;
+    /// - it doubles the cost of indirect light on lavapipe (Cornell box,
+    ///   800×800: 489 against 245 ms), because a software rasteriser runs
+    ///   the extra fetches masked wherever one fragment needs them.
+    ///
+    /// A scene turns it on with `[bake] grid_extrapolation = 0.5`.
     /// Commands: `cargo run --release -p ivg-bake --example leaks -- SCENE
-    /// 4096 2048 1024` (crates/bake/examples/leaks.rs) and the image check
-    /// in the README.
+    /// 4096 2048 1024` (crates/bake/examples/leaks.rs), the image check in
+    /// the README, and `cargo run --release -p ivg-render --example
+    /// grid_filters -- SCENE` for the frame cost.
     pub const DEFAULT: Interpolation = Interpolation {
         filter: GridFilter::GeometryAware,
         normal_offset: 0.0,
         side_tolerance: 0.25,
-        extrapolation: 0.5,
+        extrapolation: 0.0,
     };
 
-    /// The default before extrapolation (`α` = 0), kept for comparisons.
-    pub const BEFORE_EXTRAPOLATION: Interpolation = Interpolation {
-        filter: GridFilter::GeometryAware,
-        normal_offset: 0.0,
-        side_tolerance: 0.25,
-        extrapolation: 0.0,
+    /// The default with half of each rejected corner's weight extrapolated
+    /// (`α` = 0.5: the best of `α` ∈ {0.25, 0.5, 0.75, 1} on the Cornell
+    /// box; see [`Interpolation::DEFAULT`] for its gain and cost).
+    pub const EXTRAPOLATED: Interpolation = Interpolation {
+        extrapolation: 0.5,
+        ..Interpolation::DEFAULT
     };
 
     /// The paper's plain trilinear lookup.
@@ -165,7 +172,7 @@ impl Interpolation {
     }
 
     /// One line for reports: `geometry-aware (normal offset 0 cell, side
-    /// tolerance 0.25 cell, extrapolation 0.5)`.
+    /// tolerance 0.25 cell, extrapolation 0)`.
     pub fn describe(&self) -> String {
         match self.filter {
             GridFilter::Trilinear => "trilinear".to_string(),

@@ -287,6 +287,26 @@ fn the_scene_file_switches_pick_the_lookup_and_relocation_the_bake_records() {
     let coded = EffectPlan::new(&box_on_floor(), &settings);
     let why = &coded.entry(Effect::GridLookup).unwrap().why;
     assert!(why.contains("trilinear lookup, relocation off"), "{why}");
+    // Extrapolation from the scene file reaches the grids and the plan.
+    scene.bake.grid_filter = None;
+    scene.bake.grid_extrapolation = Some(0.5);
+    let extrapolated = BakeSettings {
+        samples_per_vertex: 16,
+        ..BakeSettings::from_config(&scene.bake)
+    };
+    assert_eq!(extrapolated.interpolation, Interpolation::EXTRAPOLATED);
+    let why = &EffectPlan::new(&scene, &extrapolated)
+        .entry(Effect::GridLookup)
+        .unwrap()
+        .why
+        .clone();
+    assert!(
+        why.contains("geometry-aware (extrapolation 0.5) lookup"),
+        "{why}"
+    );
+    let baked = bake(&scene, &extrapolated).unwrap();
+    assert_eq!(baked.grids[0].interpolation.extrapolation, 0.5);
+    scene.bake.grid_extrapolation = None;
     // The same scene with the defaults relocates vertices (the test above).
     scene.bake.relocation = None;
     let moved = bake(&scene, &BakeSettings::from_config(&scene.bake)).unwrap();

@@ -75,14 +75,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Interpolation::TRILINEAR,
         ),
         (
-            "indirect geometry-aware, no extrapolation",
-            LightMode::Indirect,
-            Interpolation::BEFORE_EXTRAPOLATION,
-        ),
-        (
             "indirect geometry-aware",
             LightMode::Indirect,
             Interpolation::DEFAULT,
+        ),
+        (
+            "indirect geometry-aware, extrapolated",
+            LightMode::Indirect,
+            Interpolation::EXTRAPOLATED,
         ),
         (
             "both geometry-aware",

@@ -60,11 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("plain", &paper, Interpolation::TRILINEAR),
         ("default", &settings, Interpolation::DEFAULT),
         ("aware-only", &paper, Interpolation::DEFAULT),
-        (
-            "no-extrapolation",
-            &settings,
-            Interpolation::BEFORE_EXTRAPOLATION,
-        ),
+        ("extrapolated", &settings, Interpolation::EXTRAPOLATED),
         ("relocation-only", &settings, Interpolation::TRILINEAR),
         ("emission-baked", &emission_baked, Interpolation::DEFAULT),
     ] {

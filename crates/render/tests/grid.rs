@@ -123,7 +123,7 @@ fn shader_reconstruction_matches_the_cpu_twin() {
         .flat_map(|lb| {
             [
                 Interpolation::TRILINEAR,
-                Interpolation::BEFORE_EXTRAPOLATION,
+                Interpolation::EXTRAPOLATED,
                 Interpolation::DEFAULT,
             ]
             .map(|i| (lb.clone(), i))

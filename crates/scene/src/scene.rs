@@ -321,6 +321,10 @@ pub struct BakeConfig {
     pub environment_map: Option<std::sync::Arc<crate::EnvironmentMap>>,
     /// How the renderer interpolates the grids (`None`: the bake's default).
     pub grid_filter: Option<GridFilter>,
+    /// How much of a rejected corner's weight geometry-aware lookups
+    /// extrapolate from the vertices in front of it, in `[0, 1]` (`None`:
+    /// the bake's default, 0).
+    pub grid_extrapolation: Option<f32>,
     /// Whether vertices inside or too close to geometry are baked from a
     /// nearby free position (`None`: the bake's default, on).
     pub relocation: Option<bool>,

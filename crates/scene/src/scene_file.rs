@@ -10,8 +10,8 @@
 //! [camera]   # position, target, up, fov_deg, near, far
 //! [bake]     # preset = "preview" | "production", samples_per_vertex, max_bounces, seed, environment, target_error,
 //!            # target_allocation = "energy-weighted" | "per-vertex", environment_map,
-//!            # grid_filter = "geometry-aware" | "trilinear", relocation = true | false,
-//!            # emissive_direct = "per-frame" | "baked"
+//!            # grid_filter = "geometry-aware" | "trilinear", grid_extrapolation (0..1),
+//!            # relocation = true | false, emissive_direct = "per-frame" | "baked"
 //! [[object]] # path = "scan.ply" (relative to this file; source = "where it comes from")
 //!            # or shape = { kind = "quad" | "statue", ... }
 //!            # translate, rotate_deg (X then Y then Z), scale, fit_height, material = { ... },
@@ -89,6 +89,7 @@ struct BakeToml {
     target_allocation: Option<TargetAllocation>,
     environment_map: Option<Spanned<EnvironmentMapToml>>,
     grid_filter: Option<GridFilter>,
+    grid_extrapolation: Option<f32>,
     relocation: Option<bool>,
     emissive_direct: Option<crate::EmissiveDirect>,
 }
@@ -305,6 +306,7 @@ impl Ctx<'_> {
             target_allocation: b.target_allocation,
             environment_map: None,
             grid_filter: b.grid_filter,
+            grid_extrapolation: b.grid_extrapolation,
             relocation: b.relocation,
             emissive_direct: b.emissive_direct,
         };
@@ -315,6 +317,15 @@ impl Ctx<'_> {
                 path,
                 "key `bake.target_error`",
                 "must be a relative error in (0, 1]",
+            ));
+        }
+        if b.grid_extrapolation
+            .is_some_and(|a| !(0.0..=1.0).contains(&a))
+        {
+            return Err(SceneError::parse(
+                path,
+                "key `bake.grid_extrapolation`",
+                "must be in [0, 1] (0: none, 1: linear)",
             ));
         }
         if let Some(m) = &b.environment_map {

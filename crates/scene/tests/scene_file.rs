@@ -73,6 +73,18 @@ fn grid_lookup_switches_are_read_and_checked() {
     );
     let e = parse_err("[bake]\nrelocation = \"yes\"\n");
     assert!(e.contains("line 2") && e.contains("boolean"), "{e}");
+    let on = scene_file::parse(
+        Path::new("/rooms/on.toml"),
+        "[bake]\ngrid_extrapolation = 0.5\n",
+    )
+    .unwrap();
+    assert_eq!(on.bake.grid_extrapolation, Some(0.5));
+    assert_eq!(silent.bake.grid_extrapolation, None);
+    let e = parse_err("[bake]\ngrid_extrapolation = 1.5\n");
+    assert!(
+        e.contains("grid_extrapolation") && e.contains("[0, 1]"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -18,7 +18,8 @@
 use anyhow::Result;
 use glam::Vec3;
 use ivg_bake::accuracy::{
-    ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError, grid_estimates,
+    ErrorDifference, ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError,
+    grid_estimates,
 };
 use ivg_bake::basis::Basis;
 use ivg_bake::grid::with_interpolation;
@@ -76,7 +77,7 @@ pub fn basis_rows(simplified: &Scene, bakes: &Bakes, probes: &ProbeSet) -> Resul
     let bases = a.grids.first().map_or(vec![Basis::Paper], |g| g.bases());
     bases
         .into_iter()
-        .map(|basis| measure_lookup(simplified, bakes, probes, basis, None))
+        .map(|basis| Ok(measure_lookup(simplified, bakes, probes, basis, None)?.0))
         .collect()
 }
 
@@ -86,6 +87,9 @@ pub struct InterpolationRow {
     pub interpolation: Interpolation,
     /// Its error, split and per normal class.
     pub measured: BasisRow,
+    /// Its paired difference from the default lookup on the same probes
+    /// (first bake; None for the default itself).
+    pub against_default: Option<ErrorDifference>,
 }
 
 /// The paper's plain trilinear lookup and ivg's default geometry-aware one,
@@ -100,26 +104,46 @@ pub fn interpolation_rows(
         .grids
         .first()
         .map_or(Basis::Paper, Basis::default_for);
-    [Interpolation::TRILINEAR, Interpolation::DEFAULT]
-        .into_iter()
-        .map(|interpolation| {
-            Ok(InterpolationRow {
-                interpolation,
-                measured: measure_lookup(simplified, bakes, probes, basis, Some(interpolation))?,
-            })
-        })
-        .collect()
+    let (default, default_estimates) = measure_lookup(
+        simplified,
+        bakes,
+        probes,
+        basis,
+        Some(Interpolation::DEFAULT),
+    )?;
+    let (plain, plain_estimates) = measure_lookup(
+        simplified,
+        bakes,
+        probes,
+        basis,
+        Some(Interpolation::TRILINEAR),
+    )?;
+    let against_default = probes
+        .reference
+        .difference(&plain_estimates, &default_estimates)?;
+    Ok(vec![
+        InterpolationRow {
+            interpolation: Interpolation::TRILINEAR,
+            measured: plain,
+            against_default: Some(against_default),
+        },
+        InterpolationRow {
+            interpolation: Interpolation::DEFAULT,
+            measured: default,
+            against_default: None,
+        },
+    ])
 }
 
 /// The simplified bakes' error at the probes in `basis`, read with
-/// `interpolation` (None: each grid's own).
+/// `interpolation` (None: each grid's own), and the first bake's estimates.
 fn measure_lookup(
     simplified: &Scene,
     bakes: &Bakes,
     probes: &ProbeSet,
     basis: Basis,
     interpolation: Option<Interpolation>,
-) -> Result<BasisRow> {
+) -> Result<(BasisRow, Vec<Vec3>)> {
     let est = |bake: &Bake| {
         let grids = match interpolation {
             Some(i) => with_interpolation(&bake.grids, i),
@@ -137,11 +161,12 @@ fn measure_lookup(
             (c, r.error_where(&ea, keep).ok())
         })
         .collect();
-    Ok(BasisRow {
+    let row = BasisRow {
         basis,
         split: r.split(&ea, &eb)?,
         by_class,
-    })
+    };
+    Ok((row, ea))
 }
 
 /// Figure 4 at the probes: the noise-free relative difference between the

@@ -719,12 +719,16 @@ fn interpolation_section(md: &mut String, r: &SceneResults) {
     }
     let _ = writeln!(
         md,
-        "\nGeometry-aware against plain: probe error {}; image error {}.\n",
+        "\nGeometry-aware against plain: probe error {}; image error {}. Paired on the \
+         same probes, plain's relative MSE minus geometry-aware's: {}.\n",
         accuracy_verdict(&aware.measured.split.total, &plain.measured.split.total),
         match (mode(super::DEFAULT_BASIS_MODE), mode(super::TRILINEAR_MODE)) {
             (Some(a), Some(p)) => accuracy_verdict(&a.relative, &p.relative),
             _ => "not measured".into(),
-        }
+        },
+        plain
+            .against_default
+            .map_or("not measured".into(), |d| d.to_string())
     );
 }
 
