@@ -1239,23 +1239,25 @@ mod tests {
         assert!(back.relocation.is_empty());
         assert_eq!(back.irradiance, g.irradiance);
 
-        // A bad filter name or emissive direct light is a clear error.
-        let error_with = |key: &str, value: &str| {
+        // A bad filter name, emissive direct light or extrapolation is a clear error.
+        let error_with = |key: &str, value: AttributeValue| {
             write_grid(&p, &g, Precision::F32).unwrap();
             let mut layer = read_layer(&p).unwrap();
-            layer
-                .attributes
-                .other
-                .insert(Text::from(key), AttributeValue::Text(Text::from(value)));
+            layer.attributes.other.insert(Text::from(key), value);
             Image::from_layer(layer).write().to_file(&p).unwrap();
             read_grid(&p).unwrap_err().to_string()
         };
-        let e = error_with("ivgFilter", "nearest");
+        let text = |v: &str| AttributeValue::Text(Text::from(v));
+        let e = error_with("ivgFilter", text("nearest"));
         assert!(e.contains("ivgFilter") && e.contains("nearest"), "{e}");
-        let e = error_with("ivgEmissiveDirect", "sometimes");
+        let e = error_with("ivgEmissiveDirect", text("sometimes"));
         assert!(
             e.contains("ivgEmissiveDirect") && e.contains("per-frame or baked"),
             "{e}"
         );
+        let e = error_with("ivgExtrapolation", AttributeValue::F32(2.0));
+        assert!(e.contains("extrapolation 2") && e.contains("[0, 1]"), "{e}");
+        let e = error_with("ivgExtrapolation", text("half"));
+        assert!(e.contains("ivgExtrapolation") && e.contains("f32"), "{e}");
     }
 }
