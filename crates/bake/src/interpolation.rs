@@ -28,20 +28,27 @@
 //! may already have fallen off (a box front lit by the floor before it, a
 //! face turned to a coloured wall). So part `α` of a rejected corner's
 //! weight is extrapolated linearly from the two vertices in front of it
-//! instead: per axis `a` with unit direction `u_a`, the corners `c` on the
-//! cell's back face (the side `n·u_a` points away from), their neighbour
-//! `f` across the cell and the vertex `b` one step beyond the cell:
+//! instead, along the lattice axis `a` nearest the normal (the largest
+//! `|n·u_a|`, the lowest axis on a tie): with the corners `c` on the cell's
+//! back face (the side `n·u_a` points away from), their neighbour `f`
+//! across the cell and the vertex `b` one step beyond the cell,
 //!
 //! ```text
 //! r_c = w_c − a_c                                  the weight the tests took from c
-//! m_c = r_c · (n·u_a)² · accept_f · accept_b       accept = valid · side, as above
+//! s   = 1 − n₂² / n₁²                              n₁, n₂: the largest and second |n·u_a|
+//! m_c = r_c · s · accept_f · accept_b              accept = valid · side, as above
 //! f gets + m_c·(1 + α),  b gets − m_c·α,  Σ a_c += m_c
 //! ```
 //!
 //! (`c`'s value is replaced by `v_f + α(v_f − v_b)`), then all weights are
-//! divided by the new sum: they still sum to 1, and `b`'s is negative.
-//! `(n·u_a)²` sums to at most 1 over the axes, so a tilted surface shares a
-//! corner's weight between them; `α = 0` is the lookup without it.
+//! divided by the new sum: they still sum to 1, and `b`'s is negative. The
+//! strength `s` is 1 on an axis-aligned surface and falls to 0 where the
+//! nearest axis changes (a normal halfway between two axes), so the lookup
+//! stays continuous over a curved surface; `α = 0` is the lookup without
+//! it. One axis rather than all three: on the Cornell box the probe error
+//! is the same (7.01% against 7.00%, measured side by side with
+//! crates/bake/examples/leaks.rs), and a lookup reads 4 vertices beyond the
+//! cell instead of 12.
 //!
 //! Fallback when the sum is `≤ 10⁻⁴` (every corner rejected): drop the side
 //! test and the extrapolation (`a_c = w_c · valid`); if no corner is valid
@@ -101,15 +108,16 @@ impl Interpolation {
     /// Extrapolation ([`Interpolation::EXTRAPOLATED`]) is off by default
     /// because of its frame cost, measured side by side:
     /// - it lowers the Cornell box's probe error from 9.32% [8.66, 9.93] to
-    ///   7.00% [6.45, 7.50] (paired Δe² +3.78e-3 [+3.12e-3, +4.44e-3]) and
+    ///   7.01% [6.46, 7.51] (paired Δe² −3.77e-3 [−4.43e-3, −3.11e-3]) and
     ///   its image error from 7.9% to 7.3%, lifting the box fronts from
     ///   0.88×/0.95× to 0.99×/0.99× of Mitsuba's;
     /// - in the Lucy and Mediterranean rooms it changes nothing measurable
-    ///   (paired Δe² −1.4e-5 [−8.5e-5, +5.8e-5] and −3.1e-5 [−7.6e-5,
-    ///   +1.4e-5]), and `α` = 1 raises the error on their statues;
-    /// - it doubles the cost of indirect light on lavapipe (Cornell box,
-    ///   800×800: 489 against 245 ms), because a software rasteriser runs
-    ///   the extra fetches masked wherever one fragment needs them.
+    ///   (8,192 probes: paired Δe² −2.9e-5 [−9.0e-5, +3.2e-5] and +4.4e-5
+    ///   [−9.2e-6, +9.8e-5]), and `α` = 1 raises the error on their statues;
+    /// - on lavapipe it makes the indirect light 1.34–1.40× as costly
+    ///   (Cornell box, 800×800, two runs), because a software rasteriser
+    ///   runs the four extra vertex reads masked wherever one fragment
+    ///   needs them.
     ///
     /// A scene turns it on with `[bake] grid_extrapolation = 0.5`.
     /// Commands: `cargo run --release -p ivg-bake --example leaks -- SCENE
@@ -242,13 +250,15 @@ pub struct Lattice<F: Fn([usize; 3]) -> LatticeVertex> {
     pub vertex: F,
 }
 
-/// Most vertices a lookup reads: the cell's 8 corners and, per axis, the
-/// four vertices one step beyond the cell ([`lookup_weights`]).
-pub const MAX_TAPS: usize = 20;
+/// Most vertices a lookup reads: the cell's 8 corners and the four vertices
+/// one step beyond the cell along the axis nearest the normal
+/// ([`lookup_weights`]).
+pub const MAX_TAPS: usize = 12;
 
 /// The vertices a lookup reads and their weights, in the renderer's order:
-/// the 8 cell corners (bit 0 = x, 1 = y, 2 = z), then per axis the four
-/// vertices beyond the cell (the back face's corners in corner order).
+/// the 8 cell corners (bit 0 = x, 1 = y, 2 = z), then the four vertices
+/// beyond the cell along the extrapolation's axis (the back face's corners
+/// in corner order).
 /// Unused taps weigh 0; weights sum to 1 and may be negative (extrapolation).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LookupWeights {
@@ -259,8 +269,8 @@ pub struct LookupWeights {
 /// The weights of the lookup at vertex coordinates `t` (of the lookup
 /// point) for the shading point `p` with unit normal `n`, as the module doc
 /// defines them: geometry-aware, with `settings.extrapolation` of each
-/// rejected corner's weight moved onto the two vertices in front of it, and
-/// the fallbacks. `cell` is the grid's smallest cell edge.
+/// rejected corner's weight moved onto the two vertices in front of it
+/// along the axis nearest `n`, and the fallbacks. `cell` is the grid's smallest cell edge.
 pub fn lookup_weights<F: Fn([usize; 3]) -> LatticeVertex>(
     lattice: &Lattice<F>,
     t: Vec3,
@@ -283,18 +293,14 @@ pub fn lookup_weights<F: Fn([usize; 3]) -> LatticeVertex>(
     let mut total: f32 = accepted.iter().sum();
     if settings.extrapolation > 0.0 {
         let rejected: [f32; 8] = std::array::from_fn(|c| trilinear[c] - accepted[c]);
-        for axis in 0..3 {
-            let corners = (&idx, &rejected);
-            total += extrapolate_axis(
-                lattice,
-                axis,
-                corners,
-                n,
-                settings.extrapolation,
-                &accept,
-                &mut taps,
-            );
-        }
+        total += extrapolate_axis(
+            lattice,
+            (&idx, &rejected),
+            n,
+            settings.extrapolation,
+            &accept,
+            &mut taps,
+        );
     }
     if total > MIN_WEIGHT {
         for tap in &mut taps {
@@ -315,19 +321,37 @@ pub fn lookup_weights<F: Fn([usize; 3]) -> LatticeVertex>(
     LookupWeights { taps }
 }
 
-/// Moves `α` of each back-face corner's rejected weight along `axis` onto
-/// the vertex in front of it (`1 + α`) and the one beyond the cell (`−α`),
-/// scaled by `n_axis²` and by how far both are accepted; fills the axis's
-/// four taps after the corners and returns the weight it added.
+/// The lattice axis nearest the unit normal `n` (the largest `|n·u_a|`, the
+/// lowest on a tie) and the extrapolation's strength `s = 1 − n₂²/n₁²`
+/// along it (module doc).
+pub fn extrapolation_axis(axes: &[Vec3; 3], n: Vec3) -> (usize, f32) {
+    let sq = axes.map(|u| n.dot(u) * n.dot(u));
+    let mut axis = 0;
+    if sq[1] > sq[axis] {
+        axis = 1;
+    }
+    if sq[2] > sq[axis] {
+        axis = 2;
+    }
+    let largest = sq[axis];
+    let second = sq[0].min(sq[1]).max(sq[0].max(sq[1]).min(sq[2]));
+    (axis, (1.0 - second / largest.max(1e-12)).clamp(0.0, 1.0))
+}
+
+/// Moves `α` of each back-face corner's rejected weight along the axis
+/// nearest `n` onto the vertex in front of it (`1 + α`) and the one beyond
+/// the cell (`−α`), scaled by the strength `s` and by how far both are
+/// accepted; fills the four taps after the corners and returns the weight
+/// it added.
 fn extrapolate_axis<F: Fn([usize; 3]) -> LatticeVertex>(
     lattice: &Lattice<F>,
-    axis: usize,
     (idx, rejected): (&[[usize; 3]; 8], &[f32; 8]),
     n: Vec3,
     alpha: f32,
     accept: &impl Fn(LatticeVertex) -> f32,
     taps: &mut [([usize; 3], f32); MAX_TAPS],
 ) -> f32 {
+    let (axis, strength) = extrapolation_axis(&lattice.axes, n);
     let along = n.dot(lattice.axes[axis]);
     let (lo, hi) = (idx[0][axis], idx[7][axis]);
     let forward = along > 0.0;
@@ -341,7 +365,7 @@ fn extrapolate_axis<F: Fn([usize; 3]) -> LatticeVertex>(
     };
     let back_bit = usize::from(!forward);
     let mut added = 0.0;
-    let mut slot = 8 + 4 * axis;
+    let mut slot = 8;
     for c in 0..8 {
         if c >> axis & 1 != back_bit {
             continue;
@@ -352,8 +376,7 @@ fn extrapolate_axis<F: Fn([usize; 3]) -> LatticeVertex>(
         taps[slot].0 = far;
         let moved = if rejected[c] > 0.0 {
             rejected[c]
-                * along
-                * along
+                * strength
                 * accept((lattice.vertex)(idx[front]))
                 * accept((lattice.vertex)(far))
         } else {
@@ -520,6 +543,24 @@ mod tests {
             (sum - 1.0).abs() < 1e-6 && value > 1.5 && value < 2.0,
             "{value}"
         );
+    }
+
+    #[test]
+    fn extrapolation_follows_the_nearest_axis_and_fades_where_it_changes() {
+        let axes = [Vec3::X, Vec3::Y, Vec3::Z];
+        assert_eq!(extrapolation_axis(&axes, Vec3::NEG_Y), (1, 1.0));
+        let (axis, s) = extrapolation_axis(&axes, Vec3::new(0.6, 0.0, -0.8));
+        assert_eq!(axis, 2);
+        assert!((s - (1.0 - 0.36 / 0.64)).abs() < 1e-6, "{s}");
+        // Halfway between x and z: no extrapolation from either side, so the
+        // lookup does not jump where the nearest axis changes.
+        for t in [-1e-3f32, 0.0, 1e-3] {
+            let n = Vec3::new(1.0 + t, 0.0, 1.0).normalize();
+            let (_, s) = extrapolation_axis(&axes, n);
+            assert!(s < 3e-3, "{t}: {s}");
+        }
+        // A tie goes to the lowest axis.
+        assert_eq!(extrapolation_axis(&axes, Vec3::ONE.normalize()).0, 0);
     }
 
     #[test]

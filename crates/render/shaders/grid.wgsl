@@ -61,14 +61,16 @@ var<private> grid_w_hi: vec4<f32>;
 // Layer 0 (the meta slab and slab 0) of each corner, read once in
 // grid_begin: the side test and the coefficients both need it.
 var<private> grid_first: array<mat2x4<f32>, 8>;
-// Extrapolation (grid_extrapolate): per axis, the index one step beyond the
-// cell on its front side and the weights of the four vertices there (slot
-// k: the other two axes' corner bits are k's bits, lower axis first), one
-// vector per axis and every call written out, as for the corners.
-var<private> grid_beyond: vec3<u32>;
-var<private> grid_far_x: vec4<f32>;
-var<private> grid_far_y: vec4<f32>;
-var<private> grid_far_z: vec4<f32>;
+// Extrapolation (grid_extrapolate): the lattice axis it runs along, the
+// index one step beyond the cell on that axis's front side and the weights
+// of the four vertices there (slot k: the other two axes' corner bits are
+// k's bits, lower axis first).
+var<private> grid_far_a: u32;
+var<private> grid_beyond: u32;
+var<private> grid_far_w: vec4<f32>;
+// Layer 0 of the four far vertices, read once: the side test and the
+// coefficients both need it (as grid_first for the corners).
+var<private> grid_far_first: array<mat2x4<f32>, 4>;
 
 // Texture layer t of vertex v: slabs 2t − 1 and 2t as the two columns
 // (slab −1 is the meta slab), eight f16 values unpacked.
@@ -122,9 +124,7 @@ fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
     let xy = vec4<f32>(g.x * g.y, f.x * g.y, g.x * f.y, f.x * f.y);
     grid_w_lo = xy * g.z;
     grid_w_hi = xy * f.z;
-    grid_far_x = vec4<f32>(0.0);
-    grid_far_y = vec4<f32>(0.0);
-    grid_far_z = vec4<f32>(0.0);
+    grid_far_w = vec4<f32>(0.0);
     grid_first[0] = grid_layer(grid_corner(0u, 0u, 0u), 0u);
     grid_first[1] = grid_layer(grid_corner(1u, 0u, 0u), 0u);
     grid_first[2] = grid_layer(grid_corner(0u, 1u, 0u), 0u);
@@ -170,31 +170,18 @@ fn grid_weigh(p: vec3<f32>, n: vec3<f32>) {
     if GRID_EXTRAPOLATE && sum_aware < grid_sum(tri_lo, tri_hi) {
         let acc = mat2x4<f32>(vec4<f32>(a0.y, a1.y, a2.y, a3.y), side_hi);
         let rejected = mat2x4<f32>(tri_lo - aware_lo, tri_hi - aware_hi);
-        let x = grid_extrapolate(0u, p, n, acc, rejected);
-        let y = grid_extrapolate(1u, p, n, acc, rejected);
-        w_lo += x[0] + y[0];
-        w_hi += x[1] + y[1];
-        grid_far_x = x[3];
-        grid_far_y = y[3];
-        sum_aware += x[2].x + y[2].x;
-        if !GRID_PLANAR {
-            let z = grid_extrapolate(2u, p, n, acc, rejected);
-            w_lo += z[0];
-            w_hi += z[1];
-            grid_far_z = z[3];
-            sum_aware += z[2].x;
-        }
+        let e = grid_extrapolate(p, n, acc, rejected);
+        w_lo += e[0];
+        w_hi += e[1];
+        grid_far_w = e[3];
+        sum_aware += e[2].x;
     }
     if sum_aware > 1e-4 {
         grid_w_lo = w_lo / sum_aware;
         grid_w_hi = w_hi / sum_aware;
-        grid_far_x /= sum_aware;
-        grid_far_y /= sum_aware;
-        grid_far_z /= sum_aware;
+        grid_far_w /= sum_aware;
     } else {
-        grid_far_x = vec4<f32>(0.0);
-        grid_far_y = vec4<f32>(0.0);
-        grid_far_z = vec4<f32>(0.0);
+        grid_far_w = vec4<f32>(0.0);
         if sum_valid > 1e-4 {
             grid_w_lo = valid_lo / sum_valid;
             grid_w_hi = valid_hi / sum_valid;
@@ -234,87 +221,114 @@ fn grid_unface(a: u32, b: u32, m: vec4<f32>) -> mat2x4<f32> {
     return mat2x4<f32>(lo, hi);
 }
 
-// The vertex one step beyond the cell along axis a, in slot k.
-fn grid_far(a: u32, k: u32) -> vec3<u32> {
+// The vertex one step beyond the cell along the extrapolation's axis, in
+// slot k.
+fn grid_far(k: u32) -> vec3<u32> {
+    let a = grid_far_a;
     let b0 = k & 1u;
     let b1 = k >> 1u;
     let bits = select(select(vec3<u32>(0u, b0, b1), vec3<u32>(b0, 0u, b1), a == 1u), vec3<u32>(b0, b1, 0u), a == 2u);
     let v = select(grid_lo, grid_hi, bits == vec3<u32>(1u));
-    return select(v, grid_beyond, vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
+    return select(v, vec3<u32>(grid_beyond), vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
 }
 
-// Extrapolation along axis a (crates/bake/src/interpolation.rs,
-// extrapolate_axis): α of each back-face corner's rejected weight, times
-// n_a² and how far the corner in front of it and the vertex beyond the cell
-// are accepted, moves to that corner (1 + α) and that vertex (−α). acc: the
-// corners' valid · side, rejected: their trilinear weight not accepted.
-// Returns the corners' added weights (columns 0, 1), the weight added
-// (column 2, x) and the far vertices' weights (column 3).
-fn grid_extrapolate(a: u32, p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, rejected: mat2x4<f32>) -> mat4x4<f32> {
+// v / |v|, or 0 for a zero vector (normalize_or_zero).
+fn grid_unit(v: vec3<f32>) -> vec3<f32> {
+    let l2 = dot(v, v);
+    return select(vec3<f32>(0.0), v * inverseSqrt(max(l2, 1e-30)), l2 > 0.0);
+}
+
+// The grid's unit lattice axes as columns; a 2D grid's third axis (zero in
+// the uniform) is u × v, as its layout's basis.
+fn grid_unit_axes() -> mat3x3<f32> {
+    let u = grid_unit(grid.axis_u.xyz);
+    let v = grid_unit(grid.axis_v.xyz);
+    let w = grid.axis_n.xyz;
+    return mat3x3<f32>(u, v, select(cross(u, v), grid_unit(w), dot(w, w) > 0.0));
+}
+
+// Extrapolation (crates/bake/src/interpolation.rs, extrapolation_axis and
+// extrapolate_axis): along the lattice axis nearest n, α of each back-face
+// corner's rejected weight, times the strength s = 1 − n₂²/n₁² and how far
+// the corner in front of it and the vertex beyond the cell are accepted,
+// moves to that corner (1 + α) and that vertex (−α). acc: the corners'
+// valid · side, rejected: their trilinear weight not accepted. Sets
+// grid_far_a and grid_beyond; returns the corners' added weights (columns
+// 0, 1), the weight added (column 2, x) and the far vertices' weights
+// (column 3).
+fn grid_extrapolate(p: vec3<f32>, n: vec3<f32>, acc: mat2x4<f32>, rejected: mat2x4<f32>) -> mat4x4<f32> {
     let o = vec4<f32>(0.0);
     let none = mat4x4<f32>(o, o, o, o);
-    let axis = select(select(grid.axis_u.xyz, grid.axis_v.xyz, a == 1u), grid.axis_n.xyz, a == 2u);
+    let axes = grid_unit_axes();
+    let c = n * axes;
+    let sq = c * c;
+    var a = 0u;
+    if sq.y > sq[a] {
+        a = 1u;
+    }
+    if sq.z > sq[a] {
+        a = 2u;
+    }
+    let largest = sq[a];
+    let second = max(min(sq.x, sq.y), min(max(sq.x, sq.y), sq.z));
+    let strength = clamp(1.0 - second / max(largest, 1e-12), 0.0, 1.0);
+    grid_far_a = a;
     let lo = grid_pick(grid_lo, a);
     let hi = grid_pick(grid_hi, a);
     if hi <= lo {
         return none;
     }
-    let along = dot(n, normalize(axis));
-    let forward = along > 0.0;
+    let forward = c[a] > 0.0;
     let top = u32(grid.resolution[a]) - 1u;
     if (forward && hi + 1u > top) || (!forward && lo == 0u) {
         return none;
     }
-    let beyond = select(lo - 1u, hi + 1u, forward);
-    grid_beyond = select(grid_beyond, vec3<u32>(beyond), vec3<u32>(a) == vec3<u32>(0u, 1u, 2u));
+    grid_beyond = select(lo - 1u, hi + 1u, forward);
     let back = select(1u, 0u, forward);
     let r = grid_face(a, back, rejected);
     if all(r <= o) {
         return none;
     }
+    grid_far_first[0] = grid_layer(grid_far(0u), 0u);
+    grid_far_first[1] = grid_layer(grid_far(1u), 0u);
+    grid_far_first[2] = grid_layer(grid_far(2u), 0u);
+    grid_far_first[3] = grid_layer(grid_far(3u), 0u);
     let far_acc = vec4<f32>(
-        grid_far_accept(a, 0u, p, n),
-        grid_far_accept(a, 1u, p, n),
-        grid_far_accept(a, 2u, p, n),
-        grid_far_accept(a, 3u, p, n),
+        grid_accept(grid_far(0u), grid_far_first[0][0], p, n).y,
+        grid_accept(grid_far(1u), grid_far_first[1][0], p, n).y,
+        grid_accept(grid_far(2u), grid_far_first[2][0], p, n).y,
+        grid_accept(grid_far(3u), grid_far_first[3][0], p, n).y,
     );
-    let moved = max(r, o) * (along * along) * grid_face(a, 1u - back, acc) * far_acc;
+    let moved = max(r, o) * strength * grid_face(a, 1u - back, acc) * far_acc;
     let alpha = grid.axis_n.w;
     let add = grid_unface(a, 1u - back, (1.0 + alpha) * moved);
     let total = moved.x + moved.y + moved.z + moved.w;
     return mat4x4<f32>(add[0], add[1], vec4<f32>(total, 0.0, 0.0, 0.0), -alpha * moved);
 }
 
-// valid · side of the far vertex in slot k of axis a.
-fn grid_far_accept(a: u32, k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let v = grid_far(a, k);
-    return grid_accept(v, grid_layer(v, 0u)[0], p, n).y;
-}
-
-// Layer t of axis a's far vertices, weighted by w.
-fn grid_far_axis(a: u32, w: vec4<f32>, t: u32) -> mat2x4<f32> {
-    var out = w.x * grid_layer(grid_far(a, 0u), t);
-    out += w.y * grid_layer(grid_far(a, 1u), t);
-    out += w.z * grid_layer(grid_far(a, 2u), t);
-    out += w.w * grid_layer(grid_far(a, 3u), t);
-    return out;
-}
-
-// The far vertices' layer t, weighted (nothing read where no weight).
-fn grid_far_layer(t: u32) -> mat2x4<f32> {
+// The far vertices' layer 0 (from grid_far_first), weighted.
+fn grid_far_first_layer() -> mat2x4<f32> {
     var out = mat2x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0));
     if !GRID_EXTRAPOLATE {
         return out;
     }
-    if any(grid_far_x != vec4<f32>(0.0)) {
-        out += grid_far_axis(0u, grid_far_x, t);
+    out += grid_far_w.x * grid_far_first[0];
+    out += grid_far_w.y * grid_far_first[1];
+    out += grid_far_w.z * grid_far_first[2];
+    out += grid_far_w.w * grid_far_first[3];
+    return out;
+}
+
+// The far vertices' layer t ≥ 1, weighted (nothing read where no weight).
+fn grid_far_layer(t: u32) -> mat2x4<f32> {
+    var out = mat2x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0));
+    if !GRID_EXTRAPOLATE || all(grid_far_w == vec4<f32>(0.0)) {
+        return out;
     }
-    if any(grid_far_y != vec4<f32>(0.0)) {
-        out += grid_far_axis(1u, grid_far_y, t);
-    }
-    if !GRID_PLANAR && any(grid_far_z != vec4<f32>(0.0)) {
-        out += grid_far_axis(2u, grid_far_z, t);
-    }
+    out += grid_far_w.x * grid_layer(grid_far(0u), t);
+    out += grid_far_w.y * grid_layer(grid_far(1u), t);
+    out += grid_far_w.z * grid_layer(grid_far(2u), t);
+    out += grid_far_w.w * grid_layer(grid_far(3u), t);
     return out;
 }
 
@@ -336,7 +350,7 @@ fn grid_first_layer() -> mat2x4<f32> {
         out += grid_w_hi.z * grid_first[6];
         out += grid_w_hi.w * grid_first[7];
     }
-    return out + grid_far_layer(0u);
+    return out + grid_far_first_layer();
 }
 
 // Layer t ≥ 1 of the lookup grid_begin started: the corners' layers

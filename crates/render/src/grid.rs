@@ -436,9 +436,12 @@ impl CpuGrid {
         let axes = [&g.axis_u, &g.axis_v, &g.axis_n];
         let steps = axes.map(step);
         let meta_z = self.slabs() as usize * self.resolution[2] as usize;
+        let [u, v, w] = axes.map(|a| Vec3::from_slice(&a[..3]).normalize_or_zero());
+        // A 2D grid's third axis is zero in the uniform: its basis's u × v.
+        let w = if w == Vec3::ZERO { u.cross(v) } else { w };
         let lattice = Lattice {
             resolution: self.resolution,
-            axes: axes.map(|a| Vec3::from_slice(&a[..3]).normalize_or_zero()),
+            axes: [u, v, w],
             vertex: |[i, j, k]: [usize; 3]| {
                 let m = self.texel(i, j, meta_z + k);
                 let position = Vec3::from_slice(&g.origin[..3])
