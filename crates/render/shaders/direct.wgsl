@@ -51,7 +51,7 @@ struct Frame {
     _pad1: u32,
 }
 
-// GpuLight v2 (crates/render/src/direct.rs).
+// GpuLight v3 (crates/render/src/direct.rs).
 struct Light {
     position: vec3<f32>,
     kind: u32,
@@ -71,7 +71,11 @@ struct Light {
     triangle_count: u32,
     // Area lights: 1 = emits from both faces.
     two_sided: u32,
-    _pad: u32,
+    // Area lights: radius of the disc of their area (soft shadows), else 0.
+    radius: f32,
+    // Near and far planes of the perspective shadow views.
+    shadow_depth_range: vec2<f32>,
+    _pad: vec2<u32>,
 }
 
 // GpuMaterial v1 (crates/render/src/material.rs).
@@ -316,8 +320,9 @@ fn area_irradiance(light: Light, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return light.color * (light.intensity * sum);
 }
 
-// Fraction of the light reaching p (1 = lit), 3×3 PCF over 2×2 hardware
-// comparisons. Receivers outside the light's shadow frustum are lit.
+// Fraction of the light reaching p (1 = lit): an area light's soft shadow
+// (area_visibility), else 3×3 PCF over 2×2 hardware comparisons. Receivers
+// outside the light's shadow frustum are lit.
 fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
     if light.shadow_layer < 0 {
         return 1.0;
@@ -352,6 +357,9 @@ fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
         return 1.0;
     }
     let uv = ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
+    if HAS_AREA_LIGHTS && light.kind == LIGHT_AREA && light.radius > 0.0 {
+        return area_visibility(light, layer, receiver, n);
+    }
     let step = 1.0 / frame.shadow_map_size;
     var sum = 0.0;
     for (var y = -1; y <= 1; y++) {
@@ -361,6 +369,121 @@ fn shadow_visibility(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
         }
     }
     return sum / 9.0;
+}
+
+// Samples of the soft shadow's blocker search and filter.
+const SOFT_SAMPLES: u32 = 16u;
+// The least cosine of the light's direction to the receiver's normal that
+// the filter's layout on the receiver's plane uses: below it the plane
+// points would reach past the light itself, whose own surface then shadows
+// them.
+const GRAZING: f32 = 0.3;
+// The golden angle's cosine and sine: sample i of a disc lies at radius
+// sqrt((i + ½) / SOFT_SAMPLES), turned by i golden angles (a spiral that
+// covers the disc evenly without a table).
+const GOLDEN_COS: f32 = -0.7373688;
+const GOLDEN_SIN: f32 = 0.6754903;
+// Depth bias of the soft shadow's comparisons, in shadow texels of depth,
+// times 1 + tan θ (θ between the receiver's normal and the light): a texel
+// seen at a slant spans that much more depth.
+const SOFT_BIAS_TEXELS: f32 = 1.0;
+
+// Depth along the view axis of a stored perspective depth z (the inverse of
+// far·(d − near) / (d·(far − near))).
+fn shadow_linear_depth(light: Light, z: f32) -> f32 {
+    let near = light.shadow_depth_range.x;
+    let far = light.shadow_depth_range.y;
+    return near * far / max(far - z * (far - near), 1e-30);
+}
+
+// Two unit vectors spanning the plane normal to the unit vector n.
+fn plane_basis(n: vec3<f32>) -> mat2x3<f32> {
+    let e1 = normalize(cross(n, select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(n.x) > 0.9)));
+    return mat2x3<f32>(e1, cross(n, e1));
+}
+
+// The next point of the spiral: v turned by the golden angle.
+fn golden_turn(v: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(v.x * GOLDEN_COS - v.y * GOLDEN_SIN, v.x * GOLDEN_SIN + v.y * GOLDEN_COS);
+}
+
+// Where the receiver plane point q lies in layer's view: (uv, stored depth
+// it would have, depth along the view axis).
+fn shadow_view_point(layer: u32, q: vec3<f32>) -> vec4<f32> {
+    let c = shadow_matrices[layer] * vec4<f32>(q, 1.0);
+    let ndc = c.xyz / max(c.w, 1e-30);
+    return vec4<f32>(clamp(ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(1.0)), ndc.z, c.w);
+}
+
+// An area light's soft shadow at the receiver point p (normal n), after
+// percentage-closer soft shadows (Fernando 2005) on the cube map seen from
+// the light's centre, with the filter laid out on the receiver's plane:
+// light point L + l (l in its disc of radius R) casts a blocker's edge at
+// depth ratio s = (d_r − d_b)/d_b onto the plane displaced by
+// −s·(l − ω (l·n)/(ω·n)) (ω the unit direction to the light), so the
+// lookups run along the rays to those plane points. First the blockers
+// within the reach of s ≤ 1 (blockers at least half-way) give their mean s,
+// then the fraction of the plane points at that s the map sees lit. (ω·n is
+// taken as at least GRAZING for the layout; the depth bias grows with the
+// true slant.)
+fn area_visibility(light: Light, layer: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let to_light = light.position - p;
+    let omega = normalize(to_light);
+    let cosine = max(dot(omega, n), 1e-3);
+    let along = max(cosine, GRAZING);
+    let disc = plane_basis(light.direction) * light.radius;
+    // v − ω (v·n)/(ω·n), kept on the plane where ω·n is clamped.
+    let slide = (omega - n * dot(omega, n)) * (1.0 / along) + n;
+    let transport = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0))
+        - mat3x3<f32>(slide * n.x, slide * n.y, slide * n.z);
+    let spread = transport * disc;
+    let size = frame.shadow_map_size;
+    let near = light.shadow_depth_range.x;
+    let far = light.shadow_depth_range.y;
+    let slant = 1.0 + sqrt(max(1.0 - cosine * cosine, 0.0)) / cosine;
+    let texel_bias = SOFT_BIAS_TEXELS * slant * light.shadow_texel * far * near / (far - near);
+    var blockers = 0.0;
+    var ratio = 0.0;
+    var turn = vec2<f32>(1.0, 0.0);
+    // Plane points on the other side of the light's own plane than p are
+    // left out: there the light's own flat surface stands in the map (seen
+    // edge-on from its centre), and it never shadows its own light.
+    let side = dot(p - light.position, light.direction);
+    for (var i = 0u; i < SOFT_SAMPLES; i++) {
+        let offset = turn * sqrt((f32(i) + 0.5) / f32(SOFT_SAMPLES));
+        turn = golden_turn(turn);
+        let q = p - spread * offset;
+        if dot(q - light.position, light.direction) * side <= 0.0 {
+            continue;
+        }
+        let v = shadow_view_point(layer, q);
+        let texel = min(vec2<i32>(v.xy * size), vec2<i32>(i32(size) - 1));
+        let z = textureLoad(shadow_maps, texel, layer, 0);
+        if z < v.z - texel_bias / v.w {
+            let d_b = shadow_linear_depth(light, z);
+            ratio += max(v.w - d_b, 0.0) / d_b;
+            blockers += 1.0;
+        }
+    }
+    if blockers == 0.0 {
+        return 1.0;
+    }
+    let s = ratio / blockers;
+    var lit = 0.0;
+    var used = 0.0;
+    turn = vec2<f32>(1.0, 0.0);
+    for (var i = 0u; i < SOFT_SAMPLES; i++) {
+        let offset = turn * sqrt((f32(i) + 0.5) / f32(SOFT_SAMPLES));
+        turn = golden_turn(turn);
+        let q = p - spread * (offset * s);
+        if dot(q - light.position, light.direction) * side <= 0.0 {
+            continue;
+        }
+        let v = shadow_view_point(layer, q);
+        lit += textureSampleCompareLevel(shadow_maps, shadow_sampler, v.xy, layer, v.z - texel_bias / v.w);
+        used += 1.0;
+    }
+    return select(1.0, lit / used, used > 0.0);
 }
 
 @fragment

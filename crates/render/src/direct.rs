@@ -67,7 +67,8 @@ pub(crate) struct GpuLight {
     pub position: [f32; 3],
     /// 0 point, 1 spot, 2 directional.
     pub kind: u32,
-    /// Unit direction the light travels (spot, directional).
+    /// Unit direction the light travels (spot, directional); an area
+    /// light's unit normal.
     pub direction: [f32; 3],
     /// Range in scene units, 0 for none.
     pub range: f32,
@@ -89,8 +90,14 @@ pub(crate) struct GpuLight {
     pub triangle_count: u32,
     /// Area light: 1 when it emits from both faces.
     pub two_sided: u32,
+    /// Area light: the radius of the disc of its area, which sets the
+    /// width of its soft shadows; 0 for the others.
+    pub radius: f32,
+    /// Near and far planes of its perspective shadow views
+    /// ([`LightShadow::depth_range`]).
+    pub shadow_depth_range: [f32; 2],
     /// Padding to 16 bytes.
-    pub _pad: u32,
+    pub _pad: [u32; 2],
 }
 
 impl GpuLight {
@@ -115,6 +122,7 @@ impl GpuLight {
             cos_outer,
             shadow_layer: shadow.map_or(-1, |s| s.first_layer as i32),
             shadow_texel: shadow.map_or(0.0, |s| s.texel),
+            shadow_depth_range: shadow.map_or([0.0; 2], |s| s.depth_range),
             ..GpuLight::default()
         }
     }
@@ -127,6 +135,8 @@ impl GpuLight {
             first_triangle,
             triangle_count: light.triangles.len() as u32,
             two_sided: u32::from(light.two_sided),
+            radius: light.radius(),
+            direction: light.normal.to_array(),
             ..GpuLight::new(&light.shadow_proxy(), shadow)
         }
     }

@@ -93,6 +93,10 @@ pub(crate) struct LightShadow {
     pub first_layer: u32,
     /// World size of one texel per unit of depth (perspective) or absolute (directional).
     pub texel: f32,
+    /// Near and far planes of a perspective view (depth `d` along the view
+    /// axis is stored as `far·(d − near) / (d·(far − near))`); zero for a
+    /// directional light's orthographic view.
+    pub depth_range: [f32; 2],
 }
 
 /// Shadow layers for `lights` over a scene with world `bounds`: one entry per
@@ -201,14 +205,14 @@ impl SceneFit {
     fn light_layers(&self, light: &Light, matrices: &mut Vec<Mat4>) -> LightShadow {
         let first_layer = matrices.len() as u32;
         let near = (self.diagonal * 2e-3).max(1e-3);
-        let texel = match light.kind {
+        let (texel, depth_range) = match light.kind {
             LightKind::Point => {
                 let far = self.far_of(light.position).max(2.0 * near);
                 let proj = proj::perspective(std::f32::consts::FRAC_PI_2, 1.0, near, far);
                 for (dir, up) in cube_face_views() {
                     matrices.push(proj * view::look_to_mat4(light.position, dir, up));
                 }
-                2.0 / self.res
+                (2.0 / self.res, [near, far])
             }
             LightKind::Spot {
                 outer_cone_angle, ..
@@ -223,15 +227,19 @@ impl SceneFit {
                         any_up(light.direction),
                     ),
                 );
-                2.0 * (0.5 * fov).tan() / self.res
+                (2.0 * (0.5 * fov).tan() / self.res, [near, far])
             }
             LightKind::Directional => {
                 let (matrix, extent) = self.directional_view(light);
                 matrices.push(matrix);
-                extent / self.res
+                (extent / self.res, [0.0; 2])
             }
         };
-        LightShadow { first_layer, texel }
+        LightShadow {
+            first_layer,
+            texel,
+            depth_range,
+        }
     }
 
     /// The orthographic view of a directional light fitted to the scene box

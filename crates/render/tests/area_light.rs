@@ -61,20 +61,71 @@ fn camera() -> Camera {
 /// The floor point pixel (px, py) sees (the lamp is one-sided: from above
 /// it is culled), if it is on the floor.
 fn floor_point(px: u32, py: u32) -> Option<Vec3> {
+    floor_point_at(px, py, SIZE)
+}
+
+/// [`floor_point`] in a `size`² image.
+fn floor_point_at(px: u32, py: u32, size: u32) -> Option<Vec3> {
     let camera = camera();
-    let d = pixel_ray(&camera, px, py, SIZE, SIZE);
+    let d = pixel_ray(&camera, px, py, size, size);
     let p = camera.position + d * (-camera.position.y / d.y);
     (p.x.abs() < 1.9 && p.z.abs() < 1.9).then_some(p)
 }
 
 fn render(gpu: &GpuContext, scene: &Scene) -> (ivg_render::LinearImage, Vec<String>) {
+    render_at(gpu, scene, SIZE)
+}
+
+/// [`render`] at `size`² pixels.
+fn render_at(gpu: &GpuContext, scene: &Scene, size: u32) -> (ivg_render::LinearImage, Vec<String>) {
     no_wgpu_errors(gpu, || {
         let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, settings()).unwrap();
         let image = r
-            .capture_linear(&camera(), &RenderOptions::linear(), SIZE, SIZE)
+            .capture_linear(&camera(), &RenderOptions::linear(), size, size)
             .unwrap();
         (image, r.report().passes)
     })
+}
+
+/// The exact fraction of `lamp_scene`'s lamp irradiance that reaches the
+/// floor point `p` past its box (x 0.7..1.1, y 0..0.4, z −0.2..0.2): the
+/// lamp's irradiance kernel `cos θ_p cos θ_l / r²` summed over a 64 × 64
+/// grid of lamp points, each segment tested against the box.
+fn lamp_visibility(p: Vec3) -> f32 {
+    let (lo, hi) = (Vec3::new(0.7, 0.0, -0.2), Vec3::new(1.1, 0.4, 0.2));
+    let blocked = |q: Vec3| {
+        let d = q - p;
+        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        for a in 0..3 {
+            if d[a].abs() < 1e-9 {
+                if p[a] < lo[a] || p[a] > hi[a] {
+                    return false;
+                }
+                continue;
+            }
+            let (u, v) = ((lo[a] - p[a]) / d[a], (hi[a] - p[a]) / d[a]);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+        t0 < t1
+    };
+    let (mut seen, mut all) = (0.0, 0.0);
+    for i in 0..64 {
+        for j in 0..64 {
+            let q = Vec3::new(
+                -0.3 + 0.6 * (i as f32 + 0.5) / 64.0,
+                1.2,
+                -0.3 + 0.6 * (j as f32 + 0.5) / 64.0,
+            );
+            let d = q - p;
+            let w = d.y * d.y / d.length_squared().powi(2);
+            all += w;
+            if !blocked(q) {
+                seen += w;
+            }
+        }
+    }
+    seen / all
 }
 
 fn pixel(image: &ivg_render::LinearImage, px: u32, py: u32) -> Vec3 {
@@ -174,6 +225,38 @@ fn an_occluder_shadows_the_area_light_and_baked_emitters_are_not_drawn() {
         "{passes:?}"
     );
     assert_eq!(pixel(&image, lx, ly), Vec3::ZERO);
+}
+
+/// The box's shadow has the lamp's penumbra: across it, the floor's light
+/// over the unoccluded floor's follows the exact visible fraction of the
+/// lamp. A hard shadow from the lamp's centre (a step at x ≈ 1.65) is off
+/// by 0.25 on average over the penumbra (x 1.45..1.85) and by up to 0.5.
+#[test]
+fn an_area_light_casts_a_soft_shadow_as_wide_as_its_penumbra() {
+    let Some(gpu) = gpu() else { return };
+    const N: u32 = 160;
+    let (shadowed, _) = render_at(&gpu, &lamp_scene(true), N);
+    let (open, _) = render_at(&gpu, &lamp_scene(false), N);
+    let (mut sum, mut worst, mut count) = (0.0f32, 0.0f32, 0);
+    for py in 0..N {
+        for px in 0..N {
+            let Some(p) = floor_point_at(px, py, N) else {
+                continue;
+            };
+            if p.z.abs() > 0.05 || !(1.25..2.1).contains(&p.x) {
+                continue;
+            }
+            let got = pixel(&shadowed, px, py).x / pixel(&open, px, py).x;
+            let want = lamp_visibility(p);
+            sum += (got - want).abs();
+            worst = worst.max((got - want).abs());
+            count += 1;
+            eprintln!("x {:.3}: rendered {got:.3}, exact {want:.3}", p.x);
+        }
+    }
+    assert!(count >= 20, "{count}");
+    let mean = sum / count as f32;
+    assert!(mean < 0.06 && worst < 0.2, "mean |Δ| {mean}, worst {worst}");
 }
 
 #[test]

@@ -20,8 +20,10 @@
 //! `θ_i` the angle between `u_i` and `u_{i+1}` and `Γ_i` the unit normal of
 //! their plane. A one-sided emitter lights only points in front of it (right
 //! hand rule, as the path tracer's front faces). Visibility comes from one
-//! cube shadow map per light, seen from [`AreaLight::position`] (hard
-//! shadows from the emitter's centre).
+//! cube shadow map per light, seen from [`AreaLight::position`], filtered
+//! into soft shadows as wide as the penumbra of a disc of the emitter's area
+//! ([`AreaLight::radius`]) lying in its plane ([`AreaLight::normal`]); the
+//! renderer's `direct.wgsl` (`area_visibility`) has the formulas.
 //!
 //! The plan is all or nothing: either every emissive triangle is drawn per
 //! frame or every one stays baked in full, so a grid file records the
@@ -113,6 +115,8 @@ pub struct AreaLight {
     /// The shadow viewpoint: the area-weighted centre, just in front of a
     /// one-sided emitter.
     pub position: Vec3,
+    /// Unit normal of its plane (the side a one-sided emitter lights).
+    pub normal: Vec3,
 }
 
 impl AreaLight {
@@ -124,6 +128,17 @@ impl AreaLight {
             .map(|t| triangle_irradiance(p, n, t, self.two_sided))
             .sum();
         self.radiance * sum
+    }
+
+    /// The radius of the disc with this light's area (what sets the width
+    /// of its soft shadows).
+    pub fn radius(&self) -> f32 {
+        let area: f32 = self
+            .triangles
+            .iter()
+            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+            .sum();
+        (area / std::f32::consts::PI).sqrt()
     }
 
     /// A point light at [`AreaLight::position`] standing for this light in
@@ -297,6 +312,7 @@ fn area_light(scene: &Scene, g: Group, scene_radius: f32) -> Result<AreaLight, S
         radiance: material.emission,
         two_sided: material.double_sided,
         position: centre + normal * offset,
+        normal,
     })
 }
 
