@@ -8,8 +8,11 @@
 //! `primitive_indices[k]` is the global id of BVH slot `k`. The vertex data the
 //! traversal reads (`slots[k]`) is stored in BVH-slot order so the hot loop
 //! makes no indirect lookup, one 16-byte row per coordinate,
-//! `slots[k].rows[i] = (v0[i], v1[i], v2[i], 0)` (48 bytes), so the watertight
-//! test runs on all three corners at once in SIMD lanes; `slot_global[k]` maps
+//! `slots[k].rows[i] = (v0[i], v1[i], v2[i], n[i])` (48 bytes), so the
+//! watertight test runs on all three corners at once in SIMD lanes, and the
+//! unit normal `n` rides in the spare fourth lane (a hit reads it from the
+//! cache line the test just loaded instead of normalising a cross product
+//! per ray); `slot_global[k]` maps
 //! a hit back to object, triangle and material and `global_slot[g]` is its
 //! inverse (the triangle a secondary ray leaves is skipped by slot, without
 //! loading its global id in the hot loop). Positions are `f32` relative to the
@@ -68,7 +71,7 @@
 
 use std::time::Duration;
 
-use glam::{Vec2, Vec3, Vec3A, Vec3Swizzles};
+use glam::{Vec2, Vec3, Vec3A, Vec3Swizzles, Vec4, Vec4Swizzles};
 use ivg_scene::Scene;
 use obvhs::{BvhBuildParams, aabb::Aabb as BvhAabb, cwbvh::CwBvh, ray::Ray};
 
@@ -87,18 +90,26 @@ pub struct PrimRef {
     pub triangle: u32,
 }
 
-/// One BVH slot: a triangle's world-space corners by coordinate,
-/// `rows[i] = (v0[i], v1[i], v2[i])`.
+/// One BVH slot: a triangle's world-space corners by coordinate and its
+/// unit normal, `rows[i] = (v0[i], v1[i], v2[i], n[i])`.
 #[derive(Clone, Copy, Debug)]
 struct Slot {
-    rows: [Vec3A; 3],
+    rows: [Vec4; 3],
 }
 
 impl Slot {
     fn new(v: [Vec3; 3]) -> Slot {
+        let n = unit_normal(v);
         Slot {
-            rows: [0, 1, 2].map(|i| Vec3A::new(v[0][i], v[1][i], v[2][i])),
+            rows: [0, 1, 2].map(|i| Vec4::new(v[0][i], v[1][i], v[2][i], n[i])),
         }
+    }
+
+    /// Coordinate row `i` of the corners, `(v0[i], v1[i], v2[i])` (free:
+    /// the normal's lane is dropped).
+    #[inline(always)]
+    fn row(&self, i: usize) -> Vec3A {
+        Vec3A::from_vec4(self.rows[i])
     }
 
     /// The corners `[v0, v1, v2]`.
@@ -112,11 +123,18 @@ impl Slot {
         ]
     }
 
+    /// The unit geometric normal, [`unit_normal`] of the corners.
+    #[inline]
+    fn normal(&self) -> Vec3 {
+        let [x, y, z] = self.rows;
+        Vec3::new(x.w, y.w, z.w)
+    }
+
     /// Whether a ray along `dir` arrives on the front side: the sign of
     /// `dir · ((v1 − v0) × (v2 − v0))`.
     #[inline]
     fn faces(&self, dir: Vec3) -> bool {
-        let [x, y, z] = self.rows;
+        let [x, y, z] = self.rows.map(|r| r.xyz());
         let e1 = Vec3::new(x.y - x.x, y.y - y.x, z.y - z.x);
         let e2 = Vec3::new(x.z - x.x, y.z - y.x, z.z - z.x);
         dir.dot(e1.cross(e2)) < 0.0
@@ -346,18 +364,17 @@ impl Tracer {
             // coplanar front face just behind it in f32 can still win.
             (t + tie_width(t, reach)).min(tmax)
         });
-        let (k, t, bary, _) = best?;
-        let [a, b, c] = self.slots[k].corners();
+        let (k, t, bary, front) = best?;
+        let slot = &self.slots[k];
+        let [a, b, c] = slot.corners();
         let point = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
-        let n = (b - a).cross(c - a);
-        let normal = n.try_normalize().unwrap_or(Vec3::Y);
         Some(Hit {
             t,
             global: self.slot_global[k],
             bary,
             point,
-            normal,
-            front: dir.dot(n) < 0.0,
+            normal: slot.normal(),
+            front,
         })
     }
 
@@ -476,6 +493,15 @@ fn scene_triangles(scene: &Scene) -> Result<(Vec<[Vec3; 3]>, Vec<PrimRef>)> {
         }
     }
     Ok((corners, prims))
+}
+
+/// The unit geometric normal `(v1 − v0) × (v2 − v0)` normalised, `+y` for a
+/// triangle without area.
+fn unit_normal(v: [Vec3; 3]) -> Vec3 {
+    (v[1] - v[0])
+        .cross(v[2] - v[0])
+        .try_normalize()
+        .unwrap_or(Vec3::Y)
 }
 
 /// `-0.0` components become `+0.0` (see the module doc).
@@ -617,7 +643,7 @@ impl WatertightRay {
 
     /// Corner `c` of `slot` relative to the origin (rare paths only).
     fn relative_corner(&self, slot: &Slot, c: usize) -> Vec3 {
-        let r = |i: usize| (slot.rows[i] - self.org_rows[i])[c];
+        let r = |i: usize| (slot.row(i) - self.org_rows[i])[c];
         Vec3::new(r(0), r(1), r(2))
     }
 
@@ -626,12 +652,12 @@ impl WatertightRay {
     /// Lanes: `x = (ax, bx, cx)` and `y = (ay, by, cy)` are the sheared
     /// corners, `e = x.zxy·y.yzx − y.zxy·x.yzx = (u, v, w)` the edge
     /// functions, `z = (az, bz, cz)` the scaled depths.
-    #[inline]
+    #[inline(always)]
     fn intersect(&self, slot: &Slot, tmax: f32) -> Option<(f32, Vec2)> {
         let [kx, ky, kz] = self.k;
-        let rx = slot.rows[kx] - self.org_rows[kx];
-        let ry = slot.rows[ky] - self.org_rows[ky];
-        let rz = slot.rows[kz] - self.org_rows[kz];
+        let rx = slot.row(kx) - self.org_rows[kx];
+        let ry = slot.row(ky) - self.org_rows[ky];
+        let rz = slot.row(kz) - self.org_rows[kz];
         let x = rx - rz * self.shear.x;
         let y = ry - rz * self.shear.y;
         let mut e = x.zxy() * y.yzx() - y.zxy() * x.yzx();
