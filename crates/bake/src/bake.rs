@@ -275,6 +275,9 @@ pub struct BakeReport {
     pub effect_table: Option<EffectTable>,
     /// Paths per vertex of an adaptive bake ([`crate::adaptive`]).
     pub adaptive: Option<crate::adaptive::AdaptiveReport>,
+    /// Per 3D grid, the share of its surface that faces another surface
+    /// across a gap narrower than a cell ([`crate::gaps`]).
+    pub gaps: Vec<crate::gaps::GapReport>,
 }
 
 impl std::fmt::Display for BakeReport {
@@ -319,6 +322,9 @@ impl std::fmt::Display for BakeReport {
         }
         if !self.grids.is_empty() {
             write!(f, "{}", crate::basis::describe_bases(&crate::Basis::ALL))?;
+        }
+        for g in &self.gaps {
+            writeln!(f, "narrow gaps: {g}")?;
         }
         for w in &self.warnings {
             writeln!(f, "warning: {w}")?;
@@ -767,6 +773,8 @@ pub fn finish_bake(
         measured.merge(&a);
     }
     let effect_table = (measured.paths > 0).then(|| EffectTable::new(&plan, &measured));
+    let layouts: Vec<GridLayout> = grids.iter().map(|g| g.layout.clone()).collect();
+    let gaps = crate::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), &layouts);
     Bake {
         grids,
         report: BakeReport {
@@ -795,6 +803,7 @@ pub fn finish_bake(
             plan,
             effect_table,
             adaptive: None,
+            gaps,
         },
     }
 }

@@ -58,6 +58,7 @@ pub mod error;
 mod exr_canonical;
 pub mod exr_file;
 pub mod fill;
+pub mod gaps;
 pub mod grid;
 pub mod grid_folder;
 pub mod interpolation;

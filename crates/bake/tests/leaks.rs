@@ -312,3 +312,77 @@ fn the_scene_file_switches_pick_the_lookup_and_relocation_the_bake_records() {
     let moved = bake(&scene, &BakeSettings::from_config(&scene.bake)).unwrap();
     assert!(moved.report.grids[0].relocated > 0, "{}", moved.report);
 }
+
+/// A 0.4 × 1 × 0.4 pillar standing 0.2 from the −x wall of a 2 m room, with
+/// a 3D grid of `n³` vertices over the pillar grown by 0.3 (cells 1/(n−1)
+/// across x and z).
+fn pillar_by_a_wall(n: u32) -> Scene {
+    let room = object(
+        "room",
+        box_mesh(
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(1.0, 2.0, 1.0),
+            1,
+            true,
+        ),
+        0,
+        None,
+    );
+    let pillar = object(
+        "pillar",
+        box_mesh(
+            Vec3::new(-0.8, 0.0, -0.2),
+            Vec3::new(-0.4, 1.0, 0.2),
+            1,
+            false,
+        ),
+        0,
+        Some(GridSpec::Volume {
+            resolution: [n; 3],
+            margin: 0.3,
+        }),
+    );
+    scene(
+        vec![room, pillar],
+        vec![diffuse(Vec3::splat(0.5))],
+        vec![point_light(Vec3::new(0.0, 1.8, 0.0), 5.0)],
+    )
+}
+
+#[test]
+fn a_bake_reports_gaps_narrower_than_a_cell_and_the_resolution_that_closes_them() {
+    let settings = BakeSettings {
+        samples_per_vertex: 8,
+        ..BakeSettings::preview()
+    };
+    // 3³: cells of 0.5 across x; the face towards the wall (0.4 of the
+    // pillar's 1.92 m²) faces it 0.2 away, every other face has more room
+    // than a cell (the top 1.0 to the ceiling, cells 0.8 high).
+    let coarse = bake(&pillar_by_a_wall(3), &settings).unwrap().report;
+    let [gaps] = coarse.gaps.as_slice() else {
+        panic!("one 3D grid, one gap report: {coarse}");
+    };
+    let expected = 0.4 / 1.92;
+    assert!(
+        gaps.interval[0] <= expected && expected <= gaps.interval[1],
+        "{gaps}"
+    );
+    // Half-size cells (0.25) are still wider than the gap.
+    assert_eq!(gaps.halved, gaps.share, "{gaps}");
+    assert!(
+        coarse
+            .to_string()
+            .contains("narrow gaps: grid `pillar` (3×3×3)"),
+        "{coarse}"
+    );
+    let Some(Ok(finer)) = gaps.finer else {
+        panic!("a finer grid within 4× must be named: {gaps}");
+    };
+    // The resolution it names does close the gap.
+    let fine = bake(&pillar_by_a_wall(finer[0]), &settings).unwrap().report;
+    assert!(
+        fine.gaps[0].share < 0.01 && fine.gaps[0].finer.is_none(),
+        "{}",
+        fine.gaps[0]
+    );
+}
