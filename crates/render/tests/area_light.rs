@@ -66,8 +66,12 @@ fn floor_point(px: u32, py: u32) -> Option<Vec3> {
 
 /// [`floor_point`] in a `size`² image.
 fn floor_point_at(px: u32, py: u32, size: u32) -> Option<Vec3> {
-    let camera = camera();
-    let d = pixel_ray(&camera, px, py, size, size);
+    floor_point_from(&camera(), px, py, size)
+}
+
+/// [`floor_point_at`] seen from `camera`.
+fn floor_point_from(camera: &Camera, px: u32, py: u32, size: u32) -> Option<Vec3> {
+    let d = pixel_ray(camera, px, py, size, size);
     let p = camera.position + d * (-camera.position.y / d.y);
     (p.x.abs() < 1.9 && p.z.abs() < 1.9).then_some(p)
 }
@@ -78,10 +82,20 @@ fn render(gpu: &GpuContext, scene: &Scene) -> (ivg_render::LinearImage, Vec<Stri
 
 /// [`render`] at `size`² pixels.
 fn render_at(gpu: &GpuContext, scene: &Scene, size: u32) -> (ivg_render::LinearImage, Vec<String>) {
+    render_from(gpu, scene, &camera(), size)
+}
+
+/// [`render_at`] seen from `camera`.
+fn render_from(
+    gpu: &GpuContext,
+    scene: &Scene,
+    camera: &Camera,
+    size: u32,
+) -> (ivg_render::LinearImage, Vec<String>) {
     no_wgpu_errors(gpu, || {
         let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, settings()).unwrap();
         let image = r
-            .capture_linear(&camera(), &RenderOptions::linear(), size, size)
+            .capture_linear(camera, &RenderOptions::linear(), size, size)
             .unwrap();
         (image, r.report().passes)
     })
@@ -92,23 +106,6 @@ fn render_at(gpu: &GpuContext, scene: &Scene, size: u32) -> (ivg_render::LinearI
 /// lamp's irradiance kernel `cos θ_p cos θ_l / r²` summed over a 64 × 64
 /// grid of lamp points, each segment tested against the box.
 fn lamp_visibility(p: Vec3) -> f32 {
-    let (lo, hi) = (Vec3::new(0.7, 0.0, -0.2), Vec3::new(1.1, 0.4, 0.2));
-    let blocked = |q: Vec3| {
-        let d = q - p;
-        let (mut t0, mut t1) = (0.0f32, 1.0f32);
-        for a in 0..3 {
-            if d[a].abs() < 1e-9 {
-                if p[a] < lo[a] || p[a] > hi[a] {
-                    return false;
-                }
-                continue;
-            }
-            let (u, v) = ((lo[a] - p[a]) / d[a], (hi[a] - p[a]) / d[a]);
-            t0 = t0.max(u.min(v));
-            t1 = t1.min(u.max(v));
-        }
-        t0 < t1
-    };
     let (mut seen, mut all) = (0.0, 0.0);
     for i in 0..64 {
         for j in 0..64 {
@@ -120,12 +117,32 @@ fn lamp_visibility(p: Vec3) -> f32 {
             let d = q - p;
             let w = d.y * d.y / d.length_squared().powi(2);
             all += w;
-            if !blocked(q) {
+            if !box_between(p, q) {
                 seen += w;
             }
         }
     }
     seen / all
+}
+
+/// Whether the segment from `p` to `q` passes through `lamp_scene`'s box
+/// (x 0.7..1.1, y 0..0.4, z −0.2..0.2), by the slab test.
+fn box_between(p: Vec3, q: Vec3) -> bool {
+    let (lo, hi) = (Vec3::new(0.7, 0.0, -0.2), Vec3::new(1.1, 0.4, 0.2));
+    let d = q - p;
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for a in 0..3 {
+        if d[a].abs() < 1e-9 {
+            if p[a] < lo[a] || p[a] > hi[a] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[a] - p[a]) / d[a], (hi[a] - p[a]) / d[a]);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+    }
+    t0 < t1
 }
 
 fn pixel(image: &ivg_render::LinearImage, px: u32, py: u32) -> Vec3 {
@@ -234,29 +251,70 @@ fn an_occluder_shadows_the_area_light_and_baked_emitters_are_not_drawn() {
 #[test]
 fn an_area_light_casts_a_soft_shadow_as_wide_as_its_penumbra() {
     let Some(gpu) = gpu() else { return };
+    let inside = |p: Vec3| p.z.abs() <= 0.05 && (1.25..2.1).contains(&p.x);
+    let (mean, worst) = shadow_error(&gpu, &camera(), inside);
+    assert!(mean < 0.06 && worst < 0.2, "mean |Δ| {mean}, worst {worst}");
+}
+
+/// Up to the box's base the box hides part of the lamp (x 0.7..1.1, z
+/// 0.2..0.6 beside it; x 1.1..1.3 behind it, seen from above that side),
+/// where the blockers the search finds lie ever nearer the receiver.
+#[test]
+fn the_floor_at_a_box_s_base_is_as_dark_as_the_box_hides_the_lamp() {
+    let Some(gpu) = gpu() else { return };
+    let beside = |p: Vec3| (0.8..1.0).contains(&p.x) && (0.2..0.6).contains(&p.z);
+    let (mean, worst) = shadow_error(&gpu, &camera(), beside);
+    assert!(
+        mean < 0.06 && worst < 0.2,
+        "beside: mean |Δ| {mean}, worst {worst}"
+    );
+    let behind_camera = Camera::look_at(
+        "behind the box",
+        Vec3::new(1.6, 3.0, 0.001),
+        Vec3::new(1.6, 0.0, 0.0),
+        Vec3::NEG_Z,
+        1.2,
+    );
+    let behind = |p: Vec3| p.z.abs() <= 0.1 && (1.1..1.3).contains(&p.x);
+    let (mean, worst) = shadow_error(&gpu, &behind_camera, behind);
+    assert!(
+        mean < 0.06 && worst < 0.2,
+        "behind: mean |Δ| {mean}, worst {worst}"
+    );
+}
+
+/// Mean and worst |rendered − exact| share of the lamp's light over the
+/// floor points of a 160² view of `lamp_scene` from `camera` that `inside`
+/// selects (and the camera sees past the box).
+fn shadow_error(gpu: &GpuContext, camera: &Camera, inside: impl Fn(Vec3) -> bool) -> (f32, f32) {
     const N: u32 = 160;
-    let (shadowed, _) = render_at(&gpu, &lamp_scene(true), N);
-    let (open, _) = render_at(&gpu, &lamp_scene(false), N);
+    let (shadowed, _) = render_from(gpu, &lamp_scene(true), camera, N);
+    let (open, _) = render_from(gpu, &lamp_scene(false), camera, N);
     let (mut sum, mut worst, mut count) = (0.0f32, 0.0f32, 0);
     for py in 0..N {
         for px in 0..N {
-            let Some(p) = floor_point_at(px, py, N) else {
+            let seen = |p: Vec3| !box_between(p, camera.position);
+            let Some(p) = floor_point_from(camera, px, py, N).filter(|&p| inside(p) && seen(p))
+            else {
                 continue;
             };
-            if p.z.abs() > 0.05 || !(1.25..2.1).contains(&p.x) {
-                continue;
-            }
             let got = pixel(&shadowed, px, py).x / pixel(&open, px, py).x;
             let want = lamp_visibility(p);
             sum += (got - want).abs();
             worst = worst.max((got - want).abs());
             count += 1;
-            eprintln!("x {:.3}: rendered {got:.3}, exact {want:.3}", p.x);
+            eprintln!(
+                "({:.3}, {:.3}): rendered {got:.3}, exact {want:.3}",
+                p.x, p.z
+            );
         }
     }
     assert!(count >= 20, "{count}");
-    let mean = sum / count as f32;
-    assert!(mean < 0.06 && worst < 0.2, "mean |Δ| {mean}, worst {worst}");
+    eprintln!(
+        "{count} points: mean |Δ| {}, worst {worst}",
+        sum / count as f32
+    );
+    (sum / count as f32, worst)
 }
 
 #[test]
