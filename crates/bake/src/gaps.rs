@@ -65,10 +65,20 @@ pub struct GapReport {
     /// The narrowest gap found relative to the cell's depth along the
     /// normal (`g / h`), if any gap was narrower than a cell.
     pub narrowest: Option<f32>,
-    /// The resolution that brings the share under [`GAP_SHARE_GOAL`]:
-    /// `None` when it is already there, `Some(Err(k))` when that needs more
-    /// than [`MAX_REFINEMENT`]× finer cells (`k` the factor).
-    pub finer: Option<std::result::Result<[u32; 3], f32>>,
+    /// What brings the share under [`GAP_SHARE_GOAL`].
+    pub finer: Refinement,
+}
+
+/// What it takes to bring a grid's narrow gaps under [`GAP_SHARE_GOAL`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Refinement {
+    /// Nothing: the share is already under it.
+    None,
+    /// This resolution (cells at most [`MAX_REFINEMENT`]× finer).
+    Resolution([u32; 3]),
+    /// Cells this many times finer, more than [`MAX_REFINEMENT`]: detail
+    /// (a scan's folds) that no grid resolves.
+    Beyond(f32),
 }
 
 impl std::fmt::Display for GapReport {
@@ -90,13 +100,13 @@ impl std::fmt::Display for GapReport {
             write!(f, " ({:.1}% with cells half as large)", 100.0 * self.halved)?;
         }
         match self.finer {
-            None => Ok(()),
-            Some(Ok([x, y, z])) => write!(
+            Refinement::None => Ok(()),
+            Refinement::Resolution([x, y, z]) => write!(
                 f,
                 "; {x}×{y}×{z} would bring that under {:.0}%",
                 100.0 * GAP_SHARE_GOAL
             ),
-            Some(Err(k)) => write!(
+            Refinement::Beyond(k) => write!(
                 f,
                 "; under {:.0}% needs cells {k:.0}× finer: detail no grid resolves",
                 100.0 * GAP_SHARE_GOAL
@@ -188,27 +198,24 @@ fn gap(tracer: &Tracer, g: u32, p: Vec3, n: Vec3, reach: f32) -> f32 {
     }
 }
 
-/// The resolution at which the share of ratios `g/h < 1` falls under
-/// [`GAP_SHARE_GOAL`] when every cell shrinks by `k` (sorted `ratios`).
-fn finer_resolution(
-    ratios: &[f32],
-    resolution: [u32; 3],
-) -> Option<std::result::Result<[u32; 3], f32>> {
+/// What brings the share of ratios `g/h < 1` under [`GAP_SHARE_GOAL`] when
+/// every cell shrinks by the same factor (sorted `ratios`).
+fn finer_resolution(ratios: &[f32], resolution: [u32; 3]) -> Refinement {
     let quantile = ratios[((GAP_SHARE_GOAL * ratios.len() as f64) as usize).min(ratios.len() - 1)];
     if quantile >= 1.0 {
-        return None;
+        return Refinement::None;
     }
     let k = 1.0 / quantile.max(1e-6);
     if k > MAX_REFINEMENT {
-        return Some(Err(k));
+        return Refinement::Beyond(k);
     }
-    Some(Ok(resolution.map(|n| {
+    Refinement::Resolution(resolution.map(|n| {
         if n > 1 {
             ((n - 1) as f32 * k).ceil() as u32 + 1
         } else {
             n
         }
-    })))
+    }))
 }
 
 /// An object's triangles with a cumulative area table, for area-weighted
@@ -322,7 +329,7 @@ mod tests {
         let ratio = coarse.narrowest.unwrap();
         assert!((ratio - 0.25 / 0.3).abs() < 1e-3, "{ratio}");
         // (5 − 1)·1.2 rounded up, plus one.
-        assert_eq!(coarse.finer, Some(Ok([6, 6, 6])), "{coarse}");
+        assert_eq!(coarse.finer, Refinement::Resolution([6, 6, 6]), "{coarse}");
         assert!(coarse.is_notable());
         assert!(
             coarse
@@ -331,7 +338,10 @@ mod tests {
         );
         // Cells of 0.2: the gap holds a vertex layer.
         let fine = gaps_of(&tracer, &layout(7, 1.2));
-        assert_eq!((fine.share, fine.finer, fine.narrowest), (0.0, None, None));
+        assert_eq!(
+            (fine.share, fine.finer, fine.narrowest),
+            (0.0, Refinement::None, None)
+        );
     }
 
     #[test]
@@ -360,7 +370,7 @@ mod tests {
         // Surfaces 20× closer than a cell need more refinement than named.
         let tight = gaps_of(&facing_squares(0.015), &layout(5, 1.2));
         assert!(
-            matches!(tight.finer, Some(Err(k)) if (k - 20.0).abs() < 0.1),
+            matches!(tight.finer, Refinement::Beyond(k) if (k - 20.0).abs() < 0.1),
             "{tight}"
         );
     }

@@ -10,6 +10,7 @@ use common::*;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
 use ivg_bake::effects::{Effect, EffectPlan};
+use ivg_bake::gaps::Refinement;
 use ivg_bake::{
     BakeSettings, BakedGrid, Baker, Basis, GridKind, GridLayout, Interpolation, Precision,
     VertexState, assemble_grids, bake, bake_vertices,
@@ -375,13 +376,13 @@ fn a_bake_reports_gaps_narrower_than_a_cell_and_the_resolution_that_closes_them(
             .contains("narrow gaps: grid `pillar` (3×3×3)"),
         "{coarse}"
     );
-    let Some(Ok(finer)) = gaps.finer else {
+    let Refinement::Resolution(finer) = gaps.finer else {
         panic!("a finer grid within 4× must be named: {gaps}");
     };
     // The resolution it names does close the gap.
     let fine = bake(&pillar_by_a_wall(finer[0]), &settings).unwrap().report;
     assert!(
-        fine.gaps[0].share < 0.01 && fine.gaps[0].finer.is_none(),
+        fine.gaps[0].share < 0.01 && fine.gaps[0].finer == Refinement::None,
         "{}",
         fine.gaps[0]
     );
