@@ -614,12 +614,14 @@ impl std::fmt::Display for AdaptiveReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "adaptive: target relative error {:.4} ({}), replicas of {} paths, cap {}; reached energy-weighted {:.4}, per vertex median {:.4}, 95% {:.4}; {} vertices at the cap above target",
+            "adaptive: target relative error {:.4} ({}), replicas of {} paths, cap {}; \
+             reached energy-weighted {:.4}, per vertex median {:.4}, 95% {:.4}; \
+             {} vertices at the cap above target",
             self.target_error,
             self.allocation,
-            self.noise,
             self.replica_paths,
             self.cap,
+            self.noise,
             self.median_error,
             self.p95_error,
             self.at_cap

@@ -43,6 +43,28 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         .find("baking `small` to relative error 0.2")
         .expect("{stdout}");
     assert!(plan < baking, "the plan comes before any ray:\n{stdout}");
+    // The report puts each figure in its place: the replica size the bake
+    // announced, then the noise it reached (a fraction, not a path count).
+    let replica = stdout
+        .split("in replicas of ")
+        .nth(1)
+        .and_then(|rest| rest.split(',').next())
+        .expect("replica size announced");
+    let report = stdout
+        .lines()
+        .find(|l| l.starts_with("adaptive: target"))
+        .expect("adaptive report");
+    assert!(
+        report.contains(&format!("replicas of {replica} paths")),
+        "{report}"
+    );
+    let reached = report
+        .split("reached energy-weighted ")
+        .nth(1)
+        .and_then(|rest| rest.split(',').next())
+        .and_then(|x| x.parse::<f64>().ok())
+        .expect("reached noise");
+    assert!(reached > 0.0 && reached < 1.0, "{report}");
     for needle in [
         "point `",
         "emissive triangles",
