@@ -1,5 +1,5 @@
 //! Gaps narrower than a grid cell: where a 3D grid's resolution, not its
-//! lookup, limits the indirect light, measured before anyone looks.
+//! lookup, limits the indirect light, measured by every bake.
 //!
 //! A surface point reads the grid vertices on its front side within a cell.
 //! Where another surface faces it across a gap narrower than the cell, no
@@ -8,7 +8,8 @@
 //! facing surface than the point does. No interpolation can fix that; a
 //! finer grid can. (The Cornell box at 8³: the tall box stands 0.28 m from
 //! the red wall, cells are 0.30 m, and its face keeps a red cast of 1.08×
-//! an independent path tracer's red/green ratio; 1.02× at 12³.)
+//! an independent path tracer's red/green ratio; 1.03× at 12³, 0.97× at
+//! 16³.)
 //!
 //! Per 3D grid, over the triangles of the object that owns it:
 //!
@@ -45,7 +46,7 @@ pub const GAP_SAMPLES: usize = 4096;
 pub const GAP_SHARE_GOAL: f64 = 0.01;
 
 /// The largest refinement factor a suggestion may name.
-const MAX_REFINEMENT: f32 = 4.0;
+pub const MAX_REFINEMENT: f32 = 4.0;
 
 /// What [`narrow_gaps`] found for one 3D grid.
 #[derive(Clone, Debug, PartialEq)]
