@@ -773,8 +773,8 @@ pub fn finish_bake(
         measured.merge(&a);
     }
     let effect_table = (measured.paths > 0).then(|| EffectTable::new(&plan, &measured));
-    let layouts: Vec<GridLayout> = grids.iter().map(|g| g.layout.clone()).collect();
-    let gaps = crate::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), &layouts);
+    let layouts = grids.iter().map(|g| &g.layout);
+    let gaps = crate::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
     Bake {
         grids,
         report: BakeReport {

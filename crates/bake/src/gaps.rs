@@ -116,16 +116,13 @@ impl std::fmt::Display for GapReport {
     }
 }
 
-impl GapReport {
-    /// Whether the share is above [`GAP_SHARE_GOAL`] (worth a warning).
-    pub fn is_notable(&self) -> bool {
-        self.share > GAP_SHARE_GOAL
-    }
-}
-
-/// The narrow gaps of every 3D grid of `scene` (`layouts` as
-/// [`crate::grid_layouts`] returns them, one per object with a grid).
-pub fn narrow_gaps(scene: &Scene, tracer: &Tracer, layouts: &[GridLayout]) -> Vec<GapReport> {
+/// The narrow gaps of every 3D grid of `scene` (`layouts` in the order of
+/// [`crate::grid_layouts`], one per object with a grid).
+pub fn narrow_gaps<'a>(
+    scene: &Scene,
+    tracer: &Tracer,
+    layouts: impl IntoIterator<Item = &'a GridLayout>,
+) -> Vec<GapReport> {
     let mut by_object = vec![Vec::new(); scene.objects.len()];
     for (g, prim) in tracer.prims().iter().enumerate() {
         if let Some(list) = by_object.get_mut(prim.object as usize) {
@@ -331,7 +328,6 @@ mod tests {
         assert!((ratio - 0.25 / 0.3).abs() < 1e-3, "{ratio}");
         // (5 − 1)·1.2 rounded up, plus one.
         assert_eq!(coarse.finer, Refinement::Resolution([6, 6, 6]), "{coarse}");
-        assert!(coarse.is_notable());
         assert!(
             coarse
                 .to_string()
