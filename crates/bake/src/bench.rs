@@ -333,22 +333,11 @@ pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Re
     let profile = Profile::start();
     let profiled = time_baker(&baker, &layouts, &numbers)?;
     let stages = profile.finish();
-    let mut bvh = Vec::new();
-    if options.bvh_qualities {
-        for quality in BvhQuality::ALL {
-            let start = Instant::now();
-            let t = Tracer::with_quality(scene, quality)?;
-            let build_seconds = start.elapsed().as_secs_f64();
-            let closest = (0..repeats)
-                .map(|_| time_query(&rays, &|o, d| t.closest_hit(o, d, f32::INFINITY).is_some()))
-                .fold(Rate::default(), Rate::best);
-            bvh.push(BvhTrade {
-                quality,
-                build_seconds,
-                closest,
-            });
-        }
-    }
+    let bvh = if options.bvh_qualities {
+        time_bvh_qualities(scene, &rays, repeats)?
+    } else {
+        Vec::new()
+    };
     Ok(BakeBench {
         triangles: tracer.triangle_count(),
         setup_seconds: baker.setup_seconds(),
@@ -363,6 +352,34 @@ pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Re
         stages,
         bvh,
     })
+}
+
+/// Each [`BvhQuality`]'s build time and closest-hit rate on `rays`, the
+/// qualities interleaved in every repeat so that a change of load hits all
+/// of them alike.
+fn time_bvh_qualities(
+    scene: &Scene,
+    rays: &[(Vec3, Vec3)],
+    repeats: usize,
+) -> Result<Vec<BvhTrade>> {
+    let mut trades = Vec::new();
+    let mut tracers = Vec::new();
+    for quality in BvhQuality::ALL {
+        let start = Instant::now();
+        tracers.push(Tracer::with_quality(scene, quality)?);
+        trades.push(BvhTrade {
+            quality,
+            build_seconds: start.elapsed().as_secs_f64(),
+            closest: Rate::default(),
+        });
+    }
+    for _ in 0..repeats {
+        for (trade, t) in trades.iter_mut().zip(&tracers) {
+            let r = time_query(rays, &|o, d| t.closest_hit(o, d, f32::INFINITY).is_some());
+            trade.closest = trade.closest.best(r);
+        }
+    }
+    Ok(trades)
 }
 
 /// Mrays per second of a rate.
