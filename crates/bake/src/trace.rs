@@ -8,14 +8,15 @@
 //! `primitive_indices[k]` is the global id of BVH slot `k`. The vertex data the
 //! traversal reads (`slots[k]`) is stored in BVH-slot order so the hot loop
 //! makes no indirect lookup, one 16-byte row per coordinate,
-//! `slots[k].rows[i] = (v0[i], v1[i], v2[i], n[i])` (48 bytes), so the
-//! watertight test runs on all three corners at once in SIMD lanes, and the
-//! unit normal `n` rides in the spare fourth lane (a hit reads it from the
-//! cache line the test just loaded instead of normalising a cross product
-//! per ray); `slot_global[k]` maps
-//! a hit back to object, triangle and material and `global_slot[g]` is its
-//! inverse (the triangle a secondary ray leaves is skipped by slot, without
-//! loading its global id in the hot loop). Positions are `f32` relative to the
+//! `slots[k].rows[i] = (v0[i], v1[i], v2[i], n[i])`, so the watertight test
+//! runs on all three corners at once in SIMD lanes, and the unit normal `n`
+//! rides in the spare fourth lane (a hit reads it from the cache line the
+//! test just loaded instead of normalising a cross product per ray). The
+//! slot's global id `slots[k].global` follows the rows, and the slot is
+//! aligned to one 64-byte cache line: a triangle test loads exactly one line
+//! (48-byte slots straddled two for every other triangle), and neither the
+//! hit's global id nor the skip test of the triangle a secondary ray leaves
+//! loads another array. Positions are `f32` relative to the
 //! scene's origin (`mesh.origin + position`, summed in `f64`; the scene keeps
 //! survey coordinates in its f64 [`ivg_scene::Scene::origin`]).
 //!
@@ -81,6 +82,10 @@ use crate::stages::{self, Stage};
 /// obvhs's traversal stack size (`cwbvh::TRAVERSAL_STACK_SIZE`, private).
 const TRAVERSAL_STACK_SIZE: usize = 32;
 
+/// The global id no triangle has (a tracer holds fewer than `u32::MAX`): the
+/// skip test's value for a ray that leaves no triangle.
+const NO_TRIANGLE: u32 = u32::MAX;
+
 /// Which object and triangle a global triangle id stands for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PrimRef {
@@ -90,18 +95,22 @@ pub struct PrimRef {
     pub triangle: u32,
 }
 
-/// One BVH slot: a triangle's world-space corners by coordinate and its
-/// unit normal, `rows[i] = (v0[i], v1[i], v2[i], n[i])`.
+/// One BVH slot, one cache line: a triangle's world-space corners by
+/// coordinate and its unit normal, `rows[i] = (v0[i], v1[i], v2[i], n[i])`,
+/// and its global id.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 struct Slot {
     rows: [Vec4; 3],
+    global: u32,
 }
 
 impl Slot {
-    fn new(v: [Vec3; 3]) -> Slot {
+    fn new(v: [Vec3; 3], global: u32) -> Slot {
         let n = unit_normal(v);
         Slot {
             rows: [0, 1, 2].map(|i| Vec4::new(v[0][i], v[1][i], v[2][i], n[i])),
+            global,
         }
     }
 
@@ -201,8 +210,6 @@ impl BvhQuality {
 pub struct Tracer {
     bvh: Option<CwBvh>,
     slots: Vec<Slot>,
-    slot_global: Vec<u32>,
-    global_slot: Vec<u32>,
     prims: Vec<PrimRef>,
     /// World-space corners per global id (for light sampling and tests).
     corners: Vec<[Vec3; 3]>,
@@ -253,8 +260,6 @@ impl Tracer {
             return Ok(Tracer {
                 bvh: None,
                 slots: Vec::new(),
-                slot_global: Vec::new(),
-                global_slot: Vec::new(),
                 prims,
                 corners,
                 scale,
@@ -266,10 +271,8 @@ impl Tracer {
             )));
         }
         let bvh = build_bvh(&corners, scale, quality)?;
-        let (slots, global_slot) = bvh_slots(&bvh, &corners)?;
+        let slots = bvh_slots(&bvh, &corners)?;
         Ok(Tracer {
-            slot_global: bvh.primitive_indices.clone(),
-            global_slot,
             bvh: Some(bvh),
             slots,
             prims,
@@ -306,7 +309,6 @@ impl Tracer {
                 + b.primitive_indices.len() * size_of::<u32>()
         });
         bvh + self.slots.len() * size_of::<Slot>()
-            + (self.slot_global.len() + self.global_slot.len()) * size_of::<u32>()
             + self.prims.len() * size_of::<PrimRef>()
             + self.corners.len() * size_of::<[Vec3; 3]>()
     }
@@ -330,7 +332,7 @@ impl Tracer {
     ) -> Option<Hit> {
         let _stage = stages::enter(Stage::Traversal);
         let bvh = self.bvh.as_ref()?;
-        let skip = self.skipped_slot(from);
+        let skip = from.unwrap_or(NO_TRIANGLE);
         let dir = canonical(dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let mut wt = WatertightRay::new(origin, dir);
@@ -341,10 +343,10 @@ impl Tracer {
         let mut best: Option<(usize, f32, Vec2, bool)> = None;
         let mut hit = obvhs::ray::RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, k| {
-            if k == skip {
+            let s = &self.slots[k];
+            if s.global == skip {
                 return f32::INFINITY;
             }
-            let s = &self.slots[k];
             let Some((t, b)) = wt.intersect(s, r.tmax) else {
                 return f32::INFINITY;
             };
@@ -370,7 +372,7 @@ impl Tracer {
         let point = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
         Some(Hit {
             t,
-            global: self.slot_global[k],
+            global: slot.global,
             bary,
             point,
             normal: slot.normal(),
@@ -394,7 +396,7 @@ impl Tracer {
         from: Option<u32>,
     ) -> bool {
         let _stage = stages::enter(Stage::Traversal);
-        let skip = self.skipped_slot(from);
+        let skip = from.unwrap_or(NO_TRIANGLE);
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
@@ -402,21 +404,15 @@ impl Tracer {
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let wt = WatertightRay::new(origin, dir);
         !bvh.ray_traverse_miss(ray, |r, k| {
-            if k == skip {
+            let s = &self.slots[k];
+            if s.global == skip {
                 return f32::INFINITY;
             }
-            match wt.intersect(&self.slots[k], r.tmax) {
+            match wt.intersect(s, r.tmax) {
                 Some((t, _)) if t < r.tmax => t,
                 _ => f32::INFINITY,
             }
         })
-    }
-
-    /// The BVH slot of global triangle `from` (`usize::MAX`: none).
-    #[inline]
-    fn skipped_slot(&self, from: Option<u32>) -> usize {
-        from.and_then(|g| self.global_slot.get(g as usize))
-            .map_or(usize::MAX, |&k| k as usize)
     }
 
     /// The same BVH with obvhs's own triangles and Möller–Trumbore test, for
@@ -555,18 +551,17 @@ fn build_bvh(corners: &[[Vec3; 3]], scale: f32, quality: BvhQuality) -> Result<C
     Ok(bvh)
 }
 
-/// The triangles in BVH order (slots) and each global id's slot.
-fn bvh_slots(bvh: &CwBvh, corners: &[[Vec3; 3]]) -> Result<(Vec<Slot>, Vec<u32>)> {
-    let mut slots = Vec::with_capacity(bvh.primitive_indices.len());
-    let mut global_slot = vec![u32::MAX; corners.len()];
-    for (k, &g) in bvh.primitive_indices.iter().enumerate() {
-        let v = *corners.get(g as usize).ok_or_else(|| {
-            BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
-        })?;
-        slots.push(Slot::new(v));
-        global_slot[g as usize] = k as u32;
-    }
-    Ok((slots, global_slot))
+/// The triangles in BVH order.
+fn bvh_slots(bvh: &CwBvh, corners: &[[Vec3; 3]]) -> Result<Vec<Slot>> {
+    bvh.primitive_indices
+        .iter()
+        .map(|&g| {
+            let v = *corners.get(g as usize).ok_or_else(|| {
+                BakeError::Geometry(format!("BVH names primitive {g}, which does not exist"))
+            })?;
+            Ok(Slot::new(v, g))
+        })
+        .collect()
 }
 
 /// Depth of a CWBVH in levels (1 for a root-only tree).
@@ -1051,7 +1046,7 @@ mod tests {
             let mut wt = WatertightRay::new(o, canonical(d));
             wt.touch = i % 2 == 0;
             for tmax in [f32::INFINITY, 0.5 * scale] {
-                let simd = wt.intersect(&Slot::new(v), tmax);
+                let simd = wt.intersect(&Slot::new(v, 0), tmax);
                 let scalar = wt.intersect_scalar(&v, tmax);
                 assert!(same(simd, scalar), "{v:?} {o} {d}: {simd:?} vs {scalar:?}");
                 if simd.is_some() {
@@ -1061,10 +1056,10 @@ mod tests {
                 }
             }
             assert_eq!(
-                Slot::new(v).faces(d),
+                Slot::new(v, 0).faces(d),
                 d.dot((v[1] - v[0]).cross(v[2] - v[0])) < 0.0
             );
-            assert_eq!(Slot::new(v).corners(), v);
+            assert_eq!(Slot::new(v, 0).corners(), v);
         }
         assert!(
             hits > 10_000 && misses > 10_000,
