@@ -47,7 +47,9 @@ use ivg_scene::{BakeConfig, BakePreset, EmissiveDirect, EmitterPlan, Scene};
 use rayon::prelude::*;
 
 use crate::basis::SH_FLOATS;
-use crate::effects::{EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount};
+use crate::effects::{
+    ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount,
+};
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
 use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
@@ -408,10 +410,11 @@ impl<'a> Baker<'a> {
     }
 
     /// Adds the next replica of `m` paths to `estimate`, timing it (and
-    /// recording what it measured) when it is the vertex's first.
+    /// recording what it measured) when it is the first of an accounted
+    /// vertex ([`ACCOUNTED_VERTEX_STRIDE`]).
     pub(crate) fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
         let params = self.settings.path_params();
-        if estimate.replicas() == 0 {
+        if estimate.replicas() == 0 && at.index.is_multiple_of(ACCOUNTED_VERTEX_STRIDE) {
             let mut acc = TimedAccount::default();
             estimate.add_replica(&self.tracer, &params, at, m, &mut acc);
             self.record(at.group, &acc.account);

@@ -29,9 +29,11 @@
 //! seconds[w]  = Σ time between start and stop of work w
 //! ```
 //!
-//! The bake times only the first replica of every vertex (1/8 of a
-//! fixed-count bake's paths; in an adaptive bake, the first replica of
-//! round 0); shares are ratios, so the subset is enough. **Table** ([`EffectTable`]): effect · share of energy · share of
+//! The bake accounts only the first replica of every
+//! [`ACCOUNTED_VERTEX_STRIDE`]-th vertex of each grid (1/64 of a fixed-count
+//! bake's paths; in an adaptive bake, of round 0's): shares are ratios, so
+//! the subset is enough, and the clock reads that timing needs cost 2–3% of
+//! the bake when every vertex's first replica was timed. **Table** ([`EffectTable`]): effect · share of energy · share of
 //! time · status, sources and bounces as two groups each summing to ≤ 100%
 //! (the time left over is shading and sampling).
 
@@ -41,6 +43,10 @@ use glam::Vec3;
 use ivg_scene::{EmitterPlan, GridSpec, LightKind, Scene};
 
 use crate::bake::BakeSettings;
+
+/// The bake accounts the first replica of vertices `0, S, 2S, …` of each
+/// grid, `S` this stride (see the module doc).
+pub const ACCOUNTED_VERTEX_STRIDE: u64 = 8;
 
 /// Where a contribution comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
