@@ -196,6 +196,8 @@ struct GridSums {
     energy: f64,
     /// `Σ s_v`.
     spread: f64,
+    /// `Σ s_v²`.
+    spread_sq: f64,
     /// `Σ se_v²`.
     variance: f64,
 }
@@ -207,7 +209,9 @@ impl GridSums {
         self.vertices += 1;
         self.magnitude += m;
         self.energy += m * m;
-        self.spread += e.replica_spread();
+        let spread = e.replica_spread();
+        self.spread += spread;
+        self.spread_sq += spread * spread;
         self.variance += se * se;
     }
 
@@ -216,6 +220,7 @@ impl GridSums {
         self.magnitude += o.magnitude;
         self.energy += o.energy;
         self.spread += o.spread;
+        self.spread_sq += o.spread_sq;
         self.variance += o.variance;
     }
 
@@ -226,6 +231,18 @@ impl GridSums {
             self.spread / denominator
         } else {
             0.0
+        }
+    }
+
+    /// The fewest paths any split over these vertices needs for a given
+    /// energy-weighted noise, as a share of a fixed count's:
+    /// `(Σ s)² / (V · Σ s²)` (Neyman allocation `K_v ∝ s_v` against
+    /// `K_v = K`; 1 when the spreads are all equal or unknown).
+    fn allocation_bound(&self) -> f64 {
+        if self.spread_sq > 0.0 {
+            self.spread * self.spread / (self.vertices as f64 * self.spread_sq)
+        } else {
+            1.0
         }
     }
 
@@ -496,10 +513,13 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         let mut paths = self.paths_per_vertex();
         paths.sort_unstable();
         let errors = self.valid_errors();
+        let mut all = GridSums::default();
+        self.grid_sums().iter().for_each(|s| all.merge(s));
         AdaptiveReport {
             target_error: self.adaptive.target_error,
             allocation: self.adaptive.allocation,
-            noise: self.noise().last().copied().unwrap_or(0.0),
+            noise: all.noise(),
+            allocation_bound: all.allocation_bound(),
             replica_paths: self.adaptive.replica_paths,
             cap: self.baker.settings().samples_per_vertex,
             min_paths: paths.first().copied().unwrap_or(0),
@@ -583,6 +603,13 @@ pub struct AdaptiveReport {
     /// The energy-weighted relative noise of all grids reached
     /// ([`AdaptiveBake::noise`]).
     pub noise: f64,
+    /// The fewest paths any split of paths over the valid vertices needs
+    /// for an energy-weighted noise, as a share of a fixed count's, from the
+    /// vertices' replica spreads `s_v`: `(Σ s_v)² / (V Σ s_v²)` (Neyman
+    /// allocation against the same count everywhere). Noise in the spreads
+    /// makes it lower than the truth, so what adaptive sampling can save
+    /// on the scene is at most `1 −` this.
+    pub allocation_bound: f64,
     /// Paths per replica.
     pub replica_paths: u32,
     /// Paths per vertex at most.
@@ -635,6 +662,12 @@ impl std::fmt::Display for AdaptiveReport {
             self.total_paths,
             self.decisions.pilot_paths,
             self.decisions.pilot_seconds
+        )?;
+        writeln!(
+            f,
+            "allocation bound: for an energy-weighted noise, any split of paths over these \
+             vertices needs at least {:.2}× the paths of the same count everywhere",
+            self.allocation_bound
         )?;
         let most = self.histogram.iter().map(|h| h.1).max().unwrap_or(1).max(1);
         for (lo, n) in &self.histogram {
@@ -920,4 +953,31 @@ pub fn bake_adaptive(
     }
     baked.report.adaptive = Some(report);
     Ok(baked)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sums(spreads: &[f64]) -> GridSums {
+        GridSums {
+            vertices: spreads.len(),
+            spread: spreads.iter().sum(),
+            spread_sq: spreads.iter().map(|s| s * s).sum(),
+            ..GridSums::default()
+        }
+    }
+
+    #[test]
+    fn the_allocation_bound_is_neyman_s_share_of_a_fixed_count() {
+        assert_eq!(sums(&[2.0; 5]).allocation_bound(), 1.0);
+        assert_eq!(sums(&[]).allocation_bound(), 1.0);
+        // Spreads 1 and 3: a fixed count needs K·(1 + 9)/n² per vertex for
+        // noise n, Neyman (1 + 3)²/n² in all: 16 / (2 · 10) of the paths.
+        assert!((sums(&[1.0, 3.0]).allocation_bound() - 0.8).abs() < 1e-12);
+        // One vertex of a thousand carries all the spread.
+        let mut one = vec![0.0; 1000];
+        one[0] = 1.0;
+        assert!((sums(&one).allocation_bound() - 1e-3).abs() < 1e-12);
+    }
 }

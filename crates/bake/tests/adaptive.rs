@@ -10,7 +10,9 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::adaptive::{AdaptiveBake, AdaptiveSettings, TargetAllocation, bake_adaptive};
+use ivg_bake::adaptive::{
+    AdaptiveBake, AdaptiveSettings, Decisions, TargetAllocation, bake_adaptive,
+};
 use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::replica::FIXED_REPLICAS;
@@ -450,27 +452,42 @@ fn energy_weighted_allocation_reaches_the_grid_target_with_fewer_paths() {
     // total sit a little above the target.
     assert!(noise <= 1.15 * target && noise > 0.5 * target, "{noise}");
     assert!(ew < pv, "energy-weighted {ew} paths vs per-vertex {pv}");
+    // Per vertex: the variance `se²` of its estimate and its replicas `K`,
+    // so one replica spreads `s = se·sqrt(K)`.
+    let variance: Vec<f64> = energy
+        .samples()
+        .iter()
+        .map(|v| {
+            v.std_error
+                .iter()
+                .map(|&e| f64::from(e).powi(2))
+                .sum::<f64>()
+        })
+        .collect();
+    let m = f64::from(AdaptiveSettings::new(target, 8192).replica_paths);
+    let k: Vec<f64> = energy
+        .paths_per_vertex()
+        .iter()
+        .map(|&p| p as f64 / m)
+        .collect();
+    let spread_sq: Vec<f64> = variance.iter().zip(&k).map(|(v, k)| v * k).collect();
+    // Near Neyman's optimum: a fixed count needs `V · Σ s² / Σ se²`
+    // replicas for the same noise, and no split spends less than the
+    // report's bound times that (Cauchy–Schwarz); the allocation's rounding
+    // up and growth margin may add some.
+    let bound = energy.report(&Decisions::default()).allocation_bound;
+    let fixed =
+        variance.len() as f64 * spread_sq.iter().sum::<f64>() / variance.iter().sum::<f64>();
+    let spent = k.iter().sum::<f64>() / fixed;
+    eprintln!("allocation bound {bound:.3}; spent {spent:.3} of a fixed count's replicas");
+    assert!(bound > 0.0 && bound < 1.0, "{bound}");
+    assert!(
+        spent >= bound * 0.999 && spent <= 1.25 * bound,
+        "{spent} vs bound {bound}"
+    );
     // More paths where one replica spreads more.
-    let spread_order = {
-        let samples = energy.samples();
-        let se: Vec<f64> = samples
-            .iter()
-            .map(|v| {
-                v.std_error
-                    .iter()
-                    .map(|&e| f64::from(e).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
-            .collect();
-        let paths = energy.paths_per_vertex();
-        let mut order: Vec<usize> = (0..se.len()).collect();
-        order.sort_by(|&a, &b| {
-            let spread = |t: usize| se[t] * (paths[t] as f64).sqrt();
-            spread(a).total_cmp(&spread(b))
-        });
-        order
-    };
+    let mut spread_order: Vec<usize> = (0..spread_sq.len()).collect();
+    spread_order.sort_by(|&a, &b| spread_sq[a].total_cmp(&spread_sq[b]));
     let paths = energy.paths_per_vertex();
     let quarter = spread_order.len() / 4;
     let mean = |ts: &[usize]| ts.iter().map(|&t| paths[t]).sum::<u64>() / ts.len() as u64;
