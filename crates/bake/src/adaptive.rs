@@ -224,14 +224,9 @@ impl GridSums {
         self.variance += o.variance;
     }
 
-    /// `Σ s / (E² Σ |I|²)`; 0 for a grid that receives nothing.
+    /// [`paths_per_spread`] of these vertices, in replicas.
     fn replicas_per_spread(&self, target: f64) -> f64 {
-        let denominator = target * target * self.energy;
-        if denominator > 0.0 {
-            self.spread / denominator
-        } else {
-            0.0
-        }
+        paths_per_spread(self.spread, self.energy, target)
     }
 
     /// The fewest paths any split over these vertices needs for a given
@@ -252,6 +247,20 @@ impl GridSums {
         } else {
             0.0
         }
+    }
+}
+
+/// Neyman's rule for an energy-weighted noise `target`: a vertex whose one
+/// path (or replica) spreads `s_v` needs `s_v` times this, `Σ s / (E² Σ |I|²)`
+/// from the sums `spread = Σ s_u` and `energy = Σ |I_u|²` over the valid
+/// vertices, in the unit `s` was measured in: the fewest paths that bring
+/// `sqrt(Σ se² / Σ |I|²)` to `E`. 0 where nothing is received.
+pub fn paths_per_spread(spread: f64, energy: f64, target: f64) -> f64 {
+    let denominator = target * target * energy;
+    if denominator > 0.0 {
+        spread / denominator
+    } else {
+        0.0
     }
 }
 

@@ -45,6 +45,7 @@ pub(crate) fn start_refine(
         rounds: scene.rounds.clone(),
         key: scene.key,
         cache_root,
+        target_error: scene.simplified.bake.target_error.map(f64::from),
     };
     let job = crate::progressive::RefineJob::start(
         scene.simplified.clone(),
@@ -75,11 +76,12 @@ pub(crate) fn collect_rounds(rs: &RenderState, current: &mut Current, print: boo
             "i.i.d. estimate"
         };
         let note = format!(
-            "round {} of {of}: {} paths/vertex, estimated error {:.2}% ({kind}), round {:.1} s",
+            "round {} of {of}: {} paths/vertex, estimated error {:.2}% ({kind}), round {:.1} s, {} vertices baked",
             u.rounds,
             u.samples_per_vertex,
             u.error.relative * 100.0,
-            u.seconds
+            u.seconds,
+            u.vertices
         );
         if print {
             println!("refined {note}");
@@ -95,7 +97,7 @@ pub(crate) fn collect_rounds(rs: &RenderState, current: &mut Current, print: boo
     if let Some(result) = ended {
         current.refine = None;
         match result.and_then(|r| r) {
-            Ok(_) => current.refine_note += " — target reached",
+            Ok(end) => current.refine_note += &format!(" — {end}"),
             Err(e) if e.is_cancelled() => {
                 current.refine_note = format!(
                     "refinement stopped after round {} of {of}",

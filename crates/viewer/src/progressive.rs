@@ -23,10 +23,17 @@
 //! meaning); with one round only, the i.i.d. estimate is all there is and
 //! [`ErrorEstimate::from_spread`] says so.
 //!
-//! The per-round bake is a [`RoundBaker`]: [`FixedCount`] traces the same
-//! count at every vertex; an adaptive baker (a per-vertex error target) can
-//! spend a different count per vertex, which the combination takes as it
-//! is (`n_r` per vertex).
+//! The per-round bake is a [`RoundBaker`]: [`FixedCount`] traces the
+//! round's count at every vertex the round names. With the scene's
+//! `target_error` (`[bake] target_error`, the energy-weighted relative
+//! noise of [`ivg_bake::adaptive`]) the rounds are adaptive: from the third
+//! on (two rounds give every vertex a spread), a round names only the valid
+//! vertices whose Neyman share of the target,
+//! [`ivg_bake::adaptive::paths_per_spread`] times their spread
+//! `s_v = σ̂_v sqrt(N_v)`, exceeds the paths `N_v` they have, and the
+//! refinement ends once the combined error is at most the target. Each
+//! vertex counts its own rounds `k_v` in the formula above; the decision
+//! reads only the combination so far, so rounds stay deterministic.
 //!
 //! Cache: each finished round's combined grids are an entry of the grid
 //! cache under [`round_key`] (the preview round keeps the plain scene key);
@@ -131,14 +138,23 @@ pub fn best_refined(root: &Path, key: u64, rounds: &[u32]) -> Option<(usize, Vec
     })
 }
 
-/// One round's output: every vertex's sample (in [`ivg_bake::VertexNumbering`]
-/// order) and the paths it took.
+/// One round's output: the samples of the vertices it baked (numbers in
+/// [`ivg_bake::VertexNumbering`] order) and the paths each took.
 #[derive(Clone, Debug)]
 pub struct RoundSamples {
-    /// Per vertex.
+    /// The vertices baked.
+    pub vertices: Vec<u64>,
+    /// Per vertex baked.
     pub samples: Vec<VertexSample>,
-    /// Paths traced per vertex (0: the vertex took no part in the round).
+    /// Paths traced per vertex baked.
     pub paths: Vec<u32>,
+}
+
+impl RoundSamples {
+    /// Paths traced in all.
+    pub fn total_paths(&self) -> u64 {
+        self.paths.iter().map(|&p| u64::from(p)).sum()
+    }
 }
 
 /// One round to bake.
@@ -149,13 +165,15 @@ pub struct RoundSpec<'a> {
     /// The round's settings: its count in `samples_per_vertex` (the
     /// budget) and its seed.
     pub settings: &'a BakeSettings,
-    /// The grids whose vertices it bakes.
+    /// The grids.
     pub layouts: &'a [GridLayout],
+    /// The vertices to bake, ascending.
+    pub vertices: &'a [u64],
 }
 
 /// What computes one round.
 pub trait RoundBaker: Send + Sync {
-    /// The round's samples of every vertex of `round.layouts`.
+    /// The round's samples of the vertices `round.vertices`.
     fn bake_round(
         &self,
         round: &RoundSpec<'_>,
@@ -164,7 +182,7 @@ pub trait RoundBaker: Send + Sync {
     ) -> Result<RoundSamples>;
 }
 
-/// The same count at every vertex (`settings.samples_per_vertex`).
+/// The same count (`settings.samples_per_vertex`) at every vertex baked.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FixedCount;
 
@@ -175,13 +193,13 @@ impl RoundBaker for FixedCount {
             scene,
             settings,
             layouts,
+            vertices,
         }: &RoundSpec<'_>,
         progress: &Progress,
         cancel: &AtomicBool,
     ) -> Result<RoundSamples> {
         let baker = ivg_bake::Baker::new(scene, *settings)?;
-        let total = ivg_bake::VertexNumbering::new(layouts).total();
-        let all: Vec<u64> = (0..total).collect();
+        let total = vertices.len() as u64;
         let done = std::sync::atomic::AtomicU64::new(0);
         progress.set(0, total);
         let on_vertex = |_: u64, _: &VertexSample| {
@@ -190,11 +208,15 @@ impl RoundBaker for FixedCount {
                 progress.set(d, total);
             }
         };
-        let samples = ivg_bake::bake_vertices(&baker, layouts, &all, &on_vertex, &|| {
+        let samples = ivg_bake::bake_vertices(&baker, layouts, vertices, &on_vertex, &|| {
             cancel.load(Ordering::Relaxed)
         })?;
         let paths = vec![settings.samples_per_vertex; samples.len()];
-        Ok(RoundSamples { samples, paths })
+        Ok(RoundSamples {
+            vertices: vertices.to_vec(),
+            samples,
+            paths,
+        })
     }
 }
 
@@ -208,6 +230,8 @@ fn projection(d: usize, c: usize) -> (usize, f64) {
 #[derive(Clone, Debug)]
 struct VertexSum {
     paths: f64,
+    /// Rounds that baked this vertex.
+    rounds: u32,
     irradiance: [f64; FLOATS_PER_VERTEX],
     sh: [f64; SH_FLOATS],
     backface: f64,
@@ -224,6 +248,7 @@ impl VertexSum {
     fn empty() -> Self {
         VertexSum {
             paths: 0.0,
+            rounds: 0,
             irradiance: [0.0; FLOATS_PER_VERTEX],
             sh: [0.0; SH_FLOATS],
             backface: 0.0,
@@ -258,14 +283,16 @@ impl VertexSum {
         }
         self.backface += (f64::from(s.backface_ratio) - self.backface) * w;
         self.paths = total;
+        self.rounds += 1;
     }
 
     /// Standard error of the mean of `y_δ` per direction (mean over RGB):
-    /// from the spread when `rounds ≥ 2`, the i.i.d. one otherwise.
-    fn std_error(&self, rounds: u32) -> [f32; 6] {
+    /// from the spread of its rounds when it has two or more, the i.i.d.
+    /// one otherwise.
+    fn std_error(&self) -> [f32; 6] {
         std::array::from_fn(|d| {
-            if rounds >= 2 && self.paths > 0.0 {
-                let k = f64::from(rounds - 1) * self.paths;
+            if self.rounds >= 2 && self.paths > 0.0 {
+                let k = f64::from(self.rounds - 1) * self.paths;
                 ((0..3).map(|c| (self.m2[d * 3 + c] / k).sqrt()).sum::<f64>() / 3.0) as f32
             } else {
                 self.iid_var[d].sqrt() as f32
@@ -273,11 +300,29 @@ impl VertexSum {
         })
     }
 
-    fn sample(&self, rounds: u32) -> VertexSample {
+    /// `y_δ = I_δ · δ` per direction (mean over RGB).
+    fn projections(&self) -> [f64; 6] {
+        std::array::from_fn(|d| {
+            (0..3)
+                .map(|c| {
+                    let (i, sign) = projection(d, c);
+                    sign * self.irradiance[i]
+                })
+                .sum::<f64>()
+                / 3.0
+        })
+    }
+
+    /// `Σ_δ σ̂²_δ`: the variance of its estimate.
+    fn variance(&self) -> f64 {
+        self.std_error().iter().map(|&e| f64::from(e).powi(2)).sum()
+    }
+
+    fn sample(&self) -> VertexSample {
         VertexSample {
             irradiance: self.irradiance.map(|x| x as f32),
             sh: self.sh.map(|x| x as f32),
-            std_error: self.std_error(rounds),
+            std_error: self.std_error(),
             backface_ratio: self.backface as f32,
             nan_samples: 0,
             stats: Default::default(),
@@ -326,6 +371,7 @@ impl Accumulator {
             for v in 0..g.irradiance.len() {
                 let s = &mut acc.vertices[t];
                 s.paths = n;
+                s.rounds = rounds;
                 s.irradiance = g.irradiance[v].map(f64::from);
                 if let Some(sh) = g.sh.get(v) {
                     s.sh = sh.map(f64::from);
@@ -369,34 +415,55 @@ impl Accumulator {
     /// Adds one round.
     pub fn add(&mut self, round: &RoundSamples) -> Result<()> {
         let n = self.vertices.len();
-        if round.samples.len() != n || round.paths.len() != n {
+        let listed = round.vertices.len();
+        if round.samples.len() != listed
+            || round.paths.len() != listed
+            || round.vertices.iter().any(|&t| t >= n as u64)
+        {
             return Err(ViewerError::RoundSize {
                 samples: round.samples.len(),
                 paths: round.paths.len(),
                 vertices: n,
             });
         }
-        for ((v, s), &p) in self
-            .vertices
-            .iter_mut()
-            .zip(&round.samples)
-            .zip(&round.paths)
-        {
-            v.add(f64::from(p), s);
+        for ((&t, s), &p) in round.vertices.iter().zip(&round.samples).zip(&round.paths) {
+            self.vertices[t as usize].add(f64::from(p), s);
         }
         self.rounds += 1;
         Ok(())
+    }
+
+    /// The vertices the next round bakes: all of them without a target or
+    /// before two rounds; else the valid ones (back-face ratio at most
+    /// `threshold`) whose Neyman share of the energy-weighted `target`
+    /// exceeds the paths they have (module doc).
+    pub fn needing(&self, target: Option<f64>, threshold: f32) -> Vec<u64> {
+        let all = || (0..self.vertices.len() as u64).collect();
+        let Some(target) = target.filter(|_| self.rounds >= 2) else {
+            return all();
+        };
+        let valid = |v: &VertexSum| v.backface <= f64::from(threshold) && v.paths > 0.0;
+        let spread = |v: &VertexSum| (v.variance() * v.paths).sqrt();
+        let (mut spreads, mut energy) = (0.0, 0.0);
+        for v in self.vertices.iter().filter(|v| valid(v)) {
+            spreads += spread(v);
+            energy += v.projections().iter().map(|y| y * y).sum::<f64>();
+        }
+        let per_spread = ivg_bake::adaptive::paths_per_spread(spreads, energy, target);
+        (0..self.vertices.len())
+            .filter(|&t| {
+                let v = &self.vertices[t];
+                valid(v) && spread(v) * per_spread > v.paths
+            })
+            .map(|t| t as u64)
+            .collect()
     }
 
     /// The combined grids (invalid vertices tagged by
     /// `settings.backface_threshold` and filled), `samples_per_vertex` the
     /// fewest paths of any vertex.
     pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>> {
-        let samples = self
-            .vertices
-            .iter()
-            .map(|v| v.sample(self.rounds))
-            .collect();
+        let samples = self.vertices.iter().map(VertexSum::sample).collect();
         let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)?;
         let paths = self.min_paths().min(u64::from(u32::MAX)) as u32;
         Ok(assembly
@@ -417,18 +484,8 @@ impl Accumulator {
             if v.backface > f64::from(threshold) || v.paths <= 0.0 {
                 continue;
             }
-            let e = v.std_error(self.rounds);
-            for (d, e) in e.iter().enumerate() {
-                var += f64::from(*e).powi(2);
-                let y = (0..3)
-                    .map(|c| {
-                        let (i, sign) = projection(d, c);
-                        sign * v.irradiance[i]
-                    })
-                    .sum::<f64>()
-                    / 3.0;
-                signal += y * y;
-            }
+            var += v.variance();
+            signal += v.projections().iter().map(|y| y * y).sum::<f64>();
         }
         ErrorEstimate {
             relative: if signal > 0.0 {
@@ -454,6 +511,10 @@ pub struct RoundUpdate {
     pub error: ErrorEstimate,
     /// Seconds the round took.
     pub seconds: f64,
+    /// Vertices the round baked.
+    pub vertices: usize,
+    /// Paths the round traced.
+    pub paths: u64,
     /// Where they were cached, or why not.
     pub cached: Result<PathBuf>,
 }
@@ -469,6 +530,9 @@ pub struct Refinement {
     pub key: u64,
     /// The cache, if any.
     pub cache_root: Option<PathBuf>,
+    /// The scene's target error: adaptive rounds that end once it is
+    /// reached (module doc); `None`: every vertex in every round.
+    pub target_error: Option<f64>,
 }
 
 /// Remaining time of the refinement at the rate of the last round:
@@ -487,7 +551,8 @@ pub fn refinement_eta(
 }
 
 /// Runs the rounds after `acc.rounds()` of `plan.rounds`, calling `on_round`
-/// after each with the combined grids (cached as they come). Stops with an
+/// after each with the combined grids (cached as they come), until the
+/// plan's target error is reached or no vertex needs more. Stops with an
 /// error naming the round on failure or cancel; the rounds already sent
 /// stay valid.
 pub fn refine(
@@ -508,6 +573,16 @@ pub fn refine(
         if r < acc.rounds() as usize {
             continue;
         }
+        if plan
+            .target_error
+            .is_some_and(|t| acc.rounds() >= 2 && acc.error(threshold).relative <= t)
+        {
+            break;
+        }
+        let vertices = acc.needing(plan.target_error, threshold);
+        if vertices.is_empty() {
+            break;
+        }
         let settings = BakeSettings {
             samples_per_vertex: budget,
             seed: round_seed(plan.settings.seed, r),
@@ -527,6 +602,7 @@ pub fn refine(
                     scene,
                     settings: &settings,
                     layouts: acc.layouts(),
+                    vertices: &vertices,
                 },
                 progress,
                 cancel,
@@ -544,6 +620,8 @@ pub fn refine(
             grids,
             error: acc.error(threshold),
             seconds: start.elapsed().as_secs_f64(),
+            vertices: round.vertices.len(),
+            paths: round.total_paths(),
             cached,
         });
     }
@@ -586,12 +664,60 @@ fn cache_round(
     cached
 }
 
+/// Why a refinement ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RefineEnd {
+    /// The estimated error reached the scene's target error.
+    TargetError(f64),
+    /// Every round of the schedule ran: the scene's paths per vertex, with
+    /// the estimated error above its target error if it has one.
+    AllRounds {
+        /// The target error not reached, if the scene has one.
+        above_target: Option<f64>,
+    },
+    /// No vertex needed more paths for the target (its Neyman share met).
+    SharesMet,
+}
+
+impl RefineEnd {
+    /// How `acc` ended under `plan`.
+    fn of(acc: &Accumulator, plan: &Refinement) -> RefineEnd {
+        let error = acc.error(plan.settings.backface_threshold).relative;
+        match plan.target_error {
+            Some(t) if error <= t => RefineEnd::TargetError(t),
+            _ if acc.rounds() as usize >= plan.rounds.len() => RefineEnd::AllRounds {
+                above_target: plan.target_error,
+            },
+            _ => RefineEnd::SharesMet,
+        }
+    }
+}
+
+impl std::fmt::Display for RefineEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RefineEnd::TargetError(t) => write!(f, "target error {:.2}% reached", t * 100.0),
+            RefineEnd::AllRounds { above_target: None } => {
+                write!(f, "the scene's paths per vertex reached")
+            }
+            RefineEnd::AllRounds {
+                above_target: Some(t),
+            } => write!(
+                f,
+                "the scene's paths per vertex reached, above its target error {:.2}%",
+                t * 100.0
+            ),
+            RefineEnd::SharesMet => write!(f, "no vertex needs more paths for the target error"),
+        }
+    }
+}
+
 /// The refinement thread as the UI sees it: rounds arrive on a channel as
 /// they finish; the job's own result says how it ended.
 #[derive(Debug)]
 pub struct RefineJob {
     /// The thread (its result: how the refinement ended).
-    pub job: Job<Result<u32>>,
+    pub job: Job<Result<RefineEnd>>,
     updates: std::sync::mpsc::Receiver<RoundUpdate>,
     /// Per-round paths per vertex, the preview first.
     pub rounds: Vec<u32>,
@@ -626,7 +752,7 @@ impl RefineJob {
                 let _ = sender.send(u);
             };
             let acc = refine(&scene, &plan, acc, baker.as_ref(), progress, cancel, &send)?;
-            Ok(acc.rounds())
+            Ok(RefineEnd::of(&acc, &plan))
         })?;
         Ok(RefineJob {
             job,
@@ -643,8 +769,7 @@ impl RefineJob {
     pub fn take_rounds(&mut self) -> Vec<RoundUpdate> {
         let updates: Vec<RoundUpdate> = self.updates.try_iter().collect();
         if let Some(last) = updates.last() {
-            let paths = f64::from(self.rounds.get(last.rounds - 1).copied().unwrap_or(1));
-            self.seconds_per_path = Some(last.seconds / (paths * self.vertices.max(1) as f64));
+            self.seconds_per_path = Some(last.seconds / last.paths.max(1) as f64);
             self.rounds_done = last.rounds;
             self.round_started = Instant::now();
         }
@@ -753,6 +878,7 @@ mod tests {
             rounds: vec![16, 32, 64],
             key: 42,
             cache_root: Some(root.clone()),
+            target_error: None,
         };
         let recording = Recording(Mutex::new(Vec::new()));
         let updates = Mutex::new(Vec::new());
@@ -782,6 +908,7 @@ mod tests {
 
         // The mean is the sample-weighted mean of the three rounds.
         let layouts = acc.layouts().to_vec();
+        let all: Vec<u64> = (0..acc.vertices.len() as u64).collect();
         let round = |r: usize, n: u32| {
             let s = BakeSettings {
                 samples_per_vertex: n,
@@ -794,6 +921,7 @@ mod tests {
                         scene: &scene,
                         settings: &s,
                         layouts: &layouts,
+                        vertices: &all,
                     },
                     &Progress::new("t"),
                     &cancel,
@@ -915,6 +1043,77 @@ mod tests {
             "{r:?}"
         );
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// With a target error, rounds after the second bake only the vertices
+    /// whose Neyman share exceeds their paths, the refinement ends once the
+    /// estimated error reaches the target, and it is deterministic.
+    #[test]
+    fn adaptive_rounds_bake_fewer_vertices_and_stop_at_the_target() {
+        let scene = small_scene();
+        let (settings, grids) = preview(&scene);
+        let threshold = settings.backface_threshold;
+        let cancel = AtomicBool::new(false);
+        let plan = |target_error| Refinement {
+            settings,
+            rounds: vec![16, 32, 64, 128, 256, 512],
+            key: 7,
+            cache_root: None,
+            target_error,
+        };
+        let run = |target_error| {
+            let updates = Mutex::new(Vec::new());
+            let acc = refine(
+                &scene,
+                &plan(target_error),
+                Accumulator::from_grids(&grids, 1),
+                &FixedCount,
+                &Progress::new("t"),
+                &cancel,
+                &|u| updates.lock().unwrap().push(u),
+            )
+            .unwrap();
+            (acc, updates.into_inner().unwrap())
+        };
+        let (fixed, fixed_updates) = run(None);
+        let all = fixed.vertices.len();
+        assert!(fixed_updates.iter().all(|u| u.vertices == all));
+        // Half the error two rounds reach: a few rounds away.
+        let target = fixed_updates[0].error.relative / 2.0;
+        let (adaptive, updates) = run(Some(target));
+        let counts: Vec<usize> = updates.iter().map(|u| u.vertices).collect();
+        let errors: Vec<f64> = updates.iter().map(|u| u.error.relative).collect();
+        eprintln!("target {target:.4}: vertices per round {counts:?} of {all}, errors {errors:?}");
+        assert_eq!(counts[0], all, "the second round bakes every vertex");
+        assert!(
+            counts[1..].iter().any(|&n| n > 0 && n < all),
+            "{counts:?} of {all}"
+        );
+        let last = errors.last().copied().unwrap();
+        assert!(last <= target, "{errors:?} against {target}");
+        assert!(
+            errors[..errors.len() - 1].iter().all(|&e| e > target),
+            "it goes on only while above the target: {errors:?}"
+        );
+        assert!(updates.len() < fixed_updates.len(), "{counts:?}");
+        let spent: u64 = updates.iter().map(|u| u.paths).sum();
+        let fixed_spent: u64 = fixed_updates.iter().map(|u| u.paths).sum();
+        assert!(spent < fixed_spent);
+        let (again, _) = run(Some(target));
+        assert_eq!(
+            again.grids(&settings).unwrap(),
+            adaptive.grids(&settings).unwrap(),
+            "deterministic"
+        );
+        assert!(adaptive.error(threshold).relative <= target);
+        assert_eq!(
+            RefineEnd::of(&adaptive, &plan(Some(target))),
+            RefineEnd::TargetError(target)
+        );
+        assert_eq!(
+            RefineEnd::of(&fixed, &plan(None)),
+            RefineEnd::AllRounds { above_target: None }
+        );
     }
 
     #[test]
