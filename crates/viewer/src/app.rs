@@ -342,6 +342,7 @@ impl Viewer {
             rounds_done: 0,
             refine_note: String::new(),
             rounds_swapped: 0,
+            refined_to_target: false,
             detail_job: None,
             detail_bytes: None,
             detail_note: String::new(),

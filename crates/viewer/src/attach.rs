@@ -35,6 +35,7 @@ pub(crate) fn start_refine(
         return Ok(());
     };
     if current.refine.is_some()
+        || current.refined_to_target
         || current.rounds_done == 0
         || current.rounds_done >= scene.rounds.len()
     {
@@ -97,7 +98,11 @@ pub(crate) fn collect_rounds(rs: &RenderState, current: &mut Current, print: boo
     if let Some(result) = ended {
         current.refine = None;
         match result.and_then(|r| r) {
-            Ok(end) => current.refine_note += &format!(" — {end}"),
+            Ok(end) => {
+                current.refined_to_target =
+                    !matches!(end, crate::progressive::RefineEnd::AllRounds { .. });
+                current.refine_note += &format!(" — {end}");
+            }
             Err(e) if e.is_cancelled() => {
                 current.refine_note = format!(
                     "refinement stopped after round {} of {of}",

@@ -381,7 +381,12 @@ fn refine_progress(ui: &mut egui::Ui, c: &Current, a: &mut Actions) {
     }
     let Some(r) = &c.refine else {
         let left = c.scene.rounds.len().saturating_sub(c.rounds_done);
-        if c.grids.is_some() && c.bake.is_none() && c.rounds_done > 0 && left > 0 {
+        if c.grids.is_some()
+            && c.bake.is_none()
+            && c.rounds_done > 0
+            && left > 0
+            && !c.refined_to_target
+        {
             a.refine |= ui.button(format!("refine ({left} rounds left)")).clicked();
         }
         return;

@@ -40,6 +40,9 @@ pub struct Current {
     pub refine_note: String,
     /// Refinement rounds swapped in since the scene was opened.
     pub rounds_swapped: u32,
+    /// The refinement ended before its last round, at the scene's target
+    /// error: no rounds are left to offer.
+    pub refined_to_target: bool,
     /// The running detail build (APO, atlas).
     pub detail_job: Option<Job<Result<DetailOutcome>>>,
     /// Bytes of the APOs and atlases attached, once they are.
