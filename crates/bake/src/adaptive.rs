@@ -279,6 +279,9 @@ pub struct RoundReport {
     pub median_error: f64,
     /// Largest relative error over valid vertices afterwards.
     pub max_error: f64,
+    /// [`AdaptiveReport::allocation_bound`] from the spreads afterwards (after
+    /// round 0 it already says whether adaptivity can pay on the scene).
+    pub allocation_bound: f64,
     /// Seconds of the round.
     pub seconds: f64,
 }
@@ -438,6 +441,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         self.update_sums();
         let errors = self.valid_errors();
         let report = RoundReport {
+            allocation_bound: self.all_sums().allocation_bound(),
             round: self.rounds.len() as u32,
             vertices,
             paths,
@@ -462,6 +466,13 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
             all.merge(s);
         }
         self.replicas_per_spread = all.replicas_per_spread(self.adaptive.target_error);
+    }
+
+    /// The sums over the valid vertices of all grids, in index order.
+    fn all_sums(&self) -> GridSums {
+        let mut all = GridSums::default();
+        self.grid_sums().iter().for_each(|s| all.merge(s));
+        all
     }
 
     /// Per grid, the sums over its valid vertices, in index order.
@@ -522,8 +533,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         let mut paths = self.paths_per_vertex();
         paths.sort_unstable();
         let errors = self.valid_errors();
-        let mut all = GridSums::default();
-        self.grid_sums().iter().for_each(|s| all.merge(s));
+        let all = self.all_sums();
         AdaptiveReport {
             target_error: self.adaptive.target_error,
             allocation: self.adaptive.allocation,
@@ -687,8 +697,15 @@ impl std::fmt::Display for AdaptiveReport {
         for r in &self.rounds {
             writeln!(
                 f,
-                "  round {}: {} vertices, {} paths, {:.2} s; median error {:.4}, max {:.4}; {} still above target",
-                r.round, r.vertices, r.paths, r.seconds, r.median_error, r.max_error, r.remaining
+                "  round {}: {} vertices, {} paths, {:.2} s; median error {:.4}, max {:.4}; {} still above target; allocation bound {:.2}",
+                r.round,
+                r.vertices,
+                r.paths,
+                r.seconds,
+                r.median_error,
+                r.max_error,
+                r.remaining,
+                r.allocation_bound
             )?;
         }
         Ok(())

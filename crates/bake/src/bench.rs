@@ -180,6 +180,21 @@ impl BakeBench {
         self.baker.rate().per_second() / self.queries.raw.per_second().max(f64::MIN_POSITIVE)
     }
 
+    /// The baker's rate over raw if it did nothing but trace: its mix of
+    /// closest-hit and shadow rays at the two queries' rates,
+    /// `1 / (f_c · raw/closest + f_s · raw/occluded)` (the ceiling that
+    /// sampling, shading, NEE and accumulation bring down to
+    /// [`BakeBench::baker_over_raw`]).
+    pub(crate) fn tracing_only_over_raw(&self) -> f64 {
+        let b = &self.baker;
+        let rays = (b.closest_rays + b.shadow_rays).max(1) as f64;
+        let raw = self.queries.raw.per_second();
+        let cost = |rate: &Rate, share: f64| share * raw / rate.per_second().max(f64::MIN_POSITIVE);
+        let time = cost(&self.queries.closest, b.closest_rays as f64 / rays)
+            + cost(&self.queries.occluded, b.shadow_rays as f64 / rays);
+        if time > 0.0 { 1.0 / time } else { 0.0 }
+    }
+
     /// Thread-scaling efficiency of `run`: `rate / (threads · rate(1 thread))`,
     /// or `None` without a 1-thread run.
     pub(crate) fn efficiency(&self, run: &BakerRun) -> Option<f64> {
@@ -447,6 +462,14 @@ impl BakeBench {
             b.shadow_rays as f64 / b.paths.max(1) as f64,
             b.seconds
         )?;
+        writeln!(
+            f,
+            "  {:<12} {:>8} {:>8.2}×  (the baker's rays alone, at the closest-hit and occlusion rates above: \
+             its ceiling if it only traced)",
+            "tracing only",
+            "",
+            self.tracing_only_over_raw()
+        )?;
         Ok(())
     }
 
@@ -532,5 +555,49 @@ impl BakeBench {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rate(mrays_per_second: f64) -> Rate {
+        Rate {
+            rays: (mrays_per_second * 1e6) as u64,
+            seconds: 1.0,
+            hits: 0,
+        }
+    }
+
+    #[test]
+    fn tracing_only_weighs_each_query_by_its_share_of_the_rays() {
+        let bench = BakeBench {
+            triangles: 0,
+            setup_seconds: 0.0,
+            vertices: 0,
+            total_vertices: 0,
+            samples_per_vertex: 0,
+            threads: 1,
+            queries: QueryRates {
+                raw: rate(10.0),
+                closest: rate(5.0),
+                occluded: rate(20.0),
+            },
+            baker: BakerRun {
+                threads: 1,
+                paths: 100,
+                closest_rays: 300,
+                shadow_rays: 100,
+                seconds: 1.0,
+            },
+            scaling: Vec::new(),
+            profiled: BakerRun::default(),
+            stages: StageTimes::default(),
+            bvh: Vec::new(),
+        };
+        // 3/4 of the rays at half raw's rate, 1/4 at twice it:
+        // 0.75 · 2 + 0.25 · 0.5 = 1.625 raw-ray times per ray.
+        assert!((bench.tracing_only_over_raw() - 1.0 / 1.625).abs() < 1e-12);
     }
 }

@@ -481,6 +481,14 @@ fn energy_weighted_allocation_reaches_the_grid_target_with_fewer_paths() {
     let spent = k.iter().sum::<f64>() / fixed;
     eprintln!("allocation bound {bound:.3}; spent {spent:.3} of a fixed count's replicas");
     assert!(bound > 0.0 && bound < 1.0, "{bound}");
+    // Round 0's eight replicas per vertex already tell it.
+    let first = energy.rounds()[0].allocation_bound;
+    eprintln!("allocation bound after round 0: {first:.3}");
+    assert!(
+        (first - bound).abs() < 0.05,
+        "{first} after round 0, {bound} at the end"
+    );
+    assert_eq!(energy.rounds().last().unwrap().allocation_bound, bound);
     assert!(
         spent >= bound * 0.999 && spent <= 1.25 * bound,
         "{spent} vs bound {bound}"
