@@ -34,7 +34,8 @@ use std::time::Instant;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSet, ProbeSettings, grid_estimates};
 use ivg_bake::adaptive::{AdaptiveSettings, TargetAllocation, bake_adaptive};
-use ivg_bake::{Bake, BakeSettings, BakedGrid, Basis, Precision, VertexState};
+use ivg_bake::{Bake, BakeSettings};
+use ivg_grid::{BakedGrid, Basis, Precision, VertexState};
 use ivg_scene::Scene;
 
 struct Args {
@@ -118,10 +119,10 @@ fn replica_noise(grids: &[BakedGrid]) -> (f64, f64) {
             let s: f64 = g.std_error[v].iter().map(|&e| f64::from(e).powi(2)).sum();
             let m: f64 = (0..6)
                 .map(|d| {
-                    let dir = ivg_bake::grid::DIRECTIONS[d];
+                    let dir = ivg_grid::grid::DIRECTIONS[d];
                     let along: f64 = (0..3)
                         .map(|c| {
-                            let i = |e| g.irradiance[v][ivg_bake::grid::irradiance_index(d, c, e)];
+                            let i = |e| g.irradiance[v][ivg_grid::grid::irradiance_index(d, c, e)];
                             f64::from(Vec3::new(i(0), i(1), i(2)).dot(dir))
                         })
                         .sum::<f64>()

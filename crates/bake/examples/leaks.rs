@@ -20,9 +20,10 @@
 mod support;
 
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
-use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
-use ivg_bake::{BakeSettings, BakedGrid, Basis, GridFilter, Interpolation, Precision, bake};
+use ivg_bake::{BakeSettings, bake};
+use ivg_grid::grid::with_interpolation;
+use ivg_grid::{BakedGrid, Basis, GridFilter, Interpolation, Precision};
 use ivg_testdata::example::ExampleArgs;
 
 fn show(e: &RelativeError) -> String {

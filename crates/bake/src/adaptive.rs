@@ -81,9 +81,9 @@ use crate::bake::{
 };
 use crate::effects::{Effect, EffectAccount, EffectPlan, EffectTable, Status, TimedAccount};
 use crate::error::{BakeError, Result};
-use crate::grid::GridLayout;
 use crate::path::Skipped;
 use crate::replica::{VertexEstimate, VertexStream};
+use ivg_grid::grid::GridLayout;
 
 /// Every this many vertices of a grid is traced in the pilot.
 pub const PILOT_STRIDE: usize = 4;

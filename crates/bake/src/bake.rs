@@ -12,7 +12,7 @@
 //!
 //! The same samples also give the SH L2 projection of the radiance,
 //! `c_k,c ≈ (4π / N) Σ_i L_c,i Y_k(ω_i)`, for the other reconstruction
-//! bases ([`crate::basis`]).
+//! bases ([`ivg_grid::basis`]).
 //!
 //! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
 //! of `X_i = 4π L_c,i (ω_i · δ)⁺`, averaged over the colours. The `N` paths
@@ -46,18 +46,18 @@ use glam::Vec3;
 use ivg_scene::{BakeConfig, BakePreset, EmissiveDirect, EmitterPlan, Scene};
 use rayon::prelude::*;
 
-use crate::basis::SH_FLOATS;
 use crate::effects::{
     ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount,
 };
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
-use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
-use crate::interpolation::Interpolation;
 use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
 use crate::relocation::{Relocation, relocate};
 use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 use crate::stages::{self, Stage};
+use ivg_grid::basis::SH_FLOATS;
+use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
+use ivg_grid::interpolation::Interpolation;
 
 /// Bake parameters. Units: scene units (metres) and the scene's radiance units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -205,10 +205,10 @@ impl BakeSettings {
 /// One vertex's estimate before invalid vertices are filled.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VertexSample {
-    /// The 54 floats (see [`crate::grid`]).
+    /// The 54 floats (see [`ivg_grid::grid`]).
     pub irradiance: [f32; FLOATS_PER_VERTEX],
     /// The SH L2 projection of the incident radiance, from the same samples
-    /// (27 floats, see [`crate::basis`]).
+    /// (27 floats, see [`ivg_grid::basis`]).
     pub sh: [f32; SH_FLOATS],
     /// Standard error of `I_δ · δ` per direction, mean over RGB.
     pub std_error: [f32; 6],
@@ -323,7 +323,11 @@ impl std::fmt::Display for BakeReport {
             )?;
         }
         if !self.grids.is_empty() {
-            write!(f, "{}", crate::basis::describe_bases(&crate::Basis::ALL))?;
+            write!(
+                f,
+                "{}",
+                ivg_grid::basis::describe_bases(&ivg_grid::Basis::ALL)
+            )?;
         }
         for g in &self.gaps {
             writeln!(f, "narrow gaps: {g}")?;

@@ -33,10 +33,10 @@ use rayon::prelude::*;
 
 use crate::bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
 use crate::error::{BakeError, Result};
-use crate::grid::GridLayout;
 use crate::sampling::{Rng, SphereSequence};
 use crate::stages::{Profile, StageTimes};
 use crate::trace::{BvhQuality, Tracer};
+use ivg_grid::grid::GridLayout;
 
 /// What [`run`] measures.
 #[derive(Clone, Debug, PartialEq)]

@@ -333,7 +333,7 @@ pub enum Effect {
 /// grids.
 fn grid_lookup_reason(settings: &BakeSettings) -> String {
     let i = &settings.interpolation;
-    let extrapolated = if i.filter == crate::GridFilter::GeometryAware && i.extrapolation > 0.0 {
+    let extrapolated = if i.filter == ivg_grid::GridFilter::GeometryAware && i.extrapolation > 0.0 {
         format!(" (extrapolation {})", i.extrapolation)
     } else {
         String::new()

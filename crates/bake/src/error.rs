@@ -8,20 +8,10 @@ use std::path::PathBuf;
 /// Everything that can go wrong while baking, tracing or reading grid files.
 #[derive(Debug, thiserror::Error)]
 pub enum BakeError {
-    /// An object asks for a grid but has no triangles to bound it.
-    #[error("object `{object}`: its mesh is empty, so it has no bounds to place a grid on")]
-    EmptyMesh {
-        /// The object's name.
-        object: String,
-    },
-    /// A grid's parameters cannot be used.
-    #[error("object `{object}`: invalid grid: {message}")]
-    InvalidGrid {
-        /// The object's name.
-        object: String,
-        /// What is wrong and what was expected.
-        message: String,
-    },
+    /// A grid cannot be placed, read, written or evaluated
+    /// ([`ivg_grid::GridError`]: its message, unchanged).
+    #[error(transparent)]
+    Grid(#[from] ivg_grid::GridError),
     /// A bake or reference setting is out of range.
     #[error("invalid setting `{setting}`: {message}")]
     InvalidSetting {
@@ -33,23 +23,10 @@ pub enum BakeError {
     /// The scene's geometry cannot be traced.
     #[error("scene geometry: {0}")]
     Geometry(String),
-    /// A grid lacks the data a reconstruction basis needs.
-    #[error(
-        "grid of object `{object}`: basis `{basis}` needs the SH data of a grid baked with \
-         format version 2 or later; this grid has {available} (re-bake it for `{basis}`)"
-    )]
-    BasisUnavailable {
-        /// The grid's object.
-        object: String,
-        /// The basis asked for.
-        basis: &'static str,
-        /// The bases it can use, comma-separated.
-        available: String,
-    },
     /// The bake was cancelled through its cancel flag.
     #[error("the bake was cancelled")]
     Cancelled,
-    /// A grid or image file could not be written or read.
+    /// A shard, checkpoint or image file could not be written or read.
     #[error("{}: {source}", path.display())]
     Io {
         /// The file concerned.
@@ -57,7 +34,7 @@ pub enum BakeError {
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// A grid or image file is not what ivg wrote, or does not match.
+    /// A shard, checkpoint or image file is not what ivg wrote, or does not match.
     #[error("{}: {message}", path.display())]
     File {
         /// The file concerned.

@@ -11,7 +11,7 @@
 //! stop when one assigns nothing; vertices never reached stay
 //! [`VertexState::Unassigned`] with zero values.
 
-use crate::grid::VertexState;
+use ivg_grid::grid::VertexState;
 
 /// What a fill did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

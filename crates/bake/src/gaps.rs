@@ -35,9 +35,9 @@
 use glam::Vec3;
 use ivg_scene::{GridSpec, Scene};
 
-use crate::grid::{GridKind, GridLayout};
 use crate::sampling::Rng;
 use crate::trace::{Tracer, offset_ray_origin};
+use ivg_grid::grid::{GridKind, GridLayout};
 
 /// Surface points sampled per grid.
 pub const GAP_SAMPLES: usize = 4096;

@@ -48,20 +48,14 @@
 pub mod accuracy;
 pub mod adaptive;
 pub mod bake;
-pub mod basis;
 pub mod bench;
 pub mod budget;
 pub mod checkpoint;
 pub mod effects;
 pub mod environment;
 pub mod error;
-mod exr_canonical;
-pub mod exr_file;
 pub mod fill;
 pub mod gaps;
-pub mod grid;
-pub mod grid_folder;
-pub mod interpolation;
 pub mod path;
 pub mod reference;
 pub mod relocation;
@@ -75,13 +69,5 @@ pub use bake::{
     Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
     assemble_grids, bake, bake_vertices, bake_with_progress, finish_bake, grid_layouts,
 };
-pub use basis::Basis;
 pub use error::{BakeError, Result};
-pub use exr_file::{
-    Precision, RgbImage, read_grid, read_grid_with_origin, read_image, write_grid,
-    write_grid_with_origin, write_image,
-};
-pub use grid::{BakedGrid, GridKind, GridLayout, VertexState};
-pub use grid_folder::{grid_file, read_grid_folder, write_grid_folder};
-pub use interpolation::{GridFilter, Interpolation};
 pub use reference::{Reference, reference_image, render_reference};

@@ -20,9 +20,9 @@ use rayon::prelude::*;
 
 use crate::bake::BakeSettings;
 use crate::error::{BakeError, Result};
-use crate::exr_file::RgbImage;
 use crate::path::{PathTracer, TraceStats};
 use crate::sampling::Rng;
+use ivg_measure::LinearImage;
 
 /// The RNG group of reference-image pixels (grids use their index).
 const PIXEL_GROUP: u64 = u64::MAX;
@@ -34,7 +34,7 @@ pub const MAX_IMAGE_SIZE: u32 = 16384;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     /// The image.
-    pub image: RgbImage,
+    pub image: LinearImage,
     /// Samples dropped because they were NaN or infinite.
     pub nan_samples: u64,
     /// Rays traced.
@@ -52,7 +52,7 @@ pub fn reference_image(
     height: u32,
     spp: u32,
     seed: u64,
-) -> Result<RgbImage> {
+) -> Result<LinearImage> {
     render_reference(scene, camera, width, height, spp, seed).map(|r| r.image)
 }
 
@@ -125,7 +125,7 @@ pub fn render_reference(
         log::warn!("reference image: {nan_samples} NaN or infinite sample(s) dropped");
     }
     Ok(Reference {
-        image: RgbImage {
+        image: LinearImage {
             width,
             height,
             pixels,

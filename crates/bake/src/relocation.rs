@@ -22,8 +22,8 @@
 //! a vertex on a floor under a box must not move into the box. Otherwise the
 //! vertex stays where it is (and the bake's back-face ratio may still tag it
 //! invalid). The offset `p' − p` is stored per vertex
-//! ([`crate::BakedGrid::relocation`], grid file channels `offset.*`) so the
-//! geometry-aware lookup ([`crate::interpolation`]) tests the side of the
+//! ([`ivg_grid::BakedGrid::relocation`], grid file channels `offset.*`) so the
+//! geometry-aware lookup ([`ivg_grid::interpolation`]) tests the side of the
 //! position the vertex was baked at.
 //!
 //! Deterministic (no random numbers): the same layout and geometry give the

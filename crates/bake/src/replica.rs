@@ -33,12 +33,12 @@ use std::f64::consts::PI;
 use glam::Vec3;
 
 use crate::bake::VertexSample;
-use crate::basis::{SH_FLOATS, accumulate_sh};
 use crate::effects::PathAccount;
-use crate::grid::{FLOATS_PER_VERTEX, irradiance_index};
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
 use crate::sampling::{Rng, SphereSequence, mix64};
 use crate::stages::{self, Stage};
+use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
+use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
 
 /// Replicas of a fixed-count bake (fewer when it has fewer paths).
 pub const FIXED_REPLICAS: u32 = 8;

@@ -47,7 +47,7 @@
 //! A `VertexSample` is written by [`write_sample`] and read by
 //! [`read_sample`] — the one place to extend when the sample grows a field
 //! (then bump [`FORMAT_VERSION`]): irradiance f32×54, sh f32×27 (SH L2,
-//! [`crate::basis`]), std_error f32×6, backface_ratio f32, nan_samples u64,
+//! [`ivg_grid::basis`]), std_error f32×6, backface_ratio f32, nan_samples u64,
 //! closest_rays u64, shadow_rays u64, offset f32×3 (388 bytes). The layouts travel in the file so that the merge needs no
 //! scene; the settings so that the merge fills and tags exactly as the bake
 //! would; the hash, settings and `N` so that parts of different bakes are
@@ -60,13 +60,13 @@ use glam::{DVec3, Vec3};
 use ivg_scene::{EmissiveDirect, Scene};
 
 use crate::bake::{Assembly, BakeSettings, VertexNumbering, VertexSample, assemble_grids};
-use crate::basis::SH_FLOATS;
 use crate::error::{BakeError, Result};
-use crate::exr_file::Precision;
-use crate::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
-use crate::interpolation::{GridFilter, Interpolation};
 use crate::path::TraceStats;
 use crate::relocation::Relocation;
+use ivg_grid::Precision;
+use ivg_grid::basis::SH_FLOATS;
+use ivg_grid::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
+use ivg_grid::interpolation::{GridFilter, Interpolation};
 
 /// The first bytes of every shard file and checkpoint.
 pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";

@@ -14,9 +14,9 @@ use ivg_bake::adaptive::{
     AdaptiveBake, AdaptiveSettings, Decisions, TargetAllocation, bake_adaptive,
 };
 use ivg_bake::effects::{Effect, EffectPlan, Status};
-use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::replica::FIXED_REPLICAS;
 use ivg_bake::{Bake, BakeSettings, Baker, bake, grid_layouts};
+use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{DetailSpec, GridSpec, LightKind, Mesh, PlaneFacing, Scene};
 
 /// A quad at height `y` over `[x0, x1] × [z0, z1]`, facing down.
@@ -336,7 +336,7 @@ fn a_negligible_light_is_skipped_and_a_significant_one_never() {
 /// An adaptive bake of `layouts` run round by round until it is finished.
 fn finished<'b, 'a>(
     baker: &'b Baker<'a>,
-    layouts: Vec<ivg_bake::GridLayout>,
+    layouts: Vec<ivg_grid::GridLayout>,
     a: AdaptiveSettings,
 ) -> AdaptiveBake<'b, 'a> {
     let mut ab = AdaptiveBake::new(baker, layouts, a).unwrap();

@@ -10,8 +10,9 @@ use std::f32::consts::PI;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::grid::DIRECTIONS;
-use ivg_bake::{BakeSettings, Baker, VertexState, bake};
+use ivg_bake::{BakeSettings, Baker, bake};
+use ivg_grid::VertexState;
+use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::GridSpec;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {

@@ -14,9 +14,10 @@ mod common;
 use std::f32::consts::PI;
 
 use glam::Vec3;
-use ivg_bake::basis::{SH_FLOATS, accumulate_sh};
-use ivg_bake::grid::{FLOATS_PER_VERTEX, irradiance_index};
-use ivg_bake::{BakeSettings, BakedGrid, Baker, Basis, GridKind, GridLayout, VertexState};
+use ivg_bake::{BakeSettings, Baker};
+use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
+use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
+use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout};
 
 /// One quadrature node: a unit direction and its radiance times solid angle.
 type Node = (Vec3, Vec3);
@@ -262,18 +263,8 @@ fn irradiance_at_interpolates_like_the_renderer() {
         let data: Vec<_> = (0..n)
             .map(|v| at(1.0 + (v % resolution[0] as usize) as f32))
             .collect();
-        BakedGrid {
-            layout,
-            samples_per_vertex: 1,
-            irradiance: data.iter().map(|d| d.0).collect(),
-            sh: data.iter().map(|d| d.1).collect(),
-            std_error: vec![[0.0; 6]; n],
-            backface_ratio: vec![0.0; n],
-            state: vec![VertexState::Valid; n],
-            relocation: Vec::new(),
-            interpolation: ivg_bake::Interpolation::TRILINEAR,
-            emissive_direct: ivg_scene::EmissiveDirect::Baked,
-        }
+        let irradiance = data.iter().map(|d| d.0).collect();
+        BakedGrid::from_values(layout, irradiance, data.iter().map(|d| d.1).collect()).unwrap()
     };
     let volume = grid(GridKind::Volume, [3, 2, 2], Vec3::new(2.0, 1.0, 1.0));
     let planar = grid(GridKind::Planar, [3, 2, 1], Vec3::new(2.0, 1.0, 0.0));

@@ -14,10 +14,10 @@ use std::sync::Arc;
 use common::*;
 use glam::Vec3;
 use ivg_bake::effects::{Effect, EffectPlan, Status};
-use ivg_bake::grid::DIRECTIONS;
 use ivg_bake::path::{PathParams, PathTracer, TraceStats};
 use ivg_bake::sampling::{Rng, cosine_hemisphere};
 use ivg_bake::{BakeSettings, Baker};
+use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{EnvironmentMap, Scene};
 
 fn settings(samples: u32, environment: Vec3) -> BakeSettings {

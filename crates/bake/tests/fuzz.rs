@@ -1,7 +1,7 @@
 //! Fuzz test of the grid-file reader: a small baked grid written in f16 and
 //! f32 (generated here, deterministic) mutated for a bounded time
 //! (`IVG_FUZZ_SECONDS`, default 2) with a fixed seed. Invariant: no file
-//! panics or aborts [`ivg_bake::read_grid`] — each reads or is an error —
+//! panics or aborts [`ivg_grid::read_grid`] — each reads or is an error —
 //! under a 64 MiB memory budget.
 //!
 //! Longer run: `IVG_FUZZ_SECONDS=60 cargo test -p ivg-bake --test fuzz`.
@@ -15,7 +15,8 @@ mod mutate;
 use std::path::Path;
 
 use common::emissive_ceiling_toml;
-use ivg_bake::{BakeSettings, Precision};
+use ivg_bake::BakeSettings;
+use ivg_grid::Precision;
 
 /// Grid files of a 3×2 planar grid under an emissive ceiling, f16 and f32.
 fn seeds(dir: &Path) -> Vec<Vec<u8>> {
@@ -35,7 +36,7 @@ grid = { kind = "planar", resolution = [3, 2] }
         .into_iter()
         .map(|p| {
             let path = dir.join("seed.exr");
-            ivg_bake::write_grid(&path, &bake.grids[0], p).unwrap();
+            ivg_grid::write_grid(&path, &bake.grids[0], p).unwrap();
             std::fs::read(&path).unwrap()
         })
         .collect()
@@ -52,6 +53,6 @@ fn fuzz_grid_file() {
     let path = dir.join("case.exr");
     mutate::fuzz("grid-file", 6, &seeds, |b| {
         std::fs::write(&path, b).unwrap();
-        let _ = ivg_bake::read_grid(&path);
+        let _ = ivg_grid::read_grid(&path);
     });
 }

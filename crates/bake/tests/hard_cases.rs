@@ -14,16 +14,18 @@ use std::path::{Path, PathBuf};
 
 use common::{emissive_ceiling_toml, settings_with_seed};
 use glam::Vec3;
-use ivg_bake::grid::irradiance_index;
 use ivg_bake::trace::{PrimRef, Tracer};
-use ivg_bake::{BakeSettings, Baker, Precision, RgbImage, VertexSample};
+use ivg_bake::{BakeSettings, Baker, VertexSample};
+use ivg_grid::Precision;
+use ivg_grid::grid::irradiance_index;
+use ivg_measure::LinearImage;
 use ivg_scene::Scene;
 use ivg_testdata::survey;
 
 const CHILD_LIMIT: u64 = 128 << 20;
 const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
 
-/// Hemisphere indices of [`ivg_bake::grid`]: +x, −x, +y, −y, +z, −z.
+/// Hemisphere indices of [`ivg_grid::grid`]: +x, −x, +y, −y, +z, −z.
 const PY: usize = 2;
 const NY: usize = 3;
 
@@ -344,7 +346,7 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
     let grid = &baked.grids[0];
     let dir = temp_dir("f16");
     let path = dir.join("floor.exr");
-    let e = ivg_bake::write_grid(&path, grid, Precision::F16)
+    let e = ivg_grid::write_grid(&path, grid, Precision::F16)
         .unwrap_err()
         .to_string();
     assert!(
@@ -352,8 +354,8 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
         "{e}"
     );
     assert!(!path.exists());
-    ivg_bake::write_grid(&path, grid, Precision::F32).unwrap();
-    assert_eq!(&ivg_bake::read_grid(&path).unwrap(), grid);
+    ivg_grid::write_grid(&path, grid, Precision::F32).unwrap();
+    assert_eq!(&ivg_grid::read_grid(&path).unwrap(), grid);
 }
 
 // ------------------------------------------------------------- memory (child processes)
@@ -402,12 +404,12 @@ fn child_exr_bomb() {
         return;
     }
     let path = temp_dir("exr-bomb").join("bomb.exr");
-    let image = RgbImage {
+    let image = LinearImage {
         width: 1,
         height: 1,
         pixels: vec![[1.0, 2.0, 3.0]],
     };
-    ivg_bake::write_image(&path, &image).unwrap();
+    ivg_measure::write_image(&path, &image).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
     let key = b"dataWindow\0box2i\0";
     let at = bytes
@@ -421,8 +423,8 @@ fn child_exr_bomb() {
         bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
     }
     std::fs::write(&path, &bytes).unwrap();
-    let e = ivg_bake::read_image(&path).unwrap_err().to_string();
-    let g = ivg_bake::read_grid(&path).unwrap_err().to_string();
+    let e = ivg_measure::read_image(&path).unwrap_err().to_string();
+    let g = ivg_grid::read_grid(&path).unwrap_err().to_string();
     assert!(g.contains("memory limit"), "{g}");
     ivg_testdata::child::report(&e);
 }
@@ -556,8 +558,8 @@ fn translation_to_survey_coordinates_changes_nothing() {
         assert_same_values(ga, gb);
     }
     let path = db.join("dragon.exr");
-    ivg_bake::write_grid_with_origin(&path, &b.grids[0], Precision::F32, far.origin).unwrap();
-    let (back, origin) = ivg_bake::read_grid_with_origin(&path).unwrap();
+    ivg_grid::write_grid_with_origin(&path, &b.grids[0], Precision::F32, far.origin).unwrap();
+    let (back, origin) = ivg_grid::read_grid_with_origin(&path).unwrap();
     assert_eq!((back, origin), (b.grids[0].clone(), far.origin));
 }
 
@@ -566,7 +568,7 @@ fn translation_to_survey_coordinates_changes_nothing() {
 /// equal to 10⁻⁴ of the grid's largest value or, where a path grazing an
 /// edge of the rounded geometry went the other way, within the noise of two
 /// estimates. Prints how many vertices differed and by how much.
-fn assert_same_values(ga: &ivg_bake::BakedGrid, gb: &ivg_bake::BakedGrid) {
+fn assert_same_values(ga: &ivg_grid::BakedGrid, gb: &ivg_grid::BakedGrid) {
     let la = &ga.layout;
     assert_eq!(ga.state, gb.state, "{}", la.object);
     let peak = ga
@@ -579,7 +581,7 @@ fn assert_same_values(ga: &ivg_bake::BakedGrid, gb: &ivg_bake::BakedGrid) {
     for (v, (x, y)) in ga.irradiance.iter().zip(&gb.irradiance).enumerate() {
         let worst = x.iter().zip(y).fold(0f32, |m, (p, q)| m.max((p - q).abs()));
         // Filled vertices are averages of valid ones, checked themselves.
-        if worst <= 1e-4 * peak || ga.state[v] != ivg_bake::VertexState::Valid {
+        if worst <= 1e-4 * peak || ga.state[v] != ivg_grid::VertexState::Valid {
             continue;
         }
         // One of its paths went the other way at a grazing edge; the

@@ -1,5 +1,5 @@
 //! Light leaks on analytic scenes: geometry-aware interpolation
-//! ([`ivg_bake::interpolation`]) against plain trilinear, and vertex
+//! ([`ivg_grid::interpolation`]) against plain trilinear, and vertex
 //! relocation ([`ivg_bake::relocation`]) on a grid whose vertices lie on and
 //! inside a box.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -11,10 +11,8 @@ use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
 use ivg_bake::effects::{Effect, EffectPlan};
 use ivg_bake::gaps::Refinement;
-use ivg_bake::{
-    BakeSettings, BakedGrid, Baker, Basis, GridKind, GridLayout, Interpolation, Precision,
-    VertexState, assemble_grids, bake, bake_vertices,
-};
+use ivg_bake::{BakeSettings, Baker, assemble_grids, bake, bake_vertices};
+use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout, Interpolation, Precision, VertexState};
 use ivg_scene::{BakeConfig, GridFilter, GridSpec, Mesh, Scene};
 
 /// A rectangle at height `y` over `[x0, x1] × [z0, z1]`, facing down.

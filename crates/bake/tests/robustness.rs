@@ -9,7 +9,8 @@ use common::*;
 use glam::Vec3;
 use ivg_bake::sampling::Rng;
 use ivg_bake::trace::Tracer;
-use ivg_bake::{BakeError, BakeSettings, Baker, VertexState, bake};
+use ivg_bake::{BakeError, BakeSettings, Baker, bake};
+use ivg_grid::VertexState;
 use ivg_scene::{GridSpec, LightKind, PlaneFacing};
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
@@ -372,7 +373,10 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     empty.objects[0].mesh.triangles.clear();
     empty.objects[0].mesh.material_ids.clear();
     let e = bake(&empty, &s).unwrap_err();
-    assert!(matches!(e, BakeError::EmptyMesh { .. }), "{e}");
+    assert!(
+        matches!(e, BakeError::Grid(ivg_grid::GridError::EmptyMesh { .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("statue"));
 
     let e = bake(
@@ -483,9 +487,9 @@ fn nan_samples_are_counted_and_never_reach_a_grid_or_file() {
             .all(|x| x.is_finite())
     );
     let path = std::env::temp_dir().join(format!("ivg-nan-{}.exr", std::process::id()));
-    ivg_bake::write_grid(&path, &out.grids[0], ivg_bake::Precision::F16).unwrap();
+    ivg_grid::write_grid(&path, &out.grids[0], ivg_grid::Precision::F16).unwrap();
     assert_eq!(
-        ivg_bake::read_grid(&path).unwrap().state,
+        ivg_grid::read_grid(&path).unwrap().state,
         out.grids[0].state
     );
 }

@@ -11,7 +11,8 @@ use common::*;
 use glam::Vec3;
 use ivg_bake::checkpoint::{CheckpointPolicy, bake_part, load_checkpoint};
 use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, merge, read_part, write_part};
-use ivg_bake::{BakeError, BakeSettings, Baker, Precision, bake, grid_layouts};
+use ivg_bake::{BakeError, BakeSettings, Baker, bake, grid_layouts};
+use ivg_grid::Precision;
 use ivg_scene::{GridSpec, PlaneFacing, Scene};
 
 /// A cube whose 5³ grid has vertices inside it (invalid, filled from their
@@ -84,9 +85,9 @@ fn bake_shard(scene: &Scene, s: &BakeSettings, shard: ShardSpec, dir: &Path) -> 
     path
 }
 
-fn exr_bytes(grid: &ivg_bake::BakedGrid, dir: &Path, name: &str) -> Vec<u8> {
+fn exr_bytes(grid: &ivg_grid::BakedGrid, dir: &Path, name: &str) -> Vec<u8> {
     let path = dir.join(name);
-    ivg_bake::write_grid(&path, grid, Precision::F32).unwrap();
+    ivg_grid::write_grid(&path, grid, Precision::F32).unwrap();
     std::fs::read(path).unwrap()
 }
 

@@ -16,7 +16,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivg_bake::checkpoint::{CheckpointPolicy, PartOutcome, bake_part};
 use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, read_part, write_part};
-use ivg_bake::{BakeSettings, BakedGrid, Baker, Precision};
+use ivg_bake::{BakeSettings, Baker};
+use ivg_grid::{BakedGrid, Precision};
 use ivg_scene::BakePreset;
 
 /// The checkpoint of a bake that is not sharded, in its output folder.
@@ -358,7 +359,7 @@ fn finish_whole(
 }
 
 /// Writes the grid folder of `ivg bake` and `ivg merge`
-/// ([`ivg_bake::write_grid_folder`]: one OpenEXR file per grid) and lists it.
+/// ([`ivg_grid::write_grid_folder`]: one OpenEXR file per grid) and lists it.
 pub fn write_grids(
     output: &Path,
     grids: &[BakedGrid],
@@ -369,7 +370,7 @@ pub fn write_grids(
         println!("no object asks for a grid: nothing written");
         return Ok(());
     }
-    for (path, bytes) in ivg_bake::write_grid_folder(output, grids, precision, scene_origin)? {
+    for (path, bytes) in ivg_grid::write_grid_folder(output, grids, precision, scene_origin)? {
         println!(
             "wrote {} ({:.1} KiB)",
             path.display(),

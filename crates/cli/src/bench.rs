@@ -295,12 +295,12 @@ fn bases(
     frames: u32,
 ) -> Result<()> {
     use ivg_render::{LightMode, RenderOptions};
-    let grids = ivg_bake::read_grid_folder(dir, renderer.scene_origin())?;
+    let grids = ivg_grid::read_grid_folder(dir, renderer.scene_origin())?;
     let options = RenderOptions {
         light: LightMode::Indirect,
         ..RenderOptions::default()
     };
-    for basis in ivg_bake::Basis::ALL {
+    for basis in ivg_grid::Basis::ALL {
         if grids.iter().any(|g| !g.bases().contains(&basis)) {
             println!(
                 "{:>24}: not in every grid file",

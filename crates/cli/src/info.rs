@@ -24,7 +24,7 @@ pub fn run(file: Option<&Path>) -> Result<()> {
 
 /// Describes a grid file: layout, samples and the bases its data holds.
 fn grid(path: &Path) -> Result<()> {
-    let (g, origin) = ivg_bake::read_grid_with_origin(path)?;
+    let (g, origin) = ivg_grid::read_grid_with_origin(path)?;
     let l = &g.layout;
     println!(
         "grid file {}: object `{}`, {:?} grid, {}×{}×{} vertices, {} samples per vertex",
@@ -43,6 +43,6 @@ fn grid(path: &Path) -> Result<()> {
             origin.x, origin.y, origin.z, o.x, o.y, o.z
         );
     }
-    print!("{}", ivg_bake::basis::describe_bases(&g.bases()));
+    print!("{}", ivg_grid::basis::describe_bases(&g.bases()));
     Ok(())
 }

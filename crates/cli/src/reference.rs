@@ -61,7 +61,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
     if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    ivg_bake::write_image(&args.output, &r.image)?;
+    ivg_measure::write_image(&args.output, &r.image)?;
     println!(
         "wrote {} in {:.2} s: {} rays ({:.2} Mrays/s), {} NaN sample(s) dropped",
         args.output.display(),

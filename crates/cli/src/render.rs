@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use ivg_bake::Basis;
+use ivg_grid::Basis;
 use ivg_render::{GeometryMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::Scene;
 
@@ -58,10 +58,10 @@ pub fn detail_renderer(
     Ok(renderer)
 }
 
-/// Reads the grid folder `dir` ([`ivg_bake::read_grid_folder`]) into the
+/// Reads the grid folder `dir` ([`ivg_grid::read_grid_folder`]) into the
 /// frame of the renderer's scene and attaches its grids.
 pub fn attach_grid_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
-    let grids = ivg_bake::read_grid_folder(dir, renderer.scene_origin())?;
+    let grids = ivg_grid::read_grid_folder(dir, renderer.scene_origin())?;
     renderer.set_grids(&grids)?;
     Ok(())
 }

@@ -79,7 +79,7 @@ fn bake_to_a_target_error_prints_plan_shares_and_paths() {
         assert!(stdout.contains(needle), "{needle}:\n{stdout}");
     }
     for name in ["statue", "floor"] {
-        let grid = ivg_bake::read_grid(&out.join(format!("{name}.exr"))).unwrap();
+        let grid = ivg_grid::read_grid(&out.join(format!("{name}.exr"))).unwrap();
         assert!(grid.irradiance.iter().flatten().all(|v| v.is_finite()));
     }
     // After `ivg bake <scene> -o <out> --target-error`.

@@ -27,7 +27,7 @@ fn bake_writes_grids_that_read_back() {
     );
     assert!(stdout.contains("punctual NEE: 1 point"), "{stdout}");
     for (name, vertices) in [("statue", 36), ("floor", 16)] {
-        let grid = ivg_bake::read_grid(&out.join(format!("{name}.exr"))).unwrap();
+        let grid = ivg_grid::read_grid(&out.join(format!("{name}.exr"))).unwrap();
         assert_eq!(grid.layout.object, name);
         assert_eq!(grid.irradiance.len(), vertices);
         assert!(grid.irradiance.iter().flatten().all(|v| v.is_finite()));
@@ -51,7 +51,7 @@ fn reference_writes_an_exr() {
         "2",
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let image = ivg_bake::read_image(&out).unwrap();
+    let image = ivg_measure::read_image(&out).unwrap();
     assert_eq!((image.width, image.height), (24, 16));
     assert!(
         image.pixels.iter().flatten().any(|&v| v > 0.0),

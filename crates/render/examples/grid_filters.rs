@@ -1,5 +1,5 @@
 //! Frame time of the grid lookup, plain trilinear against geometry-aware
-//! ([`ivg_bake::interpolation`]), side by side on one adapter.
+//! ([`ivg_grid::interpolation`]), side by side on one adapter.
 //!
 //! ```text
 //! cargo run -p ivg-render --example grid_filters -- SCENE [PATHS] [SIZE] [FRAMES] [RES] [ROUNDS]
@@ -11,8 +11,9 @@
 //! indirect, interleaved over `ROUNDS` rounds so drift on a shared machine
 //! hits all alike; prints the median of the rounds and its ratio to direct.
 
-use ivg_bake::grid::with_interpolation;
-use ivg_bake::{BakeSettings, Interpolation, bake};
+use ivg_bake::{BakeSettings, bake};
+use ivg_grid::Interpolation;
+use ivg_grid::grid::with_interpolation;
 use ivg_render::timing::frame_times;
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_testdata::example::ExampleArgs;

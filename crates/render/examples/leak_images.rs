@@ -17,9 +17,10 @@
 //! into the grids instead of drawn per frame, and `direct.exr`: the
 //! default's direct light alone (emission and the emitters drawn per frame).
 
-use ivg_bake::grid::with_interpolation;
 use ivg_bake::relocation::Relocation;
-use ivg_bake::{BakeSettings, Interpolation, bake};
+use ivg_bake::{BakeSettings, bake};
+use ivg_grid::Interpolation;
+use ivg_grid::grid::with_interpolation;
 use ivg_render::{GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_testdata::example::ExampleArgs;
 

@@ -25,7 +25,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 // wgpu's NDC: y up, depth in [0, 1] (glam's Direct3D convention).
 use glam::camera::rh::proj::directx as proj;
-use ivg_bake::Basis;
+use ivg_grid::Basis;
 use ivg_scene::{AreaLight, Light, LightKind};
 
 use crate::detail_pass::DetailMode;

@@ -22,7 +22,7 @@
 //! # Slabs ([`CpuGrid`]'s texels)
 //!
 //! A grid of `nx × ny × nz` vertices (`nz = 1` for 2D) with the 54 floats
-//! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_bake::grid`]) is held as
+//! `f[(d·3 + c)·3 + e]` per vertex ([`ivg_grid::grid`]) is held as
 //! `(S + 1)·nz` layers of `nx × ny` f16 quads, `S = 14` coefficient slabs
 //! and the meta slab:
 //!
@@ -50,11 +50,11 @@
 //! # Lookup
 //!
 //! A point `p` has vertex coordinates `t_a = (p − o) · b_a · (n_a − 1)/extent_a`
-//! (`o = origin + n·offset`, the vertex positions of [`ivg_bake::GridLayout`];
+//! (`o = origin + n·offset`, the vertex positions of [`ivg_grid::GridLayout`];
 //! `t_a = 0` on an axis with one vertex), clamped to `[0, n_a − 1]`; the cell
 //! corners are `⌊t⌋` and `⌊t⌋ + 1` (clamped) with trilinear weights. With
 //! `origin.w = 1` (geometry-aware) the corners are those of `p + h·n` and
-//! weighted as [`ivg_bake::interpolation`] defines (normal offset
+//! weighted as [`ivg_grid::interpolation`] defines (normal offset
 //! `h = axis_u.w`, ramp width `ε = axis_v.w`), corner `c` lying at
 //! `origin + Σ_a idx_a · axis_a/|axis_a|² + offset_c`. Each layer the basis
 //! needs is loaded at the eight corners and weighted, corner 0 first (the
@@ -87,16 +87,16 @@
 //! the nearest point of the grid's box (clamp to the boundary vertices); an
 //! object with no grid gets no indirect light (its pipeline variant has
 //! `HAS_GRIDS = false` and samples nothing). Unassigned vertices
-//! ([`ivg_bake::VertexState::Unassigned`]) hold zeros, as in the bake.
+//! ([`ivg_grid::VertexState::Unassigned`]) hold zeros, as in the bake.
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use half::f16;
-use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::interpolation::{
+use ivg_grid::grid::FLOATS_PER_VERTEX;
+use ivg_grid::interpolation::{
     GridFilter, Interpolation, Lattice, LatticeVertex, LookupWeights, lookup_weights,
 };
-use ivg_bake::{BakedGrid, Basis, GridKind, VertexState};
+use ivg_grid::{BakedGrid, Basis, GridKind, VertexState};
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
@@ -423,7 +423,7 @@ impl CpuGrid {
     }
 
     /// `grid_begin` and `grid_weigh`: the geometry-aware taps of the lookup
-    /// at the point `p` with unit normal `n` ([`ivg_bake::interpolation`]),
+    /// at the point `p` with unit normal `n` ([`ivg_grid::interpolation`]),
     /// from the meta slab's f16 validity and offsets.
     pub fn lookup_weights(&self, p: Vec3, n: Vec3) -> LookupWeights {
         let g = &self.params;
@@ -590,10 +590,8 @@ pub(crate) fn grid_layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
     ]
 }
 
-pub use ivg_bake::grid::enclosing_grid;
-
 /// A grid's texture and uniform on the GPU (cloning shares them: an object
-/// without a grid reads a clone of the grid it borrows, [`enclosing_grid`]).
+/// without a grid reads a clone of the grid it borrows, [`ivg_grid::assign`]).
 #[derive(Clone, Debug)]
 pub(crate) struct GridTexture {
     /// The object it belongs to.
@@ -782,8 +780,8 @@ pub fn reconstruct_gpu(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use ivg_bake::grid::{DIRECTIONS, irradiance_index};
-    use ivg_bake::{GridLayout, VertexState};
+    use ivg_grid::grid::{DIRECTIONS, irradiance_index};
+    use ivg_grid::{GridLayout, VertexState};
 
     /// A 3×2×2 grid over [0,2]×[0,1]×[0,1]; vertex v's irradiance vectors
     /// are `value(v) · π·δ` (uniform radiance `value(v)`).
@@ -812,18 +810,7 @@ mod tests {
                 f
             })
             .collect();
-        BakedGrid {
-            layout,
-            samples_per_vertex: 1,
-            irradiance,
-            sh: Vec::new(),
-            std_error: vec![[0.0; 6]; n],
-            backface_ratio: vec![0.0; n],
-            state: vec![VertexState::Valid; n],
-            relocation: Vec::new(),
-            interpolation: ivg_bake::Interpolation::TRILINEAR,
-            emissive_direct: ivg_scene::EmissiveDirect::Baked,
-        }
+        BakedGrid::from_values(layout, irradiance, Vec::new()).unwrap()
     }
 
     /// Uniform radiance L: the paper's formula gives πL·Σ|n_a|³ — exact on
@@ -863,7 +850,7 @@ mod tests {
     #[test]
     fn geometry_aware_twin_matches_the_bake_lookup() {
         let mut baked = uniform_grid(|v| 1.0 + (v % 5) as f32 * 0.25);
-        baked.interpolation = ivg_bake::Interpolation::DEFAULT;
+        baked.interpolation = ivg_grid::Interpolation::DEFAULT;
         baked.state[1] = VertexState::Filled;
         baked.state[7] = VertexState::Unassigned;
         baked.relocation = (0..12)
@@ -888,23 +875,6 @@ mod tests {
                 "{p} {n}: {gpu_twin} vs {bake}"
             );
         }
-    }
-
-    #[test]
-    fn an_object_borrows_the_smallest_enclosing_volume_grid() {
-        let room = uniform_grid(|_| 1.0); // [0,2]×[0,1]×[0,1]
-        let mut small = uniform_grid(|_| 1.0);
-        small.layout.extent = Vec3::new(1.0, 1.0, 1.0);
-        let mut wall = uniform_grid(|_| 1.0);
-        wall.layout.kind = GridKind::Planar;
-        let grids = [&wall, &room, &small];
-        let prop = (Vec3::splat(0.4), Vec3::splat(0.6));
-        assert_eq!(enclosing_grid(prop, &grids), Some(2));
-        // Sticking out of the small grid: the room contains it whole.
-        let long = (Vec3::new(0.4, 0.4, 0.4), Vec3::new(1.6, 0.6, 0.6));
-        assert_eq!(enclosing_grid(long, &grids), Some(1));
-        let outside = (Vec3::splat(5.0), Vec3::splat(6.0));
-        assert_eq!(enclosing_grid(outside, &grids), None);
     }
 
     #[test]

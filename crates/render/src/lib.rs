@@ -12,7 +12,7 @@
 //! atlas ([`detail_pass`], attached with [`Renderer::set_detail`], drawn
 //! when [`RenderOptions::detail`] asks for it). The renderer takes
 //! structures, not files: grid and detail folders are read by their
-//! owners, [`ivg_bake::read_grid_folder`] and [`ivg_apo::read_detail_folder`].
+//! owners, [`ivg_grid::read_grid_folder`] and [`ivg_apo::read_detail_folder`].
 //!
 //! A frame is: the shadow pass (only when a light casts a shadow and the
 //! lights changed), the direct pass into an `Rgba16Float` HDR target, and the

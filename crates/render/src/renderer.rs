@@ -1,13 +1,13 @@
 //! [`Renderer`]: a scene uploaded to a device, drawn into any texture view.
 
 use glam::Vec3;
-use ivg_bake::{BakedGrid, Basis, GridKind};
+use ivg_grid::{BakedGrid, Basis, GridKind, GridSource, grid_sources};
 use ivg_scene::{Aabb, AreaLight, Camera, EmissiveDirect, EmitterPlan, GridSpec, Light, Scene};
 
 use crate::detail_pass::{self, DetailMode, Dummies, ObjectDetail};
 use crate::direct::{self, DepthUse, DirectPipelines, GpuFrame, GpuLight, VariantKey};
 use crate::error::{RenderError, Result};
-use crate::grid::{self, CpuGrid, GridTexture};
+use crate::grid::{CpuGrid, GridTexture};
 use crate::material::{self, GpuMaterials};
 use crate::mesh::{self, GpuMesh};
 use crate::shadow::{self, ShadowMaps, ShadowPipeline, ShadowSettings};
@@ -360,7 +360,7 @@ impl Renderer {
     /// [`RenderError::Grid`] and leaves the attached grids unchanged.
     /// Grids are drawn in the basis [`Renderer::grid_basis`] names. An object
     /// whose scene entry asks for no grid reads the smallest 3D grid that
-    /// encloses it ([`grid::enclosing_grid`]), if any, instead of no indirect
+    /// encloses it ([`ivg_grid::enclosing_grid`]), if any, instead of no indirect
     /// light; give it a grid in the scene file for one of its own.
     pub fn set_grids(&mut self, grids: &[BakedGrid]) -> Result<()> {
         let device = self.device.clone();
@@ -454,25 +454,21 @@ impl Renderer {
         Ok(())
     }
 
-    /// Objects without a grid of their own read the 3D grid that encloses
-    /// them ([`grid::enclosing_grid`]), sharing its texture.
+    /// Objects without a grid of their own read the grid the object→grid
+    /// rule lends them ([`ivg_grid::assign`]), sharing its texture.
     fn lend_grids(&self, grids: &[BakedGrid], attached: &mut [Option<GridTexture>]) {
-        let owned: Vec<(usize, &BakedGrid)> = grids
+        let objects: Vec<(&str, (glam::Vec3, glam::Vec3))> = self
+            .meshes
             .iter()
-            .filter_map(|g| {
-                Some((
-                    self.meshes.iter().position(|m| m.name == g.layout.object)?,
-                    g,
-                ))
-            })
+            .zip(&self.object_bounds)
+            .map(|(m, b)| (m.name.as_str(), *b))
             .collect();
-        let candidates: Vec<&BakedGrid> = owned.iter().map(|(_, g)| *g).collect();
-        for m in 0..self.meshes.len() {
-            if self.grid_specs[m].is_some() {
-                continue;
-            }
-            if let Some(i) = grid::enclosing_grid(self.object_bounds[m], &candidates) {
-                attached[m] = attached[owned[i].0].clone().map(|mut t| {
+        for (m, source) in grid_sources(&objects, grids).into_iter().enumerate() {
+            if let GridSource::Borrowed(g) = source {
+                let owner = objects
+                    .iter()
+                    .position(|(n, _)| *n == grids[g].layout.object);
+                attached[m] = owner.and_then(|o| attached[o].clone()).map(|mut t| {
                     t.bytes = 0;
                     t
                 });
@@ -589,7 +585,7 @@ impl Renderer {
     }
 
     /// The world origin of the scene this renderer draws (survey frame):
-    /// what grid folders are read into ([`ivg_bake::read_grid_folder`]).
+    /// what grid folders are read into ([`ivg_grid::read_grid_folder`]).
     pub fn scene_origin(&self) -> glam::DVec3 {
         self.scene_origin
     }

@@ -8,11 +8,10 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::basis::SH_FLOATS;
-use ivg_bake::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
-use ivg_bake::{
-    BakeSettings, BakedGrid, Basis, GridFilter, GridKind, GridLayout, Interpolation, VertexState,
-};
+use ivg_bake::BakeSettings;
+use ivg_grid::basis::SH_FLOATS;
+use ivg_grid::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
+use ivg_grid::{BakedGrid, Basis, GridFilter, GridKind, GridLayout, Interpolation, VertexState};
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, GridSpec};
@@ -70,18 +69,7 @@ fn random_grid(layout: GridLayout, rand: &mut Rand) -> BakedGrid {
             v
         })
         .collect();
-    BakedGrid {
-        layout,
-        samples_per_vertex: 1,
-        irradiance,
-        sh,
-        std_error: vec![[0.0; 6]; n],
-        backface_ratio: vec![0.0; n],
-        state: vec![VertexState::Valid; n],
-        relocation: Vec::new(),
-        interpolation: Interpolation::TRILINEAR,
-        emissive_direct: ivg_scene::EmissiveDirect::Baked,
-    }
+    BakedGrid::from_values(layout, irradiance, sh).unwrap()
 }
 
 fn volume_layout(object: &str) -> GridLayout {
@@ -428,7 +416,7 @@ fn mismatched_grids_are_clear_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut r =
         Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
-    let read = |dir: &std::path::Path| ivg_bake::read_grid_folder(dir, glam::DVec3::ZERO);
+    let read = |dir: &std::path::Path| ivg_grid::read_grid_folder(dir, glam::DVec3::ZERO);
     let e = read(&dir).unwrap_err().to_string();
     assert!(e.contains("no .exr"), "{e}");
     std::fs::write(dir.join("box.exr"), b"not an exr").unwrap();
@@ -440,7 +428,7 @@ fn mismatched_grids_are_clear_errors() {
     ];
     for g in &good {
         let path = dir.join(format!("{}.exr", g.layout.object));
-        ivg_bake::write_grid(&path, g, ivg_bake::Precision::F16).unwrap();
+        ivg_grid::write_grid(&path, g, ivg_grid::Precision::F16).unwrap();
     }
     r.set_grids(&read(&dir).unwrap()).unwrap();
     assert_eq!(r.grid_objects().len(), 2);

@@ -22,6 +22,7 @@ pub mod camera;
 pub mod content_hash;
 pub mod default_scene;
 pub mod error;
+pub mod exr_write;
 pub mod light;
 pub mod load;
 pub mod material;

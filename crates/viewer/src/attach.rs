@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use egui_wgpu::RenderState;
-use ivg_bake::BakedGrid;
+use ivg_grid::BakedGrid;
 
 use crate::background::DetailOutcome;
 use crate::error::{Result, ViewerError};

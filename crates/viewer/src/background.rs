@@ -24,7 +24,8 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use ivg_apo::{ApoParams, AtlasParams};
-use ivg_bake::{BakeReport, BakeSettings, BakedGrid};
+use ivg_bake::{BakeReport, BakeSettings};
+use ivg_grid::BakedGrid;
 use ivg_scene::Scene;
 use ivg_scene::simplify::ObjectSimplification;
 

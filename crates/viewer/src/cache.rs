@@ -3,7 +3,7 @@
 //!
 //! Layout: `$XDG_CACHE_HOME/ivg/grids/<key>/` (else `~/.cache/ivg/...`),
 //! where `<key>` is 16 hex digits of [`scene_key`], holding the grid folder
-//! of the bake as `ivg bake` writes one ([`ivg_bake::write_grid_folder`],
+//! of the bake as `ivg bake` writes one ([`ivg_grid::write_grid_folder`],
 //! f32, `<object>.exr`). A folder is written under a temporary name and
 //! renamed when complete, so a killed viewer never leaves a half cache that
 //! a later start would trust.
@@ -27,7 +27,8 @@
 use std::path::{Path, PathBuf};
 
 use ivg_apo::{ApoParams, AtlasParams, DetailStructures};
-use ivg_bake::{BakeSettings, BakedGrid, Precision};
+use ivg_bake::BakeSettings;
+use ivg_grid::{BakedGrid, Precision};
 use ivg_scene::Scene;
 
 use crate::error::{Result, ViewerError};
@@ -90,14 +91,14 @@ pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>> {
     if !dir.is_dir() {
         return Ok(None);
     }
-    Ok(Some(ivg_bake::read_grid_folder(&dir, glam::DVec3::ZERO)?))
+    Ok(Some(ivg_grid::read_grid_folder(&dir, glam::DVec3::ZERO)?))
 }
 
 /// Writes `grids` as the entry of `key`, replacing nothing: if another
 /// viewer finished the same entry first, its copy is kept.
 pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf> {
     write_entry(root, &entry_dir(root, key), |tmp| {
-        ivg_bake::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)?;
+        ivg_grid::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)?;
         Ok(())
     })
 }

@@ -16,9 +16,12 @@ pub enum ViewerError {
     /// The scene file could not be read or is not a scene.
     #[error(transparent)]
     Scene(#[from] ivg_scene::SceneError),
-    /// Baking, or reading or writing a grid folder, failed.
+    /// Baking failed.
     #[error(transparent)]
     Bake(#[from] ivg_bake::BakeError),
+    /// Reading or writing a grid folder failed.
+    #[error(transparent)]
+    Grid(#[from] ivg_grid::GridError),
     /// Building, reading or writing detail structures (APO, atlas) failed.
     #[error(transparent)]
     Apo(#[from] ivg_apo::ApoError),

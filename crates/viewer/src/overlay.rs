@@ -18,7 +18,7 @@
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
-use ivg_bake::{BakedGrid, VertexState};
+use ivg_grid::{BakedGrid, VertexState};
 use ivg_render::grid::CpuGrid;
 use ivg_scene::Camera;
 

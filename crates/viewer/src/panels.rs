@@ -8,7 +8,7 @@ use std::time::Duration;
 use crate::paint::ViewportGpu;
 use crate::settings::{Detail, Light};
 use crate::state::{Current, Viewer};
-use ivg_bake::basis::Basis;
+use ivg_grid::basis::Basis;
 
 /// Requests from the panel, carried out by the app after the frame's UI.
 #[derive(Clone, Debug, Default, PartialEq)]

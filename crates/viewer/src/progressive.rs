@@ -49,9 +49,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use ivg_bake::basis::SH_FLOATS;
-use ivg_bake::grid::FLOATS_PER_VERTEX;
-use ivg_bake::{BakeSettings, BakedGrid, GridLayout, VertexSample};
+use ivg_bake::{BakeSettings, VertexSample};
+use ivg_grid::basis::SH_FLOATS;
+use ivg_grid::grid::FLOATS_PER_VERTEX;
+use ivg_grid::{BakedGrid, GridLayout};
 use ivg_scene::Scene;
 
 use crate::error::{Result, ViewerError};
@@ -223,7 +224,7 @@ impl RoundBaker for FixedCount {
 /// Index of `y_δ,c = I_δ,c · δ` in the 54 floats and its sign.
 fn projection(d: usize, c: usize) -> (usize, f64) {
     let sign = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
-    (ivg_bake::grid::irradiance_index(d, c, d / 2), sign)
+    (ivg_grid::grid::irradiance_index(d, c, d / 2), sign)
 }
 
 /// One vertex's running combination.
@@ -959,7 +960,7 @@ mod tests {
         let (mut err, mut signal) = (0.0f64, 0.0f64);
         for (g, r) in combined.iter().zip(&reference) {
             for v in 0..g.irradiance.len() {
-                if g.state[v] != ivg_bake::VertexState::Valid {
+                if g.state[v] != ivg_grid::VertexState::Valid {
                     continue;
                 }
                 for d in 0..6 {

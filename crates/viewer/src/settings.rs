@@ -111,7 +111,7 @@ pub struct Settings {
     /// The last scene's camera.
     pub camera: Option<SavedCamera>,
     /// Reconstruction basis of the indirect light by name
-    /// ([`ivg_bake::basis::Basis`]); `None`: each grid's default.
+    /// ([`ivg_grid::basis::Basis`]); `None`: each grid's default.
     pub basis: Option<String>,
 }
 
@@ -136,7 +136,7 @@ impl Default for Settings {
 impl Settings {
     /// The chosen basis; `None` for the default or a name no basis has
     /// (a settings file from another version).
-    pub fn grid_basis(&self) -> Option<ivg_bake::basis::Basis> {
+    pub fn grid_basis(&self) -> Option<ivg_grid::basis::Basis> {
         self.basis.as_deref().and_then(|b| b.parse().ok())
     }
 
@@ -236,7 +236,7 @@ mod tests {
     #[test]
     fn a_basis_name_parses_and_an_unknown_one_means_the_default() {
         let mut s = sample();
-        assert_eq!(s.grid_basis(), Some(ivg_bake::basis::Basis::ShL2));
+        assert_eq!(s.grid_basis(), Some(ivg_grid::basis::Basis::ShL2));
         s.basis = Some("sh-l9".into());
         assert_eq!(s.grid_basis(), None);
         s.basis = None;

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use ivg_bake::BakedGrid;
+use ivg_grid::BakedGrid;
 use ivg_scene::Light;
 
 use crate::ViewerArgs;

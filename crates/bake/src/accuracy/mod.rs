@@ -9,8 +9,11 @@
 //!   a bake's error into Monte Carlo noise and bias (two bakes of different
 //!   seeds), and the same estimator for linear HDR images (pixels in place of
 //!   probes).
-//! - [`estimate`]: a grid set's estimate at the probes, in any
-//!   reconstruction basis and storage precision.
+//! - [`normal_class`]: classes of shading normals (axis, face and body
+//!   diagonals, downward) for errors that depend on direction.
+//!
+//! A grid set's estimate at the probes, in any reconstruction basis and
+//! storage precision, is [`ivg_grid::grid_estimates`].
 //!
 //! ```
 //! use glam::Vec3;
@@ -31,10 +34,11 @@
 //! hundred paths per probe ranks estimates whose errors are far below its
 //! own noise (the study and report use exactly this).
 
-pub mod estimate;
 pub mod estimator;
+pub mod normal_class;
 pub mod probe;
 
-pub use estimate::{NormalClass, grid_estimates};
 pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError};
-pub use probe::{Instrument, Probe, ProbeSet, ProbeSettings};
+pub use ivg_grid::{Probe, grid_estimates};
+pub use normal_class::NormalClass;
+pub use probe::{Instrument, ProbeSet, ProbeSettings};

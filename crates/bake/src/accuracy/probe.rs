@@ -48,6 +48,7 @@ use crate::error::{BakeError, Result};
 use crate::path::{PathParams, PathTracer, TraceStats};
 use crate::sampling::{Distribution, Rng, SphereSequence, cosine_hemisphere, uniform_triangle};
 use crate::trace::offset_ray_origin;
+pub use ivg_grid::Probe;
 
 /// RNG group of probe placement (grids use their index, pixels `u64::MAX`).
 const PROBE_GROUP: u64 = u64::MAX - 1;
@@ -97,19 +98,6 @@ impl ProbeSettings {
         }
         Ok(())
     }
-}
-
-/// A point on a gridded surface.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Probe {
-    /// World position on the surface.
-    pub point: Vec3,
-    /// Unit shading normal (what the renderer shades with).
-    pub normal: Vec3,
-    /// Unit geometric normal of the triangle, on the lit side.
-    pub geometric_normal: Vec3,
-    /// Index of the object in `scene.objects`.
-    pub object: usize,
 }
 
 /// Probes and their two-half reference.

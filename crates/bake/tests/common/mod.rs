@@ -192,9 +192,9 @@ pub fn scene(objects: Vec<Object>, materials: Vec<Material>, lights: Vec<Light>)
     }
 }
 
-/// The component `e` of `I_δ` for colour `c` (see `ivg_bake::grid`).
+/// The component `e` of `I_δ` for colour `c` (see `ivg_grid::grid`).
 pub fn comp(v: &[f32; 54], d: usize, c: usize, e: usize) -> f32 {
-    v[ivg_bake::grid::irradiance_index(d, c, e)]
+    v[ivg_grid::grid::irradiance_index(d, c, e)]
 }
 
 /// Preview settings with `samples` paths per vertex, at most `bounces`

@@ -21,9 +21,11 @@ use ivg_bake::accuracy::{
     ErrorDifference, ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError,
     grid_estimates,
 };
-use ivg_bake::basis::Basis;
-use ivg_bake::grid::with_interpolation;
-use ivg_bake::{Bake, BakeSettings, Interpolation, Precision, RgbImage};
+use ivg_bake::{Bake, BakeSettings};
+use ivg_grid::basis::Basis;
+use ivg_grid::grid::with_interpolation;
+use ivg_grid::{Interpolation, Precision};
+use ivg_measure::LinearImage;
 use ivg_scene::Scene;
 
 /// The four bakes of a report scene.
@@ -200,7 +202,7 @@ pub fn figure4_at_probes(
 }
 
 /// The pixels of a linear image as RGB vectors.
-pub fn pixels(image: &RgbImage) -> Vec<Vec3> {
+pub fn pixels(image: &LinearImage) -> Vec<Vec3> {
     image.pixels.iter().map(|p| Vec3::from_array(*p)).collect()
 }
 

@@ -65,8 +65,8 @@ impl Linear {
     }
 }
 
-impl From<ivg_bake::RgbImage> for Linear {
-    fn from(i: ivg_bake::RgbImage) -> Self {
+impl From<ivg_measure::LinearImage> for Linear {
+    fn from(i: ivg_measure::LinearImage) -> Self {
         Linear {
             width: i.width,
             height: i.height,

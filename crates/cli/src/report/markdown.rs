@@ -569,7 +569,7 @@ fn renders_against_reference(md: &mut String, r: &SceneResults, settings: &Setti
          reconstruct indirect light with the paper's formula (2); the row `{}` draws the \
          simplified geometry with ivg's default basis (`{}`) instead.\n",
         super::DEFAULT_BASIS_MODE,
-        ivg_bake::basis::Basis::DEFAULT
+        ivg_grid::basis::Basis::DEFAULT
     );
     render_images(md, r);
 }

@@ -33,9 +33,10 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use ivg_apo::{ApoParams, AtlasParams};
 use ivg_bake::accuracy::{Instrument, ProbeSettings, ReferenceHalves, RelativeError};
-use ivg_bake::basis::Basis;
-use ivg_bake::grid::with_interpolation;
-use ivg_bake::{BakeReport, BakeSettings, GridKind, Interpolation};
+use ivg_bake::{BakeReport, BakeSettings};
+use ivg_grid::basis::Basis;
+use ivg_grid::grid::with_interpolation;
+use ivg_grid::{GridKind, Interpolation};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
 };
@@ -600,7 +601,7 @@ fn figure4_images(
         light: LightMode::Indirect,
         ..RenderOptions::linear()
     };
-    let mut indirect_of = |grids: &[ivg_bake::BakedGrid]| -> Result<ivg_render::LinearImage> {
+    let mut indirect_of = |grids: &[ivg_grid::BakedGrid]| -> Result<ivg_render::LinearImage> {
         renderer.set_grids(grids)?;
         Ok(renderer.capture_linear(camera, &indirect, w, h)?)
     };
@@ -685,7 +686,7 @@ impl FrameContext<'_> {
         gpu: &GpuContext,
         full: &ivg_scene::Scene,
         mut renderer: Renderer,
-        grids: &[ivg_bake::BakedGrid],
+        grids: &[ivg_grid::BakedGrid],
     ) -> Result<Vec<String>> {
         let mut full_renderer =
             Renderer::new(&gpu.device, &gpu.queue, full, RendererSettings::default())?;
@@ -768,7 +769,7 @@ impl FrameContext<'_> {
 }
 
 /// Counts and GPU bytes of 3D and 2D grids.
-fn grid_sizes(grids: &[ivg_bake::BakedGrid]) -> Result<GridSizes> {
+fn grid_sizes(grids: &[ivg_grid::BakedGrid]) -> Result<GridSizes> {
     let mut sizes = GridSizes::default();
     for grid in grids {
         let bytes = ivg_render::grid::CpuGrid::new(grid)?.bytes();

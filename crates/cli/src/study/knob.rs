@@ -13,8 +13,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use anyhow::{Result, bail};
-use ivg_bake::Precision;
-use ivg_bake::basis::Basis;
+use ivg_grid::Precision;
+use ivg_grid::basis::Basis;
 use ivg_scene::{GridSpec, Scene, SimplifyTarget};
 
 /// One study knob.

@@ -7,9 +7,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use glam::Vec3;
+use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{ErrorSplit, NormalClass, ProbeSet, RelativeError, grid_estimates};
-use ivg_bake::basis::Basis;
-use ivg_bake::{BakeSettings, BakedGrid, Precision};
+use ivg_grid::basis::Basis;
+use ivg_grid::{BakedGrid, Precision};
 use ivg_render::grid::CpuGrid;
 use ivg_render::{GpuContext, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, Scene};

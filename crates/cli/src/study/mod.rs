@@ -427,7 +427,7 @@ fn measure_points(
 }
 
 /// What makes two points' GPU work differ: grid sizes, geometry, basis.
-type GpuKey = (u32, u32, Option<u32>, ivg_bake::basis::Basis);
+type GpuKey = (u32, u32, Option<u32>, ivg_grid::basis::Basis);
 
 fn gpu_key(p: &Point) -> GpuKey {
     let c = &p.config;
@@ -444,7 +444,7 @@ fn grid_vertices(scene: &Scene, settings: &BakeSettings) -> Result<usize> {
     let mut n = 0;
     for object in &scene.objects {
         if let Some(spec) = &object.grid {
-            let layout = ivg_bake::GridLayout::for_object(
+            let layout = ivg_grid::GridLayout::for_object(
                 object,
                 spec,
                 settings.planar_offset_fraction,

@@ -5,9 +5,9 @@
 //! budget ([`crate::budget`]) before any pixel is decoded.
 //!
 //! The one home of ivg's OpenEXR reading: [`read_first_layer`],
-//! [`read_headers`], [`bytes_per_pixel`] and [`rgb_texels`] also serve
-//! `ivg-bake`'s grid files and reference images, each caller keeping its own
-//! error type and budget rule.
+//! [`check_declared_size`] and [`rgb_texels`] also serve `ivg-grid`'s grid
+//! files and `ivg-measure`'s linear images, each caller keeping its own
+//! error type. Writing is [`crate::exr_write`].
 
 use std::path::Path;
 
@@ -101,6 +101,41 @@ pub fn rgb_texels<E>(
     let (r, g, b) = (channel("R")?, channel("G")?, channel("B")?);
     let n = layer.size.0 * layer.size.1;
     Ok((0..n).map(|i| [r[i], g[i], b[i]]).collect())
+}
+
+/// Checks that `path` is a regular file and that its EXR headers declare
+/// data windows whose pixels fit the memory budget ([`crate::budget`]):
+/// `width · height · Σ_channels bytes per sample`, ×2 for the decoded
+/// blocks and the flat copy, so a 3 KB file claiming 10⁹ pixels is refused
+/// before any pixel is read. For grid files and linear images; `io` gets
+/// the operating system's reason, `file` the message.
+pub fn check_declared_size<E>(
+    path: &Path,
+    io: impl FnOnce(std::io::Error) -> E,
+    file: impl Fn(String) -> E,
+) -> std::result::Result<(), E> {
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if let Some(why) = crate::budget::not_regular(&meta) {
+        return Err(file(why.into()));
+    }
+    let headers = read_headers(path, &file)?;
+    let mut total: u128 = 0;
+    for (i, h) in headers.iter().enumerate() {
+        let size = h.layer_size;
+        let per_pixel = u128::from(bytes_per_pixel(h));
+        total += size.0 as u128 * size.1 as u128 * per_pixel * 2;
+        let bytes = u64::try_from(total).unwrap_or(u64::MAX);
+        let what = format!(
+            "layer {i}'s data window of {}x{} pixels ({} channels)",
+            size.0,
+            size.1,
+            h.channels.list.len()
+        );
+        if let Some(m) = crate::budget::over_budget(&what, bytes) {
+            return Err(file(m));
+        }
+    }
+    Ok(())
 }
 
 fn check_budget(path: &Path) -> Result<()> {

@@ -36,7 +36,7 @@ struct Span {
 /// Puts the `ivg*` attributes of the single-part EXR file in `bytes` in
 /// name order (see the module doc). Returns `false`, changing nothing, when
 /// the header cannot be parsed as one part.
-pub(crate) fn sort_custom_attributes(bytes: &mut [u8]) -> bool {
+pub fn sort_custom_attributes(bytes: &mut [u8]) -> bool {
     let Some((spans, end)) = attribute_spans(bytes) else {
         return false;
     };

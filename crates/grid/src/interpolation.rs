@@ -12,7 +12,7 @@
 //! p'    = p + h·n                                  lookup point (normal offset h)
 //! t     = clamp(vertex coordinates of p')          as for plain trilinear
 //! w_c   = Π_a (f_a or 1 − f_a)                     trilinear weight at t
-//! x_c   = lattice position of c + virtual offset   (where c was baked, crate::relocation)
+//! x_c   = lattice position of c + virtual offset   (where c was baked, ivg_bake's relocation)
 //! side  = clamp(((x_c − p)·n) / ε + 1, 0, 1)       1 in front of p's tangent plane, 0 beyond −ε
 //! valid = 1 for VertexState::Valid, else 0
 //! a_c   = w_c · valid · side,   weights a_c / Σ a_c

@@ -2,7 +2,7 @@
 //! irradiance `E(n) = ∫ L(ω) max(0, n·ω) dω` at a shading normal `n`.
 //!
 //! One bake pass estimates two data sets per vertex from the same sphere
-//! samples `(ω_i, L_i)`, `i < N`, uniform on the sphere ([`mod@crate::bake`]):
+//! samples `(ω_i, L_i)`, `i < N`, uniform on the sphere (`ivg_bake`'s bake):
 //!
 //! ```text
 //! paper  I_δ,c  ≈ (4π/N) Σ_i L_c,i ω_i [ω_i·δ > 0]      54 floats, index (d·3 + c)·3 + e
@@ -59,16 +59,9 @@ use std::sync::OnceLock;
 
 use glam::{DVec3, Vec3};
 
-use crate::error::{BakeError, Result};
-use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, VertexState, irradiance_index};
-use crate::interpolation::{
-    GridFilter, Interpolation, Lattice, LatticeVertex, MAX_TAPS, cell_corners, lookup_weights,
-};
+use crate::grid::{BakedGrid, FLOATS_PER_VERTEX, irradiance_index};
 
-/// SH coefficients per colour (bands 0, 1, 2).
-pub(crate) const SH_COEFFICIENTS: usize = 9;
-/// SH floats per vertex: 9 coefficients × RGB, index `k·3 + c`.
-pub const SH_FLOATS: usize = SH_COEFFICIENTS * 3;
+pub use crate::grid::{SH_COEFFICIENTS, SH_FLOATS};
 /// The most coefficients any basis uses per vertex.
 pub const MAX_COEFFICIENTS: usize = FLOATS_PER_VERTEX;
 
@@ -461,133 +454,6 @@ impl BakedGrid {
             .into_iter()
             .filter(|b| !b.needs_sh() || self.has_sh())
             .collect()
-    }
-
-    /// Vertex coordinates of `p`, as the renderer computes them
-    /// (`CpuGrid::vertex_coords` in the render crate): `t_a = (p − o)·b_a ·
-    /// (n_a − 1)/extent_a` with `o = origin + n·offset` (0 on an axis with one
-    /// vertex or no extent), clamped to `[0, n_a − 1]`.
-    pub fn vertex_coords(&self, p: Vec3) -> Vec3 {
-        let l = &self.layout;
-        let d = p - (l.origin + l.basis[2] * l.offset);
-        let res = l.resolution;
-        let t = Vec3::from_array(std::array::from_fn(|a| {
-            let (n, e) = (res[a], l.extent[a]);
-            if n > 1 && e > 0.0 {
-                d.dot(l.basis[a] * ((n - 1) as f32 / e))
-            } else {
-                0.0
-            }
-        }));
-        t.clamp(
-            Vec3::ZERO,
-            Vec3::from_array(res.map(|r| r as f32)) - Vec3::ONE,
-        )
-    }
-
-    /// Irradiance per colour at `point` for the unit `normal`, reconstructed
-    /// with `basis` from the grid's data interpolated as the renderer does,
-    /// in f32, with the grid's own [`BakedGrid::interpolation`] (points
-    /// outside read the nearest boundary values). An error when the grid
-    /// lacks the data the basis needs.
-    pub fn irradiance_at(&self, point: Vec3, normal: Vec3, basis: Basis) -> Result<Vec3> {
-        self.irradiance_with(point, normal, basis, &self.interpolation)
-    }
-
-    /// [`BakedGrid::irradiance_at`] with `interpolation` instead of the
-    /// grid's own (for comparisons).
-    pub fn irradiance_with(
-        &self,
-        point: Vec3,
-        normal: Vec3,
-        basis: Basis,
-        interpolation: &Interpolation,
-    ) -> Result<Vec3> {
-        let mut paper = [0.0f32; FLOATS_PER_VERTEX];
-        let mut sh = [0.0f32; SH_FLOATS];
-        for (v, weight) in self.lookup_taps(point, normal, interpolation) {
-            if weight == 0.0 {
-                continue;
-            }
-            for (o, x) in paper.iter_mut().zip(&self.irradiance[v]) {
-                *o += weight * x;
-            }
-            if let Some(s) = self.sh.get(v) {
-                for (o, x) in sh.iter_mut().zip(s) {
-                    *o += weight * x;
-                }
-            }
-        }
-        let coefficients = basis
-            .coefficients(&paper, self.has_sh().then_some(&sh))
-            .ok_or_else(|| self.unavailable(basis))?;
-        Ok(basis.irradiance(&coefficients, normal))
-    }
-
-    /// Where vertex `v` was baked: its lattice position plus its virtual
-    /// offset ([`BakedGrid::relocation`]).
-    pub fn baked_position(&self, v: usize) -> Vec3 {
-        let [nx, ny, _] = self.layout.resolution.map(|r| r as usize);
-        let p = self.layout.position(
-            (v % nx) as u32,
-            ((v / nx) % ny) as u32,
-            (v / (nx * ny)) as u32,
-        );
-        p + self.relocation.get(v).copied().unwrap_or(Vec3::ZERO)
-    }
-
-    /// The `(vertex index, weight)` taps of the lookup at `point` with unit
-    /// `normal` ([`crate::interpolation`]: the eight cell corners, then the
-    /// vertices an extrapolation reads; trilinear weights for
-    /// [`GridFilter::Trilinear`]).
-    pub fn lookup_taps(
-        &self,
-        point: Vec3,
-        normal: Vec3,
-        interpolation: &Interpolation,
-    ) -> [(usize, f32); MAX_TAPS] {
-        let res = self.layout.resolution;
-        let index = |[i, j, k]: [usize; 3]| i + res[0] as usize * (j + res[1] as usize * k);
-        if interpolation.filter != GridFilter::GeometryAware {
-            let (idx, trilinear) = cell_corners(self.vertex_coords(point), res);
-            let mut taps = [(0, 0.0); MAX_TAPS];
-            for c in 0..8 {
-                taps[c] = (index(idx[c]), trilinear[c]);
-            }
-            return taps;
-        }
-        let cell = self.layout.min_cell();
-        let lookup = point + normal * (interpolation.normal_offset * cell);
-        let lattice = Lattice {
-            resolution: res,
-            axes: self.layout.basis,
-            vertex: |i: [usize; 3]| LatticeVertex {
-                position: self.baked_position(index(i)),
-                valid: self.state.get(index(i)) == Some(&VertexState::Valid),
-            },
-        };
-        let w = lookup_weights(
-            &lattice,
-            self.vertex_coords(lookup),
-            (point, normal),
-            interpolation,
-            cell,
-        );
-        w.taps.map(|(i, weight)| (index(i), weight))
-    }
-
-    /// The error for a basis this grid cannot reconstruct.
-    pub fn unavailable(&self, basis: Basis) -> BakeError {
-        BakeError::BasisUnavailable {
-            object: self.layout.object.clone(),
-            basis: basis.name(),
-            available: self
-                .bases()
-                .iter()
-                .map(|b| b.name())
-                .collect::<Vec<_>>()
-                .join(", "),
-        }
     }
 }
 

@@ -39,7 +39,7 @@
 //! without them (older, or a scene near zero) has origin 0.
 //!
 //! Optional, geometry-aware lookups ([`crate::interpolation`],
-//! [`crate::relocation`]): attributes `ivgFilter` (text: `trilinear` |
+//! the bake's relocation): attributes `ivgFilter` (text: `trilinear` |
 //! `geometry-aware`), `ivgNormalOffset` and `ivgSideTolerance` (f32, in
 //! cells) and `ivgExtrapolation` (f32, `α`), always written; a file without
 //! them (older files) gets [`Interpolation::DEFAULT`]'s values. Informational, written by bakes that
@@ -66,7 +66,7 @@
 
 use std::collections::HashMap;
 use std::io::Cursor;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use exr::prelude::traits::*;
 use exr::prelude::{
@@ -75,10 +75,11 @@ use exr::prelude::{
 };
 use glam::{DVec3, Vec3};
 use ivg_scene::EmissiveDirect;
+use ivg_scene::exr_write::{self, ExrWriteError};
 use ivg_scene::load::openexr::{self, FlatLayer};
 
 use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
-use crate::error::{BakeError, Result};
+use crate::error::{GridError, Result};
 use crate::grid::{
     BakedGrid, DIRECTION_NAMES, FLOATS_PER_VERTEX, GridKind, GridLayout, VertexState,
     irradiance_index,
@@ -106,8 +107,8 @@ pub enum Precision {
 const COLOURS: [&str; 3] = ["R", "G", "B"];
 const COMPONENTS: [&str; 3] = ["x", "y", "z"];
 
-fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
-    BakeError::File {
+fn file_err(path: &Path, message: impl Into<String>) -> GridError {
+    GridError::File {
         path: path.to_path_buf(),
         message: message.into(),
     }
@@ -384,51 +385,28 @@ fn bounds(l: &GridLayout) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-/// Runs `write` into memory, puts the header's custom attributes in a fixed
-/// order ([`crate::exr_canonical`], so equal grids give equal bytes), writes
-/// the bytes to a temporary path beside `path`, then renames it into place.
+/// Writes the EXR that `write` encodes to `path`, with canonical header
+/// order and atomically ([`ivg_scene::exr_write`]).
 fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut Cursor<Vec<u8>>) -> std::result::Result<(), exr::error::Error>,
 ) -> Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| file_err(path, "not a file name"))?
-        .to_string_lossy()
-        .into_owned();
-    let mut buf = Cursor::new(Vec::new());
-    write(&mut buf).map_err(|e| match e {
-        exr::error::Error::Io(source) => BakeError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-        other => file_err(path, format!("cannot write EXR: {other}")),
-    })?;
-    let mut bytes = buf.into_inner();
-    if !crate::exr_canonical::sort_custom_attributes(&mut bytes) {
-        return Err(file_err(
-            path,
-            "the EXR writer produced an unexpected header",
-        ));
-    }
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let io = |source| BakeError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Err(e) = std::fs::write(&tmp, &bytes).and_then(|()| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(())
+    exr_write::write_atomically(path, write).map_err(|e| match e {
+        ExrWriteError::Io(source) => GridError::io(path, source),
+        other => file_err(path, other.to_string()),
+    })
 }
 
 /// Checks `path`'s headers against the budget, then decodes its first layer.
 fn read_layer(path: &Path) -> Result<FlatLayer> {
-    crate::budget::check_exr(path)?;
+    openexr::check_declared_size(
+        path,
+        |source| GridError::io(path, source),
+        |message| file_err(path, message),
+    )?;
     openexr::read_first_layer(
         path,
-        |source| BakeError::Io {
+        |source| GridError::Io {
             path: path.to_path_buf(),
             source,
         },
@@ -535,7 +513,7 @@ impl Attributes<'_> {
     }
 
     /// The error for attribute `k` that is not `what`.
-    fn wrong(&self, k: &str, what: &str) -> BakeError {
+    fn wrong(&self, k: &str, what: &str) -> GridError {
         file_err(self.path, format!("attribute `{k}`: expected {what}"))
     }
 
@@ -910,69 +888,24 @@ fn read_emissive_direct(attrs: &Attributes) -> Result<EmissiveDirect> {
     }
 }
 
-/// A linear RGB image, row-major, top row first.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RgbImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width × height` linear RGB pixels.
-    pub pixels: Vec<[f32; 3]>,
-}
-
-/// Writes an image as an RGB f32 EXR, atomically.
-pub fn write_image(path: &Path, image: &RgbImage) -> Result<()> {
-    let (w, h) = (image.width as usize, image.height as usize);
-    if image.pixels.len() != w * h {
-        return Err(file_err(path, "pixel count does not match the image size"));
-    }
-    if image.pixels.iter().flatten().any(|x| !x.is_finite()) {
-        return Err(file_err(path, "a pixel is not finite"));
-    }
-    let channel = |c: usize, name: &str| {
-        AnyChannel::new(
-            name,
-            FlatSamples::F32(image.pixels.iter().map(|p| p[c]).collect()),
-        )
-    };
-    let layer = Layer::new(
-        (w, h),
-        LayerAttributes::named("reference"),
-        Encoding::SMALL_LOSSLESS,
-        AnyChannels::sort(SmallVec::from_vec(vec![
-            channel(0, "R"),
-            channel(1, "G"),
-            channel(2, "B"),
-        ])),
-    );
-    write_atomically(path, |buf| {
-        Image::from_layer(layer).write().to_buffered(buf)
-    })
-}
-
-/// Reads an RGB EXR image (as written by [`write_image`]).
-pub fn read_image(path: &Path) -> Result<RgbImage> {
-    let layer = read_layer(path)?;
-    let (w, h) = (layer.size.0, layer.size.1);
-    let pixels = openexr::rgb_texels(&layer, |name| {
-        file_err(path, format!("missing channel `{name}`"))
-    })?;
-    Ok(RgbImage {
-        width: w as u32,
-        height: h as u32,
-        pixels,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::sampling::Rng;
 
-    fn temp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("ivg-bake-exr-{}", std::process::id()));
+    /// A fixed sequence of floats in `[0, 1)` (a 64-bit LCG).
+    fn sequence(seed: u64) -> impl FnMut() -> f32 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("ivg-grid-exr-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         dir.join(name)
     }
@@ -988,8 +921,8 @@ mod tests {
             offset: 0.0,
         };
         let n = layout.vertex_count();
-        let mut rng = Rng::new(1);
-        let mut r = || (rng.next_f32() - 0.3) * 100.0;
+        let mut next = sequence(1);
+        let mut r = || (next() - 0.3) * 100.0;
         BakedGrid {
             layout,
             samples_per_vertex: 256,
@@ -1080,16 +1013,7 @@ mod tests {
 
         // An EXR that is not a grid.
         let img = temp("image.exr");
-        write_image(
-            &img,
-            &RgbImage {
-                width: 2,
-                height: 1,
-                pixels: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
-            },
-        )
-        .unwrap();
-        assert_eq!(read_image(&img).unwrap().pixels[1], [4.0, 5.0, 6.0]);
+        exr::prelude::write_rgb_file(&img, 2, 1, |x, _| (x as f32, 2.0, 3.0)).unwrap();
         let e = read_grid(&img).unwrap_err().to_string();
         assert!(e.contains("missing attribute `ivgFormatVersion`"), "{e}");
 

@@ -1,6 +1,6 @@
 //! Grid folders: the grids of one bake as one folder, one grid file per
 //! object, `<dir>/<object>.exr` (the object's name made file-safe by
-//! [`ivg_scene::file_safe_name`]; the file layout is [`crate::exr_file`]'s).
+//! [`ivg_scene::file_safe_name`]; the file layout is [`crate::file`]'s).
 //!
 //! The one home of that rule: `ivg bake` and `ivg merge` write folders with
 //! [`write_grid_folder`], and `ivg render`, the viewer's cache and the
@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::error::{BakeError, Result};
-use crate::exr_file::{Precision, read_grid_with_origin, write_grid_with_origin};
+use crate::error::{GridError, Result};
+use crate::file::{Precision, read_grid_with_origin, write_grid_with_origin};
 use crate::grid::BakedGrid;
 
 /// The grid file of `object` in `dir`.
@@ -37,7 +37,7 @@ pub fn write_grid_folder(
     for grid in grids {
         let path = grid_file(dir, &grid.layout.object);
         if !paths.insert(path.clone()) {
-            return Err(BakeError::File {
+            return Err(GridError::File {
                 path,
                 message: format!(
                     "two objects map to this grid file (`{}` is one): rename one",
@@ -46,7 +46,7 @@ pub fn write_grid_folder(
             });
         }
     }
-    std::fs::create_dir_all(dir).map_err(|source| BakeError::Io {
+    std::fs::create_dir_all(dir).map_err(|source| GridError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
@@ -67,7 +67,7 @@ pub fn write_grid_folder(
 /// were baked for this scene; files without a recorded origin have origin
 /// 0). A folder without grid files is an error.
 pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid>> {
-    let io = |source| BakeError::Io {
+    let io = |source| GridError::Io {
         path: dir.to_path_buf(),
         source,
     };
@@ -83,7 +83,7 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
     }
     paths.sort();
     if paths.is_empty() {
-        return Err(BakeError::File {
+        return Err(GridError::File {
             path: dir.to_path_buf(),
             message: "no .exr grid files in this folder (write them with `ivg bake`)".into(),
         });
@@ -101,39 +101,30 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
 
 #[cfg(test)]
 mod tests {
-
+    #![allow(clippy::unwrap_used)]
     use glam::Vec3;
-    use ivg_scene::{DetailSpec, GridSpec, Material, Object, Scene, shapes::quad};
 
     use super::*;
-    use crate::{BakeSettings, bake};
+    use crate::grid::{GridKind, GridLayout};
 
-    fn floor(name: &str) -> Object {
-        Object {
-            name: name.into(),
-            source: None,
-            mesh: quad(name, 2.0, 2.0),
-            grid: Some(GridSpec::Volume {
-                resolution: [2, 2, 2],
-                margin: 0.5,
-            }),
-            detail: DetailSpec::default(),
-            simplify: None,
-        }
-    }
-
+    /// One small 3D grid per name, each vertex's values distinct.
     fn grids(names: &[&str]) -> Vec<BakedGrid> {
-        let scene = Scene {
-            objects: names.iter().map(|n| floor(n)).collect(),
-            materials: vec![Material::default()],
-            ..Scene::default()
+        let grid = |(g, name): (usize, &&str)| {
+            let layout = GridLayout {
+                object: (*name).into(),
+                kind: GridKind::Volume,
+                resolution: [2, 2, 2],
+                origin: Vec3::new(-1.5, -0.5, -1.5),
+                basis: [Vec3::X, Vec3::Y, Vec3::Z],
+                extent: Vec3::new(3.0, 1.0, 3.0),
+                offset: 0.0,
+            };
+            let values = (0..8)
+                .map(|v| std::array::from_fn(|i| (g * 1000 + v * 54 + i) as f32 * 0.01))
+                .collect();
+            BakedGrid::from_values(layout, values, Vec::new()).unwrap()
         };
-        let settings = BakeSettings {
-            samples_per_vertex: 16,
-            environment: Vec3::ONE,
-            ..BakeSettings::preview()
-        };
-        bake(&scene, &settings).unwrap().grids
+        names.iter().enumerate().map(grid).collect()
     }
 
     #[test]

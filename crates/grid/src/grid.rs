@@ -31,7 +31,7 @@ use glam::Vec3;
 use ivg_scene::scene::MAX_GRID_RESOLUTION;
 use ivg_scene::{GridSpec, Object};
 
-use crate::error::{BakeError, Result};
+use crate::error::{GridError, Result};
 use crate::interpolation::Interpolation;
 
 /// The six hemisphere directions, in storage order.
@@ -49,6 +49,12 @@ pub(crate) const DIRECTION_NAMES: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz
 
 /// Floats per vertex: 6 directions × 3 colours × 3 components.
 pub const FLOATS_PER_VERTEX: usize = 54;
+
+/// SH coefficients per colour (bands 0, 1, 2).
+pub const SH_COEFFICIENTS: usize = 9;
+/// SH floats per vertex: 9 coefficients × RGB, index `k·3 + c`
+/// ([`crate::basis`]).
+pub const SH_FLOATS: usize = SH_COEFFICIENTS * 3;
 
 /// Index of `(direction, colour, component)` in a vertex's 54 floats.
 pub const fn irradiance_index(direction: usize, colour: usize, component: usize) -> usize {
@@ -126,7 +132,7 @@ pub struct BakedGrid {
     pub irradiance: Vec<[f32; FLOATS_PER_VERTEX]>,
     /// Per vertex, the SH L2 projection of the incident radiance (27 floats,
     /// [`crate::basis`]); empty for grids read from version-1 files.
-    pub sh: Vec<[f32; crate::basis::SH_FLOATS]>,
+    pub sh: Vec<[f32; SH_FLOATS]>,
     /// Per vertex and direction δ: the standard error of `I_δ · δ`, mean over RGB.
     pub std_error: Vec<[f32; 6]>,
     /// Per vertex: fraction of its rays whose first hit was a back face.
@@ -134,16 +140,46 @@ pub struct BakedGrid {
     /// Per vertex: valid, filled or unassigned.
     pub state: Vec<VertexState>,
     /// Per vertex: where it was baked minus its lattice position (world
-    /// units; [`crate::relocation`]); empty when no vertex moved (and for
+    /// units; the bake's relocation); empty when no vertex moved (and for
     /// files written before relocation).
     pub relocation: Vec<Vec3>,
     /// How the renderer interpolates this grid ([`crate::interpolation`]).
     pub interpolation: Interpolation,
-    /// The bake's [`crate::BakeSettings::emissive_direct`]: with `PerFrame`
+    /// The bake's `emissive_direct` setting: with `PerFrame`
     /// the grid holds no direct light of emitters that qualify
     /// ([`ivg_scene::area_light`]), and the renderer draws it; `Baked` for
     /// files written before the setting.
     pub emissive_direct: ivg_scene::EmissiveDirect,
+}
+
+impl BakedGrid {
+    /// A grid holding the given per-vertex values (`sh` empty or one entry
+    /// per vertex), as data from outside a bake arrives (an analytic field,
+    /// an import, a test): every vertex valid, no error estimate, no
+    /// relocation, one sample per vertex, read trilinearly, emitters' direct
+    /// light included. `None` when a count does not match the layout.
+    pub fn from_values(
+        layout: GridLayout,
+        irradiance: Vec<[f32; FLOATS_PER_VERTEX]>,
+        sh: Vec<[f32; SH_FLOATS]>,
+    ) -> Option<BakedGrid> {
+        let n = layout.vertex_count();
+        if irradiance.len() != n || !(sh.is_empty() || sh.len() == n) {
+            return None;
+        }
+        Some(BakedGrid {
+            layout,
+            samples_per_vertex: 1,
+            irradiance,
+            sh,
+            std_error: vec![[0.0; 6]; n],
+            backface_ratio: vec![0.0; n],
+            state: vec![VertexState::Valid; n],
+            relocation: Vec::new(),
+            interpolation: Interpolation::TRILINEAR,
+            emissive_direct: ivg_scene::EmissiveDirect::Baked,
+        })
+    }
 }
 
 /// Copies of `grids` that the renderer reads with `interpolation`: one bake
@@ -212,13 +248,13 @@ impl GridLayout {
         offset_fraction: f32,
         max_vertices: u64,
     ) -> Result<GridLayout> {
-        let bad = |message: String| BakeError::InvalidGrid {
+        let bad = |message: String| GridError::InvalidGrid {
             object: object.name.clone(),
             message,
         };
         let mesh = &object.mesh;
         if mesh.triangles.is_empty() || mesh.positions.is_empty() {
-            return Err(BakeError::EmptyMesh {
+            return Err(GridError::EmptyMesh {
                 object: object.name.clone(),
             });
         }
@@ -348,35 +384,6 @@ fn planar_layout(
     })
 }
 
-/// The grid an object without a grid of its own reads: among the 3D grids
-/// whose box contains the centre of the object's world `bounds`, one that
-/// contains the whole object if any, the smallest by volume; `None` when
-/// no 3D grid contains the centre (the object then gets no indirect light).
-pub fn enclosing_grid(bounds: (Vec3, Vec3), grids: &[&BakedGrid]) -> Option<usize> {
-    let centre = (bounds.0 + bounds.1) * 0.5;
-    let boxes = grids.iter().map(|g| {
-        let l = &g.layout;
-        let (lo, hi) = (l.origin, l.origin + l.extent);
-        let slack = Vec3::splat(1e-4) * (hi - lo).max_element();
-        (g.layout.kind, lo - slack, hi + slack)
-    });
-    boxes
-        .enumerate()
-        .filter(|(_, (kind, lo, hi))| {
-            *kind == GridKind::Volume && centre.cmpge(*lo).all() && centre.cmple(*hi).all()
-        })
-        .map(|(i, (_, lo, hi))| {
-            let whole = bounds.0.cmpge(lo).all() && bounds.1.cmple(hi).all();
-            (i, !whole, (hi - lo).element_product())
-        })
-        .min_by(|a, b| {
-            (a.1, a.2)
-                .partial_cmp(&(b.1, b.2))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
-        .map(|(i, _, _)| i)
-}
-
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -459,7 +466,7 @@ mod tests {
         empty.mesh.triangles.clear();
         assert!(matches!(
             GridLayout::for_object(&empty, &spec, 0.25, 1 << 20),
-            Err(BakeError::EmptyMesh { .. })
+            Err(GridError::EmptyMesh { .. })
         ));
     }
 }

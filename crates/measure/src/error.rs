@@ -1,0 +1,38 @@
+//! The measuring crate's error type: messages name the file or the data
+//! concerned and what was expected.
+
+use std::path::{Path, PathBuf};
+
+/// Everything that can go wrong reading, writing or comparing measurements.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    /// An image file could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// An image file is not what ivg wrote, or does not match.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The file concerned.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+}
+
+impl MeasureError {
+    /// A [`MeasureError::File`] naming `path`.
+    pub fn file(path: &Path, message: impl Into<String>) -> MeasureError {
+        MeasureError::File {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T, E = MeasureError> = std::result::Result<T, E>;
