@@ -1,0 +1,294 @@
+//! `[[object]]` tables as scene objects: the asset (a file or a built-in
+//! shape), its material and its per-object settings (simplification, grid,
+//! detail structures). Placement is [`placement`](super::placement).
+
+use std::path::Path;
+
+use glam::Vec3;
+use toml::Spanned;
+
+use crate::error::{Result, SceneError};
+use crate::load::load_asset;
+use crate::load::texture::read_image;
+use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
+use crate::mesh::Mesh;
+use crate::scene::{
+    Asset, DetailSpec, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget, file_stem,
+};
+use crate::shapes::{StatueParams, quad, statue};
+
+use super::schema::{DetailKind, GridToml, MaterialToml, ObjectToml, ShapeToml};
+use super::{Ctx, Pending, line_col, scene_mesh_bytes};
+
+/// Default margin around a 3D grid, as a fraction of the object's largest extent.
+const DEFAULT_MARGIN_FRACTION: f32 = 0.05;
+
+impl Ctx<'_> {
+    /// Adds `[[object]]` number `index` to `scene`: its asset, placement,
+    /// material and per-object settings; its lights and cameras wait in `pending`.
+    pub(super) fn object(
+        &self,
+        scene: &mut Scene,
+        pending: &mut Pending,
+        index: usize,
+        o: &Spanned<ObjectToml>,
+    ) -> Result<()> {
+        let span = o.span();
+        let o = o.get_ref();
+        let key = format!("object[{index}]");
+        let (name, mut asset) = self.object_asset(scene, &span, &key, index, o)?;
+        if scene.objects.iter().any(|x| x.name == name) {
+            return self.err(
+                &span,
+                &key,
+                format!("another object is already named `{name}`"),
+            );
+        }
+        let (lights, cameras) = self.place(&span, &key, o, &mut asset)?;
+        pending
+            .lights
+            .extend(std::mem::take(&mut asset.lights).into_iter().zip(lights));
+        pending
+            .cameras
+            .extend(std::mem::take(&mut asset.cameras).into_iter().zip(cameras));
+        let material = match &o.material {
+            Some(m) => Some(self.material(scene, &span, &key, &name, m)?),
+            None => None,
+        };
+        let source = o.path.as_ref().map(|rel| self.dir.join(rel));
+        let Some(id) = scene.add_asset(
+            source.as_deref().unwrap_or(self.path),
+            &name,
+            asset,
+            material,
+        )?
+        else {
+            return self.err(&span, &key, "the file holds no meshes");
+        };
+        let object = &mut scene.objects[id];
+        object.source = source;
+        object.detail = DetailSpec {
+            apo: o.detail.contains(&DetailKind::Apo),
+            atlas: o.detail.contains(&DetailKind::Atlas),
+        };
+        self.object_settings(object, &span, &key, o)
+    }
+
+    /// The object's name and asset: the file at `path` or the built-in `shape`.
+    fn object_asset(
+        &self,
+        scene: &Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        index: usize,
+        o: &ObjectToml,
+    ) -> Result<(String, Asset)> {
+        match (&o.path, &o.shape) {
+            (Some(_), Some(_)) | (None, None) => {
+                self.err(span, key, "give exactly one of `path` or `shape`")
+            }
+            (Some(rel), None) => {
+                let full = self.existing(span, &format!("{key}.path"), rel, o.source.as_deref())?;
+                let asset = load_asset(&full).map_err(|e| {
+                    SceneError::parse(
+                        self.path,
+                        format!("{}, {key}", line_col(self.text, span.start)),
+                        e.to_string(),
+                    )
+                })?;
+                Ok((o.name.clone().unwrap_or_else(|| file_stem(rel)), asset))
+            }
+            (None, Some(shape)) => {
+                let mesh = self.shape_mesh(scene, span, key, shape)?;
+                let shape_name = match shape {
+                    ShapeToml::Quad { .. } => "quad",
+                    ShapeToml::Statue { .. } => "statue",
+                };
+                let asset = Asset {
+                    meshes: vec![mesh],
+                    materials: vec![Material::default()],
+                    ..Asset::default()
+                };
+                Ok((
+                    o.name
+                        .clone()
+                        .unwrap_or_else(|| format!("{shape_name} {index}")),
+                    asset,
+                ))
+            }
+        }
+    }
+
+    /// The mesh of a built-in `shape`, its parameters checked.
+    fn shape_mesh(
+        &self,
+        scene: &Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        shape: &ShapeToml,
+    ) -> Result<Mesh> {
+        match *shape {
+            ShapeToml::Quad { size } => {
+                if !(size[0] > 0.0 && size[1] > 0.0 && size[0].is_finite() && size[1].is_finite()) {
+                    return self.err(
+                        span,
+                        &format!("{key}.shape.size"),
+                        "must be two positive numbers",
+                    );
+                }
+                Ok(quad("quad", size[0], size[1]))
+            }
+            ShapeToml::Statue {
+                triangles,
+                height,
+                seed,
+            } => {
+                let d = StatueParams::default();
+                let triangles = triangles.map_or(d.triangles, |t| t as usize);
+                if !(64..=20_000_000).contains(&triangles) {
+                    return self.err(
+                        span,
+                        &format!("{key}.shape.triangles"),
+                        "must be 64..=20000000",
+                    );
+                }
+                // Vertices ≈ triangles / 2, each 12 + 12 bytes; a
+                // triangle 12 + 4: ~28 bytes per triangle, over all
+                // the scene's meshes so far.
+                let need = scene_mesh_bytes(scene) + triangles as u64 * 28;
+                crate::budget::check(
+                    self.path,
+                    &format!("{}, {key}.shape.triangles", line_col(self.text, span.start)),
+                    "the scene's meshes with this statue",
+                    need,
+                )?;
+                let height = height.unwrap_or(d.height);
+                if !(height > 0.0 && height.is_finite()) {
+                    return self.err(span, &format!("{key}.shape.height"), "must be positive");
+                }
+                Ok(statue(
+                    "statue",
+                    StatueParams {
+                        triangles,
+                        height,
+                        seed: seed.unwrap_or(d.seed),
+                    },
+                ))
+            }
+        }
+    }
+
+    /// The object's `simplify` target and `grid`, checked.
+    fn object_settings(
+        &self,
+        object: &mut Object,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        o: &ObjectToml,
+    ) -> Result<()> {
+        if let Some(s) = &o.simplify {
+            object.simplify = Some(match (s.triangles, s.ratio) {
+                (Some(t), None) if t >= 1 => SimplifyTarget::Triangles(t),
+                (None, Some(r)) if r > 0.0 && r <= 1.0 => SimplifyTarget::Ratio(r),
+                _ => {
+                    return self.err(
+                        span,
+                        &format!("{key}.simplify"),
+                        "give either `triangles` (≥ 1) or `ratio` in (0, 1]",
+                    );
+                }
+            });
+        }
+        if let Some(g) = &o.grid {
+            let extent = object.mesh.bounds().size().max_element();
+            let grid = match *g {
+                GridToml::Volume { resolution, margin } => GridSpec::Volume {
+                    resolution,
+                    margin: margin.unwrap_or(DEFAULT_MARGIN_FRACTION * extent),
+                },
+                GridToml::Planar {
+                    resolution,
+                    facing,
+                    offset,
+                } => GridSpec::Planar {
+                    resolution,
+                    facing: facing.unwrap_or(PlaneFacing::Auto),
+                    offset,
+                },
+            };
+            let what = format!("{}, {key}.grid", line_col(self.text, span.start));
+            grid.validate(self.path, &what)?;
+            object.grid = Some(grid);
+        }
+        Ok(())
+    }
+
+    fn material(
+        &self,
+        scene: &mut Scene,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        object: &str,
+        m: &MaterialToml,
+    ) -> Result<Material> {
+        let colour = |c: Option<[f32; 3]>, what: &str, default: Vec3| -> Result<Vec3> {
+            let v = c.map_or(default, Vec3::from);
+            if !v.is_finite() || v.min_element() < 0.0 {
+                return self.err(
+                    span,
+                    &format!("{key}.material.{what}"),
+                    "must be three finite numbers ≥ 0",
+                );
+            }
+            Ok(v)
+        };
+        let base_color = colour(m.base_color, "base_color", Material::default().base_color)?;
+        if base_color.max_element() > 1.0 {
+            return self.err(
+                span,
+                &format!("{key}.material.base_color"),
+                "an albedo above 1 creates energy",
+            );
+        }
+        let mut texture = |rel: &Path, space: ColorSpace| -> Result<usize> {
+            let full = self.existing(span, &format!("{key}.material"), rel, None)?;
+            let t = read_image(&full, space, self.path)?;
+            scene.textures.push(t);
+            Ok(scene.textures.len() - 1)
+        };
+        let base_color_texture = m
+            .base_color_texture
+            .as_deref()
+            .map(|p| texture(p, ColorSpace::Srgb))
+            .transpose()?;
+        let normal_map = match (&m.normal_texture, &m.bump_texture) {
+            (Some(_), Some(_)) => {
+                return self.err(
+                    span,
+                    &format!("{key}.material"),
+                    "give `normal_texture` or `bump_texture`, not both",
+                );
+            }
+            (Some(p), None) => Some(NormalMap {
+                texture: texture(p, ColorSpace::Linear)?,
+                kind: NormalMapKind::TangentSpace,
+                scale: m.normal_scale.unwrap_or(1.0),
+            }),
+            (None, Some(p)) => Some(NormalMap {
+                texture: texture(p, ColorSpace::Linear)?,
+                kind: NormalMapKind::Bump,
+                scale: m.bump_scale.unwrap_or(0.01),
+            }),
+            (None, None) => None,
+        };
+        Ok(Material {
+            name: m.name.clone().unwrap_or_else(|| object.to_string()),
+            base_color,
+            base_color_texture,
+            emission: colour(m.emission, "emission", Vec3::ZERO)?,
+            emission_texture: None,
+            normal_map,
+            double_sided: m.double_sided.unwrap_or(false),
+        })
+    }
+}
