@@ -9,13 +9,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-#[path = "../../scene/tests/support/mutate.rs"]
-mod mutate;
 
 use std::path::Path;
 
 use common::emissive_ceiling_toml;
 use ivg_bake::{BakeSettings, Precision};
+use ivg_testdata::fuzz;
 
 /// Grid files of a 3×2 planar grid under an emissive ceiling, f16 and f32.
 fn seeds(dir: &Path) -> Vec<Vec<u8>> {
@@ -50,7 +49,7 @@ fn fuzz_grid_file() {
     std::fs::create_dir_all(&dir).unwrap();
     let seeds = seeds(&dir);
     let path = dir.join("case.exr");
-    mutate::fuzz("grid-file", 6, &seeds, |b| {
+    fuzz::fuzz("grid-file", 6, &seeds, |b| {
         std::fs::write(&path, b).unwrap();
         let _ = ivg_bake::read_grid(&path);
     });

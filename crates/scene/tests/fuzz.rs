@@ -2,19 +2,15 @@
 //! seed corpus in `tests/fuzz_corpus/` mutated for a bounded time
 //! (`IVG_FUZZ_SECONDS` per target, default 2) with a fixed seed. Invariant:
 //! no input panics or aborts — every one loads or returns an error — under
-//! a 64 MiB memory budget. See `support/mutate.rs` for the mutations.
+//! a 64 MiB memory budget. See [`ivg_testdata::fuzz`] for the mutations.
 //!
 //! Longer run: `IVG_FUZZ_SECONDS=60 cargo test -p ivg-scene --test fuzz -- --test-threads=1`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support {
-    pub mod mutate;
-}
-
 use std::path::{Path, PathBuf};
 
-use support::mutate::fuzz;
+use ivg_testdata::fuzz::fuzz;
 
 fn corpus(kind: &str) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -19,8 +19,9 @@
 //! Helpers more than one crate's tests or examples use live here too:
 //! [`child`] (memory cases in a child process), [`rooms`] (the statue-on-a-
 //! floor scene file), [`survey`] (survey-coordinate scans and rooms),
-//! [`example`] (example arguments) and, with feature `detail`, `detail`
-//! (statue fixtures of the APO and atlas tests).
+//! [`example`] (example arguments), [`fuzz`] (the mutation fuzzer of the
+//! readers' fuzz tests) and, with feature `detail`, `detail` (statue
+//! fixtures of the APO and atlas tests).
 
 #![allow(clippy::panic)]
 
@@ -32,6 +33,7 @@ pub mod child;
 #[cfg(feature = "detail")]
 pub mod detail;
 pub mod example;
+pub mod fuzz;
 pub mod survey;
 
 /// The environment variable that turns a missing asset into a test failure.

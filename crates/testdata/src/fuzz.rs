@@ -1,15 +1,15 @@
 //! A small, dependency-free mutation fuzzer for the readers' fuzz tests
-//! (stable toolchain; no cargo-fuzz). Deterministic: a fixed-seed xorshift
-//! generator picks a seed file and stacks 1–8 mutations on it (bit flips,
-//! interesting bytes, deleted / duplicated / inserted ranges, numbers in the
-//! text replaced by extreme ones, splices of two seeds). Each case runs under
-//! `catch_unwind`; a panic writes the input to the temporary folder and fails
-//! with its path, so it can become a regression test.
+//! (stable toolchain; no cargo-fuzz): ivg-scene's (PLY, OBJ/MTL, glTF, scene
+//! files) and ivg-bake's (grid files) share it, so both mutate the same way.
+//! Deterministic: a fixed-seed xorshift generator picks a seed file and
+//! stacks 1–8 mutations on it (bit flips, interesting bytes, deleted /
+//! duplicated / inserted ranges, numbers in the text replaced by extreme
+//! ones, splices of two seeds). Each case runs under `catch_unwind`; a panic
+//! writes the input to the temporary folder and fails with its path, so it
+//! can become a regression test.
 //!
 //! Time bound: `IVG_FUZZ_SECONDS` per target (default 2 — a smoke run in the
 //! ordinary test suite; CI or a person sets more).
-
-#![allow(dead_code)]
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -19,22 +19,26 @@ use std::time::{Duration, Instant};
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator started from `seed`, any value (the state is made odd, so
+    /// never zero).
     pub fn new(seed: u64) -> Rng {
         Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
     }
 
-    pub fn next(&mut self) -> u64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
     }
 
+    /// A number in `0..n` (0 when `n` is 0).
     pub fn below(&mut self, n: usize) -> usize {
         if n == 0 {
             0
         } else {
-            (self.next() % n as u64) as usize
+            (self.next_u64() % n as u64) as usize
         }
     }
 }
@@ -86,7 +90,7 @@ pub fn mutate(rng: &mut Rng, seeds: &[Vec<u8>]) -> Vec<u8> {
             4 => {
                 let at = rng.below(len + 1);
                 let n = 1 + rng.below(16);
-                let bytes: Vec<u8> = (0..n).map(|_| rng.next() as u8).collect();
+                let bytes: Vec<u8> = (0..n).map(|_| rng.next_u64() as u8).collect();
                 data.splice(at..at, bytes);
             }
             5 => replace_number(rng, &mut data),
