@@ -2,8 +2,8 @@
 //! by `ivg_apo`) and a compute evaluator of their lookups, which the tests
 //! use to check the shaders against the CPU twins.
 //!
-//! The shaders are `shaders/apo.wgsl` (`shaders::APO`) and
-//! `shaders/atlas.wgsl` (`shaders::ATLAS`). Each declares its
+//! The shaders are `shaders/apo.wgsl` ([`ivg_shaders::APO`]) and
+//! `shaders/atlas.wgsl` ([`ivg_shaders::ATLAS`]). Each declares its
 //! bindings in bind group 3, the *detail group* (groups 0..2 are the direct
 //! pass's frame, material and object), and is included by concatenation:
 //! a shader using detail is built from `APO + ATLAS + its own source` (or
@@ -54,7 +54,6 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
 use crate::gpu::{checked, sampler_entry, texture_entry, uniform_entry};
-use crate::shaders;
 
 /// The bind group index of the detail group in every shader that includes
 /// `apo.wgsl` or `atlas.wgsl`.
@@ -506,7 +505,7 @@ impl DetailBindings {
 /// The full evaluator shader (`shaders/detail_eval.wgsl` after the APO and
 /// atlas lookups).
 pub(crate) fn evaluator_shader() -> String {
-    shaders::DETAIL_EVAL.to_string()
+    ivg_shaders::DETAIL_EVAL.to_string()
 }
 
 const WORKGROUP: u32 = 64;
@@ -738,14 +737,14 @@ mod tests {
     use super::*;
 
     fn validate(source: &str) -> naga::Module {
-        crate::shaders::check_wgsl(source).unwrap_or_else(|e| panic!("{e}"))
+        ivg_shaders::check_wgsl(source).unwrap_or_else(|e| panic!("{e}"))
     }
 
     #[test]
     fn evaluator_validates_and_structs_match_wgsl() {
         let module = validate(&evaluator_shader());
         let layout = |name: &str| {
-            let (span, members) = crate::shaders::wgsl_layout(&module, name);
+            let (span, members) = ivg_shaders::struct_layout(&module, name).unwrap();
             let offsets = members.iter().map(|(_, offset)| *offset as usize);
             (span as usize, offsets.collect::<Vec<_>>())
         };

@@ -299,7 +299,7 @@ impl DirectPipelines {
     pub fn new(device: &wgpu::Device, layouts: [&wgpu::BindGroupLayout; 4]) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("direct.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::DIRECT.into()),
+            source: wgpu::ShaderSource::Wgsl(ivg_shaders::DIRECT.into()),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ivg direct"),

@@ -708,7 +708,7 @@ pub fn reconstruct_gpu(
         let texture = GridTexture::upload(device, queue, grid)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("grid.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::GRID_EVAL.into()),
+            source: wgpu::ShaderSource::Wgsl(ivg_shaders::GRID_EVAL.into()),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("grid reconstruct"),

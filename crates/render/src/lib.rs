@@ -49,11 +49,12 @@ pub mod grid;
 mod material;
 mod mesh;
 pub mod renderer;
-pub mod shaders;
 pub mod shadow;
 mod sky;
 pub mod timing;
 pub mod tonemap;
+#[cfg(test)]
+mod wgsl_layout;
 
 pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
 pub use detail_pass::{DetailMode, GeometryMode};

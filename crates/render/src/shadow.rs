@@ -319,7 +319,7 @@ impl ShadowPipeline {
     ) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadow.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::SHADOW.into()),
+            source: wgpu::ShaderSource::Wgsl(ivg_shaders::SHADOW.into()),
         });
         let view_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg shadow view"),

@@ -177,7 +177,7 @@ fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 fn pipeline(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("ivg sky"),
-        source: wgpu::ShaderSource::Wgsl(crate::shaders::SKY.into()),
+        source: wgpu::ShaderSource::Wgsl(ivg_shaders::SKY.into()),
     });
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("ivg sky"),
@@ -224,8 +224,8 @@ mod tests {
 
     #[test]
     fn the_wgsl_struct_matches_its_twin() {
-        let module = crate::shaders::check_wgsl(crate::shaders::SKY).unwrap();
-        let (size, _) = crate::shaders::wgsl_layout(&module, "Sky");
+        let module = ivg_shaders::check_wgsl(ivg_shaders::SKY).unwrap();
+        let (size, _) = ivg_shaders::struct_layout(&module, "Sky").unwrap();
         assert_eq!(size as usize, std::mem::size_of::<GpuSky>());
     }
 

@@ -341,7 +341,7 @@ impl ExposurePass {
         self.pipeline.get_or_insert_with(|| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("exposure.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(crate::shaders::EXPOSURE.into()),
+                source: wgpu::ShaderSource::Wgsl(ivg_shaders::EXPOSURE.into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("ivg exposure"),
@@ -374,7 +374,7 @@ impl Tonemap {
     pub fn new(device: &wgpu::Device) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("tonemap.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::TONEMAP.into()),
+            source: wgpu::ShaderSource::Wgsl(ivg_shaders::TONEMAP.into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg tonemap"),

@@ -4,8 +4,8 @@
 //! — the same renderer as headless renders and image tests, on the device
 //! and queue the window's painter created — into an offscreen texture the
 //! size of the viewport in physical pixels. In [`CallbackTrait::paint`] a
-//! one-triangle blit (`paint.wgsl`, beside this file because only the viewer
-//! uses it) copies that texture into egui's render pass, inside the
+//! one-triangle blit (`blit.wgsl` in the shader home, [`ivg_shaders::BLIT`])
+//! copies that texture into egui's render pass, inside the
 //! viewport rectangle and clip egui set. The offscreen texture is also what
 //! `--screenshot` reads back ([`ViewportGpu::read_image`]): the scene image
 //! exactly as drawn, without the panels.
@@ -36,8 +36,6 @@ use crate::error::{Result, ViewerError};
 use crate::settings::Detail;
 
 /// The blit shader.
-pub const BLIT_WGSL: &str = include_str!("paint.wgsl");
-
 /// The scene's GPU side: one renderer per detail mode built so far, the
 /// blit, and the offscreen image.
 #[derive(Debug)]
@@ -225,7 +223,7 @@ impl Blit {
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Blit {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ivg viewer blit"),
-            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(ivg_shaders::BLIT.into()),
         });
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -331,7 +329,7 @@ mod tests {
 
     #[test]
     fn blit_shader_validates_with_naga() {
-        let module = ivg_render::shaders::check_wgsl(BLIT_WGSL).unwrap();
+        let module = ivg_shaders::check_wgsl(ivg_shaders::BLIT).unwrap();
         let entries: Vec<_> = module
             .entry_points
             .iter()
