@@ -3,7 +3,7 @@
 //! simplified to 5K, plus the thin-part, degenerate-input and file checks.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+use ivg_testdata::temp_dir;
 use std::sync::OnceLock;
 
 use glam::{Vec2, Vec3};
@@ -376,12 +376,6 @@ fn degenerate_inputs_give_clear_errors() {
         )
         .is_err()
     );
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-apo-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 #[test]

@@ -18,14 +18,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-
-use common::*;
 use glam::Vec3;
 use ivg_bake::BakeSettings;
 use ivg_bake::bench::BenchOptions;
 use ivg_scene::{GridSpec, LightKind};
+use ivg_testdata::scenes::*;
 
 fn main() {
     let all: Vec<String> = std::env::args().skip(1).collect();

@@ -3,15 +3,13 @@
 //! says it does.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{Instrument, ProbeSettings};
 use ivg_scene::{Camera, GridSpec, Scene};
+use ivg_testdata::scenes::*;
 
 /// A closed unit box, walls of albedo ½ emitting 1 inwards, with a 3D grid:
 /// radiance is `Le/(1 − ρ) = 2` everywhere inside, so every inward-facing

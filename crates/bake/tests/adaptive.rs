@@ -3,12 +3,9 @@
 //! known answers. Tolerances come from the numbers of replicas and seeds.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 use std::sync::atomic::AtomicBool;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::adaptive::{
     AdaptiveBake, AdaptiveSettings, Decisions, TargetAllocation, bake_adaptive,
@@ -18,6 +15,7 @@ use ivg_bake::replica::FIXED_REPLICAS;
 use ivg_bake::{Bake, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{DetailSpec, GridSpec, LightKind, Mesh, PlaneFacing, Scene};
+use ivg_testdata::scenes::*;
 
 /// A quad at height `y` over `[x0, x1] × [z0, z1]`, facing down.
 fn ceiling_quad(x0: f32, x1: f32, z0: f32, z1: f32, y: f32) -> Mesh {

@@ -4,16 +4,14 @@
 //! replicas, valid under the stratified sampling).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::{BakeSettings, Baker, bake};
 use ivg_grid::VertexState;
 use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::GridSpec;
+use ivg_testdata::scenes::*;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
     settings_with_seed(samples, bounces, environment, 1234)

@@ -9,8 +9,6 @@
 //! test says which); one bake test checks the bake's own estimates.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 
 use glam::Vec3;
@@ -216,7 +214,7 @@ fn light_from_above_dark_below() {
 fn baked_uniform_environment_reconstructs_pi_l_in_every_basis() {
     let l = Vec3::new(1.0, 0.5, 2.0);
     let n = 4096;
-    let scene = common::scene(Vec::new(), Vec::new(), Vec::new());
+    let scene = ivg_testdata::scenes::scene(Vec::new(), Vec::new(), Vec::new());
     let settings = BakeSettings {
         samples_per_vertex: n,
         environment: l,

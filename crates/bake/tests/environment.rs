@@ -5,13 +5,10 @@
 //! without a map builds nothing for it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 use std::path::Path;
 use std::sync::Arc;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::path::{PathParams, PathTracer, TraceStats};
@@ -19,6 +16,7 @@ use ivg_bake::sampling::{Rng, cosine_hemisphere};
 use ivg_bake::{BakeSettings, Baker};
 use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{EnvironmentMap, Scene};
+use ivg_testdata::scenes::*;
 
 fn settings(samples: u32, environment: Vec3) -> BakeSettings {
     BakeSettings {

@@ -8,14 +8,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
 use std::path::Path;
 
-use common::emissive_ceiling_toml;
 use ivg_bake::BakeSettings;
 use ivg_grid::Precision;
 use ivg_testdata::fuzz;
+use ivg_testdata::scenes::emissive_ceiling_toml;
 
 /// Grid files of a 3×2 planar grid under an emissive ceiling, f16 and f32.
 fn seeds(dir: &Path) -> Vec<Vec<u8>> {

@@ -8,11 +8,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use ivg_testdata::fresh_temp_dir;
+use std::path::Path;
 
-use std::path::{Path, PathBuf};
-
-use common::{emissive_ceiling_toml, settings_with_seed};
 use glam::Vec3;
 use ivg_bake::trace::{PrimRef, Tracer};
 use ivg_bake::{BakeSettings, Baker, VertexSample};
@@ -20,6 +18,7 @@ use ivg_grid::Precision;
 use ivg_grid::grid::irradiance_index;
 use ivg_measure::LinearImage;
 use ivg_scene::Scene;
+use ivg_testdata::scenes::{emissive_ceiling_toml, settings_with_seed};
 use ivg_testdata::survey;
 
 const CHILD_LIMIT: u64 = 128 << 20;
@@ -28,13 +27,6 @@ const CHILD_ENV: &str = "IVG_HARD_CASE_CHILD";
 /// Hemisphere indices of [`ivg_grid::grid`]: +x, −x, +y, −y, +z, −z.
 const PY: usize = 2;
 const NY: usize = 3;
-
-fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-bake-hard-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn scene(text: &str) -> Scene {
     ivg_scene::scene_file::parse(Path::new("hard.toml"), text).unwrap()
@@ -344,7 +336,7 @@ translate = [0.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2, 2] }}
     let s = scene(&text);
     let baked = ivg_bake::bake(&s, &settings(64, 1)).unwrap();
     let grid = &baked.grids[0];
-    let dir = temp_dir("f16");
+    let dir = fresh_temp_dir("f16");
     let path = dir.join("floor.exr");
     let e = ivg_grid::write_grid(&path, grid, Precision::F16)
         .unwrap_err()
@@ -403,7 +395,7 @@ fn child_exr_bomb() {
     if !is_child() {
         return;
     }
-    let path = temp_dir("exr-bomb").join("bomb.exr");
+    let path = fresh_temp_dir("exr-bomb").join("bomb.exr");
     let image = LinearImage {
         width: 1,
         height: 1,
@@ -513,7 +505,10 @@ fn translation_to_survey_coordinates_changes_nothing() {
     let Some(dragon) = shared_dragon() else {
         return;
     };
-    let (da, db) = (temp_dir("survey-origin"), temp_dir("survey-far"));
+    let (da, db) = (
+        fresh_temp_dir("survey-origin"),
+        fresh_temp_dir("survey-far"),
+    );
     let at_origin = dragon_room(&da, &dragon, glam::DVec3::ZERO);
     let far = dragon_room(&db, &dragon, SURVEY);
     assert_eq!(at_origin.origin, glam::DVec3::ZERO);

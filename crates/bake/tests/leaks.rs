@@ -4,9 +4,6 @@
 //! inside a box.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
-use common::*;
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
 use ivg_bake::effects::{Effect, EffectPlan};
@@ -14,6 +11,7 @@ use ivg_bake::gaps::Refinement;
 use ivg_bake::{BakeSettings, Baker, assemble_grids, bake, bake_vertices};
 use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout, Interpolation, Precision, VertexState};
 use ivg_scene::{BakeConfig, GridFilter, GridSpec, Mesh, Scene};
+use ivg_testdata::scenes::*;
 
 /// A rectangle at height `y` over `[x0, x1] × [z0, z1]`, facing down.
 fn ceiling_quad(y: f32, x0: f32, x1: f32, z0: f32, z1: f32) -> Mesh {

@@ -1,15 +1,13 @@
 //! Reference renderer: known answers with punctual lights included.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::f32::consts::PI;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::reference::{reference_image, render_reference};
 use ivg_measure::{read_image, write_image};
 use ivg_scene::Camera;
+use ivg_testdata::scenes::*;
 
 #[test]
 fn point_light_on_a_facing_plane_gives_rho_i_over_pi_d2() {

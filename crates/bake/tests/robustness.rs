@@ -1,17 +1,15 @@
 //! Watertightness, light leaks, invalid vertices, determinism and bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::sampling::Rng;
 use ivg_bake::trace::Tracer;
 use ivg_bake::{BakeError, BakeSettings, Baker, bake};
 use ivg_grid::VertexState;
 use ivg_scene::{GridSpec, LightKind, PlaneFacing};
+use ivg_testdata::scenes::*;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
     settings_with_seed(samples, bounces, environment, 99)

@@ -2,18 +2,17 @@
 //! for bit, with the invalid-vertex fill run after the merge.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
+use ivg_testdata::fresh_temp_dir;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::checkpoint::{CheckpointPolicy, bake_part, load_checkpoint};
 use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, merge, read_part, write_part};
 use ivg_bake::{BakeError, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::Precision;
 use ivg_scene::{GridSpec, PlaneFacing, Scene};
+use ivg_testdata::scenes::*;
 
 /// A cube whose 5³ grid has vertices inside it (invalid, filled from their
 /// neighbours) standing on a floor with a 2D grid, under a sky and a lamp.
@@ -62,13 +61,6 @@ fn settings() -> BakeSettings {
     }
 }
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-shards-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn header(scene: &Scene, s: &BakeSettings, shard: ShardSpec) -> PartHeader {
     let layouts = grid_layouts(scene, s).unwrap();
     PartHeader::new(PartKind::Shard, scene, s, Precision::F32, shard, layouts)
@@ -99,7 +91,7 @@ fn three_merged_shards_equal_one_bake_byte_for_byte() {
         whole.report.grids[0].filled > 0,
         "the fill must matter here"
     );
-    let dir = temp_dir("three");
+    let dir = fresh_temp_dir("three");
     for k in 1..=3 {
         bake_shard(&scene, &s, ShardSpec::new(k, 3).unwrap(), &dir);
     }
@@ -120,7 +112,7 @@ fn three_merged_shards_equal_one_bake_byte_for_byte() {
 #[test]
 fn merge_refuses_foreign_missing_duplicate_and_damaged_shards() {
     let (scene, s) = (room(), settings());
-    let dir = temp_dir("refuse");
+    let dir = fresh_temp_dir("refuse");
     let shard = |k| ShardSpec::new(k, 3).unwrap();
     let files: Vec<PathBuf> = (1..=3)
         .map(|k| bake_shard(&scene, &s, shard(k), &dir))
@@ -128,7 +120,7 @@ fn merge_refuses_foreign_missing_duplicate_and_damaged_shards() {
     let err = |inputs: &[PathBuf]| merge(inputs).unwrap_err().to_string();
 
     // Another seed (a setting) for shard 2.
-    let other = temp_dir("refuse-other");
+    let other = fresh_temp_dir("refuse-other");
     let seed2 = bake_shard(&scene, &BakeSettings { seed: 6, ..s }, shard(2), &other);
     let e = err(&[files[0].clone(), seed2.clone(), files[2].clone()]);
     assert!(
@@ -164,7 +156,7 @@ fn merge_refuses_foreign_missing_duplicate_and_damaged_shards() {
 #[test]
 fn a_cancelled_bake_resumes_to_the_same_samples_and_refuses_foreign_checkpoints() {
     let (scene, s) = (room(), settings());
-    let dir = temp_dir("resume");
+    let dir = fresh_temp_dir("resume");
     let h = header(&scene, &s, ShardSpec::WHOLE);
     let baker = Baker::new(&scene, s).unwrap();
     let path = dir.join("bake.checkpoint");

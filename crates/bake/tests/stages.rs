@@ -5,17 +5,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use common::*;
 use glam::Vec3;
 use ivg_bake::bench::{sample_vertices, time_baker};
 use ivg_bake::stages::{Profile, Stage, enter};
 use ivg_bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
 use ivg_scene::{GridSpec, LightKind, Scene};
+use ivg_testdata::scenes::*;
 
 static CLOCKS: Mutex<()> = Mutex::new(());
 

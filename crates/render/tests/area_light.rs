@@ -3,12 +3,10 @@
 //! and the grids' header or the scene decides whether they are drawn.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
-
-use common::*;
 use glam::{Mat4, Vec3};
 use ivg_render::{GpuContext, RenderOptions, Renderer, RendererSettings, ShadowSettings};
 use ivg_scene::{Camera, EmissiveDirect, EmitterPlan, Material, Scene};
+use ivg_testdata::gpu::*;
 
 const PI: f32 = std::f32::consts::PI;
 const ALBEDO: f32 = 0.5;

@@ -5,11 +5,8 @@
 //! fails instead), like tests/gpu.rs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
-
 use std::sync::OnceLock;
 
-use common::*;
 use glam::{Vec2, Vec3};
 use ivg_apo::atlas::decode_texel;
 use ivg_apo::{
@@ -20,6 +17,7 @@ use ivg_render::detail::{ApoQuery, AtlasQuery, GpuApo, GpuAtlas, evaluate_apo, e
 use ivg_scene::SimplifyTarget;
 use ivg_scene::shapes::{StatueParams, statue};
 use ivg_scene::simplify::simplify;
+use ivg_testdata::gpu::*;
 
 struct Fixture {
     surface: Surface,

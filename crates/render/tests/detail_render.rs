@@ -16,12 +16,9 @@
 //! are clear errors. Skips without an adapter (IVG_REQUIRE_GPU=1 fails).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
-
 use std::f32::consts::{PI, TAU};
 use std::sync::OnceLock;
 
-use common::*;
 use glam::Vec3;
 use ivg_apo::{
     Apo, ApoParams, Atlas, AtlasParams, NormalSource, Transfer, TransferParams, build_apo,
@@ -29,6 +26,7 @@ use ivg_apo::{
 };
 use ivg_render::{DetailMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, Mesh, MeshGroup, Scene};
+use ivg_testdata::gpu::*;
 
 const AMPLITUDE: f32 = 0.02;
 const WAVES: f32 = 4.0;

@@ -5,11 +5,9 @@
 //! automatic exposure under 5% of the pixels come within 5 codes of white.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
-
-use common::*;
 use ivg_render::tonemap::{AutoExposure, auto_exposure_of};
 use ivg_render::{LightMode, RenderOptions, Renderer, RendererSettings, ToneMap};
+use ivg_testdata::gpu::*;
 
 const W: u32 = 160;
 const H: u32 = 120;

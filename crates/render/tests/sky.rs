@@ -4,14 +4,12 @@
 //! (rotation and intensity included), and geometry covers it.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
-
 use std::sync::Arc;
 
-use common::*;
 use glam::Vec3;
 use ivg_render::{LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, EnvironmentMap};
+use ivg_testdata::gpu::*;
 
 const W: u32 = 96;
 const H: u32 = 64;

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use ivg_testdata::temp_dir;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -531,12 +532,6 @@ fn document(g: &Geometry, rest: &str) -> String {
         b64(&g.bin),
         g.json
     )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-gltf-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn write(name: &str, file: &str, content: &[u8]) -> PathBuf {

@@ -9,17 +9,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use ivg_testdata::fresh_temp_dir;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use ivg_testdata::child::{is_child, report};
-
-fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-hard-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
@@ -108,7 +102,7 @@ property float x\nproperty float y\nproperty float z\nend_header\n"
     }
     let bytes = e.finish().unwrap();
     println!("bomb: {} bytes compressed", bytes.len());
-    let path = temp_dir("gzip-bomb").join("bomb.ply.gz");
+    let path = fresh_temp_dir("gzip-bomb").join("bomb.ply.gz");
     std::fs::write(&path, &bytes).unwrap();
     drop(bytes);
     report(&load_err(&path));
@@ -136,7 +130,7 @@ fn child_gltf_instancing() {
             bin.extend_from_slice(&x.to_le_bytes());
         }
     }
-    let dir = temp_dir("gltf-instancing");
+    let dir = fresh_temp_dir("gltf-instancing");
     std::fs::write(dir.join("mesh.bin"), &bin).unwrap();
     let nodes: Vec<String> = (0..20_000)
         .map(|i| format!(r#"{{"mesh":0,"translation":[{i},0,0]}}"#))
@@ -194,7 +188,7 @@ fn child_png_bomb() {
     z.write_all(&[0u8; 4096]).unwrap();
     png.extend(png_chunk(b"IDAT", &z.finish().unwrap()));
     png.extend(png_chunk(b"IEND", &[]));
-    let dir = temp_dir("png-bomb");
+    let dir = fresh_temp_dir("png-bomb");
     std::fs::write(dir.join("big.png"), &png).unwrap();
     std::fs::write(dir.join("m.mtl"), "newmtl m\nKd 1 1 1\nmap_Kd big.png\n").unwrap();
     std::fs::write(
@@ -219,7 +213,7 @@ fn child_statues() {
     if !is_child() {
         return;
     }
-    let dir = temp_dir("statues");
+    let dir = fresh_temp_dir("statues");
     let one = "[[object]]\nshape = { kind = \"statue\", triangles = 20000000 }\n";
     std::fs::write(dir.join("statues.toml"), one.repeat(8)).unwrap();
     let e = load_err(&dir.join("statues.toml"));
@@ -235,7 +229,7 @@ fn child_statues() {
 #[test]
 fn bit_flip_in_ply_gz_is_an_error() {
     let good = gzip(&quad_ply(None));
-    let dir = temp_dir("bit-flip");
+    let dir = fresh_temp_dir("bit-flip");
     let path = dir.join("quad.ply.gz");
     std::fs::write(&path, &good).unwrap();
     ivg_scene::load(&path).expect("the intact file loads");
@@ -254,7 +248,7 @@ fn bit_flip_in_ply_gz_is_an_error() {
 #[test]
 fn truncated_ply_gz_is_an_error() {
     let good = gzip(&quad_ply(None));
-    let path = temp_dir("truncated").join("quad.ply.gz");
+    let path = fresh_temp_dir("truncated").join("quad.ply.gz");
     std::fs::write(&path, &good[..good.len() - 1]).unwrap();
     let e = load_err(&path);
     assert!(e.contains("quad.ply.gz"), "{e}");
@@ -267,7 +261,7 @@ fn truncated_ply_gz_is_an_error() {
 /// an error naming it, instead of being read until memory runs out.
 #[test]
 fn special_files_are_refused() {
-    let dir = temp_dir("special");
+    let dir = fresh_temp_dir("special");
     let link = |name: &str| {
         let p = dir.join(name);
         std::os::unix::fs::symlink("/dev/zero", &p).unwrap();
@@ -329,7 +323,7 @@ fn special_files_are_refused() {
 /// refused at load with the vertex named, never inf/NaN bounds.
 #[test]
 fn coordinates_near_f32_limit_are_refused() {
-    let dir = temp_dir("huge-coordinate");
+    let dir = fresh_temp_dir("huge-coordinate");
     let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
 property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
 0 0 0\n3e38 0 0\n0 0 1\n3 0 1 2\n";
@@ -347,7 +341,7 @@ property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_he
 /// scene with infinite bounds.
 #[test]
 fn overflowing_placement_is_refused() {
-    let dir = temp_dir("overflow-placement");
+    let dir = fresh_temp_dir("overflow-placement");
     std::fs::write(dir.join("quad.ply"), quad_ply(None)).unwrap();
     let cases = [
         "scale = 1e37",
@@ -379,7 +373,7 @@ fn overflowing_placement_is_refused() {
 /// the loaded mesh is a finite unit vector.
 #[test]
 fn zero_and_nan_normals_are_repaired_with_a_warning() {
-    let dir = temp_dir("normals");
+    let dir = fresh_temp_dir("normals");
     let n = [
         [0.0, 0.0, 0.0],
         [f32::NAN, 0.0, 1.0],
@@ -410,7 +404,7 @@ fn zero_and_nan_normals_are_repaired_with_a_warning() {
 /// is an error naming the file.
 #[test]
 fn gltf_dangling_position_accessor_is_an_error() {
-    let dir = temp_dir("dangling-accessor");
+    let dir = fresh_temp_dir("dangling-accessor");
     let json =
         r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#;
     let path = dir.join("dangling.gltf");
@@ -532,7 +526,7 @@ intensity = 10.0
 /// the scene's f64 bounds are the files' to 10⁻⁶ m.
 #[test]
 fn scans_of_one_survey_keep_their_relative_placement() {
-    let dir = temp_dir("survey-scans");
+    let dir = fresh_temp_dir("survey-scans");
     let a = glam::DVec3::new(512_000.25, 100.0, 4_123_000.5);
     let offset = glam::DVec3::new(3.125, 0.5, -7.25);
     std::fs::write(dir.join("a.ply"), survey_quad(a)).unwrap();

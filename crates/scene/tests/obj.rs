@@ -3,6 +3,7 @@
 //! a temporary folder, malformed ones included.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use ivg_testdata::fresh_temp_dir;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -15,17 +16,10 @@ fn assets() -> Option<PathBuf> {
     ivg_testdata::assets_dir()
 }
 
-/// A fresh temporary folder for one test.
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ivg-obj-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Writes `files` (name, contents) into a fresh folder; returns the folder.
 fn write_files(test: &str, files: &[(&str, &str)]) -> PathBuf {
-    let dir = temp_dir(test);
+    let dir = fresh_temp_dir(test);
     for (name, text) in files {
         let path = dir.join(name);
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();

@@ -20,8 +20,10 @@
 //! [`child`] (memory cases in a child process), [`rooms`] (the statue-on-a-
 //! floor scene file), [`survey`] (survey-coordinate scans and rooms),
 //! [`example`] (example arguments), [`fuzz`] (the mutation fuzzer of the
-//! readers' fuzz tests) and, with feature `detail`, `detail` (statue
-//! fixtures of the APO and atlas tests).
+//! readers' fuzz tests), [`temp_dir`] and [`fresh_temp_dir`] (a test's own temporary folder),
+//! with feature `detail`, `detail` (statue fixtures of the APO and atlas
+//! tests), with feature `scenes`, `scenes` (the bake tests' scenes built in
+//! code) and with feature `gpu`, `gpu` (the GPU tests' harness).
 
 #![allow(clippy::panic)]
 
@@ -34,6 +36,10 @@ pub mod child;
 pub mod detail;
 pub mod example;
 pub mod fuzz;
+#[cfg(feature = "gpu")]
+pub mod gpu;
+#[cfg(feature = "scenes")]
+pub mod scenes;
 pub mod survey;
 
 /// The environment variable that turns a missing asset into a test failure.
@@ -59,6 +65,27 @@ pub fn assets_dir() -> Option<PathBuf> {
 /// When the file is absent and [`REQUIRE_VAR`] is `1`.
 pub fn asset(relative: &str) -> Option<PathBuf> {
     found(assets_root().join(relative))
+}
+
+/// A folder for one test's files, `<temp>/ivg-<tag>-<pid>`, created if
+/// missing (a test that writes several files calls it once per file). The
+/// tag names the test, so tests running at once never share files.
+///
+/// # Panics
+/// When the folder cannot be created.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ivg-{tag}-{}", std::process::id()));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("cannot create {}: {e}", dir.display());
+    }
+    dir
+}
+
+/// [`temp_dir`], emptied first of whatever an earlier run left there.
+pub fn fresh_temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ivg-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    temp_dir(tag)
 }
 
 /// Whether a missing asset must fail the test.

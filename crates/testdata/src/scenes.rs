@@ -1,5 +1,8 @@
-//! Scenes built in code for the bake tests.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+//! Scenes built in code for the bake tests (feature `scenes`): meshes with
+//! shared vertices (boxes, icospheres), objects, materials and lights, the
+//! scene wrapper, and the bake settings and scene-file text they are baked
+//! with.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::HashMap;
 
@@ -153,6 +156,7 @@ pub fn object(name: &str, mut mesh: Mesh, material: u32, grid: Option<GridSpec>)
     }
 }
 
+/// A Lambertian material of `albedo`.
 pub fn diffuse(albedo: Vec3) -> Material {
     Material {
         name: "diffuse".into(),
@@ -161,6 +165,7 @@ pub fn diffuse(albedo: Vec3) -> Material {
     }
 }
 
+/// A Lambertian material of `albedo` emitting radiance `emission`.
 pub fn emissive(albedo: Vec3, emission: Vec3) -> Material {
     Material {
         name: "emissive".into(),
@@ -170,6 +175,7 @@ pub fn emissive(albedo: Vec3, emission: Vec3) -> Material {
     }
 }
 
+/// A white point light of `intensity` candela at `position`.
 pub fn point_light(position: Vec3, intensity: f32) -> Light {
     Light {
         name: "point".into(),
@@ -182,6 +188,7 @@ pub fn point_light(position: Vec3, intensity: f32) -> Light {
     }
 }
 
+/// Wraps objects, materials and lights into a scene named `test`.
 pub fn scene(objects: Vec<Object>, materials: Vec<Material>, lights: Vec<Light>) -> Scene {
     Scene {
         name: "test".into(),

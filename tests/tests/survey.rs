@@ -7,24 +7,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-mod common;
+use ivg_testdata::fresh_temp_dir;
+use std::path::Path;
 
-use std::path::{Path, PathBuf};
-
-use common::gpu;
 use glam::{DVec3, Vec3};
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Mesh, Scene};
+use ivg_testdata::gpu::gpu;
 use ivg_testdata::survey::{RoomPlaces, room_toml, write_double_ply};
 
 const SURVEY: DVec3 = DVec3::new(512_345.678, 250.0, 4_123_456.789);
-
-fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ivg-render-survey-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn shared_dragon() -> Option<Mesh> {
     let p = ivg_testdata::asset("scans/dragon_vrip_res4.ply.gz")?;
@@ -87,7 +79,7 @@ fn survey_coordinates_render_the_same_image() {
         return;
     };
     let Some(gpu) = gpu() else { return };
-    let (da, db) = (temp_dir("origin"), temp_dir("far"));
+    let (da, db) = (fresh_temp_dir("origin"), fresh_temp_dir("far"));
     let (a, b) = (room(&da, &dragon, DVec3::ZERO), room(&db, &dragon, SURVEY));
     assert!(b.origin.length() > 1e6);
     let (ia, ib) = (draw(&gpu, &a, &da), draw(&gpu, &b, &db));

@@ -1,13 +1,9 @@
-//! Shared harness of the GPU tests: adapter discovery (skipping cleanly
-//! without one), wgpu error scopes, reference-image comparison with FLIP and
-//! small scenes with known answers.
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    clippy::panic,
-    dead_code,
-    missing_docs
-)]
+//! The harness of the GPU tests (feature `gpu`): adapter discovery
+//! (skipping cleanly without one), wgpu error scopes, reference-image
+//! comparison with FLIP against `tests/reference/` at the workspace root,
+//! and small scenes with known answers. Used by ivg-render's tests and the
+//! workspace's end-to-end tests (`tests/`).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
 
@@ -53,11 +49,12 @@ pub fn no_wgpu_errors<T>(gpu: &GpuContext, f: impl FnOnce() -> T) -> T {
     value
 }
 
-fn references_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/references")
+/// `<workspace>/tests/reference`, where the reference images are kept.
+pub fn references_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/reference")
 }
 
-/// Compares `image` with `tests/references/<name>.png` by FLIP. Fails when
+/// Compares `image` with `tests/reference/<name>.png` by FLIP. Fails when
 /// the reference is missing (`IVG_UPDATE_REFERENCES=1` writes it) or the
 /// mean FLIP error exceeds `max_mean`, writing `<name>-actual.png` and
 /// `<name>-difference.png` beside the reference. Returns the mean error.
@@ -115,6 +112,7 @@ pub fn compare_with_reference(name: &str, image: &image::RgbaImage, max_mean: f3
     mean
 }
 
+/// An object of `mesh` named `name`, no grid or detail.
 pub fn object(name: &str, mesh: Mesh) -> Object {
     Object {
         name: name.into(),
@@ -126,6 +124,7 @@ pub fn object(name: &str, mesh: Mesh) -> Object {
     }
 }
 
+/// A grey Lambertian material of `albedo`.
 pub fn grey(name: &str, albedo: f32) -> Material {
     Material {
         name: name.into(),
@@ -134,6 +133,7 @@ pub fn grey(name: &str, albedo: f32) -> Material {
     }
 }
 
+/// A warm-white point light of `intensity` candela at `position`.
 pub fn point(position: Vec3, intensity: f32) -> Light {
     Light {
         name: "point".into(),
@@ -146,6 +146,7 @@ pub fn point(position: Vec3, intensity: f32) -> Light {
     }
 }
 
+/// A cool-white spot light from `position` towards `target`, cone angles in degrees.
 pub fn spot(
     position: Vec3,
     target: Vec3,
@@ -168,6 +169,7 @@ pub fn spot(
     }
 }
 
+/// A directional light of `lux` shining along `direction`.
 pub fn directional(direction: Vec3, lux: f32) -> Light {
     Light {
         name: "sun".into(),
