@@ -16,7 +16,6 @@ fn assets() -> Option<PathBuf> {
     ivg_testdata::assets_dir()
 }
 
-
 /// Writes `files` (name, contents) into a fresh folder; returns the folder.
 fn write_files(test: &str, files: &[(&str, &str)]) -> PathBuf {
     let dir = fresh_temp_dir(test);
