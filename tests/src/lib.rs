@@ -8,7 +8,9 @@
 //! - `cornell`: bake → render → compare, the Cornell box scan against the
 //!   path-traced reference of the same view;
 //! - `survey`: a scan in survey coordinates, placed by a scene file, baked
-//!   to grid files and drawn, against the same scene at the origin.
+//!   to grid files and drawn, against the same scene at the origin;
+//! - `docs`: the design documents against the code (format versions, the
+//!   crate map).
 //!
 //! GPU tests skip with a message on a machine without a graphics adapter
 //! (`IVG_REQUIRE_GPU=1`, set by CI, fails them instead); tests that need the
