@@ -22,6 +22,15 @@ pub enum MeasureError {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// Values to measure do not fit together (lengths differ, nothing to
+    /// measure on, a zero reference).
+    #[error("invalid setting `{setting}`: {message}")]
+    InvalidSetting {
+        /// What is wrong: `estimates`, `probes` or `reference`.
+        setting: &'static str,
+        /// What is wrong and what was expected.
+        message: String,
+    },
 }
 
 impl MeasureError {

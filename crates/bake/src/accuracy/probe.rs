@@ -39,10 +39,10 @@ use std::f32::consts::PI;
 use std::time::Instant;
 
 use glam::{Vec2, Vec3};
+use ivg_measure::ReferenceHalves;
 use ivg_scene::{Camera, Scene};
 use rayon::prelude::*;
 
-use super::estimator::ReferenceHalves;
 use crate::bake::BakeSettings;
 use crate::error::{BakeError, Result};
 use crate::path::{PathParams, PathTracer, TraceStats};

@@ -53,7 +53,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::error::{BakeError, Result};
+use crate::error::{MeasureError, Result};
 
 /// The 95% two-sided normal quantile.
 const Z95: f64 = 1.959_963_984_540_054;
@@ -186,7 +186,7 @@ impl ReferenceHalves {
         let n = self.first.len();
         let lengths_match = self.second.len() == n && estimates.iter().all(|e| e.len() == n);
         if !lengths_match {
-            return Err(BakeError::InvalidSetting {
+            return Err(MeasureError::InvalidSetting {
                 setting: "estimates",
                 message: format!(
                     "{} and {} reference values, estimates of lengths {:?}: all must be equal",
@@ -197,7 +197,7 @@ impl ReferenceHalves {
             });
         }
         if n == 0 {
-            return Err(BakeError::InvalidSetting {
+            return Err(MeasureError::InvalidSetting {
                 setting: "probes",
                 message: "no probe or pixel to measure on".into(),
             });
@@ -314,7 +314,7 @@ fn ratio(terms: impl Iterator<Item = (f64, f64)>) -> Result<RelativeError> {
         .iter()
         .fold((0.0, 0.0), |(sd, sq), (d, q)| (sd + d, sq + q));
     if n == 0 || sq.is_nan() || sq <= 0.0 || !sd.is_finite() {
-        return Err(BakeError::InvalidSetting {
+        return Err(MeasureError::InvalidSetting {
             setting: "reference",
             message: format!(
                 "the reference is zero or not finite on the {n} probe(s) measured \
@@ -341,7 +341,25 @@ fn ratio(terms: impl Iterator<Item = (f64, f64)>) -> Result<RelativeError> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::sampling::Rng;
+
+    /// SplitMix64: a small deterministic stream, enough for test data.
+    struct Rng(u64);
+
+    impl Rng {
+        fn new(seed: u64) -> Rng {
+            Rng(seed)
+        }
+
+        fn next_f32(&mut self) -> f32 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            // The top 24 bits as a float in [0, 1).
+            (z >> 40) as f32 * (1.0 / 16_777_216.0)
+        }
+    }
 
     fn gaussian(rng: &mut Rng) -> f32 {
         // Box–Muller from two uniforms in (0, 1].
