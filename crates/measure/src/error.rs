@@ -31,6 +31,25 @@ pub enum MeasureError {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// Two images compared are not the same size.
+    #[error("cannot compare a {reference:?} image with a {test:?} one")]
+    SizeMismatch {
+        /// Width and height of the reference.
+        reference: (u32, u32),
+        /// Width and height of the image compared with it.
+        test: (u32, u32),
+    },
+    /// A chart cannot be drawn: what was being drawn and why.
+    #[error("{0}")]
+    Plot(String),
+    /// A PNG image (a chart) could not be written.
+    #[error("cannot write {}", path.display())]
+    WriteImage {
+        /// The file concerned.
+        path: PathBuf,
+        /// The encoder's or the operating system's reason.
+        source: image::ImageError,
+    },
 }
 
 impl MeasureError {

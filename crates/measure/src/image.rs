@@ -1,8 +1,13 @@
 //! Linear images: the one image type of ivg's measurements (path-traced
-//! references, and the images compared with them), and its OpenEXR file.
+//! references, render captures, and the images compared with them), and its
+//! OpenEXR file.
 //!
 //! Layout: `width × height` linear RGB pixels, `[f32; 3]` each, row-major,
-//! top row first: pixel `(x, y)` is `pixels[x + width·y]`.
+//! top row first: pixel `(x, y)` is `pixels[x + width·y]`. No alpha: every
+//! image ivg measures covers its whole frame.
+//!
+//! Shown: [`LinearImage::display`] through the caller's display transform
+//! (the renderer's exposure, tone map and sRGB), rounded to 8 bits.
 //!
 //! File: one scan-line layer named `reference`, channels `R`, `G`, `B` as
 //! f32, ZIP-compressed (lossless), written atomically with a canonical
@@ -16,6 +21,7 @@ use exr::prelude::{
     AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
     WritableImage,
 };
+use glam::Vec3;
 use ivg_scene::exr_write::{self, ExrWriteError};
 use ivg_scene::load::openexr;
 
@@ -30,6 +36,58 @@ pub struct LinearImage {
     pub height: u32,
     /// `width × height` linear RGB pixels.
     pub pixels: Vec<[f32; 3]>,
+}
+
+impl LinearImage {
+    /// The pixel at column `x`, row `y` (top row 0).
+    pub fn get(&self, x: u32, y: u32) -> Option<[f32; 3]> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        self.pixels.get((y * self.width + x) as usize).copied()
+    }
+
+    /// The pixels as RGB vectors, in the same order (the estimator's values).
+    pub fn vectors(&self) -> Vec<Vec3> {
+        self.pixels.iter().map(|p| Vec3::from_array(*p)).collect()
+    }
+
+    /// The per-pixel mean of two images of the same size (two independent
+    /// halves of a path-traced image make one with their summed samples).
+    pub fn mean(&self, other: &LinearImage) -> LinearImage {
+        let pixels = self
+            .pixels
+            .iter()
+            .zip(&other.pixels)
+            .map(|(a, b)| {
+                [
+                    0.5 * (a[0] + b[0]),
+                    0.5 * (a[1] + b[1]),
+                    0.5 * (a[2] + b[2]),
+                ]
+            })
+            .collect();
+        LinearImage {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
+    }
+
+    /// The image as displayed, 8-bit sRGB: `to_display` maps a pixel's
+    /// linear RGB to display-encoded values in [0, 1] (exposure, tone map
+    /// and sRGB encoding: the renderer's transform, passed in), each
+    /// rounded to 8 bits.
+    pub fn display(&self, to_display: impl Fn([f32; 3]) -> [f32; 3]) -> image::RgbImage {
+        let bytes = self
+            .pixels
+            .iter()
+            .flat_map(|&p| to_display(p))
+            .map(|c| (c * 255.0).round() as u8)
+            .collect();
+        image::RgbImage::from_raw(self.width, self.height, bytes)
+            .unwrap_or_else(|| image::RgbImage::new(self.width, self.height))
+    }
 }
 
 /// Writes an image as an RGB f32 EXR, atomically.

@@ -8,8 +8,18 @@
 //!   differences of two estimates.
 //! - [`normal_class`]: classes of shading normals (axis, face and body
 //!   diagonals, downward) for errors that depend on direction.
-//! - [`image`]: the one linear image type, shared by path-traced references,
-//!   render captures and the command line's comparisons, and its OpenEXR file.
+//! - [`image`]: the one linear image type (RGB `[f32; 3]`,
+//!   top row first), shared by path-traced references, render captures and
+//!   the command line's comparisons, its OpenEXR file and its display as
+//!   8-bit sRGB.
+//! - [`metrics`]: image metrics — CIELAB and ΔE76 with percentiles, ꟻLIP
+//!   and heat maps (feature `flip`), and the noise-corrected relative error
+//!   of linear images against a two-half reference.
+//! - `plot` (feature `plot`): PNG bar charts, scatter plots, curves with
+//!   error bars and stacked bars for reports.
+//!
+//! Features, both off by default so that the baker and the renderer build
+//! neither: `flip` (nv-flip) and `plot` (plotters with a bundled font).
 //!
 //! ```
 //! use glam::Vec3;
@@ -33,9 +43,12 @@
 pub mod error;
 pub mod estimator;
 pub mod image;
+pub mod metrics;
 pub mod normal_class;
+#[cfg(feature = "plot")]
+pub mod plot;
 
+pub use self::image::{LinearImage, read_image, write_image};
 pub use error::{MeasureError, Result};
 pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError};
-pub use image::{LinearImage, read_image, write_image};
 pub use normal_class::NormalClass;

@@ -16,9 +16,9 @@ use std::path::Path;
 
 use anyhow::Result;
 use ivg_bake::accuracy::RelativeError;
+use ivg_measure::plot::{self, BarChart, Point, Series};
 
 use super::paper::{Figure, METHOD};
-use super::plot::{self, BarChart, Point, Series};
 use super::{SceneResults, Settings};
 use crate::machine::Machine;
 
@@ -462,7 +462,7 @@ fn figure4_simplified_vs_full(md: &mut String, r: &SceneResults) {
          Indirect light only, rendered with grids baked on the full meshes (left) and on \
          the simplified ones (middle), compared in CIE Lab (ΔE\\*ab, right; black 0, \
          yellow ≥ {}).\n",
-        super::compare::DELTA_E_HEAT_MAX
+        ivg_measure::metrics::DELTA_E_HEAT_MAX
     );
     let _ = writeln!(
         md,
@@ -785,7 +785,8 @@ fn detail_times_plot(r: &SceneResults, dir: &Path) -> Result<()> {
             ],
             log: true,
         },
-    )
+    )?;
+    Ok(())
 }
 
 /// `table2-frame-times.png`: each mode's frame time against the paper's.
@@ -812,7 +813,8 @@ fn frame_times_plot(r: &SceneResults, dir: &Path) -> Result<()> {
             ],
             log: true,
         },
-    )
+    )?;
+    Ok(())
 }
 
 /// `accuracy-vs-time.png` (error against frame time per mode) and

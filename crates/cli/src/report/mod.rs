@@ -21,10 +21,8 @@
 //! and plots the report links. See [`write`] for the report's layout.
 
 mod accuracy;
-mod compare;
 mod markdown;
 mod paper;
-pub(crate) mod plot;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -37,13 +35,14 @@ use ivg_bake::{BakeReport, BakeSettings};
 use ivg_grid::basis::Basis;
 use ivg_grid::grid::with_interpolation;
 use ivg_grid::{GridKind, Interpolation};
+use ivg_measure::LinearImage;
+use ivg_measure::metrics::{self, Comparison};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
 };
 use ivg_scene::simplify::ObjectSimplification;
 
 use crate::machine::Machine;
-use compare::{Comparison, Linear};
 use paper::PaperScene;
 
 #[derive(Args)]
@@ -547,8 +546,8 @@ struct Reference {
 }
 
 /// A linear image through the report's display transform.
-fn display(image: &Linear, settings: &Settings) -> image::RgbImage {
-    image.display(ToneMap::AcesFitted, settings.exposure)
+fn display(image: &LinearImage, settings: &Settings) -> image::RgbImage {
+    image.display(|p| ToneMap::AcesFitted.display_srgb(p, settings.exposure))
 }
 
 /// Step 3: trace the reference's two halves and save their mean.
@@ -574,9 +573,8 @@ fn reference_halves(
         second: accuracy::pixels(&b.image),
     };
     let noise_floor_relative = halves.self_noise()?;
-    let (half_a, half_b) = (Linear::from(a.image), Linear::from(b.image));
-    let reference_png = display(&half_a.mean(&half_b), settings);
-    let noise_floor = compare::compare(&display(&half_a, settings), &display(&half_b, settings))?;
+    let reference_png = display(&a.image.mean(&b.image), settings);
+    let noise_floor = metrics::compare(&display(&a.image, settings), &display(&b.image, settings))?;
     save_png(&dir.join("reference.png"), &reference_png)?;
     Ok(Reference {
         run: reference_run,
@@ -625,9 +623,9 @@ fn figure4_images(
         .bias;
     let [full_image, _] = full_images;
     let [_, simple_image] = simple_images;
-    let on_full = display(&full_image.into(), settings);
-    let on_simplified = display(&simple_image.into(), settings);
-    let figure4 = compare::compare(&on_full, &on_simplified)?;
+    let on_full = display(&accuracy::rgb(full_image), settings);
+    let on_simplified = display(&accuracy::rgb(simple_image), settings);
+    let figure4 = metrics::compare(&on_full, &on_simplified)?;
     save_png(&dir.join("fig4-full.png"), &on_full)?;
     save_png(&dir.join("fig4-simplified.png"), &on_simplified)?;
     save_png(&dir.join("fig4-delta-e.png"), &figure4.delta_e_heat)?;
@@ -729,7 +727,7 @@ impl FrameContext<'_> {
             .reference
             .halves
             .error(&accuracy::render_pixels(&captured))?;
-        let shown = display(&captured.into(), self.settings);
+        let shown = display(&accuracy::rgb(captured), self.settings);
         let shaded = RenderOptions {
             detail,
             ..RenderOptions::default()
@@ -742,7 +740,7 @@ impl FrameContext<'_> {
             3,
             self.settings.frames,
         )?;
-        let comparison = compare::compare(&self.reference.png, &shown)?;
+        let comparison = metrics::compare(&self.reference.png, &shown)?;
         let file = name.replace([' ', '+'], "-").replace("---", "-");
         let image = format!("render-{file}.png");
         save_png(&self.dir.join(&image), &shown)?;

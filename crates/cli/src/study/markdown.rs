@@ -11,10 +11,10 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use ivg_bake::accuracy::RelativeError;
+use ivg_measure::plot::{self, Curve, CurvePoint, Series};
 
 use super::knob::Knob;
 use super::{Row, Study};
-use crate::report::plot::{self, Curve, CurvePoint, Series};
 
 /// Error levels of the recommendation table.
 const LEVELS: [f64; 4] = [0.20, 0.10, 0.05, 0.02];
@@ -389,7 +389,8 @@ fn plots(study: &Study, dir: &Path) -> Result<()> {
             part("bias²", &|r| r.measured.split.bias.mse),
             part("noise²", &|r| r.measured.split.noise.mse),
         ],
-    )
+    )?;
+    Ok(())
 }
 
 fn csv_text(study: &Study) -> String {

@@ -1,18 +1,30 @@
-//! The report's PNG plots, drawn with plotters into an RGB buffer and saved
-//! with the `image` crate. Text uses egui's bundled Ubuntu Light font
-//! (registered once), so plots look the same on every machine.
+//! PNG charts for reports: drawn with plotters into an RGB buffer (its
+//! bitmap backend, no second image crate) and saved with the `image` crate.
+//! Text uses egui's bundled Ubuntu Light font (registered once), so plots
+//! look the same on every machine and need no system font.
 //!
-//! Two kinds: grouped bar charts (ivg's measured figure beside the paper's,
-//! optionally on a log axis when they differ by orders of magnitude) and a
-//! labelled scatter plot (error against frame time).
+//! Four kinds, all 900 × 480 pixels: grouped bar charts ([`bar_chart`]:
+//! a measured figure beside the paper's, optionally on a log axis when they
+//! differ by orders of magnitude), labelled scatter plots ([`scatter`]:
+//! error against frame time), curves with 95% error bars on a log x axis
+//! ([`curves`]: error against cost) and stacked bars ([`stacked_bars`]:
+//! e.g. noise² on bias²).
 
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result, anyhow};
 use plotters::coord::CoordTranslate;
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
+
+use crate::error::{MeasureError, Result};
+
+/// A [`MeasureError::Plot`] with a formatted message.
+macro_rules! plot_error {
+    ($($message:tt)*) => {
+        MeasureError::Plot(format!($($message)*))
+    };
+}
 
 const SIZE: (u32, u32) = (900, 480);
 const FONT: &str = "sans-serif";
@@ -74,7 +86,7 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .label_font((FONT, 15))
         .position(position)
         .draw()
-        .map_err(|x| anyhow!("drawing a legend: {x}"))
+        .map_err(|x| plot_error!("drawing a legend: {x}"))
 }
 
 /// A chart builder with the plots' caption, margin and label areas
@@ -110,7 +122,7 @@ where
         .y_desc(y_label)
         .label_style((FONT, 15))
         .draw()
-        .map_err(|x| anyhow!("plotting {title}: {x}"))
+        .map_err(|x| plot_error!("plotting {title}: {x}"))
 }
 
 /// The x-axis labels of grouped bars: group `i`'s label at `i + 0.5`.
@@ -135,14 +147,17 @@ fn save(
     let mut buffer = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buffer, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE).map_err(|e| plot_error!("{e}"))?;
         draw(root.clone())?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| plot_error!("{e}"))?;
     }
     image::RgbImage::from_raw(w, h, buffer)
-        .ok_or_else(|| anyhow!("plot buffer has the wrong size"))?
+        .ok_or_else(|| plot_error!("plot buffer has the wrong size"))?
         .save(path)
-        .with_context(|| format!("cannot write {}", path.display()))
+        .map_err(|source| MeasureError::WriteImage {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// Writes a grouped bar chart to `path` (PNG).
@@ -162,7 +177,7 @@ pub fn bar_chart(path: &Path, chart: &BarChart<'_>) -> Result<()> {
     let groups = chart.groups.len().max(1);
     let n = chart.series.len().max(1);
     save(path, |root| {
-        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {}: {e}", chart.title);
+        let e = |e: &dyn std::fmt::Display| plot_error!("plotting {}: {e}", chart.title);
         let mut builder = captioned(&root, chart.title, 40);
         let x_labels = group_labels(chart.groups.clone());
         // One bar per series within [i + 0.1, i + 0.9].
@@ -247,7 +262,7 @@ pub fn scatter(
         .max(1e-9)
         * 1.25;
     save(path, |root| {
-        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
+        let e = |e: &dyn std::fmt::Display| plot_error!("plotting {title}: {e}");
         let mut ctx = captioned(&root, title, 44)
             .build_cartesian_2d(0f64..x_max, 0f64..y_max)
             .map_err(|x| e(&x))?;
@@ -308,7 +323,7 @@ pub fn curves(
         .max(1e-9)
         * 1.1;
     save(path, |root| {
-        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
+        let e = |e: &dyn std::fmt::Display| plot_error!("plotting {title}: {e}");
         let mut ctx = captioned(&root, title, 44)
             .build_cartesian_2d((x_min..x_max).log_scale(), 0f64..y_max)
             .map_err(|x| e(&x))?;
@@ -361,7 +376,7 @@ pub fn stacked_bars(
         .max(1e-9)
         * 1.15;
     save(path, |root| {
-        let e = |e: &dyn std::fmt::Display| anyhow!("plotting {title}: {e}");
+        let e = |e: &dyn std::fmt::Display| plot_error!("plotting {title}: {e}");
         let x_labels = group_labels(groups.clone());
         let mut ctx = captioned(&root, title, 90)
             .build_cartesian_2d(0f64..n as f64, 0f64..y_max)
