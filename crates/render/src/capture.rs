@@ -2,9 +2,15 @@
 //! and read back, as 8-bit sRGB (tone mapped, as the viewer shows it) or as
 //! linear 32-bit float (exposure and tone map applied as asked; with
 //! [`RenderOptions::linear`] the raw HDR radiance), saved as PNG or OpenEXR.
+//!
+//! Linear captures are [`ivg_measure::LinearImage`]s, RGB: the tone-map pass
+//! writes alpha 1 at every pixel, so the texture's alpha carries nothing.
+//! Their `.exr` file is RGBA 32-bit float as the `exr` crate's
+//! `write_rgba_file` writes it, alpha 1.
 
 use std::path::Path;
 
+use ivg_measure::LinearImage;
 use ivg_scene::Camera;
 
 use crate::error::{RenderError, Result};
@@ -15,49 +21,28 @@ use crate::tonemap::ToneMap;
 /// The default capture size (the paper's 800×800).
 pub const DEFAULT_CAPTURE_SIZE: (u32, u32) = (800, 800);
 
-/// A linear RGBA image, rows top first.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LinearImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major RGBA.
-    pub pixels: Vec<[f32; 4]>,
-}
-
-impl LinearImage {
-    /// The pixel at column `x`, row `y` (top row 0).
-    pub fn get(&self, x: u32, y: u32) -> Option<[f32; 4]> {
-        if x >= self.width || y >= self.height {
-            return None;
-        }
-        self.pixels.get((y * self.width + x) as usize).copied()
-    }
-
-    /// Writes RGBA 32-bit float OpenEXR.
-    pub(crate) fn save_exr(&self, path: &Path) -> Result<()> {
-        let w = self.width as usize;
-        if self.pixels.len() != w * self.height as usize {
-            return Err(RenderError::WriteImage {
-                path: path.to_path_buf(),
-                message: format!(
-                    "{} pixels for a {}×{} image",
-                    self.pixels.len(),
-                    self.width,
-                    self.height
-                ),
-            });
-        }
-        exr::prelude::write_rgba_file(path, w, self.height as usize, |x, y| {
-            let p = self.pixels[y * w + x];
-            (p[0], p[1], p[2], p[3])
-        })
-        .map_err(|e| RenderError::WriteImage {
+/// Writes `image` as RGBA 32-bit float OpenEXR, alpha 1 (module doc).
+fn save_exr(image: &LinearImage, path: &Path) -> Result<()> {
+    let w = image.width as usize;
+    if image.pixels.len() != w * image.height as usize {
+        return Err(RenderError::WriteImage {
             path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+            message: format!(
+                "{} pixels for a {}×{} image",
+                image.pixels.len(),
+                image.width,
+                image.height
+            ),
+        });
     }
+    exr::prelude::write_rgba_file(path, w, image.height as usize, |x, y| {
+        let p = image.pixels[y * w + x];
+        (p[0], p[1], p[2], 1.0)
+    })
+    .map_err(|e| RenderError::WriteImage {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 impl Renderer {
@@ -77,7 +62,8 @@ impl Renderer {
         })
     }
 
-    /// Renders `width × height` into an `Rgba32Float` texture and reads it back.
+    /// Renders `width × height` into an `Rgba32Float` texture and reads it
+    /// back as linear RGB (module doc: its alpha is always 1).
     pub fn capture_linear(
         &mut self,
         camera: &Camera,
@@ -88,10 +74,7 @@ impl Renderer {
         let format = wgpu::TextureFormat::Rgba32Float;
         let bytes = self.capture_bytes(camera, options, width, height, format, 16)?;
         let floats: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes);
-        let pixels = floats
-            .chunks_exact(4)
-            .map(|c| [c[0], c[1], c[2], c[3]])
-            .collect();
+        let pixels = floats.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect();
         Ok(LinearImage {
             width,
             height,
@@ -126,8 +109,7 @@ impl Renderer {
                     tone_map: ToneMap::None,
                     ..*options
                 };
-                self.capture_linear(camera, &linear, width, height)?
-                    .save_exr(path)
+                save_exr(&self.capture_linear(camera, &linear, width, height)?, path)
             }
             _ => Err(RenderError::WriteImage {
                 path: path.to_path_buf(),
@@ -177,17 +159,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn linear_images_check_their_size() {
+    fn exr_captures_check_their_size() {
         let short = LinearImage {
             width: 2,
             height: 2,
-            pixels: vec![[1.0; 4]; 3],
+            pixels: vec![[1.0; 3]; 3],
         };
-        assert_eq!(short.get(1, 0), Some([1.0; 4]));
-        assert_eq!(short.get(1, 1), None);
-        assert_eq!(short.get(2, 0), None);
         let path = std::env::temp_dir().join("ivg-render-short.exr");
-        let err = short.save_exr(&path).unwrap_err();
+        let err = save_exr(&short, &path).unwrap_err();
         assert!(
             err.to_string().contains("3 pixels for a 2×2 image"),
             "{err}"

@@ -55,10 +55,11 @@ mod sky;
 pub mod timing;
 pub mod tonemap;
 
-pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
+pub use capture::DEFAULT_CAPTURE_SIZE;
 pub use detail_pass::{DetailMode, GeometryMode};
 pub use error::{RenderError, Result};
 pub use gpu::GpuContext;
+pub use ivg_measure::LinearImage;
 pub use renderer::{
     LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings,
 };

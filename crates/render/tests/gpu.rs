@@ -573,7 +573,10 @@ fn captures_write_png_and_exr() {
     )
     .unwrap();
     assert_eq!(read.layer_data.size.width(), 40);
-    assert_eq!(read.layer_data.channel_data.pixels, linear.pixels);
+    let pixels = &read.layer_data.channel_data.pixels;
+    assert!(pixels.iter().all(|p| p[3] == 1.0), "alpha 1 everywhere");
+    let rgb: Vec<[f32; 3]> = pixels.iter().map(|p| [p[0], p[1], p[2]]).collect();
+    assert_eq!(rgb, linear.pixels);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -205,25 +205,3 @@ pub fn figure4_at_probes(
 pub fn pixels(image: &LinearImage) -> Vec<Vec3> {
     image.pixels.iter().map(|p| Vec3::from_array(*p)).collect()
 }
-
-/// A linear render without its alpha (always 1).
-pub fn rgb(image: ivg_render::LinearImage) -> LinearImage {
-    LinearImage {
-        width: image.width,
-        height: image.height,
-        pixels: image
-            .pixels
-            .into_iter()
-            .map(|[r, g, b, _]| [r, g, b])
-            .collect(),
-    }
-}
-
-/// The pixels of a linear render as RGB vectors.
-pub fn render_pixels(image: &ivg_render::LinearImage) -> Vec<Vec3> {
-    image
-        .pixels
-        .iter()
-        .map(|p| Vec3::new(p[0], p[1], p[2]))
-        .collect()
-}

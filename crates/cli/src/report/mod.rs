@@ -599,7 +599,7 @@ fn figure4_images(
         light: LightMode::Indirect,
         ..RenderOptions::linear()
     };
-    let mut indirect_of = |grids: &[ivg_grid::BakedGrid]| -> Result<ivg_render::LinearImage> {
+    let mut indirect_of = |grids: &[ivg_grid::BakedGrid]| -> Result<LinearImage> {
         renderer.set_grids(grids)?;
         Ok(renderer.capture_linear(camera, &indirect, w, h)?)
     };
@@ -612,19 +612,19 @@ fn figure4_images(
         indirect_of(&bakes.simplified[0].grids)?,
     ];
     let full_halves = ReferenceHalves {
-        first: accuracy::render_pixels(&full_images[0]),
-        second: accuracy::render_pixels(&full_images[1]),
+        first: accuracy::pixels(&full_images[0]),
+        second: accuracy::pixels(&full_images[1]),
     };
     let noise_free = full_halves
         .split(
-            &accuracy::render_pixels(&simple_images[1]),
-            &accuracy::render_pixels(&simple_images[0]),
+            &accuracy::pixels(&simple_images[1]),
+            &accuracy::pixels(&simple_images[0]),
         )?
         .bias;
     let [full_image, _] = full_images;
     let [_, simple_image] = simple_images;
-    let on_full = display(&accuracy::rgb(full_image), settings);
-    let on_simplified = display(&accuracy::rgb(simple_image), settings);
+    let on_full = display(&full_image, settings);
+    let on_simplified = display(&simple_image, settings);
     let figure4 = metrics::compare(&on_full, &on_simplified)?;
     save_png(&dir.join("fig4-full.png"), &on_full)?;
     save_png(&dir.join("fig4-simplified.png"), &on_simplified)?;
@@ -723,11 +723,8 @@ impl FrameContext<'_> {
             ..RenderOptions::linear()
         };
         let captured = renderer.capture_linear(self.camera, &linear, w, h)?;
-        let relative = self
-            .reference
-            .halves
-            .error(&accuracy::render_pixels(&captured))?;
-        let shown = display(&accuracy::rgb(captured), self.settings);
+        let relative = self.reference.halves.error(&accuracy::pixels(&captured))?;
+        let shown = display(&captured, self.settings);
         let shaded = RenderOptions {
             detail,
             ..RenderOptions::default()

@@ -252,9 +252,5 @@ pub fn render_pixels(
 ) -> Result<Vec<Vec3>> {
     let mut renderer = renderer(gpu, scene, grids, basis)?;
     let image = renderer.capture_linear(camera, &RenderOptions::linear(), w, h)?;
-    Ok(image
-        .pixels
-        .iter()
-        .map(|p| Vec3::new(p[0], p[1], p[2]))
-        .collect())
+    Ok(image.vectors())
 }
