@@ -1,6 +1,11 @@
 //! `ivg reference`: a path-traced image of a camera view with full global
 //! illumination (punctual lights included): the ground truth for render
 //! tests and accuracy figures. Written as linear OpenEXR.
+//!
+//! [`trace_halves`] traces the same image in two independent halves, the
+//! reference `ivg report` and `ivg study` measure renders against: their
+//! mean is the reference, their difference its noise, and the estimator
+//! ([`ivg_measure::ReferenceHalves`]) cancels that noise.
 
 use std::path::PathBuf;
 
@@ -32,6 +37,19 @@ pub struct ReferenceArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// `scene` from `camera` at `width × height`, path-traced twice with `spp`
+/// paths per pixel each, with `seeds[0]` then `seeds[1]`.
+pub fn trace_halves(
+    scene: &ivg_scene::Scene,
+    camera: &ivg_scene::Camera,
+    (width, height): (u32, u32),
+    spp: u32,
+    seeds: [u64; 2],
+) -> Result<[ivg_bake::Reference; 2]> {
+    let half = |seed| ivg_bake::render_reference(scene, camera, width, height, spp, seed);
+    Ok([half(seeds[0])?, half(seeds[1])?])
 }
 
 pub fn run(args: ReferenceArgs) -> Result<()> {

@@ -51,4 +51,4 @@ pub mod plot;
 pub use self::image::{LinearImage, read_image, write_image};
 pub use error::{MeasureError, Result};
 pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError};
-pub use normal_class::NormalClass;
+pub use normal_class::{NormalClass, error_by_class};

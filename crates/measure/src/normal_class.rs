@@ -1,7 +1,12 @@
 //! Classes of shading normals, for errors that depend on direction: the
 //! paper's reconstruction is exact on the axes and worst at diagonals.
+//!
+//! A class is a test on one unit normal ([`NormalClass::contains`]);
+//! [`error_by_class`] measures an estimate on the probes of each class.
 
 use glam::Vec3;
+
+use crate::estimator::{ReferenceHalves, RelativeError};
 
 /// A class of shading normals (module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +56,23 @@ impl NormalClass {
     }
 }
 
+/// The noise-corrected error of `estimate` on the probes of each class, in
+/// [`NormalClass::ALL`]'s order; `normal(i)` is probe `i`'s shading normal.
+/// `None` where the class has no probe (or its reference is zero there).
+pub fn error_by_class(
+    reference: &ReferenceHalves,
+    estimate: &[Vec3],
+    normal: impl Fn(usize) -> Vec3,
+) -> Vec<(NormalClass, Option<RelativeError>)> {
+    NormalClass::ALL
+        .iter()
+        .map(|&c| {
+            let keep = |i: usize| c.contains(normal(i));
+            (c, reference.error_where(estimate, keep).ok())
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,5 +95,23 @@ mod tests {
             let got = NormalClass::ALL.map(|c| c.contains(n));
             assert_eq!(got, expect, "{n}");
         }
+    }
+
+    #[test]
+    fn errors_are_measured_on_each_class_alone() {
+        let normals = [Vec3::Y, Vec3::X, Vec3::new(0.9, 0.3, 0.3).normalize()];
+        let reference = ReferenceHalves {
+            first: vec![Vec3::ONE; 3],
+            second: vec![Vec3::ONE; 3],
+        };
+        // 10% high on the axis probes, exact on the third.
+        let estimate = [Vec3::splat(1.1), Vec3::splat(1.1), Vec3::ONE];
+        let by_class = error_by_class(&reference, &estimate, |i| normals[i]);
+        let classes: Vec<NormalClass> = by_class.iter().map(|(c, _)| *c).collect();
+        assert_eq!(classes, NormalClass::ALL);
+        let axis = by_class[0].1.unwrap();
+        assert!((axis.rms() - 0.1).abs() < 1e-6, "{axis}");
+        assert_eq!(axis.count, 2);
+        assert!(by_class[1..].iter().all(|(_, e)| e.is_none()));
     }
 }

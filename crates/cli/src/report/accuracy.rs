@@ -25,7 +25,7 @@ use ivg_bake::{Bake, BakeSettings};
 use ivg_grid::basis::Basis;
 use ivg_grid::grid::with_interpolation;
 use ivg_grid::{Interpolation, Precision};
-use ivg_measure::LinearImage;
+use ivg_measure::error_by_class;
 use ivg_scene::Scene;
 
 /// The four bakes of a report scene.
@@ -156,17 +156,10 @@ fn measure_lookup(
     let [a, b] = &bakes.simplified;
     let (ea, eb) = (est(a)?, est(b)?);
     let r = &probes.reference;
-    let by_class = NormalClass::ALL
-        .iter()
-        .map(|&c| {
-            let keep = |i: usize| c.contains(probes.probes[i].normal);
-            (c, r.error_where(&ea, keep).ok())
-        })
-        .collect();
     let row = BasisRow {
         basis,
         split: r.split(&ea, &eb)?,
-        by_class,
+        by_class: error_by_class(r, &ea, |i| probes.probes[i].normal),
     };
     Ok((row, ea))
 }
@@ -199,9 +192,4 @@ pub fn figure4_at_probes(
         est(simplified, &bakes.simplified[1])?,
     );
     Ok(halves.split(&a, &b)?.bias)
-}
-
-/// The pixels of a linear image as RGB vectors.
-pub fn pixels(image: &LinearImage) -> Vec<Vec3> {
-    image.pixels.iter().map(|p| Vec3::from_array(*p)).collect()
 }

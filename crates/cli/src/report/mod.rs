@@ -560,18 +560,14 @@ fn reference_halves(
     let (w, h) = settings.size;
     let half_spp = settings.spp.div_ceil(2);
     println!("path tracing the reference ({w}×{h}, 2 × {half_spp} spp)");
-    let a = ivg_bake::render_reference(full, camera, w, h, half_spp, 1)?;
-    let b = ivg_bake::render_reference(full, camera, w, h, half_spp, 2)?;
+    let [a, b] = crate::reference::trace_halves(full, camera, (w, h), half_spp, [1, 2])?;
     let reference_run = ReferenceRun {
         spp: 2 * half_spp,
         seconds: a.seconds + b.seconds,
         rays: a.rays + b.rays,
         nan_samples: a.nan_samples + b.nan_samples,
     };
-    let halves = ReferenceHalves {
-        first: accuracy::pixels(&a.image),
-        second: accuracy::pixels(&b.image),
-    };
+    let halves = ReferenceHalves::of_images(&a.image, &b.image);
     let noise_floor_relative = halves.self_noise()?;
     let reference_png = display(&a.image.mean(&b.image), settings);
     let noise_floor = metrics::compare(&display(&a.image, settings), &display(&b.image, settings))?;
@@ -611,15 +607,9 @@ fn figure4_images(
         indirect_of(&bakes.simplified[1].grids)?,
         indirect_of(&bakes.simplified[0].grids)?,
     ];
-    let full_halves = ReferenceHalves {
-        first: accuracy::pixels(&full_images[0]),
-        second: accuracy::pixels(&full_images[1]),
-    };
+    let full_halves = ReferenceHalves::of_images(&full_images[0], &full_images[1]);
     let noise_free = full_halves
-        .split(
-            &accuracy::pixels(&simple_images[1]),
-            &accuracy::pixels(&simple_images[0]),
-        )?
+        .split(&simple_images[1].vectors(), &simple_images[0].vectors())?
         .bias;
     let [full_image, _] = full_images;
     let [_, simple_image] = simple_images;
@@ -723,7 +713,7 @@ impl FrameContext<'_> {
             ..RenderOptions::linear()
         };
         let captured = renderer.capture_linear(self.camera, &linear, w, h)?;
-        let relative = self.reference.halves.error(&accuracy::pixels(&captured))?;
+        let relative = self.reference.halves.image_error(&captured)?;
         let shown = display(&captured, self.settings);
         let shaded = RenderOptions {
             detail,

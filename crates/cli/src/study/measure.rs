@@ -11,6 +11,7 @@ use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{ErrorSplit, NormalClass, ProbeSet, RelativeError, grid_estimates};
 use ivg_grid::basis::Basis;
 use ivg_grid::{BakedGrid, Precision};
+use ivg_measure::{LinearImage, error_by_class};
 use ivg_render::grid::CpuGrid;
 use ivg_render::{GpuContext, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, Scene};
@@ -166,13 +167,7 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
             (split, k)
         }
     };
-    let by_class = NormalClass::ALL
-        .iter()
-        .map(|&c| {
-            let keep = |i: usize| c.contains(probes.probes[i].normal);
-            (c, reference.error_where(&est[0], keep).ok())
-        })
-        .collect();
+    let by_class = error_by_class(reference, &est[0], |i| probes.probes[i].normal);
     let bake_seconds: f64 = baked.seconds[..used].iter().sum();
     let rays: u64 = baked.rays[..used].iter().sum();
     let grids = &baked.grids[0];
@@ -243,14 +238,13 @@ pub fn frame_time(
     })
 }
 
-/// The linear HDR render of `scene` with `grids` in `basis` from `camera`, as RGB pixels.
-pub fn render_pixels(
+/// The linear HDR render of `scene` with `grids` in `basis` from `camera`.
+pub fn render_image(
     gpu: &GpuContext,
     (scene, grids, basis): (&Scene, &[BakedGrid], Basis),
     camera: &Camera,
     (w, h): (u32, u32),
-) -> Result<Vec<Vec3>> {
+) -> Result<LinearImage> {
     let mut renderer = renderer(gpu, scene, grids, basis)?;
-    let image = renderer.capture_linear(camera, &RenderOptions::linear(), w, h)?;
-    Ok(image.vectors())
+    Ok(renderer.capture_linear(camera, &RenderOptions::linear(), w, h)?)
 }

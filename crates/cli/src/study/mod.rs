@@ -319,20 +319,11 @@ fn reference_image(
     ((w, h), spp): ((u32, u32), u32),
 ) -> Result<(ReferenceHalves, f64)> {
     println!("path tracing the compared image ({w}×{h}, 2 × {spp} spp)");
-    let half = |seed| -> Result<(Vec<glam::Vec3>, f64)> {
-        let r = ivg_bake::render_reference(full, camera, w, h, spp, seed)?;
-        Ok((
-            r.image
-                .pixels
-                .iter()
-                .map(|p| glam::Vec3::from_array(*p))
-                .collect(),
-            r.seconds,
-        ))
-    };
-    let (first, s1) = half(101)?;
-    let (second, s2) = half(102)?;
-    Ok((ReferenceHalves { first, second }, s1 + s2))
+    let [a, b] = crate::reference::trace_halves(full, camera, (w, h), spp, [101, 102])?;
+    Ok((
+        ReferenceHalves::of_images(&a.image, &b.image),
+        a.seconds + b.seconds,
+    ))
 }
 
 /// A bar over all bakes' vertex-paths, with ETA.
@@ -399,8 +390,8 @@ fn measure_points(
                 if extreme || (point.is_scene_setting && point.knob == Knob::Paths) =>
             {
                 let data = (&baked.scene, baked.grids[0].as_slice(), point.basis);
-                let pixels = measure::render_pixels(gpu, data, camera, plan.image.0)?;
-                Some(reference.error(&pixels)?)
+                let image = measure::render_image(gpu, data, camera, plan.image.0)?;
+                Some(reference.image_error(&image)?)
             }
             _ => None,
         };
