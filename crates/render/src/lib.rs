@@ -56,10 +56,11 @@ pub mod tonemap;
 #[cfg(test)]
 mod wgsl_layout;
 
-pub use capture::{DEFAULT_CAPTURE_SIZE, LinearImage};
+pub use capture::DEFAULT_CAPTURE_SIZE;
 pub use detail_pass::{DetailMode, GeometryMode};
 pub use error::{RenderError, Result};
 pub use gpu::GpuContext;
+pub use ivg_measure::LinearImage;
 pub use renderer::{
     LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings,
 };

@@ -21,10 +21,8 @@
 //! and plots the report links. See [`write`] for the report's layout.
 
 mod accuracy;
-mod compare;
 mod markdown;
 mod paper;
-pub(crate) mod plot;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -37,13 +35,14 @@ use ivg_bake::{BakeReport, BakeSettings};
 use ivg_grid::basis::Basis;
 use ivg_grid::grid::with_interpolation;
 use ivg_grid::{GridKind, Interpolation};
+use ivg_measure::LinearImage;
+use ivg_measure::metrics::{self, Comparison};
 use ivg_render::{
     DetailMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings, ToneMap,
 };
 use ivg_scene::simplify::ObjectSimplification;
 
 use crate::machine::Machine;
-use compare::{Comparison, Linear};
 use paper::PaperScene;
 
 #[derive(Args)]
@@ -547,8 +546,8 @@ struct Reference {
 }
 
 /// A linear image through the report's display transform.
-fn display(image: &Linear, settings: &Settings) -> image::RgbImage {
-    image.display(ToneMap::AcesFitted, settings.exposure)
+fn display(image: &LinearImage, settings: &Settings) -> image::RgbImage {
+    image.display(|p| ToneMap::AcesFitted.display_srgb(p, settings.exposure))
 }
 
 /// Step 3: trace the reference's two halves and save their mean.
@@ -561,22 +560,17 @@ fn reference_halves(
     let (w, h) = settings.size;
     let half_spp = settings.spp.div_ceil(2);
     println!("path tracing the reference ({w}×{h}, 2 × {half_spp} spp)");
-    let a = ivg_bake::render_reference(full, camera, w, h, half_spp, 1)?;
-    let b = ivg_bake::render_reference(full, camera, w, h, half_spp, 2)?;
+    let [a, b] = crate::reference::trace_halves(full, camera, (w, h), half_spp, [1, 2])?;
     let reference_run = ReferenceRun {
         spp: 2 * half_spp,
         seconds: a.seconds + b.seconds,
         rays: a.rays + b.rays,
         nan_samples: a.nan_samples + b.nan_samples,
     };
-    let halves = ReferenceHalves {
-        first: accuracy::pixels(&a.image),
-        second: accuracy::pixels(&b.image),
-    };
+    let halves = ReferenceHalves::of_images(&a.image, &b.image);
     let noise_floor_relative = halves.self_noise()?;
-    let (half_a, half_b) = (Linear::from(a.image), Linear::from(b.image));
-    let reference_png = display(&half_a.mean(&half_b), settings);
-    let noise_floor = compare::compare(&display(&half_a, settings), &display(&half_b, settings))?;
+    let reference_png = display(&a.image.mean(&b.image), settings);
+    let noise_floor = metrics::compare(&display(&a.image, settings), &display(&b.image, settings))?;
     save_png(&dir.join("reference.png"), &reference_png)?;
     Ok(Reference {
         run: reference_run,
@@ -601,7 +595,7 @@ fn figure4_images(
         light: LightMode::Indirect,
         ..RenderOptions::linear()
     };
-    let mut indirect_of = |grids: &[ivg_grid::BakedGrid]| -> Result<ivg_render::LinearImage> {
+    let mut indirect_of = |grids: &[ivg_grid::BakedGrid]| -> Result<LinearImage> {
         renderer.set_grids(grids)?;
         Ok(renderer.capture_linear(camera, &indirect, w, h)?)
     };
@@ -613,21 +607,15 @@ fn figure4_images(
         indirect_of(&bakes.simplified[1].grids)?,
         indirect_of(&bakes.simplified[0].grids)?,
     ];
-    let full_halves = ReferenceHalves {
-        first: accuracy::render_pixels(&full_images[0]),
-        second: accuracy::render_pixels(&full_images[1]),
-    };
+    let full_halves = ReferenceHalves::of_images(&full_images[0], &full_images[1]);
     let noise_free = full_halves
-        .split(
-            &accuracy::render_pixels(&simple_images[1]),
-            &accuracy::render_pixels(&simple_images[0]),
-        )?
+        .split(&simple_images[1].vectors(), &simple_images[0].vectors())?
         .bias;
     let [full_image, _] = full_images;
     let [_, simple_image] = simple_images;
-    let on_full = display(&full_image.into(), settings);
-    let on_simplified = display(&simple_image.into(), settings);
-    let figure4 = compare::compare(&on_full, &on_simplified)?;
+    let on_full = display(&full_image, settings);
+    let on_simplified = display(&simple_image, settings);
+    let figure4 = metrics::compare(&on_full, &on_simplified)?;
     save_png(&dir.join("fig4-full.png"), &on_full)?;
     save_png(&dir.join("fig4-simplified.png"), &on_simplified)?;
     save_png(&dir.join("fig4-delta-e.png"), &figure4.delta_e_heat)?;
@@ -725,11 +713,8 @@ impl FrameContext<'_> {
             ..RenderOptions::linear()
         };
         let captured = renderer.capture_linear(self.camera, &linear, w, h)?;
-        let relative = self
-            .reference
-            .halves
-            .error(&accuracy::render_pixels(&captured))?;
-        let shown = display(&captured.into(), self.settings);
+        let relative = self.reference.halves.image_error(&captured)?;
+        let shown = display(&captured, self.settings);
         let shaded = RenderOptions {
             detail,
             ..RenderOptions::default()
@@ -742,7 +727,7 @@ impl FrameContext<'_> {
             3,
             self.settings.frames,
         )?;
-        let comparison = compare::compare(&self.reference.png, &shown)?;
+        let comparison = metrics::compare(&self.reference.png, &shown)?;
         let file = name.replace([' ', '+'], "-").replace("---", "-");
         let image = format!("render-{file}.png");
         save_png(&self.dir.join(&image), &shown)?;
