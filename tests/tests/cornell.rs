@@ -9,7 +9,7 @@ use glam::Vec3;
 use ivg_bake::BakeSettings;
 use ivg_grid::Interpolation;
 use ivg_render::{RenderOptions, Renderer, RendererSettings};
-use ivg_scene::{Camera, GridSpec};
+use ivg_scene::{Camera, GridSize, GridSpec};
 use ivg_testdata::gpu::{gpu, no_wgpu_errors};
 
 /// The Cornell box, every object with a 12³ 3D grid, baked and rendered
@@ -26,7 +26,7 @@ fn cornell_box_matches_the_reference() {
     let mut scene = ivg_scene::load(&path).unwrap();
     for o in &mut scene.objects {
         o.grid = Some(GridSpec::Volume {
-            resolution: [12, 12, 12],
+            resolution: GridSize::Vertices([12, 12, 12]),
             margin: 0.05,
         });
     }

@@ -14,7 +14,7 @@ use glam::Vec3;
 use ivg_bake::{BakeSettings, reference::render_reference};
 use ivg_grid::{Precision, read_grid, write_grid};
 use ivg_measure::write_image;
-use ivg_scene::{Camera, GridSpec};
+use ivg_scene::{Camera, GridSize, GridSpec};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     for o in &mut scene.objects {
         o.grid = Some(GridSpec::Volume {
-            resolution: [8, 8, 8],
+            resolution: GridSize::Vertices([8, 8, 8]),
             margin: 0.0,
         });
     }

@@ -21,7 +21,7 @@
 use glam::Vec3;
 use ivg_bake::BakeSettings;
 use ivg_bake::bench::BenchOptions;
-use ivg_scene::{GridSpec, LightKind};
+use ivg_scene::{GridSize, GridSpec, LightKind};
 use ivg_testdata::scenes::*;
 
 fn main() {
@@ -98,7 +98,7 @@ fn synthetic(args: &[String]) -> (ivg_scene::Scene, BakeSettings, usize) {
     };
     spot.direction = (Vec3::new(0.0, 1.0, 0.0) - spot.position).normalize();
     let grid = GridSpec::Volume {
-        resolution: [12, 12, 12],
+        resolution: GridSize::Vertices([12, 12, 12]),
         margin: 0.4,
     };
     let s = scene(

@@ -30,11 +30,11 @@
 //! ```
 //! use glam::Vec3;
 //! use ivg_bake::{BakeSettings, Precision, bake, read_grid_folder, write_grid_folder};
-//! use ivg_scene::{GridSpec, Object, Scene, shapes::quad};
+//! use ivg_scene::{GridSize, GridSpec, Object, Scene, shapes::quad};
 //!
 //! // A floor under a uniform sky, with a small 3D grid above it.
 //! let floor = Object::new(quad("floor", 2.0, 2.0))
-//!     .with_grid(GridSpec::Volume { resolution: [3, 2, 3], margin: 0.5 });
+//!     .with_grid(GridSpec::Volume { resolution: GridSize::Vertices([3, 2, 3]), margin: 0.5 });
 //! let scene = Scene { objects: vec![floor], materials: vec![Default::default()], ..Scene::default() };
 //! let settings = BakeSettings { samples_per_vertex: 64, environment: Vec3::ONE, ..BakeSettings::preview() };
 //! let baked = bake(&scene, &settings)?;

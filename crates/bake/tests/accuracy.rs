@@ -8,7 +8,7 @@ use std::f32::consts::PI;
 use glam::Vec3;
 use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{Instrument, ProbeSettings};
-use ivg_scene::{Camera, GridSpec, Scene};
+use ivg_scene::{Camera, GridSize, GridSpec, Scene};
 use ivg_testdata::scenes::*;
 
 /// A closed unit box, walls of albedo ½ emitting 1 inwards, with a 3D grid:
@@ -20,7 +20,7 @@ fn furnace() -> Scene {
         box_mesh(Vec3::ZERO, Vec3::ONE, 2, true),
         0,
         Some(GridSpec::Volume {
-            resolution: [3, 3, 3],
+            resolution: GridSize::Vertices([3, 3, 3]),
             margin: 0.0,
         }),
     );

@@ -14,7 +14,7 @@ use ivg_bake::effects::{Effect, EffectPlan, Status};
 use ivg_bake::replica::FIXED_REPLICAS;
 use ivg_bake::{Bake, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::grid::DIRECTIONS;
-use ivg_scene::{DetailSpec, GridSpec, LightKind, Mesh, PlaneFacing, Scene};
+use ivg_scene::{DetailSpec, GridSize, GridSpec, LightKind, Mesh, PlaneFacing, Scene};
 use ivg_testdata::scenes::*;
 
 /// A quad at height `y` over `[x0, x1] × [z0, z1]`, facing down.
@@ -36,7 +36,10 @@ fn ceiling_quad(x0: f32, x1: f32, z0: f32, z1: f32, y: f32) -> Mesh {
 /// A 2 cm box of material `material` at `c` carrying a 3D grid `margin`
 /// around it: grids inside rooms without vertices on the walls.
 fn probe(c: Vec3, margin: f32, resolution: [u32; 3], material: u32) -> ivg_scene::Object {
-    let grid = GridSpec::Volume { resolution, margin };
+    let grid = GridSpec::Volume {
+        resolution: GridSize::Vertices(resolution),
+        margin,
+    };
     let mesh = box_mesh(c - 0.01, c + 0.01, 1, false);
     object("probe", mesh, material, Some(grid))
 }
@@ -563,7 +566,7 @@ fn the_plan_lists_exactly_the_effects_present_and_absent_ones_cost_nothing() {
     // Emission and environment, a planar grid and detail; no punctual light.
     let mut area = cornell(true);
     area.objects[2].grid = Some(GridSpec::Planar {
-        resolution: [2, 2],
+        resolution: GridSize::Vertices([2, 2]),
         facing: PlaneFacing::NegY,
         offset: Some(0.1),
     });

@@ -10,7 +10,7 @@ use glam::Vec3;
 use ivg_bake::{BakeSettings, Baker, bake};
 use ivg_grid::VertexState;
 use ivg_grid::grid::DIRECTIONS;
-use ivg_scene::GridSpec;
+use ivg_scene::{GridSize, GridSpec};
 use ivg_testdata::scenes::*;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
@@ -100,7 +100,7 @@ fn closed_emissive_enclosure_gives_le_over_one_minus_rho() {
     let le = Vec3::new(1.0, 0.5, 0.25);
     let room = box_mesh(Vec3::splat(-1.0), Vec3::new(1.0, 2.0, 1.5), 4, true);
     let grid = GridSpec::Volume {
-        resolution: [4, 4, 4],
+        resolution: GridSize::Vertices([4, 4, 4]),
         margin: 0.0,
     };
     let scene = scene(
@@ -305,7 +305,7 @@ fn planar_grid_over_a_textured_floor_under_a_uniform_sky() {
         m
     };
     let grid = GridSpec::Planar {
-        resolution: [3, 3],
+        resolution: GridSize::Vertices([3, 3]),
         facing: PlaneFacing::PosY,
         offset: None,
     };

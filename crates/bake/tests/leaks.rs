@@ -10,7 +10,7 @@ use ivg_bake::effects::{Effect, EffectPlan};
 use ivg_bake::gaps::Refinement;
 use ivg_bake::{BakeSettings, Baker, assemble_grids, bake, bake_vertices};
 use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout, Interpolation, Precision, VertexState};
-use ivg_scene::{BakeConfig, GridFilter, GridSpec, Mesh, Scene};
+use ivg_scene::{BakeConfig, GridFilter, GridSize, GridSpec, Mesh, Scene};
 use ivg_testdata::scenes::*;
 
 /// A rectangle at height `y` over `[x0, x1] × [z0, z1]`, facing down.
@@ -157,7 +157,7 @@ fn box_on_floor() -> Scene {
         ),
         0,
         Some(GridSpec::Volume {
-            resolution: [3, 3, 3],
+            resolution: GridSize::Vertices([3, 3, 3]),
             margin: 0.0,
         }),
     );
@@ -335,7 +335,7 @@ fn pillar_by_a_wall(n: u32) -> Scene {
         ),
         0,
         Some(GridSpec::Volume {
-            resolution: [n; 3],
+            resolution: GridSize::Vertices([n; 3]),
             margin: 0.3,
         }),
     );

@@ -8,7 +8,7 @@ use ivg_bake::sampling::Rng;
 use ivg_bake::trace::Tracer;
 use ivg_bake::{BakeError, BakeSettings, Baker, bake};
 use ivg_grid::VertexState;
-use ivg_scene::{GridSpec, LightKind, PlaneFacing};
+use ivg_scene::{GridSize, GridSpec, LightKind, PlaneFacing};
 use ivg_testdata::scenes::*;
 
 fn settings(samples: u32, bounces: u32, environment: Vec3) -> BakeSettings {
@@ -97,7 +97,7 @@ fn closed_room_lit_from_outside_bakes_exactly_zero() {
     );
     let cube = box_mesh(Vec3::splat(-0.5), Vec3::splat(0.5), 2, false);
     let grid = GridSpec::Volume {
-        resolution: [5, 5, 5],
+        resolution: GridSize::Vertices([5, 5, 5]),
         margin: 1.0,
     };
     let mut sun = point_light(Vec3::ZERO, 3.0);
@@ -131,7 +131,7 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
     let cube = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 2, false);
     // Vertices at −2, −4/3, −2/3, 0, 2/3, 4/3, 2: the inner 3³ lie inside the cube.
     let grid = GridSpec::Volume {
-        resolution: [7, 7, 7],
+        resolution: GridSize::Vertices([7, 7, 7]),
         margin: 1.0,
     };
     let solid = scene(
@@ -197,7 +197,7 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
     let small = box_mesh(Vec3::splat(-0.2), Vec3::splat(0.2), 1, false);
     let shell = box_mesh(Vec3::splat(-5.0), Vec3::splat(5.0), 2, false);
     let grid = GridSpec::Volume {
-        resolution: [3, 3, 3],
+        resolution: GridSize::Vertices([3, 3, 3]),
         margin: 0.5,
     };
     let enclosed = scene(
@@ -239,7 +239,7 @@ fn lit_room() -> ivg_scene::Scene {
                 room,
                 0,
                 Some(GridSpec::Volume {
-                    resolution: [4, 3, 3],
+                    resolution: GridSize::Vertices([4, 3, 3]),
                     margin: 0.0,
                 }),
             ),
@@ -248,7 +248,7 @@ fn lit_room() -> ivg_scene::Scene {
                 floor,
                 0,
                 Some(GridSpec::Planar {
-                    resolution: [3, 4],
+                    resolution: GridSize::Vertices([3, 4]),
                     facing: PlaneFacing::PosY,
                     offset: None,
                 }),
@@ -292,7 +292,7 @@ fn standard_error_shrinks_as_one_over_sqrt_n() {
     // A diffuse cube under a uniform sky: a bounded integrand.
     let cube = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 2, false);
     let grid = GridSpec::Volume {
-        resolution: [3, 3, 3],
+        resolution: GridSize::Vertices([3, 3, 3]),
         margin: 1.0,
     };
     let scene = scene(
@@ -355,7 +355,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     for resolution in [[0, 4, 4], [4, 1, 4], [3000, 4, 4], [2048, 2048, 2048]] {
         let e = bake(
             &with_grid(GridSpec::Volume {
-                resolution,
+                resolution: GridSize::Vertices(resolution),
                 margin: 0.1,
             }),
             &s,
@@ -365,7 +365,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
         assert!(e.contains("statue") && e.contains("resolution"), "{e}");
     }
     let mut empty = with_grid(GridSpec::Volume {
-        resolution: [2, 2, 2],
+        resolution: GridSize::Vertices([2, 2, 2]),
         margin: 0.1,
     });
     empty.objects[0].mesh.triangles.clear();
@@ -379,7 +379,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
 
     let e = bake(
         &with_grid(GridSpec::Volume {
-            resolution: [2, 2, 2],
+            resolution: GridSize::Vertices([2, 2, 2]),
             margin: 0.1,
         }),
         &BakeSettings {
@@ -393,7 +393,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     // No light at all: zero grids and a warning, not an error.
     let dark = bake(
         &with_grid(GridSpec::Volume {
-            resolution: [2, 2, 2],
+            resolution: GridSize::Vertices([2, 2, 2]),
             margin: 0.5,
         }),
         &settings(8, 2, Vec3::ZERO),
@@ -414,7 +414,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     // A grid vertex exactly on a point light: the direct term is not baked, so
     // nothing diverges; hit points next to the light stay finite too.
     let mut lit = with_grid(GridSpec::Volume {
-        resolution: [3, 3, 3],
+        resolution: GridSize::Vertices([3, 3, 3]),
         margin: 0.5,
     });
     lit.objects[0].mesh = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0), 1, true);
@@ -431,7 +431,7 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     assert!(out.grids[0].irradiance[13].iter().any(|&x| x != 0.0));
     // A material naming a texture that does not exist.
     let mut broken = with_grid(GridSpec::Volume {
-        resolution: [2, 2, 2],
+        resolution: GridSize::Vertices([2, 2, 2]),
         margin: 0.1,
     });
     broken.materials[0].base_color_texture = Some(3);
@@ -459,7 +459,7 @@ fn nan_samples_are_counted_and_never_reach_a_grid_or_file() {
         false,
     );
     let grid = GridSpec::Volume {
-        resolution: [2, 2, 2],
+        resolution: GridSize::Vertices([2, 2, 2]),
         margin: 0.3,
     };
     let s = scene(

@@ -11,7 +11,7 @@ use ivg_bake::checkpoint::{CheckpointPolicy, bake_part, load_checkpoint};
 use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, merge, read_part, write_part};
 use ivg_bake::{BakeError, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::Precision;
-use ivg_scene::{GridSpec, PlaneFacing, Scene};
+use ivg_scene::{GridSize, GridSpec, PlaneFacing, Scene};
 use ivg_testdata::scenes::*;
 
 /// A cube whose 5³ grid has vertices inside it (invalid, filled from their
@@ -31,7 +31,7 @@ fn room() -> Scene {
                 cube,
                 0,
                 Some(GridSpec::Volume {
-                    resolution: [5, 5, 5],
+                    resolution: GridSize::Vertices([5, 5, 5]),
                     margin: 0.6,
                 }),
             ),
@@ -40,7 +40,7 @@ fn room() -> Scene {
                 floor,
                 0,
                 Some(GridSpec::Planar {
-                    resolution: [4, 3],
+                    resolution: GridSize::Vertices([4, 3]),
                     facing: PlaneFacing::PosY,
                     offset: None,
                 }),

@@ -12,7 +12,7 @@ use glam::Vec3;
 use ivg_bake::bench::{sample_vertices, time_baker};
 use ivg_bake::stages::{Profile, Stage, enter};
 use ivg_bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
-use ivg_scene::{GridSpec, LightKind, Scene};
+use ivg_scene::{GridSize, GridSpec, LightKind, Scene};
 use ivg_testdata::scenes::*;
 
 static CLOCKS: Mutex<()> = Mutex::new(());
@@ -42,7 +42,7 @@ fn lit_room() -> Scene {
                 statue,
                 0,
                 Some(GridSpec::Volume {
-                    resolution: [4, 4, 4],
+                    resolution: GridSize::Vertices([4, 4, 4]),
                     margin: 0.4,
                 }),
             ),

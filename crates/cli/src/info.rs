@@ -17,9 +17,28 @@ pub fn run(file: Option<&Path>) -> Result<()> {
     let elapsed = start.elapsed();
     print!("{}", ivg_scene::summary::describe(&scene));
     let settings = ivg_bake::BakeSettings::from_config(&scene.bake);
+    print_grid_layouts(&scene, &settings);
     print!("{}", ivg_bake::effects::EffectPlan::new(&scene, &settings));
     println!("loaded in {:.2} s", elapsed.as_secs_f64());
     Ok(())
+}
+
+/// Each grid as it will be laid out (vertices per named axis, cell edges),
+/// with a warning for elongated cells; a grid that cannot be laid out says why.
+fn print_grid_layouts(scene: &ivg_scene::Scene, settings: &ivg_bake::BakeSettings) {
+    for object in scene.objects.iter().filter(|o| o.grid.is_some()) {
+        let Some(spec) = &object.grid else { continue };
+        let max = settings.max_grid_vertices;
+        match ivg_grid::GridLayout::for_object(object, spec, settings.planar_offset_fraction, max) {
+            Ok(layout) => {
+                println!("grid `{}`: {}", object.name, layout.describe());
+                if let Some(w) = layout.elongation_warning() {
+                    println!("warning: {w}");
+                }
+            }
+            Err(e) => println!("grid `{}`: {e}", object.name),
+        }
+    }
 }
 
 /// Describes a grid file: layout, samples and the bases its data holds.

@@ -29,7 +29,7 @@
 
 use glam::Vec3;
 use ivg_scene::scene::MAX_GRID_RESOLUTION;
-use ivg_scene::{GridSpec, Object};
+use ivg_scene::{GridSize, GridSpec, Object};
 
 use crate::error::{GridError, Result};
 use crate::interpolation::Interpolation;
@@ -260,39 +260,112 @@ impl GridLayout {
         }
         match spec {
             GridSpec::Volume { resolution, margin } => {
-                check_resolution(resolution, max_vertices).map_err(bad)?;
-                volume_layout(object, *resolution, *margin).map_err(bad)
+                volume_layout(object, resolution, *margin, max_vertices).map_err(bad)
             }
             GridSpec::Planar {
                 resolution,
                 facing,
                 offset,
             } => {
-                check_resolution(resolution, max_vertices).map_err(bad)?;
                 let n = match facing.axis() {
                     Some(n) => n,
                     None => mean_face_normal(mesh).ok_or_else(|| {
                         bad("`auto` facing: the mean face normal is zero (not a plane?)".into())
                     })?,
                 };
-                planar_layout(object, *resolution, n, *offset, offset_fraction).map_err(bad)
+                let size = (resolution, max_vertices);
+                planar_layout(object, size, n, *offset, offset_fraction).map_err(bad)
             }
         }
+    }
+
+    /// The cell edges along the axes that have more than one vertex (scene
+    /// units): `extent_a / (n_a − 1)`.
+    pub fn cell_edges(&self) -> Vec<f32> {
+        (0..3)
+            .filter(|&a| self.resolution[a] > 1)
+            .map(|a| self.extent[a] / (self.resolution[a] - 1) as f32)
+            .collect()
+    }
+
+    /// How elongated the cells are: the longest cell edge over the shortest
+    /// (1 for square cells; 1 when an axis has no extent).
+    pub fn cell_aspect(&self) -> f32 {
+        let edges = self.cell_edges();
+        let long = edges.iter().copied().fold(0.0, f32::max);
+        let short = edges.iter().copied().fold(f32::INFINITY, f32::min);
+        if short > 0.0 && short.is_finite() {
+            long / short
+        } else {
+            1.0
+        }
+    }
+
+    /// The layout in words: `"32 across × 16 up, cells 0.19 × 0.20 m"` for
+    /// a wall (`"along x"`, `"along z"` on floors and ceilings), `"8 × 16 ×
+    /// 8 (x, y, z), cells 0.10 × 0.11 × 0.10 m"` for a 3D grid.
+    pub fn describe(&self) -> String {
+        let [a, b, c] = self.resolution;
+        let cells = self
+            .cell_edges()
+            .iter()
+            .map(|e| format!("{e:.2}"))
+            .collect::<Vec<_>>()
+            .join(" × ");
+        match self.kind {
+            GridKind::Volume => format!("{a} × {b} × {c} (x, y, z), cells {cells} m"),
+            GridKind::Planar if is_wall(self.basis[2]) => {
+                format!("{a} across × {b} up, cells {cells} m")
+            }
+            GridKind::Planar => format!("{a} along x × {b} along z, cells {cells} m"),
+        }
+    }
+}
+
+/// Cells more elongated than this draw a warning: their noise smears along
+/// the long edge as streaks ([`GridLayout::cell_aspect`]).
+pub const MAX_CELL_ASPECT: f32 = 2.0;
+
+impl GridLayout {
+    /// The warning for cells more than [`MAX_CELL_ASPECT`]:1 elongated,
+    /// naming the object; `None` for cells near square.
+    pub fn elongation_warning(&self) -> Option<String> {
+        let aspect = self.cell_aspect();
+        (aspect > MAX_CELL_ASPECT).then(|| {
+            let hint = match self.kind {
+                GridKind::Planar => "give `resolution` across, then up, in proportion to the sides, or `cell`",
+                GridKind::Volume => "give `resolution` in proportion to the sides, or `cell`",
+            };
+            format!(
+                "object `{}`: its grid's cells are {aspect:.1}:1 elongated ({}): noise smears along \
+                 the long edge as streaks; {hint}",
+                self.object,
+                self.describe()
+            )
+        })
     }
 }
 
 /// Refuses a resolution with an axis outside `2..=MAX_GRID_RESOLUTION` or
 /// more than `max_vertices` vertices (the message, for an invalid-grid error).
-fn check_resolution(r: &[u32], max_vertices: u64) -> std::result::Result<(), String> {
+fn check_resolution<const N: usize>(
+    size: &GridSize<N>,
+    r: [u32; N],
+    max_vertices: u64,
+) -> std::result::Result<(), String> {
+    let asked = match size {
+        GridSize::Vertices(_) => format!("resolution {r:?}"),
+        GridSize::Cell(c) => format!("cell {c} gives resolution {r:?}, which"),
+    };
     if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
         return Err(format!(
-            "resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"
+            "{asked}: each axis must be 2..={MAX_GRID_RESOLUTION}"
         ));
     }
     let total: u64 = r.iter().map(|&n| u64::from(n)).product();
     if total > max_vertices {
         return Err(format!(
-            "resolution {r:?} has {total} vertices, more than the limit of {max_vertices}"
+            "{asked} has {total} vertices, more than the limit of {max_vertices}"
         ));
     }
     Ok(())
@@ -301,8 +374,9 @@ fn check_resolution(r: &[u32], max_vertices: u64) -> std::result::Result<(), Str
 /// A 3D grid over the object's world bounds grown by `margin`.
 fn volume_layout(
     object: &Object,
-    resolution: [u32; 3],
+    size: &GridSize<3>,
     margin: f32,
+    max_vertices: u64,
 ) -> std::result::Result<GridLayout, String> {
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(format!("margin {margin} must be finite and ≥ 0"));
@@ -316,6 +390,8 @@ fn volume_layout(
     if !(lo.is_finite() && extent.is_finite()) {
         return Err("bounds are not finite".into());
     }
+    let resolution = size.vertices(extent.to_array());
+    check_resolution(size, resolution, max_vertices)?;
     Ok(GridLayout {
         object: object.name.clone(),
         kind: GridKind::Volume,
@@ -338,21 +414,38 @@ fn mean_face_normal(mesh: &ivg_scene::Mesh) -> Option<Vec3> {
     sum.try_normalize()
 }
 
+/// Whether a plane facing `n` is a wall (its axes read across, then up)
+/// rather than a floor or ceiling (along x, then z).
+fn is_wall(n: Vec3) -> bool {
+    n.y.abs() < 0.9
+}
+
+/// The plane's first two axes (module doc): on a wall, `u` runs across
+/// (left to right for a person facing it) and `v` up; on a floor or
+/// ceiling, `u` along x and `v` along z (up to sign: `[u, v, n]` stays
+/// right-handed, `v = n × u`).
+pub fn plane_axes(n: Vec3) -> (Vec3, Vec3) {
+    let u = if is_wall(n) {
+        Vec3::Y.cross(n).normalize()
+    } else {
+        (Vec3::X - n * n.x).normalize()
+    };
+    (u, n.cross(u))
+}
+
 /// A 2D grid facing `n` over the object's world extent along the plane's
 /// axes, `offset` above its highest point (default: `offset_fraction` of a
 /// cell).
 fn planar_layout(
     object: &Object,
-    resolution: [u32; 2],
+    (size, max_vertices): (&GridSize<2>, u64),
     n: Vec3,
     offset: Option<f32>,
     offset_fraction: f32,
 ) -> std::result::Result<GridLayout, String> {
     let mesh = &object.mesh;
     let shift = mesh.origin.as_vec3();
-    let reference = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
-    let u = (reference - n * n.dot(reference)).normalize();
-    let v = n.cross(u);
+    let (u, v) = plane_axes(n);
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for &p in &mesh.positions {
         let w = p + shift;
@@ -367,6 +460,8 @@ fn planar_layout(
             extent.x, extent.y
         ));
     }
+    let resolution = size.vertices([extent.x, extent.y]);
+    check_resolution(size, resolution, max_vertices)?;
     let cell = (extent.x / (resolution[0] - 1) as f32).min(extent.y / (resolution[1] - 1) as f32);
     let offset = match offset {
         Some(o) if o.is_finite() => o,
@@ -415,13 +510,15 @@ mod tests {
     #[test]
     fn planar_grid_spans_the_plane_and_is_offset_along_its_normal() {
         let spec = GridSpec::Planar {
-            resolution: [3, 5],
+            resolution: GridSize::Vertices([5, 3]),
             facing: PlaneFacing::Auto,
             offset: None,
         };
         let g = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap();
         assert!((g.basis[2] - Vec3::Y).length() < 1e-6);
-        // u = Z (2 long, 3 vertices), v = X (4 long, 5 vertices): 1 × 1 cells, offset 0.25.
+        // A floor: u along x (4 long, 5 vertices), v along z (2 long, 3
+        // vertices): 1 × 1 cells, offset 0.25.
+        assert!((g.basis[0] - Vec3::X).length() < 1e-6 && g.basis[1].z.abs() > 0.999);
         assert!((g.offset - 0.25).abs() < 1e-6);
         let p = g.positions();
         assert_eq!(p.len(), 15);
@@ -438,7 +535,7 @@ mod tests {
     #[test]
     fn volume_grid_is_bounds_plus_margin_and_sizes_are_checked() {
         let spec = GridSpec::Volume {
-            resolution: [2, 3, 4],
+            resolution: GridSize::Vertices([2, 3, 4]),
             margin: 0.5,
         };
         let g = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap();
@@ -447,7 +544,7 @@ mod tests {
         assert_eq!(g.vertex_count(), 24);
         for r in [[0, 2, 2], [1, 2, 2], [4096, 2, 2]] {
             let spec = GridSpec::Volume {
-                resolution: r,
+                resolution: GridSize::Vertices(r),
                 margin: 0.0,
             };
             let e = GridLayout::for_object(&floor(), &spec, 0.25, 1 << 20).unwrap_err();
@@ -457,7 +554,7 @@ mod tests {
             );
         }
         let huge = GridSpec::Volume {
-            resolution: [2048, 2048, 2048],
+            resolution: GridSize::Vertices([2048, 2048, 2048]),
             margin: 0.0,
         };
         let e = GridLayout::for_object(&floor(), &huge, 0.25, 1 << 22).unwrap_err();
@@ -468,5 +565,91 @@ mod tests {
             GridLayout::for_object(&empty, &spec, 0.25, 1 << 20),
             Err(GridError::EmptyMesh { .. })
         ));
+    }
+
+    /// A 6 m × 3 m wall standing in the x–y plane at z = 0, facing `facing`.
+    fn wall(facing: Vec3) -> Object {
+        let mut o = floor();
+        o.name = "wall".into();
+        o.mesh.positions = vec![
+            Vec3::new(-3.0, 0.0, 0.0),
+            Vec3::new(3.0, 0.0, 0.0),
+            Vec3::new(3.0, 3.0, 0.0),
+            Vec3::new(-3.0, 3.0, 0.0),
+        ];
+        o.mesh.triangles = if facing.z > 0.0 {
+            vec![[0, 1, 2], [0, 2, 3]]
+        } else {
+            vec![[0, 2, 1], [0, 3, 2]]
+        };
+        o
+    }
+
+    /// A wall's `[32, 16]` reads across, then up, whichever way it faces:
+    /// 32 vertices along its 6 m, 16 up its 3 m, and `u` runs left to right
+    /// for a person facing it.
+    #[test]
+    fn a_walls_resolution_is_across_then_up() {
+        let spec = GridSpec::Planar {
+            resolution: GridSize::Vertices([32, 16]),
+            facing: PlaneFacing::Auto,
+            offset: None,
+        };
+        for facing in [Vec3::Z, Vec3::NEG_Z] {
+            let g = GridLayout::for_object(&wall(facing), &spec, 0.25, 1 << 20).unwrap();
+            assert!((g.basis[2] - facing).length() < 1e-6);
+            assert!((g.extent.x - 6.0).abs() < 1e-5 && (g.extent.y - 3.0).abs() < 1e-5);
+            assert!((g.basis[1] - Vec3::Y).length() < 1e-6, "v is up");
+            // Facing the wall (looking along −n, up +y), right is up × n.
+            let right = Vec3::Y.cross(facing);
+            assert!((g.basis[0] - right).length() < 1e-6, "u runs left to right");
+            assert_eq!(g.describe(), "32 across × 16 up, cells 0.19 × 0.20 m");
+            assert!(g.cell_aspect() < 1.1 && g.elongation_warning().is_none());
+        }
+        // The old reading (up first) gives cells 0.40 wide and 0.10 tall.
+        let tall = GridSpec::Planar {
+            resolution: GridSize::Vertices([16, 32]),
+            facing: PlaneFacing::Auto,
+            offset: None,
+        };
+        let g = GridLayout::for_object(&wall(Vec3::Z), &tall, 0.25, 1 << 20).unwrap();
+        assert!(g.cell_aspect() > MAX_CELL_ASPECT, "{}", g.cell_aspect());
+        let w = g.elongation_warning().unwrap();
+        assert!(
+            w.contains("`wall`") && w.contains("4.1:1") && w.contains("16 across × 32 up"),
+            "{w}"
+        );
+    }
+
+    /// A cell size gives every axis `⌈extent / cell⌉ + 1` vertices (at
+    /// least 2), so no cell is longer than asked.
+    #[test]
+    fn cell_sizes_derive_resolutions_from_the_extent() {
+        let planar = GridSpec::Planar {
+            resolution: GridSize::Cell(0.25),
+            facing: PlaneFacing::Auto,
+            offset: None,
+        };
+        let g = GridLayout::for_object(&wall(Vec3::Z), &planar, 0.25, 1 << 20).unwrap();
+        assert_eq!(g.resolution, [25, 13, 1]);
+        assert!(g.cell_edges().iter().all(|&e| e <= 0.25 + 1e-6));
+        let volume = GridSpec::Volume {
+            resolution: GridSize::Cell(0.3),
+            margin: 0.5,
+        };
+        // The floor's bounds are 4 × 0 × 2, grown to 5 × 1 × 3.
+        let g = GridLayout::for_object(&floor(), &volume, 0.25, 1 << 20).unwrap();
+        assert_eq!(g.resolution, [18, 5, 11]);
+        // An exact multiple stays exact; a flat axis still gets 2 vertices.
+        assert_eq!(GridSize::Cell(0.5).vertices([2.0, 0.0, 1.5]), [5, 2, 4]);
+        let tiny = GridSpec::Volume {
+            resolution: GridSize::Cell(1e-4),
+            margin: 0.5,
+        };
+        let e = GridLayout::for_object(&floor(), &tiny, 0.25, 1 << 22).unwrap_err();
+        assert!(
+            e.to_string().contains("cell 0.0001 gives resolution"),
+            "{e}"
+        );
     }
 }

@@ -322,7 +322,7 @@ fn the_grids_header_decides_whether_area_lights_are_drawn() {
     for o in &mut scene.objects {
         if o.name != "lamp" {
             o.grid = Some(ivg_scene::GridSpec::Volume {
-                resolution: [3, 3, 3],
+                resolution: ivg_scene::GridSize::Vertices([3, 3, 3]),
                 margin: 0.1,
             });
         }

@@ -11,7 +11,7 @@ use ivg_grid::grid::{DIRECTIONS, FLOATS_PER_VERTEX, irradiance_index};
 use ivg_grid::{BakedGrid, Basis, GridFilter, GridKind, GridLayout, Interpolation, VertexState};
 use ivg_render::grid::{CpuGrid, reconstruct_gpu};
 use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
-use ivg_scene::{Camera, GridSpec};
+use ivg_scene::{Camera, GridSize, GridSpec};
 use ivg_testdata::gpu::*;
 
 /// Small deterministic generator (SplitMix64).
@@ -190,12 +190,12 @@ fn shader_reconstruction_matches_the_cpu_twin() {
 fn two_object_scene() -> ivg_scene::Scene {
     let mut boxed = box_on_floor("box", 0.0, 0.0, 0.5, 0);
     boxed.grid = Some(GridSpec::Volume {
-        resolution: [5, 4, 3],
+        resolution: GridSize::Vertices([5, 4, 3]),
         margin: 0.1,
     });
     let mut ground = floor(2.0);
     ground.grid = Some(GridSpec::Planar {
-        resolution: [6, 5],
+        resolution: GridSize::Vertices([6, 5]),
         facing: ivg_scene::PlaneFacing::PosY,
         offset: None,
     });

@@ -16,7 +16,9 @@ use crate::camera::Camera;
 use crate::light::{Light, LightKind};
 use crate::material::Material;
 use crate::mesh::Mesh;
-use crate::scene::{BakeConfig, DetailSpec, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget};
+use crate::scene::{
+    BakeConfig, DetailSpec, GridSize, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget,
+};
 use crate::shapes::{StatueParams, quad, statue};
 
 /// Room width (X), height (Y) and depth (Z) in metres.
@@ -110,7 +112,7 @@ fn walls() -> Vec<Object> {
             2,
             Quat::from_rotation_z(-quarter),
             Vec3::new(-0.5 * w, 0.5 * h, 0.0),
-            [16, 32],
+            [32, 16],
         ),
         (
             "right wall",
@@ -119,7 +121,7 @@ fn walls() -> Vec<Object> {
             3,
             Quat::from_rotation_z(quarter),
             Vec3::new(0.5 * w, 0.5 * h, 0.0),
-            [16, 32],
+            [32, 16],
         ),
     ];
     walls
@@ -133,7 +135,7 @@ fn walls() -> Vec<Object> {
                 source: None,
                 mesh,
                 grid: Some(GridSpec::Planar {
-                    resolution,
+                    resolution: GridSize::Vertices(resolution),
                     facing: PlaneFacing::Auto,
                     offset: None,
                 }),
@@ -159,7 +161,7 @@ fn statue_object(options: DefaultSceneOptions) -> Object {
         source: None,
         mesh: statue_mesh,
         grid: Some(GridSpec::Volume {
-            resolution: [8, 16, 8],
+            resolution: GridSize::Vertices([8, 16, 8]),
             margin: 0.1,
         }),
         detail: DetailSpec {

@@ -43,8 +43,9 @@ pub use load::{FileFormat, load_asset};
 pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, TextureId};
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
-    Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSpec, Object, PlaneFacing, Scene,
-    SimplifyTarget, TargetAllocation, UnknownGridFilter, UnknownTargetAllocation, file_safe_name,
+    Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSize, GridSpec, Object, PlaneFacing,
+    Scene, SimplifyTarget, TargetAllocation, UnknownGridFilter, UnknownTargetAllocation,
+    file_safe_name,
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other

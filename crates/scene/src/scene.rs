@@ -95,20 +95,56 @@ impl PlaneFacing {
     }
 }
 
-/// The irradiance grid an object asks for (docs/architecture.md, "The light model").
+/// How many vertices a grid has along its axes: given outright, or derived
+/// from a cell size and the object's extent when the grid is laid out.
+///
+/// A planar grid's axes read as a person reads a wall: across first (left
+/// to right, facing the wall), then up; on floors and ceilings, along the
+/// scene's x, then z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GridSize<const N: usize> {
+    /// Vertices per axis (≥ 2 each).
+    Vertices([u32; N]),
+    /// The largest cell edge in scene units (> 0): an axis of extent `e`
+    /// gets `max(2, ⌈e / cell⌉ + 1)` vertices, so no cell is longer.
+    Cell(f32),
+}
+
+impl<const N: usize> GridSize<N> {
+    /// Vertices per axis for the extents `extent` (scene units).
+    pub fn vertices(&self, extent: [f32; N]) -> [u32; N] {
+        match *self {
+            GridSize::Vertices(r) => r,
+            GridSize::Cell(cell) => extent.map(|e| {
+                let cells = (f64::from(e) / f64::from(cell) - 1e-6).ceil();
+                (cells.clamp(0.0, f64::from(MAX_GRID_RESOLUTION)) as u32 + 1).max(2)
+            }),
+        }
+    }
+
+    /// `"[32, 16]"` or `"cell 0.15"`, for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            GridSize::Vertices(r) => format!("{r:?}"),
+            GridSize::Cell(c) => format!("cell {c}"),
+        }
+    }
+}
+
+/// The irradiance grid an object asks for (docs/light-model.md).
 #[derive(Clone, Debug, PartialEq)]
 pub enum GridSpec {
     /// A 3D grid on the object's bounds grown by `margin` on every side.
     Volume {
-        /// Vertices per axis (≥ 2 each).
-        resolution: [u32; 3],
+        /// Vertices along x, y and z.
+        resolution: GridSize<3>,
         /// Scene units added to the bounds on each side.
         margin: f32,
     },
     /// A 2D grid over a planar object, vertices displaced along its normal.
     Planar {
-        /// Vertices along the plane's two axes (≥ 2 each).
-        resolution: [u32; 2],
+        /// Vertices across, then up (floors and ceilings: along x, then z).
+        resolution: GridSize<2>,
         /// Which way the plane faces.
         facing: PlaneFacing,
         /// Displacement along the normal in scene units; `None` lets the baker
@@ -121,22 +157,26 @@ pub enum GridSpec {
 pub const MAX_GRID_RESOLUTION: u32 = 2048;
 
 impl GridSpec {
-    /// Checks resolutions (2..=2048 per axis) and offsets, naming `what`.
+    /// Checks resolutions (2..=2048 per axis), cell sizes (finite, > 0)
+    /// and offsets, naming `what`.
     pub fn validate(&self, path: &Path, what: &str) -> Result<()> {
-        let check = |r: &[u32]| {
-            if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) {
-                Err(SceneError::parse(
-                    path,
-                    what,
-                    format!("grid resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}"),
-                ))
-            } else {
-                Ok(())
-            }
-        };
+        fn check<const N: usize>(path: &Path, what: &str, size: &GridSize<N>) -> Result<()> {
+            let bad = match size {
+                GridSize::Vertices(r)
+                    if r.iter().any(|&n| !(2..=MAX_GRID_RESOLUTION).contains(&n)) =>
+                {
+                    format!("grid resolution {r:?}: each axis must be 2..={MAX_GRID_RESOLUTION}")
+                }
+                GridSize::Cell(c) if !(c.is_finite() && *c > 0.0) => {
+                    format!("grid cell {c}: must be a finite length > 0")
+                }
+                _ => return Ok(()),
+            };
+            Err(SceneError::parse(path, what, bad))
+        }
         match self {
             GridSpec::Volume { resolution, margin } => {
-                check(resolution)?;
+                check(path, what, resolution)?;
                 if !(margin.is_finite() && *margin >= 0.0) {
                     return Err(SceneError::parse(
                         path,
@@ -148,7 +188,7 @@ impl GridSpec {
             GridSpec::Planar {
                 resolution, offset, ..
             } => {
-                check(resolution)?;
+                check(path, what, resolution)?;
                 if let Some(o) = offset.filter(|o| !o.is_finite()) {
                     return Err(SceneError::parse(
                         path,
@@ -409,7 +449,7 @@ impl Scene {
         }
         for o in &mut self.objects {
             o.grid = Some(GridSpec::Volume {
-                resolution: [n; 3],
+                resolution: GridSize::Vertices([n; 3]),
                 margin,
             });
         }
@@ -722,7 +762,7 @@ mod tests {
         };
         assert!(scene.give_grids_if_none(4, 0.05));
         let cube = Some(GridSpec::Volume {
-            resolution: [4; 3],
+            resolution: GridSize::Vertices([4; 3]),
             margin: 0.05,
         });
         assert!(scene.objects.iter().all(|o| o.grid == cube));

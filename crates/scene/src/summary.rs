@@ -12,6 +12,7 @@ use std::fmt::Write;
 use glam::{DVec3, Vec3};
 
 use crate::light::LightKind;
+use crate::scene::GridSize;
 use crate::scene::{GridSpec, Object, Scene, SimplifyTarget};
 
 /// The multi-line description of `scene`.
@@ -140,8 +141,11 @@ fn write_object_plan(s: &mut String, o: &Object) -> std::fmt::Result {
     match &o.grid {
         Some(GridSpec::Volume { resolution, margin }) => writeln!(
             s,
-            "    3D grid {}×{}×{}, margin {margin}",
-            resolution[0], resolution[1], resolution[2]
+            "    3D grid {}, margin {margin}",
+            match resolution {
+                GridSize::Vertices([x, y, z]) => format!("{x}×{y}×{z}"),
+                GridSize::Cell(c) => format!("of {c} m cells"),
+            }
         )?,
         Some(GridSpec::Planar {
             resolution,
@@ -149,9 +153,11 @@ fn write_object_plan(s: &mut String, o: &Object) -> std::fmt::Result {
             offset,
         }) => writeln!(
             s,
-            "    2D grid {}×{}, facing {facing:?}, offset {}",
-            resolution[0],
-            resolution[1],
+            "    2D grid {}, facing {facing:?}, offset {}",
+            match resolution {
+                GridSize::Vertices([a, b]) => format!("{a} × {b}"),
+                GridSize::Cell(c) => format!("of {c} m cells"),
+            },
             offset.map_or_else(|| "auto".to_string(), |o| o.to_string())
         )?,
         None => {}
@@ -297,7 +303,8 @@ mod tests {
             "scene `default room`",
             "statue:",
             "3D grid 8×16×8",
-            "2D grid 32×32",
+            "2D grid 32 × 32",
+            "2D grid 32 × 16",
             "corner spot: spot",
             "detail: APO + atlas",
             "cameras: 1",

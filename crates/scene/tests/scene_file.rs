@@ -4,7 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use ivg_scene::{GridFilter, GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file};
+use ivg_scene::{
+    GridFilter, GridSize, GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file,
+};
 
 fn example_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/example.toml")
@@ -22,14 +24,14 @@ fn annotated_example_loads_as_documented() {
     assert_eq!(
         statue.grid,
         Some(GridSpec::Volume {
-            resolution: [8, 16, 8],
+            resolution: GridSize::Vertices([8, 16, 8]),
             margin: 0.1
         })
     );
     assert!((statue.mesh.triangle_count() as i64 - 200_000).abs() < 2_000);
     let floor = &scene.objects[1];
     assert!(
-        matches!(floor.grid, Some(GridSpec::Planar { resolution: [32, 32], facing: PlaneFacing::PosY, offset: Some(o) }) if o == 0.02)
+        matches!(floor.grid, Some(GridSpec::Planar { resolution: GridSize::Vertices([32, 32]), facing: PlaneFacing::PosY, offset: Some(o) }) if o == 0.02)
     );
     // The back wall was rotated to face +Z and moved to z = -2.
     let wall = &scene.objects[2];
@@ -211,6 +213,18 @@ fn bad_values_name_line_and_key() {
             "camera",
         ),
         ("[bake]\nsamples_per_vertex = 0\n", "samples_per_vertex"),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"planar\", cell = -0.1 }\n",
+            "grid cell -0.1: must be a finite length > 0",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"volume\", cell = 0.1, resolution = [4, 4, 4] }\n",
+            "give either `resolution` (vertices per axis) or `cell`",
+        ),
+        (
+            "[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"planar\" }\n",
+            "object[0].grid: give either `resolution`",
+        ),
     ];
     for (text, expected) in cases {
         let e = parse_err(text);
@@ -222,6 +236,28 @@ fn bad_values_name_line_and_key() {
         "name = \"x\"\n[[object]]\nshape = { kind = \"quad\", size = [1, 1] }\ngrid = { kind = \"volume\", resolution = [1, 8, 8] }\n",
     );
     assert!(e.contains("line 2"), "{e}");
+}
+
+/// `cell` sizes a grid by its cell edge; the layout derives the vertices.
+#[test]
+fn grids_take_a_cell_size_instead_of_a_resolution() {
+    let scene = scene_file::parse(
+        Path::new("cells.toml"),
+        "[[object]]\nname = \"wall\"\nshape = { kind = \"quad\", size = [6, 3] }\n\
+         grid = { kind = \"planar\", cell = 0.15 }\n\
+         [[object]]\nname = \"block\"\nshape = { kind = \"quad\", size = [1, 1] }\n\
+         grid = { kind = \"volume\", cell = 0.1, margin = 0.2 }\n",
+    )
+    .unwrap();
+    assert!(matches!(
+        scene.objects[0].grid,
+        Some(GridSpec::Planar { resolution: GridSize::Cell(c), .. }) if c == 0.15
+    ));
+    assert!(matches!(
+        scene.objects[1].grid,
+        Some(GridSpec::Volume { resolution: GridSize::Cell(c), margin }) if c == 0.1 && margin == 0.2
+    ));
+    assert_eq!(GridSize::Cell(0.15).vertices([6.0, 3.0]), [41, 21]);
 }
 
 #[test]
@@ -276,7 +312,7 @@ fn heritage_scenes_load_with_their_grids() {
                 matches!(
                     o.grid,
                     Some(GridSpec::Planar {
-                        resolution: [32, 32],
+                        resolution: GridSize::Vertices([32, 32]),
                         ..
                     })
                 )
@@ -290,7 +326,7 @@ fn heritage_scenes_load_with_their_grids() {
     assert_eq!(
         dragon.grid,
         Some(GridSpec::Volume {
-            resolution: [8, 16, 8],
+            resolution: GridSize::Vertices([8, 16, 8]),
             margin: 0.1
         })
     );
@@ -316,7 +352,7 @@ fn heritage_scenes_load_with_their_grids() {
             .filter(|o| matches!(
                 o.grid,
                 Some(GridSpec::Volume {
-                    resolution: [16, 16, 16],
+                    resolution: GridSize::Vertices([16, 16, 16]),
                     ..
                 })
             ))

@@ -15,7 +15,7 @@ use std::str::FromStr;
 use anyhow::{Result, bail};
 use ivg_grid::Precision;
 use ivg_grid::basis::Basis;
-use ivg_scene::{GridSpec, Scene, SimplifyTarget};
+use ivg_scene::{GridSize, GridSpec, Scene, SimplifyTarget};
 
 /// One study knob.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -343,6 +343,24 @@ fn scaled(r: u32, quarters: u32) -> u32 {
     ((u64::from(r) * u64::from(quarters)).div_ceil(4) as u32).max(2)
 }
 
+/// A grid size refined by `quarters / 4` per axis: more vertices, or a
+/// cell that much smaller.
+fn refined<const N: usize>(size: GridSize<N>, quarters: u32) -> GridSize<N> {
+    match size {
+        GridSize::Vertices(r) => GridSize::Vertices(r.map(|r| scaled(r, quarters))),
+        GridSize::Cell(c) => GridSize::Cell(c * 4.0 / quarters.max(1) as f32),
+    }
+}
+
+/// The most vertices along an axis a size names outright (a cell size is
+/// checked when the grid is laid out).
+fn largest_axis<const N: usize>(size: &GridSize<N>) -> u32 {
+    match size {
+        GridSize::Vertices(r) => r.iter().copied().max().unwrap_or(0),
+        GridSize::Cell(_) => 0,
+    }
+}
+
 /// The scene as `config` bakes it (before simplification): grids rescaled
 /// and simplification targets changed.
 pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
@@ -350,10 +368,10 @@ pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
     for object in &mut out.objects {
         match &mut object.grid {
             Some(GridSpec::Volume { resolution, .. }) => {
-                *resolution = resolution.map(|r| scaled(r, config.volume_quarters));
+                *resolution = refined(*resolution, config.volume_quarters);
             }
             Some(GridSpec::Planar { resolution, .. }) => {
-                *resolution = resolution.map(|r| scaled(r, config.planar_quarters));
+                *resolution = refined(*resolution, config.planar_quarters);
             }
             None => {}
         }
@@ -372,12 +390,8 @@ pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
         .objects
         .iter()
         .filter_map(|o| match &o.grid {
-            Some(GridSpec::Volume { resolution, .. }) => {
-                Some(resolution.iter().copied().max().unwrap_or(0))
-            }
-            Some(GridSpec::Planar { resolution, .. }) => {
-                Some(resolution.iter().copied().max().unwrap_or(0))
-            }
+            Some(GridSpec::Volume { resolution, .. }) => Some(largest_axis(resolution)),
+            Some(GridSpec::Planar { resolution, .. }) => Some(largest_axis(resolution)),
             None => None,
         })
         .max()

@@ -13,7 +13,7 @@ use crate::load::texture::read_image;
 use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
 use crate::mesh::Mesh;
 use crate::scene::{
-    Asset, DetailSpec, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget, file_stem,
+    Asset, DetailSpec, GridSize, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget, file_stem,
 };
 use crate::shapes::{StatueParams, quad, statue};
 
@@ -201,17 +201,35 @@ impl Ctx<'_> {
         }
         if let Some(g) = &o.grid {
             let extent = object.mesh.bounds().size().max_element();
+            let size_err = || {
+                self.err(
+                    span,
+                    &format!("{key}.grid"),
+                    "give either `resolution` (vertices per axis) or `cell` (the cell edge in scene units)",
+                )
+            };
             let grid = match *g {
-                GridToml::Volume { resolution, margin } => GridSpec::Volume {
+                GridToml::Volume {
                     resolution,
+                    cell,
+                    margin,
+                } => GridSpec::Volume {
+                    resolution: match grid_size(resolution, cell) {
+                        Some(size) => size,
+                        None => return size_err(),
+                    },
                     margin: margin.unwrap_or(DEFAULT_MARGIN_FRACTION * extent),
                 },
                 GridToml::Planar {
                     resolution,
+                    cell,
                     facing,
                     offset,
                 } => GridSpec::Planar {
-                    resolution,
+                    resolution: match grid_size(resolution, cell) {
+                        Some(size) => size,
+                        None => return size_err(),
+                    },
                     facing: facing.unwrap_or(PlaneFacing::Auto),
                     offset,
                 },
@@ -290,5 +308,17 @@ impl Ctx<'_> {
             normal_map,
             double_sided: m.double_sided.unwrap_or(false),
         })
+    }
+}
+
+/// A grid's size from its `resolution` or `cell` key: exactly one is given.
+fn grid_size<const N: usize>(
+    resolution: Option<[u32; N]>,
+    cell: Option<f32>,
+) -> Option<GridSize<N>> {
+    match (resolution, cell) {
+        (Some(r), None) => Some(GridSize::Vertices(r)),
+        (None, Some(c)) => Some(GridSize::Cell(c)),
+        _ => None,
     }
 }

@@ -133,11 +133,13 @@ pub(super) struct SimplifyToml {
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub(super) enum GridToml {
     Volume {
-        resolution: [u32; 3],
+        resolution: Option<[u32; 3]>,
+        cell: Option<f32>,
         margin: Option<f32>,
     },
     Planar {
-        resolution: [u32; 2],
+        resolution: Option<[u32; 2]>,
+        cell: Option<f32>,
         facing: Option<PlaneFacing>,
         offset: Option<f32>,
     },
