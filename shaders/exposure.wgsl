@@ -9,19 +9,19 @@
 // out, log2 Y is clamped to [-20, 20].
 //   log_avg = mean(log2 Y),   Y_p = upper edge of the histogram bin (¼ EV
 //   bins over [-20, 20]) holding the p-th fraction of the lit samples,
-//   target = min(key / 2^log_avg, headroom / Y_p)
-// The second term protects highlights: a spot that lights a quarter of the
-// view at 40× the average would otherwise be flat white.
+//   target = key / 2^log_avg
+// Highlights are not protected by darkening the frame: tonemap.wgsl rolls
+// off the luminance above a knee so that Y_p, exposed, lands below white.
 //   exposure = 2^(mix(log2 previous, log2 target, blend))   (smoothing in EV)
 // A previous exposure ≤ 0 (a fresh buffer) or blend = 1 takes the target
 // at once; a frame with no lit sample keeps the previous exposure.
 
-// GpuAutoExposure v1 (crates/render/src/tonemap.rs).
+// GpuAutoExposure v2 (crates/render/src/tonemap.rs).
 struct Params {
     key: f32,
     blend: f32,
     percentile: f32,
-    headroom: f32,
+    _pad: f32,
 }
 
 // ExposureState v1: written here, read by tonemap.wgsl.
@@ -97,7 +97,7 @@ fn cs_main(@builtin(local_invocation_index) t: u32) {
                 }
             }
             highlight = exp2(f32(min(bin, BINS - 1u) + 1u) / BINS_PER_EV - 20.0);
-            let target_ev = min(log2(params.key) - log_average, log2(params.headroom / highlight));
+            let target_ev = log2(params.key) - log_average;
             if previous > 0.0 && params.blend < 1.0 {
                 exposure = exp2(mix(log2(previous), target_ev, params.blend));
             } else {

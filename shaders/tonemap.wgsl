@@ -12,14 +12,17 @@ const TONE_MAP_NONE: u32 = 0u;
 const TONE_MAP_REINHARD: u32 = 1u;
 const TONE_MAP_ACES: u32 = 2u;
 
-// GpuTonemap v2 (crates/render/src/tonemap.rs).
+// GpuTonemap v3 (crates/render/src/tonemap.rs).
 struct Params {
     // Manual: the exposure. Automatic: a multiplier on the measured one.
     exposure: f32,
     tone_map: u32,
-    // 1: multiply by the exposure exposure.wgsl measured.
+    // 1: multiply by the exposure exposure.wgsl measured, and roll off the
+    // highlights above it.
     auto_exposure: u32,
-    _pad1: u32,
+    // Exposed luminance the measured percentile luminance is rolled off to
+    // (0: no roll-off).
+    highlight: f32,
 }
 
 // ExposureState v1, written by exposure.wgsl.
@@ -46,6 +49,23 @@ fn aces(x: vec3<f32>) -> vec3<f32> {
     return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
+// Highlight roll-off (crates/render/src/tonemap.rs, `rolloff`): the exposed
+// luminance Y above the knee k = T/2 is compressed so that w (the exposed
+// percentile luminance) lands on T, smoothly (slope 1 at the knee):
+//   Y' = k + (Y − k) / (1 + (Y − k)/c),   c = (w − k) / ((w − k)/(T − k) − 1)
+// and the colour is scaled by Y'/Y, keeping its hue. Nothing changes when
+// w ≤ T (the frame's highlights already fit).
+fn rolloff(x: vec3<f32>, w: f32, t: f32) -> vec3<f32> {
+    let k = 0.5 * t;
+    let y = dot(x, vec3<f32>(0.2126, 0.7152, 0.0722));
+    if !(t > 0.0) || !(w > t) || !(y > k) {
+        return x;
+    }
+    let c = (w - k) / ((w - k) / (t - k) - 1.0);
+    let rolled = k + (y - k) / (1.0 + (y - k) / c);
+    return x * (rolled / y);
+}
+
 fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
     let low = c * 12.92;
     let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - vec3<f32>(0.055);
@@ -55,10 +75,13 @@ fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     var exposure = params.exposure;
+    var radiance = textureLoad(hdr, vec2<i32>(position.xy), 0).rgb;
     if params.auto_exposure == 1u {
         exposure *= measured.exposure;
+        radiance = rolloff(radiance * exposure, exposure * measured.highlight, params.highlight);
+    } else {
+        radiance *= exposure;
     }
-    let radiance = textureLoad(hdr, vec2<i32>(position.xy), 0).rgb * exposure;
     var mapped = radiance;
     switch params.tone_map {
         case TONE_MAP_REINHARD: {

@@ -195,7 +195,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if args.auto_exposure {
         let m = renderer.measured_exposure()?;
         println!(
-            "auto exposure: {:.4} (log2 average luminance {:.2}, 95th percentile {:.3}, over {} lit samples)",
+            "auto exposure: {:.4} (log2 average luminance {:.2}, 98th percentile {:.3}, over {} lit samples)",
             m.exposure, m.log_average, m.highlight, m.samples
         );
     }

@@ -7,17 +7,24 @@
 //! `ℓ = mean log2 Y` over a lattice of at most 128 × 128 pixels, leaving out
 //! pixels with `Y ≤ 0` (background, unlit surfaces), and the luminance
 //! `Y_p` at a high percentile p of the same samples (from a histogram of ¼
-//! EV bins), and sets `exposure = min(key / 2^ℓ, headroom / Y_p)` — middle
-//! grey for the log-average, unless that would push more than `1 − p` of
-//! the view past the tone curve's shoulder (a spot lighting a quarter of the
-//! built-in room at 40× the average luminance is flat white otherwise) —
-//! blended with the previous frame's in EV
+//! EV bins), and sets `exposure = key / 2^ℓ` (middle grey for the
+//! log-average), blended with the previous frame's in EV
 //! (`log2 e ← mix(log2 e_prev, log2 e_target, blend)`), into an
 //! [`ExposureState`] buffer that the tone-map pass reads on the GPU — no
 //! readback, no frame of latency. The manual exposure then multiplies the
 //! measured one (a compensation). `blend = 1` makes the exposure a function
 //! of this frame alone, so a headless capture is reproducible;
 //! [`auto_exposure_of`] is the CPU twin the tests compare with.
+//!
+//! Highlights are kept off white without darkening the rest: with automatic
+//! exposure the tone-map pass rolls off the exposed luminance above a knee
+//! ([`rolloff`]) so that the exposed percentile luminance `e·Y_p` lands on
+//! [`AutoExposure::headroom`], just below the tone curve's white. The rule:
+//! at most `1 − p` (2%) of the lit view may come out at 240 of 255 or more,
+//! and no pixel below the knee changes (a spot lighting a quarter of the
+//! built-in room at 40× the average luminance was flat white over 11% of
+//! the viewer's first image; darkening the frame until it fitted made the
+//! rest of the room dim).
 //!
 //! The encoding follows the target format, so the viewer and headless
 //! captures get identical pixels for the same format: `*Srgb` formats are
@@ -71,7 +78,45 @@ impl ToneMap {
     }
 }
 
-/// Tone-map uniform, GPU layout v2 (16 bytes; `Params` in `tonemap.wgsl`).
+/// The highlight roll-off of automatic exposure, the CPU twin of
+/// `tonemap.wgsl`'s `rolloff`: an exposed colour `x` whose luminance `Y`
+/// exceeds the knee `k = t/2` is scaled to the luminance
+///
+/// ```text
+/// Y' = k + (Y − k) / (1 + (Y − k)/c),   c = (w − k) / ((w − k)/(t − k) − 1)
+/// ```
+///
+/// which has slope 1 at the knee and maps `w` (the exposed percentile
+/// luminance) to `t`; nothing changes when `w ≤ t` or `t ≤ 0`.
+pub fn rolloff(x: [f32; 3], w: f32, t: f32) -> [f32; 3] {
+    let k = 0.5 * t;
+    let y = 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
+    if !(t > 0.0 && w > t && y > k) {
+        return x;
+    }
+    let c = (w - k) / ((w - k) / (t - k) - 1.0);
+    let rolled = k + (y - k) / (1.0 + (y - k) / c);
+    x.map(|v| v * (rolled / y))
+}
+
+impl ToneMap {
+    /// The CPU twin of the tone-map pass under automatic exposure: the
+    /// measured `state`'s exposure times `compensation`, the highlight
+    /// roll-off to `auto.headroom`, this operator, sRGB-encoded.
+    pub fn display_srgb_auto(
+        self,
+        radiance: [f32; 3],
+        state: &ExposureState,
+        auto: &AutoExposure,
+        compensation: f32,
+    ) -> [f32; 3] {
+        let e = state.exposure * compensation;
+        let exposed = rolloff(radiance.map(|c| c * e), e * state.highlight, auto.headroom);
+        self.display_srgb(exposed, 1.0)
+    }
+}
+
+/// Tone-map uniform, GPU layout v3 (16 bytes; `Params` in `tonemap.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuTonemap {
@@ -80,10 +125,11 @@ pub(crate) struct GpuTonemap {
     pub exposure: f32,
     /// 0 none, 1 Reinhard, 2 ACES fit.
     pub tone_map: u32,
-    /// 1: multiply by the measured [`ExposureState::exposure`].
+    /// 1: multiply by the measured [`ExposureState::exposure`] and roll off
+    /// the highlights ([`rolloff`]).
     pub auto_exposure: u32,
-    /// Padding to 16 bytes.
-    pub _pad: u32,
+    /// [`AutoExposure::headroom`] (0: no roll-off).
+    pub highlight: f32,
 }
 
 impl GpuTonemap {
@@ -93,7 +139,7 @@ impl GpuTonemap {
             exposure,
             tone_map: tone_map.code(),
             auto_exposure: 0,
-            _pad: 0,
+            highlight: 0.0,
         }
     }
 }
@@ -106,11 +152,11 @@ pub struct AutoExposure {
     /// Weight of this frame's measurement in EV, in (0, 1]: 1 takes it at
     /// once, smaller values smooth over frames ([`AutoExposure::smoothed`]).
     pub blend: f32,
-    /// Fraction of the lit samples kept below `headroom` (0.95).
+    /// Fraction of the lit samples kept below `headroom` (0.98).
     pub percentile: f32,
-    /// Exposed value the percentile luminance may reach (2: ACES maps it to
-    /// 0.92, sRGB 243 of 255, below the shoulder that turns into flat white
-    /// from about 3.5 and clips at 7.2).
+    /// Exposed luminance the percentile luminance is rolled off to (1.4:
+    /// ACES maps it to 0.866, sRGB 239 of 255, just below the 240 the
+    /// burnt-out rule counts from; [`rolloff`]).
     pub headroom: f32,
 }
 
@@ -120,8 +166,8 @@ impl AutoExposure {
         AutoExposure {
             key: 0.18,
             blend: 1.0,
-            percentile: 0.95,
-            headroom: 2.0,
+            percentile: 0.98,
+            headroom: 1.4,
         }
     }
 
@@ -140,7 +186,7 @@ impl AutoExposure {
     }
 }
 
-/// Automatic-exposure uniform, GPU layout v1 (`Params` in `exposure.wgsl`).
+/// Automatic-exposure uniform, GPU layout v2 (`Params` in `exposure.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuAutoExposure {
@@ -150,8 +196,8 @@ pub(crate) struct GpuAutoExposure {
     pub blend: f32,
     /// [`AutoExposure::percentile`].
     pub percentile: f32,
-    /// [`AutoExposure::headroom`].
-    pub headroom: f32,
+    /// Padding to 16 bytes.
+    pub _pad: f32,
 }
 
 /// The measured exposure, GPU layout v1 (`State` in `exposure.wgsl`,
@@ -217,7 +263,7 @@ pub fn auto_exposure_of(
         .unwrap_or(EXPOSURE_BINS - 1);
     let highlight = ((bin + 1) as f32 / EXPOSURE_BINS_PER_EV - 20.0).exp2();
     let log_average = (sum / f64::from(count)) as f32;
-    let ev = (auto.key.log2() - log_average).min((auto.headroom / highlight).log2());
+    let ev = auto.key.log2() - log_average;
     Some(ExposureState {
         exposure: ev.exp2(),
         log_average,
@@ -466,7 +512,7 @@ impl Tonemap {
             key: auto.key,
             blend: auto.blend,
             percentile: auto.percentile,
-            headroom: auto.headroom,
+            _pad: 0.0,
         };
         queue.write_buffer(&self.exposure.params, 0, bytemuck::bytes_of(&params));
         let pipeline = self.exposure.pipeline(device);

@@ -101,6 +101,7 @@ fn gpu_structs_match_their_wgsl_layout() {
             ("exposure", offset_of!(GpuTonemap, exposure)),
             ("tone_map", offset_of!(GpuTonemap, tone_map)),
             ("auto_exposure", offset_of!(GpuTonemap, auto_exposure)),
+            ("highlight", offset_of!(GpuTonemap, highlight)),
         ],
     );
     let exposure = validate("exposure.wgsl", EXPOSURE);
@@ -113,7 +114,6 @@ fn gpu_structs_match_their_wgsl_layout() {
             ("key", offset_of!(GpuAutoExposure, key)),
             ("blend", offset_of!(GpuAutoExposure, blend)),
             ("percentile", offset_of!(GpuAutoExposure, percentile)),
-            ("headroom", offset_of!(GpuAutoExposure, headroom)),
         ],
     );
     for (module, name) in [(&exposure, "State"), (&tonemap, "ExposureState")] {

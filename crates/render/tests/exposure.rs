@@ -1,11 +1,13 @@
-//! Automatic exposure on the GPU (`exposure.wgsl`) against its CPU twin
-//! [`auto_exposure_of`], its reproducibility for headless captures, its
-//! smoothing, and the first image of the built-in room: at the manual
-//! default (exposure 1) the spot blows a fifth of the view to white; with
-//! automatic exposure under 5% of the pixels come within 5 codes of white.
+//! Automatic exposure on the GPU (`exposure.wgsl`, the roll-off in
+//! `tonemap.wgsl`) against its CPU twins [`auto_exposure_of`] and
+//! [`rolloff`], its reproducibility for headless captures, its smoothing,
+//! and the first image of the built-in room: at the manual default
+//! (exposure 1) the spot blows a fifth of the view to white; with automatic
+//! exposure at most 2% of the pixels are burnt out (240 of 255 or more in
+//! every channel), and the rest keeps the exposure of its log-average.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-use ivg_render::tonemap::{AutoExposure, auto_exposure_of};
+use ivg_render::tonemap::{AutoExposure, auto_exposure_of, rolloff};
 use ivg_render::{LightMode, RenderOptions, Renderer, RendererSettings, ToneMap};
 use ivg_testdata::gpu::*;
 
@@ -17,6 +19,15 @@ fn saturated(image: &image::RgbaImage, code: u8) -> f64 {
     let n = image
         .pixels()
         .filter(|p| p.0[..3].iter().any(|&c| c >= code))
+        .count();
+    n as f64 / f64::from(image.width() * image.height())
+}
+
+/// Share of pixels burnt out: at least `code` of 255 in every channel.
+fn burnt_out(image: &image::RgbaImage, code: u8) -> f64 {
+    let n = image
+        .pixels()
+        .filter(|p| p.0[..3].iter().all(|&c| c >= code))
         .count();
     n as f64 / f64::from(image.width() * image.height())
 }
@@ -66,16 +77,20 @@ fn gpu_exposure_matches_the_cpu_twin_and_tames_the_built_in_spot() {
         // The percentile may fall in the neighbouring ¼-EV bin when a
         // sample sits on a bin edge (GPU and CPU log2 differ in the last bit).
         let ev = (gpu_state.exposure / cpu.exposure).log2().abs();
+        assert!(ev < 1e-3, "{light:?}: GPU {gpu_state:?}, CPU {cpu:?}");
+        let bins = (gpu_state.highlight / cpu.highlight).log2().abs();
         assert!(
-            ev < 1e-3 || (ev - 0.25).abs() < 1e-3,
+            bins < 1e-3 || (bins - 0.25).abs() < 1e-3,
             "{light:?}: GPU {gpu_state:?}, CPU {cpu:?}"
         );
+        // Exposure, then the roll-off of what lies above the knee.
+        let e = gpu_state.exposure;
         for (a, b) in linear.pixels.iter().zip(&exposed.pixels) {
+            let want = rolloff(a.map(|c| c * e), e * gpu_state.highlight, auto.headroom);
             for c in 0..3 {
-                let want = a[c] * gpu_state.exposure;
                 assert!(
-                    (b[c] - want).abs() <= 1e-4 * want.abs().max(1.0),
-                    "{a:?} → {b:?}"
+                    (b[c] - want[c]).abs() <= 1e-4 * want[c].abs().max(1.0),
+                    "{a:?} → {b:?}, want {want:?}"
                 );
             }
         }
@@ -89,22 +104,30 @@ fn gpu_exposure_matches_the_cpu_twin_and_tames_the_built_in_spot() {
         ..both
     };
     let shot = r.capture_srgb(&camera, &auto_options, W, H).unwrap();
-    let automatic = saturated(&shot, 250);
+    let automatic = burnt_out(&shot, 240);
+    let state = r.measured_exposure().unwrap();
     eprintln!(
-        "built-in room, pixels within 5 codes of white: manual exposure 1 {:.1}%, automatic {:.1}% (exposure {:.3})",
+        "built-in room: pixels within 5 codes of white at manual exposure 1 {:.1}%; \
+         burnt out (≥ 240 in every channel) with automatic exposure {:.2}% (exposure {:.3}, \
+         98th-percentile luminance {:.3})",
         manual * 100.0,
         automatic * 100.0,
-        r.measured_exposure().unwrap().exposure
+        state.exposure,
+        state.highlight
     );
     assert!(
         manual > 0.10,
         "the manual default is expected to blow out ({manual})"
     );
     assert!(
-        automatic < 0.05,
-        "automatic exposure leaves {:.1}% near white",
+        automatic <= 0.02,
+        "automatic exposure leaves {:.1}% burnt out",
         automatic * 100.0
     );
+    // The rest is not darkened to make room: the exposure is the
+    // log-average's, middle grey.
+    let key = (auto.key.log2() - state.log_average).exp2();
+    assert!((state.exposure / key - 1.0).abs() < 1e-4, "{state:?}");
     // Not dark either: the median pixel is well above black.
     let mut luma: Vec<u8> = shot.pixels().map(|p| p.0[1]).collect();
     luma.sort_unstable();

@@ -117,6 +117,7 @@ impl Renderer {
             0,
             bytemuck::bytes_of(&GpuTonemap {
                 auto_exposure: u32::from(options.auto_exposure.is_some()),
+                highlight: options.auto_exposure.map_or(0.0, |a| a.headroom),
                 ..GpuTonemap::new(options.exposure, options.tone_map)
             }),
         );
