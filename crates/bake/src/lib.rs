@@ -52,7 +52,6 @@ pub mod bench;
 pub mod budget;
 pub mod checkpoint;
 pub mod effects;
-pub mod environment;
 pub mod error;
 pub mod fill;
 pub mod gaps;

@@ -14,7 +14,7 @@
 //! bounce), emissive triangles are sampled by power and combined with the
 //! cosine-weighted BSDF sample by the power heuristic (β = 2, Veach 1997), and
 //! the uniform environment is found by BSDF sampling only. An environment
-//! map ([`crate::environment`]) is also sampled at every surface, by
+//! map ([`crate::sampling::EnvironmentSampler`]) is also sampled at every surface, by
 //! luminance, and combined with the BSDF sample by the same heuristic: its
 //! two hooks are at the miss and after the emitter sample; a scene without
 //! one builds no table and draws no extra random number.
@@ -44,8 +44,8 @@ use glam::{Vec2, Vec3};
 use ivg_scene::{EmitterPlan, Light, LightKind, Material, Scene};
 
 use crate::effects::{NoAccount, PathAccount, Source, Work};
-use crate::environment::EnvironmentSampler;
 use crate::error::{BakeError, Result};
+use crate::sampling::EnvironmentSampler;
 use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
 use crate::stages::{self, Stage};
 use crate::trace::{Hit, Tracer, offset_ray_origin};

@@ -12,10 +12,16 @@
 //!   on the square, so the estimator stays unbiased. It is mapped to the unit
 //!   sphere by the area-preserving `z = 1 − 2u, φ = 2πv` (pdf `1/4π`).
 //! - Path continuation after the first segment uses the vertex's [`Rng`].
+//! - [`EnvironmentSampler`] draws directions from an environment map by
+//!   luminance, for next-event estimation at every surface.
 
 use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
+
+mod environment;
+
+pub use environment::{EnvironmentSample, EnvironmentSampler};
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer.
 pub(crate) fn mix64(mut z: u64) -> u64 {
