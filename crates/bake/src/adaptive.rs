@@ -767,7 +767,7 @@ pub(crate) fn negligible_sources(
     accounts: &[EffectAccount],
     target: f64,
 ) -> (Skipped, bool, Vec<(Effect, String, f64)>) {
-    use crate::effects::Source;
+    use crate::path::account::Source;
     let mut skipped = Skipped {
         punctual: vec![false; scene.lights.len()],
         emissive: false,

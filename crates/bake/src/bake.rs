@@ -47,10 +47,11 @@ use ivg_scene::{BakeConfig, BakePreset, EmissiveDirect, EmitterPlan, Scene};
 use rayon::prelude::*;
 
 use crate::effects::{
-    ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount,
+    ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, TimedAccount,
 };
 use crate::error::{BakeError, Result};
 use crate::fill::fill_invalid;
+use crate::path::account::NoAccount;
 use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
 use crate::relocation::{Relocation, relocate};
 use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};

@@ -33,7 +33,7 @@ use std::f64::consts::PI;
 use glam::Vec3;
 
 use crate::bake::VertexSample;
-use crate::effects::PathAccount;
+use crate::path::account::PathAccount;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
 use crate::sampling::{Rng, SphereSequence, mix64};
 use crate::stages::{self, Stage};

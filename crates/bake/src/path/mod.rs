@@ -37,18 +37,31 @@
 //! - Russian roulette from bounce `rr_start_bounce` on, survival probability
 //!   `min(max(β), 0.95)`, so throughput stays bounded and the estimator
 //!   unbiased.
+//!
+//! Files: `account` (what the tracer reports while it traces, for the
+//! effect plan), `material` (materials, UVs and textures per triangle), and
+//! next-event estimation per kind of source: `punctual`, `emitters` (the
+//! emissive triangles) and `environment` (the map).
 
+use glam::Vec3;
+use ivg_scene::{EmitterPlan, Light, LightKind, Scene};
 use std::f32::consts::FRAC_1_PI;
 
-use glam::{Vec2, Vec3};
-use ivg_scene::{EmitterPlan, Light, LightKind, Material, Scene};
-
-use crate::effects::{NoAccount, PathAccount, Source, Work};
-use crate::error::{BakeError, Result};
-use crate::sampling::EnvironmentSampler;
-use crate::sampling::{Distribution, Rng, cosine_hemisphere, uniform_triangle};
+use crate::error::Result;
+use crate::sampling::{EnvironmentSampler, Rng, cosine_hemisphere};
 use crate::stages::{self, Stage};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
+use account::{NoAccount, PathAccount, Source, Work};
+use emitters::Emitters;
+use environment::environment_weight;
+use material::{TriShade, check_textures, shade_table};
+use punctual::LightReach;
+
+pub(crate) mod account;
+mod emitters;
+mod environment;
+mod material;
+mod punctual;
 
 /// What a path's first segment found (for the back-face ratio).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,114 +112,6 @@ impl TraceStats {
     }
 }
 
-/// Emissive triangles, sampled by power. Built only when the scene has any.
-struct Emitters {
-    dist: Distribution,
-    /// Global ids in distribution order.
-    ids: Vec<u32>,
-    /// Area-measure pdf of each global id when sampled (0 for non-emitters).
-    area_pdf: Vec<f32>,
-}
-
-/// Refuses a material whose texture does not exist or whose texels do not
-/// match its size.
-fn check_textures(scene: &Scene) -> Result<()> {
-    for m in &scene.materials {
-        for (what, t) in [
-            ("base colour", m.base_color_texture),
-            ("emission", m.emission_texture),
-        ] {
-            let Some(t) = t else { continue };
-            let ok = scene.textures.get(t).is_some_and(|tex| {
-                tex.width > 0
-                    && tex.height > 0
-                    && tex.rgba8.len() as u64 >= 4 * u64::from(tex.width) * u64::from(tex.height)
-            });
-            if !ok {
-                return Err(BakeError::Geometry(format!(
-                    "material `{}`: {what} texture {t} does not exist or its texels do not match its size",
-                    m.name
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The shading data of each of the tracer's triangles, refusing a material
-/// index the scene does not have.
-fn shade_table(scene: &Scene, tracer: &Tracer) -> Result<Vec<TriShade>> {
-    let mut shade = Vec::with_capacity(tracer.triangle_count());
-    for p in tracer.prims() {
-        let object = &scene.objects[p.object as usize];
-        let mesh = &object.mesh;
-        let material = mesh
-            .material_ids
-            .get(p.triangle as usize)
-            .copied()
-            .unwrap_or(0);
-        if material as usize >= scene.materials.len() {
-            return Err(BakeError::Geometry(format!(
-                "object `{}`: triangle {} uses material {material}, but the scene has {}",
-                object.name,
-                p.triangle,
-                scene.materials.len()
-            )));
-        }
-        shade.push(TriShade {
-            material,
-            object: p.object,
-            vertices: mesh.triangles[p.triangle as usize],
-        });
-    }
-    Ok(shade)
-}
-
-impl Emitters {
-    /// The power distribution over the emissive triangles (power = emission
-    /// sum × area × sides) and each one's area pdf; `None` when none has
-    /// positive finite power.
-    fn new(scene: &Scene, tracer: &Tracer, shade: &[TriShade]) -> Option<Emitters> {
-        let mut ids = Vec::new();
-        let mut weights = Vec::new();
-        for (g, s) in shade.iter().enumerate() {
-            let m = &scene.materials[s.material as usize];
-            if m.is_emissive() {
-                let [a, b, c] = tracer.corners(g as u32);
-                let area = 0.5 * f64::from((b - a).cross(c - a).length());
-                let sides = if m.double_sided { 2.0 } else { 1.0 };
-                let power = f64::from(m.emission.element_sum()) * area * sides;
-                if power > 0.0 && power.is_finite() {
-                    ids.push(g as u32);
-                    weights.push(power);
-                }
-            }
-        }
-        Distribution::new(&weights).map(|dist| {
-            let mut area_pdf = vec![0.0f32; shade.len()];
-            for (k, &g) in ids.iter().enumerate() {
-                let [a, b, c] = tracer.corners(g);
-                let area = 0.5 * (b - a).cross(c - a).length();
-                area_pdf[g as usize] = (dist.pmf(k) / f64::from(area)) as f32;
-            }
-            Emitters {
-                dist,
-                ids,
-                area_pdf,
-            }
-        })
-    }
-}
-
-/// Per-triangle shading data, indexed by global triangle id.
-#[derive(Clone, Copy, Debug)]
-struct TriShade {
-    material: u32,
-    /// Object index and the triangle's vertex indices, for UVs.
-    object: u32,
-    vertices: [u32; 3],
-}
-
 /// A shading point of a path: the hit, the normal facing the ray, the
 /// offset origin of rays leaving it, the path throughput, the BRDF and the
 /// bounce.
@@ -218,61 +123,6 @@ struct Shading<'h> {
     beta: Vec3,
     brdf: Vec3,
     depth: u32,
-}
-
-/// Where a punctual light can be non-zero, conservatively: a cheap test
-/// that spares [`Light::incident`] (two cosines for a spot) at the shading
-/// points it would give exactly zero anyway, which for a narrow spot is most
-/// of them. It never excludes a point the light reaches, so results are
-/// unchanged: the cone is widened by `MARGIN` in cosine and the range by
-/// `MARGIN` relative, far above the f32 rounding of either formula.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct LightReach {
-    /// A spot's `cos(outer cone) − MARGIN` when positive (narrower than a
-    /// hemisphere), else `None`: no cone test.
-    cos_outer: Option<f32>,
-    /// `(range · (1 + MARGIN))²` of a positional light with a range.
-    range2: Option<f32>,
-}
-
-impl LightReach {
-    const MARGIN: f32 = 1e-4;
-
-    /// The reach of `light`; no test at all unless its colour and intensity
-    /// are finite (`0 · ∞` would not be zero).
-    fn new(light: &Light) -> LightReach {
-        if !(light.is_positional() && light.color.is_finite() && light.intensity.is_finite()) {
-            return LightReach::default();
-        }
-        let cos_outer = match light.kind {
-            LightKind::Spot {
-                outer_cone_angle, ..
-            } => Some(outer_cone_angle.cos() - Self::MARGIN).filter(|&c| c > 0.0),
-            _ => None,
-        };
-        let range2 = light
-            .range
-            .filter(|&r| r > 0.0)
-            .map(|r| (r * (1.0 + Self::MARGIN)).powi(2))
-            .filter(|r2| r2.is_finite());
-        LightReach { cos_outer, range2 }
-    }
-
-    /// Whether `light` certainly gives `point` no light: outside its range
-    /// or its cone (`s < c·d` for `s` the distance along the axis, as
-    /// `s < 0 ∨ s² < c²·d²`, without a square root).
-    #[inline]
-    fn excludes(&self, light: &Light, point: Vec3) -> bool {
-        let v = point - light.position;
-        let d2 = v.length_squared();
-        if self.range2.is_some_and(|r2| d2 > r2) {
-            return true;
-        }
-        self.cos_outer.is_some_and(|c| {
-            let s = light.direction.dot(v);
-            s < 0.0 || s * s < c * c * d2
-        })
-    }
 }
 
 /// A scene prepared for path tracing.
@@ -387,45 +237,6 @@ impl<'a> PathTracer<'a> {
                 .environment
                 .as_ref()
                 .map_or(0, |e| e.memory_bytes() + e.map().memory_bytes())
-    }
-
-    /// Whether `hit` is on a lit side: a front face, or either face of a
-    /// double-sided material ([`FirstHit`]).
-    pub(crate) fn lit_side(&self, hit: &Hit) -> bool {
-        hit.front || self.material(hit.global).double_sided
-    }
-
-    fn material(&self, g: u32) -> &Material {
-        &self.scene.materials[self.shade[g as usize].material as usize]
-    }
-
-    fn uv(&self, g: u32, bary: Vec2) -> Option<Vec2> {
-        let s = &self.shade[g as usize];
-        let uvs = self.scene.objects[s.object as usize].mesh.uvs.as_ref()?;
-        let [a, b, c] = s
-            .vertices
-            .map(|i| uvs.get(i as usize).copied().unwrap_or(Vec2::ZERO));
-        Some(a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y)
-    }
-
-    /// `factor` times `texture` at the hit's UV; the UV is interpolated
-    /// only for a texture that exists (most surfaces have none).
-    fn textured(&self, factor: Vec3, texture: Option<usize>, g: u32, bary: Vec2) -> Vec3 {
-        let Some(tex) = texture.and_then(|t| self.scene.textures.get(t)) else {
-            return factor;
-        };
-        self.uv(g, bary)
-            .map_or(factor, |uv| factor * tex.sample(uv).truncate())
-    }
-
-    fn albedo(&self, hit: &Hit) -> Vec3 {
-        let m = self.material(hit.global);
-        self.textured(m.base_color, m.base_color_texture, hit.global, hit.bary)
-    }
-
-    fn emission(&self, g: u32, bary: Vec2) -> Vec3 {
-        let m = self.material(g);
-        self.textured(m.emission, m.emission_texture, g, bary)
     }
 
     /// Radiance arriving at `origin` from the unit direction `dir` (i.e. `L(origin, dir)`
@@ -623,35 +434,6 @@ impl<'a> PathTracer<'a> {
         }
     }
 
-    /// Irradiance `E` and cosine of punctual `light` at a shading point
-    /// (normal `n`, shadow rays from `p`), `None` when it faces away, is
-    /// dark (outside its `reach` or not) or is occluded.
-    fn punctual(
-        &self,
-        light: &Light,
-        reach: &LightReach,
-        hit: &Hit,
-        n: Vec3,
-        p: Vec3,
-        stats: &mut TraceStats,
-    ) -> Option<(Vec3, f32)> {
-        if reach.excludes(light, hit.point) {
-            return None;
-        }
-        let (e, wl, _) = light.incident(hit.point);
-        let cos = n.dot(wl);
-        if cos <= 0.0 || e.max_element() <= 0.0 {
-            return None;
-        }
-        stats.shadow_rays += 1;
-        let tmax = if matches!(light.kind, LightKind::Directional) {
-            f32::INFINITY
-        } else {
-            (light.position - p).length()
-        };
-        (!self.tracer.occluded_from(p, wl, tmax, Some(hit.global))).then_some((e, cos))
-    }
-
     /// The cosine-weighted BSDF sample leaving a surface of normal `n`, then
     /// Russian roulette: the new direction and its solid-angle pdf (`beta`
     /// and `depth` updated), or `None` when the path ends there.
@@ -694,126 +476,6 @@ impl<'a> PathTracer<'a> {
         self.active_emitters().is_some()
             || params.environment.max_element() > 0.0
             || self.environment.is_some()
-    }
-
-    /// One MIS-weighted light sample of the emissive triangles at shading
-    /// point `at` (rays from its offset origin `p`, normal `n`): returns `Le · cos · w / pdf`
-    /// (the BRDF is applied by the caller).
-    fn sample_emitter(
-        &self,
-        em: &Emitters,
-        at: &Shading,
-        rng: &mut Rng,
-        stats: &mut TraceStats,
-    ) -> Vec3 {
-        let (p, n, from) = (at.p, at.n, at.hit.global);
-        let k = em.dist.sample(rng.next_f32());
-        let g = em.ids[k];
-        let [a, b, c] = self.tracer.corners(g);
-        let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
-        let q = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
-        let ng = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
-        let to = q - p;
-        let dist2 = to.length_squared();
-        if dist2.is_nan() || dist2 <= 0.0 {
-            return Vec3::ZERO;
-        }
-        let dist = dist2.sqrt();
-        let wi = to / dist;
-        let cos_s = n.dot(wi);
-        let mut cos_l = -ng.dot(wi);
-        let m = self.material(g);
-        if m.double_sided {
-            cos_l = cos_l.abs();
-        }
-        if cos_s <= 0.0 || cos_l <= 0.0 {
-            return Vec3::ZERO;
-        }
-        let pl = em.area_pdf[g as usize] * dist2 / cos_l;
-        if pl.is_nan() || pl <= 0.0 || !pl.is_finite() {
-            return Vec3::ZERO;
-        }
-        let facing = if ng.dot(wi) < 0.0 { ng } else { -ng };
-        let target = offset_ray_origin(q, facing);
-        let to_t = target - p;
-        let t_len = to_t.length();
-        stats.shadow_rays += 1;
-        if self
-            .tracer
-            .occluded_from(p, to_t / t_len, t_len, Some(from))
-        {
-            return Vec3::ZERO;
-        }
-        let le = self.emission(g, bary);
-        let w = power_heuristic(pl, cos_s * FRAC_1_PI);
-        le * (cos_s * w / pl)
-    }
-}
-
-impl PathTracer<'_> {
-    /// At a query point that is not a surface (a grid vertex) whose own
-    /// directions are drawn with density `query_pdf`: one sample of the
-    /// environment map, visible from `origin`, as `(direction, L·w/p)` with
-    /// the power-heuristic weight `w` against the query's density; `None`
-    /// without an importance-sampled map or when the sample is blocked.
-    pub fn sample_environment_at(
-        &self,
-        origin: Vec3,
-        query_pdf: f32,
-        rng: &mut Rng,
-        stats: &mut TraceStats,
-    ) -> Option<(Vec3, Vec3)> {
-        let env = self.environment.as_ref().filter(|e| e.importance)?;
-        let s = env.sample(rng)?;
-        stats.shadow_rays += 1;
-        if self
-            .tracer
-            .occluded_from(origin, s.direction, f32::INFINITY, None)
-        {
-            return None;
-        }
-        Some((
-            s.direction,
-            s.radiance * (power_heuristic(s.pdf, query_pdf) / s.pdf),
-        ))
-    }
-
-    /// One MIS-weighted sample of the environment map at shading point `at`
-    /// (rays from `p`, normal `n`): `Le · cos · w / pdf` (BRDF by the caller).
-    fn sample_environment(
-        &self,
-        env: &EnvironmentSampler,
-        at: &Shading,
-        rng: &mut Rng,
-        stats: &mut TraceStats,
-    ) -> Vec3 {
-        let (p, n, from) = (at.p, at.n, at.hit.global);
-        let Some(s) = env.sample(rng) else {
-            return Vec3::ZERO;
-        };
-        let cos = n.dot(s.direction);
-        if cos <= 0.0 {
-            return Vec3::ZERO;
-        }
-        stats.shadow_rays += 1;
-        if self
-            .tracer
-            .occluded_from(p, s.direction, f32::INFINITY, Some(from))
-        {
-            return Vec3::ZERO;
-        }
-        s.radiance * (cos * power_heuristic(s.pdf, cos * FRAC_1_PI) / s.pdf)
-    }
-}
-
-/// The MIS weight of the environment map found by a ray in direction `d`:
-/// 1 for the query's own direction (not a BSDF sample) or when the map is
-/// not light-sampled, else the power heuristic of the BSDF pdf against the
-/// map's.
-fn environment_weight(env: &EnvironmentSampler, bsdf_pdf: Option<f32>, d: Vec3) -> f32 {
-    match bsdf_pdf {
-        Some(pb) if env.importance => power_heuristic(pb, env.pdf(d)),
-        _ => 1.0,
     }
 }
 
@@ -863,59 +525,4 @@ pub(crate) fn effects_summary(
         "off".to_string()
     };
     format!("punctual NEE: {punctual}; emissive triangles: {emissive}; environment: {env}")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sampling::{Rng, uniform_sphere};
-
-    /// A light's reach excludes only points it gives exactly zero, also
-    /// right at the edge of its cone and range, and most points outside.
-    #[test]
-    fn light_reach_excludes_only_unlit_points() {
-        let mut spot = Light::point("s", Vec3::new(0.5, 3.0, -1.0), Vec3::ONE, 300.0);
-        spot.kind = LightKind::Spot {
-            inner_cone_angle: 0.3,
-            outer_cone_angle: 0.45,
-        };
-        spot.direction = Vec3::new(0.6, -1.0, 0.2).normalize();
-        spot.range = Some(4.0);
-        let reach = LightReach::new(&spot);
-        let mut rng = Rng::new(5);
-        let (mut excluded, mut lit) = (0, 0);
-        for i in 0..200_000 {
-            let d = uniform_sphere(rng.next_f32(), rng.next_f32());
-            // Every other point on the cone's edge or the range's, give or
-            // take a few ulps, where rounding decides.
-            let (d, r) = if i % 2 == 0 {
-                let t = (d - spot.direction * d.dot(spot.direction)).normalize_or(Vec3::X);
-                let a = 0.45 + (rng.next_f32() - 0.5) * 1e-5;
-                (spot.direction * a.cos() + t * a.sin(), 4.0 * rng.next_f32())
-            } else {
-                (d, 4.0 + (rng.next_f32() - 0.5) * 1e-3)
-            };
-            let point = spot.position + d * r;
-            let e = spot.incident(point).0;
-            if reach.excludes(&spot, point) {
-                excluded += 1;
-                assert_eq!(e, Vec3::ZERO, "{point}");
-            } else if e.max_element() > 0.0 {
-                lit += 1;
-            }
-        }
-        assert!(
-            excluded > 50_000 && lit > 10_000,
-            "{excluded} excluded, {lit} lit"
-        );
-        // No cone test for a cone as wide as a hemisphere, none for a point
-        // light without a range.
-        spot.kind = LightKind::Spot {
-            inner_cone_angle: 1.0,
-            outer_cone_angle: std::f32::consts::FRAC_PI_2,
-        };
-        assert_eq!(LightReach::new(&spot).cos_outer, None);
-        let point = Light::point("p", Vec3::ZERO, Vec3::ONE, 1.0);
-        assert_eq!(LightReach::new(&point), LightReach::default());
-    }
 }
