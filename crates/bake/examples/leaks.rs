@@ -19,8 +19,8 @@
 
 mod support;
 
+use ivg_bake::Relocation;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError, grid_estimates};
-use ivg_bake::relocation::Relocation;
 use ivg_bake::{BakeSettings, bake};
 use ivg_grid::grid::with_interpolation;
 use ivg_grid::{BakedGrid, Basis, GridFilter, Interpolation, Precision};

@@ -4,7 +4,7 @@
 //!
 //! **Error measure.** A vertex's relative standard error is
 //! `r_v = sqrt(Σ_δ se_δ²) / max(|I_v|, f · Ī_g)` with `se_δ` the replica
-//! standard error of `I_δ · δ` ([`crate::replica`]), `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`,
+//! standard error of `I_δ · δ` ([`crate::vertex::replica`]), `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`,
 //! `Ī_g` the mean `|I|` over the valid vertices of its grid after the last
 //! round and `f` = [`AdaptiveSettings::floor`]: the floor keeps vertices that
 //! see almost nothing (deep in a corner, under an object) from spending the
@@ -75,14 +75,13 @@ use ivg_scene::Scene;
 pub use ivg_scene::TargetAllocation;
 use rayon::prelude::*;
 
-use crate::bake::{
-    Assembly, Bake, BakeSettings, Baker, VertexNumbering, VertexSample, assemble_grids,
-    finish_bake, grid_layouts,
-};
+use crate::bake::{Assembly, Bake, BakeSettings, Baker, assemble_grids, finish_bake, grid_layouts};
 use crate::effects::{Effect, EffectAccount, EffectPlan, EffectTable, Status, TimedAccount};
 use crate::error::{BakeError, Result};
 use crate::path::Skipped;
-use crate::replica::{VertexEstimate, VertexStream};
+use crate::vertex::numbering::VertexNumbering;
+use crate::vertex::replica::{VertexEstimate, VertexStream};
+use crate::vertex::sample::VertexSample;
 use ivg_grid::grid::GridLayout;
 
 /// Every this many vertices of a grid is traced in the pilot.

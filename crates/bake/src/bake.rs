@@ -16,9 +16,9 @@
 //!
 //! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
 //! of `X_i = 4π L_c,i (ω_i · δ)⁺`, averaged over the colours. The `N` paths
-//! are [`crate::replica::FIXED_REPLICAS`] independent randomised replicas,
+//! are [`crate::vertex::replica::FIXED_REPLICAS`] independent randomised replicas,
 //! each its own shifted Sobol set, and the error comes from the spread of
-//! the replica means ([`crate::replica`]): valid under stratification, where
+//! the replica means ([`crate::vertex::replica`]): valid under stratification, where
 //! the i.i.d. formula overstated it several times.
 //!
 //! Punctual lights' direct light at the vertex is not baked (the renderer
@@ -50,12 +50,15 @@ use crate::effects::{
     ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, TimedAccount,
 };
 use crate::error::{BakeError, Result};
-use crate::fill::fill_invalid;
 use crate::path::account::NoAccount;
 use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
-use crate::relocation::{Relocation, relocate};
-use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 use crate::stages::{self, Stage};
+use crate::vertex::fill::fill_invalid;
+use crate::vertex::gaps::GapReport;
+use crate::vertex::numbering::VertexNumbering;
+use crate::vertex::relocation::{Relocation, relocate};
+use crate::vertex::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
+use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
 use ivg_grid::interpolation::Interpolation;
@@ -203,27 +206,6 @@ impl BakeSettings {
     }
 }
 
-/// One vertex's estimate before invalid vertices are filled.
-#[derive(Clone, Debug, PartialEq)]
-pub struct VertexSample {
-    /// The 54 floats (see [`ivg_grid::grid`]).
-    pub irradiance: [f32; FLOATS_PER_VERTEX],
-    /// The SH L2 projection of the incident radiance, from the same samples
-    /// (27 floats, see [`ivg_grid::basis`]).
-    pub sh: [f32; SH_FLOATS],
-    /// Standard error of `I_δ · δ` per direction, mean over RGB.
-    pub std_error: [f32; 6],
-    /// Fraction of rays whose first hit was a back face.
-    pub backface_ratio: f32,
-    /// Samples dropped because they were NaN or infinite.
-    pub nan_samples: u64,
-    /// Rays traced.
-    pub stats: TraceStats,
-    /// Where the vertex was baked minus its lattice position
-    /// ([`crate::relocation`]; zero for points baked where asked).
-    pub offset: Vec3,
-}
-
 /// Per-grid figures of a bake.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridReport {
@@ -239,7 +221,7 @@ pub struct GridReport {
     pub filled: usize,
     /// Invalid vertices no valid neighbour reaches.
     pub unassigned: usize,
-    /// Vertices baked from a relocated position ([`crate::relocation`]).
+    /// Vertices baked from a relocated position ([`Relocation`]).
     pub relocated: usize,
 }
 
@@ -279,8 +261,8 @@ pub struct BakeReport {
     /// Paths per vertex of an adaptive bake ([`crate::adaptive`]).
     pub adaptive: Option<crate::adaptive::AdaptiveReport>,
     /// Per 3D grid, the share of its surface that faces another surface
-    /// across a gap narrower than a cell ([`crate::gaps`]).
-    pub gaps: Vec<crate::gaps::GapReport>,
+    /// across a gap narrower than a cell ([`GapReport`]).
+    pub gaps: Vec<GapReport>,
 }
 
 impl std::fmt::Display for BakeReport {
@@ -559,39 +541,6 @@ pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLa
     Ok(layouts)
 }
 
-/// One number per vertex of all grids: grid `g`'s vertex `v` is
-/// `t = starts[g] + v`, with `starts[g]` the vertex count of grids `0..g`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct VertexNumbering {
-    starts: Vec<u64>,
-}
-
-impl VertexNumbering {
-    /// The numbering of `layouts`' vertices.
-    pub fn new(layouts: &[GridLayout]) -> VertexNumbering {
-        let mut starts = vec![0u64];
-        for l in layouts {
-            let last = starts.last().copied().unwrap_or(0);
-            starts.push(last + l.vertex_count() as u64);
-        }
-        VertexNumbering { starts }
-    }
-
-    /// Vertices of all grids.
-    pub fn total(&self) -> u64 {
-        self.starts.last().copied().unwrap_or(0)
-    }
-
-    /// `(grid, vertex)` of number `t`, or `None` past the last vertex.
-    pub fn locate(&self, t: u64) -> Option<(usize, usize)> {
-        if t >= self.total() {
-            return None;
-        }
-        let g = self.starts.partition_point(|&s| s <= t) - 1;
-        Some((g, (t - self.starts[g]) as usize))
-    }
-}
-
 /// Step 2 of a bake: the samples of the vertices numbered `indices`
 /// ([`VertexNumbering`] of `layouts`), in the order of `indices`. Each
 /// vertex is computed exactly as in a whole bake (its own RNG stream), so
@@ -782,7 +731,7 @@ pub fn finish_bake(
     }
     let effect_table = (measured.paths > 0).then(|| EffectTable::new(&plan, &measured));
     let layouts = grids.iter().map(|g| &g.layout);
-    let gaps = crate::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
+    let gaps = crate::vertex::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
     Bake {
         grids,
         report: BakeReport {

@@ -31,11 +31,12 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
+use crate::bake::{BakeSettings, Baker, bake_vertices, grid_layouts};
 use crate::error::{BakeError, Result};
 use crate::sampling::{Rng, SphereSequence};
 use crate::stages::{Profile, StageTimes};
 use crate::trace::{BvhQuality, Tracer};
+use crate::vertex::numbering::VertexNumbering;
 use ivg_grid::grid::GridLayout;
 
 /// What [`run`] measures.

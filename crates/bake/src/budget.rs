@@ -2,7 +2,7 @@
 //! budget itself and why sizes are checked before they are allocated).
 //!
 //! - Grids: a bake holds, per grid vertex, its position, its sample
-//!   ([`crate::bake::VertexSample`]) and the baked grid's copy of it; all
+//!   ([`crate::vertex::sample::VertexSample`]) and the baked grid's copy of it; all
 //!   baked grids stay in memory until they are written. The check is
 //!   `Σ_grids vertices · GRID_VERTEX_BYTES ≤ limit`, summed over the scene in
 //!   object order, so the error names the grid that crosses the limit.

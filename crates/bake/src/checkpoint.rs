@@ -27,9 +27,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
-use crate::bake::{Baker, VertexSample, bake_vertices};
+use crate::bake::{Baker, bake_vertices};
 use crate::error::{BakeError, Result};
 use crate::shard::{PartHeader, PartKind, read_part, write_part};
+use crate::vertex::sample::VertexSample;
 
 /// Where and how often a bake checkpoints.
 #[derive(Clone, Debug, PartialEq)]

@@ -53,20 +53,28 @@ pub mod budget;
 pub mod checkpoint;
 pub mod effects;
 pub mod error;
-pub mod fill;
-pub mod gaps;
 pub mod path;
 pub mod reference;
-pub mod relocation;
-pub mod replica;
 pub mod sampling;
 pub mod shard;
 pub mod stages;
 pub mod trace;
+mod vertex;
 
 pub use bake::{
-    Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, VertexNumbering, VertexSample,
-    assemble_grids, bake, bake_vertices, bake_with_progress, finish_bake, grid_layouts,
+    Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, assemble_grids, bake,
+    bake_vertices, bake_with_progress, finish_bake, grid_layouts,
 };
 pub use error::{BakeError, Result};
 pub use reference::{Reference, reference_image, render_reference};
+pub use vertex::{
+    FIXED_REPLICAS, GAP_SAMPLES, GAP_SHARE_GOAL, GapReport, MAX_REFINEMENT, Refinement, Relocation,
+    VertexNumbering, VertexSample,
+};
+
+/// [`Relocation`] under its former path, for the renderer's tests and
+/// examples until they name it from the crate root.
+#[doc(hidden)]
+pub mod relocation {
+    pub use crate::vertex::relocation::Relocation;
+}

@@ -59,10 +59,12 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Vec3};
 use ivg_scene::{EmissiveDirect, Scene};
 
-use crate::bake::{Assembly, BakeSettings, VertexNumbering, VertexSample, assemble_grids};
+use crate::bake::{Assembly, BakeSettings, assemble_grids};
 use crate::error::{BakeError, Result};
 use crate::path::TraceStats;
-use crate::relocation::Relocation;
+use crate::vertex::numbering::VertexNumbering;
+use crate::vertex::relocation::Relocation;
+use crate::vertex::sample::VertexSample;
 use ivg_grid::Precision;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};

@@ -10,11 +10,11 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
+use ivg_bake::FIXED_REPLICAS;
 use ivg_bake::adaptive::{
     AdaptiveBake, AdaptiveSettings, Decisions, TargetAllocation, bake_adaptive,
 };
 use ivg_bake::effects::{Effect, EffectPlan, Status};
-use ivg_bake::replica::FIXED_REPLICAS;
 use ivg_bake::{Bake, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{DetailSpec, GridSpec, LightKind, Mesh, PlaneFacing, Scene};

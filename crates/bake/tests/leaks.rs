@@ -1,6 +1,6 @@
 //! Light leaks on analytic scenes: geometry-aware interpolation
 //! ([`ivg_grid::interpolation`]) against plain trilinear, and vertex
-//! relocation ([`ivg_bake::relocation`]) on a grid whose vertices lie on and
+//! relocation ([`ivg_bake::Relocation`]) on a grid whose vertices lie on and
 //! inside a box.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -8,9 +8,9 @@ mod common;
 
 use common::*;
 use glam::Vec3;
+use ivg_bake::Refinement;
 use ivg_bake::accuracy::{Instrument, ProbeSettings, grid_estimates};
 use ivg_bake::effects::{Effect, EffectPlan};
-use ivg_bake::gaps::Refinement;
 use ivg_bake::{BakeSettings, Baker, assemble_grids, bake, bake_vertices};
 use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout, Interpolation, Precision, VertexState};
 use ivg_scene::{BakeConfig, GridFilter, GridSpec, Mesh, Scene};
@@ -183,7 +183,7 @@ fn box_side_faces_match_the_reference_with_relocation_and_geometry_aware_weights
     };
     let new = bake(&scene, &settings).unwrap();
     let old_settings = BakeSettings {
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         interpolation: Interpolation::TRILINEAR,
         emissive_direct: ivg_scene::EmissiveDirect::Baked,
         ..settings

@@ -143,7 +143,7 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
     );
     // The fill itself, with every vertex baked where it lies.
     let s = BakeSettings {
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         ..settings(64, 2, Vec3::ONE)
     };
     let out = bake(&solid, &s).unwrap();

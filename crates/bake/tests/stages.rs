@@ -64,7 +64,7 @@ fn settings() -> BakeSettings {
     BakeSettings {
         samples_per_vertex: 128,
         environment: Vec3::splat(0.05),
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         ..BakeSettings::preview()
     }
 }

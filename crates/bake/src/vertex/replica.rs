@@ -32,11 +32,11 @@ use std::f64::consts::PI;
 
 use glam::Vec3;
 
-use crate::bake::VertexSample;
 use crate::path::account::PathAccount;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
 use crate::sampling::{Rng, SphereSequence, mix64};
 use crate::stages::{self, Stage};
+use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
 use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
 
