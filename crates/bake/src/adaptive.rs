@@ -75,10 +75,11 @@ use ivg_scene::Scene;
 pub use ivg_scene::TargetAllocation;
 use rayon::prelude::*;
 
-use crate::bake::{Assembly, Bake, BakeSettings, Baker, assemble_grids, finish_bake, grid_layouts};
+use crate::bake::{Assembly, Bake, Baker, assemble_grids, finish_bake, grid_layouts};
 use crate::effects::{Effect, EffectAccount, EffectPlan, EffectTable, Status, TimedAccount};
 use crate::error::{BakeError, Result};
 use crate::path::Skipped;
+use crate::settings::BakeSettings;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::replica::{VertexEstimate, VertexStream};
 use crate::vertex::sample::VertexSample;

@@ -31,9 +31,10 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::bake::{BakeSettings, Baker, bake_vertices, grid_layouts};
+use crate::bake::{Baker, bake_vertices, grid_layouts};
 use crate::error::{BakeError, Result};
 use crate::sampling::{Rng, SphereSequence};
+use crate::settings::BakeSettings;
 use crate::stages::{Profile, StageTimes};
 use crate::trace::{BvhQuality, Tracer};
 use crate::vertex::numbering::VertexNumbering;

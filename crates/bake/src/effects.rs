@@ -42,8 +42,8 @@ use std::time::Instant;
 use glam::Vec3;
 use ivg_scene::{EmitterPlan, GridSpec, LightKind, Scene};
 
-use crate::bake::BakeSettings;
 pub use crate::path::account::{NoAccount, PathAccount, Source, Work};
+use crate::settings::BakeSettings;
 
 /// The bake accounts the first replica of vertices `0, S, 2S, …` of each
 /// grid, `S` this stride (see the module doc).

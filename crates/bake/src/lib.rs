@@ -56,17 +56,19 @@ pub mod error;
 pub mod path;
 pub mod reference;
 pub mod sampling;
+mod settings;
 pub mod shard;
 pub mod stages;
 pub mod trace;
 mod vertex;
 
 pub use bake::{
-    Assembly, Bake, BakeReport, BakeSettings, Baker, GridReport, assemble_grids, bake,
-    bake_vertices, bake_with_progress, finish_bake, grid_layouts,
+    Assembly, Bake, BakeReport, Baker, GridReport, assemble_grids, bake, bake_vertices,
+    bake_with_progress, finish_bake, grid_layouts,
 };
 pub use error::{BakeError, Result};
 pub use reference::{Reference, reference_image, render_reference};
+pub use settings::BakeSettings;
 pub use vertex::{
     FIXED_REPLICAS, GAP_SAMPLES, GAP_SHARE_GOAL, GapReport, MAX_REFINEMENT, Refinement, Relocation,
     VertexNumbering, VertexSample,

@@ -18,10 +18,10 @@ use glam::Vec3;
 use ivg_scene::{Camera, Scene};
 use rayon::prelude::*;
 
-use crate::bake::BakeSettings;
 use crate::error::{BakeError, Result};
 use crate::path::{PathTracer, TraceStats};
 use crate::sampling::Rng;
+use crate::settings::BakeSettings;
 use ivg_measure::LinearImage;
 
 /// The RNG group of reference-image pixels (grids use their index).

@@ -59,9 +59,10 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Vec3};
 use ivg_scene::{EmissiveDirect, Scene};
 
-use crate::bake::{Assembly, BakeSettings, assemble_grids};
+use crate::bake::{Assembly, assemble_grids};
 use crate::error::{BakeError, Result};
 use crate::path::TraceStats;
+use crate::settings::BakeSettings;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::relocation::Relocation;
 use crate::vertex::sample::VertexSample;
@@ -1041,7 +1042,7 @@ fn write_bake_status(f: &mut fmt::Formatter<'_>, b: &BakeStatus) -> fmt::Result 
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::bake::BakeSettings;
+    use crate::settings::BakeSettings;
 
     fn env_of<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
         move |name| {

@@ -43,10 +43,10 @@ use ivg_scene::{Camera, Scene};
 use rayon::prelude::*;
 
 use super::estimator::ReferenceHalves;
-use crate::bake::BakeSettings;
 use crate::error::{BakeError, Result};
 use crate::path::{PathParams, PathTracer, TraceStats};
 use crate::sampling::{Distribution, Rng, SphereSequence, cosine_hemisphere, uniform_triangle};
+use crate::settings::BakeSettings;
 use crate::trace::offset_ray_origin;
 pub use ivg_grid::Probe;
 
