@@ -75,7 +75,8 @@ use ivg_scene::Scene;
 pub use ivg_scene::TargetAllocation;
 use rayon::prelude::*;
 
-use crate::bake::{Assembly, Bake, Baker, assemble_grids, finish_bake, grid_layouts};
+use crate::bake::{Assembly, Bake, assemble_grids, finish_bake, grid_layouts};
+use crate::baker::Baker;
 use crate::effects::{Effect, EffectAccount, EffectPlan, EffectTable, Status, TimedAccount};
 use crate::error::{BakeError, Result};
 use crate::path::Skipped;

@@ -38,7 +38,6 @@
 //! over machines ([`crate::shard`]) and resumed ([`crate::checkpoint`]) with
 //! bit-identical grids.
 
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -46,138 +45,18 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::effects::{
-    ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, TimedAccount,
-};
+use crate::baker::Baker;
+use crate::effects::{EffectAccount, EffectPlan, EffectTable};
 use crate::error::{BakeError, Result};
-use crate::path::account::NoAccount;
-use crate::path::{PathTracer, TraceStats, effects_summary};
+use crate::path::TraceStats;
+use crate::report::{BakeReport, GridReport, effects_summary};
 use crate::settings::BakeSettings;
-use crate::stages::{self, Stage};
 use crate::vertex::fill::fill_invalid;
-use crate::vertex::gaps::GapReport;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::relocation::relocate;
-use crate::vertex::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
-
-/// Per-grid figures of a bake.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GridReport {
-    /// The object's name.
-    pub object: String,
-    /// Vertices.
-    pub vertices: usize,
-    /// Mean over valid vertices and directions of the standard error.
-    pub mean_std_error: f64,
-    /// Vertices tagged invalid (filled + unassigned).
-    pub invalid: usize,
-    /// Invalid vertices filled from neighbours.
-    pub filled: usize,
-    /// Invalid vertices no valid neighbour reaches.
-    pub unassigned: usize,
-    /// Vertices baked from a relocated position ([`Relocation`]).
-    pub relocated: usize,
-}
-
-/// What a bake did and cost.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BakeReport {
-    /// Wall-clock seconds, BVH build included.
-    pub seconds: f64,
-    /// Seconds spent building the BVH and light tables.
-    pub setup_seconds: f64,
-    /// Paths traced (one per vertex sample).
-    pub paths: u64,
-    /// Rays traced (closest-hit + shadow).
-    pub rays: u64,
-    /// Rays per second of the tracing phase.
-    pub rays_per_second: f64,
-    /// Per grid.
-    pub grids: Vec<GridReport>,
-    /// Samples dropped because they were NaN or infinite.
-    pub nan_samples: u64,
-    /// Bytes of the BVH, light tables and baked grids.
-    pub memory_bytes: usize,
-    /// Which light transport was simulated, e.g.
-    /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
-    pub effects: String,
-    /// The grid lookup and relocation settings, e.g. `"geometry-aware
-    /// (normal offset 0 cell, side tolerance 0.25 cell, extrapolation 0); relocation on
-    /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
-    pub grid_lookup: String,
-    /// Things worth telling the user (no light in the scene, ...).
-    pub warnings: Vec<String>,
-    /// What the scene calls for and what was simulated ([`crate::effects`]).
-    pub plan: EffectPlan,
-    /// Measured share of energy and time per effect (none when no vertex
-    /// was traced here, e.g. a bake resumed in full).
-    pub effect_table: Option<EffectTable>,
-    /// Paths per vertex of an adaptive bake ([`crate::adaptive`]).
-    pub adaptive: Option<crate::adaptive::AdaptiveReport>,
-    /// Per 3D grid, the share of its surface that faces another surface
-    /// across a gap narrower than a cell ([`GapReport`]).
-    pub gaps: Vec<GapReport>,
-}
-
-impl std::fmt::Display for BakeReport {
-    /// A few lines for a terminal or a log.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(
-            f,
-            "baked in {:.2} s (setup {:.3} s): {} paths, {} rays, {:.2} Mrays/s, {} NaN sample(s), {:.1} MiB",
-            self.seconds,
-            self.setup_seconds,
-            self.paths,
-            self.rays,
-            self.rays_per_second / 1e6,
-            self.nan_samples,
-            self.memory_bytes as f64 / (1024.0 * 1024.0)
-        )?;
-        writeln!(f, "effects: {}", self.effects)?;
-        for e in &self.plan.entries {
-            if e.status == crate::effects::Status::Negligible {
-                writeln!(f, "left out: {} ({})", e.label, e.why)?;
-            }
-        }
-        if let Some(t) = &self.effect_table {
-            write!(f, "{t}")?;
-        }
-        if let Some(a) = &self.adaptive {
-            write!(f, "{a}")?;
-        }
-        writeln!(f, "grid lookup: {}", self.grid_lookup)?;
-        for g in &self.grids {
-            writeln!(
-                f,
-                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {}), relocated {}",
-                g.object,
-                g.vertices,
-                g.mean_std_error,
-                g.invalid,
-                g.filled,
-                g.unassigned,
-                g.relocated
-            )?;
-        }
-        if !self.grids.is_empty() {
-            write!(
-                f,
-                "{}",
-                ivg_grid::basis::describe_bases(&ivg_grid::Basis::ALL)
-            )?;
-        }
-        for g in &self.gaps {
-            writeln!(f, "narrow gaps: {g}")?;
-        }
-        for w in &self.warnings {
-            writeln!(f, "warning: {w}")?;
-        }
-        Ok(())
-    }
-}
 
 /// A finished bake.
 #[derive(Clone, Debug)]
@@ -186,127 +65,6 @@ pub struct Bake {
     pub grids: Vec<BakedGrid>,
     /// Figures.
     pub report: BakeReport,
-}
-
-/// A scene prepared for baking (BVH built once), for callers that bake
-/// arbitrary points as well as grids.
-pub struct Baker<'a> {
-    tracer: PathTracer<'a>,
-    settings: BakeSettings,
-    setup_seconds: f64,
-    /// Per grid (RNG group), what the timed replicas measured.
-    accounts: Mutex<Vec<EffectAccount>>,
-}
-
-impl<'a> Baker<'a> {
-    /// Validates `settings` and builds the BVH (and light tables if needed).
-    pub fn new(scene: &'a Scene, settings: BakeSettings) -> Result<Baker<'a>> {
-        settings.validate()?;
-        let start = Instant::now();
-        let mut tracer = PathTracer::new(scene)?;
-        tracer.leave_to_renderer(&settings.emitter_plan(scene));
-        Ok(Baker {
-            tracer,
-            settings,
-            setup_seconds: start.elapsed().as_secs_f64(),
-            accounts: Mutex::new(Vec::new()),
-        })
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> &BakeSettings {
-        &self.settings
-    }
-
-    /// Changes the depth and environment of later paths (a target error's
-    /// depth cutoff or negligible environment, [`crate::adaptive`]).
-    pub(crate) fn set_path_settings(&mut self, max_bounces: u32, environment: Vec3) {
-        self.settings.max_bounces = max_bounces;
-        self.settings.environment = environment;
-    }
-
-    /// The path tracer, to leave negligible sources out.
-    pub(crate) fn path_tracer_mut(&mut self) -> &mut PathTracer<'a> {
-        &mut self.tracer
-    }
-
-    /// What the timed replicas measured so far, per grid (index = RNG group).
-    pub fn accounts(&self) -> Vec<EffectAccount> {
-        self.accounts.lock().map(|a| a.clone()).unwrap_or_default()
-    }
-
-    /// Forgets what was measured (before a new bake with the same baker).
-    pub fn clear_accounts(&self) {
-        if let Ok(mut a) = self.accounts.lock() {
-            a.clear();
-        }
-    }
-
-    /// Adds `account` to grid `group`'s.
-    pub(crate) fn record(&self, group: u64, account: &EffectAccount) {
-        if let Ok(mut a) = self.accounts.lock() {
-            let g = group as usize;
-            if a.len() <= g {
-                a.resize(g + 1, EffectAccount::default());
-            }
-            a[g].merge(account);
-        }
-    }
-
-    /// Adds the next replica of `m` paths to `estimate`, timing it (and
-    /// recording what it measured) when it is the first of an accounted
-    /// vertex ([`ACCOUNTED_VERTEX_STRIDE`]).
-    pub(crate) fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
-        let params = self.settings.path_params();
-        if estimate.replicas() == 0 && at.index.is_multiple_of(ACCOUNTED_VERTEX_STRIDE) {
-            let mut acc = TimedAccount::default();
-            estimate.add_replica(&self.tracer, &params, at, m, &mut acc);
-            self.record(at.group, &acc.account);
-        } else {
-            estimate.add_replica(&self.tracer, &params, at, m, &mut NoAccount);
-        }
-    }
-
-    /// The streams of vertex `index` of grid `group` at `point`.
-    pub fn stream(&self, point: Vec3, group: u64, index: u64) -> VertexStream {
-        VertexStream {
-            point,
-            seed: self.settings.seed,
-            group,
-            index,
-        }
-    }
-
-    /// The path tracer.
-    pub fn path_tracer(&self) -> &PathTracer<'a> {
-        &self.tracer
-    }
-
-    /// Seconds it took to build the BVH and light tables.
-    pub fn setup_seconds(&self) -> f64 {
-        self.setup_seconds
-    }
-
-    /// Estimates one point, as vertex `index` of grid `group` (the RNG
-    /// streams): `samples_per_vertex` paths in [`fixed_replica_sizes`].
-    pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
-        let _stage = stages::enter(Stage::Accumulation);
-        let at = self.stream(point, group, index);
-        let mut estimate = VertexEstimate::default();
-        for m in fixed_replica_sizes(self.settings.samples_per_vertex) {
-            self.add_replica(&mut estimate, &at, m);
-        }
-        estimate.sample()
-    }
-
-    /// Estimates many points in parallel (results in input order).
-    pub fn bake_points(&self, points: &[Vec3], group: u64) -> Vec<VertexSample> {
-        points
-            .par_iter()
-            .enumerate()
-            .map(|(i, &p)| self.bake_point(p, group, i as u64))
-            .collect()
-    }
 }
 
 /// Bakes every grid the scene's objects ask for: the common case, without
@@ -374,8 +132,8 @@ pub fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3
         baker.path_tracer(),
         lattice,
         layout.min_cell(),
-        &baker.settings.relocation,
-        baker.settings.backface_threshold,
+        &baker.settings().relocation,
+        baker.settings().backface_threshold,
     );
     (p, lattice)
 }
@@ -546,7 +304,7 @@ pub fn finish_bake(
     trace_seconds: f64,
     traced_rays: u64,
 ) -> Bake {
-    let settings = &baker.settings;
+    let settings = baker.settings();
     let Assembly {
         grids,
         reports,
@@ -593,7 +351,7 @@ pub fn finish_bake(
         grids,
         report: BakeReport {
             seconds,
-            setup_seconds: baker.setup_seconds,
+            setup_seconds: baker.setup_seconds(),
             paths: total * u64::from(settings.samples_per_vertex),
             rays,
             rays_per_second: if trace_seconds > 0.0 {

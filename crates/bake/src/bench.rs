@@ -31,7 +31,8 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::bake::{Baker, bake_vertices, grid_layouts};
+use crate::bake::{bake_vertices, grid_layouts};
+use crate::baker::Baker;
 use crate::error::{BakeError, Result};
 use crate::sampling::{Rng, SphereSequence};
 use crate::settings::BakeSettings;

@@ -27,7 +27,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
-use crate::bake::{Baker, bake_vertices};
+use crate::bake::bake_vertices;
+use crate::baker::Baker;
 use crate::error::{BakeError, Result};
 use crate::shard::{PartHeader, PartKind, read_part, write_part};
 use crate::vertex::sample::VertexSample;

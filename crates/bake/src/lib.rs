@@ -48,6 +48,7 @@
 pub mod accuracy;
 pub mod adaptive;
 pub mod bake;
+mod baker;
 pub mod bench;
 pub mod budget;
 pub mod checkpoint;
@@ -55,6 +56,7 @@ pub mod effects;
 pub mod error;
 pub mod path;
 pub mod reference;
+mod report;
 pub mod sampling;
 mod settings;
 pub mod shard;
@@ -63,11 +65,13 @@ pub mod trace;
 mod vertex;
 
 pub use bake::{
-    Assembly, Bake, BakeReport, Baker, GridReport, assemble_grids, bake, bake_vertices,
-    bake_with_progress, finish_bake, grid_layouts,
+    Assembly, Bake, assemble_grids, bake, bake_vertices, bake_with_progress, finish_bake,
+    grid_layouts,
 };
+pub use baker::Baker;
 pub use error::{BakeError, Result};
 pub use reference::{Reference, reference_image, render_reference};
+pub use report::{BakeReport, GridReport};
 pub use settings::BakeSettings;
 pub use vertex::{
     FIXED_REPLICAS, GAP_SAMPLES, GAP_SHARE_GOAL, GapReport, MAX_REFINEMENT, Refinement, Relocation,

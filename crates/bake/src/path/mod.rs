@@ -44,7 +44,7 @@
 //! emissive triangles) and `environment` (the map).
 
 use glam::Vec3;
-use ivg_scene::{EmitterPlan, Light, LightKind, Scene};
+use ivg_scene::{EmitterPlan, Light, Scene};
 use std::f32::consts::FRAC_1_PI;
 
 use crate::error::Result;
@@ -483,46 +483,4 @@ impl<'a> PathTracer<'a> {
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let (a2, b2) = (a * a, b * b);
     if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
-}
-
-/// A short summary of the lights a scene's bake simulates, e.g.
-/// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
-pub(crate) fn effects_summary(
-    lights: &[Light],
-    emissive_triangles: usize,
-    environment: Vec3,
-) -> String {
-    let (mut point, mut spot, mut dir) = (0, 0, 0);
-    for l in lights {
-        match l.kind {
-            LightKind::Point => point += 1,
-            LightKind::Spot { .. } => spot += 1,
-            LightKind::Directional => dir += 1,
-        }
-    }
-    let mut parts = Vec::new();
-    for (n, what) in [(point, "point"), (spot, "spot"), (dir, "directional")] {
-        if n > 0 {
-            parts.push(format!("{n} {what}"));
-        }
-    }
-    let punctual = if parts.is_empty() {
-        "none".to_string()
-    } else {
-        parts.join(", ")
-    };
-    let emissive = if emissive_triangles == 0 {
-        "none".to_string()
-    } else {
-        format!("{emissive_triangles} (power-sampled, MIS)")
-    };
-    let env = if environment.max_element() > 0.0 {
-        format!(
-            "uniform {:.4} {:.4} {:.4}",
-            environment.x, environment.y, environment.z
-        )
-    } else {
-        "off".to_string()
-    };
-    format!("punctual NEE: {punctual}; emissive triangles: {emissive}; environment: {env}")
 }
