@@ -4,7 +4,7 @@
 use glam::Vec3;
 use ivg_scene::{Light, LightKind};
 
-use crate::adaptive::AdaptiveReport;
+use crate::adaptive::report::AdaptiveReport;
 use crate::effects::{EffectPlan, EffectTable, Status};
 use crate::vertex::gaps::GapReport;
 
