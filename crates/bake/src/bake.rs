@@ -46,7 +46,9 @@ use ivg_scene::Scene;
 use rayon::prelude::*;
 
 use crate::baker::Baker;
-use crate::effects::{EffectAccount, EffectPlan, EffectTable};
+use crate::effects::account::EffectAccount;
+use crate::effects::plan::EffectPlan;
+use crate::effects::table::EffectTable;
 use crate::error::{BakeError, Result};
 use crate::path::TraceStats;
 use crate::report::{BakeReport, GridReport, effects_summary};

@@ -9,7 +9,7 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::effects::{ACCOUNTED_VERTEX_STRIDE, EffectAccount, TimedAccount};
+use crate::effects::account::{ACCOUNTED_VERTEX_STRIDE, EffectAccount, TimedAccount};
 use crate::error::Result;
 use crate::path::PathTracer;
 use crate::path::account::NoAccount;

@@ -5,7 +5,8 @@ use glam::Vec3;
 use ivg_scene::{Light, LightKind};
 
 use crate::adaptive::report::AdaptiveReport;
-use crate::effects::{EffectPlan, EffectTable, Status};
+use crate::effects::plan::{EffectPlan, Status};
+use crate::effects::table::EffectTable;
 use crate::vertex::gaps::GapReport;
 
 /// Per-grid figures of a bake.

@@ -74,7 +74,8 @@ use ivg_scene::Scene;
 pub use ivg_scene::TargetAllocation;
 
 use crate::bake::{Bake, finish_bake};
-use crate::effects::{EffectAccount, EffectTable};
+use crate::effects::account::EffectAccount;
+use crate::effects::table::EffectTable;
 use crate::error::Result;
 use crate::settings::BakeSettings;
 
