@@ -35,7 +35,7 @@
 //! Since no vertex depends on another until the fill, [`bake`] is three
 //! public steps — [`grid_layouts`], [`bake_vertices`] on any subset of the
 //! vertices, [`assemble_grids`] on all of them — so that a bake can be split
-//! over machines ([`crate::shard`]) and resumed ([`crate::checkpoint`]) with
+//! over machines and resumed ([`crate::distributed`]) with
 //! bit-identical grids.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

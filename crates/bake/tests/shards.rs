@@ -9,8 +9,10 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::checkpoint::{CheckpointPolicy, bake_part, load_checkpoint};
-use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, merge, read_part, write_part};
+use ivg_bake::distributed::{
+    CheckpointPolicy, PartHeader, PartKind, ShardSpec, bake_part, load_checkpoint, merge,
+    read_part, write_part,
+};
 use ivg_bake::{BakeError, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::Precision;
 use ivg_scene::{GridSpec, PlaneFacing, Scene};

@@ -2,9 +2,9 @@
 //! file per grid, and print the report.
 //!
 //! With `--shard K/N` it bakes only shard K's vertices and writes
-//! `DIR/shard-K-of-N.ivgshard` for `ivg merge` ([`ivg_bake::shard`]). Either
+//! `DIR/shard-K-of-N.ivgshard` for `ivg merge` ([`ivg_bake::distributed`]). Either
 //! way it checkpoints beside its output (`DIR/bake.checkpoint` or
-//! `DIR/shard-K-of-N.checkpoint`, [`ivg_bake::checkpoint`]) and `--resume`
+//! `DIR/shard-K-of-N.checkpoint`, [`ivg_bake::distributed::bake_part`]) and `--resume`
 //! continues from there; the checkpoint is removed once the output is written.
 
 use std::path::{Path, PathBuf};
@@ -14,8 +14,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use ivg_bake::checkpoint::{CheckpointPolicy, PartOutcome, bake_part};
-use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, read_part, write_part};
+use ivg_bake::distributed::{
+    CheckpointPolicy, PartHeader, PartKind, PartOutcome, ShardSpec, bake_part, read_part,
+    write_part,
+};
 use ivg_bake::{BakeSettings, Baker};
 use ivg_grid::{BakedGrid, Precision};
 use ivg_scene::BakePreset;

@@ -24,11 +24,11 @@ pub struct MergeArgs {
 
 pub fn run(args: MergeArgs) -> Result<()> {
     if args.status {
-        print!("{}", ivg_bake::shard::status(&args.inputs)?);
+        print!("{}", ivg_bake::distributed::status(&args.inputs)?);
         return Ok(());
     }
     let start = Instant::now();
-    let merged = ivg_bake::shard::merge(&args.inputs)?;
+    let merged = ivg_bake::distributed::merge(&args.inputs)?;
     let read_seconds = start.elapsed().as_secs_f64();
     let h = &merged.header;
     println!(

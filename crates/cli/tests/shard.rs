@@ -309,7 +309,7 @@ fn a_bake_killed_midway_resumes_to_the_same_bytes() {
         grids(&killed).is_empty(),
         "the bake finished before it was killed"
     );
-    let part = ivg_bake::shard::read_part(&ckpt).unwrap();
+    let part = ivg_bake::distributed::read_part(&ckpt).unwrap();
     assert!(
         !part.records.is_empty() && part.records.len() < 612,
         "{}",

@@ -2,7 +2,7 @@
 //! in a checkpoint file, so that a crash, a killed job or a preempted array
 //! task loses at most the last few seconds of work.
 //!
-//! A checkpoint is a shard-layout file ([`crate::shard`], kind
+//! A checkpoint is a shard-layout file ([`crate::distributed`], kind
 //! `checkpoint`) holding the `(t, VertexSample)` of every vertex finished so
 //! far. While worker threads bake, one collector thread receives each
 //! finished vertex and rewrites the checkpoint atomically (temporary file,
@@ -29,8 +29,8 @@ use std::time::{Duration, Instant};
 
 use crate::bake::bake_vertices;
 use crate::baker::Baker;
+use crate::distributed::{PartHeader, PartKind, read_part, write_part};
 use crate::error::{BakeError, Result};
-use crate::shard::{PartHeader, PartKind, read_part, write_part};
 use crate::vertex::sample::VertexSample;
 
 /// Where and how often a bake checkpoints.

@@ -19,7 +19,7 @@
 //! # File layout (format version [`FORMAT_VERSION`])
 //!
 //! Shard files (`shard-K-of-N.ivgshard`) and checkpoints
-//! (`shard-K-of-N.checkpoint`, `bake.checkpoint`; [`crate::checkpoint`])
+//! (`shard-K-of-N.checkpoint`, `bake.checkpoint`; [`bake_part`])
 //! share one layout, all numbers little-endian, floats as IEEE-754 bits:
 //!
 //! ```text
@@ -70,6 +70,10 @@ use ivg_grid::Precision;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{FLOATS_PER_VERTEX, GridKind, GridLayout};
 use ivg_grid::interpolation::{GridFilter, Interpolation};
+
+mod checkpoint;
+
+pub use checkpoint::{CheckpointPolicy, PartOutcome, bake_part, load_checkpoint};
 
 /// The first bytes of every shard file and checkpoint.
 pub(crate) const MAGIC: [u8; 8] = *b"IVGSHARD";
