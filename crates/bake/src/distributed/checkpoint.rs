@@ -27,9 +27,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
+use super::file::{read_part, write_part};
+use super::part::{PartHeader, PartKind};
 use crate::bake::bake_vertices;
 use crate::baker::Baker;
-use crate::distributed::{PartHeader, PartKind, read_part, write_part};
 use crate::error::{BakeError, Result};
 use crate::vertex::sample::VertexSample;
 
