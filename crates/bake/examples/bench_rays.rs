@@ -1,6 +1,6 @@
 //! Benchmark (not a test): the whole baker against raw obvhs traversal on
 //! the bake's own first-segment rays, measured side by side in one run
-//! ([`ivg_bake::bench`]; `ivg bench bake SCENE` does the same for a scene
+//! ([`ivg_bake::profile`]; `ivg bench bake SCENE` does the same for a scene
 //! file).
 //!
 //! ```text
@@ -24,7 +24,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use ivg_bake::BakeSettings;
-use ivg_bake::bench::BenchOptions;
+use ivg_bake::profile::BenchOptions;
 use ivg_scene::{GridSpec, LightKind};
 
 fn main() {
@@ -58,7 +58,10 @@ fn main() {
         vertices,
         ..BenchOptions::default()
     };
-    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
+    print!(
+        "{}",
+        ivg_bake::profile::run(&s, &settings, &options).unwrap()
+    );
 }
 
 /// A scene file, simplified as `ivg bake` simplifies it, with its own bake

@@ -13,8 +13,8 @@ use crate::effects::account::{ACCOUNTED_VERTEX_STRIDE, EffectAccount, TimedAccou
 use crate::error::Result;
 use crate::path::PathTracer;
 use crate::path::account::NoAccount;
+use crate::profile::stages::{self, Stage};
 use crate::settings::BakeSettings;
-use crate::stages::{self, Stage};
 use crate::vertex::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
 use crate::vertex::sample::VertexSample;
 

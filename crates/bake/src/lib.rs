@@ -49,17 +49,16 @@ pub mod accuracy;
 pub mod adaptive;
 pub mod bake;
 mod baker;
-pub mod bench;
 pub mod budget;
 pub mod distributed;
 pub mod effects;
 pub mod error;
 pub mod path;
+pub mod profile;
 pub mod reference;
 mod report;
 pub mod sampling;
 mod settings;
-pub mod stages;
 pub mod trace;
 mod vertex;
 

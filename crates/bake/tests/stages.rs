@@ -1,4 +1,4 @@
-//! The stage clocks of `ivg bench bake` ([`ivg_bake::stages`]): they add up
+//! The stage clocks of `ivg bench bake` ([`ivg_bake::profile`]): they add up
 //! to the baker's wall time, count every ray, and change no result.
 //!
 //! The clocks are process-wide, so the tests of this file take a lock.
@@ -12,8 +12,7 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::bench::{sample_vertices, time_baker};
-use ivg_bake::stages::{Profile, Stage, enter};
+use ivg_bake::profile::{Profile, Stage, enter, sample_vertices, time_baker};
 use ivg_bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
 use ivg_scene::{GridSpec, LightKind, Scene};
 

@@ -168,7 +168,7 @@ fn simplify(file: Option<&Path>, triangles: u32) -> Result<()> {
     Ok(())
 }
 
-/// `ivg bench bake`: [`ivg_bake::bench::run`] on the scene `ivg bake` would bake.
+/// `ivg bench bake`: [`ivg_bake::profile::run`] on the scene `ivg bake` would bake.
 fn bake(scene: Option<&Path>, samples: Option<u32>, vertices: usize, repeats: usize) -> Result<()> {
     if vertices == 0 || repeats == 0 {
         bail!("--vertices and --repeats must be at least 1");
@@ -183,12 +183,12 @@ fn bake(scene: Option<&Path>, samples: Option<u32>, vertices: usize, repeats: us
         "`{}`: {} samples/vertex, ≤ {} bounces, seed {}",
         scene.name, settings.samples_per_vertex, settings.max_bounces, settings.seed
     );
-    let options = ivg_bake::bench::BenchOptions {
+    let options = ivg_bake::profile::BenchOptions {
         vertices,
         repeats,
-        ..ivg_bake::bench::BenchOptions::default()
+        ..ivg_bake::profile::BenchOptions::default()
     };
-    print!("{}", ivg_bake::bench::run(&scene, &settings, &options)?);
+    print!("{}", ivg_bake::profile::run(&scene, &settings, &options)?);
     Ok(())
 }
 

@@ -48,8 +48,8 @@ use ivg_scene::{EmitterPlan, Light, Scene};
 use std::f32::consts::FRAC_1_PI;
 
 use crate::error::Result;
+use crate::profile::stages::{self, Stage};
 use crate::sampling::{EnvironmentSampler, Rng, cosine_hemisphere};
-use crate::stages::{self, Stage};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
 use account::{NoAccount, PathAccount, Source, Work};
 use emitters::Emitters;

@@ -80,7 +80,7 @@ use ivg_scene::Scene;
 use obvhs::{cwbvh::CwBvh, ray::Ray};
 
 use crate::error::{BakeError, Result};
-use crate::stages::{self, Stage};
+use crate::profile::stages::{self, Stage};
 use build::{build_bvh, bvh_slots, corner_bounds, scene_triangles};
 use slot::Slot;
 use watertight::{WatertightRay, tie_width};

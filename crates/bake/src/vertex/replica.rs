@@ -34,8 +34,8 @@ use glam::Vec3;
 
 use crate::path::account::PathAccount;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
+use crate::profile::stages::{self, Stage};
 use crate::sampling::{Rng, SphereSequence, mix64};
-use crate::stages::{self, Stage};
 use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
 use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};

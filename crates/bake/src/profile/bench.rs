@@ -21,7 +21,7 @@
 //!
 //! Then the baker again on pools of 1, 2 and all threads (efficiency
 //! `rate(n) / (n · rate(1))`), once more with the stage clocks of
-//! [`crate::stages`] on, for the per-stage breakdown, and the BVH built at
+//! [`Profile`] on, for the per-stage breakdown, and the BVH built at
 //! each [`BvhQuality`]: build seconds against closest-hit rays/s on the same
 //! rays.
 
@@ -31,12 +31,12 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
+use super::stages::{Profile, Stage, StageTimes};
 use crate::bake::{bake_vertices, grid_layouts};
 use crate::baker::Baker;
 use crate::error::{BakeError, Result};
 use crate::sampling::{Rng, SphereSequence};
 use crate::settings::BakeSettings;
-use crate::stages::{Profile, StageTimes};
 use crate::trace::{BvhQuality, Tracer};
 use crate::vertex::numbering::VertexNumbering;
 use ivg_grid::grid::GridLayout;
@@ -516,7 +516,7 @@ impl BakeBench {
             "corrected",
             st.region_seconds * 1e9
         )?;
-        for s in crate::stages::Stage::ALL {
+        for s in Stage::ALL {
             writeln!(
                 f,
                 "  {:<12} {:>8.3} thread-s  {:>5.1}%   {:>8.3} thread-s  {:>5.1}%",
