@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
-use ivg_bake::{BakeSettings, reference::render_reference};
+use ivg_bake::{BakeSettings, render_reference};
 use ivg_grid::{Precision, read_grid, write_grid};
 use ivg_measure::write_image;
 use ivg_scene::{Camera, GridSpec};

@@ -27,9 +27,8 @@
 mod support;
 
 use glam::Vec3;
-use ivg_bake::path::PathParams;
 use ivg_bake::sampling::{Distribution, Rng, cosine_hemisphere, uniform_sphere, uniform_triangle};
-use ivg_bake::{BakeSettings, Baker, bake};
+use ivg_bake::{BakeSettings, Baker, PathParams, bake};
 use ivg_grid::{BakedGrid, Basis, GridKind, VertexState};
 use ivg_testdata::example::ExampleArgs;
 use rayon::prelude::*;

@@ -23,9 +23,8 @@
 
 use glam::Vec3;
 use ivg_bake::accuracy::{Instrument, Probe, ProbeSettings, grid_estimates};
-use ivg_bake::path::{PathParams, PathTracer, TraceStats};
 use ivg_bake::sampling::{Rng, SphereSequence, cosine_hemisphere};
-use ivg_bake::{BakeSettings, bake};
+use ivg_bake::{BakeSettings, PathParams, PathTracer, TraceStats, bake};
 use ivg_grid::{Basis, Precision};
 use ivg_testdata::example::ExampleArgs;
 use rayon::prelude::*;

@@ -126,7 +126,7 @@ pub fn bake_with_progress(
 /// Where vertex `v` of `layout` is baked from, and its lattice position:
 /// the lattice position moved off nearby geometry by [`relocate`] (the
 /// difference is the vertex's offset in the grid file).
-pub fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3, Vec3) {
+pub(crate) fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3, Vec3) {
     let [nx, ny, _] = layout.resolution.map(|r| r as usize);
     let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
     let lattice = layout.position(i as u32, j as u32, k as u32);

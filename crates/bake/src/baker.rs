@@ -98,7 +98,7 @@ impl<'a> Baker<'a> {
     }
 
     /// The streams of vertex `index` of grid `group` at `point`.
-    pub fn stream(&self, point: Vec3, group: u64, index: u64) -> VertexStream {
+    pub(crate) fn stream(&self, point: Vec3, group: u64, index: u64) -> VertexStream {
         VertexStream {
             point,
             seed: self.settings.seed,
@@ -118,7 +118,8 @@ impl<'a> Baker<'a> {
     }
 
     /// Estimates one point, as vertex `index` of grid `group` (the RNG
-    /// streams): `samples_per_vertex` paths in [`fixed_replica_sizes`].
+    /// streams): `samples_per_vertex` paths in [`FIXED_REPLICAS`](crate::FIXED_REPLICAS)
+    /// replicas whose sizes are within one path of each other.
     pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
         let _stage = stages::enter(Stage::Accumulation);
         let at = self.stream(point, group, index);

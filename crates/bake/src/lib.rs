@@ -1,5 +1,5 @@
 //! Irradiance-vector grids baked by a CPU path tracer (Pacanowski et al.,
-//! VAST 2008), their OpenEXR files, and path-traced reference images.
+//! VAST 2008), and path-traced reference images.
 //!
 //! For each grid vertex `p` and each axis direction `δ ∈ {±x, ±y, ±z}` the
 //! bake estimates the hemisphere irradiance vector per colour channel
@@ -15,21 +15,40 @@
 //! Vertices that see mostly back faces (inside objects, behind walls) are
 //! tagged invalid and filled from their valid neighbours.
 //!
-//! Modules, one per feature: [`trace`] (obvhs CWBVH, watertight
-//! intersection, robust offsets), [`sampling`], [`path`] (the path tracer),
-//! [`grid`] (layouts and vertex data), [`grid_folder`] (a bake's folder of grid files), [`basis`] (reconstruction bases), [`fill`] (invalid vertices),
-//! [`interpolation`] (geometry-aware lookups), [`relocation`] (virtual offsets),
-//! [`bake`](mod@bake) (settings, parallel deterministic baking, report),
-//! [`shard`] (bakes split over machines: shard files and their merge),
-//! [`checkpoint`] (resumable bakes),
-//! [`exr_file`] (grid and image files), [`reference`](mod@reference) (reference images),
-//! [`bench`](mod@bench) and [`stages`] (the baker against its BVH, where its time goes)
-//! and [`accuracy`] (probe points, two-half references and the noise-free
-//! error estimator).
+//! Module map (no file of the crate imports one that imports it back).
+//! Public namespaces are linked; the other modules are private and reached
+//! through the re-exports below.
+//!
+//! - `trace/`: the obvhs CWBVH, a watertight ray/triangle test, robust
+//!   ray-origin offsets ([`Tracer`]);
+//! - [`sampling`]: random numbers, sphere sequences, warps and the
+//!   environment map's importance sampling;
+//! - `path/`: the path tracer ([`PathTracer`]) and its accounting interface
+//!   ([`effects::PathAccount`]);
+//! - `vertex/`: what a vertex's bake gives ([`VertexSample`]), its number
+//!   over all grids ([`VertexNumbering`]), replicas and their error,
+//!   relocation ([`Relocation`]), the fill of invalid vertices, gaps narrower
+//!   than a cell ([`GapReport`]);
+//! - `settings`, [`effects`], `baker`, `bake`, `report`: the settings
+//!   ([`BakeSettings`]), the effect plan and what each effect measurably
+//!   contributes and costs, a scene prepared for baking ([`Baker`]), the
+//!   three steps of a bake ([`grid_layouts`], [`bake_vertices`],
+//!   [`assemble_grids`]) and its report ([`BakeReport`]);
+//! - [`adaptive`]: baking to a target error;
+//! - [`distributed`]: bakes split over machines (shards and their merge) and
+//!   resumed (checkpoints);
+//! - [`profile`]: where a bake's time goes (stage clocks, `ivg bench bake`);
+//! - `reference`: path-traced reference images ([`render_reference`]);
+//! - [`accuracy`]: probe points, two-half references and the noise-free
+//!   error estimator.
+//!
+//! The grids as data (layouts, bases, lookups, files) are `ivg-grid`'s, the
+//! linear images `ivg-measure`'s.
 //!
 //! ```
 //! use glam::Vec3;
-//! use ivg_bake::{BakeSettings, Precision, bake, read_grid_folder, write_grid_folder};
+//! use ivg_bake::{BakeSettings, bake};
+//! use ivg_grid::{Precision, read_grid_folder, write_grid_folder};
 //! use ivg_scene::{GridSpec, Object, Scene, shapes::quad};
 //!
 //! // A floor under a uniform sky, with a small 3D grid above it.
@@ -47,34 +66,40 @@
 
 pub mod accuracy;
 pub mod adaptive;
-pub mod bake;
+mod bake;
 mod baker;
-pub mod budget;
+mod budget;
 pub mod distributed;
 pub mod effects;
-pub mod error;
-pub mod path;
+mod error;
+mod path;
 pub mod profile;
-pub mod reference;
+mod reference;
 mod report;
 pub mod sampling;
 mod settings;
-pub mod trace;
+mod trace;
 mod vertex;
 
+// Baking a scene.
 pub use bake::{
     Assembly, Bake, assemble_grids, bake, bake_vertices, bake_with_progress, finish_bake,
     grid_layouts,
 };
 pub use baker::Baker;
 pub use error::{BakeError, Result};
-pub use reference::{Reference, reference_image, render_reference};
 pub use report::{BakeReport, GridReport};
 pub use settings::BakeSettings;
+// Grid vertices: their samples and numbering, relocation, replicas, gaps.
 pub use vertex::{
     FIXED_REPLICAS, GAP_SAMPLES, GAP_SHARE_GOAL, GapReport, MAX_REFINEMENT, Refinement, Relocation,
     VertexNumbering, VertexSample,
 };
+// Path-traced reference images.
+pub use reference::{MAX_IMAGE_SIZE, Reference, reference_image, render_reference};
+// Tracing rays and paths, for callers that estimate arbitrary points.
+pub use path::{FirstHit, PathParams, PathTracer, TraceStats};
+pub use trace::{BvhQuality, Hit, PrimRef, Tracer};
 
 /// [`Relocation`] under its former path, for the renderer's tests and
 /// examples until they name it from the crate root.

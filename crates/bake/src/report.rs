@@ -24,7 +24,7 @@ pub struct GridReport {
     pub filled: usize,
     /// Invalid vertices no valid neighbour reaches.
     pub unassigned: usize,
-    /// Vertices baked from a relocated position ([`Relocation`]).
+    /// Vertices baked from a relocated position ([`crate::Relocation`]).
     pub relocated: usize,
 }
 

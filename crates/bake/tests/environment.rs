@@ -14,9 +14,8 @@ use std::sync::Arc;
 use common::*;
 use glam::Vec3;
 use ivg_bake::effects::{Effect, EffectPlan, Status};
-use ivg_bake::path::{PathParams, PathTracer, TraceStats};
 use ivg_bake::sampling::{Rng, cosine_hemisphere};
-use ivg_bake::{BakeSettings, Baker};
+use ivg_bake::{BakeSettings, Baker, PathParams, PathTracer, TraceStats};
 use ivg_grid::grid::DIRECTIONS;
 use ivg_scene::{EnvironmentMap, Scene};
 

@@ -14,8 +14,7 @@ use std::path::{Path, PathBuf};
 
 use common::{emissive_ceiling_toml, settings_with_seed};
 use glam::Vec3;
-use ivg_bake::trace::{PrimRef, Tracer};
-use ivg_bake::{BakeSettings, Baker, VertexSample};
+use ivg_bake::{BakeSettings, Baker, PrimRef, Tracer, VertexSample};
 use ivg_grid::Precision;
 use ivg_grid::grid::irradiance_index;
 use ivg_measure::LinearImage;

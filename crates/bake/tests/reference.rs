@@ -7,7 +7,7 @@ use std::f32::consts::PI;
 
 use common::*;
 use glam::Vec3;
-use ivg_bake::reference::{reference_image, render_reference};
+use ivg_bake::{reference_image, render_reference};
 use ivg_measure::{read_image, write_image};
 use ivg_scene::Camera;
 

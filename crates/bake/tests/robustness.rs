@@ -8,8 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use common::*;
 use glam::Vec3;
 use ivg_bake::sampling::Rng;
-use ivg_bake::trace::Tracer;
-use ivg_bake::{BakeError, BakeSettings, Baker, bake};
+use ivg_bake::{BakeError, BakeSettings, Baker, Tracer, bake};
 use ivg_grid::VertexState;
 use ivg_scene::{GridSpec, LightKind, PlaneFacing};
 

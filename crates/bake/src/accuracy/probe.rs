@@ -28,7 +28,7 @@
 //! ```
 //!
 //! with `M` paths per half from [`PathTracer::incoming`] at `p` offset along
-//! `g` ([`offset_ray_origin`]); directions below the surface (`ω·g ≤ 0`,
+//! `g` (the robust offset of rays leaving a surface); directions below the surface (`ω·g ≤ 0`,
 //! possible where `n ≠ g`) see the surface itself and count as zero. The
 //! directions are a digitally shifted Sobol set warped to the cosine
 //! hemisphere (stratified, unbiased); the two halves draw their shifts and

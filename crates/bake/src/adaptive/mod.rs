@@ -4,7 +4,8 @@
 //!
 //! **Error measure.** A vertex's relative standard error is
 //! `r_v = sqrt(Σ_δ se_δ²) / max(|I_v|, f · Ī_g)` with `se_δ` the replica
-//! standard error of `I_δ · δ` ([`crate::vertex::replica`]), `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`,
+//! standard error of `I_δ · δ` ([`VertexSample::std_error`](crate::VertexSample::std_error)),
+//! `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`,
 //! `Ī_g` the mean `|I|` over the valid vertices of its grid after the last
 //! round and `f` = [`AdaptiveSettings::floor`]: the floor keeps vertices that
 //! see almost nothing (deep in a corner, under an object) from spending the

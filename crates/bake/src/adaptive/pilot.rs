@@ -175,8 +175,9 @@ pub struct Prepared<'a> {
 }
 
 /// Builds the baker, runs the pilot and applies its decisions ([module doc](crate::adaptive)):
-/// the first step of [`bake_adaptive`], and of a progressive bake that
-/// drives [`AdaptiveBake::round`] itself.
+/// the first step of [`bake_adaptive`](super::bake_adaptive), and of a
+/// progressive bake that drives [`AdaptiveBake::round`](super::AdaptiveBake::round)
+/// itself.
 pub fn prepare<'a>(
     scene: &'a Scene,
     settings: &BakeSettings,

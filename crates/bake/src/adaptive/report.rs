@@ -74,7 +74,7 @@ pub struct AdaptiveReport {
     /// Whose error the target bounds.
     pub allocation: TargetAllocation,
     /// The energy-weighted relative noise of all grids reached
-    /// ([`AdaptiveBake::noise`]).
+    /// ([`AdaptiveBake::noise`](super::AdaptiveBake::noise)).
     pub noise: f64,
     /// The fewest paths any split of paths over the valid vertices needs
     /// for an energy-weighted noise, as a share of a fixed count's, from the

@@ -3,7 +3,7 @@
 //!
 //! Why it works: every grid vertex is computed start to finish by one
 //! thread from its own RNG stream (`Rng::for_item(seed, grid, vertex)`,
-//! [`mod@crate::bake`]), so a vertex's sample does not depend on which machine
+//! [`crate::bake_vertices`]), so a vertex's sample does not depend on which machine
 //! or which other vertices were baked with it. A bake is split in three
 //! steps ([`crate::grid_layouts`], [`crate::bake_vertices`],
 //! [`crate::assemble_grids`]); a shard runs the first two on its subset of

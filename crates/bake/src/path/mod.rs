@@ -145,7 +145,7 @@ pub struct PathTracer<'a> {
 
 /// Light sources a path tracer leaves out.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Skipped {
+pub(crate) struct Skipped {
     /// Punctual lights by index in `Scene::lights`.
     pub punctual: Vec<bool>,
     /// The emissive triangles (emission hits and their light sampling).

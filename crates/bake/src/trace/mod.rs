@@ -92,7 +92,7 @@ mod slot;
 mod watertight;
 
 pub use build::BvhQuality;
-pub use offset::offset_ray_origin;
+pub(crate) use offset::offset_ray_origin;
 
 /// The global id no triangle has (a tracer holds fewer than `u32::MAX`): the
 /// skip test's value for a ray that leaves no triangle.

@@ -4,7 +4,7 @@ use glam::Vec3;
 
 /// Wächter & Binder's robust offset of a surface point `p` along its unit
 /// geometric normal `n` (pointing to the side the new ray leaves from).
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+pub(crate) fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;

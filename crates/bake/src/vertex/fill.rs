@@ -15,7 +15,7 @@ use ivg_grid::grid::VertexState;
 
 /// What a fill did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct FillCounts {
+pub(crate) struct FillCounts {
     /// Vertices given their neighbours' average.
     pub filled: usize,
     /// Invalid vertices no valid vertex reaches.

@@ -48,7 +48,9 @@ pub const GAP_SHARE_GOAL: f64 = 0.01;
 /// The largest refinement factor a suggestion may name.
 pub const MAX_REFINEMENT: f32 = 4.0;
 
-/// What [`narrow_gaps`] found for one 3D grid.
+/// What a bake found for one 3D grid: the share of its object's surface
+/// that faces another surface across a gap narrower than a cell
+/// ([`BakeReport::gaps`](crate::BakeReport::gaps)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GapReport {
     /// The object that owns the grid.
@@ -118,7 +120,7 @@ impl std::fmt::Display for GapReport {
 
 /// The narrow gaps of every 3D grid of `scene` (`layouts` in the order of
 /// [`crate::grid_layouts`], one per object with a grid).
-pub fn narrow_gaps<'a>(
+pub(crate) fn narrow_gaps<'a>(
     scene: &Scene,
     tracer: &Tracer,
     layouts: impl IntoIterator<Item = &'a GridLayout>,

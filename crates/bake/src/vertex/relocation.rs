@@ -149,7 +149,7 @@ fn probe(tracer: &PathTracer<'_>, p: Vec3, radius: f32) -> Probe {
 /// `backface_threshold` is the bake's ([`crate::BakeSettings`]): a vertex
 /// counts as inside when more than that fraction of the 26 rays first hit an
 /// unlit side.
-pub fn relocate(
+pub(crate) fn relocate(
     tracer: &PathTracer<'_>,
     p: Vec3,
     cell: f32,

@@ -44,7 +44,7 @@ use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
 pub const FIXED_REPLICAS: u32 = 8;
 
 /// The stream of replica `replica` of vertex `index` of grid `group`.
-pub fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
+pub(crate) fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
     Rng::new(mix64(
         mix64(mix64(seed ^ mix64(group)) ^ index) ^ mix64(u64::from(replica) + 1),
     ))
@@ -52,7 +52,7 @@ pub fn replica_rng(seed: u64, group: u64, index: u64, replica: u32) -> Rng {
 
 /// The replica sizes of a fixed count of `paths`: `min(FIXED_REPLICAS, paths)`
 /// replicas within one path of each other.
-pub fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
+pub(crate) fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
     let k = FIXED_REPLICAS.min(paths.max(1));
     (0..k)
         .map(|i| paths / k + u32::from(i < paths % k))
@@ -92,7 +92,7 @@ impl Default for VertexEstimate {
 
 /// Where a vertex is and which streams it owns.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VertexStream {
+pub(crate) struct VertexStream {
     /// Its position.
     pub point: Vec3,
     /// The bake seed.
