@@ -5,11 +5,12 @@
 //! traversal, the tracer's queries, the whole baker, thread scaling, the
 //! stages and each [`BvhQuality`](crate::BvhQuality)).
 //!
-//! Files: `stages` (the clocks) and `bench` (the measurements and their
-//! table).
+//! Files: `stages` (the clocks), `bench` (the measurements) and `table`
+//! (what `ivg bench bake` prints).
 
 pub(crate) mod bench;
 pub(crate) mod stages;
+mod table;
 
 pub use bench::{
     BakeBench, BakerRun, BenchOptions, BvhTrade, QueryRates, Rate, run, sample_vertices, time_baker,
