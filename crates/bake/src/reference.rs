@@ -1,16 +1,7 @@
 //! Path-traced reference images: full global illumination (punctual lights'
 //! direct light included, unlike the grids), for measuring what the
-//! real-time renderer's grids and shadow maps cost in accuracy.
-//!
-//! Camera model: glTF perspective, looking down the camera's local −Z with +Y
-//! up, `yfov` the full vertical field of view, aspect ratio `width / height`.
-//! Pixel `(x, y)` (row 0 at the top) is sampled `spp` times, uniformly jittered
-//! inside the pixel, each sample one path from [`crate::path`]; the pixel is
-//! the mean radiance (linear RGB, the scene's radiance units). Bounces and the
-//! environment come from the scene's bake settings
-//! ([`BakeSettings::from_config`]). Pixel `p = x + width·y` uses its own RNG
-//! stream, so images are identical for any thread count. Samples that come
-//! out NaN or infinite are dropped (counted as zero) and reported.
+//! real-time renderer's grids and shadow maps cost in accuracy. The camera
+//! model and the sampling are [`reference_image`]'s doc.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -44,7 +35,18 @@ pub struct Reference {
 }
 
 /// Renders `scene` from `camera` at `width × height` with `spp` paths per
-/// pixel; see the module doc.
+/// pixel: full global illumination, punctual lights' direct light included
+/// (unlike the grids).
+///
+/// Camera model: glTF perspective, looking down the camera's local −Z with +Y
+/// up, `yfov` the full vertical field of view, aspect ratio `width / height`.
+/// Pixel `(x, y)` (row 0 at the top) is sampled `spp` times, uniformly jittered
+/// inside the pixel, each sample one path ([`PathTracer::incoming`]); the pixel is
+/// the mean radiance (linear RGB, the scene's radiance units). Bounces and the
+/// environment come from the scene's bake settings
+/// ([`BakeSettings::from_config`]). Pixel `p = x + width·y` uses its own RNG
+/// stream, so images are identical for any thread count. Samples that come
+/// out NaN or infinite are dropped (counted as zero) and reported.
 pub fn reference_image(
     scene: &Scene,
     camera: &Camera,

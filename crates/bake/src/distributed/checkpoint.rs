@@ -1,25 +1,5 @@
-//! Resumable bakes: the finished vertices of a running bake (or shard) kept
-//! in a checkpoint file, so that a crash, a killed job or a preempted array
-//! task loses at most the last few seconds of work.
-//!
-//! A checkpoint is a shard-layout file ([`crate::distributed`], kind
-//! `checkpoint`) holding the `(t, VertexSample)` of every vertex finished so
-//! far. While worker threads bake, one collector thread receives each
-//! finished vertex and rewrites the checkpoint atomically (temporary file,
-//! `fsync`, rename) once [`CheckpointPolicy::interval`] has passed or
-//! [`CheckpointPolicy::every_vertices`] new vertices arrived since the last
-//! write, and once more when the bake is cancelled. A reader therefore sees
-//! the previous complete checkpoint or the new one, never half of one, even
-//! after `SIGKILL`.
-//!
-//! Resuming reads the checkpoint, refuses it unless its header (scene
-//! content hash, settings, precision, shard, layouts) equals this bake's,
-//! and bakes only the vertices it lacks. Since every vertex is computed from
-//! its own RNG stream, the samples of a resumed bake equal those of an
-//! uninterrupted one bit for bit, and so do the grids assembled from them.
-//!
-//! Cost: each write is `O(finished vertices)` (384 bytes a vertex: 4.7 MB
-//! for three 16³ grids), made off the tracing threads.
+//! Resumable bakes: checkpoints written while a bake or shard runs, and
+//! resuming from one ([module doc](super)).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -155,7 +155,7 @@ fn read_records(
     Ok(records)
 }
 
-/// Appends one vertex sample (the one writer; see the module doc).
+/// Appends one vertex sample (the one writer; see the [module doc](super)).
 pub fn write_sample(out: &mut Vec<u8>, s: &VertexSample) {
     put_f32s(out, &s.irradiance);
     put_f32s(out, &s.sh);

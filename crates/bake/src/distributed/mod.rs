@@ -16,6 +16,11 @@
 //! shards interleave over every grid and every row, so each gets the same
 //! mix of cheap (open space) and expensive (inside clutter) vertices.
 //!
+//! Files: `spec` (which vertices a shard bakes, its names), `part` (what a
+//! file holds), `codec` (its bytes), `file` (its atomic write and checked
+//! read), `merge`, `status` (`ivg merge --status`) and `checkpoint`
+//! (resumable bakes).
+//!
 //! # File layout (format version [`FORMAT_VERSION`])
 //!
 //! Shard files (`shard-K-of-N.ivgshard`) and checkpoints
@@ -53,10 +58,30 @@
 //! would; the hash, settings and `N` so that parts of different bakes are
 //! never mixed.
 //!
-//! Files: `spec` (which vertices a shard bakes, its names), `part` (what a
-//! file holds), `codec` (its bytes), `file` (its atomic write and checked
-//! read), `merge`, `status` (`ivg merge --status`) and `checkpoint`
-//! (resumable bakes).
+//! # Checkpoints
+//!
+//! Resumable bakes: the finished vertices of a running bake (or shard) kept
+//! in a checkpoint file, so that a crash, a killed job or a preempted array
+//! task loses at most the last few seconds of work.
+//!
+//! A checkpoint is a shard-layout file (the layout above, kind
+//! `checkpoint`) holding the `(t, VertexSample)` of every vertex finished so
+//! far. While worker threads bake, one collector thread receives each
+//! finished vertex and rewrites the checkpoint atomically (temporary file,
+//! `fsync`, rename) once [`CheckpointPolicy::interval`] has passed or
+//! [`CheckpointPolicy::every_vertices`] new vertices arrived since the last
+//! write, and once more when the bake is cancelled. A reader therefore sees
+//! the previous complete checkpoint or the new one, never half of one, even
+//! after `SIGKILL`.
+//!
+//! Resuming reads the checkpoint, refuses it unless its header (scene
+//! content hash, settings, precision, shard, layouts) equals this bake's,
+//! and bakes only the vertices it lacks. Since every vertex is computed from
+//! its own RNG stream, the samples of a resumed bake equal those of an
+//! uninterrupted one bit for bit, and so do the grids assembled from them.
+//!
+//! Cost: each write is `O(finished vertices)` (384 bytes a vertex: 4.7 MB
+//! for three 16³ grids), made off the tracing threads.
 
 mod checkpoint;
 mod codec;

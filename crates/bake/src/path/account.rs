@@ -37,7 +37,8 @@ pub enum Work {
     Environment,
 }
 
-/// Receives a path's contributions and time (module doc).
+/// Receives a path's contributions and time (what counts as bounce `k` and
+/// what is timed: [`crate::effects`]).
 pub trait PathAccount {
     /// A path starts.
     fn begin_path(&mut self);

@@ -1,29 +1,6 @@
-//! The baker against its own BVH, in one run: `ivg bench bake` and the
-//! `bench_rays` example print what [`run`] measures.
-//!
-//! Rays: the bake's own first segments. For an evenly spaced subset of the
-//! grid vertices (numbers `t_k = ⌊k·T/K⌋`, `k < K`, of the `T` vertices of
-//! [`VertexNumbering`]), each vertex's `N` sphere directions exactly as
-//! [`Baker::bake_point`] draws them (`Rng::for_item(seed, grid, vertex)`,
-//! then its [`SphereSequence`]): `K·N` rays `(p_t, ω_i)`, traced
-//!
-//! 1. by obvhs's `ray_traverse` with its own Möller–Trumbore test (the
-//!    speed of the BVH itself),
-//! 2. by [`Tracer::closest_hit`] (same traversal, watertight test, ties,
-//!    barycentrics),
-//! 3. as occlusion queries ([`Tracer::occluded`]),
-//!
-//! and the whole baker on the same vertices (every path from those rays on:
-//! shadow rays, bounces, accumulation). Rates are rays per second over all
-//! threads; the baker's counts its closest-hit and shadow rays alike, as its
-//! report does. Each figure is the best of `repeats` runs, so a burst of
-//! load on a shared machine costs one repeat, not the comparison.
-//!
-//! Then the baker again on pools of 1, 2 and all threads (efficiency
-//! `rate(n) / (n · rate(1))`), once more with the stage clocks of
-//! [`Profile`] on, for the per-stage breakdown, and the BVH built at
-//! each [`BvhQuality`]: build seconds against closest-hit rays/s on the same
-//! rays.
+//! The baker against its own BVH ([module doc](super)): the first-segment
+//! rays, the queries on them, the baker on the same vertices, thread
+//! scaling, the stages and the BVH qualities.
 
 use std::time::Instant;
 
@@ -257,7 +234,7 @@ fn time_query(rays: &[(Vec3, Vec3)], query: &(dyn Fn(Vec3, Vec3) -> bool + Sync)
     }
 }
 
-/// The three queries of the module doc over `rays`, on the current pool.
+/// The three queries of the [module doc](super) over `rays`, on the current pool.
 pub(crate) fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
     let inf = f32::INFINITY;
     let raw = tracer.raw_obvhs();
@@ -303,7 +280,8 @@ fn on_pool<T: Send>(threads: usize, work: impl FnOnce() -> T + Send) -> Result<T
     Ok(pool.install(work))
 }
 
-/// Everything of the module doc, on the caller's rayon pool ("all threads").
+/// Everything of the [module doc](super), on the caller's rayon pool ("all
+/// threads").
 pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Result<BakeBench> {
     let repeats = options.repeats.max(1);
     let layouts = grid_layouts(scene, settings)?;

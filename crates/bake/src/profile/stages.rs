@@ -1,37 +1,5 @@
-//! Stage clocks: where a bake's time goes (sampling, traversal, shading,
-//! next-event estimation, accumulation), for `ivg bench bake`.
-//!
-//! The baker marks its stages with [`enter`], which returns a guard; while
-//! profiling is off (always, outside a benchmark) that is one relaxed atomic
-//! load and nothing else, so bakes pay nothing measurable and their results
-//! never depend on it.
-//!
-//! While a [`Profile`] is running, each thread keeps a stack of stages in
-//! thread-local cells: entering a stage charges the time since the last
-//! switch to the stage that was current, and the guard's drop charges the
-//! time since to the stage it entered and makes the outer stage current
-//! again. So nested stages are exclusive (a shadow ray's traversal inside
-//! NEE is traversal, not NEE) and, per thread, the stages partition the time
-//! from the outermost `enter` to its guard's drop:
-//!
-//! ```text
-//! Σ_stages ns[s] = Σ_outermost guards (drop time − enter time)
-//! ```
-//!
-//! When the outermost guard drops the thread adds its totals to the global
-//! counters (5 atomic adds per grid vertex, not per sample).
-//!
-//! Timer cost: a guarded region costs two switches, `c` seconds in all
-//! ([`Profile::start`] measures it on the calling thread), and each switch
-//! charges about half of its cost to the stage before it and half to the
-//! stage after. So a stage `s` entered `n_s` times, with `m_s` regions of
-//! other stages entered inside it, carries about `(n_s + m_s)·c/2` of
-//! overhead; [`StageTimes::corrected`] takes that off. Bakes with tiny
-//! stages (a few hundred nanoseconds) spend a good part of a profiled run
-//! in the clocks: compare its wall time with a plain run's.
-//!
-//! One profile at a time per process: [`Profile::start`] zeroes the global
-//! counters, [`Profile::finish`] reads them and turns profiling off.
+//! The stage clocks ([module doc](super)): per-thread stacks of stages,
+//! charged on every switch, summed into global counters.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -177,7 +145,7 @@ pub struct StageTimes {
     pub entries: [u64; STAGES],
     /// Regions of other stages entered while each stage was current.
     pub inner: [u64; STAGES],
-    /// Seconds one guarded region costs in timer work (module doc).
+    /// Seconds one guarded region costs in timer work ([module doc](super)).
     pub region_seconds: f64,
 }
 
@@ -198,7 +166,7 @@ impl StageTimes {
     }
 
     /// Thread-seconds of `stage` less its estimated timer overhead
-    /// `(n_s + m_s)·c/2` (module doc), at least 0.
+    /// `(n_s + m_s)·c/2` ([module doc](super)), at least 0.
     pub fn corrected(&self, stage: Stage) -> f64 {
         let s = stage as usize;
         let overhead = (self.entries[s] + self.inner[s]) as f64 * self.region_seconds * 0.5;
@@ -230,7 +198,7 @@ fn region_cost() -> f64 {
     best
 }
 
-/// A running profile (see the module doc: one at a time per process).
+/// A running profile (see the [module doc](super): one at a time per process).
 pub struct Profile {
     _private: (),
 }

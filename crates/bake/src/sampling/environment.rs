@@ -1,30 +1,5 @@
-//! Importance sampling of an equirectangular environment map
-//! ([`ivg_scene::EnvironmentMap`]) by luminance, for next-event estimation
-//! at every surface a path reaches (combined with the BSDF sample by the
-//! power heuristic in [`crate::path`]).
-//!
-//! The map's radiance is constant per texel, so the ideal density is
-//! piecewise constant too. Texel `(x, y)` spans `Δφ = 2π/W` and
-//! `θ ∈ [θ_y, θ_{y+1}]`, `θ_y = π y / H`, a solid angle
-//! `Ω_y = Δφ (cos θ_y − cos θ_{y+1})`. With weights `w_xy = Y_xy Ω_y`
-//! (`Y` the Rec. 709 luminance) a 2D table is built: a marginal
-//! distribution over rows `p(y) = Σ_x w_xy / Σ w` and per row a conditional
-//! `p(x | y) = w_xy / Σ_x w_xy` (CDFs inverted by binary search). A sample
-//! draws the row, the column, then a direction uniform in the texel's solid
-//! angle (`φ` uniform, `cos θ` uniform), so its solid-angle density is
-//!
-//! ```text
-//! p(ω) = w_xy / (Σ w · Ω_y) = Y_xy / Σ w        (ω in texel (x, y))
-//! ```
-//!
-//! — exactly proportional to the map's luminance: a map that is one colour
-//! everywhere is sampled uniformly over the sphere. Texels of zero
-//! luminance are never drawn and have density 0; the BSDF sample still
-//! finds them (their radiance is then zero for every channel, since the
-//! weights are positive for any positive channel). A map that is black
-//! everywhere builds no table.
-//!
-//! Memory: `W·H + H` f64 CDF entries beside the map.
+//! Importance sampling of an environment map by luminance ([module
+//! doc](super)).
 
 use std::f32::consts::TAU;
 use std::sync::Arc;
@@ -34,7 +9,8 @@ use ivg_scene::EnvironmentMap;
 
 use crate::sampling::{Distribution, Rng};
 
-/// The luminance weights of a map and their tables (see the module doc).
+/// The luminance weights of a map and their tables (see the
+/// [module doc](crate::sampling)).
 #[derive(Clone, Debug)]
 pub struct EnvironmentSampler {
     map: Arc<EnvironmentMap>,

@@ -14,6 +14,36 @@
 //! - Path continuation after the first segment uses the vertex's [`Rng`].
 //! - [`EnvironmentSampler`] draws directions from an environment map by
 //!   luminance, for next-event estimation at every surface.
+//!
+//! # Environment maps
+//!
+//! Importance sampling of an equirectangular environment map
+//! ([`ivg_scene::EnvironmentMap`]) by luminance, for next-event estimation
+//! at every surface a path reaches (combined with the BSDF sample by the
+//! power heuristic by [`PathTracer`](crate::PathTracer)).
+//!
+//! The map's radiance is constant per texel, so the ideal density is
+//! piecewise constant too. Texel `(x, y)` spans `Δφ = 2π/W` and
+//! `θ ∈ [θ_y, θ_{y+1}]`, `θ_y = π y / H`, a solid angle
+//! `Ω_y = Δφ (cos θ_y − cos θ_{y+1})`. With weights `w_xy = Y_xy Ω_y`
+//! (`Y` the Rec. 709 luminance) a 2D table is built: a marginal
+//! distribution over rows `p(y) = Σ_x w_xy / Σ w` and per row a conditional
+//! `p(x | y) = w_xy / Σ_x w_xy` (CDFs inverted by binary search). A sample
+//! draws the row, the column, then a direction uniform in the texel's solid
+//! angle (`φ` uniform, `cos θ` uniform), so its solid-angle density is
+//!
+//! ```text
+//! p(ω) = w_xy / (Σ w · Ω_y) = Y_xy / Σ w        (ω in texel (x, y))
+//! ```
+//!
+//! — exactly proportional to the map's luminance: a map that is one colour
+//! everywhere is sampled uniformly over the sphere. Texels of zero
+//! luminance are never drawn and have density 0; the BSDF sample still
+//! finds them (their radiance is then zero for every channel, since the
+//! weights are positive for any positive channel). A map that is black
+//! everywhere builds no table.
+//!
+//! Memory: `W·H + H` f64 CDF entries beside the map.
 
 use std::f32::consts::PI;
 

@@ -16,8 +16,8 @@ use crate::error::{BakeError, Result};
 const TRAVERSAL_STACK_SIZE: usize = 32;
 
 /// How hard obvhs works on the BVH: build time against trace time
-/// (`ivg bench bake` measures the trade). Never with pre-splitting (see the
-/// module doc).
+/// (`ivg bench bake` measures the trade). Never with pre-splitting, which may
+/// list a primitive more than once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BvhQuality {
     /// obvhs's `fast_build`.

@@ -34,7 +34,10 @@ use glam::Vec3;
 
 use crate::path::PathTracer;
 
-/// Relocation settings (module doc), in units of the grid's smallest cell edge.
+/// Where a grid vertex inside an object, or too close to a surface, is baked
+/// from: a nearby free position, so that it carries the light of the side it
+/// serves (the rule: `crates/bake/src/vertex/relocation.rs`). Distances are
+/// in units of the grid's smallest cell edge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Relocation {
     /// Whether vertices move at all.
