@@ -4,12 +4,13 @@
 //!
 //! **Error measure.** A vertex's relative standard error is
 //! `r_v = sqrt(Σ_δ se_δ²) / max(|I_v|, f · Ī_g)` with `se_δ` the replica
-//! standard error of `I_δ · δ` ([`VertexSample::std_error`](crate::VertexSample::std_error)),
-//! `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`,
-//! `Ī_g` the mean `|I|` over the valid vertices of its grid after the last
-//! round and `f` = [`AdaptiveSettings::floor`]: the floor keeps vertices that
-//! see almost nothing (deep in a corner, under an object) from spending the
-//! cap on an error nobody can see.
+//! standard error of `I_δ · δ`
+//! ([`VertexSample::std_error`](crate::VertexSample::std_error)),
+//! `|I_v| = sqrt(Σ_δ (I_δ·δ)²)`, `Ī_g` the mean `|I|` over the valid
+//! vertices of its grid after the last round and `f` =
+//! [`AdaptiveSettings::floor`]: the floor keeps vertices that see almost
+//! nothing (deep in a corner, under an object) from spending the cap on an
+//! error nobody can see.
 //!
 //! **Allocation** ([`TargetAllocation`]). Per vertex, a vertex with `K` replicas
 //! needs `K (r_v/E)²` (the error falls as `1/sqrt(K)`). Energy-weighted, the
