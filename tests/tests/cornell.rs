@@ -36,7 +36,7 @@ fn cornell_box_matches_the_reference() {
     };
     // The paper's lookup for comparison: no relocation, plain trilinear.
     let old_settings = BakeSettings {
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         interpolation: Interpolation::TRILINEAR,
         emissive_direct: ivg_scene::EmissiveDirect::Baked,
         ..settings

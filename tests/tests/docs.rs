@@ -20,8 +20,8 @@ fn code_version(file: &str) -> Option<u32> {
     let grid = u32::try_from(ivg_grid::file::FORMAT_VERSION).unwrap();
     [
         ("grid file", grid),
-        ("shard", ivg_bake::shard::FORMAT_VERSION),
-        ("checkpoint", ivg_bake::shard::FORMAT_VERSION),
+        ("shard", ivg_bake::distributed::FORMAT_VERSION),
+        ("checkpoint", ivg_bake::distributed::FORMAT_VERSION),
         ("APO", ivg_apo::file::VERSION),
         ("atlas", ivg_apo::file::VERSION),
     ]

@@ -1,6 +1,6 @@
 //! Benchmark (not a test): the whole baker against raw obvhs traversal on
 //! the bake's own first-segment rays, measured side by side in one run
-//! ([`ivg_bake::bench`]; `ivg bench bake SCENE` does the same for a scene
+//! ([`ivg_bake::profile`]; `ivg bench bake SCENE` does the same for a scene
 //! file).
 //!
 //! ```text
@@ -20,7 +20,7 @@
 
 use glam::Vec3;
 use ivg_bake::BakeSettings;
-use ivg_bake::bench::BenchOptions;
+use ivg_bake::profile::BenchOptions;
 use ivg_scene::{GridSize, GridSpec, LightKind};
 use ivg_testdata::scenes::*;
 
@@ -55,7 +55,10 @@ fn main() {
         vertices,
         ..BenchOptions::default()
     };
-    print!("{}", ivg_bake::bench::run(&s, &settings, &options).unwrap());
+    print!(
+        "{}",
+        ivg_bake::profile::run(&s, &settings, &options).unwrap()
+    );
 }
 
 /// A scene file, simplified as `ivg bake` simplifies it, with its own bake

@@ -16,9 +16,9 @@
 //!
 //! The standard error stored for `δ` is that of `I_δ · δ`, i.e. of the mean
 //! of `X_i = 4π L_c,i (ω_i · δ)⁺`, averaged over the colours. The `N` paths
-//! are [`crate::replica::FIXED_REPLICAS`] independent randomised replicas,
+//! are [`crate::vertex::replica::FIXED_REPLICAS`] independent randomised replicas,
 //! each its own shifted Sobol set, and the error comes from the spread of
-//! the replica means ([`crate::replica`]): valid under stratification, where
+//! the replica means ([`crate::vertex::replica`]): valid under stratification, where
 //! the i.i.d. formula overstated it several times.
 //!
 //! Punctual lights' direct light at the vertex is not baked (the renderer
@@ -35,309 +35,30 @@
 //! Since no vertex depends on another until the fill, [`bake`] is three
 //! public steps — [`grid_layouts`], [`bake_vertices`] on any subset of the
 //! vertices, [`assemble_grids`] on all of them — so that a bake can be split
-//! over machines ([`crate::shard`]) and resumed ([`crate::checkpoint`]) with
+//! over machines and resumed ([`crate::distributed`]) with
 //! bit-identical grids.
 
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::Vec3;
-use ivg_scene::{BakeConfig, BakePreset, EmissiveDirect, EmitterPlan, Scene};
+use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::effects::{
-    ACCOUNTED_VERTEX_STRIDE, EffectAccount, EffectPlan, EffectTable, NoAccount, TimedAccount,
-};
+use crate::baker::Baker;
+use crate::effects::account::EffectAccount;
+use crate::effects::plan::EffectPlan;
+use crate::effects::table::EffectTable;
 use crate::error::{BakeError, Result};
-use crate::fill::fill_invalid;
-use crate::path::{PathParams, PathTracer, TraceStats, effects_summary};
-use crate::relocation::{Relocation, relocate};
-use crate::replica::{VertexEstimate, VertexStream, fixed_replica_sizes};
-use crate::stages::{self, Stage};
+use crate::path::TraceStats;
+use crate::report::{BakeReport, GridReport, effects_summary};
+use crate::settings::BakeSettings;
+use crate::vertex::fill::fill_invalid;
+use crate::vertex::numbering::VertexNumbering;
+use crate::vertex::relocation::relocate;
+use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
-use ivg_grid::interpolation::Interpolation;
-
-/// Bake parameters. Units: scene units (metres) and the scene's radiance units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BakeSettings {
-    /// Sphere sample paths per grid vertex (≥ 2; powers of two stratify best).
-    pub samples_per_vertex: u32,
-    /// Maximum scattering events per path.
-    pub max_bounces: u32,
-    /// First bounce at which Russian roulette may end a path.
-    pub rr_start_bounce: u32,
-    /// Random seed.
-    pub seed: u64,
-    /// Uniform environment radiance (linear RGB).
-    pub environment: Vec3,
-    /// A vertex is invalid when more than this fraction of its rays first
-    /// hit a back face (of a single-sided material). In [0, 1].
-    pub backface_threshold: f32,
-    /// Default 2D grid offset as a fraction of the smaller cell edge.
-    pub planar_offset_fraction: f32,
-    /// Largest grid (in vertices) accepted.
-    pub max_grid_vertices: u64,
-    /// How the renderer interpolates the grids (written in each grid file).
-    pub interpolation: Interpolation,
-    /// Where vertices inside or too close to geometry are baked from.
-    pub relocation: Relocation,
-    /// Whether emitters' direct light is left to the renderer (per frame,
-    /// where the scene's emitters qualify: [`ivg_scene::area_light`]) or
-    /// baked in full. Written in each grid file.
-    pub emissive_direct: EmissiveDirect,
-}
-
-impl BakeSettings {
-    /// Fast and noisy: 256 samples, 4 bounces.
-    pub const fn preview() -> BakeSettings {
-        BakeSettings {
-            samples_per_vertex: 256,
-            max_bounces: 4,
-            rr_start_bounce: 2,
-            seed: 0,
-            environment: Vec3::ZERO,
-            backface_threshold: 0.25,
-            planar_offset_fraction: 0.25,
-            max_grid_vertices: 1 << 22,
-            interpolation: Interpolation::DEFAULT,
-            relocation: Relocation::DEFAULT,
-            emissive_direct: EmissiveDirect::PerFrame,
-        }
-    }
-
-    /// Converged: 4096 samples, 16 bounces (Russian roulette ends most paths
-    /// sooner); the rest as [`BakeSettings::preview`].
-    pub const fn production() -> BakeSettings {
-        BakeSettings {
-            samples_per_vertex: 4096,
-            max_bounces: 16,
-            rr_start_bounce: 3,
-            ..BakeSettings::preview()
-        }
-    }
-
-    /// The settings a scene's bake section asks for: its preset with the
-    /// fields it sets overridden.
-    pub fn from_config(config: &BakeConfig) -> BakeSettings {
-        let mut s = match config.preset {
-            BakePreset::Preview => BakeSettings::preview(),
-            BakePreset::Production => BakeSettings::production(),
-        };
-        if let Some(n) = config.samples_per_vertex {
-            s.samples_per_vertex = n;
-        }
-        if let Some(b) = config.max_bounces {
-            s.max_bounces = b;
-        }
-        if let Some(seed) = config.seed {
-            s.seed = seed;
-        }
-        if let Some(e) = config.environment {
-            s.environment = e;
-        }
-        if let Some(filter) = config.grid_filter {
-            s.interpolation = Interpolation::of(filter);
-        }
-        if let Some(alpha) = config.grid_extrapolation {
-            s.interpolation.extrapolation = alpha;
-        }
-        if let Some(on) = config.relocation {
-            s.relocation.enabled = on;
-        }
-        if let Some(e) = config.emissive_direct {
-            s.emissive_direct = e;
-        }
-        s
-    }
-
-    /// Checks ranges, naming the setting.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |setting, message: String| Err(BakeError::InvalidSetting { setting, message });
-        if !(2..=1 << 24).contains(&self.samples_per_vertex) {
-            return bad(
-                "samples_per_vertex",
-                format!("{} must be in 2..=16777216", self.samples_per_vertex),
-            );
-        }
-        if !(self.environment.is_finite() && self.environment.min_element() >= 0.0) {
-            return bad(
-                "environment",
-                format!("{} must be finite and ≥ 0", self.environment),
-            );
-        }
-        if !(0.0..=1.0).contains(&self.backface_threshold) {
-            return bad(
-                "backface_threshold",
-                format!("{} must be in [0, 1]", self.backface_threshold),
-            );
-        }
-        if !(self.planar_offset_fraction.is_finite() && self.planar_offset_fraction >= 0.0) {
-            return bad(
-                "planar_offset_fraction",
-                format!("{} must be finite and ≥ 0", self.planar_offset_fraction),
-            );
-        }
-        if let Err(m) = self.interpolation.validate() {
-            return bad("interpolation", m);
-        }
-        if let Err(m) = self.relocation.validate() {
-            return bad("relocation", m);
-        }
-        Ok(())
-    }
-
-    /// What happens to `scene`'s emitters under these settings.
-    pub fn emitter_plan(&self, scene: &Scene) -> EmitterPlan {
-        EmitterPlan::new(scene, self.emissive_direct)
-    }
-
-    pub(crate) fn path_params(&self) -> PathParams {
-        PathParams {
-            max_bounces: self.max_bounces,
-            rr_start_bounce: self.rr_start_bounce,
-            environment: self.environment,
-        }
-    }
-}
-
-/// One vertex's estimate before invalid vertices are filled.
-#[derive(Clone, Debug, PartialEq)]
-pub struct VertexSample {
-    /// The 54 floats (see [`ivg_grid::grid`]).
-    pub irradiance: [f32; FLOATS_PER_VERTEX],
-    /// The SH L2 projection of the incident radiance, from the same samples
-    /// (27 floats, see [`ivg_grid::basis`]).
-    pub sh: [f32; SH_FLOATS],
-    /// Standard error of `I_δ · δ` per direction, mean over RGB.
-    pub std_error: [f32; 6],
-    /// Fraction of rays whose first hit was a back face.
-    pub backface_ratio: f32,
-    /// Samples dropped because they were NaN or infinite.
-    pub nan_samples: u64,
-    /// Rays traced.
-    pub stats: TraceStats,
-    /// Where the vertex was baked minus its lattice position
-    /// ([`crate::relocation`]; zero for points baked where asked).
-    pub offset: Vec3,
-}
-
-/// Per-grid figures of a bake.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GridReport {
-    /// The object's name.
-    pub object: String,
-    /// Vertices.
-    pub vertices: usize,
-    /// Mean over valid vertices and directions of the standard error.
-    pub mean_std_error: f64,
-    /// Vertices tagged invalid (filled + unassigned).
-    pub invalid: usize,
-    /// Invalid vertices filled from neighbours.
-    pub filled: usize,
-    /// Invalid vertices no valid neighbour reaches.
-    pub unassigned: usize,
-    /// Vertices baked from a relocated position ([`crate::relocation`]).
-    pub relocated: usize,
-}
-
-/// What a bake did and cost.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BakeReport {
-    /// Wall-clock seconds, BVH build included.
-    pub seconds: f64,
-    /// Seconds spent building the BVH and light tables.
-    pub setup_seconds: f64,
-    /// Paths traced (one per vertex sample).
-    pub paths: u64,
-    /// Rays traced (closest-hit + shadow).
-    pub rays: u64,
-    /// Rays per second of the tracing phase.
-    pub rays_per_second: f64,
-    /// Per grid.
-    pub grids: Vec<GridReport>,
-    /// Samples dropped because they were NaN or infinite.
-    pub nan_samples: u64,
-    /// Bytes of the BVH, light tables and baked grids.
-    pub memory_bytes: usize,
-    /// Which light transport was simulated, e.g.
-    /// `"punctual NEE: 1 spot; emissive triangles: none; environment: off"`.
-    pub effects: String,
-    /// The grid lookup and relocation settings, e.g. `"geometry-aware
-    /// (normal offset 0 cell, side tolerance 0.25 cell, extrapolation 0); relocation on
-    /// (search radius 0.5 cell, clearance 0.1 cell)"` (also in each grid file).
-    pub grid_lookup: String,
-    /// Things worth telling the user (no light in the scene, ...).
-    pub warnings: Vec<String>,
-    /// What the scene calls for and what was simulated ([`crate::effects`]).
-    pub plan: EffectPlan,
-    /// Measured share of energy and time per effect (none when no vertex
-    /// was traced here, e.g. a bake resumed in full).
-    pub effect_table: Option<EffectTable>,
-    /// Paths per vertex of an adaptive bake ([`crate::adaptive`]).
-    pub adaptive: Option<crate::adaptive::AdaptiveReport>,
-    /// Per 3D grid, the share of its surface that faces another surface
-    /// across a gap narrower than a cell ([`crate::gaps`]).
-    pub gaps: Vec<crate::gaps::GapReport>,
-}
-
-impl std::fmt::Display for BakeReport {
-    /// A few lines for a terminal or a log.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(
-            f,
-            "baked in {:.2} s (setup {:.3} s): {} paths, {} rays, {:.2} Mrays/s, {} NaN sample(s), {:.1} MiB",
-            self.seconds,
-            self.setup_seconds,
-            self.paths,
-            self.rays,
-            self.rays_per_second / 1e6,
-            self.nan_samples,
-            self.memory_bytes as f64 / (1024.0 * 1024.0)
-        )?;
-        writeln!(f, "effects: {}", self.effects)?;
-        for e in &self.plan.entries {
-            if e.status == crate::effects::Status::Negligible {
-                writeln!(f, "left out: {} ({})", e.label, e.why)?;
-            }
-        }
-        if let Some(t) = &self.effect_table {
-            write!(f, "{t}")?;
-        }
-        if let Some(a) = &self.adaptive {
-            write!(f, "{a}")?;
-        }
-        writeln!(f, "grid lookup: {}", self.grid_lookup)?;
-        for g in &self.grids {
-            writeln!(
-                f,
-                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {}), relocated {}",
-                g.object,
-                g.vertices,
-                g.mean_std_error,
-                g.invalid,
-                g.filled,
-                g.unassigned,
-                g.relocated
-            )?;
-        }
-        if !self.grids.is_empty() {
-            write!(
-                f,
-                "{}",
-                ivg_grid::basis::describe_bases(&ivg_grid::Basis::ALL)
-            )?;
-        }
-        for g in &self.gaps {
-            writeln!(f, "narrow gaps: {g}")?;
-        }
-        for w in &self.warnings {
-            writeln!(f, "warning: {w}")?;
-        }
-        Ok(())
-    }
-}
 
 /// A finished bake.
 #[derive(Clone, Debug)]
@@ -346,127 +67,6 @@ pub struct Bake {
     pub grids: Vec<BakedGrid>,
     /// Figures.
     pub report: BakeReport,
-}
-
-/// A scene prepared for baking (BVH built once), for callers that bake
-/// arbitrary points as well as grids.
-pub struct Baker<'a> {
-    tracer: PathTracer<'a>,
-    settings: BakeSettings,
-    setup_seconds: f64,
-    /// Per grid (RNG group), what the timed replicas measured.
-    accounts: Mutex<Vec<EffectAccount>>,
-}
-
-impl<'a> Baker<'a> {
-    /// Validates `settings` and builds the BVH (and light tables if needed).
-    pub fn new(scene: &'a Scene, settings: BakeSettings) -> Result<Baker<'a>> {
-        settings.validate()?;
-        let start = Instant::now();
-        let mut tracer = PathTracer::new(scene)?;
-        tracer.leave_to_renderer(&settings.emitter_plan(scene));
-        Ok(Baker {
-            tracer,
-            settings,
-            setup_seconds: start.elapsed().as_secs_f64(),
-            accounts: Mutex::new(Vec::new()),
-        })
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> &BakeSettings {
-        &self.settings
-    }
-
-    /// Changes the depth and environment of later paths (a target error's
-    /// depth cutoff or negligible environment, [`crate::adaptive`]).
-    pub(crate) fn set_path_settings(&mut self, max_bounces: u32, environment: Vec3) {
-        self.settings.max_bounces = max_bounces;
-        self.settings.environment = environment;
-    }
-
-    /// The path tracer, to leave negligible sources out.
-    pub(crate) fn path_tracer_mut(&mut self) -> &mut PathTracer<'a> {
-        &mut self.tracer
-    }
-
-    /// What the timed replicas measured so far, per grid (index = RNG group).
-    pub fn accounts(&self) -> Vec<EffectAccount> {
-        self.accounts.lock().map(|a| a.clone()).unwrap_or_default()
-    }
-
-    /// Forgets what was measured (before a new bake with the same baker).
-    pub fn clear_accounts(&self) {
-        if let Ok(mut a) = self.accounts.lock() {
-            a.clear();
-        }
-    }
-
-    /// Adds `account` to grid `group`'s.
-    pub(crate) fn record(&self, group: u64, account: &EffectAccount) {
-        if let Ok(mut a) = self.accounts.lock() {
-            let g = group as usize;
-            if a.len() <= g {
-                a.resize(g + 1, EffectAccount::default());
-            }
-            a[g].merge(account);
-        }
-    }
-
-    /// Adds the next replica of `m` paths to `estimate`, timing it (and
-    /// recording what it measured) when it is the first of an accounted
-    /// vertex ([`ACCOUNTED_VERTEX_STRIDE`]).
-    pub(crate) fn add_replica(&self, estimate: &mut VertexEstimate, at: &VertexStream, m: u32) {
-        let params = self.settings.path_params();
-        if estimate.replicas() == 0 && at.index.is_multiple_of(ACCOUNTED_VERTEX_STRIDE) {
-            let mut acc = TimedAccount::default();
-            estimate.add_replica(&self.tracer, &params, at, m, &mut acc);
-            self.record(at.group, &acc.account);
-        } else {
-            estimate.add_replica(&self.tracer, &params, at, m, &mut NoAccount);
-        }
-    }
-
-    /// The streams of vertex `index` of grid `group` at `point`.
-    pub fn stream(&self, point: Vec3, group: u64, index: u64) -> VertexStream {
-        VertexStream {
-            point,
-            seed: self.settings.seed,
-            group,
-            index,
-        }
-    }
-
-    /// The path tracer.
-    pub fn path_tracer(&self) -> &PathTracer<'a> {
-        &self.tracer
-    }
-
-    /// Seconds it took to build the BVH and light tables.
-    pub fn setup_seconds(&self) -> f64 {
-        self.setup_seconds
-    }
-
-    /// Estimates one point, as vertex `index` of grid `group` (the RNG
-    /// streams): `samples_per_vertex` paths in [`fixed_replica_sizes`].
-    pub fn bake_point(&self, point: Vec3, group: u64, index: u64) -> VertexSample {
-        let _stage = stages::enter(Stage::Accumulation);
-        let at = self.stream(point, group, index);
-        let mut estimate = VertexEstimate::default();
-        for m in fixed_replica_sizes(self.settings.samples_per_vertex) {
-            self.add_replica(&mut estimate, &at, m);
-        }
-        estimate.sample()
-    }
-
-    /// Estimates many points in parallel (results in input order).
-    pub fn bake_points(&self, points: &[Vec3], group: u64) -> Vec<VertexSample> {
-        points
-            .par_iter()
-            .enumerate()
-            .map(|(i, &p)| self.bake_point(p, group, i as u64))
-            .collect()
-    }
 }
 
 /// Bakes every grid the scene's objects ask for: the common case, without
@@ -526,7 +126,7 @@ pub fn bake_with_progress(
 /// Where vertex `v` of `layout` is baked from, and its lattice position:
 /// the lattice position moved off nearby geometry by [`relocate`] (the
 /// difference is the vertex's offset in the grid file).
-pub fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3, Vec3) {
+pub(crate) fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3, Vec3) {
     let [nx, ny, _] = layout.resolution.map(|r| r as usize);
     let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
     let lattice = layout.position(i as u32, j as u32, k as u32);
@@ -534,8 +134,8 @@ pub fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -> (Vec3
         baker.path_tracer(),
         lattice,
         layout.min_cell(),
-        &baker.settings.relocation,
-        baker.settings.backface_threshold,
+        &baker.settings().relocation,
+        baker.settings().backface_threshold,
     );
     (p, lattice)
 }
@@ -556,39 +156,6 @@ pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLa
     }
     crate::budget::check_grids(&layouts)?;
     Ok(layouts)
-}
-
-/// One number per vertex of all grids: grid `g`'s vertex `v` is
-/// `t = starts[g] + v`, with `starts[g]` the vertex count of grids `0..g`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct VertexNumbering {
-    starts: Vec<u64>,
-}
-
-impl VertexNumbering {
-    /// The numbering of `layouts`' vertices.
-    pub fn new(layouts: &[GridLayout]) -> VertexNumbering {
-        let mut starts = vec![0u64];
-        for l in layouts {
-            let last = starts.last().copied().unwrap_or(0);
-            starts.push(last + l.vertex_count() as u64);
-        }
-        VertexNumbering { starts }
-    }
-
-    /// Vertices of all grids.
-    pub fn total(&self) -> u64 {
-        self.starts.last().copied().unwrap_or(0)
-    }
-
-    /// `(grid, vertex)` of number `t`, or `None` past the last vertex.
-    pub fn locate(&self, t: u64) -> Option<(usize, usize)> {
-        if t >= self.total() {
-            return None;
-        }
-        let g = self.starts.partition_point(|&s| s <= t) - 1;
-        Some((g, (t - self.starts[g]) as usize))
-    }
 }
 
 /// Step 2 of a bake: the samples of the vertices numbered `indices`
@@ -739,7 +306,7 @@ pub fn finish_bake(
     trace_seconds: f64,
     traced_rays: u64,
 ) -> Bake {
-    let settings = &baker.settings;
+    let settings = baker.settings();
     let Assembly {
         grids,
         reports,
@@ -781,12 +348,12 @@ pub fn finish_bake(
     }
     let effect_table = (measured.paths > 0).then(|| EffectTable::new(&plan, &measured));
     let layouts = grids.iter().map(|g| &g.layout);
-    let gaps = crate::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
+    let gaps = crate::vertex::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
     Bake {
         grids,
         report: BakeReport {
             seconds,
-            setup_seconds: baker.setup_seconds,
+            setup_seconds: baker.setup_seconds(),
             paths: total * u64::from(settings.samples_per_vertex),
             rays,
             rays_per_second: if trace_seconds > 0.0 {

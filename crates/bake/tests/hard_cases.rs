@@ -12,8 +12,7 @@ use ivg_testdata::fresh_temp_dir;
 use std::path::Path;
 
 use glam::Vec3;
-use ivg_bake::trace::{PrimRef, Tracer};
-use ivg_bake::{BakeSettings, Baker, VertexSample};
+use ivg_bake::{BakeSettings, Baker, PrimRef, Tracer, VertexSample};
 use ivg_grid::Precision;
 use ivg_grid::grid::irradiance_index;
 use ivg_measure::LinearImage;

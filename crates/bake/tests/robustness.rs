@@ -5,8 +5,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use ivg_bake::sampling::Rng;
-use ivg_bake::trace::Tracer;
-use ivg_bake::{BakeError, BakeSettings, Baker, bake};
+use ivg_bake::{BakeError, BakeSettings, Baker, Tracer, bake};
 use ivg_grid::VertexState;
 use ivg_scene::{GridSize, GridSpec, LightKind, PlaneFacing};
 use ivg_testdata::scenes::*;
@@ -141,7 +140,7 @@ fn vertices_inside_a_solid_are_invalid_and_filled_from_neighbours() {
     );
     // The fill itself, with every vertex baked where it lies.
     let s = BakeSettings {
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         ..settings(64, 2, Vec3::ONE)
     };
     let out = bake(&solid, &s).unwrap();

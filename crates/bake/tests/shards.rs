@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
-use ivg_bake::checkpoint::{CheckpointPolicy, bake_part, load_checkpoint};
-use ivg_bake::shard::{PartHeader, PartKind, ShardSpec, merge, read_part, write_part};
+use ivg_bake::distributed::{
+    CheckpointPolicy, PartHeader, PartKind, ShardSpec, bake_part, load_checkpoint, merge,
+    read_part, write_part,
+};
 use ivg_bake::{BakeError, BakeSettings, Baker, bake, grid_layouts};
 use ivg_grid::Precision;
 use ivg_scene::{GridSize, GridSpec, PlaneFacing, Scene};

@@ -1,4 +1,4 @@
-//! The stage clocks of `ivg bench bake` ([`ivg_bake::stages`]): they add up
+//! The stage clocks of `ivg bench bake` ([`ivg_bake::profile`]): they add up
 //! to the baker's wall time, count every ray, and change no result.
 //!
 //! The clocks are process-wide, so the tests of this file take a lock.
@@ -9,8 +9,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use ivg_bake::bench::{sample_vertices, time_baker};
-use ivg_bake::stages::{Profile, Stage, enter};
+use ivg_bake::profile::{Profile, Stage, enter, sample_vertices, time_baker};
 use ivg_bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
 use ivg_scene::{GridSize, GridSpec, LightKind, Scene};
 use ivg_testdata::scenes::*;
@@ -62,7 +61,7 @@ fn settings() -> BakeSettings {
     BakeSettings {
         samples_per_vertex: 128,
         environment: Vec3::splat(0.05),
-        relocation: ivg_bake::relocation::Relocation::OFF,
+        relocation: ivg_bake::Relocation::OFF,
         ..BakeSettings::preview()
     }
 }

@@ -17,7 +17,7 @@
 //! into the grids instead of drawn per frame, and `direct.exr`: the
 //! default's direct light alone (emission and the emitters drawn per frame).
 
-use ivg_bake::relocation::Relocation;
+use ivg_bake::Relocation;
 use ivg_bake::{BakeSettings, bake};
 use ivg_grid::Interpolation;
 use ivg_grid::grid::with_interpolation;

@@ -28,7 +28,7 @@
 //! ```
 //!
 //! with `M` paths per half from [`PathTracer::incoming`] at `p` offset along
-//! `g` ([`offset_ray_origin`]); directions below the surface (`ω·g ≤ 0`,
+//! `g` (the robust offset of rays leaving a surface); directions below the surface (`ω·g ≤ 0`,
 //! possible where `n ≠ g`) see the surface itself and count as zero. The
 //! directions are a digitally shifted Sobol set warped to the cosine
 //! hemisphere (stratified, unbiased); the two halves draw their shifts and
@@ -43,10 +43,10 @@ use ivg_measure::ReferenceHalves;
 use ivg_scene::{Camera, Scene};
 use rayon::prelude::*;
 
-use crate::bake::BakeSettings;
 use crate::error::{BakeError, Result};
 use crate::path::{PathParams, PathTracer, TraceStats};
 use crate::sampling::{Distribution, Rng, SphereSequence, cosine_hemisphere, uniform_triangle};
+use crate::settings::BakeSettings;
 use crate::trace::offset_ray_origin;
 pub use ivg_grid::Probe;
 

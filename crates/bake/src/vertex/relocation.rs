@@ -34,7 +34,10 @@ use glam::Vec3;
 
 use crate::path::PathTracer;
 
-/// Relocation settings (module doc), in units of the grid's smallest cell edge.
+/// Where a grid vertex inside an object, or too close to a surface, is baked
+/// from: a nearby free position, so that it carries the light of the side it
+/// serves (the rule: `crates/bake/src/vertex/relocation.rs`). Distances are
+/// in units of the grid's smallest cell edge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Relocation {
     /// Whether vertices move at all.
@@ -149,7 +152,7 @@ fn probe(tracer: &PathTracer<'_>, p: Vec3, radius: f32) -> Probe {
 /// `backface_threshold` is the bake's ([`crate::BakeSettings`]): a vertex
 /// counts as inside when more than that fraction of the 26 rays first hit an
 /// unlit side.
-pub fn relocate(
+pub(crate) fn relocate(
     tracer: &PathTracer<'_>,
     p: Vec3,
     cell: f32,

@@ -1,29 +1,6 @@
-//! The baker against its own BVH, in one run: `ivg bench bake` and the
-//! `bench_rays` example print what [`run`] measures.
-//!
-//! Rays: the bake's own first segments. For an evenly spaced subset of the
-//! grid vertices (numbers `t_k = ⌊k·T/K⌋`, `k < K`, of the `T` vertices of
-//! [`VertexNumbering`]), each vertex's `N` sphere directions exactly as
-//! [`Baker::bake_point`] draws them (`Rng::for_item(seed, grid, vertex)`,
-//! then its [`SphereSequence`]): `K·N` rays `(p_t, ω_i)`, traced
-//!
-//! 1. by obvhs's `ray_traverse` with its own Möller–Trumbore test (the
-//!    speed of the BVH itself),
-//! 2. by [`Tracer::closest_hit`] (same traversal, watertight test, ties,
-//!    barycentrics),
-//! 3. as occlusion queries ([`Tracer::occluded`]),
-//!
-//! and the whole baker on the same vertices (every path from those rays on:
-//! shadow rays, bounces, accumulation). Rates are rays per second over all
-//! threads; the baker's counts its closest-hit and shadow rays alike, as its
-//! report does. Each figure is the best of `repeats` runs, so a burst of
-//! load on a shared machine costs one repeat, not the comparison.
-//!
-//! Then the baker again on pools of 1, 2 and all threads (efficiency
-//! `rate(n) / (n · rate(1))`), once more with the stage clocks of
-//! [`crate::stages`] on, for the per-stage breakdown, and the BVH built at
-//! each [`BvhQuality`]: build seconds against closest-hit rays/s on the same
-//! rays.
+//! The baker against its own BVH ([module doc](super)): the first-segment
+//! rays, the queries on them, the baker on the same vertices, thread
+//! scaling, the stages and the BVH qualities.
 
 use std::time::Instant;
 
@@ -31,11 +8,14 @@ use glam::Vec3;
 use ivg_scene::Scene;
 use rayon::prelude::*;
 
-use crate::bake::{BakeSettings, Baker, VertexNumbering, bake_vertices, grid_layouts};
+use super::stages::{Profile, StageTimes};
+use crate::bake::{bake_vertices, grid_layouts};
+use crate::baker::Baker;
 use crate::error::{BakeError, Result};
 use crate::sampling::{Rng, SphereSequence};
-use crate::stages::{Profile, StageTimes};
+use crate::settings::BakeSettings;
 use crate::trace::{BvhQuality, Tracer};
+use crate::vertex::numbering::VertexNumbering;
 use ivg_grid::grid::GridLayout;
 
 /// What [`run`] measures.
@@ -254,7 +234,7 @@ fn time_query(rays: &[(Vec3, Vec3)], query: &(dyn Fn(Vec3, Vec3) -> bool + Sync)
     }
 }
 
-/// The three queries of the module doc over `rays`, on the current pool.
+/// The three queries of the [module doc](super) over `rays`, on the current pool.
 pub(crate) fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates {
     let inf = f32::INFINITY;
     let raw = tracer.raw_obvhs();
@@ -300,7 +280,8 @@ fn on_pool<T: Send>(threads: usize, work: impl FnOnce() -> T + Send) -> Result<T
     Ok(pool.install(work))
 }
 
-/// Everything of the module doc, on the caller's rayon pool ("all threads").
+/// Everything of the [module doc](super), on the caller's rayon pool ("all
+/// threads").
 pub fn run(scene: &Scene, settings: &BakeSettings, options: &BenchOptions) -> Result<BakeBench> {
     let repeats = options.repeats.max(1);
     let layouts = grid_layouts(scene, settings)?;
@@ -395,167 +376,6 @@ fn time_bvh_qualities(
         }
     }
     Ok(trades)
-}
-
-/// Mrays per second of a rate.
-fn mrays(r: &Rate) -> f64 {
-    r.per_second() / 1e6
-}
-
-impl std::fmt::Display for BakeBench {
-    /// The table `ivg bench bake` prints.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.fmt_rays(f)?;
-        self.fmt_scaling(f)?;
-        self.fmt_stages(f)?;
-        self.fmt_bvh(f)
-    }
-}
-
-impl BakeBench {
-    /// The table's head: scene, first-segment queries and the whole baker.
-    fn fmt_rays(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let raw = self.queries.raw.per_second().max(f64::MIN_POSITIVE);
-        writeln!(
-            f,
-            "{} triangles (BVH + light tables {:.3} s); {} of {} grid vertices × {} paths; {} thread(s)",
-            self.triangles,
-            self.setup_seconds,
-            self.vertices,
-            self.total_vertices,
-            self.samples_per_vertex,
-            self.threads
-        )?;
-        writeln!(
-            f,
-            "first-segment rays: {} (best of the runs, Mrays/s and ratio to raw obvhs)",
-            self.queries.raw.rays
-        )?;
-        let q = &self.queries;
-        for (name, r, what) in [
-            ("raw obvhs", &q.raw, "closest hit, obvhs Möller–Trumbore"),
-            (
-                "closest hit",
-                &q.closest,
-                "Tracer: watertight, ties, barycentrics",
-            ),
-            ("occlusion", &q.occluded, "Tracer: any hit"),
-        ] {
-            writeln!(
-                f,
-                "  {name:<12} {:>8.2} Mrays/s  {:>5.2}×  ({what}; {} hit)",
-                mrays(r),
-                r.per_second() / raw,
-                r.hits
-            )?;
-        }
-        let b = &self.baker;
-        writeln!(
-            f,
-            "  {:<12} {:>8.2} Mrays/s  {:>5.2}×  (whole baker: {} paths, {:.2} rays/path = {:.2} closest + {:.2} shadow, {:.3} s)",
-            "baker",
-            mrays(&b.rate()),
-            self.baker_over_raw(),
-            b.paths,
-            b.rays_per_path(),
-            b.closest_rays as f64 / b.paths.max(1) as f64,
-            b.shadow_rays as f64 / b.paths.max(1) as f64,
-            b.seconds
-        )?;
-        writeln!(
-            f,
-            "  {:<12} {:>8} {:>8.2}×  (the baker's rays alone, at the closest-hit and occlusion rates above: \
-             its ceiling if it only traced)",
-            "tracing only",
-            "",
-            self.tracing_only_over_raw()
-        )?;
-        Ok(())
-    }
-
-    /// The baker's rate at each thread count.
-    fn fmt_scaling(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "thread scaling (baker):")?;
-        for r in &self.scaling {
-            let eff = self
-                .efficiency(r)
-                .map_or_else(|| "-".to_string(), |e| format!("{e:.2}"));
-            writeln!(
-                f,
-                "  {:>3} thread(s): {:>8.2} Mrays/s, {:.3} s, efficiency {eff}",
-                r.threads,
-                mrays(&r.rate()),
-                r.seconds
-            )?;
-        }
-        Ok(())
-    }
-
-    /// Thread-seconds per stage, as timed and less the timer's own work.
-    fn fmt_stages(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let b = &self.baker;
-        let st = &self.stages;
-        let sum = st.total().max(f64::MIN_POSITIVE);
-        let busy = self.profiled.seconds * self.profiled.threads as f64;
-        writeln!(
-            f,
-            "stages (stage clocks on: {:.2} s, {:.2}× the plain run; {:.1} M regions timed):",
-            self.profiled.seconds,
-            self.profiled.seconds / b.seconds.max(f64::MIN_POSITIVE),
-            st.total_entries() as f64 / 1e6
-        )?;
-        let corrected_sum = (sum - st.overhead()).max(f64::MIN_POSITIVE);
-        writeln!(
-            f,
-            "  {:<12} {:>8}           {:>8}  (less timer work, {:.0} ns per region)",
-            "",
-            "as timed",
-            "corrected",
-            st.region_seconds * 1e9
-        )?;
-        for s in crate::stages::Stage::ALL {
-            writeln!(
-                f,
-                "  {:<12} {:>8.3} thread-s  {:>5.1}%   {:>8.3} thread-s  {:>5.1}%",
-                s.name(),
-                st.of(s),
-                100.0 * st.of(s) / sum,
-                st.corrected(s),
-                100.0 * st.corrected(s) / corrected_sum
-            )?;
-        }
-        writeln!(
-            f,
-            "  {:<12} {:>8.3} thread-s  {:>5.1}%",
-            "timer work",
-            st.overhead(),
-            100.0 * st.overhead() / sum
-        )?;
-        writeln!(
-            f,
-            "  sum          {:>8.3} thread-s  = {:.1}% of threads × wall ({busy:.3} thread-s)",
-            st.total(),
-            100.0 * st.total() / busy.max(f64::MIN_POSITIVE)
-        )?;
-        Ok(())
-    }
-
-    /// Closest-hit rate of each BVH build quality measured.
-    fn fmt_bvh(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if !self.bvh.is_empty() {
-            writeln!(f, "BVH build quality (closest hit on the same rays):")?;
-        }
-        for b in &self.bvh {
-            writeln!(
-                f,
-                "  {:<7} build {:>7.3} s  {:>8.2} Mrays/s",
-                b.quality.name(),
-                b.build_seconds,
-                mrays(&b.closest)
-            )?;
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]
