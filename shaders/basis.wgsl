@@ -1,5 +1,5 @@
 // Reconstruction bases: irradiance at a unit normal n from one grid point's
-// coefficients, as crates/bake/src/basis.rs defines them (formulas and
+// coefficients, as crates/grid/src/basis.rs defines them (formulas and
 // layouts in its module doc; Basis::irradiance is the CPU twin of each
 // function here: change both or neither). The paper's own formula lives in
 // grid.wgsl (grid_irradiance_paper), which reads its 54 floats slab by slab.

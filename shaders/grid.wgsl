@@ -3,7 +3,7 @@
 // (two f16 a word, two slabs a texel: every fetch brings eight values, the
 // metadata first) and interpolated from the cell's eight corners, trilinear
 // or geometry-aware. The layout and the formulas are in
-// crates/render/src/grid.rs (module doc); its CPU twin, grid::CpuGrid,
+// crates/render/src/grid/mod.rs (module doc); its CPU twin, grid::CpuGrid,
 // mirrors these functions step for step: change both or neither.
 //
 // This file is prepended to direct.wgsl (fs_main calls grid_irradiance when
@@ -21,7 +21,7 @@ override GRID_PLANAR: bool = false;
 // fragment needs it (it doubled the indirect frame).
 override GRID_EXTRAPOLATE: bool = false;
 
-// GpuGrid v2 (crates/render/src/grid.rs).
+// GpuGrid v2 (crates/render/src/grid/mod.rs).
 struct Grid {
     // World position of vertex (0, 0, 0) (origin + n·offset); w: 1 for
     // geometry-aware lookups, 0 for plain trilinear.
@@ -110,7 +110,7 @@ fn grid_accept(v: vec3<u32>, info: vec4<f32>, p: vec3<f32>, n: vec3<f32>) -> vec
 
 // Starts a lookup at p with unit normal n: the cell around p (plain
 // trilinear) or around p + h·n (geometry-aware) and its corner weights, the
-// weights of crates/bake/src/interpolation.rs, fallbacks included.
+// weights of crates/grid/src/interpolation.rs, fallbacks included.
 fn grid_begin(p: vec3<f32>, n: vec3<f32>) {
     let aware = grid.origin.w > 0.5;
     let t = grid_vertex_coords(select(p, p + n * grid.axis_u.w, aware));
@@ -247,7 +247,7 @@ fn grid_unit_axes() -> mat3x3<f32> {
     return mat3x3<f32>(u, v, select(cross(u, v), grid_unit(w), dot(w, w) > 0.0));
 }
 
-// Extrapolation (crates/bake/src/interpolation.rs, extrapolation_axis and
+// Extrapolation (crates/grid/src/interpolation.rs, extrapolation_axis and
 // extrapolate_axis): along the lattice axis nearest n, α of each back-face
 // corner's rejected weight, times the strength s = 1 − n₂²/n₁² and how far
 // the corner in front of it and the vertex beyond the cell are accepted,

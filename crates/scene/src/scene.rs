@@ -242,7 +242,7 @@ pub enum BakePreset {
 }
 
 /// How the renderer interpolates a grid between its vertices (the formulas
-/// are the bake crate's, `ivg_bake::interpolation`; the name lives here so
+/// are the grid crate's, `ivg_grid::interpolation`; the name lives here so
 /// that scene files can choose it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
