@@ -42,6 +42,17 @@ pub enum BakeError {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// A round given to a combination ([`crate::combine::Accumulator`])
+    /// does not match its vertices.
+    #[error("a round returned {samples} samples and {paths} path counts for {vertices} vertices")]
+    RoundSize {
+        /// Samples returned.
+        samples: usize,
+        /// Path counts returned.
+        paths: usize,
+        /// Vertices of the grids.
+        vertices: usize,
+    },
     /// Shard files that do not make one whole bake (a shard is missing).
     #[error("merge: {0}")]
     Merge(String),

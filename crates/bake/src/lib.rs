@@ -35,6 +35,8 @@
 //!   three steps of a bake ([`grid_layouts`], [`bake_vertices`],
 //!   [`assemble_grids`]) and its report ([`BakeReport`]);
 //! - [`adaptive`]: baking to a target error;
+//! - [`combine`]: independent bakes (rounds) of the same vertices combined,
+//!   with an error from their spread;
 //! - [`distributed`]: bakes split over machines (shards and their merge) and
 //!   resumed (checkpoints);
 //! - [`profile`]: where a bake's time goes (stage clocks, `ivg bench bake`);
@@ -69,6 +71,7 @@ pub mod adaptive;
 mod bake;
 mod baker;
 mod budget;
+pub mod combine;
 pub mod distributed;
 pub mod effects;
 mod error;

@@ -62,16 +62,6 @@ pub enum ViewerError {
     /// The scene image read back is smaller than its size says.
     #[error("read back fewer bytes than the image holds")]
     ShortImage,
-    /// A refinement round's baker returned the wrong number of vertices.
-    #[error("a round returned {samples} samples and {paths} path counts for {vertices} vertices")]
-    RoundSize {
-        /// Samples returned.
-        samples: usize,
-        /// Path counts returned.
-        paths: usize,
-        /// Vertices of the grids.
-        vertices: usize,
-    },
     /// A refinement round failed (or was cancelled).
     #[error("refinement round {round}: {source}")]
     Round {

@@ -6,52 +6,31 @@
 //! vertex (the last round only what is left to reach the target
 //! [`refinement_target`], see [`schedule`]) with its own seed
 //! ([`round_seed`]), so rounds are independent estimates of the same
-//! integrals. They are combined per vertex as a sample-weighted mean,
-//!
-//! ```text
-//! N = Σ n_r,   x̄ = Σ n_r x_r / N,   M2 = Σ n_r (x_r − x̄)²   (Welford, per round)
-//! ```
-//!
-//! for every one of the 54 irradiance floats and 27 SH floats and the
-//! back-face ratio; invalid vertices are then tagged and filled as in any
-//! bake ([`ivg_bake::assemble_grids`]). The error of the mean comes from the
-//! rounds' spread: with `Var x_r = c / n_r`, `E[M2] = (k − 1) c`, so
-//! `σ̂²(x̄) = M2 / ((k − 1) N)` — valid under the stratified first segment,
-//! where the per-sample i.i.d. formula of a single bake overstates the
-//! error (issue 14). It is tracked for the projections `y_δ,c = I_δ,c · δ`
-//! and stored as each vertex's `std_error` (mean over RGB, the field's
-//! meaning); with one round only, the i.i.d. estimate is all there is and
-//! [`ErrorEstimate::from_spread`] says so.
+//! integrals; [`ivg_bake::combine`] combines them per vertex as a
+//! sample-weighted mean and estimates the error from their spread.
 //!
 //! The per-round bake is a [`RoundBaker`]: [`FixedCount`] traces the
 //! round's count at every vertex the round names. With the scene's
 //! `target_error` (`[bake] target_error`, the energy-weighted relative
 //! noise of [`ivg_bake::adaptive`]) the rounds are adaptive: from the third
 //! on (two rounds give every vertex a spread), a round names only the valid
-//! vertices whose Neyman share of the target,
-//! [`ivg_bake::adaptive::paths_per_spread`] times their spread
-//! `s_v = σ̂_v sqrt(N_v)`, exceeds the paths `N_v` they have, and the
-//! refinement ends once the combined error is at most the target. Each
-//! vertex counts its own rounds `k_v` in the formula above; the decision
-//! reads only the combination so far, so rounds stay deterministic.
+//! vertices whose Neyman share of the target exceeds the paths they have
+//! ([`Accumulator::needing`]), and the refinement ends once the combined
+//! error is at most the target; the decision reads only the combination so
+//! far, so rounds stay deterministic.
 //!
 //! Cache: each finished round's combined grids are an entry of the grid
 //! cache under [`round_key`] (the preview round keeps the plain scene key);
 //! a newer entry replaces the older refined one. Opening the scene again
 //! starts from the best finished round ([`best_refined`]) and resumes there.
-//! A resumed state is rebuilt from the grid files ([`Accumulator::from_grids`]):
-//! means and back-face ratios as stored, `M2` from the stored error; the
-//! invalid vertices hold their filled values, which the fill replaces again
-//! unless a later round makes such a vertex valid (a vertex at the
-//! back-face threshold).
+//! A resumed state is rebuilt from the grid files ([`Accumulator::from_grids`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use ivg_bake::combine::{Accumulator, ErrorEstimate, RoundSamples};
 use ivg_bake::{BakeSettings, VertexSample};
-use ivg_grid::basis::SH_FLOATS;
-use ivg_grid::grid::FLOATS_PER_VERTEX;
 use ivg_grid::{BakedGrid, GridLayout};
 use ivg_scene::Scene;
 
@@ -139,25 +118,6 @@ pub fn best_refined(root: &Path, key: u64, rounds: &[u32]) -> Option<(usize, Vec
     })
 }
 
-/// One round's output: the samples of the vertices it baked (numbers in
-/// [`ivg_bake::VertexNumbering`] order) and the paths each took.
-#[derive(Clone, Debug)]
-pub struct RoundSamples {
-    /// The vertices baked.
-    pub vertices: Vec<u64>,
-    /// Per vertex baked.
-    pub samples: Vec<VertexSample>,
-    /// Paths traced per vertex baked.
-    pub paths: Vec<u32>,
-}
-
-impl RoundSamples {
-    /// Paths traced in all.
-    pub fn total_paths(&self) -> u64 {
-        self.paths.iter().map(|&p| u64::from(p)).sum()
-    }
-}
-
 /// One round to bake.
 #[derive(Clone, Copy, Debug)]
 pub struct RoundSpec<'a> {
@@ -218,284 +178,6 @@ impl RoundBaker for FixedCount {
             samples,
             paths,
         })
-    }
-}
-
-/// Index of `y_δ,c = I_δ,c · δ` in the 54 floats and its sign.
-fn projection(d: usize, c: usize) -> (usize, f64) {
-    let sign = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
-    (ivg_grid::grid::irradiance_index(d, c, d / 2), sign)
-}
-
-/// One vertex's running combination.
-#[derive(Clone, Debug)]
-struct VertexSum {
-    paths: f64,
-    /// Rounds that baked this vertex.
-    rounds: u32,
-    irradiance: [f64; FLOATS_PER_VERTEX],
-    sh: [f64; SH_FLOATS],
-    backface: f64,
-    /// Σ n_r (y_r − ȳ)² per projection `d·3 + c`.
-    m2: [f64; 18],
-    /// i.i.d. variance of the mean per direction (one round only).
-    iid_var: [f64; 6],
-    /// Where the vertex is baked from, relative to its lattice position
-    /// (the same in every round: relocation is deterministic).
-    offset: glam::Vec3,
-}
-
-impl VertexSum {
-    fn empty() -> Self {
-        VertexSum {
-            paths: 0.0,
-            rounds: 0,
-            irradiance: [0.0; FLOATS_PER_VERTEX],
-            sh: [0.0; SH_FLOATS],
-            backface: 0.0,
-            m2: [0.0; 18],
-            iid_var: [0.0; 6],
-            offset: glam::Vec3::ZERO,
-        }
-    }
-
-    /// Adds an estimate from `n` paths (Welford's weighted update).
-    fn add(&mut self, n: f64, s: &VertexSample) {
-        if n <= 0.0 {
-            return;
-        }
-        self.offset = s.offset;
-        let total = self.paths + n;
-        let w = n / total;
-        for d in 0..6 {
-            for c in 0..3 {
-                let (i, sign) = projection(d, c);
-                let delta = sign * (f64::from(s.irradiance[i]) - self.irradiance[i]);
-                self.m2[d * 3 + c] += n * self.paths / total * delta * delta;
-            }
-            let e = f64::from(s.std_error[d]);
-            self.iid_var[d] = self.iid_var[d] * (1.0 - w).powi(2) + (w * e).powi(2);
-        }
-        for (m, &x) in self.irradiance.iter_mut().zip(&s.irradiance) {
-            *m += (f64::from(x) - *m) * w;
-        }
-        for (m, &x) in self.sh.iter_mut().zip(&s.sh) {
-            *m += (f64::from(x) - *m) * w;
-        }
-        self.backface += (f64::from(s.backface_ratio) - self.backface) * w;
-        self.paths = total;
-        self.rounds += 1;
-    }
-
-    /// Standard error of the mean of `y_δ` per direction (mean over RGB):
-    /// from the spread of its rounds when it has two or more, the i.i.d.
-    /// one otherwise.
-    fn std_error(&self) -> [f32; 6] {
-        std::array::from_fn(|d| {
-            if self.rounds >= 2 && self.paths > 0.0 {
-                let k = f64::from(self.rounds - 1) * self.paths;
-                ((0..3).map(|c| (self.m2[d * 3 + c] / k).sqrt()).sum::<f64>() / 3.0) as f32
-            } else {
-                self.iid_var[d].sqrt() as f32
-            }
-        })
-    }
-
-    /// `y_δ = I_δ · δ` per direction (mean over RGB).
-    fn projections(&self) -> [f64; 6] {
-        std::array::from_fn(|d| {
-            (0..3)
-                .map(|c| {
-                    let (i, sign) = projection(d, c);
-                    sign * self.irradiance[i]
-                })
-                .sum::<f64>()
-                / 3.0
-        })
-    }
-
-    /// `Σ_δ σ̂²_δ`: the variance of its estimate.
-    fn variance(&self) -> f64 {
-        self.std_error().iter().map(|&e| f64::from(e).powi(2)).sum()
-    }
-
-    fn sample(&self) -> VertexSample {
-        VertexSample {
-            irradiance: self.irradiance.map(|x| x as f32),
-            sh: self.sh.map(|x| x as f32),
-            std_error: self.std_error(),
-            backface_ratio: self.backface as f32,
-            nan_samples: 0,
-            stats: Default::default(),
-            offset: self.offset,
-        }
-    }
-}
-
-/// The estimated error of the combined grids.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ErrorEstimate {
-    /// `sqrt(Σ σ̂²_δ) / sqrt(Σ ȳ²_δ)` over the valid vertices of all
-    /// grids and the six directions: a relative RMS standard error.
-    pub relative: f64,
-    /// Whether it comes from the spread of rounds (else: the i.i.d.
-    /// estimate of one bake, which overstates it under stratification).
-    pub from_spread: bool,
-}
-
-/// Every vertex's combination of the rounds so far.
-#[derive(Clone, Debug)]
-pub struct Accumulator {
-    layouts: Vec<GridLayout>,
-    vertices: Vec<VertexSum>,
-    rounds: u32,
-}
-
-impl Accumulator {
-    /// Nothing yet, for `layouts`.
-    pub fn new(layouts: Vec<GridLayout>) -> Self {
-        let n = ivg_bake::VertexNumbering::new(&layouts).total() as usize;
-        Accumulator {
-            layouts,
-            vertices: vec![VertexSum::empty(); n],
-            rounds: 0,
-        }
-    }
-
-    /// The state after `rounds` rounds, from their combined grids (a cache
-    /// entry or a finished preview bake; see the module doc).
-    pub fn from_grids(grids: &[BakedGrid], rounds: u32) -> Self {
-        let mut acc = Accumulator::new(grids.iter().map(|g| g.layout.clone()).collect());
-        let mut t = 0;
-        for g in grids {
-            let n = f64::from(g.samples_per_vertex);
-            for v in 0..g.irradiance.len() {
-                let s = &mut acc.vertices[t];
-                s.paths = n;
-                s.rounds = rounds;
-                s.irradiance = g.irradiance[v].map(f64::from);
-                if let Some(sh) = g.sh.get(v) {
-                    s.sh = sh.map(f64::from);
-                }
-                s.backface = g.backface_ratio.get(v).copied().map_or(0.0, f64::from);
-                s.offset = g.relocation.get(v).copied().unwrap_or_default();
-                let e = g.std_error.get(v).copied().unwrap_or_default();
-                for (d, e) in e.iter().enumerate() {
-                    let var = f64::from(*e).powi(2);
-                    s.iid_var[d] = var;
-                    for c in 0..3 {
-                        s.m2[d * 3 + c] = var * n * f64::from(rounds.saturating_sub(1));
-                    }
-                }
-                t += 1;
-            }
-        }
-        acc.rounds = rounds;
-        acc
-    }
-
-    /// Rounds combined.
-    pub fn rounds(&self) -> u32 {
-        self.rounds
-    }
-
-    /// The grids' layouts.
-    pub fn layouts(&self) -> &[GridLayout] {
-        &self.layouts
-    }
-
-    /// Fewest paths any vertex has.
-    pub fn min_paths(&self) -> u64 {
-        self.vertices
-            .iter()
-            .map(|v| v.paths as u64)
-            .min()
-            .unwrap_or(0)
-    }
-
-    /// Adds one round.
-    pub fn add(&mut self, round: &RoundSamples) -> Result<()> {
-        let n = self.vertices.len();
-        let listed = round.vertices.len();
-        if round.samples.len() != listed
-            || round.paths.len() != listed
-            || round.vertices.iter().any(|&t| t >= n as u64)
-        {
-            return Err(ViewerError::RoundSize {
-                samples: round.samples.len(),
-                paths: round.paths.len(),
-                vertices: n,
-            });
-        }
-        for ((&t, s), &p) in round.vertices.iter().zip(&round.samples).zip(&round.paths) {
-            self.vertices[t as usize].add(f64::from(p), s);
-        }
-        self.rounds += 1;
-        Ok(())
-    }
-
-    /// The vertices the next round bakes: all of them without a target or
-    /// before two rounds; else the valid ones (back-face ratio at most
-    /// `threshold`) whose Neyman share of the energy-weighted `target`
-    /// exceeds the paths they have (module doc).
-    pub fn needing(&self, target: Option<f64>, threshold: f32) -> Vec<u64> {
-        let all = || (0..self.vertices.len() as u64).collect();
-        let Some(target) = target.filter(|_| self.rounds >= 2) else {
-            return all();
-        };
-        let valid = |v: &VertexSum| v.backface <= f64::from(threshold) && v.paths > 0.0;
-        let spread = |v: &VertexSum| (v.variance() * v.paths).sqrt();
-        let (mut spreads, mut energy) = (0.0, 0.0);
-        for v in self.vertices.iter().filter(|v| valid(v)) {
-            spreads += spread(v);
-            energy += v.projections().iter().map(|y| y * y).sum::<f64>();
-        }
-        let per_spread = ivg_bake::adaptive::paths_per_spread(spreads, energy, target);
-        (0..self.vertices.len())
-            .filter(|&t| {
-                let v = &self.vertices[t];
-                valid(v) && spread(v) * per_spread > v.paths
-            })
-            .map(|t| t as u64)
-            .collect()
-    }
-
-    /// The combined grids (invalid vertices tagged by
-    /// `settings.backface_threshold` and filled), `samples_per_vertex` the
-    /// fewest paths of any vertex.
-    pub fn grids(&self, settings: &BakeSettings) -> Result<Vec<BakedGrid>> {
-        let samples = self.vertices.iter().map(VertexSum::sample).collect();
-        let assembly = ivg_bake::assemble_grids(self.layouts.clone(), samples, settings)?;
-        let paths = self.min_paths().min(u64::from(u32::MAX)) as u32;
-        Ok(assembly
-            .grids
-            .into_iter()
-            .map(|g| BakedGrid {
-                samples_per_vertex: paths,
-                ..g
-            })
-            .collect())
-    }
-
-    /// The relative error of the combination (see [`ErrorEstimate`]),
-    /// over the vertices whose back-face ratio is at most `threshold`.
-    pub fn error(&self, threshold: f32) -> ErrorEstimate {
-        let (mut var, mut signal) = (0.0f64, 0.0f64);
-        for v in &self.vertices {
-            if v.backface > f64::from(threshold) || v.paths <= 0.0 {
-                continue;
-            }
-            var += v.variance();
-            signal += v.projections().iter().map(|y| y * y).sum::<f64>();
-        }
-        ErrorEstimate {
-            relative: if signal > 0.0 {
-                (var / signal).sqrt()
-            } else {
-                0.0
-            },
-            from_spread: self.rounds >= 2,
-        }
     }
 }
 
@@ -744,7 +426,7 @@ impl RefineJob {
         baker: std::sync::Arc<dyn RoundBaker>,
     ) -> Result<RefineJob> {
         let acc = Accumulator::from_grids(grids, rounds_done as u32);
-        let vertices = acc.vertices.len() as u64;
+        let vertices = acc.vertex_count() as u64;
         let rounds = plan.rounds.clone();
         let (sender, updates) = std::sync::mpsc::channel();
         let job = Job::spawn("refine", move |progress, cancel| {
@@ -909,7 +591,7 @@ mod tests {
 
         // The mean is the sample-weighted mean of the three rounds.
         let layouts = acc.layouts().to_vec();
-        let all: Vec<u64> = (0..acc.vertices.len() as u64).collect();
+        let all: Vec<u64> = (0..acc.vertex_count() as u64).collect();
         let round = |r: usize, n: u32| {
             let s = BakeSettings {
                 samples_per_vertex: n,
@@ -932,14 +614,15 @@ mod tests {
         let rounds = [round(1, 32), round(2, 64)];
         let combined = &updates[1].grids;
         let raw0 = Accumulator::from_grids(&grids, 1);
-        for (t, v) in acc.vertices.iter().enumerate() {
+        for t in 0..acc.vertex_count() {
+            let (v, v0) = (acc.irradiance(t).unwrap(), raw0.irradiance(t).unwrap());
             for i in [0, 13, 53] {
-                let want = (16.0 * raw0.vertices[t].irradiance[i]
+                let want = (16.0 * v0[i]
                     + 32.0 * f64::from(rounds[0].samples[t].irradiance[i])
                     + 64.0 * f64::from(rounds[1].samples[t].irradiance[i]))
                     / 112.0;
                 assert!(
-                    (v.irradiance[i] - want).abs() <= 1e-5 * want.abs().max(1e-3),
+                    (v[i] - want).abs() <= 1e-5 * want.abs().max(1e-3),
                     "{t} {i}"
                 );
             }
@@ -964,10 +647,10 @@ mod tests {
                     continue;
                 }
                 for d in 0..6 {
-                    let y = |x: &[f32; FLOATS_PER_VERTEX]| {
+                    let y = |x: &[f32; ivg_grid::FLOATS_PER_VERTEX]| {
                         (0..3)
                             .map(|c| {
-                                let (i, sign) = projection(d, c);
+                                let (i, sign) = ivg_bake::combine::projection(d, c);
                                 sign * f64::from(x[i])
                             })
                             .sum::<f64>()
@@ -1077,7 +760,7 @@ mod tests {
             (acc, updates.into_inner().unwrap())
         };
         let (fixed, fixed_updates) = run(None);
-        let all = fixed.vertices.len();
+        let all = fixed.vertex_count();
         assert!(fixed_updates.iter().all(|u| u.vertices == all));
         // Half the error two rounds reach: a few rounds away.
         let target = fixed_updates[0].error.relative / 2.0;
