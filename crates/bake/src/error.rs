@@ -3,8 +3,6 @@
 //! Messages name the object, grid or file concerned and what was expected, so
 //! a user can fix a scene file without reading the baker's source.
 
-use std::path::PathBuf;
-
 /// Everything that can go wrong while baking, tracing or reading grid files.
 #[derive(Debug, thiserror::Error)]
 pub enum BakeError {
@@ -26,22 +24,10 @@ pub enum BakeError {
     /// The bake was cancelled through its cancel flag.
     #[error("the bake was cancelled")]
     Cancelled,
-    /// A shard, checkpoint or image file could not be written or read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file concerned.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// A shard, checkpoint or image file is not what ivg wrote, or does not match.
-    #[error("{}: {message}", path.display())]
-    File {
-        /// The file concerned.
-        path: PathBuf,
-        /// What is wrong and what was expected.
-        message: String,
-    },
+    /// A shard, checkpoint or image file could not be written or read, or
+    /// is not what ivg wrote.
+    #[error(transparent)]
+    File(#[from] ivg_scene::FileError),
     /// A round given to a combination ([`crate::combine::Accumulator`])
     /// does not match its vertices.
     #[error("a round returned {samples} samples and {paths} path counts for {vertices} vertices")]
@@ -56,6 +42,18 @@ pub enum BakeError {
     /// Shard files that do not make one whole bake (a shard is missing).
     #[error("merge: {0}")]
     Merge(String),
+}
+
+impl BakeError {
+    /// A [`BakeError::File`]: `path` is not what ivg wrote.
+    pub fn file(path: &std::path::Path, message: impl Into<String>) -> BakeError {
+        ivg_scene::FileError::invalid(path, message).into()
+    }
+
+    /// A [`BakeError::File`]: the operating system refused `path`.
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> BakeError {
+        ivg_scene::FileError::io(path, source).into()
+    }
 }
 
 /// The crate's result type.

@@ -4,8 +4,6 @@
 //! a user can fix a scene file or find a damaged grid file without reading
 //! the source.
 
-use std::path::PathBuf;
-
 /// Everything that can go wrong placing, reading, writing or evaluating grids.
 #[derive(Debug, thiserror::Error)]
 pub enum GridError {
@@ -36,39 +34,21 @@ pub enum GridError {
         /// The bases it can use, comma-separated.
         available: String,
     },
-    /// A grid file or folder could not be written or read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file concerned.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// A grid file is not what ivg wrote, or does not match.
-    #[error("{}: {message}", path.display())]
-    File {
-        /// The file concerned.
-        path: PathBuf,
-        /// What is wrong and what was expected.
-        message: String,
-    },
+    /// A grid file or folder could not be written or read, or is not what
+    /// ivg wrote.
+    #[error(transparent)]
+    File(#[from] ivg_scene::FileError),
 }
 
 impl GridError {
-    /// A [`GridError::File`] naming `path`.
+    /// A [`GridError::File`]: `path` is not what ivg wrote.
     pub fn file(path: &std::path::Path, message: impl Into<String>) -> GridError {
-        GridError::File {
-            path: path.to_path_buf(),
-            message: message.into(),
-        }
+        ivg_scene::FileError::invalid(path, message).into()
     }
 
-    /// A [`GridError::Io`] naming `path`.
+    /// A [`GridError::File`]: the operating system refused `path`.
     pub fn io(path: &std::path::Path, source: std::io::Error) -> GridError {
-        GridError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        ivg_scene::FileError::io(path, source).into()
     }
 }
 

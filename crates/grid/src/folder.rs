@@ -37,19 +37,16 @@ pub fn write_grid_folder(
     for grid in grids {
         let path = grid_file(dir, &grid.layout.object);
         if !paths.insert(path.clone()) {
-            return Err(GridError::File {
-                path,
-                message: format!(
+            return Err(GridError::file(
+                &path,
+                format!(
                     "two objects map to this grid file (`{}` is one): rename one",
                     grid.layout.object
                 ),
-            });
+            ));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|source| GridError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    std::fs::create_dir_all(dir).map_err(|source| GridError::io(dir, source))?;
     grids
         .iter()
         .map(|grid| {
@@ -67,10 +64,7 @@ pub fn write_grid_folder(
 /// were baked for this scene; files without a recorded origin have origin
 /// 0). A folder without grid files is an error.
 pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid>> {
-    let io = |source| GridError::Io {
-        path: dir.to_path_buf(),
-        source,
-    };
+    let io = |source| GridError::io(dir, source);
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -83,10 +77,10 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
     }
     paths.sort();
     if paths.is_empty() {
-        return Err(GridError::File {
-            path: dir.to_path_buf(),
-            message: "no .exr grid files in this folder (write them with `ivg bake`)".into(),
-        });
+        return Err(GridError::file(
+            dir,
+            "no .exr grid files in this folder (write them with `ivg bake`)",
+        ));
     }
     paths
         .iter()

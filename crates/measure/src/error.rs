@@ -6,22 +6,10 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong reading, writing or comparing measurements.
 #[derive(Debug, thiserror::Error)]
 pub enum MeasureError {
-    /// An image file could not be written or read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file concerned.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// An image file is not what ivg wrote, or does not match.
-    #[error("{}: {message}", path.display())]
-    File {
-        /// The file concerned.
-        path: PathBuf,
-        /// What is wrong and what was expected.
-        message: String,
-    },
+    /// An image file could not be written or read, or is not what ivg
+    /// wrote.
+    #[error(transparent)]
+    File(#[from] ivg_scene::FileError),
     /// Values to measure do not fit together (lengths differ, nothing to
     /// measure on, a zero reference).
     #[error("invalid setting `{setting}`: {message}")]
@@ -53,12 +41,14 @@ pub enum MeasureError {
 }
 
 impl MeasureError {
-    /// A [`MeasureError::File`] naming `path`.
+    /// A [`MeasureError::File`]: `path` is not what ivg wrote.
     pub fn file(path: &Path, message: impl Into<String>) -> MeasureError {
-        MeasureError::File {
-            path: path.to_path_buf(),
-            message: message.into(),
-        }
+        ivg_scene::FileError::invalid(path, message).into()
+    }
+
+    /// A [`MeasureError::File`]: the operating system refused `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> MeasureError {
+        ivg_scene::FileError::io(path, source).into()
     }
 }
 

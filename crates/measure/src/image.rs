@@ -122,10 +122,7 @@ pub fn write_image(path: &Path, image: &LinearImage) -> Result<()> {
         Image::from_layer(layer).write().to_buffered(buf)
     })
     .map_err(|e| match e {
-        ExrWriteError::Io(source) => MeasureError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
+        ExrWriteError::Io(source) => MeasureError::io(path, source),
         other => MeasureError::file(path, other.to_string()),
     })
 }
@@ -133,10 +130,7 @@ pub fn write_image(path: &Path, image: &LinearImage) -> Result<()> {
 /// Reads an RGB EXR image (as written by [`write_image`]), checked
 /// against the memory budget before any pixel is decoded.
 pub fn read_image(path: &Path) -> Result<LinearImage> {
-    let io = |source| MeasureError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| MeasureError::io(path, source);
     let file = |message: String| MeasureError::file(path, message);
     openexr::check_declared_size(path, io, file)?;
     let layer = openexr::read_first_layer(path, io, file)?;

@@ -46,6 +46,48 @@ pub enum SceneError {
     },
 }
 
+/// A file another crate of ivg reads or writes (grid files and folders,
+/// shards, checkpoints, linear images) that could not be opened, read or
+/// written, or is not what ivg wrote: the path and the reason, so each
+/// crate's error carries its file failures the same way.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The operating system refused to read or write it.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder concerned.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Its content is not what ivg wrote, or does not match.
+    #[error("{}: {message}", path.display())]
+    Invalid {
+        /// The file or folder concerned.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+}
+
+impl FileError {
+    /// A [`FileError::Io`] naming `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> FileError {
+        FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// A [`FileError::Invalid`] naming `path`.
+    pub fn invalid(path: &Path, message: impl Into<String>) -> FileError {
+        FileError::Invalid {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+}
+
 /// The crate's result type.
 pub type Result<T, E = SceneError> = std::result::Result<T, E>;
 

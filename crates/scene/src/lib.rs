@@ -36,7 +36,7 @@ pub mod summary;
 pub use area_light::{AreaLight, EmissiveDirect, EmitterPlan, UnknownEmissiveDirect};
 pub use camera::Camera;
 pub use default_scene::default_scene;
-pub use error::{Result, SceneError};
+pub use error::{FileError, Result, SceneError};
 pub use light::{Light, LightKind};
 pub use load::environment::EnvironmentMap;
 pub use load::{FileFormat, load_asset};

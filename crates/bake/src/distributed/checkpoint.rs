@@ -70,19 +70,20 @@ pub fn load_checkpoint(
         return Ok(None);
     }
     let part = read_part(path).map_err(|e| match e {
-        BakeError::File { path, message } => BakeError::File {
-            path,
-            message: format!(
-                "cannot resume from this checkpoint: {message}; delete it to start over"
-            ),
-        },
+        BakeError::File(ivg_scene::FileError::Invalid { path, message }) => BakeError::file(
+            &path,
+            format!("cannot resume from this checkpoint: {message}; delete it to start over"),
+        ),
         other => other,
     })?;
     if part.header.kind != PartKind::Checkpoint {
-        return Err(file_err(path, "a finished shard file, not a checkpoint"));
+        return Err(BakeError::file(
+            path,
+            "a finished shard file, not a checkpoint",
+        ));
     }
     if let Some(m) = part.header.mismatch(expected) {
-        return Err(file_err(
+        return Err(BakeError::file(
             path,
             format!(
                 "this checkpoint is of another bake ({m}, checkpoint vs this bake); \
@@ -91,7 +92,7 @@ pub fn load_checkpoint(
         ));
     }
     if part.header.shard != expected.shard {
-        return Err(file_err(
+        return Err(BakeError::file(
             path,
             format!(
                 "this checkpoint is of shard {}, this bake is shard {}; delete it to start over",
@@ -100,13 +101,6 @@ pub fn load_checkpoint(
         ));
     }
     Ok(Some(part.records))
-}
-
-fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
-    BakeError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
 }
 
 /// Bakes the vertices of `header.shard` with `baker`, checkpointing by
@@ -165,8 +159,9 @@ pub fn bake_part(
         };
         (baked, collector.join())
     });
-    let checkpoints = collected
-        .map_err(|_| file_err(&policy.path, "the checkpoint writer stopped unexpectedly"))??;
+    let checkpoints = collected.map_err(|_| {
+        BakeError::file(&policy.path, "the checkpoint writer stopped unexpectedly")
+    })??;
     let samples = baked?;
     Ok(PartOutcome {
         traced_rays: samples.iter().map(|s| s.stats.rays()).sum(),

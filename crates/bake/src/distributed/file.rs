@@ -18,7 +18,7 @@ pub fn write_part<'a>(
     let bytes = encode(header, records);
     let name = path
         .file_name()
-        .ok_or_else(|| file_err(path, "not a file name"))?
+        .ok_or_else(|| BakeError::file(path, "not a file name"))?
         .to_string_lossy()
         .into_owned();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
@@ -31,26 +31,13 @@ pub fn write_part<'a>(
     };
     write().map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        BakeError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        BakeError::io(path, source)
     })
 }
 
 /// Reads and checks a shard file or checkpoint (magic, version, checksum,
 /// records in order and owned by the shard, a finished shard complete).
 pub fn read_part(path: &Path) -> Result<PartFile> {
-    let bytes = std::fs::read(path).map_err(|source| BakeError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    decode(&bytes).map_err(|m| file_err(path, m))
-}
-
-pub(super) fn file_err(path: &Path, message: impl Into<String>) -> BakeError {
-    BakeError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
+    let bytes = std::fs::read(path).map_err(|source| BakeError::io(path, source))?;
+    decode(&bytes).map_err(|m| BakeError::file(path, m))
 }

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::file::{file_err, read_part};
+use super::file::read_part;
 use super::part::{PartFile, PartHeader, PartKind};
 use super::spec::SHARD_EXTENSION;
 use crate::bake::{Assembly, assemble_grids};
@@ -32,7 +32,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         }
         let found = files_with_extension(input, SHARD_EXTENSION)?;
         if found.is_empty() {
-            return Err(file_err(
+            return Err(BakeError::file(
                 input,
                 format!("no shard files (*.{SHARD_EXTENSION}) in this folder"),
             ));
@@ -44,10 +44,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 /// The files of `dir` named `*.ext`, sorted, temporary files left out.
 pub(super) fn files_with_extension(dir: &Path, ext: &str) -> Result<Vec<PathBuf>> {
-    let io = |source| BakeError::Io {
-        path: dir.to_path_buf(),
-        source,
-    };
+    let io = |source| BakeError::io(dir, source);
     let mut found = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -71,7 +68,7 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
     for path in &files {
         let part = read_part(path)?;
         if part.header.kind != PartKind::Shard {
-            return Err(file_err(
+            return Err(BakeError::file(
                 path,
                 "a checkpoint of an unfinished shard, not a shard file",
             ));
@@ -83,7 +80,7 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
     };
     for (path, part) in &parts[1..] {
         if let Some(m) = part.header.mismatch(&first.header) {
-            return Err(file_err(
+            return Err(BakeError::file(
                 path,
                 format!(
                     "not a shard of the same bake as {}: {m}",
@@ -111,7 +108,7 @@ fn order_shards(parts: Vec<(PathBuf, PartFile)>) -> Result<Vec<(PathBuf, PartFil
     for (path, part) in parts {
         let k = part.header.shard.index as usize;
         if let Some((other, _)) = &slots[k - 1] {
-            return Err(file_err(
+            return Err(BakeError::file(
                 &path,
                 format!(
                     "shard {} again: {} is the same shard",

@@ -64,8 +64,6 @@
 //! so a reader never sees half a file. No NaN or infinity is ever written:
 //! such a value, or one beyond f16's range when writing f16, is an error.
 
-use std::path::Path;
-
 use exr::prelude::{AttributeValue, Text};
 use glam::Vec3;
 
@@ -97,13 +95,6 @@ pub enum Precision {
 
 const COLOURS: [&str; 3] = ["R", "G", "B"];
 const COMPONENTS: [&str; 3] = ["x", "y", "z"];
-
-fn file_err(path: &Path, message: impl Into<String>) -> GridError {
-    GridError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
-}
 
 /// The name of irradiance channel `(d, c, e)`.
 pub fn channel_name(d: usize, c: usize, e: usize) -> String {

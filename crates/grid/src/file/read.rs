@@ -17,15 +17,12 @@ pub(super) fn read_layer(path: &Path) -> Result<FlatLayer> {
     openexr::check_declared_size(
         path,
         |source| GridError::io(path, source),
-        |message| file_err(path, message),
+        |message| GridError::file(path, message),
     )?;
     openexr::read_first_layer(
         path,
-        |source| GridError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-        |message| file_err(path, message),
+        |source| GridError::io(path, source),
+        |message| GridError::file(path, message),
     )
 }
 
@@ -115,7 +112,7 @@ impl Attributes<'_> {
     /// A required attribute.
     fn get(&self, k: &str) -> Result<&AttributeValue> {
         self.attrs.get(&Text::from(k)).ok_or_else(|| {
-            file_err(
+            GridError::file(
                 self.path,
                 format!("missing attribute `{k}` (not an ivg grid file?)"),
             )
@@ -129,7 +126,7 @@ impl Attributes<'_> {
 
     /// The error for attribute `k` that is not `what`.
     fn wrong(&self, k: &str, what: &str) -> GridError {
-        file_err(self.path, format!("attribute `{k}`: expected {what}"))
+        GridError::file(self.path, format!("attribute `{k}`: expected {what}"))
     }
 
     /// A required i32.
@@ -177,7 +174,7 @@ impl Attributes<'_> {
 fn read_bases(attrs: &Attributes) -> Result<Vec<Basis>> {
     let version = attrs.i32("ivgFormatVersion")?;
     if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&version) {
-        return Err(file_err(
+        return Err(GridError::file(
             attrs.path,
             format!(
                 "grid format version {version}; this build reads versions \
@@ -194,7 +191,7 @@ fn read_bases(attrs: &Attributes) -> Result<Vec<Basis>> {
         .map(|name| {
             name.trim()
                 .parse::<Basis>()
-                .map_err(|e| file_err(attrs.path, format!("attribute `ivgBases`: {e}")))
+                .map_err(|e| GridError::file(attrs.path, format!("attribute `ivgBases`: {e}")))
         })
         .collect()
 }
@@ -207,7 +204,7 @@ fn read_layout(attrs: &Attributes, size: exr::math::Vec2<usize>) -> Result<GridL
         "volume" => GridKind::Volume,
         "planar" => GridKind::Planar,
         other => {
-            return Err(file_err(
+            return Err(GridError::file(
                 path,
                 format!("ivgKind `{other}`: expected volume or planar"),
             ));
@@ -229,7 +226,7 @@ fn read_layout(attrs: &Attributes, size: exr::math::Vec2<usize>) -> Result<GridL
     };
     for (i, b) in layout.basis.iter().enumerate() {
         if (b.length() - 1.0).abs() > 1e-4 {
-            return Err(file_err(
+            return Err(GridError::file(
                 path,
                 format!("basis vector {i} is not unit length ({b})"),
             ));
@@ -253,14 +250,17 @@ fn read_resolution(
         _ => return Err(attrs.wrong("ivgResolution", "three positive i32")),
     };
     if kind == GridKind::Planar && resolution[2] != 1 {
-        return Err(file_err(attrs.path, "a planar grid must have nz = 1"));
+        return Err(GridError::file(
+            attrs.path,
+            "a planar grid must have nz = 1",
+        ));
     }
     let [nx, ny, nz] = resolution.map(|r| r as usize);
     nx.checked_mul(ny)
         .and_then(|v| v.checked_mul(nz))
         .ok_or_else(|| attrs.wrong("ivgResolution", "a grid size that fits in memory"))?;
     if size.0 != nx || size.1 != ny * nz {
-        return Err(file_err(
+        return Err(GridError::file(
             attrs.path,
             format!(
                 "image is {}×{} but ivgResolution {resolution:?} needs {nx}×{}",
@@ -281,7 +281,7 @@ fn check_bounds(attrs: &Attributes, layout: &GridLayout) -> Result<()> {
     for (k, have) in [("ivgBoundsMin", lo), ("ivgBoundsMax", hi)] {
         let stored = attrs.v3(k)?;
         if (stored - have).abs().max_element() > tol {
-            return Err(file_err(
+            return Err(GridError::file(
                 attrs.path,
                 format!("{k} {stored} disagrees with the vertices the layout places ({have})"),
             ));
@@ -326,9 +326,9 @@ impl<'a> Channels<'a> {
         let s = self
             .by_name
             .get(name)
-            .ok_or_else(|| file_err(self.path, format!("missing channel `{name}`")))?;
+            .ok_or_else(|| GridError::file(self.path, format!("missing channel `{name}`")))?;
         if s.len() != self.n {
-            return Err(file_err(
+            return Err(GridError::file(
                 self.path,
                 format!(
                     "channel `{name}` has {} samples, expected {}",
@@ -346,14 +346,14 @@ impl<'a> Channels<'a> {
             FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
             FlatSamples::F32(v) => v.clone(),
             FlatSamples::U32(_) => {
-                return Err(file_err(
+                return Err(GridError::file(
                     self.path,
                     format!("channel `{name}`: expected floats"),
                 ));
             }
         };
         if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
-            return Err(file_err(
+            return Err(GridError::file(
                 self.path,
                 format!("channel `{name}`: vertex {bad} is not finite"),
             ));
@@ -408,14 +408,14 @@ impl<'a> Channels<'a> {
                 .enumerate()
                 .map(|(i, &c)| {
                     VertexState::from_code(c).ok_or_else(|| {
-                        file_err(
+                        GridError::file(
                             self.path,
                             format!("channel `state`: vertex {i} has code {c}, expected 0, 1 or 2"),
                         )
                     })
                 })
                 .collect(),
-            _ => Err(file_err(self.path, "channel `state`: expected u32")),
+            _ => Err(GridError::file(self.path, "channel `state`: expected u32")),
         }
     }
 
@@ -446,14 +446,17 @@ impl<'a> Channels<'a> {
             })
             .collect();
         if let Some(k) = extra.first() {
-            return Err(file_err(self.path, format!("unexpected channel `{k}`")));
+            return Err(GridError::file(
+                self.path,
+                format!("unexpected channel `{k}`"),
+            ));
         }
         let expected = FLOATS_PER_VERTEX
             + 8
             + if has_sh { SH_FLOATS } else { 0 }
             + if has_offsets { 3 } else { 0 };
         if self.by_name.len() != expected {
-            return Err(file_err(
+            return Err(GridError::file(
                 self.path,
                 format!("{} channels, expected {expected}", self.by_name.len()),
             ));
@@ -472,7 +475,7 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
         Some(AttributeValue::Text(t)) => {
             out.filter = untext(t)
                 .parse::<GridFilter>()
-                .map_err(|e| file_err(path, format!("attribute `ivgFilter`: {e}")))?;
+                .map_err(|e| GridError::file(path, format!("attribute `ivgFilter`: {e}")))?;
         }
         Some(_) => return Err(attrs.wrong("ivgFilter", "text")),
     }
@@ -488,7 +491,7 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
         }
     }
     out.validate()
-        .map_err(|m| file_err(path, format!("interpolation attributes: {m}")))?;
+        .map_err(|m| GridError::file(path, format!("interpolation attributes: {m}")))?;
     Ok(out)
 }
 
@@ -496,9 +499,9 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
 fn read_emissive_direct(attrs: &Attributes) -> Result<EmissiveDirect> {
     match attrs.optional("ivgEmissiveDirect") {
         None => Ok(EmissiveDirect::Baked),
-        Some(AttributeValue::Text(t)) => untext(t)
-            .parse::<EmissiveDirect>()
-            .map_err(|e| file_err(attrs.path, format!("attribute `ivgEmissiveDirect`: {e}"))),
+        Some(AttributeValue::Text(t)) => untext(t).parse::<EmissiveDirect>().map_err(|e| {
+            GridError::file(attrs.path, format!("attribute `ivgEmissiveDirect`: {e}"))
+        }),
         Some(_) => Err(attrs.wrong("ivgEmissiveDirect", "text")),
     }
 }

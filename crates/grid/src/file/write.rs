@@ -24,7 +24,7 @@ fn float_channel(
     precision: Precision,
 ) -> Result<AnyChannel<FlatSamples>> {
     if let Some(bad) = values.iter().position(|x| !x.is_finite()) {
-        return Err(file_err(
+        return Err(GridError::file(
             path,
             format!("vertex {bad}: channel {name} is not finite"),
         ));
@@ -33,7 +33,7 @@ fn float_channel(
         Precision::F32 => FlatSamples::F32(values),
         Precision::F16 => {
             if let Some(bad) = values.iter().position(|x| x.abs() > f32::from(f16::MAX)) {
-                return Err(file_err(
+                return Err(GridError::file(
                     path,
                     format!(
                         "vertex {bad}: {name} = {} exceeds the f16 range; write f32",
@@ -62,7 +62,7 @@ pub fn write_grid_with_origin(
     scene_origin: DVec3,
 ) -> Result<()> {
     if !scene_origin.is_finite() {
-        return Err(file_err(path, "the scene origin is not finite"));
+        return Err(GridError::file(path, "the scene origin is not finite"));
     }
     let [nx, ny, nz] = grid.layout.resolution.map(|r| r as usize);
     let n = nx * ny * nz;
@@ -72,7 +72,10 @@ pub fn write_grid_with_origin(
         || grid.state.len() != n
         || !(grid.sh.is_empty() || grid.sh.len() == n)
     {
-        return Err(file_err(path, "grid data does not match its resolution"));
+        return Err(GridError::file(
+            path,
+            "grid data does not match its resolution",
+        ));
     }
     let mut channels = Vec::with_capacity(FLOATS_PER_VERTEX + 8);
     push_irradiance_channels(&mut channels, path, grid, precision)?;
@@ -112,7 +115,7 @@ fn push_irradiance_channels(
         }
         let se: Vec<f32> = grid.std_error.iter().map(|v| v[d]).collect();
         if se.iter().any(|x| !x.is_finite()) {
-            return Err(file_err(path, "a standard error is not finite"));
+            return Err(GridError::file(path, "a standard error is not finite"));
         }
         channels.push(AnyChannel::new(
             format!("stderr.{}", DIRECTION_NAMES[d]).as_str(),
@@ -155,7 +158,7 @@ fn push_other_channels(
     n: usize,
 ) -> Result<()> {
     if grid.backface_ratio.iter().any(|x| !x.is_finite()) {
-        return Err(file_err(path, "a back-face ratio is not finite"));
+        return Err(GridError::file(path, "a back-face ratio is not finite"));
     }
     channels.push(AnyChannel::new(
         "backface",
@@ -167,7 +170,7 @@ fn push_other_channels(
     ));
     if !grid.relocation.is_empty() {
         if grid.relocation.len() != n || grid.relocation.iter().any(|o| !o.is_finite()) {
-            return Err(file_err(
+            return Err(GridError::file(
                 path,
                 "virtual offsets do not match the resolution or are not finite",
             ));
@@ -247,6 +250,6 @@ fn write_atomically(
 ) -> Result<()> {
     exr_write::write_atomically(path, write).map_err(|e| match e {
         ExrWriteError::Io(source) => GridError::io(path, source),
-        other => file_err(path, other.to_string()),
+        other => GridError::file(path, other.to_string()),
     })
 }
