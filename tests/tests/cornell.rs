@@ -49,7 +49,9 @@ fn cornell_box_matches_the_reference() {
         0.8,
     );
     let (w, h) = (64, 64);
-    let reference = ivg_bake::reference_image(&scene, &camera, w, h, 256, 3).unwrap();
+    let reference = ivg_bake::render_reference(&scene, &camera, w, h, 256, 3)
+        .unwrap()
+        .image;
     let measure = |settings: &BakeSettings| {
         let baked = ivg_bake::bake(&scene, settings).unwrap();
         let (image, report) = no_wgpu_errors(&gpu, || {

@@ -99,7 +99,7 @@ pub use vertex::{
     VertexNumbering, VertexSample,
 };
 // Path-traced reference images.
-pub use reference::{MAX_IMAGE_SIZE, Reference, reference_image, render_reference};
+pub use reference::{MAX_IMAGE_SIZE, Reference, render_reference};
 // Tracing rays and paths, for callers that estimate arbitrary points.
 pub use path::{FirstHit, PathParams, PathTracer, TraceStats};
 pub use trace::{BvhQuality, Hit, PrimRef, Tracer};

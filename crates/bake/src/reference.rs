@@ -1,7 +1,7 @@
 //! Path-traced reference images: full global illumination (punctual lights'
 //! direct light included, unlike the grids), for measuring what the
 //! real-time renderer's grids and shadow maps cost in accuracy. The camera
-//! model and the sampling are [`reference_image`]'s doc.
+//! model and the sampling are [`render_reference`]'s doc.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -46,19 +46,8 @@ pub struct Reference {
 /// environment come from the scene's bake settings
 /// ([`BakeSettings::from_config`]). Pixel `p = x + width·y` uses its own RNG
 /// stream, so images are identical for any thread count. Samples that come
-/// out NaN or infinite are dropped (counted as zero) and reported.
-pub fn reference_image(
-    scene: &Scene,
-    camera: &Camera,
-    width: u32,
-    height: u32,
-    spp: u32,
-    seed: u64,
-) -> Result<LinearImage> {
-    render_reference(scene, camera, width, height, spp, seed).map(|r| r.image)
-}
-
-/// [`reference_image`] with its cost and dropped-sample count.
+/// out NaN or infinite are dropped (counted as zero) and reported; the
+/// [`Reference`] carries the image with its cost and that count.
 pub fn render_reference(
     scene: &Scene,
     camera: &Camera,

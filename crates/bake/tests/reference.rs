@@ -4,7 +4,7 @@
 use std::f32::consts::PI;
 
 use glam::Vec3;
-use ivg_bake::{reference_image, render_reference};
+use ivg_bake::render_reference;
 use ivg_measure::{read_image, write_image};
 use ivg_scene::Camera;
 use ivg_testdata::scenes::*;
@@ -58,7 +58,7 @@ fn furnace_enclosure_renders_le_over_one_minus_rho() {
         1.2,
     );
     let (w, h, spp) = (8u32, 6u32, 64u32);
-    let img = reference_image(&s, &cam, w, h, spp, 3).unwrap();
+    let img = render_reference(&s, &cam, w, h, spp, 3).unwrap().image;
     let n = img.pixels.len() as f64;
     let values: Vec<f64> = img.pixels.iter().map(|p| f64::from(p[0])).collect();
     let mean = values.iter().sum::<f64>() / n;
@@ -70,9 +70,9 @@ fn furnace_enclosure_renders_le_over_one_minus_rho() {
     );
     assert!(values.iter().all(|v| (v - 2.0).abs() < 6.0 * sd + 1e-3));
     // Same seed, same image; bad sizes are errors.
-    assert_eq!(reference_image(&s, &cam, w, h, spp, 3).unwrap(), img);
-    assert!(reference_image(&s, &cam, 0, h, spp, 3).is_err());
-    assert!(reference_image(&s, &cam, w, h, 0, 3).is_err());
+    assert_eq!(render_reference(&s, &cam, w, h, spp, 3).unwrap().image, img);
+    assert!(render_reference(&s, &cam, 0, h, spp, 3).is_err());
+    assert!(render_reference(&s, &cam, w, h, 0, 3).is_err());
 }
 
 #[test]
@@ -107,7 +107,7 @@ fn spot_and_directional_lights_follow_khr_lights_punctual_units() {
             vec![light],
         );
         s.bake.max_bounces = Some(2);
-        let img = reference_image(&s, &cam, 3, 3, 2, 1).unwrap();
+        let img = render_reference(&s, &cam, 3, 3, 2, 1).unwrap().image;
         let expect = rho / PI * e;
         for p in &img.pixels {
             assert!(

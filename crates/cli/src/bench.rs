@@ -230,8 +230,16 @@ fn render(
             light,
             ..RenderOptions::default()
         };
-        let times =
-            ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
+        let times = ivg_render::timing::frame_times(
+            &mut renderer,
+            &ivg_render::timing::FrameRun {
+                camera: &camera,
+                options: &options,
+                size,
+                warmup: 2,
+                frames,
+            },
+        )?;
         let ms = times.median();
         println!(
             "{name:>9}: {ms:8.2} ms/frame median ({:.2}..{:.2}, {:.1} fps; {}; wall clock {:.2})",
@@ -244,8 +252,16 @@ fn render(
         print_passes(&times, size);
         if prepass {
             renderer.set_depth_prepass(false);
-            let without =
-                ivg_render::timing::frame_times(&mut renderer, &camera, &options, size, 2, frames)?;
+            let without = ivg_render::timing::frame_times(
+                &mut renderer,
+                &ivg_render::timing::FrameRun {
+                    camera: &camera,
+                    options: &options,
+                    size,
+                    warmup: 2,
+                    frames,
+                },
+            )?;
             renderer.set_depth_prepass(true);
             println!(
                 "{:>9}: {:8.2} ms/frame median without the depth pre-pass ({:.2}× with; wall clock {:.2})",
@@ -310,7 +326,16 @@ fn bases(
         }
         renderer.set_grid_basis(Some(basis));
         renderer.set_grids(&grids)?;
-        let times = ivg_render::timing::frame_times(renderer, camera, &options, size, 2, frames)?;
+        let times = ivg_render::timing::frame_times(
+            renderer,
+            &ivg_render::timing::FrameRun {
+                camera,
+                options: &options,
+                size,
+                warmup: 2,
+                frames,
+            },
+        )?;
         println!(
             "{:>24}: {:8.2} ms/frame median ({}; {} B per vertex at f16)",
             format!("indirect, {basis}"),
@@ -402,11 +427,13 @@ pub(crate) fn detail_modes(bench: &DetailBench<'_>) -> Result<Vec<ModeTiming>> {
         };
         let times = ivg_render::timing::frame_times(
             &mut renderer,
-            &camera,
-            &options,
-            bench.size,
-            2,
-            bench.frames,
+            &ivg_render::timing::FrameRun {
+                camera: &camera,
+                options: &options,
+                size: bench.size,
+                warmup: 2,
+                frames: bench.frames,
+            },
         )?;
         rows.push(ModeTiming {
             mode: detail.name(),

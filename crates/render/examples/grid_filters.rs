@@ -101,7 +101,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ..RenderOptions::default()
             };
             let cpu_before = process_cpu_seconds();
-            let t = frame_times(&mut renderer, &camera, &options, (size, size), 2, frames)?;
+            let t = frame_times(
+                &mut renderer,
+                &ivg_render::timing::FrameRun {
+                    camera: &camera,
+                    options: &options,
+                    size: (size, size),
+                    warmup: 2,
+                    frames,
+                },
+            )?;
             medians[k].push(t.median());
             if let (Some(a), Some(b)) = (cpu_before, process_cpu_seconds()) {
                 cpu[k].push((b - a) * 1e3 / f64::from(frames + 2));

@@ -74,11 +74,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let frames = 10;
     let ms = ivg_render::timing::frame_milliseconds(
         &mut renderer,
-        &camera,
-        &options,
-        (size, size),
-        0,
-        frames,
+        &ivg_render::timing::FrameRun {
+            camera: &camera,
+            options: &options,
+            size: (size, size),
+            warmup: 0,
+            frames,
+        },
     )?;
     println!("{frames} frames at {size}×{size}: {ms:.1} ms per frame");
     println!("variants: {:?}", report.variants);

@@ -17,17 +17,31 @@ use ivg_scene::Camera;
 use crate::error::{RenderError, Result};
 use crate::renderer::{RenderOptions, RenderTarget, Renderer};
 
-/// Milliseconds per frame over `frames` frames at `width × height`, after
-/// `warmup` uncounted ones.
-pub fn frame_milliseconds(
-    renderer: &mut Renderer,
-    camera: &Camera,
-    options: &RenderOptions,
-    (width, height): (u32, u32),
-    warmup: u32,
-    frames: u32,
-) -> Result<f64> {
-    let timed = warmed_up(renderer, camera, options, (width, height), warmup, frames)?;
+/// What is timed: frames from `camera` with `options` at `size` (width,
+/// height), `frames` counted after `warmup` uncounted ones (≥ 1 counted).
+#[derive(Clone, Copy, Debug)]
+pub struct FrameRun<'a> {
+    /// The view.
+    pub camera: &'a Camera,
+    /// How each frame is drawn.
+    pub options: &'a RenderOptions,
+    /// Width and height in pixels.
+    pub size: (u32, u32),
+    /// Frames drawn first and not counted (pipelines, shadow maps).
+    pub warmup: u32,
+    /// Frames counted.
+    pub frames: u32,
+}
+
+/// Milliseconds per frame over the run's counted frames.
+pub fn frame_milliseconds(renderer: &mut Renderer, run: &FrameRun<'_>) -> Result<f64> {
+    let FrameRun {
+        camera,
+        options,
+        frames,
+        ..
+    } = *run;
+    let timed = warmed_up(renderer, run)?;
     let target = timed.target();
     let start = Instant::now();
     for _ in 0..frames {
@@ -39,14 +53,14 @@ pub fn frame_milliseconds(
 
 /// A `width × height` target after `warmup` frames of `options` with the
 /// GPU idle again: where both timers start (zero `frames` is an error).
-fn warmed_up(
-    renderer: &mut Renderer,
-    camera: &Camera,
-    options: &RenderOptions,
-    (width, height): (u32, u32),
-    warmup: u32,
-    frames: u32,
-) -> Result<TimedTarget> {
+fn warmed_up(renderer: &mut Renderer, run: &FrameRun<'_>) -> Result<TimedTarget> {
+    let FrameRun {
+        camera,
+        options,
+        size: (width, height),
+        warmup,
+        frames,
+    } = *run;
     if frames == 0 {
         return Err(RenderError::Unsupported(
             "timing needs at least one frame".into(),
@@ -153,18 +167,17 @@ fn quantile(values: &[f64], q: f64) -> f64 {
     v[i]
 }
 
-/// Milliseconds of each of `frames` frames at `width × height`, after
-/// `warmup` uncounted ones, waiting for the GPU after each: GPU timestamps
+/// Milliseconds of each of the run's counted frames, waiting for the GPU
+/// after each: GPU timestamps
 /// when the renderer's device has `TIMESTAMP_QUERY`, else the wall clock.
-pub fn frame_times(
-    renderer: &mut Renderer,
-    camera: &Camera,
-    options: &RenderOptions,
-    (width, height): (u32, u32),
-    warmup: u32,
-    frames: u32,
-) -> Result<FrameTimes> {
-    let timed = warmed_up(renderer, camera, options, (width, height), warmup, frames)?;
+pub fn frame_times(renderer: &mut Renderer, run: &FrameRun<'_>) -> Result<FrameTimes> {
+    let FrameRun {
+        camera,
+        options,
+        frames,
+        ..
+    } = *run;
+    let timed = warmed_up(renderer, run)?;
     let target = timed.target();
     let gpu = renderer.enable_gpu_timer();
     let mut milliseconds = Vec::with_capacity(frames as usize);

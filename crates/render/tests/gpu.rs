@@ -709,11 +709,13 @@ fn frame_times_use_gpu_timestamps_when_the_device_has_them() {
         let start = std::time::Instant::now();
         let times = ivg_render::timing::frame_times(
             &mut r,
-            &camera,
-            &RenderOptions::default(),
-            (64, 64),
-            1,
-            5,
+            &ivg_render::timing::FrameRun {
+                camera: &camera,
+                options: &RenderOptions::default(),
+                size: (64, 64),
+                warmup: 1,
+                frames: 5,
+            },
         )
         .unwrap();
         let total = start.elapsed().as_secs_f64() * 1e3;
@@ -934,8 +936,17 @@ fn depth_prepass_changes_no_pixel() {
             "{passes:?}"
         );
         assert!(plain == prepassed, "the pre-pass changed pixels");
-        let times =
-            ivg_render::timing::frame_times(&mut r, &camera, &options, (64, 64), 1, 3).unwrap();
+        let times = ivg_render::timing::frame_times(
+            &mut r,
+            &ivg_render::timing::FrameRun {
+                camera: &camera,
+                options: &options,
+                size: (64, 64),
+                warmup: 1,
+                frames: 3,
+            },
+        )
+        .unwrap();
         if times.method == ivg_render::timing::TimingMethod::GpuTimestamps {
             assert_eq!(times.prepass_milliseconds.len(), 3);
             assert!(times.prepass_median().is_some_and(|ms| ms >= 0.0));

@@ -247,31 +247,19 @@ fn detail_size_rows(md: &mut String, r: &SceneResults) {
         let theirs = paper.map_or("—".to_string(), |f| format!("{} MB", f.show(1e-6, 1)));
         let _ = writeln!(md, "| {what} | {ours} | {theirs} | {judged} |");
     };
-    let apo_bytes: Vec<f64> = r
-        .details
-        .iter()
-        .filter_map(|d| d.apo.as_ref())
-        .map(|a| a.bytes as f64)
-        .collect();
-    let atlas_bytes: Vec<f64> = r
-        .details
-        .iter()
-        .filter_map(|d| d.atlas.as_ref())
-        .map(|a| a.bytes as f64)
-        .collect();
-    let sum = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum());
-    size_row(
-        md,
-        "APO",
-        sum(&apo_bytes),
-        r.paper.and_then(|p| p.apo_bytes),
-    );
-    size_row(
-        md,
-        "atlas",
-        sum(&atlas_bytes),
-        r.paper.and_then(|p| p.atlas_bytes),
-    );
+    let total = |bytes: fn(&_) -> Option<usize>| {
+        let v: Vec<f64> = r
+            .details
+            .iter()
+            .filter_map(bytes)
+            .map(|b| b as f64)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum())
+    };
+    let apo = total(|d| d.apo.as_ref().map(|a| a.bytes));
+    let atlas = total(|d| d.atlas.as_ref().map(|a| a.bytes));
+    size_row(md, "APO", apo, r.paper.and_then(|p| p.apo_bytes));
+    size_row(md, "atlas", atlas, r.paper.and_then(|p| p.atlas_bytes));
 }
 
 /// Table 1's grid rows and the lighting precomputation.

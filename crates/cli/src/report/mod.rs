@@ -721,11 +721,13 @@ impl FrameContext<'_> {
         };
         let times = ivg_render::timing::frame_times(
             renderer,
-            self.camera,
-            &shaded,
-            self.settings.size,
-            3,
-            self.settings.frames,
+            &ivg_render::timing::FrameRun {
+                camera: self.camera,
+                options: &shaded,
+                size: self.settings.size,
+                warmup: 3,
+                frames: self.settings.frames,
+            },
         )?;
         let comparison = metrics::compare(&self.reference.png, &shown)?;
         let file = name.replace([' ', '+'], "-").replace("---", "-");

@@ -226,11 +226,13 @@ pub fn frame_time(
     let mut renderer = renderer(gpu, scene, grids, basis)?;
     let times = ivg_render::timing::frame_times(
         &mut renderer,
-        camera,
-        &RenderOptions::default(),
-        size,
-        2,
-        frames,
+        &ivg_render::timing::FrameRun {
+            camera,
+            options: &RenderOptions::default(),
+            size,
+            warmup: 2,
+            frames,
+        },
     )?;
     Ok(FrameTime {
         median_ms: times.median(),
