@@ -230,16 +230,14 @@ fn render(
             light,
             ..RenderOptions::default()
         };
-        let times = ivg_render::timing::frame_times(
-            &mut renderer,
-            &ivg_render::timing::FrameRun {
-                camera: &camera,
-                options: &options,
-                size,
-                warmup: 2,
-                frames,
-            },
-        )?;
+        let run = ivg_render::timing::FrameRun {
+            camera: &camera,
+            options: &options,
+            size,
+            warmup: 2,
+            frames,
+        };
+        let times = ivg_render::timing::frame_times(&mut renderer, &run)?;
         let ms = times.median();
         println!(
             "{name:>9}: {ms:8.2} ms/frame median ({:.2}..{:.2}, {:.1} fps; {}; wall clock {:.2})",
@@ -252,16 +250,7 @@ fn render(
         print_passes(&times, size);
         if prepass {
             renderer.set_depth_prepass(false);
-            let without = ivg_render::timing::frame_times(
-                &mut renderer,
-                &ivg_render::timing::FrameRun {
-                    camera: &camera,
-                    options: &options,
-                    size,
-                    warmup: 2,
-                    frames,
-                },
-            )?;
+            let without = ivg_render::timing::frame_times(&mut renderer, &run)?;
             renderer.set_depth_prepass(true);
             println!(
                 "{:>9}: {:8.2} ms/frame median without the depth pre-pass ({:.2}× with; wall clock {:.2})",

@@ -35,20 +35,14 @@ pub struct FrameRun<'a> {
 
 /// Milliseconds per frame over the run's counted frames.
 pub fn frame_milliseconds(renderer: &mut Renderer, run: &FrameRun<'_>) -> Result<f64> {
-    let FrameRun {
-        camera,
-        options,
-        frames,
-        ..
-    } = *run;
     let timed = warmed_up(renderer, run)?;
     let target = timed.target();
     let start = Instant::now();
-    for _ in 0..frames {
-        renderer.render(&target, camera, options)?;
+    for _ in 0..run.frames {
+        renderer.render(&target, run.camera, run.options)?;
     }
     wait(renderer)?;
-    Ok(start.elapsed().as_secs_f64() * 1e3 / f64::from(frames))
+    Ok(start.elapsed().as_secs_f64() * 1e3 / f64::from(run.frames))
 }
 
 /// A `width × height` target after `warmup` frames of `options` with the
@@ -168,8 +162,8 @@ fn quantile(values: &[f64], q: f64) -> f64 {
 }
 
 /// Milliseconds of each of the run's counted frames, waiting for the GPU
-/// after each: GPU timestamps
-/// when the renderer's device has `TIMESTAMP_QUERY`, else the wall clock.
+/// after each: GPU timestamps when the renderer's device has
+/// `TIMESTAMP_QUERY`, else the wall clock.
 pub fn frame_times(renderer: &mut Renderer, run: &FrameRun<'_>) -> Result<FrameTimes> {
     let FrameRun {
         camera,
