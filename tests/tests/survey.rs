@@ -59,10 +59,11 @@ fn draw(gpu: &ivg_render::GpuContext, scene: &Scene, dir: &Path) -> image::RgbaI
     std::fs::create_dir_all(&grids).unwrap();
     for g in &baked.grids {
         let path = grids.join(format!("{}.exr", g.layout.object));
-        ivg_grid::write_grid_with_origin(&path, g, ivg_grid::Precision::F32, scene.origin).unwrap();
+        let stamp = ivg_grid::SceneStamp::of(scene);
+        ivg_grid::write_grid_stamped(&path, g, ivg_grid::Precision::F32, &stamp).unwrap();
     }
     let mut r = Renderer::new(&gpu.device, &gpu.queue, scene, RendererSettings::default()).unwrap();
-    let baked = ivg_grid::read_grid_folder(&grids, r.scene_origin()).unwrap();
+    let baked = ivg_grid::read_grid_folder(&grids, &ivg_grid::SceneStamp::of(scene)).unwrap();
     r.set_grids(&baked).unwrap();
     r.capture_srgb(&scene.cameras[0], &RenderOptions::default(), 160, 120)
         .unwrap()

@@ -144,9 +144,12 @@ fn probes_are_never_placed_inside_closed_geometry() {
         .objects
         .push(object("block", box_mesh(lo, hi, 1, false), 0, None));
     let instrument = Instrument::new(&scene, &settings()).unwrap();
+    // By area over the gridded furnace only (the block reads its grid, and
+    // per-object probes would put some on the block too).
     let probes = ProbeSettings {
         count: 1024,
         paths_per_half: 1,
+        min_per_object: 0,
         ..ProbeSettings::standard()
     };
     let set = instrument.probe_set(&probes).unwrap();
@@ -165,6 +168,76 @@ fn probes_are_never_placed_inside_closed_geometry() {
     let empty = furnace();
     let open = Instrument::new(&empty, &settings()).unwrap();
     assert_eq!(open.probe_set(&probes).unwrap().buried, 0);
+}
+
+/// Per-object probes in the furnace with a block standing in it (the
+/// block reads the furnace's grid): every surface has irradiance 2π, the
+/// estimate is 1% high on the walls and 10% high on the block. The
+/// overall, area-weighted figure agrees with probes drawn by area alone;
+/// the block gets its own probes and its own figure, whose interval
+/// narrows as the minimum grows.
+#[test]
+fn per_object_probes_keep_the_whole_area_weighted_and_give_each_object_its_figure() {
+    let mut scene = furnace();
+    // Floating above the floor, so every face of it sees the furnace.
+    let (lo, hi) = (Vec3::new(0.4, 0.1, 0.4), Vec3::new(0.6, 0.3, 0.6));
+    let mut block = object("block", box_mesh(lo, hi, 1, false), 0, None);
+    block.mesh.normals.clear();
+    scene.objects.push(block);
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let exact = |o: usize| Vec3::splat(2.0 * PI) * if o == 0 { 1.01 } else { 1.10 };
+    let measure = |min_per_object: usize| {
+        let set = instrument
+            .probe_set(&ProbeSettings {
+                count: 2048,
+                paths_per_half: 16,
+                min_per_object,
+                ..ProbeSettings::standard()
+            })
+            .unwrap();
+        let estimate: Vec<Vec3> = set.probes.iter().map(|p| exact(p.object)).collect();
+        let objects: Vec<usize> = set.probes.iter().map(|p| p.object).collect();
+        let whole = set.reference.error(&estimate).unwrap();
+        let by = set.reference.error_by(&estimate, &objects, 2).unwrap();
+        (set, whole, by)
+    };
+    let (area_only, whole_area, by_area) = measure(0);
+    assert!(
+        area_only.probes.iter().all(|p| p.object == 0),
+        "area only: the furnace alone"
+    );
+    assert!(by_area[1].is_none());
+    let (coarse, whole_64, by_64) = measure(16);
+    let (fine, whole_512, by_512) = measure(512);
+    let on_block =
+        |s: &ivg_bake::accuracy::ProbeSet| s.probes.iter().filter(|p| p.object == 1).count();
+    // By area the block (0.24 of 6.24 m²) would get 79 of 2048 probes.
+    assert_eq!((on_block(&coarse), on_block(&fine)), (79, 512));
+    // The whole is mostly the walls' 1%.
+    let share = 0.24 / 6.24;
+    let want = ((1.0 - share) * 0.01f64.powi(2) + share * 0.1f64.powi(2)).sqrt();
+    for whole in [whole_64, whole_512] {
+        let [lo, hi] = whole.rms_ci();
+        assert!(lo <= want && want <= hi, "{whole} vs {want}");
+    }
+    // Area-only probes never see the block; per object the walls read as
+    // they do there, within the intervals.
+    assert!(
+        whole_area.exceeds(&by_512[0].unwrap()).is_none(),
+        "{whole_area} vs {:?}",
+        by_512[0]
+    );
+    let (block_64, block_512) = (by_64[1].unwrap(), by_512[1].unwrap());
+    let width = |e: ivg_bake::accuracy::RelativeError| e.rms_ci()[1] - e.rms_ci()[0];
+    println!(
+        "whole {whole_512}; walls {}; block {block_64} at 79 probes, {block_512} at 512",
+        by_512[0].unwrap()
+    );
+    assert!((block_512.rms() - 0.10).abs() < 0.01, "{block_512}");
+    assert!(
+        width(block_512) < 0.6 * width(block_64),
+        "{block_64} → {block_512}"
+    );
 }
 
 #[test]

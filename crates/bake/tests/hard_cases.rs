@@ -552,8 +552,15 @@ fn translation_to_survey_coordinates_changes_nothing() {
         assert_same_values(ga, gb);
     }
     let path = db.join("dragon.exr");
-    ivg_grid::write_grid_with_origin(&path, &b.grids[0], Precision::F32, far.origin).unwrap();
-    let (back, origin) = ivg_grid::read_grid_with_origin(&path).unwrap();
+    ivg_grid::write_grid_stamped(
+        &path,
+        &b.grids[0],
+        Precision::F32,
+        &ivg_grid::SceneStamp::at(far.origin),
+    )
+    .unwrap();
+    let (back, stamp) = ivg_grid::read_grid_stamped(&path).unwrap();
+    let origin = stamp.origin;
     assert_eq!((back, origin), (b.grids[0].clone(), far.origin));
 }
 

@@ -19,7 +19,7 @@ use ivg_bake::distributed::{
     write_part,
 };
 use ivg_bake::{BakeSettings, Baker};
-use ivg_grid::{BakedGrid, Precision};
+use ivg_grid::{BakedGrid, Precision, SceneStamp};
 use ivg_scene::BakePreset;
 
 /// The checkpoint of a bake that is not sharded, in its output folder.
@@ -257,7 +257,12 @@ fn bake_to_target(
     } else {
         Precision::F32
     };
-    write_grids(&args.output, &baked.grids, precision, scene.origin)
+    write_grids(
+        &args.output,
+        &baked.grids,
+        precision,
+        &SceneStamp::of(scene),
+    )
 }
 
 /// The simplified scene and the settings the arguments and scene ask for.
@@ -357,7 +362,11 @@ fn finish_whole(
         outcome.traced_rays,
     );
     print!("{}", baked.report);
-    write_grids(output, &baked.grids, header.precision, header.scene_origin)
+    let stamp = SceneStamp {
+        origin: header.scene_origin,
+        content_hash: Some(header.scene_hash),
+    };
+    write_grids(output, &baked.grids, header.precision, &stamp)
 }
 
 /// Writes the grid folder of `ivg bake` and `ivg merge`
@@ -366,13 +375,13 @@ pub fn write_grids(
     output: &Path,
     grids: &[BakedGrid],
     precision: Precision,
-    scene_origin: glam::DVec3,
+    scene: &SceneStamp,
 ) -> Result<()> {
     if grids.is_empty() {
         println!("no object asks for a grid: nothing written");
         return Ok(());
     }
-    for (path, bytes) in ivg_grid::write_grid_folder(output, grids, precision, scene_origin)? {
+    for (path, bytes) in ivg_grid::write_grid_folder(output, grids, precision, scene)? {
         println!(
             "wrote {} ({:.1} KiB)",
             path.display(),

@@ -300,7 +300,8 @@ fn bases(
     frames: u32,
 ) -> Result<()> {
     use ivg_render::{LightMode, RenderOptions};
-    let grids = ivg_grid::read_grid_folder(dir, renderer.scene_origin())?;
+    let grids =
+        ivg_grid::read_grid_folder(dir, &ivg_grid::SceneStamp::at(renderer.scene_origin()))?;
     let options = RenderOptions {
         light: LightMode::Indirect,
         ..RenderOptions::default()

@@ -43,7 +43,8 @@ fn print_grid_layouts(scene: &ivg_scene::Scene, settings: &ivg_bake::BakeSetting
 
 /// Describes a grid file: layout, samples and the bases its data holds.
 fn grid(path: &Path) -> Result<()> {
-    let (g, origin) = ivg_grid::read_grid_with_origin(path)?;
+    let (g, stamp) = ivg_grid::read_grid_stamped(path)?;
+    let origin = stamp.origin;
     let l = &g.layout;
     println!(
         "grid file {}: object `{}`, {:?} grid, {}×{}×{} vertices, {} samples per vertex",
@@ -62,6 +63,10 @@ fn grid(path: &Path) -> Result<()> {
             origin.x, origin.y, origin.z, o.x, o.y, o.z
         );
     }
+    if let Some(hash) = stamp.content_hash {
+        println!("baked for the scene of content hash {hash:016x}");
+    }
+    println!("layout: {}", l.describe());
     print!("{}", ivg_grid::basis::describe_bases(&g.bases()));
     Ok(())
 }

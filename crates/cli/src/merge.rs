@@ -45,12 +45,11 @@ pub fn run(args: MergeArgs) -> Result<()> {
             g.object, g.vertices, g.mean_std_error, g.invalid, g.filled, g.unassigned
         );
     }
-    crate::bake::write_grids(
-        &args.output,
-        &merged.assembly.grids,
-        h.precision,
-        h.scene_origin,
-    )?;
+    let stamp = ivg_grid::SceneStamp {
+        origin: h.scene_origin,
+        content_hash: Some(h.scene_hash),
+    };
+    crate::bake::write_grids(&args.output, &merged.assembly.grids, h.precision, &stamp)?;
     println!(
         "merge took {:.3} s ({:.3} s reading and filling)",
         start.elapsed().as_secs_f64(),

@@ -61,7 +61,8 @@ pub fn detail_renderer(
 /// Reads the grid folder `dir` ([`ivg_grid::read_grid_folder`]) into the
 /// frame of the renderer's scene and attaches its grids.
 pub fn attach_grid_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
-    let grids = ivg_grid::read_grid_folder(dir, renderer.scene_origin())?;
+    let grids =
+        ivg_grid::read_grid_folder(dir, &ivg_grid::SceneStamp::at(renderer.scene_origin()))?;
     renderer.set_grids(&grids)?;
     Ok(())
 }

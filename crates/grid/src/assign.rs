@@ -16,7 +16,7 @@
 use glam::Vec3;
 use ivg_scene::Object;
 
-use crate::grid::{BakedGrid, GridKind};
+use crate::grid::{GridKind, GridLayout};
 
 /// Where an object's indirect light comes from (module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,17 +47,24 @@ pub fn world_bounds(object: &Object) -> (Vec3, Vec3) {
 }
 
 /// The source of each object, given as `(name, world bounds)`, among
-/// `grids` (module doc): grids are matched to objects by name.
-pub fn grid_sources(objects: &[(&str, (Vec3, Vec3))], grids: &[BakedGrid]) -> Vec<GridSource> {
-    let owner = |g: &BakedGrid| objects.iter().position(|(n, _)| *n == g.layout.object);
+/// `grids` (module doc; baked grids or their layouts alone): grids are
+/// matched to objects by name.
+pub fn grid_sources<G: AsRef<GridLayout>>(
+    objects: &[(&str, (Vec3, Vec3))],
+    grids: &[G],
+) -> Vec<GridSource> {
+    fn name<G: AsRef<GridLayout>>(g: &G) -> &str {
+        g.as_ref().object.as_str()
+    }
+    let owner = |g: &G| objects.iter().position(|(n, _)| *n == name(g));
     let owned: Vec<usize> = (0..grids.len())
         .filter(|&i| owner(&grids[i]).is_some())
         .collect();
-    let candidates: Vec<&BakedGrid> = owned.iter().map(|&i| &grids[i]).collect();
+    let candidates: Vec<&G> = owned.iter().map(|&i| &grids[i]).collect();
     objects
         .iter()
-        .map(|(name, bounds)| {
-            if let Some(i) = grids.iter().position(|g| g.layout.object == *name) {
+        .map(|(object, bounds)| {
+            if let Some(i) = grids.iter().position(|g| name(g) == *object) {
                 GridSource::Own(i)
             } else if let Some(c) = enclosing_grid(*bounds, &candidates) {
                 GridSource::Borrowed(owned[c])
@@ -72,13 +79,13 @@ pub fn grid_sources(objects: &[(&str, (Vec3, Vec3))], grids: &[BakedGrid]) -> Ve
 /// whose box contains the centre of the object's world `bounds`, one that
 /// contains the whole object if any, the smallest by volume; `None` when
 /// no 3D grid contains the centre (the object then gets no indirect light).
-pub fn enclosing_grid(bounds: (Vec3, Vec3), grids: &[&BakedGrid]) -> Option<usize> {
+pub fn enclosing_grid<G: AsRef<GridLayout>>(bounds: (Vec3, Vec3), grids: &[G]) -> Option<usize> {
     let centre = (bounds.0 + bounds.1) * 0.5;
     let boxes = grids.iter().map(|g| {
-        let l = &g.layout;
+        let l = g.as_ref();
         let (lo, hi) = (l.origin, l.origin + l.extent);
         let slack = Vec3::splat(1e-4) * (hi - lo).max_element();
-        (g.layout.kind, lo - slack, hi + slack)
+        (l.kind, lo - slack, hi + slack)
     });
     boxes
         .enumerate()
@@ -101,7 +108,7 @@ pub fn enclosing_grid(bounds: (Vec3, Vec3), grids: &[&BakedGrid]) -> Option<usiz
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::grid::GridLayout;
+    use crate::grid::BakedGrid;
 
     /// A grid of `object` over the box `[lo, lo + extent]`, values zero.
     fn grid(object: &str, kind: GridKind, lo: Vec3, extent: Vec3) -> BakedGrid {

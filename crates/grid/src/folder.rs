@@ -11,10 +11,8 @@
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
-use glam::DVec3;
-
 use crate::error::{GridError, Result};
-use crate::file::{Precision, read_grid_with_origin, write_grid_with_origin};
+use crate::file::{Precision, SceneStamp, read_grid_stamped, write_grid_stamped};
 use crate::grid::BakedGrid;
 
 /// The grid file of `object` in `dir`.
@@ -23,15 +21,15 @@ pub fn grid_file(dir: &Path, object: &str) -> PathBuf {
 }
 
 /// Writes one grid file per grid into `dir` (created if missing), their
-/// layouts relative to `scene_origin` (the scene's world origin, recorded in
-/// each file). Returns each file written with its size in bytes. Two
-/// objects whose names map to the same file are an error before anything is
-/// written.
+/// layouts relative to `scene.origin` (the scene's world origin), each file
+/// stamped with the scene it was baked for. Returns each file written with
+/// its size in bytes. Two objects whose names map to the same file are an
+/// error before anything is written.
 pub fn write_grid_folder(
     dir: &Path,
     grids: &[BakedGrid],
     precision: Precision,
-    scene_origin: DVec3,
+    scene: &SceneStamp,
 ) -> Result<Vec<(PathBuf, u64)>> {
     let mut paths = HashSet::new();
     for grid in grids {
@@ -51,7 +49,7 @@ pub fn write_grid_folder(
         .iter()
         .map(|grid| {
             let path = grid_file(dir, &grid.layout.object);
-            write_grid_with_origin(&path, grid, precision, scene_origin)?;
+            write_grid_stamped(&path, grid, precision, scene)?;
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
             Ok((path, bytes))
         })
@@ -59,11 +57,12 @@ pub fn write_grid_folder(
 }
 
 /// Reads every `*.exr` grid file in `dir` (in file-name order) into the
-/// frame of a scene whose origin is `scene_origin`: each layout moves by the
-/// file's recorded scene origin minus this one, in f64 (zero when the grids
-/// were baked for this scene; files without a recorded origin have origin
-/// 0). A folder without grid files is an error.
-pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid>> {
+/// frame of `scene`: each layout moves by the file's recorded scene origin
+/// minus this one, in f64 (zero when the grids were baked for this scene;
+/// files without a recorded origin have origin 0). A folder without grid
+/// files is an error, and so is a file baked for another scene: where both
+/// `scene` and the file record a content hash, they must be equal.
+pub fn read_grid_folder(dir: &Path, scene: &SceneStamp) -> Result<Vec<BakedGrid>> {
     let io = |source| GridError::io(dir, source);
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
@@ -85,9 +84,20 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
     paths
         .iter()
         .map(|p| {
-            let (mut grid, origin) = read_grid_with_origin(p)?;
+            let (mut grid, stamp) = read_grid_stamped(p)?;
+            if let (Some(file), Some(this)) = (stamp.content_hash, scene.content_hash)
+                && file != this
+            {
+                return Err(GridError::file(
+                    p,
+                    format!(
+                        "baked for another scene (content hash {file:016x}, this scene's \
+                         {this:016x}): bake this scene's grids again"
+                    ),
+                ));
+            }
             let l = &mut grid.layout;
-            l.origin = (l.origin.as_dvec3() + (origin - scene_origin)).as_vec3();
+            l.origin = (l.origin.as_dvec3() + (stamp.origin - scene.origin)).as_vec3();
             Ok(grid)
         })
         .collect()
@@ -96,7 +106,7 @@ pub fn read_grid_folder(dir: &Path, scene_origin: DVec3) -> Result<Vec<BakedGrid
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
-    use glam::Vec3;
+    use glam::{DVec3, Vec3};
 
     use super::*;
     use crate::grid::{GridKind, GridLayout};
@@ -126,22 +136,36 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("ivg-grid-folder-{}", std::process::id()));
         let baked = grids(&["wall / north", "statue"]);
         let origin = DVec3::new(5e5, 0.0, 4e6);
-        let written = write_grid_folder(&dir, &baked, Precision::F32, origin).unwrap();
+        let stamp = SceneStamp {
+            origin,
+            content_hash: Some(7),
+        };
+        let written = write_grid_folder(&dir, &baked, Precision::F32, &stamp).unwrap();
         let names: Vec<_> = written
             .iter()
             .map(|(p, _)| p.file_name().unwrap())
             .collect();
         assert_eq!(names, ["wall___north.exr", "statue.exr"]);
         // Read in file-name order, in the frame of the same origin: unchanged.
-        let back = read_grid_folder(&dir, origin).unwrap();
+        let back = read_grid_folder(&dir, &stamp).unwrap();
         assert_eq!(back, [baked[1].clone(), baked[0].clone()]);
         // In a frame 1 m further along x, every layout moves by −1 m.
-        let moved = read_grid_folder(&dir, origin + DVec3::X).unwrap();
+        let moved = read_grid_folder(&dir, &SceneStamp::at(origin + DVec3::X)).unwrap();
         let shift = moved[0].layout.origin - back[0].layout.origin;
         assert!((shift - Vec3::NEG_X).length() < 1e-6, "{shift}");
+        // Grids of another scene are refused, naming the file.
+        let other = SceneStamp {
+            content_hash: Some(8),
+            ..stamp
+        };
+        let e = read_grid_folder(&dir, &other).unwrap_err().to_string();
+        assert!(
+            e.contains("statue.exr") && e.contains("another scene"),
+            "{e}"
+        );
 
         let clash = grids(&["a b", "a/b"]);
-        let e = write_grid_folder(&dir, &clash, Precision::F32, origin)
+        let e = write_grid_folder(&dir, &clash, Precision::F32, &stamp)
             .unwrap_err()
             .to_string();
         assert!(e.contains("a_b.exr") && e.contains("rename one"), "{e}");
@@ -149,7 +173,7 @@ mod tests {
 
         std::fs::remove_dir_all(&dir).unwrap();
         std::fs::create_dir_all(&dir).unwrap();
-        let e = read_grid_folder(&dir, origin).unwrap_err().to_string();
+        let e = read_grid_folder(&dir, &stamp).unwrap_err().to_string();
         assert!(e.contains("no .exr grid files"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -182,6 +182,18 @@ impl BakedGrid {
     }
 }
 
+impl AsRef<GridLayout> for GridLayout {
+    fn as_ref(&self) -> &GridLayout {
+        self
+    }
+}
+
+impl AsRef<GridLayout> for BakedGrid {
+    fn as_ref(&self) -> &GridLayout {
+        &self.layout
+    }
+}
+
 /// Copies of `grids` that the renderer reads with `interpolation`: one bake
 /// looked up several ways (the leak and filter studies).
 pub fn with_interpolation(grids: &[BakedGrid], interpolation: Interpolation) -> Vec<BakedGrid> {

@@ -59,7 +59,9 @@ pub use assign::{GridSource, enclosing_grid, grid_sources, world_bounds};
 pub use basis::Basis;
 pub use error::{GridError, Result};
 pub use evaluate::{Probe, grid_estimates};
-pub use file::{Precision, read_grid, read_grid_with_origin, write_grid, write_grid_with_origin};
+pub use file::{
+    Precision, SceneStamp, read_grid, read_grid_stamped, write_grid, write_grid_stamped,
+};
 pub use folder::{grid_file, read_grid_folder, write_grid_folder};
 pub use grid::{BakedGrid, FLOATS_PER_VERTEX, GridKind, GridLayout, SH_FLOATS, VertexState};
 pub use interpolation::{GridFilter, Interpolation};

@@ -50,6 +50,21 @@
 //! `lo ≤ 0` the error is within noise of zero and only its upper bound is
 //! meaningful. Pixels of an image are not independent draws, so for images
 //! the interval is indicative.
+//!
+//! Strata ([`Strata`]): probes may be drawn per object, each object's by
+//! area within it, so that a statue with 2% of the area still gets enough
+//! probes for its own interval. Stratum `h` stands for a share `W_h` of the
+//! whole (its area share) and holds `n_h` probes; the whole's ratio weighs
+//! each probe by `W_h / n_h`,
+//!
+//! ```text
+//! R = Σ_h W_h d̄_h / Σ_h W_h q̄_h,   z_i = d_i − R q_i,
+//! Var = Σ_h W_h² s²_h(z) / n_h,     s = √Var / Σ_h W_h q̄_h
+//! ```
+//!
+//! (`d̄_h`, `q̄_h` the stratum's means, `s²_h` its sample variance), which is
+//! the formula above when there is one stratum. A figure of one object is
+//! the plain ratio over its own probes ([`ReferenceHalves::error_by`]).
 
 use glam::{DVec3, Vec3};
 
@@ -171,16 +186,77 @@ pub struct ErrorSplit {
     pub bias: RelativeError,
 }
 
-/// The two independent halves of a reference, per probe or pixel.
+/// How the probes were drawn: in strata (module doc), each standing for a
+/// share of the whole; the default is one stratum, every probe alike.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Strata {
+    /// The stratum of each probe; empty for one stratum.
+    pub of_probe: Vec<usize>,
+    /// Each stratum's share of the whole (they sum to 1).
+    pub shares: Vec<f64>,
+}
+
+impl Strata {
+    /// Stratum of probe `i` (0 with one stratum).
+    fn of(&self, i: usize) -> usize {
+        self.of_probe.get(i).copied().unwrap_or(0)
+    }
+
+    /// Share of stratum `h` (1 with one stratum).
+    fn share(&self, h: usize) -> f64 {
+        if self.of_probe.is_empty() {
+            1.0
+        } else {
+            self.shares.get(h).copied().unwrap_or(0.0)
+        }
+    }
+
+    /// Checks that every probe of `n` has a stratum with a share.
+    fn check(&self, n: usize) -> Result<()> {
+        let bad = !self.of_probe.is_empty()
+            && (self.of_probe.len() != n || self.of_probe.iter().any(|&h| h >= self.shares.len()));
+        if bad || self.shares.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(MeasureError::InvalidSetting {
+                setting: "strata",
+                message: format!(
+                    "{} probes in strata of {} probes and {} shares: every probe needs a \
+                     stratum with a finite share ≥ 0",
+                    n,
+                    self.of_probe.len(),
+                    self.shares.len()
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The two independent halves of a reference, per probe or pixel, and how
+/// the probes were drawn.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceHalves {
     /// First half.
     pub first: Vec<Vec3>,
     /// Second half (another seed).
     pub second: Vec<Vec3>,
+    /// The probes' strata (module doc; default: one).
+    pub strata: Strata,
 }
 
 impl ReferenceHalves {
+    /// Two halves of probes drawn alike (one stratum).
+    pub fn new(first: Vec<Vec3>, second: Vec<Vec3>) -> ReferenceHalves {
+        ReferenceHalves {
+            first,
+            second,
+            strata: Strata::default(),
+        }
+    }
+
+    /// The same halves with probes drawn in `strata`.
+    pub fn with_strata(self, strata: Strata) -> ReferenceHalves {
+        ReferenceHalves { strata, ..self }
+    }
     /// Checks that both halves and `estimates` have the same, non-zero length.
     fn check(&self, estimates: &[&[Vec3]]) -> Result<usize> {
         let n = self.first.len();
@@ -202,6 +278,7 @@ impl ReferenceHalves {
                 message: "no probe or pixel to measure on".into(),
             });
         }
+        self.strata.check(n)?;
         Ok(n)
     }
 
@@ -226,10 +303,45 @@ impl ReferenceHalves {
         keep: impl Fn(usize) -> bool,
     ) -> Result<RelativeError> {
         self.check(&[estimate])?;
-        ratio(self.terms(keep, |i, r1, r2| {
-            let a = estimate[i].as_dvec3();
-            (a - r1).dot(a - r2)
-        }))
+        ratio_in(
+            &self.strata,
+            self.terms(keep, |i, r1, r2| {
+                let a = estimate[i].as_dvec3();
+                (a - r1).dot(a - r2)
+            }),
+        )
+    }
+
+    /// The error of `estimate` within each group: `group[i]` is probe `i`'s
+    /// group (an object), `None` for a group with no probe or a zero
+    /// reference. Within a group probes count alike (drawn by area within
+    /// it), so this is the plain ratio over the group's probes.
+    pub fn error_by(
+        &self,
+        estimate: &[Vec3],
+        group: &[usize],
+        groups: usize,
+    ) -> Result<Vec<Option<RelativeError>>> {
+        self.check(&[estimate])?;
+        if group.len() != estimate.len() {
+            return Err(MeasureError::InvalidSetting {
+                setting: "probes",
+                message: format!("{} group labels for {} probes", group.len(), estimate.len()),
+            });
+        }
+        let alike = Strata::default();
+        Ok((0..groups)
+            .map(|g| {
+                let terms = self.terms(
+                    |i| group[i] == g,
+                    |i, r1, r2| {
+                        let a = estimate[i].as_dvec3();
+                        (a - r1).dot(a - r2)
+                    },
+                );
+                ratio(terms, &alike).ok()
+            })
+            .collect())
     }
 
     /// The naive error `Σ (a − r̄)² / Σ r̄²` against the mean of the halves,
@@ -239,29 +351,35 @@ impl ReferenceHalves {
         let terms = (0..estimate.len()).map(|i| {
             let m = 0.5 * (self.first[i] + self.second[i]).as_dvec3();
             let a = estimate[i].as_dvec3();
-            ((a - m).length_squared(), m.length_squared())
+            (i, (a - m).length_squared(), m.length_squared())
         });
-        ratio(terms)
+        ratio(terms, &self.strata)
     }
 
     /// The reference's own relative noise: one half against the other,
     /// `Σ (r1 − r2)² / 2 / Σ r1·r2` (the variance of one half).
     pub fn self_noise(&self) -> Result<RelativeError> {
         self.check(&[])?;
-        ratio(self.terms(|_| true, |_, r1, r2| 0.5 * (r1 - r2).length_squared()))
+        ratio_in(
+            &self.strata,
+            self.terms(|_| true, |_, r1, r2| 0.5 * (r1 - r2).length_squared()),
+        )
     }
 
     /// The paired difference `e²(a) − e²(b)` of two estimates on the same
     /// probes (module doc, `Δ`).
     pub fn difference(&self, a: &[Vec3], b: &[Vec3]) -> Result<ErrorDifference> {
         self.check(&[a, b])?;
-        let e = ratio(self.terms(
-            |_| true,
-            |i, r1, r2| {
-                let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
-                (ai - r1).dot(ai - r2) - (bi - r1).dot(bi - r2)
-            },
-        ))?;
+        let e = ratio_in(
+            &self.strata,
+            self.terms(
+                |_| true,
+                |i, r1, r2| {
+                    let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
+                    (ai - r1).dot(ai - r2) - (bi - r1).dot(bi - r2)
+                },
+            ),
+        )?;
         Ok(ErrorDifference {
             mse: e.mse,
             mse_ci: e.mse_ci,
@@ -273,17 +391,23 @@ impl ReferenceHalves {
     /// settings and another seed (module doc).
     pub fn split(&self, a: &[Vec3], b: &[Vec3]) -> Result<ErrorSplit> {
         self.check(&[a, b])?;
-        let noise = ratio(self.terms(
-            |_| true,
-            |i, _, _| 0.5 * (a[i] - b[i]).as_dvec3().length_squared(),
-        ))?;
-        let bias = ratio(self.terms(
-            |_| true,
-            |i, r1, r2| {
-                let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
-                0.5 * ((ai - r1).dot(bi - r2) + (ai - r2).dot(bi - r1))
-            },
-        ))?;
+        let noise = ratio_in(
+            &self.strata,
+            self.terms(
+                |_| true,
+                |i, _, _| 0.5 * (a[i] - b[i]).as_dvec3().length_squared(),
+            ),
+        )?;
+        let bias = ratio_in(
+            &self.strata,
+            self.terms(
+                |_| true,
+                |i, r1, r2| {
+                    let (ai, bi) = (a[i].as_dvec3(), b[i].as_dvec3());
+                    0.5 * ((ai - r1).dot(bi - r2) + (ai - r2).dot(bi - r1))
+                },
+            ),
+        )?;
         Ok(ErrorSplit {
             total: self.error(a)?,
             noise,
@@ -291,28 +415,58 @@ impl ReferenceHalves {
         })
     }
 
-    /// `(d_i, r1_i · r2_i)` for the kept indices, `d_i = numerator(i, r1, r2)`.
+    /// `(i, d_i, r1_i · r2_i)` for the kept indices, `d_i = numerator(i, r1, r2)`.
     fn terms<'s>(
         &'s self,
         keep: impl Fn(usize) -> bool + 's,
         numerator: impl Fn(usize, DVec3, DVec3) -> f64 + 's,
-    ) -> impl Iterator<Item = (f64, f64)> + 's {
+    ) -> impl Iterator<Item = (usize, f64, f64)> + 's {
         (0..self.first.len())
             .filter(move |&i| keep(i))
             .map(move |i| {
                 let (r1, r2) = (self.first[i].as_dvec3(), self.second[i].as_dvec3());
-                (numerator(i, r1, r2), r1.dot(r2))
+                (i, numerator(i, r1, r2), r1.dot(r2))
             })
     }
 }
 
-/// The ratio `Σd / Σq` of i.i.d. pairs with its delta-method 95% interval.
-fn ratio(terms: impl Iterator<Item = (f64, f64)>) -> Result<RelativeError> {
-    let terms: Vec<(f64, f64)> = terms.collect();
+/// [`ratio`] with its arguments in the order the methods read best.
+fn ratio_in(
+    strata: &Strata,
+    terms: impl Iterator<Item = (usize, f64, f64)>,
+) -> Result<RelativeError> {
+    ratio(terms, strata)
+}
+
+/// One stratum's sums: probes, `Σd`, `Σq`.
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    n: f64,
+    d: f64,
+    q: f64,
+}
+
+/// The weighted ratio `Σ_h W_h d̄_h / Σ_h W_h q̄_h` of the terms
+/// `(probe, d, q)` with its delta-method 95% interval (module doc).
+fn ratio(terms: impl Iterator<Item = (usize, f64, f64)>, strata: &Strata) -> Result<RelativeError> {
+    let terms: Vec<(usize, f64, f64)> = terms.map(|(i, d, q)| (strata.of(i), d, q)).collect();
     let n = terms.len();
-    let (sd, sq) = terms
-        .iter()
-        .fold((0.0, 0.0), |(sd, sq), (d, q)| (sd + d, sq + q));
+    let mut sums = vec![Sums::default(); strata.shares.len().max(1)];
+    for &(h, d, q) in &terms {
+        let s = &mut sums[h];
+        (s.n, s.d, s.q) = (s.n + 1.0, s.d + d, s.q + q);
+    }
+    let weight = |h: usize| {
+        let s = sums[h];
+        if s.n > 0.0 {
+            strata.share(h) / s.n
+        } else {
+            0.0
+        }
+    };
+    let (sd, sq) = (0..sums.len()).fold((0.0, 0.0), |(sd, sq), h| {
+        (sd + weight(h) * sums[h].d, sq + weight(h) * sums[h].q)
+    });
     if n == 0 || sq.is_nan() || sq <= 0.0 || !sd.is_finite() {
         return Err(MeasureError::InvalidSetting {
             setting: "reference",
@@ -323,13 +477,29 @@ fn ratio(terms: impl Iterator<Item = (f64, f64)>) -> Result<RelativeError> {
         });
     }
     let r = sd / sq;
-    let spread: f64 = terms.iter().map(|(d, q)| (d - r * q).powi(2)).sum();
-    let bessel = if n > 1 {
-        n as f64 / (n as f64 - 1.0)
-    } else {
-        1.0
-    };
-    let s = (spread * bessel).sqrt() / sq;
+    // Within-stratum spread of z = d − R q around its stratum mean.
+    let mean_z: Vec<f64> = sums
+        .iter()
+        .map(|s| {
+            if s.n > 0.0 {
+                (s.d - r * s.q) / s.n
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut spread = vec![0.0f64; sums.len()];
+    for &(h, d, q) in &terms {
+        spread[h] += (d - r * q - mean_z[h]).powi(2);
+    }
+    let var: f64 = (0..sums.len())
+        .map(|h| {
+            let nh = sums[h].n;
+            let bessel = if nh > 1.0 { nh / (nh - 1.0) } else { 1.0 };
+            weight(h).powi(2) * spread[h] * bessel
+        })
+        .sum();
+    let s = var.sqrt() / sq;
     Ok(RelativeError {
         mse: r,
         mse_ci: [r - Z95 * s, r + Z95 * s],
@@ -396,10 +566,7 @@ mod tests {
     fn a_scaled_estimate_measures_its_scale_through_heavy_noise() {
         let t = truth(20_000);
         // Each half's noise (σ = 0.5 on values of ~1) is far above the 5% error.
-        let halves = ReferenceHalves {
-            first: noisy(&t, 0.5, 1),
-            second: noisy(&t, 0.5, 2),
-        };
+        let halves = ReferenceHalves::new(noisy(&t, 0.5, 1), noisy(&t, 0.5, 2));
         let scaled: Vec<Vec3> = t.iter().map(|v| *v * 1.05).collect();
         let e = halves.error(&scaled).unwrap();
         let [lo, hi] = e.rms_ci();
@@ -411,13 +578,64 @@ mod tests {
         assert!(exact.within_noise(), "{exact}");
     }
 
+    /// Two strata: a wall (90% of the area, 1% error) and a statue (10%,
+    /// 10% error), each given 1,000 probes. Weighted by area the whole's
+    /// error is `√(0.9·0.01² + 0.1·0.1²)` = 3.3% (equal signal in both), not
+    /// the 7.1% an unweighted mean of the probes would give; each stratum's
+    /// own figure is its error; one stratum gives the plain ratio.
+    #[test]
+    fn strata_weigh_their_probes_by_their_share() {
+        let n = 1000;
+        let t: Vec<Vec3> = truth(2 * n);
+        let estimate: Vec<Vec3> = t
+            .iter()
+            .enumerate()
+            .map(|(i, v)| *v * if i < n { 1.01 } else { 1.10 })
+            .collect();
+        let group: Vec<usize> = (0..2 * n).map(|i| usize::from(i >= n)).collect();
+        let plain = ReferenceHalves::new(noisy(&t, 0.05, 1), noisy(&t, 0.05, 2));
+        let strata = Strata {
+            of_probe: group.clone(),
+            shares: vec![0.9, 0.1],
+        };
+        let weighted = plain.clone().with_strata(strata);
+        let whole = weighted.error(&estimate).unwrap();
+        let want = (0.9f64 * 1e-4 + 0.1 * 1e-2).sqrt();
+        let [lo, hi] = whole.rms_ci();
+        assert!(
+            lo <= want && want <= hi && (whole.rms() - want).abs() < 0.004,
+            "{whole}"
+        );
+        let unweighted = plain.error(&estimate).unwrap();
+        assert!(unweighted.rms() > 0.065, "{unweighted}");
+        let by = weighted.error_by(&estimate, &group, 3).unwrap();
+        assert!((by[0].unwrap().rms() - 0.01).abs() < 0.002, "{:?}", by[0]);
+        assert!((by[1].unwrap().rms() - 0.10).abs() < 0.004, "{:?}", by[1]);
+        assert!(by[2].is_none(), "a group with no probe has no figure");
+        // One stratum through the stratified path is the plain ratio.
+        let one = plain.clone().with_strata(Strata {
+            of_probe: vec![0; 2 * n],
+            shares: vec![1.0],
+        });
+        let (a, b) = (one.error(&estimate).unwrap(), unweighted);
+        assert!((a.mse - b.mse).abs() < 1e-12 && (a.mse_ci[1] - b.mse_ci[1]).abs() < 1e-12);
+        // Strata that do not cover the probes are refused.
+        let bad = plain.with_strata(Strata {
+            of_probe: vec![0, 1],
+            shares: vec![1.0],
+        });
+        assert!(
+            bad.error(&estimate)
+                .unwrap_err()
+                .to_string()
+                .contains("strata")
+        );
+    }
+
     #[test]
     fn the_paired_difference_tells_apart_errors_whose_intervals_overlap() {
         let t = truth(2_000);
-        let halves = ReferenceHalves {
-            first: noisy(&t, 0.5, 21),
-            second: noisy(&t, 0.5, 22),
-        };
+        let halves = ReferenceHalves::new(noisy(&t, 0.5, 21), noisy(&t, 0.5, 22));
         // Errors of 5% and 4.5%, each with its own 1% noise per probe.
         let a: Vec<Vec3> = noisy(&t, 0.01, 23).iter().map(|v| *v * 1.05).collect();
         let b: Vec<Vec3> = noisy(&t, 0.01, 24).iter().map(|v| *v * 1.045).collect();
@@ -437,10 +655,7 @@ mod tests {
     #[test]
     fn split_separates_noise_from_bias() {
         let t = truth(20_000);
-        let halves = ReferenceHalves {
-            first: noisy(&t, 0.3, 11),
-            second: noisy(&t, 0.3, 12),
-        };
+        let halves = ReferenceHalves::new(noisy(&t, 0.3, 11), noisy(&t, 0.3, 12));
         // Two "bakes": 10% low (bias) plus independent noise σ = 0.1.
         let biased: Vec<Vec3> = t.iter().map(|v| *v * 0.9).collect();
         let (a, b) = (noisy(&biased, 0.1, 21), noisy(&biased, 0.1, 22));
@@ -464,10 +679,7 @@ mod tests {
     #[test]
     fn self_noise_measures_the_halves_variance() {
         let t = vec![Vec3::ONE; 10_000];
-        let halves = ReferenceHalves {
-            first: noisy(&t, 0.2, 3),
-            second: noisy(&t, 0.2, 4),
-        };
+        let halves = ReferenceHalves::new(noisy(&t, 0.2, 3), noisy(&t, 0.2, 4));
         let e = halves.self_noise().unwrap();
         let [lo, hi] = e.rms_ci();
         assert!(lo <= 0.2 && 0.2 <= hi, "{e}");
@@ -475,20 +687,11 @@ mod tests {
 
     #[test]
     fn mismatched_or_empty_input_is_an_error() {
-        let halves = ReferenceHalves {
-            first: vec![Vec3::ONE; 3],
-            second: vec![Vec3::ONE; 3],
-        };
+        let halves = ReferenceHalves::new(vec![Vec3::ONE; 3], vec![Vec3::ONE; 3]);
         assert!(halves.error(&[Vec3::ONE; 2]).is_err());
-        let empty = ReferenceHalves {
-            first: vec![],
-            second: vec![],
-        };
+        let empty = ReferenceHalves::new(vec![], vec![]);
         assert!(empty.error(&[]).is_err());
-        let zero = ReferenceHalves {
-            first: vec![Vec3::ZERO; 3],
-            second: vec![Vec3::ZERO; 3],
-        };
+        let zero = ReferenceHalves::new(vec![Vec3::ZERO; 3], vec![Vec3::ZERO; 3]);
         assert!(zero.error(&[Vec3::ONE; 3]).is_err());
     }
 

@@ -28,7 +28,7 @@
 //! // Two noisy halves of the truth 1.0 and an estimate 10% high.
 //! let first = vec![Vec3::splat(1.2), Vec3::splat(0.8), Vec3::splat(1.1), Vec3::splat(0.9)];
 //! let second = vec![Vec3::splat(0.9), Vec3::splat(1.1), Vec3::splat(0.8), Vec3::splat(1.2)];
-//! let halves = ReferenceHalves { first, second };
+//! let halves = ReferenceHalves::new(first, second);
 //! let error = halves.error(&[Vec3::splat(1.1); 4])?;
 //! println!("relative RMS error {error}");
 //! # Ok::<(), ivg_measure::MeasureError>(())
@@ -50,5 +50,5 @@ pub mod plot;
 
 pub use self::image::{LinearImage, read_image, write_image};
 pub use error::{MeasureError, Result};
-pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError};
+pub use estimator::{ErrorDifference, ErrorSplit, ReferenceHalves, RelativeError, Strata};
 pub use normal_class::{NormalClass, error_by_class};

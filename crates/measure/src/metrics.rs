@@ -27,10 +27,7 @@ impl ReferenceHalves {
     /// The two independent halves of a path-traced image, one value per
     /// pixel.
     pub fn of_images(first: &LinearImage, second: &LinearImage) -> ReferenceHalves {
-        ReferenceHalves {
-            first: first.vectors(),
-            second: second.vectors(),
-        }
+        ReferenceHalves::new(first.vectors(), second.vectors())
     }
 
     /// Noise-corrected relative error of a linear image against these

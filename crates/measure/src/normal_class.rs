@@ -100,10 +100,7 @@ mod tests {
     #[test]
     fn errors_are_measured_on_each_class_alone() {
         let normals = [Vec3::Y, Vec3::X, Vec3::new(0.9, 0.3, 0.3).normalize()];
-        let reference = ReferenceHalves {
-            first: vec![Vec3::ONE; 3],
-            second: vec![Vec3::ONE; 3],
-        };
+        let reference = ReferenceHalves::new(vec![Vec3::ONE; 3], vec![Vec3::ONE; 3]);
         // 10% high on the axis probes, exact on the third.
         let estimate = [Vec3::splat(1.1), Vec3::splat(1.1), Vec3::ONE];
         let by_class = error_by_class(&reference, &estimate, |i| normals[i]);

@@ -308,7 +308,8 @@ fn mismatched_grids_are_clear_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut r =
         Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
-    let read = |dir: &std::path::Path| ivg_grid::read_grid_folder(dir, glam::DVec3::ZERO);
+    let read =
+        |dir: &std::path::Path| ivg_grid::read_grid_folder(dir, &ivg_grid::SceneStamp::default());
     let e = read(&dir).unwrap_err().to_string();
     assert!(e.contains("no .exr"), "{e}");
     std::fs::write(dir.join("box.exr"), b"not an exr").unwrap();

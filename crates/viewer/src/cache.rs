@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use ivg_apo::{ApoParams, AtlasParams, DetailStructures};
 use ivg_bake::BakeSettings;
-use ivg_grid::{BakedGrid, Precision};
+use ivg_grid::{BakedGrid, Precision, SceneStamp};
 use ivg_scene::Scene;
 
 use crate::error::{Result, ViewerError};
@@ -91,14 +91,17 @@ pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>> {
     if !dir.is_dir() {
         return Ok(None);
     }
-    Ok(Some(ivg_grid::read_grid_folder(&dir, glam::DVec3::ZERO)?))
+    Ok(Some(ivg_grid::read_grid_folder(
+        &dir,
+        &SceneStamp::default(),
+    )?))
 }
 
 /// Writes `grids` as the entry of `key`, replacing nothing: if another
 /// viewer finished the same entry first, its copy is kept.
 pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf> {
     write_entry(root, &entry_dir(root, key), |tmp| {
-        ivg_grid::write_grid_folder(tmp, grids, Precision::F32, glam::DVec3::ZERO)?;
+        ivg_grid::write_grid_folder(tmp, grids, Precision::F32, &SceneStamp::default())?;
         Ok(())
     })
 }

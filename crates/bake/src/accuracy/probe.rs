@@ -2,8 +2,15 @@
 //! irradiance at each, path-traced in two independent halves.
 //!
 //! Probes: `N` points drawn by area over the triangles of every object that
-//! has a grid (the surfaces whose indirect light comes from a grid; an object
-//! without one reads none). Probe `i` uses its own RNG stream
+//! has a grid (the surfaces whose indirect light comes from a grid). With
+//! [`ProbeSettings::min_per_object`] `M > 0` they are drawn per object
+//! instead, over every object that has or reads a grid (a prop reads the 3D
+//! grid that encloses it, `ivg_grid::assign`): object `o` with area share
+//! `W_o` gets `n_o = max(M, round(N·W_o))` probes drawn by area within it,
+//! and the whole's figures weigh its probes by `W_o / n_o`
+//! ([`ivg_measure::Strata`]), so a statue with 2% of the area gets an
+//! interval of its own while the overall figure stays area-weighted.
+//! Probe `i` uses its own RNG stream
 //! `Rng::for_item(seed, PROBE_GROUP, i)`: pick a triangle with probability
 //! ∝ area, a uniform point on it, and its shading normal (the mesh's vertex
 //! normals interpolated, turned to the side of the geometric normal it is
@@ -39,7 +46,7 @@ use std::f32::consts::PI;
 use std::time::Instant;
 
 use glam::{Vec2, Vec3};
-use ivg_measure::ReferenceHalves;
+use ivg_measure::{ReferenceHalves, Strata};
 use ivg_scene::{Camera, Scene};
 use rayon::prelude::*;
 
@@ -70,20 +77,32 @@ pub struct ProbeSettings {
     pub paths_per_half: u32,
     /// Keep only points this camera sees.
     pub visible_from: Option<Camera>,
+    /// Probes at least on every object that has or reads a grid, drawn per
+    /// object (module doc); 0 draws all `count` by area over the gridded
+    /// objects together.
+    pub min_per_object: usize,
 }
 
 impl ProbeSettings {
-    /// 4096 probes, 256 paths per half, on all gridded surfaces.
+    /// 4096 probes by area, and at least 512 on every object that has or
+    /// reads a grid; 256 paths per half.
     pub const fn standard() -> ProbeSettings {
         ProbeSettings {
             count: 4096,
             seed: 0x1D6_ACC,
             paths_per_half: 256,
             visible_from: None,
+            min_per_object: 512,
         }
     }
 
     fn validate(&self) -> Result<()> {
+        if self.min_per_object > 1 << 20 {
+            return Err(BakeError::InvalidSetting {
+                setting: "min_probes",
+                message: format!("{} must be at most 1048576", self.min_per_object),
+            });
+        }
         if self.count == 0 || self.count > 1 << 24 {
             return Err(BakeError::InvalidSetting {
                 setting: "probes",
@@ -103,9 +122,11 @@ impl ProbeSettings {
 /// Probes and their two-half reference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProbeSet {
-    /// The probes.
+    /// The probes (with [`ProbeSettings::min_per_object`], object by object
+    /// in scene order).
     pub probes: Vec<Probe>,
-    /// Reference irradiance (RGB) per probe, two independent halves.
+    /// Reference irradiance (RGB) per probe, two independent halves, with
+    /// the strata the probes were drawn in.
     pub reference: ReferenceHalves,
     /// Rays traced for the reference.
     pub rays: u64,
@@ -121,6 +142,8 @@ pub struct Instrument<'a> {
     tracer: PathTracer<'a>,
     params: PathParams,
     backface_threshold: f32,
+    /// Which objects have or read a grid (by scene index).
+    lit: Vec<bool>,
 }
 
 impl<'a> Instrument<'a> {
@@ -130,11 +153,13 @@ impl<'a> Instrument<'a> {
         bake.validate()?;
         let mut tracer = PathTracer::new(scene)?;
         tracer.leave_to_renderer(&bake.emitter_plan(scene));
+        let layouts = crate::grid_layouts(scene, bake)?;
         Ok(Instrument {
             scene,
             tracer,
             params: bake.path_params(),
             backface_threshold: bake.backface_threshold,
+            lit: lit_objects(scene, &layouts),
         })
     }
 
@@ -142,54 +167,104 @@ impl<'a> Instrument<'a> {
     pub fn probe_set(&self, settings: &ProbeSettings) -> Result<ProbeSet> {
         settings.validate()?;
         let start = Instant::now();
-        let (probes, buried) = self.place(settings)?;
+        let plan = self.plan(settings)?;
+        let (probes, buried) = self.place(settings, &plan)?;
         let (first, r1) = self.reference(&probes, settings, 0);
         let (second, r2) = self.reference(&probes, settings, 1);
         Ok(ProbeSet {
             probes,
-            reference: ReferenceHalves { first, second },
+            reference: ReferenceHalves::new(first, second).with_strata(plan.strata()),
             rays: r1 + r2,
             buried,
             seconds: start.elapsed().as_secs_f64(),
         })
     }
 
-    /// Global triangle ids of gridded objects and their area distribution.
-    fn gridded_triangles(&self) -> Result<(Vec<u32>, Distribution)> {
+    /// Global triangle ids and areas of each object (by scene index) that
+    /// `keep` accepts.
+    fn object_triangles(&self, keep: impl Fn(usize) -> bool) -> Vec<(Vec<u32>, Vec<f64>)> {
         let tracer = self.tracer.tracer();
-        let mut ids = Vec::new();
-        let mut areas = Vec::new();
+        let mut out = vec![(Vec::new(), Vec::new()); self.scene.objects.len()];
         for (g, prim) in tracer.prims().iter().enumerate() {
-            if self.scene.objects[prim.object as usize].grid.is_none() {
+            let o = prim.object as usize;
+            if !keep(o) {
                 continue;
             }
             let [a, b, c] = tracer.corners(g as u32);
             let area = 0.5 * f64::from((b - a).cross(c - a).length());
             if area > 0.0 && area.is_finite() {
-                ids.push(g as u32);
-                areas.push(area);
+                out[o].0.push(g as u32);
+                out[o].1.push(area);
             }
         }
-        match Distribution::new(&areas) {
-            Some(d) => Ok((ids, d)),
-            None => Err(BakeError::InvalidSetting {
-                setting: "probes",
-                message: "no object with a grid has a triangle of non-zero area to place probes on"
-                    .into(),
-            }),
+        out
+    }
+
+    /// Where the probes go (module doc): one stratum over the gridded
+    /// objects, or one per object that has or reads a grid.
+    fn plan(&self, settings: &ProbeSettings) -> Result<Placement> {
+        let none = || BakeError::InvalidSetting {
+            setting: "probes",
+            message: "no object with a grid has a triangle of non-zero area to place probes on"
+                .into(),
+        };
+        if settings.min_per_object == 0 {
+            let per_object = self.object_triangles(|o| self.scene.objects[o].grid.is_some());
+            let (ids, areas): (Vec<u32>, Vec<f64>) = per_object
+                .into_iter()
+                .flat_map(|(ids, areas)| ids.into_iter().zip(areas))
+                .unzip();
+            let dist = Distribution::new(&areas).ok_or_else(none)?;
+            let total = areas.iter().sum();
+            return Ok(Placement {
+                strata: vec![Stratum {
+                    object: None,
+                    ids,
+                    dist,
+                    probes: settings.count,
+                    area: total,
+                }],
+            });
         }
+        let per_object = self.object_triangles(|o| self.lit[o]);
+        let total: f64 = per_object.iter().flat_map(|(_, a)| a).sum();
+        let strata: Vec<Stratum> = per_object
+            .into_iter()
+            .enumerate()
+            .filter_map(|(o, (ids, areas))| {
+                let dist = Distribution::new(&areas)?;
+                let area: f64 = areas.iter().sum();
+                let by_area = (settings.count as f64 * area / total).round() as usize;
+                Some(Stratum {
+                    object: Some(o),
+                    ids,
+                    dist,
+                    probes: by_area.max(settings.min_per_object),
+                    area,
+                })
+            })
+            .collect();
+        if strata.is_empty() {
+            return Err(none());
+        }
+        Ok(Placement { strata })
     }
 
     /// The probes and how many draws were buried.
-    fn place(&self, settings: &ProbeSettings) -> Result<(Vec<Probe>, u64)> {
-        let (ids, dist) = self.gridded_triangles()?;
-        let placed: Vec<(Option<Probe>, u64)> = (0..settings.count as u64)
-            .into_par_iter()
-            .map(|i| {
-                let mut rng = Rng::for_item(settings.seed, PROBE_GROUP, i);
+    fn place(&self, settings: &ProbeSettings, plan: &Placement) -> Result<(Vec<Probe>, u64)> {
+        let slots: Vec<&Stratum> = plan
+            .strata
+            .iter()
+            .flat_map(|s| std::iter::repeat_n(s, s.probes))
+            .collect();
+        let placed: Vec<(Option<Probe>, u64)> = slots
+            .par_iter()
+            .enumerate()
+            .map(|(i, stratum)| {
+                let mut rng = Rng::for_item(settings.seed, PROBE_GROUP, i as u64);
                 let mut buried = 0;
                 let probe = (0..VISIBILITY_TRIES).find_map(|_| {
-                    let g = ids[dist.sample(rng.next_f32())];
+                    let g = stratum.ids[stratum.dist.sample(rng.next_f32())];
                     let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
                     let probe = self.probe_on(g, bary);
                     if self.buried(&probe) {
@@ -205,8 +280,9 @@ impl<'a> Instrument<'a> {
             })
             .collect();
         let buried = placed.iter().map(|p| p.1).sum();
+        let wanted = slots.len();
         let probes: Vec<Probe> = placed.into_iter().filter_map(|p| p.0).collect();
-        if probes.len() < settings.count {
+        if probes.len() < wanted {
             let seen = if settings.visible_from.is_some() {
                 " the camera sees"
             } else {
@@ -218,7 +294,7 @@ impl<'a> Instrument<'a> {
                     "only {} of {} probes found a gridded surface{seen} outside closed geometry \
                      ({VISIBILITY_TRIES} tries each)",
                     probes.len(),
-                    settings.count
+                    wanted
                 ),
             });
         }
@@ -332,6 +408,53 @@ impl<'a> Instrument<'a> {
             }
         }
         ((sum * f64::from(PI) / f64::from(m)).as_vec3(), stats.rays())
+    }
+}
+
+/// Which objects have or read a grid among `layouts`: their own, or the 3D
+/// grid that encloses them (the renderer's rule, `ivg_grid::assign`).
+fn lit_objects(scene: &Scene, layouts: &[ivg_grid::GridLayout]) -> Vec<bool> {
+    let objects: Vec<(&str, (Vec3, Vec3))> = scene
+        .objects
+        .iter()
+        .map(|o| (o.name.as_str(), ivg_grid::world_bounds(o)))
+        .collect();
+    ivg_grid::grid_sources(&objects, layouts)
+        .iter()
+        .map(|s| s.grid().is_some())
+        .collect()
+}
+
+/// Where probes go: strata of triangles, each with its probe count.
+struct Placement {
+    strata: Vec<Stratum>,
+}
+
+/// One stratum: an object's triangles (or every gridded object's, for one
+/// stratum over all), their area distribution and the probes drawn there.
+struct Stratum {
+    /// The object, for per-object strata.
+    object: Option<usize>,
+    ids: Vec<u32>,
+    dist: Distribution,
+    probes: usize,
+    area: f64,
+}
+
+impl Placement {
+    /// The estimator's strata: each probe's stratum and each stratum's area
+    /// share (the default, one stratum, when there is only one).
+    fn strata(&self) -> Strata {
+        if self.strata.len() == 1 && self.strata[0].object.is_none() {
+            return Strata::default();
+        }
+        let total: f64 = self.strata.iter().map(|s| s.area).sum();
+        Strata {
+            of_probe: (0..self.strata.len())
+                .flat_map(|h| std::iter::repeat_n(h, self.strata[h].probes))
+                .collect(),
+            shares: self.strata.iter().map(|s| s.area / total).collect(),
+        }
     }
 }
 

@@ -183,10 +183,7 @@ pub fn figure4_at_probes(
             Precision::F16,
         )?)
     };
-    let halves = ReferenceHalves {
-        first: est(full, &bakes.full[0])?,
-        second: est(full, &bakes.full[1])?,
-    };
+    let halves = ReferenceHalves::new(est(full, &bakes.full[0])?, est(full, &bakes.full[1])?);
     let (a, b) = (
         est(simplified, &bakes.simplified[0])?,
         est(simplified, &bakes.simplified[1])?,

@@ -56,6 +56,10 @@ pub struct StudyArgs {
     /// Reference paths per probe in each of the two halves.
     #[arg(long, default_value_t = 256)]
     pub probe_paths: u32,
+    /// Probes at least on every object that has or reads a grid (drawn per
+    /// object; 0: by area over all gridded surfaces together).
+    #[arg(long, default_value_t = 512)]
+    pub min_probes: usize,
     /// Keep only probes the scene's camera sees.
     #[arg(long)]
     pub visible: bool,
@@ -192,10 +196,14 @@ fn plan(args: &StudyArgs, scene: &Scene, settings: &BakeSettings) -> Result<Plan
         c.aspect_ratio = Some(args.image_size.0 as f32 / args.image_size.1 as f32);
         camera = Some(c);
     }
-    let (probes, probe_paths) = if args.quick {
-        (args.probes.min(1024), args.probe_paths.min(64))
+    let (probes, probe_paths, min_probes) = if args.quick {
+        (
+            args.probes.min(1024),
+            args.probe_paths.min(64),
+            args.min_probes.min(128),
+        )
     } else {
-        (args.probes, args.probe_paths)
+        (args.probes, args.probe_paths, args.min_probes)
     };
     Ok(Plan {
         scene_file: args.scene.clone(),
@@ -205,6 +213,7 @@ fn plan(args: &StudyArgs, scene: &Scene, settings: &BakeSettings) -> Result<Plan
             seed: args.seed,
             paths_per_half: probe_paths,
             visible_from: camera,
+            min_per_object: min_probes,
         },
         baseline,
         size: args.size,

@@ -36,7 +36,11 @@
 //! Optional: `ivgSceneOriginX`, `ivgSceneOriginY`, `ivgSceneOriginZ` (f64
 //! each), the world position of the scene origin that the f32 layout is
 //! relative to ([`ivg_scene::Scene::origin`]: survey coordinates); a file
-//! without them (older, or a scene near zero) has origin 0.
+//! without them (older, or a scene near zero) has origin 0. `ivgSceneHash`
+//! (text, 16 hex digits): the content hash
+//! ([`ivg_scene::content_hash::scene_content_hash`]) of the scene the grid
+//! was baked for, so grids of another scene are refused rather than drawn;
+//! absent in files written without it. Both are the file's [`SceneStamp`].
 //!
 //! Optional, geometry-aware lookups ([`crate::interpolation`],
 //! the bake's relocation): attributes `ivgFilter` (text: `trilinear` |
@@ -65,7 +69,7 @@
 //! such a value, or one beyond f16's range when writing f16, is an error.
 
 use exr::prelude::{AttributeValue, Text};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::basis::{Basis, SH_COEFFICIENTS, SH_FLOATS};
 use crate::error::{GridError, Result};
@@ -125,6 +129,37 @@ const OFFSET_CHANNELS: [&str; 3] = ["offset.x", "offset.y", "offset.z"];
 
 /// Names of the optional f64 scene-origin attributes (see the module doc).
 const SCENE_ORIGIN: [&str; 3] = ["ivgSceneOriginX", "ivgSceneOriginY", "ivgSceneOriginZ"];
+/// Attribute of [`SceneStamp::content_hash`].
+const SCENE_HASH: &str = "ivgSceneHash";
+
+/// The scene a grid file was baked for: its world origin (f64; the layout
+/// is relative to it) and, where known, its content hash.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneStamp {
+    /// World position of the scene origin.
+    pub origin: DVec3,
+    /// [`ivg_scene::content_hash::scene_content_hash`] of the (simplified)
+    /// scene baked; `None` when not recorded.
+    pub content_hash: Option<u64>,
+}
+
+impl SceneStamp {
+    /// A stamp of origin `origin` and no content hash.
+    pub const fn at(origin: DVec3) -> SceneStamp {
+        SceneStamp {
+            origin,
+            content_hash: None,
+        }
+    }
+
+    /// The stamp of `scene` as baked: its origin and content hash.
+    pub fn of(scene: &ivg_scene::Scene) -> SceneStamp {
+        SceneStamp {
+            origin: scene.origin,
+            content_hash: Some(ivg_scene::content_hash::scene_content_hash(scene)),
+        }
+    }
+}
 
 /// World AABB of a layout's vertices (its eight corner vertices suffice).
 fn bounds(l: &GridLayout) -> (Vec3, Vec3) {
@@ -149,8 +184,8 @@ mod write;
 #[cfg(test)]
 use read::read_layer;
 
-pub use read::{read_grid, read_grid_with_origin};
-pub use write::{write_grid, write_grid_with_origin};
+pub use read::{read_grid, read_grid_stamped};
+pub use write::{write_grid, write_grid_stamped};
 
 #[cfg(test)]
 mod tests {
@@ -348,20 +383,38 @@ mod tests {
     }
 
     /// The scene origin survives in f64 (survey coordinates keep their
-    /// millimetres), and a file without it (older) reads with origin 0.
+    /// millimetres) and the scene's content hash exactly; a file without
+    /// them (older) reads with origin 0 and no hash; a malformed hash is a
+    /// clear error.
     #[test]
-    fn scene_origin_round_trips_and_defaults_to_zero() {
+    fn scene_stamp_round_trips_and_defaults_to_zero() {
         let g = grid();
         let p = temp("origin.exr");
-        let origin = DVec3::new(512_345.678, 250.0, 4_123_456.789);
-        write_grid_with_origin(&p, &g, Precision::F32, origin).unwrap();
-        assert_eq!(read_grid_with_origin(&p).unwrap(), (g.clone(), origin));
+        let stamp = SceneStamp {
+            origin: DVec3::new(512_345.678, 250.0, 4_123_456.789),
+            content_hash: Some(0xfedc_ba98_7654_3210),
+        };
+        write_grid_stamped(&p, &g, Precision::F32, &stamp).unwrap();
+        assert_eq!(read_grid_stamped(&p).unwrap(), (g.clone(), stamp));
         let mut layer = read_layer(&p).unwrap();
-        for k in SCENE_ORIGIN {
+        for k in SCENE_ORIGIN.into_iter().chain([SCENE_HASH]) {
             layer.attributes.other.remove(&Text::from(k));
         }
+        Image::from_layer(layer.clone())
+            .write()
+            .to_file(&p)
+            .unwrap();
+        assert_eq!(read_grid_stamped(&p).unwrap(), (g, SceneStamp::default()));
+        layer
+            .attributes
+            .other
+            .insert(Text::from(SCENE_HASH), AttributeValue::Text(text("hello")));
         Image::from_layer(layer).write().to_file(&p).unwrap();
-        assert_eq!(read_grid_with_origin(&p).unwrap(), (g, DVec3::ZERO));
+        let e = read_grid_stamped(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("origin.exr") && e.contains("ivgSceneHash") && e.contains("hello"),
+            "{e}"
+        );
     }
 
     /// A version-1 file (the paper's 54 values, no SH channels, no

@@ -28,13 +28,14 @@ pub(super) fn read_layer(path: &Path) -> Result<FlatLayer> {
 
 /// Reads a grid file, checking its version, attributes, channels and values.
 pub fn read_grid(path: &Path) -> Result<BakedGrid> {
-    read_grid_with_origin(path).map(|(grid, _)| grid)
+    read_grid_stamped(path).map(|(grid, _)| grid)
 }
 
-/// [`read_grid`] and the scene origin the file records (zero when absent).
-/// The checks run in a fixed order (header, then channels), so a file with
-/// several faults always names the same first one.
-pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
+/// [`read_grid`] and the scene the file records it was baked for (origin
+/// zero and no hash when absent). The checks run in a fixed order (header,
+/// then channels), so a file with several faults always names the same
+/// first one.
+pub fn read_grid_stamped(path: &Path) -> Result<(BakedGrid, SceneStamp)> {
     let layer = read_layer(path)?;
     let attrs = Attributes {
         path,
@@ -66,7 +67,28 @@ pub fn read_grid_with_origin(path: &Path) -> Result<(BakedGrid, DVec3)> {
         emissive_direct: read_emissive_direct(&attrs)?,
     };
     channels.check_no_others(has_sh, has_offsets)?;
-    Ok((grid, header.scene_origin))
+    let stamp = SceneStamp {
+        origin: header.scene_origin,
+        content_hash: read_scene_hash(&attrs)?,
+    };
+    Ok((grid, stamp))
+}
+
+/// The optional `ivgSceneHash` attribute (module doc).
+fn read_scene_hash(attrs: &Attributes) -> Result<Option<u64>> {
+    match attrs.optional(SCENE_HASH) {
+        None => Ok(None),
+        Some(AttributeValue::Text(t)) => {
+            let hex = untext(t);
+            u64::from_str_radix(&hex, 16).map(Some).map_err(|_| {
+                GridError::file(
+                    attrs.path,
+                    format!("attribute `{SCENE_HASH}`: `{hex}` is not 16 hex digits"),
+                )
+            })
+        }
+        Some(_) => Err(attrs.wrong(SCENE_HASH, "text")),
+    }
 }
 
 /// What a grid file's header says, checked.

@@ -10,7 +10,6 @@ use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
     SmallVec, f16,
 };
-use glam::DVec3;
 use ivg_scene::exr_write::{self, ExrWriteError};
 
 use super::*;
@@ -48,20 +47,20 @@ fn float_channel(
 }
 
 /// Writes `grid` to `path` atomically (temporary file, then rename), for a
-/// scene whose origin is zero.
+/// scene whose origin is zero, with no content hash.
 pub fn write_grid(path: &Path, grid: &BakedGrid, precision: Precision) -> Result<()> {
-    write_grid_with_origin(path, grid, precision, DVec3::ZERO)
+    write_grid_stamped(path, grid, precision, &SceneStamp::default())
 }
 
-/// [`write_grid`] recording `scene_origin`, the world position (f64) the
-/// grid's layout is relative to.
-pub fn write_grid_with_origin(
+/// [`write_grid`] recording the scene it was baked for: its origin (the
+/// world position, f64, the layout is relative to) and content hash.
+pub fn write_grid_stamped(
     path: &Path,
     grid: &BakedGrid,
     precision: Precision,
-    scene_origin: DVec3,
+    stamp: &SceneStamp,
 ) -> Result<()> {
-    if !scene_origin.is_finite() {
+    if !stamp.origin.is_finite() {
         return Err(GridError::file(path, "the scene origin is not finite"));
     }
     let [nx, ny, nz] = grid.layout.resolution.map(|r| r as usize);
@@ -83,7 +82,7 @@ pub fn write_grid_with_origin(
     push_other_channels(&mut channels, path, grid, n)?;
     let layer = Layer::new(
         (nx, ny * nz),
-        grid_attributes(grid, precision, scene_origin),
+        grid_attributes(grid, precision, stamp),
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(SmallVec::from_vec(channels)),
     );
@@ -184,7 +183,7 @@ fn push_other_channels(
 }
 
 /// The header attributes of a grid file (module doc).
-fn grid_attributes(grid: &BakedGrid, precision: Precision, scene_origin: DVec3) -> LayerAttributes {
+fn grid_attributes(grid: &BakedGrid, precision: Precision, stamp: &SceneStamp) -> LayerAttributes {
     let l = &grid.layout;
     let (lo, hi) = bounds(l);
     let mut attrs = LayerAttributes::named("ivg-grid");
@@ -227,8 +226,14 @@ fn grid_attributes(grid: &BakedGrid, precision: Precision, scene_origin: DVec3) 
     put("ivgUnits", AttributeValue::Text(text(UNITS)));
     let bases: Vec<&str> = grid.bases().iter().map(|b| b.name()).collect();
     put("ivgBases", AttributeValue::Text(text(&bases.join(","))));
-    for (k, v) in SCENE_ORIGIN.into_iter().zip(scene_origin.to_array()) {
+    for (k, v) in SCENE_ORIGIN.into_iter().zip(stamp.origin.to_array()) {
         put(k, AttributeValue::F64(v));
+    }
+    if let Some(hash) = stamp.content_hash {
+        put(
+            SCENE_HASH,
+            AttributeValue::Text(text(&format!("{hash:016x}"))),
+        );
     }
     let i = &grid.interpolation;
     put("ivgFilter", AttributeValue::Text(text(i.filter.name())));
