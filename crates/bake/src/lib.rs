@@ -50,7 +50,7 @@
 //! ```
 //! use glam::Vec3;
 //! use ivg_bake::{BakeSettings, bake};
-//! use ivg_grid::{Precision, read_grid_folder, write_grid_folder};
+//! use ivg_grid::{Precision, SceneStamp, read_grid_folder, write_grid_folder};
 //! use ivg_scene::{GridSize, GridSpec, Object, Scene, shapes::quad};
 //!
 //! // A floor under a uniform sky, with a small 3D grid above it.
@@ -61,8 +61,9 @@
 //! let baked = bake(&scene, &settings)?;
 //! println!("{}: {:.0} rays/s", baked.report.effects, baked.report.rays_per_second);
 //! let dir = std::env::temp_dir().join("ivg-doc-floor");
-//! write_grid_folder(&dir, &baked.grids, Precision::F32, scene.origin)?;
-//! assert_eq!(read_grid_folder(&dir, scene.origin)?, baked.grids);
+//! let stamp = SceneStamp::of(&scene);
+//! write_grid_folder(&dir, &baked.grids, Precision::F32, &stamp)?;
+//! assert_eq!(read_grid_folder(&dir, &stamp)?, baked.grids);
 //! # Ok::<(), ivg_bake::BakeError>(())
 //! ```
 
