@@ -4,6 +4,7 @@
 //! ivg [SCENE]                     the viewer (also `ivg view [SCENE]`; --screenshot F.png --frames N)
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
+//! ivg accuracy [SCENE] --grids DIR how right baked grids are, per object and overall (--json F)
 //!   --shard K/N | auto/N          ... or one shard of them, for `ivg merge`; --resume continues
 //! ivg merge DIR... -o DIR         shard files to the grid files of one bake (--status: progress)
 //! ivg reference [SCENE] -o F.exr  a path-traced ground-truth image
@@ -17,6 +18,7 @@
 //! ivg bench bake [SCENE]          the baker against raw BVH traversal, thread scaling, stages
 //! ```
 
+mod accuracy;
 mod bake;
 mod bench;
 mod detail;
@@ -69,6 +71,9 @@ enum Command {
     },
     /// Bake the irradiance grids a scene asks for and write them as OpenEXR.
     Bake(bake::BakeArgs),
+    /// Measure how right a folder of baked grids is, per object and
+    /// overall, with the noise-free instrument (probes, two-half reference).
+    Accuracy(accuracy::AccuracyArgs),
     /// Merge the shard files of `ivg bake --shard K/N` into grid files.
     Merge(merge::MergeArgs),
     /// Build the APO and atlas normal-detail structures objects ask for.
@@ -99,6 +104,7 @@ fn main() -> ExitCode {
         Some(Command::View(args)) => view::run(args),
         Some(Command::Info { file }) => info::run(file.as_deref()),
         Some(Command::Bake(args)) => bake::run(args),
+        Some(Command::Accuracy(args)) => accuracy::run(args),
         Some(Command::Merge(args)) => merge::run(args),
         Some(Command::Reference(args)) => reference::run(args),
         Some(Command::Detail(args)) => detail::run(args),

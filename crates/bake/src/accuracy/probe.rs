@@ -43,6 +43,7 @@
 //! they are independent as the estimator requires.
 
 use std::f32::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::{Vec2, Vec3};
@@ -165,12 +166,29 @@ impl<'a> Instrument<'a> {
 
     /// Places probes and traces their reference (module doc).
     pub fn probe_set(&self, settings: &ProbeSettings) -> Result<ProbeSet> {
+        self.probe_set_with_progress(settings, &|_, _| {})
+    }
+
+    /// [`Instrument::probe_set`], calling `progress(done, total)` as the
+    /// reference is traced (`total` = twice the probes: both halves).
+    pub fn probe_set_with_progress(
+        &self,
+        settings: &ProbeSettings,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<ProbeSet> {
         settings.validate()?;
         let start = Instant::now();
         let plan = self.plan(settings)?;
         let (probes, buried) = self.place(settings, &plan)?;
-        let (first, r1) = self.reference(&probes, settings, 0);
-        let (second, r2) = self.reference(&probes, settings, 1);
+        let done = AtomicU64::new(0);
+        let tick = || {
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d.is_multiple_of(64) || d == 2 * probes.len() as u64 {
+                progress(d, 2 * probes.len() as u64);
+            }
+        };
+        let (first, r1) = self.reference(&probes, settings, 0, &tick);
+        let (second, r2) = self.reference(&probes, settings, 1, &tick);
         Ok(ProbeSet {
             probes,
             reference: ReferenceHalves::new(first, second).with_strata(plan.strata()),
@@ -374,14 +392,23 @@ impl<'a> Instrument<'a> {
         }
     }
 
-    /// Half `h` of the reference at every probe, and its ray count.
-    fn reference(&self, probes: &[Probe], settings: &ProbeSettings, h: u64) -> (Vec<Vec3>, u64) {
+    /// Half `h` of the reference at every probe, and its ray count; `tick`
+    /// after each probe.
+    fn reference(
+        &self,
+        probes: &[Probe],
+        settings: &ProbeSettings,
+        h: u64,
+        tick: &(dyn Fn() + Sync),
+    ) -> (Vec<Vec3>, u64) {
         let results: Vec<(Vec3, u64)> = probes
             .par_iter()
             .enumerate()
             .map(|(i, probe)| {
                 let mut rng = Rng::for_item(settings.seed, REFERENCE_GROUP + h, i as u64);
-                self.irradiance(probe, settings.paths_per_half, &mut rng)
+                let r = self.irradiance(probe, settings.paths_per_half, &mut rng);
+                tick();
+                r
             })
             .collect();
         let rays = results.iter().map(|r| r.1).sum();

@@ -1,0 +1,211 @@
+//! `ivg accuracy`: how right a folder of baked grids is, per object and
+//! overall, by the noise-free instrument ([`ivg_bake::accuracy`]).
+//!
+//! Probes lie on the full geometry (the truth), at least `--min-probes` on
+//! every object that has or reads a grid, drawn by area within it; the
+//! reference irradiance at each is path-traced in two independent halves,
+//! and each probe reads the grids as the renderer does (its object's own
+//! grid, or the 3D grid that encloses it, in the grids' default basis). The
+//! overall figure weighs each object by its area share; each object's figure
+//! is the relative RMS error over its own probes; both with 95% intervals.
+//!
+//! JSON (`--json FILE`), errors as fractions, `error` the relative RMS,
+//! `low`/`high` its 95% interval:
+//!
+//! ```text
+//! {"scene": "...", "overall": {"error", "low", "high", "probes"},
+//!  "objects": [{"name", "probes", "error", "low", "high"}, ...]}
+//! ```
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use ivg_bake::BakeSettings;
+use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError};
+use ivg_grid::{Basis, Precision, SceneStamp};
+use serde::Serialize;
+
+/// `ivg accuracy` arguments.
+#[derive(Args, Debug)]
+pub struct AccuracyArgs {
+    /// The scene the grids were baked for (default: the built-in scene).
+    pub scene: Option<PathBuf>,
+    /// The folder of grid files (`ivg bake`, `ivg merge` or the viewer's cache).
+    #[arg(long)]
+    pub grids: PathBuf,
+    /// Probes drawn by area over everything the grids light.
+    #[arg(long, default_value_t = 4096)]
+    pub probes: usize,
+    /// Probes at least on every object that has or reads a grid.
+    #[arg(long, default_value_t = 512)]
+    pub min_probes: usize,
+    /// Reference paths per probe in each of the two halves.
+    #[arg(long, default_value_t = 256)]
+    pub probe_paths: u32,
+    /// Seed of the probes and their reference.
+    #[arg(long, default_value_t = ProbeSettings::standard().seed)]
+    pub seed: u64,
+    /// Reconstruction basis (default: each grid's own, as the renderer draws it).
+    #[arg(long)]
+    pub basis: Option<Basis>,
+    /// Also write the figures as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// One figure in the JSON file.
+#[derive(Serialize)]
+struct Figure {
+    error: f64,
+    low: f64,
+    high: f64,
+    probes: usize,
+}
+
+/// One object's figure in the JSON file.
+#[derive(Serialize)]
+struct ObjectFigure {
+    name: String,
+    probes: usize,
+    error: f64,
+    low: f64,
+    high: f64,
+}
+
+/// The JSON file (module doc).
+#[derive(Serialize)]
+struct Report {
+    scene: String,
+    overall: Figure,
+    objects: Vec<ObjectFigure>,
+}
+
+fn figure(e: &RelativeError) -> Figure {
+    let [low, high] = e.rms_ci();
+    Figure {
+        error: e.rms(),
+        low,
+        high,
+        probes: e.count,
+    }
+}
+
+/// Measures the grids in `args.grids` against the scene (module doc).
+pub fn run(args: AccuracyArgs) -> Result<()> {
+    if args.probes == 0 {
+        bail!("--probes 0: the instrument needs at least one probe point");
+    }
+    if args.probe_paths == 0 {
+        bail!("--probe-paths 0: each probe needs at least one reference path per half");
+    }
+    let full = crate::load_scene(args.scene.as_deref())?;
+    let (simplified, _) = ivg_scene::simplify::simplify_scene(&full);
+    let grids = ivg_grid::read_grid_folder(&args.grids, &SceneStamp::of(&simplified))
+        .with_context(|| format!("reading the grids in {}", args.grids.display()))?;
+    let basis = args
+        .basis
+        .unwrap_or_else(|| grids.first().map_or(Basis::DEFAULT, Basis::default_for));
+    let settings = BakeSettings::from_config(&full.bake);
+    let instrument = Instrument::new(&full, &settings)?;
+    let probe_settings = ProbeSettings {
+        count: args.probes,
+        seed: args.seed,
+        paths_per_half: args.probe_paths,
+        visible_from: None,
+        min_per_object: args.min_probes,
+    };
+    let set = with_reference_bar(|progress| {
+        instrument.probe_set_with_progress(&probe_settings, progress)
+    })?;
+    let estimates = ivg_grid::grid_estimates(&full, &grids, &set.probes, basis, Precision::F32)?;
+    let overall = set.reference.error(&estimates)?;
+    let objects: Vec<usize> = set.probes.iter().map(|p| p.object).collect();
+    let by_object = set
+        .reference
+        .error_by(&estimates, &objects, full.objects.len())?;
+    let report = Report {
+        scene: full.name.clone(),
+        overall: figure(&overall),
+        objects: by_object
+            .iter()
+            .enumerate()
+            .filter_map(|(o, e)| {
+                let e = e.as_ref()?;
+                let f = figure(e);
+                Some(ObjectFigure {
+                    name: full.objects[o].name.clone(),
+                    probes: f.probes,
+                    error: f.error,
+                    low: f.low,
+                    high: f.high,
+                })
+            })
+            .collect(),
+    };
+    print_table(&report, &overall, basis, set.seconds);
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// The per-object table, the overall figure and the worst object.
+fn print_table(report: &Report, overall: &RelativeError, basis: Basis, seconds: f64) {
+    println!(
+        "accuracy of the grids of `{}` (basis {basis}; noise-corrected relative RMS error of the \
+         indirect irradiance, 95% intervals; reference traced in {seconds:.1} s):",
+        report.scene
+    );
+    println!("  {:<28} {:>7}  error", "object", "probes");
+    for o in &report.objects {
+        println!(
+            "  {:<28} {:>7}  {:.2}% [{:.2}, {:.2}]",
+            o.name,
+            o.probes,
+            100.0 * o.error,
+            100.0 * o.low,
+            100.0 * o.high
+        );
+    }
+    println!(
+        "  {:<28} {:>7}  {overall} (area-weighted)",
+        "overall", overall.count
+    );
+    if let Some(worst) = report
+        .objects
+        .iter()
+        .max_by(|a, b| a.error.total_cmp(&b.error))
+    {
+        println!(
+            "worst object: `{}`, {:.2}% [{:.2}, {:.2}]",
+            worst.name,
+            100.0 * worst.error,
+            100.0 * worst.low,
+            100.0 * worst.high
+        );
+    }
+}
+
+/// Runs `work` with an indicatif bar over the reference's probe halves.
+fn with_reference_bar<T>(
+    work: impl FnOnce(&(dyn Fn(u64, u64) + Sync)) -> ivg_bake::Result<T>,
+) -> Result<T> {
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} probe halves  {elapsed_precise} elapsed, ETA {eta_precise}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let progress = |done: u64, total: u64| {
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let result = work(&progress);
+    bar.finish_and_clear();
+    Ok(result?)
+}

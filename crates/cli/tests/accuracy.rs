@@ -1,0 +1,150 @@
+//! `ivg accuracy` end to end on a small baked room: a figure per object and
+//! overall, the JSON equal to the printed table, and clear errors (nothing
+//! written) for grids of another scene, an empty or missing folder and
+//! `--probes 0`.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::{Room, ivg, write_scene};
+
+/// A baked small room: `(folder, scene file, grid folder)`.
+fn baked(tag: &str, room: &Room) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let (dir, scene) = write_scene("ivg-cli-accuracy", tag, "room.toml", &room.toml());
+    let grids = dir.join("grids");
+    let r = ivg(&[
+        "bake",
+        &scene.to_string_lossy(),
+        "-o",
+        &grids.to_string_lossy(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    (dir, scene, grids)
+}
+
+fn accuracy(
+    scene: &std::path::Path,
+    grids: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    let probes = if extra.contains(&"--probes") {
+        None
+    } else {
+        Some("64")
+    };
+    let mut args = vec![
+        "accuracy".to_string(),
+        scene.to_string_lossy().into_owned(),
+        "--grids".into(),
+        grids.to_string_lossy().into_owned(),
+    ];
+    args.extend(
+        probes
+            .iter()
+            .flat_map(|p| ["--probes".to_string(), p.to_string()]),
+    );
+    args.extend([
+        "--min-probes".into(),
+        "32".into(),
+        "--probe-paths".into(),
+        "8".into(),
+    ]);
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    ivg(&refs)
+}
+
+#[test]
+fn figures_per_object_and_overall_in_the_table_and_the_json() {
+    let (dir, scene, grids) = baked("figures", &Room::default());
+    let json = dir.join("accuracy.json");
+    let r = accuracy(&scene, &grids, &["--json", &json.to_string_lossy()]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{}\n{stdout}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let objects = v["objects"].as_array().unwrap();
+    let names: Vec<&str> = objects
+        .iter()
+        .map(|o| o["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["statue", "floor"], "{v}");
+    for o in objects {
+        let (e, lo, hi) = (
+            o["error"].as_f64().unwrap(),
+            o["low"].as_f64().unwrap(),
+            o["high"].as_f64().unwrap(),
+        );
+        assert!(lo <= e && e <= hi && e.is_finite(), "{o}");
+        assert!(o["probes"].as_u64().unwrap() >= 32, "{o}");
+        // The printed row says the same.
+        let row = format!("{:.2}% [{:.2}, {:.2}]", 100.0 * e, 100.0 * lo, 100.0 * hi);
+        let line = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with(o["name"].as_str().unwrap()))
+            .unwrap();
+        assert!(line.contains(&row), "{line} vs {row}");
+    }
+    let overall = &v["overall"];
+    let total: u64 = objects.iter().map(|o| o["probes"].as_u64().unwrap()).sum();
+    assert_eq!(overall["probes"].as_u64().unwrap(), total);
+    assert!(
+        stdout.contains("overall") && stdout.contains("worst object: `"),
+        "{stdout}"
+    );
+    assert_eq!(v["scene"], "small");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_folders_and_settings_are_clear_errors_and_write_nothing() {
+    let (dir, scene, grids) = baked("bad", &Room::default());
+    let json = dir.join("accuracy.json");
+    let json_arg = json.to_string_lossy().into_owned();
+    // Grids of another scene: the same room with twice the samples.
+    let other = Room {
+        samples_per_vertex: 32,
+        ..Room::default()
+    };
+    let (other_dir, other_scene) =
+        write_scene("ivg-cli-accuracy", "other", "room.toml", &other.toml());
+    let cases: Vec<(std::path::PathBuf, std::path::PathBuf, Vec<&str>, &str)> = vec![
+        (
+            other_scene.clone(),
+            grids.clone(),
+            vec![],
+            "baked for another scene",
+        ),
+        (scene.clone(), dir.join("missing"), vec![], "missing"),
+        (
+            scene.clone(),
+            other_dir.clone(),
+            vec![],
+            "no .exr grid files",
+        ),
+        (
+            scene.clone(),
+            grids.clone(),
+            vec!["--probes", "0"],
+            "--probes 0",
+        ),
+    ];
+    for (scene, grids, extra, expected) in cases {
+        let mut args = extra.clone();
+        args.extend(["--json", json_arg.as_str()]);
+        let r = accuracy(&scene, &grids, &args);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            !r.status.success() && stderr.contains(expected),
+            "{expected}: {stderr}"
+        );
+        assert!(!json.exists(), "{expected}: nothing is written");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&other_dir).ok();
+}
