@@ -14,8 +14,15 @@
 //!
 //! ```text
 //! {"scene": "...", "overall": {"error", "low", "high", "probes"},
-//!  "objects": [{"name", "probes", "error", "low", "high"}, ...]}
+//!  "scans": {...} or null, "room": {...} or null,
+//!  "objects": [{"name", "scan", "probes", "error", "low", "high"}, ...]}
 //! ```
+//!
+//!
+//! `scans` are the objects lit by a 3D grid (statues, props), `room` those
+//! lit by their own 2D grid (walls, floors), each area-weighted
+//! ([`ivg_bake::accuracy::errors_by_object`]). [`object_table`] is the same
+//! table for `ivg study` and `ivg report`.
 
 use std::path::PathBuf;
 
@@ -23,7 +30,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivg_bake::BakeSettings;
-use ivg_bake::accuracy::{Instrument, ProbeSettings, RelativeError};
+use ivg_bake::accuracy::{
+    ErrorsByObject, Instrument, ProbeSettings, RelativeError, errors_by_object,
+};
 use ivg_grid::{Basis, Precision, SceneStamp};
 use serde::Serialize;
 
@@ -68,6 +77,8 @@ struct Figure {
 #[derive(Serialize)]
 struct ObjectFigure {
     name: String,
+    /// Lit by a 3D grid (a scan or prop) rather than its own 2D grid.
+    scan: bool,
     probes: usize,
     error: f64,
     low: f64,
@@ -79,6 +90,10 @@ struct ObjectFigure {
 struct Report {
     scene: String,
     overall: Figure,
+    /// Over the objects lit by 3D grids (null without one).
+    scans: Option<Figure>,
+    /// Over the objects lit by their own 2D grid (null without one).
+    room: Option<Figure>,
     objects: Vec<ObjectFigure>,
 }
 
@@ -120,31 +135,29 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         instrument.probe_set_with_progress(&probe_settings, progress)
     })?;
     let estimates = ivg_grid::grid_estimates(&full, &grids, &set.probes, basis, Precision::F32)?;
-    let overall = set.reference.error(&estimates)?;
-    let objects: Vec<usize> = set.probes.iter().map(|p| p.object).collect();
-    let by_object = set
-        .reference
-        .error_by(&estimates, &objects, full.objects.len())?;
+    let errors = errors_by_object(&full, &set, &estimates)?;
     let report = Report {
         scene: full.name.clone(),
-        overall: figure(&overall),
-        objects: by_object
+        overall: figure(&errors.overall),
+        scans: errors.scans.as_ref().map(figure),
+        room: errors.room.as_ref().map(figure),
+        objects: errors
+            .objects
             .iter()
-            .enumerate()
-            .filter_map(|(o, e)| {
-                let e = e.as_ref()?;
-                let f = figure(e);
-                Some(ObjectFigure {
-                    name: full.objects[o].name.clone(),
+            .map(|o| {
+                let f = figure(&o.error);
+                ObjectFigure {
+                    name: o.name.clone(),
+                    scan: o.scan,
                     probes: f.probes,
                     error: f.error,
                     low: f.low,
                     high: f.high,
-                })
+                }
             })
             .collect(),
     };
-    print_table(&report, &overall, basis, set.seconds);
+    print_table(&report.scene, &errors, basis, set.seconds);
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
@@ -153,41 +166,71 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     Ok(())
 }
 
-/// The per-object table, the overall figure and the worst object.
-fn print_table(report: &Report, overall: &RelativeError, basis: Basis, seconds: f64) {
+/// The per-object table, the two groups, the overall figure and the worst
+/// object.
+fn print_table(scene: &str, errors: &ErrorsByObject, basis: Basis, seconds: f64) {
     println!(
-        "accuracy of the grids of `{}` (basis {basis}; noise-corrected relative RMS error of the \
-         indirect irradiance, 95% intervals; reference traced in {seconds:.1} s):",
-        report.scene
+        "accuracy of the grids of `{scene}` (basis {basis}; noise-corrected relative RMS error of \
+         the indirect irradiance, 95% intervals; reference traced in {seconds:.1} s):"
     );
-    println!("  {:<28} {:>7}  error", "object", "probes");
-    for o in &report.objects {
-        println!(
-            "  {:<28} {:>7}  {:.2}% [{:.2}, {:.2}]",
-            o.name,
-            o.probes,
-            100.0 * o.error,
-            100.0 * o.low,
-            100.0 * o.high
-        );
+    print!("{}", object_table(errors, "  "));
+    if let Some(worst) = errors.worst() {
+        println!("worst object: `{}`, {}", worst.name, worst.error);
     }
-    println!(
-        "  {:<28} {:>7}  {overall} (area-weighted)",
-        "overall", overall.count
-    );
-    if let Some(worst) = report
-        .objects
-        .iter()
-        .max_by(|a, b| a.error.total_cmp(&b.error))
-    {
-        println!(
-            "worst object: `{}`, {:.2}% [{:.2}, {:.2}]",
-            worst.name,
-            100.0 * worst.error,
-            100.0 * worst.low,
-            100.0 * worst.high
-        );
+}
+
+/// The per-object rows, then the scans, the room and the overall figure,
+/// each line starting with `indent`.
+pub fn object_table(errors: &ErrorsByObject, indent: &str) -> String {
+    let mut s = format!("{indent}{:<28} {:>7}  error\n", "object", "probes");
+    let mut row = |name: &str, e: &RelativeError| {
+        s += &format!("{indent}{name:<28} {:>7}  {e}\n", e.count);
+    };
+    for o in &errors.objects {
+        row(&o.name, &o.error);
     }
+    for (name, e) in errors.groups() {
+        if let Some(e) = e {
+            row(name, e);
+        }
+    }
+    s
+}
+
+/// A Markdown table: one row per `(label, errors)`, one column per object
+/// (those of the first row: every row measures the same probes), then the
+/// scans, the room and overall where any row has them. Empty without rows.
+pub fn markdown_table(label: &str, rows: &[(String, &ErrorsByObject)]) -> String {
+    let Some((_, first)) = rows.first() else {
+        return String::new();
+    };
+    let names: Vec<&str> = first.objects.iter().map(|o| o.name.as_str()).collect();
+    // The groups (by position in `groups()`) that any row has.
+    let groups: Vec<(usize, &str)> = (0..3)
+        .filter(|&g| rows.iter().any(|(_, e)| e.groups()[g].1.is_some()))
+        .map(|g| (g, first.groups()[g].0))
+        .collect();
+    let mut s = format!("| {label} |");
+    for name in names.iter().copied().chain(groups.iter().map(|g| g.1)) {
+        s += &format!(" {name} |");
+    }
+    s += &format!("\n|---|{}\n", "---|".repeat(names.len() + groups.len()));
+    for (row, errors) in rows {
+        s += &format!("| {row} |");
+        for name in &names {
+            let e = errors.objects.iter().find(|o| o.name == *name);
+            s += &format!(
+                " {} |",
+                e.map_or("no probe".into(), |o| o.error.to_string())
+            );
+        }
+        for &(g, _) in &groups {
+            let e = errors.groups()[g].1;
+            s += &format!(" {} |", e.map_or("–".into(), ToString::to_string));
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// Runs `work` with an indicatif bar over the reference's probe halves.

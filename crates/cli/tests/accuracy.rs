@@ -93,6 +93,12 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
     let overall = &v["overall"];
     let total: u64 = objects.iter().map(|o| o["probes"].as_u64().unwrap()).sum();
     assert_eq!(overall["probes"].as_u64().unwrap(), total);
+    // The statue reads its 3D grid (a scan), the floor its own 2D grid (the room).
+    assert_eq!(objects[0]["scan"], true);
+    assert_eq!(objects[1]["scan"], false);
+    assert_eq!(v["scans"]["probes"], objects[0]["probes"], "{v}");
+    assert_eq!(v["room"]["probes"], objects[1]["probes"], "{v}");
+    assert!(stdout.contains("the scans (3D grids)") && stdout.contains("the room (2D grids)"));
     assert!(
         stdout.contains("overall") && stdout.contains("worst object: `"),
         "{stdout}"

@@ -100,6 +100,8 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "| relative difference at 4096 probes, noise removed |",
         "| paper | 108 |",
         "| sh-l2 | 54 |",
+        "| basis | dragon | floor | back wall | the scans (3D grids) | the room (2D grids) | overall (area-weighted) |",
+        "| lookup | dragon | floor | back wall |",
         "- **Machine**: ",
         "- **Adapter**: ",
     ] {

@@ -123,6 +123,36 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
         md.contains("Cheapest measured settings") && md.contains("## Knob `paths`"),
         "{md}"
     );
+    // Per object: every setting has a figure on each of the three objects,
+    // and the coarser 2D grid shows on the room's objects.
+    let by_object = self::rows(&out.join("study-objects.csv"));
+    assert_eq!(by_object.len(), 3 * rows.len(), "{by_object:?}");
+    let object = |setting: &str, name: &str| {
+        by_object
+            .iter()
+            .find(|r| r["knob"] == "grid-2d" && r["setting"] == setting && r["object"] == name)
+            .unwrap()
+    };
+    assert_eq!(object("2×", "statue")["scan"], "true");
+    assert_eq!(object("2×", "floor")["scan"], "false");
+    assert!(
+        num(object("½×", "floor"), "error") > num(object("2×", "floor"), "error"),
+        "floor ½× {:?} vs 2× {:?}",
+        object("½×", "floor"),
+        object("2×", "floor")
+    );
+    for section in [
+        "### the scans (3D grids)",
+        "### the room (2D grids)",
+        "## Error by object",
+    ] {
+        assert!(md.contains(section), "{section}: {md}");
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("worst `") && stdout.contains("the scans (3D grids):"),
+        "{stdout}"
+    );
     for png in ["error-vs-time.png", "error-vs-bytes.png", "noise-bias.png"] {
         assert!(out.join(png).is_file(), "{png}");
     }

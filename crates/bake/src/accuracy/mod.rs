@@ -11,11 +11,20 @@
 //!   into noise and bias, and classes of shading normals (its crate doc
 //!   has an example, and why two halves).
 //!
+//! - [`errors_by_object`]: an estimate's error per object, for the scans
+//!   (lit by 3D grids) and the room (lit by 2D grids), and overall.
+//!
 //! A grid set's estimate at the probes, in any reconstruction basis and
 //! storage precision, is [`ivg_grid::grid_estimates`].
 
+mod by_object;
 pub mod probe;
 
+pub use by_object::{ErrorsByObject, ObjectError, errors_by_object, is_scan};
 pub use ivg_grid::{Probe, grid_estimates};
 pub use ivg_measure::{ErrorDifference, ErrorSplit, NormalClass, ReferenceHalves, RelativeError};
+/// Names of the groups of [`ErrorsByObject`] in tables.
+pub mod group {
+    pub use super::by_object::{OVERALL, ROOM, SCANS};
+}
 pub use probe::{Instrument, ProbeSet, ProbeSettings};

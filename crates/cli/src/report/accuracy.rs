@@ -18,8 +18,8 @@
 use anyhow::Result;
 use glam::Vec3;
 use ivg_bake::accuracy::{
-    ErrorDifference, ErrorSplit, NormalClass, ProbeSet, ReferenceHalves, RelativeError,
-    grid_estimates,
+    ErrorDifference, ErrorSplit, ErrorsByObject, NormalClass, ProbeSet, ReferenceHalves,
+    RelativeError, errors_by_object, grid_estimates,
 };
 use ivg_bake::{Bake, BakeSettings};
 use ivg_grid::basis::Basis;
@@ -68,6 +68,8 @@ pub struct BasisRow {
     pub basis: Basis,
     /// Total, noise and bias of the simplified bake.
     pub split: ErrorSplit,
+    /// Error of the first bake per object, for the scans and the room.
+    pub by_object: ErrorsByObject,
     /// Error of the first bake per normal class (None: no probe there).
     pub by_class: Vec<(NormalClass, Option<RelativeError>)>,
 }
@@ -159,6 +161,7 @@ fn measure_lookup(
     let row = BasisRow {
         basis,
         split: r.split(&ea, &eb)?,
+        by_object: errors_by_object(simplified, probes, &ea)?,
         by_class: error_by_class(r, &ea, |i| probes.probes[i].normal),
     };
     Ok((row, ea))

@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
-use ivg_bake::accuracy::RelativeError;
+use ivg_bake::accuracy::{ErrorsByObject, RelativeError};
 use ivg_measure::plot::{self, BarChart, Point, Series};
 
 use super::paper::{Figure, METHOD};
@@ -651,7 +651,17 @@ fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
         }
         md.push('\n');
     }
-    md.push('\n');
+    let rows: Vec<(String, &ErrorsByObject)> = r
+        .bases
+        .iter()
+        .map(|b| (b.basis.to_string(), &b.by_object))
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nThe first bake's error per object; the scans are the objects lit by 3D grids, \
+         the room those lit by their own 2D grid, each area-weighted:\n\n{}",
+        crate::accuracy::markdown_table("basis", &rows)
+    );
 }
 
 /// Plain trilinear against geometry-aware interpolation: error at the
@@ -705,6 +715,20 @@ fn interpolation_section(md: &mut String, r: &SceneResults) {
             mode(name).map_or("—".into(), |m| format!("{:.1}", m.ms_per_frame))
         );
     }
+    let rows: Vec<(String, &ErrorsByObject)> = [plain, aware]
+        .iter()
+        .map(|row| {
+            (
+                row.interpolation.filter.to_string(),
+                &row.measured.by_object,
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nPer object (first bake):\n\n{}",
+        crate::accuracy::markdown_table("lookup", &rows)
+    );
     let _ = writeln!(
         md,
         "\nGeometry-aware against plain: probe error {}; image error {}. Paired on the \

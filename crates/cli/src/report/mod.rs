@@ -413,6 +413,13 @@ fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
     let bases = accuracy::basis_rows(&loaded.simplified, &bakes, &probes)?;
     let interpolations = accuracy::interpolation_rows(&loaded.simplified, &bakes, &probes)?;
     let figure4_probes = accuracy::figure4_at_probes(&loaded.simplified, full, &bakes, &probes)?;
+    for b in &bases {
+        println!(
+            "  basis {}: error per object (first bake)\n{}",
+            b.basis,
+            crate::accuracy::object_table(&b.by_object, "    ")
+        );
+    }
     Ok(Accuracy {
         samples_per_vertex: bake_settings.samples_per_vertex,
         probes: ProbeSummary {

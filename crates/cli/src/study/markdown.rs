@@ -3,8 +3,10 @@
 //! The report states the machine, the adapter and the command that
 //! reproduces it; per knob a table of every measured setting (cost and
 //! error with 95% intervals); the cheapest measured settings whose error's
-//! upper bound is below 20%, 10%, 5% and 2%; which knob moves the error most
-//! from the scene's settings and whether noise or bias dominates there.
+//! upper bound is below 20%, 10%, 5% and 2%, overall, for the scans and for
+//! the room; the error of every setting per object ([`super::objects`]);
+//! which knob moves the error most from the scene's settings and whether
+//! noise or bias dominates there.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -14,6 +16,7 @@ use ivg_bake::accuracy::RelativeError;
 use ivg_measure::plot::{self, Curve, CurvePoint, Series};
 
 use super::knob::Knob;
+use super::objects::{self, Scope};
 use super::{Row, Study};
 
 /// Error levels of the recommendation table.
@@ -28,6 +31,9 @@ pub fn write(study: &Study, dir: &Path) -> Result<()> {
     let csv = dir.join("study.csv");
     std::fs::write(&csv, csv_text(study))
         .with_context(|| format!("cannot write {}", csv.display()))?;
+    let by_object = dir.join("study-objects.csv");
+    std::fs::write(&by_object, objects::csv_text(study))
+        .with_context(|| format!("cannot write {}", by_object.display()))?;
     Ok(())
 }
 
@@ -73,11 +79,15 @@ fn command(study: &Study) -> String {
 fn markdown(study: &Study) -> String {
     let mut s = intro(study);
     s.push_str(&dominance(study));
-    s.push_str("\n## Cheapest measured settings by error level\n\n");
-    s.push_str(&recommendations_table(study));
+    s.push_str("\n## Cheapest measured settings by error level\n");
+    for scope in Scope::ALL.into_iter().filter(|s| s.present(study)) {
+        let _ = writeln!(s, "\n### {}\n", scope.name());
+        s.push_str(&recommendations_table(study, scope));
+    }
     for knob in Knob::ALL {
         s.push_str(&knob_table(study, knob));
     }
+    s.push_str(&objects::markdown_table(study));
     s.push_str(&class_table(study));
     s.push_str("\n## Plots\n\n![error against bake time](error-vs-time.png)\n\n![error against bytes](error-vs-bytes.png)\n\n![noise and bias](noise-bias.png)\n");
     s
@@ -205,14 +215,14 @@ fn class_table(study: &Study) -> String {
     s
 }
 
-/// The cheapest measured setting per level, as a Markdown table.
-fn recommendations_table(study: &Study) -> String {
+/// The cheapest measured setting per level in `scope`, as a Markdown table.
+fn recommendations_table(study: &Study, scope: Scope) -> String {
     let mut s = String::from(
         "| error ≤ (95% upper bound) | cheapest measured setting | bake s | error |\n|---|---|---:|---|\n",
     );
-    for (level, row) in recommendations(study) {
+    for (level, row) in recommendations(study, scope) {
         match row {
-            Some(r) => {
+            Some((r, e)) => {
                 let m = &r.measured;
                 let _ = writeln!(
                     s,
@@ -222,7 +232,7 @@ fn recommendations_table(study: &Study) -> String {
                     m.point.label,
                     m.point.paths(),
                     m.bake_seconds,
-                    pct(&m.split.total)
+                    pct(e)
                 );
             }
             None => {
@@ -233,39 +243,50 @@ fn recommendations_table(study: &Study) -> String {
     s
 }
 
-/// For each level, the row with the least bake time whose error's upper bound is below it.
-fn recommendations(study: &Study) -> Vec<(f64, Option<&Row>)> {
+/// For each level, the row with the least bake time whose error in `scope`
+/// has its upper bound below it, and that error.
+fn recommendations(study: &Study, scope: Scope) -> Vec<(f64, Option<(&Row, &RelativeError)>)> {
     LEVELS
         .iter()
         .map(|&level| {
             let best = study
                 .rows
                 .iter()
-                .filter(|r| r.measured.split.total.rms_ci()[1] <= level)
-                .min_by(|a, b| a.measured.bake_seconds.total_cmp(&b.measured.bake_seconds));
+                .filter_map(|r| Some((r, scope.error(&r.measured)?)))
+                .filter(|(_, e)| e.rms_ci()[1] <= level)
+                .min_by(|a, b| {
+                    a.0.measured
+                        .bake_seconds
+                        .total_cmp(&b.0.measured.bake_seconds)
+                });
             (level, best)
         })
         .collect()
 }
 
-/// The recommendation table as terminal text.
+/// The recommendation tables as terminal text.
 pub fn recommendations_text(study: &Study) -> String {
-    let mut s =
-        String::from("cheapest measured settings reaching each error level (95% upper bound):\n");
-    for (level, row) in recommendations(study) {
-        let _ = match row {
-            Some(r) => writeln!(
-                s,
-                "  ≤ {:>2.0}%: {} = {} ({} paths), bake {:.2} s, error {}",
-                100.0 * level,
-                r.measured.point.knob,
-                r.measured.point.label,
-                r.measured.point.paths(),
-                r.measured.bake_seconds,
-                r.measured.split.total
-            ),
-            None => writeln!(s, "  ≤ {:>2.0}%: none measured", 100.0 * level),
-        };
+    let mut s = String::new();
+    for scope in Scope::ALL.into_iter().filter(|s| s.present(study)) {
+        let _ = writeln!(
+            s,
+            "cheapest measured settings reaching each error level (95% upper bound), {}:",
+            scope.name()
+        );
+        for (level, row) in recommendations(study, scope) {
+            let _ = match row {
+                Some((r, e)) => writeln!(
+                    s,
+                    "  ≤ {:>2.0}%: {} = {} ({} paths), bake {:.2} s, error {e}",
+                    100.0 * level,
+                    r.measured.point.knob,
+                    r.measured.point.label,
+                    r.measured.point.paths(),
+                    r.measured.bake_seconds,
+                ),
+                None => writeln!(s, "  ≤ {:>2.0}%: none measured", 100.0 * level),
+            };
+        }
     }
     s.push_str(&dominance(study));
     s

@@ -8,7 +8,10 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use glam::Vec3;
 use ivg_bake::BakeSettings;
-use ivg_bake::accuracy::{ErrorSplit, NormalClass, ProbeSet, RelativeError, grid_estimates};
+use ivg_bake::accuracy::{
+    ErrorSplit, ErrorsByObject, NormalClass, ProbeSet, RelativeError, errors_by_object,
+    grid_estimates,
+};
 use ivg_grid::basis::Basis;
 use ivg_grid::{BakedGrid, Precision};
 use ivg_measure::{LinearImage, error_by_class};
@@ -37,6 +40,9 @@ pub struct Measured {
     pub point: Point,
     /// Error at the probes: total, noise, bias.
     pub split: ErrorSplit,
+    /// The total error (the estimate `split.total` measures) per object, for
+    /// the scans and the room, and overall.
+    pub by_object: ErrorsByObject,
     /// Error of one bake at the probes of each normal class (None: no probe
     /// of that class).
     pub by_class: Vec<(NormalClass, Option<RelativeError>)>,
@@ -150,23 +156,27 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
         .collect::<Result<_, _>>()?;
     let reference = &probes.reference;
     let k = est.len();
-    let (split, used) = match point.estimate {
-        Estimate::Pair => (reference.split(&est[0], &est[1])?, 1),
+    // The split, the estimate its total is the error of, and the bakes used.
+    let (split, measured, used) = match point.estimate {
+        Estimate::Pair => (reference.split(&est[0], &est[1])?, est[0].clone(), 1),
         Estimate::MeanOfHalves(_) => {
             let (a, b) = est.split_at(k / 2);
-            (reference.split(&mean(a), &mean(b))?, k / 2)
+            let first = mean(a);
+            (reference.split(&first, &mean(b))?, first, k / 2)
         }
         Estimate::MeanOfAll(_) => {
             let (a, b) = est.split_at(k / 2);
             let halves = reference.split(&mean(a), &mean(b))?;
+            let all = mean(&est);
             let split = ErrorSplit {
-                total: reference.error(&mean(&est))?,
+                total: reference.error(&all)?,
                 noise: halved(halves.noise),
                 bias: halves.bias,
             };
-            (split, k)
+            (split, all, k)
         }
     };
+    let by_object = errors_by_object(&baked.scene, probes, &measured)?;
     let by_class = error_by_class(reference, &est[0], |i| probes.probes[i].normal);
     let bake_seconds: f64 = baked.seconds[..used].iter().sum();
     let rays: u64 = baked.rays[..used].iter().sum();
@@ -183,6 +193,7 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
     Ok(Measured {
         point: point.clone(),
         split,
+        by_object,
         by_class,
         bake_seconds,
         rays_per_second: rays as f64 / bake_seconds.max(1e-9),

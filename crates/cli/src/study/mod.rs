@@ -18,12 +18,14 @@
 //! scene's count. A subset (the scene's setting and each knob's extremes) is
 //! also rendered and compared with a path-traced image in two halves.
 //!
-//! Output: `study.md`, `study.csv` (one row per setting) and PNG plots in the
-//! output folder ([`markdown`]).
+//! Output: `study.md`, `study.csv` (one row per setting), `study-objects.csv`
+//! (one row per setting and object) and PNG plots in the output folder
+//! ([`markdown`], [`objects`]).
 
 mod knob;
 mod markdown;
 mod measure;
+mod objects;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -407,13 +409,15 @@ fn measure_points(
         // suspend, not println: a hidden bar (output not a terminal) drops println's lines.
         bar.suspend(|| {
             println!(
-                "{:>9} = {:<10} total {}  noise {}  bias {}  bake {:.1} s",
+                "{:>9} = {:<10} total {}  noise {}  bias {}  bake {:.1} s\n{:>22}{}",
                 point.knob.name(),
                 point.label,
                 measured.split.total,
                 measured.split.noise,
                 measured.split.bias,
-                measured.bake_seconds
+                measured.bake_seconds,
+                "",
+                objects::terminal_line(&measured)
             )
         });
         rows.push(Row {
