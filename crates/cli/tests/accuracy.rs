@@ -9,16 +9,19 @@ mod common;
 
 use common::{Room, ivg, write_scene};
 
-/// A baked small room: `(folder, scene file, grid folder)`.
-fn baked(tag: &str, room: &Room) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+/// A baked small room (`ivg bake` with `extra` arguments): `(folder,
+/// scene file, grid folder)`.
+fn baked(
+    tag: &str,
+    room: &Room,
+    extra: &[&str],
+) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
     let (dir, scene) = write_scene("ivg-cli-accuracy", tag, "room.toml", &room.toml());
     let grids = dir.join("grids");
-    let r = ivg(&[
-        "bake",
-        &scene.to_string_lossy(),
-        "-o",
-        &grids.to_string_lossy(),
-    ]);
+    let (scene_arg, grids_arg) = (scene.to_string_lossy(), grids.to_string_lossy());
+    let mut args = vec!["bake", &scene_arg, "-o", &grids_arg];
+    args.extend(extra);
+    let r = ivg(&args);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     (dir, scene, grids)
 }
@@ -57,7 +60,8 @@ fn accuracy(
 
 #[test]
 fn figures_per_object_and_overall_in_the_table_and_the_json() {
-    let (dir, scene, grids) = baked("figures", &Room::default());
+    // Baked with another path count than the scene's: still its grids.
+    let (dir, scene, grids) = baked("figures", &Room::default(), &["--samples", "24"]);
     let json = dir.join("accuracy.json");
     let r = accuracy(&scene, &grids, &["--json", &json.to_string_lossy()]);
     let stdout = String::from_utf8_lossy(&r.stdout);
@@ -82,8 +86,9 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
         );
         assert!(lo <= e && e <= hi && e.is_finite(), "{o}");
         assert!(o["probes"].as_u64().unwrap() >= 32, "{o}");
-        // The printed row says the same.
-        let row = format!("{:.2}% [{:.2}, {:.2}]", 100.0 * e, 100.0 * lo, 100.0 * hi);
+        // The printed row says the same (its upper bound shows in both forms:
+        // `e% [lo, hi]` and `≤ hi% (within noise)`).
+        let row = format!("{:.2}", 100.0 * hi);
         let line = stdout
             .lines()
             .find(|l| l.trim_start().starts_with(o["name"].as_str().unwrap()))
@@ -109,12 +114,12 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
 
 #[test]
 fn bad_folders_and_settings_are_clear_errors_and_write_nothing() {
-    let (dir, scene, grids) = baked("bad", &Room::default());
+    let (dir, scene, grids) = baked("bad", &Room::default(), &[]);
     let json = dir.join("accuracy.json");
     let json_arg = json.to_string_lossy().into_owned();
-    // Grids of another scene: the same room with twice the samples.
+    // Grids of another scene: the same room with a wall.
     let other = Room {
-        samples_per_vertex: 32,
+        wall: Some([4, 3]),
         ..Room::default()
     };
     let (other_dir, other_scene) =

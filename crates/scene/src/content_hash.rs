@@ -10,10 +10,13 @@
 //! `"a","bc"` differ. Scene and file names are not hashed: the same scene
 //! file at two paths (two cluster nodes) hashes the same.
 //!
-//! Two users share it: the viewer's grid cache (its key adds a version tag
-//! and the bake settings in front) and sharded bakes, whose shard files and
-//! checkpoints record the hash so that parts of different scenes are never
-//! merged. FNV is not cryptographic: it guards against mistakes, not attacks.
+//! The viewer's grid cache keys on it (a version tag and the bake settings in
+//! front). [`lit_content_hash`] is the same without the bake section: what
+//! the light is *of*. Grid files record it, since a grid baked with more
+//! paths is still of the same scene and `ivg accuracy` must accept it; shard
+//! files and checkpoints record it beside the bake settings they compare
+//! apart, so that parts of different scenes are never merged. FNV is not
+//! cryptographic: it guards against mistakes, not attacks.
 
 use crate::{Mesh, Scene};
 
@@ -65,9 +68,22 @@ pub fn scene_content_hash(scene: &Scene) -> u64 {
     h.finish()
 }
 
+/// The hash of what `scene`'s light is of: everything [`scene_content_hash`]
+/// covers but the bake section (the module doc says why).
+pub fn lit_content_hash(scene: &Scene) -> u64 {
+    let mut h = Fnv64::default();
+    hash_lit_content(&mut h, scene);
+    h.finish()
+}
+
 /// Adds every input of a bake that `scene` holds (see the module doc).
 pub fn hash_scene(h: &mut Fnv64, scene: &Scene) {
     h.text(&format!("{:?}", scene.bake));
+    hash_lit_content(h, scene);
+}
+
+/// Adds the objects, materials, textures and lights of `scene`.
+fn hash_lit_content(h: &mut Fnv64, scene: &Scene) {
     for object in &scene.objects {
         h.text(&object.name).text(&format!("{:?}", object.grid));
         hash_mesh(h, &object.mesh);

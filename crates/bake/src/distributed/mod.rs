@@ -32,7 +32,7 @@
 //! version      u32       FORMAT_VERSION
 //! kind         u8        0 checkpoint (some of the shard's vertices), 1 shard (all of them)
 //! precision    u8        grid files to write: 0 f32, 1 f16
-//! scene hash   u64       ivg_scene::content_hash::scene_content_hash of the simplified scene
+//! scene hash   u64       ivg_scene::content_hash::lit_content_hash of the simplified scene
 //! scene origin f64 × 3   the scene's world origin (survey frame), recorded in the grid files
 //! settings               samples u32, max_bounces u32, rr_start_bounce u32, seed u64,
 //!                        environment f32×3, backface_threshold f32,

@@ -27,7 +27,9 @@ pub struct PartHeader {
     pub kind: PartKind,
     /// Precision of the grid files the merge writes.
     pub precision: Precision,
-    /// [`ivg_scene::content_hash::scene_content_hash`] of the (simplified) scene baked.
+    /// [`ivg_scene::content_hash::lit_content_hash`] of the (simplified)
+    /// scene baked: what its light is of (the settings are compared apart,
+    /// and the grid files the merge writes carry this hash).
     pub scene_hash: u64,
     /// The scene's world origin ([`ivg_scene::Scene::origin`]), which the
     /// grid files record.
@@ -54,7 +56,7 @@ impl PartHeader {
         PartHeader {
             kind,
             precision,
-            scene_hash: ivg_scene::content_hash::scene_content_hash(scene),
+            scene_hash: ivg_scene::content_hash::lit_content_hash(scene),
             scene_origin: scene.origin,
             settings: *settings,
             shard,

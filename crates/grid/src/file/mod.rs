@@ -37,8 +37,8 @@
 //! each), the world position of the scene origin that the f32 layout is
 //! relative to ([`ivg_scene::Scene::origin`]: survey coordinates); a file
 //! without them (older, or a scene near zero) has origin 0. `ivgSceneHash`
-//! (text, 16 hex digits): the content hash
-//! ([`ivg_scene::content_hash::scene_content_hash`]) of the scene the grid
+//! (text, 16 hex digits): the content hash, bake settings left out
+//! ([`ivg_scene::content_hash::lit_content_hash`]), of the scene the grid
 //! was baked for, so grids of another scene are refused rather than drawn;
 //! absent in files written without it. Both are the file's [`SceneStamp`].
 //!
@@ -138,7 +138,7 @@ const SCENE_HASH: &str = "ivgSceneHash";
 pub struct SceneStamp {
     /// World position of the scene origin.
     pub origin: DVec3,
-    /// [`ivg_scene::content_hash::scene_content_hash`] of the (simplified)
+    /// [`ivg_scene::content_hash::lit_content_hash`] of the (simplified)
     /// scene baked; `None` when not recorded.
     pub content_hash: Option<u64>,
 }
@@ -156,7 +156,7 @@ impl SceneStamp {
     pub fn of(scene: &ivg_scene::Scene) -> SceneStamp {
         SceneStamp {
             origin: scene.origin,
-            content_hash: Some(ivg_scene::content_hash::scene_content_hash(scene)),
+            content_hash: Some(ivg_scene::content_hash::lit_content_hash(scene)),
         }
     }
 }
