@@ -336,6 +336,7 @@ pub fn finish_bake(
             "{nan_samples} NaN or infinite sample(s) were dropped"
         ));
     }
+    warnings.extend(grids.iter().filter_map(|g| g.layout.elongation_warning()));
     let grid_bytes: usize = grids
         .iter()
         .map(|g| g.irradiance.len() * ((FLOATS_PER_VERTEX + SH_FLOATS) * 4 + 6 * 4 + 4 + 1))

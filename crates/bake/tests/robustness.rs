@@ -389,6 +389,25 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     .unwrap_err();
     assert!(e.to_string().contains("samples_per_vertex"), "{e}");
 
+    // Cells far from cubes: baked, with a warning naming the object.
+    let streaky = bake(
+        &with_grid(GridSpec::Volume {
+            resolution: GridSize::Vertices([2, 2, 24]),
+            margin: 0.5,
+        }),
+        &settings(8, 2, Vec3::ONE),
+    )
+    .unwrap();
+    assert!(
+        streaky
+            .report
+            .warnings
+            .iter()
+            .any(|w| w.contains("`statue`") && w.contains("elongated")),
+        "{:?}",
+        streaky.report.warnings
+    );
+
     // No light at all: zero grids and a warning, not an error.
     let dark = bake(
         &with_grid(GridSpec::Volume {
