@@ -69,6 +69,7 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
         cameras: vec![default_camera()],
         bake: BakeConfig::default(),
         warnings: Vec::new(),
+        notes: Vec::new(),
     }
 }
 

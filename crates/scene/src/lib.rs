@@ -17,9 +17,11 @@
 //! ```
 
 pub mod area_light;
+pub mod auto_grids;
 pub mod budget;
 pub mod camera;
 pub mod content_hash;
+pub mod default_light;
 pub mod default_scene;
 pub mod error;
 pub mod exr_write;

@@ -78,6 +78,11 @@ impl Aabb {
     }
 }
 
+/// The entries of `values` at `indices`, in that order.
+fn pick<T: Copy>(values: &[T], indices: &[usize]) -> Vec<T> {
+    indices.iter().map(|&i| values[i]).collect()
+}
+
 /// A named run of consecutive triangles: a glTF primitive, an OBJ group.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshGroup {
@@ -370,6 +375,44 @@ impl Mesh {
         acc.into_iter()
             .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
             .collect()
+    }
+
+    /// The triangles `triangles` of this mesh as a mesh of their own named
+    /// `name`: only the vertices they use, in first-use order, every
+    /// attribute and material id kept, the origin kept; one group.
+    pub fn subset(&self, name: &str, triangles: &[u32]) -> Mesh {
+        let mut remap = vec![u32::MAX; self.positions.len()];
+        let mut used: Vec<usize> = Vec::new();
+        let mut out_triangles = Vec::with_capacity(triangles.len());
+        for &t in triangles {
+            let tri = self.triangles[t as usize].map(|i| {
+                let slot = &mut remap[i as usize];
+                if *slot == u32::MAX {
+                    *slot = used.len() as u32;
+                    used.push(i as usize);
+                }
+                *slot
+            });
+            out_triangles.push(tri);
+        }
+        Mesh {
+            name: name.to_string(),
+            origin: self.origin,
+            positions: pick(&self.positions, &used),
+            normals: pick(&self.normals, &used),
+            uvs: self.uvs.as_ref().map(|v| pick(v, &used)),
+            tangents: self.tangents.as_ref().map(|v| pick(v, &used)),
+            colors: self.colors.as_ref().map(|v| pick(v, &used)),
+            material_ids: triangles
+                .iter()
+                .map(|&t| self.material_ids[t as usize])
+                .collect(),
+            groups: vec![MeshGroup {
+                name: name.to_string(),
+                triangles: 0..triangles.len() as u32,
+            }],
+            triangles: out_triangles,
+        }
     }
 
     /// Concatenates meshes into one (their groups kept, material ids kept),

@@ -153,6 +153,9 @@ pub enum GridSpec {
     },
 }
 
+/// Default margin around a 3D grid, as a fraction of the object's largest extent.
+pub const DEFAULT_MARGIN_FRACTION: f32 = 0.05;
+
 /// The largest grid resolution per axis ivg accepts (wgpu's 3D texture limit).
 pub const MAX_GRID_RESOLUTION: u32 = 2048;
 
@@ -437,6 +440,9 @@ pub struct Scene {
     pub bake: BakeConfig,
     /// Warnings from loading, each naming its file.
     pub warnings: Vec<String>,
+    /// What ivg chose where the file said nothing (a default light,
+    /// automatic grids), each with its reason; `ivg info` prints them.
+    pub notes: Vec<String>,
 }
 
 impl Scene {
@@ -456,7 +462,8 @@ impl Scene {
         true
     }
 
-    /// A scene of one file, all its meshes merged into one object.
+    /// A scene of one file, all its meshes merged into one object, given
+    /// the default light if it has none and grids placed automatically.
     pub(crate) fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
         let name = file_stem(path);
         let mut scene = Scene {
@@ -466,6 +473,8 @@ impl Scene {
         };
         scene.add_asset(path, &name, asset, None)?;
         scene.set_origin(scene.choose_origin());
+        crate::default_light::give_default_light(&mut scene);
+        crate::auto_grids::place_scene(&mut scene, &crate::auto_grids::AutoGrids::default());
         Ok(scene)
     }
 

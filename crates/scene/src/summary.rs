@@ -75,6 +75,12 @@ fn write_description(s: &mut String, scene: &Scene) -> std::fmt::Result {
         opt(bake.max_bounces.map(|v| v.to_string())),
         opt(bake.seed.map(|v| v.to_string()))
     )?;
+    if !scene.notes.is_empty() {
+        writeln!(s, "chosen by ivg (the file says nothing):")?;
+        for n in &scene.notes {
+            writeln!(s, "  {n}")?;
+        }
+    }
     writeln!(s, "warnings: {}", scene.warnings.len())?;
     for w in &scene.warnings {
         writeln!(s, "  {w}")?;

@@ -147,6 +147,35 @@ fn cornell_box_light_is_emissive() {
 }
 
 #[test]
+fn sponza_as_a_scene_gets_2d_grids_on_its_floors_and_walls_and_the_default_light() {
+    let Some(dir) = assets() else { return };
+    let scene = ivg_scene::load(&dir.join("sponza/sponza.obj")).unwrap();
+    let planar = |label: &str| {
+        scene
+            .objects
+            .iter()
+            .filter(|o| {
+                o.name.contains(label) && matches!(o.grid, Some(ivg_scene::GridSpec::Planar { .. }))
+            })
+            .count()
+    };
+    // The atrium's floor and the two storeys' galleries; its long walls,
+    // the arcades' back walls and the end walls; the outer shell too.
+    assert!(planar("floor") >= 3, "{:#?}", scene.notes);
+    assert!(planar("wall") >= 8, "{:#?}", scene.notes);
+    // The columns, arches and props: one 3D grid over the rest.
+    let rest = scene.objects.last().unwrap();
+    assert_eq!(rest.name, "sponza");
+    assert!(matches!(
+        rest.grid,
+        Some(ivg_scene::GridSpec::Volume { .. })
+    ));
+    assert_eq!(scene.triangle_count(), 66_444);
+    assert_eq!(scene.lights, vec![ivg_scene::default_light::sun()]);
+    assert!(scene.notes.iter().any(|n| n.starts_with("default light")));
+}
+
+#[test]
 fn sponza_loads_with_textures_and_bump_maps() {
     let Some(dir) = assets() else { return };
     let start = Instant::now();

@@ -20,8 +20,7 @@ use crate::shapes::{StatueParams, quad, statue};
 use super::schema::{DetailKind, GridToml, MaterialToml, ObjectToml, ShapeToml};
 use super::{Ctx, Pending, line_col, scene_mesh_bytes};
 
-/// Default margin around a 3D grid, as a fraction of the object's largest extent.
-const DEFAULT_MARGIN_FRACTION: f32 = 0.05;
+use crate::scene::DEFAULT_MARGIN_FRACTION;
 
 impl Ctx<'_> {
     /// Adds `[[object]]` number `index` to `scene`: its asset, placement,

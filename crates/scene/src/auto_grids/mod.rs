@@ -1,0 +1,310 @@
+//! Automatic grid placement for a model that places none (a plain glTF,
+//! OBJ or PLY file, or a scene-file object with `grid = { kind = "auto" }`).
+//!
+//! An object is split into parts:
+//!
+//! - its **quasi-planar parts** ([`planes`]: walls, floors, large flat
+//!   faces) holding at least [`AutoGrids::min_plane_share`] of its area,
+//!   at least 3 cells across both ways and at least a tenth full, each
+//!   become an object of their own with a 2D grid by cell size;
+//! - **the rest** (columns, statues, props) stays one object with a 3D grid
+//!   by cell size over its bounds, which its small props read as well; a
+//!   rest of under 1% of the area gets no grid of its own and reads the
+//!   enclosing 3D grid, if any.
+//!
+//! Cells default to the object's diagonal over 64 (2D) and over 32 (3D);
+//! a grid that would pass [`MAX_AUTO_VERTICES`] gets coarser cells. Every
+//! choice is reported as a note (`ivg info` prints them) with its reason.
+//! Deterministic: the same mesh gives the same parts in the same order.
+
+pub mod planes;
+
+use glam::Vec3;
+
+use crate::{GridSize, GridSpec, Mesh, Object, PlaneFacing, Scene};
+
+/// Most vertices one automatic grid may have (cells grow to stay below).
+pub const MAX_AUTO_VERTICES: u64 = 65_536;
+
+/// A rest with less of the area than this reads the enclosing grid.
+const MIN_REST_SHARE: f64 = 0.01;
+
+/// A planar part must be at least this full (area over its rectangle).
+const MIN_PLANE_FILL: f64 = 0.1;
+
+/// How to place grids automatically.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutoGrids {
+    /// 2D grid cell edge in scene units (`None`: the diagonal / 64).
+    pub cell_2d: Option<f32>,
+    /// 3D grid cell edge in scene units (`None`: the diagonal / 32).
+    pub cell_3d: Option<f32>,
+    /// How far a plane's corners may lie off it, as a fraction of the
+    /// object's diagonal.
+    pub plane_tolerance: f32,
+    /// Least share of the object's area that gets a 2D grid of its own.
+    pub min_plane_share: f32,
+}
+
+impl Default for AutoGrids {
+    fn default() -> AutoGrids {
+        AutoGrids {
+            cell_2d: None,
+            cell_3d: None,
+            plane_tolerance: 0.002,
+            min_plane_share: 0.02,
+        }
+    }
+}
+
+/// An object split into parts with grids, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Placement {
+    /// The parts (planes first, largest first; the rest last).
+    pub objects: Vec<Object>,
+    /// One line per part: what it got and why.
+    pub notes: Vec<String>,
+}
+
+/// What a planar part is called after the way it faces.
+fn plane_label(normal: Vec3) -> &'static str {
+    match normal.y {
+        y if y > 0.9 => "floor",
+        y if y < -0.9 => "ceiling",
+        y if y.abs() < 0.3 => "wall",
+        _ => "slope",
+    }
+}
+
+/// `cell`, grown until a grid over `extent` has at most
+/// [`MAX_AUTO_VERTICES`] vertices (axes of extent ≈ 0 count 2).
+fn budgeted_cell(cell: f32, extent: &[f32]) -> f32 {
+    let vertices = |c: f32| {
+        extent
+            .iter()
+            .map(|e| ((e / c).ceil() as u64 + 1).max(2))
+            .product::<u64>()
+    };
+    let mut c = cell;
+    while vertices(c) > MAX_AUTO_VERTICES {
+        c *= 1.25;
+    }
+    c
+}
+
+/// The two largest extents of `b` (a plane's in-plane sides, for planes
+/// near an axis; an upper bound otherwise).
+fn in_plane_sides(size: Vec3) -> [f32; 2] {
+    let mut e = size.to_array();
+    e.sort_by(f32::total_cmp);
+    [e[2], e[1]]
+}
+
+/// Splits `object` into parts with grids (module doc).
+pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
+    let mesh = &object.mesh;
+    let diagonal = mesh.bounds().size().length().max(f32::MIN_POSITIVE);
+    let total_area = mesh.surface_area().max(f64::MIN_POSITIVE);
+    let cell_2d = settings.cell_2d.unwrap_or(diagonal / 64.0);
+    let cell_3d = settings.cell_3d.unwrap_or(diagonal / 32.0);
+    let tolerance = settings.plane_tolerance * diagonal;
+    let mut taken = vec![false; mesh.triangles.len()];
+    let mut placement = Placement {
+        objects: Vec::new(),
+        notes: Vec::new(),
+    };
+    let mut counts = std::collections::HashMap::new();
+    for plane in planes::planes(mesh, tolerance) {
+        let share = plane.area / total_area;
+        if share < f64::from(settings.min_plane_share) {
+            break;
+        }
+        let part = mesh.subset("", &plane.triangles);
+        let sides = in_plane_sides(part.bounds().size());
+        let fill = plane.area / f64::from(sides[0] * sides[1]).max(f64::MIN_POSITIVE);
+        if sides[1] < 3.0 * cell_2d || fill < MIN_PLANE_FILL {
+            continue;
+        }
+        let label = plane_label(plane.normal);
+        let n = counts.entry(label).or_insert(0);
+        *n += 1;
+        let name = format!("{} {label} {n}", object.name);
+        let cell = budgeted_cell(cell_2d, &sides);
+        placement.notes.push(format!(
+            "`{name}`: 2D grid, cell {cell:.3}: a plane facing {:.2} with {:.1}% of `{}`'s \
+             area, {} triangles, {:.0}% full",
+            plane.normal,
+            100.0 * share,
+            object.name,
+            plane.triangles.len(),
+            100.0 * fill
+        ));
+        for &t in &plane.triangles {
+            taken[t as usize] = true;
+        }
+        placement.objects.push(Object {
+            name: name.clone(),
+            mesh: Mesh { name, ..part },
+            grid: Some(GridSpec::Planar {
+                resolution: GridSize::Cell(cell),
+                facing: PlaneFacing::Auto,
+                offset: None,
+            }),
+            simplify: None,
+            detail: Default::default(),
+            source: object.source.clone(),
+        });
+    }
+    place_rest(object, &taken, total_area, cell_3d, &mut placement);
+    placement
+}
+
+/// The triangles no plane took, as one object with a 3D grid (module doc).
+fn place_rest(
+    object: &Object,
+    taken: &[bool],
+    total_area: f64,
+    cell_3d: f32,
+    placement: &mut Placement,
+) {
+    let rest: Vec<u32> = (0..taken.len() as u32)
+        .filter(|&t| !taken[t as usize])
+        .collect();
+    if rest.is_empty() {
+        return;
+    }
+    let mesh = if placement.objects.is_empty() {
+        object.mesh.clone()
+    } else {
+        object.mesh.subset(&object.mesh.name, &rest)
+    };
+    let share = mesh.surface_area() / total_area;
+    let size = mesh.bounds().size();
+    let margin = crate::scene::DEFAULT_MARGIN_FRACTION * size.max_element();
+    let grown = (size + Vec3::splat(2.0 * margin)).to_array();
+    let grid = (share >= MIN_REST_SHARE).then(|| GridSpec::Volume {
+        resolution: GridSize::Cell(budgeted_cell(cell_3d, &grown)),
+        margin,
+    });
+    placement.notes.push(match &grid {
+        Some(GridSpec::Volume {
+            resolution: GridSize::Cell(c),
+            ..
+        }) => format!(
+            "`{}`: 3D grid, cell {c:.3}: the {} triangles no plane took ({:.1}% of the area)",
+            object.name,
+            rest.len(),
+            100.0 * share
+        ),
+        _ => format!(
+            "`{}`: no grid of its own (reads the enclosing 3D grid): {} triangles, only {:.2}% of \
+             the area",
+            object.name,
+            rest.len(),
+            100.0 * share
+        ),
+    });
+    placement.objects.push(Object {
+        mesh,
+        grid,
+        ..object.clone()
+    });
+}
+
+/// Places grids on every object of `scene` when none asks for one (a plain
+/// model file), noting each choice in `scene.notes`; returns whether it did.
+pub fn place_scene(scene: &mut Scene, settings: &AutoGrids) -> bool {
+    if scene.objects.iter().any(|o| o.grid.is_some()) {
+        return false;
+    }
+    let objects = std::mem::take(&mut scene.objects);
+    for object in &objects {
+        let placement = place_object(object, settings);
+        scene.objects.extend(placement.objects);
+        scene.notes.extend(
+            placement
+                .notes
+                .into_iter()
+                .map(|n| format!("automatic grids: {n}")),
+        );
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The built-in room's six walls and a 20K-triangle statue merged into
+    /// one object, as a plain model file would hold them.
+    fn one_object_room() -> Object {
+        let scene = crate::default_scene();
+        let mut meshes: Vec<Mesh> = scene
+            .objects
+            .iter()
+            .filter(|o| o.name != "statue")
+            .map(|o| o.mesh.clone())
+            .collect();
+        let params = crate::shapes::StatueParams {
+            triangles: 20_000,
+            ..Default::default()
+        };
+        meshes.push(crate::shapes::statue("statue", params));
+        Object::new(Mesh::merge("room", meshes))
+    }
+
+    #[test]
+    fn a_closed_room_gets_six_2d_grids_and_its_statue_a_3d_grid() {
+        let placement = place_object(&one_object_room(), &AutoGrids::default());
+        let planar: Vec<&Object> = placement
+            .objects
+            .iter()
+            .filter(|o| matches!(o.grid, Some(GridSpec::Planar { .. })))
+            .collect();
+        assert_eq!(planar.len(), 6, "{:#?}", placement.notes);
+        let names: Vec<&str> = planar.iter().map(|o| o.name.as_str()).collect();
+        for expected in [
+            "room floor 1",
+            "room ceiling 1",
+            "room wall 1",
+            "room wall 4",
+        ] {
+            assert!(names.contains(&expected), "{names:?}");
+        }
+        let rest = placement.objects.last().unwrap();
+        assert!(
+            matches!(rest.grid, Some(GridSpec::Volume { .. })),
+            "{rest:?}"
+        );
+        // The statue is what is left.
+        assert!(
+            rest.mesh.triangle_count() > 19_000,
+            "{}",
+            rest.mesh.triangle_count()
+        );
+        assert_eq!(placement.notes.len(), 7);
+        // Every triangle went to exactly one part.
+        let total: usize = placement
+            .objects
+            .iter()
+            .map(|o| o.mesh.triangle_count())
+            .sum();
+        assert_eq!(total, one_object_room().mesh.triangle_count());
+    }
+
+    #[test]
+    fn a_scene_that_places_grids_is_kept_and_small_planes_stay_with_the_rest() {
+        let mut scene = crate::default_scene();
+        assert!(!place_scene(&mut scene, &AutoGrids::default()));
+        // One small quad beside a big one: the small one (under 2% of the
+        // area) stays in the rest, which is then under 1%: no grid.
+        let mut small = crate::shapes::quad("small", 0.1, 0.1);
+        small.transform(glam::Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
+        let big = crate::shapes::quad("big", 4.0, 4.0);
+        let object = Object::new(Mesh::merge("pair", vec![big, small]));
+        let placement = place_object(&object, &AutoGrids::default());
+        assert_eq!(placement.objects.len(), 2, "{:#?}", placement.notes);
+        assert!(placement.objects[1].grid.is_none());
+        assert!(placement.notes[1].contains("reads the enclosing 3D grid"));
+    }
+}
