@@ -3,6 +3,7 @@
 //! ```text
 //! ivg [SCENE]                     the viewer (also `ivg view [SCENE]`; --screenshot F.png --frames N)
 //! ivg info [FILE]                 what a scene or model file holds (default: the built-in scene)
+//! ivg init MODEL -o F.toml        a model as an editable scene file (automatic grids, default light)
 //! ivg bake [SCENE] -o DIR         bake the scene's irradiance grids to OpenEXR files
 //! ivg accuracy [SCENE] --grids DIR how right baked grids are, per object and overall (--json F)
 //!   --shard K/N | auto/N          ... or one shard of them, for `ivg merge`; --resume continues
@@ -23,6 +24,7 @@ mod bake;
 mod bench;
 mod detail;
 mod info;
+mod init;
 mod machine;
 mod merge;
 mod reference;
@@ -69,6 +71,9 @@ enum Command {
         /// (default: the built-in scene).
         file: Option<PathBuf>,
     },
+    /// Write a model file as an editable, commented scene file: automatic
+    /// grids, the default light where it names none.
+    Init(init::InitArgs),
     /// Bake the irradiance grids a scene asks for and write them as OpenEXR.
     Bake(bake::BakeArgs),
     /// Measure how right a folder of baked grids is, per object and
@@ -103,6 +108,7 @@ fn main() -> ExitCode {
         None => view::run(cli.view),
         Some(Command::View(args)) => view::run(args),
         Some(Command::Info { file }) => info::run(file.as_deref()),
+        Some(Command::Init(args)) => init::run(args),
         Some(Command::Bake(args)) => bake::run(args),
         Some(Command::Accuracy(args)) => accuracy::run(args),
         Some(Command::Merge(args)) => merge::run(args),

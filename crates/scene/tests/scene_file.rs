@@ -261,6 +261,38 @@ fn grids_take_a_cell_size_instead_of_a_resolution() {
 }
 
 #[test]
+fn automatic_grids_split_an_object_and_their_settings_are_checked() {
+    // A floor quad and a small statue in one object: the floor's plane gets
+    // a 2D grid of the cell asked for, the statue the 3D grid.
+    let scene = scene_file::parse(
+        Path::new("auto.toml"),
+        "[[object]]\nname = \"floor\"\nshape = { kind = \"quad\", size = [6, 6] }\n\
+         grid = { kind = \"auto\", cell_2d = 0.5, cell_3d = 0.25 }\n",
+    )
+    .unwrap();
+    assert!(
+        matches!(
+            scene.objects[0].grid,
+            Some(GridSpec::Planar { resolution: GridSize::Cell(c), .. }) if c == 0.5
+        ),
+        "{:#?}",
+        scene.notes
+    );
+    assert_eq!(scene.objects[0].name, "floor floor 1");
+    assert!(scene.notes[0].starts_with("automatic grids: `floor floor 1`"));
+    for (bad, key) in [
+        ("cell_2d = -1.0", "grid.cell_2d"),
+        ("cell_3d = nan", "grid.cell_3d"),
+        ("min_plane_share = 2.0", "grid.min_plane_share"),
+    ] {
+        let e = parse_err(&format!(
+            "[[object]]\nshape = {{ kind = \"quad\", size = [1, 1] }}\ngrid = {{ kind = \"auto\", {bad} }}\n"
+        ));
+        assert!(e.contains(key), "{bad}: {e}");
+    }
+}
+
+#[test]
 fn missing_referenced_file_names_both_files() {
     let dir = std::env::temp_dir().join(format!("ivg-scene-file-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -4,9 +4,12 @@
 //! An object is split into parts:
 //!
 //! - its **quasi-planar parts** ([`planes`]: walls, floors, large flat
-//!   faces) holding at least [`AutoGrids::min_plane_share`] of its area,
-//!   at least 3 cells across both ways and at least a tenth full, each
-//!   become an object of their own with a 2D grid by cell size;
+//!   faces): each plane holding at least [`AutoGrids::min_plane_share`] of
+//!   its area is split into the pieces that lie more than a cell apart (a
+//!   grid spanning the atrium between two galleries would draw the
+//!   atrium's light onto them), and each piece with at least a quarter of
+//!   that share, 3 cells across both ways and a tenth full becomes an
+//!   object of its own with a 2D grid by cell size;
 //! - **the rest** (columns, statues, props) stays one object with a 3D grid
 //!   by cell size over its bounds, which its small props read as well; a
 //!   rest of under 1% of the area gets no grid of its own and reads the
@@ -54,6 +57,17 @@ impl Default for AutoGrids {
             plane_tolerance: 0.002,
             min_plane_share: 0.02,
         }
+    }
+}
+
+impl AutoGrids {
+    /// The 2D and 3D cell edges for `mesh` (the defaults from its diagonal).
+    pub fn cells(&self, mesh: &Mesh) -> (f32, f32) {
+        let diagonal = mesh.bounds().size().length().max(f32::MIN_POSITIVE);
+        (
+            self.cell_2d.unwrap_or(diagonal / 64.0),
+            self.cell_3d.unwrap_or(diagonal / 32.0),
+        )
     }
 }
 
@@ -105,8 +119,7 @@ pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
     let mesh = &object.mesh;
     let diagonal = mesh.bounds().size().length().max(f32::MIN_POSITIVE);
     let total_area = mesh.surface_area().max(f64::MIN_POSITIVE);
-    let cell_2d = settings.cell_2d.unwrap_or(diagonal / 64.0);
-    let cell_3d = settings.cell_3d.unwrap_or(diagonal / 32.0);
+    let (cell_2d, cell_3d) = settings.cells(mesh);
     let tolerance = settings.plane_tolerance * diagonal;
     let mut taken = vec![false; mesh.triangles.len()];
     let mut placement = Placement {
@@ -115,48 +128,70 @@ pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
     };
     let mut counts = std::collections::HashMap::new();
     for plane in planes::planes(mesh, tolerance) {
-        let share = plane.area / total_area;
-        if share < f64::from(settings.min_plane_share) {
+        if plane.area / total_area < f64::from(settings.min_plane_share) {
             break;
         }
-        let part = mesh.subset("", &plane.triangles);
-        let sides = in_plane_sides(part.bounds().size());
-        let fill = plane.area / f64::from(sides[0] * sides[1]).max(f64::MIN_POSITIVE);
-        if sides[1] < 3.0 * cell_2d || fill < MIN_PLANE_FILL {
-            continue;
+        for piece in planes::pieces(mesh, &plane, cell_2d) {
+            let share = piece.area / total_area;
+            if share < f64::from(settings.min_plane_share) / 4.0 {
+                break;
+            }
+            let Some(part) = planar_part(object, &piece, share, cell_2d, &mut counts) else {
+                continue;
+            };
+            for &t in &piece.triangles {
+                taken[t as usize] = true;
+            }
+            placement.notes.push(part.1);
+            placement.objects.push(part.0);
         }
-        let label = plane_label(plane.normal);
-        let n = counts.entry(label).or_insert(0);
-        *n += 1;
-        let name = format!("{} {label} {n}", object.name);
-        let cell = budgeted_cell(cell_2d, &sides);
-        placement.notes.push(format!(
-            "`{name}`: 2D grid, cell {cell:.3}: a plane facing {:.2} with {:.1}% of `{}`'s \
-             area, {} triangles, {:.0}% full",
-            plane.normal,
-            100.0 * share,
-            object.name,
-            plane.triangles.len(),
-            100.0 * fill
-        ));
-        for &t in &plane.triangles {
-            taken[t as usize] = true;
-        }
-        placement.objects.push(Object {
-            name: name.clone(),
-            mesh: Mesh { name, ..part },
-            grid: Some(GridSpec::Planar {
-                resolution: GridSize::Cell(cell),
-                facing: PlaneFacing::Auto,
-                offset: None,
-            }),
-            simplify: None,
-            detail: Default::default(),
-            source: object.source.clone(),
-        });
     }
     place_rest(object, &taken, total_area, cell_3d, &mut placement);
     placement
+}
+
+/// `piece` as an object with a 2D grid and its note, or `None` when it is
+/// under 3 cells across or under a tenth full (module doc).
+fn planar_part(
+    object: &Object,
+    piece: &planes::Plane,
+    share: f64,
+    cell_2d: f32,
+    counts: &mut std::collections::HashMap<&'static str, usize>,
+) -> Option<(Object, String)> {
+    let part = object.mesh.subset("", &piece.triangles);
+    let sides = in_plane_sides(part.bounds().size());
+    let fill = piece.area / f64::from(sides[0] * sides[1]).max(f64::MIN_POSITIVE);
+    if sides[1] < 3.0 * cell_2d || fill < MIN_PLANE_FILL {
+        return None;
+    }
+    let label = plane_label(piece.normal);
+    let n = counts.entry(label).or_insert(0);
+    *n += 1;
+    let name = format!("{} {label} {n}", object.name);
+    let cell = budgeted_cell(cell_2d, &sides);
+    let note = format!(
+        "`{name}`: 2D grid, cell {cell:.3}: a plane facing {:.2} with {:.1}% of `{}`'s \
+         area, {} triangles, {:.0}% full",
+        piece.normal,
+        100.0 * share,
+        object.name,
+        piece.triangles.len(),
+        100.0 * fill
+    );
+    let object = Object {
+        name: name.clone(),
+        mesh: Mesh { name, ..part },
+        grid: Some(GridSpec::Planar {
+            resolution: GridSize::Cell(cell),
+            facing: PlaneFacing::Auto,
+            offset: None,
+        }),
+        simplify: None,
+        detail: Default::default(),
+        source: object.source.clone(),
+    };
+    Some((object, note))
 }
 
 /// The triangles no plane took, as one object with a 3D grid (module doc).
@@ -217,9 +252,25 @@ pub fn place_scene(scene: &mut Scene, settings: &AutoGrids) -> bool {
     if scene.objects.iter().any(|o| o.grid.is_some()) {
         return false;
     }
-    let objects = std::mem::take(&mut scene.objects);
-    for object in &objects {
-        let placement = place_object(object, settings);
+    let all: Vec<(String, AutoGrids)> = scene
+        .objects
+        .iter()
+        .map(|o| (o.name.clone(), *settings))
+        .collect();
+    place_named(scene, &all);
+    true
+}
+
+/// Splits each object named in `objects` with its settings (scene order
+/// kept, each replaced by its parts), noting each choice in `scene.notes`.
+pub fn place_named(scene: &mut Scene, objects: &[(String, AutoGrids)]) {
+    let before = std::mem::take(&mut scene.objects);
+    for object in before {
+        let Some((_, settings)) = objects.iter().find(|(n, _)| *n == object.name) else {
+            scene.objects.push(object);
+            continue;
+        };
+        let placement = place_object(&object, settings);
         scene.objects.extend(placement.objects);
         scene.notes.extend(
             placement
@@ -228,7 +279,6 @@ pub fn place_scene(scene: &mut Scene, settings: &AutoGrids) -> bool {
                 .map(|n| format!("automatic grids: {n}")),
         );
     }
-    true
 }
 
 #[cfg(test)]

@@ -125,6 +125,101 @@ pub fn planes(mesh: &Mesh, tolerance: f32) -> Vec<Plane> {
     planes
 }
 
+/// An orthonormal pair spanning the plane of unit normal `n`.
+fn in_plane_axes(n: Vec3) -> (Vec3, Vec3) {
+    let helper = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+    let u = helper.cross(n).normalize();
+    (u, n.cross(u))
+}
+
+/// `plane` split into the pieces that lie apart by more than about `cell`
+/// (a gallery floor on either side of an atrium): the plane's triangles
+/// cover cells of an occupancy image of edge `cell` in the plane (each its
+/// bounding rectangle), 4-connected cells make a piece, and a triangle
+/// goes with the piece of its centroid. Largest piece first.
+pub fn pieces(mesh: &Mesh, plane: &Plane, cell: f32) -> Vec<Plane> {
+    let (u, v) = in_plane_axes(plane.normal);
+    let uv = |p: Vec3| glam::Vec2::new(u.dot(p), v.dot(p));
+    let corners: Vec<[glam::Vec2; 3]> = plane
+        .triangles
+        .iter()
+        .map(|&t| mesh.triangle_positions(t as usize).map(uv))
+        .collect();
+    let (mut lo, mut hi) = (
+        glam::Vec2::splat(f32::INFINITY),
+        glam::Vec2::splat(f32::NEG_INFINITY),
+    );
+    for c in corners.iter().flatten() {
+        (lo, hi) = (lo.min(*c), hi.max(*c));
+    }
+    let cell = cell
+        .max((hi - lo).max_element() / 1024.0)
+        .max(f32::MIN_POSITIVE);
+    let dims = ((hi - lo) / cell).as_uvec2() + glam::UVec2::ONE;
+    let (w, h) = (dims.x as usize, dims.y as usize);
+    let at = |p: glam::Vec2| {
+        let q = ((p - lo) / cell).as_uvec2().min(dims - glam::UVec2::ONE);
+        q.y as usize * w + q.x as usize
+    };
+    let mut label = vec![0u32; w * h]; // 0: empty, 1: covered, then piece + 2
+    for c in &corners {
+        let (a, b) = (at(c[0].min(c[1]).min(c[2])), at(c[0].max(c[1]).max(c[2])));
+        for y in a / w..=b / w {
+            for x in a % w..=b % w {
+                label[y * w + x] = 1;
+            }
+        }
+    }
+    let count = flood_pieces(&mut label, w, h);
+    let mut out: Vec<Plane> = (0..count)
+        .map(|_| Plane {
+            triangles: Vec::new(),
+            area: 0.0,
+            ..*plane
+        })
+        .collect();
+    for (&t, c) in plane.triangles.iter().zip(&corners) {
+        let piece = (label[at((c[0] + c[1] + c[2]) / 3.0)] - 2) as usize;
+        let [a, b, d] = mesh.triangle_positions(t as usize);
+        out[piece].triangles.push(t);
+        out[piece].area += f64::from(0.5 * (b - a).cross(d - a).length());
+    }
+    out.retain(|p| !p.triangles.is_empty());
+    out.sort_by(|a, b| b.area.total_cmp(&a.area));
+    out
+}
+
+/// Labels the 4-connected runs of covered cells (`1`) as `2, 3, …`;
+/// returns how many there are.
+fn flood_pieces(label: &mut [u32], w: usize, h: usize) -> usize {
+    let mut count = 0;
+    for start in 0..label.len() {
+        if label[start] != 1 {
+            continue;
+        }
+        let id = count as u32 + 2;
+        count += 1;
+        let mut stack = vec![start];
+        label[start] = id;
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % w, i / w);
+            let around = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < w).then(|| i + 1),
+                (y > 0).then(|| i - w),
+                (y + 1 < h).then(|| i + w),
+            ];
+            for j in around.into_iter().flatten() {
+                if label[j] == 1 {
+                    label[j] = id;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    count
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,8 +249,13 @@ mod tests {
         a.transform(glam::Mat4::from_translation(Vec3::new(-2.0, 0.0, 0.0)));
         b.transform(glam::Mat4::from_translation(Vec3::new(2.0, 0.0, 0.0)));
         c.transform(glam::Mat4::from_rotation_x(20f32.to_radians()));
-        let found = planes(&Mesh::merge("abc", vec![a, b, c]), 1e-3);
+        let mesh = Mesh::merge("abc", vec![a, b, c]);
+        let found = planes(&mesh, 1e-3);
         assert_eq!(found.len(), 2, "{found:?}");
         assert_eq!(found[0].triangles.len(), 4);
+        // Three cells apart, the two quads are two pieces; with cells
+        // larger than the gap, one.
+        assert_eq!(pieces(&mesh, &found[0], 0.5).len(), 2);
+        assert_eq!(pieces(&mesh, &found[0], 4.0).len(), 1);
     }
 }

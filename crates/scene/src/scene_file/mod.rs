@@ -104,7 +104,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
             placed,
         )?;
     }
+    let auto = std::mem::take(&mut pending.auto);
     ctx.lights_and_cameras(&mut scene, pending, &file.light, file.camera.as_ref())?;
+    crate::auto_grids::place_named(&mut scene, &auto);
     scene.generate_missing_tangents();
     Ok(scene)
 }
@@ -115,6 +117,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
 struct Pending {
     lights: Vec<(Light, DVec3)>,
     cameras: Vec<(Camera, DVec3)>,
+    /// Objects (by name) whose grids are placed automatically, once the
+    /// scene's origin is known.
+    auto: Vec<(String, crate::auto_grids::AutoGrids)>,
 }
 
 /// The file being read, for errors and relative paths. The methods that

@@ -20,6 +20,7 @@ use crate::shapes::{StatueParams, quad, statue};
 use super::schema::{DetailKind, GridToml, MaterialToml, ObjectToml, ShapeToml};
 use super::{Ctx, Pending, line_col, scene_mesh_bytes};
 
+use crate::auto_grids::AutoGrids;
 use crate::scene::DEFAULT_MARGIN_FRACTION;
 
 impl Ctx<'_> {
@@ -70,7 +71,7 @@ impl Ctx<'_> {
             apo: o.detail.contains(&DetailKind::Apo),
             atlas: o.detail.contains(&DetailKind::Atlas),
         };
-        self.object_settings(object, &span, &key, o)
+        self.object_settings(object, pending, &span, &key, o)
     }
 
     /// The object's name and asset: the file at `path` or the built-in `shape`.
@@ -116,6 +117,46 @@ impl Ctx<'_> {
                 ))
             }
         }
+    }
+
+    /// The settings of `grid = { kind = "auto", ... }`, each checked.
+    fn auto_grids(
+        &self,
+        span: &std::ops::Range<usize>,
+        key: &str,
+        cell_2d: Option<f32>,
+        cell_3d: Option<f32>,
+        plane_tolerance: Option<f32>,
+        min_plane_share: Option<f32>,
+    ) -> Result<AutoGrids> {
+        let d = AutoGrids::default();
+        let lengths = [
+            ("cell_2d", cell_2d),
+            ("cell_3d", cell_3d),
+            ("plane_tolerance", plane_tolerance),
+        ];
+        for (name, v) in lengths {
+            if v.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+                return self.err(
+                    span,
+                    &format!("{key}.grid.{name}"),
+                    "must be a finite number > 0",
+                );
+            }
+        }
+        if min_plane_share.is_some_and(|v| !(v > 0.0 && v <= 1.0)) {
+            return self.err(
+                span,
+                &format!("{key}.grid.min_plane_share"),
+                "must be in (0, 1]",
+            );
+        }
+        Ok(AutoGrids {
+            cell_2d,
+            cell_3d,
+            plane_tolerance: plane_tolerance.unwrap_or(d.plane_tolerance),
+            min_plane_share: min_plane_share.unwrap_or(d.min_plane_share),
+        })
     }
 
     /// The mesh of a built-in `shape`, its parameters checked.
@@ -181,6 +222,7 @@ impl Ctx<'_> {
     fn object_settings(
         &self,
         object: &mut Object,
+        pending: &mut Pending,
         span: &std::ops::Range<usize>,
         key: &str,
         o: &ObjectToml,
@@ -232,6 +274,23 @@ impl Ctx<'_> {
                     facing: facing.unwrap_or(PlaneFacing::Auto),
                     offset,
                 },
+                GridToml::Auto {
+                    cell_2d,
+                    cell_3d,
+                    plane_tolerance,
+                    min_plane_share,
+                } => {
+                    let auto = self.auto_grids(
+                        span,
+                        key,
+                        cell_2d,
+                        cell_3d,
+                        plane_tolerance,
+                        min_plane_share,
+                    )?;
+                    pending.auto.push((object.name.clone(), auto));
+                    return Ok(());
+                }
             };
             let what = format!("{}, {key}.grid", line_col(self.text, span.start));
             grid.validate(self.path, &what)?;

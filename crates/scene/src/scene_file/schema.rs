@@ -143,6 +143,12 @@ pub(super) enum GridToml {
         facing: Option<PlaneFacing>,
         offset: Option<f32>,
     },
+    Auto {
+        cell_2d: Option<f32>,
+        cell_3d: Option<f32>,
+        plane_tolerance: Option<f32>,
+        min_plane_share: Option<f32>,
+    },
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
