@@ -56,6 +56,7 @@ use crate::settings::BakeSettings;
 use crate::vertex::fill::fill_invalid;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::relocation::relocate;
+use crate::vertex::replica::along_of;
 use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
@@ -246,6 +247,7 @@ pub fn assemble_grids(
         let mut valid = Vec::with_capacity(samples.len());
         let mut relocation = Vec::with_capacity(samples.len());
         let (mut se_sum, mut se_n) = (0.0f64, 0usize);
+        let (mut energy, mut variance) = (0.0f64, 0.0f64);
         for s in &samples {
             assembly.stats = assembly.stats + s.stats;
             assembly.nan_samples += s.nan_samples;
@@ -253,6 +255,13 @@ pub fn assemble_grids(
             if ok {
                 se_sum += s.std_error.iter().map(|&e| f64::from(e)).sum::<f64>();
                 se_n += 6;
+                variance += s
+                    .std_error
+                    .iter()
+                    .map(|&e| f64::from(e).powi(2))
+                    .sum::<f64>();
+                let along = along_of(|i| f64::from(s.irradiance[i]));
+                energy += along.iter().map(|a| a * a).sum::<f64>();
             }
             irradiance.push(s.irradiance);
             sh.push(s.sh);
@@ -278,6 +287,8 @@ pub fn assemble_grids(
             filled: counts.filled,
             unassigned: counts.unassigned,
             relocated: moved,
+            energy,
+            variance,
         });
         assembly.grids.push(BakedGrid {
             layout,

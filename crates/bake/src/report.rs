@@ -26,6 +26,27 @@ pub struct GridReport {
     pub unassigned: usize,
     /// Vertices baked from a relocated position ([`crate::Relocation`]).
     pub relocated: usize,
+    /// `Σ |I_v|²` over the valid vertices (`|I_v|` the magnitude of the six
+    /// `I_δ·δ`, mean over colours).
+    pub energy: f64,
+    /// `Σ se_v²` over the valid vertices (`se_v²` summed over directions).
+    pub variance: f64,
+}
+
+impl GridReport {
+    /// The energy-weighted relative noise `sqrt(Σ se² / Σ |I|²)` of the grid.
+    pub fn relative_noise(&self) -> f64 {
+        relative_noise(self.variance, self.energy)
+    }
+}
+
+/// `sqrt(variance / energy)`, 0 without energy.
+fn relative_noise(variance: f64, energy: f64) -> f64 {
+    if energy > 0.0 {
+        (variance / energy).sqrt()
+    } else {
+        0.0
+    }
 }
 
 /// What a bake did and cost.
@@ -68,6 +89,18 @@ pub struct BakeReport {
     pub gaps: Vec<GapReport>,
 }
 
+impl BakeReport {
+    /// The energy-weighted relative noise of all grids together, the
+    /// measure adaptive sampling targets ([`GridReport::relative_noise`]).
+    pub fn relative_noise(&self) -> f64 {
+        let (v, e) = self
+            .grids
+            .iter()
+            .fold((0.0, 0.0), |(v, e), g| (v + g.variance, e + g.energy));
+        relative_noise(v, e)
+    }
+}
+
 impl std::fmt::Display for BakeReport {
     /// A few lines for a terminal or a log.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -82,6 +115,13 @@ impl std::fmt::Display for BakeReport {
             self.nan_samples,
             self.memory_bytes as f64 / (1024.0 * 1024.0)
         )?;
+        if !self.grids.is_empty() {
+            writeln!(
+                f,
+                "noise reached: {:.2}% energy-weighted relative standard error over all grids",
+                100.0 * self.relative_noise()
+            )?;
+        }
         writeln!(f, "effects: {}", self.effects)?;
         for e in &self.plan.entries {
             if e.status == Status::Negligible {
@@ -98,10 +138,11 @@ impl std::fmt::Display for BakeReport {
         for g in &self.grids {
             writeln!(
                 f,
-                "grid `{}`: {} vertices, mean standard error {:.4}, invalid {} (filled {}, unassigned {}), relocated {}",
+                "grid `{}`: {} vertices, mean standard error {:.4}, relative noise {:.2}%, invalid {} (filled {}, unassigned {}), relocated {}",
                 g.object,
                 g.vertices,
                 g.mean_std_error,
+                100.0 * g.relative_noise(),
                 g.invalid,
                 g.filled,
                 g.unassigned,

@@ -59,6 +59,18 @@ pub(crate) fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
         .collect()
 }
 
+/// `I_δ · δ` per direction `δ` (±x, ±y, ±z), mean over colours, of the
+/// 54 grid values `value(i)` ([`irradiance_index`]'s layout).
+pub(crate) fn along_of(value: impl Fn(usize) -> f64) -> [f64; 6] {
+    std::array::from_fn(|d| {
+        let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
+        (0..3)
+            .map(|c| sign * value(irradiance_index(d, c, d / 2)))
+            .sum::<f64>()
+            / 3.0
+    })
+}
+
 /// A vertex's sums over the replicas traced so far (module doc).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct VertexEstimate {
@@ -216,13 +228,7 @@ impl VertexEstimate {
     /// `I_δ · δ` per direction, mean over colours.
     pub fn along(&self) -> [f64; 6] {
         let n = self.paths.max(1) as f64;
-        std::array::from_fn(|d| {
-            let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
-            (0..3)
-                .map(|c| sign * self.sum[irradiance_index(d, c, d / 2)] / n)
-                .sum::<f64>()
-                / 3.0
-        })
+        along_of(|i| self.sum[i] / n)
     }
 
     /// `sqrt(Σ_δ (I_δ·δ)²)`: the vertex's irradiance magnitude.
