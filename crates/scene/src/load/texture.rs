@@ -45,30 +45,57 @@ pub(crate) fn decode_image(
     })
 }
 
+/// The most a deflate stream inflates by (a run of one byte, coded in
+/// 258-byte matches): a PNG cannot hold more raw scanline bytes than its
+/// file length times this.
+const MAX_DEFLATE_RATIO: u64 = 1032;
+
 /// Decodes with the image crate's limits set from the memory budget, after
-/// checking the dimensions the file declares: the decoded image plus its
-/// RGBA8 copy, `w · h · (bytes per pixel + 4)`, must fit the budget. A small
-/// PNG claiming 20000² pixels is refused here, before any pixel is decoded.
+/// checking what the file declares: the decoded image, in the decoder's own
+/// pixel format, plus its RGBA8 copy unless it is RGBA8 already,
+/// `w · h · (bytes per pixel + 4)`, must fit the room left in the budget.
+/// A small PNG claiming 20000² pixels is refused here, before any pixel is
+/// decoded, and so is one whose compressed data is too short to hold the
+/// rows it declares (a bomb that would otherwise allocate the whole image
+/// and then fail).
 fn decode_within_budget(bytes: &[u8]) -> std::result::Result<image::DynamicImage, String> {
-    let reader = || {
-        image::ImageReader::new(std::io::Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| format!("cannot decode image: {e}"))
-    };
-    let budget = crate::budget::memory_limit();
+    use image::ImageDecoder;
+    let room = crate::budget::Room::now();
     let mut limits = image::Limits::default();
-    limits.max_alloc = Some(budget);
-    let mut probe = reader()?;
-    probe.limits(limits.clone());
-    let (w, h) = probe
-        .into_dimensions()
+    limits.max_alloc = Some(room.bytes);
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
         .map_err(|e| format!("cannot decode image: {e}"))?;
-    // 16-bit RGBA (8 bytes) is the widest format the enabled decoders produce.
-    let need = u64::from(w) * u64::from(h) * (8 + 4);
-    if let Some(m) = crate::budget::over_budget(&format!("decoding a {w}x{h} image"), need) {
+    let format = reader.format();
+    reader.limits(limits);
+    let decoder = reader
+        .into_decoder()
+        .map_err(|e| format!("cannot decode image: {e}"))?;
+    let (w, h) = decoder.dimensions();
+    let colour = decoder.color_type();
+    let pixels = u64::from(w) * u64::from(h);
+    let native = u64::from(colour.bytes_per_pixel());
+    let copy = if colour == image::ColorType::Rgba8 { 0 } else { 4 };
+    if format == Some(image::ImageFormat::Png) {
+        // One filter byte per row; interlaced images have more, so this is
+        // a lower bound on what the stream must inflate to.
+        let bits = u64::from(decoder.original_color_type().bits_per_pixel());
+        let raw = u64::from(h) * (1 + (u64::from(w) * bits).div_ceil(8));
+        let most = (bytes.len() as u64).saturating_mul(MAX_DEFLATE_RATIO);
+        if raw > most {
+            return Err(format!(
+                "declares {w}x{h} pixels ({} of scanlines), but its {} bytes can inflate to at most {}: truncated or corrupt",
+                crate::budget::mib(raw),
+                bytes.len(),
+                crate::budget::mib(most)
+            ));
+        }
+    }
+    if let Some(m) = room.refuse(
+        &format!("decoding a {w}x{h} image"),
+        pixels.saturating_mul(native + copy),
+    ) {
         return Err(m);
     }
-    let mut r = reader()?;
-    r.limits(limits);
-    r.decode().map_err(|e| format!("cannot decode image: {e}"))
+    image::DynamicImage::from_decoder(decoder).map_err(|e| format!("cannot decode image: {e}"))
 }

@@ -83,6 +83,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
         text,
         dir,
         missing_file_hint: file.missing_file_hint.as_deref(),
+        room: crate::budget::Room::now(),
     };
 
     let mut scene = Scene {
@@ -93,11 +94,12 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
     if let Some(b) = file.bake {
         scene.bake = ctx.bake(b)?;
     }
+    ctx.check_shapes(&file.object)?;
     let mut pending = Pending::default();
     for (i, o) in file.object.iter().enumerate() {
         ctx.object(&mut scene, &mut pending, i, o)?;
         let placed = scene_mesh_bytes(&scene);
-        crate::budget::check(
+        ctx.room.check(
             path,
             &format!("{}, object[{i}]", line_col(text, o.span().start)),
             &format!("the scene's {} objects so far", scene.objects.len()),
@@ -127,6 +129,9 @@ struct Pending {
 /// [`bake`], [`objects`], [`placement`] and [`lights_cameras`].
 struct Ctx<'a> {
     path: &'a Path,
+    /// The memory budget's room when the file was opened: the scene's
+    /// meshes, summed, are checked against it.
+    room: crate::budget::Room,
     text: &'a str,
     dir: PathBuf,
     missing_file_hint: Option<&'a str>,

@@ -23,6 +23,12 @@ use super::{Ctx, Pending, line_col, scene_mesh_bytes};
 use crate::auto_grids::AutoGrids;
 use crate::scene::DEFAULT_MARGIN_FRACTION;
 
+/// Bytes a procedural statue's triangle occupies at the peak of its
+/// generation: vertices ≈ triangles / 2, each position and normal (24), a
+/// triangle's indices and material id (16), and the generator's working
+/// copies (measured: see `docs/robustness.md`).
+const STATUE_TRIANGLE_BYTES: u64 = 28;
+
 impl Ctx<'_> {
     /// Adds `[[object]]` number `index` to `scene`: its asset, placement,
     /// material and per-object settings; its lights and cameras wait in `pending`.
@@ -159,6 +165,33 @@ impl Ctx<'_> {
         })
     }
 
+    /// Refuses a scene file whose procedural statues, summed over the
+    /// file, would not fit the memory budget, before any is generated: 40
+    /// statues of 20 M triangles are refused at the one that crosses the
+    /// room, naming its line and key, with nothing allocated for them.
+    pub(super) fn check_shapes(&self, objects: &[Spanned<ObjectToml>]) -> Result<()> {
+        let mut need: u64 = 0;
+        for (i, o) in objects.iter().enumerate() {
+            if let Some(ShapeToml::Statue {
+                triangles: Some(t),
+                ..
+            }) = &o.get_ref().shape
+            {
+                need = need.saturating_add(u64::from(*t).saturating_mul(STATUE_TRIANGLE_BYTES));
+                self.room.check(
+                    self.path,
+                    &format!(
+                        "{}, object[{i}].shape.triangles",
+                        line_col(self.text, o.span().start)
+                    ),
+                    &format!("the scene's statues up to object[{i}]"),
+                    need,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     /// The mesh of a built-in `shape`, its parameters checked.
     fn shape_mesh(
         &self,
@@ -192,11 +225,8 @@ impl Ctx<'_> {
                         "must be 64..=20000000",
                     );
                 }
-                // Vertices ≈ triangles / 2, each 12 + 12 bytes; a
-                // triangle 12 + 4: ~28 bytes per triangle, over all
-                // the scene's meshes so far.
-                let need = scene_mesh_bytes(scene) + triangles as u64 * 28;
-                crate::budget::check(
+                let need = scene_mesh_bytes(scene) + triangles as u64 * STATUE_TRIANGLE_BYTES;
+                self.room.check(
                     self.path,
                     &format!("{}, {key}.shape.triangles", line_col(self.text, span.start)),
                     "the scene's meshes with this statue",

@@ -13,6 +13,20 @@ use crate::mesh::{Mesh, recentre};
 use super::Loader;
 use super::accessors::Ctx;
 
+/// What one placement of primitive `p` occupies while loading, from its
+/// accessors' declared counts.
+fn primitive_bytes(p: &::gltf::Primitive<'_>) -> u64 {
+    /// f64 world position, f32 copy, normal, UV, colour, tangent.
+    const VERTEX_BYTES: u64 = 24 + 12 + 12 + 8 + 12 + 16;
+    /// Indices as read, the triangle, its material id.
+    const INDEX_BYTES: u64 = 4 + 4 + 4;
+    let vertices = p.get(&Semantic::Positions).map_or(0, |a| a.count() as u64);
+    let indices = p.indices().map_or(vertices, |a| a.count() as u64);
+    vertices
+        .saturating_mul(VERTEX_BYTES)
+        .saturating_add(indices.saturating_mul(INDEX_BYTES))
+}
+
 impl Loader<'_> {
     pub(super) fn mesh(&mut self, mesh: &::gltf::Mesh<'_>, world: DMat4) -> Result<()> {
         let mesh_name = mesh
@@ -44,22 +58,35 @@ impl Loader<'_> {
     /// node instancing a mesh copies it, so a small mesh placed by 20 000
     /// nodes is counted 20 000 times.
     fn reserve(&mut self, p: &::gltf::Primitive<'_>, prim: &str) -> Result<()> {
-        /// f64 world position, f32 copy, normal, UV, colour, tangent.
-        const VERTEX_BYTES: u64 = 24 + 12 + 12 + 8 + 12 + 16;
-        /// Indices as read, the triangle, its material id.
-        const INDEX_BYTES: u64 = 4 + 4 + 4;
-        let vertices = p.get(&Semantic::Positions).map_or(0, |a| a.count() as u64);
-        let indices = p.indices().map_or(vertices, |a| a.count() as u64);
-        let bytes = vertices
-            .saturating_mul(VERTEX_BYTES)
-            .saturating_add(indices.saturating_mul(INDEX_BYTES));
+        let bytes = primitive_bytes(p);
         self.declared_bytes = self.declared_bytes.saturating_add(bytes);
         let placed = self.asset.meshes.len() + 1;
-        crate::budget::check(
+        self.room.check(
             self.path,
             prim,
             &format!("the {placed} primitive placements so far (instances counted each time)"),
             self.declared_bytes,
+        )
+    }
+
+    /// Refuses the file before any mesh is read when its placements, every
+    /// instanced copy counted ([`Loader::mesh_placements`]), would not fit
+    /// the memory budget: a small mesh placed by 20 000 nodes is refused
+    /// with nothing allocated for it.
+    pub(super) fn check_placements(&self) -> Result<()> {
+        let uses = self.mesh_placements();
+        let mut total: u64 = 0;
+        let mut placed: u64 = 0;
+        for (mesh, &n) in self.doc.meshes().zip(&uses) {
+            let each: u64 = mesh.primitives().map(|p| primitive_bytes(&p)).sum();
+            total = total.saturating_add(each.saturating_mul(n));
+            placed += n;
+        }
+        self.room.check(
+            self.path,
+            "nodes",
+            &format!("{placed} mesh placements (instances counted each time)"),
+            total,
         )
     }
 
@@ -309,6 +336,7 @@ mod tests {
             repairs: Repairs::default(),
             warned: HashSet::new(),
             declared_bytes: 0,
+            room: crate::budget::Room::now(),
         };
         let strip = l.assemble(&[0, 1, 2, 3, 4], Mode::TriangleStrip, "p");
         assert_eq!(strip, vec![[0, 1, 2], [1, 3, 2], [2, 3, 4]]);

@@ -76,12 +76,14 @@ pub fn load(path: &Path) -> Result<Asset> {
         repairs: Repairs::default(),
         warned: HashSet::new(),
         declared_bytes: 0,
+        room: crate::budget::Room::now(),
     };
     if lenient {
         loader.warn(
             "POSITION accessors lack the min/max the specification requires; loaded anyway".into(),
         );
     }
+    loader.check_placements()?;
     loader.materials()?;
     loader.walk()?;
     let Loader {
@@ -166,6 +168,9 @@ struct Loader<'a> {
     warned: HashSet<String>,
     /// Memory the primitives placed so far declare (every instance counted).
     declared_bytes: u64,
+    /// The memory budget's room when the file was opened: `declared_bytes`
+    /// is checked against it, so this file's meshes count once.
+    room: crate::budget::Room,
 }
 
 impl Loader<'_> {

@@ -10,14 +10,39 @@ use crate::error::{Result, SceneError};
 use super::Loader;
 
 impl Loader<'_> {
-    pub(super) fn walk(&mut self) -> Result<()> {
+    /// How many times the walk will place each mesh (by mesh index): the
+    /// nodes reachable from the roots, each once, as [`Loader::walk`] visits
+    /// them. Lets the budget see every instanced copy before the first is
+    /// made.
+    pub(super) fn mesh_placements(&self) -> Vec<u64> {
+        let nodes: Vec<::gltf::Node<'_>> = self.doc.nodes().collect();
+        let mut uses = vec![0u64; self.doc.meshes().len()];
+        let mut visited = vec![false; nodes.len()];
+        let mut stack = self.roots(&nodes);
+        while let Some(i) = stack.pop() {
+            let Some(node) = nodes.get(i) else {
+                continue;
+            };
+            if std::mem::replace(&mut visited[i], true) {
+                continue;
+            }
+            if let Some(u) = node.mesh().and_then(|m| uses.get_mut(m.index())) {
+                *u += 1;
+            }
+            stack.extend(node.children().map(|c| c.index()));
+        }
+        uses
+    }
+
+    /// The root nodes: the default scene's (or the first scene's), else
+    /// every node that is nobody's child.
+    fn roots(&self, nodes: &[::gltf::Node<'_>]) -> Vec<usize> {
         let doc = self.doc;
-        let nodes: Vec<::gltf::Node<'_>> = doc.nodes().collect();
-        let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        match doc.default_scene().or_else(|| doc.scenes().next()) {
             Some(scene) => scene.nodes().map(|n| n.index()).collect(),
             None => {
                 let mut is_child = vec![false; nodes.len()];
-                for n in &nodes {
+                for n in nodes {
                     for c in n.children() {
                         if let Some(f) = is_child.get_mut(c.index()) {
                             *f = true;
@@ -26,7 +51,12 @@ impl Loader<'_> {
                 }
                 (0..nodes.len()).filter(|&i| !is_child[i]).collect()
             }
-        };
+        }
+    }
+
+    pub(super) fn walk(&mut self) -> Result<()> {
+        let nodes: Vec<::gltf::Node<'_>> = self.doc.nodes().collect();
+        let roots = self.roots(&nodes);
         let mut visited = vec![false; nodes.len()];
         // Iterative, so a deep hierarchy cannot overflow the call stack.
         let mut stack: Vec<(usize, DMat4)> = roots

@@ -14,8 +14,6 @@ use crate::material::srgb_to_linear;
 use super::header::{Element, Header, Kind, Scalar};
 use super::plan::{NX, Plan, RED, SLOTS, U, X, index_list};
 
-/// Vectors never start larger than this many elements, whatever a header says.
-const MAX_PREALLOCATED: u64 = 1 << 20;
 
 /// Why reading a value failed; turned into a [`SceneError`] with the element.
 pub(super) enum Fail {
@@ -119,15 +117,22 @@ pub(super) struct Body {
     pub(super) trailing_data: bool,
 }
 
+/// The declared count, reserved exactly: the header passed the budget
+/// (`check_budget`), and an exact reservation keeps a vector from doubling
+/// past what was checked.
 fn capacity(count: u64) -> usize {
-    count.min(MAX_PREALLOCATED) as usize
+    usize::try_from(count).unwrap_or(usize::MAX)
 }
 
+/// Reads every element; `max_triangles` is what the memory budget holds
+/// beside the vertices (`check_budget`): a face list whose fan would pass
+/// it is refused before its indices are read.
 pub(super) fn read_body<D: Decode>(
     d: &mut D,
     header: &Header,
     plan: &Plan,
     path: &Path,
+    max_triangles: u64,
 ) -> Result<Body> {
     let mut body = Body::default();
     let mut polygon: Vec<u32> = Vec::with_capacity(16);
@@ -139,9 +144,9 @@ pub(super) fn read_body<D: Decode>(
         match e.name.as_str() {
             "vertex" => {
                 let n = capacity(e.count);
-                body.positions.reserve(n);
+                body.positions.reserve_exact(n);
                 if plan.has_normals {
-                    body.normals.reserve(n);
+                    body.normals.reserve_exact(n);
                 }
                 if plan.has_colors {
                     body.colors = Some(Vec::with_capacity(n));
@@ -156,15 +161,22 @@ pub(super) fn read_body<D: Decode>(
             "face" | "tristrips" => {
                 let strips = e.name == "tristrips";
                 let indices = index_list(e).unwrap_or(usize::MAX);
-                body.triangles.reserve(capacity(e.count));
+                body.triangles.reserve_exact(capacity(e.count));
                 for i in 0..e.count {
-                    read_face(d, e, indices, plan.vertices, &mut polygon)
+                    // Room for this face's indices and its fan: what the
+                    // budget holds less the triangles so far and one
+                    // triangle for each face still to come.
+                    let left = max_triangles
+                        .saturating_sub(body.triangles.len() as u64)
+                        .saturating_sub(e.count - i - 1);
+                    read_face(d, e, indices, plan.vertices, left, &mut polygon)
                         .map_err(|f| f.into_error(path, e, i))?;
                     if strips {
                         triangulate_strip(&polygon, &mut body.triangles);
                     } else if polygon.len() < 3 {
                         body.short_faces += 1;
                     } else {
+                        grow(&mut body.triangles, polygon.len() - 2, max_triangles);
                         for k in 2..polygon.len() {
                             body.triangles
                                 .push([polygon[0], polygon[k - 1], polygon[k]]);
@@ -191,6 +203,19 @@ pub(super) fn read_body<D: Decode>(
         Err(_) => true,
     };
     Ok(body)
+}
+
+/// Makes room for `more` triangles, growing by a quarter rather than
+/// doubling (never past `max`), so that capacity stays near what the budget
+/// was checked for.
+fn grow(triangles: &mut Vec<[u32; 3]>, more: usize, max: u64) {
+    let need = triangles.len() + more;
+    if need > triangles.capacity() {
+        let quarter = (triangles.len() / 4).max(1024);
+        let target = need.max(triangles.len() + quarter);
+        let target = target.min(usize::try_from(max).unwrap_or(usize::MAX).max(need));
+        triangles.reserve_exact(target - triangles.len());
+    }
 }
 
 fn skip_element<D: Decode>(d: &mut D, e: &Element) -> Read1<()> {
@@ -237,12 +262,15 @@ fn read_vertex<D: Decode>(d: &mut D, e: &Element, plan: &Plan, body: &mut Body) 
     Ok(())
 }
 
-/// Reads one face (or strip) into `polygon`, indices checked against `vertices`.
+/// Reads one face (or strip) into `polygon`, indices checked against
+/// `vertices`; a list of more than `max_triangles + 2` indices is refused
+/// from its count, before it is read (its fan would not fit the budget).
 fn read_face<D: Decode>(
     d: &mut D,
     e: &Element,
     indices: usize,
     vertices: u64,
+    max_triangles: u64,
     polygon: &mut Vec<u32>,
 ) -> Read1<()> {
     d.begin()?;
@@ -251,6 +279,20 @@ fn read_face<D: Decode>(
         match p.kind {
             Kind::List { count, item } if k == indices => {
                 let n = list_count(d, count).map_err(|f| f.at(&p.name))?;
+                if n > max_triangles.saturating_add(2) {
+                    let need = n.saturating_mul(4 + super::plan::TRIANGLE_BYTES);
+                    let room = crate::budget::Room::now();
+                    return Err(Fail::Bad(format!(
+                        "property `{}`: {}",
+                        p.name,
+                        crate::budget::refusal(
+                            &format!("a list of {n} vertex indices (a fan of {} triangles)", n - 2),
+                            need,
+                            max_triangles.saturating_mul(super::plan::TRIANGLE_BYTES),
+                            &room.budget
+                        )
+                    )));
+                }
                 for _ in 0..n {
                     let i = d.int(item).map_err(|f| f.at(&p.name))?;
                     if i == -1 && e.name == "tristrips" {

@@ -112,13 +112,29 @@ pub fn load(path: &Path) -> Result<Asset> {
     check_sizes(&header, path, body_limit, gzipped)?;
 
     let plan = Plan::new(&header, path)?;
-    check_budget(&header, &plan, path)?;
+    let max_triangles = check_budget(&header, &plan, path)?;
     let body = match header.format {
-        Format::Ascii => read_body(&mut Ascii::new(&mut src), &header, &plan, path)?,
-        Format::BinaryLe => {
-            read_body(&mut Binary::<false> { src: &mut src }, &header, &plan, path)?
-        }
-        Format::BinaryBe => read_body(&mut Binary::<true> { src: &mut src }, &header, &plan, path)?,
+        Format::Ascii => read_body(
+            &mut Ascii::new(&mut src),
+            &header,
+            &plan,
+            path,
+            max_triangles,
+        )?,
+        Format::BinaryLe => read_body(
+            &mut Binary::<false> { src: &mut src },
+            &header,
+            &plan,
+            path,
+            max_triangles,
+        )?,
+        Format::BinaryBe => read_body(
+            &mut Binary::<true> { src: &mut src },
+            &header,
+            &plan,
+            path,
+            max_triangles,
+        )?,
     };
     if gzipped {
         verify_gzip_trailer(&mut src, path)?;

@@ -60,23 +60,35 @@ fn vertex_bytes(plan: &Plan) -> u64 {
     b
 }
 
+/// Bytes one triangle occupies while loading: its indices (12) and its
+/// material id (4).
+pub(super) const TRIANGLE_BYTES: u64 = 16;
+
 /// Refuses a header whose declared elements would need more memory than the
-/// budget, before any allocation: vertices by [`vertex_bytes`], each face or
-/// strip at least one triangle (12 bytes) plus its material id (4).
-pub(super) fn check_budget(header: &Header, plan: &Plan, path: &Path) -> Result<()> {
+/// room left in the budget, before any allocation: vertices by
+/// [`vertex_bytes`], each face or strip at least one triangle
+/// ([`TRIANGLE_BYTES`]). Returns how many triangles the room holds beside
+/// the declared vertices, so that the body can refuse a face whose index
+/// list (a fan of `n − 2` triangles) would pass it, as it reads.
+pub(super) fn check_budget(header: &Header, plan: &Plan, path: &Path) -> Result<u64> {
+    let room = budget::Room::now();
     let mut need: u128 = 0;
+    let mut vertex_need: u64 = 0;
     for e in &header.elements {
         let per = match e.name.as_str() {
             "vertex" => vertex_bytes(plan),
-            "face" | "tristrips" => 16,
+            "face" | "tristrips" => TRIANGLE_BYTES,
             _ => 0,
         };
         need += u128::from(per) * u128::from(e.count);
         let need = u64::try_from(need).unwrap_or(u64::MAX);
+        if e.name == "vertex" {
+            vertex_need = need;
+        }
         let what = format!("{} as declared", e.declared());
-        budget::check(path, &format!("header line {}", e.line), &what, need)?;
+        room.check(path, &format!("header line {}", e.line), &what, need)?;
     }
-    Ok(())
+    Ok(room.bytes.saturating_sub(vertex_need) / TRIANGLE_BYTES)
 }
 
 /// Where a vertex property's value goes.
