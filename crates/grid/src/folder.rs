@@ -12,7 +12,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use crate::error::{GridError, Result};
-use crate::file::{Precision, SceneStamp, read_grid_stamped, write_grid_stamped};
+use crate::file::{Precision, SceneStamp, read_grid_stamped, stage_grid};
 use crate::grid::BakedGrid;
 
 /// The grid file of `object` in `dir`.
@@ -45,11 +45,21 @@ pub fn write_grid_folder(
         }
     }
     std::fs::create_dir_all(dir).map_err(|source| GridError::io(dir, source))?;
-    grids
+    // Every file is written and flushed under its temporary name first, and
+    // renamed into place only once all are: a full disk or a refused write
+    // leaves the folder as it was, never half of a new bake in it.
+    let staged = grids
         .iter()
         .map(|grid| {
             let path = grid_file(dir, &grid.layout.object);
-            write_grid_stamped(&path, grid, precision, scene)?;
+            stage_grid(&path, grid, precision, scene)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    staged
+        .into_iter()
+        .map(|s| {
+            let path = s.path().to_path_buf();
+            s.commit().map_err(|e| GridError::file(&path, e.to_string()))?;
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
             Ok((path, bytes))
         })

@@ -185,7 +185,7 @@ mod write;
 use read::read_layer;
 
 pub use read::{read_grid, read_grid_stamped};
-pub use write::{write_grid, write_grid_stamped};
+pub use write::{stage_grid, write_grid, write_grid_stamped};
 
 #[cfg(test)]
 mod tests {

@@ -2,7 +2,6 @@
 //! in the order the layout gives, the header attributes, canonical bytes
 //! written atomically.
 
-use std::io::Cursor;
 use std::path::Path;
 
 use exr::prelude::traits::*;
@@ -60,6 +59,20 @@ pub fn write_grid_stamped(
     precision: Precision,
     stamp: &SceneStamp,
 ) -> Result<()> {
+    stage_grid(path, grid, precision, stamp)?
+        .commit()
+        .map_err(|e| exr_error(path, e))
+}
+
+/// [`write_grid_stamped`] up to the rename into place
+/// ([`ivg_scene::exr_write::stage`]): the file is on disk under its
+/// temporary name until [`exr_write::Staged::commit`].
+pub fn stage_grid(
+    path: &Path,
+    grid: &BakedGrid,
+    precision: Precision,
+    stamp: &SceneStamp,
+) -> Result<exr_write::Staged> {
     if !stamp.origin.is_finite() {
         return Err(GridError::file(path, "the scene origin is not finite"));
     }
@@ -86,9 +99,18 @@ pub fn write_grid_stamped(
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(SmallVec::from_vec(channels)),
     );
-    write_atomically(path, |buf| {
+    exr_write::stage(path, |buf| {
         Image::from_layer(layer).write().to_buffered(buf)
     })
+    .map_err(|e| exr_error(path, e))
+}
+
+/// The grid error of a failed EXR write of `path`.
+fn exr_error(path: &Path, e: ExrWriteError) -> GridError {
+    match e {
+        ExrWriteError::Io(source) => GridError::io(path, source),
+        other => GridError::file(path, other.to_string()),
+    }
 }
 
 /// Appends the `I.*` channels at `precision` and the f32 `stderr.*`
@@ -245,16 +267,4 @@ fn grid_attributes(grid: &BakedGrid, precision: Precision, stamp: &SceneStamp) -
         AttributeValue::Text(text(grid.emissive_direct.name())),
     );
     attrs
-}
-
-/// Writes the EXR that `write` encodes to `path`, with canonical header
-/// order and atomically ([`ivg_scene::exr_write`]).
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut Cursor<Vec<u8>>) -> std::result::Result<(), exr::error::Error>,
-) -> Result<()> {
-    exr_write::write_atomically(path, write).map_err(|e| match e {
-        ExrWriteError::Io(source) => GridError::io(path, source),
-        other => GridError::file(path, other.to_string()),
-    })
 }
