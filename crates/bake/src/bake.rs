@@ -142,19 +142,49 @@ pub(crate) fn baked_position(baker: &Baker<'_>, layout: &GridLayout, v: usize) -
 
 /// Step 1 of a bake: the layout of every grid the scene's objects ask for,
 /// in scene order.
+///
+/// A grid that cannot be laid out, or that does not fit the memory budget
+/// with the grids before it, is an error naming the scene's file, the
+/// object and its grid setting ([`BakeError::SceneGrid`]).
 pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLayout>> {
+    let path = scene
+        .source
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from("<built-in scene>"));
     let mut layouts = Vec::new();
+    let mut specs = Vec::new();
     for object in &scene.objects {
         if let Some(spec) = &object.grid {
-            layouts.push(GridLayout::for_object(
+            let layout = GridLayout::for_object(
                 object,
                 spec,
                 settings.planar_offset_fraction,
                 settings.max_grid_vertices,
-            )?);
+            )
+            .map_err(|e| {
+                let message = match e {
+                    ivg_grid::GridError::InvalidGrid { message, .. } => message,
+                    other => other.to_string(),
+                };
+                BakeError::SceneGrid {
+                    path: path.clone(),
+                    object: object.name.clone(),
+                    setting: crate::budget::grid_setting(spec),
+                    message,
+                }
+            })?;
+            layouts.push(layout);
+            specs.push(spec);
         }
     }
-    crate::budget::check_grids(&layouts)?;
+    if let Err((g, message)) = crate::budget::check_grids(&layouts) {
+        return Err(BakeError::SceneGrid {
+            path,
+            object: layouts[g].object.clone(),
+            setting: crate::budget::grid_setting(specs[g]),
+            message,
+        });
+    }
     Ok(layouts)
 }
 

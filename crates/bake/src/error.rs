@@ -39,6 +39,20 @@ pub enum BakeError {
         /// Vertices of the grids.
         vertices: usize,
     },
+    /// A grid the scene asks for cannot be baked: the scene's file, the
+    /// object and its grid setting, and why.
+    #[error("{}: object `{object}`, {setting}: {message}", path.display())]
+    SceneGrid {
+        /// The scene file (or model) the grid comes from; `<built-in scene>`
+        /// for the default scene.
+        path: std::path::PathBuf,
+        /// The object asking for the grid.
+        object: String,
+        /// Its grid setting as written (`grid.resolution = [2048, 2048, 2048]`).
+        setting: String,
+        /// What is wrong, with the limit it passes.
+        message: String,
+    },
     /// Shard files that do not make one whole bake (a shard is missing).
     #[error("merge: {0}")]
     Merge(String),

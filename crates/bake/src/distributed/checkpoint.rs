@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
@@ -134,6 +134,7 @@ pub fn bake_part(
     progress(resumed as u64, header.shard_vertices());
     let start = Instant::now();
     let failed = AtomicBool::new(false);
+    let rays = AtomicU64::new(0);
     let (tx, rx) = channel::<(u64, VertexSample)>();
     let (baked, collected) = std::thread::scope(|s| {
         let collector = s.spawn(|| {
@@ -151,6 +152,7 @@ pub fn bake_part(
         let baked = {
             let tx = tx;
             let send = |t: u64, smp: &VertexSample| {
+                rays.fetch_add(smp.stats.rays(), Ordering::Relaxed);
                 // A closed channel means the collector failed; `failed` stops the bake.
                 let _ = tx.send((t, smp.clone()));
             };
@@ -162,9 +164,17 @@ pub fn bake_part(
     let checkpoints = collected.map_err(|_| {
         BakeError::file(&policy.path, "the checkpoint writer stopped unexpectedly")
     })??;
-    let samples = baked?;
+    match baked {
+        // The collector holds every sample too: this copy is freed before
+        // the records are gathered, so that a bake's peak holds two copies,
+        // not three (`crate::budget::GRID_VERTEX_BYTES` counts on it).
+        Ok(samples) => drop(samples),
+        // Stopped after the last vertex had finished: nothing is missing.
+        Err(BakeError::Cancelled) if done.len() as u64 == header.shard_vertices() => {}
+        Err(e) => return Err(e),
+    }
     Ok(PartOutcome {
-        traced_rays: samples.iter().map(|s| s.stats.rays()).sum(),
+        traced_rays: rays.load(Ordering::Relaxed),
         records: done.into_iter().collect(),
         resumed,
         trace_seconds: start.elapsed().as_secs_f64(),

@@ -70,7 +70,7 @@ impl PartHeader {
     }
 
     /// Vertices of this header's shard.
-    pub(crate) fn shard_vertices(&self) -> u64 {
+    pub fn shard_vertices(&self) -> u64 {
         self.shard.vertex_count(self.total_vertices())
     }
 
