@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use ivg_grid::Basis;
 use ivg_render::{GeometryMode, GpuContext, LightMode, RenderOptions, Renderer, RendererSettings};
@@ -139,6 +139,10 @@ pub struct RenderArgs {
     /// Folder of .apo/.atlas files written by `ivg detail` (for --detail apo|atlas).
     #[arg(long)]
     pub detail_dir: Option<PathBuf>,
+    /// Largest tile edge in pixels: a larger image is drawn and read back
+    /// tile by tile, with the same pixels (default 2048).
+    #[arg(long, value_name = "PIXELS")]
+    pub tile: Option<u32>,
     /// Reconstruction basis of the grids: paper, ambient-cube, sh-l1, sh-l2,
     /// sh-l2-windowed or paper-fit (the sh-* bases need grids baked with SH;
     /// default: paper-fit for grids baked as version 2, paper for version-1 files).
@@ -180,13 +184,27 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ..RenderOptions::default()
     };
     if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+        crate::create_output_dir(dir, "-o")?;
     }
     let (w, h) = args.size;
-    renderer.capture_to_file(&args.output, &camera, &options, w, h)?;
+    if args.tile == Some(0) {
+        bail!("--tile 0: expected a tile edge of at least 1 pixel");
+    }
+    renderer.set_capture_tile(args.tile);
+    let start = std::time::Instant::now();
+    renderer
+        .capture_to_file(&args.output, &camera, &options, w, h)
+        .with_context(|| format!("--size {w}x{h}"))?;
+    let seconds = start.elapsed().as_secs_f64();
     let report = renderer.report();
+    let tile = args.tile.unwrap_or(ivg_render::DEFAULT_TILE);
+    let tiles = if w > tile || h > tile {
+        format!(", {} tiles of ≤ {tile}²", w.div_ceil(tile) * h.div_ceil(tile))
+    } else {
+        String::new()
+    };
     println!(
-        "wrote {} ({w}×{h}, {} geometry, {} triangles) on {}: {}",
+        "wrote {} ({w}×{h}{tiles}, {} geometry, {} triangles) in {seconds:.2} s on {}: {}",
         args.output.display(),
         args.detail.name(),
         renderer.triangle_count(),

@@ -43,7 +43,12 @@ impl GpuContext {
                 label: Some("ivg headless device"),
                 required_features: adapter.features()
                     & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_STATISTICS_QUERY),
-                required_limits: wgpu::Limits::default(),
+                // The device's own largest frame: headless captures draw
+                // frames up to it in tiles (`crate::capture`).
+                required_limits: wgpu::Limits {
+                    max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
+                    ..wgpu::Limits::default()
+                },
                 ..Default::default()
             })
             .await
@@ -187,7 +192,24 @@ pub fn read_texture(
     texture: &wgpu::Texture,
     bytes_per_texel: u32,
 ) -> Result<Vec<u8>> {
-    let (width, height) = (texture.width(), texture.height());
+    read_texture_region(
+        device,
+        queue,
+        texture,
+        bytes_per_texel,
+        (texture.width(), texture.height()),
+    )
+}
+
+/// The top-left `width × height` texels of `texture`, tightly packed rows
+/// ([`read_texture`] of part of a texture: the edge tiles of a capture).
+pub fn read_texture_region(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    bytes_per_texel: u32,
+    (width, height): (u32, u32),
+) -> Result<Vec<u8>> {
     let row = width * bytes_per_texel;
     let padded = padded_row_bytes(row);
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -209,7 +231,11 @@ pub fn read_texture(
                 rows_per_image: Some(height),
             },
         },
-        texture.size(),
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
     );
     queue.submit([encoder.finish()]);
     let what = format!("{width}×{height} {:?} texture", texture.format());

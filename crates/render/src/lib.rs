@@ -56,13 +56,13 @@ pub mod tonemap;
 #[cfg(test)]
 mod wgsl_layout;
 
-pub use capture::DEFAULT_CAPTURE_SIZE;
+pub use capture::{DEFAULT_CAPTURE_SIZE, DEFAULT_TILE};
 pub use detail_pass::{DetailMode, GeometryMode};
 pub use error::{RenderError, Result};
 pub use gpu::GpuContext;
 pub use ivg_measure::LinearImage;
 pub use renderer::{
-    LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings,
+    FrameTile, LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, RendererSettings,
 };
 pub use shadow::ShadowSettings;
 pub use tonemap::ToneMap;

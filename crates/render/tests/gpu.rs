@@ -959,3 +959,46 @@ fn depth_prepass_changes_no_pixel() {
         }
     });
 }
+
+/// A capture drawn in tiles has the pixels of the same capture drawn in
+/// one piece: the built-in room at 96×72 in 32-pixel tiles (3 × 3, the
+/// last row and column partial), linear and sRGB, and with the depth
+/// pre-pass on and off.
+#[test]
+fn tiled_captures_have_the_pixels_of_untiled_ones() {
+    let Some(gpu) = gpu() else { return };
+    let scene = ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+        statue_triangles: 20_000,
+        simplified_triangles: 2_000,
+    });
+    let camera = scene.cameras[0].clone();
+    let (w, h) = (96, 72);
+    no_wgpu_errors(&gpu, || {
+        let mut r = Renderer::new(&gpu.device, &gpu.queue, &scene, settings(256)).unwrap();
+        for prepass in [true, false] {
+            r.set_depth_prepass(prepass);
+            r.set_capture_tile(None);
+            let linear = RenderOptions::linear();
+            let whole = r.capture_linear(&camera, &linear, w, h).unwrap();
+            let srgb = r.capture_srgb(&camera, &RenderOptions::default(), w, h).unwrap();
+            r.set_capture_tile(Some(32));
+            let tiled = r.capture_linear(&camera, &linear, w, h).unwrap();
+            let tiled_srgb = r.capture_srgb(&camera, &RenderOptions::default(), w, h).unwrap();
+            let differ = whole
+                .pixels
+                .iter()
+                .zip(&tiled.pixels)
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(differ, 0, "{differ} linear pixels differ (pre-pass {prepass})");
+            assert!(srgb == tiled_srgb, "sRGB pixels differ (pre-pass {prepass})");
+        }
+        // Larger than the device's largest frame: refused, saying so.
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        let e = r
+            .capture_srgb(&camera, &RenderOptions::default(), max + 1, 8)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("1..={max}")), "{e}");
+    });
+}

@@ -6,7 +6,7 @@ use glam::Vec3;
 use ivg_grid::Basis;
 use ivg_scene::Camera;
 
-use super::{LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, Targets};
+use super::{FrameTile, LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, Targets};
 use crate::detail_pass::{DetailMode, ObjectDetail};
 use crate::direct::{self, DepthUse, GpuFrame, VariantKey};
 use crate::error::{RenderError, Result};
@@ -23,10 +23,49 @@ impl Renderer {
         camera: &Camera,
         options: &RenderOptions,
     ) -> Result<()> {
+        self.render_part(target, camera, options, None)
+    }
+
+    /// [`Renderer::render`] of one tile of a larger frame: the target holds
+    /// the frame's pixels from `tile`'s origin on. The camera passes keep
+    /// the whole frame's projection and viewport (shifted by the tile's
+    /// origin, a whole number of pixels), so every pixel is computed as in
+    /// an untiled frame of that size. The automatic exposure is not
+    /// measured here: the tiles tone-map with the exposure the last
+    /// untiled frame measured ([`crate::capture`]).
+    pub fn render_tile(
+        &mut self,
+        target: &RenderTarget<'_>,
+        camera: &Camera,
+        options: &RenderOptions,
+        tile: FrameTile,
+    ) -> Result<()> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if tile.frame_width > max || tile.frame_height > max {
+            return Err(RenderError::Unsupported(format!(
+                "frame size {}×{}: expected 1..={max} pixels per side (this device's largest viewport)",
+                tile.frame_width, tile.frame_height
+            )));
+        }
+        self.render_part(target, camera, options, Some(tile))
+    }
+
+    fn render_part(
+        &mut self,
+        target: &RenderTarget<'_>,
+        camera: &Camera,
+        options: &RenderOptions,
+        tile: Option<FrameTile>,
+    ) -> Result<()> {
         self.check_target(target)?;
         self.ensure_targets(target.width, target.height);
         self.targets.as_ref().ok_or_else(missing_targets)?;
-        self.write_frame_uniforms(target, camera, options);
+        self.tile = tile;
+        let frame = match tile {
+            Some(t) => (t.frame_width, t.frame_height),
+            None => (target.width, target.height),
+        };
+        self.write_frame_uniforms(frame, camera, options);
         let (keys, fallbacks) = self.prepare_variants(options);
         self.tonemap.get(&self.device, target.format)?;
 
@@ -45,7 +84,7 @@ impl Renderer {
             &fallbacks,
             &mut passes,
         );
-        if let Some(auto) = options.auto_exposure {
+        if let Some(auto) = options.auto_exposure.filter(|_| tile.is_none()) {
             let groups = &targets.tonemap_bind_groups;
             self.tonemap.encode_auto_exposure(
                 &self.device,
@@ -92,13 +131,8 @@ impl Renderer {
 
     /// Writes the frame uniforms (camera, light count, light mode) and the
     /// tone-map uniforms of this frame.
-    fn write_frame_uniforms(
-        &self,
-        target: &RenderTarget<'_>,
-        camera: &Camera,
-        options: &RenderOptions,
-    ) {
-        let aspect = target.width as f32 / target.height as f32;
+    fn write_frame_uniforms(&self, (width, height): (u32, u32), camera: &Camera, options: &RenderOptions) {
+        let aspect = width as f32 / height as f32;
         let frame = GpuFrame {
             view_proj: direct::camera_view_proj(camera, aspect).to_cols_array_2d(),
             camera_position: camera.position.extend(1.0).to_array(),
@@ -200,6 +234,22 @@ impl Renderer {
         passes.push(self.direct_line(counts, options, fallbacks));
     }
 
+    /// In a tile of a larger frame, the whole frame's viewport, shifted so
+    /// that the tile's origin lands on the target's (see
+    /// [`Renderer::render_tile`]).
+    fn set_tile_viewport(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if let Some(t) = self.tile {
+            pass.set_viewport(
+                -(t.x as f32),
+                -(t.y as f32),
+                t.frame_width as f32,
+                t.frame_height as f32,
+                0.0,
+                1.0,
+            );
+        }
+    }
+
     /// Records the depth pre-pass; returns its line of the report.
     fn encode_prepass(
         &self,
@@ -221,6 +271,7 @@ impl Renderer {
             timestamp_writes: timestamps(self.timer.as_ref(), crate::gpu_timer::PREPASS_QUERIES),
             ..Default::default()
         });
+        self.set_tile_viewport(&mut pass);
         let (draws, _, _) = self.encode_draws(&mut pass, keys, DepthUse::Prepass);
         format!("depth pre-pass ({draws} draws)")
     }
@@ -265,6 +316,7 @@ impl Renderer {
             timestamp_writes: timestamps(self.timer.as_ref(), crate::gpu_timer::DIRECT_QUERIES),
             ..Default::default()
         });
+        self.set_tile_viewport(&mut pass);
         // Before the statistics: the overdraw they measure is the geometry's.
         if let Some(sky) = &self.sky {
             sky.draw(&mut pass);

@@ -118,6 +118,21 @@ pub struct RenderTarget<'a> {
     pub height: u32,
 }
 
+/// Where a target lies in a larger frame, for tiled captures
+/// ([`Renderer::render_tile`]): the tile's origin in the frame's pixels
+/// (from the top left) and the frame's size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameTile {
+    /// Column of the tile's first pixel.
+    pub x: u32,
+    /// Row of the tile's first pixel.
+    pub y: u32,
+    /// The whole frame's width in pixels.
+    pub frame_width: u32,
+    /// The whole frame's height in pixels.
+    pub frame_height: u32,
+}
+
 /// What the renderer created and ran.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RenderReport {
@@ -176,6 +191,10 @@ pub struct Renderer {
     tonemap: Tonemap,
     tonemap_buffer: wgpu::Buffer,
     targets: Option<Targets>,
+    /// The tile of a larger frame being drawn, if any.
+    tile: Option<FrameTile>,
+    /// The largest tile edge of captures ([`Renderer::set_capture_tile`]).
+    pub(crate) capture_tile: Option<u32>,
     last_passes: Vec<String>,
     /// Group 3: grid and detail ([`detail_pass::inputs_layout`]).
     inputs_layout: wgpu::BindGroupLayout,
@@ -283,6 +302,8 @@ impl Renderer {
             tonemap: Tonemap::new(device),
             tonemap_buffer: frame.tonemap_buffer,
             targets: None,
+            tile: None,
+            capture_tile: None,
             last_passes: Vec::new(),
             inputs_layout,
             no_grid,
