@@ -8,7 +8,7 @@
 //! continues from there; the checkpoint is removed once the output is written.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -103,6 +103,7 @@ pub fn run(args: BakeArgs) -> Result<()> {
         bail!("--checkpoint-every must be a number of seconds ≥ 0");
     }
     let shard = parse_shard(&args)?;
+    println!("memory budget: {}", ivg_scene::budget::budget());
     let (scene, settings) = prepare(&args)?;
     print!("{}", ivg_bake::effects::EffectPlan::new(&scene, &settings));
     let target = args.target_error.or(scene.bake.target_error.map(f64::from));
@@ -162,8 +163,11 @@ fn bake_in_parts(
         shard.unwrap_or(ShardSpec::WHOLE),
         layouts,
     );
-    std::fs::create_dir_all(&args.output)
-        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    crate::create_output_dir(&args.output, "-o")?;
+    let _lock = crate::lock::OutputLock::take(
+        &args.output,
+        &shard.map_or_else(|| "bake".to_string(), |s| format!("shard-{}-of-{}", s.index, s.count)),
+    )?;
     let ckpt = args.output.join(match shard {
         Some(s) => s.checkpoint_name(),
         None => BAKE_CHECKPOINT.to_string(),
@@ -183,9 +187,23 @@ fn bake_in_parts(
         );
     }
     let policy = checkpoint_policy(args, &ckpt);
+    // From here on SIGTERM/SIGINT stop the bake with its checkpoint kept
+    // (before it, nothing is lost by ending at once).
+    let stop = crate::signals::Stop::install()?;
+    let finished = AtomicU64::new(0);
     let outcome = with_progress_bar(|progress| {
-        bake_part(&baker, &header, &policy, progress, &AtomicBool::new(false))
-    })?;
+        let counted = |done: u64, total: u64| {
+            finished.store(done, Ordering::Relaxed);
+            progress(done, total);
+        };
+        bake_part(&baker, &header, &policy, &counted, &stop.flag)
+    });
+    let outcome = match (outcome, stop.signal()) {
+        (Err(e), Some(signal)) if is_cancelled(&e) => {
+            return Err(interrupted(signal, &ckpt, &finished, &header).into());
+        }
+        (other, _) => other?,
+    };
     if outcome.resumed > 0 {
         println!(
             "resumed {} of {} vertices from {}",
@@ -203,6 +221,37 @@ fn bake_in_parts(
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(e).with_context(|| format!("cannot remove {}", ckpt.display())),
     }
+}
+
+/// Whether `e` is the bake's cancellation.
+fn is_cancelled(e: &anyhow::Error) -> bool {
+    matches!(
+        e.downcast_ref::<ivg_bake::BakeError>(),
+        Some(ivg_bake::BakeError::Cancelled)
+    )
+}
+
+/// What a bake stopped by `signal` kept: the checkpoint and how many of
+/// the shard's vertices it holds, and how to continue.
+fn interrupted(
+    signal: i32,
+    ckpt: &Path,
+    finished: &AtomicU64,
+    header: &PartHeader,
+) -> crate::signals::Interrupted {
+    let name = crate::signals::name(signal);
+    let done = finished.load(Ordering::Relaxed);
+    let message = if ckpt.exists() {
+        format!(
+            "stopped by {name}: checkpoint {} holds {done} of {} vertices; \
+             run the same command with --resume to continue from it",
+            ckpt.display(),
+            header.shard_vertices()
+        )
+    } else {
+        format!("stopped by {name} before any vertex was finished: nothing to keep")
+    };
+    crate::signals::Interrupted { signal, message }
 }
 
 /// When and where the bake writes its checkpoints (`--checkpoint-every`,

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ivg_apo::{ApoParams, AtlasParams, ObjectDetail};
@@ -94,8 +94,7 @@ pub fn run(args: DetailArgs) -> Result<()> {
         );
         return Ok(());
     }
-    std::fs::create_dir_all(&args.output)
-        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    crate::create_output_dir(&args.output, "-o")?;
     let apo_params = ApoParams {
         max_depth: args.apo_depth,
         ..ApoParams::standard()

@@ -12,6 +12,7 @@ pub fn run(file: Option<&Path>) -> Result<()> {
     {
         return grid(path);
     }
+    println!("memory budget: {}", ivg_scene::budget::budget());
     let start = Instant::now();
     let scene = crate::load_scene(file)?;
     let elapsed = start.elapsed();

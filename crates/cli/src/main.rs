@@ -25,11 +25,13 @@ mod bench;
 mod detail;
 mod info;
 mod init;
+mod lock;
 mod machine;
 mod merge;
 mod reference;
 mod render;
 mod report;
+mod signals;
 mod study;
 mod view;
 
@@ -119,14 +121,42 @@ fn main() -> ExitCode {
         Some(Command::Study(args)) => study::run(args),
         Some(Command::Bench { what }) => bench::run(what),
     };
+    if std::env::var_os(PEAK_ENV).is_some() {
+        eprintln!("{}", peak_memory());
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            if let Some(stopped) = e.downcast_ref::<signals::Interrupted>() {
+                eprintln!("{stopped}");
+                return ExitCode::from(stopped.status());
+            }
             // The error names the file and the element; a backtrace would only bury it.
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// Set (to anything): print the process's peak memory on stderr at exit,
+/// the figures `docs/robustness.md` quotes.
+const PEAK_ENV: &str = "IVG_PEAK_MEMORY";
+
+/// `peak memory: resident N MiB (VmHWM), address space N MiB (VmPeak)`.
+fn peak_memory() -> String {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
+            .map_or_else(|| "?".into(), |kib| ivg_scene::budget::mib(kib * 1024))
+    };
+    format!(
+        "peak memory: resident {} (VmHWM), address space {} (VmPeak)",
+        field("VmHWM:"),
+        field("VmPeak:")
+    )
 }
 
 /// Loads a scene file or model, or builds the default scene for `None`.
@@ -135,6 +165,20 @@ fn load_scene(file: Option<&std::path::Path>) -> anyhow::Result<ivg_scene::Scene
         Some(path) => ivg_scene::load(path)?,
         None => ivg_scene::default_scene(),
     })
+}
+
+/// Creates the output folder `dir` (given by `flag`), naming it and the
+/// flag when that fails: a path under a regular file, a read-only folder.
+fn create_output_dir(dir: &std::path::Path, flag: &str) -> anyhow::Result<()> {
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        anyhow::bail!(
+            "{flag} {}: cannot create this folder: {} is a regular file, not a folder",
+            dir.display(),
+            file.display()
+        );
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| anyhow::anyhow!("{flag} {}: cannot create this folder: {e}", dir.display()))
 }
 
 /// Sizes the global rayon pool (once, before any parallel work).

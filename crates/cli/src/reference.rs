@@ -77,7 +77,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
     );
     let r = ivg_bake::render_reference(&scene, &camera, w, h, args.spp, args.seed)?;
     if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+        crate::create_output_dir(dir, "-o")?;
     }
     ivg_measure::write_image(&args.output, &r.image)?;
     println!(
