@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Checks what can be checked of deploy/ without a cluster: the shell syntax
+# Checks what can be checked of deploy/ without a cluster (slurm-e2e.sh runs
+# the Slurm path on a real one-node Slurm): the shell syntax
 # of the Slurm scripts (bash -n, and shellcheck when installed), and that the
 # Kubernetes manifests parse as YAML and describe a sharded bake: an Indexed
 # Job whose pods run `ivg bake --shard auto/N` with N = completions, the
@@ -9,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 status=0
-for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh; do
+for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh slurm-e2e.sh; do
     if bash -n "$f"; then
         echo "bash -n $f: ok"
     else
@@ -17,7 +18,7 @@ for f in slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh; do
     fi
 done
 if command -v shellcheck >/dev/null 2>&1; then
-    shellcheck -x slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh && echo "shellcheck: ok" || status=1
+    shellcheck -x slurm/*.sh slurm/*.sbatch check.sh bench-shards.sh args.sh slurm-e2e.sh && echo "shellcheck: ok" || status=1
 else
     echo "shellcheck not installed: skipping it (bash -n ran)"
 fi
@@ -76,6 +77,18 @@ PY
 else
     echo "python3 with PyYAML not available: skipping the Kubernetes manifest check"
     # CI installs PyYAML: a check it skips there would pass without checking.
+    if [ -n "${CI:-}" ]; then status=1; fi
+fi
+
+# The manifests against the Kubernetes API's own schemas, offline (the
+# kubernetes-validate package ships them), strictly: an unknown or
+# misspelt field is an error, as the API server would refuse it.
+if command -v kubernetes-validate >/dev/null 2>&1; then
+    kubernetes-validate --strict --kubernetes-version "${KUBERNETES_VERSION:-1.37.0}" \
+        kubernetes/bake-job.yaml kubernetes/merge-job.yaml kubernetes/pvc.yaml || status=1
+else
+    echo "kubernetes-validate not installed: skipping the schema check (pip install kubernetes-validate)"
+    # CI installs it: a check it skips there would pass without checking.
     if [ -n "${CI:-}" ]; then status=1; fi
 fi
 
