@@ -288,25 +288,44 @@ fn assert_nothing_finished(out: &Path) {
     assert!(left.is_empty(), "left behind in {}: {left:?}", out.display());
 }
 
-/// A disk that fills up: a clear error naming the file, and no grid file,
-/// shard file or temporary file left behind.
+/// A disk that fills up: a 128 KiB tmpfs holds the grids of a small bake
+/// (a few KiB) but not those of the same room with a 64² floor grid
+/// (~400 KiB). The second bake fails naming the file and the system's
+/// reason, and the folder keeps the first bake's files byte for byte, with
+/// no temporary file left: the statue's new grid, written before the disk
+/// filled, was never renamed over the old one.
 #[test]
 fn a_full_disk_is_an_error_and_leaves_no_partial_file() {
     let d = dir("full");
     let out = d.join("small-disk");
     std::fs::create_dir_all(&out).unwrap();
-    if !mount(&["-t", "tmpfs", "-o", "size=48k", "tmpfs", &s(&out)]) {
+    if !mount(&["-t", "tmpfs", "-o", "size=128k", "tmpfs", &s(&out)]) {
         println!("skipping: cannot mount a small tmpfs here (needs root)");
         return;
     }
-    let scene = quick_scene(&d);
-    let r = ivg(&["bake", &s(&scene), "-o", &s(&out)]);
+    let small = quick_scene(&d);
+    let first = ivg(&["bake", &s(&small), "-o", &s(&out)]);
+    let before = grid_bytes(&out);
+    let large = d.join("large.toml");
+    let room = Room {
+        name: "large",
+        samples_per_vertex: 4,
+        camera: false,
+        floor: [64, 64],
+        ..Room::default()
+    };
+    std::fs::write(&large, room.toml()).unwrap();
+    let r = ivg(&["bake", &s(&large), "-o", &s(&out)]);
     let e = String::from_utf8_lossy(&r.stderr).into_owned();
+    let after = grid_bytes(&out);
     let left = outputs(&out);
     umount(&out);
+    ok(&first);
+    assert_eq!(before.len(), 2, "the small bake wrote {before:?}");
     assert_eq!(r.status.code(), Some(1), "{e}");
     assert!(e.contains(&s(&out)) && e.contains("No space left on device"), "{e}");
-    assert!(left.is_empty(), "left behind: {left:?}");
+    assert!(after == before, "the failed bake changed the folder's grid files");
+    assert!(!left.iter().any(|n| n.ends_with(".tmp")), "left behind: {left:?}");
     std::fs::remove_dir_all(&d).ok();
 }
 
