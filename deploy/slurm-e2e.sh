@@ -51,7 +51,9 @@ scene=$(realpath "${1:-assets/scenes/slurm-e2e.toml}")
 shift || true
 bake_args=("$@")
 if [[ ${#bake_args[@]} -eq 0 ]]; then
-    bake_args=(--samples 48 --seed 7 --checkpoint-every 0 --checkpoint-vertices 24)
+    # 1024 paths a vertex: a task runs a few seconds on one core, long
+    # enough to be requeued after its first checkpoint and before its end.
+    bake_args=(--samples 1024 --seed 7 --checkpoint-every 0 --checkpoint-vertices 24)
 fi
 
 work=$(mktemp -d /tmp/ivg-slurm-e2e.XXXXXX)
@@ -65,15 +67,24 @@ cleanup() {
     if [[ -f $work/slurmctld.pid ]]; then
         scancel --quiet --user=root 2>/dev/null || true
     fi
+    local pids=()
     for f in "$work/slurmd.pid" "$work/slurmctld.pid"; do
-        if [[ -f $f ]]; then kill "$(cat "$f")" 2>/dev/null || true; fi
+        if [[ -f $f ]]; then pids+=("$(cat "$f")"); fi
     done
+    if [[ ${#pids[@]} -gt 0 ]]; then
+        kill "${pids[@]}" 2>/dev/null || true
+        # They write their state as they stop: wait before removing it.
+        for _ in $(seq 100); do
+            kill -0 "${pids[@]}" 2>/dev/null || break
+            sleep 0.1
+        done
+    fi
     if [[ $rc -ne 0 ]]; then
         for log in "$work"/slurmctld.log "$work"/slurmd.log "$work"/out/logs/*.log; do
             if [[ -f $log ]]; then echo "---- $log"; tail -n 40 "$log"; fi
         done
     fi
-    rm -rf "$work"
+    rm -rf "$work" || true
     exit "$rc"
 }
 trap cleanup EXIT
@@ -166,6 +177,13 @@ done
 t_requeue=$(now)
 scontrol requeue "$victim"
 echo "requeued $victim at $(since "$t_submit") s after submission"
+# Slurm holds a requeued job back for a while (its BeginTime, about two
+# minutes here); a site's operator would wait, the test makes it eligible.
+for _ in $(seq 100); do
+    [[ $(state "$victim") == PENDING ]] && break
+    sleep 0.1
+done
+scontrol update JobId="$victim" StartTime=now
 
 echo "== wait for the merge job $merge"
 for _ in $(seq 1200); do

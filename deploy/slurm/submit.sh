@@ -11,7 +11,8 @@
 # (default: `ivg` on PATH; e.g. IVG="apptainer exec ivg.sif ivg"), and
 # SBATCH_ARGS for site options (partition, account, time), e.g.
 #   SBATCH_ARGS="--partition=cpu --time=02:00:00" deploy/slurm/submit.sh room.toml 16 /scratch/room
-# Progress: `ivg merge --status OUT/shards`. A task that failed for good
+# A requeued or preempted task appends to its log (--open-mode=append), so
+# the log keeps what the stopped run kept. Progress: `ivg merge --status OUT/shards`. A task that failed for good
 # leaves the merge job pending (DependencyNeverSatisfied): cancel it, rerun
 # that index (sbatch --array=K deploy/slurm/bake-shard.sbatch SCENE N OUT/shards)
 # and then the merge (sbatch deploy/slurm/merge.sbatch OUT/shards OUT/grids).
@@ -30,7 +31,7 @@ mkdir -p "$out/shards" "$out/logs"
 read -r -a site <<< "${SBATCH_ARGS:-}"
 
 array=$(sbatch --parsable "${site[@]}" \
-    --job-name=ivg-bake --array="1-$n" --requeue \
+    --job-name=ivg-bake --array="1-$n" --requeue --open-mode=append \
     --output="$out/logs/bake-%A_%a.log" \
     "$here/bake-shard.sbatch" "$scene" "$n" "$out/shards" "$@")
 array=${array%%;*}
