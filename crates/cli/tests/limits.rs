@@ -82,11 +82,7 @@ fn peak_kib(stderr: &str) -> u64 {
 /// Returns the error and the peak in MiB.
 fn assert_refused(out: &Output, file: &str, limit: &str) -> (String, f64) {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.signal(),
-        None,
-        "ended by a signal:\n{stderr}"
-    );
+    assert_eq!(out.status.signal(), None, "ended by a signal:\n{stderr}");
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     let error = stderr
@@ -95,7 +91,10 @@ fn assert_refused(out: &Output, file: &str, limit: &str) -> (String, f64) {
         .unwrap_or_else(|| panic!("no error line:\n{stderr}"))
         .to_string();
     for want in [file, "memory limit", limit] {
-        assert!(error.contains(want), "the error should name {want}:\n{error}");
+        assert!(
+            error.contains(want),
+            "the error should name {want}:\n{error}"
+        );
     }
     let peak = peak_kib(&stderr);
     assert!(peak < LIMIT_KIB, "peak {peak} KiB over the limit");
@@ -269,7 +268,10 @@ fn hostile_inputs_end_cleanly_under_an_address_space_limit() {
     );
     let peak = peak_kib(&stderr);
     assert!(peak < 1024 * 1024, "the texture bomb peaked at {peak} KiB");
-    println!("bomb.png: refused, peak address space {:.0} MiB", peak as f64 / 1024.0);
+    println!(
+        "bomb.png: refused, peak address space {:.0} MiB",
+        peak as f64 / 1024.0
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
@@ -278,19 +280,35 @@ fn hostile_inputs_end_cleanly_under_an_address_space_limit() {
 fn info_and_bake_print_the_budget_and_its_source() {
     let out = ivg_under_ulimit(&["info"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let line = stdout.lines().find(|l| l.starts_with("memory budget:")).unwrap();
-    assert!(line.contains("RLIMIT_AS") && line.contains("half of physical memory"), "{line}");
-    let out = clean(Command::new(env!("CARGO_BIN_EXE_ivg")).args(["info", "--memory-limit", "300M"]))
-        .output()
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("memory budget:"))
         .unwrap();
+    assert!(
+        line.contains("RLIMIT_AS") && line.contains("half of physical memory"),
+        "{line}"
+    );
+    let out =
+        clean(Command::new(env!("CARGO_BIN_EXE_ivg")).args(["info", "--memory-limit", "300M"]))
+            .output()
+            .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("memory budget: 300.0 MiB, from --memory-limit"), "{stdout}");
+    assert!(
+        stdout.contains("memory budget: 300.0 MiB, from --memory-limit"),
+        "{stdout}"
+    );
     let d = dir("bake-budget");
     let out = ivg_under_ulimit(&["bake", &s(&planar_2048(&d)), "-o", &s(&d.join("o"))]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        stdout.lines().any(|l| l.starts_with("memory budget:") && l.contains("RLIMIT_AS")),
+        stdout
+            .lines()
+            .any(|l| l.starts_with("memory budget:") && l.contains("RLIMIT_AS")),
         "{stdout}"
     );
     std::fs::remove_dir_all(&d).ok();
@@ -310,15 +328,24 @@ fn cgroup_fixture(d: &Path) -> PathBuf {
              Max address space         unlimited            unlimited            bytes\n"
                 .to_string(),
         ),
-        ("proc/self/status", "VmSize:\t 100000 kB\nVmData:\t 50000 kB\nVmRSS:\t 10000 kB\n".to_string()),
+        (
+            "proc/self/status",
+            "VmSize:\t 100000 kB\nVmData:\t 50000 kB\nVmRSS:\t 10000 kB\n".to_string(),
+        ),
         ("proc/self/cgroup", "0::/slurm/job_42/step_0\n".to_string()),
         (
             "proc/self/mountinfo",
             "30 22 0:26 / /sys/fs/cgroup rw,nosuid - cgroup2 cgroup2 rw\n".to_string(),
         ),
         ("sys/fs/cgroup/memory.max", "max\n".to_string()),
-        ("sys/fs/cgroup/slurm/job_42/memory.max", "4000000000\n".to_string()),
-        ("sys/fs/cgroup/slurm/job_42/step_0/memory.max", "max\n".to_string()),
+        (
+            "sys/fs/cgroup/slurm/job_42/memory.max",
+            "4000000000\n".to_string(),
+        ),
+        (
+            "sys/fs/cgroup/slurm/job_42/step_0/memory.max",
+            "max\n".to_string(),
+        ),
     ];
     for (p, text) in files {
         let f = root.join(p);
@@ -357,4 +384,135 @@ fn hostile_inputs_are_refused_under_a_cgroup_limit() {
         assert!(error.contains("Slurm --mem"), "{error}");
     }
     std::fs::remove_dir_all(&d).ok();
+}
+
+// ------------------------------------------------------------- a real cgroup
+
+/// A new cgroup below this process's own, with a memory limit of `bytes`:
+/// its folder and the limit file's name (`memory.limit_in_bytes` on v1,
+/// `memory.max` on v2). `None` where one cannot be made (not root, a
+/// read-only cgroup file system, v2 without the memory controller).
+fn real_cgroup(tag: &str, bytes: u64) -> Option<(PathBuf, &'static str)> {
+    let own = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let (base, file) = if let Some(path) = own
+        .lines()
+        .find_map(|l| l.split_once(":memory:").map(|(_, p)| p.to_string()))
+    {
+        (
+            Path::new("/sys/fs/cgroup/memory").join(path.trim_start_matches('/')),
+            "memory.limit_in_bytes",
+        )
+    } else {
+        let path = own.lines().find_map(|l| l.strip_prefix("0::"))?;
+        (
+            Path::new("/sys/fs/cgroup").join(path.trim_start_matches('/')),
+            "memory.max",
+        )
+    };
+    let dir = base.join(format!("ivg-limits-{tag}-{}", std::process::id()));
+    std::fs::create_dir(&dir).ok()?;
+    if std::fs::write(dir.join(file), bytes.to_string()).is_err() {
+        let _ = std::fs::remove_dir(&dir);
+        return None;
+    }
+    Some((dir, file))
+}
+
+/// `ivg args` moved into the cgroup `dir` before it starts.
+fn ivg_in_cgroup(dir: &Path, args: &[&str]) -> Output {
+    clean(
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "echo $$ > '{}/cgroup.procs' && exec \"$0\" \"$@\"",
+                dir.display()
+            ))
+            .arg(env!("CARGO_BIN_EXE_ivg"))
+            .args(args),
+    )
+    .output()
+    .unwrap()
+}
+
+/// The `VmHWM` (peak resident) of IVG_PEAK_MEMORY, in KiB.
+fn peak_resident_kib(stderr: &str) -> u64 {
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("peak memory:"))
+        .unwrap();
+    let at = line.find("resident ").unwrap() + "resident ".len();
+    let mut words = line[at..].split_whitespace();
+    let value: f64 = words.next().unwrap().parse().unwrap();
+    let unit = match words.next().unwrap() {
+        "GiB" => 1024.0 * 1024.0,
+        "MiB" => 1024.0,
+        "bytes" => 1.0 / 1024.0,
+        other => panic!("unit {other} in {line}"),
+    };
+    (value * unit) as u64
+}
+
+/// The inputs under a real 4 GB cgroup memory limit (the kernel's, not a
+/// fixture: a process past it would be killed, not refused): each is
+/// refused naming the file and the cgroup's limit file, with its peak
+/// resident set inside the limit.
+#[test]
+fn hostile_inputs_are_refused_inside_a_real_cgroup() {
+    const LIMIT: u64 = 4_000_000_000;
+    let Some((cg, file)) = real_cgroup("real", LIMIT) else {
+        println!(
+            "skipping: cannot make a cgroup with a memory limit here (needs root and a writable cgroup file system)"
+        );
+        return;
+    };
+    let d = dir("real-cgroup");
+    let out = ivg_in_cgroup(&cg, &["info"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let cg_name = cg.file_name().unwrap().to_string_lossy().into_owned();
+    let budget_line = stdout
+        .lines()
+        .find(|l| l.starts_with("memory budget:"))
+        .map(str::to_string);
+    let mut failures = Vec::new();
+    for (command, path) in [
+        ("info", ply_gz_89m_vertices(&d)),
+        ("info", ply_face_1e9_indices(&d)),
+        ("info", gltf_20000_instances(&d)),
+        ("info", statues_40x20m(&d)),
+        ("bake", planar_2048(&d)),
+    ] {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let o = d.join("o");
+        let mut args = vec![command, path.to_str().unwrap()];
+        if command == "bake" {
+            args.extend(["-o", o.to_str().unwrap()]);
+        }
+        let out = ivg_in_cgroup(&cg, &args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let error = stderr
+            .lines()
+            .find(|l| l.starts_with("error:"))
+            .unwrap_or("")
+            .to_string();
+        let named = error.contains(&name) && error.contains(&cg_name) && error.contains(file);
+        if out.status.code() != Some(1) || !named {
+            failures.push(format!("{name}: status {:?}:\n{stderr}", out.status));
+            continue;
+        }
+        let peak = peak_resident_kib(&stderr);
+        assert!(peak * 1024 < LIMIT, "{name}: peak resident {peak} KiB");
+        println!(
+            "{name} in a real cgroup: refused, peak resident {:.0} MiB",
+            peak as f64 / 1024.0
+        );
+    }
+    let _ = std::fs::remove_dir(&cg);
+    std::fs::remove_dir_all(&d).ok();
+    let line = budget_line.unwrap_or_default();
+    assert!(
+        line.contains(&cg_name) && line.contains(file),
+        "the budget should come from {}: {line}",
+        cg.display()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
