@@ -140,7 +140,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub detail_dir: Option<PathBuf>,
     /// Largest tile edge in pixels: a larger image is drawn and read back
-    /// tile by tile, with the same pixels (default 2048).
+    /// tile by tile, with the same pixels but for a few on triangle edges (default 2048).
     #[arg(long, value_name = "PIXELS")]
     pub tile: Option<u32>,
     /// Reconstruction basis of the grids: paper, ambient-cube, sh-l1, sh-l2,
@@ -199,7 +199,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let report = renderer.report();
     let tile = args.tile.unwrap_or(ivg_render::DEFAULT_TILE);
     let tiles = if w > tile || h > tile {
-        format!(", {} tiles of ≤ {tile}²", w.div_ceil(tile) * h.div_ceil(tile))
+        format!(
+            ", {} tiles of ≤ {tile}²",
+            w.div_ceil(tile) * h.div_ceil(tile)
+        )
     } else {
         String::new()
     };

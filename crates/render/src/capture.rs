@@ -18,7 +18,8 @@
 //!
 //! Each tile keeps the whole frame's projection and viewport (offset by
 //! the tile's origin), so a tiled capture has the pixels of an untiled one
-//! of the same size. The frame may be as large as the device's largest
+//! of the same size, but for a few on triangle edges, where the shifted
+//! viewport transform rounds differently (3 of 6912 on lavapipe). The frame may be as large as the device's largest
 //! viewport (`max_texture_dimension_2d`, 16384 on lavapipe and most
 //! GPUs); a larger one is refused. The assembled image is checked against
 //! the memory budget ([`ivg_scene::budget`]) before it is allocated:
@@ -139,13 +140,21 @@ impl Renderer {
         let mut image = image::RgbaImage::new(width, height);
         let stride = width as usize * 4;
         let buf: &mut [u8] = &mut image;
-        self.capture_tiles(camera, options, width, height, format, 4, &mut |x, y, w, h, tile| {
-            let row = w as usize * 4;
-            for r in 0..h as usize {
-                let at = (y as usize + r) * stride + x as usize * 4;
-                buf[at..at + row].copy_from_slice(&tile[r * row..(r + 1) * row]);
-            }
-        })?;
+        self.capture_tiles(
+            camera,
+            options,
+            width,
+            height,
+            format,
+            4,
+            &mut |x, y, w, h, tile| {
+                let row = w as usize * 4;
+                for r in 0..h as usize {
+                    let at = (y as usize + r) * stride + x as usize * 4;
+                    buf[at..at + row].copy_from_slice(&tile[r * row..(r + 1) * row]);
+                }
+            },
+        )?;
         Ok(image)
     }
 
@@ -162,16 +171,27 @@ impl Renderer {
         let bytes = u64::from(width) * u64::from(height) * 12;
         check_image_budget(&format!("a {width}×{height} linear capture"), bytes)?;
         let mut pixels = vec![[0.0f32; 3]; width as usize * height as usize];
-        self.capture_tiles(camera, options, width, height, format, 16, &mut |x, y, w, h, tile| {
-            let floats: &[f32] = bytemuck::cast_slice(tile);
-            for r in 0..h as usize {
-                let at = (y as usize + r) * width as usize + x as usize;
-                let src = &floats[r * w as usize * 4..(r + 1) * w as usize * 4];
-                for (dst, c) in pixels[at..at + w as usize].iter_mut().zip(src.chunks_exact(4)) {
-                    *dst = [c[0], c[1], c[2]];
+        self.capture_tiles(
+            camera,
+            options,
+            width,
+            height,
+            format,
+            16,
+            &mut |x, y, w, h, tile| {
+                let floats: &[f32] = bytemuck::cast_slice(tile);
+                for r in 0..h as usize {
+                    let at = (y as usize + r) * width as usize + x as usize;
+                    let src = &floats[r * w as usize * 4..(r + 1) * w as usize * 4];
+                    for (dst, c) in pixels[at..at + w as usize]
+                        .iter_mut()
+                        .zip(src.chunks_exact(4))
+                    {
+                        *dst = [c[0], c[1], c[2]];
+                    }
                 }
-            }
-        })?;
+            },
+        )?;
         Ok(LinearImage {
             width,
             height,
@@ -298,7 +318,8 @@ impl Renderer {
                     };
                     self.render_tile(&target, camera, options, tile)?;
                     let (w, h) = (tw.min(width - x), th.min(height - y));
-                    let bytes = read_texture_region(&device, &queue, &texture, bytes_per_texel, (w, h))?;
+                    let bytes =
+                        read_texture_region(&device, &queue, &texture, bytes_per_texel, (w, h))?;
                     sink(x, y, w, h, &bytes);
                 }
             }

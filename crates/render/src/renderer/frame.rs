@@ -30,7 +30,8 @@ impl Renderer {
     /// the frame's pixels from `tile`'s origin on. The camera passes keep
     /// the whole frame's projection and viewport (shifted by the tile's
     /// origin, a whole number of pixels), so every pixel is computed as in
-    /// an untiled frame of that size. The automatic exposure is not
+    /// an untiled frame of that size (but for rounding in the viewport
+    /// transform, which moves a few triangle-edge pixels). The automatic exposure is not
     /// measured here: the tiles tone-map with the exposure the last
     /// untiled frame measured ([`crate::capture`]).
     pub fn render_tile(
@@ -131,7 +132,12 @@ impl Renderer {
 
     /// Writes the frame uniforms (camera, light count, light mode) and the
     /// tone-map uniforms of this frame.
-    fn write_frame_uniforms(&self, (width, height): (u32, u32), camera: &Camera, options: &RenderOptions) {
+    fn write_frame_uniforms(
+        &self,
+        (width, height): (u32, u32),
+        camera: &Camera,
+        options: &RenderOptions,
+    ) {
         let aspect = width as f32 / height as f32;
         let frame = GpuFrame {
             view_proj: direct::camera_view_proj(camera, aspect).to_cols_array_2d(),
