@@ -166,7 +166,10 @@ fn bake_in_parts(
     crate::create_output_dir(&args.output, "-o")?;
     let _lock = crate::lock::OutputLock::take(
         &args.output,
-        &shard.map_or_else(|| "bake".to_string(), |s| format!("shard-{}-of-{}", s.index, s.count)),
+        &shard.map_or_else(
+            || "bake".to_string(),
+            |s| format!("shard-{}-of-{}", s.index, s.count),
+        ),
     )?;
     let ckpt = args.output.join(match shard {
         Some(s) => s.checkpoint_name(),

@@ -118,9 +118,16 @@ fn wait_for(file: &Path, child: &mut Child) {
     let start = Instant::now();
     while !file.exists() {
         if let Some(status) = child.try_wait().unwrap() {
-            panic!("the bake ended ({status}) before {} appeared", file.display());
+            panic!(
+                "the bake ended ({status}) before {} appeared",
+                file.display()
+            );
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "{} never appeared", file.display());
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "{} never appeared",
+            file.display()
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
 }
@@ -128,7 +135,10 @@ fn wait_for(file: &Path, child: &mut Child) {
 /// Sends `signal` (`TERM`, `INT`) to `child` with kill(1).
 fn signal(child: &Child, signal: &str) {
     let pid = child.id().to_string();
-    let st = Command::new("kill").args([&format!("-{signal}"), &pid]).status().unwrap();
+    let st = Command::new("kill")
+        .args([&format!("-{signal}"), &pid])
+        .status()
+        .unwrap();
     assert!(st.success());
 }
 
@@ -138,7 +148,10 @@ fn stop_with(mut child: Child, ckpt: &Path, sig: &str) -> (Option<i32>, String) 
     wait_for(ckpt, &mut child);
     signal(&child, sig);
     let out = child.wait_with_output().unwrap();
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// `stopped by SIG: checkpoint F holds N of M vertices` → N.
@@ -149,7 +162,12 @@ fn kept(stderr: &str, sig: &str, ckpt: &Path) -> usize {
         .unwrap_or_else(|| panic!("no `stopped by {sig}` line:\n{stderr}"));
     assert!(line.contains("--resume"), "{line}");
     let at = line.find(" holds ").unwrap() + 7;
-    line[at..].split_whitespace().next().unwrap().parse().unwrap()
+    line[at..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
 }
 
 // ------------------------------------------------------------- signals
@@ -162,7 +180,14 @@ fn sigterm_keeps_the_checkpoint_and_resume_gives_the_same_bytes() {
     let d = dir("sigterm");
     let scene = slow_scene(&d);
     let (whole, stopped) = (d.join("whole"), d.join("stopped"));
-    ok(&ivg(&["bake", &s(&scene), "-o", &s(&whole), "--threads", "2"]));
+    ok(&ivg(&[
+        "bake",
+        &s(&scene),
+        "-o",
+        &s(&whole),
+        "--threads",
+        "2",
+    ]));
     let ckpt = stopped.join("bake.checkpoint");
     let child = spawn_bake(&[
         &s(&scene),
@@ -179,12 +204,30 @@ fn sigterm_keeps_the_checkpoint_and_resume_gives_the_same_bytes() {
     assert_eq!(code, Some(143), "{stderr}");
     let n = kept(&stderr, "SIGTERM", &ckpt);
     let part = ivg_bake::distributed::read_part(&ckpt).unwrap();
-    assert_eq!(part.records.len(), n, "the checkpoint holds what the bake said");
+    assert_eq!(
+        part.records.len(),
+        n,
+        "the checkpoint holds what the bake said"
+    );
     assert!(n > 0 && n < 612, "{n}");
     assert!(outputs(&stopped).is_empty(), "{:?}", outputs(&stopped));
-    let out = ok(&ivg(&["bake", &s(&scene), "-o", &s(&stopped), "--resume", "--threads", "2"]));
-    assert!(out.contains(&format!("resumed {n} of 612 vertices")), "{out}");
-    assert!(grid_bytes(&stopped) == grid_bytes(&whole), "the resumed bake differs");
+    let out = ok(&ivg(&[
+        "bake",
+        &s(&scene),
+        "-o",
+        &s(&stopped),
+        "--resume",
+        "--threads",
+        "2",
+    ]));
+    assert!(
+        out.contains(&format!("resumed {n} of 612 vertices")),
+        "{out}"
+    );
+    assert!(
+        grid_bytes(&stopped) == grid_bytes(&whole),
+        "the resumed bake differs"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
@@ -196,7 +239,13 @@ fn sigint_during_a_shard_resumes_to_the_same_shard_file() {
     let scene = slow_scene(&d);
     let (direct, stopped) = (d.join("direct"), d.join("stopped"));
     let shard = ["--shard", "2/3"];
-    let mut args = vec![s(&scene), "-o".into(), s(&direct), "--threads".into(), "2".into()];
+    let mut args = vec![
+        s(&scene),
+        "-o".into(),
+        s(&direct),
+        "--threads".into(),
+        "2".into(),
+    ];
     args.extend(shard.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     ok(&ivg(&[&["bake"], &args[..]].concat()));
@@ -220,9 +269,18 @@ fn sigint_during_a_shard_resumes_to_the_same_shard_file() {
     assert!(n > 0 && n < 204, "{n}");
     assert!(outputs(&stopped).is_empty());
     let out = ok(&ivg(&[
-        "bake", &s(&scene), "-o", &s(&stopped), "--shard", "2/3", "--resume",
+        "bake",
+        &s(&scene),
+        "-o",
+        &s(&stopped),
+        "--shard",
+        "2/3",
+        "--resume",
     ]));
-    assert!(out.contains(&format!("resumed {n} of 204 vertices")), "{out}");
+    assert!(
+        out.contains(&format!("resumed {n} of 204 vertices")),
+        "{out}"
+    );
     let a = std::fs::read(direct.join("shard-2-of-3.ivgshard")).unwrap();
     let b = std::fs::read(stopped.join("shard-2-of-3.ivgshard")).unwrap();
     assert!(a == b, "the resumed shard differs");
@@ -252,13 +310,23 @@ fn two_bakes_into_one_folder_are_refused() {
     let mut first = first;
     wait_for(&out.join("bake.checkpoint"), &mut first);
     let e = fails(&ivg(&["bake", &s(&scene), "-o", &s(&out)]));
-    assert!(e.contains(&s(&out)) && e.contains("another ivg is writing this output"), "{e}");
+    assert!(
+        e.contains(&s(&out)) && e.contains("another ivg is writing this output"),
+        "{e}"
+    );
     assert!(e.contains(&format!("pid {}", first.id())), "{e}");
     let e = fails(&ivg(&["merge", &s(&out), "-o", &s(&out)]));
     assert!(e.contains("another ivg is writing this output"), "{e}");
     // A shard of the same folder is another output: it may run beside it.
     let quick = quick_scene(&d);
-    ok(&ivg(&["bake", &s(&quick), "-o", &s(&out), "--shard", "1/2"]));
+    ok(&ivg(&[
+        "bake",
+        &s(&quick),
+        "-o",
+        &s(&out),
+        "--shard",
+        "1/2",
+    ]));
     signal(&first, "TERM");
     let status = first.wait_with_output().unwrap().status;
     assert_eq!(status.code(), Some(143));
@@ -285,7 +353,11 @@ fn umount(p: &Path) {
 /// Whether a failing bake into `out` left nothing that looks finished.
 fn assert_nothing_finished(out: &Path) {
     let left = outputs(out);
-    assert!(left.is_empty(), "left behind in {}: {left:?}", out.display());
+    assert!(
+        left.is_empty(),
+        "left behind in {}: {left:?}",
+        out.display()
+    );
 }
 
 /// A disk that fills up: a 128 KiB tmpfs holds the grids of a small bake
@@ -323,9 +395,18 @@ fn a_full_disk_is_an_error_and_leaves_no_partial_file() {
     ok(&first);
     assert_eq!(before.len(), 2, "the small bake wrote {before:?}");
     assert_eq!(r.status.code(), Some(1), "{e}");
-    assert!(e.contains(&s(&out)) && e.contains("No space left on device"), "{e}");
-    assert!(after == before, "the failed bake changed the folder's grid files");
-    assert!(!left.iter().any(|n| n.ends_with(".tmp")), "left behind: {left:?}");
+    assert!(
+        e.contains(&s(&out)) && e.contains("No space left on device"),
+        "{e}"
+    );
+    assert!(
+        after == before,
+        "the failed bake changed the folder's grid files"
+    );
+    assert!(
+        !left.iter().any(|n| n.ends_with(".tmp")),
+        "left behind: {left:?}"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
@@ -383,7 +464,10 @@ fn a_truncated_shard_fails_the_merge_and_keeps_the_old_grids() {
     let bytes = std::fs::read(&victim).unwrap();
     std::fs::write(&victim, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let e = fails(&ivg(&["merge", &s(&shards), "-o", &s(&grids)]));
-    assert!(e.contains(&s(&victim)) && e.contains("truncated or corrupt"), "{e}");
+    assert!(
+        e.contains(&s(&victim)) && e.contains("truncated or corrupt"),
+        "{e}"
+    );
     assert!(grid_bytes(&grids) == before, "the merge touched the grids");
     assert!(!outputs(&grids).iter().any(|n| n.ends_with(".tmp")));
     std::fs::remove_dir_all(&d).ok();
@@ -438,7 +522,9 @@ fn an_output_under_a_regular_file_names_it() {
     let target = file.join("grids");
     let e = fails(&ivg(&["bake", &s(&scene), "-o", &s(&target)]));
     assert!(
-        e.contains("-o") && e.contains(&s(&target)) && e.contains(&format!("{} is a regular file", s(&file))),
+        e.contains("-o")
+            && e.contains(&s(&target))
+            && e.contains(&format!("{} is a regular file", s(&file))),
         "{e}"
     );
     let e = fails(&ivg(&["merge", &s(&d), "-o", &s(&target)]));
@@ -475,7 +561,14 @@ translate = [{}.0, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [2048, 2
     }
     let eight = d.join("eight-walls.toml");
     std::fs::write(&eight, walls).unwrap();
-    let e = fails(&ivg(&["bake", &s(&eight), "-o", &s(&d.join("o2")), "--memory-limit", "8G"]));
+    let e = fails(&ivg(&[
+        "bake",
+        &s(&eight),
+        "-o",
+        &s(&d.join("o2")),
+        "--memory-limit",
+        "8G",
+    ]));
     assert!(
         e.contains(&s(&eight))
             && e.contains("object `wall ")

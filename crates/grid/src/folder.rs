@@ -59,7 +59,8 @@ pub fn write_grid_folder(
         .into_iter()
         .map(|s| {
             let path = s.path().to_path_buf();
-            s.commit().map_err(|e| GridError::file(&path, e.to_string()))?;
+            s.commit()
+                .map_err(|e| GridError::file(&path, e.to_string()))?;
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
             Ok((path, bytes))
         })

@@ -122,7 +122,9 @@ pub fn probe(root: &Path) -> Limits {
 
 /// `NAME:   N kB` of a `/proc` file, in bytes.
 fn kib_field(text: &str, name: &str) -> Option<u64> {
-    let line = text.lines().find_map(|l| l.strip_prefix(name)?.strip_prefix(':'))?;
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(':'))?;
     let kib: u64 = line.split_whitespace().next()?.parse().ok()?;
     kib.checked_mul(1024)
 }
@@ -165,7 +167,10 @@ fn cgroup_limit(root: &Path) -> Option<CgroupLimit> {
             .strip_prefix(&mount_root)
             .unwrap_or(Path::new(path))
             .to_path_buf();
-        let relative = relative.strip_prefix("/").unwrap_or(&relative).to_path_buf();
+        let relative = relative
+            .strip_prefix("/")
+            .unwrap_or(&relative)
+            .to_path_buf();
         let base = root.join(mount.strip_prefix("/").unwrap_or(&mount));
         let mut dir = Some(relative.as_path());
         while let Some(d) = dir {
@@ -226,10 +231,8 @@ mod tests {
     fn fixture(files: &[(&str, &str)]) -> PathBuf {
         static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let root = std::env::temp_dir().join(format!(
-            "ivg-limits-fixture-{}-{n}",
-            std::process::id()
-        ));
+        let root =
+            std::env::temp_dir().join(format!("ivg-limits-fixture-{}-{n}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         for (path, text) in files {
             let p = root.join(path);
@@ -249,7 +252,10 @@ Max address space         4096000000           unlimited            bytes     \n
     #[test]
     fn rlimits_meminfo_and_usage_are_read() {
         let root = fixture(&[
-            ("proc/meminfo", "MemTotal:       24000000 kB\nMemFree: 1 kB\n"),
+            (
+                "proc/meminfo",
+                "MemTotal:       24000000 kB\nMemFree: 1 kB\n",
+            ),
             ("proc/self/limits", LIMITS),
             ("proc/self/status", STATUS),
         ]);

@@ -148,7 +148,11 @@ impl Budget {
             }),
         }
         let rlimits = [
-            (limits.address_space, Source::AddressSpace, Counter::AddressSpace),
+            (
+                limits.address_space,
+                Source::AddressSpace,
+                Counter::AddressSpace,
+            ),
             (limits.data, Source::Data, Counter::Data),
         ];
         for (limit, source, counter) in rlimits {
@@ -510,7 +514,11 @@ mod tests {
         let b = Budget::new(&limits(), None, 2);
         assert_eq!(b.binding().source, Source::HalfPhysical);
         assert_eq!(b.bytes(), 12 * GIB);
-        assert!(b.to_string().starts_with("12.00 GiB, from half of physical"), "{b}");
+        assert!(
+            b.to_string()
+                .starts_with("12.00 GiB, from half of physical"),
+            "{b}"
+        );
     }
 
     #[test]
@@ -524,7 +532,10 @@ mod tests {
         let want = (4_096_000_000 - GIB / 4 - FIXED_RESERVE - 4 * THREAD_RESERVE) / 8 * 7;
         assert_eq!(b.bytes(), want);
         let text = b.to_string();
-        assert!(text.contains("RLIMIT_AS") && text.contains("also: half of physical"), "{text}");
+        assert!(
+            text.contains("RLIMIT_AS") && text.contains("also: half of physical"),
+            "{text}"
+        );
         // More threads, less room.
         assert!(Budget::new(&l, None, 16).bytes() < want);
         // Growth of the address space since the budget was read counts.
@@ -551,8 +562,14 @@ mod tests {
         assert!(b.hint().contains("--mem"));
         // A setting below every limit binds, without a margin.
         let small = Budget::new(&l, Some((128 << 20, Source::Environment)), 2);
-        assert_eq!((small.bytes(), &small.binding().source), (128 << 20, &Source::Environment));
+        assert_eq!(
+            (small.bytes(), &small.binding().source),
+            (128 << 20, &Source::Environment)
+        );
         let m = refusal("a mesh", 1 << 30, 100 << 20, &small);
-        assert!(m.contains("memory limit of 128.0 MiB (100.0 MiB of it left) set by IVG_MEMORY_LIMIT"), "{m}");
+        assert!(
+            m.contains("memory limit of 128.0 MiB (100.0 MiB of it left) set by IVG_MEMORY_LIMIT"),
+            "{m}"
+        );
     }
 }

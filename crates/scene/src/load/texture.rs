@@ -75,7 +75,11 @@ fn decode_within_budget(bytes: &[u8]) -> std::result::Result<image::DynamicImage
     let colour = decoder.color_type();
     let pixels = u64::from(w) * u64::from(h);
     let native = u64::from(colour.bytes_per_pixel());
-    let copy = if colour == image::ColorType::Rgba8 { 0 } else { 4 };
+    let copy = if colour == image::ColorType::Rgba8 {
+        0
+    } else {
+        4
+    };
     if format == Some(image::ImageFormat::Png) {
         // One filter byte per row; interlaced images have more, so this is
         // a lower bound on what the stream must inflate to.

@@ -173,8 +173,7 @@ impl Ctx<'_> {
         let mut need: u64 = 0;
         for (i, o) in objects.iter().enumerate() {
             if let Some(ShapeToml::Statue {
-                triangles: Some(t),
-                ..
+                triangles: Some(t), ..
             }) = &o.get_ref().shape
             {
                 need = need.saturating_add(u64::from(*t).saturating_mul(STATUE_TRIANGLE_BYTES));

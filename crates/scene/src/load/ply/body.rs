@@ -14,7 +14,6 @@ use crate::material::srgb_to_linear;
 use super::header::{Element, Header, Kind, Scalar};
 use super::plan::{NX, Plan, RED, SLOTS, U, X, index_list};
 
-
 /// Why reading a value failed; turned into a [`SceneError`] with the element.
 pub(super) enum Fail {
     /// The input ended.
@@ -286,7 +285,10 @@ fn read_face<D: Decode>(
                         "property `{}`: {}",
                         p.name,
                         crate::budget::refusal(
-                            &format!("a list of {n} vertex indices (a fan of {} triangles)", n - 2),
+                            &format!(
+                                "a list of {n} vertex indices (a fan of {} triangles)",
+                                n - 2
+                            ),
                             need,
                             max_triangles.saturating_mul(super::plan::TRIANGLE_BYTES),
                             &room.budget
