@@ -51,6 +51,10 @@ use crate::tonemap::ToneMap;
 /// The default capture size (the paper's 800×800).
 pub const DEFAULT_CAPTURE_SIZE: (u32, u32) = (800, 800);
 
+/// What receives a capture's tiles: `(x, y, width, height, bytes)`, the
+/// tile's origin in the frame, its size and its tightly packed rows.
+type TileSink<'a> = dyn FnMut(u32, u32, u32, u32, &[u8]) + 'a;
+
 /// The largest tile edge of a capture (module doc).
 pub const DEFAULT_TILE: u32 = 2048;
 
@@ -269,7 +273,7 @@ impl Renderer {
         height: u32,
         format: wgpu::TextureFormat,
         bytes_per_texel: u32,
-        sink: &mut dyn FnMut(u32, u32, u32, u32, &[u8]),
+        sink: &mut TileSink<'_>,
     ) -> Result<()> {
         let device = self.device().clone();
         let queue = self.queue().clone();
