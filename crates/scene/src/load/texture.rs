@@ -80,6 +80,16 @@ fn decode_within_budget(bytes: &[u8]) -> std::result::Result<image::DynamicImage
     } else {
         4
     };
+    // The budget first: an image too large to hold is refused as that,
+    // whatever its stream holds; one that fits but whose stream is too
+    // short for its rows (the texture bomb) is refused before its pixels
+    // are allocated.
+    if let Some(m) = room.refuse(
+        &format!("decoding a {w}x{h} image"),
+        pixels.saturating_mul(native + copy),
+    ) {
+        return Err(m);
+    }
     if format == Some(image::ImageFormat::Png) {
         // One filter byte per row; interlaced images have more, so this is
         // a lower bound on what the stream must inflate to.
@@ -94,12 +104,6 @@ fn decode_within_budget(bytes: &[u8]) -> std::result::Result<image::DynamicImage
                 crate::budget::mib(most)
             ));
         }
-    }
-    if let Some(m) = room.refuse(
-        &format!("decoding a {w}x{h} image"),
-        pixels.saturating_mul(native + copy),
-    ) {
-        return Err(m);
     }
     image::DynamicImage::from_decoder(decoder).map_err(|e| format!("cannot decode image: {e}"))
 }
