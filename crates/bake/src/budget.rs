@@ -30,8 +30,9 @@ pub(crate) fn check_grids(layouts: &[GridLayout]) -> Result<(), (usize, String)>
     for (i, l) in layouts.iter().enumerate() {
         vertices = vertices.saturating_add(l.vertex_count() as u64);
         let what = format!(
-            "baking the scene's grids up to this one ({vertices} vertices in {} grid(s), {} bytes each at the peak)",
+            "baking the scene's grids up to this one ({vertices} vertices in {} grid{}, {} bytes each at the peak)",
             i + 1,
+            if i == 0 { "" } else { "s" },
             GRID_VERTEX_BYTES
         );
         if let Some(message) = room.refuse(&what, vertices.saturating_mul(GRID_VERTEX_BYTES)) {

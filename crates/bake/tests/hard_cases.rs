@@ -421,8 +421,9 @@ fn child_exr_bomb() {
 }
 
 /// Grids that fit the budget one by one but not together (three planar
-/// grids of 300×300 vertices under 128 MiB) are refused before the bake
-/// starts, naming the grid that crosses the limit.
+/// grids of 150×150 vertices, 44 MiB each at 2048 bytes a vertex, under
+/// 128 MiB) are refused before the bake starts, naming the grid that
+/// crosses the limit.
 #[test]
 fn grid_vertices_summed_over_the_scene_are_bounded() {
     assert_refused_under_budget("child_grid_sum", &["object `c`", "3 grids"]);
@@ -438,7 +439,7 @@ fn child_grid_sum() {
     for (i, name) in ["a", "b", "c"].iter().enumerate() {
         text.push_str(&format!(
             "[[object]]\nname = \"{name}\"\nshape = {{ kind = \"quad\", size = [1.0, 1.0] }}\n\
-translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [300, 300] }}\n",
+translate = [{}, 0.0, 0.0]\ngrid = {{ kind = \"planar\", resolution = [150, 150] }}\n",
             i as f32 * 1.5 - 1.5
         ));
     }
