@@ -165,6 +165,9 @@ pub fn grid_layouts(scene: &Scene, settings: &BakeSettings) -> Result<Vec<GridLa
             .map_err(|e| {
                 let message = match e {
                     ivg_grid::GridError::InvalidGrid { message, .. } => message,
+                    ivg_grid::GridError::EmptyMesh { .. } => {
+                        "its mesh is empty, so it has no bounds to place a grid on".into()
+                    }
                     other => other.to_string(),
                 };
                 BakeError::SceneGrid {

@@ -370,11 +370,13 @@ fn bad_input_gives_clear_errors_or_documented_results() {
     empty.objects[0].mesh.triangles.clear();
     empty.objects[0].mesh.material_ids.clear();
     let e = bake(&empty, &s).unwrap_err();
+    assert!(matches!(e, BakeError::SceneGrid { .. }), "{e}");
+    let message = e.to_string();
     assert!(
-        matches!(e, BakeError::Grid(ivg_grid::GridError::EmptyMesh { .. })),
-        "{e}"
+        message.contains("object `statue`") && message.contains("mesh is empty"),
+        "{message}"
     );
-    assert!(e.to_string().contains("statue"));
+    assert_eq!(message.matches("statue").count(), 1, "{message}");
 
     let e = bake(
         &with_grid(GridSpec::Volume {
