@@ -28,9 +28,11 @@ pub fn run(args: MergeArgs) -> Result<()> {
         return Ok(());
     }
     let start = Instant::now();
+    // The shards are read and checked before anything is created, so a
+    // failed merge writes nothing (not even the output folder).
+    let merged = ivg_bake::distributed::merge(&args.inputs)?;
     crate::create_output_dir(&args.output, "-o")?;
     let _lock = crate::lock::OutputLock::take(&args.output, "merge")?;
-    let merged = ivg_bake::distributed::merge(&args.inputs)?;
     let read_seconds = start.elapsed().as_secs_f64();
     let h = &merged.header;
     println!(

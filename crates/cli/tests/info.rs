@@ -44,7 +44,12 @@ fn info_describes_every_shared_asset() {
         let stdout = String::from_utf8_lossy(&out.stdout);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{}: {stderr}", f.display());
-        assert!(stdout.starts_with("scene `"), "{}: {stdout}", f.display());
+        // The memory budget's line, then the scene.
+        assert!(
+            stdout.starts_with("memory budget: ") && stdout.contains("\nscene `"),
+            "{}: {stdout}",
+            f.display()
+        );
         assert!(stdout.contains("loaded in"), "{}", f.display());
     }
     // Spot-check the numbers the foundation issue names.

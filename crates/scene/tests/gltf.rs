@@ -424,13 +424,13 @@ fn other_samples_load() {
         a.textures[m.base_color_texture.unwrap()].name,
         "CesiumLogoFlat.png"
     );
-    // The whole scene path works too (materials renumbered; the flat
-    // squares' plane split off with a 2D grid, the rest a 3D grid; the
-    // default light, as the file names none).
+    // The whole scene path works too (materials renumbered; the back plate
+    // and each of the four squares in front of it, apart from each other,
+    // get a 2D grid; the default light, as the file names none).
     let scene =
         ivg_scene::load(&asset("TextureCoordinateTest/TextureCoordinateTest.gltf").unwrap())
             .unwrap();
-    assert_eq!(scene.objects.len(), 2, "{:#?}", scene.notes);
+    assert_eq!(scene.objects.len(), 5, "{:#?}", scene.notes);
     assert_eq!(scene.triangle_count(), 10);
     assert!(scene.objects.iter().all(|o| o.grid.is_some()));
     assert!(

@@ -748,7 +748,12 @@ fn huge_list_count_ends_with_an_error() {
     b[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
     let start = Instant::now();
     let m = fails("huge_list.ply", &b, "face 0");
-    assert!(m.contains("file ends early"), "{m}");
+    // Refused by the memory budget before reading where the fan's 80 GiB
+    // passes it (any machine with under 160 GiB), else when the file ends.
+    assert!(
+        m.contains("would need 80.00 GiB") || m.contains("file ends early"),
+        "{m}"
+    );
     assert!(start.elapsed().as_secs_f64() < 1.0);
 }
 
