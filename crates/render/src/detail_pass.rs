@@ -153,6 +153,14 @@ pub(crate) const FIRST_DRAW_BINDING: u32 = 13;
 
 /// The layout of group 3 of the direct pass (module doc).
 pub(crate) fn inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg object light inputs"),
+        entries: &inputs_layout_entries(),
+    })
+}
+
+/// The entries of [`inputs_layout`] (also described by [`crate::interface`]).
+pub(crate) fn inputs_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     let mut entries = crate::grid::grid_layout_entries().to_vec();
     entries.extend(detail::detail_layout_entries(wgpu::ShaderStages::FRAGMENT));
     entries.extend((0..4).map(|i| wgpu::BindGroupLayoutEntry {
@@ -165,10 +173,7 @@ pub(crate) fn inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     }));
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("ivg object light inputs"),
-        entries: &entries,
-    })
+    entries
 }
 
 /// An object's detail structures on the GPU.
@@ -218,7 +223,7 @@ impl ObjectDetail {
             message,
         };
         if let Some(apo) = apo {
-            check_apo_fits(apo, mesh).map_err(bad)?;
+            check_apo_fits(apo, mesh.local_bounds).map_err(bad)?;
         }
         if let Some(atlas) = atlas
             && atlas.corner_uvs.len() != mesh.triangle_order.len()
@@ -249,8 +254,10 @@ impl ObjectDetail {
 
 /// The APO's cube must be the one `build_apo` puts around this mesh: centred
 /// on its bounds, 1.001 × its largest extent (2% slack for rounding).
-fn check_apo_fits(apo: &Apo, mesh: &GpuMesh) -> std::result::Result<(), String> {
-    let (lo, hi) = mesh.local_bounds;
+pub(crate) fn check_apo_fits(
+    apo: &Apo,
+    (lo, hi): (glam::Vec3, glam::Vec3),
+) -> std::result::Result<(), String> {
     let extent = (hi - lo).max_element();
     let centre = (lo + hi) * 0.5;
     let cube_centre = apo.origin + glam::Vec3::splat(apo.size * 0.5);

@@ -142,6 +142,51 @@ impl GpuLight {
     }
 }
 
+/// A scene's lights as the direct pass reads them: the punctual lights,
+/// then the area lights, each with its shadow placement, and the shadow
+/// layers' view-projection matrices.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PackedLights {
+    /// Binding 1 of group 0.
+    pub gpu: Vec<GpuLight>,
+    /// One per shadow layer (binding 2 of group 0, and the shadow pass's views).
+    pub matrices: Vec<Mat4>,
+    /// Lights left without a shadow.
+    pub warnings: Vec<String>,
+}
+
+/// Packs `lights` and `area` lights for a scene of world `bounds`
+/// ([`crate::shadow::plan`] places their shadows within `max_layers`).
+pub(crate) fn pack_lights(
+    lights: &[Light],
+    area: &[AreaLight],
+    bounds: ivg_scene::Aabb,
+    settings: &crate::shadow::ShadowSettings,
+    max_layers: u32,
+) -> PackedLights {
+    let casters: Vec<Light> = lights
+        .iter()
+        .cloned()
+        .chain(area.iter().map(AreaLight::shadow_proxy))
+        .collect();
+    let (shadows, matrices, warnings) = crate::shadow::plan(&casters, bounds, settings, max_layers);
+    let mut gpu: Vec<GpuLight> = lights
+        .iter()
+        .zip(&shadows)
+        .map(|(l, s)| GpuLight::new(l, *s))
+        .collect();
+    let mut first = 0;
+    for (a, s) in area.iter().zip(&shadows[lights.len()..]) {
+        gpu.push(GpuLight::area(a, first, *s));
+        first += a.triangles.len() as u32;
+    }
+    PackedLights {
+        gpu,
+        matrices,
+        warnings,
+    }
+}
+
 /// The corners of `lights`' triangles in order, three `[x, y, z, 0]` each
 /// (binding 5 of group 0).
 pub(crate) fn area_triangles(lights: &[AreaLight]) -> Vec<[f32; 4]> {
@@ -179,7 +224,67 @@ pub(crate) struct VariantKey {
     pub vertex_colors: bool,
 }
 
+/// What a draw's variant depends on besides the frame's light mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct DrawInputs {
+    /// The frame has shadow maps (a light casts a shadow).
+    pub shadows: bool,
+    /// The frame draws area lights.
+    pub area_lights: bool,
+    /// The draw's material has a normal map and the mesh has tangents.
+    pub normal_mapped: bool,
+    /// The material is double-sided.
+    pub double_sided: bool,
+    /// The object's grid (attached or lent): basis, planar, extrapolates.
+    pub grid: Option<(Basis, bool, bool)>,
+    /// The detail the frame draws this object with (already resolved to
+    /// `Simplified` where the object lacks the structure).
+    pub detail: DetailMode,
+    /// The mesh has vertex colours.
+    pub vertex_colors: bool,
+}
+
 impl VariantKey {
+    /// The variant of a draw with `inputs` in a frame drawing `light`: a
+    /// frame without indirect light gets variants without the grid lookup,
+    /// one without direct light variants without shadow and area-light
+    /// code (a shader skips a branch it cannot prove dead only on some
+    /// devices: lavapipe ran the lookup masked, +60% on a direct frame; the
+    /// area-light branch doubled frames without area lights).
+    pub(crate) fn for_draw(inputs: DrawInputs, light: crate::LightMode) -> VariantKey {
+        let indirect = light != crate::LightMode::Direct;
+        let direct = light != crate::LightMode::Indirect;
+        let grid = inputs.grid.filter(|_| indirect);
+        VariantKey {
+            shadows: direct && inputs.shadows,
+            area_lights: direct && inputs.area_lights,
+            normal_map: inputs.normal_mapped && inputs.detail == DetailMode::Simplified,
+            double_sided: inputs.double_sided,
+            grid: grid.is_some(),
+            basis: grid.map_or(Basis::Paper, |g| g.0),
+            planar: grid.is_some_and(|g| g.1),
+            extrapolate: grid.is_some_and(|g| g.2),
+            detail: inputs.detail,
+            vertex_colors: inputs.vertex_colors,
+        }
+    }
+
+    /// The override constants that select this variant.
+    pub(crate) fn constants(&self) -> [(&'static str, f64); 10] {
+        override_constants(*self)
+    }
+
+    /// The vertex entry point, and whether it reads the tangent buffer.
+    pub(crate) fn vertex_entry(&self) -> (&'static str, bool) {
+        if self.detail == DetailMode::Atlas {
+            ("vs_atlas", false)
+        } else if self.normal_map {
+            ("vs_normal_mapped", true)
+        } else {
+            ("vs_main", false)
+        }
+    }
+
     /// A readable name, e.g. `direct[shadows, cull back]`.
     pub fn name(&self) -> String {
         let mut parts = Vec::new();
@@ -222,6 +327,14 @@ impl VariantKey {
 
 /// The frame bind group layout (group 0).
 pub(crate) fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg frame"),
+        entries: &frame_layout_entries(),
+    })
+}
+
+/// The entries of [`frame_layout`] (also described by [`crate::interface`]).
+pub(crate) fn frame_layout_entries() -> [wgpu::BindGroupLayoutEntry; 6] {
     let storage = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -232,40 +345,37 @@ pub(crate) fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("ivg frame"),
-        entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuFrame>() as u64),
-                },
-                count: None,
+    [
+        wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuFrame>() as u64),
             },
-            storage(1),
-            storage(2),
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Depth,
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
+            count: None,
+        },
+        storage(1),
+        storage(2),
+        wgpu::BindGroupLayoutEntry {
+            binding: 3,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
             },
-            wgpu::BindGroupLayoutEntry {
-                binding: 4,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                count: None,
-            },
-            storage(5),
-        ],
-    })
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 4,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+            count: None,
+        },
+        storage(5),
+    ]
 }
 
 /// How a direct pipeline uses the depth buffer. A frame either draws once
@@ -377,12 +487,10 @@ fn create_pipeline(
     let with_tangents = [Some(main.clone()), Some(mesh::tangent_layout())];
     let plain = [Some(main)];
     let (entry_point, buffers): (_, &[Option<wgpu::VertexBufferLayout<'_>>]) =
-        if key.detail == DetailMode::Atlas {
-            ("vs_atlas", &[])
-        } else if key.normal_map {
-            ("vs_normal_mapped", &with_tangents)
-        } else {
-            ("vs_main", &plain)
+        match key.vertex_entry() {
+            (entry, _) if key.detail == DetailMode::Atlas => (entry, &[]),
+            (entry, true) => (entry, &with_tangents),
+            (entry, false) => (entry, &plain),
         };
     let label = pipeline_label(key, depth);
     let targets = [Some(wgpu::ColorTargetState {

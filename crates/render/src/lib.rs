@@ -46,6 +46,7 @@ pub mod error;
 pub mod gpu;
 mod gpu_timer;
 pub mod grid;
+pub mod interface;
 mod material;
 mod mesh;
 pub mod renderer;

@@ -43,18 +43,37 @@ pub(crate) fn uses_normal_map(material: &Material) -> bool {
 
 /// The bind group layout of a material (group 1 of the direct pass).
 pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let fragment = wgpu::ShaderStages::FRAGMENT;
-    let texture = |binding| texture_entry(binding, fragment, wgpu::TextureViewDimension::D2);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg material"),
-        entries: &[
-            uniform_entry(0, fragment, std::mem::size_of::<GpuMaterial>() as u64),
-            texture(1),
-            texture(2),
-            texture(3),
-            sampler_entry(4, fragment),
-        ],
+        entries: &material_layout_entries(),
     })
+}
+
+/// The entries of [`material_layout`] (also described by [`crate::interface`]).
+pub(crate) fn material_layout_entries() -> [wgpu::BindGroupLayoutEntry; 5] {
+    let fragment = wgpu::ShaderStages::FRAGMENT;
+    let texture = |binding| texture_entry(binding, fragment, wgpu::TextureViewDimension::D2);
+    [
+        uniform_entry(0, fragment, std::mem::size_of::<GpuMaterial>() as u64),
+        texture(1),
+        texture(2),
+        texture(3),
+        sampler_entry(4, fragment),
+    ]
+}
+
+/// The uniform of material `m` (the bump map's slopes are in its derived
+/// normal map, so its scale is 1).
+pub(crate) fn material_uniform(m: &Material) -> GpuMaterial {
+    GpuMaterial {
+        base_color: m.base_color.extend(1.0).to_array(),
+        emission: m.emission.extend(0.0).to_array(),
+        normal_scale: m
+            .normal_map
+            .filter(|n| n.kind == NormalMapKind::TangentSpace)
+            .map_or(1.0, |n| n.scale),
+        _pad: [0; 3],
+    }
 }
 
 /// A material on the GPU.
@@ -213,16 +232,7 @@ impl<'a> Uploader<'a> {
         m: &Material,
         [base, emission, normal]: [&wgpu::TextureView; 3],
     ) -> wgpu::BindGroup {
-        let uniform = GpuMaterial {
-            base_color: m.base_color.extend(1.0).to_array(),
-            emission: m.emission.extend(0.0).to_array(),
-            // A bump map's slopes are baked into its derived normal map.
-            normal_scale: m
-                .normal_map
-                .filter(|n| n.kind == NormalMapKind::TangentSpace)
-                .map_or(1.0, |n| n.scale),
-            _pad: [0; 3],
-        };
+        let uniform = material_uniform(m);
         let buffer = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {

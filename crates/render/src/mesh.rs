@@ -75,17 +75,22 @@ pub(crate) fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
 pub(crate) fn object_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg object"),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuObject>() as u64),
-            },
-            count: None,
-        }],
+        entries: &object_layout_entries(),
     })
+}
+
+/// The entries of [`object_layout`] (also described by [`crate::interface`]).
+pub(crate) fn object_layout_entries() -> [wgpu::BindGroupLayoutEntry; 1] {
+    [wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuObject>() as u64),
+        },
+        count: None,
+    }]
 }
 
 /// A run of triangles sharing one material.
@@ -205,7 +210,7 @@ pub(crate) fn upload(
 
 /// The tangents of `mesh` as vertex data: its own where it has one per
 /// vertex, else [`ivg_scene::scene::tangents_from_uvs`].
-fn tangent_data(mesh: &ivg_scene::Mesh) -> Vec<[f32; 4]> {
+pub(crate) fn tangent_data(mesh: &ivg_scene::Mesh) -> Vec<[f32; 4]> {
     let generated;
     let source = match &mesh.tangents {
         Some(t) if t.len() == mesh.positions.len() => t,
@@ -219,7 +224,9 @@ fn tangent_data(mesh: &ivg_scene::Mesh) -> Vec<[f32; 4]> {
 
 /// The vertex colours of `mesh` as storage data (`None` without any);
 /// an error when there are not one per vertex.
-fn vertex_colors(mesh: &ivg_scene::Mesh) -> std::result::Result<Option<Vec<[f32; 3]>>, String> {
+pub(crate) fn vertex_colors(
+    mesh: &ivg_scene::Mesh,
+) -> std::result::Result<Option<Vec<[f32; 3]>>, String> {
     let vertex_count = mesh.positions.len();
     match &mesh.colors {
         Some(c) if c.len() == vertex_count => Ok(Some(c.iter().map(|c| c.to_array()).collect())),
@@ -249,7 +256,10 @@ fn object_bind_group(
 }
 
 /// Why `mesh` cannot be drawn with `materials` materials, if it cannot.
-fn validate(mesh: &ivg_scene::Mesh, materials: usize) -> std::result::Result<(), String> {
+pub(crate) fn validate(
+    mesh: &ivg_scene::Mesh,
+    materials: usize,
+) -> std::result::Result<(), String> {
     if mesh.normals.len() != mesh.positions.len() {
         return Err(format!(
             "{} normals for {} vertices (meshes must go through Mesh::finish)",
@@ -299,7 +309,10 @@ fn gpu_vertices(mesh: &ivg_scene::Mesh) -> Vec<GpuVertex> {
 
 /// Counting sort of triangles by material, one draw per material: the
 /// index buffer, each sorted slot's original triangle, and the draws.
-fn sorted_by_material(mesh: &ivg_scene::Mesh, materials: usize) -> (Vec<u32>, Vec<u32>, Vec<Draw>) {
+pub(crate) fn sorted_by_material(
+    mesh: &ivg_scene::Mesh,
+    materials: usize,
+) -> (Vec<u32>, Vec<u32>, Vec<Draw>) {
     let mut counts = vec![0u32; materials];
     for &m in &mesh.material_ids {
         counts[m as usize] += 1;
@@ -330,7 +343,7 @@ fn sorted_by_material(mesh: &ivg_scene::Mesh, materials: usize) -> (Vec<u32>, Ve
 }
 
 /// The bounds of the vertices the triangles use, in the mesh's frame.
-fn local_bounds(mesh: &ivg_scene::Mesh) -> (glam::Vec3, glam::Vec3) {
+pub(crate) fn local_bounds(mesh: &ivg_scene::Mesh) -> (glam::Vec3, glam::Vec3) {
     mesh.triangles.iter().flatten().fold(
         (
             glam::Vec3::splat(f32::INFINITY),

@@ -303,6 +303,21 @@ pub(crate) struct ShadowMaps {
     pub matrices: wgpu::Buffer,
 }
 
+/// The entries of the shadow pass's group 0: one layer's [`GpuShadowView`]
+/// (64 bytes read at a dynamic offset). Also described by [`crate::interface`].
+pub(crate) fn shadow_view_layout_entries() -> [wgpu::BindGroupLayoutEntry; 1] {
+    [wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(64),
+        },
+        count: None,
+    }]
+}
+
 /// The pipeline and layouts of the shadow pass (created only when needed).
 #[derive(Debug)]
 pub(crate) struct ShadowPipeline {
@@ -323,16 +338,7 @@ impl ShadowPipeline {
         });
         let view_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg shadow view"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(64),
-                },
-                count: None,
-            }],
+            entries: &shadow_view_layout_entries(),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ivg shadow"),

@@ -52,7 +52,7 @@ pub enum ToneMap {
 }
 
 impl ToneMap {
-    fn code(self) -> u32 {
+    pub(crate) fn code(self) -> u32 {
         match self {
             ToneMap::None => 0,
             ToneMap::Reinhard => 1,
@@ -349,20 +349,44 @@ fn buffer_binding(ty: wgpu::BufferBindingType) -> wgpu::BindingType {
     }
 }
 
+/// The entries of the exposure pass's group 0 (also described by
+/// [`crate::interface`]).
+pub(crate) fn exposure_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+    use wgpu::{BufferBindingType as B, ShaderStages as S};
+    [
+        layout_entry(0, S::COMPUTE, hdr_texture_binding()),
+        layout_entry(1, S::COMPUTE, buffer_binding(B::Uniform)),
+        layout_entry(
+            2,
+            S::COMPUTE,
+            buffer_binding(B::Storage { read_only: false }),
+        ),
+    ]
+}
+
+/// The entries of the tone-map pass's group 0 (also described by
+/// [`crate::interface`]).
+pub(crate) fn tonemap_layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
+    [
+        layout_entry(0, wgpu::ShaderStages::FRAGMENT, hdr_texture_binding()),
+        layout_entry(
+            1,
+            wgpu::ShaderStages::FRAGMENT,
+            buffer_binding(wgpu::BufferBindingType::Uniform),
+        ),
+        layout_entry(
+            2,
+            wgpu::ShaderStages::FRAGMENT,
+            buffer_binding(wgpu::BufferBindingType::Storage { read_only: true }),
+        ),
+    ]
+}
+
 impl ExposurePass {
     fn new(device: &wgpu::Device) -> Self {
-        use wgpu::{BufferBindingType as B, ShaderStages as S};
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg exposure"),
-            entries: &[
-                layout_entry(0, S::COMPUTE, hdr_texture_binding()),
-                layout_entry(1, S::COMPUTE, buffer_binding(B::Uniform)),
-                layout_entry(
-                    2,
-                    S::COMPUTE,
-                    buffer_binding(B::Storage { read_only: false }),
-                ),
-            ],
+            entries: &exposure_layout_entries(),
         });
         let buffer = |label, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -424,19 +448,7 @@ impl Tonemap {
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ivg tonemap"),
-            entries: &[
-                layout_entry(0, wgpu::ShaderStages::FRAGMENT, hdr_texture_binding()),
-                layout_entry(
-                    1,
-                    wgpu::ShaderStages::FRAGMENT,
-                    buffer_binding(wgpu::BufferBindingType::Uniform),
-                ),
-                layout_entry(
-                    2,
-                    wgpu::ShaderStages::FRAGMENT,
-                    buffer_binding(wgpu::BufferBindingType::Storage { read_only: true }),
-                ),
-            ],
+            entries: &tonemap_layout_entries(),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ivg tonemap"),

@@ -3,12 +3,11 @@
 //! submitted, and what the frame reports.
 
 use glam::Vec3;
-use ivg_grid::Basis;
 use ivg_scene::Camera;
 
-use super::{FrameTile, LightMode, RenderOptions, RenderReport, RenderTarget, Renderer, Targets};
+use super::{FrameTile, RenderOptions, RenderReport, RenderTarget, Renderer, Targets};
 use crate::detail_pass::{DetailMode, ObjectDetail};
-use crate::direct::{self, DepthUse, GpuFrame, VariantKey};
+use crate::direct::{self, DepthUse, DrawInputs, GpuFrame, VariantKey};
 use crate::error::{RenderError, Result};
 use crate::tonemap::GpuTonemap;
 
@@ -166,19 +165,12 @@ impl Renderer {
     /// The pipeline variant of every draw, in draw order, created where
     /// missing, and the objects that lack the detail `options` asks for.
     fn prepare_variants(&mut self, options: &RenderOptions) -> (Vec<VariantKey>, Vec<String>) {
-        // A frame without indirect light gets variants without the grid
-        // lookup, one without direct light variants without shadow and
-        // area-light code: a shader skips a branch it cannot prove dead only
-        // on some devices (lavapipe ran the lookup masked, +60% on a direct
-        // frame; the area-light branch doubled frames without area lights).
-        let indirect = options.light != LightMode::Direct;
-        let direct = options.light != LightMode::Indirect;
-        let shadows = direct && !self.shadow_maps.placeholder;
-        let area_lights = direct && !self.area_lights().is_empty();
+        let shadows = !self.shadow_maps.placeholder;
+        let area_lights = !self.area_lights().is_empty();
         let mut keys = Vec::new();
         let mut fallbacks = Vec::new();
         for ((mesh, grid), detail) in self.meshes.iter().zip(&self.grids).zip(&self.details) {
-            let grid = grid.as_ref().filter(|_| indirect);
+            let grid = grid.as_ref();
             let detail = if detail.has(options.detail) {
                 options.detail
             } else {
@@ -189,20 +181,16 @@ impl Renderer {
             };
             for draw in &mesh.draws {
                 let m = &self.materials.materials[draw.material];
-                let key = VariantKey {
+                let inputs = DrawInputs {
                     shadows,
                     area_lights,
-                    normal_map: m.normal_mapped
-                        && mesh.tangents.is_some()
-                        && detail == DetailMode::Simplified,
+                    normal_mapped: m.normal_mapped && mesh.tangents.is_some(),
                     double_sided: m.double_sided,
-                    grid: grid.is_some(),
-                    basis: grid.map_or(Basis::Paper, |g| g.basis),
-                    planar: grid.is_some_and(|g| g.planar),
-                    extrapolate: grid.is_some_and(|g| g.extrapolates),
+                    grid: grid.map(|g| (g.basis, g.planar, g.extrapolates)),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
                 };
+                let key = VariantKey::for_draw(inputs, options.light);
                 keys.push(key);
                 self.direct.prepare(&self.device, key);
                 if self.depth_prepass {

@@ -213,7 +213,7 @@ impl Renderer {
 
 /// What the attached `grids` hold of the emitters' direct light (`None`
 /// for no grids); grids of different bakes that disagree are an error.
-fn grids_emissive_direct(grids: &[BakedGrid]) -> Result<Option<EmissiveDirect>> {
+pub(crate) fn grids_emissive_direct(grids: &[BakedGrid]) -> Result<Option<EmissiveDirect>> {
     let Some(first) = grids.first() else {
         return Ok(None);
     };

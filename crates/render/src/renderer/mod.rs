@@ -6,7 +6,7 @@
 //! resources the build makes).
 
 mod frame;
-mod grids;
+pub(crate) mod grids;
 mod resources;
 
 use resources::{FrameResources, frame_bind_group, storage_buffer, upload_meshes};
@@ -16,12 +16,12 @@ use ivg_grid::{Basis, GridKind};
 use ivg_scene::{Aabb, AreaLight, EmissiveDirect, EmitterPlan, Light, Scene};
 
 use crate::detail_pass::{self, DetailMode, Dummies, ObjectDetail};
-use crate::direct::{self, DirectPipelines, GpuLight};
+use crate::direct::{self, DirectPipelines};
 use crate::error::Result;
 use crate::grid::{CpuGrid, GridTexture};
 use crate::material::{self, GpuMaterials};
 use crate::mesh::{self, GpuMesh};
-use crate::shadow::{self, ShadowMaps, ShadowPipeline, ShadowSettings};
+use crate::shadow::{ShadowMaps, ShadowPipeline, ShadowSettings};
 use crate::tonemap::{AutoExposure, ToneMap, Tonemap, TonemapBindGroups};
 
 /// What a renderer is built with (fixed for its lifetime).
@@ -45,7 +45,7 @@ pub enum LightMode {
 
 impl LightMode {
     /// `Frame.light_mode` bits of `direct.wgsl`.
-    fn bits(self) -> u32 {
+    pub(crate) fn bits(self) -> u32 {
         match self {
             LightMode::Direct => 1,
             LightMode::Indirect => 2,
@@ -334,13 +334,17 @@ impl Renderer {
     pub fn set_lights(&mut self, lights: &[Light]) {
         let max_layers = self.device.limits().max_texture_array_layers;
         let area = self.area_lights().to_vec();
-        let casters: Vec<Light> = lights
-            .iter()
-            .cloned()
-            .chain(area.iter().map(AreaLight::shadow_proxy))
-            .collect();
-        let (shadows, matrices, warnings) =
-            shadow::plan(&casters, self.bounds, &self.settings.shadows, max_layers);
+        let direct::PackedLights {
+            gpu,
+            matrices,
+            warnings,
+        } = direct::pack_lights(
+            lights,
+            &area,
+            self.bounds,
+            &self.settings.shadows,
+            max_layers,
+        );
         if !matrices.is_empty() && self.shadow_pipeline.is_none() {
             self.shadow_pipeline = Some(ShadowPipeline::new(
                 &self.device,
@@ -354,16 +358,6 @@ impl Renderer {
             &matrices,
             self.settings.shadows.map_size,
         );
-        let mut gpu: Vec<GpuLight> = lights
-            .iter()
-            .zip(&shadows)
-            .map(|(l, s)| GpuLight::new(l, *s))
-            .collect();
-        let mut first = 0;
-        for (a, s) in area.iter().zip(&shadows[lights.len()..]) {
-            gpu.push(GpuLight::area(a, first, *s));
-            first += a.triangles.len() as u32;
-        }
         self.gpu_light_count = gpu.len() as u32;
         self.light_buffer = storage_buffer(&self.device, "ivg lights", &gpu);
         self.area_triangle_buffer = storage_buffer(
