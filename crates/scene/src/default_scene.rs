@@ -70,6 +70,8 @@ pub fn build(options: DefaultSceneOptions) -> Scene {
         bake: BakeConfig::default(),
         warnings: Vec::new(),
         notes: Vec::new(),
+        tour: Default::default(),
+        credits: Vec::new(),
     }
 }
 

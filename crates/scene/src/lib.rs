@@ -34,6 +34,7 @@ pub mod scene_file;
 pub mod shapes;
 pub mod simplify;
 pub mod summary;
+pub mod tour;
 
 pub use area_light::{AreaLight, EmissiveDirect, EmitterPlan, UnknownEmissiveDirect};
 pub use camera::Camera;

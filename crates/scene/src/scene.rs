@@ -443,6 +443,10 @@ pub struct Scene {
     /// What ivg chose where the file said nothing (a default light,
     /// automatic grids), each with its reason; `ivg info` prints them.
     pub notes: Vec<String>,
+    /// What a published tour shows ([`crate::tour`]); empty by default.
+    pub tour: crate::tour::Tour,
+    /// Each file-based object's credit and terms ([`crate::tour::Credit`]).
+    pub credits: Vec<crate::tour::Credit>,
 }
 
 impl Scene {

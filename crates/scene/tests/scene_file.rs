@@ -47,7 +47,7 @@ fn annotated_example_loads_as_documented() {
     assert!(
         matches!(scene.lights[0].kind, LightKind::Spot { outer_cone_angle, .. } if (outer_cone_angle - 25f32.to_radians()).abs() < 1e-6)
     );
-    assert_eq!(scene.cameras.len(), 1);
+    assert_eq!(scene.cameras.len(), 2, "[camera] and one [[view]]");
     assert_eq!(scene.bake.samples_per_vertex, Some(2048));
     assert_eq!(scene.bake.grid_filter, Some(GridFilter::GeometryAware));
     assert_eq!(scene.bake.relocation, Some(true));
@@ -437,4 +437,33 @@ fn a_missing_scan_names_its_source_and_the_fetch_script() {
     ] {
         assert!(e.contains(part), "`{part}` missing from: {e}");
     }
+}
+
+#[test]
+fn tours_resolve_views_and_annotations() {
+    let scene = ivg_scene::load(&example_path()).unwrap();
+    assert_eq!(scene.cameras.len(), 2);
+    assert_eq!(scene.cameras[1].name, "statue close-up");
+    let tour = &scene.tour;
+    assert_eq!(tour.steps.len(), 2);
+    assert_eq!(tour.steps[0].camera, 0);
+    assert_eq!(tour.steps[1].camera, 1);
+    assert_eq!(tour.steps[1].light, ivg_scene::tour::TourLight::Indirect);
+    assert_eq!(tour.annotations[0].id, "head");
+    assert_eq!(tour.steps[1].annotations, ["head"]);
+    let statue = scene.credits.iter().find(|c| c.object == "statue");
+    assert!(statue.is_none(), "a procedural object has no credit");
+
+    let view = "[[view]]\nname = \"a\"\nposition = [0, 1, 2]\ntarget = [0, 0, 0]\n";
+    let twice = format!("{view}{view}");
+    let e = parse_err(&twice);
+    assert!(e.contains("view[1].name") && e.contains("already named `a`"), "{e}");
+    let e = parse_err(&format!("{view}[tour]\n[[tour.step]]\ntitle = \"x\"\nview = \"b\"\n"));
+    assert!(e.contains("tour.step[0].view") && e.contains("views: a"), "{e}");
+    let e = parse_err("[tour]\n[[tour.step]]\ntitle = \"x\"\nannotations = [\"nope\"]\n");
+    assert!(e.contains("tour.step[0].annotations") && e.contains("`nope`"), "{e}");
+    let e = parse_err("[tour]\nexposure = \"bright\"\n");
+    assert!(e.contains("tour.exposure"), "{e}");
+    let e = parse_err("[[annotation]]\nid = \"a\"\ntext = \"t\"\nanchor = [0, 0, 0]\nnormal = [0, 0, 0]\n");
+    assert!(e.contains("annotation[0].normal"), "{e}");
 }

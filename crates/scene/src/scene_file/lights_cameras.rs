@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::light::{Light, LightKind};
 use crate::scene::Scene;
 
-use super::schema::{CameraToml, LightKindToml, LightToml};
+use super::schema::{CameraToml, LightKindToml, LightToml, ViewToml};
 use super::{Ctx, Pending};
 
 impl Ctx<'_> {
@@ -44,9 +44,33 @@ impl Ctx<'_> {
         Ok(())
     }
 
+    /// A `[[view]]`: a named camera, checked as `[camera]` is.
+    pub(super) fn view(&self, v: &Spanned<ViewToml>, origin: DVec3) -> Result<Camera> {
+        let view = v.get_ref();
+        let as_camera = CameraToml {
+            position: view.position,
+            target: view.target,
+            up: view.up,
+            fov_deg: view.fov_deg,
+            near: view.near,
+            far: view.far,
+        };
+        let mut camera = self.camera_of(&v.span(), &as_camera, origin)?;
+        camera.name = view.name.clone();
+        Ok(camera)
+    }
+
     fn camera(&self, c: &Spanned<CameraToml>, origin: DVec3) -> Result<Camera> {
-        let span = c.span();
-        let c = c.get_ref();
+        self.camera_of(&c.span(), c.get_ref(), origin)
+    }
+
+    fn camera_of(
+        &self,
+        span: &std::ops::Range<usize>,
+        c: &CameraToml,
+        origin: DVec3,
+    ) -> Result<Camera> {
+        let span = span.clone();
         let fov = c.fov_deg.unwrap_or(50.0);
         if !(fov > 0.0 && fov < 180.0) {
             return self.err(

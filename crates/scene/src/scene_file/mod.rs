@@ -47,6 +47,7 @@ mod lights_cameras;
 mod objects;
 mod placement;
 mod schema;
+mod tour;
 
 use schema::SceneToml;
 
@@ -109,6 +110,28 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene> {
     let auto = std::mem::take(&mut pending.auto);
     ctx.lights_and_cameras(&mut scene, pending, &file.light, file.camera.as_ref())?;
     crate::auto_grids::place_named(&mut scene, &auto);
+    let first_view = scene.cameras.len();
+    for (i, v) in file.view.iter().enumerate() {
+        let camera = ctx.view(v, scene.origin)?;
+        if scene.cameras[first_view..]
+            .iter()
+            .any(|c| c.name == camera.name)
+        {
+            return ctx.err(
+                &v.span(),
+                &format!("view[{i}].name"),
+                format!("another [[view]] is already named `{}`", camera.name),
+            );
+        }
+        scene.cameras.push(camera);
+    }
+    scene.tour = ctx.tour(
+        file.tour.as_ref(),
+        &file.annotation,
+        &scene.cameras,
+        first_view,
+        scene.origin,
+    )?;
     scene.generate_missing_tangents();
     Ok(scene)
 }

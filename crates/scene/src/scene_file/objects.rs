@@ -71,6 +71,14 @@ impl Ctx<'_> {
         else {
             return self.err(&span, &key, "the file holds no meshes");
         };
+        if o.source.is_some() || o.terms.is_some() || o.redistribution.is_some() {
+            scene.credits.push(crate::tour::Credit {
+                object: name.clone(),
+                source: o.source.clone(),
+                terms: o.terms.clone(),
+                redistribution: o.redistribution.unwrap_or_default(),
+            });
+        }
         let object = &mut scene.objects[id];
         object.source = source;
         object.detail = DetailSpec {

@@ -22,6 +22,63 @@ pub(super) struct SceneToml {
     pub(super) object: Vec<Spanned<ObjectToml>>,
     #[serde(default)]
     pub(super) light: Vec<Spanned<LightToml>>,
+    /// Cameras after `[camera]`, for tours and `?camera=N`.
+    #[serde(default)]
+    pub(super) view: Vec<Spanned<ViewToml>>,
+    pub(super) tour: Option<Spanned<TourToml>>,
+    #[serde(default)]
+    pub(super) annotation: Vec<Spanned<AnnotationToml>>,
+}
+
+/// A `[[view]]`: a named camera with `[camera]`'s keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ViewToml {
+    pub(super) name: String,
+    pub(super) position: [f64; 3],
+    pub(super) target: [f64; 3],
+    pub(super) up: Option<[f32; 3]>,
+    pub(super) fov_deg: Option<f32>,
+    pub(super) near: Option<f32>,
+    pub(super) far: Option<f32>,
+}
+
+/// `[tour]`: the exposure and `[[tour.step]]`s.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TourToml {
+    pub(super) exposure: Option<ExposureToml>,
+    #[serde(default)]
+    pub(super) step: Vec<TourStepToml>,
+}
+
+/// `exposure = "auto"` or a linear multiplier.
+#[derive(Deserialize)]
+#[serde(untagged)]
+pub(super) enum ExposureToml {
+    Manual(f32),
+    Named(String),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TourStepToml {
+    pub(super) title: String,
+    pub(super) text: Option<String>,
+    /// A `[[view]]` name, or "camera" for `[camera]` (the default).
+    pub(super) view: Option<String>,
+    pub(super) light: Option<crate::tour::TourLight>,
+    #[serde(default)]
+    pub(super) annotations: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AnnotationToml {
+    pub(super) id: String,
+    pub(super) text: String,
+    pub(super) anchor: [f64; 3],
+    pub(super) normal: Option<[f32; 3]>,
 }
 
 #[derive(Deserialize)]
@@ -74,8 +131,13 @@ pub(super) struct EnvironmentMapTable {
 pub(super) struct ObjectToml {
     pub(super) name: Option<String>,
     pub(super) path: Option<PathBuf>,
-    /// Where the file at `path` comes from (named when it is missing).
+    /// Where the file at `path` comes from (named when it is missing) and
+    /// whom to credit.
     pub(super) source: Option<String>,
+    /// The terms its file is published under.
+    pub(super) terms: Option<String>,
+    /// Whether those terms allow copies (`ivg publish` refuses "forbidden").
+    pub(super) redistribution: Option<crate::tour::Redistribution>,
     pub(super) shape: Option<ShapeToml>,
     pub(super) translate: Option<[f64; 3]>,
     pub(super) rotate_deg: Option<[f32; 3]>,
