@@ -13,6 +13,7 @@
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg report [SCENES] -o DIR      the paper's tables and figures, measured, as Markdown
 //! ivg study [SCENE] -o DIR        what accuracy costs: one knob at a time, error with its interval
+//! ivg publish [SCENE] -o SITE   a static web site: WebGPU viewer, tour, baked light (--serve)
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ivg bench render [SCENE]        milliseconds per frame of each light mode
@@ -28,6 +29,7 @@ mod init;
 mod lock;
 mod machine;
 mod merge;
+mod publish;
 mod reference;
 mod render;
 mod report;
@@ -96,6 +98,8 @@ enum Command {
     /// precision, bounces) and measure bake time, bytes, frame time and the
     /// noise-corrected error of the indirect light, as Markdown with plots.
     Study(study::StudyArgs),
+    /// Write a static web site of the scene (WebGPU viewer, tour, baked light).
+    Publish(publish::PublishArgs),
     /// Benchmarks (measurements, not tests).
     Bench {
         #[command(subcommand)]
@@ -119,6 +123,7 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render::run(args),
         Some(Command::Report(args)) => report::run(args),
         Some(Command::Study(args)) => study::run(args),
+        Some(Command::Publish(args)) => publish::run(args),
         Some(Command::Bench { what }) => bench::run(what),
     };
     if std::env::var_os(PEAK_ENV).is_some() {
