@@ -6,7 +6,8 @@
 //   node run.mjs CONFIG.json
 //
 // CONFIG: { chromium, root (a folder holding the sites), out (results and
-// artefacts), sites: {NAME: folder under root}, size: [w, h] }.
+// artefacts), sites: {NAME: folder under root}, size: [w, h], twinGrid (the
+// grid of the compute twin), exposures: {SITE: exposure of its frame check} }.
 
 import { createServer } from "node:http";
 import { readFile, writeFile, mkdir, cp, rm } from "node:fs/promises";
@@ -218,7 +219,7 @@ async function frame(name, site, query) {
 
 await check("known-answer frame", () => frame("known-answer", "known", "&camera=0&light=indirect&exposure=1&detail=simplified"));
 for (const site of ["room", "cornell"].filter((s) => config.sites[s])) {
-  await check(`frame ${site}`, () => frame(`frame-${site}`, site, "&camera=0&light=both&exposure=1&detail=simplified"));
+  await check(`frame ${site}`, () => frame(`frame-${site}`, site, `&camera=0&light=both&exposure=${config.exposures[site]}&detail=simplified`));
 }
 
 await check("meshes", async () => {
@@ -269,6 +270,23 @@ for (const [name, expect] of [["room-missing", "grids/"], ["room-corrupt", "mesh
     return { error: p.error };
   });
 }
+
+await check("no WebGPU: the still image and why", async () => {
+  const page = await context.newPage();
+  await page.addInitScript(() => Object.defineProperty(Navigator.prototype, "gpu", { get: () => undefined }));
+  await page.goto(`${base}/${config.sites.room}/index.html?size=${W}x${H}`);
+  await page.waitForFunction(() => document.documentElement.dataset.ivg !== "loading", null, { timeout: 60000 });
+  await page.waitForFunction(() => { const i = document.getElementById("still"); return i.complete && i.naturalWidth > 0; }, null, { timeout: 10000 });
+  const out = await page.evaluate(() => {
+    const still = document.getElementById("still");
+    return { state: document.documentElement.dataset.ivg, error: document.documentElement.dataset.ivgError,
+      stillShown: !still.hidden && still.getBoundingClientRect().width > 0, canvasHidden: document.getElementById("canvas").hidden };
+  });
+  await page.screenshot({ path: join(config.out, "no-webgpu.png") });
+  await page.close();
+  if (out.state !== "error" || !/no WebGPU/.test(out.error ?? "") || !out.stillShown || !out.canvasHidden) throw new Error(JSON.stringify(out));
+  return out;
+});
 
 await check("tour", async () => {
   const p = await ready("room", `?size=${W}x${H}`);

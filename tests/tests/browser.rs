@@ -63,9 +63,17 @@ fn small_room() -> Scene {
 fn add_tour(scene: &mut Scene) {
     let b = scene.bounds();
     let c = b.center();
-    let side = Camera::look_at("side", c + Vec3::new(2.2, 0.4, 1.2), c, Vec3::Y, 0.9);
-    scene.cameras.push(side);
     let top = Vec3::new(c.x, b.min.y + 1.0, c.z);
+    let floor = Vec3::new(c.x + 0.5, b.min.y, c.z + 0.5);
+    // From the side, both anchors in view (15° and 9° off its axis).
+    let side = Camera::look_at(
+        "side",
+        Vec3::new(c.x + 2.2, b.min.y + 1.6, c.z + 1.8),
+        Vec3::new(c.x + 0.2, b.min.y + 0.6, c.z + 0.2),
+        Vec3::Y,
+        0.9,
+    );
+    scene.cameras.push(side);
     scene.tour.annotations = vec![
         Annotation {
             id: "statue".into(),
@@ -76,7 +84,7 @@ fn add_tour(scene: &mut Scene) {
         Annotation {
             id: "floor".into(),
             text: "The floor".into(),
-            anchor: Vec3::new(c.x + 0.5, b.min.y, c.z + 0.5),
+            anchor: floor,
             normal: Vec3::Y,
         },
     ];
@@ -103,7 +111,13 @@ fn bake(simplified: &Scene) -> Vec<BakedGrid> {
     ivg_bake::bake(simplified, &settings).unwrap().grids
 }
 
-fn publish(scene: &Scene, simplified: &Scene, grids: &[BakedGrid], dir: &Path) {
+fn publish(
+    scene: &Scene,
+    simplified: &Scene,
+    grids: &[BakedGrid],
+    dir: &Path,
+    still: Option<ivg_publish::Still>,
+) {
     let input = SiteInput {
         scene,
         simplified,
@@ -113,7 +127,7 @@ fn publish(scene: &Scene, simplified: &Scene, grids: &[BakedGrid], dir: &Path) {
         basis: None,
         with_apo: true,
         with_atlas: true,
-        still: None,
+        still,
         allow_restricted: false,
     };
     let (site, report) = ivg_publish::publish(&input, Budget::default()).unwrap();
@@ -121,8 +135,18 @@ fn publish(scene: &Scene, simplified: &Scene, grids: &[BakedGrid], dir: &Path) {
     eprintln!("{}:\n{report}", dir.display());
 }
 
-/// `ivg render`'s frame of camera 0 at exposure 1 (RGBA8, sRGB).
-fn reference(gpu: &ivg_render::GpuContext, simplified: &Scene, grids: &[BakedGrid]) -> Vec<u8> {
+/// Exposure of the frame checks, chosen so that few pixels clip (where
+/// both sides clip to 255 a comparison proves nothing): the built-in room
+/// at exposure 1 clips 19% of its pixels, at 0.25 about 1%.
+const ROOM_EXPOSURE: f32 = 0.25;
+
+/// `ivg render`'s frame of camera 0 at `exposure` (RGBA8, sRGB).
+fn reference(
+    gpu: &ivg_render::GpuContext,
+    simplified: &Scene,
+    grids: &[BakedGrid],
+    exposure: f32,
+) -> Vec<u8> {
     let mut r = Renderer::new(
         &gpu.device,
         &gpu.queue,
@@ -136,6 +160,7 @@ fn reference(gpu: &ivg_render::GpuContext, simplified: &Scene, grids: &[BakedGri
     let camera = simplified.cameras[0].clone();
     let options = RenderOptions {
         light: LightMode::Both,
+        exposure,
         ..RenderOptions::default()
     };
     r.capture_srgb(&camera, &options, SIZE, SIZE)
@@ -269,8 +294,25 @@ fn published_sites_in_chromium() {
     let mut room_drawn = room_simplified.clone();
     room_drawn.cameras = room.cameras.clone();
     let room_grids = bake(&room_simplified);
-    publish(&room, &room_drawn, &room_grids, &sites.join("room"));
-    let room_reference = reference(&gpu, &room_simplified, &room_grids);
+    let room_reference = reference(&gpu, &room_simplified, &room_grids, ROOM_EXPOSURE);
+    // The desktop frame as the still image shown where WebGPU is missing.
+    let mut still = std::io::Cursor::new(Vec::new());
+    image::RgbaImage::from_raw(SIZE, SIZE, room_reference.clone())
+        .unwrap()
+        .write_to(&mut still, image::ImageFormat::Png)
+        .unwrap();
+    let still = ivg_publish::Still {
+        png: still.into_inner(),
+        camera: 0,
+        size: (SIZE, SIZE),
+    };
+    publish(
+        &room,
+        &room_drawn,
+        &room_grids,
+        &sites.join("room"),
+        Some(still),
+    );
 
     // Compute twin queries: 1,200 points and normals in and around the statue's grid.
     let twin_grid = room_grids
@@ -338,16 +380,16 @@ fn published_sites_in_chromium() {
 
     // The known-answer scene.
     let (known, known_grids, known_pixel) = known_answer();
-    publish(&known, &known, &known_grids, &sites.join("known"));
-    let known_desktop = reference(&gpu, &known, &known_grids);
+    publish(&known, &known, &known_grids, &sites.join("known"), None);
+    let known_desktop = reference(&gpu, &known, &known_grids, 1.0);
 
     // The Cornell box, where the shared scans are.
     let cornell = ivg_testdata::asset("cornell/CornellBox-Original.obj").map(|_| {
         let scene = ivg_scene::load(&root().join("assets/scenes/cornell-box.toml")).unwrap();
         let (simplified, _) = ivg_scene::simplify::simplify_scene(&scene);
         let grids = bake(&simplified);
-        publish(&scene, &simplified, &grids, &sites.join("cornell"));
-        reference(&gpu, &simplified, &grids)
+        publish(&scene, &simplified, &grids, &sites.join("cornell"), None);
+        reference(&gpu, &simplified, &grids, 1.0)
     });
 
     let mut site_names = serde_json::json!({
@@ -370,6 +412,7 @@ fn published_sites_in_chromium() {
     let config = serde_json::json!({
         "chromium": chromium, "root": sites, "out": out, "sites": site_names,
         "size": [SIZE, SIZE], "twinGrid": twin_grid,
+        "exposures": {"room": ROOM_EXPOSURE, "cornell": 1.0},
     });
     let config_path = base.join("config.json");
     std::fs::write(&config_path, serde_json::to_vec_pretty(&config).unwrap()).unwrap();
@@ -461,9 +504,19 @@ fn published_sites_in_chromium() {
         save_png(&out.join(format!("frame-{name}-desktop.png")), &want);
         save_png(&out.join(format!("frame-{name}-browser.png")), &got);
         let (relative, off) = image_error(&got, &want);
+        let clipped = want
+            .chunks_exact(4)
+            .filter(|p| p[..3].contains(&255))
+            .count() as f64
+            / f64::from(SIZE * SIZE);
         eprintln!(
-            "{name}: browser vs ivg render at {SIZE}²: relative L1 error {relative:.4}, {:.3}% of pixels off by more than 8/255",
-            100.0 * off
+            "{name}: browser vs ivg render at {SIZE}²: relative L1 error {relative:.4}, {:.3}% of pixels off by more than 8/255 ({:.1}% of the reference clipped)",
+            100.0 * off,
+            100.0 * clipped
+        );
+        assert!(
+            clipped < 0.05,
+            "{name}: {clipped} of the reference's pixels clip; lower its exposure"
         );
         assert!(
             relative < 0.02 && off < 0.01,

@@ -13,7 +13,7 @@
 //! ivg render [SCENE] -o F.png     one frame of the renderer (--grids DIR for indirect light)
 //! ivg report [SCENES] -o DIR      the paper's tables and figures, measured, as Markdown
 //! ivg study [SCENE] -o DIR        what accuracy costs: one knob at a time, error with its interval
-//! ivg publish [SCENE] -o SITE   a static web site: WebGPU viewer, tour, baked light (--serve)
+//! ivg publish [SCENE] -o SITE     a static web site: WebGPU viewer, tour, baked light (--serve)
 //! ivg bench load FILE             load time and peak memory of a file
 //! ivg bench simplify FILE -t N    simplification time and error
 //! ivg bench render [SCENE]        milliseconds per frame of each light mode

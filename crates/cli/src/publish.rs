@@ -102,7 +102,7 @@ pub fn run(args: PublishArgs) -> Result<()> {
         crate::bake::run(Bake::try_parse_from(words)?.args)?;
     }
     let grids = if needs_grids {
-        ivg_grid::read_grid_folder(&grids_dir, simplified.origin)
+        ivg_grid::read_grid_folder(&grids_dir, &ivg_grid::SceneStamp::of(&simplified))
             .with_context(|| format!("reading the grids of {}", grids_dir.display()))?
     } else {
         Vec::new()

@@ -382,7 +382,7 @@ impl Writer {
         let stride = size_of::<T>();
         Ok(self.push(
             &encoded,
-            stride * data.len(),
+            std::mem::size_of_val(data),
             stride,
             data.len(),
             "ATTRIBUTES",

@@ -182,7 +182,7 @@ const VIEWER_FILES: [(&str, &str); 10] = [
         include_str!("../web/meshopt_decoder.mjs"),
     ),
     (
-        "viewer/LICENSE-meshoptimizer.txt",
+        "viewer/meshoptimizer-license.txt",
         include_str!("../web/LICENSE-meshoptimizer.txt"),
     ),
     (

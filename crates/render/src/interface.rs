@@ -178,7 +178,7 @@ pub struct StructLayout {
     pub wgsl: &'static str,
     /// Bytes of the Rust struct (what a buffer holds per element).
     pub size: usize,
-    /// Bytes of the WGSL struct (smaller only for [`GpuShadowView`]'s
+    /// Bytes of the WGSL struct (smaller only for `GpuShadowView`'s
     /// padding to the 256-byte dynamic-offset alignment).
     pub wgsl_size: usize,
     /// `(WGSL member, byte offset)`.

@@ -457,13 +457,26 @@ fn tours_resolve_views_and_annotations() {
     let view = "[[view]]\nname = \"a\"\nposition = [0, 1, 2]\ntarget = [0, 0, 0]\n";
     let twice = format!("{view}{view}");
     let e = parse_err(&twice);
-    assert!(e.contains("view[1].name") && e.contains("already named `a`"), "{e}");
-    let e = parse_err(&format!("{view}[tour]\n[[tour.step]]\ntitle = \"x\"\nview = \"b\"\n"));
-    assert!(e.contains("tour.step[0].view") && e.contains("views: a"), "{e}");
+    assert!(
+        e.contains("view[1].name") && e.contains("already named `a`"),
+        "{e}"
+    );
+    let e = parse_err(&format!(
+        "{view}[tour]\n[[tour.step]]\ntitle = \"x\"\nview = \"b\"\n"
+    ));
+    assert!(
+        e.contains("tour.step[0].view") && e.contains("views: a"),
+        "{e}"
+    );
     let e = parse_err("[tour]\n[[tour.step]]\ntitle = \"x\"\nannotations = [\"nope\"]\n");
-    assert!(e.contains("tour.step[0].annotations") && e.contains("`nope`"), "{e}");
+    assert!(
+        e.contains("tour.step[0].annotations") && e.contains("`nope`"),
+        "{e}"
+    );
     let e = parse_err("[tour]\nexposure = \"bright\"\n");
     assert!(e.contains("tour.exposure"), "{e}");
-    let e = parse_err("[[annotation]]\nid = \"a\"\ntext = \"t\"\nanchor = [0, 0, 0]\nnormal = [0, 0, 0]\n");
+    let e = parse_err(
+        "[[annotation]]\nid = \"a\"\ntext = \"t\"\nanchor = [0, 0, 0]\nnormal = [0, 0, 0]\n",
+    );
     assert!(e.contains("annotation[0].normal"), "{e}");
 }
