@@ -29,6 +29,14 @@ fn root() -> PathBuf {
 
 /// Chromium, Node and playwright-core, or why not.
 fn prerequisites() -> Result<PathBuf, String> {
+    if let Some(c) = std::env::var_os("IVG_CHROMIUM").map(PathBuf::from)
+        && !c.exists()
+    {
+        return Err(format!(
+            "IVG_CHROMIUM={}, which does not exist",
+            c.display()
+        ));
+    }
     let chromium = std::env::var_os("IVG_CHROMIUM")
         .map(PathBuf::from)
         .or_else(|| {
@@ -38,10 +46,23 @@ fn prerequisites() -> Result<PathBuf, String> {
                 .find(|p| p.exists())
         })
         .ok_or("no Chromium (apt-get install chromium, or set IVG_CHROMIUM)")?;
-    Command::new("node")
+    let node = Command::new("node")
         .arg("--version")
         .output()
         .map_err(|e| format!("no Node.js ({e})"))?;
+    // playwright-core's `engines`: Node 20 or later (Debian 12's own is 18).
+    let version = String::from_utf8_lossy(&node.stdout).trim().to_string();
+    let major: u32 = version
+        .trim_start_matches('v')
+        .split('.')
+        .next()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(0);
+    if major < 20 {
+        return Err(format!(
+            "Node.js 20 or later for playwright-core (`node --version` says `{version}`)"
+        ));
+    }
     let modules = root().join("tests/browser/node_modules/playwright-core");
     if !modules.exists() {
         return Err(format!(
