@@ -79,6 +79,8 @@ pub fn run(args: PublishArgs) -> Result<()> {
         None => Budget::default(),
     };
     let scene = crate::load_scene(args.scene.as_deref())?;
+    // Before any bake: a scene that may not be published costs nothing.
+    ivg_publish::site::check_terms(&scene, args.allow_restricted, &mut Vec::new())?;
     let (simplified, _) = ivg_scene::simplify::simplify_scene(&scene);
     let work = PathBuf::from(format!("{}.work", args.output.display()));
     let scene_word = args.scene.as_ref().map(|p| p.display().to_string());

@@ -253,13 +253,19 @@ fn png(texture: &Texture) -> Result<Vec<u8>> {
     Ok(out.into_inner())
 }
 
-/// Refuses objects whose terms forbid redistribution (unless allowed);
-/// warns about file-based objects whose terms are not stated.
-fn check_terms(input: &SiteInput<'_>, warnings: &mut Vec<String>) -> Result<()> {
-    for o in &input.scene.objects {
-        let credit = input.scene.credits.iter().find(|c| c.object == o.name);
+/// Refuses objects of `scene` whose terms forbid redistribution (unless
+/// `allow_restricted`); warns about file-based objects whose terms are not
+/// stated. [`build_site`] calls it; a caller that bakes first calls it
+/// before the bake, so that a refused scene costs nothing.
+pub fn check_terms(
+    scene: &Scene,
+    allow_restricted: bool,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    for o in &scene.objects {
+        let credit = scene.credits.iter().find(|c| c.object == o.name);
         match credit.map(|c| c.redistribution) {
-            Some(Redistribution::Forbidden) if !input.allow_restricted => {
+            Some(Redistribution::Forbidden) if !allow_restricted => {
                 return Err(PublishError::Restricted {
                     object: o.name.clone(),
                     terms: credit
@@ -285,7 +291,7 @@ fn check_terms(input: &SiteInput<'_>, warnings: &mut Vec<String>) -> Result<()> 
 /// Builds the site of `input` in memory.
 pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
     let mut warnings = Vec::new();
-    check_terms(input, &mut warnings)?;
+    check_terms(input.scene, input.allow_restricted, &mut warnings)?;
     let mut files: Vec<SiteFile> = VIEWER_FILES
         .iter()
         .map(|(path, text)| SiteFile {
