@@ -28,7 +28,6 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{
     ErrorsByObject, Instrument, ProbeSettings, RelativeError, errors_by_object,
@@ -131,7 +130,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         visible_from: None,
         min_per_object: args.min_probes,
     };
-    let set = with_reference_bar(|progress| {
+    let set = crate::bake::with_progress_bar("probe halves", |progress| {
         instrument.probe_set_with_progress(&probe_settings, progress)
     })?;
     let estimates = ivg_grid::grid_estimates(&full, &grids, &set.probes, basis, Precision::F32)?;
@@ -231,24 +230,4 @@ pub fn markdown_table(label: &str, rows: &[(String, &ErrorsByObject)]) -> String
         s.push('\n');
     }
     s
-}
-
-/// Runs `work` with an indicatif bar over the reference's probe halves.
-fn with_reference_bar<T>(
-    work: impl FnOnce(&(dyn Fn(u64, u64) + Sync)) -> ivg_bake::Result<T>,
-) -> Result<T> {
-    let bar = ProgressBar::new(1);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} probe halves  {elapsed_precise} elapsed, ETA {eta_precise}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let progress = |done: u64, total: u64| {
-        bar.set_length(total);
-        bar.set_position(done);
-    };
-    let result = work(&progress);
-    bar.finish_and_clear();
-    Ok(result?)
 }

@@ -194,7 +194,7 @@ fn bake_in_parts(
     // (before it, nothing is lost by ending at once).
     let stop = crate::signals::Stop::install()?;
     let finished = AtomicU64::new(0);
-    let outcome = with_progress_bar(|progress| {
+    let outcome = with_progress_bar("vertices", |progress| {
         let counted = |done: u64, total: u64| {
             finished.store(done, Ordering::Relaxed);
             progress(done, total);
@@ -294,7 +294,7 @@ fn bake_to_target(
         settings.seed,
         rayon::current_num_threads()
     );
-    let baked = with_progress_bar(|progress| {
+    let baked = with_progress_bar("vertices", |progress| {
         ivg_bake::adaptive::bake_adaptive(
             scene,
             settings,
@@ -443,16 +443,17 @@ pub fn write_grids(
     Ok(())
 }
 
-/// Runs `work` with an indicatif bar (vertices done, elapsed, ETA) that it
+/// Runs `work` with an indicatif bar (`unit`s done, elapsed, ETA) that it
 /// drives through the progress callback it is given.
-fn with_progress_bar<T>(
+pub fn with_progress_bar<T>(
+    unit: &str,
     work: impl FnOnce(&(dyn Fn(u64, u64) + Sync)) -> ivg_bake::Result<T>,
 ) -> Result<T> {
     let bar = ProgressBar::new(1);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} vertices  {elapsed_precise} elapsed, ETA {eta_precise}",
-        )
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed_precise}} elapsed, ETA {{eta_precise}}"
+        ))
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let progress = |done: u64, total: u64| {
@@ -470,7 +471,7 @@ pub fn bake_with_progress_bar(
     scene: &ivg_scene::Scene,
     settings: &BakeSettings,
 ) -> Result<ivg_bake::Bake> {
-    with_progress_bar(|progress| {
+    with_progress_bar("vertices", |progress| {
         ivg_bake::bake_with_progress(scene, settings, progress, &AtomicBool::new(false))
     })
 }
