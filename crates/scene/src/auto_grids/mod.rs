@@ -96,8 +96,8 @@ fn budgeted_cell(cell: f32, extent: &[f32]) -> f32 {
     let vertices = |c: f32| {
         extent
             .iter()
-            .map(|e| ((e / c).ceil() as u64 + 1).max(2))
-            .product::<u64>()
+            .map(|e| ((e / c).ceil() as u64).saturating_add(1).max(2))
+            .fold(1u64, u64::saturating_mul)
     };
     let mut c = cell;
     while vertices(c) > MAX_AUTO_VERTICES {
@@ -340,6 +340,15 @@ mod tests {
             .map(|o| o.mesh.triangle_count())
             .sum();
         assert_eq!(total, one_object_room().mesh.triangle_count());
+    }
+
+    #[test]
+    fn absurd_cells_grow_to_the_vertex_budget_without_overflow() {
+        for cell in [1e-30, f32::MIN_POSITIVE, 1e-3] {
+            let c = budgeted_cell(cell, &[1e6, 1e6, 1e6]);
+            let n: f64 = (0..3).map(|_| (1e6 / f64::from(c)).ceil() + 1.0).product();
+            assert!(n <= MAX_AUTO_VERTICES as f64, "{cell}: {c} gives {n}");
+        }
     }
 
     #[test]
