@@ -172,9 +172,9 @@ fn load_scene(file: Option<&std::path::Path>) -> anyhow::Result<ivg_scene::Scene
     })
 }
 
-/// Creates the output folder `dir` (given by `flag`), naming it and the
-/// flag when that fails: a path under a regular file, a read-only folder.
-fn create_output_dir(dir: &std::path::Path, flag: &str) -> anyhow::Result<()> {
+/// Refuses an output folder `dir` (given by `flag`) that cannot be made: a
+/// path under a regular file.
+fn check_output_dir(dir: &std::path::Path, flag: &str) -> anyhow::Result<()> {
     if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
         anyhow::bail!(
             "{flag} {}: cannot create this folder: {} is a regular file, not a folder",
@@ -182,6 +182,13 @@ fn create_output_dir(dir: &std::path::Path, flag: &str) -> anyhow::Result<()> {
             file.display()
         );
     }
+    Ok(())
+}
+
+/// Creates the output folder `dir` (given by `flag`), naming it and the
+/// flag when that fails: a path under a regular file, a read-only folder.
+fn create_output_dir(dir: &std::path::Path, flag: &str) -> anyhow::Result<()> {
+    check_output_dir(dir, flag)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| anyhow::anyhow!("{flag} {}: cannot create this folder: {e}", dir.display()))
 }

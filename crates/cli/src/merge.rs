@@ -28,11 +28,18 @@ pub fn run(args: MergeArgs) -> Result<()> {
         return Ok(());
     }
     let start = Instant::now();
-    // The shards are read and checked before anything is created, so a
-    // failed merge writes nothing (not even the output folder).
+    // An existing output folder is locked before the shards are read
+    // (another ivg may be writing it); a new one is made only once they are
+    // read and checked, so that a failed merge creates nothing.
+    crate::check_output_dir(&args.output, "-o")?;
+    let take = || crate::lock::OutputLock::take(&args.output, "merge");
+    let early = args.output.is_dir().then(take).transpose()?;
     let merged = ivg_bake::distributed::merge(&args.inputs)?;
     crate::create_output_dir(&args.output, "-o")?;
-    let _lock = crate::lock::OutputLock::take(&args.output, "merge")?;
+    let _lock = match early {
+        Some(lock) => lock,
+        None => take()?,
+    };
     let read_seconds = start.elapsed().as_secs_f64();
     let h = &merged.header;
     println!(
