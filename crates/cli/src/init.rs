@@ -48,7 +48,7 @@ pub fn run(args: InitArgs) -> Result<()> {
     }
     let scene = ivg_scene::load(&args.model)?;
     let model = model_path(&args.model, &args.output)?;
-    let text = scene_text(&scene, &args.model, &model)?;
+    let text = scene_text(&scene, &args.model, &model);
     // Beside the output (the model path is relative to its folder), still
     // ending in `.toml` so that it reads as a scene file.
     let name = args
@@ -100,11 +100,13 @@ fn quoted(s: &str) -> String {
 }
 
 /// The scene file's text (module doc).
-fn scene_text(scene: &Scene, source: &Path, model: &Path) -> Result<String> {
-    let mesh = ivg_scene::load_asset(source)?.meshes;
-    let merged = ivg_scene::Mesh::merge("model", mesh);
+fn scene_text(scene: &Scene, source: &Path, model: &Path) -> String {
+    // The parts cover the model's triangles: their bounds are the model's.
+    let diagonal = scene
+        .world_bounds()
+        .map_or(0.0, |(lo, hi)| (hi - lo).length() as f32);
     let auto = AutoGrids::default();
-    let (cell_2d, cell_3d) = auto.cells(&merged);
+    let (cell_2d, cell_3d) = auto.cells_for_diagonal(diagonal);
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -140,7 +142,7 @@ fn scene_text(scene: &Scene, source: &Path, model: &Path) -> Result<String> {
     if defaulted {
         write_sun(&mut s);
     }
-    Ok(s)
+    s
 }
 
 /// The placement ivg found, as comments.

@@ -63,7 +63,13 @@ impl Default for AutoGrids {
 impl AutoGrids {
     /// The 2D and 3D cell edges for `mesh` (the defaults from its diagonal).
     pub fn cells(&self, mesh: &Mesh) -> (f32, f32) {
-        let diagonal = mesh.bounds().size().length().max(f32::MIN_POSITIVE);
+        self.cells_for_diagonal(mesh.bounds().size().length())
+    }
+
+    /// The 2D and 3D cell edges for a model of bounding-box diagonal
+    /// `diagonal`.
+    pub fn cells_for_diagonal(&self, diagonal: f32) -> (f32, f32) {
+        let diagonal = diagonal.max(f32::MIN_POSITIVE);
         (
             self.cell_2d.unwrap_or(diagonal / 64.0),
             self.cell_3d.unwrap_or(diagonal / 32.0),
