@@ -1,6 +1,11 @@
 //! `ivg accuracy`: how right a folder of baked grids is, per object and
 //! overall, by the noise-free instrument ([`ivg_bake::accuracy`]).
 //!
+//! The reference is traced with the light paths of the bake (the scene's
+//! preset and bounce cap, or `--preset` / `--bounces` as given to `ivg
+//! bake`): grids of 16 bounces against a reference of 4 would count the
+//! missing bounces as the grids' error.
+//!
 //! Probes lie on the full geometry (the truth), at least `--min-probes` on
 //! every object that has or reads a grid, drawn by area within it; the
 //! reference irradiance at each is path-traced in two independent halves,
@@ -55,6 +60,14 @@ pub struct AccuracyArgs {
     /// Seed of the probes and their reference.
     #[arg(long, default_value_t = ProbeSettings::standard().seed)]
     pub seed: u64,
+    /// The preset the grids were baked with, when not the scene's (`ivg bake
+    /// --preset`): the reference follows its light paths (bounces).
+    #[arg(long, value_parser = ["preview", "production"])]
+    pub preset: Option<String>,
+    /// The bounce cap the grids were baked with, when not the preset's
+    /// (`ivg bake --bounces`).
+    #[arg(long)]
+    pub bounces: Option<u32>,
     /// Reconstruction basis (default: each grid's own, as the renderer draws it).
     #[arg(long)]
     pub basis: Option<Basis>,
@@ -121,7 +134,15 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     let basis = args
         .basis
         .unwrap_or_else(|| grids.first().map_or(Basis::DEFAULT, Basis::default_for));
-    let settings = BakeSettings::from_config(&full.bake);
+    // The reference follows the light paths the grids were baked with.
+    let mut config = full.bake.clone();
+    if let Some(p) = &args.preset {
+        config.preset = crate::bake::preset_named(p);
+    }
+    let mut settings = BakeSettings::from_config(&config);
+    if let Some(b) = args.bounces {
+        settings.max_bounces = b;
+    }
     let instrument = Instrument::new(&full, &settings)?;
     let probe_settings = ProbeSettings {
         count: args.probes,
@@ -157,6 +178,11 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
             .collect(),
     };
     print_table(&report.scene, &errors, basis, set.seconds);
+    println!(
+        "reference: up to {} bounces, as the grids were baked (give --preset or --bounces \
+         when the bake overrode the scene's)",
+        settings.max_bounces
+    );
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;

@@ -317,15 +317,20 @@ fn bake_to_target(
     )
 }
 
+/// The preset `--preset` names (`preview` or `production`, as clap checks).
+pub fn preset_named(name: &str) -> BakePreset {
+    if name == "production" {
+        BakePreset::Production
+    } else {
+        BakePreset::Preview
+    }
+}
+
 /// The simplified scene and the settings the arguments and scene ask for.
 fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
     let mut scene = crate::load_scene(args.scene.as_deref())?;
     if let Some(p) = &args.preset {
-        scene.bake.preset = if p == "production" {
-            BakePreset::Production
-        } else {
-            BakePreset::Preview
-        };
+        scene.bake.preset = preset_named(p);
     }
     if let Some(f) = args.grid_filter {
         scene.bake.grid_filter = Some(f);

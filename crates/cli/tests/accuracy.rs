@@ -113,6 +113,33 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
 }
 
 #[test]
+fn the_reference_follows_the_bounces_the_grids_were_baked_with() {
+    // Baked with 6 bounces where the scene says 2: the reference is traced
+    // with the scene's unless told (a production bake of the built-in room
+    // against a preview reference read 11.6% instead of 3.1%).
+    let (dir, scene, grids) = baked("bounces", &Room::default(), &["--bounces", "6"]);
+    let bounces = |extra: &[&str]| {
+        let r = accuracy(&scene, &grids, extra);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let out = String::from_utf8_lossy(&r.stdout).into_owned();
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("reference: up to "))
+            .unwrap();
+        line["reference: up to ".len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(bounces(&[]), "2");
+    assert_eq!(bounces(&["--bounces", "6"]), "6");
+    // The scene's own `max_bounces` wins over a preset, as in `ivg bake`.
+    assert_eq!(bounces(&["--preset", "production"]), "2");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn bad_folders_and_settings_are_clear_errors_and_write_nothing() {
     let (dir, scene, grids) = baked("bad", &Room::default(), &[]);
     let json = dir.join("accuracy.json");
