@@ -113,6 +113,22 @@ fn spawn_bake(args: &[&str]) -> Child {
         .unwrap()
 }
 
+/// `ivg bake SCENE -o OUT` on one thread, checkpointing every 16 vertices
+/// (so that a signal or a second bake meets it mid-way).
+fn spawn_checkpointing_bake(scene: &Path, out: &Path) -> Child {
+    spawn_bake(&[
+        &s(scene),
+        "-o",
+        &s(out),
+        "--threads",
+        "1",
+        "--checkpoint-every",
+        "0",
+        "--checkpoint-vertices",
+        "16",
+    ])
+}
+
 /// Waits until `file` exists (the bake is under way).
 fn wait_for(file: &Path, child: &mut Child) {
     let start = Instant::now();
@@ -189,17 +205,7 @@ fn sigterm_keeps_the_checkpoint_and_resume_gives_the_same_bytes() {
         "2",
     ]));
     let ckpt = stopped.join("bake.checkpoint");
-    let child = spawn_bake(&[
-        &s(&scene),
-        "-o",
-        &s(&stopped),
-        "--threads",
-        "1",
-        "--checkpoint-every",
-        "0",
-        "--checkpoint-vertices",
-        "16",
-    ]);
+    let child = spawn_checkpointing_bake(&scene, &stopped);
     let (code, stderr) = stop_with(child, &ckpt, "TERM");
     assert_eq!(code, Some(143), "{stderr}");
     let n = kept(&stderr, "SIGTERM", &ckpt);
@@ -296,17 +302,7 @@ fn two_bakes_into_one_folder_are_refused() {
     let d = dir("lock");
     let scene = slow_scene(&d);
     let out = d.join("out");
-    let first = spawn_bake(&[
-        &s(&scene),
-        "-o",
-        &s(&out),
-        "--threads",
-        "1",
-        "--checkpoint-every",
-        "0",
-        "--checkpoint-vertices",
-        "16",
-    ]);
+    let first = spawn_checkpointing_bake(&scene, &out);
     let mut first = first;
     wait_for(&out.join("bake.checkpoint"), &mut first);
     let e = fails(&ivg(&["bake", &s(&scene), "-o", &s(&out)]));
@@ -481,17 +477,7 @@ fn a_checkpoint_of_an_older_format_is_refused_by_name() {
     let scene = slow_scene(&d);
     let out = d.join("out");
     let ckpt = out.join("bake.checkpoint");
-    let child = spawn_bake(&[
-        &s(&scene),
-        "-o",
-        &s(&out),
-        "--threads",
-        "1",
-        "--checkpoint-every",
-        "0",
-        "--checkpoint-vertices",
-        "16",
-    ]);
+    let child = spawn_checkpointing_bake(&scene, &out);
     let (code, _) = stop_with(child, &ckpt, "TERM");
     assert_eq!(code, Some(143));
     let mut bytes = std::fs::read(&ckpt).unwrap();
