@@ -516,6 +516,7 @@ mod tests {
             grid: None,
             detail: DetailSpec::default(),
             simplify: None,
+            surface: None,
         }
     }
 

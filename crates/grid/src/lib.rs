@@ -14,8 +14,9 @@
 //! Modules: [`grid`] (layouts and per-vertex data), [`basis`]
 //! (reconstruction bases), [`interpolation`] (geometry-aware lookup weights),
 //! [`evaluate`] (a grid's value at a point, the CPU twin of the shader),
-//! [`assign`] (the object→grid rule), [`file`](mod@file) (the OpenEXR grid file) and
-//! [`folder`] (a bake's folder of grid files).
+//! [`assign`] (the object→grid rule), [`surface`] (per-vertex surface
+//! bakes, the alternative to a grid on a scan), [`file`](mod@file) (the
+//! OpenEXR grid and surface files) and [`folder`] (a bake's folder of them).
 //!
 //! ```
 //! use glam::Vec3;
@@ -54,6 +55,7 @@ pub mod file;
 pub mod folder;
 pub mod grid;
 pub mod interpolation;
+pub mod surface;
 
 pub use assign::{GridSource, enclosing_grid, grid_sources, world_bounds};
 pub use basis::Basis;
@@ -62,6 +64,10 @@ pub use evaluate::{Probe, grid_estimates};
 pub use file::{
     Precision, SceneStamp, read_grid, read_grid_stamped, write_grid, write_grid_stamped,
 };
-pub use folder::{grid_file, read_grid_folder, write_grid_folder};
+pub use folder::{
+    grid_file, read_grid_folder, read_surface_folder, surface_file, write_bake_folder,
+    write_grid_folder,
+};
 pub use grid::{BakedGrid, FLOATS_PER_VERTEX, GridKind, GridLayout, SH_FLOATS, VertexState};
 pub use interpolation::{GridFilter, Interpolation};
+pub use surface::SurfaceBake;

@@ -174,6 +174,7 @@ mod tests {
             grid: None,
             detail: Default::default(),
             simplify: None,
+            surface: None,
         });
         assert!((units_per_uv(&scene, 0).unwrap() - 5.0).abs() < 1e-4);
         assert!(units_per_uv(&scene, 1).is_none());

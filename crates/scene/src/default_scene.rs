@@ -144,6 +144,7 @@ fn walls() -> Vec<Object> {
                 }),
                 detail: DetailSpec::default(),
                 simplify: None,
+                surface: None,
             }
         })
         .collect()
@@ -172,6 +173,7 @@ fn statue_object(options: DefaultSceneOptions) -> Object {
             atlas: true,
         },
         simplify: Some(SimplifyTarget::Triangles(options.simplified_triangles)),
+        surface: None,
     }
 }
 

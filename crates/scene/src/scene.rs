@@ -391,6 +391,50 @@ pub struct Object {
     pub detail: DetailSpec,
     /// Simplification target for baking and rendering, if any.
     pub simplify: Option<SimplifyTarget>,
+    /// A surface bake instead of a grid: indirect light per vertex of the
+    /// simplified mesh (`grid = { kind = "surface" }`); `grid` is then `None`.
+    pub surface: Option<SurfaceSpec>,
+}
+
+/// A surface bake's settings (`grid = { kind = "surface", ... }`): the
+/// object's indirect light as per-vertex coefficients of its simplified mesh,
+/// fitted by least squares to samples on its surface (`ivg_bake::surface`).
+/// Each vertex gets the bake's paths per vertex in all, traced from sample
+/// points of [`SurfaceSpec::paths_per_point`] paths each.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceSpec {
+    /// Paths traced from each sample point (≥ 1).
+    pub paths_per_point: u32,
+    /// Weight of the smoothness term of the fit, relative to the samples'
+    /// (≥ 0; 0 fits the samples alone, vertices without samples still take
+    /// their neighbours' mean).
+    pub smoothness: f32,
+}
+
+impl SurfaceSpec {
+    /// 16 paths per point, smoothness 0.05.
+    pub const DEFAULT: SurfaceSpec = SurfaceSpec {
+        paths_per_point: 16,
+        smoothness: 0.05,
+    };
+
+    /// Checks the settings, naming `what` (the scene file's line and key).
+    pub fn validate(&self, path: &Path, what: &str) -> Result<()> {
+        let bad = if !(1..=65_536).contains(&self.paths_per_point) {
+            format!(
+                "paths_per_point {}: must be 1..=65536",
+                self.paths_per_point
+            )
+        } else if !(self.smoothness.is_finite() && (0.0..=1e6).contains(&self.smoothness)) {
+            format!(
+                "smoothness {}: must be a finite number in 0..=1e6",
+                self.smoothness
+            )
+        } else {
+            return Ok(());
+        };
+        Err(SceneError::parse(path, what, bad))
+    }
 }
 
 impl Object {
@@ -404,6 +448,7 @@ impl Object {
             grid: None,
             detail: DetailSpec::default(),
             simplify: None,
+            surface: None,
         }
     }
 
@@ -597,6 +642,7 @@ impl Scene {
             grid: None,
             detail: DetailSpec::default(),
             simplify: None,
+            surface: None,
         });
         Ok(Some(self.objects.len() - 1))
     }

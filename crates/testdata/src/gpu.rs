@@ -121,6 +121,7 @@ pub fn object(name: &str, mesh: Mesh) -> Object {
         grid: None,
         detail: Default::default(),
         simplify: None,
+        surface: None,
     }
 }
 

@@ -153,6 +153,7 @@ pub fn object(name: &str, mut mesh: Mesh, material: u32, grid: Option<GridSpec>)
         grid,
         detail: DetailSpec::default(),
         simplify: None,
+        surface: None,
     }
 }
 

@@ -179,12 +179,17 @@ fn bounds(l: &GridLayout) -> (Vec3, Vec3) {
 }
 
 mod read;
+mod surface;
 mod write;
 
 #[cfg(test)]
 use read::read_layer;
 
 pub use read::{read_grid, read_grid_stamped};
+pub use surface::{
+    MAX_SURFACE_VERTICES, ROW, SURFACE_VERSION, coefficient_channel, read_surface_stamped,
+    stage_surface, write_surface,
+};
 pub use write::{stage_grid, write_grid, write_grid_stamped};
 
 #[cfg(test)]

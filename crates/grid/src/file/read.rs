@@ -75,7 +75,7 @@ pub fn read_grid_stamped(path: &Path) -> Result<(BakedGrid, SceneStamp)> {
 }
 
 /// The optional `ivgSceneHash` attribute (module doc).
-fn read_scene_hash(attrs: &Attributes) -> Result<Option<u64>> {
+pub(super) fn read_scene_hash(attrs: &Attributes) -> Result<Option<u64>> {
     match attrs.optional(SCENE_HASH) {
         None => Ok(None),
         Some(AttributeValue::Text(t)) => {
@@ -125,14 +125,14 @@ fn read_header(attrs: &Attributes, size: exr::math::Vec2<usize>) -> Result<Heade
 
 /// The layer attributes of a grid file, with the loader's messages for
 /// missing and mistyped ones.
-struct Attributes<'a> {
-    path: &'a Path,
-    attrs: &'a HashMap<Text, AttributeValue>,
+pub(super) struct Attributes<'a> {
+    pub(super) path: &'a Path,
+    pub(super) attrs: &'a HashMap<Text, AttributeValue>,
 }
 
 impl Attributes<'_> {
     /// A required attribute.
-    fn get(&self, k: &str) -> Result<&AttributeValue> {
+    pub(super) fn get(&self, k: &str) -> Result<&AttributeValue> {
         self.attrs.get(&Text::from(k)).ok_or_else(|| {
             GridError::file(
                 self.path,
@@ -142,17 +142,17 @@ impl Attributes<'_> {
     }
 
     /// An optional attribute.
-    fn optional(&self, k: &str) -> Option<&AttributeValue> {
+    pub(super) fn optional(&self, k: &str) -> Option<&AttributeValue> {
         self.attrs.get(&Text::from(k))
     }
 
     /// The error for attribute `k` that is not `what`.
-    fn wrong(&self, k: &str, what: &str) -> GridError {
+    pub(super) fn wrong(&self, k: &str, what: &str) -> GridError {
         GridError::file(self.path, format!("attribute `{k}`: expected {what}"))
     }
 
     /// A required i32.
-    fn i32(&self, k: &str) -> Result<i32> {
+    pub(super) fn i32(&self, k: &str) -> Result<i32> {
         match self.get(k)? {
             AttributeValue::I32(v) => Ok(*v),
             _ => Err(self.wrong(k, "an i32")),
@@ -160,7 +160,7 @@ impl Attributes<'_> {
     }
 
     /// A required finite f32.
-    fn f32(&self, k: &str) -> Result<f32> {
+    pub(super) fn f32(&self, k: &str) -> Result<f32> {
         match self.get(k)? {
             AttributeValue::F32(v) if v.is_finite() => Ok(*v),
             _ => Err(self.wrong(k, "a finite f32")),
@@ -168,7 +168,7 @@ impl Attributes<'_> {
     }
 
     /// A required vector of three finite f32.
-    fn v3(&self, k: &str) -> Result<Vec3> {
+    pub(super) fn v3(&self, k: &str) -> Result<Vec3> {
         match self.get(k)? {
             AttributeValue::FloatVec3((x, y, z)) => {
                 let v = Vec3::new(*x, *y, *z);
@@ -183,7 +183,7 @@ impl Attributes<'_> {
     }
 
     /// A required text (UTF-8 bytes).
-    fn text(&self, k: &str) -> Result<String> {
+    pub(super) fn text(&self, k: &str) -> Result<String> {
         match self.get(k)? {
             AttributeValue::Text(t) => Ok(untext(t)),
             _ => Err(self.wrong(k, "text")),
@@ -313,7 +313,7 @@ fn check_bounds(attrs: &Attributes, layout: &GridLayout) -> Result<()> {
 }
 
 /// The optional f64 scene origin (zero where absent).
-fn read_scene_origin(attrs: &Attributes) -> Result<DVec3> {
+pub(super) fn read_scene_origin(attrs: &Attributes) -> Result<DVec3> {
     let mut scene_origin = DVec3::ZERO;
     for (i, k) in SCENE_ORIGIN.into_iter().enumerate() {
         match attrs.optional(k) {
@@ -326,14 +326,14 @@ fn read_scene_origin(attrs: &Attributes) -> Result<DVec3> {
 }
 
 /// A grid file's channels by name, each expected to hold `n` samples.
-struct Channels<'a> {
+pub(super) struct Channels<'a> {
     path: &'a Path,
-    by_name: HashMap<String, &'a FlatSamples>,
+    pub(super) by_name: HashMap<String, &'a FlatSamples>,
     n: usize,
 }
 
 impl<'a> Channels<'a> {
-    fn new(path: &'a Path, layer: &'a FlatLayer, n: usize) -> Self {
+    pub(super) fn new(path: &'a Path, layer: &'a FlatLayer, n: usize) -> Self {
         let by_name = layer
             .channel_data
             .list
@@ -344,7 +344,7 @@ impl<'a> Channels<'a> {
     }
 
     /// The samples of a required channel, checking their count.
-    fn channel(&self, name: &str) -> Result<&'a FlatSamples> {
+    pub(super) fn channel(&self, name: &str) -> Result<&'a FlatSamples> {
         let s = self
             .by_name
             .get(name)
@@ -363,7 +363,7 @@ impl<'a> Channels<'a> {
     }
 
     /// A required float channel (f16 or f32) as finite f32 values.
-    fn floats(&self, name: &str) -> Result<Vec<f32>> {
+    pub(super) fn floats(&self, name: &str) -> Result<Vec<f32>> {
         let values: Vec<f32> = match self.channel(name)? {
             FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
             FlatSamples::F32(v) => v.clone(),
@@ -423,7 +423,7 @@ impl<'a> Channels<'a> {
     }
 
     /// The `state` channel (u32 codes 0, 1, 2).
-    fn state(&self) -> Result<Vec<VertexState>> {
+    pub(super) fn state(&self) -> Result<Vec<VertexState>> {
         match self.channel("state")? {
             FlatSamples::U32(v) => v
                 .iter()
@@ -518,7 +518,7 @@ fn read_interpolation(attrs: &Attributes) -> Result<Interpolation> {
 }
 
 /// The optional `ivgEmissiveDirect` attribute (module doc); absent: `baked`.
-fn read_emissive_direct(attrs: &Attributes) -> Result<EmissiveDirect> {
+pub(super) fn read_emissive_direct(attrs: &Attributes) -> Result<EmissiveDirect> {
     match attrs.optional("ivgEmissiveDirect") {
         None => Ok(EmissiveDirect::Baked),
         Some(AttributeValue::Text(t)) => untext(t).parse::<EmissiveDirect>().map_err(|e| {

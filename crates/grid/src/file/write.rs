@@ -15,7 +15,7 @@ use super::*;
 
 /// One float channel at `precision`, refusing non-finite values and values
 /// beyond f16's range when writing f16.
-fn float_channel(
+pub(super) fn float_channel(
     path: &Path,
     name: &str,
     values: Vec<f32>,
@@ -106,7 +106,7 @@ pub fn stage_grid(
 }
 
 /// The grid error of a failed EXR write of `path`.
-fn exr_error(path: &Path, e: ExrWriteError) -> GridError {
+pub(super) fn exr_error(path: &Path, e: ExrWriteError) -> GridError {
     match e {
         ExrWriteError::Io(source) => GridError::io(path, source),
         other => GridError::file(path, other.to_string()),

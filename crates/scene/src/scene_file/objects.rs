@@ -13,7 +13,8 @@ use crate::load::texture::read_image;
 use crate::material::{ColorSpace, Material, NormalMap, NormalMapKind};
 use crate::mesh::Mesh;
 use crate::scene::{
-    Asset, DetailSpec, GridSize, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget, file_stem,
+    Asset, DetailSpec, GridSize, GridSpec, Object, PlaneFacing, Scene, SimplifyTarget, SurfaceSpec,
+    file_stem,
 };
 use crate::shapes::{StatueParams, quad, statue};
 
@@ -311,6 +312,20 @@ impl Ctx<'_> {
                     facing: facing.unwrap_or(PlaneFacing::Auto),
                     offset,
                 },
+                GridToml::Surface {
+                    paths_per_point,
+                    smoothness,
+                } => {
+                    let surface = SurfaceSpec {
+                        paths_per_point: paths_per_point
+                            .unwrap_or(SurfaceSpec::DEFAULT.paths_per_point),
+                        smoothness: smoothness.unwrap_or(SurfaceSpec::DEFAULT.smoothness),
+                    };
+                    let what = format!("{}, {key}.grid", line_col(self.text, span.start));
+                    surface.validate(self.path, &what)?;
+                    object.surface = Some(surface);
+                    return Ok(());
+                }
                 GridToml::Auto {
                     cell_2d,
                     cell_3d,

@@ -205,6 +205,10 @@ pub(super) enum GridToml {
         facing: Option<PlaneFacing>,
         offset: Option<f32>,
     },
+    Surface {
+        paths_per_point: Option<u32>,
+        smoothness: Option<f32>,
+    },
     Auto {
         cell_2d: Option<f32>,
         cell_3d: Option<f32>,
