@@ -53,11 +53,13 @@ use crate::error::{BakeError, Result};
 use crate::path::TraceStats;
 use crate::report::{BakeReport, GridReport, effects_summary};
 use crate::settings::BakeSettings;
+use crate::surface::{SurfaceReport, bake_surfaces};
 use crate::vertex::fill::fill_invalid;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::relocation::relocate;
 use crate::vertex::replica::along_of;
 use crate::vertex::sample::VertexSample;
+use ivg_grid::SurfaceBake;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
 
@@ -66,9 +68,33 @@ use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
 pub struct Bake {
     /// One grid per object that asks for one, in scene order.
     pub grids: Vec<BakedGrid>,
+    /// One surface bake per object that asks for one, in scene order
+    /// ([`crate::surface`]).
+    pub surfaces: Vec<SurfaceBake>,
     /// Figures.
     pub report: BakeReport,
 }
+
+impl Bake {
+    /// Adds the surface bakes ([`crate::surface::bake_surfaces`]) and their
+    /// figures to the report.
+    pub fn add_surfaces(&mut self, baked: Vec<(SurfaceBake, SurfaceReport)>, seconds: f64) {
+        for (surface, report) in baked {
+            self.report.paths += report.points * u64::from(surface.paths_per_point);
+            self.report.rays += report.stats.rays();
+            self.report.memory_bytes += surface.coefficients.len() * 4;
+            self.surfaces.push(surface);
+            self.report.surfaces.push(report);
+        }
+        self.report.seconds += seconds;
+        if !self.surfaces.is_empty() {
+            self.report.warnings.retain(|w| w != NOTHING_BAKED);
+        }
+    }
+}
+
+/// The warning of a bake without grids.
+const NOTHING_BAKED: &str = "no object asks for a grid: nothing was baked";
 
 /// Bakes every grid the scene's objects ask for: the common case, without
 /// progress reports or cancellation ([`bake_with_progress`] has both).
@@ -107,21 +133,18 @@ pub fn bake_with_progress(
             progress(d, total);
         }
     };
-    let samples = bake_vertices(&baker, &layouts, &all, &on_vertex, &|| {
-        cancel.load(Ordering::Relaxed)
-    })?;
+    let stop = || cancel.load(Ordering::Relaxed);
+    let samples = bake_vertices(&baker, &layouts, &all, &on_vertex, &stop)?;
     let trace_seconds = trace_start.elapsed().as_secs_f64();
     let traced_rays = samples.iter().map(|s| s.stats.rays()).sum();
     let assembly = assemble_grids(layouts, samples, settings)?;
     let seconds = start.elapsed().as_secs_f64();
-    Ok(finish_bake(
-        scene,
-        &baker,
-        assembly,
-        seconds,
-        trace_seconds,
-        traced_rays,
-    ))
+    let mut bake = finish_bake(scene, &baker, assembly, seconds, trace_seconds, traced_rays);
+    let surface_start = Instant::now();
+    let on_points = |done: u64, points: u64| progress(total + done, total + points);
+    let surfaces = bake_surfaces(&baker, scene, &on_points, &stop)?;
+    bake.add_surfaces(surfaces, surface_start.elapsed().as_secs_f64());
+    Ok(bake)
 }
 
 /// Where vertex `v` of `layout` is baked from, and its lattice position:
@@ -373,7 +396,7 @@ pub fn finish_bake(
         );
     }
     if grids.is_empty() {
-        warnings.push("no object asks for a grid: nothing was baked".to_string());
+        warnings.push(NOTHING_BAKED.to_string());
     }
     if nan_samples > 0 {
         warnings.push(format!(
@@ -396,6 +419,7 @@ pub fn finish_bake(
     let gaps = crate::vertex::gaps::narrow_gaps(scene, baker.path_tracer().tracer(), layouts);
     Bake {
         grids,
+        surfaces: Vec::new(),
         report: BakeReport {
             seconds,
             setup_seconds: baker.setup_seconds(),
@@ -423,6 +447,7 @@ pub fn finish_bake(
             effect_table,
             adaptive: None,
             gaps,
+            surfaces: Vec::new(),
         },
     }
 }

@@ -130,6 +130,30 @@ impl<'a> Baker<'a> {
         estimate.sample()
     }
 
+    /// Estimates one surface sample point ([`crate::surface`]): one replica
+    /// of `spec.paths_per_point` paths, as point `index` of RNG group `group`
+    /// (not in the per-grid effect accounts).
+    pub(crate) fn bake_surface_point(
+        &self,
+        point: Vec3,
+        group: u64,
+        index: u64,
+        spec: ivg_scene::SurfaceSpec,
+    ) -> VertexSample {
+        let _stage = stages::enter(Stage::Accumulation);
+        let at = self.stream(point, group, index);
+        let mut estimate = VertexEstimate::default();
+        let params = self.settings.path_params();
+        estimate.add_replica(
+            &self.tracer,
+            &params,
+            &at,
+            spec.paths_per_point,
+            &mut NoAccount,
+        );
+        estimate.sample()
+    }
+
     /// Estimates many points in parallel (results in input order).
     pub fn bake_points(&self, points: &[Vec3], group: u64) -> Vec<VertexSample> {
         points

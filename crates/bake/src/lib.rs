@@ -82,6 +82,7 @@ mod reference;
 mod report;
 pub mod sampling;
 mod settings;
+pub mod surface;
 mod trace;
 mod vertex;
 

@@ -7,6 +7,7 @@ use ivg_scene::{Light, LightKind};
 use crate::adaptive::report::AdaptiveReport;
 use crate::effects::plan::{EffectPlan, Status};
 use crate::effects::table::EffectTable;
+use crate::surface::SurfaceReport;
 use crate::vertex::gaps::GapReport;
 
 /// Per-grid figures of a bake.
@@ -87,16 +88,19 @@ pub struct BakeReport {
     /// Per 3D grid, the share of its surface that faces another surface
     /// across a gap narrower than a cell ([`GapReport`]).
     pub gaps: Vec<GapReport>,
+    /// Per surface bake ([`crate::surface`]).
+    pub surfaces: Vec<SurfaceReport>,
 }
 
 impl BakeReport {
     /// The energy-weighted relative noise of all grids together, the
     /// measure adaptive sampling targets ([`GridReport::relative_noise`]).
     pub fn relative_noise(&self) -> f64 {
-        let (v, e) = self
-            .grids
-            .iter()
-            .fold((0.0, 0.0), |(v, e), g| (v + g.variance, e + g.energy));
+        let grids = self.grids.iter().map(|g| (g.variance, g.energy));
+        let surfaces = self.surfaces.iter().map(|s| (s.variance, s.energy));
+        let (v, e) = grids
+            .chain(surfaces)
+            .fold((0.0, 0.0), |(v, e), (gv, ge)| (v + gv, e + ge));
         relative_noise(v, e)
     }
 }
@@ -115,10 +119,10 @@ impl std::fmt::Display for BakeReport {
             self.nan_samples,
             self.memory_bytes as f64 / (1024.0 * 1024.0)
         )?;
-        if !self.grids.is_empty() {
+        if !(self.grids.is_empty() && self.surfaces.is_empty()) {
             writeln!(
                 f,
-                "noise reached: {:.2}% energy-weighted relative standard error over all grids",
+                "noise reached: {:.2}% energy-weighted relative standard error over all grids and surfaces",
                 100.0 * self.relative_noise()
             )?;
         }
@@ -148,6 +152,9 @@ impl std::fmt::Display for BakeReport {
                 g.unassigned,
                 g.relocated
             )?;
+        }
+        for s in &self.surfaces {
+            writeln!(f, "{s}")?;
         }
         if !self.grids.is_empty() {
             write!(

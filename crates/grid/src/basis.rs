@@ -133,6 +133,11 @@ pub enum Basis {
     ShL2Windowed,
     /// SH L2 fitted to the paper's 54 values.
     PaperFit,
+    /// Surface bakes only ([`crate::surface`]): the irradiance vector of
+    /// the hemisphere around the vertex normal `g`, `I_c = ∫_{ω·g>0} L_c ω dω`
+    /// (9 coefficients, index `c·3 + e`), reconstructed `E_c = max(0, n·I_c)`:
+    /// exact at `n = g` for any radiance, first-order for tilted normals.
+    HemisphereVector,
 }
 
 /// A name that is not a basis.
@@ -141,7 +146,8 @@ pub enum Basis {
 pub struct UnknownBasis(pub String);
 
 impl Basis {
-    /// Every basis, in the order reports list them.
+    /// Every grid basis, in the order reports list them ([`Basis::SURFACE`]
+    /// adds the one only surface bakes store).
     pub const ALL: [Basis; 6] = [
         Basis::Paper,
         Basis::AmbientCube,
@@ -177,9 +183,13 @@ impl Basis {
         }
     }
 
+    /// The bases a surface bake can store, the default first.
+    pub const SURFACE: [Basis; 2] = [Basis::HemisphereVector, Basis::PaperFit];
+
     /// The name used in files, on the command line and in reports.
     pub const fn name(self) -> &'static str {
         match self {
+            Basis::HemisphereVector => "hemisphere-vector",
             Basis::Paper => "paper",
             Basis::AmbientCube => "ambient-cube",
             Basis::ShL1 => "sh-l1",
@@ -201,6 +211,7 @@ impl Basis {
             Basis::Paper => FLOATS_PER_VERTEX,
             Basis::AmbientCube => 18,
             Basis::ShL1 => 12,
+            Basis::HemisphereVector => 9,
             Basis::ShL2 | Basis::ShL2Windowed | Basis::PaperFit => SH_FLOATS,
         }
     }
@@ -213,7 +224,8 @@ impl Basis {
 
     /// The vertex's coefficients for this basis from its paper values and
     /// (when baked) its SH values; `None` when the basis needs SH and there
-    /// is none. Linear in the inputs.
+    /// is none, and for [`Basis::HemisphereVector`], which no grid data
+    /// gives (it needs the surface's normal). Linear in the inputs.
     pub fn coefficients(
         self,
         paper: &[f32; FLOATS_PER_VERTEX],
@@ -231,6 +243,7 @@ impl Basis {
             Basis::ShL1 => sh?[..12].to_vec(),
             Basis::ShL2 | Basis::ShL2Windowed => sh?.to_vec(),
             Basis::PaperFit => paper_fit(paper).to_vec(),
+            Basis::HemisphereVector => return None,
         })
     }
 
@@ -244,6 +257,9 @@ impl Basis {
             Basis::ShL1 => sh_irradiance(coefficients, 4, [1.0, 1.0], n),
             Basis::ShL2 | Basis::PaperFit => sh_irradiance(coefficients, 9, [1.0, 1.0], n),
             Basis::ShL2Windowed => sh_irradiance(coefficients, 9, [WINDOW_L1, WINDOW_L2], n),
+            Basis::HemisphereVector => Vec3::from(std::array::from_fn(|c| {
+                n.dot(Vec3::from_slice(&coefficients[3 * c..3 * c + 3]))
+            })),
         };
         e.max(Vec3::ZERO)
     }
@@ -282,6 +298,7 @@ impl FromStr for Basis {
     fn from_str(s: &str) -> Result<Basis, UnknownBasis> {
         Basis::ALL
             .into_iter()
+            .chain([Basis::HemisphereVector])
             .find(|b| b.name() == s)
             .ok_or_else(|| UnknownBasis(s.to_string()))
     }

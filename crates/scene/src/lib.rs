@@ -47,7 +47,7 @@ pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, Text
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSize, GridSpec, Object, PlaneFacing,
-    Scene, SimplifyTarget, SurfaceSpec, TargetAllocation, UnknownGridFilter,
+    Scene, SimplifyTarget, SurfaceSpec, SurfaceStore, TargetAllocation, UnknownGridFilter,
     UnknownTargetAllocation, file_safe_name,
 };
 

@@ -409,13 +409,31 @@ pub struct SurfaceSpec {
     /// (≥ 0; 0 fits the samples alone, vertices without samples still take
     /// their neighbours' mean).
     pub smoothness: f32,
+    /// What each vertex stores.
+    pub store: SurfaceStore,
+}
+
+/// What a surface bake stores per vertex (`store = "..."` in a scene file;
+/// the names are the `ivg_grid::Basis` names).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+pub enum SurfaceStore {
+    /// The irradiance vector of the hemisphere around the vertex normal (9
+    /// floats): exact along the surface's own normal for any light.
+    #[serde(rename = "hemisphere-vector")]
+    HemisphereVector,
+    /// SH L2 of the incident radiance over the whole sphere (27 floats),
+    /// the grids' default basis.
+    #[serde(rename = "paper-fit")]
+    PaperFit,
 }
 
 impl SurfaceSpec {
-    /// 16 paths per point, smoothness 0.05.
+    /// 16 paths per point, smoothness 0.01 (a vertex's neighbours weigh
+    /// about 6% against its samples), hemisphere vectors.
     pub const DEFAULT: SurfaceSpec = SurfaceSpec {
         paths_per_point: 16,
-        smoothness: 0.05,
+        smoothness: 0.01,
+        store: SurfaceStore::HemisphereVector,
     };
 
     /// Checks the settings, naming `what` (the scene file's line and key).

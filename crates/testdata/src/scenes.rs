@@ -64,6 +64,34 @@ pub fn box_mesh(lo: Vec3, hi: Vec3, n: u32, inward: bool) -> Mesh {
     finish("box", positions, triangles)
 }
 
+/// A `size × size` square plate at height `y`, centred on the y axis,
+/// split into `n × n` quads, facing +y when `up` (else −y).
+pub fn plate(y: f32, size: f32, n: u32, up: bool) -> Mesh {
+    let at = |i: u32| size * (i as f32 / n as f32 - 0.5);
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(Vec3::new(at(i), y, at(j)));
+        }
+    }
+    let v = |i: u32, j: u32| j * (n + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
+            // (+x) × (+z) = −y: counter-clockwise in (x, z) faces down.
+            if up {
+                triangles.push([a, c, b]);
+                triangles.push([a, d, c]);
+            } else {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+    }
+    finish("plate", positions, triangles)
+}
+
 /// An icosphere of radius `r` around `c`, `subdivisions` times split.
 pub fn icosphere(c: Vec3, r: f32, subdivisions: u32, inward: bool) -> Mesh {
     let t = (1.0 + 5.0f32.sqrt()) / 2.0;

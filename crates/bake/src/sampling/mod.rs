@@ -185,6 +185,15 @@ pub fn cosine_hemisphere(n: Vec3, u: f32, v: f32) -> Vec3 {
     (t * (r * c) + b * (r * s) + n * z).normalize()
 }
 
+/// Uniform direction on the hemisphere around the unit `n` (pdf `1/2π`).
+pub fn uniform_hemisphere(n: Vec3, u: f32, v: f32) -> Vec3 {
+    let z = u;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let (s, c) = (2.0 * PI * v).sin_cos();
+    let (t, b) = orthonormal_basis(n);
+    (t * (r * c) + b * (r * s) + n * z).normalize()
+}
+
 /// Uniform barycentrics `(b1, b2)` on a triangle (pdf `1/area`).
 pub fn uniform_triangle(u: f32, v: f32) -> Vec2 {
     let su = u.sqrt();

@@ -315,11 +315,13 @@ impl Ctx<'_> {
                 GridToml::Surface {
                     paths_per_point,
                     smoothness,
+                    store,
                 } => {
                     let surface = SurfaceSpec {
                         paths_per_point: paths_per_point
                             .unwrap_or(SurfaceSpec::DEFAULT.paths_per_point),
                         smoothness: smoothness.unwrap_or(SurfaceSpec::DEFAULT.smoothness),
+                        store: store.unwrap_or(SurfaceSpec::DEFAULT.store),
                     };
                     let what = format!("{}, {key}.grid", line_col(self.text, span.start));
                     surface.validate(self.path, &what)?;

@@ -208,6 +208,7 @@ pub(super) enum GridToml {
     Surface {
         paths_per_point: Option<u32>,
         smoothness: Option<f32>,
+        store: Option<crate::scene::SurfaceStore>,
     },
     Auto {
         cell_2d: Option<f32>,

@@ -1,0 +1,449 @@
+//! Surface bakes: the indirect light of an object that asks for
+//! `grid = { kind = "surface" }`, per vertex of its simplified mesh
+//! ([`ivg_grid::surface`] has the data and why).
+//!
+//! Estimator: the object's `V` vertices get the bake's paths per vertex
+//! `N` in all, traced from `P = ⌈V·N / m⌉` sample points of `m` paths each
+//! ([`SurfaceSpec::paths_per_point`]). Triangle `t` of area `A_t` gets
+//! `⌊P·A_t/A⌋` points plus one with the probability of the remainder,
+//! uniform on it, and is estimated from just above the surface (the robust
+//! offset along the triangle's normal), punctual lights' direct light left
+//! out as at grid vertices. What it estimates is [`SurfaceSpec::store`]:
+//! the hemisphere irradiance vector around the smooth normal there
+//! ([`hemisphere`], the default) or, as a grid vertex, the sphere's
+//! samples in [`Basis::PaperFit`] ([`crate::bake`]). Those coefficients feed
+//! the least-squares fit ([`fit`]). A point that
+//! sees mostly back faces (inside other geometry: a statue's base sunk in
+//! the floor) is dropped, as an invalid grid vertex is.
+//!
+//! Noise: the points split into two halves (even and odd), each fitted
+//! alone; per vertex the standard error of the whole is
+//! `|E_even − E_odd| / 2` (RMS over colours) of the irradiance along the
+//! vertex normal, and the report's relative noise is
+//! `sqrt(Σ se² / Σ Ē²)` over sampled vertices, as grids report theirs.
+//!
+//! Determinism: point `i` of object `o` uses the vertex stream of index `i`
+//! in RNG group [`SURFACE_GROUP`]` + o`; triangles are traced in parallel
+//! but summed in index order, so the result is bit-identical for any
+//! thread count.
+
+pub mod fit;
+mod hemisphere;
+pub mod lookup;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use glam::Vec3;
+use ivg_grid::{Basis, SurfaceBake, VertexState};
+use ivg_scene::{Object, Scene, SurfaceSpec, SurfaceStore};
+use rayon::prelude::*;
+
+use crate::baker::Baker;
+use crate::error::{BakeError, Result};
+use crate::path::TraceStats;
+use crate::sampling::{Rng, uniform_triangle};
+use crate::trace::offset_ray_origin;
+use fit::TriangleSums;
+
+/// RNG group of object `o`'s surface points is `SURFACE_GROUP + o` (grids
+/// use their index, probes and pixels the top of the range).
+pub const SURFACE_GROUP: u64 = 1 << 48;
+
+/// Bytes of fit data per triangle (two halves' sums of 27 coefficients).
+const BYTES_PER_TRIANGLE: u64 = 2 * (9 + 3 * 27) * 8;
+
+/// What one surface bake did and reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceReport {
+    /// The object's name.
+    pub object: String,
+    /// Vertices and triangles of its simplified mesh.
+    pub vertices: usize,
+    /// See [`SurfaceReport::vertices`].
+    pub triangles: usize,
+    /// Sample points traced.
+    pub points: u64,
+    /// Points dropped because they saw mostly back faces.
+    pub dropped: u64,
+    /// Vertices no kept point constrains (given their neighbours' mean).
+    pub filled: usize,
+    /// Rays traced.
+    pub stats: TraceStats,
+    /// Wall-clock seconds of tracing and fitting.
+    pub seconds: f64,
+    /// `Σ Ē²` over the sampled vertices (module doc).
+    pub energy: f64,
+    /// `Σ se²` over the sampled vertices.
+    pub variance: f64,
+}
+
+impl SurfaceReport {
+    /// The energy-weighted relative noise `sqrt(Σ se² / Σ Ē²)`.
+    pub fn relative_noise(&self) -> f64 {
+        if self.energy > 0.0 {
+            (self.variance / self.energy).sqrt()
+        } else {
+            0.0
+        }
+    }
+}
+
+impl std::fmt::Display for SurfaceReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "surface `{}`: {} vertices, {} triangles, {} points ({} dropped inside geometry), \
+             relative noise {:.2}%, {} vertices filled from neighbours, {:.2} s",
+            self.object,
+            self.vertices,
+            self.triangles,
+            self.points,
+            self.dropped,
+            100.0 * self.relative_noise(),
+            self.filled,
+            self.seconds
+        )
+    }
+}
+
+/// The objects of `scene` that ask for a surface bake, with their settings.
+pub fn surface_objects(scene: &Scene) -> Vec<(usize, SurfaceSpec)> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter_map(|(o, obj)| obj.surface.map(|s| (o, s)))
+        .collect()
+}
+
+/// Sample points of each surface object of `scene` at `samples_per_vertex`
+/// (the progress total of [`bake_surfaces`]).
+pub fn surface_point_total(scene: &Scene, samples_per_vertex: u32) -> u64 {
+    surface_objects(scene)
+        .iter()
+        .map(|&(o, s)| point_count(&scene.objects[o], samples_per_vertex, s))
+        .sum()
+}
+
+fn point_count(object: &Object, samples_per_vertex: u32, spec: SurfaceSpec) -> u64 {
+    (object.mesh.positions.len() as u64 * u64::from(samples_per_vertex))
+        .div_ceil(u64::from(spec.paths_per_point.max(1)))
+}
+
+/// Bakes every surface the scene's objects ask for (module doc), in scene
+/// order. `progress(done, total)` counts sample points; when `stop()` turns
+/// true the bake ends soon after with [`BakeError::Cancelled`].
+pub fn bake_surfaces(
+    baker: &Baker<'_>,
+    scene: &Scene,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<(SurfaceBake, SurfaceReport)>> {
+    let spv = baker.settings().samples_per_vertex;
+    let total = surface_point_total(scene, spv);
+    let done = AtomicU64::new(0);
+    let tick = |n: u64| {
+        let d = done.fetch_add(n, Ordering::Relaxed) + n;
+        progress(d, total);
+    };
+    surface_objects(scene)
+        .into_iter()
+        .map(|(o, spec)| bake_surface(baker, scene, o, spec, &tick, stop))
+        .collect()
+}
+
+/// One object's surface bake.
+fn bake_surface(
+    baker: &Baker<'_>,
+    scene: &Scene,
+    o: usize,
+    spec: SurfaceSpec,
+    tick: &(dyn Fn(u64) + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<(SurfaceBake, SurfaceReport)> {
+    let start = Instant::now();
+    let object = &scene.objects[o];
+    let mesh = &object.mesh;
+    check_budget(object)?;
+    let points = point_count(object, baker.settings().samples_per_vertex, spec);
+    let counts = points_per_triangle(baker, object, o, points);
+    let mut offsets = Vec::with_capacity(counts.len());
+    let mut first = 0u64;
+    for &c in &counts {
+        offsets.push(first);
+        first += u64::from(c);
+    }
+    let normals = vertex_normals(object);
+    let traced: Vec<Option<TracedTriangle>> = (0..mesh.triangles.len())
+        .into_par_iter()
+        .map(|t| {
+            if stop() {
+                return None;
+            }
+            let at = Triangle {
+                object,
+                normals: &normals,
+                group: SURFACE_GROUP + o as u64,
+                t,
+            };
+            let r = trace_triangle(baker, &at, spec, offsets[t], counts[t]);
+            tick(u64::from(counts[t]));
+            Some(r)
+        })
+        .collect();
+    if stop() {
+        return Err(BakeError::Cancelled);
+    }
+    let traced: Vec<TracedTriangle> = traced
+        .into_iter()
+        .collect::<Option<_>>()
+        .ok_or(BakeError::Cancelled)?;
+    let emissive = baker.settings().emissive_direct;
+    Ok(assemble(object, spec, traced, points, emissive, start))
+}
+
+/// Refuses a mesh whose fit data would not fit the memory budget.
+fn check_budget(object: &Object) -> Result<()> {
+    let bytes = object.mesh.triangles.len() as u64 * BYTES_PER_TRIANGLE
+        + object.mesh.positions.len() as u64 * 27 * 8 * 6;
+    match ivg_scene::budget::over_budget(&format!("the surface bake of `{}`", object.name), bytes) {
+        Some(message) => Err(BakeError::InvalidSetting {
+            setting: "grid = { kind = \"surface\" }",
+            message,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Points per triangle: `⌊P·A_t/A⌋` plus one with the probability of the
+/// remainder (module doc).
+fn points_per_triangle(baker: &Baker<'_>, object: &Object, o: usize, points: u64) -> Vec<u32> {
+    let mesh = &object.mesh;
+    let areas: Vec<f64> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+            let area = f64::from(0.5 * (b - a).cross(c - a).length());
+            if area.is_finite() { area } else { 0.0 }
+        })
+        .collect();
+    let total: f64 = areas.iter().sum();
+    let seed = baker.settings().seed;
+    areas
+        .iter()
+        .enumerate()
+        .map(|(t, &a)| {
+            if total <= 0.0 {
+                return 0;
+            }
+            let expected = points as f64 * a / total;
+            let mut rng = Rng::for_item(seed ^ 0x5EED_5A3F, SURFACE_GROUP + o as u64, t as u64);
+            let extra = f64::from(rng.next_f32()) < expected.fract();
+            (expected.floor() as u32).saturating_add(u32::from(extra))
+        })
+        .collect()
+}
+
+/// The basis a surface bake of `spec` stores.
+pub fn stored_basis(spec: &SurfaceSpec) -> Basis {
+    match spec.store {
+        SurfaceStore::HemisphereVector => Basis::HemisphereVector,
+        SurfaceStore::PaperFit => Basis::PaperFit,
+    }
+}
+
+/// A triangle to trace: its object, the object's vertex normals, its RNG
+/// group and its index.
+struct Triangle<'a> {
+    object: &'a Object,
+    normals: &'a [Vec3],
+    group: u64,
+    t: usize,
+}
+
+/// One triangle's points, summed per half.
+struct TracedTriangle {
+    halves: [TriangleSums; 2],
+    dropped: u64,
+    stats: TraceStats,
+}
+
+/// Traces the `count` points of a triangle (numbered from `first`).
+fn trace_triangle(
+    baker: &Baker<'_>,
+    at: &Triangle<'_>,
+    spec: SurfaceSpec,
+    first: u64,
+    count: u32,
+) -> TracedTriangle {
+    let basis = stored_basis(&spec);
+    let k = basis.coefficients_per_vertex();
+    let mut out = TracedTriangle {
+        halves: [TriangleSums::new(k), TriangleSums::new(k)],
+        dropped: 0,
+        stats: TraceStats::default(),
+    };
+    let mesh = &at.object.mesh;
+    let corners = mesh.triangles[at.t];
+    let [a, b, c] = corners.map(|i| mesh.positions[i as usize]);
+    let normal = (b - a).cross(c - a).normalize_or_zero();
+    if normal == Vec3::ZERO {
+        return out;
+    }
+    let settings = baker.settings();
+    for i in 0..u64::from(count) {
+        let index = first + i;
+        let mut rng = Rng::for_item(settings.seed, at.group, index);
+        let uv = uniform_triangle(rng.next_f32(), rng.next_f32());
+        let beta = [1.0 - uv.x - uv.y, uv.x, uv.y];
+        let p = offset_ray_origin(a * beta[0] + b * beta[1] + c * beta[2], normal);
+        let (y, backface_ratio, stats) = match basis {
+            Basis::HemisphereVector => {
+                let smooth: Vec3 = (0..3)
+                    .map(|j| at.normals[corners[j] as usize] * beta[j])
+                    .sum();
+                let smooth = if smooth.dot(normal) > 0.0 {
+                    smooth.normalize()
+                } else {
+                    normal
+                };
+                let s = hemisphere::hemisphere_sample(
+                    baker.path_tracer(),
+                    &settings.path_params(),
+                    settings.seed,
+                    at.group,
+                    index,
+                    p,
+                    smooth,
+                    spec.paths_per_point,
+                );
+                (s.vector.to_vec(), s.backface_ratio, s.stats)
+            }
+            _ => {
+                let s = baker.bake_surface_point(p, at.group, index, spec);
+                let y = basis
+                    .coefficients(&s.irradiance, Some(&s.sh))
+                    .unwrap_or_default();
+                (
+                    y.into_iter().map(f64::from).collect(),
+                    s.backface_ratio,
+                    s.stats,
+                )
+            }
+        };
+        out.stats = out.stats + stats;
+        if backface_ratio > settings.backface_threshold || y.len() != k {
+            out.dropped += 1;
+            continue;
+        }
+        out.halves[(index % 2) as usize].add(beta.map(f64::from), &y);
+    }
+    out
+}
+
+/// The fits of the whole and of both halves, and the report.
+fn assemble(
+    object: &Object,
+    spec: SurfaceSpec,
+    traced: Vec<TracedTriangle>,
+    points: u64,
+    emissive_direct: ivg_scene::EmissiveDirect,
+    start: Instant,
+) -> (SurfaceBake, SurfaceReport) {
+    let mesh = &object.mesh;
+    let n = mesh.positions.len();
+    let basis = stored_basis(&spec);
+    let k = basis.coefficients_per_vertex();
+    let lambda = f64::from(spec.smoothness);
+    let whole: Vec<TriangleSums> = traced
+        .iter()
+        .map(|t| t.halves[0].plus(&t.halves[1]))
+        .collect();
+    let even: Vec<TriangleSums> = traced.iter().map(|t| t.halves[0].clone()).collect();
+    let odd: Vec<TriangleSums> = traced.iter().map(|t| t.halves[1].clone()).collect();
+    let fit_all = fit::fit(n, &mesh.triangles, &whole, k, lambda);
+    let fit_even = fit::fit(n, &mesh.triangles, &even, k, lambda);
+    let fit_odd = fit::fit(n, &mesh.triangles, &odd, k, lambda);
+    let normals = vertex_normals(object);
+    let (mut energy, mut variance) = (0.0, 0.0);
+    let mut std_error = Vec::with_capacity(n);
+    for v in 0..n {
+        let at = |values: &[f64]| -> Vec3 {
+            let c: Vec<f32> = values[v * k..(v + 1) * k]
+                .iter()
+                .map(|&x| x as f32)
+                .collect();
+            basis.irradiance(&c, normals[v])
+        };
+        let (e, d) = (
+            at(&fit_all.values),
+            at(&fit_even.values) - at(&fit_odd.values),
+        );
+        let se = (d.length_squared() / 3.0).sqrt() / 2.0;
+        std_error.push(se);
+        if fit_all.sampled[v] {
+            energy += f64::from((e.element_sum() / 3.0).powi(2));
+            variance += f64::from(se * se);
+        }
+    }
+    let state: Vec<VertexState> = fit_all
+        .sampled
+        .iter()
+        .map(|&s| {
+            if s {
+                VertexState::Valid
+            } else {
+                VertexState::Filled
+            }
+        })
+        .collect();
+    let mut stats = TraceStats::default();
+    for t in &traced {
+        stats = stats + t.stats;
+    }
+    let report = SurfaceReport {
+        object: object.name.clone(),
+        vertices: n,
+        triangles: mesh.triangles.len(),
+        points,
+        dropped: traced.iter().map(|t| t.dropped).sum(),
+        filled: state.iter().filter(|s| **s == VertexState::Filled).count(),
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+        energy,
+        variance,
+    };
+    let bake = SurfaceBake {
+        object: object.name.clone(),
+        basis,
+        positions: mesh.positions.clone(),
+        coefficients: fit_all.values.iter().map(|&x| x as f32).collect(),
+        std_error,
+        state,
+        triangles: mesh.triangles.len() as u32,
+        points,
+        paths_per_point: spec.paths_per_point,
+        emissive_direct,
+    };
+    (bake, report)
+}
+
+/// The mesh's vertex normals, or its area-weighted face normals where it
+/// has none.
+fn vertex_normals(object: &Object) -> Vec<Vec3> {
+    let mesh = &object.mesh;
+    if mesh.normals.len() == mesh.positions.len() {
+        return mesh.normals.clone();
+    }
+    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        for i in t {
+            normals[*i as usize] += face;
+        }
+    }
+    normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect()
+}

@@ -1,0 +1,170 @@
+//! Surface bakes against a 3D grid where the answer is known: two black
+//! parallel plates under a uniform sky.
+//!
+//! The lower plate's upper face at `x` sees the sky except where the upper
+//! plate hides it: `E(x) = πL (1 − F(x))` with `F` the view factor from a
+//! differential area to the parallel square above it (Howell's catalogue,
+//! B-3: corner form summed over four rectangles). A grid whose cells are
+//! wider than the gap between the plates has no vertex between them, so
+//! its lookup reports light that never gets there; the surface bake
+//! samples the face itself.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+use ivg_bake::surface::lookup::surface_estimates;
+use ivg_bake::{BakeSettings, bake};
+use ivg_grid::{Basis, Precision, Probe};
+use ivg_scene::{GridSize, GridSpec, Scene, SurfaceSpec, SurfaceStore};
+use ivg_testdata::scenes::*;
+
+/// Plate edge (m) and the grid's cell (m).
+const SIZE: f32 = 1.0;
+const CELL: f32 = 0.2;
+
+/// View factor from a differential area at the origin, facing +y, to the
+/// rectangle `[0, a] × [0, b]` parallel to it at height `h` (signed `a`, `b`).
+fn corner(a: f32, b: f32, h: f32) -> f32 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+/// `πL(1 − F)` at `(x, z)` on the lower plate, the upper one at height `d`.
+fn truth(x: f32, z: f32, d: f32) -> f32 {
+    let (lo, hi) = (-SIZE / 2.0, SIZE / 2.0);
+    let f = corner(hi - x, hi - z, d) - corner(lo - x, hi - z, d) - corner(hi - x, lo - z, d)
+        + corner(lo - x, lo - z, d);
+    PI * (1.0 - f)
+}
+
+/// The two plates `d` apart; the lower one gets `grid` or, without, a
+/// surface bake storing `store`.
+fn plates(d: f32, grid: Option<GridSpec>, store: SurfaceStore) -> Scene {
+    let black = diffuse(Vec3::ZERO);
+    let mut lower = object("lower", plate(0.0, SIZE, 8, true), 0, grid.clone());
+    if grid.is_none() {
+        lower.surface = Some(SurfaceSpec {
+            store,
+            ..SurfaceSpec::DEFAULT
+        });
+    }
+    let upper = object("upper", plate(d, SIZE, 8, false), 0, None);
+    scene(vec![lower, upper], vec![black], Vec::new())
+}
+
+/// Probes on a 16 × 16 lattice of cell centres of the lower plate's face.
+fn probes() -> Vec<Probe> {
+    let n = 16;
+    (0..n * n)
+        .map(|i| {
+            let at = |k: usize| SIZE * ((k as f32 + 0.5) / n as f32 - 0.5);
+            Probe {
+                point: Vec3::new(at(i % n), 0.0, at(i / n)),
+                normal: Vec3::Y,
+                geometric_normal: Vec3::Y,
+                object: 0,
+            }
+        })
+        .collect()
+}
+
+/// Relative RMS error of `estimate` against the truth at the probes.
+fn error(estimate: &[Vec3], probes: &[Probe], d: f32) -> f32 {
+    let (mut e2, mut t2) = (0.0, 0.0);
+    for (e, p) in estimate.iter().zip(probes) {
+        let t = truth(p.point.x, p.point.z, d);
+        e2 += (e.x - t).powi(2);
+        t2 += t * t;
+    }
+    (e2 / t2).sqrt()
+}
+
+fn settings() -> BakeSettings {
+    settings_with_seed(1024, 1, Vec3::ONE, 77)
+}
+
+/// The grid's error and the surface bakes' (hemisphere vectors, SH) with
+/// the plates `d` apart.
+fn errors(d: f32) -> (f32, f32, f32) {
+    let probes = probes();
+    let volume = GridSpec::Volume {
+        resolution: GridSize::Cell(CELL),
+        margin: CELL,
+    };
+    let with_grid = plates(d, Some(volume), SurfaceStore::HemisphereVector);
+    let grid = bake(&with_grid, &settings()).unwrap().grids.remove(0);
+    let by_grid: Vec<Vec3> = probes
+        .iter()
+        .map(|p| {
+            grid.irradiance_at(p.point, p.normal, Basis::DEFAULT)
+                .unwrap()
+        })
+        .collect();
+    let surface = |store| {
+        let with_surface = plates(d, None, store);
+        let baked = bake(&with_surface, &settings()).unwrap();
+        assert!(baked.grids.is_empty());
+        let mut by_surface = vec![Vec3::ZERO; probes.len()];
+        surface_estimates(
+            &with_surface,
+            &baked.surfaces,
+            &probes,
+            Precision::F32,
+            &mut by_surface,
+        )
+        .unwrap();
+        error(&by_surface, &probes, d)
+    };
+    (
+        error(&by_grid, &probes, d),
+        surface(SurfaceStore::HemisphereVector),
+        surface(SurfaceStore::PaperFit),
+    )
+}
+
+#[test]
+fn between_close_plates_the_surface_bake_beats_the_grid() {
+    println!("d/cell  grid error  surface (hemisphere vector)  surface (SH)");
+    for ratio in [0.25, 0.5, 1.0, 2.0] {
+        let (grid, surface, sh) = errors(ratio * CELL);
+        println!(
+            "{ratio:6.2}  {:9.2}%  {:26.2}%  {:11.2}%",
+            100.0 * grid,
+            100.0 * surface,
+            100.0 * sh
+        );
+        if ratio == 0.5 {
+            assert!(surface < grid / 3.0, "grid {grid}, surface {surface}");
+            assert!(sh < grid / 3.0, "grid {grid}, surface (SH) {sh}");
+        }
+        if ratio >= 1.0 {
+            assert!(
+                surface < 0.04 && sh < 0.04,
+                "d/cell {ratio}: {surface}, {sh}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_surface_bake_is_bit_identical_for_any_thread_count() {
+    let scene = plates(0.1, None, SurfaceStore::HemisphereVector);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| bake(&scene, &settings()).unwrap().surfaces)
+    };
+    let one = run(1);
+    assert_eq!(one.len(), 1);
+    assert_eq!(one, run(3));
+    let report = bake(&scene, &settings()).unwrap().report;
+    let s = &report.surfaces[0];
+    assert_eq!(s.vertices, 81);
+    assert!(s.points >= 81 * 1024 / 16, "{s}");
+    assert!(s.relative_noise() > 0.0 && s.relative_noise() < 0.05, "{s}");
+    assert!(report.to_string().contains("surface `lower`"), "{report}");
+}
