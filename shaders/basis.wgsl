@@ -12,6 +12,8 @@ const BASIS_AMBIENT_CUBE: u32 = 1u;
 const BASIS_SH_L1: u32 = 2u;
 const BASIS_SH_L2: u32 = 3u;
 const BASIS_SH_L2_WINDOWED: u32 = 4u;
+// Surface bakes only (no grid stores it).
+const BASIS_HEMISPHERE_VECTOR: u32 = 5u;
 
 const BASIS_PI: f32 = 3.14159265358979;
 // Deringing window of sh-l2-windowed (bands 1 and 2).
@@ -81,4 +83,11 @@ fn basis_sh(coefficients: array<vec4<f32>, 7>, l2: bool, w1: f32, w2: f32, n: ve
         e += c[8] * (a2 * y[8]);
     }
     return max(e, vec3<f32>(0.0));
+}
+
+// Hemisphere vector (surface bakes): E_c = max(0, n · I_c), I_c the RGB
+// triple c of irradiance-vector components (floats 3c..3c+2).
+fn basis_hemisphere_vector(coefficients: array<vec4<f32>, 7>, n: vec3<f32>) -> vec3<f32> {
+    let t = basis_triples(coefficients);
+    return max(vec3<f32>(dot(n, t[0]), dot(n, t[1]), dot(n, t[2])), vec3<f32>(0.0));
 }

@@ -1,5 +1,6 @@
-//! `ivg accuracy`: how right a folder of baked grids is, per object and
-//! overall, by the noise-free instrument ([`ivg_bake::accuracy`]).
+//! `ivg accuracy`: how right a folder of baked grids and surface bakes is,
+//! per object and overall, by the noise-free instrument
+//! ([`ivg_bake::accuracy`]).
 //!
 //! The reference is traced with the light paths of the bake (the scene's
 //! preset and bounce cap, or `--preset` / `--bounces` as given to `ivg
@@ -9,8 +10,10 @@
 //! Probes lie on the full geometry (the truth), at least `--min-probes` on
 //! every object that has or reads a grid, drawn by area within it; the
 //! reference irradiance at each is path-traced in two independent halves,
-//! and each probe reads the grids as the renderer does (its object's own
-//! grid, or the 3D grid that encloses it, in the grids' default basis). The
+//! and each probe reads the folder as the renderer does (its object's
+//! surface bake where it has one, at the point of the simplified mesh it
+//! lies on, [`ivg_bake::surface::lookup`]; else its own grid, or the 3D
+//! grid that encloses it, in the grids' default basis). The
 //! overall figure weighs each object by its area share; each object's figure
 //! is the relative RMS error over its own probes; both with 95% intervals.
 //!
@@ -23,8 +26,8 @@
 //!  "objects": [{"name", "scan", "probes", "error", "low", "high"}, ...]}
 //! ```
 //!
-//!
-//! `scans` are the objects lit by a 3D grid (statues, props), `room` those
+//! `scans` are the objects lit by a 3D grid or a surface bake (statues,
+//! props), `room` those
 //! lit by their own 2D grid (walls, floors), each area-weighted
 //! ([`ivg_bake::accuracy::errors_by_object`]). [`object_table`] is the same
 //! table for `ivg study` and `ivg report`.
@@ -37,6 +40,7 @@ use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{
     ErrorsByObject, Instrument, ProbeSettings, RelativeError, errors_by_object,
 };
+use ivg_bake::surface::lookup::surface_estimates;
 use ivg_grid::{Basis, Precision, SceneStamp};
 use serde::Serialize;
 
@@ -129,8 +133,11 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     }
     let full = crate::load_scene(args.scene.as_deref())?;
     let (simplified, _) = ivg_scene::simplify::simplify_scene(&full);
-    let grids = ivg_grid::read_grid_folder(&args.grids, &SceneStamp::of(&simplified))
+    let stamp = SceneStamp::of(&simplified);
+    let grids = ivg_grid::read_grid_folder(&args.grids, &stamp)
         .with_context(|| format!("reading the grids in {}", args.grids.display()))?;
+    let surfaces = ivg_grid::read_surface_folder(&args.grids, &stamp)
+        .with_context(|| format!("reading the surface bakes in {}", args.grids.display()))?;
     let basis = args
         .basis
         .unwrap_or_else(|| grids.first().map_or(Basis::DEFAULT, Basis::default_for));
@@ -154,7 +161,15 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     let set = crate::bake::with_progress_bar("probe halves", |progress| {
         instrument.probe_set_with_progress(&probe_settings, progress)
     })?;
-    let estimates = ivg_grid::grid_estimates(&full, &grids, &set.probes, basis, Precision::F32)?;
+    let mut estimates =
+        ivg_grid::grid_estimates(&full, &grids, &set.probes, basis, Precision::F32)?;
+    surface_estimates(
+        &simplified,
+        &surfaces,
+        &set.probes,
+        Precision::F32,
+        &mut estimates,
+    )?;
     let errors = errors_by_object(&full, &set, &estimates)?;
     let report = Report {
         scene: full.name.clone(),

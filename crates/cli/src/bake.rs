@@ -19,7 +19,7 @@ use ivg_bake::distributed::{
     write_part,
 };
 use ivg_bake::{BakeSettings, Baker};
-use ivg_grid::{BakedGrid, Precision, SceneStamp};
+use ivg_grid::{BakedGrid, Precision, SceneStamp, SurfaceBake};
 use ivg_scene::BakePreset;
 
 /// The checkpoint of a bake that is not sharded, in its output folder.
@@ -153,6 +153,15 @@ fn bake_in_parts(
         Precision::F32
     };
     let start = Instant::now();
+    if let Some(s) = shard
+        && let Some(&(o, _)) = ivg_bake::surface::surface_objects(scene).first()
+    {
+        bail!(
+            "--shard {s}: object `{}` asks for a surface bake, which is baked whole: \
+             bake the scene without --shard (or give the object a grid)",
+            scene.objects[o].name
+        );
+    }
     let layouts = ivg_bake::grid_layouts(scene, &settings)?;
     let baker = Baker::new(scene, settings)?;
     let header = PartHeader::new(
@@ -217,7 +226,14 @@ fn bake_in_parts(
     }
     match &shard_file {
         Some(file) => write_shard(file, &header, &outcome, start)?,
-        None => finish_whole(&args.output, scene, &baker, header, outcome, start)?,
+        None => finish_whole(
+            &args.output,
+            scene,
+            &baker,
+            (header, outcome),
+            start,
+            &stop.flag,
+        )?,
     }
     match std::fs::remove_file(&ckpt) {
         Ok(()) => Ok(()),
@@ -303,7 +319,14 @@ fn bake_to_target(
             &AtomicBool::new(false),
         )
     })?;
-    print!("{}", baked.report);
+    let mut bake = ivg_bake::Bake {
+        grids: baked.grids,
+        surfaces: Vec::new(),
+        report: baked.report,
+    };
+    let baker = Baker::new(scene, *settings)?;
+    add_surfaces(&mut bake, &baker, scene, &AtomicBool::new(false))?;
+    print!("{}", bake.report);
     let precision = if args.f16 {
         Precision::F16
     } else {
@@ -311,10 +334,30 @@ fn bake_to_target(
     };
     write_grids(
         &args.output,
-        &baked.grids,
+        &bake.grids,
+        &bake.surfaces,
         precision,
         &SceneStamp::of(scene),
     )
+}
+
+/// Bakes the surfaces `scene` asks for ([`ivg_bake::surface`]) with a
+/// progress bar of sample points, into `bake`.
+fn add_surfaces(
+    bake: &mut ivg_bake::Bake,
+    baker: &Baker<'_>,
+    scene: &ivg_scene::Scene,
+    stop: &AtomicBool,
+) -> Result<()> {
+    if ivg_bake::surface::surface_objects(scene).is_empty() {
+        return Ok(());
+    }
+    let start = Instant::now();
+    let surfaces = with_progress_bar("surface points", |progress| {
+        ivg_bake::surface::bake_surfaces(baker, scene, progress, &|| stop.load(Ordering::Relaxed))
+    })?;
+    bake.add_surfaces(surfaces, start.elapsed().as_secs_f64());
+    Ok(())
 }
 
 /// The preset `--preset` names (`preview` or `production`, as clap checks).
@@ -404,13 +447,13 @@ fn finish_whole(
     output: &Path,
     scene: &ivg_scene::Scene,
     baker: &Baker<'_>,
-    header: PartHeader,
-    outcome: PartOutcome,
+    (header, outcome): (PartHeader, PartOutcome),
     start: Instant,
+    stop: &AtomicBool,
 ) -> Result<()> {
     let samples = outcome.records.into_iter().map(|(_, s)| s).collect();
     let assembly = ivg_bake::assemble_grids(header.layouts, samples, &header.settings)?;
-    let baked = ivg_bake::finish_bake(
+    let mut baked = ivg_bake::finish_bake(
         scene,
         baker,
         assembly,
@@ -418,27 +461,36 @@ fn finish_whole(
         outcome.trace_seconds,
         outcome.traced_rays,
     );
+    add_surfaces(&mut baked, baker, scene, stop)?;
     print!("{}", baked.report);
     let stamp = SceneStamp {
         origin: header.scene_origin,
         content_hash: Some(header.scene_hash),
     };
-    write_grids(output, &baked.grids, header.precision, &stamp)
+    write_grids(
+        output,
+        &baked.grids,
+        &baked.surfaces,
+        header.precision,
+        &stamp,
+    )
 }
 
 /// Writes the grid folder of `ivg bake` and `ivg merge`
-/// ([`ivg_grid::write_grid_folder`]: one OpenEXR file per grid) and lists it.
+/// ([`ivg_grid::write_bake_folder`]: one OpenEXR file per grid and per
+/// surface bake) and lists it.
 pub fn write_grids(
     output: &Path,
     grids: &[BakedGrid],
+    surfaces: &[SurfaceBake],
     precision: Precision,
     scene: &SceneStamp,
 ) -> Result<()> {
-    if grids.is_empty() {
-        println!("no object asks for a grid: nothing written");
+    if grids.is_empty() && surfaces.is_empty() {
+        println!("no object asks for a grid or a surface bake: nothing written");
         return Ok(());
     }
-    for (path, bytes) in ivg_grid::write_grid_folder(output, grids, precision, scene)? {
+    for (path, bytes) in ivg_grid::write_bake_folder(output, grids, surfaces, precision, scene)? {
         println!(
             "wrote {} ({:.1} KiB)",
             path.display(),

@@ -40,6 +40,18 @@ fn print_grid_layouts(scene: &ivg_scene::Scene, settings: &ivg_bake::BakeSetting
             Err(e) => println!("grid `{}`: {e}", object.name),
         }
     }
+    for (o, spec) in ivg_bake::surface::surface_objects(scene) {
+        let basis = ivg_bake::surface::stored_basis(&spec);
+        println!(
+            "surface bake `{}`: per vertex of its simplified mesh, {} ({} coefficients), \
+             {} paths per point, smoothness {}",
+            scene.objects[o].name,
+            basis,
+            basis.coefficients_per_vertex(),
+            spec.paths_per_point,
+            spec.smoothness
+        );
+    }
 }
 
 /// Describes a grid file: layout, samples and the bases its data holds.

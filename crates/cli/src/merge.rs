@@ -60,7 +60,13 @@ pub fn run(args: MergeArgs) -> Result<()> {
         origin: h.scene_origin,
         content_hash: Some(h.scene_hash),
     };
-    crate::bake::write_grids(&args.output, &merged.assembly.grids, h.precision, &stamp)?;
+    crate::bake::write_grids(
+        &args.output,
+        &merged.assembly.grids,
+        &[],
+        h.precision,
+        &stamp,
+    )?;
     println!(
         "merge took {:.3} s ({:.3} s reading and filling)",
         start.elapsed().as_secs_f64(),

@@ -470,6 +470,12 @@ impl Object {
         }
     }
 
+    /// Whether its indirect light is baked for it: it has a grid or a
+    /// surface bake of its own.
+    pub fn bakes(&self) -> bool {
+        self.grid.is_some() || self.surface.is_some()
+    }
+
     /// The same object with `grid`.
     pub fn with_grid(self, grid: GridSpec) -> Object {
         Object {
@@ -517,7 +523,7 @@ impl Scene {
     /// when no object asks for a grid, as a plain model file does not;
     /// returns whether it did. Scenes that place their own grids are kept.
     pub fn give_grids_if_none(&mut self, n: u32, margin: f32) -> bool {
-        if self.objects.iter().any(|o| o.grid.is_some()) {
+        if self.objects.iter().any(|o| o.bakes()) {
             return false;
         }
         for o in &mut self.objects {

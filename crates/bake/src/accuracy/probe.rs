@@ -2,10 +2,11 @@
 //! irradiance at each, path-traced in two independent halves.
 //!
 //! Probes: `N` points drawn by area over the triangles of every object that
-//! has a grid (the surfaces whose indirect light comes from a grid). With
-//! [`ProbeSettings::min_per_object`] `M > 0` they are drawn per object
-//! instead, over every object that has or reads a grid (a prop reads the 3D
-//! grid that encloses it, `ivg_grid::assign`): object `o` with area share
+//! has a grid or a surface bake (the surfaces whose indirect light is
+//! baked). With [`ProbeSettings::min_per_object`] `M > 0` they are drawn
+//! per object instead, over every object that has a surface bake or has or
+//! reads a grid (a prop reads the 3D grid that encloses it,
+//! `ivg_grid::assign`): object `o` with area share
 //! `W_o` gets `n_o = max(M, round(N·W_o))` probes drawn by area within it,
 //! and the whole's figures weigh its probes by `W_o / n_o`
 //! ([`ivg_measure::Strata`]), so a statue with 2% of the area gets an
@@ -227,7 +228,7 @@ impl<'a> Instrument<'a> {
                 .into(),
         };
         if settings.min_per_object == 0 {
-            let per_object = self.object_triangles(|o| self.scene.objects[o].grid.is_some());
+            let per_object = self.object_triangles(|o| self.scene.objects[o].bakes());
             let (ids, areas): (Vec<u32>, Vec<f64>) = per_object
                 .into_iter()
                 .flat_map(|(ids, areas)| ids.into_iter().zip(areas))
@@ -448,7 +449,8 @@ fn lit_objects(scene: &Scene, layouts: &[ivg_grid::GridLayout]) -> Vec<bool> {
         .collect();
     ivg_grid::grid_sources(&objects, layouts)
         .iter()
-        .map(|s| s.grid().is_some())
+        .zip(&scene.objects)
+        .map(|(s, o)| s.grid().is_some() || o.surface.is_some())
         .collect()
 }
 

@@ -55,6 +55,8 @@ pub enum Effect {
     VolumeGrids,
     /// 2D grids.
     PlanarGrids,
+    /// Surface bakes (per-vertex indirect light, [`crate::surface`]).
+    SurfaceBakes,
     /// The renderer's shadow-map pass (punctual lights).
     ShadowPass,
     /// The renderer's grid lookup in the direct pass.
@@ -323,6 +325,25 @@ fn grid_entries(entries: &mut Vec<PlanEntry>, scene: &Scene) {
             why,
         );
     }
+    let surfaces: Vec<&str> = scene
+        .objects
+        .iter()
+        .filter(|o| o.surface.is_some())
+        .map(|o| o.name.as_str())
+        .collect();
+    let (status, why) = if surfaces.is_empty() {
+        (Status::Absent, "no object asks for one".to_string())
+    } else {
+        (Status::Simulated, surfaces.join(", "))
+    };
+    push(
+        entries,
+        Effect::SurfaceBakes,
+        "grids",
+        format!("surface bakes ({})", surfaces.len()),
+        status,
+        why,
+    );
 }
 
 /// The plan's renderer-pass entries.
@@ -334,7 +355,7 @@ fn render_entries(entries: &mut Vec<PlanEntry>, scene: &Scene, settings: &BakeSe
             (Status::Absent, absent.to_string())
         }
     };
-    let any_grid = scene.objects.iter().any(|o| o.grid.is_some());
+    let any_grid = scene.objects.iter().any(|o| o.bakes());
     let normal_maps = scene.materials.iter().any(|m| m.normal_map.is_some());
     let apo = scene.objects.iter().any(|o| o.detail.apo);
     let atlas = scene.objects.iter().any(|o| o.detail.atlas);

@@ -34,11 +34,14 @@ pub enum Knob {
     Bounces,
     /// Reconstruction basis of the grid lookup.
     Basis,
+    /// What lights the scans: their 3D grid at 1×, 2× and 4× per axis, or
+    /// a surface bake.
+    Representation,
 }
 
 impl Knob {
     /// Every knob, in report order.
-    pub const ALL: [Knob; 7] = [
+    pub const ALL: [Knob; 8] = [
         Knob::Paths,
         Knob::Volume,
         Knob::Planar,
@@ -46,6 +49,7 @@ impl Knob {
         Knob::Precision,
         Knob::Bounces,
         Knob::Basis,
+        Knob::Representation,
     ];
 
     /// The name on the command line and in the report.
@@ -58,6 +62,7 @@ impl Knob {
             Knob::Precision => "precision",
             Knob::Bounces => "bounces",
             Knob::Basis => "basis",
+            Knob::Representation => "representation",
         }
     }
 }
@@ -98,6 +103,8 @@ pub struct Config {
     pub bounces: u32,
     /// How many independent bakes (seeds) this config needs.
     pub replicas: u32,
+    /// Whether the objects with a 3D grid get a surface bake instead.
+    pub surface_scans: bool,
 }
 
 impl Config {
@@ -191,6 +198,7 @@ impl Baseline {
             paths: self.knob_paths,
             bounces: self.bounces,
             replicas: 2,
+            surface_scans: false,
         }
     }
 
@@ -224,7 +232,38 @@ impl Baseline {
                 })
                 .collect(),
             Knob::Bounces => self.bounce_points(),
+            Knob::Representation => self.representation_points(),
         }
+    }
+
+    /// The scans' 3D grids at 1×, 2× and 4× per axis (paths spread over the
+    /// vertices as [`Knob::Volume`] spreads them), and a surface bake at the
+    /// knob's paths per vertex; none without a 3D grid.
+    fn representation_points(&self) -> Vec<Point> {
+        if !self.has_volume {
+            return Vec::new();
+        }
+        let mut out: Vec<Point> = self
+            .grid_points(Knob::Volume)
+            .into_iter()
+            .filter(|p| p.config.volume_quarters >= 4)
+            .map(|p| Point {
+                knob: Knob::Representation,
+                label: format!("grid {}", p.label),
+                ..p
+            })
+            .collect();
+        let surface = Config {
+            surface_scans: true,
+            ..self.config()
+        };
+        out.push(knob_point(
+            Knob::Representation,
+            "surface".into(),
+            surface,
+            false,
+        ));
+        out
     }
 
     /// Grid spacings of the volume or the planar grids (`knob`) from half
@@ -366,6 +405,10 @@ fn largest_axis<const N: usize>(size: &GridSize<N>) -> u32 {
 pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
     let mut out = scene.clone();
     for object in &mut out.objects {
+        if config.surface_scans && matches!(object.grid, Some(GridSpec::Volume { .. })) {
+            object.grid = None;
+            object.surface = Some(ivg_scene::SurfaceSpec::DEFAULT);
+        }
         match &mut object.grid {
             Some(GridSpec::Volume { resolution, .. }) => {
                 *resolution = refined(*resolution, config.volume_quarters);
@@ -484,5 +527,37 @@ mod tests {
         assert!(b.points(Knob::Simplify).is_empty());
         assert!(b.points(Knob::Planar).is_empty());
         assert_eq!(b.points(Knob::Bounces).len(), 6);
+        let no_volume = Baseline {
+            has_volume: false,
+            ..baseline()
+        };
+        assert!(no_volume.points(Knob::Representation).is_empty());
+    }
+
+    #[test]
+    fn representations_are_the_grid_at_three_scales_and_a_surface_bake() {
+        let points = baseline().points(Knob::Representation);
+        let labels: Vec<&str> = points.iter().map(|p| p.label.as_str()).collect();
+        assert_eq!(labels, ["grid 1×", "grid 2×", "grid 4×", "surface"]);
+        assert!(points[3].config.surface_scans && !points[0].config.surface_scans);
+        assert!(points[0].is_scene_setting);
+        let scene =
+            ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
+                statue_triangles: 2_000,
+                simplified_triangles: 500,
+            });
+        let configured = configure(&scene, &points[3].config).unwrap();
+        let statue = configured
+            .objects
+            .iter()
+            .find(|o| o.surface.is_some())
+            .unwrap();
+        assert!(statue.grid.is_none());
+        assert!(
+            configured
+                .objects
+                .iter()
+                .all(|o| !matches!(o.grid, Some(GridSpec::Volume { .. })))
+        );
     }
 }

@@ -12,8 +12,9 @@ use ivg_bake::accuracy::{
     ErrorSplit, ErrorsByObject, NormalClass, ProbeSet, RelativeError, errors_by_object,
     grid_estimates,
 };
+use ivg_bake::surface::lookup::surface_estimates;
 use ivg_grid::basis::Basis;
-use ivg_grid::{BakedGrid, Precision};
+use ivg_grid::{BakedGrid, Precision, SurfaceBake};
 use ivg_measure::{LinearImage, error_by_class};
 use ivg_render::grid::CpuGrid;
 use ivg_render::{GpuContext, RenderOptions, Renderer, RendererSettings};
@@ -27,6 +28,8 @@ pub struct Baked {
     pub scene: Scene,
     /// One grid set per replica (seed `seed + r`).
     pub grids: Vec<Vec<BakedGrid>>,
+    /// One set of surface bakes per replica.
+    pub surfaces: Vec<Vec<SurfaceBake>>,
     /// Wall-clock seconds of each replica's bake.
     pub seconds: Vec<f64>,
     /// Rays of each replica.
@@ -50,9 +53,9 @@ pub struct Measured {
     pub bake_seconds: f64,
     /// Rays per second of its bakes.
     pub rays_per_second: f64,
-    /// Grid vertices.
+    /// Grid and surface-bake vertices.
     pub vertices: usize,
-    /// Bytes of the basis's coefficients at the point's precision.
+    /// Bytes of the basis's coefficients (and the surface bakes') at the point's precision.
     pub cpu_bytes: u64,
     /// Bytes of the GPU textures of the basis (f16, as the renderer uploads them).
     pub gpu_bytes: u64,
@@ -95,6 +98,7 @@ impl<'a> BakeCache<'a> {
         let mut out = Baked {
             scene,
             grids: Vec::new(),
+            surfaces: Vec::new(),
             seconds: Vec::new(),
             rays: Vec::new(),
         };
@@ -117,6 +121,7 @@ impl<'a> BakeCache<'a> {
             out.seconds.push(start.elapsed().as_secs_f64());
             out.rays.push(bake.report.rays);
             out.grids.push(bake.grids);
+            out.surfaces.push(bake.surfaces);
         }
         Ok(out)
     }
@@ -144,16 +149,19 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
     let est: Vec<Vec<Vec3>> = baked
         .grids
         .iter()
-        .map(|g| {
-            grid_estimates(
+        .zip(&baked.surfaces)
+        .map(|(g, s)| -> Result<Vec<Vec3>> {
+            let mut e = grid_estimates(
                 &baked.scene,
                 g,
                 &probes.probes,
                 point.basis,
                 point.precision,
-            )
+            )?;
+            surface_estimates(&baked.scene, s, &probes.probes, point.precision, &mut e)?;
+            Ok(e)
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_>>()?;
     let reference = &probes.reference;
     let k = est.len();
     // The split, the estimate its total is the error of, and the bakes used.
@@ -181,15 +189,17 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
     let bake_seconds: f64 = baked.seconds[..used].iter().sum();
     let rays: u64 = baked.rays[..used].iter().sum();
     let grids = &baked.grids[0];
+    let surfaces = &baked.surfaces[0];
     let vertices: usize = grids.iter().map(|g| g.layout.vertex_count()).sum();
     let width = match point.precision {
         Precision::F16 => 2,
         Precision::F32 => 4,
     };
-    let mut gpu_bytes = 0;
+    let mut gpu_bytes = surfaces.iter().map(SurfaceBake::gpu_bytes).sum();
     for g in grids {
         gpu_bytes += CpuGrid::with_basis(g, point.basis)?.bytes();
     }
+    let surface_floats: usize = surfaces.iter().map(|s| s.coefficients.len()).sum();
     Ok(Measured {
         point: point.clone(),
         split,
@@ -197,8 +207,13 @@ pub fn measure(point: &Point, baked: &Baked, probes: &ProbeSet) -> Result<Measur
         by_class,
         bake_seconds,
         rays_per_second: rays as f64 / bake_seconds.max(1e-9),
-        vertices,
-        cpu_bytes: (vertices * point.basis.coefficients_per_vertex() * width) as u64,
+        vertices: vertices
+            + surfaces
+                .iter()
+                .map(SurfaceBake::vertex_count)
+                .sum::<usize>(),
+        cpu_bytes: ((vertices * point.basis.coefficients_per_vertex() + surface_floats) * width)
+            as u64,
         gpu_bytes,
         triangles: baked.scene.triangle_count(),
     })

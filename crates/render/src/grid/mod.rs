@@ -118,6 +118,7 @@ pub(crate) const fn basis_code(basis: Basis) -> u32 {
         Basis::ShL1 => 2,
         Basis::ShL2 | Basis::PaperFit => 3,
         Basis::ShL2Windowed => 4,
+        Basis::HemisphereVector => 5,
     }
 }
 

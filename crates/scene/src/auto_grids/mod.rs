@@ -256,11 +256,7 @@ fn place_rest(
 /// Places grids on every object of `scene` when none asks for one (a plain
 /// model file), noting each choice in `scene.notes`; returns whether it did.
 pub fn place_scene(scene: &mut Scene, settings: &AutoGrids) -> bool {
-    if scene
-        .objects
-        .iter()
-        .any(|o| o.grid.is_some() || o.surface.is_some())
-    {
+    if scene.objects.iter().any(|o| o.bakes()) {
         return false;
     }
     let all: Vec<(String, AutoGrids)> = scene
