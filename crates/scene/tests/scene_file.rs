@@ -5,7 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use ivg_scene::{
-    GridFilter, GridSize, GridSpec, LightKind, PlaneFacing, SimplifyTarget, scene_file,
+    GridFilter, GridSize, GridSpec, LightKind, PlaneFacing, SimplifyTarget, SurfaceSpec,
+    SurfaceStore, scene_file,
 };
 
 fn example_path() -> PathBuf {
@@ -258,6 +259,43 @@ fn grids_take_a_cell_size_instead_of_a_resolution() {
         Some(GridSpec::Volume { resolution: GridSize::Cell(c), margin }) if c == 0.1 && margin == 0.2
     ));
     assert_eq!(GridSize::Cell(0.15).vertices([6.0, 3.0]), [41, 21]);
+}
+
+#[test]
+fn surface_bakes_are_read_and_their_settings_checked() {
+    let text = |grid: &str| {
+        format!(
+            "[[object]]\nname = \"bust\"\nshape = {{ kind = \"quad\", size = [1, 1] }}\ngrid = {grid}\n"
+        )
+    };
+    let scene = scene_file::parse(
+        Path::new("s.toml"),
+        &text("{ kind = \"surface\", paths_per_point = 8, store = \"paper-fit\" }"),
+    )
+    .unwrap();
+    let bust = &scene.objects[0];
+    assert!(bust.grid.is_none() && bust.bakes());
+    assert_eq!(
+        bust.surface,
+        Some(SurfaceSpec {
+            paths_per_point: 8,
+            store: SurfaceStore::PaperFit,
+            ..SurfaceSpec::DEFAULT
+        })
+    );
+    let plain = scene_file::parse(Path::new("s.toml"), &text("{ kind = \"surface\" }")).unwrap();
+    assert_eq!(plain.objects[0].surface, Some(SurfaceSpec::DEFAULT));
+    for (grid, expect) in [
+        (
+            "{ kind = \"surface\", paths_per_point = 0 }",
+            "paths_per_point 0",
+        ),
+        ("{ kind = \"surface\", smoothness = -1.0 }", "smoothness -1"),
+        ("{ kind = \"surface\", store = \"sh-l9\" }", "sh-l9"),
+    ] {
+        let e = parse_err(&text(grid));
+        assert!(e.contains(expect) && e.contains("grid"), "{grid}: {e}");
+    }
 }
 
 #[test]
