@@ -80,6 +80,8 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "1",
         "--atlas-page",
         "256",
+        "--surface-paths",
+        "64",
     ]);
     let stderr = String::from_utf8_lossy(&r.stderr);
     if stderr.contains("no graphics adapter") && std::env::var_os("IVG_REQUIRE_GPU").is_none() {
@@ -100,6 +102,9 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "| relative difference at 4096 probes, noise removed |",
         "| paper | 108 |",
         "| sh-l2 | 54 |",
+        "| surface bakes on the scans (hemisphere-vector, 64 paths per vertex) | 18 |",
+        "| surface bakes (instead of the 3D grids) | ",
+        "| surface bakes (hemisphere-vector) | ",
         "| basis | dragon | floor | back wall | the scans (3D grids) | the room (2D grids) | overall (area-weighted) |",
         "| lookup | dragon | floor | back wall |",
         "- **Machine**: ",

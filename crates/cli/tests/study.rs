@@ -48,6 +48,54 @@ fn num(row: &HashMap<String, String>, key: &str) -> f64 {
 }
 
 #[test]
+fn the_representation_knob_measures_grids_and_a_surface_bake() {
+    let (dir, scene) = scene("representation");
+    let out = dir.join("out");
+    let o = ivg(&[
+        "study",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--knobs",
+        "representation",
+        "--probes",
+        "512",
+        "--probe-paths",
+        "16",
+        "--knob-paths",
+        "64",
+        "--size",
+        "32x32",
+        "--frames",
+        "1",
+        "--image-size",
+        "16x16",
+        "--image-spp",
+        "2",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let rows = rows(&out.join("study.csv"));
+    let labels: Vec<&str> = rows.iter().map(|r| r["setting"].as_str()).collect();
+    assert_eq!(
+        labels,
+        ["grid 1×", "grid 2×", "grid 4×", "surface"],
+        "{rows:?}"
+    );
+    let surface = &rows[3];
+    assert!(
+        num(surface, "error") > 0.0 && num(surface, "gpu_bytes") > 0.0,
+        "{surface:?}"
+    );
+    let md = std::fs::read_to_string(out.join("study.md")).unwrap();
+    assert!(
+        md.contains("## Knob `representation`") && md.contains("| surface |"),
+        "{md}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
     let (dir, scene) = scene("trends");
     let out = dir.join("out");

@@ -519,6 +519,21 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Gives every object that has a 3D grid a surface bake of `spec`
+    /// instead (the grid removed); returns how many it changed. What
+    /// `ivg study`'s and `ivg report`'s surface rows bake.
+    pub fn scans_as_surfaces(&mut self, spec: SurfaceSpec) -> usize {
+        let mut changed = 0;
+        for object in &mut self.objects {
+            if matches!(object.grid, Some(GridSpec::Volume { .. })) {
+                object.grid = None;
+                object.surface = Some(spec);
+                changed += 1;
+            }
+        }
+        changed
+    }
+
     /// Gives every object an `n³` 3D grid (margin `margin` scene units)
     /// when no object asks for a grid, as a plain model file does not;
     /// returns whether it did. Scenes that place their own grids are kept.

@@ -21,6 +21,7 @@ use ivg_bake::accuracy::{
     ErrorDifference, ErrorSplit, ErrorsByObject, NormalClass, ProbeSet, ReferenceHalves,
     RelativeError, errors_by_object, grid_estimates,
 };
+use ivg_bake::surface::lookup::surface_estimates;
 use ivg_bake::{Bake, BakeSettings};
 use ivg_grid::basis::Basis;
 use ivg_grid::grid::with_interpolation;
@@ -192,4 +193,90 @@ pub fn figure4_at_probes(
         est(simplified, &bakes.simplified[1])?,
     );
     Ok(halves.split(&a, &b)?.bias)
+}
+
+/// The scans' surface bakes (the report's surface row): two seeds on the
+/// simplified geometry with every 3D-grid object given a surface bake
+/// instead ([`ivg_scene::Scene::scans_as_surfaces`]), measured at the same
+/// probes at f16, every other object read from the grid bakes as before.
+pub struct SurfaceRow {
+    /// The basis the surface bakes store.
+    pub basis: Basis,
+    /// Paths per vertex of its bakes.
+    pub samples_per_vertex: u32,
+    /// Total, noise and bias.
+    pub split: ErrorSplit,
+    /// Error of the first bake per object.
+    pub by_object: ErrorsByObject,
+    /// Error of the first bake per normal class.
+    pub by_class: Vec<(NormalClass, Option<RelativeError>)>,
+    /// Vertices and GPU bytes (f16) of the surface bakes.
+    pub vertices: usize,
+    /// See [`SurfaceRow::vertices`].
+    pub bytes: u64,
+    /// Seconds of the first bake's surfaces.
+    pub seconds: f64,
+}
+
+/// Bakes and measures the surface row; `None` when the scene has no 3D grid.
+pub fn surface_row(
+    simplified: &Scene,
+    bakes: &Bakes,
+    probes: &ProbeSet,
+    settings: &BakeSettings,
+) -> Result<Option<SurfaceRow>> {
+    let mut scene = simplified.clone();
+    if scene.scans_as_surfaces(ivg_scene::SurfaceSpec::DEFAULT) == 0 {
+        return Ok(None);
+    }
+    let seeded = |k: u64| BakeSettings {
+        seed: settings.seed.wrapping_add(k),
+        ..*settings
+    };
+    let mut surfaces = Vec::new();
+    for k in 0..2 {
+        println!(
+            "baking the scans' surface bakes, seed {} ({} paths per vertex)",
+            seeded(k).seed,
+            settings.samples_per_vertex
+        );
+        let baker = ivg_bake::Baker::new(&scene, seeded(k))?;
+        let start = std::time::Instant::now();
+        let baked = crate::bake::with_progress_bar("surface points", |progress| {
+            ivg_bake::surface::bake_surfaces(&baker, &scene, progress, &|| false)
+        })?;
+        surfaces.push((baked, start.elapsed().as_secs_f64()));
+    }
+    let est = |grid_bake: &Bake, baked: &[(ivg_grid::SurfaceBake, _)]| -> Result<Vec<Vec3>> {
+        let basis = grid_bake
+            .grids
+            .first()
+            .map_or(Basis::DEFAULT, Basis::default_for);
+        let mut e = grid_estimates(
+            simplified,
+            &grid_bake.grids,
+            &probes.probes,
+            basis,
+            Precision::F16,
+        )?;
+        let s: Vec<ivg_grid::SurfaceBake> = baked.iter().map(|(s, _)| s.clone()).collect();
+        surface_estimates(&scene, &s, &probes.probes, Precision::F16, &mut e)?;
+        Ok(e)
+    };
+    let ea = est(&bakes.simplified[0], &surfaces[0].0)?;
+    let eb = est(&bakes.simplified[1], &surfaces[1].0)?;
+    let r = &probes.reference;
+    let first = &surfaces[0].0;
+    Ok(Some(SurfaceRow {
+        basis: first
+            .first()
+            .map_or(Basis::HemisphereVector, |(s, _)| s.basis),
+        samples_per_vertex: settings.samples_per_vertex,
+        split: r.split(&ea, &eb)?,
+        by_object: errors_by_object(&scene, probes, &ea)?,
+        by_class: error_by_class(r, &ea, |i| probes.probes[i].normal),
+        vertices: first.iter().map(|(s, _)| s.vertex_count()).sum(),
+        bytes: first.iter().map(|(s, _)| s.gpu_bytes()).sum(),
+        seconds: surfaces[0].1,
+    }))
 }

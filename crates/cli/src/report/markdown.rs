@@ -285,6 +285,16 @@ fn grid_and_bake_rows(md: &mut String, r: &SceneResults) {
         count(gs.planar_vertices as u64),
         mib(gs.planar_bytes as f64)
     );
+    if let Some(sr) = &r.surface {
+        let _ = writeln!(
+            md,
+            "| surface bakes (instead of the 3D grids) | {} vertices, {}, baked in {} ({} paths per vertex) | — | |",
+            count(sr.vertices as u64),
+            mib(sr.bytes as f64),
+            seconds(sr.seconds),
+            sr.samples_per_vertex
+        );
+    }
     let _ = writeln!(
         md,
         "| lighting precomputation | {} ({} paths per vertex, {:.2} Mrays/s, {} NaN samples) | {} | {} |",
@@ -651,11 +661,34 @@ fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
         }
         md.push('\n');
     }
-    let rows: Vec<(String, &ErrorsByObject)> = r
+    if let Some(sr) = &r.surface {
+        let _ = write!(
+            md,
+            "| surface bakes on the scans ({}, {} paths per vertex) | {} | {} | {} | {} |",
+            sr.basis,
+            sr.samples_per_vertex,
+            2 * sr.basis.coefficients_per_vertex(),
+            sr.split.total,
+            sr.split.noise,
+            sr.split.bias
+        );
+        for (_, e) in &sr.by_class {
+            let _ = write!(
+                md,
+                " {} |",
+                e.as_ref().map_or("no probe".into(), |e| e.to_string())
+            );
+        }
+        md.push('\n');
+    }
+    let mut rows: Vec<(String, &ErrorsByObject)> = r
         .bases
         .iter()
         .map(|b| (b.basis.to_string(), &b.by_object))
         .collect();
+    if let Some(sr) = &r.surface {
+        rows.push((format!("surface bakes ({})", sr.basis), &sr.by_object));
+    }
     let _ = writeln!(
         md,
         "\nThe first bake's error per object; the scans are the objects lit by 3D grids, \

@@ -82,6 +82,11 @@ pub struct ReportArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Paths per vertex of the scans' surface bakes (the surface row; every
+    /// vertex of the simplified mesh is baked, so far fewer than a grid's);
+    /// 0 leaves the row out.
+    #[arg(long, default_value_t = 1024)]
+    pub surface_paths: u32,
 }
 
 /// The settings a report ran with (printed in it).
@@ -95,6 +100,7 @@ struct Settings {
     apo: ApoParams,
     atlas: AtlasParams,
     threads: usize,
+    surface_paths: u32,
 }
 
 /// What the report shows for one scene.
@@ -127,6 +133,8 @@ struct SceneResults {
     bases: Vec<accuracy::BasisRow>,
     /// Plain trilinear and geometry-aware lookups at the probes.
     interpolations: Vec<accuracy::InterpolationRow>,
+    /// The scans' surface bakes at the probes.
+    surface: Option<accuracy::SurfaceRow>,
     modes: Vec<ModeRow>,
     adapter: String,
     warnings: Vec<String>,
@@ -256,6 +264,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             ..AtlasParams::default()
         },
         threads: rayon::current_num_threads(),
+        surface_paths: args.surface_paths,
     };
     let scenes = if args.scenes.is_empty() {
         default_scenes()
@@ -376,6 +385,7 @@ fn run_scene(
         probes: measured.probes,
         bases: measured.bases,
         interpolations: measured.interpolations,
+        surface: measured.surface,
         modes,
         adapter: gpu.adapter_name(),
         warnings,
@@ -392,6 +402,7 @@ struct Accuracy {
     bakes: accuracy::Bakes,
     bases: Vec<accuracy::BasisRow>,
     interpolations: Vec<accuracy::InterpolationRow>,
+    surface: Option<accuracy::SurfaceRow>,
     figure4_probes: RelativeError,
 }
 
@@ -413,6 +424,15 @@ fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
     let bases = accuracy::basis_rows(&loaded.simplified, &bakes, &probes)?;
     let interpolations = accuracy::interpolation_rows(&loaded.simplified, &bakes, &probes)?;
     let figure4_probes = accuracy::figure4_at_probes(&loaded.simplified, full, &bakes, &probes)?;
+    let surface = if settings.surface_paths > 0 {
+        let surface_settings = BakeSettings {
+            samples_per_vertex: settings.surface_paths,
+            ..bake_settings
+        };
+        accuracy::surface_row(&loaded.simplified, &bakes, &probes, &surface_settings)?
+    } else {
+        None
+    };
     for b in &bases {
         println!(
             "  basis {}: error per object (first bake)\n{}",
@@ -431,6 +451,7 @@ fn measure_accuracy(loaded: &Loaded, settings: &Settings) -> Result<Accuracy> {
         bakes,
         bases,
         interpolations,
+        surface,
         figure4_probes,
     })
 }

@@ -404,11 +404,10 @@ fn largest_axis<const N: usize>(size: &GridSize<N>) -> u32 {
 /// and simplification targets changed.
 pub fn configure(scene: &Scene, config: &Config) -> Result<Scene> {
     let mut out = scene.clone();
+    if config.surface_scans {
+        out.scans_as_surfaces(ivg_scene::SurfaceSpec::DEFAULT);
+    }
     for object in &mut out.objects {
-        if config.surface_scans && matches!(object.grid, Some(GridSpec::Volume { .. })) {
-            object.grid = None;
-            object.surface = Some(ivg_scene::SurfaceSpec::DEFAULT);
-        }
         match &mut object.grid {
             Some(GridSpec::Volume { resolution, .. }) => {
                 *resolution = refined(*resolution, config.volume_quarters);
