@@ -8,7 +8,7 @@ use ivg_scene::Scene;
 
 use super::material::TriShade;
 use super::{PathTracer, Shading, TraceStats, power_heuristic};
-use crate::sampling::{Dim, Distribution, PathSampler, uniform_triangle};
+use crate::sampling::{Distribution, Rng, uniform_triangle};
 use crate::trace::{Tracer, offset_ray_origin};
 
 /// Emissive triangles, sampled by power. Built only when the scene has any.
@@ -60,19 +60,18 @@ impl PathTracer<'_> {
     /// One MIS-weighted light sample of the emissive triangles at shading
     /// point `at` (rays from its offset origin `p`, normal `n`): returns `Le · cos · w / pdf`
     /// (the BRDF is applied by the caller).
-    pub(super) fn sample_emitter<S: PathSampler>(
+    pub(super) fn sample_emitter(
         &self,
         em: &Emitters,
         at: &Shading,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Vec3 {
         let (p, n, from) = (at.p, at.n, at.hit.global);
-        let k = em.dist.sample(sampler.get_1d(Dim::EmitterChoice(at.depth)));
+        let k = em.dist.sample(rng.next_f32());
         let g = em.ids[k];
         let [a, b, c] = self.tracer.corners(g);
-        let u = sampler.get_2d(Dim::EmitterPoint(at.depth));
-        let bary = uniform_triangle(u.x, u.y);
+        let bary = uniform_triangle(rng.next_f32(), rng.next_f32());
         let q = a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y;
         let ng = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
         let to = q - p;

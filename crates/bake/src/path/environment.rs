@@ -6,7 +6,7 @@ use std::f32::consts::FRAC_1_PI;
 use glam::Vec3;
 
 use super::{PathTracer, Shading, TraceStats, power_heuristic};
-use crate::sampling::{Dim, EnvironmentSampler, PathSampler};
+use crate::sampling::{EnvironmentSampler, Rng};
 
 impl PathTracer<'_> {
     /// At a query point that is not a surface (a grid vertex) whose own
@@ -14,16 +14,15 @@ impl PathTracer<'_> {
     /// environment map, visible from `origin`, as `(direction, L·w/p)` with
     /// the power-heuristic weight `w` against the query's density; `None`
     /// without an importance-sampled map or when the sample is blocked.
-    pub fn sample_environment_at<S: PathSampler>(
+    pub fn sample_environment_at(
         &self,
         origin: Vec3,
         query_pdf: f32,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Option<(Vec3, Vec3)> {
         let env = self.environment.as_ref().filter(|e| e.importance)?;
-        let texel = sampler.get_2d(Dim::VertexEnvironmentTexel);
-        let s = env.sample_at(texel, sampler.get_2d(Dim::VertexEnvironmentWithin))?;
+        let s = env.sample(rng)?;
         stats.shadow_rays += 1;
         if self
             .tracer
@@ -39,17 +38,15 @@ impl PathTracer<'_> {
 
     /// One MIS-weighted sample of the environment map at shading point `at`
     /// (rays from `p`, normal `n`): `Le · cos · w / pdf` (BRDF by the caller).
-    pub(super) fn sample_environment<S: PathSampler>(
+    pub(super) fn sample_environment(
         &self,
         env: &EnvironmentSampler,
         at: &Shading,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> Vec3 {
         let (p, n, from) = (at.p, at.n, at.hit.global);
-        let texel = sampler.get_2d(Dim::EnvironmentTexel(at.depth));
-        let within = sampler.get_2d(Dim::EnvironmentWithin(at.depth));
-        let Some(s) = env.sample_at(texel, within) else {
+        let Some(s) = env.sample(rng) else {
             return Vec3::ZERO;
         };
         let cos = n.dot(s.direction);

@@ -49,7 +49,7 @@ use std::f32::consts::FRAC_1_PI;
 
 use crate::error::Result;
 use crate::profile::stages::{self, Stage};
-use crate::sampling::{Dim, EnvironmentSampler, PathSampler, cosine_hemisphere};
+use crate::sampling::{EnvironmentSampler, Rng, cosine_hemisphere};
 use crate::trace::{Hit, Tracer, offset_ray_origin};
 use account::{NoAccount, PathAccount, Source, Work};
 use emitters::Emitters;
@@ -241,15 +241,15 @@ impl<'a> PathTracer<'a> {
 
     /// Radiance arriving at `origin` from the unit direction `dir` (i.e. `L(origin, dir)`
     /// for light travelling along `−dir`), and what the first segment hit.
-    pub fn incoming<S: PathSampler>(
+    pub fn incoming(
         &self,
         origin: Vec3,
         dir: Vec3,
         params: &PathParams,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
     ) -> (Vec3, FirstHit) {
-        self.incoming_accounted(origin, dir, None, params, sampler, stats, &mut NoAccount)
+        self.incoming_accounted(origin, dir, None, params, rng, stats, &mut NoAccount)
     }
 
     /// [`PathTracer::incoming`] for a query direction drawn with
@@ -260,13 +260,13 @@ impl<'a> PathTracer<'a> {
     /// the time goes ([`crate::effects`]); accounting changes neither the
     /// random numbers nor the result.
     #[allow(clippy::too_many_arguments)]
-    pub fn incoming_accounted<S: PathSampler, A: PathAccount>(
+    pub fn incoming_accounted<A: PathAccount>(
         &self,
         origin: Vec3,
         dir: Vec3,
         query_pdf: Option<f32>,
         params: &PathParams,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
         acc: &mut A,
     ) -> (Vec3, FirstHit) {
@@ -323,8 +323,8 @@ impl<'a> PathTracer<'a> {
                 brdf,
                 depth,
             };
-            self.add_light_samples(&at, sampler, stats, &mut radiance, acc);
-            let Some((nd, pdf)) = self.scatter(n, albedo, &mut beta, &mut depth, params, sampler)
+            self.add_light_samples(&at, rng, stats, &mut radiance, acc);
+            let Some((nd, pdf)) = self.scatter(n, albedo, &mut beta, &mut depth, params, rng)
             else {
                 break;
             };
@@ -390,10 +390,10 @@ impl<'a> PathTracer<'a> {
 
     /// Next-event estimation at a shading point: every punctual light, then
     /// one emitter sample and one environment-map sample.
-    fn add_light_samples<S: PathSampler, A: PathAccount>(
+    fn add_light_samples<A: PathAccount>(
         &self,
         at: &Shading,
-        sampler: &mut S,
+        rng: &mut Rng,
         stats: &mut TraceStats,
         radiance: &mut Vec3,
         acc: &mut A,
@@ -420,14 +420,14 @@ impl<'a> PathTracer<'a> {
         }
         if let Some(em) = self.active_emitters() {
             acc.start();
-            let l = beta * brdf * self.sample_emitter(em, at, sampler, stats);
+            let l = beta * brdf * self.sample_emitter(em, at, rng, stats);
             acc.stop(Work::Emissive);
             *radiance += l;
             acc.light(Source::Emissive, depth + 1, l);
         }
         if let Some(env) = self.environment.as_ref().filter(|e| e.importance) {
             acc.start();
-            let l = beta * brdf * self.sample_environment(env, at, sampler, stats);
+            let l = beta * brdf * self.sample_environment(env, at, rng, stats);
             acc.stop(Work::Environment);
             *radiance += l;
             acc.light(Source::Environment, depth + 1, l);
@@ -437,19 +437,17 @@ impl<'a> PathTracer<'a> {
     /// The cosine-weighted BSDF sample leaving a surface of normal `n`, then
     /// Russian roulette: the new direction and its solid-angle pdf (`beta`
     /// and `depth` updated), or `None` when the path ends there.
-    fn scatter<S: PathSampler>(
+    fn scatter(
         &self,
         n: Vec3,
         albedo: Vec3,
         beta: &mut Vec3,
         depth: &mut u32,
         params: &PathParams,
-        sampler: &mut S,
+        rng: &mut Rng,
     ) -> Option<(Vec3, f32)> {
         let _sampling = stages::enter(Stage::Sampling);
-        let bounce = *depth;
-        let u = sampler.get_2d(Dim::Bsdf(bounce));
-        let nd = cosine_hemisphere(n, u.x, u.y);
+        let nd = cosine_hemisphere(n, rng.next_f32(), rng.next_f32());
         let cos = nd.dot(n);
         if cos <= 0.0 {
             return None;
@@ -458,7 +456,7 @@ impl<'a> PathTracer<'a> {
         *depth += 1;
         if *depth >= params.rr_start_bounce {
             let q = beta.max_element().min(0.95);
-            if q.is_nan() || q <= 0.0 || sampler.get_1d(Dim::Roulette(bounce)) >= q {
+            if q.is_nan() || q <= 0.0 || rng.next_f32() >= q {
                 return None;
             }
             *beta /= q;

@@ -4,7 +4,7 @@
 use std::f32::consts::TAU;
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use ivg_scene::EnvironmentMap;
 
 use crate::sampling::{Distribution, Rng};
@@ -90,21 +90,12 @@ impl EnvironmentSampler {
 
     /// A direction drawn with density ∝ luminance (four random numbers).
     pub fn sample(&self, rng: &mut Rng) -> Option<EnvironmentSample> {
-        let texel = Vec2::new(rng.next_f32(), rng.next_f32());
-        let within = Vec2::new(rng.next_f32(), rng.next_f32());
-        self.sample_at(texel, within)
-    }
-
-    /// [`EnvironmentSampler::sample`] from given uniforms: `texel` picks
-    /// the row then the column, `within` the point in the texel (`cos θ`
-    /// then `φ`).
-    pub fn sample_at(&self, texel: Vec2, within: Vec2) -> Option<EnvironmentSample> {
         let (w, h) = (self.map.width as usize, self.map.height as usize);
-        let y = self.rows.sample(texel.x);
-        let x = self.columns.get(y)?.as_ref()?.sample(texel.y);
+        let y = self.rows.sample(rng.next_f32());
+        let x = self.columns.get(y)?.as_ref()?.sample(rng.next_f32());
         let (cos_top, cos_bottom) = row_cosines(y, h);
-        let cos_theta = cos_top + (cos_bottom - cos_top) * within.x;
-        let u = (x as f32 + within.y) / w as f32;
+        let cos_theta = cos_top + (cos_bottom - cos_top) * rng.next_f32();
+        let u = (x as f32 + rng.next_f32()) / w as f32;
         // v from cos θ, clamped into the texel against rounding at its edges.
         let v = (cos_theta.clamp(-1.0, 1.0).acos() / std::f32::consts::PI)
             .clamp(y as f32 / h as f32, ((y + 1) as f32 / h as f32).next_down());

@@ -11,10 +11,7 @@
 //!   keeps the (0,2)-sequence stratification and makes every sample uniform
 //!   on the square, so the estimator stays unbiased. It is mapped to the unit
 //!   sphere by the area-preserving `z = 1 − 2u, φ = 2πv` (pdf `1/4π`).
-//! - Every later decision of a bake's path (light choice and point, each
-//!   bounce's direction, Russian roulette) takes padded, Owen-scrambled
-//!   Sobol points ([`PaddedSobol`], through the [`PathSampler`] trait);
-//!   reference images and probes pass a plain [`Rng`] instead.
+//! - Path continuation after the first segment uses the vertex's [`Rng`].
 //! - [`EnvironmentSampler`] draws directions from an environment map by
 //!   luminance, for next-event estimation at every surface.
 //!
@@ -53,10 +50,8 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 
 mod environment;
-mod padded;
 
 pub use environment::{EnvironmentSample, EnvironmentSampler};
-pub use padded::{Dim, PaddedSobol, PathSampler};
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer.
 pub(crate) fn mix64(mut z: u64) -> u64 {

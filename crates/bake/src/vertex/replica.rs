@@ -8,8 +8,7 @@
 //! quasi-Monte Carlo gives an honest estimate instead (Owen 1997; L'Ecuyer &
 //! Lemieux 2002): the vertex's `N` paths are `K` replicas, replica `k` being
 //! `m_k` paths (`Σ m_k = N`, sizes within one of each other) along its own
-//! independently shifted Sobol set, with its own independently scrambled
-//! points for the rest of the path ([`crate::sampling::PaddedSobol`]).
+//! independently shifted Sobol set, with its own path-continuation stream.
 //! Replicas are therefore independent and identically distributed, each
 //! still stratified, and
 //!
@@ -36,7 +35,7 @@ use glam::Vec3;
 use crate::path::account::PathAccount;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
 use crate::profile::stages::{self, Stage};
-use crate::sampling::{PaddedSobol, Rng, SphereSequence, mix64};
+use crate::sampling::{Rng, SphereSequence, mix64};
 use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
 use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
@@ -155,7 +154,6 @@ impl VertexEstimate {
     ) {
         let mut rng = replica_rng(at.seed, at.group, at.index, self.replicas);
         let seq = SphereSequence::new(&mut rng);
-        let mut points = PaddedSobol::new(&mut rng);
         let mut along = [0.0f64; 18];
         // An importance-sampled environment map is also sampled at the
         // vertex, MIS against the sphere's uniform density
@@ -169,7 +167,6 @@ impl VertexEstimate {
                 let _s = stages::enter(Stage::Sampling);
                 seq.direction(i)
             };
-            points.set_path(i);
             account.begin_path();
             let (l, first) = {
                 let _s = stages::enter(Stage::Shading);
@@ -178,7 +175,7 @@ impl VertexEstimate {
                     w,
                     env,
                     params,
-                    &mut points,
+                    &mut rng,
                     &mut self.stats,
                     account,
                 )
@@ -194,7 +191,7 @@ impl VertexEstimate {
             self.add_sample(&mut along, l.as_dvec3() * (4.0 * PI), w.as_dvec3());
             if let Some(pdf) = env
                 && let Some((we, le)) =
-                    tracer.sample_environment_at(at.point, pdf, &mut points, &mut self.stats)
+                    tracer.sample_environment_at(at.point, pdf, &mut rng, &mut self.stats)
                 && le.is_finite()
             {
                 self.add_sample(&mut along, le.as_dvec3(), we.as_dvec3());
