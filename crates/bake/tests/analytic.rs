@@ -148,6 +148,71 @@ fn closed_emissive_enclosure_gives_le_over_one_minus_rho() {
 }
 
 #[test]
+fn closed_enclosure_with_few_bounces_and_roulette_gives_the_truncated_series() {
+    // As above, but paths stop after B = 2 scattering events and Russian
+    // roulette may end them from the first: L = Le (1 + ρ + ρ²), so
+    // I_δ·δ = π L. Every decision past the first direction is taken here
+    // (emitter choice and point, each bounce's direction, roulette): were
+    // any of them not uniform, the light sample's 1/pdf or the survival
+    // probability would be off and the mean with it. The truncated series
+    // is 1/8 below the full one, more than 6 standard errors here, so a
+    // wrong depth count fails too.
+    let (rho, bounces) = (0.5f32, 2);
+    let le = Vec3::new(1.0, 0.5, 0.25);
+    let room = box_mesh(Vec3::splat(-1.0), Vec3::new(1.0, 2.0, 1.5), 4, true);
+    let grid = GridSpec::Volume {
+        resolution: GridSize::Vertices([4, 4, 4]),
+        margin: 0.0,
+    };
+    let scene = scene(
+        vec![object("room", room, 0, Some(grid))],
+        vec![emissive(Vec3::splat(rho), le)],
+        Vec::new(),
+    );
+    let s = BakeSettings {
+        rr_start_bounce: 1,
+        emissive_direct: ivg_scene::EmissiveDirect::Baked,
+        ..settings(4096, bounces, Vec3::ZERO)
+    };
+    let out = bake(&scene, &s).unwrap();
+    let g = &out.grids[0];
+    let series: f32 = (0..=bounces).map(|k| rho.powi(k as i32)).sum();
+    let full = 1.0 / (1.0 - rho);
+    let (mut checked, mut z_sum) = (0, 0.0f32);
+    for v in [21, 22, 25, 26, 37, 38, 41, 42] {
+        assert_eq!(g.state[v], VertexState::Valid);
+        for (d, delta) in DIRECTIONS.iter().enumerate() {
+            let iv = &g.irradiance[v];
+            let got = (0..3)
+                .map(|c| {
+                    Vec3::new(comp(iv, d, c, 0), comp(iv, d, c, 1), comp(iv, d, c, 2)).dot(*delta)
+                })
+                .sum::<f32>()
+                / 3.0;
+            let expect = PI * le.element_sum() / 3.0 * series;
+            let se = g.std_error[v][d];
+            assert!(se > 0.0);
+            assert!(
+                (got - expect).abs() < 5.0 * se,
+                "v {v} δ {d}: {got} vs {expect} ± 5 × {se}"
+            );
+            // The test can tell the truncated series from the full one.
+            let gap = PI * le.element_sum() / 3.0 * (full - series);
+            assert!(gap > 6.0 * se, "{gap} vs {se}");
+            z_sum += (got - expect) / se;
+            checked += 1;
+        }
+    }
+    // The 8 vertices' streams are independent; a vertex's six z-scores
+    // share paths, so their mean has a variance of at most 1, and the mean
+    // of all 48 one of at most 1/8: within 4/√8 of 0 unless the estimator
+    // is biased by more than about 1.4 standard errors everywhere.
+    assert_eq!(checked, 48);
+    let z_mean = z_sum / checked as f32;
+    assert!(z_mean.abs() < 4.0 / 8.0f32.sqrt(), "mean z {z_mean}");
+}
+
+#[test]
 fn point_light_in_a_sphere_bakes_only_the_indirect_light() {
     // Irradiance on the sphere from the light: I/R². Radiance after the first
     // bounce ρI/(πR²), after all bounces ρI/(πR²(1−ρ)); a uniform field of
