@@ -56,7 +56,6 @@ use crate::settings::BakeSettings;
 use crate::vertex::fill::fill_invalid;
 use crate::vertex::numbering::VertexNumbering;
 use crate::vertex::relocation::relocate;
-use crate::vertex::replica::along_of;
 use crate::vertex::sample::VertexSample;
 use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::{BakedGrid, FLOATS_PER_VERTEX, GridLayout};
@@ -288,13 +287,8 @@ pub fn assemble_grids(
             if ok {
                 se_sum += s.std_error.iter().map(|&e| f64::from(e)).sum::<f64>();
                 se_n += 6;
-                variance += s
-                    .std_error
-                    .iter()
-                    .map(|&e| f64::from(e).powi(2))
-                    .sum::<f64>();
-                let along = along_of(|i| f64::from(s.irradiance[i]));
-                energy += along.iter().map(|a| a * a).sum::<f64>();
+                variance += s.variance();
+                energy += s.energy();
             }
             irradiance.push(s.irradiance);
             sh.push(s.sh);

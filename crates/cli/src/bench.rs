@@ -27,7 +27,8 @@ pub enum BenchCommand {
         triangles: u32,
     },
     /// The baker against raw obvhs traversal on the bake's own first-segment
-    /// rays, thread scaling and where the baker's time goes, in one run.
+    /// rays, its efficiency 1/(noise² × CPU s), thread scaling and where the
+    /// baker's time goes, in one run.
     Bake {
         /// Scene file or model (default: the built-in scene), simplified as
         /// `ivg bake` simplifies it.

@@ -16,6 +16,7 @@ use crate::sampling::{Rng, SphereSequence};
 use crate::settings::BakeSettings;
 use crate::trace::{BvhQuality, Tracer};
 use crate::vertex::numbering::VertexNumbering;
+use crate::vertex::sample::relative_noise_of;
 use ivg_grid::grid::GridLayout;
 
 /// What [`run`] measures.
@@ -96,6 +97,12 @@ pub struct BakerRun {
     pub shadow_rays: u64,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// CPU seconds the process spent during the run (its threads' time on
+    /// CPU, [`process_cpu_seconds`]); threads × wall where there is none.
+    pub cpu_seconds: f64,
+    /// The energy-weighted relative noise of the vertices baked, as a bake
+    /// reports it ([`crate::BakeReport::relative_noise`]).
+    pub noise: f64,
 }
 
 impl BakerRun {
@@ -112,6 +119,41 @@ impl BakerRun {
     pub(crate) fn rays_per_path(&self) -> f64 {
         (self.closest_rays + self.shadow_rays) as f64 / self.paths.max(1) as f64
     }
+
+    /// Issue 33's figure of merit, `1 / (noise² × CPU seconds)`: the
+    /// inverse of the CPU time a relative noise of 1 would cost, so it
+    /// compares runs of any path count (noise² falls as 1/N while the CPU
+    /// grows as N). `None` without noise or time to divide by.
+    pub fn noise_efficiency(&self) -> Option<f64> {
+        let cost = self.noise * self.noise * self.cpu_seconds;
+        (cost > 0.0 && cost.is_finite()).then(|| 1.0 / cost)
+    }
+}
+
+/// CPU seconds of this process so far: the sum over its threads of
+/// `/proc/self/task/*/schedstat`'s time on CPU (nanoseconds), else
+/// `/proc/self/stat`'s user + system (clock ticks of 10 ms, too coarse for
+/// a run of a tenth of a second), else None. On a shared machine a fairer
+/// clock than the wall. Threads that ended are not in the first sum: take
+/// differences over a stretch in which the pool's threads stay alive.
+fn process_cpu_seconds() -> Option<f64> {
+    let from_tasks = || -> Option<f64> {
+        let mut ns = 0u64;
+        for task in std::fs::read_dir("/proc/self/task").ok()? {
+            let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+            ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+        }
+        Some(ns as f64 * 1e-9)
+    };
+    from_tasks().or_else(|| {
+        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // Fields after the parenthesised name: state is field 3, utime 14,
+        // stime 15 (clock ticks, 100 per second on Linux).
+        let rest = stat.rsplit(')').next()?;
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
+        Some((ticks(11)? + ticks(12)?) / 100.0)
+    })
 }
 
 /// One BVH build quality: what it costs to build and to trace.
@@ -249,13 +291,20 @@ pub(crate) fn time_queries(tracer: &Tracer, rays: &[(Vec3, Vec3)]) -> QueryRates
 
 /// Bakes vertices `numbers` on the current pool and times it.
 pub fn time_baker(baker: &Baker<'_>, layouts: &[GridLayout], numbers: &[u64]) -> Result<BakerRun> {
-    let start = Instant::now();
+    let (start, cpu) = (Instant::now(), process_cpu_seconds());
     let samples = bake_vertices(baker, layouts, numbers, &|_, _| {}, &|| false)?;
     let seconds = start.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    let cpu_seconds = match (cpu, process_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => seconds * threads as f64,
+    };
     let mut run = BakerRun {
-        threads: rayon::current_num_threads(),
+        threads,
         paths: numbers.len() as u64 * u64::from(baker.settings().samples_per_vertex),
         seconds,
+        cpu_seconds,
+        noise: relative_noise_of(&samples, baker.settings().backface_threshold),
         ..BakerRun::default()
     };
     for s in &samples {
@@ -410,6 +459,8 @@ mod tests {
                 closest_rays: 300,
                 shadow_rays: 100,
                 seconds: 1.0,
+                cpu_seconds: 2.0,
+                noise: 0.05,
             },
             scaling: Vec::new(),
             profiled: BakerRun::default(),
@@ -419,5 +470,9 @@ mod tests {
         // 3/4 of the rays at half raw's rate, 1/4 at twice it:
         // 0.75 · 2 + 0.25 · 0.5 = 1.625 raw-ray times per ray.
         assert!((bench.tracing_only_over_raw() - 1.0 / 1.625).abs() < 1e-12);
+        // 1 / (0.05² × 2 s) = 200.
+        let e = bench.baker.noise_efficiency().unwrap();
+        assert!((e - 200.0).abs() < 1e-9, "{e}");
+        assert_eq!(BakerRun::default().noise_efficiency(), None);
     }
 }

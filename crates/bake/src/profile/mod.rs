@@ -63,6 +63,12 @@
 //! report does. Each figure is the best of `repeats` runs, so a burst of
 //! load on a shared machine costs one repeat, not the comparison.
 //!
+//! Beside the baker's rate: its efficiency `1 / (noise² × CPU seconds)`
+//! (issue 33's figure of merit), the noise energy-weighted over the sampled
+//! vertices as a bake reports it, the CPU seconds the process's own
+//! (`/proc/self/stat`), so that comparing two builds or settings on a
+//! shared machine compares what a unit of noise costs.
+//!
 //! Then the baker again on pools of 1, 2 and all threads (efficiency
 //! `rate(n) / (n · rate(1))`), once more with the stage clocks of
 //! [`Profile`] on, for the per-stage breakdown, and the BVH built at each

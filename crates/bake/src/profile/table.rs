@@ -70,6 +70,22 @@ impl BakeBench {
             b.shadow_rays as f64 / b.paths.max(1) as f64,
             b.seconds
         )?;
+        match b.noise_efficiency() {
+            Some(e) => writeln!(
+                f,
+                "  {:<12} {:>8.1} /CPU-s    (1/(noise² × CPU s): noise {:.2}% energy-weighted over these vertices, \
+                 {:.3} CPU s of the process)",
+                "efficiency",
+                e,
+                100.0 * b.noise,
+                b.cpu_seconds
+            )?,
+            None => writeln!(
+                f,
+                "  {:<12} {:>8}           (no noise or no CPU time measured)",
+                "efficiency", "-"
+            )?,
+        }
         writeln!(
             f,
             "  {:<12} {:>8} {:>8.2}×  (the baker's rays alone, at the closest-hit and occlusion rates above: \

@@ -6,6 +6,7 @@ use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::FLOATS_PER_VERTEX;
 
 use crate::path::TraceStats;
+use crate::vertex::replica::along_of;
 
 /// One vertex's estimate before invalid vertices are filled.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,4 +27,32 @@ pub struct VertexSample {
     /// Where the vertex was baked minus its lattice position
     /// ([`Relocation`](crate::Relocation); zero for points baked where asked).
     pub offset: Vec3,
+}
+
+impl VertexSample {
+    /// `Σ_δ se_δ²`: the variance of the vertex's estimate, as the bake
+    /// report sums it ([`crate::GridReport::variance`]).
+    pub fn variance(&self) -> f64 {
+        self.std_error.iter().map(|&e| f64::from(e).powi(2)).sum()
+    }
+
+    /// `Σ_δ (I_δ·δ)²` (mean over colours): the vertex's energy, as the
+    /// bake report sums it ([`crate::GridReport::energy`]).
+    pub fn energy(&self) -> f64 {
+        along_of(|i| f64::from(self.irradiance[i]))
+            .iter()
+            .map(|a| a * a)
+            .sum()
+    }
+}
+
+/// The energy-weighted relative noise `sqrt(Σ se² / Σ |I|²)` of `samples`,
+/// over those whose back-face ratio is at most `backface_threshold` (the
+/// valid ones), as every bake reports it; 0 without energy.
+pub(crate) fn relative_noise_of(samples: &[VertexSample], backface_threshold: f32) -> f64 {
+    let (v, e) = samples
+        .iter()
+        .filter(|s| s.backface_ratio <= backface_threshold)
+        .fold((0.0, 0.0), |(v, e), s| (v + s.variance(), e + s.energy()));
+    if e > 0.0 { (v / e).sqrt() } else { 0.0 }
 }
