@@ -71,6 +71,7 @@ pub mod accuracy;
 pub mod adaptive;
 mod bake;
 mod baker;
+pub mod balanced;
 mod budget;
 pub mod combine;
 pub mod distributed;

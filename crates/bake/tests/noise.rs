@@ -64,3 +64,54 @@ fn the_reported_noise_is_what_two_seeds_differ_by_and_falls_as_one_over_root_n()
     );
     assert!(a.report.to_string().contains("noise reached: "));
 }
+
+#[test]
+fn the_balanced_preset_chooses_the_paths_at_which_noise_is_half_the_bias() {
+    // The pilot of this 180-vertex room bakes every vertex at 256 paths:
+    // its noise is that bake's. Given a bias just above it, noise ≤ bias/2
+    // needs 4× the paths (1/√N), 1024; a bake at that count lands there.
+    use ivg_bake::balanced::{BalancedChoice, PILOT_PATHS, choose_balanced};
+    let scene = room();
+    let s = settings_with_seed(4096, 3, Vec3::ZERO, 1);
+    let pilot = bake(
+        &scene,
+        &ivg_bake::BakeSettings {
+            samples_per_vertex: PILOT_PATHS,
+            ..s
+        },
+    )
+    .unwrap()
+    .report
+    .relative_noise();
+    let bias = 1.01 * pilot;
+    let choice = choose_balanced(&scene, &s, bias).unwrap();
+    assert_eq!(choice.pilot_vertices, 180);
+    assert!(
+        (choice.pilot_noise / pilot - 1.0).abs() < 1e-9,
+        "{choice:?}"
+    );
+    assert_eq!(choice.paths, 1024, "{choice}");
+    let reached = bake(
+        &scene,
+        &ivg_bake::BakeSettings {
+            samples_per_vertex: choice.paths,
+            ..s
+        },
+    )
+    .unwrap()
+    .report
+    .relative_noise();
+    assert!(
+        reached <= 1.15 * bias / 2.0,
+        "{choice}: reached {:.3}%",
+        100.0 * reached
+    );
+    // The same rule from the figures alone, and a bias that asks for fewer
+    // paths than the pilot's takes the pilot's count.
+    assert_eq!(
+        BalancedChoice::from_pilot(bias, pilot, 256).unwrap().paths,
+        1024
+    );
+    assert_eq!(choose_balanced(&scene, &s, 4.0 * pilot).unwrap().paths, 256);
+    assert!(choose_balanced(&scene, &s, -1.0).is_err());
+}

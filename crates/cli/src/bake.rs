@@ -32,9 +32,17 @@ pub struct BakeArgs {
     /// Folder for the grid files (created if missing).
     #[arg(short, long, default_value = "out/grids")]
     pub output: PathBuf,
-    /// Quality preset; overrides the scene file's.
-    #[arg(long, value_parser = ["preview", "production"])]
+    /// Quality preset; overrides the scene file's. `balanced` takes
+    /// production's light paths and the path count at which the noise is at
+    /// most half the bias given by --bias, from a pilot bake
+    /// ([`ivg_bake::balanced`]); it prints what it chose and why.
+    #[arg(long, value_parser = ["preview", "production", "balanced"])]
     pub preset: Option<String>,
+    /// The bake's relative bias for `--preset balanced` (0.0358 for 3.58%,
+    /// energy-weighted, as `ivg study` measures it against a reference: a
+    /// bake cannot measure its own bias).
+    #[arg(long, value_name = "B")]
+    pub bias: Option<f64>,
     /// Sphere sample paths per grid vertex (overrides preset and scene file).
     #[arg(long)]
     pub samples: Option<u32>,
@@ -317,9 +325,11 @@ fn bake_to_target(
     )
 }
 
-/// The preset `--preset` names (`preview` or `production`, as clap checks).
+/// The preset `--preset` names (`preview`, `production` or `balanced`, as
+/// clap checks); `balanced` bakes production's light paths, with its own
+/// path count ([`balanced_paths`]).
 pub fn preset_named(name: &str) -> BakePreset {
-    if name == "production" {
+    if name == "production" || name == "balanced" {
         BakePreset::Production
     } else {
         BakePreset::Preview
@@ -328,6 +338,22 @@ pub fn preset_named(name: &str) -> BakePreset {
 
 /// The simplified scene and the settings the arguments and scene ask for.
 fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
+    let balanced = args.preset.as_deref() == Some("balanced");
+    match (balanced, args.bias) {
+        (false, Some(_)) => {
+            bail!(
+                "--bias is what --preset balanced chooses the path count from: give --preset balanced too"
+            )
+        }
+        (true, None) => bail!(
+            "--preset balanced needs --bias B, the bake's relative bias (0.0358 for 3.58%) as `ivg study` \
+             measures it: a bake cannot measure its own bias"
+        ),
+        (true, Some(_)) if args.samples.is_some() => {
+            bail!("--preset balanced chooses the path count itself: drop --samples or the preset")
+        }
+        _ => {}
+    }
     let mut scene = crate::load_scene(args.scene.as_deref())?;
     if let Some(p) = &args.preset {
         scene.bake.preset = preset_named(p);
@@ -358,7 +384,18 @@ fn prepare(args: &BakeArgs) -> Result<(ivg_scene::Scene, BakeSettings)> {
     if let Some(s) = args.seed {
         settings.seed = s;
     }
+    if let (true, Some(bias)) = (balanced, args.bias) {
+        settings.samples_per_vertex = balanced_paths(&scene, &settings, bias)?;
+    }
     Ok((scene, settings))
+}
+
+/// `--preset balanced`: the pilot bake, what it chose and why.
+fn balanced_paths(scene: &ivg_scene::Scene, settings: &BakeSettings, bias: f64) -> Result<u32> {
+    let start = Instant::now();
+    let choice = ivg_bake::balanced::choose_balanced(scene, settings, bias)?;
+    println!("{choice} (pilot {:.2} s)", start.elapsed().as_secs_f64());
+    Ok(choice.paths)
 }
 
 /// Whether `file` is this shard, finished; a shard file of another bake is an error.
