@@ -82,3 +82,23 @@ fn basis_sh(coefficients: array<vec4<f32>, 7>, l2: bool, w1: f32, w2: f32, n: ve
     }
     return max(e, vec3<f32>(0.0));
 }
+
+// Irradiance at n from coefficient slabs c in the basis of code (any but
+// the paper's, whose 54 values grid.wgsl reads slab by slab): the dispatch
+// surface.wgsl uses (grid.wgsl picks per case, reading only the slabs it needs).
+fn basis_irradiance(code: u32, c: array<vec4<f32>, 7>, n: vec3<f32>) -> vec3<f32> {
+    switch code {
+        case 1u: {
+            return basis_ambient_cube(c, n);
+        }
+        case 2u: {
+            return basis_sh(c, false, 1.0, 1.0, n);
+        }
+        case 4u: {
+            return basis_sh(c, true, SH_WINDOW_L1, SH_WINDOW_L2, n);
+        }
+        default: {
+            return basis_sh(c, true, 1.0, 1.0, n);
+        }
+    }
+}

@@ -17,6 +17,9 @@
 //                   (apo.wgsl, prepended)
 //   HAS_ATLAS       detail normal from the object's atlas at (triangle, barycentric)
 //                   (atlas.wgsl, prepended; entry point vs_atlas pulls the vertices)
+//   HAS_SURFACE     indirect light from the object's surface bake instead of a grid
+//                   (surface.wgsl, prepended; entry points *_surface and fs_surface
+//                   carry its coefficients as varyings)
 // The detail normal replaces the interpolated normal for direct light and the
 // grid lookup; the shadow receiver offset keeps the interpolated one.
 
@@ -28,6 +31,8 @@ override HAS_APO: bool = false;
 override HAS_ATLAS: bool = false;
 // Linear RGB vertex colours multiply the albedo (binding 16 of group 3).
 override HAS_VERTEX_COLORS: bool = false;
+// Indirect light from the surface coefficients of fs_surface (surface_c).
+override HAS_SURFACE: bool = false;
 
 const PI: f32 = 3.14159265358979;
 const LIGHT_POINT: u32 = 0u;
@@ -142,6 +147,27 @@ struct VertexOut {
     @location(7) color: vec3<f32>,
 }
 
+// VertexOut and the vertex's surface coefficient slabs (surface.wgsl): 15
+// of wgpu's 16 default inter-stage locations, in the surface variants only.
+struct SurfaceVertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+    @location(4) local: vec3<f32>,
+    @location(5) bary: vec3<f32>,
+    @location(6) @interpolate(flat) triangle: u32,
+    @location(7) color: vec3<f32>,
+    @location(8) s0: vec4<f32>,
+    @location(9) s1: vec4<f32>,
+    @location(10) s2: vec4<f32>,
+    @location(11) s3: vec4<f32>,
+    @location(12) s4: vec4<f32>,
+    @location(13) s5: vec4<f32>,
+    @location(14) s6: vec4<f32>,
+}
+
 // `index` is the vertex's index in the mesh (its colour's).
 fn transform(v: VertexIn, tangent: vec4<f32>, index: u32) -> VertexOut {
     var out: VertexOut;
@@ -182,6 +208,10 @@ fn vs_normal_mapped(
 // the rasteriser interpolates it (perspective-correct) to the fragment's.
 @vertex
 fn vs_atlas(@builtin(vertex_index) slot: u32) -> VertexOut {
+    return atlas_vertex(slot);
+}
+
+fn atlas_vertex(slot: u32) -> VertexOut {
     let index = draw_indices[slot];
     let i = index * 8u;
     var v: VertexIn;
@@ -193,6 +223,35 @@ fn vs_atlas(@builtin(vertex_index) slot: u32) -> VertexOut {
     out.bary = vec3<f32>(f32(corner == 0u), f32(corner == 1u), f32(corner == 2u));
     out.triangle = draw_triangles[slot / 3u];
     return out;
+}
+
+// out with mesh vertex index's surface coefficients.
+fn with_surface(out: VertexOut, index: u32) -> SurfaceVertexOut {
+    let c = surface_coefficients(index);
+    return SurfaceVertexOut(
+        out.clip, out.world, out.normal, out.uv, out.tangent, out.local, out.bary, out.triangle,
+        out.color, c[0], c[1], c[2], c[3], c[4], c[5], c[6],
+    );
+}
+
+// The entry points above, each with the surface coefficients (HAS_SURFACE).
+@vertex
+fn vs_main_surface(v: VertexIn, @builtin(vertex_index) index: u32) -> SurfaceVertexOut {
+    return with_surface(transform(v, vec4<f32>(0.0), index), index);
+}
+
+@vertex
+fn vs_normal_mapped_surface(
+    v: VertexIn,
+    @location(3) tangent: vec4<f32>,
+    @builtin(vertex_index) index: u32,
+) -> SurfaceVertexOut {
+    return with_surface(transform(v, tangent, index), index);
+}
+
+@vertex
+fn vs_atlas_surface(@builtin(vertex_index) slot: u32) -> SurfaceVertexOut {
+    return with_surface(atlas_vertex(slot), draw_indices[slot]);
 }
 
 // Light::spot_falloff.
@@ -486,8 +545,24 @@ fn area_visibility(light: Light, layer: u32, p: vec3<f32>, n: vec3<f32>) -> f32 
     return select(1.0, lit / used, used > 0.0);
 }
 
+// The interpolated surface coefficients of the fragment (fs_surface).
+var<private> surface_c: array<vec4<f32>, 7>;
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return shade(in, front_facing);
+}
+
+// fs_main of an object drawn from its surface bake (HAS_SURFACE).
+@fragment
+fn fs_surface(in: SurfaceVertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    surface_c = array<vec4<f32>, 7>(in.s0, in.s1, in.s2, in.s3, in.s4, in.s5, in.s6);
+    let v = VertexOut(in.clip, in.world, in.normal, in.uv, in.tangent, in.local, in.bary, in.triangle, in.color);
+    return shade(v, front_facing);
+}
+
+// The fragment's radiance: indirect light (surface or grid) and direct light.
+fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     let base = textureSample(base_color_texture, material_sampler, in.uv);
     let emitted = textureSample(emission_texture, material_sampler, in.uv);
     let albedo = material.base_color.rgb * base.rgb * in.color;
@@ -508,7 +583,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         n = normalize(t * scaled.x + b * scaled.y + geometric * scaled.z);
     }
     var radiance = vec3<f32>(0.0);
-    if HAS_GRIDS && (frame.light_mode & MODE_INDIRECT) != 0u {
+    if HAS_SURFACE && (frame.light_mode & MODE_INDIRECT) != 0u {
+        radiance += albedo / PI * surface_irradiance(surface_c, n);
+    } else if HAS_GRIDS && (frame.light_mode & MODE_INDIRECT) != 0u {
         radiance += albedo / PI * grid_irradiance(in.world, n);
     }
     if (frame.light_mode & MODE_DIRECT) == 0u {

@@ -6,8 +6,9 @@
 //! first ([`MODULES`]):
 //!
 //! ```text
-//! direct       = basis + grid + apo + atlas + direct    the direct pass (override constants pick the variant)
+//! direct       = basis + grid + apo + atlas + surface + direct    the direct pass (override constants pick the variant)
 //! grid         = basis + grid                           the grid lookup alone
+//! surface      = basis + surface                        the surface-bake reconstruction
 //! grid_eval    = basis + grid + grid_eval               the lookup's compute twin
 //! detail_eval  = apo + atlas + detail_eval              the APO/atlas lookups' compute twin
 //! apo, atlas, basis, blit, exposure, shadow, sky,      one file each
@@ -41,19 +42,23 @@ pub const GRID_EVAL: &str = concat!(
     include_str!("../grid.wgsl"),
     include_str!("../grid_eval.wgsl")
 );
+/// `basis.wgsl` and `surface.wgsl`: a surface bake's per-vertex coefficients
+/// and their reconstruction.
+pub const SURFACE: &str = concat!(include_str!("../basis.wgsl"), include_str!("../surface.wgsl"));
 /// `apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
 pub const APO: &str = include_str!("../apo.wgsl");
 /// `atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.
 pub const ATLAS: &str = include_str!("../atlas.wgsl");
 /// The direct-pass module: `basis.wgsl`, `grid.wgsl`, `apo.wgsl` and
-/// `atlas.wgsl` followed by `direct.wgsl` (direct light, shadow lookups,
-/// materials, the grid lookup under `HAS_GRIDS` and the detail lookups under
-/// `HAS_APO` / `HAS_ATLAS`).
+/// `atlas.wgsl` and `surface.wgsl` followed by `direct.wgsl` (direct light,
+/// shadow lookups, materials, the grid lookup under `HAS_GRIDS`, the detail
+/// lookups under `HAS_APO` / `HAS_ATLAS` and surface bakes under `HAS_SURFACE`).
 pub const DIRECT: &str = concat!(
     include_str!("../basis.wgsl"),
     include_str!("../grid.wgsl"),
     include_str!("../apo.wgsl"),
     include_str!("../atlas.wgsl"),
+    include_str!("../surface.wgsl"),
     include_str!("../direct.wgsl")
 );
 /// `detail_eval.wgsl` after the APO and atlas lookups: their compute twin.
@@ -86,7 +91,7 @@ pub struct Module {
 }
 
 /// Every module, by file name (module doc).
-pub const MODULES: [Module; 12] = [
+pub const MODULES: [Module; 13] = [
     module("apo.wgsl", &[], APO),
     module("atlas.wgsl", &[], ATLAS),
     module("basis.wgsl", &[], BASIS),
@@ -94,7 +99,13 @@ pub const MODULES: [Module; 12] = [
     module("detail_eval.wgsl", &["apo.wgsl", "atlas.wgsl"], DETAIL_EVAL),
     module(
         "direct.wgsl",
-        &["basis.wgsl", "grid.wgsl", "apo.wgsl", "atlas.wgsl"],
+        &[
+            "basis.wgsl",
+            "grid.wgsl",
+            "apo.wgsl",
+            "atlas.wgsl",
+            "surface.wgsl",
+        ],
         DIRECT,
     ),
     module("exposure.wgsl", &[], EXPOSURE),
@@ -102,6 +113,7 @@ pub const MODULES: [Module; 12] = [
     module("grid_eval.wgsl", &["basis.wgsl", "grid.wgsl"], GRID_EVAL),
     module("shadow.wgsl", &[], SHADOW),
     module("sky.wgsl", &[], SKY),
+    module("surface.wgsl", &["basis.wgsl"], SURFACE),
     module("tonemap.wgsl", &[], TONEMAP),
 ];
 
@@ -207,13 +219,15 @@ mod tests {
                 "GRID_BASIS",
                 "GRID_PLANAR",
                 "GRID_EXTRAPOLATE",
+                "SURFACE_BASIS",
                 "HAS_SHADOWS",
                 "HAS_AREA_LIGHTS",
                 "HAS_NORMAL_MAP",
                 "HAS_GRIDS",
                 "HAS_APO",
                 "HAS_ATLAS",
-                "HAS_VERTEX_COLORS"
+                "HAS_VERTEX_COLORS",
+                "HAS_SURFACE"
             ]
         );
         let entries: Vec<_> = module
@@ -223,7 +237,16 @@ mod tests {
             .collect();
         assert_eq!(
             entries,
-            ["vs_main", "vs_normal_mapped", "vs_atlas", "fs_main"]
+            [
+                "vs_main",
+                "vs_normal_mapped",
+                "vs_atlas",
+                "vs_main_surface",
+                "vs_normal_mapped_surface",
+                "vs_atlas_surface",
+                "fs_main",
+                "fs_surface"
+            ]
         );
     }
 
