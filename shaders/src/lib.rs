@@ -44,7 +44,10 @@ pub const GRID_EVAL: &str = concat!(
 );
 /// `basis.wgsl` and `surface.wgsl`: a surface bake's per-vertex coefficients
 /// and their reconstruction.
-pub const SURFACE: &str = concat!(include_str!("../basis.wgsl"), include_str!("../surface.wgsl"));
+pub const SURFACE: &str = concat!(
+    include_str!("../basis.wgsl"),
+    include_str!("../surface.wgsl")
+);
 /// `apo.wgsl`: the APO lookup, concatenated before a shader that uses it.
 pub const APO: &str = include_str!("../apo.wgsl");
 /// `atlas.wgsl`: the atlas lookup, concatenated before a shader that uses it.

@@ -21,6 +21,8 @@
 //!                 the mesh triangle index (GpuMesh::triangle_order[s])             vertex
 //! binding 16      storage array<f32>: linear RGB per vertex (3 floats each),
 //!                 GpuMesh::colors, read by every vertex entry point                vertex
+//! binding 17      storage array<u32>: surface-bake coefficients, f16 pairs
+//!                 (crate::surface), only in surface_inputs_layout               vertex
 //! ```
 //!
 //! Why this layout: wgpu's default `max_bind_groups` is 4 and groups 0..2
@@ -176,6 +178,17 @@ pub(crate) fn inputs_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     entries
 }
 
+/// The layout of group 3 for objects drawn from a surface bake: the
+/// inputs and binding 17 ([`crate::surface`]).
+pub(crate) fn surface_inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let mut entries = inputs_layout_entries();
+    entries.push(crate::surface::surface_layout_entry());
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ivg object light inputs with surface bake"),
+        entries: &entries,
+    })
+}
+
 /// An object's detail structures on the GPU.
 #[derive(Debug, Default)]
 pub(crate) struct ObjectDetail {
@@ -302,12 +315,14 @@ impl Dummies {
 }
 
 /// The group-3 bind group of `mesh`: `grid_entries` (bindings 0..2, the
-/// object's grid or the placeholder), its detail or the dummies.
+/// object's grid or the placeholder), its detail or the dummies, and its
+/// surface coefficients (binding 17) when `layout` is
+/// [`surface_inputs_layout`].
 pub(crate) fn inputs_bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     mesh: &GpuMesh,
-    grid_entries: [wgpu::BindGroupEntry<'_>; 2],
+    (grid_entries, surface): ([wgpu::BindGroupEntry<'_>; 2], Option<&wgpu::Buffer>),
     detail: &ObjectDetail,
     dummies: &Dummies,
 ) -> wgpu::BindGroup {
@@ -338,6 +353,12 @@ pub(crate) fn inputs_bind_group(
                 resource: b.as_entire_binding(),
             }),
     );
+    if let Some(surface) = surface {
+        entries.push(wgpu::BindGroupEntry {
+            binding: crate::surface::SURFACE_BINDING,
+            resource: surface.as_entire_binding(),
+        });
+    }
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(&format!("{} light inputs", mesh.name)),
         layout,

@@ -12,12 +12,16 @@
 //! attached (`HAS_GRIDS`, [`crate::grid`]), APO or atlas lookups only for
 //! frames in that [`DetailMode`] and objects that have the structure
 //! (`HAS_APO`, `HAS_ATLAS` with entry point `vs_atlas`, [`crate::detail_pass`]),
-//! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`).
+//! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`),
+//! surface-bake coefficients only for objects drawn from one
+//! (`HAS_SURFACE`, entry points `*_surface` and `fs_surface`, [`crate::surface`]).
 //!
 //! Bind groups: 0 = frame (`GpuFrame`, `GpuLight` array, shadow
 //! matrices, shadow array, comparison sampler, area-light triangles), 1 = material, 2 = object,
 //! 3 = the object's light inputs: grid and detail (placeholders for what an
-//! object lacks, `detail_pass::inputs_layout`).
+//! object lacks, `detail_pass::inputs_layout`), and for surface-baked objects
+//! their coefficients (binding 17, a second group-3 layout and pipeline
+//! layout made when the first surface bake is attached).
 
 use std::collections::BTreeMap;
 
@@ -222,6 +226,9 @@ pub(crate) struct VariantKey {
     pub detail: DetailMode,
     /// `HAS_VERTEX_COLORS`: the mesh has vertex colours (they multiply the albedo).
     pub vertex_colors: bool,
+    /// `HAS_SURFACE` with `SURFACE_BASIS`: indirect light from the object's
+    /// surface bake in this basis (then `grid` is false).
+    pub surface: Option<Basis>,
 }
 
 /// What a draw's variant depends on besides the frame's light mode.
@@ -242,6 +249,9 @@ pub(crate) struct DrawInputs {
     pub detail: DetailMode,
     /// The mesh has vertex colours.
     pub vertex_colors: bool,
+    /// The basis of the object's surface bake, if it has one (it replaces
+    /// the grid).
+    pub surface: Option<Basis>,
 }
 
 impl VariantKey {
@@ -254,7 +264,8 @@ impl VariantKey {
     pub(crate) fn for_draw(inputs: DrawInputs, light: crate::LightMode) -> VariantKey {
         let indirect = light != crate::LightMode::Direct;
         let direct = light != crate::LightMode::Indirect;
-        let grid = inputs.grid.filter(|_| indirect);
+        let surface = inputs.surface.filter(|_| indirect);
+        let grid = inputs.grid.filter(|_| indirect && surface.is_none());
         VariantKey {
             shadows: direct && inputs.shadows,
             area_lights: direct && inputs.area_lights,
@@ -266,22 +277,52 @@ impl VariantKey {
             extrapolate: grid.is_some_and(|g| g.2),
             detail: inputs.detail,
             vertex_colors: inputs.vertex_colors,
+            surface,
         }
     }
 
     /// The override constants that select this variant.
-    pub(crate) fn constants(&self) -> [(&'static str, f64); 10] {
+    pub(crate) fn constants(&self) -> [(&'static str, f64); 12] {
         override_constants(*self)
     }
 
     /// The vertex entry point, and whether it reads the tangent buffer.
     pub(crate) fn vertex_entry(&self) -> (&'static str, bool) {
+        let surface = self.surface.is_some();
         if self.detail == DetailMode::Atlas {
-            ("vs_atlas", false)
+            (
+                if surface {
+                    "vs_atlas_surface"
+                } else {
+                    "vs_atlas"
+                },
+                false,
+            )
         } else if self.normal_map {
-            ("vs_normal_mapped", true)
+            let entry = if surface {
+                "vs_normal_mapped_surface"
+            } else {
+                "vs_normal_mapped"
+            };
+            (entry, true)
         } else {
-            ("vs_main", false)
+            (
+                if surface {
+                    "vs_main_surface"
+                } else {
+                    "vs_main"
+                },
+                false,
+            )
+        }
+    }
+
+    /// The fragment entry point.
+    pub(crate) fn fragment_entry(&self) -> &'static str {
+        if self.surface.is_some() {
+            "fs_surface"
+        } else {
+            "fs_main"
         }
     }
 
@@ -309,6 +350,10 @@ impl VariantKey {
         );
         if self.grid {
             parts.push(&grid);
+        }
+        let surface = self.surface.map(|b| format!("surface {b}"));
+        if let Some(surface) = &surface {
+            parts.push(surface);
         }
         if self.detail != DetailMode::Simplified {
             parts.push(self.detail.label());
@@ -399,6 +444,11 @@ pub(crate) enum DepthUse {
 pub(crate) struct DirectPipelines {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
+    /// Groups 0..2, for the surface variants' pipeline layout.
+    groups: [wgpu::BindGroupLayout; 3],
+    /// Group 3 with binding 17 and the pipeline layout of the surface
+    /// variants, made when the first surface bake is attached.
+    surface: Option<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
     pipelines: BTreeMap<VariantKey, wgpu::RenderPipeline>,
     /// Pre-pass and after-pre-pass pipelines, created when a frame asks.
     prepass: BTreeMap<(VariantKey, DepthUse), wgpu::RenderPipeline>,
@@ -424,9 +474,45 @@ impl DirectPipelines {
         DirectPipelines {
             module,
             layout,
+            groups: [layouts[0].clone(), layouts[1].clone(), layouts[2].clone()],
+            surface: None,
             pipelines: BTreeMap::new(),
             prepass: BTreeMap::new(),
         }
+    }
+
+    /// The group-3 layout of surface-baked objects (the inputs and binding
+    /// 17), created with the surface variants' pipeline layout on first use.
+    pub fn surface_inputs_layout(&mut self, device: &wgpu::Device) -> &wgpu::BindGroupLayout {
+        let groups = &self.groups;
+        &self
+            .surface
+            .get_or_insert_with(|| {
+                let inputs = crate::detail_pass::surface_inputs_layout(device);
+                let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("ivg direct surface"),
+                    bind_group_layouts: &[
+                        Some(&groups[0]),
+                        Some(&groups[1]),
+                        Some(&groups[2]),
+                        Some(&inputs),
+                    ],
+                    immediate_size: 0,
+                });
+                (inputs, layout)
+            })
+            .0
+    }
+
+    /// The pipeline layout of `key`'s variant.
+    fn layout_for(&mut self, device: &wgpu::Device, key: VariantKey) -> wgpu::PipelineLayout {
+        if key.surface.is_some() {
+            self.surface_inputs_layout(device);
+            if let Some((_, layout)) = &self.surface {
+                return layout.clone();
+            }
+        }
+        self.layout.clone()
     }
 
     /// The variants created so far.
@@ -453,19 +539,23 @@ impl DirectPipelines {
 
     /// Creates the pipeline of `key` unless it exists.
     pub fn prepare(&mut self, device: &wgpu::Device, key: VariantKey) {
-        let (module, layout) = (&self.module, &self.layout);
-        self.pipelines
-            .entry(key)
-            .or_insert_with(|| create_pipeline(device, module, layout, key, DepthUse::Shade));
+        if self.pipelines.contains_key(&key) {
+            return;
+        }
+        let layout = self.layout_for(device, key);
+        let pipeline = create_pipeline(device, &self.module, &layout, key, DepthUse::Shade);
+        self.pipelines.insert(key, pipeline);
     }
 
     /// Creates the pre-pass and after-pre-pass pipelines of `key` unless they exist.
     pub(crate) fn prepare_prepass(&mut self, device: &wgpu::Device, key: VariantKey) {
-        let (module, layout) = (&self.module, &self.layout);
+        if self.prepass.contains_key(&(key, DepthUse::Prepass)) {
+            return;
+        }
+        let layout = self.layout_for(device, key);
         for depth in [DepthUse::Prepass, DepthUse::AfterPrepass] {
-            self.prepass
-                .entry((key, depth))
-                .or_insert_with(|| create_pipeline(device, module, layout, key, depth));
+            let pipeline = create_pipeline(device, &self.module, &layout, key, depth);
+            self.prepass.insert((key, depth), pipeline);
         }
     }
 }
@@ -519,7 +609,7 @@ fn create_pipeline(
         multisample: Default::default(),
         fragment: (depth != DepthUse::Prepass).then_some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(key.fragment_entry()),
             compilation_options: options,
             targets: &targets,
         }),
@@ -529,7 +619,8 @@ fn create_pipeline(
 }
 
 /// The override constants of `direct.wgsl` that select variant `key`.
-fn override_constants(key: VariantKey) -> [(&'static str, f64); 10] {
+fn override_constants(key: VariantKey) -> [(&'static str, f64); 12] {
+    let surface = key.surface.map_or(3, crate::grid::basis_code);
     [
         ("HAS_SHADOWS", f64::from(u8::from(key.shadows))),
         ("HAS_AREA_LIGHTS", f64::from(u8::from(key.area_lights))),
@@ -547,6 +638,8 @@ fn override_constants(key: VariantKey) -> [(&'static str, f64); 10] {
             f64::from(u8::from(key.detail == DetailMode::Atlas)),
         ),
         ("HAS_VERTEX_COLORS", f64::from(u8::from(key.vertex_colors))),
+        ("HAS_SURFACE", f64::from(u8::from(key.surface.is_some()))),
+        ("SURFACE_BASIS", f64::from(surface)),
     ]
 }
 

@@ -49,6 +49,14 @@ pub enum RenderError {
         /// What was expected.
         message: String,
     },
+    /// A surface bake that does not fit the object's mesh or the device.
+    #[error("surface bake of object `{object}`: {message}")]
+    Surface {
+        /// The object the bake names.
+        object: String,
+        /// What was expected.
+        message: String,
+    },
     /// An APO or atlas that does not fit the object it is given to.
     #[error("detail of object `{object}`: {message}")]
     Detail {

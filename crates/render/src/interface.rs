@@ -785,6 +785,8 @@ fn pack_object(
                         grid: grid_inputs,
                         detail,
                         vertex_colors: colors,
+                        // Surface bakes are not packed for a second client yet.
+                        surface: None,
                     },
                     light,
                 );

@@ -10,9 +10,12 @@
 //! baked irradiance-vector grids ([`grid`], attached with
 //! [`Renderer::set_grids`]), and normal detail from each object's APO or
 //! atlas ([`detail_pass`], attached with [`Renderer::set_detail`], drawn
-//! when [`RenderOptions::detail`] asks for it). The renderer takes
+//! when [`RenderOptions::detail`] asks for it), and indirect light per
+//! vertex from surface bakes (`surface`, attached with
+//! [`Renderer::set_surfaces`]) instead of a grid. The renderer takes
 //! structures, not files: grid and detail folders are read by their
-//! owners, [`ivg_grid::read_grid_folder`] and [`ivg_apo::read_detail_folder`].
+//! owners, [`ivg_grid::read_grid_folder`], [`ivg_grid::read_surface_folder`]
+//! and [`ivg_apo::read_detail_folder`].
 //!
 //! A frame is: the shadow pass (only when a light casts a shadow and the
 //! lights changed), the direct pass into an `Rgba16Float` HDR target, and the
@@ -52,6 +55,7 @@ mod mesh;
 pub mod renderer;
 pub mod shadow;
 mod sky;
+mod surface;
 pub mod timing;
 pub mod tonemap;
 #[cfg(test)]

@@ -124,6 +124,9 @@ pub(crate) struct GpuMesh {
     pub triangle_order: Vec<u32>,
     /// Bounds of the triangles' corners, relative to the mesh origin.
     pub local_bounds: (glam::Vec3, glam::Vec3),
+    /// Vertex positions in the scene frame, in vertex-buffer order (what a
+    /// surface bake is checked against).
+    pub positions: Vec<glam::Vec3>,
     /// Bytes of GPU memory in the buffers above.
     pub bytes: u64,
 }
@@ -204,6 +207,7 @@ pub(crate) fn upload(
         bind_group,
         triangle_order,
         local_bounds: local_bounds(mesh),
+        positions: mesh.positions.iter().map(|&p| p + origin).collect(),
         bytes,
     }))
 }

@@ -169,7 +169,8 @@ impl Renderer {
         let area_lights = !self.area_lights().is_empty();
         let mut keys = Vec::new();
         let mut fallbacks = Vec::new();
-        for ((mesh, grid), detail) in self.meshes.iter().zip(&self.grids).zip(&self.details) {
+        let objects = self.meshes.iter().zip(&self.grids).zip(&self.details);
+        for (((mesh, grid), detail), surface) in objects.zip(&self.surfaces) {
             let grid = grid.as_ref();
             let detail = if detail.has(options.detail) {
                 options.detail
@@ -189,6 +190,7 @@ impl Renderer {
                     grid: grid.map(|g| (g.basis, g.planar, g.extrapolates)),
                     detail,
                     vertex_colors: mesh.colors.is_some(),
+                    surface: surface.as_ref().map(|s| s.basis),
                 };
                 let key = VariantKey::for_draw(inputs, options.light);
                 keys.push(key);
@@ -266,7 +268,7 @@ impl Renderer {
             ..Default::default()
         });
         self.set_tile_viewport(&mut pass);
-        let (draws, _, _) = self.encode_draws(&mut pass, keys, DepthUse::Prepass);
+        let draws = self.encode_draws(&mut pass, keys, DepthUse::Prepass).draws;
         format!("depth pre-pass ({draws} draws)")
     }
 
@@ -278,7 +280,7 @@ impl Renderer {
         targets: &Targets,
         keys: &[VariantKey],
         bg: Vec3,
-    ) -> (usize, usize, usize) {
+    ) -> DrawCounts {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ivg direct"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -335,10 +337,16 @@ impl Renderer {
     /// [`Renderer::encode_draws`].
     fn direct_line(
         &self,
-        (draws, grid_draws, detail_draws): (usize, usize, usize),
+        counts: DrawCounts,
         options: &RenderOptions,
         fallbacks: &[String],
     ) -> String {
+        let DrawCounts {
+            draws,
+            grid: grid_draws,
+            surface: surface_draws,
+            detail: detail_draws,
+        } = counts;
         let mut line = format!("direct ({draws} draws, {} lights", self.lights.len());
         let area = self.area_lights().len();
         if area > 0 {
@@ -346,6 +354,13 @@ impl Renderer {
         }
         if grid_draws > 0 {
             line += &format!(", grid indirect on {grid_draws} draws, {:?}", options.light);
+        }
+        if surface_draws > 0 {
+            let names: Vec<&str> = self.surface_objects().iter().map(|(n, _)| *n).collect();
+            line += &format!(
+                ", surface indirect on {surface_draws} draws ({})",
+                names.join(", ")
+            );
         }
         if options.detail != DetailMode::Simplified {
             line += &format!(
@@ -378,20 +393,17 @@ impl Renderer {
     }
 
     /// Draws every object into `pass` with the pipelines of `keys` (one per
-    /// draw, in order) for `depth`; returns the draws, those with a grid and
-    /// those with detail.
+    /// draw, in order) for `depth`; returns what it drew.
     fn encode_draws(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         keys: &[VariantKey],
         depth: DepthUse,
-    ) -> (usize, usize, usize) {
+    ) -> DrawCounts {
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         let mut keys = keys.iter();
-        let mut draws = 0;
-        let mut grid_draws = 0;
-        let mut detail_draws = 0;
-        for ((mesh, grid), inputs) in self.meshes.iter().zip(&self.grids).zip(&self.inputs) {
+        let mut counts = DrawCounts::default();
+        for (mesh, inputs) in self.meshes.iter().zip(&self.inputs) {
             pass.set_bind_group(2, &mesh.bind_group, &[]);
             pass.set_bind_group(3, inputs, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
@@ -412,12 +424,13 @@ impl Renderer {
                 } else {
                     pass.draw_indexed(draw.indices.clone(), 0, 0..1);
                 }
-                draws += 1;
-                grid_draws += usize::from(grid.is_some());
-                detail_draws += usize::from(key.detail != DetailMode::Simplified);
+                counts.draws += 1;
+                counts.grid += usize::from(key.grid);
+                counts.surface += usize::from(key.surface.is_some());
+                counts.detail += usize::from(key.detail != DetailMode::Simplified);
             }
         }
-        (draws, grid_draws, detail_draws)
+        counts
     }
 
     /// The exposure automatic exposure last measured (waits for the GPU);
@@ -448,6 +461,7 @@ impl Renderer {
                     self.shadow_maps.bytes()
                 }
                 + self.grids.iter().flatten().map(|g| g.bytes).sum::<u64>()
+                + self.surfaces.iter().flatten().map(|s| s.bytes).sum::<u64>()
                 + self.details.iter().map(ObjectDetail::bytes).sum::<u64>(),
             warnings,
         }
@@ -479,6 +493,16 @@ impl Renderer {
             tonemap_bind_groups,
         });
     }
+}
+
+/// What a pass drew: draws, those with grid indirect, with surface
+/// indirect and with detail.
+#[derive(Clone, Copy, Debug, Default)]
+struct DrawCounts {
+    draws: usize,
+    grid: usize,
+    surface: usize,
+    detail: usize,
 }
 
 /// The error of a frame without the targets [`Renderer::ensure_targets`]

@@ -135,13 +135,18 @@ impl Renderer {
         }
     }
 
-    fn rebuild_inputs(&mut self, m: usize) {
+    pub(super) fn rebuild_inputs(&mut self, m: usize) {
         let grid = self.grids[m].as_ref().unwrap_or(&self.no_grid);
+        let surface = self.surfaces[m].as_ref().map(|s| &s.buffer);
+        let layout = match surface {
+            Some(_) => self.direct.surface_inputs_layout(&self.device),
+            None => &self.inputs_layout,
+        };
         self.inputs[m] = detail_pass::inputs_bind_group(
             &self.device,
-            &self.inputs_layout,
+            layout,
             &self.meshes[m],
-            grid.entries(),
+            (grid.entries(), surface),
             &self.details[m],
             &self.dummies,
         );

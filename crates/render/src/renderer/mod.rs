@@ -2,12 +2,13 @@
 //!
 //! This file holds the renderer's settings, its state and its build; the
 //! other files each add one concern to it: `grids.rs` (attaching grids and
-//! detail), `frame.rs` (drawing a frame) and `resources.rs` (the GPU
+//! detail), `surfaces.rs` (attaching surface bakes), `frame.rs` (drawing a frame) and `resources.rs` (the GPU
 //! resources the build makes).
 
 mod frame;
 pub(crate) mod grids;
 mod resources;
+mod surfaces;
 
 use resources::{FrameResources, frame_bind_group, storage_buffer, upload_meshes};
 
@@ -213,7 +214,12 @@ pub struct Renderer {
     basis: Option<Basis>,
     /// Per mesh: its APO and atlas.
     details: Vec<ObjectDetail>,
-    /// Per mesh: its group-3 bind group (grid + detail).
+    /// Per mesh: its surface bake, drawn instead of any grid.
+    surfaces: Vec<Option<crate::surface::GpuSurface>>,
+    /// What the attached surface bakes hold of the emitters' direct light
+    /// (`None`: none attached).
+    surfaces_emissive_direct: Option<EmissiveDirect>,
+    /// Per mesh: its group-3 bind group (grid + detail, + surface).
     inputs: Vec<wgpu::BindGroup>,
     /// Objects the last frame drew without the detail it asked for.
     detail_fallbacks: Vec<String>,
@@ -262,7 +268,7 @@ impl Renderer {
             .iter()
             .zip(&details)
             .map(|(m, d)| {
-                let grid = no_grid.entries();
+                let grid = (no_grid.entries(), None);
                 detail_pass::inputs_bind_group(device, &inputs_layout, m, grid, d, &dummies)
             })
             .collect();
@@ -312,6 +318,8 @@ impl Renderer {
             basis: None,
             grid_specs,
             object_bounds,
+            surfaces: (0..details.len()).map(|_| None).collect(),
+            surfaces_emissive_direct: None,
             details,
             inputs,
             detail_fallbacks: Vec::new(),
@@ -438,12 +446,13 @@ impl Renderer {
     }
 
     /// The area lights being drawn: the scene's emitters when the attached
-    /// grids (or, with none attached, the scene's `[bake] emissive_direct`)
+    /// grids (or surface bakes; with none attached, the scene's `[bake] emissive_direct`)
     /// leave their direct light to the renderer and they qualify
     /// ([`ivg_scene::area_light`]); none otherwise.
     pub fn area_lights(&self) -> &[AreaLight] {
         match self
             .grids_emissive_direct
+            .or(self.surfaces_emissive_direct)
             .unwrap_or(self.scene_emissive_direct)
         {
             EmissiveDirect::PerFrame => self.area_plan.lights(),
