@@ -86,13 +86,16 @@ impl Renderer {
         let Some(first) = surfaces.first() else {
             return Ok(None);
         };
-        let want = self.grids_emissive_direct.unwrap_or(first.emissive_direct);
+        let (want, whose) = match self.grids_emissive_direct {
+            Some(g) => (g, "the attached grids'".to_string()),
+            None => (first.emissive_direct, format!("`{}`'s", first.object)),
+        };
         match surfaces.iter().find(|s| s.emissive_direct != want) {
             None => Ok(Some(want)),
             Some(other) => Err(surface_error(
                 other,
                 &format!(
-                    "its emissive direct light is {} but the other bakes attached hold {want}: \
+                    "its emissive direct light is {} but {whose} is {want}: \
                      surface bakes and grids of one bake agree",
                     other.emissive_direct
                 ),
