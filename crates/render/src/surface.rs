@@ -52,7 +52,7 @@ impl GpuSurface {
     pub fn upload(device: &wgpu::Device, bake: &SurfaceBake, positions: &[Vec3]) -> Result<Self> {
         let words = pack(bake, positions)?;
         let bytes = 4 * words.len() as u64;
-        let max = u64::from(device.limits().max_storage_buffer_binding_size);
+        let max = device.limits().max_storage_buffer_binding_size;
         if bytes > max {
             return Err(bad(
                 bake,
