@@ -362,6 +362,9 @@ impl Viewer {
         } else if current.scene.wants_grids() {
             self.start_bake(&mut current);
         }
+        if let Err(e) = crate::attach::attach_surfaces(rs, &current) {
+            self.errors.push(format!("cached surface bakes: {e}"));
+        }
         if self.settings.detail == Detail::Full {
             self.building_full = true;
         }

@@ -135,6 +135,22 @@ pub(crate) fn attach_grids(
     result
 }
 
+/// Attaches the cached surface bakes to the simplified renderer (they are
+/// per vertex of the simplified meshes, so the full geometry draws its
+/// grids); a scene without any attaches nothing.
+pub(crate) fn attach_surfaces(rs: &RenderState, current: &Current) -> Result<()> {
+    let surfaces = &current.scene.cached_surfaces;
+    if surfaces.is_empty() {
+        return Ok(());
+    }
+    with_gpu(rs, |gpu| {
+        gpu.simplified
+            .set_surfaces(surfaces)
+            .map_err(ViewerError::from)
+    })
+    .unwrap_or(Err(ViewerError::NoGpuState))
+}
+
 /// Attaches a finished detail job's structures to the simplified renderer
 /// (the one the APO and atlas modes draw), noting what happened; objects
 /// the renderer rejects are reported and drawn without detail.

@@ -51,6 +51,9 @@ pub struct LoadedScene {
     pub cached: Option<Vec<BakedGrid>>,
     /// Refinement rounds the cached grids combine (1: the preview only).
     pub cached_rounds: usize,
+    /// Surface bakes of the cache entry, drawn on the simplified geometry
+    /// instead of their objects' grids.
+    pub cached_surfaces: Vec<ivg_grid::SurfaceBake>,
     /// Per-round paths per vertex, the preview first
     /// ([`crate::progressive::schedule`]).
     pub rounds: Vec<u32>,
@@ -149,6 +152,16 @@ pub fn load(
             Err(e) => (None, format!("cache entry unreadable, baking again: {e}")),
         },
     };
+    let (cached_surfaces, cache_note) = match cache_root.as_deref() {
+        Some(root) => match crate::cache::read_surfaces(root, key) {
+            Ok(s) => (s, cache_note),
+            Err(e) => (
+                Vec::new(),
+                format!("{cache_note}; surface bakes unreadable: {e}"),
+            ),
+        },
+        None => (Vec::new(), cache_note),
+    };
     let label = match &path {
         Some(p) => p.file_name().map_or_else(
             || p.display().to_string(),
@@ -165,6 +178,7 @@ pub fn load(
         key,
         cached,
         cached_rounds,
+        cached_surfaces,
         rounds,
         cache_note,
     })
@@ -468,6 +482,7 @@ mod tests {
             key: 0,
             cached: None,
             cached_rounds: 0,
+            cached_surfaces: Vec::new(),
             rounds: vec![256],
             cache_note: String::new(),
         };

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use ivg_apo::{ApoParams, AtlasParams, DetailStructures};
 use ivg_bake::BakeSettings;
-use ivg_grid::{BakedGrid, Precision, SceneStamp};
+use ivg_grid::{BakedGrid, Precision, SceneStamp, SurfaceBake};
 use ivg_scene::Scene;
 
 use crate::error::{Result, ViewerError};
@@ -95,6 +95,17 @@ pub fn read(root: &Path, key: u64) -> Result<Option<Vec<BakedGrid>>> {
         &dir,
         &SceneStamp::default(),
     )?))
+}
+
+/// The surface bakes (`*.surface.exr`) of the entry of `key`, none when
+/// there is no entry or it holds none; an unreadable one is an error
+/// (naming the file).
+pub fn read_surfaces(root: &Path, key: u64) -> Result<Vec<SurfaceBake>> {
+    let dir = entry_dir(root, key);
+    if !dir.is_dir() {
+        return Ok(Vec::new());
+    }
+    Ok(ivg_grid::read_surface_folder(&dir, &SceneStamp::default())?)
 }
 
 /// Writes `grids` as the entry of `key`, replacing nothing: if another

@@ -58,6 +58,8 @@ pub struct GpuStats {
     pub error: Option<String>,
     /// Objects with a grid attached.
     pub grid_objects: Vec<String>,
+    /// Objects drawn from a surface bake, with its basis.
+    pub surface_objects: Vec<String>,
     /// Objects that have the structure the current mode draws with.
     pub detail_objects: Vec<String>,
 }
@@ -75,6 +77,11 @@ impl GpuStats {
             has_full: gpu.full.is_some(),
             error: gpu.error.clone(),
             grid_objects: r.grid_objects().into_iter().map(str::to_string).collect(),
+            surface_objects: r
+                .surface_objects()
+                .into_iter()
+                .map(|(o, b)| format!("{o} ({b})"))
+                .collect(),
             detail_objects: r
                 .detail_objects(detail.detail_mode())
                 .into_iter()
@@ -450,6 +457,12 @@ fn grids_section(ui: &mut egui::Ui, v: &mut Viewer, stats: Option<&GpuStats>, a:
                         s.grid_objects.join(", ")
                     }
                 ));
+                if !s.surface_objects.is_empty() {
+                    ui.label(format!(
+                        "drawn from surface bakes: {}",
+                        s.surface_objects.join(", ")
+                    ));
+                }
             }
             if let Some(grids) = &c.grids {
                 let vertices: usize = grids.iter().map(|g| g.irradiance.len()).sum();
