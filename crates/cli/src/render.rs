@@ -2,7 +2,9 @@
 //! simplified scene (what the bake and the viewer draw) with interpolated
 //! normals or, with `--detail apo|atlas --detail-dir DIR`, detail normals
 //! from `ivg detail`'s files, or the full scene (`--detail full`); direct
-//! light per frame and, with `--grids`, indirect light from baked grid files.
+//! light per frame and, with `--grids`, indirect light from baked grid files
+//! and from the surface bakes (`*.surface.exr`) beside them, which replace
+//! their objects' grids on the simplified geometry.
 //! `.png` is tone-mapped sRGB, `.exr` linear radiance (exposure applied).
 
 use std::path::{Path, PathBuf};
@@ -36,6 +38,11 @@ pub fn detail_renderer(
     renderer.set_grid_basis(basis);
     if let Some(dir) = grids {
         attach_grid_folder(&mut renderer, dir)?;
+        // Surface bakes are per vertex of the simplified meshes: the full
+        // geometry draws its grids.
+        if detail != GeometryMode::Full {
+            attach_surface_folder(&mut renderer, dir)?;
+        }
     }
     if detail.needs_structures() {
         let Some(dir) = detail_dir else {
@@ -64,6 +71,18 @@ pub fn attach_grid_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
     let grids =
         ivg_grid::read_grid_folder(dir, &ivg_grid::SceneStamp::at(renderer.scene_origin()))?;
     renderer.set_grids(&grids)?;
+    Ok(())
+}
+
+/// Reads the surface bakes of `dir` ([`ivg_grid::read_surface_folder`])
+/// into the frame of the renderer's scene and attaches them (none: nothing
+/// changes).
+pub fn attach_surface_folder(renderer: &mut Renderer, dir: &Path) -> Result<()> {
+    let stamp = ivg_grid::SceneStamp::at(renderer.scene_origin());
+    let surfaces = ivg_grid::read_surface_folder(dir, &stamp)?;
+    if !surfaces.is_empty() {
+        renderer.set_surfaces(&surfaces)?;
+    }
     Ok(())
 }
 
@@ -119,7 +138,8 @@ pub struct RenderArgs {
     /// Which of the scene's cameras (0 = the default view).
     #[arg(long, default_value_t = 0)]
     pub camera: usize,
-    /// Folder of grid files written by `ivg bake` (one .exr per object).
+    /// Folder of grid files written by `ivg bake` (one .exr per object, and
+    /// `<object>.surface.exr` surface bakes, drawn instead of those objects' grids).
     #[arg(long)]
     pub grids: Option<PathBuf>,
     /// Light to draw (indirect needs --grids).
@@ -228,6 +248,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .collect();
     if !bases.is_empty() {
         println!("grid bases: {}", bases.join(", "));
+    }
+    let surfaces: Vec<String> = renderer
+        .surface_objects()
+        .iter()
+        .map(|(object, basis)| format!("{object} ({basis})"))
+        .collect();
+    if !surfaces.is_empty() {
+        println!("drawn from surface bakes: {}", surfaces.join(", "));
     }
     for w in &report.warnings {
         println!("warning: {w}");

@@ -81,3 +81,82 @@ fn image_size(path: &str) -> (u32, u32) {
     let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
     (be(16), be(20))
 }
+
+/// A surface bake beside the grids (`<object>.surface.exr`) draws that
+/// object from it, and `ivg render` says so; one baked on another mesh is
+/// refused naming the object.
+#[test]
+fn render_draws_surface_bakes_from_the_grid_folder() {
+    let room = Room {
+        name: "tiny",
+        statue: None,
+        ..Room::default()
+    };
+    let (dir, scene_path) = write_scene("ivg-cli", "render-surface", "tiny.toml", &room.toml());
+    let scene = scene_path.to_string_lossy().into_owned();
+    let grids_dir = dir.join("grids");
+    let grids = grids_dir.to_string_lossy().into_owned();
+    let r = ivg(&["bake", &scene, "-o", &grids, "--threads", "1"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+
+    // The floor's simplified mesh, as `ivg render` draws it.
+    let loaded = ivg_scene::load(&scene_path).unwrap();
+    let (simplified, _) = ivg_scene::simplify::simplify_scene(&loaded);
+    let floor = simplified
+        .objects
+        .iter()
+        .find(|o| o.name == "floor")
+        .unwrap();
+    let basis = ivg_grid::Basis::PaperFit;
+    let k = basis.coefficients_per_vertex();
+    let n = floor.mesh.positions.len();
+    let origin = floor.mesh.origin.as_vec3();
+    let mut coefficients = vec![0.0; n * k];
+    for v in 0..n {
+        coefficients[v * k..v * k + 3].fill(3.0 + v as f32);
+    }
+    let mut bake = ivg_grid::SurfaceBake {
+        object: "floor".into(),
+        basis,
+        positions: floor.mesh.positions.iter().map(|&p| p + origin).collect(),
+        coefficients,
+        std_error: vec![0.0; n],
+        state: vec![ivg_grid::VertexState::Valid; n],
+        triangles: floor.mesh.triangles.len() as u32,
+        points: n as u64,
+        paths_per_point: 1,
+        emissive_direct: ivg_grid::read_grid_folder(&grids_dir, &Default::default()).unwrap()[0]
+            .emissive_direct,
+    };
+    let stamp = ivg_grid::SceneStamp::at(simplified.origin);
+    let path = ivg_grid::surface_file(&grids_dir, "floor");
+    ivg_grid::file::write_surface(&path, &bake, ivg_grid::Precision::F16, &stamp).unwrap();
+    let frame = dir.join("surface.png").to_string_lossy().into_owned();
+    let r = ivg(&[
+        "render", &scene, "-o", &frame, "--size", "24x24", "--grids", &grids,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    if stderr.contains("no graphics adapter") {
+        eprintln!("SKIPPED: no graphics adapter: {stderr}");
+        return;
+    }
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{stderr}");
+    assert!(
+        stdout.contains("drawn from surface bakes: floor (paper-fit)")
+            && stdout.contains("surface indirect on 1 draws (floor)"),
+        "{stdout}"
+    );
+
+    bake.positions[0].x += 0.5;
+    ivg_grid::file::write_surface(&path, &bake, ivg_grid::Precision::F16, &stamp).unwrap();
+    let r = ivg(&[
+        "render", &scene, "-o", &frame, "--size", "24x24", "--grids", &grids,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(
+        stderr.contains("surface bake of object `floor`") && stderr.contains("vertex 0"),
+        "{stderr}"
+    );
+}
