@@ -8,7 +8,7 @@
 use glam::{DVec3, Vec3};
 use half::f16;
 use ivg_grid::{Basis, SurfaceBake, VertexState};
-use ivg_render::{LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
+use ivg_render::{GpuContext, LightMode, RenderError, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::{Camera, EmissiveDirect, Mesh, MeshGroup};
 use ivg_testdata::gpu::*;
 
@@ -262,7 +262,10 @@ fn twin(gpu: &GpuContext, basis: Basis) {
          {far_normal} with the surface's normal"
     );
     // Measured on lavapipe (paper-fit): all pixels and 72% of them.
-    assert!(far_flat > pixels * 9 / 10, "{basis}: {far_flat} of {pixels}");
+    assert!(
+        far_flat > pixels * 9 / 10,
+        "{basis}: {far_flat} of {pixels}"
+    );
     assert!(far_normal > pixels / 4, "{basis}: {far_normal} of {pixels}");
 }
 

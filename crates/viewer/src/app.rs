@@ -276,7 +276,10 @@ impl Viewer {
                     outcome.report.seconds, current.scene.bake_settings.samples_per_vertex
                 );
                 let paths = outcome.report.paths.max(1) as f64;
-                match attach_grids(rs, current, outcome.grids) {
+                current.scene.cached_surfaces = outcome.surfaces;
+                let attached = attach_grids(rs, current, outcome.grids)
+                    .and_then(|()| crate::attach::attach_surfaces(rs, current));
+                match attached {
                     Ok(()) => {
                         current.rounds_done = 1;
                         let rate = outcome.report.seconds / paths;

@@ -73,9 +73,9 @@ impl LoadedScene {
         })
     }
 
-    /// Whether any object asks for a grid.
+    /// Whether any object asks for a grid or a surface bake.
     pub fn wants_grids(&self) -> bool {
-        self.simplified.objects.iter().any(|o| o.grid.is_some())
+        self.simplified.objects.iter().any(|o| o.bakes())
     }
 }
 
@@ -111,7 +111,7 @@ pub fn load(
     let bake_settings = viewer_bake_settings(&simplified);
     progress.stage("looking for cached grids");
     let key = crate::cache::scene_key(&simplified, &bake_settings);
-    let wants = simplified.objects.iter().any(|o| o.grid.is_some());
+    let wants = simplified.objects.iter().any(|o| o.bakes());
     let rounds = crate::progressive::schedule(
         bake_settings.samples_per_vertex,
         crate::progressive::refinement_target(&simplified),
@@ -189,6 +189,8 @@ pub fn load(
 pub struct BakeOutcome {
     /// One grid per object that asks for one.
     pub grids: Vec<BakedGrid>,
+    /// One surface bake per object that asks for one.
+    pub surfaces: Vec<ivg_grid::SurfaceBake>,
     /// The bake's figures.
     pub report: BakeReport,
     /// Where the grids were cached, or why they were not.
@@ -209,11 +211,12 @@ pub fn bake(
     let baked = ivg_bake::bake_with_progress(scene, settings, &report_progress, cancel)?;
     progress.stage("writing the cache");
     let cached = match cache_root {
-        Some(root) => crate::cache::write(&root, key, &baked.grids),
+        Some(root) => crate::cache::write(&root, key, &baked.grids, &baked.surfaces),
         None => Err(ViewerError::NoCacheFolder),
     };
     Ok(BakeOutcome {
         grids: baked.grids,
+        surfaces: baked.surfaces,
         report: baked.report,
         cached,
     })

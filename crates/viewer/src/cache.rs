@@ -108,11 +108,16 @@ pub fn read_surfaces(root: &Path, key: u64) -> Result<Vec<SurfaceBake>> {
     Ok(ivg_grid::read_surface_folder(&dir, &SceneStamp::default())?)
 }
 
-/// Writes `grids` as the entry of `key`, replacing nothing: if another
-/// viewer finished the same entry first, its copy is kept.
-pub fn write(root: &Path, key: u64, grids: &[BakedGrid]) -> Result<PathBuf> {
+/// Writes `grids` and `surfaces` as the entry of `key`, replacing nothing:
+/// if another viewer finished the same entry first, its copy is kept.
+pub fn write(
+    root: &Path,
+    key: u64,
+    grids: &[BakedGrid],
+    surfaces: &[SurfaceBake],
+) -> Result<PathBuf> {
     write_entry(root, &entry_dir(root, key), |tmp| {
-        ivg_grid::write_grid_folder(tmp, grids, Precision::F32, &SceneStamp::default())?;
+        ivg_grid::write_bake_folder(tmp, grids, surfaces, Precision::F32, &SceneStamp::default())?;
         Ok(())
     })
 }
@@ -314,7 +319,7 @@ mod tests {
         let baked = ivg_bake::bake_with_progress(&scene, &settings, &|_, _| {}, &cancel).unwrap();
         assert!(!baked.grids.is_empty(), "the default scene asks for grids");
 
-        let dir = write(&root, 7, &baked.grids).unwrap();
+        let dir = write(&root, 7, &baked.grids, &baked.surfaces).unwrap();
         assert_eq!(dir, entry_dir(&root, 7));
         let back = read(&root, 7).unwrap().unwrap();
         assert_eq!(back.len(), baked.grids.len());

@@ -329,7 +329,7 @@ fn cache_round(
     };
     let cached = match &plan.cache_root {
         Some(root) => {
-            let written = crate::cache::write(root, key, grids);
+            let written = crate::cache::write(root, key, grids, &[]);
             if written.is_ok()
                 && r > 0
                 && let Some(old) = previous_entry.replace(key)

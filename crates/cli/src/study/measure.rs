@@ -127,6 +127,27 @@ impl<'a> BakeCache<'a> {
     }
 }
 
+/// What a renderer draws for one study point: the first replica's grids and
+/// surface bakes, in the point's basis.
+pub struct Drawn<'a> {
+    scene: &'a Scene,
+    grids: &'a [BakedGrid],
+    surfaces: &'a [SurfaceBake],
+    basis: Basis,
+}
+
+impl Baked {
+    /// The first replica as `point` draws it.
+    pub fn drawn(&self, point: &Point) -> Drawn<'_> {
+        Drawn {
+            scene: &self.scene,
+            grids: &self.grids[0],
+            surfaces: &self.surfaces[0],
+            basis: point.basis,
+        }
+    }
+}
+
 /// The per-probe mean of several estimates.
 fn mean(sets: &[Vec<Vec3>]) -> Vec<Vec3> {
     let k = sets.len().max(1) as f32;
@@ -228,28 +249,31 @@ pub struct FrameTime {
     pub method: &'static str,
 }
 
-/// A renderer of `scene` drawing `grids` in `basis`.
-fn renderer(
-    gpu: &GpuContext,
-    scene: &Scene,
-    grids: &[BakedGrid],
-    basis: Basis,
-) -> Result<Renderer> {
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, scene, RendererSettings::default())?;
-    renderer.set_grid_basis(Some(basis));
-    renderer.set_grids(grids)?;
+/// A renderer drawing `drawn`.
+fn renderer(gpu: &GpuContext, drawn: &Drawn<'_>) -> Result<Renderer> {
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        drawn.scene,
+        RendererSettings::default(),
+    )?;
+    renderer.set_grid_basis(Some(drawn.basis));
+    renderer.set_grids(drawn.grids)?;
+    if !drawn.surfaces.is_empty() {
+        renderer.set_surfaces(drawn.surfaces)?;
+    }
     Ok(renderer)
 }
 
-/// Renders `scene` with `grids` in `basis` from `camera` and times `frames` frames.
+/// Renders `drawn` from `camera` and times `frames` frames.
 pub fn frame_time(
     gpu: &GpuContext,
-    (scene, grids, basis): (&Scene, &[BakedGrid], Basis),
+    drawn: Drawn<'_>,
     camera: &Camera,
     size: (u32, u32),
     frames: u32,
 ) -> Result<FrameTime> {
-    let mut renderer = renderer(gpu, scene, grids, basis)?;
+    let mut renderer = renderer(gpu, &drawn)?;
     let times = ivg_render::timing::frame_times(
         &mut renderer,
         &ivg_render::timing::FrameRun {
@@ -266,13 +290,13 @@ pub fn frame_time(
     })
 }
 
-/// The linear HDR render of `scene` with `grids` in `basis` from `camera`.
+/// The linear HDR render of `drawn` from `camera`.
 pub fn render_image(
     gpu: &GpuContext,
-    (scene, grids, basis): (&Scene, &[BakedGrid], Basis),
+    drawn: Drawn<'_>,
     camera: &Camera,
     (w, h): (u32, u32),
 ) -> Result<LinearImage> {
-    let mut renderer = renderer(gpu, scene, grids, basis)?;
+    let mut renderer = renderer(gpu, &drawn)?;
     Ok(renderer.capture_linear(camera, &RenderOptions::linear(), w, h)?)
 }

@@ -386,8 +386,8 @@ fn measure_points(
         let key = gpu_key(point);
         let frame = match gpu {
             Some(gpu) if !frames.contains_key(&key) => {
-                let data = (&baked.scene, baked.grids[0].as_slice(), point.basis);
-                let f = measure::frame_time(gpu, data, camera, plan.size, plan.frames)?;
+                let f =
+                    measure::frame_time(gpu, baked.drawn(point), camera, plan.size, plan.frames)?;
                 frames.insert(key, f.clone());
                 Some(f)
             }
@@ -400,8 +400,7 @@ fn measure_points(
             (Some(gpu), Some(reference))
                 if extreme || (point.is_scene_setting && point.knob == Knob::Paths) =>
             {
-                let data = (&baked.scene, baked.grids[0].as_slice(), point.basis);
-                let image = measure::render_image(gpu, data, camera, plan.image.0)?;
+                let image = measure::render_image(gpu, baked.drawn(point), camera, plan.image.0)?;
                 Some(reference.image_error(&image)?)
             }
             _ => None,
@@ -431,7 +430,7 @@ fn measure_points(
 }
 
 /// What makes two points' GPU work differ: grid sizes, geometry, basis.
-type GpuKey = (u32, u32, Option<u32>, ivg_grid::basis::Basis);
+type GpuKey = (u32, u32, Option<u32>, ivg_grid::basis::Basis, bool);
 
 fn gpu_key(p: &Point) -> GpuKey {
     let c = &p.config;
@@ -440,6 +439,7 @@ fn gpu_key(p: &Point) -> GpuKey {
         c.planar_quarters,
         c.simplify_factor,
         p.basis,
+        c.surface_scans,
     )
 }
 
