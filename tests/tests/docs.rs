@@ -18,8 +18,10 @@ fn read(relative: &str) -> String {
 /// of its table row.
 fn code_version(file: &str) -> Option<u32> {
     let grid = u32::try_from(ivg_grid::file::FORMAT_VERSION).unwrap();
+    let surface = u32::try_from(ivg_grid::file::SURFACE_VERSION).unwrap();
     [
         ("grid file", grid),
+        ("surface file", surface),
         ("shard", ivg_bake::distributed::FORMAT_VERSION),
         ("checkpoint", ivg_bake::distributed::FORMAT_VERSION),
         ("APO", ivg_apo::file::VERSION),
