@@ -36,7 +36,7 @@ use crate::path::account::PathAccount;
 use crate::path::{FirstHit, PathParams, PathTracer, TraceStats};
 use crate::profile::stages::{self, Stage};
 use crate::sampling::{Rng, SphereSequence, mix64};
-use crate::vertex::sample::VertexSample;
+use crate::vertex::sample::{VertexSample, along_of};
 use ivg_grid::basis::{SH_FLOATS, accumulate_sh};
 use ivg_grid::grid::{FLOATS_PER_VERTEX, irradiance_index};
 
@@ -57,18 +57,6 @@ pub(crate) fn fixed_replica_sizes(paths: u32) -> Vec<u32> {
     (0..k)
         .map(|i| paths / k + u32::from(i < paths % k))
         .collect()
-}
-
-/// `I_δ · δ` per direction `δ` (±x, ±y, ±z), mean over colours, of the
-/// 54 grid values `value(i)` ([`irradiance_index`]'s layout).
-pub(crate) fn along_of(value: impl Fn(usize) -> f64) -> [f64; 6] {
-    std::array::from_fn(|d| {
-        let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
-        (0..3)
-            .map(|c| sign * value(irradiance_index(d, c, d / 2)))
-            .sum::<f64>()
-            / 3.0
-    })
 }
 
 /// A vertex's sums over the replicas traced so far (module doc).

@@ -6,7 +6,7 @@ use ivg_grid::basis::SH_FLOATS;
 use ivg_grid::grid::FLOATS_PER_VERTEX;
 
 use crate::path::TraceStats;
-use crate::vertex::replica::along_of;
+use ivg_grid::grid::irradiance_index;
 
 /// One vertex's estimate before invalid vertices are filled.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,4 +55,16 @@ pub(crate) fn relative_noise_of(samples: &[VertexSample], backface_threshold: f3
         .filter(|s| s.backface_ratio <= backface_threshold)
         .fold((0.0, 0.0), |(v, e), s| (v + s.variance(), e + s.energy()));
     if e > 0.0 { (v / e).sqrt() } else { 0.0 }
+}
+
+/// `I_δ · δ` per direction `δ` (±x, ±y, ±z), mean over colours, of the
+/// 54 grid values `value(i)` ([`irradiance_index`]'s layout).
+pub(crate) fn along_of(value: impl Fn(usize) -> f64) -> [f64; 6] {
+    std::array::from_fn(|d| {
+        let sign = if d % 2 == 0 { 1.0 } else { -1.0 };
+        (0..3)
+            .map(|c| sign * value(irradiance_index(d, c, d / 2)))
+            .sum::<f64>()
+            / 3.0
+    })
 }
