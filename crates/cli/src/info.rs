@@ -42,9 +42,12 @@ fn print_grid_layouts(scene: &ivg_scene::Scene, settings: &ivg_bake::BakeSetting
     }
     for (o, spec) in ivg_bake::surface::surface_objects(scene) {
         let basis = ivg_bake::surface::stored_basis(&spec);
+        let per_vertex = spec
+            .paths_per_vertex
+            .map_or_else(|| "the bake's".to_string(), |n| n.to_string());
         println!(
             "surface bake `{}`: per vertex of its simplified mesh, {} ({} coefficients), \
-             {} paths per point, smoothness {}",
+             {per_vertex} paths per vertex, {} per point, smoothness {}",
             scene.objects[o].name,
             basis,
             basis.coefficients_per_vertex(),

@@ -403,6 +403,10 @@ pub struct Object {
 /// points of [`SurfaceSpec::paths_per_point`] paths each.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceSpec {
+    /// Paths per vertex in all, when not the bake's `samples_per_vertex`
+    /// (a surface bake pools each vertex's neighbourhood, so it needs fewer
+    /// than a grid vertex).
+    pub paths_per_vertex: Option<u32>,
     /// Paths traced from each sample point (≥ 1).
     pub paths_per_point: u32,
     /// Weight of the smoothness term of the fit, relative to the samples'
@@ -428,9 +432,11 @@ pub enum SurfaceStore {
 }
 
 impl SurfaceSpec {
-    /// 16 paths per point, smoothness 0.01 (a vertex's neighbours weigh
-    /// about 6% against its samples), hemisphere vectors.
+    /// The bake's paths per vertex, 16 paths per point, smoothness 0.01 (a
+    /// vertex's neighbours weigh about 6% against its samples), hemisphere
+    /// vectors.
     pub const DEFAULT: SurfaceSpec = SurfaceSpec {
+        paths_per_vertex: None,
         paths_per_point: 16,
         smoothness: 0.01,
         store: SurfaceStore::HemisphereVector,
@@ -438,7 +444,11 @@ impl SurfaceSpec {
 
     /// Checks the settings, naming `what` (the scene file's line and key).
     pub fn validate(&self, path: &Path, what: &str) -> Result<()> {
-        let bad = if !(1..=65_536).contains(&self.paths_per_point) {
+        let bad = if let Some(n) = self.paths_per_vertex
+            && !(2..=1 << 24).contains(&n)
+        {
+            format!("paths_per_vertex {n}: must be 2..=16777216")
+        } else if !(1..=65_536).contains(&self.paths_per_point) {
             format!(
                 "paths_per_point {}: must be 1..=65536",
                 self.paths_per_point

@@ -270,7 +270,7 @@ fn surface_bakes_are_read_and_their_settings_checked() {
     };
     let scene = scene_file::parse(
         Path::new("s.toml"),
-        &text("{ kind = \"surface\", paths_per_point = 8, store = \"paper-fit\" }"),
+        &text("{ kind = \"surface\", paths_per_vertex = 512, paths_per_point = 8, store = \"paper-fit\" }"),
     )
     .unwrap();
     let bust = &scene.objects[0];
@@ -278,6 +278,7 @@ fn surface_bakes_are_read_and_their_settings_checked() {
     assert_eq!(
         bust.surface,
         Some(SurfaceSpec {
+            paths_per_vertex: Some(512),
             paths_per_point: 8,
             store: SurfaceStore::PaperFit,
             ..SurfaceSpec::DEFAULT

@@ -2,8 +2,8 @@
 //! `grid = { kind = "surface" }`, per vertex of its simplified mesh
 //! ([`ivg_grid::surface`] has the data and why).
 //!
-//! Estimator: the object's `V` vertices get the bake's paths per vertex
-//! `N` in all, traced from `P = ⌈V·N / m⌉` sample points of `m` paths each
+//! Estimator: the object's `V` vertices get `N` paths per vertex in all
+//! ([`SurfaceSpec::paths_per_vertex`], else the bake's), traced from `P = ⌈V·N / m⌉` sample points of `m` paths each
 //! ([`SurfaceSpec::paths_per_point`]). Triangle `t` of area `A_t` gets
 //! `⌊P·A_t/A⌋` points plus one with the probability of the remainder,
 //! uniform on it, and is estimated from just above the surface (the robust
@@ -126,8 +126,10 @@ pub fn surface_point_total(scene: &Scene, samples_per_vertex: u32) -> u64 {
         .sum()
 }
 
+/// `⌈V·N / m⌉` with `N` the spec's paths per vertex, else the bake's.
 fn point_count(object: &Object, samples_per_vertex: u32, spec: SurfaceSpec) -> u64 {
-    (object.mesh.positions.len() as u64 * u64::from(samples_per_vertex))
+    let n = spec.paths_per_vertex.unwrap_or(samples_per_vertex);
+    (object.mesh.positions.len() as u64 * u64::from(n))
         .div_ceil(u64::from(spec.paths_per_point.max(1)))
 }
 

@@ -313,11 +313,13 @@ impl Ctx<'_> {
                     offset,
                 },
                 GridToml::Surface {
+                    paths_per_vertex,
                     paths_per_point,
                     smoothness,
                     store,
                 } => {
                     let surface = SurfaceSpec {
+                        paths_per_vertex,
                         paths_per_point: paths_per_point
                             .unwrap_or(SurfaceSpec::DEFAULT.paths_per_point),
                         smoothness: smoothness.unwrap_or(SurfaceSpec::DEFAULT.smoothness),

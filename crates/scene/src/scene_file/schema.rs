@@ -206,6 +206,7 @@ pub(super) enum GridToml {
         offset: Option<f32>,
     },
     Surface {
+        paths_per_vertex: Option<u32>,
         paths_per_point: Option<u32>,
         smoothness: Option<f32>,
         store: Option<crate::scene::SurfaceStore>,
