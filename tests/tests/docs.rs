@@ -76,7 +76,10 @@ fn documented_format_versions_are_the_codes() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 5, "grid file, shard, checkpoint, APO and atlas");
+    assert_eq!(
+        checked, 6,
+        "grid file, surface file, shard, checkpoint, APO and atlas"
+    );
 }
 
 /// `(package name, folder)` of every workspace member.

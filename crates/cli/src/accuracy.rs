@@ -26,6 +26,11 @@
 //!  "objects": [{"name", "scan", "probes", "error", "low", "high"}, ...]}
 //! ```
 //!
+//! `--probes-csv FILE`: one row per probe, `object, x, y, z, nx, ny, nz,
+//! reference_1, reference_2, estimate` (position and shading normal in the
+//! scene frame; the two reference halves and the estimate as the mean over
+//! RGB), so that where an object's error sits can be plotted.
+//!
 //! `scans` are the objects lit by a 3D grid or a surface bake (statues,
 //! props), `room` those
 //! lit by their own 2D grid (walls, floors), each area-weighted
@@ -78,6 +83,10 @@ pub struct AccuracyArgs {
     /// Also write the figures as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Also write every probe as a CSV row to this file (module doc): where
+    /// an object's error sits.
+    #[arg(long, value_name = "FILE")]
+    pub probes_csv: Option<PathBuf>,
 }
 
 /// One figure in the JSON file.
@@ -198,12 +207,44 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
          when the bake overrode the scene's)",
         settings.max_bounces
     );
+    if let Some(path) = &args.probes_csv {
+        let text = probes_csv(&full, &set, &estimates);
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// One CSV row per probe (module doc), irradiance as the mean over RGB.
+fn probes_csv(
+    scene: &ivg_scene::Scene,
+    set: &ivg_bake::accuracy::ProbeSet,
+    estimates: &[glam::Vec3],
+) -> String {
+    let mut out = String::from("object,x,y,z,nx,ny,nz,reference_1,reference_2,estimate\n");
+    let r = &set.reference;
+    for (i, p) in set.probes.iter().enumerate() {
+        let mean = |v: glam::Vec3| v.element_sum() / 3.0;
+        out += &format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            scene.objects[p.object].name.replace([',', '\n'], " "),
+            p.point.x,
+            p.point.y,
+            p.point.z,
+            p.normal.x,
+            p.normal.y,
+            p.normal.z,
+            mean(r.first[i]),
+            mean(r.second[i]),
+            mean(estimates[i])
+        );
+    }
+    out
 }
 
 /// The per-object table, the two groups, the overall figure and the worst

@@ -113,6 +113,74 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
 }
 
 #[test]
+fn a_surface_bake_is_measured_at_its_probes_and_every_probe_can_be_listed() {
+    let room = Room::default().toml();
+    let start = room.find("grid = { kind = \"volume\"").unwrap();
+    let end = start + room[start..].find('\n').unwrap();
+    let text = format!(
+        "{}grid = {{ kind = \"surface\", paths_per_vertex = 32 }}{}",
+        &room[..start],
+        &room[end..]
+    );
+    let (dir, scene) = write_scene("ivg-cli-accuracy", "surface", "room.toml", &text);
+    let grids = dir.join("grids");
+    let r = ivg(&[
+        "bake",
+        &scene.to_string_lossy(),
+        "-o",
+        &grids.to_string_lossy(),
+        "--samples",
+        "24",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(grids.join("statue.surface.exr").is_file());
+    let (json, csv) = (dir.join("a.json"), dir.join("probes.csv"));
+    let r = accuracy(
+        &scene,
+        &grids,
+        &[
+            "--json",
+            &json.to_string_lossy(),
+            "--probes-csv",
+            &csv.to_string_lossy(),
+        ],
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let statue = &v["objects"][0];
+    assert_eq!(statue["name"], "statue");
+    assert_eq!(statue["scan"], true);
+    let error = statue["error"].as_f64().unwrap();
+    assert!(
+        error.is_finite() && error < 1.0,
+        "the surface bake is read: {statue}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    let total: u64 = v["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["probes"].as_u64().unwrap())
+        .sum();
+    assert_eq!(rows.len() as u64, total);
+    let on_statue = rows.iter().filter(|r| r.starts_with("statue,")).count() as u64;
+    assert_eq!(on_statue, statue["probes"].as_u64().unwrap());
+    for row in &rows {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), 10, "{row}");
+        assert!(
+            cells[1..]
+                .iter()
+                .all(|c| c.parse::<f32>().is_ok_and(f32::is_finite)),
+            "{row}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn the_reference_follows_the_bounces_the_grids_were_baked_with() {
     // Baked with 6 bounces where the scene says 2: the reference is traced
     // with the scene's unless told (a production bake of the built-in room

@@ -254,13 +254,15 @@ mod tests {
                 let found = entries
                     .iter()
                     .any(|e| e["binding"].as_u64() == Some(u64::from(b.binding)));
-                // The grid_eval and detail_eval bindings are the compute twins'.
+                // The grid_eval and detail_eval bindings are the compute
+                // twins'; binding 17 is the surface bakes', read only by the
+                // *_surface entry points, which the web viewer does not
+                // draw (yet).
+                let unused_here = module_name == "direct.wgsl"
+                    && b.group == 3
+                    && ((2..8).contains(&b.binding) || b.binding == 17);
                 assert!(
-                    found
-                        || module_name == "direct.wgsl"
-                            && b.group == 3
-                            && b.binding < 8
-                            && b.binding > 1,
+                    found || unused_here,
                     "{name}: @group({}) @binding({}) {:?} is in no layout entry",
                     b.group,
                     b.binding,
