@@ -135,6 +135,40 @@ fn camera_visibility_keeps_only_what_the_camera_sees() {
 }
 
 #[test]
+fn probes_are_never_placed_where_another_object_covers_them() {
+    let mut scene = furnace();
+    // A plate 3 mm above the floor (a statue's base resting on it): the
+    // floor under it sees no back face, only the plate's underside, at once.
+    let (lo, hi) = (Vec3::new(0.25, 0.003, 0.25), Vec3::new(0.75, 0.003, 0.75));
+    let mut plate = box_mesh(lo, hi + Vec3::new(0.0, 1e-4, 0.0), 1, false);
+    plate.triangles.retain(|t| {
+        let y: f32 = t.iter().map(|&v| plate.positions[v as usize].y).sum();
+        y < 3.0 * 0.003 + 1e-5
+    });
+    scene.objects.push(object("base", plate, 0, None));
+    let instrument = Instrument::new(&scene, &settings()).unwrap();
+    let probes = ProbeSettings {
+        count: 1024,
+        paths_per_half: 1,
+        min_per_object: 0,
+        ..ProbeSettings::standard()
+    };
+    let set = instrument.probe_set(&probes).unwrap();
+    let under = |p: &Vec3| {
+        p.y < 1e-3
+            && p.x > lo.x + 0.02
+            && p.x < hi.x - 0.02
+            && p.z > lo.z + 0.02
+            && p.z < hi.z - 0.02
+    };
+    assert!(!set.probes.iter().any(|p| under(&p.point)));
+    assert!(set.buried > 10, "{} covered draws", set.buried);
+    // The open floor beside it keeps its probes.
+    let floor = set.probes.iter().filter(|p| p.point.y < 1e-3).count();
+    assert!(floor > 100, "{floor} floor probes");
+}
+
+#[test]
 fn probes_are_never_placed_inside_closed_geometry() {
     let mut scene = furnace();
     // A closed block standing on the floor: the floor under it sees only

@@ -19,8 +19,14 @@
 //! closed geometry is drawn again: one where more than the bake's back-face
 //! threshold of [`BURIED_TEST_RAYS`] fixed cosine-distributed directions
 //! first hit a back face (the floor under a box, a ceiling behind a lamp's
-//! back). No camera sees such a point, a grid vertex there would be invalid,
-//! and its error would weigh in the figures like that of a visible wall.
+//! back), and so is a point *covered* by another object in contact: more
+//! than [`COVERED_SHARE`] of those directions meet another object within
+//! [`CONTACT`] of the scene's scale (the floor under a statue's base, the
+//! base's underside on the floor). No camera sees such a point, a grid
+//! vertex there would be invalid, and its error would weigh in the figures
+//! like that of a visible wall: in the Mediterranean room 22 covered floor
+//! probes of 946 under the statues held 76% of the floor's squared error
+//! (the grid reads 0.87 there, the truth 0).
 //! With a camera, only points that camera sees are kept (front-facing and
 //! unoccluded). Both are rejection sampling with at most 1024 tries per
 //! probe; [`ProbeSet::buried`] counts the buried draws.
@@ -67,6 +73,11 @@ const REFERENCE_GROUP: u64 = u64::MAX - 3;
 const VISIBILITY_TRIES: u32 = 1024;
 /// Directions of the test for points inside closed geometry.
 pub const BURIED_TEST_RAYS: u32 = 32;
+/// Contact distance of the covered test, as a share of the scene's scale.
+pub const CONTACT: f32 = 0.01;
+/// Share of the test's directions that must meet another object within the
+/// contact distance for a point to count as covered.
+pub const COVERED_SHARE: f32 = 0.75;
 
 /// Where probes go and how well their reference is traced.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,7 +143,8 @@ pub struct ProbeSet {
     pub reference: ReferenceHalves,
     /// Rays traced for the reference.
     pub rays: u64,
-    /// Draws rejected because they lay inside closed geometry (module doc).
+    /// Draws rejected because they lay inside closed geometry or were
+    /// covered by another object in contact (module doc).
     pub buried: u64,
     /// Wall-clock seconds of placement and reference.
     pub seconds: f64,
@@ -320,23 +332,30 @@ impl<'a> Instrument<'a> {
         Ok((probes, buried))
     }
 
-    /// Whether `probe` lies inside closed geometry: more than the back-face
-    /// threshold of [`BURIED_TEST_RAYS`] fixed cosine-distributed directions
-    /// first hit a back face (module doc).
+    /// Whether no camera sees `probe` (module doc): of [`BURIED_TEST_RAYS`]
+    /// fixed cosine-distributed directions, more than the back-face threshold
+    /// first hit a back face (inside closed geometry), or more than
+    /// [`COVERED_SHARE`] hit another object within [`CONTACT`] of the
+    /// scene's scale (under a statue's base, or the base's underside on the
+    /// floor).
     fn buried(&self, probe: &Probe) -> bool {
         let seq = SphereSequence::unshifted();
         let origin = offset_ray_origin(probe.point, probe.geometric_normal);
-        let back = (0..BURIED_TEST_RAYS)
-            .filter(|&j| {
-                let u = seq.point(j);
-                let dir = cosine_hemisphere(probe.geometric_normal, u.x, u.y);
-                self.tracer
-                    .tracer()
-                    .closest_hit(origin, dir, f32::INFINITY)
-                    .is_some_and(|hit| !self.tracer.lit_side(&hit))
-            })
-            .count();
-        back as f32 > self.backface_threshold * BURIED_TEST_RAYS as f32
+        let tracer = self.tracer.tracer();
+        let contact = CONTACT * tracer.scale();
+        let (mut back, mut covered) = (0u32, 0u32);
+        for j in 0..BURIED_TEST_RAYS {
+            let u = seq.point(j);
+            let dir = cosine_hemisphere(probe.geometric_normal, u.x, u.y);
+            let Some(hit) = tracer.closest_hit(origin, dir, f32::INFINITY) else {
+                continue;
+            };
+            back += u32::from(!self.tracer.lit_side(&hit));
+            let other = tracer.prims()[hit.global as usize].object as usize != probe.object;
+            covered += u32::from(other && hit.t < contact);
+        }
+        let n = BURIED_TEST_RAYS as f32;
+        back as f32 > self.backface_threshold * n || covered as f32 > COVERED_SHARE * n
     }
 
     /// The probe at barycentrics `bary` of global triangle `g`.
