@@ -105,12 +105,15 @@ pub fn bake(scene: &Scene, settings: &BakeSettings) -> Result<Bake> {
 }
 
 /// [`bake`], calling `progress(done, total)` with vertex counts (from worker
-/// threads, in no fixed order of calls, `done` increasing); setting `cancel`
-/// stops the bake soon after with [`BakeError::Cancelled`].
+/// threads, in no fixed order of calls, `done` increasing) and then, when
+/// the scene asks for surface bakes, with the grid vertices plus the
+/// surface points done ([`crate::surface::bake_surfaces`]); setting
+/// `cancel` stops the bake soon after with [`BakeError::Cancelled`].
 ///
-/// The three steps are public so that a bake can be split (sharded bakes,
-/// checkpoints): [`grid_layouts`], [`bake_vertices`] on any subset of the
-/// vertices, [`assemble_grids`] once every vertex has its sample.
+/// The three grid steps are public so that a bake can be split (sharded
+/// bakes, checkpoints): [`grid_layouts`], [`bake_vertices`] on any subset of
+/// the vertices, [`assemble_grids`] once every vertex has its sample;
+/// surface bakes are baked whole after them.
 pub fn bake_with_progress(
     scene: &Scene,
     settings: &BakeSettings,
