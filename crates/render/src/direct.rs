@@ -14,7 +14,7 @@
 //! (`HAS_APO`, `HAS_ATLAS` with entry point `vs_atlas`, [`crate::detail_pass`]),
 //! vertex colours only for meshes that have them (`HAS_VERTEX_COLORS`),
 //! surface-bake coefficients only for objects drawn from one
-//! (`HAS_SURFACE`, entry points `*_surface` and `fs_surface`, [`crate::surface`]).
+//! (`HAS_SURFACE`, entry points `*_surface` and `fs_surface`, the `surface` module).
 //!
 //! Bind groups: 0 = frame (`GpuFrame`, `GpuLight` array, shadow
 //! matrices, shadow array, comparison sampler, area-light triangles), 1 = material, 2 = object,

@@ -98,7 +98,7 @@ pub struct BakerRun {
     /// Wall-clock seconds.
     pub seconds: f64,
     /// CPU seconds the process spent during the run (its threads' time on
-    /// CPU, [`process_cpu_seconds`]); threads × wall where there is none.
+    /// CPU, `process_cpu_seconds`); threads × wall where there is none.
     pub cpu_seconds: f64,
     /// The energy-weighted relative noise of the vertices baked, as a bake
     /// reports it ([`crate::BakeReport::relative_noise`]).

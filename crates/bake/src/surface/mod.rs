@@ -10,7 +10,7 @@
 //! offset along the triangle's normal), punctual lights' direct light left
 //! out as at grid vertices. What it estimates is [`SurfaceSpec::store`]:
 //! the hemisphere irradiance vector around the smooth normal there
-//! ([`hemisphere`], the default) or, as a grid vertex, the sphere's
+//! (the `hemisphere` module, the default) or, as a grid vertex, the sphere's
 //! samples in [`Basis::PaperFit`] ([`crate::bake`]). Those coefficients feed
 //! the least-squares fit ([`fit`]). A point that
 //! sees mostly back faces (inside other geometry: a statue's base sunk in
