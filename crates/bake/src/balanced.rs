@@ -24,7 +24,7 @@
 //! `b` is the bake's relative bias (energy-weighted, as the accuracy
 //! instrument weighs it), a *given* figure: `ivg study` and `ivg accuracy`
 //! measure it against a reference with the noise-free estimator of
-//! DESIGN.md. A bake cannot measure its own bias: that needs the truth. The
+//! docs/accuracy.md. A bake cannot measure its own bias: that needs the truth. The
 //! narrow-gap share a bake reports (its `narrow gaps` lines) says where a
 //! grid's resolution limits the light, but it is a share of surface, not an
 //! error of irradiance, so it does not stand in for `b`.
