@@ -3,7 +3,7 @@
 //!
 //! Why: the study's error floor is bias, not noise. In the Lucy room at
 //! 16,384 paths the noise is 0.96% and the bias 3.58%, and 4,096 paths reach
-//! 4.03% against 3.71% (DESIGN.md, "Known pitfalls"): past the point where
+//! 4.03% against 3.71% (`ivg study` of the Lucy room): past the point where
 //! the noise is small against the bias, paths buy almost nothing. The
 //! error adds as `e² = b² + σ²`, so at `σ ≤ b/2` it is within
 //! `√(1 + 1/4) ≈ 1.12` of the bias alone, and halving the noise again would
