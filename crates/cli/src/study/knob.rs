@@ -236,26 +236,33 @@ impl Baseline {
         }
     }
 
-    /// The scans' 3D grids at 1×, 2× and 4× per axis (paths spread over the
-    /// vertices as [`Knob::Volume`] spreads them), and a surface bake at the
-    /// knob's paths per vertex; none without a 3D grid.
+    /// The scans' 3D grids at 1×, 2× and 4× per axis and a surface bake,
+    /// all at the knob's paths per vertex (unlike [`Knob::Volume`], which
+    /// spreads them, so that the room's 2D grids stay as they are and only
+    /// the scans' representation differs); none without a 3D grid.
     fn representation_points(&self) -> Vec<Point> {
         if !self.has_volume {
             return Vec::new();
         }
-        let mut out: Vec<Point> = self
-            .grid_points(Knob::Volume)
+        let base = self.config();
+        let mut out: Vec<Point> = [4, 8, 16]
             .into_iter()
-            .filter(|p| p.config.volume_quarters >= 4)
-            .map(|p| Point {
-                knob: Knob::Representation,
-                label: format!("grid {}", p.label),
-                ..p
+            .map(|q| {
+                let c = Config {
+                    volume_quarters: q,
+                    ..base
+                };
+                knob_point(
+                    Knob::Representation,
+                    format!("grid {}", scale_label(q)),
+                    c,
+                    q == 4,
+                )
             })
             .collect();
         let surface = Config {
             surface_scans: true,
-            ..self.config()
+            ..base
         };
         out.push(knob_point(
             Knob::Representation,
@@ -539,6 +546,7 @@ mod tests {
         let labels: Vec<&str> = points.iter().map(|p| p.label.as_str()).collect();
         assert_eq!(labels, ["grid 1×", "grid 2×", "grid 4×", "surface"]);
         assert!(points[3].config.surface_scans && !points[0].config.surface_scans);
+        assert!(points.iter().all(|p| p.config.paths == 2048), "{points:?}");
         assert!(points[0].is_scene_setting);
         let scene =
             ivg_scene::default_scene::build(ivg_scene::default_scene::DefaultSceneOptions {
