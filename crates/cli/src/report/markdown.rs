@@ -15,7 +15,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
-use ivg_bake::accuracy::{ErrorsByObject, RelativeError};
+use ivg_bake::accuracy::{ErrorSplit, ErrorsByObject, NormalClass, RelativeError};
+use ivg_grid::basis::Basis;
 use ivg_measure::plot::{self, BarChart, Point, Series};
 
 use super::paper::{Figure, METHOD};
@@ -643,43 +644,15 @@ fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
     md.push_str(&"---|".repeat(first.by_class.len()));
     md.push('\n');
     for b in &r.bases {
-        let _ = write!(
-            md,
-            "| {} | {} | {} | {} | {} |",
-            b.basis,
-            2 * b.basis.coefficients_per_vertex(),
-            b.split.total,
-            b.split.noise,
-            b.split.bias
-        );
-        for (_, e) in &b.by_class {
-            let _ = write!(
-                md,
-                " {} |",
-                e.as_ref().map_or("no probe".into(), |e| e.to_string())
-            );
-        }
-        md.push('\n');
+        let label = b.basis.to_string();
+        error_row(md, &label, b.basis, &b.split, &b.by_class);
     }
     if let Some(sr) = &r.surface {
-        let _ = write!(
-            md,
-            "| surface bakes on the scans ({}, {} paths per vertex) | {} | {} | {} | {} |",
-            sr.basis,
-            sr.samples_per_vertex,
-            2 * sr.basis.coefficients_per_vertex(),
-            sr.split.total,
-            sr.split.noise,
-            sr.split.bias
+        let label = format!(
+            "surface bakes on the scans ({}, {} paths per vertex)",
+            sr.basis, sr.samples_per_vertex
         );
-        for (_, e) in &sr.by_class {
-            let _ = write!(
-                md,
-                " {} |",
-                e.as_ref().map_or("no probe".into(), |e| e.to_string())
-            );
-        }
-        md.push('\n');
+        error_row(md, &label, sr.basis, &sr.split, &sr.by_class);
     }
     let mut rows: Vec<(String, &ErrorsByObject)> = r
         .bases
@@ -695,6 +668,33 @@ fn bases_section(md: &mut String, r: &SceneResults, dir: &str) {
          the room those lit by their own 2D grid, each area-weighted:\n\n{}",
         crate::accuracy::markdown_table("basis", &rows)
     );
+}
+
+/// One row of the per-basis error table: label, bytes per vertex at f16,
+/// error, noise, bias and the error per normal class.
+fn error_row(
+    md: &mut String,
+    label: &str,
+    basis: Basis,
+    split: &ErrorSplit,
+    by_class: &[(NormalClass, Option<RelativeError>)],
+) {
+    let _ = write!(
+        md,
+        "| {label} | {} | {} | {} | {} |",
+        2 * basis.coefficients_per_vertex(),
+        split.total,
+        split.noise,
+        split.bias
+    );
+    for (_, e) in by_class {
+        let _ = write!(
+            md,
+            " {} |",
+            e.as_ref().map_or("no probe".into(), |e| e.to_string())
+        );
+    }
+    md.push('\n');
 }
 
 /// Plain trilinear against geometry-aware interpolation: error at the
