@@ -47,34 +47,53 @@ fn num(row: &HashMap<String, String>, key: &str) -> f64 {
         .unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
 }
 
-#[test]
-fn the_representation_knob_measures_grids_and_a_surface_bake() {
-    let (dir, scene) = scene("representation");
-    let out = dir.join("out");
+/// `ivg study` of `scene` into `out` turning `knobs`, with `probes` probes
+/// (16 reference paths each half), `knob_paths`, one timed frame of
+/// `size`, and an image error of `image` at `image_spp`; it must succeed
+/// (its output returned).
+fn study(
+    scene: &Path,
+    out: &Path,
+    knobs: &str,
+    [probes, knob_paths, size, image, image_spp]: [&str; 5],
+) -> std::process::Output {
     let o = ivg(&[
         "study",
         scene.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
         "--knobs",
-        "representation",
+        knobs,
         "--probes",
-        "512",
+        probes,
         "--probe-paths",
         "16",
         "--knob-paths",
-        "64",
+        knob_paths,
         "--size",
-        "32x32",
+        size,
         "--frames",
         "1",
         "--image-size",
-        "16x16",
+        image,
         "--image-spp",
-        "2",
+        image_spp,
     ]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
+    o
+}
+
+#[test]
+fn the_representation_knob_measures_grids_and_a_surface_bake() {
+    let (dir, scene) = scene("representation");
+    let out = dir.join("out");
+    study(
+        &scene,
+        &out,
+        "representation",
+        ["512", "64", "32x32", "16x16", "2"],
+    );
     let rows = rows(&out.join("study.csv"));
     let labels: Vec<&str> = rows.iter().map(|r| r["setting"].as_str()).collect();
     assert_eq!(
@@ -99,30 +118,12 @@ fn the_representation_knob_measures_grids_and_a_surface_bake() {
 fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
     let (dir, scene) = scene("trends");
     let out = dir.join("out");
-    let o = ivg(&[
-        "study",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--knobs",
+    let o = study(
+        &scene,
+        &out,
         "paths,precision,basis,grid-2d",
-        "--probes",
-        "1024",
-        "--probe-paths",
-        "16",
-        "--knob-paths",
-        "256",
-        "--size",
-        "64x64",
-        "--frames",
-        "1",
-        "--image-size",
-        "32x32",
-        "--image-spp",
-        "4",
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{stderr}");
+        ["1024", "256", "64x64", "32x32", "4"],
+    );
     let rows = rows(&out.join("study.csv"));
     let paths = |n: &str| {
         rows.iter()
