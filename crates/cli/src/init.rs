@@ -4,8 +4,8 @@
 //! The file names the model, asks for automatic grids with the cell sizes
 //! the model gets by default (`grid = { kind = "auto", ... }`), writes the
 //! default sun and sky as a `[[light]]` and `[bake] environment` where the
-//! model names no light, and lists as comments the placement ivg found and
-//! why. It is written only after it has been read back and gives the same
+//! model names no light, ivg's view from inside as `[camera]` where it
+//! chose one, and lists as comments the placement ivg found and why. It is written only after it has been read back and gives the same
 //! parts; an existing file is kept unless `--force`.
 
 use std::fmt::Write as _;
@@ -142,7 +142,34 @@ fn scene_text(scene: &Scene, source: &Path, model: &Path) -> String {
     if defaulted {
         write_sun(&mut s);
     }
+    write_inside_view(&mut s, scene);
     s
+}
+
+/// The view from inside the model, where ivg chose one, as `[camera]`.
+fn write_inside_view(s: &mut String, scene: &Scene) {
+    let Some(c) = scene
+        .cameras
+        .first()
+        .filter(|c| c.name == ivg_scene::first_view::VIEW_NAME)
+    else {
+        return;
+    };
+    let eye = scene.origin + c.position.as_dvec3();
+    let target = eye + c.forward().as_dvec3();
+    let _ = writeln!(
+        s,
+        "\n# The model brings no camera and encloses space: the view from inside it\n\
+         # that ivg chose (`ivg info` on the model says why).\n\
+         [camera]\nposition = [{}, {}, {}]\ntarget = [{}, {}, {}]\nfov_deg = {}",
+        eye.x,
+        eye.y,
+        eye.z,
+        target.x,
+        target.y,
+        target.z,
+        c.yfov.to_degrees().round()
+    );
 }
 
 /// The placement ivg found, as comments.

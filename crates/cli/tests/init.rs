@@ -21,7 +21,8 @@ fn box_obj(lo: [f32; 3], hi: [f32; 3], inward: bool, base: usize) -> String {
         };
         s += &format!("v {} {} {}\n", c(0), c(1), c(2));
     }
-    // Outward-wound quads of the unit cube's corner numbering.
+    // Quads of the unit cube's corner numbering, wound counter-clockwise
+    // seen from inside (face [0, 2, 6, 4] at x = lo has normal +x).
     let faces = [
         [0, 2, 6, 4],
         [1, 5, 7, 3],
@@ -31,7 +32,7 @@ fn box_obj(lo: [f32; 3], hi: [f32; 3], inward: bool, base: usize) -> String {
         [4, 6, 7, 5],
     ];
     for mut f in faces {
-        if inward {
+        if !inward {
             f.reverse();
         }
         let [a, b, c, d] = f.map(|k| k + base + 1);
@@ -57,6 +58,7 @@ fn a_box_room_becomes_a_scene_with_six_2d_grids_a_3d_grid_and_the_sun() {
         "kind = \"auto\"",
         "kind = \"directional\"",
         "environment = [",
+        "[camera]",
     ] {
         assert!(written.contains(expected), "{expected}:\n{written}");
     }
@@ -70,6 +72,8 @@ fn a_box_room_becomes_a_scene_with_six_2d_grids_a_3d_grid_and_the_sun() {
     assert_eq!(out.matches("    2D grid of").count(), 6, "{out}");
     assert_eq!(out.matches("    3D grid of").count(), 1, "{out}");
     assert!(out.contains("default sun"), "{out}");
+    // The room's inside view, kept by the scene file.
+    assert!(out.contains("cameras: 1"), "{out}");
     // An existing file is kept; --force replaces it.
     let again = ivg(&["init", &s(&model), "-o", &s(&scene)]);
     assert!(!again.status.success());

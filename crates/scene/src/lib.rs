@@ -25,6 +25,7 @@ pub mod default_light;
 pub mod default_scene;
 pub mod error;
 pub mod exr_write;
+pub mod first_view;
 pub mod light;
 pub mod load;
 pub mod material;

@@ -561,7 +561,8 @@ impl Scene {
     }
 
     /// A scene of one file, all its meshes merged into one object, given
-    /// the default light if it has none and grids placed automatically.
+    /// the default light if it has none, grids placed automatically and,
+    /// where it brings no camera and encloses space, a view from inside.
     pub(crate) fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
         let name = file_stem(path);
         let mut scene = Scene {
@@ -573,6 +574,7 @@ impl Scene {
         scene.set_origin(scene.choose_origin());
         crate::default_light::give_default_light(&mut scene);
         crate::auto_grids::place_scene(&mut scene, &crate::auto_grids::AutoGrids::default());
+        crate::first_view::give_inside_view(&mut scene);
         Ok(scene)
     }
 

@@ -173,6 +173,15 @@ fn sponza_as_a_scene_gets_2d_grids_on_its_floors_and_walls_and_the_default_light
     assert_eq!(scene.triangle_count(), 66_444);
     assert_eq!(scene.lights, vec![ivg_scene::default_light::sun()]);
     assert!(scene.notes.iter().any(|n| n.starts_with("default light")));
+    // It brings no camera: the first view is from inside the atrium (its
+    // inner walls stand at |z| ≈ 7.15, its end walls at |x| ≈ 16.2), not
+    // the outside of its shell.
+    let eye = scene.cameras[0].position;
+    assert!(
+        eye.x.abs() < 16.0 && eye.z.abs() < 7.0 && eye.y > 0.2 && eye.y < 15.0,
+        "{eye}"
+    );
+    assert!(scene.notes.iter().any(|n| n.starts_with("first view")));
 }
 
 #[test]
