@@ -186,7 +186,9 @@ fn placement_comments(s: &mut String, scene: &Scene) {
     }
     s.push_str(
         "# To place a part yourself, split the model into files and give each its\n\
-         # `grid = { kind = \"planar\", cell = ... }` or `{ kind = \"volume\", cell = ... }`.\n",
+         # `grid = { kind = \"planar\", cell = ... }` or `{ kind = \"volume\", cell = ... }`.\n\
+         # `planar_grids = false` keeps the parts but gives the planes no grid (they\n\
+         # read one 3D grid of as many vertices): the baseline to measure against.\n",
     );
 }
 

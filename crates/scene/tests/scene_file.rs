@@ -319,10 +319,25 @@ fn automatic_grids_split_an_object_and_their_settings_are_checked() {
     );
     assert_eq!(scene.objects[0].name, "floor floor 1");
     assert!(scene.notes[0].starts_with("automatic grids: `floor floor 1`"));
+    // The baseline: the same parts; the plane, the only one, carries the
+    // one 3D grid instead of its 2D grid.
+    let baseline = scene_file::parse(
+        Path::new("auto.toml"),
+        "[[object]]\nname = \"floor\"\nshape = { kind = \"quad\", size = [6, 6] }\n\
+         grid = { kind = \"auto\", cell_2d = 0.5, cell_3d = 0.25, planar_grids = false }\n",
+    )
+    .unwrap();
+    let names = |s: &ivg_scene::Scene| s.objects.iter().map(|o| o.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&baseline), names(&scene));
+    assert!(matches!(
+        baseline.objects[0].grid,
+        Some(GridSpec::Volume { .. })
+    ));
     for (bad, key) in [
         ("cell_2d = -1.0", "grid.cell_2d"),
         ("cell_3d = nan", "grid.cell_3d"),
         ("min_plane_share = 2.0", "grid.min_plane_share"),
+        ("planar_grids = 3", "grid"),
     ] {
         let e = parse_err(&format!(
             "[[object]]\nshape = {{ kind = \"quad\", size = [1, 1] }}\ngrid = {{ kind = \"auto\", {bad} }}\n"

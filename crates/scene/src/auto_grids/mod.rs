@@ -19,6 +19,12 @@
 //! a grid that would pass [`MAX_AUTO_VERTICES`] gets coarser cells. Every
 //! choice is reported as a note (`ivg info` prints them) with its reason.
 //! Deterministic: the same mesh gives the same parts in the same order.
+//!
+//! The baseline the placement is measured against
+//! ([`AutoGrids::planar_grids`] off, `planar_grids = false` in a scene
+//! file): the same parts, but the planes get no grid and read one 3D grid
+//! over the whole object with as many vertices as the placement's grids
+//! together, so `ivg accuracy` compares the two per part at equal bytes.
 
 pub mod planes;
 
@@ -47,6 +53,9 @@ pub struct AutoGrids {
     pub plane_tolerance: f32,
     /// Least share of the object's area that gets a 2D grid of its own.
     pub min_plane_share: f32,
+    /// Whether the planes get their 2D grids; `false` gives the baseline
+    /// (module doc).
+    pub planar_grids: bool,
 }
 
 impl Default for AutoGrids {
@@ -56,6 +65,7 @@ impl Default for AutoGrids {
             cell_3d: None,
             plane_tolerance: 0.002,
             min_plane_share: 0.02,
+            planar_grids: true,
         }
     }
 }
@@ -153,7 +163,78 @@ pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
         }
     }
     place_rest(object, &taken, total_area, cell_3d, &mut placement);
+    if !settings.planar_grids {
+        one_grid_instead(object, &mut placement);
+    }
     placement
+}
+
+/// Vertices of the grid `spec` would give `part` (2D: over its two
+/// largest sides; 3D: over its bounds grown by the margin).
+fn grid_vertices(part: &Object) -> u64 {
+    let size = part.mesh.bounds().size();
+    let product = |r: &[u32]| r.iter().map(|&n| u64::from(n)).product::<u64>();
+    match &part.grid {
+        Some(GridSpec::Planar { resolution, .. }) => {
+            product(&resolution.vertices(in_plane_sides(size)))
+        }
+        Some(GridSpec::Volume { resolution, margin }) => {
+            product(&resolution.vertices((size + Vec3::splat(2.0 * margin)).to_array()))
+        }
+        None => 0,
+    }
+}
+
+/// The baseline (module doc): the planes' grids taken away, the rest given
+/// one 3D grid over all of `object` with the vertices of the grids taken.
+fn one_grid_instead(object: &Object, placement: &mut Placement) {
+    let vertices: u64 = placement.objects.iter().map(grid_vertices).sum();
+    let Some(rest) = placement.objects.last_mut() else {
+        return;
+    };
+    // A margin that takes the rest's box out to the whole object's.
+    let (all, own) = (object.mesh.bounds(), rest.mesh.bounds());
+    let reach = (own.min - all.min)
+        .max(all.max - own.max)
+        .max_element()
+        .max(0.0);
+    let margin = reach + crate::scene::DEFAULT_MARGIN_FRACTION * all.size().max_element();
+    let extent = (own.size() + Vec3::splat(2.0 * margin)).to_array();
+    let cell = cell_for_vertices(&extent, vertices.max(8));
+    rest.grid = Some(GridSpec::Volume {
+        resolution: GridSize::Cell(cell),
+        margin,
+    });
+    let planes = placement.objects.len() - 1;
+    for part in &mut placement.objects[..planes] {
+        part.grid = None;
+    }
+    placement.notes.push(format!(
+        "`{}`: baseline (planar_grids = false): the planes read one 3D grid of cell {cell:.3} \
+         over the whole object, {vertices} vertices as the placement's grids have together",
+        object.name
+    ));
+}
+
+/// The smallest cell whose grid over `extent` has at most `vertices`
+/// vertices (to 1%).
+fn cell_for_vertices(extent: &[f32], vertices: u64) -> f32 {
+    let volume: f64 = extent
+        .iter()
+        .map(|&e| f64::from(e.max(f32::MIN_POSITIVE)))
+        .product();
+    let mut c = (volume / vertices as f64).cbrt() as f32 * 0.5;
+    let count = |c: f32| {
+        GridSize::Cell(c)
+            .vertices([extent[0], extent[1], extent[2]])
+            .iter()
+            .map(|&n| u64::from(n))
+            .product::<u64>()
+    };
+    while count(c) > vertices {
+        c *= 1.01;
+    }
+    c
 }
 
 /// `piece` as an object with a 2D grid and its note, or `None` when it is
@@ -347,6 +428,33 @@ mod tests {
             .map(|o| o.mesh.triangle_count())
             .sum();
         assert_eq!(total, one_object_room().mesh.triangle_count());
+    }
+
+    #[test]
+    fn the_baseline_keeps_the_parts_and_spends_their_vertices_on_one_3d_grid() {
+        let room = one_object_room();
+        let placed = place_object(&room, &AutoGrids::default());
+        let baseline = AutoGrids {
+            planar_grids: false,
+            ..AutoGrids::default()
+        };
+        let base = place_object(&room, &baseline);
+        let names = |p: &Placement| p.objects.iter().map(|o| o.name.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&placed), names(&base));
+        let (rest, planes) = base.objects.split_last().unwrap();
+        assert!(planes.iter().all(|o| o.grid.is_none()));
+        let Some(GridSpec::Volume { margin, .. }) = rest.grid else {
+            panic!("{:?}", rest.grid)
+        };
+        // The grid covers the whole room, so every plane reads it ...
+        let (all, own) = (room.mesh.bounds(), rest.mesh.bounds());
+        assert!((own.min - Vec3::splat(margin)).cmple(all.min).all());
+        assert!((own.max + Vec3::splat(margin)).cmpge(all.max).all());
+        // ... with as many vertices as the placement's grids, to 10%.
+        let want: u64 = placed.objects.iter().map(grid_vertices).sum();
+        let got = grid_vertices(rest);
+        assert!(got <= want && got * 10 >= want * 9, "{got} of {want}");
+        assert!(base.notes.last().unwrap().contains("baseline"));
     }
 
     #[test]

@@ -30,6 +30,15 @@ use crate::scene::DEFAULT_MARGIN_FRACTION;
 /// copies (measured: see `docs/robustness.md`).
 const STATUE_TRIANGLE_BYTES: u64 = 28;
 
+/// The keys of `grid = { kind = "auto", ... }` as the file gives them.
+struct AutoFields {
+    cell_2d: Option<f32>,
+    cell_3d: Option<f32>,
+    plane_tolerance: Option<f32>,
+    min_plane_share: Option<f32>,
+    planar_grids: Option<bool>,
+}
+
 impl Ctx<'_> {
     /// Adds `[[object]]` number `index` to `scene`: its asset, placement,
     /// material and per-object settings; its lights and cameras wait in `pending`.
@@ -139,11 +148,15 @@ impl Ctx<'_> {
         &self,
         span: &std::ops::Range<usize>,
         key: &str,
-        cell_2d: Option<f32>,
-        cell_3d: Option<f32>,
-        plane_tolerance: Option<f32>,
-        min_plane_share: Option<f32>,
+        raw: AutoFields,
     ) -> Result<AutoGrids> {
+        let AutoFields {
+            cell_2d,
+            cell_3d,
+            plane_tolerance,
+            min_plane_share,
+            planar_grids,
+        } = raw;
         let d = AutoGrids::default();
         let lengths = [
             ("cell_2d", cell_2d),
@@ -171,6 +184,7 @@ impl Ctx<'_> {
             cell_3d,
             plane_tolerance: plane_tolerance.unwrap_or(d.plane_tolerance),
             min_plane_share: min_plane_share.unwrap_or(d.min_plane_share),
+            planar_grids: planar_grids.unwrap_or(d.planar_grids),
         })
     }
 
@@ -335,15 +349,16 @@ impl Ctx<'_> {
                     cell_3d,
                     plane_tolerance,
                     min_plane_share,
+                    planar_grids,
                 } => {
-                    let auto = self.auto_grids(
-                        span,
-                        key,
+                    let raw = AutoFields {
                         cell_2d,
                         cell_3d,
                         plane_tolerance,
                         min_plane_share,
-                    )?;
+                        planar_grids,
+                    };
+                    let auto = self.auto_grids(span, key, raw)?;
                     pending.auto.push((object.name.clone(), auto));
                     return Ok(());
                 }

@@ -216,6 +216,7 @@ pub(super) enum GridToml {
         cell_3d: Option<f32>,
         plane_tolerance: Option<f32>,
         min_plane_share: Option<f32>,
+        planar_grids: Option<bool>,
     },
 }
 
