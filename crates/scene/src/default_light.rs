@@ -1,8 +1,9 @@
 //! The light a model file gets when it names none: a sun and a sky.
 //!
 //! A plain glTF, OBJ or PLY file often carries no light at all, and a bake
-//! of it would be black. Where a scene has no punctual light, no emissive
-//! material and no environment, it gets a directional **sun** of
+//! of it would be black. Where a scene has no punctual light, no
+//! environment and no emitter that is a light source ([`is_light_source`]:
+//! a lamp, not a glow map), it gets a directional **sun** of
 //! [`SUN_LUX`] lux, 50° above the horizon from the front left (travelling
 //! along [`SUN_DIRECTION`]), warm white, and a uniform **sky** of radiance
 //! [`SKY_RADIANCE`] (blue-white) as the bake's environment. Directions do
@@ -28,10 +29,20 @@ pub const SUN_COLOR: Vec3 = Vec3::new(1.0, 0.95, 0.87);
 /// Radiance of the default sky, every direction alike.
 pub const SKY_RADIANCE: Vec3 = Vec3::new(0.30, 0.36, 0.45);
 
-/// Whether `scene` has any light: punctual, emissive or environment.
+/// Whether `m`'s emission lights the place: untextured and above 1 in
+/// some channel, as a lamp's radiance is (the Cornell box's light, 17).
+/// Emission of at most 1 times a texture is a glow (a screen, a visor, the
+/// glTF DamagedHelmet's lights): drawn, but no light for the model, whose
+/// first image would otherwise be black.
+pub fn is_light_source(m: &crate::Material) -> bool {
+    m.emission_texture.is_none() && m.emission.max_element() > 1.0
+}
+
+/// Whether `scene` has any light: punctual, an emitter that is a light
+/// source, or an environment.
 pub fn has_light(scene: &Scene) -> bool {
     !scene.lights.is_empty()
-        || scene.materials.iter().any(|m| m.is_emissive())
+        || scene.materials.iter().any(is_light_source)
         || scene
             .bake
             .environment
@@ -83,5 +94,26 @@ mod tests {
         let mut lit = crate::default_scene();
         assert!(!give_default_light(&mut lit));
         assert!(lit.notes.is_empty());
+    }
+
+    #[test]
+    fn a_lamp_is_a_light_and_a_glow_map_is_not() {
+        let emitting = |emission: Vec3, textured: bool| {
+            let mut scene = Scene::default();
+            scene.materials.push(crate::Material {
+                emission,
+                emission_texture: textured.then_some(0),
+                ..Default::default()
+            });
+            scene
+        };
+        assert!(has_light(&emitting(Vec3::new(17.0, 12.0, 4.0), false)));
+        for glow in [
+            emitting(Vec3::ONE, true),
+            emitting(Vec3::splat(5.0), true),
+            emitting(Vec3::ONE, false),
+        ] {
+            assert!(!has_light(&glow));
+        }
     }
 }
