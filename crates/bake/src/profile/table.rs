@@ -172,7 +172,7 @@ impl BakeBench {
         for b in &self.bvh {
             writeln!(
                 f,
-                "  {:<7} build {:>7.3} s  {:>8.2} Mrays/s",
+                "  {:<9} build {:>7.3} s  {:>8.2} Mrays/s",
                 b.quality.name(),
                 b.build_seconds,
                 mrays(&b.closest)

@@ -27,11 +27,18 @@ pub enum BvhQuality {
     Medium,
     /// obvhs's `slow_build` without pre-splitting.
     Slow,
+    /// obvhs's `very_slow_build` without pre-splitting.
+    VerySlow,
 }
 
 impl BvhQuality {
     /// Every quality, fastest build first.
-    pub const ALL: [BvhQuality; 3] = [BvhQuality::Fast, BvhQuality::Medium, BvhQuality::Slow];
+    pub const ALL: [BvhQuality; 4] = [
+        BvhQuality::Fast,
+        BvhQuality::Medium,
+        BvhQuality::Slow,
+        BvhQuality::VerySlow,
+    ];
 
     /// Its name in reports.
     pub fn name(self) -> &'static str {
@@ -39,6 +46,7 @@ impl BvhQuality {
             BvhQuality::Fast => "fast",
             BvhQuality::Medium => "medium",
             BvhQuality::Slow => "slow",
+            BvhQuality::VerySlow => "very slow",
         }
     }
 
@@ -49,6 +57,10 @@ impl BvhQuality {
             BvhQuality::Slow => BvhBuildParams {
                 pre_split: false,
                 ..BvhBuildParams::slow_build()
+            },
+            BvhQuality::VerySlow => BvhBuildParams {
+                pre_split: false,
+                ..BvhBuildParams::very_slow_build()
             },
         }
     }
