@@ -76,11 +76,19 @@ impl PathTracer<'_> {
     /// Whether `hit` is on a lit side: a front face, or either face of a
     /// double-sided material ([`FirstHit`]).
     pub(crate) fn lit_side(&self, hit: &Hit) -> bool {
-        hit.front || self.material(hit.global).double_sided
+        hit.front || self.hit_material(hit).double_sided
     }
 
     pub(super) fn material(&self, g: u32) -> &Material {
         &self.scene.materials[self.shade[g as usize].material as usize]
+    }
+
+    /// [`PathTracer::material`] of the hit's triangle, from the hit itself
+    /// (the tracer's slots carry it, [`Tracer::set_materials`]): no lookup
+    /// by global id, which misses the cache on a large mesh.
+    pub(super) fn hit_material(&self, hit: &Hit) -> &Material {
+        debug_assert_eq!(hit.material, self.shade[hit.global as usize].material);
+        &self.scene.materials[hit.material as usize]
     }
 
     fn uv(&self, g: u32, bary: Vec2) -> Option<Vec2> {
@@ -103,7 +111,7 @@ impl PathTracer<'_> {
     }
 
     pub(super) fn albedo(&self, hit: &Hit) -> Vec3 {
-        let m = self.material(hit.global);
+        let m = self.hit_material(hit);
         self.textured(m.base_color, m.base_color_texture, hit.global, hit.bary)
     }
 

@@ -157,8 +157,9 @@ impl<'a> PathTracer<'a> {
     /// light-sampling distribution.
     pub fn new(scene: &'a Scene) -> Result<PathTracer<'a>> {
         check_textures(scene)?;
-        let tracer = Tracer::new(scene)?;
+        let mut tracer = Tracer::new(scene)?;
         let shade = shade_table(scene, &tracer)?;
+        tracer.set_materials(|g| shade[g as usize].material);
         let emitters = if scene.has_emissive_triangles() {
             Emitters::new(scene, &tracer, &shade)
         } else {
@@ -290,7 +291,7 @@ impl<'a> PathTracer<'a> {
                 self.add_miss(d, pdf, beta, depth, params, &mut radiance, acc);
                 break;
             };
-            let m = self.material(hit.global);
+            let m = self.hit_material(&hit);
             let lit_side = hit.front || m.double_sided;
             if depth == 0 {
                 first = if lit_side {

@@ -12,11 +12,15 @@
 //! runs on all three corners at once in SIMD lanes, and the unit normal `n`
 //! rides in the spare fourth lane (a hit reads it from the cache line the
 //! test just loaded instead of normalising a cross product per ray). The
-//! slot's global id `slots[k].global` follows the rows, and the slot is
-//! aligned to one 64-byte cache line: a triangle test loads exactly one line
-//! (48-byte slots straddled two for every other triangle), and neither the
-//! hit's global id nor the skip test of the triangle a secondary ray leaves
-//! loads another array. Positions are `f32` relative to the
+//! slot's global id `slots[k].global` and the triangle's material
+//! `slots[k].material` follow the rows, and the slot is aligned to one
+//! 64-byte cache line: a triangle test loads exactly one line (48-byte
+//! slots straddled two for every other triangle), and neither the hit's
+//! global id and material nor the skip test of the triangle a secondary ray
+//! leaves loads another array (a per-triangle material table, indexed by
+//! the hit's global id, missed the cache on most hits of a 100k-triangle
+//! scan: 13% of the perf samples in the path loop's own code in the Lucy
+//! room). Positions are `f32` relative to the
 //! scene's origin (`mesh.origin + position`, summed in `f64`; the scene keeps
 //! survey coordinates in its f64 [`ivg_scene::Scene::origin`]).
 //!
@@ -120,6 +124,9 @@ pub struct Hit {
     pub point: Vec3,
     /// Unit geometric normal by the right-hand rule (the front side).
     pub normal: Vec3,
+    /// The triangle's material as given to [`Tracer::set_materials`] (0
+    /// until then).
+    pub material: u32,
     /// Whether the ray arrived on the front side (`d · normal < 0`).
     pub front: bool,
 }
@@ -197,6 +204,15 @@ impl Tracer {
             corners,
             scale,
         })
+    }
+
+    /// Records `material(g)` as the material of each global triangle id `g`,
+    /// which every [`Hit`] on it then carries from the cache line its
+    /// triangle test loaded.
+    pub fn set_materials(&mut self, material: impl Fn(u32) -> u32) {
+        for s in &mut self.slots {
+            s.material = material(s.global);
+        }
     }
 
     /// Object and triangle of each global id.
@@ -294,6 +310,7 @@ impl Tracer {
             bary,
             point,
             normal: slot.normal(),
+            material: slot.material,
             front,
         })
     }

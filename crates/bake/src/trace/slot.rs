@@ -5,12 +5,14 @@ use glam::{Vec3, Vec3A, Vec4, Vec4Swizzles};
 
 /// One BVH slot, one cache line: a triangle's world-space corners by
 /// coordinate and its unit normal, `rows[i] = (v0[i], v1[i], v2[i], n[i])`,
-/// and its global id.
+/// its global id and its material (the caller's index, 0 until
+/// [`Tracer::set_materials`](super::Tracer::set_materials) names one).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(super) struct Slot {
     rows: [Vec4; 3],
     pub(super) global: u32,
+    pub(super) material: u32,
 }
 
 impl Slot {
@@ -19,6 +21,7 @@ impl Slot {
         Slot {
             rows: [0, 1, 2].map(|i| Vec4::new(v[0][i], v[1][i], v[2][i], n[i])),
             global,
+            material: 0,
         }
     }
 
