@@ -53,6 +53,9 @@ pub enum BakeError {
         /// What is wrong, with the limit it passes.
         message: String,
     },
+    /// Two surface bakes that are not of one object on one mesh.
+    #[error("combining surface rounds: {0}")]
+    SurfaceRounds(String),
     /// Shard files that do not make one whole bake (a shard is missing).
     #[error("merge: {0}")]
     Merge(String),

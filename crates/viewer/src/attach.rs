@@ -47,6 +47,7 @@ pub(crate) fn start_refine(
         key: scene.key,
         cache_root,
         target_error: scene.simplified.bake.target_error.map(f64::from),
+        surfaces: scene.cached_surfaces.clone(),
     };
     let job = crate::progressive::RefineJob::start(
         scene.simplified.clone(),
@@ -91,6 +92,10 @@ pub(crate) fn collect_rounds(rs: &RenderState, current: &mut Current, print: boo
             log::warn!("refined grids not cached: {e}");
         }
         attach_grids(rs, current, u.grids)?;
+        if !u.surfaces.is_empty() {
+            current.scene.cached_surfaces = u.surfaces;
+            attach_surfaces(rs, current)?;
+        }
         current.rounds_done = u.rounds;
         current.rounds_swapped += 1;
         current.refine_note = note;

@@ -121,11 +121,14 @@ pub fn load(
         _ => None,
     };
     let mut cached_rounds = 1;
+    // The surface bakes of the entry the grids come from.
+    let mut surface_key = key;
     let (cached, cache_note) = match (&cache_root, wants, refined) {
         (Some(root), true, Some((done, grids))) => {
             cached_rounds = done;
             let n = crate::progressive::cumulative(&rounds)[done - 1];
-            let dir = crate::cache::entry_dir(root, crate::progressive::round_key(key, n));
+            surface_key = crate::progressive::round_key(key, n);
+            let dir = crate::cache::entry_dir(root, surface_key);
             (
                 Some(grids),
                 format!(
@@ -152,8 +155,17 @@ pub fn load(
             Err(e) => (None, format!("cache entry unreadable, baking again: {e}")),
         },
     };
+    // A refined entry from before rounds refined surface bakes has none:
+    // the preview's then.
+    let read_surfaces = |root: &std::path::Path| {
+        let refined = crate::cache::read_surfaces(root, surface_key)?;
+        if refined.is_empty() && surface_key != key {
+            return crate::cache::read_surfaces(root, key);
+        }
+        Ok(refined)
+    };
     let (cached_surfaces, cache_note) = match cache_root.as_deref() {
-        Some(root) => match crate::cache::read_surfaces(root, key) {
+        Some(root) => match read_surfaces(root) {
             Ok(s) => (s, cache_note),
             Err(e) => (
                 Vec::new(),

@@ -19,6 +19,11 @@
 //! error is at most the target; the decision reads only the combination so
 //! far, so rounds stay deterministic.
 //!
+//! Surface bakes refine with the grids: each round bakes them again at its
+//! count and seed, and [`ivg_bake::surface::combine`] takes the
+//! path-weighted mean with the rounds before, so a surface bake does not
+//! stay at the preview's noise while the grids around it improve.
+//!
 //! Cache: each finished round's combined grids are an entry of the grid
 //! cache under [`round_key`] (the preview round keeps the plain scene key);
 //! a newer entry replaces the older refined one. Opening the scene again
@@ -31,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use ivg_bake::combine::{Accumulator, ErrorEstimate, RoundSamples};
 use ivg_bake::{BakeSettings, VertexSample};
-use ivg_grid::{BakedGrid, GridLayout};
+use ivg_grid::{BakedGrid, GridLayout, SurfaceBake};
 use ivg_scene::Scene;
 
 use crate::error::{Result, ViewerError};
@@ -190,6 +195,8 @@ pub struct RoundUpdate {
     pub samples_per_vertex: u32,
     /// The combined grids.
     pub grids: Vec<BakedGrid>,
+    /// The combined surface bakes (empty when the scene has none).
+    pub surfaces: Vec<SurfaceBake>,
     /// Their estimated error.
     pub error: ErrorEstimate,
     /// Seconds the round took.
@@ -216,6 +223,9 @@ pub struct Refinement {
     /// The scene's target error: adaptive rounds that end once it is
     /// reached (module doc); `None`: every vertex in every round.
     pub target_error: Option<f64>,
+    /// The surface bakes of the rounds done, refined beside the grids
+    /// (module doc); empty when the scene has none.
+    pub surfaces: Vec<SurfaceBake>,
 }
 
 /// Remaining time of the refinement at the rate of the last round:
@@ -252,6 +262,7 @@ pub fn refine(
     // The refined entry this run supersedes (the preview's is kept).
     let mut previous_entry =
         (acc.rounds() >= 2).then(|| round_key(plan.key, totals[acc.rounds() as usize - 1]));
+    let mut surfaces = plan.surfaces.clone();
     for (r, (&budget, &total)) in plan.rounds.iter().zip(&totals).enumerate() {
         if r < acc.rounds() as usize {
             continue;
@@ -295,12 +306,27 @@ pub fn refine(
                 source: Box::new(e),
             })?;
         acc.add(&round)?;
+        if !surfaces.is_empty() {
+            progress.stage(&format!(
+                "refining: round {} of {}, surface bakes",
+                r + 1,
+                plan.rounds.len()
+            ));
+            let more = bake_surfaces(scene, &settings, progress, cancel).map_err(|e| {
+                ViewerError::Round {
+                    round: r + 1,
+                    source: Box::new(e),
+                }
+            })?;
+            surfaces = ivg_bake::surface::combine::combine_all(&surfaces, &more)?;
+        }
         let grids = acc.grids(&plan.settings)?;
-        let cached = cache_round(plan, r, total, &grids, &mut previous_entry);
+        let cached = cache_round(plan, r, total, &grids, &surfaces, &mut previous_entry);
         on_round(RoundUpdate {
             rounds: r + 1,
             samples_per_vertex: total,
             grids,
+            surfaces: surfaces.clone(),
             error: acc.error(threshold),
             seconds: start.elapsed().as_secs_f64(),
             vertices: round.vertices.len(),
@@ -311,15 +337,33 @@ pub fn refine(
     Ok(acc)
 }
 
-/// Caches the grids after round `r` (0-based, `total` paths per vertex so
-/// far): the preview under the plan's key, later rounds under
-/// [`round_key`], each replacing `previous_entry`, the refined entry it
-/// supersedes (which becomes this one).
+/// One round's surface bakes, at the round's paths per vertex and seed.
+fn bake_surfaces(
+    scene: &Scene,
+    settings: &BakeSettings,
+    progress: &Progress,
+    cancel: &AtomicBool,
+) -> Result<Vec<SurfaceBake>> {
+    let baker = ivg_bake::Baker::new(scene, *settings)?;
+    let baked = ivg_bake::surface::bake_surfaces(
+        &baker,
+        scene,
+        &|done, total| progress.set(done, total),
+        &|| cancel.load(Ordering::Relaxed),
+    )?;
+    Ok(baked.into_iter().map(|(s, _)| s).collect())
+}
+
+/// Caches the grids and surface bakes after round `r` (0-based, `total`
+/// paths per vertex so far): the preview under the plan's key, later
+/// rounds under [`round_key`], each replacing `previous_entry`, the
+/// refined entry it supersedes (which becomes this one).
 fn cache_round(
     plan: &Refinement,
     r: usize,
     total: u32,
     grids: &[BakedGrid],
+    surfaces: &[SurfaceBake],
     previous_entry: &mut Option<u64>,
 ) -> Result<PathBuf> {
     let key = if r == 0 {
@@ -329,7 +373,7 @@ fn cache_round(
     };
     let cached = match &plan.cache_root {
         Some(root) => {
-            let written = crate::cache::write(root, key, grids, &[]);
+            let written = crate::cache::write(root, key, grids, surfaces);
             if written.is_ok()
                 && r > 0
                 && let Some(old) = previous_entry.replace(key)
@@ -545,6 +589,72 @@ mod tests {
         }
     }
 
+    /// A statue with a surface bake: every round bakes it again, the
+    /// combination holds every round's points and comes nearer a converged
+    /// bake than the preview was.
+    #[test]
+    fn surface_bakes_refine_with_the_grids() {
+        let mut scene = small_scene();
+        let statue = scene
+            .objects
+            .iter_mut()
+            .find(|o| o.name == "statue")
+            .unwrap();
+        statue.grid = None;
+        statue.surface = Some(ivg_scene::SurfaceSpec::DEFAULT);
+        let settings = BakeSettings {
+            samples_per_vertex: 16,
+            ..BakeSettings::from_config(&scene.bake)
+        };
+        let cancel = AtomicBool::new(false);
+        let baked = ivg_bake::bake_with_progress(&scene, &settings, &|_, _| {}, &cancel).unwrap();
+        let plan = Refinement {
+            settings,
+            rounds: vec![16, 32, 64],
+            key: 7,
+            cache_root: None,
+            target_error: None,
+            surfaces: baked.surfaces.clone(),
+        };
+        let updates = Mutex::new(Vec::new());
+        refine(
+            &scene,
+            &plan,
+            Accumulator::from_grids(&baked.grids, 1),
+            &FixedCount,
+            &Progress::new("t"),
+            &cancel,
+            &|u| updates.lock().unwrap().push(u),
+        )
+        .unwrap();
+        let updates = updates.into_inner().unwrap();
+        let last = &updates.last().unwrap().surfaces[0];
+        let points: u64 = [16, 32, 64]
+            .map(|n| ivg_bake::surface::surface_point_total(&scene, n))
+            .iter()
+            .sum();
+        assert_eq!(last.points, points);
+        // Nearer a 1024-path bake than the preview was.
+        let converged = BakeSettings {
+            samples_per_vertex: 1024,
+            seed: 99,
+            ..settings
+        };
+        let truth = ivg_bake::bake_with_progress(&scene, &converged, &|_, _| {}, &cancel).unwrap();
+        let off = |s: &SurfaceBake| {
+            let c = &truth.surfaces[0].coefficients;
+            let d: f64 = s
+                .coefficients
+                .iter()
+                .zip(c)
+                .map(|(a, b)| f64::from(a - b).powi(2))
+                .sum();
+            d.sqrt()
+        };
+        let ratio = off(last) / off(&baked.surfaces[0]);
+        assert!(ratio < 0.7, "the refined bake is {ratio:.2}× as far off");
+    }
+
     /// Rounds of 16, 32, 64 paths combine to their sample-weighted mean; the
     /// error estimated from their spread is within a factor 2 of the error
     /// measured against a 4096-path bake; each round is cached and the
@@ -562,6 +672,7 @@ mod tests {
             key: 42,
             cache_root: Some(root.clone()),
             target_error: None,
+            surfaces: Vec::new(),
         };
         let recording = Recording(Mutex::new(Vec::new()));
         let updates = Mutex::new(Vec::new());
@@ -744,6 +855,7 @@ mod tests {
             key: 7,
             cache_root: None,
             target_error,
+            surfaces: Vec::new(),
         };
         let run = |target_error| {
             let updates = Mutex::new(Vec::new());

@@ -27,6 +27,7 @@
 //! but summed in index order, so the result is bit-identical for any
 //! thread count.
 
+pub mod combine;
 pub mod fit;
 mod hemisphere;
 pub mod lookup;
