@@ -53,11 +53,25 @@ pub use scene::{
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other
-/// file as a scene of one object. Here rather than in [`mod@load`] because
+/// file as a scene of one object, given what it does not say
+/// ([`complete_model`]). Here rather than in [`mod@load`] because
 /// scene files themselves load geometry through [`load_asset`].
 pub fn load(path: &std::path::Path) -> Result<Scene> {
     match FileFormat::of(path)? {
         FileFormat::SceneFile => scene_file::load(path),
-        _ => Scene::from_asset(path, load_asset(path)?),
+        _ => {
+            let mut scene = Scene::from_asset(path, load_asset(path)?)?;
+            complete_model(&mut scene);
+            Ok(scene)
+        }
     }
+}
+
+/// What a model file that names no light, grid or camera gets: the
+/// default light, grids placed automatically and, where it encloses space,
+/// a view from inside (each noted in [`Scene::notes`]).
+fn complete_model(scene: &mut Scene) {
+    default_light::give_default_light(scene);
+    auto_grids::place_scene(scene, &auto_grids::AutoGrids::default());
+    first_view::give_inside_view(scene);
 }

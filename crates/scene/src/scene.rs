@@ -560,9 +560,8 @@ impl Scene {
         true
     }
 
-    /// A scene of one file, all its meshes merged into one object, given
-    /// the default light if it has none, grids placed automatically and,
-    /// where it brings no camera and encloses space, a view from inside.
+    /// A scene of one file, all its meshes merged into one object (what
+    /// else it gets: [`crate::load`]).
     pub(crate) fn from_asset(path: &Path, asset: Asset) -> Result<Scene> {
         let name = file_stem(path);
         let mut scene = Scene {
@@ -572,9 +571,6 @@ impl Scene {
         };
         scene.add_asset(path, &name, asset, None)?;
         scene.set_origin(scene.choose_origin());
-        crate::default_light::give_default_light(&mut scene);
-        crate::auto_grids::place_scene(&mut scene, &crate::auto_grids::AutoGrids::default());
-        crate::first_view::give_inside_view(&mut scene);
         Ok(scene)
     }
 
