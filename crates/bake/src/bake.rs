@@ -237,6 +237,11 @@ pub fn bake_vertices(
             message: format!("{bad} is past the last vertex ({})", numbering.total()),
         });
     }
+    let scene = baker.path_tracer().scene();
+    let uncovered: Vec<Vec<bool>> = layouts
+        .iter()
+        .map(|l| crate::vertex::footprint::uncovered(scene, l))
+        .collect();
     let samples: Vec<Option<VertexSample>> = indices
         .par_iter()
         .map(|&t| {
@@ -244,6 +249,11 @@ pub fn bake_vertices(
                 return None;
             }
             let (g, v) = numbering.locate(t)?;
+            if uncovered[g].get(v).copied().unwrap_or(false) {
+                let s = VertexSample::uncovered();
+                on_vertex(t, &s);
+                return Some(s);
+            }
             let (p, lattice) = baked_position(baker, &layouts[g], v);
             let mut s = baker.bake_point(p, g as u64, v as u64);
             s.offset = p - lattice;

@@ -34,6 +34,9 @@ pub struct AdaptiveBake<'b, 'a> {
     grid_of: Vec<usize>,
     /// Each vertex's relocation offset (baked position − lattice position).
     offsets: Vec<Vec3>,
+    /// Per vertex, whether it is an uncovered 2D vertex, assembled invalid
+    /// ([`crate::vertex::footprint`]).
+    uncovered: Vec<bool>,
     pub(super) estimates: Vec<VertexEstimate>,
     /// Per grid, the floor of the error's denominator.
     floors: Vec<f64>,
@@ -56,10 +59,17 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         let mut streams = Vec::new();
         let mut grid_of = Vec::new();
         let mut offsets = Vec::new();
+        let scene = baker.path_tracer().scene();
+        let masks: Vec<Vec<bool>> = layouts
+            .iter()
+            .map(|l| crate::vertex::footprint::uncovered(scene, l))
+            .collect();
+        let mut uncovered = Vec::new();
         for t in 0..numbering.total() {
             let Some((g, v)) = numbering.locate(t) else {
                 break;
             };
+            uncovered.push(masks[g].get(v).copied().unwrap_or(false));
             let (point, lattice) = baked_position(baker, &layouts[g], v);
             streams.push(baker.stream(point, g as u64, v as u64));
             offsets.push(point - lattice);
@@ -75,6 +85,7 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
             streams,
             grid_of,
             offsets,
+            uncovered,
             estimates: vec![VertexEstimate::default(); n],
             rounds: Vec::new(),
         })
@@ -255,9 +266,16 @@ impl<'b, 'a> AdaptiveBake<'b, 'a> {
         self.estimates
             .iter()
             .zip(&self.offsets)
-            .map(|(e, &offset)| VertexSample {
-                offset,
-                ..e.sample()
+            .zip(&self.uncovered)
+            .map(|((e, &offset), &uncovered)| {
+                if uncovered {
+                    VertexSample::uncovered()
+                } else {
+                    VertexSample {
+                        offset,
+                        ..e.sample()
+                    }
+                }
             })
             .collect()
     }

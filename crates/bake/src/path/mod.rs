@@ -153,6 +153,11 @@ pub(crate) struct Skipped {
 }
 
 impl<'a> PathTracer<'a> {
+    /// The scene traced.
+    pub(crate) fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
     /// Builds the BVH and, only if the scene has emissive triangles, the
     /// light-sampling distribution.
     pub fn new(scene: &'a Scene) -> Result<PathTracer<'a>> {

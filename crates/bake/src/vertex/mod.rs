@@ -8,10 +8,13 @@
 //! - [`relocation`]: where a vertex inside or against geometry is baked
 //!   from ([`Relocation`]);
 //! - [`fill`]: invalid vertices given their valid neighbours' average;
+//! - [`footprint`]: 2D vertices with none of their object under them,
+//!   baked as invalid;
 //! - [`gaps`]: the share of a 3D grid's surface that faces another surface
 //!   across a gap narrower than a cell ([`GapReport`]).
 
 pub(crate) mod fill;
+pub(crate) mod footprint;
 pub(crate) mod gaps;
 pub(crate) mod numbering;
 pub(crate) mod relocation;

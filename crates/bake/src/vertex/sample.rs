@@ -30,6 +30,20 @@ pub struct VertexSample {
 }
 
 impl VertexSample {
+    /// The sample of a vertex baked as invalid without tracing: an
+    /// uncovered 2D vertex ([`super::footprint`]), all back faces, zero.
+    pub(crate) fn uncovered() -> VertexSample {
+        VertexSample {
+            irradiance: [0.0; FLOATS_PER_VERTEX],
+            sh: [0.0; SH_FLOATS],
+            std_error: [0.0; 6],
+            backface_ratio: 1.0,
+            nan_samples: 0,
+            stats: TraceStats::default(),
+            offset: Vec3::ZERO,
+        }
+    }
+
     /// `Σ_δ se_δ²`: the variance of the vertex's estimate, as the bake
     /// report sums it ([`crate::GridReport::variance`]).
     pub fn variance(&self) -> f64 {
