@@ -53,8 +53,9 @@ pub use scene::{
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other
-/// file as a scene of one object, given what it does not say
-/// ([`complete_model`]). Here rather than in [`mod@load`] because
+/// file as a scene of one object, given what it does not say: the default
+/// light ([`default_light`]), grids placed automatically ([`auto_grids`])
+/// and a view from inside ([`first_view`]). Here rather than in [`mod@load`] because
 /// scene files themselves load geometry through [`load_asset`].
 pub fn load(path: &std::path::Path) -> Result<Scene> {
     match FileFormat::of(path)? {
