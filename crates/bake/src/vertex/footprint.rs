@@ -5,24 +5,35 @@
 //! through a doorway under the wall (Sponza's: its grid's last rows stand
 //! behind the long walls, in a slot open to the sky, and read 0.76 where
 //! the gallery floor before them gets 0.003). Such a vertex lights no point
-//! of its object near it, yet the floor in front of the wall interpolates
-//! it across the wall. It is *uncovered* when no triangle of its object
-//! comes within half a cell of it in the plane, and baked as an invalid
-//! vertex, so that the fill ([`super::fill`]) gives it its covered
-//! neighbours' average.
+//! of its object under it, yet the floor in front of the wall interpolates
+//! it across the wall. It is *uncovered* when its lattice position, seen
+//! along the plane's normal, falls on none of its object's triangles (to
+//! [`EDGE_TOLERANCE`] of a cell), and is baked as an invalid vertex, so
+//! that the fill ([`super::fill`]) gives it its covered neighbours'
+//! average. A test over the vertex alone, not its cell: a margin of half a
+//! cell would keep the vertex behind Sponza's wall at 0.65 m cells and not
+//! at 0.8 m ones, as the wall stands 0.34 m before it.
 //!
-//! Data: a triangle covers the vertices whose half-cell squares meet its
-//! bounding rectangle in vertex units (conservative: a slanted sliver covers
-//! its rectangle); the rectangles are summed in a 2D difference array, so
-//! the mask costs one pass over the triangles and one over the vertices.
-//! 3D grids are read by other objects' surfaces too and keep every vertex.
+//! Cost: each triangle tests the vertices of its bounding rectangle in
+//! vertex units. Where that would pass [`MAX_TESTS_PER_VERTEX`] tests a
+//! vertex (many large overlapping triangles), the mask is left empty and
+//! every vertex baked. 3D grids are read by other objects' surfaces too and
+//! keep every vertex.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use ivg_grid::{GridKind, GridLayout};
 use ivg_scene::Scene;
 
+/// How far beyond a triangle's edge a vertex still counts as on it, in
+/// cells.
+pub const EDGE_TOLERANCE: f32 = 0.01;
+
+/// Most point-in-triangle tests per grid vertex before the mask is given up.
+pub const MAX_TESTS_PER_VERTEX: u64 = 64;
+
 /// Per vertex of `layout` (index order), whether it is uncovered (module
-/// doc); empty for a 3D grid or an object the scene does not have.
+/// doc); empty for a 3D grid, an object the scene does not have, or too
+/// much work.
 pub(crate) fn uncovered(scene: &Scene, layout: &GridLayout) -> Vec<bool> {
     if layout.kind != GridKind::Planar {
         return Vec::new();
@@ -42,45 +53,67 @@ pub(crate) fn uncovered(scene: &Scene, layout: &GridLayout) -> Vec<bool> {
     let shift = object.mesh.origin.as_vec3();
     let to_grid = |p: Vec3| {
         let d = p + shift - layout.origin;
-        (d.dot(layout.basis[0]) / du, d.dot(layout.basis[1]) / dv)
+        Vec2::new(d.dot(layout.basis[0]) / du, d.dot(layout.basis[1]) / dv)
     };
-    // Difference array of (nu + 1) × (nv + 1) counts.
-    let mut diff = vec![0i32; (nu + 1) * (nv + 1)];
+    let triangles: Vec<[Vec2; 3]> = (0..object.mesh.triangle_count())
+        .map(|t| object.mesh.triangle_positions(t).map(to_grid))
+        .collect();
     let span = |lo: f32, hi: f32, n: usize| {
-        let first = (lo - 0.5).ceil().max(0.0);
-        let last = (hi + 0.5).floor().min((n - 1) as f32);
+        let first = (lo - EDGE_TOLERANCE).ceil().max(0.0);
+        let last = (hi + EDGE_TOLERANCE).floor().min((n - 1) as f32);
         (first <= last).then_some((first as usize, last as usize))
     };
-    for t in 0..object.mesh.triangle_count() {
-        let corners = object.mesh.triangle_positions(t).map(to_grid);
-        let (smin, smax) = min_max(corners.map(|c| c.0));
-        let (tmin, tmax) = min_max(corners.map(|c| c.1));
-        let (Some((i0, i1)), Some((j0, j1))) = (span(smin, smax, nu), span(tmin, tmax, nv)) else {
+    let rectangles: Vec<_> = triangles
+        .iter()
+        .map(|c| {
+            let lo = c[0].min(c[1]).min(c[2]);
+            let hi = c[0].max(c[1]).max(c[2]);
+            span(lo.x, hi.x, nu).zip(span(lo.y, hi.y, nv))
+        })
+        .collect();
+    let tests: u64 = rectangles
+        .iter()
+        .flatten()
+        .map(|&((i0, i1), (j0, j1))| ((i1 - i0 + 1) * (j1 - j0 + 1)) as u64)
+        .sum();
+    if tests > MAX_TESTS_PER_VERTEX * (nu * nv) as u64 {
+        return Vec::new();
+    }
+    let mut out = vec![true; nu * nv];
+    for (c, r) in triangles.iter().zip(&rectangles) {
+        let Some(((i0, i1), (j0, j1))) = *r else {
             continue;
         };
-        let at = |i: usize, j: usize| j * (nu + 1) + i;
-        diff[at(i0, j0)] += 1;
-        diff[at(i1 + 1, j0)] -= 1;
-        diff[at(i0, j1 + 1)] -= 1;
-        diff[at(i1 + 1, j1 + 1)] += 1;
-    }
-    let mut out = vec![false; nu * nv];
-    let mut row = vec![0i32; nu + 1];
-    for j in 0..nv {
-        let mut running = 0i32;
-        for i in 0..nu {
-            row[i] += diff[j * (nu + 1) + i];
-            running += row[i];
-            out[j * nu + i] = running <= 0;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = j * nu + i;
+                if out[k] && on_triangle(Vec2::new(i as f32, j as f32), c) {
+                    out[k] = false;
+                }
+            }
         }
     }
     out
 }
 
-fn min_max(v: [f32; 3]) -> (f32, f32) {
-    let lo = v.iter().copied().fold(f32::INFINITY, f32::min);
-    let hi = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    (lo, hi)
+/// Whether `p` lies in triangle `c` or within [`EDGE_TOLERANCE`] of it.
+fn on_triangle(p: Vec2, c: &[Vec2; 3]) -> bool {
+    let edge = |a: Vec2, b: Vec2| (b - a).perp_dot(p - a);
+    let e = [edge(c[0], c[1]), edge(c[1], c[2]), edge(c[2], c[0])];
+    if e.iter().all(|&x| x >= 0.0) || e.iter().all(|&x| x <= 0.0) {
+        return true;
+    }
+    (0..3).any(|k| segment_distance(p, c[k], c[(k + 1) % 3]) <= EDGE_TOLERANCE)
+}
+
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + t * ab)).length()
 }
 
 #[cfg(test)]
@@ -129,5 +162,32 @@ mod tests {
             }
         }
         assert_eq!(missing, 16, "a 4 × 4 block of the 9 × 9 vertices");
+    }
+
+    #[test]
+    fn a_vertex_a_fraction_of_a_cell_beyond_the_floor_is_uncovered() {
+        // The floor's bounds reach 0.2 m further through a 0.5 m wide
+        // doorway strip; the grid's last row (cells of 0.47 m) stands 0.43
+        // of a cell beyond the floor everywhere else: within half a cell.
+        let mut scene = l_floor();
+        let mut strip = shapes::quad("strip", 0.5, 0.2);
+        strip.transform(glam::Mat4::from_translation(Vec3::new(-1.75, 0.0, 2.1)));
+        let floor = &mut scene.objects[0];
+        floor.mesh = Mesh::merge("floor", vec![floor.mesh.clone(), strip]);
+        let settings = crate::BakeSettings::from_config(&scene.bake);
+        let layout = &crate::grid_layouts(&scene, &settings).unwrap()[0];
+        let mask = uncovered(&scene, layout);
+        let [nu, nv, _] = layout.resolution.map(|r| r as usize);
+        let mut beyond = 0;
+        for j in 0..nv {
+            for i in 0..nu {
+                let p = layout.position(i as u32, j as u32, 0);
+                if p.z > 2.01 && !(-2.01..=-1.49).contains(&p.x) {
+                    assert!(mask[j * nu + i], "vertex ({i}, {j}) at {p}");
+                    beyond += 1;
+                }
+            }
+        }
+        assert!(beyond >= 7, "{beyond} vertices beyond the floor");
     }
 }
