@@ -141,6 +141,21 @@ pub struct Fit {
     pub sampled: Vec<bool>,
 }
 
+impl Fit {
+    /// The fit of welded classes spread back to the vertices: vertex `v`
+    /// takes class `class[v]`'s values (`k` per vertex).
+    pub fn per_vertex(&self, class: &[u32], k: usize) -> Fit {
+        Fit {
+            values: class
+                .iter()
+                .flat_map(|&c| &self.values[c as usize * k..(c as usize + 1) * k])
+                .copied()
+                .collect(),
+            sampled: class.iter().map(|&c| self.sampled[c as usize]).collect(),
+        }
+    }
+}
+
 /// The data diagonal `Σ β²` from which a vertex counts as sampled: about
 /// one sample's worth at the vertex.
 pub const SAMPLED: f64 = 0.25;

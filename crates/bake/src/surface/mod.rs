@@ -16,6 +16,8 @@
 //! sees mostly back faces (inside other geometry: a statue's base sunk in
 //! the floor) is dropped, as an invalid grid vertex is.
 //!
+//! Vertices split at texture seams are one unknown of the fit ([`weld`]).
+//!
 //! Noise: the points split into two halves (even and odd), each fitted
 //! alone; per vertex the standard error of the whole is
 //! `|E_even − E_odd| / 2` (RMS over colours) of the irradiance along the
@@ -31,6 +33,7 @@ pub mod combine;
 pub mod fit;
 mod hemisphere;
 pub mod lookup;
+pub mod weld;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -366,10 +369,18 @@ fn assemble(
         .collect();
     let even: Vec<TriangleSums> = traced.iter().map(|t| t.halves[0].clone()).collect();
     let odd: Vec<TriangleSums> = traced.iter().map(|t| t.halves[1].clone()).collect();
-    let fit_all = fit::fit(n, &mesh.triangles, &whole, k, lambda);
-    let fit_even = fit::fit(n, &mesh.triangles, &even, k, lambda);
-    let fit_odd = fit::fit(n, &mesh.triangles, &odd, k, lambda);
     let normals = vertex_normals(object);
+    let (class, classes) = weld::weld(&mesh.positions, &normals);
+    let welded: Vec<[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| class[v as usize]))
+        .collect();
+    let solve = |sums: &[TriangleSums]| {
+        let f = fit::fit(classes, &welded, sums, k, lambda);
+        f.per_vertex(&class, k)
+    };
+    let (fit_all, fit_even, fit_odd) = (solve(&whole), solve(&even), solve(&odd));
     let (mut energy, mut variance) = (0.0, 0.0);
     let mut std_error = Vec::with_capacity(n);
     for v in 0..n {
