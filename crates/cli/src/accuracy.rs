@@ -263,9 +263,15 @@ fn print_table(scene: &str, errors: &ErrorsByObject, basis: Basis, seconds: f64)
 /// The per-object rows, then the scans, the room and the overall figure,
 /// each line starting with `indent`.
 pub fn object_table(errors: &ErrorsByObject, indent: &str) -> String {
-    let mut s = format!("{indent}{:<28} {:>7}  error\n", "object", "probes");
+    let names = errors.objects.iter().map(|o| o.name.as_str());
+    let groups = errors.groups().map(|(name, _)| name);
+    let w = names
+        .chain(groups)
+        .map(|n| n.chars().count())
+        .fold(28, usize::max);
+    let mut s = format!("{indent}{:<w$} {:>7}  error\n", "object", "probes");
     let mut row = |name: &str, e: &RelativeError| {
-        s += &format!("{indent}{name:<28} {:>7}  {e}\n", e.count);
+        s += &format!("{indent}{name:<w$} {:>7}  {e}\n", e.count);
     };
     for o in &errors.objects {
         row(&o.name, &o.error);

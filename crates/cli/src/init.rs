@@ -136,8 +136,10 @@ fn scene_text(scene: &Scene, source: &Path, model: &Path) -> String {
     let _ = writeln!(
         s,
         "grid = {{ kind = \"auto\", cell_2d = {cell_2d}, cell_3d = {cell_3d}, \
-         plane_tolerance = {}, min_plane_share = {} }}\n",
-        auto.plane_tolerance, auto.min_plane_share
+         plane_tolerance = {}, min_plane_share = {}, rest = \"{}\" }}\n",
+        auto.plane_tolerance,
+        auto.min_plane_share,
+        auto.rest.name()
     );
     if defaulted {
         write_sun(&mut s);
@@ -176,8 +178,9 @@ fn write_inside_view(s: &mut String, scene: &Scene) {
 fn placement_comments(s: &mut String, scene: &Scene) {
     s.push_str(
         "# Grids placed automatically when this file is read: planes holding at least\n\
-         # `min_plane_share` of the area get 2D grids of `cell_2d`, the rest one 3D grid of\n\
-         # `cell_3d` (scene units). Found now:\n",
+         # `min_plane_share` of the area get 2D grids of `cell_2d`; the rest gets one 3D\n\
+         # grid of `cell_3d` (scene units) with `rest = \"volume\"`, a surface bake on its\n\
+         # own vertices with `rest = \"surface\"`. Found now:\n",
     );
     for note in &scene.notes {
         if let Some(n) = note.strip_prefix("automatic grids: ") {
@@ -188,7 +191,7 @@ fn placement_comments(s: &mut String, scene: &Scene) {
         "# To place a part yourself, split the model into files and give each its\n\
          # `grid = { kind = \"planar\", cell = ... }` or `{ kind = \"volume\", cell = ... }`.\n\
          # `planar_grids = false` keeps the parts but gives the planes no grid (they\n\
-         # read one 3D grid of as many vertices): the baseline to measure against.\n",
+         # read one 3D grid of as many bytes): the baseline to measure against.\n",
     );
 }
 

@@ -103,7 +103,9 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
     assert_eq!(objects[1]["scan"], false);
     assert_eq!(v["scans"]["probes"], objects[0]["probes"], "{v}");
     assert_eq!(v["room"]["probes"], objects[1]["probes"], "{v}");
-    assert!(stdout.contains("the scans (3D grids)") && stdout.contains("the room (2D grids)"));
+    assert!(
+        stdout.contains("the scans (3D grids, surfaces)") && stdout.contains("the room (2D grids)")
+    );
     assert!(
         stdout.contains("overall") && stdout.contains("worst object: `"),
         "{stdout}"

@@ -56,6 +56,7 @@ fn a_box_room_becomes_a_scene_with_six_2d_grids_a_3d_grid_and_the_sun() {
     for expected in [
         "path = \"room.obj\"",
         "kind = \"auto\"",
+        "rest = \"auto\"",
         "kind = \"directional\"",
         "environment = [",
         "[camera]",

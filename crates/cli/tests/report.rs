@@ -105,7 +105,7 @@ fn reduced_pipeline_writes_every_section_and_image() {
         "| surface bakes on the scans (hemisphere-vector, 64 paths per vertex) | 18 |",
         "| surface bakes (instead of the 3D grids) | ",
         "| surface bakes (hemisphere-vector) | ",
-        "| basis | dragon | floor | back wall | the scans (3D grids) | the room (2D grids) | overall (area-weighted) |",
+        "| basis | dragon | floor | back wall | the scans (3D grids, surfaces) | the room (2D grids) | overall (area-weighted) |",
         "| lookup | dragon | floor | back wall |",
         "- **Machine**: ",
         "- **Adapter**: ",

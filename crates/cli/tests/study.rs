@@ -191,7 +191,7 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
         object("2×", "floor")
     );
     for section in [
-        "### the scans (3D grids)",
+        "### the scans (3D grids, surfaces)",
         "### the room (2D grids)",
         "## Error by object",
     ] {
@@ -199,7 +199,7 @@ fn noise_falls_with_paths_and_precision_is_below_f16_rounding() {
     }
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
-        stdout.contains("worst `") && stdout.contains("the scans (3D grids):"),
+        stdout.contains("worst `") && stdout.contains("the scans (3D grids, surfaces):"),
         "{stdout}"
     );
     for png in ["error-vs-time.png", "error-vs-bytes.png", "noise-bias.png"] {

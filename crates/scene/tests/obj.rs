@@ -163,13 +163,12 @@ fn sponza_as_a_scene_gets_2d_grids_on_its_floors_and_walls_and_the_default_light
     // the arcades' back walls and the end walls; the outer shell too.
     assert!(planar("floor") >= 3, "{:#?}", scene.notes);
     assert!(planar("wall") >= 8, "{:#?}", scene.notes);
-    // The columns, arches and props: one 3D grid over the rest.
+    // The columns, arches and props, finer than the 3D cells: a surface
+    // bake on the rest.
     let rest = scene.objects.last().unwrap();
     assert_eq!(rest.name, "sponza");
-    assert!(matches!(
-        rest.grid,
-        Some(ivg_scene::GridSpec::Volume { .. })
-    ));
+    assert!(rest.grid.is_none());
+    assert_eq!(rest.surface, Some(ivg_scene::SurfaceSpec::DEFAULT));
     assert_eq!(scene.triangle_count(), 66_444);
     assert_eq!(scene.lights, vec![ivg_scene::default_light::sun()]);
     assert!(scene.notes.iter().any(|n| n.starts_with("default light")));

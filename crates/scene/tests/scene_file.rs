@@ -338,12 +338,38 @@ fn automatic_grids_split_an_object_and_their_settings_are_checked() {
         ("cell_3d = nan", "grid.cell_3d"),
         ("min_plane_share = 2.0", "grid.min_plane_share"),
         ("planar_grids = 3", "grid"),
+        ("rest = \"cloud\"", "cloud"),
     ] {
         let e = parse_err(&format!(
             "[[object]]\nshape = {{ kind = \"quad\", size = [1, 1] }}\ngrid = {{ kind = \"auto\", {bad} }}\n"
         ));
         assert!(e.contains(key), "{bad}: {e}");
     }
+}
+
+#[test]
+fn the_rest_of_an_automatic_placement_can_be_a_surface_bake() {
+    let text = |rest: &str| {
+        format!(
+            "[[object]]\nname = \"statue\"\nshape = {{ kind = \"statue\", triangles = 2000 }}\n\
+             grid = {{ kind = \"auto\"{rest} }}\n"
+        )
+    };
+    let volume = scene_file::parse(Path::new("auto.toml"), &text("")).unwrap();
+    let rest = volume.objects.last().unwrap();
+    assert!(matches!(rest.grid, Some(GridSpec::Volume { .. })) && rest.surface.is_none());
+    let surface = scene_file::parse(Path::new("auto.toml"), &text(", rest = \"surface\"")).unwrap();
+    let rest = surface.objects.last().unwrap();
+    assert!(rest.grid.is_none(), "{:?}", rest.grid);
+    assert_eq!(rest.surface, Some(ivg_scene::SurfaceSpec::DEFAULT));
+    assert!(
+        surface
+            .notes
+            .iter()
+            .any(|n| n.contains("surface bake on its")),
+        "{:#?}",
+        surface.notes
+    );
 }
 
 #[test]

@@ -45,7 +45,7 @@ pub struct ErrorsByObject {
 }
 
 /// The groups' names in tables.
-pub const SCANS: &str = "the scans (3D grids)";
+pub const SCANS: &str = "the scans (3D grids, surfaces)";
 /// See [`SCANS`].
 pub const ROOM: &str = "the room (2D grids)";
 /// See [`SCANS`].

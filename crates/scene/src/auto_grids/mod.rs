@@ -11,9 +11,11 @@
 //!   that share, 3 cells across both ways and a tenth full becomes an
 //!   object of its own with a 2D grid by cell size;
 //! - **the rest** (columns, statues, props) stays one object with a 3D grid
-//!   by cell size over its bounds, which its small props read as well; a
-//!   rest of under 1% of the area gets no grid of its own and reads the
-//!   enclosing 3D grid, if any.
+//!   by cell size over its bounds, which its small props read as well, or,
+//!   with [`AutoGrids::rest`] [`RestKind::Surface`], a surface bake on its
+//!   own vertices (light per vertex, no cells to leak through the walls it
+//!   stands against); a rest of under 1% of the area gets no grid of its
+//!   own and reads the enclosing 3D grid, if any.
 //!
 //! Cells default to the object's diagonal over 64 (2D) and over 32 (3D);
 //! a grid that would pass [`MAX_AUTO_VERTICES`] gets coarser cells. Every
@@ -24,13 +26,14 @@
 //! ([`AutoGrids::planar_grids`] off, `planar_grids = false` in a scene
 //! file): the same parts, but the planes get no grid and read one 3D grid
 //! over the whole object with as many vertices as the placement's grids
-//! together, so `ivg accuracy` compares the two per part at equal bytes.
+//! together (a surface vertex counts a third: 9 values against a grid
+//! vertex's 27), so `ivg accuracy` compares the two per part at equal bytes.
 
 pub mod planes;
 
 use glam::Vec3;
 
-use crate::{GridSize, GridSpec, Mesh, Object, PlaneFacing, Scene};
+use crate::{GridSize, GridSpec, Mesh, Object, PlaneFacing, Scene, SurfaceSpec};
 
 /// Most vertices one automatic grid may have (cells grow to stay below).
 pub const MAX_AUTO_VERTICES: u64 = 65_536;
@@ -40,6 +43,62 @@ const MIN_REST_SHARE: f64 = 0.01;
 
 /// A planar part must be at least this full (area over its rectangle).
 const MIN_PLANE_FILL: f64 = 0.1;
+
+/// Grid vertices worth one surface-bake vertex in bytes: a surface vertex
+/// stores 9 values (the hemisphere vector), a grid vertex 27 (SH L2).
+const SURFACE_VERTICES_PER_GRID_VERTEX: u64 = 3;
+
+/// [`RestKind::Auto`] gives the rest a surface bake when its triangles'
+/// [`typical_edge`] is under this many 3D cells. Measured (`ivg accuracy`,
+/// 1,024 paths): the DamagedHelmet, edge 1.07 cells, reads 3.70% from a
+/// surface bake against 13.04% from its grid; the Cornell box's boxes,
+/// 5.4 cells, 5.70% against 3.76%.
+pub const SURFACE_EDGE_PER_CELL: f32 = 2.0;
+
+/// What the rest (what no plane took) gets (`rest = "..."` in a scene file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RestKind {
+    /// A surface bake where the rest's triangles are about as fine as the
+    /// 3D grid's cells or finer ([`typical_edge`] under
+    /// [`SURFACE_EDGE_PER_CELL`] cells) and its bytes stay within the
+    /// largest automatic grid's, else a 3D grid: a surface bake
+    /// interpolates linearly across each triangle, so it resolves the light
+    /// only as finely as the mesh.
+    #[default]
+    Auto,
+    /// One 3D grid by cell size over its bounds.
+    Volume,
+    /// A surface bake on its own vertices ([`SurfaceSpec::DEFAULT`]).
+    Surface,
+}
+
+impl RestKind {
+    /// The scene file's name of it.
+    pub fn name(self) -> &'static str {
+        match self {
+            RestKind::Auto => "auto",
+            RestKind::Volume => "volume",
+            RestKind::Surface => "surface",
+        }
+    }
+}
+
+/// The edge of `mesh`'s triangles as the area sees it: the mean over its
+/// area of `sqrt(2 A_t)` (the legs of a right isosceles triangle of area
+/// `A_t`), so that a few large faces count for what they cover.
+pub fn typical_edge(mesh: &Mesh) -> f32 {
+    let (mut sum, mut area) = (0.0f64, 0.0f64);
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let at = f64::from(0.5 * (b - a).cross(c - a).length());
+        if at.is_finite() {
+            sum += at * (2.0 * at).sqrt();
+            area += at;
+        }
+    }
+    if area > 0.0 { (sum / area) as f32 } else { 0.0 }
+}
 
 /// How to place grids automatically.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +115,8 @@ pub struct AutoGrids {
     /// Whether the planes get their 2D grids; `false` gives the baseline
     /// (module doc).
     pub planar_grids: bool,
+    /// What the rest gets.
+    pub rest: RestKind,
 }
 
 impl Default for AutoGrids {
@@ -66,6 +127,7 @@ impl Default for AutoGrids {
             plane_tolerance: 0.002,
             min_plane_share: 0.02,
             planar_grids: true,
+            rest: RestKind::Auto,
         }
     }
 }
@@ -162,7 +224,13 @@ pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
             placement.objects.push(part.0);
         }
     }
-    place_rest(object, &taken, total_area, cell_3d, &mut placement);
+    place_rest(
+        object,
+        &taken,
+        total_area,
+        (cell_3d, settings.rest),
+        &mut placement,
+    );
     if !settings.planar_grids {
         one_grid_instead(object, &mut placement);
     }
@@ -170,8 +238,12 @@ pub fn place_object(object: &Object, settings: &AutoGrids) -> Placement {
 }
 
 /// Vertices of the grid `spec` would give `part` (2D: over its two
-/// largest sides; 3D: over its bounds grown by the margin).
+/// largest sides; 3D: over its bounds grown by the margin), or, for a
+/// surface bake, the grid vertices of as many bytes.
 fn grid_vertices(part: &Object) -> u64 {
+    if part.surface.is_some() {
+        return (part.mesh.vertex_count() as u64).div_ceil(SURFACE_VERTICES_PER_GRID_VERTEX);
+    }
     let size = part.mesh.bounds().size();
     let product = |r: &[u32]| r.iter().map(|&n| u64::from(n)).product::<u64>();
     match &part.grid {
@@ -201,6 +273,7 @@ fn one_grid_instead(object: &Object, placement: &mut Placement) {
     let margin = reach + crate::scene::DEFAULT_MARGIN_FRACTION * all.size().max_element();
     let extent = (own.size() + Vec3::splat(2.0 * margin)).to_array();
     let cell = cell_for_vertices(&extent, vertices.max(8));
+    rest.surface = None;
     rest.grid = Some(GridSpec::Volume {
         resolution: GridSize::Cell(cell),
         margin,
@@ -282,12 +355,13 @@ fn planar_part(
     Some((object, note))
 }
 
-/// The triangles no plane took, as one object with a 3D grid (module doc).
+/// The triangles no plane took, as one object with a 3D grid or a surface
+/// bake (`cell_3d`, `kind`; module doc).
 fn place_rest(
     object: &Object,
     taken: &[bool],
     total_area: f64,
-    cell_3d: f32,
+    (cell_3d, kind): (f32, RestKind),
     placement: &mut Placement,
 ) {
     let rest: Vec<u32> = (0..taken.len() as u32)
@@ -305,31 +379,64 @@ fn place_rest(
     let size = mesh.bounds().size();
     let margin = crate::scene::DEFAULT_MARGIN_FRACTION * size.max_element();
     let grown = (size + Vec3::splat(2.0 * margin)).to_array();
-    let grid = (share >= MIN_REST_SHARE).then(|| GridSpec::Volume {
-        resolution: GridSize::Cell(budgeted_cell(cell_3d, &grown)),
-        margin,
-    });
-    placement.notes.push(match &grid {
-        Some(GridSpec::Volume {
-            resolution: GridSize::Cell(c),
-            ..
-        }) => format!(
-            "`{}`: 3D grid, cell {c:.3}: the {} triangles no plane took ({:.1}% of the area)",
-            object.name,
-            rest.len(),
-            100.0 * share
+    let own = share >= MIN_REST_SHARE;
+    let what = format!(
+        "the {} triangles no plane took ({:.1}% of the area)",
+        rest.len(),
+        100.0 * share
+    );
+    let edge = typical_edge(&mesh);
+    let affordable = (mesh.vertex_count() as u64).div_ceil(SURFACE_VERTICES_PER_GRID_VERTEX)
+        <= MAX_AUTO_VERTICES;
+    let kind = match kind {
+        RestKind::Auto if edge < SURFACE_EDGE_PER_CELL * cell_3d && affordable => RestKind::Surface,
+        RestKind::Auto => RestKind::Volume,
+        chosen => chosen,
+    };
+    let what = format!(
+        "{what}, typical edge {:.2} of a 3D cell{}",
+        edge / cell_3d,
+        if affordable {
+            ""
+        } else {
+            ", too many vertices for a surface bake"
+        }
+    );
+    let (grid, surface, note) = match kind {
+        _ if !own => (
+            None,
+            None,
+            format!(
+                "`{}`: no grid of its own (reads the enclosing 3D grid): {} triangles, only \
+                 {:.2}% of the area",
+                object.name,
+                rest.len(),
+                100.0 * share
+            ),
         ),
-        _ => format!(
-            "`{}`: no grid of its own (reads the enclosing 3D grid): {} triangles, only {:.2}% of \
-             the area",
-            object.name,
-            rest.len(),
-            100.0 * share
-        ),
-    });
+        RestKind::Volume | RestKind::Auto => {
+            let c = budgeted_cell(cell_3d, &grown);
+            let grid = GridSpec::Volume {
+                resolution: GridSize::Cell(c),
+                margin,
+            };
+            let note = format!("`{}`: 3D grid, cell {c:.3}: {what}", object.name);
+            (Some(grid), None, note)
+        }
+        RestKind::Surface => {
+            let note = format!(
+                "`{}`: surface bake on its {} vertices: {what}",
+                object.name,
+                mesh.vertex_count()
+            );
+            (None, Some(SurfaceSpec::DEFAULT), note)
+        }
+    };
+    placement.notes.push(note);
     placement.objects.push(Object {
         mesh,
         grid,
+        surface,
         ..object.clone()
     });
 }
@@ -409,12 +516,24 @@ mod tests {
         ] {
             assert!(names.contains(&expected), "{names:?}");
         }
+        // The statue is what is left: its triangles are finer than the 3D
+        // cells, so it gets a surface bake; asked for, a 3D grid.
         let rest = placement.objects.last().unwrap();
         assert!(
-            matches!(rest.grid, Some(GridSpec::Volume { .. })),
-            "{rest:?}"
+            rest.grid.is_none() && rest.surface == Some(SurfaceSpec::DEFAULT),
+            "{:#?}",
+            placement.notes
         );
-        // The statue is what is left.
+        let volume = AutoGrids {
+            rest: RestKind::Volume,
+            ..AutoGrids::default()
+        };
+        let as_grid = place_object(&one_object_room(), &volume);
+        let rest_grid = &as_grid.objects.last().unwrap().grid;
+        assert!(
+            matches!(rest_grid, Some(GridSpec::Volume { .. })),
+            "{rest_grid:?}"
+        );
         assert!(
             rest.mesh.triangle_count() > 19_000,
             "{}",
@@ -455,6 +574,69 @@ mod tests {
         let got = grid_vertices(rest);
         assert!(got <= want && got * 10 >= want * 9, "{got} of {want}");
         assert!(base.notes.last().unwrap().contains("baseline"));
+    }
+
+    #[test]
+    fn a_surface_rest_weighs_a_third_of_its_vertices_in_the_baseline() {
+        let room = one_object_room();
+        let surface = AutoGrids {
+            rest: RestKind::Surface,
+            ..AutoGrids::default()
+        };
+        let placed = place_object(&room, &surface);
+        let rest = placed.objects.last().unwrap();
+        assert!(rest.grid.is_none() && rest.surface.is_some());
+        assert!(placed.notes.last().unwrap().contains("surface bake"));
+        let want: u64 = placed.objects.iter().map(grid_vertices).sum();
+        let planes: u64 = placed.objects[..placed.objects.len() - 1]
+            .iter()
+            .map(grid_vertices)
+            .sum();
+        let third = (rest.mesh.vertex_count() as u64).div_ceil(3);
+        assert_eq!(want, planes + third);
+        let base = place_object(
+            &room,
+            &AutoGrids {
+                planar_grids: false,
+                ..surface
+            },
+        );
+        let rest = base.objects.last().unwrap();
+        assert!(rest.surface.is_none(), "the baseline is one 3D grid");
+        let got = grid_vertices(rest);
+        assert!(got <= want && got * 10 >= want * 9, "{got} of {want}");
+    }
+
+    #[test]
+    fn triangles_coarser_than_two_cells_keep_a_3d_grid() {
+        let params = crate::shapes::StatueParams {
+            triangles: 2_000,
+            ..Default::default()
+        };
+        let statue = Object::new(crate::shapes::statue("statue", params));
+        let edge = typical_edge(&statue.mesh);
+        let with_cell = |cell: f32| {
+            let settings = AutoGrids {
+                cell_3d: Some(cell),
+                // No plane holds all of the area: the statue is all rest.
+                min_plane_share: 1.0,
+                ..AutoGrids::default()
+            };
+            place_object(&statue, &settings)
+        };
+        let fine = with_cell(edge);
+        assert!(fine.objects[0].surface.is_some(), "{:#?}", fine.notes);
+        assert!(
+            fine.notes[0].contains("typical edge 1.00 of a 3D cell"),
+            "{:#?}",
+            fine.notes
+        );
+        let coarse = with_cell(edge / 2.5);
+        assert!(coarse.objects[0].surface.is_none(), "{:#?}", coarse.notes);
+        assert!(matches!(
+            coarse.objects[0].grid,
+            Some(GridSpec::Volume { .. })
+        ));
     }
 
     #[test]

@@ -37,6 +37,7 @@ struct AutoFields {
     plane_tolerance: Option<f32>,
     min_plane_share: Option<f32>,
     planar_grids: Option<bool>,
+    rest: Option<crate::auto_grids::RestKind>,
 }
 
 impl Ctx<'_> {
@@ -156,6 +157,7 @@ impl Ctx<'_> {
             plane_tolerance,
             min_plane_share,
             planar_grids,
+            rest,
         } = raw;
         let d = AutoGrids::default();
         let lengths = [
@@ -185,6 +187,7 @@ impl Ctx<'_> {
             plane_tolerance: plane_tolerance.unwrap_or(d.plane_tolerance),
             min_plane_share: min_plane_share.unwrap_or(d.min_plane_share),
             planar_grids: planar_grids.unwrap_or(d.planar_grids),
+            rest: rest.unwrap_or(d.rest),
         })
     }
 
@@ -350,6 +353,7 @@ impl Ctx<'_> {
                     plane_tolerance,
                     min_plane_share,
                     planar_grids,
+                    rest,
                 } => {
                     let raw = AutoFields {
                         cell_2d,
@@ -357,6 +361,7 @@ impl Ctx<'_> {
                         plane_tolerance,
                         min_plane_share,
                         planar_grids,
+                        rest,
                     };
                     let auto = self.auto_grids(span, key, raw)?;
                     pending.auto.push((object.name.clone(), auto));

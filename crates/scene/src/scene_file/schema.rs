@@ -217,6 +217,7 @@ pub(super) enum GridToml {
         plane_tolerance: Option<f32>,
         min_plane_share: Option<f32>,
         planar_grids: Option<bool>,
+        rest: Option<crate::auto_grids::RestKind>,
     },
 }
 
