@@ -58,6 +58,39 @@ mod tests {
         assert_eq!(count, 3);
     }
 
+    /// A square split along its diagonal with the diagonal's vertices
+    /// doubled (a texture seam): samples on one triangle reach the other's
+    /// vertices through the welded pair, as on an unsplit square.
+    #[test]
+    fn samples_reach_across_a_welded_seam() {
+        use crate::surface::fit::{TriangleSums, fit};
+        let p = [
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::ZERO,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::Y,
+        ];
+        let triangles = [[0u32, 1, 2], [3, 4, 5]];
+        let (class, count) = weld(&p, &[Vec3::Z; 6]);
+        assert_eq!(count, 4);
+        let welded: Vec<[u32; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|v| class[v as usize]))
+            .collect();
+        let mut sums = vec![TriangleSums::new(1), TriangleSums::new(1)];
+        for b in [[0.6, 0.2, 0.2], [0.2, 0.6, 0.2], [0.2, 0.2, 0.6]] {
+            sums[0].add(b, &[3.0]);
+        }
+        let f = fit(count, &welded, &sums, 1, 0.01).per_vertex(&class, 1);
+        assert_eq!(f.values[0], f.values[3]);
+        assert_eq!(f.values[2], f.values[4]);
+        // Vertex 5 has no samples of its own but neighbours that do.
+        assert!((f.values[5] - 3.0).abs() < 1e-3, "{:?}", f.values);
+        assert!(f.sampled[3] && !f.sampled[5]);
+    }
+
     #[test]
     fn minus_zero_is_zero() {
         let p = [Vec3::new(0.0, 1.0, 0.0), Vec3::new(-0.0, 1.0, 0.0)];
