@@ -376,61 +376,23 @@ fn place_rest(
         object.mesh.subset(&object.mesh.name, &rest)
     };
     let share = mesh.surface_area() / total_area;
-    let size = mesh.bounds().size();
-    let margin = crate::scene::DEFAULT_MARGIN_FRACTION * size.max_element();
-    let grown = (size + Vec3::splat(2.0 * margin)).to_array();
-    let own = share >= MIN_REST_SHARE;
-    let what = format!(
-        "the {} triangles no plane took ({:.1}% of the area)",
-        rest.len(),
-        100.0 * share
-    );
-    let edge = typical_edge(&mesh);
-    let affordable = (mesh.vertex_count() as u64).div_ceil(SURFACE_VERTICES_PER_GRID_VERTEX)
-        <= MAX_AUTO_VERTICES;
-    let kind = match kind {
-        RestKind::Auto if edge < SURFACE_EDGE_PER_CELL * cell_3d && affordable => RestKind::Surface,
-        RestKind::Auto => RestKind::Volume,
-        chosen => chosen,
-    };
-    let what = format!(
-        "{what}, typical edge {:.2} of a 3D cell{}",
-        edge / cell_3d,
-        if affordable {
-            ""
-        } else {
-            ", too many vertices for a surface bake"
-        }
-    );
-    let (grid, surface, note) = match kind {
-        _ if !own => (
-            None,
-            None,
-            format!(
-                "`{}`: no grid of its own (reads the enclosing 3D grid): {} triangles, only \
-                 {:.2}% of the area",
-                object.name,
-                rest.len(),
-                100.0 * share
-            ),
-        ),
-        RestKind::Volume | RestKind::Auto => {
-            let c = budgeted_cell(cell_3d, &grown);
-            let grid = GridSpec::Volume {
-                resolution: GridSize::Cell(c),
-                margin,
-            };
-            let note = format!("`{}`: 3D grid, cell {c:.3}: {what}", object.name);
-            (Some(grid), None, note)
-        }
-        RestKind::Surface => {
-            let note = format!(
-                "`{}`: surface bake on its {} vertices: {what}",
-                object.name,
-                mesh.vertex_count()
-            );
-            (None, Some(SurfaceSpec::DEFAULT), note)
-        }
+    let name = &object.name;
+    let (grid, surface, note) = if share < MIN_REST_SHARE {
+        let note = format!(
+            "`{name}`: no grid of its own (reads the enclosing 3D grid): {} triangles, only \
+             {:.2}% of the area",
+            rest.len(),
+            100.0 * share
+        );
+        (None, None, note)
+    } else {
+        let (kind, why) = rest_kind(&mesh, cell_3d, kind);
+        let what = format!(
+            "the {} triangles no plane took ({:.1}% of the area), {why}",
+            rest.len(),
+            100.0 * share
+        );
+        rest_representation(&mesh, cell_3d, kind, &format!("`{name}`"), &what)
     };
     placement.notes.push(note);
     placement.objects.push(Object {
@@ -439,6 +401,55 @@ fn place_rest(
         surface,
         ..object.clone()
     });
+}
+
+/// What `kind` is for a rest `mesh` ([`RestKind::Auto`] resolved), and the
+/// measure it went by.
+fn rest_kind(mesh: &Mesh, cell_3d: f32, kind: RestKind) -> (RestKind, String) {
+    let edge = typical_edge(mesh);
+    let affordable = (mesh.vertex_count() as u64).div_ceil(SURFACE_VERTICES_PER_GRID_VERTEX)
+        <= MAX_AUTO_VERTICES;
+    let kind = match kind {
+        RestKind::Auto if edge < SURFACE_EDGE_PER_CELL * cell_3d && affordable => RestKind::Surface,
+        RestKind::Auto => RestKind::Volume,
+        chosen => chosen,
+    };
+    let too_many = if affordable {
+        ""
+    } else {
+        ", too many vertices for a surface bake"
+    };
+    let why = format!("typical edge {:.2} of a 3D cell{too_many}", edge / cell_3d);
+    (kind, why)
+}
+
+/// The grid or surface bake of `kind` for a rest `mesh`, and its note
+/// (`name: what it got: what`).
+fn rest_representation(
+    mesh: &Mesh,
+    cell_3d: f32,
+    kind: RestKind,
+    name: &str,
+    what: &str,
+) -> (Option<GridSpec>, Option<SurfaceSpec>, String) {
+    if kind == RestKind::Surface {
+        let n = mesh.vertex_count();
+        let note = format!("{name}: surface bake on its {n} vertices: {what}");
+        return (None, Some(SurfaceSpec::DEFAULT), note);
+    }
+    let size = mesh.bounds().size();
+    let margin = crate::scene::DEFAULT_MARGIN_FRACTION * size.max_element();
+    let grown = (size + Vec3::splat(2.0 * margin)).to_array();
+    let c = budgeted_cell(cell_3d, &grown);
+    let grid = GridSpec::Volume {
+        resolution: GridSize::Cell(c),
+        margin,
+    };
+    (
+        Some(grid),
+        None,
+        format!("{name}: 3D grid, cell {c:.3}: {what}"),
+    )
 }
 
 /// Places grids on every object of `scene` when none asks for one (a plain
