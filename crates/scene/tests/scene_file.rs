@@ -355,9 +355,17 @@ fn the_rest_of_an_automatic_placement_can_be_a_surface_bake() {
              grid = {{ kind = \"auto\"{rest} }}\n"
         )
     };
-    let volume = scene_file::parse(Path::new("auto.toml"), &text("")).unwrap();
+    let volume = scene_file::parse(Path::new("auto.toml"), &text(", rest = \"volume\"")).unwrap();
     let rest = volume.objects.last().unwrap();
     assert!(matches!(rest.grid, Some(GridSpec::Volume { .. })) && rest.surface.is_none());
+    // The statue's triangles are finer than the 3D cells: "auto", the
+    // default, gives it the surface bake too.
+    let auto = scene_file::parse(Path::new("auto.toml"), &text("")).unwrap();
+    assert!(
+        auto.objects.last().unwrap().surface.is_some(),
+        "{:#?}",
+        auto.notes
+    );
     let surface = scene_file::parse(Path::new("auto.toml"), &text(", rest = \"surface\"")).unwrap();
     let rest = surface.objects.last().unwrap();
     assert!(rest.grid.is_none(), "{:?}", rest.grid);
