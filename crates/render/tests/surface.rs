@@ -354,3 +354,42 @@ fn mismatched_surface_bakes_are_refused_naming_the_object() {
         );
     });
 }
+
+/// A frame without indirect light draws a surface-baked object with the
+/// plain variants (no `*_surface` entry point, no binding 17) and its
+/// group-3 bind group: without a validation error, and lit (a second
+/// client, ivg-publish's viewer, binds the same way).
+#[test]
+fn direct_frames_draw_surface_baked_objects() {
+    let Some(gpu) = gpu() else { return };
+    let mut rand = Rand(5);
+    let mesh = patch(&mut rand, DVec3::ZERO);
+    let mut scene = scene(
+        vec![object("patch", mesh.clone())],
+        vec![grey("white", 1.0)],
+        vec![],
+        vec![],
+    );
+    scene.lights.push(ivg_scene::Light {
+        name: "lamp".into(),
+        kind: ivg_scene::LightKind::Point,
+        color: Vec3::ONE,
+        intensity: 20.0,
+        range: None,
+        position: Vec3::new(0.0, 3.0, 0.0),
+        direction: Vec3::NEG_Y,
+    });
+    let bake = synthetic_bake("patch", &mesh, &mut rand);
+    let camera = Camera::look_at("c", Vec3::new(0.2, 1.5, 1.0), Vec3::ZERO, Vec3::Y, 0.8);
+    let options = RenderOptions {
+        light: LightMode::Direct,
+        ..RenderOptions::linear()
+    };
+    let image = no_wgpu_errors(&gpu, || {
+        let mut r =
+            Renderer::new(&gpu.device, &gpu.queue, &scene, RendererSettings::default()).unwrap();
+        r.set_surfaces(std::slice::from_ref(&bake)).unwrap();
+        r.capture_linear(&camera, &options, 24, 20).unwrap()
+    });
+    assert!(image.pixels.iter().any(|p| p[0] > 0.0), "a black frame");
+}

@@ -403,9 +403,13 @@ impl Renderer {
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         let mut keys = keys.iter();
         let mut counts = DrawCounts::default();
-        for (mesh, inputs) in self.meshes.iter().zip(&self.inputs) {
+        let objects = self.meshes.iter().zip(&self.inputs);
+        for ((mesh, inputs), surface_inputs) in objects.zip(&self.surface_inputs) {
             pass.set_bind_group(2, &mesh.bind_group, &[]);
-            pass.set_bind_group(3, inputs, &[]);
+            // Group 3 follows the variant: a surface-baked object's
+            // `*_surface` variants bind its coefficients, its plain ones
+            // (direct-only frames) the plain layout.
+            let mut bound: Option<bool> = None;
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             if let Some(t) = &mesh.tangents {
                 pass.set_vertex_buffer(1, t.slice(..));
@@ -417,6 +421,15 @@ impl Renderer {
                     continue;
                 };
                 pass.set_pipeline(pipeline);
+                let surface = key.surface.is_some();
+                if bound != Some(surface) {
+                    let group = match surface_inputs {
+                        Some(g) if surface => g,
+                        _ => inputs,
+                    };
+                    pass.set_bind_group(3, group, &[]);
+                    bound = Some(surface);
+                }
                 pass.set_bind_group(1, &self.materials.materials[draw.material].bind_group, &[]);
                 if key.detail == DetailMode::Atlas {
                     // vs_atlas pulls vertices through the index buffer itself.

@@ -137,19 +137,24 @@ impl Renderer {
 
     pub(super) fn rebuild_inputs(&mut self, m: usize) {
         let grid = self.grids[m].as_ref().unwrap_or(&self.no_grid);
-        let surface = self.surfaces[m].as_ref().map(|s| &s.buffer);
-        let layout = match surface {
-            Some(_) => self.direct.surface_inputs_layout(&self.device),
-            None => &self.inputs_layout,
-        };
         self.inputs[m] = detail_pass::inputs_bind_group(
             &self.device,
-            layout,
+            &self.inputs_layout,
             &self.meshes[m],
-            (grid.entries(), surface),
+            (grid.entries(), None),
             &self.details[m],
             &self.dummies,
         );
+        self.surface_inputs[m] = self.surfaces[m].as_ref().map(|s| {
+            detail_pass::inputs_bind_group(
+                &self.device,
+                self.direct.surface_inputs_layout(&self.device),
+                &self.meshes[m],
+                (grid.entries(), Some(&s.buffer)),
+                &self.details[m],
+                &self.dummies,
+            )
+        });
     }
 
     /// Gives object `object` (by name) an APO and/or an atlas for frames in

@@ -219,8 +219,13 @@ pub struct Renderer {
     /// What the attached surface bakes hold of the emitters' direct light
     /// (`None`: none attached).
     surfaces_emissive_direct: Option<EmissiveDirect>,
-    /// Per mesh: its group-3 bind group (grid + detail, + surface).
+    /// Per mesh: its group-3 bind group (grid + detail) for the variants
+    /// without a surface bake.
     inputs: Vec<wgpu::BindGroup>,
+    /// Per surface-baked mesh: its group-3 bind group with binding 17, for
+    /// the `*_surface` variants (frames with indirect light; a direct-only
+    /// frame draws the object with `inputs`, whose layout its pipeline has).
+    surface_inputs: Vec<Option<wgpu::BindGroup>>,
     /// Objects the last frame drew without the detail it asked for.
     detail_fallbacks: Vec<String>,
     /// Timestamps around each frame, once [`Renderer::enable_gpu_timer`] ran.
@@ -320,6 +325,7 @@ impl Renderer {
             object_bounds,
             surfaces: (0..details.len()).map(|_| None).collect(),
             surfaces_emissive_direct: None,
+            surface_inputs: (0..details.len()).map(|_| None).collect(),
             details,
             inputs,
             detail_fallbacks: Vec::new(),
