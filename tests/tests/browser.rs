@@ -143,6 +143,7 @@ fn publish(
         scene,
         simplified,
         grids,
+        surfaces: &[],
         details: &[],
         settings: RendererSettings::default(),
         basis: None,

@@ -22,6 +22,16 @@ pub enum PublishError {
         /// What is wrong.
         message: String,
     },
+    /// An object's surface bake does not fit the mesh published for it.
+    #[error("object `{object}`, surface bake {file}: {message}")]
+    Surface {
+        /// The object.
+        object: String,
+        /// Its surface file's name in the bake folder (`<object>.surface.exr`).
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Encoding failed (glTF, JSON, PNG).
     #[error("encoding: {0}")]
     Encode(String),

@@ -25,7 +25,11 @@
 //! mesh exactly as a decoder gets it back (decoded here with meshopt's own
 //! decoder, dequantised with f32 arithmetic), and [`EncodedMesh::origin`]
 //! maps each of its triangles to the source triangle and rotation, so that
-//! what is keyed by triangle (the atlas) follows.
+//! what is keyed by triangle (the atlas) follows, and
+//! [`EncodedMesh::vertex_origin`] each of its vertices to the source vertex,
+//! so that what is keyed by vertex (a surface bake) follows. The vertex
+//! codec keeps the order it is given; vertices no triangle uses are
+//! dropped.
 //!
 //! Why 16 bits: a 5 m room quantised to 16 bits has a step of 0.08 mm, and
 //! a normal to 15 bits an angle step of 0.002°, far below what a frame
@@ -51,6 +55,8 @@ pub struct EncodedMesh {
     /// Per decoded triangle: the source triangle and by how many corners
     /// it is rotated (decoded corner `c` is source corner `(c + r) % 3`).
     pub origin: Vec<(u32, u8)>,
+    /// Per decoded vertex: the source vertex it is (the fetch reorder).
+    pub vertex_origin: Vec<u32>,
     /// `[translation, scale]` of the position dequantisation (the node's).
     pub dequantize: [Vec3; 2],
 }
@@ -302,6 +308,7 @@ pub fn encode(
         glb,
         decoded,
         origin,
+        vertex_origin: inverse,
         dequantize: [lo, scale],
     })
 }
@@ -542,6 +549,15 @@ mod tests {
             );
         }
         assert!(d.material_ids.windows(2).all(|w| w[0] <= w[1]));
+        // Vertex by vertex, the decoded vertex is its source vertex.
+        assert_eq!(encoded.vertex_origin.len(), d.positions.len());
+        for (v, &s) in encoded.vertex_origin.iter().enumerate() {
+            let (a, b) = (d.positions[v], mesh.positions[s as usize]);
+            assert!(
+                ((a - b).abs() - step * 0.5001).max_element() <= 1e-6,
+                "vertex {v}: {a} {b}"
+            );
+        }
         // Against the f32 positions and normals and u32 indices it replaces
         // (quantisation alone halves the vertices; meshopt's codecs the rest).
         let raw = mesh.positions.len() * 24 + mesh.triangles.len() * 12;

@@ -230,6 +230,28 @@ mod tests {
         }
     }
 
+    /// The surface variants' group 3 is the plain inputs and binding 17,
+    /// a read-only storage buffer of the vertex stage.
+    #[test]
+    fn surface_inputs_add_binding_17() {
+        let layout = layout_json(&RendererSettings::default());
+        let groups = layout["pipelines"]["direct_surface"]["groups"]
+            .as_array()
+            .unwrap();
+        assert_eq!(groups[3], "surface_inputs");
+        let plain = layout["groups"]["inputs"].as_array().unwrap();
+        let surface = layout["groups"]["surface_inputs"].as_array().unwrap();
+        assert_eq!(&surface[..plain.len()], &plain[..]);
+        let extra = &surface[plain.len()..];
+        assert_eq!(extra.len(), 1);
+        assert_eq!(extra[0]["binding"], 17);
+        assert_eq!(extra[0]["buffer"]["type"], "read-only-storage");
+        assert_eq!(
+            extra[0]["visibility"].as_u64().unwrap(),
+            u64::from(wgpu::ShaderStages::VERTEX.bits())
+        );
+    }
+
     /// Every binding each pipeline's module declares is in the layout of
     /// its group, and of the kind the layout says.
     #[test]
@@ -256,11 +278,12 @@ mod tests {
                     .any(|e| e["binding"].as_u64() == Some(u64::from(b.binding)));
                 // The grid_eval and detail_eval bindings are the compute
                 // twins'; binding 17 is the surface bakes', read only by the
-                // *_surface entry points, which the web viewer does not
-                // draw (yet).
+                // *_surface entry points, which are built with the
+                // `direct_surface` pipeline (group 3 `surface_inputs`),
+                // checked here like every other.
                 let unused_here = module_name == "direct.wgsl"
                     && b.group == 3
-                    && ((2..8).contains(&b.binding) || b.binding == 17);
+                    && ((2..8).contains(&b.binding) || (b.binding == 17 && name == "direct"));
                 assert!(
                     found || unused_here,
                     "{name}: @group({}) @binding({}) {:?} is in no layout entry",

@@ -15,6 +15,7 @@
 //!                      exposure, credits and terms (schema: manifest.schema.json)
 //! meshes/*.glb         glTF 2.0 + EXT_meshopt_compression + KHR_mesh_quantization (crate::glb)
 //! grids/*.texels.bin   each grid's texels in the renderer's packed layout (Rgba32Uint)
+//! surfaces/*.bin       each surface bake's coefficients as the renderer binds them (binding 17)
 //! detail/*.bin         APO nodes, atlas pages, charts and triangle order
 //! textures/*.png       material textures (bump maps as their derived normal maps)
 //! still.png            ivg render's frame, shown where WebGPU is missing
@@ -28,6 +29,7 @@
 //!     scene: &scene,
 //!     simplified: &simplified,
 //!     grids: &[],
+//!     surfaces: &[],
 //!     details: &[],
 //!     settings: Default::default(),
 //!     basis: None,

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use glam::Vec3;
-use ivg_grid::{BakedGrid, Basis};
+use ivg_grid::{BakedGrid, Basis, SurfaceBake};
 use ivg_render::RendererSettings;
 use ivg_render::interface::{self, ObjectDetailRef, PackedScene, TextureRef};
 use ivg_scene::tour::{Redistribution, TourExposure};
@@ -30,6 +30,8 @@ pub enum Part {
     Meshes,
     /// The grid texels.
     Grids,
+    /// The surface bakes' coefficients.
+    Surfaces,
     /// APO and atlas data.
     Detail,
     /// Material textures.
@@ -40,12 +42,13 @@ pub enum Part {
 
 impl Part {
     /// Every part, in report order.
-    pub const ALL: [Part; 8] = [
+    pub const ALL: [Part; 9] = [
         Part::Viewer,
         Part::Shaders,
         Part::Description,
         Part::Meshes,
         Part::Grids,
+        Part::Surfaces,
         Part::Detail,
         Part::Textures,
         Part::Still,
@@ -59,6 +62,7 @@ impl Part {
             Part::Description => "description",
             Part::Meshes => "meshes",
             Part::Grids => "grids",
+            Part::Surfaces => "surfaces",
             Part::Detail => "detail",
             Part::Textures => "textures",
             Part::Still => "still",
@@ -98,6 +102,9 @@ pub struct SiteInput<'a> {
     pub simplified: &'a Scene,
     /// The baked grids, in the scene's frame.
     pub grids: &'a [BakedGrid],
+    /// The surface bakes (`<object>.surface.exr`), in the scene's frame and
+    /// per vertex of the objects' meshes in `simplified`.
+    pub surfaces: &'a [SurfaceBake],
     /// The detail structures, by object.
     pub details: &'a [ivg_apo::DetailStructures],
     /// The renderer's settings (shadow maps).
@@ -363,8 +370,33 @@ pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
             })
         })
         .collect();
-    let packed =
-        interface::pack_scene(&drawn, input.grids, &details, &input.settings, input.basis)?;
+    // Surface bakes: per vertex of the simplified meshes, put in the
+    // decoded meshes' vertex order (the renderer's packing then checks
+    // every vertex's position against the decoded one).
+    let surfaces = input
+        .surfaces
+        .iter()
+        .map(|bake| {
+            let at = input
+                .simplified
+                .objects
+                .iter()
+                .position(|o| o.name == bake.object);
+            match at.and_then(|i| Some((&input.simplified.objects[i].mesh, encoded[i].as_ref()?))) {
+                Some((mesh, e)) => reorder_surface(bake, mesh, &e.vertex_origin),
+                // No such object: the packing names the objects there are.
+                None => Ok(bake.clone()),
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let packed = interface::pack_scene(
+        &drawn,
+        input.grids,
+        &surfaces,
+        &details,
+        &input.settings,
+        input.basis,
+    )?;
     warnings.extend(packed.warnings.iter().cloned());
     if input.simplified.bake.environment_map.is_some() {
         warnings.push(
@@ -419,6 +451,15 @@ pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
             detail["atlas"] = json!({"pageSize": page, "layers": layers, "pages": pages,
                 "charts": chart_path, "triangleOrder": order});
         }
+        let surface = p.surface.as_ref().map(|s| {
+            let path = format!("surfaces/{slug}.bin");
+            object_files.push(SiteFile {
+                path: path.clone(),
+                part: Part::Surfaces,
+                bytes: words_le(&s.words),
+            });
+            (path, s)
+        });
         gpu_objects.push(json!({
             "name": object.name,
             "mesh": mesh_path,
@@ -436,6 +477,10 @@ pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
                 },
             })).collect::<Vec<_>>(),
             "detail": detail,
+            "surface": surface.as_ref().map(|(path, s)| json!({
+                "file": path, "basis": s.basis.to_string(), "vertexCount": s.vertex_count,
+                "slabs": s.slabs,
+            })),
         }));
         let credit = input.scene.credits.iter().find(|c| c.object == object.name);
         manifest_objects.push(json!({
@@ -446,6 +491,7 @@ pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
             "grid": p.grid.map(|g| format!("grids/{}.texels.bin", slug_of_grid(&packed, g))),
             "apo": p.detail.apo.is_some(),
             "atlas": p.detail.atlas.is_some(),
+            "surface": surface.as_ref().map(|(path, _)| path),
             "credit": credit.map(|c| json!({
                 "source": c.source, "terms": c.terms,
                 "redistribution": match c.redistribution {
@@ -498,7 +544,8 @@ pub fn build_site(input: &SiteInput<'_>) -> Result<Site> {
                 .iter()
                 .map(|(k, x)| ((*k).to_string(), json!(x)))
                 .collect();
-            json!({"name": v.name, "constants": constants, "vertexEntry": v.vertex_entry,
+            json!({"name": v.name, "constants": constants, "pipeline": v.pipeline,
+                   "vertexEntry": v.vertex_entry, "fragmentEntry": v.fragment_entry,
                    "vertexBuffers": v.vertex_buffers, "cullBack": v.cull_back})
         })
         .collect();
@@ -700,6 +747,55 @@ fn manifest_json(
         "gpu": "scene-gpu.json",
         "files": file_list,
     })
+}
+
+/// `bake` (of the source mesh `mesh`) with its vertices in the decoded
+/// mesh's order: decoded vertex `v` is source vertex `vertex_origin[v]`.
+/// A bake of another vertex count is an error naming its file.
+fn reorder_surface(
+    bake: &SurfaceBake,
+    mesh: &ivg_scene::Mesh,
+    vertex_origin: &[u32],
+) -> Result<SurfaceBake> {
+    let file = ivg_grid::surface_file(Path::new(""), &bake.object)
+        .display()
+        .to_string();
+    let bad = |message: String| PublishError::Surface {
+        object: bake.object.clone(),
+        file: file.clone(),
+        message,
+    };
+    bake.check(Path::new(&file))
+        .map_err(|e| bad(e.to_string()))?;
+    if bake.vertex_count() != mesh.positions.len() {
+        return Err(bad(format!(
+            "{} vertices in the surface bake, {} in the simplified mesh published \
+             (baked on another mesh or another simplification target?)",
+            bake.vertex_count(),
+            mesh.positions.len()
+        )));
+    }
+    let k = bake.stride();
+    let mut out = bake.clone();
+    let pick = |v: &u32| *v as usize;
+    out.positions = vertex_origin
+        .iter()
+        .map(|v| bake.positions[pick(v)])
+        .collect();
+    out.coefficients = vertex_origin
+        .iter()
+        .flat_map(|v| {
+            bake.coefficients[k * pick(v)..k * (pick(v) + 1)]
+                .iter()
+                .copied()
+        })
+        .collect();
+    out.std_error = vertex_origin
+        .iter()
+        .map(|v| bake.std_error[pick(v)])
+        .collect();
+    out.state = vertex_origin.iter().map(|v| bake.state[pick(v)]).collect();
+    Ok(out)
 }
 
 /// `atlas` with its triangles in the decoded mesh's order and corners:

@@ -181,12 +181,18 @@ pub(crate) fn inputs_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 /// The layout of group 3 for objects drawn from a surface bake: the
 /// inputs and binding 17 ([`crate::surface`]).
 pub(crate) fn surface_inputs_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let mut entries = inputs_layout_entries();
-    entries.push(crate::surface::surface_layout_entry());
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ivg object light inputs with surface bake"),
-        entries: &entries,
+        entries: &surface_inputs_layout_entries(),
     })
+}
+
+/// The entries of [`surface_inputs_layout`]: [`inputs_layout_entries`] and
+/// binding 17.
+pub(crate) fn surface_inputs_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    let mut entries = inputs_layout_entries();
+    entries.push(crate::surface::surface_layout_entry());
+    entries
 }
 
 /// An object's detail structures on the GPU.

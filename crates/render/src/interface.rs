@@ -8,7 +8,8 @@
 //!
 //! Everything here comes from the definitions the renderer itself builds
 //! its pipelines from (the `*_layout_entries` functions beside each pass,
-//! `direct::VariantKey`, `direct::pack_lights`, `grid::CpuGrid`), so a
+//! `direct::VariantKey`, `direct::pack_lights`, `grid::CpuGrid`, the
+//! surface bakes' packing of [`crate::Renderer::set_surfaces`]), so a
 //! change to the renderer changes the description with it; a test checks
 //! every struct against naga's layout of the WGSL.
 //!
@@ -23,7 +24,7 @@ use std::ops::Range;
 
 use glam::Vec3;
 use ivg_apo::{Apo, Atlas};
-use ivg_grid::{BakedGrid, Basis, GridKind, GridSource, grid_sources};
+use ivg_grid::{BakedGrid, Basis, GridKind, GridSource, SurfaceBake, grid_sources};
 use ivg_scene::{EmissiveDirect, EmitterPlan, NormalMapKind, Scene, Texture};
 
 use crate::detail::GpuAtlasChart;
@@ -39,7 +40,9 @@ use crate::{DetailMode, LightMode, RendererSettings};
 /// One bind-group layout, by the name pipelines refer to it with.
 #[derive(Clone, Debug)]
 pub struct GroupLayout {
-    /// `frame`, `material`, `object`, `inputs`, `shadow_view`, `tonemap` or `exposure`.
+    /// `frame`, `material`, `object`, `inputs`, `surface_inputs` (the
+    /// inputs and binding 17, for objects drawn from a surface bake),
+    /// `shadow_view`, `tonemap` or `exposure`.
     pub name: &'static str,
     /// Its entries, as the renderer creates them.
     pub entries: Vec<wgpu::BindGroupLayoutEntry>,
@@ -63,6 +66,10 @@ pub fn group_layouts() -> Vec<GroupLayout> {
         GroupLayout {
             name: "inputs",
             entries: crate::detail_pass::inputs_layout_entries(),
+        },
+        GroupLayout {
+            name: "surface_inputs",
+            entries: crate::detail_pass::surface_inputs_layout_entries(),
         },
         GroupLayout {
             name: "shadow_view",
@@ -101,7 +108,9 @@ fn vertex_buffer(stride: u64, attributes: &[wgpu::VertexAttribute]) -> VertexBuf
 /// The shape of one of the renderer's pipelines.
 #[derive(Clone, Debug)]
 pub struct Pipeline {
-    /// `direct`, `shadow`, `tonemap` or `exposure`.
+    /// `direct`, `direct_surface` (the direct pass's variants that read a
+    /// surface bake: group 3 is `surface_inputs`), `shadow`, `tonemap` or
+    /// `exposure`.
     pub name: &'static str,
     /// The module of [`ivg_shaders::MODULES`] it is built from (file name).
     pub module: &'static str,
@@ -122,18 +131,22 @@ pub fn pipelines(settings: &RendererSettings) -> Vec<Pipeline> {
     use crate::mesh::{POSITION_ATTRIBUTES, TANGENT_ATTRIBUTES, VERTEX_ATTRIBUTES};
     let stride = size_of::<GpuVertex>() as u64;
     let s = &settings.shadows;
+    let direct = |name, inputs| Pipeline {
+        name,
+        module: "direct.wgsl",
+        groups: vec!["frame", "material", "object", inputs],
+        vertex_buffers: vec![
+            vertex_buffer(stride, &VERTEX_ATTRIBUTES),
+            vertex_buffer(16, &TANGENT_ATTRIBUTES),
+        ],
+        color_format: Some(HDR_FORMAT),
+        depth: Some((DEPTH_FORMAT, wgpu::CompareFunction::Less, true, 0, 0.0)),
+    };
     vec![
-        Pipeline {
-            name: "direct",
-            module: "direct.wgsl",
-            groups: vec!["frame", "material", "object", "inputs"],
-            vertex_buffers: vec![
-                vertex_buffer(stride, &VERTEX_ATTRIBUTES),
-                vertex_buffer(16, &TANGENT_ATTRIBUTES),
-            ],
-            color_format: Some(HDR_FORMAT),
-            depth: Some((DEPTH_FORMAT, wgpu::CompareFunction::Less, true, 0, 0.0)),
-        },
+        direct("direct", "inputs"),
+        // The renderer's second pipeline layout, made when the first
+        // surface bake is attached (`DirectPipelines::surface_inputs_layout`).
+        direct("direct_surface", "surface_inputs"),
         Pipeline {
             name: "shadow",
             module: "shadow.wgsl",
@@ -324,8 +337,13 @@ pub struct Variant {
     pub name: String,
     /// The override constants of `direct.wgsl` that select it.
     pub constants: Vec<(&'static str, f64)>,
+    /// The [`Pipeline`] whose layout it is built with: `direct`, or
+    /// `direct_surface` for the variants that read a surface bake.
+    pub pipeline: &'static str,
     /// The vertex entry point.
     pub vertex_entry: &'static str,
+    /// The fragment entry point (`fs_main`, or `fs_surface`).
+    pub fragment_entry: &'static str,
     /// Vertex buffers it reads: 0 (`vs_atlas` pulls its vertices from
     /// storage), 1 (slot 0) or 2 (slot 0 and the tangents).
     pub vertex_buffers: u32,
@@ -339,7 +357,13 @@ impl Variant {
         Variant {
             name: key.name(),
             constants: key.constants().to_vec(),
+            pipeline: if key.surface.is_some() {
+                "direct_surface"
+            } else {
+                "direct"
+            },
             vertex_entry,
+            fragment_entry: key.fragment_entry(),
             vertex_buffers: if key.detail == DetailMode::Atlas {
                 0
             } else if tangents {
@@ -429,6 +453,25 @@ pub struct PackedObject {
     pub colors: bool,
     /// Its APO and atlas.
     pub detail: PackedDetail,
+    /// Its surface bake, drawn instead of any grid by the variants of the
+    /// `direct_surface` pipeline (those of frames with indirect light).
+    pub surface: Option<PackedSurface>,
+}
+
+/// An object's surface bake as the GPU holds it (binding 17, `crate::surface`'s
+/// "Data layout": per vertex `slabs` slabs of four f16 coefficients, two
+/// words a slab, vertex after vertex in the order of the object's vertex
+/// buffer).
+#[derive(Clone, Debug)]
+pub struct PackedSurface {
+    /// The basis its coefficients are in.
+    pub basis: Basis,
+    /// Vertices (the mesh's).
+    pub vertex_count: usize,
+    /// Slabs per vertex.
+    pub slabs: u32,
+    /// The buffer's words: `2 · slabs · vertex_count`.
+    pub words: Vec<u32>,
 }
 
 /// A grid as the GPU holds it ([`crate::grid`]'s "GPU layout").
@@ -498,17 +541,26 @@ pub struct ObjectDetailRef<'a> {
 /// Packs `scene` (the scene the renderer draws: the simplified one) with
 /// `grids` (in the scene's frame, matched to objects by name as
 /// [`crate::Renderer::set_grids`] matches them, drawn in `basis` or each
-/// grid's default) and `details`, as a [`crate::Renderer`] built with
-/// `settings` uploads them. Errors as the renderer's would.
+/// grid's default), `surfaces` (in the scene's frame and in the vertex
+/// order of each object's mesh in `scene`, as
+/// [`crate::Renderer::set_surfaces`] takes them) and `details`, as a
+/// [`crate::Renderer`] built with `settings` uploads them. Errors as the
+/// renderer's would.
 pub fn pack_scene(
     scene: &Scene,
     grids: &[BakedGrid],
+    surfaces: &[SurfaceBake],
     details: &[ObjectDetailRef<'_>],
     settings: &RendererSettings,
     basis: Option<Basis>,
 ) -> Result<PackedScene> {
     let limits = wgpu::Limits::default();
-    let emissive = crate::renderer::grids::grids_emissive_direct(grids)?;
+    let grids_emissive = crate::renderer::grids::grids_emissive_direct(grids)?;
+    // As `Renderer::emissive_direct`: the grids', else the surface bakes'.
+    let emissive = grids_emissive.or(crate::surface::surfaces_emissive_direct(
+        grids_emissive,
+        surfaces,
+    )?);
     let plan = EmitterPlan::new(scene, EmissiveDirect::PerFrame);
     let area = match emissive.unwrap_or(scene.bake.emissive_direct.unwrap_or_default()) {
         EmissiveDirect::PerFrame => plan.lights().to_vec(),
@@ -564,14 +616,19 @@ pub fn pack_scene(
         warnings,
     };
     let object_grids = pack_grids(scene, grids, basis, &mut out)?;
-    for (object, grid) in scene
+    let object_surfaces = match_surfaces(scene, surfaces)?;
+    for ((object, grid), surface) in scene
         .objects
         .iter()
         .zip(object_grids)
-        .filter(|(o, _)| !o.mesh.triangles.is_empty())
+        .zip(object_surfaces)
+        .filter(|((o, _), _)| !o.mesh.triangles.is_empty())
     {
         let detail = details.iter().find(|d| d.object == object.name);
-        let packed = pack_object(scene, object, grid, detail, &mut out)?;
+        let surface = surface
+            .map(|s| pack_surface(object, s, &limits))
+            .transpose()?;
+        let packed = pack_object(scene, object, grid, surface, detail, &mut out)?;
         out.objects.push(packed);
     }
     if let Some(d) = details
@@ -584,6 +641,66 @@ pub fn pack_scene(
         });
     }
     Ok(out)
+}
+
+/// Per scene object, its surface bake: matched by name as
+/// [`crate::Renderer::set_surfaces`] matches them (an object drawn, one
+/// bake at most).
+fn match_surfaces<'a>(
+    scene: &Scene,
+    surfaces: &'a [SurfaceBake],
+) -> Result<Vec<Option<&'a SurfaceBake>>> {
+    let mut out: Vec<Option<&SurfaceBake>> = vec![None; scene.objects.len()];
+    for s in surfaces {
+        let bad = |message: String| RenderError::Surface {
+            object: s.object.clone(),
+            message,
+        };
+        let Some(o) = scene
+            .objects
+            .iter()
+            .position(|o| o.name == s.object && !o.mesh.triangles.is_empty())
+        else {
+            let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+            return Err(bad(format!(
+                "no object of that name in the scene (objects: {})",
+                names.join(", ")
+            )));
+        };
+        if out[o].is_some() {
+            return Err(bad("more than one surface bake for this object".into()));
+        }
+        out[o] = Some(s);
+    }
+    Ok(out)
+}
+
+/// `bake` packed for `object`'s mesh as [`crate::surface::GpuSurface::upload`]
+/// packs it, within `limits`' storage binding.
+fn pack_surface(
+    object: &ivg_scene::Object,
+    bake: &SurfaceBake,
+    limits: &wgpu::Limits,
+) -> Result<PackedSurface> {
+    let origin = object.mesh.origin.as_vec3();
+    let positions: Vec<Vec3> = object.mesh.positions.iter().map(|&p| p + origin).collect();
+    let words = crate::surface::pack(bake, &positions)?;
+    let bytes = 4 * words.len() as u64;
+    let max = limits.max_storage_buffer_binding_size;
+    if bytes > max {
+        return Err(RenderError::Surface {
+            object: bake.object.clone(),
+            message: format!(
+                "{bytes} bytes of coefficients: more than WebGPU's default {max}-byte storage binding"
+            ),
+        });
+    }
+    Ok(PackedSurface {
+        basis: bake.basis,
+        vertex_count: bake.vertex_count(),
+        slabs: crate::grid::slabs(bake.basis),
+        words,
+    })
 }
 
 fn bytes_or_default<T: bytemuck::Pod + Default>(items: &[T]) -> Vec<u8> {
@@ -733,6 +850,7 @@ fn pack_object(
     scene: &Scene,
     object: &ivg_scene::Object,
     grid: Option<usize>,
+    surface: Option<PackedSurface>,
     detail: Option<&ObjectDetailRef<'_>>,
     out: &mut PackedScene,
 ) -> Result<PackedObject> {
@@ -785,8 +903,7 @@ fn pack_object(
                         grid: grid_inputs,
                         detail,
                         vertex_colors: colors,
-                        // Surface bakes are not packed for a second client yet.
-                        surface: None,
+                        surface: surface.as_ref().map(|s| s.basis),
                     },
                     light,
                 );
@@ -820,6 +937,7 @@ fn pack_object(
         tangents,
         colors,
         detail: packed_detail,
+        surface,
     })
 }
 

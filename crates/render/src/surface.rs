@@ -27,6 +27,7 @@
 use glam::Vec3;
 use half::f16;
 use ivg_grid::{Basis, SurfaceBake};
+use ivg_scene::EmissiveDirect;
 use wgpu::util::DeviceExt;
 
 use crate::error::{RenderError, Result};
@@ -132,7 +133,7 @@ fn check(bake: &SurfaceBake, positions: &[Vec3]) -> Result<()> {
 
 /// `bake`'s coefficients as the buffer holds them (module doc), after
 /// [`check`]; a value outside f16 range is an error.
-fn pack(bake: &SurfaceBake, positions: &[Vec3]) -> Result<Vec<u32>> {
+pub(crate) fn pack(bake: &SurfaceBake, positions: &[Vec3]) -> Result<Vec<u32>> {
     check(bake, positions)?;
     let k = bake.stride();
     let per_vertex = 4 * slabs(bake.basis) as usize;
@@ -156,6 +157,33 @@ fn pack(bake: &SurfaceBake, positions: &[Vec3]) -> Result<Vec<u32>> {
         .chunks_exact(2)
         .map(|h| u32::from(h[0]) | (u32::from(h[1]) << 16))
         .collect())
+}
+
+/// What `surfaces` hold of the emitters' direct light (`None` for none):
+/// one answer, and `grids`' (the attached grids') where they have one;
+/// else a [`RenderError::Surface`] naming the bake that disagrees.
+pub(crate) fn surfaces_emissive_direct(
+    grids: Option<EmissiveDirect>,
+    surfaces: &[SurfaceBake],
+) -> Result<Option<EmissiveDirect>> {
+    let Some(first) = surfaces.first() else {
+        return Ok(None);
+    };
+    let (want, whose) = match grids {
+        Some(g) => (g, "the attached grids'".to_string()),
+        None => (first.emissive_direct, format!("`{}`'s", first.object)),
+    };
+    match surfaces.iter().find(|s| s.emissive_direct != want) {
+        None => Ok(Some(want)),
+        Some(other) => Err(bad(
+            other,
+            format!(
+                "its emissive direct light is {} but {whose} is {want}: \
+                 surface bakes and grids of one bake agree",
+                other.emissive_direct
+            ),
+        )),
+    }
 }
 
 /// The group-3 layout entry of binding 17.

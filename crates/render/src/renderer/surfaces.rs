@@ -83,24 +83,7 @@ impl Renderer {
     /// What `surfaces` hold of the emitters' direct light (`None` for
     /// none): one answer, and the attached grids' where they have one.
     fn surfaces_emissive(&self, surfaces: &[SurfaceBake]) -> Result<Option<EmissiveDirect>> {
-        let Some(first) = surfaces.first() else {
-            return Ok(None);
-        };
-        let (want, whose) = match self.grids_emissive_direct {
-            Some(g) => (g, "the attached grids'".to_string()),
-            None => (first.emissive_direct, format!("`{}`'s", first.object)),
-        };
-        match surfaces.iter().find(|s| s.emissive_direct != want) {
-            None => Ok(Some(want)),
-            Some(other) => Err(surface_error(
-                other,
-                &format!(
-                    "its emissive direct light is {} but {whose} is {want}: \
-                     surface bakes and grids of one bake agree",
-                    other.emissive_direct
-                ),
-            )),
-        }
+        crate::surface::surfaces_emissive_direct(self.grids_emissive_direct, surfaces)
     }
 }
 
