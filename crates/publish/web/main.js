@@ -107,7 +107,7 @@ async function main() {
 
   const [layout, gpu] = await Promise.all([fetchJson(manifest.layout), fetchJson(manifest.gpu)]);
   // Every file the renderer reads, with progress by bytes.
-  const wanted = manifest.files.filter((/** @type {any} */ f) => /^(meshes|grids|detail|textures)\//.test(f.path));
+  const wanted = manifest.files.filter((/** @type {any} */ f) => /^(meshes|grids|surfaces|detail|textures)\//.test(f.path));
   const total = wanted.reduce((/** @type {number} */ s, /** @type {any} */ f) => s + f.bytes, 0);
   let loaded = 0;
   ui.progress(0, total);

@@ -300,10 +300,7 @@ export class Renderer {
         order = this.buffer(`${o.name} triangle order`, file(a.triangleOrder), U.STORAGE);
         [drawVertices, drawIndices] = [vertices, indices];
       }
-      const inputs = d.createBindGroup({
-        label: `${o.name} light inputs`,
-        layout: this.groupLayout("inputs"),
-        entries: [
+      const inputEntries = [
           { binding: 0, resource: { buffer: grid.uniform } },
           { binding: 1, resource: grid.view },
           { binding: 8, resource: { buffer: uniform } },
@@ -315,14 +312,37 @@ export class Renderer {
           { binding: 14, resource: { buffer: drawIndices } },
           { binding: 15, resource: { buffer: order } },
           { binding: 16, resource: { buffer: colors } },
-        ],
-      });
+      ];
+      const inputs = d.createBindGroup({ label: `${o.name} light inputs`, layout: this.groupLayout("inputs"), entries: inputEntries });
+      // A surface-baked object: the same inputs and its coefficients at
+      // binding 17, for the variants of the direct_surface pipeline (frames
+      // without indirect light draw it with the plain inputs, as the
+      // renderer's variant keys say).
+      let surfaceInputs = null;
+      if (o.surface) {
+        const s = o.surface;
+        const data = file(s.file);
+        const stride = this.layout.pipelines.direct.vertexBuffers[0].arrayStride;
+        const vertexCount = mesh.vertices.byteLength / stride;
+        if (vertexCount !== s.vertexCount) {
+          throw new Error(`${s.file}: coefficients for ${s.vertexCount} vertices, but ${o.mesh} has ${vertexCount}`);
+        }
+        if (data.byteLength !== 8 * s.slabs * s.vertexCount) {
+          throw new Error(`${s.file}: ${data.byteLength} bytes, expected ${8 * s.slabs * s.vertexCount} for ${s.vertexCount} vertices of ${s.slabs} slabs (${s.basis})`);
+        }
+        const coefficients = this.buffer(`${o.name} surface`, data, U.STORAGE);
+        surfaceInputs = d.createBindGroup({
+          label: `${o.name} light inputs with surface bake`,
+          layout: this.groupLayout("surface_inputs"),
+          entries: [...inputEntries, { binding: 17, resource: { buffer: coefficients } }],
+        });
+      }
       const objectGroup = d.createBindGroup({
         label: `${o.name} object`,
         layout: this.groupLayout("object"),
         entries: [{ binding: 0, resource: { buffer: this.buffer(`${o.name} object`, fromBase64(o.uniform), U.UNIFORM) } }],
       });
-      return { info: o, vertices, indices, tangents, inputs, objectGroup };
+      return { info: o, vertices, indices, tangents, inputs, surfaceInputs, objectGroup };
     });
   }
 
@@ -332,6 +352,7 @@ export class Renderer {
     const pipelineLayout = (/** @type {string} */ name) =>
       d.createPipelineLayout({ label: `ivg ${name}`, bindGroupLayouts: P[name].groups.map((/** @type {string} */ g) => this.groupLayout(g)) });
     this.directLayout = pipelineLayout("direct");
+    this.directSurfaceLayout = pipelineLayout("direct_surface");
     this.tonemapLayout = pipelineLayout("tonemap");
     this.exposurePipeline = d.createComputePipeline({
       label: "ivg exposure",
@@ -370,11 +391,11 @@ export class Renderer {
     const module = this.module("direct.wgsl");
     p = this.device.createRenderPipeline({
       label: v.name,
-      layout: this.directLayout,
+      layout: v.pipeline === "direct_surface" ? this.directSurfaceLayout : this.directLayout,
       vertex: { module, entryPoint: v.vertexEntry, constants: v.constants, buffers: P.vertexBuffers.slice(0, v.vertexBuffers) },
       primitive: { cullMode: v.cullBack ? "back" : "none" },
       depthStencil: { format: depth.format, depthWriteEnabled: depth.write, depthCompare: depth.compare },
-      fragment: { module, entryPoint: "fs_main", constants: v.constants, targets: [{ format: P.colorFormat }] },
+      fragment: { module, entryPoint: v.fragmentEntry, constants: v.constants, targets: [{ format: P.colorFormat }] },
     });
     this.variants.set(i, p);
     return p;
@@ -487,7 +508,7 @@ export class Renderer {
     pass.setBindGroup(0, this.frameGroup);
     for (const o of this.objects) {
       pass.setBindGroup(2, o.objectGroup);
-      pass.setBindGroup(3, o.inputs);
+      let inputs = null;
       pass.setVertexBuffer(0, o.vertices);
       if (o.tangents) pass.setVertexBuffer(1, o.tangents);
       pass.setIndexBuffer(o.indices, "uint32");
@@ -495,6 +516,9 @@ export class Renderer {
         const index = draw.variants[options.detail][options.light];
         const v = this.gpu.variants[index];
         pass.setPipeline(this.variant(index));
+        const want = v.pipeline === "direct_surface" ? o.surfaceInputs : o.inputs;
+        if (!want) throw new Error(`${o.info.name}: variant ${v.name} reads a surface bake the object does not have`);
+        if (want !== inputs) pass.setBindGroup(3, (inputs = want));
         pass.setBindGroup(1, this.materials[draw.material]);
         if (v.vertexBuffers === 0) pass.draw(draw.count, 1, draw.first);
         else pass.drawIndexed(draw.count, 1, draw.first);
