@@ -1,5 +1,7 @@
 //! `ivg publish`: a static web site of a scene ([`ivg_publish`]): the
-//! simplified meshes, the baked grids and the detail structures, the tour,
+//! simplified meshes, the baked grids, the surface bakes beside them
+//! (`*.surface.exr`, as `ivg render --grids` reads them) and the detail
+//! structures, the tour,
 //! and a still image rendered here for browsers without WebGPU. Grids and
 //! detail are baked and built first where `--grids` / `--detail-dir` have
 //! none (into `SITE.work/`, reused by the next run), as the viewer does.
@@ -19,7 +21,7 @@ pub struct PublishArgs {
     /// The site's folder (created; files already there are replaced).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Folder of grid files written by `ivg bake` (default: baked into SITE.work/grids).
+    /// Folder of grid and surface files written by `ivg bake` (default: baked into SITE.work/grids).
     #[arg(long)]
     pub grids: Option<PathBuf>,
     /// Folder of .apo/.atlas files written by `ivg detail` (default: built into SITE.work/detail).
@@ -84,7 +86,8 @@ pub fn run(args: PublishArgs) -> Result<()> {
     let (simplified, _) = ivg_scene::simplify::simplify_scene(&scene);
     let work = PathBuf::from(format!("{}.work", args.output.display()));
     let scene_word = args.scene.as_ref().map(|p| p.display().to_string());
-    let needs_grids = scene.objects.iter().any(|o| o.grid.is_some());
+    // A grid or a surface bake: both come from `ivg bake`'s folder.
+    let needs_grids = scene.objects.iter().any(ivg_scene::Object::bakes);
     let grids_dir = args.grids.clone().unwrap_or_else(|| work.join("grids"));
     if needs_grids && !has_files(&grids_dir, &["exr"]) {
         if args.grids.is_some() {
@@ -103,11 +106,16 @@ pub fn run(args: PublishArgs) -> Result<()> {
         }
         crate::bake::run(Bake::try_parse_from(words)?.args)?;
     }
-    let grids = if needs_grids {
-        ivg_grid::read_grid_folder(&grids_dir, &ivg_grid::SceneStamp::of(&simplified))
-            .with_context(|| format!("reading the grids of {}", grids_dir.display()))?
+    let stamp = ivg_grid::SceneStamp::of(&simplified);
+    let (grids, surfaces) = if needs_grids {
+        (
+            ivg_grid::read_grid_folder(&grids_dir, &stamp)
+                .with_context(|| format!("reading the grids of {}", grids_dir.display()))?,
+            ivg_grid::read_surface_folder(&grids_dir, &stamp)
+                .with_context(|| format!("reading the surface bakes of {}", grids_dir.display()))?,
+        )
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     let detail_dir = args
         .detail_dir
@@ -148,6 +156,7 @@ pub fn run(args: PublishArgs) -> Result<()> {
         scene: &scene,
         simplified: &simplified,
         grids: &grids,
+        surfaces: &surfaces,
         details: &details,
         settings: RendererSettings::default(),
         basis: args.basis,
