@@ -7,7 +7,8 @@
 //
 // CONFIG: { chromium, root (a folder holding the sites), out (results and
 // artefacts), sites: {NAME: folder under root}, size: [w, h], twinGrid (the
-// grid of the compute twin), exposures: {SITE: exposure of its frame check} }.
+// grid of the compute twin), exposures: {SITE: exposure of its frame check},
+// lights: {SITE: light mode of its frame check, "both" where not named} }.
 
 import { createServer } from "node:http";
 import { readFile, writeFile, mkdir, cp, rm } from "node:fs/promises";
@@ -218,8 +219,14 @@ async function frame(name, site, query) {
 }
 
 await check("known-answer frame", () => frame("known-answer", "known", "&camera=0&light=indirect&exposure=1&detail=simplified"));
-for (const site of ["room", "cornell"].filter((s) => config.sites[s])) {
-  await check(`frame ${site}`, () => frame(`frame-${site}`, site, `&camera=0&light=both&exposure=${config.exposures[site]}&detail=simplified`));
+for (const site of ["room", "cornell", "surface"].filter((s) => config.sites[s])) {
+  const light = config.lights?.[site] ?? "both";
+  await check(`frame ${site}`, () => frame(`frame-${site}`, site, `&camera=0&light=${light}&exposure=${config.exposures[site]}&detail=simplified`));
+}
+// A surface-baked object in a frame without indirect light: drawn by the
+// plain variants with the plain inputs group.
+if (config.sites.surface) {
+  await check("frame surface direct", () => frame("frame-surface-direct", "surface", `&camera=0&light=direct&exposure=${config.exposures.room}&detail=simplified`));
 }
 
 await check("meshes", async () => {

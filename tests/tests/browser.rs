@@ -1,7 +1,8 @@
 //! The published site in a real browser: Debian's Chromium (SwiftShader's
 //! WebGPU) driven by `tests/browser/run.mjs` through playwright-core. This
-//! test publishes the sites (the built-in room with a tour, the Cornell
-//! box, a known-answer scene, and two broken copies), renders the
+//! test publishes the sites (the built-in room with a tour, the room with
+//! its statue drawn from a surface bake, the Cornell box, a known-answer
+//! scene, and two broken copies), renders the
 //! references with the desktop renderer, runs the script and checks the
 //! numbers it writes. Without Chromium, Node or `npm ci` in tests/browser
 //! it skips, saying so; `IVG_REQUIRE_BROWSER=1` (CI) makes that a failure.
@@ -13,12 +14,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::Vec3;
-use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout};
+use ivg_grid::{BakedGrid, Basis, GridKind, GridLayout, SurfaceBake};
 use ivg_publish::{Budget, SiteInput};
 use ivg_render::grid::CpuGrid;
 use ivg_render::{LightMode, RenderOptions, Renderer, RendererSettings};
 use ivg_scene::tour::{Annotation, TourStep};
-use ivg_scene::{Camera, GridSize, GridSpec, Scene};
+use ivg_scene::{Camera, GridSize, GridSpec, Scene, SurfaceSpec};
 
 /// Frame size of the image checks.
 const SIZE: u32 = 256;
@@ -128,8 +129,14 @@ fn add_tour(scene: &mut Scene) {
 }
 
 fn bake(simplified: &Scene) -> Vec<BakedGrid> {
+    bake_all(simplified).0
+}
+
+/// The grids and surface bakes of `simplified`, 64 paths a vertex.
+fn bake_all(simplified: &Scene) -> (Vec<BakedGrid>, Vec<SurfaceBake>) {
     let settings = ivg_testdata::scenes::settings_with_seed(64, 3, Vec3::ZERO, 7);
-    ivg_bake::bake(simplified, &settings).unwrap().grids
+    let b = ivg_bake::bake(simplified, &settings).unwrap();
+    (b.grids, b.surfaces)
 }
 
 fn publish(
@@ -139,11 +146,21 @@ fn publish(
     dir: &Path,
     still: Option<ivg_publish::Still>,
 ) {
+    publish_with(scene, simplified, (grids, &[]), dir, still);
+}
+
+fn publish_with(
+    scene: &Scene,
+    simplified: &Scene,
+    (grids, surfaces): (&[BakedGrid], &[SurfaceBake]),
+    dir: &Path,
+    still: Option<ivg_publish::Still>,
+) {
     let input = SiteInput {
         scene,
         simplified,
         grids,
-        surfaces: &[],
+        surfaces,
         details: &[],
         settings: RendererSettings::default(),
         basis: None,
@@ -162,12 +179,26 @@ fn publish(
 /// at exposure 1 clips 19% of its pixels, at 0.25 about 1%.
 const ROOM_EXPOSURE: f32 = 0.25;
 
+/// Exposure of the surface-bake site's indirect-only frame check.
+const SURFACE_EXPOSURE: f32 = 1.0;
+
 /// `ivg render`'s frame of camera 0 at `exposure` (RGBA8, sRGB).
 fn reference(
     gpu: &ivg_render::GpuContext,
     simplified: &Scene,
     grids: &[BakedGrid],
     exposure: f32,
+) -> Vec<u8> {
+    reference_with(gpu, simplified, (grids, &[]), exposure, LightMode::Both)
+}
+
+/// [`reference`] with surface bakes attached, in light mode `light`.
+fn reference_with(
+    gpu: &ivg_render::GpuContext,
+    simplified: &Scene,
+    (grids, surfaces): (&[BakedGrid], &[SurfaceBake]),
+    exposure: f32,
+    light: LightMode,
 ) -> Vec<u8> {
     let mut r = Renderer::new(
         &gpu.device,
@@ -179,9 +210,12 @@ fn reference(
     if !grids.is_empty() {
         r.set_grids(grids).unwrap();
     }
+    if !surfaces.is_empty() {
+        r.set_surfaces(surfaces).unwrap();
+    }
     let camera = simplified.cameras[0].clone();
     let options = RenderOptions {
-        light: LightMode::Both,
+        light,
         exposure,
         ..RenderOptions::default()
     };
@@ -336,6 +370,44 @@ fn published_sites_in_chromium() {
         Some(still),
     );
 
+    // The room with its statue drawn from a surface bake (its 3D grid
+    // replaced): the *_surface pipelines with binding 17. Compared with
+    // indirect light only, where the statue's light is all the bake's, and
+    // against the same frame without the bake, to show the check sees it.
+    let mut surface_room = small_room();
+    assert_eq!(surface_room.scans_as_surfaces(SurfaceSpec::DEFAULT), 1);
+    let (surface_simplified, _) = ivg_scene::simplify::simplify_scene(&surface_room);
+    let (surface_grids, surfaces) = bake_all(&surface_simplified);
+    assert_eq!(surfaces.len(), 1);
+    let surface_reference = reference_with(
+        &gpu,
+        &surface_simplified,
+        (&surface_grids, &surfaces),
+        SURFACE_EXPOSURE,
+        LightMode::Indirect,
+    );
+    let surface_direct_reference = reference_with(
+        &gpu,
+        &surface_simplified,
+        (&surface_grids, &surfaces),
+        ROOM_EXPOSURE,
+        LightMode::Direct,
+    );
+    let no_surface_reference = reference_with(
+        &gpu,
+        &surface_simplified,
+        (&surface_grids, &[]),
+        SURFACE_EXPOSURE,
+        LightMode::Indirect,
+    );
+    publish_with(
+        &surface_room,
+        &surface_simplified,
+        (&surface_grids, &surfaces),
+        &sites.join("surface"),
+        None,
+    );
+
     // Compute twin queries: 1,200 points and normals in and around the statue's grid.
     let twin_grid = room_grids
         .iter()
@@ -416,6 +488,7 @@ fn published_sites_in_chromium() {
 
     let mut site_names = serde_json::json!({
         "room": "room", "room-missing": "room-missing", "room-corrupt": "room-corrupt", "known": "known",
+        "surface": "surface",
     });
     if cornell.is_some() {
         site_names["cornell"] = "cornell".into();
@@ -434,7 +507,8 @@ fn published_sites_in_chromium() {
     let config = serde_json::json!({
         "chromium": chromium, "root": sites, "out": out, "sites": site_names,
         "size": [SIZE, SIZE], "twinGrid": twin_grid,
-        "exposures": {"room": ROOM_EXPOSURE, "cornell": 1.0},
+        "exposures": {"room": ROOM_EXPOSURE, "cornell": 1.0, "surface": SURFACE_EXPOSURE},
+        "lights": {"surface": "indirect"},
     });
     let config_path = base.join("config.json");
     std::fs::write(&config_path, serde_json::to_vec_pretty(&config).unwrap()).unwrap();
@@ -517,7 +591,20 @@ fn published_sites_in_chromium() {
     );
 
     // The browser against `ivg render` at the scene camera.
-    let mut frames = vec![("room", room_reference)];
+    let surface_browser = std::fs::read(out.join("frame-surface.rgba")).unwrap();
+    let (without, _) = image_error(&surface_browser, &no_surface_reference);
+    eprintln!(
+        "surface: browser vs ivg render without the surface bake: relative L1 error {without:.4}"
+    );
+    assert!(
+        without > 0.05,
+        "the surface bake's light is {without} of the frame: the check cannot see it"
+    );
+    let mut frames = vec![
+        ("room", room_reference),
+        ("surface", surface_reference),
+        ("surface-direct", surface_direct_reference),
+    ];
     if let Some(c) = cornell {
         frames.push(("cornell", c));
     }
