@@ -269,8 +269,9 @@ pub fn check_terms(
     allow_restricted: bool,
     warnings: &mut Vec<String>,
 ) -> Result<()> {
+    let mut unstated = Vec::new();
     for o in &scene.objects {
-        let credit = scene.credits.iter().find(|c| c.object == o.name);
+        let credit = credit_of(scene, o);
         match credit.map(|c| c.redistribution) {
             Some(Redistribution::Forbidden) if !allow_restricted => {
                 return Err(PublishError::Restricted {
@@ -284,15 +285,35 @@ pub fn check_terms(
                 "object `{}`: its terms forbid redistribution; published because --allow-restricted was given",
                 o.name
             )),
-            Some(Redistribution::Unstated) | None if o.source.is_some() => warnings.push(format!(
-                "object `{}`: the scene file states no terms for its file (`terms`, `redistribution`); \
-                 check that you may publish it",
-                o.name
-            )),
+            Some(Redistribution::Unstated) | None
+                if o.source.is_some() && !unstated.contains(&o.source) =>
+            {
+                unstated.push(o.source.clone());
+                warnings.push(format!(
+                    "object `{}`: the scene file states no terms for its file (`terms`, \
+                     `redistribution`); check that you may publish it",
+                    o.name
+                ))
+            }
             _ => {}
         }
     }
     Ok(())
+}
+
+/// The credit of `o`: its own, or that of the object it was split from
+/// (the parts of an automatic placement share their model's file).
+fn credit_of<'a>(scene: &'a Scene, o: &ivg_scene::Object) -> Option<&'a ivg_scene::tour::Credit> {
+    let own = scene.credits.iter().find(|c| c.object == o.name);
+    own.or_else(|| {
+        let same_file = |c: &&ivg_scene::tour::Credit| {
+            scene
+                .objects
+                .iter()
+                .any(|x| x.name == c.object && x.source.is_some() && x.source == o.source)
+        };
+        scene.credits.iter().find(same_file)
+    })
 }
 
 /// Builds the site of `input` in memory.
@@ -815,4 +836,49 @@ fn reorder_atlas(atlas: &ivg_apo::Atlas, origin: &[(u32, u8)]) -> ivg_apo::Atlas
         .map(|&(s, _)| atlas.triangle_layers[s as usize])
         .collect();
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ivg_scene::tour::Credit;
+
+    /// A model split into parts by the automatic placement: `m wall 1` and
+    /// the rest `m`, both from `m.obj`, the credit stated for `m`.
+    fn split_model(redistribution: Option<Redistribution>) -> Scene {
+        let part = |name: &str| ivg_scene::Object {
+            source: Some("m.obj".into()),
+            ..ivg_scene::Object::new(ivg_scene::shapes::quad(name, 1.0, 1.0))
+        };
+        let mut scene = Scene {
+            objects: vec![part("m wall 1"), part("m")],
+            ..Scene::default()
+        };
+        if let Some(redistribution) = redistribution {
+            scene.credits.push(Credit {
+                object: "m".into(),
+                source: Some("someone".into()),
+                terms: Some("CC BY 4.0".into()),
+                redistribution,
+            });
+        }
+        scene
+    }
+
+    #[test]
+    fn the_parts_of_a_model_share_its_terms_and_one_warning() {
+        let mut warnings = Vec::new();
+        check_terms(
+            &split_model(Some(Redistribution::Allowed)),
+            false,
+            &mut warnings,
+        )
+        .unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        check_terms(&split_model(None), false, &mut warnings).unwrap();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        let forbidden = split_model(Some(Redistribution::Forbidden));
+        let e = check_terms(&forbidden, false, &mut Vec::new()).unwrap_err();
+        assert!(e.to_string().contains("m wall 1"), "{e}");
+    }
 }
