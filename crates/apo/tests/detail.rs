@@ -545,6 +545,7 @@ fn object_detail_builds_as_the_stages_do_and_its_folder_round_trips() {
         },
         simplify: Some(SimplifyTarget::Triangles(1_000)),
         surface: None,
+        scan: None,
     };
     let apo_params = apo_params(6);
     let atlas_params = atlas_params(1 << 20, 512);

@@ -168,3 +168,155 @@ fn a_surface_bake_is_bit_identical_for_any_thread_count() {
     assert!(s.relative_noise() > 0.0 && s.relative_noise() < 0.05, "{s}");
     assert!(report.to_string().contains("surface `lower`"), "{report}");
 }
+
+/// Width and depth (m) of a slot along z through the middle of a 1 m black
+/// plate, which its simplified mesh (a flat 8 × 8 plate) bridges.
+const SLOT: (f32, f32) = (0.08, 0.06);
+
+/// Adds the quad `o + s·u + t·v` (`nu × nv` cells) facing `u × v`.
+fn quad(mesh: &mut (Vec<Vec3>, Vec<[u32; 3]>), o: Vec3, u: Vec3, v: Vec3, n: (u32, u32)) {
+    let first = mesh.0.len() as u32;
+    for j in 0..=n.1 {
+        for i in 0..=n.0 {
+            mesh.0
+                .push(o + u * (i as f32 / n.0 as f32) + v * (j as f32 / n.1 as f32));
+        }
+    }
+    let at = |i: u32, j: u32| first + j * (n.0 + 1) + i;
+    for j in 0..n.1 {
+        for i in 0..n.0 {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            mesh.1.extend([[a, b, c], [a, c, d]]);
+        }
+    }
+}
+
+/// The scan: the plate's top on either side of the slot, the slot's walls
+/// and its floor, each face with vertices of its own.
+fn slotted_plate() -> ivg_scene::Mesh {
+    let (w, h) = SLOT;
+    let (z, side) = (Vec3::Z, 0.5 - w / 2.0);
+    let mut m = (Vec::new(), Vec::new());
+    quad(
+        &mut m,
+        Vec3::new(-0.5, 0.0, -0.5),
+        z,
+        Vec3::X * side,
+        (16, 8),
+    );
+    quad(
+        &mut m,
+        Vec3::new(w / 2.0, 0.0, -0.5),
+        z,
+        Vec3::X * side,
+        (16, 8),
+    );
+    quad(
+        &mut m,
+        Vec3::new(-w / 2.0, -h, -0.5),
+        z,
+        Vec3::X * w,
+        (16, 2),
+    );
+    quad(
+        &mut m,
+        Vec3::new(-w / 2.0, -h, -0.5),
+        Vec3::Y * h,
+        z,
+        (2, 16),
+    );
+    quad(
+        &mut m,
+        Vec3::new(w / 2.0, -h, -0.5),
+        z,
+        Vec3::Y * h,
+        (16, 2),
+    );
+    let mesh = ivg_scene::Mesh {
+        name: "slotted".into(),
+        material_ids: vec![0; m.1.len()],
+        positions: m.0,
+        triangles: m.1,
+        ..ivg_scene::Mesh::default()
+    };
+    mesh.finish(std::path::Path::new("<slotted>")).unwrap().0
+}
+
+/// `πL` on the top; on the slot's floor at `x`, `πL (sin φ₂ − sin φ₁) / 2`
+/// with `φ` the angles to the slot's edges (a long slot's view factor to
+/// its opening).
+fn slot_truth(p: Vec3) -> f32 {
+    let (w, h) = SLOT;
+    if p.y >= 0.0 {
+        return PI;
+    }
+    let (a, b) = (((-w / 2.0 - p.x) / h).atan(), ((w / 2.0 - p.x) / h).atan());
+    PI * (b.sin() - a.sin()) / 2.0
+}
+
+/// Probes every 5 mm across the scan within 0.2 m of the slot, by area:
+/// the top at `y = 0`, the slot's floor at `y = −h`.
+fn slot_probes() -> Vec<Probe> {
+    let (w, h) = SLOT;
+    let mut out = Vec::new();
+    for i in 0..80 {
+        let x = -0.2 + 0.005 * (i as f32 + 0.5);
+        let y = if x.abs() < w / 2.0 { -h } else { 0.0 };
+        for k in 0..40 {
+            out.push(Probe {
+                point: Vec3::new(x, y, -0.2 + 0.01 * (k as f32 + 0.5)),
+                normal: Vec3::Y,
+                geometric_normal: Vec3::Y,
+                object: 0,
+            });
+        }
+    }
+    out
+}
+
+/// The relative RMS error at the slot's probes of a surface bake whose
+/// points lie where `points` says.
+fn slot_error(points: ivg_scene::SurfacePoints) -> f32 {
+    let mut slotted = object("slotted", plate(0.0, SIZE, 8, true), 0, None);
+    slotted.scan = Some(std::sync::Arc::new(slotted_plate()));
+    slotted.surface = Some(SurfaceSpec {
+        points,
+        ..SurfaceSpec::DEFAULT
+    });
+    let scene = scene(vec![slotted], vec![diffuse(Vec3::ZERO)], Vec::new());
+    let baked = bake(&scene, &settings()).unwrap();
+    let probes = slot_probes();
+    let mut estimate = vec![Vec3::ZERO; probes.len()];
+    surface_estimates(
+        &scene,
+        &baked.surfaces,
+        &probes,
+        Precision::F32,
+        &mut estimate,
+    )
+    .unwrap();
+    let (mut e2, mut t2) = (0.0, 0.0);
+    for (e, p) in estimate.iter().zip(&probes) {
+        let t = slot_truth(p.point);
+        e2 += (e.x - t).powi(2);
+        t2 += t * t;
+    }
+    (e2 / t2).sqrt()
+}
+
+#[test]
+fn points_on_the_scan_see_into_a_slot_the_simplified_mesh_bridges() {
+    let on_scan = slot_error(ivg_scene::SurfacePoints::Scan);
+    let on_simplified = slot_error(ivg_scene::SurfacePoints::Simplified);
+    println!(
+        "slot {:?} m under a uniform sky: error {:.2}% with points on the scan, \
+         {:.2}% on the simplified mesh",
+        SLOT,
+        100.0 * on_scan,
+        100.0 * on_simplified
+    );
+    assert!(
+        on_scan < 0.7 * on_simplified,
+        "{on_scan} vs {on_simplified}"
+    );
+}

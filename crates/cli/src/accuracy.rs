@@ -27,9 +27,11 @@
 //! ```
 //!
 //! `--probes-csv FILE`: one row per probe, `object, x, y, z, nx, ny, nz,
-//! reference_1, reference_2, estimate` (position and shading normal in the
-//! scene frame; the two reference halves and the estimate as the mean over
-//! RGB), so that where an object's error sits can be plotted.
+//! reference_1, reference_2, estimate, surface_offset` (position and
+//! shading normal in the scene frame; the two reference halves and the
+//! estimate as the mean over RGB; for a probe on a surface-baked object the
+//! signed distance along its normal to the simplified mesh it reads, empty
+//! otherwise), so that where an object's error sits can be plotted.
 //!
 //! `scans` are the objects lit by a 3D grid or a surface bake (statues,
 //! props), `room` those
@@ -45,7 +47,7 @@ use ivg_bake::BakeSettings;
 use ivg_bake::accuracy::{
     ErrorsByObject, Instrument, ProbeSettings, RelativeError, errors_by_object,
 };
-use ivg_bake::surface::lookup::surface_estimates;
+use ivg_bake::surface::lookup::{surface_estimates, surface_offsets};
 use ivg_grid::{Basis, Precision, SceneStamp};
 use serde::Serialize;
 
@@ -208,7 +210,8 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         settings.max_bounces
     );
     if let Some(path) = &args.probes_csv {
-        let text = probes_csv(&full, &set, &estimates);
+        let offsets = surface_offsets(&simplified, &surfaces, &set.probes)?;
+        let text = probes_csv(&full, &set, &estimates, &offsets);
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
@@ -225,13 +228,15 @@ fn probes_csv(
     scene: &ivg_scene::Scene,
     set: &ivg_bake::accuracy::ProbeSet,
     estimates: &[glam::Vec3],
+    offsets: &[Option<f32>],
 ) -> String {
-    let mut out = String::from("object,x,y,z,nx,ny,nz,reference_1,reference_2,estimate\n");
+    let mut out =
+        String::from("object,x,y,z,nx,ny,nz,reference_1,reference_2,estimate,surface_offset\n");
     let r = &set.reference;
     for (i, p) in set.probes.iter().enumerate() {
         let mean = |v: glam::Vec3| v.element_sum() / 3.0;
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
             scene.objects[p.object].name.replace([',', '\n'], " "),
             p.point.x,
             p.point.y,
@@ -241,7 +246,8 @@ fn probes_csv(
             p.normal.z,
             mean(r.first[i]),
             mean(r.second[i]),
-            mean(estimates[i])
+            mean(estimates[i]),
+            offsets[i].map_or(String::new(), |d| d.to_string())
         );
     }
     out

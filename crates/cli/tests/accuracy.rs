@@ -171,13 +171,21 @@ fn a_surface_bake_is_measured_at_its_probes_and_every_probe_can_be_listed() {
     assert_eq!(on_statue, statue["probes"].as_u64().unwrap());
     for row in &rows {
         let cells: Vec<&str> = row.split(',').collect();
-        assert_eq!(cells.len(), 10, "{row}");
+        assert_eq!(cells.len(), 11, "{row}");
         assert!(
-            cells[1..]
+            cells[1..10]
                 .iter()
                 .all(|c| c.parse::<f32>().is_ok_and(f32::is_finite)),
             "{row}"
         );
+        // A statue probe's distance to the simplified mesh it reads is at
+        // most the lookup's reach; others have none.
+        let offset = cells[10].parse::<f32>();
+        if cells[0] == "statue" {
+            assert!(offset.is_ok_and(|d| d.abs() < 1.0), "{row}");
+        } else {
+            assert!(cells[10].is_empty(), "{row}");
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -517,6 +517,7 @@ mod tests {
             detail: DetailSpec::default(),
             simplify: None,
             surface: None,
+            scan: None,
         }
     }
 

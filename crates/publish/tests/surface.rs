@@ -26,6 +26,7 @@ fn scene() -> Scene {
         detail: DetailSpec::default(),
         simplify: None,
         surface: Some(SurfaceSpec::DEFAULT),
+        scan: None,
     };
     let mut s = Scene {
         name: "surface test".into(),

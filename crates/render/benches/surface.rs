@@ -131,6 +131,7 @@ fn statue_scene() -> Scene {
         detail: Default::default(),
         simplify: None,
         surface: None,
+        scan: None,
     };
     Scene {
         name: "surface bench".into(),

@@ -175,6 +175,7 @@ mod tests {
             detail: Default::default(),
             simplify: None,
             surface: None,
+            scan: None,
         });
         assert!((units_per_uv(&scene, 0).unwrap() - 5.0).abs() < 1e-4);
         assert!(units_per_uv(&scene, 1).is_none());

@@ -145,6 +145,7 @@ fn walls() -> Vec<Object> {
                 detail: DetailSpec::default(),
                 simplify: None,
                 surface: None,
+                scan: None,
             }
         })
         .collect()
@@ -174,6 +175,7 @@ fn statue_object(options: DefaultSceneOptions) -> Object {
         },
         simplify: Some(SimplifyTarget::Triangles(options.simplified_triangles)),
         surface: None,
+        scan: None,
     }
 }
 

@@ -48,8 +48,8 @@ pub use material::{ColorSpace, Material, NormalMap, NormalMapKind, Texture, Text
 pub use mesh::{Aabb, Mesh, MeshGroup};
 pub use scene::{
     Asset, BakeConfig, BakePreset, DetailSpec, GridFilter, GridSize, GridSpec, Object, PlaneFacing,
-    Scene, SimplifyTarget, SurfaceSpec, SurfaceStore, TargetAllocation, UnknownGridFilter,
-    UnknownTargetAllocation, file_safe_name,
+    Scene, SimplifyTarget, SurfacePoints, SurfaceSpec, SurfaceStore, TargetAllocation,
+    UnknownGridFilter, UnknownTargetAllocation, file_safe_name,
 };
 
 /// Loads any supported file as a scene: a scene file as written, any other

@@ -394,6 +394,11 @@ pub struct Object {
     /// A surface bake instead of a grid: indirect light per vertex of the
     /// simplified mesh (`grid = { kind = "surface" }`); `grid` is then `None`.
     pub surface: Option<SurfaceSpec>,
+    /// The full mesh `mesh` was simplified from, kept by
+    /// [`crate::simplify::simplify_scene`] for an object with a surface bake:
+    /// its sample points lie on the scan the renderer's detail normals and
+    /// the instrument's probes come from, not on the simplified triangles.
+    pub scan: Option<std::sync::Arc<Mesh>>,
 }
 
 /// A surface bake's settings (`grid = { kind = "surface", ... }`): the
@@ -415,6 +420,23 @@ pub struct SurfaceSpec {
     pub smoothness: f32,
     /// What each vertex stores.
     pub store: SurfaceStore,
+    /// Where the sample points lie.
+    pub points: SurfacePoints,
+}
+
+/// Where a surface bake's sample points lie (`points = "..."` in a scene
+/// file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+pub enum SurfacePoints {
+    /// On the full scan ([`Object::scan`], traced with the scan in place of
+    /// the simplified mesh), each mapped to the simplified triangle the
+    /// renderer draws there: the light the detail actually gets, where the
+    /// simplified surface bridges a fold or a crevice.
+    #[serde(rename = "scan")]
+    Scan,
+    /// On the simplified triangles themselves.
+    #[serde(rename = "simplified")]
+    Simplified,
 }
 
 /// What a surface bake stores per vertex (`store = "..."` in a scene file;
@@ -434,12 +456,13 @@ pub enum SurfaceStore {
 impl SurfaceSpec {
     /// The bake's paths per vertex, 16 paths per point, smoothness 0.01 (a
     /// vertex's neighbours weigh about 6% against its samples), hemisphere
-    /// vectors.
+    /// vectors, points on the scan.
     pub const DEFAULT: SurfaceSpec = SurfaceSpec {
         paths_per_vertex: None,
         paths_per_point: 16,
         smoothness: 0.01,
         store: SurfaceStore::HemisphereVector,
+        points: SurfacePoints::Scan,
     };
 
     /// Checks the settings, naming `what` (the scene file's line and key).
@@ -477,6 +500,7 @@ impl Object {
             detail: DetailSpec::default(),
             simplify: None,
             surface: None,
+            scan: None,
         }
     }
 
@@ -690,6 +714,7 @@ impl Scene {
             detail: DetailSpec::default(),
             simplify: None,
             surface: None,
+            scan: None,
         });
         Ok(Some(self.objects.len() - 1))
     }

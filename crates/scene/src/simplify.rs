@@ -123,7 +123,9 @@ pub struct ObjectSimplification {
 
 /// The scene as the bake and the renderer use it: every object that asks for
 /// simplification replaced by its simplified mesh (in parallel), the others
-/// unchanged. Returns the new scene and one entry per simplified object.
+/// unchanged; an object with a surface bake keeps its full mesh as
+/// [`crate::Object::scan`]. Returns the new scene and one entry per
+/// simplified object.
 pub fn simplify_scene(scene: &Scene) -> (Scene, Vec<ObjectSimplification>) {
     use rayon::prelude::*;
     let results: Vec<Option<(Mesh, ObjectSimplification)>> = scene
@@ -147,6 +149,9 @@ pub fn simplify_scene(scene: &Scene) -> (Scene, Vec<ObjectSimplification>) {
     let mut infos = Vec::new();
     for (object, result) in out.objects.iter_mut().zip(results) {
         if let Some((mesh, info)) = result {
+            if object.surface.is_some() {
+                object.scan = Some(std::sync::Arc::new(std::mem::take(&mut object.mesh)));
+            }
             object.mesh = mesh;
             infos.push(info);
         }

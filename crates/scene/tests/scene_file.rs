@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use ivg_scene::{
-    GridFilter, GridSize, GridSpec, LightKind, PlaneFacing, SimplifyTarget, SurfaceSpec,
-    SurfaceStore, scene_file,
+    GridFilter, GridSize, GridSpec, LightKind, PlaneFacing, SimplifyTarget, SurfacePoints,
+    SurfaceSpec, SurfaceStore, scene_file,
 };
 
 fn example_path() -> PathBuf {
@@ -270,7 +270,7 @@ fn surface_bakes_are_read_and_their_settings_checked() {
     };
     let scene = scene_file::parse(
         Path::new("s.toml"),
-        &text("{ kind = \"surface\", paths_per_vertex = 512, paths_per_point = 8, store = \"paper-fit\" }"),
+        &text("{ kind = \"surface\", paths_per_vertex = 512, paths_per_point = 8, store = \"paper-fit\", points = \"simplified\" }"),
     )
     .unwrap();
     let bust = &scene.objects[0];
@@ -281,6 +281,7 @@ fn surface_bakes_are_read_and_their_settings_checked() {
             paths_per_vertex: Some(512),
             paths_per_point: 8,
             store: SurfaceStore::PaperFit,
+            points: SurfacePoints::Simplified,
             ..SurfaceSpec::DEFAULT
         })
     );

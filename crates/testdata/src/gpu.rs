@@ -122,6 +122,7 @@ pub fn object(name: &str, mesh: Mesh) -> Object {
         detail: Default::default(),
         simplify: None,
         surface: None,
+        scan: None,
     }
 }
 

@@ -182,6 +182,7 @@ pub fn object(name: &str, mut mesh: Mesh, material: u32, grid: Option<GridSpec>)
         detail: DetailSpec::default(),
         simplify: None,
         surface: None,
+        scan: None,
     }
 }
 

@@ -4,7 +4,9 @@
 //!
 //! Estimator: the object's `V` vertices get `N` paths per vertex in all
 //! ([`SurfaceSpec::paths_per_vertex`], else the bake's), traced from `P = ⌈V·N / m⌉` sample points of `m` paths each
-//! ([`SurfaceSpec::paths_per_point`]). Triangle `t` of area `A_t` gets
+//! ([`SurfaceSpec::paths_per_point`]), on the full scan where the object
+//! was simplified, each summed on the simplified triangle it maps to
+//! (the `points` module has where they lie and why). Triangle `t` of area `A_t` gets
 //! `⌊P·A_t/A⌋` points plus one with the probability of the remainder,
 //! uniform on it, and is estimated from just above the surface (the robust
 //! offset along the triangle's normal), punctual lights' direct light left
@@ -33,6 +35,7 @@ pub mod combine;
 pub mod fit;
 mod hemisphere;
 pub mod lookup;
+mod points;
 pub mod weld;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -41,13 +44,10 @@ use std::time::Instant;
 use glam::Vec3;
 use ivg_grid::{Basis, SurfaceBake, VertexState};
 use ivg_scene::{Object, Scene, SurfaceSpec, SurfaceStore};
-use rayon::prelude::*;
 
 use crate::baker::Baker;
 use crate::error::{BakeError, Result};
 use crate::path::TraceStats;
-use crate::sampling::{Rng, uniform_triangle};
-use crate::trace::offset_ray_origin;
 use fit::TriangleSums;
 
 /// RNG group of object `o`'s surface points is `SURFACE_GROUP + o` (grids
@@ -170,43 +170,29 @@ fn bake_surface(
 ) -> Result<(SurfaceBake, SurfaceReport)> {
     let start = Instant::now();
     let object = &scene.objects[o];
-    let mesh = &object.mesh;
     check_budget(object)?;
-    let points = point_count(object, baker.settings().samples_per_vertex, spec);
-    let counts = points_per_triangle(baker, object, o, points);
-    let mut offsets = Vec::with_capacity(counts.len());
-    let mut first = 0u64;
-    for &c in &counts {
-        offsets.push(first);
-        first += u64::from(c);
-    }
-    let normals = vertex_normals(object);
-    let traced: Vec<Option<TracedTriangle>> = (0..mesh.triangles.len())
-        .into_par_iter()
-        .map(|t| {
-            if stop() {
-                return None;
-            }
-            let at = Triangle {
-                object,
-                normals: &normals,
-                group: SURFACE_GROUP + o as u64,
-                t,
-            };
-            let r = trace_triangle(baker, &at, spec, offsets[t], counts[t]);
-            tick(u64::from(counts[t]));
-            Some(r)
-        })
-        .collect();
-    if stop() {
-        return Err(BakeError::Cancelled);
-    }
-    let traced: Vec<TracedTriangle> = traced
-        .into_iter()
-        .collect::<Option<_>>()
-        .ok_or(BakeError::Cancelled)?;
+    let scan = points::sampled_scan(object, spec);
+    let scan_scene = scan.map(|mesh| points::with_scan(scene, o, mesh));
+    let scan_baker = match &scan_scene {
+        Some(s) => Some(Baker::new(s, *baker.settings())?),
+        None => None,
+    };
+    let source = points::PointSource::new(object, o, scan.map(|m| &**m))?;
+    let group = SURFACE_GROUP + o as u64;
+    let total = point_count(object, baker.settings().samples_per_vertex, spec);
+    let sampled = scan.map_or(&object.mesh, |m| &**m);
+    let counts = points::points_per_triangle(baker.settings().seed, group, sampled, total);
+    let job = points::Job {
+        baker: scan_baker.as_ref().unwrap_or(baker),
+        source: &source,
+        spec,
+        group,
+        counts: &counts,
+        fit_triangles: object.mesh.triangles.len(),
+    };
+    let traced = points::trace_points(&job, tick, stop)?;
     let emissive = baker.settings().emissive_direct;
-    Ok(assemble(object, spec, traced, points, emissive, start))
+    Ok(assemble(object, spec, traced, total, emissive, start))
 }
 
 /// Refuses a mesh whose fit data would not fit the memory budget.
@@ -222,36 +208,6 @@ fn check_budget(object: &Object) -> Result<()> {
     }
 }
 
-/// Points per triangle: `⌊P·A_t/A⌋` plus one with the probability of the
-/// remainder (module doc).
-fn points_per_triangle(baker: &Baker<'_>, object: &Object, o: usize, points: u64) -> Vec<u32> {
-    let mesh = &object.mesh;
-    let areas: Vec<f64> = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-            let area = f64::from(0.5 * (b - a).cross(c - a).length());
-            if area.is_finite() { area } else { 0.0 }
-        })
-        .collect();
-    let total: f64 = areas.iter().sum();
-    let seed = baker.settings().seed;
-    areas
-        .iter()
-        .enumerate()
-        .map(|(t, &a)| {
-            if total <= 0.0 {
-                return 0;
-            }
-            let expected = points as f64 * a / total;
-            let mut rng = Rng::for_item(seed ^ 0x5EED_5A3F, SURFACE_GROUP + o as u64, t as u64);
-            let extra = f64::from(rng.next_f32()) < expected.fract();
-            (expected.floor() as u32).saturating_add(u32::from(extra))
-        })
-        .collect()
-}
-
 /// The basis a surface bake of `spec` stores.
 pub fn stored_basis(spec: &SurfaceSpec) -> Basis {
     match spec.store {
@@ -260,100 +216,11 @@ pub fn stored_basis(spec: &SurfaceSpec) -> Basis {
     }
 }
 
-/// A triangle to trace: its object, the object's vertex normals, its RNG
-/// group and its index.
-struct Triangle<'a> {
-    object: &'a Object,
-    normals: &'a [Vec3],
-    group: u64,
-    t: usize,
-}
-
-/// One triangle's points, summed per half.
-struct TracedTriangle {
-    halves: [TriangleSums; 2],
-    dropped: u64,
-    stats: TraceStats,
-}
-
-/// Traces the `count` points of a triangle (numbered from `first`).
-fn trace_triangle(
-    baker: &Baker<'_>,
-    at: &Triangle<'_>,
-    spec: SurfaceSpec,
-    first: u64,
-    count: u32,
-) -> TracedTriangle {
-    let basis = stored_basis(&spec);
-    let k = basis.coefficients_per_vertex();
-    let mut out = TracedTriangle {
-        halves: [TriangleSums::new(k), TriangleSums::new(k)],
-        dropped: 0,
-        stats: TraceStats::default(),
-    };
-    let mesh = &at.object.mesh;
-    let corners = mesh.triangles[at.t];
-    let [a, b, c] = corners.map(|i| mesh.positions[i as usize]);
-    let normal = (b - a).cross(c - a).normalize_or_zero();
-    if normal == Vec3::ZERO {
-        return out;
-    }
-    let settings = baker.settings();
-    for i in 0..u64::from(count) {
-        let index = first + i;
-        let mut rng = Rng::for_item(settings.seed, at.group, index);
-        let uv = uniform_triangle(rng.next_f32(), rng.next_f32());
-        let beta = [1.0 - uv.x - uv.y, uv.x, uv.y];
-        let p = offset_ray_origin(a * beta[0] + b * beta[1] + c * beta[2], normal);
-        let (y, backface_ratio, stats) = match basis {
-            Basis::HemisphereVector => {
-                let smooth: Vec3 = (0..3)
-                    .map(|j| at.normals[corners[j] as usize] * beta[j])
-                    .sum();
-                let smooth = if smooth.dot(normal) > 0.0 {
-                    smooth.normalize()
-                } else {
-                    normal
-                };
-                let s = hemisphere::hemisphere_sample(
-                    baker.path_tracer(),
-                    &settings.path_params(),
-                    settings.seed,
-                    at.group,
-                    index,
-                    p,
-                    smooth,
-                    spec.paths_per_point,
-                );
-                (s.vector.to_vec(), s.backface_ratio, s.stats)
-            }
-            _ => {
-                let s = baker.bake_surface_point(p, at.group, index, spec);
-                let y = basis
-                    .coefficients(&s.irradiance, Some(&s.sh))
-                    .unwrap_or_default();
-                (
-                    y.into_iter().map(f64::from).collect(),
-                    s.backface_ratio,
-                    s.stats,
-                )
-            }
-        };
-        out.stats = out.stats + stats;
-        if backface_ratio > settings.backface_threshold || y.len() != k {
-            out.dropped += 1;
-            continue;
-        }
-        out.halves[(index % 2) as usize].add(beta.map(f64::from), &y);
-    }
-    out
-}
-
 /// The fits of the whole and of both halves, and the report.
 fn assemble(
     object: &Object,
     spec: SurfaceSpec,
-    traced: Vec<TracedTriangle>,
+    traced: points::Traced,
     points: u64,
     emissive_direct: ivg_scene::EmissiveDirect,
     start: Instant,
@@ -363,13 +230,10 @@ fn assemble(
     let basis = stored_basis(&spec);
     let k = basis.coefficients_per_vertex();
     let lambda = f64::from(spec.smoothness);
-    let whole: Vec<TriangleSums> = traced
-        .iter()
-        .map(|t| t.halves[0].plus(&t.halves[1]))
-        .collect();
-    let even: Vec<TriangleSums> = traced.iter().map(|t| t.halves[0].clone()).collect();
-    let odd: Vec<TriangleSums> = traced.iter().map(|t| t.halves[1].clone()).collect();
-    let normals = vertex_normals(object);
+    let whole: Vec<TriangleSums> = traced.halves.iter().map(|[e, o]| e.plus(o)).collect();
+    let [even, odd]: [Vec<TriangleSums>; 2] =
+        [0, 1].map(|h| traced.halves.iter().map(|t| t[h].clone()).collect());
+    let normals = vertex_normals(mesh);
     let (class, classes) = weld::weld(&mesh.positions, &normals);
     let welded: Vec<[u32; 3]> = mesh
         .triangles
@@ -413,18 +277,14 @@ fn assemble(
             }
         })
         .collect();
-    let mut stats = TraceStats::default();
-    for t in &traced {
-        stats = stats + t.stats;
-    }
     let report = SurfaceReport {
         object: object.name.clone(),
         vertices: n,
         triangles: mesh.triangles.len(),
         points,
-        dropped: traced.iter().map(|t| t.dropped).sum(),
+        dropped: traced.dropped,
         filled: state.iter().filter(|s| **s == VertexState::Filled).count(),
-        stats,
+        stats: traced.stats,
         seconds: start.elapsed().as_secs_f64(),
         energy,
         variance,
@@ -446,8 +306,7 @@ fn assemble(
 
 /// The mesh's vertex normals, or its area-weighted face normals where it
 /// has none.
-fn vertex_normals(object: &Object) -> Vec<Vec3> {
-    let mesh = &object.mesh;
+fn vertex_normals(mesh: &ivg_scene::Mesh) -> Vec<Vec3> {
     if mesh.normals.len() == mesh.positions.len() {
         return mesh.normals.clone();
     }

@@ -349,6 +349,7 @@ fn planar_part(
         }),
         simplify: None,
         surface: None,
+        scan: None,
         detail: Default::default(),
         source: object.source.clone(),
     };

@@ -334,6 +334,7 @@ impl Ctx<'_> {
                     paths_per_point,
                     smoothness,
                     store,
+                    points,
                 } => {
                     let surface = SurfaceSpec {
                         paths_per_vertex,
@@ -341,6 +342,7 @@ impl Ctx<'_> {
                             .unwrap_or(SurfaceSpec::DEFAULT.paths_per_point),
                         smoothness: smoothness.unwrap_or(SurfaceSpec::DEFAULT.smoothness),
                         store: store.unwrap_or(SurfaceSpec::DEFAULT.store),
+                        points: points.unwrap_or(SurfaceSpec::DEFAULT.points),
                     };
                     let what = format!("{}, {key}.grid", line_col(self.text, span.start));
                     surface.validate(self.path, &what)?;

@@ -210,6 +210,7 @@ pub(super) enum GridToml {
         paths_per_point: Option<u32>,
         smoothness: Option<f32>,
         store: Option<crate::scene::SurfaceStore>,
+        points: Option<crate::scene::SurfacePoints>,
     },
     Auto {
         cell_2d: Option<f32>,
