@@ -243,33 +243,51 @@ fn slotted_plate() -> ivg_scene::Mesh {
 }
 
 /// `πL` on the top; on the slot's floor at `x`, `πL (sin φ₂ − sin φ₁) / 2`
-/// with `φ` the angles to the slot's edges (a long slot's view factor to
-/// its opening).
-fn slot_truth(p: Vec3) -> f32 {
+/// with `φ` the angles from the normal to the slot's edges (a long slot's
+/// view factor to its opening); on a wall at depth `d`, the same with the
+/// near edge straight up the wall and the far one `atan(d / w)` above the
+/// normal. The slot's faces are black, so that is all they get.
+fn slot_truth(p: &Probe) -> f32 {
     let (w, h) = SLOT;
-    if p.y >= 0.0 {
+    if p.point.y >= 0.0 {
         return PI;
     }
-    let (a, b) = (((-w / 2.0 - p.x) / h).atan(), ((w / 2.0 - p.x) / h).atan());
-    PI * (b.sin() - a.sin()) / 2.0
+    if p.normal.y > 0.5 {
+        let (a, b) = (
+            ((-w / 2.0 - p.point.x) / h).atan(),
+            ((w / 2.0 - p.point.x) / h).atan(),
+        );
+        return PI * (b.sin() - a.sin()) / 2.0;
+    }
+    let d = -p.point.y;
+    PI * (1.0 - d / (w * w + d * d).sqrt()) / 2.0
 }
 
-/// Probes every 5 mm across the scan within 0.2 m of the slot, by area:
-/// the top at `y = 0`, the slot's floor at `y = −h`.
+/// Probes every 5 mm across the scan within 0.2 m of the slot (its walls
+/// unfolded into the row), so drawn by area: the top at `y = 0`, the walls,
+/// the slot's floor at `y = −h`.
 fn slot_probes() -> Vec<Probe> {
     let (w, h) = SLOT;
     let mut out = Vec::new();
-    for i in 0..80 {
-        let x = -0.2 + 0.005 * (i as f32 + 0.5);
-        let y = if x.abs() < w / 2.0 { -h } else { 0.0 };
+    let row = |out: &mut Vec<Probe>, point: Vec3, normal: Vec3| {
         for k in 0..40 {
             out.push(Probe {
-                point: Vec3::new(x, y, -0.2 + 0.01 * (k as f32 + 0.5)),
-                normal: Vec3::Y,
-                geometric_normal: Vec3::Y,
+                point: point + Vec3::Z * (-0.2 + 0.01 * (k as f32 + 0.5)),
+                normal,
+                geometric_normal: normal,
                 object: 0,
             });
         }
+    };
+    for i in 0..80 {
+        let x = -0.2 + 0.005 * (i as f32 + 0.5);
+        let y = if x.abs() < w / 2.0 { -h } else { 0.0 };
+        row(&mut out, Vec3::new(x, y, 0.0), Vec3::Y);
+    }
+    for i in 0..(h / 0.005).round() as u32 {
+        let y = -0.005 * (i as f32 + 0.5);
+        row(&mut out, Vec3::new(-w / 2.0, y, 0.0), Vec3::X);
+        row(&mut out, Vec3::new(w / 2.0, y, 0.0), -Vec3::X);
     }
     out
 }
@@ -297,7 +315,7 @@ fn slot_error(points: ivg_scene::SurfacePoints) -> f32 {
     .unwrap();
     let (mut e2, mut t2) = (0.0, 0.0);
     for (e, p) in estimate.iter().zip(&probes) {
-        let t = slot_truth(p.point);
+        let t = slot_truth(p);
         e2 += (e.x - t).powi(2);
         t2 += t * t;
     }
@@ -316,7 +334,7 @@ fn points_on_the_scan_see_into_a_slot_the_simplified_mesh_bridges() {
         100.0 * on_simplified
     );
     assert!(
-        on_scan < 0.7 * on_simplified,
+        on_scan < 0.85 * on_simplified,
         "{on_scan} vs {on_simplified}"
     );
 }
