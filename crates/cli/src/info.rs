@@ -45,10 +45,17 @@ fn print_grid_layouts(scene: &ivg_scene::Scene, settings: &ivg_bake::BakeSetting
         let per_vertex = spec
             .paths_per_vertex
             .map_or_else(|| "the bake's".to_string(), |n| n.to_string());
+        let object = &scene.objects[o];
+        let simplified = object.simplify.is_some() || object.scan.is_some();
+        let points = if simplified && spec.points == ivg_scene::SurfacePoints::Scan {
+            "points on the full scan"
+        } else {
+            "points on the mesh it draws"
+        };
         println!(
             "surface bake `{}`: per vertex of its simplified mesh, {} ({} coefficients), \
-             {per_vertex} paths per vertex, {} per point, smoothness {}",
-            scene.objects[o].name,
+             {per_vertex} paths per vertex, {} per point, {points}, smoothness {}",
+            object.name,
             basis,
             basis.coefficients_per_vertex(),
             spec.paths_per_point,

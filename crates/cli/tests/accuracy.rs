@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{Room, ivg, write_scene};
+use common::{Room, Statue, ivg, write_scene};
 
 /// A baked small room (`ivg bake` with `extra` arguments): `(folder,
 /// scene file, grid folder)`.
@@ -116,7 +116,15 @@ fn figures_per_object_and_overall_in_the_table_and_the_json() {
 
 #[test]
 fn a_surface_bake_is_measured_at_its_probes_and_every_probe_can_be_listed() {
-    let room = Room::default().toml();
+    // Simplified, so the bake's points lie on the full statue.
+    let room = Room {
+        statue: Some(Statue {
+            detail: Some(500),
+            ..Statue::default()
+        }),
+        ..Room::default()
+    }
+    .toml();
     let start = room.find("grid = { kind = \"volume\"").unwrap();
     let end = start + room[start..].find('\n').unwrap();
     let text = format!(
@@ -136,6 +144,12 @@ fn a_surface_bake_is_measured_at_its_probes_and_every_probe_can_be_listed() {
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(grids.join("statue.surface.exr").is_file());
+    let info = ivg(&["info", &scene.to_string_lossy()]);
+    let info = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        info.contains("surface bake `statue`") && info.contains("points on the full scan"),
+        "{info}"
+    );
     let (json, csv) = (dir.join("a.json"), dir.join("probes.csv"));
     let r = accuracy(
         &scene,
