@@ -67,15 +67,15 @@ impl TriangleSums {
 }
 
 /// A symmetric sparse matrix in compressed rows, the diagonal first.
-struct Csr {
+pub(super) struct Csr {
     start: Vec<usize>,
     col: Vec<u32>,
-    val: Vec<f64>,
+    pub(super) val: Vec<f64>,
 }
 
 impl Csr {
     /// The pattern of a mesh: row `i` holds `i` and its edge neighbours.
-    fn pattern(n: usize, triangles: &[[u32; 3]]) -> Csr {
+    pub(super) fn pattern(n: usize, triangles: &[[u32; 3]]) -> Csr {
         let mut rows: Vec<Vec<u32>> = (0..n as u32).map(|i| vec![i]).collect();
         for t in triangles {
             for e in 0..3 {
@@ -99,7 +99,7 @@ impl Csr {
         Csr { start, col, val }
     }
 
-    fn slot(&self, i: u32, j: u32) -> usize {
+    pub(super) fn slot(&self, i: u32, j: u32) -> usize {
         let (s, e) = (self.start[i as usize], self.start[i as usize + 1]);
         if i == j {
             return s;
@@ -206,7 +206,7 @@ fn add_laplacian(a: &mut Csr, w: f64) {
 }
 
 /// Jacobi-preconditioned conjugate gradients on every column of `b`.
-fn conjugate_gradients(a: &Csr, b: &[f64], k: usize) -> Vec<f64> {
+pub(super) fn conjugate_gradients(a: &Csr, b: &[f64], k: usize) -> Vec<f64> {
     let n = b.len() / k;
     let inv: Vec<f64> = a
         .diagonal()

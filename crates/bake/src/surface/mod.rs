@@ -14,7 +14,8 @@
 //! the hemisphere irradiance vector around the smooth normal there
 //! (the `hemisphere` module, the default) or, as a grid vertex, the sphere's
 //! samples in [`Basis::PaperFit`] ([`crate::bake`]). Those coefficients feed
-//! the least-squares fit ([`fit`]). A point that
+//! the least-squares fit ([`fit`]), hemisphere vectors then refitted to
+//! their readings along the points' own normals ([`along`]). A point that
 //! sees mostly back faces (inside other geometry: a statue's base sunk in
 //! the floor) is dropped, as an invalid grid vertex is.
 //!
@@ -31,6 +32,7 @@
 //! but summed in index order, so the result is bit-identical for any
 //! thread count.
 
+pub mod along;
 pub mod combine;
 pub mod fit;
 mod hemisphere;
@@ -240,11 +242,31 @@ fn assemble(
         .iter()
         .map(|t| t.map(|v| class[v as usize]))
         .collect();
-    let solve = |sums: &[TriangleSums]| {
+    let solve = |sums: &[TriangleSums], along: Option<Vec<along::AlongSums>>| {
         let f = fit::fit(classes, &welded, sums, k, lambda);
+        let f = match along {
+            Some(along) => along::refit(&f, &welded, sums, &along, lambda),
+            None => f,
+        };
         f.per_vertex(&class, k)
     };
-    let (fit_all, fit_even, fit_odd) = (solve(&whole), solve(&even), solve(&odd));
+    let along = |h: Option<usize>| -> Option<Vec<along::AlongSums>> {
+        (!traced.along.is_empty()).then(|| {
+            traced
+                .along
+                .iter()
+                .map(|[e, o]| match h {
+                    Some(h) => [e, o][h].clone(),
+                    None => e.plus(o),
+                })
+                .collect()
+        })
+    };
+    let (fit_all, fit_even, fit_odd) = (
+        solve(&whole, along(None)),
+        solve(&even, along(Some(0))),
+        solve(&odd, along(Some(1))),
+    );
     let (mut energy, mut variance) = (0.0, 0.0);
     let mut std_error = Vec::with_capacity(n);
     for v in 0..n {

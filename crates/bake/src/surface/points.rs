@@ -28,6 +28,7 @@ use ivg_grid::Basis;
 use ivg_scene::{Mesh, Object, Scene, SurfacePoints, SurfaceSpec};
 use rayon::prelude::*;
 
+use super::along::AlongSums;
 use super::fit::TriangleSums;
 use super::lookup::MeshLocator;
 use super::{hemisphere, stored_basis};
@@ -132,6 +133,9 @@ pub(super) fn points_per_triangle(seed: u64, group: u64, mesh: &Mesh, points: u6
 pub(super) struct Traced {
     /// Per triangle of the fit's mesh, the even and the odd points' sums.
     pub halves: Vec<[TriangleSums; 2]>,
+    /// Beside them, their readings along their normals (hemisphere vectors
+    /// only, else empty; the `along` module).
+    pub along: Vec<[AlongSums; 2]>,
     /// Points dropped because they saw mostly back faces.
     pub dropped: u64,
     /// Rays traced.
@@ -140,7 +144,7 @@ pub(super) struct Traced {
 
 /// What one traced chunk summed.
 struct Chunk {
-    sums: BTreeMap<usize, [TriangleSums; 2]>,
+    sums: BTreeMap<usize, ([TriangleSums; 2], [AlongSums; 2])>,
     dropped: u64,
     stats: TraceStats,
 }
@@ -194,15 +198,24 @@ pub(super) fn trace_points(
         .ok_or(BakeError::Cancelled)?;
     let k = stored_basis(&job.spec).coefficients_per_vertex();
     let empty = [TriangleSums::new(k), TriangleSums::new(k)];
+    let vectors = stored_basis(&job.spec) == Basis::HemisphereVector;
     let mut out = Traced {
         halves: vec![empty; job.fit_triangles],
+        along: if vectors {
+            vec![Default::default(); job.fit_triangles]
+        } else {
+            Vec::new()
+        },
         dropped: 0,
         stats: TraceStats::default(),
     };
     for chunk in chunks {
-        for (t, [even, odd]) in chunk.sums {
+        for (t, ([even, odd], [along_even, along_odd])) in chunk.sums {
             let sums = &mut out.halves[t];
             *sums = [sums[0].plus(&even), sums[1].plus(&odd)];
+            if let Some(along) = out.along.get_mut(t) {
+                *along = [along[0].plus(&along_even), along[1].plus(&along_odd)];
+            }
         }
         out.dropped += chunk.dropped;
         out.stats = out.stats + chunk.stats;
@@ -252,11 +265,17 @@ fn trace_chunk(job: &Job<'_>, range: std::ops::Range<usize>, first: &[u64]) -> C
                 continue;
             }
             let (target, bary) = job.source.target(t, beta, on, normal);
-            let sums = out
-                .sums
-                .entry(target)
-                .or_insert_with(|| [TriangleSums::new(k), TriangleSums::new(k)]);
-            sums[(index % 2) as usize].add(bary, &y);
+            let (sums, along) = out.sums.entry(target).or_insert_with(|| {
+                (
+                    [TriangleSums::new(k), TriangleSums::new(k)],
+                    Default::default(),
+                )
+            });
+            let half = (index % 2) as usize;
+            sums[half].add(bary, &y);
+            if y.len() == 9 {
+                along[half].add(bary, point.smooth, &y);
+            }
         }
     }
     out
