@@ -56,8 +56,9 @@ use fit::TriangleSums;
 /// use their index, probes and pixels the top of the range).
 pub const SURFACE_GROUP: u64 = 1 << 48;
 
-/// Bytes of fit data per triangle (two halves' sums of 27 coefficients).
-const BYTES_PER_TRIANGLE: u64 = 2 * (9 + 3 * 27) * 8;
+/// Bytes of fit data per triangle: two halves' sums of 27 coefficients
+/// and, for hemisphere vectors, their [`along::AlongSums`] (81 + 27).
+const BYTES_PER_TRIANGLE: u64 = 2 * (9 + 3 * 27) * 8 + 2 * (81 + 27) * 8;
 
 /// What one surface bake did and reached.
 #[derive(Clone, Debug, PartialEq)]
