@@ -24,7 +24,7 @@
 
 use glam::Vec3;
 
-use super::fit::{Csr, Fit, TriangleSums, conjugate_gradients};
+use super::fit::{Csr, Fit, TriangleSums, conjugate_gradients, neighbours};
 
 /// The ridge's weight `μ` toward the plain fit, relative to the data.
 pub const RIDGE: f64 = 0.1;
@@ -170,19 +170,7 @@ fn normal_equations(
 /// `A += w L ⊗ I₃` over the mesh's edges; a vertex without edges gets 1 on
 /// its diagonal, so that the system stays regular.
 fn add_smoothness(m: &mut Csr, n: usize, triangles: &[[u32; 3]], w: f64) {
-    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for t in triangles {
-        for e in 0..3 {
-            let (a, b) = (t[e], t[(e + 1) % 3]);
-            if a != b {
-                neighbours[a as usize].push(b);
-                neighbours[b as usize].push(a);
-            }
-        }
-    }
-    for (v, list) in neighbours.iter_mut().enumerate() {
-        list.sort_unstable();
-        list.dedup();
+    for (v, list) in neighbours(n, triangles).iter().enumerate() {
         for a in 0..3 {
             let row = 3 * v as u32 + a;
             let diagonal = m.slot(row, row);

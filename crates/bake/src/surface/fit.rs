@@ -66,6 +66,26 @@ impl TriangleSums {
     }
 }
 
+/// Per vertex of `n`, its edge neighbours in `triangles`, sorted, without
+/// itself.
+pub(super) fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut rows: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for t in triangles {
+        for e in 0..3 {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            if a != b {
+                rows[a as usize].push(b);
+                rows[b as usize].push(a);
+            }
+        }
+    }
+    for r in &mut rows {
+        r.sort_unstable();
+        r.dedup();
+    }
+    rows
+}
+
 /// A symmetric sparse matrix in compressed rows, the diagonal first.
 pub(super) struct Csr {
     start: Vec<usize>,
@@ -76,22 +96,11 @@ pub(super) struct Csr {
 impl Csr {
     /// The pattern of a mesh: row `i` holds `i` and its edge neighbours.
     pub(super) fn pattern(n: usize, triangles: &[[u32; 3]]) -> Csr {
-        let mut rows: Vec<Vec<u32>> = (0..n as u32).map(|i| vec![i]).collect();
-        for t in triangles {
-            for e in 0..3 {
-                let (a, b) = (t[e], t[(e + 1) % 3]);
-                if a != b {
-                    rows[a as usize].push(b);
-                    rows[b as usize].push(a);
-                }
-            }
-        }
         let mut start = Vec::with_capacity(n + 1);
         let mut col = Vec::new();
         start.push(0);
-        for mut r in rows {
-            r[1..].sort_unstable();
-            r.dedup();
+        for (i, r) in neighbours(n, triangles).into_iter().enumerate() {
+            col.push(i as u32);
             col.extend(r);
             start.push(col.len());
         }
